@@ -1,0 +1,43 @@
+//! `wisemove`: the command line. It parses arguments, shows progress and writes files;
+//! all logic lives in the library crates.
+//!
+//! Every command returns `anyhow::Result`; `main` is the one place that renders an
+//! error (to stderr) and turns it into exit code 2, so bad input never panics and
+//! never leaves anything on stdout.
+
+mod bench;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// WiseMove: safe deep reinforcement learning for autonomous driving.
+#[derive(Parser)]
+#[command(name = "wisemove", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Measure the speed of a component against its target (single-threaded, release).
+    Bench(bench::Args),
+}
+
+/// Exit code for any error: bad input, a missing file, a failed run.
+const EXIT_ERROR: u8 = 2;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Bench(args) => bench::run(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            ExitCode::from(EXIT_ERROR)
+        }
+    }
+}

@@ -1,0 +1,5 @@
+//! # wisemove-verifier
+//!
+//! Linear temporal logic (LTL) for WiseMove: the syntax of the paper's grammar (1),
+//! a parser with precise errors, exact incremental three-valued (LTL3) monitors,
+//! compiled monitors and property sets with rewards.
