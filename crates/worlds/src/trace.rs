@@ -1,0 +1,216 @@
+//! Episode traces as JSON Lines (DESIGN §2, "Traces and rendering").
+//!
+//! A trace file is one [`HeaderLine`], then one [`StepLine`] per step, then one
+//! [`OutcomeLine`]. Tools check this exact shape, so field names here are part of the
+//! public interface. Maps are `BTreeMap`s so that a trace is byte-for-byte
+//! reproducible.
+
+use std::collections::BTreeMap;
+use std::io::{self, BufRead, Write};
+
+use serde::{Deserialize, Serialize};
+use wisemove_verifier::Verdict;
+
+/// First line of a trace: `{"header": {...}}`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HeaderLine {
+    /// The episode's fixed facts.
+    pub header: Header,
+}
+
+/// The facts that do not change during an episode.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    /// Seed the episode was reset with.
+    pub seed: u64,
+    /// Simulation step, s.
+    pub dt: f64,
+    /// Vehicle wheelbase, m.
+    pub wheelbase: f64,
+    /// Names of the atomic propositions, in bit order.
+    pub aps: Vec<String>,
+    /// Road geometry, for rendering.
+    pub geometry: Geometry,
+    /// The full scenario the episode ran with (every constant, as JSON).
+    pub scenario: serde_json::Value,
+}
+
+/// Road geometry as axis-aligned boxes `[xmin, xmax, ymin, ymax]` in metres.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Geometry {
+    /// The square where the two roads overlap.
+    pub intersection: [f64; 4],
+    /// The stop region of each approach (horizontal road first).
+    pub stop_regions: Vec<[f64; 4]>,
+    /// Width of one lane, m.
+    pub lane_width: f64,
+    /// The drawable extent of the roads (both roads' full length).
+    pub extent: [f64; 4],
+    /// Vehicle body length, m.
+    pub vehicle_length: f64,
+    /// Vehicle body width, m.
+    pub vehicle_width: f64,
+}
+
+/// Kinematic state of one vehicle.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VehicleState {
+    /// Rear-axle position x, m.
+    pub x: f64,
+    /// Rear-axle position y, m.
+    pub y: f64,
+    /// Heading, rad (0 = +x, counter-clockwise).
+    pub theta: f64,
+    /// Speed, m/s.
+    pub v: f64,
+    /// Steering angle, rad.
+    pub psi: f64,
+}
+
+/// An other (non-ego) vehicle in a step line.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OtherVehicle {
+    /// Stable id of the vehicle within the episode (the ego is never listed).
+    pub id: u32,
+    /// Its state.
+    #[serde(flatten)]
+    pub state: VehicleState,
+}
+
+/// The ego's clipped input, applied from this step's state to the next.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Action {
+    /// Acceleration, m/s².
+    pub acc: f64,
+    /// Steering-angle rate, rad/s.
+    pub psi_dot: f64,
+}
+
+/// One MCTS decision, recorded on the step where it was taken.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Decision {
+    /// The option chosen.
+    pub chosen: String,
+    /// Root visit count per option.
+    pub visits: BTreeMap<String, u32>,
+}
+
+/// One step: `{"step": k, "ego": ..., "action": ..., "vehicles": [...], "aps": {...}, "verdicts": {...}}`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StepLine {
+    /// Step index, 0 for the state after reset.
+    pub step: u64,
+    /// The ego's state.
+    pub ego: VehicleState,
+    /// The clipped action applied from this state.
+    pub action: Action,
+    /// Every other vehicle's state.
+    pub vehicles: Vec<OtherVehicle>,
+    /// Atomic propositions of this state, by name.
+    pub aps: BTreeMap<String, bool>,
+    /// Traffic-rule verdicts after this state, by rule name.
+    pub verdicts: BTreeMap<String, Verdict>,
+    /// The option running at this step, when a hierarchy drives the ego.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub option: Option<String>,
+    /// The planner's decision, on steps where the planner chose an option.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub decision: Option<Decision>,
+}
+
+/// Last line of a trace: `{"outcome": "...", "steps": N, "reason": "..."}`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OutcomeLine {
+    /// `success`, `collision`, `violation` or `timeout`.
+    pub outcome: String,
+    /// Number of steps taken.
+    pub steps: u64,
+    /// Human-readable reason (which rule, which vehicle).
+    pub reason: String,
+}
+
+/// A whole trace held in memory.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trace {
+    /// The header line's content.
+    pub header: Header,
+    /// The step lines in order.
+    pub steps: Vec<StepLine>,
+    /// The outcome line, if the episode ended.
+    pub outcome: Option<OutcomeLine>,
+}
+
+/// Why a trace could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum TraceError {
+    /// Reading failed.
+    #[error("reading the trace: {0}")]
+    Io(#[from] io::Error),
+    /// A line is not the expected JSON.
+    #[error("trace line {line}: {message}")]
+    Line {
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// The file has no header line.
+    #[error("the trace is empty: expected a header line")]
+    Empty,
+}
+
+impl Trace {
+    /// Writes the trace as JSON Lines.
+    pub fn write_jsonl<W: Write>(&self, mut out: W) -> io::Result<()> {
+        let header = HeaderLine {
+            header: self.header.clone(),
+        };
+        serde_json::to_writer(&mut out, &header)?;
+        out.write_all(b"\n")?;
+        for step in &self.steps {
+            serde_json::to_writer(&mut out, step)?;
+            out.write_all(b"\n")?;
+        }
+        if let Some(outcome) = &self.outcome {
+            serde_json::to_writer(&mut out, outcome)?;
+            out.write_all(b"\n")?;
+        }
+        out.flush()
+    }
+
+    /// Reads a trace written by [`Trace::write_jsonl`]; errors name the line.
+    pub fn read_jsonl<R: BufRead>(input: R) -> Result<Trace, TraceError> {
+        let mut header = None;
+        let mut steps = Vec::new();
+        let mut outcome = None;
+        for (i, line) in input.lines().enumerate() {
+            let line = line?;
+            let number = i + 1;
+            if line.trim().is_empty() {
+                continue;
+            }
+            let bad = |e: serde_json::Error| TraceError::Line {
+                line: number,
+                message: e.to_string(),
+            };
+            if header.is_none() {
+                let h: HeaderLine = serde_json::from_str(&line).map_err(bad)?;
+                header = Some(h.header);
+            } else if outcome.is_some() {
+                return Err(TraceError::Line {
+                    line: number,
+                    message: "unexpected line after the outcome line".into(),
+                });
+            } else if line.contains("\"outcome\"") && !line.contains("\"step\"") {
+                outcome = Some(serde_json::from_str(&line).map_err(bad)?);
+            } else {
+                steps.push(serde_json::from_str(&line).map_err(bad)?);
+            }
+        }
+        Ok(Trace {
+            header: header.ok_or(TraceError::Empty)?,
+            steps,
+            outcome,
+        })
+    }
+}
