@@ -1,0 +1,180 @@
+//! Atomic propositions: the registry of their names and a valuation as a bit set.
+
+use crate::error::VerifierError;
+use crate::syntax::is_keyword;
+
+/// The most atomic propositions a registry holds: one bit each in a [`Valuation`].
+pub const MAX_APS: usize = 64;
+
+/// The ordered names of the atomic propositions (APs); an AP's index is its bit
+/// position in a [`Valuation`].
+#[derive(Clone, Debug, PartialEq, Eq, Default)]
+pub struct ApRegistry {
+    names: Vec<String>,
+}
+
+impl ApRegistry {
+    /// A registry of `names`, in order. Errors on an invalid name (not
+    /// `[A-Za-z][A-Za-z0-9_]*` or a keyword), a duplicate, or more than [`MAX_APS`].
+    pub fn new<I, S>(names: I) -> Result<ApRegistry, VerifierError>
+    where
+        I: IntoIterator<Item = S>,
+        S: Into<String>,
+    {
+        let mut reg = ApRegistry::default();
+        for name in names {
+            reg.push(name.into())?;
+        }
+        Ok(reg)
+    }
+
+    /// Appends one AP; used by [`ApRegistry::new`] and by the open parser.
+    pub(crate) fn push(&mut self, name: String) -> Result<usize, VerifierError> {
+        if !is_identifier(&name) {
+            return Err(VerifierError::InvalidApName {
+                name,
+                reason: "an AP name is a letter followed by letters, digits or '_'",
+            });
+        }
+        if is_keyword(&name) {
+            return Err(VerifierError::InvalidApName {
+                name,
+                reason: "it is a reserved keyword (F G X U not and or true false)",
+            });
+        }
+        if self.index(&name).is_some() {
+            return Err(VerifierError::DuplicateAp { name });
+        }
+        if self.names.len() == MAX_APS {
+            return Err(VerifierError::TooManyAps { max: MAX_APS });
+        }
+        self.names.push(name);
+        Ok(self.names.len() - 1)
+    }
+
+    /// The bit index of the AP called `name`.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+
+    /// All names, in bit order.
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// Number of APs.
+    pub fn len(&self) -> usize {
+        self.names.len()
+    }
+
+    /// Whether no AP is registered.
+    pub fn is_empty(&self) -> bool {
+        self.names.is_empty()
+    }
+
+    /// Up to `n` registered names closest to `name` (edit distance, then
+    /// alphabetical), for "did you mean" hints.
+    pub fn closest(&self, name: &str, n: usize) -> Vec<String> {
+        let mut scored: Vec<(usize, &String)> = self
+            .names
+            .iter()
+            .map(|c| (edit_distance(name, c), c))
+            .collect();
+        scored.sort();
+        scored.into_iter().take(n).map(|(_, c)| c.clone()).collect()
+    }
+}
+
+/// Whether `s` matches `[A-Za-z][A-Za-z0-9_]*`.
+pub(crate) fn is_identifier(s: &str) -> bool {
+    let mut chars = s.chars();
+    matches!(chars.next(), Some(c) if c.is_ascii_alphabetic())
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
+/// Levenshtein distance over chars.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1; b.len() + 1];
+        for (j, cb) in b.iter().enumerate() {
+            let subst = prev[j] + usize::from(ca != *cb);
+            cur[j + 1] = subst.min(prev[j + 1] + 1).min(cur[j] + 1);
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+/// The truth of every AP in one state: bit `i` is AP `i` of the registry.
+#[derive(Clone, Copy, Default, PartialEq, Eq, Hash, Debug)]
+pub struct Valuation(pub u64);
+
+impl Valuation {
+    /// Whether AP `i` holds (false for `i >= 64`).
+    #[inline]
+    pub fn get(self, i: usize) -> bool {
+        i < MAX_APS && (self.0 >> i) & 1 == 1
+    }
+
+    /// Sets AP `i` (ignored for `i >= 64`).
+    #[inline]
+    pub fn set(&mut self, i: usize, on: bool) {
+        if i < MAX_APS {
+            if on {
+                self.0 |= 1 << i;
+            } else {
+                self.0 &= !(1 << i);
+            }
+        }
+    }
+
+    /// A copy with AP `i` set to `on`.
+    #[inline]
+    pub fn with(mut self, i: usize, on: bool) -> Valuation {
+        self.set(i, on);
+        self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn registry_rejects_bad_names_duplicates_and_overflow() {
+        assert!(ApRegistry::new(["a", "b_1"]).is_ok());
+        assert!(matches!(
+            ApRegistry::new(["1a"]),
+            Err(VerifierError::InvalidApName { .. })
+        ));
+        assert!(matches!(
+            ApRegistry::new(["and"]),
+            Err(VerifierError::InvalidApName { .. })
+        ));
+        assert!(matches!(
+            ApRegistry::new(["a", "a"]),
+            Err(VerifierError::DuplicateAp { .. })
+        ));
+        let many: Vec<String> = (0..65).map(|i| format!("p{i}")).collect();
+        assert!(matches!(
+            ApRegistry::new(many),
+            Err(VerifierError::TooManyAps { .. })
+        ));
+    }
+
+    #[test]
+    fn closest_names_by_edit_distance() {
+        let reg = ApRegistry::new(["in_stop_region", "stopped_now", "in_intersection"]).unwrap();
+        assert_eq!(reg.closest("in_stop_regoin", 1), vec!["in_stop_region"]);
+        assert_eq!(reg.index("stopped_now"), Some(1));
+    }
+
+    #[test]
+    fn valuation_bits() {
+        let v = Valuation::default().with(3, true).with(63, true);
+        assert!(v.get(3) && v.get(63) && !v.get(2) && !v.get(64));
+        assert_eq!(v.with(3, false), Valuation(1 << 63));
+    }
+}
