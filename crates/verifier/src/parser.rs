@@ -266,7 +266,7 @@ impl<'a> Parser<'a> {
         if depth > MAX_DEPTH {
             return Err(self.too_deep(self.peek().1));
         }
-        let (lhs, hl) = self.implication(depth + 1)?;
+        let (lhs, hl) = self.implication(depth)?;
         let (tok, span) = self.peek();
         if tok != Tok::Until {
             return Ok((lhs, hl));
@@ -285,7 +285,7 @@ impl<'a> Parser<'a> {
         if depth > MAX_DEPTH {
             return Err(self.too_deep(self.peek().1));
         }
-        let (lhs, hl) = self.disjunction(depth + 1)?;
+        let (lhs, hl) = self.disjunction(depth)?;
         let (tok, span) = self.peek();
         if tok != Tok::Implies {
             return Ok((lhs, hl));
@@ -301,28 +301,28 @@ impl<'a> Parser<'a> {
 
     /// `disjunction = conjunction { "or" conjunction }` (left-associative).
     fn disjunction(&mut self, depth: usize) -> Result<Parsed, ParseError> {
-        let (mut lhs, mut h) = self.conjunction(depth + 1)?;
+        let (mut lhs, mut h) = self.conjunction(depth)?;
         loop {
             let (tok, span) = self.peek();
             if tok != Tok::Or {
                 return Ok((lhs, h));
             }
             self.bump();
-            let (rhs, hr) = self.conjunction(depth + 1)?;
+            let (rhs, hr) = self.conjunction(depth)?;
             (lhs, h) = self.node(Formula::Or(Box::new(lhs), Box::new(rhs)), h.max(hr), span)?;
         }
     }
 
     /// `conjunction = unary { "and" unary }` (left-associative).
     fn conjunction(&mut self, depth: usize) -> Result<Parsed, ParseError> {
-        let (mut lhs, mut h) = self.unary(depth + 1)?;
+        let (mut lhs, mut h) = self.unary(depth)?;
         loop {
             let (tok, span) = self.peek();
             if tok != Tok::And {
                 return Ok((lhs, h));
             }
             self.bump();
-            let (rhs, hr) = self.unary(depth + 1)?;
+            let (rhs, hr) = self.unary(depth)?;
             (lhs, h) = self.node(Formula::And(Box::new(lhs), Box::new(rhs)), h.max(hr), span)?;
         }
     }
@@ -351,7 +351,7 @@ impl<'a> Parser<'a> {
                 };
                 self.node(f, h, span)
             }
-            _ => self.primary(depth + 1),
+            _ => self.primary(depth),
         }
     }
 
