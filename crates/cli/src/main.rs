@@ -6,6 +6,7 @@
 //! never leaves anything on stdout.
 
 mod bench;
+mod verify;
 
 use std::process::ExitCode;
 
@@ -23,6 +24,8 @@ struct Cli {
 enum Command {
     /// Measure the speed of a component against its target (single-threaded, release).
     Bench(bench::Args),
+    /// Check LTL formulas on a JSON Lines trace (or only parse one with --check).
+    Verify(verify::Args),
 }
 
 /// Exit code for any error: bad input, a missing file, a failed run.
@@ -32,6 +35,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Bench(args) => bench::run(args),
+        Command::Verify(args) => verify::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

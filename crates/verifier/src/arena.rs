@@ -180,12 +180,22 @@ impl Arena {
         if a == Arena::TRUE || a == Arena::FALSE || matches!(self.node(a), Node::Eventually(_)) {
             return a;
         }
+        // F distributes over `or` (on finite traces too), which exposes independent parts.
+        if let Node::Or(cs) = self.node(a).clone() {
+            let fs = cs.into_iter().map(|c| self.eventually(c)).collect();
+            return self.or(fs);
+        }
         self.intern(Node::Eventually(a))
     }
 
     pub fn always(&mut self, a: FormulaId) -> FormulaId {
         if a == Arena::TRUE || a == Arena::FALSE || matches!(self.node(a), Node::Always(_)) {
             return a;
+        }
+        // G distributes over `and` (on finite traces too), which exposes independent parts.
+        if let Node::And(cs) = self.node(a).clone() {
+            let gs = cs.into_iter().map(|c| self.always(c)).collect();
+            return self.and(gs);
         }
         self.intern(Node::Always(a))
     }

@@ -93,6 +93,9 @@ struct Builder {
     ids: HashMap<Dnf, u32>,
     verdicts: Vec<Verdict>,
     max_states: usize,
+    /// Entries name their target by `state << row_shift` (the table row of an
+    /// eager automaton; 0 when lazy).
+    row_shift: u32,
 }
 
 impl Builder {
@@ -108,6 +111,7 @@ impl Builder {
             ids: HashMap::new(),
             verdicts: Vec::new(),
             max_states: limits.max_states.min(FAILED_STATE as usize),
+            row_shift: 0,
         };
         let d = b.prog.dnf_of(&b.arena, root)?;
         b.state(d)?;
@@ -136,48 +140,55 @@ impl Builder {
     /// The exact LTL3 verdict of a residual.
     fn decide(&mut self, d: &Dnf) -> Result<Verdict, VerifierError> {
         let f = dnf_formula(&mut self.arena, d);
-        if !self.sat.satisfiable(&self.arena, f)? {
+        if !self.sat.satisfiable(&mut self.arena, f)? {
             return Ok(Verdict::False);
         }
         let nf = self.arena.neg(f);
-        if !self.sat.satisfiable(&self.arena, nf)? {
+        if !self.sat.satisfiable(&mut self.arena, nf)? {
             return Ok(Verdict::True);
         }
         Ok(Verdict::Undecided)
     }
 
-    /// The packed entry of the transition from state `s` on projected valuation `p`.
+    /// The packed entry of the transition from state number `s` on projected valuation `p`.
     fn transition(&mut self, s: u32, p: u64) -> Result<u32, VerifierError> {
         let r = self.states[s as usize].clone();
         let next = self.prog.progress_dnf(&self.arena, &r, p)?;
         let finite = self.prog.last_state_dnf(&self.arena, &r, p);
         let to = self.state(next)?;
-        Ok(to << STATE_SHIFT
+        Ok((to << self.row_shift) << STATE_SHIFT
             | if finite { FINITE_BIT } else { 0 }
             | code(self.verdicts[to as usize]))
     }
 }
 
-/// How a full valuation is reduced to the formula's own k AP bits.
-enum Projection {
-    /// The formula's APs are the contiguous bits `shift .. shift + k`.
-    Shift { shift: u32, mask: u64 },
-    /// Per byte of the valuation that holds some of the APs: its shift and a
-    /// lookup of that byte's contribution.
-    Bytes(Vec<(u32, Box<[u64; 256]>)>),
+/// How a valuation selects a column of the transition table.
+enum Columns {
+    /// The formula's APs all lie within the bits `shift ..= shift + log2(mask + 1)`:
+    /// the column is that window of raw bits (one shift and one mask per step).
+    Window { shift: u32, mask: u64 },
+    /// Otherwise the column is the formula's k AP bits, gathered by one lookup per
+    /// byte of the valuation that holds some of them: (byte shift, byte -> bits).
+    Gather(Vec<(u32, Box<[u64; 256]>)>),
 }
 
-impl Projection {
-    fn new(aps: &[usize]) -> Projection {
-        let contiguous = aps.windows(2).all(|w| w[1] == w[0] + 1);
-        if contiguous {
-            let shift = aps.first().map_or(0, |&a| a as u32);
-            let mask = if aps.len() >= 64 {
-                u64::MAX
-            } else {
-                (1u64 << aps.len()) - 1
-            };
-            return Projection::Shift { shift, mask };
+impl Columns {
+    /// The columns for the (sorted) `aps` and the number of column bits.
+    fn new(aps: &[usize], max_window: usize) -> (Columns, u32) {
+        let (lo, hi) = match (aps.first(), aps.last()) {
+            (Some(&lo), Some(&hi)) => (lo, hi),
+            _ => return (Columns::Window { shift: 0, mask: 0 }, 0),
+        };
+        let span = hi - lo + 1;
+        if span <= max_window {
+            let mask = (1u64 << span) - 1;
+            return (
+                Columns::Window {
+                    shift: lo as u32,
+                    mask,
+                },
+                span as u32,
+            );
         }
         let mut tables: Vec<(u32, Box<[u64; 256]>)> = Vec::new();
         for (j, &ap) in aps.iter().enumerate() {
@@ -193,16 +204,26 @@ impl Projection {
                 }
             }
         }
-        Projection::Bytes(tables)
+        (Columns::Gather(tables), aps.len() as u32)
     }
 
     #[inline(always)]
-    fn project(&self, v: u64) -> u64 {
+    fn column(&self, v: u64) -> u64 {
         match self {
-            Projection::Shift { shift, mask } => (v >> shift) & mask,
-            Projection::Bytes(tables) => tables
+            Columns::Window { shift, mask } => (v >> shift) & mask,
+            Columns::Gather(tables) => tables
                 .iter()
                 .fold(0, |acc, (shift, t)| acc | t[((v >> shift) & 0xff) as usize]),
+        }
+    }
+
+    /// The formula's k AP bits (bit j = its j-th AP) of column `col`.
+    fn projected(&self, aps: &[usize], col: u64) -> u64 {
+        match self {
+            Columns::Window { shift, .. } => aps.iter().enumerate().fold(0, |acc, (j, &ap)| {
+                acc | ((col >> (ap as u32 - shift)) & 1) << j
+            }),
+            Columns::Gather(_) => col,
         }
     }
 }
@@ -212,72 +233,79 @@ struct Lazy {
     cache: HashMap<(u32, u64), u32>,
 }
 
-enum Table {
-    Dense(Vec<u32>),
-    Lazy(Box<Mutex<Lazy>>),
-}
-
-/// A compiled monitor's shared, immutable (or lazily growing) automaton.
+/// A compiled monitor's shared automaton: an eager table or a lazily grown one.
 struct Automaton {
-    k: u32,
-    projection: Projection,
-    table: Table,
+    columns: Columns,
+    aps: Vec<usize>,
+    /// Eager table, `dense[row | column]` with `row = state << column bits`;
+    /// empty when lazy.
+    dense: Vec<u32>,
+    /// Lazy construction (entries then hold the plain state number).
+    lazy: Option<Box<Mutex<Lazy>>>,
     states: usize,
 }
 
 impl Automaton {
     fn build(f: &Formula, limits: &CompileLimits) -> Result<Automaton, VerifierError> {
         let aps = f.aps();
-        let k = aps.len() as u32;
         let mut builder = Builder::new(f, &aps, limits)?;
-        let projection = Projection::new(&aps);
-        if aps.len() <= limits.dense_max_aps {
-            let cols = 1usize << k;
-            let mut table: Vec<u32> = Vec::new();
+        let (columns, width) = Columns::new(&aps, limits.dense_max_aps);
+        let max_entries = limits.dense_max_entries.min(1 << 28);
+        if width as usize <= limits.dense_max_aps {
+            builder.row_shift = width;
+            let cols = 1usize << width;
+            let k_cols = 1u64 << aps.len();
+            let col_proj: Vec<u64> = (0..cols as u64)
+                .map(|c| columns.projected(&aps, c))
+                .collect();
+            let mut dense: Vec<u32> = Vec::new();
+            let mut by_proj: Vec<u32> = Vec::with_capacity(k_cols as usize);
             let mut s = 0;
-            let mut dense = true;
-            while s < builder.states.len() {
-                if (builder.states.len()).saturating_mul(cols) > limits.dense_max_entries {
-                    dense = false;
-                    break;
+            while s < builder.states.len()
+                && builder.states.len().saturating_mul(cols) <= max_entries
+            {
+                by_proj.clear();
+                for p in 0..k_cols {
+                    by_proj.push(builder.transition(s as u32, p)?);
                 }
-                for p in 0..cols as u64 {
-                    table.push(builder.transition(s as u32, p)?);
-                }
+                dense.extend(col_proj.iter().map(|&p| by_proj[p as usize]));
                 s += 1;
             }
-            if dense {
+            if s == builder.states.len() {
                 return Ok(Automaton {
-                    k,
-                    projection,
+                    columns,
+                    aps,
                     states: builder.states.len(),
-                    table: Table::Dense(table),
+                    dense,
+                    lazy: None,
                 });
             }
         }
-        let states = builder.states.len();
+        builder.row_shift = 0;
         Ok(Automaton {
-            k,
-            projection,
-            states,
-            table: Table::Lazy(Box::new(Mutex::new(Lazy {
+            columns,
+            aps,
+            states: builder.states.len(),
+            dense: Vec::new(),
+            lazy: Some(Box::new(Mutex::new(Lazy {
                 builder,
                 cache: HashMap::new(),
             }))),
         })
     }
 
-    fn lazy_step(lazy: &Mutex<Lazy>, state: u32, p: u64) -> u32 {
+    fn lazy_step(&self, lazy: &Mutex<Lazy>, state: u32, col: u64) -> u32 {
         if state == FAILED_STATE {
             return FAILED_STATE << STATE_SHIFT | CODE_UNDECIDED;
         }
         let mut l = lazy.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(&e) = l.cache.get(&(state, p)) {
+        if let Some(&e) = l.cache.get(&(state, col)) {
             return e;
         }
+        let p = self.columns.projected(&self.aps, col);
         match l.builder.transition(state, p) {
             Ok(e) => {
-                l.cache.insert((state, p), e);
+                l.cache.insert((state, col), e);
                 e
             }
             Err(_) => FAILED_STATE << STATE_SHIFT | CODE_UNDECIDED,
@@ -329,11 +357,11 @@ impl Monitor {
     #[inline]
     pub fn step(&mut self, v: Valuation) -> Verdict {
         let a = &*self.automaton;
-        let p = a.projection.project(v.0);
-        let state = self.entry >> STATE_SHIFT;
-        self.entry = match &a.table {
-            Table::Dense(t) => t[((state as usize) << a.k) | p as usize],
-            Table::Lazy(l) => Automaton::lazy_step(l, state, p),
+        let col = a.columns.column(v.0);
+        let row = self.entry >> STATE_SHIFT;
+        self.entry = match &a.lazy {
+            None => a.dense[row as usize | col as usize],
+            Some(l) => a.lazy_step(l, row, col),
         };
         VERDICTS[(self.entry & 3) as usize]
     }
@@ -360,9 +388,9 @@ impl Monitor {
 
     /// Number of automaton states built (all of them when the table is eager).
     pub fn state_count(&self) -> usize {
-        match &self.automaton.table {
-            Table::Dense(_) => self.automaton.states,
-            Table::Lazy(l) => l
+        match &self.automaton.lazy {
+            None => self.automaton.states,
+            Some(l) => l
                 .lock()
                 .map_or(self.automaton.states, |l| l.builder.states.len()),
         }
@@ -370,7 +398,7 @@ impl Monitor {
 
     /// Whether the whole transition table was built at compile time.
     pub fn is_eager(&self) -> bool {
-        matches!(self.automaton.table, Table::Dense(_))
+        self.automaton.lazy.is_none()
     }
 }
 

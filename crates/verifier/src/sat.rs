@@ -37,6 +37,7 @@ struct Branch {
 pub(crate) struct Sat {
     max_nodes: usize,
     memo: HashMap<FormulaId, bool>,
+    aps: HashMap<FormulaId, u64>,
 }
 
 impl Sat {
@@ -44,11 +45,21 @@ impl Sat {
         Sat {
             max_nodes,
             memo: HashMap::new(),
+            aps: HashMap::new(),
         }
     }
 
     /// Whether some infinite word satisfies `root`.
-    pub fn satisfiable(&mut self, arena: &Arena, root: FormulaId) -> Result<bool, VerifierError> {
+    ///
+    /// A disjunction is satisfiable iff one operand is; a conjunction whose
+    /// operands split into groups over disjoint APs iff every group is (models over
+    /// disjoint APs combine). Only what is left goes to the tableau, which keeps
+    /// conjunctions of independent properties from multiplying tableau states.
+    pub fn satisfiable(
+        &mut self,
+        arena: &mut Arena,
+        root: FormulaId,
+    ) -> Result<bool, VerifierError> {
         if root == Arena::TRUE {
             return Ok(true);
         }
@@ -58,9 +69,81 @@ impl Sat {
         if let Some(&s) = self.memo.get(&root) {
             return Ok(s);
         }
-        let s = self.check(arena, root)?;
+        let s = match arena.node(root).clone() {
+            Node::Or(cs) => {
+                let mut any = false;
+                for c in cs {
+                    if self.satisfiable(arena, c)? {
+                        any = true;
+                        break;
+                    }
+                }
+                any
+            }
+            Node::And(cs) => {
+                let groups = self.independent_groups(arena, &cs);
+                if groups.len() > 1 {
+                    let mut all = true;
+                    for g in groups {
+                        let f = arena.and(g);
+                        if !self.satisfiable(arena, f)? {
+                            all = false;
+                            break;
+                        }
+                    }
+                    all
+                } else {
+                    self.check(arena, root)?
+                }
+            }
+            _ => self.check(arena, root)?,
+        };
         self.memo.insert(root, s);
         Ok(s)
+    }
+
+    /// The APs `id` mentions, as a bit set.
+    fn aps(&mut self, arena: &Arena, id: FormulaId) -> u64 {
+        if let Some(&m) = self.aps.get(&id) {
+            return m;
+        }
+        let m = match arena.node(id) {
+            Node::True | Node::False => 0,
+            &Node::Lit { ap, .. } => 1 << ap,
+            Node::And(cs) | Node::Or(cs) => {
+                let cs = cs.clone();
+                cs.iter().fold(0, |acc, &c| acc | self.aps(arena, c))
+            }
+            &Node::Next(a) | &Node::WeakNext(a) | &Node::Eventually(a) | &Node::Always(a) => {
+                self.aps(arena, a)
+            }
+            &Node::Until(a, b) | &Node::Release(a, b) => self.aps(arena, a) | self.aps(arena, b),
+        };
+        self.aps.insert(id, m);
+        m
+    }
+
+    /// Operands grouped so that groups share no AP.
+    fn independent_groups(&mut self, arena: &Arena, ops: &[FormulaId]) -> Vec<Vec<FormulaId>> {
+        let mut groups: Vec<(u64, Vec<FormulaId>)> = Vec::new();
+        for &op in ops {
+            let mut mask = self.aps(arena, op);
+            let mut members = vec![op];
+            if mask != 0 {
+                let mut i = 0;
+                while i < groups.len() {
+                    if groups[i].0 & mask != 0 {
+                        let (m, g) = groups.swap_remove(i);
+                        mask |= m;
+                        members.extend(g);
+                    } else {
+                        i += 1;
+                    }
+                }
+            }
+            groups.push((mask, members));
+        }
+        groups.into_iter().map(|(_, g)| g).collect()
     }
 
     fn check(&self, arena: &Arena, root: FormulaId) -> Result<bool, VerifierError> {

@@ -165,3 +165,78 @@ fn paper_option_preconditions() {
     assert_eq!(stop.step(Valuation(0)), U);
     assert_eq!(stop.step(Valuation(1)), F);
 }
+
+/// The same formula over APs placed in one window, spread over the bit set
+/// (gathered per byte), and compiled lazily must give the same verdicts.
+#[test]
+fn window_gather_and_lazy_tables_agree() {
+    use wisemove_verifier::{parse, CompileLimits};
+    let names: Vec<String> = (0..64).map(|i| format!("p{i}")).collect();
+    let reg = ApRegistry::new(names).unwrap();
+    let shape = "G((A => (A U B)) and (C => F B)) or (C U G A)";
+    let place = |a: usize, b: usize, c: usize| {
+        shape
+            .replace('A', &format!("p{a}"))
+            .replace('B', &format!("p{b}"))
+            .replace('C', &format!("p{c}"))
+    };
+    let window = place(3, 4, 6);
+    let spread = place(60, 1, 33);
+    let lazy_limits = CompileLimits {
+        dense_max_aps: 0,
+        ..CompileLimits::default()
+    };
+    let mut m_window = Monitor::compile(&window, &reg).unwrap();
+    let mut m_spread = Monitor::compile(&spread, &reg).unwrap();
+    let f = parse(&window, &reg).unwrap();
+    let mut m_lazy = Monitor::with_limits(&f, &reg, &lazy_limits).unwrap();
+    assert!(m_window.is_eager() && m_spread.is_eager() && !m_lazy.is_eager());
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut decided = 0;
+    for step in 0..20_000 {
+        if step % 13 == 0 {
+            m_window.reset();
+            m_spread.reset();
+            m_lazy.reset();
+        }
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        let (a, b, c) = (seed & 1 == 1, seed & 2 == 2, seed & 4 == 4);
+        let noise = seed & !0b111_1111 & !(1 << 60) & !(1 << 1) & !(1 << 33);
+        let vw = Valuation(noise).with(3, a).with(4, b).with(6, c);
+        let vs = Valuation(noise).with(60, a).with(1, b).with(33, c);
+        let w = m_window.step(vw);
+        assert_eq!(w, m_spread.step(vs), "step {step}");
+        assert_eq!(w, m_lazy.step(vw), "step {step}");
+        assert_eq!(m_window.finite_verdict(), m_spread.finite_verdict());
+        assert_eq!(m_window.finite_verdict(), m_lazy.finite_verdict());
+        decided += usize::from(w.is_decided());
+    }
+    assert!(
+        decided > 1000,
+        "the trace should reach decided states ({decided})"
+    );
+}
+
+#[test]
+fn formulas_with_many_aps_compile_lazily() {
+    let names: Vec<String> = (0..20).map(|i| format!("p{i}")).collect();
+    let reg = ApRegistry::new(names.clone()).unwrap();
+    let f = names
+        .iter()
+        .map(|n| format!("(F {n})"))
+        .collect::<Vec<_>>()
+        .join(" and ");
+    let mut m = Monitor::compile(&format!("G({f})"), &reg).unwrap();
+    assert!(!m.is_eager());
+    assert_eq!(m.step(Valuation(0)), U);
+    let all = Valuation((1 << 20) - 1);
+    assert_eq!(m.step(all), U);
+    assert!(m.finite_verdict());
+    // Cloned monitors share the lazily built automaton.
+    let mut c = m.clone();
+    c.reset();
+    assert_eq!(c.step(Valuation(0)), U);
+    assert!(!c.finite_verdict());
+}

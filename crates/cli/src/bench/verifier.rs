@@ -1,0 +1,109 @@
+//! `wisemove bench verifier`: monitor steps per second of the compiled paper rule
+//! on a long random trace, and the time to parse and compile it (DESIGN §7).
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use wisemove_verifier::{ApRegistry, Monitor, Valuation, Verdict};
+
+/// The paper's example traffic rule.
+const RULE: &str = "G(in_stop_region => (in_stop_region U has_stopped_in_stop_region))";
+/// The world's AP names (DESIGN §2), so the rule's bits sit where the world puts them.
+const APS: [&str; 19] = [
+    "in_stop_region",
+    "has_entered_stop_region",
+    "has_stopped_in_stop_region",
+    "close_to_stop_region",
+    "stopped_now",
+    "in_intersection",
+    "has_entered_intersection",
+    "highest_priority",
+    "intersection_is_clear",
+    "veh_ahead",
+    "veh_ahead_stopped_now",
+    "veh_ahead_too_close",
+    "on_route",
+    "over_speed_limit",
+    "parallel_to_lane",
+    "in_left_lane",
+    "lane_change_done",
+    "target_lane",
+    "goal_reached",
+];
+/// Seed of the random trace.
+const SEED: u64 = 7;
+/// Distinct random states, replayed cyclically (fits in the L2 cache).
+const TRACE_LEN: usize = 1 << 16;
+/// Monitor steps measured.
+const STEPS: usize = 1 << 29;
+/// Parse + compile repetitions averaged.
+const COMPILES: usize = 2000;
+/// Targets.
+const TARGET_STEPS_PER_SEC: f64 = 100e6;
+const TARGET_COMPILE_MS: f64 = 1.0;
+
+#[derive(Serialize)]
+struct Report {
+    steps_per_sec: f64,
+    compile_ms: f64,
+}
+
+pub fn run(json: bool) -> anyhow::Result<()> {
+    let reg = ApRegistry::new(APS)?;
+    let start = Instant::now();
+    for _ in 0..COMPILES {
+        black_box(Monitor::compile(black_box(RULE), &reg)?);
+    }
+    let compile_ms = start.elapsed().as_secs_f64() * 1e3 / COMPILES as f64;
+
+    let mut rng = ChaCha8Rng::seed_from_u64(SEED);
+    let mask = (1u64 << APS.len()) - 1;
+    let trace: Vec<Valuation> = (0..TRACE_LEN)
+        .map(|_| Valuation(rng.random::<u64>() & mask))
+        .collect();
+    let mut monitor = Monitor::compile(RULE, &reg)?;
+    let mut undecided = 0u64;
+    let start = Instant::now();
+    for chunk in 0..STEPS / TRACE_LEN {
+        // Restart the trace now and then so the monitor keeps visiting every state.
+        if chunk % 2 == 0 {
+            monitor.reset();
+        }
+        for &v in &trace {
+            undecided += u64::from(monitor.step(black_box(v)) == Verdict::Undecided);
+        }
+    }
+    let secs = start.elapsed().as_secs_f64();
+    black_box(undecided);
+    let steps_per_sec = STEPS as f64 / secs;
+
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string(&Report {
+                steps_per_sec,
+                compile_ms
+            })?
+        );
+    } else {
+        println!(
+            "verifier: compiled monitor of {RULE} ({} states), {} APs registered",
+            monitor.state_count(),
+            APS.len()
+        );
+        println!(
+            "  monitor steps/s: {:>10.1} M   target >= {:.0} M   ({:.2}x target)",
+            steps_per_sec / 1e6,
+            TARGET_STEPS_PER_SEC / 1e6,
+            steps_per_sec / TARGET_STEPS_PER_SEC
+        );
+        println!(
+            "  parse+compile:   {compile_ms:>10.4} ms  target <  {TARGET_COMPILE_MS} ms  ({:.1}x under target)",
+            TARGET_COMPILE_MS / compile_ms
+        );
+    }
+    Ok(())
+}
