@@ -72,8 +72,9 @@ impl ApRegistry {
         self.names.is_empty()
     }
 
-    /// Up to `n` registered names closest to `name` (edit distance, then
-    /// alphabetical), for "did you mean" hints.
+    /// Up to `n` registered names closest to `name`, for "did you mean" hints:
+    /// those within an edit distance of a third of the name's length (at least 2),
+    /// best first (ties alphabetical), or else the single closest name.
     pub fn closest(&self, name: &str, n: usize) -> Vec<String> {
         let mut scored: Vec<(usize, &String)> = self
             .names
@@ -81,7 +82,17 @@ impl ApRegistry {
             .map(|c| (edit_distance(name, c), c))
             .collect();
         scored.sort();
-        scored.into_iter().take(n).map(|(_, c)| c.clone()).collect()
+        let near = (name.chars().count() / 3).max(2);
+        let keep = scored
+            .iter()
+            .take_while(|(d, _)| *d <= near)
+            .count()
+            .clamp(1, n.max(1));
+        scored
+            .into_iter()
+            .take(keep.min(n))
+            .map(|(_, c)| c.clone())
+            .collect()
     }
 }
 
