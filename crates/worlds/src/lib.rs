@@ -4,4 +4,5 @@
 //! all-way-stop priority, scenario sampling, collisions, atomic propositions,
 //! observations, episode traces and rendering.
 
+pub mod render;
 pub mod trace;

@@ -1,0 +1,89 @@
+//! Where a vehicle's body is, given its rear-axle state.
+
+use crate::trace::{Geometry, VehicleState};
+
+/// The four corners of a vehicle's body box in world metres, in the order
+/// rear-right, front-right, front-left, rear-left (counter-clockwise with y up).
+///
+/// A state's `(x, y)` is the rear-axle position of the kinematic bicycle. The body is
+/// a `vehicle_length × vehicle_width` rectangle aligned with the heading `theta`
+/// whose centre lies `wheelbase / 2` ahead of the rear axle, i.e. midway between the
+/// axles; with the defaults (length 2.5 m, wheelbase 1.7 m) the body overhangs each
+/// axle by 0.4 m. This is the one place that decides the placement; collision
+/// checks may reuse it.
+pub fn body_corners(state: &VehicleState, geometry: &Geometry, wheelbase: f64) -> [(f64, f64); 4] {
+    let (sin, cos) = state.theta.sin_cos();
+    let cx = state.x + wheelbase / 2.0 * cos;
+    let cy = state.y + wheelbase / 2.0 * sin;
+    let (hl, hw) = (geometry.vehicle_length / 2.0, geometry.vehicle_width / 2.0);
+    // Body axes: forward (cos, sin), left (-sin, cos).
+    let corner = |fwd: f64, left: f64| (cx + fwd * cos - left * sin, cy + fwd * sin + left * cos);
+    [
+        corner(-hl, -hw),
+        corner(hl, -hw),
+        corner(hl, hw),
+        corner(-hl, hw),
+    ]
+}
+
+/// The centre of the body box (midway between the axles).
+pub fn body_centre(state: &VehicleState, wheelbase: f64) -> (f64, f64) {
+    let (sin, cos) = state.theta.sin_cos();
+    (
+        state.x + wheelbase / 2.0 * cos,
+        state.y + wheelbase / 2.0 * sin,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn geometry() -> Geometry {
+        Geometry {
+            intersection: [-4.0, 4.0, -4.0, 4.0],
+            stop_regions: vec![],
+            lane_width: 4.0,
+            extent: [-50.0, 50.0, -50.0, 50.0],
+            vehicle_length: 2.5,
+            vehicle_width: 1.7,
+        }
+    }
+
+    fn close(a: (f64, f64), b: (f64, f64)) -> bool {
+        (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12
+    }
+
+    #[test]
+    fn body_centre_is_half_a_wheelbase_ahead_of_the_rear_axle() {
+        let s = VehicleState {
+            x: 10.0,
+            y: -2.0,
+            theta: 0.0,
+            v: 0.0,
+            psi: 0.0,
+        };
+        let c = body_corners(&s, &geometry(), 1.7);
+        assert!(close(c[0], (10.85 - 1.25, -2.85)));
+        assert!(close(c[1], (10.85 + 1.25, -2.85)));
+        assert!(close(c[2], (10.85 + 1.25, -2.0 + 0.85)));
+        assert!(close(c[3], (10.85 - 1.25, -2.0 + 0.85)));
+        assert!(close(body_centre(&s, 1.7), (10.85, -2.0)));
+    }
+
+    #[test]
+    fn heading_down_puts_the_front_below_the_rear_axle() {
+        let s = VehicleState {
+            x: 2.0,
+            y: 20.0,
+            theta: -std::f64::consts::FRAC_PI_2,
+            v: 0.0,
+            psi: 0.0,
+        };
+        let c = body_corners(&s, &geometry(), 1.7);
+        // Front corners are at y = 20 - 0.85 - 1.25; the body spans x = 2 ± 0.85.
+        assert!(close(c[1], (2.0 - 0.85, 20.0 - 2.1)));
+        assert!(close(c[2], (2.0 + 0.85, 20.0 - 2.1)));
+        assert!(close(c[0], (2.0 - 0.85, 20.0 + 0.4)));
+    }
+}

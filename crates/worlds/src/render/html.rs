@@ -1,0 +1,160 @@
+//! The self-contained HTML replay page: one file with inline CSS and JavaScript
+//! drawing on a canvas, the trace embedded as JSON; it loads nothing from anywhere.
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::body::body_corners;
+use super::output::write_atomically;
+use super::palette;
+use super::scene::check_trace;
+use super::{RenderError, RenderOptions};
+use crate::trace::{Header, OutcomeLine, StepLine, Trace};
+
+/// The page; `/*TRACE_DATA*/` is replaced by the [`PageData`] JSON.
+const TEMPLATE: &str = include_str!("page.html");
+/// The placeholder in [`TEMPLATE`].
+const PLACEHOLDER: &str = "/*TRACE_DATA*/";
+/// Body corners are embedded rounded to this many steps per metre (1 cm).
+const CORNER_RESOLUTION: f64 = 100.0;
+
+/// What the page's script reads.
+#[derive(Serialize)]
+struct PageData<'a> {
+    header: &'a Header,
+    step_count: usize,
+    steps: &'a [StepLine],
+    outcome: Option<&'a OutcomeLine>,
+    /// Per step: the ego's body corners, then each other vehicle's, in list order,
+    /// from [`body_corners`] so the page places bodies exactly like the frames.
+    bodies: Vec<Vec<[[f64; 2]; 4]>>,
+    colours: BTreeMap<&'static str, String>,
+    style: Style,
+}
+
+/// The drawing constants the page shares with the frames (the defaults of
+/// [`RenderOptions`]).
+#[derive(Serialize)]
+struct Style {
+    margin_m: f64,
+    marking_width_m: f64,
+    dash_length_m: f64,
+    dash_gap_m: f64,
+    stop_line_width_m: f64,
+    stopped_speed: f64,
+    front_fraction: f64,
+}
+
+/// Writes one self-contained HTML page that replays the trace: play/pause, a step
+/// slider, playback speed, and per step the step number and time, the ego's state
+/// and action, the true atomic propositions, the rule verdicts, the active option,
+/// the planner's decision and the episode outcome. No external script, style sheet,
+/// font or image is referenced.
+pub fn write_html(trace: &Trace, path: &Path) -> Result<(), RenderError> {
+    check_trace(trace)?;
+    let page = html_page(trace).map_err(|source| RenderError::Json {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    write_atomically(path, |out| {
+        out.write_all(page.as_bytes())
+            .map_err(|source| RenderError::Io {
+                path: path.to_path_buf(),
+                source,
+            })
+    })
+}
+
+/// The page's text.
+fn html_page(trace: &Trace) -> Result<String, serde_json::Error> {
+    let opts = RenderOptions::default();
+    let h = &trace.header;
+    let round = |v: f64| (v * CORNER_RESOLUTION).round() / CORNER_RESOLUTION;
+    let corners = |s| body_corners(s, &h.geometry, h.wheelbase).map(|(x, y)| [round(x), round(y)]);
+    let bodies = trace
+        .steps
+        .iter()
+        .map(|step| {
+            std::iter::once(corners(&step.ego))
+                .chain(step.vehicles.iter().map(|v| corners(&v.state)))
+                .collect()
+        })
+        .collect();
+    let colours = [
+        ("grass", palette::GRASS),
+        ("road", palette::ROAD),
+        ("intersection", palette::INTERSECTION),
+        ("marking", palette::MARKING),
+        ("stop_region", palette::STOP_REGION),
+        ("stop_line", palette::STOP_LINE),
+        ("ego", palette::EGO),
+        ("ego_front", palette::EGO_FRONT),
+        ("other", palette::OTHER),
+        ("other_front", palette::OTHER_FRONT),
+        ("other_stopped", palette::OTHER_STOPPED),
+        ("other_stopped_front", palette::OTHER_STOPPED_FRONT),
+        ("bar", palette::BAR),
+    ]
+    .into_iter()
+    .map(|(name, c)| (name, palette::css(c)))
+    .collect();
+    let data = PageData {
+        header: h,
+        step_count: trace.steps.len(),
+        steps: &trace.steps,
+        outcome: trace.outcome.as_ref(),
+        bodies,
+        colours,
+        style: Style {
+            margin_m: opts.margin_m,
+            marking_width_m: opts.marking_width_m,
+            dash_length_m: opts.dash_length_m,
+            dash_gap_m: opts.dash_gap_m,
+            stop_line_width_m: opts.stop_line_width_m,
+            stopped_speed: opts.stopped_speed,
+            front_fraction: opts.front_fraction,
+        },
+    };
+    let json = script_safe(&serde_json::to_string(&data)?);
+    Ok(TEMPLATE.replacen(PLACEHOLDER, &json, 1))
+}
+
+/// JSON that can sit inside a `<script>` element: `<`, `>` and `&` (which JSON only
+/// allows inside strings) become `\u` escapes, so no string in the trace can close
+/// the element or start markup.
+fn script_safe(json: &str) -> String {
+    let mut out = String::with_capacity(json.len());
+    for c in json.chars() {
+        match c {
+            '<' => out.push_str("\\u003c"),
+            '>' => out.push_str("\\u003e"),
+            '&' => out.push_str("\\u0026"),
+            '\u{2028}' => out.push_str("\\u2028"),
+            '\u{2029}' => out.push_str("\\u2029"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn script_safe_json_still_parses_to_the_same_value() {
+        let value = serde_json::json!({"reason": "</script><b>&amp;\u{2028}"});
+        let safe = script_safe(&value.to_string());
+        assert!(!safe.contains('<') && !safe.contains('>') && !safe.contains('&'));
+        let back: serde_json::Value = serde_json::from_str(&safe).unwrap();
+        assert_eq!(back, value);
+    }
+
+    #[test]
+    fn template_has_one_placeholder() {
+        assert_eq!(TEMPLATE.matches(PLACEHOLDER).count(), 1);
+    }
+}

@@ -1,0 +1,171 @@
+//! Writing frames to files: PNG images and the animated GIF, each written to a
+//! temporary file in the target directory and renamed into place.
+
+use std::fs::{self, File};
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use image::codecs::png::PngEncoder;
+use image::{ExtendedColorType, ImageEncoder};
+
+use super::palette;
+use super::raster::Frame;
+use super::scene::{frame_indices, Renderer};
+use super::{RenderError, RenderOptions};
+use crate::trace::Trace;
+
+/// Creates `path` through a temporary sibling file: `write` fills it, then it is
+/// flushed and renamed to `path`. On any error the temporary file is removed and
+/// `path` is left as it was.
+pub(crate) fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut BufWriter<File>) -> Result<(), RenderError>,
+) -> Result<(), RenderError> {
+    let io_err = |source| RenderError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let name = path
+        .file_name()
+        .ok_or_else(|| io_err(std::io::Error::other("the path names no file")))?;
+    let mut tmp_name = std::ffi::OsString::from(".");
+    tmp_name.push(name);
+    tmp_name.push(format!(".tmp-{}", std::process::id()));
+    let tmp = path.with_file_name(tmp_name);
+    let result = (|| {
+        let file = File::create(&tmp).map_err(io_err)?;
+        let mut out = BufWriter::new(file);
+        write(&mut out)?;
+        let file = out.into_inner().map_err(|e| io_err(e.into_error()))?;
+        file.sync_all().map_err(io_err)?;
+        fs::rename(&tmp, path).map_err(io_err)
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Writes one frame as an RGB PNG file.
+pub fn write_png(frame: &Frame, path: &Path) -> Result<(), RenderError> {
+    write_atomically(path, |out| {
+        PngEncoder::new(out)
+            .write_image(
+                &frame.data,
+                frame.width,
+                frame.height,
+                ExtendedColorType::Rgb8,
+            )
+            .map_err(|source| RenderError::Png {
+                path: path.to_path_buf(),
+                source,
+            })
+    })
+}
+
+/// Writes every `frame_stride`-th step (and the last) as `dir/step_NNNNN.png`, where
+/// NNNNN is the step's 0-based position in the trace; creates `dir` if needed.
+/// Returns the files written, in step order.
+pub fn write_png_frames(
+    trace: &Trace,
+    dir: &Path,
+    opts: &RenderOptions,
+) -> Result<Vec<PathBuf>, RenderError> {
+    let renderer = Renderer::new(trace, opts)?;
+    fs::create_dir_all(dir).map_err(|source| RenderError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let mut written = Vec::new();
+    for index in frame_indices(trace.steps.len(), opts.frame_stride) {
+        let path = dir.join(format!("step_{index:05}.png"));
+        write_png(&renderer.frame(index)?, &path)?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+/// Writes the trace as an endlessly looping animated GIF: every `frame_stride`-th
+/// step and the last, each shown for the simulated time until the next drawn step
+/// (`dt × stride`, in GIF's 1/100 s units), the last held for `final_hold_s`.
+/// Pixels are indexed directly into the fixed [`palette`].
+pub fn write_gif(trace: &Trace, path: &Path, opts: &RenderOptions) -> Result<(), RenderError> {
+    let renderer = Renderer::new(trace, opts)?;
+    let gif_err = |source| RenderError::Gif {
+        path: path.to_path_buf(),
+        source,
+    };
+    let indices = frame_indices(trace.steps.len(), opts.frame_stride);
+    let centis = |seconds: f64| (seconds * 100.0).round().clamp(1.0, u16::MAX as f64) as u16;
+    write_atomically(path, |out| {
+        let first = renderer.frame(0)?;
+        let (w, h) = (first.width as u16, first.height as u16);
+        let mut encoder =
+            gif::Encoder::new(&mut *out, w, h, &palette::palette_bytes()).map_err(gif_err)?;
+        encoder.set_repeat(gif::Repeat::Infinite).map_err(gif_err)?;
+        for (k, &index) in indices.iter().enumerate() {
+            let frame = renderer.frame(index)?;
+            let pixels: Vec<u8> = indexed(&frame);
+            let mut gif_frame = gif::Frame::from_indexed_pixels(w, h, pixels, None);
+            gif_frame.delay = match indices.get(k + 1) {
+                Some(&next) => centis((next - index) as f64 * trace.header.dt),
+                None => centis(opts.final_hold_s.max(trace.header.dt)),
+            };
+            encoder.write_frame(&gif_frame).map_err(gif_err)?;
+        }
+        encoder.into_inner().map_err(gif_err)?;
+        Ok(())
+    })
+}
+
+/// The palette index of every pixel; consecutive equal colours skip the lookup.
+fn indexed(frame: &Frame) -> Vec<u8> {
+    let mut out = Vec::with_capacity(frame.data.len() / 3);
+    let mut last: Option<([u8; 3], u8)> = None;
+    for px in frame.data.chunks_exact(3) {
+        let rgb = [px[0], px[1], px[2]];
+        let index = match last {
+            Some((colour, index)) if colour == rgb => index,
+            _ => palette::index_of(rgb),
+        };
+        last = Some((rgb, index));
+        out.push(index);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    #[test]
+    fn a_failed_write_leaves_neither_the_file_nor_a_temporary() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("out.gif");
+        let result = write_atomically(&path, |out| {
+            out.write_all(b"half a file").unwrap();
+            Err(RenderError::EmptyTrace)
+        });
+        assert!(matches!(result, Err(RenderError::EmptyTrace)));
+        assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+
+    #[test]
+    fn a_failed_write_keeps_the_previous_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("out.png");
+        fs::write(&path, b"old").unwrap();
+        let _ = write_atomically(&path, |_| Err(RenderError::EmptyTrace));
+        assert_eq!(fs::read(&path).unwrap(), b"old");
+        write_atomically(&path, |out| {
+            out.write_all(b"new").map_err(|source| RenderError::Io {
+                path: path.clone(),
+                source,
+            })
+        })
+        .unwrap();
+        assert_eq!(fs::read(&path).unwrap(), b"new");
+        assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+}
