@@ -6,6 +6,7 @@
 //! never leaves anything on stdout.
 
 mod bench;
+mod render;
 
 use std::process::ExitCode;
 
@@ -23,6 +24,8 @@ struct Cli {
 enum Command {
     /// Measure the speed of a component against its target (single-threaded, release).
     Bench(bench::Args),
+    /// Render an episode trace to an animated GIF, an HTML replay page or PNG frames.
+    Render(render::Args),
 }
 
 /// Exit code for any error: bad input, a missing file, a failed run.
@@ -32,6 +35,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Bench(args) => bench::run(args),
+        Command::Render(args) => render::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -126,9 +126,19 @@ fn roads_grass_stop_regions_and_intersection_have_their_colours() {
     assert_eq!(at(&frame, -7.0, -2.0), palette::STOP_REGION);
     assert_eq!(at(&frame, -2.0, 7.0), palette::STOP_REGION);
     assert_eq!(
-        at(&frame, -4.1, 2.0),
+        at(&frame, -4.2, 2.0),
         palette::STOP_LINE,
-        "stop line faces the intersection"
+        "stop line at the box"
+    );
+    assert_eq!(
+        at(&frame, -3.9, 2.0),
+        palette::INTERSECTION,
+        "line stays outside it"
+    );
+    assert_eq!(
+        at(&frame, -2.0, 4.2),
+        palette::STOP_LINE,
+        "vertical approach's line"
     );
     assert_eq!(at(&frame, -40.0, 4.0), palette::MARKING, "edge line");
     assert_eq!(

@@ -107,7 +107,7 @@ impl Frame {
     pub fn draw_line(&mut self, a: (f64, f64), b: (f64, f64), width: f64, colour: Rgb) {
         let (dx, dy) = (b.0 - a.0, b.1 - a.1);
         let len = (dx * dx + dy * dy).sqrt();
-        if !(len > 0.0) || !len.is_finite() {
+        if !len.is_finite() || len <= 0.0 {
             return;
         }
         let half = width.max(1.0) / 2.0;

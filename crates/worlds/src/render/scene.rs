@@ -318,7 +318,7 @@ fn draw_roads(frame: &mut Frame, vp: &Viewport, g: &Geometry, opts: &RenderOptio
         }
     }
     for region in &g.stop_regions {
-        if let Some((a, b)) = stop_line(*region, g.intersection) {
+        if let Some((a, b)) = stop_line(*region, g.intersection, opts.stop_line_width_m) {
             vp.line(frame, a, b, opts.stop_line_width_m, palette::STOP_LINE);
         }
     }
@@ -345,19 +345,25 @@ fn dashes(from: f64, to: f64, dash: f64, gap: f64) -> Vec<(f64, f64)> {
     out
 }
 
-/// The edge of a stop region that faces the intersection, as a segment; `None` when
-/// the region does not lie beside the intersection on one side.
-fn stop_line(region: [f64; 4], intersection: [f64; 4]) -> Option<((f64, f64), (f64, f64))> {
+/// The stop line of a stop region: the centre line of a `width`-wide strip along
+/// the region's edge that faces the intersection, inside the region; `None` when the
+/// region does not lie beside the intersection on one side.
+fn stop_line(
+    region: [f64; 4],
+    intersection: [f64; 4],
+    width: f64,
+) -> Option<((f64, f64), (f64, f64))> {
     let [sx0, sx1, sy0, sy1] = region;
     let [ix0, ix1, iy0, iy1] = intersection;
+    let h = width / 2.0;
     if sx1 <= ix0 {
-        Some(((sx1, sy0), (sx1, sy1)))
+        Some(((sx1 - h, sy0), (sx1 - h, sy1)))
     } else if sx0 >= ix1 {
-        Some(((sx0, sy0), (sx0, sy1)))
+        Some(((sx0 + h, sy0), (sx0 + h, sy1)))
     } else if sy0 >= iy1 {
-        Some(((sx0, sy0), (sx1, sy0)))
+        Some(((sx0, sy0 + h), (sx1, sy0 + h)))
     } else if sy1 <= iy0 {
-        Some(((sx0, sy1), (sx1, sy1)))
+        Some(((sx0, sy1 - h), (sx1, sy1 - h)))
     } else {
         None
     }
@@ -405,17 +411,26 @@ mod tests {
     }
 
     #[test]
-    fn stop_line_faces_the_intersection() {
+    fn stop_line_faces_the_intersection_inside_the_region() {
         let i = [-4.0, 4.0, -4.0, 4.0];
+        let line = |r| stop_line(r, i, 0.5);
         assert_eq!(
-            stop_line([-9.0, -4.0, -4.0, 4.0], i),
-            Some(((-4.0, -4.0), (-4.0, 4.0)))
+            line([-9.0, -4.0, -4.0, 4.0]),
+            Some(((-4.25, -4.0), (-4.25, 4.0)))
         );
         assert_eq!(
-            stop_line([-4.0, 4.0, 4.0, 9.0], i),
-            Some(((-4.0, 4.0), (4.0, 4.0)))
+            line([4.0, 9.0, -4.0, 4.0]),
+            Some(((4.25, -4.0), (4.25, 4.0)))
         );
-        assert_eq!(stop_line([-1.0, 1.0, -1.0, 1.0], i), None);
+        assert_eq!(
+            line([-4.0, 4.0, 4.0, 9.0]),
+            Some(((-4.0, 4.25), (4.0, 4.25)))
+        );
+        assert_eq!(
+            line([-4.0, 4.0, -9.0, -4.0]),
+            Some(((-4.0, -4.25), (4.0, -4.25)))
+        );
+        assert_eq!(line([-1.0, 1.0, -1.0, 1.0]), None);
     }
 
     #[test]
