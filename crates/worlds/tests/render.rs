@@ -231,11 +231,28 @@ fn gif_decodes_to_the_drawn_frames_with_dt_delays() {
             (decoder.width() as u32, decoder.height() as u32),
             (vp.width, vp.height)
         );
+        // Composite the frames (each paints its rectangle over the previous picture).
+        let mut canvas = vec![0u8; (vp.width * vp.height) as usize];
         let mut delays = Vec::new();
-        let mut first_pixels = None;
         while let Some(frame) = decoder.read_next_frame().unwrap() {
             delays.push(frame.delay);
-            first_pixels.get_or_insert_with(|| frame.buffer.to_vec());
+            assert_eq!(frame.dispose, gif::DisposalMethod::Keep);
+            let (left, top, fw) = (
+                frame.left as usize,
+                frame.top as usize,
+                frame.width as usize,
+            );
+            for (r, row) in frame.buffer.chunks_exact(fw).enumerate() {
+                let start = (top + r) * vp.width as usize + left;
+                canvas[start..start + fw].copy_from_slice(row);
+            }
+            if delays.len() == 1 {
+                assert_eq!(
+                    (frame.width as u32, frame.height as u32),
+                    (vp.width, vp.height)
+                );
+                assert_eq!(canvas, indexed(&render_frame(&trace, 0, &opts).unwrap()));
+            }
         }
         assert_eq!(delays.len(), frames, "stride {stride}");
         assert_eq!(
@@ -244,17 +261,18 @@ fn gif_decodes_to_the_drawn_frames_with_dt_delays() {
             "stride {stride}: dt x stride"
         );
         assert_eq!(*delays.last().unwrap(), 200, "final hold");
-        if stride == 1 {
-            // The decoded first frame is the rendered one, pixel for pixel.
-            let frame = render_frame(&trace, 0, &opts).unwrap();
-            let expected: Vec<u8> = frame
-                .data
-                .chunks_exact(3)
-                .map(|p| palette::index_of([p[0], p[1], p[2]]))
-                .collect();
-            assert_eq!(first_pixels.unwrap(), expected);
-        }
+        // The composited picture is the last step's frame, pixel for pixel.
+        assert_eq!(canvas, indexed(&render_frame(&trace, 4, &opts).unwrap()));
     }
+}
+
+/// A frame's pixels as palette indices.
+fn indexed(frame: &Frame) -> Vec<u8> {
+    frame
+        .data
+        .chunks_exact(3)
+        .map(|p| palette::index_of([p[0], p[1], p[2]]))
+        .collect()
 }
 
 #[test]

@@ -88,7 +88,8 @@ pub fn write_png_frames(
 /// Writes the trace as an endlessly looping animated GIF: every `frame_stride`-th
 /// step and the last, each shown for the simulated time until the next drawn step
 /// (`dt × stride`, in GIF's 1/100 s units), the last held for `final_hold_s`.
-/// Pixels are indexed directly into the fixed [`palette`].
+/// Pixels are indexed directly into the fixed [`palette`]; after the first frame,
+/// each frame stores only the rectangle that changed.
 pub fn write_gif(trace: &Trace, path: &Path, opts: &RenderOptions) -> Result<(), RenderError> {
     let renderer = Renderer::new(trace, opts)?;
     let gif_err = |source| RenderError::Gif {
@@ -98,24 +99,68 @@ pub fn write_gif(trace: &Trace, path: &Path, opts: &RenderOptions) -> Result<(),
     let indices = frame_indices(trace.steps.len(), opts.frame_stride);
     let centis = |seconds: f64| (seconds * 100.0).round().clamp(1.0, u16::MAX as f64) as u16;
     write_atomically(path, |out| {
-        let first = renderer.frame(0)?;
-        let (w, h) = (first.width as u16, first.height as u16);
+        let (w, h) = (renderer.width() as u16, renderer.height() as u16);
         let mut encoder =
             gif::Encoder::new(&mut *out, w, h, &palette::palette_bytes()).map_err(gif_err)?;
         encoder.set_repeat(gif::Repeat::Infinite).map_err(gif_err)?;
+        let mut previous: Option<Vec<u8>> = None;
         for (k, &index) in indices.iter().enumerate() {
-            let frame = renderer.frame(index)?;
-            let pixels: Vec<u8> = indexed(&frame);
-            let mut gif_frame = gif::Frame::from_indexed_pixels(w, h, pixels, None);
+            let pixels = indexed(&renderer.frame(index)?);
+            let mut gif_frame = match &previous {
+                None => gif::Frame::from_indexed_pixels(w, h, pixels.clone(), None),
+                Some(before) => changed_part(before, &pixels, w, h),
+            };
+            // Each frame paints over the previous one, which stays (see `changed_part`).
+            gif_frame.dispose = gif::DisposalMethod::Keep;
             gif_frame.delay = match indices.get(k + 1) {
                 Some(&next) => centis((next - index) as f64 * trace.header.dt),
                 None => centis(opts.final_hold_s.max(trace.header.dt)),
             };
             encoder.write_frame(&gif_frame).map_err(gif_err)?;
+            previous = Some(pixels);
         }
         encoder.into_inner().map_err(gif_err)?;
         Ok(())
     })
+}
+
+/// A GIF frame holding only the smallest rectangle in which `after` differs from
+/// `before` (both `w × h` palette indices); a single unchanged pixel when nothing
+/// changed. Most of a scene is static road, so this keeps GIFs small.
+fn changed_part(before: &[u8], after: &[u8], w: u16, h: u16) -> gif::Frame<'static> {
+    let width = w as usize;
+    let (mut x0, mut x1, mut y0, mut y1) = (width, 0, h as usize, 0);
+    for (y, (row_b, row_a)) in before
+        .chunks_exact(width)
+        .zip(after.chunks_exact(width))
+        .enumerate()
+    {
+        if let Some(first) = row_b.iter().zip(row_a).position(|(b, a)| b != a) {
+            let last = width
+                - 1
+                - row_b
+                    .iter()
+                    .rev()
+                    .zip(row_a.iter().rev())
+                    .position(|(b, a)| b != a)
+                    .unwrap_or(0);
+            x0 = x0.min(first);
+            x1 = x1.max(last + 1);
+            y0 = y0.min(y);
+            y1 = y1.max(y + 1);
+        }
+    }
+    if x0 >= x1 {
+        (x0, x1, y0, y1) = (0, 1, 0, 1);
+    }
+    let mut part = Vec::with_capacity((x1 - x0) * (y1 - y0));
+    for y in y0..y1 {
+        part.extend_from_slice(&after[y * width + x0..y * width + x1]);
+    }
+    let mut frame = gif::Frame::from_indexed_pixels((x1 - x0) as u16, (y1 - y0) as u16, part, None);
+    frame.left = x0 as u16;
+    frame.top = y0 as u16;
+    frame
 }
 
 /// The palette index of every pixel; consecutive equal colours skip the lookup.

@@ -184,6 +184,16 @@ impl<'a> Renderer<'a> {
         })
     }
 
+    /// Frame width, pixels.
+    pub(crate) fn width(&self) -> u32 {
+        self.viewport.width
+    }
+
+    /// Frame height, pixels.
+    pub(crate) fn height(&self) -> u32 {
+        self.viewport.height
+    }
+
     /// The frame of step `index` (0-based position in `trace.steps`).
     pub(crate) fn frame(&self, index: usize) -> Result<Frame, RenderError> {
         let step = self
