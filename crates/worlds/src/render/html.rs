@@ -55,15 +55,15 @@ struct Style {
 /// font or image is referenced.
 pub fn write_html(trace: &Trace, path: &Path) -> Result<(), RenderError> {
     check_trace(trace)?;
-    let page = html_page(trace).map_err(|source| RenderError::Json {
+    let page = html_page(trace).map_err(|error| RenderError::Json {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
     write_atomically(path, |out| {
         out.write_all(page.as_bytes())
-            .map_err(|source| RenderError::Io {
+            .map_err(|error| RenderError::Io {
                 path: path.to_path_buf(),
-                source,
+                error,
             })
     })
 }

@@ -140,6 +140,10 @@ impl RenderOptions {
 }
 
 /// Why a trace could not be rendered or written.
+///
+/// Each message is complete (it includes the underlying error's text), so the
+/// underlying errors are kept as plain fields rather than as `source()`, and a
+/// chain-printing caller does not print them twice.
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
     /// The trace has no step lines, so there is nothing to draw.
@@ -176,35 +180,35 @@ pub enum RenderError {
         height: u64,
     },
     /// Reading or writing a file failed.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// The file or directory.
         path: PathBuf,
         /// The underlying error.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// PNG encoding failed.
-    #[error("{path}: encoding PNG: {source}")]
+    #[error("{path}: encoding PNG: {error}")]
     Png {
         /// The output file.
         path: PathBuf,
         /// The encoder's error.
-        source: image::ImageError,
+        error: image::ImageError,
     },
     /// GIF encoding failed.
-    #[error("{path}: encoding GIF: {source}")]
+    #[error("{path}: encoding GIF: {error}")]
     Gif {
         /// The output file.
         path: PathBuf,
         /// The encoder's error.
-        source: gif::EncodingError,
+        error: gif::EncodingError,
     },
     /// Serialising the trace into the HTML page failed.
-    #[error("{path}: embedding the trace as JSON: {source}")]
+    #[error("{path}: embedding the trace as JSON: {error}")]
     Json {
         /// The output file.
         path: PathBuf,
         /// The serialiser's error.
-        source: serde_json::Error,
+        error: serde_json::Error,
     },
 }

@@ -21,9 +21,9 @@ pub(crate) fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut BufWriter<File>) -> Result<(), RenderError>,
 ) -> Result<(), RenderError> {
-    let io_err = |source| RenderError::Io {
+    let io_err = |error| RenderError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     };
     let name = path
         .file_name()
@@ -56,9 +56,9 @@ pub fn write_png(frame: &Frame, path: &Path) -> Result<(), RenderError> {
                 frame.height,
                 ExtendedColorType::Rgb8,
             )
-            .map_err(|source| RenderError::Png {
+            .map_err(|error| RenderError::Png {
                 path: path.to_path_buf(),
-                source,
+                error,
             })
     })
 }
@@ -72,9 +72,9 @@ pub fn write_png_frames(
     opts: &RenderOptions,
 ) -> Result<Vec<PathBuf>, RenderError> {
     let renderer = Renderer::new(trace, opts)?;
-    fs::create_dir_all(dir).map_err(|source| RenderError::Io {
+    fs::create_dir_all(dir).map_err(|error| RenderError::Io {
         path: dir.to_path_buf(),
-        source,
+        error,
     })?;
     let mut written = Vec::new();
     for index in frame_indices(trace.steps.len(), opts.frame_stride) {
@@ -92,9 +92,9 @@ pub fn write_png_frames(
 /// each frame stores only the rectangle that changed.
 pub fn write_gif(trace: &Trace, path: &Path, opts: &RenderOptions) -> Result<(), RenderError> {
     let renderer = Renderer::new(trace, opts)?;
-    let gif_err = |source| RenderError::Gif {
+    let gif_err = |error| RenderError::Gif {
         path: path.to_path_buf(),
-        source,
+        error,
     };
     let indices = frame_indices(trace.steps.len(), opts.frame_stride);
     let centis = |seconds: f64| (seconds * 100.0).round().clamp(1.0, u16::MAX as f64) as u16;
@@ -204,9 +204,9 @@ mod tests {
         let _ = write_atomically(&path, |_| Err(RenderError::EmptyTrace));
         assert_eq!(fs::read(&path).unwrap(), b"old");
         write_atomically(&path, |out| {
-            out.write_all(b"new").map_err(|source| RenderError::Io {
+            out.write_all(b"new").map_err(|error| RenderError::Io {
                 path: path.clone(),
-                source,
+                error,
             })
         })
         .unwrap();
