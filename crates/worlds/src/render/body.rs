@@ -13,8 +13,7 @@ use crate::trace::{Geometry, VehicleState};
 /// checks may reuse it.
 pub fn body_corners(state: &VehicleState, geometry: &Geometry, wheelbase: f64) -> [(f64, f64); 4] {
     let (sin, cos) = state.theta.sin_cos();
-    let cx = state.x + wheelbase / 2.0 * cos;
-    let cy = state.y + wheelbase / 2.0 * sin;
+    let (cx, cy) = body_centre(state, wheelbase);
     let (hl, hw) = (geometry.vehicle_length / 2.0, geometry.vehicle_width / 2.0);
     // Body axes: forward (cos, sin), left (-sin, cos).
     let corner = |fwd: f64, left: f64| (cx + fwd * cos - left * sin, cy + fwd * sin + left * cos);
@@ -26,7 +25,8 @@ pub fn body_corners(state: &VehicleState, geometry: &Geometry, wheelbase: f64) -
     ]
 }
 
-/// The centre of the body box (midway between the axles).
+/// The centre of the body box: `wheelbase / 2` ahead of the rear axle `(x, y)` along
+/// the heading, i.e. midway between the axles (see [`body_corners`]).
 pub fn body_centre(state: &VehicleState, wheelbase: f64) -> (f64, f64) {
     let (sin, cos) = state.theta.sin_cos();
     (
