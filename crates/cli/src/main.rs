@@ -7,6 +7,7 @@
 
 mod bench;
 mod verify;
+mod render;
 
 use std::process::ExitCode;
 
@@ -26,6 +27,8 @@ enum Command {
     Bench(bench::Args),
     /// Check LTL formulas on a JSON Lines trace (or only parse one with --check).
     Verify(verify::Args),
+    /// Render an episode trace to an animated GIF, an HTML replay page or PNG frames.
+    Render(render::Args),
 }
 
 /// Exit code for any error: bad input, a missing file, a failed run.
@@ -36,6 +39,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Bench(args) => bench::run(args),
         Command::Verify(args) => verify::run(args),
+        Command::Render(args) => render::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
