@@ -36,7 +36,8 @@ use crate::verdict::Verdict;
 #[serde(deny_unknown_fields, default)]
 pub struct CompileLimits {
     /// Most distinct APs a formula may use for its table to be built eagerly
-    /// (the table has 2^k columns). Default 12.
+    /// (the table has 2^k columns; also the widest raw bit window used as the
+    /// column). Default 12; values above 20 count as 20.
     pub dense_max_aps: usize,
     /// Most entries (states × 2^k) of an eagerly built table; beyond it the rest
     /// is built lazily. Default 4,194,304 (16 MiB).
@@ -73,6 +74,10 @@ const VERDICTS: [Verdict; 4] = [
     Verdict::Undecided,
     Verdict::Undecided,
 ];
+/// Hard caps on [`CompileLimits::dense_max_aps`] and
+/// [`CompileLimits::dense_max_entries`]: rows must fit the 29 state bits of an entry.
+const MAX_DENSE_APS: usize = 20;
+const MAX_DENSE_ENTRIES: usize = 1 << 28;
 /// State of a lazy monitor that hit a size limit; it stays there until reset.
 const FAILED_STATE: u32 = u32::MAX >> STATE_SHIFT;
 
@@ -249,9 +254,10 @@ impl Automaton {
     fn build(f: &Formula, limits: &CompileLimits) -> Result<Automaton, VerifierError> {
         let aps = f.aps();
         let mut builder = Builder::new(f, &aps, limits)?;
-        let (columns, width) = Columns::new(&aps, limits.dense_max_aps);
-        let max_entries = limits.dense_max_entries.min(1 << 28);
-        if width as usize <= limits.dense_max_aps {
+        let max_aps = limits.dense_max_aps.min(MAX_DENSE_APS);
+        let (columns, width) = Columns::new(&aps, max_aps);
+        let max_entries = limits.dense_max_entries.min(MAX_DENSE_ENTRIES);
+        if width as usize <= max_aps {
             builder.row_shift = width;
             let cols = 1usize << width;
             let k_cols = 1u64 << aps.len();

@@ -13,21 +13,20 @@ use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use wisemove_verifier::{parse, ApRegistry, Formula, Monitor, Valuation, Verdict};
 
-const NAMES: [&str; 2] = ["a", "b"];
-/// Valuations over the two APs.
-const LETTERS: u64 = 4;
+const NAMES: [&str; 3] = ["a", "b", "c"];
 
 fn registry() -> ApRegistry {
     ApRegistry::new(NAMES).unwrap()
 }
 
-fn formula() -> impl Strategy<Value = Formula> {
+/// Random formulas over the first `aps` names, `depth` levels deep at most.
+fn formula_over(aps: usize, depth: u32, size: u32) -> impl Strategy<Value = Formula> {
     let leaf = prop_oneof![
         1 => Just(Formula::True),
         1 => Just(Formula::False),
-        6 => (0..NAMES.len()).prop_map(|i| Formula::Ap { index: i, name: NAMES[i].to_string() }),
+        6 => (0..aps).prop_map(|i| Formula::Ap { index: i, name: NAMES[i].to_string() }),
     ];
-    leaf.prop_recursive(4, 14, 2, |inner| {
+    leaf.prop_recursive(depth, size, 2, |inner| {
         let b = |f: Formula| Box::new(f);
         prop_oneof![
             inner.clone().prop_map(move |a| Formula::Not(b(a))),
@@ -123,14 +122,18 @@ fn eval_finite(f: &Formula, t: &[u64], i: usize) -> bool {
     }
 }
 
-/// All words over the letters of length exactly `len`.
-fn words(len: usize) -> Vec<Vec<u64>> {
+fn formula() -> impl Strategy<Value = Formula> {
+    formula_over(2, 4, 14)
+}
+
+/// All words of length exactly `len` over the valuations `0..letters`.
+fn words(letters: u64, len: usize) -> Vec<Vec<u64>> {
     let mut out = vec![Vec::new()];
     for _ in 0..len {
         out = out
             .into_iter()
             .flat_map(|w| {
-                (0..LETTERS).map(move |l| {
+                (0..letters).map(move |l| {
                     let mut w2 = w.clone();
                     w2.push(l);
                     w2
@@ -146,14 +149,14 @@ fn words(len: usize) -> Vec<Vec<u64>> {
 fn exists_extension(
     f: &Formula,
     prefix: &[u64],
-    max_stem: usize,
-    max_loop: usize,
+    letters: u64,
+    (max_stem, max_loop): (usize, usize),
     want: bool,
 ) -> bool {
     for stem_len in 0..=max_stem {
-        for stem in words(stem_len) {
+        for stem in words(letters, stem_len) {
             for loop_len in 1..=max_loop {
-                for lp in words(loop_len) {
+                for lp in words(letters, loop_len) {
                     let mut w = prefix.to_vec();
                     w.extend_from_slice(&stem);
                     let loop_start = w.len();
@@ -168,7 +171,16 @@ fn exists_extension(
     false
 }
 
-fn check_case(f: &Formula, trace: &[u64]) -> Result<(), TestCaseError> {
+/// Checks every verdict of the monitor on every prefix of `trace`: TRUE/FALSE are
+/// refuted by any lasso extension within `bound` (stem, loop); UNDECIDED must
+/// find both kinds of extension within `bound` or the wider `wide`.
+fn check_case(
+    f: &Formula,
+    trace: &[u64],
+    letters: u64,
+    bound: (usize, usize),
+    wide: (usize, usize),
+) -> Result<(), TestCaseError> {
     let reg = registry();
     let mut m = Monitor::from_formula(f, &reg).map_err(|e| TestCaseError::fail(e.to_string()))?;
     for i in 1..=trace.len() {
@@ -177,19 +189,19 @@ fn check_case(f: &Formula, trace: &[u64]) -> Result<(), TestCaseError> {
         let ctx = format!("formula {f}, prefix {prefix:?}, monitor says {v}");
         match v {
             Verdict::True => prop_assert!(
-                !exists_extension(f, prefix, 2, 3, false),
+                !exists_extension(f, prefix, letters, bound, false),
                 "violating extension exists: {}",
                 ctx
             ),
             Verdict::False => prop_assert!(
-                !exists_extension(f, prefix, 2, 3, true),
+                !exists_extension(f, prefix, letters, bound, true),
                 "satisfying extension exists: {}",
                 ctx
             ),
             Verdict::Undecided => {
                 for want in [true, false] {
-                    let found = exists_extension(f, prefix, 2, 3, want)
-                        || exists_extension(f, prefix, 4, 4, want);
+                    let found = exists_extension(f, prefix, letters, bound, want)
+                        || exists_extension(f, prefix, letters, wide, want);
                     prop_assert!(found, "no extension with truth {} found: {}", want, ctx);
                 }
             }
@@ -217,8 +229,21 @@ fn runner(cases: u32) -> TestRunner {
 
 #[test]
 fn monitor_agrees_with_lasso_and_finite_evaluators() {
-    let strategy = (formula(), prop::collection::vec(0..LETTERS, 1..6));
-    let result = runner(600).run(&strategy, |(f, trace)| check_case(&f, &trace));
+    let strategy = (formula(), prop::collection::vec(0..4u64, 1..6));
+    let result = runner(600).run(&strategy, |(f, trace)| {
+        check_case(&f, &trace, 4, (2, 3), (4, 4))
+    });
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+}
+
+#[test]
+fn deeper_formulas_over_three_aps() {
+    let strategy = (formula_over(3, 5, 20), prop::collection::vec(0..8u64, 1..8));
+    let result = runner(150).run(&strategy, |(f, trace)| {
+        check_case(&f, &trace, 8, (1, 2), (3, 3))
+    });
     if let Err(e) = result {
         panic!("{e}");
     }

@@ -64,16 +64,19 @@ pub fn run(json: bool) -> anyhow::Result<()> {
     let trace: Vec<Valuation> = (0..TRACE_LEN)
         .map(|_| Valuation(rng.random::<u64>() & mask))
         .collect();
-    let mut monitor = Monitor::compile(RULE, &reg)?;
+    let monitor = Monitor::compile(RULE, &reg)?;
     let mut undecided = 0u64;
     let start = Instant::now();
+    // A local clone whose address never escapes, so its state can stay in a register.
+    let mut m = monitor.clone();
     for chunk in 0..STEPS / TRACE_LEN {
         // Restart the trace now and then so the monitor keeps visiting every state.
         if chunk % 2 == 0 {
-            monitor.reset();
+            m.reset();
         }
-        for &v in &trace {
-            undecided += u64::from(monitor.step(black_box(v)) == Verdict::Undecided);
+        // Opaque once per pass, so the steps cannot be precomputed.
+        for &v in black_box(&trace[..]) {
+            undecided += u64::from(m.step(v) == Verdict::Undecided);
         }
     }
     let secs = start.elapsed().as_secs_f64();
