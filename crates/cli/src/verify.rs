@@ -163,20 +163,21 @@ fn read_trace(path: &Path) -> anyhow::Result<(ApRegistry, Vec<Valuation>)> {
         let Value::Object(obj) = value else {
             bail!("{}: expected a JSON object", at());
         };
-        if obj.contains_key("header") {
+        // World-trace lines are told apart by the JSON type of their marker key, so
+        // an AP trace may still use `header`, `outcome` or `aps` as AP names.
+        if obj.get("header").is_some_and(Value::is_object) {
             if n != 1 {
                 bail!("{}: a \"header\" line must be the first line", at());
             }
             continue;
         }
-        if obj.contains_key("outcome") {
+        if obj.get("outcome").is_some_and(Value::is_string) {
             outcome_line = Some(n);
             continue;
         }
         let aps: &Map<String, Value> = match obj.get("aps") {
             Some(Value::Object(aps)) => aps,
-            Some(_) => bail!("{}: key \"aps\": expected an object of AP booleans", at()),
-            None => &obj,
+            _ => &obj,
         };
         let reg = match &reg {
             Some(r) => r,

@@ -137,6 +137,19 @@ fn world_traces_are_read_from_their_aps_objects() {
 }
 
 #[test]
+fn ap_traces_may_name_aps_like_world_trace_keys() {
+    let t = trace_file(&[r#"{"header": true, "outcome": false, "aps": true}"#]);
+    let lines = json_lines(&wisemove(&[
+        "verify",
+        "--trace",
+        t.path().to_str().unwrap(),
+        "--formula",
+        "header and aps and not outcome",
+    ]));
+    assert_eq!(lines[0]["verdict"], "true");
+}
+
+#[test]
 fn check_prints_the_fully_parenthesised_formula() {
     let out = wisemove(&["verify", "--check", "G a => b"]);
     assert_eq!(String::from_utf8(out.stdout).unwrap(), "(G (a => b))\n");
