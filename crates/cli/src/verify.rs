@@ -18,7 +18,7 @@ TRACE FORMAT (JSON Lines):
                booleans, and an optional final {\"outcome\": ...} line.
 
 OUTPUT (stdout, one JSON object per line):
-  with --per-step, per trace line: {\"step\": k, \"verdicts\": [\"undecided\", ...]}
+  with --per-step, per state (trace line): {\"step\": k, \"verdicts\": [\"undecided\", ...]}
   (one verdict per --formula, in order); then per formula:
   {\"formula\": F, \"verdict\": \"true|false|undecided\", \"decided_at\": k|null, \"finite\": \"true|false\"}
   decided_at is the first step (from 0) with a TRUE/FALSE verdict; finite is the

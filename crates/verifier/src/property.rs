@@ -1,6 +1,8 @@
 //! Property sets: named monitors with a mode, a reward and a termination flag,
 //! stepped together in one pass.
 
+use std::sync::Arc;
+
 use serde::{Deserialize, Serialize};
 
 use crate::ap::{ApRegistry, Valuation};
@@ -77,9 +79,9 @@ pub struct SetStep {
 /// resumes its monitor where it stopped, so switch groups between episodes.
 #[derive(Clone)]
 pub struct PropertySet {
-    specs: Vec<PropertySpec>,
+    specs: Arc<[PropertySpec]>,
     monitors: Vec<Monitor>,
-    triggers: Vec<Verdict>,
+    triggers: Arc<[Verdict]>,
     enabled: u64,
 }
 
@@ -117,7 +119,7 @@ impl PropertySet {
         }
         Ok(PropertySet {
             triggers: specs.iter().map(|s| s.mode.trigger()).collect(),
-            specs: specs.to_vec(),
+            specs: specs.into(),
             monitors,
             enabled,
         })

@@ -160,3 +160,17 @@ fn specs_read_from_json_default_enabled_and_reject_unknown_fields() {
     );
     assert!(e.unwrap_err().to_string().contains("rewrd"));
 }
+
+#[test]
+fn monitors_and_sets_can_cross_threads() {
+    fn send_sync<T: Send + Sync>() {}
+    send_sync::<wisemove_verifier::Monitor>();
+    send_sync::<PropertySet>();
+    // A clone steps independently of the original.
+    let mut a = set();
+    let mut b = a.clone();
+    a.step(Valuation(STOPPED_NOW));
+    assert_eq!(a.verdict(2), Verdict::False);
+    assert_eq!(b.verdict(2), Verdict::Undecided);
+    assert_eq!(b.step(Valuation(0)).fired, 0);
+}
