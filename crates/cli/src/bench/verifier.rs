@@ -44,6 +44,8 @@ const COMPILES: usize = 2000;
 /// Targets.
 const TARGET_STEPS_PER_SEC: f64 = 100e6;
 const TARGET_COMPILE_MS: f64 = 1.0;
+/// Below this share of wall time on a CPU, the report notes that the machine was busy.
+const CPU_SHARE_WARN: f64 = 0.9;
 
 #[derive(Serialize)]
 struct Report {
@@ -64,22 +66,23 @@ pub fn run(json: bool) -> anyhow::Result<()> {
     let trace: Vec<Valuation> = (0..TRACE_LEN)
         .map(|_| Valuation(rng.random::<u64>() & mask))
         .collect();
-    let monitor = Monitor::compile(RULE, &reg)?;
+    let mut monitor = Monitor::compile(RULE, &reg)?;
     let mut undecided = 0u64;
+    let cpu_before = thread_cpu_ns();
     let start = Instant::now();
-    // A local clone whose address never escapes, so its state can stay in a register.
-    let mut m = monitor.clone();
     for chunk in 0..STEPS / TRACE_LEN {
         // Restart the trace now and then so the monitor keeps visiting every state.
         if chunk % 2 == 0 {
-            m.reset();
+            monitor.reset();
         }
         // Opaque once per pass, so the steps cannot be precomputed.
-        for &v in black_box(&trace[..]) {
-            undecided += u64::from(m.step(v) == Verdict::Undecided);
-        }
+        undecided += steps(&mut monitor, black_box(&trace[..]));
     }
     let secs = start.elapsed().as_secs_f64();
+    let cpu_share = match (cpu_before, thread_cpu_ns()) {
+        (Some(a), Some(b)) => Some((b - a) as f64 * 1e-9 / secs),
+        _ => None,
+    };
     black_box(undecided);
     let steps_per_sec = STEPS as f64 / secs;
 
@@ -103,10 +106,35 @@ pub fn run(json: bool) -> anyhow::Result<()> {
             TARGET_STEPS_PER_SEC / 1e6,
             steps_per_sec / TARGET_STEPS_PER_SEC
         );
+        if let Some(share) = cpu_share.filter(|s| *s < CPU_SHARE_WARN) {
+            println!(
+                "  note: this thread ran on a CPU {:.0}% of the time (a busy machine); \
+                 per CPU-second that is {:.1} M steps/s",
+                share * 100.0,
+                steps_per_sec / share / 1e6
+            );
+        }
         println!(
             "  parse+compile:   {compile_ms:>10.4} ms  target <  {TARGET_COMPILE_MS} ms  ({:.1}x under target)",
             TARGET_COMPILE_MS / compile_ms
         );
     }
     Ok(())
+}
+
+/// Steps `monitor` through `trace`, counting undecided verdicts; the loop a user
+/// writes over a `&mut Monitor`.
+#[inline(never)]
+fn steps(monitor: &mut Monitor, trace: &[Valuation]) -> u64 {
+    let mut undecided = 0;
+    for &v in trace {
+        undecided += u64::from(monitor.step(v) == Verdict::Undecided);
+    }
+    undecided
+}
+
+/// CPU time of this thread in ns, where Linux tells it (/proc/thread-self/schedstat).
+fn thread_cpu_ns() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    text.split_whitespace().next()?.parse().ok()
 }
