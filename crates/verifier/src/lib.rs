@@ -34,6 +34,19 @@
 //! at the last state; `F`, `U` need their witness within the trace; `G` holds to
 //! the end).
 //!
+//! ## How a monitor is built
+//!
+//! A formula is put in negation normal form in a hash-consed arena (`R` is the
+//! dual of `U`, a weak next the dual of `X` so that LTLf stays exact). Its monitor
+//! states are the *residuals* reached by progression, kept in a canonical
+//! disjunctive normal form so there are finitely many. Each state's LTL3 verdict is
+//! decided once, when it is created, by a tableau satisfiability check of the
+//! residual and of its negation (a generalised Büchi emptiness test on strongly
+//! connected components). The transitions form a table indexed by the state and
+//! the formula's own AP bits, so [`Monitor::step`] is one lookup; formulas over
+//! more than [`CompileLimits::dense_max_aps`] APs build the table lazily instead.
+//! [`CompileLimits`] bounds every size; beyond them compiling is an error.
+//!
 //! ```
 //! use wisemove_verifier::{ApRegistry, Monitor, Valuation, Verdict};
 //! let reg = ApRegistry::new(["in_stop_region", "has_stopped_in_stop_region"]).unwrap();

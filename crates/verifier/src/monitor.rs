@@ -21,7 +21,7 @@ use std::sync::{Arc, Mutex};
 
 use serde::{Deserialize, Serialize};
 
-use crate::ap::ApRegistry;
+use crate::ap::{ApRegistry, Valuation};
 use crate::arena::Arena;
 use crate::error::VerifierError;
 use crate::parser::parse;
@@ -407,8 +407,6 @@ impl Monitor {
         self.automaton.lazy.is_none()
     }
 }
-
-use crate::ap::Valuation;
 
 /// Checks that every AP of `f` is the registry's AP of that index.
 fn check_aps(f: &Formula, reg: &ApRegistry) -> Result<(), VerifierError> {

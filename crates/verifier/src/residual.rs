@@ -143,7 +143,7 @@ impl Progressor {
             }
             Node::And(cs) => {
                 let mut acc = dnf_true();
-                for &c in cs.clone().iter() {
+                for &c in cs {
                     let d = self.progress(arena, c, proj)?;
                     acc = self.and(arena, &acc, &d)?;
                     if acc.is_empty() {
@@ -154,7 +154,7 @@ impl Progressor {
             }
             Node::Or(cs) => {
                 let mut acc = Vec::new();
-                for &c in cs.clone().iter() {
+                for &c in cs {
                     let d = self.progress(arena, c, proj)?;
                     acc = self.or(acc, d)?;
                 }

@@ -110,10 +110,7 @@ impl Sat {
         let m = match arena.node(id) {
             Node::True | Node::False => 0,
             &Node::Lit { ap, .. } => 1 << ap,
-            Node::And(cs) | Node::Or(cs) => {
-                let cs = cs.clone();
-                cs.iter().fold(0, |acc, &c| acc | self.aps(arena, c))
-            }
+            Node::And(cs) | Node::Or(cs) => cs.iter().fold(0, |acc, &c| acc | self.aps(arena, c)),
             &Node::Next(a) | &Node::WeakNext(a) | &Node::Eventually(a) | &Node::Always(a) => {
                 self.aps(arena, a)
             }

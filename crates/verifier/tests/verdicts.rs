@@ -240,3 +240,39 @@ fn formulas_with_many_aps_compile_lazily() {
     assert_eq!(c.step(Valuation(0)), U);
     assert!(!c.finite_verdict());
 }
+
+/// Valid formulas are TRUE and unsatisfiable ones FALSE after the first state,
+/// whatever it is: only an exact satisfiability check decides these. (Prefix
+/// operators extend to the right, hence the parentheses.)
+#[test]
+fn validities_and_contradictions_are_decided_at_once() {
+    let valid = [
+        "(G a) => F a",
+        "(F G a) => G F a",
+        "(a U b) => F b",
+        "(G (a => X a)) => (a => G a)",
+        "X (a or not a)",
+        "(F G a) or (G F not a)",
+        "((G F a) and (G F b)) or (F G not a) or (F G not b)",
+        "((G (a => b)) and (G F a)) => G F b",
+        "not (a U b) or F b",
+    ];
+    let unsat = [
+        "(G (a => X a)) and a and F not a",
+        "(a U b) and G not b",
+        "(F G a) and (G F not a)",
+        "(G (a => X not a)) and (G (not a => X a)) and G F (a and X a)",
+        "(G (a => F b)) and (F G a) and G not b",
+        "X X X (a and not a)",
+    ];
+    for s in 0..8 {
+        for f in valid {
+            let mut m = Monitor::compile(f, &reg()).unwrap();
+            assert_eq!(m.step(Valuation(s)), T, "`{f}` is valid");
+        }
+        for f in unsat {
+            let mut m = Monitor::compile(f, &reg()).unwrap();
+            assert_eq!(m.step(Valuation(s)), F, "`{f}` is unsatisfiable");
+        }
+    }
+}
