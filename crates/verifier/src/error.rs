@@ -49,6 +49,8 @@ pub enum VerifierError {
     Property {
         /// The property's name.
         name: String,
+        /// Its formula as written.
+        formula: String,
         /// What is wrong with it.
         #[source]
         source: Box<VerifierError>,
@@ -78,4 +80,28 @@ pub enum VerifierError {
         /// The groups that exist, comma-separated.
         known: String,
     },
+}
+
+impl VerifierError {
+    /// The message for a person: like `Display`, but a formula that does not parse
+    /// inside a property is shown with a caret line under the error (see
+    /// [`ParseError::render`]).
+    pub fn render(&self) -> String {
+        match self {
+            VerifierError::Property {
+                name,
+                formula,
+                source,
+            } => match source.as_ref() {
+                VerifierError::Parse(e) => {
+                    format!(
+                        "property `{name}`: formula does not parse:\n{}",
+                        e.render(formula)
+                    )
+                }
+                other => format!("property `{name}`: {}", other.render()),
+            },
+            other => other.to_string(),
+        }
+    }
 }

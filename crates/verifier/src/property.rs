@@ -104,6 +104,7 @@ impl PropertySet {
             }
             let wrap = |e: VerifierError| VerifierError::Property {
                 name: spec.name.clone(),
+                formula: spec.formula.clone(),
                 source: Box::new(e),
             };
             if !spec.reward.is_finite() {

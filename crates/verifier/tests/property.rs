@@ -132,6 +132,11 @@ fn bad_properties_are_errors_naming_the_property() {
     };
     assert!(matches!(err, VerifierError::Property { ref name, .. } if name == "p1"));
     assert!(err.to_string().contains("in_stop_region"), "{err}");
+    let rendered = err.render();
+    assert!(
+        rendered.contains("G(in_stop_regio)\n  ^^^^^^^^^^^^^"),
+        "{rendered}"
+    );
     let nan = PropertySet::new(
         &reg(),
         &[spec("p2", "true", Mode::Violation, f64::NAN, false, "g")],
