@@ -48,6 +48,9 @@ pub struct CompileLimits {
     pub max_clauses: usize,
     /// Most states of the tableau of one satisfiability check. Default 100,000.
     pub max_tableau_states: usize,
+    /// Most transitions computed at compile time; a formula needing more gets
+    /// the rest of its table built lazily (bounds compile time). Default 65,536.
+    pub eager_max_transitions: usize,
 }
 
 impl Default for CompileLimits {
@@ -58,6 +61,7 @@ impl Default for CompileLimits {
             max_states: 1 << 20,
             max_clauses: 4096,
             max_tableau_states: 100_000,
+            eager_max_transitions: 1 << 16,
         }
     }
 }
@@ -97,6 +101,8 @@ struct Builder {
     states: Vec<Dnf>,
     ids: HashMap<Dnf, u32>,
     verdicts: Vec<Verdict>,
+    /// Per state: the formula's APs (local bits) its transitions depend on.
+    read: Vec<u64>,
     max_states: usize,
     /// Entries name their target by `state << row_shift` (the table row of an
     /// eager automaton; 0 when lazy).
@@ -115,6 +121,7 @@ impl Builder {
             states: Vec::new(),
             ids: HashMap::new(),
             verdicts: Vec::new(),
+            read: Vec::new(),
             max_states: limits.max_states.min(FAILED_STATE as usize),
             row_shift: 0,
         };
@@ -139,6 +146,10 @@ impl Builder {
         self.states.push(d.clone());
         self.ids.insert(d, id);
         self.verdicts.push(verdict);
+        let read = self
+            .prog
+            .read_now_dnf(&self.arena, &self.states[id as usize]);
+        self.read.push(read);
         Ok(id)
     }
 
@@ -260,21 +271,32 @@ impl Automaton {
         if width as usize <= max_aps {
             builder.row_shift = width;
             let cols = 1usize << width;
-            let k_cols = 1u64 << aps.len();
             let col_proj: Vec<u64> = (0..cols as u64)
                 .map(|c| columns.projected(&aps, c))
                 .collect();
             let mut dense: Vec<u32> = Vec::new();
-            let mut by_proj: Vec<u32> = Vec::with_capacity(k_cols as usize);
+            let mut by_proj: Vec<u32> = vec![0; 1 << aps.len()];
+            let mut budget = limits.eager_max_transitions;
             let mut s = 0;
-            while s < builder.states.len()
+            'eager: while s < builder.states.len()
                 && builder.states.len().saturating_mul(cols) <= max_entries
             {
-                by_proj.clear();
-                for p in 0..k_cols {
-                    by_proj.push(builder.transition(s as u32, p)?);
+                // Only the APs the state reads now matter: one transition per
+                // valuation of those, shared by every column that agrees on them.
+                let mask = builder.read[s];
+                let mut q = 0u64;
+                loop {
+                    if budget == 0 {
+                        break 'eager;
+                    }
+                    budget -= 1;
+                    by_proj[q as usize] = builder.transition(s as u32, q)?;
+                    q = q.wrapping_sub(mask) & mask;
+                    if q == 0 {
+                        break;
+                    }
                 }
-                dense.extend(col_proj.iter().map(|&p| by_proj[p as usize]));
+                dense.extend(col_proj.iter().map(|&p| by_proj[(p & mask) as usize]));
                 s += 1;
             }
             if s == builder.states.len() {
@@ -308,10 +330,15 @@ impl Automaton {
         if let Some(&e) = l.cache.get(&(state, col)) {
             return e;
         }
-        let p = self.columns.projected(&self.aps, col);
+        let p = self.columns.projected(&self.aps, col) & l.builder.read[state as usize];
+        if let Some(&e) = l.cache.get(&(state, p)) {
+            l.cache.insert((state, col), e);
+            return e;
+        }
         match l.builder.transition(state, p) {
             Ok(e) => {
                 l.cache.insert((state, col), e);
+                l.cache.insert((state, p), e);
                 e
             }
             Err(_) => FAILED_STATE << STATE_SHIFT | CODE_UNDECIDED,

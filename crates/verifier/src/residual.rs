@@ -31,6 +31,7 @@ pub(crate) struct Progressor {
     /// Most clauses a residual may have.
     max_clauses: usize,
     memo: HashMap<(FormulaId, u64), Dnf>,
+    reads: HashMap<FormulaId, u64>,
 }
 
 impl Progressor {
@@ -43,6 +44,7 @@ impl Progressor {
             local,
             max_clauses,
             memo: HashMap::new(),
+            reads: HashMap::new(),
         }
     }
 
@@ -206,6 +208,34 @@ impl Progressor {
             acc = self.or(acc, c)?;
         }
         Ok(acc)
+    }
+
+    /// The formula's APs (local bits) that progression and the last-state
+    /// verdict of `id` read in the current state: those not under a next.
+    pub fn read_now(&mut self, arena: &Arena, id: FormulaId) -> u64 {
+        if let Some(&m) = self.reads.get(&id) {
+            return m;
+        }
+        let m = match arena.node(id) {
+            Node::True | Node::False | Node::Next(_) | Node::WeakNext(_) => 0,
+            &Node::Lit { ap, .. } => 1 << self.local[ap as usize],
+            Node::And(cs) | Node::Or(cs) => {
+                cs.iter().fold(0, |acc, &c| acc | self.read_now(arena, c))
+            }
+            &Node::Until(a, b) | &Node::Release(a, b) => {
+                self.read_now(arena, a) | self.read_now(arena, b)
+            }
+            &Node::Eventually(a) | &Node::Always(a) => self.read_now(arena, a),
+        };
+        self.reads.insert(id, m);
+        m
+    }
+
+    /// [`Progressor::read_now`] of a residual.
+    pub fn read_now_dnf(&mut self, arena: &Arena, r: &Dnf) -> u64 {
+        r.iter()
+            .flatten()
+            .fold(0, |acc, &l| acc | self.read_now(arena, l))
     }
 
     /// The LTLf truth of `id` on a one-state trace with valuation `proj`: the

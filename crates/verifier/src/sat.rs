@@ -15,6 +15,48 @@ use std::collections::HashMap;
 use crate::arena::{Arena, FormulaId, Node};
 use crate::error::VerifierError;
 
+/// Most APs for which [`Sat::constant_model`] enumerates valuations.
+const CONSTANT_MODEL_MAX_APS: u32 = 12;
+/// The same for each tableau node.
+const NODE_CONSTANT_MODEL_MAX_APS: u32 = 8;
+
+/// The APs `id` mentions, as a bit set, memoised in `memo`.
+fn aps_of(arena: &Arena, id: FormulaId, memo: &mut HashMap<FormulaId, u64>) -> u64 {
+    if let Some(&m) = memo.get(&id) {
+        return m;
+    }
+    let m = match arena.node(id) {
+        Node::True | Node::False => 0,
+        &Node::Lit { ap, .. } => 1 << ap,
+        Node::And(cs) | Node::Or(cs) => cs.iter().fold(0, |acc, &c| acc | aps_of(arena, c, memo)),
+        &Node::Next(a) | &Node::WeakNext(a) | &Node::Eventually(a) | &Node::Always(a) => {
+            aps_of(arena, a, memo)
+        }
+        &Node::Until(a, b) | &Node::Release(a, b) => {
+            aps_of(arena, a, memo) | aps_of(arena, b, memo)
+        }
+    };
+    memo.insert(id, m);
+    m
+}
+
+/// Truth of `id` on the constant word `v v v …`: every suffix is the same word,
+/// so each temporal operator collapses onto its operand (`X a`, `F a`, `G a` are
+/// `a`; `a U b` and `a R b` are `b`).
+fn holds_on_constant_word(arena: &Arena, id: FormulaId, v: u64) -> bool {
+    match arena.node(id) {
+        Node::True => true,
+        Node::False => false,
+        &Node::Lit { ap, pos } => ((v >> ap) & 1 == 1) == pos,
+        Node::And(cs) => cs.iter().all(|&c| holds_on_constant_word(arena, c, v)),
+        Node::Or(cs) => cs.iter().any(|&c| holds_on_constant_word(arena, c, v)),
+        &Node::Next(a) | &Node::WeakNext(a) | &Node::Eventually(a) | &Node::Always(a) => {
+            holds_on_constant_word(arena, a, v)
+        }
+        &Node::Until(_, b) | &Node::Release(_, b) => holds_on_constant_word(arena, b, v),
+    }
+}
+
 /// One transition of the tableau.
 struct Edge {
     to: usize,
@@ -34,10 +76,19 @@ struct Branch {
 }
 
 /// Satisfiability checker with a memo per formula.
+///
+/// The tableau graph is shared by all queries: a node's transitions depend only
+/// on the node, so nodes of earlier queries never reach nodes added later and
+/// their SCCs and verdicts stay valid. A query explores only its new nodes.
 pub(crate) struct Sat {
     max_nodes: usize,
     memo: HashMap<FormulaId, bool>,
     aps: HashMap<FormulaId, u64>,
+    ids: HashMap<Vec<FormulaId>, usize>,
+    nodes: Vec<Vec<FormulaId>>,
+    edges: Vec<Vec<Edge>>,
+    /// Per node: whether some accepting run starts there.
+    nonempty: Vec<bool>,
 }
 
 impl Sat {
@@ -46,6 +97,10 @@ impl Sat {
             max_nodes,
             memo: HashMap::new(),
             aps: HashMap::new(),
+            ids: HashMap::new(),
+            nodes: Vec::new(),
+            edges: Vec::new(),
+            nonempty: Vec::new(),
         }
     }
 
@@ -93,31 +148,66 @@ impl Sat {
                     }
                     all
                 } else {
-                    self.check(arena, root)?
+                    self.constant_model(arena, root) || self.check(arena, root)?
                 }
             }
-            _ => self.check(arena, root)?,
+            _ => self.constant_model(arena, root) || self.check(arena, root)?,
         };
         self.memo.insert(root, s);
         Ok(s)
     }
 
+    /// Whether some constant word `v v v …` satisfies `root`, trying every
+    /// valuation of its APs (when there are at most [`CONSTANT_MODEL_MAX_APS`]).
+    /// A cheap sufficient test that spares the tableau most satisfiable queries.
+    fn constant_model(&mut self, arena: &Arena, root: FormulaId) -> bool {
+        let mask = self.aps(arena, root);
+        if mask.count_ones() > CONSTANT_MODEL_MAX_APS {
+            return false;
+        }
+        let mut v = 0u64;
+        loop {
+            if holds_on_constant_word(arena, root, v) {
+                return true;
+            }
+            v = v.wrapping_sub(mask) & mask;
+            if v == 0 {
+                return false;
+            }
+        }
+    }
+
+    /// [`Sat::constant_model`] of the conjunction of tableau node `i` (for at
+    /// most [`NODE_CONSTANT_MODEL_MAX_APS`] APs, as it runs once per node).
+    fn set_has_constant_model(&mut self, arena: &Arena, i: usize) -> bool {
+        let set = &self.nodes[i];
+        let mut mask = 0;
+        for &f in set {
+            if let Some(&m) = self.aps.get(&f) {
+                mask |= m;
+            } else {
+                let m = aps_of(arena, f, &mut self.aps);
+                mask |= m;
+            }
+        }
+        if mask.count_ones() > NODE_CONSTANT_MODEL_MAX_APS {
+            return false;
+        }
+        let mut v = 0u64;
+        loop {
+            if set.iter().all(|&f| holds_on_constant_word(arena, f, v)) {
+                return true;
+            }
+            v = v.wrapping_sub(mask) & mask;
+            if v == 0 {
+                return false;
+            }
+        }
+    }
+
     /// The APs `id` mentions, as a bit set.
     fn aps(&mut self, arena: &Arena, id: FormulaId) -> u64 {
-        if let Some(&m) = self.aps.get(&id) {
-            return m;
-        }
-        let m = match arena.node(id) {
-            Node::True | Node::False => 0,
-            &Node::Lit { ap, .. } => 1 << ap,
-            Node::And(cs) | Node::Or(cs) => cs.iter().fold(0, |acc, &c| acc | self.aps(arena, c)),
-            &Node::Next(a) | &Node::WeakNext(a) | &Node::Eventually(a) | &Node::Always(a) => {
-                self.aps(arena, a)
-            }
-            &Node::Until(a, b) | &Node::Release(a, b) => self.aps(arena, a) | self.aps(arena, b),
-        };
-        self.aps.insert(id, m);
-        m
+        aps_of(arena, id, &mut self.aps)
     }
 
     /// Operands grouped so that groups share no AP.
@@ -143,38 +233,58 @@ impl Sat {
         groups.into_iter().map(|(_, g)| g).collect()
     }
 
-    fn check(&self, arena: &Arena, root: FormulaId) -> Result<bool, VerifierError> {
-        let mut ids: HashMap<Vec<FormulaId>, usize> = HashMap::new();
-        let mut states: Vec<Vec<FormulaId>> = vec![vec![root]];
-        ids.insert(vec![root], 0);
-        let mut edges: Vec<Vec<Edge>> = Vec::new();
+    fn check(&mut self, arena: &Arena, root: FormulaId) -> Result<bool, VerifierError> {
+        let key = vec![root];
+        if let Some(&n) = self.ids.get(&key) {
+            return Ok(self.nonempty[n]);
+        }
+        let start = self.nodes.len();
+        self.ids.insert(key.clone(), start);
+        self.nodes.push(key);
+        self.nonempty.push(false);
         let mut edge_count = 0usize;
-        let mut i = 0;
-        while i < states.len() {
+        let mut i = start;
+        while i < self.nodes.len() {
+            // A node's language is the models of the conjunction of its formulas:
+            // one with a constant model is nonempty without exploring further.
+            if i > start && self.set_has_constant_model(arena, i) {
+                self.nonempty[i] = true;
+                self.edges.push(Vec::new());
+                i += 1;
+                continue;
+            }
             let mut out = Vec::new();
-            for (next, postponed) in expand(arena, &states[i]) {
-                let to = match ids.get(&next) {
+            for (next, postponed) in expand(arena, &self.nodes[i]) {
+                let to = match self.ids.get(&next) {
                     Some(&t) => t,
                     None => {
-                        let t = states.len();
-                        ids.insert(next.clone(), t);
-                        states.push(next);
+                        let t = self.nodes.len();
+                        self.ids.insert(next.clone(), t);
+                        self.nodes.push(next);
+                        self.nonempty.push(false);
                         t
                     }
                 };
                 out.push(Edge { to, postponed });
             }
             edge_count += out.len();
-            if states.len() > self.max_nodes || edge_count > self.max_nodes * 8 {
+            self.edges.push(out);
+            if self.nodes.len() - start > self.max_nodes || edge_count > self.max_nodes * 8 {
+                // Forget this query's nodes so the shared graph stays complete.
+                for n in self.nodes.drain(start..) {
+                    self.ids.remove(&n);
+                }
+                self.edges.truncate(start);
+                self.nonempty.truncate(start);
                 return Err(VerifierError::TooComplex {
                     what: "states of the satisfiability tableau",
                     limit: self.max_nodes,
                 });
             }
-            edges.push(out);
             i += 1;
         }
-        Ok(has_accepting_scc(&edges))
+        mark_nonempty(&self.edges, start, &mut self.nonempty);
+        Ok(self.nonempty[start])
     }
 }
 
@@ -253,34 +363,49 @@ fn expand(arena: &Arena, set: &[FormulaId]) -> Vec<(Vec<FormulaId>, Vec<FormulaI
     out
 }
 
-/// Whether some SCC of the graph (all nodes are reachable from node 0) has an
-/// internal edge and no eventuality postponed on all of its internal edges.
-fn has_accepting_scc(edges: &[Vec<Edge>]) -> bool {
-    let comp = tarjan(edges);
+/// Sets `nonempty` for the nodes `start..` (those of earlier queries are known).
+/// A node is nonempty iff its SCC has an internal edge and no eventuality
+/// postponed on all internal edges, or it has an edge to a nonempty node. Tarjan
+/// numbers SCCs in reverse topological order, so successors are decided first.
+fn mark_nonempty(edges: &[Vec<Edge>], start: usize, nonempty: &mut [bool]) {
+    let comp = tarjan(edges, start);
     let n_comp = comp.iter().copied().max().map_or(0, |m| m + 1);
-    // Per component: the intersection of postponed sets so far (None: no edge yet).
-    let mut inter: Vec<Option<Vec<FormulaId>>> = vec![None; n_comp];
-    for (from, out) in edges.iter().enumerate() {
-        for e in out {
-            if comp[from] != comp[e.to] {
-                continue;
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); n_comp];
+    for (i, &c) in comp.iter().enumerate() {
+        members[c].push(start + i);
+    }
+    for (c, nodes) in members.iter().enumerate() {
+        // The intersection of postponed sets of internal edges (None: no internal edge).
+        let mut inter: Option<Vec<FormulaId>> = None;
+        let mut reaches = false;
+        for &u in nodes {
+            for e in &edges[u] {
+                if e.to >= start && comp[e.to - start] == c {
+                    inter = Some(match inter.take() {
+                        None => e.postponed.clone(),
+                        Some(cur) => cur
+                            .into_iter()
+                            .filter(|x| e.postponed.binary_search(x).is_ok())
+                            .collect(),
+                    });
+                } else {
+                    reaches |= nonempty[e.to];
+                }
             }
-            let slot = &mut inter[comp[from]];
-            *slot = Some(match slot.take() {
-                None => e.postponed.clone(),
-                Some(cur) => cur
-                    .into_iter()
-                    .filter(|x| e.postponed.binary_search(x).is_ok())
-                    .collect(),
-            });
+        }
+        let accepting = reaches || matches!(inter, Some(v) if v.is_empty());
+        for &u in nodes {
+            // Nodes decided by a constant model keep their `true`.
+            nonempty[u] |= accepting;
         }
     }
-    inter.iter().any(|s| matches!(s, Some(v) if v.is_empty()))
 }
 
-/// Strongly connected components (iterative Tarjan); returns the component of each node.
-fn tarjan(edges: &[Vec<Edge>]) -> Vec<usize> {
-    let n = edges.len();
+/// Strongly connected components (iterative Tarjan) of the nodes `start..`,
+/// ignoring edges to earlier nodes; returns the component of node `start + i` at
+/// index `i`, numbered in the order components complete.
+fn tarjan(edges: &[Vec<Edge>], start: usize) -> Vec<usize> {
+    let n = edges.len() - start;
     const UNSEEN: usize = usize::MAX;
     let mut index = vec![UNSEEN; n];
     let mut low = vec![0usize; n];
@@ -289,23 +414,27 @@ fn tarjan(edges: &[Vec<Edge>]) -> Vec<usize> {
     let mut stack = Vec::new();
     let mut next_index = 0;
     let mut next_comp = 0;
-    for start in 0..n {
-        if index[start] != UNSEEN {
+    for root in 0..n {
+        if index[root] != UNSEEN {
             continue;
         }
-        // Call stack of (node, next edge to look at).
-        let mut calls = vec![(start, 0usize)];
-        index[start] = next_index;
-        low[start] = next_index;
+        // Call stack of (local node, next edge to look at).
+        let mut calls = vec![(root, 0usize)];
+        index[root] = next_index;
+        low[root] = next_index;
         next_index += 1;
-        stack.push(start);
-        on_stack[start] = true;
+        stack.push(root);
+        on_stack[root] = true;
         while let Some(&(v, ei)) = calls.last() {
-            if ei < edges[v].len() {
-                let w = edges[v][ei].to;
+            if ei < edges[start + v].len() {
+                let to = edges[start + v][ei].to;
                 if let Some(top) = calls.last_mut() {
                     top.1 += 1;
                 }
+                if to < start {
+                    continue;
+                }
+                let w = to - start;
                 if index[w] == UNSEEN {
                     index[w] = next_index;
                     low[w] = next_index;
@@ -335,4 +464,99 @@ fn tarjan(edges: &[Vec<Edge>]) -> Vec<usize> {
         }
     }
     comp
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{parse, ApRegistry, Formula};
+
+    fn nnf(arena: &mut Arena, src: &str) -> FormulaId {
+        let reg = ApRegistry::new(["a", "b", "c"]).unwrap();
+        arena.add_formula(&parse(src, &reg).unwrap(), true)
+    }
+
+    /// The tableau alone (no shortcut) on formulas of known satisfiability.
+    #[test]
+    fn tableau_alone_decides_known_formulas() {
+        let cases = [
+            ("(G F a) and (G F not a)", true),
+            ("(G (a => X not a)) and (G (not a => X a))", true),
+            (
+                "(G (a => X not a)) and (G (not a => X a)) and G F (a and X a)",
+                false,
+            ),
+            ("(F G a) and (G F not a)", false),
+            ("(a U b) and G not b", false),
+            ("(G (a => X a)) and a and F not a", false),
+            ("not a and X a and X X not a and G F (a and b)", true),
+            ("(G (a => F b)) and (G F a) and (G (b => X not b))", true),
+            ("(G (not ((not a) U (not b)))) and F not b", false),
+            ("(not (a U b)) and F b", true),
+        ];
+        for (src, sat) in cases {
+            let mut arena = Arena::new();
+            let f = nnf(&mut arena, src);
+            let mut s = Sat::new(100_000);
+            assert_eq!(s.check(&arena, f).unwrap(), sat, "{src}");
+        }
+    }
+
+    /// Random formula over a, b, c from a seeded generator.
+    fn random_formula(seed: &mut u64, depth: u32) -> Formula {
+        *seed ^= *seed << 13;
+        *seed ^= *seed >> 7;
+        *seed ^= *seed << 17;
+        let r = *seed;
+        let b = |f: Formula| Box::new(f);
+        if depth == 0 || r % 7 == 0 {
+            let i = (r >> 8) as usize % 3;
+            return Formula::Ap {
+                index: i,
+                name: ["a", "b", "c"][i].to_string(),
+            };
+        }
+        let x = random_formula(seed, depth - 1);
+        match (r >> 16) % 8 {
+            0 => Formula::Not(b(x)),
+            1 => Formula::Next(b(x)),
+            2 => Formula::Eventually(b(x)),
+            3 => Formula::Globally(b(x)),
+            k => {
+                let y = random_formula(seed, depth - 1);
+                match k {
+                    4 => Formula::And(b(x), b(y)),
+                    5 => Formula::Or(b(x), b(y)),
+                    6 => Formula::Implies(b(x), b(y)),
+                    _ => Formula::Until(b(x), b(y)),
+                }
+            }
+        }
+    }
+
+    /// Whenever a constant word is a model (an independent, obviously sound test),
+    /// the tableau alone must find the formula satisfiable; and the shared tableau
+    /// graph must answer as a fresh one does.
+    #[test]
+    fn tableau_agrees_with_constant_models_and_fresh_graphs() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut arena = Arena::new();
+        let mut shared = Sat::new(100_000);
+        let mut constant_sat = 0;
+        for _ in 0..3000 {
+            let f = random_formula(&mut seed, 5);
+            for id in [arena.add_formula(&f, true), arena.add_formula(&f, false)] {
+                let fresh = match Sat::new(100_000).check(&arena, id) {
+                    Ok(x) => x,
+                    Err(e) => panic!("{f}: {e}"),
+                };
+                assert_eq!(shared.check(&arena, id).unwrap(), fresh, "{f}");
+                if Sat::new(100_000).constant_model(&arena, id) {
+                    constant_sat += 1;
+                    assert!(fresh, "constant model but tableau says unsat: {f}");
+                }
+            }
+        }
+        assert!(constant_sat > 1000);
+    }
 }
