@@ -246,7 +246,10 @@ impl Columns {
 
 struct Lazy {
     builder: Builder,
-    cache: HashMap<(u32, u64), u32>,
+    /// Entry per (state, column).
+    by_column: HashMap<(u32, u64), u32>,
+    /// Entry per (state, valuation of the APs the state reads).
+    by_projection: HashMap<(u32, u64), u32>,
 }
 
 /// A compiled monitor's shared automaton: an eager table or a lazily grown one.
@@ -317,7 +320,8 @@ impl Automaton {
             dense: Vec::new(),
             lazy: Some(Box::new(Mutex::new(Lazy {
                 builder,
-                cache: HashMap::new(),
+                by_column: HashMap::new(),
+                by_projection: HashMap::new(),
             }))),
         })
     }
@@ -327,18 +331,18 @@ impl Automaton {
             return FAILED_STATE << STATE_SHIFT | CODE_UNDECIDED;
         }
         let mut l = lazy.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(&e) = l.cache.get(&(state, col)) {
+        if let Some(&e) = l.by_column.get(&(state, col)) {
             return e;
         }
         let p = self.columns.projected(&self.aps, col) & l.builder.read[state as usize];
-        if let Some(&e) = l.cache.get(&(state, p)) {
-            l.cache.insert((state, col), e);
+        if let Some(&e) = l.by_projection.get(&(state, p)) {
+            l.by_column.insert((state, col), e);
             return e;
         }
         match l.builder.transition(state, p) {
             Ok(e) => {
-                l.cache.insert((state, col), e);
-                l.cache.insert((state, p), e);
+                l.by_column.insert((state, col), e);
+                l.by_projection.insert((state, p), e);
                 e
             }
             Err(_) => FAILED_STATE << STATE_SHIFT | CODE_UNDECIDED,

@@ -190,7 +190,14 @@ fn window_gather_and_lazy_tables_agree() {
     let mut m_spread = Monitor::compile(&spread, &reg).unwrap();
     let f = parse(&window, &reg).unwrap();
     let mut m_lazy = Monitor::with_limits(&f, &reg, &lazy_limits).unwrap();
-    assert!(m_window.is_eager() && m_spread.is_eager() && !m_lazy.is_eager());
+    // Window columns, but a transition budget too small for an eager table.
+    let budget = CompileLimits {
+        eager_max_transitions: 3,
+        ..CompileLimits::default()
+    };
+    let mut m_lazy_window = Monitor::with_limits(&f, &reg, &budget).unwrap();
+    assert!(m_window.is_eager() && m_spread.is_eager());
+    assert!(!m_lazy.is_eager() && !m_lazy_window.is_eager());
     let mut seed = 0x9e37_79b9_7f4a_7c15u64;
     let mut decided = 0;
     for step in 0..20_000 {
@@ -198,17 +205,21 @@ fn window_gather_and_lazy_tables_agree() {
             m_window.reset();
             m_spread.reset();
             m_lazy.reset();
+            m_lazy_window.reset();
         }
         seed ^= seed << 13;
         seed ^= seed >> 7;
         seed ^= seed << 17;
         let (a, b, c) = (seed & 1 == 1, seed & 2 == 2, seed & 4 == 4);
-        let noise = seed & !0b111_1111 & !(1 << 60) & !(1 << 1) & !(1 << 33);
+        // Unused bits, also inside the window, are random: only the APs count.
+        let noise = seed >> 3;
         let vw = Valuation(noise).with(3, a).with(4, b).with(6, c);
         let vs = Valuation(noise).with(60, a).with(1, b).with(33, c);
         let w = m_window.step(vw);
         assert_eq!(w, m_spread.step(vs), "step {step}");
         assert_eq!(w, m_lazy.step(vw), "step {step}");
+        assert_eq!(w, m_lazy_window.step(vw), "step {step}");
+        assert_eq!(m_window.finite_verdict(), m_lazy_window.finite_verdict());
         assert_eq!(m_window.finite_verdict(), m_spread.finite_verdict());
         assert_eq!(m_window.finite_verdict(), m_lazy.finite_verdict());
         decided += usize::from(w.is_decided());
