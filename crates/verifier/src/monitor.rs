@@ -6,15 +6,24 @@
 //! created: TRUE iff the negation of the residual is unsatisfiable, FALSE iff the
 //! residual is unsatisfiable, UNDECIDED otherwise ([`crate::sat`]).
 //!
-//! A transition entry packs the next state, its verdict and the LTLf verdict of a
-//! trace that ends with this step: `next << 3 | finite << 2 | verdict`.
+//! A transition entry packs the target, its verdict and the LTLf verdict of a
+//! trace that ends with this step: `row << 3 | finite << 2 | verdict`, where `row`
+//! is the target state's first index in the eager table (`state << column bits`),
+//! or the plain state number when the automaton is lazy. So an eager step is
+//! `table[(entry >> 3) | column]`.
 //!
-//! When the formula uses at most [`CompileLimits::dense_max_aps`] APs (and the
-//! table stays within [`CompileLimits::dense_max_entries`]), the whole table is
-//! built at compile time: `table[state << k | projected valuation]`. Otherwise the
-//! automaton is built lazily: transitions are computed on first use and cached
-//! behind a mutex shared by all clones of the monitor. Should a lazy monitor hit a
-//! size limit mid-run, it answers UNDECIDED (sound, no longer exact) until reset.
+//! The column is the valuation's window of raw bits that holds all the formula's
+//! APs when that window is at most [`CompileLimits::dense_max_aps`] bits wide (one
+//! shift and mask), else the formula's AP bits gathered by per-byte lookups. A
+//! state's transitions depend only on the APs it reads in the current state, so
+//! only one transition per valuation of those is computed and shared.
+//!
+//! The table is built at compile time when the columns fit
+//! [`CompileLimits::dense_max_aps`], the table [`CompileLimits::dense_max_entries`]
+//! and the work [`CompileLimits::eager_max_transitions`]. Otherwise the automaton
+//! is built lazily: transitions are computed on first use and cached behind a
+//! mutex shared by all clones of the monitor. Should a lazy monitor hit a size
+//! limit mid-run, it answers UNDECIDED (sound, no longer exact) until reset.
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
