@@ -111,14 +111,15 @@ impl Tok {
             Tok::True => "`true`",
             Tok::False => "`false`",
             Tok::Ident => "an atomic proposition",
-            Tok::End => "the end of the formula",
+            Tok::End => "end of the formula",
         }
     }
 }
 
 const EXPECTED_OPERAND: &str =
     "an atomic proposition, `true`, `false`, `not`, `F`, `G`, `X` or `(`";
-const EXPECTED_OPERATOR: &str = "`and`, `or`, `=>`, `U`, `)` or the end of the formula";
+const EXPECTED_OPERATOR: &str = "`and`, `or`, `=>`, `U` or the end of the formula";
+const EXPECTED_CLOSE: &str = "`and`, `or`, `=>`, `U` or `)`";
 
 fn lex(src: &str) -> Result<Vec<(Tok, Range<usize>)>, ParseError> {
     let bytes = src.as_bytes();
@@ -400,7 +401,7 @@ impl<'a> Parser<'a> {
                 let (f, h) = self.formula(depth + 1)?;
                 let (close, cspan) = self.peek();
                 if close != Tok::RParen {
-                    let mut err = self.unexpected(close, cspan, "`)`");
+                    let mut err = self.unexpected(close, cspan, EXPECTED_CLOSE);
                     err.message
                         .push_str(&format!(" (the `(` at byte {} is not closed)", span.start));
                     return Err(err);
