@@ -18,7 +18,7 @@ TRACE FORMAT (JSON Lines):
                booleans, and an optional final {\"outcome\": ...} line.
 
 OUTPUT (stdout, one JSON object per line):
-  with --per-step, per trace line: {\"step\": k, \"verdicts\": [\"undecided\", ...]}
+  with --per-step, per state (trace line): {\"step\": k, \"verdicts\": [\"undecided\", ...]}
   (one verdict per --formula, in order); then per formula:
   {\"formula\": F, \"verdict\": \"true|false|undecided\", \"decided_at\": k|null, \"finite\": \"true|false\"}
   decided_at is the first step (from 0) with a TRUE/FALSE verdict; finite is the
@@ -163,20 +163,21 @@ fn read_trace(path: &Path) -> anyhow::Result<(ApRegistry, Vec<Valuation>)> {
         let Value::Object(obj) = value else {
             bail!("{}: expected a JSON object", at());
         };
-        if obj.contains_key("header") {
+        // World-trace lines are told apart by the JSON type of their marker key, so
+        // an AP trace may still use `header`, `outcome` or `aps` as AP names.
+        if obj.get("header").is_some_and(Value::is_object) {
             if n != 1 {
                 bail!("{}: a \"header\" line must be the first line", at());
             }
             continue;
         }
-        if obj.contains_key("outcome") {
+        if obj.get("outcome").is_some_and(Value::is_string) {
             outcome_line = Some(n);
             continue;
         }
         let aps: &Map<String, Value> = match obj.get("aps") {
             Some(Value::Object(aps)) => aps,
-            Some(_) => bail!("{}: key \"aps\": expected an object of AP booleans", at()),
-            None => &obj,
+            _ => &obj,
         };
         let reg = match &reg {
             Some(r) => r,

@@ -6,22 +6,31 @@
 //! created: TRUE iff the negation of the residual is unsatisfiable, FALSE iff the
 //! residual is unsatisfiable, UNDECIDED otherwise ([`crate::sat`]).
 //!
-//! A transition entry packs the next state, its verdict and the LTLf verdict of a
-//! trace that ends with this step: `next << 3 | finite << 2 | verdict`.
+//! A transition entry packs the target, its verdict and the LTLf verdict of a
+//! trace that ends with this step: `row << 3 | finite << 2 | verdict`, where `row`
+//! is the target state's first index in the eager table (`state << column bits`),
+//! or the plain state number when the automaton is lazy. So an eager step is
+//! `table[(entry >> 3) | column]`.
 //!
-//! When the formula uses at most [`CompileLimits::dense_max_aps`] APs (and the
-//! table stays within [`CompileLimits::dense_max_entries`]), the whole table is
-//! built at compile time: `table[state << k | projected valuation]`. Otherwise the
-//! automaton is built lazily: transitions are computed on first use and cached
-//! behind a mutex shared by all clones of the monitor. Should a lazy monitor hit a
-//! size limit mid-run, it answers UNDECIDED (sound, no longer exact) until reset.
+//! The column is the valuation's window of raw bits that holds all the formula's
+//! APs when that window is at most [`CompileLimits::dense_max_aps`] bits wide (one
+//! shift and mask), else the formula's AP bits gathered by per-byte lookups. A
+//! state's transitions depend only on the APs it reads in the current state, so
+//! only one transition per valuation of those is computed and shared.
+//!
+//! The table is built at compile time when the columns fit
+//! [`CompileLimits::dense_max_aps`], the table [`CompileLimits::dense_max_entries`]
+//! and the work [`CompileLimits::eager_max_transitions`]. Otherwise the automaton
+//! is built lazily: transitions are computed on first use and cached behind a
+//! mutex shared by all clones of the monitor. Should a lazy monitor hit a size
+//! limit mid-run, it answers UNDECIDED (sound, no longer exact) until reset.
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
 use serde::{Deserialize, Serialize};
 
-use crate::ap::ApRegistry;
+use crate::ap::{ApRegistry, Valuation};
 use crate::arena::Arena;
 use crate::error::VerifierError;
 use crate::parser::parse;
@@ -36,7 +45,8 @@ use crate::verdict::Verdict;
 #[serde(deny_unknown_fields, default)]
 pub struct CompileLimits {
     /// Most distinct APs a formula may use for its table to be built eagerly
-    /// (the table has 2^k columns). Default 12.
+    /// (the table has 2^k columns; also the widest raw bit window used as the
+    /// column). Default 12; values above 20 count as 20.
     pub dense_max_aps: usize,
     /// Most entries (states × 2^k) of an eagerly built table; beyond it the rest
     /// is built lazily. Default 4,194,304 (16 MiB).
@@ -47,6 +57,9 @@ pub struct CompileLimits {
     pub max_clauses: usize,
     /// Most states of the tableau of one satisfiability check. Default 100,000.
     pub max_tableau_states: usize,
+    /// Most transitions computed at compile time; a formula needing more gets
+    /// the rest of its table built lazily (bounds compile time). Default 65,536.
+    pub eager_max_transitions: usize,
 }
 
 impl Default for CompileLimits {
@@ -57,6 +70,7 @@ impl Default for CompileLimits {
             max_states: 1 << 20,
             max_clauses: 4096,
             max_tableau_states: 100_000,
+            eager_max_transitions: 1 << 16,
         }
     }
 }
@@ -73,6 +87,10 @@ const VERDICTS: [Verdict; 4] = [
     Verdict::Undecided,
     Verdict::Undecided,
 ];
+/// Hard caps on [`CompileLimits::dense_max_aps`] and
+/// [`CompileLimits::dense_max_entries`]: rows must fit the 29 state bits of an entry.
+const MAX_DENSE_APS: usize = 20;
+const MAX_DENSE_ENTRIES: usize = 1 << 28;
 /// State of a lazy monitor that hit a size limit; it stays there until reset.
 const FAILED_STATE: u32 = u32::MAX >> STATE_SHIFT;
 
@@ -92,6 +110,8 @@ struct Builder {
     states: Vec<Dnf>,
     ids: HashMap<Dnf, u32>,
     verdicts: Vec<Verdict>,
+    /// Per state: the formula's APs (local bits) its transitions depend on.
+    read: Vec<u64>,
     max_states: usize,
     /// Entries name their target by `state << row_shift` (the table row of an
     /// eager automaton; 0 when lazy).
@@ -110,6 +130,7 @@ impl Builder {
             states: Vec::new(),
             ids: HashMap::new(),
             verdicts: Vec::new(),
+            read: Vec::new(),
             max_states: limits.max_states.min(FAILED_STATE as usize),
             row_shift: 0,
         };
@@ -134,6 +155,10 @@ impl Builder {
         self.states.push(d.clone());
         self.ids.insert(d, id);
         self.verdicts.push(verdict);
+        let read = self
+            .prog
+            .read_now_dnf(&self.arena, &self.states[id as usize]);
+        self.read.push(read);
         Ok(id)
     }
 
@@ -230,7 +255,10 @@ impl Columns {
 
 struct Lazy {
     builder: Builder,
-    cache: HashMap<(u32, u64), u32>,
+    /// Entry per (state, column).
+    by_column: HashMap<(u32, u64), u32>,
+    /// Entry per (state, valuation of the APs the state reads).
+    by_projection: HashMap<(u32, u64), u32>,
 }
 
 /// A compiled monitor's shared automaton: an eager table or a lazily grown one.
@@ -249,26 +277,38 @@ impl Automaton {
     fn build(f: &Formula, limits: &CompileLimits) -> Result<Automaton, VerifierError> {
         let aps = f.aps();
         let mut builder = Builder::new(f, &aps, limits)?;
-        let (columns, width) = Columns::new(&aps, limits.dense_max_aps);
-        let max_entries = limits.dense_max_entries.min(1 << 28);
-        if width as usize <= limits.dense_max_aps {
+        let max_aps = limits.dense_max_aps.min(MAX_DENSE_APS);
+        let (columns, width) = Columns::new(&aps, max_aps);
+        let max_entries = limits.dense_max_entries.min(MAX_DENSE_ENTRIES);
+        if width as usize <= max_aps {
             builder.row_shift = width;
             let cols = 1usize << width;
-            let k_cols = 1u64 << aps.len();
             let col_proj: Vec<u64> = (0..cols as u64)
                 .map(|c| columns.projected(&aps, c))
                 .collect();
             let mut dense: Vec<u32> = Vec::new();
-            let mut by_proj: Vec<u32> = Vec::with_capacity(k_cols as usize);
+            let mut by_proj: Vec<u32> = vec![0; 1 << aps.len()];
+            let mut budget = limits.eager_max_transitions;
             let mut s = 0;
-            while s < builder.states.len()
+            'eager: while s < builder.states.len()
                 && builder.states.len().saturating_mul(cols) <= max_entries
             {
-                by_proj.clear();
-                for p in 0..k_cols {
-                    by_proj.push(builder.transition(s as u32, p)?);
+                // Only the APs the state reads now matter: one transition per
+                // valuation of those, shared by every column that agrees on them.
+                let mask = builder.read[s];
+                let mut q = 0u64;
+                loop {
+                    if budget == 0 {
+                        break 'eager;
+                    }
+                    budget -= 1;
+                    by_proj[q as usize] = builder.transition(s as u32, q)?;
+                    q = q.wrapping_sub(mask) & mask;
+                    if q == 0 {
+                        break;
+                    }
                 }
-                dense.extend(col_proj.iter().map(|&p| by_proj[p as usize]));
+                dense.extend(col_proj.iter().map(|&p| by_proj[(p & mask) as usize]));
                 s += 1;
             }
             if s == builder.states.len() {
@@ -289,7 +329,8 @@ impl Automaton {
             dense: Vec::new(),
             lazy: Some(Box::new(Mutex::new(Lazy {
                 builder,
-                cache: HashMap::new(),
+                by_column: HashMap::new(),
+                by_projection: HashMap::new(),
             }))),
         })
     }
@@ -299,13 +340,18 @@ impl Automaton {
             return FAILED_STATE << STATE_SHIFT | CODE_UNDECIDED;
         }
         let mut l = lazy.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(&e) = l.cache.get(&(state, col)) {
+        if let Some(&e) = l.by_column.get(&(state, col)) {
             return e;
         }
-        let p = self.columns.projected(&self.aps, col);
+        let p = self.columns.projected(&self.aps, col) & l.builder.read[state as usize];
+        if let Some(&e) = l.by_projection.get(&(state, p)) {
+            l.by_column.insert((state, col), e);
+            return e;
+        }
         match l.builder.transition(state, p) {
             Ok(e) => {
-                l.cache.insert((state, col), e);
+                l.by_column.insert((state, col), e);
+                l.by_projection.insert((state, p), e);
                 e
             }
             Err(_) => FAILED_STATE << STATE_SHIFT | CODE_UNDECIDED,
@@ -401,8 +447,6 @@ impl Monitor {
         self.automaton.lazy.is_none()
     }
 }
-
-use crate::ap::Valuation;
 
 /// Checks that every AP of `f` is the registry's AP of that index.
 fn check_aps(f: &Formula, reg: &ApRegistry) -> Result<(), VerifierError> {

@@ -1,6 +1,8 @@
 //! Property sets: named monitors with a mode, a reward and a termination flag,
 //! stepped together in one pass.
 
+use std::sync::Arc;
+
 use serde::{Deserialize, Serialize};
 
 use crate::ap::{ApRegistry, Valuation};
@@ -77,9 +79,9 @@ pub struct SetStep {
 /// resumes its monitor where it stopped, so switch groups between episodes.
 #[derive(Clone)]
 pub struct PropertySet {
-    specs: Vec<PropertySpec>,
+    specs: Arc<[PropertySpec]>,
     monitors: Vec<Monitor>,
-    triggers: Vec<Verdict>,
+    triggers: Arc<[Verdict]>,
     enabled: u64,
 }
 
@@ -102,6 +104,7 @@ impl PropertySet {
             }
             let wrap = |e: VerifierError| VerifierError::Property {
                 name: spec.name.clone(),
+                formula: spec.formula.clone(),
                 source: Box::new(e),
             };
             if !spec.reward.is_finite() {
@@ -117,7 +120,7 @@ impl PropertySet {
         }
         Ok(PropertySet {
             triggers: specs.iter().map(|s| s.mode.trigger()).collect(),
-            specs: specs.to_vec(),
+            specs: specs.into(),
             monitors,
             enabled,
         })

@@ -132,6 +132,11 @@ fn bad_properties_are_errors_naming_the_property() {
     };
     assert!(matches!(err, VerifierError::Property { ref name, .. } if name == "p1"));
     assert!(err.to_string().contains("in_stop_region"), "{err}");
+    let rendered = err.render();
+    assert!(
+        rendered.contains("G(in_stop_regio)\n  ^^^^^^^^^^^^^"),
+        "{rendered}"
+    );
     let nan = PropertySet::new(
         &reg(),
         &[spec("p2", "true", Mode::Violation, f64::NAN, false, "g")],
@@ -159,4 +164,18 @@ fn specs_read_from_json_default_enabled_and_reject_unknown_fields() {
         r#"{"name":"n","formula":"G a","mode":"violation","reward":-1,"terminates":true,"group":"g","rewrd":1}"#,
     );
     assert!(e.unwrap_err().to_string().contains("rewrd"));
+}
+
+#[test]
+fn monitors_and_sets_can_cross_threads() {
+    fn send_sync<T: Send + Sync>() {}
+    send_sync::<wisemove_verifier::Monitor>();
+    send_sync::<PropertySet>();
+    // A clone steps independently of the original.
+    let mut a = set();
+    let mut b = a.clone();
+    a.step(Valuation(STOPPED_NOW));
+    assert_eq!(a.verdict(2), Verdict::False);
+    assert_eq!(b.verdict(2), Verdict::Undecided);
+    assert_eq!(b.step(Valuation(0)).fired, 0);
 }
