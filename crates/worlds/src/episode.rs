@@ -1,0 +1,206 @@
+//! Whole episodes: run a world with an ego driver, record a [`Trace`], count outcomes.
+//!
+//! A trace has one step line per state: states 0..N-1 carry the action applied from
+//! them; the final state N (the one the outcome was decided on) carries a zero action,
+//! since none was applied from it. The outcome line's `steps` is N.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+
+use crate::aps::ALL_APS;
+use crate::drivers::{programmed_ego_action, RandomEgo};
+use crate::dynamics::{Action, ActionError};
+use crate::trace::{Header, OtherVehicle, OutcomeLine, StepLine, Trace};
+use crate::world::{OutcomeKind, World};
+
+/// Who drives the ego.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EgoDriverKind {
+    /// The programmed, rule-following driver ([`programmed_ego_action`]).
+    Aggressive,
+    /// Uniformly random inputs ([`RandomEgo`], seeded from the episode seed).
+    Random,
+}
+
+impl EgoDriverKind {
+    /// `aggressive` or `random`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            EgoDriverKind::Aggressive => "aggressive",
+            EgoDriverKind::Random => "random",
+        }
+    }
+}
+
+impl fmt::Display for EgoDriverKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// An unknown ego driver name.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown ego driver `{0}`: expected `aggressive` or `random`")]
+pub struct UnknownDriver(pub String);
+
+impl FromStr for EgoDriverKind {
+    type Err = UnknownDriver;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "aggressive" => Ok(EgoDriverKind::Aggressive),
+            "random" => Ok(EgoDriverKind::Random),
+            other => Err(UnknownDriver(other.to_string())),
+        }
+    }
+}
+
+/// An ego driver ready to act.
+#[derive(Clone, Debug)]
+pub enum EgoDriver {
+    /// The programmed driver.
+    Aggressive,
+    /// The random driver with its generator.
+    Random(RandomEgo),
+}
+
+impl EgoDriver {
+    /// A driver of `kind`; the random one is seeded from `seed` (a stream separate
+    /// from the world's).
+    pub fn new(kind: EgoDriverKind, seed: u64) -> EgoDriver {
+        match kind {
+            EgoDriverKind::Aggressive => EgoDriver::Aggressive,
+            EgoDriverKind::Random => EgoDriver::Random(RandomEgo::new(seed ^ RANDOM_EGO_STREAM)),
+        }
+    }
+
+    /// The action for the world's current state.
+    pub fn act(&mut self, world: &World) -> Action {
+        match self {
+            EgoDriver::Aggressive => programmed_ego_action(world),
+            EgoDriver::Random(r) => r.act(&world.scenario().vehicle),
+        }
+    }
+}
+
+/// Mixed into the episode seed for the random ego's generator.
+const RANDOM_EGO_STREAM: u64 = 0x9E37_79B9_7F4A_7C15;
+
+/// The header line of a trace of `world`'s current episode.
+pub fn trace_header(world: &World) -> Header {
+    let sc = world.scenario();
+    Header {
+        seed: world.seed(),
+        dt: sc.dt,
+        wheelbase: sc.vehicle.wheelbase,
+        aps: ALL_APS.iter().map(|a| a.name().to_string()).collect(),
+        geometry: world.road().trace_geometry(sc),
+        scenario: serde_json::to_value(sc).expect("a scenario is plain data"),
+    }
+}
+
+/// The step line of `world`'s current state, with the `action` applied from it.
+pub fn step_line(world: &World, action: Action) -> StepLine {
+    StepLine {
+        step: u64::from(world.step_count()),
+        ego: *world.ego(),
+        action,
+        vehicles: world
+            .others()
+            .iter()
+            .map(|v| OtherVehicle {
+                id: v.id,
+                state: v.state,
+            })
+            .collect(),
+        aps: ALL_APS.iter().map(|a| (a.name().to_string(), world.ap(*a))).collect(),
+        verdicts: world.verdicts().map(|(n, v)| (n.to_string(), v)).collect::<BTreeMap<_, _>>(),
+        option: None,
+        decision: None,
+    }
+}
+
+/// Runs one episode from `world.reset(seed)` with `driver` and returns its trace.
+pub fn record_episode(world: &mut World, kind: EgoDriverKind, seed: u64) -> Result<Trace, ActionError> {
+    world.reset(seed);
+    let mut driver = EgoDriver::new(kind, seed);
+    let header = trace_header(world);
+    let mut steps = Vec::new();
+    while !world.is_over() {
+        let action = driver.act(world);
+        let before = step_line(world, Action { acc: 0.0, psi_dot: 0.0 });
+        let step = world.step(action)?;
+        let applied = world.last_action();
+        steps.push(StepLine { action: applied, ..before });
+        if step.terminated || step.truncated {
+            break;
+        }
+    }
+    steps.push(step_line(world, Action { acc: 0.0, psi_dot: 0.0 }));
+    let outcome = world.outcome().map(|o| OutcomeLine {
+        outcome: o.kind.as_str().to_string(),
+        steps: u64::from(world.step_count()),
+        reason: o.reason.clone(),
+    });
+    Ok(Trace {
+        header,
+        steps,
+        outcome,
+    })
+}
+
+/// Runs one episode without recording; returns the outcome kind and the step count.
+pub fn run_episode(world: &mut World, kind: EgoDriverKind, seed: u64) -> Result<(OutcomeKind, u32), ActionError> {
+    world.reset(seed);
+    let mut driver = EgoDriver::new(kind, seed);
+    while !world.is_over() {
+        let action = driver.act(world);
+        world.step(action)?;
+    }
+    let kind = world.outcome().map_or(OutcomeKind::Timeout, |o| o.kind);
+    Ok((kind, world.step_count()))
+}
+
+/// Outcome counts over many episodes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct OutcomeCounts {
+    /// Episodes run.
+    pub episodes: u64,
+    /// Successes.
+    pub success: u64,
+    /// Collisions.
+    pub collision: u64,
+    /// Violations.
+    pub violation: u64,
+    /// Timeouts.
+    pub timeout: u64,
+    /// Steps over all episodes.
+    pub steps: u64,
+}
+
+impl OutcomeCounts {
+    /// Adds one episode.
+    pub fn add(&mut self, kind: OutcomeKind, steps: u32) {
+        self.episodes += 1;
+        self.steps += u64::from(steps);
+        match kind {
+            OutcomeKind::Success => self.success += 1,
+            OutcomeKind::Collision => self.collision += 1,
+            OutcomeKind::Violation => self.violation += 1,
+            OutcomeKind::Timeout => self.timeout += 1,
+        }
+    }
+}
+
+/// Runs `episodes` episodes with seeds `seed, seed + 1, ...` and counts outcomes.
+pub fn outcome_counts(world: &mut World, kind: EgoDriverKind, seed: u64, episodes: u64) -> Result<OutcomeCounts, ActionError> {
+    let mut counts = OutcomeCounts::default();
+    for k in 0..episodes {
+        let (outcome, steps) = run_episode(world, kind, seed.wrapping_add(k))?;
+        counts.add(outcome, steps);
+    }
+    Ok(counts)
+}

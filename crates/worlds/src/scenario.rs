@@ -1,0 +1,616 @@
+//! The [`Scenario`]: every constant of the world (DESIGN §2) in one serde struct.
+//!
+//! Each field's doc comment gives its meaning, unit and default; [`Scenario::default`]
+//! is the one place where the defaults live. A scenario file is JSON with any subset
+//! of the fields; an unknown field is an error that names it.
+//!
+//! Positions along a road use the road's own coordinate `s` (m): `s = x` on the
+//! horizontal road (driven towards +x) and `s = -y` on the vertical road (driven
+//! towards -y), so `s = 0` is the intersection's centre on both and vehicles always
+//! drive towards larger `s`.
+
+use std::f64::consts::PI;
+
+use serde::{Deserialize, Serialize};
+
+/// The most other (non-ego) vehicles a world holds (the paper: "up to six").
+pub const MAX_OTHERS: usize = 6;
+
+/// Every constant of the `simple_intersection` world.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Scenario {
+    /// Simulation step, s. Default 0.1.
+    pub dt: f64,
+    /// Step limit: an episode that has not ended after this many steps times out.
+    /// Default 600 (60 s).
+    pub max_steps: u32,
+    /// Road geometry.
+    pub road: RoadParams,
+    /// Vehicle body, dynamics bounds and speed limit (shared by all vehicles).
+    pub vehicle: VehicleParams,
+    /// How many other vehicles there are and where they start.
+    pub traffic: TrafficParams,
+    /// Where the ego starts.
+    pub ego: EgoParams,
+    /// The driver models.
+    pub drivers: DriverParams,
+    /// Thresholds of the atomic propositions.
+    pub aps: ApParams,
+    /// The traffic rules the verifier checks on the ego.
+    pub rules: RuleParams,
+    /// Rewards of the episode outcomes.
+    pub rewards: RewardParams,
+}
+
+/// Road geometry: two two-lane one-way roads crossing at an all-way stop.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RoadParams {
+    /// Width of one lane, m. Each road has two lanes. Default 4.0.
+    pub lane_width: f64,
+    /// How far each road runs on each side of the intersection's centre, m.
+    /// Default 50.0.
+    pub half_length: f64,
+    /// Length of the stop region, the box across both lanes right before the
+    /// intersection, m. Default 5.0.
+    pub stop_region_length: f64,
+}
+
+/// Vehicle body, bicycle-model bounds and speed limit.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct VehicleParams {
+    /// Distance between the axles, m. Default 1.7.
+    pub wheelbase: f64,
+    /// Body length, m. The body is centred midway between the axles. Default 2.5.
+    pub length: f64,
+    /// Body width, m. Default 1.7.
+    pub width: f64,
+    /// Speed limit, m/s. Default 11.176 (40 km/h).
+    pub speed_limit: f64,
+    /// Largest acceleration input, m/s². Default 2.0.
+    pub max_acceleration: f64,
+    /// Largest braking (the acceleration input is at least its negative), m/s².
+    /// Default 2.0.
+    pub max_braking: f64,
+    /// Largest steering-angle rate magnitude, rad/s. Default 1.0.
+    pub max_steering_rate: f64,
+    /// Largest steering-angle magnitude, rad. Default π/3.
+    pub max_steering: f64,
+}
+
+/// Other vehicles: how many, where, how fast, and who drives them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrafficParams {
+    /// Fewest other vehicles per episode. Default 0.
+    pub min_others: usize,
+    /// Most other vehicles per episode (at most 6). Default 6.
+    pub max_others: usize,
+    /// The driver of every other vehicle. Default `aggressive`.
+    pub driver: DriverKind,
+    /// Probability that an other vehicle starts on the horizontal road (else on the
+    /// vertical one). Default 0.5.
+    pub horizontal_probability: f64,
+    /// Smallest front-bumper position `s` where an other vehicle starts, m.
+    /// Default -45.0.
+    pub front_min: f64,
+    /// Largest front-bumper position `s` where an other vehicle starts, m; at most the
+    /// stop region's start, so every vehicle approaches its stop. Default -9.0.
+    pub front_max: f64,
+    /// Smallest bumper-to-bumper gap between two vehicles in one lane at the start, m.
+    /// Default 2.0.
+    pub min_start_gap: f64,
+    /// Attempts to place one vehicle without overlap before giving up on it (the
+    /// episode then has fewer vehicles). Default 50.
+    pub placement_attempts: u32,
+}
+
+/// Where and how fast the ego starts.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EgoParams {
+    /// Smallest front-bumper x of the ego at the start, m. Default -40.0.
+    pub front_min: f64,
+    /// Largest front-bumper x of the ego at the start, m. Default -20.0.
+    pub front_max: f64,
+    /// Probability that the ego starts in the left (upper, y > 0) lane. Default 0.5.
+    pub left_lane_probability: f64,
+}
+
+/// Which model drives the other vehicles.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DriverKind {
+    /// Speed limit, short gap, full stop, first come first served ([`DriverParams::aggressive`]).
+    Aggressive,
+    /// Slower, longer gaps, waits at the stop ([`DriverParams::passive`]).
+    Passive,
+    /// The aggressive rules with randomly drawn desired speeds and waits
+    /// ([`DriverParams::random`]).
+    Random,
+}
+
+/// The parameters of the driver models.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DriverParams {
+    /// The aggressive driver (the default for other vehicles).
+    pub aggressive: FollowerParams,
+    /// The passive driver.
+    pub passive: FollowerParams,
+    /// The random driver: the aggressive parameters plus random draws.
+    pub random: RandomDriverParams,
+    /// The programmed ego driver.
+    pub ego: EgoDriverParams,
+}
+
+/// One rule-following longitudinal driver: speed tracking, safe following and the
+/// all-way stop. See `drivers` for the model.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FollowerParams {
+    /// Desired speed as a fraction of the speed limit, 1. Default 1.0 (aggressive).
+    pub speed_fraction: f64,
+    /// Bumper-to-bumper gap kept to the vehicle ahead at standstill, m.
+    /// Default 1.5 (aggressive).
+    pub min_gap: f64,
+    /// Braking the driver plans with when it keeps a safe distance, m/s²; at most
+    /// the vehicle's `max_braking`, so it always has braking in reserve.
+    /// Default 1.5 (aggressive).
+    pub planned_braking: f64,
+    /// Largest acceleration the driver uses, m/s². Default 2.0 (aggressive).
+    pub max_acceleration: f64,
+    /// Time headway kept to the vehicle ahead on top of the safe distance, s.
+    /// Default 0.0 (aggressive).
+    pub headway: f64,
+    /// Where it stops: this far before the intersection's entry line, m; must lie
+    /// inside the stop region. Default 0.5.
+    pub stop_margin: f64,
+    /// How long it stays stopped in its stop region before it may go, s.
+    /// Default 0.0 (aggressive).
+    pub stop_wait: f64,
+    /// A safe target speed below this is treated as "stop now", so the driver comes
+    /// to a full stop instead of creeping, m/s. Default 0.2.
+    pub creep_speed: f64,
+}
+
+/// The random driver: aggressive rules, random desired speed and random waits.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RandomDriverParams {
+    /// The rule-following model it uses between random draws.
+    pub base: FollowerParams,
+    /// Smallest desired-speed fraction it draws, 1. Default 0.4.
+    pub min_speed_fraction: f64,
+    /// Probability per step of drawing a new desired speed, 1. Default 0.02.
+    pub redraw_probability: f64,
+    /// Longest extra wait at the stop it draws (uniformly, once per stop), s.
+    /// Default 2.0.
+    pub max_extra_wait: f64,
+}
+
+/// The programmed ego driver: the rule-following longitudinal model plus a lane
+/// keeper.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EgoDriverParams {
+    /// Its longitudinal model. Defaults: speed fraction 1.0, min gap 3.0 m, planned
+    /// braking 1.5 m/s², acceleration 2.0 m/s², headway 0.5 s, stop margin 0.5 m,
+    /// no wait, creep speed 0.2 m/s.
+    pub follower: FollowerParams,
+    /// Steering-angle demand per metre of lateral offset from the target lane's
+    /// centre, rad/m. Default 0.15.
+    pub lateral_gain: f64,
+    /// Steering-angle demand per radian of heading error, 1. Default 1.0.
+    pub heading_gain: f64,
+}
+
+/// Thresholds of the atomic propositions (see `aps` for each one's geometry).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ApParams {
+    /// At or below this speed a vehicle is stopped, m/s. Default 0.01.
+    pub stopped_speed: f64,
+    /// `close_to_stop_region`: braking assumed for the braking distance, m/s².
+    /// Default 1.5.
+    pub close_braking: f64,
+    /// `close_to_stop_region`: distance added to the braking distance, m. Default 1.0.
+    pub close_margin: f64,
+    /// `veh_ahead`: how far ahead (bumper to bumper) a vehicle counts, m.
+    /// Default 30.0.
+    pub ahead_horizon: f64,
+    /// `veh_ahead_too_close`: gap below which the vehicle ahead is too close at
+    /// standstill, m. Default 1.0.
+    pub too_close_gap: f64,
+    /// `veh_ahead_too_close`: time headway added to that gap at speed, s.
+    /// Default 0.3.
+    pub too_close_headway: f64,
+    /// `over_speed_limit`: tolerance above the speed limit, m/s. Default 0.2.
+    pub speed_tolerance: f64,
+    /// `parallel_to_lane`: largest heading error, rad. Default 0.05.
+    pub parallel_tolerance: f64,
+    /// `lane_change_done`: largest lateral offset from the target lane's centre, m.
+    /// Default 0.25.
+    pub centre_tolerance: f64,
+    /// `wrong_way`: a heading error above this drives against the lane, rad.
+    /// Default π/2.
+    pub wrong_way_angle: f64,
+}
+
+/// The traffic rules: one switch and their rewards.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RuleParams {
+    /// Whether the traffic rules are checked (and end the episode). Default true.
+    pub enabled: bool,
+    /// Reward when a rule is violated, 1. Default -1.0.
+    pub violation_reward: f64,
+}
+
+/// Rewards of the world's episode (the options crate defines its own).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RewardParams {
+    /// Reward on success, 1. Default 1.0.
+    pub success: f64,
+    /// Reward on a collision, 1. Default -1.0.
+    pub collision: f64,
+    /// Reward on a timeout, 1. Default 0.0.
+    pub timeout: f64,
+    /// Reward on every step, 1. Default 0.0.
+    pub per_step: f64,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        let aggressive = FollowerParams {
+            speed_fraction: 1.0,
+            min_gap: 1.5,
+            planned_braking: 1.5,
+            max_acceleration: 2.0,
+            headway: 0.0,
+            stop_margin: 0.5,
+            stop_wait: 0.0,
+            creep_speed: 0.2,
+        };
+        Scenario {
+            dt: 0.1,
+            max_steps: 600,
+            road: RoadParams {
+                lane_width: 4.0,
+                half_length: 50.0,
+                stop_region_length: 5.0,
+            },
+            vehicle: VehicleParams {
+                wheelbase: 1.7,
+                length: 2.5,
+                width: 1.7,
+                speed_limit: 11.176,
+                max_acceleration: 2.0,
+                max_braking: 2.0,
+                max_steering_rate: 1.0,
+                max_steering: PI / 3.0,
+            },
+            traffic: TrafficParams {
+                min_others: 0,
+                max_others: MAX_OTHERS,
+                driver: DriverKind::Aggressive,
+                horizontal_probability: 0.5,
+                front_min: -45.0,
+                front_max: -9.0,
+                min_start_gap: 2.0,
+                placement_attempts: 50,
+            },
+            ego: EgoParams {
+                front_min: -40.0,
+                front_max: -20.0,
+                left_lane_probability: 0.5,
+            },
+            drivers: DriverParams {
+                passive: FollowerParams {
+                    speed_fraction: 0.8,
+                    min_gap: 3.0,
+                    planned_braking: 1.0,
+                    max_acceleration: 1.0,
+                    headway: 1.0,
+                    stop_margin: 1.0,
+                    stop_wait: 1.0,
+                    creep_speed: 0.2,
+                },
+                random: RandomDriverParams {
+                    base: aggressive.clone(),
+                    min_speed_fraction: 0.4,
+                    redraw_probability: 0.02,
+                    max_extra_wait: 2.0,
+                },
+                ego: EgoDriverParams {
+                    follower: FollowerParams {
+                        min_gap: 3.0,
+                        headway: 0.5,
+                        ..aggressive.clone()
+                    },
+                    lateral_gain: 0.15,
+                    heading_gain: 1.0,
+                },
+                aggressive,
+            },
+            aps: ApParams {
+                stopped_speed: 0.01,
+                close_braking: 1.5,
+                close_margin: 1.0,
+                ahead_horizon: 30.0,
+                too_close_gap: 1.0,
+                too_close_headway: 0.3,
+                speed_tolerance: 0.2,
+                parallel_tolerance: 0.05,
+                centre_tolerance: 0.25,
+                wrong_way_angle: PI / 2.0,
+            },
+            rules: RuleParams {
+                enabled: true,
+                violation_reward: -1.0,
+            },
+            rewards: RewardParams {
+                success: 1.0,
+                collision: -1.0,
+                timeout: 0.0,
+                per_step: 0.0,
+            },
+        }
+    }
+}
+
+macro_rules! nested_defaults {
+    ($($ty:ident => $($field:ident).+;)*) => {
+        $(impl Default for $ty {
+            fn default() -> Self {
+                Scenario::default().$($field).+
+            }
+        })*
+    };
+}
+
+// The nested structs take their defaults from `Scenario::default`, the one place
+// where the numbers live; `#[serde(default)]` needs them for partial files.
+nested_defaults! {
+    RoadParams => road;
+    VehicleParams => vehicle;
+    TrafficParams => traffic;
+    EgoParams => ego;
+    DriverParams => drivers;
+    FollowerParams => drivers.aggressive;
+    RandomDriverParams => drivers.random;
+    EgoDriverParams => drivers.ego;
+    ApParams => aps;
+    RuleParams => rules;
+    RewardParams => rewards;
+}
+
+/// Why a scenario is unusable.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The JSON does not parse or names an unknown field.
+    #[error("scenario JSON: {0}")]
+    Json(#[from] serde_json::Error),
+    /// A value is out of its range.
+    #[error("scenario field `{field}` = {value}: {reason}")]
+    Invalid {
+        /// Dotted path of the field.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it must be.
+        reason: &'static str,
+    },
+}
+
+impl Scenario {
+    /// Parses a scenario from JSON (missing fields take their defaults) and checks it.
+    pub fn from_json(text: &str) -> Result<Scenario, ScenarioError> {
+        let scenario: Scenario = serde_json::from_str(text)?;
+        scenario.validate()?;
+        Ok(scenario)
+    }
+
+    /// The scenario as pretty JSON (every field).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a scenario is plain data")
+    }
+
+    /// The half-size of the intersection square, m (two lanes per road).
+    pub fn intersection_half(&self) -> f64 {
+        self.road.lane_width
+    }
+
+    /// Checks every value's range; the error names the field.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        fn check(field: &'static str, value: f64, ok: bool, reason: &'static str) -> Result<(), ScenarioError> {
+            if ok && value.is_finite() {
+                Ok(())
+            } else {
+                Err(ScenarioError::Invalid { field, value, reason })
+            }
+        }
+        fn positive(field: &'static str, v: f64) -> Result<(), ScenarioError> {
+            check(field, v, v > 0.0, "must be a positive finite number")
+        }
+        fn non_negative(field: &'static str, v: f64) -> Result<(), ScenarioError> {
+            check(field, v, v >= 0.0, "must be a non-negative finite number")
+        }
+        fn probability(field: &'static str, v: f64) -> Result<(), ScenarioError> {
+            check(field, v, (0.0..=1.0).contains(&v), "must be a probability in [0, 1]")
+        }
+        fn follower(prefix: Prefix, f: &FollowerParams, s: &Scenario) -> Result<(), ScenarioError> {
+            check(prefix.speed_fraction, f.speed_fraction, f.speed_fraction > 0.0 && f.speed_fraction <= 1.0, "must be in (0, 1]")?;
+            non_negative(prefix.min_gap, f.min_gap)?;
+            check(
+                prefix.planned_braking,
+                f.planned_braking,
+                f.planned_braking > 0.0 && f.planned_braking <= s.vehicle.max_braking,
+                "must be positive and at most vehicle.max_braking",
+            )?;
+            check(
+                prefix.max_acceleration,
+                f.max_acceleration,
+                f.max_acceleration > 0.0 && f.max_acceleration <= s.vehicle.max_acceleration,
+                "must be positive and at most vehicle.max_acceleration",
+            )?;
+            non_negative(prefix.headway, f.headway)?;
+            check(
+                prefix.stop_margin,
+                f.stop_margin,
+                f.stop_margin >= 0.0 && f.stop_margin < s.road.stop_region_length,
+                "must be in [0, road.stop_region_length)",
+            )?;
+            non_negative(prefix.stop_wait, f.stop_wait)?;
+            non_negative(prefix.creep_speed, f.creep_speed)
+        }
+        struct Prefix {
+            speed_fraction: &'static str,
+            min_gap: &'static str,
+            planned_braking: &'static str,
+            max_acceleration: &'static str,
+            headway: &'static str,
+            stop_margin: &'static str,
+            stop_wait: &'static str,
+            creep_speed: &'static str,
+        }
+        macro_rules! prefix {
+            ($p:literal) => {
+                Prefix {
+                    speed_fraction: concat!($p, ".speed_fraction"),
+                    min_gap: concat!($p, ".min_gap"),
+                    planned_braking: concat!($p, ".planned_braking"),
+                    max_acceleration: concat!($p, ".max_acceleration"),
+                    headway: concat!($p, ".headway"),
+                    stop_margin: concat!($p, ".stop_margin"),
+                    stop_wait: concat!($p, ".stop_wait"),
+                    creep_speed: concat!($p, ".creep_speed"),
+                }
+            };
+        }
+
+        positive("dt", self.dt)?;
+        check("max_steps", self.max_steps as f64, self.max_steps > 0, "must be at least 1")?;
+        let r = &self.road;
+        positive("road.lane_width", r.lane_width)?;
+        positive("road.stop_region_length", r.stop_region_length)?;
+        check(
+            "road.half_length",
+            r.half_length,
+            r.half_length > 2.0 * r.lane_width + r.stop_region_length,
+            "must exceed the intersection half-size (one road width) plus the stop region",
+        )?;
+        let v = &self.vehicle;
+        positive("vehicle.wheelbase", v.wheelbase)?;
+        positive("vehicle.length", v.length)?;
+        check("vehicle.width", v.width, v.width > 0.0 && v.width < r.lane_width, "must be positive and narrower than a lane")?;
+        positive("vehicle.speed_limit", v.speed_limit)?;
+        positive("vehicle.max_acceleration", v.max_acceleration)?;
+        positive("vehicle.max_braking", v.max_braking)?;
+        positive("vehicle.max_steering_rate", v.max_steering_rate)?;
+        check(
+            "vehicle.max_steering",
+            v.max_steering,
+            v.max_steering > 0.0 && v.max_steering < PI / 2.0,
+            "must be in (0, π/2)",
+        )?;
+        let t = &self.traffic;
+        check("traffic.max_others", t.max_others as f64, t.max_others <= MAX_OTHERS, "must be at most 6")?;
+        check("traffic.min_others", t.min_others as f64, t.min_others <= t.max_others, "must be at most traffic.max_others")?;
+        probability("traffic.horizontal_probability", t.horizontal_probability)?;
+        let road_start = -r.half_length + v.length;
+        let stop_start = -self.intersection_half() - r.stop_region_length;
+        check("traffic.front_min", t.front_min, t.front_min >= road_start, "must leave the whole body on the road")?;
+        check(
+            "traffic.front_max",
+            t.front_max,
+            t.front_max >= t.front_min && t.front_max <= stop_start,
+            "must be at least traffic.front_min and at most the stop region's start",
+        )?;
+        non_negative("traffic.min_start_gap", t.min_start_gap)?;
+        let e = &self.ego;
+        check("ego.front_min", e.front_min, e.front_min >= road_start, "must leave the whole body on the road")?;
+        check(
+            "ego.front_max",
+            e.front_max,
+            e.front_max >= e.front_min && e.front_max <= stop_start,
+            "must be at least ego.front_min and at most the stop region's start",
+        )?;
+        probability("ego.left_lane_probability", e.left_lane_probability)?;
+        let d = &self.drivers;
+        follower(prefix!("drivers.aggressive"), &d.aggressive, self)?;
+        follower(prefix!("drivers.passive"), &d.passive, self)?;
+        follower(prefix!("drivers.random.base"), &d.random.base, self)?;
+        follower(prefix!("drivers.ego.follower"), &d.ego.follower, self)?;
+        check(
+            "drivers.random.min_speed_fraction",
+            d.random.min_speed_fraction,
+            d.random.min_speed_fraction > 0.0 && d.random.min_speed_fraction <= 1.0,
+            "must be in (0, 1]",
+        )?;
+        probability("drivers.random.redraw_probability", d.random.redraw_probability)?;
+        non_negative("drivers.random.max_extra_wait", d.random.max_extra_wait)?;
+        non_negative("drivers.ego.lateral_gain", d.ego.lateral_gain)?;
+        non_negative("drivers.ego.heading_gain", d.ego.heading_gain)?;
+        let a = &self.aps;
+        non_negative("aps.stopped_speed", a.stopped_speed)?;
+        positive("aps.close_braking", a.close_braking)?;
+        non_negative("aps.close_margin", a.close_margin)?;
+        non_negative("aps.ahead_horizon", a.ahead_horizon)?;
+        non_negative("aps.too_close_gap", a.too_close_gap)?;
+        non_negative("aps.too_close_headway", a.too_close_headway)?;
+        non_negative("aps.speed_tolerance", a.speed_tolerance)?;
+        non_negative("aps.parallel_tolerance", a.parallel_tolerance)?;
+        non_negative("aps.centre_tolerance", a.centre_tolerance)?;
+        check("aps.wrong_way_angle", a.wrong_way_angle, a.wrong_way_angle > 0.0 && a.wrong_way_angle <= PI, "must be in (0, π]")?;
+        check("rules.violation_reward", self.rules.violation_reward, true, "must be finite")?;
+        check("rewards.success", self.rewards.success, true, "must be finite")?;
+        check("rewards.collision", self.rewards.collision, true, "must be finite")?;
+        check("rewards.timeout", self.rewards.timeout, true, "must be finite")?;
+        check("rewards.per_step", self.rewards.per_step, true, "must be finite")?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_round_trip_through_json() {
+        let s = Scenario::default();
+        s.validate().unwrap();
+        let back = Scenario::from_json(&s.to_json()).unwrap();
+        assert_eq!(back, s);
+    }
+
+    #[test]
+    fn a_partial_file_keeps_the_other_defaults() {
+        let s = Scenario::from_json(r#"{"road": {"half_length": 60.0}, "max_steps": 10}"#).unwrap();
+        assert_eq!(s.road.half_length, 60.0);
+        assert_eq!(s.road.lane_width, 4.0);
+        assert_eq!(s.max_steps, 10);
+        assert_eq!(s.vehicle, VehicleParams::default());
+    }
+
+    #[test]
+    fn an_unknown_field_is_an_error_naming_it() {
+        let err = Scenario::from_json(r#"{"road": {"lane_widht": 3.0}}"#).unwrap_err();
+        assert!(err.to_string().contains("lane_widht"), "{err}");
+        let err = Scenario::from_json(r#"{"speed": 3.0}"#).unwrap_err();
+        assert!(err.to_string().contains("speed"), "{err}");
+    }
+
+    #[test]
+    fn an_out_of_range_value_is_an_error_naming_the_field() {
+        let err = Scenario::from_json(r#"{"traffic": {"max_others": 7}}"#).unwrap_err();
+        assert!(err.to_string().contains("traffic.max_others"), "{err}");
+        let err = Scenario::from_json(r#"{"drivers": {"passive": {"planned_braking": 3.0}}}"#).unwrap_err();
+        assert!(err.to_string().contains("drivers.passive.planned_braking"), "{err}");
+        let err = Scenario::from_json(r#"{"dt": -0.1}"#).unwrap_err();
+        assert!(err.to_string().contains("`dt`"), "{err}");
+    }
+}

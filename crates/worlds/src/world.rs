@@ -1,0 +1,817 @@
+//! The world: state, `reset`, `step`, outcomes.
+//!
+//! One step, in order: the ego's input is checked and applied (clipped, see
+//! `dynamics`); every other driver decides on the current state; all vehicles move
+//! (RK4); vehicles whose rear has passed their road's end leave the world; the
+//! all-way-stop queue is updated; the APs are evaluated; the traffic rules are
+//! stepped; the outcome is decided; the observation is built.
+//!
+//! Outcomes, by precedence on one step: **collision** (the ego's body overlaps an
+//! other's) > **violation** (a traffic rule became FALSE, or the ego left the road) >
+//! **success** (`goal_reached`) > **timeout** (`max_steps` steps taken). The state
+//! after `reset` is checked the same way (a hand-placed start may already be over).
+//!
+//! `World: Clone` copies fixed-size arrays and bumps reference counts; stepping never
+//! allocates (except the reason string of a final outcome). A planner's copy should
+//! be [`World::reseed`]ed so that it does not see the real world's future draws.
+
+use std::sync::Arc;
+
+use rand::Rng;
+use rand_chacha::rand_core::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use wisemove_verifier::{PropertySet, Valuation, Verdict, VerifierError};
+
+use crate::aps::{self, Ap, Latches};
+use crate::collision::Obb;
+use crate::drivers::{self, DriverMemory, Leader, Situation};
+use crate::dynamics::{applied_action, rk4_step, straight_step, Action, ActionError, VehicleState};
+use crate::geometry::{Lane, Road, Route};
+use crate::observation::{self, Observation};
+use crate::priority::{QueueCandidate, StopQueue, EGO_ID};
+use crate::rules;
+use crate::sampling::{self, Placement};
+use crate::scenario::{DriverKind, Scenario, ScenarioError, MAX_OTHERS};
+
+/// An other (non-ego) vehicle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Vehicle {
+    /// Stable id within the episode (1, 2, ...; the ego is 0).
+    pub id: u32,
+    /// Its state.
+    pub state: VehicleState,
+    /// The road it drives on.
+    pub route: Route,
+    /// Its lane (it never changes lanes).
+    pub lane: Lane,
+    /// Its driver.
+    pub driver: DriverKind,
+    /// What its driver remembers.
+    pub memory: DriverMemory,
+    /// (cos θ, sin θ) of its fixed heading.
+    dir: (f64, f64),
+}
+
+impl Default for Vehicle {
+    fn default() -> Self {
+        Vehicle {
+            id: 0,
+            state: VehicleState {
+                x: 0.0,
+                y: 0.0,
+                theta: 0.0,
+                v: 0.0,
+                psi: 0.0,
+            },
+            route: Route::Horizontal,
+            lane: Lane::Right,
+            driver: DriverKind::Aggressive,
+            memory: DriverMemory::default(),
+            dir: (1.0, 0.0),
+        }
+    }
+}
+
+/// Per-step geometric facts about an other vehicle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VehicleFacts {
+    /// Its body.
+    pub body: Obb,
+    /// Road coordinate of its front bumper, m.
+    pub front_s: f64,
+    /// Road coordinate of its rear bumper, m.
+    pub rear_s: f64,
+    /// Its front is in its stop region.
+    pub in_stop_region: bool,
+    /// Its body overlaps the intersection square.
+    pub in_intersection: bool,
+}
+
+impl Default for VehicleFacts {
+    fn default() -> Self {
+        VehicleFacts {
+            body: Obb {
+                cx: 0.0,
+                cy: 0.0,
+                axis: (1.0, 0.0),
+                half_length: 0.0,
+                half_width: 0.0,
+            },
+            front_s: 0.0,
+            rear_s: 0.0,
+            in_stop_region: false,
+            in_intersection: false,
+        }
+    }
+}
+
+/// The ego's extent in one road's frame (for others that may follow it).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Extent {
+    s_centre: f64,
+    s_min: f64,
+    d_min: f64,
+    d_max: f64,
+    /// Speed along the road, m/s (never negative).
+    speed: f64,
+}
+
+/// How an episode ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum OutcomeKind {
+    /// The ego reached the road's end with no collision and no violation.
+    Success,
+    /// The ego's body overlapped an other vehicle's.
+    Collision,
+    /// A traffic rule was violated or the ego left the road.
+    Violation,
+    /// The step limit was reached.
+    Timeout,
+}
+
+impl OutcomeKind {
+    /// `success`, `collision`, `violation` or `timeout`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            OutcomeKind::Success => "success",
+            OutcomeKind::Collision => "collision",
+            OutcomeKind::Violation => "violation",
+            OutcomeKind::Timeout => "timeout",
+        }
+    }
+}
+
+/// An episode's outcome with its reason.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Outcome {
+    /// What happened.
+    pub kind: OutcomeKind,
+    /// Why, in words (which rule, which vehicle).
+    pub reason: String,
+}
+
+/// What a step reports besides the observation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Info {
+    /// The outcome, on the step the episode ends.
+    pub outcome: Option<Outcome>,
+    /// The APs of the new state.
+    pub aps: Valuation,
+    /// Bit i set: traffic rule i acted on this step (see [`World::rules`]).
+    pub fired: u64,
+    /// Steps taken since reset.
+    pub step: u32,
+}
+
+/// The result of [`World::step`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Step {
+    /// The observation of the new state.
+    pub obs: Observation,
+    /// Reward of this step: rule rewards + outcome reward + `rewards.per_step`.
+    pub reward: f64,
+    /// The episode ended (success, collision or violation).
+    pub terminated: bool,
+    /// The episode hit its step limit (timeout).
+    pub truncated: bool,
+    /// Outcome, APs, rules that fired.
+    pub info: Info,
+}
+
+/// Why a world could not be built or placed.
+#[derive(Debug, thiserror::Error)]
+pub enum WorldError {
+    /// The scenario is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The traffic rules do not compile.
+    #[error("traffic rules: {0}")]
+    Rules(#[from] VerifierError),
+    /// A hand-placed start is unusable.
+    #[error("placement: {0}")]
+    Placement(#[from] PlacementError),
+}
+
+/// Why a hand-placed start is unusable.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum PlacementError {
+    /// More than six other vehicles.
+    #[error("{count} other vehicles given, at most {MAX_OTHERS} fit")]
+    TooMany {
+        /// How many were given.
+        count: usize,
+    },
+    /// A state has a NaN or infinite component, or a negative speed.
+    #[error("{who}: state {field} = {value} is not a finite value in range")]
+    BadState {
+        /// `ego` or `other i` (0-based).
+        who: String,
+        /// The offending field.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// An other vehicle's centre is not on its road's width.
+    #[error("{who}: its centre is off the {route:?} road's lanes")]
+    OffRoad {
+        /// `other i` (0-based).
+        who: String,
+        /// Its road.
+        route: Route,
+    },
+    /// Two bodies overlap at the start.
+    #[error("{a} and {b} overlap at the start")]
+    Overlap {
+        /// The first vehicle.
+        a: String,
+        /// The second vehicle.
+        b: String,
+    },
+}
+
+/// The `simple_intersection` world.
+#[derive(Clone)]
+pub struct World {
+    pub(crate) scenario: Arc<Scenario>,
+    pub(crate) road: Road,
+    rng: ChaCha8Rng,
+    seed: u64,
+    step: u32,
+    pub(crate) ego: VehicleState,
+    pub(crate) ego_body: Obb,
+    extents: [Extent; 2],
+    pub(crate) target_lane: Lane,
+    pub(crate) last_action: Action,
+    pub(crate) latches: Latches,
+    others: [Vehicle; MAX_OTHERS],
+    n_others: usize,
+    pub(crate) facts: [VehicleFacts; MAX_OTHERS],
+    pub(crate) queue: StopQueue,
+    pub(crate) leader: Option<(usize, Leader)>,
+    pub(crate) aps: Valuation,
+    rules: PropertySet,
+    obs: Observation,
+    outcome: Option<Outcome>,
+}
+
+impl World {
+    /// A world for `scenario` (checked), reset with seed 0.
+    pub fn new(scenario: Scenario) -> Result<World, WorldError> {
+        scenario.validate()?;
+        let rules = rules::traffic_rules(&scenario)?;
+        let road = Road::new(&scenario);
+        let ego = VehicleState {
+            x: 0.0,
+            y: 0.0,
+            theta: 0.0,
+            v: 0.0,
+            psi: 0.0,
+        };
+        let ego_body = Obb::of_vehicle(&ego, &scenario.vehicle);
+        let mut world = World {
+            scenario: Arc::new(scenario),
+            road,
+            rng: ChaCha8Rng::seed_from_u64(0),
+            seed: 0,
+            step: 0,
+            ego,
+            ego_body,
+            extents: [Extent::default(); 2],
+            target_lane: Lane::Right,
+            last_action: Action { acc: 0.0, psi_dot: 0.0 },
+            latches: Latches::default(),
+            others: [Vehicle::default(); MAX_OTHERS],
+            n_others: 0,
+            facts: [VehicleFacts::default(); MAX_OTHERS],
+            queue: StopQueue::new(),
+            leader: None,
+            aps: Valuation(0),
+            rules,
+            obs: Observation::default(),
+            outcome: None,
+        };
+        world.reset(0);
+        Ok(world)
+    }
+
+    /// A world for `scenario` started from a hand-placed state (see [`World::place`]).
+    pub fn with_state(
+        scenario: Scenario,
+        ego: VehicleState,
+        others: &[Placement],
+        seed: u64,
+    ) -> Result<World, WorldError> {
+        let mut world = World::new(scenario)?;
+        world.place(ego, others, seed)?;
+        Ok(world)
+    }
+
+    /// Starts a new random episode (see `sampling`) from `seed`; returns the first
+    /// observation.
+    pub fn reset(&mut self, seed: u64) -> Observation {
+        self.rng = ChaCha8Rng::seed_from_u64(seed);
+        self.seed = seed;
+        let start = sampling::sample_start(&self.scenario, &mut self.rng);
+        let mut placed = [Placement {
+            state: start.ego,
+            route: Route::Horizontal,
+            driver: DriverKind::Aggressive,
+        }; MAX_OTHERS];
+        let mut n = 0;
+        for p in start.others.iter().flatten() {
+            placed[n] = *p;
+            n += 1;
+        }
+        self.install(start.ego, &placed[..n], start.ego_lane);
+        self.obs
+    }
+
+    /// Starts an episode from a hand-placed state: the ego's `ego` state (any finite
+    /// state with v ≥ 0; |ψ| is clamped to its bound) and up to six `others`, whose
+    /// ids are 1, 2, ... in the given order. The world's generator is seeded with
+    /// `seed` (for random drivers). The target lane is the ego's lane (the right
+    /// one if off the road). Errors on a non-finite or negative-speed state, an other
+    /// vehicle off its road, or two overlapping bodies.
+    pub fn place(&mut self, ego: VehicleState, others: &[Placement], seed: u64) -> Result<Observation, PlacementError> {
+        if others.len() > MAX_OTHERS {
+            return Err(PlacementError::TooMany { count: others.len() });
+        }
+        check_state("ego", &ego)?;
+        let mut bodies = [Obb::of_vehicle(&ego, &self.scenario.vehicle); MAX_OTHERS + 1];
+        for (i, p) in others.iter().enumerate() {
+            let who = || format!("other {i}");
+            check_state(&who(), &p.state)?;
+            let (_, d) = Road::to_road(p.route, p.state.x, p.state.y);
+            let mut s = p.state;
+            s.theta = Road::heading(p.route);
+            s.psi = 0.0;
+            let body = Obb::of_vehicle(&s, &self.scenario.vehicle);
+            let (_, dc) = Road::to_road(p.route, body.cx, body.cy);
+            if self.road.lane_of(dc).is_none() || self.road.lane_of(d).is_none() {
+                return Err(PlacementError::OffRoad { who: who(), route: p.route });
+            }
+            bodies[i + 1] = body;
+        }
+        for a in 0..=others.len() {
+            for b in a + 1..=others.len() {
+                if bodies[a].overlaps(&bodies[b]) {
+                    let name = |k: usize| if k == 0 { "the ego".to_string() } else { format!("other {}", k - 1) };
+                    return Err(PlacementError::Overlap { a: name(a), b: name(b) });
+                }
+            }
+        }
+        self.rng = ChaCha8Rng::seed_from_u64(seed);
+        self.seed = seed;
+        let mut ego = ego;
+        ego.psi = ego.psi.clamp(-self.scenario.vehicle.max_steering, self.scenario.vehicle.max_steering);
+        let body = Obb::of_vehicle(&ego, &self.scenario.vehicle);
+        let lane = self.road.lane_of(body.cy).unwrap_or(Lane::Right);
+        self.install(ego, others, lane);
+        Ok(self.obs)
+    }
+
+    /// Sets up the episode from checked placements.
+    fn install(&mut self, ego: VehicleState, others: &[Placement], ego_lane: Lane) {
+        let scenario = Arc::clone(&self.scenario);
+        self.step = 0;
+        self.ego = ego;
+        self.target_lane = ego_lane;
+        self.last_action = Action { acc: 0.0, psi_dot: 0.0 };
+        self.latches = Latches::default();
+        self.queue.clear();
+        self.outcome = None;
+        self.n_others = others.len();
+        for (i, p) in others.iter().enumerate() {
+            let theta = Road::heading(p.route);
+            let (sin, cos) = theta.sin_cos();
+            let mut state = p.state;
+            state.theta = theta;
+            state.psi = 0.0;
+            let body = Obb::with_direction(&state, (cos, sin), &scenario.vehicle);
+            let (_, d) = Road::to_road(p.route, body.cx, body.cy);
+            self.others[i] = Vehicle {
+                id: i as u32 + 1,
+                state,
+                route: p.route,
+                lane: self.road.lane_of(d).unwrap_or(Lane::Right),
+                driver: p.driver,
+                memory: DriverMemory::new(p.driver, &scenario, &mut self.rng),
+                dir: (cos, sin),
+            };
+        }
+        self.rules.reset();
+        self.refresh(&scenario);
+        let set = self.rules.step(self.aps);
+        self.outcome = self.decide_outcome(set.fired, set.terminate);
+        self.obs = observation::observe(self);
+    }
+
+    /// Re-seeds the world's generator (used only by random drivers), so that a copy
+    /// made for planning does not share the real world's future draws.
+    pub fn reseed(&mut self, seed: u64) {
+        self.rng = ChaCha8Rng::seed_from_u64(seed);
+    }
+
+    /// Advances one step with the ego's `action` (clipped to its bounds). Errors on a
+    /// NaN or infinite input, or when the episode is already over; the world is then
+    /// unchanged.
+    pub fn step(&mut self, action: Action) -> Result<Step, ActionError> {
+        if let Some(o) = &self.outcome {
+            return Err(ActionError::EpisodeOver {
+                outcome: o.kind.as_str(),
+            });
+        }
+        let scenario = Arc::clone(&self.scenario);
+        let sc = &*scenario;
+        let dt = sc.dt;
+        let applied = applied_action(&self.ego, action, &sc.vehicle, dt)?;
+
+        let mut accs = [0.0f64; MAX_OTHERS];
+        for (i, acc) in accs.iter_mut().enumerate().take(self.n_others) {
+            *acc = self.drive_other(i, sc);
+        }
+        self.ego = rk4_step(&self.ego, applied, &sc.vehicle, dt);
+        for (v, &acc) in self.others[..self.n_others].iter_mut().zip(&accs) {
+            v.state = straight_step(&v.state, acc, v.dir, dt);
+        }
+        self.last_action = applied;
+        self.step += 1;
+        self.remove_departed(sc);
+        self.refresh(sc);
+        let set = self.rules.step(self.aps);
+        let outcome = self.decide_outcome(set.fired, set.terminate);
+        self.obs = observation::observe(self);
+
+        let r = &sc.rewards;
+        let mut reward = set.reward + r.per_step;
+        let (mut terminated, mut truncated) = (false, false);
+        if let Some(o) = &outcome {
+            match o.kind {
+                OutcomeKind::Success => reward += r.success,
+                OutcomeKind::Collision => reward += r.collision,
+                OutcomeKind::Violation => {}
+                OutcomeKind::Timeout => reward += r.timeout,
+            }
+            terminated = o.kind != OutcomeKind::Timeout;
+            truncated = o.kind == OutcomeKind::Timeout;
+        }
+        self.outcome = outcome.clone();
+        Ok(Step {
+            obs: self.obs,
+            reward,
+            terminated,
+            truncated,
+            info: Info {
+                outcome,
+                aps: self.aps,
+                fired: set.fired,
+                step: self.step,
+            },
+        })
+    }
+
+    /// The acceleration other vehicle `i`'s driver picks on the current state (and
+    /// the update of its memory).
+    fn drive_other(&mut self, i: usize, sc: &Scenario) -> f64 {
+        let params = drivers::follower_params(self.others[i].driver, sc);
+        let f = self.facts[i];
+        let leader = self.leader_of(i);
+        let head = self.queue.head();
+        let clear = !self.aps.get(Ap::InIntersection.bit())
+            && self.facts[..self.n_others]
+                .iter()
+                .enumerate()
+                .all(|(j, g)| j == i || !g.in_intersection);
+        let v = &mut self.others[i];
+        let m = &mut v.memory;
+        if f.in_stop_region && v.state.v <= sc.aps.stopped_speed {
+            if !m.has_stopped && v.driver == DriverKind::Random {
+                let extra = self.rng.random_range(0.0..=sc.drivers.random.max_extra_wait);
+                m.wait_steps += drivers::seconds_to_steps(extra, sc.dt);
+            }
+            m.has_stopped = true;
+            m.stopped_steps += 1;
+        }
+        if v.driver == DriverKind::Random && self.rng.random_bool(sc.drivers.random.redraw_probability) {
+            m.speed_fraction = self.rng.random_range(sc.drivers.random.min_speed_fraction..=1.0);
+        }
+        if !m.go && m.has_stopped && m.stopped_steps >= m.wait_steps && head == Some(v.id) && clear {
+            m.go = true;
+        }
+        let stop_point = self.road.entry() - params.stop_margin;
+        let situation = Situation {
+            speed: v.state.v,
+            desired_speed: m.speed_fraction * sc.vehicle.speed_limit,
+            leader,
+            stop_distance: (!m.go).then_some(stop_point - f.front_s),
+        };
+        drivers::longitudinal_acceleration(params, &situation, &sc.vehicle, sc.dt)
+    }
+
+    /// The nearest vehicle ahead of other vehicle `i` in its lane: another vehicle of
+    /// its lane, or the ego if the ego's body overlaps its lane's band laterally.
+    fn leader_of(&self, i: usize) -> Option<Leader> {
+        let v = &self.others[i];
+        let f = &self.facts[i];
+        let mut best: Option<Leader> = None;
+        let mut consider = |gap: f64, speed: f64| {
+            if best.is_none_or(|b| gap < b.gap) {
+                best = Some(Leader { gap, speed });
+            }
+        };
+        let s_centre = (f.front_s + f.rear_s) / 2.0;
+        for (j, (w, g)) in self.others[..self.n_others].iter().zip(&self.facts).enumerate() {
+            if j != i && w.route == v.route && w.lane == v.lane && g.rear_s + g.front_s > 2.0 * s_centre {
+                consider(g.rear_s - f.front_s, w.state.v);
+            }
+        }
+        let e = &self.extents[v.route as usize];
+        let (_, d) = Road::to_road(v.route, f.body.cx, f.body.cy);
+        let half_width = self.scenario.vehicle.width / 2.0;
+        if e.s_centre > s_centre && e.d_max > d - half_width && e.d_min < d + half_width {
+            consider(e.s_min - f.front_s, e.speed);
+        }
+        best
+    }
+
+    /// Drops the vehicles whose rear has passed their road's end.
+    fn remove_departed(&mut self, sc: &Scenario) {
+        let end = self.road.end();
+        let off = sc.vehicle.wheelbase / 2.0 - sc.vehicle.length / 2.0;
+        let mut kept = 0;
+        for i in 0..self.n_others {
+            let v = self.others[i];
+            let (s, _) = Road::to_road(v.route, v.state.x, v.state.y);
+            if s + off <= end {
+                self.others[kept] = v;
+                kept += 1;
+            }
+        }
+        self.n_others = kept;
+    }
+
+    /// Recomputes bodies, facts, the queue, the ego's leader and the APs.
+    fn refresh(&mut self, sc: &Scenario) {
+        let road = self.road;
+        self.ego_body = Obb::of_vehicle(&self.ego, &sc.vehicle);
+        let corners = self.ego_body.corners();
+        for route in [Route::Horizontal, Route::Vertical] {
+            let mut e = Extent {
+                s_centre: Road::to_road(route, self.ego_body.cx, self.ego_body.cy).0,
+                s_min: f64::INFINITY,
+                d_min: f64::INFINITY,
+                d_max: f64::NEG_INFINITY,
+                speed: (self.ego.v * (self.ego.theta - Road::heading(route)).cos()).max(0.0),
+            };
+            for &(x, y) in &corners {
+                let (s, d) = Road::to_road(route, x, y);
+                e.s_min = e.s_min.min(s);
+                e.d_min = e.d_min.min(d);
+                e.d_max = e.d_max.max(d);
+            }
+            self.extents[route as usize] = e;
+        }
+        let half_length = sc.vehicle.length / 2.0;
+        for (v, f) in self.others[..self.n_others].iter().zip(self.facts.iter_mut()) {
+            let body = Obb::with_direction(&v.state, v.dir, &sc.vehicle);
+            let (s, d) = Road::to_road(v.route, body.cx, body.cy);
+            let (front_s, rear_s) = (s + half_length, s - half_length);
+            *f = VehicleFacts {
+                body,
+                front_s,
+                rear_s,
+                in_stop_region: road.s_in_stop_region(front_s) && d.abs() <= road.lane_width,
+                in_intersection: front_s > road.entry() && rear_s < road.exit(),
+            };
+        }
+        // the queue, on the ego's and the others' stop-region facts
+        let (fx, fy) = self.ego_body.front();
+        let mut candidates = [QueueCandidate {
+            id: EGO_ID,
+            in_stop_region: road.stop_region(Route::Horizontal).contains(fx, fy),
+            stopped: self.ego.v <= sc.aps.stopped_speed,
+        }; MAX_OTHERS + 1];
+        for (k, (v, f)) in self.others[..self.n_others].iter().zip(&self.facts).enumerate() {
+            candidates[k + 1] = QueueCandidate {
+                id: v.id,
+                in_stop_region: f.in_stop_region,
+                stopped: v.state.v <= sc.aps.stopped_speed,
+            };
+        }
+        self.queue.update(self.step, &candidates[..=self.n_others]);
+        self.leader = aps::ego_leader(self);
+        let (bits, latches) = aps::evaluate(self);
+        self.aps = bits;
+        self.latches = latches;
+    }
+
+    /// The outcome of the current state, by precedence.
+    fn decide_outcome(&self, fired: u64, terminate: bool) -> Option<Outcome> {
+        let sc = &*self.scenario;
+        if let Some(v) = self.others[..self.n_others]
+            .iter()
+            .zip(&self.facts)
+            .find(|(_, f)| f.body.overlaps(&self.ego_body))
+            .map(|(v, _)| v)
+        {
+            return Some(Outcome {
+                kind: OutcomeKind::Collision,
+                reason: format!("the ego collided with vehicle {}", v.id),
+            });
+        }
+        if terminate {
+            let i = (0..self.rules.len())
+                .find(|&i| fired >> i & 1 == 1 && self.rules.spec(i).terminates)
+                .unwrap_or(0);
+            return Some(Outcome {
+                kind: OutcomeKind::Violation,
+                reason: format!(
+                    "traffic rule `{}` violated: {}",
+                    self.rules.name(i),
+                    self.rules.spec(i).formula
+                ),
+            });
+        }
+        if !self.aps.get(Ap::OnRoute.bit()) {
+            return Some(Outcome {
+                kind: OutcomeKind::Violation,
+                reason: "the ego left the road".to_string(),
+            });
+        }
+        if self.aps.get(Ap::GoalReached.bit()) {
+            return Some(Outcome {
+                kind: OutcomeKind::Success,
+                reason: "the ego reached the end of the road".to_string(),
+            });
+        }
+        if self.step >= sc.max_steps {
+            return Some(Outcome {
+                kind: OutcomeKind::Timeout,
+                reason: format!("no other outcome within {} steps", sc.max_steps),
+            });
+        }
+        None
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The road layout (geometry queries: lanes, stop regions, intersection).
+    pub fn road(&self) -> &Road {
+        &self.road
+    }
+
+    /// The seed of the current episode.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// Steps taken since reset.
+    pub fn step_count(&self) -> u32 {
+        self.step
+    }
+
+    /// The ego's state.
+    pub fn ego(&self) -> &VehicleState {
+        &self.ego
+    }
+
+    /// The ego's body.
+    pub fn ego_body(&self) -> &Obb {
+        &self.ego_body
+    }
+
+    /// The other vehicles present, in id order.
+    pub fn others(&self) -> &[Vehicle] {
+        &self.others[..self.n_others]
+    }
+
+    /// Geometric facts of the other vehicles, in the order of [`World::others`].
+    pub fn other_facts(&self) -> &[VehicleFacts] {
+        &self.facts[..self.n_others]
+    }
+
+    /// The nearest other vehicle ahead of the ego in its lane on the horizontal road
+    /// (no horizon): its index in [`World::others`] and the gap and speed.
+    pub fn ego_leader(&self) -> Option<(usize, Leader)> {
+        self.leader
+    }
+
+    /// The all-way-stop queue.
+    pub fn queue(&self) -> &StopQueue {
+        &self.queue
+    }
+
+    /// The ego's lane (of its body's centre), `None` off the road's width.
+    pub fn ego_lane(&self) -> Option<Lane> {
+        self.road.lane_of(self.ego_body.cy)
+    }
+
+    /// Distance from the ego's front bumper to the start of its stop region along x, m
+    /// (negative once past it).
+    pub fn distance_to_stop_region(&self) -> f64 {
+        self.road.stop_region_start() - self.ego_body.front().0
+    }
+
+    /// Distance from the ego's front bumper to the intersection's entry line, m.
+    pub fn distance_to_intersection(&self) -> f64 {
+        self.road.entry() - self.ego_body.front().0
+    }
+
+    /// The target lane of the `target_lane` and `lane_change_done` APs.
+    pub fn target_lane(&self) -> Lane {
+        self.target_lane
+    }
+
+    /// Sets the target lane and re-evaluates the APs and the observation of the
+    /// current state (the traffic rules are not stepped again).
+    pub fn set_target_lane(&mut self, lane: Lane) {
+        self.target_lane = lane;
+        let (bits, latches) = aps::evaluate(self);
+        self.aps = bits;
+        self.latches = latches;
+        self.obs = observation::observe(self);
+    }
+
+    /// The APs of the current state.
+    pub fn aps(&self) -> Valuation {
+        self.aps
+    }
+
+    /// Whether `ap` holds in the current state.
+    pub fn ap(&self, ap: Ap) -> bool {
+        self.aps.get(ap.bit())
+    }
+
+    /// The traffic rules with their current verdicts.
+    pub fn rules(&self) -> &PropertySet {
+        &self.rules
+    }
+
+    /// `(rule name, verdict)` of every traffic rule after the current state.
+    pub fn verdicts(&self) -> impl Iterator<Item = (&str, Verdict)> + '_ {
+        (0..self.rules.len()).map(|i| (self.rules.name(i), self.rules.verdict(i)))
+    }
+
+    /// The observation of the current state.
+    pub fn observation(&self) -> &Observation {
+        &self.obs
+    }
+
+    /// The ego's last applied (clipped) input (zero after reset).
+    pub fn last_action(&self) -> Action {
+        self.last_action
+    }
+
+    /// The outcome, once the episode is over.
+    pub fn outcome(&self) -> Option<&Outcome> {
+        self.outcome.as_ref()
+    }
+
+    /// Whether the episode is over.
+    pub fn is_over(&self) -> bool {
+        self.outcome.is_some()
+    }
+
+    /// Ids of two other vehicles whose bodies overlap, if any (a check for tests and
+    /// diagnostics: rule-following drivers never collide with each other).
+    pub fn others_overlap(&self) -> Option<(u32, u32)> {
+        let n = self.n_others;
+        for a in 0..n {
+            for b in a + 1..n {
+                if self.facts[a].body.overlaps(&self.facts[b].body) {
+                    return Some((self.others[a].id, self.others[b].id));
+                }
+            }
+        }
+        None
+    }
+}
+
+impl std::fmt::Debug for World {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("World")
+            .field("seed", &self.seed)
+            .field("step", &self.step)
+            .field("ego", &self.ego)
+            .field("others", &self.others())
+            .field("aps", &self.aps)
+            .field("outcome", &self.outcome)
+            .finish_non_exhaustive()
+    }
+}
+
+fn check_state(who: &str, s: &VehicleState) -> Result<(), PlacementError> {
+    for (field, value) in [("x", s.x), ("y", s.y), ("theta", s.theta), ("v", s.v), ("psi", s.psi)] {
+        if !value.is_finite() || (field == "v" && value < 0.0) {
+            return Err(PlacementError::BadState {
+                who: who.to_string(),
+                field,
+                value,
+            });
+        }
+    }
+    Ok(())
+}
