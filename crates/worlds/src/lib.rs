@@ -17,7 +17,8 @@
 //! - [`sampling`]: random episode starts and hand-placed states;
 //! - [`world`]: the Gym-like [`World`] (`reset`, `step`, outcomes);
 //! - [`episode`]: whole episodes, traces, outcome counts;
-//! - [`trace`]: the JSON Lines trace format.
+//! - [`trace`]: the JSON Lines trace format;
+//! - [`render`]: PNG frames, animated GIF and HTML replay of a trace.
 //!
 //! ```
 //! use wisemove_worlds::{episode, Scenario, World};
@@ -35,6 +36,7 @@ pub mod geometry;
 pub mod observation;
 pub mod priority;
 pub mod rules;
+pub mod render;
 pub mod sampling;
 pub mod scenario;
 pub mod trace;
