@@ -6,6 +6,7 @@
 //! never leaves anything on stdout.
 
 mod bench;
+mod episode;
 mod render;
 
 use std::process::ExitCode;
@@ -24,6 +25,8 @@ struct Cli {
 enum Command {
     /// Measure the speed of a component against its target (single-threaded, release).
     Bench(bench::Args),
+    /// Run the world with a programmed or random ego: a trace, or outcome counts.
+    Episode(episode::Args),
     /// Render an episode trace to an animated GIF, an HTML replay page or PNG frames.
     Render(render::Args),
 }
@@ -35,6 +38,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Bench(args) => bench::run(args),
+        Command::Episode(args) => episode::run(args),
         Command::Render(args) => render::run(args),
     };
     match result {

@@ -116,7 +116,9 @@ impl Ap {
 /// The registry of the world's APs (built once, shared).
 pub fn ap_registry() -> &'static ApRegistry {
     static REGISTRY: OnceLock<ApRegistry> = OnceLock::new();
-    REGISTRY.get_or_init(|| ApRegistry::new(AP_NAMES.iter().copied()).expect("the AP names are valid identifiers"))
+    REGISTRY.get_or_init(|| {
+        ApRegistry::new(AP_NAMES.iter().copied()).expect("the AP names are valid identifiers")
+    })
 }
 
 /// The latched facts of the ego, remembered across steps.
@@ -170,20 +172,25 @@ pub(crate) fn evaluate(w: &World) -> (Valuation, Latches) {
     let in_stop_region = road.stop_region(Route::Horizontal).contains(fx, fy);
     let stopped_now = ego.v <= p.stopped_speed;
     let to_stop_region = road.stop_region_start() - fx;
-    let close_to_stop_region =
-        on_width && to_stop_region > 0.0 && to_stop_region <= ego.v * ego.v / (2.0 * p.close_braking) + p.close_margin;
+    let close_to_stop_region = on_width
+        && to_stop_region > 0.0
+        && to_stop_region <= ego.v * ego.v / (2.0 * p.close_braking) + p.close_margin;
     let in_intersection = body.overlaps_aabb(&road.intersection());
     let latches = Latches {
         has_entered_stop_region: w.latches.has_entered_stop_region || in_stop_region,
-        has_stopped_in_stop_region: w.latches.has_stopped_in_stop_region || (in_stop_region && stopped_now),
+        has_stopped_in_stop_region: w.latches.has_stopped_in_stop_region
+            || (in_stop_region && stopped_now),
         has_entered_intersection: w.latches.has_entered_intersection || in_intersection,
     };
     let highest_priority = w.queue.head() == Some(crate::priority::EGO_ID);
-    let intersection_is_clear = !w.facts[..w.others().len()].iter().any(|f| f.in_intersection);
+    let intersection_is_clear = !w.facts[..w.others().len()]
+        .iter()
+        .any(|f| f.in_intersection);
 
     let leader = w.leader.filter(|(_, l)| l.gap <= p.ahead_horizon);
     let veh_ahead = leader.is_some();
-    let veh_ahead_stopped_now = leader.is_some_and(|(i, _)| w.others()[i].state.v <= p.stopped_speed);
+    let veh_ahead_stopped_now =
+        leader.is_some_and(|(i, _)| w.others()[i].state.v <= p.stopped_speed);
     let veh_ahead_too_close =
         leader.is_some_and(|(_, l)| l.gap < p.too_close_gap + p.too_close_headway * ego.v);
 
@@ -199,8 +206,9 @@ pub(crate) fn evaluate(w: &World) -> (Valuation, Latches) {
     let in_left_lane = lane == Some(Lane::Left);
     let in_right_lane = lane == Some(Lane::Right);
     let target_lane = lane == Some(w.target_lane);
-    let lane_change_done =
-        target_lane && parallel_to_lane && (body.cy - road.lane_centre(w.target_lane)).abs() <= p.centre_tolerance;
+    let lane_change_done = target_lane
+        && parallel_to_lane
+        && (body.cy - road.lane_centre(w.target_lane)).abs() <= p.centre_tolerance;
     let goal_reached = body.cx >= road.end();
     let wrong_way = heading_error > p.wrong_way_angle;
 
@@ -208,7 +216,10 @@ pub(crate) fn evaluate(w: &World) -> (Valuation, Latches) {
     for (ap, on) in [
         (Ap::InStopRegion, in_stop_region),
         (Ap::HasEnteredStopRegion, latches.has_entered_stop_region),
-        (Ap::HasStoppedInStopRegion, latches.has_stopped_in_stop_region),
+        (
+            Ap::HasStoppedInStopRegion,
+            latches.has_stopped_in_stop_region,
+        ),
         (Ap::CloseToStopRegion, close_to_stop_region),
         (Ap::StoppedNow, stopped_now),
         (Ap::InIntersection, in_intersection),

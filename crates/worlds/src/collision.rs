@@ -76,7 +76,8 @@ impl Obb {
     #[inline]
     fn radius_on(&self, n: (f64, f64)) -> f64 {
         let (ux, uy) = self.axis;
-        self.half_length * (ux * n.0 + uy * n.1).abs() + self.half_width * (-uy * n.0 + ux * n.1).abs()
+        self.half_length * (ux * n.0 + uy * n.1).abs()
+            + self.half_width * (-uy * n.0 + ux * n.1).abs()
     }
 
     /// Radius of the circle around the centre that contains the box.

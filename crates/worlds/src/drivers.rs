@@ -99,10 +99,22 @@ pub fn longitudinal_acceleration(
     let mut target = situation.desired_speed;
     if let Some(leader) = situation.leader {
         let room = leader_room(leader, params, vehicle);
-        target = target.min(safe_next_speed(room, v, params.planned_braking, params.headway, dt));
+        target = target.min(safe_next_speed(
+            room,
+            v,
+            params.planned_braking,
+            params.headway,
+            dt,
+        ));
     }
     if let Some(distance) = situation.stop_distance {
-        target = target.min(safe_next_speed(distance, v, params.planned_braking, 0.0, dt));
+        target = target.min(safe_next_speed(
+            distance,
+            v,
+            params.planned_braking,
+            0.0,
+            dt,
+        ));
     }
     if target < params.creep_speed && target < situation.desired_speed {
         target = 0.0;
@@ -132,7 +144,9 @@ impl DriverMemory {
     pub fn new(kind: DriverKind, scenario: &Scenario, rng: &mut ChaCha8Rng) -> DriverMemory {
         let params = follower_params(kind, scenario);
         let speed_fraction = match kind {
-            DriverKind::Random => rng.random_range(scenario.drivers.random.min_speed_fraction..=1.0),
+            DriverKind::Random => {
+                rng.random_range(scenario.drivers.random.min_speed_fraction..=1.0)
+            }
             DriverKind::Aggressive | DriverKind::Passive => params.speed_fraction,
         };
         DriverMemory {
@@ -201,8 +215,13 @@ pub fn programmed_ego_action(world: &World) -> Action {
     let heading_error = wrap_angle(ego.theta - Road::heading(crate::geometry::Route::Horizontal));
     let psi_wanted = (-p.lateral_gain * offset - p.heading_gain * heading_error)
         .clamp(-vehicle.max_steering, vehicle.max_steering);
-    let psi_dot = ((psi_wanted - ego.psi) / dt).clamp(-vehicle.max_steering_rate, vehicle.max_steering_rate);
-    Action { acc, psi_dot }
+    let psi_dot =
+        ((psi_wanted - ego.psi) / dt).clamp(-vehicle.max_steering_rate, vehicle.max_steering_rate);
+    // `+ 0.0` turns a negative zero into zero, for tidy traces
+    Action {
+        acc: acc + 0.0,
+        psi_dot: psi_dot + 0.0,
+    }
 }
 
 /// The random ego driver: each input drawn uniformly from its bounds by its own
@@ -223,7 +242,9 @@ impl RandomEgo {
     /// The next random action.
     pub fn act(&mut self, vehicle: &VehicleParams) -> Action {
         Action {
-            acc: self.rng.random_range(-vehicle.max_braking..=vehicle.max_acceleration),
+            acc: self
+                .rng
+                .random_range(-vehicle.max_braking..=vehicle.max_acceleration),
             psi_dot: self
                 .rng
                 .random_range(-vehicle.max_steering_rate..=vehicle.max_steering_rate),
@@ -290,7 +311,10 @@ mod tests {
         // leader at the speed limit brakes at full force to a stop at step 30
         let (mut sl, mut vl) = (20.0, vehicle.speed_limit);
         let start_room = 20.0 - p.min_gap + vl * vl / (2.0 * vehicle.max_braking);
-        let (mut sf, mut vf) = (0.0, safe_start_speed(start_room, p.planned_braking, p.headway));
+        let (mut sf, mut vf) = (
+            0.0,
+            safe_start_speed(start_room, p.planned_braking, p.headway),
+        );
         let mut min_gap = f64::INFINITY;
         for k in 0..300 {
             let sit = Situation {
@@ -303,7 +327,11 @@ mod tests {
                 stop_distance: None,
             };
             let af = longitudinal_acceleration(&p, &sit, &vehicle, dt);
-            let al = if k >= 30 { (-vehicle.max_braking).max(-vl / dt) } else { 0.0 };
+            let al = if k >= 30 {
+                (-vehicle.max_braking).max(-vl / dt)
+            } else {
+                0.0
+            };
             sf += vf * dt + 0.5 * af * dt * dt;
             vf = (vf + af * dt).max(0.0);
             sl += vl * dt + 0.5 * al * dt * dt;
@@ -311,7 +339,10 @@ mod tests {
             min_gap = min_gap.min(sl - sf);
         }
         assert!(min_gap >= p.min_gap - 1e-9, "gap fell to {min_gap}");
-        assert!(sl - sf < p.min_gap + 0.5, "closes up behind the stopped leader");
+        assert!(
+            sl - sf < p.min_gap + 0.5,
+            "closes up behind the stopped leader"
+        );
     }
 
     #[test]

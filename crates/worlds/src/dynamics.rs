@@ -91,7 +91,12 @@ fn derivative(s: [f64; 5], action: Action, wheelbase: f64) -> [f64; 5] {
 
 /// One RK4 step of length `dt` from `state` under the (already applied) `action`.
 /// The results are clamped to `v ≥ 0`, `|ψ| ≤ max_steering` against rounding only.
-pub fn rk4_step(state: &VehicleState, action: Action, params: &VehicleParams, dt: f64) -> VehicleState {
+pub fn rk4_step(
+    state: &VehicleState,
+    action: Action,
+    params: &VehicleParams,
+    dt: f64,
+) -> VehicleState {
     let s0 = [state.x, state.y, state.theta, state.v, state.psi];
     let l = params.wheelbase;
     let add = |a: [f64; 5], k: [f64; 5], h: f64| {
@@ -160,7 +165,16 @@ mod tests {
         let mut s = state(3.0, 0.0);
         let a = 1.5;
         for _ in 0..50 {
-            let act = applied_action(&s, Action { acc: a, psi_dot: 0.0 }, &p, dt).unwrap();
+            let act = applied_action(
+                &s,
+                Action {
+                    acc: a,
+                    psi_dot: 0.0,
+                },
+                &p,
+                dt,
+            )
+            .unwrap();
             s = rk4_step(&s, act, &p, dt);
         }
         let t: f64 = 5.0;
@@ -170,10 +184,15 @@ mod tests {
         assert!((s.v - (3.0 + a * t)).abs() < 1e-12);
         assert_eq!(s.theta, 0.3);
         // the closed-form straight step agrees with RK4
-        let a2 = Action { acc: -1.0, psi_dot: 0.0 };
+        let a2 = Action {
+            acc: -1.0,
+            psi_dot: 0.0,
+        };
         let r = rk4_step(&s, a2, &p, dt);
         let q = straight_step(&s, -1.0, (0.3f64.cos(), 0.3f64.sin()), dt);
-        assert!((r.x - q.x).abs() < 1e-12 && (r.y - q.y).abs() < 1e-12 && (r.v - q.v).abs() < 1e-12);
+        assert!(
+            (r.x - q.x).abs() < 1e-12 && (r.y - q.y).abs() < 1e-12 && (r.v - q.v).abs() < 1e-12
+        );
     }
 
     #[test]
@@ -189,7 +208,15 @@ mod tests {
             psi,
         };
         for _ in 0..40 {
-            s = rk4_step(&s, Action { acc: 0.0, psi_dot: 0.0 }, &p, dt);
+            s = rk4_step(
+                &s,
+                Action {
+                    acc: 0.0,
+                    psi_dot: 0.0,
+                },
+                &p,
+                dt,
+            );
         }
         let r = p.wheelbase / psi.tan();
         let omega = v / r;
@@ -204,10 +231,40 @@ mod tests {
     fn inputs_are_clipped_to_their_bounds() {
         let p = params();
         let s = state(5.0, 0.0);
-        let a = applied_action(&s, Action { acc: 10.0, psi_dot: -7.0 }, &p, 0.1).unwrap();
-        assert_eq!(a, Action { acc: 2.0, psi_dot: -1.0 });
-        let a = applied_action(&s, Action { acc: -10.0, psi_dot: 7.0 }, &p, 0.1).unwrap();
-        assert_eq!(a, Action { acc: -2.0, psi_dot: 1.0 });
+        let a = applied_action(
+            &s,
+            Action {
+                acc: 10.0,
+                psi_dot: -7.0,
+            },
+            &p,
+            0.1,
+        )
+        .unwrap();
+        assert_eq!(
+            a,
+            Action {
+                acc: 2.0,
+                psi_dot: -1.0
+            }
+        );
+        let a = applied_action(
+            &s,
+            Action {
+                acc: -10.0,
+                psi_dot: 7.0,
+            },
+            &p,
+            0.1,
+        )
+        .unwrap();
+        assert_eq!(
+            a,
+            Action {
+                acc: -2.0,
+                psi_dot: 1.0
+            }
+        );
     }
 
     #[test]
@@ -216,14 +273,32 @@ mod tests {
         let dt = 0.1;
         let mut s = state(0.5, p.max_steering - 0.05);
         for _ in 0..20 {
-            let a = applied_action(&s, Action { acc: -2.0, psi_dot: 1.0 }, &p, dt).unwrap();
+            let a = applied_action(
+                &s,
+                Action {
+                    acc: -2.0,
+                    psi_dot: 1.0,
+                },
+                &p,
+                dt,
+            )
+            .unwrap();
             s = rk4_step(&s, a, &p, dt);
             assert!(s.v >= 0.0 && s.psi <= p.max_steering + 1e-15, "{s:?}");
         }
         assert_eq!(s.v, 0.0);
         assert!((s.psi - p.max_steering).abs() < 1e-12);
         // stopped: a braking input is applied as zero, the car does not move
-        let a = applied_action(&s, Action { acc: -2.0, psi_dot: 0.0 }, &p, dt).unwrap();
+        let a = applied_action(
+            &s,
+            Action {
+                acc: -2.0,
+                psi_dot: 0.0,
+            },
+            &p,
+            dt,
+        )
+        .unwrap();
         assert_eq!(a.acc, 0.0);
         let n = rk4_step(&s, a, &p, dt);
         assert_eq!((n.x, n.y), (s.x, s.y));
@@ -233,10 +308,34 @@ mod tests {
     fn nan_and_infinite_inputs_are_errors() {
         let p = params();
         let s = state(1.0, 0.0);
-        let e = applied_action(&s, Action { acc: f64::NAN, psi_dot: 0.0 }, &p, 0.1).unwrap_err();
+        let e = applied_action(
+            &s,
+            Action {
+                acc: f64::NAN,
+                psi_dot: 0.0,
+            },
+            &p,
+            0.1,
+        )
+        .unwrap_err();
         assert!(matches!(e, ActionError::NotFinite { input: "acc", .. }));
-        let e = applied_action(&s, Action { acc: 0.0, psi_dot: f64::INFINITY }, &p, 0.1).unwrap_err();
-        assert!(matches!(e, ActionError::NotFinite { input: "psi_dot", .. }));
+        let e = applied_action(
+            &s,
+            Action {
+                acc: 0.0,
+                psi_dot: f64::INFINITY,
+            },
+            &p,
+            0.1,
+        )
+        .unwrap_err();
+        assert!(matches!(
+            e,
+            ActionError::NotFinite {
+                input: "psi_dot",
+                ..
+            }
+        ));
         assert!(e.to_string().contains("psi_dot"));
     }
 }

@@ -116,30 +116,55 @@ pub fn step_line(world: &World, action: Action) -> StepLine {
                 state: v.state,
             })
             .collect(),
-        aps: ALL_APS.iter().map(|a| (a.name().to_string(), world.ap(*a))).collect(),
-        verdicts: world.verdicts().map(|(n, v)| (n.to_string(), v)).collect::<BTreeMap<_, _>>(),
+        aps: ALL_APS
+            .iter()
+            .map(|a| (a.name().to_string(), world.ap(*a)))
+            .collect(),
+        verdicts: world
+            .verdicts()
+            .map(|(n, v)| (n.to_string(), v))
+            .collect::<BTreeMap<_, _>>(),
         option: None,
         decision: None,
     }
 }
 
 /// Runs one episode from `world.reset(seed)` with `driver` and returns its trace.
-pub fn record_episode(world: &mut World, kind: EgoDriverKind, seed: u64) -> Result<Trace, ActionError> {
+pub fn record_episode(
+    world: &mut World,
+    kind: EgoDriverKind,
+    seed: u64,
+) -> Result<Trace, ActionError> {
     world.reset(seed);
     let mut driver = EgoDriver::new(kind, seed);
     let header = trace_header(world);
     let mut steps = Vec::new();
     while !world.is_over() {
         let action = driver.act(world);
-        let before = step_line(world, Action { acc: 0.0, psi_dot: 0.0 });
+        let before = step_line(
+            world,
+            Action {
+                acc: 0.0,
+                psi_dot: 0.0,
+            },
+        );
         let step = world.step(action)?;
         let applied = world.last_action();
-        steps.push(StepLine { action: applied, ..before });
+        steps.push(StepLine {
+            action: applied,
+            ..before
+        });
         if step.terminated || step.truncated {
             break;
         }
     }
-    steps.push(step_line(world, Action { acc: 0.0, psi_dot: 0.0 }));
+    steps.push(step_line(
+        world,
+        Action {
+            acc: 0.0,
+            psi_dot: 0.0,
+        },
+    ));
     let outcome = world.outcome().map(|o| OutcomeLine {
         outcome: o.kind.as_str().to_string(),
         steps: u64::from(world.step_count()),
@@ -153,7 +178,11 @@ pub fn record_episode(world: &mut World, kind: EgoDriverKind, seed: u64) -> Resu
 }
 
 /// Runs one episode without recording; returns the outcome kind and the step count.
-pub fn run_episode(world: &mut World, kind: EgoDriverKind, seed: u64) -> Result<(OutcomeKind, u32), ActionError> {
+pub fn run_episode(
+    world: &mut World,
+    kind: EgoDriverKind,
+    seed: u64,
+) -> Result<(OutcomeKind, u32), ActionError> {
     world.reset(seed);
     let mut driver = EgoDriver::new(kind, seed);
     while !world.is_over() {
@@ -196,7 +225,12 @@ impl OutcomeCounts {
 }
 
 /// Runs `episodes` episodes with seeds `seed, seed + 1, ...` and counts outcomes.
-pub fn outcome_counts(world: &mut World, kind: EgoDriverKind, seed: u64, episodes: u64) -> Result<OutcomeCounts, ActionError> {
+pub fn outcome_counts(
+    world: &mut World,
+    kind: EgoDriverKind,
+    seed: u64,
+    episodes: u64,
+) -> Result<OutcomeCounts, ActionError> {
     let mut counts = OutcomeCounts::default();
     for k in 0..episodes {
         let (outcome, steps) = run_episode(world, kind, seed.wrapping_add(k))?;

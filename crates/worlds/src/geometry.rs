@@ -256,8 +256,14 @@ mod tests {
     fn default_layout_matches_the_design() {
         let r = road();
         assert_eq!(r.intersection().to_array(), [-4.0, 4.0, -4.0, 4.0]);
-        assert_eq!(r.stop_region(Route::Horizontal).to_array(), [-9.0, -4.0, -4.0, 4.0]);
-        assert_eq!(r.stop_region(Route::Vertical).to_array(), [-4.0, 4.0, 4.0, 9.0]);
+        assert_eq!(
+            r.stop_region(Route::Horizontal).to_array(),
+            [-9.0, -4.0, -4.0, 4.0]
+        );
+        assert_eq!(
+            r.stop_region(Route::Vertical).to_array(),
+            [-4.0, 4.0, 4.0, 9.0]
+        );
         assert_eq!(r.lane_centre(Lane::Left), 2.0);
         assert_eq!(r.lane_centre(Lane::Right), -2.0);
     }

@@ -79,7 +79,10 @@ impl Observation {
 
     /// The feature called `name`.
     pub fn get(&self, name: &str) -> Option<f32> {
-        OBSERVATION_NAMES.iter().position(|n| *n == name).map(|i| self.0[i])
+        OBSERVATION_NAMES
+            .iter()
+            .position(|n| *n == name)
+            .map(|i| self.0[i])
     }
 }
 
@@ -153,7 +156,10 @@ pub(crate) fn observe(w: &World) -> Observation {
         let v = &others[i];
         let f = &w.facts[i];
         let (sin, cos) = (v.state.theta - ego.theta).sin_cos();
-        let place = w.queue.position(v.id).map_or(0.0, |p| (p + 1) as f64 / capacity);
+        let place = w
+            .queue
+            .position(v.id)
+            .map_or(0.0, |p| (p + 1) as f64 / capacity);
         let features: [f32; SLOT_FEATURES] = [
             1.0,
             clip((f.body.cx - body.cx) / half),
@@ -183,6 +189,9 @@ mod tests {
         names.dedup();
         assert_eq!(names.len(), OBSERVATION_LEN);
         assert_eq!(OBSERVATION_NAMES[EGO_FEATURES], "veh0_present");
-        assert_eq!(OBSERVATION_NAMES[OBSERVATION_LEN - 1], "veh5_in_intersection");
+        assert_eq!(
+            OBSERVATION_NAMES[OBSERVATION_LEN - 1],
+            "veh5_in_intersection"
+        );
     }
 }

@@ -80,7 +80,10 @@ impl StopQueue {
             return;
         }
         let key = (step, id);
-        let at = self.entries[..self.len].iter().position(|e| *e > key).unwrap_or(self.len);
+        let at = self.entries[..self.len]
+            .iter()
+            .position(|e| *e > key)
+            .unwrap_or(self.len);
         self.entries.copy_within(at..self.len, at + 1);
         self.entries[at] = key;
         self.len += 1;
@@ -131,14 +134,20 @@ mod tests {
     #[test]
     fn first_come_first_served_with_ties_by_id() {
         let mut q = StopQueue::new();
-        q.update(3, &[c(4, true, true), c(2, true, false), c(1, false, false)]);
+        q.update(
+            3,
+            &[c(4, true, true), c(2, true, false), c(1, false, false)],
+        );
         assert_eq!(q.ids().collect::<Vec<_>>(), vec![4]);
         // 2 and 3 stop on the same step: 2 before 3, both after 4
         q.update(5, &[c(4, true, true), c(3, true, true), c(2, true, true)]);
         assert_eq!(q.ids().collect::<Vec<_>>(), vec![4, 2, 3]);
         assert_eq!(q.head(), Some(4));
         // 4 enters the intersection: it leaves, 2 holds priority
-        q.update(6, &[c(4, false, false), c(3, true, true), c(2, true, false)]);
+        q.update(
+            6,
+            &[c(4, false, false), c(3, true, true), c(2, true, false)],
+        );
         assert_eq!(q.ids().collect::<Vec<_>>(), vec![2, 3]);
         assert_eq!(q.position(3), Some(1));
         // a vehicle removed from the world leaves

@@ -32,8 +32,16 @@ pub const TRAFFIC_RULES: &[(&str, &str, &str)] = &[
         "(not in_intersection U highest_priority) or G(not in_intersection)",
         "enter the intersection only after holding the highest priority",
     ),
-    ("stay_on_road", "G(on_route)", "keep the whole body on the horizontal road"),
-    ("drive_forward", "G(not wrong_way)", "drive in the lane direction"),
+    (
+        "stay_on_road",
+        "G(on_route)",
+        "keep the whole body on the horizontal road",
+    ),
+    (
+        "drive_forward",
+        "G(not wrong_way)",
+        "drive in the lane direction",
+    ),
     (
         "speed_limit",
         "G(not over_speed_limit)",
@@ -109,8 +117,18 @@ mod tests {
         let seq: &[&[Ap]] = &[
             &[Ap::OnRoute],
             &[Ap::OnRoute, Ap::InStopRegion],
-            &[Ap::OnRoute, Ap::InStopRegion, Ap::StoppedNow, Ap::HasStoppedInStopRegion],
-            &[Ap::OnRoute, Ap::InStopRegion, Ap::HasStoppedInStopRegion, Ap::HighestPriority],
+            &[
+                Ap::OnRoute,
+                Ap::InStopRegion,
+                Ap::StoppedNow,
+                Ap::HasStoppedInStopRegion,
+            ],
+            &[
+                Ap::OnRoute,
+                Ap::InStopRegion,
+                Ap::HasStoppedInStopRegion,
+                Ap::HighestPriority,
+            ],
             &[Ap::OnRoute, Ap::InIntersection, Ap::HasStoppedInStopRegion],
             &[Ap::OnRoute, Ap::HasStoppedInStopRegion],
         ];

@@ -35,7 +35,13 @@ pub struct Placement {
 
 /// The state of a vehicle driving along `route` in `lane`, centred in the lane, with
 /// its front bumper at road coordinate `front_s` (m) and speed `speed` (m/s).
-pub fn state_in_lane(scenario: &Scenario, route: Route, lane: Lane, front_s: f64, speed: f64) -> VehicleState {
+pub fn state_in_lane(
+    scenario: &Scenario,
+    route: Route,
+    lane: Lane,
+    front_s: f64,
+    speed: f64,
+) -> VehicleState {
     let road = Road::new(scenario);
     let axle_s = front_s - scenario.vehicle.length / 2.0 - scenario.vehicle.wheelbase / 2.0;
     let (x, y) = Road::from_road(route, axle_s, road.lane_centre(lane));
@@ -93,7 +99,11 @@ pub(crate) fn sample_start(scenario: &Scenario, rng: &mut ChaCha8Rng) -> Start {
             } else {
                 Route::Vertical
             };
-            let lane = if rng.random_bool(0.5) { Lane::Left } else { Lane::Right };
+            let lane = if rng.random_bool(0.5) {
+                Lane::Left
+            } else {
+                Lane::Right
+            };
             let front = rng.random_range(t.front_min..=t.front_max);
             let clear = slots[..len]
                 .iter()
@@ -132,8 +142,11 @@ pub(crate) fn sample_start(scenario: &Scenario, rng: &mut ChaCha8Rng) -> Start {
             None => &scenario.drivers.ego.follower,
         };
         let stop_point = road.entry() - params.stop_margin;
-        let mut cap = (params.speed_fraction * scenario.vehicle.speed_limit)
-            .min(safe_start_speed(stop_point - slots[i].front, params.planned_braking, 0.0));
+        let mut cap = (params.speed_fraction * scenario.vehicle.speed_limit).min(safe_start_speed(
+            stop_point - slots[i].front,
+            params.planned_braking,
+            0.0,
+        ));
         if k > 0 {
             let j = order[k - 1];
             if slots[j].route == slots[i].route && slots[j].lane == slots[i].lane {
@@ -142,10 +155,18 @@ pub(crate) fn sample_start(scenario: &Scenario, rng: &mut ChaCha8Rng) -> Start {
                     speed: slots[j].speed,
                 };
                 let room = leader_room(leader, params, &scenario.vehicle);
-                cap = cap.min(safe_start_speed(room, params.planned_braking, params.headway));
+                cap = cap.min(safe_start_speed(
+                    room,
+                    params.planned_braking,
+                    params.headway,
+                ));
             }
         }
-        slots[i].speed = if cap > 0.0 { rng.random_range(0.0..=cap) } else { 0.0 };
+        slots[i].speed = if cap > 0.0 {
+            rng.random_range(0.0..=cap)
+        } else {
+            0.0
+        };
     }
 
     let mut others = [None; MAX_OTHERS];
@@ -157,7 +178,13 @@ pub(crate) fn sample_start(scenario: &Scenario, rng: &mut ChaCha8Rng) -> Start {
         });
     }
     Start {
-        ego: state_in_lane(scenario, Route::Horizontal, ego_lane, ego_front, slots[0].speed),
+        ego: state_in_lane(
+            scenario,
+            Route::Horizontal,
+            ego_lane,
+            ego_front,
+            slots[0].speed,
+        ),
         ego_lane,
         others,
     }

@@ -426,11 +426,20 @@ impl Scenario {
 
     /// Checks every value's range; the error names the field.
     pub fn validate(&self) -> Result<(), ScenarioError> {
-        fn check(field: &'static str, value: f64, ok: bool, reason: &'static str) -> Result<(), ScenarioError> {
+        fn check(
+            field: &'static str,
+            value: f64,
+            ok: bool,
+            reason: &'static str,
+        ) -> Result<(), ScenarioError> {
             if ok && value.is_finite() {
                 Ok(())
             } else {
-                Err(ScenarioError::Invalid { field, value, reason })
+                Err(ScenarioError::Invalid {
+                    field,
+                    value,
+                    reason,
+                })
             }
         }
         fn positive(field: &'static str, v: f64) -> Result<(), ScenarioError> {
@@ -440,10 +449,20 @@ impl Scenario {
             check(field, v, v >= 0.0, "must be a non-negative finite number")
         }
         fn probability(field: &'static str, v: f64) -> Result<(), ScenarioError> {
-            check(field, v, (0.0..=1.0).contains(&v), "must be a probability in [0, 1]")
+            check(
+                field,
+                v,
+                (0.0..=1.0).contains(&v),
+                "must be a probability in [0, 1]",
+            )
         }
         fn follower(prefix: Prefix, f: &FollowerParams, s: &Scenario) -> Result<(), ScenarioError> {
-            check(prefix.speed_fraction, f.speed_fraction, f.speed_fraction > 0.0 && f.speed_fraction <= 1.0, "must be in (0, 1]")?;
+            check(
+                prefix.speed_fraction,
+                f.speed_fraction,
+                f.speed_fraction > 0.0 && f.speed_fraction <= 1.0,
+                "must be in (0, 1]",
+            )?;
             non_negative(prefix.min_gap, f.min_gap)?;
             check(
                 prefix.planned_braking,
@@ -493,7 +512,12 @@ impl Scenario {
         }
 
         positive("dt", self.dt)?;
-        check("max_steps", self.max_steps as f64, self.max_steps > 0, "must be at least 1")?;
+        check(
+            "max_steps",
+            self.max_steps as f64,
+            self.max_steps > 0,
+            "must be at least 1",
+        )?;
         let r = &self.road;
         positive("road.lane_width", r.lane_width)?;
         positive("road.stop_region_length", r.stop_region_length)?;
@@ -506,7 +530,12 @@ impl Scenario {
         let v = &self.vehicle;
         positive("vehicle.wheelbase", v.wheelbase)?;
         positive("vehicle.length", v.length)?;
-        check("vehicle.width", v.width, v.width > 0.0 && v.width < r.lane_width, "must be positive and narrower than a lane")?;
+        check(
+            "vehicle.width",
+            v.width,
+            v.width > 0.0 && v.width < r.lane_width,
+            "must be positive and narrower than a lane",
+        )?;
         positive("vehicle.speed_limit", v.speed_limit)?;
         positive("vehicle.max_acceleration", v.max_acceleration)?;
         positive("vehicle.max_braking", v.max_braking)?;
@@ -518,12 +547,27 @@ impl Scenario {
             "must be in (0, π/2)",
         )?;
         let t = &self.traffic;
-        check("traffic.max_others", t.max_others as f64, t.max_others <= MAX_OTHERS, "must be at most 6")?;
-        check("traffic.min_others", t.min_others as f64, t.min_others <= t.max_others, "must be at most traffic.max_others")?;
+        check(
+            "traffic.max_others",
+            t.max_others as f64,
+            t.max_others <= MAX_OTHERS,
+            "must be at most 6",
+        )?;
+        check(
+            "traffic.min_others",
+            t.min_others as f64,
+            t.min_others <= t.max_others,
+            "must be at most traffic.max_others",
+        )?;
         probability("traffic.horizontal_probability", t.horizontal_probability)?;
         let road_start = -r.half_length + v.length;
         let stop_start = -self.intersection_half() - r.stop_region_length;
-        check("traffic.front_min", t.front_min, t.front_min >= road_start, "must leave the whole body on the road")?;
+        check(
+            "traffic.front_min",
+            t.front_min,
+            t.front_min >= road_start,
+            "must leave the whole body on the road",
+        )?;
         check(
             "traffic.front_max",
             t.front_max,
@@ -532,7 +576,12 @@ impl Scenario {
         )?;
         non_negative("traffic.min_start_gap", t.min_start_gap)?;
         let e = &self.ego;
-        check("ego.front_min", e.front_min, e.front_min >= road_start, "must leave the whole body on the road")?;
+        check(
+            "ego.front_min",
+            e.front_min,
+            e.front_min >= road_start,
+            "must leave the whole body on the road",
+        )?;
         check(
             "ego.front_max",
             e.front_max,
@@ -551,7 +600,10 @@ impl Scenario {
             d.random.min_speed_fraction > 0.0 && d.random.min_speed_fraction <= 1.0,
             "must be in (0, 1]",
         )?;
-        probability("drivers.random.redraw_probability", d.random.redraw_probability)?;
+        probability(
+            "drivers.random.redraw_probability",
+            d.random.redraw_probability,
+        )?;
         non_negative("drivers.random.max_extra_wait", d.random.max_extra_wait)?;
         non_negative("drivers.ego.lateral_gain", d.ego.lateral_gain)?;
         non_negative("drivers.ego.heading_gain", d.ego.heading_gain)?;
@@ -565,12 +617,42 @@ impl Scenario {
         non_negative("aps.speed_tolerance", a.speed_tolerance)?;
         non_negative("aps.parallel_tolerance", a.parallel_tolerance)?;
         non_negative("aps.centre_tolerance", a.centre_tolerance)?;
-        check("aps.wrong_way_angle", a.wrong_way_angle, a.wrong_way_angle > 0.0 && a.wrong_way_angle <= PI, "must be in (0, π]")?;
-        check("rules.violation_reward", self.rules.violation_reward, true, "must be finite")?;
-        check("rewards.success", self.rewards.success, true, "must be finite")?;
-        check("rewards.collision", self.rewards.collision, true, "must be finite")?;
-        check("rewards.timeout", self.rewards.timeout, true, "must be finite")?;
-        check("rewards.per_step", self.rewards.per_step, true, "must be finite")?;
+        check(
+            "aps.wrong_way_angle",
+            a.wrong_way_angle,
+            a.wrong_way_angle > 0.0 && a.wrong_way_angle <= PI,
+            "must be in (0, π]",
+        )?;
+        check(
+            "rules.violation_reward",
+            self.rules.violation_reward,
+            true,
+            "must be finite",
+        )?;
+        check(
+            "rewards.success",
+            self.rewards.success,
+            true,
+            "must be finite",
+        )?;
+        check(
+            "rewards.collision",
+            self.rewards.collision,
+            true,
+            "must be finite",
+        )?;
+        check(
+            "rewards.timeout",
+            self.rewards.timeout,
+            true,
+            "must be finite",
+        )?;
+        check(
+            "rewards.per_step",
+            self.rewards.per_step,
+            true,
+            "must be finite",
+        )?;
         Ok(())
     }
 }
@@ -608,8 +690,12 @@ mod tests {
     fn an_out_of_range_value_is_an_error_naming_the_field() {
         let err = Scenario::from_json(r#"{"traffic": {"max_others": 7}}"#).unwrap_err();
         assert!(err.to_string().contains("traffic.max_others"), "{err}");
-        let err = Scenario::from_json(r#"{"drivers": {"passive": {"planned_braking": 3.0}}}"#).unwrap_err();
-        assert!(err.to_string().contains("drivers.passive.planned_braking"), "{err}");
+        let err = Scenario::from_json(r#"{"drivers": {"passive": {"planned_braking": 3.0}}}"#)
+            .unwrap_err();
+        assert!(
+            err.to_string().contains("drivers.passive.planned_braking"),
+            "{err}"
+        );
         let err = Scenario::from_json(r#"{"dt": -0.1}"#).unwrap_err();
         assert!(err.to_string().contains("`dt`"), "{err}");
     }

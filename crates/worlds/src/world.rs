@@ -278,7 +278,10 @@ impl World {
             ego_body,
             extents: [Extent::default(); 2],
             target_lane: Lane::Right,
-            last_action: Action { acc: 0.0, psi_dot: 0.0 },
+            last_action: Action {
+                acc: 0.0,
+                psi_dot: 0.0,
+            },
             latches: Latches::default(),
             others: [Vehicle::default(); MAX_OTHERS],
             n_others: 0,
@@ -332,9 +335,16 @@ impl World {
     /// `seed` (for random drivers). The target lane is the ego's lane (the right
     /// one if off the road). Errors on a non-finite or negative-speed state, an other
     /// vehicle off its road, or two overlapping bodies.
-    pub fn place(&mut self, ego: VehicleState, others: &[Placement], seed: u64) -> Result<Observation, PlacementError> {
+    pub fn place(
+        &mut self,
+        ego: VehicleState,
+        others: &[Placement],
+        seed: u64,
+    ) -> Result<Observation, PlacementError> {
         if others.len() > MAX_OTHERS {
-            return Err(PlacementError::TooMany { count: others.len() });
+            return Err(PlacementError::TooMany {
+                count: others.len(),
+            });
         }
         check_state("ego", &ego)?;
         let mut bodies = [Obb::of_vehicle(&ego, &self.scenario.vehicle); MAX_OTHERS + 1];
@@ -348,22 +358,37 @@ impl World {
             let body = Obb::of_vehicle(&s, &self.scenario.vehicle);
             let (_, dc) = Road::to_road(p.route, body.cx, body.cy);
             if self.road.lane_of(dc).is_none() || self.road.lane_of(d).is_none() {
-                return Err(PlacementError::OffRoad { who: who(), route: p.route });
+                return Err(PlacementError::OffRoad {
+                    who: who(),
+                    route: p.route,
+                });
             }
             bodies[i + 1] = body;
         }
         for a in 0..=others.len() {
             for b in a + 1..=others.len() {
                 if bodies[a].overlaps(&bodies[b]) {
-                    let name = |k: usize| if k == 0 { "the ego".to_string() } else { format!("other {}", k - 1) };
-                    return Err(PlacementError::Overlap { a: name(a), b: name(b) });
+                    let name = |k: usize| {
+                        if k == 0 {
+                            "the ego".to_string()
+                        } else {
+                            format!("other {}", k - 1)
+                        }
+                    };
+                    return Err(PlacementError::Overlap {
+                        a: name(a),
+                        b: name(b),
+                    });
                 }
             }
         }
         self.rng = ChaCha8Rng::seed_from_u64(seed);
         self.seed = seed;
         let mut ego = ego;
-        ego.psi = ego.psi.clamp(-self.scenario.vehicle.max_steering, self.scenario.vehicle.max_steering);
+        ego.psi = ego.psi.clamp(
+            -self.scenario.vehicle.max_steering,
+            self.scenario.vehicle.max_steering,
+        );
         let body = Obb::of_vehicle(&ego, &self.scenario.vehicle);
         let lane = self.road.lane_of(body.cy).unwrap_or(Lane::Right);
         self.install(ego, others, lane);
@@ -376,7 +401,10 @@ impl World {
         self.step = 0;
         self.ego = ego;
         self.target_lane = ego_lane;
-        self.last_action = Action { acc: 0.0, psi_dot: 0.0 };
+        self.last_action = Action {
+            acc: 0.0,
+            psi_dot: 0.0,
+        };
         self.latches = Latches::default();
         self.queue.clear();
         self.outcome = None;
@@ -486,16 +514,23 @@ impl World {
         let m = &mut v.memory;
         if f.in_stop_region && v.state.v <= sc.aps.stopped_speed {
             if !m.has_stopped && v.driver == DriverKind::Random {
-                let extra = self.rng.random_range(0.0..=sc.drivers.random.max_extra_wait);
+                let extra = self
+                    .rng
+                    .random_range(0.0..=sc.drivers.random.max_extra_wait);
                 m.wait_steps += drivers::seconds_to_steps(extra, sc.dt);
             }
             m.has_stopped = true;
             m.stopped_steps += 1;
         }
-        if v.driver == DriverKind::Random && self.rng.random_bool(sc.drivers.random.redraw_probability) {
-            m.speed_fraction = self.rng.random_range(sc.drivers.random.min_speed_fraction..=1.0);
+        if v.driver == DriverKind::Random
+            && self.rng.random_bool(sc.drivers.random.redraw_probability)
+        {
+            m.speed_fraction = self
+                .rng
+                .random_range(sc.drivers.random.min_speed_fraction..=1.0);
         }
-        if !m.go && m.has_stopped && m.stopped_steps >= m.wait_steps && head == Some(v.id) && clear {
+        if !m.go && m.has_stopped && m.stopped_steps >= m.wait_steps && head == Some(v.id) && clear
+        {
             m.go = true;
         }
         let stop_point = self.road.entry() - params.stop_margin;
@@ -520,8 +555,16 @@ impl World {
             }
         };
         let s_centre = (f.front_s + f.rear_s) / 2.0;
-        for (j, (w, g)) in self.others[..self.n_others].iter().zip(&self.facts).enumerate() {
-            if j != i && w.route == v.route && w.lane == v.lane && g.rear_s + g.front_s > 2.0 * s_centre {
+        for (j, (w, g)) in self.others[..self.n_others]
+            .iter()
+            .zip(&self.facts)
+            .enumerate()
+        {
+            if j != i
+                && w.route == v.route
+                && w.lane == v.lane
+                && g.rear_s + g.front_s > 2.0 * s_centre
+            {
                 consider(g.rear_s - f.front_s, w.state.v);
             }
         }
@@ -572,7 +615,10 @@ impl World {
             self.extents[route as usize] = e;
         }
         let half_length = sc.vehicle.length / 2.0;
-        for (v, f) in self.others[..self.n_others].iter().zip(self.facts.iter_mut()) {
+        for (v, f) in self.others[..self.n_others]
+            .iter()
+            .zip(self.facts.iter_mut())
+        {
             let body = Obb::with_direction(&v.state, v.dir, &sc.vehicle);
             let (s, d) = Road::to_road(v.route, body.cx, body.cy);
             let (front_s, rear_s) = (s + half_length, s - half_length);
@@ -591,7 +637,11 @@ impl World {
             in_stop_region: road.stop_region(Route::Horizontal).contains(fx, fy),
             stopped: self.ego.v <= sc.aps.stopped_speed,
         }; MAX_OTHERS + 1];
-        for (k, (v, f)) in self.others[..self.n_others].iter().zip(&self.facts).enumerate() {
+        for (k, (v, f)) in self.others[..self.n_others]
+            .iter()
+            .zip(&self.facts)
+            .enumerate()
+        {
             candidates[k + 1] = QueueCandidate {
                 id: v.id,
                 in_stop_region: f.in_stop_region,
@@ -804,7 +854,13 @@ impl std::fmt::Debug for World {
 }
 
 fn check_state(who: &str, s: &VehicleState) -> Result<(), PlacementError> {
-    for (field, value) in [("x", s.x), ("y", s.y), ("theta", s.theta), ("v", s.v), ("psi", s.psi)] {
+    for (field, value) in [
+        ("x", s.x),
+        ("y", s.y),
+        ("theta", s.theta),
+        ("v", s.v),
+        ("psi", s.psi),
+    ] {
         if !value.is_finite() || (field == "v" && value < 0.0) {
             return Err(PlacementError::BadState {
                 who: who.to_string(),

@@ -3,6 +3,8 @@
 
 use clap::ValueEnum;
 
+mod world;
+
 /// Arguments of `wisemove bench`.
 #[derive(clap::Args)]
 pub struct Args {
@@ -16,9 +18,13 @@ pub struct Args {
 
 /// The components with a speed target.
 #[derive(Clone, Copy, ValueEnum)]
-enum Target {}
+enum Target {
+    /// Full world steps per second (six other vehicles, APs, rules, observation).
+    World,
+}
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let _ = args.json;
-    match args.target {}
+    match args.target {
+        Target::World => world::run(args.json),
+    }
 }

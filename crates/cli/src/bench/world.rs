@@ -1,0 +1,57 @@
+//! `wisemove bench world`: full world steps per second on one core: six other
+//! vehicles, APs, traffic-rule monitors, observation. Every episode starts with six
+//! other vehicles and is cut after `EPISODE_STEPS` steps (before many have left the
+//! road); the programmed ego driver chooses the actions, its time and the resets'
+//! are included. The report gives the mean number of other vehicles per step.
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use wisemove_worlds::drivers::programmed_ego_action;
+use wisemove_worlds::scenario::{Scenario, MAX_OTHERS};
+use wisemove_worlds::World;
+
+/// Steps per second the design asks for (DESIGN §7).
+const TARGET: f64 = 500_000.0;
+/// How long to measure.
+const BUDGET: Duration = Duration::from_secs(3);
+/// Steps of one episode at most.
+const EPISODE_STEPS: u32 = 100;
+/// Steps between clock reads.
+const CHUNK: u32 = 10_000;
+
+pub fn run(json: bool) -> anyhow::Result<()> {
+    let mut scenario = Scenario::default();
+    scenario.traffic.min_others = MAX_OTHERS;
+    scenario.traffic.max_others = MAX_OTHERS;
+    let mut world = World::new(scenario)?;
+    let mut seed = 0;
+    world.reset(seed);
+    let (mut steps, mut others, mut episodes) = (0u64, 0u64, 0u64);
+    let start = Instant::now();
+    while start.elapsed() < BUDGET {
+        for _ in 0..CHUNK {
+            if world.is_over() || world.step_count() >= EPISODE_STEPS {
+                seed += 1;
+                episodes += 1;
+                world.reset(seed);
+            }
+            let action = programmed_ego_action(&world);
+            black_box(world.step(action)?);
+            steps += 1;
+            others += world.others().len() as u64;
+        }
+    }
+    let secs = start.elapsed().as_secs_f64();
+    let rate = steps as f64 / secs;
+    if json {
+        println!("{}", serde_json::json!({ "steps_per_sec": rate }));
+    } else {
+        println!(
+            "world step: {rate:.0} steps/s (target {TARGET:.0}, ratio {:.2}); {steps} steps, {episodes} episodes, {:.2} other vehicles per step on average",
+            rate / TARGET,
+            others as f64 / steps as f64
+        );
+    }
+    Ok(())
+}
