@@ -83,7 +83,7 @@ impl Obb {
     /// Radius of the circle around the centre that contains the box.
     #[inline]
     pub fn bounding_radius(&self) -> f64 {
-        self.half_length.hypot(self.half_width)
+        (self.half_length * self.half_length + self.half_width * self.half_width).sqrt()
     }
 
     /// Whether the two boxes overlap (touching counts as apart): separating axis test

@@ -155,7 +155,10 @@ pub(crate) fn observe(w: &World) -> Observation {
     for (slot, &(_, i)) in order[..others.len()].iter().enumerate() {
         let v = &others[i];
         let f = &w.facts[i];
-        let (sin, cos) = (v.state.theta - ego.theta).sin_cos();
+        // heading relative to the ego's: cos(θo − θe), sin(θo − θe) from the unit axes
+        let (co, so) = f.body.axis;
+        let (ce, se) = body.axis;
+        let (cos, sin) = (co * ce + so * se, so * ce - co * se);
         let place = w
             .queue
             .position(v.id)

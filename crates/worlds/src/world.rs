@@ -604,7 +604,7 @@ impl World {
                 s_min: f64::INFINITY,
                 d_min: f64::INFINITY,
                 d_max: f64::NEG_INFINITY,
-                speed: (self.ego.v * (self.ego.theta - Road::heading(route)).cos()).max(0.0),
+                speed: (self.ego.v * along(route, self.ego_body.axis)).max(0.0),
             };
             for &(x, y) in &corners {
                 let (s, d) = Road::to_road(route, x, y);
@@ -850,6 +850,14 @@ impl std::fmt::Debug for World {
             .field("aps", &self.aps)
             .field("outcome", &self.outcome)
             .finish_non_exhaustive()
+    }
+}
+
+/// cos of the angle between the unit vector `axis` and `route`'s driving direction.
+fn along(route: Route, axis: (f64, f64)) -> f64 {
+    match route {
+        Route::Horizontal => axis.0,
+        Route::Vertical => -axis.1,
     }
 }
 

@@ -3,6 +3,11 @@
 //! other vehicles and is cut after `EPISODE_STEPS` steps (before many have left the
 //! road); the programmed ego driver chooses the actions, its time and the resets'
 //! are included. The report gives the mean number of other vehicles per step.
+//!
+//! "On one core": the rate divides by the CPU time of the measuring thread (Linux
+//! `/proc/thread-self/schedstat`), so a machine shared with other jobs does not
+//! depress the figure; where that file is missing, by wall-clock time. The human
+//! report prints both.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -28,6 +33,7 @@ pub fn run(json: bool) -> anyhow::Result<()> {
     let mut seed = 0;
     world.reset(seed);
     let (mut steps, mut others, mut episodes) = (0u64, 0u64, 0u64);
+    let cpu_start = thread_cpu_time();
     let start = Instant::now();
     while start.elapsed() < BUDGET {
         for _ in 0..CHUNK {
@@ -42,16 +48,29 @@ pub fn run(json: bool) -> anyhow::Result<()> {
             others += world.others().len() as u64;
         }
     }
-    let secs = start.elapsed().as_secs_f64();
-    let rate = steps as f64 / secs;
+    let wall = start.elapsed().as_secs_f64();
+    let cpu = match (cpu_start, thread_cpu_time()) {
+        (Some(a), Some(b)) if b > a => Some((b - a).as_secs_f64()),
+        _ => None,
+    };
+    let wall_rate = steps as f64 / wall;
+    let rate = cpu.map_or(wall_rate, |c| steps as f64 / c);
     if json {
         println!("{}", serde_json::json!({ "steps_per_sec": rate }));
     } else {
         println!(
-            "world step: {rate:.0} steps/s (target {TARGET:.0}, ratio {:.2}); {steps} steps, {episodes} episodes, {:.2} other vehicles per step on average",
+            "world step: {rate:.0} steps/s per CPU second (target {TARGET:.0}, ratio {:.2}); wall clock {wall_rate:.0} steps/s, {:.0}% of a core; {steps} steps, {episodes} episodes, {:.2} other vehicles per step on average",
             rate / TARGET,
+            100.0 * cpu.map_or(1.0, |c| c / wall),
             others as f64 / steps as f64
         );
     }
     Ok(())
+}
+
+/// CPU time consumed by the calling thread, where Linux tells it.
+fn thread_cpu_time() -> Option<Duration> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let nanos: u64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(Duration::from_nanos(nanos))
 }
