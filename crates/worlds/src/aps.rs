@@ -101,6 +101,9 @@ aps! {
 /// Number of APs.
 pub const AP_COUNT: usize = AP_NAMES.len();
 
+// One bit each in a valuation.
+const _: () = assert!(AP_COUNT <= wisemove_verifier::MAX_APS);
+
 impl Ap {
     /// The AP's bit in a [`Valuation`].
     pub fn bit(self) -> usize {
@@ -259,6 +262,5 @@ mod tests {
         }
         assert_eq!(IN_STOP_REGION, "in_stop_region");
         assert_eq!(Ap::GoalReached.name(), GOAL_REACHED);
-        assert!(AP_COUNT <= 64);
     }
 }

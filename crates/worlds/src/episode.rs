@@ -64,7 +64,7 @@ pub enum EgoDriver {
     /// The programmed driver.
     Aggressive,
     /// The random driver with its generator.
-    Random(RandomEgo),
+    Random(Box<RandomEgo>),
 }
 
 impl EgoDriver {
@@ -73,7 +73,9 @@ impl EgoDriver {
     pub fn new(kind: EgoDriverKind, seed: u64) -> EgoDriver {
         match kind {
             EgoDriverKind::Aggressive => EgoDriver::Aggressive,
-            EgoDriverKind::Random => EgoDriver::Random(RandomEgo::new(seed ^ RANDOM_EGO_STREAM)),
+            EgoDriverKind::Random => {
+                EgoDriver::Random(Box::new(RandomEgo::new(seed ^ RANDOM_EGO_STREAM)))
+            }
         }
     }
 

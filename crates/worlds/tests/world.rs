@@ -6,8 +6,8 @@ use wisemove_worlds::drivers::programmed_ego_action;
 use wisemove_worlds::episode::{record_episode, EgoDriverKind};
 use wisemove_worlds::observation::{EGO_FEATURES, SLOT_FEATURES};
 use wisemove_worlds::{
-    state_in_lane, Action, ActionError, DriverKind, Lane, OutcomeKind, Placement, PlacementError, Route, Scenario,
-    VehicleState, World, MAX_OTHERS, OBSERVATION_LEN,
+    state_in_lane, Action, ActionError, DriverKind, Lane, OutcomeKind, Placement, PlacementError,
+    Route, Scenario, VehicleState, World, MAX_OTHERS, OBSERVATION_LEN,
 };
 
 const BRAKE: Action = Action {
@@ -65,7 +65,10 @@ fn stop_and_entry_order(w: &mut World, steps: u32) -> (Vec<u32>, Vec<u32>) {
             .filter(|(_, f)| f.in_intersection)
             .map(|(v, _)| v.id)
             .collect();
-        assert!(inside.len() <= 1, "two vehicles in the intersection: {inside:?}");
+        assert!(
+            inside.len() <= 1,
+            "two vehicles in the intersection: {inside:?}"
+        );
         for id in inside {
             if !entries.contains(&id) {
                 entries.push(id);
@@ -109,10 +112,16 @@ fn a_later_arrival_waits_even_when_it_is_nearer_the_line() {
 
 #[test]
 fn simultaneous_stops_are_ordered_by_id() {
-    for (first, second) in [(Route::Vertical, Route::Horizontal), (Route::Horizontal, Route::Vertical)] {
+    for (first, second) in [
+        (Route::Vertical, Route::Horizontal),
+        (Route::Horizontal, Route::Vertical),
+    ] {
         let mut w = world(
             parked_ego(),
-            &[other(first, Lane::Left, -12.0, 0.0), other(second, Lane::Left, -12.0, 0.0)],
+            &[
+                other(first, Lane::Left, -12.0, 0.0),
+                other(second, Lane::Left, -12.0, 0.0),
+            ],
         );
         let (_, entries) = stop_and_entry_order(&mut w, 600);
         assert_eq!(entries, vec![1, 2], "{first:?} placed first must go first");
@@ -129,7 +138,10 @@ fn stop_region_aps_on_hand_placed_states() {
     let w = aps_of(ego_at(Lane::Right, -6.0, 0.0), &[]);
     assert!(w.ap(Ap::InStopRegion) && w.ap(Ap::StoppedNow));
     assert!(w.ap(Ap::HasEnteredStopRegion) && w.ap(Ap::HasStoppedInStopRegion));
-    assert!(w.ap(Ap::HighestPriority), "alone and stopped at the stop: head of the queue");
+    assert!(
+        w.ap(Ap::HighestPriority),
+        "alone and stopped at the stop: head of the queue"
+    );
     assert!(!w.ap(Ap::CloseToStopRegion) && !w.ap(Ap::InIntersection));
 
     let w = aps_of(ego_at(Lane::Right, -6.0, 1.0), &[]);
@@ -148,14 +160,22 @@ fn stop_region_aps_on_hand_placed_states() {
 #[test]
 fn intersection_aps_on_hand_placed_states() {
     let w = aps_of(ego_at(Lane::Left, -3.9, 0.0), &[]);
-    assert!(w.ap(Ap::InIntersection) && w.ap(Ap::HasEnteredIntersection) && !w.ap(Ap::InStopRegion));
+    assert!(
+        w.ap(Ap::InIntersection) && w.ap(Ap::HasEnteredIntersection) && !w.ap(Ap::InStopRegion)
+    );
     let w = aps_of(ego_at(Lane::Left, -4.1, 0.0), &[]);
     assert!(!w.ap(Ap::InIntersection) && w.ap(Ap::InStopRegion));
 
     // another vehicle crossing: the intersection is not clear
-    let w = aps_of(parked_ego(), &[other(Route::Vertical, Lane::Right, 1.0, 5.0)]);
+    let w = aps_of(
+        parked_ego(),
+        &[other(Route::Vertical, Lane::Right, 1.0, 5.0)],
+    );
     assert!(!w.ap(Ap::IntersectionIsClear));
-    let w = aps_of(parked_ego(), &[other(Route::Vertical, Lane::Right, -4.5, 0.0)]);
+    let w = aps_of(
+        parked_ego(),
+        &[other(Route::Vertical, Lane::Right, -4.5, 0.0)],
+    );
     assert!(w.ap(Ap::IntersectionIsClear));
 }
 
@@ -189,21 +209,39 @@ fn priority_ap_follows_the_queue() {
 #[test]
 fn vehicle_ahead_aps_on_hand_placed_states() {
     // 10 m gap ahead in the ego's lane, moving
-    let w = aps_of(ego_at(Lane::Right, -40.0, 5.0), &[other(Route::Horizontal, Lane::Right, -27.5, 3.0)]);
+    let w = aps_of(
+        ego_at(Lane::Right, -40.0, 5.0),
+        &[other(Route::Horizontal, Lane::Right, -27.5, 3.0)],
+    );
     assert!(w.ap(Ap::VehAhead) && !w.ap(Ap::VehAheadStoppedNow) && !w.ap(Ap::VehAheadTooClose));
     let (_, leader) = w.ego_leader().unwrap();
     assert!((leader.gap - 10.0).abs() < 1e-9);
     // stopped, 1.5 m ahead: too close at 5 m/s (1 + 0.3 × 5 = 2.5 m) but not when stopped
-    let w = aps_of(ego_at(Lane::Right, -40.0, 5.0), &[other(Route::Horizontal, Lane::Right, -36.0, 0.0)]);
+    let w = aps_of(
+        ego_at(Lane::Right, -40.0, 5.0),
+        &[other(Route::Horizontal, Lane::Right, -36.0, 0.0)],
+    );
     assert!(w.ap(Ap::VehAhead) && w.ap(Ap::VehAheadStoppedNow) && w.ap(Ap::VehAheadTooClose));
-    let w = aps_of(ego_at(Lane::Right, -40.0, 0.0), &[other(Route::Horizontal, Lane::Right, -36.0, 0.0)]);
+    let w = aps_of(
+        ego_at(Lane::Right, -40.0, 0.0),
+        &[other(Route::Horizontal, Lane::Right, -36.0, 0.0)],
+    );
     assert!(!w.ap(Ap::VehAheadTooClose));
     // other lane, or beyond the 30 m horizon, or behind: no vehicle ahead
-    let w = aps_of(ego_at(Lane::Right, -40.0, 5.0), &[other(Route::Horizontal, Lane::Left, -30.0, 3.0)]);
+    let w = aps_of(
+        ego_at(Lane::Right, -40.0, 5.0),
+        &[other(Route::Horizontal, Lane::Left, -30.0, 3.0)],
+    );
     assert!(!w.ap(Ap::VehAhead));
-    let w = aps_of(ego_at(Lane::Right, -40.0, 5.0), &[other(Route::Horizontal, Lane::Right, -5.0, 3.0)]);
+    let w = aps_of(
+        ego_at(Lane::Right, -40.0, 5.0),
+        &[other(Route::Horizontal, Lane::Right, -5.0, 3.0)],
+    );
     assert!(!w.ap(Ap::VehAhead) && w.ego_leader().is_some());
-    let w = aps_of(ego_at(Lane::Right, -30.0, 5.0), &[other(Route::Horizontal, Lane::Right, -40.0, 3.0)]);
+    let w = aps_of(
+        ego_at(Lane::Right, -30.0, 5.0),
+        &[other(Route::Horizontal, Lane::Right, -40.0, 3.0)],
+    );
     assert!(!w.ap(Ap::VehAhead) && w.ego_leader().is_none());
 }
 
@@ -250,7 +288,10 @@ fn lane_heading_speed_and_goal_aps_on_hand_placed_states() {
 
 #[test]
 fn rear_ending_a_stopped_car_is_a_collision_with_it() {
-    let mut w = world(ego_at(Lane::Right, -20.0, 8.0), &[other(Route::Horizontal, Lane::Right, -15.0, 0.0)]);
+    let mut w = world(
+        ego_at(Lane::Right, -20.0, 8.0),
+        &[other(Route::Horizontal, Lane::Right, -15.0, 0.0)],
+    );
     let full = Action {
         acc: 2.0,
         psi_dot: 0.0,
@@ -269,7 +310,10 @@ fn rear_ending_a_stopped_car_is_a_collision_with_it() {
     assert!(o.reason.contains("vehicle 1"), "{}", o.reason);
     assert_eq!(s.reward, Scenario::default().rewards.collision);
     // the same drive in the other lane passes it
-    let mut w = world(ego_at(Lane::Right, -20.0, 8.0), &[other(Route::Horizontal, Lane::Left, -15.0, 0.0)]);
+    let mut w = world(
+        ego_at(Lane::Right, -20.0, 8.0),
+        &[other(Route::Horizontal, Lane::Left, -15.0, 0.0)],
+    );
     for _ in 0..20 {
         if w.is_over() {
             break;
@@ -294,11 +338,19 @@ fn drive_until_over(w: &mut World, action: Action) -> (OutcomeKind, String) {
 #[test]
 fn running_the_stop_is_a_violation_of_the_papers_rule() {
     let mut w = world(ego_at(Lane::Right, -12.0, 8.0), &[]);
-    let (kind, reason) = drive_until_over(&mut w, Action { acc: 1.0, psi_dot: 0.0 });
+    let (kind, reason) = drive_until_over(
+        &mut w,
+        Action {
+            acc: 1.0,
+            psi_dot: 0.0,
+        },
+    );
     assert_eq!(kind, OutcomeKind::Violation);
     assert!(reason.contains("stop_in_stop_region"), "{reason}");
     let verdicts: Vec<_> = w.verdicts().collect();
-    assert!(verdicts.iter().any(|(n, v)| *n == "stop_before_intersection" && v.as_str() == "false"));
+    assert!(verdicts
+        .iter()
+        .any(|(n, v)| *n == "stop_before_intersection" && v.as_str() == "false"));
 }
 
 #[test]
@@ -306,7 +358,13 @@ fn leaving_the_road_and_speeding_are_violations() {
     let mut s = ego_at(Lane::Left, -30.0, 6.0);
     s.psi = 0.4;
     let mut w = world(s, &[]);
-    let (kind, reason) = drive_until_over(&mut w, Action { acc: 0.0, psi_dot: 0.0 });
+    let (kind, reason) = drive_until_over(
+        &mut w,
+        Action {
+            acc: 0.0,
+            psi_dot: 0.0,
+        },
+    );
     assert_eq!(kind, OutcomeKind::Violation);
     assert!(reason.contains("stay_on_road"), "{reason}");
 
@@ -314,20 +372,34 @@ fn leaving_the_road_and_speeding_are_violations() {
     let mut scenario = Scenario::default();
     scenario.rules.enabled = false;
     let mut w = World::with_state(scenario, s, &[], 0).unwrap();
-    let (kind, reason) = drive_until_over(&mut w, Action { acc: 0.0, psi_dot: 0.0 });
+    let (kind, reason) = drive_until_over(
+        &mut w,
+        Action {
+            acc: 0.0,
+            psi_dot: 0.0,
+        },
+    );
     assert_eq!(kind, OutcomeKind::Violation);
     assert!(reason.contains("left the road"), "{reason}");
 
     let mut w = world(ego_at(Lane::Left, -45.0, 11.0), &[]);
-    let (kind, reason) = drive_until_over(&mut w, Action { acc: 2.0, psi_dot: 0.0 });
+    let (kind, reason) = drive_until_over(
+        &mut w,
+        Action {
+            acc: 2.0,
+            psi_dot: 0.0,
+        },
+    );
     assert_eq!(kind, OutcomeKind::Violation);
     assert!(reason.contains("speed_limit"), "{reason}");
 }
 
 #[test]
 fn the_step_limit_is_a_timeout() {
-    let mut scenario = Scenario::default();
-    scenario.max_steps = 5;
+    let scenario = Scenario {
+        max_steps: 5,
+        ..Default::default()
+    };
     let mut w = World::with_state(scenario, parked_ego(), &[], 0).unwrap();
     for k in 1..=5 {
         let s = w.step(BRAKE).unwrap();
@@ -335,7 +407,10 @@ fn the_step_limit_is_a_timeout() {
         assert!(!s.terminated);
     }
     assert_eq!(w.outcome().unwrap().kind, OutcomeKind::Timeout);
-    assert!(matches!(w.step(BRAKE), Err(ActionError::EpisodeOver { outcome: "timeout" })));
+    assert!(matches!(
+        w.step(BRAKE),
+        Err(ActionError::EpisodeOver { outcome: "timeout" })
+    ));
 }
 
 #[test]
@@ -359,17 +434,32 @@ fn bad_placements_are_errors() {
     let mut w = World::new(Scenario::default()).unwrap();
     let mut nan = parked_ego();
     nan.x = f64::NAN;
-    assert!(matches!(w.place(nan, &[], 0), Err(PlacementError::BadState { field: "x", .. })));
+    assert!(matches!(
+        w.place(nan, &[], 0),
+        Err(PlacementError::BadState { field: "x", .. })
+    ));
     let mut back = parked_ego();
     back.v = -1.0;
-    assert!(matches!(w.place(back, &[], 0), Err(PlacementError::BadState { field: "v", .. })));
+    assert!(matches!(
+        w.place(back, &[], 0),
+        Err(PlacementError::BadState { field: "v", .. })
+    ));
     let overlapping = [other(Route::Horizontal, Lane::Right, -45.0, 0.0)];
-    assert!(matches!(w.place(parked_ego(), &overlapping, 0), Err(PlacementError::Overlap { .. })));
+    assert!(matches!(
+        w.place(parked_ego(), &overlapping, 0),
+        Err(PlacementError::Overlap { .. })
+    ));
     let mut off = other(Route::Vertical, Lane::Right, -20.0, 0.0);
     off.state.x = -9.0;
-    assert!(matches!(w.place(parked_ego(), &[off], 0), Err(PlacementError::OffRoad { .. })));
+    assert!(matches!(
+        w.place(parked_ego(), &[off], 0),
+        Err(PlacementError::OffRoad { .. })
+    ));
     let seven = [other(Route::Vertical, Lane::Right, -20.0, 0.0); 7];
-    assert!(matches!(w.place(parked_ego(), &seven, 0), Err(PlacementError::TooMany { count: 7 })));
+    assert!(matches!(
+        w.place(parked_ego(), &seven, 0),
+        Err(PlacementError::TooMany { count: 7 })
+    ));
 }
 
 #[test]
@@ -397,7 +487,10 @@ fn trace_lines_replay_through_the_dynamics() {
         let next = wisemove_worlds::dynamics::rk4_step(&pair[0].ego, pair[0].action, p, 0.1);
         assert_eq!(next, pair[1].ego);
     }
-    assert_eq!(t.outcome.as_ref().unwrap().steps as usize + 1, t.steps.len());
+    assert_eq!(
+        t.outcome.as_ref().unwrap().steps as usize + 1,
+        t.steps.len()
+    );
 }
 
 #[test]
@@ -472,11 +565,29 @@ fn observation_is_scaled_sorted_and_zero_padded() {
 /// Checks the aggressive drivers' rules on one state: no two bodies overlap, at most
 /// one vehicle is in the intersection, and only vehicles that stopped enter it.
 fn check_others(w: &World, what: &str) {
-    assert_eq!(w.others_overlap(), None, "{what}: collision at step {}", w.step_count());
-    let inside: Vec<_> = w.others().iter().zip(w.other_facts()).filter(|(_, f)| f.in_intersection).collect();
-    assert!(inside.len() <= 1, "{what}: {} in the intersection", inside.len());
+    assert_eq!(
+        w.others_overlap(),
+        None,
+        "{what}: collision at step {}",
+        w.step_count()
+    );
+    let inside: Vec<_> = w
+        .others()
+        .iter()
+        .zip(w.other_facts())
+        .filter(|(_, f)| f.in_intersection)
+        .collect();
+    assert!(
+        inside.len() <= 1,
+        "{what}: {} in the intersection",
+        inside.len()
+    );
     for (v, _) in inside {
-        assert!(v.memory.has_stopped, "{what}: vehicle {} entered without stopping", v.id);
+        assert!(
+            v.memory.has_stopped,
+            "{what}: vehicle {} entered without stopping",
+            v.id
+        );
     }
 }
 
