@@ -89,6 +89,17 @@ impl StopQueue {
         self.len += 1;
     }
 
+    /// Sets the queue to exactly `ids` in this order, all as having stopped on step 0
+    /// (for hand-placed starts; later joins come after them). Ids beyond the capacity
+    /// are ignored.
+    pub fn set_order(&mut self, ids: &[u32]) {
+        self.len = 0;
+        for &id in ids.iter().take(CAPACITY) {
+            self.entries[self.len] = (0, id);
+            self.len += 1;
+        }
+    }
+
     /// Removes `id` (no effect if absent).
     pub fn leave(&mut self, id: u32) {
         if let Some(at) = self.position(id) {

@@ -159,8 +159,45 @@ pub struct Info {
     pub aps: Valuation,
     /// Bit i set: traffic rule i acted on this step (see [`World::rules`]).
     pub fired: u64,
+    /// The verdict of every traffic rule after the new state.
+    pub verdicts: VerdictBits,
     /// Steps taken since reset.
     pub step: u32,
+}
+
+/// The verdicts of a property set as two bit sets (bit i: property i).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct VerdictBits {
+    /// Properties whose verdict is TRUE.
+    pub true_bits: u64,
+    /// Properties whose verdict is FALSE.
+    pub false_bits: u64,
+}
+
+impl VerdictBits {
+    /// The verdicts of every property of `set`.
+    pub fn of(set: &PropertySet) -> VerdictBits {
+        let mut bits = VerdictBits::default();
+        for i in 0..set.len() {
+            match set.verdict(i) {
+                Verdict::True => bits.true_bits |= 1 << i,
+                Verdict::False => bits.false_bits |= 1 << i,
+                Verdict::Undecided => {}
+            }
+        }
+        bits
+    }
+
+    /// The verdict of property `i`.
+    pub fn get(self, i: usize) -> Verdict {
+        if self.true_bits >> i & 1 == 1 {
+            Verdict::True
+        } else if self.false_bits >> i & 1 == 1 {
+            Verdict::False
+        } else {
+            Verdict::Undecided
+        }
+    }
 }
 
 /// The result of [`World::step`].
@@ -218,6 +255,17 @@ pub enum PlacementError {
         who: String,
         /// Its road.
         route: Route,
+    },
+    /// [`World::set_queue_order`] got ids that are not the queued ones, or the world
+    /// has already stepped.
+    #[error(
+        "queue order {given:?} is not a permutation of the queued vehicles {queued:?} at step 0"
+    )]
+    QueueOrder {
+        /// The ids given.
+        given: Vec<u32>,
+        /// The ids queued.
+        queued: Vec<u32>,
     },
     /// Two bodies overlap at the start.
     #[error("{a} and {b} overlap at the start")]
@@ -434,6 +482,34 @@ impl World {
         self.obs = observation::observe(self);
     }
 
+    /// Reorders the all-way-stop queue of a freshly placed world (before its first
+    /// step): `ids` must list exactly the queued vehicles (ego = 0), in the wanted
+    /// priority order. Use it to start, e.g., with others queued ahead of a stopped ego
+    /// (placement alone orders vehicles stopped at the start by id). The APs, the
+    /// traffic rules' state 0 and the observation are recomputed.
+    pub fn set_queue_order(&mut self, ids: &[u32]) -> Result<(), PlacementError> {
+        let queued: Vec<u32> = self.queue.ids().collect();
+        let mut sorted = ids.to_vec();
+        sorted.sort_unstable();
+        let mut expected = queued.clone();
+        expected.sort_unstable();
+        if self.step != 0 || sorted != expected {
+            return Err(PlacementError::QueueOrder {
+                given: ids.to_vec(),
+                queued,
+            });
+        }
+        self.queue.set_order(ids);
+        let (bits, latches) = aps::evaluate(self);
+        self.aps = bits;
+        self.latches = latches;
+        self.rules.reset();
+        let set = self.rules.step(self.aps);
+        self.outcome = self.decide_outcome(set.fired, set.terminate);
+        self.obs = observation::observe(self);
+        Ok(())
+    }
+
     /// Re-seeds the world's generator (used only by random drivers), so that a copy
     /// made for planning does not share the real world's future draws.
     pub fn reseed(&mut self, seed: u64) {
@@ -493,6 +569,7 @@ impl World {
                 outcome,
                 aps: self.aps,
                 fired: set.fired,
+                verdicts: VerdictBits::of(&self.rules),
                 step: self.step,
             },
         })
@@ -531,6 +608,11 @@ impl World {
         }
         if !m.go && m.has_stopped && m.stopped_steps >= m.wait_steps && head == Some(v.id) && clear
         {
+            m.go = true;
+        }
+        // a vehicle past the entry line (hand-placed there, or one that could not stop)
+        // is cleared: stopping inside the intersection would block it for good
+        if !m.go && f.front_s > self.road.entry() {
             m.go = true;
         }
         let stop_point = self.road.entry() - params.stop_margin;

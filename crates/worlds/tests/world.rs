@@ -646,3 +646,64 @@ fn passive_and_random_vehicles_cross_without_collision_or_deadlock() {
     parked_ego_episodes(DriverKind::Passive, 500, 1200);
     parked_ego_episodes(DriverKind::Random, 500, 1200);
 }
+
+#[test]
+fn a_placed_queue_order_overrides_ties_by_id() {
+    let ego = ego_at(Lane::Right, -4.5, 0.0);
+    let others = [other(Route::Vertical, Lane::Left, -4.5, 0.0)];
+    let mut w = world(ego, &others);
+    assert!(
+        w.ap(Ap::HighestPriority),
+        "ties by id: the ego (id 0) first"
+    );
+    assert!(w.set_queue_order(&[1, 2]).is_err());
+    w.set_queue_order(&[1, 0]).unwrap();
+    assert!(!w.ap(Ap::HighestPriority));
+    assert_eq!(w.queue().ids().collect::<Vec<_>>(), vec![1, 0]);
+    let mut got_priority_after_it_left = false;
+    for _ in 0..100 {
+        w.step(BRAKE).unwrap();
+        if w.ap(Ap::HighestPriority) {
+            got_priority_after_it_left = !w.queue().ids().any(|id| id == 1);
+            break;
+        }
+    }
+    assert!(got_priority_after_it_left);
+    assert!(
+        w.set_queue_order(&[0]).is_err(),
+        "only before the first step"
+    );
+}
+
+#[test]
+fn a_vehicle_placed_inside_the_intersection_drives_out() {
+    let mut w = world(
+        parked_ego(),
+        &[other(Route::Vertical, Lane::Right, 1.0, 3.0)],
+    );
+    assert!(!w.ap(Ap::IntersectionIsClear));
+    run_braking(&mut w, 60, |_| {});
+    assert!(w.ap(Ap::IntersectionIsClear));
+    assert!(w.other_facts()[0].rear_s > 4.0);
+}
+
+#[test]
+fn step_info_carries_the_rule_verdicts() {
+    let mut w = world(ego_at(Lane::Right, -12.0, 8.0), &[]);
+    let mut last = None;
+    while !w.is_over() {
+        last = Some(
+            w.step(Action {
+                acc: 1.0,
+                psi_dot: 0.0,
+            })
+            .unwrap(),
+        );
+    }
+    let info = last.unwrap().info;
+    for i in 0..w.rules().len() {
+        assert_eq!(info.verdicts.get(i), w.rules().verdict(i));
+    }
+    assert_ne!(info.verdicts.false_bits, 0);
+    assert_eq!(info.fired & info.verdicts.false_bits, info.fired);
+}
