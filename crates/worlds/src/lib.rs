@@ -27,6 +27,8 @@
 //! assert!(trace.outcome.is_some());
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod aps;
 pub mod collision;
 pub mod drivers;

@@ -785,6 +785,11 @@ impl World {
         None
     }
 
+    /// The registry of the AP names, in bit order (the same for every world).
+    pub fn ap_registry() -> &'static wisemove_verifier::ApRegistry {
+        aps::ap_registry()
+    }
+
     /// The scenario.
     pub fn scenario(&self) -> &Scenario {
         &self.scenario

@@ -707,3 +707,32 @@ fn step_info_carries_the_rule_verdicts() {
     assert_ne!(info.verdicts.false_bits, 0);
     assert_eq!(info.fired & info.verdicts.false_bits, info.fired);
 }
+
+#[test]
+fn random_starts_never_overlap_and_cover_zero_to_six_others() {
+    let mut w = World::new(Scenario::default()).unwrap();
+    let limit = Scenario::default().vehicle.speed_limit;
+    let mut seen = [0u32; MAX_OTHERS + 1];
+    for seed in 0..2000 {
+        w.reset(seed);
+        let n = w.others().len();
+        seen[n] += 1;
+        assert_eq!(w.others_overlap(), None, "seed {seed}");
+        for (v, f) in w.others().iter().zip(w.other_facts()) {
+            assert!(
+                !f.body.overlaps(w.ego_body()),
+                "seed {seed}: vehicle {} on the ego",
+                v.id
+            );
+            assert!(v.state.v >= 0.0 && v.state.v <= limit);
+            assert!(f.front_s <= Scenario::default().traffic.front_max + 1e-9);
+        }
+        assert!(w.ego().v <= limit && w.ap(Ap::OnRoute) && !w.is_over());
+        let ids: Vec<u32> = w.others().iter().map(|v| v.id).collect();
+        assert_eq!(ids, (1..=n as u32).collect::<Vec<_>>());
+    }
+    assert!(
+        seen.iter().all(|&k| k > 0),
+        "every count from 0 to 6 occurs: {seen:?}"
+    );
+}
