@@ -55,11 +55,18 @@ pub fn run(json: bool) -> anyhow::Result<()> {
     };
     let wall_rate = steps as f64 / wall;
     let rate = cpu.map_or(wall_rate, |c| steps as f64 / c);
+    // the cost of one planning copy
+    let clones = 100_000u32;
+    let t = Instant::now();
+    for _ in 0..clones {
+        black_box(world.clone());
+    }
+    let clone_ns = t.elapsed().as_secs_f64() * 1e9 / f64::from(clones);
     if json {
         println!("{}", serde_json::json!({ "steps_per_sec": rate }));
     } else {
         println!(
-            "world step: {rate:.0} steps/s per CPU second (target {TARGET:.0}, ratio {:.2}); wall clock {wall_rate:.0} steps/s, {:.0}% of a core; {steps} steps, {episodes} episodes, {:.2} other vehicles per step on average",
+            "world step: {rate:.0} steps/s per CPU second (target {TARGET:.0}, ratio {:.2}); wall clock {wall_rate:.0} steps/s, {:.0}% of a core; {steps} steps, {episodes} episodes, {:.2} other vehicles per step on average; World::clone {clone_ns:.0} ns",
             rate / TARGET,
             100.0 * cpu.map_or(1.0, |c| c / wall),
             others as f64 / steps as f64
