@@ -120,7 +120,8 @@ pub fn longitudinal_acceleration(
         target = 0.0;
     }
     ((target - v) / dt)
-        .clamp(-vehicle.max_braking, params.max_acceleration)
+        .max(-vehicle.max_braking)
+        .min(params.max_acceleration)
         .max(-v / dt)
 }
 

@@ -62,17 +62,19 @@ pub fn applied_action(
     dt: f64,
 ) -> Result<Action, ActionError> {
     check_finite(action)?;
+    // `max` then `min` rather than `clamp`: never a panic, whatever the state
     let acc = action
         .acc
-        .clamp(-params.max_braking, params.max_acceleration)
-        .max(-state.v / dt);
+        .max(-params.max_braking)
+        .min(params.max_acceleration)
+        .max(-state.v.max(0.0) / dt);
     let rate = action
         .psi_dot
-        .clamp(-params.max_steering_rate, params.max_steering_rate);
-    let psi_dot = rate.clamp(
-        (-params.max_steering - state.psi) / dt,
-        (params.max_steering - state.psi) / dt,
-    );
+        .max(-params.max_steering_rate)
+        .min(params.max_steering_rate);
+    let psi_dot = rate
+        .max((-params.max_steering - state.psi) / dt)
+        .min((params.max_steering - state.psi) / dt);
     Ok(Action { acc, psi_dot })
 }
 
@@ -121,7 +123,7 @@ pub fn rk4_step(
         y: next[1],
         theta: next[2],
         v: next[3].max(0.0),
-        psi: next[4].clamp(-params.max_steering, params.max_steering),
+        psi: next[4].max(-params.max_steering).min(params.max_steering),
     }
 }
 
