@@ -8,6 +8,7 @@
 mod bench;
 mod episode;
 mod render;
+mod verify;
 
 use std::process::ExitCode;
 
@@ -29,6 +30,8 @@ enum Command {
     Episode(episode::Args),
     /// Render an episode trace to an animated GIF, an HTML replay page or PNG frames.
     Render(render::Args),
+    /// Check LTL formulas on a JSON Lines trace (or only parse one with --check).
+    Verify(verify::Args),
 }
 
 /// Exit code for any error: bad input, a missing file, a failed run.
@@ -40,6 +43,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => bench::run(args),
         Command::Episode(args) => episode::run(args),
         Command::Render(args) => render::run(args),
+        Command::Verify(args) => verify::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

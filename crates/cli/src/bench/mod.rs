@@ -1,9 +1,10 @@
 //! `wisemove bench TARGET`: speed of one component, printed next to its target
 //! (DESIGN §7). Each target lives in its own module; all run on one thread.
 
-use clap::ValueEnum;
-
+mod verifier;
 mod world;
+
+use clap::ValueEnum;
 
 /// Arguments of `wisemove bench`.
 #[derive(clap::Args)]
@@ -21,10 +22,13 @@ pub struct Args {
 enum Target {
     /// Full world steps per second (six other vehicles, APs, rules, observation).
     World,
+    /// Compiled LTL monitor: steps/s of the paper rule, parse+compile time.
+    Verifier,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.target {
         Target::World => world::run(args.json),
+        Target::Verifier => verifier::run(args.json),
     }
 }
