@@ -736,3 +736,36 @@ fn random_starts_never_overlap_and_cover_zero_to_six_others() {
         "every count from 0 to 6 occurs: {seen:?}"
     );
 }
+
+#[test]
+fn latched_aps_stay_true_once_their_condition_held() {
+    let mut w = world(ego_at(Lane::Left, -30.0, 6.0), &[]);
+    let latched = [
+        Ap::HasEnteredStopRegion,
+        Ap::HasStoppedInStopRegion,
+        Ap::HasEnteredIntersection,
+    ];
+    let conditions: [fn(&World) -> bool; 3] = [
+        |w| w.ap(Ap::InStopRegion),
+        |w| w.ap(Ap::InStopRegion) && w.ap(Ap::StoppedNow),
+        |w| w.ap(Ap::InIntersection),
+    ];
+    let mut held = [false; 3];
+    while !w.is_over() {
+        let a = programmed_ego_action(&w);
+        w.step(a).unwrap();
+        for i in 0..3 {
+            held[i] |= conditions[i](&w);
+            assert_eq!(
+                w.ap(latched[i]),
+                held[i],
+                "{:?} at step {}",
+                latched[i],
+                w.step_count()
+            );
+        }
+    }
+    assert_eq!(held, [true; 3]);
+    assert_eq!(w.outcome().unwrap().kind, OutcomeKind::Success);
+    assert!(!w.ap(Ap::InStopRegion) && !w.ap(Ap::InIntersection));
+}
