@@ -383,6 +383,13 @@ impl World {
     /// `seed` (for random drivers). The target lane is the ego's lane (the right
     /// one if off the road). Errors on a non-finite or negative-speed state, an other
     /// vehicle off its road, or two overlapping bodies.
+    ///
+    /// Vehicles stopped in their stop region join the queue at step 0, ordered by id
+    /// (the ego first); [`World::set_queue_order`] changes that order. A start outside
+    /// the drivers' safe envelope (an other vehicle too fast to stop before its line or
+    /// too close to the one ahead; see `drivers::safe_start_speed`) is accepted, but its
+    /// driver then brakes as hard as it can and may not avoid a collision. An other
+    /// vehicle placed past its intersection entry line counts as cleared to go.
     pub fn place(
         &mut self,
         ego: VehicleState,
