@@ -6,8 +6,9 @@
 //! never leaves anything on stdout.
 
 mod bench;
-mod verify;
+mod episode;
 mod render;
+mod verify;
 
 use std::process::ExitCode;
 
@@ -25,10 +26,12 @@ struct Cli {
 enum Command {
     /// Measure the speed of a component against its target (single-threaded, release).
     Bench(bench::Args),
-    /// Check LTL formulas on a JSON Lines trace (or only parse one with --check).
-    Verify(verify::Args),
+    /// Run the world with a programmed or random ego: a trace, or outcome counts.
+    Episode(episode::Args),
     /// Render an episode trace to an animated GIF, an HTML replay page or PNG frames.
     Render(render::Args),
+    /// Check LTL formulas on a JSON Lines trace (or only parse one with --check).
+    Verify(verify::Args),
 }
 
 /// Exit code for any error: bad input, a missing file, a failed run.
@@ -38,8 +41,9 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Bench(args) => bench::run(args),
-        Command::Verify(args) => verify::run(args),
+        Command::Episode(args) => episode::run(args),
         Command::Render(args) => render::run(args),
+        Command::Verify(args) => verify::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

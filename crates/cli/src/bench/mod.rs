@@ -2,6 +2,7 @@
 //! (DESIGN §7). Each target lives in its own module; all run on one thread.
 
 mod verifier;
+mod world;
 
 use clap::ValueEnum;
 
@@ -19,13 +20,15 @@ pub struct Args {
 /// The components with a speed target.
 #[derive(Clone, Copy, ValueEnum)]
 enum Target {
+    /// Full world steps per second (six other vehicles, APs, rules, observation).
+    World,
     /// Compiled LTL monitor: steps/s of the paper rule, parse+compile time.
     Verifier,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let _ = args.json;
     match args.target {
+        Target::World => world::run(args.json),
         Target::Verifier => verifier::run(args.json),
     }
 }
