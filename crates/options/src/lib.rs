@@ -1,5 +1,56 @@
 //! # wisemove-options
 //!
-//! Options (manoeuvres): KeepLane, Stop, Wait, Follow and ChangeLane, their LTL
-//! conditions, option-level training environments, programmed policies and the JSON
-//! hierarchy.
+//! Options (manoeuvres, DESIGN §4): KeepLane, Stop, Wait, Follow and ChangeLane,
+//! their LTL conditions, option-level training environments, programmed policies
+//! and the JSON hierarchy.
+//!
+//! Where to find what:
+//! - [`kind`]: [`OptionKind`] and [`OptionMask`];
+//! - [`params`]: every constant ([`OptionParams`]);
+//! - [`conditions`]: preconditions (Table 1, as verifier formulas), additional LTL,
+//!   success conditions, compiled once into an [`OptionLibrary`];
+//! - [`run`]: an executing option ([`OptionRun`]) and why it ends ([`Termination`]);
+//! - [`observation`]: each option's view of the world's observation;
+//! - [`reward`]: the low-level reward;
+//! - [`policy`]: the [`LowLevelPolicy`] and [`HighLevelPolicy`] traits;
+//! - [`programmed`]: the hand-written policies;
+//! - [`start`]: the options' own starting states;
+//! - [`env`]: option-level environments ([`OptionEnv`]);
+//! - [`config`]: the hierarchy file ([`HierarchyConfig`]);
+//! - [`hierarchy`]: the hierarchy at run time and episodes over options.
+//!
+//! ```
+//! use wisemove_options::{run_hierarchy_episode, Hierarchy, HierarchyConfig};
+//! use wisemove_worlds::World;
+//! let config = HierarchyConfig::programmed();
+//! let hierarchy = Hierarchy::programmed(&config).unwrap();
+//! let mut world = World::new(config.scenario().unwrap()).unwrap();
+//! let result = run_hierarchy_episode(&hierarchy, &mut world, 7, false).unwrap();
+//! assert!(result.options_run >= 1);
+//! ```
+
+pub mod conditions;
+pub mod config;
+pub mod env;
+pub mod hierarchy;
+pub mod kind;
+pub mod observation;
+pub mod params;
+pub mod policy;
+pub mod programmed;
+pub mod reward;
+pub mod run;
+pub mod start;
+
+pub use conditions::{OptionLibrary, ADDITIONAL_GROUP};
+pub use config::{ConfigError, HierarchyConfig, PlannerConfig, PolicyRef};
+pub use env::{run_option_episode, OptionEnv, OptionEnvError, OptionEnvStep};
+pub use hierarchy::{
+    run_hierarchy_episode, EpisodeResult, Hierarchy, HierarchyError, LearnedPolicy, LearnedRef,
+};
+pub use kind::{OptionKind, OptionMask, UnknownOption, OPTION_COUNT};
+pub use observation::{observe, OptionObs, OPTION_OBS_LEN};
+pub use params::OptionParams;
+pub use policy::{HighLevelPolicy, LowLevelPolicy, RandomLowLevel};
+pub use programmed::{ProgrammedHighLevel, ProgrammedLowLevel};
+pub use run::{NotAvailable, OptionRun, OptionStep, Termination};

@@ -1,0 +1,345 @@
+//! The hierarchy in JSON: [`HierarchyConfig`].
+//!
+//! ```json
+//! {
+//!   "scenario": "scenario.json",
+//!   "options": {
+//!     "KeepLane": {"policy": "programmed"},
+//!     "Stop": {"policy": {"learned": "weights/stop.safetensors"}},
+//!     "Wait": {"policy": "programmed"},
+//!     "Follow": {"policy": "programmed"}
+//!   },
+//!   "high_level": {"policy": "programmed"},
+//!   "planner": {"kind": "none"},
+//!   "additional_ltl": true,
+//!   "params": {"timeouts": {"keep_lane": 10}}
+//! }
+//! ```
+//!
+//! - `scenario` (optional): a scenario file (path relative to this file) or an inline
+//!   scenario object; the defaults when absent.
+//! - `options` (required): the options the hierarchy has, by name (`KeepLane`,
+//!   `Stop`, `Wait`, `Follow`, `ChangeLane`); a missing option is never chosen. Each
+//!   has a `policy`: `"programmed"` or `{"learned": "path"}` (weights, relative to
+//!   this file; the file must exist).
+//! - `high_level` (required): `{"policy": "programmed"}` or
+//!   `{"policy": {"learned": "path"}}`.
+//! - `planner` (optional, default none): `{"kind": "none"}` or
+//!   `{"kind": "mcts", "iterations": 100, "max_depth": 5, "exploration": 1.4}`.
+//! - `additional_ltl` (optional, default true): whether the options' additional LTL
+//!   terminates them.
+//! - `params` (optional): any subset of [`crate::OptionParams`].
+//!
+//! Loading is strict: an unknown field or option, a malformed value or a missing
+//! weights file is an error that names it.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use wisemove_worlds::Scenario;
+
+use crate::kind::OptionKind;
+use crate::params::OptionParams;
+
+/// Where a policy comes from.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PolicyRef {
+    /// The programmed (hand-written) policy.
+    Programmed,
+    /// A learned policy's weights file (resolved against the config file's folder
+    /// by [`HierarchyConfig::load`]).
+    Learned(PathBuf),
+}
+
+/// One option of the hierarchy.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OptionEntry {
+    /// Its low-level policy.
+    pub policy: PolicyRef,
+}
+
+/// The options of a hierarchy, by name.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(non_snake_case)]
+pub struct OptionEntries {
+    /// KeepLane.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub KeepLane: Option<OptionEntry>,
+    /// Stop.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub Stop: Option<OptionEntry>,
+    /// Wait.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub Wait: Option<OptionEntry>,
+    /// Follow.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub Follow: Option<OptionEntry>,
+    /// ChangeLane.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ChangeLane: Option<OptionEntry>,
+}
+
+impl OptionEntries {
+    /// The entry of `kind`.
+    pub fn get(&self, kind: OptionKind) -> Option<&OptionEntry> {
+        match kind {
+            OptionKind::KeepLane => self.KeepLane.as_ref(),
+            OptionKind::Stop => self.Stop.as_ref(),
+            OptionKind::Wait => self.Wait.as_ref(),
+            OptionKind::Follow => self.Follow.as_ref(),
+            OptionKind::ChangeLane => self.ChangeLane.as_ref(),
+        }
+    }
+
+    fn get_mut(&mut self, kind: OptionKind) -> Option<&mut OptionEntry> {
+        match kind {
+            OptionKind::KeepLane => self.KeepLane.as_mut(),
+            OptionKind::Stop => self.Stop.as_mut(),
+            OptionKind::Wait => self.Wait.as_mut(),
+            OptionKind::Follow => self.Follow.as_mut(),
+            OptionKind::ChangeLane => self.ChangeLane.as_mut(),
+        }
+    }
+
+    /// Every option programmed.
+    pub fn all_programmed() -> OptionEntries {
+        let p = || {
+            Some(OptionEntry {
+                policy: PolicyRef::Programmed,
+            })
+        };
+        OptionEntries {
+            KeepLane: p(),
+            Stop: p(),
+            Wait: p(),
+            Follow: p(),
+            ChangeLane: p(),
+        }
+    }
+}
+
+/// The high-level policy entry.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HighLevelEntry {
+    /// Its policy.
+    pub policy: PolicyRef,
+}
+
+/// The planner over options.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum PlannerConfig {
+    /// No planner: the high-level policy decides.
+    None,
+    /// Monte Carlo tree search over options (run by `wisemove-backends`).
+    Mcts {
+        /// Simulations per decision. Default 100.
+        #[serde(default = "default_iterations")]
+        iterations: u32,
+        /// Options per simulated path at most. Default 5.
+        #[serde(default = "default_max_depth")]
+        max_depth: u32,
+        /// PUCT exploration constant, 1. Default 1.4.
+        #[serde(default = "default_exploration")]
+        exploration: f64,
+    },
+}
+
+fn default_iterations() -> u32 {
+    100
+}
+fn default_max_depth() -> u32 {
+    5
+}
+fn default_exploration() -> f64 {
+    1.4
+}
+fn yes() -> bool {
+    true
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        PlannerConfig::None
+    }
+}
+
+/// A hierarchy file, parsed (paths of weights and scenario already resolved).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HierarchyConfig {
+    /// A scenario file path or an inline scenario (see the module docs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<serde_json::Value>,
+    /// The options and their low-level policies.
+    pub options: OptionEntries,
+    /// The high-level policy.
+    pub high_level: HighLevelEntry,
+    /// The planner.
+    #[serde(default)]
+    pub planner: PlannerConfig,
+    /// Whether the additional LTL is on. Default true.
+    #[serde(default = "yes")]
+    pub additional_ltl: bool,
+    /// The option parameters.
+    #[serde(default)]
+    pub params: OptionParams,
+}
+
+/// Why a hierarchy file is unusable.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The file cannot be read.
+    #[error("reading hierarchy file {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// The JSON is malformed, has an unknown field or option, or a bad value.
+    #[error("hierarchy file {path}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// serde's message (it names the field, line and column).
+        message: String,
+    },
+    /// No option is listed.
+    #[error("hierarchy file {path}: `options` lists no option")]
+    NoOptions {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A weights file does not exist.
+    #[error("hierarchy file {path}: {what}: weights file {weights} not found")]
+    MissingWeights {
+        /// The file.
+        path: PathBuf,
+        /// `options.Stop.policy` or `high_level.policy`.
+        what: String,
+        /// The resolved weights path.
+        weights: PathBuf,
+    },
+    /// The scenario is unusable.
+    #[error("hierarchy file {path}: scenario: {message}")]
+    Scenario {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// An option parameter is out of range.
+    #[error("hierarchy file {path}: params: {source}")]
+    Param {
+        /// The file.
+        path: PathBuf,
+        /// The range error.
+        source: crate::params::ParamError,
+    },
+}
+
+impl HierarchyConfig {
+    /// Every option programmed, programmed high level, no planner, additional LTL on,
+    /// default scenario and parameters.
+    pub fn programmed() -> HierarchyConfig {
+        HierarchyConfig {
+            scenario: None,
+            options: OptionEntries::all_programmed(),
+            high_level: HighLevelEntry {
+                policy: PolicyRef::Programmed,
+            },
+            planner: PlannerConfig::None,
+            additional_ltl: true,
+            params: OptionParams::default(),
+        }
+    }
+
+    /// Reads and checks a hierarchy file; weights and scenario paths are resolved
+    /// against its folder and must exist; the scenario is loaded and checked.
+    pub fn load(path: &Path) -> Result<HierarchyConfig, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        HierarchyConfig::from_json(&text, path, dir)
+    }
+
+    /// Parses `text` (named `path` in errors), resolving relative paths against `dir`.
+    pub fn from_json(text: &str, path: &Path, dir: &Path) -> Result<HierarchyConfig, ConfigError> {
+        let p = || path.to_path_buf();
+        let mut c: HierarchyConfig =
+            serde_json::from_str(text).map_err(|e| ConfigError::Parse {
+                path: p(),
+                message: e.to_string(),
+            })?;
+        if OptionKind::ALL.iter().all(|k| c.options.get(*k).is_none()) {
+            return Err(ConfigError::NoOptions { path: p() });
+        }
+        c.params
+            .validate()
+            .map_err(|source| ConfigError::Param { path: p(), source })?;
+        let resolve = |policy: &mut PolicyRef, what: String| -> Result<(), ConfigError> {
+            if let PolicyRef::Learned(w) = policy {
+                let full = dir.join(&*w);
+                if !full.is_file() {
+                    return Err(ConfigError::MissingWeights {
+                        path: p(),
+                        what,
+                        weights: full,
+                    });
+                }
+                *w = full;
+            }
+            Ok(())
+        };
+        for kind in OptionKind::ALL {
+            if let Some(e) = c.options.get_mut(kind) {
+                resolve(&mut e.policy, format!("options.{kind}.policy"))?;
+            }
+        }
+        resolve(&mut c.high_level.policy, "high_level.policy".to_string())?;
+        // the scenario: a path becomes the inline object, so the config is self-contained
+        if let Some(serde_json::Value::String(file)) = &c.scenario {
+            let full = dir.join(file);
+            let text = std::fs::read_to_string(&full).map_err(|e| ConfigError::Scenario {
+                path: p(),
+                message: format!("reading {}: {e}", full.display()),
+            })?;
+            let value: serde_json::Value =
+                serde_json::from_str(&text).map_err(|e| ConfigError::Scenario {
+                    path: p(),
+                    message: format!("{}: {e}", full.display()),
+                })?;
+            c.scenario = Some(value);
+        }
+        c.scenario()
+            .map_err(|message| ConfigError::Scenario { path: p(), message })?;
+        Ok(c)
+    }
+
+    /// The scenario (the defaults when none is given); the error says what is wrong.
+    pub fn scenario(&self) -> Result<Scenario, String> {
+        match &self.scenario {
+            None => Ok(Scenario::default()),
+            Some(v @ serde_json::Value::Object(_)) => {
+                Scenario::from_json(&v.to_string()).map_err(|e| e.to_string())
+            }
+            Some(other) => Err(format!(
+                "expected a file name or a scenario object, found {other}"
+            )),
+        }
+    }
+
+    /// The options listed, and their policies.
+    pub fn option_policies(&self) -> impl Iterator<Item = (OptionKind, &PolicyRef)> {
+        OptionKind::ALL
+            .into_iter()
+            .filter_map(|k| self.options.get(k).map(|e| (k, &e.policy)))
+    }
+}

@@ -1,0 +1,166 @@
+//! Option-level environments: one execution of one option is one episode, started
+//! from that option's own starting states (see `start`), with the same Gym-like API
+//! as the world. This is what low-level learning trains on.
+//!
+//! An episode *succeeds* when the option terminates with
+//! [`Termination::Success`] (see `conditions::succeeded` and
+//! `conditions::succeeds_at_timeout`), or when the world's episode ends with the
+//! ego at its goal (KeepLane, Follow and ChangeLane may drive off the road's end).
+
+use rand_chacha::rand_core::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use wisemove_worlds::{Action, ActionError, OutcomeKind, Scenario, World, WorldError};
+
+use crate::conditions::{LibraryError, OptionLibrary};
+use crate::kind::OptionKind;
+use crate::observation::{observe, OptionObs};
+use crate::params::OptionParams;
+use crate::run::{OptionRun, Termination};
+use crate::start::{place_start, NoStart};
+
+/// One step of an option environment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OptionEnvStep {
+    /// The option's observation of the new state.
+    pub obs: OptionObs,
+    /// The low-level reward.
+    pub reward: f64,
+    /// The episode ended other than by the option's timeout.
+    pub terminated: bool,
+    /// The option reached its timeout (a time limit, for bootstrapping).
+    pub truncated: bool,
+    /// The episode ended with the option's success.
+    pub success: bool,
+    /// Why the option ended, on the last step.
+    pub termination: Option<Termination>,
+}
+
+/// Why an option environment failed.
+#[derive(Debug, thiserror::Error)]
+pub enum OptionEnvError {
+    /// The world could not be built.
+    #[error(transparent)]
+    World(#[from] WorldError),
+    /// The option conditions could not be built.
+    #[error(transparent)]
+    Library(#[from] LibraryError),
+    /// No starting state was found.
+    #[error(transparent)]
+    NoStart(#[from] NoStart),
+    /// A NaN action.
+    #[error(transparent)]
+    Action(#[from] ActionError),
+    /// `step` before `reset` or after the episode ended.
+    #[error("the option episode is over (or was never started): call reset")]
+    NotRunning,
+}
+
+/// The environment of one option.
+#[derive(Clone)]
+pub struct OptionEnv {
+    kind: OptionKind,
+    library: OptionLibrary,
+    world: World,
+    run: Option<OptionRun>,
+}
+
+impl OptionEnv {
+    /// The environment of `kind` on `scenario`; `additional_ltl` switches the
+    /// option's additional-LTL group.
+    pub fn new(
+        kind: OptionKind,
+        scenario: Scenario,
+        params: OptionParams,
+        additional_ltl: bool,
+    ) -> Result<OptionEnv, OptionEnvError> {
+        Ok(OptionEnv {
+            kind,
+            library: OptionLibrary::new(params, additional_ltl)?,
+            world: World::new(scenario)?,
+            run: None,
+        })
+    }
+
+    /// The environment of `kind` sharing an already built library.
+    pub fn with_library(
+        kind: OptionKind,
+        scenario: Scenario,
+        library: OptionLibrary,
+    ) -> Result<OptionEnv, OptionEnvError> {
+        Ok(OptionEnv {
+            kind,
+            library,
+            world: World::new(scenario)?,
+            run: None,
+        })
+    }
+
+    /// The option.
+    pub fn kind(&self) -> OptionKind {
+        self.kind
+    }
+
+    /// The world (for programmed policies, rendering, diagnostics).
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The option conditions.
+    pub fn library(&self) -> &OptionLibrary {
+        &self.library
+    }
+
+    /// Starts an episode from a start drawn with `seed`; returns the observation.
+    pub fn reset(&mut self, seed: u64) -> Result<OptionObs, OptionEnvError> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        place_start(self.kind, &self.library, &mut self.world, &mut rng)?;
+        let run =
+            OptionRun::start(self.kind, &self.library, &mut self.world).map_err(|_| NoStart {
+                option: self.kind,
+                attempts: 1,
+            })?;
+        self.run = Some(run);
+        Ok(observe(self.kind, &self.world))
+    }
+
+    /// Applies `action` (clipped); errors on a NaN input or when no episode runs.
+    pub fn step(&mut self, action: Action) -> Result<OptionEnvStep, OptionEnvError> {
+        let run = self.run.as_mut().ok_or(OptionEnvError::NotRunning)?;
+        let s = run.step(&mut self.world, action)?;
+        let termination = s.termination;
+        if termination.is_some() {
+            self.run = None;
+        }
+        let success = matches!(
+            termination,
+            Some(Termination::Success) | Some(Termination::EpisodeEnded(OutcomeKind::Success))
+        );
+        Ok(OptionEnvStep {
+            obs: observe(self.kind, &self.world),
+            reward: s.reward,
+            terminated: termination
+                .as_ref()
+                .is_some_and(|t| !matches!(t, Termination::Timeout)),
+            truncated: matches!(termination, Some(Termination::Timeout)),
+            success,
+            termination,
+        })
+    }
+}
+
+/// Runs one option episode with `policy`; returns the termination.
+pub fn run_option_episode(
+    env: &mut OptionEnv,
+    policy: &dyn crate::policy::LowLevelPolicy,
+    seed: u64,
+) -> Result<OptionEnvStep, OptionEnvError> {
+    let mut obs = env.reset(seed)?;
+    loop {
+        let action = policy.act(&env.world, &obs);
+        let step = env.step(action)?;
+        if step.termination.is_some() {
+            return Ok(step);
+        }
+        obs = step.obs;
+    }
+}

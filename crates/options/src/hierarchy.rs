@@ -1,0 +1,256 @@
+//! The hierarchy at run time ([`Hierarchy`]) and whole episodes over options
+//! ([`run_hierarchy_episode`]).
+//!
+//! An episode: reset the world; while it is not over, let the high-level policy
+//! choose among the options whose precondition is not violated (and which the
+//! hierarchy has), run that option's low-level policy until the option terminates,
+//! and repeat.
+
+use std::path::Path;
+
+use wisemove_worlds::episode::{step_line, trace_header};
+use wisemove_worlds::trace::{OutcomeLine, Trace};
+use wisemove_worlds::{Action, ActionError, Outcome, OutcomeKind, World};
+
+use crate::conditions::{LibraryError, OptionLibrary};
+use crate::config::{HierarchyConfig, PolicyRef};
+use crate::kind::{OptionKind, OptionMask, OPTION_COUNT};
+use crate::observation::{observe_into, OptionObs, OPTION_OBS_LEN};
+use crate::policy::{HighLevelPolicy, LowLevelPolicy};
+use crate::programmed::{ProgrammedHighLevel, ProgrammedLowLevel};
+use crate::run::{NotAvailable, OptionRun, Termination};
+
+/// What a policy resolver is asked for: a learned policy's weights.
+#[derive(Clone, Copy, Debug)]
+pub enum LearnedRef<'a> {
+    /// The low-level policy of an option.
+    Option(OptionKind, &'a Path),
+    /// The high-level policy.
+    HighLevel(&'a Path),
+}
+
+/// A learned policy built by a resolver.
+pub enum LearnedPolicy {
+    /// A low-level policy.
+    Low(Box<dyn LowLevelPolicy>),
+    /// A high-level policy.
+    High(Box<dyn HighLevelPolicy>),
+}
+
+/// Why a hierarchy could not be built or run.
+#[derive(Debug, thiserror::Error)]
+pub enum HierarchyError {
+    /// The option conditions or parameters are unusable.
+    #[error(transparent)]
+    Library(#[from] LibraryError),
+    /// A learned policy could not be built; which one, and why.
+    #[error("{what}: {message}")]
+    Learned {
+        /// `options.Stop.policy` or `high_level.policy`.
+        what: String,
+        /// The resolver's message.
+        message: String,
+    },
+    /// The high-level policy chose an option it may not run.
+    #[error(transparent)]
+    NotAvailable(#[from] NotAvailable),
+    /// No option is available on a state.
+    #[error("no option of the hierarchy is available at step {step}")]
+    NoOption {
+        /// The world's step.
+        step: u32,
+    },
+    /// A policy produced a NaN action.
+    #[error(transparent)]
+    Action(#[from] ActionError),
+    /// The scenario is unusable.
+    #[error("scenario: {0}")]
+    Scenario(String),
+}
+
+/// A hierarchy ready to drive: the high-level policy, one low-level policy per
+/// option it has, and the compiled option conditions.
+pub struct Hierarchy {
+    /// The high-level policy.
+    pub high: Box<dyn HighLevelPolicy>,
+    /// The low-level policy of each option (index order); `None`: not in the
+    /// hierarchy.
+    pub low: [Option<Box<dyn LowLevelPolicy>>; OPTION_COUNT],
+    /// The options' conditions and parameters.
+    pub library: OptionLibrary,
+}
+
+impl Hierarchy {
+    /// Builds the hierarchy of `config`; learned policies are built by `learned`
+    /// (the backends crate provides one; its error message is reported with the
+    /// policy's place in the config).
+    pub fn build(
+        config: &HierarchyConfig,
+        learned: &dyn Fn(LearnedRef<'_>) -> Result<LearnedPolicy, String>,
+    ) -> Result<Hierarchy, HierarchyError> {
+        let library = OptionLibrary::new(config.params.clone(), config.additional_ltl)?;
+        let mut low: [Option<Box<dyn LowLevelPolicy>>; OPTION_COUNT] = Default::default();
+        for (kind, policy) in config.option_policies() {
+            let what = || format!("options.{kind}.policy");
+            low[kind.index()] = Some(match policy {
+                PolicyRef::Programmed => Box::new(ProgrammedLowLevel::new(
+                    kind,
+                    library.params().programmed.clone(),
+                )),
+                PolicyRef::Learned(path) => match learned(LearnedRef::Option(kind, path)) {
+                    Ok(LearnedPolicy::Low(p)) => p,
+                    Ok(LearnedPolicy::High(_)) => {
+                        return Err(HierarchyError::Learned {
+                            what: what(),
+                            message: "the resolver returned a high-level policy".into(),
+                        })
+                    }
+                    Err(message) => {
+                        return Err(HierarchyError::Learned {
+                            what: what(),
+                            message,
+                        })
+                    }
+                },
+            });
+        }
+        let high: Box<dyn HighLevelPolicy> = match &config.high_level.policy {
+            PolicyRef::Programmed => Box::new(ProgrammedHighLevel::new(
+                library.params().high_level.clone(),
+            )),
+            PolicyRef::Learned(path) => match learned(LearnedRef::HighLevel(path)) {
+                Ok(LearnedPolicy::High(p)) => p,
+                Ok(LearnedPolicy::Low(_)) => {
+                    return Err(HierarchyError::Learned {
+                        what: "high_level.policy".into(),
+                        message: "the resolver returned a low-level policy".into(),
+                    })
+                }
+                Err(message) => {
+                    return Err(HierarchyError::Learned {
+                        what: "high_level.policy".into(),
+                        message,
+                    })
+                }
+            },
+        };
+        Ok(Hierarchy { high, low, library })
+    }
+
+    /// Builds a hierarchy whose policies are all programmed; a learned entry is an
+    /// error naming it.
+    pub fn programmed(config: &HierarchyConfig) -> Result<Hierarchy, HierarchyError> {
+        Hierarchy::build(config, &|_| {
+            Err("learned policies need the backends crate's loader".to_string())
+        })
+    }
+
+    /// The options the hierarchy has.
+    pub fn options(&self) -> OptionMask {
+        OptionKind::ALL
+            .into_iter()
+            .filter(|k| self.low[k.index()].is_some())
+            .collect()
+    }
+
+    /// The options the high-level policy may choose on the world's current state.
+    pub fn available(&self, world: &World) -> OptionMask {
+        self.library.available(world).intersect(self.options())
+    }
+}
+
+/// One episode over options.
+#[derive(Clone, Debug)]
+pub struct EpisodeResult {
+    /// How it ended.
+    pub outcome: Outcome,
+    /// World steps taken.
+    pub steps: u32,
+    /// Options run (started).
+    pub options_run: u32,
+    /// How each option run ended, counted by [`Termination::reason`].
+    pub terminations: Vec<(OptionKind, Termination)>,
+    /// The trace, when asked for (each step line names the running option).
+    pub trace: Option<Trace>,
+}
+
+/// Runs one episode of `hierarchy` from `world.reset(seed)`; `record` keeps a
+/// trace.
+pub fn run_hierarchy_episode(
+    hierarchy: &Hierarchy,
+    world: &mut World,
+    seed: u64,
+    record: bool,
+) -> Result<EpisodeResult, HierarchyError> {
+    world.reset(seed);
+    let zero = Action {
+        acc: 0.0,
+        psi_dot: 0.0,
+    };
+    let header = record.then(|| trace_header(world));
+    let mut lines = Vec::new();
+    let mut obs: OptionObs = [0.0; OPTION_OBS_LEN];
+    let mut options_run = 0;
+    let mut terminations = Vec::new();
+    let mut last = None;
+    while !world.is_over() {
+        let available = hierarchy.available(world);
+        if available.is_empty() {
+            return Err(HierarchyError::NoOption {
+                step: world.step_count(),
+            });
+        }
+        let kind = hierarchy
+            .high
+            .choose(world, available, world.observation().as_slice());
+        if !available.contains(kind) {
+            return Err(NotAvailable(kind).into());
+        }
+        let low = hierarchy.low[kind.index()]
+            .as_deref()
+            .ok_or(NotAvailable(kind))?;
+        let mut run = OptionRun::start(kind, &hierarchy.library, world)?;
+        options_run += 1;
+        last = Some(kind);
+        loop {
+            observe_into(kind, world, &mut obs);
+            let action = low.act(world, &obs);
+            let before = record.then(|| step_line(world, zero));
+            let step = run.step(world, action)?;
+            if let Some(mut line) = before {
+                line.action = world.last_action();
+                line.option = Some(kind.name().to_string());
+                lines.push(line);
+            }
+            if let Some(t) = step.termination {
+                terminations.push((kind, t));
+                break;
+            }
+        }
+    }
+    let outcome = world.outcome().cloned().unwrap_or(Outcome {
+        kind: OutcomeKind::Timeout,
+        reason: "the episode ended without an outcome".into(),
+    });
+    let trace = header.map(|header| {
+        let mut end = step_line(world, zero);
+        end.option = last.map(|k| k.name().to_string());
+        lines.push(end);
+        Trace {
+            header,
+            steps: lines,
+            outcome: Some(OutcomeLine {
+                outcome: outcome.kind.as_str().to_string(),
+                steps: u64::from(world.step_count()),
+                reason: outcome.reason.clone(),
+            }),
+        }
+    });
+    Ok(EpisodeResult {
+        outcome,
+        steps: world.step_count(),
+        options_run,
+        terminations,
+        trace,
+    })
+}

@@ -1,0 +1,337 @@
+//! [`OptionParams`]: every constant of the options, their rewards, their programmed
+//! policies and their training environments, in one serde struct.
+//!
+//! Each field's doc gives its meaning, unit and default; [`OptionParams::default`] is
+//! the one place where the defaults live. In a hierarchy file they sit under
+//! `"params"`; any subset may be given, an unknown field is an error naming it.
+
+use serde::{Deserialize, Serialize};
+
+use crate::kind::OptionKind;
+
+/// Every constant of the options.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OptionParams {
+    /// Each option's timeout.
+    pub timeouts: Timeouts,
+    /// The low-level rewards.
+    pub rewards: LowLevelRewards,
+    /// The programmed low-level policies.
+    pub programmed: ProgrammedParams,
+    /// The programmed high-level policy.
+    pub high_level: HighLevelParams,
+    /// The option-level environments' starting states.
+    pub starts: StartParams,
+}
+
+/// Each option's timeout, in world steps (one step is the scenario's `dt`, 0.1 s by
+/// default). DESIGN §4 asks for "about one second": that is the default of the
+/// options that have no natural end (KeepLane, Follow); Stop, Wait and ChangeLane
+/// get the time their manoeuvre needs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Timeouts {
+    /// KeepLane, steps. Default 10 (1 s).
+    pub keep_lane: u32,
+    /// Stop, steps. Default 200 (20 s: a full stop from the speed limit at 1.5 m/s²
+    /// takes 7.5 s, and a queue ahead may have to clear first).
+    pub stop: u32,
+    /// Wait, steps. Default 150 (15 s: room for a few crossing vehicles).
+    pub wait: u32,
+    /// Follow, steps. Default 10 (1 s).
+    pub follow: u32,
+    /// ChangeLane, steps. Default 50 (5 s).
+    pub change_lane: u32,
+}
+
+impl Timeouts {
+    /// The timeout of `kind`, steps.
+    pub fn of(&self, kind: OptionKind) -> u32 {
+        match kind {
+            OptionKind::KeepLane => self.keep_lane,
+            OptionKind::Stop => self.stop,
+            OptionKind::Wait => self.wait,
+            OptionKind::Follow => self.follow,
+            OptionKind::ChangeLane => self.change_lane,
+        }
+    }
+}
+
+/// The low-level reward of an option step (see `reward`): a shaping term on every
+/// step, the additional-LTL properties' rewards when they fire, and a terminal
+/// reward.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LowLevelRewards {
+    /// Terminal reward when the option succeeds, 1. Default 1.0.
+    pub success: f64,
+    /// Terminal reward on a collision, a traffic-rule violation or a violated
+    /// precondition, 1. Default -1.0.
+    pub failure: f64,
+    /// Reward of each additional-LTL property when it is violated, 1. Default -1.0.
+    pub additional_ltl: f64,
+    /// Per-step weight of |speed − reference speed| / speed limit, 1. Default 0.02.
+    pub speed: f64,
+    /// Per-step weight of |offset from the target lane's centre| / lane width, 1.
+    /// Default 0.02.
+    pub lane: f64,
+    /// Per-step weight of |heading error| / π, 1. Default 0.02.
+    pub heading: f64,
+    /// Per-step weight of the mean squared input, each input scaled by its bound, 1.
+    /// Default 0.005.
+    pub comfort: f64,
+}
+
+/// The programmed low-level policies. Their longitudinal model is the world's
+/// rule-following one with the scenario's `drivers.ego.follower` parameters (safe
+/// distance to the vehicle ahead, stop at the stop point); this adds the steering.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ProgrammedParams {
+    /// Steering-angle demand per metre of lateral offset from the target lane's
+    /// centre, rad/m. Default 0.15.
+    pub lateral_gain: f64,
+    /// Steering-angle demand per radian of heading error, 1. Default 1.0.
+    pub heading_gain: f64,
+    /// Largest steering-angle demand of a lane change, rad. Default 0.15.
+    pub change_lane_max_steering: f64,
+    /// ChangeLane moves over only when no vehicle in the target lane is within this
+    /// distance (bumper to bumper, ahead or behind) and every vehicle behind there
+    /// could still stop behind the ego, m. Default 4.0.
+    pub change_lane_clearance: f64,
+}
+
+/// The programmed high-level policy (see `programmed::ProgrammedHighLevel`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HighLevelParams {
+    /// Stop is chosen once the stop point is within the braking distance at the
+    /// scenario's `drivers.ego.follower.planned_braking` plus this many seconds of
+    /// driving at the current speed, s. Default 1.5 (more than one KeepLane run).
+    pub stop_lookahead: f64,
+    /// ... plus this margin, m. Default 2.0.
+    pub stop_margin: f64,
+}
+
+/// The starting states of the option-level environments (see `start`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StartParams {
+    /// How many random worlds are tried for one start before giving up.
+    /// Default 500.
+    pub attempts: u32,
+    /// "Moving": the smallest start speed of Stop, ChangeLane and Follow, m/s.
+    /// Default 2.0.
+    pub min_speed: f64,
+    /// KeepLane starts at least this far before the stop region, m (closer, it
+    /// would have to stop: that is Stop's job). Default 10.0.
+    pub keep_lane_stop_distance: f64,
+    /// Follow starts this far behind its leader at least (bumper to bumper), m.
+    /// Default 4.0.
+    pub follow_gap_min: f64,
+    /// ... and at most, m. Default 20.0.
+    pub follow_gap_max: f64,
+    /// ChangeLane's smallest start speed, m/s (slower, the steering turns the car
+    /// too slowly for a change within the timeout). Default 4.0.
+    pub change_lane_min_speed: f64,
+    /// ChangeLane starts with room for this many seconds of driving at its start
+    /// speed before the stop region or the road's end, s. Default 4.0.
+    pub change_lane_room: f64,
+    /// Wait starts only if, when the ego has stopped, another vehicle is queued
+    /// ahead of it or in the intersection (DESIGN §4: "others queued or
+    /// crossing"). Default true.
+    pub wait_needs_traffic: bool,
+    /// Longest drive to the stop before a Wait start is given up, steps.
+    /// Default 400.
+    pub wait_approach_steps: u32,
+}
+
+impl Default for OptionParams {
+    fn default() -> Self {
+        OptionParams {
+            timeouts: Timeouts {
+                keep_lane: 10,
+                stop: 200,
+                wait: 150,
+                follow: 10,
+                change_lane: 50,
+            },
+            rewards: LowLevelRewards {
+                success: 1.0,
+                failure: -1.0,
+                additional_ltl: -1.0,
+                speed: 0.02,
+                lane: 0.02,
+                heading: 0.02,
+                comfort: 0.005,
+            },
+            programmed: ProgrammedParams {
+                lateral_gain: 0.15,
+                heading_gain: 1.0,
+                change_lane_max_steering: 0.15,
+                change_lane_clearance: 4.0,
+            },
+            high_level: HighLevelParams {
+                stop_lookahead: 1.5,
+                stop_margin: 2.0,
+            },
+            starts: StartParams {
+                attempts: 500,
+                min_speed: 2.0,
+                keep_lane_stop_distance: 10.0,
+                follow_gap_min: 4.0,
+                follow_gap_max: 20.0,
+                change_lane_min_speed: 4.0,
+                change_lane_room: 4.0,
+                wait_needs_traffic: true,
+                wait_approach_steps: 400,
+            },
+        }
+    }
+}
+
+macro_rules! nested_defaults {
+    ($($ty:ident => $field:ident;)*) => {
+        $(impl Default for $ty {
+            fn default() -> Self {
+                OptionParams::default().$field
+            }
+        })*
+    };
+}
+
+// The nested structs take their defaults from `OptionParams::default`.
+nested_defaults! {
+    Timeouts => timeouts;
+    LowLevelRewards => rewards;
+    ProgrammedParams => programmed;
+    HighLevelParams => high_level;
+    StartParams => starts;
+}
+
+/// A parameter out of range.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("option parameter `{field}` = {value}: {expected}")]
+pub struct ParamError {
+    /// The field's path, e.g. `timeouts.stop`.
+    pub field: &'static str,
+    /// Its value.
+    pub value: f64,
+    /// What it must be.
+    pub expected: &'static str,
+}
+
+impl OptionParams {
+    /// Checks every value's range; the error names the field.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let check = |field, value: f64, ok: bool, expected| {
+            if ok && value.is_finite() {
+                Ok(())
+            } else {
+                Err(ParamError {
+                    field,
+                    value,
+                    expected,
+                })
+            }
+        };
+        let t = &self.timeouts;
+        for (field, v) in [
+            ("timeouts.keep_lane", t.keep_lane),
+            ("timeouts.stop", t.stop),
+            ("timeouts.wait", t.wait),
+            ("timeouts.follow", t.follow),
+            ("timeouts.change_lane", t.change_lane),
+        ] {
+            check(field, f64::from(v), v >= 1, "must be at least 1 step")?;
+        }
+        let r = &self.rewards;
+        for (field, v) in [
+            ("rewards.success", r.success),
+            ("rewards.failure", r.failure),
+            ("rewards.additional_ltl", r.additional_ltl),
+        ] {
+            check(field, v, true, "must be finite")?;
+        }
+        for (field, v) in [
+            ("rewards.speed", r.speed),
+            ("rewards.lane", r.lane),
+            ("rewards.heading", r.heading),
+            ("rewards.comfort", r.comfort),
+        ] {
+            check(field, v, v >= 0.0, "must be non-negative")?;
+        }
+        let p = &self.programmed;
+        for (field, v) in [
+            ("programmed.lateral_gain", p.lateral_gain),
+            ("programmed.heading_gain", p.heading_gain),
+            ("programmed.change_lane_clearance", p.change_lane_clearance),
+            ("high_level.stop_lookahead", self.high_level.stop_lookahead),
+            ("high_level.stop_margin", self.high_level.stop_margin),
+            ("starts.min_speed", self.starts.min_speed),
+            (
+                "starts.keep_lane_stop_distance",
+                self.starts.keep_lane_stop_distance,
+            ),
+            ("starts.change_lane_room", self.starts.change_lane_room),
+            (
+                "starts.change_lane_min_speed",
+                self.starts.change_lane_min_speed,
+            ),
+        ] {
+            check(field, v, v >= 0.0, "must be non-negative")?;
+        }
+        check(
+            "programmed.change_lane_max_steering",
+            p.change_lane_max_steering,
+            p.change_lane_max_steering > 0.0,
+            "must be positive",
+        )?;
+        let s = &self.starts;
+        check(
+            "starts.attempts",
+            f64::from(s.attempts),
+            s.attempts >= 1,
+            "must be at least 1",
+        )?;
+        check(
+            "starts.follow_gap_min",
+            s.follow_gap_min,
+            s.follow_gap_min > 0.0,
+            "must be positive",
+        )?;
+        check(
+            "starts.follow_gap_max",
+            s.follow_gap_max,
+            s.follow_gap_max >= s.follow_gap_min,
+            "must be at least starts.follow_gap_min",
+        )?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_partial_json_keeps_them() {
+        OptionParams::default().validate().unwrap();
+        let p: OptionParams = serde_json::from_str(r#"{"timeouts": {"stop": 7}}"#).unwrap();
+        assert_eq!(p.timeouts.stop, 7);
+        assert_eq!(p.timeouts.keep_lane, 10);
+        let err = serde_json::from_str::<OptionParams>(r#"{"timeouts": {"stpo": 7}}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("stpo"), "{err}");
+        let bad = OptionParams {
+            timeouts: Timeouts {
+                wait: 0,
+                ..Timeouts::default()
+            },
+            ..OptionParams::default()
+        };
+        assert_eq!(bad.validate().unwrap_err().field, "timeouts.wait");
+    }
+}

@@ -1,0 +1,76 @@
+//! The low-level reward of one option step: shaping + additional-LTL rewards +
+//! terminal reward (weights in [`crate::params::LowLevelRewards`]).
+//!
+//! Shaping, on every step: `−(w_speed·|v − v_ref|/v_limit + w_lane·|y − y_target|/
+//! lane_width + w_heading·|θ|/π + w_comfort·((a/a_max)² + (ψ̇/ψ̇_max)²)/2)`, on the
+//! state after the step and the input applied. Terminal: `success` on success,
+//! `failure` on a collision, a traffic-rule violation or a violated precondition,
+//! nothing on a timeout or when the world's episode ended otherwise (an
+//! additional-LTL violation is paid by its property's own reward).
+
+use wisemove_worlds::geometry::wrap_angle;
+use wisemove_worlds::{Ap, World};
+
+use crate::kind::OptionKind;
+use crate::params::LowLevelRewards;
+use crate::run::Termination;
+
+/// The speed `kind` aims at on the world's current state, m/s:
+/// KeepLane and ChangeLane the speed limit; Follow the vehicle ahead's speed (the
+/// limit without one); Stop the speed from which the planned braking stops at the
+/// stop point (0 past it); Wait 0 until it holds priority with the intersection
+/// clear (or has entered), the speed limit after.
+pub fn reference_speed(kind: OptionKind, world: &World) -> f64 {
+    let sc = world.scenario();
+    let limit = sc.vehicle.speed_limit;
+    let follower = &sc.drivers.ego.follower;
+    match kind {
+        OptionKind::KeepLane | OptionKind::ChangeLane => limit,
+        OptionKind::Follow => world
+            .ego_leader()
+            .map_or(limit, |(_, l)| l.speed.min(limit)),
+        OptionKind::Stop => {
+            let d = world.distance_to_intersection() - follower.stop_margin;
+            (2.0 * follower.planned_braking * d.max(0.0))
+                .sqrt()
+                .min(limit)
+        }
+        OptionKind::Wait => {
+            let go = world.ap(Ap::HasEnteredIntersection)
+                || (world.ap(Ap::HighestPriority) && world.ap(Ap::IntersectionIsClear));
+            if go {
+                limit
+            } else {
+                0.0
+            }
+        }
+    }
+}
+
+/// The shaping term of the world's current state (after the step).
+pub fn shaping(kind: OptionKind, world: &World, w: &LowLevelRewards) -> f64 {
+    let sc = world.scenario();
+    let v = &sc.vehicle;
+    let ego = world.ego();
+    let road = world.road();
+    let speed_error = (ego.v - reference_speed(kind, world)).abs() / v.speed_limit;
+    let lane_error =
+        (world.ego_body().cy - road.lane_centre(world.target_lane())).abs() / road.lane_width;
+    let heading_error = wrap_angle(ego.theta).abs() / std::f64::consts::PI;
+    let a = world.last_action();
+    let comfort = ((a.acc / v.max_acceleration.max(v.max_braking)).powi(2)
+        + (a.psi_dot / v.max_steering_rate).powi(2))
+        / 2.0;
+    -(w.speed * speed_error + w.lane * lane_error + w.heading * heading_error + w.comfort * comfort)
+}
+
+/// The terminal reward of a termination.
+pub fn terminal(termination: &Termination, w: &LowLevelRewards) -> f64 {
+    match termination {
+        Termination::Success => w.success,
+        Termination::Collision
+        | Termination::RuleViolated(_)
+        | Termination::PreconditionViolated => w.failure,
+        Termination::AdditionalLtl(_) | Termination::Timeout | Termination::EpisodeEnded(_) => 0.0,
+    }
+}

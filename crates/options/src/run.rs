@@ -1,0 +1,206 @@
+//! An executing option: [`OptionRun`].
+//!
+//! On [`OptionRun::start`] the precondition monitor is fed the start state (the
+//! option is refused if that already makes it FALSE), and the target lane is set:
+//! the other lane for ChangeLane, the current lane for every other option. Each
+//! [`OptionRun::step`] steps the world and decides the termination, by precedence:
+//! the world's outcome (collision > traffic-rule violation > the episode's own end,
+//! success or timeout), then the option's success, then its precondition becoming
+//! FALSE, then an additional-LTL property becoming FALSE, then the option's timeout.
+
+use wisemove_verifier::{Monitor, PropertySet, Verdict};
+use wisemove_worlds::{Action, ActionError, OutcomeKind, Step, World};
+
+use crate::conditions::{succeeded, succeeds_at_timeout, OptionLibrary};
+use crate::kind::OptionKind;
+use crate::reward;
+
+/// Why an option ended.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Termination {
+    /// Its success condition held.
+    Success,
+    /// Its precondition became FALSE.
+    PreconditionViolated,
+    /// The world ended the episode with a violation (a traffic rule or leaving the
+    /// road); the world's reason.
+    RuleViolated(String),
+    /// An additional-LTL property became FALSE; its name.
+    AdditionalLtl(String),
+    /// The ego collided.
+    Collision,
+    /// The option's own step limit was reached.
+    Timeout,
+    /// The world's episode ended otherwise: the ego reached the goal
+    /// ([`OutcomeKind::Success`]) or the episode's step limit
+    /// ([`OutcomeKind::Timeout`]).
+    EpisodeEnded(OutcomeKind),
+}
+
+impl Termination {
+    /// A short reason: `success`, `precondition`, `rule`, `additional_ltl`,
+    /// `collision`, `timeout`, `episode_success` or `episode_timeout`.
+    pub fn reason(&self) -> &'static str {
+        match self {
+            Termination::Success => "success",
+            Termination::PreconditionViolated => "precondition",
+            Termination::RuleViolated(_) => "rule",
+            Termination::AdditionalLtl(_) => "additional_ltl",
+            Termination::Collision => "collision",
+            Termination::Timeout => "timeout",
+            Termination::EpisodeEnded(OutcomeKind::Success) => "episode_success",
+            Termination::EpisodeEnded(_) => "episode_timeout",
+        }
+    }
+
+    /// Whether this is the option's success.
+    pub fn is_success(&self) -> bool {
+        matches!(self, Termination::Success)
+    }
+}
+
+impl std::fmt::Display for Termination {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Termination::RuleViolated(why) => write!(f, "rule: {why}"),
+            Termination::AdditionalLtl(name) => write!(f, "additional_ltl: {name}"),
+            other => f.write_str(other.reason()),
+        }
+    }
+}
+
+/// The option cannot start: its precondition is already violated (or the
+/// episode is over).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("option {0} is not available on this state (its precondition is violated)")]
+pub struct NotAvailable(pub OptionKind);
+
+/// What one option step produced.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OptionStep {
+    /// The world's step.
+    pub world_step: Step,
+    /// The low-level reward (shaping + additional-LTL rewards + terminal reward).
+    pub reward: f64,
+    /// Why the option ended on this step, if it did.
+    pub termination: Option<Termination>,
+}
+
+/// An option being executed.
+#[derive(Clone)]
+pub struct OptionRun {
+    kind: OptionKind,
+    precondition: Monitor,
+    additional: PropertySet,
+    steps: u32,
+    timeout: u32,
+    /// An additional-LTL property already violated by the start state.
+    pending: Option<String>,
+    rewards: crate::params::LowLevelRewards,
+}
+
+impl OptionRun {
+    /// Starts `kind` on the world's current state: sets the target lane, feeds the
+    /// start state to the precondition and additional-LTL monitors. Errors when the
+    /// precondition is already violated or the episode is over.
+    pub fn start(
+        kind: OptionKind,
+        library: &OptionLibrary,
+        world: &mut World,
+    ) -> Result<OptionRun, NotAvailable> {
+        if world.is_over() || !library.is_available_on(kind, world.aps()) {
+            return Err(NotAvailable(kind));
+        }
+        if let Some(lane) = world.ego_lane() {
+            let target = if kind == OptionKind::ChangeLane {
+                lane.other()
+            } else {
+                lane
+            };
+            if world.target_lane() != target {
+                world.set_target_lane(target);
+            }
+        }
+        let def = library.def(kind);
+        let mut precondition = def.precondition.clone();
+        precondition.reset();
+        if precondition.step(world.aps()) == Verdict::False {
+            return Err(NotAvailable(kind));
+        }
+        let mut additional = def.additional.clone();
+        additional.reset();
+        let first = additional.step(world.aps());
+        let pending = (first.terminate).then(|| first_fired(&additional, first.fired));
+        Ok(OptionRun {
+            kind,
+            precondition,
+            additional,
+            steps: 0,
+            timeout: library.params().timeouts.of(kind),
+            pending,
+            rewards: library.params().rewards.clone(),
+        })
+    }
+
+    /// The option running.
+    pub fn kind(&self) -> OptionKind {
+        self.kind
+    }
+
+    /// Steps taken so far.
+    pub fn steps(&self) -> u32 {
+        self.steps
+    }
+
+    /// Applies `action` to the world and decides the termination (see the module
+    /// docs). Errors on a NaN input or a world whose episode is over.
+    pub fn step(&mut self, world: &mut World, action: Action) -> Result<OptionStep, ActionError> {
+        let world_step = world.step(action)?;
+        self.steps += 1;
+        let aps = world_step.info.aps;
+        let pre = self.precondition.step(aps);
+        let add = self.additional.step(aps);
+        let mut reward = reward::shaping(self.kind, world, &self.rewards) + add.reward;
+        let termination = if let Some(o) = &world_step.info.outcome {
+            Some(match o.kind {
+                OutcomeKind::Collision => Termination::Collision,
+                OutcomeKind::Violation => Termination::RuleViolated(o.reason.clone()),
+                other => Termination::EpisodeEnded(other),
+            })
+        } else if succeeded(self.kind, world) {
+            Some(Termination::Success)
+        } else if pre == Verdict::False {
+            Some(Termination::PreconditionViolated)
+        } else if let Some(name) = self.pending.take() {
+            Some(Termination::AdditionalLtl(name))
+        } else if add.terminate {
+            Some(Termination::AdditionalLtl(first_fired(
+                &self.additional,
+                add.fired,
+            )))
+        } else if self.steps >= self.timeout {
+            Some(if succeeds_at_timeout(self.kind, world) {
+                Termination::Success
+            } else {
+                Termination::Timeout
+            })
+        } else {
+            None
+        };
+        if let Some(t) = &termination {
+            reward += reward::terminal(t, &self.rewards);
+        }
+        Ok(OptionStep {
+            world_step,
+            reward,
+            termination,
+        })
+    }
+}
+
+/// The name of the first terminating property among `fired`.
+fn first_fired(set: &PropertySet, fired: u64) -> String {
+    (0..set.len())
+        .find(|&i| fired >> i & 1 == 1 && set.spec(i).terminates)
+        .map_or_else(String::new, |i| set.name(i).to_string())
+}
