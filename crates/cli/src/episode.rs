@@ -41,6 +41,9 @@ pub struct Args {
     /// Print the result as one JSON object.
     #[arg(long)]
     json: bool,
+    /// Drive the ego with this hierarchy of options (JSON) instead of --driver.
+    #[arg(long, value_name = "FILE.json", conflicts_with_all = ["episodes", "scenario"])]
+    hierarchy: Option<PathBuf>,
 }
 
 /// The ego drivers of the command line.
@@ -73,6 +76,14 @@ pub fn load_scenario(path: Option<&Path>) -> anyhow::Result<Scenario> {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if let Some(h) = &args.hierarchy {
+        let (t, g, w) = (
+            args.trace.as_deref(),
+            args.gif.as_deref(),
+            args.html.as_deref(),
+        );
+        return crate::hierarchy_episode::run(h, args.seed, t, g, w, args.json);
+    }
     let scenario = load_scenario(args.scenario.as_deref())?;
     let mut world = World::new(scenario)?;
     let kind = EgoDriverKind::from(args.driver);
@@ -130,7 +141,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 /// Writes `path` through a temporary file in the same folder and a rename, so a
 /// failed write leaves no partial file.
-fn write_atomically(
+pub(crate) fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut BufWriter<fs::File>) -> std::io::Result<()>,
 ) -> anyhow::Result<()> {

@@ -7,6 +7,8 @@
 
 mod bench;
 mod episode;
+mod evaluate;
+mod hierarchy_episode;
 mod render;
 
 use std::process::ExitCode;
@@ -27,6 +29,8 @@ enum Command {
     Bench(bench::Args),
     /// Run the world with a programmed or random ego: a trace, or outcome counts.
     Episode(episode::Args),
+    /// Evaluate a hierarchy (or one option) over many episodes: outcome percentages.
+    Evaluate(evaluate::Args),
     /// Render an episode trace to an animated GIF, an HTML replay page or PNG frames.
     Render(render::Args),
 }
@@ -39,6 +43,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Bench(args) => bench::run(args),
         Command::Episode(args) => episode::run(args),
+        Command::Evaluate(args) => evaluate::run(args),
         Command::Render(args) => render::run(args),
     };
     match result {

@@ -1,0 +1,374 @@
+//! Evaluation loops: many episodes of a hierarchy (the paper's Table 3 layout) or of
+//! one option in its own environment (Table 2), in parallel, with results that do
+//! not depend on the number of threads.
+//!
+//! Episode `k` (0-based) runs with seed `seed + k`; episodes are grouped into
+//! batches of `batch` consecutive episodes (the paper: 100), and the report gives
+//! each outcome's percentage over all episodes and its mean and (population)
+//! standard deviation over the batches. Work is spread over a rayon pool of `jobs`
+//! threads; each episode depends only on its seed, so `--jobs` changes nothing but
+//! the time.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use wisemove_options::{
+    run_hierarchy_episode, run_option_episode, Hierarchy, HierarchyError, OptionEnv,
+    OptionEnvError, OptionKind, OptionLibrary, ProgrammedLowLevel,
+};
+use wisemove_worlds::{OutcomeKind, Scenario, World, WorldError};
+
+/// What to evaluate over.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct EvalPlan {
+    /// Episodes to run.
+    pub episodes: u64,
+    /// Seed of episode 0.
+    pub seed: u64,
+    /// Worker threads (at least 1).
+    pub jobs: usize,
+    /// Episodes per batch. Default 100 (the paper's trials).
+    pub batch: u64,
+}
+
+impl EvalPlan {
+    /// `episodes` from `seed` on `jobs` threads, batches of 100.
+    pub fn new(episodes: u64, seed: u64, jobs: usize) -> EvalPlan {
+        EvalPlan {
+            episodes,
+            seed,
+            jobs,
+            batch: 100,
+        }
+    }
+}
+
+/// Why an evaluation failed.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    /// The world could not be built.
+    #[error(transparent)]
+    World(#[from] WorldError),
+    /// An episode failed (a NaN action, an unavailable option ...); which one.
+    #[error("episode {episode} (seed {seed}): {source}")]
+    Hierarchy {
+        /// The episode's index.
+        episode: u64,
+        /// Its seed.
+        seed: u64,
+        /// What went wrong.
+        source: HierarchyError,
+    },
+    /// An option episode failed.
+    #[error("option episode {episode} (seed {seed}): {source}")]
+    Option {
+        /// The episode's index.
+        episode: u64,
+        /// Its seed.
+        seed: u64,
+        /// What went wrong.
+        source: OptionEnvError,
+    },
+    /// The plan is unusable.
+    #[error("evaluation plan: {0}")]
+    Plan(String),
+    /// The thread pool could not be built.
+    #[error("thread pool: {0}")]
+    Pool(String),
+}
+
+/// Mean and standard deviation over batches, in %.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MeanStd {
+    /// Mean over batches, %.
+    pub mean: f64,
+    /// Population standard deviation over batches, %.
+    pub std: f64,
+}
+
+fn mean_std(values: &[f64]) -> MeanStd {
+    if values.is_empty() {
+        return MeanStd::default();
+    }
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
+    MeanStd {
+        mean,
+        std: var.sqrt(),
+    }
+}
+
+fn pct(k: u64, n: u64) -> f64 {
+    if n == 0 {
+        0.0
+    } else {
+        100.0 * k as f64 / n as f64
+    }
+}
+
+/// One batch of whole episodes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OutcomeBatch {
+    /// Episodes in the batch.
+    pub episodes: u64,
+    /// Success, %.
+    pub success: f64,
+    /// Violation, %.
+    pub violation: f64,
+    /// Collision, %.
+    pub collision: f64,
+    /// Timeout, %.
+    pub timeout: f64,
+}
+
+/// The report of a hierarchy evaluation (`wisemove evaluate --hierarchy`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HierarchyReport {
+    /// Episodes run.
+    pub episodes: u64,
+    /// Seed of episode 0.
+    pub seed: u64,
+    /// Success over all episodes, %.
+    pub success: f64,
+    /// Violation over all episodes, %.
+    pub violation: f64,
+    /// Collision over all episodes, %.
+    pub collision: f64,
+    /// Timeout over all episodes, %.
+    pub timeout: f64,
+    /// Mean (std) over batches of each outcome.
+    pub batch_stats: BatchStats,
+    /// Each batch.
+    pub batches: Vec<OutcomeBatch>,
+    /// Mean world steps per episode.
+    pub mean_steps: f64,
+    /// Mean options run per episode.
+    pub mean_options: f64,
+}
+
+/// Mean (std) over batches of each outcome, %.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BatchStats {
+    /// Success.
+    pub success: MeanStd,
+    /// Violation.
+    pub violation: MeanStd,
+    /// Collision.
+    pub collision: MeanStd,
+    /// Timeout.
+    pub timeout: MeanStd,
+}
+
+/// The report of an option evaluation (`wisemove evaluate --option`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OptionReport {
+    /// The option.
+    pub option: String,
+    /// Whether the additional LTL was on.
+    pub additional_ltl: bool,
+    /// Option episodes run.
+    pub episodes: u64,
+    /// Seed of episode 0.
+    pub seed: u64,
+    /// Success over all episodes, %.
+    pub success: f64,
+    /// Mean (std) of success over batches, %.
+    pub batch_success: MeanStd,
+    /// Success of each batch, %.
+    pub batches: Vec<f64>,
+    /// How the option episodes ended, by reason (`Termination::reason`), counts.
+    pub terminations: std::collections::BTreeMap<String, u64>,
+}
+
+fn pool(jobs: usize) -> Result<rayon::ThreadPool, EvalError> {
+    if jobs == 0 {
+        return Err(EvalError::Plan("jobs must be at least 1".into()));
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .map_err(|e| EvalError::Pool(e.to_string()))
+}
+
+fn check(plan: &EvalPlan) -> Result<(), EvalError> {
+    if plan.batch == 0 {
+        return Err(EvalError::Plan("batch must be at least 1".into()));
+    }
+    Ok(())
+}
+
+/// Evaluates `hierarchy` on `scenario`; `progress` is called with the number of
+/// episodes done so far (from any thread).
+pub fn evaluate_hierarchy(
+    hierarchy: &Hierarchy,
+    scenario: &Scenario,
+    plan: &EvalPlan,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<HierarchyReport, EvalError> {
+    check(plan)?;
+    let template = World::new(scenario.clone())?;
+    let done = AtomicU64::new(0);
+    let results: Result<Vec<(OutcomeKind, u32, u32)>, EvalError> = pool(plan.jobs)?.install(|| {
+        (0..plan.episodes)
+            .into_par_iter()
+            .map_init(
+                || template.clone(),
+                |world, k| {
+                    let seed = plan.seed.wrapping_add(k);
+                    let r =
+                        run_hierarchy_episode(hierarchy, world, seed, false).map_err(|source| {
+                            EvalError::Hierarchy {
+                                episode: k,
+                                seed,
+                                source,
+                            }
+                        })?;
+                    progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+                    Ok((r.outcome.kind, r.steps, r.options_run))
+                },
+            )
+            .collect()
+    });
+    let results = results?;
+    let count =
+        |rs: &[(OutcomeKind, u32, u32)], kind| rs.iter().filter(|r| r.0 == kind).count() as u64;
+    let batches: Vec<OutcomeBatch> = results
+        .chunks(plan.batch as usize)
+        .map(|c| {
+            let n = c.len() as u64;
+            OutcomeBatch {
+                episodes: n,
+                success: pct(count(c, OutcomeKind::Success), n),
+                violation: pct(count(c, OutcomeKind::Violation), n),
+                collision: pct(count(c, OutcomeKind::Collision), n),
+                timeout: pct(count(c, OutcomeKind::Timeout), n),
+            }
+        })
+        .collect();
+    let stat = |f: fn(&OutcomeBatch) -> f64| mean_std(&batches.iter().map(f).collect::<Vec<_>>());
+    let n = plan.episodes;
+    Ok(HierarchyReport {
+        episodes: n,
+        seed: plan.seed,
+        success: pct(count(&results, OutcomeKind::Success), n),
+        violation: pct(count(&results, OutcomeKind::Violation), n),
+        collision: pct(count(&results, OutcomeKind::Collision), n),
+        timeout: pct(count(&results, OutcomeKind::Timeout), n),
+        batch_stats: BatchStats {
+            success: stat(|b| b.success),
+            violation: stat(|b| b.violation),
+            collision: stat(|b| b.collision),
+            timeout: stat(|b| b.timeout),
+        },
+        batches,
+        mean_steps: results.iter().map(|r| f64::from(r.1)).sum::<f64>() / n.max(1) as f64,
+        mean_options: results.iter().map(|r| f64::from(r.2)).sum::<f64>() / n.max(1) as f64,
+    })
+}
+
+/// Evaluates `kind`'s programmed policy in its own environment on `scenario`.
+pub fn evaluate_option(
+    kind: OptionKind,
+    scenario: &Scenario,
+    library: &OptionLibrary,
+    plan: &EvalPlan,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<OptionReport, EvalError> {
+    check(plan)?;
+    let template =
+        OptionEnv::with_library(kind, scenario.clone(), library.clone()).map_err(|source| {
+            EvalError::Option {
+                episode: 0,
+                seed: plan.seed,
+                source,
+            }
+        })?;
+    let policy = ProgrammedLowLevel::new(kind, library.params().programmed.clone());
+    let done = AtomicU64::new(0);
+    let results: Result<Vec<(bool, &'static str)>, EvalError> = pool(plan.jobs)?.install(|| {
+        (0..plan.episodes)
+            .into_par_iter()
+            .map_init(
+                || template.clone(),
+                |env, k| {
+                    let seed = plan.seed.wrapping_add(k);
+                    let s = run_option_episode(env, &policy, seed).map_err(|source| {
+                        EvalError::Option {
+                            episode: k,
+                            seed,
+                            source,
+                        }
+                    })?;
+                    progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+                    Ok((s.success, s.termination.map_or("none", |t| t.reason())))
+                },
+            )
+            .collect()
+    });
+    let results = results?;
+    let batches: Vec<f64> = results
+        .chunks(plan.batch as usize)
+        .map(|c| pct(c.iter().filter(|r| r.0).count() as u64, c.len() as u64))
+        .collect();
+    let mut terminations = std::collections::BTreeMap::new();
+    for (_, why) in &results {
+        *terminations.entry((*why).to_string()).or_insert(0) += 1;
+    }
+    Ok(OptionReport {
+        option: kind.name().to_string(),
+        additional_ltl: library.additional_ltl(),
+        episodes: plan.episodes,
+        seed: plan.seed,
+        success: pct(results.iter().filter(|r| r.0).count() as u64, plan.episodes),
+        batch_success: mean_std(&batches),
+        batches,
+        terminations,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use wisemove_options::HierarchyConfig;
+
+    #[test]
+    fn mean_and_std_over_batches() {
+        let m = mean_std(&[90.0, 100.0]);
+        assert_eq!(m.mean, 95.0);
+        assert_eq!(m.std, 5.0);
+        assert_eq!(mean_std(&[]), MeanStd::default());
+    }
+
+    #[test]
+    fn hierarchy_evaluation_is_deterministic_and_independent_of_jobs() {
+        let config = HierarchyConfig::programmed();
+        let h = Hierarchy::programmed(&config).unwrap();
+        let sc = Scenario::default();
+        let mut plan = EvalPlan::new(60, 11, 1);
+        plan.batch = 25;
+        let a = evaluate_hierarchy(&h, &sc, &plan, &|_| {}).unwrap();
+        let b = evaluate_hierarchy(&h, &sc, &plan, &|_| {}).unwrap();
+        plan.jobs = 2;
+        let c = evaluate_hierarchy(&h, &sc, &plan, &|_| {}).unwrap();
+        assert_eq!(a, b);
+        assert_eq!(a, c);
+        assert_eq!(a.batches.len(), 3);
+        assert_eq!(a.batches[2].episodes, 10);
+        let total = a.success + a.violation + a.collision + a.timeout;
+        assert!((total - 100.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn option_evaluation_is_independent_of_jobs() {
+        let lib = OptionLibrary::standard();
+        let sc = Scenario::default();
+        let mut plan = EvalPlan::new(40, 3, 1);
+        let a = evaluate_option(OptionKind::Stop, &sc, &lib, &plan, &|_| {}).unwrap();
+        plan.jobs = 2;
+        let b = evaluate_option(OptionKind::Stop, &sc, &lib, &plan, &|_| {}).unwrap();
+        assert_eq!(a, b);
+        assert_eq!(a.terminations.values().sum::<u64>(), 40);
+    }
+}
