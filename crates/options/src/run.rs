@@ -5,8 +5,10 @@
 //! the other lane for ChangeLane, the current lane for every other option. Each
 //! [`OptionRun::step`] steps the world and decides the termination, by precedence:
 //! the world's outcome (collision > traffic-rule violation > the episode's own end,
-//! success or timeout), then the option's success, then its precondition becoming
-//! FALSE, then an additional-LTL property becoming FALSE, then the option's timeout.
+//! success or timeout), then an additional-LTL property becoming FALSE (a safety
+//! breach is never excused by success on the same step), then the option's
+//! success, then its precondition becoming FALSE (Stop's and Wait's preconditions
+//! turn FALSE exactly when they succeed), then the option's timeout.
 
 use wisemove_verifier::{Monitor, PropertySet, Verdict};
 use wisemove_worlds::{Action, ActionError, OutcomeKind, Step, World};
@@ -167,10 +169,6 @@ impl OptionRun {
                 OutcomeKind::Violation => Termination::RuleViolated(o.reason.clone()),
                 other => Termination::EpisodeEnded(other),
             })
-        } else if succeeded(self.kind, world) {
-            Some(Termination::Success)
-        } else if pre == Verdict::False {
-            Some(Termination::PreconditionViolated)
         } else if let Some(name) = self.pending.take() {
             Some(Termination::AdditionalLtl(name))
         } else if add.terminate {
@@ -178,6 +176,10 @@ impl OptionRun {
                 &self.additional,
                 add.fired,
             )))
+        } else if succeeded(self.kind, world) {
+            Some(Termination::Success)
+        } else if pre == Verdict::False {
+            Some(Termination::PreconditionViolated)
         } else if self.steps >= self.timeout {
             Some(if succeeds_at_timeout(self.kind, world) {
                 Termination::Success

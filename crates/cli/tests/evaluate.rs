@@ -1,0 +1,105 @@
+//! `wisemove evaluate` and `wisemove episode --hierarchy` from the outside.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn wisemove() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_wisemove"))
+}
+
+fn programmed() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../configs/programmed.json")
+}
+
+fn evaluate(jobs: &str, out: &std::path::Path) -> String {
+    let o = wisemove()
+        .args(["evaluate", "--hierarchy"])
+        .arg(programmed())
+        .args(["--episodes", "120", "--seed", "5", "--jobs", jobs, "--json"])
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8(o.stdout).unwrap()
+}
+
+#[test]
+fn evaluation_is_deterministic_and_independent_of_jobs() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b, c) = (dir.path().join("a.json"), dir.path().join("b.json"), dir.path().join("c.json"));
+    let out1 = evaluate("1", &a);
+    let out2 = evaluate("2", &b);
+    evaluate("1", &c);
+    let ja = std::fs::read_to_string(&a).unwrap();
+    assert_eq!(ja, std::fs::read_to_string(&b).unwrap());
+    assert_eq!(ja, std::fs::read_to_string(&c).unwrap());
+    assert_eq!(out1, out2);
+    let v: serde_json::Value = serde_json::from_str(&ja).unwrap();
+    assert_eq!(v["episodes"], 120);
+    assert_eq!(v["batches"].as_array().unwrap().len(), 2);
+    for k in ["success", "violation", "collision", "timeout"] {
+        assert!(v[k].is_number(), "{k}");
+    }
+    assert!(out1.contains("Success") && out1.contains("LTL violation"), "{out1}");
+}
+
+#[test]
+fn option_evaluation_prints_its_success() {
+    let o = wisemove()
+        .args(["evaluate", "--option", "Stop", "--episodes", "50", "--jobs", "2"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert!(out.contains("Stop") && out.contains("success"), "{out}");
+    let o = wisemove()
+        .args(["evaluate", "--option", "Park", "--episodes", "5"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("Park"));
+}
+
+#[test]
+fn a_bad_hierarchy_field_exits_2_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let h = dir.path().join("h.json");
+    std::fs::write(
+        &h,
+        r#"{"options": {"KeepLane": {"policy": "programmed"}}, "high_level": {"policy": "programmed"}, "additonal_ltl": true}"#,
+    )
+    .unwrap();
+    let out = dir.path().join("out.json");
+    let o = wisemove()
+        .args(["evaluate", "--episodes", "5", "--hierarchy"])
+        .arg(&h)
+        .arg("--json")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("additonal_ltl"));
+    assert!(!out.exists(), "no partial output");
+}
+
+#[test]
+fn a_hierarchy_episode_trace_names_the_running_option() {
+    let dir = tempfile::tempdir().unwrap();
+    let t = dir.path().join("t.jsonl");
+    let o = wisemove()
+        .args(["episode", "--hierarchy"])
+        .arg(programmed())
+        .args(["--seed", "3", "--trace"])
+        .arg(&t)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&t).unwrap();
+    let lines: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let steps = &lines[1..lines.len() - 1];
+    assert!(steps.iter().all(|s| s["option"].is_string()));
+    let names: std::collections::BTreeSet<&str> =
+        steps.iter().map(|s| s["option"].as_str().unwrap()).collect();
+    assert!(names.contains("Stop") && names.contains("Wait"), "{names:?}");
+    assert_eq!(lines.last().unwrap()["outcome"], "success");
+}

@@ -1,0 +1,90 @@
+//! Loading hierarchy files: the shipped one loads; bad ones are errors naming the
+//! field, option or file.
+
+use std::path::Path;
+
+use wisemove_options::{ConfigError, Hierarchy, HierarchyConfig, OptionKind, PolicyRef};
+
+fn load(dir: &Path, text: &str) -> Result<HierarchyConfig, ConfigError> {
+    let path = dir.join("h.json");
+    std::fs::write(&path, text).unwrap();
+    HierarchyConfig::load(&path)
+}
+
+fn err(dir: &Path, text: &str) -> String {
+    load(dir, text).unwrap_err().to_string()
+}
+
+const HL: &str = r#""high_level": {"policy": "programmed"}"#;
+
+#[test]
+fn the_shipped_programmed_hierarchy_loads() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/programmed.json");
+    let c = HierarchyConfig::load(&path).unwrap();
+    assert_eq!(c.option_policies().count(), 5);
+    assert!(c.option_policies().all(|(_, p)| *p == PolicyRef::Programmed));
+    assert!(c.additional_ltl);
+    let h = Hierarchy::programmed(&c).unwrap();
+    assert_eq!(h.options().len(), 5);
+}
+
+#[test]
+fn bad_files_are_errors_naming_what_is_wrong() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let e = err(d, &format!(r#"{{"options": {{"Park": {{"policy": "programmed"}}}}, {HL}}}"#));
+    assert!(e.contains("Park"), "{e}");
+    let e = err(d, &format!(r#"{{"options": {{"Stop": {{"polcy": "programmed"}}}}, {HL}}}"#));
+    assert!(e.contains("polcy"), "{e}");
+    let e = err(d, &format!(r#"{{"options": {{"Stop": {{"policy": "programed"}}}}, {HL}}}"#));
+    assert!(e.contains("programed"), "{e}");
+    let e = err(d, &format!(r#"{{"options": {{"Stop": {{"policy": "programmed"}}}}, {HL}, "planer": {{}}}}"#));
+    assert!(e.contains("planer"), "{e}");
+    let e = err(d, r#"{"options": {"Stop": {"policy": "programmed"}}}"#);
+    assert!(e.contains("high_level"), "{e}");
+    let e = err(d, &format!(r#"{{"options": {{}}, {HL}}}"#));
+    assert!(e.contains("no option"), "{e}");
+    let e = err(d, &format!(r#"{{"options": {{"Stop": {{"policy": "programmed"}}}}, {HL}, "params": {{"timeouts": {{"stop": 0}}}}}}"#));
+    assert!(e.contains("timeouts.stop"), "{e}");
+    let e = err(d, &format!(r#"{{"options": {{"Stop": {{"policy": "programmed"}}}}, {HL}, "planner": {{"kind": "mcts", "iterations": 10, "depth": 3}}}}"#));
+    assert!(e.contains("depth"), "{e}");
+    // a missing weights file names the option and the resolved path
+    let e = err(d, &format!(r#"{{"options": {{"Stop": {{"policy": {{"learned": "w/stop.safetensors"}}}}}}, {HL}}}"#));
+    assert!(e.contains("options.Stop.policy") && e.contains("stop.safetensors"), "{e}");
+    // a bad scenario (inline or in a file) names its field
+    let e = err(d, &format!(r#"{{"scenario": {{"road": {{"lane_widht": 3}}}}, "options": {{"Stop": {{"policy": "programmed"}}}}, {HL}}}"#));
+    assert!(e.contains("lane_widht"), "{e}");
+    let e = err(d, &format!(r#"{{"scenario": "nowhere.json", "options": {{"Stop": {{"policy": "programmed"}}}}, {HL}}}"#));
+    assert!(e.contains("nowhere.json"), "{e}");
+}
+
+#[test]
+fn relative_paths_resolve_against_the_file_and_learned_parts_go_to_the_resolver() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::create_dir(d.join("w")).unwrap();
+    std::fs::write(d.join("w/stop.safetensors"), b"x").unwrap();
+    std::fs::write(d.join("sc.json"), r#"{"max_steps": 123}"#).unwrap();
+    let c = load(
+        d,
+        &format!(r#"{{"scenario": "sc.json", "options": {{"KeepLane": {{"policy": "programmed"}}, "Stop": {{"policy": {{"learned": "w/stop.safetensors"}}}}}}, {HL}, "additional_ltl": false}}"#),
+    )
+    .unwrap();
+    assert_eq!(c.scenario().unwrap().max_steps, 123);
+    assert!(!c.additional_ltl);
+    let stop = c.options.get(OptionKind::Stop).unwrap();
+    assert_eq!(stop.policy, PolicyRef::Learned(d.join("w/stop.safetensors")));
+    let e = Hierarchy::programmed(&c).err().unwrap().to_string();
+    assert!(e.contains("options.Stop.policy"), "{e}");
+    // a resolver that supplies the learned part builds the hierarchy
+    let h = Hierarchy::build(&c, &|r| match r {
+        wisemove_options::LearnedRef::Option(OptionKind::Stop, _) => {
+            Ok(wisemove_options::LearnedPolicy::Low(Box::new(
+                wisemove_options::RandomLowLevel::default(),
+            )))
+        }
+        other => Err(format!("unexpected {other:?}")),
+    })
+    .unwrap();
+    assert_eq!(h.options().len(), 2);
+}
