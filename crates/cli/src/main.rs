@@ -7,6 +7,8 @@
 
 mod bench;
 mod episode;
+mod evaluate;
+mod hierarchy_episode;
 mod render;
 mod verify;
 
@@ -28,6 +30,8 @@ enum Command {
     Bench(bench::Args),
     /// Run the world with a programmed or random ego: a trace, or outcome counts.
     Episode(episode::Args),
+    /// Evaluate a hierarchy (or one option) over many episodes: outcome percentages.
+    Evaluate(evaluate::Args),
     /// Render an episode trace to an animated GIF, an HTML replay page or PNG frames.
     Render(render::Args),
     /// Check LTL formulas on a JSON Lines trace (or only parse one with --check).
@@ -42,6 +46,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Bench(args) => bench::run(args),
         Command::Episode(args) => episode::run(args),
+        Command::Evaluate(args) => evaluate::run(args),
         Command::Render(args) => render::run(args),
         Command::Verify(args) => verify::run(args),
     };
