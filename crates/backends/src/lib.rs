@@ -2,3 +2,32 @@
 //!
 //! Learning and planning: neural networks on candle, replay buffer, DDPG, DQN,
 //! Monte Carlo tree search, checkpoints, training and evaluation loops.
+//!
+//! - [`env`]: the environment traits the learners train on ([`ContinuousEnv`],
+//!   [`DiscreteEnv`] with an action mask).
+//! - [`nn`]: MLP builder with seeded init, Adam with checkpointable moments, soft
+//!   target updates; [`replay`]: the replay buffer; [`noise`]: exploration noise.
+//! - [`ddpg`], [`dqn`]: the algorithms; [`offpolicy`]: their shared training loop,
+//!   [`RunOptions`] and the [`Progress`] observer.
+//! - [`checkpoint`]: atomic checkpoints and resumption; [`metrics`]: CSV, JSON and a
+//!   PNG training curve; [`eval`]: deterministic evaluation.
+//! - [`sanity`]: Pendulum-v1 and CartPole-v1 with Gymnasium's dynamics.
+
+pub mod checkpoint;
+pub mod ddpg;
+pub mod dqn;
+pub mod env;
+pub mod error;
+pub mod eval;
+pub mod metrics;
+pub mod nn;
+pub mod noise;
+pub mod offpolicy;
+pub mod replay;
+pub mod sanity;
+
+pub use ddpg::{train_ddpg, Ddpg, DdpgConfig};
+pub use dqn::{train_dqn, Dqn, DqnConfig};
+pub use env::{ActionMask, ContinuousEnv, DiscreteEnv, EnvError, EnvStep};
+pub use error::TrainError;
+pub use offpolicy::{NoProgress, Progress, RunEnd, RunOptions, Trained};

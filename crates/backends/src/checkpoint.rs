@@ -1,0 +1,287 @@
+//! Checkpoints: one directory with `weights.safetensors` (all networks, targets and
+//! Adam moments), `state.json` (step counter, RNG state, hyperparameters, metric
+//! history, and the checksum of the weights file) and `replay.bin` (see
+//! [`crate::replay`]).
+//!
+//! Atomicity: the three files are written into the sibling directory `DIR.tmp` (each
+//! file fsynced, then the directory), then `DIR` is renamed to `DIR.old`, `DIR.tmp` to
+//! `DIR`, the parent is fsynced and `DIR.old` removed. A process killed at any moment
+//! leaves either `DIR` or `DIR.old` complete, and [`load`] falls back to `DIR.old`
+//! when `DIR` is missing. Single files (metrics) use [`atomic_write`]: temp file in
+//! the same directory, fsync, rename, fsync of the directory.
+
+use std::fs::{self, File};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use safetensors::tensor::{Dtype, TensorView};
+
+use crate::replay::{fnv1a, ReplayBuffer, ReplayError};
+
+/// Name of the weights file.
+pub const WEIGHTS_FILE: &str = "weights.safetensors";
+/// Name of the state file.
+pub const STATE_FILE: &str = "state.json";
+/// Name of the replay buffer file.
+pub const REPLAY_FILE: &str = "replay.bin";
+
+/// A checkpoint that cannot be written or read.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    /// A file system operation failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file or directory.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// No checkpoint in the directory.
+    #[error("no checkpoint in {0} (expected {STATE_FILE}, {WEIGHTS_FILE} and {REPLAY_FILE})")]
+    Missing(PathBuf),
+    /// The state file is not valid JSON of the expected shape.
+    #[error("{path}: invalid checkpoint state: {source}")]
+    State {
+        /// The state file.
+        path: PathBuf,
+        /// The parse error.
+        source: serde_json::Error,
+    },
+    /// The weights file is corrupt, truncated or lacks a tensor.
+    #[error("{path}: corrupt or truncated weights: {reason}")]
+    Weights {
+        /// The weights file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The replay file is corrupt or truncated.
+    #[error("{path}: {source}")]
+    Replay {
+        /// The replay file.
+        path: PathBuf,
+        /// What is wrong.
+        source: ReplayError,
+    },
+    /// The checkpoint was written by another algorithm or for other dimensions.
+    #[error("checkpoint in {path} does not fit: {reason}")]
+    Mismatch {
+        /// The checkpoint directory.
+        path: PathBuf,
+        /// What does not fit.
+        reason: String,
+    },
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CheckpointError + '_ {
+    move |source| CheckpointError::Io { path: path.to_path_buf(), source }
+}
+
+/// A named `f32` tensor as stored in the weights file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NamedTensor {
+    /// Unique name, e.g. `actor.0.weight` or `adam.actor.m.0`.
+    pub name: String,
+    /// Shape.
+    pub shape: Vec<usize>,
+    /// Row-major values.
+    pub data: Vec<f32>,
+}
+
+/// The contents of a checkpoint directory.
+#[derive(Debug, Clone)]
+pub struct Checkpoint {
+    /// Weights and optimiser moments.
+    pub tensors: Vec<NamedTensor>,
+    /// Everything else, as JSON (algorithm-specific).
+    pub state: serde_json::Value,
+    /// The replay buffer.
+    pub replay: ReplayBuffer,
+}
+
+impl Checkpoint {
+    /// The tensor called `name`, or a clear error.
+    pub fn tensor(&self, name: &str, path: &Path) -> Result<&NamedTensor, CheckpointError> {
+        self.tensors.iter().find(|t| t.name == name).ok_or_else(|| CheckpointError::Weights {
+            path: path.join(WEIGHTS_FILE),
+            reason: format!("tensor {name} is missing"),
+        })
+    }
+}
+
+fn write_synced(path: &Path, bytes: &[u8]) -> Result<(), CheckpointError> {
+    let mut f = File::create(path).map_err(io(path))?;
+    f.write_all(bytes).map_err(io(path))?;
+    f.sync_all().map_err(io(path))
+}
+
+fn sync_dir(dir: &Path) -> Result<(), CheckpointError> {
+    File::open(dir).and_then(|d| d.sync_all()).map_err(io(dir))
+}
+
+fn sibling(dir: &Path, suffix: &str) -> PathBuf {
+    let mut name = dir.file_name().map(|n| n.to_os_string()).unwrap_or_else(|| "checkpoint".into());
+    name.push(suffix);
+    dir.with_file_name(name)
+}
+
+fn parent_of(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// Write a file atomically: temp file in the same directory, fsync, rename, fsync dir.
+pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), CheckpointError> {
+    let tmp = sibling(path, ".tmp");
+    write_synced(&tmp, bytes)?;
+    fs::rename(&tmp, path).map_err(io(path))?;
+    sync_dir(&parent_of(path))
+}
+
+fn weights_bytes(tensors: &[NamedTensor]) -> Result<Vec<u8>, CheckpointError> {
+    let raw: Vec<(String, Vec<usize>, Vec<u8>)> = tensors
+        .iter()
+        .map(|t| (t.name.clone(), t.shape.clone(), t.data.iter().flat_map(|x| x.to_le_bytes()).collect()))
+        .collect();
+    let mut views = Vec::with_capacity(raw.len());
+    for (name, shape, bytes) in &raw {
+        let view = TensorView::new(Dtype::F32, shape.clone(), bytes)
+            .map_err(|e| CheckpointError::Weights { path: PathBuf::from(WEIGHTS_FILE), reason: e.to_string() })?;
+        views.push((name.clone(), view));
+    }
+    safetensors::tensor::serialize(views, None)
+        .map_err(|e| CheckpointError::Weights { path: PathBuf::from(WEIGHTS_FILE), reason: e.to_string() })
+}
+
+/// Write the checkpoint into `dir`, atomically replacing any previous one.
+pub fn save(dir: &Path, ckpt: &Checkpoint) -> Result<(), CheckpointError> {
+    let staging = sibling(dir, ".tmp");
+    let old = sibling(dir, ".old");
+    if staging.exists() {
+        fs::remove_dir_all(&staging).map_err(io(&staging))?;
+    }
+    fs::create_dir_all(&staging).map_err(io(&staging))?;
+    let weights = weights_bytes(&ckpt.tensors)?;
+    let state = serde_json::json!({ "weights_checksum": fnv1a(&weights), "state": ckpt.state });
+    write_synced(&staging.join(WEIGHTS_FILE), &weights)?;
+    write_synced(&staging.join(REPLAY_FILE), &ckpt.replay.to_bytes())?;
+    let state_bytes = serde_json::to_vec_pretty(&state).expect("JSON values serialise");
+    write_synced(&staging.join(STATE_FILE), &state_bytes)?;
+    sync_dir(&staging)?;
+    if dir.exists() {
+        if old.exists() {
+            fs::remove_dir_all(&old).map_err(io(&old))?;
+        }
+        fs::rename(dir, &old).map_err(io(dir))?;
+    }
+    fs::rename(&staging, dir).map_err(io(dir))?;
+    sync_dir(&parent_of(dir))?;
+    if old.exists() {
+        fs::remove_dir_all(&old).map_err(io(&old))?;
+    }
+    Ok(())
+}
+
+/// Whether `dir` (or its fallback `DIR.old`) holds a checkpoint.
+pub fn exists(dir: &Path) -> bool {
+    dir.join(STATE_FILE).exists() || sibling(dir, ".old").join(STATE_FILE).exists()
+}
+
+/// Read and verify the checkpoint in `dir` (or `DIR.old` if a save was interrupted).
+pub fn load(dir: &Path) -> Result<Checkpoint, CheckpointError> {
+    let dir = if dir.join(STATE_FILE).exists() {
+        dir.to_path_buf()
+    } else {
+        let old = sibling(dir, ".old");
+        if old.join(STATE_FILE).exists() {
+            old
+        } else {
+            return Err(CheckpointError::Missing(dir.to_path_buf()));
+        }
+    };
+    let state_path = dir.join(STATE_FILE);
+    let state_bytes = fs::read(&state_path).map_err(io(&state_path))?;
+    #[derive(serde::Deserialize)]
+    struct Envelope {
+        weights_checksum: u64,
+        state: serde_json::Value,
+    }
+    let env: Envelope = serde_json::from_slice(&state_bytes)
+        .map_err(|source| CheckpointError::State { path: state_path.clone(), source })?;
+
+    let wpath = dir.join(WEIGHTS_FILE);
+    let wbytes = fs::read(&wpath).map_err(io(&wpath))?;
+    let bad = |reason: String| CheckpointError::Weights { path: wpath.clone(), reason };
+    if fnv1a(&wbytes) != env.weights_checksum {
+        return Err(bad("checksum does not match the one recorded in state.json".into()));
+    }
+    let st = safetensors::SafeTensors::deserialize(&wbytes).map_err(|e| bad(e.to_string()))?;
+    let mut tensors = Vec::new();
+    for (name, view) in st.tensors() {
+        if view.dtype() != Dtype::F32 {
+            return Err(bad(format!("tensor {name} has dtype {:?}, expected F32", view.dtype())));
+        }
+        let data = view.data().chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes"))).collect();
+        tensors.push(NamedTensor { name, shape: view.shape().to_vec(), data });
+    }
+    tensors.sort_by(|a, b| a.name.cmp(&b.name));
+
+    let rpath = dir.join(REPLAY_FILE);
+    let rbytes = fs::read(&rpath).map_err(io(&rpath))?;
+    let replay = ReplayBuffer::from_bytes(&rbytes).map_err(|source| CheckpointError::Replay { path: rpath, source })?;
+    Ok(Checkpoint { tensors, state: env.state, replay })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Checkpoint {
+        Checkpoint {
+            tensors: vec![NamedTensor { name: "a.0.weight".into(), shape: vec![2, 2], data: vec![1.0, 2.0, 3.0, 4.0] }],
+            state: serde_json::json!({"step": 5}),
+            replay: ReplayBuffer::new(4, 1, 1),
+        }
+    }
+
+    #[test]
+    fn save_load_round_trip_and_replace() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("ckpt");
+        save(&dir, &sample()).unwrap();
+        let mut second = sample();
+        second.state = serde_json::json!({"step": 9});
+        save(&dir, &second).unwrap();
+        let back = load(&dir).unwrap();
+        assert_eq!(back.state["step"], 9);
+        assert_eq!(back.tensors, second.tensors);
+        assert!(!sibling(&dir, ".old").exists() && !sibling(&dir, ".tmp").exists());
+        // an interrupted save that left only DIR.old still loads
+        fs::rename(&dir, sibling(&dir, ".old")).unwrap();
+        assert_eq!(load(&dir).unwrap().state["step"], 9);
+    }
+
+    #[test]
+    fn corrupt_or_truncated_files_are_clear_errors() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("ckpt");
+        save(&dir, &sample()).unwrap();
+        let w = dir.join(WEIGHTS_FILE);
+        let bytes = fs::read(&w).unwrap();
+        fs::write(&w, &bytes[..bytes.len() - 4]).unwrap();
+        let err = load(&dir).unwrap_err().to_string();
+        assert!(err.contains("weights.safetensors") && err.contains("corrupt or truncated"), "{err}");
+
+        save(&dir, &sample()).unwrap();
+        let r = dir.join(REPLAY_FILE);
+        let bytes = fs::read(&r).unwrap();
+        fs::write(&r, &bytes[..bytes.len() - 1]).unwrap();
+        let err = load(&dir).unwrap_err().to_string();
+        assert!(err.contains("replay.bin") && err.contains("truncated"), "{err}");
+
+        let err = load(&tmp.path().join("nothing")).unwrap_err();
+        assert!(matches!(err, CheckpointError::Missing(_)));
+    }
+}

@@ -1,0 +1,370 @@
+//! DDPG (Lillicrap et al. 2016) for continuous actions, reading in the order the
+//! algorithm runs: act with noise, store, sample, critic loss, actor loss, soft
+//! update. The episode loop, metrics and checkpoints are in [`crate::offpolicy`].
+//!
+//! The actor outputs `tanh` actions in [-1, 1]ᵈ; they are scaled affinely to the
+//! environment's bounds only when sent to it, so noise, replay and critic all work in
+//! the normalised space.
+
+use std::path::Path;
+
+use candle_core::Tensor;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::checkpoint::{self, Checkpoint, CheckpointError};
+use crate::env::{ContinuousEnv, EnvStep};
+use crate::error::TrainError;
+use crate::metrics::Metrics;
+use crate::nn::{flat, scalar, Activation, Adam, AdamConfig, Mlp, DEVICE};
+use crate::noise::{Noise, NoiseConfig};
+use crate::offpolicy::{self, LoopState, Losses, OffPolicy, Progress, RunOptions, Trained};
+use crate::replay::{Batch, ReplayBuffer, Transition};
+
+/// DDPG hyperparameters. The defaults solve Pendulum-v1 within 20,000 steps.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DdpgConfig {
+    /// Hidden layer widths of actor and critic. Default `[64, 64]`.
+    pub hidden: Vec<usize>,
+    /// Actor optimiser. Default Adam, lr 1e-3.
+    pub actor_adam: AdamConfig,
+    /// Critic optimiser. Default Adam, lr 1e-3.
+    pub critic_adam: AdamConfig,
+    /// Discount factor per step. Default 0.99.
+    pub gamma: f32,
+    /// Soft target update rate τ per learning step. Default 0.005.
+    pub tau: f32,
+    /// Minibatch size. Default 64.
+    pub batch_size: usize,
+    /// Replay buffer capacity [transitions]. Default 100,000.
+    pub buffer_capacity: usize,
+    /// Steps of uniformly random actions before learning starts. Default 1,000.
+    pub warmup_steps: usize,
+    /// Gradient steps per environment step once learning. Default 1.
+    pub gradient_steps: usize,
+    /// Exploration noise in the normalised action space. Default Gaussian σ = 0.1.
+    pub noise: NoiseConfig,
+    /// Uniform bound of the last layers' initial weights (the DDPG paper's 3e-3);
+    /// `null` for the fan-in default. Default 3e-3.
+    pub final_layer_init: Option<f32>,
+}
+
+impl Default for DdpgConfig {
+    fn default() -> Self {
+        Self {
+            hidden: vec![64, 64],
+            actor_adam: AdamConfig::default(),
+            critic_adam: AdamConfig::default(),
+            gamma: 0.99,
+            tau: 0.005,
+            batch_size: 64,
+            buffer_capacity: 100_000,
+            warmup_steps: 1_000,
+            gradient_steps: 1,
+            noise: NoiseConfig::default(),
+            final_layer_init: Some(3e-3),
+        }
+    }
+}
+
+impl DdpgConfig {
+    /// Check ranges; the error names the field.
+    pub fn validate(&self) -> Result<(), TrainError> {
+        let bad = |f: &str, why: &str| Err(TrainError::Config(format!("ddpg.{f}: {why}")));
+        if self.hidden.contains(&0) {
+            return bad("hidden", "layer widths must be positive");
+        }
+        if !(0.0..=1.0).contains(&self.gamma) {
+            return bad("gamma", "must be in [0, 1]");
+        }
+        if !(self.tau > 0.0 && self.tau <= 1.0) {
+            return bad("tau", "must be in (0, 1]");
+        }
+        if self.batch_size == 0 {
+            return bad("batch_size", "must be positive");
+        }
+        if self.buffer_capacity == 0 {
+            return bad("buffer_capacity", "must be positive");
+        }
+        if self.actor_adam.lr <= 0.0 || self.critic_adam.lr <= 0.0 {
+            return bad("actor_adam.lr / critic_adam.lr", "must be positive");
+        }
+        Ok(())
+    }
+}
+
+/// A DDPG agent: networks, targets, optimisers, replay buffer and noise.
+#[derive(Debug)]
+pub struct Ddpg {
+    /// Hyperparameters.
+    pub config: DdpgConfig,
+    obs_dim: usize,
+    act_dim: usize,
+    lo: Vec<f32>,
+    hi: Vec<f32>,
+    /// μ(s) ∈ [-1, 1]ᵈ.
+    pub actor: Mlp,
+    /// Q(s, a) with `a` normalised.
+    pub critic: Mlp,
+    actor_target: Mlp,
+    critic_target: Mlp,
+    actor_opt: Adam,
+    critic_opt: Adam,
+    replay: ReplayBuffer,
+    noise: Noise,
+    batch: Batch,
+}
+
+/// What `state.json` holds for DDPG besides the tensors.
+#[derive(Serialize, Deserialize)]
+struct DdpgState {
+    algorithm: String,
+    config: DdpgConfig,
+    obs_dim: usize,
+    act_dim: usize,
+    actor_adam_t: u64,
+    critic_adam_t: u64,
+    noise: Noise,
+    run: LoopState,
+}
+
+const ALGORITHM: &str = "ddpg";
+
+impl Ddpg {
+    /// A fresh agent for the given dimensions and bounds, initialised from `rng`.
+    pub fn new(
+        config: DdpgConfig,
+        obs_dim: usize,
+        act_dim: usize,
+        bounds: (Vec<f32>, Vec<f32>),
+        rng: &mut impl Rng,
+    ) -> Result<Self, TrainError> {
+        config.validate()?;
+        let (lo, hi) = bounds;
+        if lo.len() != act_dim || hi.len() != act_dim || lo.iter().zip(&hi).any(|(l, h)| !(l < h)) {
+            return Err(TrainError::Config(format!(
+                "action bounds must have {act_dim} components with lo < hi, got {lo:?} / {hi:?}"
+            )));
+        }
+        let sizes = |input: usize, output: usize| [&[input][..], &config.hidden, &[output]].concat();
+        let actor = Mlp::new(&sizes(obs_dim, act_dim), Activation::Relu, Activation::Tanh, config.final_layer_init, rng)?;
+        let critic =
+            Mlp::new(&sizes(obs_dim + act_dim, 1), Activation::Relu, Activation::Identity, config.final_layer_init, rng)?;
+        Ok(Self {
+            actor_target: actor.deep_clone()?,
+            critic_target: critic.deep_clone()?,
+            actor_opt: Adam::new(actor.vars(), config.actor_adam),
+            critic_opt: Adam::new(critic.vars(), config.critic_adam),
+            replay: ReplayBuffer::new(config.buffer_capacity, obs_dim, act_dim),
+            noise: Noise::new(config.noise, act_dim),
+            batch: Batch::default(),
+            actor,
+            critic,
+            obs_dim,
+            act_dim,
+            lo,
+            hi,
+            config,
+        })
+    }
+
+    /// The deterministic policy μ(s), in the environment's units.
+    pub fn act(&self, obs: &[f32]) -> Result<Vec<f32>, TrainError> {
+        let mut a = self.actor.forward_one(obs)?;
+        self.to_env(&mut a);
+        Ok(a)
+    }
+
+    /// Map a normalised action in [-1, 1] to the bounds, in place.
+    fn to_env(&self, a: &mut [f32]) {
+        for ((x, l), h) in a.iter_mut().zip(&self.lo).zip(&self.hi) {
+            *x = l + (x.clamp(-1.0, 1.0) + 1.0) * 0.5 * (h - l);
+        }
+    }
+
+    /// One gradient step of critic and actor, then the soft target update.
+    pub fn update(&mut self, rng: &mut impl Rng) -> Result<Losses, TrainError> {
+        // Sample a minibatch.
+        let (b, od, ad) = (self.config.batch_size, self.obs_dim, self.act_dim);
+        self.replay.sample(b, rng, &mut self.batch);
+        let obs = Tensor::from_slice(&self.batch.obs, (b, od), &DEVICE)?;
+        let act = Tensor::from_slice(&self.batch.actions, (b, ad), &DEVICE)?;
+        let next = Tensor::from_slice(&self.batch.next_obs, (b, od), &DEVICE)?;
+
+        // Critic loss: (Q(s, a) - (r + γ (1 - terminated) Q'(s', μ'(s'))))².
+        let next_act = self.actor_target.forward(&next)?;
+        let q_next = flat(&self.critic_target.forward(&Tensor::cat(&[&next, &next_act], 1)?)?)?;
+        let y: Vec<f32> = (0..b)
+            .map(|i| self.batch.rewards[i] + self.config.gamma * (1.0 - self.batch.terminated[i]) * q_next[i])
+            .collect();
+        let y = Tensor::from_vec(y, (b, 1), &DEVICE)?;
+        let q = self.critic.forward(&Tensor::cat(&[&obs, &act], 1)?)?;
+        let critic_loss = (q - y)?.sqr()?.mean_all()?;
+        self.critic_opt.step(&critic_loss.backward()?)?;
+
+        // Actor loss: -Q(s, μ(s)); only the actor's parameters are updated.
+        let pi = self.actor.forward(&obs)?;
+        let actor_loss = self.critic.forward(&Tensor::cat(&[&obs, &pi], 1)?)?.mean_all()?.neg()?;
+        self.actor_opt.step(&actor_loss.backward()?)?;
+
+        // Soft target updates.
+        self.actor_target.soft_update_from(&self.actor, self.config.tau)?;
+        self.critic_target.soft_update_from(&self.critic, self.config.tau)?;
+        Ok(Losses { value: scalar(&critic_loss)?, policy: Some(scalar(&actor_loss)?) })
+    }
+
+    fn tensors(&self) -> Result<Vec<checkpoint::NamedTensor>, TrainError> {
+        let mut t = Vec::new();
+        self.actor.export("actor", &mut t)?;
+        self.critic.export("critic", &mut t)?;
+        self.actor_target.export("actor_target", &mut t)?;
+        self.critic_target.export("critic_target", &mut t)?;
+        self.actor_opt.export("adam.actor", &mut t);
+        self.critic_opt.export("adam.critic", &mut t);
+        Ok(t)
+    }
+
+    /// Rebuild an agent and the loop state from a checkpoint directory. The
+    /// environment's dimensions and bounds must match the checkpoint's.
+    fn restore(dir: &Path, obs_dim: usize, act_dim: usize, bounds: (Vec<f32>, Vec<f32>)) -> Result<(Self, LoopState), TrainError> {
+        let ckpt = checkpoint::load(dir)?;
+        let state: DdpgState = serde_json::from_value(ckpt.state.clone()).map_err(|source| CheckpointError::State {
+            path: dir.join(checkpoint::STATE_FILE),
+            source,
+        })?;
+        let mismatch = |reason: String| TrainError::Checkpoint(CheckpointError::Mismatch { path: dir.to_path_buf(), reason });
+        if state.algorithm != ALGORITHM {
+            return Err(mismatch(format!("written by {}, not {ALGORITHM}", state.algorithm)));
+        }
+        if (state.obs_dim, state.act_dim) != (obs_dim, act_dim) {
+            return Err(mismatch(format!(
+                "checkpoint is for obs_dim {} / act_dim {}, environment has {obs_dim} / {act_dim}",
+                state.obs_dim, state.act_dim
+            )));
+        }
+        // Weights are overwritten below; the init RNG is a throwaway.
+        let mut agent = Self::new(state.config, obs_dim, act_dim, bounds, &mut ChaCha8Rng::seed_from_u64(0))?;
+        agent.actor.import("actor", &ckpt, dir)?;
+        agent.critic.import("critic", &ckpt, dir)?;
+        agent.actor_target.import("actor_target", &ckpt, dir)?;
+        agent.critic_target.import("critic_target", &ckpt, dir)?;
+        agent.actor_opt.import("adam.actor", state.actor_adam_t, &ckpt, dir)?;
+        agent.critic_opt.import("adam.critic", state.critic_adam_t, &ckpt, dir)?;
+        if ckpt.replay.capacity() != agent.config.buffer_capacity || ckpt.replay.dims() != (obs_dim, act_dim) {
+            return Err(mismatch("replay buffer capacity or dimensions differ from the configuration".into()));
+        }
+        agent.replay = ckpt.replay;
+        agent.noise = state.noise;
+        Ok((agent, state.run))
+    }
+
+    /// Load a trained agent (for acting) from a checkpoint directory.
+    pub fn load(dir: &Path, obs_dim: usize, act_dim: usize, bounds: (Vec<f32>, Vec<f32>)) -> Result<Self, TrainError> {
+        Ok(Self::restore(dir, obs_dim, act_dim, bounds)?.0)
+    }
+}
+
+impl<E: ContinuousEnv + ?Sized> OffPolicy for DdpgOn<'_, E> {
+    type Env = E;
+    fn obs_dim(&self) -> usize {
+        self.0.obs_dim
+    }
+    fn begin_episode(&mut self, env: &mut E, seed: u64, obs: &mut [f32]) -> Result<(), TrainError> {
+        self.0.noise.reset();
+        env.reset(seed, obs).map_err(|source| TrainError::Env { step: 0, source })
+    }
+
+    fn explore(
+        &mut self,
+        env: &mut E,
+        step: usize,
+        obs: &[f32],
+        next_obs: &mut [f32],
+        rng: &mut ChaCha8Rng,
+    ) -> Result<EnvStep, TrainError> {
+        let agent = &mut *self.0;
+        // Act: uniformly random during warm-up, then μ(s) plus noise, clipped.
+        let mut a: Vec<f32> = if step < agent.config.warmup_steps {
+            (0..agent.act_dim).map(|_| rng.random_range(-1.0..=1.0)).collect()
+        } else {
+            let mut a = agent.actor.forward_one(obs)?;
+            agent.noise.add(&mut a, rng);
+            a.iter_mut().for_each(|x| *x = x.clamp(-1.0, 1.0));
+            a
+        };
+        let mut env_action = a.clone();
+        agent.to_env(&mut env_action);
+        let s = env.step(&env_action, next_obs).map_err(|source| TrainError::Env { step, source })?;
+        // Store.
+        agent.replay.push(Transition {
+            obs,
+            action: &a,
+            reward: s.reward,
+            next_obs,
+            terminated: s.terminated,
+            next_mask: 0,
+        });
+        a.clear();
+        Ok(s)
+    }
+
+    fn learn(&mut self, step: usize, rng: &mut ChaCha8Rng) -> Result<Option<Losses>, TrainError> {
+        let agent = &mut *self.0;
+        if step < agent.config.warmup_steps || agent.replay.is_empty() {
+            return Ok(None);
+        }
+        let mut last = None;
+        for _ in 0..agent.config.gradient_steps {
+            last = Some(agent.update(rng)?);
+        }
+        Ok(last)
+    }
+
+    fn checkpoint(&self, state: &LoopState) -> Result<Checkpoint, TrainError> {
+        let a = &*self.0;
+        let s = DdpgState {
+            algorithm: ALGORITHM.into(),
+            config: a.config.clone(),
+            obs_dim: a.obs_dim,
+            act_dim: a.act_dim,
+            actor_adam_t: a.actor_opt.t,
+            critic_adam_t: a.critic_opt.t,
+            noise: a.noise.clone(),
+            run: state.clone(),
+        };
+        Ok(Checkpoint {
+            tensors: a.tensors()?,
+            state: serde_json::to_value(s).expect("state serialises"),
+            replay: a.replay.clone(),
+        })
+    }
+}
+
+/// The agent bound to an environment type for the loop.
+struct DdpgOn<'a, E: ?Sized>(&'a mut Ddpg, std::marker::PhantomData<E>);
+
+/// Train DDPG on `env` for `opts.total_steps`, or continue the run checkpointed in
+/// `opts.checkpoint_dir` when `resume` is true (the checkpoint's hyperparameters
+/// are used and `config` is ignored).
+pub fn train_ddpg<E: ContinuousEnv + ?Sized>(
+    env: &mut E,
+    config: &DdpgConfig,
+    opts: &RunOptions,
+    resume: bool,
+    progress: &mut dyn Progress,
+) -> Result<Trained<Ddpg>, TrainError> {
+    let (obs_dim, act_dim, bounds) = (env.obs_dim(), env.act_dim(), env.action_bounds());
+    let (mut agent, mut state) = match (&opts.checkpoint_dir, resume) {
+        (Some(dir), true) => Ddpg::restore(dir, obs_dim, act_dim, bounds)?,
+        (None, true) => return Err(TrainError::Config("resume needs a checkpoint directory".into())),
+        (_, false) => {
+            let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+            let agent = Ddpg::new(config.clone(), obs_dim, act_dim, bounds, &mut rng)?;
+            (agent, LoopState { step: 0, episode: 0, last_checkpoint: 0, rng, metrics: Metrics::default() })
+        }
+    };
+    let end = offpolicy::run(&mut DdpgOn(&mut agent, std::marker::PhantomData), env, &mut state, opts, progress)?;
+    Ok(Trained { agent, metrics: state.metrics, steps: state.step, end })
+}

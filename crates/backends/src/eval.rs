@@ -1,0 +1,88 @@
+//! Evaluation of a trained agent with its deterministic policy (no noise, greedy).
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::ddpg::Ddpg;
+use crate::dqn::Dqn;
+use crate::env::{ContinuousEnv, DiscreteEnv};
+use crate::error::TrainError;
+
+/// Returns of evaluation episodes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EvalSummary {
+    /// Mean episode return.
+    pub mean_return: f32,
+    /// Standard deviation of the episode return.
+    pub std_return: f32,
+    /// Fraction of successful episodes, where the task defines success.
+    pub success_rate: Option<f32>,
+    /// Each episode's return.
+    pub returns: Vec<f32>,
+}
+
+fn summarise(returns: Vec<f32>, successes: Vec<bool>) -> EvalSummary {
+    let n = returns.len().max(1) as f32;
+    let mean = returns.iter().sum::<f32>() / n;
+    let var = returns.iter().map(|r| (r - mean).powi(2)).sum::<f32>() / n;
+    let success_rate = (!successes.is_empty()).then(|| successes.iter().filter(|s| **s).count() as f32 / successes.len() as f32);
+    EvalSummary { mean_return: mean, std_return: var.sqrt(), success_rate, returns }
+}
+
+/// Guard against environments that never end an episode.
+const MAX_EVAL_EPISODE_STEPS: usize = 1_000_000;
+
+/// Run `episodes` episodes of μ(s); reset seeds come from `seed`.
+pub fn evaluate_ddpg<E: ContinuousEnv + ?Sized>(
+    agent: &Ddpg,
+    env: &mut E,
+    episodes: usize,
+    seed: u64,
+) -> Result<EvalSummary, TrainError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut obs = vec![0.0; env.obs_dim()];
+    let (mut returns, mut successes) = (Vec::new(), Vec::new());
+    for _ in 0..episodes {
+        env.reset(rng.random(), &mut obs).map_err(|source| TrainError::Env { step: 0, source })?;
+        let mut ret = 0.0;
+        for step in 0..MAX_EVAL_EPISODE_STEPS {
+            let a = agent.act(&obs)?;
+            let s = env.step(&a, &mut obs).map_err(|source| TrainError::Env { step, source })?;
+            ret += s.reward;
+            if s.done() {
+                successes.extend(s.success);
+                break;
+            }
+        }
+        returns.push(ret);
+    }
+    Ok(summarise(returns, successes))
+}
+
+/// Run `episodes` episodes of the greedy masked policy; reset seeds come from `seed`.
+pub fn evaluate_dqn<E: DiscreteEnv + ?Sized>(
+    agent: &Dqn,
+    env: &mut E,
+    episodes: usize,
+    seed: u64,
+) -> Result<EvalSummary, TrainError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut obs = vec![0.0; env.obs_dim()];
+    let (mut returns, mut successes) = (Vec::new(), Vec::new());
+    for _ in 0..episodes {
+        env.reset(rng.random(), &mut obs).map_err(|source| TrainError::Env { step: 0, source })?;
+        let mut ret = 0.0;
+        for step in 0..MAX_EVAL_EPISODE_STEPS {
+            let a = agent.act(&obs, env.action_mask())?.ok_or(TrainError::NoValidAction { step })?;
+            let s = env.step(a, &mut obs).map_err(|source| TrainError::Env { step, source })?;
+            ret += s.reward;
+            if s.done() {
+                successes.extend(s.success);
+                break;
+            }
+        }
+        returns.push(ret);
+    }
+    Ok(summarise(returns, successes))
+}

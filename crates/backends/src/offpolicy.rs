@@ -1,0 +1,207 @@
+//! The off-policy training loop shared by DDPG and DQN (as Stable-Baselines3's
+//! off-policy base class): episodes, step counting, learning after each environment
+//! step, metrics, progress, checkpoints and resumption. The algorithms plug in through
+//! [`OffPolicy`] and differ only in how they act, store and learn.
+//!
+//! One RNG (ChaCha8, seeded from [`RunOptions::seed`]) drives everything after
+//! initialisation: episode reset seeds, exploration, minibatch sampling. Checkpoints
+//! are taken at episode boundaries, so the environment needs no saved state: a
+//! resumed run draws the next reset seed from the restored RNG and continues exactly
+//! as an uninterrupted run would.
+
+use std::path::PathBuf;
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::checkpoint::{self, Checkpoint};
+use crate::env::EnvStep;
+use crate::error::TrainError;
+use crate::metrics::{EpisodeRecord, Metrics};
+
+/// How long to train and where to checkpoint (not hyperparameters of the algorithm).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunOptions {
+    /// Environment steps to train for.
+    pub total_steps: usize,
+    /// Seed of the run (initial weights and the run's RNG).
+    pub seed: u64,
+    /// Directory of the checkpoint (see [`crate::checkpoint`]); `None` for no checkpoints.
+    pub checkpoint_dir: Option<PathBuf>,
+    /// Take a checkpoint at the first episode end at least this many steps after the
+    /// previous one, and at the end of the run. Default 10,000.
+    pub checkpoint_every: usize,
+    /// Stop right after the first checkpoint at or after this step, as if the
+    /// process were killed there (to test resumption). Default `None`.
+    pub halt_after_checkpoint_at: Option<usize>,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self { total_steps: 10_000, seed: 0, checkpoint_dir: None, checkpoint_every: 10_000, halt_after_checkpoint_at: None }
+    }
+}
+
+/// Observer of a run. The library never prints; the binary implements this with a
+/// progress bar. All methods default to doing nothing.
+pub trait Progress {
+    /// After every environment step.
+    fn on_step(&mut self, _step: usize, _total: usize) {}
+    /// After every finished episode.
+    fn on_episode(&mut self, _record: &EpisodeRecord) {}
+    /// After a checkpoint was written.
+    fn on_checkpoint(&mut self, _step: usize) {}
+}
+
+/// A [`Progress`] that ignores everything.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoProgress;
+impl Progress for NoProgress {}
+
+/// The loop's own state, saved in every checkpoint.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct LoopState {
+    /// Environment steps done.
+    pub step: usize,
+    /// Episodes finished.
+    pub episode: usize,
+    /// Step of the last checkpoint.
+    pub last_checkpoint: usize,
+    /// The run's RNG.
+    pub rng: ChaCha8Rng,
+    /// Metric history.
+    pub metrics: Metrics,
+}
+
+/// Losses of one learning step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Losses {
+    /// Critic / TD loss.
+    pub value: f32,
+    /// Actor loss, if the algorithm has an actor.
+    pub policy: Option<f32>,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunEnd {
+    /// All `total_steps` done.
+    Completed,
+    /// Stopped by [`RunOptions::halt_after_checkpoint_at`].
+    Halted,
+}
+
+/// What an algorithm provides to the loop.
+pub(crate) trait OffPolicy {
+    /// The environment interface it trains on.
+    type Env: ?Sized;
+    /// Observation length.
+    fn obs_dim(&self) -> usize;
+    /// Start an episode: reset the environment (and the exploration state).
+    fn begin_episode(&mut self, env: &mut Self::Env, seed: u64, obs: &mut [f32]) -> Result<(), TrainError>;
+    /// Act with exploration at environment step `step`, step the environment and
+    /// store the transition.
+    fn explore(
+        &mut self,
+        env: &mut Self::Env,
+        step: usize,
+        obs: &[f32],
+        next_obs: &mut [f32],
+        rng: &mut ChaCha8Rng,
+    ) -> Result<EnvStep, TrainError>;
+    /// Learn after `step` environment steps, if due; the losses if it learned.
+    fn learn(&mut self, step: usize, rng: &mut ChaCha8Rng) -> Result<Option<Losses>, TrainError>;
+    /// Weights, optimiser state and replay buffer, with `state` embedded.
+    fn checkpoint(&self, state: &LoopState) -> Result<Checkpoint, TrainError>;
+}
+
+fn check_finite(what: &'static str, value: f32, step: usize) -> Result<(), TrainError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(TrainError::NonFinite { what, value, step })
+    }
+}
+
+/// Run the loop until `opts.total_steps` (or a halt).
+pub(crate) fn run<A: OffPolicy>(
+    agent: &mut A,
+    env: &mut A::Env,
+    state: &mut LoopState,
+    opts: &RunOptions,
+    progress: &mut dyn Progress,
+) -> Result<RunEnd, TrainError> {
+    let mut obs = vec![0.0f32; agent.obs_dim()];
+    let mut next_obs = obs.clone();
+    while state.step < opts.total_steps {
+        let seed: u64 = state.rng.random();
+        agent.begin_episode(env, seed, &mut obs)?;
+        let (mut ret, mut length, mut success) = (0.0f32, 0usize, None);
+        let (mut value_sum, mut policy_sum, mut updates, mut policy_updates) = (0.0f64, 0.0f64, 0usize, 0usize);
+        let finished = loop {
+            let s = agent.explore(env, state.step, &obs, &mut next_obs, &mut state.rng)?;
+            state.step += 1;
+            ret += s.reward;
+            length += 1;
+            if let Some(l) = agent.learn(state.step, &mut state.rng)? {
+                check_finite("value loss", l.value, state.step)?;
+                value_sum += l.value as f64;
+                updates += 1;
+                if let Some(p) = l.policy {
+                    check_finite("policy loss", p, state.step)?;
+                    policy_sum += p as f64;
+                    policy_updates += 1;
+                }
+            }
+            progress.on_step(state.step, opts.total_steps);
+            std::mem::swap(&mut obs, &mut next_obs);
+            if s.done() {
+                success = s.success;
+                break true;
+            }
+            if state.step >= opts.total_steps {
+                break false;
+            }
+        };
+        if finished {
+            let record = EpisodeRecord {
+                step: state.step,
+                episode: state.episode,
+                ret,
+                length,
+                success,
+                success_rate: state.metrics.success_rate_with(success),
+                value_loss: (updates > 0).then(|| (value_sum / updates as f64) as f32),
+                policy_loss: (policy_updates > 0).then(|| (policy_sum / policy_updates as f64) as f32),
+            };
+            progress.on_episode(&record);
+            state.metrics.episodes.push(record);
+            state.episode += 1;
+        }
+        let due = state.step >= state.last_checkpoint + opts.checkpoint_every || state.step >= opts.total_steps;
+        if let (Some(dir), true) = (&opts.checkpoint_dir, due) {
+            state.last_checkpoint = state.step;
+            checkpoint::save(dir, &agent.checkpoint(state)?)?;
+            progress.on_checkpoint(state.step);
+            if opts.halt_after_checkpoint_at.is_some_and(|h| state.step >= h) && state.step < opts.total_steps {
+                return Ok(RunEnd::Halted);
+            }
+        }
+    }
+    Ok(RunEnd::Completed)
+}
+
+/// A finished (or halted) training run.
+#[derive(Debug)]
+pub struct Trained<A> {
+    /// The trained agent (act with it, or evaluate it).
+    pub agent: A,
+    /// Metric history.
+    pub metrics: Metrics,
+    /// Environment steps done.
+    pub steps: usize,
+    /// How the run ended.
+    pub end: RunEnd,
+}

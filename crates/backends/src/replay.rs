@@ -1,0 +1,333 @@
+//! A fixed-capacity ring buffer of transitions, sampled uniformly with a seeded RNG,
+//! and its binary file format (`replay.bin`).
+//!
+//! Format (little endian): magic `WMREPLAY`, version `u32`, then `u64` capacity,
+//! obs_dim, act_dim, len, next (write position), then `len` rows of each column
+//! (obs, actions, rewards, next_obs as f32; terminated as u8; next_masks as u64), and
+//! finally an FNV-1a 64 checksum of all preceding bytes. A truncated or corrupt file
+//! is reported as a [`ReplayError`] before anything is allocated from its lengths.
+
+use rand::Rng;
+
+use crate::env::ActionMask;
+
+const MAGIC: &[u8; 8] = b"WMREPLAY";
+const VERSION: u32 = 1;
+const HEADER_LEN: usize = 8 + 4 + 5 * 8;
+
+/// A replay file that cannot be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    /// The file does not start with the replay magic bytes.
+    #[error("not a replay buffer file (bad magic bytes)")]
+    BadMagic,
+    /// The file was written by another format version.
+    #[error("replay buffer format version {found}, expected {expected}")]
+    Version {
+        /// Version in the file.
+        found: u32,
+        /// Version this build reads.
+        expected: u32,
+    },
+    /// The file is shorter or longer than its header says.
+    #[error("replay buffer file is truncated or has trailing bytes: header implies {expected} bytes, file has {found}")]
+    Length {
+        /// Bytes the header implies.
+        expected: u64,
+        /// Bytes in the file.
+        found: u64,
+    },
+    /// The header's numbers are inconsistent (e.g. more rows than capacity).
+    #[error("replay buffer header is inconsistent: {0}")]
+    Header(String),
+    /// The checksum does not match the contents.
+    #[error("replay buffer checksum mismatch (file is corrupt)")]
+    Checksum,
+}
+
+/// One transition to store.
+#[derive(Debug, Clone, Copy)]
+pub struct Transition<'a> {
+    /// Observation before the action.
+    pub obs: &'a [f32],
+    /// Action taken (DDPG: normalised to [-1, 1]; DQN: one entry, the action index).
+    pub action: &'a [f32],
+    /// Reward received.
+    pub reward: f32,
+    /// Observation after the action.
+    pub next_obs: &'a [f32],
+    /// The next state is terminal (no bootstrapping).
+    pub terminated: bool,
+    /// Valid actions in the next state (DQN masks its bootstrap target with it).
+    pub next_mask: ActionMask,
+}
+
+/// A sampled minibatch, row-major, reused between samples to avoid allocation.
+#[derive(Debug, Clone, Default)]
+pub struct Batch {
+    /// Number of rows.
+    pub size: usize,
+    /// `size × obs_dim` observations.
+    pub obs: Vec<f32>,
+    /// `size × act_dim` actions.
+    pub actions: Vec<f32>,
+    /// `size` rewards.
+    pub rewards: Vec<f32>,
+    /// `size × obs_dim` next observations.
+    pub next_obs: Vec<f32>,
+    /// `size` entries, 1.0 where the next state is terminal.
+    pub terminated: Vec<f32>,
+    /// `size` next-state action masks.
+    pub next_masks: Vec<ActionMask>,
+}
+
+/// The replay buffer: columns of `capacity` rows; the oldest row is overwritten when full.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplayBuffer {
+    capacity: usize,
+    obs_dim: usize,
+    act_dim: usize,
+    len: usize,
+    next: usize,
+    obs: Vec<f32>,
+    actions: Vec<f32>,
+    rewards: Vec<f32>,
+    next_obs: Vec<f32>,
+    terminated: Vec<u8>,
+    next_masks: Vec<ActionMask>,
+}
+
+impl ReplayBuffer {
+    /// An empty buffer. Memory grows with use up to `capacity` rows.
+    pub fn new(capacity: usize, obs_dim: usize, act_dim: usize) -> Self {
+        Self {
+            capacity: capacity.max(1),
+            obs_dim,
+            act_dim,
+            len: 0,
+            next: 0,
+            obs: Vec::new(),
+            actions: Vec::new(),
+            rewards: Vec::new(),
+            next_obs: Vec::new(),
+            terminated: Vec::new(),
+            next_masks: Vec::new(),
+        }
+    }
+
+    /// Rows stored.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+    /// No rows stored.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+    /// `(obs_dim, act_dim)` of the rows.
+    pub fn dims(&self) -> (usize, usize) {
+        (self.obs_dim, self.act_dim)
+    }
+    /// Largest number of rows.
+    pub fn capacity(&self) -> usize {
+        self.capacity
+    }
+
+    /// Store a transition, overwriting the oldest when full. Slices must have the
+    /// buffer's dimensions (the trainers guarantee it).
+    pub fn push(&mut self, t: Transition<'_>) {
+        debug_assert_eq!(t.obs.len(), self.obs_dim);
+        debug_assert_eq!(t.action.len(), self.act_dim);
+        if self.len < self.capacity {
+            self.obs.extend_from_slice(t.obs);
+            self.actions.extend_from_slice(t.action);
+            self.rewards.push(t.reward);
+            self.next_obs.extend_from_slice(t.next_obs);
+            self.terminated.push(t.terminated as u8);
+            self.next_masks.push(t.next_mask);
+            self.len += 1;
+        } else {
+            let i = self.next;
+            let (o, a) = (self.obs_dim, self.act_dim);
+            self.obs[i * o..(i + 1) * o].copy_from_slice(t.obs);
+            self.actions[i * a..(i + 1) * a].copy_from_slice(t.action);
+            self.rewards[i] = t.reward;
+            self.next_obs[i * o..(i + 1) * o].copy_from_slice(t.next_obs);
+            self.terminated[i] = t.terminated as u8;
+            self.next_masks[i] = t.next_mask;
+        }
+        self.next = (self.next + 1) % self.capacity;
+    }
+
+    /// Fill `out` with `size` rows drawn uniformly with replacement. The buffer must
+    /// not be empty.
+    pub fn sample(&self, size: usize, rng: &mut impl Rng, out: &mut Batch) {
+        let (o, a) = (self.obs_dim, self.act_dim);
+        out.size = size;
+        out.obs.clear();
+        out.actions.clear();
+        out.rewards.clear();
+        out.next_obs.clear();
+        out.terminated.clear();
+        out.next_masks.clear();
+        for _ in 0..size {
+            let i = rng.random_range(0..self.len);
+            out.obs.extend_from_slice(&self.obs[i * o..(i + 1) * o]);
+            out.actions.extend_from_slice(&self.actions[i * a..(i + 1) * a]);
+            out.rewards.push(self.rewards[i]);
+            out.next_obs.extend_from_slice(&self.next_obs[i * o..(i + 1) * o]);
+            out.terminated.push(self.terminated[i] as f32);
+            out.next_masks.push(self.next_masks[i]);
+        }
+    }
+
+    /// The file representation (see the module docs).
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut b = Vec::with_capacity(HEADER_LEN + self.len * (8 + 4 * (2 * self.obs_dim + self.act_dim + 1) + 1) + 8);
+        b.extend_from_slice(MAGIC);
+        b.extend_from_slice(&VERSION.to_le_bytes());
+        for v in [self.capacity, self.obs_dim, self.act_dim, self.len, self.next] {
+            b.extend_from_slice(&(v as u64).to_le_bytes());
+        }
+        for col in [&self.obs, &self.actions, &self.rewards, &self.next_obs] {
+            for x in col.iter() {
+                b.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+        b.extend_from_slice(&self.terminated);
+        for m in &self.next_masks {
+            b.extend_from_slice(&m.to_le_bytes());
+        }
+        let sum = fnv1a(&b);
+        b.extend_from_slice(&sum.to_le_bytes());
+        b
+    }
+
+    /// Parse the file representation, checking magic, version, lengths and checksum.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self, ReplayError> {
+        if bytes.len() < 8 || &bytes[..8] != MAGIC {
+            return Err(ReplayError::BadMagic);
+        }
+        if bytes.len() < HEADER_LEN {
+            return Err(ReplayError::Length { expected: HEADER_LEN as u64 + 8, found: bytes.len() as u64 });
+        }
+        let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+        if version != VERSION {
+            return Err(ReplayError::Version { found: version, expected: VERSION });
+        }
+        let word = |k: usize| u64::from_le_bytes(bytes[12 + 8 * k..20 + 8 * k].try_into().expect("8 bytes"));
+        let (capacity, obs_dim, act_dim, len, next) = (word(0), word(1), word(2), word(3), word(4));
+        if len > capacity || next >= capacity.max(1) || capacity == 0 {
+            return Err(ReplayError::Header(format!("len {len}, next {next}, capacity {capacity}")));
+        }
+        let row = 4u128 * (2 * obs_dim as u128 + act_dim as u128 + 1) + 1 + 8;
+        let expected = HEADER_LEN as u128 + len as u128 * row + 8;
+        if expected != bytes.len() as u128 {
+            return Err(ReplayError::Length { expected: expected.min(u64::MAX as u128) as u64, found: bytes.len() as u64 });
+        }
+        let body_end = bytes.len() - 8;
+        let sum = u64::from_le_bytes(bytes[body_end..].try_into().expect("8 bytes"));
+        if sum != fnv1a(&bytes[..body_end]) {
+            return Err(ReplayError::Checksum);
+        }
+        let (len, obs_dim, act_dim) = (len as usize, obs_dim as usize, act_dim as usize);
+        let mut pos = HEADER_LEN;
+        let mut f32s = |n: usize| {
+            let v: Vec<f32> = bytes[pos..pos + 4 * n]
+                .chunks_exact(4)
+                .map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes")))
+                .collect();
+            pos += 4 * n;
+            v
+        };
+        let obs = f32s(len * obs_dim);
+        let actions = f32s(len * act_dim);
+        let rewards = f32s(len);
+        let next_obs = f32s(len * obs_dim);
+        let start = HEADER_LEN + 4 * len * (2 * obs_dim + act_dim + 1);
+        let terminated = bytes[start..start + len].to_vec();
+        let next_masks = bytes[start + len..start + len + 8 * len]
+            .chunks_exact(8)
+            .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
+            .collect();
+        Ok(Self {
+            capacity: capacity as usize,
+            obs_dim,
+            act_dim,
+            len,
+            next: next as usize,
+            obs,
+            actions,
+            rewards,
+            next_obs,
+            terminated,
+            next_masks,
+        })
+    }
+}
+
+/// FNV-1a, 64 bit: a simple checksum to detect corrupt files (not cryptographic).
+pub(crate) fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn filled(n: usize) -> ReplayBuffer {
+        let mut r = ReplayBuffer::new(5, 2, 1);
+        for i in 0..n {
+            let x = i as f32;
+            r.push(Transition {
+                obs: &[x, x + 0.5],
+                action: &[-x],
+                reward: 10.0 * x,
+                next_obs: &[x + 1.0, x + 1.5],
+                terminated: i % 2 == 0,
+                next_mask: i as u64,
+            });
+        }
+        r
+    }
+
+    #[test]
+    fn ring_overwrites_oldest_and_samples_consistent_rows() {
+        let r = filled(7);
+        assert_eq!(r.len(), 5);
+        // rows 0 and 1 were overwritten by transitions 5 and 6
+        assert_eq!(r.rewards, vec![50.0, 60.0, 20.0, 30.0, 40.0]);
+        let mut b = Batch::default();
+        r.sample(64, &mut rand_chacha::ChaCha8Rng::seed_from_u64(1), &mut b);
+        for k in 0..64 {
+            let x = b.obs[2 * k];
+            assert_eq!(b.rewards[k], 10.0 * x);
+            assert_eq!(b.actions[k], -x);
+            assert_eq!(b.next_obs[2 * k + 1], x + 1.5);
+            assert_eq!(b.next_masks[k], x as u64);
+            assert_eq!(b.terminated[k], if (x as usize) % 2 == 0 { 1.0 } else { 0.0 });
+            assert!(x >= 2.0);
+        }
+    }
+
+    #[test]
+    fn file_round_trips_and_detects_truncation_and_corruption() {
+        let r = filled(7);
+        let bytes = r.to_bytes();
+        assert_eq!(ReplayBuffer::from_bytes(&bytes).unwrap(), r);
+        let cut = &bytes[..bytes.len() - 3];
+        assert!(matches!(ReplayBuffer::from_bytes(cut), Err(ReplayError::Length { .. })));
+        let mut bad = bytes.clone();
+        bad[HEADER_LEN + 5] ^= 0x10;
+        assert!(matches!(ReplayBuffer::from_bytes(&bad), Err(ReplayError::Checksum)));
+        assert!(matches!(ReplayBuffer::from_bytes(b"hello"), Err(ReplayError::BadMagic)));
+        let mut huge = bytes;
+        huge[12 + 24..12 + 32].copy_from_slice(&u64::MAX.to_le_bytes());
+        assert!(ReplayBuffer::from_bytes(&huge).is_err());
+    }
+}
