@@ -6,6 +6,7 @@
 //! never leaves anything on stdout.
 
 mod bench;
+mod train;
 
 use std::process::ExitCode;
 
@@ -23,15 +24,20 @@ struct Cli {
 enum Command {
     /// Measure the speed of a component against its target (single-threaded, release).
     Bench(bench::Args),
+    /// Train a learner (sanity tasks: Pendulum with DDPG, CartPole with DQN).
+    Train(train::Args),
 }
 
 /// Exit code for any error: bad input, a missing file, a failed run.
 const EXIT_ERROR: u8 = 2;
 
 fn main() -> ExitCode {
+    // candle's matmul is fastest single-threaded for our layer sizes (see backends::nn).
+    wisemove_backends::nn::use_single_thread_matmul();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Bench(args) => bench::run(args),
+        Command::Train(args) => train::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

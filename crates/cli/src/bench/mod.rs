@@ -1,6 +1,8 @@
 //! `wisemove bench TARGET`: speed of one component, printed next to its target
 //! (DESIGN §7). Each target lives in its own module; all run on one thread.
 
+mod ddpg;
+
 use clap::ValueEnum;
 
 /// Arguments of `wisemove bench`.
@@ -16,9 +18,13 @@ pub struct Args {
 
 /// The components with a speed target.
 #[derive(Clone, Copy, ValueEnum)]
-enum Target {}
+enum Target {
+    /// DDPG environment steps per second with one update per step.
+    Ddpg,
+}
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let _ = args.json;
-    match args.target {}
+    match args.target {
+        Target::Ddpg => ddpg::run(args.json),
+    }
 }

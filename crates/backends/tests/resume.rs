@@ -1,0 +1,109 @@
+//! A run killed after a checkpoint and resumed from disk with fresh objects ends with
+//! the same weights, optimiser state, replay buffer and metrics as an uninterrupted
+//! run; damaged checkpoints are clear errors.
+
+use std::path::Path;
+
+use wisemove_backends::checkpoint::{self, REPLAY_FILE, WEIGHTS_FILE};
+use wisemove_backends::sanity::{CartPole, Pendulum};
+use wisemove_backends::{train_ddpg, train_dqn, DdpgConfig, DqnConfig, NoProgress, RunEnd, RunOptions, TrainError};
+
+fn small_ddpg() -> DdpgConfig {
+    DdpgConfig { hidden: vec![16, 16], batch_size: 16, warmup_steps: 150, buffer_capacity: 700, ..Default::default() }
+}
+
+fn small_dqn() -> DqnConfig {
+    DqnConfig {
+        hidden: vec![16],
+        batch_size: 16,
+        learning_starts: 100,
+        buffer_capacity: 500,
+        epsilon_decay_steps: 500,
+        ..Default::default()
+    }
+}
+
+fn opts(dir: &Path, halt: Option<usize>) -> RunOptions {
+    RunOptions {
+        total_steps: 1_200,
+        seed: 11,
+        checkpoint_dir: Some(dir.to_path_buf()),
+        checkpoint_every: 300,
+        halt_after_checkpoint_at: halt,
+    }
+}
+
+fn assert_same_checkpoints(a: &Path, b: &Path) {
+    let (ca, cb) = (checkpoint::load(a).unwrap(), checkpoint::load(b).unwrap());
+    assert!(!ca.tensors.is_empty());
+    for (x, y) in ca.tensors.iter().zip(&cb.tensors) {
+        assert_eq!(x.name, y.name);
+        let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&x.data), bits(&y.data), "tensor {} differs", x.name);
+    }
+    assert_eq!(ca.tensors.len(), cb.tensors.len());
+    assert_eq!(ca.replay, cb.replay);
+    assert_eq!(ca.state, cb.state, "step counter, RNG and metrics agree");
+}
+
+#[test]
+fn ddpg_resumed_run_matches_uninterrupted_run_bit_for_bit() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (straight, killed) = (tmp.path().join("straight"), tmp.path().join("killed"));
+    let a = train_ddpg(&mut Pendulum::new(), &small_ddpg(), &opts(&straight, None), false, &mut NoProgress).unwrap();
+    assert_eq!((a.end, a.steps), (RunEnd::Completed, 1_200));
+
+    let half = train_ddpg(&mut Pendulum::new(), &small_ddpg(), &opts(&killed, Some(600)), false, &mut NoProgress).unwrap();
+    assert_eq!(half.end, RunEnd::Halted);
+    assert!(half.steps >= 600 && half.steps < 1_200);
+    drop(half);
+    // Fresh environment and agent, everything from disk; the config passed is ignored.
+    let other = DdpgConfig { gamma: 0.5, ..small_ddpg() };
+    let b = train_ddpg(&mut Pendulum::new(), &other, &opts(&killed, None), true, &mut NoProgress).unwrap();
+    assert_eq!((b.end, b.steps), (RunEnd::Completed, 1_200));
+    assert_eq!(a.metrics, b.metrics);
+    assert_same_checkpoints(&straight, &killed);
+}
+
+#[test]
+fn dqn_resumed_run_matches_uninterrupted_run_bit_for_bit() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (straight, killed) = (tmp.path().join("straight"), tmp.path().join("killed"));
+    let a = train_dqn(&mut CartPole::new(), &small_dqn(), &opts(&straight, None), false, &mut NoProgress).unwrap();
+    let half = train_dqn(&mut CartPole::new(), &small_dqn(), &opts(&killed, Some(500)), false, &mut NoProgress).unwrap();
+    assert_eq!(half.end, RunEnd::Halted);
+    let b = train_dqn(&mut CartPole::new(), &small_dqn(), &opts(&killed, None), true, &mut NoProgress).unwrap();
+    assert_eq!(a.steps, b.steps);
+    assert_eq!(a.metrics, b.metrics);
+    assert_same_checkpoints(&straight, &killed);
+}
+
+#[test]
+fn damaged_checkpoints_are_clear_errors_not_panics() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("ckpt");
+    let short = RunOptions { total_steps: 400, ..opts(&dir, None) };
+    train_ddpg(&mut Pendulum::new(), &small_ddpg(), &short, false, &mut NoProgress).unwrap();
+    let resume = || train_ddpg(&mut Pendulum::new(), &small_ddpg(), &short, true, &mut NoProgress);
+
+    let w = dir.join(WEIGHTS_FILE);
+    let good = std::fs::read(&w).unwrap();
+    let mut flipped = good.clone();
+    let last = flipped.len() - 1;
+    flipped[last] ^= 1;
+    std::fs::write(&w, &flipped).unwrap();
+    let err = resume().unwrap_err().to_string();
+    assert!(err.contains(WEIGHTS_FILE) && err.contains("corrupt"), "{err}");
+    std::fs::write(&w, &good).unwrap();
+
+    let r = dir.join(REPLAY_FILE);
+    let bytes = std::fs::read(&r).unwrap();
+    std::fs::write(&r, &bytes[..bytes.len() / 2]).unwrap();
+    let err = resume().unwrap_err().to_string();
+    assert!(err.contains(REPLAY_FILE) && err.contains("truncated"), "{err}");
+
+    // a DDPG checkpoint cannot resume DQN
+    std::fs::write(&r, &bytes).unwrap();
+    let err = train_dqn(&mut CartPole::new(), &small_dqn(), &short, true, &mut NoProgress).unwrap_err();
+    assert!(matches!(err, TrainError::Checkpoint(_)), "{err}");
+}
