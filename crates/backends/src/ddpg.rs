@@ -194,8 +194,8 @@ impl Ddpg {
         let next = Tensor::from_slice(&self.batch.next_obs, (b, od), &DEVICE)?;
 
         // Critic loss: (Q(s, a) - (r + γ (1 - terminated) Q'(s', μ'(s'))))².
-        let next_act = self.actor_target.forward(&next)?;
-        let q_next = flat(&self.critic_target.forward(&Tensor::cat(&[&next, &next_act], 1)?)?)?;
+        let next_act = self.actor_target.forward_frozen(&next)?;
+        let q_next = flat(&self.critic_target.forward_frozen(&Tensor::cat(&[&next, &next_act], 1)?)?)?;
         let y: Vec<f32> = (0..b)
             .map(|i| self.batch.rewards[i] + self.config.gamma * (1.0 - self.batch.terminated[i]) * q_next[i])
             .collect();
@@ -204,9 +204,10 @@ impl Ddpg {
         let critic_loss = (q - y)?.sqr()?.mean_all()?;
         self.critic_opt.step(&critic_loss.backward()?)?;
 
-        // Actor loss: -Q(s, μ(s)); only the actor's parameters are updated.
+        // Actor loss: -Q(s, μ(s)), differentiated through the (frozen) critic into
+        // the actor's parameters only.
         let pi = self.actor.forward(&obs)?;
-        let actor_loss = self.critic.forward(&Tensor::cat(&[&obs, &pi], 1)?)?.mean_all()?.neg()?;
+        let actor_loss = self.critic.forward_frozen(&Tensor::cat(&[&obs, &pi], 1)?)?.mean_all()?.neg()?;
         self.actor_opt.step(&actor_loss.backward()?)?;
 
         // Soft target updates.

@@ -213,8 +213,8 @@ impl Dqn {
         let next = Tensor::from_slice(&self.batch.next_obs, (b, od), &DEVICE)?;
 
         // TD target: r + γ (1 - terminated) Q'(s', argmax over valid a' of Q(s', a')).
-        let q_next_target = flat(&self.q_target.forward(&next)?)?;
-        let q_next_online = if self.config.double { flat(&self.q.forward(&next)?)? } else { q_next_target.clone() };
+        let q_next_target = flat(&self.q_target.forward_frozen(&next)?)?;
+        let q_next_online = if self.config.double { flat(&self.q.forward_frozen(&next)?)? } else { q_next_target.clone() };
         let y: Vec<f32> = (0..b)
             .map(|i| {
                 let row = i * n..(i + 1) * n;

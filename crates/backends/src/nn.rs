@@ -92,21 +92,33 @@ impl Mlp {
         Ok(Self { layers, hidden, output })
     }
 
-    /// Forward a batch `rows × in` to `rows × out`.
+    /// Forward a batch `rows × in` to `rows × out`, tracking gradients of the
+    /// parameters.
     pub fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
+        self.forward_with(x, |v| v.as_tensor().clone())
+    }
+
+    /// Forward with the parameters treated as constants: no gradient reaches them
+    /// (gradients still flow to `x`). Cheaper; for targets, acting, and the DDPG actor
+    /// loss through the critic.
+    pub fn forward_frozen(&self, x: &Tensor) -> candle_core::Result<Tensor> {
+        self.forward_with(x, Var::as_detached_tensor)
+    }
+
+    fn forward_with(&self, x: &Tensor, param: impl Fn(&Var) -> Tensor) -> candle_core::Result<Tensor> {
         let mut h = x.clone();
         let n = self.layers.len();
         for (k, (w, b)) in self.layers.iter().enumerate() {
-            h = h.matmul(w.as_tensor())?.broadcast_add(b.as_tensor())?;
+            h = h.matmul(&param(w))?.broadcast_add(&param(b))?;
             h = if k + 1 == n { self.output.apply(h)? } else { self.hidden.apply(h)? };
         }
         Ok(h)
     }
 
-    /// Forward one input vector.
+    /// Forward one input vector (no gradients).
     pub fn forward_one(&self, x: &[f32]) -> candle_core::Result<Vec<f32>> {
         let t = Tensor::from_slice(x, (1, x.len()), &DEVICE)?;
-        self.forward(&t)?.flatten_all()?.to_vec1()
+        self.forward_frozen(&t)?.flatten_all()?.to_vec1()
     }
 
     /// The parameters, `w0, b0, w1, b1, …`.
@@ -222,15 +234,13 @@ impl Adam {
         let bc1 = 1.0 - c.beta1.powi(self.t as i32);
         let bc2 = 1.0 - c.beta2.powi(self.t as i32);
         let step = c.lr / bc1;
-        let bc2_sqrt = bc2.sqrt();
+        let inv_bc2_sqrt = 1.0 / bc2.sqrt();
         for (k, var) in self.vars.iter().enumerate() {
             let mut p = flat(var.as_tensor())?;
-            let (m, v) = (&mut self.m[k], &mut self.v[k]);
-            for i in 0..p.len() {
-                let g = gs[k][i];
-                m[i] = c.beta1 * m[i] + (1.0 - c.beta1) * g;
-                v[i] = c.beta2 * v[i] + (1.0 - c.beta2) * g * g;
-                p[i] -= step * m[i] / (v[i].sqrt() / bc2_sqrt + c.eps);
+            for (((p, m), v), &g) in p.iter_mut().zip(self.m[k].iter_mut()).zip(self.v[k].iter_mut()).zip(&gs[k]) {
+                *m = c.beta1 * *m + (1.0 - c.beta1) * g;
+                *v = c.beta2 * *v + (1.0 - c.beta2) * g * g;
+                *p -= step * *m / (v.sqrt() * inv_bc2_sqrt + c.eps);
             }
             var.set(&Tensor::from_vec(p, var.shape(), &DEVICE)?)?;
         }
