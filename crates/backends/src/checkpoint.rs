@@ -74,7 +74,10 @@ pub enum CheckpointError {
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CheckpointError + '_ {
-    move |source| CheckpointError::Io { path: path.to_path_buf(), source }
+    move |source| CheckpointError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
 }
 
 /// A named `f32` tensor as stored in the weights file.
@@ -102,10 +105,13 @@ pub struct Checkpoint {
 impl Checkpoint {
     /// The tensor called `name`, or a clear error.
     pub fn tensor(&self, name: &str, path: &Path) -> Result<&NamedTensor, CheckpointError> {
-        self.tensors.iter().find(|t| t.name == name).ok_or_else(|| CheckpointError::Weights {
-            path: path.join(WEIGHTS_FILE),
-            reason: format!("tensor {name} is missing"),
-        })
+        self.tensors
+            .iter()
+            .find(|t| t.name == name)
+            .ok_or_else(|| CheckpointError::Weights {
+                path: path.join(WEIGHTS_FILE),
+                reason: format!("tensor {name} is missing"),
+            })
     }
 }
 
@@ -120,7 +126,10 @@ fn sync_dir(dir: &Path) -> Result<(), CheckpointError> {
 }
 
 fn sibling(dir: &Path, suffix: &str) -> PathBuf {
-    let mut name = dir.file_name().map(|n| n.to_os_string()).unwrap_or_else(|| "checkpoint".into());
+    let mut name = dir
+        .file_name()
+        .map(|n| n.to_os_string())
+        .unwrap_or_else(|| "checkpoint".into());
     name.push(suffix);
     dir.with_file_name(name)
 }
@@ -143,16 +152,28 @@ pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), CheckpointError> {
 fn weights_bytes(tensors: &[NamedTensor]) -> Result<Vec<u8>, CheckpointError> {
     let raw: Vec<(String, Vec<usize>, Vec<u8>)> = tensors
         .iter()
-        .map(|t| (t.name.clone(), t.shape.clone(), t.data.iter().flat_map(|x| x.to_le_bytes()).collect()))
+        .map(|t| {
+            (
+                t.name.clone(),
+                t.shape.clone(),
+                t.data.iter().flat_map(|x| x.to_le_bytes()).collect(),
+            )
+        })
         .collect();
     let mut views = Vec::with_capacity(raw.len());
     for (name, shape, bytes) in &raw {
-        let view = TensorView::new(Dtype::F32, shape.clone(), bytes)
-            .map_err(|e| CheckpointError::Weights { path: PathBuf::from(WEIGHTS_FILE), reason: e.to_string() })?;
+        let view = TensorView::new(Dtype::F32, shape.clone(), bytes).map_err(|e| {
+            CheckpointError::Weights {
+                path: PathBuf::from(WEIGHTS_FILE),
+                reason: e.to_string(),
+            }
+        })?;
         views.push((name.clone(), view));
     }
-    safetensors::tensor::serialize(views, None)
-        .map_err(|e| CheckpointError::Weights { path: PathBuf::from(WEIGHTS_FILE), reason: e.to_string() })
+    safetensors::tensor::serialize(views, None).map_err(|e| CheckpointError::Weights {
+        path: PathBuf::from(WEIGHTS_FILE),
+        reason: e.to_string(),
+    })
 }
 
 /// Write the checkpoint into `dir`, atomically replacing any previous one.
@@ -208,30 +229,56 @@ pub fn load(dir: &Path) -> Result<Checkpoint, CheckpointError> {
         weights_checksum: u64,
         state: serde_json::Value,
     }
-    let env: Envelope = serde_json::from_slice(&state_bytes)
-        .map_err(|source| CheckpointError::State { path: state_path.clone(), source })?;
+    let env: Envelope =
+        serde_json::from_slice(&state_bytes).map_err(|source| CheckpointError::State {
+            path: state_path.clone(),
+            source,
+        })?;
 
     let wpath = dir.join(WEIGHTS_FILE);
     let wbytes = fs::read(&wpath).map_err(io(&wpath))?;
-    let bad = |reason: String| CheckpointError::Weights { path: wpath.clone(), reason };
+    let bad = |reason: String| CheckpointError::Weights {
+        path: wpath.clone(),
+        reason,
+    };
     if fnv1a(&wbytes) != env.weights_checksum {
-        return Err(bad("checksum does not match the one recorded in state.json".into()));
+        return Err(bad(
+            "checksum does not match the one recorded in state.json".into(),
+        ));
     }
     let st = safetensors::SafeTensors::deserialize(&wbytes).map_err(|e| bad(e.to_string()))?;
     let mut tensors = Vec::new();
     for (name, view) in st.tensors() {
         if view.dtype() != Dtype::F32 {
-            return Err(bad(format!("tensor {name} has dtype {:?}, expected F32", view.dtype())));
+            return Err(bad(format!(
+                "tensor {name} has dtype {:?}, expected F32",
+                view.dtype()
+            )));
         }
-        let data = view.data().chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes"))).collect();
-        tensors.push(NamedTensor { name, shape: view.shape().to_vec(), data });
+        let data = view
+            .data()
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes")))
+            .collect();
+        tensors.push(NamedTensor {
+            name,
+            shape: view.shape().to_vec(),
+            data,
+        });
     }
     tensors.sort_by(|a, b| a.name.cmp(&b.name));
 
     let rpath = dir.join(REPLAY_FILE);
     let rbytes = fs::read(&rpath).map_err(io(&rpath))?;
-    let replay = ReplayBuffer::from_bytes(&rbytes).map_err(|source| CheckpointError::Replay { path: rpath, source })?;
-    Ok(Checkpoint { tensors, state: env.state, replay })
+    let replay = ReplayBuffer::from_bytes(&rbytes).map_err(|source| CheckpointError::Replay {
+        path: rpath,
+        source,
+    })?;
+    Ok(Checkpoint {
+        tensors,
+        state: env.state,
+        replay,
+    })
 }
 
 #[cfg(test)]
@@ -240,7 +287,11 @@ mod tests {
 
     fn sample() -> Checkpoint {
         Checkpoint {
-            tensors: vec![NamedTensor { name: "a.0.weight".into(), shape: vec![2, 2], data: vec![1.0, 2.0, 3.0, 4.0] }],
+            tensors: vec![NamedTensor {
+                name: "a.0.weight".into(),
+                shape: vec![2, 2],
+                data: vec![1.0, 2.0, 3.0, 4.0],
+            }],
             state: serde_json::json!({"step": 5}),
             replay: ReplayBuffer::new(4, 1, 1),
         }
@@ -272,14 +323,20 @@ mod tests {
         let bytes = fs::read(&w).unwrap();
         fs::write(&w, &bytes[..bytes.len() - 4]).unwrap();
         let err = load(&dir).unwrap_err().to_string();
-        assert!(err.contains("weights.safetensors") && err.contains("corrupt or truncated"), "{err}");
+        assert!(
+            err.contains("weights.safetensors") && err.contains("corrupt or truncated"),
+            "{err}"
+        );
 
         save(&dir, &sample()).unwrap();
         let r = dir.join(REPLAY_FILE);
         let bytes = fs::read(&r).unwrap();
         fs::write(&r, &bytes[..bytes.len() - 1]).unwrap();
         let err = load(&dir).unwrap_err().to_string();
-        assert!(err.contains("replay.bin") && err.contains("truncated"), "{err}");
+        assert!(
+            err.contains("replay.bin") && err.contains("truncated"),
+            "{err}"
+        );
 
         let err = load(&tmp.path().join("nothing")).unwrap_err();
         assert!(matches!(err, CheckpointError::Missing(_)));

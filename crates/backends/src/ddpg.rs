@@ -148,10 +148,22 @@ impl Ddpg {
                 "action bounds must have {act_dim} components with lo < hi, got {lo:?} / {hi:?}"
             )));
         }
-        let sizes = |input: usize, output: usize| [&[input][..], &config.hidden, &[output]].concat();
-        let actor = Mlp::new(&sizes(obs_dim, act_dim), Activation::Relu, Activation::Tanh, config.final_layer_init, rng)?;
-        let critic =
-            Mlp::new(&sizes(obs_dim + act_dim, 1), Activation::Relu, Activation::Identity, config.final_layer_init, rng)?;
+        let sizes =
+            |input: usize, output: usize| [&[input][..], &config.hidden, &[output]].concat();
+        let actor = Mlp::new(
+            &sizes(obs_dim, act_dim),
+            Activation::Relu,
+            Activation::Tanh,
+            config.final_layer_init,
+            rng,
+        )?;
+        let critic = Mlp::new(
+            &sizes(obs_dim + act_dim, 1),
+            Activation::Relu,
+            Activation::Identity,
+            config.final_layer_init,
+            rng,
+        )?;
         Ok(Self {
             actor_target: actor.deep_clone()?,
             critic_target: critic.deep_clone()?,
@@ -195,9 +207,16 @@ impl Ddpg {
 
         // Critic loss: (Q(s, a) - (r + γ (1 - terminated) Q'(s', μ'(s'))))².
         let next_act = self.actor_target.forward_frozen(&next)?;
-        let q_next = flat(&self.critic_target.forward_frozen(&Tensor::cat(&[&next, &next_act], 1)?)?)?;
+        let q_next = flat(
+            &self
+                .critic_target
+                .forward_frozen(&Tensor::cat(&[&next, &next_act], 1)?)?,
+        )?;
         let y: Vec<f32> = (0..b)
-            .map(|i| self.batch.rewards[i] + self.config.gamma * (1.0 - self.batch.terminated[i]) * q_next[i])
+            .map(|i| {
+                self.batch.rewards[i]
+                    + self.config.gamma * (1.0 - self.batch.terminated[i]) * q_next[i]
+            })
             .collect();
         let y = Tensor::from_vec(y, (b, 1), &DEVICE)?;
         let q = self.critic.forward(&Tensor::cat(&[&obs, &act], 1)?)?;
@@ -207,13 +226,22 @@ impl Ddpg {
         // Actor loss: -Q(s, μ(s)), differentiated through the (frozen) critic into
         // the actor's parameters only.
         let pi = self.actor.forward(&obs)?;
-        let actor_loss = self.critic.forward_frozen(&Tensor::cat(&[&obs, &pi], 1)?)?.mean_all()?.neg()?;
+        let actor_loss = self
+            .critic
+            .forward_frozen(&Tensor::cat(&[&obs, &pi], 1)?)?
+            .mean_all()?
+            .neg()?;
         self.actor_opt.step(&actor_loss.backward()?)?;
 
         // Soft target updates.
-        self.actor_target.soft_update_from(&self.actor, self.config.tau)?;
-        self.critic_target.soft_update_from(&self.critic, self.config.tau)?;
-        Ok(Losses { value: scalar(&critic_loss)?, policy: Some(scalar(&actor_loss)?) })
+        self.actor_target
+            .soft_update_from(&self.actor, self.config.tau)?;
+        self.critic_target
+            .soft_update_from(&self.critic, self.config.tau)?;
+        Ok(Losses {
+            value: scalar(&critic_loss)?,
+            policy: Some(scalar(&actor_loss)?),
+        })
     }
 
     fn tensors(&self) -> Result<Vec<checkpoint::NamedTensor>, TrainError> {
@@ -229,15 +257,30 @@ impl Ddpg {
 
     /// Rebuild an agent and the loop state from a checkpoint directory. The
     /// environment's dimensions and bounds must match the checkpoint's.
-    fn restore(dir: &Path, obs_dim: usize, act_dim: usize, bounds: (Vec<f32>, Vec<f32>)) -> Result<(Self, LoopState), TrainError> {
+    fn restore(
+        dir: &Path,
+        obs_dim: usize,
+        act_dim: usize,
+        bounds: (Vec<f32>, Vec<f32>),
+    ) -> Result<(Self, LoopState), TrainError> {
         let ckpt = checkpoint::load(dir)?;
-        let state: DdpgState = serde_json::from_value(ckpt.state.clone()).map_err(|source| CheckpointError::State {
-            path: dir.join(checkpoint::STATE_FILE),
-            source,
+        let state: DdpgState = serde_json::from_value(ckpt.state.clone()).map_err(|source| {
+            CheckpointError::State {
+                path: dir.join(checkpoint::STATE_FILE),
+                source,
+            }
         })?;
-        let mismatch = |reason: String| TrainError::Checkpoint(CheckpointError::Mismatch { path: dir.to_path_buf(), reason });
+        let mismatch = |reason: String| {
+            TrainError::Checkpoint(CheckpointError::Mismatch {
+                path: dir.to_path_buf(),
+                reason,
+            })
+        };
         if state.algorithm != ALGORITHM {
-            return Err(mismatch(format!("written by {}, not {ALGORITHM}", state.algorithm)));
+            return Err(mismatch(format!(
+                "written by {}, not {ALGORITHM}",
+                state.algorithm
+            )));
         }
         if (state.obs_dim, state.act_dim) != (obs_dim, act_dim) {
             return Err(mismatch(format!(
@@ -246,15 +289,29 @@ impl Ddpg {
             )));
         }
         // Weights are overwritten below; the init RNG is a throwaway.
-        let mut agent = Self::new(state.config, obs_dim, act_dim, bounds, &mut ChaCha8Rng::seed_from_u64(0))?;
+        let mut agent = Self::new(
+            state.config,
+            obs_dim,
+            act_dim,
+            bounds,
+            &mut ChaCha8Rng::seed_from_u64(0),
+        )?;
         agent.actor.import("actor", &ckpt, dir)?;
         agent.critic.import("critic", &ckpt, dir)?;
         agent.actor_target.import("actor_target", &ckpt, dir)?;
         agent.critic_target.import("critic_target", &ckpt, dir)?;
-        agent.actor_opt.import("adam.actor", state.actor_adam_t, &ckpt, dir)?;
-        agent.critic_opt.import("adam.critic", state.critic_adam_t, &ckpt, dir)?;
-        if ckpt.replay.capacity() != agent.config.buffer_capacity || ckpt.replay.dims() != (obs_dim, act_dim) {
-            return Err(mismatch("replay buffer capacity or dimensions differ from the configuration".into()));
+        agent
+            .actor_opt
+            .import("adam.actor", state.actor_adam_t, &ckpt, dir)?;
+        agent
+            .critic_opt
+            .import("adam.critic", state.critic_adam_t, &ckpt, dir)?;
+        if ckpt.replay.capacity() != agent.config.buffer_capacity
+            || ckpt.replay.dims() != (obs_dim, act_dim)
+        {
+            return Err(mismatch(
+                "replay buffer capacity or dimensions differ from the configuration".into(),
+            ));
         }
         agent.replay = ckpt.replay;
         agent.noise = state.noise;
@@ -262,7 +319,12 @@ impl Ddpg {
     }
 
     /// Load a trained agent (for acting) from a checkpoint directory.
-    pub fn load(dir: &Path, obs_dim: usize, act_dim: usize, bounds: (Vec<f32>, Vec<f32>)) -> Result<Self, TrainError> {
+    pub fn load(
+        dir: &Path,
+        obs_dim: usize,
+        act_dim: usize,
+        bounds: (Vec<f32>, Vec<f32>),
+    ) -> Result<Self, TrainError> {
         Ok(Self::restore(dir, obs_dim, act_dim, bounds)?.0)
     }
 }
@@ -274,7 +336,8 @@ impl<E: ContinuousEnv + ?Sized> OffPolicy for DdpgOn<'_, E> {
     }
     fn begin_episode(&mut self, env: &mut E, seed: u64, obs: &mut [f32]) -> Result<(), TrainError> {
         self.0.noise.reset();
-        env.reset(seed, obs).map_err(|source| TrainError::Env { step: 0, source })
+        env.reset(seed, obs)
+            .map_err(|source| TrainError::Env { step: 0, source })
     }
 
     fn explore(
@@ -288,7 +351,9 @@ impl<E: ContinuousEnv + ?Sized> OffPolicy for DdpgOn<'_, E> {
         let agent = &mut *self.0;
         // Act: uniformly random during warm-up, then μ(s) plus noise, clipped.
         let mut a: Vec<f32> = if step < agent.config.warmup_steps {
-            (0..agent.act_dim).map(|_| rng.random_range(-1.0..=1.0)).collect()
+            (0..agent.act_dim)
+                .map(|_| rng.random_range(-1.0..=1.0))
+                .collect()
         } else {
             let mut a = agent.actor.forward_one(obs)?;
             agent.noise.add(&mut a, rng);
@@ -297,7 +362,9 @@ impl<E: ContinuousEnv + ?Sized> OffPolicy for DdpgOn<'_, E> {
         };
         let mut env_action = a.clone();
         agent.to_env(&mut env_action);
-        let s = env.step(&env_action, next_obs).map_err(|source| TrainError::Env { step, source })?;
+        let s = env
+            .step(&env_action, next_obs)
+            .map_err(|source| TrainError::Env { step, source })?;
         // Store.
         agent.replay.push(Transition {
             obs,
@@ -359,13 +426,37 @@ pub fn train_ddpg<E: ContinuousEnv + ?Sized>(
     let (obs_dim, act_dim, bounds) = (env.obs_dim(), env.act_dim(), env.action_bounds());
     let (mut agent, mut state) = match (&opts.checkpoint_dir, resume) {
         (Some(dir), true) => Ddpg::restore(dir, obs_dim, act_dim, bounds)?,
-        (None, true) => return Err(TrainError::Config("resume needs a checkpoint directory".into())),
+        (None, true) => {
+            return Err(TrainError::Config(
+                "resume needs a checkpoint directory".into(),
+            ))
+        }
         (_, false) => {
             let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
             let agent = Ddpg::new(config.clone(), obs_dim, act_dim, bounds, &mut rng)?;
-            (agent, LoopState { step: 0, episode: 0, last_checkpoint: 0, rng, metrics: Metrics::default() })
+            (
+                agent,
+                LoopState {
+                    step: 0,
+                    episode: 0,
+                    last_checkpoint: 0,
+                    rng,
+                    metrics: Metrics::default(),
+                },
+            )
         }
     };
-    let end = offpolicy::run(&mut DdpgOn(&mut agent, std::marker::PhantomData), env, &mut state, opts, progress)?;
-    Ok(Trained { agent, metrics: state.metrics, steps: state.step, end })
+    let end = offpolicy::run(
+        &mut DdpgOn(&mut agent, std::marker::PhantomData),
+        env,
+        &mut state,
+        opts,
+        progress,
+    )?;
+    Ok(Trained {
+        agent,
+        metrics: state.metrics,
+        steps: state.step,
+        end,
+    })
 }

@@ -66,7 +66,11 @@ impl Default for DqnConfig {
     fn default() -> Self {
         Self {
             hidden: vec![64, 64],
-            adam: AdamConfig { lr: 1e-3, max_grad_norm: Some(10.0), ..AdamConfig::default() },
+            adam: AdamConfig {
+                lr: 1e-3,
+                max_grad_norm: Some(10.0),
+                ..AdamConfig::default()
+            },
             gamma: 0.99,
             batch_size: 64,
             buffer_capacity: 50_000,
@@ -175,10 +179,17 @@ fn random_valid(mask: ActionMask, n: usize, rng: &mut impl Rng) -> Option<usize>
 
 impl Dqn {
     /// A fresh agent, initialised from `rng`.
-    pub fn new(config: DqnConfig, obs_dim: usize, num_actions: usize, rng: &mut impl Rng) -> Result<Self, TrainError> {
+    pub fn new(
+        config: DqnConfig,
+        obs_dim: usize,
+        num_actions: usize,
+        rng: &mut impl Rng,
+    ) -> Result<Self, TrainError> {
         config.validate()?;
         if num_actions == 0 || num_actions > MAX_DISCRETE_ACTIONS {
-            return Err(TrainError::Config(format!("num_actions {num_actions} must be in 1..={MAX_DISCRETE_ACTIONS}")));
+            return Err(TrainError::Config(format!(
+                "num_actions {num_actions} must be in 1..={MAX_DISCRETE_ACTIONS}"
+            )));
         }
         let sizes = [&[obs_dim][..], &config.hidden, &[num_actions]].concat();
         let q = Mlp::new(&sizes, Activation::Relu, Activation::Identity, None, rng)?;
@@ -214,14 +225,19 @@ impl Dqn {
 
         // TD target: r + γ (1 - terminated) Q'(s', argmax over valid a' of Q(s', a')).
         let q_next_target = flat(&self.q_target.forward_frozen(&next)?)?;
-        let q_next_online = if self.config.double { flat(&self.q.forward_frozen(&next)?)? } else { q_next_target.clone() };
+        let q_next_online = if self.config.double {
+            flat(&self.q.forward_frozen(&next)?)?
+        } else {
+            q_next_target.clone()
+        };
         let y: Vec<f32> = (0..b)
             .map(|i| {
                 let row = i * n..(i + 1) * n;
-                let boot = match masked_argmax(&q_next_online[row.clone()], self.batch.next_masks[i]) {
-                    Some(a) => q_next_target[row][a],
-                    None => 0.0,
-                };
+                let boot =
+                    match masked_argmax(&q_next_online[row.clone()], self.batch.next_masks[i]) {
+                        Some(a) => q_next_target[row][a],
+                        None => 0.0,
+                    };
                 self.batch.rewards[i] + self.config.gamma * (1.0 - self.batch.terminated[i]) * boot
             })
             .collect();
@@ -240,7 +256,10 @@ impl Dqn {
             diff.sqr()?.mean_all()?
         };
         self.opt.step(&loss.backward()?)?;
-        Ok(Losses { value: scalar(&loss.to_dtype(DType::F32)?)?, policy: None })
+        Ok(Losses {
+            value: scalar(&loss.to_dtype(DType::F32)?)?,
+            policy: None,
+        })
     }
 
     fn tensors(&self) -> Result<Vec<checkpoint::NamedTensor>, TrainError> {
@@ -251,13 +270,29 @@ impl Dqn {
         Ok(t)
     }
 
-    fn restore(dir: &Path, obs_dim: usize, num_actions: usize) -> Result<(Self, LoopState), TrainError> {
+    fn restore(
+        dir: &Path,
+        obs_dim: usize,
+        num_actions: usize,
+    ) -> Result<(Self, LoopState), TrainError> {
         let ckpt = checkpoint::load(dir)?;
-        let state: DqnState = serde_json::from_value(ckpt.state.clone())
-            .map_err(|source| CheckpointError::State { path: dir.join(checkpoint::STATE_FILE), source })?;
-        let mismatch = |reason: String| TrainError::Checkpoint(CheckpointError::Mismatch { path: dir.to_path_buf(), reason });
+        let state: DqnState = serde_json::from_value(ckpt.state.clone()).map_err(|source| {
+            CheckpointError::State {
+                path: dir.join(checkpoint::STATE_FILE),
+                source,
+            }
+        })?;
+        let mismatch = |reason: String| {
+            TrainError::Checkpoint(CheckpointError::Mismatch {
+                path: dir.to_path_buf(),
+                reason,
+            })
+        };
         if state.algorithm != ALGORITHM {
-            return Err(mismatch(format!("written by {}, not {ALGORITHM}", state.algorithm)));
+            return Err(mismatch(format!(
+                "written by {}, not {ALGORITHM}",
+                state.algorithm
+            )));
         }
         if (state.obs_dim, state.num_actions) != (obs_dim, num_actions) {
             return Err(mismatch(format!(
@@ -265,12 +300,21 @@ impl Dqn {
                 state.obs_dim, state.num_actions
             )));
         }
-        let mut agent = Self::new(state.config, obs_dim, num_actions, &mut ChaCha8Rng::seed_from_u64(0))?;
+        let mut agent = Self::new(
+            state.config,
+            obs_dim,
+            num_actions,
+            &mut ChaCha8Rng::seed_from_u64(0),
+        )?;
         agent.q.import("q", &ckpt, dir)?;
         agent.q_target.import("q_target", &ckpt, dir)?;
         agent.opt.import("adam.q", state.adam_t, &ckpt, dir)?;
-        if ckpt.replay.capacity() != agent.config.buffer_capacity || ckpt.replay.dims() != (obs_dim, 1) {
-            return Err(mismatch("replay buffer capacity or dimensions differ from the configuration".into()));
+        if ckpt.replay.capacity() != agent.config.buffer_capacity
+            || ckpt.replay.dims() != (obs_dim, 1)
+        {
+            return Err(mismatch(
+                "replay buffer capacity or dimensions differ from the configuration".into(),
+            ));
         }
         agent.replay = ckpt.replay;
         Ok((agent, state.run))
@@ -291,7 +335,8 @@ impl<E: DiscreteEnv + ?Sized> OffPolicy for DqnOn<'_, E> {
         self.0.obs_dim
     }
     fn begin_episode(&mut self, env: &mut E, seed: u64, obs: &mut [f32]) -> Result<(), TrainError> {
-        env.reset(seed, obs).map_err(|source| TrainError::Env { step: 0, source })
+        env.reset(seed, obs)
+            .map_err(|source| TrainError::Env { step: 0, source })
     }
 
     fn explore(
@@ -312,7 +357,9 @@ impl<E: DiscreteEnv + ?Sized> OffPolicy for DqnOn<'_, E> {
             masked_argmax(&agent.q.forward_one(obs)?, mask)
         }
         .ok_or(TrainError::NoValidAction { step })?;
-        let s = env.step(action, next_obs).map_err(|source| TrainError::Env { step, source })?;
+        let s = env
+            .step(action, next_obs)
+            .map_err(|source| TrainError::Env { step, source })?;
         // Store, with the next state's mask for the bootstrap target.
         agent.replay.push(Transition {
             obs,
@@ -338,7 +385,9 @@ impl<E: DiscreteEnv + ?Sized> OffPolicy for DqnOn<'_, E> {
         }
         // Target update.
         if step % agent.config.target_update_every == 0 {
-            agent.q_target.soft_update_from(&agent.q, agent.config.tau)?;
+            agent
+                .q_target
+                .soft_update_from(&agent.q, agent.config.tau)?;
         }
         Ok(last)
     }
@@ -374,15 +423,39 @@ pub fn train_dqn<E: DiscreteEnv + ?Sized>(
     let (obs_dim, n) = (env.obs_dim(), env.num_actions());
     let (mut agent, mut state) = match (&opts.checkpoint_dir, resume) {
         (Some(dir), true) => Dqn::restore(dir, obs_dim, n)?,
-        (None, true) => return Err(TrainError::Config("resume needs a checkpoint directory".into())),
+        (None, true) => {
+            return Err(TrainError::Config(
+                "resume needs a checkpoint directory".into(),
+            ))
+        }
         (_, false) => {
             let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
             let agent = Dqn::new(config.clone(), obs_dim, n, &mut rng)?;
-            (agent, LoopState { step: 0, episode: 0, last_checkpoint: 0, rng, metrics: Metrics::default() })
+            (
+                agent,
+                LoopState {
+                    step: 0,
+                    episode: 0,
+                    last_checkpoint: 0,
+                    rng,
+                    metrics: Metrics::default(),
+                },
+            )
         }
     };
-    let end = offpolicy::run(&mut DqnOn(&mut agent, std::marker::PhantomData), env, &mut state, opts, progress)?;
-    Ok(Trained { agent, metrics: state.metrics, steps: state.step, end })
+    let end = offpolicy::run(
+        &mut DqnOn(&mut agent, std::marker::PhantomData),
+        env,
+        &mut state,
+        opts,
+        progress,
+    )?;
+    Ok(Trained {
+        agent,
+        metrics: state.metrics,
+        steps: state.step,
+        end,
+    })
 }
 
 #[cfg(test)]
@@ -402,7 +475,12 @@ mod tests {
 
     #[test]
     fn epsilon_decays_linearly() {
-        let c = DqnConfig { epsilon_start: 1.0, epsilon_end: 0.1, epsilon_decay_steps: 100, ..Default::default() };
+        let c = DqnConfig {
+            epsilon_start: 1.0,
+            epsilon_end: 0.1,
+            epsilon_decay_steps: 100,
+            ..Default::default()
+        };
         assert_eq!(c.epsilon(0), 1.0);
         assert!((c.epsilon(50) - 0.55).abs() < 1e-6);
         assert_eq!(c.epsilon(1000), 0.1);

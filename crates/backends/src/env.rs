@@ -135,6 +135,9 @@ pub(crate) fn check_obs(obs: &[f32], expected: usize) -> Result<(), EnvError> {
     if obs.len() == expected {
         Ok(())
     } else {
-        Err(EnvError::ObsLength { expected, got: obs.len() })
+        Err(EnvError::ObsLength {
+            expected,
+            got: obs.len(),
+        })
     }
 }

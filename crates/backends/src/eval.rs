@@ -26,8 +26,14 @@ fn summarise(returns: Vec<f32>, successes: Vec<bool>) -> EvalSummary {
     let n = returns.len().max(1) as f32;
     let mean = returns.iter().sum::<f32>() / n;
     let var = returns.iter().map(|r| (r - mean).powi(2)).sum::<f32>() / n;
-    let success_rate = (!successes.is_empty()).then(|| successes.iter().filter(|s| **s).count() as f32 / successes.len() as f32);
-    EvalSummary { mean_return: mean, std_return: var.sqrt(), success_rate, returns }
+    let success_rate = (!successes.is_empty())
+        .then(|| successes.iter().filter(|s| **s).count() as f32 / successes.len() as f32);
+    EvalSummary {
+        mean_return: mean,
+        std_return: var.sqrt(),
+        success_rate,
+        returns,
+    }
 }
 
 /// Guard against environments that never end an episode.
@@ -44,11 +50,14 @@ pub fn evaluate_ddpg<E: ContinuousEnv + ?Sized>(
     let mut obs = vec![0.0; env.obs_dim()];
     let (mut returns, mut successes) = (Vec::new(), Vec::new());
     for _ in 0..episodes {
-        env.reset(rng.random(), &mut obs).map_err(|source| TrainError::Env { step: 0, source })?;
+        env.reset(rng.random(), &mut obs)
+            .map_err(|source| TrainError::Env { step: 0, source })?;
         let mut ret = 0.0;
         for step in 0..MAX_EVAL_EPISODE_STEPS {
             let a = agent.act(&obs)?;
-            let s = env.step(&a, &mut obs).map_err(|source| TrainError::Env { step, source })?;
+            let s = env
+                .step(&a, &mut obs)
+                .map_err(|source| TrainError::Env { step, source })?;
             ret += s.reward;
             if s.done() {
                 successes.extend(s.success);
@@ -71,11 +80,16 @@ pub fn evaluate_dqn<E: DiscreteEnv + ?Sized>(
     let mut obs = vec![0.0; env.obs_dim()];
     let (mut returns, mut successes) = (Vec::new(), Vec::new());
     for _ in 0..episodes {
-        env.reset(rng.random(), &mut obs).map_err(|source| TrainError::Env { step: 0, source })?;
+        env.reset(rng.random(), &mut obs)
+            .map_err(|source| TrainError::Env { step: 0, source })?;
         let mut ret = 0.0;
         for step in 0..MAX_EVAL_EPISODE_STEPS {
-            let a = agent.act(&obs, env.action_mask())?.ok_or(TrainError::NoValidAction { step })?;
-            let s = env.step(a, &mut obs).map_err(|source| TrainError::Env { step, source })?;
+            let a = agent
+                .act(&obs, env.action_mask())?
+                .ok_or(TrainError::NoValidAction { step })?;
+            let s = env
+                .step(a, &mut obs)
+                .map_err(|source| TrainError::Env { step, source })?;
             ret += s.reward;
             if s.done() {
                 successes.extend(s.success);

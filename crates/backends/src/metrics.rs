@@ -61,12 +61,15 @@ impl Metrics {
             .take(ROLLING_WINDOW - usize::from(success.is_some()))
             .chain(success)
             .collect();
-        (!recent.is_empty()).then(|| recent.iter().filter(|s| **s).count() as f32 / recent.len() as f32)
+        (!recent.is_empty())
+            .then(|| recent.iter().filter(|s| **s).count() as f32 / recent.len() as f32)
     }
 
     /// CSV with a header: step,episode,return,length,success,success_rate,value_loss,policy_loss.
     pub fn to_csv(&self) -> String {
-        let mut s = String::from("step,episode,return,length,success,success_rate,value_loss,policy_loss\n");
+        let mut s = String::from(
+            "step,episode,return,length,success,success_rate,value_loss,policy_loss\n",
+        );
         for e in &self.episodes {
             s += &format!(
                 "{},{},{},{},{},{},{},{}\n",
@@ -94,7 +97,12 @@ impl Metrics {
         line(&mut img, x0, y0, x0, y1, black);
         if !self.episodes.is_empty() {
             let max_step = self.episodes.last().map(|e| e.step).unwrap_or(1).max(1) as f32;
-            let (mut lo, mut hi) = self.episodes.iter().fold((f32::MAX, f32::MIN), |(l, u), e| (l.min(e.ret), u.max(e.ret)));
+            let (mut lo, mut hi) = self
+                .episodes
+                .iter()
+                .fold((f32::MAX, f32::MIN), |(l, u), e| {
+                    (l.min(e.ret), u.max(e.ret))
+                });
             if hi - lo < 1e-6 {
                 lo -= 1.0;
                 hi += 1.0;
@@ -132,7 +140,10 @@ impl Metrics {
 
     /// Write `metrics.csv`, `metrics.json` and `curve.png` into `dir` (atomically each).
     pub fn write_all(&self, dir: &Path) -> Result<(), CheckpointError> {
-        std::fs::create_dir_all(dir).map_err(|source| CheckpointError::Io { path: dir.to_path_buf(), source })?;
+        std::fs::create_dir_all(dir).map_err(|source| CheckpointError::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?;
         atomic_write(&dir.join("metrics.csv"), self.to_csv().as_bytes())?;
         let json = serde_json::to_vec_pretty(self).expect("metrics serialise");
         atomic_write(&dir.join("metrics.json"), &json)?;
@@ -202,14 +213,23 @@ mod tests {
         assert_eq!(m.episodes[5].success_rate, Some(2.0 / 6.0));
         let csv = m.to_csv();
         assert_eq!(csv.lines().count(), 7);
-        assert!(csv.lines().nth(1).unwrap().starts_with("10,0,-3,10,true,1,0.5,"));
+        assert!(csv
+            .lines()
+            .nth(1)
+            .unwrap()
+            .starts_with("10,0,-3,10,true,1,0.5,"));
         let tmp = tempfile::tempdir().unwrap();
         m.write_all(tmp.path()).unwrap();
-        let back: Metrics = serde_json::from_slice(&std::fs::read(tmp.path().join("metrics.json")).unwrap()).unwrap();
+        let back: Metrics =
+            serde_json::from_slice(&std::fs::read(tmp.path().join("metrics.json")).unwrap())
+                .unwrap();
         assert_eq!(back, m);
         let png = std::fs::read(tmp.path().join("curve.png")).unwrap();
         assert_eq!(&png[1..4], b"PNG");
         let img = image::load_from_memory(&png).unwrap().to_rgb8();
-        assert!(img.pixels().any(|p| *p == Rgb([20, 60, 200])), "the rolling mean is drawn");
+        assert!(
+            img.pixels().any(|p| *p == Rgb([20, 60, 200])),
+            "the rolling mean is drawn"
+        );
     }
 }

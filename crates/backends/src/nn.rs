@@ -84,12 +84,22 @@ impl Mlp {
                 (true, Some(b)) => b,
                 _ => 1.0 / (fan_in as f32).sqrt(),
             };
-            let mut draw = |n: usize| -> Vec<f32> { (0..n).map(|_| rng.random_range(-bound..=bound)).collect() };
-            let w = Var::from_tensor(&Tensor::from_vec(draw(fan_in * fan_out), (fan_in, fan_out), &DEVICE)?)?;
+            let mut draw = |n: usize| -> Vec<f32> {
+                (0..n).map(|_| rng.random_range(-bound..=bound)).collect()
+            };
+            let w = Var::from_tensor(&Tensor::from_vec(
+                draw(fan_in * fan_out),
+                (fan_in, fan_out),
+                &DEVICE,
+            )?)?;
             let b = Var::from_tensor(&Tensor::from_vec(draw(fan_out), fan_out, &DEVICE)?)?;
             layers.push((w, b));
         }
-        Ok(Self { layers, hidden, output })
+        Ok(Self {
+            layers,
+            hidden,
+            output,
+        })
     }
 
     /// Forward a batch `rows × in` to `rows × out`, tracking gradients of the
@@ -105,12 +115,20 @@ impl Mlp {
         self.forward_with(x, Var::as_detached_tensor)
     }
 
-    fn forward_with(&self, x: &Tensor, param: impl Fn(&Var) -> Tensor) -> candle_core::Result<Tensor> {
+    fn forward_with(
+        &self,
+        x: &Tensor,
+        param: impl Fn(&Var) -> Tensor,
+    ) -> candle_core::Result<Tensor> {
         let mut h = x.clone();
         let n = self.layers.len();
         for (k, (w, b)) in self.layers.iter().enumerate() {
             h = h.matmul(&param(w))?.broadcast_add(&param(b))?;
-            h = if k + 1 == n { self.output.apply(h)? } else { self.hidden.apply(h)? };
+            h = if k + 1 == n {
+                self.output.apply(h)?
+            } else {
+                self.hidden.apply(h)?
+            };
         }
         Ok(h)
     }
@@ -123,7 +141,10 @@ impl Mlp {
 
     /// The parameters, `w0, b0, w1, b1, …`.
     pub fn vars(&self) -> Vec<Var> {
-        self.layers.iter().flat_map(|(w, b)| [w.clone(), b.clone()]).collect()
+        self.layers
+            .iter()
+            .flat_map(|(w, b)| [w.clone(), b.clone()])
+            .collect()
     }
 
     /// Parameter names under `prefix`: `prefix.0.weight`, `prefix.0.bias`, ….
@@ -138,9 +159,18 @@ impl Mlp {
         let layers = self
             .layers
             .iter()
-            .map(|(w, b)| Ok((Var::from_tensor(&w.as_tensor().copy()?)?, Var::from_tensor(&b.as_tensor().copy()?)?)))
+            .map(|(w, b)| {
+                Ok((
+                    Var::from_tensor(&w.as_tensor().copy()?)?,
+                    Var::from_tensor(&b.as_tensor().copy()?)?,
+                ))
+            })
             .collect::<candle_core::Result<_>>()?;
-        Ok(Self { layers, hidden: self.hidden, output: self.output })
+        Ok(Self {
+            layers,
+            hidden: self.hidden,
+            output: self.output,
+        })
     }
 
     /// `self ← τ·online + (1-τ)·self`, the soft target update (τ = 1 copies).
@@ -186,7 +216,13 @@ pub struct AdamConfig {
 
 impl Default for AdamConfig {
     fn default() -> Self {
-        Self { lr: 1e-3, beta1: 0.9, beta2: 0.999, eps: 1e-8, max_grad_norm: None }
+        Self {
+            lr: 1e-3,
+            beta1: 0.9,
+            beta2: 0.999,
+            eps: 1e-8,
+            max_grad_norm: None,
+        }
     }
 }
 
@@ -209,7 +245,13 @@ impl Adam {
     /// An optimiser for `vars` with zero moments.
     pub fn new(vars: Vec<Var>, config: AdamConfig) -> Self {
         let m: Vec<Vec<f32>> = vars.iter().map(|v| vec![0.0; v.elem_count()]).collect();
-        Self { config, t: 0, v: m.clone(), m, vars }
+        Self {
+            config,
+            t: 0,
+            v: m.clone(),
+            m,
+            vars,
+        }
     }
 
     /// One update from the gradients of a loss. A var without gradient gets a zero
@@ -237,7 +279,12 @@ impl Adam {
         let inv_bc2_sqrt = 1.0 / bc2.sqrt();
         for (k, var) in self.vars.iter().enumerate() {
             let mut p = flat(var.as_tensor())?;
-            for (((p, m), v), &g) in p.iter_mut().zip(self.m[k].iter_mut()).zip(self.v[k].iter_mut()).zip(&gs[k]) {
+            for (((p, m), v), &g) in p
+                .iter_mut()
+                .zip(self.m[k].iter_mut())
+                .zip(self.v[k].iter_mut())
+                .zip(&gs[k])
+            {
                 *m = c.beta1 * *m + (1.0 - c.beta1) * g;
                 *v = c.beta2 * *v + (1.0 - c.beta2) * g * g;
                 *p -= step * *m / (v.sqrt() * inv_bc2_sqrt + c.eps);
@@ -261,12 +308,30 @@ mod tests {
 
     #[test]
     fn same_seed_same_weights_and_forward_matches_by_hand() {
-        let a = Mlp::new(&[2, 3, 1], Activation::Relu, Activation::Identity, None, &mut ChaCha8Rng::seed_from_u64(4)).unwrap();
-        let b = Mlp::new(&[2, 3, 1], Activation::Relu, Activation::Identity, None, &mut ChaCha8Rng::seed_from_u64(4)).unwrap();
+        let a = Mlp::new(
+            &[2, 3, 1],
+            Activation::Relu,
+            Activation::Identity,
+            None,
+            &mut ChaCha8Rng::seed_from_u64(4),
+        )
+        .unwrap();
+        let b = Mlp::new(
+            &[2, 3, 1],
+            Activation::Relu,
+            Activation::Identity,
+            None,
+            &mut ChaCha8Rng::seed_from_u64(4),
+        )
+        .unwrap();
         for (x, y) in a.vars().iter().zip(b.vars()) {
             assert_eq!(flat(x.as_tensor()).unwrap(), flat(y.as_tensor()).unwrap());
         }
-        let v: Vec<Vec<f32>> = a.vars().iter().map(|v| flat(v.as_tensor()).unwrap()).collect();
+        let v: Vec<Vec<f32>> = a
+            .vars()
+            .iter()
+            .map(|v| flat(v.as_tensor()).unwrap())
+            .collect();
         assert!(v[0].iter().all(|w| w.abs() <= 1.0 / 2f32.sqrt()));
         let x = [0.3f32, -0.7];
         let mut expect = v[3][0];
@@ -281,21 +346,61 @@ mod tests {
     #[test]
     fn adam_minimises_a_quadratic_and_soft_update_interpolates() {
         let mut rng = ChaCha8Rng::seed_from_u64(0);
-        let net = Mlp::new(&[1, 1], Activation::Relu, Activation::Identity, None, &mut rng).unwrap();
-        let mut adam = Adam::new(net.vars(), AdamConfig { lr: 0.05, ..Default::default() });
+        let net = Mlp::new(
+            &[1, 1],
+            Activation::Relu,
+            Activation::Identity,
+            None,
+            &mut rng,
+        )
+        .unwrap();
+        let mut adam = Adam::new(
+            net.vars(),
+            AdamConfig {
+                lr: 0.05,
+                ..Default::default()
+            },
+        );
         let x = Tensor::from_slice(&[1.0f32, 2.0, -1.0], (3, 1), &DEVICE).unwrap();
         let y = Tensor::from_slice(&[3.0f32, 5.0, -1.0], (3, 1), &DEVICE).unwrap(); // y = 2x + 1
         for _ in 0..2000 {
-            let loss = (net.forward(&x).unwrap() - &y).unwrap().sqr().unwrap().mean_all().unwrap();
+            let loss = (net.forward(&x).unwrap() - &y)
+                .unwrap()
+                .sqr()
+                .unwrap()
+                .mean_all()
+                .unwrap();
             adam.step(&loss.backward().unwrap()).unwrap();
         }
-        let p: Vec<f32> = net.vars().iter().flat_map(|v| flat(v.as_tensor()).unwrap()).collect();
-        assert!((p[0] - 2.0).abs() < 1e-2 && (p[1] - 1.0).abs() < 1e-2, "{p:?}");
+        let p: Vec<f32> = net
+            .vars()
+            .iter()
+            .flat_map(|v| flat(v.as_tensor()).unwrap())
+            .collect();
+        assert!(
+            (p[0] - 2.0).abs() < 1e-2 && (p[1] - 1.0).abs() < 1e-2,
+            "{p:?}"
+        );
 
-        let target = Mlp::new(&[1, 1], Activation::Relu, Activation::Identity, None, &mut rng).unwrap();
-        let before: Vec<f32> = target.vars().iter().flat_map(|v| flat(v.as_tensor()).unwrap()).collect();
+        let target = Mlp::new(
+            &[1, 1],
+            Activation::Relu,
+            Activation::Identity,
+            None,
+            &mut rng,
+        )
+        .unwrap();
+        let before: Vec<f32> = target
+            .vars()
+            .iter()
+            .flat_map(|v| flat(v.as_tensor()).unwrap())
+            .collect();
         target.soft_update_from(&net, 0.25).unwrap();
-        let after: Vec<f32> = target.vars().iter().flat_map(|v| flat(v.as_tensor()).unwrap()).collect();
+        let after: Vec<f32> = target
+            .vars()
+            .iter()
+            .flat_map(|v| flat(v.as_tensor()).unwrap())
+            .collect();
         for i in 0..2 {
             assert!((after[i] - (0.75 * before[i] + 0.25 * p[i])).abs() < 1e-6);
         }
@@ -321,12 +426,21 @@ mod persist {
         /// Append the parameters as `prefix.k.weight` / `prefix.k.bias`.
         pub fn export(&self, prefix: &str, out: &mut Vec<NamedTensor>) -> Result<(), TrainError> {
             for (name, var) in self.names(prefix).into_iter().zip(self.vars()) {
-                out.push(NamedTensor { name, shape: var.dims().to_vec(), data: flat(var.as_tensor())? });
+                out.push(NamedTensor {
+                    name,
+                    shape: var.dims().to_vec(),
+                    data: flat(var.as_tensor())?,
+                });
             }
             Ok(())
         }
         /// Overwrite the parameters from a checkpoint (shapes must match).
-        pub fn import(&self, prefix: &str, ckpt: &Checkpoint, dir: &Path) -> Result<(), TrainError> {
+        pub fn import(
+            &self,
+            prefix: &str,
+            ckpt: &Checkpoint,
+            dir: &Path,
+        ) -> Result<(), TrainError> {
             for (name, var) in self.names(prefix).into_iter().zip(self.vars()) {
                 let t = ckpt.tensor(&name, dir)?;
                 if t.shape != var.dims() {
@@ -342,12 +456,26 @@ mod persist {
         /// Append the moments as `prefix.m.k` / `prefix.v.k`.
         pub fn export(&self, prefix: &str, out: &mut Vec<NamedTensor>) {
             for (k, (m, v)) in self.m.iter().zip(&self.v).enumerate() {
-                out.push(NamedTensor { name: format!("{prefix}.m.{k}"), shape: vec![m.len()], data: m.clone() });
-                out.push(NamedTensor { name: format!("{prefix}.v.{k}"), shape: vec![v.len()], data: v.clone() });
+                out.push(NamedTensor {
+                    name: format!("{prefix}.m.{k}"),
+                    shape: vec![m.len()],
+                    data: m.clone(),
+                });
+                out.push(NamedTensor {
+                    name: format!("{prefix}.v.{k}"),
+                    shape: vec![v.len()],
+                    data: v.clone(),
+                });
             }
         }
         /// Restore the moments and the update count `t`.
-        pub fn import(&mut self, prefix: &str, t: u64, ckpt: &Checkpoint, dir: &Path) -> Result<(), TrainError> {
+        pub fn import(
+            &mut self,
+            prefix: &str,
+            t: u64,
+            ckpt: &Checkpoint,
+            dir: &Path,
+        ) -> Result<(), TrainError> {
             for k in 0..self.m.len() {
                 for (which, store) in [("m", &mut self.m[k]), ("v", &mut self.v[k])] {
                     let name = format!("{prefix}.{which}.{k}");

@@ -48,7 +48,10 @@ pub struct Noise {
 impl Noise {
     /// A process for `dim` components.
     pub fn new(config: NoiseConfig, dim: usize) -> Self {
-        Self { config, state: vec![0.0; dim] }
+        Self {
+            config,
+            state: vec![0.0; dim],
+        }
     }
     /// Start of an episode.
     pub fn reset(&mut self) {
@@ -57,7 +60,9 @@ impl Noise {
     /// Add one noise draw to `action` in place.
     pub fn add(&mut self, action: &mut [f32], rng: &mut impl Rng) {
         match self.config {
-            NoiseConfig::Gaussian { sigma } => action.iter_mut().for_each(|a| *a += sigma * standard_normal(rng)),
+            NoiseConfig::Gaussian { sigma } => action
+                .iter_mut()
+                .for_each(|a| *a += sigma * standard_normal(rng)),
             NoiseConfig::OrnsteinUhlenbeck { sigma, theta, dt } => {
                 for (a, x) in action.iter_mut().zip(self.state.iter_mut()) {
                     *x += -theta * *x * dt + sigma * dt.sqrt() * standard_normal(rng);
@@ -86,9 +91,19 @@ mod tests {
             .collect();
         let mean = xs.iter().sum::<f32>() / xs.len() as f32;
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f32>() / xs.len() as f32;
-        assert!(mean.abs() < 0.02 && (var.sqrt() - 0.5).abs() < 0.02, "{mean} {var}");
+        assert!(
+            mean.abs() < 0.02 && (var.sqrt() - 0.5).abs() < 0.02,
+            "{mean} {var}"
+        );
 
-        let mut ou = Noise::new(NoiseConfig::OrnsteinUhlenbeck { sigma: 0.3, theta: 0.15, dt: 0.05 }, 1);
+        let mut ou = Noise::new(
+            NoiseConfig::OrnsteinUhlenbeck {
+                sigma: 0.3,
+                theta: 0.15,
+                dt: 0.05,
+            },
+            1,
+        );
         let ys: Vec<f32> = (0..5000)
             .map(|_| {
                 let mut a = [0.0];
@@ -96,8 +111,12 @@ mod tests {
                 a[0]
             })
             .collect();
-        let lag1 = ys.windows(2).map(|w| w[0] * w[1]).sum::<f32>() / ys.iter().map(|y| y * y).sum::<f32>();
-        assert!(lag1 > 0.9, "OU noise should be strongly autocorrelated, got {lag1}");
+        let lag1 =
+            ys.windows(2).map(|w| w[0] * w[1]).sum::<f32>() / ys.iter().map(|y| y * y).sum::<f32>();
+        assert!(
+            lag1 > 0.9,
+            "OU noise should be strongly autocorrelated, got {lag1}"
+        );
         ou.reset();
         assert_eq!(ou.state, vec![0.0]);
     }

@@ -40,7 +40,13 @@ pub struct RunOptions {
 
 impl Default for RunOptions {
     fn default() -> Self {
-        Self { total_steps: 10_000, seed: 0, checkpoint_dir: None, checkpoint_every: 10_000, halt_after_checkpoint_at: None }
+        Self {
+            total_steps: 10_000,
+            seed: 0,
+            checkpoint_dir: None,
+            checkpoint_every: 10_000,
+            halt_after_checkpoint_at: None,
+        }
     }
 }
 
@@ -100,7 +106,12 @@ pub(crate) trait OffPolicy {
     /// Observation length.
     fn obs_dim(&self) -> usize;
     /// Start an episode: reset the environment (and the exploration state).
-    fn begin_episode(&mut self, env: &mut Self::Env, seed: u64, obs: &mut [f32]) -> Result<(), TrainError>;
+    fn begin_episode(
+        &mut self,
+        env: &mut Self::Env,
+        seed: u64,
+        obs: &mut [f32],
+    ) -> Result<(), TrainError>;
     /// Act with exploration at environment step `step`, step the environment and
     /// store the transition.
     fn explore(
@@ -139,7 +150,8 @@ pub(crate) fn run<A: OffPolicy>(
         let seed: u64 = state.rng.random();
         agent.begin_episode(env, seed, &mut obs)?;
         let (mut ret, mut length, mut success) = (0.0f32, 0usize, None);
-        let (mut value_sum, mut policy_sum, mut updates, mut policy_updates) = (0.0f64, 0.0f64, 0usize, 0usize);
+        let (mut value_sum, mut policy_sum, mut updates, mut policy_updates) =
+            (0.0f64, 0.0f64, 0usize, 0usize);
         let finished = loop {
             let s = agent.explore(env, state.step, &obs, &mut next_obs, &mut state.rng)?;
             state.step += 1;
@@ -174,18 +186,24 @@ pub(crate) fn run<A: OffPolicy>(
                 success,
                 success_rate: state.metrics.success_rate_with(success),
                 value_loss: (updates > 0).then(|| (value_sum / updates as f64) as f32),
-                policy_loss: (policy_updates > 0).then(|| (policy_sum / policy_updates as f64) as f32),
+                policy_loss: (policy_updates > 0)
+                    .then(|| (policy_sum / policy_updates as f64) as f32),
             };
             progress.on_episode(&record);
             state.metrics.episodes.push(record);
             state.episode += 1;
         }
-        let due = state.step >= state.last_checkpoint + opts.checkpoint_every || state.step >= opts.total_steps;
+        let due = state.step >= state.last_checkpoint + opts.checkpoint_every
+            || state.step >= opts.total_steps;
         if let (Some(dir), true) = (&opts.checkpoint_dir, due) {
             state.last_checkpoint = state.step;
             checkpoint::save(dir, &agent.checkpoint(state)?)?;
             progress.on_checkpoint(state.step);
-            if opts.halt_after_checkpoint_at.is_some_and(|h| state.step >= h) && state.step < opts.total_steps {
+            if opts
+                .halt_after_checkpoint_at
+                .is_some_and(|h| state.step >= h)
+                && state.step < opts.total_steps
+            {
                 return Ok(RunEnd::Halted);
             }
         }

@@ -172,9 +172,11 @@ impl ReplayBuffer {
         for _ in 0..size {
             let i = rng.random_range(0..self.len);
             out.obs.extend_from_slice(&self.obs[i * o..(i + 1) * o]);
-            out.actions.extend_from_slice(&self.actions[i * a..(i + 1) * a]);
+            out.actions
+                .extend_from_slice(&self.actions[i * a..(i + 1) * a]);
             out.rewards.push(self.rewards[i]);
-            out.next_obs.extend_from_slice(&self.next_obs[i * o..(i + 1) * o]);
+            out.next_obs
+                .extend_from_slice(&self.next_obs[i * o..(i + 1) * o]);
             out.terminated.push(self.terminated[i] as f32);
             out.next_masks.push(self.next_masks[i]);
         }
@@ -182,10 +184,18 @@ impl ReplayBuffer {
 
     /// The file representation (see the module docs).
     pub fn to_bytes(&self) -> Vec<u8> {
-        let mut b = Vec::with_capacity(HEADER_LEN + self.len * (8 + 4 * (2 * self.obs_dim + self.act_dim + 1) + 1) + 8);
+        let mut b = Vec::with_capacity(
+            HEADER_LEN + self.len * (8 + 4 * (2 * self.obs_dim + self.act_dim + 1) + 1) + 8,
+        );
         b.extend_from_slice(MAGIC);
         b.extend_from_slice(&VERSION.to_le_bytes());
-        for v in [self.capacity, self.obs_dim, self.act_dim, self.len, self.next] {
+        for v in [
+            self.capacity,
+            self.obs_dim,
+            self.act_dim,
+            self.len,
+            self.next,
+        ] {
             b.extend_from_slice(&(v as u64).to_le_bytes());
         }
         for col in [&self.obs, &self.actions, &self.rewards, &self.next_obs] {
@@ -208,21 +218,34 @@ impl ReplayBuffer {
             return Err(ReplayError::BadMagic);
         }
         if bytes.len() < HEADER_LEN {
-            return Err(ReplayError::Length { expected: HEADER_LEN as u64 + 8, found: bytes.len() as u64 });
+            return Err(ReplayError::Length {
+                expected: HEADER_LEN as u64 + 8,
+                found: bytes.len() as u64,
+            });
         }
         let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
         if version != VERSION {
-            return Err(ReplayError::Version { found: version, expected: VERSION });
+            return Err(ReplayError::Version {
+                found: version,
+                expected: VERSION,
+            });
         }
-        let word = |k: usize| u64::from_le_bytes(bytes[12 + 8 * k..20 + 8 * k].try_into().expect("8 bytes"));
+        let word = |k: usize| {
+            u64::from_le_bytes(bytes[12 + 8 * k..20 + 8 * k].try_into().expect("8 bytes"))
+        };
         let (capacity, obs_dim, act_dim, len, next) = (word(0), word(1), word(2), word(3), word(4));
         if len > capacity || next >= capacity.max(1) || capacity == 0 {
-            return Err(ReplayError::Header(format!("len {len}, next {next}, capacity {capacity}")));
+            return Err(ReplayError::Header(format!(
+                "len {len}, next {next}, capacity {capacity}"
+            )));
         }
         let row = 4u128 * (2 * obs_dim as u128 + act_dim as u128 + 1) + 1 + 8;
         let expected = HEADER_LEN as u128 + len as u128 * row + 8;
         if expected != bytes.len() as u128 {
-            return Err(ReplayError::Length { expected: expected.min(u64::MAX as u128) as u64, found: bytes.len() as u64 });
+            return Err(ReplayError::Length {
+                expected: expected.min(u64::MAX as u128) as u64,
+                found: bytes.len() as u64,
+            });
         }
         let body_end = bytes.len() - 8;
         let sum = u64::from_le_bytes(bytes[body_end..].try_into().expect("8 bytes"));
@@ -310,7 +333,10 @@ mod tests {
             assert_eq!(b.actions[k], -x);
             assert_eq!(b.next_obs[2 * k + 1], x + 1.5);
             assert_eq!(b.next_masks[k], x as u64);
-            assert_eq!(b.terminated[k], if (x as usize) % 2 == 0 { 1.0 } else { 0.0 });
+            assert_eq!(
+                b.terminated[k],
+                if (x as usize) % 2 == 0 { 1.0 } else { 0.0 }
+            );
             assert!(x >= 2.0);
         }
     }
@@ -321,11 +347,20 @@ mod tests {
         let bytes = r.to_bytes();
         assert_eq!(ReplayBuffer::from_bytes(&bytes).unwrap(), r);
         let cut = &bytes[..bytes.len() - 3];
-        assert!(matches!(ReplayBuffer::from_bytes(cut), Err(ReplayError::Length { .. })));
+        assert!(matches!(
+            ReplayBuffer::from_bytes(cut),
+            Err(ReplayError::Length { .. })
+        ));
         let mut bad = bytes.clone();
         bad[HEADER_LEN + 5] ^= 0x10;
-        assert!(matches!(ReplayBuffer::from_bytes(&bad), Err(ReplayError::Checksum)));
-        assert!(matches!(ReplayBuffer::from_bytes(b"hello"), Err(ReplayError::BadMagic)));
+        assert!(matches!(
+            ReplayBuffer::from_bytes(&bad),
+            Err(ReplayError::Checksum)
+        ));
+        assert!(matches!(
+            ReplayBuffer::from_bytes(b"hello"),
+            Err(ReplayError::BadMagic)
+        ));
         let mut huge = bytes;
         huge[12 + 24..12 + 32].copy_from_slice(&u64::MAX.to_le_bytes());
         assert!(ReplayBuffer::from_bytes(&huge).is_err());

@@ -6,10 +6,18 @@ use std::path::Path;
 
 use wisemove_backends::checkpoint::{self, REPLAY_FILE, WEIGHTS_FILE};
 use wisemove_backends::sanity::{CartPole, Pendulum};
-use wisemove_backends::{train_ddpg, train_dqn, DdpgConfig, DqnConfig, NoProgress, RunEnd, RunOptions, TrainError};
+use wisemove_backends::{
+    train_ddpg, train_dqn, DdpgConfig, DqnConfig, NoProgress, RunEnd, RunOptions, TrainError,
+};
 
 fn small_ddpg() -> DdpgConfig {
-    DdpgConfig { hidden: vec![16, 16], batch_size: 16, warmup_steps: 150, buffer_capacity: 700, ..Default::default() }
+    DdpgConfig {
+        hidden: vec![16, 16],
+        batch_size: 16,
+        warmup_steps: 150,
+        buffer_capacity: 700,
+        ..Default::default()
+    }
 }
 
 fn small_dqn() -> DqnConfig {
@@ -50,16 +58,40 @@ fn assert_same_checkpoints(a: &Path, b: &Path) {
 fn ddpg_resumed_run_matches_uninterrupted_run_bit_for_bit() {
     let tmp = tempfile::tempdir().unwrap();
     let (straight, killed) = (tmp.path().join("straight"), tmp.path().join("killed"));
-    let a = train_ddpg(&mut Pendulum::new(), &small_ddpg(), &opts(&straight, None), false, &mut NoProgress).unwrap();
+    let a = train_ddpg(
+        &mut Pendulum::new(),
+        &small_ddpg(),
+        &opts(&straight, None),
+        false,
+        &mut NoProgress,
+    )
+    .unwrap();
     assert_eq!((a.end, a.steps), (RunEnd::Completed, 1_200));
 
-    let half = train_ddpg(&mut Pendulum::new(), &small_ddpg(), &opts(&killed, Some(600)), false, &mut NoProgress).unwrap();
+    let half = train_ddpg(
+        &mut Pendulum::new(),
+        &small_ddpg(),
+        &opts(&killed, Some(600)),
+        false,
+        &mut NoProgress,
+    )
+    .unwrap();
     assert_eq!(half.end, RunEnd::Halted);
     assert!(half.steps >= 600 && half.steps < 1_200);
     drop(half);
     // Fresh environment and agent, everything from disk; the config passed is ignored.
-    let other = DdpgConfig { gamma: 0.5, ..small_ddpg() };
-    let b = train_ddpg(&mut Pendulum::new(), &other, &opts(&killed, None), true, &mut NoProgress).unwrap();
+    let other = DdpgConfig {
+        gamma: 0.5,
+        ..small_ddpg()
+    };
+    let b = train_ddpg(
+        &mut Pendulum::new(),
+        &other,
+        &opts(&killed, None),
+        true,
+        &mut NoProgress,
+    )
+    .unwrap();
     assert_eq!((b.end, b.steps), (RunEnd::Completed, 1_200));
     assert_eq!(a.metrics, b.metrics);
     assert_same_checkpoints(&straight, &killed);
@@ -69,10 +101,31 @@ fn ddpg_resumed_run_matches_uninterrupted_run_bit_for_bit() {
 fn dqn_resumed_run_matches_uninterrupted_run_bit_for_bit() {
     let tmp = tempfile::tempdir().unwrap();
     let (straight, killed) = (tmp.path().join("straight"), tmp.path().join("killed"));
-    let a = train_dqn(&mut CartPole::new(), &small_dqn(), &opts(&straight, None), false, &mut NoProgress).unwrap();
-    let half = train_dqn(&mut CartPole::new(), &small_dqn(), &opts(&killed, Some(500)), false, &mut NoProgress).unwrap();
+    let a = train_dqn(
+        &mut CartPole::new(),
+        &small_dqn(),
+        &opts(&straight, None),
+        false,
+        &mut NoProgress,
+    )
+    .unwrap();
+    let half = train_dqn(
+        &mut CartPole::new(),
+        &small_dqn(),
+        &opts(&killed, Some(500)),
+        false,
+        &mut NoProgress,
+    )
+    .unwrap();
     assert_eq!(half.end, RunEnd::Halted);
-    let b = train_dqn(&mut CartPole::new(), &small_dqn(), &opts(&killed, None), true, &mut NoProgress).unwrap();
+    let b = train_dqn(
+        &mut CartPole::new(),
+        &small_dqn(),
+        &opts(&killed, None),
+        true,
+        &mut NoProgress,
+    )
+    .unwrap();
     assert_eq!(a.steps, b.steps);
     assert_eq!(a.metrics, b.metrics);
     assert_same_checkpoints(&straight, &killed);
@@ -82,9 +135,27 @@ fn dqn_resumed_run_matches_uninterrupted_run_bit_for_bit() {
 fn damaged_checkpoints_are_clear_errors_not_panics() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("ckpt");
-    let short = RunOptions { total_steps: 400, ..opts(&dir, None) };
-    train_ddpg(&mut Pendulum::new(), &small_ddpg(), &short, false, &mut NoProgress).unwrap();
-    let resume = || train_ddpg(&mut Pendulum::new(), &small_ddpg(), &short, true, &mut NoProgress);
+    let short = RunOptions {
+        total_steps: 400,
+        ..opts(&dir, None)
+    };
+    train_ddpg(
+        &mut Pendulum::new(),
+        &small_ddpg(),
+        &short,
+        false,
+        &mut NoProgress,
+    )
+    .unwrap();
+    let resume = || {
+        train_ddpg(
+            &mut Pendulum::new(),
+            &small_ddpg(),
+            &short,
+            true,
+            &mut NoProgress,
+        )
+    };
 
     let w = dir.join(WEIGHTS_FILE);
     let good = std::fs::read(&w).unwrap();
@@ -93,17 +164,30 @@ fn damaged_checkpoints_are_clear_errors_not_panics() {
     flipped[last] ^= 1;
     std::fs::write(&w, &flipped).unwrap();
     let err = resume().unwrap_err().to_string();
-    assert!(err.contains(WEIGHTS_FILE) && err.contains("corrupt"), "{err}");
+    assert!(
+        err.contains(WEIGHTS_FILE) && err.contains("corrupt"),
+        "{err}"
+    );
     std::fs::write(&w, &good).unwrap();
 
     let r = dir.join(REPLAY_FILE);
     let bytes = std::fs::read(&r).unwrap();
     std::fs::write(&r, &bytes[..bytes.len() / 2]).unwrap();
     let err = resume().unwrap_err().to_string();
-    assert!(err.contains(REPLAY_FILE) && err.contains("truncated"), "{err}");
+    assert!(
+        err.contains(REPLAY_FILE) && err.contains("truncated"),
+        "{err}"
+    );
 
     // a DDPG checkpoint cannot resume DQN
     std::fs::write(&r, &bytes).unwrap();
-    let err = train_dqn(&mut CartPole::new(), &small_dqn(), &short, true, &mut NoProgress).unwrap_err();
+    let err = train_dqn(
+        &mut CartPole::new(),
+        &small_dqn(),
+        &short,
+        true,
+        &mut NoProgress,
+    )
+    .unwrap_err();
     assert!(matches!(err, TrainError::Checkpoint(_)), "{err}");
 }

@@ -86,7 +86,8 @@ impl Progress for Bar {
     }
     fn on_episode(&mut self, record: &EpisodeRecord) {
         self.last_return = Some(record.ret);
-        self.bar.set_message(format!("ep {} return {:.1}", record.episode, record.ret));
+        self.bar
+            .set_message(format!("ep {} return {:.1}", record.episode, record.ret));
     }
 }
 
@@ -103,8 +104,10 @@ fn sanity(a: SanityArgs) -> anyhow::Result<()> {
     };
     let config = match &a.config {
         Some(path) => {
-            let text = std::fs::read_to_string(path).with_context(|| format!("reading config {}", path.display()))?;
-            SanityConfig::from_json(task, &text).with_context(|| format!("config {}", path.display()))?
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading config {}", path.display()))?;
+            SanityConfig::from_json(task, &text)
+                .with_context(|| format!("config {}", path.display()))?
         }
         None => SanityConfig::default_for(task),
     };
@@ -118,7 +121,11 @@ fn sanity(a: SanityArgs) -> anyhow::Result<()> {
     let (base, resume) = match (&a.resume, &a.out) {
         (Some(dir), _) => {
             if !wisemove_backends::checkpoint::exists(&dir.join("checkpoint")) {
-                bail!("--resume {}: no checkpoint in {}", dir.display(), dir.join("checkpoint").display());
+                bail!(
+                    "--resume {}: no checkpoint in {}",
+                    dir.display(),
+                    dir.join("checkpoint").display()
+                );
             }
             (Some(dir.clone()), true)
         }
@@ -132,7 +139,13 @@ fn sanity(a: SanityArgs) -> anyhow::Result<()> {
     .expect("valid template")
     .progress_chars("=> ");
     let run_one = |seed: u64| -> anyhow::Result<SanityResult> {
-        let out_dir = base.as_ref().map(|b| if seeds.len() > 1 { b.join(format!("seed-{seed}")) } else { b.clone() });
+        let out_dir = base.as_ref().map(|b| {
+            if seeds.len() > 1 {
+                b.join(format!("seed-{seed}"))
+            } else {
+                b.clone()
+            }
+        });
         let run = SanityRun {
             task,
             seed,
@@ -145,11 +158,21 @@ fn sanity(a: SanityArgs) -> anyhow::Result<()> {
         let bar = multi.add(ProgressBar::new(steps as u64));
         bar.set_style(style.clone());
         bar.set_prefix(format!("{} seed {seed}", task.name()));
-        let mut progress = Bar { bar, last_return: None };
-        let outcome = run_sanity(&run, &mut progress).with_context(|| format!("{} seed {seed}", task.name()))?;
-        progress.bar.finish_with_message(format!("eval mean return {:.1}", outcome.result.mean_return));
+        let mut progress = Bar {
+            bar,
+            last_return: None,
+        };
+        let outcome = run_sanity(&run, &mut progress)
+            .with_context(|| format!("{} seed {seed}", task.name()))?;
+        progress.bar.finish_with_message(format!(
+            "eval mean return {:.1}",
+            outcome.result.mean_return
+        ));
         if let Some(dir) = &out_dir {
-            outcome.metrics.write_all(dir).with_context(|| format!("writing metrics to {}", dir.display()))?;
+            outcome
+                .metrics
+                .write_all(dir)
+                .with_context(|| format!("writing metrics to {}", dir.display()))?;
             write_json(&dir.join("eval.json"), &outcome.eval)?;
         }
         Ok(outcome.result)
@@ -157,13 +180,28 @@ fn sanity(a: SanityArgs) -> anyhow::Result<()> {
     let results: Vec<SanityResult> = if seeds.len() == 1 {
         vec![run_one(seeds[0])?]
     } else {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(a.jobs.max(1)).build().context("thread pool")?;
-        pool.install(|| seeds.par_iter().map(|&s| run_one(s)).collect::<anyhow::Result<_>>())?
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(a.jobs.max(1))
+            .build()
+            .context("thread pool")?;
+        pool.install(|| {
+            seeds
+                .par_iter()
+                .map(|&s| run_one(s))
+                .collect::<anyhow::Result<_>>()
+        })?
     };
     let solved = task.solved_return();
     for r in &results {
-        let verdict = if r.mean_return >= solved { "solved" } else { "not solved" };
-        println!("{} seed {}: mean return {:.1} after {} steps ({verdict}, threshold {solved})", r.task, r.seed, r.mean_return, r.steps);
+        let verdict = if r.mean_return >= solved {
+            "solved"
+        } else {
+            "not solved"
+        };
+        println!(
+            "{} seed {}: mean return {:.1} after {} steps ({verdict}, threshold {solved})",
+            r.task, r.seed, r.mean_return, r.steps
+        );
     }
     if results.len() > 1 {
         let n = results.iter().filter(|r| r.mean_return >= solved).count();

@@ -12,20 +12,40 @@ fn tiny_run_writes_result_metrics_and_resumable_checkpoint() {
     let tmp = tempfile::tempdir().unwrap();
     let (json, out) = (tmp.path().join("r.json"), tmp.path().join("run"));
     let st = wisemove()
-        .args(["train", "sanity", "cartpole", "--seed", "3", "--steps", "600", "--checkpoint-every", "200"])
+        .args([
+            "train",
+            "sanity",
+            "cartpole",
+            "--seed",
+            "3",
+            "--steps",
+            "600",
+            "--checkpoint-every",
+            "200",
+        ])
         .arg("--json")
         .arg(&json)
         .arg("--out")
         .arg(&out)
         .output()
         .unwrap();
-    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
     assert_eq!(v["task"], "cartpole");
     assert_eq!(v["seed"], 3);
     assert_eq!(v["steps"], 600);
     assert!(v["mean_return"].as_f64().unwrap() >= 8.0);
-    for f in ["metrics.csv", "metrics.json", "curve.png", "checkpoint/state.json", "checkpoint/weights.safetensors"] {
+    for f in [
+        "metrics.csv",
+        "metrics.json",
+        "curve.png",
+        "checkpoint/state.json",
+        "checkpoint/weights.safetensors",
+    ] {
         assert!(out.join(f).exists(), "{f} missing");
     }
     // Resuming a finished run with a larger budget continues from its checkpoint.
@@ -37,7 +57,11 @@ fn tiny_run_writes_result_metrics_and_resumable_checkpoint() {
         .arg(&json)
         .output()
         .unwrap();
-    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
     assert_eq!(v["steps"], 800);
 }
@@ -48,13 +72,26 @@ fn unknown_config_field_is_exit_2_naming_the_field() {
     let cfg = tmp.path().join("c.json");
     std::fs::write(&cfg, r#"{"gamma": 0.9, "learning_rat": 0.1}"#).unwrap();
     let json = tmp.path().join("r.json");
-    let st = wisemove().args(["train", "sanity", "pendulum", "--config"]).arg(&cfg).arg("--json").arg(&json).output().unwrap();
+    let st = wisemove()
+        .args(["train", "sanity", "pendulum", "--config"])
+        .arg(&cfg)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
     assert_eq!(st.status.code(), Some(2));
     let err = String::from_utf8_lossy(&st.stderr);
-    assert!(err.contains("learning_rat") && err.contains("c.json"), "{err}");
+    assert!(
+        err.contains("learning_rat") && err.contains("c.json"),
+        "{err}"
+    );
     assert!(!json.exists(), "no partial output");
 
-    let st = wisemove().args(["train", "sanity", "cartpole", "--resume"]).arg(tmp.path().join("nope")).output().unwrap();
+    let st = wisemove()
+        .args(["train", "sanity", "cartpole", "--resume"])
+        .arg(tmp.path().join("nope"))
+        .output()
+        .unwrap();
     assert_eq!(st.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&st.stderr).contains("no checkpoint"));
 }

@@ -78,7 +78,10 @@ impl DiscreteEnv for CartPole {
     fn step(&mut self, action: usize, obs: &mut [f32]) -> Result<EnvStep, EnvError> {
         check_obs(obs, 4)?;
         if action >= 2 {
-            return Err(EnvError::ActionOutOfRange { action, num_actions: 2 });
+            return Err(EnvError::ActionOutOfRange {
+                action,
+                num_actions: 2,
+            });
         }
         if self.done {
             return Err(EnvError::EpisodeOver);
@@ -105,7 +108,12 @@ impl DiscreteEnv for CartPole {
         let truncated = !terminated && self.steps >= MAX_EPISODE_STEPS;
         self.done = terminated || truncated;
         self.write_obs(obs);
-        Ok(EnvStep { reward: 1.0, terminated, truncated, success: None })
+        Ok(EnvStep {
+            reward: 1.0,
+            terminated,
+            truncated,
+            success: None,
+        })
     }
 }
 
@@ -115,7 +123,11 @@ mod tests {
 
     #[test]
     fn one_step_matches_hand_computation() {
-        let mut c = CartPole { state: [0.0, 0.0, 0.0, 0.0], steps: 0, done: false };
+        let mut c = CartPole {
+            state: [0.0, 0.0, 0.0, 0.0],
+            steps: 0,
+            done: false,
+        };
         let mut obs = [0.0; 4];
         let s = c.step(1, &mut obs).unwrap();
         // θ = 0: temp = 10/1.1, θ̈ = -temp / (0.5 (4/3 - 0.1/1.1)), ẍ = temp - 0.05 θ̈ / 1.1
@@ -132,12 +144,18 @@ mod tests {
 
     #[test]
     fn terminates_past_the_angle_limit_and_truncates_at_500() {
-        let mut c = CartPole { state: [0.0, 0.0, THETA_THRESHOLD - 1e-4, 1.0], ..Default::default() };
+        let mut c = CartPole {
+            state: [0.0, 0.0, THETA_THRESHOLD - 1e-4, 1.0],
+            ..Default::default()
+        };
         let mut obs = [0.0; 4];
         let s = c.step(0, &mut obs).unwrap();
         assert!(s.terminated && s.reward == 1.0);
         assert!(matches!(c.step(0, &mut obs), Err(EnvError::EpisodeOver)));
-        assert!(matches!(c.step(2, &mut obs), Err(EnvError::ActionOutOfRange { .. })));
+        assert!(matches!(
+            c.step(2, &mut obs),
+            Err(EnvError::ActionOutOfRange { .. })
+        ));
 
         c.reset(3, &mut obs).unwrap();
         assert!(c.state.iter().all(|s| s.abs() <= INIT_BOUND));

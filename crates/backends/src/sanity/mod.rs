@@ -14,10 +14,10 @@ pub use pendulum::Pendulum;
 
 use crate::ddpg::{train_ddpg, DdpgConfig};
 use crate::dqn::{train_dqn, DqnConfig};
+use crate::error::TrainError;
 use crate::eval::{evaluate_ddpg, evaluate_dqn, EvalSummary};
 use crate::metrics::Metrics;
 use crate::offpolicy::{Progress, RunEnd, RunOptions};
-use crate::error::TrainError;
 
 /// A sanity task.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -132,7 +132,10 @@ pub struct SanityRun {
 }
 
 /// Train on the task, then evaluate the deterministic policy.
-pub fn run_sanity(run: &SanityRun, progress: &mut dyn Progress) -> Result<SanityOutcome, TrainError> {
+pub fn run_sanity(
+    run: &SanityRun,
+    progress: &mut dyn Progress,
+) -> Result<SanityOutcome, TrainError> {
     let opts = RunOptions {
         total_steps: run.steps,
         seed: run.seed,
@@ -145,17 +148,37 @@ pub fn run_sanity(run: &SanityRun, progress: &mut dyn Progress) -> Result<Sanity
         (SanityTask::Pendulum, SanityConfig::Ddpg(c)) => {
             let mut env = Pendulum::new();
             let t = train_ddpg(&mut env, c, &opts, run.resume, progress)?;
-            (t.steps, evaluate_ddpg(&t.agent, &mut env, EVAL_EPISODES, eval_seed)?, t.metrics, t.end)
+            (
+                t.steps,
+                evaluate_ddpg(&t.agent, &mut env, EVAL_EPISODES, eval_seed)?,
+                t.metrics,
+                t.end,
+            )
         }
         (SanityTask::Cartpole, SanityConfig::Dqn(c)) => {
             let mut env = CartPole::new();
             let t = train_dqn(&mut env, c, &opts, run.resume, progress)?;
-            (t.steps, evaluate_dqn(&t.agent, &mut env, EVAL_EPISODES, eval_seed)?, t.metrics, t.end)
+            (
+                t.steps,
+                evaluate_dqn(&t.agent, &mut env, EVAL_EPISODES, eval_seed)?,
+                t.metrics,
+                t.end,
+            )
         }
-        _ => return Err(TrainError::Config(format!("the config does not fit task {}", run.task.name()))),
+        _ => {
+            return Err(TrainError::Config(format!(
+                "the config does not fit task {}",
+                run.task.name()
+            )))
+        }
     };
     Ok(SanityOutcome {
-        result: SanityResult { task: run.task.name().into(), seed: run.seed, steps, mean_return: eval.mean_return },
+        result: SanityResult {
+            task: run.task.name().into(),
+            seed: run.seed,
+            steps,
+            mean_return: eval.mean_return,
+        },
         eval,
         metrics,
         end,

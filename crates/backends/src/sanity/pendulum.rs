@@ -81,10 +81,16 @@ impl ContinuousEnv for Pendulum {
     fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<EnvStep, EnvError> {
         check_obs(obs, 3)?;
         if action.len() != 1 {
-            return Err(EnvError::ActionLength { expected: 1, got: action.len() });
+            return Err(EnvError::ActionLength {
+                expected: 1,
+                got: action.len(),
+            });
         }
         if !action[0].is_finite() {
-            return Err(EnvError::NonFiniteAction { index: 0, value: action[0] });
+            return Err(EnvError::NonFiniteAction {
+                index: 0,
+                value: action[0],
+            });
         }
         if self.steps >= MAX_EPISODE_STEPS {
             return Err(EnvError::EpisodeOver);
@@ -113,7 +119,11 @@ mod tests {
 
     #[test]
     fn one_step_matches_hand_computation() {
-        let mut p = Pendulum { theta: 1.0, theta_dot: 0.5, steps: 0 };
+        let mut p = Pendulum {
+            theta: 1.0,
+            theta_dot: 0.5,
+            steps: 0,
+        };
         let mut obs = [0.0; 3];
         let s = p.step(&[1.5], &mut obs).unwrap();
         // cost = 1 + 0.1*0.25 + 0.001*2.25 = 1.02725
@@ -128,7 +138,11 @@ mod tests {
 
     #[test]
     fn torque_and_speed_are_clipped_and_angle_normalised() {
-        let mut p = Pendulum { theta: 3.0 * std::f64::consts::PI, theta_dot: 7.9, steps: 0 };
+        let mut p = Pendulum {
+            theta: 3.0 * std::f64::consts::PI,
+            theta_dot: 7.9,
+            steps: 0,
+        };
         let mut obs = [0.0; 3];
         let s = p.step(&[100.0], &mut obs).unwrap();
         // angle_normalize(3π) = -π; cost uses u = 2
@@ -143,11 +157,17 @@ mod tests {
         let mut obs = [0.0; 3];
         p.reset(7, &mut obs).unwrap();
         assert!(p.theta.abs() <= INIT_THETA && p.theta_dot.abs() <= INIT_THETA_DOT);
-        assert!(matches!(p.step(&[f32::NAN], &mut obs), Err(EnvError::NonFiniteAction { .. })));
+        assert!(matches!(
+            p.step(&[f32::NAN], &mut obs),
+            Err(EnvError::NonFiniteAction { .. })
+        ));
         for i in 0..MAX_EPISODE_STEPS {
             let s = p.step(&[0.0], &mut obs).unwrap();
             assert_eq!(s.truncated, i + 1 == MAX_EPISODE_STEPS);
         }
-        assert!(matches!(p.step(&[0.0], &mut obs), Err(EnvError::EpisodeOver)));
+        assert!(matches!(
+            p.step(&[0.0], &mut obs),
+            Err(EnvError::EpisodeOver)
+        ));
     }
 }

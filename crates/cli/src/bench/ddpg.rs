@@ -29,11 +29,27 @@ impl Progress for Clock {
 
 /// Run the benchmark; returns steps per second.
 pub fn measure() -> anyhow::Result<f64> {
-    let config = DdpgConfig { hidden: vec![64, 64], batch_size: 64, gradient_steps: 1, warmup_steps: WARMUP, ..DdpgConfig::default() };
-    let opts = RunOptions { total_steps: WARMUP + TIMED, seed: 0, ..RunOptions::default() };
-    let mut clock = Clock { start_at: WARMUP, start: None };
+    let config = DdpgConfig {
+        hidden: vec![64, 64],
+        batch_size: 64,
+        gradient_steps: 1,
+        warmup_steps: WARMUP,
+        ..DdpgConfig::default()
+    };
+    let opts = RunOptions {
+        total_steps: WARMUP + TIMED,
+        seed: 0,
+        ..RunOptions::default()
+    };
+    let mut clock = Clock {
+        start_at: WARMUP,
+        start: None,
+    };
     train_ddpg(&mut Pendulum::new(), &config, &opts, false, &mut clock)?;
-    let elapsed = clock.start.map(|s| s.elapsed().as_secs_f64()).unwrap_or(f64::NAN);
+    let elapsed = clock
+        .start
+        .map(|s| s.elapsed().as_secs_f64())
+        .unwrap_or(f64::NAN);
     Ok(TIMED as f64 / elapsed)
 }
 
