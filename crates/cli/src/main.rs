@@ -10,6 +10,7 @@ mod episode;
 mod evaluate;
 mod hierarchy_episode;
 mod render;
+mod train;
 mod verify;
 
 use std::process::ExitCode;
@@ -36,12 +37,16 @@ enum Command {
     Render(render::Args),
     /// Check LTL formulas on a JSON Lines trace (or only parse one with --check).
     Verify(verify::Args),
+    /// Train a learner (sanity tasks: Pendulum with DDPG, CartPole with DQN).
+    Train(train::Args),
 }
 
 /// Exit code for any error: bad input, a missing file, a failed run.
 const EXIT_ERROR: u8 = 2;
 
 fn main() -> ExitCode {
+    // candle's matmul is fastest single-threaded for our layer sizes (see backends::nn).
+    wisemove_backends::nn::use_single_thread_matmul();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Bench(args) => bench::run(args),
@@ -49,6 +54,7 @@ fn main() -> ExitCode {
         Command::Evaluate(args) => evaluate::run(args),
         Command::Render(args) => render::run(args),
         Command::Verify(args) => verify::run(args),
+        Command::Train(args) => train::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

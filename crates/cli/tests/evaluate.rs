@@ -26,7 +26,11 @@ fn evaluate(jobs: &str, out: &std::path::Path) -> String {
 #[test]
 fn evaluation_is_deterministic_and_independent_of_jobs() {
     let dir = tempfile::tempdir().unwrap();
-    let (a, b, c) = (dir.path().join("a.json"), dir.path().join("b.json"), dir.path().join("c.json"));
+    let (a, b, c) = (
+        dir.path().join("a.json"),
+        dir.path().join("b.json"),
+        dir.path().join("c.json"),
+    );
     let out1 = evaluate("1", &a);
     let out2 = evaluate("2", &b);
     evaluate("1", &c);
@@ -40,13 +44,24 @@ fn evaluation_is_deterministic_and_independent_of_jobs() {
     for k in ["success", "violation", "collision", "timeout"] {
         assert!(v[k].is_number(), "{k}");
     }
-    assert!(out1.contains("Success") && out1.contains("LTL violation"), "{out1}");
+    assert!(
+        out1.contains("Success") && out1.contains("LTL violation"),
+        "{out1}"
+    );
 }
 
 #[test]
 fn option_evaluation_prints_its_success() {
     let o = wisemove()
-        .args(["evaluate", "--option", "Stop", "--episodes", "50", "--jobs", "2"])
+        .args([
+            "evaluate",
+            "--option",
+            "Stop",
+            "--episodes",
+            "50",
+            "--jobs",
+            "2",
+        ])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -95,11 +110,19 @@ fn a_hierarchy_episode_trace_names_the_running_option() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(&t).unwrap();
-    let lines: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let lines: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
     let steps = &lines[1..lines.len() - 1];
     assert!(steps.iter().all(|s| s["option"].is_string()));
-    let names: std::collections::BTreeSet<&str> =
-        steps.iter().map(|s| s["option"].as_str().unwrap()).collect();
-    assert!(names.contains("Stop") && names.contains("Wait"), "{names:?}");
+    let names: std::collections::BTreeSet<&str> = steps
+        .iter()
+        .map(|s| s["option"].as_str().unwrap())
+        .collect();
+    assert!(
+        names.contains("Stop") && names.contains("Wait"),
+        "{names:?}"
+    );
     assert_eq!(lines.last().unwrap()["outcome"], "success");
 }

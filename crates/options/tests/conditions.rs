@@ -12,7 +12,13 @@ use wisemove_worlds::{
 };
 
 fn ego_at(front: f64, speed: f64) -> wisemove_worlds::VehicleState {
-    state_in_lane(&Scenario::default(), Route::Horizontal, Lane::Right, front, speed)
+    state_in_lane(
+        &Scenario::default(),
+        Route::Horizontal,
+        Lane::Right,
+        front,
+        speed,
+    )
 }
 
 fn other(route: Route, lane: Lane, front: f64, speed: f64) -> Placement {
@@ -41,9 +47,17 @@ fn preconditions_mask_the_options_on_hand_placed_states() {
     assert!(!w.ap(Ap::CloseToStopRegion));
     assert_eq!(lib.available(&w), mask(&[KeepLane, Stop, ChangeLane]));
     // a vehicle ahead in the lane makes Follow available; one in the other lane does not
-    let w = world(-30.0, 5.0, &[other(Route::Horizontal, Lane::Right, -15.0, 5.0)]);
+    let w = world(
+        -30.0,
+        5.0,
+        &[other(Route::Horizontal, Lane::Right, -15.0, 5.0)],
+    );
     assert!(lib.available(&w).contains(Follow));
-    let w = world(-30.0, 5.0, &[other(Route::Horizontal, Lane::Left, -15.0, 5.0)]);
+    let w = world(
+        -30.0,
+        5.0,
+        &[other(Route::Horizontal, Lane::Left, -15.0, 5.0)],
+    );
     assert!(!lib.available(&w).contains(Follow));
     // close to the stop region, Follow holds without a vehicle ahead (its until is met)
     let w = world(-12.0, 6.0, &[]);
@@ -130,7 +144,10 @@ fn every_termination_reason_occurs() {
 
     // success: Stop stops in the stop region
     let mut w = world(-20.0, 5.0, &[]);
-    assert_eq!(run(Stop, &lib, &mut w, &programmed(Stop)), Termination::Success);
+    assert_eq!(
+        run(Stop, &lib, &mut w, &programmed(Stop)),
+        Termination::Success
+    );
     assert!(w.ap(Ap::InStopRegion) && w.ap(Ap::StoppedNow));
     // success at the timeout: KeepLane held its lane for its run
     let mut w = world(-40.0, 8.0, &[]);
@@ -196,7 +213,10 @@ fn every_termination_reason_occurs() {
     )
     .unwrap();
     let mut w = world(-40.0, 2.0, &[]);
-    assert_eq!(run(Stop, &short, &mut w, &Fixed(BRAKE)), Termination::Timeout);
+    assert_eq!(
+        run(Stop, &short, &mut w, &Fixed(BRAKE)),
+        Termination::Timeout
+    );
     assert_eq!(w.step_count(), 20);
     // the world's episode ends: the goal, and the episode's step limit
     let mut w = world(45.0, 10.0, &[]);
@@ -257,7 +277,10 @@ fn wait_goes_only_with_priority_and_succeeds_on_entering() {
 #[test]
 fn reasons_are_named() {
     assert_eq!(Termination::Success.reason(), "success");
-    assert_eq!(Termination::AdditionalLtl("x".into()).to_string(), "additional_ltl: x");
+    assert_eq!(
+        Termination::AdditionalLtl("x".into()).to_string(),
+        "additional_ltl: x"
+    );
     assert_eq!(
         Termination::EpisodeEnded(OutcomeKind::Success).reason(),
         "episode_success"

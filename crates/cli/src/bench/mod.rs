@@ -1,6 +1,7 @@
 //! `wisemove bench TARGET`: speed of one component, printed next to its target
 //! (DESIGN §7). Each target lives in its own module; all run on one thread.
 
+mod ddpg;
 mod verifier;
 mod world;
 
@@ -24,11 +25,14 @@ enum Target {
     World,
     /// Compiled LTL monitor: steps/s of the paper rule, parse+compile time.
     Verifier,
+    /// DDPG environment steps per second with one update per step.
+    Ddpg,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.target {
         Target::World => world::run(args.json),
         Target::Verifier => verifier::run(args.json),
+        Target::Ddpg => ddpg::run(args.json),
     }
 }
