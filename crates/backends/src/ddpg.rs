@@ -143,7 +143,13 @@ impl Ddpg {
     ) -> Result<Self, TrainError> {
         config.validate()?;
         let (lo, hi) = bounds;
-        if lo.len() != act_dim || hi.len() != act_dim || lo.iter().zip(&hi).any(|(l, h)| !(l < h)) {
+        if lo.len() != act_dim
+            || hi.len() != act_dim
+            || lo
+                .iter()
+                .zip(&hi)
+                .any(|(l, h)| l.partial_cmp(h) != Some(std::cmp::Ordering::Less))
+        {
             return Err(TrainError::Config(format!(
                 "action bounds must have {act_dim} components with lo < hi, got {lo:?} / {hi:?}"
             )));

@@ -130,10 +130,11 @@ pub struct HighLevelEntry {
 }
 
 /// The planner over options.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub enum PlannerConfig {
     /// No planner: the high-level policy decides.
+    #[default]
     None,
     /// Monte Carlo tree search over options (run by `wisemove-backends`).
     Mcts {
@@ -160,12 +161,6 @@ fn default_exploration() -> f64 {
 }
 fn yes() -> bool {
     true
-}
-
-impl Default for PlannerConfig {
-    fn default() -> Self {
-        PlannerConfig::None
-    }
 }
 
 /// A hierarchy file, parsed (paths of weights and scenario already resolved).

@@ -9,16 +9,16 @@
 use std::path::Path;
 
 use wisemove_worlds::episode::{step_line, trace_header};
-use wisemove_worlds::trace::{OutcomeLine, Trace};
+use wisemove_worlds::trace::{OutcomeLine, StepLine, Trace};
 use wisemove_worlds::{Action, ActionError, Outcome, OutcomeKind, World};
 
 use crate::conditions::{LibraryError, OptionLibrary};
 use crate::config::{HierarchyConfig, PolicyRef};
+use crate::execute::execute_option;
 use crate::kind::{OptionKind, OptionMask, OPTION_COUNT};
-use crate::observation::{observe_into, OptionObs, OPTION_OBS_LEN};
 use crate::policy::{HighLevelPolicy, LowLevelPolicy};
 use crate::programmed::{ProgrammedHighLevel, ProgrammedLowLevel};
-use crate::run::{NotAvailable, OptionRun, Termination};
+use crate::run::{NotAvailable, Termination};
 
 /// What a policy resolver is asked for: a learned policy's weights.
 #[derive(Clone, Copy, Debug)]
@@ -189,7 +189,6 @@ pub fn run_hierarchy_episode(
     };
     let header = record.then(|| trace_header(world));
     let mut lines = Vec::new();
-    let mut obs: OptionObs = [0.0; OPTION_OBS_LEN];
     let mut options_run = 0;
     let mut terminations = Vec::new();
     let mut last = None;
@@ -206,27 +205,25 @@ pub fn run_hierarchy_episode(
         if !available.contains(kind) {
             return Err(NotAvailable(kind).into());
         }
-        let low = hierarchy.low[kind.index()]
-            .as_deref()
-            .ok_or(NotAvailable(kind))?;
-        let mut run = OptionRun::start(kind, &hierarchy.library, world)?;
         options_run += 1;
         last = Some(kind);
-        loop {
-            observe_into(kind, world, &mut obs);
-            let action = low.act(world, &obs);
-            let before = record.then(|| step_line(world, zero));
-            let step = run.step(world, action)?;
-            if let Some(mut line) = before {
-                line.action = world.last_action();
+        let mut pending: Option<StepLine> = None;
+        let exec = execute_option(hierarchy, world, kind, |w, _| {
+            if record {
+                if let Some(mut line) = pending.take() {
+                    line.action = w.last_action();
+                    lines.push(line);
+                }
+                let mut line = step_line(w, zero);
                 line.option = Some(kind.name().to_string());
-                lines.push(line);
+                pending = Some(line);
             }
-            if let Some(t) = step.termination {
-                terminations.push((kind, t));
-                break;
-            }
+        })?;
+        if let Some(mut line) = pending {
+            line.action = world.last_action();
+            lines.push(line);
         }
+        terminations.push((kind, exec.termination));
     }
     let outcome = world.outcome().cloned().unwrap_or(Outcome {
         kind: OutcomeKind::Timeout,

@@ -17,6 +17,8 @@
 //! - [`start`]: the options' own starting states;
 //! - [`env`]: option-level environments ([`OptionEnv`]);
 //! - [`config`]: the hierarchy file ([`HierarchyConfig`]);
+//! - [`execute`]: one option execution and its high-level reward, shared by
+//!   episodes, high-level learning and planning;
 //! - [`hierarchy`]: the hierarchy at run time and episodes over options.
 //!
 //! ```
@@ -32,6 +34,7 @@
 pub mod conditions;
 pub mod config;
 pub mod env;
+pub mod execute;
 pub mod hierarchy;
 pub mod kind;
 pub mod observation;
@@ -45,12 +48,13 @@ pub mod start;
 pub use conditions::{OptionLibrary, ADDITIONAL_GROUP};
 pub use config::{ConfigError, HierarchyConfig, PlannerConfig, PolicyRef};
 pub use env::{run_option_episode, OptionEnv, OptionEnvError, OptionEnvStep};
+pub use execute::{execute_option, high_level_reward, Execution};
 pub use hierarchy::{
     run_hierarchy_episode, EpisodeResult, Hierarchy, HierarchyError, LearnedPolicy, LearnedRef,
 };
 pub use kind::{OptionKind, OptionMask, UnknownOption, OPTION_COUNT};
 pub use observation::{observe, OptionObs, OPTION_OBS_LEN};
-pub use params::OptionParams;
+pub use params::{HighLevelRewards, OptionParams};
 pub use policy::{HighLevelPolicy, LowLevelPolicy, RandomLowLevel};
 pub use programmed::{ProgrammedHighLevel, ProgrammedLowLevel};
 pub use run::{NotAvailable, OptionRun, OptionStep, Termination};

@@ -21,6 +21,8 @@ pub struct OptionParams {
     pub programmed: ProgrammedParams,
     /// The programmed high-level policy.
     pub high_level: HighLevelParams,
+    /// The high-level reward of one option execution (learning and planning).
+    pub high_level_rewards: HighLevelRewards,
     /// The option-level environments' starting states.
     pub starts: StartParams,
 }
@@ -114,6 +116,29 @@ pub struct HighLevelParams {
     pub stop_margin: f64,
 }
 
+/// The high-level reward of one option execution (see `execute`): what DQN over
+/// options learns from and what MCTS edges are worth.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HighLevelRewards {
+    /// When the ego reaches the goal, 1. Default 10.0.
+    pub goal: f64,
+    /// When the ego collides, 1. Default -10.0.
+    pub collision: f64,
+    /// When a traffic rule becomes FALSE or the ego leaves the road, 1.
+    /// Default -10.0.
+    pub violation: f64,
+    /// When the episode times out, 1. Default -5.0.
+    pub timeout: f64,
+    /// When the option ends because an additional-LTL property became FALSE, 1.
+    /// Default -1.0.
+    pub additional_ltl: f64,
+    /// Per road half-length of forward progress (Δx / half_length), 1. Default 1.0.
+    pub progress: f64,
+    /// Per world step, 1. Default -0.01 (an episode's 600 steps cost 6).
+    pub time: f64,
+}
+
 /// The starting states of the option-level environments (see `start`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -176,6 +201,15 @@ impl Default for OptionParams {
                 stop_lookahead: 1.5,
                 stop_margin: 2.0,
             },
+            high_level_rewards: HighLevelRewards {
+                goal: 10.0,
+                collision: -10.0,
+                violation: -10.0,
+                timeout: -5.0,
+                additional_ltl: -1.0,
+                progress: 1.0,
+                time: -0.01,
+            },
             starts: StartParams {
                 attempts: 500,
                 min_speed: 2.0,
@@ -207,6 +241,7 @@ nested_defaults! {
     LowLevelRewards => rewards;
     ProgrammedParams => programmed;
     HighLevelParams => high_level;
+    HighLevelRewards => high_level_rewards;
     StartParams => starts;
 }
 
@@ -251,6 +286,28 @@ impl OptionParams {
             ("rewards.success", r.success),
             ("rewards.failure", r.failure),
             ("rewards.additional_ltl", r.additional_ltl),
+            ("high_level_rewards.goal", self.high_level_rewards.goal),
+            (
+                "high_level_rewards.collision",
+                self.high_level_rewards.collision,
+            ),
+            (
+                "high_level_rewards.violation",
+                self.high_level_rewards.violation,
+            ),
+            (
+                "high_level_rewards.timeout",
+                self.high_level_rewards.timeout,
+            ),
+            (
+                "high_level_rewards.additional_ltl",
+                self.high_level_rewards.additional_ltl,
+            ),
+            (
+                "high_level_rewards.progress",
+                self.high_level_rewards.progress,
+            ),
+            ("high_level_rewards.time", self.high_level_rewards.time),
         ] {
             check(field, v, true, "must be finite")?;
         }

@@ -26,6 +26,14 @@ pub trait HighLevelPolicy: Send + Sync {
         p[self.choose(world, available, obs).index()] = 1.0;
         p
     }
+
+    /// An estimate of the high-level return from the world's current state (a
+    /// learned policy's largest Q-value over `available`), for planners' leaves.
+    /// `None`, the default, means no estimate: a planner then rolls out instead.
+    fn value(&self, world: &World, available: OptionMask, obs: &[f32]) -> Option<f64> {
+        let _ = (world, available, obs);
+        None
+    }
 }
 
 /// A uniformly random low-level policy (a baseline for the option environments):

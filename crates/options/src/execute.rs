@@ -1,0 +1,112 @@
+//! One high-level step: run an option's low-level policy until the option ends
+//! ([`execute_option`]), and the high-level reward of that step
+//! ([`high_level_reward`]).
+//!
+//! This is the one definition of a high-level transition: episodes over options
+//! ([`crate::hierarchy::run_hierarchy_episode`]), high-level learning (DQN in
+//! `wisemove-backends`, where one action is one option execution) and planning
+//! (MCTS edges run on copies of the world) all call it, so they agree on what an
+//! option does and what it is worth.
+//!
+//! The reward, with the weights of [`crate::params::HighLevelRewards`]:
+//! `progress · Δx / half_length + time · steps`, plus on the step that ends the
+//! episode `goal` (success), `collision`, `violation` (a traffic rule became FALSE
+//! or the ego left the road) or `timeout`; plus `additional_ltl` when the option
+//! ended because one of its additional-LTL properties became FALSE. Every term but
+//! progress comes from a verdict (the world's rules, the option's properties) or a
+//! collision.
+
+use wisemove_worlds::{Action, OutcomeKind, World};
+
+use crate::hierarchy::{Hierarchy, HierarchyError};
+use crate::kind::OptionKind;
+use crate::observation::{observe_into, OptionObs, OPTION_OBS_LEN};
+use crate::params::HighLevelRewards;
+use crate::run::{NotAvailable, OptionRun, Termination};
+
+/// What one option execution did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Execution {
+    /// The option run.
+    pub kind: OptionKind,
+    /// Why it ended.
+    pub termination: Termination,
+    /// World steps it took (at least 1).
+    pub steps: u32,
+    /// The ego's x before and after, m.
+    pub x_before: f64,
+    /// The ego's x after, m.
+    pub x_after: f64,
+    /// The high-level reward of this execution ([`high_level_reward`]).
+    pub reward: f64,
+    /// The sum of the low-level rewards of its steps.
+    pub low_level_return: f64,
+    /// Whether the world's episode is over after it.
+    pub episode_over: bool,
+}
+
+/// Runs `kind` with the hierarchy's low-level policy from the world's current
+/// state until the option terminates. `on_step(world_before, action)` is called
+/// before each world step with the state and the (unclipped) action about to be
+/// applied (a trace recorder uses it; pass `|_, _| {}` otherwise).
+///
+/// Errors when the option is not in the hierarchy or not available on this state
+/// ([`NotAvailable`]), or a policy produced a NaN action.
+pub fn execute_option(
+    hierarchy: &Hierarchy,
+    world: &mut World,
+    kind: OptionKind,
+    mut on_step: impl FnMut(&World, Action),
+) -> Result<Execution, HierarchyError> {
+    let low = hierarchy.low[kind.index()]
+        .as_deref()
+        .ok_or(NotAvailable(kind))?;
+    let mut run = OptionRun::start(kind, &hierarchy.library, world)?;
+    let x_before = world.ego().x;
+    let mut obs: OptionObs = [0.0; OPTION_OBS_LEN];
+    let mut low_level_return = 0.0;
+    let termination = loop {
+        observe_into(kind, world, &mut obs);
+        let action = low.act(world, &obs);
+        on_step(world, action);
+        let step = run.step(world, action)?;
+        low_level_return += step.reward;
+        if let Some(t) = step.termination {
+            break t;
+        }
+    };
+    let x_after = world.ego().x;
+    let steps = run.steps();
+    let mut exec = Execution {
+        kind,
+        termination,
+        steps,
+        x_before,
+        x_after,
+        reward: 0.0,
+        low_level_return,
+        episode_over: world.is_over(),
+    };
+    exec.reward = high_level_reward(&exec, world, &hierarchy.library.params().high_level_rewards);
+    Ok(exec)
+}
+
+/// The high-level reward of an execution that left the world in `world`'s state
+/// (see the module docs for the formula).
+pub fn high_level_reward(exec: &Execution, world: &World, w: &HighLevelRewards) -> f64 {
+    let half_length = world.scenario().road.half_length;
+    let mut r =
+        w.progress * (exec.x_after - exec.x_before) / half_length + w.time * f64::from(exec.steps);
+    if let Some(outcome) = world.outcome() {
+        r += match outcome.kind {
+            OutcomeKind::Success => w.goal,
+            OutcomeKind::Collision => w.collision,
+            OutcomeKind::Violation => w.violation,
+            OutcomeKind::Timeout => w.timeout,
+        };
+    }
+    if matches!(exec.termination, Termination::AdditionalLtl(_)) {
+        r += w.additional_ltl;
+    }
+    r
+}
