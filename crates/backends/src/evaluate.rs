@@ -8,16 +8,23 @@
 //! standard deviation over the batches. Work is spread over a rayon pool of `jobs`
 //! threads; each episode depends only on its seed, so `--jobs` changes nothing but
 //! the time.
+//!
+//! With a planner ([`evaluate_hierarchy_with`]), each thread has its own
+//! [`Mcts`](crate::mcts::Mcts), re-seeded at every episode from the episode's seed
+//! (see [`crate::mcts`]), so the planner keeps that independence.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use wisemove_options::{
-    run_hierarchy_episode, run_option_episode, Hierarchy, HierarchyError, OptionEnv,
-    OptionEnvError, OptionKind, OptionLibrary, ProgrammedLowLevel,
+    run_hierarchy_episode_with, run_option_episode, Hierarchy, HierarchyError, OptionEnv,
+    OptionEnvError, OptionKind, OptionLibrary, PlannerConfig, ProgrammedLowLevel,
 };
+use wisemove_options::{Decide, HighLevelDecider};
 use wisemove_worlds::{OutcomeKind, Scenario, World, WorldError};
+
+use crate::mcts::{Mcts, MctsParams};
 
 /// What to evaluate over.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -199,32 +206,54 @@ fn check(plan: &EvalPlan) -> Result<(), EvalError> {
     Ok(())
 }
 
-/// Evaluates `hierarchy` on `scenario`; `progress` is called with the number of
-/// episodes done so far (from any thread).
+/// Evaluates `hierarchy` on `scenario`, its high-level policy choosing every
+/// option; `progress` is called with the number of episodes done so far (from any
+/// thread).
 pub fn evaluate_hierarchy(
     hierarchy: &Hierarchy,
     scenario: &Scenario,
     plan: &EvalPlan,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<HierarchyReport, EvalError> {
+    evaluate_hierarchy_with(hierarchy, scenario, plan, &PlannerConfig::None, progress)
+}
+
+/// Evaluates `hierarchy` on `scenario` with `planner` choosing every option
+/// ([`PlannerConfig::None`]: the high-level policy; see
+/// [`crate::mcts`]); `progress` as for [`evaluate_hierarchy`].
+pub fn evaluate_hierarchy_with(
+    hierarchy: &Hierarchy,
+    scenario: &Scenario,
+    plan: &EvalPlan,
+    planner: &PlannerConfig,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<HierarchyReport, EvalError> {
     check(plan)?;
+    let mcts = MctsParams::from_planner(planner);
+    if let Some(params) = &mcts {
+        params
+            .validate()
+            .map_err(|e| EvalError::Plan(e.to_string()))?;
+    }
     let template = World::new(scenario.clone())?;
     let done = AtomicU64::new(0);
     let results: Result<Vec<(OutcomeKind, u32, u32)>, EvalError> = pool(plan.jobs)?.install(|| {
         (0..plan.episodes)
             .into_par_iter()
             .map_init(
-                || template.clone(),
-                |world, k| {
+                || (template.clone(), mcts.clone().map(Mcts::from_checked)),
+                |(world, mcts), k| {
                     let seed = plan.seed.wrapping_add(k);
-                    let r =
-                        run_hierarchy_episode(hierarchy, world, seed, false).map_err(|source| {
-                            EvalError::Hierarchy {
-                                episode: k,
-                                seed,
-                                source,
-                            }
-                        })?;
+                    let decider: &mut dyn Decide = match mcts {
+                        Some(m) => m,
+                        None => &mut HighLevelDecider,
+                    };
+                    let r = run_hierarchy_episode_with(hierarchy, world, seed, false, decider)
+                    .map_err(|source| EvalError::Hierarchy {
+                        episode: k,
+                        seed,
+                        source,
+                    })?;
                     progress(done.fetch_add(1, Ordering::Relaxed) + 1);
                     Ok((r.outcome.kind, r.steps, r.options_run))
                 },

@@ -13,6 +13,7 @@
 //!   PNG training curve; [`eval`]: deterministic evaluation.
 //! - [`sanity`]: Pendulum-v1 and CartPole-v1 with Gymnasium's dynamics.
 //! - [`evaluate`]: parallel, seed-deterministic evaluation of option hierarchies.
+//! - [`mcts`]: Monte Carlo tree search over options ([`Mcts`]).
 
 pub mod checkpoint;
 pub mod ddpg;
@@ -21,6 +22,7 @@ pub mod env;
 pub mod error;
 pub mod eval;
 pub mod evaluate;
+pub mod mcts;
 pub mod metrics;
 pub mod nn;
 pub mod noise;
@@ -32,4 +34,5 @@ pub use ddpg::{train_ddpg, Ddpg, DdpgConfig};
 pub use dqn::{train_dqn, Dqn, DqnConfig};
 pub use env::{ActionMask, ContinuousEnv, DiscreteEnv, EnvError, EnvStep};
 pub use error::TrainError;
+pub use mcts::{Mcts, MctsError, MctsParams};
 pub use offpolicy::{NoProgress, Progress, RunEnd, RunOptions, Trained};

@@ -44,6 +44,9 @@ pub struct Args {
     /// Drive the ego with this hierarchy of options (JSON) instead of --driver.
     #[arg(long, value_name = "FILE.json", conflicts_with_all = ["episodes", "scenario"])]
     hierarchy: Option<PathBuf>,
+    /// With --hierarchy: planner overrides.
+    #[command(flatten)]
+    planner: crate::hierarchy_episode::PlannerArgs,
 }
 
 /// The ego drivers of the command line.
@@ -82,7 +85,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.gif.as_deref(),
             args.html.as_deref(),
         );
-        return crate::hierarchy_episode::run(h, args.seed, t, g, w, args.json);
+        return crate::hierarchy_episode::run(h, &args.planner, args.seed, t, g, w, args.json);
     }
     let scenario = load_scenario(args.scenario.as_deref())?;
     let mut world = World::new(scenario)?;

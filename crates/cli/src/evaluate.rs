@@ -2,16 +2,18 @@
 //! paper's Table 3 layout) or of one option in its own environment with its
 //! programmed policy (`--option NAME`, Table 2), with a progress bar; prints mean
 //! (std) % over batches of 100 episodes and writes the JSON report with `--json`.
+//! With a hierarchy, the file's planner (or `--mcts-iterations K`) chooses the
+//! options.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
-use wisemove_backends::evaluate::{evaluate_hierarchy, evaluate_option, EvalPlan};
+use wisemove_backends::evaluate::{evaluate_hierarchy_with, evaluate_option, EvalPlan};
 use wisemove_options::{OptionKind, OptionLibrary, OptionParams};
 
 use crate::episode::load_scenario;
-use crate::hierarchy_episode::load_hierarchy;
+use crate::hierarchy_episode::{load_hierarchy, PlannerArgs};
 
 /// Arguments of `wisemove evaluate`.
 #[derive(clap::Args)]
@@ -46,6 +48,9 @@ pub struct Args {
     /// With --option: switch the option's additional LTL off.
     #[arg(long, conflicts_with = "hierarchy")]
     without_additional_ltl: bool,
+    /// With --hierarchy: planner overrides.
+    #[command(flatten)]
+    planner: PlannerArgs,
 }
 
 fn bar(n: u64) -> ProgressBar {
@@ -78,6 +83,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let progress = bar(args.episodes);
     let tick = |_done: u64| progress.inc(1);
     if let Some(name) = &args.option {
+        if args.planner.is_set() {
+            bail!("--mcts-* plan over a hierarchy: use them with --hierarchy, not --option");
+        }
         let kind = OptionKind::from_name(name)?;
         let scenario = load_scenario(args.scenario.as_deref())?;
         let library = OptionLibrary::new(OptionParams::default(), !args.without_additional_ltl)?;
@@ -117,10 +125,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .scenario()
         .map_err(anyhow::Error::msg)
         .with_context(|| format!("scenario of {}", path.display()))?;
-    let r = evaluate_hierarchy(&hierarchy, &scenario, &plan, &tick)?;
+    let planner = args.planner.planner(&config.planner, path)?;
+    let r = evaluate_hierarchy_with(&hierarchy, &scenario, &plan, &planner, &tick)?;
     progress.finish_and_clear();
+    let planned = match planner {
+        wisemove_options::PlannerConfig::None => String::new(),
+        wisemove_options::PlannerConfig::Mcts {
+            iterations,
+            max_depth,
+            exploration,
+        } => format!(" with MCTS ({iterations} iterations, depth {max_depth}, c {exploration})"),
+    };
     println!(
-        "{} episodes of {}, seeds {}..{}, mean (std) % over {} batches of {}",
+        "{} episodes of {}{planned}, seeds {}..{}, mean (std) % over {} batches of {}",
         r.episodes,
         path.display(),
         args.seed,

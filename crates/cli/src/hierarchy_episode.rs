@@ -1,10 +1,16 @@
 //! `wisemove episode --hierarchy FILE`: one episode driven by a hierarchy of
-//! options; the trace's step lines name the running option.
+//! options; the trace's step lines name the running option. The file's planner
+//! (or `--mcts-iterations K`, see [`PlannerArgs`]) chooses the options; with MCTS
+//! the step line where an option starts records the decision (chosen option and
+//! root visit counts).
 
 use std::path::Path;
 
 use anyhow::Context;
-use wisemove_options::{run_hierarchy_episode, Hierarchy, HierarchyConfig, PolicyRef};
+use wisemove_backends::mcts::decider_for;
+use wisemove_options::{
+    run_hierarchy_episode_with, Hierarchy, HierarchyConfig, PlannerConfig, PolicyRef,
+};
 use wisemove_worlds::render::{self, RenderOptions};
 use wisemove_worlds::World;
 
@@ -12,12 +18,6 @@ use wisemove_worlds::World;
 /// backends crate's loader, which does not exist yet: they are a clear error.
 pub fn load_hierarchy(path: &Path) -> anyhow::Result<(HierarchyConfig, Hierarchy)> {
     let config = HierarchyConfig::load(path)?;
-    if let wisemove_options::PlannerConfig::Mcts { .. } = config.planner {
-        anyhow::bail!(
-            "hierarchy file {}: planner `mcts` needs the backends crate's MCTS — not yet available",
-            path.display()
-        );
-    }
     let learned = config
         .option_policies()
         .any(|(_, p)| matches!(p, PolicyRef::Learned(_)))
@@ -35,10 +35,72 @@ pub fn load_hierarchy(path: &Path) -> anyhow::Result<(HierarchyConfig, Hierarchy
     Ok((config, hierarchy))
 }
 
-/// Runs one episode of the hierarchy in `path` with `seed`; writes the trace, GIF
-/// and HTML replay where asked; prints the outcome.
+/// Command-line overrides of a hierarchy file's planner (`wisemove evaluate` and
+/// `wisemove episode --hierarchy`).
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct PlannerArgs {
+    /// Plan with Monte Carlo tree search, K simulations per decision (overrides the
+    /// file's planner; 0: no search, the high-level policy's choice).
+    #[arg(long, value_name = "K")]
+    mcts_iterations: Option<u32>,
+    /// MCTS: options per simulated path at most (default: the file's, else 5).
+    #[arg(long, value_name = "D")]
+    mcts_depth: Option<u32>,
+    /// MCTS: PUCT exploration constant (default: the file's, else 1.4).
+    #[arg(long, value_name = "C")]
+    mcts_exploration: Option<f64>,
+}
+
+impl PlannerArgs {
+    /// Whether any planner flag was given.
+    pub fn is_set(&self) -> bool {
+        self.mcts_iterations.is_some() || self.mcts_depth.is_some() || self.mcts_exploration.is_some()
+    }
+
+    /// The planner to use: the file's `planner` with these overrides. `--mcts-depth`
+    /// or `--mcts-exploration` without `--mcts-iterations` need an MCTS planner in
+    /// the file.
+    pub fn planner(&self, file: &PlannerConfig, path: &Path) -> anyhow::Result<PlannerConfig> {
+        let (iterations, max_depth, exploration) = match (file, self.mcts_iterations) {
+            (
+                PlannerConfig::Mcts {
+                    iterations,
+                    max_depth,
+                    exploration,
+                },
+                k,
+            ) => (k.unwrap_or(*iterations), *max_depth, *exploration),
+            (PlannerConfig::None, Some(k)) => {
+                let d = wisemove_backends::MctsParams::default();
+                (k, d.max_depth, d.exploration)
+            }
+            (PlannerConfig::None, None) => {
+                if self.mcts_depth.is_some() || self.mcts_exploration.is_some() {
+                    anyhow::bail!(
+                        "--mcts-depth/--mcts-exploration: hierarchy file {} has no MCTS planner; give --mcts-iterations K",
+                        path.display()
+                    );
+                }
+                return Ok(PlannerConfig::None);
+            }
+        };
+        let planner = PlannerConfig::Mcts {
+            iterations,
+            max_depth: self.mcts_depth.unwrap_or(max_depth),
+            exploration: self.mcts_exploration.unwrap_or(exploration),
+        };
+        decider_for(&planner).with_context(|| format!("planner of {}", path.display()))?;
+        Ok(planner)
+    }
+}
+
+/// Runs one episode of the hierarchy in `path` with `seed`, the file's planner
+/// (with `planner`'s overrides) choosing the options; writes the trace, GIF and
+/// HTML replay where asked; prints the outcome.
+#[allow(clippy::too_many_arguments)]
 pub fn run(
     path: &Path,
+    planner: &PlannerArgs,
     seed: u64,
     trace: Option<&Path>,
     gif: Option<&Path>,
@@ -50,8 +112,9 @@ pub fn run(
         .scenario()
         .map_err(anyhow::Error::msg)
         .with_context(|| format!("scenario of {}", path.display()))?;
+    let mut decider = decider_for(&planner.planner(&config.planner, path)?)?;
     let mut world = World::new(scenario)?;
-    let result = run_hierarchy_episode(&hierarchy, &mut world, seed, true)?;
+    let result = run_hierarchy_episode_with(&hierarchy, &mut world, seed, true, decider.as_mut())?;
     let t = result
         .trace
         .as_ref()

@@ -5,11 +5,16 @@
 //! choose among the options whose precondition is not violated (and which the
 //! hierarchy has), run that option's low-level policy until the option terminates,
 //! and repeat.
+//!
+//! The choice of the next option can come from another [`Decide`]r (a planner, such
+//! as the Monte Carlo tree search of `wisemove-backends`) through
+//! [`run_hierarchy_episode_with`]; [`run_hierarchy_episode`] uses
+//! [`HighLevelDecider`], the high-level policy itself.
 
 use std::path::Path;
 
 use wisemove_worlds::episode::{step_line, trace_header};
-use wisemove_worlds::trace::{OutcomeLine, StepLine, Trace};
+use wisemove_worlds::trace::{Decision, OutcomeLine, StepLine, Trace};
 use wisemove_worlds::{Action, ActionError, Outcome, OutcomeKind, World};
 
 use crate::conditions::{LibraryError, OptionLibrary};
@@ -174,15 +179,70 @@ pub struct EpisodeResult {
     pub trace: Option<Trace>,
 }
 
-/// Runs one episode of `hierarchy` from `world.reset(seed)`; `record` keeps a
-/// trace.
+/// Who chooses the next option of an episode: the high-level policy
+/// ([`HighLevelDecider`]) or a planner.
+pub trait Decide {
+    /// Called once per episode, after the world's reset with the episode's `seed`
+    /// and before the first decision; a planner seeds its own generator from it so
+    /// that an episode's result depends only on its seed. The default does nothing.
+    fn start_episode(&mut self, seed: u64) {
+        let _ = seed;
+    }
+
+    /// One of the `available` options (never empty) for the world's current state,
+    /// and, for the trace, what the decision was based on (a planner's root visit
+    /// counts; `None` records nothing).
+    fn decide(
+        &mut self,
+        hierarchy: &Hierarchy,
+        world: &World,
+        available: OptionMask,
+    ) -> Result<(OptionKind, Option<Decision>), HierarchyError>;
+}
+
+/// The default decider: the hierarchy's high-level policy chooses, and the trace
+/// records no decision.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct HighLevelDecider;
+
+impl Decide for HighLevelDecider {
+    fn decide(
+        &mut self,
+        hierarchy: &Hierarchy,
+        world: &World,
+        available: OptionMask,
+    ) -> Result<(OptionKind, Option<Decision>), HierarchyError> {
+        let kind = hierarchy
+            .high
+            .choose(world, available, world.observation().as_slice());
+        Ok((kind, None))
+    }
+}
+
+/// Runs one episode of `hierarchy` from `world.reset(seed)`, the high-level policy
+/// choosing every option; `record` keeps a trace.
 pub fn run_hierarchy_episode(
     hierarchy: &Hierarchy,
     world: &mut World,
     seed: u64,
     record: bool,
 ) -> Result<EpisodeResult, HierarchyError> {
+    run_hierarchy_episode_with(hierarchy, world, seed, record, &mut HighLevelDecider)
+}
+
+/// Runs one episode of `hierarchy` from `world.reset(seed)` with `decider` choosing
+/// every option (its [`Decide::start_episode`] is called with `seed` first);
+/// `record` keeps a trace, whose step line where an option starts carries the
+/// decider's [`Decision`]. A choice outside the available options is an error.
+pub fn run_hierarchy_episode_with(
+    hierarchy: &Hierarchy,
+    world: &mut World,
+    seed: u64,
+    record: bool,
+    decider: &mut dyn Decide,
+) -> Result<EpisodeResult, HierarchyError> {
     world.reset(seed);
+    decider.start_episode(seed);
     let zero = Action {
         acc: 0.0,
         psi_dot: 0.0,
@@ -199,9 +259,7 @@ pub fn run_hierarchy_episode(
                 step: world.step_count(),
             });
         }
-        let kind = hierarchy
-            .high
-            .choose(world, available, world.observation().as_slice());
+        let (kind, mut decision) = decider.decide(hierarchy, world, available)?;
         if !available.contains(kind) {
             return Err(NotAvailable(kind).into());
         }
@@ -216,6 +274,7 @@ pub fn run_hierarchy_episode(
                 }
                 let mut line = step_line(w, zero);
                 line.option = Some(kind.name().to_string());
+                line.decision = decision.take();
                 pending = Some(line);
             }
         })?;

@@ -52,6 +52,7 @@ pub use execute::{execute_option, high_level_reward, Execution};
 pub use hierarchy::{
     run_hierarchy_episode, EpisodeResult, Hierarchy, HierarchyError, LearnedPolicy, LearnedRef,
 };
+pub use hierarchy::{run_hierarchy_episode_with, Decide, HighLevelDecider};
 pub use kind::{OptionKind, OptionMask, UnknownOption, OPTION_COUNT};
 pub use observation::{observe, OptionObs, OPTION_OBS_LEN};
 pub use params::{HighLevelRewards, OptionParams};

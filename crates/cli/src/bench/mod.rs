@@ -2,6 +2,7 @@
 //! (DESIGN §7). Each target lives in its own module; all run on one thread.
 
 mod ddpg;
+mod mcts;
 mod verifier;
 mod world;
 
@@ -27,6 +28,8 @@ enum Target {
     Verifier,
     /// DDPG environment steps per second with one update per step.
     Ddpg,
+    /// MCTS milliseconds per decision (100 iterations, six other vehicles).
+    Mcts,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -34,5 +37,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Target::World => world::run(args.json),
         Target::Verifier => verifier::run(args.json),
         Target::Ddpg => ddpg::run(args.json),
+        Target::Mcts => mcts::run(args.json),
     }
 }

@@ -76,7 +76,7 @@ pub fn run(json: bool) -> anyhow::Result<()> {
 }
 
 /// CPU time consumed by the calling thread, where Linux tells it.
-fn thread_cpu_time() -> Option<Duration> {
+pub(super) fn thread_cpu_time() -> Option<Duration> {
     let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
     let nanos: u64 = text.split_whitespace().next()?.parse().ok()?;
     Some(Duration::from_nanos(nanos))

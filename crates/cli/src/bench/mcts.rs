@@ -1,0 +1,81 @@
+//! `wisemove bench mcts`: milliseconds per MCTS decision with 100 iterations (depth
+//! 5, exploration 1.4: the hierarchy file's defaults) on one core, in scenes that
+//! start with six other vehicles, over the all-programmed hierarchy of
+//! `configs/programmed.json`. Decisions are those of whole planned episodes
+//! (seeds 0, 1, ...), each episode driven by the planner's choices; only the
+//! searches are timed.
+//!
+//! "On one core": CPU time of the measuring thread where Linux tells it (see
+//! `bench world`), wall-clock time otherwise.
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use wisemove_backends::mcts::{Mcts, MctsParams};
+use wisemove_options::{execute_option, Hierarchy, HierarchyConfig};
+use wisemove_worlds::scenario::MAX_OTHERS;
+use wisemove_worlds::World;
+
+use super::world::thread_cpu_time;
+
+/// Milliseconds per decision the design asks for at most (DESIGN §7).
+const TARGET_MS: f64 = 50.0;
+/// Iterations per decision.
+const ITERATIONS: u32 = 100;
+/// Search time to measure at least.
+const BUDGET: Duration = Duration::from_secs(4);
+/// Decisions to measure at least.
+const MIN_DECISIONS: u32 = 20;
+
+pub fn run(json: bool) -> anyhow::Result<()> {
+    let config = HierarchyConfig::programmed();
+    let hierarchy = Hierarchy::programmed(&config)?;
+    let mut scenario = config.scenario().map_err(anyhow::Error::msg)?;
+    scenario.traffic.min_others = MAX_OTHERS;
+    scenario.traffic.max_others = MAX_OTHERS;
+    let mut world = World::new(scenario)?;
+    let mut mcts = Mcts::new(MctsParams {
+        iterations: ITERATIONS,
+        ..MctsParams::default()
+    })?;
+    let (mut decisions, mut executions, mut others, mut episodes) = (0u32, 0u64, 0u64, 0u64);
+    let (mut cpu, mut wall, mut worst) = (Duration::ZERO, Duration::ZERO, Duration::ZERO);
+    let mut seed = 0;
+    while wall < BUDGET || decisions < MIN_DECISIONS {
+        world.reset(seed);
+        mcts.seed(seed);
+        episodes += 1;
+        while !world.is_over() && (wall < BUDGET || decisions < MIN_DECISIONS) {
+            let available = hierarchy.available(&world);
+            let (c0, t0) = (thread_cpu_time(), Instant::now());
+            let r = black_box(mcts.search(&hierarchy, &world, available)?);
+            let (c1, dt) = (thread_cpu_time(), t0.elapsed());
+            wall += dt;
+            let spent = match (c0, c1) {
+                (Some(a), Some(b)) if b >= a => b - a,
+                _ => dt,
+            };
+            cpu += spent;
+            worst = worst.max(spent);
+            decisions += 1;
+            executions += u64::from(mcts.stats().executions);
+            others += world.others().len() as u64;
+            execute_option(&hierarchy, &mut world, r.chosen, |_, _| {})?;
+        }
+        seed += 1;
+    }
+    let ms = cpu.as_secs_f64() * 1e3 / f64::from(decisions);
+    if json {
+        println!("{}", serde_json::json!({ "ms_per_decision": ms }));
+    } else {
+        let wall_ms = wall.as_secs_f64() * 1e3 / f64::from(decisions);
+        println!(
+            "mcts decision ({ITERATIONS} iterations): {ms:.2} ms per CPU (target ≤ {TARGET_MS:.0} ms, ratio {:.2}); wall clock {wall_ms:.2} ms; slowest {:.2} ms; {decisions} decisions in {episodes} episodes, {:.1} option executions per decision, {:.2} other vehicles on average",
+            ms / TARGET_MS,
+            worst.as_secs_f64() * 1e3,
+            executions as f64 / f64::from(decisions),
+            others as f64 / f64::from(decisions),
+        );
+    }
+    Ok(())
+}
