@@ -3,7 +3,8 @@
 //! start with six other vehicles, over the all-programmed hierarchy of
 //! `configs/programmed.json`. Decisions are those of whole planned episodes
 //! (seeds 0, 1, ...), each episode driven by the planner's choices; only the
-//! searches are timed.
+//! searches are timed. The human report also says how often the search chose what
+//! the high-level policy would have.
 //!
 //! "On one core": CPU time of the measuring thread where Linux tells it (see
 //! `bench world`), wall-clock time otherwise.
@@ -39,6 +40,7 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         ..MctsParams::default()
     })?;
     let (mut decisions, mut executions, mut others, mut episodes) = (0u32, 0u64, 0u64, 0u64);
+    let mut agree = 0u32;
     let (mut cpu, mut wall, mut worst) = (Duration::ZERO, Duration::ZERO, Duration::ZERO);
     let mut seed = 0;
     while wall < BUDGET || decisions < MIN_DECISIONS {
@@ -60,6 +62,10 @@ pub fn run(json: bool) -> anyhow::Result<()> {
             decisions += 1;
             executions += u64::from(mcts.stats().executions);
             others += world.others().len() as u64;
+            let policy = hierarchy
+                .high
+                .choose(&world, available, world.observation().as_slice());
+            agree += u32::from(policy == r.chosen);
             execute_option(&hierarchy, &mut world, r.chosen, |_, _| {})?;
         }
         seed += 1;
@@ -70,11 +76,12 @@ pub fn run(json: bool) -> anyhow::Result<()> {
     } else {
         let wall_ms = wall.as_secs_f64() * 1e3 / f64::from(decisions);
         println!(
-            "mcts decision ({ITERATIONS} iterations): {ms:.2} ms per CPU (target ≤ {TARGET_MS:.0} ms, ratio {:.2}); wall clock {wall_ms:.2} ms; slowest {:.2} ms; {decisions} decisions in {episodes} episodes, {:.1} option executions per decision, {:.2} other vehicles on average",
+            "mcts decision ({ITERATIONS} iterations): {ms:.2} ms per CPU (target ≤ {TARGET_MS:.0} ms, ratio {:.2}); wall clock {wall_ms:.2} ms; slowest {:.2} ms; {decisions} decisions in {episodes} episodes, {:.1} option executions per decision, {:.2} other vehicles on average; the search agrees with the high-level policy in {:.1}% of decisions",
             ms / TARGET_MS,
             worst.as_secs_f64() * 1e3,
             executions as f64 / f64::from(decisions),
             others as f64 / f64::from(decisions),
+            100.0 * f64::from(agree) / f64::from(decisions),
         );
     }
     Ok(())
