@@ -36,18 +36,18 @@ pub fn load_hierarchy(path: &Path) -> anyhow::Result<(HierarchyConfig, Hierarchy
 }
 
 /// Command-line overrides of a hierarchy file's planner (`wisemove evaluate` and
-/// `wisemove episode --hierarchy`).
+/// `wisemove episode`, both with `--hierarchy`).
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct PlannerArgs {
     /// Plan with Monte Carlo tree search, K simulations per decision (overrides the
     /// file's planner; 0: no search, the high-level policy's choice).
-    #[arg(long, value_name = "K")]
+    #[arg(long, value_name = "K", requires = "hierarchy")]
     mcts_iterations: Option<u32>,
     /// MCTS: options per simulated path at most (default: the file's, else 5).
-    #[arg(long, value_name = "D")]
+    #[arg(long, value_name = "D", requires = "hierarchy")]
     mcts_depth: Option<u32>,
     /// MCTS: PUCT exploration constant (default: the file's, else 1.4).
-    #[arg(long, value_name = "C")]
+    #[arg(long, value_name = "C", requires = "hierarchy", allow_negative_numbers = true)]
     mcts_exploration: Option<f64>,
 }
 
