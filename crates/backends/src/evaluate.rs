@@ -249,11 +249,11 @@ pub fn evaluate_hierarchy_with(
                         None => &mut HighLevelDecider,
                     };
                     let r = run_hierarchy_episode_with(hierarchy, world, seed, false, decider)
-                    .map_err(|source| EvalError::Hierarchy {
-                        episode: k,
-                        seed,
-                        source,
-                    })?;
+                        .map_err(|source| EvalError::Hierarchy {
+                            episode: k,
+                            seed,
+                            source,
+                        })?;
                     progress(done.fetch_add(1, Ordering::Relaxed) + 1);
                     Ok((r.outcome.kind, r.steps, r.options_run))
                 },

@@ -569,7 +569,9 @@ mod tests {
         prior[0] = 0.2;
         prior[2] = 0.8;
         let mut node = Node::new(prior);
-        let avail: OptionMask = [OptionKind::ALL[0], OptionKind::ALL[2]].into_iter().collect();
+        let avail: OptionMask = [OptionKind::ALL[0], OptionKind::ALL[2]]
+            .into_iter()
+            .collect();
         assert_eq!(select(&node, avail, 1.4), 2);
         node.visits = 50;
         node.n = [10, 0, 40, 0, 0];
@@ -588,6 +590,9 @@ mod tests {
             max_depth: 0,
             ..MctsParams::default()
         };
-        assert!(Mcts::new(bad).unwrap_err().to_string().contains("max_depth"));
+        assert!(Mcts::new(bad)
+            .unwrap_err()
+            .to_string()
+            .contains("max_depth"));
     }
 }

@@ -6,8 +6,8 @@
 use wisemove_backends::evaluate::{evaluate_hierarchy_with, EvalPlan};
 use wisemove_backends::mcts::{Mcts, MctsParams};
 use wisemove_options::{
-    execute_option, run_hierarchy_episode, run_hierarchy_episode_with, HighLevelPolicy, Hierarchy,
-    HierarchyConfig, LowLevelPolicy, OptionKind, OptionMask, PlannerConfig, OPTION_COUNT,
+    execute_option, run_hierarchy_episode, run_hierarchy_episode_with, Hierarchy, HierarchyConfig,
+    HighLevelPolicy, LowLevelPolicy, OptionKind, OptionMask, PlannerConfig, OPTION_COUNT,
 };
 use wisemove_worlds::{
     state_in_lane, Action, DriverKind, Lane, OutcomeKind, Placement, Route, Scenario, World,
@@ -88,7 +88,9 @@ fn the_search_avoids_a_collision_the_prior_prefers() {
     let mut w = root.clone();
     let mut options = 0;
     while !w.is_over() && options < params(0).max_depth {
-        let kind = h.high.choose(&w, h.available(&w), w.observation().as_slice());
+        let kind = h
+            .high
+            .choose(&w, h.available(&w), w.observation().as_slice());
         assert_eq!(kind, OptionKind::KeepLane);
         execute_option(&h, &mut w, kind, |_, _| {}).unwrap();
         options += 1;
@@ -103,7 +105,10 @@ fn the_search_avoids_a_collision_the_prior_prefers() {
     let r = mcts.search(&h, &root, available).unwrap();
     assert_ne!(r.chosen, OptionKind::KeepLane, "{r:?}");
     assert!(available.contains(r.chosen));
-    assert!(r.q[r.chosen.index()] > r.q[OptionKind::KeepLane.index()], "{r:?}");
+    assert!(
+        r.q[r.chosen.index()] > r.q[OptionKind::KeepLane.index()],
+        "{r:?}"
+    );
     assert_eq!(r.visits.iter().sum::<u32>(), 60);
     let mut w = root.clone();
     let exec = execute_option(&h, &mut w, r.chosen, |_, _| {}).unwrap();
@@ -190,7 +195,12 @@ fn the_trace_records_each_decision_where_its_option_starts() {
     assert_eq!(again.trace.unwrap().steps, trace.steps);
     // without a planner, no decision is recorded
     let plain = run_hierarchy_episode(&h, &mut world, 4, true).unwrap();
-    assert!(plain.trace.unwrap().steps.iter().all(|l| l.decision.is_none()));
+    assert!(plain
+        .trace
+        .unwrap()
+        .steps
+        .iter()
+        .all(|l| l.decision.is_none()));
 }
 
 #[test]

@@ -56,7 +56,10 @@ fn a_decision_allocates_only_world_copies_and_option_starts() {
         let r = m.search(&h, &world, available).unwrap();
         let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
         let s = m.stats();
-        eprintln!("decision {decision}: {allocations} allocations, {} iterations, {} executions", s.iterations, s.executions);
+        eprintln!(
+            "decision {decision}: {allocations} allocations, {} iterations, {} executions",
+            s.iterations, s.executions
+        );
         if decision > 0 {
             total += allocations;
             copies += u64::from(s.iterations);

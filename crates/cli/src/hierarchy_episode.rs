@@ -47,14 +47,21 @@ pub struct PlannerArgs {
     #[arg(long, value_name = "D", requires = "hierarchy")]
     mcts_depth: Option<u32>,
     /// MCTS: PUCT exploration constant (default: the file's, else 1.4).
-    #[arg(long, value_name = "C", requires = "hierarchy", allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "C",
+        requires = "hierarchy",
+        allow_negative_numbers = true
+    )]
     mcts_exploration: Option<f64>,
 }
 
 impl PlannerArgs {
     /// Whether any planner flag was given.
     pub fn is_set(&self) -> bool {
-        self.mcts_iterations.is_some() || self.mcts_depth.is_some() || self.mcts_exploration.is_some()
+        self.mcts_iterations.is_some()
+            || self.mcts_depth.is_some()
+            || self.mcts_exploration.is_some()
     }
 
     /// The planner to use: the file's `planner` with these overrides. `--mcts-depth`

@@ -19,7 +19,14 @@ fn a_planned_episode_records_its_decisions() {
     let o = wisemove()
         .args(["episode", "--hierarchy"])
         .arg(programmed())
-        .args(["--mcts-iterations", "10", "--mcts-depth", "3", "--seed", "2"])
+        .args([
+            "--mcts-iterations",
+            "10",
+            "--mcts-depth",
+            "3",
+            "--seed",
+            "2",
+        ])
         .arg("--trace")
         .arg(&trace)
         .output()
