@@ -104,7 +104,6 @@ impl PlannerArgs {
 /// Runs one episode of the hierarchy in `path` with `seed`, the file's planner
 /// (with `planner`'s overrides) choosing the options; writes the trace, GIF and
 /// HTML replay where asked; prints the outcome.
-#[allow(clippy::too_many_arguments)]
 pub fn run(
     path: &Path,
     planner: &PlannerArgs,
