@@ -13,6 +13,9 @@
 //!   PNG training curve; [`eval`]: deterministic evaluation.
 //! - [`sanity`]: Pendulum-v1 and CartPole-v1 with Gymnasium's dynamics.
 //! - [`evaluate`]: parallel, seed-deterministic evaluation of option hierarchies.
+//! - [`driving`]: the driving tasks as learner environments (an option for DDPG,
+//!   the hierarchy over options for DQN); [`learned`]: trained networks as
+//!   hierarchy policies and [`learned::build_hierarchy`].
 
 pub mod checkpoint;
 pub mod ddpg;
@@ -33,3 +36,5 @@ pub use dqn::{train_dqn, Dqn, DqnConfig};
 pub use env::{ActionMask, ContinuousEnv, DiscreteEnv, EnvError, EnvStep};
 pub use error::TrainError;
 pub use offpolicy::{NoProgress, Progress, RunEnd, RunOptions, Trained};
+pub mod driving;
+pub mod learned;
