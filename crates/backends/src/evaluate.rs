@@ -15,7 +15,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use wisemove_options::{
     run_hierarchy_episode, run_option_episode, Hierarchy, HierarchyError, OptionEnv,
-    OptionEnvError, OptionKind, OptionLibrary, ProgrammedLowLevel,
+    LowLevelPolicy, OptionEnvError, OptionKind, OptionLibrary, ProgrammedLowLevel,
 };
 use wisemove_worlds::{OutcomeKind, Scenario, World, WorldError};
 
@@ -276,6 +276,20 @@ pub fn evaluate_option(
     plan: &EvalPlan,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<OptionReport, EvalError> {
+    let policy = ProgrammedLowLevel::new(kind, library.params().programmed.clone());
+    evaluate_option_with(kind, &policy, scenario, library, plan, progress)
+}
+
+/// Evaluates `policy` as `kind`'s low-level policy (programmed or learned) in the
+/// option's own environment on `scenario`.
+pub fn evaluate_option_with(
+    kind: OptionKind,
+    policy: &dyn LowLevelPolicy,
+    scenario: &Scenario,
+    library: &OptionLibrary,
+    plan: &EvalPlan,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<OptionReport, EvalError> {
     check(plan)?;
     let template =
         OptionEnv::with_library(kind, scenario.clone(), library.clone()).map_err(|source| {
@@ -285,7 +299,6 @@ pub fn evaluate_option(
                 source,
             }
         })?;
-    let policy = ProgrammedLowLevel::new(kind, library.params().programmed.clone());
     let done = AtomicU64::new(0);
     let results: Result<Vec<(bool, &'static str)>, EvalError> = pool(plan.jobs)?.install(|| {
         (0..plan.episodes)
@@ -294,7 +307,7 @@ pub fn evaluate_option(
                 || template.clone(),
                 |env, k| {
                     let seed = plan.seed.wrapping_add(k);
-                    let s = run_option_episode(env, &policy, seed).map_err(|source| {
+                    let s = run_option_episode(env, policy, seed).map_err(|source| {
                         EvalError::Option {
                             episode: k,
                             seed,

@@ -15,10 +15,11 @@
 //!
 //! MCTS runs these policies inside its rollouts, once per simulated world step, so
 //! acting must be cheap. Measured on the development machine (release, one thread,
-//! 82 → 64 → 64 → 2 actor, one observation): candle's `Mlp::forward_one` (tensor
-//! from slice, three matmuls, broadcast adds, activations, `to_vec1`) took about
-//! 28 µs per call; the plain-`Vec<f32>` forward here takes about 2.5 µs — below a
-//! world step's cost. So the weights are copied once into [`DenseMlp`] and the
+//! 82 → 64 → 64 → 2 actor, one observation, 20,000 calls): candle's
+//! `Mlp::forward_one` (tensor from slice, three matmuls, broadcast adds,
+//! activations, `to_vec1`) costs 5.3 µs per call, more than two world steps (the
+//! world's target is 2 µs a step); the plain-`Vec<f32>` forward here costs 0.96 µs.
+//! So the weights are copied once into [`DenseMlp`] and the
 //! forward is written out; a test checks it equals candle's.
 
 use std::collections::HashMap;

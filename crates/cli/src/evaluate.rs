@@ -1,14 +1,15 @@
 //! `wisemove evaluate`: many episodes of a hierarchy (`--hierarchy FILE`, the
-//! paper's Table 3 layout) or of one option in its own environment with its
-//! programmed policy (`--option NAME`, Table 2), with a progress bar; prints mean
+//! paper's Table 3 layout) or of one option in its own environment (`--option
+//! NAME`, Table 2) with its programmed policy or, with `--hierarchy FILE`, the
+//! policy FILE gives it, with a progress bar; prints mean
 //! (std) % over batches of 100 episodes and writes the JSON report with `--json`.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
-use wisemove_backends::evaluate::{evaluate_hierarchy, evaluate_option, EvalPlan};
-use wisemove_options::{OptionKind, OptionLibrary, OptionParams};
+use wisemove_backends::evaluate::{evaluate_hierarchy, evaluate_option, evaluate_option_with, EvalPlan};
+use wisemove_options::{OptionKind, OptionLibrary, OptionParams, PolicyRef};
 
 use crate::episode::load_scenario;
 use crate::hierarchy_episode::load_hierarchy;
@@ -16,16 +17,13 @@ use crate::hierarchy_episode::load_hierarchy;
 /// Arguments of `wisemove evaluate`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The hierarchy file to evaluate on whole episodes.
-    #[arg(
-        long,
-        value_name = "FILE.json",
-        conflicts_with = "option",
-        required_unless_present = "option"
-    )]
+    /// The hierarchy file to evaluate on whole episodes; with --option, the file
+    /// whose policy for that option (and whose scenario, parameters and additional
+    /// LTL setting) to evaluate.
+    #[arg(long, value_name = "FILE.json", required_unless_present = "option")]
     hierarchy: Option<PathBuf>,
     /// Evaluate one option (KeepLane, Stop, Wait, Follow, ChangeLane) in its own
-    /// environment with its programmed policy.
+    /// environment, with its policy from --hierarchy (programmed without it).
     #[arg(long, value_name = "NAME")]
     option: Option<String>,
     /// Episodes to run (seeds S, S+1, ...).
@@ -79,12 +77,40 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let tick = |_done: u64| progress.inc(1);
     if let Some(name) = &args.option {
         let kind = OptionKind::from_name(name)?;
-        let scenario = load_scenario(args.scenario.as_deref())?;
-        let library = OptionLibrary::new(OptionParams::default(), !args.without_additional_ltl)?;
-        let r = evaluate_option(kind, &scenario, &library, &plan, &tick)?;
+        let (r, source) = if let Some(path) = &args.hierarchy {
+            let (config, hierarchy) = load_hierarchy(path)?;
+            let scenario = config
+                .scenario()
+                .map_err(anyhow::Error::msg)
+                .with_context(|| format!("scenario of {}", path.display()))?;
+            let policy = hierarchy.low[kind.index()].as_deref().with_context(|| {
+                format!("hierarchy file {}: option {kind} is not in it", path.display())
+            })?;
+            let r = evaluate_option_with(
+                kind,
+                policy,
+                &scenario,
+                &hierarchy.library,
+                &plan,
+                &tick,
+            )?;
+            let source = match config.options.get(kind).map(|e| &e.policy) {
+                Some(PolicyRef::Learned(w)) => format!("learned {}", w.display()),
+                _ => "programmed".to_string(),
+            };
+            (r, source)
+        } else {
+            let scenario = load_scenario(args.scenario.as_deref())?;
+            let library =
+                OptionLibrary::new(OptionParams::default(), !args.without_additional_ltl)?;
+            (
+                evaluate_option(kind, &scenario, &library, &plan, &tick)?,
+                "programmed".to_string(),
+            )
+        };
         progress.finish_and_clear();
         println!(
-            "{} option episodes of {kind} (programmed, additional LTL {}), seeds {}..{}",
+            "{} option episodes of {kind} ({source}, additional LTL {}), seeds {}..{}",
             r.episodes,
             if r.additional_ltl { "on" } else { "off" },
             args.seed,

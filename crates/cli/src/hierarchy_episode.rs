@@ -8,8 +8,8 @@ use wisemove_options::{run_hierarchy_episode, Hierarchy, HierarchyConfig, Policy
 use wisemove_worlds::render::{self, RenderOptions};
 use wisemove_worlds::World;
 
-/// Loads a hierarchy file and builds its policies. Learned policies need the
-/// backends crate's loader, which does not exist yet: they are a clear error.
+/// Loads a hierarchy file and builds its policies (learned ones from their policy
+/// files).
 pub fn load_hierarchy(path: &Path) -> anyhow::Result<(HierarchyConfig, Hierarchy)> {
     let config = HierarchyConfig::load(path)?;
     if let wisemove_options::PlannerConfig::Mcts { .. } = config.planner {
@@ -22,10 +22,7 @@ pub fn load_hierarchy(path: &Path) -> anyhow::Result<(HierarchyConfig, Hierarchy
         .option_policies()
         .any(|(_, p)| matches!(p, PolicyRef::Learned(_)))
         || matches!(config.high_level.policy, PolicyRef::Learned(_));
-    let hierarchy = Hierarchy::build(&config, &|_| {
-        Err("learned policies need the backends crate — not yet available".to_string())
-    })
-    .with_context(|| {
+    let hierarchy = wisemove_backends::learned::build_hierarchy(&config).with_context(|| {
         format!(
             "hierarchy file {}{}",
             path.display(),

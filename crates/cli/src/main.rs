@@ -11,6 +11,7 @@ mod evaluate;
 mod hierarchy_episode;
 mod render;
 mod train;
+mod train_driving;
 mod verify;
 
 use std::process::ExitCode;
@@ -37,7 +38,7 @@ enum Command {
     Render(render::Args),
     /// Check LTL formulas on a JSON Lines trace (or only parse one with --check).
     Verify(verify::Args),
-    /// Train a learner (sanity tasks: Pendulum with DDPG, CartPole with DQN).
+    /// Train a learner (sanity tasks; an option with DDPG; the high level with DQN).
     Train(train::Args),
 }
 

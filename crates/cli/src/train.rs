@@ -1,6 +1,13 @@
 //! `wisemove train sanity pendulum|cartpole`: train DDPG (Pendulum) or DQN
 //! (CartPole), evaluate the deterministic policy, write the result JSON, metrics,
 //! training curve and checkpoints. Several seeds run in parallel, one thread each.
+//!
+//! `wisemove train low --option NAME`: DDPG on one option's environment; writes the
+//! policy file, checkpoint, metrics, curve and `hierarchy.json` (everything
+//! programmed except that option). `wisemove train high --hierarchy FILE`: DQN over
+//! the options of FILE with its low-level policies; writes the policy file,
+//! checkpoint, metrics, curve and `hierarchy.json` (FILE with the learned high
+//! level). See [`crate::train_driving`].
 
 use std::path::{Path, PathBuf};
 
@@ -24,6 +31,10 @@ pub struct Args {
 enum What {
     /// Train and evaluate on a sanity task (Pendulum with DDPG, CartPole with DQN).
     Sanity(SanityArgs),
+    /// Train one option's low-level policy with DDPG in its own environment.
+    Low(crate::train_driving::LowArgs),
+    /// Train the high-level policy over a hierarchy's options with DQN.
+    High(crate::train_driving::HighArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -69,9 +80,9 @@ struct SanityArgs {
 }
 
 /// Drives an indicatif bar from the library's progress callbacks.
-struct Bar {
-    bar: ProgressBar,
-    last_return: Option<f32>,
+pub(crate) struct Bar {
+    pub(crate) bar: ProgressBar,
+    pub(crate) last_return: Option<f32>,
 }
 
 /// Steps between bar refreshes.
@@ -86,14 +97,22 @@ impl Progress for Bar {
     }
     fn on_episode(&mut self, record: &EpisodeRecord) {
         self.last_return = Some(record.ret);
-        self.bar
-            .set_message(format!("ep {} return {:.1}", record.episode, record.ret));
+        let success = record
+            .success_rate
+            .map(|r| format!(" success {:.0}%", 100.0 * r))
+            .unwrap_or_default();
+        self.bar.set_message(format!(
+            "ep {} return {:.1}{success}",
+            record.episode, record.ret
+        ));
     }
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.what {
         What::Sanity(a) => sanity(a),
+        What::Low(a) => crate::train_driving::low(a),
+        What::High(a) => crate::train_driving::high(a),
     }
 }
 
@@ -217,7 +236,7 @@ fn sanity(a: SanityArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> anyhow::Result<()> {
+pub(crate) fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> anyhow::Result<()> {
     let mut bytes = serde_json::to_vec_pretty(value)?;
     bytes.push(b'\n');
     atomic_write(path, &bytes).with_context(|| format!("writing {}", path.display()))

@@ -1,0 +1,374 @@
+//! `wisemove train low` and `wisemove train high`: learning on the driving tasks.
+//!
+//! Output directory `DIR` of either:
+//! - `policy.safetensors`: the trained network as a policy file
+//!   (`wisemove_backends::learned`), what a hierarchy file's `{"learned": ...}`
+//!   names;
+//! - `hierarchy.json`: a hierarchy using it (`train low`: every option programmed
+//!   except the trained one; `train high`: the given hierarchy with the learned high
+//!   level), loadable by `wisemove evaluate --hierarchy` and `wisemove episode
+//!   --hierarchy`;
+//! - `checkpoint/` (weights, optimiser, replay; for `--resume DIR`), `metrics.csv`,
+//!   `metrics.json`, `curve.png`, and `run.json` (the run's arguments, read back by
+//!   `--resume`).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::{Deserialize, Serialize};
+use wisemove_backends::driving::{HighLevelEnv, OptionTask};
+use wisemove_backends::learned::{
+    build_hierarchy, export_ddpg_policy, export_dqn_policy, POLICY_FILE,
+};
+use wisemove_backends::{train_ddpg, train_dqn, DdpgConfig, DqnConfig, RunOptions};
+use wisemove_options::config::{HighLevelEntry, OptionEntry};
+use wisemove_options::{HierarchyConfig, OptionEnv, OptionKind, OptionParams, PolicyRef};
+
+use crate::train::{write_json, Bar};
+
+/// Name of the run-arguments file in an output directory.
+const RUN_FILE: &str = "run.json";
+/// Name of the hierarchy snippet in an output directory.
+const HIERARCHY_FILE: &str = "hierarchy.json";
+
+/// Arguments of `wisemove train low`.
+#[derive(clap::Args)]
+pub struct LowArgs {
+    /// The option (KeepLane, Stop, Wait, Follow, ChangeLane).
+    #[arg(long, value_name = "NAME", required_unless_present = "resume")]
+    option: Option<String>,
+    /// Training steps (environment steps); with --resume, the new total.
+    #[arg(long)]
+    steps: Option<usize>,
+    /// Train without the option's additional LTL (the paper's ablation).
+    #[arg(long)]
+    no_additional_ltl: bool,
+    /// Training seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// A scenario file (the defaults otherwise).
+    #[arg(long, value_name = "FILE.json")]
+    scenario: Option<PathBuf>,
+    /// DDPG hyperparameters as JSON (DdpgConfig); missing fields take their
+    /// defaults, unknown fields are an error.
+    #[arg(long, value_name = "FILE.json")]
+    config: Option<PathBuf>,
+    /// Output directory.
+    #[arg(long, value_name = "DIR", required_unless_present = "resume")]
+    out: Option<PathBuf>,
+    /// Continue the killed run whose output directory is DIR (its run.json gives
+    /// the option, seed and settings).
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "option", "config", "scenario", "no_additional_ltl"])]
+    resume: Option<PathBuf>,
+    /// Checkpoint interval [environment steps].
+    #[arg(long, default_value_t = 10_000)]
+    checkpoint_every: usize,
+}
+
+/// Arguments of `wisemove train high`.
+#[derive(clap::Args)]
+pub struct HighArgs {
+    /// The hierarchy whose options (and low-level policies) the DQN chooses among.
+    #[arg(long, value_name = "FILE.json", required_unless_present = "resume")]
+    hierarchy: Option<PathBuf>,
+    /// Training steps (high-level steps: one option execution each); with
+    /// --resume, the new total.
+    #[arg(long)]
+    steps: Option<usize>,
+    /// Training seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// DQN hyperparameters as JSON (DqnConfig); missing fields take their defaults,
+    /// unknown fields are an error.
+    #[arg(long, value_name = "FILE.json")]
+    config: Option<PathBuf>,
+    /// Output directory.
+    #[arg(long, value_name = "DIR", required_unless_present = "resume")]
+    out: Option<PathBuf>,
+    /// Continue the killed run whose output directory is DIR.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "hierarchy", "config"])]
+    resume: Option<PathBuf>,
+    /// Checkpoint interval [high-level steps].
+    #[arg(long, default_value_t = 2_000)]
+    checkpoint_every: usize,
+}
+
+/// The arguments of a `train low` run, kept in `run.json` for `--resume`.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LowRun {
+    option: String,
+    steps: usize,
+    additional_ltl: bool,
+    seed: u64,
+    scenario: Option<serde_json::Value>,
+    config: DdpgConfig,
+}
+
+/// The arguments of a `train high` run, kept in `run.json` for `--resume`.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct HighRun {
+    hierarchy: PathBuf,
+    steps: usize,
+    seed: u64,
+    config: DqnConfig,
+}
+
+fn read_config<T: serde::de::DeserializeOwned + Default>(
+    path: Option<&Path>,
+) -> anyhow::Result<T> {
+    match path {
+        None => Ok(T::default()),
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading config {}", p.display()))?;
+            serde_json::from_str(&text).with_context(|| format!("config {}", p.display()))
+        }
+    }
+}
+
+fn read_run<T: serde::de::DeserializeOwned>(dir: &Path) -> anyhow::Result<T> {
+    let path = dir.join(RUN_FILE);
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("--resume {}: reading {}", dir.display(), path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{}", path.display()))
+}
+
+fn check_resumable(dir: &Path) -> anyhow::Result<()> {
+    let ckpt = dir.join("checkpoint");
+    if !wisemove_backends::checkpoint::exists(&ckpt) {
+        bail!(
+            "--resume {}: no checkpoint in {}",
+            dir.display(),
+            ckpt.display()
+        );
+    }
+    Ok(())
+}
+
+fn bar(prefix: String, steps: usize) -> Bar {
+    let bar = ProgressBar::new(steps as u64);
+    if let Ok(style) = ProgressStyle::with_template(
+        "{prefix} [{bar:30}] {pos}/{len} steps {per_sec} ETA {eta} {msg}",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_prefix(prefix);
+    Bar {
+        bar,
+        last_return: None,
+    }
+}
+
+fn write_hierarchy(dir: &Path, config: &HierarchyConfig) -> anyhow::Result<PathBuf> {
+    let path = dir.join(HIERARCHY_FILE);
+    write_json(&path, config)?;
+    Ok(path)
+}
+
+/// Success rate over the last episodes that define one, as the metrics report it.
+fn last_success(metrics: &wisemove_backends::metrics::Metrics) -> String {
+    metrics
+        .episodes
+        .iter()
+        .rev()
+        .find_map(|e| e.success_rate)
+        .map_or("n/a".into(), |r| format!("{:.1}%", 100.0 * r))
+}
+
+/// `wisemove train low`.
+pub fn low(a: LowArgs) -> anyhow::Result<()> {
+    let (dir, run, resume) = match &a.resume {
+        Some(dir) => {
+            check_resumable(dir)?;
+            let mut run: LowRun = read_run(dir)?;
+            if let Some(s) = a.steps {
+                run.steps = s;
+            }
+            (dir.clone(), run, true)
+        }
+        None => {
+            let (Some(name), Some(out)) = (&a.option, &a.out) else {
+                bail!("give --option NAME and --out DIR (or --resume DIR)");
+            };
+            let kind = OptionKind::from_name(name)?;
+            let scenario = match &a.scenario {
+                None => None,
+                Some(p) => {
+                    crate::episode::load_scenario(Some(p))?;
+                    let text = std::fs::read_to_string(p)
+                        .with_context(|| format!("reading {}", p.display()))?;
+                    Some(serde_json::from_str(&text).with_context(|| p.display().to_string())?)
+                }
+            };
+            let run = LowRun {
+                option: kind.name().into(),
+                steps: a.steps.unwrap_or(100_000),
+                additional_ltl: !a.no_additional_ltl,
+                seed: a.seed,
+                scenario,
+                config: read_config(a.config.as_deref())?,
+            };
+            run.config
+                .validate()
+                .with_context(|| format!("config {:?}", a.config))?;
+            std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+            write_json(&out.join(RUN_FILE), &run)?;
+            (out.clone(), run, false)
+        }
+    };
+    let kind = OptionKind::from_name(&run.option)?;
+    let scenario = match &run.scenario {
+        None => wisemove_worlds::Scenario::default(),
+        Some(v) => wisemove_worlds::Scenario::from_json(&v.to_string()).context("scenario")?,
+    };
+    let env = OptionEnv::new(kind, scenario, OptionParams::default(), run.additional_ltl)
+        .with_context(|| format!("option environment of {kind}"))?;
+    let mut task = OptionTask::new(env);
+    let opts = RunOptions {
+        total_steps: run.steps,
+        seed: run.seed,
+        checkpoint_dir: Some(dir.join("checkpoint")),
+        checkpoint_every: a.checkpoint_every,
+        halt_after_checkpoint_at: None,
+    };
+    let mut progress = bar(format!("{kind} seed {}", run.seed), run.steps);
+    let trained = train_ddpg(&mut task, &run.config, &opts, resume, &mut progress)
+        .with_context(|| format!("training {kind}"))?;
+    progress.bar.finish();
+    export_ddpg_policy(&trained.agent, kind, &dir.join(POLICY_FILE))?;
+    trained
+        .metrics
+        .write_all(&dir)
+        .with_context(|| format!("writing metrics to {}", dir.display()))?;
+    let mut config = HierarchyConfig::programmed();
+    config.scenario = run.scenario.clone();
+    config.additional_ltl = run.additional_ltl;
+    let learned = Some(OptionEntry {
+        policy: PolicyRef::Learned(POLICY_FILE.into()),
+    });
+    match kind {
+        OptionKind::KeepLane => config.options.KeepLane = learned,
+        OptionKind::Stop => config.options.Stop = learned,
+        OptionKind::Wait => config.options.Wait = learned,
+        OptionKind::Follow => config.options.Follow = learned,
+        OptionKind::ChangeLane => config.options.ChangeLane = learned,
+    }
+    let h = write_hierarchy(&dir, &config)?;
+    println!(
+        "{kind} (additional LTL {}) seed {}: {} steps, {} episodes, training success (last 100 episodes) {}",
+        if run.additional_ltl { "on" } else { "off" },
+        run.seed,
+        trained.steps,
+        trained.metrics.episodes.len(),
+        last_success(&trained.metrics)
+    );
+    println!(
+        "wrote {} and {}; evaluate with: wisemove evaluate --option {kind} --hierarchy {}",
+        dir.join(POLICY_FILE).display(),
+        h.display(),
+        h.display()
+    );
+    Ok(())
+}
+
+/// Absolute paths for the learned entries (they were resolved against the source
+/// file's folder, which may be relative to the working directory).
+fn absolute_policies(config: &mut HierarchyConfig) -> anyhow::Result<()> {
+    let fix = |p: &mut PolicyRef| -> anyhow::Result<()> {
+        if let PolicyRef::Learned(w) = p {
+            *w = std::fs::canonicalize(&*w).with_context(|| format!("{}", w.display()))?;
+        }
+        Ok(())
+    };
+    for e in [
+        &mut config.options.KeepLane,
+        &mut config.options.Stop,
+        &mut config.options.Wait,
+        &mut config.options.Follow,
+        &mut config.options.ChangeLane,
+    ]
+    .into_iter()
+    .flatten()
+    {
+        fix(&mut e.policy)?;
+    }
+    fix(&mut config.high_level.policy)
+}
+
+/// `wisemove train high`.
+pub fn high(a: HighArgs) -> anyhow::Result<()> {
+    let (dir, run, resume) = match &a.resume {
+        Some(dir) => {
+            check_resumable(dir)?;
+            let mut run: HighRun = read_run(dir)?;
+            if let Some(s) = a.steps {
+                run.steps = s;
+            }
+            (dir.clone(), run, true)
+        }
+        None => {
+            let (Some(file), Some(out)) = (&a.hierarchy, &a.out) else {
+                bail!("give --hierarchy FILE and --out DIR (or --resume DIR)");
+            };
+            let run = HighRun {
+                hierarchy: std::fs::canonicalize(file)
+                    .with_context(|| format!("hierarchy file {}", file.display()))?,
+                steps: a.steps.unwrap_or(20_000),
+                seed: a.seed,
+                config: read_config(a.config.as_deref())?,
+            };
+            run.config
+                .validate()
+                .with_context(|| format!("config {:?}", a.config))?;
+            std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+            write_json(&out.join(RUN_FILE), &run)?;
+            (out.clone(), run, false)
+        }
+    };
+    let mut config = HierarchyConfig::load(&run.hierarchy)?;
+    let hierarchy = build_hierarchy(&config)
+        .with_context(|| format!("hierarchy file {}", run.hierarchy.display()))?;
+    let scenario = config
+        .scenario()
+        .map_err(anyhow::Error::msg)
+        .with_context(|| format!("scenario of {}", run.hierarchy.display()))?;
+    let mut env = HighLevelEnv::new(hierarchy, scenario)?;
+    let opts = RunOptions {
+        total_steps: run.steps,
+        seed: run.seed,
+        checkpoint_dir: Some(dir.join("checkpoint")),
+        checkpoint_every: a.checkpoint_every,
+        halt_after_checkpoint_at: None,
+    };
+    let mut progress = bar(format!("high level seed {}", run.seed), run.steps);
+    let trained = train_dqn(&mut env, &run.config, &opts, resume, &mut progress)
+        .context("training the high-level policy")?;
+    progress.bar.finish();
+    export_dqn_policy(&trained.agent, &dir.join(POLICY_FILE))?;
+    trained
+        .metrics
+        .write_all(&dir)
+        .with_context(|| format!("writing metrics to {}", dir.display()))?;
+    absolute_policies(&mut config)?;
+    config.high_level = HighLevelEntry {
+        policy: PolicyRef::Learned(POLICY_FILE.into()),
+    };
+    let h = write_hierarchy(&dir, &config)?;
+    println!(
+        "high level seed {}: {} steps, {} episodes, training success (last 100 episodes) {}",
+        run.seed,
+        trained.steps,
+        trained.metrics.episodes.len(),
+        last_success(&trained.metrics)
+    );
+    println!(
+        "wrote {} and {}; evaluate with: wisemove evaluate --hierarchy {}",
+        dir.join(POLICY_FILE).display(),
+        h.display(),
+        h.display()
+    );
+    Ok(())
+}
