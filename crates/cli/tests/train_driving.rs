@@ -1,0 +1,153 @@
+//! `wisemove train low` / `train high` on tiny budgets: the output files, the
+//! hierarchy snippet loads into `evaluate` and `episode --hierarchy`, resumption,
+//! and bad input.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn wisemove(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_wisemove"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn ok(o: &Output) -> String {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+const TINY_DDPG: &str = r#"{"hidden": [16, 16], "batch_size": 16, "warmup_steps": 100, "buffer_capacity": 2000}"#;
+const TINY_DQN: &str = r#"{"hidden": [16], "batch_size": 16, "learning_starts": 20, "buffer_capacity": 500, "epsilon_decay_steps": 50}"#;
+
+#[test]
+fn train_low_writes_its_files_and_a_loadable_hierarchy_then_train_high_uses_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tmp.path().join("ddpg.json");
+    std::fs::write(&cfg, TINY_DDPG).unwrap();
+    let out = tmp.path().join("stop");
+    let stdout = ok(&wisemove(&[
+        "train",
+        "low",
+        "--option",
+        "Stop",
+        "--steps",
+        "300",
+        "--no-additional-ltl",
+        "--seed",
+        "2",
+        "--checkpoint-every",
+        "100",
+        "--config",
+        s(&cfg),
+        "--out",
+        s(&out),
+    ]));
+    assert!(stdout.contains("Stop (additional LTL off) seed 2: 300 steps"), "{stdout}");
+    for f in [
+        "policy.safetensors",
+        "hierarchy.json",
+        "metrics.csv",
+        "metrics.json",
+        "curve.png",
+        "run.json",
+        "checkpoint/state.json",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let h: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("hierarchy.json")).unwrap()).unwrap();
+    assert_eq!(h["options"]["Stop"]["policy"]["learned"], "policy.safetensors");
+    assert_eq!(h["options"]["Wait"]["policy"], "programmed");
+    assert_eq!(h["additional_ltl"], false);
+
+    // the learned Stop on its own environment, and in whole episodes
+    let hier = out.join("hierarchy.json");
+    let e = ok(&wisemove(&[
+        "evaluate", "--option", "Stop", "--hierarchy", s(&hier), "--episodes", "20",
+    ]));
+    assert!(e.contains("learned") && e.contains("additional LTL off"), "{e}");
+    let e = ok(&wisemove(&["evaluate", "--hierarchy", s(&hier), "--episodes", "5"]));
+    assert!(e.contains("Success"), "{e}");
+    let e = ok(&wisemove(&["episode", "--hierarchy", s(&hier), "--seed", "1"]));
+    assert!(e.contains("seed 1:"), "{e}");
+
+    // resume to a longer budget
+    let r = ok(&wisemove(&[
+        "train", "low", "--resume", s(&out), "--steps", "400",
+    ]));
+    assert!(r.contains("400 steps"), "{r}");
+
+    // train high over that hierarchy (learned Stop inside), then evaluate it
+    let dqn = tmp.path().join("dqn.json");
+    std::fs::write(&dqn, TINY_DQN).unwrap();
+    let high = tmp.path().join("high");
+    let stdout = ok(&wisemove(&[
+        "train",
+        "high",
+        "--hierarchy",
+        s(&hier),
+        "--steps",
+        "60",
+        "--config",
+        s(&dqn),
+        "--out",
+        s(&high),
+    ]));
+    assert!(stdout.contains("60 steps"), "{stdout}");
+    let h: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(high.join("hierarchy.json")).unwrap()).unwrap();
+    assert_eq!(h["high_level"]["policy"]["learned"], "policy.safetensors");
+    let stop = h["options"]["Stop"]["policy"]["learned"].as_str().unwrap();
+    assert!(Path::new(stop).is_absolute(), "{stop}");
+    let e = ok(&wisemove(&[
+        "evaluate",
+        "--hierarchy",
+        s(&high.join("hierarchy.json")),
+        "--episodes",
+        "5",
+    ]));
+    assert!(e.contains("Success"), "{e}");
+}
+
+#[test]
+fn bad_input_is_exit_2_naming_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = wisemove(&[
+        "train", "low", "--option", "Stopp", "--steps", "10", "--out",
+        s(&tmp.path().join("x")),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("unknown option `Stopp`"));
+
+    let cfg = tmp.path().join("bad.json");
+    std::fs::write(&cfg, r#"{"hiden": [8]}"#).unwrap();
+    let o = wisemove(&[
+        "train", "low", "--option", "Stop", "--config", s(&cfg), "--out",
+        s(&tmp.path().join("y")),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("hiden"));
+
+    // a hierarchy whose learned file is corrupt: the error names entry and file
+    std::fs::write(tmp.path().join("w.safetensors"), b"garbage").unwrap();
+    let h = tmp.path().join("h.json");
+    std::fs::write(
+        &h,
+        r#"{"options": {"Stop": {"policy": {"learned": "w.safetensors"}}},
+            "high_level": {"policy": "programmed"}}"#,
+    )
+    .unwrap();
+    let o = wisemove(&["evaluate", "--hierarchy", s(&h), "--episodes", "3"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("options.Stop.policy") && err.contains("w.safetensors"), "{err}");
+
+    let o = wisemove(&["train", "high", "--resume", s(&tmp.path().join("none"))]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no checkpoint"));
+}
