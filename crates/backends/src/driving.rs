@@ -78,10 +78,7 @@ impl ContinuousEnv for OptionTask {
         LOW_LEVEL_ACT_DIM
     }
     fn action_bounds(&self) -> (Vec<f32>, Vec<f32>) {
-        (
-            vec![-1.0; LOW_LEVEL_ACT_DIM],
-            vec![1.0; LOW_LEVEL_ACT_DIM],
-        )
+        (vec![-1.0; LOW_LEVEL_ACT_DIM], vec![1.0; LOW_LEVEL_ACT_DIM])
     }
     fn reset(&mut self, seed: u64, obs: &mut [f32]) -> Result<(), EnvError> {
         check_obs(obs, OPTION_OBS_LEN)?;
@@ -207,7 +204,8 @@ impl DiscreteEnv for HighLevelEnv {
         if self.mask >> action & 1 == 0 {
             return Err(EnvError::MaskedAction { action });
         }
-        let exec = execute_option(&self.hierarchy, &mut self.world, kind, |_, _| {}).map_err(other)?;
+        let exec =
+            execute_option(&self.hierarchy, &mut self.world, kind, |_, _| {}).map_err(other)?;
         obs.copy_from_slice(self.world.observation().as_slice());
         self.refresh_mask();
         let (terminated, truncated, success) = match self.world.outcome() {
@@ -337,6 +335,9 @@ mod tests {
         }
         assert!(s.success.is_some());
         assert!(matches!(env.step(0, &mut obs), Err(EnvError::EpisodeOver)));
-        assert_eq!(option_mask_of(option_mask_bits(OptionMask::ALL)), OptionMask::ALL);
+        assert_eq!(
+            option_mask_of(option_mask_bits(OptionMask::ALL)),
+            OptionMask::ALL
+        );
     }
 }

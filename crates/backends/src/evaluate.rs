@@ -14,8 +14,8 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use wisemove_options::{
-    run_hierarchy_episode, run_option_episode, Hierarchy, HierarchyError, OptionEnv,
-    LowLevelPolicy, OptionEnvError, OptionKind, OptionLibrary, ProgrammedLowLevel,
+    run_hierarchy_episode, run_option_episode, Hierarchy, HierarchyError, LowLevelPolicy,
+    OptionEnv, OptionEnvError, OptionKind, OptionLibrary, ProgrammedLowLevel,
 };
 use wisemove_worlds::{OutcomeKind, Scenario, World, WorldError};
 

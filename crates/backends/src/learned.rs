@@ -284,8 +284,8 @@ pub fn write_policy(path: &Path, meta: &PolicyMeta, net: &DenseMlp) -> Result<()
         .collect();
     let mut views = Vec::with_capacity(raw.len());
     for (name, shape, bytes) in &raw {
-        let view =
-            TensorView::new(Dtype::F32, shape.clone(), bytes).map_err(|e| corrupt(e.to_string()))?;
+        let view = TensorView::new(Dtype::F32, shape.clone(), bytes)
+            .map_err(|e| corrupt(e.to_string()))?;
         views.push((name.clone(), view));
     }
     let meta_json = serde_json::to_string(meta).expect("metadata serialises");
@@ -341,7 +341,10 @@ pub fn read_policy(path: &Path) -> Result<(PolicyMeta, DenseMlp), PolicyError> {
     let layers = st.len() / 2;
     let mut pairs = Vec::with_capacity(layers);
     for k in 0..layers {
-        pairs.push((get(&format!("net.{k}.weight"))?, get(&format!("net.{k}.bias"))?));
+        pairs.push((
+            get(&format!("net.{k}.weight"))?,
+            get(&format!("net.{k}.bias"))?,
+        ));
     }
     let net = DenseMlp::from_tensors(pairs, meta.hidden_activation, meta.output_activation)
         .map_err(corrupt)?;
@@ -625,7 +628,10 @@ mod tests {
         let bytes = std::fs::read(&path).unwrap();
         std::fs::write(&path, &bytes[..bytes.len() - 3]).unwrap();
         let err = read_policy(&path).unwrap_err().to_string();
-        assert!(err.contains("p.safetensors") && err.contains("corrupt"), "{err}");
+        assert!(
+            err.contains("p.safetensors") && err.contains("corrupt"),
+            "{err}"
+        );
     }
 
     #[test]
@@ -638,15 +644,20 @@ mod tests {
             &mut ChaCha8Rng::seed_from_u64(9),
         )
         .unwrap();
-        let policy =
-            LearnedHighLevel::new(DenseMlp::from_mlp(&mlp, Activation::Relu, Activation::Identity).unwrap());
+        let policy = LearnedHighLevel::new(
+            DenseMlp::from_mlp(&mlp, Activation::Relu, Activation::Identity).unwrap(),
+        );
         let world = World::new(wisemove_worlds::Scenario::default()).unwrap();
         let obs = vec![0.3f32; OBSERVATION_LEN];
         let q = policy.q_values(&obs);
         let avail: OptionMask = [OptionKind::Stop, OptionKind::Follow].into_iter().collect();
         let chosen = policy.choose(&world, avail, &obs);
         assert!(avail.contains(chosen));
-        let best = if q[1] >= q[3] { OptionKind::Stop } else { OptionKind::Follow };
+        let best = if q[1] >= q[3] {
+            OptionKind::Stop
+        } else {
+            OptionKind::Follow
+        };
         assert_eq!(chosen, best);
         let p = policy.prior(&world, avail, &obs);
         assert!((p.iter().sum::<f32>() - 1.0).abs() < 1e-5);

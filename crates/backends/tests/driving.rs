@@ -5,9 +5,7 @@ use std::path::Path;
 
 use wisemove_backends::driving::{HighLevelEnv, OptionTask};
 use wisemove_backends::learned::{build_hierarchy, export_ddpg_policy, export_dqn_policy};
-use wisemove_backends::{
-    train_ddpg, train_dqn, DdpgConfig, DqnConfig, NoProgress, RunOptions,
-};
+use wisemove_backends::{train_ddpg, train_dqn, DdpgConfig, DqnConfig, NoProgress, RunOptions};
 use wisemove_options::{
     run_hierarchy_episode, Hierarchy, HierarchyConfig, OptionEnv, OptionKind, OptionParams,
 };
@@ -74,12 +72,24 @@ const STOP_LEARNED: &str = r#"{
 #[test]
 fn a_trained_actor_round_trips_through_hierarchy_json() {
     let mut task = stop_task();
-    let trained = train_ddpg(&mut task, &tiny_ddpg(), &opts(300, 1), false, &mut NoProgress).unwrap();
+    let trained = train_ddpg(
+        &mut task,
+        &tiny_ddpg(),
+        &opts(300, 1),
+        false,
+        &mut NoProgress,
+    )
+    .unwrap();
     assert_eq!(trained.steps, 300);
     assert!(!trained.metrics.episodes.is_empty());
     assert!(trained.metrics.episodes.iter().all(|e| e.success.is_some()));
     let dir = tempfile::tempdir().unwrap();
-    export_ddpg_policy(&trained.agent, OptionKind::Stop, &dir.path().join("stop.safetensors")).unwrap();
+    export_ddpg_policy(
+        &trained.agent,
+        OptionKind::Stop,
+        &dir.path().join("stop.safetensors"),
+    )
+    .unwrap();
     let file = write(dir.path(), "h.json", STOP_LEARNED);
     let config = HierarchyConfig::load(&file).unwrap();
     let hierarchy = build_hierarchy(&config).unwrap();
@@ -97,10 +107,8 @@ fn a_trained_actor_round_trips_through_hierarchy_json() {
         let obs = env.reset(seed).unwrap();
         let want = trained.agent.act(&obs).unwrap(); // bounds [-1, 1]: normalised
         let got = policy.act(env.world(), &obs);
-        let expect = wisemove_backends::driving::scale_action(
-            env.world().scenario(),
-            [want[0], want[1]],
-        );
+        let expect =
+            wisemove_backends::driving::scale_action(env.world().scenario(), [want[0], want[1]]);
         assert!((got.acc - expect.acc).abs() < 1e-5, "{got:?} vs {expect:?}");
         assert!((got.psi_dot - expect.psi_dot).abs() < 1e-5);
     }
@@ -114,7 +122,11 @@ fn a_trained_actor_round_trips_through_hierarchy_json() {
 #[test]
 fn bad_weights_are_errors_naming_the_entry_and_the_file() {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("stop.safetensors"), b"not a safetensors file").unwrap();
+    std::fs::write(
+        dir.path().join("stop.safetensors"),
+        b"not a safetensors file",
+    )
+    .unwrap();
     let file = write(dir.path(), "h.json", STOP_LEARNED);
     let config = HierarchyConfig::load(&file).unwrap();
     let err = build_hierarchy(&config).err().unwrap().to_string();
@@ -125,8 +137,20 @@ fn bad_weights_are_errors_naming_the_entry_and_the_file() {
 
     // a low-level policy file named as the high level
     let mut task = stop_task();
-    let trained = train_ddpg(&mut task, &tiny_ddpg(), &opts(120, 2), false, &mut NoProgress).unwrap();
-    export_ddpg_policy(&trained.agent, OptionKind::Stop, &dir.path().join("stop.safetensors")).unwrap();
+    let trained = train_ddpg(
+        &mut task,
+        &tiny_ddpg(),
+        &opts(120, 2),
+        false,
+        &mut NoProgress,
+    )
+    .unwrap();
+    export_ddpg_policy(
+        &trained.agent,
+        OptionKind::Stop,
+        &dir.path().join("stop.safetensors"),
+    )
+    .unwrap();
     let file = write(
         dir.path(),
         "h2.json",
@@ -158,7 +182,14 @@ fn train_high(seed: u64) -> (Vec<f32>, wisemove_backends::metrics::Metrics, Vec<
     let config = HierarchyConfig::programmed();
     let hierarchy = Hierarchy::programmed(&config).unwrap();
     let mut env = HighLevelEnv::new(hierarchy, Scenario::default()).unwrap();
-    let trained = train_dqn(&mut env, &tiny_dqn(), &opts(80, seed), false, &mut NoProgress).unwrap();
+    let trained = train_dqn(
+        &mut env,
+        &tiny_dqn(),
+        &opts(80, seed),
+        false,
+        &mut NoProgress,
+    )
+    .unwrap();
     let obs = World::new(Scenario::default()).unwrap().reset(3);
     let q = trained.agent.q_values(obs.as_slice()).unwrap();
     let dir = tempfile::tempdir().unwrap();
@@ -192,7 +223,9 @@ fn tiny_high_level_training_is_deterministic_and_loads_as_the_high_level() {
     let mut world = World::new(Scenario::default()).unwrap();
     world.reset(3);
     let avail = hierarchy.available(&world);
-    let chosen = hierarchy.high.choose(&world, avail, world.observation().as_slice());
+    let chosen = hierarchy
+        .high
+        .choose(&world, avail, world.observation().as_slice());
     assert!(avail.contains(chosen));
     let best = avail
         .iter()

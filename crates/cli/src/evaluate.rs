@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
-use wisemove_backends::evaluate::{evaluate_hierarchy, evaluate_option, evaluate_option_with, EvalPlan};
+use wisemove_backends::evaluate::{
+    evaluate_hierarchy, evaluate_option, evaluate_option_with, EvalPlan,
+};
 use wisemove_options::{OptionKind, OptionLibrary, OptionParams, PolicyRef};
 
 use crate::episode::load_scenario;
@@ -84,16 +86,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 .map_err(anyhow::Error::msg)
                 .with_context(|| format!("scenario of {}", path.display()))?;
             let policy = hierarchy.low[kind.index()].as_deref().with_context(|| {
-                format!("hierarchy file {}: option {kind} is not in it", path.display())
+                format!(
+                    "hierarchy file {}: option {kind} is not in it",
+                    path.display()
+                )
             })?;
-            let r = evaluate_option_with(
-                kind,
-                policy,
-                &scenario,
-                &hierarchy.library,
-                &plan,
-                &tick,
-            )?;
+            let r =
+                evaluate_option_with(kind, policy, &scenario, &hierarchy.library, &plan, &tick)?;
             let source = match config.options.get(kind).map(|e| &e.policy) {
                 Some(PolicyRef::Learned(w)) => format!("learned {}", w.display()),
                 _ => "programmed".to_string(),

@@ -116,14 +116,12 @@ struct HighRun {
     config: DqnConfig,
 }
 
-fn read_config<T: serde::de::DeserializeOwned + Default>(
-    path: Option<&Path>,
-) -> anyhow::Result<T> {
+fn read_config<T: serde::de::DeserializeOwned + Default>(path: Option<&Path>) -> anyhow::Result<T> {
     match path {
         None => Ok(T::default()),
         Some(p) => {
-            let text =
-                std::fs::read_to_string(p).with_context(|| format!("reading config {}", p.display()))?;
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("reading config {}", p.display()))?;
             serde_json::from_str(&text).with_context(|| format!("config {}", p.display()))
         }
     }

@@ -21,7 +21,8 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
-const TINY_DDPG: &str = r#"{"hidden": [16, 16], "batch_size": 16, "warmup_steps": 100, "buffer_capacity": 2000}"#;
+const TINY_DDPG: &str =
+    r#"{"hidden": [16, 16], "batch_size": 16, "warmup_steps": 100, "buffer_capacity": 2000}"#;
 const TINY_DQN: &str = r#"{"hidden": [16], "batch_size": 16, "learning_starts": 20, "buffer_capacity": 500, "epsilon_decay_steps": 50}"#;
 
 #[test]
@@ -47,7 +48,10 @@ fn train_low_writes_its_files_and_a_loadable_hierarchy_then_train_high_uses_it()
         "--out",
         s(&out),
     ]));
-    assert!(stdout.contains("Stop (additional LTL off) seed 2: 300 steps"), "{stdout}");
+    assert!(
+        stdout.contains("Stop (additional LTL off) seed 2: 300 steps"),
+        "{stdout}"
+    );
     for f in [
         "policy.safetensors",
         "hierarchy.json",
@@ -61,24 +65,53 @@ fn train_low_writes_its_files_and_a_loadable_hierarchy_then_train_high_uses_it()
     }
     let h: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("hierarchy.json")).unwrap()).unwrap();
-    assert_eq!(h["options"]["Stop"]["policy"]["learned"], "policy.safetensors");
+    assert_eq!(
+        h["options"]["Stop"]["policy"]["learned"],
+        "policy.safetensors"
+    );
     assert_eq!(h["options"]["Wait"]["policy"], "programmed");
     assert_eq!(h["additional_ltl"], false);
 
     // the learned Stop on its own environment, and in whole episodes
     let hier = out.join("hierarchy.json");
     let e = ok(&wisemove(&[
-        "evaluate", "--option", "Stop", "--hierarchy", s(&hier), "--episodes", "20",
+        "evaluate",
+        "--option",
+        "Stop",
+        "--hierarchy",
+        s(&hier),
+        "--episodes",
+        "20",
     ]));
-    assert!(e.contains("learned") && e.contains("additional LTL off"), "{e}");
-    let e = ok(&wisemove(&["evaluate", "--hierarchy", s(&hier), "--episodes", "5"]));
+    assert!(
+        e.contains("learned") && e.contains("additional LTL off"),
+        "{e}"
+    );
+    let e = ok(&wisemove(&[
+        "evaluate",
+        "--hierarchy",
+        s(&hier),
+        "--episodes",
+        "5",
+    ]));
     assert!(e.contains("Success"), "{e}");
-    let e = ok(&wisemove(&["episode", "--hierarchy", s(&hier), "--seed", "1"]));
+    let e = ok(&wisemove(&[
+        "episode",
+        "--hierarchy",
+        s(&hier),
+        "--seed",
+        "1",
+    ]));
     assert!(e.contains("seed 1:"), "{e}");
 
     // resume to a longer budget
     let r = ok(&wisemove(&[
-        "train", "low", "--resume", s(&out), "--steps", "400",
+        "train",
+        "low",
+        "--resume",
+        s(&out),
+        "--steps",
+        "400",
     ]));
     assert!(r.contains("400 steps"), "{r}");
 
@@ -118,7 +151,13 @@ fn train_low_writes_its_files_and_a_loadable_hierarchy_then_train_high_uses_it()
 fn bad_input_is_exit_2_naming_it() {
     let tmp = tempfile::tempdir().unwrap();
     let o = wisemove(&[
-        "train", "low", "--option", "Stopp", "--steps", "10", "--out",
+        "train",
+        "low",
+        "--option",
+        "Stopp",
+        "--steps",
+        "10",
+        "--out",
         s(&tmp.path().join("x")),
     ]);
     assert_eq!(o.status.code(), Some(2));
@@ -127,7 +166,13 @@ fn bad_input_is_exit_2_naming_it() {
     let cfg = tmp.path().join("bad.json");
     std::fs::write(&cfg, r#"{"hiden": [8]}"#).unwrap();
     let o = wisemove(&[
-        "train", "low", "--option", "Stop", "--config", s(&cfg), "--out",
+        "train",
+        "low",
+        "--option",
+        "Stop",
+        "--config",
+        s(&cfg),
+        "--out",
         s(&tmp.path().join("y")),
     ]);
     assert_eq!(o.status.code(), Some(2));
@@ -145,7 +190,10 @@ fn bad_input_is_exit_2_naming_it() {
     let o = wisemove(&["evaluate", "--hierarchy", s(&h), "--episodes", "3"]);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("options.Stop.policy") && err.contains("w.safetensors"), "{err}");
+    assert!(
+        err.contains("options.Stop.policy") && err.contains("w.safetensors"),
+        "{err}"
+    );
 
     let o = wisemove(&["train", "high", "--resume", s(&tmp.path().join("none"))]);
     assert_eq!(o.status.code(), Some(2));
