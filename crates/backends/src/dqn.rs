@@ -30,7 +30,14 @@ use crate::replay::{Batch, ReplayBuffer, Transition};
 pub struct DqnConfig {
     /// Hidden layer widths of the Q network. Default `[64, 64]`.
     pub hidden: Vec<usize>,
-    /// Optimiser. Default Adam, lr 1e-3, gradient norm clipped to 10.
+    /// Optimiser. Default Adam, lr 5e-4, gradient norm clipped to 10.
+    ///
+    /// Measured on CartPole-v1, 50,000 steps, greedy evaluation over 20 episodes,
+    /// seeds 0–4 (episodes solved ≥ 475): lr 1e-3 solved 2 of 5 (not seed 0; the
+    /// policies reached ~275 by 11k steps, then collapsed), 2.5e-4 2 of 5, 7e-4 0 of
+    /// 5, 5e-4 4 of 5 (seeds 5–9: 2 of 5, so 6 of 10). Hard target updates (every
+    /// 250 or 500 steps), γ = 0.98 and the RL-Zoo settings (256×256, 128 updates
+    /// every 256 steps) did worse.
     pub adam: AdamConfig,
     /// Discount factor per (high-level) step. Default 0.99.
     pub gamma: f32,
@@ -67,7 +74,7 @@ impl Default for DqnConfig {
         Self {
             hidden: vec![64, 64],
             adam: AdamConfig {
-                lr: 1e-3,
+                lr: 5e-4,
                 max_grad_norm: Some(10.0),
                 ..AdamConfig::default()
             },
