@@ -14,6 +14,9 @@
 //! - [`sanity`]: Pendulum-v1 and CartPole-v1 with Gymnasium's dynamics.
 //! - [`evaluate`]: parallel, seed-deterministic evaluation of option hierarchies.
 //! - [`mcts`]: Monte Carlo tree search over options ([`Mcts`]).
+//! - [`driving`]: the driving tasks as learner environments (an option for DDPG,
+//!   the hierarchy over options for DQN); [`learned`]: trained networks as
+//!   hierarchy policies and [`learned::build_hierarchy`].
 
 pub mod checkpoint;
 pub mod ddpg;
@@ -36,3 +39,5 @@ pub use env::{ActionMask, ContinuousEnv, DiscreteEnv, EnvError, EnvStep};
 pub use error::TrainError;
 pub use mcts::{Mcts, MctsError, MctsParams};
 pub use offpolicy::{NoProgress, Progress, RunEnd, RunOptions, Trained};
+pub mod driving;
+pub mod learned;
