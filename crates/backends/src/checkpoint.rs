@@ -281,6 +281,85 @@ pub fn load(dir: &Path) -> Result<Checkpoint, CheckpointError> {
     })
 }
 
+/// A loaded checkpoint whose algorithm state has been parsed: what an algorithm
+/// restores its agent from ([`restore`]).
+pub struct Restore<S> {
+    /// The weights, state and replay buffer as read.
+    pub checkpoint: Checkpoint,
+    /// The algorithm's own state, parsed from `state.json`.
+    pub state: S,
+    dir: PathBuf,
+}
+
+/// Loads the checkpoint in `dir` for `algorithm`: checks that its state names that
+/// algorithm (the `"algorithm"` key) before parsing the rest as `S`, so a DQN
+/// checkpoint given to DDPG says so instead of failing on a missing field.
+pub fn restore<S: serde::de::DeserializeOwned>(
+    dir: &Path,
+    algorithm: &str,
+) -> Result<Restore<S>, CheckpointError> {
+    let checkpoint = load(dir)?;
+    let written_by = checkpoint
+        .state
+        .get("algorithm")
+        .and_then(serde_json::Value::as_str)
+        .unwrap_or("an unknown algorithm");
+    if written_by != algorithm {
+        return Err(CheckpointError::Mismatch {
+            path: dir.to_path_buf(),
+            reason: format!("written by {written_by}, not {algorithm}"),
+        });
+    }
+    let state = serde_json::from_value(checkpoint.state.clone()).map_err(|source| {
+        CheckpointError::State {
+            path: dir.join(STATE_FILE),
+            source,
+        }
+    })?;
+    Ok(Restore {
+        checkpoint,
+        state,
+        dir: dir.to_path_buf(),
+    })
+}
+
+impl<S> Restore<S> {
+    /// A [`CheckpointError::Mismatch`] for this checkpoint.
+    pub fn mismatch(&self, reason: impl Into<String>) -> CheckpointError {
+        CheckpointError::Mismatch {
+            path: self.dir.clone(),
+            reason: reason.into(),
+        }
+    }
+
+    /// The checkpoint directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Takes the replay buffer, which must have `capacity` and `dims` (observation
+    /// and action widths) as the configuration says.
+    pub fn take_replay(
+        &mut self,
+        capacity: usize,
+        dims: (usize, usize),
+    ) -> Result<ReplayBuffer, CheckpointError> {
+        let replay = &self.checkpoint.replay;
+        if replay.capacity() != capacity || replay.dims() != dims {
+            return Err(self.mismatch(format!(
+                "replay buffer of capacity {} for dimensions {:?}, the configuration needs {capacity} for {dims:?}",
+                replay.capacity(),
+                replay.dims()
+            )));
+        }
+        let (obs, act) = dims;
+        Ok(std::mem::replace(
+            &mut self.checkpoint.replay,
+            ReplayBuffer::new(0, obs, act),
+        ))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -13,7 +13,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::checkpoint::{self, Checkpoint, CheckpointError};
+use crate::checkpoint::{self, Checkpoint};
 use crate::env::{ContinuousEnv, EnvStep};
 use crate::error::TrainError;
 use crate::metrics::Metrics;
@@ -269,59 +269,29 @@ impl Ddpg {
         act_dim: usize,
         bounds: (Vec<f32>, Vec<f32>),
     ) -> Result<(Self, LoopState), TrainError> {
-        let ckpt = checkpoint::load(dir)?;
-        let state: DdpgState = serde_json::from_value(ckpt.state.clone()).map_err(|source| {
-            CheckpointError::State {
-                path: dir.join(checkpoint::STATE_FILE),
-                source,
-            }
-        })?;
-        let mismatch = |reason: String| {
-            TrainError::Checkpoint(CheckpointError::Mismatch {
-                path: dir.to_path_buf(),
-                reason,
-            })
-        };
-        if state.algorithm != ALGORITHM {
-            return Err(mismatch(format!(
-                "written by {}, not {ALGORITHM}",
-                state.algorithm
-            )));
-        }
-        if (state.obs_dim, state.act_dim) != (obs_dim, act_dim) {
-            return Err(mismatch(format!(
-                "checkpoint is for obs_dim {} / act_dim {}, environment has {obs_dim} / {act_dim}",
-                state.obs_dim, state.act_dim
-            )));
+        let mut r = checkpoint::restore::<DdpgState>(dir, ALGORITHM)?;
+        if (r.state.obs_dim, r.state.act_dim) != (obs_dim, act_dim) {
+            return Err(r
+                .mismatch(format!(
+                    "checkpoint is for obs_dim {} / act_dim {}, environment has {obs_dim} / {act_dim}",
+                    r.state.obs_dim, r.state.act_dim
+                ))
+                .into());
         }
         // Weights are overwritten below; the init RNG is a throwaway.
-        let mut agent = Self::new(
-            state.config,
-            obs_dim,
-            act_dim,
-            bounds,
-            &mut ChaCha8Rng::seed_from_u64(0),
-        )?;
-        agent.actor.import("actor", &ckpt, dir)?;
-        agent.critic.import("critic", &ckpt, dir)?;
-        agent.actor_target.import("actor_target", &ckpt, dir)?;
-        agent.critic_target.import("critic_target", &ckpt, dir)?;
-        agent
-            .actor_opt
-            .import("adam.actor", state.actor_adam_t, &ckpt, dir)?;
-        agent
-            .critic_opt
-            .import("adam.critic", state.critic_adam_t, &ckpt, dir)?;
-        if ckpt.replay.capacity() != agent.config.buffer_capacity
-            || ckpt.replay.dims() != (obs_dim, act_dim)
-        {
-            return Err(mismatch(
-                "replay buffer capacity or dimensions differ from the configuration".into(),
-            ));
-        }
-        agent.replay = ckpt.replay;
-        agent.noise = state.noise;
-        Ok((agent, state.run))
+        let seed_rng = &mut ChaCha8Rng::seed_from_u64(0);
+        let mut agent = Self::new(r.state.config.clone(), obs_dim, act_dim, bounds, seed_rng)?;
+        let ckpt = &r.checkpoint;
+        agent.actor.import("actor", ckpt, dir)?;
+        agent.critic.import("critic", ckpt, dir)?;
+        agent.actor_target.import("actor_target", ckpt, dir)?;
+        agent.critic_target.import("critic_target", ckpt, dir)?;
+        let (ta, tc) = (r.state.actor_adam_t, r.state.critic_adam_t);
+        agent.actor_opt.import("adam.actor", ta, ckpt, dir)?;
+        agent.critic_opt.import("adam.critic", tc, ckpt, dir)?;
+        agent.replay = r.take_replay(agent.config.buffer_capacity, (obs_dim, act_dim))?;
+        agent.noise = r.state.noise;
+        Ok((agent, r.state.run))
     }
 
     /// Load a trained agent (for acting) from a checkpoint directory.

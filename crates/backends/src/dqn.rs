@@ -16,7 +16,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::checkpoint::{self, Checkpoint, CheckpointError};
+use crate::checkpoint::{self, Checkpoint};
 use crate::env::{ActionMask, DiscreteEnv, EnvStep, MAX_DISCRETE_ACTIONS};
 use crate::error::TrainError;
 use crate::metrics::Metrics;
@@ -282,49 +282,24 @@ impl Dqn {
         obs_dim: usize,
         num_actions: usize,
     ) -> Result<(Self, LoopState), TrainError> {
-        let ckpt = checkpoint::load(dir)?;
-        let state: DqnState = serde_json::from_value(ckpt.state.clone()).map_err(|source| {
-            CheckpointError::State {
-                path: dir.join(checkpoint::STATE_FILE),
-                source,
-            }
-        })?;
-        let mismatch = |reason: String| {
-            TrainError::Checkpoint(CheckpointError::Mismatch {
-                path: dir.to_path_buf(),
-                reason,
-            })
-        };
-        if state.algorithm != ALGORITHM {
-            return Err(mismatch(format!(
-                "written by {}, not {ALGORITHM}",
-                state.algorithm
-            )));
+        let mut r = checkpoint::restore::<DqnState>(dir, ALGORITHM)?;
+        if (r.state.obs_dim, r.state.num_actions) != (obs_dim, num_actions) {
+            return Err(r
+                .mismatch(format!(
+                    "checkpoint is for obs_dim {} / {} actions, environment has {obs_dim} / {num_actions}",
+                    r.state.obs_dim, r.state.num_actions
+                ))
+                .into());
         }
-        if (state.obs_dim, state.num_actions) != (obs_dim, num_actions) {
-            return Err(mismatch(format!(
-                "checkpoint is for obs_dim {} / {} actions, environment has {obs_dim} / {num_actions}",
-                state.obs_dim, state.num_actions
-            )));
-        }
-        let mut agent = Self::new(
-            state.config,
-            obs_dim,
-            num_actions,
-            &mut ChaCha8Rng::seed_from_u64(0),
-        )?;
-        agent.q.import("q", &ckpt, dir)?;
-        agent.q_target.import("q_target", &ckpt, dir)?;
-        agent.opt.import("adam.q", state.adam_t, &ckpt, dir)?;
-        if ckpt.replay.capacity() != agent.config.buffer_capacity
-            || ckpt.replay.dims() != (obs_dim, 1)
-        {
-            return Err(mismatch(
-                "replay buffer capacity or dimensions differ from the configuration".into(),
-            ));
-        }
-        agent.replay = ckpt.replay;
-        Ok((agent, state.run))
+        // Weights are overwritten below; the init RNG is a throwaway.
+        let seed_rng = &mut ChaCha8Rng::seed_from_u64(0);
+        let mut agent = Self::new(r.state.config.clone(), obs_dim, num_actions, seed_rng)?;
+        let ckpt = &r.checkpoint;
+        agent.q.import("q", ckpt, dir)?;
+        agent.q_target.import("q_target", ckpt, dir)?;
+        agent.opt.import("adam.q", r.state.adam_t, ckpt, dir)?;
+        agent.replay = r.take_replay(agent.config.buffer_capacity, (obs_dim, 1))?;
+        Ok((agent, r.state.run))
     }
 
     /// Load a trained agent (for acting) from a checkpoint directory.
