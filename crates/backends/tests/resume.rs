@@ -190,5 +190,8 @@ fn damaged_checkpoints_are_clear_errors_not_panics() {
     )
     .unwrap_err();
     assert!(matches!(err, TrainError::Checkpoint(_)), "{err}");
-    assert!(err.to_string().contains("written by ddpg, not dqn"), "{err}");
+    assert!(
+        err.to_string().contains("written by ddpg, not dqn"),
+        "{err}"
+    );
 }

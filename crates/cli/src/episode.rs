@@ -5,7 +5,6 @@
 //! N episodes with seeds S, S+1, ... and prints the outcome counts.
 
 use std::fs;
-use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
@@ -119,7 +118,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
     let trace = record_episode(&mut world, kind, args.seed)?;
     if let Some(path) = &args.trace {
-        write_atomically(path, |out| trace.write_jsonl(out))?;
+        crate::output::write_atomically(path, |out| trace.write_jsonl(out))?;
         eprintln!("wrote {}", path.display());
     }
     if let Some(path) = &args.gif {
@@ -140,27 +139,4 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     Ok(())
-}
-
-/// Writes `path` through a temporary file in the same folder and a rename, so a
-/// failed write leaves no partial file.
-pub(crate) fn write_atomically(
-    path: &Path,
-    write: impl FnOnce(&mut BufWriter<fs::File>) -> std::io::Result<()>,
-) -> anyhow::Result<()> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
-    let result = (|| {
-        let mut out = BufWriter::new(fs::File::create(&tmp)?);
-        write(&mut out)?;
-        out.into_inner().map_err(|e| e.into_error())?.sync_all()
-    })();
-    match result {
-        Ok(()) => fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display())),
-        Err(e) => {
-            let _ = fs::remove_file(&tmp);
-            Err(e).with_context(|| format!("writing {}", path.display()))
-        }
-    }
 }

@@ -6,8 +6,9 @@
 //! With a hierarchy, the file's planner (or `--mcts-iterations K`) chooses the
 //! options.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
+use crate::output::write_json;
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
 use wisemove_backends::evaluate::{
@@ -61,15 +62,6 @@ fn bar(n: u64) -> ProgressBar {
         bar.set_style(style);
     }
     bar
-}
-
-fn write_json(path: &Path, value: &impl serde::Serialize) -> anyhow::Result<()> {
-    let text = serde_json::to_string_pretty(value)?;
-    crate::episode::write_atomically(path, |out| {
-        use std::io::Write;
-        out.write_all(text.as_bytes())?;
-        out.write_all(b"\n")
-    })
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {

@@ -123,7 +123,7 @@ pub fn run(
         .as_ref()
         .context("the episode was not recorded")?;
     if let Some(p) = trace {
-        crate::episode::write_atomically(p, |out| t.write_jsonl(out))?;
+        crate::output::write_atomically(p, |out| t.write_jsonl(out))?;
         eprintln!("wrote {}", p.display());
     }
     if let Some(p) = gif {

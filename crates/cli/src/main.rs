@@ -9,6 +9,7 @@ mod bench;
 mod episode;
 mod evaluate;
 mod hierarchy_episode;
+mod output;
 mod render;
 mod train;
 mod train_driving;

@@ -9,13 +9,13 @@
 //! checkpoint, metrics, curve and `hierarchy.json` (FILE with the learned high
 //! level). See [`crate::train_driving`].
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
+use crate::output::write_json;
 use anyhow::{bail, Context};
 use clap::ValueEnum;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use rayon::prelude::*;
-use wisemove_backends::checkpoint::atomic_write;
 use wisemove_backends::metrics::EpisodeRecord;
 use wisemove_backends::sanity::{run_sanity, SanityConfig, SanityResult, SanityRun, SanityTask};
 use wisemove_backends::Progress;
@@ -234,10 +234,4 @@ fn sanity(a: SanityArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
-}
-
-pub(crate) fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> anyhow::Result<()> {
-    let mut bytes = serde_json::to_vec_pretty(value)?;
-    bytes.push(b'\n');
-    atomic_write(path, &bytes).with_context(|| format!("writing {}", path.display()))
 }

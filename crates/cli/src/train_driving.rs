@@ -25,7 +25,8 @@ use wisemove_backends::{train_ddpg, train_dqn, DdpgConfig, DqnConfig, RunOptions
 use wisemove_options::config::{HighLevelEntry, OptionEntry};
 use wisemove_options::{HierarchyConfig, OptionEnv, OptionKind, OptionParams, PolicyRef};
 
-use crate::train::{write_json, Bar};
+use crate::output::write_json;
+use crate::train::Bar;
 
 /// Name of the run-arguments file in an output directory.
 const RUN_FILE: &str = "run.json";
