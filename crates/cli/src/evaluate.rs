@@ -154,12 +154,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         } => format!(" with MCTS ({iterations} iterations, depth {max_depth}, c {exploration})"),
     };
     println!(
-        "{} episodes of {}{planned}, seeds {}..{}, mean (std) % over {} batches of {}",
+        "{} episodes of {}{planned}, seeds {}..{}, mean (std) % over {} batch{} of {}",
         r.episodes,
         path.display(),
         args.seed,
         args.seed.wrapping_add(args.episodes),
         r.batches.len(),
+        if r.batches.len() == 1 { "" } else { "es" },
         plan.batch
     );
     let cell = |m: wisemove_backends::evaluate::MeanStd| format!("{:.1} ({:.1})", m.mean, m.std);
