@@ -10,7 +10,7 @@
 //! - [`ddpg`], [`dqn`]: the algorithms; [`offpolicy`]: their shared training loop,
 //!   [`RunOptions`] and the [`Progress`] observer.
 //! - [`checkpoint`]: atomic checkpoints and resumption; [`metrics`]: CSV, JSON and a
-//!   PNG training curve; [`eval`]: deterministic evaluation.
+//!   PNG training curve ([`plot`]); [`eval`]: deterministic evaluation.
 //! - [`sanity`]: Pendulum-v1 and CartPole-v1 with Gymnasium's dynamics.
 //! - [`evaluate`]: parallel, seed-deterministic evaluation of option hierarchies.
 //! - [`mcts`]: Monte Carlo tree search over options ([`Mcts`]).
@@ -30,6 +30,7 @@ pub mod metrics;
 pub mod nn;
 pub mod noise;
 pub mod offpolicy;
+pub mod plot;
 pub mod replay;
 pub mod sanity;
 

@@ -1,15 +1,8 @@
 //! Metrics of a training run: one record per finished episode, written as CSV and
-//! JSON, and a PNG training curve drawn by a tiny line plotter (no fonts needed: the
-//! axes are lines, the legend is in the file docs below).
-//!
-//! The curve (`curve.png`): x = environment step from 0 to the last step, y = episode
-//! return from the minimum to the maximum seen; grey dots are single episodes, the
-//! blue line is the mean of the last [`ROLLING_WINDOW`] episodes. A dashed horizontal
-//! line marks return 0 when it is in range.
+//! JSON, and a PNG training curve ([`crate::plot`]).
 
 use std::path::Path;
 
-use image::{Rgb, RgbImage};
 use serde::{Deserialize, Serialize};
 
 use crate::checkpoint::{atomic_write, CheckpointError};
@@ -86,56 +79,10 @@ impl Metrics {
         s
     }
 
-    /// The training curve as PNG bytes, `width × height` pixels.
+    /// The training curve ([`crate::plot::training_curve`]) as PNG bytes,
+    /// `width × height` pixels.
     pub fn curve_png(&self, width: u32, height: u32) -> Result<Vec<u8>, image::ImageError> {
-        let (w, h) = (width.max(64), height.max(64));
-        let mut img = RgbImage::from_pixel(w, h, Rgb([255, 255, 255]));
-        let margin = 20i64;
-        let (x0, y0, x1, y1) = (margin, margin, w as i64 - margin, h as i64 - margin);
-        let black = Rgb([0, 0, 0]);
-        line(&mut img, x0, y1, x1, y1, black);
-        line(&mut img, x0, y0, x0, y1, black);
-        if !self.episodes.is_empty() {
-            let max_step = self.episodes.last().map(|e| e.step).unwrap_or(1).max(1) as f32;
-            let (mut lo, mut hi) = self
-                .episodes
-                .iter()
-                .fold((f32::MAX, f32::MIN), |(l, u), e| {
-                    (l.min(e.ret), u.max(e.ret))
-                });
-            if hi - lo < 1e-6 {
-                lo -= 1.0;
-                hi += 1.0;
-            }
-            let px = |step: usize| x0 + ((step as f32 / max_step) * (x1 - x0) as f32) as i64;
-            let py = |r: f32| y1 - (((r - lo) / (hi - lo)) * (y1 - y0) as f32) as i64;
-            if lo < 0.0 && hi > 0.0 {
-                let y = py(0.0);
-                let mut x = x0;
-                while x < x1 {
-                    line(&mut img, x, y, (x + 4).min(x1), y, Rgb([160, 160, 160]));
-                    x += 8;
-                }
-            }
-            let mut prev: Option<(i64, i64)> = None;
-            let mut sum = 0.0f32;
-            for (i, e) in self.episodes.iter().enumerate() {
-                put(&mut img, px(e.step), py(e.ret), Rgb([170, 170, 170]));
-                sum += e.ret;
-                if i >= ROLLING_WINDOW {
-                    sum -= self.episodes[i - ROLLING_WINDOW].ret;
-                }
-                let mean = sum / (i + 1).min(ROLLING_WINDOW) as f32;
-                let p = (px(e.step), py(mean));
-                if let Some(q) = prev {
-                    line(&mut img, q.0, q.1, p.0, p.1, Rgb([20, 60, 200]));
-                }
-                prev = Some(p);
-            }
-        }
-        let mut out = std::io::Cursor::new(Vec::new());
-        img.write_to(&mut out, image::ImageFormat::Png)?;
-        Ok(out.into_inner())
+        crate::plot::png_bytes(&crate::plot::training_curve(&self.episodes, width, height))
     }
 
     /// Write `metrics.csv`, `metrics.json` and `curve.png` into `dir` (atomically each).
@@ -152,34 +99,6 @@ impl Metrics {
             source: std::io::Error::other(e.to_string()),
         })?;
         atomic_write(&dir.join("curve.png"), &png)
-    }
-}
-
-fn put(img: &mut RgbImage, x: i64, y: i64, c: Rgb<u8>) {
-    if x >= 0 && y >= 0 && (x as u32) < img.width() && (y as u32) < img.height() {
-        img.put_pixel(x as u32, y as u32, c);
-    }
-}
-
-/// Bresenham's line.
-fn line(img: &mut RgbImage, mut x0: i64, mut y0: i64, x1: i64, y1: i64, c: Rgb<u8>) {
-    let (dx, dy) = ((x1 - x0).abs(), -(y1 - y0).abs());
-    let (sx, sy) = (if x0 < x1 { 1 } else { -1 }, if y0 < y1 { 1 } else { -1 });
-    let mut err = dx + dy;
-    loop {
-        put(img, x0, y0, c);
-        if x0 == x1 && y0 == y1 {
-            break;
-        }
-        let e2 = 2 * err;
-        if e2 >= dy {
-            err += dy;
-            x0 += sx;
-        }
-        if e2 <= dx {
-            err += dx;
-            y0 += sy;
-        }
     }
 }
 
@@ -228,7 +147,7 @@ mod tests {
         assert_eq!(&png[1..4], b"PNG");
         let img = image::load_from_memory(&png).unwrap().to_rgb8();
         assert!(
-            img.pixels().any(|p| *p == Rgb([20, 60, 200])),
+            img.pixels().any(|p| p.0 == crate::plot::MEAN_COLOUR),
             "the rolling mean is drawn"
         );
     }

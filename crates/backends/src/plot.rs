@@ -1,0 +1,240 @@
+//! The training curve (`curve.png`): episode returns over environment steps, with
+//! labelled axes, drawn with the world's rasteriser and 5×7 font
+//! (`wisemove_worlds::render`), so the picture needs no system fonts.
+//!
+//! Grey dots are single episodes, the blue line is the mean return of the last
+//! [`ROLLING_WINDOW`] episodes (left axis); when episodes report success (driving
+//! tasks), the green line is the rolling success rate (right axis, 0–100 %). A
+//! dashed line marks return 0 when it is in range.
+
+use image::codecs::png::PngEncoder;
+use image::{ExtendedColorType, ImageEncoder};
+use wisemove_worlds::render::{draw_text, text_width, Frame, Rgb};
+
+use crate::metrics::{EpisodeRecord, ROLLING_WINDOW};
+
+/// Colour of the rolling mean return.
+pub const MEAN_COLOUR: Rgb = [20, 60, 200];
+/// Colour of the rolling success rate.
+pub const SUCCESS_COLOUR: Rgb = [20, 150, 60];
+const DOT: Rgb = [175, 175, 175];
+const AXIS: Rgb = [40, 40, 40];
+const GRID: Rgb = [225, 225, 225];
+const WHITE: Rgb = [255, 255, 255];
+/// Font scale of labels (a glyph is 5×7 font pixels).
+const SCALE: u32 = 2;
+const TICKS: usize = 5;
+
+/// "Nice" tick values covering `[lo, hi]`: about `n` multiples of 1, 2 or 5 × 10^k.
+fn ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    let raw = (hi - lo) / n.max(1) as f64;
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * mag)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * mag);
+    let mut t = (lo / step).ceil() * step;
+    let mut out = Vec::new();
+    while t <= hi + step * 1e-9 {
+        out.push(if t.abs() < step * 1e-9 { 0.0 } else { t });
+        t += step;
+    }
+    out
+}
+
+/// A tick label: integers plainly, large values with k / M, small ones with decimals.
+fn label(v: f64) -> String {
+    let a = v.abs();
+    if a >= 1e6 {
+        format!("{}M", trim(v / 1e6))
+    } else if a >= 1e4 {
+        format!("{}K", trim(v / 1e3))
+    } else {
+        trim(v)
+    }
+}
+
+fn trim(v: f64) -> String {
+    let s = format!("{v:.2}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    s.to_string()
+}
+
+/// Draws the curve of `episodes` into a `width × height` frame.
+pub fn training_curve(episodes: &[EpisodeRecord], width: u32, height: u32) -> Frame {
+    let (w, h) = (width.max(240), height.max(160));
+    let mut f = Frame::new(w, h, WHITE);
+    let glyph_h = 7 * SCALE;
+    let has_success = episodes.iter().any(|e| e.success_rate.is_some());
+    let (left, right) = (78.0, if has_success { 62.0 } else { 20.0 });
+    let (top, bottom) = (40.0, 50.0);
+    let (x0, x1, y0, y1) = (left, w as f64 - right, top, h as f64 - bottom);
+
+    let max_step = episodes.last().map_or(1, |e| e.step).max(1) as f64;
+    let (mut lo, mut hi) = episodes.iter().fold((f64::MAX, f64::MIN), |(l, u), e| {
+        (l.min(f64::from(e.ret)), u.max(f64::from(e.ret)))
+    });
+    if episodes.is_empty() {
+        (lo, hi) = (0.0, 1.0);
+    }
+    if hi - lo < 1e-6 {
+        lo -= 1.0;
+        hi += 1.0;
+    }
+    let px = |step: f64| x0 + step / max_step * (x1 - x0);
+    let py = |r: f64| y1 - (r - lo) / (hi - lo) * (y1 - y0);
+
+    // Grid, ticks and labels.
+    for t in ticks(lo, hi, TICKS) {
+        let y = py(t);
+        f.draw_line((x0, y), (x1, y), 1.0, GRID);
+        let text = label(t);
+        let tw = text_width(&text, SCALE) as f64;
+        draw_text(
+            &mut f,
+            (x0 - 6.0 - tw).max(0.0) as u32,
+            (y - glyph_h as f64 / 2.0) as u32,
+            &text,
+            SCALE,
+            AXIS,
+        );
+    }
+    for t in ticks(0.0, max_step, TICKS) {
+        let x = px(t);
+        f.draw_line((x, y0), (x, y1), 1.0, GRID);
+        let text = label(t);
+        let tw = text_width(&text, SCALE) as f64;
+        draw_text(
+            &mut f,
+            (x - tw / 2.0).max(0.0) as u32,
+            (y1 + 6.0) as u32,
+            &text,
+            SCALE,
+            AXIS,
+        );
+    }
+    if lo < 0.0 && hi > 0.0 {
+        let y = py(0.0);
+        let mut x = x0;
+        while x < x1 {
+            f.draw_line((x, y), ((x + 5.0).min(x1), y), 1.0, [150, 150, 150]);
+            x += 10.0;
+        }
+    }
+
+    // Episodes and the rolling mean.
+    let mut sum = 0.0f64;
+    let mut prev_mean: Option<(f64, f64)> = None;
+    let mut prev_success: Option<(f64, f64)> = None;
+    for (i, e) in episodes.iter().enumerate() {
+        let x = px(e.step as f64);
+        let y = py(f64::from(e.ret));
+        f.fill_rect(x - 1.0, y - 1.0, x + 1.0, y + 1.0, DOT);
+        sum += f64::from(e.ret);
+        if i >= ROLLING_WINDOW {
+            sum -= f64::from(episodes[i - ROLLING_WINDOW].ret);
+        }
+        let mean = (x, py(sum / (i + 1).min(ROLLING_WINDOW) as f64));
+        if let Some(p) = prev_mean {
+            f.draw_line(p, mean, 2.0, MEAN_COLOUR);
+        }
+        prev_mean = Some(mean);
+        if let Some(rate) = e.success_rate {
+            let s = (x, y1 - f64::from(rate) * (y1 - y0));
+            if let Some(p) = prev_success {
+                f.draw_line(p, s, 2.0, SUCCESS_COLOUR);
+            }
+            prev_success = Some(s);
+        }
+    }
+
+    // Axes, the right axis for success, titles.
+    f.draw_line((x0, y1), (x1, y1), 1.5, AXIS);
+    f.draw_line((x0, y0), (x0, y1), 1.5, AXIS);
+    if has_success {
+        f.draw_line((x1, y0), (x1, y1), 1.5, SUCCESS_COLOUR);
+        for k in 0..=4 {
+            let frac = k as f64 / 4.0;
+            let y = y1 - frac * (y1 - y0);
+            let text = format!("{}%", k * 25);
+            draw_text(
+                &mut f,
+                (x1 + 6.0) as u32,
+                (y - glyph_h as f64 / 2.0) as u32,
+                &text,
+                SCALE,
+                SUCCESS_COLOUR,
+            );
+        }
+    }
+    let title = if has_success {
+        "RETURN (MEAN OF LAST 100, BLUE) AND SUCCESS RATE (GREEN)"
+    } else {
+        "EPISODE RETURN: SINGLE EPISODES (GREY), MEAN OF LAST 100 (BLUE)"
+    };
+    draw_text(&mut f, x0 as u32, 12, title, SCALE, AXIS);
+    let xlabel = "ENVIRONMENT STEPS";
+    let tw = text_width(xlabel, SCALE) as f64;
+    draw_text(
+        &mut f,
+        ((x0 + x1 - tw) / 2.0) as u32,
+        h - glyph_h - 6,
+        xlabel,
+        SCALE,
+        AXIS,
+    );
+    f
+}
+
+/// PNG bytes of a frame.
+pub fn png_bytes(frame: &Frame) -> Result<Vec<u8>, image::ImageError> {
+    let mut out = Vec::new();
+    PngEncoder::new(&mut out).write_image(
+        &frame.data,
+        frame.width,
+        frame.height,
+        ExtendedColorType::Rgb8,
+    )?;
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ticks_are_round_and_cover_the_range() {
+        assert_eq!(
+            ticks(0.0, 100_000.0, 5),
+            vec![0.0, 20_000.0, 40_000.0, 60_000.0, 80_000.0, 100_000.0]
+        );
+        assert_eq!(ticks(-1.3, 0.9, 5), vec![-1.0, -0.5, 0.0, 0.5]);
+        assert_eq!(label(20_000.0), "20K");
+        assert_eq!(label(-0.5), "-0.5");
+        assert_eq!(label(2_500_000.0), "2.5M");
+    }
+
+    #[test]
+    fn success_line_only_when_episodes_report_success() {
+        let rec = |i: usize, rate: Option<f32>| EpisodeRecord {
+            step: i * 10,
+            episode: i,
+            ret: i as f32,
+            length: 10,
+            success: rate.map(|r| r > 0.5),
+            success_rate: rate,
+            value_loss: None,
+            policy_loss: None,
+        };
+        let has = |f: &Frame, c: Rgb| f.data.chunks_exact(3).any(|p| p == c);
+        let plain: Vec<_> = (0..50).map(|i| rec(i, None)).collect();
+        let f = training_curve(&plain, 400, 300);
+        assert!(has(&f, MEAN_COLOUR) && !has(&f, SUCCESS_COLOUR));
+        let driving: Vec<_> = (0..50).map(|i| rec(i, Some(i as f32 / 50.0))).collect();
+        let f = training_curve(&driving, 400, 300);
+        assert!(has(&f, MEAN_COLOUR) && has(&f, SUCCESS_COLOUR));
+        let empty = training_curve(&[], 400, 300);
+        assert!(!has(&empty, MEAN_COLOUR));
+    }
+}
