@@ -123,6 +123,25 @@ pub fn training_curve(episodes: &[EpisodeRecord], width: u32, height: u32) -> Fr
         }
     }
 
+    // Axes (before the data, so a 0 % success line stays visible on the x axis).
+    f.draw_line((x0, y1), (x1, y1), 1.5, AXIS);
+    f.draw_line((x0, y0), (x0, y1), 1.5, AXIS);
+    if has_success {
+        f.draw_line((x1, y0), (x1, y1), 1.5, SUCCESS_COLOUR);
+        for k in 0..=4 {
+            let frac = k as f64 / 4.0;
+            let y = y1 - frac * (y1 - y0);
+            let text = format!("{}%", k * 25);
+            draw_text(
+                &mut f,
+                (x1 + 6.0) as u32,
+                (y - glyph_h as f64 / 2.0) as u32,
+                &text,
+                SCALE,
+                SUCCESS_COLOUR,
+            );
+        }
+    }
     // Episodes and the rolling mean.
     let mut sum = 0.0f64;
     let mut prev_mean: Option<(f64, f64)> = None;
@@ -149,25 +168,6 @@ pub fn training_curve(episodes: &[EpisodeRecord], width: u32, height: u32) -> Fr
         }
     }
 
-    // Axes, the right axis for success, titles.
-    f.draw_line((x0, y1), (x1, y1), 1.5, AXIS);
-    f.draw_line((x0, y0), (x0, y1), 1.5, AXIS);
-    if has_success {
-        f.draw_line((x1, y0), (x1, y1), 1.5, SUCCESS_COLOUR);
-        for k in 0..=4 {
-            let frac = k as f64 / 4.0;
-            let y = y1 - frac * (y1 - y0);
-            let text = format!("{}%", k * 25);
-            draw_text(
-                &mut f,
-                (x1 + 6.0) as u32,
-                (y - glyph_h as f64 / 2.0) as u32,
-                &text,
-                SCALE,
-                SUCCESS_COLOUR,
-            );
-        }
-    }
     let title = if has_success {
         "RETURN (MEAN OF LAST 100, BLUE) AND SUCCESS RATE (GREEN)"
     } else {
