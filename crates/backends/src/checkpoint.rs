@@ -149,30 +149,31 @@ pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), CheckpointError> {
     sync_dir(&parent_of(path))
 }
 
-fn weights_bytes(tensors: &[NamedTensor]) -> Result<Vec<u8>, CheckpointError> {
-    let raw: Vec<(String, Vec<usize>, Vec<u8>)> = tensors
+/// `tensors` (f32, little-endian) as a safetensors file, with optional metadata
+/// (the file's `__metadata__` map); the error is safetensors' message.
+pub fn safetensors_bytes(
+    tensors: &[NamedTensor],
+    metadata: Option<std::collections::HashMap<String, String>>,
+) -> Result<Vec<u8>, String> {
+    let raw: Vec<(&str, &[usize], Vec<u8>)> = tensors
         .iter()
         .map(|t| {
-            (
-                t.name.clone(),
-                t.shape.clone(),
-                t.data.iter().flat_map(|x| x.to_le_bytes()).collect(),
-            )
+            let bytes = t.data.iter().flat_map(|x| x.to_le_bytes()).collect();
+            (t.name.as_str(), t.shape.as_slice(), bytes)
         })
         .collect();
     let mut views = Vec::with_capacity(raw.len());
     for (name, shape, bytes) in &raw {
-        let view = TensorView::new(Dtype::F32, shape.clone(), bytes).map_err(|e| {
-            CheckpointError::Weights {
-                path: PathBuf::from(WEIGHTS_FILE),
-                reason: e.to_string(),
-            }
-        })?;
-        views.push((name.clone(), view));
+        let view = TensorView::new(Dtype::F32, shape.to_vec(), bytes).map_err(|e| e.to_string())?;
+        views.push((*name, view));
     }
-    safetensors::tensor::serialize(views, None).map_err(|e| CheckpointError::Weights {
+    safetensors::tensor::serialize(views, metadata).map_err(|e| e.to_string())
+}
+
+fn weights_bytes(tensors: &[NamedTensor]) -> Result<Vec<u8>, CheckpointError> {
+    safetensors_bytes(tensors, None).map_err(|reason| CheckpointError::Weights {
         path: PathBuf::from(WEIGHTS_FILE),
-        reason: e.to_string(),
+        reason,
     })
 }
 

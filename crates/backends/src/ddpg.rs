@@ -16,7 +16,6 @@ use serde::{Deserialize, Serialize};
 use crate::checkpoint::{self, Checkpoint};
 use crate::env::{ContinuousEnv, EnvStep};
 use crate::error::TrainError;
-use crate::metrics::Metrics;
 use crate::nn::{flat, scalar, Activation, Adam, AdamConfig, Mlp, DEVICE};
 use crate::noise::{Noise, NoiseConfig};
 use crate::offpolicy::{self, LoopState, Losses, OffPolicy, Progress, RunOptions, Trained};
@@ -408,18 +407,9 @@ pub fn train_ddpg<E: ContinuousEnv + ?Sized>(
             ))
         }
         (_, false) => {
-            let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
-            let agent = Ddpg::new(config.clone(), obs_dim, act_dim, bounds, &mut rng)?;
-            (
-                agent,
-                LoopState {
-                    step: 0,
-                    episode: 0,
-                    last_checkpoint: 0,
-                    rng,
-                    metrics: Metrics::default(),
-                },
-            )
+            let mut state = LoopState::new(opts.seed);
+            let agent = Ddpg::new(config.clone(), obs_dim, act_dim, bounds, &mut state.rng)?;
+            (agent, state)
         }
     };
     let end = offpolicy::run(

@@ -19,7 +19,6 @@ use serde::{Deserialize, Serialize};
 use crate::checkpoint::{self, Checkpoint};
 use crate::env::{ActionMask, DiscreteEnv, EnvStep, MAX_DISCRETE_ACTIONS};
 use crate::error::TrainError;
-use crate::metrics::Metrics;
 use crate::nn::{flat, scalar, Activation, Adam, AdamConfig, Mlp, DEVICE};
 use crate::offpolicy::{self, LoopState, Losses, OffPolicy, Progress, RunOptions, Trained};
 use crate::replay::{Batch, ReplayBuffer, Transition};
@@ -411,18 +410,9 @@ pub fn train_dqn<E: DiscreteEnv + ?Sized>(
             ))
         }
         (_, false) => {
-            let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
-            let agent = Dqn::new(config.clone(), obs_dim, n, &mut rng)?;
-            (
-                agent,
-                LoopState {
-                    step: 0,
-                    episode: 0,
-                    last_checkpoint: 0,
-                    rng,
-                    metrics: Metrics::default(),
-                },
-            )
+            let mut state = LoopState::new(opts.seed);
+            let agent = Dqn::new(config.clone(), obs_dim, n, &mut state.rng)?;
+            (agent, state)
         }
     };
     let end = offpolicy::run(

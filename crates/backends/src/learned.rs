@@ -25,7 +25,7 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use safetensors::tensor::{Dtype, TensorView};
+use safetensors::tensor::Dtype;
 use serde::{Deserialize, Serialize};
 use wisemove_options::{
     Hierarchy, HierarchyConfig, HierarchyError, HighLevelPolicy, LearnedPolicy, LearnedRef,
@@ -33,7 +33,7 @@ use wisemove_options::{
 };
 use wisemove_worlds::{Action, World, OBSERVATION_LEN};
 
-use crate::checkpoint::{atomic_write, NamedTensor};
+use crate::checkpoint::{self, atomic_write, NamedTensor};
 use crate::ddpg::Ddpg;
 use crate::dqn::{masked_argmax, Dqn};
 use crate::driving::{option_mask_bits, scale_action, LOW_LEVEL_ACT_DIM};
@@ -271,27 +271,9 @@ pub fn write_policy(path: &Path, meta: &PolicyMeta, net: &DenseMlp) -> Result<()
         path: path.to_path_buf(),
         reason,
     };
-    let tensors = net.tensors();
-    let raw: Vec<(String, Vec<usize>, Vec<u8>)> = tensors
-        .iter()
-        .map(|t| {
-            (
-                t.name.clone(),
-                t.shape.clone(),
-                t.data.iter().flat_map(|x| x.to_le_bytes()).collect(),
-            )
-        })
-        .collect();
-    let mut views = Vec::with_capacity(raw.len());
-    for (name, shape, bytes) in &raw {
-        let view = TensorView::new(Dtype::F32, shape.clone(), bytes)
-            .map_err(|e| corrupt(e.to_string()))?;
-        views.push((name.clone(), view));
-    }
     let meta_json = serde_json::to_string(meta).expect("metadata serialises");
     let info = HashMap::from([(META_KEY.to_string(), meta_json)]);
-    let bytes =
-        safetensors::tensor::serialize(views, Some(info)).map_err(|e| corrupt(e.to_string()))?;
+    let bytes = checkpoint::safetensors_bytes(&net.tensors(), Some(info)).map_err(corrupt)?;
     atomic_write(path, &bytes).map_err(|e| corrupt(e.to_string()))
 }
 

@@ -11,7 +11,7 @@
 
 use std::path::PathBuf;
 
-use rand::Rng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
@@ -79,6 +79,20 @@ pub struct LoopState {
     pub rng: ChaCha8Rng,
     /// Metric history.
     pub metrics: Metrics,
+}
+
+impl LoopState {
+    /// The state of a fresh run: nothing done, the RNG seeded with `seed` (the
+    /// agent's initialisation draws from it first).
+    pub fn new(seed: u64) -> LoopState {
+        LoopState {
+            step: 0,
+            episode: 0,
+            last_checkpoint: 0,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            metrics: Metrics::default(),
+        }
+    }
 }
 
 /// Losses of one learning step.
