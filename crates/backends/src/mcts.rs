@@ -60,8 +60,8 @@ use wisemove_options::{
 use wisemove_worlds::trace::Decision;
 use wisemove_worlds::World;
 
-/// The planner's parameters: its budget ([`PlannerConfig::Mcts`] gives the first
-/// three) and the constants of the search.
+/// The planner's parameters: its budget and the constants of the search
+/// ([`PlannerConfig::Mcts`] gives all but the seed).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MctsParams {
@@ -84,15 +84,11 @@ pub struct MctsParams {
 }
 
 impl Default for MctsParams {
+    /// The defaults of [`PlannerConfig::default_mcts`] (the one place they live),
+    /// seed 0.
     fn default() -> Self {
-        MctsParams {
-            iterations: 100,
-            max_depth: 5,
-            exploration: 1.4,
-            gamma: 0.95,
-            prior_epsilon: 0.25,
-            seed: 0,
-        }
+        MctsParams::from_planner(&PlannerConfig::default_mcts())
+            .expect("default_mcts is an MCTS planner")
     }
 }
 
@@ -106,11 +102,15 @@ impl MctsParams {
                 iterations,
                 max_depth,
                 exploration,
+                gamma,
+                prior_epsilon,
             } => Some(MctsParams {
                 iterations,
                 max_depth,
                 exploration,
-                ..MctsParams::default()
+                gamma,
+                prior_epsilon,
+                seed: 0,
             }),
         }
     }

@@ -210,6 +210,8 @@ fn planned_evaluation_does_not_depend_on_jobs() {
         iterations: 6,
         max_depth: 3,
         exploration: 1.4,
+        gamma: 0.95,
+        prior_epsilon: 0.25,
     };
     let mut plan = EvalPlan::new(8, 20, 1);
     plan.batch = 4;
@@ -222,6 +224,8 @@ fn planned_evaluation_does_not_depend_on_jobs() {
         iterations: 6,
         max_depth: 0,
         exploration: 1.4,
+        gamma: 0.95,
+        prior_epsilon: 0.25,
     };
     let err = evaluate_hierarchy_with(&h, &sc, &plan, &bad, &|_| {}).unwrap_err();
     assert!(err.to_string().contains("planner.max_depth"), "{err}");

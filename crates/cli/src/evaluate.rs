@@ -151,6 +151,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             iterations,
             max_depth,
             exploration,
+            ..
         } => format!(" with MCTS ({iterations} iterations, depth {max_depth}, c {exploration})"),
     };
     println!(

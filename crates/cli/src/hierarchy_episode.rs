@@ -65,19 +65,9 @@ impl PlannerArgs {
     /// or `--mcts-exploration` without `--mcts-iterations` need an MCTS planner in
     /// the file.
     pub fn planner(&self, file: &PlannerConfig, path: &Path) -> anyhow::Result<PlannerConfig> {
-        let (iterations, max_depth, exploration) = match (file, self.mcts_iterations) {
-            (
-                PlannerConfig::Mcts {
-                    iterations,
-                    max_depth,
-                    exploration,
-                },
-                k,
-            ) => (k.unwrap_or(*iterations), *max_depth, *exploration),
-            (PlannerConfig::None, Some(k)) => {
-                let d = wisemove_backends::MctsParams::default();
-                (k, d.max_depth, d.exploration)
-            }
+        let base = match (file, self.mcts_iterations) {
+            (PlannerConfig::Mcts { .. }, _) => file.clone(),
+            (PlannerConfig::None, Some(_)) => PlannerConfig::default_mcts(),
             (PlannerConfig::None, None) => {
                 if self.mcts_depth.is_some() || self.mcts_exploration.is_some() {
                     anyhow::bail!(
@@ -88,11 +78,18 @@ impl PlannerArgs {
                 return Ok(PlannerConfig::None);
             }
         };
-        let planner = PlannerConfig::Mcts {
+        let mut planner = base;
+        if let PlannerConfig::Mcts {
             iterations,
-            max_depth: self.mcts_depth.unwrap_or(max_depth),
-            exploration: self.mcts_exploration.unwrap_or(exploration),
-        };
+            max_depth,
+            exploration,
+            ..
+        } = &mut planner
+        {
+            *iterations = self.mcts_iterations.unwrap_or(*iterations);
+            *max_depth = self.mcts_depth.unwrap_or(*max_depth);
+            *exploration = self.mcts_exploration.unwrap_or(*exploration);
+        }
         decider_for(&planner).with_context(|| format!("planner of {}", path.display()))?;
         Ok(planner)
     }

@@ -88,6 +88,15 @@ fn the_planner_in_a_hierarchy_file_is_used_and_checked() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("planner.max_depth"), "{err}");
     assert!(o.stdout.is_empty());
+    write(r#"{"kind": "mcts", "gamma": 1.5}"#);
+    let o = wisemove()
+        .args(["evaluate", "--hierarchy"])
+        .arg(&file)
+        .args(["--episodes", "3"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("planner.gamma"));
 }
 
 #[test]

@@ -147,7 +147,28 @@ pub enum PlannerConfig {
         /// PUCT exploration constant, 1. Default 1.4.
         #[serde(default = "default_exploration")]
         exploration: f64,
+        /// Discount per option (edge), in (0, 1]. Default 0.95.
+        #[serde(default = "default_gamma")]
+        gamma: f64,
+        /// Weight of the uniform prior mixed into the high-level policy's prior, in
+        /// [0, 1] (so a programmed policy's one-hot prior still lets the other
+        /// options be tried). Default 0.25.
+        #[serde(default = "default_prior_epsilon")]
+        prior_epsilon: f64,
     },
+}
+
+impl PlannerConfig {
+    /// MCTS with every budget and constant at its default.
+    pub fn default_mcts() -> PlannerConfig {
+        PlannerConfig::Mcts {
+            iterations: default_iterations(),
+            max_depth: default_max_depth(),
+            exploration: default_exploration(),
+            gamma: default_gamma(),
+            prior_epsilon: default_prior_epsilon(),
+        }
+    }
 }
 
 fn default_iterations() -> u32 {
@@ -158,6 +179,12 @@ fn default_max_depth() -> u32 {
 }
 fn default_exploration() -> f64 {
     1.4
+}
+fn default_gamma() -> f64 {
+    0.95
+}
+fn default_prior_epsilon() -> f64 {
+    0.25
 }
 fn yes() -> bool {
     true
