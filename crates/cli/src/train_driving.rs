@@ -128,11 +128,58 @@ fn read_config<T: serde::de::DeserializeOwned + Default>(path: Option<&Path>) ->
     }
 }
 
+/// How a hyperparameter error names its source.
+fn config_name(config: &Option<PathBuf>) -> String {
+    match config {
+        Some(p) => format!("config file {}", p.display()),
+        None => "the default hyperparameters".into(),
+    }
+}
+
 fn read_run<T: serde::de::DeserializeOwned>(dir: &Path) -> anyhow::Result<T> {
     let path = dir.join(RUN_FILE);
     let text = std::fs::read_to_string(&path)
         .with_context(|| format!("--resume {}: reading {}", dir.display(), path.display()))?;
     serde_json::from_str(&text).with_context(|| format!("{}", path.display()))
+}
+
+/// What every run's `run.json` has: its step budget.
+trait RunFile: serde::Serialize + serde::de::DeserializeOwned {
+    fn set_steps(&mut self, steps: usize);
+}
+
+impl RunFile for LowRun {
+    fn set_steps(&mut self, steps: usize) {
+        self.steps = steps;
+    }
+}
+
+impl RunFile for HighRun {
+    fn set_steps(&mut self, steps: usize) {
+        self.steps = steps;
+    }
+}
+
+/// The run's directory, its settings and whether it resumes: from `--resume DIR`
+/// (its `run.json`, with a new step total if given), or a fresh run whose settings
+/// `fresh` builds and which is recorded in `out/run.json` before training starts.
+fn start_or_resume<R: RunFile>(
+    resume: Option<&Path>,
+    steps: Option<usize>,
+    fresh: impl FnOnce() -> anyhow::Result<(PathBuf, R)>,
+) -> anyhow::Result<(PathBuf, R, bool)> {
+    if let Some(dir) = resume {
+        check_resumable(dir)?;
+        let mut run: R = read_run(dir)?;
+        if let Some(s) = steps {
+            run.set_steps(s);
+        }
+        return Ok((dir.to_path_buf(), run, true));
+    }
+    let (out, run) = fresh()?;
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    write_json(&out.join(RUN_FILE), &run)?;
+    Ok((out, run, false))
 }
 
 fn check_resumable(dir: &Path) -> anyhow::Result<()> {
@@ -179,45 +226,33 @@ fn last_success(metrics: &wisemove_backends::metrics::Metrics) -> String {
 
 /// `wisemove train low`.
 pub fn low(a: LowArgs) -> anyhow::Result<()> {
-    let (dir, run, resume) = match &a.resume {
-        Some(dir) => {
-            check_resumable(dir)?;
-            let mut run: LowRun = read_run(dir)?;
-            if let Some(s) = a.steps {
-                run.steps = s;
+    let (dir, run, resume) = start_or_resume(a.resume.as_deref(), a.steps, || {
+        let (Some(name), Some(out)) = (&a.option, &a.out) else {
+            bail!("give --option NAME and --out DIR (or --resume DIR)");
+        };
+        let kind = OptionKind::from_name(name)?;
+        let scenario = match &a.scenario {
+            None => None,
+            Some(p) => {
+                crate::episode::load_scenario(Some(p))?;
+                let text = std::fs::read_to_string(p)
+                    .with_context(|| format!("reading {}", p.display()))?;
+                Some(serde_json::from_str(&text).with_context(|| p.display().to_string())?)
             }
-            (dir.clone(), run, true)
-        }
-        None => {
-            let (Some(name), Some(out)) = (&a.option, &a.out) else {
-                bail!("give --option NAME and --out DIR (or --resume DIR)");
-            };
-            let kind = OptionKind::from_name(name)?;
-            let scenario = match &a.scenario {
-                None => None,
-                Some(p) => {
-                    crate::episode::load_scenario(Some(p))?;
-                    let text = std::fs::read_to_string(p)
-                        .with_context(|| format!("reading {}", p.display()))?;
-                    Some(serde_json::from_str(&text).with_context(|| p.display().to_string())?)
-                }
-            };
-            let run = LowRun {
-                option: kind.name().into(),
-                steps: a.steps.unwrap_or(100_000),
-                additional_ltl: !a.no_additional_ltl,
-                seed: a.seed,
-                scenario,
-                config: read_config(a.config.as_deref())?,
-            };
-            run.config
-                .validate()
-                .with_context(|| format!("config {:?}", a.config))?;
-            std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-            write_json(&out.join(RUN_FILE), &run)?;
-            (out.clone(), run, false)
-        }
-    };
+        };
+        let run = LowRun {
+            option: kind.name().into(),
+            steps: a.steps.unwrap_or(100_000),
+            additional_ltl: !a.no_additional_ltl,
+            seed: a.seed,
+            scenario,
+            config: read_config(a.config.as_deref())?,
+        };
+        run.config
+            .validate()
+            .with_context(|| config_name(&a.config))?;
+        Ok((out.clone(), run))
+    })?;
     let kind = OptionKind::from_name(&run.option)?;
     let scenario = match &run.scenario {
         None => wisemove_worlds::Scenario::default(),
@@ -299,34 +334,22 @@ fn absolute_policies(config: &mut HierarchyConfig) -> anyhow::Result<()> {
 
 /// `wisemove train high`.
 pub fn high(a: HighArgs) -> anyhow::Result<()> {
-    let (dir, run, resume) = match &a.resume {
-        Some(dir) => {
-            check_resumable(dir)?;
-            let mut run: HighRun = read_run(dir)?;
-            if let Some(s) = a.steps {
-                run.steps = s;
-            }
-            (dir.clone(), run, true)
-        }
-        None => {
-            let (Some(file), Some(out)) = (&a.hierarchy, &a.out) else {
-                bail!("give --hierarchy FILE and --out DIR (or --resume DIR)");
-            };
-            let run = HighRun {
-                hierarchy: std::fs::canonicalize(file)
-                    .with_context(|| format!("hierarchy file {}", file.display()))?,
-                steps: a.steps.unwrap_or(20_000),
-                seed: a.seed,
-                config: read_config(a.config.as_deref())?,
-            };
-            run.config
-                .validate()
-                .with_context(|| format!("config {:?}", a.config))?;
-            std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-            write_json(&out.join(RUN_FILE), &run)?;
-            (out.clone(), run, false)
-        }
-    };
+    let (dir, run, resume) = start_or_resume(a.resume.as_deref(), a.steps, || {
+        let (Some(file), Some(out)) = (&a.hierarchy, &a.out) else {
+            bail!("give --hierarchy FILE and --out DIR (or --resume DIR)");
+        };
+        let run = HighRun {
+            hierarchy: std::fs::canonicalize(file)
+                .with_context(|| format!("hierarchy file {}", file.display()))?,
+            steps: a.steps.unwrap_or(20_000),
+            seed: a.seed,
+            config: read_config(a.config.as_deref())?,
+        };
+        run.config
+            .validate()
+            .with_context(|| config_name(&a.config))?;
+        Ok((out.clone(), run))
+    })?;
     let mut config = HierarchyConfig::load(&run.hierarchy)?;
     let hierarchy = build_hierarchy(&config)
         .with_context(|| format!("hierarchy file {}", run.hierarchy.display()))?;
