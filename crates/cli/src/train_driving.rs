@@ -234,9 +234,10 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
         let scenario = match &a.scenario {
             None => None,
             Some(p) => {
-                crate::episode::load_scenario(Some(p))?;
                 let text = std::fs::read_to_string(p)
-                    .with_context(|| format!("reading {}", p.display()))?;
+                    .with_context(|| format!("reading scenario file {}", p.display()))?;
+                wisemove_worlds::Scenario::from_json(&text)
+                    .with_context(|| format!("scenario file {}", p.display()))?;
                 Some(serde_json::from_str(&text).with_context(|| p.display().to_string())?)
             }
         };
@@ -280,16 +281,9 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
     let mut config = HierarchyConfig::programmed();
     config.scenario = run.scenario.clone();
     config.additional_ltl = run.additional_ltl;
-    let learned = Some(OptionEntry {
+    *config.options.slot_mut(kind) = Some(OptionEntry {
         policy: PolicyRef::Learned(POLICY_FILE.into()),
     });
-    match kind {
-        OptionKind::KeepLane => config.options.KeepLane = learned,
-        OptionKind::Stop => config.options.Stop = learned,
-        OptionKind::Wait => config.options.Wait = learned,
-        OptionKind::Follow => config.options.Follow = learned,
-        OptionKind::ChangeLane => config.options.ChangeLane = learned,
-    }
     let h = write_hierarchy(&dir, &config)?;
     println!(
         "{kind} (additional LTL {}) seed {}: {} steps, {} episodes, training success (last 100 episodes) {}",
@@ -311,25 +305,12 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
 /// Absolute paths for the learned entries (they were resolved against the source
 /// file's folder, which may be relative to the working directory).
 fn absolute_policies(config: &mut HierarchyConfig) -> anyhow::Result<()> {
-    let fix = |p: &mut PolicyRef| -> anyhow::Result<()> {
-        if let PolicyRef::Learned(w) = p {
-            *w = std::fs::canonicalize(&*w).with_context(|| format!("{}", w.display()))?;
+    for (what, policy) in config.policies_mut() {
+        if let PolicyRef::Learned(w) = policy {
+            *w = std::fs::canonicalize(&*w).with_context(|| format!("{what}: {}", w.display()))?;
         }
-        Ok(())
-    };
-    for e in [
-        &mut config.options.KeepLane,
-        &mut config.options.Stop,
-        &mut config.options.Wait,
-        &mut config.options.Follow,
-        &mut config.options.ChangeLane,
-    ]
-    .into_iter()
-    .flatten()
-    {
-        fix(&mut e.policy)?;
     }
-    fix(&mut config.high_level.policy)
+    Ok(())
 }
 
 /// `wisemove train high`.

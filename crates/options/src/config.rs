@@ -94,13 +94,14 @@ impl OptionEntries {
         }
     }
 
-    fn get_mut(&mut self, kind: OptionKind) -> Option<&mut OptionEntry> {
+    /// The place of `kind`'s entry (`None`: the option is not in the hierarchy).
+    pub fn slot_mut(&mut self, kind: OptionKind) -> &mut Option<OptionEntry> {
         match kind {
-            OptionKind::KeepLane => self.KeepLane.as_mut(),
-            OptionKind::Stop => self.Stop.as_mut(),
-            OptionKind::Wait => self.Wait.as_mut(),
-            OptionKind::Follow => self.Follow.as_mut(),
-            OptionKind::ChangeLane => self.ChangeLane.as_mut(),
+            OptionKind::KeepLane => &mut self.KeepLane,
+            OptionKind::Stop => &mut self.Stop,
+            OptionKind::Wait => &mut self.Wait,
+            OptionKind::Follow => &mut self.Follow,
+            OptionKind::ChangeLane => &mut self.ChangeLane,
         }
     }
 
@@ -320,12 +321,9 @@ impl HierarchyConfig {
             }
             Ok(())
         };
-        for kind in OptionKind::ALL {
-            if let Some(e) = c.options.get_mut(kind) {
-                resolve(&mut e.policy, format!("options.{kind}.policy"))?;
-            }
+        for (what, policy) in c.policies_mut() {
+            resolve(policy, what)?;
         }
-        resolve(&mut c.high_level.policy, "high_level.policy".to_string())?;
         // the scenario: a path becomes the inline object, so the config is self-contained
         if let Some(serde_json::Value::String(file)) = &c.scenario {
             let full = dir.join(file);
@@ -356,6 +354,35 @@ impl HierarchyConfig {
                 "expected a file name or a scenario object, found {other}"
             )),
         }
+    }
+
+    /// Every policy of the file with its place (`options.Stop.policy`,
+    /// `high_level.policy`), the listed options first, for rewriting them (weights
+    /// paths, say).
+    pub fn policies_mut(&mut self) -> impl Iterator<Item = (String, &mut PolicyRef)> {
+        let HierarchyConfig {
+            options,
+            high_level,
+            ..
+        } = self;
+        let OptionEntries {
+            KeepLane,
+            Stop,
+            Wait,
+            Follow,
+            ChangeLane,
+        } = options;
+        OptionKind::ALL
+            .into_iter()
+            .zip([KeepLane, Stop, Wait, Follow, ChangeLane])
+            .filter_map(|(kind, slot)| {
+                slot.as_mut()
+                    .map(|e| (format!("options.{kind}.policy"), &mut e.policy))
+            })
+            .chain(std::iter::once((
+                "high_level.policy".to_string(),
+                &mut high_level.policy,
+            )))
     }
 
     /// The options listed, and their policies.
