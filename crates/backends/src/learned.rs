@@ -53,6 +53,8 @@ pub const POLICY_FILE: &str = "policy.safetensors";
 /// difference of 1 in Q (a tenth of the goal) a factor e in prior, so the prior
 /// follows the greedy choice without collapsing onto it.
 pub const DEFAULT_PRIOR_TEMPERATURE: f32 = 1.0;
+/// Widest layer (inputs included) whose forward pass runs on stack buffers.
+pub const STACK_WIDTH: usize = 256;
 
 /// What a policy file says about its network.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -211,9 +213,27 @@ impl DenseMlp {
 
     /// The forward pass of one input into `out` (length [`Self::output_len`]).
     /// Inputs shorter or longer than [`Self::input_len`] use the common prefix.
+    ///
+    /// Planners call this on every simulated step, so networks up to
+    /// [`STACK_WIDTH`] wide use two stack buffers and allocate nothing.
     pub fn forward_into(&self, x: &[f32], out: &mut [f32]) {
-        let mut a = vec![0.0f32; self.width];
-        let mut b = vec![0.0f32; self.width];
+        if self.width <= STACK_WIDTH {
+            let (mut a, mut b) = ([0.0f32; STACK_WIDTH], [0.0f32; STACK_WIDTH]);
+            self.forward_with(x, out, &mut a[..self.width], &mut b[..self.width]);
+        } else {
+            let (mut a, mut b) = (vec![0.0f32; self.width], vec![0.0f32; self.width]);
+            self.forward_with(x, out, &mut a, &mut b);
+        }
+    }
+
+    /// The forward pass with two scratch buffers as wide as the widest layer.
+    fn forward_with<'s>(
+        &self,
+        x: &[f32],
+        out: &mut [f32],
+        mut a: &'s mut [f32],
+        mut b: &'s mut [f32],
+    ) {
         let n = x.len().min(self.input_len());
         a[..n].copy_from_slice(&x[..n]);
         a[n..self.input_len()].iter_mut().for_each(|v| *v = 0.0);
@@ -565,6 +585,8 @@ mod tests {
         for (sizes, out) in [
             (vec![OPTION_OBS_LEN, 16, 8, 2], Activation::Tanh),
             (vec![7, 5, 3], Activation::Identity),
+            // wider than STACK_WIDTH: the heap-buffer path
+            (vec![STACK_WIDTH + 20, 9, 2], Activation::Identity),
         ] {
             let mlp = Mlp::new(&sizes, Activation::Relu, out, None, &mut rng).unwrap();
             let dense = DenseMlp::from_mlp(&mlp, Activation::Relu, out).unwrap();
