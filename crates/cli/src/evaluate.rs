@@ -17,7 +17,7 @@ use wisemove_backends::evaluate::{
 use wisemove_options::{OptionKind, OptionLibrary, OptionParams, PolicyRef};
 
 use crate::episode::load_scenario;
-use crate::hierarchy_episode::{load_hierarchy, PlannerArgs};
+use crate::hierarchy_episode::{load_hierarchy, Loaded, PlannerArgs};
 
 /// Arguments of `wisemove evaluate`.
 #[derive(clap::Args)]
@@ -80,11 +80,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         let kind = OptionKind::from_name(name)?;
         let (r, source) = if let Some(path) = &args.hierarchy {
-            let (config, hierarchy) = load_hierarchy(path)?;
-            let scenario = config
-                .scenario()
-                .map_err(anyhow::Error::msg)
-                .with_context(|| format!("scenario of {}", path.display()))?;
+            let Loaded {
+                config,
+                hierarchy,
+                scenario,
+            } = load_hierarchy(path)?;
             let policy = hierarchy.low[kind.index()].as_deref().with_context(|| {
                 format!(
                     "hierarchy file {}: option {kind} is not in it",
@@ -137,11 +137,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let Some(path) = &args.hierarchy else {
         bail!("give --hierarchy FILE or --option NAME");
     };
-    let (config, hierarchy) = load_hierarchy(path)?;
-    let scenario = config
-        .scenario()
-        .map_err(anyhow::Error::msg)
-        .with_context(|| format!("scenario of {}", path.display()))?;
+    let Loaded {
+        config,
+        hierarchy,
+        scenario,
+    } = load_hierarchy(path)?;
     let planner = args.planner.planner(&config.planner, path)?;
     let r = evaluate_hierarchy_with(&hierarchy, &scenario, &plan, &planner, &tick)?;
     progress.finish_and_clear();

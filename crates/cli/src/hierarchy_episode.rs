@@ -14,9 +14,19 @@ use wisemove_options::{
 use wisemove_worlds::render::{self, RenderOptions};
 use wisemove_worlds::World;
 
-/// Loads a hierarchy file and builds its policies (learned ones from their policy
-/// files).
-pub fn load_hierarchy(path: &Path) -> anyhow::Result<(HierarchyConfig, Hierarchy)> {
+/// A hierarchy file, loaded: its configuration, its policies built, its scenario.
+pub struct Loaded {
+    /// The parsed file.
+    pub config: HierarchyConfig,
+    /// Its policies (learned ones from their policy files).
+    pub hierarchy: Hierarchy,
+    /// Its scenario.
+    pub scenario: wisemove_worlds::Scenario,
+}
+
+/// Loads a hierarchy file, builds its policies and its scenario; errors name the
+/// file.
+pub fn load_hierarchy(path: &Path) -> anyhow::Result<Loaded> {
     let config = HierarchyConfig::load(path)?;
     let learned = config
         .option_policies()
@@ -29,7 +39,15 @@ pub fn load_hierarchy(path: &Path) -> anyhow::Result<(HierarchyConfig, Hierarchy
             if learned { " (learned policy)" } else { "" }
         )
     })?;
-    Ok((config, hierarchy))
+    let scenario = config
+        .scenario()
+        .map_err(anyhow::Error::msg)
+        .with_context(|| format!("scenario of {}", path.display()))?;
+    Ok(Loaded {
+        config,
+        hierarchy,
+        scenario,
+    })
 }
 
 /// Command-line overrides of a hierarchy file's planner (`wisemove evaluate` and
@@ -107,11 +125,11 @@ pub fn run(
     html: Option<&Path>,
     json: bool,
 ) -> anyhow::Result<()> {
-    let (config, hierarchy) = load_hierarchy(path)?;
-    let scenario = config
-        .scenario()
-        .map_err(anyhow::Error::msg)
-        .with_context(|| format!("scenario of {}", path.display()))?;
+    let Loaded {
+        config,
+        hierarchy,
+        scenario,
+    } = load_hierarchy(path)?;
     let mut decider = decider_for(&planner.planner(&config.planner, path)?)?;
     let mut world = World::new(scenario)?;
     let result = run_hierarchy_episode_with(&hierarchy, &mut world, seed, true, decider.as_mut())?;

@@ -18,13 +18,12 @@ use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use wisemove_backends::driving::{HighLevelEnv, OptionTask};
-use wisemove_backends::learned::{
-    build_hierarchy, export_ddpg_policy, export_dqn_policy, POLICY_FILE,
-};
+use wisemove_backends::learned::{export_ddpg_policy, export_dqn_policy, POLICY_FILE};
 use wisemove_backends::{train_ddpg, train_dqn, DdpgConfig, DqnConfig, RunOptions};
 use wisemove_options::config::{HighLevelEntry, OptionEntry};
 use wisemove_options::{HierarchyConfig, OptionEnv, OptionKind, OptionParams, PolicyRef};
 
+use crate::hierarchy_episode::{load_hierarchy, Loaded};
 use crate::output::write_json;
 use crate::train::Bar;
 
@@ -331,13 +330,11 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
             .with_context(|| config_name(&a.config))?;
         Ok((out.clone(), run))
     })?;
-    let mut config = HierarchyConfig::load(&run.hierarchy)?;
-    let hierarchy = build_hierarchy(&config)
-        .with_context(|| format!("hierarchy file {}", run.hierarchy.display()))?;
-    let scenario = config
-        .scenario()
-        .map_err(anyhow::Error::msg)
-        .with_context(|| format!("scenario of {}", run.hierarchy.display()))?;
+    let Loaded {
+        mut config,
+        hierarchy,
+        scenario,
+    } = load_hierarchy(&run.hierarchy)?;
     let mut env = HighLevelEnv::new(hierarchy, scenario)?;
     let opts = RunOptions {
         total_steps: run.steps,
