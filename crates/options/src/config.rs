@@ -20,10 +20,11 @@
 //!   scenario object; the defaults when absent.
 //! - `options` (required): the options the hierarchy has, by name (`KeepLane`,
 //!   `Stop`, `Wait`, `Follow`, `ChangeLane`); a missing option is never chosen. Each
-//!   has a `policy`: `"programmed"` or `{"learned": "path"}` (weights, relative to
-//!   this file; the file must exist).
-//! - `high_level` (required): `{"policy": "programmed"}` or
-//!   `{"policy": {"learned": "path"}}`.
+//!   has a `policy`: `"programmed"`, `"random"` (a baseline) or `{"learned": "path"}`
+//!   (weights, relative to this file; the file must exist).
+//! - `high_level` (required): `{"policy": "programmed"}`, `{"policy": "random"}`
+//!   (uniform over the available options, seeded from the episode seed: a baseline)
+//!   or `{"policy": {"learned": "path"}}`.
 //! - `planner` (optional, default none): `{"kind": "none"}` or
 //!   `{"kind": "mcts", "iterations": 100, "max_depth": 5, "exploration": 1.4}`.
 //! - `additional_ltl` (optional, default true): whether the options' additional LTL
@@ -47,6 +48,10 @@ use crate::params::OptionParams;
 pub enum PolicyRef {
     /// The programmed (hand-written) policy.
     Programmed,
+    /// A uniformly random policy, a baseline: for the high level, uniform over the
+    /// available options; for an option, uniform inputs within their bounds; both
+    /// seeded from the episode seed and step.
+    Random,
     /// A learned policy's weights file (resolved against the config file's folder
     /// by [`HierarchyConfig::load`]).
     Learned(PathBuf),

@@ -21,7 +21,7 @@ use crate::conditions::{LibraryError, OptionLibrary};
 use crate::config::{HierarchyConfig, PolicyRef};
 use crate::execute::execute_option;
 use crate::kind::{OptionKind, OptionMask, OPTION_COUNT};
-use crate::policy::{HighLevelPolicy, LowLevelPolicy};
+use crate::policy::{HighLevelPolicy, LowLevelPolicy, RandomHighLevel, RandomLowLevel};
 use crate::programmed::{ProgrammedHighLevel, ProgrammedLowLevel};
 use crate::run::{NotAvailable, Termination};
 
@@ -102,6 +102,7 @@ impl Hierarchy {
                     kind,
                     library.params().programmed.clone(),
                 )),
+                PolicyRef::Random => Box::new(RandomLowLevel::default()),
                 PolicyRef::Learned(path) => match learned(LearnedRef::Option(kind, path)) {
                     Ok(LearnedPolicy::Low(p)) => p,
                     Ok(LearnedPolicy::High(_)) => {
@@ -122,7 +123,9 @@ impl Hierarchy {
         let high: Box<dyn HighLevelPolicy> = match &config.high_level.policy {
             PolicyRef::Programmed => Box::new(ProgrammedHighLevel::new(
                 library.params().high_level.clone(),
+                library.params().programmed.clone(),
             )),
+            PolicyRef::Random => Box::new(RandomHighLevel::default()),
             PolicyRef::Learned(path) => match learned(LearnedRef::HighLevel(path)) {
                 Ok(LearnedPolicy::High(p)) => p,
                 Ok(LearnedPolicy::Low(_)) => {

@@ -56,6 +56,6 @@ pub use hierarchy::{run_hierarchy_episode_with, Decide, HighLevelDecider};
 pub use kind::{OptionKind, OptionMask, UnknownOption, OPTION_COUNT};
 pub use observation::{observe, OptionObs, OPTION_OBS_LEN};
 pub use params::{HighLevelRewards, OptionParams};
-pub use policy::{HighLevelPolicy, LowLevelPolicy, RandomLowLevel};
+pub use policy::{HighLevelPolicy, LowLevelPolicy, RandomHighLevel, RandomLowLevel};
 pub use programmed::{ProgrammedHighLevel, ProgrammedLowLevel};
 pub use run::{NotAvailable, OptionRun, OptionStep, Termination};

@@ -86,8 +86,8 @@ pub struct LowLevelRewards {
 }
 
 /// The programmed low-level policies. Their longitudinal model is the world's
-/// rule-following one with the scenario's `drivers.ego.follower` parameters (safe
-/// distance to the vehicle ahead, stop at the stop point); this adds the steering.
+/// rule-following one with the scenario's `drivers.ego.follower` parameters, with
+/// the obstacles each manoeuvre respects (see `programmed`); this adds the steering.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ProgrammedParams {
@@ -114,6 +114,25 @@ pub struct HighLevelParams {
     pub stop_lookahead: f64,
     /// ... plus this margin, m. Default 2.0.
     pub stop_margin: f64,
+    /// The vehicle ahead matters (Follow, or a lane change past it) when the ego
+    /// would come within its braking distance of it (plus its standstill gap and
+    /// headway) within this many seconds at its speed, s. Default 2.0 (two KeepLane
+    /// runs).
+    pub leader_lookahead: f64,
+    /// A leader slower than this fraction of the speed limit is worth passing by a
+    /// lane change, 1. Default 0.5.
+    pub slow_leader_fraction: f64,
+    /// Whether to move to the right lane (y < 0) before the stop when there is room
+    /// (the same test as for passing): crossing from there keeps the ego away from
+    /// the crossing road's stop line, whose drivers start off while it crosses.
+    /// Default true.
+    pub prefer_right_lane: bool,
+    /// A lane change to pass is planned to take this long, s: it is started only if
+    /// the ego, accelerating towards the limit during the change, could still stop
+    /// before the stop region afterwards. Default 5.0 (ChangeLane's timeout).
+    pub change_lane_time: f64,
+    /// ... with this much road to spare, m. Default 5.0.
+    pub change_lane_margin: f64,
 }
 
 /// The high-level reward of one option execution (see `execute`): what DQN over
@@ -200,6 +219,11 @@ impl Default for OptionParams {
             high_level: HighLevelParams {
                 stop_lookahead: 1.5,
                 stop_margin: 2.0,
+                leader_lookahead: 2.0,
+                slow_leader_fraction: 0.5,
+                prefer_right_lane: true,
+                change_lane_time: 5.0,
+                change_lane_margin: 5.0,
             },
             high_level_rewards: HighLevelRewards {
                 goal: 10.0,
@@ -326,6 +350,22 @@ impl OptionParams {
             ("programmed.change_lane_clearance", p.change_lane_clearance),
             ("high_level.stop_lookahead", self.high_level.stop_lookahead),
             ("high_level.stop_margin", self.high_level.stop_margin),
+            (
+                "high_level.leader_lookahead",
+                self.high_level.leader_lookahead,
+            ),
+            (
+                "high_level.slow_leader_fraction",
+                self.high_level.slow_leader_fraction,
+            ),
+            (
+                "high_level.change_lane_time",
+                self.high_level.change_lane_time,
+            ),
+            (
+                "high_level.change_lane_margin",
+                self.high_level.change_lane_margin,
+            ),
             ("starts.min_speed", self.starts.min_speed),
             (
                 "starts.keep_lane_stop_distance",

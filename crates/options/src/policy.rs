@@ -45,20 +45,55 @@ pub struct RandomLowLevel {
     pub seed: u64,
 }
 
+/// A generator seeded from `seed`, the world's episode seed and its step: the same
+/// draws on the same state of the same episode, whatever ran before.
+fn state_rng(seed: u64, world: &World) -> rand_chacha::ChaCha8Rng {
+    use rand_chacha::rand_core::SeedableRng;
+    let key = seed
+        .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        .wrapping_add(world.seed().rotate_left(17))
+        .wrapping_add(u64::from(world.step_count()).wrapping_mul(0xBF58_476D_1CE4_E5B9));
+    rand_chacha::ChaCha8Rng::seed_from_u64(key)
+}
+
 impl LowLevelPolicy for RandomLowLevel {
     fn act(&self, world: &World, _obs: &[f32]) -> Action {
         use rand::Rng;
-        use rand_chacha::rand_core::SeedableRng;
         let v = &world.scenario().vehicle;
-        let key = self
-            .seed
-            .wrapping_mul(0x9E37_79B9_7F4A_7C15)
-            .wrapping_add(world.seed().rotate_left(17))
-            .wrapping_add(u64::from(world.step_count()).wrapping_mul(0xBF58_476D_1CE4_E5B9));
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(key);
+        let mut rng = state_rng(self.seed, world);
         Action {
             acc: rng.random_range(-v.max_braking..=v.max_acceleration),
             psi_dot: rng.random_range(-v.max_steering_rate..=v.max_steering_rate),
         }
+    }
+}
+
+/// A uniformly random high-level policy (a baseline): one of the available options,
+/// each equally likely, drawn by a generator seeded from the world's episode seed
+/// and step (and `seed`), so an episode's choices depend only on its seed.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RandomHighLevel {
+    /// Mixed into the per-step seed.
+    pub seed: u64,
+}
+
+impl HighLevelPolicy for RandomHighLevel {
+    fn choose(&self, world: &World, available: OptionMask, _obs: &[f32]) -> OptionKind {
+        use rand::Rng;
+        let n = available.iter().count();
+        let pick = state_rng(self.seed ^ 0x0A11_0F_0FF1_CE5, world).random_range(0..n.max(1));
+        available
+            .iter()
+            .nth(pick)
+            .expect("the available options are never empty")
+    }
+
+    fn prior(&self, _world: &World, available: OptionMask, _obs: &[f32]) -> [f32; OPTION_COUNT] {
+        let n = available.iter().count().max(1) as f32;
+        let mut p = [0.0; OPTION_COUNT];
+        for k in available.iter() {
+            p[k.index()] = 1.0 / n;
+        }
+        p
     }
 }

@@ -1,66 +1,45 @@
 //! The programmed (hand-written) policies: one per option and the high-level one.
 //!
-//! The low-level policies share one rule-following controller, the world's
-//! longitudinal model (`wisemove_worlds::drivers::longitudinal_acceleration`) with the
-//! scenario's `drivers.ego.follower` parameters: drive at the option's desired
-//! speed, keep a safe distance to the vehicle ahead, stop at the stop point until
-//! cleared (stopped in the stop region, holding priority, intersection clear; once
-//! in the intersection, keep going). The steering is a lane keeper towards the
-//! target lane's centre. Each option's policy sets the controller's targets:
-//! - KeepLane, Follow: desired speed the limit (Follow: the leader bounds it through
-//!   the safe distance), steer to the own lane's centre;
-//! - Stop: the same, ending at the stop point;
-//! - Wait: hold until cleared, then go;
-//! - ChangeLane: steer to the other lane's centre with a gentler steering bound, once
-//!   the target lane is clear ([`crate::params::ProgrammedParams::change_lane_clearance`]),
+//! Options are manoeuvres: each programmed low-level policy does its own job and
+//! nothing else, so choosing the wrong option at the wrong time has consequences
+//! (a collision, a rule violation, a timeout) and the high-level choice is a real
+//! decision. The longitudinal part is the world's rule-following model
+//! (`wisemove_worlds::drivers::ego_acceleration`, the scenario's
+//! `drivers.ego.follower`) with the obstacles each manoeuvre respects; the steering
+//! is a lane keeper towards the target lane's centre:
+//! - KeepLane: the reference speed in its lane; it neither stops at the stop line
+//!   nor slows for a vehicle ahead;
+//! - Stop: brake to a full stop at the stop point in the stop region (or behind the
+//!   vehicle ahead, if that comes first);
+//! - Wait: hold at the stop point until the ego may enter
+//!   (`wisemove_worlds::drivers::ego_may_enter`: stopped, holding priority, and the
+//!   way clear as far as it can see), then drive into the intersection;
+//! - Follow: the reference speed bounded by a safe distance to the vehicle ahead
+//!   (it does not stop at the stop line);
+//! - ChangeLane: steer to the other lane's centre with a gentler steering bound once
+//!   the target lane has room ([`crate::params::ProgrammedParams::change_lane_clearance`]),
 //!   keeping a safe distance to the nearest vehicle ahead in either lane.
 
 use wisemove_worlds::drivers::{
-    follower_params, leader_room, longitudinal_acceleration, safe_start_speed, Leader, Situation,
+    ego_acceleration, ego_may_enter, follower_params, lane_keeping_rate, leader_room,
+    safe_start_speed, Leader,
 };
-use wisemove_worlds::geometry::wrap_angle;
 use wisemove_worlds::{Action, Ap, Lane, Route, World};
 
 use crate::kind::{OptionKind, OptionMask};
 use crate::params::{HighLevelParams, ProgrammedParams};
 use crate::policy::{HighLevelPolicy, LowLevelPolicy};
 
-/// Whether the ego may enter (or is in) the intersection: the world's rule.
-fn cleared(world: &World) -> bool {
-    world.ap(Ap::HasEnteredIntersection)
-        || (world.ap(Ap::HasStoppedInStopRegion)
-            && world.ap(Ap::HighestPriority)
-            && world.ap(Ap::IntersectionIsClear))
-}
-
-/// The rule-following acceleration with `leader` and the speed limit as the
-/// desired speed.
-fn acceleration(world: &World, leader: Option<Leader>) -> f64 {
-    let sc = world.scenario();
-    let f = &sc.drivers.ego.follower;
-    let front = world.ego_body().front().0;
-    let entry = world.road().entry();
-    let stop_point = entry - f.stop_margin;
-    let situation = Situation {
-        speed: world.ego().v,
-        desired_speed: f.speed_fraction * sc.vehicle.speed_limit,
-        leader,
-        stop_distance: (!cleared(world) && front <= entry).then_some(stop_point - front),
-    };
-    longitudinal_acceleration(f, &situation, &sc.vehicle, sc.dt)
-}
-
 /// The steering-angle rate that steers towards lateral position `y_target` with the
 /// steering angle bounded by `max_steering`.
 fn steering_rate(world: &World, p: &ProgrammedParams, y_target: f64, max_steering: f64) -> f64 {
-    let sc = world.scenario();
-    let v = &sc.vehicle;
-    let ego = world.ego();
-    let offset = world.ego_body().cy - y_target;
-    let bound = max_steering.min(v.max_steering);
-    let wanted =
-        (-p.lateral_gain * offset - p.heading_gain * wrap_angle(ego.theta)).clamp(-bound, bound);
-    ((wanted - ego.psi) / sc.dt).clamp(-v.max_steering_rate, v.max_steering_rate)
+    lane_keeping_rate(
+        world,
+        y_target,
+        p.lateral_gain,
+        p.heading_gain,
+        max_steering,
+    )
 }
 
 /// Adds `0.0` so that a negative zero prints as zero in traces.
@@ -142,16 +121,20 @@ impl ProgrammedLowLevel {
 impl LowLevelPolicy for ProgrammedLowLevel {
     fn act(&self, world: &World, _obs: &[f32]) -> Action {
         let road = world.road();
-        let sc = world.scenario();
+        let max_steering = world.scenario().vehicle.max_steering;
+        let leader = world.ego_leader().map(|(_, l)| l);
+        let lane_centre = road.lane_centre(world.target_lane());
+        let keep_lane = |acc: f64| {
+            tidy(
+                acc,
+                steering_rate(world, &self.params, lane_centre, max_steering),
+            )
+        };
         match self.kind {
-            OptionKind::KeepLane | OptionKind::Stop | OptionKind::Wait | OptionKind::Follow => {
-                let leader = world.ego_leader().map(|(_, l)| l);
-                let y = road.lane_centre(world.target_lane());
-                tidy(
-                    acceleration(world, leader),
-                    steering_rate(world, &self.params, y, sc.vehicle.max_steering),
-                )
-            }
+            OptionKind::KeepLane => keep_lane(ego_acceleration(world, None, false)),
+            OptionKind::Stop => keep_lane(ego_acceleration(world, leader, true)),
+            OptionKind::Wait => keep_lane(ego_acceleration(world, leader, !ego_may_enter(world))),
+            OptionKind::Follow => keep_lane(ego_acceleration(world, leader, false)),
             OptionKind::ChangeLane => {
                 let target = world.target_lane();
                 let own = world.ego_lane();
@@ -160,7 +143,7 @@ impl LowLevelPolicy for ProgrammedLowLevel {
                 let lane = if go { target } else { target.other() };
                 let leader = Self::leader_in_lanes(world, own, target);
                 tidy(
-                    acceleration(world, leader),
+                    ego_acceleration(world, leader, false),
                     steering_rate(
                         world,
                         &self.params,
@@ -173,29 +156,37 @@ impl LowLevelPolicy for ProgrammedLowLevel {
     }
 }
 
-/// The programmed high-level policy, in order of precedence:
-/// 1. past the stop (in or after the intersection): Follow with a vehicle ahead,
-///    else KeepLane;
+/// The programmed high-level policy, the hand-written behaviour planner. In order
+/// of precedence:
+/// 1. in or past the intersection: Follow when the vehicle ahead matters (see
+///    below), else KeepLane;
 /// 2. stopped in the stop region: Wait;
 /// 3. not stopped yet and the stop point within braking distance plus
 ///    [`HighLevelParams::stop_lookahead`] of driving: Stop;
-/// 4. a vehicle ahead: Follow;
-/// 5. KeepLane.
+/// 4. a vehicle ahead that matters, i.e. the ego would close in to within its
+///    braking distance during one more option run
+///    ([`HighLevelParams::leader_lookahead`]): ChangeLane when the leader is slow
+///    ([`HighLevelParams::slow_leader_fraction`]), there is room for the change
+///    before the stop region and the other lane has room; else Follow (or Stop, which
+///    also keeps the distance, when Follow is not available yet);
+/// 5. in the left lane with room for a change before the stop
+///    ([`HighLevelParams::prefer_right_lane`]): ChangeLane;
+/// 6. KeepLane.
 ///
-/// Each pick is taken only if available (else the next rule applies); ChangeLane
-/// is never chosen (the aggressive traffic never blocks a lane for long, and a lane
-/// change next to it only adds risk). If nothing matches, the first available
-/// option.
+/// Each pick is taken only if available (else the next rule applies); if nothing
+/// matches, the first available option.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ProgrammedHighLevel {
     /// Its parameters.
     pub params: HighLevelParams,
+    /// The programmed low-level parameters (ChangeLane's clearance test).
+    pub programmed: ProgrammedParams,
 }
 
 impl ProgrammedHighLevel {
     /// The programmed high-level policy with `params`.
-    pub fn new(params: HighLevelParams) -> ProgrammedHighLevel {
-        ProgrammedHighLevel { params }
+    pub fn new(params: HighLevelParams, programmed: ProgrammedParams) -> ProgrammedHighLevel {
+        ProgrammedHighLevel { params, programmed }
     }
 
     fn near_stop(&self, world: &World) -> bool {
@@ -207,24 +198,71 @@ impl ProgrammedHighLevel {
                 + v * self.params.stop_lookahead
                 + self.params.stop_margin
     }
+
+    /// The vehicle ahead, if the ego would come within its braking distance of it
+    /// during `leader_lookahead` more seconds at its speed.
+    fn leader_matters(&self, world: &World) -> Option<Leader> {
+        let f = &world.scenario().drivers.ego.follower;
+        let v = world.ego().v;
+        let (_, leader) = world.ego_leader()?;
+        let closing = (v - leader.speed).max(0.0);
+        let needed = f.min_gap
+            + closing * closing / (2.0 * f.planned_braking)
+            + v * (self.params.leader_lookahead + f.headway);
+        (leader.gap <= needed).then_some(leader)
+    }
+
+    /// Whether a slow `leader` is worth passing and the lane change fits
+    /// ([`Self::change_fits`]).
+    fn worth_passing(&self, world: &World, leader: Leader) -> bool {
+        let limit = world.scenario().vehicle.speed_limit;
+        leader.speed < self.params.slow_leader_fraction * limit && self.change_fits(world)
+    }
+
+    /// Whether a lane change fits before the stop region (during
+    /// [`HighLevelParams::change_lane_time`] the ego may accelerate towards the limit,
+    /// and must still be able to stop before the stop region after it) and the
+    /// other lane has room.
+    fn change_fits(&self, world: &World) -> bool {
+        let sc = world.scenario();
+        let f = &sc.drivers.ego.follower;
+        let limit = sc.vehicle.speed_limit;
+        let (v, t) = (world.ego().v, self.params.change_lane_time);
+        let v_end = (v + f.max_acceleration * t).min(limit);
+        let needed = (v + v_end) / 2.0 * t
+            + v_end * v_end / (2.0 * f.planned_braking)
+            + self.params.change_lane_margin;
+        !world.ap(Ap::HasEnteredStopRegion)
+            && world.distance_to_stop_region() >= needed
+            && world.ego_lane().is_some_and(|l| {
+                ProgrammedLowLevel::target_lane_clear(world, &self.programmed, l.other())
+            })
+    }
 }
 
 impl HighLevelPolicy for ProgrammedHighLevel {
     fn choose(&self, world: &World, available: OptionMask, _obs: &[f32]) -> OptionKind {
         let ok = |k: OptionKind| available.contains(k);
-        let ahead = world.ap(Ap::VehAhead);
+        let entered = world.ap(Ap::HasEnteredIntersection);
+        let stopped = world.ap(Ap::HasStoppedInStopRegion);
+        let leader = self.leader_matters(world);
         let wanted: &[(bool, OptionKind)] = &[
+            (entered && leader.is_some(), OptionKind::Follow),
+            (entered, OptionKind::KeepLane),
+            (stopped && world.ap(Ap::InStopRegion), OptionKind::Wait),
+            (!stopped && self.near_stop(world), OptionKind::Stop),
             (
-                world.ap(Ap::HasEnteredIntersection) && ahead,
-                OptionKind::Follow,
+                leader.is_some_and(|l| self.worth_passing(world, l)),
+                OptionKind::ChangeLane,
             ),
-            (world.ap(Ap::HasEnteredIntersection), OptionKind::KeepLane),
-            (world.ap(Ap::HasStoppedInStopRegion), OptionKind::Wait),
             (
-                !world.ap(Ap::HasStoppedInStopRegion) && self.near_stop(world),
-                OptionKind::Stop,
+                self.params.prefer_right_lane
+                    && world.ego_lane() == Some(Lane::Left)
+                    && self.change_fits(world),
+                OptionKind::ChangeLane,
             ),
-            (ahead, OptionKind::Follow),
+            (leader.is_some(), OptionKind::Follow),
+            (leader.is_some() && !stopped, OptionKind::Stop),
             (true, OptionKind::KeepLane),
         ];
         wanted
@@ -232,6 +270,6 @@ impl HighLevelPolicy for ProgrammedHighLevel {
             .find(|(when, k)| *when && ok(*k))
             .map(|(_, k)| *k)
             .or_else(|| available.iter().next())
-            .unwrap_or(OptionKind::KeepLane)
+            .expect("a hierarchy offers at least one option on every state")
     }
 }

@@ -1,13 +1,14 @@
 //! The drivers: the rule-following longitudinal model of the other vehicles
-//! (aggressive, passive, random), the programmed ego driver and the random ego
-//! driver.
+//! (aggressive, passive, random) with its per-vehicle uncertainty, their decision
+//! at the all-way stop, and the two programmed egos (the rule-following ego driver
+//! and the random one).
 //!
 //! # The longitudinal model
 //!
-//! Parameters ([`FollowerParams`]): desired speed (`speed_fraction` × limit), standstill
-//! gap `g0` (`min_gap`), planned braking `b` (`planned_braking`), time headway `h`,
-//! the stop point (`stop_margin` before the entry line), the wait at the stop and
-//! the creep speed.
+//! Parameters ([`FollowerParams`]): desired speed (`speed_fraction` × limit, times a
+//! per-vehicle draw), standstill gap `g0` (`min_gap`), planned braking `b`
+//! (`planned_braking`), time headway `h`, the stop point (`stop_margin` before the
+//! entry line), the wait at the stop and the creep speed.
 //!
 //! On each step the driver picks the largest next speed `v'` that is at most its
 //! desired speed and *safe* for every obstacle ahead: the vehicle ahead in its lane
@@ -22,11 +23,21 @@
 //! speed always exists within the braking bound and two such drivers never
 //! collide; the stop point is never passed until the driver is cleared. A safe
 //! target below `creep_speed` becomes a full stop (so stops are real stops, v = 0).
+//! The acceleration noise ([`DriverUncertainty::acceleration_noise`]) perturbs the
+//! tracking of the desired speed only: it never takes a driver above its safe speed.
 //!
-//! Cleared to go: the driver has stopped in its stop region, has waited its
-//! `stop_wait`, holds priority (heads the all-way-stop queue) and the intersection is
-//! clear of every other vehicle. Once cleared it stays cleared.
-//! It never changes lanes and never yields to the ego beyond the priority rule.
+//! # The decision at the stop ([`drive_other`])
+//!
+//! A driver is *cleared to go* once it has stopped in its stop region, stayed
+//! stopped for its stop duration (its kind's `stop_wait` plus a draw), no other
+//! (non-ego) vehicle is in the intersection or cleared for it, and either it holds
+//! priority (heads the all-way-stop queue), or it is *impatient* (drawn once per
+//! stop with [`DriverUncertainty::priority_jump_probability`]) and the intersection
+//! is empty, the ego included. It then starts off after its reaction delay (a draw)
+//! and keeps going. It never changes lanes and never yields to the ego beyond the
+//! rule: it brakes for the ego only when the ego's body is ahead of it inside its
+//! lane, never for an ego that is about to cross its path. Vehicles cleared for the
+//! intersection block each other's clearance, so two other drivers never collide.
 
 use rand::Rng;
 use rand_chacha::rand_core::SeedableRng;
@@ -34,7 +45,9 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::aps::Ap;
 use crate::dynamics::Action;
-use crate::geometry::{wrap_angle, Road};
+use crate::geometry::{wrap_angle, Road, Route};
+#[cfg(doc)]
+use crate::scenario::DriverUncertainty;
 use crate::scenario::{DriverKind, FollowerParams, Scenario, VehicleParams};
 use crate::world::World;
 
@@ -59,6 +72,9 @@ pub struct Situation {
     /// Distance from the front bumper to the stop point, m, while the driver must stop
     /// (`None` once cleared to go).
     pub stop_distance: Option<f64>,
+    /// Noise added to the acceleration that tracks the desired speed, m/s² (0 for a
+    /// noiseless driver); it never raises the speed above the safe one.
+    pub noise: f64,
 }
 
 /// The largest next speed `v'` with `(v + v')/2 · dt + v'²/(2b) + h·v' ≤ room`
@@ -96,10 +112,10 @@ pub fn longitudinal_acceleration(
     dt: f64,
 ) -> f64 {
     let v = situation.speed;
-    let mut target = situation.desired_speed;
+    let mut safe = f64::INFINITY;
     if let Some(leader) = situation.leader {
         let room = leader_room(leader, params, vehicle);
-        target = target.min(safe_next_speed(
+        safe = safe.min(safe_next_speed(
             room,
             v,
             params.planned_braking,
@@ -108,7 +124,7 @@ pub fn longitudinal_acceleration(
         ));
     }
     if let Some(distance) = situation.stop_distance {
-        target = target.min(safe_next_speed(
+        safe = safe.min(safe_next_speed(
             distance,
             v,
             params.planned_braking,
@@ -116,47 +132,98 @@ pub fn longitudinal_acceleration(
             dt,
         ));
     }
-    if target < params.creep_speed && target < situation.desired_speed {
-        target = 0.0;
-    }
-    ((target - v) / dt)
-        .max(-vehicle.max_braking)
+    let desired = situation.desired_speed;
+    let acc = if desired <= safe {
+        // tracking the desired speed: the noise applies, the safe speed still bounds it
+        ((desired - v) / dt + situation.noise).min((safe - v) / dt)
+    } else if safe < params.creep_speed {
+        -v / dt
+    } else {
+        (safe - v) / dt
+    };
+    acc.max(-vehicle.max_braking)
         .min(params.max_acceleration)
         .max(-v / dt)
 }
 
-/// What a rule-following driver remembers between steps.
+/// What an other driver remembers between steps, and what was drawn for it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DriverMemory {
     /// It has stopped in its stop region.
     pub has_stopped: bool,
     /// It is cleared to enter the intersection (stays so).
     pub go: bool,
+    /// It was cleared without holding priority (an impatient driver that jumped it).
+    pub jumped: bool,
     /// Steps it has spent stopped in its stop region.
     pub stopped_steps: u32,
-    /// Steps it must spend stopped there before it may go.
+    /// Steps it must spend stopped there before it may go (drawn).
     pub wait_steps: u32,
-    /// Its current desired speed as a fraction of the limit.
+    /// Steps still to pass between being cleared and starting off (drawn).
+    pub delay_steps: u32,
+    /// Whether it goes without priority when it has stopped and sees the
+    /// intersection empty (drawn).
+    pub impatient: bool,
+    /// Its current desired speed as a fraction of the limit (drawn).
     pub speed_fraction: f64,
 }
 
 impl DriverMemory {
-    /// A fresh memory for a driver of `kind` (random drivers draw their desired speed).
+    /// A fresh memory for a driver of `kind`, its uncertain traits drawn from `rng`
+    /// in a fixed order (preferred speed, stop duration, reaction delay, impatience).
     pub fn new(kind: DriverKind, scenario: &Scenario, rng: &mut ChaCha8Rng) -> DriverMemory {
         let params = follower_params(kind, scenario);
+        let u = &scenario.drivers.uncertainty;
         let speed_fraction = match kind {
             DriverKind::Random => {
                 rng.random_range(scenario.drivers.random.min_speed_fraction..=1.0)
             }
-            DriverKind::Aggressive | DriverKind::Passive => params.speed_fraction,
+            DriverKind::Aggressive | DriverKind::Passive => {
+                params.speed_fraction * rng.random_range(1.0 - u.speed_spread..=1.0)
+            }
         };
-        DriverMemory {
+        let mut memory = DriverMemory {
             has_stopped: false,
             go: false,
+            jumped: false,
             stopped_steps: 0,
-            wait_steps: seconds_to_steps(params.stop_wait, scenario.dt),
+            wait_steps: 0,
+            delay_steps: 0,
+            impatient: false,
             speed_fraction,
+        };
+        memory.draw_intentions(kind, scenario, rng);
+        memory
+    }
+
+    /// Draws the traits that decide what the driver does at the stop: stop
+    /// duration, reaction delay and impatience.
+    fn draw_intentions(&mut self, kind: DriverKind, scenario: &Scenario, rng: &mut ChaCha8Rng) {
+        let params = follower_params(kind, scenario);
+        let u = &scenario.drivers.uncertainty;
+        let stop = rng.random_range(u.stop_duration_min..=u.stop_duration_max);
+        self.wait_steps = seconds_to_steps(params.stop_wait + stop, scenario.dt);
+        let delay = rng.random_range(u.reaction_delay_min..=u.reaction_delay_max);
+        self.delay_steps = seconds_to_steps(delay, scenario.dt);
+        self.impatient = rng.random_bool(u.priority_jump_probability);
+    }
+
+    /// Whether it has started off towards the intersection after being cleared.
+    pub fn started(&self) -> bool {
+        self.go && self.delay_steps == 0
+    }
+
+    /// Forgets what an observer cannot know of a driver that has not started off
+    /// yet (a decision taken but not acted on, its stop duration, reaction delay and
+    /// impatience) and draws it anew from `rng`: a planning copy of the world must
+    /// not know the real drivers' intentions.
+    pub fn redraw_hidden(&mut self, kind: DriverKind, scenario: &Scenario, rng: &mut ChaCha8Rng) {
+        if self.started() {
+            return;
         }
+        self.go = false;
+        self.jumped = false;
+        self.draw_intentions(kind, scenario, rng);
     }
 }
 
@@ -165,8 +232,11 @@ impl Default for DriverMemory {
         DriverMemory {
             has_stopped: false,
             go: false,
+            jumped: false,
             stopped_steps: 0,
             wait_steps: 0,
+            delay_steps: 0,
+            impatient: false,
             speed_fraction: 1.0,
         }
     }
@@ -174,7 +244,7 @@ impl Default for DriverMemory {
 
 /// Whole steps covering `seconds`.
 pub fn seconds_to_steps(seconds: f64, dt: f64) -> u32 {
-    (seconds / dt).ceil() as u32
+    (seconds / dt - 1e-9).ceil().max(0.0) as u32
 }
 
 /// The longitudinal parameters of a driver kind.
@@ -186,38 +256,187 @@ pub fn follower_params(kind: DriverKind, scenario: &Scenario) -> &FollowerParams
     }
 }
 
-/// The programmed ego driver: the same rules as the aggressive driver (with the
-/// ego's own [`crate::scenario::EgoDriverParams`]) plus a lane keeper that steers
-/// towards the target lane's centre. It stops in the stop region and enters the
-/// intersection only after it has stopped, holds `highest_priority` and the
-/// intersection is clear; once it has entered it keeps going. Deterministic.
-pub fn programmed_ego_action(world: &World) -> Action {
-    let scenario = world.scenario();
-    let p = &scenario.drivers.ego;
-    let vehicle = &scenario.vehicle;
-    let dt = scenario.dt;
-    let ego = world.ego();
-    let road = world.road();
-    let go = world.ap(Ap::HasEnteredIntersection)
-        || (world.ap(Ap::HasStoppedInStopRegion)
-            && world.ap(Ap::HighestPriority)
-            && world.ap(Ap::IntersectionIsClear));
-    let front = world.ego_body().front();
-    let stop_point = road.entry() - p.follower.stop_margin;
-    let situation = Situation {
-        speed: ego.v,
-        desired_speed: p.follower.speed_fraction * vehicle.speed_limit,
-        leader: world.ego_leader().map(|(_, leader)| leader),
-        stop_distance: (!go && front.0 <= road.entry()).then_some(stop_point - front.0),
+/// What an other driver sees on one step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DriverView {
+    /// Its speed, m/s.
+    pub speed: f64,
+    /// Road coordinate of its front bumper, m.
+    pub front_s: f64,
+    /// Its front is in its stop region and it is stopped.
+    pub stopped_in_stop_region: bool,
+    /// It is the first vehicle of its lane before the intersection (only then may
+    /// it be cleared).
+    pub at_line: bool,
+    /// It heads the all-way-stop queue.
+    pub holds_priority: bool,
+    /// No other non-ego vehicle is in the intersection or cleared for it.
+    pub intersection_free: bool,
+    /// `intersection_free`, and the ego is not in the intersection either.
+    pub intersection_empty: bool,
+    /// The nearest vehicle ahead in its lane (the ego included when its body is
+    /// ahead inside this lane).
+    pub leader: Option<Leader>,
+}
+
+/// One step of an other driver of `kind`: updates its memory (stop, clearance,
+/// reaction delay) and returns its acceleration. Draws from `rng` in a fixed order:
+/// the random driver's extra wait and speed redraw, then the acceleration noise.
+pub fn drive_other(
+    kind: DriverKind,
+    scenario: &Scenario,
+    memory: &mut DriverMemory,
+    view: &DriverView,
+    rng: &mut ChaCha8Rng,
+) -> f64 {
+    let sc = scenario;
+    let params = follower_params(kind, sc);
+    let road = Road::new(sc);
+    let m = memory;
+    if view.stopped_in_stop_region {
+        if !m.has_stopped && kind == DriverKind::Random {
+            let extra = rng.random_range(0.0..=sc.drivers.random.max_extra_wait);
+            m.wait_steps += seconds_to_steps(extra, sc.dt);
+        }
+        m.has_stopped = true;
+        m.stopped_steps += 1;
+    }
+    if kind == DriverKind::Random && rng.random_bool(sc.drivers.random.redraw_probability) {
+        m.speed_fraction = rng.random_range(sc.drivers.random.min_speed_fraction..=1.0);
+    }
+    if !m.go
+        && m.has_stopped
+        && view.at_line
+        && m.stopped_steps >= m.wait_steps
+        && view.intersection_free
+    {
+        if view.holds_priority {
+            m.go = true;
+        } else if m.impatient && view.intersection_empty {
+            m.go = true;
+            m.jumped = true;
+        }
+    }
+    // a vehicle past the entry line (hand-placed there, or one that could not stop)
+    // is cleared at once: stopping inside the intersection would block it for good
+    if !m.started() && view.front_s > road.entry() {
+        m.go = true;
+        m.delay_steps = 0;
+    }
+    let holding = !m.started();
+    if m.go && m.delay_steps > 0 {
+        m.delay_steps -= 1;
+    }
+    let sigma = sc.drivers.uncertainty.acceleration_noise;
+    let noise = if sigma > 0.0 {
+        sigma * standard_normal(rng)
+    } else {
+        0.0
     };
-    let acc = longitudinal_acceleration(&p.follower, &situation, vehicle, dt);
-    let centre = world.ego_body();
-    let offset = centre.cy - road.lane_centre(world.target_lane());
-    let heading_error = wrap_angle(ego.theta - Road::heading(crate::geometry::Route::Horizontal));
-    let psi_wanted = (-p.lateral_gain * offset - p.heading_gain * heading_error)
-        .clamp(-vehicle.max_steering, vehicle.max_steering);
-    let psi_dot =
-        ((psi_wanted - ego.psi) / dt).clamp(-vehicle.max_steering_rate, vehicle.max_steering_rate);
+    let stop_point = road.entry() - params.stop_margin;
+    let situation = Situation {
+        speed: view.speed,
+        desired_speed: m.speed_fraction * sc.vehicle.speed_limit,
+        leader: view.leader,
+        stop_distance: holding.then_some(stop_point - view.front_s),
+        noise,
+    };
+    longitudinal_acceleration(params, &situation, &sc.vehicle, sc.dt)
+}
+
+/// A standard normal draw.
+fn standard_normal(rng: &mut ChaCha8Rng) -> f64 {
+    rng.sample(rand_distr::StandardNormal)
+}
+
+/// Whether the way into the intersection is clear for the ego, as far as it can
+/// see: no other vehicle is in the intersection, and no vehicle on the crossing
+/// road that has stopped at its line is moving off towards it (a driver that took
+/// its turn, or jumped the priority). Drivers' intentions are not visible: a driver
+/// cleared but still within its reaction delay looks stopped.
+pub fn way_is_clear(world: &World) -> bool {
+    let sc = world.scenario();
+    let entry = world.road().entry();
+    world.ap(Ap::IntersectionIsClear)
+        && world
+            .others()
+            .iter()
+            .zip(world.other_facts())
+            .all(|(o, f)| {
+                o.route != Route::Vertical
+                    || !o.memory.has_stopped
+                    || o.state.v <= sc.aps.stopped_speed
+                    || f.front_s > entry
+            })
+}
+
+/// Whether the ego may enter (or is in) the intersection by the rule and by what it
+/// sees: it has entered already, or it has stopped in its stop region, holds
+/// `highest_priority` and [`way_is_clear`]. The one definition of "cleared to enter"
+/// for the programmed ego driver and the programmed Wait option.
+pub fn ego_may_enter(world: &World) -> bool {
+    world.ap(Ap::HasEnteredIntersection)
+        || (world.ap(Ap::HasStoppedInStopRegion)
+            && world.ap(Ap::InStopRegion)
+            && world.ap(Ap::HighestPriority)
+            && way_is_clear(world))
+}
+
+/// The steering-angle rate of a lane keeper that steers the ego towards lateral
+/// position `y_target` (the centre line of a lane), with the steering angle demand
+/// `−lateral_gain · offset − heading_gain · heading error` bounded by
+/// `max_steering` (and the vehicle's bound).
+pub fn lane_keeping_rate(
+    world: &World,
+    y_target: f64,
+    lateral_gain: f64,
+    heading_gain: f64,
+    max_steering: f64,
+) -> f64 {
+    let vehicle = &world.scenario().vehicle;
+    let dt = world.scenario().dt;
+    let ego = world.ego();
+    let offset = world.ego_body().cy - y_target;
+    let heading_error = wrap_angle(ego.theta - Road::heading(Route::Horizontal));
+    let bound = max_steering.min(vehicle.max_steering);
+    let psi_wanted = (-lateral_gain * offset - heading_gain * heading_error).clamp(-bound, bound);
+    ((psi_wanted - ego.psi) / dt).clamp(-vehicle.max_steering_rate, vehicle.max_steering_rate)
+}
+
+/// The ego's rule-following acceleration ([`longitudinal_acceleration`] with the
+/// scenario's `drivers.ego.follower`): desired speed its speed fraction of the
+/// limit, `leader` kept at a safe distance, and the stop point held while `hold`.
+pub fn ego_acceleration(world: &World, leader: Option<Leader>, hold: bool) -> f64 {
+    let sc = world.scenario();
+    let f = &sc.drivers.ego.follower;
+    let front = world.ego_body().front().0;
+    let entry = world.road().entry();
+    let situation = Situation {
+        speed: world.ego().v,
+        desired_speed: f.speed_fraction * sc.vehicle.speed_limit,
+        leader,
+        stop_distance: (hold && front <= entry).then_some(entry - f.stop_margin - front),
+        noise: 0.0,
+    };
+    longitudinal_acceleration(f, &situation, &sc.vehicle, sc.dt)
+}
+
+/// The programmed ego driver, the monolithic hand-coded planner: it keeps its lane
+/// at the ego's desired speed, keeps a safe distance to the vehicle ahead, stops in
+/// the stop region and enters the intersection only when [`ego_may_enter`]; once it
+/// has entered it keeps going. Deterministic.
+pub fn programmed_ego_action(world: &World) -> Action {
+    let p = &world.scenario().drivers.ego;
+    let leader = world.ego_leader().map(|(_, leader)| leader);
+    let acc = ego_acceleration(world, leader, !ego_may_enter(world));
+    let y = world.road().lane_centre(world.target_lane());
+    let psi_dot = lane_keeping_rate(
+        world,
+        y,
+        p.lateral_gain,
+        p.heading_gain,
+        world.scenario().vehicle.max_steering,
+    );
     // `+ 0.0` turns a negative zero into zero, for tidy traces
     Action {
         acc: acc + 0.0,
@@ -290,6 +509,7 @@ mod tests {
                 desired_speed: vehicle.speed_limit,
                 leader: None,
                 stop_distance: Some(stop - s),
+                noise: 0.0,
             };
             let a = longitudinal_acceleration(&p, &sit, &vehicle, dt);
             assert!(a >= -vehicle.max_braking - 1e-12 && a <= p.max_acceleration + 1e-12);
@@ -326,6 +546,7 @@ mod tests {
                     speed: vl,
                 }),
                 stop_distance: None,
+                noise: 0.0,
             };
             let af = longitudinal_acceleration(&p, &sit, &vehicle, dt);
             let al = if k >= 30 {

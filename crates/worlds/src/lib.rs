@@ -51,6 +51,6 @@ pub use observation::{Observation, OBSERVATION_LEN, OBSERVATION_NAMES};
 pub use sampling::{state_in_lane, Placement};
 pub use scenario::{DriverKind, Scenario, ScenarioError, MAX_OTHERS};
 pub use world::{
-    Info, Outcome, OutcomeKind, PlacementError, Step, Vehicle, VehicleFacts, VerdictBits, World,
-    WorldError,
+    Info, InteractionStats, Outcome, OutcomeKind, PlacementError, Step, Vehicle, VehicleFacts,
+    VerdictBits, World, WorldError,
 };

@@ -1,7 +1,9 @@
 //! The all-way stop's priority rule: first come, first served.
 //!
 //! A vehicle joins the queue on the first step on which it is stopped inside its
-//! stop region; vehicles that join on the same step are ordered by id. It leaves the
+//! stop region as the first of its lane (no vehicle of its lane ahead of it has yet
+//! to enter the intersection: one stopped behind another is not at the line);
+//! vehicles that join on the same step are ordered by id. It leaves the
 //! queue when it is no longer in its stop region (normally: when it enters the
 //! intersection). The vehicle at the head holds priority (`highest_priority` for the
 //! ego). The queue has a fixed capacity (the ego plus [`MAX_OTHERS`]), so updating it
@@ -29,7 +31,7 @@ pub struct QueueCandidate {
     pub id: u32,
     /// Whether it is in its stop region.
     pub in_stop_region: bool,
-    /// Whether it is stopped.
+    /// Whether it is stopped as the first vehicle of its lane (it may join).
     pub stopped: bool,
 }
 

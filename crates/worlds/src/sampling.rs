@@ -2,7 +2,11 @@
 //!
 //! A random start (see [`crate::World::reset`]) draws, in this order from the world's
 //! seeded generator: the ego's lane and front position; the number of other vehicles
-//! (uniform in `traffic.min_others..=traffic.max_others`); for each, its road, lane
+//! (uniform in `traffic.min_others..=traffic.max_others`); with probability
+//! `traffic.slow_leader_probability`, a slow vehicle ahead of the ego in its lane
+//! (its desired speed drawn from `traffic.slow_speed_min..=slow_speed_max`, at least
+//! `traffic.slow_leader_min_gap` ahead; it is one of that number, or the only one
+//! when the number is zero); for each remaining vehicle, its road, lane
 //! and front position, redrawn up to `traffic.placement_attempts` times until it keeps
 //! `traffic.min_start_gap` to every vehicle in its lane (otherwise it is dropped, so
 //! the episode has fewer vehicles); then every speed, uniform between 0 and the
@@ -60,6 +64,9 @@ pub(crate) struct Start {
     pub ego: VehicleState,
     pub ego_lane: Lane,
     pub others: [Option<Placement>; MAX_OTHERS],
+    /// The slow vehicle ahead of the ego, if any: its index in `others` and its
+    /// desired speed as a fraction of the limit.
+    pub slow: Option<(usize, f64)>,
 }
 
 #[derive(Clone, Copy)]
@@ -70,6 +77,8 @@ struct Slot {
     /// `None` for the ego.
     driver: Option<DriverKind>,
     speed: f64,
+    /// A desired-speed fraction that overrides the driver's (the slow vehicle).
+    speed_fraction: Option<f64>,
 }
 
 /// Draws a random start (see the module docs).
@@ -89,9 +98,28 @@ pub(crate) fn sample_start(scenario: &Scenario, rng: &mut ChaCha8Rng) -> Start {
         front: ego_front,
         driver: None,
         speed: 0.0,
+        speed_fraction: None,
     }; MAX_OTHERS + 1];
     let mut len = 1;
-    let count = rng.random_range(t.min_others..=t.max_others);
+    let mut count = rng.random_range(t.min_others..=t.max_others);
+    let mut slow = None;
+    if t.max_others > 0 && rng.random_bool(t.slow_leader_probability) {
+        let fraction = rng.random_range(t.slow_speed_min..=t.slow_speed_max);
+        let lowest = ego_front + t.slow_leader_min_gap + length;
+        if lowest <= t.front_max {
+            slots[len] = Slot {
+                route: Route::Horizontal,
+                lane: ego_lane,
+                front: rng.random_range(lowest..=t.front_max),
+                driver: Some(t.driver),
+                speed: 0.0,
+                speed_fraction: Some(fraction),
+            };
+            slow = Some((len - 1, fraction));
+            len += 1;
+            count = count.saturating_sub(1).max(t.min_others.saturating_sub(1));
+        }
+    }
     for _ in 0..count {
         for _ in 0..t.placement_attempts {
             let route = if rng.random_bool(t.horizontal_probability) {
@@ -116,6 +144,7 @@ pub(crate) fn sample_start(scenario: &Scenario, rng: &mut ChaCha8Rng) -> Start {
                     front,
                     driver: Some(t.driver),
                     speed: 0.0,
+                    speed_fraction: None,
                 };
                 len += 1;
                 break;
@@ -142,7 +171,8 @@ pub(crate) fn sample_start(scenario: &Scenario, rng: &mut ChaCha8Rng) -> Start {
             None => &scenario.drivers.ego.follower,
         };
         let stop_point = road.entry() - params.stop_margin;
-        let mut cap = (params.speed_fraction * scenario.vehicle.speed_limit).min(safe_start_speed(
+        let fraction = slots[i].speed_fraction.unwrap_or(params.speed_fraction);
+        let mut cap = (fraction * scenario.vehicle.speed_limit).min(safe_start_speed(
             stop_point - slots[i].front,
             params.planned_braking,
             0.0,
@@ -187,5 +217,6 @@ pub(crate) fn sample_start(scenario: &Scenario, rng: &mut ChaCha8Rng) -> Start {
         ),
         ego_lane,
         others,
+        slow,
     }
 }

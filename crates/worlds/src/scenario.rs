@@ -105,6 +105,24 @@ pub struct TrafficParams {
     /// Attempts to place one vehicle without overlap before giving up on it (the
     /// episode then has fewer vehicles). Default 50.
     pub placement_attempts: u32,
+    /// Arrivals during the episode: vehicles per second entering at the start of
+    /// each road (a Bernoulli draw per road and step with probability
+    /// `arrival_rate × dt`), in a random lane, when fewer than `max_others` others
+    /// are present and the lane's start has room. 0 switches the flow off, 1/s.
+    /// Default 0.1.
+    pub arrival_rate: f64,
+    /// Probability that an episode starts with a slow vehicle ahead of the ego in
+    /// its lane (so that following or changing lanes matters), 1. It counts
+    /// towards `max_others`. Default 0.3.
+    pub slow_leader_probability: f64,
+    /// The slow vehicle's desired speed as a fraction of the limit is drawn
+    /// uniformly from `[slow_speed_min, slow_speed_max]`, 1. Default 0.15.
+    pub slow_speed_min: f64,
+    /// ... upper end, 1. Default 0.4.
+    pub slow_speed_max: f64,
+    /// Smallest bumper-to-bumper gap from the ego's front to the slow vehicle's rear
+    /// at the start, m. Default 8.0.
+    pub slow_leader_min_gap: f64,
 }
 
 /// Where and how fast the ego starts.
@@ -144,6 +162,39 @@ pub struct DriverParams {
     pub random: RandomDriverParams,
     /// The programmed ego driver.
     pub ego: EgoDriverParams,
+    /// What varies from one other driver to the next (all kinds).
+    pub uncertainty: DriverUncertainty,
+}
+
+/// The uncertainty of the other drivers: per-vehicle draws (reaction delay, stop
+/// duration, preferred speed, whether it jumps the priority) made when the vehicle
+/// appears or stops, and a small acceleration noise on every step, all from the
+/// world's seeded generator. Intervals are drawn uniformly.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DriverUncertainty {
+    /// Shortest delay between being cleared to go at the stop and starting off, s.
+    /// Default 0.5 (a driver's start-up reaction at a stop is about a second).
+    pub reaction_delay_min: f64,
+    /// Longest such delay, s. Default 1.5.
+    pub reaction_delay_max: f64,
+    /// Shortest time a driver stays stopped at the stop line beyond its kind's
+    /// `stop_wait`, s. Default 0.0 (aggressive: only as long as the rule needs).
+    pub stop_duration_min: f64,
+    /// Longest such time, s. Default 0.5.
+    pub stop_duration_max: f64,
+    /// The preferred speed is the kind's `speed_fraction` × the limit × a factor drawn
+    /// from `[1 − speed_spread, 1]`, 1. Default 0.1.
+    pub speed_spread: f64,
+    /// Standard deviation of the noise added to the acceleration while a driver
+    /// tracks its preferred speed (never where it brakes for safety), m/s².
+    /// Default 0.1.
+    pub acceleration_noise: f64,
+    /// Probability, drawn once per stop, that a driver who has stopped and sees the
+    /// intersection empty goes without holding priority (it still never enters
+    /// while another non-ego vehicle is in or cleared for the intersection), 1.
+    /// Default 0.1.
+    pub priority_jump_probability: f64,
 }
 
 /// One rule-following longitudinal driver: speed tracking, safe following and the
@@ -154,11 +205,11 @@ pub struct FollowerParams {
     /// Desired speed as a fraction of the speed limit, 1. Default 1.0 (aggressive).
     pub speed_fraction: f64,
     /// Bumper-to-bumper gap kept to the vehicle ahead at standstill, m.
-    /// Default 1.5 (aggressive).
+    /// Default 1.0 (aggressive).
     pub min_gap: f64,
     /// Braking the driver plans with when it keeps a safe distance, m/s²; at most
-    /// the vehicle's `max_braking`, so it always has braking in reserve.
-    /// Default 1.5 (aggressive).
+    /// the vehicle's `max_braking` (the bound it assumes of the vehicle ahead), so it
+    /// keeps a little braking in reserve. Default 1.8 (aggressive: hard braking).
     pub planned_braking: f64,
     /// Largest acceleration the driver uses, m/s². Default 2.0 (aggressive).
     pub max_acceleration: f64,
@@ -267,8 +318,8 @@ impl Default for Scenario {
     fn default() -> Self {
         let aggressive = FollowerParams {
             speed_fraction: 1.0,
-            min_gap: 1.5,
-            planned_braking: 1.5,
+            min_gap: 1.0,
+            planned_braking: 1.8,
             max_acceleration: 2.0,
             headway: 0.0,
             stop_margin: 0.5,
@@ -302,6 +353,11 @@ impl Default for Scenario {
                 front_max: -9.0,
                 min_start_gap: 2.0,
                 placement_attempts: 50,
+                arrival_rate: 0.1,
+                slow_leader_probability: 0.3,
+                slow_speed_min: 0.15,
+                slow_speed_max: 0.4,
+                slow_leader_min_gap: 8.0,
             },
             ego: EgoParams {
                 front_min: -40.0,
@@ -328,6 +384,7 @@ impl Default for Scenario {
                 ego: EgoDriverParams {
                     follower: FollowerParams {
                         min_gap: 3.0,
+                        planned_braking: 1.5,
                         headway: 0.5,
                         ..aggressive.clone()
                     },
@@ -335,6 +392,15 @@ impl Default for Scenario {
                     heading_gain: 1.0,
                 },
                 aggressive,
+                uncertainty: DriverUncertainty {
+                    reaction_delay_min: 0.5,
+                    reaction_delay_max: 1.5,
+                    stop_duration_min: 0.0,
+                    stop_duration_max: 0.5,
+                    speed_spread: 0.1,
+                    acceleration_noise: 0.1,
+                    priority_jump_probability: 0.1,
+                },
             },
             aps: ApParams {
                 stopped_speed: 0.01,
@@ -383,6 +449,7 @@ nested_defaults! {
     FollowerParams => drivers.aggressive;
     RandomDriverParams => drivers.random;
     EgoDriverParams => drivers.ego;
+    DriverUncertainty => drivers.uncertainty;
     ApParams => aps;
     RuleParams => rules;
     RewardParams => rewards;
@@ -575,6 +642,27 @@ impl Scenario {
             "must be at least traffic.front_min and at most the stop region's start",
         )?;
         non_negative("traffic.min_start_gap", t.min_start_gap)?;
+        non_negative("traffic.arrival_rate", t.arrival_rate)?;
+        check(
+            "traffic.arrival_rate",
+            t.arrival_rate,
+            t.arrival_rate * self.dt <= 1.0,
+            "must be at most 1/dt (one arrival per road and step)",
+        )?;
+        probability("traffic.slow_leader_probability", t.slow_leader_probability)?;
+        check(
+            "traffic.slow_speed_min",
+            t.slow_speed_min,
+            t.slow_speed_min > 0.0 && t.slow_speed_min <= 1.0,
+            "must be in (0, 1]",
+        )?;
+        check(
+            "traffic.slow_speed_max",
+            t.slow_speed_max,
+            t.slow_speed_max >= t.slow_speed_min && t.slow_speed_max <= 1.0,
+            "must be in [traffic.slow_speed_min, 1]",
+        )?;
+        non_negative("traffic.slow_leader_min_gap", t.slow_leader_min_gap)?;
         let e = &self.ego;
         check(
             "ego.front_min",
@@ -606,6 +694,38 @@ impl Scenario {
         )?;
         non_negative("drivers.random.max_extra_wait", d.random.max_extra_wait)?;
         non_negative("drivers.ego.lateral_gain", d.ego.lateral_gain)?;
+        let u = &d.uncertainty;
+        non_negative(
+            "drivers.uncertainty.reaction_delay_min",
+            u.reaction_delay_min,
+        )?;
+        check(
+            "drivers.uncertainty.reaction_delay_max",
+            u.reaction_delay_max,
+            u.reaction_delay_max >= u.reaction_delay_min,
+            "must be at least drivers.uncertainty.reaction_delay_min",
+        )?;
+        non_negative("drivers.uncertainty.stop_duration_min", u.stop_duration_min)?;
+        check(
+            "drivers.uncertainty.stop_duration_max",
+            u.stop_duration_max,
+            u.stop_duration_max >= u.stop_duration_min,
+            "must be at least drivers.uncertainty.stop_duration_min",
+        )?;
+        check(
+            "drivers.uncertainty.speed_spread",
+            u.speed_spread,
+            (0.0..1.0).contains(&u.speed_spread),
+            "must be in [0, 1)",
+        )?;
+        non_negative(
+            "drivers.uncertainty.acceleration_noise",
+            u.acceleration_noise,
+        )?;
+        probability(
+            "drivers.uncertainty.priority_jump_probability",
+            u.priority_jump_probability,
+        )?;
         non_negative("drivers.ego.heading_gain", d.ego.heading_gain)?;
         let a = &self.aps;
         non_negative("aps.stopped_speed", a.stopped_speed)?;

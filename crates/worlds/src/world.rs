@@ -1,10 +1,12 @@
 //! The world: state, `reset`, `step`, outcomes.
 //!
 //! One step, in order: the ego's input is checked and applied (clipped, see
-//! `dynamics`); every other driver decides on the current state; all vehicles move
-//! (RK4); vehicles whose rear has passed their road's end leave the world; the
-//! all-way-stop queue is updated; the APs are evaluated; the traffic rules are
-//! stepped; the outcome is decided; the observation is built.
+//! `dynamics`); every other driver decides on the current state (`drivers`); all
+//! vehicles move (RK4); vehicles whose rear has passed their road's end leave the
+//! world; the all-way-stop queue is updated; new vehicles may arrive at the road
+//! starts (`traffic.arrival_rate`); the APs are evaluated; the traffic rules are
+//! stepped; the outcome is decided; the interaction statistics
+//! ([`InteractionStats`]) are updated; the observation is built.
 //!
 //! Outcomes, by precedence on one step: **collision** (the ego's body overlaps an
 //! other's) > **violation** (a traffic rule became FALSE, or the ego left the road) >
@@ -13,7 +15,8 @@
 //!
 //! `World: Clone` copies fixed-size arrays and bumps reference counts; stepping never
 //! allocates (except the reason string of a final outcome). A planner's copy should
-//! be [`World::reseed`]ed so that it does not see the real world's future draws.
+//! be [`World::reseed`]ed so that it does not see the real world's future draws nor
+//! the other drivers' hidden intentions.
 
 use std::sync::Arc;
 
@@ -24,7 +27,7 @@ use wisemove_verifier::{PropertySet, Valuation, Verdict, VerifierError};
 
 use crate::aps::{self, Ap, Latches};
 use crate::collision::Obb;
-use crate::drivers::{self, DriverMemory, Leader, Situation};
+use crate::drivers::{self, DriverMemory, DriverView, Leader};
 use crate::dynamics::{applied_action, rk4_step, straight_step, Action, ActionError, VehicleState};
 use crate::geometry::{Lane, Road, Route};
 use crate::observation::{self, Observation};
@@ -85,6 +88,9 @@ pub struct VehicleFacts {
     pub in_stop_region: bool,
     /// Its body overlaps the intersection square.
     pub in_intersection: bool,
+    /// No vehicle of its lane (the ego included) is ahead of it before the
+    /// intersection: it is the one at the line, that may queue and go.
+    pub first_in_lane: bool,
 }
 
 impl Default for VehicleFacts {
@@ -101,6 +107,7 @@ impl Default for VehicleFacts {
             rear_s: 0.0,
             in_stop_region: false,
             in_intersection: false,
+            first_in_lane: true,
         }
     }
 }
@@ -114,6 +121,50 @@ struct Extent {
     d_max: f64,
     /// Speed along the road, m/s (never negative).
     speed: f64,
+}
+
+/// What happened around the ego in the current episode, updated on every step: how
+/// often the traffic made the ego's decisions matter, and how close it came.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InteractionStats {
+    /// A vehicle was ahead of the ego in its lane within `aps.ahead_horizon`
+    /// (`veh_ahead`) at some step.
+    pub leader: bool,
+    /// The ego was stopped in its stop region while another vehicle was queued
+    /// ahead of it or was in the intersection.
+    pub waited: bool,
+    /// A vehicle of the crossing road was in the intersection while the ego was in
+    /// its stop region or in the intersection.
+    pub crossing: bool,
+    /// An other driver went without holding priority (jumped it) at some step.
+    pub priority_jump: bool,
+    /// The smallest time to collision with the vehicle ahead in the ego's lane
+    /// (gap / closing speed, over steps where it closes in), s; infinite if never.
+    pub min_ttc: f64,
+    /// The smallest distance between the ego's body centre and another vehicle's,
+    /// m; infinite without others.
+    pub min_distance: f64,
+}
+
+impl Default for InteractionStats {
+    fn default() -> Self {
+        InteractionStats {
+            leader: false,
+            waited: false,
+            crossing: false,
+            priority_jump: false,
+            min_ttc: f64::INFINITY,
+            min_distance: f64::INFINITY,
+        }
+    }
+}
+
+impl InteractionStats {
+    /// Whether any interaction (a leader, a wait, a crossing vehicle, a priority
+    /// jump) happened.
+    pub fn any(&self) -> bool {
+        self.leader || self.waited || self.crossing || self.priority_jump
+    }
 }
 
 /// How an episode ended.
@@ -293,6 +344,9 @@ pub struct World {
     pub(crate) latches: Latches,
     others: [Vehicle; MAX_OTHERS],
     n_others: usize,
+    /// The id the next arriving vehicle gets.
+    next_id: u32,
+    stats: InteractionStats,
     pub(crate) facts: [VehicleFacts; MAX_OTHERS],
     pub(crate) queue: StopQueue,
     pub(crate) leader: Option<(usize, Leader)>,
@@ -333,6 +387,8 @@ impl World {
             latches: Latches::default(),
             others: [Vehicle::default(); MAX_OTHERS],
             n_others: 0,
+            next_id: 1,
+            stats: InteractionStats::default(),
             facts: [VehicleFacts::default(); MAX_OTHERS],
             queue: StopQueue::new(),
             leader: None,
@@ -373,7 +429,7 @@ impl World {
             placed[n] = *p;
             n += 1;
         }
-        self.install(start.ego, &placed[..n], start.ego_lane);
+        self.install(start.ego, &placed[..n], start.ego_lane, start.slow);
         self.obs
     }
 
@@ -446,12 +502,19 @@ impl World {
         );
         let body = Obb::of_vehicle(&ego, &self.scenario.vehicle);
         let lane = self.road.lane_of(body.cy).unwrap_or(Lane::Right);
-        self.install(ego, others, lane);
+        self.install(ego, others, lane, None);
         Ok(self.obs)
     }
 
-    /// Sets up the episode from checked placements.
-    fn install(&mut self, ego: VehicleState, others: &[Placement], ego_lane: Lane) {
+    /// Sets up the episode from checked placements; `slow` overrides one vehicle's
+    /// desired speed fraction (the sampled slow leader).
+    fn install(
+        &mut self,
+        ego: VehicleState,
+        others: &[Placement],
+        ego_lane: Lane,
+        slow: Option<(usize, f64)>,
+    ) {
         let scenario = Arc::clone(&self.scenario);
         self.step = 0;
         self.ego = ego;
@@ -481,11 +544,17 @@ impl World {
                 memory: DriverMemory::new(p.driver, &scenario, &mut self.rng),
                 dir: (cos, sin),
             };
+            if let Some((_, fraction)) = slow.filter(|(k, _)| *k == i) {
+                self.others[i].memory.speed_fraction = fraction;
+            }
         }
+        self.next_id = others.len() as u32 + 1;
+        self.stats = InteractionStats::default();
         self.rules.reset();
         self.refresh(&scenario);
         let set = self.rules.step(self.aps);
         self.outcome = self.decide_outcome(set.fired, set.terminate);
+        self.update_stats();
         self.obs = observation::observe(self);
     }
 
@@ -517,10 +586,17 @@ impl World {
         Ok(())
     }
 
-    /// Re-seeds the world's generator (used only by random drivers), so that a copy
-    /// made for planning does not share the real world's future draws.
+    /// Re-seeds the world's generator and redraws, from it, what an observer cannot
+    /// know of the other drivers (the intentions of those that have not started off
+    /// from their stop yet: stop duration, reaction delay, impatience; see
+    /// `DriverMemory::redraw_hidden`), so that a copy made for planning neither
+    /// shares the real world's future draws nor knows the real drivers' minds.
     pub fn reseed(&mut self, seed: u64) {
         self.rng = ChaCha8Rng::seed_from_u64(seed);
+        let scenario = Arc::clone(&self.scenario);
+        for v in &mut self.others[..self.n_others] {
+            v.memory.redraw_hidden(v.driver, &scenario, &mut self.rng);
+        }
     }
 
     /// Advances one step with the ego's `action` (clipped to its bounds). Errors on a
@@ -549,8 +625,12 @@ impl World {
         self.step += 1;
         self.remove_departed(sc);
         self.refresh(sc);
+        if self.arrivals(sc) {
+            self.refresh(sc);
+        }
         let set = self.rules.step(self.aps);
         let outcome = self.decide_outcome(set.fired, set.terminate);
+        self.update_stats();
         self.obs = observation::observe(self);
 
         let r = &sc.rewards;
@@ -583,57 +663,35 @@ impl World {
     }
 
     /// The acceleration other vehicle `i`'s driver picks on the current state (and
-    /// the update of its memory).
+    /// the update of its memory); see `drivers::drive_other`.
     fn drive_other(&mut self, i: usize, sc: &Scenario) -> f64 {
-        let params = drivers::follower_params(self.others[i].driver, sc);
         let f = self.facts[i];
-        let leader = self.leader_of(i);
-        let head = self.queue.head();
-        let clear = !self.aps.get(Ap::InIntersection.bit())
-            && self.facts[..self.n_others]
-                .iter()
-                .enumerate()
-                .all(|(j, g)| j == i || !g.in_intersection);
-        let v = &mut self.others[i];
-        let m = &mut v.memory;
-        if f.in_stop_region && v.state.v <= sc.aps.stopped_speed {
-            if !m.has_stopped && v.driver == DriverKind::Random {
-                let extra = self
-                    .rng
-                    .random_range(0.0..=sc.drivers.random.max_extra_wait);
-                m.wait_steps += drivers::seconds_to_steps(extra, sc.dt);
-            }
-            m.has_stopped = true;
-            m.stopped_steps += 1;
-        }
-        if v.driver == DriverKind::Random
-            && self.rng.random_bool(sc.drivers.random.redraw_probability)
-        {
-            m.speed_fraction = self
-                .rng
-                .random_range(sc.drivers.random.min_speed_fraction..=1.0);
-        }
-        if !m.go && m.has_stopped && m.stopped_steps >= m.wait_steps && head == Some(v.id) && clear
-        {
-            m.go = true;
-        }
-        // a vehicle past the entry line (hand-placed there, or one that could not stop)
-        // is cleared: stopping inside the intersection would block it for good
-        if !m.go && f.front_s > self.road.entry() {
-            m.go = true;
-        }
-        let stop_point = self.road.entry() - params.stop_margin;
-        let situation = Situation {
-            speed: v.state.v,
-            desired_speed: m.speed_fraction * sc.vehicle.speed_limit,
-            leader,
-            stop_distance: (!m.go).then_some(stop_point - f.front_s),
+        let entry = self.road.entry();
+        let intersection_free = self.others[..self.n_others]
+            .iter()
+            .zip(&self.facts)
+            .enumerate()
+            .all(|(j, (w, g))| {
+                j == i || !(g.in_intersection || (w.memory.go && g.front_s <= entry))
+            });
+        let view = DriverView {
+            speed: self.others[i].state.v,
+            front_s: f.front_s,
+            stopped_in_stop_region: f.in_stop_region
+                && self.others[i].state.v <= sc.aps.stopped_speed,
+            at_line: f.first_in_lane,
+            holds_priority: self.queue.head() == Some(self.others[i].id),
+            intersection_free,
+            intersection_empty: intersection_free && !self.aps.get(Ap::InIntersection.bit()),
+            leader: self.leader_of(i),
         };
-        drivers::longitudinal_acceleration(params, &situation, &sc.vehicle, sc.dt)
+        let v = &mut self.others[i];
+        drivers::drive_other(v.driver, sc, &mut v.memory, &view, &mut self.rng)
     }
 
     /// The nearest vehicle ahead of other vehicle `i` in its lane: another vehicle of
-    /// its lane, or the ego if the ego's body overlaps its lane's band laterally.
+    /// its lane, or the ego if the ego's body reaches into its lane (overlaps the
+    /// lane's band laterally) ahead of it.
     fn leader_of(&self, i: usize) -> Option<Leader> {
         let v = &self.others[i];
         let f = &self.facts[i];
@@ -658,12 +716,129 @@ impl World {
             }
         }
         let e = &self.extents[v.route as usize];
-        let (_, d) = Road::to_road(v.route, f.body.cx, f.body.cy);
-        let half_width = self.scenario.vehicle.width / 2.0;
-        if e.s_centre > s_centre && e.d_max > d - half_width && e.d_min < d + half_width {
+        let centre = self.road.lane_centre(v.lane);
+        let half_lane = self.road.lane_width / 2.0;
+        if e.s_centre > s_centre && e.d_max > centre - half_lane && e.d_min < centre + half_lane {
             consider(e.s_min - f.front_s, e.speed);
         }
         best
+    }
+
+    /// New vehicles at the road starts: per road, a draw with probability
+    /// `traffic.arrival_rate × dt`, then a lane draw; the vehicle enters with its
+    /// rear at the road's start if fewer than `traffic.max_others` others are present
+    /// and it keeps `traffic.min_start_gap` to the last vehicle of that lane (the ego
+    /// included), at the largest speed up to its desired one that is safe behind it.
+    /// Returns whether one arrived. Needs the facts of the current state.
+    fn arrivals(&mut self, sc: &Scenario) -> bool {
+        let t = &sc.traffic;
+        if t.arrival_rate <= 0.0 {
+            return false;
+        }
+        let mut arrived = false;
+        for route in [Route::Horizontal, Route::Vertical] {
+            if !self.rng.random_bool(t.arrival_rate * sc.dt) {
+                continue;
+            }
+            let lane = if self.rng.random_bool(0.5) {
+                Lane::Left
+            } else {
+                Lane::Right
+            };
+            let memory = DriverMemory::new(t.driver, sc, &mut self.rng);
+            if self.n_others >= t.max_others.min(MAX_OTHERS) {
+                continue;
+            }
+            let front = self.road.start() + sc.vehicle.length;
+            let mut leader: Option<Leader> = None;
+            let mut keep = |rear: f64, speed: f64| {
+                if leader.is_none_or(|l| rear - front < l.gap) {
+                    leader = Some(Leader {
+                        gap: rear - front,
+                        speed,
+                    });
+                }
+            };
+            for (w, g) in self.others[..self.n_others].iter().zip(&self.facts) {
+                if w.route == route && w.lane == lane {
+                    keep(g.rear_s, w.state.v);
+                }
+            }
+            let e = &self.extents[route as usize];
+            let centre = self.road.lane_centre(lane);
+            let half_lane = self.road.lane_width / 2.0;
+            if e.d_max > centre - half_lane && e.d_min < centre + half_lane {
+                keep(e.s_min, e.speed);
+            }
+            let params = drivers::follower_params(t.driver, sc);
+            let mut speed = memory.speed_fraction * sc.vehicle.speed_limit;
+            if let Some(l) = leader {
+                if l.gap < t.min_start_gap {
+                    continue;
+                }
+                let room = drivers::leader_room(l, params, &sc.vehicle);
+                speed = speed.min(drivers::safe_start_speed(
+                    room,
+                    params.planned_braking,
+                    params.headway,
+                ));
+            }
+            let stop_room = self.road.entry() - params.stop_margin - front;
+            speed = speed.min(drivers::safe_start_speed(
+                stop_room,
+                params.planned_braking,
+                0.0,
+            ));
+            let mut state = crate::sampling::state_in_lane(sc, route, lane, front, speed.max(0.0));
+            state.psi = 0.0;
+            let theta = Road::heading(route);
+            let (sin, cos) = theta.sin_cos();
+            self.others[self.n_others] = Vehicle {
+                id: self.next_id,
+                state,
+                route,
+                lane,
+                driver: t.driver,
+                memory,
+                dir: (cos, sin),
+            };
+            self.next_id += 1;
+            self.n_others += 1;
+            arrived = true;
+        }
+        arrived
+    }
+
+    /// Updates the episode's [`InteractionStats`] with the current state.
+    fn update_stats(&mut self) {
+        let sc = &*self.scenario;
+        let st = &mut self.stats;
+        let aps = self.aps;
+        st.leader |= aps.get(Ap::VehAhead.bit());
+        let ego_in_region = aps.get(Ap::InStopRegion.bit());
+        let ego_inside = aps.get(Ap::InIntersection.bit());
+        if ego_in_region && aps.get(Ap::StoppedNow.bit()) {
+            let ahead = self.queue.position(crate::priority::EGO_ID).unwrap_or(0) > 0;
+            st.waited |= ahead || !aps.get(Ap::IntersectionIsClear.bit());
+        }
+        for (k, (v, f)) in self.others[..self.n_others]
+            .iter()
+            .zip(&self.facts)
+            .enumerate()
+        {
+            st.priority_jump |= v.memory.jumped;
+            if v.route == Route::Vertical && f.in_intersection && (ego_in_region || ego_inside) {
+                st.crossing = true;
+            }
+            let (dx, dy) = (f.body.cx - self.ego_body.cx, f.body.cy - self.ego_body.cy);
+            st.min_distance = st.min_distance.min((dx * dx + dy * dy).sqrt());
+            if let Some((i, l)) = self.leader {
+                let closing = self.ego.v - l.speed;
+                if i == k && closing > 0.0 && l.gap <= sc.aps.ahead_horizon {
+                    st.min_ttc = st.min_ttc.min(l.gap.max(0.0) / closing);
+                }
+            }
+        }
     }
 
     /// Drops the vehicles whose rear has passed their road's end.
@@ -717,14 +892,49 @@ impl World {
                 rear_s,
                 in_stop_region: road.s_in_stop_region(front_s) && d.abs() <= road.lane_width,
                 in_intersection: front_s > road.entry() && rear_s < road.exit(),
+                first_in_lane: true,
             };
         }
         // the queue, on the ego's and the others' stop-region facts
+        // only the first vehicle of a lane, with nobody of its lane ahead of it before
+        // the intersection (the ego included), is at the line: it alone may join the
+        // queue or be cleared to go
+        let entry = road.entry();
+        let ego_lane = road.lane_of(self.ego_body.cy);
+        let ego_front = self.ego_body.front().0;
+        for k in 0..self.n_others {
+            let (v, f) = (&self.others[k], &self.facts[k]);
+            let behind_other = self.others[..self.n_others]
+                .iter()
+                .zip(&self.facts)
+                .enumerate()
+                .any(|(j, (w, g))| {
+                    j != k
+                        && w.route == v.route
+                        && w.lane == v.lane
+                        && g.front_s > f.front_s
+                        && g.front_s <= entry
+                });
+            let behind_ego = v.route == Route::Horizontal
+                && ego_lane == Some(v.lane)
+                && ego_front > f.front_s
+                && ego_front <= entry;
+            self.facts[k].first_in_lane = !behind_other && !behind_ego;
+        }
         let (fx, fy) = self.ego_body.front();
+        let ego_first = !self.others[..self.n_others]
+            .iter()
+            .zip(&self.facts)
+            .any(|(w, g)| {
+                w.route == Route::Horizontal
+                    && Some(w.lane) == ego_lane
+                    && g.front_s > fx
+                    && g.front_s <= entry
+            });
         let mut candidates = [QueueCandidate {
             id: EGO_ID,
             in_stop_region: road.stop_region(Route::Horizontal).contains(fx, fy),
-            stopped: self.ego.v <= sc.aps.stopped_speed,
+            stopped: self.ego.v <= sc.aps.stopped_speed && ego_first,
         }; MAX_OTHERS + 1];
         for (k, (v, f)) in self.others[..self.n_others]
             .iter()
@@ -734,7 +944,7 @@ impl World {
             candidates[k + 1] = QueueCandidate {
                 id: v.id,
                 in_stop_region: f.in_stop_region,
-                stopped: v.state.v <= sc.aps.stopped_speed,
+                stopped: v.state.v <= sc.aps.stopped_speed && f.first_in_lane,
             };
         }
         self.queue.update(self.step, &candidates[..=self.n_others]);
@@ -902,6 +1112,11 @@ impl World {
     /// The observation of the current state.
     pub fn observation(&self) -> &Observation {
         &self.obs
+    }
+
+    /// What happened around the ego so far in this episode.
+    pub fn interaction_stats(&self) -> &InteractionStats {
+        &self.stats
     }
 
     /// The ego's last applied (clipped) input (zero after reset).
