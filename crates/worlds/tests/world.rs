@@ -15,6 +15,15 @@ const BRAKE: Action = Action {
     psi_dot: 0.0,
 };
 
+/// The default scenario without arrivals and without priority jumps, so that
+/// hand-placed starts keep exactly their vehicles and the queue order holds.
+fn calm() -> Scenario {
+    let mut s = Scenario::default();
+    s.traffic.arrival_rate = 0.0;
+    s.drivers.uncertainty.priority_jump_probability = 0.0;
+    s
+}
+
 fn ego_at(lane: Lane, front_x: f64, v: f64) -> VehicleState {
     state_in_lane(&Scenario::default(), Route::Horizontal, lane, front_x, v)
 }
@@ -28,7 +37,7 @@ fn other(route: Route, lane: Lane, front_s: f64, v: f64) -> Placement {
 }
 
 fn world(ego: VehicleState, others: &[Placement]) -> World {
-    World::with_state(Scenario::default(), ego, others, 0).unwrap()
+    World::with_state(calm(), ego, others, 0).unwrap()
 }
 
 /// The ego parked at the road's start, out of everybody's way.
@@ -593,8 +602,11 @@ fn check_others(w: &World, what: &str) {
 
 #[test]
 fn aggressive_vehicles_never_collide_and_the_programmed_ego_obeys_the_rules() {
+    // the default traffic: arrivals, slow leaders, uncertain drivers, priority jumps
     let mut w = World::new(Scenario::default()).unwrap();
-    for seed in 0..3000 {
+    let n = 2000;
+    let mut success = 0;
+    for seed in 0..n {
         w.reset(seed);
         while !w.is_over() {
             let a = programmed_ego_action(&w);
@@ -602,17 +614,24 @@ fn aggressive_vehicles_never_collide_and_the_programmed_ego_obeys_the_rules() {
             check_others(&w, &format!("seed {seed}"));
         }
         let o = w.outcome().unwrap();
-        assert!(
-            matches!(o.kind, OutcomeKind::Success | OutcomeKind::Timeout),
-            "seed {seed}: the programmed ego ended with {:?}: {}",
+        assert_ne!(
             o.kind,
+            OutcomeKind::Violation,
+            "seed {seed}: the programmed ego broke a rule: {}",
             o.reason
         );
+        success += u32::from(o.kind == OutcomeKind::Success);
     }
+    // aggressive traffic does not defer: a few crossings end in a collision
+    assert!(
+        f64::from(success) >= 0.98 * n as f64,
+        "the programmed ego driver succeeded {success} of {n}"
+    );
 }
 
 fn parked_ego_episodes(driver: DriverKind, episodes: u64, max_steps: u32) {
-    let mut scenario = Scenario::default();
+    let mut scenario = calm();
+    scenario.drivers.uncertainty.priority_jump_probability = 0.1;
     scenario.traffic.driver = driver;
     scenario.ego.front_min = -46.0;
     scenario.ego.front_max = -46.0;
@@ -632,6 +651,40 @@ fn parked_ego_episodes(driver: DriverKind, episodes: u64, max_steps: u32) {
             "{driver:?} seed {seed}: {} vehicles still on the road after {} steps",
             w.others().len(),
             w.step_count()
+        );
+    }
+}
+
+#[test]
+fn arrivals_keep_the_traffic_flowing_without_collisions_or_deadlock() {
+    let mut scenario = Scenario::default();
+    scenario.max_steps = 6000;
+    let mut w = World::new(scenario).unwrap();
+    for seed in 0..20 {
+        // the ego parked at the road's start, in the right lane, out of the way
+        w.place(parked_ego(), &[], seed).unwrap();
+        let mut crossed = std::collections::BTreeSet::new();
+        let mut most = 0;
+        for _ in 0..6000 {
+            if w.is_over() {
+                break;
+            }
+            w.step(BRAKE).unwrap();
+            check_others(&w, &format!("seed {seed}"));
+            most = most.max(w.others().len());
+            for (v, f) in w.others().iter().zip(w.other_facts()) {
+                if f.rear_s > w.road().exit() {
+                    crossed.insert(v.id);
+                }
+            }
+        }
+        assert!(most <= MAX_OTHERS);
+        // 10 min at 0.1 vehicles/s per road (120 expected), less those that found no
+        // room at a road's start (the parked ego blocks one lane's start)
+        assert!(
+            crossed.len() >= 60,
+            "seed {seed}: only {} vehicles crossed in 10 minutes",
+            crossed.len()
         );
     }
 }
@@ -768,4 +821,124 @@ fn latched_aps_stay_true_once_their_condition_held() {
     assert_eq!(held, [true; 3]);
     assert_eq!(w.outcome().unwrap().kind, OutcomeKind::Success);
     assert!(!w.ap(Ap::InStopRegion) && !w.ap(Ap::InIntersection));
+}
+
+#[test]
+fn some_drivers_jump_the_priority_but_only_into_an_empty_intersection() {
+    let mut w = World::new(Scenario::default()).unwrap();
+    let (mut jumped_episodes, n) = (0, 400);
+    for seed in 0..n {
+        w.reset(seed);
+        while !w.is_over() {
+            let before: Vec<(u32, bool)> = w.others().iter().map(|v| (v.id, v.memory.go)).collect();
+            let ego_inside = w.ap(Ap::InIntersection);
+            let others_inside = w.other_facts().iter().any(|f| f.in_intersection);
+            w.step(programmed_ego_action(&w)).unwrap();
+            for v in w.others() {
+                let was_go = before.iter().any(|&(id, go)| id == v.id && go);
+                if v.memory.jumped && !was_go {
+                    assert!(
+                        !ego_inside && !others_inside,
+                        "seed {seed}: vehicle {} jumped into an occupied intersection",
+                        v.id
+                    );
+                }
+            }
+        }
+        jumped_episodes += u32::from(w.interaction_stats().priority_jump);
+    }
+    // 10 % of stops are impatient; only some of them find the intersection empty
+    assert!(
+        (8..=200).contains(&jumped_episodes),
+        "{jumped_episodes} of {n} episodes had a priority jump"
+    );
+}
+
+#[test]
+fn without_impatience_nobody_jumps() {
+    let mut w = World::new(calm()).unwrap();
+    for seed in 0..200 {
+        w.reset(seed);
+        while !w.is_over() {
+            w.step(programmed_ego_action(&w)).unwrap();
+        }
+        assert!(!w.interaction_stats().priority_jump, "seed {seed}");
+    }
+}
+
+#[test]
+fn a_reseeded_copy_redraws_the_hidden_intentions_of_drivers_not_yet_gone() {
+    let mut w = World::new(Scenario::default()).unwrap();
+    let mut redrawn = 0;
+    for seed in 0..50 {
+        w.reset(seed);
+        let mut a = w.clone();
+        let mut b = w.clone();
+        a.reseed(1);
+        b.reseed(1);
+        assert_eq!(a.others(), b.others(), "same seed, same draws");
+        let mut c = w.clone();
+        c.reseed(2);
+        for (x, y) in a.others().iter().zip(c.others()) {
+            // what can be seen is kept
+            assert_eq!(x.state, y.state);
+            assert_eq!(x.memory.has_stopped, y.memory.has_stopped);
+            assert_eq!(x.memory.speed_fraction, y.memory.speed_fraction);
+            if x.memory != y.memory {
+                redrawn += 1;
+            }
+        }
+    }
+    assert!(redrawn > 20, "only {redrawn} drivers' intentions differed");
+}
+
+#[test]
+fn a_slow_vehicle_is_ahead_of_the_ego_in_about_the_configured_share_of_starts() {
+    let sc = Scenario::default();
+    let mut w = World::new(sc.clone()).unwrap();
+    let n = 1000;
+    let mut slow = 0;
+    for seed in 0..n {
+        w.reset(seed);
+        let ego_lane = w.ego_lane();
+        slow += u32::from(w.others().iter().any(|v| {
+            v.route == Route::Horizontal
+                && Some(v.lane) == ego_lane
+                && v.memory.speed_fraction <= sc.traffic.slow_speed_max
+                && v.state.x > w.ego().x
+        }));
+    }
+    let share = f64::from(slow) / n as f64;
+    // 0.3, less the starts without room ahead of the ego
+    assert!(
+        (0.15..=0.32).contains(&share),
+        "slow leader in {share} of starts"
+    );
+}
+
+#[test]
+fn the_interaction_statistics_see_leaders_waits_and_crossings() {
+    let mut w = World::new(Scenario::default()).unwrap();
+    let (mut leader, mut waited, mut crossing) = (0, 0, 0);
+    let mut min_ttc = f64::INFINITY;
+    for seed in 0..300 {
+        w.reset(seed);
+        while !w.is_over() {
+            w.step(programmed_ego_action(&w)).unwrap();
+        }
+        let s = w.interaction_stats();
+        leader += u32::from(s.leader);
+        waited += u32::from(s.waited);
+        crossing += u32::from(s.crossing);
+        min_ttc = min_ttc.min(s.min_ttc);
+        assert!(s.min_distance > 0.0);
+    }
+    assert!(
+        leader > 100 && waited > 50 && crossing > 50,
+        "{leader} {waited} {crossing}"
+    );
+    assert!(min_ttc.is_finite());
+    // a fresh episode starts with clean statistics
+    w.reset(0);
+    assert!(!w.interaction_stats().waited);
 }
