@@ -230,3 +230,47 @@ fn planned_evaluation_does_not_depend_on_jobs() {
     let err = evaluate_hierarchy_with(&h, &sc, &plan, &bad, &|_| {}).unwrap_err();
     assert!(err.to_string().contains("planner.max_depth"), "{err}");
 }
+
+#[test]
+fn a_decision_does_not_depend_on_the_real_worlds_future_draws() {
+    // two worlds that look the same but whose drivers have other hidden intentions
+    // (stop durations, reaction delays, impatience) and other future random draws
+    let h = Hierarchy::programmed(&HierarchyConfig::programmed()).unwrap();
+    let (mut compared, mut hidden_differs) = (0, 0);
+    for seed in 0..12 {
+        let mut real = World::new(Scenario::default()).unwrap();
+        real.reset(seed);
+        // drive to the stop, where hidden intentions matter most
+        while !real.is_over() && !real.ap(wisemove_worlds::Ap::HasStoppedInStopRegion) {
+            let available = h.available(&real);
+            let kind = h.high.choose(&real, available, real.observation().as_slice());
+            execute_option(&h, &mut real, kind, |_, _| {}).unwrap();
+        }
+        if real.is_over() {
+            continue;
+        }
+        let mut twin = real.clone();
+        twin.reseed(0xD1FF_E4E7);
+        assert_eq!(real.observation(), twin.observation());
+        hidden_differs += u32::from(
+            real.others()
+                .iter()
+                .zip(twin.others())
+                .any(|(x, y)| x.memory != y.memory),
+        );
+        let available = h.available(&real);
+        let mut a = Mcts::new(params(40)).unwrap();
+        let mut b = Mcts::new(params(40)).unwrap();
+        a.seed(seed);
+        b.seed(seed);
+        let ra = a.search(&h, &real, available).unwrap();
+        let rb = b.search(&h, &twin, available).unwrap();
+        assert_eq!(ra.chosen, rb.chosen, "seed {seed}");
+        assert_eq!(ra.visits, rb.visits, "seed {seed}");
+        assert_eq!(ra.q, rb.q, "seed {seed}");
+        compared += 1;
+    }
+    assert!(compared >= 6, "only {compared} episodes reached the stop");
+    // the twins really differed in what the planner must not see
+    assert!(hidden_differs >= 3, "{hidden_differs}");
+}
