@@ -22,7 +22,9 @@ use wisemove_options::{
     OptionEnv, OptionEnvError, OptionKind, OptionLibrary, PlannerConfig, ProgrammedLowLevel,
 };
 use wisemove_options::{Decide, HighLevelDecider};
-use wisemove_worlds::{OutcomeKind, Scenario, World, WorldError};
+use wisemove_worlds::{
+    InteractionStats, InteractionSummary, OutcomeKind, Scenario, World, WorldError,
+};
 
 use crate::mcts::{Mcts, MctsParams};
 
@@ -153,6 +155,8 @@ pub struct HierarchyReport {
     pub mean_steps: f64,
     /// Mean options run per episode.
     pub mean_options: f64,
+    /// What happened around the ego over the episodes (counts of episodes).
+    pub interaction: InteractionSummary,
 }
 
 /// Mean (std) over batches of each outcome, %.
@@ -237,32 +241,34 @@ pub fn evaluate_hierarchy_with(
     }
     let template = World::new(scenario.clone())?;
     let done = AtomicU64::new(0);
-    let results: Result<Vec<(OutcomeKind, u32, u32)>, EvalError> = pool(plan.jobs)?.install(|| {
-        (0..plan.episodes)
-            .into_par_iter()
-            .map_init(
-                || (template.clone(), mcts.clone().map(Mcts::from_checked)),
-                |(world, mcts), k| {
-                    let seed = plan.seed.wrapping_add(k);
-                    let decider: &mut dyn Decide = match mcts {
-                        Some(m) => m,
-                        None => &mut HighLevelDecider,
-                    };
-                    let r = run_hierarchy_episode_with(hierarchy, world, seed, false, decider)
-                        .map_err(|source| EvalError::Hierarchy {
-                            episode: k,
-                            seed,
-                            source,
-                        })?;
-                    progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-                    Ok((r.outcome.kind, r.steps, r.options_run))
-                },
-            )
-            .collect()
-    });
+    let results: Result<Vec<(OutcomeKind, u32, u32, InteractionStats)>, EvalError> =
+        pool(plan.jobs)?.install(|| {
+            (0..plan.episodes)
+                .into_par_iter()
+                .map_init(
+                    || (template.clone(), mcts.clone().map(Mcts::from_checked)),
+                    |(world, mcts), k| {
+                        let seed = plan.seed.wrapping_add(k);
+                        let decider: &mut dyn Decide = match mcts {
+                            Some(m) => m,
+                            None => &mut HighLevelDecider,
+                        };
+                        let r = run_hierarchy_episode_with(hierarchy, world, seed, false, decider)
+                            .map_err(|source| EvalError::Hierarchy {
+                                episode: k,
+                                seed,
+                                source,
+                            })?;
+                        progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+                        Ok((r.outcome.kind, r.steps, r.options_run, r.interaction))
+                    },
+                )
+                .collect()
+        });
     let results = results?;
-    let count =
-        |rs: &[(OutcomeKind, u32, u32)], kind| rs.iter().filter(|r| r.0 == kind).count() as u64;
+    let count = |rs: &[(OutcomeKind, u32, u32, InteractionStats)], kind| {
+        rs.iter().filter(|r| r.0 == kind).count() as u64
+    };
     let batches: Vec<OutcomeBatch> = results
         .chunks(plan.batch as usize)
         .map(|c| {
@@ -294,6 +300,12 @@ pub fn evaluate_hierarchy_with(
         batches,
         mean_steps: results.iter().map(|r| f64::from(r.1)).sum::<f64>() / n.max(1) as f64,
         mean_options: results.iter().map(|r| f64::from(r.2)).sum::<f64>() / n.max(1) as f64,
+        interaction: results
+            .iter()
+            .fold(InteractionSummary::default(), |mut s, r| {
+                s.add(&r.3);
+                s
+            }),
     })
 }
 

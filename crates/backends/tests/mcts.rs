@@ -243,7 +243,9 @@ fn a_decision_does_not_depend_on_the_real_worlds_future_draws() {
         // drive to the stop, where hidden intentions matter most
         while !real.is_over() && !real.ap(wisemove_worlds::Ap::HasStoppedInStopRegion) {
             let available = h.available(&real);
-            let kind = h.high.choose(&real, available, real.observation().as_slice());
+            let kind = h
+                .high
+                .choose(&real, available, real.observation().as_slice());
             execute_option(&h, &mut real, kind, |_, _| {}).unwrap();
         }
         if real.is_over() {

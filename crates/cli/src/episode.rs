@@ -112,6 +112,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 "mean steps {:.1}",
                 c.steps as f64 / c.episodes.max(1) as f64
             );
+            println!("{}", c.interaction.describe());
         }
         return Ok(());
     }

@@ -181,6 +181,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "mean steps {:.1}, mean options per episode {:.1}",
         r.mean_steps, r.mean_options
     );
+    println!("{}", r.interaction.describe());
     if let Some(out) = &args.json {
         write_json(out, &r)?;
         eprintln!("wrote {}", out.display());

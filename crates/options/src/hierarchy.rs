@@ -15,7 +15,7 @@ use std::path::Path;
 
 use wisemove_worlds::episode::{step_line, trace_header};
 use wisemove_worlds::trace::{Decision, OutcomeLine, StepLine, Trace};
-use wisemove_worlds::{Action, ActionError, Outcome, OutcomeKind, World};
+use wisemove_worlds::{Action, ActionError, InteractionStats, Outcome, OutcomeKind, World};
 
 use crate::conditions::{LibraryError, OptionLibrary};
 use crate::config::{HierarchyConfig, PolicyRef};
@@ -180,6 +180,8 @@ pub struct EpisodeResult {
     pub terminations: Vec<(OptionKind, Termination)>,
     /// The trace, when asked for (each step line names the running option).
     pub trace: Option<Trace>,
+    /// What happened around the ego.
+    pub interaction: InteractionStats,
 }
 
 /// Who chooses the next option of an episode: the high-level policy
@@ -311,5 +313,6 @@ pub fn run_hierarchy_episode_with(
         options_run,
         terminations,
         trace,
+        interaction: *world.interaction_stats(),
     })
 }

@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::aps::ALL_APS;
 use crate::drivers::{programmed_ego_action, RandomEgo};
 use crate::dynamics::{Action, ActionError};
+use crate::stats::InteractionSummary;
 use crate::trace::{Header, OtherVehicle, OutcomeLine, StepLine, Trace};
 use crate::world::{OutcomeKind, World};
 
@@ -196,7 +197,7 @@ pub fn run_episode(
 }
 
 /// Outcome counts over many episodes.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct OutcomeCounts {
     /// Episodes run.
     pub episodes: u64,
@@ -210,6 +211,8 @@ pub struct OutcomeCounts {
     pub timeout: u64,
     /// Steps over all episodes.
     pub steps: u64,
+    /// What happened around the ego.
+    pub interaction: InteractionSummary,
 }
 
 impl OutcomeCounts {
@@ -237,6 +240,7 @@ pub fn outcome_counts(
     for k in 0..episodes {
         let (outcome, steps) = run_episode(world, kind, seed.wrapping_add(k))?;
         counts.add(outcome, steps);
+        counts.interaction.add(world.interaction_stats());
     }
     Ok(counts)
 }

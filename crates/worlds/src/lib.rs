@@ -9,13 +9,15 @@
 //! - [`geometry`]: the roads, lanes, stop regions and the intersection ([`Road`]);
 //! - [`dynamics`]: the kinematic bicycle with RK4, input clipping and NaN rejection;
 //! - [`collision`]: vehicle bodies as oriented boxes, separating axis test;
-//! - [`drivers`]: the aggressive/passive/random drivers and the programmed ego;
+//! - [`drivers`]: the aggressive/passive/random drivers with their uncertainty, and
+//!   the programmed egos;
 //! - [`priority`]: the all-way stop's first-come-first-served queue;
 //! - [`aps`]: the atomic propositions, each with its exact geometry;
 //! - [`rules`]: the traffic rules as LTL properties for the verifier;
 //! - [`observation`]: the feature vector and its names;
 //! - [`sampling`]: random episode starts and hand-placed states;
 //! - [`world`]: the Gym-like [`World`] (`reset`, `step`, outcomes);
+//! - [`stats`]: what happened around the ego (interactions, near misses);
 //! - [`episode`]: whole episodes, traces, outcome counts;
 //! - [`trace`]: the JSON Lines trace format;
 //! - [`render`]: PNG frames, animated GIF and HTML replay of a trace.
@@ -41,6 +43,7 @@ pub mod render;
 pub mod rules;
 pub mod sampling;
 pub mod scenario;
+pub mod stats;
 pub mod trace;
 pub mod world;
 
@@ -50,7 +53,8 @@ pub use geometry::{Lane, Road, Route};
 pub use observation::{Observation, OBSERVATION_LEN, OBSERVATION_NAMES};
 pub use sampling::{state_in_lane, Placement};
 pub use scenario::{DriverKind, Scenario, ScenarioError, MAX_OTHERS};
+pub use stats::{InteractionStats, InteractionSummary};
 pub use world::{
-    Info, InteractionStats, Outcome, OutcomeKind, PlacementError, Step, Vehicle, VehicleFacts,
-    VerdictBits, World, WorldError,
+    Info, Outcome, OutcomeKind, PlacementError, Step, Vehicle, VehicleFacts, VerdictBits, World,
+    WorldError,
 };

@@ -6,7 +6,7 @@
 //! world; the all-way-stop queue is updated; new vehicles may arrive at the road
 //! starts (`traffic.arrival_rate`); the APs are evaluated; the traffic rules are
 //! stepped; the outcome is decided; the interaction statistics
-//! ([`InteractionStats`]) are updated; the observation is built.
+//! (`stats::InteractionStats`) are updated; the observation is built.
 //!
 //! Outcomes, by precedence on one step: **collision** (the ego's body overlaps an
 //! other's) > **violation** (a traffic rule became FALSE, or the ego left the road) >
@@ -35,6 +35,7 @@ use crate::priority::{QueueCandidate, StopQueue, EGO_ID};
 use crate::rules;
 use crate::sampling::{self, Placement};
 use crate::scenario::{DriverKind, Scenario, ScenarioError, MAX_OTHERS};
+use crate::stats::InteractionStats;
 
 /// An other (non-ego) vehicle.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -121,50 +122,6 @@ struct Extent {
     d_max: f64,
     /// Speed along the road, m/s (never negative).
     speed: f64,
-}
-
-/// What happened around the ego in the current episode, updated on every step: how
-/// often the traffic made the ego's decisions matter, and how close it came.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct InteractionStats {
-    /// A vehicle was ahead of the ego in its lane within `aps.ahead_horizon`
-    /// (`veh_ahead`) at some step.
-    pub leader: bool,
-    /// The ego was stopped in its stop region while another vehicle was queued
-    /// ahead of it or was in the intersection.
-    pub waited: bool,
-    /// A vehicle of the crossing road was in the intersection while the ego was in
-    /// its stop region or in the intersection.
-    pub crossing: bool,
-    /// An other driver went without holding priority (jumped it) at some step.
-    pub priority_jump: bool,
-    /// The smallest time to collision with the vehicle ahead in the ego's lane
-    /// (gap / closing speed, over steps where it closes in), s; infinite if never.
-    pub min_ttc: f64,
-    /// The smallest distance between the ego's body centre and another vehicle's,
-    /// m; infinite without others.
-    pub min_distance: f64,
-}
-
-impl Default for InteractionStats {
-    fn default() -> Self {
-        InteractionStats {
-            leader: false,
-            waited: false,
-            crossing: false,
-            priority_jump: false,
-            min_ttc: f64::INFINITY,
-            min_distance: f64::INFINITY,
-        }
-    }
-}
-
-impl InteractionStats {
-    /// Whether any interaction (a leader, a wait, a crossing vehicle, a priority
-    /// jump) happened.
-    pub fn any(&self) -> bool {
-        self.leader || self.waited || self.crossing || self.priority_jump
-    }
 }
 
 /// How an episode ended.

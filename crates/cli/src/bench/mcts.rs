@@ -19,8 +19,8 @@ use wisemove_worlds::World;
 
 use super::world::thread_cpu_time;
 
-/// Milliseconds per decision the design asks for at most (DESIGN §7).
-const TARGET_MS: f64 = 50.0;
+/// The project's speed target: milliseconds per decision at most.
+const TARGET_MS: f64 = 20.0;
 /// Iterations per decision.
 const ITERATIONS: u32 = 100;
 /// Search time to measure at least.

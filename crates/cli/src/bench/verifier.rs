@@ -42,7 +42,7 @@ const STEPS: usize = 1 << 29;
 /// Parse + compile repetitions averaged.
 const COMPILES: usize = 2000;
 /// Targets.
-const TARGET_STEPS_PER_SEC: f64 = 100e6;
+const TARGET_STEPS_PER_SEC: f64 = 400e6;
 const TARGET_COMPILE_MS: f64 = 1.0;
 /// Below this share of wall time on a CPU, the report notes that the machine was busy.
 const CPU_SHARE_WARN: f64 = 0.9;

@@ -16,8 +16,8 @@ use wisemove_worlds::drivers::programmed_ego_action;
 use wisemove_worlds::scenario::{Scenario, MAX_OTHERS};
 use wisemove_worlds::World;
 
-/// Steps per second the design asks for (DESIGN §7).
-const TARGET: f64 = 500_000.0;
+/// The project's speed target: world steps per second on one core.
+const TARGET: f64 = 1_000_000.0;
 /// How long to measure.
 const BUDGET: Duration = Duration::from_secs(3);
 /// Steps of one episode at most.
