@@ -393,7 +393,7 @@ impl World {
     /// Starts an episode from a hand-placed state: the ego's `ego` state (any finite
     /// state with v ≥ 0; |ψ| is clamped to its bound) and up to six `others`, whose
     /// ids are 1, 2, ... in the given order. The world's generator is seeded with
-    /// `seed` (for random drivers). The target lane is the ego's lane (the right
+    /// `seed` (for the drivers' draws and the arrivals). The target lane is the ego's lane (the right
     /// one if off the road). Errors on a non-finite or negative-speed state, an other
     /// vehicle off its road, or two overlapping bodies.
     ///
