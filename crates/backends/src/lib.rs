@@ -16,7 +16,8 @@
 //! - [`mcts`]: Monte Carlo tree search over options ([`Mcts`]).
 //! - [`driving`]: the driving tasks as learner environments (an option for DDPG,
 //!   the hierarchy over options for DQN); [`learned`]: trained networks as
-//!   hierarchy policies and [`learned::build_hierarchy`].
+//!   hierarchy policies and [`learned::build_hierarchy`]; [`runs`]: the run
+//!   directories of `train low` and `train high`.
 
 pub mod checkpoint;
 pub mod ddpg;
@@ -32,6 +33,7 @@ pub mod noise;
 pub mod offpolicy;
 pub mod plot;
 pub mod replay;
+pub mod runs;
 pub mod sanity;
 
 pub use ddpg::{train_ddpg, Ddpg, DdpgConfig};

@@ -12,25 +12,19 @@
 //!   `metrics.json`, `curve.png`, and `run.json` (the run's arguments, read back by
 //!   `--resume`).
 
+//!
+//! The protocol itself lives in `wisemove_backends::runs` (shared with the Python
+//! bindings); this module parses the arguments, shows progress and prints.
+
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
-use serde::{Deserialize, Serialize};
-use wisemove_backends::driving::{HighLevelEnv, OptionTask};
-use wisemove_backends::learned::{export_ddpg_policy, export_dqn_policy, POLICY_FILE};
-use wisemove_backends::{train_ddpg, train_dqn, DdpgConfig, DqnConfig, RunOptions};
-use wisemove_options::config::{HighLevelEntry, OptionEntry};
-use wisemove_options::{HierarchyConfig, OptionEnv, OptionKind, OptionParams, PolicyRef};
+use wisemove_backends::runs::{self, start_or_resume, HighRun, LowRun};
+use wisemove_options::OptionKind;
 
 use crate::hierarchy_episode::{load_hierarchy, Loaded};
-use crate::output::write_json;
 use crate::train::Bar;
-
-/// Name of the run-arguments file in an output directory.
-const RUN_FILE: &str = "run.json";
-/// Name of the hierarchy snippet in an output directory.
-const HIERARCHY_FILE: &str = "hierarchy.json";
 
 /// Arguments of `wisemove train low`.
 #[derive(clap::Args)]
@@ -94,28 +88,6 @@ pub struct HighArgs {
     checkpoint_every: usize,
 }
 
-/// The arguments of a `train low` run, kept in `run.json` for `--resume`.
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct LowRun {
-    option: String,
-    steps: usize,
-    additional_ltl: bool,
-    seed: u64,
-    scenario: Option<serde_json::Value>,
-    config: DdpgConfig,
-}
-
-/// The arguments of a `train high` run, kept in `run.json` for `--resume`.
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct HighRun {
-    hierarchy: PathBuf,
-    steps: usize,
-    seed: u64,
-    config: DqnConfig,
-}
-
 fn read_config<T: serde::de::DeserializeOwned + Default>(path: Option<&Path>) -> anyhow::Result<T> {
     match path {
         None => Ok(T::default()),
@@ -135,64 +107,6 @@ fn config_name(config: &Option<PathBuf>) -> String {
     }
 }
 
-fn read_run<T: serde::de::DeserializeOwned>(dir: &Path) -> anyhow::Result<T> {
-    let path = dir.join(RUN_FILE);
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("--resume {}: reading {}", dir.display(), path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("{}", path.display()))
-}
-
-/// What every run's `run.json` has: its step budget.
-trait RunFile: serde::Serialize + serde::de::DeserializeOwned {
-    fn set_steps(&mut self, steps: usize);
-}
-
-impl RunFile for LowRun {
-    fn set_steps(&mut self, steps: usize) {
-        self.steps = steps;
-    }
-}
-
-impl RunFile for HighRun {
-    fn set_steps(&mut self, steps: usize) {
-        self.steps = steps;
-    }
-}
-
-/// The run's directory, its settings and whether it resumes: from `--resume DIR`
-/// (its `run.json`, with a new step total if given), or a fresh run whose settings
-/// `fresh` builds and which is recorded in `out/run.json` before training starts.
-fn start_or_resume<R: RunFile>(
-    resume: Option<&Path>,
-    steps: Option<usize>,
-    fresh: impl FnOnce() -> anyhow::Result<(PathBuf, R)>,
-) -> anyhow::Result<(PathBuf, R, bool)> {
-    if let Some(dir) = resume {
-        check_resumable(dir)?;
-        let mut run: R = read_run(dir)?;
-        if let Some(s) = steps {
-            run.set_steps(s);
-        }
-        return Ok((dir.to_path_buf(), run, true));
-    }
-    let (out, run) = fresh()?;
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    write_json(&out.join(RUN_FILE), &run)?;
-    Ok((out, run, false))
-}
-
-fn check_resumable(dir: &Path) -> anyhow::Result<()> {
-    let ckpt = dir.join("checkpoint");
-    if !wisemove_backends::checkpoint::exists(&ckpt) {
-        bail!(
-            "--resume {}: no checkpoint in {}",
-            dir.display(),
-            ckpt.display()
-        );
-    }
-    Ok(())
-}
-
 fn bar(prefix: String, steps: usize) -> Bar {
     let bar = ProgressBar::new(steps as u64);
     if let Ok(style) = ProgressStyle::with_template(
@@ -207,20 +121,9 @@ fn bar(prefix: String, steps: usize) -> Bar {
     }
 }
 
-fn write_hierarchy(dir: &Path, config: &HierarchyConfig) -> anyhow::Result<PathBuf> {
-    let path = dir.join(HIERARCHY_FILE);
-    write_json(&path, config)?;
-    Ok(path)
-}
-
 /// Success rate over the last episodes that define one, as the metrics report it.
-fn last_success(metrics: &wisemove_backends::metrics::Metrics) -> String {
-    metrics
-        .episodes
-        .iter()
-        .rev()
-        .find_map(|e| e.success_rate)
-        .map_or("n/a".into(), |r| format!("{:.1}%", 100.0 * r))
+fn success_text(rate: Option<f32>) -> String {
+    rate.map_or("n/a".into(), |r| format!("{:.1}%", 100.0 * r))
 }
 
 /// `wisemove train low`.
@@ -254,61 +157,24 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
         Ok((out.clone(), run))
     })?;
     let kind = OptionKind::from_name(&run.option)?;
-    let scenario = match &run.scenario {
-        None => wisemove_worlds::Scenario::default(),
-        Some(v) => wisemove_worlds::Scenario::from_json(&v.to_string()).context("scenario")?,
-    };
-    let env = OptionEnv::new(kind, scenario, OptionParams::default(), run.additional_ltl)
-        .with_context(|| format!("option environment of {kind}"))?;
-    let mut task = OptionTask::new(env);
-    let opts = RunOptions {
-        total_steps: run.steps,
-        seed: run.seed,
-        checkpoint_dir: Some(dir.join("checkpoint")),
-        checkpoint_every: a.checkpoint_every,
-        halt_after_checkpoint_at: None,
-    };
     let mut progress = bar(format!("{kind} seed {}", run.seed), run.steps);
-    let trained = train_ddpg(&mut task, &run.config, &opts, resume, &mut progress)
-        .with_context(|| format!("training {kind}"))?;
+    let summary = runs::train_low(&dir, &run, resume, a.checkpoint_every, &mut progress)?;
     progress.bar.finish();
-    export_ddpg_policy(&trained.agent, kind, &dir.join(POLICY_FILE))?;
-    trained
-        .metrics
-        .write_all(&dir)
-        .with_context(|| format!("writing metrics to {}", dir.display()))?;
-    let mut config = HierarchyConfig::programmed();
-    config.scenario = run.scenario.clone();
-    config.additional_ltl = run.additional_ltl;
-    *config.options.slot_mut(kind) = Some(OptionEntry {
-        policy: PolicyRef::Learned(POLICY_FILE.into()),
-    });
-    let h = write_hierarchy(&dir, &config)?;
+    let h = summary.hierarchy;
     println!(
         "{kind} (additional LTL {}) seed {}: {} steps, {} episodes, training success (last 100 episodes) {}",
         if run.additional_ltl { "on" } else { "off" },
         run.seed,
-        trained.steps,
-        trained.metrics.episodes.len(),
-        last_success(&trained.metrics)
+        summary.steps,
+        summary.episodes,
+        success_text(summary.last_success)
     );
     println!(
         "wrote {} and {}; evaluate with: wisemove evaluate --option {kind} --hierarchy {}",
-        dir.join(POLICY_FILE).display(),
+        summary.policy.display(),
         h.display(),
         h.display()
     );
-    Ok(())
-}
-
-/// Absolute paths for the learned entries (they were resolved against the source
-/// file's folder, which may be relative to the working directory).
-fn absolute_policies(config: &mut HierarchyConfig) -> anyhow::Result<()> {
-    for (what, policy) in config.policies_mut() {
-        if let PolicyRef::Learned(w) = policy {
-            *w = std::fs::canonicalize(&*w).with_context(|| format!("{what}: {}", w.display()))?;
-        }
-    }
     Ok(())
 }
 
@@ -331,42 +197,33 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
         Ok((out.clone(), run))
     })?;
     let Loaded {
-        mut config,
+        config,
         hierarchy,
         scenario,
     } = load_hierarchy(&run.hierarchy)?;
-    let mut env = HighLevelEnv::new(hierarchy, scenario)?;
-    let opts = RunOptions {
-        total_steps: run.steps,
-        seed: run.seed,
-        checkpoint_dir: Some(dir.join("checkpoint")),
-        checkpoint_every: a.checkpoint_every,
-        halt_after_checkpoint_at: None,
-    };
     let mut progress = bar(format!("high level seed {}", run.seed), run.steps);
-    let trained = train_dqn(&mut env, &run.config, &opts, resume, &mut progress)
-        .context("training the high-level policy")?;
+    let summary = runs::train_high(
+        &dir,
+        &run,
+        config,
+        hierarchy,
+        scenario,
+        resume,
+        a.checkpoint_every,
+        &mut progress,
+    )?;
     progress.bar.finish();
-    export_dqn_policy(&trained.agent, &dir.join(POLICY_FILE))?;
-    trained
-        .metrics
-        .write_all(&dir)
-        .with_context(|| format!("writing metrics to {}", dir.display()))?;
-    absolute_policies(&mut config)?;
-    config.high_level = HighLevelEntry {
-        policy: PolicyRef::Learned(POLICY_FILE.into()),
-    };
-    let h = write_hierarchy(&dir, &config)?;
+    let h = summary.hierarchy;
     println!(
         "high level seed {}: {} steps, {} episodes, training success (last 100 episodes) {}",
         run.seed,
-        trained.steps,
-        trained.metrics.episodes.len(),
-        last_success(&trained.metrics)
+        summary.steps,
+        summary.episodes,
+        success_text(summary.last_success)
     );
     println!(
         "wrote {} and {}; evaluate with: wisemove evaluate --hierarchy {}",
-        dir.join(POLICY_FILE).display(),
+        summary.policy.display(),
         h.display(),
         h.display()
     );

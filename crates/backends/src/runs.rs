@@ -1,0 +1,393 @@
+//! The run-directory protocol of `train low` (DDPG on one option's environment) and
+//! `train high` (double DQN over a hierarchy's options), shared by the CLI and the
+//! Python bindings.
+//!
+//! Output directory `DIR` of either:
+//! - `policy.safetensors`: the trained network as a policy file ([`crate::learned`]),
+//!   what a hierarchy file's `{"learned": ...}` names;
+//! - `hierarchy.json`: a hierarchy using it (`train low`: every option programmed
+//!   except the trained one; `train high`: the given hierarchy with the learned high
+//!   level);
+//! - `checkpoint/` (weights, optimiser, replay; for resumption), `metrics.csv`,
+//!   `metrics.json`, `curve.png`, and `run.json` (the run's settings, read back on
+//!   resumption).
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use wisemove_options::config::{HighLevelEntry, OptionEntry};
+use wisemove_options::{
+    Hierarchy, HierarchyConfig, HierarchyError, OptionEnv, OptionEnvError, OptionKind,
+    OptionParams, PolicyRef,
+};
+use wisemove_worlds::{Scenario, ScenarioError};
+
+use crate::checkpoint::CheckpointError;
+use crate::driving::{HighLevelEnv, OptionTask};
+use crate::learned::{export_ddpg_policy, export_dqn_policy, PolicyError, POLICY_FILE};
+use crate::metrics::Metrics;
+use crate::{train_ddpg, train_dqn, DdpgConfig, DqnConfig, Progress, RunOptions, TrainError};
+
+/// Name of the run-settings file in an output directory.
+pub const RUN_FILE: &str = "run.json";
+/// Name of the hierarchy snippet in an output directory.
+pub const HIERARCHY_FILE: &str = "hierarchy.json";
+
+/// The settings of a `train low` run, kept in `run.json` for resumption.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LowRun {
+    /// The option trained (its name).
+    pub option: String,
+    /// Training steps (environment steps).
+    pub steps: usize,
+    /// Whether the option's additional LTL is on.
+    pub additional_ltl: bool,
+    /// Training seed.
+    pub seed: u64,
+    /// The scenario overrides (the defaults when absent).
+    pub scenario: Option<serde_json::Value>,
+    /// DDPG hyperparameters.
+    pub config: DdpgConfig,
+}
+
+/// The settings of a `train high` run, kept in `run.json` for resumption.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HighRun {
+    /// The hierarchy file (absolute) whose options the DQN chooses among.
+    pub hierarchy: PathBuf,
+    /// Training steps (high-level steps: one option execution each).
+    pub steps: usize,
+    /// Training seed.
+    pub seed: u64,
+    /// DQN hyperparameters.
+    pub config: DqnConfig,
+}
+
+/// What every run's `run.json` has: its step budget.
+pub trait RunFile: Serialize + serde::de::DeserializeOwned {
+    /// Sets the step budget (a resumed run may get a new total).
+    fn set_steps(&mut self, steps: usize);
+}
+
+impl RunFile for LowRun {
+    fn set_steps(&mut self, steps: usize) {
+        self.steps = steps;
+    }
+}
+
+impl RunFile for HighRun {
+    fn set_steps(&mut self, steps: usize) {
+        self.steps = steps;
+    }
+}
+
+/// Why a run could not be started, trained or written.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// Resumption asked for a directory without a checkpoint.
+    #[error("--resume {dir}: no checkpoint in {checkpoint}")]
+    NoCheckpoint {
+        /// The run directory.
+        dir: PathBuf,
+        /// Where the checkpoint should be.
+        checkpoint: PathBuf,
+    },
+    /// `run.json` cannot be read.
+    #[error("--resume {dir}: reading {path}: {source}")]
+    ReadRun {
+        /// The run directory.
+        dir: PathBuf,
+        /// The run file.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// `run.json` does not parse.
+    #[error("{path}: {source}")]
+    ParseRun {
+        /// The run file.
+        path: PathBuf,
+        /// serde's message.
+        source: serde_json::Error,
+    },
+    /// A directory cannot be created.
+    #[error("creating {path}: {source}")]
+    CreateDir {
+        /// The directory.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// An output file cannot be written.
+    #[error("writing {path}: {source}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        source: CheckpointError,
+    },
+    /// The option name is unknown.
+    #[error(transparent)]
+    Option(#[from] wisemove_options::UnknownOption),
+    /// The run's scenario is unusable.
+    #[error("scenario: {0}")]
+    Scenario(#[source] ScenarioError),
+    /// The option environment cannot be built.
+    #[error("option environment of {kind}: {source}")]
+    Env {
+        /// The option.
+        kind: OptionKind,
+        /// Why.
+        source: OptionEnvError,
+    },
+    /// The high-level environment cannot be built.
+    #[error(transparent)]
+    Hierarchy(#[from] HierarchyError),
+    /// Training failed.
+    #[error("{what}: {source}")]
+    Train {
+        /// `training Stop`, `training the high-level policy`.
+        what: String,
+        /// Why.
+        source: TrainError,
+    },
+    /// The trained policy cannot be exported.
+    #[error(transparent)]
+    Policy(#[from] PolicyError),
+    /// The metrics cannot be written.
+    #[error("writing metrics to {dir}: {source}")]
+    Metrics {
+        /// The run directory.
+        dir: PathBuf,
+        /// Why.
+        source: CheckpointError,
+    },
+    /// A learned policy path of the hierarchy cannot be made absolute.
+    #[error("{what}: {path}: {source}")]
+    Canonicalize {
+        /// `options.Stop.policy`, `high_level.policy`.
+        what: String,
+        /// The path.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+}
+
+/// What a finished run reports.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunSummary {
+    /// Environment steps done.
+    pub steps: usize,
+    /// Episodes finished.
+    pub episodes: usize,
+    /// Success rate over the last episodes that define one (the metrics' rolling
+    /// rate), `None` if none did.
+    pub last_success: Option<f32>,
+    /// The policy file written.
+    pub policy: PathBuf,
+    /// The hierarchy file written.
+    pub hierarchy: PathBuf,
+}
+
+/// Writes `value` as pretty JSON and a newline to `path`, atomically.
+pub fn write_json(path: &Path, value: &impl Serialize) -> Result<(), RunError> {
+    let mut text = serde_json::to_string_pretty(value).map_err(|e| RunError::Write {
+        path: path.to_path_buf(),
+        source: CheckpointError::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::other(e),
+        },
+    })?;
+    text.push('\n');
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).map_err(|source| RunError::CreateDir {
+            path: parent.to_path_buf(),
+            source,
+        })?;
+    }
+    crate::checkpoint::atomic_write(path, text.as_bytes()).map_err(|source| RunError::Write {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Reads the settings of the run in `dir`.
+pub fn read_run<T: serde::de::DeserializeOwned>(dir: &Path) -> Result<T, RunError> {
+    let path = dir.join(RUN_FILE);
+    let text = std::fs::read_to_string(&path).map_err(|source| RunError::ReadRun {
+        dir: dir.to_path_buf(),
+        path: path.clone(),
+        source,
+    })?;
+    serde_json::from_str(&text).map_err(|source| RunError::ParseRun { path, source })
+}
+
+/// Errors unless `dir` holds a checkpoint to resume from.
+pub fn check_resumable(dir: &Path) -> Result<(), RunError> {
+    let ckpt = dir.join("checkpoint");
+    if !crate::checkpoint::exists(&ckpt) {
+        return Err(RunError::NoCheckpoint {
+            dir: dir.to_path_buf(),
+            checkpoint: ckpt,
+        });
+    }
+    Ok(())
+}
+
+/// The run's directory, its settings and whether it resumes: from `resume` (its
+/// `run.json`, with a new step total if given), or a fresh run whose settings
+/// `fresh` builds and which is recorded in `out/run.json` before training starts.
+pub fn start_or_resume<R: RunFile, E: From<RunError>>(
+    resume: Option<&Path>,
+    steps: Option<usize>,
+    fresh: impl FnOnce() -> Result<(PathBuf, R), E>,
+) -> Result<(PathBuf, R, bool), E> {
+    if let Some(dir) = resume {
+        check_resumable(dir)?;
+        let mut run: R = read_run(dir)?;
+        if let Some(s) = steps {
+            run.set_steps(s);
+        }
+        return Ok((dir.to_path_buf(), run, true));
+    }
+    let (out, run) = fresh()?;
+    std::fs::create_dir_all(&out).map_err(|source| RunError::CreateDir {
+        path: out.clone(),
+        source,
+    })?;
+    write_json(&out.join(RUN_FILE), &run)?;
+    Ok((out, run, false))
+}
+
+/// Success rate over the last episodes that define one, as the metrics report it.
+pub fn last_success(metrics: &Metrics) -> Option<f32> {
+    metrics.episodes.iter().rev().find_map(|e| e.success_rate)
+}
+
+/// Trains the `train low` run `run` in `dir` (resuming from its checkpoint if
+/// `resume`), then writes the policy, the metrics and `hierarchy.json`.
+pub fn train_low(
+    dir: &Path,
+    run: &LowRun,
+    resume: bool,
+    checkpoint_every: usize,
+    progress: &mut dyn Progress,
+) -> Result<RunSummary, RunError> {
+    let kind = OptionKind::from_name(&run.option)?;
+    let scenario = match &run.scenario {
+        None => Scenario::default(),
+        Some(v) => Scenario::from_json(&v.to_string()).map_err(RunError::Scenario)?,
+    };
+    let env = OptionEnv::new(kind, scenario, OptionParams::default(), run.additional_ltl)
+        .map_err(|source| RunError::Env { kind, source })?;
+    let mut task = OptionTask::new(env);
+    let opts = RunOptions {
+        total_steps: run.steps,
+        seed: run.seed,
+        checkpoint_dir: Some(dir.join("checkpoint")),
+        checkpoint_every,
+        halt_after_checkpoint_at: None,
+    };
+    let trained =
+        train_ddpg(&mut task, &run.config, &opts, resume, progress).map_err(|source| {
+            RunError::Train {
+                what: format!("training {kind}"),
+                source,
+            }
+        })?;
+    let policy = dir.join(POLICY_FILE);
+    export_ddpg_policy(&trained.agent, kind, &policy)?;
+    trained
+        .metrics
+        .write_all(dir)
+        .map_err(|source| RunError::Metrics {
+            dir: dir.to_path_buf(),
+            source,
+        })?;
+    let mut config = HierarchyConfig::programmed();
+    config.scenario = run.scenario.clone();
+    config.additional_ltl = run.additional_ltl;
+    *config.options.slot_mut(kind) = Some(OptionEntry {
+        policy: PolicyRef::Learned(POLICY_FILE.into()),
+    });
+    let hierarchy = dir.join(HIERARCHY_FILE);
+    write_json(&hierarchy, &config)?;
+    Ok(RunSummary {
+        steps: trained.steps,
+        episodes: trained.metrics.episodes.len(),
+        last_success: last_success(&trained.metrics),
+        policy,
+        hierarchy,
+    })
+}
+
+/// Absolute paths for the learned entries (they were resolved against the source
+/// file's folder, which may be relative to the working directory).
+pub fn absolute_policies(config: &mut HierarchyConfig) -> Result<(), RunError> {
+    for (what, policy) in config.policies_mut() {
+        if let PolicyRef::Learned(w) = policy {
+            *w = std::fs::canonicalize(&*w).map_err(|source| RunError::Canonicalize {
+                what,
+                path: w.clone(),
+                source,
+            })?;
+        }
+    }
+    Ok(())
+}
+
+/// Trains the `train high` run `run` in `dir` over `hierarchy` (built from
+/// `config`, the file `run.hierarchy`) on `scenario`, resuming if `resume`; then
+/// writes the policy, the metrics and `hierarchy.json` (the given hierarchy with
+/// the learned high level and absolute policy paths).
+#[allow(clippy::too_many_arguments)]
+pub fn train_high(
+    dir: &Path,
+    run: &HighRun,
+    mut config: HierarchyConfig,
+    hierarchy: Hierarchy,
+    scenario: Scenario,
+    resume: bool,
+    checkpoint_every: usize,
+    progress: &mut dyn Progress,
+) -> Result<RunSummary, RunError> {
+    let mut env = HighLevelEnv::new(hierarchy, scenario)?;
+    let opts = RunOptions {
+        total_steps: run.steps,
+        seed: run.seed,
+        checkpoint_dir: Some(dir.join("checkpoint")),
+        checkpoint_every,
+        halt_after_checkpoint_at: None,
+    };
+    let trained = train_dqn(&mut env, &run.config, &opts, resume, progress).map_err(|source| {
+        RunError::Train {
+            what: "training the high-level policy".into(),
+            source,
+        }
+    })?;
+    let policy = dir.join(POLICY_FILE);
+    export_dqn_policy(&trained.agent, &policy)?;
+    trained
+        .metrics
+        .write_all(dir)
+        .map_err(|source| RunError::Metrics {
+            dir: dir.to_path_buf(),
+            source,
+        })?;
+    absolute_policies(&mut config)?;
+    config.high_level = HighLevelEntry {
+        policy: PolicyRef::Learned(POLICY_FILE.into()),
+    };
+    let path = dir.join(HIERARCHY_FILE);
+    write_json(&path, &config)?;
+    Ok(RunSummary {
+        steps: trained.steps,
+        episodes: trained.metrics.episodes.len(),
+        last_success: last_success(&trained.metrics),
+        policy,
+        hierarchy: path,
+    })
+}
