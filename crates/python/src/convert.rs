@@ -1,0 +1,178 @@
+//! Conversions shared by the classes: actions from Python objects, errors to
+//! Python exceptions, observations to numpy arrays, and the `info` dicts.
+
+use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString, PyTuple};
+use wisemove_verifier::{PropertySet, Verdict};
+use wisemove_worlds::{Info, OutcomeKind, World, AP_NAMES};
+
+/// A `ValueError` with `e`'s message.
+pub fn value_error(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// A `RuntimeError` with `e`'s message.
+pub fn runtime_error(e: impl std::fmt::Display) -> PyErr {
+    PyRuntimeError::new_err(e.to_string())
+}
+
+/// The components of a 1-D action of length `N`, from a numpy array (float32 or
+/// float64) or any sequence of numbers; a wrong shape, a non-number or a NaN or
+/// infinite component is a `ValueError` that says which.
+pub fn action_components<const N: usize>(action: &Bound<'_, PyAny>) -> PyResult<[f64; N]> {
+    let mut out = [0.0f64; N];
+    if let Ok(a) = action.cast::<PyArray1<f32>>() {
+        check_len::<N>(a.len(), || format!("{:?}", a.shape()))?;
+        let r = a.readonly();
+        for (o, x) in out.iter_mut().zip(r.as_array().iter()) {
+            *o = f64::from(*x);
+        }
+    } else if let Ok(a) = action.cast::<PyArray1<f64>>() {
+        check_len::<N>(a.len(), || format!("{:?}", a.shape()))?;
+        let r = a.readonly();
+        for (o, x) in out.iter_mut().zip(r.as_array().iter()) {
+            *o = *x;
+        }
+    } else {
+        let values: Vec<f64> = match action.extract() {
+            Ok(v) => v,
+            Err(_) => {
+                // a numpy array of another dtype or shape, or not a sequence
+                let shape = action
+                    .getattr("shape")
+                    .map(|s| s.to_string())
+                    .unwrap_or_else(|_| action.get_type().to_string());
+                return Err(PyValueError::new_err(format!(
+                    "action must be a 1-D sequence of {N} numbers (shape ({N},)), got {shape}"
+                )));
+            }
+        };
+        check_len::<N>(values.len(), || format!("({},)", values.len()))?;
+        out.copy_from_slice(&values);
+    }
+    if let Some((i, v)) = out.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(PyValueError::new_err(format!(
+            "action component {i} is {v}, not a finite number"
+        )));
+    }
+    Ok(out)
+}
+
+fn check_len<const N: usize>(len: usize, shape: impl FnOnce() -> String) -> PyResult<()> {
+    if len == N {
+        Ok(())
+    } else {
+        Err(PyValueError::new_err(format!(
+            "action must have shape ({N},), got {}",
+            shape()
+        )))
+    }
+}
+
+/// A float32 numpy array holding a copy of `values`.
+pub fn array<'py>(py: Python<'py>, values: &[f32]) -> Bound<'py, PyArray1<f32>> {
+    PyArray1::from_slice(py, values)
+}
+
+/// Interned names for the `info` dicts, made once per environment so that a step
+/// allocates no Python string.
+pub struct InfoNames {
+    aps: Vec<Py<PyString>>,
+    rules: Vec<Py<PyString>>,
+    verdicts: [Py<PyString>; 3],
+    outcomes: [Py<PyString>; 4],
+    keys: [Py<PyString>; 6],
+}
+
+impl InfoNames {
+    /// The names of the world's APs and of the traffic rules of `rules`.
+    pub fn new(py: Python<'_>, rules: &PropertySet) -> InfoNames {
+        let s = |t: &str| PyString::intern(py, t).unbind();
+        InfoNames {
+            aps: AP_NAMES.iter().map(|n| s(n)).collect(),
+            rules: (0..rules.len()).map(|i| s(rules.name(i))).collect(),
+            verdicts: [s("true"), s("false"), s("undecided")],
+            outcomes: [s("success"), s("collision"), s("violation"), s("timeout")],
+            keys: [
+                s("outcome"),
+                s("reason"),
+                s("aps"),
+                s("verdicts"),
+                s("fired"),
+                s("step"),
+            ],
+        }
+    }
+
+    /// The interned name of a verdict.
+    pub fn verdict(&self, py: Python<'_>, v: Verdict) -> Py<PyString> {
+        match v {
+            Verdict::True => self.verdicts[0].clone_ref(py),
+            Verdict::False => self.verdicts[1].clone_ref(py),
+            Verdict::Undecided => self.verdicts[2].clone_ref(py),
+        }
+    }
+
+    /// The interned name of an outcome.
+    pub fn outcome(&self, py: Python<'_>, k: OutcomeKind) -> Py<PyString> {
+        let i = match k {
+            OutcomeKind::Success => 0,
+            OutcomeKind::Collision => 1,
+            OutcomeKind::Violation => 2,
+            OutcomeKind::Timeout => 3,
+        };
+        self.outcomes[i].clone_ref(py)
+    }
+
+    /// The `info` dict of a world step: `outcome` (`None` while the episode runs),
+    /// `reason` (why it ended, or `None`), `aps` (the names of the true APs),
+    /// `verdicts` (rule name → `"true"`/`"false"`/`"undecided"`), `fired` (the rules
+    /// that acted on this step) and `step`.
+    pub fn world_info<'py>(
+        &self,
+        py: Python<'py>,
+        world: &World,
+        info: Option<&Info>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        let k = &self.keys;
+        match world.outcome() {
+            Some(o) => {
+                d.set_item(k[0].bind(py), self.outcome(py, o.kind))?;
+                d.set_item(k[1].bind(py), &o.reason)?;
+            }
+            None => {
+                d.set_item(k[0].bind(py), py.None())?;
+                d.set_item(k[1].bind(py), py.None())?;
+            }
+        }
+        let aps = world.aps();
+        let true_aps = self
+            .aps
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| aps.get(*i))
+            .map(|(_, n)| n.bind(py))
+            .collect::<Vec<_>>();
+        d.set_item(k[2].bind(py), PyTuple::new(py, true_aps)?)?;
+        let verdicts = PyDict::new(py);
+        let rules = world.rules();
+        for (i, name) in self.rules.iter().enumerate() {
+            verdicts.set_item(name.bind(py), self.verdict(py, rules.verdict(i)))?;
+        }
+        d.set_item(k[3].bind(py), verdicts)?;
+        let fired = info.map_or(0, |i| i.fired);
+        let fired = self
+            .rules
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| fired >> i & 1 == 1)
+            .map(|(_, n)| n.bind(py))
+            .collect::<Vec<_>>();
+        d.set_item(k[4].bind(py), PyTuple::new(py, fired)?)?;
+        d.set_item(k[5].bind(py), world.step_count())?;
+        Ok(d)
+    }
+}

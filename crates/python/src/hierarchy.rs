@@ -1,0 +1,426 @@
+//! Hierarchies from Python: load a hierarchy file, act, run and evaluate episodes
+//! (with or without MCTS), and train (`train low` / `train high`).
+
+use std::path::{Path, PathBuf};
+
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use wisemove_backends::evaluate::{evaluate_hierarchy_with, evaluate_option_with, EvalPlan};
+use wisemove_backends::mcts::decider_for;
+use wisemove_backends::runs::{self, start_or_resume, HighRun, LowRun, RunError, RunSummary};
+use wisemove_backends::{DdpgConfig, DqnConfig, NoProgress};
+use wisemove_options::{run_hierarchy_episode_with, OptionKind, PlannerConfig};
+use wisemove_worlds::World;
+
+use crate::convert::{runtime_error, value_error};
+use crate::options::{load, option_kind, HighLevelEnv, Loaded};
+
+/// The planner of `file` with overrides, as `wisemove evaluate --mcts-*` does: any
+/// override on a file without MCTS starts from the default MCTS when `iterations`
+/// is given; `depth` or `exploration` alone need an MCTS planner in the file.
+fn planner(
+    file: &PlannerConfig,
+    iterations: Option<u32>,
+    depth: Option<u32>,
+    exploration: Option<f64>,
+) -> PyResult<PlannerConfig> {
+    let mut p = match (file, iterations) {
+        (PlannerConfig::Mcts { .. }, _) => file.clone(),
+        (PlannerConfig::None, Some(_)) => PlannerConfig::default_mcts(),
+        (PlannerConfig::None, None) => {
+            if depth.is_some() || exploration.is_some() {
+                return Err(value_error(
+                    "mcts_depth/mcts_exploration: the hierarchy has no MCTS planner; give mcts_iterations",
+                ));
+            }
+            return Ok(PlannerConfig::None);
+        }
+    };
+    if let PlannerConfig::Mcts {
+        iterations: i,
+        max_depth,
+        exploration: c,
+        ..
+    } = &mut p
+    {
+        *i = iterations.unwrap_or(*i);
+        *max_depth = depth.unwrap_or(*max_depth);
+        *c = exploration.unwrap_or(*c);
+    }
+    decider_for(&p).map_err(|e| value_error(format!("planner: {e}")))?;
+    Ok(p)
+}
+
+/// A hierarchy of options: its low-level policies (programmed or learned), its
+/// high-level policy, its planner, scenario and parameters.
+///
+/// `Hierarchy(path=None)` loads a hierarchy JSON file (`None`: every policy
+/// programmed, as `configs/programmed.json`); a malformed file, an unknown field or
+/// option, or a missing or corrupt weights file raises `ValueError` naming the
+/// file and the entry.
+#[pyclass(module = "wisemove._wisemove")]
+pub struct Hierarchy {
+    loaded: Loaded,
+    path: Option<String>,
+}
+
+#[pymethods]
+impl Hierarchy {
+    #[new]
+    #[pyo3(signature = (path=None))]
+    fn new(path: Option<&str>) -> PyResult<Hierarchy> {
+        Ok(Hierarchy {
+            loaded: load(path)?,
+            path: path.map(str::to_string),
+        })
+    }
+
+    /// The option (its name) the high-level policy, or the planner with
+    /// `mcts_iterations`, chooses on the current state of `env` (a high-level
+    /// environment). With MCTS the search is seeded from the world's episode seed
+    /// and step, so it is deterministic.
+    #[pyo3(signature = (env, mcts_iterations=None, mcts_depth=None, mcts_exploration=None))]
+    fn act(
+        &self,
+        py: Python<'_>,
+        env: PyRef<'_, HighLevelEnv>,
+        mcts_iterations: Option<u32>,
+        mcts_depth: Option<u32>,
+        mcts_exploration: Option<f64>,
+    ) -> PyResult<&'static str> {
+        let p = planner(
+            &PlannerConfig::None,
+            mcts_iterations,
+            mcts_depth,
+            mcts_exploration,
+        )?;
+        let world = env.world();
+        if world.is_over() {
+            return Err(runtime_error(
+                "the episode is over: reset the environment first",
+            ));
+        }
+        let h = &self.loaded.hierarchy;
+        let available = h.available(world);
+        if available.is_empty() {
+            return Err(runtime_error("no option is available on this state"));
+        }
+        let seed = world.seed() ^ u64::from(world.step_count()).rotate_left(32);
+        let kind = py.detach(|| -> Result<OptionKind, String> {
+            let mut d = decider_for(&p).map_err(|e| e.to_string())?;
+            d.start_episode(seed);
+            d.decide(h, world, available)
+                .map(|(k, _)| k)
+                .map_err(|e| e.to_string())
+        });
+        kind.map(|k| k.name()).map_err(runtime_error)
+    }
+
+    /// One episode from `seed`, the options chosen by the file's planner (or MCTS
+    /// with `mcts_iterations`; 0: the high-level policy); returns a dict with
+    /// `outcome`, `reason`, `steps`, `options_run`, `terminations` (option, reason)
+    /// and, with `trace=True`, `trace` (the JSON Lines text `wisemove episode
+    /// --hierarchy FILE --trace` writes).
+    #[pyo3(signature = (seed=0, mcts_iterations=None, mcts_depth=None, mcts_exploration=None, trace=false))]
+    fn episode<'py>(
+        &self,
+        py: Python<'py>,
+        seed: u64,
+        mcts_iterations: Option<u32>,
+        mcts_depth: Option<u32>,
+        mcts_exploration: Option<f64>,
+        trace: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let p = planner(
+            &self.loaded.config.planner,
+            mcts_iterations,
+            mcts_depth,
+            mcts_exploration,
+        )?;
+        let l = &self.loaded;
+        let result = py.detach(|| -> Result<_, String> {
+            let mut d = decider_for(&p).map_err(|e| e.to_string())?;
+            let mut world = World::new(l.scenario.clone()).map_err(|e| e.to_string())?;
+            let r = run_hierarchy_episode_with(&l.hierarchy, &mut world, seed, trace, d.as_mut())
+                .map_err(|e| e.to_string())?;
+            let text = match &r.trace {
+                Some(t) => {
+                    let mut out = Vec::new();
+                    t.write_jsonl(&mut out).map_err(|e| e.to_string())?;
+                    Some(String::from_utf8(out).map_err(|e| e.to_string())?)
+                }
+                None => None,
+            };
+            Ok((r, text))
+        });
+        let (r, text) = result.map_err(runtime_error)?;
+        let d = PyDict::new(py);
+        d.set_item("outcome", r.outcome.kind.as_str())?;
+        d.set_item("reason", &r.outcome.reason)?;
+        d.set_item("steps", r.steps)?;
+        d.set_item("options_run", r.options_run)?;
+        let terms: Vec<(&str, &str)> = r
+            .terminations
+            .iter()
+            .map(|(k, t)| (k.name(), t.reason()))
+            .collect();
+        d.set_item("terminations", terms)?;
+        if let Some(t) = text {
+            d.set_item("trace", t)?;
+        }
+        Ok(d)
+    }
+
+    /// Evaluates `episodes` episodes (seeds `seed`, `seed + 1`, …) on `jobs`
+    /// threads with the GIL released; returns the JSON text of the report
+    /// `wisemove evaluate --hierarchy FILE --json` writes (the results do not
+    /// depend on `jobs`).
+    #[pyo3(signature = (episodes=1000, seed=0, jobs=1, mcts_iterations=None, mcts_depth=None, mcts_exploration=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate_json(
+        &self,
+        py: Python<'_>,
+        episodes: u64,
+        seed: u64,
+        jobs: usize,
+        mcts_iterations: Option<u32>,
+        mcts_depth: Option<u32>,
+        mcts_exploration: Option<f64>,
+    ) -> PyResult<String> {
+        check_plan(episodes, jobs)?;
+        let p = planner(
+            &self.loaded.config.planner,
+            mcts_iterations,
+            mcts_depth,
+            mcts_exploration,
+        )?;
+        let plan = EvalPlan::new(episodes, seed, jobs);
+        let l = &self.loaded;
+        let r = py
+            .detach(|| evaluate_hierarchy_with(&l.hierarchy, &l.scenario, &plan, &p, &|_| {}))
+            .map_err(runtime_error)?;
+        serde_json::to_string(&r).map_err(runtime_error)
+    }
+
+    /// Evaluates `option` in its own environment with this hierarchy's policy for
+    /// it (and its scenario, parameters and additional-LTL setting); returns the
+    /// JSON text of the report `wisemove evaluate --option NAME --hierarchy FILE
+    /// --json` writes.
+    #[pyo3(signature = (option, episodes=1000, seed=0, jobs=1))]
+    fn evaluate_option_json(
+        &self,
+        py: Python<'_>,
+        option: &str,
+        episodes: u64,
+        seed: u64,
+        jobs: usize,
+    ) -> PyResult<String> {
+        check_plan(episodes, jobs)?;
+        let kind = option_kind(option)?;
+        let l = &self.loaded;
+        let policy = l.hierarchy.low[kind.index()]
+            .as_deref()
+            .ok_or_else(|| value_error(format!("option {kind} is not in the hierarchy")))?;
+        let plan = EvalPlan::new(episodes, seed, jobs);
+        let r = py
+            .detach(|| {
+                evaluate_option_with(
+                    kind,
+                    policy,
+                    &l.scenario,
+                    &l.hierarchy.library,
+                    &plan,
+                    &|_| {},
+                )
+            })
+            .map_err(runtime_error)?;
+        serde_json::to_string(&r).map_err(runtime_error)
+    }
+
+    /// The names of the options in the hierarchy.
+    #[getter]
+    fn options(&self) -> Vec<&'static str> {
+        self.loaded
+            .hierarchy
+            .options()
+            .iter()
+            .map(|k| k.name())
+            .collect()
+    }
+
+    /// The hierarchy file's path (`None` for the programmed one).
+    #[getter]
+    fn path(&self) -> Option<String> {
+        self.path.clone()
+    }
+
+    /// The parsed hierarchy as JSON (paths resolved).
+    #[getter]
+    fn config_json(&self) -> PyResult<String> {
+        serde_json::to_string_pretty(&self.loaded.config).map_err(runtime_error)
+    }
+
+    /// The hierarchy's scenario as JSON (every field).
+    #[getter]
+    fn scenario_json(&self) -> String {
+        self.loaded.scenario.to_json()
+    }
+}
+
+fn check_plan(episodes: u64, jobs: usize) -> PyResult<()> {
+    if episodes == 0 {
+        return Err(value_error("episodes must be at least 1"));
+    }
+    if jobs == 0 {
+        return Err(value_error("jobs must be at least 1"));
+    }
+    Ok(())
+}
+
+/// A `RunError` as a Python exception: bad settings are `ValueError`, training and
+/// file failures `RuntimeError`.
+fn run_error(e: RunError) -> PyErr {
+    match e {
+        RunError::Option(_)
+        | RunError::Scenario(_)
+        | RunError::NoCheckpoint { .. }
+        | RunError::ParseRun { .. } => value_error(e),
+        e => runtime_error(e),
+    }
+}
+
+fn summary<'py>(py: Python<'py>, dir: &Path, s: &RunSummary) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("dir", dir.display().to_string())?;
+    d.set_item("steps", s.steps)?;
+    d.set_item("episodes", s.episodes)?;
+    d.set_item("success_rate", s.last_success)?;
+    d.set_item("policy", s.policy.display().to_string())?;
+    d.set_item("hierarchy", s.hierarchy.display().to_string())?;
+    Ok(d)
+}
+
+/// Settings from JSON (`None`: the defaults), checked.
+fn config<T: serde::de::DeserializeOwned + Default>(json: Option<&str>, what: &str) -> PyResult<T> {
+    match json {
+        None => Ok(T::default()),
+        Some(t) => serde_json::from_str(t).map_err(|e| value_error(format!("{what}: {e}"))),
+    }
+}
+
+/// `wisemove train low`: trains `option`'s low-level policy with DDPG in its own
+/// environment into `out` (or continues the run in `resume`), with the GIL
+/// released; returns a summary dict (`dir`, `steps`, `episodes`, `success_rate`,
+/// `policy`, `hierarchy`). The directory holds what the CLI writes.
+#[pyfunction]
+#[pyo3(signature = (option=None, out=None, steps=None, seed=0, additional_ltl=true, scenario_json=None, config_json=None, resume=None, checkpoint_every=10_000))]
+#[allow(clippy::too_many_arguments)]
+pub fn train_low<'py>(
+    py: Python<'py>,
+    option: Option<&str>,
+    out: Option<PathBuf>,
+    steps: Option<usize>,
+    seed: u64,
+    additional_ltl: bool,
+    scenario_json: Option<&str>,
+    config_json: Option<&str>,
+    resume: Option<PathBuf>,
+    checkpoint_every: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let fresh = || -> PyResult<(PathBuf, LowRun)> {
+        let (Some(name), Some(out)) = (option, out.as_ref()) else {
+            return Err(value_error(
+                "give option and out (or resume=DIR to continue a run)",
+            ));
+        };
+        let kind = option_kind(name)?;
+        let scenario = match scenario_json {
+            None => None,
+            Some(t) => {
+                wisemove_worlds::Scenario::from_json(t).map_err(value_error)?;
+                Some(serde_json::from_str(t).map_err(value_error)?)
+            }
+        };
+        let run = LowRun {
+            option: kind.name().into(),
+            steps: steps.unwrap_or(100_000),
+            additional_ltl,
+            seed,
+            scenario,
+            config: config::<DdpgConfig>(config_json, "DDPG config")?,
+        };
+        run.config.validate().map_err(value_error)?;
+        Ok((out.clone(), run))
+    };
+    let (dir, run, resumed) =
+        start_or_resume(resume.as_deref(), steps, || fresh().map_err(PyErrWrap))
+            .map_err(|e| e.0)?;
+    let s = py
+        .detach(|| runs::train_low(&dir, &run, resumed, checkpoint_every, &mut NoProgress))
+        .map_err(run_error)?;
+    summary(py, &dir, &s)
+}
+
+impl From<RunError> for PyErrWrap {
+    fn from(e: RunError) -> Self {
+        PyErrWrap(run_error(e))
+    }
+}
+
+/// A Python error that `start_or_resume` can produce from a `RunError`.
+pub struct PyErrWrap(pub PyErr);
+
+/// `wisemove train high`: trains the high-level policy with double DQN over the
+/// options of the hierarchy file `hierarchy` into `out` (or continues `resume`),
+/// with the GIL released; returns a summary dict as `train_low` does.
+#[pyfunction]
+#[pyo3(signature = (hierarchy=None, out=None, steps=None, seed=0, config_json=None, resume=None, checkpoint_every=2_000))]
+#[allow(clippy::too_many_arguments)]
+pub fn train_high<'py>(
+    py: Python<'py>,
+    hierarchy: Option<PathBuf>,
+    out: Option<PathBuf>,
+    steps: Option<usize>,
+    seed: u64,
+    config_json: Option<&str>,
+    resume: Option<PathBuf>,
+    checkpoint_every: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let fresh = || -> PyResult<(PathBuf, HighRun)> {
+        let (Some(file), Some(out)) = (hierarchy.as_ref(), out.as_ref()) else {
+            return Err(value_error(
+                "give hierarchy and out (or resume=DIR to continue a run)",
+            ));
+        };
+        let file = std::fs::canonicalize(file)
+            .map_err(|e| value_error(format!("hierarchy file {}: {e}", file.display())))?;
+        let run = HighRun {
+            hierarchy: file,
+            steps: steps.unwrap_or(20_000),
+            seed,
+            config: config::<DqnConfig>(config_json, "DQN config")?,
+        };
+        run.config.validate().map_err(value_error)?;
+        Ok((out.clone(), run))
+    };
+    let (dir, run, resumed) =
+        start_or_resume(resume.as_deref(), steps, || fresh().map_err(PyErrWrap))
+            .map_err(|e| e.0)?;
+    let path = run.hierarchy.display().to_string();
+    let loaded = load(Some(&path))?;
+    let s = py
+        .detach(|| {
+            runs::train_high(
+                &dir,
+                &run,
+                loaded.config,
+                loaded.hierarchy,
+                loaded.scenario,
+                resumed,
+                checkpoint_every,
+                &mut NoProgress,
+            )
+        })
+        .map_err(run_error)?;
+    summary(py, &dir, &s)
+}

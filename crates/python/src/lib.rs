@@ -1,0 +1,63 @@
+//! # wisemove-python
+//!
+//! The Python extension module `wisemove._wisemove`, built by maturin from the
+//! `python/` project beside this crate. It wraps the public APIs of the other crates
+//! and adds no driving logic of its own:
+//!
+//! - [`world`]: the `simple_intersection` world with continuous ego control
+//!   (`World`) and N worlds stepped in one call with autoreset (`VecWorld`);
+//! - [`options`]: one option's environment as `train low` trains it (`OptionEnv`)
+//!   and the high-level environment over options (`HighLevelEnv`);
+//! - [`verifier`]: formulas compiled into monitors (`Monitor`);
+//! - [`hierarchy`]: hierarchy files (`Hierarchy`): act, run and evaluate episodes,
+//!   with or without MCTS; and `train low` / `train high` (`train_low`,
+//!   `train_high`) through [`wisemove_backends::runs`].
+//!
+//! The Gymnasium classes are written in Python on top of these (`python/wisemove`).
+//!
+//! Errors: bad input (a malformed action, a NaN, an unknown scenario field, a
+//! malformed formula, a missing file) raises `ValueError` with the library's message;
+//! a call in the wrong state (a step after the episode ended) raises `RuntimeError`.
+//! Nothing here panics on input.
+
+use pyo3::prelude::*;
+
+pub mod convert;
+pub mod hierarchy;
+pub mod options;
+pub mod verifier;
+pub mod world;
+
+/// The extension module.
+#[pymodule]
+fn _wisemove(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<world::World>()?;
+    m.add_class::<world::VecWorld>()?;
+    m.add_class::<options::OptionEnv>()?;
+    m.add_class::<options::HighLevelEnv>()?;
+    m.add_class::<verifier::Monitor>()?;
+    m.add_class::<hierarchy::Hierarchy>()?;
+    m.add_function(wrap_pyfunction!(world::next_seed, m)?)?;
+    m.add_function(wrap_pyfunction!(world::scenario_json, m)?)?;
+    m.add_function(wrap_pyfunction!(world::episode_trace, m)?)?;
+    m.add_function(wrap_pyfunction!(verifier::check_formula, m)?)?;
+    verifier::register(m)?;
+    m.add_function(wrap_pyfunction!(hierarchy::train_low, m)?)?;
+    m.add_function(wrap_pyfunction!(hierarchy::train_high, m)?)?;
+    m.add("OBSERVATION_NAMES", wisemove_worlds::OBSERVATION_NAMES.to_vec())?;
+    m.add(
+        "AP_NAMES",
+        wisemove_worlds::AP_NAMES
+            .iter()
+            .map(|s| s.to_string())
+            .collect::<Vec<_>>(),
+    )?;
+    m.add(
+        "OPTION_NAMES",
+        wisemove_options::OptionKind::ALL
+            .iter()
+            .map(|k| k.name())
+            .collect::<Vec<_>>(),
+    )?;
+    Ok(())
+}

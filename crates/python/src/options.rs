@@ -1,0 +1,344 @@
+//! The option environments: one option as `train low` trains it (`OptionEnv`), and
+//! the high level over a hierarchy's options (`HighLevelEnv`).
+
+use std::path::Path;
+
+use numpy::{PyArray1, PyArray3};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use wisemove_backends::driving::{scale_action, HighLevelEnv as RustHighLevelEnv};
+use wisemove_backends::env::{DiscreteEnv, EnvError};
+use wisemove_backends::learned::build_hierarchy;
+use wisemove_options::{
+    HierarchyConfig, OptionEnvError, OptionKind, OptionParams, OPTION_COUNT, OPTION_OBS_LEN,
+};
+use wisemove_worlds::OBSERVATION_LEN;
+
+use crate::convert::{action_components, array, runtime_error, value_error, InfoNames};
+use crate::world::{parse_scenario, render_world};
+
+/// The option of a name (KeepLane, Stop, Wait, Follow, ChangeLane).
+pub fn option_kind(name: &str) -> PyResult<OptionKind> {
+    OptionKind::from_name(name).map_err(value_error)
+}
+
+/// Option parameters from JSON (`OptionParams`; `None`: the defaults).
+fn parse_params(json: Option<&str>) -> PyResult<OptionParams> {
+    let Some(text) = json else {
+        return Ok(OptionParams::default());
+    };
+    let p: OptionParams =
+        serde_json::from_str(text).map_err(|e| value_error(format!("option params: {e}")))?;
+    p.validate().map_err(value_error)?;
+    Ok(p)
+}
+
+/// One option's environment, as `wisemove train low` trains it.
+///
+/// `OptionEnv(option, scenario_json=None, additional_ltl=True, params_json=None)`.
+/// `reset(seed)` places one of the option's own starting states; `step(action)`
+/// takes the normalised action `[acc, psi_dot]` in `[-1, 1]²` (clamped, mapped
+/// affinely onto the scenario's input bounds as `train low` does) and returns
+/// `(obs, reward, terminated, truncated, info)` with the option's low-level reward
+/// (its additional LTL included unless switched off); `truncated` is the option's
+/// timeout. `info` is the world's plus `termination` (why the option ended) and
+/// `success`.
+#[pyclass(module = "wisemove._wisemove")]
+pub struct OptionEnv {
+    env: wisemove_options::OptionEnv,
+    names: InfoNames,
+    running: bool,
+}
+
+#[pymethods]
+impl OptionEnv {
+    #[new]
+    #[pyo3(signature = (option, scenario_json=None, additional_ltl=true, params_json=None))]
+    fn new(
+        py: Python<'_>,
+        option: &str,
+        scenario_json: Option<&str>,
+        additional_ltl: bool,
+        params_json: Option<&str>,
+    ) -> PyResult<OptionEnv> {
+        let kind = option_kind(option)?;
+        let env = wisemove_options::OptionEnv::new(
+            kind,
+            parse_scenario(scenario_json)?,
+            parse_params(params_json)?,
+            additional_ltl,
+        )
+        .map_err(value_error)?;
+        let names = InfoNames::new(py, env.world().rules());
+        Ok(OptionEnv {
+            env,
+            names,
+            running: false,
+        })
+    }
+
+    /// Starts an option episode from a start drawn with `seed`; returns the
+    /// option's observation.
+    fn reset<'py>(&mut self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let obs = self.env.reset(seed).map_err(runtime_error)?;
+        self.running = true;
+        Ok(array(py, &obs))
+    }
+
+    /// One step with the normalised `action`; see the class docs.
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: &Bound<'py, PyAny>,
+    ) -> PyResult<(
+        Bound<'py, PyArray1<f32>>,
+        f64,
+        bool,
+        bool,
+        Bound<'py, PyDict>,
+    )> {
+        let [acc, psi_dot] = action_components::<2>(action)?;
+        if !self.running {
+            return Err(runtime_error(
+                "the option episode is over (or was never started): call reset() before step()",
+            ));
+        }
+        let a = scale_action(self.env.world().scenario(), [acc as f32, psi_dot as f32]);
+        let s = self.env.step(a).map_err(|e| match e {
+            OptionEnvError::Action(e) => value_error(e),
+            e => runtime_error(e),
+        })?;
+        self.running = s.termination.is_none();
+        let info = self.names.world_info(py, self.env.world(), None)?;
+        info.set_item("termination", s.termination.as_ref().map(|t| t.reason()))?;
+        info.set_item("success", s.success)?;
+        Ok((array(py, &s.obs), s.reward, s.terminated, s.truncated, info))
+    }
+
+    /// The option's name.
+    #[getter]
+    fn option(&self) -> &'static str {
+        self.env.kind().name()
+    }
+
+    /// Whether the option's additional LTL is on.
+    #[getter]
+    fn additional_ltl(&self) -> bool {
+        self.env.library().additional_ltl()
+    }
+
+    /// The seed of the world's current episode.
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.env.world().seed()
+    }
+
+    /// The `info` dict of the current state.
+    fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.names.world_info(py, self.env.world(), None)
+    }
+
+    /// An RGB frame of the current state (height × width × 3, uint8).
+    #[pyo3(signature = (pixels_per_metre=6.0))]
+    fn render<'py>(
+        &self,
+        py: Python<'py>,
+        pixels_per_metre: f64,
+    ) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        render_world(
+            py,
+            self.env.world(),
+            pixels_per_metre,
+            Some(self.env.kind().name()),
+        )
+    }
+
+    /// Length of the observation.
+    #[classattr]
+    fn obs_len() -> usize {
+        OPTION_OBS_LEN
+    }
+}
+
+/// A hierarchy file loaded: its configuration, its policies and its scenario.
+pub struct Loaded {
+    /// The parsed file (`HierarchyConfig::programmed()` without a file).
+    pub config: HierarchyConfig,
+    /// Its policies (learned ones from their policy files).
+    pub hierarchy: wisemove_options::Hierarchy,
+    /// Its scenario.
+    pub scenario: wisemove_worlds::Scenario,
+}
+
+/// Loads the hierarchy file `path` (`None`: the all-programmed hierarchy); errors
+/// name the file and the entry.
+pub fn load(path: Option<&str>) -> PyResult<Loaded> {
+    let (config, name) = match path {
+        None => (HierarchyConfig::programmed(), "the programmed hierarchy".into()),
+        Some(p) => (
+            HierarchyConfig::load(Path::new(p)).map_err(value_error)?,
+            format!("hierarchy file {p}"),
+        ),
+    };
+    let hierarchy = build_hierarchy(&config).map_err(|e| value_error(format!("{name}: {e}")))?;
+    let scenario = config
+        .scenario()
+        .map_err(|e| value_error(format!("scenario of {name}: {e}")))?;
+    Ok(Loaded {
+        config,
+        hierarchy,
+        scenario,
+    })
+}
+
+/// The high-level environment: `Discrete(5)` over the options (index order
+/// KeepLane, Stop, Wait, Follow, ChangeLane), one step one whole option execution
+/// by the hierarchy's low-level policies, as `wisemove train high` trains on.
+///
+/// `HighLevelEnv(hierarchy=None, scenario_json=None)`: the hierarchy file (the
+/// all-programmed one without), the scenario overrides (the file's scenario
+/// without). `action_mask()` gives the available options; a masked option raises
+/// `ValueError`. `step` returns `(obs, reward, terminated, truncated, info)` with
+/// the world's observation and the high-level reward; `info` is the world's plus
+/// `option` (the option run), `success` and `action_mask`.
+#[pyclass(module = "wisemove._wisemove")]
+pub struct HighLevelEnv {
+    env: RustHighLevelEnv,
+    names: InfoNames,
+    violation_reward: f64,
+    obs: [f32; OBSERVATION_LEN],
+}
+
+impl HighLevelEnv {
+    fn mask_array<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i8>> {
+        let m = self.env.action_mask();
+        let bits: Vec<i8> = (0..OPTION_COUNT).map(|i| (m >> i & 1) as i8).collect();
+        PyArray1::from_vec(py, bits)
+    }
+
+    /// The world of the environment.
+    pub fn world(&self) -> &wisemove_worlds::World {
+        self.env.world()
+    }
+
+    /// The hierarchy running the options.
+    pub fn hierarchy(&self) -> &wisemove_options::Hierarchy {
+        self.env.hierarchy()
+    }
+}
+
+#[pymethods]
+impl HighLevelEnv {
+    #[new]
+    #[pyo3(signature = (hierarchy=None, scenario_json=None))]
+    fn new(
+        py: Python<'_>,
+        hierarchy: Option<&str>,
+        scenario_json: Option<&str>,
+    ) -> PyResult<HighLevelEnv> {
+        let loaded = load(hierarchy)?;
+        let scenario = match scenario_json {
+            Some(_) => parse_scenario(scenario_json)?,
+            None => loaded.scenario,
+        };
+        let violation_reward = loaded.config.params.high_level_rewards.violation;
+        let env = RustHighLevelEnv::new(loaded.hierarchy, scenario).map_err(value_error)?;
+        let names = InfoNames::new(py, env.world().rules());
+        Ok(HighLevelEnv {
+            env,
+            names,
+            violation_reward,
+            obs: [0.0; OBSERVATION_LEN],
+        })
+    }
+
+    /// Starts the episode of `seed`; returns the world's observation.
+    fn reset<'py>(&mut self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        self.env.reset(seed, &mut self.obs).map_err(runtime_error)?;
+        Ok(array(py, &self.obs))
+    }
+
+    /// Runs option `action` (an index) until it terminates; see the class docs.
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: &Bound<'py, PyAny>,
+    ) -> PyResult<(
+        Bound<'py, PyArray1<f32>>,
+        f64,
+        bool,
+        bool,
+        Bound<'py, PyDict>,
+    )> {
+        let a: i64 = action.extract().map_err(|_| {
+            value_error(format!(
+                "action must be an option index (an int in 0..{OPTION_COUNT}), got {}",
+                action.repr().map_or_else(|_| "?".into(), |r| r.to_string())
+            ))
+        })?;
+        if !(0..OPTION_COUNT as i64).contains(&a) {
+            return Err(value_error(format!(
+                "action {a} is out of range: there are {OPTION_COUNT} options (0..{OPTION_COUNT})"
+            )));
+        }
+        let env = &mut self.env;
+        let obs = &mut self.obs;
+        let s = py
+            .detach(|| env.step(a as usize, obs))
+            .map_err(|e| match e {
+                EnvError::EpisodeOver => runtime_error(e),
+                e => value_error(e),
+            })?;
+        let info = self.names.world_info(py, self.env.world(), None)?;
+        let kind = OptionKind::from_index(a as usize).map(|k| k.name());
+        info.set_item("option", kind)?;
+        info.set_item("success", s.success)?;
+        info.set_item("action_mask", self.mask_array(py))?;
+        Ok((
+            array(py, &self.obs),
+            f64::from(s.reward),
+            s.terminated,
+            s.truncated,
+            info,
+        ))
+    }
+
+    /// The world's observation of the current state.
+    fn observation<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        array(py, self.env.world().observation().as_slice())
+    }
+
+    /// The available options (1) of the current state, in index order (int8, 5).
+    fn action_mask<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i8>> {
+        self.mask_array(py)
+    }
+
+    /// The `info` dict of the current state, with `action_mask`.
+    fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let info = self.names.world_info(py, self.env.world(), None)?;
+        info.set_item("action_mask", self.mask_array(py))?;
+        Ok(info)
+    }
+
+    /// The high-level reward of a violation (`params.high_level_rewards.violation`).
+    #[getter]
+    fn violation_reward(&self) -> f64 {
+        self.violation_reward
+    }
+
+    /// The seed of the world's current episode.
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.env.world().seed()
+    }
+
+    /// An RGB frame of the current state (height × width × 3, uint8).
+    #[pyo3(signature = (pixels_per_metre=6.0))]
+    fn render<'py>(
+        &self,
+        py: Python<'py>,
+        pixels_per_metre: f64,
+    ) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        render_world(py, self.env.world(), pixels_per_metre, None)
+    }
+}

@@ -1,0 +1,86 @@
+"""WiseMove from Python: Gymnasium environments of the ``simple_intersection`` world
+and its options, a vector environment stepped in Rust, the LTL verifier, and option
+hierarchies (act, evaluate with or without MCTS, train).
+
+Importing the package registers the environments::
+
+    import gymnasium, wisemove
+    env = gymnasium.make("WiseMove/Intersection-v0", traffic={"max_others": 3})
+    env = gymnasium.make("WiseMove/Stop-v0", additional_ltl=False)
+    env = gymnasium.make("WiseMove/HighLevel-v0")
+    venv = gymnasium.make_vec("WiseMove/Intersection-v0", num_envs=64,
+                              vectorization_mode="vector_entrypoint")
+
+The verifier::
+
+    m = wisemove.Monitor("G(a => F b)", aps=["a", "b"])
+    m.step({"a": True}); m.step(0b10); m.verdict; m.finite_verdict()
+"""
+
+from __future__ import annotations
+
+import gymnasium as _gym
+
+from . import _wisemove
+from ._wisemove import (
+    AP_NAMES,
+    OBSERVATION_NAMES,
+    OPTION_NAMES,
+    FormulaError,
+    Monitor,
+    check_formula,
+    episode_trace,
+    next_seed,
+    scenario_json,
+)
+from .envs import HighLevelEnv, IntersectionEnv, OptionEnv
+from .hierarchy import Hierarchy, train_high, train_low
+from .vector import IntersectionVectorEnv
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "AP_NAMES",
+    "OBSERVATION_NAMES",
+    "OPTION_NAMES",
+    "ENV_IDS",
+    "FormulaError",
+    "Hierarchy",
+    "HighLevelEnv",
+    "IntersectionEnv",
+    "IntersectionVectorEnv",
+    "Monitor",
+    "OptionEnv",
+    "check_formula",
+    "episode_trace",
+    "next_seed",
+    "scenario_json",
+    "train_high",
+    "train_low",
+]
+
+#: The registered environment ids.
+ENV_IDS: tuple[str, ...] = (
+    "WiseMove/Intersection-v0",
+    *(f"WiseMove/{name}-v0" for name in OPTION_NAMES),
+    "WiseMove/HighLevel-v0",
+)
+
+
+def _register() -> None:
+    reg = _gym.envs.registration.registry
+    if "WiseMove/Intersection-v0" not in reg:
+        _gym.register(
+            id="WiseMove/Intersection-v0",
+            entry_point="wisemove.envs:IntersectionEnv",
+            vector_entry_point="wisemove.vector:IntersectionVectorEnv",
+        )
+    for name in OPTION_NAMES:
+        env_id = f"WiseMove/{name}-v0"
+        if env_id not in reg:
+            _gym.register(id=env_id, entry_point="wisemove.envs:OptionEnv", kwargs={"option": name})
+    if "WiseMove/HighLevel-v0" not in reg:
+        _gym.register(id="WiseMove/HighLevel-v0", entry_point="wisemove.envs:HighLevelEnv")
+
+
+_register()

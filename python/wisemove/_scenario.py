@@ -1,0 +1,53 @@
+"""Scenario overrides: a file, a dict or keyword arguments, merged into one JSON text
+that the Rust side parses and checks exactly as a scenario file (unknown fields and
+out-of-range values raise ``ValueError`` naming the field)."""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any, Mapping
+
+
+def _merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for k, v in over.items():
+        if isinstance(v, Mapping) and isinstance(out.get(k), dict):
+            out[k] = _merge(out[k], v)
+        else:
+            out[k] = dict(v) if isinstance(v, Mapping) else v
+    return out
+
+
+def scenario_overrides(
+    scenario: str | os.PathLike[str] | Mapping[str, Any] | None = None,
+    overrides: Mapping[str, Any] | None = None,
+) -> str | None:
+    """The JSON text of ``scenario`` (a path to a scenario file, or a dict of the
+    same fields) with ``overrides`` (top-level fields such as ``dt=0.1`` or
+    ``traffic={"max_others": 2}``) merged in; ``None`` when both are empty."""
+    base: dict[str, Any] = {}
+    if scenario is not None:
+        if isinstance(scenario, Mapping):
+            base = dict(scenario)
+        else:
+            try:
+                with open(os.fspath(scenario), encoding="utf-8") as f:
+                    text = f.read()
+            except OSError as e:
+                raise ValueError(f"reading scenario file {os.fspath(scenario)}: {e}") from e
+            try:
+                loaded = json.loads(text)
+            except json.JSONDecodeError as e:
+                raise ValueError(f"scenario file {os.fspath(scenario)}: {e}") from e
+            if not isinstance(loaded, dict):
+                raise ValueError(f"scenario file {os.fspath(scenario)}: not a JSON object")
+            base = loaded
+    if overrides:
+        base = _merge(base, overrides)
+    if not base:
+        return None
+    try:
+        return json.dumps(base, allow_nan=False)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"scenario overrides are not plain JSON values: {e}") from e

@@ -1,0 +1,157 @@
+"""Hierarchies of options from Python: load, act, run and evaluate episodes (with
+MCTS), and train low-level and high-level policies (``wisemove train low/high``)."""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any, Mapping
+
+from . import _wisemove
+from ._scenario import scenario_overrides
+from .envs import HighLevelEnv
+
+PathArg = str | os.PathLike[str]
+
+
+class Hierarchy:
+    """A hierarchy JSON file (programmed or learned policies, high level, planner,
+    scenario, parameters); ``Hierarchy()`` is the all-programmed baseline.
+
+    A malformed file, an unknown field or option, or a missing or corrupt policy file
+    raises ``ValueError`` naming the file and the entry (``options.Stop.policy``).
+    """
+
+    def __init__(self, path: PathArg | None = None) -> None:
+        self._core = _wisemove.Hierarchy(None if path is None else os.fspath(path))
+
+    @property
+    def path(self) -> str | None:
+        """The file (``None`` for the programmed hierarchy)."""
+        return self._core.path
+
+    @property
+    def options(self) -> list[str]:
+        """The options in the hierarchy."""
+        return list(self._core.options)
+
+    @property
+    def config(self) -> dict[str, Any]:
+        """The parsed file (paths resolved)."""
+        return json.loads(self._core.config_json)
+
+    def make_env(self, **kwargs: Any) -> HighLevelEnv:
+        """The high-level environment over this hierarchy's options."""
+        if self.path is None:
+            return HighLevelEnv(**kwargs)
+        return HighLevelEnv(hierarchy=self.path, **kwargs)
+
+    def act(
+        self,
+        env: HighLevelEnv,
+        mcts_iterations: int | None = None,
+        mcts_depth: int | None = None,
+        mcts_exploration: float | None = None,
+    ) -> int:
+        """The option index this hierarchy's high-level policy (or MCTS with
+        ``mcts_iterations``) chooses on ``env``'s current state."""
+        core = getattr(env, "unwrapped", env)._core
+        name = self._core.act(core, mcts_iterations, mcts_depth, mcts_exploration)
+        return list(_wisemove.OPTION_NAMES).index(name)
+
+    def episode(
+        self,
+        seed: int = 0,
+        mcts_iterations: int | None = None,
+        mcts_depth: int | None = None,
+        mcts_exploration: float | None = None,
+        trace: bool = False,
+    ) -> dict[str, Any]:
+        """One episode of ``seed`` (``outcome``, ``reason``, ``steps``,
+        ``options_run``, ``terminations``; with ``trace=True`` the JSON Lines trace
+        ``wisemove episode --hierarchy FILE --trace`` writes)."""
+        return dict(
+            self._core.episode(seed, mcts_iterations, mcts_depth, mcts_exploration, trace)
+        )
+
+    def evaluate(
+        self,
+        episodes: int = 1000,
+        seed: int = 0,
+        jobs: int = 1,
+        mcts_iterations: int | None = None,
+        mcts_depth: int | None = None,
+        mcts_exploration: float | None = None,
+    ) -> dict[str, Any]:
+        """``episodes`` seeded episodes (seeds ``seed``…); the report of ``wisemove
+        evaluate --hierarchy FILE --json`` (percentages, batches of 100). The file's
+        planner is used unless ``mcts_iterations`` overrides it (0: no search)."""
+        return json.loads(
+            self._core.evaluate_json(
+                episodes, seed, jobs, mcts_iterations, mcts_depth, mcts_exploration
+            )
+        )
+
+    def evaluate_option(
+        self, option: str, episodes: int = 1000, seed: int = 0, jobs: int = 1
+    ) -> dict[str, Any]:
+        """The option in its own environment with this hierarchy's policy for it;
+        the report of ``wisemove evaluate --option NAME --hierarchy FILE --json``."""
+        return json.loads(self._core.evaluate_option_json(option, episodes, seed, jobs))
+
+    def __repr__(self) -> str:
+        return f"Hierarchy({self.path!r})"
+
+
+def train_low(
+    option: str | None = None,
+    out: PathArg | None = None,
+    steps: int | None = None,
+    seed: int = 0,
+    additional_ltl: bool = True,
+    scenario: str | os.PathLike[str] | Mapping[str, Any] | None = None,
+    config: Mapping[str, Any] | None = None,
+    resume: PathArg | None = None,
+    checkpoint_every: int = 10_000,
+) -> dict[str, Any]:
+    """``wisemove train low``: DDPG on ``option``'s environment into ``out`` (policy,
+    ``hierarchy.json``, checkpoint, metrics, ``run.json``), or continue the run in
+    ``resume``. ``config`` is a ``DdpgConfig`` dict. Returns ``dir``, ``steps``,
+    ``episodes``, ``success_rate``, ``policy`` and ``hierarchy``."""
+    return dict(
+        _wisemove.train_low(
+            option,
+            None if out is None else os.fspath(out),
+            steps,
+            seed,
+            additional_ltl,
+            scenario_overrides(scenario),
+            None if config is None else json.dumps(dict(config)),
+            None if resume is None else os.fspath(resume),
+            checkpoint_every,
+        )
+    )
+
+
+def train_high(
+    hierarchy: PathArg | None = None,
+    out: PathArg | None = None,
+    steps: int | None = None,
+    seed: int = 0,
+    config: Mapping[str, Any] | None = None,
+    resume: PathArg | None = None,
+    checkpoint_every: int = 2_000,
+) -> dict[str, Any]:
+    """``wisemove train high``: double DQN over the options of the hierarchy file
+    into ``out``, or continue ``resume``. ``config`` is a ``DqnConfig`` dict."""
+    return dict(
+        _wisemove.train_high(
+            None if hierarchy is None else os.fspath(hierarchy),
+            None if out is None else os.fspath(out),
+            steps,
+            seed,
+            None if config is None else json.dumps(dict(config)),
+            None if resume is None else os.fspath(resume),
+            checkpoint_every,
+        )
+    )
