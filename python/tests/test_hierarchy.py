@@ -1,0 +1,79 @@
+"""Hierarchies: evaluation reports equal the CLI's, MCTS, episodes, and training."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+import pytest
+
+import wisemove
+from conftest import cli_binary
+
+REPORT_KEYS = {"episodes", "seed", "success", "violation", "collision", "timeout", "batch_stats", "batches", "mean_steps", "mean_options"}
+
+
+def test_programmed_evaluation_report(root) -> None:
+    h = wisemove.Hierarchy(root / "configs" / "programmed.json")
+    r = h.evaluate(episodes=30, seed=0, jobs=2)
+    assert set(r) == REPORT_KEYS
+    assert r["episodes"] == 30
+    assert abs(r["success"] + r["violation"] + r["collision"] + r["timeout"] - 100.0) < 1e-9
+    assert r == h.evaluate(episodes=30, seed=0, jobs=1)  # independent of jobs
+    assert r == wisemove.Hierarchy().evaluate(episodes=30, seed=0)
+
+
+def test_evaluation_equals_the_cli(root, tmp_path) -> None:
+    binary = cli_binary()
+    if binary is None:
+        pytest.skip("the wisemove binary is not built (cargo build --release)")
+    path = root / "configs" / "programmed.json"
+    out = tmp_path / "r.json"
+    subprocess.run(
+        [binary, "evaluate", "--hierarchy", str(path), "--episodes", "20", "--seed", "3", "--json", str(out)],
+        check=True,
+        capture_output=True,
+    )
+    assert json.loads(out.read_text()) == wisemove.Hierarchy(path).evaluate(episodes=20, seed=3)
+    out2 = tmp_path / "o.json"
+    subprocess.run(
+        [binary, "evaluate", "--option", "Stop", "--hierarchy", str(path), "--episodes", "20", "--json", str(out2)],
+        check=True,
+        capture_output=True,
+    )
+    assert json.loads(out2.read_text()) == wisemove.Hierarchy(path).evaluate_option("Stop", episodes=20)
+
+
+def test_mcts_evaluation_and_episode() -> None:
+    h = wisemove.Hierarchy()
+    r = h.evaluate(episodes=2, seed=0, mcts_iterations=8, mcts_depth=2)
+    assert r["episodes"] == 2
+    e = h.episode(seed=3, mcts_iterations=8, mcts_depth=2, trace=True)
+    assert e["outcome"] in {"success", "violation", "collision", "timeout"}
+    lines = [json.loads(l) for l in e["trace"].splitlines()]
+    assert "header" in lines[0] and lines[-1]["outcome"] == e["outcome"]
+    assert any(l.get("decision") for l in lines[1:-1])
+    env = h.make_env()
+    env.reset(seed=1)
+    a = h.act(env, mcts_iterations=8, mcts_depth=2)
+    assert env.action_masks()[a]
+
+
+def test_train_low_and_high_write_loadable_runs(tmp_path) -> None:
+    low = wisemove.train_low(
+        "Stop", tmp_path / "stop", steps=300, seed=0, config={"warmup_steps": 100, "batch_size": 16}, checkpoint_every=100
+    )
+    assert low["steps"] == 300
+    for f in ("policy.safetensors", "hierarchy.json", "run.json", "metrics.csv", "metrics.json"):
+        assert (tmp_path / "stop" / f).is_file()
+    h = wisemove.Hierarchy(low["hierarchy"])
+    assert h.config["options"]["Stop"]["policy"] != "programmed"
+    assert h.evaluate_option("Stop", episodes=3)["episodes"] == 3
+    resumed = wisemove.train_low(resume=tmp_path / "stop", steps=400)
+    assert resumed["steps"] == 400
+    high = wisemove.train_high(
+        low["hierarchy"], tmp_path / "high", steps=30, seed=0, config={"warmup_steps": 10, "batch_size": 8}, checkpoint_every=10
+    )
+    assert high["steps"] == 30
+    learned = wisemove.Hierarchy(high["hierarchy"])
+    assert learned.evaluate(episodes=2)["episodes"] == 2
