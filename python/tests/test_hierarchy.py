@@ -72,7 +72,7 @@ def test_train_low_and_high_write_loadable_runs(tmp_path) -> None:
     resumed = wisemove.train_low(resume=tmp_path / "stop", steps=400)
     assert resumed["steps"] == 400
     high = wisemove.train_high(
-        low["hierarchy"], tmp_path / "high", steps=30, seed=0, config={"warmup_steps": 10, "batch_size": 8}, checkpoint_every=10
+        low["hierarchy"], tmp_path / "high", steps=30, seed=0, config={"learning_starts": 10, "batch_size": 8}, checkpoint_every=10
     )
     assert high["steps"] == 30
     learned = wisemove.Hierarchy(high["hierarchy"])

@@ -37,7 +37,7 @@ def test_vector_equals_single_envs_with_autoreset() -> None:
 
 
 def test_make_vec_entry_point_and_spaces() -> None:
-    venv = gym.make_vec("WiseMove/Intersection-v0", num_envs=3, vectorization_mode="vector_entrypoint")
+    venv = gym.make_vec("WiseMove/Intersection-v0", num_envs=3, vectorization_mode="vector_entry_point")
     obs, _ = venv.reset(seed=0)
     assert obs.shape == (3, 82) and obs.dtype == np.float32
     assert venv.action_space.shape == (3, 2)

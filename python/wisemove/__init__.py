@@ -9,7 +9,7 @@ Importing the package registers the environments::
     env = gymnasium.make("WiseMove/Stop-v0", additional_ltl=False)
     env = gymnasium.make("WiseMove/HighLevel-v0")
     venv = gymnasium.make_vec("WiseMove/Intersection-v0", num_envs=64,
-                              vectorization_mode="vector_entrypoint")
+                              vectorization_mode="vector_entry_point")
 
 The verifier::
 

@@ -1,7 +1,7 @@
 """The vector environment: N worlds stepped inside Rust in one call, GIL released.
 
 ``gymnasium.make_vec("WiseMove/Intersection-v0", num_envs=64,
-vectorization_mode="vector_entrypoint")`` or :class:`IntersectionVectorEnv` directly.
+vectorization_mode="vector_entry_point")`` or :class:`IntersectionVectorEnv` directly.
 Autoreset is Gymnasium's ``NEXT_STEP`` mode: the step after a world's episode ended
 returns that world's new first observation (reward 0, neither flag) and ignores its
 action. ``reset(seed=s)`` gives world ``i`` the episode of seed ``s + i`` (as
