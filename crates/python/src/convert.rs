@@ -71,6 +71,16 @@ fn check_len<const N: usize>(len: usize, shape: impl FnOnce() -> String) -> PyRe
     }
 }
 
+/// What a single environment's `step` returns: `(obs, reward, terminated,
+/// truncated, info)`.
+pub type StepTuple<'py> = (
+    Bound<'py, PyArray1<f32>>,
+    f64,
+    bool,
+    bool,
+    Bound<'py, PyDict>,
+);
+
 /// A float32 numpy array holding a copy of `values`.
 pub fn array<'py>(py: Python<'py>, values: &[f32]) -> Bound<'py, PyArray1<f32>> {
     PyArray1::from_slice(py, values)

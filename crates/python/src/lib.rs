@@ -44,7 +44,10 @@ fn _wisemove(m: &Bound<'_, PyModule>) -> PyResult<()> {
     verifier::register(m)?;
     m.add_function(wrap_pyfunction!(hierarchy::train_low, m)?)?;
     m.add_function(wrap_pyfunction!(hierarchy::train_high, m)?)?;
-    m.add("OBSERVATION_NAMES", wisemove_worlds::OBSERVATION_NAMES.to_vec())?;
+    m.add(
+        "OBSERVATION_NAMES",
+        wisemove_worlds::OBSERVATION_NAMES.to_vec(),
+    )?;
     m.add(
         "AP_NAMES",
         wisemove_worlds::AP_NAMES

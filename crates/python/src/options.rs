@@ -14,7 +14,7 @@ use wisemove_options::{
 };
 use wisemove_worlds::OBSERVATION_LEN;
 
-use crate::convert::{action_components, array, runtime_error, value_error, InfoNames};
+use crate::convert::{action_components, array, runtime_error, value_error, InfoNames, StepTuple};
 use crate::world::{parse_scenario, render_world};
 
 /// The option of a name (KeepLane, Stop, Wait, Follow, ChangeLane).
@@ -90,13 +90,7 @@ impl OptionEnv {
         &mut self,
         py: Python<'py>,
         action: &Bound<'py, PyAny>,
-    ) -> PyResult<(
-        Bound<'py, PyArray1<f32>>,
-        f64,
-        bool,
-        bool,
-        Bound<'py, PyDict>,
-    )> {
+    ) -> PyResult<StepTuple<'py>> {
         let [acc, psi_dot] = action_components::<2>(action)?;
         if !self.running {
             return Err(runtime_error(
@@ -174,7 +168,10 @@ pub struct Loaded {
 /// name the file and the entry.
 pub fn load(path: Option<&str>) -> PyResult<Loaded> {
     let (config, name) = match path {
-        None => (HierarchyConfig::programmed(), "the programmed hierarchy".into()),
+        None => (
+            HierarchyConfig::programmed(),
+            "the programmed hierarchy".into(),
+        ),
         Some(p) => (
             HierarchyConfig::load(Path::new(p)).map_err(value_error)?,
             format!("hierarchy file {p}"),
@@ -263,13 +260,7 @@ impl HighLevelEnv {
         &mut self,
         py: Python<'py>,
         action: &Bound<'py, PyAny>,
-    ) -> PyResult<(
-        Bound<'py, PyArray1<f32>>,
-        f64,
-        bool,
-        bool,
-        Bound<'py, PyDict>,
-    )> {
+    ) -> PyResult<StepTuple<'py>> {
         let a: i64 = action.extract().map_err(|_| {
             value_error(format!(
                 "action must be an option index (an int in 0..{OPTION_COUNT}), got {}",

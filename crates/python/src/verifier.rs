@@ -45,8 +45,8 @@ fn compile(
         }
         None => parse_open(src).map_err(|e| formula_error(py, src, &e))?,
     };
-    let monitor =
-        wisemove_verifier::Monitor::from_formula(&formula, &reg).map_err(|e| value_error(e.render()))?;
+    let monitor = wisemove_verifier::Monitor::from_formula(&formula, &reg)
+        .map_err(|e| value_error(e.render()))?;
     Ok((monitor, reg, formula.to_string()))
 }
 
@@ -218,11 +218,7 @@ impl Monitor {
     }
 
     fn __repr__(&self) -> String {
-        format!(
-            "Monitor({:?}, aps={:?})",
-            self.formula,
-            self.reg.names()
-        )
+        format!("Monitor({:?}, aps={:?})", self.formula, self.reg.names())
     }
 }
 

@@ -12,7 +12,7 @@ use wisemove_worlds::render::{render_frame, RenderOptions};
 use wisemove_worlds::trace::Trace;
 use wisemove_worlds::{Action, OutcomeKind, Scenario, OBSERVATION_LEN};
 
-use crate::convert::{action_components, array, runtime_error, value_error, InfoNames};
+use crate::convert::{action_components, array, runtime_error, value_error, InfoNames, StepTuple};
 
 /// Components of the world's action: acceleration (m/s²) and steering-angle rate
 /// (rad/s).
@@ -134,13 +134,7 @@ impl World {
         &mut self,
         py: Python<'py>,
         action: &Bound<'py, PyAny>,
-    ) -> PyResult<(
-        Bound<'py, PyArray1<f32>>,
-        f64,
-        bool,
-        bool,
-        Bound<'py, PyDict>,
-    )> {
+    ) -> PyResult<StepTuple<'py>> {
         let [acc, psi_dot] = action_components::<ACTION_LEN>(action)?;
         if self.world.is_over() {
             return Err(runtime_error(

@@ -1,0 +1,198 @@
+"""Type stubs of the Rust extension module (crates/python)."""
+
+from typing import Any, Iterable, Literal, Mapping
+
+import numpy as np
+import numpy.typing as npt
+
+Verdict = Literal["true", "false", "undecided"]
+State = int | Mapping[str, bool] | Iterable[str]
+StepResult = tuple[npt.NDArray[np.float32], float, bool, bool, dict[str, Any]]
+
+OBSERVATION_NAMES: list[str]
+AP_NAMES: list[str]
+OPTION_NAMES: list[str]
+
+class FormulaError(ValueError):
+    """A formula that does not parse; the message has a caret line under the error."""
+
+    span: tuple[int, int]
+    expected: str
+    suggestions: list[str]
+    formula: str
+
+def next_seed(seed: int) -> int:
+    """The seed of the episode after one of seed `seed` (SplitMix64)."""
+
+def scenario_json(json: str | None = None) -> str:
+    """The complete scenario for the overrides `json`; `ValueError` on a bad field."""
+
+def episode_trace(driver: str, seed: int, scenario: str | None = None) -> str:
+    """The JSON Lines trace of `wisemove episode --driver D --seed S --trace`."""
+
+def check_formula(formula: str, aps: list[str] | None = None) -> str:
+    """The formula fully parenthesised; `FormulaError` if it does not parse."""
+
+def train_low(
+    option: str | None = None,
+    out: str | None = None,
+    steps: int | None = None,
+    seed: int = 0,
+    additional_ltl: bool = True,
+    scenario_json: str | None = None,
+    config_json: str | None = None,
+    resume: str | None = None,
+    checkpoint_every: int = 10_000,
+) -> dict[str, Any]:
+    """`wisemove train low` into `out` (or continue `resume`); a summary dict."""
+
+def train_high(
+    hierarchy: str | None = None,
+    out: str | None = None,
+    steps: int | None = None,
+    seed: int = 0,
+    config_json: str | None = None,
+    resume: str | None = None,
+    checkpoint_every: int = 2_000,
+) -> dict[str, Any]:
+    """`wisemove train high` into `out` (or continue `resume`); a summary dict."""
+
+class World:
+    """The world with continuous ego control (`[acc, psi_dot]`, physical units)."""
+
+    def __init__(self, scenario_json: str | None = None) -> None: ...
+    def reset(self, seed: int) -> npt.NDArray[np.float32]: ...
+    def step(self, action: npt.ArrayLike) -> StepResult: ...
+    def info(self) -> dict[str, Any]: ...
+    def observation(self) -> npt.NDArray[np.float32]: ...
+    def render(self, pixels_per_metre: float = 6.0) -> npt.NDArray[np.uint8]: ...
+    @property
+    def action_low(self) -> list[float]: ...
+    @property
+    def action_high(self) -> list[float]: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def ego(self) -> tuple[float, float, float, float, float]: ...
+    @property
+    def step_count(self) -> int: ...
+    @property
+    def is_over(self) -> bool: ...
+    @property
+    def scenario_json(self) -> str: ...
+    @property
+    def rule_names(self) -> list[str]: ...
+
+class VecWorld:
+    """N worlds stepped in Rust with the GIL released; next-step autoreset."""
+
+    def __init__(self, num_envs: int, scenario_json: str | None = None) -> None: ...
+    @property
+    def num_envs(self) -> int: ...
+    @property
+    def seeds(self) -> list[int]: ...
+    def reset(self, seed: int) -> npt.NDArray[np.float32]: ...
+    def step(
+        self, actions: npt.NDArray[np.float32] | npt.NDArray[np.float64]
+    ) -> tuple[
+        npt.NDArray[np.float32],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.int8],
+        npt.NDArray[np.uint64],
+    ]: ...
+    def render(self, index: int = 0, pixels_per_metre: float = 6.0) -> npt.NDArray[np.uint8]: ...
+
+class OptionEnv:
+    """One option's environment as `train low` trains it (normalised actions)."""
+
+    obs_len: int
+    def __init__(
+        self,
+        option: str,
+        scenario_json: str | None = None,
+        additional_ltl: bool = True,
+        params_json: str | None = None,
+    ) -> None: ...
+    def reset(self, seed: int) -> npt.NDArray[np.float32]: ...
+    def step(self, action: npt.ArrayLike) -> StepResult: ...
+    def info(self) -> dict[str, Any]: ...
+    def render(self, pixels_per_metre: float = 6.0) -> npt.NDArray[np.uint8]: ...
+    @property
+    def option(self) -> str: ...
+    @property
+    def additional_ltl(self) -> bool: ...
+    @property
+    def seed(self) -> int: ...
+
+class HighLevelEnv:
+    """The high level over a hierarchy's options; one step one option execution."""
+
+    def __init__(self, hierarchy: str | None = None, scenario_json: str | None = None) -> None: ...
+    def reset(self, seed: int) -> npt.NDArray[np.float32]: ...
+    def step(self, action: int) -> StepResult: ...
+    def observation(self) -> npt.NDArray[np.float32]: ...
+    def action_mask(self) -> npt.NDArray[np.int8]: ...
+    def info(self) -> dict[str, Any]: ...
+    def render(self, pixels_per_metre: float = 6.0) -> npt.NDArray[np.uint8]: ...
+    @property
+    def violation_reward(self) -> float: ...
+    @property
+    def seed(self) -> int: ...
+
+class Monitor:
+    """An exact incremental LTL3 monitor of one formula over named APs."""
+
+    def __init__(self, formula: str, aps: list[str] | None = None) -> None: ...
+    def step(self, state: State) -> Verdict: ...
+    def run(self, states: Iterable[State]) -> list[Verdict]: ...
+    @property
+    def verdict(self) -> Verdict: ...
+    def finite_verdict(self) -> bool: ...
+    def reset(self) -> None: ...
+    @property
+    def aps(self) -> list[str]: ...
+    @property
+    def formula(self) -> str: ...
+    def bits(self, state: State) -> int: ...
+
+class Hierarchy:
+    """A hierarchy file loaded (the programmed one without a path)."""
+
+    def __init__(self, path: str | None = None) -> None: ...
+    def act(
+        self,
+        env: HighLevelEnv,
+        mcts_iterations: int | None = None,
+        mcts_depth: int | None = None,
+        mcts_exploration: float | None = None,
+    ) -> str: ...
+    def episode(
+        self,
+        seed: int = 0,
+        mcts_iterations: int | None = None,
+        mcts_depth: int | None = None,
+        mcts_exploration: float | None = None,
+        trace: bool = False,
+    ) -> dict[str, Any]: ...
+    def evaluate_json(
+        self,
+        episodes: int = 1000,
+        seed: int = 0,
+        jobs: int = 1,
+        mcts_iterations: int | None = None,
+        mcts_depth: int | None = None,
+        mcts_exploration: float | None = None,
+    ) -> str: ...
+    def evaluate_option_json(
+        self, option: str, episodes: int = 1000, seed: int = 0, jobs: int = 1
+    ) -> str: ...
+    @property
+    def options(self) -> list[str]: ...
+    @property
+    def path(self) -> str | None: ...
+    @property
+    def config_json(self) -> str: ...
+    @property
+    def scenario_json(self) -> str: ...
