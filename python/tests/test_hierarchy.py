@@ -10,7 +10,7 @@ import pytest
 import wisemove
 from conftest import cli_binary
 
-REPORT_KEYS = {"episodes", "seed", "success", "violation", "collision", "timeout", "batch_stats", "batches", "mean_steps", "mean_options"}
+REPORT_KEYS = {"episodes", "seed", "success", "violation", "collision", "timeout", "batch_stats", "batches", "mean_steps", "mean_options", "interaction"}
 
 
 def test_programmed_evaluation_report(root) -> None:
