@@ -25,9 +25,11 @@ pub struct OptionEnvStep {
     pub obs: OptionObs,
     /// The low-level reward.
     pub reward: f64,
-    /// The episode ended other than by the option's timeout.
+    /// The option ended other than by a time limit (success, a collision, a
+    /// violation, a violated precondition or additional-LTL property).
     pub terminated: bool,
-    /// The option reached its timeout (a time limit, for bootstrapping).
+    /// The option ended at a time limit: its own timeout or the world's episode
+    /// step limit (learners bootstrap here).
     pub truncated: bool,
     /// The episode ended with the option's success.
     pub success: bool,
@@ -135,13 +137,17 @@ impl OptionEnv {
             termination,
             Some(Termination::Success) | Some(Termination::EpisodeEnded(OutcomeKind::Success))
         );
+        // a time limit (the option's own or the world's episode limit) truncates; every
+        // other end terminates, so learners bootstrap exactly at time limits
+        let time_limit = matches!(
+            termination,
+            Some(Termination::Timeout) | Some(Termination::EpisodeEnded(OutcomeKind::Timeout))
+        );
         Ok(OptionEnvStep {
             obs: observe(self.kind, &self.world),
             reward: s.reward,
-            terminated: termination
-                .as_ref()
-                .is_some_and(|t| !matches!(t, Termination::Timeout)),
-            truncated: matches!(termination, Some(Termination::Timeout)),
+            terminated: termination.is_some() && !time_limit,
+            truncated: time_limit,
             success,
             termination,
         })

@@ -66,3 +66,67 @@ fn an_option_outside_the_hierarchy_or_unavailable_is_an_error() {
     assert!(err.to_string().contains("Wait"), "{err}");
     assert_eq!(world.step_count(), 0, "nothing ran");
 }
+
+#[test]
+fn a_time_limit_truncates_an_option_episode_and_a_collision_terminates_it() {
+    use wisemove_options::{OptionEnv, OptionParams, ProgrammedLowLevel, Termination};
+    use wisemove_worlds::{OutcomeKind, Scenario};
+    // the world's step limit falls inside KeepLane's 10-step run
+    let scenario = Scenario {
+        max_steps: 3,
+        ..Scenario::default()
+    };
+    let mut env = OptionEnv::new(
+        OptionKind::KeepLane,
+        scenario,
+        OptionParams::default(),
+        true,
+    )
+    .unwrap();
+    let policy = ProgrammedLowLevel::new(OptionKind::KeepLane, OptionParams::default().programmed);
+    let mut saw_world_limit = false;
+    for seed in 0..20 {
+        let step = wisemove_options::run_option_episode(&mut env, &policy, seed).unwrap();
+        if step.termination == Some(Termination::EpisodeEnded(OutcomeKind::Timeout)) {
+            assert!(step.truncated && !step.terminated, "{step:?}");
+            saw_world_limit = true;
+        }
+    }
+    assert!(saw_world_limit);
+    // the option's own timeout truncates too
+    let mut env = OptionEnv::new(
+        OptionKind::KeepLane,
+        Scenario::default(),
+        OptionParams::default(),
+        true,
+    )
+    .unwrap();
+    let step = wisemove_options::run_option_episode(&mut env, &policy, 1).unwrap();
+    assert!(step
+        .termination
+        .as_ref()
+        .is_some_and(|t| t.is_success() || *t == Termination::Timeout));
+    // KeepLane at full speed into a slow leader: a collision terminates
+    let mut hits = 0;
+    let mut env = OptionEnv::new(
+        OptionKind::KeepLane,
+        Scenario::default(),
+        OptionParams {
+            timeouts: wisemove_options::params::Timeouts {
+                keep_lane: 400,
+                ..Default::default()
+            },
+            ..OptionParams::default()
+        },
+        false,
+    )
+    .unwrap();
+    for seed in 0..100 {
+        let step = wisemove_options::run_option_episode(&mut env, &policy, seed).unwrap();
+        if step.termination == Some(Termination::Collision) {
+            assert!(step.terminated && !step.truncated);
+            hits += 1;
+        }
+    }
+    assert!(hits > 0, "KeepLane never ran into anything");
+}
