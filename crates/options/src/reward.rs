@@ -9,7 +9,7 @@
 //! additional-LTL violation is paid by its property's own reward).
 
 use wisemove_worlds::geometry::wrap_angle;
-use wisemove_worlds::{Ap, World};
+use wisemove_worlds::World;
 
 use crate::kind::OptionKind;
 use crate::params::LowLevelRewards;
@@ -18,8 +18,9 @@ use crate::run::Termination;
 /// The speed `kind` aims at on the world's current state, m/s:
 /// KeepLane and ChangeLane the speed limit; Follow the vehicle ahead's speed (the
 /// limit without one); Stop the speed from which the planned braking stops at the
-/// stop point (0 past it); Wait 0 until it holds priority with the intersection
-/// clear (or has entered), the speed limit after.
+/// stop point (0 past it); Wait 0 until the ego may enter
+/// (`wisemove_worlds::drivers::ego_may_enter`: stopped, holding priority, the way
+/// clear, or already entered), the speed limit after.
 pub fn reference_speed(kind: OptionKind, world: &World) -> f64 {
     let sc = world.scenario();
     let limit = sc.vehicle.speed_limit;
@@ -36,9 +37,7 @@ pub fn reference_speed(kind: OptionKind, world: &World) -> f64 {
                 .min(limit)
         }
         OptionKind::Wait => {
-            let go = world.ap(Ap::HasEnteredIntersection)
-                || (world.ap(Ap::HighestPriority) && world.ap(Ap::IntersectionIsClear));
-            if go {
+            if wisemove_worlds::drivers::ego_may_enter(world) {
                 limit
             } else {
                 0.0
