@@ -818,5 +818,34 @@ mod tests {
         );
         let err = Scenario::from_json(r#"{"dt": -0.1}"#).unwrap_err();
         assert!(err.to_string().contains("`dt`"), "{err}");
+        for (json, field) in [
+            (
+                r#"{"traffic": {"arrival_rate": -1}}"#,
+                "traffic.arrival_rate",
+            ),
+            (
+                r#"{"traffic": {"arrival_rate": 20}}"#,
+                "traffic.arrival_rate",
+            ),
+            (
+                r#"{"traffic": {"slow_speed_min": 0.5, "slow_speed_max": 0.3}}"#,
+                "traffic.slow_speed_max",
+            ),
+            (
+                r#"{"drivers": {"uncertainty": {"reaction_delay_min": 2, "reaction_delay_max": 1}}}"#,
+                "drivers.uncertainty.reaction_delay_max",
+            ),
+            (
+                r#"{"drivers": {"uncertainty": {"priority_jump_probability": 1.5}}}"#,
+                "drivers.uncertainty.priority_jump_probability",
+            ),
+            (
+                r#"{"drivers": {"uncertainty": {"speed_spread": 1.0}}}"#,
+                "drivers.uncertainty.speed_spread",
+            ),
+        ] {
+            let err = Scenario::from_json(json).unwrap_err().to_string();
+            assert!(err.contains(field), "{json}: {err}");
+        }
     }
 }
