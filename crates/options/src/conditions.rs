@@ -1,5 +1,5 @@
 //! Each option's LTL conditions, compiled once into an [`OptionLibrary`]:
-//! its precondition (DESIGN §4, Table 1, exactly), its *additional LTL* (group
+//! its precondition (the paper's Table 1, exactly), its *additional LTL* (group
 //! [`ADDITIONAL_GROUP`], switched as one for the paper's Table 2 ablation) and its
 //! success condition.
 //!
@@ -19,7 +19,7 @@ use crate::params::OptionParams;
 /// The group name of the additional-LTL properties.
 pub const ADDITIONAL_GROUP: &str = "additional";
 
-/// The precondition of `kind`, as a verifier formula (DESIGN §4).
+/// The precondition of `kind`, as a verifier formula (the paper's Table 1).
 pub fn precondition(kind: OptionKind) -> &'static str {
     match kind {
         OptionKind::KeepLane => "true",

@@ -1,6 +1,6 @@
 //! # wisemove-options
 //!
-//! Options (manoeuvres, DESIGN §4): KeepLane, Stop, Wait, Follow and ChangeLane,
+//! Options (manoeuvres, see docs/architecture.md): KeepLane, Stop, Wait, Follow and ChangeLane,
 //! their LTL conditions, option-level training environments, programmed policies
 //! and the JSON hierarchy.
 //!

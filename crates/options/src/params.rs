@@ -28,7 +28,7 @@ pub struct OptionParams {
 }
 
 /// Each option's timeout, in world steps (one step is the scenario's `dt`, 0.1 s by
-/// default). DESIGN §4 asks for "about one second": that is the default of the
+/// default). About one second of driving: that is the default of the
 /// options that have no natural end (KeepLane, Follow); Stop, Wait and ChangeLane
 /// get the time their manoeuvre needs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -183,8 +183,7 @@ pub struct StartParams {
     /// speed before the stop region or the road's end, s. Default 4.0.
     pub change_lane_room: f64,
     /// Wait starts only if, when the ego has stopped, another vehicle is queued
-    /// ahead of it or in the intersection (DESIGN §4: "others queued or
-    /// crossing"). Default true.
+    /// ahead of it or in the intersection (others queued or crossing). Default true.
     pub wait_needs_traffic: bool,
     /// Longest drive to the stop before a Wait start is given up, steps.
     /// Default 400.

@@ -1,4 +1,4 @@
-//! The option environments' starting states (DESIGN §4), drawn from a seeded
+//! The option environments' starting states (docs/architecture.md, Options), drawn from a seeded
 //! generator. Each attempt resets the world on a fresh seed (random traffic), then
 //! places the ego by hand among that traffic; an attempt is rejected when a body
 //! would overlap, an other vehicle behind the ego could not stop behind it, the

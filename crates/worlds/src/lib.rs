@@ -1,6 +1,6 @@
 //! # wisemove-worlds
 //!
-//! The `simple_intersection` world (DESIGN §2): road geometry, vehicle dynamics, other
+//! The `simple_intersection` world (docs/architecture.md, docs/benchmark.md): road geometry, vehicle dynamics, other
 //! drivers, all-way-stop priority, scenario sampling, collisions, atomic propositions,
 //! traffic rules, observations, episode traces and rendering.
 //!

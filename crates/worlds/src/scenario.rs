@@ -1,4 +1,4 @@
-//! The [`Scenario`]: every constant of the world (DESIGN §2) in one serde struct.
+//! The [`Scenario`]: every constant of the world in one serde struct.
 //!
 //! Each field's doc comment gives its meaning, unit and default; [`Scenario::default`]
 //! is the one place where the defaults live. A scenario file is JSON with any subset

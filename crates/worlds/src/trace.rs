@@ -1,4 +1,4 @@
-//! Episode traces as JSON Lines (DESIGN §2, "Traces and rendering").
+//! Episode traces as JSON Lines.
 //!
 //! A trace file is one [`HeaderLine`], then one [`StepLine`] per step, then one
 //! [`OutcomeLine`]. Tools check this exact shape, so field names here are part of the

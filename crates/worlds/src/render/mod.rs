@@ -1,4 +1,4 @@
-//! Rendering of episode traces (DESIGN §2, "Traces and rendering"): PNG frames, an
+//! Rendering of episode traces: PNG frames, an
 //! animated GIF and one self-contained HTML replay page.
 //!
 //! Everything is drawn by a small rasteriser of our own ([`Frame`]) with a built-in
