@@ -8,7 +8,6 @@
 
 use std::path::Path;
 
-use candle_core::Tensor;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -16,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use crate::checkpoint::{self, Checkpoint};
 use crate::env::{ContinuousEnv, EnvStep};
 use crate::error::TrainError;
-use crate::nn::{flat, scalar, Activation, Adam, AdamConfig, Mlp, DEVICE};
+use crate::nn::{Activation, Adam, AdamConfig, Mlp, Tape};
 use crate::noise::{Noise, NoiseConfig};
 use crate::offpolicy::{self, LoopState, Losses, OffPolicy, Progress, RunOptions, Trained};
 use crate::replay::{Batch, ReplayBuffer, Transition};
@@ -114,6 +113,43 @@ pub struct Ddpg {
     replay: ReplayBuffer,
     noise: Noise,
     batch: Batch,
+    work: Work,
+}
+
+/// Buffers of the update and of acting, reused (nothing is allocated per step).
+#[derive(Debug, Clone, Default)]
+struct Work {
+    /// Tapes of the online actor, the online critic and the target networks.
+    actor_tape: Tape,
+    critic_tape: Tape,
+    target_tape: Tape,
+    /// A tape for acting (one row).
+    act_tape: Tape,
+    /// `batch × (obs + act)`: critic inputs.
+    sa: Vec<f32>,
+    /// TD targets.
+    y: Vec<f32>,
+    /// Gradient of a loss with respect to the critic's output.
+    dq: Vec<f32>,
+    /// Gradient of the actor loss with respect to the critic's input, and its
+    /// action columns (the gradient with respect to μ(s)).
+    d_sa: Vec<f32>,
+    d_pi: Vec<f32>,
+    /// Parameter gradients.
+    actor_grads: Vec<f32>,
+    critic_grads: Vec<f32>,
+    /// The action being taken, normalised and in the environment's units.
+    action: Vec<f32>,
+    env_action: Vec<f32>,
+}
+
+/// Rows `[s | a]` of `s` (`rows × sd`) and `a` (`rows × ad`) into `out`.
+fn concat_rows(s: &[f32], a: &[f32], (sd, ad): (usize, usize), out: &mut Vec<f32>) {
+    out.clear();
+    for (sr, ar) in s.chunks_exact(sd).zip(a.chunks_exact(ad)) {
+        out.extend_from_slice(sr);
+        out.extend_from_slice(ar);
+    }
 }
 
 /// What `state.json` holds for DDPG besides the tensors.
@@ -170,13 +206,18 @@ impl Ddpg {
             rng,
         )?;
         Ok(Self {
-            actor_target: actor.deep_clone()?,
-            critic_target: critic.deep_clone()?,
-            actor_opt: Adam::new(actor.vars(), config.actor_adam),
-            critic_opt: Adam::new(critic.vars(), config.critic_adam),
+            actor_target: actor.clone(),
+            critic_target: critic.clone(),
+            actor_opt: Adam::new(actor.params().len(), config.actor_adam),
+            critic_opt: Adam::new(critic.params().len(), config.critic_adam),
             replay: ReplayBuffer::new(config.buffer_capacity, obs_dim, act_dim),
             noise: Noise::new(config.noise, act_dim),
             batch: Batch::default(),
+            work: Work {
+                actor_grads: vec![0.0; actor.params().len()],
+                critic_grads: vec![0.0; critic.params().len()],
+                ..Work::default()
+            },
             actor,
             critic,
             obs_dim,
@@ -201,52 +242,88 @@ impl Ddpg {
         }
     }
 
-    /// One gradient step of critic and actor, then the soft target update.
+    /// One gradient step of critic and actor on a minibatch sampled from the
+    /// replay buffer, then the soft target update.
     pub fn update(&mut self, rng: &mut impl Rng) -> Result<Losses, TrainError> {
-        // Sample a minibatch.
-        let (b, od, ad) = (self.config.batch_size, self.obs_dim, self.act_dim);
-        self.replay.sample(b, rng, &mut self.batch);
-        let obs = Tensor::from_slice(&self.batch.obs, (b, od), &DEVICE)?;
-        let act = Tensor::from_slice(&self.batch.actions, (b, ad), &DEVICE)?;
-        let next = Tensor::from_slice(&self.batch.next_obs, (b, od), &DEVICE)?;
+        self.replay
+            .sample(self.config.batch_size, rng, &mut self.batch);
+        Ok(self.update_on_batch())
+    }
 
-        // Critic loss: (Q(s, a) - (r + γ (1 - terminated) Q'(s', μ'(s'))))².
-        let next_act = self.actor_target.forward_frozen(&next)?;
-        let q_next = flat(
-            &self
-                .critic_target
-                .forward_frozen(&Tensor::cat(&[&next, &next_act], 1)?)?,
-        )?;
-        let y: Vec<f32> = (0..b)
-            .map(|i| {
-                self.batch.rewards[i]
-                    + self.config.gamma * (1.0 - self.batch.terminated[i]) * q_next[i]
-            })
-            .collect();
-        let y = Tensor::from_vec(y, (b, 1), &DEVICE)?;
-        let q = self.critic.forward(&Tensor::cat(&[&obs, &act], 1)?)?;
-        let critic_loss = (q - y)?.sqr()?.mean_all()?;
-        self.critic_opt.step(&critic_loss.backward()?)?;
+    /// The update of [`Ddpg::update`] on the minibatch in `self.batch`.
+    fn update_on_batch(&mut self) -> Losses {
+        let (b, od, ad) = (self.batch.size, self.obs_dim, self.act_dim);
+        let gamma = self.config.gamma;
+        let batch = &self.batch;
+        let Work {
+            actor_tape,
+            critic_tape,
+            target_tape,
+            sa,
+            y,
+            dq,
+            d_sa,
+            d_pi,
+            actor_grads,
+            critic_grads,
+            ..
+        } = &mut self.work;
 
-        // Actor loss: -Q(s, μ(s)), differentiated through the (frozen) critic into
-        // the actor's parameters only.
-        let pi = self.actor.forward(&obs)?;
-        let actor_loss = self
-            .critic
-            .forward_frozen(&Tensor::cat(&[&obs, &pi], 1)?)?
-            .mean_all()?
-            .neg()?;
-        self.actor_opt.step(&actor_loss.backward()?)?;
+        // Critic target: r + γ (1 - terminated) Q'(s', μ'(s')).
+        let next_act = self.actor_target.forward(&batch.next_obs, b, target_tape);
+        concat_rows(&batch.next_obs, next_act, (od, ad), sa);
+        let q_next = self.critic_target.forward(sa, b, target_tape);
+        y.clear();
+        y.extend(
+            (0..b).map(|i| batch.rewards[i] + gamma * (1.0 - batch.terminated[i]) * q_next[i]),
+        );
+
+        // Critic loss: mean (Q(s, a) - y)²; its gradient 2 (Q - y) / B.
+        concat_rows(&batch.obs, &batch.actions, (od, ad), sa);
+        let q = self.critic.forward(sa, b, critic_tape);
+        dq.clear();
+        dq.extend(
+            q.iter()
+                .zip(y.iter())
+                .map(|(q, y)| 2.0 * (q - y) / b as f32),
+        );
+        let critic_loss = q
+            .iter()
+            .zip(y.iter())
+            .map(|(q, y)| (q - y) * (q - y))
+            .sum::<f32>()
+            / b as f32;
+        self.critic
+            .backward(critic_tape, dq, Some(critic_grads), None);
+        self.critic_opt.step(self.critic.params_mut(), critic_grads);
+
+        // Actor loss: -mean Q(s, μ(s)) through the updated critic, differentiated
+        // into the actor's parameters only.
+        let pi = self.actor.forward(&batch.obs, b, actor_tape);
+        concat_rows(&batch.obs, pi, (od, ad), sa);
+        let q = self.critic.forward(sa, b, critic_tape);
+        let actor_loss = -q.iter().sum::<f32>() / b as f32;
+        dq.clear();
+        dq.resize(b, -1.0 / b as f32);
+        d_sa.resize(b * (od + ad), 0.0);
+        self.critic.backward(critic_tape, dq, None, Some(d_sa));
+        d_pi.clear();
+        for row in d_sa.chunks_exact(od + ad) {
+            d_pi.extend_from_slice(&row[od..]);
+        }
+        self.actor
+            .backward(actor_tape, d_pi, Some(actor_grads), None);
+        self.actor_opt.step(self.actor.params_mut(), actor_grads);
 
         // Soft target updates.
         self.actor_target
-            .soft_update_from(&self.actor, self.config.tau)?;
+            .soft_update_from(&self.actor, self.config.tau);
         self.critic_target
-            .soft_update_from(&self.critic, self.config.tau)?;
-        Ok(Losses {
-            value: scalar(&critic_loss)?,
-            policy: Some(scalar(&actor_loss)?),
-        })
+            .soft_update_from(&self.critic, self.config.tau);
+        Losses {
+            value: critic_loss,
+            policy: Some(actor_loss),
+        }
     }
 
     fn tensors(&self) -> Result<Vec<checkpoint::NamedTensor>, TrainError> {
@@ -325,21 +402,22 @@ impl<E: ContinuousEnv + ?Sized> OffPolicy for DdpgOn<'_, E> {
     ) -> Result<EnvStep, TrainError> {
         let agent = &mut *self.0;
         // Act: uniformly random during warm-up, then μ(s) plus noise, clipped.
-        let mut a: Vec<f32> = if step < agent.config.warmup_steps {
-            (0..agent.act_dim)
-                .map(|_| rng.random_range(-1.0..=1.0))
-                .collect()
+        let mut a = std::mem::take(&mut agent.work.action);
+        a.clear();
+        if step < agent.config.warmup_steps {
+            a.extend((0..agent.act_dim).map(|_| rng.random_range(-1.0f32..=1.0)));
         } else {
-            let mut a = agent.actor.forward_one(obs)?;
+            a.extend_from_slice(agent.actor.forward(obs, 1, &mut agent.work.act_tape));
             agent.noise.add(&mut a, rng);
             a.iter_mut().for_each(|x| *x = x.clamp(-1.0, 1.0));
-            a
-        };
-        let mut env_action = a.clone();
+        }
+        let mut env_action = std::mem::take(&mut agent.work.env_action);
+        env_action.clear();
+        env_action.extend_from_slice(&a);
         agent.to_env(&mut env_action);
-        let s = env
-            .step(&env_action, next_obs)
-            .map_err(|source| TrainError::Env { step, source })?;
+        let stepped = env.step(&env_action, next_obs);
+        agent.work.env_action = env_action;
+        let s = stepped.map_err(|source| TrainError::Env { step, source })?;
         // Store.
         agent.replay.push(Transition {
             obs,
@@ -349,7 +427,7 @@ impl<E: ContinuousEnv + ?Sized> OffPolicy for DdpgOn<'_, E> {
             terminated: s.terminated,
             next_mask: 0,
         });
-        a.clear();
+        agent.work.action = a;
         Ok(s)
     }
 
@@ -425,4 +503,135 @@ pub fn train_ddpg<E: ContinuousEnv + ?Sized>(
         steps: state.step,
         end,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use candle_core::{Device, Tensor, Var};
+    use candle_nn::{AdamW, Optimizer, ParamsAdamW};
+
+    use super::*;
+    use crate::nn::tests::{assert_close, candle_forward, candle_vars, flat_all};
+
+    fn adamw(vars: Vec<Var>, c: &AdamConfig) -> AdamW {
+        let p = ParamsAdamW {
+            lr: c.lr as f64,
+            beta1: c.beta1 as f64,
+            beta2: c.beta2 as f64,
+            eps: c.eps as f64,
+            weight_decay: 0.0,
+        };
+        AdamW::new(vars, p).unwrap()
+    }
+
+    fn soft_update(target: &[Var], online: &[Var], tau: f64) {
+        for (t, s) in target.iter().zip(online) {
+            let d = (s.as_tensor() - t.as_tensor()).unwrap();
+            t.set(&(t.as_tensor() + (d * tau).unwrap()).unwrap())
+                .unwrap();
+        }
+    }
+
+    /// Three updates of the agent against the same updates written with candle
+    /// autograd and `candle_nn::AdamW` (the implementation before the hand-written
+    /// passes), on the same minibatches: all four networks agree after each.
+    #[test]
+    fn updates_equal_candle_autograd_and_adamw() {
+        crate::nn::use_single_thread_matmul();
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let config = DdpgConfig::default();
+        let mut agent = Ddpg::new(config.clone(), 3, 1, (vec![-2.0], vec![2.0]), &mut rng).unwrap();
+        for i in 0..300 {
+            let o: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let n: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..1.0)).collect();
+            agent.replay.push(Transition {
+                obs: &o,
+                action: &[rng.random_range(-1.0..1.0)],
+                reward: rng.random_range(-5.0..0.0),
+                next_obs: &n,
+                terminated: i % 7 == 0,
+                next_mask: 0,
+            });
+        }
+        let (actor, critic) = (candle_vars(&agent.actor), candle_vars(&agent.critic));
+        let (actor_t, critic_t) = (
+            candle_vars(&agent.actor_target),
+            candle_vars(&agent.critic_target),
+        );
+        let mut actor_opt = adamw(actor.clone(), &config.actor_adam);
+        let mut critic_opt = adamw(critic.clone(), &config.critic_adam);
+        let (b, dev) = (config.batch_size, &Device::Cpu);
+        for _ in 0..3 {
+            agent.replay.sample(b, &mut rng, &mut agent.batch);
+            let batch = agent.batch.clone();
+            let losses = agent.update_on_batch();
+
+            let t = |v: &[f32], cols: usize| Tensor::from_slice(v, (b, cols), dev).unwrap();
+            let (obs, act, next) = (
+                t(&batch.obs, 3),
+                t(&batch.actions, 1),
+                t(&batch.next_obs, 3),
+            );
+            let (r, done) = (t(&batch.rewards, 1), t(&batch.terminated, 1));
+            let next_act = candle_forward(&agent.actor, &actor_t, &next).detach();
+            let q_next = candle_forward(
+                &agent.critic,
+                &critic_t,
+                &Tensor::cat(&[&next, &next_act], 1).unwrap(),
+            )
+            .detach();
+            let not_done = done.affine(-1.0, 1.0).unwrap();
+            let y = (r + ((not_done * q_next).unwrap() * config.gamma as f64).unwrap()).unwrap();
+            let q = candle_forward(
+                &agent.critic,
+                &critic,
+                &Tensor::cat(&[&obs, &act], 1).unwrap(),
+            );
+            let critic_loss = (q - y).unwrap().sqr().unwrap().mean_all().unwrap();
+            critic_opt.backward_step(&critic_loss).unwrap();
+            let pi = candle_forward(&agent.actor, &actor, &obs);
+            let actor_loss = candle_forward(
+                &agent.critic,
+                &critic,
+                &Tensor::cat(&[&obs, &pi], 1).unwrap(),
+            )
+            .mean_all()
+            .unwrap()
+            .neg()
+            .unwrap();
+            actor_opt.backward_step(&actor_loss).unwrap();
+            soft_update(&actor_t, &actor, config.tau as f64);
+            soft_update(&critic_t, &critic, config.tau as f64);
+
+            let tol = 1e-5;
+            let vals = |vs: &[Var]| flat_all(vs.iter().map(|v| v.as_tensor()));
+            assert_close("critic", agent.critic.params(), &vals(&critic), tol);
+            assert_close("actor", agent.actor.params(), &vals(&actor), tol);
+            assert_close(
+                "critic target",
+                agent.critic_target.params(),
+                &vals(&critic_t),
+                tol,
+            );
+            assert_close(
+                "actor target",
+                agent.actor_target.params(),
+                &vals(&actor_t),
+                tol,
+            );
+            let scalar = |x: &Tensor| x.to_vec0::<f32>().unwrap();
+            assert_close(
+                "critic loss",
+                &[losses.value],
+                &[scalar(&critic_loss)],
+                1e-5,
+            );
+            assert_close(
+                "actor loss",
+                &[losses.policy.unwrap()],
+                &[scalar(&actor_loss)],
+                1e-5,
+            );
+        }
+    }
 }

@@ -11,7 +11,6 @@
 
 use std::path::Path;
 
-use candle_core::{DType, Tensor};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -19,7 +18,7 @@ use serde::{Deserialize, Serialize};
 use crate::checkpoint::{self, Checkpoint};
 use crate::env::{ActionMask, DiscreteEnv, EnvStep, MAX_DISCRETE_ACTIONS};
 use crate::error::TrainError;
-use crate::nn::{flat, scalar, Activation, Adam, AdamConfig, Mlp, DEVICE};
+use crate::nn::{Activation, Adam, AdamConfig, Mlp, Tape};
 use crate::offpolicy::{self, LoopState, Losses, OffPolicy, Progress, RunOptions, Trained};
 use crate::replay::{Batch, ReplayBuffer, Transition};
 
@@ -150,6 +149,26 @@ pub struct Dqn {
     opt: Adam,
     replay: ReplayBuffer,
     batch: Batch,
+    work: Work,
+}
+
+/// Buffers of the update and of acting, reused (nothing is allocated per step).
+#[derive(Debug, Clone, Default)]
+struct Work {
+    /// Tape of the online network (updates).
+    tape: Tape,
+    /// Tape of the target network.
+    target_tape: Tape,
+    /// A tape for acting (one row).
+    act_tape: Tape,
+    /// Q(s', ·) of the online network (double DQN's argmax).
+    q_next_online: Vec<f32>,
+    /// TD targets.
+    y: Vec<f32>,
+    /// Gradient of the loss with respect to Q(s, ·).
+    dq: Vec<f32>,
+    /// Parameter gradients.
+    grads: Vec<f32>,
 }
 
 /// What `state.json` holds for DQN besides the tensors.
@@ -200,10 +219,14 @@ impl Dqn {
         let sizes = [&[obs_dim][..], &config.hidden, &[num_actions]].concat();
         let q = Mlp::new(&sizes, Activation::Relu, Activation::Identity, None, rng)?;
         Ok(Self {
-            q_target: q.deep_clone()?,
-            opt: Adam::new(q.vars(), config.adam),
+            q_target: q.clone(),
+            opt: Adam::new(q.params().len(), config.adam),
             replay: ReplayBuffer::new(config.buffer_capacity, obs_dim, 1),
             batch: Batch::default(),
+            work: Work {
+                grads: vec![0.0; q.params().len()],
+                ..Work::default()
+            },
             q,
             obs_dim,
             num_actions,
@@ -218,54 +241,77 @@ impl Dqn {
 
     /// Q values of one observation, for all actions.
     pub fn q_values(&self, obs: &[f32]) -> Result<Vec<f32>, TrainError> {
-        Ok(self.q.forward_one(obs)?)
+        self.q.forward_one(obs)
     }
 
-    /// One gradient step on a sampled minibatch.
+    /// One gradient step on a minibatch sampled from the replay buffer.
     pub fn update(&mut self, rng: &mut impl Rng) -> Result<Losses, TrainError> {
-        // Sample.
-        let (b, od, n) = (self.config.batch_size, self.obs_dim, self.num_actions);
-        self.replay.sample(b, rng, &mut self.batch);
-        let obs = Tensor::from_slice(&self.batch.obs, (b, od), &DEVICE)?;
-        let next = Tensor::from_slice(&self.batch.next_obs, (b, od), &DEVICE)?;
+        self.replay
+            .sample(self.config.batch_size, rng, &mut self.batch);
+        Ok(self.update_on_batch())
+    }
+
+    /// The update of [`Dqn::update`] on the minibatch in `self.batch`.
+    fn update_on_batch(&mut self) -> Losses {
+        let (b, n) = (self.batch.size, self.num_actions);
+        let (gamma, double, huber) = (self.config.gamma, self.config.double, self.config.huber);
+        let batch = &self.batch;
+        let Work {
+            tape,
+            target_tape,
+            q_next_online,
+            y,
+            dq,
+            grads,
+            ..
+        } = &mut self.work;
 
         // TD target: r + γ (1 - terminated) Q'(s', argmax over valid a' of Q(s', a')).
-        let q_next_target = flat(&self.q_target.forward_frozen(&next)?)?;
-        let q_next_online = if self.config.double {
-            flat(&self.q.forward_frozen(&next)?)?
+        q_next_online.clear();
+        if double {
+            q_next_online.extend_from_slice(self.q.forward(&batch.next_obs, b, tape));
+        }
+        let q_next_target = self.q_target.forward(&batch.next_obs, b, target_tape);
+        let argmax_from = if double {
+            &q_next_online[..]
         } else {
-            q_next_target.clone()
+            q_next_target
         };
-        let y: Vec<f32> = (0..b)
-            .map(|i| {
-                let row = i * n..(i + 1) * n;
-                let boot =
-                    match masked_argmax(&q_next_online[row.clone()], self.batch.next_masks[i]) {
-                        Some(a) => q_next_target[row][a],
-                        None => 0.0,
-                    };
-                self.batch.rewards[i] + self.config.gamma * (1.0 - self.batch.terminated[i]) * boot
-            })
-            .collect();
-        let y = Tensor::from_vec(y, (b, 1), &DEVICE)?;
+        y.clear();
+        y.extend((0..b).map(|i| {
+            let row = i * n..(i + 1) * n;
+            let boot = match masked_argmax(&argmax_from[row.clone()], batch.next_masks[i]) {
+                Some(a) => q_next_target[row][a],
+                None => 0.0,
+            };
+            batch.rewards[i] + gamma * (1.0 - batch.terminated[i]) * boot
+        }));
 
-        // TD loss on Q(s, a) of the actions taken.
-        let actions: Vec<u32> = self.batch.actions.iter().map(|&a| a as u32).collect();
-        let idx = Tensor::from_vec(actions, (b, 1), &DEVICE)?;
-        let q_sa = self.q.forward(&obs)?.gather(&idx, 1)?;
-        let diff = (q_sa - y)?;
-        let loss = if self.config.huber {
-            let a = diff.abs()?;
-            let quad = a.clamp(0f32, 1f32)?;
-            ((quad.sqr()? * 0.5)? + (a - quad)?)?.mean_all()?
-        } else {
-            diff.sqr()?.mean_all()?
-        };
-        self.opt.step(&loss.backward()?)?;
-        Ok(Losses {
-            value: scalar(&loss.to_dtype(DType::F32)?)?,
+        // TD loss on Q(s, a) of the actions taken: mean Huber (δ = 1) or squared
+        // error; only the taken action's output gets a gradient.
+        let q = self.q.forward(&batch.obs, b, tape);
+        dq.clear();
+        dq.resize(b * n, 0.0);
+        let mut loss = 0.0f32;
+        for i in 0..b {
+            let a = batch.actions[i] as usize;
+            let d = q[i * n + a] - y[i];
+            let (l, g) = if !huber {
+                (d * d, 2.0 * d)
+            } else if d.abs() <= 1.0 {
+                (0.5 * d * d, d)
+            } else {
+                (d.abs() - 0.5, d.signum())
+            };
+            loss += l;
+            dq[i * n + a] = g / b as f32;
+        }
+        self.q.backward(tape, dq, Some(grads), None);
+        self.opt.step(self.q.params_mut(), grads);
+        Losses {
+            value: loss / b as f32,
             policy: None,
-        })
+        }
     }
 
     fn tensors(&self) -> Result<Vec<checkpoint::NamedTensor>, TrainError> {
@@ -335,7 +381,7 @@ impl<E: DiscreteEnv + ?Sized> OffPolicy for DqnOn<'_, E> {
         let action = if explore {
             random_valid(mask, agent.num_actions, rng)
         } else {
-            masked_argmax(&agent.q.forward_one(obs)?, mask)
+            masked_argmax(agent.q.forward(obs, 1, &mut agent.work.act_tape), mask)
         }
         .ok_or(TrainError::NoValidAction { step })?;
         let s = env
@@ -366,9 +412,7 @@ impl<E: DiscreteEnv + ?Sized> OffPolicy for DqnOn<'_, E> {
         }
         // Target update.
         if step % agent.config.target_update_every == 0 {
-            agent
-                .q_target
-                .soft_update_from(&agent.q, agent.config.tau)?;
+            agent.q_target.soft_update_from(&agent.q, agent.config.tau);
         }
         Ok(last)
     }
@@ -456,5 +500,112 @@ mod tests {
         assert_eq!(c.epsilon(0), 1.0);
         assert!((c.epsilon(50) - 0.55).abs() < 1e-6);
         assert_eq!(c.epsilon(1000), 0.1);
+    }
+}
+
+#[cfg(test)]
+mod reference {
+    use candle_core::{Device, Tensor, Var};
+    use candle_nn::{AdamW, Optimizer, ParamsAdamW};
+
+    use super::*;
+    use crate::nn::tests::{assert_close, candle_forward, candle_vars, flat_all};
+
+    /// Three updates against the same updates written with candle autograd and
+    /// `candle_nn::AdamW` (the implementation before the hand-written passes) on the
+    /// same minibatches, with masks, double DQN, the Huber loss and an active
+    /// gradient-norm clip: the networks agree after each.
+    #[test]
+    fn updates_equal_candle_autograd_and_adamw() {
+        crate::nn::use_single_thread_matmul();
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let config = DqnConfig {
+            adam: AdamConfig {
+                lr: 1e-3,
+                max_grad_norm: Some(0.05),
+                ..AdamConfig::default()
+            },
+            ..DqnConfig::default()
+        };
+        let (od, n) = (4, 3);
+        let mut agent = Dqn::new(config.clone(), od, n, &mut rng).unwrap();
+        for i in 0..300 {
+            let o: Vec<f32> = (0..od).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let x: Vec<f32> = (0..od).map(|_| rng.random_range(-1.0..1.0)).collect();
+            agent.replay.push(Transition {
+                obs: &o,
+                action: &[rng.random_range(0..n) as f32],
+                // large rewards so that some TD errors are beyond the Huber knee
+                reward: rng.random_range(-3.0..3.0),
+                next_obs: &x,
+                terminated: i % 5 == 0,
+                next_mask: [0b111, 0b101, 0b010, 0][i % 4],
+            });
+        }
+        let q = candle_vars(&agent.q);
+        let q_t = candle_vars(&agent.q_target);
+        let c = config.adam;
+        let mut opt = AdamW::new(
+            q.clone(),
+            ParamsAdamW {
+                lr: c.lr as f64,
+                beta1: c.beta1 as f64,
+                beta2: c.beta2 as f64,
+                eps: c.eps as f64,
+                weight_decay: 0.0,
+            },
+        )
+        .unwrap();
+        let (b, dev) = (config.batch_size, &Device::Cpu);
+        for _ in 0..3 {
+            agent.replay.sample(b, &mut rng, &mut agent.batch);
+            let batch = agent.batch.clone();
+            let losses = agent.update_on_batch();
+
+            let t = |v: &[f32], cols: usize| Tensor::from_slice(v, (b, cols), dev).unwrap();
+            let (obs, next) = (t(&batch.obs, od), t(&batch.next_obs, od));
+            let flat = |x: &Tensor| x.flatten_all().unwrap().to_vec1::<f32>().unwrap();
+            let online_next = flat(&candle_forward(&agent.q, &q, &next));
+            let target_next = flat(&candle_forward(&agent.q, &q_t, &next));
+            let y: Vec<f32> = (0..b)
+                .map(|i| {
+                    let row = i * n..(i + 1) * n;
+                    let boot = masked_argmax(&online_next[row.clone()], batch.next_masks[i])
+                        .map_or(0.0, |a| target_next[row][a]);
+                    batch.rewards[i] + config.gamma * (1.0 - batch.terminated[i]) * boot
+                })
+                .collect();
+            let y = Tensor::from_vec(y, (b, 1), dev).unwrap();
+            let idx: Vec<u32> = batch.actions.iter().map(|&a| a as u32).collect();
+            let idx = Tensor::from_vec(idx, (b, 1), dev).unwrap();
+            let q_sa = candle_forward(&agent.q, &q, &obs).gather(&idx, 1).unwrap();
+            let a = (q_sa - y).unwrap().abs().unwrap();
+            let quad = a.clamp(0f32, 1f32).unwrap();
+            let loss = ((quad.sqr().unwrap() * 0.5).unwrap() + (a - quad).unwrap())
+                .unwrap()
+                .mean_all()
+                .unwrap();
+            let mut grads = loss.backward().unwrap();
+            let gs: Vec<Tensor> = q
+                .iter()
+                .map(|v| grads.get(v.as_tensor()).unwrap().clone())
+                .collect();
+            let norm = flat_all(&gs).iter().map(|g| g * g).sum::<f32>().sqrt();
+            let max = c.max_grad_norm.unwrap();
+            assert!(norm > max, "the clip is active ({norm})");
+            for (v, g) in q.iter().zip(gs) {
+                grads.insert(v.as_tensor(), (g * (max / (norm + 1e-6)) as f64).unwrap());
+            }
+            opt.step(&grads).unwrap();
+
+            let vals = |vs: &[Var]| flat_all(vs.iter().map(|v| v.as_tensor()));
+            assert_close("q", agent.q.params(), &vals(&q), 1e-5);
+            assert_close(
+                "loss",
+                &[losses.value],
+                &[loss.to_vec0::<f32>().unwrap()],
+                1e-5,
+            );
+        }
     }
 }

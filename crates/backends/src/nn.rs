@@ -1,36 +1,68 @@
-//! Networks on candle: an MLP builder with seeded initialisation, Adam with
-//! checkpointable moments, and target-network updates.
+//! Networks for the learners: an MLP with seeded initialisation, its batched forward
+//! and backward passes, Adam with checkpointable moments, and target-network updates,
+//! all on plain `f32` slices.
 //!
-//! Seeded initialisation: candle's `VarBuilder` draws from its own generator, so the
-//! weights here are drawn from the caller's ChaCha RNG (PyTorch's `nn.Linear` default,
-//! U(-1/√fan_in, 1/√fan_in) for weights and biases) and wrapped in `Var`s. Same seed,
-//! same weights.
+//! # Why not candle here (measured, DESIGN §5)
 //!
-//! Adam is implemented here rather than taken from `candle_nn::AdamW`, because AdamW
-//! keeps its moments private and a checkpoint must contain them to resume a run
-//! exactly. The update runs on plain `f32` slices (one copy of each parameter out of
-//! and back into candle), which is also cheaper than a dozen tensor ops per parameter.
+//! The networks were candle `Var`s with autograd until the DDPG benchmark was
+//! profiled (`perf record` of `wisemove bench ddpg`, and a per-phase timer of one
+//! update, 2×64 MLPs, batch 64, one core; the machine shared with other jobs):
 //!
-//! Threads: candle's CPU matmul (gemm) reads `RAYON_NUM_THREADS` on every call and
-//! runs single-threaded when it is `1`. For 64-wide layers one thread is faster than
-//! two (a DDPG update measured 450 µs vs 946 µs), so the binary and the tests set it
-//! to 1 ([`use_single_thread_matmul`]) and parallelise across runs instead.
+//! | candle DDPG update, per phase | µs | share |
+//! |---|---|---|
+//! | minibatch sample + tensors | 11 | 1 % |
+//! | target actor + critic forward | 53 | 7 % |
+//! | critic forward + loss | 24 | 3 % |
+//! | critic backward | 186 | 24 % |
+//! | critic Adam | 65 | 8 % |
+//! | actor forward + critic forward + backward | 371 | 47 % |
+//! | actor Adam | 68 | 9 % |
+//! | soft target updates | 15 | 2 % |
+//! | total | 793 | |
+//!
+//! `perf` put the gemm micro-kernels, the only arithmetic that matters, at about
+//! 20 % of the cycles; the rest went to candle's per-op machinery (strided copies
+//! and elementwise maps 27 %, malloc/free and page faults about 15 %, `Arc` drops,
+//! gradient-store hashing) and to moving every parameter out of and back into a
+//! tensor for Adam (12 %). An update is about 5.6 MFLOP in ~80 small ops, so the
+//! per-op overhead, not the matmuls, bounds the speed: candle is the obstacle for
+//! one-update-per-step training at this size. The hot path is therefore written
+//! out here: the layers' matrices live in one flat parameter vector, a forward pass
+//! records its activations on a reusable [`Tape`], the backward pass computes
+//! weight, bias and input gradients with the register-blocked kernel of
+//! [`kernel`] (about 70-80 GFLOP/s for a 64×64×64 product on this machine), and
+//! Adam and the soft updates are single loops over the flat vectors. Nothing is
+//! allocated per update. The same DDPG update then takes about 1/6 of the time
+//! (the figures are in `crates/cli/src/bench/ddpg.rs`). candle remains the
+//! reference: tests compare forward, gradients and whole DDPG and DQN updates with
+//! candle autograd and `candle_nn::AdamW` to floating-point tolerance.
+//!
+//! Seeded initialisation: weights and biases are drawn from the caller's RNG
+//! (PyTorch's `nn.Linear` default, U(-1/√fan_in, 1/√fan_in)). Same seed, same
+//! weights; same weights and data, same numbers (the kernels fix the order of
+//! every sum, whatever vector width the CPU offers).
 
-use candle_core::{backprop::GradStore, DType, Device, Tensor, Var};
+pub(crate) mod kernel;
+
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::error::TrainError;
+use kernel::{Init, Layout};
+
 /// Make candle's matmul single-threaded for this process (sets `RAYON_NUM_THREADS=1`
-/// unless the user set it). Call it at start-up before other threads exist; rayon
-/// pools built with an explicit thread count are unaffected.
+/// unless the user set it). The learners no longer run on candle; candle computes
+/// the reference results in the tests, and one thread is faster than two there
+/// too. Call it at start-up before other threads exist.
 pub fn use_single_thread_matmul() {
     if std::env::var_os("RAYON_NUM_THREADS").is_none() {
         std::env::set_var("RAYON_NUM_THREADS", "1");
     }
 }
 
-/// The device everything runs on.
-pub const DEVICE: Device = Device::Cpu;
+/// Outputs narrower than this use the dot-product kernel (a column block of
+/// [`kernel::matmul`] would be mostly empty).
+const NARROW: usize = 8;
 
 /// Nonlinearity after a layer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -45,24 +77,65 @@ pub enum Activation {
 }
 
 impl Activation {
-    fn apply(self, x: Tensor) -> candle_core::Result<Tensor> {
+    /// Apply in place.
+    fn apply(self, xs: &mut [f32]) {
         match self {
-            Activation::Relu => x.relu(),
-            Activation::Tanh => x.tanh(),
-            Activation::Identity => Ok(x),
+            Activation::Relu => xs.iter_mut().for_each(|x| *x = x.max(0.0)),
+            Activation::Tanh => xs.iter_mut().for_each(|x| *x = x.tanh()),
+            Activation::Identity => {}
+        }
+    }
+
+    /// Turn the gradient with respect to the outputs `y` into the gradient with
+    /// respect to the inputs, in place (from the outputs alone: ReLU's derivative is
+    /// `y > 0`, tanh's `1 - y²`).
+    fn backward(self, y: &[f32], d: &mut [f32]) {
+        match self {
+            // a select, not a branch, so that it vectorises
+            Activation::Relu => d
+                .iter_mut()
+                .zip(y)
+                .for_each(|(d, &y)| *d = if y > 0.0 { *d } else { 0.0 }),
+            Activation::Tanh => d.iter_mut().zip(y).for_each(|(d, &y)| *d *= 1.0 - y * y),
+            Activation::Identity => {}
         }
     }
 }
 
 /// A multilayer perceptron: affine layers with `hidden` activations between them and
-/// `output` after the last. Weights are stored `in × out` so that `x·W + b` needs no
-/// transpose.
-#[derive(Debug, Clone)]
+/// `output` after the last. All parameters are one vector, layer by layer `W₀, b₀,
+/// W₁, b₁, …`, each `W` stored `in × out` row-major so that a layer is `x·W + b`.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Mlp {
-    /// `(weight in×out, bias out)` per layer.
-    layers: Vec<(Var, Var)>,
+    sizes: Vec<usize>,
     hidden: Activation,
     output: Activation,
+    params: Vec<f32>,
+}
+
+/// The activations of one batch forward pass (kept for the backward pass) and the
+/// backward pass's buffers. Reuse one per call site: nothing is allocated once
+/// the buffers have grown to the batch size.
+#[derive(Debug, Clone, Default)]
+pub struct Tape {
+    rows: usize,
+    /// `acts[0]` the input, `acts[l + 1]` the output of layer `l`.
+    acts: Vec<Vec<f32>>,
+    dz: Vec<f32>,
+    dprev: Vec<f32>,
+    scratch: Vec<f32>,
+}
+
+impl Tape {
+    /// The output of the last forward pass, `rows × out` row-major.
+    pub fn output(&self) -> &[f32] {
+        self.acts.last().map_or(&[], |v| &v[..])
+    }
+}
+
+fn resized(v: &mut Vec<f32>, n: usize) -> &mut [f32] {
+    v.resize(n, 0.0);
+    &mut v[..n]
 }
 
 impl Mlp {
@@ -75,8 +148,13 @@ impl Mlp {
         output: Activation,
         final_init: Option<f32>,
         rng: &mut impl Rng,
-    ) -> candle_core::Result<Self> {
-        let mut layers = Vec::with_capacity(sizes.len().saturating_sub(1));
+    ) -> Result<Self, TrainError> {
+        if sizes.len() < 2 || sizes.contains(&0) {
+            return Err(TrainError::Config(format!(
+                "an MLP needs at least an input and an output size, all positive; got {sizes:?}"
+            )));
+        }
+        let mut params = Vec::new();
         for (k, pair) in sizes.windows(2).enumerate() {
             let (fan_in, fan_out) = (pair[0], pair[1]);
             let last = k + 2 == sizes.len();
@@ -84,117 +162,203 @@ impl Mlp {
                 (true, Some(b)) => b,
                 _ => 1.0 / (fan_in as f32).sqrt(),
             };
-            let mut draw = |n: usize| -> Vec<f32> {
-                (0..n).map(|_| rng.random_range(-bound..=bound)).collect()
-            };
-            let w = Var::from_tensor(&Tensor::from_vec(
-                draw(fan_in * fan_out),
-                (fan_in, fan_out),
-                &DEVICE,
-            )?)?;
-            let b = Var::from_tensor(&Tensor::from_vec(draw(fan_out), fan_out, &DEVICE)?)?;
-            layers.push((w, b));
+            for _ in 0..fan_in * fan_out + fan_out {
+                params.push(rng.random_range(-bound..=bound));
+            }
         }
         Ok(Self {
-            layers,
+            sizes: sizes.to_vec(),
             hidden,
             output,
+            params,
         })
     }
 
-    /// Forward a batch `rows × in` to `rows × out`, tracking gradients of the
-    /// parameters.
-    pub fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
-        self.forward_with(x, |v| v.as_tensor().clone())
+    /// Layer sizes, input first.
+    pub fn sizes(&self) -> &[usize] {
+        &self.sizes
     }
 
-    /// Forward with the parameters treated as constants: no gradient reaches them
-    /// (gradients still flow to `x`). Cheaper; for targets, acting, and the DDPG actor
-    /// loss through the critic.
-    pub fn forward_frozen(&self, x: &Tensor) -> candle_core::Result<Tensor> {
-        self.forward_with(x, Var::as_detached_tensor)
+    /// Number of layers.
+    pub fn num_layers(&self) -> usize {
+        self.sizes.len() - 1
     }
 
-    fn forward_with(
-        &self,
-        x: &Tensor,
-        param: impl Fn(&Var) -> Tensor,
-    ) -> candle_core::Result<Tensor> {
-        let mut h = x.clone();
-        let n = self.layers.len();
-        for (k, (w, b)) in self.layers.iter().enumerate() {
-            h = h.matmul(&param(w))?.broadcast_add(&param(b))?;
-            h = if k + 1 == n {
-                self.output.apply(h)?
-            } else {
-                self.hidden.apply(h)?
-            };
+    /// Input length.
+    pub fn input_len(&self) -> usize {
+        self.sizes[0]
+    }
+
+    /// Output length.
+    pub fn output_len(&self) -> usize {
+        self.sizes[self.sizes.len() - 1]
+    }
+
+    /// All parameters, `W₀, b₀, W₁, b₁, …`.
+    pub fn params(&self) -> &[f32] {
+        &self.params
+    }
+
+    /// All parameters, writable (an optimiser's view).
+    pub fn params_mut(&mut self) -> &mut [f32] {
+        &mut self.params
+    }
+
+    /// Offsets of layer `l`'s weight and bias in [`Mlp::params`].
+    fn offsets(&self, l: usize) -> (usize, usize) {
+        let mut off = 0;
+        for pair in self.sizes.windows(2).take(l) {
+            off += pair[0] * pair[1] + pair[1];
         }
-        Ok(h)
+        (off, off + self.sizes[l] * self.sizes[l + 1])
     }
 
-    /// Forward one input vector (no gradients).
-    pub fn forward_one(&self, x: &[f32]) -> candle_core::Result<Vec<f32>> {
-        let t = Tensor::from_slice(x, (1, x.len()), &DEVICE)?;
-        self.forward_frozen(&t)?.flatten_all()?.to_vec1()
+    /// Layer `l`'s weight (`in × out` row-major) and bias.
+    pub fn layer(&self, l: usize) -> (&[f32], &[f32]) {
+        let (w, b) = self.offsets(l);
+        let n = self.sizes[l + 1];
+        (&self.params[w..b], &self.params[b..b + n])
     }
 
-    /// The parameters, `w0, b0, w1, b1, …`.
-    pub fn vars(&self) -> Vec<Var> {
-        self.layers
-            .iter()
-            .flat_map(|(w, b)| [w.clone(), b.clone()])
-            .collect()
+    fn activation(&self, l: usize) -> Activation {
+        if l + 1 == self.num_layers() {
+            self.output
+        } else {
+            self.hidden
+        }
+    }
+
+    /// Forward a batch `x` (`rows × in` row-major); returns `rows × out`. The
+    /// activations stay on `tape` for [`Mlp::backward`].
+    pub fn forward<'t>(&self, x: &[f32], rows: usize, tape: &'t mut Tape) -> &'t [f32] {
+        assert_eq!(x.len(), rows * self.input_len(), "input is rows × in");
+        let layers = self.num_layers();
+        tape.rows = rows;
+        tape.acts.resize_with(layers + 1, Vec::new);
+        tape.acts[0].clear();
+        tape.acts[0].extend_from_slice(x);
+        for l in 0..layers {
+            let (k, n) = (self.sizes[l], self.sizes[l + 1]);
+            let (w, b) = self.layer(l);
+            let (done, rest) = tape.acts.split_at_mut(l + 1);
+            let input = &done[l][..rows * k];
+            let out = resized(&mut rest[0], rows * n);
+            if n >= NARROW {
+                kernel::matmul(out, input, Layout::RowMajor, w, (rows, k, n), Init::Row(b));
+            } else {
+                let wt = resized(&mut tape.scratch, n * k);
+                kernel::transpose(w, (k, n), wt);
+                kernel::matmul_dot(out, input, wt, (rows, k, n), Init::Row(b));
+            }
+            self.activation(l).apply(out);
+        }
+        tape.output()
+    }
+
+    /// Backward pass of the last [`Mlp::forward`] on `tape`, from `d_out`, the
+    /// gradient of the loss with respect to the outputs (`rows × out`). Writes the
+    /// parameter gradients into `grads` (laid out as [`Mlp::params`]; overwritten)
+    /// and the gradient with respect to the input into `d_input` (`rows × in`),
+    /// each when given.
+    pub fn backward(
+        &self,
+        tape: &mut Tape,
+        d_out: &[f32],
+        mut grads: Option<&mut [f32]>,
+        mut d_input: Option<&mut [f32]>,
+    ) {
+        let rows = tape.rows;
+        let layers = self.num_layers();
+        assert_eq!(tape.acts.len(), layers + 1, "forward before backward");
+        assert_eq!(d_out.len(), rows * self.output_len());
+        if let Some(g) = &grads {
+            assert_eq!(g.len(), self.params.len());
+        }
+        let Tape {
+            acts,
+            dz,
+            dprev,
+            scratch,
+            ..
+        } = tape;
+        dz.clear();
+        dz.extend_from_slice(d_out);
+        for l in (0..layers).rev() {
+            let (k, n) = (self.sizes[l], self.sizes[l + 1]);
+            let (x, y) = (&acts[l][..rows * k], &acts[l + 1][..rows * n]);
+            let dzl = &mut dz[..rows * n];
+            self.activation(l).backward(y, dzl);
+            let dzl = &dz[..rows * n];
+            if let Some(g) = grads.as_deref_mut() {
+                let (wo, bo) = self.offsets(l);
+                let (gw, gb) = g[wo..bo + n].split_at_mut(k * n);
+                if n >= NARROW {
+                    // dW = Xᵀ·dZ
+                    kernel::matmul(gw, x, Layout::Transposed, dzl, (k, rows, n), Init::Zero);
+                } else {
+                    // dWᵀ = dZᵀ·X, then transposed (narrow outputs)
+                    let gwt = resized(scratch, n * k);
+                    kernel::matmul(gwt, dzl, Layout::Transposed, x, (n, rows, k), Init::Zero);
+                    kernel::transpose(gwt, (n, k), gw);
+                }
+                gb.fill(0.0);
+                for r in dzl.chunks_exact(n) {
+                    gb.iter_mut().zip(r).for_each(|(g, d)| *g += d);
+                }
+            }
+            if l == 0 && d_input.is_none() {
+                break;
+            }
+            // dX = dZ·Wᵀ
+            let (w, _) = self.layer(l);
+            let dp = resized(dprev, rows * k);
+            if k >= NARROW {
+                let wt = resized(scratch, n * k);
+                kernel::transpose(w, (k, n), wt);
+                kernel::matmul(dp, dzl, Layout::RowMajor, wt, (rows, n, k), Init::Zero);
+            } else {
+                kernel::matmul_dot(dp, dzl, w, (rows, n, k), Init::Zero);
+            }
+            if l == 0 {
+                if let Some(di) = d_input.as_deref_mut() {
+                    di.copy_from_slice(dp);
+                }
+                break;
+            }
+            std::mem::swap(dz, dprev);
+        }
+    }
+
+    /// Forward one input vector (for acting and evaluation; allocates its result).
+    pub fn forward_one(&self, x: &[f32]) -> Result<Vec<f32>, TrainError> {
+        if x.len() != self.input_len() {
+            return Err(TrainError::Config(format!(
+                "network input has {} entries, the network takes {}",
+                x.len(),
+                self.input_len()
+            )));
+        }
+        Ok(self.forward(x, 1, &mut Tape::default()).to_vec())
     }
 
     /// Parameter names under `prefix`: `prefix.0.weight`, `prefix.0.bias`, ….
     pub fn names(&self, prefix: &str) -> Vec<String> {
-        (0..self.layers.len())
+        (0..self.num_layers())
             .flat_map(|k| [format!("{prefix}.{k}.weight"), format!("{prefix}.{k}.bias")])
             .collect()
     }
 
-    /// A copy with its own parameters (for target networks).
-    pub fn deep_clone(&self) -> candle_core::Result<Self> {
-        let layers = self
-            .layers
-            .iter()
-            .map(|(w, b)| {
-                Ok((
-                    Var::from_tensor(&w.as_tensor().copy()?)?,
-                    Var::from_tensor(&b.as_tensor().copy()?)?,
-                ))
-            })
-            .collect::<candle_core::Result<_>>()?;
-        Ok(Self {
-            layers,
-            hidden: self.hidden,
-            output: self.output,
-        })
-    }
-
-    /// `self ← τ·online + (1-τ)·self`, the soft target update (τ = 1 copies).
-    pub fn soft_update_from(&self, online: &Mlp, tau: f32) -> candle_core::Result<()> {
-        for (t, s) in self.vars().iter().zip(online.vars()) {
-            let new = if tau >= 1.0 {
-                s.as_tensor().copy()?
-            } else {
-                let mut tv = flat(t.as_tensor())?;
-                let sv = flat(s.as_tensor())?;
-                for (a, b) in tv.iter_mut().zip(&sv) {
-                    *a += tau * (b - *a);
-                }
-                Tensor::from_vec(tv, t.shape(), &DEVICE)?
-            };
-            t.set(&new)?;
+    /// `self ← τ·online + (1-τ)·self`, the soft target update (τ ≥ 1 copies).
+    pub fn soft_update_from(&mut self, online: &Mlp, tau: f32) {
+        assert_eq!(self.params.len(), online.params.len());
+        if tau >= 1.0 {
+            self.params.copy_from_slice(&online.params);
+        } else {
+            for (t, &s) in self.params.iter_mut().zip(&online.params) {
+                *t += tau * (s - *t);
+            }
         }
-        Ok(())
     }
-}
-
-/// A tensor's values as one flat vector.
-pub(crate) fn flat(t: &Tensor) -> candle_core::Result<Vec<f32>> {
-    t.flatten_all()?.to_vec1::<f32>()
 }
 
 /// Adam hyperparameters.
@@ -226,49 +390,75 @@ impl Default for AdamConfig {
     }
 }
 
-/// Adam (Kingma & Ba, with PyTorch's bias correction) over a fixed list of `Var`s,
-/// with its moments kept as plain vectors so that they can be checkpointed.
-#[derive(Debug, Clone)]
+/// Adam (Kingma & Ba, with PyTorch's bias correction) over one flat parameter
+/// vector, with its moments kept so that they can be checkpointed.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Adam {
     /// Hyperparameters.
     pub config: AdamConfig,
-    vars: Vec<Var>,
     /// Updates done so far.
     pub t: u64,
-    /// First moments, one per var.
-    pub m: Vec<Vec<f32>>,
-    /// Second moments, one per var.
-    pub v: Vec<Vec<f32>>,
+    /// First moments, one per parameter.
+    pub m: Vec<f32>,
+    /// Second moments, one per parameter.
+    pub v: Vec<f32>,
+}
+
+/// Moments smaller than this are set to zero. A parameter whose gradient stays zero
+/// (a dead ReLU unit) would otherwise decay its first moment into the subnormal
+/// range within ~800 updates, where every arithmetic operation on it takes a slow
+/// microcode path (measured: Adam was 29 % of a DDPG update, 5 % after this). Its
+/// contribution to an update, `lr·m/(√v + ε)`, is below 1e-24 anyway.
+const MOMENT_FLUSH: f32 = 1e-30;
+
+/// Partial sums of [`grad_norm`].
+const NORM_LANES: usize = 16;
+
+/// √(Σ g²) as [`NORM_LANES`] interleaved sums added pairwise (vectorisable, and
+/// the same number on every CPU).
+fn grad_norm(g: &[f32]) -> f32 {
+    let mut acc = [0f32; NORM_LANES];
+    let chunks = g.chunks_exact(NORM_LANES);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for l in 0..NORM_LANES {
+            acc[l] += c[l] * c[l];
+        }
+    }
+    for (l, x) in rest.iter().enumerate() {
+        acc[l] += x * x;
+    }
+    let mut w = NORM_LANES;
+    while w > 1 {
+        w /= 2;
+        for l in 0..w {
+            acc[l] += acc[l + w];
+        }
+    }
+    acc[0].sqrt()
 }
 
 impl Adam {
-    /// An optimiser for `vars` with zero moments.
-    pub fn new(vars: Vec<Var>, config: AdamConfig) -> Self {
-        let m: Vec<Vec<f32>> = vars.iter().map(|v| vec![0.0; v.elem_count()]).collect();
+    /// An optimiser for `n` parameters with zero moments.
+    pub fn new(n: usize, config: AdamConfig) -> Self {
         Self {
             config,
             t: 0,
-            v: m.clone(),
-            m,
-            vars,
+            m: vec![0.0; n],
+            v: vec![0.0; n],
         }
     }
 
-    /// One update from the gradients of a loss. A var without gradient gets a zero
-    /// gradient (its moments still decay).
-    pub fn step(&mut self, grads: &GradStore) -> candle_core::Result<()> {
-        let mut gs = Vec::with_capacity(self.vars.len());
-        for var in &self.vars {
-            gs.push(match grads.get(var.as_tensor()) {
-                Some(g) => flat(g)?,
-                None => vec![0.0; var.elem_count()],
-            });
-        }
+    /// One update of `params` from `grads` (clipped in place first if
+    /// `max_grad_norm` is set).
+    pub fn step(&mut self, params: &mut [f32], grads: &mut [f32]) {
+        assert_eq!(params.len(), self.m.len());
+        assert_eq!(grads.len(), self.m.len());
         if let Some(max) = self.config.max_grad_norm {
-            let norm = gs.iter().flatten().map(|g| g * g).sum::<f32>().sqrt();
+            let norm = grad_norm(grads);
             if norm > max {
                 let s = max / (norm + 1e-6);
-                gs.iter_mut().flatten().for_each(|g| *g *= s);
+                grads.iter_mut().for_each(|g| *g *= s);
             }
         }
         self.t += 1;
@@ -277,135 +467,41 @@ impl Adam {
         let bc2 = 1.0 - c.beta2.powi(self.t as i32);
         let step = c.lr / bc1;
         let inv_bc2_sqrt = 1.0 / bc2.sqrt();
-        for (k, var) in self.vars.iter().enumerate() {
-            let mut p = flat(var.as_tensor())?;
-            for (((p, m), v), &g) in p
-                .iter_mut()
-                .zip(self.m[k].iter_mut())
-                .zip(self.v[k].iter_mut())
-                .zip(&gs[k])
-            {
-                *m = c.beta1 * *m + (1.0 - c.beta1) * g;
-                *v = c.beta2 * *v + (1.0 - c.beta2) * g * g;
-                *p -= step * *m / (v.sqrt() * inv_bc2_sqrt + c.eps);
+        let (b1, b2, eps) = (c.beta1, c.beta2, c.eps);
+        let body = |p: &mut [f32], m: &mut [f32], v: &mut [f32], g: &[f32]| {
+            for (((p, m), v), &g) in p.iter_mut().zip(m).zip(v).zip(g) {
+                let mn = b1 * *m + (1.0 - b1) * g;
+                let vn = b2 * *v + (1.0 - b2) * g * g;
+                *m = if mn.abs() < MOMENT_FLUSH { 0.0 } else { mn };
+                *v = if vn < MOMENT_FLUSH { 0.0 } else { vn };
+                *p -= step * *m / (v.sqrt() * inv_bc2_sqrt + eps);
             }
-            var.set(&Tensor::from_vec(p, var.shape(), &DEVICE)?)?;
+        };
+        #[cfg(target_arch = "x86_64")]
+        {
+            #[target_feature(enable = "avx2")]
+            unsafe fn wide(
+                f: impl Fn(&mut [f32], &mut [f32], &mut [f32], &[f32]),
+                a: &mut [f32],
+                b: &mut [f32],
+                c: &mut [f32],
+                d: &[f32],
+            ) {
+                f(a, b, c, d)
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2. (Only wider vectors: sqrt, division,
+                // multiplication and addition round the same at any width.)
+                unsafe { wide(body, params, &mut self.m, &mut self.v, grads) };
+                return;
+            }
         }
-        Ok(())
+        body(params, &mut self.m, &mut self.v, grads);
     }
-}
-
-/// Scalar `f32` tensors as a vector (for losses).
-pub(crate) fn scalar(t: &Tensor) -> candle_core::Result<f32> {
-    t.to_dtype(DType::F32)?.to_vec0::<f32>()
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use rand::SeedableRng;
-    use rand_chacha::ChaCha8Rng;
-
-    #[test]
-    fn same_seed_same_weights_and_forward_matches_by_hand() {
-        let a = Mlp::new(
-            &[2, 3, 1],
-            Activation::Relu,
-            Activation::Identity,
-            None,
-            &mut ChaCha8Rng::seed_from_u64(4),
-        )
-        .unwrap();
-        let b = Mlp::new(
-            &[2, 3, 1],
-            Activation::Relu,
-            Activation::Identity,
-            None,
-            &mut ChaCha8Rng::seed_from_u64(4),
-        )
-        .unwrap();
-        for (x, y) in a.vars().iter().zip(b.vars()) {
-            assert_eq!(flat(x.as_tensor()).unwrap(), flat(y.as_tensor()).unwrap());
-        }
-        let v: Vec<Vec<f32>> = a
-            .vars()
-            .iter()
-            .map(|v| flat(v.as_tensor()).unwrap())
-            .collect();
-        assert!(v[0].iter().all(|w| w.abs() <= 1.0 / 2f32.sqrt()));
-        let x = [0.3f32, -0.7];
-        let mut expect = v[3][0];
-        for j in 0..3 {
-            let h = (x[0] * v[0][j] + x[1] * v[0][3 + j] + v[1][j]).max(0.0);
-            expect += h * v[2][j];
-        }
-        let got = a.forward_one(&x).unwrap()[0];
-        assert!((got - expect).abs() < 1e-5, "{got} vs {expect}");
-    }
-
-    #[test]
-    fn adam_minimises_a_quadratic_and_soft_update_interpolates() {
-        let mut rng = ChaCha8Rng::seed_from_u64(0);
-        let net = Mlp::new(
-            &[1, 1],
-            Activation::Relu,
-            Activation::Identity,
-            None,
-            &mut rng,
-        )
-        .unwrap();
-        let mut adam = Adam::new(
-            net.vars(),
-            AdamConfig {
-                lr: 0.05,
-                ..Default::default()
-            },
-        );
-        let x = Tensor::from_slice(&[1.0f32, 2.0, -1.0], (3, 1), &DEVICE).unwrap();
-        let y = Tensor::from_slice(&[3.0f32, 5.0, -1.0], (3, 1), &DEVICE).unwrap(); // y = 2x + 1
-        for _ in 0..2000 {
-            let loss = (net.forward(&x).unwrap() - &y)
-                .unwrap()
-                .sqr()
-                .unwrap()
-                .mean_all()
-                .unwrap();
-            adam.step(&loss.backward().unwrap()).unwrap();
-        }
-        let p: Vec<f32> = net
-            .vars()
-            .iter()
-            .flat_map(|v| flat(v.as_tensor()).unwrap())
-            .collect();
-        assert!(
-            (p[0] - 2.0).abs() < 1e-2 && (p[1] - 1.0).abs() < 1e-2,
-            "{p:?}"
-        );
-
-        let target = Mlp::new(
-            &[1, 1],
-            Activation::Relu,
-            Activation::Identity,
-            None,
-            &mut rng,
-        )
-        .unwrap();
-        let before: Vec<f32> = target
-            .vars()
-            .iter()
-            .flat_map(|v| flat(v.as_tensor()).unwrap())
-            .collect();
-        target.soft_update_from(&net, 0.25).unwrap();
-        let after: Vec<f32> = target
-            .vars()
-            .iter()
-            .flat_map(|v| flat(v.as_tensor()).unwrap())
-            .collect();
-        for i in 0..2 {
-            assert!((after[i] - (0.75 * before[i] + 0.25 * p[i])).abs() < 1e-6);
-        }
-    }
-}
+pub(crate) mod tests;
 
 /// Export to and import from checkpoint tensors.
 mod persist {
@@ -413,7 +509,6 @@ mod persist {
 
     use super::*;
     use crate::checkpoint::{Checkpoint, CheckpointError, NamedTensor, WEIGHTS_FILE};
-    use crate::error::TrainError;
 
     fn mismatch(dir: &Path, name: &str, want: &[usize], got: &[usize]) -> TrainError {
         TrainError::Checkpoint(CheckpointError::Weights {
@@ -423,51 +518,64 @@ mod persist {
     }
 
     impl Mlp {
-        /// Append the parameters as `prefix.k.weight` / `prefix.k.bias`.
+        /// Append the parameters as `prefix.k.weight` (`[in, out]`) / `prefix.k.bias`
+        /// (`[out]`).
         pub fn export(&self, prefix: &str, out: &mut Vec<NamedTensor>) -> Result<(), TrainError> {
-            for (name, var) in self.names(prefix).into_iter().zip(self.vars()) {
+            for l in 0..self.num_layers() {
+                let (w, b) = self.layer(l);
+                let (k, n) = (self.sizes[l], self.sizes[l + 1]);
                 out.push(NamedTensor {
-                    name,
-                    shape: var.dims().to_vec(),
-                    data: flat(var.as_tensor())?,
+                    name: format!("{prefix}.{l}.weight"),
+                    shape: vec![k, n],
+                    data: w.to_vec(),
+                });
+                out.push(NamedTensor {
+                    name: format!("{prefix}.{l}.bias"),
+                    shape: vec![n],
+                    data: b.to_vec(),
                 });
             }
             Ok(())
         }
+
         /// Overwrite the parameters from a checkpoint (shapes must match).
         pub fn import(
-            &self,
+            &mut self,
             prefix: &str,
             ckpt: &Checkpoint,
             dir: &Path,
         ) -> Result<(), TrainError> {
-            for (name, var) in self.names(prefix).into_iter().zip(self.vars()) {
-                let t = ckpt.tensor(&name, dir)?;
-                if t.shape != var.dims() {
-                    return Err(mismatch(dir, &name, var.dims(), &t.shape));
+            for l in 0..self.num_layers() {
+                let (k, n) = (self.sizes[l], self.sizes[l + 1]);
+                let (wo, bo) = self.offsets(l);
+                for (name, shape, off) in [
+                    (format!("{prefix}.{l}.weight"), vec![k, n], wo),
+                    (format!("{prefix}.{l}.bias"), vec![n], bo),
+                ] {
+                    let t = ckpt.tensor(&name, dir)?;
+                    if t.shape != shape || t.data.len() != shape.iter().product::<usize>() {
+                        return Err(mismatch(dir, &name, &shape, &t.shape));
+                    }
+                    self.params[off..off + t.data.len()].copy_from_slice(&t.data);
                 }
-                var.set(&Tensor::from_slice(&t.data, var.shape(), &DEVICE)?)?;
             }
             Ok(())
         }
     }
 
     impl Adam {
-        /// Append the moments as `prefix.m.k` / `prefix.v.k`.
+        /// Append the moments as `prefix.m` / `prefix.v` (one flat tensor each, in
+        /// the order of [`Mlp::params`]).
         pub fn export(&self, prefix: &str, out: &mut Vec<NamedTensor>) {
-            for (k, (m, v)) in self.m.iter().zip(&self.v).enumerate() {
+            for (which, data) in [("m", &self.m), ("v", &self.v)] {
                 out.push(NamedTensor {
-                    name: format!("{prefix}.m.{k}"),
-                    shape: vec![m.len()],
-                    data: m.clone(),
-                });
-                out.push(NamedTensor {
-                    name: format!("{prefix}.v.{k}"),
-                    shape: vec![v.len()],
-                    data: v.clone(),
+                    name: format!("{prefix}.{which}"),
+                    shape: vec![data.len()],
+                    data: data.clone(),
                 });
             }
         }
+
         /// Restore the moments and the update count `t`.
         pub fn import(
             &mut self,
@@ -476,15 +584,13 @@ mod persist {
             ckpt: &Checkpoint,
             dir: &Path,
         ) -> Result<(), TrainError> {
-            for k in 0..self.m.len() {
-                for (which, store) in [("m", &mut self.m[k]), ("v", &mut self.v[k])] {
-                    let name = format!("{prefix}.{which}.{k}");
-                    let tensor = ckpt.tensor(&name, dir)?;
-                    if tensor.data.len() != store.len() {
-                        return Err(mismatch(dir, &name, &[store.len()], &tensor.shape));
-                    }
-                    store.copy_from_slice(&tensor.data);
+            for (which, store) in [("m", &mut self.m), ("v", &mut self.v)] {
+                let name = format!("{prefix}.{which}");
+                let tensor = ckpt.tensor(&name, dir)?;
+                if tensor.shape != [store.len()] || tensor.data.len() != store.len() {
+                    return Err(mismatch(dir, &name, &[store.len()], &tensor.shape));
                 }
+                store.copy_from_slice(&tensor.data);
             }
             self.t = t;
             Ok(())

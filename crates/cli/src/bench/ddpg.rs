@@ -1,34 +1,26 @@
 //! `wisemove bench ddpg`: environment steps per second of DDPG on Pendulum with one
 //! gradient step per environment step (hidden 64×64, batch 64), on one thread.
 //! Only the learning phase is timed (after the random warm-up).
-
-use std::time::Instant;
+//!
+//! Measured on the shared 2-core development machine (Xeon with AVX-512), CPU-time
+//! rate of the benchmark thread: 2,450 steps/s with candle autograd (wall clock, an
+//! idle core); with the hand-written passes of `wisemove_backends::nn` see the
+//! table in `docs/learners.md`.
 
 use wisemove_backends::sanity::Pendulum;
-use wisemove_backends::{train_ddpg, DdpgConfig, Progress, RunOptions};
+use wisemove_backends::{train_ddpg, DdpgConfig, RunOptions};
+
+use super::clock::{Rates, StepClock};
 
 /// The target of DESIGN §7 [environment steps/s].
-pub const TARGET_STEPS_PER_SEC: f64 = 2_000.0;
+pub const TARGET_STEPS_PER_SEC: f64 = 5_000.0;
 /// Random warm-up steps before timing starts.
 const WARMUP: usize = 1_000;
 /// Timed learning steps.
-const TIMED: usize = 5_000;
+const TIMED: usize = 10_000;
 
-struct Clock {
-    start_at: usize,
-    start: Option<Instant>,
-}
-
-impl Progress for Clock {
-    fn on_step(&mut self, step: usize, _total: usize) {
-        if step == self.start_at {
-            self.start = Some(Instant::now());
-        }
-    }
-}
-
-/// Run the benchmark; returns steps per second.
-pub fn measure() -> anyhow::Result<f64> {
+/// Run the benchmark.
+pub fn measure() -> anyhow::Result<Rates> {
     let config = DdpgConfig {
         hidden: vec![64, 64],
         batch_size: 64,
@@ -41,26 +33,25 @@ pub fn measure() -> anyhow::Result<f64> {
         seed: 0,
         ..RunOptions::default()
     };
-    let mut clock = Clock {
-        start_at: WARMUP,
-        start: None,
-    };
+    let mut clock = StepClock::new(WARMUP);
     train_ddpg(&mut Pendulum::new(), &config, &opts, false, &mut clock)?;
-    let elapsed = clock
-        .start
-        .map(|s| s.elapsed().as_secs_f64())
-        .unwrap_or(f64::NAN);
-    Ok(TIMED as f64 / elapsed)
+    clock.rates(TIMED)
 }
 
 pub fn run(json: bool) -> anyhow::Result<()> {
-    let sps = measure()?;
+    let r = measure()?;
     if json {
-        println!("{}", serde_json::json!({ "steps_per_sec": sps }));
+        println!(
+            "{}",
+            serde_json::json!({ "steps_per_sec": r.cpu, "wall_steps_per_sec": r.wall })
+        );
     } else {
         println!(
-            "ddpg (pendulum, 64x64, batch 64, 1 update/step): {sps:.0} env steps/s; target {TARGET_STEPS_PER_SEC:.0} ({:.2}x)",
-            sps / TARGET_STEPS_PER_SEC
+            "ddpg (pendulum, 64x64, batch 64, 1 update/step): {:.0} env steps/s per CPU second; target {TARGET_STEPS_PER_SEC:.0} ({:.2}x); wall clock {:.0} steps/s, {:.0}% of a core",
+            r.cpu,
+            r.cpu / TARGET_STEPS_PER_SEC,
+            r.wall,
+            100.0 * r.core_share
         );
     }
     Ok(())

@@ -1,7 +1,9 @@
 //! `wisemove bench TARGET`: speed of one component, printed next to its target
 //! (DESIGN §7). Each target lives in its own module; all run on one thread.
 
+mod clock;
 mod ddpg;
+mod dqn;
 mod mcts;
 mod verifier;
 mod world;
@@ -28,6 +30,8 @@ enum Target {
     Verifier,
     /// DDPG environment steps per second with one update per step.
     Ddpg,
+    /// DQN environment steps per second with one update per step.
+    Dqn,
     /// MCTS milliseconds per decision (100 iterations, six other vehicles).
     Mcts,
 }
@@ -37,6 +41,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Target::World => world::run(args.json),
         Target::Verifier => verifier::run(args.json),
         Target::Ddpg => ddpg::run(args.json),
+        Target::Dqn => dqn::run(args.json),
         Target::Mcts => mcts::run(args.json),
     }
 }

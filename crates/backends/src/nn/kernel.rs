@@ -1,0 +1,331 @@
+//! The one dense kernel of the networks: `C = init + A·B` on row-major `f32` slices,
+//! register-blocked and compiled three times (AVX-512, AVX2+FMA, portable), chosen
+//! at run time by CPU feature detection.
+//!
+//! Every output element is one fused multiply-add chain over `k = 0, 1, …, K-1`
+//! starting from its initial value (bias or zero). The blocking only decides which
+//! chains run side by side, never the order within a chain, so all three versions
+//! give bit-identical results (`f32::mul_add` is exact fused multiply-add on every
+//! path; the portable one is slow only on CPUs without FMA).
+
+/// How the left operand `A` (`M×K`) lies in its slice.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Layout {
+    /// `A(i, k) = a[i·K + k]`.
+    RowMajor,
+    /// `A(i, k) = a[k·M + i]`: the slice holds `Aᵀ` row-major (as `Xᵀ` for a
+    /// weight gradient `Xᵀ·dZ`).
+    Transposed,
+}
+
+/// The initial value of every output row.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Init<'a> {
+    /// Zero.
+    Zero,
+    /// This row vector (length `N`), e.g. a layer's bias.
+    Row(&'a [f32]),
+}
+
+/// Rows of a register block.
+const MR: usize = 4;
+
+/// `c[M×N] = init + A·b`, `A` `M×K` laid out as `layout`, `b` `K×N` row-major.
+pub(crate) fn matmul(
+    c: &mut [f32],
+    a: &[f32],
+    layout: Layout,
+    b: &[f32],
+    (m, k, n): (usize, usize, usize),
+    init: Init<'_>,
+) {
+    assert!(c.len() >= m * n && a.len() >= m * k && b.len() >= k * n);
+    if let Init::Row(r) = init {
+        assert!(r.len() >= n);
+    }
+    let (rs, cs) = match layout {
+        Layout::RowMajor => (k, 1),
+        Layout::Transposed => (1, m),
+    };
+    let p = Operands {
+        a,
+        rs,
+        cs,
+        b,
+        m,
+        k,
+        n,
+        init,
+    };
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            return unsafe { matmul_avx512(c, &p) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: as above.
+            return unsafe { matmul_avx2(c, &p) };
+        }
+    }
+    body::<16>(c, &p);
+}
+
+/// The operands of one product.
+struct Operands<'a> {
+    a: &'a [f32],
+    /// Row and column strides of `A` in `a`.
+    rs: usize,
+    cs: usize,
+    b: &'a [f32],
+    m: usize,
+    k: usize,
+    n: usize,
+    init: Init<'a>,
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+unsafe fn matmul_avx512(c: &mut [f32], p: &Operands<'_>) {
+    body::<32>(c, p);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn matmul_avx2(c: &mut [f32], p: &Operands<'_>) {
+    body::<16>(c, p);
+}
+
+#[inline(always)]
+fn body<const NR: usize>(c: &mut [f32], p: &Operands<'_>) {
+    let mut i = 0;
+    while i + MR <= p.m {
+        rows::<MR, NR>(c, p, i);
+        i += MR;
+    }
+    while i < p.m {
+        rows::<1, NR>(c, p, i);
+        i += 1;
+    }
+}
+
+/// Rows `i0 .. i0+R` of `c`, in column blocks of `NR` (the last one narrower).
+#[inline(always)]
+fn rows<const R: usize, const NR: usize>(c: &mut [f32], p: &Operands<'_>, i0: usize) {
+    let n = p.n;
+    let mut j0 = 0;
+    while j0 + NR <= n {
+        let mut acc = [[0f32; NR]; R];
+        if let Init::Row(row) = p.init {
+            let row: &[f32; NR] = row[j0..j0 + NR].try_into().expect("NR wide");
+            acc.iter_mut().for_each(|a| *a = *row);
+        }
+        for kk in 0..p.k {
+            let brow: &[f32; NR] = p.b[kk * n + j0..kk * n + j0 + NR]
+                .try_into()
+                .expect("NR wide");
+            for (r, acc) in acc.iter_mut().enumerate() {
+                let av = p.a[(i0 + r) * p.rs + kk * p.cs];
+                for (x, &w) in acc.iter_mut().zip(brow) {
+                    *x = av.mul_add(w, *x);
+                }
+            }
+        }
+        for (r, acc) in acc.iter().enumerate() {
+            c[(i0 + r) * n + j0..(i0 + r) * n + j0 + NR].copy_from_slice(acc);
+        }
+        j0 += NR;
+    }
+    if j0 < n {
+        let w = n - j0;
+        let mut acc = [[0f32; NR]; R];
+        if let Init::Row(row) = p.init {
+            acc.iter_mut()
+                .for_each(|a| a[..w].copy_from_slice(&row[j0..n]));
+        }
+        for kk in 0..p.k {
+            let brow = &p.b[kk * n + j0..kk * n + n];
+            for (r, acc) in acc.iter_mut().enumerate() {
+                let av = p.a[(i0 + r) * p.rs + kk * p.cs];
+                for (x, &bw) in acc[..w].iter_mut().zip(brow) {
+                    *x = av.mul_add(bw, *x);
+                }
+            }
+        }
+        for (r, acc) in acc.iter().enumerate() {
+            c[(i0 + r) * n + j0..(i0 + r) * n + n].copy_from_slice(&acc[..w]);
+        }
+    }
+}
+
+/// Partial sums of [`matmul_dot`]: `k` is split into this many interleaved chains.
+const LANES: usize = 16;
+
+/// `c[M×N] = init + A·btᵀ` with `A` `M×K` and `bt` `N×K`, both row-major: every
+/// output is a dot product of two contiguous rows. For narrow outputs (`N` of 1 to
+/// a few, where [`matmul`]'s column blocks would be mostly empty). Each dot product
+/// runs as [`LANES`] interleaved fused chains (`k ≡ l mod LANES`), summed pairwise
+/// in a fixed order, then added to the initial value: the same numbers on every path.
+pub(crate) fn matmul_dot(
+    c: &mut [f32],
+    a: &[f32],
+    bt: &[f32],
+    (m, k, n): (usize, usize, usize),
+    init: Init<'_>,
+) {
+    assert!(c.len() >= m * n && a.len() >= m * k && bt.len() >= k * n);
+    if let Init::Row(r) = init {
+        assert!(r.len() >= n);
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            return unsafe { dot_avx512(c, a, bt, (m, k, n), init) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: as above.
+            return unsafe { dot_avx2(c, a, bt, (m, k, n), init) };
+        }
+    }
+    dot_body(c, a, bt, (m, k, n), init);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+unsafe fn dot_avx512(c: &mut [f32], a: &[f32], bt: &[f32], s: (usize, usize, usize), i: Init<'_>) {
+    dot_body(c, a, bt, s, i);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn dot_avx2(c: &mut [f32], a: &[f32], bt: &[f32], s: (usize, usize, usize), i: Init<'_>) {
+    dot_body(c, a, bt, s, i);
+}
+
+#[inline(always)]
+fn dot_body(
+    c: &mut [f32],
+    a: &[f32],
+    bt: &[f32],
+    (m, k, n): (usize, usize, usize),
+    init: Init<'_>,
+) {
+    let full = k / LANES * LANES;
+    for i in 0..m {
+        let ar = &a[i * k..(i + 1) * k];
+        for j in 0..n {
+            let br = &bt[j * k..(j + 1) * k];
+            let mut acc = [0f32; LANES];
+            for (ac, bc) in ar[..full]
+                .chunks_exact(LANES)
+                .zip(br[..full].chunks_exact(LANES))
+            {
+                for l in 0..LANES {
+                    acc[l] = ac[l].mul_add(bc[l], acc[l]);
+                }
+            }
+            for (l, (x, y)) in ar[full..].iter().zip(&br[full..]).enumerate() {
+                acc[l] = x.mul_add(*y, acc[l]);
+            }
+            let mut w = LANES;
+            while w > 1 {
+                w /= 2;
+                for l in 0..w {
+                    acc[l] += acc[l + w];
+                }
+            }
+            let start = match init {
+                Init::Zero => 0.0,
+                Init::Row(r) => r[j],
+            };
+            c[i * n + j] = start + acc[0];
+        }
+    }
+}
+
+/// `t[N×M] = sᵀ` for `s` `M×N` row-major.
+pub(crate) fn transpose(s: &[f32], (m, n): (usize, usize), t: &mut [f32]) {
+    for i in 0..m {
+        for j in 0..n {
+            t[j * m + i] = s[i * n + j];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn naive(
+        a: &[f32],
+        layout: Layout,
+        b: &[f32],
+        (m, k, n): (usize, usize, usize),
+        init: Option<&[f32]>,
+    ) -> Vec<f32> {
+        let mut c = vec![0f32; m * n];
+        for i in 0..m {
+            for j in 0..n {
+                let mut x = init.map_or(0.0, |r| r[j]);
+                for kk in 0..k {
+                    let av = match layout {
+                        Layout::RowMajor => a[i * k + kk],
+                        Layout::Transposed => a[kk * m + i],
+                    };
+                    x = av.mul_add(b[kk * n + j], x);
+                }
+                c[i * n + j] = x;
+            }
+        }
+        c
+    }
+
+    #[test]
+    fn every_shape_and_path_equals_the_naive_chain_bit_for_bit() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for &(m, k, n) in &[
+            (1, 1, 1),
+            (3, 5, 2),
+            (4, 64, 64),
+            (64, 64, 1),
+            (7, 3, 70),
+            (64, 4, 64),
+            (5, 82, 33),
+            (9, 64, 17),
+        ] {
+            let a: Vec<f32> = (0..m * k).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let b: Vec<f32> = (0..k * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let bias: Vec<f32> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            for layout in [Layout::RowMajor, Layout::Transposed] {
+                for init in [None, Some(&bias[..])] {
+                    let want = naive(&a, layout, &b, (m, k, n), init);
+                    let mut got = vec![f32::NAN; m * n];
+                    let i = init.map_or(Init::Zero, Init::Row);
+                    matmul(&mut got, &a, layout, &b, (m, k, n), i);
+                    assert_eq!(got, want, "{m}x{k}x{n} {layout:?}");
+                    let mut portable = vec![f32::NAN; m * n];
+                    let (rs, cs) = match layout {
+                        Layout::RowMajor => (k, 1),
+                        Layout::Transposed => (1, m),
+                    };
+                    let p = Operands {
+                        a: &a,
+                        rs,
+                        cs,
+                        b: &b,
+                        m,
+                        k,
+                        n,
+                        init: i,
+                    };
+                    body::<8>(&mut portable, &p);
+                    assert_eq!(portable, want);
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,56 @@
+//! `wisemove bench dqn`: environment steps per second of DQN on CartPole with one
+//! gradient step per environment step (hidden 64×64, batch 64, double DQN, Huber
+//! loss, soft target update every step), on one thread. Only the learning phase is
+//! timed (after `learning_starts`).
+
+use wisemove_backends::sanity::CartPole;
+use wisemove_backends::{train_dqn, DqnConfig, RunOptions};
+
+use super::clock::{Rates, StepClock};
+
+/// The target of DESIGN §7 [environment steps/s].
+pub const TARGET_STEPS_PER_SEC: f64 = 8_000.0;
+/// Steps before learning starts (not timed).
+const WARMUP: usize = 1_000;
+/// Timed learning steps.
+const TIMED: usize = 20_000;
+
+/// Run the benchmark.
+pub fn measure() -> anyhow::Result<Rates> {
+    let config = DqnConfig {
+        hidden: vec![64, 64],
+        batch_size: 64,
+        train_every: 1,
+        gradient_steps: 1,
+        target_update_every: 1,
+        learning_starts: WARMUP,
+        ..DqnConfig::default()
+    };
+    let opts = RunOptions {
+        total_steps: WARMUP + TIMED,
+        seed: 0,
+        ..RunOptions::default()
+    };
+    let mut clock = StepClock::new(WARMUP);
+    train_dqn(&mut CartPole::new(), &config, &opts, false, &mut clock)?;
+    clock.rates(TIMED)
+}
+
+pub fn run(json: bool) -> anyhow::Result<()> {
+    let r = measure()?;
+    if json {
+        println!(
+            "{}",
+            serde_json::json!({ "steps_per_sec": r.cpu, "wall_steps_per_sec": r.wall })
+        );
+    } else {
+        println!(
+            "dqn (cartpole, 64x64, batch 64, 1 update/step): {:.0} env steps/s per CPU second; target {TARGET_STEPS_PER_SEC:.0} ({:.2}x); wall clock {:.0} steps/s, {:.0}% of a core",
+            r.cpu,
+            r.cpu / TARGET_STEPS_PER_SEC,
+            r.wall,
+            100.0 * r.core_share
+        );
+    }
+    Ok(())
+}
