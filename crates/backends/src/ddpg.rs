@@ -425,13 +425,19 @@ impl<E: ContinuousEnv + ?Sized> OffPolicy for DdpgOn<'_, E> {
             reward: s.reward,
             next_obs,
             terminated: s.terminated,
+            truncated: s.truncated,
             next_mask: 0,
         });
         agent.work.action = a;
         Ok(s)
     }
 
-    fn learn(&mut self, step: usize, rng: &mut ChaCha8Rng) -> Result<Option<Losses>, TrainError> {
+    fn learn(
+        &mut self,
+        step: usize,
+        _total: usize,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Option<Losses>, TrainError> {
         let agent = &mut *self.0;
         if step < agent.config.warmup_steps || agent.replay.is_empty() {
             return Ok(None);
@@ -550,6 +556,7 @@ mod tests {
                 reward: rng.random_range(-5.0..0.0),
                 next_obs: &n,
                 terminated: i % 7 == 0,
+                truncated: i % 11 == 0,
                 next_mask: 0,
             });
         }

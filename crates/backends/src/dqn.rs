@@ -22,23 +22,48 @@ use crate::nn::{Activation, Adam, AdamConfig, Mlp, Tape};
 use crate::offpolicy::{self, LoopState, Losses, OffPolicy, Progress, RunOptions, Trained};
 use crate::replay::{Batch, ReplayBuffer, Transition};
 
-/// DQN hyperparameters. The defaults solve CartPole-v1 within 50,000 steps.
+/// DQN hyperparameters. The defaults solve CartPole-v1 within 50,000 steps on 39 of
+/// 40 seeds (0–39; every 10 consecutive seeds at least 9). How they were found, each
+/// change measured against the previous one: `docs/learners.md`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DqnConfig {
     /// Hidden layer widths of the Q network. Default `[64, 64]`.
     pub hidden: Vec<usize>,
-    /// Optimiser. Default Adam, lr 5e-4, gradient norm clipped to 10.
+    /// Optimiser. Default Adam, lr 1.5e-3 (falling to `lr_end`), gradient norm
+    /// clipped to 10.
     ///
-    /// Measured on CartPole-v1, 50,000 steps, greedy evaluation over 20 episodes,
-    /// seeds 0–4 (episodes solved ≥ 475): lr 1e-3 solved 2 of 5 (not seed 0; the
-    /// policies reached ~275 by 11k steps, then collapsed), 2.5e-4 2 of 5, 7e-4 0 of
-    /// 5, 5e-4 4 of 5 (seeds 5–9: 2 of 5, so 6 of 10). Hard target updates (every
-    /// 250 or 500 steps), γ = 0.98 and the RL-Zoo settings (256×256, 128 updates
-    /// every 256 steps) did worse.
+    /// CartPole-v1, 50,000 steps, greedy evaluation over 20 episodes, seeds solved
+    /// (mean ≥ 475) of 0–9 / 10–19: one-step DQN with lr 5e-4 constant (the former
+    /// default) 6 / 2; with n = 6 (below) and lr 1e-3 → 0, 10 / 9 (20–29: 8);
+    /// lr 1.5e-3 → 0 with n = 5, 9 / 9 (20–29: 10); with n = 6, 10 / 10 (20–29: 10,
+    /// 30–39: 9). (Before this, with the old implementation, seeds 0–4: lr 1e-3 2 of
+    /// 5, 2.5e-4 2 of 5, 7e-4 0 of 5, 5e-4 4 of 5.)
     pub adam: AdamConfig,
+    /// Learning rate at the last step of the run, reached linearly from `adam.lr`
+    /// at `learning_starts`; `null` keeps `adam.lr`. Default 0.
+    ///
+    /// Alone (one-step, lr 5e-4 → 0) it did not help: 4 / 2 of seeds 0–9 / 10–19
+    /// (6 / 2 constant). With the default n = 6 and lr 1.5e-3 it keeps the late
+    /// policy from wandering off a solved one: 10 / 10, against 9 / 8 at a
+    /// constant 1.5e-3 (failures at 219, 459 and 419).
+    pub lr_end: Option<f32>,
     /// Discount factor per (high-level) step. Default 0.99.
     pub gamma: f32,
+    /// Steps of the bootstrapped return (`n`-step Q-learning, as in Rainbow): the
+    /// target is `r₀ + γ r₁ + … + γⁿ⁻¹ rₙ₋₁ + γⁿ Q'(sₙ, ·)`, cut at episode ends. 1
+    /// is plain one-step DQN. Default 6.
+    ///
+    /// Why: the failing one-step seeds' curves showed two patterns, a policy that
+    /// reached 500 and collapsed near the end, and (more often) a policy stuck at a
+    /// fixed episode length of 80–140 steps: it balances the pole but lets the cart
+    /// drift off the track, the same way in every evaluation episode. The only
+    /// signal against drifting is the termination 100+ steps later, which one-step
+    /// targets carry back one step per target-network lag; faster targets (τ 0.02,
+    /// 0.05) diverged instead (1 and 0 of 10). n-step returns carry it n steps per
+    /// update: with lr 5e-4 → 0, n = 3 solved 6 and n = 5 6 of seeds 0–9, but every
+    /// n = 5 seed reached at least 398 (one-step: 24–500).
+    pub n_step: usize,
     /// Minibatch size. Default 64.
     pub batch_size: usize,
     /// Replay buffer capacity [transitions]. Default 50,000.
@@ -72,11 +97,13 @@ impl Default for DqnConfig {
         Self {
             hidden: vec![64, 64],
             adam: AdamConfig {
-                lr: 5e-4,
+                lr: 1.5e-3,
                 max_grad_norm: Some(10.0),
                 ..AdamConfig::default()
             },
+            lr_end: Some(0.0),
             gamma: 0.99,
+            n_step: 6,
             batch_size: 64,
             buffer_capacity: 50_000,
             learning_starts: 1_000,
@@ -111,6 +138,7 @@ impl DqnConfig {
             ("buffer_capacity", self.buffer_capacity),
             ("train_every", self.train_every),
             ("target_update_every", self.target_update_every),
+            ("n_step", self.n_step),
         ] {
             if v == 0 {
                 return bad(f, "must be positive");
@@ -121,6 +149,9 @@ impl DqnConfig {
         }
         if self.adam.lr <= 0.0 {
             return bad("adam.lr", "must be positive");
+        }
+        if self.lr_end.is_some_and(|l| !(l >= 0.0)) {
+            return bad("lr_end", "must be at least 0");
         }
         Ok(())
     }
@@ -246,15 +277,16 @@ impl Dqn {
 
     /// One gradient step on a minibatch sampled from the replay buffer.
     pub fn update(&mut self, rng: &mut impl Rng) -> Result<Losses, TrainError> {
+        let c = &self.config;
         self.replay
-            .sample(self.config.batch_size, rng, &mut self.batch);
+            .sample_n_step(c.batch_size, c.n_step, c.gamma, rng, &mut self.batch);
         Ok(self.update_on_batch())
     }
 
     /// The update of [`Dqn::update`] on the minibatch in `self.batch`.
     fn update_on_batch(&mut self) -> Losses {
         let (b, n) = (self.batch.size, self.num_actions);
-        let (gamma, double, huber) = (self.config.gamma, self.config.double, self.config.huber);
+        let (double, huber) = (self.config.double, self.config.huber);
         let batch = &self.batch;
         let Work {
             tape,
@@ -266,7 +298,8 @@ impl Dqn {
             ..
         } = &mut self.work;
 
-        // TD target: r + γ (1 - terminated) Q'(s', argmax over valid a' of Q(s', a')).
+        // TD target: r + γᵏ (1 - terminated) Q'(s', argmax over valid a' of Q(s', a'))
+        // (k = 1, or the steps of an n-step transition).
         q_next_online.clear();
         if double {
             q_next_online.extend_from_slice(self.q.forward(&batch.next_obs, b, tape));
@@ -284,7 +317,7 @@ impl Dqn {
                 Some(a) => q_next_target[row][a],
                 None => 0.0,
             };
-            batch.rewards[i] + gamma * (1.0 - batch.terminated[i]) * boot
+            batch.rewards[i] + batch.discounts[i] * (1.0 - batch.terminated[i]) * boot
         }));
 
         // TD loss on Q(s, a) of the actions taken: mean Huber (δ = 1) or squared
@@ -394,16 +427,25 @@ impl<E: DiscreteEnv + ?Sized> OffPolicy for DqnOn<'_, E> {
             reward: s.reward,
             next_obs,
             terminated: s.terminated,
+            truncated: s.truncated,
             next_mask: env.action_mask(),
         });
         Ok(s)
     }
 
-    fn learn(&mut self, step: usize, rng: &mut ChaCha8Rng) -> Result<Option<Losses>, TrainError> {
+    fn learn(
+        &mut self,
+        step: usize,
+        total: usize,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Option<Losses>, TrainError> {
         let agent = &mut *self.0;
         if step < agent.config.learning_starts || agent.replay.is_empty() {
             return Ok(None);
         }
+        let c = &agent.config;
+        agent.opt.config.lr =
+            offpolicy::linear_schedule(c.adam.lr, c.lr_end, step, (c.learning_starts, total));
         let mut last = None;
         if step % agent.config.train_every == 0 {
             for _ in 0..agent.config.gradient_steps {
@@ -539,6 +581,7 @@ mod reference {
                 reward: rng.random_range(-3.0..3.0),
                 next_obs: &x,
                 terminated: i % 5 == 0,
+                truncated: i % 11 == 0,
                 next_mask: [0b111, 0b101, 0b010, 0][i % 4],
             });
         }
@@ -558,7 +601,9 @@ mod reference {
         .unwrap();
         let (b, dev) = (config.batch_size, &Device::Cpu);
         for _ in 0..3 {
-            agent.replay.sample(b, &mut rng, &mut agent.batch);
+            agent
+                .replay
+                .sample_n_step(b, 3, config.gamma, &mut rng, &mut agent.batch);
             let batch = agent.batch.clone();
             let losses = agent.update_on_batch();
 
@@ -572,7 +617,7 @@ mod reference {
                     let row = i * n..(i + 1) * n;
                     let boot = masked_argmax(&online_next[row.clone()], batch.next_masks[i])
                         .map_or(0.0, |a| target_next[row][a]);
-                    batch.rewards[i] + config.gamma * (1.0 - batch.terminated[i]) * boot
+                    batch.rewards[i] + batch.discounts[i] * (1.0 - batch.terminated[i]) * boot
                 })
                 .collect();
             let y = Tensor::from_vec(y, (b, 1), dev).unwrap();

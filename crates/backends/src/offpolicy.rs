@@ -136,8 +136,14 @@ pub(crate) trait OffPolicy {
         next_obs: &mut [f32],
         rng: &mut ChaCha8Rng,
     ) -> Result<EnvStep, TrainError>;
-    /// Learn after `step` environment steps, if due; the losses if it learned.
-    fn learn(&mut self, step: usize, rng: &mut ChaCha8Rng) -> Result<Option<Losses>, TrainError>;
+    /// Learn after `step` of the run's `total` environment steps, if due; the
+    /// losses if it learned.
+    fn learn(
+        &mut self,
+        step: usize,
+        total: usize,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Option<Losses>, TrainError>;
     /// Weights, optimiser state and replay buffer, with `state` embedded.
     fn checkpoint(&self, state: &LoopState) -> Result<Checkpoint, TrainError>;
 }
@@ -147,6 +153,19 @@ fn check_finite(what: &'static str, value: f32, step: usize) -> Result<(), Train
         Ok(())
     } else {
         Err(TrainError::NonFinite { what, value, step })
+    }
+}
+
+/// A learning rate falling linearly from `start` at step `from` to `end` at step
+/// `to` (constant outside; `end = None` keeps `start`).
+pub(crate) fn linear_schedule(start: f32, end: Option<f32>, step: usize, (from, to): (usize, usize)) -> f32 {
+    match end {
+        None => start,
+        Some(end) if to > from => {
+            let f = (step.saturating_sub(from) as f32 / (to - from) as f32).min(1.0);
+            start + f * (end - start)
+        }
+        Some(end) => end,
     }
 }
 
@@ -171,7 +190,7 @@ pub(crate) fn run<A: OffPolicy>(
             state.step += 1;
             ret += s.reward;
             length += 1;
-            if let Some(l) = agent.learn(state.step, &mut state.rng)? {
+            if let Some(l) = agent.learn(state.step, opts.total_steps, &mut state.rng)? {
                 check_finite("value loss", l.value, state.step)?;
                 value_sum += l.value as f64;
                 updates += 1;

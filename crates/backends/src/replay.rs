@@ -58,6 +58,9 @@ pub struct Transition<'a> {
     pub next_obs: &'a [f32],
     /// The next state is terminal (no bootstrapping).
     pub terminated: bool,
+    /// The episode was cut off (time limit) at the next state: it is the last of
+    /// its episode but not terminal (n-step returns stop there and bootstrap).
+    pub truncated: bool,
     /// Valid actions in the next state (DQN masks its bootstrap target with it).
     pub next_mask: ActionMask,
 }
@@ -77,8 +80,13 @@ pub struct Batch {
     pub next_obs: Vec<f32>,
     /// `size` entries, 1.0 where the next state is terminal.
     pub terminated: Vec<f32>,
+    /// `size` bootstrap discounts `γᵏ`, `k` the steps from `obs` to `next_obs`
+    /// (filled by [`ReplayBuffer::sample_n_step`] only).
+    pub discounts: Vec<f32>,
     /// `size` next-state action masks.
     pub next_masks: Vec<ActionMask>,
+    /// The rows drawn.
+    pub sampled: Vec<usize>,
 }
 
 /// The replay buffer: columns of `capacity` rows; the oldest row is overwritten when full.
@@ -93,8 +101,26 @@ pub struct ReplayBuffer {
     actions: Vec<f32>,
     rewards: Vec<f32>,
     next_obs: Vec<f32>,
+    /// [`END_NONE`], [`END_TERMINATED`] or [`END_TRUNCATED`] per row.
     terminated: Vec<u8>,
     next_masks: Vec<ActionMask>,
+}
+
+/// Row flag: the episode goes on after this transition.
+const END_NONE: u8 = 0;
+/// Row flag: the next state is terminal.
+const END_TERMINATED: u8 = 1;
+/// Row flag: the episode was truncated at the next state (not terminal).
+const END_TRUNCATED: u8 = 2;
+
+fn end_flag(t: &Transition<'_>) -> u8 {
+    if t.terminated {
+        END_TERMINATED
+    } else if t.truncated {
+        END_TRUNCATED
+    } else {
+        END_NONE
+    }
 }
 
 impl ReplayBuffer {
@@ -142,7 +168,7 @@ impl ReplayBuffer {
             self.actions.extend_from_slice(t.action);
             self.rewards.push(t.reward);
             self.next_obs.extend_from_slice(t.next_obs);
-            self.terminated.push(t.terminated as u8);
+            self.terminated.push(end_flag(&t));
             self.next_masks.push(t.next_mask);
             self.len += 1;
         } else {
@@ -152,7 +178,7 @@ impl ReplayBuffer {
             self.actions[i * a..(i + 1) * a].copy_from_slice(t.action);
             self.rewards[i] = t.reward;
             self.next_obs[i * o..(i + 1) * o].copy_from_slice(t.next_obs);
-            self.terminated[i] = t.terminated as u8;
+            self.terminated[i] = end_flag(&t);
             self.next_masks[i] = t.next_mask;
         }
         self.next = (self.next + 1) % self.capacity;
@@ -169,16 +195,63 @@ impl ReplayBuffer {
         out.next_obs.clear();
         out.terminated.clear();
         out.next_masks.clear();
+        out.sampled.clear();
         for _ in 0..size {
             let i = rng.random_range(0..self.len);
+            out.sampled.push(i);
             out.obs.extend_from_slice(&self.obs[i * o..(i + 1) * o]);
             out.actions
                 .extend_from_slice(&self.actions[i * a..(i + 1) * a]);
             out.rewards.push(self.rewards[i]);
             out.next_obs
                 .extend_from_slice(&self.next_obs[i * o..(i + 1) * o]);
-            out.terminated.push(self.terminated[i] as f32);
+            out.terminated
+                .push(f32::from(self.terminated[i] == END_TERMINATED));
             out.next_masks.push(self.next_masks[i]);
+        }
+    }
+
+    /// Like [`ReplayBuffer::sample`], but each row is an `n`-step transition: from
+    /// a uniformly drawn row `i`, the rewards of rows `i, i+1, …` are summed with
+    /// discount `gamma` for up to `n` rows, stopping after the row that ends its
+    /// episode (terminated or truncated) or at the newest row; `next_obs`,
+    /// `terminated` and `next_masks` are those of the last row summed and
+    /// `discounts` holds `gammaᵏ` for the `k` rows summed. `n = 1` is the one-step
+    /// transition with discount `gamma`.
+    pub fn sample_n_step(
+        &self,
+        size: usize,
+        n: usize,
+        gamma: f32,
+        rng: &mut impl Rng,
+        out: &mut Batch,
+    ) {
+        let o = self.obs_dim;
+        self.sample(size, rng, out);
+        out.discounts.clear();
+        out.discounts.resize(size, gamma);
+        if n <= 1 {
+            return;
+        }
+        // the newest row: the window never passes it
+        let newest = (self.next + self.capacity - 1) % self.capacity;
+        for (row, start) in out.sampled.iter().enumerate() {
+            let mut i = *start;
+            let (mut ret, mut disc) = (self.rewards[i], gamma);
+            for _ in 1..n {
+                if self.terminated[i] != END_NONE || i == newest {
+                    break;
+                }
+                i = (i + 1) % self.capacity;
+                ret += disc * self.rewards[i];
+                disc *= gamma;
+            }
+            out.rewards[row] = ret;
+            out.discounts[row] = disc;
+            out.next_obs[row * o..(row + 1) * o]
+                .copy_from_slice(&self.next_obs[i * o..(i + 1) * o]);
+            out.terminated[row] = f32::from(self.terminated[i] == END_TERMINATED);
+            out.next_masks[row] = self.next_masks[i];
         }
     }
 
@@ -313,6 +386,7 @@ mod tests {
                 reward: 10.0 * x,
                 next_obs: &[x + 1.0, x + 1.5],
                 terminated: i % 2 == 0,
+                truncated: false,
                 next_mask: i as u64,
             });
         }
@@ -339,6 +413,51 @@ mod tests {
             );
             assert!(x >= 2.0);
         }
+    }
+
+    #[test]
+    fn n_step_windows_stop_at_episode_ends_and_the_newest_row() {
+        // episode A: rows 0-2 (truncated after row 2), episode B: rows 3-4
+        // (terminated after row 4), row 5 the newest (episode C goes on)
+        let mut r = ReplayBuffer::new(10, 1, 1);
+        for i in 0..6 {
+            let x = i as f32;
+            r.push(Transition {
+                obs: &[x],
+                action: &[0.0],
+                reward: 1.0 + x,
+                next_obs: &[x + 0.5],
+                terminated: i == 4,
+                truncated: i == 2,
+                next_mask: i as u64,
+            });
+        }
+        let mut b = Batch::default();
+        r.sample_n_step(200, 3, 0.5, &mut rand_chacha::ChaCha8Rng::seed_from_u64(2), &mut b);
+        for k in 0..200 {
+            let start = b.sampled[k];
+            let (end, ret, disc) = match start {
+                0 => (2, 1.0 + 0.5 * 2.0 + 0.25 * 3.0, 0.125),
+                1 => (2, 2.0 + 0.5 * 3.0, 0.25),
+                2 => (2, 3.0, 0.5),
+                3 => (4, 4.0 + 0.5 * 5.0, 0.25),
+                4 => (4, 5.0, 0.5),
+                _ => (5, 6.0, 0.5),
+            };
+            assert_eq!(b.obs[k], start as f32);
+            assert_eq!(b.next_obs[k], end as f32 + 0.5, "row {start}");
+            assert_eq!(b.rewards[k], ret, "row {start}");
+            assert_eq!(b.discounts[k], disc, "row {start}");
+            assert_eq!(b.terminated[k], f32::from(end == 4));
+            assert_eq!(b.next_masks[k], end as u64);
+        }
+        // one step is the plain sample with discount γ
+        let mut one = Batch::default();
+        r.sample_n_step(50, 1, 0.5, &mut rand_chacha::ChaCha8Rng::seed_from_u64(2), &mut one);
+        let mut plain = Batch::default();
+        r.sample(50, &mut rand_chacha::ChaCha8Rng::seed_from_u64(2), &mut plain);
+        assert_eq!((one.rewards, one.next_obs), (plain.rewards, plain.next_obs));
+        assert!(one.discounts.iter().all(|&d| d == 0.5));
     }
 
     #[test]

@@ -1,7 +1,10 @@
 //! `wisemove bench TARGET`: speed of one component, printed next to its target
-//! (DESIGN §7). Each target lives in its own module; all run on one thread.
+//! (DESIGN §7), or (`convergence`) how many of ten seeds the learners solve their
+//! sanity tasks on. Each target lives in its own module; the speed benchmarks run on
+//! one thread.
 
 mod clock;
+mod convergence;
 mod ddpg;
 mod dqn;
 mod mcts;
@@ -19,6 +22,12 @@ pub struct Args {
     /// Print one JSON object instead of the human report.
     #[arg(long)]
     json: bool,
+    /// `convergence` only: the first of the ten seeds.
+    #[arg(long, default_value_t = 0)]
+    first_seed: u64,
+    /// `convergence` only: training runs in parallel (one thread each).
+    #[arg(long, default_value_t = 1)]
+    jobs: usize,
 }
 
 /// The components with a speed target.
@@ -32,6 +41,8 @@ enum Target {
     Ddpg,
     /// DQN environment steps per second with one update per step.
     Dqn,
+    /// Seeds solved of ten: DQN on CartPole, DDPG on Pendulum.
+    Convergence,
     /// MCTS milliseconds per decision (100 iterations, six other vehicles).
     Mcts,
 }
@@ -42,6 +53,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Target::Verifier => verifier::run(args.json),
         Target::Ddpg => ddpg::run(args.json),
         Target::Dqn => dqn::run(args.json),
+        Target::Convergence => convergence::run(args.json, args.first_seed, args.jobs),
         Target::Mcts => mcts::run(args.json),
     }
 }
