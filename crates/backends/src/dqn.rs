@@ -150,7 +150,7 @@ impl DqnConfig {
         if self.adam.lr <= 0.0 {
             return bad("adam.lr", "must be positive");
         }
-        if self.lr_end.is_some_and(|l| !(l >= 0.0)) {
+        if self.lr_end.is_some_and(|l| l.is_nan() || l < 0.0) {
             return bad("lr_end", "must be at least 0");
         }
         Ok(())

@@ -1,12 +1,13 @@
 //! # wisemove-backends
 //!
-//! Learning and planning: neural networks on candle, replay buffer, DDPG, DQN,
+//! Learning and planning: neural networks (hand-written MLP passes, checked against
+//! candle), replay buffer, DDPG, DQN,
 //! Monte Carlo tree search, checkpoints, training and evaluation loops.
 //!
 //! - [`env`]: the environment traits the learners train on ([`ContinuousEnv`],
 //!   [`DiscreteEnv`] with an action mask).
-//! - [`nn`]: MLP builder with seeded init, Adam with checkpointable moments, soft
-//!   target updates; [`replay`]: the replay buffer; [`noise`]: exploration noise.
+//! - [`nn`]: MLP with seeded init and batched forward/backward passes, Adam with
+//!   checkpointable moments, soft target updates; [`replay`]: the replay buffer; [`noise`]: exploration noise.
 //! - [`ddpg`], [`dqn`]: the algorithms; [`offpolicy`]: their shared training loop,
 //!   [`RunOptions`] and the [`Progress`] observer.
 //! - [`checkpoint`]: atomic checkpoints and resumption; [`metrics`]: CSV, JSON and a

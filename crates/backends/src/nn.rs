@@ -32,8 +32,9 @@
 //! weight, bias and input gradients with the register-blocked kernel of
 //! [`kernel`] (about 70-80 GFLOP/s for a 64×64×64 product on this machine), and
 //! Adam and the soft updates are single loops over the flat vectors. Nothing is
-//! allocated per update. The same DDPG update then takes about 1/6 of the time
-//! (the figures are in `crates/cli/src/bench/ddpg.rs`). candle remains the
+//! allocated per update. `wisemove bench ddpg` went from 2,450 to about 10,000
+//! environment steps per CPU second (`docs/learners.md` has the figures and the
+//! profile after). candle remains the
 //! reference: tests compare forward, gradients and whole DDPG and DQN updates with
 //! candle autograd and `candle_nn::AdamW` to floating-point tolerance.
 //!

@@ -158,7 +158,12 @@ fn check_finite(what: &'static str, value: f32, step: usize) -> Result<(), Train
 
 /// A learning rate falling linearly from `start` at step `from` to `end` at step
 /// `to` (constant outside; `end = None` keeps `start`).
-pub(crate) fn linear_schedule(start: f32, end: Option<f32>, step: usize, (from, to): (usize, usize)) -> f32 {
+pub(crate) fn linear_schedule(
+    start: f32,
+    end: Option<f32>,
+    step: usize,
+    (from, to): (usize, usize),
+) -> f32 {
     match end {
         None => start,
         Some(end) if to > from => {

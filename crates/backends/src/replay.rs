@@ -433,7 +433,13 @@ mod tests {
             });
         }
         let mut b = Batch::default();
-        r.sample_n_step(200, 3, 0.5, &mut rand_chacha::ChaCha8Rng::seed_from_u64(2), &mut b);
+        r.sample_n_step(
+            200,
+            3,
+            0.5,
+            &mut rand_chacha::ChaCha8Rng::seed_from_u64(2),
+            &mut b,
+        );
         for k in 0..200 {
             let start = b.sampled[k];
             let (end, ret, disc) = match start {
@@ -453,9 +459,19 @@ mod tests {
         }
         // one step is the plain sample with discount γ
         let mut one = Batch::default();
-        r.sample_n_step(50, 1, 0.5, &mut rand_chacha::ChaCha8Rng::seed_from_u64(2), &mut one);
+        r.sample_n_step(
+            50,
+            1,
+            0.5,
+            &mut rand_chacha::ChaCha8Rng::seed_from_u64(2),
+            &mut one,
+        );
         let mut plain = Batch::default();
-        r.sample(50, &mut rand_chacha::ChaCha8Rng::seed_from_u64(2), &mut plain);
+        r.sample(
+            50,
+            &mut rand_chacha::ChaCha8Rng::seed_from_u64(2),
+            &mut plain,
+        );
         assert_eq!((one.rewards, one.next_obs), (plain.rewards, plain.next_obs));
         assert!(one.discounts.iter().all(|&d| d == 0.5));
     }

@@ -1,15 +1,17 @@
-//! Quick learning checks: budgets far below the full protocol, thresholds no random
-//! or broken learner reaches (a random policy scores about -1200 on Pendulum and
-//! about 22 on CartPole).
+//! Learning checks. Quick ones: budgets far below the full protocol, thresholds no
+//! random or broken learner reaches (a random policy scores about -1200 on Pendulum
+//! and about 22 on CartPole). And the full protocol on a few seeds (`wisemove bench
+//! convergence` runs ten): the default hyperparameters solve CartPole within 50,000
+//! steps and Pendulum within 20,000.
 
 use wisemove_backends::sanity::{run_sanity, SanityConfig, SanityRun, SanityTask};
 use wisemove_backends::{DdpgConfig, DqnConfig, NoProgress};
 
-fn quick(task: SanityTask, steps: usize, config: SanityConfig) -> f32 {
+fn run(task: SanityTask, seed: u64, steps: usize, config: SanityConfig) -> f32 {
     wisemove_backends::nn::use_single_thread_matmul();
     let run = SanityRun {
         task,
-        seed: 0,
+        seed,
         steps,
         config,
         checkpoint_dir: None,
@@ -24,8 +26,9 @@ fn quick(task: SanityTask, steps: usize, config: SanityConfig) -> f32 {
 
 #[test]
 fn ddpg_learns_to_swing_up_pendulum() {
-    let r = quick(
+    let r = run(
         SanityTask::Pendulum,
+        0,
         PENDULUM_STEPS,
         SanityConfig::Ddpg(DdpgConfig::default()),
     );
@@ -34,12 +37,41 @@ fn ddpg_learns_to_swing_up_pendulum() {
 
 #[test]
 fn dqn_learns_to_balance_cartpole() {
-    let r = quick(
+    let r = run(
         SanityTask::Cartpole,
+        0,
         CARTPOLE_STEPS,
         SanityConfig::Dqn(DqnConfig::default()),
     );
     assert!(r >= CARTPOLE_THRESHOLD, "mean return {r}");
+}
+
+/// The full protocol on seeds `seeds`: every one solves.
+fn solves(task: SanityTask, seeds: std::ops::Range<u64>) {
+    for seed in seeds {
+        let r = run(
+            task,
+            seed,
+            task.default_steps(),
+            SanityConfig::default_for(task),
+        );
+        assert!(
+            r >= task.solved_return(),
+            "{} seed {seed}: mean return {r}, threshold {}",
+            task.name(),
+            task.solved_return()
+        );
+    }
+}
+
+#[test]
+fn dqn_solves_cartpole_within_50k_steps_on_three_seeds() {
+    solves(SanityTask::Cartpole, 11..14);
+}
+
+#[test]
+fn ddpg_solves_pendulum_within_20k_steps_on_three_seeds() {
+    solves(SanityTask::Pendulum, 11..14);
 }
 
 const PENDULUM_STEPS: usize = 8_000;

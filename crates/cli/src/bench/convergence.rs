@@ -53,7 +53,11 @@ pub fn run(json: bool, first_seed: u64, jobs: usize) -> anyhow::Result<()> {
         let solved = results.iter().filter(|r| **r >= threshold).count();
         if !json {
             for (seed, r) in seeds.iter().zip(&results) {
-                let verdict = if *r >= threshold { "solved" } else { "not solved" };
+                let verdict = if *r >= threshold {
+                    "solved"
+                } else {
+                    "not solved"
+                };
                 println!(
                     "{} seed {seed}: mean return {r:.1} after {} steps ({verdict}, threshold {threshold})",
                     task.name(),

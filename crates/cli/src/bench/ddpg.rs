@@ -2,10 +2,9 @@
 //! gradient step per environment step (hidden 64×64, batch 64), on one thread.
 //! Only the learning phase is timed (after the random warm-up).
 //!
-//! Measured on the shared 2-core development machine (Xeon with AVX-512), CPU-time
-//! rate of the benchmark thread: 2,450 steps/s with candle autograd (wall clock, an
-//! idle core); with the hand-written passes of `wisemove_backends::nn` see the
-//! table in `docs/learners.md`.
+//! Measured on the shared 2-core development machine (Xeon with AVX-512): 2,447
+//! steps/s with candle autograd (wall clock); about 10,000 per CPU second with the
+//! hand-written passes of `wisemove_backends::nn` (`docs/learners.md`).
 
 use wisemove_backends::sanity::Pendulum;
 use wisemove_backends::{train_ddpg, DdpgConfig, RunOptions};
