@@ -449,6 +449,10 @@ impl<E: ContinuousEnv + ?Sized> OffPolicy for DdpgOn<'_, E> {
         Ok(last)
     }
 
+    fn cut_episode(&mut self) {
+        self.0.replay.cut_episode();
+    }
+
     fn checkpoint(&self, state: &LoopState) -> Result<Checkpoint, TrainError> {
         let a = &*self.0;
         let s = DdpgState {

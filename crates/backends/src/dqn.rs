@@ -459,6 +459,10 @@ impl<E: DiscreteEnv + ?Sized> OffPolicy for DqnOn<'_, E> {
         Ok(last)
     }
 
+    fn cut_episode(&mut self) {
+        self.0.replay.cut_episode();
+    }
+
     fn checkpoint(&self, state: &LoopState) -> Result<Checkpoint, TrainError> {
         let a = &*self.0;
         let s = DqnState {

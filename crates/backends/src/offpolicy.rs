@@ -144,6 +144,9 @@ pub(crate) trait OffPolicy {
         total: usize,
         rng: &mut ChaCha8Rng,
     ) -> Result<Option<Losses>, TrainError>;
+    /// The run stopped in the middle of an episode: mark the newest stored
+    /// transition as the last of its episode.
+    fn cut_episode(&mut self);
     /// Weights, optimiser state and replay buffer, with `state` embedded.
     fn checkpoint(&self, state: &LoopState) -> Result<Checkpoint, TrainError>;
 }
@@ -212,6 +215,9 @@ pub(crate) fn run<A: OffPolicy>(
                 break true;
             }
             if state.step >= opts.total_steps {
+                // a run extended later starts a new episode: n-step windows must
+                // not run on into it
+                agent.cut_episode();
                 break false;
             }
         };

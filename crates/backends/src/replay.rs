@@ -184,6 +184,18 @@ impl ReplayBuffer {
         self.next = (self.next + 1) % self.capacity;
     }
 
+    /// Mark the newest row as the last of its episode (truncated) unless it already
+    /// ends one: for a run stopped mid-episode, so that n-step windows
+    /// ([`ReplayBuffer::sample_n_step`]) do not continue into the next episode.
+    pub fn cut_episode(&mut self) {
+        if self.len > 0 {
+            let newest = (self.next + self.capacity - 1) % self.capacity;
+            if self.terminated[newest] == END_NONE {
+                self.terminated[newest] = END_TRUNCATED;
+            }
+        }
+    }
+
     /// Fill `out` with `size` rows drawn uniformly with replacement. The buffer must
     /// not be empty.
     pub fn sample(&self, size: usize, rng: &mut impl Rng, out: &mut Batch) {
@@ -457,6 +469,16 @@ mod tests {
             assert_eq!(b.terminated[k], f32::from(end == 4));
             assert_eq!(b.next_masks[k], end as u64);
         }
+        // a cut ends the window like a truncation
+        r.cut_episode();
+        r.sample_n_step(
+            200,
+            3,
+            0.5,
+            &mut rand_chacha::ChaCha8Rng::seed_from_u64(2),
+            &mut b,
+        );
+        assert_eq!(r.terminated[5], END_TRUNCATED);
         // one step is the plain sample with discount γ
         let mut one = Batch::default();
         r.sample_n_step(
