@@ -34,11 +34,12 @@ pub struct DqnConfig {
     /// clipped to 10.
     ///
     /// CartPole-v1, 50,000 steps, greedy evaluation over 20 episodes, seeds solved
-    /// (mean ≥ 475) of 0–9 / 10–19: one-step DQN with lr 5e-4 constant (the former
-    /// default) 6 / 2; with n = 6 (below) and lr 1e-3 → 0, 10 / 9 (20–29: 8);
-    /// lr 1.5e-3 → 0 with n = 5, 9 / 9 (20–29: 10); with n = 6, 10 / 10 (20–29: 10,
-    /// 30–39: 9). (Before this, with the old implementation, seeds 0–4: lr 1e-3 2 of
-    /// 5, 2.5e-4 2 of 5, 7e-4 0 of 5, 5e-4 4 of 5.)
+    /// (mean ≥ 475) of 0–9 / 10–19 (/ 20–29 / 30–39): one-step DQN with lr 5e-4
+    /// constant (the former default) 6 / 2. With n-step returns (below) and the
+    /// lr falling linearly to 0: n = 5, lr 1e-3: 10 / 9 / 8; n = 8, lr 1e-3:
+    /// 9 / 9 / 10; n = 5, lr 1.5e-3: 9 / 9 / 10; n = 6, lr 1.5e-3: 10 / 10 / 10 /
+    /// 9. (With the former candle implementation, seeds 0–4: lr 1e-3 2 of 5,
+    /// 2.5e-4 2 of 5, 7e-4 0 of 5, 5e-4 4 of 5.)
     pub adam: AdamConfig,
     /// Learning rate at the last step of the run, reached linearly from `adam.lr`
     /// at `learning_starts`; `null` keeps `adam.lr`. Default 0.
@@ -62,7 +63,7 @@ pub struct DqnConfig {
     /// targets carry back one step per target-network lag; faster targets (τ 0.02,
     /// 0.05) diverged instead (1 and 0 of 10). n-step returns carry it n steps per
     /// update: with lr 5e-4 → 0, n = 3 solved 6 and n = 5 6 of seeds 0–9, but every
-    /// n = 5 seed reached at least 398 (one-step: 24–500).
+    /// n = 5 seed reached at least 397 (one-step: 24–500).
     pub n_step: usize,
     /// Minibatch size. Default 64.
     pub batch_size: usize,
