@@ -118,6 +118,7 @@ pub struct Ddpg {
 
 /// What `state.json` holds for DDPG besides the tensors.
 #[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 struct DdpgState {
     algorithm: String,
     config: DdpgConfig,

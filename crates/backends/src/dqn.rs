@@ -154,6 +154,7 @@ pub struct Dqn {
 
 /// What `state.json` holds for DQN besides the tensors.
 #[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 struct DqnState {
     algorithm: String,
     config: DqnConfig,

@@ -189,12 +189,15 @@ pub struct OptionReport {
     pub terminations: std::collections::BTreeMap<String, u64>,
 }
 
-fn pool(jobs: usize) -> Result<rayon::ThreadPool, EvalError> {
+/// A pool of `jobs` threads, capped at the work available (one episode per thread
+/// at most: more threads would only cost their start-up).
+fn pool(jobs: usize, episodes: u64) -> Result<rayon::ThreadPool, EvalError> {
     if jobs == 0 {
         return Err(EvalError::Plan("jobs must be at least 1".into()));
     }
+    let threads = jobs.min(usize::try_from(episodes).unwrap_or(usize::MAX).max(1));
     rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
+        .num_threads(threads)
         .build()
         .map_err(|e| EvalError::Pool(e.to_string()))
 }
@@ -237,7 +240,7 @@ pub fn evaluate_hierarchy_with(
     }
     let template = World::new(scenario.clone())?;
     let done = AtomicU64::new(0);
-    let results: Result<Vec<(OutcomeKind, u32, u32)>, EvalError> = pool(plan.jobs)?.install(|| {
+    let results: Result<Vec<(OutcomeKind, u32, u32)>, EvalError> = pool(plan.jobs, plan.episodes)?.install(|| {
         (0..plan.episodes)
             .into_par_iter()
             .map_init(
@@ -329,7 +332,7 @@ pub fn evaluate_option_with(
             }
         })?;
     let done = AtomicU64::new(0);
-    let results: Result<Vec<(bool, &'static str)>, EvalError> = pool(plan.jobs)?.install(|| {
+    let results: Result<Vec<(bool, &'static str)>, EvalError> = pool(plan.jobs, plan.episodes)?.install(|| {
         (0..plan.episodes)
             .into_par_iter()
             .map_init(

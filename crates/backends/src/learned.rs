@@ -330,14 +330,22 @@ pub fn read_policy(path: &Path) -> Result<(PolicyMeta, DenseMlp), PolicyError> {
         if view.dtype() != Dtype::F32 {
             return Err(corrupt(format!("tensor {name} is not F32")));
         }
+        let data: Vec<f32> = view
+            .data()
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
+        // A NaN or infinite weight would make every action garbage (or a NaN the
+        // world refuses much later): refuse the file here, naming the tensor.
+        if let Some((i, v)) = data.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(corrupt(format!(
+                "tensor {name} has a non-finite weight ({v} at index {i})"
+            )));
+        }
         Ok(NamedTensor {
             name: name.to_string(),
             shape: view.shape().to_vec(),
-            data: view
-                .data()
-                .chunks_exact(4)
-                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-                .collect(),
+            data,
         })
     };
     let layers = st.len() / 2;

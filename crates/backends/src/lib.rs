@@ -9,6 +9,7 @@
 //!   target updates; [`replay`]: the replay buffer; [`noise`]: exploration noise.
 //! - [`ddpg`], [`dqn`]: the algorithms; [`offpolicy`]: their shared training loop,
 //!   [`RunOptions`] and the [`Progress`] observer.
+//! - [`bounds`]: hyperparameter ranges and sizes bounded by the machine's memory.
 //! - [`checkpoint`]: atomic checkpoints and resumption; [`metrics`]: CSV, JSON and a
 //!   PNG training curve ([`plot`]); [`eval`]: deterministic evaluation.
 //! - [`sanity`]: Pendulum-v1 and CartPole-v1 with Gymnasium's dynamics.
@@ -18,6 +19,7 @@
 //!   the hierarchy over options for DQN); [`learned`]: trained networks as
 //!   hierarchy policies and [`learned::build_hierarchy`].
 
+pub mod bounds;
 pub mod checkpoint;
 pub mod ddpg;
 pub mod dqn;

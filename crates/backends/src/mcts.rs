@@ -66,7 +66,8 @@ use wisemove_worlds::World;
 #[serde(default, deny_unknown_fields)]
 pub struct MctsParams {
     /// Simulations per decision; 0: no search (the high-level policy's choice).
-    /// Default 100.
+    /// At most what the node arena (about 100 bytes a node) lets fit in half the
+    /// available memory ([`crate::bounds::memory_budget`]). Default 100.
     pub iterations: u32,
     /// Options per simulated path at most, tree and rollout together (at least 1).
     /// Default 5.
@@ -118,6 +119,22 @@ impl MctsParams {
     /// Checks every field's range; the error names the field.
     pub fn validate(&self) -> Result<(), MctsError> {
         let bad = |field: &'static str, message: String| Err(MctsError { field, message });
+        // The node arena holds `iterations + 1` nodes, allocated up front: refuse a
+        // budget whose arena the machine cannot hold (see `crate::bounds`).
+        let arena = (f64::from(self.iterations) + 1.0) * std::mem::size_of::<Node>() as f64;
+        let budget = crate::bounds::memory_budget();
+        if arena > budget as f64 {
+            return bad(
+                "iterations",
+                format!(
+                    "{} iterations need about {} for the search tree, more than this machine \
+                     can give one run ({}, half the memory available)",
+                    self.iterations,
+                    crate::bounds::human_bytes(arena),
+                    crate::bounds::human_bytes(budget as f64)
+                ),
+            );
+        }
         if self.max_depth == 0 {
             return bad("max_depth", "must be at least 1".into());
         }
@@ -549,6 +566,18 @@ fn splitmix64(x: u64) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_iteration_budget_the_machine_cannot_hold_is_refused_before_allocating() {
+        let params = MctsParams {
+            iterations: u32::MAX,
+            ..MctsParams::default()
+        };
+        let e = Mcts::new(params).unwrap_err();
+        assert_eq!(e.field, "iterations");
+        assert!(e.to_string().starts_with("planner.iterations: 4294967295 iterations need"), "{e}");
+        assert!(Mcts::new(MctsParams::default()).is_ok());
+    }
 
     #[test]
     fn the_prior_is_mixed_with_uniform_over_the_hierarchy_options() {

@@ -199,7 +199,7 @@ pub(crate) fn flat(t: &Tensor) -> candle_core::Result<Vec<f32>> {
 
 /// Adam hyperparameters.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct AdamConfig {
     /// Learning rate. Default 1e-3.
     pub lr: f32,

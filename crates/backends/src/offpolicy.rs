@@ -68,6 +68,7 @@ impl Progress for NoProgress {}
 
 /// The loop's own state, saved in every checkpoint.
 #[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct LoopState {
     /// Environment steps done.
     pub step: usize,

@@ -61,6 +61,52 @@ fn trim(v: f64) -> String {
     s.to_string()
 }
 
+/// The return axis: the episodes' returns and 0 (so the axis always has its 0
+/// label and the sign of the returns shows), at least 2 wide.
+fn return_range(episodes: &[EpisodeRecord]) -> (f64, f64) {
+    let (mut lo, mut hi) = episodes.iter().fold((0.0f64, 0.0f64), |(l, u), e| {
+        (l.min(f64::from(e.ret)), u.max(f64::from(e.ret)))
+    });
+    if episodes.is_empty() {
+        hi = 1.0;
+    }
+    if hi - lo < 1e-6 {
+        lo -= 1.0;
+        hi += 1.0;
+    }
+    (lo, hi)
+}
+
+/// How the title is laid out: the font scale and each line with its left edge.
+/// One line left-aligned with the plot at `x0` in the largest scale (2, else 1)
+/// that fits the frame's width, moved left as far as needed; on a frame too narrow
+/// for that, two lines at scale 1, split after its `;` or `,`.
+fn title_layout(title: &str, width: u32, x0: f64) -> (u32, Vec<(u32, String)>) {
+    let margin = 6;
+    let place = |text: &str, scale: u32| -> Option<u32> {
+        let tw = text_width(text, scale);
+        if (x0 as u32) + tw + margin <= width {
+            Some(x0 as u32)
+        } else if tw + 2 * margin <= width {
+            Some(width - tw - margin)
+        } else {
+            None
+        }
+    };
+    for scale in [SCALE, 1] {
+        if let Some(x) = place(title, scale) {
+            return (scale, vec![(x, title.to_string())]);
+        }
+    }
+    let split = title.find(';').or_else(|| title.find(',')).map_or(title.len() / 2, |i| i + 1);
+    let (a, b) = title.split_at(split);
+    let lines = [a.trim(), b.trim()]
+        .into_iter()
+        .map(|l| (place(l, 1).unwrap_or(margin.min(width)), l.to_string()))
+        .collect();
+    (1, lines)
+}
+
 /// Draws the curve of `episodes` into a `width × height` frame.
 pub fn training_curve(episodes: &[EpisodeRecord], width: u32, height: u32) -> Frame {
     let (w, h) = (width.max(240), height.max(160));
@@ -72,16 +118,7 @@ pub fn training_curve(episodes: &[EpisodeRecord], width: u32, height: u32) -> Fr
     let (x0, x1, y0, y1) = (left, w as f64 - right, top, h as f64 - bottom);
 
     let max_step = episodes.last().map_or(1, |e| e.step).max(1) as f64;
-    let (mut lo, mut hi) = episodes.iter().fold((f64::MAX, f64::MIN), |(l, u), e| {
-        (l.min(f64::from(e.ret)), u.max(f64::from(e.ret)))
-    });
-    if episodes.is_empty() {
-        (lo, hi) = (0.0, 1.0);
-    }
-    if hi - lo < 1e-6 {
-        lo -= 1.0;
-        hi += 1.0;
-    }
+    let (lo, hi) = return_range(episodes);
     let px = |step: f64| x0 + step / max_step * (x1 - x0);
     let py = |r: f64| y1 - (r - lo) / (hi - lo) * (y1 - y0);
 
@@ -169,11 +206,14 @@ pub fn training_curve(episodes: &[EpisodeRecord], width: u32, height: u32) -> Fr
     }
 
     let title = if has_success {
-        "RETURN (MEAN OF LAST 100, BLUE) AND SUCCESS RATE (GREEN)"
+        "RETURN: MEAN OF LAST 100 (BLUE); SUCCESS RATE (GREEN)"
     } else {
-        "EPISODE RETURN: SINGLE EPISODES (GREY), MEAN OF LAST 100 (BLUE)"
+        "RETURN: EPISODES (GREY), MEAN OF LAST 100 (BLUE)"
     };
-    draw_text(&mut f, x0 as u32, 12, title, SCALE, AXIS);
+    let (tscale, lines) = title_layout(title, w, x0);
+    for (k, (tx, line)) in lines.iter().enumerate() {
+        draw_text(&mut f, *tx, 8 + k as u32 * (9 * tscale), line, tscale, AXIS);
+    }
     let xlabel = "ENVIRONMENT STEPS";
     let tw = text_width(xlabel, SCALE) as f64;
     draw_text(
@@ -213,6 +253,47 @@ mod tests {
         assert_eq!(label(20_000.0), "20K");
         assert_eq!(label(-0.5), "-0.5");
         assert_eq!(label(2_500_000.0), "2.5M");
+    }
+
+    fn rec(i: usize, ret: f32) -> EpisodeRecord {
+        EpisodeRecord {
+            step: i * 10,
+            episode: i,
+            ret,
+            length: 10,
+            success: None,
+            success_rate: None,
+            value_loss: None,
+            policy_loss: None,
+        }
+    }
+
+    #[test]
+    fn the_return_axis_always_has_a_zero_tick() {
+        for returns in [vec![9.0, 500.0], vec![-1600.0, -120.0], vec![-3.0, 4.0], vec![]] {
+            let eps: Vec<_> = returns.iter().enumerate().map(|(i, &r)| rec(i, r)).collect();
+            let (lo, hi) = return_range(&eps);
+            assert!(ticks(lo, hi, TICKS).contains(&0.0), "{returns:?}: {lo}..{hi}");
+        }
+    }
+
+    #[test]
+    fn the_title_fits_every_frame_width() {
+        for title in [
+            "RETURN: MEAN OF LAST 100 (BLUE); SUCCESS RATE (GREEN)",
+            "RETURN: EPISODES (GREY), MEAN OF LAST 100 (BLUE)",
+        ] {
+            for width in [240, 400, 640, 800, 1200] {
+                let (scale, lines) = title_layout(title, width, 78.0);
+                for (x, line) in &lines {
+                    assert!(x + text_width(line, scale) <= width, "{title} at {width}");
+                }
+                assert_eq!(lines.iter().map(|(_, l)| l.len()).sum::<usize>() + lines.len() - 1, title.len());
+            }
+        }
+        // The default curve.png (800 px) keeps the large font, on one line.
+        let (scale, lines) = title_layout("RETURN: EPISODES (GREY), MEAN OF LAST 100 (BLUE)", 800, 78.0);
+        assert_eq!((scale, lines.len()), (SCALE, 1));
     }
 
     #[test]

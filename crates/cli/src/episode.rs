@@ -7,22 +7,29 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
+use std::io::Write;
+
 use anyhow::{bail, Context};
 use clap::ValueEnum;
 use wisemove_worlds::episode::{outcome_counts, record_episode, EgoDriverKind};
 use wisemove_worlds::render::{self, RenderOptions};
+use wisemove_worlds::trace::Trace;
 use wisemove_worlds::{Scenario, World};
+
+use crate::output::{summary_stream, JsonTarget, Outputs};
 
 /// Arguments of `wisemove episode`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Who drives the ego.
-    #[arg(long, value_enum, default_value = "aggressive")]
-    driver: Driver,
+    /// Who drives the ego (not with --hierarchy, whose options drive) [default:
+    /// aggressive].
+    #[arg(long, value_enum, conflicts_with = "hierarchy")]
+    driver: Option<Driver>,
     /// Seed of the (first) episode.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Scenario file (JSON; missing fields take their defaults, unknown ones are errors).
+    /// Scenario file (JSON; missing fields take their defaults, unknown ones are
+    /// errors). Not with --hierarchy: a hierarchy file names its own scenario.
     #[arg(long, value_name = "FILE.json")]
     scenario: Option<PathBuf>,
     /// Write the episode as JSON Lines here.
@@ -34,18 +41,96 @@ pub struct Args {
     /// Render the episode as a self-contained HTML replay page here.
     #[arg(long, value_name = "FILE.html")]
     html: Option<PathBuf>,
-    /// Summary mode: run this many episodes (seeds S, S+1, ...) and print the outcome counts.
-    #[arg(long, value_name = "N")]
+    /// Summary mode: run this many episodes (seeds S to S+N-1) and print the
+    /// outcome counts.
+    #[arg(long, value_name = "N", conflicts_with = "hierarchy")]
     episodes: Option<u64>,
-    /// Print the result as one JSON object.
-    #[arg(long)]
-    json: bool,
+    /// Write the result (the outcome, or the counts in summary mode) as JSON to
+    /// FILE; `-` or no value: print it on stdout (the summary then goes to stderr).
+    #[arg(long, value_name = "FILE", num_args = 0..=1, default_missing_value = "-")]
+    json: Option<PathBuf>,
     /// Drive the ego with this hierarchy of options (JSON) instead of --driver.
-    #[arg(long, value_name = "FILE.json", conflicts_with_all = ["episodes", "scenario"])]
+    #[arg(long, value_name = "FILE.json")]
     hierarchy: Option<PathBuf>,
     /// With --hierarchy: planner overrides.
     #[command(flatten)]
     planner: crate::hierarchy_episode::PlannerArgs,
+}
+
+/// The outputs of one recorded episode, checked and staged before it runs.
+pub struct EpisodeOutputs {
+    outs: Outputs,
+    trace: Option<(PathBuf, PathBuf)>,
+    gif: Option<(PathBuf, PathBuf)>,
+    html: Option<(PathBuf, PathBuf)>,
+}
+
+impl EpisodeOutputs {
+    /// Checks and stages `--trace`, `--gif` and `--html` (before the episode runs).
+    pub fn plan(
+        trace: Option<&Path>,
+        gif: Option<&Path>,
+        html: Option<&Path>,
+    ) -> anyhow::Result<EpisodeOutputs> {
+        let mut outs = Outputs::new();
+        let mut stage = |p: Option<&Path>, what: &str| -> anyhow::Result<_> {
+            p.map(|p| Ok((p.to_path_buf(), outs.file(p, what)?)))
+                .transpose()
+        };
+        let trace = stage(trace, "--trace")?;
+        let gif = stage(gif, "--gif")?;
+        let html = stage(html, "--html")?;
+        Ok(EpisodeOutputs {
+            outs,
+            trace,
+            gif,
+            html,
+        })
+    }
+
+    /// Writes every output of `t` to its staged file, then puts them all in place;
+    /// on any error none is left.
+    pub fn write(self, t: &Trace) -> anyhow::Result<()> {
+        if let Some((path, stage)) = &self.trace {
+            let mut out = std::io::BufWriter::new(
+                fs::File::create(stage).with_context(|| format!("writing {}", path.display()))?,
+            );
+            t.write_jsonl(&mut out)
+                .and_then(|()| out.into_inner().map_err(|e| e.into_error()))
+                .and_then(|f| f.sync_all())
+                .with_context(|| format!("writing {}", path.display()))?;
+        }
+        if let Some((_, stage)) = &self.gif {
+            render::write_gif(t, stage, &RenderOptions::default())?;
+        }
+        if let Some((_, stage)) = &self.html {
+            render::write_html(t, stage)?;
+        }
+        let written: Vec<PathBuf> = [&self.trace, &self.gif, &self.html]
+            .into_iter()
+            .flatten()
+            .map(|(p, _)| p.clone())
+            .collect();
+        self.outs.commit()?;
+        for p in written {
+            eprintln!("wrote {}", p.display());
+        }
+        Ok(())
+    }
+}
+
+/// The seeds `seed` to `seed + n - 1`, or an error when the last is past `u64::MAX`.
+pub fn seed_range(seed: u64, n: u64) -> anyhow::Result<(u64, u64)> {
+    let last = n
+        .checked_sub(1)
+        .and_then(|k| seed.checked_add(k))
+        .with_context(|| {
+            format!(
+                "--seed {seed} with {n} episodes: the last seed would be past {} (u64::MAX)",
+                u64::MAX
+            )
+        })?;
+    Ok((seed, last))
 }
 
 /// The ego drivers of the command line.
@@ -78,65 +163,77 @@ pub fn load_scenario(path: Option<&Path>) -> anyhow::Result<Scenario> {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let json = JsonTarget::from_arg(args.json.as_deref());
+    if let Some(j) = &json {
+        j.check()?;
+    }
     if let Some(h) = &args.hierarchy {
-        let (t, g, w) = (
+        if args.scenario.is_some() {
+            bail!(
+                "--scenario: a hierarchy file names its own scenario (its \"scenario\" field); \
+                 drop --scenario or edit {}",
+                h.display()
+            );
+        }
+        let outputs = EpisodeOutputs::plan(
             args.trace.as_deref(),
             args.gif.as_deref(),
             args.html.as_deref(),
-        );
-        return crate::hierarchy_episode::run(h, &args.planner, args.seed, t, g, w, args.json);
+        )?;
+        return crate::hierarchy_episode::run(h, &args.planner, args.seed, outputs, json.as_ref());
     }
     let scenario = load_scenario(args.scenario.as_deref())?;
     let mut world = World::new(scenario)?;
-    let kind = EgoDriverKind::from(args.driver);
+    let kind = EgoDriverKind::from(args.driver.unwrap_or(Driver::Aggressive));
+    let mut say = summary_stream(json.as_ref());
     if let Some(n) = args.episodes {
         if args.trace.is_some() || args.gif.is_some() || args.html.is_some() {
             bail!("--episodes (summary mode) writes no trace: drop --trace/--gif/--html");
         }
-        let c = outcome_counts(&mut world, kind, args.seed, n)?;
-        if args.json {
-            println!("{}", serde_json::to_string(&c)?);
-        } else {
-            let pct = |k: u64| 100.0 * k as f64 / c.episodes.max(1) as f64;
-            println!(
-                "{} episodes, driver {kind}, seeds {}..{}",
-                c.episodes,
-                args.seed,
-                args.seed.wrapping_add(n)
-            );
-            println!("success   {:6} ({:5.1}%)", c.success, pct(c.success));
-            println!("collision {:6} ({:5.1}%)", c.collision, pct(c.collision));
-            println!("violation {:6} ({:5.1}%)", c.violation, pct(c.violation));
-            println!("timeout   {:6} ({:5.1}%)", c.timeout, pct(c.timeout));
-            println!(
-                "mean steps {:.1}",
-                c.steps as f64 / c.episodes.max(1) as f64
-            );
+        if n == 0 {
+            bail!("--episodes must be at least 1");
         }
+        let (first, last) = seed_range(args.seed, n)?;
+        let c = outcome_counts(&mut world, kind, args.seed, n)?;
+        let pct = |k: u64| 100.0 * k as f64 / c.episodes.max(1) as f64;
+        let mut text = format!(
+            "{} episodes, driver {kind}, seeds {first} to {last}\n",
+            c.episodes
+        );
+        for (name, k) in [
+            ("success  ", c.success),
+            ("collision", c.collision),
+            ("violation", c.violation),
+            ("timeout  ", c.timeout),
+        ] {
+            text.push_str(&format!("{name} {k:6} ({:5.1}%)\n", pct(k)));
+        }
+        text.push_str(&format!(
+            "mean steps {:.1}\n",
+            c.steps as f64 / c.episodes.max(1) as f64
+        ));
+        if let Some(j) = &json {
+            j.write(&c)?;
+        }
+        write!(say, "{text}")?;
         return Ok(());
     }
 
+    let outputs = EpisodeOutputs::plan(
+        args.trace.as_deref(),
+        args.gif.as_deref(),
+        args.html.as_deref(),
+    )?;
     let trace = record_episode(&mut world, kind, args.seed)?;
-    if let Some(path) = &args.trace {
-        crate::output::write_atomically(path, |out| trace.write_jsonl(out))?;
-        eprintln!("wrote {}", path.display());
+    let outcome = trace.outcome.clone().context("the episode did not end")?;
+    outputs.write(&trace)?;
+    if let Some(j) = &json {
+        j.write(&outcome)?;
     }
-    if let Some(path) = &args.gif {
-        render::write_gif(&trace, path, &RenderOptions::default())?;
-        eprintln!("wrote {}", path.display());
-    }
-    if let Some(path) = &args.html {
-        render::write_html(&trace, path)?;
-        eprintln!("wrote {}", path.display());
-    }
-    let outcome = trace.outcome.as_ref().context("the episode did not end")?;
-    if args.json {
-        println!("{}", serde_json::to_string(outcome)?);
-    } else {
-        println!(
-            "seed {}: {} after {} steps ({})",
-            args.seed, outcome.outcome, outcome.steps, outcome.reason
-        );
-    }
+    writeln!(
+        say,
+        "seed {}: {} after {} steps ({})",
+        args.seed, outcome.outcome, outcome.steps, outcome.reason
+    )?;
     Ok(())
 }

@@ -1,22 +1,25 @@
 //! `wisemove evaluate`: many episodes of a hierarchy (`--hierarchy FILE`, the
 //! paper's Table 3 layout) or of one option in its own environment (`--option
 //! NAME`, Table 2) with its programmed policy or, with `--hierarchy FILE`, the
-//! policy FILE gives it, with a progress bar; prints mean
-//! (std) % over batches of 100 episodes and writes the JSON report with `--json`.
+//! policy FILE gives it, with a progress bar; prints mean (std) % over batches of
+//! 100 episodes (the last batch may be shorter) and writes the JSON report with
+//! `--json`.
 //! With a hierarchy, the file's planner (or `--mcts-iterations K`) chooses the
 //! options.
 
 use std::path::PathBuf;
 
-use crate::output::write_json;
+use std::io::Write;
+
 use anyhow::{bail, Context};
-use indicatif::{ProgressBar, ProgressStyle};
 use wisemove_backends::evaluate::{
     evaluate_hierarchy_with, evaluate_option, evaluate_option_with, EvalPlan,
 };
 use wisemove_options::{OptionKind, OptionLibrary, OptionParams, PolicyRef};
 
-use crate::episode::load_scenario;
+use crate::episode::{load_scenario, seed_range};
+use crate::output::{summary_stream, JsonTarget};
+use crate::progress::Ticker;
 use crate::hierarchy_episode::{load_hierarchy, Loaded, PlannerArgs};
 
 /// Arguments of `wisemove evaluate`.
@@ -31,37 +34,42 @@ pub struct Args {
     /// environment, with its policy from --hierarchy (programmed without it).
     #[arg(long, value_name = "NAME")]
     option: Option<String>,
-    /// Episodes to run (seeds S, S+1, ...).
+    /// Episodes to run (seeds S to S+N-1; at least 1).
     #[arg(long, default_value_t = 1000)]
     episodes: u64,
     /// Seed of the first episode.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Worker threads (the results do not depend on it).
+    /// Worker threads (at least 1; no more than the episodes are started; the
+    /// results do not depend on it).
     #[arg(long, default_value_t = 1)]
     jobs: usize,
-    /// Write the report as JSON here.
-    #[arg(long, value_name = "OUT.json")]
+    /// Write the report as JSON to FILE; `-` or no value: print it on stdout (the
+    /// table then goes to stderr).
+    #[arg(long, value_name = "FILE", num_args = 0..=1, default_missing_value = "-")]
     json: Option<PathBuf>,
-    /// With --option: a scenario file (the defaults otherwise).
-    #[arg(long, value_name = "FILE.json", conflicts_with = "hierarchy")]
+    /// With --option and without --hierarchy: a scenario file (the defaults
+    /// otherwise; a hierarchy file names its own).
+    #[arg(long, value_name = "FILE.json")]
     scenario: Option<PathBuf>,
-    /// With --option: switch the option's additional LTL off.
-    #[arg(long, conflicts_with = "hierarchy")]
+    /// With --option and without --hierarchy: switch the option's additional LTL
+    /// off (a hierarchy file has its own `additional_ltl`).
+    #[arg(long)]
     without_additional_ltl: bool,
     /// With --hierarchy: planner overrides.
     #[command(flatten)]
     planner: PlannerArgs,
 }
 
-fn bar(n: u64) -> ProgressBar {
-    let bar = ProgressBar::new(n);
-    if let Ok(style) =
-        ProgressStyle::with_template("{bar:40} {pos}/{len} episodes [{elapsed_precise} < {eta}]")
-    {
-        bar.set_style(style);
+/// How the episodes fall into batches of `batch`, in words.
+fn batches_text(episodes: u64, batch: u64) -> String {
+    let (full, rest) = (episodes / batch, episodes % batch);
+    match (full, rest) {
+        (0, n) => format!("1 batch of {n}"),
+        (1, 0) => format!("1 batch of {batch}"),
+        (k, 0) => format!("{k} batches of {batch}"),
+        (k, n) => format!("{} batches ({k} of {batch}, 1 of {n})", k + 1),
     }
-    bar
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -69,16 +77,41 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bail!("--episodes must be at least 1");
     }
     if args.jobs == 0 {
-        bail!("--jobs must be at least 1");
+        bail!("--jobs 0: give at least 1 (worker threads)");
     }
-    let plan = EvalPlan::new(args.episodes, args.seed, args.jobs);
-    let progress = bar(args.episodes);
-    let tick = |_done: u64| progress.inc(1);
+    let (first, last) = seed_range(args.seed, args.episodes)?;
+    let json = JsonTarget::from_arg(args.json.as_deref());
+    if let Some(j) = &json {
+        j.check()?;
+    }
+    if let Some(path) = &args.hierarchy {
+        if args.scenario.is_some() {
+            bail!(
+                "--scenario: hierarchy file {} names its own scenario (its \"scenario\" field); \
+                 drop --scenario, or drop --hierarchy to evaluate --option with the programmed policy",
+                path.display()
+            );
+        }
+        if args.without_additional_ltl {
+            bail!(
+                "--without-additional-ltl: hierarchy file {} sets it (its \"additional_ltl\" field); \
+                 drop the flag or edit the file",
+                path.display()
+            );
+        }
+    }
+    let jobs = args
+        .jobs
+        .min(usize::try_from(args.episodes).unwrap_or(usize::MAX));
+    let plan = EvalPlan::new(args.episodes, args.seed, jobs);
+    let mut say = summary_stream(json.as_ref());
     if let Some(name) = &args.option {
         if args.planner.is_set() {
             bail!("--mcts-* plan over a hierarchy: use them with --hierarchy, not --option");
         }
         let kind = OptionKind::from_name(name)?;
+        let ticker = Ticker::new(format!("evaluate {kind}"), "episodes", args.episodes, None);
+        let tick = |_done: u64| ticker.inc();
         let (r, source) = if let Some(path) = &args.hierarchy {
             let Loaded {
                 config,
@@ -107,30 +140,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 "programmed".to_string(),
             )
         };
-        progress.finish_and_clear();
-        println!(
-            "{} option episodes of {kind} ({source}, additional LTL {}), seeds {}..{}",
+        ticker.clear();
+        writeln!(
+            say,
+            "{} option episodes of {kind} ({source}, additional LTL {}), seeds {first} to {last}, \
+             mean (std) % over {}",
             r.episodes,
             if r.additional_ltl { "on" } else { "off" },
-            args.seed,
-            args.seed.wrapping_add(args.episodes)
-        );
-        println!("{:<12} {:>14}", "option", "success %");
-        println!(
+            batches_text(args.episodes, plan.batch)
+        )?;
+        writeln!(say, "{:<12} {:>14}", "option", "success %")?;
+        writeln!(
+            say,
             "{:<12} {:>14}",
             kind.name(),
             format!("{:.1} ({:.1})", r.batch_success.mean, r.batch_success.std)
-        );
-        println!("overall success {:.1}%", r.success);
+        )?;
+        writeln!(say, "overall success {:.1}%", r.success)?;
         let why: Vec<String> = r
             .terminations
             .iter()
             .map(|(k, v)| format!("{k} {v}"))
             .collect();
-        println!("terminations: {}", why.join(", "));
-        if let Some(path) = &args.json {
-            write_json(path, &r)?;
-            eprintln!("wrote {}", path.display());
+        writeln!(say, "terminations: {}", why.join(", "))?;
+        if let Some(j) = &json {
+            j.write(&r)?;
         }
         return Ok(());
     }
@@ -143,8 +177,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         scenario,
     } = load_hierarchy(path)?;
     let planner = args.planner.planner(&config.planner, path)?;
+    let ticker = Ticker::new(
+        format!("evaluate {}", path.display()),
+        "episodes",
+        args.episodes,
+        None,
+    );
+    let tick = |_done: u64| ticker.inc();
     let r = evaluate_hierarchy_with(&hierarchy, &scenario, &plan, &planner, &tick)?;
-    progress.finish_and_clear();
+    ticker.clear();
     let planned = match planner {
         wisemove_options::PlannerConfig::None => String::new(),
         wisemove_options::PlannerConfig::Mcts {
@@ -154,36 +195,49 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             ..
         } => format!(" with MCTS ({iterations} iterations, depth {max_depth}, c {exploration})"),
     };
-    println!(
-        "{} episodes of {}{planned}, seeds {}..{}, mean (std) % over {} batch{} of {}",
+    writeln!(
+        say,
+        "{} episodes of {}{planned}, seeds {first} to {last}, mean (std) % over {}",
         r.episodes,
         path.display(),
-        args.seed,
-        args.seed.wrapping_add(args.episodes),
-        r.batches.len(),
-        if r.batches.len() == 1 { "" } else { "es" },
-        plan.batch
-    );
+        batches_text(args.episodes, plan.batch)
+    )?;
     let cell = |m: wisemove_backends::evaluate::MeanStd| format!("{:.1} ({:.1})", m.mean, m.std);
-    println!(
+    writeln!(
+        say,
         "{:>14} {:>14} {:>14} {:>14}",
         "Success", "LTL violation", "Collision", "Timeout"
-    );
+    )?;
     let s = &r.batch_stats;
-    println!(
+    writeln!(
+        say,
         "{:>14} {:>14} {:>14} {:>14}",
         cell(s.success),
         cell(s.violation),
         cell(s.collision),
         cell(s.timeout)
-    );
-    println!(
+    )?;
+    writeln!(
+        say,
         "mean steps {:.1}, mean options per episode {:.1}",
         r.mean_steps, r.mean_options
-    );
-    if let Some(out) = &args.json {
-        write_json(out, &r)?;
-        eprintln!("wrote {}", out.display());
+    )?;
+    if let Some(j) = &json {
+        j.write(&r)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::batches_text;
+
+    #[test]
+    fn batches_are_described_as_they_were_run() {
+        assert_eq!(batches_text(20, 100), "1 batch of 20");
+        assert_eq!(batches_text(100, 100), "1 batch of 100");
+        assert_eq!(batches_text(150, 100), "2 batches (1 of 100, 1 of 50)");
+        assert_eq!(batches_text(1000, 100), "10 batches of 100");
+        assert_eq!(batches_text(1050, 100), "11 batches (10 of 100, 1 of 50)");
+    }
 }

@@ -11,8 +11,12 @@ use wisemove_backends::mcts::decider_for;
 use wisemove_options::{
     run_hierarchy_episode_with, Hierarchy, HierarchyConfig, PlannerConfig, PolicyRef,
 };
-use wisemove_worlds::render::{self, RenderOptions};
+use std::io::Write;
+
 use wisemove_worlds::World;
+
+use crate::episode::EpisodeOutputs;
+use crate::output::{summary_stream, JsonTarget};
 
 /// A hierarchy file, loaded: its configuration, its policies built, its scenario.
 pub struct Loaded {
@@ -25,9 +29,19 @@ pub struct Loaded {
 }
 
 /// Loads a hierarchy file, builds its policies and its scenario; errors name the
-/// file.
+/// file. A file that leaves options out is accepted (an ablation) with a warning on
+/// stderr naming them, since they are then never chosen.
 pub fn load_hierarchy(path: &Path) -> anyhow::Result<Loaded> {
     let config = HierarchyConfig::load(path)?;
+    let missing = config.missing_options();
+    if !missing.is_empty() {
+        let names: Vec<&str> = missing.iter().map(|k| k.name()).collect();
+        eprintln!(
+            "warning: hierarchy file {} leaves out {}: never chosen in this run",
+            path.display(),
+            names.join(", ")
+        );
+    }
     let learned = config
         .option_policies()
         .any(|(_, p)| matches!(p, PolicyRef::Learned(_)))
@@ -108,22 +122,32 @@ impl PlannerArgs {
             *max_depth = self.mcts_depth.unwrap_or(*max_depth);
             *exploration = self.mcts_exploration.unwrap_or(*exploration);
         }
-        decider_for(&planner).with_context(|| format!("planner of {}", path.display()))?;
+        if let Err(e) = decider_for(&planner) {
+            // Blame the flag when the value came from it.
+            let flag = match e.field {
+                "iterations" if self.mcts_iterations.is_some() => Some("--mcts-iterations"),
+                "max_depth" if self.mcts_depth.is_some() => Some("--mcts-depth"),
+                "exploration" if self.mcts_exploration.is_some() => Some("--mcts-exploration"),
+                _ => None,
+            };
+            return Err(match flag {
+                Some(flag) => anyhow::anyhow!("{flag}: {}", e.message),
+                None => anyhow::Error::new(e).context(format!("planner of {}", path.display())),
+            });
+        }
         Ok(planner)
     }
 }
 
 /// Runs one episode of the hierarchy in `path` with `seed`, the file's planner
 /// (with `planner`'s overrides) choosing the options; writes the trace, GIF and
-/// HTML replay where asked; prints the outcome.
+/// HTML replay staged in `outputs`; prints the outcome (and writes it to `json`).
 pub fn run(
     path: &Path,
     planner: &PlannerArgs,
     seed: u64,
-    trace: Option<&Path>,
-    gif: Option<&Path>,
-    html: Option<&Path>,
-    json: bool,
+    outputs: EpisodeOutputs,
+    json: Option<&JsonTarget>,
 ) -> anyhow::Result<()> {
     let Loaded {
         config,
@@ -137,26 +161,15 @@ pub fn run(
         .trace
         .as_ref()
         .context("the episode was not recorded")?;
-    if let Some(p) = trace {
-        crate::output::write_atomically(p, |out| t.write_jsonl(out))?;
-        eprintln!("wrote {}", p.display());
-    }
-    if let Some(p) = gif {
-        render::write_gif(t, p, &RenderOptions::default())?;
-        eprintln!("wrote {}", p.display());
-    }
-    if let Some(p) = html {
-        render::write_html(t, p)?;
-        eprintln!("wrote {}", p.display());
-    }
     let outcome = t.outcome.as_ref().context("the episode did not end")?;
-    if json {
-        println!("{}", serde_json::to_string(outcome)?);
-    } else {
-        println!(
-            "seed {seed}: {} after {} steps, {} options run ({})",
-            outcome.outcome, outcome.steps, result.options_run, outcome.reason
-        );
+    outputs.write(t)?;
+    if let Some(j) = json {
+        j.write(outcome)?;
     }
+    writeln!(
+        summary_stream(json),
+        "seed {seed}: {} after {} steps, {} options run ({})",
+        outcome.outcome, outcome.steps, result.options_run, outcome.reason
+    )?;
     Ok(())
 }

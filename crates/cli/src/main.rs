@@ -4,12 +4,24 @@
 //! Every command returns `anyhow::Result`; `main` is the one place that renders an
 //! error (to stderr) and turns it into exit code 2, so bad input never panics and
 //! never leaves anything on stdout.
+//!
+//! Conventions shared by every command:
+//! - Output paths are checked before the work starts, and a failed or interrupted
+//!   (SIGINT, SIGTERM) command leaves no output file, partial or temporary
+//!   ([`output`]).
+//! - `--json FILE` writes the command's JSON document to FILE; `--json -` (or a bare
+//!   `--json`) prints it on stdout, and the human-readable summary then goes to
+//!   stderr ([`output::JsonTarget`]).
+//! - Long commands show a progress bar on a terminal, and a plain line every few
+//!   seconds when stderr is not one ([`progress`]).
+//! - `--help` shows every default.
 
 mod bench;
 mod episode;
 mod evaluate;
 mod hierarchy_episode;
 mod output;
+mod progress;
 mod render;
 mod train;
 mod train_driving;
@@ -50,6 +62,7 @@ fn main() -> ExitCode {
     // candle's matmul is fastest single-threaded for our layer sizes (see backends::nn).
     wisemove_backends::nn::use_single_thread_matmul();
     let cli = Cli::parse();
+    output::install_signal_cleanup();
     let result = match cli.command {
         Command::Bench(args) => bench::run(args),
         Command::Episode(args) => episode::run(args),

@@ -15,20 +15,25 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
-use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use wisemove_backends::driving::{HighLevelEnv, OptionTask};
 use wisemove_backends::learned::{export_ddpg_policy, export_dqn_policy, POLICY_FILE};
-use wisemove_backends::{train_ddpg, train_dqn, DdpgConfig, DqnConfig, RunOptions};
+use wisemove_backends::{
+    bounds, train_ddpg, train_dqn, ContinuousEnv, DdpgConfig, DqnConfig, RunOptions,
+};
 use wisemove_options::config::{HighLevelEntry, OptionEntry};
 use wisemove_options::{HierarchyConfig, OptionEnv, OptionKind, OptionParams, PolicyRef};
 
 use crate::hierarchy_episode::{load_hierarchy, Loaded};
 use crate::output::write_json;
-use crate::train::Bar;
+use crate::progress::{Ticker, TrainProgress};
 
 /// Name of the run-arguments file in an output directory.
-const RUN_FILE: &str = "run.json";
+pub(crate) const RUN_FILE: &str = "run.json";
+/// Checkpoint interval of `train low` without --checkpoint-every [steps].
+const LOW_CHECKPOINT_EVERY: usize = 10_000;
+/// Checkpoint interval of `train high` without --checkpoint-every [high-level steps].
+const HIGH_CHECKPOINT_EVERY: usize = 2_000;
 /// Name of the hierarchy snippet in an output directory.
 const HIERARCHY_FILE: &str = "hierarchy.json";
 
@@ -38,15 +43,16 @@ pub struct LowArgs {
     /// The option (KeepLane, Stop, Wait, Follow, ChangeLane).
     #[arg(long, value_name = "NAME", required_unless_present = "resume")]
     option: Option<String>,
-    /// Training steps (environment steps); with --resume, the new total.
+    /// Training steps (environment steps) [default: 100000]; with --resume, the
+    /// new total (not below the steps already done).
     #[arg(long)]
     steps: Option<usize>,
     /// Train without the option's additional LTL (the paper's ablation).
     #[arg(long)]
     no_additional_ltl: bool,
-    /// Training seed.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
+    /// Training seed [default: 0]; with --resume, must be the run's.
+    #[arg(long)]
+    seed: Option<u64>,
     /// A scenario file (the defaults otherwise).
     #[arg(long, value_name = "FILE.json")]
     scenario: Option<PathBuf>,
@@ -61,9 +67,10 @@ pub struct LowArgs {
     /// the option, seed and settings).
     #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "option", "config", "scenario", "no_additional_ltl"])]
     resume: Option<PathBuf>,
-    /// Checkpoint interval [environment steps].
-    #[arg(long, default_value_t = 10_000)]
-    checkpoint_every: usize,
+    /// Checkpoint interval [environment steps] (at least 1) [default: 10000, or the
+    /// resumed run's].
+    #[arg(long)]
+    checkpoint_every: Option<usize>,
 }
 
 /// Arguments of `wisemove train high`.
@@ -72,13 +79,13 @@ pub struct HighArgs {
     /// The hierarchy whose options (and low-level policies) the DQN chooses among.
     #[arg(long, value_name = "FILE.json", required_unless_present = "resume")]
     hierarchy: Option<PathBuf>,
-    /// Training steps (high-level steps: one option execution each); with
-    /// --resume, the new total.
+    /// Training steps (high-level steps: one option execution each) [default:
+    /// 20000]; with --resume, the new total (not below the steps already done).
     #[arg(long)]
     steps: Option<usize>,
-    /// Training seed.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
+    /// Training seed [default: 0]; with --resume, must be the run's.
+    #[arg(long)]
+    seed: Option<u64>,
     /// DQN hyperparameters as JSON (DqnConfig); missing fields take their defaults,
     /// unknown fields are an error.
     #[arg(long, value_name = "FILE.json")]
@@ -89,9 +96,10 @@ pub struct HighArgs {
     /// Continue the killed run whose output directory is DIR.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "hierarchy", "config"])]
     resume: Option<PathBuf>,
-    /// Checkpoint interval [high-level steps].
-    #[arg(long, default_value_t = 2_000)]
-    checkpoint_every: usize,
+    /// Checkpoint interval [high-level steps] (at least 1) [default: 2000, or the
+    /// resumed run's].
+    #[arg(long)]
+    checkpoint_every: Option<usize>,
 }
 
 /// The arguments of a `train low` run, kept in `run.json` for `--resume`.
@@ -104,6 +112,9 @@ struct LowRun {
     seed: u64,
     scenario: Option<serde_json::Value>,
     config: DdpgConfig,
+    /// Checkpoint interval (absent in run files of older versions).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    checkpoint_every: Option<usize>,
 }
 
 /// The arguments of a `train high` run, kept in `run.json` for `--resume`.
@@ -114,14 +125,16 @@ struct HighRun {
     steps: usize,
     seed: u64,
     config: DqnConfig,
+    /// Checkpoint interval (absent in run files of older versions).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    checkpoint_every: Option<usize>,
 }
 
 fn read_config<T: serde::de::DeserializeOwned + Default>(path: Option<&Path>) -> anyhow::Result<T> {
     match path {
         None => Ok(T::default()),
         Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("reading config {}", p.display()))?;
+            let text = crate::train::read_object(p, "config")?;
             serde_json::from_str(&text).with_context(|| format!("config {}", p.display()))
         }
     }
@@ -137,19 +150,26 @@ fn config_name(config: &Option<PathBuf>) -> String {
 
 fn read_run<T: serde::de::DeserializeOwned>(dir: &Path) -> anyhow::Result<T> {
     let path = dir.join(RUN_FILE);
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("--resume {}: reading {}", dir.display(), path.display()))?;
+    let text = crate::train::read_object(&path, &format!("--resume {}: run file", dir.display()))?;
     serde_json::from_str(&text).with_context(|| format!("{}", path.display()))
 }
 
-/// What every run's `run.json` has: its step budget.
+/// What every run's `run.json` has: its step budget, seed and checkpoint interval.
 trait RunFile: serde::Serialize + serde::de::DeserializeOwned {
     fn set_steps(&mut self, steps: usize);
+    fn seed(&self) -> u64;
+    fn checkpoint_every(&mut self) -> &mut Option<usize>;
 }
 
 impl RunFile for LowRun {
     fn set_steps(&mut self, steps: usize) {
         self.steps = steps;
+    }
+    fn seed(&self) -> u64 {
+        self.seed
+    }
+    fn checkpoint_every(&mut self) -> &mut Option<usize> {
+        &mut self.checkpoint_every
     }
 }
 
@@ -157,25 +177,66 @@ impl RunFile for HighRun {
     fn set_steps(&mut self, steps: usize) {
         self.steps = steps;
     }
+    fn seed(&self) -> u64 {
+        self.seed
+    }
+    fn checkpoint_every(&mut self) -> &mut Option<usize> {
+        &mut self.checkpoint_every
+    }
+}
+
+/// The flags that a resumed run must agree with or may change.
+struct Resumable {
+    steps: Option<usize>,
+    seed: Option<u64>,
+    checkpoint_every: Option<usize>,
 }
 
 /// The run's directory, its settings and whether it resumes: from `--resume DIR`
-/// (its `run.json`, with a new step total if given), or a fresh run whose settings
-/// `fresh` builds and which is recorded in `out/run.json` before training starts.
+/// (its `run.json`; a `--seed` that differs is an error, a new step total not
+/// below the steps done and a new checkpoint interval are honoured and recorded),
+/// or a fresh run whose settings `fresh` builds and which is recorded in
+/// `out/run.json` before training starts.
 fn start_or_resume<R: RunFile>(
     resume: Option<&Path>,
-    steps: Option<usize>,
+    flags: Resumable,
     fresh: impl FnOnce() -> anyhow::Result<(PathBuf, R)>,
 ) -> anyhow::Result<(PathBuf, R, bool)> {
+    if flags.checkpoint_every == Some(0) {
+        bail!("--checkpoint-every 0: give at least 1 (steps between checkpoints)");
+    }
     if let Some(dir) = resume {
         check_resumable(dir)?;
         let mut run: R = read_run(dir)?;
-        if let Some(s) = steps {
+        let path = dir.join(RUN_FILE);
+        if let Some(seed) = flags.seed.filter(|s| *s != run.seed()) {
+            bail!(
+                "--seed {seed}: conflicts with the run being resumed ({}), which has seed {}; \
+                 drop --seed",
+                path.display(),
+                run.seed()
+            );
+        }
+        if let Some(s) = flags.steps {
+            let done = crate::train::steps_done(&dir.join("checkpoint")).unwrap_or(0);
+            if s < done {
+                bail!(
+                    "--steps {s}: the run being resumed has done {done} steps already; give \
+                     --steps {done} or more"
+                );
+            }
             run.set_steps(s);
         }
+        if flags.checkpoint_every.is_some() {
+            *run.checkpoint_every() = flags.checkpoint_every;
+        }
+        crate::output::check_dir_writable(dir, "--resume")?;
+        write_json(&path, &run)?;
         return Ok((dir.to_path_buf(), run, true));
     }
-    let (out, run) = fresh()?;
+    let (out, mut run) = fresh()?;
+    crate::output::check_dir_writable(&out, "--out")?;
+    *run.checkpoint_every() = flags.checkpoint_every;
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     write_json(&out.join(RUN_FILE), &run)?;
     Ok((out, run, false))
@@ -191,20 +252,6 @@ fn check_resumable(dir: &Path) -> anyhow::Result<()> {
         );
     }
     Ok(())
-}
-
-fn bar(prefix: String, steps: usize) -> Bar {
-    let bar = ProgressBar::new(steps as u64);
-    if let Ok(style) = ProgressStyle::with_template(
-        "{prefix} [{bar:30}] {pos}/{len} steps {per_sec} ETA {eta} {msg}",
-    ) {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar.set_prefix(prefix);
-    Bar {
-        bar,
-        last_return: None,
-    }
 }
 
 fn write_hierarchy(dir: &Path, config: &HierarchyConfig) -> anyhow::Result<PathBuf> {
@@ -225,7 +272,12 @@ fn last_success(metrics: &wisemove_backends::metrics::Metrics) -> String {
 
 /// `wisemove train low`.
 pub fn low(a: LowArgs) -> anyhow::Result<()> {
-    let (dir, run, resume) = start_or_resume(a.resume.as_deref(), a.steps, || {
+    let flags = Resumable {
+        steps: a.steps,
+        seed: a.seed,
+        checkpoint_every: a.checkpoint_every,
+    };
+    let (dir, mut run, resume) = start_or_resume(a.resume.as_deref(), flags, || {
         let (Some(name), Some(out)) = (&a.option, &a.out) else {
             bail!("give --option NAME and --out DIR (or --resume DIR)");
         };
@@ -244,15 +296,19 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
             option: kind.name().into(),
             steps: a.steps.unwrap_or(100_000),
             additional_ltl: !a.no_additional_ltl,
-            seed: a.seed,
+            seed: a.seed.unwrap_or(0),
             scenario,
             config: read_config(a.config.as_deref())?,
+            checkpoint_every: None,
         };
-        run.config
-            .validate()
+        let env = OptionEnv::new(kind, wisemove_worlds::Scenario::default(), OptionParams::default(), true)
+            .with_context(|| format!("option environment of {kind}"))?;
+        let task = OptionTask::new(env);
+        bounds::check_ddpg(&run.config, task.obs_dim(), task.act_dim(), bounds::memory_budget())
             .with_context(|| config_name(&a.config))?;
         Ok((out.clone(), run))
     })?;
+    let checkpoint_every = *run.checkpoint_every().get_or_insert(LOW_CHECKPOINT_EVERY);
     let kind = OptionKind::from_name(&run.option)?;
     let scenario = match &run.scenario {
         None => wisemove_worlds::Scenario::default(),
@@ -265,13 +321,24 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
         total_steps: run.steps,
         seed: run.seed,
         checkpoint_dir: Some(dir.join("checkpoint")),
-        checkpoint_every: a.checkpoint_every,
+        checkpoint_every,
         halt_after_checkpoint_at: None,
     };
-    let mut progress = bar(format!("{kind} seed {}", run.seed), run.steps);
-    let trained = train_ddpg(&mut task, &run.config, &opts, resume, &mut progress)
-        .with_context(|| format!("training {kind}"))?;
-    progress.bar.finish();
+    let ticker = Ticker::new(
+        format!("train low {kind} seed {}", run.seed),
+        "steps",
+        run.steps as u64,
+        None,
+    );
+    let trained = train_ddpg(
+        &mut task,
+        &run.config,
+        &opts,
+        resume,
+        &mut TrainProgress { ticker: &ticker },
+    )
+    .with_context(|| format!("training {kind}"))?;
+    ticker.finish(format!("training success {}", last_success(&trained.metrics)));
     export_ddpg_policy(&trained.agent, kind, &dir.join(POLICY_FILE))?;
     trained
         .metrics
@@ -314,7 +381,12 @@ fn absolute_policies(config: &mut HierarchyConfig) -> anyhow::Result<()> {
 
 /// `wisemove train high`.
 pub fn high(a: HighArgs) -> anyhow::Result<()> {
-    let (dir, run, resume) = start_or_resume(a.resume.as_deref(), a.steps, || {
+    let flags = Resumable {
+        steps: a.steps,
+        seed: a.seed,
+        checkpoint_every: a.checkpoint_every,
+    };
+    let (dir, mut run, resume) = start_or_resume(a.resume.as_deref(), flags, || {
         let (Some(file), Some(out)) = (&a.hierarchy, &a.out) else {
             bail!("give --hierarchy FILE and --out DIR (or --resume DIR)");
         };
@@ -322,14 +394,16 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
             hierarchy: std::fs::canonicalize(file)
                 .with_context(|| format!("hierarchy file {}", file.display()))?,
             steps: a.steps.unwrap_or(20_000),
-            seed: a.seed,
+            seed: a.seed.unwrap_or(0),
             config: read_config(a.config.as_deref())?,
+            checkpoint_every: None,
         };
-        run.config
-            .validate()
+        let (obs, actions) = (wisemove_worlds::OBSERVATION_LEN, wisemove_options::OPTION_COUNT);
+        bounds::check_dqn(&run.config, obs, actions, bounds::memory_budget())
             .with_context(|| config_name(&a.config))?;
         Ok((out.clone(), run))
     })?;
+    let checkpoint_every = *run.checkpoint_every().get_or_insert(HIGH_CHECKPOINT_EVERY);
     let Loaded {
         mut config,
         hierarchy,
@@ -340,13 +414,24 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
         total_steps: run.steps,
         seed: run.seed,
         checkpoint_dir: Some(dir.join("checkpoint")),
-        checkpoint_every: a.checkpoint_every,
+        checkpoint_every,
         halt_after_checkpoint_at: None,
     };
-    let mut progress = bar(format!("high level seed {}", run.seed), run.steps);
-    let trained = train_dqn(&mut env, &run.config, &opts, resume, &mut progress)
-        .context("training the high-level policy")?;
-    progress.bar.finish();
+    let ticker = Ticker::new(
+        format!("train high seed {}", run.seed),
+        "steps",
+        run.steps as u64,
+        None,
+    );
+    let trained = train_dqn(
+        &mut env,
+        &run.config,
+        &opts,
+        resume,
+        &mut TrainProgress { ticker: &ticker },
+    )
+    .context("training the high-level policy")?;
+    ticker.finish(format!("training success {}", last_success(&trained.metrics)));
     export_dqn_policy(&trained.agent, &dir.join(POLICY_FILE))?;
     trained
         .metrics

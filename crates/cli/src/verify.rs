@@ -152,14 +152,24 @@ fn read_trace(path: &Path) -> anyhow::Result<(ApRegistry, Vec<Valuation>)> {
     let mut reg: Option<ApRegistry> = None;
     let mut states = Vec::new();
     let mut outcome_line = None;
-    for (i, line) in text.lines().enumerate() {
+    // Blank lines at the end (an editor's final newline, say) are no states.
+    let lines: Vec<&str> = text.lines().collect();
+    let used = lines
+        .iter()
+        .rposition(|l| !l.trim().is_empty())
+        .map_or(0, |last| last + 1);
+    for (i, line) in lines[..used].iter().enumerate() {
         let n = i + 1;
         let at = || format!("trace {} line {n}", path.display());
         if let Some(o) = outcome_line {
             bail!("{}: nothing may follow the outcome line (line {o})", at());
         }
-        let value: Value =
-            serde_json::from_str(line).with_context(|| format!("{}: not valid JSON", at()))?;
+        if line.trim().is_empty() {
+            bail!("{}: a blank line inside the trace", at());
+        }
+        let value: Value = serde_json::from_str::<Unique>(line)
+            .map(|u| u.0)
+            .with_context(|| format!("{}: not valid JSON", at()))?;
         let Value::Object(obj) = value else {
             bail!("{}: expected a JSON object", at());
         };
@@ -191,6 +201,70 @@ fn read_trace(path: &Path) -> anyhow::Result<(ApRegistry, Vec<Valuation>)> {
     match reg {
         Some(reg) if !states.is_empty() => Ok((reg, states)),
         _ => bail!("trace {}: no states", path.display()),
+    }
+}
+
+/// A JSON value whose objects have no key twice (serde_json's own `Value` keeps
+/// the last of duplicate keys silently; in a trace line that would hide a mistake).
+struct Unique(Value);
+
+impl<'de> serde::Deserialize<'de> for Unique {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Unique, D::Error> {
+        d.deserialize_any(UniqueVisitor).map(Unique)
+    }
+}
+
+struct UniqueVisitor;
+
+impl<'de> serde::de::Visitor<'de> for UniqueVisitor {
+    type Value = Value;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a JSON value")
+    }
+    fn visit_bool<E>(self, v: bool) -> Result<Value, E> {
+        Ok(Value::Bool(v))
+    }
+    fn visit_i64<E>(self, v: i64) -> Result<Value, E> {
+        Ok(Value::from(v))
+    }
+    fn visit_u64<E>(self, v: u64) -> Result<Value, E> {
+        Ok(Value::from(v))
+    }
+    fn visit_f64<E>(self, v: f64) -> Result<Value, E> {
+        Ok(Value::from(v))
+    }
+    fn visit_str<E>(self, v: &str) -> Result<Value, E> {
+        Ok(Value::String(v.to_owned()))
+    }
+    fn visit_string<E>(self, v: String) -> Result<Value, E> {
+        Ok(Value::String(v))
+    }
+    fn visit_unit<E>(self) -> Result<Value, E> {
+        Ok(Value::Null)
+    }
+    fn visit_none<E>(self) -> Result<Value, E> {
+        Ok(Value::Null)
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Value, A::Error> {
+        let mut items = Vec::new();
+        while let Some(Unique(v)) = seq.next_element()? {
+            items.push(v);
+        }
+        Ok(Value::Array(items))
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Value, A::Error> {
+        let mut out = Map::new();
+        while let Some(key) = map.next_key::<String>()? {
+            let Unique(v) = map.next_value()?;
+            if out.contains_key(&key) {
+                return Err(serde::de::Error::custom(format!(
+                    "key \"{key}\" appears twice in one object"
+                )));
+            }
+            out.insert(key, v);
+        }
+        Ok(Value::Object(out))
     }
 }
 

@@ -19,7 +19,8 @@
 //! - `scenario` (optional): a scenario file (path relative to this file) or an inline
 //!   scenario object; the defaults when absent.
 //! - `options` (required): the options the hierarchy has, by name (`KeepLane`,
-//!   `Stop`, `Wait`, `Follow`, `ChangeLane`); a missing option is never chosen. Each
+//!   `Stop`, `Wait`, `Follow`, `ChangeLane`); a missing option is never chosen
+//!   ([`HierarchyConfig::missing_options`]; the command line warns about it). Each
 //!   has a `policy`: `"programmed"` or `{"learned": "path"}` (weights, relative to
 //!   this file; the file must exist).
 //! - `high_level` (required): `{"policy": "programmed"}` or
@@ -296,6 +297,14 @@ impl HierarchyConfig {
     /// Parses `text` (named `path` in errors), resolving relative paths against `dir`.
     pub fn from_json(text: &str, path: &Path, dir: &Path) -> Result<HierarchyConfig, ConfigError> {
         let p = || path.to_path_buf();
+        // Only an object names its fields (serde would read an array positionally).
+        if !text.trim_start().starts_with('{') {
+            return Err(ConfigError::Parse {
+                path: p(),
+                message: "a hierarchy is a JSON object (see the shipped configs/programmed.json)"
+                    .into(),
+            });
+        }
         let mut c: HierarchyConfig =
             serde_json::from_str(text).map_err(|e| ConfigError::Parse {
                 path: p(),
@@ -383,6 +392,16 @@ impl HierarchyConfig {
                 "high_level.policy".to_string(),
                 &mut high_level.policy,
             )))
+    }
+
+    /// The options the file leaves out, in option order. They are never chosen; a
+    /// hierarchy without some options is a legitimate ablation, so loading accepts
+    /// it and the command line warns about it on stderr.
+    pub fn missing_options(&self) -> Vec<OptionKind> {
+        OptionKind::ALL
+            .into_iter()
+            .filter(|k| self.options.get(*k).is_none())
+            .collect()
     }
 
     /// The options listed, and their policies.

@@ -133,3 +133,20 @@ fn relative_paths_resolve_against_the_file_and_learned_parts_go_to_the_resolver(
     .unwrap();
     assert_eq!(h.options().len(), 2);
 }
+
+#[test]
+fn an_array_is_not_a_hierarchy_and_left_out_options_are_listed() {
+    let dir = tempfile::tempdir().unwrap();
+    let e = err(dir.path(), r#"[{"KeepLane": {"policy": "programmed"}}, {}]"#);
+    assert!(e.contains("a hierarchy is a JSON object"), "{e}");
+    let c = load(
+        dir.path(),
+        &format!(r#"{{"options": {{"KeepLane": {{"policy": "programmed"}}, "Stop": {{"policy": "programmed"}}}}, {HL}}}"#),
+    )
+    .unwrap();
+    assert_eq!(
+        c.missing_options(),
+        vec![OptionKind::Wait, OptionKind::Follow, OptionKind::ChangeLane]
+    );
+    assert!(HierarchyConfig::programmed().missing_options().is_empty());
+}

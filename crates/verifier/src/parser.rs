@@ -92,6 +92,9 @@ enum Tok {
     True,
     False,
     Ident,
+    /// A character no token starts with; the lexer stops there, and the parser
+    /// reports it with what it expected at that point.
+    Invalid,
     End,
 }
 
@@ -111,6 +114,7 @@ impl Tok {
             Tok::True => "`true`",
             Tok::False => "`false`",
             Tok::Ident => "an atomic proposition",
+            Tok::Invalid => "character",
             Tok::End => "end of the formula",
         }
     }
@@ -157,22 +161,12 @@ fn lex(src: &str) -> Result<Vec<(Tok, Range<usize>)>, ParseError> {
             };
             toks.push((tok, start..i));
         } else {
-            // A whole UTF-8 character, so the span is a valid slice of `src`.
+            // A whole UTF-8 character, so the span is a valid slice of `src`. The
+            // parser reports it: only it knows what was expected there.
             let len = src[i..].chars().next().map_or(1, char::len_utf8);
-            let ch = &src[i..i + len];
-            let hint = match ch {
-                "!" | "~" => "; write `not`",
-                "&" => "; write `and`",
-                "|" => "; write `or`",
-                "-" | "=" => "; implication is written `=>`",
-                _ => "",
-            };
-            return Err(ParseError {
-                span: i..i + len,
-                message: format!("unexpected character `{}`{hint}", ch.escape_debug()),
-                expected: EXPECTED_OPERAND.to_string(),
-                suggestions: Vec::new(),
-            });
+            toks.push((Tok::Invalid, i..i + len));
+            toks.push((Tok::End, i + len..i + len));
+            return Ok(toks);
         }
     }
     toks.push((Tok::End, src.len()..src.len()));
@@ -228,6 +222,16 @@ impl<'a> Parser<'a> {
     fn unexpected(&self, tok: Tok, span: Range<usize>, expected: &str) -> ParseError {
         let found = if tok == Tok::Ident {
             format!("atomic proposition `{}`", &self.src[span.clone()])
+        } else if tok == Tok::Invalid {
+            let ch = &self.src[span.clone()];
+            let hint = match ch {
+                "!" | "~" => "; write `not`",
+                "&" => "; write `and`",
+                "|" => "; write `or`",
+                "-" | "=" => "; implication is written `=>`",
+                _ => "",
+            };
+            format!("character `{}`{hint}", ch.escape_debug())
         } else {
             tok.describe().to_string()
         };

@@ -409,6 +409,13 @@ pub enum ScenarioError {
 impl Scenario {
     /// Parses a scenario from JSON (missing fields take their defaults) and checks it.
     pub fn from_json(text: &str) -> Result<Scenario, ScenarioError> {
+        // Only an object names its fields; serde would also read an array
+        // positionally, past the unknown-field check.
+        if !text.trim_start().starts_with('{') {
+            return Err(ScenarioError::Json(serde::de::Error::custom(
+                "a scenario is a JSON object of named fields, e.g. {\"dt\": 0.1}",
+            )));
+        }
         let scenario: Scenario = serde_json::from_str(text)?;
         scenario.validate()?;
         Ok(scenario)

@@ -154,6 +154,23 @@ mod tests {
     }
 
     #[test]
+    fn the_page_follows_the_fragment_zooms_and_has_a_timeline() {
+        // Behaviour of the script, pinned by its hooks (the page itself is checked
+        // by eye in a browser; see the README).
+        for hook in [
+            "addEventListener(\"hashchange\"",
+            "id=\"follow\"",
+            "FOLLOW_SPAN_M",
+            "id=\"timeline\"",
+            "function drawTimeline()",
+            "ruleNames.forEach",
+            "window.innerWidth >= 760",
+        ] {
+            assert!(TEMPLATE.contains(hook), "{hook}");
+        }
+    }
+
+    #[test]
     fn template_has_one_placeholder() {
         assert_eq!(TEMPLATE.matches(PLACEHOLDER).count(), 1);
     }

@@ -14,6 +14,18 @@ use super::scene::{frame_indices, Renderer};
 use super::{RenderError, RenderOptions};
 use crate::trace::Trace;
 
+/// The temporary sibling through which `path` is written: `.NAME.tmp-PID` in the
+/// same folder (so the final rename stays on one file system); `None` when `path`
+/// names no file. A caller that must clean up after an interrupted process (a
+/// signal handler) removes this path.
+pub fn temporary_path(path: &Path) -> Option<PathBuf> {
+    let name = path.file_name()?;
+    let mut tmp_name = std::ffi::OsString::from(".");
+    tmp_name.push(name);
+    tmp_name.push(format!(".tmp-{}", std::process::id()));
+    Some(path.with_file_name(tmp_name))
+}
+
 /// Creates `path` through a temporary sibling file: `write` fills it, then it is
 /// flushed and renamed to `path`. On any error the temporary file is removed and
 /// `path` is left as it was.
@@ -25,13 +37,8 @@ pub(crate) fn write_atomically(
         path: path.to_path_buf(),
         error,
     };
-    let name = path
-        .file_name()
+    let tmp = temporary_path(path)
         .ok_or_else(|| io_err(std::io::Error::other("the path names no file")))?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(".tmp-{}", std::process::id()));
-    let tmp = path.with_file_name(tmp_name);
     let result = (|| {
         let file = File::create(&tmp).map_err(io_err)?;
         let mut out = BufWriter::new(file);
