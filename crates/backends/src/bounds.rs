@@ -88,7 +88,11 @@ fn bad(prefix: &str, field: &str, why: String) -> TrainError {
 pub fn check_adam(prefix: &str, adam: &AdamConfig) -> Result<(), TrainError> {
     let positive = |v: f32| v.is_finite() && v > 0.0;
     if !positive(adam.lr) {
-        return Err(bad(prefix, "lr", format!("must be positive, got {}", adam.lr)));
+        return Err(bad(
+            prefix,
+            "lr",
+            format!("must be positive, got {}", adam.lr),
+        ));
     }
     for (field, v) in [("beta1", adam.beta1), ("beta2", adam.beta2)] {
         if !(0.0..1.0).contains(&v) {
@@ -96,7 +100,11 @@ pub fn check_adam(prefix: &str, adam: &AdamConfig) -> Result<(), TrainError> {
         }
     }
     if !positive(adam.eps) {
-        return Err(bad(prefix, "eps", format!("must be positive, got {}", adam.eps)));
+        return Err(bad(
+            prefix,
+            "eps",
+            format!("must be positive, got {}", adam.eps),
+        ));
     }
     if let Some(n) = adam.max_grad_norm {
         if !positive(n) {
@@ -146,7 +154,8 @@ pub fn check_ddpg(
     if c.gradient_steps == 0 {
         return Err(bad("ddpg", "gradient_steps", "must be at least 1".into()));
     }
-    let params = mlp_params(obs_dim, &c.hidden, act_dim) + mlp_params(obs_dim + act_dim, &c.hidden, 1);
+    let params =
+        mlp_params(obs_dim, &c.hidden, act_dim) + mlp_params(obs_dim + act_dim, &c.hidden, 1);
     let widths: f64 = c.hidden.iter().map(|&h| h as f64).sum::<f64>() * 2.0;
     sizes(
         "ddpg",
@@ -164,7 +173,12 @@ pub fn check_ddpg(
 
 /// Everything of a DQN configuration [`DqnConfig::validate`] leaves out, for an
 /// environment with `obs_dim` observations and `actions` discrete actions.
-pub fn check_dqn(c: &DqnConfig, obs_dim: usize, actions: usize, budget: u64) -> Result<(), TrainError> {
+pub fn check_dqn(
+    c: &DqnConfig,
+    obs_dim: usize,
+    actions: usize,
+    budget: u64,
+) -> Result<(), TrainError> {
     c.validate()?;
     check_adam("dqn.adam", &c.adam)?;
     if c.gradient_steps == 0 {
@@ -204,8 +218,20 @@ fn sizes(prefix: &str, s: Sizes<'_>, budget: u64) -> Result<(), TrainError> {
     let batch = s.batch_size as f64 * s.per_sample * F32;
     let replay = s.buffer_capacity as f64 * s.per_transition * F32;
     let config = |e: String| TrainError::Config(e);
-    check_memory(&name("hidden"), &format!("{:?}", s.hidden), networks, budget).map_err(config)?;
-    check_memory(&name("batch_size"), &s.batch_size.to_string(), batch, budget).map_err(config)?;
+    check_memory(
+        &name("hidden"),
+        &format!("{:?}", s.hidden),
+        networks,
+        budget,
+    )
+    .map_err(config)?;
+    check_memory(
+        &name("batch_size"),
+        &s.batch_size.to_string(),
+        batch,
+        budget,
+    )
+    .map_err(config)?;
     check_memory(
         &name("buffer_capacity"),
         &s.buffer_capacity.to_string(),
@@ -250,14 +276,26 @@ mod tests {
         ddpg("{}").unwrap();
         dqn("{}").unwrap();
         for (json, field) in [
-            (r#"{"noise": {"kind": "gaussian", "sigma": -1}}"#, "ddpg.noise.sigma"),
+            (
+                r#"{"noise": {"kind": "gaussian", "sigma": -1}}"#,
+                "ddpg.noise.sigma",
+            ),
             (r#"{"actor_adam": {"beta1": 1.5}}"#, "ddpg.actor_adam.beta1"),
-            (r#"{"critic_adam": {"beta2": 1.0}}"#, "ddpg.critic_adam.beta2"),
+            (
+                r#"{"critic_adam": {"beta2": 1.0}}"#,
+                "ddpg.critic_adam.beta2",
+            ),
             (r#"{"gradient_steps": 0}"#, "ddpg.gradient_steps"),
             (r#"{"hidden": [100000, 100000]}"#, "ddpg.hidden"),
             (r#"{"batch_size": 1000000000}"#, "ddpg.batch_size"),
-            (r#"{"buffer_capacity": 10000000000}"#, "ddpg.buffer_capacity"),
-            (r#"{"batch_size": 200, "buffer_capacity": 100}"#, "ddpg.batch_size"),
+            (
+                r#"{"buffer_capacity": 10000000000}"#,
+                "ddpg.buffer_capacity",
+            ),
+            (
+                r#"{"batch_size": 200, "buffer_capacity": 100}"#,
+                "ddpg.batch_size",
+            ),
         ] {
             let e = ddpg(json).unwrap_err();
             assert!(e.contains(field), "{json}: {e}");
@@ -278,13 +316,17 @@ mod tests {
         let c: DdpgConfig = serde_json::from_str(r#"{"actor_adam": {"lr": 0.0005}}"#).unwrap();
         assert_eq!(c.actor_adam.lr, 0.0005);
         assert_eq!(c.actor_adam.beta1, AdamConfig::default().beta1);
-        assert!(serde_json::from_str::<DdpgConfig>(r#"{"actor_adam": {"lr": 1, "b": 2}}"#).is_err());
+        assert!(
+            serde_json::from_str::<DdpgConfig>(r#"{"actor_adam": {"lr": 1, "b": 2}}"#).is_err()
+        );
     }
 
     #[test]
     fn memory_is_read_and_printed_readably() {
         assert!(available_memory() > 0);
         assert_eq!(human_bytes(40e9), "40.0 GB");
-        assert!(check_memory("x", "1", 10.0, 5).unwrap_err().contains("x: 1 needs"));
+        assert!(check_memory("x", "1", 10.0, 5)
+            .unwrap_err()
+            .contains("x: 1 needs"));
     }
 }

@@ -240,29 +240,30 @@ pub fn evaluate_hierarchy_with(
     }
     let template = World::new(scenario.clone())?;
     let done = AtomicU64::new(0);
-    let results: Result<Vec<(OutcomeKind, u32, u32)>, EvalError> = pool(plan.jobs, plan.episodes)?.install(|| {
-        (0..plan.episodes)
-            .into_par_iter()
-            .map_init(
-                || (template.clone(), mcts.clone().map(Mcts::from_checked)),
-                |(world, mcts), k| {
-                    let seed = plan.seed.wrapping_add(k);
-                    let decider: &mut dyn Decide = match mcts {
-                        Some(m) => m,
-                        None => &mut HighLevelDecider,
-                    };
-                    let r = run_hierarchy_episode_with(hierarchy, world, seed, false, decider)
-                        .map_err(|source| EvalError::Hierarchy {
-                            episode: k,
-                            seed,
-                            source,
-                        })?;
-                    progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-                    Ok((r.outcome.kind, r.steps, r.options_run))
-                },
-            )
-            .collect()
-    });
+    let results: Result<Vec<(OutcomeKind, u32, u32)>, EvalError> = pool(plan.jobs, plan.episodes)?
+        .install(|| {
+            (0..plan.episodes)
+                .into_par_iter()
+                .map_init(
+                    || (template.clone(), mcts.clone().map(Mcts::from_checked)),
+                    |(world, mcts), k| {
+                        let seed = plan.seed.wrapping_add(k);
+                        let decider: &mut dyn Decide = match mcts {
+                            Some(m) => m,
+                            None => &mut HighLevelDecider,
+                        };
+                        let r = run_hierarchy_episode_with(hierarchy, world, seed, false, decider)
+                            .map_err(|source| EvalError::Hierarchy {
+                                episode: k,
+                                seed,
+                                source,
+                            })?;
+                        progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+                        Ok((r.outcome.kind, r.steps, r.options_run))
+                    },
+                )
+                .collect()
+        });
     let results = results?;
     let count =
         |rs: &[(OutcomeKind, u32, u32)], kind| rs.iter().filter(|r| r.0 == kind).count() as u64;
@@ -332,26 +333,27 @@ pub fn evaluate_option_with(
             }
         })?;
     let done = AtomicU64::new(0);
-    let results: Result<Vec<(bool, &'static str)>, EvalError> = pool(plan.jobs, plan.episodes)?.install(|| {
-        (0..plan.episodes)
-            .into_par_iter()
-            .map_init(
-                || template.clone(),
-                |env, k| {
-                    let seed = plan.seed.wrapping_add(k);
-                    let s = run_option_episode(env, policy, seed).map_err(|source| {
-                        EvalError::Option {
-                            episode: k,
-                            seed,
-                            source,
-                        }
-                    })?;
-                    progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-                    Ok((s.success, s.termination.map_or("none", |t| t.reason())))
-                },
-            )
-            .collect()
-    });
+    let results: Result<Vec<(bool, &'static str)>, EvalError> = pool(plan.jobs, plan.episodes)?
+        .install(|| {
+            (0..plan.episodes)
+                .into_par_iter()
+                .map_init(
+                    || template.clone(),
+                    |env, k| {
+                        let seed = plan.seed.wrapping_add(k);
+                        let s = run_option_episode(env, policy, seed).map_err(|source| {
+                            EvalError::Option {
+                                episode: k,
+                                seed,
+                                source,
+                            }
+                        })?;
+                        progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+                        Ok((s.success, s.termination.map_or("none", |t| t.reason())))
+                    },
+                )
+                .collect()
+        });
     let results = results?;
     let batches: Vec<f64> = results
         .chunks(plan.batch as usize)

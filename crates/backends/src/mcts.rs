@@ -575,7 +575,11 @@ mod tests {
         };
         let e = Mcts::new(params).unwrap_err();
         assert_eq!(e.field, "iterations");
-        assert!(e.to_string().starts_with("planner.iterations: 4294967295 iterations need"), "{e}");
+        assert!(
+            e.to_string()
+                .starts_with("planner.iterations: 4294967295 iterations need"),
+            "{e}"
+        );
         assert!(Mcts::new(MctsParams::default()).is_ok());
     }
 

@@ -98,7 +98,10 @@ fn title_layout(title: &str, width: u32, x0: f64) -> (u32, Vec<(u32, String)>) {
             return (scale, vec![(x, title.to_string())]);
         }
     }
-    let split = title.find(';').or_else(|| title.find(',')).map_or(title.len() / 2, |i| i + 1);
+    let split = title
+        .find(';')
+        .or_else(|| title.find(','))
+        .map_or(title.len() / 2, |i| i + 1);
     let (a, b) = title.split_at(split);
     let lines = [a.trim(), b.trim()]
         .into_iter()
@@ -270,10 +273,22 @@ mod tests {
 
     #[test]
     fn the_return_axis_always_has_a_zero_tick() {
-        for returns in [vec![9.0, 500.0], vec![-1600.0, -120.0], vec![-3.0, 4.0], vec![]] {
-            let eps: Vec<_> = returns.iter().enumerate().map(|(i, &r)| rec(i, r)).collect();
+        for returns in [
+            vec![9.0, 500.0],
+            vec![-1600.0, -120.0],
+            vec![-3.0, 4.0],
+            vec![],
+        ] {
+            let eps: Vec<_> = returns
+                .iter()
+                .enumerate()
+                .map(|(i, &r)| rec(i, r))
+                .collect();
             let (lo, hi) = return_range(&eps);
-            assert!(ticks(lo, hi, TICKS).contains(&0.0), "{returns:?}: {lo}..{hi}");
+            assert!(
+                ticks(lo, hi, TICKS).contains(&0.0),
+                "{returns:?}: {lo}..{hi}"
+            );
         }
     }
 
@@ -288,11 +303,18 @@ mod tests {
                 for (x, line) in &lines {
                     assert!(x + text_width(line, scale) <= width, "{title} at {width}");
                 }
-                assert_eq!(lines.iter().map(|(_, l)| l.len()).sum::<usize>() + lines.len() - 1, title.len());
+                assert_eq!(
+                    lines.iter().map(|(_, l)| l.len()).sum::<usize>() + lines.len() - 1,
+                    title.len()
+                );
             }
         }
         // The default curve.png (800 px) keeps the large font, on one line.
-        let (scale, lines) = title_layout("RETURN: EPISODES (GREY), MEAN OF LAST 100 (BLUE)", 800, 78.0);
+        let (scale, lines) = title_layout(
+            "RETURN: EPISODES (GREY), MEAN OF LAST 100 (BLUE)",
+            800,
+            78.0,
+        );
         assert_eq!((scale, lines.len()), (SCALE, 1));
     }
 

@@ -18,9 +18,9 @@ use wisemove_backends::evaluate::{
 use wisemove_options::{OptionKind, OptionLibrary, OptionParams, PolicyRef};
 
 use crate::episode::{load_scenario, seed_range};
+use crate::hierarchy_episode::{load_hierarchy, Loaded, PlannerArgs};
 use crate::output::{summary_stream, JsonTarget};
 use crate::progress::Ticker;
-use crate::hierarchy_episode::{load_hierarchy, Loaded, PlannerArgs};
 
 /// Arguments of `wisemove evaluate`.
 #[derive(clap::Args)]

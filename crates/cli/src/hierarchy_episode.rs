@@ -7,11 +7,11 @@
 use std::path::Path;
 
 use anyhow::Context;
+use std::io::Write;
 use wisemove_backends::mcts::decider_for;
 use wisemove_options::{
     run_hierarchy_episode_with, Hierarchy, HierarchyConfig, PlannerConfig, PolicyRef,
 };
-use std::io::Write;
 
 use wisemove_worlds::World;
 
@@ -169,7 +169,10 @@ pub fn run(
     writeln!(
         summary_stream(json),
         "seed {seed}: {} after {} steps, {} options run ({})",
-        outcome.outcome, outcome.steps, result.options_run, outcome.reason
+        outcome.outcome,
+        outcome.steps,
+        result.options_run,
+        outcome.reason
     )?;
     Ok(())
 }

@@ -404,10 +404,17 @@ mod tests {
         fs::write(&file, "x").unwrap();
         let mut outs = Outputs::new();
         assert!(outs.file(tmp.path(), "--gif").is_err(), "a folder");
-        assert!(outs.file(&file.join("x.gif"), "--gif").is_err(), "under a file");
-        let staged = outs.file(&tmp.path().join("new/dir/a.gif"), "--gif").unwrap();
+        assert!(
+            outs.file(&file.join("x.gif"), "--gif").is_err(),
+            "under a file"
+        );
+        let staged = outs
+            .file(&tmp.path().join("new/dir/a.gif"), "--gif")
+            .unwrap();
         assert!(staged.exists());
-        assert!(outs.file(&tmp.path().join("new/dir/a.gif"), "--html").is_err());
+        assert!(outs
+            .file(&tmp.path().join("new/dir/a.gif"), "--html")
+            .is_err());
         let frames = outs.dir(&tmp.path().join("frames"), "--png-dir").unwrap();
         fs::write(frames.join("f.png"), "png").unwrap();
         drop(outs);
@@ -420,7 +427,10 @@ mod tests {
         let d = outs.dir(&tmp.path().join("frames"), "--png-dir").unwrap();
         fs::write(d.join("f.png"), "png").unwrap();
         outs.commit().unwrap();
-        assert_eq!(fs::read_to_string(tmp.path().join("a.json")).unwrap(), "done");
+        assert_eq!(
+            fs::read_to_string(tmp.path().join("a.json")).unwrap(),
+            "done"
+        );
         assert!(tmp.path().join("frames/f.png").exists());
         assert_eq!(fs::read_dir(tmp.path()).unwrap().count(), 3);
         assert!(!pending().iter().any(|p| match p {

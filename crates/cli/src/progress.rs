@@ -62,7 +62,12 @@ fn duration(secs: f64) -> String {
 impl Ticker {
     /// Progress of `label` (e.g. `train pendulum seed 0`) over `total` `unit`s
     /// (e.g. `steps`); a bar inside `multi` when given (several at once).
-    pub fn new(label: String, unit: &'static str, total: u64, multi: Option<&MultiProgress>) -> Ticker {
+    pub fn new(
+        label: String,
+        unit: &'static str,
+        total: u64,
+        multi: Option<&MultiProgress>,
+    ) -> Ticker {
         let bar = std::io::stderr().is_terminal().then(|| {
             let bar = ProgressBar::new(total);
             let template = format!(
@@ -97,9 +102,12 @@ impl Ticker {
 
     /// `done` of `total` units are done.
     pub fn set(&self, done: u64, total: u64) {
-        let _ = self
-            .base
-            .compare_exchange(u64::MAX, done.saturating_sub(1), Ordering::Relaxed, Ordering::Relaxed);
+        let _ = self.base.compare_exchange(
+            u64::MAX,
+            done.saturating_sub(1),
+            Ordering::Relaxed,
+            Ordering::Relaxed,
+        );
         self.done.store(done, Ordering::Relaxed);
         self.total.store(total, Ordering::Relaxed);
         match &self.bar {
@@ -164,7 +172,11 @@ impl Ticker {
         } else {
             "?".into()
         };
-        let msg = self.message.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        let msg = self
+            .message
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone();
         format!(
             "{}: {done}/{total} {} ({:.0}%), {rate:.0} {}/s, ETA {eta}{}{msg}",
             self.label,
@@ -190,10 +202,12 @@ impl Ticker {
         }
     }
 
-    /// Removes a terminal bar (before printing a summary under it).
+    /// The work is over and a summary follows: a terminal bar is removed, a plain
+    /// log gets its closing line.
     pub fn clear(&self) {
-        if let Some(bar) = &self.bar {
-            bar.finish_and_clear();
+        match &self.bar {
+            Some(bar) => bar.finish_and_clear(),
+            None => self.finish(String::new()),
         }
     }
 }
@@ -235,6 +249,9 @@ mod tests {
         t.message("ep 3 return 1.0".into());
         let line = t.line();
         assert!(line.starts_with("train x: 50/100 steps (50%), "), "{line}");
-        assert!(line.contains("steps/s, ETA ") && line.ends_with(", ep 3 return 1.0"), "{line}");
+        assert!(
+            line.contains("steps/s, ETA ") && line.ends_with(", ep 3 return 1.0"),
+            "{line}"
+        );
     }
 }

@@ -73,8 +73,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         e => e.into(),
     })?;
     let mut outs = Outputs::new();
-    let gif = args.gif.as_deref().map(|p| outs.file(p, "--gif")).transpose()?;
-    let html = args.html.as_deref().map(|p| outs.file(p, "--html")).transpose()?;
+    let gif = args
+        .gif
+        .as_deref()
+        .map(|p| outs.file(p, "--gif"))
+        .transpose()?;
+    let html = args
+        .html
+        .as_deref()
+        .map(|p| outs.file(p, "--html"))
+        .transpose()?;
     let png = args
         .png_dir
         .as_deref()

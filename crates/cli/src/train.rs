@@ -153,8 +153,8 @@ pub(crate) fn read_object(path: &Path, what: &str) -> anyhow::Result<String> {
 
 /// The steps a checkpoint has done (its `state.json`'s step counter), if readable.
 pub(crate) fn steps_done(checkpoint: &Path) -> Option<usize> {
-    let text = std::fs::read_to_string(checkpoint.join(wisemove_backends::checkpoint::STATE_FILE))
-        .ok()?;
+    let text =
+        std::fs::read_to_string(checkpoint.join(wisemove_backends::checkpoint::STATE_FILE)).ok()?;
     let v: serde_json::Value = serde_json::from_str(&text).ok()?;
     v.pointer("/state/run/step")?.as_u64().map(|s| s as usize)
 }
@@ -246,10 +246,7 @@ fn sanity(a: SanityArgs) -> anyhow::Result<()> {
     if let Some(j) = &json {
         j.check()?;
     }
-    let seeds = a
-        .seeds
-        .clone()
-        .unwrap_or_else(|| vec![a.seed.unwrap_or(0)]);
+    let seeds = a.seeds.clone().unwrap_or_else(|| vec![a.seed.unwrap_or(0)]);
     if seeds.is_empty() {
         bail!("--seeds needs at least one seed");
     }
@@ -271,7 +268,11 @@ fn sanity(a: SanityArgs) -> anyhow::Result<()> {
         (None, out) => (out.clone(), None),
     };
     if let Some(b) = &base {
-        let what = if resumed.is_some() { "--resume" } else { "--out" };
+        let what = if resumed.is_some() {
+            "--resume"
+        } else {
+            "--out"
+        };
         crate::output::check_dir_writable(b, what)?;
     }
     let config = match &resumed {

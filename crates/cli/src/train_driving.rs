@@ -301,11 +301,21 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
             config: read_config(a.config.as_deref())?,
             checkpoint_every: None,
         };
-        let env = OptionEnv::new(kind, wisemove_worlds::Scenario::default(), OptionParams::default(), true)
-            .with_context(|| format!("option environment of {kind}"))?;
+        let env = OptionEnv::new(
+            kind,
+            wisemove_worlds::Scenario::default(),
+            OptionParams::default(),
+            true,
+        )
+        .with_context(|| format!("option environment of {kind}"))?;
         let task = OptionTask::new(env);
-        bounds::check_ddpg(&run.config, task.obs_dim(), task.act_dim(), bounds::memory_budget())
-            .with_context(|| config_name(&a.config))?;
+        bounds::check_ddpg(
+            &run.config,
+            task.obs_dim(),
+            task.act_dim(),
+            bounds::memory_budget(),
+        )
+        .with_context(|| config_name(&a.config))?;
         Ok((out.clone(), run))
     })?;
     let checkpoint_every = *run.checkpoint_every().get_or_insert(LOW_CHECKPOINT_EVERY);
@@ -338,7 +348,10 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
         &mut TrainProgress { ticker: &ticker },
     )
     .with_context(|| format!("training {kind}"))?;
-    ticker.finish(format!("training success {}", last_success(&trained.metrics)));
+    ticker.finish(format!(
+        "training success {}",
+        last_success(&trained.metrics)
+    ));
     export_ddpg_policy(&trained.agent, kind, &dir.join(POLICY_FILE))?;
     trained
         .metrics
@@ -398,7 +411,10 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
             config: read_config(a.config.as_deref())?,
             checkpoint_every: None,
         };
-        let (obs, actions) = (wisemove_worlds::OBSERVATION_LEN, wisemove_options::OPTION_COUNT);
+        let (obs, actions) = (
+            wisemove_worlds::OBSERVATION_LEN,
+            wisemove_options::OPTION_COUNT,
+        );
         bounds::check_dqn(&run.config, obs, actions, bounds::memory_budget())
             .with_context(|| config_name(&a.config))?;
         Ok((out.clone(), run))
@@ -431,7 +447,10 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
         &mut TrainProgress { ticker: &ticker },
     )
     .context("training the high-level policy")?;
-    ticker.finish(format!("training success {}", last_success(&trained.metrics)));
+    ticker.finish(format!(
+        "training success {}",
+        last_success(&trained.metrics)
+    ));
     export_dqn_policy(&trained.agent, &dir.join(POLICY_FILE))?;
     trained
         .metrics

@@ -27,7 +27,11 @@ fn ok(o: &Output) -> String {
 fn refused(o: &Output) -> String {
     let e = stderr(o);
     assert_eq!(o.status.code(), Some(2), "{e}");
-    assert!(o.stdout.is_empty(), "stdout: {}", String::from_utf8_lossy(&o.stdout));
+    assert!(
+        o.stdout.is_empty(),
+        "stdout: {}",
+        String::from_utf8_lossy(&o.stdout)
+    );
     assert!(!e.contains("panicked"), "{e}");
     e
 }
@@ -68,21 +72,35 @@ fn long_commands_print_progress_lines_when_stderr_is_not_a_terminal() {
         .lines()
         .find(|l| l.starts_with("train cartpole seed 0: ") && l.contains("steps/s"))
         .unwrap_or_else(|| panic!("no progress line: {e}"));
-    assert!(line.contains("/600 steps (") && line.contains("ETA"), "{line}");
-    assert!(e.contains("train cartpole seed 0: done, 600 steps in"), "{e}");
+    assert!(
+        line.contains("/600 steps (") && line.contains("ETA"),
+        "{line}"
+    );
+    assert!(
+        e.contains("train cartpole seed 0: done, 600 steps in"),
+        "{e}"
+    );
 
-    let o = wisemove(&["evaluate", "--hierarchy", s(&programmed()), "--episodes", "4"]);
+    let o = wisemove(&[
+        "evaluate",
+        "--hierarchy",
+        s(&programmed()),
+        "--episodes",
+        "4",
+    ]);
     let e = stderr(&o);
     assert!(o.status.success(), "{e}");
-    assert!(e.contains("evaluate ") && e.contains("4 episodes to do"), "{e}");
+    assert!(
+        e.contains("evaluate ") && e.contains("4 episodes to do"),
+        "{e}"
+    );
 }
 
 #[test]
 fn help_shows_every_default() {
     // Options that take a path, a name, a formula or a list have no default.
     let no_default = [
-        "FILE", "DIR", "NAME", "F>", "A,B", "SEEDS", "OUT.", "FILE.", "N>", "<K>", "<D>",
-        "<C>",
+        "FILE", "DIR", "NAME", "F>", "A,B", "SEEDS", "OUT.", "FILE.", "N>", "<K>", "<D>", "<C>",
     ];
     for cmd in [
         &["episode"][..],
@@ -110,33 +128,66 @@ fn help_shows_every_default() {
             if !takes_value || no_default.iter().any(|n| first.contains(n)) {
                 continue;
             }
-            assert!(b.contains("default"), "{cmd:?}: `{first}` shows no default: {b}");
+            assert!(
+                b.contains("default"),
+                "{cmd:?}: `{first}` shows no default: {b}"
+            );
         }
     }
     let h = ok(&wisemove(&["train", "low", "--help"]));
     assert!(h.contains("[default: 100000]"), "{h}");
     let h = ok(&wisemove(&["train", "sanity", "--help"]));
-    assert!(h.contains("[default: 20000 for pendulum, 50000 for cartpole]"), "{h}");
+    assert!(
+        h.contains("[default: 20000 for pendulum, 50000 for cartpole]"),
+        "{h}"
+    );
 }
 
 // ---------------------------------------------------------------- messages
 
 #[test]
 fn messages_say_what_was_done() {
-    let out = ok(&wisemove(&["evaluate", "--hierarchy", s(&programmed()), "--episodes", "20"]));
-    assert!(out.contains("seeds 0 to 19, mean (std) % over 1 batch of 20"), "{out}");
     let out = ok(&wisemove(&[
-        "evaluate", "--option", "Stop", "--episodes", "150", "--seed", "3",
+        "evaluate",
+        "--hierarchy",
+        s(&programmed()),
+        "--episodes",
+        "20",
     ]));
-    assert!(out.contains("seeds 3 to 152") && out.contains("2 batches (1 of 100, 1 of 50)"), "{out}");
+    assert!(
+        out.contains("seeds 0 to 19, mean (std) % over 1 batch of 20"),
+        "{out}"
+    );
+    let out = ok(&wisemove(&[
+        "evaluate",
+        "--option",
+        "Stop",
+        "--episodes",
+        "150",
+        "--seed",
+        "3",
+    ]));
+    assert!(
+        out.contains("seeds 3 to 152") && out.contains("2 batches (1 of 100, 1 of 50)"),
+        "{out}"
+    );
     let out = ok(&wisemove(&["episode", "--episodes", "10"]));
-    assert!(out.contains("10 episodes, driver aggressive, seeds 0 to 9"), "{out}");
+    assert!(
+        out.contains("10 episodes, driver aggressive, seeds 0 to 9"),
+        "{out}"
+    );
 
     let max = u64::MAX.to_string();
     let e = refused(&wisemove(&["episode", "--episodes", "2", "--seed", &max]));
     assert!(e.contains("past 18446744073709551615"), "{e}");
     let e = refused(&wisemove(&[
-        "evaluate", "--option", "Stop", "--episodes", "2", "--seed", &max,
+        "evaluate",
+        "--option",
+        "Stop",
+        "--episodes",
+        "2",
+        "--seed",
+        &max,
     ]));
     assert!(e.contains("the last seed would be past"), "{e}");
     // The last seed itself is fine.
@@ -149,10 +200,18 @@ fn messages_say_what_was_done() {
 fn sizes_the_machine_cannot_hold_are_refused_naming_the_field() {
     let tmp = tempfile::tempdir().unwrap();
     let e = refused(&wisemove(&[
-        "evaluate", "--hierarchy", s(&programmed()), "--episodes", "2", "--mcts-iterations",
+        "evaluate",
+        "--hierarchy",
+        s(&programmed()),
+        "--episodes",
+        "2",
+        "--mcts-iterations",
         "4000000000",
     ]));
-    assert!(e.contains("--mcts-iterations: 4000000000 iterations need"), "{e}");
+    assert!(
+        e.contains("--mcts-iterations: 4000000000 iterations need"),
+        "{e}"
+    );
     let h = tmp.path().join("h.json");
     std::fs::write(
         &h,
@@ -164,13 +223,22 @@ fn sizes_the_machine_cannot_hold_are_refused_naming_the_field() {
     )
     .unwrap();
     let e = refused(&wisemove(&["episode", "--hierarchy", s(&h)]));
-    assert!(e.contains("planner.iterations") && e.contains("h.json"), "{e}");
+    assert!(
+        e.contains("planner.iterations") && e.contains("h.json"),
+        "{e}"
+    );
 
     for (config, field) in [
         (r#"{"hidden": [100000, 100000]}"#, "ddpg.hidden"),
         (r#"{"batch_size": 1000000000}"#, "ddpg.batch_size"),
-        (r#"{"buffer_capacity": 100000000000}"#, "ddpg.buffer_capacity"),
-        (r#"{"noise": {"kind": "gaussian", "sigma": -1}}"#, "ddpg.noise.sigma"),
+        (
+            r#"{"buffer_capacity": 100000000000}"#,
+            "ddpg.buffer_capacity",
+        ),
+        (
+            r#"{"noise": {"kind": "gaussian", "sigma": -1}}"#,
+            "ddpg.noise.sigma",
+        ),
         (r#"{"actor_adam": {"beta1": 1.5}}"#, "ddpg.actor_adam.beta1"),
         (r#"{"gradient_steps": 0}"#, "ddpg.gradient_steps"),
     ] {
@@ -178,21 +246,46 @@ fn sizes_the_machine_cannot_hold_are_refused_naming_the_field() {
         std::fs::write(&c, config).unwrap();
         let out = tmp.path().join("never");
         let e = refused(&wisemove(&[
-            "train", "sanity", "pendulum", "--config", s(&c), "--out", s(&out),
+            "train",
+            "sanity",
+            "pendulum",
+            "--config",
+            s(&c),
+            "--out",
+            s(&out),
         ]));
         assert!(e.contains(field) && e.contains("c.json"), "{config}: {e}");
         let e = refused(&wisemove(&[
-            "train", "low", "--option", "Stop", "--config", s(&c), "--out", s(&out),
+            "train",
+            "low",
+            "--option",
+            "Stop",
+            "--config",
+            s(&c),
+            "--out",
+            s(&out),
         ]));
         assert!(e.contains(field), "{config}: {e}");
         assert!(!out.exists(), "nothing written before the refusal");
     }
     let c = tmp.path().join("dqn.json");
     std::fs::write(&c, r#"{"adam": {"beta1": 1.5}}"#).unwrap();
-    let e = refused(&wisemove(&["train", "sanity", "cartpole", "--config", s(&c)]));
+    let e = refused(&wisemove(&[
+        "train",
+        "sanity",
+        "cartpole",
+        "--config",
+        s(&c),
+    ]));
     assert!(e.contains("dqn.adam.beta1"), "{e}");
     let e = refused(&wisemove(&[
-        "train", "high", "--hierarchy", s(&programmed()), "--config", s(&c), "--out",
+        "train",
+        "high",
+        "--hierarchy",
+        s(&programmed()),
+        "--config",
+        s(&c),
+        "--out",
         s(&tmp.path().join("never")),
     ]));
     assert!(e.contains("dqn.adam.beta1"), "{e}");
@@ -203,7 +296,15 @@ fn a_partial_adam_object_takes_the_defaults() {
     let tmp = tempfile::tempdir().unwrap();
     let c = tmp.path().join("c.json");
     std::fs::write(&c, r#"{"actor_adam": {"lr": 0.002}, "warmup_steps": 50}"#).unwrap();
-    ok(&wisemove(&["train", "sanity", "pendulum", "--steps", "200", "--config", s(&c)]));
+    ok(&wisemove(&[
+        "train",
+        "sanity",
+        "pendulum",
+        "--steps",
+        "200",
+        "--config",
+        s(&c),
+    ]));
 }
 
 // ---------------------------------------------------------------- outputs
@@ -214,37 +315,72 @@ fn output_paths_are_checked_before_any_work() {
     let plain = tmp.path().join("plain.txt");
     std::fs::write(&plain, "x").unwrap();
     let e = refused(&wisemove(&[
-        "evaluate", "--hierarchy", s(&programmed()), "--episodes", "3", "--json",
+        "evaluate",
+        "--hierarchy",
+        s(&programmed()),
+        "--episodes",
+        "3",
+        "--json",
         s(tmp.path()),
     ]));
     assert!(e.contains("is a folder"), "{e}");
     let e = refused(&wisemove(&[
-        "evaluate", "--option", "Stop", "--episodes", "3", "--json",
+        "evaluate",
+        "--option",
+        "Stop",
+        "--episodes",
+        "3",
+        "--json",
         s(&plain.join("r.json")),
     ]));
     assert!(e.contains("is not a folder"), "{e}");
     // Training does not start: its output folder is never created.
     let out = tmp.path().join("run");
     let e = refused(&wisemove(&[
-        "train", "sanity", "pendulum", "--json", "/proc/wisemove.json", "--out", s(&out),
+        "train",
+        "sanity",
+        "pendulum",
+        "--json",
+        "/proc/wisemove.json",
+        "--out",
+        s(&out),
     ]));
     assert!(e.contains("--json /proc/wisemove.json"), "{e}");
     assert!(!out.exists());
     let e = refused(&wisemove(&[
-        "train", "sanity", "pendulum", "--out", s(&plain),
+        "train",
+        "sanity",
+        "pendulum",
+        "--out",
+        s(&plain),
     ]));
     assert!(e.contains("--out") && e.contains("not a folder"), "{e}");
 
     // A trace next to an unwritable GIF: neither is left.
     let trace = tmp.path().join("ok.jsonl");
     let e = refused(&wisemove(&[
-        "episode", "--trace", s(&trace), "--gif", s(&plain.join("x.gif")),
+        "episode",
+        "--trace",
+        s(&trace),
+        "--gif",
+        s(&plain.join("x.gif")),
     ]));
     assert!(e.contains("--gif"), "{e}");
-    let e = refused(&wisemove(&["episode", "--trace", s(&trace), "--gif", s(tmp.path())]));
+    let e = refused(&wisemove(&[
+        "episode",
+        "--trace",
+        s(&trace),
+        "--gif",
+        s(tmp.path()),
+    ]));
     assert!(e.contains("--gif") && e.contains("folder"), "{e}");
     let e = refused(&wisemove(&[
-        "episode", "--hierarchy", s(&programmed()), "--trace", s(&trace), "--html",
+        "episode",
+        "--hierarchy",
+        s(&programmed()),
+        "--trace",
+        s(&trace),
+        "--html",
         s(&trace),
     ]));
     assert!(e.contains("two outputs"), "{e}");
@@ -253,11 +389,28 @@ fn output_paths_are_checked_before_any_work() {
     // All outputs of a successful run are there.
     let (gif, html) = (tmp.path().join("a/r.gif"), tmp.path().join("r.html"));
     ok(&wisemove(&[
-        "episode", "--seed", "2", "--trace", s(&trace), "--gif", s(&gif), "--html", s(&html),
+        "episode",
+        "--seed",
+        "2",
+        "--trace",
+        s(&trace),
+        "--gif",
+        s(&gif),
+        "--html",
+        s(&html),
     ]));
     assert!(trace.exists() && gif.exists() && html.exists());
-    assert_eq!(files_in(tmp.path()), vec!["a", "ok.jsonl", "plain.txt", "r.html"]);
-    let e = refused(&wisemove(&["render", "--trace", s(&trace), "--png-dir", s(&plain)]));
+    assert_eq!(
+        files_in(tmp.path()),
+        vec!["a", "ok.jsonl", "plain.txt", "r.html"]
+    );
+    let e = refused(&wisemove(&[
+        "render",
+        "--trace",
+        s(&trace),
+        "--png-dir",
+        s(&plain),
+    ]));
     assert!(e.contains("--png-dir"), "{e}");
 }
 
@@ -318,19 +471,38 @@ fn non_finite_weights_are_refused_at_load_naming_file_and_entry() {
     std::fs::write(&cfg, TINY_DDPG).unwrap();
     let out = tmp.path().join("stop");
     ok(&wisemove(&[
-        "train", "low", "--option", "Stop", "--steps", "200", "--config", s(&cfg), "--out",
+        "train",
+        "low",
+        "--option",
+        "Stop",
+        "--steps",
+        "200",
+        "--config",
+        s(&cfg),
+        "--out",
         s(&out),
     ]));
     let policy = out.join("policy.safetensors");
     poison(&policy, "net.0.weight");
     let h = out.join("hierarchy.json");
-    let e = refused(&wisemove(&["evaluate", "--option", "Stop", "--hierarchy", s(&h)]));
+    let e = refused(&wisemove(&[
+        "evaluate",
+        "--option",
+        "Stop",
+        "--hierarchy",
+        s(&h),
+    ]));
     assert!(
-        e.contains("options.Stop.policy") && e.contains("policy.safetensors") && e.contains("non-finite"),
+        e.contains("options.Stop.policy")
+            && e.contains("policy.safetensors")
+            && e.contains("non-finite"),
         "{e}"
     );
     let e = refused(&wisemove(&["episode", "--hierarchy", s(&h)]));
-    assert!(e.contains("options.Stop.policy") && e.contains("non-finite"), "{e}");
+    assert!(
+        e.contains("options.Stop.policy") && e.contains("non-finite"),
+        "{e}"
+    );
 
     // A NaN high-level policy is refused too (it used to drive on garbage).
     let dqn = tmp.path().join("dqn.json");
@@ -341,30 +513,69 @@ fn non_finite_weights_are_refused_at_load_naming_file_and_entry() {
     .unwrap();
     let high = tmp.path().join("high");
     ok(&wisemove(&[
-        "train", "high", "--hierarchy", s(&programmed()), "--steps", "30", "--config", s(&dqn),
-        "--out", s(&high),
+        "train",
+        "high",
+        "--hierarchy",
+        s(&programmed()),
+        "--steps",
+        "30",
+        "--config",
+        s(&dqn),
+        "--out",
+        s(&high),
     ]));
     poison(&high.join("policy.safetensors"), "net.1.bias");
-    let e = refused(&wisemove(&["episode", "--hierarchy", s(&high.join("hierarchy.json"))]));
-    assert!(e.contains("high_level.policy") && e.contains("non-finite"), "{e}");
+    let e = refused(&wisemove(&[
+        "episode",
+        "--hierarchy",
+        s(&high.join("hierarchy.json")),
+    ]));
+    assert!(
+        e.contains("high_level.policy") && e.contains("non-finite"),
+        "{e}"
+    );
 }
 
 #[test]
 fn counts_that_cannot_work_are_refused() {
     let tmp = tempfile::tempdir().unwrap();
-    let e = refused(&wisemove(&["train", "sanity", "cartpole", "--seeds", "1,2", "--jobs", "0"]));
+    let e = refused(&wisemove(&[
+        "train", "sanity", "cartpole", "--seeds", "1,2", "--jobs", "0",
+    ]));
     assert!(e.contains("--jobs 0"), "{e}");
-    let e = refused(&wisemove(&["train", "sanity", "cartpole", "--checkpoint-every", "0"]));
+    let e = refused(&wisemove(&[
+        "train",
+        "sanity",
+        "cartpole",
+        "--checkpoint-every",
+        "0",
+    ]));
     assert!(e.contains("--checkpoint-every 0"), "{e}");
     let e = refused(&wisemove(&[
-        "train", "low", "--option", "Stop", "--checkpoint-every", "0", "--out",
+        "train",
+        "low",
+        "--option",
+        "Stop",
+        "--checkpoint-every",
+        "0",
+        "--out",
         s(&tmp.path().join("x")),
     ]));
     assert!(e.contains("--checkpoint-every 0"), "{e}");
-    let e = refused(&wisemove(&["train", "sanity", "cartpole", "--seeds", "1,1"]));
+    let e = refused(&wisemove(&[
+        "train", "sanity", "cartpole", "--seeds", "1,1",
+    ]));
     assert!(e.contains("seed 1 is given twice"), "{e}");
     // More jobs than episodes: only the episodes' worth of threads start.
-    let out = ok(&wisemove(&["evaluate", "--option", "Stop", "--episodes", "10", "--jobs", "10000"]));
+    let out = ok(&wisemove(&[
+        "evaluate",
+        "--option",
+        "Stop",
+        "--episodes",
+        "10",
+        "--jobs",
+        "10000",
+    ]));
     assert!(out.contains("10 option episodes"), "{out}");
 }
 
@@ -375,9 +586,21 @@ fn a_json_array_is_no_scenario_config_or_hierarchy() {
     std::fs::write(&a, "[0.5, 7]").unwrap();
     let e = refused(&wisemove(&["episode", "--scenario", s(&a)]));
     assert!(e.contains("JSON object"), "{e}");
-    let e = refused(&wisemove(&["evaluate", "--option", "Stop", "--scenario", s(&a)]));
+    let e = refused(&wisemove(&[
+        "evaluate",
+        "--option",
+        "Stop",
+        "--scenario",
+        s(&a),
+    ]));
     assert!(e.contains("JSON object"), "{e}");
-    let e = refused(&wisemove(&["train", "sanity", "cartpole", "--config", s(&a)]));
+    let e = refused(&wisemove(&[
+        "train",
+        "sanity",
+        "cartpole",
+        "--config",
+        s(&a),
+    ]));
     assert!(e.contains("JSON object"), "{e}");
     let e = refused(&wisemove(&["evaluate", "--hierarchy", s(&a)]));
     assert!(e.contains("JSON object"), "{e}");
@@ -395,12 +618,18 @@ fn verify_takes_a_final_blank_line_and_refuses_duplicate_keys() {
     assert!(e.contains("line 2") && e.contains("blank line"), "{e}");
     std::fs::write(&t, "{\"a\": true, \"a\": false}\n").unwrap();
     let e = refused(&wisemove(&["verify", "--trace", s(&t), "--formula", "G a"]));
-    assert!(e.contains("line 1") && e.contains("\"a\" appears twice"), "{e}");
+    assert!(
+        e.contains("line 1") && e.contains("\"a\" appears twice"),
+        "{e}"
+    );
     std::fs::write(&t, "{\"step\": 0, \"aps\": {\"b\": true, \"b\": true}}\n").unwrap();
     let e = refused(&wisemove(&["verify", "--trace", s(&t), "--formula", "G b"]));
     assert!(e.contains("\"b\" appears twice"), "{e}");
     let e = refused(&wisemove(&["verify", "--check", "a && b"]));
-    assert!(e.contains("write `and`") && e.contains("expected `and`, `or`, `=>`, `U` or the end"), "{e}");
+    assert!(
+        e.contains("write `and`") && e.contains("expected `and`, `or`, `=>`, `U` or the end"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -416,7 +645,10 @@ fn a_hierarchy_without_some_options_is_run_with_a_warning() {
     let o = wisemove(&["evaluate", "--hierarchy", s(&h), "--episodes", "2"]);
     ok(&o);
     let e = stderr(&o);
-    assert!(e.contains("warning: hierarchy file") && e.contains("leaves out Follow, ChangeLane"), "{e}");
+    assert!(
+        e.contains("warning: hierarchy file") && e.contains("leaves out Follow, ChangeLane"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -427,7 +659,15 @@ fn one_json_convention_for_every_command() {
         &["episode", "--seed", "1", "--json", "-"][..],
         &["episode", "--seed", "1", "--json"],
         &["episode", "--episodes", "3", "--json"],
-        &["evaluate", "--option", "Stop", "--episodes", "3", "--json", "-"],
+        &[
+            "evaluate",
+            "--option",
+            "Stop",
+            "--episodes",
+            "3",
+            "--json",
+            "-",
+        ],
         &["train", "sanity", "cartpole", "--steps", "300", "--json"],
     ] {
         let o = wisemove(args);
@@ -450,23 +690,67 @@ fn flags_that_do_not_apply_are_errors_naming_the_right_flag() {
     let sc = tmp.path().join("s.json");
     std::fs::write(&sc, "{}").unwrap();
     let h = programmed();
-    let e = refused(&wisemove(&["episode", "--driver", "random", "--hierarchy", s(&h)]));
+    let e = refused(&wisemove(&[
+        "episode",
+        "--driver",
+        "random",
+        "--hierarchy",
+        s(&h),
+    ]));
     assert!(e.contains("--driver") && e.contains("--hierarchy"), "{e}");
-    let e = refused(&wisemove(&["evaluate", "--hierarchy", s(&h), "--scenario", s(&sc)]));
+    let e = refused(&wisemove(&[
+        "evaluate",
+        "--hierarchy",
+        s(&h),
+        "--scenario",
+        s(&sc),
+    ]));
     assert!(e.starts_with("error: --scenario: hierarchy file"), "{e}");
-    let e = refused(&wisemove(&["episode", "--hierarchy", s(&h), "--scenario", s(&sc)]));
-    assert!(e.starts_with("error: --scenario: a hierarchy file names its own scenario"), "{e}");
+    let e = refused(&wisemove(&[
+        "episode",
+        "--hierarchy",
+        s(&h),
+        "--scenario",
+        s(&sc),
+    ]));
+    assert!(
+        e.starts_with("error: --scenario: a hierarchy file names its own scenario"),
+        "{e}"
+    );
     let trace = tmp.path().join("t.jsonl");
     ok(&wisemove(&["episode", "--trace", s(&trace)]));
     let gif = tmp.path().join("x.gif");
-    let e = refused(&wisemove(&["render", "--trace", s(&trace), "--gif", s(&gif), "--stride", "0"]));
+    let e = refused(&wisemove(&[
+        "render",
+        "--trace",
+        s(&trace),
+        "--gif",
+        s(&gif),
+        "--stride",
+        "0",
+    ]));
     assert!(e.contains("--stride 0: must be at least 1"), "{e}");
     let e = refused(&wisemove(&[
-        "render", "--trace", s(&trace), "--gif", s(&gif), "--pixels-per-metre", "-1",
+        "render",
+        "--trace",
+        s(&trace),
+        "--gif",
+        s(&gif),
+        "--pixels-per-metre",
+        "-1",
     ]));
-    assert!(e.contains("--pixels-per-metre -1: must be a positive number"), "{e}");
+    assert!(
+        e.contains("--pixels-per-metre -1: must be a positive number"),
+        "{e}"
+    );
     let e = refused(&wisemove(&[
-        "render", "--trace", s(&trace), "--gif", s(&gif), "--pixels-per-metre", "1000",
+        "render",
+        "--trace",
+        s(&trace),
+        "--gif",
+        s(&gif),
+        "--pixels-per-metre",
+        "1000",
     ]));
     assert!(e.contains("--pixels-per-metre 1000"), "{e}");
     assert!(!gif.exists());
@@ -479,7 +763,14 @@ fn resuming_a_sanity_run_refuses_contradicting_flags_and_honours_the_step_total(
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("run");
     ok(&wisemove(&[
-        "train", "sanity", "cartpole", "--steps", "400", "--checkpoint-every", "200", "--out",
+        "train",
+        "sanity",
+        "cartpole",
+        "--steps",
+        "400",
+        "--checkpoint-every",
+        "200",
+        "--out",
         s(&out),
     ]));
     let resume = |extra: &[&str]| {
@@ -488,19 +779,39 @@ fn resuming_a_sanity_run_refuses_contradicting_flags_and_honours_the_step_total(
         wisemove(&a)
     };
     let e = refused(&resume(&["--seed", "5"]));
-    assert!(e.contains("--seed 5: conflicts with the run being resumed") && e.contains("seed 0"), "{e}");
+    assert!(
+        e.contains("--seed 5: conflicts with the run being resumed") && e.contains("seed 0"),
+        "{e}"
+    );
     let c = tmp.path().join("c.json");
     std::fs::write(&c, r#"{"gamma": 0.9}"#).unwrap();
     let e = refused(&resume(&["--config", s(&c)]));
     assert!(e.contains("--config") && e.contains("conflicts"), "{e}");
     let e = refused(&resume(&["--steps", "100"]));
     assert!(e.contains("has done 400 steps already"), "{e}");
-    let e = refused(&wisemove(&["train", "sanity", "pendulum", "--resume", s(&out)]));
+    let e = refused(&wisemove(&[
+        "train",
+        "sanity",
+        "pendulum",
+        "--resume",
+        s(&out),
+    ]));
     assert!(e.contains("a cartpole run"), "{e}");
     // The run's own seed is accepted; the new total and interval are honoured.
-    let json = ok(&resume(&["--seed", "0", "--steps", "600", "--checkpoint-every", "100", "--json"]));
+    let json = ok(&resume(&[
+        "--seed",
+        "0",
+        "--steps",
+        "600",
+        "--checkpoint-every",
+        "100",
+        "--json",
+    ]));
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
-    assert_eq!((v["seed"].as_u64(), v["steps"].as_u64()), (Some(0), Some(600)));
+    assert_eq!(
+        (v["seed"].as_u64(), v["steps"].as_u64()),
+        (Some(0), Some(600))
+    );
     let run: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("run.json")).unwrap()).unwrap();
     assert_eq!(run["steps"], 600);
@@ -508,11 +819,15 @@ fn resuming_a_sanity_run_refuses_contradicting_flags_and_honours_the_step_total(
 
     // A hand-edited state.json with a field no version writes is refused.
     let state = out.join("checkpoint/state.json");
-    let mut st: serde_json::Value = serde_json::from_slice(&std::fs::read(&state).unwrap()).unwrap();
+    let mut st: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&state).unwrap()).unwrap();
     st["state"]["run"]["note"] = serde_json::json!("edited");
     std::fs::write(&state, serde_json::to_vec(&st).unwrap()).unwrap();
     let e = refused(&resume(&["--steps", "800"]));
-    assert!(e.contains("unknown field `note`") && e.contains("state.json"), "{e}");
+    assert!(
+        e.contains("unknown field `note`") && e.contains("state.json"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -522,18 +837,58 @@ fn resuming_a_driving_run_refuses_another_seed_and_a_total_below_the_steps_done(
     std::fs::write(&cfg, TINY_DDPG).unwrap();
     let out = tmp.path().join("stop");
     ok(&wisemove(&[
-        "train", "low", "--option", "Stop", "--steps", "200", "--seed", "2", "--config",
-        s(&cfg), "--checkpoint-every", "100", "--out", s(&out),
+        "train",
+        "low",
+        "--option",
+        "Stop",
+        "--steps",
+        "200",
+        "--seed",
+        "2",
+        "--config",
+        s(&cfg),
+        "--checkpoint-every",
+        "100",
+        "--out",
+        s(&out),
     ]));
-    let e = refused(&wisemove(&["train", "low", "--resume", s(&out), "--seed", "3"]));
-    assert!(e.contains("--seed 3: conflicts") && e.contains("seed 2"), "{e}");
-    let e = refused(&wisemove(&["train", "low", "--resume", s(&out), "--steps", "100"]));
+    let e = refused(&wisemove(&[
+        "train",
+        "low",
+        "--resume",
+        s(&out),
+        "--seed",
+        "3",
+    ]));
+    assert!(
+        e.contains("--seed 3: conflicts") && e.contains("seed 2"),
+        "{e}"
+    );
+    let e = refused(&wisemove(&[
+        "train",
+        "low",
+        "--resume",
+        s(&out),
+        "--steps",
+        "100",
+    ]));
     assert!(e.contains("has done 200 steps already"), "{e}");
     ok(&wisemove(&[
-        "train", "low", "--resume", s(&out), "--seed", "2", "--steps", "300", "--checkpoint-every",
+        "train",
+        "low",
+        "--resume",
+        s(&out),
+        "--seed",
+        "2",
+        "--steps",
+        "300",
+        "--checkpoint-every",
         "50",
     ]));
     let run: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("run.json")).unwrap()).unwrap();
-    assert_eq!((run["steps"].as_u64(), run["checkpoint_every"].as_u64()), (Some(300), Some(50)));
+    assert_eq!(
+        (run["steps"].as_u64(), run["checkpoint_every"].as_u64()),
+        (Some(300), Some(50))
+    );
 }

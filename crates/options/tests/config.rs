@@ -137,7 +137,10 @@ fn relative_paths_resolve_against_the_file_and_learned_parts_go_to_the_resolver(
 #[test]
 fn an_array_is_not_a_hierarchy_and_left_out_options_are_listed() {
     let dir = tempfile::tempdir().unwrap();
-    let e = err(dir.path(), r#"[{"KeepLane": {"policy": "programmed"}}, {}]"#);
+    let e = err(
+        dir.path(),
+        r#"[{"KeepLane": {"policy": "programmed"}}, {}]"#,
+    );
     assert!(e.contains("a hierarchy is a JSON object"), "{e}");
     let c = load(
         dir.path(),

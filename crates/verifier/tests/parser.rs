@@ -83,10 +83,18 @@ fn syntax_errors_have_spans_and_expectations() {
         ("a and", 5..5, "an atomic proposition"),
         ("(a or b", 7..7, "`)`"),
         ("a b", 2..3, "`and`"),
-        ("a && b", 2..3, "`and`, `or`, `=>`, `U` or the end of the formula"),
+        (
+            "a && b",
+            2..3,
+            "`and`, `or`, `=>`, `U` or the end of the formula",
+        ),
         ("G and", 2..5, "an atomic proposition"),
         ("a )", 2..3, "the end of the formula"),
-        ("a -> b", 2..3, "`and`, `or`, `=>`, `U` or the end of the formula"),
+        (
+            "a -> b",
+            2..3,
+            "`and`, `or`, `=>`, `U` or the end of the formula",
+        ),
         ("a U", 3..3, "an atomic proposition"),
     ];
     for (src, span, expected) in cases {
@@ -102,7 +110,10 @@ fn syntax_errors_have_spans_and_expectations() {
     let e = parse("(a & b)", &reg()).unwrap_err();
     assert_eq!(e.expected, "`and`, `or`, `=>`, `U` or `)`", "{e}");
     let e = parse("a and !b", &reg()).unwrap_err();
-    assert!(e.expected.contains("an atomic proposition") && e.message.contains("`not`"), "{e}");
+    assert!(
+        e.expected.contains("an atomic proposition") && e.message.contains("`not`"),
+        "{e}"
+    );
     // Non-ASCII: the span covers the whole character and the caret lines up by chars.
     let src = "a ∧ b";
     let e = parse(src, &reg()).unwrap_err();

@@ -164,7 +164,7 @@ mod tests {
             "id=\"timeline\"",
             "function drawTimeline()",
             "ruleNames.forEach",
-            "window.innerWidth >= 760",
+            "width >= 760",
         ] {
             assert!(TEMPLATE.contains(hook), "{hook}");
         }
