@@ -61,6 +61,9 @@ pub struct Args {
     planner: PlannerArgs,
 }
 
+/// Memory one episode's result takes until the report (an upper estimate).
+const BYTES_PER_EPISODE: f64 = 32.0;
+
 /// How the episodes fall into batches of `batch`, in words.
 fn batches_text(episodes: u64, batch: u64) -> String {
     let (full, rest) = (episodes / batch, episodes % batch);
@@ -80,6 +83,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bail!("--jobs 0: give at least 1 (worker threads)");
     }
     let (first, last) = seed_range(args.seed, args.episodes)?;
+    // The evaluation keeps one small result per episode until it reports.
+    wisemove_backends::bounds::check_memory(
+        "--episodes",
+        &args.episodes.to_string(),
+        args.episodes as f64 * BYTES_PER_EPISODE,
+        wisemove_backends::bounds::memory_budget(),
+    )
+    .map_err(anyhow::Error::msg)?;
     let json = JsonTarget::from_arg(args.json.as_deref());
     if let Some(j) = &json {
         j.check()?;

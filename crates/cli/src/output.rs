@@ -234,9 +234,7 @@ impl Outputs {
     pub fn commit(mut self) -> anyhow::Result<()> {
         for (path, stage, is_dir) in &self.staged {
             let context = || format!("writing {}", path.display());
-            if !is_dir {
-                fs::rename(stage, path).with_context(context)?;
-            } else if !path.exists() {
+            if !is_dir || !path.exists() {
                 fs::rename(stage, path).with_context(context)?;
             } else {
                 for entry in fs::read_dir(stage).with_context(context)? {

@@ -212,6 +212,19 @@ fn sizes_the_machine_cannot_hold_are_refused_naming_the_field() {
         e.contains("--mcts-iterations: 4000000000 iterations need"),
         "{e}"
     );
+    let e = refused(&wisemove(&[
+        "evaluate",
+        "--option",
+        "Stop",
+        "--episodes",
+        "1000000000000000",
+        "--jobs",
+        "2",
+    ]));
+    assert!(
+        e.contains("--episodes: 1000000000000000 needs about"),
+        "{e}"
+    );
     let h = tmp.path().join("h.json");
     std::fs::write(
         &h,
