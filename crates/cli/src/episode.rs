@@ -212,6 +212,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "mean steps {:.1}\n",
             c.steps as f64 / c.episodes.max(1) as f64
         ));
+        text.push_str(&format!("{}\n", c.interaction.describe()));
         if let Some(j) = &json {
             j.write(&c)?;
         }

@@ -62,7 +62,7 @@ pub struct Args {
 }
 
 /// Memory one episode's result takes until the report (an upper estimate).
-const BYTES_PER_EPISODE: f64 = 32.0;
+const BYTES_PER_EPISODE: f64 = 64.0;
 
 /// How the episodes fall into batches of `batch`, in words.
 fn batches_text(episodes: u64, batch: u64) -> String {
@@ -139,6 +139,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 evaluate_option_with(kind, policy, &scenario, &hierarchy.library, &plan, &tick)?;
             let source = match config.options.get(kind).map(|e| &e.policy) {
                 Some(PolicyRef::Learned(w)) => format!("learned {}", w.display()),
+                Some(PolicyRef::Random) => "random".to_string(),
                 _ => "programmed".to_string(),
             };
             (r, source)
@@ -233,6 +234,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "mean steps {:.1}, mean options per episode {:.1}",
         r.mean_steps, r.mean_options
     )?;
+    writeln!(say, "{}", r.interaction.describe())?;
     if let Some(j) = &json {
         j.write(&r)?;
     }

@@ -15,13 +15,13 @@ use std::path::Path;
 
 use wisemove_worlds::episode::{step_line, trace_header};
 use wisemove_worlds::trace::{Decision, OutcomeLine, StepLine, Trace};
-use wisemove_worlds::{Action, ActionError, Outcome, OutcomeKind, World};
+use wisemove_worlds::{Action, ActionError, InteractionStats, Outcome, OutcomeKind, World};
 
 use crate::conditions::{LibraryError, OptionLibrary};
 use crate::config::{HierarchyConfig, PolicyRef};
 use crate::execute::execute_option;
 use crate::kind::{OptionKind, OptionMask, OPTION_COUNT};
-use crate::policy::{HighLevelPolicy, LowLevelPolicy};
+use crate::policy::{HighLevelPolicy, LowLevelPolicy, RandomHighLevel, RandomLowLevel};
 use crate::programmed::{ProgrammedHighLevel, ProgrammedLowLevel};
 use crate::run::{NotAvailable, Termination};
 
@@ -102,6 +102,7 @@ impl Hierarchy {
                     kind,
                     library.params().programmed.clone(),
                 )),
+                PolicyRef::Random => Box::new(RandomLowLevel::default()),
                 PolicyRef::Learned(path) => match learned(LearnedRef::Option(kind, path)) {
                     Ok(LearnedPolicy::Low(p)) => p,
                     Ok(LearnedPolicy::High(_)) => {
@@ -122,7 +123,9 @@ impl Hierarchy {
         let high: Box<dyn HighLevelPolicy> = match &config.high_level.policy {
             PolicyRef::Programmed => Box::new(ProgrammedHighLevel::new(
                 library.params().high_level.clone(),
+                library.params().programmed.clone(),
             )),
+            PolicyRef::Random => Box::new(RandomHighLevel::default()),
             PolicyRef::Learned(path) => match learned(LearnedRef::HighLevel(path)) {
                 Ok(LearnedPolicy::High(p)) => p,
                 Ok(LearnedPolicy::Low(_)) => {
@@ -177,6 +180,8 @@ pub struct EpisodeResult {
     pub terminations: Vec<(OptionKind, Termination)>,
     /// The trace, when asked for (each step line names the running option).
     pub trace: Option<Trace>,
+    /// What happened around the ego.
+    pub interaction: InteractionStats,
 }
 
 /// Who chooses the next option of an episode: the high-level policy
@@ -308,5 +313,6 @@ pub fn run_hierarchy_episode_with(
         options_run,
         terminations,
         trace,
+        interaction: *world.interaction_stats(),
     })
 }
