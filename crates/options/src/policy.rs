@@ -81,7 +81,7 @@ impl HighLevelPolicy for RandomHighLevel {
     fn choose(&self, world: &World, available: OptionMask, _obs: &[f32]) -> OptionKind {
         use rand::Rng;
         let n = available.iter().count();
-        let pick = state_rng(self.seed ^ 0x0A11_0F_0FF1_CE5, world).random_range(0..n.max(1));
+        let pick = state_rng(self.seed ^ 0x0000_A110_F0FF_1CE5, world).random_range(0..n.max(1));
         available
             .iter()
             .nth(pick)

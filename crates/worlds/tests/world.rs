@@ -657,8 +657,10 @@ fn parked_ego_episodes(driver: DriverKind, episodes: u64, max_steps: u32) {
 
 #[test]
 fn arrivals_keep_the_traffic_flowing_without_collisions_or_deadlock() {
-    let mut scenario = Scenario::default();
-    scenario.max_steps = 6000;
+    let scenario = Scenario {
+        max_steps: 6000,
+        ..Scenario::default()
+    };
     let mut w = World::new(scenario).unwrap();
     for seed in 0..20 {
         // the ego parked at the road's start, in the right lane, out of the way
