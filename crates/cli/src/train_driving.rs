@@ -12,30 +12,27 @@
 //!   `metrics.json`, `curve.png`, and `run.json` (the run's arguments, read back by
 //!   `--resume`).
 
+//!
+//! The protocol itself lives in `wisemove_backends::runs` (shared with the Python
+//! bindings); this module parses the arguments, shows progress and prints.
+
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
-use serde::{Deserialize, Serialize};
-use wisemove_backends::driving::{HighLevelEnv, OptionTask};
-use wisemove_backends::learned::{export_ddpg_policy, export_dqn_policy, POLICY_FILE};
-use wisemove_backends::{
-    bounds, train_ddpg, train_dqn, ContinuousEnv, DdpgConfig, DqnConfig, RunOptions,
-};
-use wisemove_options::config::{HighLevelEntry, OptionEntry};
-use wisemove_options::{HierarchyConfig, OptionEnv, OptionKind, OptionParams, PolicyRef};
+use wisemove_backends::driving::OptionTask;
+use wisemove_backends::runs::{self, start_or_resume, HighRun, LowRun};
+use wisemove_backends::{bounds, ContinuousEnv};
+use wisemove_options::{OptionEnv, OptionKind, OptionParams};
 
 use crate::hierarchy_episode::{load_hierarchy, Loaded};
-use crate::output::write_json;
 use crate::progress::{Ticker, TrainProgress};
 
-/// Name of the run-arguments file in an output directory.
-pub(crate) const RUN_FILE: &str = "run.json";
+pub(crate) use wisemove_backends::runs::RUN_FILE;
+
 /// Checkpoint interval of `train low` without --checkpoint-every [steps].
 const LOW_CHECKPOINT_EVERY: usize = 10_000;
 /// Checkpoint interval of `train high` without --checkpoint-every [high-level steps].
 const HIGH_CHECKPOINT_EVERY: usize = 2_000;
-/// Name of the hierarchy snippet in an output directory.
-const HIERARCHY_FILE: &str = "hierarchy.json";
 
 /// Arguments of `wisemove train low`.
 #[derive(clap::Args)]
@@ -67,8 +64,8 @@ pub struct LowArgs {
     /// the option, seed and settings).
     #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "option", "config", "scenario", "no_additional_ltl"])]
     resume: Option<PathBuf>,
-    /// Checkpoint interval [environment steps] (at least 1) [default: 10000, or the
-    /// resumed run's].
+    /// Checkpoint interval [environment steps] (at least 1; also on resume)
+    /// [default: 10000].
     #[arg(long)]
     checkpoint_every: Option<usize>,
 }
@@ -96,37 +93,9 @@ pub struct HighArgs {
     /// Continue the killed run whose output directory is DIR.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "hierarchy", "config"])]
     resume: Option<PathBuf>,
-    /// Checkpoint interval [high-level steps] (at least 1) [default: 2000, or the
-    /// resumed run's].
+    /// Checkpoint interval [high-level steps] (at least 1; also on resume)
+    /// [default: 2000].
     #[arg(long)]
-    checkpoint_every: Option<usize>,
-}
-
-/// The arguments of a `train low` run, kept in `run.json` for `--resume`.
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct LowRun {
-    option: String,
-    steps: usize,
-    additional_ltl: bool,
-    seed: u64,
-    scenario: Option<serde_json::Value>,
-    config: DdpgConfig,
-    /// Checkpoint interval (absent in run files of older versions).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    checkpoint_every: Option<usize>,
-}
-
-/// The arguments of a `train high` run, kept in `run.json` for `--resume`.
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct HighRun {
-    hierarchy: PathBuf,
-    steps: usize,
-    seed: u64,
-    config: DqnConfig,
-    /// Checkpoint interval (absent in run files of older versions).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     checkpoint_every: Option<usize>,
 }
 
@@ -148,136 +117,67 @@ fn config_name(config: &Option<PathBuf>) -> String {
     }
 }
 
-fn read_run<T: serde::de::DeserializeOwned>(dir: &Path) -> anyhow::Result<T> {
-    let path = dir.join(RUN_FILE);
-    let text = crate::train::read_object(&path, &format!("--resume {}: run file", dir.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("{}", path.display()))
-}
-
-/// What every run's `run.json` has: its step budget, seed and checkpoint interval.
-trait RunFile: serde::Serialize + serde::de::DeserializeOwned {
-    fn set_steps(&mut self, steps: usize);
-    fn seed(&self) -> u64;
-    fn checkpoint_every(&mut self) -> &mut Option<usize>;
-}
-
-impl RunFile for LowRun {
-    fn set_steps(&mut self, steps: usize) {
-        self.steps = steps;
-    }
-    fn seed(&self) -> u64 {
-        self.seed
-    }
-    fn checkpoint_every(&mut self) -> &mut Option<usize> {
-        &mut self.checkpoint_every
-    }
-}
-
-impl RunFile for HighRun {
-    fn set_steps(&mut self, steps: usize) {
-        self.steps = steps;
-    }
-    fn seed(&self) -> u64 {
-        self.seed
-    }
-    fn checkpoint_every(&mut self) -> &mut Option<usize> {
-        &mut self.checkpoint_every
-    }
-}
-
-/// The flags that a resumed run must agree with or may change.
-struct Resumable {
-    steps: Option<usize>,
-    seed: Option<u64>,
-    checkpoint_every: Option<usize>,
-}
-
-/// The run's directory, its settings and whether it resumes: from `--resume DIR`
-/// (its `run.json`; a `--seed` that differs is an error, a new step total not
-/// below the steps done and a new checkpoint interval are honoured and recorded),
-/// or a fresh run whose settings `fresh` builds and which is recorded in
-/// `out/run.json` before training starts.
-fn start_or_resume<R: RunFile>(
+/// Checks before any work: the checkpoint interval, the output folder, and on
+/// resume that `--seed` is the run's and `--steps` not below the steps done.
+fn check_flags(
     resume: Option<&Path>,
-    flags: Resumable,
-    fresh: impl FnOnce() -> anyhow::Result<(PathBuf, R)>,
-) -> anyhow::Result<(PathBuf, R, bool)> {
-    if flags.checkpoint_every == Some(0) {
+    out: Option<&Path>,
+    seed: Option<u64>,
+    steps: Option<usize>,
+    checkpoint_every: Option<usize>,
+) -> anyhow::Result<()> {
+    if checkpoint_every == Some(0) {
         bail!("--checkpoint-every 0: give at least 1 (steps between checkpoints)");
     }
-    if let Some(dir) = resume {
-        check_resumable(dir)?;
-        let mut run: R = read_run(dir)?;
-        let path = dir.join(RUN_FILE);
-        if let Some(seed) = flags.seed.filter(|s| *s != run.seed()) {
+    let Some(dir) = resume else {
+        if let Some(out) = out {
+            crate::output::check_dir_writable(out, "--out")?;
+        }
+        return Ok(());
+    };
+    runs::check_resumable(dir)?;
+    crate::output::check_dir_writable(dir, "--resume")?;
+    let path = dir.join(RUN_FILE);
+    let text = crate::train::read_object(&path, &format!("--resume {}: run file", dir.display()))?;
+    let run: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("{}", path.display()))?;
+    let run_seed = run.get("seed").and_then(serde_json::Value::as_u64);
+    if let (Some(seed), Some(run_seed)) = (seed, run_seed) {
+        if seed != run_seed {
             bail!(
-                "--seed {seed}: conflicts with the run being resumed ({}), which has seed {}; \
-                 drop --seed",
-                path.display(),
-                run.seed()
+                "--seed {seed}: conflicts with the run being resumed ({}), which has seed \
+                 {run_seed}; drop --seed",
+                path.display()
             );
         }
-        if let Some(s) = flags.steps {
-            let done = crate::train::steps_done(&dir.join("checkpoint")).unwrap_or(0);
-            if s < done {
-                bail!(
-                    "--steps {s}: the run being resumed has done {done} steps already; give \
-                     --steps {done} or more"
-                );
-            }
-            run.set_steps(s);
-        }
-        if flags.checkpoint_every.is_some() {
-            *run.checkpoint_every() = flags.checkpoint_every;
-        }
-        crate::output::check_dir_writable(dir, "--resume")?;
-        write_json(&path, &run)?;
-        return Ok((dir.to_path_buf(), run, true));
     }
-    let (out, mut run) = fresh()?;
-    crate::output::check_dir_writable(&out, "--out")?;
-    *run.checkpoint_every() = flags.checkpoint_every;
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    write_json(&out.join(RUN_FILE), &run)?;
-    Ok((out, run, false))
-}
-
-fn check_resumable(dir: &Path) -> anyhow::Result<()> {
-    let ckpt = dir.join("checkpoint");
-    if !wisemove_backends::checkpoint::exists(&ckpt) {
-        bail!(
-            "--resume {}: no checkpoint in {}",
-            dir.display(),
-            ckpt.display()
-        );
+    if let Some(s) = steps {
+        let done = crate::train::steps_done(&dir.join("checkpoint")).unwrap_or(0);
+        if s < done {
+            bail!(
+                "--steps {s}: the run being resumed has done {done} steps already; give \
+                 --steps {done} or more"
+            );
+        }
     }
     Ok(())
 }
 
-fn write_hierarchy(dir: &Path, config: &HierarchyConfig) -> anyhow::Result<PathBuf> {
-    let path = dir.join(HIERARCHY_FILE);
-    write_json(&path, config)?;
-    Ok(path)
-}
-
 /// Success rate over the last episodes that define one, as the metrics report it.
-fn last_success(metrics: &wisemove_backends::metrics::Metrics) -> String {
-    metrics
-        .episodes
-        .iter()
-        .rev()
-        .find_map(|e| e.success_rate)
-        .map_or("n/a".into(), |r| format!("{:.1}%", 100.0 * r))
+fn success_text(rate: Option<f32>) -> String {
+    rate.map_or("n/a".into(), |r| format!("{:.1}%", 100.0 * r))
 }
 
 /// `wisemove train low`.
 pub fn low(a: LowArgs) -> anyhow::Result<()> {
-    let flags = Resumable {
-        steps: a.steps,
-        seed: a.seed,
-        checkpoint_every: a.checkpoint_every,
-    };
-    let (dir, mut run, resume) = start_or_resume(a.resume.as_deref(), flags, || {
+    check_flags(
+        a.resume.as_deref(),
+        a.out.as_deref(),
+        a.seed,
+        a.steps,
+        a.checkpoint_every,
+    )?;
+    let (dir, run, resume) = start_or_resume(a.resume.as_deref(), a.steps, || {
         let (Some(name), Some(out)) = (&a.option, &a.out) else {
             bail!("give --option NAME and --out DIR (or --resume DIR)");
         };
@@ -299,107 +199,63 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
             seed: a.seed.unwrap_or(0),
             scenario,
             config: read_config(a.config.as_deref())?,
-            checkpoint_every: None,
         };
-        let env = OptionEnv::new(
-            kind,
-            wisemove_worlds::Scenario::default(),
-            OptionParams::default(),
-            true,
-        )
-        .with_context(|| format!("option environment of {kind}"))?;
+        // The option's sizes, for the memory bound (they do not depend on the scenario).
+        let env = OptionEnv::new(kind, Default::default(), OptionParams::default(), true)
+            .with_context(|| format!("option environment of {kind}"))?;
         let task = OptionTask::new(env);
-        bounds::check_ddpg(
-            &run.config,
-            task.obs_dim(),
-            task.act_dim(),
-            bounds::memory_budget(),
-        )
-        .with_context(|| config_name(&a.config))?;
+        let (obs, act) = (task.obs_dim(), task.act_dim());
+        bounds::check_ddpg(&run.config, obs, act, bounds::memory_budget())
+            .with_context(|| config_name(&a.config))?;
         Ok((out.clone(), run))
     })?;
-    let checkpoint_every = *run.checkpoint_every().get_or_insert(LOW_CHECKPOINT_EVERY);
     let kind = OptionKind::from_name(&run.option)?;
-    let scenario = match &run.scenario {
-        None => wisemove_worlds::Scenario::default(),
-        Some(v) => wisemove_worlds::Scenario::from_json(&v.to_string()).context("scenario")?,
-    };
-    let env = OptionEnv::new(kind, scenario, OptionParams::default(), run.additional_ltl)
-        .with_context(|| format!("option environment of {kind}"))?;
-    let mut task = OptionTask::new(env);
-    let opts = RunOptions {
-        total_steps: run.steps,
-        seed: run.seed,
-        checkpoint_dir: Some(dir.join("checkpoint")),
-        checkpoint_every,
-        halt_after_checkpoint_at: None,
-    };
     let ticker = Ticker::new(
         format!("train low {kind} seed {}", run.seed),
         "steps",
         run.steps as u64,
         None,
     );
-    let trained = train_ddpg(
-        &mut task,
-        &run.config,
-        &opts,
+    let every = a.checkpoint_every.unwrap_or(LOW_CHECKPOINT_EVERY);
+    let summary = runs::train_low(
+        &dir,
+        &run,
         resume,
+        every,
         &mut TrainProgress { ticker: &ticker },
-    )
-    .with_context(|| format!("training {kind}"))?;
+    )?;
     ticker.finish(format!(
         "training success {}",
-        last_success(&trained.metrics)
+        success_text(summary.last_success)
     ));
-    export_ddpg_policy(&trained.agent, kind, &dir.join(POLICY_FILE))?;
-    trained
-        .metrics
-        .write_all(&dir)
-        .with_context(|| format!("writing metrics to {}", dir.display()))?;
-    let mut config = HierarchyConfig::programmed();
-    config.scenario = run.scenario.clone();
-    config.additional_ltl = run.additional_ltl;
-    *config.options.slot_mut(kind) = Some(OptionEntry {
-        policy: PolicyRef::Learned(POLICY_FILE.into()),
-    });
-    let h = write_hierarchy(&dir, &config)?;
+    let h = summary.hierarchy;
     println!(
         "{kind} (additional LTL {}) seed {}: {} steps, {} episodes, training success (last 100 episodes) {}",
         if run.additional_ltl { "on" } else { "off" },
         run.seed,
-        trained.steps,
-        trained.metrics.episodes.len(),
-        last_success(&trained.metrics)
+        summary.steps,
+        summary.episodes,
+        success_text(summary.last_success)
     );
     println!(
         "wrote {} and {}; evaluate with: wisemove evaluate --option {kind} --hierarchy {}",
-        dir.join(POLICY_FILE).display(),
+        summary.policy.display(),
         h.display(),
         h.display()
     );
     Ok(())
 }
 
-/// Absolute paths for the learned entries (they were resolved against the source
-/// file's folder, which may be relative to the working directory).
-fn absolute_policies(config: &mut HierarchyConfig) -> anyhow::Result<()> {
-    for (what, policy) in config.policies_mut() {
-        if let PolicyRef::Learned(w) = policy {
-            *w = std::fs::canonicalize(&*w).with_context(|| format!("{what}: {}", w.display()))?;
-        }
-    }
-    Ok(())
-}
-
 /// `wisemove train high`.
 pub fn high(a: HighArgs) -> anyhow::Result<()> {
-    let flags = Resumable {
-        steps: a.steps,
-        seed: a.seed,
-        checkpoint_every: a.checkpoint_every,
-    };
-    let (dir, mut run, resume) = start_or_resume(a.resume.as_deref(), flags, || {
+    check_flags(
+        a.resume.as_deref(),
+        a.out.as_deref(),
+        a.seed,
+        a.steps,
+        a.checkpoint_every,
+    )?;
+    let (dir, run, resume) = start_or_resume(a.resume.as_deref(), a.steps, || {
         let (Some(file), Some(out)) = (&a.hierarchy, &a.out) else {
             bail!("give --hierarchy FILE and --out DIR (or --resume DIR)");
         };
@@ -409,7 +265,6 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
             steps: a.steps.unwrap_or(20_000),
             seed: a.seed.unwrap_or(0),
             config: read_config(a.config.as_deref())?,
-            checkpoint_every: None,
         };
         let (obs, actions) = (
             wisemove_worlds::OBSERVATION_LEN,
@@ -419,58 +274,43 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
             .with_context(|| config_name(&a.config))?;
         Ok((out.clone(), run))
     })?;
-    let checkpoint_every = *run.checkpoint_every().get_or_insert(HIGH_CHECKPOINT_EVERY);
     let Loaded {
-        mut config,
+        config,
         hierarchy,
         scenario,
     } = load_hierarchy(&run.hierarchy)?;
-    let mut env = HighLevelEnv::new(hierarchy, scenario)?;
-    let opts = RunOptions {
-        total_steps: run.steps,
-        seed: run.seed,
-        checkpoint_dir: Some(dir.join("checkpoint")),
-        checkpoint_every,
-        halt_after_checkpoint_at: None,
-    };
     let ticker = Ticker::new(
         format!("train high seed {}", run.seed),
         "steps",
         run.steps as u64,
         None,
     );
-    let trained = train_dqn(
-        &mut env,
-        &run.config,
-        &opts,
+    let mut progress = TrainProgress { ticker: &ticker };
+    let summary = runs::train_high(
+        &dir,
+        &run,
+        config,
+        hierarchy,
+        scenario,
         resume,
-        &mut TrainProgress { ticker: &ticker },
-    )
-    .context("training the high-level policy")?;
+        a.checkpoint_every.unwrap_or(HIGH_CHECKPOINT_EVERY),
+        &mut progress,
+    )?;
     ticker.finish(format!(
         "training success {}",
-        last_success(&trained.metrics)
+        success_text(summary.last_success)
     ));
-    export_dqn_policy(&trained.agent, &dir.join(POLICY_FILE))?;
-    trained
-        .metrics
-        .write_all(&dir)
-        .with_context(|| format!("writing metrics to {}", dir.display()))?;
-    absolute_policies(&mut config)?;
-    config.high_level = HighLevelEntry {
-        policy: PolicyRef::Learned(POLICY_FILE.into()),
-    };
-    let h = write_hierarchy(&dir, &config)?;
+    let h = summary.hierarchy;
     println!(
         "high level seed {}: {} steps, {} episodes, training success (last 100 episodes) {}",
         run.seed,
-        trained.steps,
-        trained.metrics.episodes.len(),
-        last_success(&trained.metrics)
+        summary.steps,
+        summary.episodes,
+        success_text(summary.last_success)
     );
     println!(
         "wrote {} and {}; evaluate with: wisemove evaluate --hierarchy {}",
-        dir.join(POLICY_FILE).display(),
+        summary.policy.display(),
         h.display(),
         h.display()
     );

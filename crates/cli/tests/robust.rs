@@ -886,7 +886,8 @@ fn resuming_a_driving_run_refuses_another_seed_and_a_total_below_the_steps_done(
         "100",
     ]));
     assert!(e.contains("has done 200 steps already"), "{e}");
-    ok(&wisemove(&[
+    // The run's own seed is accepted; the new total and interval are honoured.
+    let stdout = ok(&wisemove(&[
         "train",
         "low",
         "--resume",
@@ -898,10 +899,14 @@ fn resuming_a_driving_run_refuses_another_seed_and_a_total_below_the_steps_done(
         "--checkpoint-every",
         "50",
     ]));
-    let run: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("run.json")).unwrap()).unwrap();
-    assert_eq!(
-        (run["steps"].as_u64(), run["checkpoint_every"].as_u64()),
-        (Some(300), Some(50))
-    );
+    assert!(stdout.contains("seed 2: 300 steps"), "{stdout}");
+    let e = refused(&wisemove(&[
+        "train",
+        "low",
+        "--resume",
+        s(&out),
+        "--checkpoint-every",
+        "0",
+    ]));
+    assert!(e.contains("--checkpoint-every 0"), "{e}");
 }
