@@ -154,6 +154,7 @@ fn concat_rows(s: &[f32], a: &[f32], (sd, ad): (usize, usize), out: &mut Vec<f32
 
 /// What `state.json` holds for DDPG besides the tensors.
 #[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 struct DdpgState {
     algorithm: String,
     config: DdpgConfig,

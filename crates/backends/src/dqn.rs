@@ -205,6 +205,7 @@ struct Work {
 
 /// What `state.json` holds for DQN besides the tensors.
 #[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 struct DqnState {
     algorithm: String,
     config: DqnConfig,

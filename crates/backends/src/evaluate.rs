@@ -193,12 +193,15 @@ pub struct OptionReport {
     pub terminations: std::collections::BTreeMap<String, u64>,
 }
 
-fn pool(jobs: usize) -> Result<rayon::ThreadPool, EvalError> {
+/// A pool of `jobs` threads, capped at the work available (one episode per thread
+/// at most: more threads would only cost their start-up).
+fn pool(jobs: usize, episodes: u64) -> Result<rayon::ThreadPool, EvalError> {
     if jobs == 0 {
         return Err(EvalError::Plan("jobs must be at least 1".into()));
     }
+    let threads = jobs.min(usize::try_from(episodes).unwrap_or(usize::MAX).max(1));
     rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
+        .num_threads(threads)
         .build()
         .map_err(|e| EvalError::Pool(e.to_string()))
 }
@@ -242,7 +245,7 @@ pub fn evaluate_hierarchy_with(
     let template = World::new(scenario.clone())?;
     let done = AtomicU64::new(0);
     let results: Result<Vec<(OutcomeKind, u32, u32, InteractionStats)>, EvalError> =
-        pool(plan.jobs)?.install(|| {
+        pool(plan.jobs, plan.episodes)?.install(|| {
             (0..plan.episodes)
                 .into_par_iter()
                 .map_init(
@@ -341,26 +344,27 @@ pub fn evaluate_option_with(
             }
         })?;
     let done = AtomicU64::new(0);
-    let results: Result<Vec<(bool, &'static str)>, EvalError> = pool(plan.jobs)?.install(|| {
-        (0..plan.episodes)
-            .into_par_iter()
-            .map_init(
-                || template.clone(),
-                |env, k| {
-                    let seed = plan.seed.wrapping_add(k);
-                    let s = run_option_episode(env, policy, seed).map_err(|source| {
-                        EvalError::Option {
-                            episode: k,
-                            seed,
-                            source,
-                        }
-                    })?;
-                    progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-                    Ok((s.success, s.termination.map_or("none", |t| t.reason())))
-                },
-            )
-            .collect()
-    });
+    let results: Result<Vec<(bool, &'static str)>, EvalError> = pool(plan.jobs, plan.episodes)?
+        .install(|| {
+            (0..plan.episodes)
+                .into_par_iter()
+                .map_init(
+                    || template.clone(),
+                    |env, k| {
+                        let seed = plan.seed.wrapping_add(k);
+                        let s = run_option_episode(env, policy, seed).map_err(|source| {
+                            EvalError::Option {
+                                episode: k,
+                                seed,
+                                source,
+                            }
+                        })?;
+                        progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+                        Ok((s.success, s.termination.map_or("none", |t| t.reason())))
+                    },
+                )
+                .collect()
+        });
     let results = results?;
     let batches: Vec<f64> = results
         .chunks(plan.batch as usize)

@@ -10,6 +10,7 @@
 //!   checkpointable moments, soft target updates; [`replay`]: the replay buffer; [`noise`]: exploration noise.
 //! - [`ddpg`], [`dqn`]: the algorithms; [`offpolicy`]: their shared training loop,
 //!   [`RunOptions`] and the [`Progress`] observer.
+//! - [`bounds`]: hyperparameter ranges and sizes bounded by the machine's memory.
 //! - [`checkpoint`]: atomic checkpoints and resumption; [`metrics`]: CSV, JSON and a
 //!   PNG training curve ([`plot`]); [`eval`]: deterministic evaluation.
 //! - [`sanity`]: Pendulum-v1 and CartPole-v1 with Gymnasium's dynamics.
@@ -20,6 +21,7 @@
 //!   hierarchy policies and [`learned::build_hierarchy`]; [`runs`]: the run
 //!   directories of `train low` and `train high`.
 
+pub mod bounds;
 pub mod checkpoint;
 pub mod ddpg;
 pub mod dqn;

@@ -364,7 +364,7 @@ impl Mlp {
 
 /// Adam hyperparameters.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct AdamConfig {
     /// Learning rate. Default 1e-3.
     pub lr: f32,

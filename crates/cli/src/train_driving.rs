@@ -19,12 +19,20 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
-use indicatif::{ProgressBar, ProgressStyle};
+use wisemove_backends::driving::OptionTask;
 use wisemove_backends::runs::{self, start_or_resume, HighRun, LowRun};
-use wisemove_options::OptionKind;
+use wisemove_backends::{bounds, ContinuousEnv};
+use wisemove_options::{OptionEnv, OptionKind, OptionParams};
 
 use crate::hierarchy_episode::{load_hierarchy, Loaded};
-use crate::train::Bar;
+use crate::progress::{Ticker, TrainProgress};
+
+pub(crate) use wisemove_backends::runs::RUN_FILE;
+
+/// Checkpoint interval of `train low` without --checkpoint-every [steps].
+const LOW_CHECKPOINT_EVERY: usize = 10_000;
+/// Checkpoint interval of `train high` without --checkpoint-every [high-level steps].
+const HIGH_CHECKPOINT_EVERY: usize = 2_000;
 
 /// Arguments of `wisemove train low`.
 #[derive(clap::Args)]
@@ -32,15 +40,16 @@ pub struct LowArgs {
     /// The option (KeepLane, Stop, Wait, Follow, ChangeLane).
     #[arg(long, value_name = "NAME", required_unless_present = "resume")]
     option: Option<String>,
-    /// Training steps (environment steps); with --resume, the new total.
+    /// Training steps (environment steps) [default: 100000]; with --resume, the
+    /// new total (not below the steps already done).
     #[arg(long)]
     steps: Option<usize>,
     /// Train without the option's additional LTL (the paper's ablation).
     #[arg(long)]
     no_additional_ltl: bool,
-    /// Training seed.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
+    /// Training seed [default: 0]; with --resume, must be the run's.
+    #[arg(long)]
+    seed: Option<u64>,
     /// A scenario file (the defaults otherwise).
     #[arg(long, value_name = "FILE.json")]
     scenario: Option<PathBuf>,
@@ -55,9 +64,10 @@ pub struct LowArgs {
     /// the option, seed and settings).
     #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "option", "config", "scenario", "no_additional_ltl"])]
     resume: Option<PathBuf>,
-    /// Checkpoint interval [environment steps].
-    #[arg(long, default_value_t = 10_000)]
-    checkpoint_every: usize,
+    /// Checkpoint interval [environment steps] (at least 1; also on resume)
+    /// [default: 10000].
+    #[arg(long)]
+    checkpoint_every: Option<usize>,
 }
 
 /// Arguments of `wisemove train high`.
@@ -66,13 +76,13 @@ pub struct HighArgs {
     /// The hierarchy whose options (and low-level policies) the DQN chooses among.
     #[arg(long, value_name = "FILE.json", required_unless_present = "resume")]
     hierarchy: Option<PathBuf>,
-    /// Training steps (high-level steps: one option execution each); with
-    /// --resume, the new total.
+    /// Training steps (high-level steps: one option execution each) [default:
+    /// 20000]; with --resume, the new total (not below the steps already done).
     #[arg(long)]
     steps: Option<usize>,
-    /// Training seed.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
+    /// Training seed [default: 0]; with --resume, must be the run's.
+    #[arg(long)]
+    seed: Option<u64>,
     /// DQN hyperparameters as JSON (DqnConfig); missing fields take their defaults,
     /// unknown fields are an error.
     #[arg(long, value_name = "FILE.json")]
@@ -83,17 +93,17 @@ pub struct HighArgs {
     /// Continue the killed run whose output directory is DIR.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "hierarchy", "config"])]
     resume: Option<PathBuf>,
-    /// Checkpoint interval [high-level steps].
-    #[arg(long, default_value_t = 2_000)]
-    checkpoint_every: usize,
+    /// Checkpoint interval [high-level steps] (at least 1; also on resume)
+    /// [default: 2000].
+    #[arg(long)]
+    checkpoint_every: Option<usize>,
 }
 
 fn read_config<T: serde::de::DeserializeOwned + Default>(path: Option<&Path>) -> anyhow::Result<T> {
     match path {
         None => Ok(T::default()),
         Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("reading config {}", p.display()))?;
+            let text = crate::train::read_object(p, "config")?;
             serde_json::from_str(&text).with_context(|| format!("config {}", p.display()))
         }
     }
@@ -107,18 +117,50 @@ fn config_name(config: &Option<PathBuf>) -> String {
     }
 }
 
-fn bar(prefix: String, steps: usize) -> Bar {
-    let bar = ProgressBar::new(steps as u64);
-    if let Ok(style) = ProgressStyle::with_template(
-        "{prefix} [{bar:30}] {pos}/{len} steps {per_sec} ETA {eta} {msg}",
-    ) {
-        bar.set_style(style.progress_chars("=> "));
+/// Checks before any work: the checkpoint interval, the output folder, and on
+/// resume that `--seed` is the run's and `--steps` not below the steps done.
+fn check_flags(
+    resume: Option<&Path>,
+    out: Option<&Path>,
+    seed: Option<u64>,
+    steps: Option<usize>,
+    checkpoint_every: Option<usize>,
+) -> anyhow::Result<()> {
+    if checkpoint_every == Some(0) {
+        bail!("--checkpoint-every 0: give at least 1 (steps between checkpoints)");
     }
-    bar.set_prefix(prefix);
-    Bar {
-        bar,
-        last_return: None,
+    let Some(dir) = resume else {
+        if let Some(out) = out {
+            crate::output::check_dir_writable(out, "--out")?;
+        }
+        return Ok(());
+    };
+    runs::check_resumable(dir)?;
+    crate::output::check_dir_writable(dir, "--resume")?;
+    let path = dir.join(RUN_FILE);
+    let text = crate::train::read_object(&path, &format!("--resume {}: run file", dir.display()))?;
+    let run: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("{}", path.display()))?;
+    let run_seed = run.get("seed").and_then(serde_json::Value::as_u64);
+    if let (Some(seed), Some(run_seed)) = (seed, run_seed) {
+        if seed != run_seed {
+            bail!(
+                "--seed {seed}: conflicts with the run being resumed ({}), which has seed \
+                 {run_seed}; drop --seed",
+                path.display()
+            );
+        }
     }
+    if let Some(s) = steps {
+        let done = crate::train::steps_done(&dir.join("checkpoint")).unwrap_or(0);
+        if s < done {
+            bail!(
+                "--steps {s}: the run being resumed has done {done} steps already; give \
+                 --steps {done} or more"
+            );
+        }
+    }
+    Ok(())
 }
 
 /// Success rate over the last episodes that define one, as the metrics report it.
@@ -128,6 +170,13 @@ fn success_text(rate: Option<f32>) -> String {
 
 /// `wisemove train low`.
 pub fn low(a: LowArgs) -> anyhow::Result<()> {
+    check_flags(
+        a.resume.as_deref(),
+        a.out.as_deref(),
+        a.seed,
+        a.steps,
+        a.checkpoint_every,
+    )?;
     let (dir, run, resume) = start_or_resume(a.resume.as_deref(), a.steps, || {
         let (Some(name), Some(out)) = (&a.option, &a.out) else {
             bail!("give --option NAME and --out DIR (or --resume DIR)");
@@ -147,19 +196,38 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
             option: kind.name().into(),
             steps: a.steps.unwrap_or(100_000),
             additional_ltl: !a.no_additional_ltl,
-            seed: a.seed,
+            seed: a.seed.unwrap_or(0),
             scenario,
             config: read_config(a.config.as_deref())?,
         };
-        run.config
-            .validate()
+        // The option's sizes, for the memory bound (they do not depend on the scenario).
+        let env = OptionEnv::new(kind, Default::default(), OptionParams::default(), true)
+            .with_context(|| format!("option environment of {kind}"))?;
+        let task = OptionTask::new(env);
+        let (obs, act) = (task.obs_dim(), task.act_dim());
+        bounds::check_ddpg(&run.config, obs, act, bounds::memory_budget())
             .with_context(|| config_name(&a.config))?;
         Ok((out.clone(), run))
     })?;
     let kind = OptionKind::from_name(&run.option)?;
-    let mut progress = bar(format!("{kind} seed {}", run.seed), run.steps);
-    let summary = runs::train_low(&dir, &run, resume, a.checkpoint_every, &mut progress)?;
-    progress.bar.finish();
+    let ticker = Ticker::new(
+        format!("train low {kind} seed {}", run.seed),
+        "steps",
+        run.steps as u64,
+        None,
+    );
+    let every = a.checkpoint_every.unwrap_or(LOW_CHECKPOINT_EVERY);
+    let summary = runs::train_low(
+        &dir,
+        &run,
+        resume,
+        every,
+        &mut TrainProgress { ticker: &ticker },
+    )?;
+    ticker.finish(format!(
+        "training success {}",
+        success_text(summary.last_success)
+    ));
     let h = summary.hierarchy;
     println!(
         "{kind} (additional LTL {}) seed {}: {} steps, {} episodes, training success (last 100 episodes) {}",
@@ -180,6 +248,13 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
 
 /// `wisemove train high`.
 pub fn high(a: HighArgs) -> anyhow::Result<()> {
+    check_flags(
+        a.resume.as_deref(),
+        a.out.as_deref(),
+        a.seed,
+        a.steps,
+        a.checkpoint_every,
+    )?;
     let (dir, run, resume) = start_or_resume(a.resume.as_deref(), a.steps, || {
         let (Some(file), Some(out)) = (&a.hierarchy, &a.out) else {
             bail!("give --hierarchy FILE and --out DIR (or --resume DIR)");
@@ -188,11 +263,14 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
             hierarchy: std::fs::canonicalize(file)
                 .with_context(|| format!("hierarchy file {}", file.display()))?,
             steps: a.steps.unwrap_or(20_000),
-            seed: a.seed,
+            seed: a.seed.unwrap_or(0),
             config: read_config(a.config.as_deref())?,
         };
-        run.config
-            .validate()
+        let (obs, actions) = (
+            wisemove_worlds::OBSERVATION_LEN,
+            wisemove_options::OPTION_COUNT,
+        );
+        bounds::check_dqn(&run.config, obs, actions, bounds::memory_budget())
             .with_context(|| config_name(&a.config))?;
         Ok((out.clone(), run))
     })?;
@@ -201,7 +279,13 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
         hierarchy,
         scenario,
     } = load_hierarchy(&run.hierarchy)?;
-    let mut progress = bar(format!("high level seed {}", run.seed), run.steps);
+    let ticker = Ticker::new(
+        format!("train high seed {}", run.seed),
+        "steps",
+        run.steps as u64,
+        None,
+    );
+    let mut progress = TrainProgress { ticker: &ticker };
     let summary = runs::train_high(
         &dir,
         &run,
@@ -209,10 +293,13 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
         hierarchy,
         scenario,
         resume,
-        a.checkpoint_every,
+        a.checkpoint_every.unwrap_or(HIGH_CHECKPOINT_EVERY),
         &mut progress,
     )?;
-    progress.bar.finish();
+    ticker.finish(format!(
+        "training success {}",
+        success_text(summary.last_success)
+    ));
     let h = summary.hierarchy;
     println!(
         "high level seed {}: {} steps, {} episodes, training success (last 100 episodes) {}",
