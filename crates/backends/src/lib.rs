@@ -17,7 +17,8 @@
 //! - [`driving`]: the driving tasks as learner environments (an option for DDPG,
 //!   the hierarchy over options for DQN); [`learned`]: trained networks as
 //!   hierarchy policies and [`learned::build_hierarchy`]; [`runs`]: the run
-//!   directories of `train low` and `train high`.
+//!   directories of `train low` and `train high`; [`reproduce`]: the paper's
+//!   Tables 2 and 3 as resumable protocols over those runs.
 
 pub mod checkpoint;
 pub mod ddpg;
@@ -33,6 +34,7 @@ pub mod noise;
 pub mod offpolicy;
 pub mod plot;
 pub mod replay;
+pub mod reproduce;
 pub mod runs;
 pub mod sanity;
 

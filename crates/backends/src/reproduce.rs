@@ -1,0 +1,980 @@
+//! The paper's experiments as resumable protocols: Table 2 (low-level policies
+//! trained with and without their additional LTL) and Table 3 (five learned
+//! low-level policies, a learned high level, evaluated without and with MCTS).
+//!
+//! Every trained policy lives in its own `train low` / `train high` run directory
+//! ([`crate::runs`]) under the output directory `DIR`:
+//!
+//! - Table 2: `DIR/table2/{with,without}/<Option>/trial-<t>/` (the run, then
+//!   `evaluation.json`, its [`OptionReport`]); `DIR/table2.json`, `DIR/table2.png`.
+//! - Table 3: `DIR/table3/low/<Option>/`, `DIR/table3/options.json` (the five learned
+//!   options under the programmed high level, what the DQN trains over),
+//!   `DIR/table3/high/`, `DIR/hierarchy.json` (the learned hierarchy, paths relative
+//!   to `DIR`), `DIR/table3/eval-{without,with}-mcts.json` ([`HierarchyReport`]s) and
+//!   `DIR/table3.json`.
+//!
+//! A stage whose final output exists is not redone; a training run killed midway
+//! resumes from its checkpoint, which ends with the same weights as an uninterrupted
+//! run, so a re-run after a kill gives the same numbers. A finished run's checkpoint
+//! (weights, optimiser state, replay buffer: tens of MB) is deleted. The settings of
+//! a directory are kept in `DIR/table2-plan.json` / `DIR/table3-plan.json`; a re-run
+//! with other settings is refused before any work starts.
+//!
+//! Seeds: every training run's seed is derived from the plan's seed and the run's
+//! place ([`stage_seed`]); evaluations run episodes `seed, seed + 1, ...` (the same
+//! episodes for every trial, and for the default seed 0 the benchmark's seeds
+//! 0..999). Independent stages run on `jobs` threads, one per training run; no
+//! result depends on `jobs`.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::ser::SerializeMap;
+use serde::{Deserialize, Serialize, Serializer};
+use wisemove_options::config::{HighLevelEntry, OptionEntry};
+use wisemove_options::{
+    ConfigError, HierarchyConfig, HierarchyError, OptionKind, PlannerConfig, PolicyRef,
+};
+use wisemove_worlds::render::{draw_text, text_width, Frame, Rgb};
+
+use crate::evaluate::{
+    evaluate_hierarchy_with, evaluate_option_with, BatchStats, EvalError, EvalPlan,
+    HierarchyReport, OptionReport,
+};
+use crate::learned::{build_hierarchy, POLICY_FILE};
+use crate::runs::{self, write_json, HighRun, LowRun, RunError, HIERARCHY_FILE, RUN_FILE};
+use crate::{DdpgConfig, DqnConfig, Progress};
+
+/// The paper's Table 2, mean (std) % success per option (KeepLane, Stop, Wait,
+/// Follow, ChangeLane), trained without the additional LTL.
+pub const PAPER_TABLE2_WITHOUT: [(f64, f64); 5] = [
+    (7.7, 21.4),
+    (53.9, 32.0),
+    (36.7, 43.3),
+    (52.0, 19.6),
+    (60.9, 34.0),
+];
+/// The paper's Table 2, trained with the additional LTL.
+pub const PAPER_TABLE2_WITH: [(f64, f64); 5] = [
+    (78.1, 29.4),
+    (87.6, 20.4),
+    (78.3, 28.8),
+    (81.0, 15.4),
+    (92.8, 14.3),
+];
+/// The paper's Table 3 without MCTS: (mean, std) % of success, LTL violation and
+/// collision (the paper reports no timeouts).
+pub const PAPER_TABLE3_WITHOUT_MCTS: [(f64, f64); 3] = [(92.0, 2.0), (5.40, 1.9), (2.60, 1.6)];
+/// The paper's Table 3 with MCTS.
+pub const PAPER_TABLE3_WITH_MCTS: [(f64, f64); 3] = [(98.5, 1.5), (0.9, 0.9), (0.6, 0.8)];
+
+/// Name of the per-trial option evaluation report in a Table 2 run directory.
+pub const EVALUATION_FILE: &str = "evaluation.json";
+/// Training steps between progress reports.
+const PROGRESS_EVERY: usize = 250;
+
+/// Where a stage is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// Reported once at the start of a protocol: `total` is the number of stages.
+    Planned,
+    /// Training (`done` of `total` environment steps).
+    Train,
+    /// Evaluating (`done` of `total` episodes).
+    Evaluate,
+    /// The stage's output was already in the directory (`done == total`).
+    Cached,
+}
+
+/// A progress report of one stage. `done == total` ends the phase.
+#[derive(Clone, Copy, Debug)]
+pub struct StageProgress<'a> {
+    /// The stage, e.g. `table2/with/Stop/trial-3`, `table3/high`.
+    pub stage: &'a str,
+    /// What it is doing.
+    pub phase: Phase,
+    /// Steps or episodes done.
+    pub done: u64,
+    /// Steps or episodes in all.
+    pub total: u64,
+}
+
+/// The progress callback: called from any worker thread.
+pub type ProgressFn<'a> = &'a (dyn Fn(&StageProgress<'_>) + Sync);
+
+/// Why a protocol could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum ReproduceError {
+    /// The plan is unusable (which flag, why).
+    #[error("{0}")]
+    Plan(String),
+    /// The output directory cannot be used.
+    #[error("--out {dir}: {why}")]
+    OutDir {
+        /// The directory.
+        dir: PathBuf,
+        /// Why.
+        why: String,
+    },
+    /// The directory was made with other settings.
+    #[error("--out {dir}: made with --{flag} {found}, not {wanted} ({plan}); use the same settings or another --out")]
+    PlanMismatch {
+        /// The directory.
+        dir: PathBuf,
+        /// The plan file.
+        plan: PathBuf,
+        /// The flag that differs.
+        flag: String,
+        /// Its value in the directory.
+        found: String,
+        /// Its value now.
+        wanted: String,
+    },
+    /// A file cannot be read or parsed.
+    #[error("reading {path}: {why}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        why: String,
+    },
+    /// A file or directory cannot be removed.
+    #[error("removing {path}: {source}")]
+    Remove {
+        /// The path.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// A run failed.
+    #[error(transparent)]
+    Run(#[from] RunError),
+    /// An evaluation failed.
+    #[error(transparent)]
+    Eval(#[from] EvalError),
+    /// A hierarchy file cannot be loaded.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// A hierarchy cannot be built.
+    #[error(transparent)]
+    Hierarchy(#[from] HierarchyError),
+    /// The chart cannot be encoded.
+    #[error("encoding {path}: {why}")]
+    Chart {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        why: String,
+    },
+}
+
+/// The settings of a Table 2 run (`DIR/table2-plan.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Table2Plan {
+    /// The options, by name (default all five, in the paper's order).
+    pub options: Vec<String>,
+    /// Independently trained policies per cell. Default 10.
+    pub trials: usize,
+    /// Training steps per policy. Default 100,000.
+    pub steps: usize,
+    /// Option episodes per evaluation. Default 100.
+    pub episodes: u64,
+    /// Seed of the protocol.
+    pub seed: u64,
+}
+
+impl Default for Table2Plan {
+    fn default() -> Self {
+        Table2Plan {
+            options: OptionKind::ALL.iter().map(|k| k.name().to_string()).collect(),
+            trials: 10,
+            steps: 100_000,
+            episodes: 100,
+            seed: 0,
+        }
+    }
+}
+
+/// The settings of a Table 3 run (`DIR/table3-plan.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Table3Plan {
+    /// Training steps of each low-level policy. Default 1,000,000.
+    pub steps_low: usize,
+    /// Training steps (option executions) of the high-level policy. Default 200,000.
+    pub steps_high: usize,
+    /// Whole episodes per evaluation. Default 1000.
+    pub episodes: u64,
+    /// MCTS simulations per decision in the planned evaluation. Default 100.
+    pub mcts_iterations: u32,
+    /// Seed of the protocol (evaluation episodes `seed, seed + 1, ...`).
+    pub seed: u64,
+}
+
+impl Default for Table3Plan {
+    fn default() -> Self {
+        Table3Plan {
+            steps_low: 1_000_000,
+            steps_high: 200_000,
+            episodes: 1000,
+            mcts_iterations: 100,
+            seed: 0,
+        }
+    }
+}
+
+/// How to run (nothing here changes a result).
+#[derive(Clone, Debug)]
+pub struct Execution {
+    /// Worker threads. Default 1.
+    pub jobs: usize,
+    /// Checkpoint interval of low-level runs [environment steps]. Default 10,000.
+    pub checkpoint_every_low: usize,
+    /// Checkpoint interval of the high-level run [option executions]. Default 5,000.
+    pub checkpoint_every_high: usize,
+}
+
+impl Default for Execution {
+    fn default() -> Self {
+        Execution {
+            jobs: 1,
+            checkpoint_every_low: 10_000,
+            checkpoint_every_high: 5_000,
+        }
+    }
+}
+
+/// Mean (std) of success over a cell's trials.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Cell {
+    /// Mean of the trials' success, %.
+    pub mean: f64,
+    /// Population standard deviation of the trials' success, %.
+    pub std: f64,
+    /// Trials.
+    pub trials: usize,
+    /// Each trial's success over its option episodes, %.
+    pub values: Vec<f64>,
+}
+
+impl Cell {
+    fn of(values: Vec<f64>) -> Cell {
+        let n = values.len().max(1) as f64;
+        let mean = values.iter().sum::<f64>() / n;
+        let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
+        Cell {
+            mean,
+            std: var.sqrt(),
+            trials: values.len(),
+            values,
+        }
+    }
+}
+
+/// A row of Table 2: cells by option name, in the paper's option order (a JSON
+/// object).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Cells(pub Vec<(String, Cell)>);
+
+impl Cells {
+    /// The cell of `option`.
+    pub fn get(&self, option: &str) -> Option<&Cell> {
+        self.0.iter().find(|(k, _)| k == option).map(|(_, c)| c)
+    }
+}
+
+impl Serialize for Cells {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut m = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            m.serialize_entry(k, v)?;
+        }
+        m.end()
+    }
+}
+
+/// The result of Table 2 (`DIR/table2.json`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Table2 {
+    /// Always 2.
+    pub table: u8,
+    /// Trained with the additional LTL.
+    pub with: Cells,
+    /// Trained without it.
+    pub without: Cells,
+    /// Training steps per policy.
+    pub steps: usize,
+    /// Option episodes per evaluation.
+    pub episodes: u64,
+    /// Trials per cell.
+    pub trials: usize,
+    /// Seed of the protocol.
+    pub seed: u64,
+    /// Wall time of this invocation [s] (short when the stages were already done).
+    pub wall_seconds: f64,
+}
+
+/// The result of Table 3 (`DIR/table3.json`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Table3 {
+    /// Always 3.
+    pub table: u8,
+    /// The learned high level choosing, mean (std) % over batches of 100.
+    pub without_mcts: BatchStats,
+    /// MCTS choosing.
+    pub with_mcts: BatchStats,
+    /// Training steps of each low-level policy.
+    pub steps_low: usize,
+    /// Training steps of the high level.
+    pub steps_high: usize,
+    /// Episodes per evaluation.
+    pub episodes: u64,
+    /// MCTS simulations per decision.
+    pub mcts_iterations: u32,
+    /// Seed of the protocol.
+    pub seed: u64,
+    /// Wall time of this invocation [s].
+    pub wall_seconds: f64,
+    /// The full reports (outcomes, batches, interactions), not in `table3.json`.
+    #[serde(skip)]
+    pub reports: [HierarchyReport; 2],
+}
+
+/// A seed derived from `seed` and a run's place (`parts`): splitmix64 folded
+/// over them, so neighbouring places get unrelated seeds.
+pub fn stage_seed(seed: u64, parts: &[u64]) -> u64 {
+    fn mix(z: u64) -> u64 {
+        let z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        let z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    parts.iter().fold(mix(seed), |h, p| mix(h ^ mix(*p)))
+}
+
+/// Relays a training run's steps to the callback.
+struct Relay<'a> {
+    stage: &'a str,
+    progress: ProgressFn<'a>,
+}
+
+impl Progress for Relay<'_> {
+    fn on_step(&mut self, step: usize, total: usize) {
+        if step % PROGRESS_EVERY == 0 || step == total {
+            (self.progress)(&StageProgress {
+                stage: self.stage,
+                phase: Phase::Train,
+                done: step as u64,
+                total: total as u64,
+            });
+        }
+    }
+}
+
+fn report(progress: ProgressFn<'_>, stage: &str, phase: Phase, done: u64, total: u64) {
+    progress(&StageProgress {
+        stage,
+        phase,
+        done,
+        total,
+    });
+}
+
+fn plan_error(flag: &str, why: &str) -> ReproduceError {
+    ReproduceError::Plan(format!("--{flag} {why}"))
+}
+
+/// Checks `dir` can hold the run of `plan` (named `name`): creates it, refuses a
+/// non-directory, a non-empty directory of something else, or one made with
+/// other settings; then records the plan.
+fn prepare_dir<P: Serialize>(dir: &Path, name: &str, plan: &P) -> Result<(), ReproduceError> {
+    let out = |why: String| ReproduceError::OutDir {
+        dir: dir.to_path_buf(),
+        why,
+    };
+    if dir.exists() && !dir.is_dir() {
+        return Err(out("exists and is not a directory".into()));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| out(format!("cannot create it: {e}")))?;
+    let plan_path = dir.join(format!("{name}-plan.json"));
+    let wanted = serde_json::to_value(plan).map_err(|e| out(e.to_string()))?;
+    if plan_path.is_file() {
+        let text = std::fs::read_to_string(&plan_path).map_err(|e| ReproduceError::Read {
+            path: plan_path.clone(),
+            why: e.to_string(),
+        })?;
+        let found: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| ReproduceError::Read {
+                path: plan_path.clone(),
+                why: e.to_string(),
+            })?;
+        if let Some(fields) = wanted.as_object() {
+            for (key, w) in fields {
+                let f = found.get(key).cloned().unwrap_or(serde_json::Value::Null);
+                if &f != w {
+                    let show = |v: &serde_json::Value| match v {
+                        serde_json::Value::Array(a) => a
+                            .iter()
+                            .map(|x| x.as_str().map_or(x.to_string(), str::to_string))
+                            .collect::<Vec<_>>()
+                            .join(","),
+                        other => other.to_string(),
+                    };
+                    return Err(ReproduceError::PlanMismatch {
+                        dir: dir.to_path_buf(),
+                        plan: plan_path,
+                        flag: key.replace('_', "-"),
+                        found: show(&f),
+                        wanted: show(w),
+                    });
+                }
+            }
+        }
+        return Ok(());
+    }
+    let entries = std::fs::read_dir(dir)
+        .map_err(|e| out(format!("cannot list it: {e}")))?
+        .count();
+    if entries > 0 {
+        return Err(out(format!(
+            "is not empty and holds no {name} run (no {}); give an empty or new directory",
+            plan_path.display()
+        )));
+    }
+    write_json(&plan_path, &wanted).map_err(|e| out(format!("cannot write in it: {e}")))?;
+    Ok(())
+}
+
+fn pool(jobs: usize) -> Result<rayon::ThreadPool, ReproduceError> {
+    if jobs == 0 {
+        return Err(plan_error("jobs", "must be at least 1"));
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .map_err(|e| ReproduceError::Plan(format!("thread pool: {e}")))
+}
+
+fn remove_checkpoint(dir: &Path) -> Result<(), ReproduceError> {
+    let ckpt = dir.join("checkpoint");
+    if ckpt.exists() {
+        std::fs::remove_dir_all(&ckpt).map_err(|source| ReproduceError::Remove {
+            path: ckpt,
+            source,
+        })?;
+    }
+    Ok(())
+}
+
+/// Whether the run in `dir` may resume: it has its settings and a checkpoint.
+fn resumable(dir: &Path) -> bool {
+    dir.join(RUN_FILE).is_file() && crate::checkpoint::exists(&dir.join("checkpoint"))
+}
+
+/// Trains the `train low` run `run` in `dir` unless its outputs exist.
+fn low_stage(
+    dir: &Path,
+    stage: &str,
+    run: &LowRun,
+    exec: &Execution,
+    progress: ProgressFn<'_>,
+) -> Result<(), ReproduceError> {
+    if dir.join(HIERARCHY_FILE).is_file() && dir.join(POLICY_FILE).is_file() {
+        report(progress, stage, Phase::Cached, 1, 1);
+        return Ok(());
+    }
+    let resume = resumable(dir);
+    if !resume {
+        write_json(&dir.join(RUN_FILE), run)?;
+    }
+    let mut relay = Relay { stage, progress };
+    report(progress, stage, Phase::Train, 0, run.steps as u64);
+    runs::train_low(dir, run, resume, exec.checkpoint_every_low, &mut relay)?;
+    remove_checkpoint(dir)
+}
+
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, ReproduceError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ReproduceError::Read {
+        path: path.to_path_buf(),
+        why: e.to_string(),
+    })?;
+    serde_json::from_str(&text).map_err(|e| ReproduceError::Read {
+        path: path.to_path_buf(),
+        why: e.to_string(),
+    })
+}
+
+/// One Table 2 trial: where, and its settings.
+struct Trial {
+    stage: String,
+    dir: PathBuf,
+    kind: OptionKind,
+    additional_ltl: bool,
+    run: LowRun,
+}
+
+fn table2_trials(dir: &Path, plan: &Table2Plan) -> Result<Vec<Trial>, ReproduceError> {
+    let kinds = plan
+        .options
+        .iter()
+        .map(|n| OptionKind::from_name(n).map_err(|e| plan_error("options", &format!(": {e}"))))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut trials = Vec::new();
+    for additional_ltl in [false, true] {
+        let row = if additional_ltl { "with" } else { "without" };
+        for kind in &kinds {
+            for t in 0..plan.trials {
+                let stage = format!("table2/{row}/{kind}/trial-{t}");
+                trials.push(Trial {
+                    dir: dir.join(&stage),
+                    stage,
+                    kind: *kind,
+                    additional_ltl,
+                    run: LowRun {
+                        option: kind.name().into(),
+                        steps: plan.steps,
+                        additional_ltl,
+                        seed: stage_seed(
+                            plan.seed,
+                            &[2, kind.index() as u64, u64::from(additional_ltl), t as u64],
+                        ),
+                        scenario: None,
+                        config: DdpgConfig::default(),
+                    },
+                });
+            }
+        }
+    }
+    Ok(trials)
+}
+
+/// Trains (unless done) and evaluates (unless done) one trial: its success, %.
+fn table2_trial(
+    trial: &Trial,
+    plan: &Table2Plan,
+    exec: &Execution,
+    progress: ProgressFn<'_>,
+) -> Result<f64, ReproduceError> {
+    low_stage(&trial.dir, &trial.stage, &trial.run, exec, progress)?;
+    let eval_path = trial.dir.join(EVALUATION_FILE);
+    if eval_path.is_file() {
+        let r: OptionReport = read_json(&eval_path)?;
+        return Ok(r.success);
+    }
+    let config = HierarchyConfig::load(&trial.dir.join(HIERARCHY_FILE))?;
+    let scenario = config.scenario().map_err(|why| ReproduceError::Read {
+        path: trial.dir.join(HIERARCHY_FILE),
+        why,
+    })?;
+    let hierarchy = build_hierarchy(&config)?;
+    debug_assert_eq!(hierarchy.library.additional_ltl(), trial.additional_ltl);
+    let policy = hierarchy.low[trial.kind.index()]
+        .as_deref()
+        .ok_or_else(|| ReproduceError::Read {
+            path: trial.dir.join(HIERARCHY_FILE),
+            why: format!("option {} is not in it", trial.kind),
+        })?;
+    let eval_plan = EvalPlan::new(plan.episodes, plan.seed, 1);
+    let total = plan.episodes;
+    let tick = |done: u64| {
+        if done % 10 == 0 || done == total {
+            report(progress, &trial.stage, Phase::Evaluate, done, total);
+        }
+    };
+    let r = evaluate_option_with(
+        trial.kind,
+        policy,
+        &scenario,
+        &hierarchy.library,
+        &eval_plan,
+        &tick,
+    )?;
+    write_json(&eval_path, &r)?;
+    Ok(r.success)
+}
+
+/// Runs Table 2 in `dir` (see the module docs): trains and evaluates every trial
+/// not done yet, on `exec.jobs` threads; writes `table2.json` and `table2.png`.
+pub fn run_table2(
+    dir: &Path,
+    plan: &Table2Plan,
+    exec: &Execution,
+    progress: ProgressFn<'_>,
+) -> Result<Table2, ReproduceError> {
+    let start = Instant::now();
+    if plan.trials == 0 {
+        return Err(plan_error("trials", "must be at least 1"));
+    }
+    if plan.steps == 0 {
+        return Err(plan_error("steps", "must be at least 1"));
+    }
+    if plan.episodes == 0 {
+        return Err(plan_error("episodes", "must be at least 1"));
+    }
+    if plan.options.is_empty() {
+        return Err(plan_error("options", "lists no option"));
+    }
+    let trials = table2_trials(dir, plan)?;
+    let pool = pool(exec.jobs)?;
+    prepare_dir(dir, "table2", plan)?;
+    report(progress, "table2", Phase::Planned, 0, trials.len() as u64);
+    let values: Vec<f64> = pool.install(|| {
+        trials
+            .par_iter()
+            .with_max_len(1)
+            .map(|t| table2_trial(t, plan, exec, progress))
+            .collect::<Result<Vec<_>, _>>()
+    })?;
+    let mut with = Cells::default();
+    let mut without = Cells::default();
+    let per_cell = plan.trials;
+    for (chunk, first) in values.chunks(per_cell).zip(trials.iter().step_by(per_cell)) {
+        let cells = if first.additional_ltl {
+            &mut with
+        } else {
+            &mut without
+        };
+        cells
+            .0
+            .push((first.kind.name().to_string(), Cell::of(chunk.to_vec())));
+    }
+    let table = Table2 {
+        table: 2,
+        with,
+        without,
+        steps: plan.steps,
+        episodes: plan.episodes,
+        trials: plan.trials,
+        seed: plan.seed,
+        wall_seconds: start.elapsed().as_secs_f64(),
+    };
+    write_json(&dir.join("table2.json"), &table)?;
+    let png = dir.join("table2.png");
+    let bytes = crate::plot::png_bytes(&table2_chart(&table)).map_err(|e| ReproduceError::Chart {
+        path: png.clone(),
+        why: e.to_string(),
+    })?;
+    crate::checkpoint::atomic_write(&png, &bytes).map_err(|source| {
+        ReproduceError::Run(RunError::Write {
+            path: png.clone(),
+            source,
+        })
+    })?;
+    Ok(table)
+}
+
+/// A hierarchy of the five options with learned policies at
+/// `<prefix>/<Option>/policy.safetensors` and the given high level.
+fn learned_options(prefix: &str, high_level: PolicyRef) -> HierarchyConfig {
+    let mut config = HierarchyConfig::programmed();
+    for kind in OptionKind::ALL {
+        *config.options.slot_mut(kind) = Some(OptionEntry {
+            policy: PolicyRef::Learned(format!("{prefix}/{kind}/{POLICY_FILE}").into()),
+        });
+    }
+    config.high_level = HighLevelEntry { policy: high_level };
+    config
+}
+
+/// Runs Table 3 in `dir` (see the module docs): the five low-level policies (in
+/// parallel on `exec.jobs` threads), the high level, the two evaluations (each on
+/// `exec.jobs` threads), skipping what is done; writes `table3.json` and
+/// `hierarchy.json`.
+pub fn run_table3(
+    dir: &Path,
+    plan: &Table3Plan,
+    exec: &Execution,
+    progress: ProgressFn<'_>,
+) -> Result<Table3, ReproduceError> {
+    let start = Instant::now();
+    if plan.steps_low == 0 {
+        return Err(plan_error("steps-low", "must be at least 1"));
+    }
+    if plan.steps_high == 0 {
+        return Err(plan_error("steps-high", "must be at least 1"));
+    }
+    if plan.episodes == 0 {
+        return Err(plan_error("episodes", "must be at least 1"));
+    }
+    if plan.mcts_iterations == 0 {
+        return Err(plan_error("mcts-iterations", "must be at least 1"));
+    }
+    let pool = pool(exec.jobs)?;
+    prepare_dir(dir, "table3", plan)?;
+    // low-level policies, a stage each, then the high level, then two evaluations
+    report(progress, "table3", Phase::Planned, 0, 8);
+    let t3 = dir.join("table3");
+    pool.install(|| {
+        OptionKind::ALL
+            .par_iter()
+            .with_max_len(1)
+            .map(|kind| {
+                let stage = format!("table3/low/{kind}");
+                let run = LowRun {
+                    option: kind.name().into(),
+                    steps: plan.steps_low,
+                    additional_ltl: true,
+                    seed: stage_seed(plan.seed, &[3, kind.index() as u64]),
+                    scenario: None,
+                    config: DdpgConfig::default(),
+                };
+                low_stage(&dir.join(&stage), &stage, &run, exec, progress)
+            })
+            .collect::<Result<Vec<()>, _>>()
+    })?;
+
+    let options_file = t3.join("options.json");
+    write_json(&options_file, &learned_options("low", PolicyRef::Programmed))?;
+    let high_dir = t3.join("high");
+    let stage = "table3/high";
+    if high_dir.join(HIERARCHY_FILE).is_file() && high_dir.join(POLICY_FILE).is_file() {
+        report(progress, stage, Phase::Cached, 1, 1);
+    } else {
+        let run = HighRun {
+            hierarchy: std::fs::canonicalize(&options_file).map_err(|e| ReproduceError::Read {
+                path: options_file.clone(),
+                why: e.to_string(),
+            })?,
+            steps: plan.steps_high,
+            seed: stage_seed(plan.seed, &[3, 100]),
+            config: DqnConfig::default(),
+        };
+        let resume = resumable(&high_dir);
+        if !resume {
+            write_json(&high_dir.join(RUN_FILE), &run)?;
+        }
+        let config = HierarchyConfig::load(&options_file)?;
+        let scenario = config.scenario().map_err(|why| ReproduceError::Read {
+            path: options_file.clone(),
+            why,
+        })?;
+        let hierarchy = build_hierarchy(&config)?;
+        let mut relay = Relay { stage, progress };
+        report(progress, stage, Phase::Train, 0, run.steps as u64);
+        runs::train_high(
+            &high_dir,
+            &run,
+            config,
+            hierarchy,
+            scenario,
+            resume,
+            exec.checkpoint_every_high,
+            &mut relay,
+        )?;
+        remove_checkpoint(&high_dir)?;
+    }
+
+    let hierarchy_file = dir.join(HIERARCHY_FILE);
+    write_json(
+        &hierarchy_file,
+        &learned_options(
+            "table3/low",
+            PolicyRef::Learned(format!("table3/high/{POLICY_FILE}").into()),
+        ),
+    )?;
+    let config = HierarchyConfig::load(&hierarchy_file)?;
+    let scenario = config.scenario().map_err(|why| ReproduceError::Read {
+        path: hierarchy_file.clone(),
+        why,
+    })?;
+    let hierarchy = build_hierarchy(&config)?;
+    let eval_plan = EvalPlan::new(plan.episodes, plan.seed, exec.jobs);
+    let mut planner = PlannerConfig::default_mcts();
+    if let PlannerConfig::Mcts { iterations, .. } = &mut planner {
+        *iterations = plan.mcts_iterations;
+    }
+    let mut reports = Vec::new();
+    for (name, planner) in [
+        ("without-mcts", PlannerConfig::None),
+        ("with-mcts", planner),
+    ] {
+        let stage = format!("table3/eval-{name}");
+        let path = t3.join(format!("eval-{name}.json"));
+        if path.is_file() {
+            report(progress, &stage, Phase::Cached, 1, 1);
+            reports.push(read_json::<HierarchyReport>(&path)?);
+            continue;
+        }
+        let total = plan.episodes;
+        let tick = |done: u64| {
+            if done % 10 == 0 || done == total {
+                report(progress, &stage, Phase::Evaluate, done, total);
+            }
+        };
+        let r = evaluate_hierarchy_with(&hierarchy, &scenario, &eval_plan, &planner, &tick)?;
+        write_json(&path, &r)?;
+        reports.push(r);
+    }
+    let [without, with]: [HierarchyReport; 2] = reports
+        .try_into()
+        .map_err(|_| ReproduceError::Plan("two evaluations expected".into()))?;
+    let table = Table3 {
+        table: 3,
+        without_mcts: without.batch_stats.clone(),
+        with_mcts: with.batch_stats.clone(),
+        steps_low: plan.steps_low,
+        steps_high: plan.steps_high,
+        episodes: plan.episodes,
+        mcts_iterations: plan.mcts_iterations,
+        seed: plan.seed,
+        wall_seconds: start.elapsed().as_secs_f64(),
+        reports: [without, with],
+    };
+    write_json(&dir.join("table3.json"), &table)?;
+    Ok(table)
+}
+
+const WHITE: Rgb = [255, 255, 255];
+const AXIS: Rgb = [40, 40, 40];
+const GRID: Rgb = [225, 225, 225];
+/// Bar colour of the policies trained without the additional LTL.
+pub const WITHOUT_COLOUR: Rgb = [230, 140, 60];
+/// Bar colour of the policies trained with the additional LTL.
+pub const WITH_COLOUR: Rgb = [40, 90, 200];
+/// Colour of the paper's values (a short line over each bar).
+pub const PAPER_COLOUR: Rgb = [200, 30, 30];
+const SCALE: u32 = 2;
+
+/// Table 2 as a grouped bar chart: per option, the mean success without (orange)
+/// and with (blue) the additional LTL, ± one standard deviation as error bars
+/// (clipped to 0–100 %), the paper's means as red lines across the bars.
+pub fn table2_chart(table: &Table2) -> Frame {
+    let names: Vec<&str> = OptionKind::ALL
+        .iter()
+        .map(|k| k.name())
+        .filter(|n| table.with.get(n).is_some() || table.without.get(n).is_some())
+        .collect();
+    let (w, h) = (140 + 150 * names.len().max(1) as u32, 420u32);
+    let mut f = Frame::new(w, h, WHITE);
+    let glyph_h = 7.0 * SCALE as f64;
+    let (x0, x1, y0, y1) = (70.0, w as f64 - 20.0, 70.0, h as f64 - 50.0);
+    let py = |v: f64| y1 - v.clamp(0.0, 100.0) / 100.0 * (y1 - y0);
+    for k in 0..=4 {
+        let v = 25.0 * k as f64;
+        f.draw_line((x0, py(v)), (x1, py(v)), 1.0, GRID);
+        let text = format!("{}%", k * 25);
+        let tw = text_width(&text, SCALE) as f64;
+        draw_text(
+            &mut f,
+            (x0 - 6.0 - tw).max(0.0) as u32,
+            (py(v) - glyph_h / 2.0) as u32,
+            &text,
+            SCALE,
+            AXIS,
+        );
+    }
+    f.draw_line((x0, y1), (x1, y1), 1.5, AXIS);
+    f.draw_line((x0, y0), (x0, y1), 1.5, AXIS);
+    let group = (x1 - x0) / names.len().max(1) as f64;
+    let bar = group * 0.32;
+    for (i, name) in names.iter().enumerate() {
+        let centre = x0 + group * (i as f64 + 0.5);
+        let kind_index = OptionKind::from_name(name).map_or(0, |k| k.index());
+        for (j, (cells, colour, paper)) in [
+            (&table.without, WITHOUT_COLOUR, PAPER_TABLE2_WITHOUT),
+            (&table.with, WITH_COLOUR, PAPER_TABLE2_WITH),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let left = centre - bar - 2.0 + j as f64 * (bar + 4.0);
+            let mid = left + bar / 2.0;
+            if let Some(c) = cells.get(name) {
+                f.fill_rect(left, py(c.mean), left + bar, y1, colour);
+                let (lo, hi) = (py(c.mean - c.std), py(c.mean + c.std));
+                f.draw_line((mid, lo), (mid, hi), 2.0, AXIS);
+                f.draw_line((mid - 6.0, lo), (mid + 6.0, lo), 2.0, AXIS);
+                f.draw_line((mid - 6.0, hi), (mid + 6.0, hi), 2.0, AXIS);
+            }
+            let p = py(paper[kind_index].0);
+            f.draw_line((left - 3.0, p), (left + bar + 3.0, p), 3.0, PAPER_COLOUR);
+        }
+        let upper = name.to_uppercase();
+        let tw = text_width(&upper, SCALE) as f64;
+        draw_text(
+            &mut f,
+            (centre - tw / 2.0).max(0.0) as u32,
+            (y1 + 10.0) as u32,
+            &upper,
+            SCALE,
+            AXIS,
+        );
+    }
+    let title = format!(
+        "TABLE 2: % SUCCESS, MEAN (STD) OVER {} TRIALS, {} STEPS",
+        table.trials, table.steps
+    );
+    draw_text(&mut f, x0 as u32, 12, &title, SCALE, AXIS);
+    let mut x = x0;
+    for (label, colour) in [
+        ("WITHOUT ADD'L LTL", WITHOUT_COLOUR),
+        ("WITH ADD'L LTL", WITH_COLOUR),
+        ("PAPER", PAPER_COLOUR),
+    ] {
+        f.fill_rect(x, 40.0, x + 14.0, 40.0 + glyph_h, colour);
+        draw_text(&mut f, (x + 20.0) as u32, 40, label, SCALE, AXIS);
+        x += 40.0 + text_width(label, SCALE) as f64;
+    }
+    f
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stage_seeds_differ_by_place_and_are_stable() {
+        let a = stage_seed(0, &[2, 1, 1, 0]);
+        assert_eq!(a, stage_seed(0, &[2, 1, 1, 0]));
+        assert_ne!(a, stage_seed(0, &[2, 1, 1, 1]));
+        assert_ne!(a, stage_seed(0, &[2, 1, 0, 0]));
+        assert_ne!(a, stage_seed(1, &[2, 1, 1, 0]));
+    }
+
+    #[test]
+    fn cells_are_a_json_object_in_order_and_the_chart_draws_them() {
+        let cells = Cells(vec![
+            ("Stop".into(), Cell::of(vec![50.0, 100.0])),
+            ("KeepLane".into(), Cell::of(vec![10.0])),
+        ]);
+        let text = serde_json::to_string(&cells).unwrap();
+        assert!(text.starts_with("{\"Stop\":{\"mean\":75.0,\"std\":25.0,\"trials\":2"));
+        let table = Table2 {
+            table: 2,
+            with: cells.clone(),
+            without: cells,
+            steps: 10,
+            episodes: 5,
+            trials: 2,
+            seed: 0,
+            wall_seconds: 0.0,
+        };
+        let f = table2_chart(&table);
+        let has = |c: Rgb| f.data.chunks_exact(3).any(|p| p == c);
+        assert!(has(WITH_COLOUR) && has(WITHOUT_COLOUR) && has(PAPER_COLOUR));
+    }
+
+    #[test]
+    fn a_directory_of_other_settings_or_contents_is_refused() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("out");
+        let plan = Table2Plan::default();
+        prepare_dir(&dir, "table2", &plan).unwrap();
+        prepare_dir(&dir, "table2", &plan).unwrap();
+        let other = Table2Plan {
+            steps: 5,
+            ..Table2Plan::default()
+        };
+        let err = prepare_dir(&dir, "table2", &other).unwrap_err().to_string();
+        assert!(err.contains("--steps 100000, not 5"), "{err}");
+        std::fs::write(tmp.path().join("file"), "x").unwrap();
+        let err = prepare_dir(&tmp.path().join("file"), "table2", &plan)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("not a directory"), "{err}");
+        let err = prepare_dir(tmp.path(), "table2", &plan)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("not empty"), "{err}");
+    }
+}
