@@ -83,7 +83,7 @@ pub enum Phase {
     Train,
     /// Evaluating (`done` of `total` episodes).
     Evaluate,
-    /// The stage's output was already in the directory (`done == total`).
+    /// The whole stage's output was already in the directory (`done == total`).
     Cached,
 }
 
@@ -471,17 +471,17 @@ fn resumable(dir: &Path) -> bool {
     dir.join(RUN_FILE).is_file() && crate::checkpoint::exists(&dir.join("checkpoint"))
 }
 
-/// Trains the `train low` run `run` in `dir` unless its outputs exist.
+/// Trains the `train low` run `run` in `dir` unless its outputs exist; whether
+/// they did.
 fn low_stage(
     dir: &Path,
     stage: &str,
     run: &LowRun,
     exec: &Execution,
     progress: ProgressFn<'_>,
-) -> Result<(), ReproduceError> {
+) -> Result<bool, ReproduceError> {
     if dir.join(HIERARCHY_FILE).is_file() && dir.join(POLICY_FILE).is_file() {
-        report(progress, stage, Phase::Cached, 1, 1);
-        return Ok(());
+        return Ok(true);
     }
     let resume = resumable(dir);
     if !resume {
@@ -490,7 +490,8 @@ fn low_stage(
     let mut relay = Relay { stage, progress };
     report(progress, stage, Phase::Train, 0, run.steps as u64);
     runs::train_low(dir, run, resume, exec.checkpoint_every_low, &mut relay)?;
-    remove_checkpoint(dir)
+    remove_checkpoint(dir)?;
+    Ok(false)
 }
 
 fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, ReproduceError> {
@@ -555,12 +556,13 @@ fn table2_trial(
     exec: &Execution,
     progress: ProgressFn<'_>,
 ) -> Result<f64, ReproduceError> {
-    low_stage(&trial.dir, &trial.stage, &trial.run, exec, progress)?;
     let eval_path = trial.dir.join(EVALUATION_FILE);
     if eval_path.is_file() {
+        report(progress, &trial.stage, Phase::Cached, 1, 1);
         let r: OptionReport = read_json(&eval_path)?;
         return Ok(r.success);
     }
+    low_stage(&trial.dir, &trial.stage, &trial.run, exec, progress)?;
     let config = HierarchyConfig::load(&trial.dir.join(HIERARCHY_FILE))?;
     let scenario = config.scenario().map_err(|why| ReproduceError::Read {
         path: trial.dir.join(HIERARCHY_FILE),
@@ -718,9 +720,12 @@ pub fn run_table3(
                     scenario: None,
                     config: DdpgConfig::default(),
                 };
-                low_stage(&dir.join(&stage), &stage, &run, exec, progress)
+                if low_stage(&dir.join(&stage), &stage, &run, exec, progress)? {
+                    report(progress, &stage, Phase::Cached, 1, 1);
+                }
+                Ok(())
             })
-            .collect::<Result<Vec<()>, _>>()
+            .collect::<Result<Vec<()>, ReproduceError>>()
     })?;
 
     let options_file = t3.join("options.json");

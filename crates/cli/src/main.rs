@@ -11,6 +11,7 @@ mod evaluate;
 mod hierarchy_episode;
 mod output;
 mod render;
+mod reproduce;
 mod train;
 mod train_driving;
 mod verify;
@@ -35,6 +36,8 @@ enum Command {
     Episode(episode::Args),
     /// Evaluate a hierarchy (or one option) over many episodes: outcome percentages.
     Evaluate(evaluate::Args),
+    /// Reproduce the paper's Table 2 or Table 3: train, evaluate, print beside the paper.
+    Reproduce(reproduce::Args),
     /// Render an episode trace to an animated GIF, an HTML replay page or PNG frames.
     Render(render::Args),
     /// Check LTL formulas on a JSON Lines trace (or only parse one with --check).
@@ -55,6 +58,7 @@ fn main() -> ExitCode {
         Command::Episode(args) => episode::run(args),
         Command::Evaluate(args) => evaluate::run(args),
         Command::Render(args) => render::run(args),
+        Command::Reproduce(args) => reproduce::run(args),
         Command::Verify(args) => verify::run(args),
         Command::Train(args) => train::run(args),
     };

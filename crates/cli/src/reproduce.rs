@@ -1,0 +1,400 @@
+//! `wisemove reproduce table2|table3`: the paper's experiments by one command each
+//! (the protocols live in `wisemove_backends::reproduce`); this module parses the
+//! arguments, shows progress (indicatif bars on a terminal, a plain line every few
+//! seconds otherwise) and prints the tables beside the paper's numbers.
+
+use std::collections::HashMap;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use anyhow::bail;
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use wisemove_backends::evaluate::{BatchStats, MeanStd};
+use wisemove_backends::reproduce::{
+    run_table2, run_table3, Execution, Phase, StageProgress, Table2Plan, Table3Plan,
+    PAPER_TABLE2_WITH, PAPER_TABLE2_WITHOUT, PAPER_TABLE3_WITHOUT_MCTS, PAPER_TABLE3_WITH_MCTS,
+};
+use wisemove_options::OptionKind;
+
+/// Arguments of `wisemove reproduce`.
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    table: Table,
+}
+
+#[derive(clap::Subcommand)]
+enum Table {
+    /// Table 2: low-level policies trained with and without their additional LTL.
+    Table2(Table2Args),
+    /// Table 3: learned options and high level, evaluated without and with MCTS.
+    Table3(Table3Args),
+}
+
+/// Arguments of `wisemove reproduce table2`.
+#[derive(clap::Args)]
+struct Table2Args {
+    /// Tiny budgets (2 trials, 2000 steps, 20 episodes) unless given explicitly.
+    #[arg(long)]
+    quick: bool,
+    /// Independently trained policies per option and setting (default 10).
+    #[arg(long)]
+    trials: Option<usize>,
+    /// Training steps per policy (default 100000).
+    #[arg(long)]
+    steps: Option<usize>,
+    /// Option episodes per evaluation (default 100).
+    #[arg(long)]
+    episodes: Option<u64>,
+    /// Only these options, comma separated (default all five).
+    #[arg(long, value_delimiter = ',', value_name = "NAMES")]
+    options: Option<Vec<String>>,
+    /// Parallel stages (one thread each); the results do not depend on it.
+    #[arg(long, default_value_t = 1)]
+    jobs: usize,
+    /// Seed of the protocol (trial seeds are derived from it).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Checkpoint interval of each training run [environment steps].
+    #[arg(long, default_value_t = 10_000)]
+    checkpoint_every: usize,
+    /// Output directory (new, empty, or one of an earlier run to resume).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+}
+
+/// Arguments of `wisemove reproduce table3`.
+#[derive(clap::Args)]
+struct Table3Args {
+    /// Tiny budgets (2000 low-level steps, 300 high-level steps, 20 episodes) unless
+    /// given explicitly.
+    #[arg(long)]
+    quick: bool,
+    /// Training steps of each low-level policy (default 1000000).
+    #[arg(long)]
+    steps_low: Option<usize>,
+    /// Training steps (option executions) of the high level (default 200000).
+    #[arg(long)]
+    steps_high: Option<usize>,
+    /// Whole episodes per evaluation (default 1000).
+    #[arg(long)]
+    episodes: Option<u64>,
+    /// MCTS simulations per decision.
+    #[arg(long, default_value_t = 100)]
+    mcts_iterations: u32,
+    /// Parallel stages and evaluation threads; the results do not depend on it.
+    #[arg(long, default_value_t = 1)]
+    jobs: usize,
+    /// Seed of the protocol (evaluation episodes SEED, SEED+1, ...).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Checkpoint interval of each low-level run [environment steps].
+    #[arg(long, default_value_t = 50_000)]
+    checkpoint_every: usize,
+    /// Output directory (new, empty, or one of an earlier run to resume).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+}
+
+/// Seconds between plain progress lines when stderr is not a terminal.
+const PLAIN_EVERY: Duration = Duration::from_secs(5);
+
+/// Shows the protocol's progress: a bar per running stage on a terminal, else a
+/// plain line every [`PLAIN_EVERY`].
+struct Reporter {
+    multi: Option<MultiProgress>,
+    state: Mutex<State>,
+    start: Instant,
+}
+
+#[derive(Default)]
+struct State {
+    bars: HashMap<String, ProgressBar>,
+    started: HashMap<String, (Instant, u64)>,
+    stages: u64,
+    finished: u64,
+    cached: u64,
+    last_line: Option<Instant>,
+}
+
+impl Reporter {
+    fn new() -> Reporter {
+        let multi = std::io::stderr()
+            .is_terminal()
+            .then(|| MultiProgress::with_draw_target(ProgressDrawTarget::stderr()));
+        Reporter {
+            multi,
+            state: Mutex::new(State::default()),
+            start: Instant::now(),
+        }
+    }
+
+    fn event(&self, p: &StageProgress<'_>) {
+        let Ok(mut s) = self.state.lock() else {
+            return;
+        };
+        match p.phase {
+            Phase::Planned => {
+                s.stages += p.total;
+                return;
+            }
+            Phase::Cached => {
+                s.finished += 1;
+                s.cached += 1;
+                return;
+            }
+            Phase::Train | Phase::Evaluate => {}
+        }
+        let what = if p.phase == Phase::Train {
+            "steps"
+        } else {
+            "episodes"
+        };
+        let key = format!("{} {what}", p.stage);
+        let ends = p.done == p.total;
+        let train_ends = ends && p.phase == Phase::Train;
+        // A Table 3 evaluation or a Table 2 trial's evaluation ends its stage; a
+        // training run ends a Table 3 training stage (the low-level ones and the high level).
+        let stage_ends = (ends && p.phase == Phase::Evaluate)
+            || (train_ends && p.stage.starts_with("table3/"));
+        if let Some(multi) = &self.multi {
+            let bar = s.bars.entry(key.clone()).or_insert_with(|| {
+                let bar = multi.add(ProgressBar::new(p.total));
+                if let Ok(style) = ProgressStyle::with_template(
+                    "{prefix:38} [{bar:25}] {pos}/{len} {msg} {per_sec} ETA {eta}",
+                ) {
+                    bar.set_style(style.progress_chars("=> "));
+                }
+                bar.set_prefix(p.stage.to_string());
+                bar.set_message(what);
+                bar
+            });
+            bar.set_position(p.done);
+            if ends {
+                bar.finish_and_clear();
+                multi.remove(bar);
+                s.bars.remove(&key);
+            }
+        } else {
+            let now = Instant::now();
+            let started = *s.started.entry(key.clone()).or_insert((now, p.done));
+            let due = s.last_line.is_none_or(|t| now - t >= PLAIN_EVERY);
+            if due && !ends {
+                let secs = (now - started.0).as_secs_f64().max(1e-9);
+                let rate = (p.done - started.1) as f64 / secs;
+                let eta = if rate > 0.0 {
+                    format!("{:.0}s", (p.total - p.done) as f64 / rate)
+                } else {
+                    "?".into()
+                };
+                eprintln!(
+                    "[{:.0}s] {}/{} stages done; {}: {}/{} {what}, {rate:.0}/s, ETA {eta}",
+                    self.start.elapsed().as_secs_f64(),
+                    s.finished,
+                    s.stages,
+                    p.stage,
+                    p.done,
+                    p.total,
+                );
+                s.last_line = Some(now);
+            }
+            if ends {
+                s.started.remove(&key);
+            }
+        }
+        if stage_ends {
+            s.finished += 1;
+        }
+    }
+
+    fn finish(&self) -> (u64, u64) {
+        if let Some(multi) = &self.multi {
+            let _ = multi.clear();
+        }
+        self.state
+            .lock()
+            .map(|s| (s.finished - s.cached, s.cached))
+            .unwrap_or((0, 0))
+    }
+}
+
+fn at_least_one(flag: &str, v: Option<u64>) -> anyhow::Result<()> {
+    if v == Some(0) {
+        bail!("--{flag} must be at least 1");
+    }
+    Ok(())
+}
+
+fn cell(m: (f64, f64)) -> String {
+    format!("{:.1} ({:.1})", m.0, m.1)
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    match args.table {
+        Table::Table2(a) => table2(a),
+        Table::Table3(a) => table3(a),
+    }
+}
+
+fn table2(a: Table2Args) -> anyhow::Result<()> {
+    at_least_one("trials", a.trials.map(|v| v as u64))?;
+    at_least_one("steps", a.steps.map(|v| v as u64))?;
+    at_least_one("episodes", a.episodes)?;
+    at_least_one("jobs", Some(a.jobs as u64))?;
+    at_least_one("checkpoint-every", Some(a.checkpoint_every as u64))?;
+    let defaults = Table2Plan::default();
+    let options = match &a.options {
+        None => defaults.options.clone(),
+        Some(names) => names
+            .iter()
+            .map(|n| {
+                OptionKind::from_name(n)
+                    .map(|k| k.name().to_string())
+                    .map_err(|e| anyhow::anyhow!("--options: {e}"))
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?,
+    };
+    let plan = Table2Plan {
+        options,
+        trials: a.trials.unwrap_or(if a.quick { 2 } else { defaults.trials }),
+        steps: a.steps.unwrap_or(if a.quick { 2_000 } else { defaults.steps }),
+        episodes: a
+            .episodes
+            .unwrap_or(if a.quick { 20 } else { defaults.episodes }),
+        seed: a.seed,
+    };
+    let exec = Execution {
+        jobs: a.jobs,
+        checkpoint_every_low: a.checkpoint_every,
+        ..Execution::default()
+    };
+    let reporter = Reporter::new();
+    let t = run_table2(&a.out, &plan, &exec, &|p| reporter.event(p))?;
+    let (trained, cached) = reporter.finish();
+    println!(
+        "Table 2: % success of the low-level policies, mean (std) over {} trials of {} option episodes (seeds {}..{}), {} training steps each",
+        t.trials,
+        t.episodes,
+        t.seed,
+        t.seed.wrapping_add(t.episodes),
+        t.steps
+    );
+    let names: Vec<&str> = OptionKind::ALL
+        .iter()
+        .map(|k| k.name())
+        .filter(|n| plan.options.iter().any(|o| o == n))
+        .collect();
+    let mut header = format!("{:<16}", "Add'l LTL");
+    for n in &names {
+        header.push_str(&format!(" {n:>14}"));
+    }
+    println!("{header}");
+    for (label, cells, paper) in [
+        ("Without", &t.without, PAPER_TABLE2_WITHOUT),
+        ("With", &t.with, PAPER_TABLE2_WITH),
+    ] {
+        let mut line = format!("{label:<16}");
+        let mut paper_line = format!("{:<16}", "  paper");
+        for n in &names {
+            let c = cells.get(n).map_or((f64::NAN, f64::NAN), |c| (c.mean, c.std));
+            line.push_str(&format!(" {:>14}", cell(c)));
+            let k = OptionKind::from_name(n)?;
+            paper_line.push_str(&format!(" {:>14}", cell(paper[k.index()])));
+        }
+        println!("{line}");
+        println!("{paper_line}");
+    }
+    println!(
+        "wall time {:.1} s ({trained} stages run, {cached} already done)",
+        t.wall_seconds
+    );
+    eprintln!(
+        "wrote {} and {}",
+        a.out.join("table2.json").display(),
+        a.out.join("table2.png").display()
+    );
+    Ok(())
+}
+
+fn table3(a: Table3Args) -> anyhow::Result<()> {
+    at_least_one("steps-low", a.steps_low.map(|v| v as u64))?;
+    at_least_one("steps-high", a.steps_high.map(|v| v as u64))?;
+    at_least_one("episodes", a.episodes)?;
+    at_least_one("mcts-iterations", Some(u64::from(a.mcts_iterations)))?;
+    at_least_one("jobs", Some(a.jobs as u64))?;
+    at_least_one("checkpoint-every", Some(a.checkpoint_every as u64))?;
+    let d = Table3Plan::default();
+    let plan = Table3Plan {
+        steps_low: a
+            .steps_low
+            .unwrap_or(if a.quick { 2_000 } else { d.steps_low }),
+        steps_high: a
+            .steps_high
+            .unwrap_or(if a.quick { 300 } else { d.steps_high }),
+        episodes: a.episodes.unwrap_or(if a.quick { 20 } else { d.episodes }),
+        mcts_iterations: a.mcts_iterations,
+        seed: a.seed,
+    };
+    let exec = Execution {
+        jobs: a.jobs,
+        checkpoint_every_low: a.checkpoint_every,
+        ..Execution::default()
+    };
+    let reporter = Reporter::new();
+    let t = run_table3(&a.out, &plan, &exec, &|p| reporter.event(p))?;
+    let (trained, cached) = reporter.finish();
+    let batches = t.reports[0].batches.len();
+    println!(
+        "Table 3: % of {} episodes (seeds {}..{}), mean (std) over {batches} batch{} of 100; low-level policies {} steps, high level {} steps, MCTS {} iterations",
+        t.episodes,
+        t.seed,
+        t.seed.wrapping_add(t.episodes),
+        if batches == 1 { "" } else { "es" },
+        t.steps_low,
+        t.steps_high,
+        t.mcts_iterations
+    );
+    println!(
+        "{:<16} {:>14} {:>14} {:>14} {:>14}",
+        "", "Success", "LTL violation", "Collision", "Timeout"
+    );
+    let ms = |m: MeanStd| cell((m.mean, m.std));
+    for (label, s, paper) in [
+        ("Without MCTS", &t.without_mcts, PAPER_TABLE3_WITHOUT_MCTS),
+        ("With MCTS", &t.with_mcts, PAPER_TABLE3_WITH_MCTS),
+    ] {
+        let BatchStats {
+            success,
+            violation,
+            collision,
+            timeout,
+        } = s;
+        println!(
+            "{label:<16} {:>14} {:>14} {:>14} {:>14}",
+            ms(*success),
+            ms(*violation),
+            ms(*collision),
+            ms(*timeout)
+        );
+        println!(
+            "{:<16} {:>14} {:>14} {:>14} {:>14}",
+            "  paper",
+            cell(paper[0]),
+            format!("{:.2} ({:.1})", paper[1].0, paper[1].1),
+            format!("{:.2} ({:.1})", paper[2].0, paper[2].1),
+            "-"
+        );
+    }
+    println!(
+        "wall time {:.1} s ({trained} stages run, {cached} already done)",
+        t.wall_seconds
+    );
+    eprintln!(
+        "wrote {} and {}",
+        a.out.join("table3.json").display(),
+        a.out.join("hierarchy.json").display()
+    );
+    Ok(())
+}
