@@ -187,7 +187,10 @@ pub struct Table2Plan {
 impl Default for Table2Plan {
     fn default() -> Self {
         Table2Plan {
-            options: OptionKind::ALL.iter().map(|k| k.name().to_string()).collect(),
+            options: OptionKind::ALL
+                .iter()
+                .map(|k| k.name().to_string())
+                .collect(),
             trials: 10,
             steps: 100_000,
             episodes: 100,
@@ -458,10 +461,8 @@ fn pool(jobs: usize) -> Result<rayon::ThreadPool, ReproduceError> {
 fn remove_checkpoint(dir: &Path) -> Result<(), ReproduceError> {
     let ckpt = dir.join("checkpoint");
     if ckpt.exists() {
-        std::fs::remove_dir_all(&ckpt).map_err(|source| ReproduceError::Remove {
-            path: ckpt,
-            source,
-        })?;
+        std::fs::remove_dir_all(&ckpt)
+            .map_err(|source| ReproduceError::Remove { path: ckpt, source })?;
     }
     Ok(())
 }
@@ -652,10 +653,11 @@ pub fn run_table2(
     };
     write_json(&dir.join("table2.json"), &table)?;
     let png = dir.join("table2.png");
-    let bytes = crate::plot::png_bytes(&table2_chart(&table)).map_err(|e| ReproduceError::Chart {
-        path: png.clone(),
-        why: e.to_string(),
-    })?;
+    let bytes =
+        crate::plot::png_bytes(&table2_chart(&table)).map_err(|e| ReproduceError::Chart {
+            path: png.clone(),
+            why: e.to_string(),
+        })?;
     crate::checkpoint::atomic_write(&png, &bytes).map_err(|source| {
         ReproduceError::Run(RunError::Write {
             path: png.clone(),
@@ -729,7 +731,10 @@ pub fn run_table3(
     })?;
 
     let options_file = t3.join("options.json");
-    write_json(&options_file, &learned_options("low", PolicyRef::Programmed))?;
+    write_json(
+        &options_file,
+        &learned_options("low", PolicyRef::Programmed),
+    )?;
     let high_dir = t3.join("high");
     let stage = "table3/high";
     if high_dir.join(HIERARCHY_FILE).is_file() && high_dir.join(POLICY_FILE).is_file() {

@@ -68,7 +68,8 @@ struct Table2Args {
 /// Arguments of `wisemove reproduce table3`.
 #[derive(clap::Args)]
 struct Table3Args {
-    /// Tiny budgets (2000 low-level steps, 300 high-level steps, 20 episodes) unless
+    /// Tiny budgets (2000 low-level steps, 300 high-level steps, 20 episodes, 20
+    /// MCTS iterations) unless
     /// given explicitly.
     #[arg(long)]
     quick: bool,
@@ -81,9 +82,9 @@ struct Table3Args {
     /// Whole episodes per evaluation (default 1000).
     #[arg(long)]
     episodes: Option<u64>,
-    /// MCTS simulations per decision.
-    #[arg(long, default_value_t = 100)]
-    mcts_iterations: u32,
+    /// MCTS simulations per decision (default 100; 20 with --quick).
+    #[arg(long)]
+    mcts_iterations: Option<u32>,
     /// Parallel stages and evaluation threads; the results do not depend on it.
     #[arg(long, default_value_t = 1)]
     jobs: usize,
@@ -157,8 +158,8 @@ impl Reporter {
         let train_ends = ends && p.phase == Phase::Train;
         // A Table 3 evaluation or a Table 2 trial's evaluation ends its stage; a
         // training run ends a Table 3 training stage (the low-level ones and the high level).
-        let stage_ends = (ends && p.phase == Phase::Evaluate)
-            || (train_ends && p.stage.starts_with("table3/"));
+        let stage_ends =
+            (ends && p.phase == Phase::Evaluate) || (train_ends && p.stage.starts_with("table3/"));
         if let Some(multi) = &self.multi {
             let bar = s.bars.entry(key.clone()).or_insert_with(|| {
                 let bar = multi.add(ProgressBar::new(p.total));
@@ -181,7 +182,7 @@ impl Reporter {
             let now = Instant::now();
             let started = *s.started.entry(key.clone()).or_insert((now, p.done));
             let due = s.last_line.is_none_or(|t| now - t >= PLAIN_EVERY);
-            if due && !ends {
+            if due && !ends && p.done > started.1 {
                 let secs = (now - started.0).as_secs_f64().max(1e-9);
                 let rate = (p.done - started.1) as f64 / secs;
                 let eta = if rate > 0.0 {
@@ -258,8 +259,12 @@ fn table2(a: Table2Args) -> anyhow::Result<()> {
     };
     let plan = Table2Plan {
         options,
-        trials: a.trials.unwrap_or(if a.quick { 2 } else { defaults.trials }),
-        steps: a.steps.unwrap_or(if a.quick { 2_000 } else { defaults.steps }),
+        trials: a
+            .trials
+            .unwrap_or(if a.quick { 2 } else { defaults.trials }),
+        steps: a
+            .steps
+            .unwrap_or(if a.quick { 2_000 } else { defaults.steps }),
         episodes: a
             .episodes
             .unwrap_or(if a.quick { 20 } else { defaults.episodes }),
@@ -298,7 +303,9 @@ fn table2(a: Table2Args) -> anyhow::Result<()> {
         let mut line = format!("{label:<16}");
         let mut paper_line = format!("{:<16}", "  paper");
         for n in &names {
-            let c = cells.get(n).map_or((f64::NAN, f64::NAN), |c| (c.mean, c.std));
+            let c = cells
+                .get(n)
+                .map_or((f64::NAN, f64::NAN), |c| (c.mean, c.std));
             line.push_str(&format!(" {:>14}", cell(c)));
             let k = OptionKind::from_name(n)?;
             paper_line.push_str(&format!(" {:>14}", cell(paper[k.index()])));
@@ -322,7 +329,7 @@ fn table3(a: Table3Args) -> anyhow::Result<()> {
     at_least_one("steps-low", a.steps_low.map(|v| v as u64))?;
     at_least_one("steps-high", a.steps_high.map(|v| v as u64))?;
     at_least_one("episodes", a.episodes)?;
-    at_least_one("mcts-iterations", Some(u64::from(a.mcts_iterations)))?;
+    at_least_one("mcts-iterations", a.mcts_iterations.map(u64::from))?;
     at_least_one("jobs", Some(a.jobs as u64))?;
     at_least_one("checkpoint-every", Some(a.checkpoint_every as u64))?;
     let d = Table3Plan::default();
@@ -334,7 +341,9 @@ fn table3(a: Table3Args) -> anyhow::Result<()> {
             .steps_high
             .unwrap_or(if a.quick { 300 } else { d.steps_high }),
         episodes: a.episodes.unwrap_or(if a.quick { 20 } else { d.episodes }),
-        mcts_iterations: a.mcts_iterations,
+        mcts_iterations: a
+            .mcts_iterations
+            .unwrap_or(if a.quick { 20 } else { d.mcts_iterations }),
         seed: a.seed,
     };
     let exec = Execution {
@@ -347,7 +356,7 @@ fn table3(a: Table3Args) -> anyhow::Result<()> {
     let (trained, cached) = reporter.finish();
     let batches = t.reports[0].batches.len();
     println!(
-        "Table 3: % of {} episodes (seeds {}..{}), mean (std) over {batches} batch{} of 100; low-level policies {} steps, high level {} steps, MCTS {} iterations",
+        "Table 3: % of {} episodes (seeds {}..{}), mean (std) over {batches} batch{} of at most 100; low-level policies {} steps, high level {} steps, MCTS {} iterations",
         t.episodes,
         t.seed,
         t.seed.wrapping_add(t.episodes),
@@ -361,9 +370,24 @@ fn table3(a: Table3Args) -> anyhow::Result<()> {
         "", "Success", "LTL violation", "Collision", "Timeout"
     );
     let ms = |m: MeanStd| cell((m.mean, m.std));
+    // the paper's numbers as it prints them
+    let shown = |p: [(f64, f64); 3], decimals: [usize; 3]| -> Vec<String> {
+        p.iter()
+            .zip(decimals)
+            .map(|((m, s), d)| format!("{m:.d$} ({s:.1})"))
+            .collect()
+    };
     for (label, s, paper) in [
-        ("Without MCTS", &t.without_mcts, PAPER_TABLE3_WITHOUT_MCTS),
-        ("With MCTS", &t.with_mcts, PAPER_TABLE3_WITH_MCTS),
+        (
+            "Without MCTS",
+            &t.without_mcts,
+            shown(PAPER_TABLE3_WITHOUT_MCTS, [1, 2, 2]),
+        ),
+        (
+            "With MCTS",
+            &t.with_mcts,
+            shown(PAPER_TABLE3_WITH_MCTS, [1, 1, 1]),
+        ),
     ] {
         let BatchStats {
             success,
@@ -380,11 +404,7 @@ fn table3(a: Table3Args) -> anyhow::Result<()> {
         );
         println!(
             "{:<16} {:>14} {:>14} {:>14} {:>14}",
-            "  paper",
-            cell(paper[0]),
-            format!("{:.2} ({:.1})", paper[1].0, paper[1].1),
-            format!("{:.2} ({:.1})", paper[2].0, paper[2].1),
-            "-"
+            "  paper", paper[0], paper[1], paper[2], "-"
         );
     }
     println!(

@@ -1,0 +1,281 @@
+//! `wisemove reproduce table2|table3 --quick`: the pipeline and the output shape (not
+//! the numbers), resumption by stage, independence of --jobs, and bad input.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn wisemove(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_wisemove"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn ok(o: &Output) -> String {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn fails(o: &Output, needle: &str) {
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        o.stdout.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains(needle), "{needle:?} not in {err}");
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn json(p: &Path) -> Value {
+    serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap()
+}
+
+/// The table's numbers (everything but the wall time).
+fn numbers(mut v: Value) -> Value {
+    v.as_object_mut().unwrap().remove("wall_seconds");
+    v
+}
+
+#[test]
+fn table2_quick_has_the_papers_shape_and_resumes_by_stage() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("t2");
+    let stdout = ok(&wisemove(&[
+        "reproduce",
+        "table2",
+        "--quick",
+        "--jobs",
+        "2",
+        "--out",
+        s(&out),
+    ]));
+    assert!(stdout.contains("Add'l LTL"), "{stdout}");
+    assert!(
+        stdout.contains("78.1 (29.4)") && stdout.contains("7.7 (21.4)"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("20 stages run, 0 already done"), "{stdout}");
+    let t = json(&out.join("table2.json"));
+    assert_eq!(t["table"], 2);
+    assert_eq!(
+        (t["steps"].as_u64(), t["episodes"].as_u64()),
+        (Some(2000), Some(20))
+    );
+    for row in ["with", "without"] {
+        let cells = t[row].as_object().unwrap();
+        let names: Vec<&str> = cells.keys().map(String::as_str).collect();
+        assert_eq!(names.len(), 5, "{names:?}");
+        for c in cells.values() {
+            assert_eq!(c["trials"], 2);
+            let values = c["values"].as_array().unwrap();
+            assert_eq!(values.len(), 2);
+            let mean = values.iter().map(|v| v.as_f64().unwrap()).sum::<f64>() / 2.0;
+            assert!((mean - c["mean"].as_f64().unwrap()).abs() < 1e-9);
+            assert!(c["std"].as_f64().unwrap() >= 0.0);
+        }
+    }
+    let png = std::fs::read(out.join("table2.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    let trial = out.join("table2/with/Stop/trial-1");
+    for f in [
+        "policy.safetensors",
+        "hierarchy.json",
+        "run.json",
+        "evaluation.json",
+        "curve.png",
+    ] {
+        assert!(trial.join(f).is_file(), "{f} missing");
+    }
+    assert!(
+        !trial.join("checkpoint").exists(),
+        "a finished run keeps no checkpoint"
+    );
+
+    // a complete directory: nothing is trained again, the same numbers
+    let again = ok(&wisemove(&[
+        "reproduce",
+        "table2",
+        "--quick",
+        "--out",
+        s(&out),
+    ]));
+    assert!(again.contains("0 stages run, 20 already done"), "{again}");
+    assert_eq!(numbers(json(&out.join("table2.json"))), numbers(t.clone()));
+
+    // one trial's outputs lost: only it is redone, with the same result
+    std::fs::remove_dir_all(&trial).unwrap();
+    let redo = ok(&wisemove(&[
+        "reproduce",
+        "table2",
+        "--quick",
+        "--out",
+        s(&out),
+    ]));
+    assert!(redo.contains("1 stages run, 19 already done"), "{redo}");
+    assert_eq!(numbers(json(&out.join("table2.json"))), numbers(t));
+
+    // other settings on the same directory are refused before any work
+    fails(
+        &wisemove(&[
+            "reproduce",
+            "table2",
+            "--quick",
+            "--steps",
+            "500",
+            "--out",
+            s(&out),
+        ]),
+        "--steps 2000, not 500",
+    );
+}
+
+#[test]
+fn table2_results_do_not_depend_on_jobs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = |jobs: &str| {
+        let out = tmp.path().join(format!("jobs-{jobs}"));
+        ok(&wisemove(&[
+            "reproduce",
+            "table2",
+            "--options",
+            "Stop,Follow",
+            "--trials",
+            "2",
+            "--steps",
+            "1200",
+            "--episodes",
+            "10",
+            "--seed",
+            "5",
+            "--jobs",
+            jobs,
+            "--out",
+            s(&out),
+        ]));
+        let t = json(&out.join("table2.json"));
+        assert_eq!(t["with"].as_object().unwrap().len(), 2);
+        numbers(t)
+    };
+    assert_eq!(run("1"), run("2"));
+}
+
+#[test]
+fn table3_quick_writes_its_tables_and_a_loadable_hierarchy() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("t3");
+    let stdout = ok(&wisemove(&[
+        "reproduce",
+        "table3",
+        "--quick",
+        "--episodes",
+        "10",
+        "--mcts-iterations",
+        "10",
+        "--jobs",
+        "2",
+        "--out",
+        s(&out),
+    ]));
+    assert!(
+        stdout.contains("Without MCTS") && stdout.contains("With MCTS"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("92.0 (2.0)") && stdout.contains("98.5 (1.5)"),
+        "{stdout}"
+    );
+    let t = json(&out.join("table3.json"));
+    assert_eq!(t["table"], 3);
+    for row in ["without_mcts", "with_mcts"] {
+        let mut total = 0.0;
+        for outcome in ["success", "violation", "collision", "timeout"] {
+            let m = &t[row][outcome];
+            assert!(m["std"].as_f64().unwrap() >= 0.0, "{row}.{outcome}");
+            total += m["mean"].as_f64().unwrap();
+        }
+        assert!((total - 100.0).abs() < 1e-6, "{row}: {total}");
+    }
+    let h = json(&out.join("hierarchy.json"));
+    assert_eq!(
+        h["high_level"]["policy"]["learned"],
+        "table3/high/policy.safetensors"
+    );
+    assert_eq!(
+        h["options"]["Wait"]["policy"]["learned"],
+        "table3/low/Wait/policy.safetensors"
+    );
+    let e = ok(&wisemove(&[
+        "evaluate",
+        "--hierarchy",
+        s(&out.join("hierarchy.json")),
+        "--episodes",
+        "3",
+    ]));
+    assert!(e.contains("Success"), "{e}");
+    let again = ok(&wisemove(&[
+        "reproduce",
+        "table3",
+        "--quick",
+        "--episodes",
+        "10",
+        "--mcts-iterations",
+        "10",
+        "--out",
+        s(&out),
+    ]));
+    assert!(again.contains("0 stages run, 8 already done"), "{again}");
+    assert_eq!(numbers(json(&out.join("table3.json"))), numbers(t));
+}
+
+#[test]
+fn bad_input_names_the_flag_and_prints_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("x");
+    fails(
+        &wisemove(&["reproduce", "table2", "--trials", "0", "--out", s(&out)]),
+        "--trials",
+    );
+    fails(
+        &wisemove(&["reproduce", "table2", "--options", "Park", "--out", s(&out)]),
+        "--options",
+    );
+    fails(
+        &wisemove(&["reproduce", "table3", "--steps-high", "0", "--out", s(&out)]),
+        "--steps-high",
+    );
+    fails(
+        &wisemove(&[
+            "reproduce",
+            "table2",
+            "--quick",
+            "--jobs",
+            "0",
+            "--out",
+            s(&out),
+        ]),
+        "--jobs",
+    );
+    assert!(!out.exists(), "nothing is created for bad flags");
+    let file = tmp.path().join("file");
+    std::fs::write(&file, "x").unwrap();
+    fails(
+        &wisemove(&["reproduce", "table2", "--quick", "--out", s(&file)]),
+        "not a directory",
+    );
+    fails(
+        &wisemove(&["reproduce", "table3", "--quick", "--out", s(tmp.path())]),
+        "not empty",
+    );
+}
