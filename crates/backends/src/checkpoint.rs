@@ -1,7 +1,13 @@
 //! Checkpoints: one directory with `weights.safetensors` (all networks, targets and
-//! Adam moments), `state.json` (step counter, RNG state, hyperparameters, metric
-//! history, and the checksum of the weights file) and `replay.bin` (see
-//! [`crate::replay`]).
+//! Adam moments), `state.json` (step counter, RNG state, hyperparameters, the
+//! checksum of the weights file and one of the state itself, so a hand-edited field
+//! is refused) and `replay.bin` (see [`crate::replay`]).
+//!
+//! The metric history is not in the checkpoint, whose cost would then grow with the
+//! run: it is appended, a JSON line per episode, to `DIR.history.jsonl` beside it
+//! ([`append_history`]) before each checkpoint, and on resume the first `episodes`
+//! lines the checkpoint counts are read back ([`read_history`]), dropping any line
+//! written after it.
 //!
 //! Atomicity: the three files are written into the sibling directory `DIR.tmp` (each
 //! file fsynced, then the directory), then `DIR` is renamed to `DIR.old`, `DIR.tmp` to
@@ -16,6 +22,7 @@ use std::path::{Path, PathBuf};
 
 use safetensors::tensor::{Dtype, TensorView};
 
+use crate::metrics::EpisodeRecord;
 use crate::replay::{fnv1a, ReplayBuffer, ReplayError};
 
 /// Name of the weights file.
@@ -39,6 +46,21 @@ pub enum CheckpointError {
     /// No checkpoint in the directory.
     #[error("no checkpoint in {0} (expected {STATE_FILE}, {WEIGHTS_FILE} and {REPLAY_FILE})")]
     Missing(PathBuf),
+    /// The state file was changed after it was written (its checksum differs).
+    #[error("{path}: the state does not match its checksum (edited or damaged)")]
+    StateChecksum {
+        /// The state file.
+        path: PathBuf,
+    },
+    /// The metric history beside the checkpoint is shorter than the checkpoint says
+    /// or has a line that does not parse.
+    #[error("{path}: metric history: {reason}")]
+    History {
+        /// The history file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
     /// The state file is not valid JSON of the expected shape.
     #[error("{path}: invalid checkpoint state: {source}")]
     State {
@@ -177,6 +199,16 @@ fn weights_bytes(tensors: &[NamedTensor]) -> Result<Vec<u8>, CheckpointError> {
     })
 }
 
+/// The layout of `state.json`: the checksums and the algorithm's state, whose exact
+/// text the state checksum covers.
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Envelope {
+    weights_checksum: u64,
+    state_checksum: u64,
+    state: Box<serde_json::value::RawValue>,
+}
+
 /// Write the checkpoint into `dir`, atomically replacing any previous one.
 pub fn save(dir: &Path, ckpt: &Checkpoint) -> Result<(), CheckpointError> {
     let staging = sibling(dir, ".tmp");
@@ -186,7 +218,14 @@ pub fn save(dir: &Path, ckpt: &Checkpoint) -> Result<(), CheckpointError> {
     }
     fs::create_dir_all(&staging).map_err(io(&staging))?;
     let weights = weights_bytes(&ckpt.tensors)?;
-    let state = serde_json::json!({ "weights_checksum": fnv1a(&weights), "state": ckpt.state });
+    // the checksum covers the state's exact text, embedded verbatim
+    let state_text = serde_json::to_string(&ckpt.state).expect("JSON values serialise");
+    let state = Envelope {
+        weights_checksum: fnv1a(&weights),
+        state_checksum: fnv1a(state_text.as_bytes()),
+        state: serde_json::value::RawValue::from_string(state_text)
+            .expect("serde_json wrote valid JSON"),
+    };
     write_synced(&staging.join(WEIGHTS_FILE), &weights)?;
     write_synced(&staging.join(REPLAY_FILE), &ckpt.replay.to_bytes())?;
     let state_bytes = serde_json::to_vec_pretty(&state).expect("JSON values serialise");
@@ -204,6 +243,71 @@ pub fn save(dir: &Path, ckpt: &Checkpoint) -> Result<(), CheckpointError> {
         fs::remove_dir_all(&old).map_err(io(&old))?;
     }
     Ok(())
+}
+
+/// The metric history file of the checkpoint `dir`: `DIR.history.jsonl`.
+pub fn history_path(dir: &Path) -> PathBuf {
+    sibling(dir, ".history.jsonl")
+}
+
+/// Appends `records` to the history of the checkpoint `dir`, one JSON line each,
+/// and syncs the file; `fresh` starts the file anew (a run's first checkpoint).
+pub fn append_history(
+    dir: &Path,
+    records: &[EpisodeRecord],
+    fresh: bool,
+) -> Result<(), CheckpointError> {
+    let path = history_path(dir);
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        fs::create_dir_all(parent).map_err(io(parent))?;
+    }
+    let mut file = fs::OpenOptions::new()
+        .create(true)
+        .append(!fresh)
+        .write(true)
+        .truncate(fresh)
+        .open(&path)
+        .map_err(io(&path))?;
+    let mut text = String::new();
+    for r in records {
+        text.push_str(&serde_json::to_string(r).expect("a record serialises"));
+        text.push('\n');
+    }
+    file.write_all(text.as_bytes()).map_err(io(&path))?;
+    file.sync_all().map_err(io(&path))
+}
+
+/// The first `count` episode records of the history of the checkpoint `dir`; the
+/// file is cut back to them (lines written after the checkpoint belong to a run
+/// that was killed before its next one).
+pub fn read_history(dir: &Path, count: usize) -> Result<Vec<EpisodeRecord>, CheckpointError> {
+    let path = history_path(dir);
+    if count == 0 && !path.exists() {
+        return Ok(Vec::new());
+    }
+    let text = fs::read_to_string(&path).map_err(io(&path))?;
+    let bad = |reason: String| CheckpointError::History {
+        path: path.clone(),
+        reason,
+    };
+    let mut records = Vec::with_capacity(count);
+    let mut kept = 0;
+    for (i, line) in text.split_inclusive('\n').take(count).enumerate() {
+        let r: EpisodeRecord = serde_json::from_str(line.trim_end())
+            .map_err(|e| bad(format!("line {}: {e}", i + 1)))?;
+        records.push(r);
+        kept += line.len();
+    }
+    if records.len() < count {
+        return Err(bad(format!(
+            "{} episode records, the checkpoint counts {count}",
+            records.len()
+        )));
+    }
+    if kept < text.len() {
+        atomic_write(&path, &text.as_bytes()[..kept])?;
+    }
+    Ok(records)
 }
 
 /// Whether `dir` (or its fallback `DIR.old`) holds a checkpoint.
@@ -225,13 +329,16 @@ pub fn load(dir: &Path) -> Result<Checkpoint, CheckpointError> {
     };
     let state_path = dir.join(STATE_FILE);
     let state_bytes = fs::read(&state_path).map_err(io(&state_path))?;
-    #[derive(serde::Deserialize)]
-    struct Envelope {
-        weights_checksum: u64,
-        state: serde_json::Value,
-    }
     let env: Envelope =
         serde_json::from_slice(&state_bytes).map_err(|source| CheckpointError::State {
+            path: state_path.clone(),
+            source,
+        })?;
+    if fnv1a(env.state.get().as_bytes()) != env.state_checksum {
+        return Err(CheckpointError::StateChecksum { path: state_path });
+    }
+    let state: serde_json::Value =
+        serde_json::from_str(env.state.get()).map_err(|source| CheckpointError::State {
             path: state_path.clone(),
             source,
         })?;
@@ -277,7 +384,7 @@ pub fn load(dir: &Path) -> Result<Checkpoint, CheckpointError> {
     })?;
     Ok(Checkpoint {
         tensors,
-        state: env.state,
+        state,
         replay,
     })
 }

@@ -368,7 +368,9 @@ impl Ddpg {
         agent.critic_opt.import("adam.critic", tc, ckpt, dir)?;
         agent.replay = r.take_replay(agent.config.buffer_capacity, (obs_dim, act_dim))?;
         agent.noise = r.state.noise;
-        Ok((agent, r.state.run))
+        let mut run = r.state.run;
+        run.restore_history(dir)?;
+        Ok((agent, run))
     }
 
     /// Load a trained agent (for acting) from a checkpoint directory.

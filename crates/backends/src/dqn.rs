@@ -379,7 +379,9 @@ impl Dqn {
         agent.q_target.import("q_target", ckpt, dir)?;
         agent.opt.import("adam.q", r.state.adam_t, ckpt, dir)?;
         agent.replay = r.take_replay(agent.config.buffer_capacity, (obs_dim, 1))?;
-        Ok((agent, r.state.run))
+        let mut run = r.state.run;
+        run.restore_history(dir)?;
+        Ok((agent, run))
     }
 
     /// Load a trained agent (for acting) from a checkpoint directory.

@@ -9,7 +9,7 @@
 //! resumed run draws the next reset seed from the restored RNG and continues exactly
 //! as an uninterrupted run would.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -78,8 +78,13 @@ pub struct LoopState {
     pub last_checkpoint: usize,
     /// The run's RNG.
     pub rng: ChaCha8Rng,
-    /// Metric history.
+    /// Metric history (not in the checkpoint's state: it is appended to the
+    /// history file beside it, see [`crate::checkpoint::append_history`]).
+    #[serde(skip)]
     pub metrics: Metrics,
+    /// Episode records already in the history file.
+    #[serde(skip)]
+    pub(crate) history_saved: usize,
 }
 
 impl LoopState {
@@ -92,7 +97,16 @@ impl LoopState {
             last_checkpoint: 0,
             rng: ChaCha8Rng::seed_from_u64(seed),
             metrics: Metrics::default(),
+            history_saved: 0,
         }
+    }
+
+    /// Reads the metric history of the checkpoint `dir` back (the first
+    /// `self.episode` records) after the rest of the state was restored.
+    pub(crate) fn restore_history(&mut self, dir: &Path) -> Result<(), TrainError> {
+        self.metrics.episodes = checkpoint::read_history(dir, self.episode)?;
+        self.history_saved = self.episode;
+        Ok(())
     }
 }
 
@@ -242,6 +256,9 @@ pub(crate) fn run<A: OffPolicy>(
             || state.step >= opts.total_steps;
         if let (Some(dir), true) = (&opts.checkpoint_dir, due) {
             state.last_checkpoint = state.step;
+            let fresh = state.history_saved == 0;
+            checkpoint::append_history(dir, &state.metrics.episodes[state.history_saved..], fresh)?;
+            state.history_saved = state.metrics.episodes.len();
             checkpoint::save(dir, &agent.checkpoint(state)?)?;
             progress.on_checkpoint(state.step);
             if opts

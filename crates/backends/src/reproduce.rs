@@ -461,8 +461,17 @@ fn pool(jobs: usize) -> Result<rayon::ThreadPool, ReproduceError> {
 fn remove_checkpoint(dir: &Path) -> Result<(), ReproduceError> {
     let ckpt = dir.join("checkpoint");
     if ckpt.exists() {
-        std::fs::remove_dir_all(&ckpt)
-            .map_err(|source| ReproduceError::Remove { path: ckpt, source })?;
+        std::fs::remove_dir_all(&ckpt).map_err(|source| ReproduceError::Remove {
+            path: ckpt.clone(),
+            source,
+        })?;
+    }
+    let history = crate::checkpoint::history_path(&ckpt);
+    if history.exists() {
+        std::fs::remove_file(&history).map_err(|source| ReproduceError::Remove {
+            path: history,
+            source,
+        })?;
     }
     Ok(())
 }

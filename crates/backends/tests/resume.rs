@@ -195,3 +195,82 @@ fn damaged_checkpoints_are_clear_errors_not_panics() {
         "{err}"
     );
 }
+
+#[test]
+fn the_checkpoint_state_does_not_grow_with_the_run_and_refuses_hand_edits() {
+    let tmp = tempfile::tempdir().unwrap();
+    let size_at = |steps: usize| {
+        let dir = tmp.path().join(format!("run-{steps}"));
+        let o = RunOptions {
+            total_steps: steps,
+            checkpoint_every: 10_000_000,
+            ..opts(&dir, None)
+        };
+        let t = train_dqn(
+            &mut CartPole::new(),
+            &small_dqn(),
+            &o,
+            false,
+            &mut NoProgress,
+        )
+        .unwrap();
+        let state = std::fs::metadata(dir.join(checkpoint::STATE_FILE))
+            .unwrap()
+            .len();
+        let history = std::fs::read_to_string(checkpoint::history_path(&dir)).unwrap();
+        assert_eq!(history.lines().count(), t.metrics.episodes.len());
+        (state, t.metrics.episodes.len(), dir)
+    };
+    let (short, short_episodes, _) = size_at(600);
+    let (long, long_episodes, dir) = size_at(6_000);
+    assert!(long_episodes > 5 * short_episodes.max(1));
+    // the history lives beside the checkpoint: state.json keeps its size
+    assert!(
+        long < short + 200,
+        "state.json grew from {short} to {long} bytes"
+    );
+
+    // lines written after the checkpoint (a run killed before its next one) are dropped
+    let history = checkpoint::history_path(&dir);
+    let mut text = std::fs::read_to_string(&history).unwrap();
+    let last = text.lines().last().unwrap().to_string();
+    text.push_str(&last);
+    text.push('\n');
+    std::fs::write(&history, &text).unwrap();
+    let more = RunOptions {
+        total_steps: 6_500,
+        checkpoint_every: 10_000_000,
+        ..opts(&dir, None)
+    };
+    let t = train_dqn(
+        &mut CartPole::new(),
+        &small_dqn(),
+        &more,
+        true,
+        &mut NoProgress,
+    )
+    .unwrap();
+    let lines = std::fs::read_to_string(&history).unwrap().lines().count();
+    assert_eq!(lines, t.metrics.episodes.len());
+    assert_eq!(t.metrics.episodes[..long_episodes].len(), long_episodes);
+
+    // a hand-edited field is refused, naming the file
+    let state_path = dir.join(checkpoint::STATE_FILE);
+    let text = std::fs::read_to_string(&state_path).unwrap();
+    let edited = text.replacen("\"episode\":", "\"episode\":1", 1);
+    assert_ne!(edited, text);
+    std::fs::write(&state_path, edited).unwrap();
+    let err = train_dqn(
+        &mut CartPole::new(),
+        &small_dqn(),
+        &more,
+        true,
+        &mut NoProgress,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("state.json") && err.contains("checksum"),
+        "{err}"
+    );
+}

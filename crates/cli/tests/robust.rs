@@ -830,17 +830,15 @@ fn resuming_a_sanity_run_refuses_contradicting_flags_and_honours_the_step_total(
     assert_eq!(run["steps"], 600);
     assert_eq!(run["checkpoint_every"], 100);
 
-    // A hand-edited state.json with a field no version writes is refused.
+    // A hand-edited state.json (here a field no version writes) is refused: its
+    // checksum no longer matches.
     let state = out.join("checkpoint/state.json");
     let mut st: serde_json::Value =
         serde_json::from_slice(&std::fs::read(&state).unwrap()).unwrap();
     st["state"]["run"]["note"] = serde_json::json!("edited");
     std::fs::write(&state, serde_json::to_vec(&st).unwrap()).unwrap();
     let e = refused(&resume(&["--steps", "800"]));
-    assert!(
-        e.contains("unknown field `note`") && e.contains("state.json"),
-        "{e}"
-    );
+    assert!(e.contains("checksum") && e.contains("state.json"), "{e}");
 }
 
 #[test]
