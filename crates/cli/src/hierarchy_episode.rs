@@ -139,16 +139,18 @@ impl PlannerArgs {
     }
 }
 
+/// One recorded episode of a hierarchy: its trace (ended, with an outcome line) and
+/// the number of option executions.
+pub struct Recorded {
+    /// The trace; its outcome line is set.
+    pub trace: wisemove_worlds::trace::Trace,
+    /// Option executions in the episode.
+    pub options_run: u32,
+}
+
 /// Runs one episode of the hierarchy in `path` with `seed`, the file's planner
-/// (with `planner`'s overrides) choosing the options; writes the trace, GIF and
-/// HTML replay staged in `outputs`; prints the outcome (and writes it to `json`).
-pub fn run(
-    path: &Path,
-    planner: &PlannerArgs,
-    seed: u64,
-    outputs: EpisodeOutputs,
-    json: Option<&JsonTarget>,
-) -> anyhow::Result<()> {
+/// (with `planner`'s overrides) choosing the options, and records it.
+pub fn record(path: &Path, planner: &PlannerArgs, seed: u64) -> anyhow::Result<Recorded> {
     let Loaded {
         config,
         hierarchy,
@@ -157,21 +159,35 @@ pub fn run(
     let mut decider = decider_for(&planner.planner(&config.planner, path)?)?;
     let mut world = World::new(scenario)?;
     let result = run_hierarchy_episode_with(&hierarchy, &mut world, seed, true, decider.as_mut())?;
-    let t = result
-        .trace
-        .as_ref()
-        .context("the episode was not recorded")?;
-    let outcome = t.outcome.as_ref().context("the episode did not end")?;
-    outputs.write(t)?;
+    let trace = result.trace.context("the episode was not recorded")?;
+    anyhow::ensure!(trace.outcome.is_some(), "the episode did not end");
+    Ok(Recorded {
+        trace,
+        options_run: result.options_run,
+    })
+}
+
+/// Runs one episode of the hierarchy in `path` with `seed` ([`record`]); writes the
+/// trace, GIF and HTML replay staged in `outputs`; prints the outcome (and writes it
+/// to `json`).
+pub fn run(
+    path: &Path,
+    planner: &PlannerArgs,
+    seed: u64,
+    outputs: EpisodeOutputs,
+    json: Option<&JsonTarget>,
+) -> anyhow::Result<()> {
+    let Recorded { trace, options_run } = record(path, planner, seed)?;
+    let outcome = trace.outcome.as_ref().context("the episode did not end")?;
+    outputs.write(&trace)?;
     if let Some(j) = json {
         j.write(outcome)?;
     }
     writeln!(
         summary_stream(json),
-        "seed {seed}: {} after {} steps, {} options run ({})",
+        "seed {seed}: {} after {} steps, {options_run} options run ({})",
         outcome.outcome,
         outcome.steps,
-        result.options_run,
         outcome.reason
     )?;
     Ok(())

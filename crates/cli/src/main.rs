@@ -17,6 +17,7 @@
 //! - `--help` shows every default.
 
 mod bench;
+mod demo;
 mod episode;
 mod evaluate;
 mod hierarchy_episode;
@@ -44,6 +45,8 @@ struct Cli {
 enum Command {
     /// Measure the speed of a component against its target (single-threaded, release).
     Bench(bench::Args),
+    /// One episode of the shipped learned hierarchy with MCTS: outcome, options, GIF and HTML replay.
+    Demo(demo::Args),
     /// Run the world with a programmed or random ego: a trace, or outcome counts.
     Episode(episode::Args),
     /// Evaluate a hierarchy (or one option) over many episodes: outcome percentages.
@@ -68,6 +71,7 @@ fn main() -> ExitCode {
     output::install_signal_cleanup();
     let result = match cli.command {
         Command::Bench(args) => bench::run(args),
+        Command::Demo(args) => demo::run(args),
         Command::Episode(args) => episode::run(args),
         Command::Evaluate(args) => evaluate::run(args),
         Command::Render(args) => render::run(args),

@@ -129,6 +129,19 @@ pub struct OutcomeLine {
     pub reason: String,
 }
 
+/// A run of consecutive steps driven by one option ([`Trace::option_segments`]).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct OptionSegment {
+    /// The option's name.
+    pub option: String,
+    /// Its first step.
+    pub first_step: u64,
+    /// Its last step.
+    pub last_step: u64,
+    /// Planner decisions recorded on its steps (0 without a planner).
+    pub decisions: u32,
+}
+
 /// A whole trace held in memory.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Trace {
@@ -212,5 +225,115 @@ impl Trace {
             steps,
             outcome,
         })
+    }
+
+    /// The options that drove the ego, in order: one segment per run of consecutive
+    /// steps with the same option (an option chosen twice in a row is one segment,
+    /// its `decisions` counting both choices where the planner recorded them). Steps
+    /// with no option (a trace not driven by a hierarchy) are left out.
+    pub fn option_segments(&self) -> Vec<OptionSegment> {
+        let mut segments: Vec<OptionSegment> = Vec::new();
+        for line in &self.steps {
+            let Some(option) = &line.option else { continue };
+            let decided = u32::from(line.decision.is_some());
+            match segments.last_mut() {
+                Some(last) if last.option == *option && last.last_step + 1 == line.step => {
+                    last.last_step = line.step;
+                    last.decisions += decided;
+                }
+                _ => segments.push(OptionSegment {
+                    option: option.clone(),
+                    first_step: line.step,
+                    last_step: line.step,
+                    decisions: decided,
+                }),
+            }
+        }
+        segments
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line(step: u64, option: Option<&str>, decided: bool) -> StepLine {
+        StepLine {
+            step,
+            ego: VehicleState {
+                x: 0.0,
+                y: 0.0,
+                theta: 0.0,
+                v: 0.0,
+                psi: 0.0,
+            },
+            action: Action {
+                acc: 0.0,
+                psi_dot: 0.0,
+            },
+            vehicles: Vec::new(),
+            aps: BTreeMap::new(),
+            verdicts: BTreeMap::new(),
+            option: option.map(str::to_owned),
+            decision: decided.then(|| Decision {
+                chosen: option.unwrap_or_default().to_owned(),
+                visits: BTreeMap::new(),
+            }),
+        }
+    }
+
+    #[test]
+    fn option_segments_merge_consecutive_steps_of_one_option() {
+        let steps = vec![
+            line(0, Some("KeepLane"), true),
+            line(1, Some("KeepLane"), false),
+            line(2, Some("KeepLane"), true),
+            line(3, Some("Stop"), true),
+            line(4, Some("Stop"), false),
+            line(5, Some("KeepLane"), true),
+            line(6, None, false),
+        ];
+        let segments = segments_of(steps);
+        let seen: Vec<(&str, u64, u64, u32)> = segments
+            .iter()
+            .map(|s| (s.option.as_str(), s.first_step, s.last_step, s.decisions))
+            .collect();
+        assert_eq!(
+            seen,
+            [
+                ("KeepLane", 0, 2, 2),
+                ("Stop", 3, 4, 1),
+                ("KeepLane", 5, 5, 1)
+            ]
+        );
+    }
+
+    #[test]
+    fn a_trace_without_options_has_no_segments() {
+        assert!(segments_of(vec![line(0, None, false), line(1, None, false)]).is_empty());
+    }
+
+    fn segments_of(steps: Vec<StepLine>) -> Vec<OptionSegment> {
+        let header = Header {
+            seed: 0,
+            dt: 0.1,
+            wheelbase: 1.7,
+            aps: Vec::new(),
+            geometry: Geometry {
+                intersection: [0.0; 4],
+                stop_regions: Vec::new(),
+                lane_width: 4.0,
+                extent: [0.0; 4],
+                vehicle_length: 2.5,
+                vehicle_width: 1.7,
+            },
+            scenario: serde_json::Value::Null,
+        };
+        Trace {
+            header,
+            steps,
+            outcome: None,
+        }
+        .option_segments()
     }
 }
