@@ -10,8 +10,14 @@
 //! - Table 3: `DIR/table3/low/<Option>/`, `DIR/table3/options.json` (the five learned
 //!   options under the programmed high level, what the DQN trains over),
 //!   `DIR/table3/high/`, `DIR/hierarchy.json` (the learned hierarchy, paths relative
-//!   to `DIR`), `DIR/table3/eval-{without,with}-mcts.json` ([`HierarchyReport`]s) and
-//!   `DIR/table3.json`.
+//!   to `DIR`), `DIR/table3/eval-{without,with}-mcts.json` ([`HierarchyReport`]s),
+//!   `DIR/table3/one-learned/<Option>.json` (the programmed hierarchy with only that
+//!   option learned) with its report `<Option>-eval.json`, and `DIR/table3.json`.
+//!
+//! The "one learned option" evaluations are a diagnostic, not in the paper: each
+//! learned option is put alone into the programmed hierarchy (programmed high level,
+//! the four other options programmed, no MCTS) and run on the same episodes, so the
+//! success lost there is that option's share of what the learned hierarchy loses.
 //!
 //! A stage whose final output exists is not redone; a training run killed midway
 //! resumes from its checkpoint, which ends with the same weights as an uninterrupted
@@ -288,12 +294,20 @@ impl Cells {
 
 impl Serialize for Cells {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let mut m = s.serialize_map(Some(self.0.len()))?;
-        for (k, v) in &self.0 {
-            m.serialize_entry(k, v)?;
-        }
-        m.end()
+        ordered_map(&self.0, s)
     }
+}
+
+/// Serialises `(name, value)` pairs as a JSON object in their order.
+fn ordered_map<T: Serialize, S: Serializer>(
+    pairs: &[(String, T)],
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    let mut m = s.serialize_map(Some(pairs.len()))?;
+    for (k, v) in pairs {
+        m.serialize_entry(k, v)?;
+    }
+    m.end()
 }
 
 /// The result of Table 2 (`DIR/table2.json`).
@@ -326,6 +340,10 @@ pub struct Table3 {
     pub without_mcts: BatchStats,
     /// MCTS choosing.
     pub with_mcts: BatchStats,
+    /// Per option: the programmed hierarchy with only that option's policy learned
+    /// (no MCTS), mean (std) % over batches of 100; a JSON object by option name.
+    #[serde(serialize_with = "ordered_map")]
+    pub one_learned: Vec<(String, BatchStats)>,
     /// Training steps of each low-level policy.
     pub steps_low: usize,
     /// Training steps of the high level.
@@ -714,8 +732,15 @@ pub fn run_table3(
     }
     let pool = pool(exec.jobs)?;
     prepare_dir(dir, "table3", plan)?;
-    // low-level policies, a stage each, then the high level, then two evaluations
-    report(progress, "table3", Phase::Planned, 0, 8);
+    // low-level policies, a stage each, then the high level, then two evaluations,
+    // then one evaluation per option of the programmed hierarchy with that option learned
+    report(
+        progress,
+        "table3",
+        Phase::Planned,
+        0,
+        8 + OptionKind::ALL.len() as u64,
+    );
     let t3 = dir.join("table3");
     pool.install(|| {
         OptionKind::ALL
@@ -824,6 +849,40 @@ pub fn run_table3(
         write_json(&path, &r)?;
         reports.push(r);
     }
+    let mut one_learned = Vec::new();
+    for kind in OptionKind::ALL {
+        let stage = format!("table3/one-learned/{kind}");
+        let config_path = t3.join("one-learned").join(format!("{kind}.json"));
+        let path = t3.join("one-learned").join(format!("{kind}-eval.json"));
+        let mut config = HierarchyConfig::programmed();
+        *config.options.slot_mut(kind) = Some(OptionEntry {
+            policy: PolicyRef::Learned(format!("../low/{kind}/{POLICY_FILE}").into()),
+        });
+        write_json(&config_path, &config)?;
+        let r = if path.is_file() {
+            report(progress, &stage, Phase::Cached, 1, 1);
+            read_json::<HierarchyReport>(&path)?
+        } else {
+            let config = HierarchyConfig::load(&config_path)?;
+            let hierarchy = build_hierarchy(&config)?;
+            let total = plan.episodes;
+            let tick = |done: u64| {
+                if done % 10 == 0 || done == total {
+                    report(progress, &stage, Phase::Evaluate, done, total);
+                }
+            };
+            let r = evaluate_hierarchy_with(
+                &hierarchy,
+                &scenario,
+                &eval_plan,
+                &PlannerConfig::None,
+                &tick,
+            )?;
+            write_json(&path, &r)?;
+            r
+        };
+        one_learned.push((kind.name().to_owned(), r.batch_stats));
+    }
     let [without, with]: [HierarchyReport; 2] = reports
         .try_into()
         .map_err(|_| ReproduceError::Plan("two evaluations expected".into()))?;
@@ -831,6 +890,7 @@ pub fn run_table3(
         table: 3,
         without_mcts: without.batch_stats.clone(),
         with_mcts: with.batch_stats.clone(),
+        one_learned,
         steps_low: plan.steps_low,
         steps_high: plan.steps_high,
         episodes: plan.episodes,

@@ -279,11 +279,11 @@ fn table2(a: Table2Args) -> anyhow::Result<()> {
     let t = run_table2(&a.out, &plan, &exec, &|p| reporter.event(p))?;
     let (trained, cached) = reporter.finish();
     println!(
-        "Table 2: % success of the low-level policies, mean (std) over {} trials of {} option episodes (seeds {}..{}), {} training steps each",
+        "Table 2: % success of the low-level policies, mean (std) over {} trials of {} option episodes (seeds {} to {}), {} training steps each",
         t.trials,
         t.episodes,
         t.seed,
-        t.seed.wrapping_add(t.episodes),
+        t.seed.wrapping_add(t.episodes - 1),
         t.steps
     );
     let names: Vec<&str> = OptionKind::ALL
@@ -356,10 +356,10 @@ fn table3(a: Table3Args) -> anyhow::Result<()> {
     let (trained, cached) = reporter.finish();
     let batches = t.reports[0].batches.len();
     println!(
-        "Table 3: % of {} episodes (seeds {}..{}), mean (std) over {batches} batch{} of at most 100; low-level policies {} steps, high level {} steps, MCTS {} iterations",
+        "Table 3: % of {} episodes (seeds {} to {}), mean (std) over {batches} batch{} of at most 100; low-level policies {} steps, high level {} steps, MCTS {} iterations",
         t.episodes,
         t.seed,
-        t.seed.wrapping_add(t.episodes),
+        t.seed.wrapping_add(t.episodes - 1),
         if batches == 1 { "" } else { "es" },
         t.steps_low,
         t.steps_high,
@@ -405,6 +405,18 @@ fn table3(a: Table3Args) -> anyhow::Result<()> {
         println!(
             "{:<16} {:>14} {:>14} {:>14} {:>14}",
             "  paper", paper[0], paper[1], paper[2], "-"
+        );
+    }
+    println!(
+        "One learned option at a time (the programmed hierarchy with only that option learned, no MCTS):"
+    );
+    for (name, s) in &t.one_learned {
+        println!(
+            "  {name:<14} {:>14} {:>14} {:>14} {:>14}",
+            ms(s.success),
+            ms(s.violation),
+            ms(s.collision),
+            ms(s.timeout)
         );
     }
     println!(

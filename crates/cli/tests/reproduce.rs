@@ -207,6 +207,24 @@ fn table3_quick_writes_its_tables_and_a_loadable_hierarchy() {
         }
         assert!((total - 100.0).abs() < 1e-6, "{row}: {total}");
     }
+    // one learned option at a time: an object keyed by option (serde_json's Value
+    // sorts the keys)
+    let one: Vec<&String> = t["one_learned"].as_object().unwrap().keys().collect();
+    assert_eq!(one, ["ChangeLane", "Follow", "KeepLane", "Stop", "Wait"]);
+    for (name, stats) in t["one_learned"].as_object().unwrap() {
+        let total: f64 = ["success", "violation", "collision", "timeout"]
+            .iter()
+            .map(|o| stats[o]["mean"].as_f64().unwrap())
+            .sum();
+        assert!((total - 100.0).abs() < 1e-6, "{name}: {total}");
+        let c = json(&out.join(format!("table3/one-learned/{name}.json")));
+        assert_eq!(
+            c["options"][name]["policy"]["learned"],
+            format!("../low/{name}/policy.safetensors")
+        );
+        assert_eq!(c["high_level"]["policy"], "programmed");
+    }
+    assert!(stdout.contains("One learned option at a time"), "{stdout}");
     let h = json(&out.join("hierarchy.json"));
     assert_eq!(
         h["high_level"]["policy"]["learned"],
@@ -235,7 +253,7 @@ fn table3_quick_writes_its_tables_and_a_loadable_hierarchy() {
         "--out",
         s(&out),
     ]));
-    assert!(again.contains("0 stages run, 8 already done"), "{again}");
+    assert!(again.contains("0 stages run, 13 already done"), "{again}");
     assert_eq!(numbers(json(&out.join("table3.json"))), numbers(t));
 }
 
