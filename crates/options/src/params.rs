@@ -205,8 +205,8 @@ impl Default for OptionParams {
                 failure: -1.0,
                 additional_ltl: -1.0,
                 speed: 0.02,
-                lane: 0.02,
-                heading: 0.02,
+                lane: 0.2,
+                heading: 1.0,
                 comfort: 0.005,
             },
             programmed: ProgrammedParams {
