@@ -76,9 +76,12 @@ pub struct LowLevelRewards {
     /// Per-step weight of |speed − reference speed| / speed limit, 1. Default 0.02.
     pub speed: f64,
     /// Per-step weight of |offset from the target lane's centre| / lane width, 1.
-    /// Default 0.02.
+    /// Default 0.2 (KeepLane, Follow and ChangeLane succeed only centred within the
+    /// scenario's `aps.centre_tolerance`: the shaping has to point there).
     pub lane: f64,
-    /// Per-step weight of |heading error| / π, 1. Default 0.02.
+    /// Per-step weight of |heading error| / π, 1. Default 1.0 (success also needs the
+    /// heading within `aps.parallel_tolerance`, 0.05 rad: at 0.02 a heading error
+    /// there cost 3e-4 a step, nothing a learner could see).
     pub heading: f64,
     /// Per-step weight of the mean squared input, each input scaled by its bound, 1.
     /// Default 0.005.
