@@ -7,6 +7,13 @@
 //! KeepLane, Follow and ChangeLane do not see the all-way stop's priority and queue
 //! (`ego_highest_priority`, `ego_intersection_is_clear`, `ego_queue_length`,
 //! `vehK_queue_place`); Stop and Wait see everything.
+//!
+//! One feature is magnified: `ego_heading_error` is θ/π in the world's observation,
+//! so the heading tolerance of a finished manoeuvre (`aps.parallel_tolerance`, 0.05
+//! rad) is 0.016 of the input range. Every option sees it times [`HEADING_GAIN`],
+//! clipped to [-1, 1] (saturating at π/8 rad, beyond any heading a lane manoeuvre
+//! needs): learned policies ended their runs turned by 0.05–0.25 rad, which they
+//! could hardly see.
 
 use std::sync::OnceLock;
 
@@ -20,6 +27,10 @@ pub const OPTION_OBS_LEN: usize = OBSERVATION_LEN;
 /// One option observation.
 pub type OptionObs = [f32; OPTION_OBS_LEN];
 
+/// Factor on the world's `ego_heading_error` feature (θ/π) in every option's view;
+/// the product is clipped to [-1, 1].
+pub const HEADING_GAIN: f32 = 8.0;
+
 /// Whether the world feature `name` is hidden from `kind`.
 fn hidden(kind: OptionKind, name: &str) -> bool {
     let priority = matches!(
@@ -32,7 +43,16 @@ fn hidden(kind: OptionKind, name: &str) -> bool {
     }
 }
 
-/// 1 for a visible feature, 0 for a hidden one, per option.
+/// Index of `ego_heading_error` in the observation.
+fn heading_index() -> usize {
+    OBSERVATION_NAMES
+        .iter()
+        .position(|n| *n == "ego_heading_error")
+        .expect("the world's observation has a heading error")
+}
+
+/// Per option and feature: 0 for a hidden feature, [`HEADING_GAIN`] for the heading
+/// error, 1 for the others.
 fn masks() -> &'static [[f32; OPTION_OBS_LEN]; OPTION_COUNT] {
     static MASKS: OnceLock<[[f32; OPTION_OBS_LEN]; OPTION_COUNT]> = OnceLock::new();
     MASKS.get_or_init(|| {
@@ -43,6 +63,7 @@ fn masks() -> &'static [[f32; OPTION_OBS_LEN]; OPTION_COUNT] {
                     m[kind.index()][i] = 0.0;
                 }
             }
+            m[kind.index()][heading_index()] = HEADING_GAIN;
         }
         m
     })
@@ -54,6 +75,8 @@ pub fn observe_into(kind: OptionKind, world: &World, out: &mut OptionObs) {
     for ((o, x), m) in out.iter_mut().zip(world.observation().as_slice()).zip(mask) {
         *o = x * m;
     }
+    let h = heading_index();
+    out[h] = out[h].clamp(-1.0, 1.0);
 }
 
 /// `kind`'s view of the world's current observation.
@@ -66,4 +89,51 @@ pub fn observe(kind: OptionKind, world: &World) -> OptionObs {
 /// Whether feature `index` is visible to `kind`.
 pub fn is_visible(kind: OptionKind, index: usize) -> bool {
     masks()[kind.index()].get(index).is_some_and(|m| *m != 0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use wisemove_worlds::{state_in_lane, Lane, Route, Scenario};
+
+    fn world_turned_by(dtheta: f64) -> World {
+        let sc = Scenario::default();
+        let mut world = World::new(sc.clone()).unwrap();
+        let start = -world.road().half_length;
+        let mut ego = state_in_lane(&sc, Route::Horizontal, Lane::Right, start + 20.0, 5.0);
+        ego.theta += dtheta;
+        world.place(ego, &[], 0).unwrap();
+        world
+    }
+
+    #[test]
+    fn the_heading_error_is_magnified_and_clipped_the_rest_copied_or_hidden() {
+        let h = heading_index();
+        for (dtheta, expected) in [
+            (0.05f64, 0.05 / std::f64::consts::PI * 8.0),
+            (1.0, 1.0),
+            (-1.0, -1.0),
+        ] {
+            let world = world_turned_by(dtheta);
+            let raw = world.observation().as_slice();
+            for kind in OptionKind::ALL {
+                let obs = observe(kind, &world);
+                assert!(
+                    (f64::from(obs[h]) - expected).abs() < 1e-5,
+                    "{kind} {dtheta}: {}",
+                    obs[h]
+                );
+                for (i, (o, x)) in obs.iter().zip(raw).enumerate() {
+                    if i == h {
+                        continue;
+                    }
+                    let want = if is_visible(kind, i) { *x } else { 0.0 };
+                    assert_eq!(*o, want, "{kind} feature {}", OBSERVATION_NAMES[i]);
+                }
+            }
+        }
+        assert!(
+            !is_visible(OptionKind::Follow, 16) || OBSERVATION_NAMES[16] != "ego_highest_priority"
+        );
+    }
 }

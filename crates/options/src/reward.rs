@@ -73,3 +73,59 @@ pub fn terminal(termination: &Termination, w: &LowLevelRewards) -> f64 {
         Termination::AdditionalLtl(_) | Termination::Timeout | Termination::EpisodeEnded(_) => 0.0,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::OptionParams;
+    use wisemove_worlds::{state_in_lane, Lane, Route, Scenario};
+
+    /// A world with only the ego, centred in the right lane 20 m after the road's
+    /// start at 5 m/s, its heading turned by `dtheta`.
+    fn world_with_heading(dtheta: f64) -> World {
+        let sc = Scenario::default();
+        let mut world = World::new(sc.clone()).unwrap();
+        let start = -world.road().half_length;
+        let mut ego = state_in_lane(&sc, Route::Horizontal, Lane::Right, start + 20.0, 5.0);
+        ego.theta += dtheta;
+        world.place(ego, &[], 0).unwrap();
+        world
+    }
+
+    #[test]
+    fn a_heading_error_at_the_parallel_tolerance_costs_a_visible_share_of_success() {
+        let w = OptionParams::default().rewards;
+        let straight = world_with_heading(0.0);
+        let tolerance = straight.scenario().aps.parallel_tolerance;
+        let turned = world_with_heading(tolerance);
+        // the one-second runs of KeepLane and Follow (10 steps) held at the heading
+        // tolerance lose at least a tenth of the success reward to the heading term
+        for kind in [OptionKind::KeepLane, OptionKind::Follow] {
+            let cost = shaping(kind, &straight, &w) - shaping(kind, &turned, &w);
+            assert!(
+                cost * 10.0 >= 0.1 * w.success,
+                "{kind}: heading cost {cost} a step"
+            );
+        }
+    }
+
+    #[test]
+    fn shaping_is_zero_on_the_reference_and_grows_with_the_lane_offset() {
+        let w = OptionParams::default().rewards;
+        let centred = world_with_heading(0.0);
+        // KeepLane's reference is the speed limit: only the speed term remains
+        let limit = centred.scenario().vehicle.speed_limit;
+        let expected = -w.speed * (limit - 5.0).abs() / limit;
+        assert!((shaping(OptionKind::KeepLane, &centred, &w) - expected).abs() < 1e-9);
+        let sc = Scenario::default();
+        let mut off = World::new(sc.clone()).unwrap();
+        let start = -off.road().half_length;
+        let mut ego = state_in_lane(&sc, Route::Horizontal, Lane::Right, start + 20.0, 5.0);
+        ego.y += 0.5;
+        off.place(ego, &[], 0).unwrap();
+        let cost =
+            shaping(OptionKind::KeepLane, &centred, &w) - shaping(OptionKind::KeepLane, &off, &w);
+        let lane_width = off.road().lane_width;
+        assert!((cost - w.lane * 0.5 / lane_width).abs() < 1e-9, "{cost}");
+    }
+}
