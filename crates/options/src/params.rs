@@ -83,6 +83,14 @@ pub struct LowLevelRewards {
     /// heading within `aps.parallel_tolerance`, 0.05 rad: at 0.02 a heading error
     /// there cost 3e-4 a step, nothing a learner could see).
     pub heading: f64,
+    /// ChangeLane's weight in place of `lane`, 1. Default 0.02: with `lane` at 0.2 a
+    /// step spent a lane away from the target outweighs everything else, and learned
+    /// ChangeLane policies swerved off the road (about 1 % success against 76 % at
+    /// 0.02, measured in docs/learners.md).
+    pub change_lane_lane: f64,
+    /// ChangeLane's weight in place of `heading`, 1. Default 0.02: a lane change must
+    /// turn, and `heading` at 1.0 punishes the turn it needs.
+    pub change_lane_heading: f64,
     /// Per-step weight of the mean squared input, each input scaled by its bound, 1.
     /// Default 0.005.
     pub comfort: f64,
@@ -210,6 +218,8 @@ impl Default for OptionParams {
                 speed: 0.02,
                 lane: 0.2,
                 heading: 1.0,
+                change_lane_lane: 0.02,
+                change_lane_heading: 0.02,
                 comfort: 0.005,
             },
             programmed: ProgrammedParams {
@@ -341,6 +351,8 @@ impl OptionParams {
             ("rewards.speed", r.speed),
             ("rewards.lane", r.lane),
             ("rewards.heading", r.heading),
+            ("rewards.change_lane_lane", r.change_lane_lane),
+            ("rewards.change_lane_heading", r.change_lane_heading),
             ("rewards.comfort", r.comfort),
         ] {
             check(field, v, v >= 0.0, "must be non-negative")?;

@@ -3,7 +3,8 @@
 //!
 //! Shaping, on every step: `−(w_speed·|v − v_ref|/v_limit + w_lane·|y − y_target|/
 //! lane_width + w_heading·|θ|/π + w_comfort·((a/a_max)² + (ψ̇/ψ̇_max)²)/2)`, on the
-//! state after the step and the input applied. Terminal: `success` on success,
+//! state after the step and the input applied (ChangeLane with its own lane and
+//! heading weights). Terminal: `success` on success,
 //! `failure` on a collision, a traffic-rule violation or a violated precondition,
 //! nothing on a timeout or when the world's episode ended otherwise (an
 //! additional-LTL violation is paid by its property's own reward).
@@ -60,7 +61,11 @@ pub fn shaping(kind: OptionKind, world: &World, w: &LowLevelRewards) -> f64 {
     let comfort = ((a.acc / v.max_acceleration.max(v.max_braking)).powi(2)
         + (a.psi_dot / v.max_steering_rate).powi(2))
         / 2.0;
-    -(w.speed * speed_error + w.lane * lane_error + w.heading * heading_error + w.comfort * comfort)
+    let (lane, heading) = match kind {
+        OptionKind::ChangeLane => (w.change_lane_lane, w.change_lane_heading),
+        _ => (w.lane, w.heading),
+    };
+    -(w.speed * speed_error + lane * lane_error + heading * heading_error + w.comfort * comfort)
 }
 
 /// The terminal reward of a termination.
