@@ -14,6 +14,7 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 "$venv/bin/python" -m pip install --quiet --upgrade pip
 "$venv/bin/python" -m pip install --quiet "maturin>=1.7,<2" "gymnasium>=1.0" "numpy>=1.24" "pytest>=7"
+"$venv/bin/python" -m pip install --quiet "ray>=2.9,<3"  # the sweeps on Ray (wisemove[sweep])
 PATH="$venv/bin:$PATH" "$venv/bin/python" -m pip install --quiet --no-build-isolation --force-reinstall --no-deps ./python
 # run from the repository root so that the installed package, not python/wisemove, is imported
 "$venv/bin/python" -m pytest -q python/tests

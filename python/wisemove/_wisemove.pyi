@@ -57,6 +57,31 @@ def train_high(
 ) -> dict[str, Any]:
     """`wisemove train high` into `out` (or continue `resume`); a summary dict."""
 
+# sweeps (crates/python/src/sweep.rs): the pieces of `wisemove reproduce table2`
+def stage_seed(seed: int, parts: list[int]) -> int: ...
+def table2_trial_seed(seed: int, option: str, additional_ltl: bool, trial: int) -> int: ...
+def ddpg_config_json(config_json: str | None = None) -> str: ...
+def table2_trial(
+    dir: str,
+    option: str,
+    additional_ltl: bool,
+    steps: int,
+    seed: int,
+    episodes: int,
+    eval_seed: int,
+    config_json: str | None = None,
+    checkpoint_every: int = 10_000,
+) -> float: ...
+def table2_cell(values: list[float]) -> dict[str, Any]: ...
+def paper_table2() -> dict[str, dict[str, tuple[float, float]]]: ...
+def table2_png(
+    path: str,
+    with_ltl: list[tuple[str, list[float]]],
+    without_ltl: list[tuple[str, list[float]]],
+    trials: int,
+    steps: int,
+) -> None: ...
+
 class World:
     """The world with continuous ego control (`[acc, psi_dot]`, physical units)."""
 

@@ -545,10 +545,7 @@ fn table2_trials(dir: &Path, plan: &Table2Plan) -> Result<Vec<Trial>, ReproduceE
                         option: kind.name().into(),
                         steps: plan.steps,
                         additional_ltl,
-                        seed: stage_seed(
-                            plan.seed,
-                            &[2, kind.index() as u64, u64::from(additional_ltl), t as u64],
-                        ),
+                        seed: table2_trial_seed(plan.seed, *kind, additional_ltl, t),
                         scenario: None,
                         config: DdpgConfig::default(),
                     },
@@ -566,43 +563,17 @@ fn table2_trial(
     exec: &Execution,
     progress: ProgressFn<'_>,
 ) -> Result<f64, ReproduceError> {
-    let eval_path = trial.dir.join(EVALUATION_FILE);
-    if eval_path.is_file() {
-        report(progress, &trial.stage, Phase::Cached, 1, 1);
-        let r: OptionReport = read_json(&eval_path)?;
-        return Ok(r.success);
-    }
-    low_stage(&trial.dir, &trial.stage, &trial.run, exec, progress)?;
-    let config = HierarchyConfig::load(&trial.dir.join(HIERARCHY_FILE))?;
-    let scenario = config.scenario().map_err(|why| ReproduceError::Read {
-        path: trial.dir.join(HIERARCHY_FILE),
-        why,
-    })?;
-    let hierarchy = build_hierarchy(&config)?;
-    debug_assert_eq!(hierarchy.library.additional_ltl(), trial.additional_ltl);
-    let policy = hierarchy.low[trial.kind.index()]
-        .as_deref()
-        .ok_or_else(|| ReproduceError::Read {
-            path: trial.dir.join(HIERARCHY_FILE),
-            why: format!("option {} is not in it", trial.kind),
-        })?;
-    let eval_plan = EvalPlan::new(plan.episodes, plan.seed, 1);
-    let total = plan.episodes;
-    let tick = |done: u64| {
-        if done % 10 == 0 || done == total {
-            report(progress, &trial.stage, Phase::Evaluate, done, total);
-        }
-    };
-    let r = evaluate_option_with(
-        trial.kind,
-        policy,
-        &scenario,
-        &hierarchy.library,
-        &eval_plan,
-        &tick,
-    )?;
-    write_json(&eval_path, &r)?;
-    Ok(r.success)
+    debug_assert_eq!(trial.run.additional_ltl, trial.additional_ltl);
+    debug_assert_eq!(trial.run.option, trial.kind.name());
+    run_table2_trial(
+        &trial.dir,
+        &trial.stage,
+        &trial.run,
+        plan.episodes,
+        plan.seed,
+        exec.checkpoint_every_low,
+        progress,
+    )
 }
 
 /// Runs Table 2 in `dir` (see the module docs): trains and evaluates every trial
@@ -648,7 +619,7 @@ pub fn run_table2(
         };
         cells
             .0
-            .push((first.kind.name().to_string(), Cell::of(chunk.to_vec())));
+            .push((first.kind.name().to_string(), table2_cell(chunk.to_vec())));
     }
     let table = Table2 {
         table: 2,
@@ -841,6 +812,79 @@ pub fn run_table3(
     };
     write_json(&dir.join("table3.json"), &table)?;
     Ok(table)
+}
+
+/// The training seed of Table 2's trial `trial` of `kind` with or without the
+/// additional LTL under the protocol seed `seed` (its place in the table).
+pub fn table2_trial_seed(seed: u64, kind: OptionKind, additional_ltl: bool, trial: usize) -> u64 {
+    stage_seed(
+        seed,
+        &[2, kind.index() as u64, u64::from(additional_ltl), trial as u64],
+    )
+}
+
+/// One Table 2 trial in its run directory `dir` (named `stage` in progress
+/// reports): trains the `train low` run `run` unless its policy exists (resuming
+/// from its checkpoint if one is there), then evaluates the policy on `episodes`
+/// option episodes (seeds `eval_seed, eval_seed + 1, ...`) unless `dir` holds its
+/// `evaluation.json`; its success, %. `run_table2` runs every trial through this.
+pub fn run_table2_trial(
+    dir: &Path,
+    stage: &str,
+    run: &LowRun,
+    episodes: u64,
+    eval_seed: u64,
+    checkpoint_every: usize,
+    progress: ProgressFn<'_>,
+) -> Result<f64, ReproduceError> {
+    let eval_path = dir.join(EVALUATION_FILE);
+    if eval_path.is_file() {
+        report(progress, stage, Phase::Cached, 1, 1);
+        let r: OptionReport = read_json(&eval_path)?;
+        return Ok(r.success);
+    }
+    let kind =
+        OptionKind::from_name(&run.option).map_err(|e| plan_error("options", &format!(": {e}")))?;
+    let exec = Execution {
+        checkpoint_every_low: checkpoint_every,
+        ..Execution::default()
+    };
+    low_stage(dir, stage, run, &exec, progress)?;
+    let config = HierarchyConfig::load(&dir.join(HIERARCHY_FILE))?;
+    let scenario = config.scenario().map_err(|why| ReproduceError::Read {
+        path: dir.join(HIERARCHY_FILE),
+        why,
+    })?;
+    let hierarchy = build_hierarchy(&config)?;
+    debug_assert_eq!(hierarchy.library.additional_ltl(), run.additional_ltl);
+    let policy = hierarchy.low[kind.index()]
+        .as_deref()
+        .ok_or_else(|| ReproduceError::Read {
+            path: dir.join(HIERARCHY_FILE),
+            why: format!("option {kind} is not in it"),
+        })?;
+    let eval_plan = EvalPlan::new(episodes, eval_seed, 1);
+    let tick = |done: u64| {
+        if done % 10 == 0 || done == episodes {
+            report(progress, stage, Phase::Evaluate, done, episodes);
+        }
+    };
+    let r = evaluate_option_with(
+        kind,
+        policy,
+        &scenario,
+        &hierarchy.library,
+        &eval_plan,
+        &tick,
+    )?;
+    write_json(&eval_path, &r)?;
+    Ok(r.success)
+}
+
+/// A Table 2 cell from its trials' success values (%), in trial order: mean and
+/// population standard deviation, as `run_table2` computes them.
+pub fn table2_cell(values: Vec<f64>) -> Cell {
+    Cell::of(values)
 }
 
 const WHITE: Rgb = [255, 255, 255];

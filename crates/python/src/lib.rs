@@ -11,7 +11,9 @@
 //! - [`verifier`]: formulas compiled into monitors (`Monitor`);
 //! - [`hierarchy`]: hierarchy files (`Hierarchy`): act, run and evaluate episodes,
 //!   with or without MCTS; and `train low` / `train high` (`train_low`,
-//!   `train_high`) through [`wisemove_backends::runs`].
+//!   `train_high`) through [`wisemove_backends::runs`];
+//! - [`sweep`]: one Table 2 trial, its seeds and the cells' statistics, for the
+//!   sweeps on Ray (`python -m wisemove.sweep`).
 //!
 //! The Gymnasium classes are written in Python on top of these (`python/wisemove`).
 //!
@@ -25,6 +27,7 @@ use pyo3::prelude::*;
 pub mod convert;
 pub mod hierarchy;
 pub mod options;
+pub mod sweep;
 pub mod verifier;
 pub mod world;
 
@@ -42,6 +45,7 @@ fn _wisemove(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(world::episode_trace, m)?)?;
     m.add_function(wrap_pyfunction!(verifier::check_formula, m)?)?;
     verifier::register(m)?;
+    sweep::register(m)?;
     m.add_function(wrap_pyfunction!(hierarchy::train_low, m)?)?;
     m.add_function(wrap_pyfunction!(hierarchy::train_high, m)?)?;
     m.add(

@@ -1,0 +1,184 @@
+//! The pieces of `wisemove reproduce table2` that a sweep (`python -m
+//! wisemove.sweep`, run on Ray) reuses so that a sweep of the Table 2 protocol gives
+//! exactly the numbers of the command: the trial seeds, one trial (train, resume,
+//! evaluate) in its run directory, the cells' statistics, the DDPG configuration
+//! check and the chart.
+
+use std::path::PathBuf;
+
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use wisemove_backends::reproduce::{
+    run_table2_trial, stage_seed as protocol_stage_seed, table2_cell as protocol_cell,
+    table2_chart, table2_trial_seed as protocol_trial_seed, Cells, Table2, PAPER_TABLE2_WITH,
+    PAPER_TABLE2_WITHOUT,
+};
+use wisemove_backends::runs::LowRun;
+use wisemove_backends::DdpgConfig;
+
+use crate::convert::{runtime_error, value_error};
+use crate::options::option_kind;
+
+/// The seed derived from `seed` and a place `parts` (splitmix64 folded over
+/// them), as every protocol of `wisemove reproduce` derives its runs' seeds.
+#[pyfunction]
+pub fn stage_seed(seed: u64, parts: Vec<u64>) -> u64 {
+    protocol_stage_seed(seed, &parts)
+}
+
+/// The training seed of Table 2's trial `trial` of `option` with or without the
+/// additional LTL under the protocol seed `seed`; `ValueError` for an unknown
+/// option.
+#[pyfunction]
+pub fn table2_trial_seed(seed: u64, option: &str, additional_ltl: bool, trial: usize) -> PyResult<u64> {
+    Ok(protocol_trial_seed(seed, option_kind(option)?, additional_ltl, trial))
+}
+
+/// A DDPG configuration: the JSON object `config_json` over the defaults (`None`:
+/// the defaults), checked (an unknown field or an out-of-range value raises
+/// `ValueError` naming it); the whole configuration as JSON.
+#[pyfunction]
+#[pyo3(signature = (config_json=None))]
+pub fn ddpg_config_json(config_json: Option<&str>) -> PyResult<String> {
+    let config: DdpgConfig = match config_json {
+        None => DdpgConfig::default(),
+        Some(t) => serde_json::from_str(t).map_err(|e| value_error(format!("ddpg: {e}")))?,
+    };
+    config.validate().map_err(value_error)?;
+    serde_json::to_string(&config).map_err(runtime_error)
+}
+
+/// One Table 2 trial in the run directory `dir`, as `wisemove reproduce table2`
+/// runs each: trains `option` with DDPG for `steps` steps from `seed` (resuming
+/// from the checkpoint in `dir` if one is there, skipping training if the policy
+/// is), then evaluates it on `episodes` option episodes from `eval_seed` (skipped
+/// if `dir` holds its `evaluation.json`). The GIL is released meanwhile. Returns
+/// the trial's success, %. Bad settings raise `ValueError`, a failed run
+/// `RuntimeError`.
+#[pyfunction]
+#[pyo3(signature = (dir, option, additional_ltl, steps, seed, episodes, eval_seed, config_json=None, checkpoint_every=10_000))]
+#[allow(clippy::too_many_arguments)]
+pub fn table2_trial(
+    py: Python<'_>,
+    dir: PathBuf,
+    option: &str,
+    additional_ltl: bool,
+    steps: usize,
+    seed: u64,
+    episodes: u64,
+    eval_seed: u64,
+    config_json: Option<&str>,
+    checkpoint_every: usize,
+) -> PyResult<f64> {
+    let kind = option_kind(option)?;
+    if steps == 0 {
+        return Err(value_error("steps must be at least 1"));
+    }
+    if episodes == 0 {
+        return Err(value_error("episodes must be at least 1"));
+    }
+    if checkpoint_every == 0 {
+        return Err(value_error("checkpoint_every must be at least 1"));
+    }
+    let config: DdpgConfig = match config_json {
+        None => DdpgConfig::default(),
+        Some(t) => serde_json::from_str(t).map_err(|e| value_error(format!("ddpg: {e}")))?,
+    };
+    config.validate().map_err(value_error)?;
+    let run = LowRun {
+        option: kind.name().into(),
+        steps,
+        additional_ltl,
+        seed,
+        scenario: None,
+        config,
+    };
+    let stage = dir.display().to_string();
+    py.detach(|| {
+        run_table2_trial(
+            &dir,
+            &stage,
+            &run,
+            episodes,
+            eval_seed,
+            checkpoint_every,
+            &|_| {},
+        )
+    })
+    .map_err(runtime_error)
+}
+
+/// A Table 2 cell from its trials' success values (%, in trial order): a dict of
+/// `mean`, `std` (population), `trials` and `values`, computed as `wisemove
+/// reproduce table2` computes them.
+#[pyfunction]
+pub fn table2_cell<'py>(py: Python<'py>, values: Vec<f64>) -> PyResult<Bound<'py, PyDict>> {
+    let c = protocol_cell(values);
+    let d = PyDict::new(py);
+    d.set_item("mean", c.mean)?;
+    d.set_item("std", c.std)?;
+    d.set_item("trials", c.trials)?;
+    d.set_item("values", c.values)?;
+    Ok(d)
+}
+
+/// The paper's Table 2: `{"with": {option: (mean, std)}, "without": {...}}`, %.
+#[pyfunction]
+pub fn paper_table2<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (row, values) in [("with", PAPER_TABLE2_WITH), ("without", PAPER_TABLE2_WITHOUT)] {
+        let cells = PyDict::new(py);
+        for kind in wisemove_options::OptionKind::ALL {
+            cells.set_item(kind.name(), values[kind.index()])?;
+        }
+        d.set_item(row, cells)?;
+    }
+    Ok(d)
+}
+
+/// Writes the chart of `wisemove reproduce table2` (`table2.png`) to `path` for
+/// the cells `with_ltl` and `without_ltl` (option name to its trials' success values, %,
+/// in the paper's option order), `trials` per cell and `steps` per trial.
+#[pyfunction]
+pub fn table2_png(
+    path: PathBuf,
+    with_ltl: Vec<(String, Vec<f64>)>,
+    without_ltl: Vec<(String, Vec<f64>)>,
+    trials: usize,
+    steps: usize,
+) -> PyResult<()> {
+    let cells = |row: Vec<(String, Vec<f64>)>| -> PyResult<Cells> {
+        row.into_iter()
+            .map(|(name, values)| {
+                let kind = option_kind(&name)?;
+                Ok((kind.name().to_string(), protocol_cell(values)))
+            })
+            .collect::<PyResult<Vec<_>>>()
+            .map(Cells)
+    };
+    let table = Table2 {
+        table: 2,
+        with: cells(with_ltl)?,
+        without: cells(without_ltl)?,
+        steps,
+        episodes: 0,
+        trials,
+        seed: 0,
+        wall_seconds: 0.0,
+    };
+    let bytes = wisemove_backends::plot::png_bytes(&table2_chart(&table))
+        .map_err(|e| runtime_error(format!("encoding {}: {e}", path.display())))?;
+    wisemove_backends::checkpoint::atomic_write(&path, &bytes).map_err(runtime_error)
+}
+
+/// Registers this module's functions and constants.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(stage_seed, m)?)?;
+    m.add_function(wrap_pyfunction!(table2_trial_seed, m)?)?;
+    m.add_function(wrap_pyfunction!(ddpg_config_json, m)?)?;
+    m.add_function(wrap_pyfunction!(table2_trial, m)?)?;
+    m.add_function(wrap_pyfunction!(table2_cell, m)?)?;
+    m.add_function(wrap_pyfunction!(paper_table2, m)?)?;
+    m.add_function(wrap_pyfunction!(table2_png, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,221 @@
+"""Sweeps on a local Ray (`python -m wisemove.sweep`): a tiny Table 2 sweep gives
+exactly the JSON and the table of `wisemove reproduce table2` with the same
+settings; a re-run skips finished runs; another sweep into the same directory, a
+malformed file, an unknown option or field and an unwritable --out are refused
+with exit code 2 and nothing on stdout; a grid adds one entry per point."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from conftest import ROOT, cli_binary
+
+ray = pytest.importorskip("ray", reason="wisemove[sweep] (ray) is not installed")
+
+from wisemove import _wisemove  # noqa: E402
+from wisemove import sweep as sweep_cli  # noqa: E402
+from wisemove._sweep_plan import load  # noqa: E402
+
+TINY = {
+    "seed": 3,
+    "train": {"options": ["Stop", "Wait"], "trials": 2, "steps": 300},
+    "evaluate": {"episodes": 5},
+}
+
+
+def _write(path: Path, doc: object) -> Path:
+    path.write_text(json.dumps(doc) if not isinstance(doc, str) else doc)
+    return path
+
+
+def _sweep(args: list[str], timeout: float = 300) -> subprocess.CompletedProcess[str]:
+    env = {**os.environ, "WISEMOVE_PROGRESS_EVERY": "1"}
+    return subprocess.run(
+        [sys.executable, "-m", "wisemove.sweep", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        cwd=ROOT,
+        env=env,
+    )
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, subprocess.CompletedProcess[str]]:
+    tmp = tmp_path_factory.mktemp("sweep")
+    file = _write(tmp / "tiny.json", TINY)
+    out = tmp / "out"
+    p = _sweep([str(file), "--out", str(out), "--num-cpus", "2", "--checkpoint-every", "100"])
+    assert p.returncode == 0, p.stderr
+    return file, out, p
+
+
+def test_a_tiny_sweep_gives_the_table2_document_and_progress(tiny) -> None:
+    file, out, p = tiny
+    doc = json.loads((out / "table2.json").read_text())
+    assert doc["table"] == 2
+    assert list(doc["with"]) == ["Stop", "Wait"] and list(doc["without"]) == ["Stop", "Wait"]
+    for row in ("with", "without"):
+        for cell in doc[row].values():
+            assert cell["trials"] == 2 and len(cell["values"]) == 2
+            assert all(0.0 <= v <= 100.0 for v in cell["values"])
+    assert (doc["steps"], doc["episodes"], doc["trials"], doc["seed"]) == (300, 5, 2, 3)
+    assert (out / "table2.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # every run is one directory of `reproduce table2`'s layout, with its seed
+    results = json.loads((out / "results.json").read_text())
+    assert results["done"] == results["total"] == 8
+    for r in results["runs"]:
+        assert r["seed"] == _wisemove.table2_trial_seed(3, r["option"], r["additional_ltl"], r["trial"])
+        assert r["attempts"] == 1 and r["cpu_seconds"] > 0
+        assert (out / "table2" / r["name"] / "evaluation.json").is_file()
+    assert "runs done" in p.stderr and "ETA" in p.stderr and "failed" in p.stderr
+    assert p.stdout.startswith("Table 2: % success")
+    assert "(8 stages run, 0 already done)" in p.stdout
+
+
+def test_the_sweep_equals_wisemove_reproduce_table2(tiny, tmp_path: Path) -> None:
+    binary = cli_binary()
+    if binary is None:
+        pytest.skip("the wisemove binary is not built (cargo build --release)")
+    _, out, p = tiny
+    ref = tmp_path / "reproduce"
+    r = subprocess.run(
+        [binary, "reproduce", "table2", "--trials", "2", "--steps", "300", "--episodes", "5",
+         "--options", "Stop,Wait", "--seed", "3", "--jobs", "2", "--checkpoint-every", "100",
+         "--out", str(ref)],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert r.returncode == 0, r.stderr
+    mine = json.loads((out / "table2.json").read_text())
+    theirs = json.loads((ref / "table2.json").read_text())
+    for key in ("table", "with", "without", "steps", "episodes", "trials", "seed"):
+        assert mine[key] == theirs[key], key
+    # the same printed table (the wall time aside)
+    assert p.stdout.splitlines()[:-1] == r.stdout.splitlines()[:-1]
+    for name in ("with/Stop/trial-1", "without/Wait/trial-0"):
+        a = json.loads((out / "table2" / name / "evaluation.json").read_text())
+        b = json.loads((ref / "table2" / name / "evaluation.json").read_text())
+        assert a == b
+
+
+def test_a_rerun_skips_finished_runs_and_another_sweep_is_refused(tiny, tmp_path: Path) -> None:
+    file, out, _ = tiny
+    before = json.loads((out / "table2.json").read_text())
+    p = _sweep([str(file), "--out", str(out)])
+    assert p.returncode == 0, p.stderr
+    assert "(0 stages run, 8 already done)" in p.stdout
+    after = json.loads((out / "table2.json").read_text())
+    assert after["with"] == before["with"] and after["without"] == before["without"]
+    other = _write(tmp_path / "other.json", {**TINY, "train": {**TINY["train"], "steps": 400}})
+    p = _sweep([str(other), "--out", str(out)])
+    assert p.returncode == 2 and p.stdout == ""
+    assert "made by another sweep" in p.stderr and "train.steps is 300 there, 400 here" in p.stderr
+
+
+@pytest.mark.parametrize(
+    ("doc", "needle"),
+    [
+        ("{\"train\": ", "not JSON: line 1"),
+        ({"train": {"options": ["Stp"]}}, "train.options[0]: unknown option \"Stp\""),
+        ({"train": {"stpes": 3}}, "train.stpes: unknown field"),
+        ({"evaluate": {"episodes": 0}}, "evaluate.episodes: must be an integer"),
+        ({"train": {"ddpg": {"gama": 0.9}}}, "train.ddpg: ddpg: unknown field `gama`"),
+        ({"train": {"ddpg": {"tau": 2.0}}}, "ddpg.tau"),
+        ({"train": {"grid": {"actor_adam.rate": [0.1]}}}, "unknown DdpgConfig field 'actor_adam.rate'"),
+        ({"train": {"grid": {"batch_size": [0]}}}, "batch_size"),
+        ({"train": {"trials": 2, "seeds": [1, 2]}}, "give trials or seeds, not both"),
+        ({"train": {"steps": True}}, "train.steps: must be an integer"),
+    ],
+)
+def test_bad_sweep_files_are_refused_naming_what_and_where(tmp_path: Path, capsys, doc, needle) -> None:
+    file = _write(tmp_path / "bad.json", doc)
+    code = sweep_cli.main([str(file), "--out", str(tmp_path / "out")])
+    captured = capsys.readouterr()
+    assert code == 2 and captured.out == ""
+    assert str(file) in captured.err and needle in captured.err, captured.err
+    assert not (tmp_path / "out").exists()
+
+
+def test_bad_flags_and_unusable_out_are_refused(tmp_path: Path, capsys) -> None:
+    file = _write(tmp_path / "tiny.json", TINY)
+    blocker = tmp_path / "a-file"
+    blocker.write_text("x")
+    cases = [
+        ([str(file), "--out", str(blocker)], "not a directory"),
+        ([str(file), "--out", str(blocker / "sub")], "cannot create it"),
+        ([str(tmp_path / "missing.json"), "--out", str(tmp_path / "o")], "cannot read it"),
+        ([str(file)], "--out"),
+        ([str(file), "--out", str(tmp_path / "o"), "--max-retries", "-1"], "--max-retries"),
+        ([str(file), "--out", str(tmp_path / "o"), "--address", "127.0.0.1:1"], "no Ray head answers"),
+    ]
+    (tmp_path / "full").mkdir()
+    (tmp_path / "full" / "x").write_text("x")
+    cases.append(([str(file), "--out", str(tmp_path / "full")], "holds no sweep"))
+    if os.geteuid() != 0:
+        ro = tmp_path / "ro"
+        ro.mkdir()
+        ro.chmod(0o500)
+        cases.append(([str(file), "--out", str(ro / "out")], "cannot create it"))
+    for argv, needle in cases:
+        code = sweep_cli.main(argv)
+        captured = capsys.readouterr()
+        assert code == 2 and captured.out == "", argv
+        assert needle in captured.err, (argv, captured.err)
+
+
+def test_an_unwritable_out_is_refused_in_a_subprocess(tmp_path: Path) -> None:
+    file = _write(tmp_path / "tiny.json", TINY)
+    p = _sweep([str(file), "--out", "/proc/wisemove-sweep"])
+    assert p.returncode == 2 and p.stdout == ""
+    assert "--out /proc/wisemove-sweep" in p.stderr
+
+
+def test_the_shipped_sweep_files_parse() -> None:
+    for path in sorted((ROOT / "configs" / "sweeps").glob("*.json")):
+        s = load(str(path))
+        assert s.runs("/tmp/x"), path
+    table2 = load(str(ROOT / "configs" / "sweeps" / "table2.json"))
+    assert (table2.trials, table2.steps, table2.episodes, len(table2.runs("d"))) == (10, 100_000, 100, 100)
+    grid = load(str(ROOT / "configs" / "sweeps" / "grid.json"))
+    assert len(grid.points) == 4 and {c["batch_size"] for c in grid.configs} == {64, 128}
+
+
+def test_a_grid_adds_one_entry_per_point_with_paired_seeds(tmp_path: Path) -> None:
+    doc = {
+        "seed": 1,
+        "train": {
+            "options": ["Stop"],
+            "additional_ltl": True,
+            "trials": 2,
+            "steps": 300,
+            "ddpg": {"warmup_steps": 100},
+            "grid": {"actor_adam.lr": [0.001, 0.0001]},
+        },
+        "evaluate": {"episodes": 5},
+    }
+    file = _write(tmp_path / "grid.json", doc)
+    out = tmp_path / "out"
+    p = _sweep([str(file), "--out", str(out), "--num-cpus", "2"])
+    assert p.returncode == 0, p.stderr
+    result = json.loads((out / "table2.json").read_text())
+    assert [pt["point"] for pt in result["points"]] == [{"actor_adam.lr": 0.001}, {"actor_adam.lr": 0.0001}]
+    assert [pt["ddpg"]["actor_adam"]["lr"] for pt in result["points"]] == [0.001, 0.0001]
+    for pt in result["points"]:
+        assert pt["without"] == {} and pt["with"]["Stop"]["trials"] == 2
+        assert pt["ddpg"]["warmup_steps"] == 100
+    runs = json.loads((out / "results.json").read_text())["runs"]
+    by_point = [[r["seed"] for r in runs if r["point"] == g] for g in (0, 1)]
+    assert by_point[0] == by_point[1] and len(set(by_point[0])) == 2
+    for g in (0, 1):
+        run = json.loads((out / f"point-{g}" / "table2" / "with" / "Stop" / "trial-0" / "run.json").read_text())
+        assert run["config"]["actor_adam"]["lr"] == doc["train"]["grid"]["actor_adam.lr"][g]
+        assert (out / f"point-{g}" / "table2.png").is_file()
+    lines = p.stdout.splitlines()
+    assert any("actor_adam.lr=0.001 " in line for line in lines)
+    assert any("actor_adam.lr=0.0001" in line for line in lines)

@@ -1,0 +1,405 @@
+"""Sweep files: parsing, checking and expanding into runs (no Ray needed here).
+
+A sweep file is a JSON object (every key optional; an unknown key is an error)::
+
+    {
+      "seed": 0,
+      "train": {
+        "options": ["KeepLane", "Stop", "Wait", "Follow", "ChangeLane"],
+        "additional_ltl": [false, true],
+        "trials": 10,
+        "steps": 100000,
+        "ddpg": {},
+        "grid": {}
+      },
+      "evaluate": {"episodes": 100, "seed": 0}
+    }
+
+``train.seeds`` (a list of training seeds, one per trial) may replace
+``train.trials``; ``train.grid`` maps a ``DdpgConfig`` field (``batch_size``, or a
+dotted path into a nested one: ``actor_adam.lr``, ``noise.sigma``) to the list of
+values to try, and the sweep trains every trial at every point of the grid's
+cartesian product. See docs/sweeps.md.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import json
+import os
+from dataclasses import dataclass, field
+from typing import Any
+
+from . import _wisemove
+
+#: Run directories of a sweep without a grid: those of ``wisemove reproduce table2``.
+TABLE2_DIR = "table2"
+#: The settings of a sweep's output directory.
+PLAN_FILE = "sweep.json"
+#: Results of the runs finished so far, rewritten as each one finishes.
+RESULTS_FILE = "results.json"
+#: The table (the JSON of ``wisemove reproduce table2``, or one entry per grid point).
+TABLE_FILE = "table2.json"
+#: The chart of a sweep without a grid (per grid point: ``point-<g>/table2.png``).
+CHART_FILE = "table2.png"
+#: Each attempt of a run (its node and process), appended in its run directory.
+ATTEMPTS_FILE = "sweep-attempts.jsonl"
+#: The per-trial evaluation report ``wisemove reproduce table2`` writes.
+EVALUATION_FILE = "evaluation.json"
+
+_U64 = 2**64
+
+
+class SweepError(ValueError):
+    """A sweep file, flag or output directory that cannot be used (exit code 2)."""
+
+
+@dataclass(frozen=True)
+class Run:
+    """One training run of a sweep: one trial of one cell at one grid point."""
+
+    point: int
+    additional_ltl: bool
+    option: str
+    trial: int
+    seed: int
+    dir: str
+    config_json: str
+    #: Its place, e.g. ``point-1/with/Stop/trial-3`` (``with/Stop/trial-3`` without
+    #: a grid).
+    name: str
+
+    @property
+    def row(self) -> str:
+        """``with`` or ``without`` (the additional LTL)."""
+        return "with" if self.additional_ltl else "without"
+
+
+@dataclass
+class Sweep:
+    """A checked sweep file: what to train and evaluate."""
+
+    seed: int
+    options: list[str]
+    additional_ltl: list[bool]
+    trials: int
+    seeds: list[int] | None
+    steps: int
+    episodes: int
+    eval_seed: int
+    ddpg: dict[str, Any]
+    grid: dict[str, list[Any]]
+    #: Full DdpgConfig per grid point (one point when there is no grid).
+    configs: list[dict[str, Any]] = field(default_factory=list)
+    #: The grid value per point: ``{"actor_adam.lr": 0.001, ...}`` (``{}`` without).
+    points: list[dict[str, Any]] = field(default_factory=list)
+
+    def normalized(self) -> dict[str, Any]:
+        """The sweep with every default filled in: what ``DIR/sweep.json`` holds and
+        what a re-run into the same directory must match."""
+        train: dict[str, Any] = {
+            "options": self.options,
+            "additional_ltl": self.additional_ltl,
+            "steps": self.steps,
+            "ddpg": self.ddpg,
+            "grid": self.grid,
+        }
+        if self.seeds is None:
+            train["trials"] = self.trials
+        else:
+            train["seeds"] = self.seeds
+        return {
+            "seed": self.seed,
+            "train": train,
+            "evaluate": {"episodes": self.episodes, "seed": self.eval_seed},
+        }
+
+    def runs(self, out: str) -> list[Run]:
+        """Every run, in the order of ``wisemove reproduce table2``'s trials (per grid
+        point: without then with the additional LTL, options in the file's order,
+        trials in order). Trial ``t`` of a cell has the same training seed at every
+        grid point (a paired comparison of the points)."""
+        runs = []
+        for g, config in enumerate(self.configs):
+            base = os.path.join(out, TABLE2_DIR) if not self.grid else os.path.join(
+                out, f"point-{g}", TABLE2_DIR
+            )
+            config_json = json.dumps(config, sort_keys=True)
+            for ltl in (False, True):
+                if ltl not in self.additional_ltl:
+                    continue
+                row = "with" if ltl else "without"
+                for option in self.options:
+                    for t in range(self.trials):
+                        seed = (
+                            self.seeds[t]
+                            if self.seeds is not None
+                            else _wisemove.table2_trial_seed(self.seed, option, ltl, t)
+                        )
+                        name = f"{row}/{option}/trial-{t}"
+                        runs.append(
+                            Run(
+                                name=name if not self.grid else f"point-{g}/{name}",
+                                point=g,
+                                additional_ltl=ltl,
+                                option=option,
+                                trial=t,
+                                seed=seed,
+                                dir=os.path.join(base, row, option, f"trial-{t}"),
+                                config_json=config_json,
+                            )
+                        )
+        return runs
+
+
+def _where(source: str, path: str) -> str:
+    return f"{source}: {path}" if path else source
+
+
+def _check_keys(obj: Any, allowed: set[str], source: str, path: str) -> dict[str, Any]:
+    if not isinstance(obj, dict):
+        raise SweepError(f"{_where(source, path or '(top level)')}: must be a JSON object, got {_kind(obj)}")
+    unknown = [k for k in obj if k not in allowed]
+    if unknown:
+        key = f"{path}.{unknown[0]}" if path else unknown[0]
+        raise SweepError(
+            f"{source}: {key}: unknown field (known: {', '.join(sorted(allowed))})"
+        )
+    return obj
+
+
+def _kind(v: Any) -> str:
+    if isinstance(v, bool):
+        return f"the boolean {json.dumps(v)}"
+    if v is None:
+        return "null"
+    if isinstance(v, (int, float)):
+        return f"the number {json.dumps(v)}"
+    if isinstance(v, str):
+        return f"the string {json.dumps(v)}"
+    if isinstance(v, list):
+        return "a list"
+    return "an object"
+
+
+def _int(v: Any, source: str, path: str, low: int, high: int = _U64 - 1) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or not low <= v <= high:
+        raise SweepError(f"{source}: {path}: must be an integer in [{low}, {high}], got {_kind(v)}")
+    return v
+
+
+def _set_path(config: dict[str, Any], dotted: str, value: Any, source: str, where: str) -> None:
+    parts = dotted.split(".")
+    node: Any = config
+    for i, part in enumerate(parts):
+        if not isinstance(node, dict) or part not in node:
+            known = ", ".join(sorted(node)) if isinstance(node, dict) else "none: not an object"
+            raise SweepError(
+                f"{source}: {where}: unknown DdpgConfig field {'.'.join(parts[: i + 1])!r} (known here: {known})"
+            )
+        if i == len(parts) - 1:
+            node[part] = copy.deepcopy(value)
+        else:
+            if node[part] is None:
+                raise SweepError(f"{source}: {where}: {'.'.join(parts[: i + 1])} is null, not an object")
+            node = node[part]
+
+
+def _ddpg(config: dict[str, Any], source: str, where: str) -> dict[str, Any]:
+    try:
+        return json.loads(_wisemove.ddpg_config_json(json.dumps(config)))
+    except ValueError as e:
+        raise SweepError(f"{source}: {where}: {e}") from None
+
+
+def parse(doc: Any, source: str) -> Sweep:
+    """Checks the parsed sweep file ``doc`` (from ``source``, named in errors)."""
+    top = _check_keys(doc, {"seed", "train", "evaluate", "description"}, source, "")
+    if "description" in top and not isinstance(top["description"], str):
+        raise SweepError(f"{source}: description: must be a string, got {_kind(top['description'])}")
+    seed = _int(top.get("seed", 0), source, "seed", 0)
+    train = _check_keys(
+        top.get("train", {}),
+        {"options", "additional_ltl", "trials", "seeds", "steps", "ddpg", "grid"},
+        source,
+        "train",
+    )
+    evaluate = _check_keys(top.get("evaluate", {}), {"episodes", "seed"}, source, "evaluate")
+
+    known = list(_wisemove.OPTION_NAMES)
+    options = train.get("options", known)
+    if not isinstance(options, list) or not options:
+        raise SweepError(f"{source}: train.options: must be a non-empty list of option names, got {_kind(options)}")
+    for i, name in enumerate(options):
+        if name not in known:
+            raise SweepError(
+                f"{source}: train.options[{i}]: unknown option {json.dumps(name)} (known: {', '.join(known)})"
+            )
+    if len(set(options)) != len(options):
+        raise SweepError(f"{source}: train.options: lists an option twice")
+
+    ltl = train.get("additional_ltl", [False, True])
+    if isinstance(ltl, bool):
+        ltl = [ltl]
+    if not isinstance(ltl, list) or not ltl or not all(isinstance(v, bool) for v in ltl):
+        raise SweepError(
+            f"{source}: train.additional_ltl: must be true, false or a non-empty list of them, got {_kind(ltl)}"
+        )
+    if len(set(ltl)) != len(ltl):
+        raise SweepError(f"{source}: train.additional_ltl: lists a value twice")
+
+    seeds = None
+    if "seeds" in train:
+        if "trials" in train:
+            raise SweepError(f"{source}: train: give trials or seeds, not both")
+        seeds = train["seeds"]
+        if not isinstance(seeds, list) or not seeds:
+            raise SweepError(f"{source}: train.seeds: must be a non-empty list of seeds, got {_kind(seeds)}")
+        seeds = [_int(s, source, f"train.seeds[{i}]", 0) for i, s in enumerate(seeds)]
+        trials = len(seeds)
+    else:
+        trials = _int(train.get("trials", 10), source, "train.trials", 1, 1_000_000)
+    steps = _int(train.get("steps", 100_000), source, "train.steps", 1, 10**12)
+    episodes = _int(evaluate.get("episodes", 100), source, "evaluate.episodes", 1, 10**9)
+    eval_seed = _int(evaluate.get("seed", seed), source, "evaluate.seed", 0)
+
+    ddpg = train.get("ddpg", {})
+    if not isinstance(ddpg, dict):
+        raise SweepError(f"{source}: train.ddpg: must be a JSON object of DdpgConfig fields, got {_kind(ddpg)}")
+    base = _ddpg(ddpg, source, "train.ddpg")
+
+    grid = train.get("grid", {})
+    if not isinstance(grid, dict):
+        raise SweepError(f"{source}: train.grid: must be a JSON object (field: list of values), got {_kind(grid)}")
+    for key, values in grid.items():
+        if not isinstance(values, list) or not values:
+            raise SweepError(f"{source}: train.grid.{key}: must be a non-empty list of values, got {_kind(values)}")
+    keys = list(grid)
+    configs, points = [], []
+    for combo in itertools.product(*(range(len(grid[k])) for k in keys)):
+        config = copy.deepcopy(base)
+        point = {}
+        for key, i in zip(keys, combo):
+            value = grid[key][i]
+            _set_path(config, key, value, source, f"train.grid.{key}[{i}]")
+            point[key] = value
+        where = "train.grid " + " ".join(f"{k}={json.dumps(v)}" for k, v in point.items())
+        configs.append(_ddpg(config, source, where) if keys else config)
+        points.append(point)
+    if len({json.dumps(c, sort_keys=True) for c in configs}) != len(configs):
+        raise SweepError(f"{source}: train.grid: two points give the same DdpgConfig (a value listed twice?)")
+    return Sweep(
+        seed=seed,
+        options=list(options),
+        additional_ltl=[v for v in (False, True) if v in ltl],
+        trials=trials,
+        seeds=seeds,
+        steps=steps,
+        episodes=episodes,
+        eval_seed=eval_seed,
+        ddpg=ddpg,
+        grid=grid,
+        configs=configs,
+        points=points,
+    )
+
+
+def load(path: str) -> Sweep:
+    """Reads and checks the sweep file at ``path``."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            text = f.read()
+    except OSError as e:
+        raise SweepError(f"{path}: cannot read it: {e.strerror or e}") from None
+    except UnicodeDecodeError as e:
+        raise SweepError(f"{path}: not UTF-8 text: {e}") from None
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise SweepError(f"{path}: not JSON: line {e.lineno} column {e.colno}: {e.msg}") from None
+    return parse(doc, path)
+
+
+def _first_difference(a: Any, b: Any, path: str = "") -> str | None:
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in list(a) + [k for k in b if k not in a]:
+            d = _first_difference(a.get(k), b.get(k), f"{path}.{k}" if path else k)
+            if d is not None:
+                return d
+        return None
+    return None if a == b else path
+
+
+def prepare_out(out: str, sweep: Sweep) -> bool:
+    """Makes ``out`` ready for ``sweep``: creates it (or checks it holds the same
+    sweep), writes ``sweep.json``; whether it held the sweep already. Raises
+    ``SweepError`` for a file, an unwritable place, a directory of something else
+    or of another sweep."""
+    wanted = sweep.normalized()
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise SweepError(f"--out {out}: exists and is not a directory")
+    try:
+        os.makedirs(out, exist_ok=True)
+    except OSError as e:
+        raise SweepError(f"--out {out}: cannot create it: {e.strerror or e}") from None
+    plan_path = os.path.join(out, PLAN_FILE)
+    if os.path.isfile(plan_path):
+        try:
+            with open(plan_path, encoding="utf-8") as f:
+                found = json.load(f)
+        except (OSError, ValueError) as e:
+            raise SweepError(f"--out {out}: cannot read {plan_path}: {e}") from None
+        diff = _first_difference(found, wanted)
+        if diff is not None:
+            def at(doc: Any) -> Any:
+                for part in diff.split("."):
+                    doc = doc.get(part) if isinstance(doc, dict) else None
+                return doc
+
+            raise SweepError(
+                f"--out {out}: made by another sweep ({diff} is {json.dumps(at(found))} there, "
+                f"{json.dumps(at(wanted))} here; {plan_path}); use the same sweep file or another --out"
+            )
+        probe_writable(out)
+        return True
+    if os.listdir(out):
+        raise SweepError(
+            f"--out {out}: is not empty and holds no sweep (no {plan_path}); give an empty or new directory"
+        )
+    probe_writable(out)
+    write_json(plan_path, wanted)
+    return False
+
+
+def probe_writable(out: str) -> None:
+    """Raises ``SweepError`` unless a file can be written in ``out``."""
+    probe = os.path.join(out, f".write-probe-{os.getpid()}")
+    try:
+        with open(probe, "w", encoding="utf-8") as f:
+            f.write("x")
+        os.remove(probe)
+    except OSError as e:
+        raise SweepError(f"--out {out}: cannot write in it: {e.strerror or e}") from None
+
+
+def write_json(path: str, value: Any) -> None:
+    """Writes ``value`` as pretty JSON to ``path`` atomically (a temporary file
+    renamed over it)."""
+    tmp = f"{path}.tmp-{os.getpid()}"
+    with open(tmp, "w", encoding="utf-8") as f:
+        json.dump(value, f, indent=2)
+        f.write("\n")
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def finished_success(run: Run) -> float | None:
+    """The success (%) of a run whose evaluation is in its directory, else ``None``."""
+    path = os.path.join(run.dir, EVALUATION_FILE)
+    try:
+        with open(path, encoding="utf-8") as f:
+            return float(json.load(f)["success"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
