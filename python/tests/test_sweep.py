@@ -22,6 +22,41 @@ from wisemove import _wisemove  # noqa: E402
 from wisemove import sweep as sweep_cli  # noqa: E402
 from wisemove._sweep_plan import load  # noqa: E402
 
+#: Run as `python -c LOOPBACK_EXEC CMD...`: brings the loopback interface up and
+#: executes CMD. In a network namespace of its own (`unshare -n`) Ray then finds no
+#: address but 127.0.0.1, so every connection of the test stays on loopback.
+LOOPBACK_EXEC = """
+import fcntl, os, socket, struct, sys
+with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+    flags = struct.unpack("16sH", fcntl.ioctl(s, 0x8913, struct.pack("16sH", b"lo", 0)))[1]
+    fcntl.ioctl(s, 0x8914, struct.pack("16sH", b"lo", flags | 1))
+os.execvp(sys.argv[1], sys.argv[1:])
+"""
+
+
+def _namespaces_work() -> bool:
+    try:
+        p = subprocess.run(
+            ["unshare", "-n", sys.executable, "-c", LOOPBACK_EXEC, "true"],
+            capture_output=True, timeout=30,
+        )
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+    return p.returncode == 0
+
+
+#: Whether this machine lets the tests make network namespaces (root, util-linux).
+NAMESPACES = _namespaces_work()
+
+
+def loopback(cmd: list[str]) -> list[str]:
+    """`cmd` in a network namespace of its own with only loopback (when the machine
+    allows one; else `cmd` as it is)."""
+    if not NAMESPACES:
+        return cmd
+    return ["unshare", "-n", sys.executable, "-c", LOOPBACK_EXEC, *cmd]
+
+
 TINY = {
     "seed": 3,
     "train": {"options": ["Stop", "Wait"], "trials": 2, "steps": 300},
@@ -37,7 +72,7 @@ def _write(path: Path, doc: object) -> Path:
 def _sweep(args: list[str], timeout: float = 300) -> subprocess.CompletedProcess[str]:
     env = {**os.environ, "WISEMOVE_PROGRESS_EVERY": "1"}
     return subprocess.run(
-        [sys.executable, "-m", "wisemove.sweep", *args],
+        loopback([sys.executable, "-m", "wisemove.sweep", *args]),
         capture_output=True,
         text=True,
         timeout=timeout,

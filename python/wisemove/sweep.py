@@ -358,8 +358,19 @@ def run_sweep(
 def main(argv: list[str] | None = None) -> int:
     """The command line: exit code 0 (done), 1 (runs failed, Ray unusable), 2 (bad
     input: nothing on stdout)."""
+    # Ray prints its own messages (a retried task, a lost node) on stdout: while the
+    # sweep runs, file descriptor 1 and sys.stdout go to stderr; stdout gets the table.
     try:
-        args = _parser().parse_args(argv)
+        args = _parser().parse_args(argv)  # --help goes to stdout
+    except SweepError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    sys.stdout.flush()
+    saved_fd = os.dup(1)
+    saved_stdout = sys.stdout
+    os.dup2(2, 1)
+    sys.stdout = sys.stderr
+    try:
         _, text = run_sweep(
             args.sweep,
             args.out,
@@ -377,6 +388,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted: a re-run of the same sweep continues where this one stopped", file=sys.stderr)
         return 130
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved_fd, 1)
+        os.close(saved_fd)
+        sys.stdout = saved_stdout
     print(text, flush=True)
     return 0
 
