@@ -6,6 +6,7 @@ with exit code 2 and nothing on stdout; a grid adds one entry per point."""
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import subprocess
@@ -16,7 +17,10 @@ import pytest
 
 from conftest import ROOT, cli_binary
 
-ray = pytest.importorskip("ray", reason="wisemove[sweep] (ray) is not installed")
+#: The tests that run sweeps need Ray (`wisemove[sweep]`; test.sh installs it).
+needs_ray = pytest.mark.skipif(
+    importlib.util.find_spec("ray") is None, reason="wisemove[sweep] (ray) is not installed"
+)
 
 from wisemove import _wisemove  # noqa: E402
 from wisemove import sweep as sweep_cli  # noqa: E402
@@ -91,6 +95,7 @@ def tiny(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, subproce
     return file, out, p
 
 
+@needs_ray
 def test_a_tiny_sweep_gives_the_table2_document_and_progress(tiny) -> None:
     file, out, p = tiny
     doc = json.loads((out / "table2.json").read_text())
@@ -114,6 +119,7 @@ def test_a_tiny_sweep_gives_the_table2_document_and_progress(tiny) -> None:
     assert "(8 stages run, 0 already done)" in p.stdout
 
 
+@needs_ray
 def test_the_sweep_equals_wisemove_reproduce_table2(tiny, tmp_path: Path) -> None:
     binary = cli_binary()
     if binary is None:
@@ -139,6 +145,7 @@ def test_the_sweep_equals_wisemove_reproduce_table2(tiny, tmp_path: Path) -> Non
         assert a == b
 
 
+@needs_ray
 def test_a_rerun_skips_finished_runs_and_another_sweep_is_refused(tiny, tmp_path: Path) -> None:
     file, out, _ = tiny
     before = json.loads((out / "table2.json").read_text())
@@ -153,6 +160,7 @@ def test_a_rerun_skips_finished_runs_and_another_sweep_is_refused(tiny, tmp_path
     assert "made by another sweep" in p.stderr and "train.steps is 300 there, 400 here" in p.stderr
 
 
+@needs_ray
 @pytest.mark.parametrize(
     ("doc", "needle"),
     [
@@ -177,6 +185,7 @@ def test_bad_sweep_files_are_refused_naming_what_and_where(tmp_path: Path, capsy
     assert not (tmp_path / "out").exists()
 
 
+@needs_ray
 def test_bad_flags_and_unusable_out_are_refused(tmp_path: Path, capsys) -> None:
     file = _write(tmp_path / "tiny.json", TINY)
     blocker = tmp_path / "a-file"
@@ -204,6 +213,7 @@ def test_bad_flags_and_unusable_out_are_refused(tmp_path: Path, capsys) -> None:
         assert needle in captured.err, (argv, captured.err)
 
 
+@needs_ray
 def test_an_unwritable_out_is_refused_in_a_subprocess(tmp_path: Path) -> None:
     file = _write(tmp_path / "tiny.json", TINY)
     p = _sweep([str(file), "--out", "/proc/wisemove-sweep"])
@@ -221,6 +231,7 @@ def test_the_shipped_sweep_files_parse() -> None:
     assert len(grid.points) == 4 and {c["batch_size"] for c in grid.configs} == {64, 128}
 
 
+@needs_ray
 def test_a_grid_adds_one_entry_per_point_with_paired_seeds(tmp_path: Path) -> None:
     doc = {
         "seed": 1,
@@ -254,3 +265,12 @@ def test_a_grid_adds_one_entry_per_point_with_paired_seeds(tmp_path: Path) -> No
     lines = p.stdout.splitlines()
     assert any("actor_adam.lr=0.001 " in line for line in lines)
     assert any("actor_adam.lr=0.0001" in line for line in lines)
+
+
+def test_without_ray_the_sweep_says_how_to_install_it(tmp_path: Path, capsys, monkeypatch) -> None:
+    file = _write(tmp_path / "tiny.json", TINY)
+    monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` raises ImportError
+    code = sweep_cli.main([str(file), "--out", str(tmp_path / "out")])
+    captured = capsys.readouterr()
+    assert code == 2 and captured.out == ""
+    assert "needs Ray" in captured.err and "wisemove[sweep]" in captured.err
