@@ -196,10 +196,13 @@ class _Progress:
                 pass
         self.last = 0.0
 
-    def line(self, done: int, running: int, failed: int, retried: int, force: bool = False) -> None:
+    def due(self) -> bool:
+        """Whether a line is due (the counts are read only then: they read a file
+        per pending run)."""
+        return time.monotonic() - self.last >= self.every
+
+    def line(self, done: int, running: int, failed: int, retried: int) -> None:
         now = time.monotonic()
-        if not force and now - self.last < self.every:
-            return
         self.last = now
         elapsed = now - self.start
         fresh = done - self.cached
@@ -288,7 +291,7 @@ def run_sweep(
     write_results()
     todo = [r for r in runs if r.name not in success]
     progress = _Progress(len(runs), cached)
-    progress.line(len(success), 0, 0, 0, force=True)
+    progress.line(len(success), 0, 0, 0)
     if todo:
         init: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
         if address is not None:
@@ -315,6 +318,7 @@ def run_sweep(
                 ): r
                 for r in todo
             }
+            last_write = 0.0
             while pending:
                 ready, _ = ray.wait(list(pending), num_returns=1, timeout=min(progress.every, 1.0) or 0.2)
                 for ref in ready:
@@ -327,10 +331,13 @@ def run_sweep(
                     else:
                         success[r.name] = float(out_of_task["success"])
                         records[r.name] = out_of_task
+                if ready and (time.monotonic() - last_write >= 1.0 or not pending):
                     write_results()
-                running = sum(1 for r in pending.values() if attempts(r.dir) > 0)
-                retried = sum(1 for r in todo if attempts(r.dir) > 1)
-                progress.line(len(success), running, len(failed), retried, force=not pending)
+                    last_write = time.monotonic()
+                if progress.due() or not pending:
+                    running = sum(1 for r in pending.values() if attempts(r.dir) > 0)
+                    retried = sum(1 for r in todo if attempts(r.dir) > 1)
+                    progress.line(len(success), running, len(failed), retried)
         finally:
             ray.shutdown()
     if failed:

@@ -819,7 +819,12 @@ pub fn run_table3(
 pub fn table2_trial_seed(seed: u64, kind: OptionKind, additional_ltl: bool, trial: usize) -> u64 {
     stage_seed(
         seed,
-        &[2, kind.index() as u64, u64::from(additional_ltl), trial as u64],
+        &[
+            2,
+            kind.index() as u64,
+            u64::from(additional_ltl),
+            trial as u64,
+        ],
     )
 }
 

@@ -30,8 +30,18 @@ pub fn stage_seed(seed: u64, parts: Vec<u64>) -> u64 {
 /// additional LTL under the protocol seed `seed`; `ValueError` for an unknown
 /// option.
 #[pyfunction]
-pub fn table2_trial_seed(seed: u64, option: &str, additional_ltl: bool, trial: usize) -> PyResult<u64> {
-    Ok(protocol_trial_seed(seed, option_kind(option)?, additional_ltl, trial))
+pub fn table2_trial_seed(
+    seed: u64,
+    option: &str,
+    additional_ltl: bool,
+    trial: usize,
+) -> PyResult<u64> {
+    Ok(protocol_trial_seed(
+        seed,
+        option_kind(option)?,
+        additional_ltl,
+        trial,
+    ))
 }
 
 /// A DDPG configuration: the JSON object `config_json` over the defaults (`None`:
@@ -104,6 +114,8 @@ pub fn table2_trial(
             checkpoint_every,
             &|_| {},
         )
+        // the message only: the error itself is large to carry out of the closure
+        .map_err(|e| e.to_string())
     })
     .map_err(runtime_error)
 }
@@ -126,7 +138,10 @@ pub fn table2_cell<'py>(py: Python<'py>, values: Vec<f64>) -> PyResult<Bound<'py
 #[pyfunction]
 pub fn paper_table2<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    for (row, values) in [("with", PAPER_TABLE2_WITH), ("without", PAPER_TABLE2_WITHOUT)] {
+    for (row, values) in [
+        ("with", PAPER_TABLE2_WITH),
+        ("without", PAPER_TABLE2_WITHOUT),
+    ] {
         let cells = PyDict::new(py);
         for kind in wisemove_options::OptionKind::ALL {
             cells.set_item(kind.name(), values[kind.index()])?;
