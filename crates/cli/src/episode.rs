@@ -182,6 +182,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )?;
         return crate::hierarchy_episode::run(h, &args.planner, args.seed, outputs, json.as_ref());
     }
+    if args.planner.is_set() {
+        bail!("--mcts-iterations/--mcts-depth/--mcts-exploration plan over a hierarchy: give --hierarchy FILE");
+    }
     let scenario = load_scenario(args.scenario.as_deref())?;
     let mut world = World::new(scenario)?;
     let kind = EgoDriverKind::from(args.driver.unwrap_or(Driver::Aggressive));

@@ -65,23 +65,19 @@ pub fn load_hierarchy(path: &Path) -> anyhow::Result<Loaded> {
 }
 
 /// Command-line overrides of a hierarchy file's planner (`wisemove evaluate` and
-/// `wisemove episode`, both with `--hierarchy`).
+/// `wisemove episode`, both with `--hierarchy`, and `wisemove demo`). A command
+/// that can run without a hierarchy refuses them there itself.
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct PlannerArgs {
     /// Plan with Monte Carlo tree search, K simulations per decision (overrides the
     /// file's planner; 0: no search, the high-level policy's choice).
-    #[arg(long, value_name = "K", requires = "hierarchy")]
+    #[arg(long, value_name = "K")]
     mcts_iterations: Option<u32>,
     /// MCTS: options per simulated path at most (default: the file's, else 5).
-    #[arg(long, value_name = "D", requires = "hierarchy")]
+    #[arg(long, value_name = "D")]
     mcts_depth: Option<u32>,
     /// MCTS: PUCT exploration constant (default: the file's, else 1.4).
-    #[arg(
-        long,
-        value_name = "C",
-        requires = "hierarchy",
-        allow_negative_numbers = true
-    )]
+    #[arg(long, value_name = "C", allow_negative_numbers = true)]
     mcts_exploration: Option<f64>,
 }
 

@@ -108,6 +108,19 @@ fn planner_flags_need_a_hierarchy() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--hierarchy"));
     let o = wisemove()
+        .args([
+            "episode",
+            "--driver",
+            "aggressive",
+            "--mcts-iterations",
+            "5",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(o.stdout.is_empty());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("give --hierarchy FILE"));
+    let o = wisemove()
         .args(["episode", "--hierarchy"])
         .arg(programmed())
         .args(["--mcts-depth", "3"])
