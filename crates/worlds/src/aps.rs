@@ -138,11 +138,11 @@ pub struct Latches {
 /// The nearest other vehicle ahead of the ego in its lane (no horizon): its index in
 /// [`World::others`] and the gap and speed.
 pub(crate) fn ego_leader(w: &World) -> Option<(usize, Leader)> {
-    let body = &w.ego_body;
-    let lane = w.road.lane_of(body.cy)?;
+    let body = w.ego_body();
+    let lane = w.road().lane_of(body.cy)?;
     let front = body.front().0;
     let mut best: Option<(usize, Leader)> = None;
-    for (i, (o, f)) in w.others().iter().zip(&w.facts).enumerate() {
+    for (i, (o, f)) in w.others().iter().zip(w.other_facts()).enumerate() {
         if o.route != Route::Horizontal || o.lane != lane || f.body.cx <= body.cx {
             continue;
         }
@@ -163,11 +163,11 @@ pub(crate) fn ego_leader(w: &World) -> Option<(usize, Leader)> {
 /// Evaluates every AP on the world's current state; returns the bits and the updated
 /// latches. Needs the queue and the others' facts already updated.
 pub(crate) fn evaluate(w: &World) -> (Valuation, Latches) {
-    let sc = &*w.scenario;
+    let sc = w.scenario();
     let p = &sc.aps;
-    let road = &w.road;
-    let ego = &w.ego;
-    let body = &w.ego_body;
+    let road = w.road();
+    let ego = w.ego();
+    let body = w.ego_body();
     let width = road.lane_width;
     let (fx, fy) = body.front();
     let on_width = fy.abs() <= width;
@@ -180,17 +180,15 @@ pub(crate) fn evaluate(w: &World) -> (Valuation, Latches) {
         && to_stop_region <= ego.v * ego.v / (2.0 * p.close_braking) + p.close_margin;
     let in_intersection = body.overlaps_aabb(&road.intersection());
     let latches = Latches {
-        has_entered_stop_region: w.latches.has_entered_stop_region || in_stop_region,
-        has_stopped_in_stop_region: w.latches.has_stopped_in_stop_region
+        has_entered_stop_region: w.latches().has_entered_stop_region || in_stop_region,
+        has_stopped_in_stop_region: w.latches().has_stopped_in_stop_region
             || (in_stop_region && stopped_now),
-        has_entered_intersection: w.latches.has_entered_intersection || in_intersection,
+        has_entered_intersection: w.latches().has_entered_intersection || in_intersection,
     };
-    let highest_priority = w.queue.head() == Some(crate::priority::EGO_ID);
-    let intersection_is_clear = !w.facts[..w.others().len()]
-        .iter()
-        .any(|f| f.in_intersection);
+    let highest_priority = w.queue().head() == Some(crate::priority::EGO_ID);
+    let intersection_is_clear = !w.other_facts().iter().any(|f| f.in_intersection);
 
-    let leader = w.leader.filter(|(_, l)| l.gap <= p.ahead_horizon);
+    let leader = w.ego_leader().filter(|(_, l)| l.gap <= p.ahead_horizon);
     let veh_ahead = leader.is_some();
     let veh_ahead_stopped_now =
         leader.is_some_and(|(i, _)| w.others()[i].state.v <= p.stopped_speed);
@@ -208,10 +206,10 @@ pub(crate) fn evaluate(w: &World) -> (Valuation, Latches) {
     let lane = road.lane_of(body.cy);
     let in_left_lane = lane == Some(Lane::Left);
     let in_right_lane = lane == Some(Lane::Right);
-    let target_lane = lane == Some(w.target_lane);
+    let target_lane = lane == Some(w.target_lane());
     let lane_change_done = target_lane
         && parallel_to_lane
-        && (body.cy - road.lane_centre(w.target_lane)).abs() <= p.centre_tolerance;
+        && (body.cy - road.lane_centre(w.target_lane())).abs() <= p.centre_tolerance;
     let goal_reached = body.cx >= road.end();
     let wrong_way = heading_error > p.wrong_way_angle;
 

@@ -31,13 +31,34 @@ impl Obb {
     /// As [`Obb::of_vehicle`] with the heading's direction `(cos θ, sin θ)` known.
     #[inline]
     pub fn with_direction(state: &VehicleState, axis: (f64, f64), params: &VehicleParams) -> Obb {
-        let off = params.wheelbase / 2.0;
-        Obb {
-            cx: state.x + off * axis.0,
-            cy: state.y + off * axis.1,
+        Obb::at_rear_axle(
+            (state.x, state.y),
             axis,
-            half_length: params.length / 2.0,
-            half_width: params.width / 2.0,
+            params.wheelbase,
+            params.length,
+            params.width,
+        )
+    }
+
+    /// The one placement of a vehicle's body: the rear axle at `rear_axle`, heading
+    /// along the unit vector `axis`; the `length` × `width` box is centred
+    /// `wheelbase / 2` ahead of the rear axle, i.e. midway between the axles. The
+    /// world's collision checks and the renderer both place bodies through it.
+    #[inline]
+    pub fn at_rear_axle(
+        rear_axle: (f64, f64),
+        axis: (f64, f64),
+        wheelbase: f64,
+        length: f64,
+        width: f64,
+    ) -> Obb {
+        let off = wheelbase / 2.0;
+        Obb {
+            cx: rear_axle.0 + off * axis.0,
+            cy: rear_axle.1 + off * axis.1,
+            axis,
+            half_length: length / 2.0,
+            half_width: width / 2.0,
         }
     }
 

@@ -279,6 +279,62 @@ pub struct DriverView {
     pub leader: Option<Leader>,
 }
 
+/// What other vehicle `i` (an index in [`World::others`]) sees on the world's
+/// current state: its own facts, whether it may go (queue head, intersection free of
+/// other non-ego vehicles and of vehicles cleared for it) and its leader
+/// ([`leader_of`]).
+pub(crate) fn view_of(world: &World, i: usize) -> DriverView {
+    let sc = world.scenario();
+    let others = world.others();
+    let facts = world.other_facts();
+    let (v, f) = (&others[i], facts[i]);
+    let entry = world.road().entry();
+    let intersection_free =
+        others.iter().zip(facts).enumerate().all(|(j, (w, g))| {
+            j == i || !(g.in_intersection || (w.memory.go && g.front_s <= entry))
+        });
+    DriverView {
+        speed: v.state.v,
+        front_s: f.front_s,
+        stopped_in_stop_region: f.in_stop_region && v.state.v <= sc.aps.stopped_speed,
+        at_line: f.first_in_lane,
+        holds_priority: world.queue().head() == Some(v.id),
+        intersection_free,
+        intersection_empty: intersection_free && !world.ap(Ap::InIntersection),
+        leader: leader_of(world, i),
+    }
+}
+
+/// The nearest vehicle ahead of other vehicle `i` in its lane: another vehicle of
+/// its lane, or the ego if the ego's body reaches into its lane (overlaps the
+/// lane's band laterally) ahead of it.
+fn leader_of(world: &World, i: usize) -> Option<Leader> {
+    let others = world.others();
+    let facts = world.other_facts();
+    let (v, f) = (&others[i], &facts[i]);
+    let road = world.road();
+    let mut best: Option<Leader> = None;
+    let mut consider = |gap: f64, speed: f64| {
+        if best.is_none_or(|b| gap < b.gap) {
+            best = Some(Leader { gap, speed });
+        }
+    };
+    let s_centre = (f.front_s + f.rear_s) / 2.0;
+    for (j, (w, g)) in others.iter().zip(facts).enumerate() {
+        if j != i && w.route == v.route && w.lane == v.lane && g.rear_s + g.front_s > 2.0 * s_centre
+        {
+            consider(g.rear_s - f.front_s, w.state.v);
+        }
+    }
+    let e = world.ego_extent(v.route);
+    let centre = road.lane_centre(v.lane);
+    let half_lane = road.lane_width / 2.0;
+    if e.s_centre > s_centre && e.d_max > centre - half_lane && e.d_min < centre + half_lane {
+        consider(e.s_min - f.front_s, e.speed);
+    }
+    best
+}
+
 /// One step of an other driver of `kind`: updates its memory (stop, clearance,
 /// reaction delay) and returns its acceleration. Draws from `rng` in a fixed order:
 /// the random driver's extra wait and speed redraw, then the acceleration noise.
@@ -421,27 +477,63 @@ pub fn ego_acceleration(world: &World, leader: Option<Leader>, hold: bool) -> f6
     longitudinal_acceleration(f, &situation, &sc.vehicle, sc.dt)
 }
 
-/// The programmed ego driver, the monolithic hand-coded planner: it keeps its lane
-/// at the ego's desired speed, keeps a safe distance to the vehicle ahead, stops in
-/// the stop region and enters the intersection only when [`ego_may_enter`]; once it
-/// has entered it keeps going. Deterministic.
-pub fn programmed_ego_action(world: &World) -> Action {
-    let p = &world.scenario().drivers.ego;
-    let leader = world.ego_leader().map(|(_, leader)| leader);
-    let acc = ego_acceleration(world, leader, !ego_may_enter(world));
-    let y = world.road().lane_centre(world.target_lane());
+/// How a lane keeper steers (see [`lane_keeping_rate`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Steering {
+    /// Steering angle per metre of lateral offset, rad/m.
+    pub lateral_gain: f64,
+    /// Steering angle per radian of heading error.
+    pub heading_gain: f64,
+    /// Bound on the steering angle demand, rad (the vehicle's bound applies too).
+    pub max_steering: f64,
+}
+
+/// The rule-following ego's action, the one definition shared by the programmed ego
+/// driver and the programmed options: [`ego_acceleration`] with `leader` and `hold`,
+/// and a lane keeper ([`lane_keeping_rate`]) steering towards lateral position
+/// `y_target` as `steering` says. A negative zero input is returned as zero (for tidy
+/// traces).
+pub fn rule_following_action(
+    world: &World,
+    leader: Option<Leader>,
+    hold: bool,
+    y_target: f64,
+    steering: Steering,
+) -> Action {
+    let acc = ego_acceleration(world, leader, hold);
     let psi_dot = lane_keeping_rate(
         world,
-        y,
-        p.lateral_gain,
-        p.heading_gain,
-        world.scenario().vehicle.max_steering,
+        y_target,
+        steering.lateral_gain,
+        steering.heading_gain,
+        steering.max_steering,
     );
-    // `+ 0.0` turns a negative zero into zero, for tidy traces
+    // `+ 0.0` turns a negative zero into zero
     Action {
         acc: acc + 0.0,
         psi_dot: psi_dot + 0.0,
     }
+}
+
+/// The programmed ego driver, the monolithic hand-coded planner: it keeps its lane
+/// at the ego's desired speed, keeps a safe distance to the vehicle ahead, stops in
+/// the stop region and enters the intersection only when [`ego_may_enter`]; once it
+/// has entered it keeps going. Deterministic. The programmed Wait option drives the
+/// same way ([`rule_following_action`]), with its own steering gains.
+pub fn programmed_ego_action(world: &World) -> Action {
+    let p = &world.scenario().drivers.ego;
+    let leader = world.ego_leader().map(|(_, leader)| leader);
+    rule_following_action(
+        world,
+        leader,
+        !ego_may_enter(world),
+        world.road().lane_centre(world.target_lane()),
+        Steering {
+            lateral_gain: p.lateral_gain,
+            heading_gain: p.heading_gain,
+            max_steering: world.scenario().vehicle.max_steering,
+        },
+    )
 }
 
 /// The random ego driver: each input drawn uniformly from its bounds by its own

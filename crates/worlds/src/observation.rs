@@ -96,10 +96,10 @@ fn flag(on: bool) -> f32 {
 
 /// Builds the observation of the world's current state (APs already evaluated).
 pub(crate) fn observe(w: &World) -> Observation {
-    let sc = &*w.scenario;
-    let road = &w.road;
-    let ego = &w.ego;
-    let body = &w.ego_body;
+    let sc = w.scenario();
+    let road = w.road();
+    let ego = w.ego();
+    let body = w.ego_body();
     let half = road.half_length;
     let limit = sc.vehicle.speed_limit;
     let front = body.front().0;
@@ -108,8 +108,10 @@ pub(crate) fn observe(w: &World) -> Observation {
     } else {
         crate::geometry::Lane::Right
     }));
-    let ap = |a: Ap| flag(w.aps.get(a.bit()));
-    let ahead = w.leader.filter(|(_, l)| l.gap <= sc.aps.ahead_horizon);
+    let ap = |a: Ap| flag(w.aps().get(a.bit()));
+    let ahead = w
+        .ego_leader()
+        .filter(|(_, l)| l.gap <= sc.aps.ahead_horizon);
     let capacity = (MAX_OTHERS + 1) as f64;
     let clip = |x: f64| x.clamp(-1.0, 1.0) as f32;
 
@@ -119,14 +121,14 @@ pub(crate) fn observe(w: &World) -> Observation {
         clip((road.entry() - front) / half),
         clip((road.end() - body.cx) / (2.0 * half)),
         clip((body.cy - lane_centre) / (road.lane_width / 2.0)),
-        clip((body.cy - road.lane_centre(w.target_lane)) / road.lane_width),
+        clip((body.cy - road.lane_centre(w.target_lane())) / road.lane_width),
         (wrap_angle(ego.theta) / std::f64::consts::PI) as f32,
         clip(ego.v / limit),
         clip(ego.psi / sc.vehicle.max_steering),
-        clip(w.last_action.acc / sc.vehicle.max_acceleration.max(sc.vehicle.max_braking)),
-        clip(w.last_action.psi_dot / sc.vehicle.max_steering_rate),
+        clip(w.last_action().acc / sc.vehicle.max_acceleration.max(sc.vehicle.max_braking)),
+        clip(w.last_action().psi_dot / sc.vehicle.max_steering_rate),
         ap(Ap::InLeftLane),
-        flag(w.target_lane == crate::geometry::Lane::Left),
+        flag(w.target_lane() == crate::geometry::Lane::Left),
         ap(Ap::InStopRegion),
         ap(Ap::HasStoppedInStopRegion),
         ap(Ap::InIntersection),
@@ -136,14 +138,14 @@ pub(crate) fn observe(w: &World) -> Observation {
         ap(Ap::VehAhead),
         ahead.map_or(1.0, |(_, l)| clip(l.gap / sc.aps.ahead_horizon)),
         ahead.map_or(0.0, |(_, l)| clip((l.speed - ego.v) / limit)),
-        (w.queue.len() as f64 / capacity) as f32,
+        (w.queue().len() as f64 / capacity) as f32,
     ];
     o[..EGO_FEATURES].copy_from_slice(&ego_features);
 
     // others, nearest first (insertion sort over at most six)
     let others = w.others();
     let mut order = [(0.0f64, 0usize); MAX_OTHERS];
-    for (i, f) in w.facts[..others.len()].iter().enumerate() {
+    for (i, f) in w.other_facts().iter().enumerate() {
         let d2 = (f.body.cx - body.cx).powi(2) + (f.body.cy - body.cy).powi(2);
         let mut j = i;
         while j > 0 && order[j - 1].0 > d2 {
@@ -154,13 +156,13 @@ pub(crate) fn observe(w: &World) -> Observation {
     }
     for (slot, &(_, i)) in order[..others.len()].iter().enumerate() {
         let v = &others[i];
-        let f = &w.facts[i];
+        let f = &w.other_facts()[i];
         // heading relative to the ego's: cos(θo − θe), sin(θo − θe) from the unit axes
         let (co, so) = f.body.axis;
         let (ce, se) = body.axis;
         let (cos, sin) = (co * ce + so * se, so * ce - co * se);
         let place = w
-            .queue
+            .queue()
             .position(v.id)
             .map_or(0.0, |p| (p + 1) as f64 / capacity);
         let features: [f32; SLOT_FEATURES] = [

@@ -27,7 +27,7 @@ use wisemove_verifier::{PropertySet, Valuation, Verdict, VerifierError};
 
 use crate::aps::{self, Ap, Latches};
 use crate::collision::Obb;
-use crate::drivers::{self, DriverMemory, DriverView, Leader};
+use crate::drivers::{self, DriverMemory, Leader};
 use crate::dynamics::{applied_action, rk4_step, straight_step, Action, ActionError, VehicleState};
 use crate::geometry::{Lane, Road, Route};
 use crate::observation::{self, Observation};
@@ -54,6 +54,41 @@ pub struct Vehicle {
     pub memory: DriverMemory,
     /// (cos θ, sin θ) of its fixed heading.
     dir: (f64, f64),
+}
+
+impl Vehicle {
+    /// A vehicle of `route` (the one constructor of every other vehicle): its heading
+    /// is set to the road's and its steering angle to zero, whatever `state` says
+    /// (other vehicles never steer).
+    fn on_route(
+        id: u32,
+        route: Route,
+        lane: Lane,
+        state: VehicleState,
+        driver: DriverKind,
+        memory: DriverMemory,
+    ) -> Vehicle {
+        let theta = Road::heading(route);
+        let (sin, cos) = theta.sin_cos();
+        Vehicle {
+            id,
+            state: VehicleState {
+                theta,
+                psi: 0.0,
+                ..state
+            },
+            route,
+            lane,
+            driver,
+            memory,
+            dir: (cos, sin),
+        }
+    }
+
+    /// Its body.
+    pub fn body(&self, vehicle: &crate::scenario::VehicleParams) -> Obb {
+        Obb::with_direction(&self.state, self.dir, vehicle)
+    }
 }
 
 impl Default for Vehicle {
@@ -115,13 +150,17 @@ impl Default for VehicleFacts {
 
 /// The ego's extent in one road's frame (for others that may follow it).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-struct Extent {
-    s_centre: f64,
-    s_min: f64,
-    d_min: f64,
-    d_max: f64,
+pub(crate) struct Extent {
+    /// Road coordinate of the body's centre, m.
+    pub(crate) s_centre: f64,
+    /// Smallest road coordinate of the body's corners, m.
+    pub(crate) s_min: f64,
+    /// Smallest lateral coordinate of the body's corners, m.
+    pub(crate) d_min: f64,
+    /// Largest lateral coordinate of the body's corners, m.
+    pub(crate) d_max: f64,
     /// Speed along the road, m/s (never negative).
-    speed: f64,
+    pub(crate) speed: f64,
 }
 
 /// How an episode ended.
@@ -288,26 +327,26 @@ pub enum PlacementError {
 /// The `simple_intersection` world.
 #[derive(Clone)]
 pub struct World {
-    pub(crate) scenario: Arc<Scenario>,
-    pub(crate) road: Road,
+    scenario: Arc<Scenario>,
+    road: Road,
     rng: ChaCha8Rng,
     seed: u64,
     step: u32,
-    pub(crate) ego: VehicleState,
-    pub(crate) ego_body: Obb,
+    ego: VehicleState,
+    ego_body: Obb,
     extents: [Extent; 2],
-    pub(crate) target_lane: Lane,
-    pub(crate) last_action: Action,
-    pub(crate) latches: Latches,
+    target_lane: Lane,
+    last_action: Action,
+    latches: Latches,
     others: [Vehicle; MAX_OTHERS],
     n_others: usize,
     /// The id the next arriving vehicle gets.
     next_id: u32,
     stats: InteractionStats,
-    pub(crate) facts: [VehicleFacts; MAX_OTHERS],
-    pub(crate) queue: StopQueue,
-    pub(crate) leader: Option<(usize, Leader)>,
-    pub(crate) aps: Valuation,
+    facts: [VehicleFacts; MAX_OTHERS],
+    queue: StopQueue,
+    leader: Option<(usize, Leader)>,
+    aps: Valuation,
     rules: PropertySet,
     obs: Observation,
     outcome: Option<Outcome>,
@@ -485,22 +524,19 @@ impl World {
         self.outcome = None;
         self.n_others = others.len();
         for (i, p) in others.iter().enumerate() {
-            let theta = Road::heading(p.route);
-            let (sin, cos) = theta.sin_cos();
-            let mut state = p.state;
-            state.theta = theta;
-            state.psi = 0.0;
-            let body = Obb::with_direction(&state, (cos, sin), &scenario.vehicle);
+            let memory = DriverMemory::new(p.driver, &scenario, &mut self.rng);
+            let mut vehicle = Vehicle::on_route(
+                i as u32 + 1,
+                p.route,
+                Lane::Right,
+                p.state,
+                p.driver,
+                memory,
+            );
+            let body = vehicle.body(&scenario.vehicle);
             let (_, d) = Road::to_road(p.route, body.cx, body.cy);
-            self.others[i] = Vehicle {
-                id: i as u32 + 1,
-                state,
-                route: p.route,
-                lane: self.road.lane_of(d).unwrap_or(Lane::Right),
-                driver: p.driver,
-                memory: DriverMemory::new(p.driver, &scenario, &mut self.rng),
-                dir: (cos, sin),
-            };
+            vehicle.lane = self.road.lane_of(d).unwrap_or(Lane::Right);
+            self.others[i] = vehicle;
             if let Some((_, fraction)) = slow.filter(|(k, _)| *k == i) {
                 self.others[i].memory.speed_fraction = fraction;
             }
@@ -620,65 +656,12 @@ impl World {
     }
 
     /// The acceleration other vehicle `i`'s driver picks on the current state (and
-    /// the update of its memory); see `drivers::drive_other`.
+    /// the update of its memory); see [`drivers::view_of`] and
+    /// [`drivers::drive_other`].
     fn drive_other(&mut self, i: usize, sc: &Scenario) -> f64 {
-        let f = self.facts[i];
-        let entry = self.road.entry();
-        let intersection_free = self.others[..self.n_others]
-            .iter()
-            .zip(&self.facts)
-            .enumerate()
-            .all(|(j, (w, g))| {
-                j == i || !(g.in_intersection || (w.memory.go && g.front_s <= entry))
-            });
-        let view = DriverView {
-            speed: self.others[i].state.v,
-            front_s: f.front_s,
-            stopped_in_stop_region: f.in_stop_region
-                && self.others[i].state.v <= sc.aps.stopped_speed,
-            at_line: f.first_in_lane,
-            holds_priority: self.queue.head() == Some(self.others[i].id),
-            intersection_free,
-            intersection_empty: intersection_free && !self.aps.get(Ap::InIntersection.bit()),
-            leader: self.leader_of(i),
-        };
+        let view = drivers::view_of(self, i);
         let v = &mut self.others[i];
         drivers::drive_other(v.driver, sc, &mut v.memory, &view, &mut self.rng)
-    }
-
-    /// The nearest vehicle ahead of other vehicle `i` in its lane: another vehicle of
-    /// its lane, or the ego if the ego's body reaches into its lane (overlaps the
-    /// lane's band laterally) ahead of it.
-    fn leader_of(&self, i: usize) -> Option<Leader> {
-        let v = &self.others[i];
-        let f = &self.facts[i];
-        let mut best: Option<Leader> = None;
-        let mut consider = |gap: f64, speed: f64| {
-            if best.is_none_or(|b| gap < b.gap) {
-                best = Some(Leader { gap, speed });
-            }
-        };
-        let s_centre = (f.front_s + f.rear_s) / 2.0;
-        for (j, (w, g)) in self.others[..self.n_others]
-            .iter()
-            .zip(&self.facts)
-            .enumerate()
-        {
-            if j != i
-                && w.route == v.route
-                && w.lane == v.lane
-                && g.rear_s + g.front_s > 2.0 * s_centre
-            {
-                consider(g.rear_s - f.front_s, w.state.v);
-            }
-        }
-        let e = &self.extents[v.route as usize];
-        let centre = self.road.lane_centre(v.lane);
-        let half_lane = self.road.lane_width / 2.0;
-        if e.s_centre > s_centre && e.d_max > centre - half_lane && e.d_min < centre + half_lane {
-            consider(e.s_min - f.front_s, e.speed);
-        }
-        best
     }
 
     /// New vehicles at the road starts: per road, a draw with probability
@@ -746,19 +729,9 @@ impl World {
                 params.planned_braking,
                 0.0,
             ));
-            let mut state = crate::sampling::state_in_lane(sc, route, lane, front, speed.max(0.0));
-            state.psi = 0.0;
-            let theta = Road::heading(route);
-            let (sin, cos) = theta.sin_cos();
-            self.others[self.n_others] = Vehicle {
-                id: self.next_id,
-                state,
-                route,
-                lane,
-                driver: t.driver,
-                memory,
-                dir: (cos, sin),
-            };
+            let state = crate::sampling::state_in_lane(sc, route, lane, front, speed.max(0.0));
+            self.others[self.n_others] =
+                Vehicle::on_route(self.next_id, route, lane, state, t.driver, memory);
             self.next_id += 1;
             self.n_others += 1;
             arrived = true;
@@ -840,7 +813,7 @@ impl World {
             .iter()
             .zip(self.facts.iter_mut())
         {
-            let body = Obb::with_direction(&v.state, v.dir, &sc.vehicle);
+            let body = v.body(&sc.vehicle);
             let (s, d) = Road::to_road(v.route, body.cx, body.cy);
             let (front_s, rear_s) = (s + half_length, s - half_length);
             *f = VehicleFacts {
@@ -861,17 +834,7 @@ impl World {
         let ego_front = self.ego_body.front().0;
         for k in 0..self.n_others {
             let (v, f) = (&self.others[k], &self.facts[k]);
-            let behind_other = self.others[..self.n_others]
-                .iter()
-                .zip(&self.facts)
-                .enumerate()
-                .any(|(j, (w, g))| {
-                    j != k
-                        && w.route == v.route
-                        && w.lane == v.lane
-                        && g.front_s > f.front_s
-                        && g.front_s <= entry
-                });
+            let behind_other = self.other_ahead_before_entry(v.route, v.lane, f.front_s, Some(k));
             let behind_ego = v.route == Route::Horizontal
                 && ego_lane == Some(v.lane)
                 && ego_front > f.front_s
@@ -879,15 +842,8 @@ impl World {
             self.facts[k].first_in_lane = !behind_other && !behind_ego;
         }
         let (fx, fy) = self.ego_body.front();
-        let ego_first = !self.others[..self.n_others]
-            .iter()
-            .zip(&self.facts)
-            .any(|(w, g)| {
-                w.route == Route::Horizontal
-                    && Some(w.lane) == ego_lane
-                    && g.front_s > fx
-                    && g.front_s <= entry
-            });
+        let ego_first = !ego_lane
+            .is_some_and(|lane| self.other_ahead_before_entry(Route::Horizontal, lane, fx, None));
         let mut candidates = [QueueCandidate {
             id: EGO_ID,
             in_stop_region: road.stop_region(Route::Horizontal).contains(fx, fy),
@@ -909,6 +865,31 @@ impl World {
         let (bits, latches) = aps::evaluate(self);
         self.aps = bits;
         self.latches = latches;
+    }
+
+    /// Whether an other vehicle of `route`'s `lane` (but `except`) has its front
+    /// ahead of road coordinate `front_s` and not past the intersection's entry line:
+    /// a vehicle with one there is not the first of its lane (the one test of
+    /// "first in lane", for the others and the ego alike).
+    fn other_ahead_before_entry(
+        &self,
+        route: Route,
+        lane: Lane,
+        front_s: f64,
+        except: Option<usize>,
+    ) -> bool {
+        let entry = self.road.entry();
+        self.others[..self.n_others]
+            .iter()
+            .zip(&self.facts)
+            .enumerate()
+            .any(|(j, (w, g))| {
+                Some(j) != except
+                    && w.route == route
+                    && w.lane == lane
+                    && g.front_s > front_s
+                    && g.front_s <= entry
+            })
     }
 
     /// The outcome of the current state, by precedence.
@@ -1029,6 +1010,16 @@ impl World {
     /// Distance from the ego's front bumper to the intersection's entry line, m.
     pub fn distance_to_intersection(&self) -> f64 {
         self.road.entry() - self.ego_body.front().0
+    }
+
+    /// The ego's extent in `route`'s frame (for the other drivers that may follow it).
+    pub(crate) fn ego_extent(&self, route: Route) -> &Extent {
+        &self.extents[route as usize]
+    }
+
+    /// The latched APs of the state before the last evaluation.
+    pub(crate) fn latches(&self) -> &Latches {
+        &self.latches
     }
 
     /// The target lane of the `target_lane` and `lane_change_done` APs.

@@ -1,5 +1,6 @@
 //! Where a vehicle's body is, given its rear-axle state.
 
+use crate::collision::Obb;
 use crate::trace::{Geometry, VehicleState};
 
 /// The four corners of a vehicle's body box in world metres, in the order
@@ -9,29 +10,29 @@ use crate::trace::{Geometry, VehicleState};
 /// a `vehicle_length × vehicle_width` rectangle aligned with the heading `theta`
 /// whose centre lies `wheelbase / 2` ahead of the rear axle, i.e. midway between the
 /// axles; with the defaults (length 2.5 m, wheelbase 1.7 m) the body overhangs each
-/// axle by 0.4 m. This is the one place that decides the placement; collision
-/// checks may reuse it.
+/// axle by 0.4 m. The placement is the world's own ([`Obb::at_rear_axle`]), so a
+/// frame shows bodies exactly where the collision checks put them.
 pub fn body_corners(state: &VehicleState, geometry: &Geometry, wheelbase: f64) -> [(f64, f64); 4] {
-    let (sin, cos) = state.theta.sin_cos();
-    let (cx, cy) = body_centre(state, wheelbase);
-    let (hl, hw) = (geometry.vehicle_length / 2.0, geometry.vehicle_width / 2.0);
-    // Body axes: forward (cos, sin), left (-sin, cos).
-    let corner = |fwd: f64, left: f64| (cx + fwd * cos - left * sin, cy + fwd * sin + left * cos);
-    [
-        corner(-hl, -hw),
-        corner(hl, -hw),
-        corner(hl, hw),
-        corner(-hl, hw),
-    ]
+    body(state, geometry, wheelbase).corners()
 }
 
 /// The centre of the body box: `wheelbase / 2` ahead of the rear axle `(x, y)` along
 /// the heading, i.e. midway between the axles (see [`body_corners`]).
 pub fn body_centre(state: &VehicleState, wheelbase: f64) -> (f64, f64) {
     let (sin, cos) = state.theta.sin_cos();
-    (
-        state.x + wheelbase / 2.0 * cos,
-        state.y + wheelbase / 2.0 * sin,
+    let body = Obb::at_rear_axle((state.x, state.y), (cos, sin), wheelbase, 0.0, 0.0);
+    (body.cx, body.cy)
+}
+
+/// The body box of a traced vehicle state.
+fn body(state: &VehicleState, geometry: &Geometry, wheelbase: f64) -> Obb {
+    let (sin, cos) = state.theta.sin_cos();
+    Obb::at_rear_axle(
+        (state.x, state.y),
+        (cos, sin),
+        wheelbase,
+        geometry.vehicle_length,
+        geometry.vehicle_width,
     )
 }
 
