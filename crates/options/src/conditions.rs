@@ -8,9 +8,7 @@
 //! fresh precondition monitor fed that one state does not answer FALSE (the
 //! precondition is not already violated).
 
-use wisemove_verifier::{
-    Mode, Monitor, PropertySet, PropertySpec, Valuation, Verdict, VerifierError,
-};
+use wisemove_verifier::{Monitor, PropertySet, PropertySpec, Valuation, Verdict, VerifierError};
 use wisemove_worlds::{ap_registry, Ap, World};
 
 use crate::kind::{OptionKind, OptionMask, OPTION_COUNT};
@@ -154,18 +152,12 @@ impl OptionLibrary {
         let reg = ap_registry();
         let build = |kind: OptionKind| -> Result<OptionDef, VerifierError> {
             let precondition = Monitor::compile(precondition(kind), reg)?;
-            let specs: Vec<PropertySpec> = self::additional_ltl(kind)
-                .iter()
-                .map(|(name, formula, _)| PropertySpec {
-                    name: (*name).to_string(),
-                    formula: (*formula).to_string(),
-                    mode: Mode::Violation,
-                    reward: params.rewards.additional_ltl,
-                    terminates: true,
-                    group: ADDITIONAL_GROUP.to_string(),
-                    enabled: additional_ltl,
-                })
-                .collect();
+            let specs = PropertySpec::violations(
+                self::additional_ltl(kind),
+                params.rewards.additional_ltl,
+                ADDITIONAL_GROUP,
+                additional_ltl,
+            );
             let additional = PropertySet::new(reg, &specs)?;
             Ok(OptionDef {
                 kind,

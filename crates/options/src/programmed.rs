@@ -21,8 +21,8 @@
 //!   keeping a safe distance to the nearest vehicle ahead in either lane.
 
 use wisemove_worlds::drivers::{
-    ego_acceleration, ego_may_enter, follower_params, lane_keeping_rate, leader_room,
-    safe_start_speed, Leader,
+    ego_may_enter, follower_params, leader_room, rule_following_action, safe_start_speed, Leader,
+    Steering,
 };
 use wisemove_worlds::{Action, Ap, Lane, Route, World};
 
@@ -30,23 +30,13 @@ use crate::kind::{OptionKind, OptionMask};
 use crate::params::{HighLevelParams, ProgrammedParams};
 use crate::policy::{HighLevelPolicy, LowLevelPolicy};
 
-/// The steering-angle rate that steers towards lateral position `y_target` with the
-/// steering angle bounded by `max_steering`.
-fn steering_rate(world: &World, p: &ProgrammedParams, y_target: f64, max_steering: f64) -> f64 {
-    lane_keeping_rate(
-        world,
-        y_target,
-        p.lateral_gain,
-        p.heading_gain,
+/// The lane keeper of the programmed options, with the steering angle bounded by
+/// `max_steering`.
+fn steering(p: &ProgrammedParams, max_steering: f64) -> Steering {
+    Steering {
+        lateral_gain: p.lateral_gain,
+        heading_gain: p.heading_gain,
         max_steering,
-    )
-}
-
-/// Adds `0.0` so that a negative zero prints as zero in traces.
-fn tidy(acc: f64, psi_dot: f64) -> Action {
-    Action {
-        acc: acc + 0.0,
-        psi_dot: psi_dot + 0.0,
     }
 }
 
@@ -124,17 +114,20 @@ impl LowLevelPolicy for ProgrammedLowLevel {
         let max_steering = world.scenario().vehicle.max_steering;
         let leader = world.ego_leader().map(|(_, l)| l);
         let lane_centre = road.lane_centre(world.target_lane());
-        let keep_lane = |acc: f64| {
-            tidy(
-                acc,
-                steering_rate(world, &self.params, lane_centre, max_steering),
+        let keep_lane = |leader: Option<Leader>, hold: bool| {
+            rule_following_action(
+                world,
+                leader,
+                hold,
+                lane_centre,
+                steering(&self.params, max_steering),
             )
         };
         match self.kind {
-            OptionKind::KeepLane => keep_lane(ego_acceleration(world, None, false)),
-            OptionKind::Stop => keep_lane(ego_acceleration(world, leader, true)),
-            OptionKind::Wait => keep_lane(ego_acceleration(world, leader, !ego_may_enter(world))),
-            OptionKind::Follow => keep_lane(ego_acceleration(world, leader, false)),
+            OptionKind::KeepLane => keep_lane(None, false),
+            OptionKind::Stop => keep_lane(leader, true),
+            OptionKind::Wait => keep_lane(leader, !ego_may_enter(world)),
+            OptionKind::Follow => keep_lane(leader, false),
             OptionKind::ChangeLane => {
                 let target = world.target_lane();
                 let own = world.ego_lane();
@@ -142,14 +135,12 @@ impl LowLevelPolicy for ProgrammedLowLevel {
                     own == Some(target) || Self::target_lane_clear(world, &self.params, target);
                 let lane = if go { target } else { target.other() };
                 let leader = Self::leader_in_lanes(world, own, target);
-                tidy(
-                    ego_acceleration(world, leader, false),
-                    steering_rate(
-                        world,
-                        &self.params,
-                        road.lane_centre(lane),
-                        self.params.change_lane_max_steering,
-                    ),
+                rule_following_action(
+                    world,
+                    leader,
+                    false,
+                    road.lane_centre(lane),
+                    steering(&self.params, self.params.change_lane_max_steering),
                 )
             }
         }

@@ -73,6 +73,6 @@ pub use ap::{ApRegistry, Valuation, MAX_APS};
 pub use error::VerifierError;
 pub use monitor::{CompileLimits, Monitor};
 pub use parser::{parse, parse_open, ParseError, MAX_DEPTH};
-pub use property::{Mode, PropertySet, PropertySpec, SetStep, MAX_PROPERTIES};
+pub use property::{Mode, PropertySet, PropertySpec, RuleRow, SetStep, MAX_PROPERTIES};
 pub use syntax::{is_keyword, Formula, KEYWORDS};
 pub use verdict::Verdict;

@@ -56,6 +56,33 @@ pub struct PropertySpec {
     pub enabled: bool,
 }
 
+/// One row of a table of rules: `(name, formula, what it means)`.
+pub type RuleRow = (&'static str, &'static str, &'static str);
+
+impl PropertySpec {
+    /// The table `rows` as terminating violation-mode properties of `group`, each
+    /// carrying `reward` and switched on or off by `enabled` (the one mapping of the
+    /// world's traffic rules and of the options' additional LTL).
+    pub fn violations(
+        rows: &[RuleRow],
+        reward: f64,
+        group: &str,
+        enabled: bool,
+    ) -> Vec<PropertySpec> {
+        rows.iter()
+            .map(|(name, formula, _)| PropertySpec {
+                name: (*name).to_string(),
+                formula: (*formula).to_string(),
+                mode: Mode::Violation,
+                reward,
+                terminates: true,
+                group: group.to_string(),
+                enabled,
+            })
+            .collect()
+    }
+}
+
 /// The most properties in one set (one bit each in [`SetStep::fired`]).
 pub const MAX_PROPERTIES: usize = 64;
 

@@ -7,7 +7,7 @@
 //! "Before the intersection" rules are weak untils (`φ U ψ or G φ`): a trace that
 //! never reaches the intersection satisfies them.
 
-use wisemove_verifier::{Mode, PropertySet, PropertySpec, VerifierError};
+use wisemove_verifier::{PropertySet, PropertySpec, RuleRow, VerifierError};
 
 use crate::aps::ap_registry;
 use crate::scenario::Scenario;
@@ -16,7 +16,7 @@ use crate::scenario::Scenario;
 pub const TRAFFIC_GROUP: &str = "traffic";
 
 /// The rules as `(name, formula, what it means)`.
-pub const TRAFFIC_RULES: &[(&str, &str, &str)] = &[
+pub const TRAFFIC_RULES: &[RuleRow] = &[
     (
         "stop_in_stop_region",
         "G(in_stop_region => (in_stop_region U has_stopped_in_stop_region))",
@@ -51,18 +51,12 @@ pub const TRAFFIC_RULES: &[(&str, &str, &str)] = &[
 
 /// The traffic rules as property specifications.
 pub fn traffic_rule_specs(scenario: &Scenario) -> Vec<PropertySpec> {
-    TRAFFIC_RULES
-        .iter()
-        .map(|(name, formula, _)| PropertySpec {
-            name: (*name).to_string(),
-            formula: (*formula).to_string(),
-            mode: Mode::Violation,
-            reward: scenario.rules.violation_reward,
-            terminates: true,
-            group: TRAFFIC_GROUP.to_string(),
-            enabled: scenario.rules.enabled,
-        })
-        .collect()
+    PropertySpec::violations(
+        TRAFFIC_RULES,
+        scenario.rules.violation_reward,
+        TRAFFIC_GROUP,
+        scenario.rules.enabled,
+    )
 }
 
 /// The compiled property set of the traffic rules for `scenario`.
