@@ -16,7 +16,7 @@ use crate::kind::OptionKind;
 use crate::observation::{observe, OptionObs};
 use crate::params::OptionParams;
 use crate::run::{OptionRun, Termination};
-use crate::start::{place_start, NoStart};
+use crate::start::{place_start, NoStart, Rejection};
 
 /// One step of an option environment.
 #[derive(Clone, Debug, PartialEq)]
@@ -120,6 +120,7 @@ impl OptionEnv {
             OptionRun::start(self.kind, &self.library, &mut self.world).map_err(|_| NoStart {
                 option: self.kind,
                 attempts: 1,
+                last: Rejection::NotAvailable,
             })?;
         self.run = Some(run);
         Ok(observe(self.kind, &self.world))

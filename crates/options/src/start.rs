@@ -18,6 +18,10 @@
 //!   road's end, and the other lane clear for the change (as the programmed policy
 //!   judges it: a lane change is started where one is possible).
 //!
+//! The ego's lane (where the option does not fix it) is the left one with
+//! probability `ego.left_lane_probability`, as in the world's own sampler.
+//! A rejected attempt says why ([`Rejection`]); [`NoStart`] carries the last reason.
+//!
 //! Every start speed is at most what lets the ego keep a safe distance to the
 //! vehicle ahead and stop at its stop point (before the intersection), as the
 //! world's own sampler does.
@@ -33,14 +37,85 @@ use crate::conditions::OptionLibrary;
 use crate::kind::OptionKind;
 use crate::programmed::ProgrammedLowLevel;
 
+/// Room kept between a start range's end and what bounds it (the road's start
+/// behind the ego's rear, the intersection's exit line), m.
+const RANGE_MARGIN: f64 = 0.5;
+
+/// Room kept, beyond the `veh_ahead_too_close` threshold, between a start and the
+/// vehicle ahead (so the start is not already too close to it), m.
+const TOO_CLOSE_MARGIN: f64 = 0.5;
+
+/// The smallest too-close headway divided by (a zero headway would divide by zero), s.
+const MIN_HEADWAY: f64 = 1e-9;
+
 /// No start was found.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("no {option} start found in {attempts} attempts (scenario too crowded or too small?)")]
+#[error("no {option} start found in {attempts} attempts (scenario too crowded or too small?); the last attempt: {last}")]
 pub struct NoStart {
     /// The option.
     pub option: OptionKind,
     /// Attempts made.
     pub attempts: u32,
+    /// Why the last attempt was rejected.
+    pub last: Rejection,
+}
+
+/// Why one attempt at a start was rejected.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum Rejection {
+    /// The drawn start range is empty (the road is too short for it).
+    #[error("the start range is empty")]
+    EmptyRange,
+    /// Follow: no vehicle on the horizontal road to follow.
+    #[error("no vehicle to follow")]
+    NoLeader,
+    /// Follow: the drawn gap puts the ego before the start of the road.
+    #[error("the gap to the leader does not fit on the road")]
+    GapOffRoad,
+    /// The largest safe start speed is below the option's minimum.
+    #[error("no safe start speed reaches the option's minimum")]
+    TooSlow,
+    /// A vehicle behind the ego could not stop behind it.
+    #[error("a vehicle behind could not stop behind the ego")]
+    UnsafeFollower,
+    /// The placement failed (overlapping bodies) or the episode is already over.
+    #[error("the placement overlaps or ends the episode at once")]
+    Placement,
+    /// Wait: the approach to the stop ended the episode, failed or took too long.
+    #[error("the approach to the stop did not end stopped in the stop region")]
+    Approach,
+    /// Wait with `starts.wait_needs_traffic`: nobody ahead in the queue or crossing.
+    #[error("no traffic to wait for")]
+    NoTraffic,
+    /// Follow: no vehicle ahead within the horizon after the placement.
+    #[error("no vehicle ahead after the placement")]
+    NoVehicleAhead,
+    /// ChangeLane: the other lane is not clear for the change.
+    #[error("the other lane is not clear")]
+    TargetLaneBlocked,
+    /// The option is not available on the start state.
+    #[error("the option is not available there")]
+    NotAvailable,
+}
+
+/// An other vehicle of the reset traffic, as the start is built among it.
+#[derive(Clone, Copy, Debug)]
+struct Traffic {
+    /// Where it is placed again.
+    placement: Placement,
+    /// Road coordinate of its front bumper, m.
+    front_s: f64,
+    /// Road coordinate of its rear bumper, m.
+    rear_s: f64,
+    /// Its lane.
+    lane: Lane,
+}
+
+impl Traffic {
+    /// Whether it drives on the horizontal road (the ego's) in `lane`.
+    fn in_ego_lane(&self, lane: Lane) -> bool {
+        self.placement.route == Route::Horizontal && self.lane == lane
+    }
 }
 
 /// Places a start of `kind` into `world`, drawing from `rng`.
@@ -51,15 +126,18 @@ pub fn place_start(
     rng: &mut ChaCha8Rng,
 ) -> Result<(), NoStart> {
     let attempts = library.params().starts.attempts;
+    let mut last = Rejection::NotAvailable;
     for _ in 0..attempts {
         let seed: u64 = rng.random();
-        if try_start(kind, library, world, rng, seed) {
-            return Ok(());
+        match try_start(kind, library, world, rng, seed) {
+            Ok(()) => return Ok(()),
+            Err(reason) => last = reason,
         }
     }
     Err(NoStart {
         option: kind,
         attempts,
+        last,
     })
 }
 
@@ -68,7 +146,7 @@ fn before_range(world: &World) -> (f64, f64) {
     let sc = world.scenario();
     let road = world.road();
     (
-        road.start() + sc.vehicle.length + 0.5,
+        road.start() + sc.vehicle.length + RANGE_MARGIN,
         road.stop_region_start(),
     )
 }
@@ -78,18 +156,23 @@ fn after_range(world: &World) -> (f64, f64) {
     let sc = world.scenario();
     let road = world.road();
     (
-        road.exit() + sc.vehicle.length + 0.5,
+        road.exit() + sc.vehicle.length + RANGE_MARGIN,
         road.end() - sc.vehicle.length,
     )
 }
 
-fn uniform(rng: &mut ChaCha8Rng, (a, b): (f64, f64)) -> Option<f64> {
-    (b > a).then(|| rng.random_range(a..=b))
+/// A uniform draw from `[a, b]`; an empty range is a rejection.
+fn uniform(rng: &mut ChaCha8Rng, (a, b): (f64, f64)) -> Result<f64, Rejection> {
+    if b > a {
+        Ok(rng.random_range(a..=b))
+    } else {
+        Err(Rejection::EmptyRange)
+    }
 }
 
 /// The largest safe start speed of an ego with its front at `front` in `lane`
 /// among `others`.
-fn speed_cap(world: &World, others: &[(Placement, f64, f64, Lane)], lane: Lane, front: f64) -> f64 {
+fn speed_cap(world: &World, others: &[Traffic], lane: Lane, front: f64) -> f64 {
     let sc = world.scenario();
     let f = &sc.drivers.ego.follower;
     let road = world.road();
@@ -98,12 +181,12 @@ fn speed_cap(world: &World, others: &[(Placement, f64, f64, Lane)], lane: Lane, 
         let stop_point = road.entry() - f.stop_margin;
         cap = cap.min(safe_start_speed(stop_point - front, f.planned_braking, 0.0));
     }
-    for (p, _, rear_s, l) in others {
-        if p.route == Route::Horizontal && *l == lane && *rear_s > front {
+    for o in others {
+        if o.in_ego_lane(lane) && o.rear_s > front {
             let room = leader_room(
                 Leader {
-                    gap: rear_s - front,
-                    speed: p.state.v,
+                    gap: o.rear_s - front,
+                    speed: o.placement.state.v,
                 },
                 f,
                 &sc.vehicle,
@@ -115,59 +198,53 @@ fn speed_cap(world: &World, others: &[(Placement, f64, f64, Lane)], lane: Lane, 
 }
 
 /// Whether every other vehicle behind the ego in its lane could stop behind it.
-fn followers_safe(
-    world: &World,
-    others: &[(Placement, f64, f64, Lane)],
-    lane: Lane,
-    front: f64,
-    speed: f64,
-) -> bool {
+fn followers_safe(world: &World, others: &[Traffic], lane: Lane, front: f64, speed: f64) -> bool {
     let sc = world.scenario();
     let rear = front - sc.vehicle.length;
-    others.iter().all(|(p, front_s, _, l)| {
-        if p.route != Route::Horizontal || *l != lane || *front_s > front {
+    others.iter().all(|o| {
+        if !o.in_ego_lane(lane) || o.front_s > front {
             return true;
         }
-        let fp = follower_params(p.driver, sc);
+        let fp = follower_params(o.placement.driver, sc);
         let room = leader_room(
             Leader {
-                gap: rear - front_s,
+                gap: rear - o.front_s,
                 speed,
             },
             fp,
             &sc.vehicle,
         );
-        p.state.v <= safe_start_speed(room, fp.planned_braking, fp.headway)
+        o.placement.state.v <= safe_start_speed(room, fp.planned_braking, fp.headway)
     })
 }
 
+/// One attempt at a start of `kind` on the traffic of `seed`: `Ok` with the world
+/// placed, or why it was rejected.
 fn try_start(
     kind: OptionKind,
     library: &OptionLibrary,
     world: &mut World,
     rng: &mut ChaCha8Rng,
     seed: u64,
-) -> bool {
+) -> Result<(), Rejection> {
     let sp = &library.params().starts;
     world.reset(seed);
-    let others: Vec<(Placement, f64, f64, Lane)> = world
+    let others: Vec<Traffic> = world
         .others()
         .iter()
         .zip(world.other_facts())
-        .map(|(v, f)| {
-            (
-                Placement {
-                    state: v.state,
-                    route: v.route,
-                    driver: v.driver,
-                },
-                f.front_s,
-                f.rear_s,
-                v.lane,
-            )
+        .map(|(v, f)| Traffic {
+            placement: Placement {
+                state: v.state,
+                route: v.route,
+                driver: v.driver,
+            },
+            front_s: f.front_s,
+            rear_s: f.rear_s,
+            lane: v.lane,
         })
         .collect();
-    let lane = if rng.random_bool(0.5) {
+    let lane = if rng.random_bool(world.scenario().ego.left_lane_probability) {
         Lane::Left
     } else {
         Lane::Right
@@ -179,30 +256,24 @@ fn try_start(
         OptionKind::KeepLane => {
             let b = (before.0, before.1 - sp.keep_lane_stop_distance);
             let range = if rng.random_bool(0.5) { b } else { after };
-            match uniform(rng, range) {
-                Some(x) => (lane, x),
-                None => return false,
-            }
+            (lane, uniform(rng, range)?)
         }
-        OptionKind::Stop | OptionKind::Wait => match uniform(rng, before) {
-            Some(x) => (lane, x),
-            None => return false,
-        },
+        OptionKind::Stop | OptionKind::Wait => (lane, uniform(rng, before)?),
         OptionKind::Follow => {
-            let leaders: Vec<&(Placement, f64, f64, Lane)> = others
+            let leaders: Vec<&Traffic> = others
                 .iter()
-                .filter(|o| o.0.route == Route::Horizontal)
+                .filter(|o| o.placement.route == Route::Horizontal)
                 .collect();
             if leaders.is_empty() {
-                return false;
+                return Err(Rejection::NoLeader);
             }
             let leader = leaders[rng.random_range(0..leaders.len())];
             let gap = rng.random_range(sp.follow_gap_min..=sp.follow_gap_max);
-            let x = leader.2 - gap;
+            let x = leader.rear_s - gap;
             if x < before.0 {
-                return false;
+                return Err(Rejection::GapOffRoad);
             }
-            (leader.3, x)
+            (leader.lane, x)
         }
         OptionKind::ChangeLane => {
             let speed = rng.random_range(sp.change_lane_min_speed.min(limit)..=limit);
@@ -212,24 +283,20 @@ fn try_start(
             } else {
                 (after.0, after.1 - room)
             };
-            match uniform(rng, range) {
-                Some(x) => (lane, x),
-                None => return false,
-            }
+            (lane, uniform(rng, range)?)
         }
     };
     let mut cap = speed_cap(world, &others, lane, front);
+    // a start not already too close to the vehicle ahead
+    let a = &world.scenario().aps;
+    if let Some(ahead) = others
+        .iter()
+        .filter(|o| o.in_ego_lane(lane) && o.rear_s > front)
+        .min_by(|x, y| x.rear_s.total_cmp(&y.rear_s))
     {
-        // start not already too close to the vehicle ahead
-        let a = &world.scenario().aps;
-        if let Some((_, _, rear_s, _)) = others
-            .iter()
-            .filter(|o| o.0.route == Route::Horizontal && o.3 == lane && o.2 > front)
-            .min_by(|x, y| x.2.total_cmp(&y.2))
-        {
-            let gap = rear_s - front;
-            cap = cap.min((gap - a.too_close_gap - 0.5) / a.too_close_headway.max(1e-9));
-        }
+        let gap = ahead.rear_s - front;
+        cap = cap
+            .min((gap - a.too_close_gap - TOO_CLOSE_MARGIN) / a.too_close_headway.max(MIN_HEADWAY));
     }
     let min = match kind {
         OptionKind::Wait => 0.0,
@@ -237,38 +304,26 @@ fn try_start(
         _ => sp.min_speed,
     };
     if cap < min {
-        return false;
+        return Err(Rejection::TooSlow);
     }
     let speed = rng.random_range(min..=cap);
     if !followers_safe(world, &others, lane, front, speed) {
-        return false;
+        return Err(Rejection::UnsafeFollower);
     }
     let ego = state_in_lane(world.scenario(), Route::Horizontal, lane, front, speed);
-    let placements: Vec<Placement> = others.iter().map(|o| o.0).collect();
+    let placements: Vec<Placement> = others.iter().map(|o| o.placement).collect();
     if world.place(ego, &placements, seed).is_err() || world.is_over() {
-        return false;
+        return Err(Rejection::Placement);
     }
     if kind == OptionKind::Wait {
-        let mut k = 0;
-        while !world.ap(Ap::HasStoppedInStopRegion) {
-            if world.is_over() || k >= sp.wait_approach_steps {
-                return false;
-            }
-            if world.step(programmed_ego_action(world)).is_err() {
-                return false;
-            }
-            k += 1;
-        }
-        if world.is_over() {
-            return false;
-        }
+        approach_the_stop(world, sp.wait_approach_steps)?;
         let traffic = !world.ap(Ap::HighestPriority) || !world.ap(Ap::IntersectionIsClear);
         if sp.wait_needs_traffic && !traffic {
-            return false;
+            return Err(Rejection::NoTraffic);
         }
     }
     match kind {
-        OptionKind::Follow if !world.ap(Ap::VehAhead) => return false,
+        OptionKind::Follow if !world.ap(Ap::VehAhead) => return Err(Rejection::NoVehicleAhead),
         OptionKind::ChangeLane
             if !ProgrammedLowLevel::target_lane_clear(
                 world,
@@ -276,9 +331,32 @@ fn try_start(
                 lane.other(),
             ) =>
         {
-            return false
+            return Err(Rejection::TargetLaneBlocked)
         }
         _ => {}
     }
-    library.is_available_on(kind, world.aps())
+    if library.is_available_on(kind, world.aps()) {
+        Ok(())
+    } else {
+        Err(Rejection::NotAvailable)
+    }
+}
+
+/// Drives the ego with the world's programmed driver until it has stopped in the
+/// stop region, within `max_steps` steps and without the episode ending.
+fn approach_the_stop(world: &mut World, max_steps: u32) -> Result<(), Rejection> {
+    let mut k = 0;
+    while !world.ap(Ap::HasStoppedInStopRegion) {
+        if world.is_over() || k >= max_steps {
+            return Err(Rejection::Approach);
+        }
+        if world.step(programmed_ego_action(world)).is_err() {
+            return Err(Rejection::Approach);
+        }
+        k += 1;
+    }
+    if world.is_over() {
+        return Err(Rejection::Approach);
+    }
+    Ok(())
 }
