@@ -514,10 +514,12 @@ impl LearnedHighLevel {
 
 impl HighLevelPolicy for LearnedHighLevel {
     fn choose(&self, _world: &World, available: OptionMask, obs: &[f32]) -> OptionKind {
+        // `available` is never empty (the trait's contract, as `Hierarchy::available`
+        // checks), and the arg max of a non-empty mask over the five Q-values is one
+        // of the five options
         masked_argmax(&self.q_values(obs), option_mask_bits(available))
             .and_then(OptionKind::from_index)
-            .or_else(|| available.iter().next())
-            .unwrap_or(OptionKind::KeepLane)
+            .expect("a hierarchy offers at least one option on every state")
     }
 
     fn prior(&self, _world: &World, available: OptionMask, obs: &[f32]) -> [f32; OPTION_COUNT] {

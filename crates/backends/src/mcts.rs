@@ -347,23 +347,14 @@ impl Mcts {
             visits[k.index()] = r.n[k.index()];
             q[k.index()] = r.q(k.index());
         }
-        let chosen = chosen_by_policy.unwrap_or_else(|| {
-            let mut best: Option<OptionKind> = None;
-            for k in available.iter() {
-                let i = k.index();
-                let better = match best {
-                    None => true,
-                    Some(b) => {
-                        let j = b.index();
-                        (r.n[i], r.q(i), r.prior[i]) > (r.n[j], r.q(j), r.prior[j])
-                    }
-                };
-                if better {
-                    best = Some(k);
-                }
-            }
-            best.unwrap_or(OptionKind::KeepLane)
-        });
+        // the most visited option, then the best mean return, then the largest prior
+        let most_visited =
+            || available.best_by(|k| (r.n[k.index()], r.q(k.index()), r.prior[k.index()]));
+        let chosen = chosen_by_policy
+            .or_else(most_visited)
+            .ok_or(HierarchyError::NoOption {
+                step: root.step_count(),
+            })?;
         Ok(SearchResult {
             chosen,
             available,

@@ -115,6 +115,19 @@ impl OptionMask {
         self.0.count_ones() as usize
     }
 
+    /// The option of the set with the greatest `key` (by `>`; among equal keys, or
+    /// keys that do not compare, the first in index order), `None` for the empty set.
+    pub fn best_by<K: PartialOrd>(self, key: impl Fn(OptionKind) -> K) -> Option<OptionKind> {
+        let mut best: Option<(OptionKind, K)> = None;
+        for k in self.iter() {
+            let v = key(k);
+            if best.as_ref().is_none_or(|(_, b)| v > *b) {
+                best = Some((k, v));
+            }
+        }
+        best.map(|(k, _)| k)
+    }
+
     /// The options in the set, in index order.
     pub fn iter(self) -> impl Iterator<Item = OptionKind> {
         OptionKind::ALL
@@ -154,5 +167,16 @@ mod tests {
         );
         assert_eq!(OptionMask::ALL.len(), 5);
         assert!(OptionMask::NONE.is_empty());
+    }
+
+    #[test]
+    fn best_by_takes_the_first_greatest_and_nothing_from_the_empty_set() {
+        let m: OptionMask = [OptionKind::Stop, OptionKind::Wait, OptionKind::Follow]
+            .into_iter()
+            .collect();
+        let key = |k: OptionKind| if k == OptionKind::Stop { 1 } else { 2 };
+        assert_eq!(m.best_by(key), Some(OptionKind::Wait));
+        assert_eq!(m.best_by(|_| f64::NAN), Some(OptionKind::Stop));
+        assert_eq!(OptionMask::NONE.best_by(|k| k.index()), None);
     }
 }
