@@ -163,12 +163,11 @@ fn parent_of(path: &Path) -> PathBuf {
     }
 }
 
-/// Write a file atomically: temp file in the same directory, fsync, rename, fsync dir.
+/// Writes a file atomically with the workspace's one writer
+/// ([`wisemove_worlds::atomic`]: temporary sibling, fsync, rename, fsync of the
+/// folder; missing folders created).
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), CheckpointError> {
-    let tmp = sibling(path, ".tmp");
-    write_synced(&tmp, bytes)?;
-    fs::rename(&tmp, path).map_err(io(path))?;
-    sync_dir(&parent_of(path))
+    wisemove_worlds::atomic::write_bytes(path, bytes).map_err(io(path))
 }
 
 /// `tensors` (f32, little-endian) as a safetensors file, with optional metadata

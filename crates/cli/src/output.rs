@@ -1,7 +1,7 @@
 //! Output files, written so that a failed or interrupted command leaves nothing.
 //!
-//! - [`write_atomically`] / [`write_json`]: one file through a temporary sibling and
-//!   a rename; missing parent folders are created.
+//! - [`write_atomically`] / [`write_json`]: one file through the workspace's atomic
+//!   writer (`wisemove_worlds::atomic`); missing parent folders are created.
 //! - [`Outputs`]: the outputs of one command, each checked *before* the work starts
 //!   (not a folder, its folder writable, not named twice), then written to a staged
 //!   sibling (`.NAME.tmp-PID`) and renamed into place together by
@@ -21,7 +21,7 @@ use std::path::{Component, Path, PathBuf};
 use std::sync::Mutex;
 
 use anyhow::{bail, Context};
-use wisemove_worlds::render::temporary_path;
+use wisemove_worlds::atomic::temporary_path;
 
 /// Exit code after a signal interrupted the command (as a shell reports SIGINT).
 pub const EXIT_INTERRUPTED: i32 = 130;
@@ -334,30 +334,19 @@ pub fn summary_stream(json: Option<&JsonTarget>) -> Box<dyn Write> {
     }
 }
 
-/// Writes `path` with `write`, atomically (temporary file, fsync, rename).
+/// Writes `path` with `write`, atomically, through the workspace's one writer
+/// ([`wisemove_worlds::atomic::write_with`]: temporary sibling, fsync, rename, fsync
+/// of the folder; missing folders created). The temporary file is registered for
+/// the signal clean-up while it exists.
 pub fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut BufWriter<fs::File>) -> std::io::Result<()>,
 ) -> anyhow::Result<()> {
     let context = || format!("writing {}", path.display());
-    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        fs::create_dir_all(parent).with_context(context)?;
-    }
     let tmp = temporary_path(path).with_context(context)?;
-    let guard = Pending::File(tmp.clone());
+    let guard = Pending::File(tmp);
     pending().push(guard.clone());
-    let result = (|| {
-        let mut out = BufWriter::new(fs::File::create(&tmp)?);
-        write(&mut out)?;
-        out.into_inner().map_err(|e| e.into_error())?.sync_all()
-    })();
-    let done = match result {
-        Ok(()) => fs::rename(&tmp, path).with_context(context),
-        Err(e) => {
-            let _ = fs::remove_file(&tmp);
-            Err(e).with_context(context)
-        }
-    };
+    let done = wisemove_worlds::atomic::write_with(path, |e| e, write).with_context(context);
     pending().retain(|p| p != &guard);
     done
 }

@@ -32,6 +32,7 @@
 #![warn(missing_docs)]
 
 pub mod aps;
+pub mod atomic;
 pub mod collision;
 pub mod drivers;
 pub mod dynamics;

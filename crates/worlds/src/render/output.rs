@@ -1,5 +1,5 @@
-//! Writing frames to files: PNG images and the animated GIF, each written to a
-//! temporary file in the target directory and renamed into place.
+//! Writing frames to files: PNG images and the animated GIF, each written
+//! atomically ([`crate::atomic`]).
 
 use std::fs::{self, File};
 use std::io::BufWriter;
@@ -14,21 +14,11 @@ use super::scene::{frame_indices, Renderer};
 use super::{RenderError, RenderOptions};
 use crate::trace::Trace;
 
-/// The temporary sibling through which `path` is written: `.NAME.tmp-PID` in the
-/// same folder (so the final rename stays on one file system); `None` when `path`
-/// names no file. A caller that must clean up after an interrupted process (a
-/// signal handler) removes this path.
-pub fn temporary_path(path: &Path) -> Option<PathBuf> {
-    let name = path.file_name()?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(".tmp-{}", std::process::id()));
-    Some(path.with_file_name(tmp_name))
-}
+pub use crate::atomic::temporary_path;
 
-/// Creates `path` through a temporary sibling file: `write` fills it, then it is
-/// flushed and renamed to `path`. On any error the temporary file is removed and
-/// `path` is left as it was.
+/// Creates `path` atomically through [`crate::atomic::write_with`]: `write` fills a
+/// temporary sibling, which is then fsynced and renamed to `path`. On any error the
+/// temporary file is removed and `path` is left as it was.
 pub(crate) fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut BufWriter<File>) -> Result<(), RenderError>,
@@ -37,20 +27,7 @@ pub(crate) fn write_atomically(
         path: path.to_path_buf(),
         error,
     };
-    let tmp = temporary_path(path)
-        .ok_or_else(|| io_err(std::io::Error::other("the path names no file")))?;
-    let result = (|| {
-        let file = File::create(&tmp).map_err(io_err)?;
-        let mut out = BufWriter::new(file);
-        write(&mut out)?;
-        let file = out.into_inner().map_err(|e| io_err(e.into_error()))?;
-        file.sync_all().map_err(io_err)?;
-        fs::rename(&tmp, path).map_err(io_err)
-    })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    result
+    crate::atomic::write_with(path, io_err, write)
 }
 
 /// Writes one frame as an RGB PNG file.
