@@ -165,7 +165,7 @@ fn parent_of(path: &Path) -> PathBuf {
 
 /// Writes a file atomically with the workspace's one writer
 /// ([`wisemove_worlds::atomic`]: temporary sibling, fsync, rename, fsync of the
-/// folder; missing folders created).
+/// folder).
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), CheckpointError> {
     wisemove_worlds::atomic::write_bytes(path, bytes).map_err(io(path))
 }

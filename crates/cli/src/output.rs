@@ -1,7 +1,7 @@
 //! Output files, written so that a failed or interrupted command leaves nothing.
 //!
 //! - [`write_atomically`] / [`write_json`]: one file through the workspace's atomic
-//!   writer (`wisemove_worlds::atomic`); missing parent folders are created.
+//!   writer (`wisemove_worlds::atomic`), missing parent folders created first.
 //! - [`Outputs`]: the outputs of one command, each checked *before* the work starts
 //!   (not a folder, its folder writable, not named twice), then written to a staged
 //!   sibling (`.NAME.tmp-PID`) and renamed into place together by
@@ -336,13 +336,16 @@ pub fn summary_stream(json: Option<&JsonTarget>) -> Box<dyn Write> {
 
 /// Writes `path` with `write`, atomically, through the workspace's one writer
 /// ([`wisemove_worlds::atomic::write_with`]: temporary sibling, fsync, rename, fsync
-/// of the folder; missing folders created). The temporary file is registered for
-/// the signal clean-up while it exists.
+/// of the folder); missing parent folders are created first. The temporary file is
+/// registered for the signal clean-up while it exists.
 pub fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut BufWriter<fs::File>) -> std::io::Result<()>,
 ) -> anyhow::Result<()> {
     let context = || format!("writing {}", path.display());
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        fs::create_dir_all(parent).with_context(context)?;
+    }
     let tmp = temporary_path(path).with_context(context)?;
     let guard = Pending::File(tmp);
     pending().push(guard.clone());

@@ -1,8 +1,9 @@
 //! The one atomic file writer of the workspace: a file is written to a temporary
 //! sibling (`.NAME.tmp-PID`, in the same folder so that the rename stays on one file
 //! system), flushed and fsynced, renamed over the target, and the folder is fsynced
-//! so that the rename itself is durable. Missing parent folders are created first.
-//! After a crash or a kill at any moment the target is either the old file or the
+//! so that the rename itself is durable. The folder must exist (a missing one is an
+//! error naming the path: creating folders is the caller's choice, e.g. the command
+//! line's outputs). After a crash or a kill at any moment the target is either the old file or the
 //! new one, never a torn one; on an error the temporary file is removed and the
 //! target is left as it was.
 //!
@@ -43,7 +44,6 @@ pub fn write_with<E>(
     let tmp =
         temporary_path(path).ok_or_else(|| io_error(io::Error::other("the path names no file")))?;
     let folder = folder_of(path);
-    fs::create_dir_all(folder).map_err(&io_error)?;
     let result = (|| {
         let mut out = BufWriter::new(File::create(&tmp).map_err(&io_error)?);
         write(&mut out)?;
@@ -70,9 +70,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn writes_through_a_sibling_and_creates_the_folders() {
+    fn writes_through_a_sibling_and_replaces_the_old_file() {
         let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("a/b/out.txt");
+        let path = dir.path().join("out.txt");
         write_bytes(&path, b"one").unwrap();
         assert_eq!(fs::read(&path).unwrap(), b"one");
         write_bytes(&path, b"two").unwrap();
@@ -101,6 +101,13 @@ mod tests {
         assert_eq!(err, "disk full");
         assert_eq!(fs::read(&path).unwrap(), b"old");
         assert!(!temporary_path(&path).unwrap().exists());
+    }
+
+    #[test]
+    fn a_missing_folder_is_an_error_and_nothing_is_created() {
+        let dir = tempfile::tempdir().unwrap();
+        assert!(write_bytes(&dir.path().join("no/such/out.txt"), b"x").is_err());
+        assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 0);
     }
 
     #[test]
