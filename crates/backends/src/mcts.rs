@@ -1,4 +1,4 @@
-//! Monte Carlo tree search over options (DESIGN §5): [`Mcts`].
+//! Monte Carlo tree search over options (docs/architecture.md, Backends): [`Mcts`].
 //!
 //! The tree is over *options*, rooted at the current state. A node is a sequence of
 //! options from the root (the search is open loop); its edges are the options. An
@@ -48,6 +48,9 @@
 //! node arena is allocated once (for `iterations + 1` nodes) and reused by every
 //! decision; the inner loop allocates only what a world copy and an option start
 //! allocate (their monitors' state).
+//!
+//! [`HighLevelPolicy::value`]: wisemove_options::policy::HighLevelPolicy::value
+//! [`HighLevelPolicy::prior`]: wisemove_options::policy::HighLevelPolicy::prior
 
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;

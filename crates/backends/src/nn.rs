@@ -2,7 +2,7 @@
 //! and backward passes, Adam with checkpointable moments, and target-network updates,
 //! all on plain `f32` slices.
 //!
-//! # Why not candle here (measured, DESIGN §5)
+//! # Why not candle here (measured; see docs/learners.md)
 //!
 //! The networks were candle `Var`s with autograd until the DDPG benchmark was
 //! profiled (`perf record` of `wisemove bench ddpg`, and a per-phase timer of one

@@ -15,7 +15,7 @@
 //! - [`policy`]: the [`LowLevelPolicy`] and [`HighLevelPolicy`] traits;
 //! - [`programmed`]: the hand-written policies;
 //! - [`start`]: the options' own starting states;
-//! - [`env`]: option-level environments ([`OptionEnv`]);
+//! - [`env`](mod@env): option-level environments ([`OptionEnv`]);
 //! - [`config`]: the hierarchy file ([`HierarchyConfig`]);
 //! - [`execute`]: one option execution and its high-level reward, shared by
 //!   episodes, high-level learning and planning;

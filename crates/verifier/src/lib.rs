@@ -56,8 +56,6 @@
 //! assert_eq!(m.step(Valuation(0b00)), Verdict::False);     // left it without stopping
 //! ```
 
-#![warn(missing_docs)]
-
 mod ap;
 mod arena;
 mod error;

@@ -29,8 +29,6 @@
 //! assert!(trace.outcome.is_some());
 //! ```
 
-#![warn(missing_docs)]
-
 pub mod aps;
 pub mod atomic;
 pub mod collision;

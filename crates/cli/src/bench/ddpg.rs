@@ -11,7 +11,7 @@ use wisemove_backends::{train_ddpg, DdpgConfig, RunOptions};
 
 use super::clock::{Rates, StepClock};
 
-/// The target of DESIGN §7 [environment steps/s].
+/// The speed target (docs/architecture.md, Targets) [environment steps/s].
 pub const TARGET_STEPS_PER_SEC: f64 = 5_000.0;
 /// Random warm-up steps before timing starts.
 const WARMUP: usize = 1_000;

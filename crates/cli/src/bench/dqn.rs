@@ -8,7 +8,7 @@ use wisemove_backends::{train_dqn, DqnConfig, RunOptions};
 
 use super::clock::{Rates, StepClock};
 
-/// The target of DESIGN §7 [environment steps/s].
+/// The speed target (docs/architecture.md, Targets) [environment steps/s].
 pub const TARGET_STEPS_PER_SEC: f64 = 8_000.0;
 /// Steps before learning starts (not timed).
 const WARMUP: usize = 1_000;

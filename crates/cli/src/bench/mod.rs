@@ -1,5 +1,5 @@
 //! `wisemove bench TARGET`: speed of one component, printed next to its target
-//! (DESIGN §7), or (`convergence`) how many of ten seeds the learners solve their
+//! (docs/architecture.md, Targets), or (`convergence`) how many of ten seeds the learners solve their
 //! sanity tasks on. Each target lives in its own module; the speed benchmarks run on
 //! one thread.
 

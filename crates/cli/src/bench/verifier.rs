@@ -1,5 +1,6 @@
 //! `wisemove bench verifier`: monitor steps per second of the compiled paper rule
-//! on a long random trace, and the time to parse and compile it (DESIGN §7).
+//! on a long random trace, and the time to parse and compile it (targets in
+//! docs/architecture.md, Targets).
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -11,7 +12,8 @@ use wisemove_verifier::{ApRegistry, Monitor, Valuation, Verdict};
 
 /// The paper's example traffic rule.
 const RULE: &str = "G(in_stop_region => (in_stop_region U has_stopped_in_stop_region))";
-/// The world's AP names (DESIGN §2), so the rule's bits sit where the world puts them.
+/// The world's AP names in bit order (`wisemove_worlds::AP_NAMES`), so the rule's
+/// bits sit where the world puts them.
 const APS: [&str; 19] = [
     "in_stop_region",
     "has_entered_stop_region",
