@@ -1,4 +1,4 @@
-//! Monte Carlo tree search over options (DESIGN §5): [`Mcts`].
+//! Monte Carlo tree search over options (docs/architecture.md, Backends): [`Mcts`].
 //!
 //! The tree is over *options*, rooted at the current state. A node is a sequence of
 //! options from the root (the search is open loop); its edges are the options. An
@@ -48,6 +48,9 @@
 //! node arena is allocated once (for `iterations + 1` nodes) and reused by every
 //! decision; the inner loop allocates only what a world copy and an option start
 //! allocate (their monitors' state).
+//!
+//! [`HighLevelPolicy::value`]: wisemove_options::policy::HighLevelPolicy::value
+//! [`HighLevelPolicy::prior`]: wisemove_options::policy::HighLevelPolicy::prior
 
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -347,23 +350,14 @@ impl Mcts {
             visits[k.index()] = r.n[k.index()];
             q[k.index()] = r.q(k.index());
         }
-        let chosen = chosen_by_policy.unwrap_or_else(|| {
-            let mut best: Option<OptionKind> = None;
-            for k in available.iter() {
-                let i = k.index();
-                let better = match best {
-                    None => true,
-                    Some(b) => {
-                        let j = b.index();
-                        (r.n[i], r.q(i), r.prior[i]) > (r.n[j], r.q(j), r.prior[j])
-                    }
-                };
-                if better {
-                    best = Some(k);
-                }
-            }
-            best.unwrap_or(OptionKind::KeepLane)
-        });
+        // the most visited option, then the best mean return, then the largest prior
+        let most_visited =
+            || available.best_by(|k| (r.n[k.index()], r.q(k.index()), r.prior[k.index()]));
+        let chosen = chosen_by_policy
+            .or_else(most_visited)
+            .ok_or(HierarchyError::NoOption {
+                step: root.step_count(),
+            })?;
         Ok(SearchResult {
             chosen,
             available,

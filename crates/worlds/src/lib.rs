@@ -29,9 +29,8 @@
 //! assert!(trace.outcome.is_some());
 //! ```
 
-#![warn(missing_docs)]
-
 pub mod aps;
+pub mod atomic;
 pub mod collision;
 pub mod drivers;
 pub mod dynamics;
