@@ -18,8 +18,8 @@ pub struct Args {
     /// The hierarchy to run (its file names the policies and the planner).
     #[arg(long, value_name = "FILE.json", default_value = "configs/learned.json")]
     hierarchy: PathBuf,
-    /// Seed of the episode (the default shows a stop, a wait for crossing traffic
-    /// and a slow leader).
+    /// Seed of the episode (the default, with the shipped policies: Stop behind a
+    /// leader, Wait for crossing traffic, then through).
     #[arg(long, default_value_t = DEFAULT_SEED)]
     seed: u64,
     /// Folder for `demo.gif`, `demo.html` and `demo.jsonl` (created if missing;
@@ -32,7 +32,7 @@ pub struct Args {
 }
 
 /// The demo's default episode.
-const DEFAULT_SEED: u64 = 7;
+const DEFAULT_SEED: u64 = 11;
 
 /// Runs the demo. A folder `--out` that this run created is removed again when the
 /// run fails, so a failed demo leaves nothing behind.
