@@ -141,7 +141,7 @@ def format_table(sweep: Sweep, doc: dict[str, Any], trained: int, cached: int) -
     names = [n for n in _wisemove.OPTION_NAMES if n in sweep.options]
     lines = [
         f"Table 2: % success of the low-level policies, mean (std) over {sweep.trials} trials "
-        f"of {sweep.episodes} option episodes (seeds {sweep.eval_seed}..{sweep.eval_seed + sweep.episodes}), "
+        f"of {sweep.episodes} option episodes (seeds {sweep.eval_seed} to {sweep.eval_seed + sweep.episodes - 1}), "
         f"{sweep.steps} training steps each"
         + (f", {len(sweep.points)} DdpgConfig grid points" if sweep.grid else "")
     ]
