@@ -9,6 +9,7 @@
 //! precondition is not already violated).
 
 use wisemove_verifier::{Monitor, PropertySet, PropertySpec, Valuation, Verdict, VerifierError};
+use wisemove_worlds::drivers::{leader_room, safe_start_speed};
 use wisemove_worlds::{ap_registry, Ap, World};
 
 use crate::kind::{OptionKind, OptionMask, OPTION_COUNT};
@@ -98,14 +99,31 @@ pub fn succeeded(kind: OptionKind, world: &World) -> bool {
 /// Whether reaching its timeout counts as success for `kind`: KeepLane and Follow
 /// succeed when they end their run centred in their lane and parallel to it
 /// (`lane_change_done`, the target lane being the start lane), moving, and (Follow)
-/// not too close to the vehicle ahead. The others fail on a timeout.
+/// not too close to the vehicle ahead and slow enough to stop behind it (the speed
+/// cap of Follow's starts, so a run ends where the next one could start: closing
+/// in fast at the end of one second is not a success). The others fail on a
+/// timeout.
 pub fn succeeds_at_timeout(kind: OptionKind, world: &World) -> bool {
     let kept = world.ap(Ap::LaneChangeDone) && !world.ap(Ap::StoppedNow);
     match kind {
         OptionKind::KeepLane => kept,
-        OptionKind::Follow => kept && !world.ap(Ap::VehAheadTooClose),
+        OptionKind::Follow => {
+            kept && !world.ap(Ap::VehAheadTooClose) && can_stop_behind_leader(world)
+        }
         OptionKind::Stop | OptionKind::Wait | OptionKind::ChangeLane => false,
     }
+}
+
+/// Whether the ego could stop behind the vehicle ahead with the programmed ego's
+/// planned braking, keeping its minimum gap (true with no vehicle ahead).
+fn can_stop_behind_leader(world: &World) -> bool {
+    let Some((_, leader)) = world.ego_leader() else {
+        return true;
+    };
+    let sc = world.scenario();
+    let f = &sc.drivers.ego.follower;
+    let room = leader_room(leader, f, &sc.vehicle);
+    world.ego().v <= safe_start_speed(room, f.planned_braking, f.headway)
 }
 
 /// The compiled conditions of one option.

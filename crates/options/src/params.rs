@@ -182,6 +182,17 @@ pub struct StartParams {
     /// KeepLane starts at least this far before the stop region, m (closer, it
     /// would have to stop: that is Stop's job). Default 10.0.
     pub keep_lane_stop_distance: f64,
+    /// The share of KeepLane starts at the crossing: the ego has stopped, waited
+    /// for priority and just entered the intersection (where a high level hands
+    /// over from Wait), slow or from a standstill. Default 0.4.
+    pub keep_lane_crossing: f64,
+    /// A crossing start is taken up to this many steps after the ego entered the
+    /// intersection (drawn uniformly), steps. Default 20 (2 s).
+    pub keep_lane_crossing_steps: u32,
+    /// The share of KeepLane starts at a standstill (a crossing start brakes to a
+    /// stop in the intersection first): a high level may hand KeepLane a stopped
+    /// ego, which must then drive off. Default 0.2.
+    pub keep_lane_standstill: f64,
     /// Follow starts this far behind its leader at least (bumper to bumper), m.
     /// Default 4.0.
     pub follow_gap_min: f64,
@@ -196,8 +207,8 @@ pub struct StartParams {
     /// Wait starts only if, when the ego has stopped, another vehicle is queued
     /// ahead of it or in the intersection (others queued or crossing). Default true.
     pub wait_needs_traffic: bool,
-    /// Longest drive to the stop before a Wait start is given up, steps.
-    /// Default 400.
+    /// Longest drive to the stop before a Wait (or KeepLane crossing) start is
+    /// given up, steps. Default 400.
     pub wait_approach_steps: u32,
 }
 
@@ -250,6 +261,9 @@ impl Default for OptionParams {
                 attempts: 500,
                 min_speed: 2.0,
                 keep_lane_stop_distance: 10.0,
+                keep_lane_crossing: 0.4,
+                keep_lane_crossing_steps: 20,
+                keep_lane_standstill: 0.2,
                 follow_gap_min: 4.0,
                 follow_gap_max: 20.0,
                 change_lane_min_speed: 4.0,
@@ -406,6 +420,17 @@ impl OptionParams {
             s.attempts >= 1,
             "must be at least 1",
         )?;
+        for (field, v) in [
+            ("starts.keep_lane_crossing", s.keep_lane_crossing),
+            ("starts.keep_lane_standstill", s.keep_lane_standstill),
+        ] {
+            check(
+                field,
+                v,
+                (0.0..=1.0).contains(&v),
+                "must be a probability in [0, 1]",
+            )?;
+        }
         check(
             "starts.follow_gap_min",
             s.follow_gap_min,

@@ -10,7 +10,7 @@
 //! additional-LTL violation is paid by its property's own reward).
 
 use wisemove_worlds::geometry::wrap_angle;
-use wisemove_worlds::World;
+use wisemove_worlds::{OutcomeKind, World};
 
 use crate::kind::OptionKind;
 use crate::params::LowLevelRewards;
@@ -71,7 +71,8 @@ pub fn shaping(kind: OptionKind, world: &World, w: &LowLevelRewards) -> f64 {
 /// The terminal reward of a termination.
 pub fn terminal(termination: &Termination, w: &LowLevelRewards) -> f64 {
     match termination {
-        Termination::Success => w.success,
+        // the ego at the world's goal: the option drove it there
+        Termination::Success | Termination::EpisodeEnded(OutcomeKind::Success) => w.success,
         Termination::Collision
         | Termination::RuleViolated(_)
         | Termination::PreconditionViolated => w.failure,

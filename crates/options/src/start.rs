@@ -5,7 +5,16 @@
 //! option is not available, or its own condition is not met.
 //!
 //! - KeepLane: either lane, before the stop region (at least
-//!   `starts.keep_lane_stop_distance` before it) or after the intersection, moving.
+//!   `starts.keep_lane_stop_distance` before it) or after the intersection, moving;
+//!   or (a share `starts.keep_lane_crossing`) at the crossing: the ego drives with
+//!   the world's programmed driver through the stop until it has entered the
+//!   intersection, then up to `starts.keep_lane_crossing_steps` steps more. That is
+//!   where a high level hands over from Wait to KeepLane, often slow: without
+//!   these starts a learned KeepLane never sees the intersection nor a slow start.
+//!   A share `starts.keep_lane_standstill` of KeepLane starts is at a standstill
+//!   (a crossing start brakes to a stop in the intersection first): a high level
+//!   may hand KeepLane a stopped ego, and a KeepLane that never learned to drive
+//!   off would stand there until the episode times out.
 //! - Stop: before the stop region, moving, able to stop at the stop point.
 //! - Wait: the ego drives to the stop with the world's programmed driver until it
 //!   has stopped in the stop region; with `starts.wait_needs_traffic`, another
@@ -31,7 +40,7 @@ use rand_chacha::ChaCha8Rng;
 use wisemove_worlds::drivers::{
     follower_params, leader_room, programmed_ego_action, safe_start_speed, Leader,
 };
-use wisemove_worlds::{state_in_lane, Ap, Lane, Placement, Route, World};
+use wisemove_worlds::{state_in_lane, Action, Ap, Lane, Placement, Route, World};
 
 use crate::conditions::OptionLibrary;
 use crate::kind::OptionKind;
@@ -81,8 +90,11 @@ pub enum Rejection {
     /// The placement failed (overlapping bodies) or the episode is already over.
     #[error("the placement overlaps or ends the episode at once")]
     Placement,
-    /// Wait: the approach to the stop ended the episode, failed or took too long.
-    #[error("the approach to the stop did not end stopped in the stop region")]
+    /// Wait (KeepLane at the crossing): the approach to the stop (through it)
+    /// ended the episode, failed or took too long.
+    #[error(
+        "the approach to the stop did not end stopped in the stop region (or in the intersection)"
+    )]
     Approach,
     /// Wait with `starts.wait_needs_traffic`: nobody ahead in the queue or crossing.
     #[error("no traffic to wait for")]
@@ -252,7 +264,10 @@ fn try_start(
     let limit = world.scenario().vehicle.speed_limit;
     let before = before_range(world);
     let after = after_range(world);
+    let crossing = kind == OptionKind::KeepLane && rng.random_bool(sp.keep_lane_crossing);
+    let standstill = kind == OptionKind::KeepLane && rng.random_bool(sp.keep_lane_standstill);
     let (lane, front) = match kind {
+        OptionKind::KeepLane if crossing => (lane, uniform(rng, before)?),
         OptionKind::KeepLane => {
             let b = (before.0, before.1 - sp.keep_lane_stop_distance);
             let range = if rng.random_bool(0.5) { b } else { after };
@@ -300,13 +315,18 @@ fn try_start(
     }
     let min = match kind {
         OptionKind::Wait => 0.0,
+        OptionKind::KeepLane if crossing => 0.0,
         OptionKind::ChangeLane => sp.change_lane_min_speed,
         _ => sp.min_speed,
     };
     if cap < min {
         return Err(Rejection::TooSlow);
     }
-    let speed = rng.random_range(min..=cap);
+    let speed = if standstill && !crossing {
+        0.0
+    } else {
+        rng.random_range(min..=cap)
+    };
     if !followers_safe(world, &others, lane, front, speed) {
         return Err(Rejection::UnsafeFollower);
     }
@@ -315,8 +335,20 @@ fn try_start(
     if world.place(ego, &placements, seed).is_err() || world.is_over() {
         return Err(Rejection::Placement);
     }
+    if crossing {
+        drive_until(world, Ap::HasEnteredIntersection, sp.wait_approach_steps)?;
+        let more = rng.random_range(0..=sp.keep_lane_crossing_steps);
+        for _ in 0..more {
+            if world.step(programmed_ego_action(world)).is_err() || world.is_over() {
+                return Err(Rejection::Approach);
+            }
+        }
+        if standstill {
+            brake_to_a_stop(world, sp.wait_approach_steps)?;
+        }
+    }
     if kind == OptionKind::Wait {
-        approach_the_stop(world, sp.wait_approach_steps)?;
+        drive_until(world, Ap::HasStoppedInStopRegion, sp.wait_approach_steps)?;
         let traffic = !world.ap(Ap::HighestPriority) || !world.ap(Ap::IntersectionIsClear);
         if sp.wait_needs_traffic && !traffic {
             return Err(Rejection::NoTraffic);
@@ -342,11 +374,32 @@ fn try_start(
     }
 }
 
-/// Drives the ego with the world's programmed driver until it has stopped in the
-/// stop region, within `max_steps` steps and without the episode ending.
-fn approach_the_stop(world: &mut World, max_steps: u32) -> Result<(), Rejection> {
+/// Brakes the ego at full braking, steering as the programmed driver does, until
+/// it has stopped, within `max_steps` steps and without the episode ending.
+fn brake_to_a_stop(world: &mut World, max_steps: u32) -> Result<(), Rejection> {
+    let braking = -world.scenario().vehicle.max_braking;
+    for _ in 0..max_steps {
+        if world.ap(Ap::StoppedNow) {
+            return Ok(());
+        }
+        let steer = programmed_ego_action(world).psi_dot;
+        let stepped = world.step(Action {
+            acc: braking,
+            psi_dot: steer,
+        });
+        if stepped.is_err() || world.is_over() {
+            return Err(Rejection::Approach);
+        }
+    }
+    Err(Rejection::Approach)
+}
+
+/// Drives the ego with the world's programmed driver until `goal` holds (it has
+/// stopped in the stop region, or entered the intersection), within `max_steps`
+/// steps and without the episode ending.
+fn drive_until(world: &mut World, goal: Ap, max_steps: u32) -> Result<(), Rejection> {
     let mut k = 0;
-    while !world.ap(Ap::HasStoppedInStopRegion) {
+    while !world.ap(goal) {
         if world.is_over() || k >= max_steps {
             return Err(Rejection::Approach);
         }
