@@ -47,6 +47,10 @@ pub struct DdpgConfig {
     /// Uniform bound of the last layers' initial weights (the DDPG paper's 3e-3);
     /// `null` for the fan-in default. Default 3e-3.
     pub final_layer_init: Option<f32>,
+    /// Both learning rates fall linearly, from the end of the warm-up to the run's
+    /// last step, to this fraction of their start; `null` keeps them constant.
+    /// Default none.
+    pub lr_end_fraction: Option<f32>,
 }
 
 impl Default for DdpgConfig {
@@ -63,6 +67,7 @@ impl Default for DdpgConfig {
             gradient_steps: 1,
             noise: NoiseConfig::default(),
             final_layer_init: Some(3e-3),
+            lr_end_fraction: None,
         }
     }
 }
@@ -88,6 +93,12 @@ impl DdpgConfig {
         }
         if self.actor_adam.lr <= 0.0 || self.critic_adam.lr <= 0.0 {
             return bad("actor_adam.lr / critic_adam.lr", "must be positive");
+        }
+        if self
+            .lr_end_fraction
+            .is_some_and(|f| !(0.0..=1.0).contains(&f))
+        {
+            return bad("lr_end_fraction", "must be in [0, 1]");
         }
         Ok(())
     }
@@ -438,13 +449,20 @@ impl<E: ContinuousEnv + ?Sized> OffPolicy for DdpgOn<'_, E> {
     fn learn(
         &mut self,
         step: usize,
-        _total: usize,
+        total: usize,
         rng: &mut ChaCha8Rng,
     ) -> Result<Option<Losses>, TrainError> {
         let agent = &mut *self.0;
         if step < agent.config.warmup_steps || agent.replay.is_empty() {
             return Ok(None);
         }
+        let c = &agent.config;
+        let span = (c.warmup_steps, total);
+        let end = |lr: f32| c.lr_end_fraction.map(|f| f * lr);
+        agent.actor_opt.config.lr =
+            offpolicy::linear_schedule(c.actor_adam.lr, end(c.actor_adam.lr), step, span);
+        agent.critic_opt.config.lr =
+            offpolicy::linear_schedule(c.critic_adam.lr, end(c.critic_adam.lr), step, span);
         let mut last = None;
         for _ in 0..agent.config.gradient_steps {
             last = Some(agent.update(rng)?);
@@ -647,5 +665,60 @@ mod tests {
                 1e-5,
             );
         }
+    }
+
+    /// The learning rates fall linearly from the warm-up's end to the run's last
+    /// step, to the configured fraction; without one they stay put.
+    #[test]
+    fn learning_rates_decay_linearly_to_the_end_fraction() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let config = DdpgConfig {
+            warmup_steps: 100,
+            batch_size: 4,
+            lr_end_fraction: Some(0.1),
+            ..DdpgConfig::default()
+        };
+        let mut agent = Ddpg::new(config.clone(), 3, 1, (vec![-2.0], vec![2.0]), &mut rng).unwrap();
+        for _ in 0..8 {
+            agent.replay.push(Transition {
+                obs: &[0.1, 0.2, 0.3],
+                action: &[0.5],
+                reward: -1.0,
+                next_obs: &[0.2, 0.3, 0.4],
+                terminated: false,
+                truncated: false,
+                next_mask: 0,
+            });
+        }
+        let lr = config.actor_adam.lr;
+        let mut on = DdpgOn::<crate::sanity::Pendulum>(&mut agent, std::marker::PhantomData);
+        for (step, expected) in [
+            (100, lr),
+            (600, 0.55 * lr),
+            (1100, 0.1 * lr),
+            (5000, 0.1 * lr),
+        ] {
+            on.learn(step, 1100, &mut rng).unwrap();
+            assert!(
+                (on.0.actor_opt.config.lr - expected).abs() < 1e-9,
+                "step {step}"
+            );
+            assert!(
+                (on.0.critic_opt.config.lr - expected).abs() < 1e-9,
+                "step {step}"
+            );
+        }
+        on.0.config.lr_end_fraction = None;
+        on.learn(600, 1100, &mut rng).unwrap();
+        assert_eq!(on.0.actor_opt.config.lr, lr);
+        let bad = DdpgConfig {
+            lr_end_fraction: Some(1.5),
+            ..DdpgConfig::default()
+        };
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("lr_end_fraction"));
     }
 }

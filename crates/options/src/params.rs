@@ -73,7 +73,8 @@ pub struct LowLevelRewards {
     pub failure: f64,
     /// Reward of each additional-LTL property when it is violated, 1. Default -1.0.
     pub additional_ltl: f64,
-    /// Per-step weight of |speed − reference speed| / speed limit, 1. Default 0.02.
+    /// Per-step weight of |speed − reference speed| / speed limit, 1. Default 0.02
+    /// (KeepLane has its own, `keep_lane_speed`).
     pub speed: f64,
     /// Per-step weight of |offset from the target lane's centre| / lane width, 1.
     /// Default 0.2 (KeepLane, Follow and ChangeLane succeed only centred within the
@@ -94,6 +95,16 @@ pub struct LowLevelRewards {
     /// Per-step weight of the mean squared input, each input scaled by its bound, 1.
     /// Default 0.005.
     pub comfort: f64,
+    /// The reference speeds stay this far below the speed limit, m/s. Default 1.0.
+    pub speed_margin: f64,
+    /// KeepLane's `speed` weight, 1. Default 0.2 (ten times the others': KeepLane's
+    /// job is its speed, and with 0.02 a learned KeepLane crept along at a few
+    /// cm/s, which cost less than the risk of driving on).
+    pub keep_lane_speed: f64,
+    /// Per-step weight of (speed − reference speed, when positive) / speed limit,
+    /// on top of `speed`, 1. Default 2.0 (above the reference costs more than
+    /// below it).
+    pub over_speed: f64,
 }
 
 /// The programmed low-level policies. Their longitudinal model is the world's
@@ -232,6 +243,9 @@ impl Default for OptionParams {
                 change_lane_lane: 0.02,
                 change_lane_heading: 0.02,
                 comfort: 0.005,
+                speed_margin: 1.0,
+                keep_lane_speed: 0.2,
+                over_speed: 2.0,
             },
             programmed: ProgrammedParams {
                 lateral_gain: 0.15,
@@ -394,6 +408,9 @@ impl OptionParams {
                 "high_level.change_lane_margin",
                 self.high_level.change_lane_margin,
             ),
+            ("rewards.speed_margin", r.speed_margin),
+            ("rewards.keep_lane_speed", r.keep_lane_speed),
+            ("rewards.over_speed", r.over_speed),
             ("starts.min_speed", self.starts.min_speed),
             (
                 "starts.keep_lane_stop_distance",

@@ -16,15 +16,17 @@ use crate::kind::OptionKind;
 use crate::params::LowLevelRewards;
 use crate::run::Termination;
 
-/// The speed `kind` aims at on the world's current state, m/s:
-/// KeepLane and ChangeLane the speed limit; Follow the vehicle ahead's speed (the
-/// limit without one); Stop the speed from which the planned braking stops at the
-/// stop point (0 past it); Wait 0 until the ego may enter
+/// The speed `kind` aims at on the world's current state, m/s, never above the
+/// speed limit less `rewards.speed_margin` (a learner that aims at the limit itself
+/// grazes the speed-limit rule and, over many runs, breaks it):
+/// KeepLane and ChangeLane that top speed; Follow the vehicle ahead's speed (the
+/// top speed without one); Stop the speed from which the planned braking stops at
+/// the stop point (0 past it); Wait 0 until the ego may enter
 /// (`wisemove_worlds::drivers::ego_may_enter`: stopped, holding priority, the way
-/// clear, or already entered), the speed limit after.
-pub fn reference_speed(kind: OptionKind, world: &World) -> f64 {
+/// clear, or already entered), the top speed after.
+pub fn reference_speed(kind: OptionKind, world: &World, w: &LowLevelRewards) -> f64 {
     let sc = world.scenario();
-    let limit = sc.vehicle.speed_limit;
+    let limit = (sc.vehicle.speed_limit - w.speed_margin).max(0.0);
     let follower = &sc.drivers.ego.follower;
     match kind {
         OptionKind::KeepLane | OptionKind::ChangeLane => limit,
@@ -53,7 +55,11 @@ pub fn shaping(kind: OptionKind, world: &World, w: &LowLevelRewards) -> f64 {
     let v = &sc.vehicle;
     let ego = world.ego();
     let road = world.road();
-    let speed_error = (ego.v - reference_speed(kind, world)).abs() / v.speed_limit;
+    let reference = reference_speed(kind, world, w);
+    let speed_error = (ego.v - reference).abs() / v.speed_limit;
+    // faster than the reference costs more than slower: the reference is below the
+    // limit, and the speed-limit rule ends the episode
+    let over_speed = (ego.v - reference).max(0.0) / v.speed_limit;
     let lane_error =
         (world.ego_body().cy - road.lane_centre(world.target_lane())).abs() / road.lane_width;
     let heading_error = wrap_angle(ego.theta).abs() / std::f64::consts::PI;
@@ -61,11 +67,16 @@ pub fn shaping(kind: OptionKind, world: &World, w: &LowLevelRewards) -> f64 {
     let comfort = ((a.acc / v.max_acceleration.max(v.max_braking)).powi(2)
         + (a.psi_dot / v.max_steering_rate).powi(2))
         / 2.0;
-    let (lane, heading) = match kind {
-        OptionKind::ChangeLane => (w.change_lane_lane, w.change_lane_heading),
-        _ => (w.lane, w.heading),
+    let (speed, lane, heading) = match kind {
+        OptionKind::ChangeLane => (w.speed, w.change_lane_lane, w.change_lane_heading),
+        OptionKind::KeepLane => (w.keep_lane_speed, w.lane, w.heading),
+        _ => (w.speed, w.lane, w.heading),
     };
-    -(w.speed * speed_error + lane * lane_error + heading * heading_error + w.comfort * comfort)
+    -(speed * speed_error
+        + w.over_speed * over_speed
+        + lane * lane_error
+        + heading * heading_error
+        + w.comfort * comfort)
 }
 
 /// The terminal reward of a termination.
@@ -119,9 +130,10 @@ mod tests {
     fn shaping_is_zero_on_the_reference_and_grows_with_the_lane_offset() {
         let w = OptionParams::default().rewards;
         let centred = world_with_heading(0.0);
-        // KeepLane's reference is the speed limit: only the speed term remains
+        // KeepLane's reference is the speed limit less the margin: only the speed
+        // term remains
         let limit = centred.scenario().vehicle.speed_limit;
-        let expected = -w.speed * (limit - 5.0).abs() / limit;
+        let expected = -w.keep_lane_speed * (limit - w.speed_margin - 5.0).abs() / limit;
         assert!((shaping(OptionKind::KeepLane, &centred, &w) - expected).abs() < 1e-9);
         let sc = Scenario::default();
         let mut off = World::new(sc.clone()).unwrap();
@@ -133,5 +145,30 @@ mod tests {
             shaping(OptionKind::KeepLane, &centred, &w) - shaping(OptionKind::KeepLane, &off, &w);
         let lane_width = off.road().lane_width;
         assert!((cost - w.lane * 0.5 / lane_width).abs() < 1e-9, "{cost}");
+    }
+
+    #[test]
+    fn driving_faster_than_the_reference_costs_more_than_driving_slower() {
+        let w = OptionParams::default().rewards;
+        let sc = Scenario::default();
+        let reference = sc.vehicle.speed_limit - w.speed_margin;
+        let at = |v: f64| {
+            let mut world = World::new(sc.clone()).unwrap();
+            let start = -world.road().half_length;
+            let ego = state_in_lane(&sc, Route::Horizontal, Lane::Right, start + 20.0, v);
+            world.place(ego, &[], 0).unwrap();
+            shaping(OptionKind::KeepLane, &world, &w)
+        };
+        let (on, slower, faster) = (at(reference), at(reference - 1.0), at(reference + 1.0));
+        assert!(on.abs() < 1e-9, "{on}");
+        let limit = sc.vehicle.speed_limit;
+        assert!(
+            (slower + w.keep_lane_speed / limit).abs() < 1e-9,
+            "{slower}"
+        );
+        assert!(
+            (faster + (w.keep_lane_speed + w.over_speed) / limit).abs() < 1e-9,
+            "{faster}"
+        );
     }
 }

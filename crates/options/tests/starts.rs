@@ -1,0 +1,150 @@
+//! The option environments' starting states where a high level hands over: KeepLane
+//! at the crossing and at a standstill; Follow's success at its timeout.
+
+use wisemove_options::{
+    run_option_episode, LowLevelPolicy, OptionEnv, OptionKind, OptionParams, ProgrammedLowLevel,
+    Termination,
+};
+use wisemove_worlds::drivers::{leader_room, safe_start_speed};
+use wisemove_worlds::{Action, Ap, Scenario, World};
+
+/// The same inputs on every step.
+struct Fixed(Action);
+
+impl LowLevelPolicy for Fixed {
+    fn act(&self, _world: &World, _obs: &[f32]) -> Action {
+        self.0
+    }
+}
+
+/// KeepLane's environment with `crossing` and `standstill` shares of its starts.
+fn keep_lane_env(crossing: f64, standstill: f64) -> OptionEnv {
+    let mut params = OptionParams::default();
+    params.starts.keep_lane_crossing = crossing;
+    params.starts.keep_lane_standstill = standstill;
+    OptionEnv::new(OptionKind::KeepLane, Scenario::default(), params, true).unwrap()
+}
+
+#[test]
+fn keep_lane_starts_at_the_crossing_after_a_full_stop_and_at_a_standstill() {
+    let n = 200;
+    let (mut crossing, mut stopped, mut stopped_in_intersection) = (0, 0, 0);
+    let mut env = keep_lane_env(0.4, 0.2);
+    for seed in 0..n {
+        env.reset(seed).unwrap();
+        let w = env.world();
+        if w.ap(Ap::HasEnteredIntersection) {
+            crossing += 1;
+            // the crossing is reached lawfully: stopped first, then entered
+            assert!(w.ap(Ap::HasStoppedInStopRegion), "seed {seed}");
+            assert!(!w.is_over(), "seed {seed}");
+        }
+        if w.ego().v == 0.0 {
+            stopped += 1;
+            stopped_in_intersection += u32::from(w.ap(Ap::InIntersection));
+        }
+    }
+    let share = |k: u32| f64::from(k) / n as f64;
+    assert!(
+        (0.25..=0.55).contains(&share(crossing)),
+        "{crossing} of {n} at the crossing"
+    );
+    assert!(
+        (0.1..=0.3).contains(&share(stopped)),
+        "{stopped} of {n} at a standstill"
+    );
+    assert!(
+        stopped_in_intersection > 0,
+        "no standstill in the intersection"
+    );
+
+    // with both shares at zero, KeepLane starts moving and before the intersection
+    // or after it, as before
+    let mut env = keep_lane_env(0.0, 0.0);
+    for seed in 0..n {
+        env.reset(seed).unwrap();
+        let w = env.world();
+        assert!(!w.ap(Ap::InIntersection), "seed {seed}");
+        assert!(w.ego().v > 0.0, "seed {seed}");
+    }
+}
+
+#[test]
+fn the_programmed_keep_lane_drives_off_from_a_standstill_and_a_braking_one_fails() {
+    let mut env = keep_lane_env(0.5, 1.0);
+    let programmed =
+        ProgrammedLowLevel::new(OptionKind::KeepLane, OptionParams::default().programmed);
+    let brake = Fixed(Action {
+        acc: -2.0,
+        psi_dot: 0.0,
+    });
+    let (mut ok, mut braking_ok) = (0u64, 0u64);
+    let n = 50;
+    for seed in 0..n {
+        ok += u64::from(
+            run_option_episode(&mut env, &programmed, seed)
+                .unwrap()
+                .success,
+        );
+        let end = run_option_episode(&mut env, &brake, seed).unwrap();
+        braking_ok += u64::from(end.success);
+        assert!(
+            matches!(end.termination, Some(Termination::AdditionalLtl(ref p)) if p == "keep_moving"),
+            "seed {seed}: {:?}",
+            end.termination
+        );
+    }
+    assert!(ok >= n * 9 / 10, "programmed KeepLane: {ok} of {n}");
+    assert_eq!(braking_ok, 0);
+}
+
+#[test]
+fn follow_succeeds_at_its_timeout_only_slow_enough_to_stop_behind_its_leader() {
+    let params = OptionParams::default();
+    let mut env = OptionEnv::new(
+        OptionKind::Follow,
+        Scenario::default(),
+        params.clone(),
+        true,
+    )
+    .unwrap();
+    let programmed = ProgrammedLowLevel::new(OptionKind::Follow, params.programmed.clone());
+    let throttle = Fixed(Action {
+        acc: 2.0,
+        psi_dot: 0.0,
+    });
+    let (mut ok, mut throttle_ok, mut throttle_fast) = (0u64, 0u64, 0u64);
+    let n = 100;
+    for seed in 0..n {
+        ok += u64::from(
+            run_option_episode(&mut env, &programmed, seed)
+                .unwrap()
+                .success,
+        );
+        let end = run_option_episode(&mut env, &throttle, seed).unwrap();
+        if end.success && end.termination == Some(Termination::Success) {
+            throttle_ok += 1;
+            // every success at the timeout (not at the stop region's approach,
+            // Follow's own end) leaves a stoppable gap
+            let w = env.world();
+            let at_the_stop = w.ap(Ap::InStopRegion) || w.ap(Ap::CloseToStopRegion);
+            if let (Some((_, leader)), false) = (w.ego_leader(), at_the_stop) {
+                let sc = w.scenario();
+                let f = &sc.drivers.ego.follower;
+                let room = leader_room(leader, f, &sc.vehicle);
+                assert!(w.ego().v <= safe_start_speed(room, f.planned_braking, f.headway));
+            }
+        } else if end.termination == Some(Termination::Timeout) {
+            // centred, moving and not too close, yet no success: too fast to stop
+            let w = env.world();
+            let kept =
+                w.ap(Ap::LaneChangeDone) && !w.ap(Ap::StoppedNow) && !w.ap(Ap::VehAheadTooClose);
+            throttle_fast += u64::from(kept);
+        }
+    }
+    assert!(ok >= n * 9 / 10, "programmed Follow: {ok} of {n}");
+    assert!(
+        throttle_fast >= n / 10,
+        "full throttle: {throttle_ok} successes, {throttle_fast} ends too fast, of {n}"
+    );
+}
