@@ -36,7 +36,7 @@ pub struct DdpgConfig {
     pub tau: f32,
     /// Minibatch size. Default 64.
     pub batch_size: usize,
-    /// Replay buffer capacity [transitions]. Default 100,000.
+    /// Replay buffer capacity \[transitions\]. Default 100,000.
     pub buffer_capacity: usize,
     /// Steps of uniformly random actions before learning starts. Default 1,000.
     pub warmup_steps: usize,

@@ -67,7 +67,7 @@ pub struct DqnConfig {
     pub n_step: usize,
     /// Minibatch size. Default 64.
     pub batch_size: usize,
-    /// Replay buffer capacity [transitions]. Default 50,000.
+    /// Replay buffer capacity \[transitions\]. Default 50,000.
     pub buffer_capacity: usize,
     /// Steps before learning starts (acting ε-greedily meanwhile). Default 1,000.
     pub learning_starts: usize,

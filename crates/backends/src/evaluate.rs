@@ -10,7 +10,7 @@
 //! the time.
 //!
 //! With a planner ([`evaluate_hierarchy_with`]), each thread has its own
-//! [`Mcts`](crate::mcts::Mcts), re-seeded at every episode from the episode's seed
+//! [`Mcts`], re-seeded at every episode from the episode's seed
 //! (see [`crate::mcts`]), so the planner keeps that independence.
 
 use std::sync::atomic::{AtomicU64, Ordering};

@@ -4,7 +4,7 @@
 //! candle), replay buffer, DDPG, DQN,
 //! Monte Carlo tree search, checkpoints, training and evaluation loops.
 //!
-//! - [`env`]: the environment traits the learners train on ([`ContinuousEnv`],
+//! - [`env`](mod@env): the environment traits the learners train on ([`ContinuousEnv`],
 //!   [`DiscreteEnv`] with an action mask).
 //! - [`nn`]: MLP with seeded init and batched forward/backward passes, Adam with
 //!   checkpointable moments, soft target updates; [`replay`]: the replay buffer; [`noise`]: exploration noise.

@@ -30,7 +30,7 @@
 //! out here: the layers' matrices live in one flat parameter vector, a forward pass
 //! records its activations on a reusable [`Tape`], the backward pass computes
 //! weight, bias and input gradients with the register-blocked kernel of
-//! [`kernel`] (about 70-80 GFLOP/s for a 64×64×64 product on this machine), and
+//! `kernel` (about 70-80 GFLOP/s for a 64×64×64 product on this machine), and
 //! Adam and the soft updates are single loops over the flat vectors. Nothing is
 //! allocated per update. `wisemove bench ddpg` went from 2,450 to about 10,000
 //! environment steps per CPU second (`docs/learners.md` has the figures and the

@@ -18,7 +18,7 @@ pub enum NoiseConfig {
         sigma: f32,
         /// Mean reversion rate [1/s].
         theta: f32,
-        /// Time step [s].
+        /// Time step \[s\].
         dt: f32,
     },
 }

@@ -1,7 +1,7 @@
 //! The off-policy training loop shared by DDPG and DQN (as Stable-Baselines3's
 //! off-policy base class): episodes, step counting, learning after each environment
 //! step, metrics, progress, checkpoints and resumption. The algorithms plug in through
-//! [`OffPolicy`] and differ only in how they act, store and learn.
+//! `OffPolicy` and differ only in how they act, store and learn.
 //!
 //! One RNG (ChaCha8, seeded from [`RunOptions::seed`]) drives everything after
 //! initialisation: episode reset seeds, exploration, minibatch sampling. Checkpoints

@@ -327,7 +327,7 @@ pub struct Table2 {
     pub trials: usize,
     /// Seed of the protocol.
     pub seed: u64,
-    /// Wall time of this invocation [s] (short when the stages were already done).
+    /// Wall time of this invocation \[s\] (short when the stages were already done).
     pub wall_seconds: f64,
 }
 
@@ -354,7 +354,7 @@ pub struct Table3 {
     pub mcts_iterations: u32,
     /// Seed of the protocol.
     pub seed: u64,
-    /// Wall time of this invocation [s].
+    /// Wall time of this invocation \[s\].
     pub wall_seconds: f64,
     /// The full reports (outcomes, batches, interactions), not in `table3.json`.
     #[serde(skip)]

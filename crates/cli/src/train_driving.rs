@@ -29,7 +29,7 @@ use crate::progress::{Ticker, TrainProgress};
 
 pub(crate) use wisemove_backends::runs::RUN_FILE;
 
-/// Checkpoint interval of `train low` without --checkpoint-every [steps].
+/// Checkpoint interval of `train low` without --checkpoint-every \[steps\].
 const LOW_CHECKPOINT_EVERY: usize = 10_000;
 /// Checkpoint interval of `train high` without --checkpoint-every [high-level steps].
 const HIGH_CHECKPOINT_EVERY: usize = 2_000;

@@ -12,19 +12,19 @@ use crate::env::{check_obs, full_mask, ActionMask, DiscreteEnv, EnvError, EnvSte
 
 /// Gravity [m/s²].
 pub const GRAVITY: f64 = 9.8;
-/// Cart mass [kg].
+/// Cart mass \[kg\].
 pub const MASS_CART: f64 = 1.0;
-/// Pole mass [kg].
+/// Pole mass \[kg\].
 pub const MASS_POLE: f64 = 0.1;
-/// Half the pole length [m].
+/// Half the pole length \[m\].
 pub const HALF_LENGTH: f64 = 0.5;
-/// Push force [N].
+/// Push force \[N\].
 pub const FORCE_MAG: f64 = 10.0;
-/// Time step [s].
+/// Time step \[s\].
 pub const TAU: f64 = 0.02;
-/// Pole angle beyond which the episode terminates [rad] (12°).
+/// Pole angle beyond which the episode terminates \[rad\] (12°).
 pub const THETA_THRESHOLD: f64 = 12.0 * 2.0 * std::f64::consts::PI / 360.0;
-/// Cart position beyond which the episode terminates [m].
+/// Cart position beyond which the episode terminates \[m\].
 pub const X_THRESHOLD: f64 = 2.4;
 /// Steps before truncation (Gymnasium's TimeLimit).
 pub const MAX_EPISODE_STEPS: usize = 500;

@@ -125,7 +125,7 @@ pub struct SanityRun {
     pub config: SanityConfig,
     /// Checkpoint directory, if any.
     pub checkpoint_dir: Option<PathBuf>,
-    /// Checkpoint interval [steps].
+    /// Checkpoint interval \[steps\].
     pub checkpoint_every: usize,
     /// Continue from the checkpoint.
     pub resume: bool,

@@ -14,17 +14,17 @@ use crate::env::{check_obs, ContinuousEnv, EnvError, EnvStep};
 pub const MAX_SPEED: f64 = 8.0;
 /// Largest torque [N m].
 pub const MAX_TORQUE: f64 = 2.0;
-/// Time step [s].
+/// Time step \[s\].
 pub const DT: f64 = 0.05;
 /// Gravity [m/s²].
 pub const G: f64 = 10.0;
-/// Mass [kg].
+/// Mass \[kg\].
 pub const MASS: f64 = 1.0;
-/// Length [m].
+/// Length \[m\].
 pub const LENGTH: f64 = 1.0;
 /// Steps before truncation (Gymnasium's TimeLimit).
 pub const MAX_EPISODE_STEPS: usize = 200;
-/// Bound of the uniform initial angle [rad].
+/// Bound of the uniform initial angle \[rad\].
 pub const INIT_THETA: f64 = std::f64::consts::PI;
 /// Bound of the uniform initial angular speed [rad/s].
 pub const INIT_THETA_DOT: f64 = 1.0;
@@ -32,7 +32,7 @@ pub const INIT_THETA_DOT: f64 = 1.0;
 /// The Pendulum-v1 swing-up task.
 #[derive(Debug, Clone, Default)]
 pub struct Pendulum {
-    /// Angle [rad], 0 is upright.
+    /// Angle \[rad\], 0 is upright.
     pub theta: f64,
     /// Angular speed [rad/s].
     pub theta_dot: f64,
