@@ -7,7 +7,10 @@
 //! A hierarchy file's `{"learned": "path"}` names one *policy file*: a safetensors
 //! file with the network's layers `net.K.weight` (in × out) and `net.K.bias`, and
 //! under the metadata key `wisemove` a JSON [`PolicyMeta`] (algorithm, option,
-//! dimensions, activations). Training writes it next to its checkpoint
+//! dimensions, activations), and under `wisemove.weights_fnv1a` the FNV-1a checksum
+//! of the layers' bytes (hex), checked on reading, as checkpoints are: a changed
+//! weight is refused, naming the file (files written before the checksum have
+//! none and are read unchecked). Training writes it next to its checkpoint
 //! ([`export_ddpg_policy`], [`export_dqn_policy`]); the checkpoint itself (with
 //! optimiser state and replay buffer) is only for resuming.
 //!
@@ -39,9 +42,12 @@ use crate::dqn::{masked_argmax, Dqn};
 use crate::driving::{option_mask_bits, scale_action, LOW_LEVEL_ACT_DIM};
 use crate::error::TrainError;
 use crate::nn::{Activation, Mlp};
+use crate::replay::fnv1a;
 
 /// The metadata key of a policy file.
 pub const META_KEY: &str = "wisemove";
+/// The metadata key of a policy file's weights checksum.
+pub const CHECKSUM_KEY: &str = "wisemove.weights_fnv1a";
 /// The format tag of [`PolicyMeta::format`].
 pub const FORMAT: &str = "wisemove-policy-1";
 /// The usual file name of an exported policy in a training output directory.
@@ -292,9 +298,25 @@ pub fn write_policy(path: &Path, meta: &PolicyMeta, net: &DenseMlp) -> Result<()
         reason,
     };
     let meta_json = serde_json::to_string(meta).expect("metadata serialises");
-    let info = HashMap::from([(META_KEY.to_string(), meta_json)]);
-    let bytes = checkpoint::safetensors_bytes(&net.tensors(), Some(info)).map_err(corrupt)?;
+    let tensors = net.tensors();
+    let info = HashMap::from([
+        (META_KEY.to_string(), meta_json),
+        (
+            CHECKSUM_KEY.to_string(),
+            format!("{:016x}", weights_checksum(&tensors)),
+        ),
+    ]);
+    let bytes = checkpoint::safetensors_bytes(&tensors, Some(info)).map_err(corrupt)?;
     atomic_write(path, &bytes).map_err(|e| corrupt(e.to_string()))
+}
+
+/// The FNV-1a checksum of `tensors`' data (little-endian f32, in order).
+fn weights_checksum(tensors: &[NamedTensor]) -> u64 {
+    let bytes: Vec<u8> = tensors
+        .iter()
+        .flat_map(|t| t.data.iter().flat_map(|x| x.to_le_bytes()))
+        .collect();
+    fnv1a(&bytes)
 }
 
 /// Reads and checks a policy file.
@@ -355,6 +377,18 @@ pub fn read_policy(path: &Path) -> Result<(PolicyMeta, DenseMlp), PolicyError> {
             get(&format!("net.{k}.weight"))?,
             get(&format!("net.{k}.bias"))?,
         ));
+    }
+    if let Some(recorded) = header.metadata().as_ref().and_then(|m| m.get(CHECKSUM_KEY)) {
+        let flat: Vec<NamedTensor> = pairs
+            .iter()
+            .flat_map(|(w, b)| [w.clone(), b.clone()])
+            .collect();
+        let actual = format!("{:016x}", weights_checksum(&flat));
+        if *recorded != actual {
+            return Err(corrupt(format!(
+                "the weights do not match the checksum recorded in the file ({recorded}, now {actual}): edited or damaged"
+            )));
+        }
     }
     let net = DenseMlp::from_tensors(pairs, meta.hidden_activation, meta.output_activation)
         .map_err(corrupt)?;
@@ -630,7 +664,18 @@ mod tests {
         };
         write_policy(&path, &meta, &net).unwrap();
         let (m, n) = read_policy(&path).unwrap();
-        assert_eq!((m, &n), (meta, &net));
+        assert_eq!((m, &n), (meta.clone(), &net));
+        // one weight changed in place (same size, valid safetensors): refused
+        let mut bytes = std::fs::read(&path).unwrap();
+        let last = bytes.len() - 2;
+        bytes[last] ^= 0x01;
+        let edited = dir.path().join("edited.safetensors");
+        std::fs::write(&edited, &bytes).unwrap();
+        let err = read_policy(&edited).unwrap_err().to_string();
+        assert!(
+            err.contains("edited.safetensors") && err.contains("checksum"),
+            "{err}"
+        );
         assert!(LearnedLowLevel::load(OptionKind::Stop, &path).is_ok());
         let err = LearnedLowLevel::load(OptionKind::Wait, &path)
             .unwrap_err()
