@@ -17,7 +17,7 @@ use crate::env::{ContinuousEnv, EnvStep};
 use crate::error::TrainError;
 use crate::nn::{Activation, Adam, AdamConfig, Mlp, Tape};
 use crate::noise::{Noise, NoiseConfig};
-use crate::offpolicy::{self, LoopState, Losses, OffPolicy, Progress, RunOptions, Trained};
+use crate::offpolicy::{self, LoopState, Losses, OffPolicy, Progress, TrainSettings, Trained};
 use crate::replay::{Batch, ReplayBuffer, Transition};
 
 /// DDPG hyperparameters. The defaults solve Pendulum-v1 within 20,000 steps.
@@ -503,7 +503,7 @@ struct DdpgOn<'a, E: ?Sized>(&'a mut Ddpg, std::marker::PhantomData<E>);
 pub fn train_ddpg<E: ContinuousEnv + ?Sized>(
     env: &mut E,
     config: &DdpgConfig,
-    opts: &RunOptions,
+    opts: &TrainSettings,
     resume: bool,
     progress: &mut dyn Progress,
 ) -> Result<Trained<Ddpg>, TrainError> {

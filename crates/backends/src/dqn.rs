@@ -19,7 +19,7 @@ use crate::checkpoint::{self, Checkpoint};
 use crate::env::{ActionMask, DiscreteEnv, EnvStep, MAX_DISCRETE_ACTIONS};
 use crate::error::TrainError;
 use crate::nn::{Activation, Adam, AdamConfig, Mlp, Tape};
-use crate::offpolicy::{self, LoopState, Losses, OffPolicy, Progress, RunOptions, Trained};
+use crate::offpolicy::{self, LoopState, Losses, OffPolicy, Progress, TrainSettings, Trained};
 use crate::replay::{Batch, ReplayBuffer, Transition};
 
 /// DQN hyperparameters. The defaults solve CartPole-v1 within 50,000 steps on 39 of
@@ -491,7 +491,7 @@ impl<E: DiscreteEnv + ?Sized> OffPolicy for DqnOn<'_, E> {
 pub fn train_dqn<E: DiscreteEnv + ?Sized>(
     env: &mut E,
     config: &DqnConfig,
-    opts: &RunOptions,
+    opts: &TrainSettings,
     resume: bool,
     progress: &mut dyn Progress,
 ) -> Result<Trained<Dqn>, TrainError> {

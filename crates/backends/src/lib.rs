@@ -9,10 +9,10 @@
 //! - [`nn`]: MLP with seeded init and batched forward/backward passes, Adam with
 //!   checkpointable moments, soft target updates; [`replay`]: the replay buffer; [`noise`]: exploration noise.
 //! - [`ddpg`], [`dqn`]: the algorithms; [`offpolicy`]: their shared training loop,
-//!   [`RunOptions`] and the [`Progress`] observer.
+//!   [`TrainSettings`] and the [`Progress`] observer.
 //! - [`bounds`]: hyperparameter ranges and sizes bounded by the machine's memory.
 //! - [`checkpoint`]: atomic checkpoints and resumption; [`metrics`]: CSV, JSON and a
-//!   PNG training curve ([`plot`]); [`eval`]: deterministic evaluation.
+//!   PNG training curve ([`plot`]); [`greedy`]: a trained agent's greedy (noise-free) evaluation.
 //! - [`sanity`]: Pendulum-v1 and CartPole-v1 with Gymnasium's dynamics.
 //! - [`evaluate`]: parallel, seed-deterministic evaluation of option hierarchies.
 //! - [`mcts`]: Monte Carlo tree search over options ([`Mcts`]).
@@ -28,8 +28,8 @@ pub mod ddpg;
 pub mod dqn;
 pub mod env;
 pub mod error;
-pub mod eval;
 pub mod evaluate;
+pub mod greedy;
 pub mod mcts;
 pub mod metrics;
 pub mod nn;
@@ -46,6 +46,6 @@ pub use dqn::{train_dqn, Dqn, DqnConfig};
 pub use env::{ActionMask, ContinuousEnv, DiscreteEnv, EnvError, EnvStep};
 pub use error::TrainError;
 pub use mcts::{Mcts, MctsError, MctsParams};
-pub use offpolicy::{NoProgress, Progress, RunEnd, RunOptions, Trained};
+pub use offpolicy::{NoProgress, Progress, RunEnd, TrainSettings, Trained};
 pub mod driving;
 pub mod learned;

@@ -3,7 +3,7 @@
 //! step, metrics, progress, checkpoints and resumption. The algorithms plug in through
 //! `OffPolicy` and differ only in how they act, store and learn.
 //!
-//! One RNG (ChaCha8, seeded from [`RunOptions::seed`]) drives everything after
+//! One RNG (ChaCha8, seeded from [`TrainSettings::seed`]) drives everything after
 //! initialisation: episode reset seeds, exploration, minibatch sampling. Checkpoints
 //! are taken at episode boundaries, so the environment needs no saved state: a
 //! resumed run draws the next reset seed from the restored RNG and continues exactly
@@ -23,7 +23,7 @@ use crate::metrics::{EpisodeRecord, Metrics};
 /// How long to train and where to checkpoint (not hyperparameters of the algorithm).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct RunOptions {
+pub struct TrainSettings {
     /// Environment steps to train for.
     pub total_steps: usize,
     /// Seed of the run (initial weights and the run's RNG).
@@ -38,7 +38,7 @@ pub struct RunOptions {
     pub halt_after_checkpoint_at: Option<usize>,
 }
 
-impl Default for RunOptions {
+impl Default for TrainSettings {
     fn default() -> Self {
         Self {
             total_steps: 10_000,
@@ -124,7 +124,7 @@ pub struct Losses {
 pub enum RunEnd {
     /// All `total_steps` done.
     Completed,
-    /// Stopped by [`RunOptions::halt_after_checkpoint_at`].
+    /// Stopped by [`TrainSettings::halt_after_checkpoint_at`].
     Halted,
 }
 
@@ -197,7 +197,7 @@ pub(crate) fn run<A: OffPolicy>(
     agent: &mut A,
     env: &mut A::Env,
     state: &mut LoopState,
-    opts: &RunOptions,
+    opts: &TrainSettings,
     progress: &mut dyn Progress,
 ) -> Result<RunEnd, TrainError> {
     let mut obs = vec![0.0f32; agent.obs_dim()];

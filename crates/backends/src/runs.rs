@@ -26,7 +26,7 @@ use crate::checkpoint::CheckpointError;
 use crate::driving::{HighLevelEnv, OptionTask};
 use crate::learned::{export_ddpg_policy, export_dqn_policy, PolicyError, POLICY_FILE};
 use crate::metrics::Metrics;
-use crate::{train_ddpg, train_dqn, DdpgConfig, DqnConfig, Progress, RunOptions, TrainError};
+use crate::{train_ddpg, train_dqn, DdpgConfig, DqnConfig, Progress, TrainError, TrainSettings};
 
 /// Name of the run-settings file in an output directory.
 pub const RUN_FILE: &str = "run.json";
@@ -284,7 +284,7 @@ pub fn train_low(
     let env = OptionEnv::new(kind, scenario, OptionParams::default(), run.additional_ltl)
         .map_err(|source| RunError::Env { kind, source })?;
     let mut task = OptionTask::new(env);
-    let opts = RunOptions {
+    let opts = TrainSettings {
         total_steps: run.steps,
         seed: run.seed,
         checkpoint_dir: Some(dir.join("checkpoint")),
@@ -355,7 +355,7 @@ pub fn train_high(
     progress: &mut dyn Progress,
 ) -> Result<RunSummary, RunError> {
     let mut env = HighLevelEnv::new(hierarchy, scenario)?;
-    let opts = RunOptions {
+    let opts = TrainSettings {
         total_steps: run.steps,
         seed: run.seed,
         checkpoint_dir: Some(dir.join("checkpoint")),

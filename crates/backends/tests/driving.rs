@@ -5,7 +5,7 @@ use std::path::Path;
 
 use wisemove_backends::driving::{HighLevelEnv, OptionTask};
 use wisemove_backends::learned::{build_hierarchy, export_ddpg_policy, export_dqn_policy};
-use wisemove_backends::{train_ddpg, train_dqn, DdpgConfig, DqnConfig, NoProgress, RunOptions};
+use wisemove_backends::{train_ddpg, train_dqn, DdpgConfig, DqnConfig, NoProgress, TrainSettings};
 use wisemove_options::{
     run_hierarchy_episode, Hierarchy, HierarchyConfig, OptionEnv, OptionKind, OptionParams,
 };
@@ -32,11 +32,11 @@ fn tiny_dqn() -> DqnConfig {
     }
 }
 
-fn opts(steps: usize, seed: u64) -> RunOptions {
-    RunOptions {
+fn opts(steps: usize, seed: u64) -> TrainSettings {
+    TrainSettings {
         total_steps: steps,
         seed,
-        ..RunOptions::default()
+        ..TrainSettings::default()
     }
 }
 

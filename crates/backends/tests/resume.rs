@@ -7,7 +7,7 @@ use std::path::Path;
 use wisemove_backends::checkpoint::{self, REPLAY_FILE, WEIGHTS_FILE};
 use wisemove_backends::sanity::{CartPole, Pendulum};
 use wisemove_backends::{
-    train_ddpg, train_dqn, DdpgConfig, DqnConfig, NoProgress, RunEnd, RunOptions, TrainError,
+    train_ddpg, train_dqn, DdpgConfig, DqnConfig, NoProgress, RunEnd, TrainError, TrainSettings,
 };
 
 fn small_ddpg() -> DdpgConfig {
@@ -31,8 +31,8 @@ fn small_dqn() -> DqnConfig {
     }
 }
 
-fn opts(dir: &Path, halt: Option<usize>) -> RunOptions {
-    RunOptions {
+fn opts(dir: &Path, halt: Option<usize>) -> TrainSettings {
+    TrainSettings {
         total_steps: 1_200,
         seed: 11,
         checkpoint_dir: Some(dir.to_path_buf()),
@@ -135,7 +135,7 @@ fn dqn_resumed_run_matches_uninterrupted_run_bit_for_bit() {
 fn damaged_checkpoints_are_clear_errors_not_panics() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("ckpt");
-    let short = RunOptions {
+    let short = TrainSettings {
         total_steps: 400,
         ..opts(&dir, None)
     };
@@ -201,7 +201,7 @@ fn the_checkpoint_state_does_not_grow_with_the_run_and_refuses_hand_edits() {
     let tmp = tempfile::tempdir().unwrap();
     let size_at = |steps: usize| {
         let dir = tmp.path().join(format!("run-{steps}"));
-        let o = RunOptions {
+        let o = TrainSettings {
             total_steps: steps,
             checkpoint_every: 10_000_000,
             ..opts(&dir, None)
@@ -237,7 +237,7 @@ fn the_checkpoint_state_does_not_grow_with_the_run_and_refuses_hand_edits() {
     text.push_str(&last);
     text.push('\n');
     std::fs::write(&history, &text).unwrap();
-    let more = RunOptions {
+    let more = TrainSettings {
         total_steps: 6_500,
         checkpoint_every: 10_000_000,
         ..opts(&dir, None)

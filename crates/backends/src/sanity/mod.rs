@@ -15,9 +15,9 @@ pub use pendulum::Pendulum;
 use crate::ddpg::{train_ddpg, DdpgConfig};
 use crate::dqn::{train_dqn, DqnConfig};
 use crate::error::TrainError;
-use crate::eval::{evaluate_ddpg, evaluate_dqn, EvalSummary};
+use crate::greedy::{evaluate_ddpg, evaluate_dqn, EvalSummary};
 use crate::metrics::Metrics;
-use crate::offpolicy::{Progress, RunEnd, RunOptions};
+use crate::offpolicy::{Progress, RunEnd, TrainSettings};
 
 /// A sanity task.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -136,7 +136,7 @@ pub fn run_sanity(
     run: &SanityRun,
     progress: &mut dyn Progress,
 ) -> Result<SanityOutcome, TrainError> {
-    let opts = RunOptions {
+    let opts = TrainSettings {
         total_steps: run.steps,
         seed: run.seed,
         checkpoint_dir: run.checkpoint_dir.clone(),

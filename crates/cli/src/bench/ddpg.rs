@@ -7,7 +7,7 @@
 //! hand-written passes of `wisemove_backends::nn` (`docs/learners.md`).
 
 use wisemove_backends::sanity::Pendulum;
-use wisemove_backends::{train_ddpg, DdpgConfig, RunOptions};
+use wisemove_backends::{train_ddpg, DdpgConfig, TrainSettings};
 
 use super::clock::{Rates, StepClock};
 
@@ -27,10 +27,10 @@ pub fn measure() -> anyhow::Result<Rates> {
         warmup_steps: WARMUP,
         ..DdpgConfig::default()
     };
-    let opts = RunOptions {
+    let opts = TrainSettings {
         total_steps: WARMUP + TIMED,
         seed: 0,
-        ..RunOptions::default()
+        ..TrainSettings::default()
     };
     let mut clock = StepClock::new(WARMUP);
     train_ddpg(&mut Pendulum::new(), &config, &opts, false, &mut clock)?;

@@ -4,7 +4,7 @@
 //! timed (after `learning_starts`).
 
 use wisemove_backends::sanity::CartPole;
-use wisemove_backends::{train_dqn, DqnConfig, RunOptions};
+use wisemove_backends::{train_dqn, DqnConfig, TrainSettings};
 
 use super::clock::{Rates, StepClock};
 
@@ -26,10 +26,10 @@ pub fn measure() -> anyhow::Result<Rates> {
         learning_starts: WARMUP,
         ..DqnConfig::default()
     };
-    let opts = RunOptions {
+    let opts = TrainSettings {
         total_steps: WARMUP + TIMED,
         seed: 0,
-        ..RunOptions::default()
+        ..TrainSettings::default()
     };
     let mut clock = StepClock::new(WARMUP);
     train_dqn(&mut CartPole::new(), &config, &opts, false, &mut clock)?;

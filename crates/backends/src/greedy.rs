@@ -1,4 +1,5 @@
-//! Evaluation of a trained agent with its deterministic policy (no noise, greedy).
+//! Greedy evaluation of a trained agent: its deterministic policy (no noise, the
+//! greedy action), for the sanity tasks. Driving evaluations are in [`crate::evaluate`].
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
