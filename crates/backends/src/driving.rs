@@ -1,6 +1,6 @@
 //! Adapters that let the learners train on the driving tasks.
 //!
-//! - [`OptionTask`]: a [`ContinuousEnv`] over one option's environment
+//! - [`OptionContinuousEnv`]: a [`ContinuousEnv`] over one option's environment
 //!   ([`OptionEnv`]) for DDPG. Its actions are normalised, `[-1, 1]²`
 //!   (acceleration, steering-angle rate), and mapped affinely onto the scenario's
 //!   input bounds by [`scale_action`], the same map a learned low-level policy uses
@@ -45,15 +45,15 @@ fn other(e: impl std::error::Error + Send + Sync + 'static) -> EnvError {
 
 /// One option's environment as a [`ContinuousEnv`] (see the module docs).
 #[derive(Clone)]
-pub struct OptionTask {
+pub struct OptionContinuousEnv {
     env: OptionEnv,
     running: bool,
 }
 
-impl OptionTask {
+impl OptionContinuousEnv {
     /// The task over `env`.
-    pub fn new(env: OptionEnv) -> OptionTask {
-        OptionTask {
+    pub fn new(env: OptionEnv) -> OptionContinuousEnv {
+        OptionContinuousEnv {
             env,
             running: false,
         }
@@ -70,7 +70,7 @@ impl OptionTask {
     }
 }
 
-impl ContinuousEnv for OptionTask {
+impl ContinuousEnv for OptionContinuousEnv {
     fn obs_dim(&self) -> usize {
         OPTION_OBS_LEN
     }
@@ -256,7 +256,7 @@ mod tests {
             true,
         )
         .unwrap();
-        let mut task = OptionTask::new(env);
+        let mut task = OptionContinuousEnv::new(env);
         assert_eq!((task.obs_dim(), task.act_dim()), (OPTION_OBS_LEN, 2));
         assert_eq!(task.action_bounds(), (vec![-1.0; 2], vec![1.0; 2]));
         let mut obs = vec![0.0; OPTION_OBS_LEN];

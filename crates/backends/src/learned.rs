@@ -461,7 +461,7 @@ fn expect(
 
 /// An option's low-level policy from a DDPG actor: the actor's `tanh` output in
 /// `[-1, 1]²` mapped onto the scenario's input bounds by [`scale_action`] (as
-/// during training in [`crate::driving::OptionTask`]).
+/// during training in [`crate::driving::OptionContinuousEnv`]).
 #[derive(Clone, Debug)]
 pub struct LearnedLowLevel {
     kind: OptionKind,

@@ -232,9 +232,10 @@ impl Default for Table3Plan {
     }
 }
 
-/// How to run (nothing here changes a result).
+/// The resources a reproduction runs with: threads and checkpoint intervals
+/// (nothing here changes a result).
 #[derive(Clone, Debug)]
-pub struct Execution {
+pub struct Resources {
     /// Worker threads. Default 1.
     pub jobs: usize,
     /// Checkpoint interval of low-level runs [environment steps]. Default 10,000.
@@ -243,9 +244,9 @@ pub struct Execution {
     pub checkpoint_every_high: usize,
 }
 
-impl Default for Execution {
+impl Default for Resources {
     fn default() -> Self {
-        Execution {
+        Resources {
             jobs: 1,
             checkpoint_every_low: 10_000,
             checkpoint_every_high: 5_000,
@@ -505,7 +506,7 @@ fn low_stage(
     dir: &Path,
     stage: &str,
     run: &LowRun,
-    exec: &Execution,
+    exec: &Resources,
     progress: ProgressFn<'_>,
 ) -> Result<bool, ReproduceError> {
     if dir.join(HIERARCHY_FILE).is_file() && dir.join(POLICY_FILE).is_file() {
@@ -578,7 +579,7 @@ fn table2_trials(dir: &Path, plan: &Table2Plan) -> Result<Vec<Trial>, ReproduceE
 fn table2_trial(
     trial: &Trial,
     plan: &Table2Plan,
-    exec: &Execution,
+    exec: &Resources,
     progress: ProgressFn<'_>,
 ) -> Result<f64, ReproduceError> {
     debug_assert_eq!(trial.run.additional_ltl, trial.additional_ltl);
@@ -599,7 +600,7 @@ fn table2_trial(
 pub fn run_table2(
     dir: &Path,
     plan: &Table2Plan,
-    exec: &Execution,
+    exec: &Resources,
     progress: ProgressFn<'_>,
 ) -> Result<Table2, ReproduceError> {
     let start = Instant::now();
@@ -685,7 +686,7 @@ fn learned_options(prefix: &str, high_level: PolicyRef) -> HierarchyConfig {
 pub fn run_table3(
     dir: &Path,
     plan: &Table3Plan,
-    exec: &Execution,
+    exec: &Resources,
     progress: ProgressFn<'_>,
 ) -> Result<Table3, ReproduceError> {
     let start = Instant::now();
@@ -910,9 +911,9 @@ pub fn run_table2_trial(
     }
     let kind =
         OptionKind::from_name(&run.option).map_err(|e| plan_error("options", &format!(": {e}")))?;
-    let exec = Execution {
+    let exec = Resources {
         checkpoint_every_low: checkpoint_every,
-        ..Execution::default()
+        ..Resources::default()
     };
     low_stage(dir, stage, run, &exec, progress)?;
     let config = HierarchyConfig::load(&dir.join(HIERARCHY_FILE))?;

@@ -23,7 +23,7 @@ use wisemove_options::{
 use wisemove_worlds::{Scenario, ScenarioError};
 
 use crate::checkpoint::CheckpointError;
-use crate::driving::{HighLevelEnv, OptionTask};
+use crate::driving::{HighLevelEnv, OptionContinuousEnv};
 use crate::learned::{export_ddpg_policy, export_dqn_policy, PolicyError, POLICY_FILE};
 use crate::metrics::Metrics;
 use crate::{train_ddpg, train_dqn, DdpgConfig, DqnConfig, Progress, TrainError, TrainSettings};
@@ -283,7 +283,7 @@ pub fn train_low(
     };
     let env = OptionEnv::new(kind, scenario, OptionParams::default(), run.additional_ltl)
         .map_err(|source| RunError::Env { kind, source })?;
-    let mut task = OptionTask::new(env);
+    let mut task = OptionContinuousEnv::new(env);
     let opts = TrainSettings {
         total_steps: run.steps,
         seed: run.seed,

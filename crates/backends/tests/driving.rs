@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use wisemove_backends::driving::{HighLevelEnv, OptionTask};
+use wisemove_backends::driving::{HighLevelEnv, OptionContinuousEnv};
 use wisemove_backends::learned::{build_hierarchy, export_ddpg_policy, export_dqn_policy};
 use wisemove_backends::{train_ddpg, train_dqn, DdpgConfig, DqnConfig, NoProgress, TrainSettings};
 use wisemove_options::{
@@ -40,8 +40,8 @@ fn opts(steps: usize, seed: u64) -> TrainSettings {
     }
 }
 
-fn stop_task() -> OptionTask {
-    OptionTask::new(
+fn stop_task() -> OptionContinuousEnv {
+    OptionContinuousEnv::new(
         OptionEnv::new(
             OptionKind::Stop,
             Scenario::default(),

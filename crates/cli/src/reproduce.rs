@@ -13,7 +13,7 @@ use anyhow::bail;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use wisemove_backends::evaluate::{BatchStats, MeanStd};
 use wisemove_backends::reproduce::{
-    run_table2, run_table3, Execution, Phase, StageProgress, Table2Plan, Table3Plan,
+    run_table2, run_table3, Phase, Resources, StageProgress, Table2Plan, Table3Plan,
     PAPER_TABLE2_WITH, PAPER_TABLE2_WITHOUT, PAPER_TABLE3_WITHOUT_MCTS, PAPER_TABLE3_WITH_MCTS,
 };
 use wisemove_options::OptionKind;
@@ -270,10 +270,10 @@ fn table2(a: Table2Args) -> anyhow::Result<()> {
             .unwrap_or(if a.quick { 20 } else { defaults.episodes }),
         seed: a.seed,
     };
-    let exec = Execution {
+    let exec = Resources {
         jobs: a.jobs,
         checkpoint_every_low: a.checkpoint_every,
-        ..Execution::default()
+        ..Resources::default()
     };
     let reporter = Reporter::new();
     let t = run_table2(&a.out, &plan, &exec, &|p| reporter.event(p))?;
@@ -346,10 +346,10 @@ fn table3(a: Table3Args) -> anyhow::Result<()> {
             .unwrap_or(if a.quick { 20 } else { d.mcts_iterations }),
         seed: a.seed,
     };
-    let exec = Execution {
+    let exec = Resources {
         jobs: a.jobs,
         checkpoint_every_low: a.checkpoint_every,
-        ..Execution::default()
+        ..Resources::default()
     };
     let reporter = Reporter::new();
     let t = run_table3(&a.out, &plan, &exec, &|p| reporter.event(p))?;

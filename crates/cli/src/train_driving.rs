@@ -19,7 +19,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
-use wisemove_backends::driving::OptionTask;
+use wisemove_backends::driving::OptionContinuousEnv;
 use wisemove_backends::runs::{self, start_or_resume, HighRun, LowRun};
 use wisemove_backends::{bounds, ContinuousEnv};
 use wisemove_options::{OptionEnv, OptionKind, OptionParams};
@@ -203,7 +203,7 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
         // The option's sizes, for the memory bound (they do not depend on the scenario).
         let env = OptionEnv::new(kind, Default::default(), OptionParams::default(), true)
             .with_context(|| format!("option environment of {kind}"))?;
-        let task = OptionTask::new(env);
+        let task = OptionContinuousEnv::new(env);
         let (obs, act) = (task.obs_dim(), task.act_dim());
         bounds::check_ddpg(&run.config, obs, act, bounds::memory_budget())
             .with_context(|| config_name(&a.config))?;
