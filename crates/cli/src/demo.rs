@@ -32,7 +32,7 @@ pub struct Args {
 }
 
 /// The demo's default episode.
-const DEFAULT_SEED: u64 = 11;
+const DEFAULT_SEED: u64 = 6;
 
 /// Runs the demo. A folder `--out` that this run created is removed again when the
 /// run fails, so a failed demo leaves nothing behind.

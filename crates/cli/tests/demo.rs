@@ -80,7 +80,7 @@ fn demo_runs(hierarchy: &Path, extra: &[&str]) -> String {
 #[test]
 fn the_shipped_learned_hierarchy_runs_from_the_repository() {
     let stdout = demo_runs(&repo_file("configs/learned.json"), &[]);
-    assert!(stdout.contains("(seed 11)"), "{stdout}");
+    assert!(stdout.contains("(seed 6)"), "{stdout}");
 }
 
 #[test]
