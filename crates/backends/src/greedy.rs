@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::ddpg::Ddpg;
 use crate::dqn::Dqn;
-use crate::env::{ContinuousEnv, DiscreteEnv};
+use crate::env::{ContinuousEnv, DiscreteEnv, EnvError, EnvStep};
 use crate::error::TrainError;
 
 /// Returns of evaluation episodes.
@@ -47,27 +47,19 @@ pub fn evaluate_ddpg<E: ContinuousEnv + ?Sized>(
     episodes: usize,
     seed: u64,
 ) -> Result<EvalSummary, TrainError> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut obs = vec![0.0; env.obs_dim()];
-    let (mut returns, mut successes) = (Vec::new(), Vec::new());
-    for _ in 0..episodes {
-        env.reset(rng.random(), &mut obs)
-            .map_err(|source| TrainError::Env { step: 0, source })?;
-        let mut ret = 0.0;
-        for step in 0..MAX_EVAL_EPISODE_STEPS {
-            let a = agent.act(&obs)?;
-            let s = env
-                .step(&a, &mut obs)
-                .map_err(|source| TrainError::Env { step, source })?;
-            ret += s.reward;
-            if s.done() {
-                successes.extend(s.success);
-                break;
-            }
-        }
-        returns.push(ret);
-    }
-    Ok(summarise(returns, successes))
+    let obs_dim = env.obs_dim();
+    run_episodes(
+        env,
+        obs_dim,
+        episodes,
+        seed,
+        |env, s, obs| env.reset(s, obs),
+        |env, step, obs| {
+            let a = agent.act(obs)?;
+            env.step(&a, obs)
+                .map_err(|source| TrainError::Env { step, source })
+        },
+    )
 }
 
 /// Run `episodes` episodes of the greedy masked policy; reset seeds come from `seed`.
@@ -77,20 +69,41 @@ pub fn evaluate_dqn<E: DiscreteEnv + ?Sized>(
     episodes: usize,
     seed: u64,
 ) -> Result<EvalSummary, TrainError> {
+    let obs_dim = env.obs_dim();
+    run_episodes(
+        env,
+        obs_dim,
+        episodes,
+        seed,
+        |env, s, obs| env.reset(s, obs),
+        |env, step, obs| {
+            let a = agent
+                .act(obs, env.action_mask())?
+                .ok_or(TrainError::NoValidAction { step })?;
+            env.step(a, obs)
+                .map_err(|source| TrainError::Env { step, source })
+        },
+    )
+}
+
+/// The episode loop both evaluations share: `reset` with a seed drawn from `seed`,
+/// then `act_and_step` until the episode ends, summing the rewards.
+fn run_episodes<E: ?Sized>(
+    env: &mut E,
+    obs_dim: usize,
+    episodes: usize,
+    seed: u64,
+    reset: impl Fn(&mut E, u64, &mut [f32]) -> Result<(), EnvError>,
+    mut act_and_step: impl FnMut(&mut E, usize, &mut [f32]) -> Result<EnvStep, TrainError>,
+) -> Result<EvalSummary, TrainError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut obs = vec![0.0; env.obs_dim()];
+    let mut obs = vec![0.0; obs_dim];
     let (mut returns, mut successes) = (Vec::new(), Vec::new());
     for _ in 0..episodes {
-        env.reset(rng.random(), &mut obs)
-            .map_err(|source| TrainError::Env { step: 0, source })?;
+        reset(env, rng.random(), &mut obs).map_err(|source| TrainError::Env { step: 0, source })?;
         let mut ret = 0.0;
         for step in 0..MAX_EVAL_EPISODE_STEPS {
-            let a = agent
-                .act(&obs, env.action_mask())?
-                .ok_or(TrainError::NoValidAction { step })?;
-            let s = env
-                .step(a, &mut obs)
-                .map_err(|source| TrainError::Env { step, source })?;
+            let s = act_and_step(env, step, &mut obs)?;
             ret += s.reward;
             if s.done() {
                 successes.extend(s.success);
