@@ -7,10 +7,11 @@
 //! A hierarchy file's `{"learned": "path"}` names one *policy file*: a safetensors
 //! file with the network's layers `net.K.weight` (in × out) and `net.K.bias`, and
 //! under the metadata key `wisemove` a JSON [`PolicyMeta`] (algorithm, option,
-//! dimensions, activations), and under `wisemove.weights_fnv1a` the FNV-1a checksum
-//! of the layers' bytes (hex), checked on reading, as checkpoints are: a changed
-//! weight is refused, naming the file (files written before the checksum have
-//! none and are read unchecked). Training writes it next to its checkpoint
+//! dimensions, activations) with one more field, `weights_fnv1a`: the FNV-1a
+//! checksum of the layers' bytes (hex), checked on reading, as checkpoints are. A
+//! changed weight is refused, naming the file; files written before the checksum
+//! have none and are read unchecked. (One metadata key, so that the same network
+//! always gives the same bytes: safetensors writes its metadata map unordered.) Training writes it next to its checkpoint
 //! ([`export_ddpg_policy`], [`export_dqn_policy`]); the checkpoint itself (with
 //! optimiser state and replay buffer) is only for resuming.
 //!
@@ -46,8 +47,8 @@ use crate::replay::fnv1a;
 
 /// The metadata key of a policy file.
 pub const META_KEY: &str = "wisemove";
-/// The metadata key of a policy file's weights checksum.
-pub const CHECKSUM_KEY: &str = "wisemove.weights_fnv1a";
+/// The field of the metadata object that holds the weights checksum.
+pub const CHECKSUM_FIELD: &str = "weights_fnv1a";
 /// The format tag of [`PolicyMeta::format`].
 pub const FORMAT: &str = "wisemove-policy-1";
 /// The usual file name of an exported policy in a training output directory.
@@ -297,15 +298,16 @@ pub fn write_policy(path: &Path, meta: &PolicyMeta, net: &DenseMlp) -> Result<()
         path: path.to_path_buf(),
         reason,
     };
-    let meta_json = serde_json::to_string(meta).expect("metadata serialises");
     let tensors = net.tensors();
-    let info = HashMap::from([
-        (META_KEY.to_string(), meta_json),
-        (
-            CHECKSUM_KEY.to_string(),
-            format!("{:016x}", weights_checksum(&tensors)),
-        ),
-    ]);
+    let mut fields = serde_json::to_value(meta).expect("metadata serialises");
+    fields
+        .as_object_mut()
+        .expect("metadata is an object")
+        .insert(
+            CHECKSUM_FIELD.into(),
+            format!("{:016x}", weights_checksum(&tensors)).into(),
+        );
+    let info = HashMap::from([(META_KEY.to_string(), fields.to_string())]);
     let bytes = checkpoint::safetensors_bytes(&tensors, Some(info)).map_err(corrupt)?;
     atomic_write(path, &bytes).map_err(|e| corrupt(e.to_string()))
 }
@@ -337,7 +339,15 @@ pub fn read_policy(path: &Path) -> Result<(PolicyMeta, DenseMlp), PolicyError> {
         .as_ref()
         .and_then(|m| m.get(META_KEY))
         .ok_or_else(|| corrupt(format!("no `{META_KEY}` metadata")))?;
-    let meta: PolicyMeta = serde_json::from_str(meta_json)
+    let mut fields: serde_json::Value = serde_json::from_str(meta_json)
+        .map_err(|e| corrupt(format!("`{META_KEY}` metadata: {e}")))?;
+    let recorded = fields
+        .as_object_mut()
+        .and_then(|m| m.remove(CHECKSUM_FIELD))
+        .map(|v| v.as_str().map(str::to_owned).ok_or(()))
+        .transpose()
+        .map_err(|()| corrupt(format!("`{CHECKSUM_FIELD}` is not a string")))?;
+    let meta: PolicyMeta = serde_json::from_value(fields)
         .map_err(|e| corrupt(format!("`{META_KEY}` metadata: {e}")))?;
     if meta.format != FORMAT {
         return Err(corrupt(format!(
@@ -378,13 +388,13 @@ pub fn read_policy(path: &Path) -> Result<(PolicyMeta, DenseMlp), PolicyError> {
             get(&format!("net.{k}.bias"))?,
         ));
     }
-    if let Some(recorded) = header.metadata().as_ref().and_then(|m| m.get(CHECKSUM_KEY)) {
+    if let Some(recorded) = recorded {
         let flat: Vec<NamedTensor> = pairs
             .iter()
             .flat_map(|(w, b)| [w.clone(), b.clone()])
             .collect();
         let actual = format!("{:016x}", weights_checksum(&flat));
-        if *recorded != actual {
+        if recorded != actual {
             return Err(corrupt(format!(
                 "the weights do not match the checksum recorded in the file ({recorded}, now {actual}): edited or damaged"
             )));
@@ -665,6 +675,10 @@ mod tests {
         write_policy(&path, &meta, &net).unwrap();
         let (m, n) = read_policy(&path).unwrap();
         assert_eq!((m, &n), (meta.clone(), &net));
+        // the same network gives the same bytes
+        let again = dir.path().join("again.safetensors");
+        write_policy(&again, &meta, &net).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), std::fs::read(&again).unwrap());
         // one weight changed in place (same size, valid safetensors): refused
         let mut bytes = std::fs::read(&path).unwrap();
         let last = bytes.len() - 2;
