@@ -678,7 +678,10 @@ mod tests {
         // the same network gives the same bytes
         let again = dir.path().join("again.safetensors");
         write_policy(&again, &meta, &net).unwrap();
-        assert_eq!(std::fs::read(&path).unwrap(), std::fs::read(&again).unwrap());
+        assert_eq!(
+            std::fs::read(&path).unwrap(),
+            std::fs::read(&again).unwrap()
+        );
         // one weight changed in place (same size, valid safetensors): refused
         let mut bytes = std::fs::read(&path).unwrap();
         let last = bytes.len() - 2;
