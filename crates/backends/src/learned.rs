@@ -313,9 +313,9 @@ pub fn write_policy(path: &Path, meta: &PolicyMeta, net: &DenseMlp) -> Result<()
 }
 
 /// The FNV-1a checksum of `tensors`' data (little-endian f32, in order).
-fn weights_checksum(tensors: &[NamedTensor]) -> u64 {
+fn weights_checksum<'a>(tensors: impl IntoIterator<Item = &'a NamedTensor>) -> u64 {
     let bytes: Vec<u8> = tensors
-        .iter()
+        .into_iter()
         .flat_map(|t| t.data.iter().flat_map(|x| x.to_le_bytes()))
         .collect();
     fnv1a(&bytes)
@@ -389,11 +389,10 @@ pub fn read_policy(path: &Path) -> Result<(PolicyMeta, DenseMlp), PolicyError> {
         ));
     }
     if let Some(recorded) = recorded {
-        let flat: Vec<NamedTensor> = pairs
-            .iter()
-            .flat_map(|(w, b)| [w.clone(), b.clone()])
-            .collect();
-        let actual = format!("{:016x}", weights_checksum(&flat));
+        let actual = format!(
+            "{:016x}",
+            weights_checksum(pairs.iter().flat_map(|(w, b)| [w, b]))
+        );
         if recorded != actual {
             return Err(corrupt(format!(
                 "the weights do not match the checksum recorded in the file ({recorded}, now {actual}): edited or damaged"

@@ -9,7 +9,7 @@
 //! precondition is not already violated).
 
 use wisemove_verifier::{Monitor, PropertySet, PropertySpec, Valuation, Verdict, VerifierError};
-use wisemove_worlds::drivers::{leader_room, safe_start_speed};
+use wisemove_worlds::drivers::safe_speed_behind;
 use wisemove_worlds::{ap_registry, Ap, World};
 
 use crate::kind::{OptionKind, OptionMask, OPTION_COUNT};
@@ -122,8 +122,7 @@ fn can_stop_behind_leader(world: &World) -> bool {
     };
     let sc = world.scenario();
     let f = &sc.drivers.ego.follower;
-    let room = leader_room(leader, f, &sc.vehicle);
-    world.ego().v <= safe_start_speed(room, f.planned_braking, f.headway)
+    world.ego().v <= safe_speed_behind(leader, f, &sc.vehicle)
 }
 
 /// The compiled conditions of one option.

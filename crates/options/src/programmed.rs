@@ -21,8 +21,7 @@
 //!   keeping a safe distance to the nearest vehicle ahead in either lane.
 
 use wisemove_worlds::drivers::{
-    ego_may_enter, follower_params, leader_room, rule_following_action, safe_start_speed, Leader,
-    Steering,
+    ego_may_enter, follower_params, rule_following_action, safe_speed_behind, Leader, Steering,
 };
 use wisemove_worlds::{Action, Ap, Lane, Route, World};
 
@@ -72,15 +71,11 @@ impl ProgrammedLowLevel {
                     true
                 } else if f.front_s <= rear - c {
                     let fp = follower_params(o.driver, sc);
-                    let room = leader_room(
-                        Leader {
-                            gap: rear - f.front_s,
-                            speed: world.ego().v,
-                        },
-                        fp,
-                        &sc.vehicle,
-                    );
-                    o.state.v <= safe_start_speed(room, fp.planned_braking, fp.headway)
+                    let ego = Leader {
+                        gap: rear - f.front_s,
+                        speed: world.ego().v,
+                    };
+                    o.state.v <= safe_speed_behind(ego, fp, &sc.vehicle)
                 } else {
                     false
                 }

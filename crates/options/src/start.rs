@@ -38,7 +38,7 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use wisemove_worlds::drivers::{
-    follower_params, leader_room, programmed_ego_action, safe_start_speed, Leader,
+    follower_params, programmed_ego_action, safe_speed_behind, safe_start_speed, Leader,
 };
 use wisemove_worlds::{state_in_lane, Action, Ap, Lane, Placement, Route, World};
 
@@ -195,15 +195,11 @@ fn speed_cap(world: &World, others: &[Traffic], lane: Lane, front: f64) -> f64 {
     }
     for o in others {
         if o.in_ego_lane(lane) && o.rear_s > front {
-            let room = leader_room(
-                Leader {
-                    gap: o.rear_s - front,
-                    speed: o.placement.state.v,
-                },
-                f,
-                &sc.vehicle,
-            );
-            cap = cap.min(safe_start_speed(room, f.planned_braking, f.headway));
+            let leader = Leader {
+                gap: o.rear_s - front,
+                speed: o.placement.state.v,
+            };
+            cap = cap.min(safe_speed_behind(leader, f, &sc.vehicle));
         }
     }
     cap.max(0.0)
@@ -218,15 +214,11 @@ fn followers_safe(world: &World, others: &[Traffic], lane: Lane, front: f64, spe
             return true;
         }
         let fp = follower_params(o.placement.driver, sc);
-        let room = leader_room(
-            Leader {
-                gap: rear - o.front_s,
-                speed,
-            },
-            fp,
-            &sc.vehicle,
-        );
-        o.placement.state.v <= safe_start_speed(room, fp.planned_braking, fp.headway)
+        let ego = Leader {
+            gap: rear - o.front_s,
+            speed,
+        };
+        o.placement.state.v <= safe_speed_behind(ego, fp, &sc.vehicle)
     })
 }
 

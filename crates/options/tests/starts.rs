@@ -5,7 +5,7 @@ use wisemove_options::{
     run_option_episode, LowLevelPolicy, OptionEnv, OptionKind, OptionParams, ProgrammedLowLevel,
     Termination,
 };
-use wisemove_worlds::drivers::{leader_room, safe_start_speed};
+use wisemove_worlds::drivers::safe_speed_behind;
 use wisemove_worlds::{Action, Ap, Scenario, World};
 
 /// The same inputs on every step.
@@ -131,8 +131,7 @@ fn follow_succeeds_at_its_timeout_only_slow_enough_to_stop_behind_its_leader() {
             if let (Some((_, leader)), false) = (w.ego_leader(), at_the_stop) {
                 let sc = w.scenario();
                 let f = &sc.drivers.ego.follower;
-                let room = leader_room(leader, f, &sc.vehicle);
-                assert!(w.ego().v <= safe_start_speed(room, f.planned_braking, f.headway));
+                assert!(w.ego().v <= safe_speed_behind(leader, f, &sc.vehicle));
             }
         } else if end.termination == Some(Termination::Timeout) {
             // centred, moving and not too close, yet no success: too fast to stop

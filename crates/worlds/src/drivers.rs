@@ -103,6 +103,17 @@ pub fn leader_room(leader: Leader, params: &FollowerParams, vehicle: &VehiclePar
     leader.gap - params.min_gap + leader.speed * leader.speed / (2.0 * vehicle.max_braking)
 }
 
+/// The fastest a vehicle driven by `params` may go behind `leader` and still stop
+/// behind it with its planned braking, keeping its minimum gap
+/// ([`safe_start_speed`] of the [`leader_room`]).
+pub fn safe_speed_behind(leader: Leader, params: &FollowerParams, vehicle: &VehicleParams) -> f64 {
+    safe_start_speed(
+        leader_room(leader, params, vehicle),
+        params.planned_braking,
+        params.headway,
+    )
+}
+
 /// The acceleration the model picks in `situation`, within the driver's and the
 /// vehicle's bounds and never below `-v/dt`.
 pub fn longitudinal_acceleration(

@@ -17,7 +17,7 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::drivers::{follower_params, leader_room, safe_start_speed, Leader};
+use crate::drivers::{follower_params, safe_speed_behind, safe_start_speed, Leader};
 use crate::dynamics::VehicleState;
 use crate::geometry::{Lane, Road, Route};
 use crate::scenario::{DriverKind, FollowerParams, Scenario, MAX_OTHERS};
@@ -184,12 +184,7 @@ pub(crate) fn sample_start(scenario: &Scenario, rng: &mut ChaCha8Rng) -> Start {
                     gap: slots[j].front - length - slots[i].front,
                     speed: slots[j].speed,
                 };
-                let room = leader_room(leader, params, &scenario.vehicle);
-                cap = cap.min(safe_start_speed(
-                    room,
-                    params.planned_braking,
-                    params.headway,
-                ));
+                cap = cap.min(safe_speed_behind(leader, params, &scenario.vehicle));
             }
         }
         slots[i].speed = if cap > 0.0 {

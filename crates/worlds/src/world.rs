@@ -716,12 +716,7 @@ impl World {
                 if l.gap < t.min_start_gap {
                     continue;
                 }
-                let room = drivers::leader_room(l, params, &sc.vehicle);
-                speed = speed.min(drivers::safe_start_speed(
-                    room,
-                    params.planned_braking,
-                    params.headway,
-                ));
+                speed = speed.min(drivers::safe_speed_behind(l, params, &sc.vehicle));
             }
             let stop_room = self.road.entry() - params.stop_margin - front;
             speed = speed.min(drivers::safe_start_speed(
