@@ -12,7 +12,7 @@ use std::path::PathBuf;
 use std::io::Write;
 
 use anyhow::{bail, Context};
-use wisemove_backends::evaluate::{
+use wisemove_experiments::evaluate::{
     evaluate_hierarchy_with, evaluate_option, evaluate_option_with, EvalPlan,
 };
 use wisemove_options::{OptionKind, OptionLibrary, OptionParams, PolicyRef};
@@ -84,11 +84,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let (first, last) = seed_range(args.seed, args.episodes)?;
     // The evaluation keeps one small result per episode until it reports.
-    wisemove_backends::bounds::check_memory(
+    wisemove_host::memory::check_memory(
         "--episodes",
         &args.episodes.to_string(),
         args.episodes as f64 * BYTES_PER_EPISODE,
-        wisemove_backends::bounds::memory_budget(),
+        wisemove_host::memory::memory_budget(),
     )
     .map_err(anyhow::Error::msg)?;
     let json = JsonTarget::from_arg(args.json.as_deref());
@@ -214,7 +214,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         path.display(),
         batches_text(args.episodes, plan.batch)
     )?;
-    let cell = |m: wisemove_backends::evaluate::MeanStd| format!("{:.1} ({:.1})", m.mean, m.std);
+    let cell = |m: wisemove_experiments::evaluate::MeanStd| format!("{:.1} ({:.1})", m.mean, m.std);
     writeln!(
         say,
         "{:>14} {:>14} {:>14} {:>14}",

@@ -8,10 +8,10 @@ use std::path::Path;
 
 use anyhow::Context;
 use std::io::Write;
-use wisemove_backends::mcts::decider_for;
 use wisemove_options::{
     run_hierarchy_episode_with, Hierarchy, HierarchyConfig, PlannerConfig, PolicyRef,
 };
+use wisemove_planning::mcts::decider_for;
 
 use wisemove_worlds::World;
 
@@ -46,7 +46,7 @@ pub fn load_hierarchy(path: &Path) -> anyhow::Result<Loaded> {
         .option_policies()
         .any(|(_, p)| matches!(p, PolicyRef::Learned(_)))
         || matches!(config.high_level.policy, PolicyRef::Learned(_));
-    let hierarchy = wisemove_backends::learned::build_hierarchy(&config).with_context(|| {
+    let hierarchy = wisemove_options::Hierarchy::build(&config).with_context(|| {
         format!(
             "hierarchy file {}{}",
             path.display(),

@@ -1,7 +1,7 @@
 //! Output files, written so that a failed or interrupted command leaves nothing.
 //!
 //! - [`write_atomically`] / [`write_json`]: one file through the workspace's atomic
-//!   writer (`wisemove_worlds::atomic`), missing parent folders created first.
+//!   writer (`wisemove_host::atomic`), missing parent folders created first.
 //! - [`Outputs`]: the outputs of one command, each checked *before* the work starts
 //!   (not a folder, its folder writable, not named twice), then written to a staged
 //!   sibling (`.NAME.tmp-PID`) and renamed into place together by
@@ -21,7 +21,7 @@ use std::path::{Component, Path, PathBuf};
 use std::sync::Mutex;
 
 use anyhow::{bail, Context};
-use wisemove_worlds::atomic::temporary_path;
+use wisemove_host::atomic::temporary_path;
 
 /// Exit code after a signal interrupted the command (as a shell reports SIGINT).
 pub const EXIT_INTERRUPTED: i32 = 130;
@@ -335,7 +335,7 @@ pub fn summary_stream(json: Option<&JsonTarget>) -> Box<dyn Write> {
 }
 
 /// Writes `path` with `write`, atomically, through the workspace's one writer
-/// ([`wisemove_worlds::atomic::write_with`]: temporary sibling, fsync, rename, fsync
+/// ([`wisemove_host::atomic::write_with`]: temporary sibling, fsync, rename, fsync
 /// of the folder); missing parent folders are created first. The temporary file is
 /// registered for the signal clean-up while it exists.
 pub fn write_atomically(
@@ -349,7 +349,7 @@ pub fn write_atomically(
     let tmp = temporary_path(path).with_context(context)?;
     let guard = Pending::File(tmp);
     pending().push(guard.clone());
-    let done = wisemove_worlds::atomic::write_with(path, |e| e, write).with_context(context);
+    let done = wisemove_host::atomic::write_with(path, |e| e, write).with_context(context);
     pending().retain(|p| p != &guard);
     done
 }

@@ -1,5 +1,5 @@
 //! Progress of long commands on stderr, fed by the libraries' observers
-//! (`wisemove_backends::Progress` for training, a per-episode callback for
+//! (`wisemove_rl::Progress` for training, a per-episode callback for
 //! evaluation): what runs, the steps done of the total, the rate and the time left.
 //!
 //! On a terminal it is an indicatif bar. When stderr is not a terminal (a log file,
@@ -13,8 +13,8 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
-use wisemove_backends::metrics::EpisodeRecord;
-use wisemove_backends::Progress;
+use wisemove_rl::metrics::EpisodeRecord;
+use wisemove_rl::Progress;
 
 /// Seconds between two plain progress lines (stderr not a terminal).
 pub const PLAIN_EVERY_SECS: f64 = 5.0;

@@ -1,5 +1,5 @@
 //! `wisemove reproduce table2|table3`: the paper's experiments by one command each
-//! (the protocols live in `wisemove_backends::reproduce`); this module parses the
+//! (the protocols live in `wisemove_experiments::reproduce`); this module parses the
 //! arguments, shows progress (indicatif bars on a terminal, a plain line every few
 //! seconds otherwise) and prints the tables beside the paper's numbers.
 
@@ -11,8 +11,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::bail;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
-use wisemove_backends::evaluate::{BatchStats, MeanStd};
-use wisemove_backends::reproduce::{
+use wisemove_experiments::evaluate::{BatchStats, MeanStd};
+use wisemove_experiments::reproduce::{
     run_table2, run_table3, Phase, Resources, StageProgress, Table2Plan, Table3Plan,
     PAPER_TABLE2_WITH, PAPER_TABLE2_WITHOUT, PAPER_TABLE3_WITHOUT_MCTS, PAPER_TABLE3_WITH_MCTS,
 };

@@ -17,11 +17,11 @@ use clap::ValueEnum;
 use indicatif::MultiProgress;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use wisemove_backends::bounds;
-use wisemove_backends::sanity::{
+use wisemove_rl::bounds;
+use wisemove_rl::sanity::{
     run_sanity, CartPole, Pendulum, SanityConfig, SanityResult, SanityRun, SanityTask,
 };
-use wisemove_backends::{ContinuousEnv, DiscreteEnv};
+use wisemove_rl::{ContinuousEnv, DiscreteEnv};
 
 use crate::output::{summary_stream, write_json, JsonTarget};
 use crate::progress::{Ticker, TrainProgress};
@@ -123,7 +123,7 @@ fn config_value(config: &SanityConfig) -> anyhow::Result<serde_json::Value> {
 
 /// Every range and size of `config` for its task's environment, before any work.
 fn check_config(config: &SanityConfig) -> anyhow::Result<()> {
-    let budget = bounds::memory_budget();
+    let budget = wisemove_host::memory::memory_budget();
     match config {
         SanityConfig::Ddpg(c) => {
             let env = Pendulum::new();
@@ -154,7 +154,7 @@ pub(crate) fn read_object(path: &Path, what: &str) -> anyhow::Result<String> {
 /// The steps a checkpoint has done (its `state.json`'s step counter), if readable.
 pub(crate) fn steps_done(checkpoint: &Path) -> Option<usize> {
     let text =
-        std::fs::read_to_string(checkpoint.join(wisemove_backends::checkpoint::STATE_FILE)).ok()?;
+        std::fs::read_to_string(checkpoint.join(wisemove_rl::checkpoint::STATE_FILE)).ok()?;
     let v: serde_json::Value = serde_json::from_str(&text).ok()?;
     v.pointer("/state/run/step")?.as_u64().map(|s| s as usize)
 }
@@ -169,7 +169,7 @@ fn resume_settings(
     config: Option<&SanityConfig>,
 ) -> anyhow::Result<SanityRunFile> {
     let ckpt = dir.join("checkpoint");
-    if !wisemove_backends::checkpoint::exists(&ckpt) {
+    if !wisemove_rl::checkpoint::exists(&ckpt) {
         bail!(
             "--resume {}: no checkpoint in {}",
             dir.display(),
@@ -329,9 +329,7 @@ fn sanity(a: SanityArgs) -> anyhow::Result<()> {
             outcome.result.mean_return
         ));
         if let Some(dir) = &out_dir {
-            outcome
-                .metrics
-                .write_all(dir)
+            wisemove_experiments::plot::write_metrics(&outcome.metrics, dir)
                 .with_context(|| format!("writing metrics to {}", dir.display()))?;
             write_json(&dir.join("eval.json"), &outcome.eval)?;
         }

@@ -2,7 +2,7 @@
 //!
 //! Output directory `DIR` of either:
 //! - `policy.safetensors`: the trained network as a policy file
-//!   (`wisemove_backends::learned`), what a hierarchy file's `{"learned": ...}`
+//!   (`wisemove_options::learned`), what a hierarchy file's `{"learned": ...}`
 //!   names;
 //! - `hierarchy.json`: a hierarchy using it (`train low`: every option programmed
 //!   except the trained one; `train high`: the given hierarchy with the learned high
@@ -13,21 +13,21 @@
 //!   `--resume`).
 
 //!
-//! The protocol itself lives in `wisemove_backends::runs` (shared with the Python
+//! The protocol itself lives in `wisemove_experiments::runs` (shared with the Python
 //! bindings); this module parses the arguments, shows progress and prints.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
-use wisemove_backends::driving::OptionContinuousEnv;
-use wisemove_backends::runs::{self, start_or_resume, HighRun, LowRun};
-use wisemove_backends::{bounds, ContinuousEnv};
+use wisemove_experiments::driving::OptionContinuousEnv;
+use wisemove_experiments::runs::{self, start_or_resume, HighRun, LowRun};
 use wisemove_options::{OptionEnv, OptionKind, OptionParams};
+use wisemove_rl::{bounds, ContinuousEnv};
 
 use crate::hierarchy_episode::{load_hierarchy, Loaded};
 use crate::progress::{Ticker, TrainProgress};
 
-pub(crate) use wisemove_backends::runs::RUN_FILE;
+pub(crate) use wisemove_experiments::runs::RUN_FILE;
 
 /// Checkpoint interval of `train low` without --checkpoint-every \[steps\].
 const LOW_CHECKPOINT_EVERY: usize = 10_000;
@@ -205,8 +205,13 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
             .with_context(|| format!("option environment of {kind}"))?;
         let task = OptionContinuousEnv::new(env);
         let (obs, act) = (task.obs_dim(), task.act_dim());
-        bounds::check_ddpg(&run.config, obs, act, bounds::memory_budget())
-            .with_context(|| config_name(&a.config))?;
+        bounds::check_ddpg(
+            &run.config,
+            obs,
+            act,
+            wisemove_host::memory::memory_budget(),
+        )
+        .with_context(|| config_name(&a.config))?;
         Ok((out.clone(), run))
     })?;
     let kind = OptionKind::from_name(&run.option)?;
@@ -270,8 +275,13 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
             wisemove_worlds::OBSERVATION_LEN,
             wisemove_options::OPTION_COUNT,
         );
-        bounds::check_dqn(&run.config, obs, actions, bounds::memory_budget())
-            .with_context(|| config_name(&a.config))?;
+        bounds::check_dqn(
+            &run.config,
+            obs,
+            actions,
+            wisemove_host::memory::memory_budget(),
+        )
+        .with_context(|| config_name(&a.config))?;
         Ok((out.clone(), run))
     })?;
     let Loaded {

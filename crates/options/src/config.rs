@@ -143,7 +143,7 @@ pub enum PlannerConfig {
     /// No planner: the high-level policy decides.
     #[default]
     None,
-    /// Monte Carlo tree search over options (run by `wisemove-backends`).
+    /// Monte Carlo tree search over options (run by `wisemove-planning`).
     Mcts {
         /// Simulations per decision. Default 100.
         #[serde(default = "default_iterations")]

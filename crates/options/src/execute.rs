@@ -4,7 +4,7 @@
 //!
 //! This is the one definition of a high-level transition: episodes over options
 //! ([`crate::hierarchy::run_hierarchy_episode`]), high-level learning (DQN in
-//! `wisemove-backends`, where one action is one option execution) and planning
+//! `wisemove-experiments`, where one action is one option execution) and planning
 //! (MCTS edges run on copies of the world) all call it, so they agree on what an
 //! option does and what it is worth.
 //!

@@ -7,11 +7,9 @@
 //! and repeat.
 //!
 //! The choice of the next option can come from another [`Decide`]r (a planner, such
-//! as the Monte Carlo tree search of `wisemove-backends`) through
+//! as the Monte Carlo tree search of `wisemove-planning`) through
 //! [`run_hierarchy_episode_with`]; [`run_hierarchy_episode`] uses
 //! [`HighLevelDecider`], the high-level policy itself.
-
-use std::path::Path;
 
 use wisemove_worlds::episode::{step_line, trace_header};
 use wisemove_worlds::trace::{Decision, OutcomeLine, StepLine, Trace};
@@ -21,26 +19,10 @@ use crate::conditions::{LibraryError, OptionLibrary};
 use crate::config::{HierarchyConfig, PolicyRef};
 use crate::execute::execute_option;
 use crate::kind::{OptionKind, OptionMask, OPTION_COUNT};
+use crate::learned::{LearnedHighLevel, LearnedLowLevel, PolicyError};
 use crate::policy::{HighLevelPolicy, LowLevelPolicy, RandomHighLevel, RandomLowLevel};
 use crate::programmed::{ProgrammedHighLevel, ProgrammedLowLevel};
 use crate::run::{NotAvailable, Termination};
-
-/// What a policy resolver is asked for: a learned policy's weights.
-#[derive(Clone, Copy, Debug)]
-pub enum LearnedRef<'a> {
-    /// The low-level policy of an option.
-    Option(OptionKind, &'a Path),
-    /// The high-level policy.
-    HighLevel(&'a Path),
-}
-
-/// A learned policy built by a resolver.
-pub enum LearnedPolicy {
-    /// A low-level policy.
-    Low(Box<dyn LowLevelPolicy>),
-    /// A high-level policy.
-    High(Box<dyn HighLevelPolicy>),
-}
 
 /// Why a hierarchy could not be built or run.
 #[derive(Debug, thiserror::Error)]
@@ -48,13 +30,22 @@ pub enum HierarchyError {
     /// The option conditions or parameters are unusable.
     #[error(transparent)]
     Library(#[from] LibraryError),
-    /// A learned policy could not be built; which one, and why.
-    #[error("{what}: {message}")]
+    /// A learned policy could not be loaded; which one, and why.
+    #[error("{what}: {source}")]
     Learned {
         /// `options.Stop.policy` or `high_level.policy`.
         what: String,
-        /// The resolver's message.
-        message: String,
+        /// What is wrong with its policy file.
+        source: PolicyError,
+    },
+    /// The high-level policy's value estimate (a planner's leaf value) is NaN or
+    /// infinite.
+    #[error("high_level.value: the value estimate is {value} at step {step}")]
+    NonFiniteValue {
+        /// The estimate.
+        value: f64,
+        /// The world's step.
+        step: u32,
     },
     /// The high-level policy chose an option it may not run.
     #[error(transparent)]
@@ -86,38 +77,26 @@ pub struct Hierarchy {
 }
 
 impl Hierarchy {
-    /// Builds the hierarchy of `config`; learned policies are built by `learned`
-    /// (the backends crate provides one; its error message is reported with the
-    /// policy's place in the config).
-    pub fn build(
-        config: &HierarchyConfig,
-        learned: &dyn Fn(LearnedRef<'_>) -> Result<LearnedPolicy, String>,
-    ) -> Result<Hierarchy, HierarchyError> {
+    /// Builds the hierarchy of `config`, loading the policy files of its learned
+    /// entries ([`crate::learned`]); an error names the entry and the file.
+    pub fn build(config: &HierarchyConfig) -> Result<Hierarchy, HierarchyError> {
         let library = OptionLibrary::new(config.params.clone(), config.additional_ltl)?;
         let mut low: [Option<Box<dyn LowLevelPolicy>>; OPTION_COUNT] = Default::default();
         for (kind, policy) in config.option_policies() {
-            let what = || format!("options.{kind}.policy");
             low[kind.index()] = Some(match policy {
                 PolicyRef::Programmed => Box::new(ProgrammedLowLevel::new(
                     kind,
                     library.params().programmed.clone(),
                 )),
                 PolicyRef::Random => Box::new(RandomLowLevel::default()),
-                PolicyRef::Learned(path) => match learned(LearnedRef::Option(kind, path)) {
-                    Ok(LearnedPolicy::Low(p)) => p,
-                    Ok(LearnedPolicy::High(_)) => {
-                        return Err(HierarchyError::Learned {
-                            what: what(),
-                            message: "the resolver returned a high-level policy".into(),
-                        })
-                    }
-                    Err(message) => {
-                        return Err(HierarchyError::Learned {
-                            what: what(),
-                            message,
-                        })
-                    }
-                },
+                PolicyRef::Learned(path) => {
+                    Box::new(LearnedLowLevel::load(kind, path).map_err(|source| {
+                        HierarchyError::Learned {
+                            what: format!("options.{kind}.policy"),
+                            source,
+                        }
+                    })?)
+                }
             });
         }
         let high: Box<dyn HighLevelPolicy> = match &config.high_level.policy {
@@ -126,31 +105,16 @@ impl Hierarchy {
                 library.params().programmed.clone(),
             )),
             PolicyRef::Random => Box::new(RandomHighLevel::default()),
-            PolicyRef::Learned(path) => match learned(LearnedRef::HighLevel(path)) {
-                Ok(LearnedPolicy::High(p)) => p,
-                Ok(LearnedPolicy::Low(_)) => {
-                    return Err(HierarchyError::Learned {
+            PolicyRef::Learned(path) => {
+                Box::new(LearnedHighLevel::load(path).map_err(|source| {
+                    HierarchyError::Learned {
                         what: "high_level.policy".into(),
-                        message: "the resolver returned a low-level policy".into(),
-                    })
-                }
-                Err(message) => {
-                    return Err(HierarchyError::Learned {
-                        what: "high_level.policy".into(),
-                        message,
-                    })
-                }
-            },
+                        source,
+                    }
+                })?)
+            }
         };
         Ok(Hierarchy { high, low, library })
-    }
-
-    /// Builds a hierarchy whose policies are all programmed; a learned entry is an
-    /// error naming it.
-    pub fn programmed(config: &HierarchyConfig) -> Result<Hierarchy, HierarchyError> {
-        Hierarchy::build(config, &|_| {
-            Err("learned policies need the backends crate's loader".to_string())
-        })
     }
 
     /// The options the hierarchy has.

@@ -1,8 +1,8 @@
 //! # wisemove-options
 //!
 //! Options (manoeuvres, see docs/architecture.md): KeepLane, Stop, Wait, Follow and ChangeLane,
-//! their LTL conditions, option-level training environments, programmed policies
-//! and the JSON hierarchy.
+//! their LTL conditions, option-level training environments, programmed and learned
+//! (inference) policies, and the JSON hierarchy.
 //!
 //! Where to find what:
 //! - [`kind`]: [`OptionKind`] and [`OptionMask`];
@@ -13,19 +13,21 @@
 //! - [`observation`]: each option's view of the world's observation;
 //! - [`reward`]: the low-level reward;
 //! - [`policy`]: the [`LowLevelPolicy`] and [`HighLevelPolicy`] traits;
-//! - [`programmed`]: the hand-written policies;
+//! - [`programmed`]: the hand-written policies; [`learned`]: trained networks read
+//!   from policy files (inference only);
 //! - [`start`]: the options' own starting states;
 //! - [`env`](mod@env): option-level environments ([`OptionEnv`]);
 //! - [`config`]: the hierarchy file ([`HierarchyConfig`]);
 //! - [`execute`]: one option execution and its high-level reward, shared by
 //!   episodes, high-level learning and planning;
-//! - [`hierarchy`]: the hierarchy at run time and episodes over options.
+//! - [`hierarchy`]: the hierarchy at run time (a hierarchy file loads itself,
+//!   learned policies included) and episodes over options.
 //!
 //! ```
 //! use wisemove_options::{run_hierarchy_episode, Hierarchy, HierarchyConfig};
 //! use wisemove_worlds::World;
 //! let config = HierarchyConfig::programmed();
-//! let hierarchy = Hierarchy::programmed(&config).unwrap();
+//! let hierarchy = Hierarchy::build(&config).unwrap();
 //! let mut world = World::new(config.scenario().unwrap()).unwrap();
 //! let result = run_hierarchy_episode(&hierarchy, &mut world, 7, false).unwrap();
 //! assert!(result.options_run >= 1);
@@ -37,6 +39,7 @@ pub mod env;
 pub mod execute;
 pub mod hierarchy;
 pub mod kind;
+pub mod learned;
 pub mod observation;
 pub mod params;
 pub mod policy;
@@ -49,9 +52,7 @@ pub use conditions::{OptionLibrary, ADDITIONAL_GROUP};
 pub use config::{ConfigError, HierarchyConfig, PlannerConfig, PolicyRef};
 pub use env::{run_option_episode, OptionEnv, OptionEnvError, OptionEnvStep};
 pub use execute::{execute_option, high_level_reward, Execution};
-pub use hierarchy::{
-    run_hierarchy_episode, EpisodeResult, Hierarchy, HierarchyError, LearnedPolicy, LearnedRef,
-};
+pub use hierarchy::{run_hierarchy_episode, EpisodeResult, Hierarchy, HierarchyError};
 pub use hierarchy::{run_hierarchy_episode_with, Decide, HighLevelDecider};
 pub use kind::{OptionKind, OptionMask, UnknownOption, OPTION_COUNT};
 pub use observation::{observe, OptionObs, OPTION_OBS_LEN};

@@ -1,6 +1,6 @@
 //! The policy interfaces: low-level (an option's controller) and high-level (which
-//! option to run next). Programmed policies use the world; learned ones (in
-//! `wisemove-backends`) use the observation.
+//! option to run next). Programmed policies use the world; learned ones
+//! ([`crate::learned`]) use the observation.
 
 use wisemove_worlds::{Action, World};
 

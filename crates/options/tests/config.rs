@@ -3,7 +3,13 @@
 
 use std::path::Path;
 
-use wisemove_options::{ConfigError, Hierarchy, HierarchyConfig, OptionKind, PolicyRef};
+use wisemove_host::tensors::NamedTensor;
+use wisemove_options::learned::{
+    write_policy, Activation, DenseMlp, PolicyMeta, FORMAT, LOW_LEVEL_ACT_DIM,
+};
+use wisemove_options::{
+    ConfigError, Hierarchy, HierarchyConfig, OptionKind, PolicyRef, OPTION_OBS_LEN,
+};
 
 fn load(dir: &Path, text: &str) -> Result<HierarchyConfig, ConfigError> {
     let path = dir.join("h.json");
@@ -26,7 +32,7 @@ fn the_shipped_programmed_hierarchy_loads() {
         .option_policies()
         .all(|(_, p)| *p == PolicyRef::Programmed));
     assert!(c.additional_ltl);
-    let h = Hierarchy::programmed(&c).unwrap();
+    let h = Hierarchy::build(&c).unwrap();
     assert_eq!(h.options().len(), 5);
 }
 
@@ -119,18 +125,39 @@ fn relative_paths_resolve_against_the_file_and_learned_parts_go_to_the_resolver(
         stop.policy,
         PolicyRef::Learned(d.join("w/stop.safetensors"))
     );
-    let e = Hierarchy::programmed(&c).err().unwrap().to_string();
-    assert!(e.contains("options.Stop.policy"), "{e}");
-    // a resolver that supplies the learned part builds the hierarchy
-    let h = Hierarchy::build(&c, &|r| match r {
-        wisemove_options::LearnedRef::Option(OptionKind::Stop, _) => {
-            Ok(wisemove_options::LearnedPolicy::Low(Box::new(
-                wisemove_options::RandomLowLevel::default(),
-            )))
-        }
-        other => Err(format!("unexpected {other:?}")),
-    })
+    let e = Hierarchy::build(&c).err().unwrap().to_string();
+    assert!(
+        e.contains("options.Stop.policy")
+            && e.contains("stop.safetensors")
+            && e.contains("corrupt"),
+        "{e}"
+    );
+    // a valid policy file for Stop: the hierarchy loads it itself
+    let layer = |name: &str, shape: Vec<usize>| NamedTensor {
+        name: name.into(),
+        data: vec![0.01; shape.iter().product()],
+        shape,
+    };
+    let net = DenseMlp::from_tensors(
+        vec![(
+            layer("net.0.weight", vec![OPTION_OBS_LEN, LOW_LEVEL_ACT_DIM]),
+            layer("net.0.bias", vec![LOW_LEVEL_ACT_DIM]),
+        )],
+        Activation::Relu,
+        Activation::Tanh,
+    )
     .unwrap();
+    let meta = PolicyMeta {
+        format: FORMAT.into(),
+        algorithm: "ddpg".into(),
+        option: Some("Stop".into()),
+        obs_dim: OPTION_OBS_LEN,
+        out_dim: LOW_LEVEL_ACT_DIM,
+        hidden_activation: Activation::Relu,
+        output_activation: Activation::Tanh,
+    };
+    write_policy(&d.join("w/stop.safetensors"), &meta, &net).unwrap();
+    let h = Hierarchy::build(&c).unwrap();
     assert_eq!(h.options().len(), 2);
 }
 

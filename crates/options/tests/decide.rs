@@ -48,7 +48,7 @@ impl Decide for Scripted {
 
 #[test]
 fn the_default_decider_is_the_plain_episode() {
-    let h = Hierarchy::programmed(&HierarchyConfig::programmed()).unwrap();
+    let h = Hierarchy::build(&HierarchyConfig::programmed()).unwrap();
     let mut w = World::new(Scenario::default()).unwrap();
     let a = run_hierarchy_episode(&h, &mut w, 8, true).unwrap();
     let b = run_hierarchy_episode_with(&h, &mut w, 8, true, &mut HighLevelDecider).unwrap();
@@ -58,7 +58,7 @@ fn the_default_decider_is_the_plain_episode() {
 
 #[test]
 fn another_decider_chooses_and_its_decisions_are_traced() {
-    let h = Hierarchy::programmed(&HierarchyConfig::programmed()).unwrap();
+    let h = Hierarchy::build(&HierarchyConfig::programmed()).unwrap();
     let mut w = World::new(Scenario::default()).unwrap();
     let mut d = Scripted {
         forced: None,
@@ -86,7 +86,7 @@ fn another_decider_chooses_and_its_decisions_are_traced() {
 
 #[test]
 fn an_unavailable_choice_is_an_error() {
-    let h = Hierarchy::programmed(&HierarchyConfig::programmed()).unwrap();
+    let h = Hierarchy::build(&HierarchyConfig::programmed()).unwrap();
     let mut w = World::new(Scenario::default()).unwrap();
     let mut d = Scripted {
         forced: Some(OptionKind::Wait),

@@ -51,7 +51,7 @@ fn hierarchy_outcomes(
     config: &HierarchyConfig,
     n: u64,
 ) -> (BTreeMap<&'static str, u32>, Vec<String>) {
-    let h = Hierarchy::programmed(config).unwrap();
+    let h = Hierarchy::build(config).unwrap();
     let mut world = World::new(config.scenario().unwrap()).unwrap();
     let mut counts = BTreeMap::new();
     let mut reasons = Vec::new();

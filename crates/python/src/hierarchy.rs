@@ -5,11 +5,11 @@ use std::path::{Path, PathBuf};
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use wisemove_backends::evaluate::{evaluate_hierarchy_with, evaluate_option_with, EvalPlan};
-use wisemove_backends::mcts::decider_for;
-use wisemove_backends::runs::{self, start_or_resume, HighRun, LowRun, RunError, RunSummary};
-use wisemove_backends::{DdpgConfig, DqnConfig, NoProgress};
+use wisemove_experiments::evaluate::{evaluate_hierarchy_with, evaluate_option_with, EvalPlan};
+use wisemove_experiments::runs::{self, start_or_resume, HighRun, LowRun, RunError, RunSummary};
 use wisemove_options::{run_hierarchy_episode_with, OptionKind, PlannerConfig};
+use wisemove_planning::mcts::decider_for;
+use wisemove_rl::{DdpgConfig, DqnConfig, NoProgress};
 use wisemove_worlds::World;
 
 use crate::convert::{runtime_error, value_error};

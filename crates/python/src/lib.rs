@@ -11,7 +11,7 @@
 //! - [`verifier`]: formulas compiled into monitors (`Monitor`);
 //! - [`hierarchy`]: hierarchy files (`Hierarchy`): act, run and evaluate episodes,
 //!   with or without MCTS; and `train low` / `train high` (`train_low`,
-//!   `train_high`) through [`wisemove_backends::runs`];
+//!   `train_high`) through [`wisemove_experiments::runs`];
 //! - [`sweep`]: one Table 2 trial, its seeds and the cells' statistics, for the
 //!   sweeps on Ray (`python -m wisemove.sweep`).
 //!

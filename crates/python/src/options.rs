@@ -6,12 +6,13 @@ use std::path::Path;
 use numpy::{PyArray1, PyArray3};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use wisemove_backends::driving::{scale_action, HighLevelEnv as RustHighLevelEnv};
-use wisemove_backends::env::{DiscreteEnv, EnvError};
-use wisemove_backends::learned::build_hierarchy;
+use wisemove_experiments::driving::HighLevelEnv as RustHighLevelEnv;
+use wisemove_options::learned::scale_action;
 use wisemove_options::{
-    HierarchyConfig, OptionEnvError, OptionKind, OptionParams, OPTION_COUNT, OPTION_OBS_LEN,
+    Hierarchy, HierarchyConfig, OptionEnvError, OptionKind, OptionParams, OPTION_COUNT,
+    OPTION_OBS_LEN,
 };
+use wisemove_rl::env::{DiscreteEnv, EnvError};
 use wisemove_worlds::OBSERVATION_LEN;
 
 use crate::convert::{action_components, array, runtime_error, value_error, InfoNames, StepTuple};
@@ -177,7 +178,7 @@ pub fn load(path: Option<&str>) -> PyResult<Loaded> {
             format!("hierarchy file {p}"),
         ),
     };
-    let hierarchy = build_hierarchy(&config).map_err(|e| value_error(format!("{name}: {e}")))?;
+    let hierarchy = Hierarchy::build(&config).map_err(|e| value_error(format!("{name}: {e}")))?;
     let scenario = config
         .scenario()
         .map_err(|e| value_error(format!("scenario of {name}: {e}")))?;

@@ -8,13 +8,13 @@ use std::path::PathBuf;
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use wisemove_backends::reproduce::{
+use wisemove_experiments::reproduce::{
     run_table2_trial, stage_seed as protocol_stage_seed, table2_cell as protocol_cell,
     table2_chart, table2_trial_seed as protocol_trial_seed, Cells, Table2, PAPER_TABLE2_WITH,
     PAPER_TABLE2_WITHOUT,
 };
-use wisemove_backends::runs::LowRun;
-use wisemove_backends::DdpgConfig;
+use wisemove_experiments::runs::LowRun;
+use wisemove_rl::DdpgConfig;
 
 use crate::convert::{runtime_error, value_error};
 use crate::options::option_kind;
@@ -181,9 +181,9 @@ pub fn table2_png(
         seed: 0,
         wall_seconds: 0.0,
     };
-    let bytes = wisemove_backends::plot::png_bytes(&table2_chart(&table))
+    let bytes = wisemove_experiments::plot::png_bytes(&table2_chart(&table))
         .map_err(|e| runtime_error(format!("encoding {}: {e}", path.display())))?;
-    wisemove_backends::checkpoint::atomic_write(&path, &bytes).map_err(runtime_error)
+    wisemove_rl::checkpoint::atomic_write(&path, &bytes).map_err(runtime_error)
 }
 
 /// Registers this module's functions and constants.

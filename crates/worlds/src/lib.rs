@@ -30,7 +30,6 @@
 //! ```
 
 pub mod aps;
-pub mod atomic;
 pub mod collision;
 pub mod drivers;
 pub mod dynamics;

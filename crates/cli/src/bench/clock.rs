@@ -6,7 +6,7 @@
 
 use std::time::{Duration, Instant};
 
-use wisemove_backends::Progress;
+use wisemove_rl::Progress;
 
 /// CPU time consumed by the calling thread, where Linux tells it
 /// (`/proc/thread-self/schedstat`, nanoseconds).

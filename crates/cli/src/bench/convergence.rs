@@ -8,8 +8,8 @@
 
 use anyhow::Context;
 use rayon::prelude::*;
-use wisemove_backends::sanity::{run_sanity, SanityConfig, SanityRun, SanityTask};
-use wisemove_backends::NoProgress;
+use wisemove_rl::sanity::{run_sanity, SanityConfig, SanityRun, SanityTask};
+use wisemove_rl::NoProgress;
 
 /// Seeds per task.
 pub const SEEDS: u64 = 10;

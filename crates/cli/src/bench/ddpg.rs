@@ -4,10 +4,10 @@
 //!
 //! Measured on the shared 2-core development machine (Xeon with AVX-512): 2,447
 //! steps/s with candle autograd (wall clock); about 10,000 per CPU second with the
-//! hand-written passes of `wisemove_backends::nn` (`docs/learners.md`).
+//! hand-written passes of `wisemove_rl::nn` (`docs/learners.md`).
 
-use wisemove_backends::sanity::Pendulum;
-use wisemove_backends::{train_ddpg, DdpgConfig, TrainSettings};
+use wisemove_rl::sanity::Pendulum;
+use wisemove_rl::{train_ddpg, DdpgConfig, TrainSettings};
 
 use super::clock::{Rates, StepClock};
 

@@ -3,8 +3,8 @@
 //! loss, soft target update every step), on one thread. Only the learning phase is
 //! timed (after `learning_starts`).
 
-use wisemove_backends::sanity::CartPole;
-use wisemove_backends::{train_dqn, DqnConfig, TrainSettings};
+use wisemove_rl::sanity::CartPole;
+use wisemove_rl::{train_dqn, DqnConfig, TrainSettings};
 
 use super::clock::{Rates, StepClock};
 

@@ -12,8 +12,8 @@
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-use wisemove_backends::mcts::{Mcts, MctsParams};
 use wisemove_options::{execute_option, Hierarchy, HierarchyConfig};
+use wisemove_planning::mcts::{Mcts, MctsParams};
 use wisemove_worlds::scenario::MAX_OTHERS;
 use wisemove_worlds::World;
 
@@ -30,7 +30,7 @@ const MIN_DECISIONS: u32 = 20;
 
 pub fn run(json: bool) -> anyhow::Result<()> {
     let config = HierarchyConfig::programmed();
-    let hierarchy = Hierarchy::programmed(&config)?;
+    let hierarchy = Hierarchy::build(&config)?;
     let mut scenario = config.scenario().map_err(anyhow::Error::msg)?;
     scenario.traffic.min_others = MAX_OTHERS;
     scenario.traffic.max_others = MAX_OTHERS;

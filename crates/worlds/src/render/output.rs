@@ -1,5 +1,5 @@
 //! Writing frames to files: PNG images and the animated GIF, each written
-//! atomically ([`crate::atomic`]).
+//! atomically ([`wisemove_host::atomic`]).
 
 use std::fs::{self, File};
 use std::io::BufWriter;
@@ -14,9 +14,9 @@ use super::scene::{frame_indices, Renderer};
 use super::{RenderError, RenderOptions};
 use crate::trace::Trace;
 
-pub use crate::atomic::temporary_path;
+pub use wisemove_host::atomic::temporary_path;
 
-/// Creates `path` atomically through [`crate::atomic::write_with`]: `write` fills a
+/// Creates `path` atomically through [`wisemove_host::atomic::write_with`]: `write` fills a
 /// temporary sibling, which is then fsynced and renamed to `path`. On any error the
 /// temporary file is removed and `path` is left as it was.
 pub(crate) fn write_atomically(
@@ -27,7 +27,7 @@ pub(crate) fn write_atomically(
         path: path.to_path_buf(),
         error,
     };
-    crate::atomic::write_with(path, io_err, write)
+    wisemove_host::atomic::write_with(path, io_err, write)
 }
 
 /// Writes one frame as an RGB PNG file.

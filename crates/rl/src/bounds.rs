@@ -2,66 +2,20 @@
 //! hyperparameter in its mathematical range (Adam's betas, the noise scale, at
 //! least one gradient step) and every size within what the machine can hold.
 //!
-//! Sizes are bounded by a memory budget, [`memory_budget`]: half the memory the
-//! operating system reports as available (`MemAvailable` in `/proc/meminfo`), or
-//! [`FALLBACK_MEMORY_BYTES`] where that cannot be read. Estimates count the
+//! Sizes are bounded by the memory budget of [`wisemove_host::memory`]. Estimates count the
 //! networks with their targets, Adam moments and gradients, one minibatch's
 //! activations, and the replay buffer when full; a configuration over the budget is
 //! refused before any allocation, naming the field that asks for the memory.
 //! Running out of memory halfway through a run (the allocator aborts, exit code
 //! 134, no clean checkpoint) is what this prevents.
 
+use wisemove_host::memory::check_memory;
+
 use crate::ddpg::DdpgConfig;
 use crate::dqn::DqnConfig;
 use crate::error::TrainError;
 use crate::nn::AdamConfig;
 use crate::noise::NoiseConfig;
-
-/// The memory assumed available when the system does not say: 4 GiB.
-pub const FALLBACK_MEMORY_BYTES: u64 = 4 << 30;
-
-/// Bytes of memory available to the process, as the system reports it.
-pub fn available_memory() -> u64 {
-    std::fs::read_to_string("/proc/meminfo")
-        .ok()
-        .and_then(|text| {
-            text.lines()
-                .find(|l| l.starts_with("MemAvailable:"))
-                .and_then(|l| l.split_whitespace().nth(1))
-                .and_then(|kb| kb.parse::<u64>().ok())
-        })
-        .map_or(FALLBACK_MEMORY_BYTES, |kb| kb.saturating_mul(1024))
-}
-
-/// The most one run may plan to hold: half of [`available_memory`].
-pub fn memory_budget() -> u64 {
-    available_memory() / 2
-}
-
-/// `bytes` in the largest unit that keeps it readable.
-pub fn human_bytes(bytes: f64) -> String {
-    const UNITS: [&str; 6] = ["B", "KB", "MB", "GB", "TB", "PB"];
-    let mut v = bytes;
-    let mut unit = 0;
-    while v >= 1000.0 && unit + 1 < UNITS.len() {
-        v /= 1000.0;
-        unit += 1;
-    }
-    format!("{v:.1} {}", UNITS[unit])
-}
-
-/// An error unless `bytes` fits the budget; the message names `field` and `value`.
-pub fn check_memory(field: &str, value: &str, bytes: f64, budget: u64) -> Result<(), String> {
-    if bytes > budget as f64 {
-        return Err(format!(
-            "{field}: {value} needs about {} of memory, more than this machine can give one \
-             run ({}, half the memory available)",
-            human_bytes(bytes),
-            human_bytes(budget as f64)
-        ));
-    }
-    Ok(())
-}
 
 /// Weights and biases of an MLP `input → hidden… → output`.
 fn mlp_params(input: usize, hidden: &[usize], output: usize) -> f64 {
@@ -140,7 +94,7 @@ pub fn check_noise(prefix: &str, noise: &NoiseConfig) -> Result<(), TrainError> 
 
 /// Everything of a DDPG configuration [`DdpgConfig::validate`] leaves out, for an
 /// environment with `obs_dim` observations and `act_dim` actions; `budget` is the
-/// memory budget in bytes ([`memory_budget`] on the command line).
+/// memory budget in bytes ([`wisemove_host::memory::memory_budget`] on the command line).
 pub fn check_ddpg(
     c: &DdpgConfig,
     obs_dim: usize,
@@ -319,14 +273,5 @@ mod tests {
         assert!(
             serde_json::from_str::<DdpgConfig>(r#"{"actor_adam": {"lr": 1, "b": 2}}"#).is_err()
         );
-    }
-
-    #[test]
-    fn memory_is_read_and_printed_readably() {
-        assert!(available_memory() > 0);
-        assert_eq!(human_bytes(40e9), "40.0 GB");
-        assert!(check_memory("x", "1", 10.0, 5)
-            .unwrap_err()
-            .contains("x: 1 needs"));
     }
 }

@@ -3,12 +3,12 @@
 //! seed, records its decisions in traces, and keeps evaluations independent of
 //! the number of threads.
 
-use wisemove_backends::evaluate::{evaluate_hierarchy_with, EvalPlan};
-use wisemove_backends::mcts::{Mcts, MctsParams};
+use wisemove_experiments::evaluate::{evaluate_hierarchy_with, EvalPlan};
 use wisemove_options::{
     execute_option, run_hierarchy_episode, run_hierarchy_episode_with, Hierarchy, HierarchyConfig,
     HighLevelPolicy, LowLevelPolicy, OptionKind, OptionMask, PlannerConfig, OPTION_COUNT,
 };
+use wisemove_planning::mcts::{Mcts, MctsParams};
 use wisemove_worlds::{
     state_in_lane, Action, DriverKind, Lane, OutcomeKind, Placement, Route, Scenario, World,
 };
@@ -49,7 +49,7 @@ impl LowLevelPolicy for FullThrottle {
 /// The programmed hierarchy whose KeepLane drives at full throttle, with a prior
 /// of 0.9 on KeepLane.
 fn reckless_hierarchy() -> Hierarchy {
-    let mut h = Hierarchy::programmed(&HierarchyConfig::programmed()).unwrap();
+    let mut h = Hierarchy::build(&HierarchyConfig::programmed()).unwrap();
     h.low[OptionKind::KeepLane.index()] = Some(Box::new(FullThrottle));
     let mut prior = [0.025; OPTION_COUNT];
     prior[OptionKind::KeepLane.index()] = 0.9;
@@ -129,7 +129,7 @@ fn zero_iterations_reduce_to_the_prior_choice() {
 
 #[test]
 fn same_seed_same_choice_and_visits() {
-    let h = Hierarchy::programmed(&HierarchyConfig::programmed()).unwrap();
+    let h = Hierarchy::build(&HierarchyConfig::programmed()).unwrap();
     let mut world = World::new(Scenario::default()).unwrap();
     world.reset(5);
     let available = h.available(&world);
@@ -153,7 +153,7 @@ fn same_seed_same_choice_and_visits() {
 
 #[test]
 fn the_arena_is_reused_across_decisions() {
-    let h = Hierarchy::programmed(&HierarchyConfig::programmed()).unwrap();
+    let h = Hierarchy::build(&HierarchyConfig::programmed()).unwrap();
     let mut world = World::new(Scenario::default()).unwrap();
     world.reset(2);
     let mut m = Mcts::new(params(30)).unwrap();
@@ -171,7 +171,7 @@ fn the_arena_is_reused_across_decisions() {
 
 #[test]
 fn the_trace_records_each_decision_where_its_option_starts() {
-    let h = Hierarchy::programmed(&HierarchyConfig::programmed()).unwrap();
+    let h = Hierarchy::build(&HierarchyConfig::programmed()).unwrap();
     let mut world = World::new(Scenario::default()).unwrap();
     let mut mcts = Mcts::new(params(8)).unwrap();
     let r = run_hierarchy_episode_with(&h, &mut world, 4, true, &mut mcts).unwrap();
@@ -205,7 +205,7 @@ fn the_trace_records_each_decision_where_its_option_starts() {
 
 #[test]
 fn planned_evaluation_does_not_depend_on_jobs() {
-    let h = Hierarchy::programmed(&HierarchyConfig::programmed()).unwrap();
+    let h = Hierarchy::build(&HierarchyConfig::programmed()).unwrap();
     let planner = PlannerConfig::Mcts {
         iterations: 6,
         max_depth: 3,
@@ -235,7 +235,7 @@ fn planned_evaluation_does_not_depend_on_jobs() {
 fn a_decision_does_not_depend_on_the_real_worlds_future_draws() {
     // two worlds that look the same but whose drivers have other hidden intentions
     // (stop durations, reaction delays, impatience) and other future random draws
-    let h = Hierarchy::programmed(&HierarchyConfig::programmed()).unwrap();
+    let h = Hierarchy::build(&HierarchyConfig::programmed()).unwrap();
     let (mut compared, mut hidden_differs) = (0, 0);
     for seed in 0..12 {
         let mut real = World::new(Scenario::default()).unwrap();

@@ -20,10 +20,10 @@ use std::fs::{self, File};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use safetensors::tensor::{Dtype, TensorView};
-
 use crate::metrics::EpisodeRecord;
-use crate::replay::{fnv1a, ReplayBuffer, ReplayError};
+use wisemove_host::checksum::fnv1a;
+
+use crate::replay::{ReplayBuffer, ReplayError};
 
 /// Name of the weights file.
 pub const WEIGHTS_FILE: &str = "weights.safetensors";
@@ -102,16 +102,7 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CheckpointError + '_ {
     }
 }
 
-/// A named `f32` tensor as stored in the weights file.
-#[derive(Debug, Clone, PartialEq)]
-pub struct NamedTensor {
-    /// Unique name, e.g. `actor.0.weight` or `adam.actor.m.0`.
-    pub name: String,
-    /// Shape.
-    pub shape: Vec<usize>,
-    /// Row-major values.
-    pub data: Vec<f32>,
-}
+pub use wisemove_host::tensors::NamedTensor;
 
 /// The contents of a checkpoint directory.
 #[derive(Debug, Clone)]
@@ -164,35 +155,14 @@ fn parent_of(path: &Path) -> PathBuf {
 }
 
 /// Writes a file atomically with the workspace's one writer
-/// ([`wisemove_worlds::atomic`]: temporary sibling, fsync, rename, fsync of the
+/// ([`wisemove_host::atomic`]: temporary sibling, fsync, rename, fsync of the
 /// folder).
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), CheckpointError> {
-    wisemove_worlds::atomic::write_bytes(path, bytes).map_err(io(path))
-}
-
-/// `tensors` (f32, little-endian) as a safetensors file, with optional metadata
-/// (the file's `__metadata__` map); the error is safetensors' message.
-pub fn safetensors_bytes(
-    tensors: &[NamedTensor],
-    metadata: Option<std::collections::HashMap<String, String>>,
-) -> Result<Vec<u8>, String> {
-    let raw: Vec<(&str, &[usize], Vec<u8>)> = tensors
-        .iter()
-        .map(|t| {
-            let bytes = t.data.iter().flat_map(|x| x.to_le_bytes()).collect();
-            (t.name.as_str(), t.shape.as_slice(), bytes)
-        })
-        .collect();
-    let mut views = Vec::with_capacity(raw.len());
-    for (name, shape, bytes) in &raw {
-        let view = TensorView::new(Dtype::F32, shape.to_vec(), bytes).map_err(|e| e.to_string())?;
-        views.push((*name, view));
-    }
-    safetensors::tensor::serialize(views, metadata).map_err(|e| e.to_string())
+    wisemove_host::atomic::write_bytes(path, bytes).map_err(io(path))
 }
 
 fn weights_bytes(tensors: &[NamedTensor]) -> Result<Vec<u8>, CheckpointError> {
-    safetensors_bytes(tensors, None).map_err(|reason| CheckpointError::Weights {
+    wisemove_host::tensors::to_bytes(tensors, None).map_err(|reason| CheckpointError::Weights {
         path: PathBuf::from(WEIGHTS_FILE),
         reason,
     })
@@ -353,27 +323,7 @@ pub fn load(dir: &Path) -> Result<Checkpoint, CheckpointError> {
             "checksum does not match the one recorded in state.json".into(),
         ));
     }
-    let st = safetensors::SafeTensors::deserialize(&wbytes).map_err(|e| bad(e.to_string()))?;
-    let mut tensors = Vec::new();
-    for (name, view) in st.tensors() {
-        if view.dtype() != Dtype::F32 {
-            return Err(bad(format!(
-                "tensor {name} has dtype {:?}, expected F32",
-                view.dtype()
-            )));
-        }
-        let data = view
-            .data()
-            .chunks_exact(4)
-            .map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes")))
-            .collect();
-        tensors.push(NamedTensor {
-            name,
-            shape: view.shape().to_vec(),
-            data,
-        });
-    }
-    tensors.sort_by(|a, b| a.name.cmp(&b.name));
+    let (tensors, _) = wisemove_host::tensors::from_bytes(&wbytes).map_err(bad)?;
 
     let rpath = dir.join(REPLAY_FILE);
     let rbytes = fs::read(&rpath).map_err(io(&rpath))?;

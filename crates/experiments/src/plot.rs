@@ -11,7 +11,10 @@ use image::codecs::png::PngEncoder;
 use image::{ExtendedColorType, ImageEncoder};
 use wisemove_worlds::render::{draw_text, text_width, Frame, Rgb};
 
-use crate::metrics::{EpisodeRecord, ROLLING_WINDOW};
+use std::path::Path;
+
+use wisemove_rl::checkpoint::{atomic_write, CheckpointError};
+use wisemove_rl::metrics::{EpisodeRecord, Metrics, ROLLING_WINDOW};
 
 /// Colour of the rolling mean return.
 pub const MEAN_COLOUR: Rgb = [20, 60, 200];
@@ -230,6 +233,24 @@ pub fn training_curve(episodes: &[EpisodeRecord], width: u32, height: u32) -> Fr
     f
 }
 
+/// The file name of the training curve in a run directory.
+pub const CURVE_FILE: &str = "curve.png";
+
+/// Writes a run's metrics into `dir`: `metrics.csv`, `metrics.json`
+/// ([`Metrics::write_records`]) and the training curve [`CURVE_FILE`] (800×480),
+/// atomically each.
+pub fn write_metrics(metrics: &Metrics, dir: &Path) -> Result<(), CheckpointError> {
+    metrics.write_records(dir)?;
+    let path = dir.join(CURVE_FILE);
+    let png = png_bytes(&training_curve(&metrics.episodes, 800, 480)).map_err(|e| {
+        CheckpointError::Io {
+            path: path.clone(),
+            source: std::io::Error::other(e.to_string()),
+        }
+    })?;
+    atomic_write(&path, &png)
+}
+
 /// PNG bytes of a frame.
 pub fn png_bytes(frame: &Frame) -> Result<Vec<u8>, image::ImageError> {
     let mut out = Vec::new();
@@ -269,6 +290,25 @@ mod tests {
             value_loss: None,
             policy_loss: None,
         }
+    }
+
+    #[test]
+    fn write_metrics_writes_the_records_and_a_curve_with_its_mean() {
+        let metrics = Metrics {
+            episodes: (0..30).map(|i| rec(i, i as f32 - 10.0)).collect(),
+        };
+        let tmp = tempfile::tempdir().unwrap();
+        write_metrics(&metrics, tmp.path()).unwrap();
+        assert!(tmp.path().join("metrics.csv").is_file());
+        assert!(tmp.path().join("metrics.json").is_file());
+        let png = std::fs::read(tmp.path().join(CURVE_FILE)).unwrap();
+        assert_eq!(&png[1..4], b"PNG");
+        let img = image::load_from_memory(&png).unwrap().to_rgb8();
+        assert_eq!(img.dimensions(), (800, 480));
+        assert!(
+            img.pixels().any(|p| p.0 == MEAN_COLOUR),
+            "the rolling mean is drawn"
+        );
     }
 
     #[test]

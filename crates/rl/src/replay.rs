@@ -9,6 +9,8 @@
 
 use rand::Rng;
 
+use wisemove_host::checksum::fnv1a;
+
 use crate::env::ActionMask;
 
 const MAGIC: &[u8; 8] = b"WMREPLAY";
@@ -371,16 +373,6 @@ impl ReplayBuffer {
             next_masks,
         })
     }
-}
-
-/// FNV-1a, 64 bit: a simple checksum to detect corrupt files (not cryptographic).
-pub(crate) fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
 }
 
 #[cfg(test)]

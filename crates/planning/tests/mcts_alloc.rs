@@ -7,8 +7,8 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use wisemove_backends::mcts::{Mcts, MctsParams};
 use wisemove_options::{execute_option, Hierarchy, HierarchyConfig};
+use wisemove_planning::mcts::{Mcts, MctsParams};
 use wisemove_worlds::scenario::MAX_OTHERS;
 use wisemove_worlds::{Scenario, World};
 
@@ -35,7 +35,7 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn a_decision_allocates_only_world_copies_and_option_starts() {
-    let h = Hierarchy::programmed(&HierarchyConfig::programmed()).unwrap();
+    let h = Hierarchy::build(&HierarchyConfig::programmed()).unwrap();
     let mut sc = Scenario::default();
     sc.traffic.min_others = MAX_OTHERS;
     sc.traffic.max_others = MAX_OTHERS;

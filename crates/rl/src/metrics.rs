@@ -1,5 +1,5 @@
 //! Metrics of a training run: one record per finished episode, written as CSV and
-//! JSON, and a PNG training curve ([`crate::plot`]).
+//! JSON. (The training curve picture is drawn by `wisemove_experiments::plot`.)
 
 use std::path::Path;
 
@@ -79,26 +79,15 @@ impl Metrics {
         s
     }
 
-    /// The training curve ([`crate::plot::training_curve`]) as PNG bytes,
-    /// `width × height` pixels.
-    pub fn curve_png(&self, width: u32, height: u32) -> Result<Vec<u8>, image::ImageError> {
-        crate::plot::png_bytes(&crate::plot::training_curve(&self.episodes, width, height))
-    }
-
-    /// Write `metrics.csv`, `metrics.json` and `curve.png` into `dir` (atomically each).
-    pub fn write_all(&self, dir: &Path) -> Result<(), CheckpointError> {
+    /// Writes `metrics.csv` and `metrics.json` into `dir` (atomically each).
+    pub fn write_records(&self, dir: &Path) -> Result<(), CheckpointError> {
         std::fs::create_dir_all(dir).map_err(|source| CheckpointError::Io {
             path: dir.to_path_buf(),
             source,
         })?;
         atomic_write(&dir.join("metrics.csv"), self.to_csv().as_bytes())?;
         let json = serde_json::to_vec_pretty(self).expect("metrics serialise");
-        atomic_write(&dir.join("metrics.json"), &json)?;
-        let png = self.curve_png(800, 480).map_err(|e| CheckpointError::Io {
-            path: dir.join("curve.png"),
-            source: std::io::Error::other(e.to_string()),
-        })?;
-        atomic_write(&dir.join("curve.png"), &png)
+        atomic_write(&dir.join("metrics.json"), &json)
     }
 }
 
@@ -120,7 +109,7 @@ mod tests {
     }
 
     #[test]
-    fn csv_json_png_and_success_rate() {
+    fn csv_json_and_success_rate() {
         let mut m = Metrics::default();
         assert_eq!(m.success_rate_with(None), None);
         for i in 0..6 {
@@ -138,17 +127,10 @@ mod tests {
             .unwrap()
             .starts_with("10,0,-3,10,true,1,0.5,"));
         let tmp = tempfile::tempdir().unwrap();
-        m.write_all(tmp.path()).unwrap();
+        m.write_records(tmp.path()).unwrap();
         let back: Metrics =
             serde_json::from_slice(&std::fs::read(tmp.path().join("metrics.json")).unwrap())
                 .unwrap();
         assert_eq!(back, m);
-        let png = std::fs::read(tmp.path().join("curve.png")).unwrap();
-        assert_eq!(&png[1..4], b"PNG");
-        let img = image::load_from_memory(&png).unwrap().to_rgb8();
-        assert!(
-            img.pixels().any(|p| p.0 == crate::plot::MEAN_COLOUR),
-            "the rolling mean is drawn"
-        );
     }
 }

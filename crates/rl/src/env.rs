@@ -130,8 +130,8 @@ pub fn full_mask(n: usize) -> ActionMask {
     }
 }
 
-/// Check an observation buffer's length.
-pub(crate) fn check_obs(obs: &[f32], expected: usize) -> Result<(), EnvError> {
+/// Checks an observation buffer's length (`EnvError::ObsLength` otherwise).
+pub fn check_obs(obs: &[f32], expected: usize) -> Result<(), EnvError> {
     if obs.len() == expected {
         Ok(())
     } else {

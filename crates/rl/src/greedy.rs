@@ -1,5 +1,6 @@
 //! Greedy evaluation of a trained agent: its deterministic policy (no noise, the
-//! greedy action), for the sanity tasks. Driving evaluations are in [`crate::evaluate`].
+//! greedy action), for the sanity tasks. Driving evaluations are in
+//! `wisemove_experiments::evaluate`.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

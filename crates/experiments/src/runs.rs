@@ -3,7 +3,7 @@
 //! Python bindings.
 //!
 //! Output directory `DIR` of either:
-//! - `policy.safetensors`: the trained network as a policy file ([`crate::learned`]),
+//! - `policy.safetensors`: the trained network as a policy file ([`wisemove_options::learned`]),
 //!   what a hierarchy file's `{"learned": ...}` names;
 //! - `hierarchy.json`: a hierarchy using it (`train low`: every option programmed
 //!   except the trained one; `train high`: the given hierarchy with the learned high
@@ -22,16 +22,21 @@ use wisemove_options::{
 };
 use wisemove_worlds::{Scenario, ScenarioError};
 
-use crate::checkpoint::CheckpointError;
 use crate::driving::{HighLevelEnv, OptionContinuousEnv};
-use crate::learned::{export_ddpg_policy, export_dqn_policy, PolicyError, POLICY_FILE};
-use crate::metrics::Metrics;
-use crate::{train_ddpg, train_dqn, DdpgConfig, DqnConfig, Progress, TrainError, TrainSettings};
+use crate::export::{export_ddpg_policy, export_dqn_policy, ExportError};
+use wisemove_rl::checkpoint::CheckpointError;
+use wisemove_rl::metrics::Metrics;
+use wisemove_rl::{
+    train_ddpg, train_dqn, DdpgConfig, DqnConfig, Progress, TrainError, TrainSettings,
+};
 
 /// Name of the run-settings file in an output directory.
 pub const RUN_FILE: &str = "run.json";
 /// Name of the hierarchy snippet in an output directory.
 pub const HIERARCHY_FILE: &str = "hierarchy.json";
+/// The trained network in a run directory: a policy file
+/// (`wisemove_options::learned`), what its hierarchy file's `{"learned": ...}` names.
+pub const POLICY_FILE: &str = "policy.safetensors";
 
 /// The settings of a `train low` run, kept in `run.json` for resumption.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -155,7 +160,7 @@ pub enum RunError {
     },
     /// The trained policy cannot be exported.
     #[error(transparent)]
-    Policy(#[from] PolicyError),
+    Policy(#[from] ExportError),
     /// The metrics cannot be written.
     #[error("writing metrics to {dir}: {source}")]
     Metrics {
@@ -208,7 +213,7 @@ pub fn write_json(path: &Path, value: &impl Serialize) -> Result<(), RunError> {
             source,
         })?;
     }
-    crate::checkpoint::atomic_write(path, text.as_bytes()).map_err(|source| RunError::Write {
+    wisemove_rl::checkpoint::atomic_write(path, text.as_bytes()).map_err(|source| RunError::Write {
         path: path.to_path_buf(),
         source,
     })
@@ -228,7 +233,7 @@ pub fn read_run<T: serde::de::DeserializeOwned>(dir: &Path) -> Result<T, RunErro
 /// Errors unless `dir` holds a checkpoint to resume from.
 pub fn check_resumable(dir: &Path) -> Result<(), RunError> {
     let ckpt = dir.join("checkpoint");
-    if !crate::checkpoint::exists(&ckpt) {
+    if !wisemove_rl::checkpoint::exists(&ckpt) {
         return Err(RunError::NoCheckpoint {
             dir: dir.to_path_buf(),
             checkpoint: ckpt,
@@ -300,13 +305,10 @@ pub fn train_low(
         })?;
     let policy = dir.join(POLICY_FILE);
     export_ddpg_policy(&trained.agent, kind, &policy)?;
-    trained
-        .metrics
-        .write_all(dir)
-        .map_err(|source| RunError::Metrics {
-            dir: dir.to_path_buf(),
-            source,
-        })?;
+    crate::plot::write_metrics(&trained.metrics, dir).map_err(|source| RunError::Metrics {
+        dir: dir.to_path_buf(),
+        source,
+    })?;
     let mut config = HierarchyConfig::programmed();
     config.scenario = run.scenario.clone();
     config.additional_ltl = run.additional_ltl;
@@ -370,13 +372,10 @@ pub fn train_high(
     })?;
     let policy = dir.join(POLICY_FILE);
     export_dqn_policy(&trained.agent, &policy)?;
-    trained
-        .metrics
-        .write_all(dir)
-        .map_err(|source| RunError::Metrics {
-            dir: dir.to_path_buf(),
-            source,
-        })?;
+    crate::plot::write_metrics(&trained.metrics, dir).map_err(|source| RunError::Metrics {
+        dir: dir.to_path_buf(),
+        source,
+    })?;
     absolute_policies(&mut config)?;
     config.high_level = HighLevelEntry {
         policy: PolicyRef::Learned(POLICY_FILE.into()),

@@ -4,7 +4,7 @@
 //!   ([`OptionEnv`]) for DDPG. Its actions are normalised, `[-1, 1]²`
 //!   (acceleration, steering-angle rate), and mapped affinely onto the scenario's
 //!   input bounds by [`scale_action`], the same map a learned low-level policy uses
-//!   when it drives ([`crate::learned::LearnedLowLevel`]). The option's success is
+//!   when it drives ([`wisemove_options::learned::LearnedLowLevel`]). The option's success is
 //!   surfaced in [`EnvStep::success`] on the last step, for the success-rate metric.
 //! - [`HighLevelEnv`]: a [`DiscreteEnv`] over a [`Hierarchy`] and a [`World`] for
 //!   DQN. Action `i` is option [`OptionKind::from_index`]`(i)`; one step is one whole
@@ -16,28 +16,10 @@ use wisemove_options::{
     execute_option, Hierarchy, HierarchyError, OptionEnv, OptionEnvError, OptionKind, OptionMask,
     OPTION_COUNT, OPTION_OBS_LEN,
 };
-use wisemove_worlds::{Action, OutcomeKind, Scenario, World, OBSERVATION_LEN};
+use wisemove_worlds::{OutcomeKind, Scenario, World, OBSERVATION_LEN};
 
-use crate::env::{check_obs, ActionMask, ContinuousEnv, DiscreteEnv, EnvError, EnvStep};
-
-/// Components of a low-level action: acceleration and steering-angle rate.
-pub const LOW_LEVEL_ACT_DIM: usize = 2;
-
-/// Maps a normalised action `[acc, psi_dot] ∈ [-1, 1]²` (clamped) onto the
-/// scenario's input bounds: acceleration in `[-max_braking, max_acceleration]`,
-/// steering-angle rate in `[-max_steering_rate, max_steering_rate]`, affinely
-/// (−1 → lower bound, +1 → upper bound).
-pub fn scale_action(scenario: &Scenario, a: [f32; LOW_LEVEL_ACT_DIM]) -> Action {
-    let v = &scenario.vehicle;
-    let affine = |x: f32, lo: f64, hi: f64| {
-        let x = f64::from(x.clamp(-1.0, 1.0));
-        lo + (x + 1.0) * 0.5 * (hi - lo)
-    };
-    Action {
-        acc: affine(a[0], -v.max_braking, v.max_acceleration),
-        psi_dot: affine(a[1], -v.max_steering_rate, v.max_steering_rate),
-    }
-}
+use wisemove_options::learned::{scale_action, LOW_LEVEL_ACT_DIM};
+use wisemove_rl::env::{check_obs, ActionMask, ContinuousEnv, DiscreteEnv, EnvError, EnvStep};
 
 fn other(e: impl std::error::Error + Send + Sync + 'static) -> EnvError {
     EnvError::Other(Box::new(e))
@@ -295,7 +277,7 @@ mod tests {
     #[test]
     fn high_level_env_masks_like_the_hierarchy_and_runs_whole_options() {
         let config = HierarchyConfig::programmed();
-        let hierarchy = Hierarchy::programmed(&config).unwrap();
+        let hierarchy = Hierarchy::build(&config).unwrap();
         let mut env = HighLevelEnv::new(hierarchy, Scenario::default()).unwrap();
         assert_eq!((env.obs_dim(), env.num_actions()), (OBSERVATION_LEN, 5));
         let mut obs = vec![0.0; OBSERVATION_LEN];

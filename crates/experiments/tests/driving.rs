@@ -3,12 +3,12 @@
 
 use std::path::Path;
 
-use wisemove_backends::driving::{HighLevelEnv, OptionContinuousEnv};
-use wisemove_backends::learned::{build_hierarchy, export_ddpg_policy, export_dqn_policy};
-use wisemove_backends::{train_ddpg, train_dqn, DdpgConfig, DqnConfig, NoProgress, TrainSettings};
+use wisemove_experiments::driving::{HighLevelEnv, OptionContinuousEnv};
+use wisemove_experiments::export::{export_ddpg_policy, export_dqn_policy};
 use wisemove_options::{
     run_hierarchy_episode, Hierarchy, HierarchyConfig, OptionEnv, OptionKind, OptionParams,
 };
+use wisemove_rl::{train_ddpg, train_dqn, DdpgConfig, DqnConfig, NoProgress, TrainSettings};
 use wisemove_worlds::{Scenario, World};
 
 fn tiny_ddpg() -> DdpgConfig {
@@ -92,7 +92,7 @@ fn a_trained_actor_round_trips_through_hierarchy_json() {
     .unwrap();
     let file = write(dir.path(), "h.json", STOP_LEARNED);
     let config = HierarchyConfig::load(&file).unwrap();
-    let hierarchy = build_hierarchy(&config).unwrap();
+    let hierarchy = Hierarchy::build(&config).unwrap();
 
     // the hierarchy's Stop acts as the trained actor does
     let mut env = OptionEnv::new(
@@ -108,7 +108,7 @@ fn a_trained_actor_round_trips_through_hierarchy_json() {
         let want = trained.agent.act(&obs).unwrap(); // bounds [-1, 1]: normalised
         let got = policy.act(env.world(), &obs);
         let expect =
-            wisemove_backends::driving::scale_action(env.world().scenario(), [want[0], want[1]]);
+            wisemove_options::learned::scale_action(env.world().scenario(), [want[0], want[1]]);
         assert!((got.acc - expect.acc).abs() < 1e-5, "{got:?} vs {expect:?}");
         assert!((got.psi_dot - expect.psi_dot).abs() < 1e-5);
     }
@@ -129,7 +129,7 @@ fn bad_weights_are_errors_naming_the_entry_and_the_file() {
     .unwrap();
     let file = write(dir.path(), "h.json", STOP_LEARNED);
     let config = HierarchyConfig::load(&file).unwrap();
-    let err = build_hierarchy(&config).err().unwrap().to_string();
+    let err = Hierarchy::build(&config).err().unwrap().to_string();
     assert!(
         err.contains("options.Stop.policy") && err.contains("stop.safetensors"),
         "{err}"
@@ -158,7 +158,7 @@ fn bad_weights_are_errors_naming_the_entry_and_the_file() {
             "high_level": {"policy": {"learned": "stop.safetensors"}}}"#,
     );
     let config = HierarchyConfig::load(&file).unwrap();
-    let err = build_hierarchy(&config).err().unwrap().to_string();
+    let err = Hierarchy::build(&config).err().unwrap().to_string();
     assert!(
         err.contains("high_level.policy") && err.contains("expected a dqn policy"),
         "{err}"
@@ -171,16 +171,16 @@ fn bad_weights_are_errors_naming_the_entry_and_the_file() {
             "high_level": {"policy": "programmed"}}"#,
     );
     let config = HierarchyConfig::load(&file).unwrap();
-    let err = build_hierarchy(&config).err().unwrap().to_string();
+    let err = Hierarchy::build(&config).err().unwrap().to_string();
     assert!(
         err.contains("options.Wait.policy") && err.contains("trained for option Stop"),
         "{err}"
     );
 }
 
-fn train_high(seed: u64) -> (Vec<f32>, wisemove_backends::metrics::Metrics, Vec<u8>) {
+fn train_high(seed: u64) -> (Vec<f32>, wisemove_rl::metrics::Metrics, Vec<u8>) {
     let config = HierarchyConfig::programmed();
-    let hierarchy = Hierarchy::programmed(&config).unwrap();
+    let hierarchy = Hierarchy::build(&config).unwrap();
     let mut env = HighLevelEnv::new(hierarchy, Scenario::default()).unwrap();
     let trained = train_dqn(
         &mut env,
@@ -219,7 +219,7 @@ fn tiny_high_level_training_is_deterministic_and_loads_as_the_high_level() {
                         "ChangeLane": {"policy": "programmed"}},
             "high_level": {"policy": {"learned": "high.safetensors"}}}"#,
     );
-    let hierarchy = build_hierarchy(&HierarchyConfig::load(&file).unwrap()).unwrap();
+    let hierarchy = Hierarchy::build(&HierarchyConfig::load(&file).unwrap()).unwrap();
     let mut world = World::new(Scenario::default()).unwrap();
     world.reset(3);
     let avail = hierarchy.available(&world);

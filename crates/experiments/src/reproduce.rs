@@ -40,7 +40,7 @@ use serde::ser::SerializeMap;
 use serde::{Deserialize, Serialize, Serializer};
 use wisemove_options::config::{HighLevelEntry, OptionEntry};
 use wisemove_options::{
-    ConfigError, HierarchyConfig, HierarchyError, OptionKind, PlannerConfig, PolicyRef,
+    ConfigError, Hierarchy, HierarchyConfig, HierarchyError, OptionKind, PlannerConfig, PolicyRef,
 };
 use wisemove_worlds::render::{draw_text, text_width, Frame, Rgb};
 
@@ -48,9 +48,9 @@ use crate::evaluate::{
     evaluate_hierarchy_with, evaluate_option_with, BatchStats, EvalError, EvalPlan,
     HierarchyReport, OptionReport,
 };
-use crate::learned::{build_hierarchy, POLICY_FILE};
+use crate::runs::POLICY_FILE;
 use crate::runs::{self, write_json, HighRun, LowRun, RunError, HIERARCHY_FILE, RUN_FILE};
-use crate::{DdpgConfig, DqnConfig, Progress};
+use wisemove_rl::{DdpgConfig, DqnConfig, Progress};
 
 /// The paper's Table 2, mean (std) % success per option (KeepLane, Stop, Wait,
 /// Follow, ChangeLane), trained without the additional LTL.
@@ -485,7 +485,7 @@ fn remove_checkpoint(dir: &Path) -> Result<(), ReproduceError> {
             source,
         })?;
     }
-    let history = crate::checkpoint::history_path(&ckpt);
+    let history = wisemove_rl::checkpoint::history_path(&ckpt);
     if history.exists() {
         std::fs::remove_file(&history).map_err(|source| ReproduceError::Remove {
             path: history,
@@ -497,7 +497,7 @@ fn remove_checkpoint(dir: &Path) -> Result<(), ReproduceError> {
 
 /// Whether the run in `dir` may resume: it has its settings and a checkpoint.
 fn resumable(dir: &Path) -> bool {
-    dir.join(RUN_FILE).is_file() && crate::checkpoint::exists(&dir.join("checkpoint"))
+    dir.join(RUN_FILE).is_file() && wisemove_rl::checkpoint::exists(&dir.join("checkpoint"))
 }
 
 /// Trains the `train low` run `run` in `dir` unless its outputs exist; whether
@@ -657,7 +657,7 @@ pub fn run_table2(
             path: png.clone(),
             why: e.to_string(),
         })?;
-    crate::checkpoint::atomic_write(&png, &bytes).map_err(|source| {
+    wisemove_rl::checkpoint::atomic_write(&png, &bytes).map_err(|source| {
         ReproduceError::Run(RunError::Write {
             path: png.clone(),
             source,
@@ -764,7 +764,7 @@ pub fn run_table3(
             path: options_file.clone(),
             why,
         })?;
-        let hierarchy = build_hierarchy(&config)?;
+        let hierarchy = Hierarchy::build(&config)?;
         let mut relay = Relay { stage, progress };
         report(progress, stage, Phase::Train, 0, run.steps as u64);
         runs::train_high(
@@ -793,7 +793,7 @@ pub fn run_table3(
         path: hierarchy_file.clone(),
         why,
     })?;
-    let hierarchy = build_hierarchy(&config)?;
+    let hierarchy = Hierarchy::build(&config)?;
     let eval_plan = EvalPlan::new(plan.episodes, plan.seed, exec.jobs);
     let mut planner = PlannerConfig::default_mcts();
     if let PlannerConfig::Mcts { iterations, .. } = &mut planner {
@@ -836,7 +836,7 @@ pub fn run_table3(
             read_json::<HierarchyReport>(&path)?
         } else {
             let config = HierarchyConfig::load(&config_path)?;
-            let hierarchy = build_hierarchy(&config)?;
+            let hierarchy = Hierarchy::build(&config)?;
             let total = plan.episodes;
             let tick = |done: u64| {
                 if done % 10 == 0 || done == total {
@@ -921,7 +921,7 @@ pub fn run_table2_trial(
         path: dir.join(HIERARCHY_FILE),
         why,
     })?;
-    let hierarchy = build_hierarchy(&config)?;
+    let hierarchy = Hierarchy::build(&config)?;
     debug_assert_eq!(hierarchy.library.additional_ltl(), run.additional_ltl);
     let policy = hierarchy.low[kind.index()]
         .as_deref()

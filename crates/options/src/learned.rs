@@ -1,6 +1,7 @@
 //! Learned policies in a hierarchy: a DDPG actor as an option's low-level policy
-//! ([`LearnedLowLevel`]), a DQN as the high-level policy ([`LearnedHighLevel`]), the
-//! resolver [`Hierarchy::build`] needs ([`resolve`]) and [`build_hierarchy`].
+//! ([`LearnedLowLevel`]), a DQN as the high-level policy ([`LearnedHighLevel`]),
+//! loaded from the policy files a hierarchy file names ([`crate::Hierarchy::build`]).
+//! Inference only: this crate knows nothing of the learners that wrote the files.
 //!
 //! # The policy file
 //!
@@ -11,9 +12,10 @@
 //! checksum of the layers' bytes (hex), checked on reading, as checkpoints are. A
 //! changed weight is refused, naming the file; files written before the checksum
 //! have none and are read unchecked. (One metadata key, so that the same network
-//! always gives the same bytes: safetensors writes its metadata map unordered.) Training writes it next to its checkpoint
-//! ([`export_ddpg_policy`], [`export_dqn_policy`]); the checkpoint itself (with
-//! optimiser state and replay buffer) is only for resuming.
+//! always gives the same bytes: safetensors writes its metadata map unordered.)
+//! Training writes it next to its checkpoint ([`write_policy`], called by
+//! `wisemove_experiments::export`); the checkpoint itself (with optimiser state and
+//! replay buffer) is only for resuming.
 //!
 //! # Forward by hand
 //!
@@ -23,27 +25,20 @@
 //! `Mlp::forward_one` (tensor from slice, three matmuls, broadcast adds,
 //! activations, `to_vec1`) costs 5.3 µs per call, more than two world steps (the
 //! world's target is 2 µs a step); the plain-`Vec<f32>` forward here costs 0.96 µs.
-//! So the weights are copied once into [`DenseMlp`] and the
-//! forward is written out; a test checks it equals candle's.
+//! So the weights are copied once into [`DenseMlp`] and the forward is written out;
+//! a test of the export (`wisemove_experiments::export`) checks it equals candle's.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use safetensors::tensor::Dtype;
 use serde::{Deserialize, Serialize};
-use wisemove_options::{
-    Hierarchy, HierarchyConfig, HierarchyError, HighLevelPolicy, LearnedPolicy, LearnedRef,
-    LowLevelPolicy, OptionKind, OptionMask, OPTION_COUNT, OPTION_OBS_LEN,
-};
-use wisemove_worlds::{Action, World, OBSERVATION_LEN};
+use wisemove_host::checksum::fnv1a_chunks;
+use wisemove_host::tensors::{self, NamedTensor};
+use wisemove_worlds::{Action, Scenario, World, OBSERVATION_LEN};
 
-use crate::checkpoint::{self, atomic_write, NamedTensor};
-use crate::ddpg::Ddpg;
-use crate::dqn::{masked_argmax, Dqn};
-use crate::driving::{option_mask_bits, scale_action, LOW_LEVEL_ACT_DIM};
-use crate::error::TrainError;
-use crate::nn::{Activation, Mlp};
-use crate::replay::fnv1a;
+use crate::kind::{OptionKind, OptionMask, OPTION_COUNT};
+use crate::observation::OPTION_OBS_LEN;
+use crate::policy::{HighLevelPolicy, LowLevelPolicy};
 
 /// The metadata key of a policy file.
 pub const META_KEY: &str = "wisemove";
@@ -51,8 +46,6 @@ pub const META_KEY: &str = "wisemove";
 pub const CHECKSUM_FIELD: &str = "weights_fnv1a";
 /// The format tag of [`PolicyMeta::format`].
 pub const FORMAT: &str = "wisemove-policy-1";
-/// The usual file name of an exported policy in a training output directory.
-pub const POLICY_FILE: &str = "policy.safetensors";
 /// Default softmax temperature of [`LearnedHighLevel::prior`], in units of Q (the
 /// high-level return). The default high-level rewards put the goal at +10 and a
 /// collision or violation at −10 (`HighLevelRewards`), so Q-values of options that
@@ -62,6 +55,39 @@ pub const POLICY_FILE: &str = "policy.safetensors";
 pub const DEFAULT_PRIOR_TEMPERATURE: f32 = 1.0;
 /// Widest layer (inputs included) whose forward pass runs on stack buffers.
 pub const STACK_WIDTH: usize = 256;
+/// Components of a low-level action: acceleration and steering-angle rate.
+pub const LOW_LEVEL_ACT_DIM: usize = 2;
+
+/// Maps a normalised action `[acc, psi_dot] ∈ [-1, 1]²` (clamped) onto the
+/// scenario's input bounds: acceleration in `[-max_braking, max_acceleration]`,
+/// steering-angle rate in `[-max_steering_rate, max_steering_rate]`, affinely
+/// (−1 → lower bound, +1 → upper bound). Training (the option environment of
+/// `wisemove_experiments::driving`) and acting share it.
+pub fn scale_action(scenario: &Scenario, a: [f32; LOW_LEVEL_ACT_DIM]) -> Action {
+    let v = &scenario.vehicle;
+    let affine = |x: f32, lo: f64, hi: f64| {
+        let x = f64::from(x.clamp(-1.0, 1.0));
+        lo + (x + 1.0) * 0.5 * (hi - lo)
+    };
+    Action {
+        acc: affine(a[0], -v.max_braking, v.max_acceleration),
+        psi_dot: affine(a[1], -v.max_steering_rate, v.max_steering_rate),
+    }
+}
+
+/// A layer's nonlinearity, as a policy file names it (`relu`, `tanh`,
+/// `identity`). The trainer's own activation type maps onto it when a network is
+/// exported.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Activation {
+    /// max(0, x).
+    Relu,
+    /// tanh(x), for bounded outputs.
+    Tanh,
+    /// No nonlinearity.
+    Identity,
+}
 
 /// What a policy file says about its network.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -111,9 +137,6 @@ pub enum PolicyError {
         /// What does not fit.
         reason: String,
     },
-    /// The network could not be read out of candle.
-    #[error(transparent)]
-    Train(#[from] TrainError),
 }
 
 /// A dense MLP on plain vectors: `layers[k] = (W in×out row-major, b, in, out)`.
@@ -144,7 +167,7 @@ fn activate(a: Activation, xs: &mut [f32]) {
 impl DenseMlp {
     /// From `(weight in×out, bias)` tensors in layer order; errors when shapes do
     /// not chain.
-    fn from_tensors(
+    pub fn from_tensors(
         tensors: Vec<(NamedTensor, NamedTensor)>,
         hidden: Activation,
         output: Activation,
@@ -190,22 +213,6 @@ impl DenseMlp {
             output,
             width,
         })
-    }
-
-    /// A copy of a candle [`Mlp`]'s weights.
-    pub fn from_mlp(
-        mlp: &Mlp,
-        hidden: Activation,
-        output: Activation,
-    ) -> Result<DenseMlp, TrainError> {
-        let mut t = Vec::new();
-        mlp.export("net", &mut t)?;
-        let mut it = t.into_iter();
-        let mut pairs = Vec::new();
-        while let (Some(w), Some(b)) = (it.next(), it.next()) {
-            pairs.push((w, b));
-        }
-        DenseMlp::from_tensors(pairs, hidden, output).map_err(TrainError::Config)
     }
 
     /// Input length.
@@ -308,17 +315,17 @@ pub fn write_policy(path: &Path, meta: &PolicyMeta, net: &DenseMlp) -> Result<()
             format!("{:016x}", weights_checksum(&tensors)).into(),
         );
     let info = HashMap::from([(META_KEY.to_string(), fields.to_string())]);
-    let bytes = checkpoint::safetensors_bytes(&tensors, Some(info)).map_err(corrupt)?;
-    atomic_write(path, &bytes).map_err(|e| corrupt(e.to_string()))
+    let bytes = tensors::to_bytes(&tensors, Some(info)).map_err(corrupt)?;
+    wisemove_host::atomic::write_bytes(path, &bytes).map_err(|e| corrupt(e.to_string()))
 }
 
 /// The FNV-1a checksum of `tensors`' data (little-endian f32, in order).
 fn weights_checksum<'a>(tensors: impl IntoIterator<Item = &'a NamedTensor>) -> u64 {
-    let bytes: Vec<u8> = tensors
+    let bytes: Vec<Vec<u8>> = tensors
         .into_iter()
-        .flat_map(|t| t.data.iter().flat_map(|x| x.to_le_bytes()))
+        .map(|t| t.data.iter().flat_map(|x| x.to_le_bytes()).collect())
         .collect();
-    fnv1a(&bytes)
+    fnv1a_chunks(bytes.iter().map(Vec::as_slice))
 }
 
 /// Reads and checks a policy file.
@@ -331,11 +338,8 @@ pub fn read_policy(path: &Path) -> Result<(PolicyMeta, DenseMlp), PolicyError> {
         path: path.to_path_buf(),
         reason,
     };
-    let st = safetensors::SafeTensors::deserialize(&bytes).map_err(|e| corrupt(e.to_string()))?;
-    let (_, header) =
-        safetensors::SafeTensors::read_metadata(&bytes).map_err(|e| corrupt(e.to_string()))?;
-    let meta_json = header
-        .metadata()
+    let (all, metadata) = tensors::from_bytes(&bytes).map_err(corrupt)?;
+    let meta_json = metadata
         .as_ref()
         .and_then(|m| m.get(META_KEY))
         .ok_or_else(|| corrupt(format!("no `{META_KEY}` metadata")))?;
@@ -355,32 +359,22 @@ pub fn read_policy(path: &Path) -> Result<(PolicyMeta, DenseMlp), PolicyError> {
             meta.format
         )));
     }
-    let get = |name: &str| -> Result<NamedTensor, PolicyError> {
-        let view = st
-            .tensor(name)
-            .map_err(|_| corrupt(format!("tensor {name} is missing")))?;
-        if view.dtype() != Dtype::F32 {
-            return Err(corrupt(format!("tensor {name} is not F32")));
-        }
-        let data: Vec<f32> = view
-            .data()
-            .chunks_exact(4)
-            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect();
+    let mut all: HashMap<String, NamedTensor> =
+        all.into_iter().map(|t| (t.name.clone(), t)).collect();
+    let layers = all.len() / 2;
+    let mut get = |name: &str| -> Result<NamedTensor, PolicyError> {
+        let t = all
+            .remove(name)
+            .ok_or_else(|| corrupt(format!("tensor {name} is missing")))?;
         // A NaN or infinite weight would make every action garbage (or a NaN the
         // world refuses much later): refuse the file here, naming the tensor.
-        if let Some((i, v)) = data.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        if let Some((i, v)) = t.data.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(corrupt(format!(
                 "tensor {name} has a non-finite weight ({v} at index {i})"
             )));
         }
-        Ok(NamedTensor {
-            name: name.to_string(),
-            shape: view.shape().to_vec(),
-            data,
-        })
+        Ok(t)
     };
-    let layers = st.len() / 2;
     let mut pairs = Vec::with_capacity(layers);
     for k in 0..layers {
         pairs.push((
@@ -413,36 +407,6 @@ pub fn read_policy(path: &Path) -> Result<(PolicyMeta, DenseMlp), PolicyError> {
     Ok((meta, net))
 }
 
-/// Writes a trained DDPG agent's actor as `kind`'s low-level policy file.
-pub fn export_ddpg_policy(agent: &Ddpg, kind: OptionKind, path: &Path) -> Result<(), PolicyError> {
-    let net = DenseMlp::from_mlp(&agent.actor, Activation::Relu, Activation::Tanh)?;
-    let meta = PolicyMeta {
-        format: FORMAT.into(),
-        algorithm: "ddpg".into(),
-        option: Some(kind.name().into()),
-        obs_dim: net.input_len(),
-        out_dim: net.output_len(),
-        hidden_activation: Activation::Relu,
-        output_activation: Activation::Tanh,
-    };
-    write_policy(path, &meta, &net)
-}
-
-/// Writes a trained DQN agent's Q network as a high-level policy file.
-pub fn export_dqn_policy(agent: &Dqn, path: &Path) -> Result<(), PolicyError> {
-    let net = DenseMlp::from_mlp(&agent.q, Activation::Relu, Activation::Identity)?;
-    let meta = PolicyMeta {
-        format: FORMAT.into(),
-        algorithm: "dqn".into(),
-        option: None,
-        obs_dim: net.input_len(),
-        out_dim: net.output_len(),
-        hidden_activation: Activation::Relu,
-        output_activation: Activation::Identity,
-    };
-    write_policy(path, &meta, &net)
-}
-
 fn expect(
     path: &Path,
     meta: &PolicyMeta,
@@ -470,7 +434,7 @@ fn expect(
 
 /// An option's low-level policy from a DDPG actor: the actor's `tanh` output in
 /// `[-1, 1]²` mapped onto the scenario's input bounds by [`scale_action`] (as
-/// during training in [`crate::driving::OptionContinuousEnv`]).
+/// during training).
 #[derive(Clone, Debug)]
 pub struct LearnedLowLevel {
     kind: OptionKind,
@@ -560,8 +524,14 @@ impl HighLevelPolicy for LearnedHighLevel {
         // `available` is never empty (the trait's contract, as `Hierarchy::available`
         // checks), and the arg max of a non-empty mask over the five Q-values is one
         // of the five options
-        masked_argmax(&self.q_values(obs), option_mask_bits(available))
-            .and_then(OptionKind::from_index)
+        let q = self.q_values(obs);
+        // the first of the largest (as the DQN's greedy choice during training)
+        available
+            .iter()
+            .fold(None, |best: Option<OptionKind>, k| match best {
+                Some(b) if q[b.index()] >= q[k.index()] => best,
+                _ => Some(k),
+            })
             .expect("a hierarchy offers at least one option on every state")
     }
 
@@ -595,73 +565,44 @@ impl HighLevelPolicy for LearnedHighLevel {
     }
 }
 
-/// The resolver for [`Hierarchy::build`]: loads the policy file a learned entry
-/// names. The message names the file and what is wrong with it; the hierarchy adds
-/// the entry (`options.Stop.policy`, `high_level.policy`).
-pub fn resolve(r: LearnedRef<'_>) -> Result<LearnedPolicy, String> {
-    match r {
-        LearnedRef::Option(kind, path) => LearnedLowLevel::load(kind, path)
-            .map(|p| LearnedPolicy::Low(Box::new(p)))
-            .map_err(|e| e.to_string()),
-        LearnedRef::HighLevel(path) => LearnedHighLevel::load(path)
-            .map(|p| LearnedPolicy::High(Box::new(p)))
-            .map_err(|e| e.to_string()),
-    }
-}
-
-/// Builds the hierarchy of `config` with its learned policies loaded from their
-/// policy files.
-pub fn build_hierarchy(config: &HierarchyConfig) -> Result<Hierarchy, HierarchyError> {
-    Hierarchy::build(config, &resolve)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::SeedableRng;
+    use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    fn actor(seed: u64) -> Mlp {
-        Mlp::new(
-            &[OPTION_OBS_LEN, 16, 8, 2],
-            Activation::Relu,
-            Activation::Tanh,
-            None,
-            &mut ChaCha8Rng::seed_from_u64(seed),
-        )
-        .unwrap()
-    }
-
-    #[test]
-    fn hand_forward_equals_candle() {
-        let mut rng = ChaCha8Rng::seed_from_u64(1);
-        for (sizes, out) in [
-            (vec![OPTION_OBS_LEN, 16, 8, 2], Activation::Tanh),
-            (vec![7, 5, 3], Activation::Identity),
-            // wider than STACK_WIDTH: the heap-buffer path
-            (vec![STACK_WIDTH + 20, 9, 2], Activation::Identity),
-        ] {
-            let mlp = Mlp::new(&sizes, Activation::Relu, out, None, &mut rng).unwrap();
-            let dense = DenseMlp::from_mlp(&mlp, Activation::Relu, out).unwrap();
-            for _ in 0..20 {
-                use rand::Rng;
-                let x: Vec<f32> = (0..sizes[0]).map(|_| rng.random_range(-1.0..1.0)).collect();
-                let want = mlp.forward_one(&x).unwrap();
-                let got = dense.forward(&x);
-                assert_eq!(got.len(), want.len());
-                for (g, w) in got.iter().zip(&want) {
-                    assert!((g - w).abs() < 1e-5, "{got:?} vs {want:?}");
-                }
-            }
-        }
+    /// A random `sizes[0] → … → sizes[last]` network.
+    fn dense(sizes: &[usize], output: Activation, seed: u64) -> DenseMlp {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let pairs = sizes
+            .windows(2)
+            .enumerate()
+            .map(|(k, w)| {
+                let mut values = |n: usize| -> Vec<f32> {
+                    (0..n).map(|_| rng.random_range(-0.5..0.5)).collect()
+                };
+                (
+                    NamedTensor {
+                        name: format!("net.{k}.weight"),
+                        shape: vec![w[0], w[1]],
+                        data: values(w[0] * w[1]),
+                    },
+                    NamedTensor {
+                        name: format!("net.{k}.bias"),
+                        shape: vec![w[1]],
+                        data: values(w[1]),
+                    },
+                )
+            })
+            .collect();
+        DenseMlp::from_tensors(pairs, Activation::Relu, output).unwrap()
     }
 
     #[test]
     fn policy_file_round_trips_and_checks_its_kind() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("p.safetensors");
-        let mlp = actor(3);
-        let net = DenseMlp::from_mlp(&mlp, Activation::Relu, Activation::Tanh).unwrap();
+        let net = dense(&[OPTION_OBS_LEN, 16, 8, 2], Activation::Tanh, 3);
         let meta = PolicyMeta {
             format: FORMAT.into(),
             algorithm: "ddpg".into(),
@@ -711,17 +652,11 @@ mod tests {
 
     #[test]
     fn high_level_prior_and_value_respect_the_mask() {
-        let mlp = Mlp::new(
+        let policy = LearnedHighLevel::new(dense(
             &[OBSERVATION_LEN, 8, OPTION_COUNT],
-            Activation::Relu,
             Activation::Identity,
-            None,
-            &mut ChaCha8Rng::seed_from_u64(9),
-        )
-        .unwrap();
-        let policy = LearnedHighLevel::new(
-            DenseMlp::from_mlp(&mlp, Activation::Relu, Activation::Identity).unwrap(),
-        );
+            9,
+        ));
         let world = World::new(wisemove_worlds::Scenario::default()).unwrap();
         let obs = vec![0.3f32; OBSERVATION_LEN];
         let q = policy.q_values(&obs);

@@ -4,9 +4,9 @@
 
 use std::path::Path;
 
-use wisemove_backends::checkpoint::{self, REPLAY_FILE, WEIGHTS_FILE};
-use wisemove_backends::sanity::{CartPole, Pendulum};
-use wisemove_backends::{
+use wisemove_rl::checkpoint::{self, REPLAY_FILE, WEIGHTS_FILE};
+use wisemove_rl::sanity::{CartPole, Pendulum};
+use wisemove_rl::{
     train_ddpg, train_dqn, DdpgConfig, DqnConfig, NoProgress, RunEnd, TrainError, TrainSettings,
 };
 

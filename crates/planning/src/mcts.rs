@@ -1,4 +1,4 @@
-//! Monte Carlo tree search over options (docs/architecture.md, Backends): [`Mcts`].
+//! Monte Carlo tree search over options (docs/architecture.md, Planning): [`Mcts`].
 //!
 //! The tree is over *options*, rooted at the current state. A node is a sequence of
 //! options from the root (the search is open loop); its edges are the options. An
@@ -70,7 +70,7 @@ use wisemove_worlds::World;
 pub struct MctsParams {
     /// Simulations per decision; 0: no search (the high-level policy's choice).
     /// At most what the node arena (about 100 bytes a node) lets fit in half the
-    /// available memory ([`crate::bounds::memory_budget`]). Default 100.
+    /// available memory ([`wisemove_host::memory::memory_budget`]). Default 100.
     pub iterations: u32,
     /// Options per simulated path at most, tree and rollout together (at least 1).
     /// Default 5.
@@ -123,9 +123,9 @@ impl MctsParams {
     pub fn validate(&self) -> Result<(), MctsError> {
         let bad = |field: &'static str, message: String| Err(MctsError { field, message });
         // The node arena holds `iterations + 1` nodes, allocated up front: refuse a
-        // budget whose arena the machine cannot hold (see `crate::bounds`).
+        // budget whose arena the machine cannot hold (see `wisemove_host::memory`).
         let arena = (f64::from(self.iterations) + 1.0) * std::mem::size_of::<Node>() as f64;
-        let budget = crate::bounds::memory_budget();
+        let budget = wisemove_host::memory::memory_budget();
         if arena > budget as f64 {
             return bad(
                 "iterations",
@@ -133,8 +133,8 @@ impl MctsParams {
                     "{} iterations need about {} for the search tree, more than this machine \
                      can give one run ({}, half the memory available)",
                     self.iterations,
-                    crate::bounds::human_bytes(arena),
-                    crate::bounds::human_bytes(budget as f64)
+                    wisemove_host::memory::human_bytes(arena),
+                    wisemove_host::memory::human_bytes(budget as f64)
                 ),
             );
         }
@@ -486,9 +486,9 @@ fn leaf_value(
         .high
         .value(world, available, world.observation().as_slice())
     {
-        Some(v) if !v.is_finite() => Err(HierarchyError::Learned {
-            what: "high_level.value".into(),
-            message: format!("the value estimate is {v} at step {}", world.step_count()),
+        Some(v) if !v.is_finite() => Err(HierarchyError::NonFiniteValue {
+            value: v,
+            step: world.step_count(),
         }),
         v => Ok(v),
     }

@@ -11,7 +11,7 @@
 //!
 //! With a planner ([`evaluate_hierarchy_with`]), each thread has its own
 //! [`Mcts`], re-seeded at every episode from the episode's seed
-//! (see [`crate::mcts`]), so the planner keeps that independence.
+//! (see [`wisemove_planning::mcts`]), so the planner keeps that independence.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -26,7 +26,7 @@ use wisemove_worlds::{
     InteractionStats, InteractionSummary, OutcomeKind, Scenario, World, WorldError,
 };
 
-use crate::mcts::{Mcts, MctsParams};
+use wisemove_planning::mcts::{Mcts, MctsParams};
 
 /// What to evaluate over.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -227,7 +227,7 @@ pub fn evaluate_hierarchy(
 
 /// Evaluates `hierarchy` on `scenario` with `planner` choosing every option
 /// ([`PlannerConfig::None`]: the high-level policy; see
-/// [`crate::mcts`]); `progress` as for [`evaluate_hierarchy`].
+/// [`wisemove_planning::mcts`]); `progress` as for [`evaluate_hierarchy`].
 pub fn evaluate_hierarchy_with(
     hierarchy: &Hierarchy,
     scenario: &Scenario,
@@ -237,11 +237,12 @@ pub fn evaluate_hierarchy_with(
 ) -> Result<HierarchyReport, EvalError> {
     check(plan)?;
     let mcts = MctsParams::from_planner(planner);
-    if let Some(params) = &mcts {
-        params
-            .validate()
-            .map_err(|e| EvalError::Plan(e.to_string()))?;
-    }
+    // checked once; each worker thread clones the planner
+    let planner = mcts
+        .clone()
+        .map(Mcts::new)
+        .transpose()
+        .map_err(|e| EvalError::Plan(e.to_string()))?;
     let template = World::new(scenario.clone())?;
     let done = AtomicU64::new(0);
     let results: Result<Vec<(OutcomeKind, u32, u32, InteractionStats)>, EvalError> =
@@ -249,7 +250,7 @@ pub fn evaluate_hierarchy_with(
             (0..plan.episodes)
                 .into_par_iter()
                 .map_init(
-                    || (template.clone(), mcts.clone().map(Mcts::from_checked)),
+                    || (template.clone(), planner.clone()),
                     |(world, mcts), k| {
                         let seed = plan.seed.wrapping_add(k);
                         let decider: &mut dyn Decide = match mcts {
@@ -402,7 +403,7 @@ mod tests {
     #[test]
     fn hierarchy_evaluation_is_deterministic_and_independent_of_jobs() {
         let config = HierarchyConfig::programmed();
-        let h = Hierarchy::programmed(&config).unwrap();
+        let h = Hierarchy::build(&config).unwrap();
         let sc = Scenario::default();
         let mut plan = EvalPlan::new(60, 11, 1);
         plan.batch = 25;

@@ -4,11 +4,11 @@
 //! convergence` runs ten): the default hyperparameters solve CartPole within 50,000
 //! steps and Pendulum within 20,000.
 
-use wisemove_backends::sanity::{run_sanity, SanityConfig, SanityRun, SanityTask};
-use wisemove_backends::{DdpgConfig, DqnConfig, NoProgress};
+use wisemove_rl::sanity::{run_sanity, SanityConfig, SanityRun, SanityTask};
+use wisemove_rl::{DdpgConfig, DqnConfig, NoProgress};
 
 fn run(task: SanityTask, seed: u64, steps: usize, config: SanityConfig) -> f32 {
-    wisemove_backends::nn::use_single_thread_matmul();
+    wisemove_rl::nn::use_single_thread_matmul();
     let run = SanityRun {
         task,
         seed,

@@ -1,0 +1,23 @@
+//! # wisemove-experiments
+//!
+//! The driving experiments, on top of the learners (`wisemove_rl`), the planner
+//! (`wisemove_planning`) and the options: what the command line and the Python
+//! package run.
+//!
+//! - [`driving`]: the driving tasks as learner environments (an option for DDPG,
+//!   the hierarchy over options for DQN);
+//! - [`export`]: trained networks written as policy files;
+//! - [`runs`]: the run directories of `train low` and `train high` (`run.json`,
+//!   checkpoints, resumption, metrics, the exported policy and its hierarchy file);
+//! - [`evaluate`]: parallel, seed-deterministic evaluation of option hierarchies,
+//!   with or without MCTS;
+//! - [`reproduce`]: the paper's Tables 2 and 3 as resumable protocols over those
+//!   runs;
+//! - [`plot`]: training curves and the Table 2 chart as PNG.
+
+pub mod driving;
+pub mod evaluate;
+pub mod export;
+pub mod plot;
+pub mod reproduce;
+pub mod runs;
