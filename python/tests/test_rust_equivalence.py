@@ -1,5 +1,5 @@
 """The same seed gives the same episode in Python as in Rust: the CLI's trace
-(`wisemove episode --driver aggressive --seed S --trace FILE`, or the same trace from
+(`wisemove episode --driver programmed --seed S --trace FILE`, or the same trace from
 the Rust helper `episode_trace` when the binary is not built) replayed through the
 Gymnasium environment gives the same ego states, APs, verdicts and outcome."""
 
@@ -47,7 +47,7 @@ def _replay(text: str, seed: int) -> None:
 
 @pytest.mark.parametrize("seed", [0, 7, 23])
 def test_python_episode_equals_rust_trace(seed: int) -> None:
-    _replay(wisemove.episode_trace("aggressive", seed), seed)
+    _replay(wisemove.episode_trace("programmed", seed), seed)
 
 
 @pytest.mark.parametrize("seed", [7, 11])
@@ -57,12 +57,12 @@ def test_python_episode_equals_cli_trace(seed: int, tmp_path) -> None:
         pytest.skip("the wisemove binary is not built (cargo build --release)")
     out = tmp_path / "run.jsonl"
     subprocess.run(
-        [binary, "episode", "--driver", "aggressive", "--seed", str(seed), "--trace", str(out)],
+        [binary, "episode", "--driver", "programmed", "--seed", str(seed), "--trace", str(out)],
         check=True,
         capture_output=True,
     )
     text = out.read_text()
-    assert text == wisemove.episode_trace("aggressive", seed)
+    assert text == wisemove.episode_trace("programmed", seed)
     _replay(text, seed)
 
 

@@ -22,7 +22,7 @@ use crate::output::{summary_stream, JsonTarget, Outputs};
 #[derive(clap::Args)]
 pub struct Args {
     /// Who drives the ego (not with --hierarchy, whose options drive) [default:
-    /// aggressive].
+    /// programmed; `aggressive` is its old name].
     #[arg(long, value_enum, conflicts_with = "hierarchy")]
     driver: Option<Driver>,
     /// Seed of the (first) episode.
@@ -137,7 +137,8 @@ pub fn seed_range(seed: u64, n: u64) -> anyhow::Result<(u64, u64)> {
 #[derive(Clone, Copy, ValueEnum)]
 enum Driver {
     /// The programmed, rule-following driver.
-    Aggressive,
+    #[value(alias = "aggressive")]
+    Programmed,
     /// Uniformly random inputs.
     Random,
 }
@@ -145,7 +146,7 @@ enum Driver {
 impl From<Driver> for EgoDriverKind {
     fn from(d: Driver) -> Self {
         match d {
-            Driver::Aggressive => EgoDriverKind::Aggressive,
+            Driver::Programmed => EgoDriverKind::Programmed,
             Driver::Random => EgoDriverKind::Random,
         }
     }
@@ -187,7 +188,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let scenario = load_scenario(args.scenario.as_deref())?;
     let mut world = World::new(scenario)?;
-    let kind = EgoDriverKind::from(args.driver.unwrap_or(Driver::Aggressive));
+    let kind = EgoDriverKind::from(args.driver.unwrap_or(Driver::Programmed));
     let mut say = summary_stream(json.as_ref());
     if let Some(n) = args.episodes {
         if args.trace.is_some() || args.gif.is_some() || args.html.is_some() {

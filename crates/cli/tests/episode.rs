@@ -48,7 +48,7 @@ fn keys(v: &Value) -> Vec<&str> {
 
 #[test]
 fn the_trace_has_the_documented_shape() {
-    let (_, text) = run_trace("aggressive", "3", "shape.jsonl");
+    let (_, text) = run_trace("programmed", "3", "shape.jsonl");
     let lines: Vec<Value> = text
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
@@ -110,13 +110,20 @@ fn the_trace_has_the_documented_shape() {
 
 #[test]
 fn same_seed_same_bytes() {
-    for driver in ["aggressive", "random"] {
+    for driver in ["programmed", "random"] {
         let (_, a) = run_trace(driver, "17", &format!("det-a-{driver}.jsonl"));
         let (_, b) = run_trace(driver, "17", &format!("det-b-{driver}.jsonl"));
         assert_eq!(a, b, "{driver}");
         let (_, c) = run_trace(driver, "18", &format!("det-c-{driver}.jsonl"));
         assert_ne!(a, c, "{driver}");
     }
+}
+
+#[test]
+fn the_old_name_of_the_programmed_driver_still_works() {
+    let (_, new) = run_trace("programmed", "5", "name-new.jsonl");
+    let (_, old) = run_trace("aggressive", "5", "name-old.jsonl");
+    assert_eq!(new, old);
 }
 
 #[test]

@@ -111,7 +111,7 @@ fn planner_flags_need_a_hierarchy() {
         .args([
             "episode",
             "--driver",
-            "aggressive",
+            "programmed",
             "--mcts-iterations",
             "5",
         ])

@@ -173,7 +173,7 @@ fn messages_say_what_was_done() {
     );
     let out = ok(&wisemove(&["episode", "--episodes", "10"]));
     assert!(
-        out.contains("10 episodes, driver aggressive, seeds 0 to 9"),
+        out.contains("10 episodes, driver programmed, seeds 0 to 9"),
         "{out}"
     );
 

@@ -9,7 +9,7 @@
 //! - [`HighLevelEnv`]: a [`DiscreteEnv`] over a [`Hierarchy`] and a [`World`] for
 //!   DQN. Action `i` is option [`OptionKind::from_index`]`(i)`; one step is one whole
 //!   option execution by [`execute_option`] (the one definition of a high-level
-//!   transition) and its reward is [`Execution::reward`](wisemove_options::Execution);
+//!   transition) and its reward is [`OptionExecution::reward`](wisemove_options::OptionExecution);
 //!   the mask is [`Hierarchy::available`]; the observation is the world's.
 
 use wisemove_options::{

@@ -15,7 +15,7 @@ use crate::conditions::{LibraryError, OptionLibrary};
 use crate::kind::OptionKind;
 use crate::observation::{observe, OptionObs};
 use crate::params::OptionParams;
-use crate::run::{OptionRun, Termination};
+use crate::run::{RunningOption, Termination};
 use crate::start::{place_start, NoStart, Rejection};
 
 /// One step of an option environment.
@@ -63,7 +63,7 @@ pub struct OptionEnv {
     kind: OptionKind,
     library: OptionLibrary,
     world: World,
-    run: Option<OptionRun>,
+    run: Option<RunningOption>,
 }
 
 impl OptionEnv {
@@ -117,10 +117,12 @@ impl OptionEnv {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         place_start(self.kind, &self.library, &mut self.world, &mut rng)?;
         let run =
-            OptionRun::start(self.kind, &self.library, &mut self.world).map_err(|_| NoStart {
-                option: self.kind,
-                attempts: 1,
-                last: Rejection::NotAvailable,
+            RunningOption::start(self.kind, &self.library, &mut self.world).map_err(|_| {
+                NoStart {
+                    option: self.kind,
+                    attempts: 1,
+                    last: Rejection::NotAvailable,
+                }
             })?;
         self.run = Some(run);
         Ok(observe(self.kind, &self.world))

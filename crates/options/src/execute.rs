@@ -22,11 +22,11 @@ use crate::hierarchy::{Hierarchy, HierarchyError};
 use crate::kind::OptionKind;
 use crate::observation::{observe_into, OptionObs, OPTION_OBS_LEN};
 use crate::params::HighLevelRewards;
-use crate::run::{NotAvailable, OptionRun, Termination};
+use crate::run::{NotAvailable, RunningOption, Termination};
 
 /// What one option execution did.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Execution {
+pub struct OptionExecution {
     /// The option run.
     pub kind: OptionKind,
     /// Why it ended.
@@ -57,11 +57,11 @@ pub fn execute_option(
     world: &mut World,
     kind: OptionKind,
     mut on_step: impl FnMut(&World, Action),
-) -> Result<Execution, HierarchyError> {
+) -> Result<OptionExecution, HierarchyError> {
     let low = hierarchy.low[kind.index()]
         .as_deref()
         .ok_or(NotAvailable(kind))?;
-    let mut run = OptionRun::start(kind, &hierarchy.library, world)?;
+    let mut run = RunningOption::start(kind, &hierarchy.library, world)?;
     let x_before = world.ego().x;
     let mut obs: OptionObs = [0.0; OPTION_OBS_LEN];
     let mut low_level_return = 0.0;
@@ -77,7 +77,7 @@ pub fn execute_option(
     };
     let x_after = world.ego().x;
     let steps = run.steps();
-    let mut exec = Execution {
+    let mut exec = OptionExecution {
         kind,
         termination,
         steps,
@@ -93,7 +93,7 @@ pub fn execute_option(
 
 /// The high-level reward of an execution that left the world in `world`'s state
 /// (see the module docs for the formula).
-pub fn high_level_reward(exec: &Execution, world: &World, w: &HighLevelRewards) -> f64 {
+pub fn high_level_reward(exec: &OptionExecution, world: &World, w: &HighLevelRewards) -> f64 {
     let half_length = world.scenario().road.half_length;
     let mut r =
         w.progress * (exec.x_after - exec.x_before) / half_length + w.time * f64::from(exec.steps);

@@ -9,7 +9,7 @@
 //! - [`params`]: every constant ([`OptionParams`]);
 //! - [`conditions`]: preconditions (Table 1, as verifier formulas), additional LTL,
 //!   success conditions, compiled once into an [`OptionLibrary`];
-//! - [`run`]: an executing option ([`OptionRun`]) and why it ends ([`Termination`]);
+//! - [`run`]: an executing option ([`RunningOption`]) and why it ends ([`Termination`]);
 //! - [`observation`]: each option's view of the world's observation;
 //! - [`reward`]: the low-level reward;
 //! - [`policy`]: the [`LowLevelPolicy`] and [`HighLevelPolicy`] traits;
@@ -51,7 +51,7 @@ pub mod start;
 pub use conditions::{OptionLibrary, ADDITIONAL_GROUP};
 pub use config::{ConfigError, HierarchyConfig, PlannerConfig, PolicyRef};
 pub use env::{run_option_episode, OptionEnv, OptionEnvError, OptionEnvStep};
-pub use execute::{execute_option, high_level_reward, Execution};
+pub use execute::{execute_option, high_level_reward, OptionExecution};
 pub use hierarchy::{run_hierarchy_episode, EpisodeResult, Hierarchy, HierarchyError};
 pub use hierarchy::{run_hierarchy_episode_with, Decide, HighLevelDecider};
 pub use kind::{OptionKind, OptionMask, UnknownOption, OPTION_COUNT};
@@ -59,4 +59,4 @@ pub use observation::{observe, OptionObs, OPTION_OBS_LEN};
 pub use params::{HighLevelRewards, OptionParams};
 pub use policy::{HighLevelPolicy, LowLevelPolicy, RandomHighLevel, RandomLowLevel};
 pub use programmed::{ProgrammedHighLevel, ProgrammedLowLevel};
-pub use run::{NotAvailable, OptionRun, OptionStep, Termination};
+pub use run::{NotAvailable, OptionStep, RunningOption, Termination};

@@ -1,9 +1,9 @@
-//! An executing option: [`OptionRun`].
+//! An executing option: [`RunningOption`].
 //!
-//! On [`OptionRun::start`] the precondition monitor is fed the start state (the
+//! On [`RunningOption::start`] the precondition monitor is fed the start state (the
 //! option is refused if that already makes it FALSE), and the target lane is set:
 //! the other lane for ChangeLane, the current lane for every other option. Each
-//! [`OptionRun::step`] steps the world and decides the termination, by precedence:
+//! [`RunningOption::step`] steps the world and decides the termination, by precedence:
 //! the world's outcome (collision > traffic-rule violation > the episode's own end,
 //! success or timeout), then an additional-LTL property becoming FALSE (a safety
 //! breach is never excused by success on the same step), then the option's
@@ -90,7 +90,7 @@ pub struct OptionStep {
 
 /// An option being executed.
 #[derive(Clone)]
-pub struct OptionRun {
+pub struct RunningOption {
     kind: OptionKind,
     precondition: Monitor,
     additional: PropertySet,
@@ -101,7 +101,7 @@ pub struct OptionRun {
     rewards: crate::params::LowLevelRewards,
 }
 
-impl OptionRun {
+impl RunningOption {
     /// Starts `kind` on the world's current state: sets the target lane, feeds the
     /// start state to the precondition and additional-LTL monitors. Errors when the
     /// precondition is already violated or the episode is over.
@@ -109,7 +109,7 @@ impl OptionRun {
         kind: OptionKind,
         library: &OptionLibrary,
         world: &mut World,
-    ) -> Result<OptionRun, NotAvailable> {
+    ) -> Result<RunningOption, NotAvailable> {
         if world.is_over() || !library.is_available_on(kind, world.aps()) {
             return Err(NotAvailable(kind));
         }
@@ -133,7 +133,7 @@ impl OptionRun {
         additional.reset();
         let first = additional.step(world.aps());
         let pending = (first.terminate).then(|| first_fired(&additional, first.fired));
-        Ok(OptionRun {
+        Ok(RunningOption {
             kind,
             precondition,
             additional,

@@ -3,8 +3,8 @@
 
 use wisemove_options::params::Timeouts;
 use wisemove_options::{
-    LowLevelPolicy, OptionKind, OptionLibrary, OptionMask, OptionParams, OptionRun,
-    ProgrammedLowLevel, Termination,
+    LowLevelPolicy, OptionKind, OptionLibrary, OptionMask, OptionParams, ProgrammedLowLevel,
+    RunningOption, Termination,
 };
 use wisemove_verifier::Valuation;
 use wisemove_worlds::{
@@ -122,7 +122,7 @@ fn run(
     world: &mut World,
     policy: &dyn LowLevelPolicy,
 ) -> Termination {
-    let mut r = OptionRun::start(kind, lib, world).unwrap();
+    let mut r = RunningOption::start(kind, lib, world).unwrap();
     for _ in 0..1000 {
         let obs = wisemove_options::observe(kind, world);
         let a = policy.act(world, &obs);
@@ -271,7 +271,7 @@ fn wait_goes_only_with_priority_and_succeeds_on_entering() {
     );
     // a precondition violated at the start refuses the option
     let mut w = world(-30.0, 5.0, &[]);
-    assert!(OptionRun::start(Wait, &lib, &mut w).is_err());
+    assert!(RunningOption::start(Wait, &lib, &mut w).is_err());
 }
 
 #[test]

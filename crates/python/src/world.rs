@@ -48,7 +48,7 @@ pub fn next_seed(seed: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// One episode of the world driven by the built-in ego driver (`"aggressive"` or
+/// One episode of the world driven by the built-in ego driver (`"programmed"` or
 /// `"random"`) from `seed`, as the JSON Lines trace `wisemove episode --driver D
 /// --seed S --trace FILE` writes (header, one line per state, outcome).
 #[pyfunction]

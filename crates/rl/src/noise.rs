@@ -29,11 +29,9 @@ impl Default for NoiseConfig {
     }
 }
 
-/// One standard normal draw (Box-Muller; `rand` 0.9 has no normal distribution).
+/// One standard normal draw (`rand_distr`'s ziggurat).
 pub fn standard_normal(rng: &mut impl Rng) -> f32 {
-    let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1]
-    let u2: f64 = rng.random();
-    ((-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()) as f32
+    rng.sample(rand_distr::StandardNormal)
 }
 
 /// The noise process with its state (OU only).

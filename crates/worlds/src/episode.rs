@@ -21,17 +21,20 @@ use crate::world::{OutcomeKind, World};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum EgoDriverKind {
-    /// The programmed, rule-following driver ([`programmed_ego_action`]).
-    Aggressive,
+    /// The programmed, rule-following driver ([`programmed_ego_action`]). Named
+    /// `programmed`; `aggressive`, its name before, is still read (traces written
+    /// then, scripts).
+    #[serde(alias = "aggressive")]
+    Programmed,
     /// Uniformly random inputs ([`RandomEgo`], seeded from the episode seed).
     Random,
 }
 
 impl EgoDriverKind {
-    /// `aggressive` or `random`.
+    /// `programmed` or `random`.
     pub fn as_str(self) -> &'static str {
         match self {
-            EgoDriverKind::Aggressive => "aggressive",
+            EgoDriverKind::Programmed => "programmed",
             EgoDriverKind::Random => "random",
         }
     }
@@ -45,14 +48,14 @@ impl fmt::Display for EgoDriverKind {
 
 /// An unknown ego driver name.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("unknown ego driver `{0}`: expected `aggressive` or `random`")]
+#[error("unknown ego driver `{0}`: expected `programmed` or `random`")]
 pub struct UnknownDriver(pub String);
 
 impl FromStr for EgoDriverKind {
     type Err = UnknownDriver;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s {
-            "aggressive" => Ok(EgoDriverKind::Aggressive),
+            "programmed" | "aggressive" => Ok(EgoDriverKind::Programmed),
             "random" => Ok(EgoDriverKind::Random),
             other => Err(UnknownDriver(other.to_string())),
         }
@@ -63,7 +66,7 @@ impl FromStr for EgoDriverKind {
 #[derive(Clone, Debug)]
 pub enum EgoDriver {
     /// The programmed driver.
-    Aggressive,
+    Programmed,
     /// The random driver with its generator.
     Random(Box<RandomEgo>),
 }
@@ -73,7 +76,7 @@ impl EgoDriver {
     /// from the world's).
     pub fn new(kind: EgoDriverKind, seed: u64) -> EgoDriver {
         match kind {
-            EgoDriverKind::Aggressive => EgoDriver::Aggressive,
+            EgoDriverKind::Programmed => EgoDriver::Programmed,
             EgoDriverKind::Random => {
                 EgoDriver::Random(Box::new(RandomEgo::new(seed ^ RANDOM_EGO_STREAM)))
             }
@@ -83,7 +86,7 @@ impl EgoDriver {
     /// The action for the world's current state.
     pub fn act(&mut self, world: &World) -> Action {
         match self {
-            EgoDriver::Aggressive => programmed_ego_action(world),
+            EgoDriver::Programmed => programmed_ego_action(world),
             EgoDriver::Random(r) => r.act(&world.scenario().vehicle),
         }
     }

@@ -25,7 +25,7 @@
 //! ```
 //! use wisemove_worlds::{episode, Scenario, World};
 //! let mut world = World::new(Scenario::default()).unwrap();
-//! let trace = episode::record_episode(&mut world, episode::EgoDriverKind::Aggressive, 7).unwrap();
+//! let trace = episode::record_episode(&mut world, episode::EgoDriverKind::Programmed, 7).unwrap();
 //! assert!(trace.outcome.is_some());
 //! ```
 

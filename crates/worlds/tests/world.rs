@@ -474,13 +474,13 @@ fn bad_placements_are_errors() {
 #[test]
 fn same_seed_same_trace_and_other_seeds_differ() {
     let mut w = World::new(Scenario::default()).unwrap();
-    let a = record_episode(&mut w, EgoDriverKind::Aggressive, 11).unwrap();
-    let b = record_episode(&mut w, EgoDriverKind::Aggressive, 11).unwrap();
+    let a = record_episode(&mut w, EgoDriverKind::Programmed, 11).unwrap();
+    let b = record_episode(&mut w, EgoDriverKind::Programmed, 11).unwrap();
     let mut fresh = World::new(Scenario::default()).unwrap();
-    let c = record_episode(&mut fresh, EgoDriverKind::Aggressive, 11).unwrap();
+    let c = record_episode(&mut fresh, EgoDriverKind::Programmed, 11).unwrap();
     assert_eq!(a, b);
     assert_eq!(a, c);
-    let d = record_episode(&mut w, EgoDriverKind::Aggressive, 12).unwrap();
+    let d = record_episode(&mut w, EgoDriverKind::Programmed, 12).unwrap();
     assert_ne!(a.steps[0], d.steps[0]);
     let r1 = record_episode(&mut w, EgoDriverKind::Random, 5).unwrap();
     let r2 = record_episode(&mut w, EgoDriverKind::Random, 5).unwrap();
