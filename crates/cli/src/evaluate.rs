@@ -200,12 +200,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     ticker.clear();
     let planned = match planner {
         wisemove_options::PlannerConfig::None => String::new(),
-        wisemove_options::PlannerConfig::Mcts {
-            iterations,
-            max_depth,
-            exploration,
-            ..
-        } => format!(" with MCTS ({iterations} iterations, depth {max_depth}, c {exploration})"),
+        wisemove_options::PlannerConfig::Mcts(m) if m.iterations == 0 => {
+            " with MCTS at 0 iterations (no search: the high-level policy's choices)".into()
+        }
+        wisemove_options::PlannerConfig::Mcts(m) => format!(
+            " with MCTS ({} iterations, depth {}, c {})",
+            m.iterations, m.max_depth, m.exploration
+        ),
     };
     writeln!(
         say,

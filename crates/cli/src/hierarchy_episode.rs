@@ -94,7 +94,7 @@ impl PlannerArgs {
     /// the file.
     pub fn planner(&self, file: &PlannerConfig, path: &Path) -> anyhow::Result<PlannerConfig> {
         let base = match (file, self.mcts_iterations) {
-            (PlannerConfig::Mcts { .. }, _) => file.clone(),
+            (PlannerConfig::Mcts(_), _) => file.clone(),
             (PlannerConfig::None, Some(_)) => PlannerConfig::default_mcts(),
             (PlannerConfig::None, None) => {
                 if self.mcts_depth.is_some() || self.mcts_exploration.is_some() {
@@ -107,16 +107,10 @@ impl PlannerArgs {
             }
         };
         let mut planner = base;
-        if let PlannerConfig::Mcts {
-            iterations,
-            max_depth,
-            exploration,
-            ..
-        } = &mut planner
-        {
-            *iterations = self.mcts_iterations.unwrap_or(*iterations);
-            *max_depth = self.mcts_depth.unwrap_or(*max_depth);
-            *exploration = self.mcts_exploration.unwrap_or(*exploration);
+        if let PlannerConfig::Mcts(m) = &mut planner {
+            m.iterations = self.mcts_iterations.unwrap_or(m.iterations);
+            m.max_depth = self.mcts_depth.unwrap_or(m.max_depth);
+            m.exploration = self.mcts_exploration.unwrap_or(m.exploration);
         }
         if let Err(e) = decider_for(&planner) {
             // Blame the flag when the value came from it.

@@ -13,7 +13,6 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
-use clap::ValueEnum;
 use indicatif::MultiProgress;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -43,17 +42,11 @@ enum What {
     High(crate::train_driving::HighArgs),
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum Task {
-    Pendulum,
-    Cartpole,
-}
-
 #[derive(clap::Args)]
 struct SanityArgs {
     /// The task.
-    #[arg(value_enum)]
-    task: Task,
+    #[arg(value_parser = task_names())]
+    task: String,
     /// Training seed [default: 0]; with --resume, must be the run's.
     #[arg(long)]
     seed: Option<u64>,
@@ -221,11 +214,13 @@ fn resume_settings(
     Ok(run)
 }
 
+/// The command line's task names: [`SanityTask::name`] of each task.
+fn task_names() -> clap::builder::PossibleValuesParser {
+    clap::builder::PossibleValuesParser::new(SanityTask::ALL.map(SanityTask::name))
+}
+
 fn sanity(a: SanityArgs) -> anyhow::Result<()> {
-    let task = match a.task {
-        Task::Pendulum => SanityTask::Pendulum,
-        Task::Cartpole => SanityTask::Cartpole,
-    };
+    let task = SanityTask::from_name(&a.task).expect("clap offers only the tasks' names");
     if a.jobs == 0 {
         bail!("--jobs 0: give at least 1 (parallel runs)");
     }

@@ -26,7 +26,7 @@ use wisemove_worlds::{
     InteractionStats, InteractionSummary, OutcomeKind, Scenario, World, WorldError,
 };
 
-use wisemove_planning::mcts::{Mcts, MctsParams};
+use wisemove_planning::mcts::Mcts;
 
 /// What to evaluate over.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -236,13 +236,13 @@ pub fn evaluate_hierarchy_with(
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<HierarchyReport, EvalError> {
     check(plan)?;
-    let mcts = MctsParams::from_planner(planner);
     // checked once; each worker thread clones the planner
-    let planner = mcts
-        .clone()
-        .map(Mcts::new)
-        .transpose()
-        .map_err(|e| EvalError::Plan(e.to_string()))?;
+    let planner = match planner {
+        PlannerConfig::None => None,
+        PlannerConfig::Mcts(params) => {
+            Some(Mcts::new(params.clone()).map_err(|e| EvalError::Plan(e.to_string()))?)
+        }
+    };
     let template = World::new(scenario.clone())?;
     let done = AtomicU64::new(0);
     let results: Result<Vec<(OutcomeKind, u32, u32, InteractionStats)>, EvalError> =

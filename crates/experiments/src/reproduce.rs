@@ -796,8 +796,8 @@ pub fn run_table3(
     let hierarchy = Hierarchy::build(&config)?;
     let eval_plan = EvalPlan::new(plan.episodes, plan.seed, exec.jobs);
     let mut planner = PlannerConfig::default_mcts();
-    if let PlannerConfig::Mcts { iterations, .. } = &mut planner {
-        *iterations = plan.mcts_iterations;
+    if let PlannerConfig::Mcts(m) = &mut planner {
+        m.iterations = plan.mcts_iterations;
     }
     let mut reports = Vec::new();
     for (name, planner) in [

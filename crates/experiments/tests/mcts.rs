@@ -8,7 +8,7 @@ use wisemove_options::{
     execute_option, run_hierarchy_episode, run_hierarchy_episode_with, Hierarchy, HierarchyConfig,
     HighLevelPolicy, LowLevelPolicy, OptionKind, OptionMask, PlannerConfig, OPTION_COUNT,
 };
-use wisemove_planning::mcts::{Mcts, MctsParams};
+use wisemove_planning::{Mcts, MctsParams};
 use wisemove_worlds::{
     state_in_lane, Action, DriverKind, Lane, OutcomeKind, Placement, Route, Scenario, World,
 };
@@ -206,13 +206,13 @@ fn the_trace_records_each_decision_where_its_option_starts() {
 #[test]
 fn planned_evaluation_does_not_depend_on_jobs() {
     let h = Hierarchy::build(&HierarchyConfig::programmed()).unwrap();
-    let planner = PlannerConfig::Mcts {
+    let planner = PlannerConfig::Mcts(MctsParams {
         iterations: 6,
         max_depth: 3,
         exploration: 1.4,
         gamma: 0.95,
         prior_epsilon: 0.25,
-    };
+    });
     let mut plan = EvalPlan::new(8, 20, 1);
     plan.batch = 4;
     let sc = Scenario::default();
@@ -220,13 +220,13 @@ fn planned_evaluation_does_not_depend_on_jobs() {
     plan.jobs = 2;
     let b = evaluate_hierarchy_with(&h, &sc, &plan, &planner, &|_| {}).unwrap();
     assert_eq!(a, b);
-    let bad = PlannerConfig::Mcts {
+    let bad = PlannerConfig::Mcts(MctsParams {
         iterations: 6,
         max_depth: 0,
         exploration: 1.4,
         gamma: 0.95,
         prior_epsilon: 0.25,
-    };
+    });
     let err = evaluate_hierarchy_with(&h, &sc, &plan, &bad, &|_| {}).unwrap_err();
     assert!(err.to_string().contains("planner.max_depth"), "{err}");
 }

@@ -144,55 +144,52 @@ pub enum PlannerConfig {
     #[default]
     None,
     /// Monte Carlo tree search over options (run by `wisemove-planning`).
-    Mcts {
-        /// Simulations per decision. Default 100.
-        #[serde(default = "default_iterations")]
-        iterations: u32,
-        /// Options per simulated path at most. Default 5.
-        #[serde(default = "default_max_depth")]
-        max_depth: u32,
-        /// PUCT exploration constant, 1. Default 1.4.
-        #[serde(default = "default_exploration")]
-        exploration: f64,
-        /// Discount per option (edge), in (0, 1]. Default 0.95.
-        #[serde(default = "default_gamma")]
-        gamma: f64,
-        /// Weight of the uniform prior mixed into the high-level policy's prior, in
-        /// [0, 1] (so a programmed policy's one-hot prior still lets the other
-        /// options be tried). Default 0.25.
-        #[serde(default = "default_prior_epsilon")]
-        prior_epsilon: f64,
-    },
+    Mcts(MctsParams),
 }
 
 impl PlannerConfig {
     /// MCTS with every budget and constant at its default.
     pub fn default_mcts() -> PlannerConfig {
-        PlannerConfig::Mcts {
-            iterations: default_iterations(),
-            max_depth: default_max_depth(),
-            exploration: default_exploration(),
-            gamma: default_gamma(),
-            prior_epsilon: default_prior_epsilon(),
+        PlannerConfig::Mcts(MctsParams::default())
+    }
+}
+
+/// Monte Carlo tree search's budget and constants: a hierarchy file's
+/// `{"kind": "mcts", ...}` planner, missing fields at their defaults. The planner
+/// (`wisemove-planning`) checks the ranges when it is built.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MctsParams {
+    /// Simulations per decision; 0: no search (the high-level policy's choice).
+    /// At most what the search tree (about 100 bytes a node) lets fit in half the
+    /// available memory (`wisemove_host::memory::memory_budget`). Default 100.
+    pub iterations: u32,
+    /// Options per simulated path at most, tree and rollout together (at least 1).
+    /// Default 5.
+    pub max_depth: u32,
+    /// PUCT exploration constant `c` (≥ 0), in units of the high-level reward.
+    /// Default 1.4.
+    pub exploration: f64,
+    /// Discount per option (edge), in (0, 1]. Default 0.95.
+    pub gamma: f64,
+    /// Weight `ε` of the uniform prior mixed into the high-level policy's prior, in
+    /// \[0, 1\] (so a programmed policy's one-hot prior still lets the other options
+    /// be tried). Default 0.25.
+    pub prior_epsilon: f64,
+}
+
+impl Default for MctsParams {
+    fn default() -> Self {
+        MctsParams {
+            iterations: 100,
+            max_depth: 5,
+            exploration: 1.4,
+            gamma: 0.95,
+            prior_epsilon: 0.25,
         }
     }
 }
 
-fn default_iterations() -> u32 {
-    100
-}
-fn default_max_depth() -> u32 {
-    5
-}
-fn default_exploration() -> f64 {
-    1.4
-}
-fn default_gamma() -> f64 {
-    0.95
-}
-fn default_prior_epsilon() -> f64 {
-    0.25
-}
 fn yes() -> bool {
     true
 }

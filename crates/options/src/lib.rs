@@ -49,7 +49,7 @@ pub mod run;
 pub mod start;
 
 pub use conditions::{OptionLibrary, ADDITIONAL_GROUP};
-pub use config::{ConfigError, HierarchyConfig, PlannerConfig, PolicyRef};
+pub use config::{ConfigError, HierarchyConfig, MctsParams, PlannerConfig, PolicyRef};
 pub use env::{run_option_episode, OptionEnv, OptionEnvError, OptionEnvStep};
 pub use execute::{execute_option, high_level_reward, OptionExecution};
 pub use hierarchy::{run_hierarchy_episode, EpisodeResult, Hierarchy, HierarchyError};

@@ -180,3 +180,26 @@ fn an_array_is_not_a_hierarchy_and_left_out_options_are_listed() {
     );
     assert!(HierarchyConfig::programmed().missing_options().is_empty());
 }
+
+#[test]
+fn an_mcts_planner_takes_defaults_for_missing_fields_and_round_trips() {
+    let p: wisemove_options::PlannerConfig =
+        serde_json::from_str(r#"{"kind": "mcts", "max_depth": 3}"#).unwrap();
+    let want = wisemove_options::MctsParams {
+        max_depth: 3,
+        ..Default::default()
+    };
+    assert_eq!(p, wisemove_options::PlannerConfig::Mcts(want));
+    let text = serde_json::to_string(&p).unwrap();
+    assert!(
+        text.starts_with(r#"{"kind":"mcts","iterations":100,"max_depth":3"#),
+        "{text}"
+    );
+    assert_eq!(
+        serde_json::from_str::<wisemove_options::PlannerConfig>(&text).unwrap(),
+        p
+    );
+    let none: wisemove_options::PlannerConfig =
+        serde_json::from_str(r#"{"kind": "none"}"#).unwrap();
+    assert_eq!(none, wisemove_options::PlannerConfig::None);
+}

@@ -6,9 +6,11 @@
 //! the options and the world, and no learner: learned policies reach it through the
 //! hierarchy's policy traits.
 //!
-//! - [`mcts`]: the search, its parameters ([`MctsParams`]) and
+//! - [`mcts`]: the search (its parameters, [`MctsParams`], are a hierarchy file's
+//!   planner), [`check_params`] and
 //!   [`mcts::decider_for`], the high-level decider of a hierarchy file's planner.
 
 pub mod mcts;
 
-pub use mcts::{Mcts, MctsError, MctsParams};
+pub use mcts::{check_params, Mcts, MctsError};
+pub use wisemove_options::MctsParams;

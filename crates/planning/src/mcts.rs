@@ -43,8 +43,7 @@
 //! available option is decided without search.
 //!
 //! The planner is deterministic for a seed: [`Mcts::start_episode`] (or
-//! [`Mcts::seed`]) seeds its generator from [`MctsParams::seed`] and the episode's
-//! seed, so an evaluation's results do not depend on the number of threads. Its
+//! [`Mcts::seed`]) seeds its generator from the episode's seed, so an evaluation's results do not depend on the number of threads. Its
 //! node arena is allocated once (for `iterations + 1` nodes) and reused by every
 //! decision; the inner loop allocates only what a world copy and an option start
 //! allocate (their monitors' state).
@@ -54,110 +53,52 @@
 
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
 use wisemove_options::hierarchy::Decide;
 use wisemove_options::{
-    execute_option, Hierarchy, HierarchyError, HighLevelDecider, OptionKind, OptionMask,
-    PlannerConfig, OPTION_COUNT,
+    execute_option, Hierarchy, HierarchyError, HighLevelDecider, MctsParams, OptionKind,
+    OptionMask, PlannerConfig, OPTION_COUNT,
 };
 use wisemove_worlds::trace::Decision;
 use wisemove_worlds::World;
 
-/// The planner's parameters: its budget and the constants of the search
-/// ([`PlannerConfig::Mcts`] gives all but the seed).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct MctsParams {
-    /// Simulations per decision; 0: no search (the high-level policy's choice).
-    /// At most what the node arena (about 100 bytes a node) lets fit in half the
-    /// available memory ([`wisemove_host::memory::memory_budget`]). Default 100.
-    pub iterations: u32,
-    /// Options per simulated path at most, tree and rollout together (at least 1).
-    /// Default 5.
-    pub max_depth: u32,
-    /// PUCT exploration constant `c` (≥ 0), in units of the high-level reward.
-    /// Default 1.4.
-    pub exploration: f64,
-    /// Discount per option (edge), in (0, 1]. Default 0.95.
-    pub gamma: f64,
-    /// Weight `ε` of the uniform prior mixed into the high-level policy's prior, in
-    /// [0, 1]. Default 0.25.
-    pub prior_epsilon: f64,
-    /// Mixed with each episode's seed to seed the planner's generator. Default 0.
-    pub seed: u64,
-}
-
-impl Default for MctsParams {
-    /// The defaults of [`PlannerConfig::default_mcts`] (the one place they live),
-    /// seed 0.
-    fn default() -> Self {
-        MctsParams::from_planner(&PlannerConfig::default_mcts())
-            .expect("default_mcts is an MCTS planner")
+/// Checks every field of `params`; the error names the field.
+pub fn check_params(params: &MctsParams) -> Result<(), MctsError> {
+    let bad = |field: &'static str, message: String| Err(MctsError { field, message });
+    // The node arena holds `iterations + 1` nodes, allocated up front: refuse a
+    // budget whose arena the machine cannot hold (see `wisemove_host::memory`).
+    let arena = (f64::from(params.iterations) + 1.0) * std::mem::size_of::<Node>() as f64;
+    let budget = wisemove_host::memory::memory_budget();
+    if arena > budget as f64 {
+        return bad(
+            "iterations",
+            format!(
+                "{} iterations need about {} for the search tree, more than this machine \
+                 can give one run ({}, half the memory available)",
+                params.iterations,
+                wisemove_host::memory::human_bytes(arena),
+                wisemove_host::memory::human_bytes(budget as f64)
+            ),
+        );
     }
-}
-
-impl MctsParams {
-    /// The parameters of a hierarchy file's planner (the other constants at their
-    /// defaults); `None` for `{"kind": "none"}`.
-    pub fn from_planner(planner: &PlannerConfig) -> Option<MctsParams> {
-        match *planner {
-            PlannerConfig::None => None,
-            PlannerConfig::Mcts {
-                iterations,
-                max_depth,
-                exploration,
-                gamma,
-                prior_epsilon,
-            } => Some(MctsParams {
-                iterations,
-                max_depth,
-                exploration,
-                gamma,
-                prior_epsilon,
-                seed: 0,
-            }),
-        }
+    if params.max_depth == 0 {
+        return bad("max_depth", "must be at least 1".into());
     }
-
-    /// Checks every field's range; the error names the field.
-    pub fn validate(&self) -> Result<(), MctsError> {
-        let bad = |field: &'static str, message: String| Err(MctsError { field, message });
-        // The node arena holds `iterations + 1` nodes, allocated up front: refuse a
-        // budget whose arena the machine cannot hold (see `wisemove_host::memory`).
-        let arena = (f64::from(self.iterations) + 1.0) * std::mem::size_of::<Node>() as f64;
-        let budget = wisemove_host::memory::memory_budget();
-        if arena > budget as f64 {
-            return bad(
-                "iterations",
-                format!(
-                    "{} iterations need about {} for the search tree, more than this machine \
-                     can give one run ({}, half the memory available)",
-                    self.iterations,
-                    wisemove_host::memory::human_bytes(arena),
-                    wisemove_host::memory::human_bytes(budget as f64)
-                ),
-            );
-        }
-        if self.max_depth == 0 {
-            return bad("max_depth", "must be at least 1".into());
-        }
-        if !(self.exploration.is_finite() && self.exploration >= 0.0) {
-            return bad(
-                "exploration",
-                format!("must be finite and ≥ 0, got {}", self.exploration),
-            );
-        }
-        if !(self.gamma > 0.0 && self.gamma <= 1.0) {
-            return bad("gamma", format!("must be in (0, 1], got {}", self.gamma));
-        }
-        if !(0.0..=1.0).contains(&self.prior_epsilon) {
-            return bad(
-                "prior_epsilon",
-                format!("must be in [0, 1], got {}", self.prior_epsilon),
-            );
-        }
-        Ok(())
+    if !(params.exploration.is_finite() && params.exploration >= 0.0) {
+        return bad(
+            "exploration",
+            format!("must be finite and ≥ 0, got {}", params.exploration),
+        );
     }
+    if !(params.gamma > 0.0 && params.gamma <= 1.0) {
+        return bad("gamma", format!("must be in (0, 1], got {}", params.gamma));
+    }
+    if !(0.0..=1.0).contains(&params.prior_epsilon) {
+        return bad(
+            "prior_epsilon",
+            format!("must be in [0, 1], got {}", params.prior_epsilon),
+        );
+    }
+    Ok(())
 }
 
 /// An unusable planner parameter.
@@ -265,14 +206,10 @@ pub struct Mcts {
 }
 
 impl Mcts {
-    /// A planner with `params` (checked), seeded for episode seed 0.
+    /// A planner with `params` (checked by [`check_params`]), seeded for episode
+    /// seed 0.
     pub fn new(params: MctsParams) -> Result<Mcts, MctsError> {
-        params.validate()?;
-        Ok(Mcts::from_checked(params))
-    }
-
-    /// A planner with parameters already [`MctsParams::validate`]d.
-    pub(crate) fn from_checked(params: MctsParams) -> Mcts {
+        check_params(&params)?;
         let nodes = Vec::with_capacity(params.iterations as usize + 1);
         let path = Vec::with_capacity(params.max_depth as usize);
         let mut mcts = Mcts {
@@ -283,7 +220,7 @@ impl Mcts {
             stats: SearchStats::default(),
         };
         mcts.seed(0);
-        mcts
+        Ok(mcts)
     }
 
     /// Its parameters.
@@ -291,9 +228,9 @@ impl Mcts {
         &self.params
     }
 
-    /// Seeds the planner's generator from [`MctsParams::seed`] and `seed`.
+    /// Seeds the planner's generator from the episode's `seed`.
     pub fn seed(&mut self, seed: u64) {
-        let key = splitmix64(self.params.seed ^ splitmix64(seed));
+        let key = splitmix64(splitmix64(seed));
         self.rng = ChaCha8Rng::seed_from_u64(key);
     }
 
@@ -452,9 +389,9 @@ impl Decide for Mcts {
 /// The decider a hierarchy file's planner asks for: the high-level policy for
 /// `{"kind": "none"}`, [`Mcts`] otherwise.
 pub fn decider_for(planner: &PlannerConfig) -> Result<Box<dyn Decide + Send>, MctsError> {
-    Ok(match MctsParams::from_planner(planner) {
-        None => Box::new(HighLevelDecider),
-        Some(params) => Box::new(Mcts::new(params)?),
+    Ok(match planner {
+        PlannerConfig::None => Box::new(HighLevelDecider),
+        PlannerConfig::Mcts(params) => Box::new(Mcts::new(params.clone())?),
     })
 }
 

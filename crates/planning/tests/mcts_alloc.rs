@@ -8,7 +8,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use wisemove_options::{execute_option, Hierarchy, HierarchyConfig};
-use wisemove_planning::mcts::{Mcts, MctsParams};
+use wisemove_planning::{Mcts, MctsParams};
 use wisemove_worlds::scenario::MAX_OTHERS;
 use wisemove_worlds::{Scenario, World};
 

@@ -25,7 +25,7 @@ fn planner(
     exploration: Option<f64>,
 ) -> PyResult<PlannerConfig> {
     let mut p = match (file, iterations) {
-        (PlannerConfig::Mcts { .. }, _) => file.clone(),
+        (PlannerConfig::Mcts(_), _) => file.clone(),
         (PlannerConfig::None, Some(_)) => PlannerConfig::default_mcts(),
         (PlannerConfig::None, None) => {
             if depth.is_some() || exploration.is_some() {
@@ -36,16 +36,10 @@ fn planner(
             return Ok(PlannerConfig::None);
         }
     };
-    if let PlannerConfig::Mcts {
-        iterations: i,
-        max_depth,
-        exploration: c,
-        ..
-    } = &mut p
-    {
-        *i = iterations.unwrap_or(*i);
-        *max_depth = depth.unwrap_or(*max_depth);
-        *c = exploration.unwrap_or(*c);
+    if let PlannerConfig::Mcts(m) = &mut p {
+        m.iterations = iterations.unwrap_or(m.iterations);
+        m.max_depth = depth.unwrap_or(m.max_depth);
+        m.exploration = exploration.unwrap_or(m.exploration);
     }
     decider_for(&p).map_err(|e| value_error(format!("planner: {e}")))?;
     Ok(p)

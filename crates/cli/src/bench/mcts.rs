@@ -13,7 +13,7 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use wisemove_options::{execute_option, Hierarchy, HierarchyConfig};
-use wisemove_planning::mcts::{Mcts, MctsParams};
+use wisemove_planning::{Mcts, MctsParams};
 use wisemove_worlds::scenario::MAX_OTHERS;
 use wisemove_worlds::World;
 

@@ -30,6 +30,14 @@ pub enum SanityTask {
 }
 
 impl SanityTask {
+    /// Every task.
+    pub const ALL: [SanityTask; 2] = [SanityTask::Pendulum, SanityTask::Cartpole];
+
+    /// The task called `name` (as [`SanityTask::name`] gives it).
+    pub fn from_name(name: &str) -> Option<SanityTask> {
+        SanityTask::ALL.into_iter().find(|t| t.name() == name)
+    }
+
     /// The task's name as on the command line.
     pub fn name(self) -> &'static str {
         match self {
