@@ -64,13 +64,21 @@ def test_train_low_and_high_write_loadable_runs(tmp_path) -> None:
         "Stop", tmp_path / "stop", steps=300, seed=0, config={"warmup_steps": 100, "batch_size": 16}, checkpoint_every=100
     )
     assert low["steps"] == 300
-    for f in ("policy.safetensors", "hierarchy.json", "run.json", "metrics.csv", "metrics.json"):
+    for f in ("policy.safetensors", "hierarchy.json", "run.json", "metrics.csv", "metrics.json", "selection.json"):
         assert (tmp_path / "stop" / f).is_file()
+    # the kept policy is one of the ten validated ones
+    selection = json.loads((tmp_path / "stop" / "selection.json").read_text())
+    assert [v["step"] for v in selection["validations"]] == list(range(30, 301, 30))
+    assert low["kept"]["step"] in range(30, 301, 30)
+    assert low["kept"]["step"] == selection["kept"]["step"]
+    assert low["kept"]["success"] == pytest.approx(selection["kept"]["success"], abs=1e-6)
     h = wisemove.Hierarchy(low["hierarchy"])
     assert h.config["options"]["Stop"]["policy"] != "programmed"
     assert h.evaluate_option("Stop", episodes=3)["episodes"] == 3
     resumed = wisemove.train_low(resume=tmp_path / "stop", steps=400)
     assert resumed["steps"] == 400
+    last = wisemove.train_low("Stop", tmp_path / "last", steps=100, config={"warmup_steps": 50}, validations=0)
+    assert last["kept"] is None and not (tmp_path / "last" / "selection.json").exists()
     high = wisemove.train_high(
         low["hierarchy"], tmp_path / "high", steps=30, seed=0, config={"learning_starts": 10, "batch_size": 8}, checkpoint_every=10
     )

@@ -43,6 +43,8 @@ def train_low(
     config_json: str | None = None,
     resume: str | None = None,
     checkpoint_every: int = 10_000,
+    validations: int = 10,
+    validation_episodes: int = 200,
 ) -> dict[str, Any]:
     """`wisemove train low` into `out` (or continue `resume`); a summary dict."""
 

@@ -113,11 +113,16 @@ def train_low(
     config: Mapping[str, Any] | None = None,
     resume: PathArg | None = None,
     checkpoint_every: int = 10_000,
+    validations: int = 10,
+    validation_episodes: int = 200,
 ) -> dict[str, Any]:
     """``wisemove train low``: DDPG on ``option``'s environment into ``out`` (policy,
-    ``hierarchy.json``, checkpoint, metrics, ``run.json``), or continue the run in
-    ``resume``. ``config`` is a ``DdpgConfig`` dict. Returns ``dir``, ``steps``,
-    ``episodes``, ``success_rate``, ``policy`` and ``hierarchy``."""
+    ``hierarchy.json``, checkpoint, metrics, ``run.json``, ``selection.json``), or
+    continue the run in ``resume``. ``config`` is a ``DdpgConfig`` dict. The policy
+    kept is the best of ``validations`` validations on ``validation_episodes``
+    option episodes each (``validations=0``: the last). Returns ``dir``, ``steps``,
+    ``episodes``, ``success_rate``, ``policy``, ``hierarchy`` and ``kept`` (the
+    kept policy's ``step`` and validation ``success``, or ``None``)."""
     return dict(
         _wisemove.train_low(
             option,
@@ -129,6 +134,8 @@ def train_low(
             None if config is None else json.dumps(dict(config)),
             None if resume is None else os.fspath(resume),
             checkpoint_every,
+            validations,
+            validation_episodes,
         )
     )
 

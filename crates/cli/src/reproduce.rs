@@ -16,6 +16,7 @@ use wisemove_experiments::reproduce::{
     run_table2, run_table3, Phase, Resources, StageProgress, Table2Plan, Table3Plan,
     PAPER_TABLE2_WITH, PAPER_TABLE2_WITHOUT, PAPER_TABLE3_WITHOUT_MCTS, PAPER_TABLE3_WITH_MCTS,
 };
+use wisemove_experiments::runs::Selection;
 use wisemove_options::OptionKind;
 
 /// Arguments of `wisemove reproduce`.
@@ -221,6 +222,19 @@ impl Reporter {
     }
 }
 
+/// The low-level runs' policy selection: the default, or with --quick two
+/// validations of 10 episodes (the pipeline, not the figures).
+fn selection(quick: bool) -> Selection {
+    if quick {
+        Selection {
+            validations: 2,
+            episodes: 10,
+        }
+    } else {
+        Selection::default()
+    }
+}
+
 fn at_least_one(flag: &str, v: Option<u64>) -> anyhow::Result<()> {
     if v == Some(0) {
         bail!("--{flag} must be at least 1");
@@ -269,6 +283,7 @@ fn table2(a: Table2Args) -> anyhow::Result<()> {
             .episodes
             .unwrap_or(if a.quick { 20 } else { defaults.episodes }),
         seed: a.seed,
+        selection: selection(a.quick),
     };
     let exec = Resources {
         jobs: a.jobs,
@@ -345,6 +360,7 @@ fn table3(a: Table3Args) -> anyhow::Result<()> {
             .mcts_iterations
             .unwrap_or(if a.quick { 20 } else { d.mcts_iterations }),
         seed: a.seed,
+        selection: selection(a.quick),
     };
     let exec = Resources {
         jobs: a.jobs,

@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use wisemove_experiments::driving::OptionContinuousEnv;
-use wisemove_experiments::runs::{self, start_or_resume, HighRun, LowRun};
+use wisemove_experiments::runs::{self, start_or_resume, HighRun, LowRun, Selection};
 use wisemove_options::{OptionEnv, OptionKind, OptionParams};
 use wisemove_rl::{bounds, ContinuousEnv};
 
@@ -62,8 +62,17 @@ pub struct LowArgs {
     out: Option<PathBuf>,
     /// Continue the killed run whose output directory is DIR (its run.json gives
     /// the option, seed and settings).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "option", "config", "scenario", "no_additional_ltl"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "option", "config", "scenario", "no_additional_ltl", "validations", "validation_episodes"])]
     resume: Option<PathBuf>,
+    /// Validate the policy at this many evenly spaced points of the run (the last
+    /// one its end) and keep the best on the validation episodes; 0: keep the last
+    /// policy [default: 10].
+    #[arg(long, value_name = "N")]
+    validations: Option<usize>,
+    /// Option episodes per validation (validation seeds, disjoint from the
+    /// evaluation ones) [default: 200].
+    #[arg(long, value_name = "N")]
+    validation_episodes: Option<usize>,
     /// Checkpoint interval [environment steps] (at least 1; also on resume)
     /// [default: 10000].
     #[arg(long)]
@@ -192,6 +201,7 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
                 Some(serde_json::from_str(&text).with_context(|| p.display().to_string())?)
             }
         };
+        let defaults = Selection::default();
         let run = LowRun {
             option: kind.name().into(),
             steps: a.steps.unwrap_or(100_000),
@@ -199,7 +209,14 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
             seed: a.seed.unwrap_or(0),
             scenario,
             config: read_config(a.config.as_deref())?,
+            selection: Selection {
+                validations: a.validations.unwrap_or(defaults.validations),
+                episodes: a.validation_episodes.unwrap_or(defaults.episodes),
+            },
         };
+        if run.selection.validations > 0 && run.selection.episodes == 0 {
+            bail!("--validation-episodes 0: give at least 1 (or --validations 0 to keep the last policy)");
+        }
         // The option's sizes, for the memory bound (they do not depend on the scenario).
         let env = OptionEnv::new(kind, Default::default(), OptionParams::default(), true)
             .with_context(|| format!("option environment of {kind}"))?;
@@ -242,6 +259,15 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
         summary.episodes,
         success_text(summary.last_success)
     );
+    if let Some(kept) = summary.kept {
+        println!(
+            "kept the policy of step {} of {} validations: {:.1} % success on {} validation episodes",
+            kept.step,
+            run.selection.validations,
+            100.0 * kept.success,
+            run.selection.episodes
+        );
+    }
     println!(
         "wrote {} and {}; evaluate with: wisemove evaluate --option {kind} --hierarchy {}",
         summary.policy.display(),

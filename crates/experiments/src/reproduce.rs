@@ -49,7 +49,9 @@ use crate::evaluate::{
     HierarchyReport, OptionReport,
 };
 use crate::runs::POLICY_FILE;
-use crate::runs::{self, write_json, HighRun, LowRun, RunError, HIERARCHY_FILE, RUN_FILE};
+use crate::runs::{
+    self, write_json, HighRun, LowRun, RunError, Selection, HIERARCHY_FILE, RUN_FILE,
+};
 use wisemove_rl::{DdpgConfig, DqnConfig, Progress};
 
 /// The paper's Table 2, mean (std) % success per option (KeepLane, Stop, Wait,
@@ -188,6 +190,10 @@ pub struct Table2Plan {
     pub episodes: u64,
     /// Seed of the protocol.
     pub seed: u64,
+    /// Which policy of each trial is kept ([`Selection`]; a plan file without it
+    /// gets the default).
+    #[serde(default)]
+    pub selection: Selection,
 }
 
 impl Default for Table2Plan {
@@ -201,6 +207,7 @@ impl Default for Table2Plan {
             steps: 100_000,
             episodes: 100,
             seed: 0,
+            selection: Selection::default(),
         }
     }
 }
@@ -218,6 +225,10 @@ pub struct Table3Plan {
     pub mcts_iterations: u32,
     /// Seed of the protocol (evaluation episodes `seed, seed + 1, ...`).
     pub seed: u64,
+    /// Which policy of each low-level run is kept ([`Selection`]; a plan file
+    /// without it gets the default).
+    #[serde(default)]
+    pub selection: Selection,
 }
 
 impl Default for Table3Plan {
@@ -228,6 +239,7 @@ impl Default for Table3Plan {
             episodes: 1000,
             mcts_iterations: 100,
             seed: 0,
+            selection: Selection::default(),
         }
     }
 }
@@ -567,6 +579,7 @@ fn table2_trials(dir: &Path, plan: &Table2Plan) -> Result<Vec<Trial>, ReproduceE
                         seed: table2_trial_seed(plan.seed, *kind, additional_ltl, t),
                         scenario: None,
                         config: DdpgConfig::default(),
+                        selection: plan.selection.clone(),
                     },
                 });
             }
@@ -727,6 +740,7 @@ pub fn run_table3(
                     seed: stage_seed(plan.seed, &[3, kind.index() as u64]),
                     scenario: None,
                     config: DdpgConfig::default(),
+                    selection: plan.selection.clone(),
                 };
                 if low_stage(&dir.join(&stage), &stage, &run, exec, progress)? {
                     report(progress, &stage, Phase::Cached, 1, 1);

@@ -25,6 +25,7 @@ use wisemove_worlds::{Scenario, ScenarioError};
 use crate::driving::{HighLevelEnv, OptionContinuousEnv};
 use crate::export::{export_ddpg_policy, export_dqn_policy, ExportError};
 use wisemove_rl::checkpoint::CheckpointError;
+use wisemove_rl::greedy::evaluate_ddpg;
 use wisemove_rl::metrics::Metrics;
 use wisemove_rl::{
     train_ddpg, train_dqn, DdpgConfig, DqnConfig, Progress, TrainError, TrainSettings,
@@ -54,6 +55,95 @@ pub struct LowRun {
     pub scenario: Option<serde_json::Value>,
     /// DDPG hyperparameters.
     pub config: DdpgConfig,
+    /// Which of the run's policies is kept. Default [`Selection::default`] (a run
+    /// file without it, written before selection existed, gets the default).
+    #[serde(default)]
+    pub selection: Selection,
+}
+
+/// Which policy a `train low` run keeps. DDPG's policy can collapse late in a long
+/// run (a 10^6-step KeepLane fell from 93–100 % training success to 20–50 % in its
+/// last 10^5 steps), so the run is validated at `validations` evenly spaced
+/// points (the last one its end): the greedy policy runs `episodes` option
+/// episodes on validation seeds (drawn from [`VALIDATION_SEED`], a stream no
+/// evaluation protocol uses), and the policy with the highest success rate is the
+/// one exported (a tie goes to the later). The training itself is the same run,
+/// stopped and resumed at each point.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Selection {
+    /// Validation points; 0: no validation, the last policy is kept. Default 10.
+    pub validations: usize,
+    /// Option episodes per validation. Default 200.
+    pub episodes: usize,
+}
+
+impl Default for Selection {
+    fn default() -> Self {
+        Selection {
+            validations: 10,
+            episodes: 200,
+        }
+    }
+}
+
+/// The seed from which validation episodes draw their seeds.
+pub const VALIDATION_SEED: u64 = 0x7A11_DA7E_5EED_0001;
+
+/// The file in a `train low` run directory recording its validations.
+pub const SELECTION_FILE: &str = "selection.json";
+
+/// One validation of a `train low` run.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Validation {
+    /// Environment steps trained when validated.
+    pub step: usize,
+    /// Success rate of the greedy policy on the validation episodes, 0–1.
+    pub success: f32,
+}
+
+/// `selection.json`: every validation so far and the one whose policy is kept.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SelectionRecord {
+    /// The validations, in order.
+    pub validations: Vec<Validation>,
+    /// The kept policy's validation (`None` before the first).
+    pub kept: Option<Validation>,
+}
+
+/// The steps at which a run of `steps` steps is validated: `validations` evenly
+/// spaced points, the last one `steps`; just `[steps]` without validation.
+pub fn validation_points(steps: usize, validations: usize) -> Vec<usize> {
+    if validations == 0 {
+        return vec![steps];
+    }
+    let mut points: Vec<usize> = (1..=validations).map(|k| k * steps / validations).collect();
+    points.dedup();
+    points.retain(|&p| p > 0);
+    if points.is_empty() {
+        points.push(steps);
+    }
+    points
+}
+
+/// Progress over a run trained in stages: every stage reports the run's total.
+struct Staged<'a> {
+    inner: &'a mut dyn Progress,
+    total: usize,
+}
+
+impl Progress for Staged<'_> {
+    fn on_step(&mut self, step: usize, _stage_total: usize) {
+        self.inner.on_step(step, self.total);
+    }
+    fn on_episode(&mut self, record: &wisemove_rl::metrics::EpisodeRecord) {
+        self.inner.on_episode(record);
+    }
+    fn on_checkpoint(&mut self, step: usize) {
+        self.inner.on_checkpoint(step);
+    }
 }
 
 /// The settings of a `train high` run, kept in `run.json` for resumption.
@@ -99,7 +189,7 @@ pub enum RunError {
         /// Where the checkpoint should be.
         checkpoint: PathBuf,
     },
-    /// `run.json` cannot be read.
+    /// `run.json` (or another file of the run) cannot be read.
     #[error("--resume {dir}: reading {path}: {source}")]
     ReadRun {
         /// The run directory.
@@ -109,7 +199,7 @@ pub enum RunError {
         /// The error.
         source: std::io::Error,
     },
-    /// `run.json` does not parse.
+    /// `run.json` (or another file of the run) does not parse.
     #[error("{path}: {source}")]
     ParseRun {
         /// The run file.
@@ -195,6 +285,8 @@ pub struct RunSummary {
     pub policy: PathBuf,
     /// The hierarchy file written.
     pub hierarchy: PathBuf,
+    /// The validation of the kept policy (`None` without validation).
+    pub kept: Option<Validation>,
 }
 
 /// Writes `value` as pretty JSON and a newline to `path`, atomically.
@@ -221,7 +313,12 @@ pub fn write_json(path: &Path, value: &impl Serialize) -> Result<(), RunError> {
 
 /// Reads the settings of the run in `dir`.
 pub fn read_run<T: serde::de::DeserializeOwned>(dir: &Path) -> Result<T, RunError> {
-    let path = dir.join(RUN_FILE);
+    read_json(dir, RUN_FILE)
+}
+
+/// Reads the JSON file `name` of the run directory `dir` being resumed.
+fn read_json<T: serde::de::DeserializeOwned>(dir: &Path, name: &str) -> Result<T, RunError> {
+    let path = dir.join(name);
     let text = std::fs::read_to_string(&path).map_err(|source| RunError::ReadRun {
         dir: dir.to_path_buf(),
         path: path.clone(),
@@ -273,7 +370,8 @@ pub fn last_success(metrics: &Metrics) -> Option<f32> {
 }
 
 /// Trains the `train low` run `run` in `dir` (resuming from its checkpoint if
-/// `resume`), then writes the policy, the metrics and `hierarchy.json`.
+/// `resume`), validating it as [`Selection`] says and keeping the selected policy,
+/// then writes the metrics and `hierarchy.json`.
 pub fn train_low(
     dir: &Path,
     run: &LowRun,
@@ -288,23 +386,93 @@ pub fn train_low(
     };
     let env = OptionEnv::new(kind, scenario, OptionParams::default(), run.additional_ltl)
         .map_err(|source| RunError::Env { kind, source })?;
+    let mut validation_env = OptionContinuousEnv::new(env.clone());
     let mut task = OptionContinuousEnv::new(env);
-    let opts = TrainSettings {
-        total_steps: run.steps,
-        seed: run.seed,
-        checkpoint_dir: Some(dir.join("checkpoint")),
-        checkpoint_every,
-        halt_after_checkpoint_at: None,
+    let selection_path = dir.join(SELECTION_FILE);
+    let mut record: SelectionRecord = if resume && selection_path.is_file() {
+        read_json(dir, SELECTION_FILE)?
+    } else {
+        SelectionRecord::default()
     };
-    let trained =
-        train_ddpg(&mut task, &run.config, &opts, resume, progress).map_err(|source| {
-            RunError::Train {
-                what: format!("training {kind}"),
-                source,
-            }
-        })?;
     let policy = dir.join(POLICY_FILE);
-    export_ddpg_policy(&trained.agent, kind, &policy)?;
+    let mut progress = Staged {
+        inner: progress,
+        total: run.steps,
+    };
+    let mut resume = resume;
+    let mut trained = None;
+    for point in validation_points(run.steps, run.selection.validations) {
+        if record.validations.iter().any(|v| v.step >= point) {
+            continue;
+        }
+        let opts = TrainSettings {
+            total_steps: point,
+            seed: run.seed,
+            checkpoint_dir: Some(dir.join("checkpoint")),
+            checkpoint_every,
+            halt_after_checkpoint_at: None,
+            schedule_steps: Some(run.steps),
+        };
+        let stage =
+            train_ddpg(&mut task, &run.config, &opts, resume, &mut progress).map_err(|source| {
+                RunError::Train {
+                    what: format!("training {kind}"),
+                    source,
+                }
+            })?;
+        resume = true;
+        let keep = if run.selection.validations == 0 {
+            None
+        } else {
+            let greedy = evaluate_ddpg(
+                &stage.agent,
+                &mut validation_env,
+                run.selection.episodes,
+                VALIDATION_SEED,
+            )
+            .map_err(|source| RunError::Train {
+                what: format!("validating {kind}"),
+                source,
+            })?;
+            let v = Validation {
+                step: stage.steps,
+                success: greedy.success_rate.unwrap_or(0.0),
+            };
+            record.validations.push(v);
+            Some(v)
+        };
+        // the later policy wins a tie: it has trained longer
+        if keep.is_none_or(|v| record.kept.is_none_or(|k| v.success >= k.success)) {
+            export_ddpg_policy(&stage.agent, kind, &policy)?;
+            record.kept = keep;
+        }
+        if keep.is_some() {
+            write_json(&selection_path, &record)?;
+        }
+        trained = Some(stage);
+    }
+    // a resumed run whose every point is validated: the metrics are the checkpoint's
+    let trained = match trained {
+        Some(t) => t,
+        None => train_ddpg(
+            &mut task,
+            &run.config,
+            &TrainSettings {
+                total_steps: run.steps,
+                seed: run.seed,
+                checkpoint_dir: Some(dir.join("checkpoint")),
+                checkpoint_every,
+                halt_after_checkpoint_at: None,
+                schedule_steps: Some(run.steps),
+            },
+            true,
+            &mut progress,
+        )
+        .map_err(|source| RunError::Train {
+            what: format!("training {kind}"),
+            source,
+        })?,
+    };
     crate::plot::write_metrics(&trained.metrics, dir).map_err(|source| RunError::Metrics {
         dir: dir.to_path_buf(),
         source,
@@ -323,6 +491,7 @@ pub fn train_low(
         last_success: last_success(&trained.metrics),
         policy,
         hierarchy,
+        kept: record.kept,
     })
 }
 
@@ -363,6 +532,7 @@ pub fn train_high(
         checkpoint_dir: Some(dir.join("checkpoint")),
         checkpoint_every,
         halt_after_checkpoint_at: None,
+        schedule_steps: None,
     };
     let trained = train_dqn(&mut env, &run.config, &opts, resume, progress).map_err(|source| {
         RunError::Train {
@@ -388,5 +558,6 @@ pub fn train_high(
         last_success: last_success(&trained.metrics),
         policy,
         hierarchy: path,
+        kept: None,
     })
 }

@@ -238,3 +238,68 @@ fn tiny_high_level_training_is_deterministic_and_loads_as_the_high_level() {
         .unwrap();
     assert!((v - f64::from(q1[best.index()])).abs() < 1e-5);
 }
+
+/// A tiny `train low` run of Stop with `validations` validation points.
+fn low_run(steps: usize, validations: usize) -> wisemove_experiments::runs::LowRun {
+    wisemove_experiments::runs::LowRun {
+        option: "Stop".into(),
+        steps,
+        additional_ltl: true,
+        seed: 4,
+        scenario: None,
+        config: tiny_ddpg(),
+        selection: wisemove_experiments::runs::Selection {
+            validations,
+            episodes: 20,
+        },
+    }
+}
+
+#[test]
+fn a_low_run_keeps_its_best_validated_policy_and_resumes_without_redoing_validations() {
+    use wisemove_experiments::runs::{self, SelectionRecord, SELECTION_FILE};
+    let dir = tempfile::tempdir().unwrap();
+    let run = low_run(1_200, 4);
+    let summary = runs::train_low(dir.path(), &run, false, 500, &mut NoProgress).unwrap();
+    let read = |d: &Path| -> SelectionRecord {
+        serde_json::from_slice(&std::fs::read(d.join(SELECTION_FILE)).unwrap()).unwrap()
+    };
+    let record = read(dir.path());
+    let steps: Vec<usize> = record.validations.iter().map(|v| v.step).collect();
+    assert_eq!(steps, vec![300, 600, 900, 1_200]);
+    // the kept policy is the best validation, the later one on a tie
+    let best = record
+        .validations
+        .iter()
+        .copied()
+        .reduce(|k, v| if v.success >= k.success { v } else { k })
+        .unwrap();
+    assert_eq!(record.kept, Some(best));
+    assert_eq!(summary.kept, Some(best));
+    // the same run again gives the same bytes (validation is seeded)
+    let again = tempfile::tempdir().unwrap();
+    runs::train_low(again.path(), &run, false, 500, &mut NoProgress).unwrap();
+    let policy = |d: &Path| std::fs::read(d.join(runs::POLICY_FILE)).unwrap();
+    assert_eq!(policy(dir.path()), policy(again.path()));
+    assert_eq!(read(again.path()), record);
+    // resuming a finished run validates nothing again and keeps the same policy
+    let before = policy(dir.path());
+    runs::train_low(dir.path(), &run, true, 500, &mut NoProgress).unwrap();
+    assert_eq!(read(dir.path()), record);
+    assert_eq!(policy(dir.path()), before);
+    // without validation the last policy is kept and no selection file is written
+    let last = tempfile::tempdir().unwrap();
+    let summary =
+        runs::train_low(last.path(), &low_run(1_200, 0), false, 500, &mut NoProgress).unwrap();
+    assert_eq!(summary.kept, None);
+    assert!(!last.path().join(SELECTION_FILE).exists());
+}
+
+#[test]
+fn validation_points_are_evenly_spaced_and_end_at_the_run_end() {
+    use wisemove_experiments::runs::validation_points;
+    assert_eq!(validation_points(1_000, 4), vec![250, 500, 750, 1_000]);
+    assert_eq!(validation_points(1_000, 0), vec![1_000]);
+    assert_eq!(validation_points(3, 10), vec![1, 2, 3]);
+    assert_eq!(validation_points(1_000_000, 10).len(), 10);
+}

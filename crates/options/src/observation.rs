@@ -6,7 +6,11 @@
 //! Each option sees the features its manoeuvre depends on; the others are zeroed:
 //! KeepLane, Follow and ChangeLane do not see the all-way stop's priority and queue
 //! (`ego_highest_priority`, `ego_intersection_is_clear`, `ego_queue_length`,
-//! `vehK_queue_place`); Stop and Wait see everything.
+//! `vehK_queue_place`); Stop and Wait see everything else. No option sees the last
+//! applied input (`ego_acceleration`, `ego_steering_rate`): it is not part of the
+//! state, and it is always zero at an option's own starts (a placed ego) but
+//! whatever the previous option applied when a high level hands over, so a policy
+//! that read it would meet inputs in the hierarchy it never saw in training.
 //!
 //! One feature is magnified: `ego_heading_error` is θ/π in the world's observation,
 //! so the heading tolerance of a finished manoeuvre (`aps.parallel_tolerance`, 0.05
@@ -37,6 +41,12 @@ fn hidden(kind: OptionKind, name: &str) -> bool {
         name,
         "ego_highest_priority" | "ego_intersection_is_clear" | "ego_queue_length"
     ) || name.ends_with("_queue_place");
+    // The last applied input is not part of the state (the dynamics and the reward
+    // need only the state and the new input), and it differs between an option's own
+    // starts (placed: none) and a hand-over (whatever the previous option applied).
+    if matches!(name, "ego_acceleration" | "ego_steering_rate") {
+        return true;
+    }
     match kind {
         OptionKind::KeepLane | OptionKind::Follow | OptionKind::ChangeLane => priority,
         OptionKind::Stop | OptionKind::Wait => false,
@@ -135,5 +145,38 @@ mod tests {
         assert!(
             !is_visible(OptionKind::Follow, 16) || OBSERVATION_NAMES[16] != "ego_highest_priority"
         );
+    }
+
+    #[test]
+    fn no_option_sees_the_last_input_so_a_hand_over_looks_like_a_start() {
+        let index = |name: &str| OBSERVATION_NAMES.iter().position(|n| *n == name).unwrap();
+        for kind in OptionKind::ALL {
+            assert!(!is_visible(kind, index("ego_acceleration")), "{kind}");
+            assert!(!is_visible(kind, index("ego_steering_rate")), "{kind}");
+            assert!(is_visible(kind, index("ego_speed")), "{kind}");
+        }
+        // a world stepped with some input, and the same state placed afresh (input
+        // zero), look the same to every option
+        let mut sc = Scenario::default();
+        sc.traffic.arrival_rate = 0.0;
+        let mut stepped = World::new(sc.clone()).unwrap();
+        let start = -stepped.road().half_length;
+        let ego = state_in_lane(&sc, Route::Horizontal, Lane::Right, start + 20.0, 5.0);
+        stepped.place(ego, &[], 0).unwrap();
+        stepped
+            .step(wisemove_worlds::Action {
+                acc: 1.5,
+                psi_dot: 0.2,
+            })
+            .unwrap();
+        let mut placed = World::new(sc).unwrap();
+        placed.place(*stepped.ego(), &[], 0).unwrap();
+        assert_ne!(
+            stepped.observation().as_slice(),
+            placed.observation().as_slice()
+        );
+        for kind in OptionKind::ALL {
+            assert_eq!(observe(kind, &stepped), observe(kind, &placed), "{kind}");
+        }
     }
 }

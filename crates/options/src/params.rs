@@ -204,6 +204,19 @@ pub struct StartParams {
     /// stop in the intersection first): a high level may hand KeepLane a stopped
     /// ego, which must then drive off. Default 0.2.
     pub keep_lane_standstill: f64,
+    /// The share of KeepLane and Follow starts (not those at the crossing) placed
+    /// off the lane's centre and turned: a high level hands these options over
+    /// where the previous run ended, which is off-centre by up to the success
+    /// tolerances (`aps.centre_tolerance`, `aps.parallel_tolerance`) after a
+    /// success and by more after a failure; a policy that only ever started centred
+    /// does not learn to come back, and drifts off the road over chained runs.
+    /// Default 0.5.
+    pub off_centre: f64,
+    /// An off-centre start's lateral offset is drawn uniformly within ± this, m.
+    /// Default 0.5.
+    pub off_centre_offset: f64,
+    /// ... its heading and its steering angle within ± this, rad. Default 0.1.
+    pub off_centre_heading: f64,
     /// Follow starts this far behind its leader at least (bumper to bumper), m.
     /// Default 4.0.
     pub follow_gap_min: f64,
@@ -278,6 +291,9 @@ impl Default for OptionParams {
                 keep_lane_crossing: 0.4,
                 keep_lane_crossing_steps: 20,
                 keep_lane_standstill: 0.2,
+                off_centre: 0.5,
+                off_centre_offset: 0.5,
+                off_centre_heading: 0.1,
                 follow_gap_min: 4.0,
                 follow_gap_max: 20.0,
                 change_lane_min_speed: 4.0,
@@ -440,6 +456,7 @@ impl OptionParams {
         for (field, v) in [
             ("starts.keep_lane_crossing", s.keep_lane_crossing),
             ("starts.keep_lane_standstill", s.keep_lane_standstill),
+            ("starts.off_centre", s.off_centre),
         ] {
             check(
                 field,
@@ -447,6 +464,12 @@ impl OptionParams {
                 (0.0..=1.0).contains(&v),
                 "must be a probability in [0, 1]",
             )?;
+        }
+        for (field, v) in [
+            ("starts.off_centre_offset", s.off_centre_offset),
+            ("starts.off_centre_heading", s.off_centre_heading),
+        ] {
+            check(field, v, v.is_finite() && v >= 0.0, "must be non-negative")?;
         }
         check(
             "starts.follow_gap_min",

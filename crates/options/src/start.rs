@@ -27,6 +27,11 @@
 //!   road's end, and the other lane clear for the change (as the programmed policy
 //!   judges it: a lane change is started where one is possible).
 //!
+//! A share `starts.off_centre` of KeepLane and Follow starts (not at the
+//! crossing) is off the lane's centre by up to `starts.off_centre_offset`, turned
+//! and steering by up to `starts.off_centre_heading`: where a high level hands
+//! these options over after a previous run.
+//!
 //! The ego's lane (where the option does not fix it) is the left one with
 //! probability `ego.left_lane_probability`, as in the world's own sampler.
 //! A rejected attempt says why ([`Rejection`]); [`NoStart`] carries the last reason.
@@ -322,7 +327,19 @@ fn try_start(
     if !followers_safe(world, &others, lane, front, speed) {
         return Err(Rejection::UnsafeFollower);
     }
-    let ego = state_in_lane(world.scenario(), Route::Horizontal, lane, front, speed);
+    let mut ego = state_in_lane(world.scenario(), Route::Horizontal, lane, front, speed);
+    // the draws only when the share is positive: without off-centre starts the
+    // generator's stream (and so every start) is what it was before they existed
+    let off_centre = matches!(kind, OptionKind::KeepLane | OptionKind::Follow)
+        && !crossing
+        && sp.off_centre > 0.0
+        && rng.random_bool(sp.off_centre);
+    if off_centre {
+        let (d, h) = (sp.off_centre_offset, sp.off_centre_heading);
+        ego.y += rng.random_range(-d..=d);
+        ego.theta = rng.random_range(-h..=h);
+        ego.psi = rng.random_range(-h..=h);
+    }
     let placements: Vec<Placement> = others.iter().map(|o| o.placement).collect();
     if world.place(ego, &placements, seed).is_err() || world.is_over() {
         return Err(Rejection::Placement);

@@ -6,7 +6,7 @@ use wisemove_options::{
     Termination,
 };
 use wisemove_worlds::drivers::safe_speed_behind;
-use wisemove_worlds::{Action, Ap, Scenario, World};
+use wisemove_worlds::{Action, Ap, Lane, Scenario, World};
 
 /// The same inputs on every step.
 struct Fixed(Action);
@@ -145,5 +145,49 @@ fn follow_succeeds_at_its_timeout_only_slow_enough_to_stop_behind_its_leader() {
     assert!(
         throttle_fast >= n / 10,
         "full throttle: {throttle_ok} successes, {throttle_fast} ends too fast, of {n}"
+    );
+}
+
+#[test]
+fn off_centre_starts_are_off_by_up_to_their_bounds_and_the_programmed_policy_recovers() {
+    let n = 200;
+    let mut params = OptionParams::default();
+    params.starts.off_centre = 0.5;
+    params.starts.keep_lane_crossing = 0.0;
+    let (d, h) = (
+        params.starts.off_centre_offset,
+        params.starts.off_centre_heading,
+    );
+    let programmed = ProgrammedLowLevel::new(OptionKind::KeepLane, params.programmed.clone());
+    let mut env = OptionEnv::new(OptionKind::KeepLane, Scenario::default(), params, true).unwrap();
+    let (mut off, mut successes) = (0, 0);
+    for seed in 0..n {
+        env.reset(seed).unwrap();
+        let (nearest, theta, psi) = {
+            let w = env.world();
+            let (road, ego) = (w.road(), w.ego());
+            let nearest = [Lane::Left, Lane::Right]
+                .map(|lane| (ego.y - road.lane_centre(lane)).abs())
+                .into_iter()
+                .fold(f64::INFINITY, f64::min);
+            (nearest, ego.theta, ego.psi)
+        };
+        assert!(nearest <= d + 1e-9, "seed {seed}: {nearest} m off");
+        assert!(
+            theta.abs() <= h + 1e-9 && psi.abs() <= h + 1e-9,
+            "seed {seed}"
+        );
+        if nearest > 1e-6 || theta != 0.0 {
+            off += 1;
+            // the programmed KeepLane brings such a start back within the tolerances
+            let end = run_option_episode(&mut env, &programmed, seed).unwrap();
+            successes += u32::from(end.termination == Some(Termination::Success));
+        }
+    }
+    let share = f64::from(off) / n as f64;
+    assert!((0.35..=0.65).contains(&share), "{off} of {n} off-centre");
+    assert!(
+        f64::from(successes) >= 0.9 * f64::from(off),
+        "the programmed KeepLane recovered {successes} of {off} off-centre starts"
     );
 }

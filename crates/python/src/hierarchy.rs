@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use wisemove_experiments::evaluate::{evaluate_hierarchy_with, evaluate_option_with, EvalPlan};
-use wisemove_experiments::runs::{self, start_or_resume, HighRun, LowRun, RunError, RunSummary};
+use wisemove_experiments::runs::{
+    self, start_or_resume, HighRun, LowRun, RunError, RunSummary, Selection,
+};
 use wisemove_options::{run_hierarchy_episode_with, OptionKind, PlannerConfig};
 use wisemove_planning::mcts::decider_for;
 use wisemove_rl::{DdpgConfig, DqnConfig, NoProgress};
@@ -291,6 +293,15 @@ fn summary<'py>(py: Python<'py>, dir: &Path, s: &RunSummary) -> PyResult<Bound<'
     d.set_item("success_rate", s.last_success)?;
     d.set_item("policy", s.policy.display().to_string())?;
     d.set_item("hierarchy", s.hierarchy.display().to_string())?;
+    match s.kept {
+        Some(k) => {
+            let kept = PyDict::new(py);
+            kept.set_item("step", k.step)?;
+            kept.set_item("success", k.success)?;
+            d.set_item("kept", kept)?;
+        }
+        None => d.set_item("kept", py.None())?,
+    }
     Ok(d)
 }
 
@@ -305,9 +316,9 @@ fn config<T: serde::de::DeserializeOwned + Default>(json: Option<&str>, what: &s
 /// `wisemove train low`: trains `option`'s low-level policy with DDPG in its own
 /// environment into `out` (or continues the run in `resume`), with the GIL
 /// released; returns a summary dict (`dir`, `steps`, `episodes`, `success_rate`,
-/// `policy`, `hierarchy`). The directory holds what the CLI writes.
+/// `policy`, `hierarchy`, `kept`). The directory holds what the CLI writes.
 #[pyfunction]
-#[pyo3(signature = (option=None, out=None, steps=None, seed=0, additional_ltl=true, scenario_json=None, config_json=None, resume=None, checkpoint_every=10_000))]
+#[pyo3(signature = (option=None, out=None, steps=None, seed=0, additional_ltl=true, scenario_json=None, config_json=None, resume=None, checkpoint_every=10_000, validations=10, validation_episodes=200))]
 #[allow(clippy::too_many_arguments)]
 pub fn train_low<'py>(
     py: Python<'py>,
@@ -320,7 +331,14 @@ pub fn train_low<'py>(
     config_json: Option<&str>,
     resume: Option<PathBuf>,
     checkpoint_every: usize,
+    validations: usize,
+    validation_episodes: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
+    if validations > 0 && validation_episodes == 0 {
+        return Err(value_error(
+            "validation_episodes=0: give at least 1 (or validations=0 to keep the last policy)",
+        ));
+    }
     let fresh = || -> PyResult<(PathBuf, LowRun)> {
         let (Some(name), Some(out)) = (option, out.as_ref()) else {
             return Err(value_error(
@@ -342,6 +360,10 @@ pub fn train_low<'py>(
             seed,
             scenario,
             config: config::<DdpgConfig>(config_json, "DDPG config")?,
+            selection: Selection {
+                validations,
+                episodes: validation_episodes,
+            },
         };
         run.config.validate().map_err(value_error)?;
         Ok((out.clone(), run))

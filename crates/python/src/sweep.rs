@@ -102,6 +102,7 @@ pub fn table2_trial(
         seed,
         scenario: None,
         config,
+        selection: Default::default(),
     };
     let stage = dir.display().to_string();
     py.detach(|| {

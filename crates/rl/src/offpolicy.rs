@@ -36,6 +36,11 @@ pub struct TrainSettings {
     /// Stop right after the first checkpoint at or after this step, as if the
     /// process were killed there (to test resumption). Default `None`.
     pub halt_after_checkpoint_at: Option<usize>,
+    /// The run's planned length, over which learning-rate schedules are laid;
+    /// `None`: `total_steps`. A run trained in stages (each stage resuming the
+    /// previous one with a larger `total_steps`) gives its final total here, so the
+    /// schedules do not depend on the stages. Default `None`.
+    pub schedule_steps: Option<usize>,
 }
 
 impl Default for TrainSettings {
@@ -46,6 +51,7 @@ impl Default for TrainSettings {
             checkpoint_dir: None,
             checkpoint_every: 10_000,
             halt_after_checkpoint_at: None,
+            schedule_steps: None,
         }
     }
 }
@@ -213,7 +219,8 @@ pub(crate) fn run<A: OffPolicy>(
             state.step += 1;
             ret += s.reward;
             length += 1;
-            if let Some(l) = agent.learn(state.step, opts.total_steps, &mut state.rng)? {
+            let schedule = opts.schedule_steps.unwrap_or(opts.total_steps);
+            if let Some(l) = agent.learn(state.step, schedule, &mut state.rng)? {
                 check_finite("value loss", l.value, state.step)?;
                 value_sum += l.value as f64;
                 updates += 1;

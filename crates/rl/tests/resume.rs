@@ -38,6 +38,7 @@ fn opts(dir: &Path, halt: Option<usize>) -> TrainSettings {
         checkpoint_dir: Some(dir.to_path_buf()),
         checkpoint_every: 300,
         halt_after_checkpoint_at: halt,
+        schedule_steps: None,
     }
 }
 

@@ -150,6 +150,7 @@ pub fn run_sanity(
         checkpoint_dir: run.checkpoint_dir.clone(),
         checkpoint_every: run.checkpoint_every,
         halt_after_checkpoint_at: None,
+        schedule_steps: None,
     };
     let eval_seed = run.seed.wrapping_add(EVAL_SEED_OFFSET);
     let (steps, eval, metrics, end) = match (&run.task, &run.config) {
