@@ -45,6 +45,7 @@ def train_low(
     checkpoint_every: int = 10_000,
     validations: int = 10,
     validation_episodes: int = 200,
+    validate_in_hierarchy: bool = False,
 ) -> dict[str, Any]:
     """`wisemove train low` into `out` (or continue `resume`); a summary dict."""
 

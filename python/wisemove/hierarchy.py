@@ -115,12 +115,14 @@ def train_low(
     checkpoint_every: int = 10_000,
     validations: int = 10,
     validation_episodes: int = 200,
+    validate_in_hierarchy: bool = False,
 ) -> dict[str, Any]:
     """``wisemove train low``: DDPG on ``option``'s environment into ``out`` (policy,
     ``hierarchy.json``, checkpoint, metrics, ``run.json``, ``selection.json``), or
     continue the run in ``resume``. ``config`` is a ``DdpgConfig`` dict. The policy
     kept is the best of ``validations`` validations on ``validation_episodes``
-    option episodes each (``validations=0``: the last). Returns ``dir``, ``steps``,
+    option episodes each (``validations=0``: the last; ``validate_in_hierarchy``:
+    whole episodes of the programmed hierarchy with only this option learned). Returns ``dir``, ``steps``,
     ``episodes``, ``success_rate``, ``policy``, ``hierarchy`` and ``kept`` (the
     kept policy's ``step`` and validation ``success``, or ``None``)."""
     return dict(
@@ -136,6 +138,7 @@ def train_low(
             checkpoint_every,
             validations,
             validation_episodes,
+            validate_in_hierarchy,
         )
     )
 

@@ -223,15 +223,14 @@ impl Reporter {
 }
 
 /// The low-level runs' policy selection: the default, or with --quick two
-/// validations of 10 episodes (the pipeline, not the figures).
-fn selection(quick: bool) -> Selection {
-    if quick {
-        Selection {
-            validations: 2,
-            episodes: 10,
-        }
-    } else {
-        Selection::default()
+/// validations of 10 episodes (the pipeline, not the figures); Table 3's in the
+/// hierarchy (`in_hierarchy`), where its policies are used.
+fn selection(quick: bool, in_hierarchy: bool) -> Selection {
+    let d = Selection::default();
+    Selection {
+        validations: if quick { 2 } else { d.validations },
+        episodes: if quick { 10 } else { d.episodes },
+        in_hierarchy,
     }
 }
 
@@ -283,7 +282,7 @@ fn table2(a: Table2Args) -> anyhow::Result<()> {
             .episodes
             .unwrap_or(if a.quick { 20 } else { defaults.episodes }),
         seed: a.seed,
-        selection: selection(a.quick),
+        selection: selection(a.quick, false),
     };
     let exec = Resources {
         jobs: a.jobs,
@@ -360,7 +359,7 @@ fn table3(a: Table3Args) -> anyhow::Result<()> {
             .mcts_iterations
             .unwrap_or(if a.quick { 20 } else { d.mcts_iterations }),
         seed: a.seed,
-        selection: selection(a.quick),
+        selection: selection(a.quick, true),
     };
     let exec = Resources {
         jobs: a.jobs,

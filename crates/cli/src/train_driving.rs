@@ -62,7 +62,7 @@ pub struct LowArgs {
     out: Option<PathBuf>,
     /// Continue the killed run whose output directory is DIR (its run.json gives
     /// the option, seed and settings).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "option", "config", "scenario", "no_additional_ltl", "validations", "validation_episodes"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "option", "config", "scenario", "no_additional_ltl", "validations", "validation_episodes", "validate_in_hierarchy"])]
     resume: Option<PathBuf>,
     /// Validate the policy at this many evenly spaced points of the run (the last
     /// one its end) and keep the best on the validation episodes; 0: keep the last
@@ -73,6 +73,10 @@ pub struct LowArgs {
     /// evaluation ones) [default: 200].
     #[arg(long, value_name = "N")]
     validation_episodes: Option<usize>,
+    /// Validate on whole episodes of the programmed hierarchy with only this
+    /// option learned, instead of the option's own episodes.
+    #[arg(long)]
+    validate_in_hierarchy: bool,
     /// Checkpoint interval [environment steps] (at least 1; also on resume)
     /// [default: 10000].
     #[arg(long)]
@@ -212,6 +216,7 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
             selection: Selection {
                 validations: a.validations.unwrap_or(defaults.validations),
                 episodes: a.validation_episodes.unwrap_or(defaults.episodes),
+                in_hierarchy: a.validate_in_hierarchy,
             },
         };
         if run.selection.validations > 0 && run.selection.episodes == 0 {
@@ -261,11 +266,16 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
     );
     if let Some(kept) = summary.kept {
         println!(
-            "kept the policy of step {} of {} validations: {:.1} % success on {} validation episodes",
+            "kept the policy of step {} of {} validations: {:.1} % success on {} validation {}",
             kept.step,
             run.selection.validations,
             100.0 * kept.success,
-            run.selection.episodes
+            run.selection.episodes,
+            if run.selection.in_hierarchy {
+                "episodes of the programmed hierarchy"
+            } else {
+                "option episodes"
+            }
         );
     }
     println!(

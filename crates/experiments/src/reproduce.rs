@@ -225,9 +225,10 @@ pub struct Table3Plan {
     pub mcts_iterations: u32,
     /// Seed of the protocol (evaluation episodes `seed, seed + 1, ...`).
     pub seed: u64,
-    /// Which policy of each low-level run is kept ([`Selection`]; a plan file
-    /// without it gets the default).
-    #[serde(default)]
+    /// Which policy of each low-level run is kept ([`Selection`]). Default: the
+    /// best of 10 validations of 200 whole episodes of the programmed hierarchy with
+    /// only that option learned (`in_hierarchy`), where Table 3 uses the policies.
+    #[serde(default = "table3_selection")]
     pub selection: Selection,
 }
 
@@ -239,8 +240,16 @@ impl Default for Table3Plan {
             episodes: 1000,
             mcts_iterations: 100,
             seed: 0,
-            selection: Selection::default(),
+            selection: table3_selection(),
         }
+    }
+}
+
+/// Table 3's low-level selection: validated in the hierarchy.
+fn table3_selection() -> Selection {
+    Selection {
+        in_hierarchy: true,
+        ..Selection::default()
     }
 }
 

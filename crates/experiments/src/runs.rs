@@ -24,8 +24,11 @@ use wisemove_worlds::{Scenario, ScenarioError};
 
 use crate::driving::{HighLevelEnv, OptionContinuousEnv};
 use crate::export::{export_ddpg_policy, export_dqn_policy, ExportError};
+use wisemove_options::learned::LearnedLowLevel;
 use wisemove_rl::checkpoint::CheckpointError;
 use wisemove_rl::greedy::evaluate_ddpg;
+
+use crate::evaluate::{evaluate_hierarchy, EvalPlan};
 use wisemove_rl::metrics::Metrics;
 use wisemove_rl::{
     train_ddpg, train_dqn, DdpgConfig, DqnConfig, Progress, TrainError, TrainSettings,
@@ -67,15 +70,24 @@ pub struct LowRun {
 /// points (the last one its end): the greedy policy runs `episodes` option
 /// episodes on validation seeds (drawn from [`VALIDATION_SEED`], a stream no
 /// evaluation protocol uses), and the policy with the highest success rate is the
-/// one exported (a tie goes to the later). The training itself is the same run,
-/// stopped and resumed at each point.
+/// one exported (a tie goes to the later). With `in_hierarchy` a validation is
+/// instead `episodes` whole episodes of the programmed hierarchy with only this
+/// option learned (seeds from [`VALIDATION_SEED`] on): where a policy meets the
+/// states other options hand over, which its own episodes do not show (a KeepLane
+/// at 89 % on its own episodes overran the speed limit in 15 of 40 whole
+/// episodes). The training itself is the same run, stopped and resumed at each
+/// point.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Selection {
     /// Validation points; 0: no validation, the last policy is kept. Default 10.
     pub validations: usize,
-    /// Option episodes per validation. Default 200.
+    /// Episodes per validation. Default 200.
     pub episodes: usize,
+    /// Validate on whole episodes of the programmed hierarchy with only this option
+    /// learned, not on the option's own episodes. Default false.
+    #[serde(default)]
+    pub in_hierarchy: bool,
 }
 
 impl Default for Selection {
@@ -83,6 +95,7 @@ impl Default for Selection {
         Selection {
             validations: 10,
             episodes: 200,
+            in_hierarchy: false,
         }
     }
 }
@@ -251,6 +264,14 @@ pub enum RunError {
     /// The trained policy cannot be exported.
     #[error(transparent)]
     Policy(#[from] ExportError),
+    /// A validation failed.
+    #[error("validating {what}: {message}")]
+    Validate {
+        /// The option validated.
+        what: String,
+        /// Why.
+        message: String,
+    },
     /// The metrics cannot be written.
     #[error("writing metrics to {dir}: {source}")]
     Metrics {
@@ -369,6 +390,36 @@ pub fn last_success(metrics: &Metrics) -> Option<f32> {
     metrics.episodes.iter().rev().find_map(|e| e.success_rate)
 }
 
+/// The success rate (0–1) of the programmed hierarchy with `agent`'s actor as
+/// `kind`'s policy, over `run.selection.episodes` whole episodes on validation
+/// seeds, on one thread (a run is one job of a parallel reproduction).
+fn validate_in_hierarchy(
+    run: &LowRun,
+    kind: OptionKind,
+    scenario: &Scenario,
+    agent: &wisemove_rl::Ddpg,
+) -> Result<f32, RunError> {
+    let fail = |message: String| RunError::Validate {
+        what: kind.to_string(),
+        message,
+    };
+    let net = crate::export::dense_mlp(
+        &agent.actor,
+        wisemove_rl::nn::Activation::Relu,
+        wisemove_rl::nn::Activation::Tanh,
+    )
+    .map_err(|e| fail(e.to_string()))?;
+    let mut config = HierarchyConfig::programmed();
+    config.additional_ltl = run.additional_ltl;
+    let mut hierarchy = Hierarchy::build(&config).map_err(|e| fail(e.to_string()))?;
+    hierarchy.low[kind.index()] = Some(Box::new(LearnedLowLevel::new(kind, net)));
+    let mut plan = EvalPlan::new(run.selection.episodes as u64, VALIDATION_SEED, 1);
+    plan.batch = plan.episodes.clamp(1, 100);
+    let report = evaluate_hierarchy(&hierarchy, scenario, &plan, &|_| {})
+        .map_err(|e| fail(e.to_string()))?;
+    Ok((report.success / 100.0) as f32)
+}
+
 /// Trains the `train low` run `run` in `dir` (resuming from its checkpoint if
 /// `resume`), validating it as [`Selection`] says and keeping the selected policy,
 /// then writes the metrics and `hierarchy.json`.
@@ -384,8 +435,13 @@ pub fn train_low(
         None => Scenario::default(),
         Some(v) => Scenario::from_json(&v.to_string()).map_err(RunError::Scenario)?,
     };
-    let env = OptionEnv::new(kind, scenario, OptionParams::default(), run.additional_ltl)
-        .map_err(|source| RunError::Env { kind, source })?;
+    let env = OptionEnv::new(
+        kind,
+        scenario.clone(),
+        OptionParams::default(),
+        run.additional_ltl,
+    )
+    .map_err(|source| RunError::Env { kind, source })?;
     let mut validation_env = OptionContinuousEnv::new(env.clone());
     let mut task = OptionContinuousEnv::new(env);
     let selection_path = dir.join(SELECTION_FILE);
@@ -424,19 +480,25 @@ pub fn train_low(
         let keep = if run.selection.validations == 0 {
             None
         } else {
-            let greedy = evaluate_ddpg(
-                &stage.agent,
-                &mut validation_env,
-                run.selection.episodes,
-                VALIDATION_SEED,
-            )
-            .map_err(|source| RunError::Train {
-                what: format!("validating {kind}"),
-                source,
-            })?;
+            let success = if run.selection.in_hierarchy {
+                validate_in_hierarchy(run, kind, &scenario, &stage.agent)?
+            } else {
+                evaluate_ddpg(
+                    &stage.agent,
+                    &mut validation_env,
+                    run.selection.episodes,
+                    VALIDATION_SEED,
+                )
+                .map_err(|source| RunError::Train {
+                    what: format!("validating {kind}"),
+                    source,
+                })?
+                .success_rate
+                .unwrap_or(0.0)
+            };
             let v = Validation {
                 step: stage.steps,
-                success: greedy.success_rate.unwrap_or(0.0),
+                success,
             };
             record.validations.push(v);
             Some(v)

@@ -240,7 +240,11 @@ fn tiny_high_level_training_is_deterministic_and_loads_as_the_high_level() {
 }
 
 /// A tiny `train low` run of Stop with `validations` validation points.
-fn low_run(steps: usize, validations: usize) -> wisemove_experiments::runs::LowRun {
+fn low_run(
+    steps: usize,
+    validations: usize,
+    in_hierarchy: bool,
+) -> wisemove_experiments::runs::LowRun {
     wisemove_experiments::runs::LowRun {
         option: "Stop".into(),
         steps,
@@ -251,6 +255,7 @@ fn low_run(steps: usize, validations: usize) -> wisemove_experiments::runs::LowR
         selection: wisemove_experiments::runs::Selection {
             validations,
             episodes: 20,
+            in_hierarchy,
         },
     }
 }
@@ -259,7 +264,7 @@ fn low_run(steps: usize, validations: usize) -> wisemove_experiments::runs::LowR
 fn a_low_run_keeps_its_best_validated_policy_and_resumes_without_redoing_validations() {
     use wisemove_experiments::runs::{self, SelectionRecord, SELECTION_FILE};
     let dir = tempfile::tempdir().unwrap();
-    let run = low_run(1_200, 4);
+    let run = low_run(1_200, 4, false);
     let summary = runs::train_low(dir.path(), &run, false, 500, &mut NoProgress).unwrap();
     let read = |d: &Path| -> SelectionRecord {
         serde_json::from_slice(&std::fs::read(d.join(SELECTION_FILE)).unwrap()).unwrap()
@@ -289,8 +294,14 @@ fn a_low_run_keeps_its_best_validated_policy_and_resumes_without_redoing_validat
     assert_eq!(policy(dir.path()), before);
     // without validation the last policy is kept and no selection file is written
     let last = tempfile::tempdir().unwrap();
-    let summary =
-        runs::train_low(last.path(), &low_run(1_200, 0), false, 500, &mut NoProgress).unwrap();
+    let summary = runs::train_low(
+        last.path(),
+        &low_run(1_200, 0, false),
+        false,
+        500,
+        &mut NoProgress,
+    )
+    .unwrap();
     assert_eq!(summary.kept, None);
     assert!(!last.path().join(SELECTION_FILE).exists());
 }
@@ -302,4 +313,22 @@ fn validation_points_are_evenly_spaced_and_end_at_the_run_end() {
     assert_eq!(validation_points(1_000, 0), vec![1_000]);
     assert_eq!(validation_points(3, 10), vec![1, 2, 3]);
     assert_eq!(validation_points(1_000_000, 10).len(), 10);
+}
+
+#[test]
+fn a_low_run_can_be_validated_in_the_programmed_hierarchy() {
+    use wisemove_experiments::runs::{self, SelectionRecord, SELECTION_FILE};
+    let dir = tempfile::tempdir().unwrap();
+    let mut run = low_run(600, 2, true);
+    run.selection.episodes = 4;
+    let summary = runs::train_low(dir.path(), &run, false, 500, &mut NoProgress).unwrap();
+    let record: SelectionRecord =
+        serde_json::from_slice(&std::fs::read(dir.path().join(SELECTION_FILE)).unwrap()).unwrap();
+    assert_eq!(record.validations.len(), 2);
+    // whole episodes of 4: success rates in quarters
+    for v in &record.validations {
+        assert_eq!((v.success * 4.0).fract(), 0.0, "{v:?}");
+    }
+    assert_eq!(summary.kept, record.kept);
+    assert!(record.kept.is_some());
 }

@@ -318,7 +318,7 @@ fn config<T: serde::de::DeserializeOwned + Default>(json: Option<&str>, what: &s
 /// released; returns a summary dict (`dir`, `steps`, `episodes`, `success_rate`,
 /// `policy`, `hierarchy`, `kept`). The directory holds what the CLI writes.
 #[pyfunction]
-#[pyo3(signature = (option=None, out=None, steps=None, seed=0, additional_ltl=true, scenario_json=None, config_json=None, resume=None, checkpoint_every=10_000, validations=10, validation_episodes=200))]
+#[pyo3(signature = (option=None, out=None, steps=None, seed=0, additional_ltl=true, scenario_json=None, config_json=None, resume=None, checkpoint_every=10_000, validations=10, validation_episodes=200, validate_in_hierarchy=false))]
 #[allow(clippy::too_many_arguments)]
 pub fn train_low<'py>(
     py: Python<'py>,
@@ -333,6 +333,7 @@ pub fn train_low<'py>(
     checkpoint_every: usize,
     validations: usize,
     validation_episodes: usize,
+    validate_in_hierarchy: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     if validations > 0 && validation_episodes == 0 {
         return Err(value_error(
@@ -363,6 +364,7 @@ pub fn train_low<'py>(
             selection: Selection {
                 validations,
                 episodes: validation_episodes,
+                in_hierarchy: validate_in_hierarchy,
             },
         };
         run.config.validate().map_err(value_error)?;
