@@ -77,7 +77,11 @@ fn the_planner_in_a_hierarchy_file_is_used_and_checked() {
         .args(["--episodes", "3", "--seed", "1", "--mcts-iterations", "0"])
         .output()
         .unwrap();
-    assert!(String::from_utf8_lossy(&o.stdout).contains("(0 iterations, depth 2"));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("with MCTS at 0 iterations (no search: the high-level policy's choices)"),
+        "{out}"
+    );
     write(r#"{"kind": "mcts", "max_depth": 0}"#);
     let o = wisemove()
         .args(["episode", "--hierarchy"])
