@@ -208,14 +208,17 @@ pub struct StartParams {
     /// off the lane's centre and turned: a high level hands these options over
     /// where the previous run ended, which is off-centre by up to the success
     /// tolerances (`aps.centre_tolerance`, `aps.parallel_tolerance`) after a
-    /// success and by more after a failure; a policy that only ever started centred
-    /// does not learn to come back, and drifts off the road over chained runs.
+    /// success; a policy that only ever started centred does not learn to come
+    /// back, and drifts off the road over chained runs.
     /// Default 0.5.
     pub off_centre: f64,
     /// An off-centre start's lateral offset is drawn uniformly within ± this, m.
-    /// Default 0.5.
+    /// Default 0.25 (`aps.centre_tolerance`: where a successful run may end; from
+    /// farther off, even the programmed policy cannot centre within KeepLane's one
+    /// second).
     pub off_centre_offset: f64,
-    /// ... its heading and its steering angle within ± this, rad. Default 0.1.
+    /// ... its heading and its steering angle within ± this, rad. Default 0.05
+    /// (`aps.parallel_tolerance`).
     pub off_centre_heading: f64,
     /// Follow starts this far behind its leader at least (bumper to bumper), m.
     /// Default 4.0.
@@ -292,8 +295,8 @@ impl Default for OptionParams {
                 keep_lane_crossing_steps: 20,
                 keep_lane_standstill: 0.2,
                 off_centre: 0.5,
-                off_centre_offset: 0.5,
-                off_centre_heading: 0.1,
+                off_centre_offset: 0.25,
+                off_centre_heading: 0.05,
                 follow_gap_min: 4.0,
                 follow_gap_max: 20.0,
                 change_lane_min_speed: 4.0,

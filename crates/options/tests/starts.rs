@@ -187,7 +187,7 @@ fn off_centre_starts_are_off_by_up_to_their_bounds_and_the_programmed_policy_rec
     let share = f64::from(off) / n as f64;
     assert!((0.35..=0.65).contains(&share), "{off} of {n} off-centre");
     assert!(
-        f64::from(successes) >= 0.9 * f64::from(off),
+        f64::from(successes) >= 0.97 * f64::from(off),
         "the programmed KeepLane recovered {successes} of {off} off-centre starts"
     );
 }
