@@ -160,7 +160,7 @@ fn off_centre_starts_are_off_by_up_to_their_bounds_and_the_programmed_policy_rec
     );
     let programmed = ProgrammedLowLevel::new(OptionKind::KeepLane, params.programmed.clone());
     let mut env = OptionEnv::new(OptionKind::KeepLane, Scenario::default(), params, true).unwrap();
-    let (mut off, mut successes) = (0, 0);
+    let (mut off, mut successes, mut failures) = (0, 0, Vec::new());
     for seed in 0..n {
         env.reset(seed).unwrap();
         let (nearest, theta, psi) = {
@@ -181,13 +181,20 @@ fn off_centre_starts_are_off_by_up_to_their_bounds_and_the_programmed_policy_rec
             off += 1;
             // the programmed KeepLane brings such a start back within the tolerances
             let end = run_option_episode(&mut env, &programmed, seed).unwrap();
-            successes += u32::from(end.termination == Some(Termination::Success));
+            match end.termination {
+                // its success, or the road's end reached on the way
+                Some(Termination::Success)
+                | Some(Termination::EpisodeEnded(wisemove_worlds::OutcomeKind::Success)) => {
+                    successes += 1
+                }
+                other => failures.push((seed, other)),
+            }
         }
     }
     let share = f64::from(off) / n as f64;
     assert!((0.35..=0.65).contains(&share), "{off} of {n} off-centre");
     assert!(
         f64::from(successes) >= 0.97 * f64::from(off),
-        "the programmed KeepLane recovered {successes} of {off} off-centre starts"
+        "the programmed KeepLane recovered {successes} of {off} off-centre starts: {failures:?}"
     );
 }
