@@ -6,7 +6,7 @@
 use std::path::Path;
 
 use wisemove_options::learned::{
-    write_policy, Activation, DenseMlp, PolicyError, PolicyMeta, FORMAT,
+    write_policy, Activation, DenseMlp, LearnedLowLevel, PolicyError, PolicyMeta, FORMAT,
 };
 use wisemove_options::OptionKind;
 use wisemove_rl::nn::{self, Mlp};
@@ -68,6 +68,13 @@ fn export(
         output_activation: file_activation(output),
     };
     Ok(write_policy(path, &meta, &net)?)
+}
+
+/// A trained DDPG agent's actor as `kind`'s low-level policy, in memory: what its
+/// policy file ([`export_ddpg_policy`]) would load as.
+pub fn ddpg_low_level(agent: &Ddpg, kind: OptionKind) -> Result<LearnedLowLevel, ExportError> {
+    let net = dense_mlp(&agent.actor, nn::Activation::Relu, nn::Activation::Tanh)?;
+    Ok(LearnedLowLevel::new(kind, net))
 }
 
 /// Writes a trained DDPG agent's actor as `kind`'s low-level policy file.

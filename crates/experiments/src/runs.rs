@@ -24,7 +24,6 @@ use wisemove_worlds::{Scenario, ScenarioError};
 
 use crate::driving::{HighLevelEnv, OptionContinuousEnv};
 use crate::export::{export_ddpg_policy, export_dqn_policy, ExportError};
-use wisemove_options::learned::LearnedLowLevel;
 use wisemove_rl::checkpoint::CheckpointError;
 use wisemove_rl::greedy::evaluate_ddpg;
 
@@ -86,7 +85,6 @@ pub struct Selection {
     pub episodes: usize,
     /// Validate on whole episodes of the programmed hierarchy with only this option
     /// learned, not on the option's own episodes. Default false.
-    #[serde(default)]
     pub in_hierarchy: bool,
 }
 
@@ -403,16 +401,11 @@ fn validate_in_hierarchy(
         what: kind.to_string(),
         message,
     };
-    let net = crate::export::dense_mlp(
-        &agent.actor,
-        wisemove_rl::nn::Activation::Relu,
-        wisemove_rl::nn::Activation::Tanh,
-    )
-    .map_err(|e| fail(e.to_string()))?;
+    let policy = crate::export::ddpg_low_level(agent, kind).map_err(|e| fail(e.to_string()))?;
     let mut config = HierarchyConfig::programmed();
     config.additional_ltl = run.additional_ltl;
     let mut hierarchy = Hierarchy::build(&config).map_err(|e| fail(e.to_string()))?;
-    hierarchy.low[kind.index()] = Some(Box::new(LearnedLowLevel::new(kind, net)));
+    hierarchy.low[kind.index()] = Some(Box::new(policy));
     let mut plan = EvalPlan::new(run.selection.episodes as u64, VALIDATION_SEED, 1);
     plan.batch = plan.episodes.clamp(1, 100);
     let report = evaluate_hierarchy(&hierarchy, scenario, &plan, &|_| {})
@@ -455,27 +448,30 @@ pub fn train_low(
         inner: progress,
         total: run.steps,
     };
-    let mut resume = resume;
-    let mut trained = None;
-    for point in validation_points(run.steps, run.selection.validations) {
-        if record.validations.iter().any(|v| v.step >= point) {
-            continue;
-        }
+    // the run trained to `total` steps, resuming its checkpoint if `resume`
+    let mut train_to = |total: usize, resume: bool| {
         let opts = TrainSettings {
-            total_steps: point,
+            total_steps: total,
             seed: run.seed,
             checkpoint_dir: Some(dir.join("checkpoint")),
             checkpoint_every,
             halt_after_checkpoint_at: None,
             schedule_steps: Some(run.steps),
         };
-        let stage =
-            train_ddpg(&mut task, &run.config, &opts, resume, &mut progress).map_err(|source| {
-                RunError::Train {
-                    what: format!("training {kind}"),
-                    source,
-                }
-            })?;
+        train_ddpg(&mut task, &run.config, &opts, resume, &mut progress).map_err(|source| {
+            RunError::Train {
+                what: format!("training {kind}"),
+                source,
+            }
+        })
+    };
+    let mut resume = resume;
+    let mut trained = None;
+    for point in validation_points(run.steps, run.selection.validations) {
+        if record.validations.iter().any(|v| v.step >= point) {
+            continue;
+        }
+        let stage = train_to(point, resume)?;
         resume = true;
         let keep = if run.selection.validations == 0 {
             None
@@ -516,24 +512,7 @@ pub fn train_low(
     // a resumed run whose every point is validated: the metrics are the checkpoint's
     let trained = match trained {
         Some(t) => t,
-        None => train_ddpg(
-            &mut task,
-            &run.config,
-            &TrainSettings {
-                total_steps: run.steps,
-                seed: run.seed,
-                checkpoint_dir: Some(dir.join("checkpoint")),
-                checkpoint_every,
-                halt_after_checkpoint_at: None,
-                schedule_steps: Some(run.steps),
-            },
-            true,
-            &mut progress,
-        )
-        .map_err(|source| RunError::Train {
-            what: format!("training {kind}"),
-            source,
-        })?,
+        None => train_to(run.steps, true)?,
     };
     crate::plot::write_metrics(&trained.metrics, dir).map_err(|source| RunError::Metrics {
         dir: dir.to_path_buf(),
