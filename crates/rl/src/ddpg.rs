@@ -5,6 +5,14 @@
 //! The actor outputs `tanh` actions in [-1, 1]ᵈ; they are scaled affinely to the
 //! environment's bounds only when sent to it, so noise, replay and critic all work in
 //! the normalised space.
+//!
+//! Three corrections of TD3 (Fujimoto et al. 2018, "Addressing function
+//! approximation error in actor-critic methods") are switches of [`DdpgConfig`],
+//! all off by default (plain DDPG): `twin_critics` (clipped double Q: two critics,
+//! the TD target takes the smaller of their target values; the actor follows the
+//! first), `policy_delay` (the actor and the target networks move once every k
+//! critic steps) and `target_noise` (target policy smoothing: clipped Gaussian
+//! noise on the target action).
 
 use std::path::Path;
 
@@ -16,7 +24,7 @@ use crate::checkpoint::{self, Checkpoint};
 use crate::env::{ContinuousEnv, EnvStep};
 use crate::error::TrainError;
 use crate::nn::{Activation, Adam, AdamConfig, Mlp, Tape};
-use crate::noise::{Noise, NoiseConfig};
+use crate::noise::{standard_normal, Noise, NoiseConfig};
 use crate::offpolicy::{self, LoopState, Losses, OffPolicy, Progress, TrainSettings, Trained};
 use crate::replay::{Batch, ReplayBuffer, Transition};
 
@@ -51,6 +59,26 @@ pub struct DdpgConfig {
     /// last step, to this fraction of their start; `null` keeps them constant.
     /// Default none.
     pub lr_end_fraction: Option<f32>,
+    /// Clipped double Q (TD3): a second critic, and TD targets from the smaller of
+    /// the two target critics. Default false.
+    pub twin_critics: bool,
+    /// The actor and the target networks are updated once every this many critic
+    /// steps (TD3's delayed policy update; 1 updates them on every step). Default 1.
+    pub policy_delay: usize,
+    /// Target policy smoothing (TD3): noise added to the target actor's action in
+    /// the TD target; `null` for none. Default none.
+    pub target_noise: Option<TargetNoise>,
+}
+
+/// Target policy smoothing: `clip(N(0, sigma²), -clip, clip)` per action
+/// component, in the normalised action space, the sum clipped to [-1, 1].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetNoise {
+    /// Standard deviation.
+    pub sigma: f32,
+    /// Bound of the noise's magnitude.
+    pub clip: f32,
 }
 
 impl Default for DdpgConfig {
@@ -68,6 +96,9 @@ impl Default for DdpgConfig {
             noise: NoiseConfig::default(),
             final_layer_init: Some(3e-3),
             lr_end_fraction: None,
+            twin_critics: false,
+            policy_delay: 1,
+            target_noise: None,
         }
     }
 }
@@ -100,6 +131,14 @@ impl DdpgConfig {
         {
             return bad("lr_end_fraction", "must be in [0, 1]");
         }
+        if self.policy_delay == 0 {
+            return bad("policy_delay", "must be at least 1");
+        }
+        if let Some(n) = self.target_noise {
+            if !(n.sigma.is_finite() && n.sigma >= 0.0 && n.clip.is_finite() && n.clip >= 0.0) {
+                return bad("target_noise", "sigma and clip must be finite and non-negative");
+            }
+        }
         Ok(())
     }
 }
@@ -121,10 +160,23 @@ pub struct Ddpg {
     critic_target: Mlp,
     actor_opt: Adam,
     critic_opt: Adam,
+    /// The second critic of `twin_critics`.
+    twin: Option<Box<TwinCritic>>,
     replay: ReplayBuffer,
     noise: Noise,
     batch: Batch,
     work: Work,
+}
+
+/// The second critic of clipped double Q, with its target, optimiser and buffers.
+#[derive(Debug, Clone)]
+struct TwinCritic {
+    critic: Mlp,
+    target: Mlp,
+    opt: Adam,
+    tape: Tape,
+    target_tape: Tape,
+    grads: Vec<f32>,
 }
 
 /// Buffers of the update and of acting, reused (nothing is allocated per step).
@@ -138,6 +190,10 @@ struct Work {
     act_tape: Tape,
     /// `batch × (obs + act)`: critic inputs.
     sa: Vec<f32>,
+    /// The target actor's actions on the next states (smoothed when configured).
+    next_act: Vec<f32>,
+    /// Target policy smoothing noise of the minibatch, `batch × act`.
+    target_eps: Vec<f32>,
     /// TD targets.
     y: Vec<f32>,
     /// Gradient of a loss with respect to the critic's output.
@@ -217,11 +273,33 @@ impl Ddpg {
             config.final_layer_init,
             rng,
         )?;
+        // Drawn after the first critic, so that plain DDPG's initial weights are what
+        // they were before the twin existed.
+        let twin = if config.twin_critics {
+            let c = Mlp::new(
+                &sizes(obs_dim + act_dim, 1),
+                Activation::Relu,
+                Activation::Identity,
+                config.final_layer_init,
+                rng,
+            )?;
+            Some(Box::new(TwinCritic {
+                target: c.clone(),
+                opt: Adam::new(c.params().len(), config.critic_adam),
+                grads: vec![0.0; c.params().len()],
+                tape: Tape::default(),
+                target_tape: Tape::default(),
+                critic: c,
+            }))
+        } else {
+            None
+        };
         Ok(Self {
             actor_target: actor.clone(),
             critic_target: critic.clone(),
             actor_opt: Adam::new(actor.params().len(), config.actor_adam),
             critic_opt: Adam::new(critic.params().len(), config.critic_adam),
+            twin,
             replay: ReplayBuffer::new(config.buffer_capacity, obs_dim, act_dim),
             noise: Noise::new(config.noise, act_dim),
             batch: Batch::default(),
@@ -259,6 +337,12 @@ impl Ddpg {
     pub fn update(&mut self, rng: &mut impl Rng) -> Result<Losses, TrainError> {
         self.replay
             .sample(self.config.batch_size, rng, &mut self.batch);
+        let eps = &mut self.work.target_eps;
+        eps.clear();
+        if let Some(n) = self.config.target_noise {
+            let len = self.batch.size * self.act_dim;
+            eps.extend((0..len).map(|_| (n.sigma * standard_normal(rng)).clamp(-n.clip, n.clip)));
+        }
         Ok(self.update_on_batch())
     }
 
@@ -271,6 +355,8 @@ impl Ddpg {
             actor_tape,
             critic_tape,
             target_tape,
+            next_act,
+            target_eps,
             sa,
             y,
             dq,
@@ -281,14 +367,23 @@ impl Ddpg {
             ..
         } = &mut self.work;
 
-        // Critic target: r + γ (1 - terminated) Q'(s', μ'(s')).
-        let next_act = self.actor_target.forward(&batch.next_obs, b, target_tape);
+        // Critic target: r + γ (1 - terminated) Q'(s', μ'(s')); with smoothing
+        // μ'(s') + ε, with twin critics the smaller of Q'₁ and Q'₂.
+        next_act.clear();
+        next_act.extend_from_slice(self.actor_target.forward(&batch.next_obs, b, target_tape));
+        for (a, e) in next_act.iter_mut().zip(target_eps.iter()) {
+            *a = (*a + e).clamp(-1.0, 1.0);
+        }
         concat_rows(&batch.next_obs, next_act, (od, ad), sa);
-        let q_next = self.critic_target.forward(sa, b, target_tape);
         y.clear();
-        y.extend(
-            (0..b).map(|i| batch.rewards[i] + gamma * (1.0 - batch.terminated[i]) * q_next[i]),
-        );
+        y.extend_from_slice(self.critic_target.forward(sa, b, target_tape));
+        if let Some(t) = self.twin.as_deref_mut() {
+            let q2 = t.target.forward(sa, b, &mut t.target_tape);
+            y.iter_mut().zip(q2).for_each(|(q, q2)| *q = q.min(*q2));
+        }
+        for (i, q_next) in y.iter_mut().enumerate() {
+            *q_next = batch.rewards[i] + gamma * (1.0 - batch.terminated[i]) * *q_next;
+        }
 
         // Critic loss: mean (Q(s, a) - y)²; its gradient 2 (Q - y) / B.
         concat_rows(&batch.obs, &batch.actions, (od, ad), sa);
@@ -308,6 +403,25 @@ impl Ddpg {
         self.critic
             .backward(critic_tape, dq, Some(critic_grads), None);
         self.critic_opt.step(self.critic.params_mut(), critic_grads);
+        if let Some(t) = self.twin.as_deref_mut() {
+            let q2 = t.critic.forward(sa, b, &mut t.tape);
+            dq.clear();
+            dq.extend(
+                q2.iter()
+                    .zip(y.iter())
+                    .map(|(q, y)| 2.0 * (q - y) / b as f32),
+            );
+            t.critic.backward(&mut t.tape, dq, Some(&mut t.grads), None);
+            t.opt.step(t.critic.params_mut(), &mut t.grads);
+        }
+        // The delayed policy update: the actor and the targets move on every
+        // `policy_delay`-th critic step only.
+        if self.critic_opt.t % self.config.policy_delay as u64 != 0 {
+            return Losses {
+                value: critic_loss,
+                policy: None,
+            };
+        }
 
         // Actor loss: -mean Q(s, μ(s)) through the updated critic, differentiated
         // into the actor's parameters only.
@@ -332,6 +446,9 @@ impl Ddpg {
             .soft_update_from(&self.actor, self.config.tau);
         self.critic_target
             .soft_update_from(&self.critic, self.config.tau);
+        if let Some(t) = self.twin.as_deref_mut() {
+            t.target.soft_update_from(&t.critic, self.config.tau);
+        }
         Losses {
             value: critic_loss,
             policy: Some(actor_loss),
@@ -346,6 +463,11 @@ impl Ddpg {
         self.critic_target.export("critic_target", &mut t)?;
         self.actor_opt.export("adam.actor", &mut t);
         self.critic_opt.export("adam.critic", &mut t);
+        if let Some(tw) = self.twin.as_deref() {
+            tw.critic.export("critic2", &mut t)?;
+            tw.target.export("critic2_target", &mut t)?;
+            tw.opt.export("adam.critic2", &mut t);
+        }
         Ok(t)
     }
 
@@ -377,6 +499,12 @@ impl Ddpg {
         let (ta, tc) = (r.state.actor_adam_t, r.state.critic_adam_t);
         agent.actor_opt.import("adam.actor", ta, ckpt, dir)?;
         agent.critic_opt.import("adam.critic", tc, ckpt, dir)?;
+        if let Some(tw) = agent.twin.as_deref_mut() {
+            tw.critic.import("critic2", ckpt, dir)?;
+            tw.target.import("critic2_target", ckpt, dir)?;
+            // the twin steps with the first critic, so it shares its count
+            tw.opt.import("adam.critic2", tc, ckpt, dir)?;
+        }
         agent.replay = r.take_replay(agent.config.buffer_capacity, (obs_dim, act_dim))?;
         agent.noise = r.state.noise;
         let mut run = r.state.run;
@@ -463,6 +591,9 @@ impl<E: ContinuousEnv + ?Sized> OffPolicy for DdpgOn<'_, E> {
             offpolicy::linear_schedule(c.actor_adam.lr, end(c.actor_adam.lr), step, span);
         agent.critic_opt.config.lr =
             offpolicy::linear_schedule(c.critic_adam.lr, end(c.critic_adam.lr), step, span);
+        if let Some(t) = agent.twin.as_deref_mut() {
+            t.opt.config.lr = agent.critic_opt.config.lr;
+        }
         let mut last = None;
         for _ in 0..agent.config.gradient_steps {
             last = Some(agent.update(rng)?);
@@ -665,6 +796,114 @@ mod tests {
                 1e-5,
             );
         }
+    }
+
+    /// An agent on 3-d observations and 1-d actions with a few random transitions.
+    fn filled(config: DdpgConfig, rng: &mut ChaCha8Rng) -> Ddpg {
+        let mut agent = Ddpg::new(config, 3, 1, (vec![-2.0], vec![2.0]), rng).unwrap();
+        for i in 0..100 {
+            let o: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let n: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..1.0)).collect();
+            agent.replay.push(Transition {
+                obs: &o,
+                action: &[rng.random_range(-1.0..1.0)],
+                reward: rng.random_range(-5.0..0.0),
+                next_obs: &n,
+                terminated: i % 7 == 0,
+                truncated: false,
+                next_mask: 0,
+            });
+        }
+        agent
+    }
+
+    /// With twin critics the TD target takes the smaller target critic: the first
+    /// critic's loss equals the mean squared error against exactly that target, and
+    /// both critics learn.
+    #[test]
+    fn twin_critics_take_the_smaller_target_value() {
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        // fan-in initial weights: critics that differ by more than a few 1e-3
+        let config = DdpgConfig {
+            twin_critics: true,
+            final_layer_init: None,
+            ..DdpgConfig::default()
+        };
+        let mut agent = filled(config.clone(), &mut rng);
+        agent.replay.sample(config.batch_size, &mut rng, &mut agent.batch);
+        let batch = agent.batch.clone();
+        let b = batch.size;
+        let mut tape = Tape::default();
+        let mut sa = Vec::new();
+        let next_act = agent.actor_target.forward(&batch.next_obs, b, &mut tape).to_vec();
+        concat_rows(&batch.next_obs, &next_act, (3, 1), &mut sa);
+        let q1 = agent.critic_target.forward(&sa, b, &mut tape).to_vec();
+        // shift the twin target's output bias onto the first's mean, so that each
+        // is the smaller one on part of the batch
+        let mean = |q: &[f32]| q.iter().sum::<f32>() / q.len() as f32;
+        let twin = agent.twin.as_deref_mut().unwrap();
+        let q2 = twin.target.forward(&sa, b, &mut tape).to_vec();
+        *twin.target.params_mut().last_mut().unwrap() += mean(&q1) - mean(&q2);
+        let twin = twin.clone();
+        let q2 = twin.target.forward(&sa, b, &mut tape).to_vec();
+        assert!(
+            q1.iter().zip(&q2).any(|(a, b)| a < b) && q1.iter().zip(&q2).any(|(a, b)| a > b),
+            "the two critics differ both ways, so the minimum matters"
+        );
+        concat_rows(&batch.obs, &batch.actions, (3, 1), &mut sa);
+        let q = agent.critic.forward(&sa, b, &mut tape).to_vec();
+        let want: f32 = (0..b)
+            .map(|i| {
+                let y = batch.rewards[i]
+                    + config.gamma * (1.0 - batch.terminated[i]) * q1[i].min(q2[i]);
+                (q[i] - y) * (q[i] - y)
+            })
+            .sum::<f32>()
+            / b as f32;
+        let losses = agent.update_on_batch();
+        assert!((losses.value - want).abs() < 1e-5, "{} vs {want}", losses.value);
+        let after = agent.twin.as_deref().unwrap();
+        assert_ne!(after.critic.params(), twin.critic.params(), "the twin learns");
+        assert_ne!(after.target.params(), twin.target.params(), "its target follows");
+    }
+
+    /// With `policy_delay: 2` the actor and the targets move on every second update
+    /// only, the critic on every one; the smoothing noise stays within its clip.
+    #[test]
+    fn the_policy_update_is_delayed_and_the_target_noise_clipped() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let noise = TargetNoise {
+            sigma: 0.5,
+            clip: 0.1,
+        };
+        let config = DdpgConfig {
+            policy_delay: 2,
+            target_noise: Some(noise),
+            ..DdpgConfig::default()
+        };
+        let mut agent = filled(config, &mut rng);
+        for k in 1..=4 {
+            let (actor, target, critic) = (
+                agent.actor.params().to_vec(),
+                agent.critic_target.params().to_vec(),
+                agent.critic.params().to_vec(),
+            );
+            let losses = agent.update(&mut rng).unwrap();
+            assert_ne!(agent.critic.params(), &critic[..], "update {k}: critic");
+            let moved = agent.actor.params() != &actor[..];
+            assert_eq!(moved, k % 2 == 0, "update {k}: actor");
+            assert_eq!(agent.critic_target.params() != &target[..], k % 2 == 0);
+            assert_eq!(losses.policy.is_some(), k % 2 == 0);
+            let eps = &agent.work.target_eps;
+            assert_eq!(eps.len(), agent.batch.size);
+            assert!(eps.iter().all(|e| e.abs() <= noise.clip));
+            assert!(eps.iter().any(|e| e.abs() == noise.clip), "sigma ≫ clip: some clip");
+        }
+        let bad = DdpgConfig {
+            policy_delay: 0,
+            ..DdpgConfig::default()
+        };
+        assert!(bad.validate().unwrap_err().to_string().contains("policy_delay"));
     }
 
     /// The learning rates fall linearly from the warm-up's end to the run's last

@@ -57,11 +57,30 @@ fn assert_same_checkpoints(a: &Path, b: &Path) {
 
 #[test]
 fn ddpg_resumed_run_matches_uninterrupted_run_bit_for_bit() {
+    ddpg_resume_matches(small_ddpg());
+}
+
+/// The TD3 switches add a second critic (and its optimiser) to the checkpoint and a
+/// smoothing draw to every update: a resumed run still matches, bit for bit.
+#[test]
+fn ddpg_with_the_td3_switches_resumes_bit_for_bit() {
+    ddpg_resume_matches(DdpgConfig {
+        twin_critics: true,
+        policy_delay: 2,
+        target_noise: Some(wisemove_rl::ddpg::TargetNoise {
+            sigma: 0.2,
+            clip: 0.5,
+        }),
+        ..small_ddpg()
+    });
+}
+
+fn ddpg_resume_matches(config: DdpgConfig) {
     let tmp = tempfile::tempdir().unwrap();
     let (straight, killed) = (tmp.path().join("straight"), tmp.path().join("killed"));
     let a = train_ddpg(
         &mut Pendulum::new(),
-        &small_ddpg(),
+        &config,
         &opts(&straight, None),
         false,
         &mut NoProgress,
@@ -71,7 +90,7 @@ fn ddpg_resumed_run_matches_uninterrupted_run_bit_for_bit() {
 
     let half = train_ddpg(
         &mut Pendulum::new(),
-        &small_ddpg(),
+        &config,
         &opts(&killed, Some(600)),
         false,
         &mut NoProgress,
@@ -83,7 +102,7 @@ fn ddpg_resumed_run_matches_uninterrupted_run_bit_for_bit() {
     // Fresh environment and agent, everything from disk; the config passed is ignored.
     let other = DdpgConfig {
         gamma: 0.5,
-        ..small_ddpg()
+        ..config.clone()
     };
     let b = train_ddpg(
         &mut Pendulum::new(),

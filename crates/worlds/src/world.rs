@@ -441,7 +441,9 @@ impl World {
     /// the drivers' safe envelope (an other vehicle too fast to stop before its line or
     /// too close to the one ahead; see `drivers::safe_start_speed`) is accepted, but its
     /// driver then brakes as hard as it can and may not avoid a collision. An other
-    /// vehicle placed past its intersection entry line counts as cleared to go.
+    /// vehicle placed past its intersection entry line counts as cleared to go; so
+    /// does the ego: with its front past the entry line it counts as having entered
+    /// the stop region, stopped there and entered the intersection (the latched APs).
     pub fn place(
         &mut self,
         ego: VehicleState,
@@ -519,7 +521,17 @@ impl World {
             acc: 0.0,
             psi_dot: 0.0,
         };
-        self.latches = Latches::default();
+        // An ego whose front is already past the intersection's entry line came
+        // through the all-way stop the way the rules ask: it entered the stop region,
+        // stopped there and entered the intersection. Without this a hand-placed start
+        // beyond the intersection would carry latches no driven episode can have.
+        let front = Obb::of_vehicle(&ego, &scenario.vehicle).front().0;
+        let through = front > self.road.entry();
+        self.latches = Latches {
+            has_entered_stop_region: through,
+            has_stopped_in_stop_region: through,
+            has_entered_intersection: through,
+        };
         self.queue.clear();
         self.outcome = None;
         self.n_others = others.len();

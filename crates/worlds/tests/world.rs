@@ -189,6 +189,32 @@ fn intersection_aps_on_hand_placed_states() {
 }
 
 #[test]
+fn an_ego_placed_past_the_entry_line_came_through_the_stop() {
+    // beyond the intersection: it entered the stop region, stopped and crossed
+    let w = aps_of(ego_at(Lane::Left, 20.0, 8.0), &[]);
+    assert!(!w.ap(Ap::InStopRegion) && !w.ap(Ap::InIntersection));
+    assert!(w.ap(Ap::HasEnteredStopRegion) && w.ap(Ap::HasStoppedInStopRegion));
+    assert!(w.ap(Ap::HasEnteredIntersection));
+    // its front just over the entry line, moving: the same
+    let w = aps_of(ego_at(Lane::Right, -3.9, 3.0), &[]);
+    assert!(w.ap(Ap::HasStoppedInStopRegion) && w.ap(Ap::HasEnteredIntersection));
+    // in the stop region, moving: nothing latched yet but the region's entry
+    let w = aps_of(ego_at(Lane::Right, -4.1, 3.0), &[]);
+    assert!(w.ap(Ap::HasEnteredStopRegion) && !w.ap(Ap::HasStoppedInStopRegion));
+    assert!(!w.ap(Ap::HasEnteredIntersection));
+    // and the traffic rules hold on driving on from there
+    let mut w = world(ego_at(Lane::Left, 20.0, 8.0), &[]);
+    for _ in 0..20 {
+        w.step(Action {
+            acc: 0.0,
+            psi_dot: 0.0,
+        })
+        .unwrap();
+    }
+    assert_eq!(w.outcome(), None, "{:?}", w.outcome());
+}
+
+#[test]
 fn priority_ap_follows_the_queue() {
     // the other stopped first; the ego stops a few steps later behind it in the queue
     let mut w = world(
