@@ -34,7 +34,8 @@ use crate::replay::{Batch, ReplayBuffer, Transition};
 pub struct DdpgConfig {
     /// Hidden layer widths of actor and critic. Default `[64, 64]`.
     pub hidden: Vec<usize>,
-    /// Actor optimiser. Default Adam, lr 1e-3.
+    /// Actor optimiser. Default Adam, lr 1e-4 (the DDPG paper's; ten times the
+    /// critic's step made the driving options' late collapses more frequent).
     pub actor_adam: AdamConfig,
     /// Critic optimiser. Default Adam, lr 1e-3.
     pub critic_adam: AdamConfig,
@@ -85,7 +86,10 @@ impl Default for DdpgConfig {
     fn default() -> Self {
         Self {
             hidden: vec![64, 64],
-            actor_adam: AdamConfig::default(),
+            actor_adam: AdamConfig {
+                lr: 1e-4,
+                ..AdamConfig::default()
+            },
             critic_adam: AdamConfig::default(),
             gamma: 0.99,
             tau: 0.005,
