@@ -140,7 +140,10 @@ impl DdpgConfig {
         }
         if let Some(n) = self.target_noise {
             if !(n.sigma.is_finite() && n.sigma >= 0.0 && n.clip.is_finite() && n.clip >= 0.0) {
-                return bad("target_noise", "sigma and clip must be finite and non-negative");
+                return bad(
+                    "target_noise",
+                    "sigma and clip must be finite and non-negative",
+                );
             }
         }
         Ok(())
@@ -834,12 +837,17 @@ mod tests {
             ..DdpgConfig::default()
         };
         let mut agent = filled(config.clone(), &mut rng);
-        agent.replay.sample(config.batch_size, &mut rng, &mut agent.batch);
+        agent
+            .replay
+            .sample(config.batch_size, &mut rng, &mut agent.batch);
         let batch = agent.batch.clone();
         let b = batch.size;
         let mut tape = Tape::default();
         let mut sa = Vec::new();
-        let next_act = agent.actor_target.forward(&batch.next_obs, b, &mut tape).to_vec();
+        let next_act = agent
+            .actor_target
+            .forward(&batch.next_obs, b, &mut tape)
+            .to_vec();
         concat_rows(&batch.next_obs, &next_act, (3, 1), &mut sa);
         let q1 = agent.critic_target.forward(&sa, b, &mut tape).to_vec();
         // shift the twin target's output bias onto the first's mean, so that each
@@ -865,10 +873,22 @@ mod tests {
             .sum::<f32>()
             / b as f32;
         let losses = agent.update_on_batch();
-        assert!((losses.value - want).abs() < 1e-5, "{} vs {want}", losses.value);
+        assert!(
+            (losses.value - want).abs() < 1e-5,
+            "{} vs {want}",
+            losses.value
+        );
         let after = agent.twin.as_deref().unwrap();
-        assert_ne!(after.critic.params(), twin.critic.params(), "the twin learns");
-        assert_ne!(after.target.params(), twin.target.params(), "its target follows");
+        assert_ne!(
+            after.critic.params(),
+            twin.critic.params(),
+            "the twin learns"
+        );
+        assert_ne!(
+            after.target.params(),
+            twin.target.params(),
+            "its target follows"
+        );
     }
 
     /// With `policy_delay: 2` the actor and the targets move on every second update
@@ -901,13 +921,20 @@ mod tests {
             let eps = &agent.work.target_eps;
             assert_eq!(eps.len(), agent.batch.size);
             assert!(eps.iter().all(|e| e.abs() <= noise.clip));
-            assert!(eps.iter().any(|e| e.abs() == noise.clip), "sigma ≫ clip: some clip");
+            assert!(
+                eps.iter().any(|e| e.abs() == noise.clip),
+                "sigma ≫ clip: some clip"
+            );
         }
         let bad = DdpgConfig {
             policy_delay: 0,
             ..DdpgConfig::default()
         };
-        assert!(bad.validate().unwrap_err().to_string().contains("policy_delay"));
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("policy_delay"));
     }
 
     /// The learning rates fall linearly from the warm-up's end to the run's last
