@@ -34,8 +34,9 @@ use crate::replay::{Batch, ReplayBuffer, Transition};
 pub struct DdpgConfig {
     /// Hidden layer widths of actor and critic. Default `[64, 64]`.
     pub hidden: Vec<usize>,
-    /// Actor optimiser. Default Adam, lr 1e-4 (the DDPG paper's; ten times the
-    /// critic's step made the driving options' late collapses more frequent).
+    /// Actor optimiser. Default Adam, lr 1e-4, the DDPG paper's, a tenth of the
+    /// critic's (with 1e-3 the learned KeepLane lost 15 points of success in the
+    /// hierarchy: docs/learners.md, "Third round").
     pub actor_adam: AdamConfig,
     /// Critic optimiser. Default Adam, lr 1e-3.
     pub critic_adam: AdamConfig,
