@@ -95,6 +95,12 @@ pub struct LowLevelRewards {
     /// Per-step weight of the mean squared input, each input scaled by its bound, 1.
     /// Default 0.005.
     pub comfort: f64,
+    /// Per-step weight of |steering angle| / its bound, 1. Default 0.1. Nothing else
+    /// prices the wheels' angle while the ego stands: a learned Wait turned them to
+    /// the stop while it waited and drove off turned, handing the next option a
+    /// heading error of 0.2–0.5 rad (docs/learners.md, "Third round"). At the few
+    /// hundredths of a radian lane keeping needs it costs a few thousandths a step.
+    pub steering: f64,
     /// The reference speeds stay this far below the speed limit, m/s. Default 1.0.
     pub speed_margin: f64,
     /// KeepLane's `speed` weight, 1. Default 0.2 (ten times the others': KeepLane's
@@ -259,6 +265,7 @@ impl Default for OptionParams {
                 change_lane_lane: 0.02,
                 change_lane_heading: 0.02,
                 comfort: 0.005,
+                steering: 0.1,
                 speed_margin: 1.0,
                 keep_lane_speed: 0.2,
                 over_speed: 2.0,
@@ -401,6 +408,7 @@ impl OptionParams {
             ("rewards.change_lane_lane", r.change_lane_lane),
             ("rewards.change_lane_heading", r.change_lane_heading),
             ("rewards.comfort", r.comfort),
+            ("rewards.steering", r.steering),
         ] {
             check(field, v, v >= 0.0, "must be non-negative")?;
         }

@@ -2,9 +2,9 @@
 //! terminal reward (weights in [`crate::params::LowLevelRewards`]).
 //!
 //! Shaping, on every step: `−(w_speed·|v − v_ref|/v_limit + w_lane·|y − y_target|/
-//! lane_width + w_heading·|θ|/π + w_comfort·((a/a_max)² + (ψ̇/ψ̇_max)²)/2)`, on the
-//! state after the step and the input applied (ChangeLane with its own lane and
-//! heading weights). Terminal: `success` on success,
+//! lane_width + w_heading·|θ|/π + w_steering·|ψ|/ψ_max + w_comfort·((a/a_max)² +
+//! (ψ̇/ψ̇_max)²)/2)`, on the state after the step and the input applied (ChangeLane
+//! with its own lane and heading weights). Terminal: `success` on success,
 //! `failure` on a collision, a traffic-rule violation or a violated precondition,
 //! nothing on a timeout or when the world's episode ended otherwise (an
 //! additional-LTL violation is paid by its property's own reward).
@@ -63,6 +63,7 @@ pub fn shaping(kind: OptionKind, world: &World, w: &LowLevelRewards) -> f64 {
     let lane_error =
         (world.ego_body().cy - road.lane_centre(world.target_lane())).abs() / road.lane_width;
     let heading_error = wrap_angle(ego.theta).abs() / std::f64::consts::PI;
+    let steering = ego.psi.abs() / v.max_steering;
     let a = world.last_action();
     let comfort = ((a.acc / v.max_acceleration.max(v.max_braking)).powi(2)
         + (a.psi_dot / v.max_steering_rate).powi(2))
@@ -76,6 +77,7 @@ pub fn shaping(kind: OptionKind, world: &World, w: &LowLevelRewards) -> f64 {
         + w.over_speed * over_speed
         + lane * lane_error
         + heading * heading_error
+        + w.steering * steering
         + w.comfort * comfort)
 }
 
@@ -145,6 +147,26 @@ mod tests {
             shaping(OptionKind::KeepLane, &centred, &w) - shaping(OptionKind::KeepLane, &off, &w);
         let lane_width = off.road().lane_width;
         assert!((cost - w.lane * 0.5 / lane_width).abs() < 1e-9, "{cost}");
+    }
+
+    /// Turned wheels cost in proportion to their angle, also at a standstill (where
+    /// no other term sees them), and for every option.
+    #[test]
+    fn turned_wheels_cost_even_at_a_standstill() {
+        let w = OptionParams::default().rewards;
+        let sc = Scenario::default();
+        let at = |psi: f64| {
+            let mut world = World::new(sc.clone()).unwrap();
+            let mut ego = state_in_lane(&sc, Route::Horizontal, Lane::Right, -7.0, 0.0);
+            ego.psi = psi;
+            world.place(ego, &[], 0).unwrap();
+            world
+        };
+        let (straight, turned) = (at(0.0), at(-sc.vehicle.max_steering / 2.0));
+        for kind in OptionKind::ALL {
+            let cost = shaping(kind, &straight, &w) - shaping(kind, &turned, &w);
+            assert!((cost - w.steering / 2.0).abs() < 1e-9, "{kind}: {cost}");
+        }
     }
 
     #[test]
