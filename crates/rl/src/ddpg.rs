@@ -274,23 +274,20 @@ impl Ddpg {
             config.final_layer_init,
             rng,
         )?;
-        let critic = Mlp::new(
-            &sizes(obs_dim + act_dim, 1),
-            Activation::Relu,
-            Activation::Identity,
-            config.final_layer_init,
-            rng,
-        )?;
-        // Drawn after the first critic, so that plain DDPG's initial weights are what
-        // they were before the twin existed.
-        let twin = if config.twin_critics {
-            let c = Mlp::new(
+        let new_critic = |rng: &mut _| {
+            Mlp::new(
                 &sizes(obs_dim + act_dim, 1),
                 Activation::Relu,
                 Activation::Identity,
                 config.final_layer_init,
                 rng,
-            )?;
+            )
+        };
+        let critic = new_critic(&mut *rng)?;
+        // Drawn after the first critic, so that plain DDPG's initial weights are what
+        // they were before the twin existed.
+        let twin = if config.twin_critics {
+            let c = new_critic(&mut *rng)?;
             Some(Box::new(TwinCritic {
                 target: c.clone(),
                 opt: Adam::new(c.params().len(), config.critic_adam),
@@ -702,16 +699,10 @@ mod tests {
         }
     }
 
-    /// Three updates of the agent against the same updates written with candle
-    /// autograd and `candle_nn::AdamW` (the implementation before the hand-written
-    /// passes), on the same minibatches: all four networks agree after each.
-    #[test]
-    fn updates_equal_candle_autograd_and_adamw() {
-        crate::nn::use_single_thread_matmul();
-        let mut rng = ChaCha8Rng::seed_from_u64(5);
-        let config = DdpgConfig::default();
-        let mut agent = Ddpg::new(config.clone(), 3, 1, (vec![-2.0], vec![2.0]), &mut rng).unwrap();
-        for i in 0..300 {
+    /// An agent on 3-d observations and 1-d actions with `count` random transitions.
+    fn filled(config: DdpgConfig, count: usize, rng: &mut ChaCha8Rng) -> Ddpg {
+        let mut agent = Ddpg::new(config, 3, 1, (vec![-2.0], vec![2.0]), rng).unwrap();
+        for i in 0..count {
             let o: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..1.0)).collect();
             let n: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..1.0)).collect();
             agent.replay.push(Transition {
@@ -724,6 +715,18 @@ mod tests {
                 next_mask: 0,
             });
         }
+        agent
+    }
+
+    /// Three updates of the agent against the same updates written with candle
+    /// autograd and `candle_nn::AdamW` (the implementation before the hand-written
+    /// passes), on the same minibatches: all four networks agree after each.
+    #[test]
+    fn updates_equal_candle_autograd_and_adamw() {
+        crate::nn::use_single_thread_matmul();
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let config = DdpgConfig::default();
+        let mut agent = filled(config.clone(), 300, &mut rng);
         let (actor, critic) = (candle_vars(&agent.actor), candle_vars(&agent.critic));
         let (actor_t, critic_t) = (
             candle_vars(&agent.actor_target),
@@ -806,25 +809,6 @@ mod tests {
         }
     }
 
-    /// An agent on 3-d observations and 1-d actions with a few random transitions.
-    fn filled(config: DdpgConfig, rng: &mut ChaCha8Rng) -> Ddpg {
-        let mut agent = Ddpg::new(config, 3, 1, (vec![-2.0], vec![2.0]), rng).unwrap();
-        for i in 0..100 {
-            let o: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..1.0)).collect();
-            let n: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..1.0)).collect();
-            agent.replay.push(Transition {
-                obs: &o,
-                action: &[rng.random_range(-1.0..1.0)],
-                reward: rng.random_range(-5.0..0.0),
-                next_obs: &n,
-                terminated: i % 7 == 0,
-                truncated: false,
-                next_mask: 0,
-            });
-        }
-        agent
-    }
-
     /// With twin critics the TD target takes the smaller target critic: the first
     /// critic's loss equals the mean squared error against exactly that target, and
     /// both critics learn.
@@ -837,7 +821,7 @@ mod tests {
             final_layer_init: None,
             ..DdpgConfig::default()
         };
-        let mut agent = filled(config.clone(), &mut rng);
+        let mut agent = filled(config.clone(), 100, &mut rng);
         agent
             .replay
             .sample(config.batch_size, &mut rng, &mut agent.batch);
@@ -906,7 +890,7 @@ mod tests {
             target_noise: Some(noise),
             ..DdpgConfig::default()
         };
-        let mut agent = filled(config, &mut rng);
+        let mut agent = filled(config, 100, &mut rng);
         for k in 1..=4 {
             let (actor, target, critic) = (
                 agent.actor.params().to_vec(),
@@ -961,21 +945,17 @@ mod tests {
                 next_mask: 0,
             });
         }
-        let lr = config.actor_adam.lr;
+        let (lr, critic_lr) = (config.actor_adam.lr, config.critic_adam.lr);
         let mut on = DdpgOn::<crate::sanity::Pendulum>(&mut agent, std::marker::PhantomData);
-        for (step, expected) in [
-            (100, lr),
-            (600, 0.55 * lr),
-            (1100, 0.1 * lr),
-            (5000, 0.1 * lr),
-        ] {
+        // each optimiser falls from its own start by the same fraction
+        for (step, fraction) in [(100, 1.0), (600, 0.55), (1100, 0.1), (5000, 0.1)] {
             on.learn(step, 1100, &mut rng).unwrap();
             assert!(
-                (on.0.actor_opt.config.lr - expected).abs() < 1e-9,
+                (on.0.actor_opt.config.lr - fraction * lr).abs() < 1e-9,
                 "step {step}"
             );
             assert!(
-                (on.0.critic_opt.config.lr - expected).abs() < 1e-9,
+                (on.0.critic_opt.config.lr - fraction * critic_lr).abs() < 1e-9,
                 "step {step}"
             );
         }
