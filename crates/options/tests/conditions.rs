@@ -70,9 +70,11 @@ fn preconditions_mask_the_options_on_hand_placed_states() {
     let w = world(-5.0, 0.0, &[]);
     assert!(w.ap(Ap::HasStoppedInStopRegion));
     assert_eq!(lib.available(&w), mask(&[KeepLane, Wait, Follow]));
-    // after the intersection, with no one ahead: no Wait, no Follow
+    // after the intersection, with no one ahead: no Wait, no Follow, and no Stop
+    // (a placed ego there has come through the stop, so it has stopped already)
     let w = world(20.0, 8.0, &[]);
-    assert_eq!(lib.available(&w), mask(&[KeepLane, Stop, ChangeLane]));
+    assert!(w.ap(Ap::HasStoppedInStopRegion));
+    assert_eq!(lib.available(&w), mask(&[KeepLane, ChangeLane]));
 }
 
 fn bits(aps: &[Ap]) -> Valuation {

@@ -33,9 +33,12 @@ fn keep_lane_starts_at_the_crossing_after_a_full_stop_and_at_a_standstill() {
     for seed in 0..n {
         env.reset(seed).unwrap();
         let w = env.world();
-        if w.ap(Ap::HasEnteredIntersection) {
+        // a crossing start is driven there (the others are placed, at step 0; those
+        // placed past the intersection count as having come through the stop)
+        if w.step_count() > 0 {
             crossing += 1;
             // the crossing is reached lawfully: stopped first, then entered
+            assert!(w.ap(Ap::HasEnteredIntersection), "seed {seed}");
             assert!(w.ap(Ap::HasStoppedInStopRegion), "seed {seed}");
             assert!(!w.is_over(), "seed {seed}");
         }
