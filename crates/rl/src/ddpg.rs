@@ -176,14 +176,13 @@ pub struct Ddpg {
     work: Work,
 }
 
-/// The second critic of clipped double Q, with its target, optimiser and buffers.
+/// The second critic of clipped double Q, with its target, optimiser and gradients
+/// (it runs on the first critic's tapes, after them).
 #[derive(Debug, Clone)]
 struct TwinCritic {
     critic: Mlp,
     target: Mlp,
     opt: Adam,
-    tape: Tape,
-    target_tape: Tape,
     grads: Vec<f32>,
 }
 
@@ -292,8 +291,6 @@ impl Ddpg {
                 target: c.clone(),
                 opt: Adam::new(c.params().len(), config.critic_adam),
                 grads: vec![0.0; c.params().len()],
-                tape: Tape::default(),
-                target_tape: Tape::default(),
                 critic: c,
             }))
         } else {
@@ -383,7 +380,8 @@ impl Ddpg {
         y.clear();
         y.extend_from_slice(self.critic_target.forward(sa, b, target_tape));
         if let Some(t) = self.twin.as_deref_mut() {
-            let q2 = t.target.forward(sa, b, &mut t.target_tape);
+            // the first target's values are in `y` already: its tape is free
+            let q2 = t.target.forward(sa, b, target_tape);
             y.iter_mut().zip(q2).for_each(|(q, q2)| *q = q.min(*q2));
         }
         for (i, q_next) in y.iter_mut().enumerate() {
@@ -409,14 +407,15 @@ impl Ddpg {
             .backward(critic_tape, dq, Some(critic_grads), None);
         self.critic_opt.step(self.critic.params_mut(), critic_grads);
         if let Some(t) = self.twin.as_deref_mut() {
-            let q2 = t.critic.forward(sa, b, &mut t.tape);
+            // the first critic's backward pass is done: its tape is free
+            let q2 = t.critic.forward(sa, b, critic_tape);
             dq.clear();
             dq.extend(
                 q2.iter()
                     .zip(y.iter())
                     .map(|(q, y)| 2.0 * (q - y) / b as f32),
             );
-            t.critic.backward(&mut t.tape, dq, Some(&mut t.grads), None);
+            t.critic.backward(critic_tape, dq, Some(&mut t.grads), None);
             t.opt.step(t.critic.params_mut(), &mut t.grads);
         }
         // The delayed policy update: the actor and the targets move on every
