@@ -90,8 +90,13 @@ class Sweep:
     eval_seed: int
     ddpg: dict[str, Any]
     grid: dict[str, list[Any]]
-    #: Full DdpgConfig per grid point (one point when there is no grid).
+    #: Full DdpgConfig per grid point (one point when there is no grid), over the
+    #: plain defaults; each option's runs take the point's ``overrides`` over that
+    #: option's own defaults (Stop's actor step differs), as ``wisemove reproduce``.
     configs: list[dict[str, Any]] = field(default_factory=list)
+    #: Per grid point, the fields the sweep sets: ``train.ddpg`` with the point's
+    #: grid values written in.
+    overrides: list[dict[str, Any]] = field(default_factory=list)
     #: The grid value per point: ``{"actor_adam.lr": 0.001, ...}`` (``{}`` without).
     points: list[dict[str, Any]] = field(default_factory=list)
 
@@ -121,11 +126,14 @@ class Sweep:
         trials in order). Trial ``t`` of a cell has the same training seed at every
         grid point (a paired comparison of the points)."""
         runs = []
-        for g, config in enumerate(self.configs):
+        for g in range(len(self.configs)):
             base = os.path.join(out, TABLE2_DIR) if not self.grid else os.path.join(
                 out, f"point-{g}", TABLE2_DIR
             )
-            config_json = json.dumps(config, sort_keys=True)
+            option_configs = {
+                option: _wisemove.ddpg_config_json(json.dumps(self.overrides[g]), option)
+                for option in self.options
+            }
             for ltl in (False, True):
                 if ltl not in self.additional_ltl:
                     continue
@@ -147,7 +155,7 @@ class Sweep:
                                 trial=t,
                                 seed=seed,
                                 dir=os.path.join(base, row, option, f"trial-{t}"),
-                                config_json=config_json,
+                                config_json=option_configs[option],
                             )
                         )
         return runs
@@ -204,6 +212,18 @@ def _set_path(config: dict[str, Any], dotted: str, value: Any, source: str, wher
             if node[part] is None:
                 raise SweepError(f"{source}: {where}: {'.'.join(parts[: i + 1])} is null, not an object")
             node = node[part]
+
+
+def _write_path(overrides: dict[str, Any], dotted: str, value: Any) -> None:
+    """Sets the dotted field in ``overrides``, creating the objects on the way (the
+    path was checked against a full configuration already)."""
+    parts = dotted.split(".")
+    node = overrides
+    for part in parts[:-1]:
+        if not isinstance(node.get(part), dict):
+            node[part] = {}
+        node = node[part]
+    node[parts[-1]] = copy.deepcopy(value)
 
 
 def _ddpg(config: dict[str, Any], source: str, where: str) -> dict[str, Any]:
@@ -276,17 +296,20 @@ def parse(doc: Any, source: str) -> Sweep:
         if not isinstance(values, list) or not values:
             raise SweepError(f"{source}: train.grid.{key}: must be a non-empty list of values, got {_kind(values)}")
     keys = list(grid)
-    configs, points = [], []
+    configs, points, overrides = [], [], []
     for combo in itertools.product(*(range(len(grid[k])) for k in keys)):
         config = copy.deepcopy(base)
+        override = copy.deepcopy(ddpg)
         point = {}
         for key, i in zip(keys, combo):
             value = grid[key][i]
             _set_path(config, key, value, source, f"train.grid.{key}[{i}]")
+            _write_path(override, key, value)
             point[key] = value
         where = "train.grid " + " ".join(f"{k}={json.dumps(v)}" for k, v in point.items())
         configs.append(_ddpg(config, source, where) if keys else config)
         points.append(point)
+        overrides.append(override)
     if len({json.dumps(c, sort_keys=True) for c in configs}) != len(configs):
         raise SweepError(f"{source}: train.grid: two points give the same DdpgConfig (a value listed twice?)")
     return Sweep(
@@ -302,6 +325,7 @@ def parse(doc: Any, source: str) -> Sweep:
         grid=grid,
         configs=configs,
         points=points,
+        overrides=overrides,
     )
 
 

@@ -20,9 +20,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use wisemove_experiments::driving::OptionContinuousEnv;
-use wisemove_experiments::runs::{self, start_or_resume, HighRun, LowRun, Selection};
+use wisemove_experiments::runs::{
+    self, option_ddpg_config, option_ddpg_config_with, start_or_resume, HighRun, LowRun, Selection,
+};
 use wisemove_options::{OptionEnv, OptionKind, OptionParams};
-use wisemove_rl::{bounds, ContinuousEnv};
+use wisemove_rl::{bounds, ContinuousEnv, DdpgConfig};
 
 use crate::hierarchy_episode::{load_hierarchy, Loaded};
 use crate::progress::{Ticker, TrainProgress};
@@ -122,6 +124,18 @@ fn read_config<T: serde::de::DeserializeOwned + Default>(path: Option<&Path>) ->
     }
 }
 
+/// A low-level run's DDPG hyperparameters: the file's fields over the option's own
+/// defaults (`option_ddpg_config`).
+fn read_low_config(kind: OptionKind, path: Option<&Path>) -> anyhow::Result<DdpgConfig> {
+    match path {
+        None => Ok(option_ddpg_config(kind)),
+        Some(p) => {
+            let text = crate::train::read_object(p, "config")?;
+            option_ddpg_config_with(kind, &text).with_context(|| format!("config {}", p.display()))
+        }
+    }
+}
+
 /// How a hyperparameter error names its source.
 fn config_name(config: &Option<PathBuf>) -> String {
     match config {
@@ -212,7 +226,7 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
             additional_ltl: !a.no_additional_ltl,
             seed: a.seed.unwrap_or(0),
             scenario,
-            config: read_config(a.config.as_deref())?,
+            config: read_low_config(kind, a.config.as_deref())?,
             selection: Selection {
                 validations: a.validations.unwrap_or(defaults.validations),
                 episodes: a.validation_episodes.unwrap_or(defaults.episodes),

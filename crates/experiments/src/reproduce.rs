@@ -50,9 +50,10 @@ use crate::evaluate::{
 };
 use crate::runs::POLICY_FILE;
 use crate::runs::{
-    self, write_json, HighRun, LowRun, RunError, Selection, HIERARCHY_FILE, RUN_FILE,
+    self, option_ddpg_config, write_json, HighRun, LowRun, RunError, Selection, HIERARCHY_FILE,
+    RUN_FILE,
 };
-use wisemove_rl::{DdpgConfig, DqnConfig, Progress};
+use wisemove_rl::{DqnConfig, Progress};
 
 /// The paper's Table 2, mean (std) % success per option (KeepLane, Stop, Wait,
 /// Follow, ChangeLane), trained without the additional LTL.
@@ -587,7 +588,7 @@ fn table2_trials(dir: &Path, plan: &Table2Plan) -> Result<Vec<Trial>, ReproduceE
                         additional_ltl,
                         seed: table2_trial_seed(plan.seed, *kind, additional_ltl, t),
                         scenario: None,
-                        config: DdpgConfig::default(),
+                        config: option_ddpg_config(*kind),
                         selection: plan.selection.clone(),
                     },
                 });
@@ -748,7 +749,7 @@ pub fn run_table3(
                     additional_ltl: true,
                     seed: stage_seed(plan.seed, &[3, kind.index() as u64]),
                     scenario: None,
-                    config: DdpgConfig::default(),
+                    config: option_ddpg_config(*kind),
                     selection: plan.selection.clone(),
                 };
                 if low_stage(&dir.join(&stage), &stage, &run, exec, progress)? {

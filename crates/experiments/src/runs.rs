@@ -98,6 +98,62 @@ impl Default for Selection {
     }
 }
 
+/// The DDPG hyperparameters a low-level run of `kind` takes when it is given none
+/// (`train low`, both reproduce commands, the Python sweeps): [`DdpgConfig`]'s
+/// defaults, but Stop's actor step is 1e-3, the critic's. The default 1e-4 is what
+/// KeepLane needs at 10^6 steps; at 10^5, Table 2's budget, it learns Stop more
+/// slowly (own success on seeds 0–3: 91.5 % mean against 95.7 % with 1e-3), and at
+/// 10^6 in the hierarchy 1e-3 does as well (99.5 against 99.4 %):
+/// docs/learners.md, "Fourth round".
+pub fn option_ddpg_config(kind: OptionKind) -> DdpgConfig {
+    let mut config = DdpgConfig::default();
+    if kind == OptionKind::Stop {
+        config.actor_adam.lr = config.critic_adam.lr;
+    }
+    config
+}
+
+/// `overrides`, a JSON object of [`DdpgConfig`] fields, over
+/// [`option_ddpg_config`]`(kind)` (see [`ddpg_config_over`]).
+pub fn option_ddpg_config_with(
+    kind: OptionKind,
+    overrides: &str,
+) -> Result<DdpgConfig, serde_json::Error> {
+    ddpg_config_over(&option_ddpg_config(kind), overrides)
+}
+
+/// `overrides`, a JSON object of [`DdpgConfig`] fields, over `base`: the fields it
+/// names replace those, nested objects field by field (`{"actor_adam": {"lr":
+/// 3e-4}}` keeps the actor's other Adam settings). An unknown field or a wrong type
+/// is an error naming it.
+pub fn ddpg_config_over(
+    base: &DdpgConfig,
+    overrides: &str,
+) -> Result<DdpgConfig, serde_json::Error> {
+    let overrides: serde_json::Value = serde_json::from_str(overrides)?;
+    let mut config = serde_json::to_value(base)?;
+    merge_json(&mut config, overrides);
+    serde_json::from_value(config)
+}
+
+/// Writes `overrides` into `base`: objects merge key by key, anything else
+/// replaces.
+fn merge_json(base: &mut serde_json::Value, overrides: serde_json::Value) {
+    match (base, overrides) {
+        (serde_json::Value::Object(b), serde_json::Value::Object(o)) => {
+            for (key, value) in o {
+                match b.get_mut(&key) {
+                    Some(slot) => merge_json(slot, value),
+                    None => {
+                        b.insert(key, value);
+                    }
+                }
+            }
+        }
+        (slot, value) => *slot = value,
+    }
+}
+
 /// The seed from which validation episodes draw their seeds.
 pub const VALIDATION_SEED: u64 = 0x7A11_DA7E_5EED_0001;
 

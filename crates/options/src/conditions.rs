@@ -96,6 +96,19 @@ pub fn succeeded(kind: OptionKind, world: &World) -> bool {
     }
 }
 
+/// Whether the ego reaching the world's goal (the road's end) during `kind`'s run
+/// counts as the option's success: for every option but ChangeLane, whose
+/// manoeuvre is the lane change, so it succeeds there only with the change done
+/// (`lane_change_done`). ChangeLane's starts after the intersection leave less room
+/// than its timeout, and a ChangeLane that drove on in its start lane to the road's
+/// end used to count as a success: a fifth of Table 2's ChangeLane figure was that.
+pub fn succeeds_at_goal(kind: OptionKind, world: &World) -> bool {
+    match kind {
+        OptionKind::ChangeLane => world.ap(Ap::LaneChangeDone),
+        _ => true,
+    }
+}
+
 /// Whether reaching its timeout counts as success for `kind`: KeepLane and Follow
 /// succeed when they end their run centred in their lane and parallel to it
 /// (`lane_change_done`, the target lane being the start lane), moving, and (Follow)

@@ -5,7 +5,8 @@
 //! An episode *succeeds* when the option terminates with
 //! [`Termination::Success`] (see `conditions::succeeded` and
 //! `conditions::succeeds_at_timeout`), or when the world's episode ends with the
-//! ego at its goal (KeepLane, Follow and ChangeLane may drive off the road's end).
+//! ego at its goal (KeepLane and Follow may drive off the road's end; ChangeLane
+//! only with its lane change done, `conditions::succeeds_at_goal`).
 
 use rand_chacha::rand_core::SeedableRng;
 use rand_chacha::ChaCha8Rng;

@@ -89,7 +89,10 @@ pub fn terminal(termination: &Termination, w: &LowLevelRewards) -> f64 {
         Termination::Collision
         | Termination::RuleViolated(_)
         | Termination::PreconditionViolated => w.failure,
-        Termination::AdditionalLtl(_) | Termination::Timeout | Termination::EpisodeEnded(_) => 0.0,
+        Termination::AdditionalLtl(_)
+        | Termination::Timeout
+        | Termination::EpisodeEnded(_)
+        | Termination::GoalBeforeManoeuvre => 0.0,
     }
 }
 

@@ -5,7 +5,8 @@
 //! the other lane for ChangeLane, the current lane for every other option. Each
 //! [`RunningOption::step`] steps the world and decides the termination, by precedence:
 //! the world's outcome (collision > traffic-rule violation > the episode's own end,
-//! success or timeout), then an additional-LTL property becoming FALSE (a safety
+//! success or timeout; the goal counts as the option's success only where
+//! `conditions::succeeds_at_goal` says so), then an additional-LTL property becoming FALSE (a safety
 //! breach is never excused by success on the same step), then the option's
 //! success, then its precondition becoming FALSE (Stop's and Wait's preconditions
 //! turn FALSE exactly when they succeed), then the option's timeout.
@@ -13,7 +14,7 @@
 use wisemove_verifier::{Monitor, PropertySet, Verdict};
 use wisemove_worlds::{Action, ActionError, OutcomeKind, Step, World};
 
-use crate::conditions::{succeeded, succeeds_at_timeout, OptionLibrary};
+use crate::conditions::{succeeded, succeeds_at_goal, succeeds_at_timeout, OptionLibrary};
 use crate::kind::OptionKind;
 use crate::reward;
 
@@ -37,11 +38,17 @@ pub enum Termination {
     /// ([`OutcomeKind::Success`]) or the episode's step limit
     /// ([`OutcomeKind::Timeout`]).
     EpisodeEnded(OutcomeKind),
+    /// The ego reached the world's goal before the option's manoeuvre was done
+    /// (ChangeLane still short of its target lane, see
+    /// [`succeeds_at_goal`](crate::conditions::succeeds_at_goal)): the world's
+    /// episode is over, but the option did not succeed.
+    GoalBeforeManoeuvre,
 }
 
 impl Termination {
     /// A short reason: `success`, `precondition`, `rule`, `additional_ltl`,
-    /// `collision`, `timeout`, `episode_success` or `episode_timeout`.
+    /// `collision`, `timeout`, `episode_success`, `episode_timeout` or
+    /// `goal_before_manoeuvre`.
     pub fn reason(&self) -> &'static str {
         match self {
             Termination::Success => "success",
@@ -52,6 +59,7 @@ impl Termination {
             Termination::Timeout => "timeout",
             Termination::EpisodeEnded(OutcomeKind::Success) => "episode_success",
             Termination::EpisodeEnded(_) => "episode_timeout",
+            Termination::GoalBeforeManoeuvre => "goal_before_manoeuvre",
         }
     }
 
@@ -167,6 +175,9 @@ impl RunningOption {
             Some(match o.kind {
                 OutcomeKind::Collision => Termination::Collision,
                 OutcomeKind::Violation => Termination::RuleViolated(o.reason.clone()),
+                OutcomeKind::Success if !succeeds_at_goal(self.kind, world) => {
+                    Termination::GoalBeforeManoeuvre
+                }
                 other => Termination::EpisodeEnded(other),
             })
         } else if let Some(name) = self.pending.take() {

@@ -13,7 +13,9 @@ use wisemove_experiments::reproduce::{
     table2_chart, table2_trial_seed as protocol_trial_seed, Cells, Table2, PAPER_TABLE2_WITH,
     PAPER_TABLE2_WITHOUT,
 };
-use wisemove_experiments::runs::LowRun;
+use wisemove_experiments::runs::{
+    ddpg_config_over, option_ddpg_config, option_ddpg_config_with, LowRun,
+};
 use wisemove_rl::DdpgConfig;
 
 use crate::convert::{runtime_error, value_error};
@@ -44,15 +46,21 @@ pub fn table2_trial_seed(
     ))
 }
 
-/// A DDPG configuration: the JSON object `config_json` over the defaults (`None`:
-/// the defaults), checked (an unknown field or an out-of-range value raises
-/// `ValueError` naming it); the whole configuration as JSON.
+/// A DDPG configuration: the JSON object `config_json` over the defaults of
+/// `option`'s low-level runs (`option_ddpg_config`; without `option`, the plain
+/// `DdpgConfig` defaults), checked (an unknown field, an unknown option or an
+/// out-of-range value raises `ValueError` naming it); the whole configuration as
+/// JSON.
 #[pyfunction]
-#[pyo3(signature = (config_json=None))]
-pub fn ddpg_config_json(config_json: Option<&str>) -> PyResult<String> {
-    let config: DdpgConfig = match config_json {
+#[pyo3(signature = (config_json=None, option=None))]
+pub fn ddpg_config_json(config_json: Option<&str>, option: Option<&str>) -> PyResult<String> {
+    let base = match option {
+        Some(name) => option_ddpg_config(option_kind(name)?),
         None => DdpgConfig::default(),
-        Some(t) => serde_json::from_str(t).map_err(|e| value_error(format!("ddpg: {e}")))?,
+    };
+    let config = match config_json {
+        None => base,
+        Some(t) => ddpg_config_over(&base, t).map_err(|e| value_error(format!("ddpg: {e}")))?,
     };
     config.validate().map_err(value_error)?;
     serde_json::to_string(&config).map_err(runtime_error)
@@ -90,9 +98,11 @@ pub fn table2_trial(
     if checkpoint_every == 0 {
         return Err(value_error("checkpoint_every must be at least 1"));
     }
-    let config: DdpgConfig = match config_json {
-        None => DdpgConfig::default(),
-        Some(t) => serde_json::from_str(t).map_err(|e| value_error(format!("ddpg: {e}")))?,
+    let config = match config_json {
+        None => option_ddpg_config(kind),
+        Some(t) => {
+            option_ddpg_config_with(kind, t).map_err(|e| value_error(format!("ddpg: {e}")))?
+        }
     };
     config.validate().map_err(value_error)?;
     let run = LowRun {
