@@ -143,6 +143,11 @@ def test_the_sweep_equals_wisemove_reproduce_table2(tiny, tmp_path: Path) -> Non
         a = json.loads((out / "table2" / name / "evaluation.json").read_text())
         b = json.loads((ref / "table2" / name / "evaluation.json").read_text())
         assert a == b
+    # each option's own hyperparameters, as the command takes them (Stop's actor step)
+    for name, lr in (("with/Stop/trial-0", 1e-3), ("without/Wait/trial-0", 1e-4)):
+        a = json.loads((out / "table2" / name / "run.json").read_text())["config"]
+        b = json.loads((ref / "table2" / name / "run.json").read_text())["config"]
+        assert a == b and abs(a["actor_adam"]["lr"] - lr) < 1e-12, name
 
 
 @needs_ray

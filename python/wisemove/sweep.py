@@ -108,7 +108,7 @@ def table_document(sweep: Sweep, runs: list[Run], success: dict[str, float], wal
         doc["points"] = [
             {
                 "point": point,
-                "ddpg": sweep.configs[g],
+                "ddpg": sweep.overrides[g],
                 "with": _cells(sweep, runs, success, g, True),
                 "without": _cells(sweep, runs, success, g, False),
             }

@@ -55,8 +55,9 @@ pub struct LowArgs {
     /// A scenario file (the defaults otherwise).
     #[arg(long, value_name = "FILE.json")]
     scenario: Option<PathBuf>,
-    /// DDPG hyperparameters as JSON (DdpgConfig); missing fields take their
-    /// defaults, unknown fields are an error.
+    /// DDPG hyperparameters as JSON (DdpgConfig fields): those it names replace the
+    /// option's defaults (DdpgConfig's, but Stop's actor step is 1e-3), nested
+    /// objects field by field; unknown fields are an error.
     #[arg(long, value_name = "FILE.json")]
     config: Option<PathBuf>,
     /// Output directory.

@@ -658,3 +658,64 @@ pub fn train_high(
         kept: None,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stop_alone_steps_its_actor_like_its_critic() {
+        for kind in OptionKind::ALL {
+            let c = option_ddpg_config(kind);
+            let expected = if kind == OptionKind::Stop {
+                c.critic_adam.lr
+            } else {
+                DdpgConfig::default().actor_adam.lr
+            };
+            assert_eq!(c.actor_adam.lr, expected, "{kind}");
+            assert_ne!(
+                DdpgConfig::default().actor_adam.lr,
+                DdpgConfig::default().critic_adam.lr
+            );
+            let rest = DdpgConfig {
+                actor_adam: DdpgConfig::default().actor_adam,
+                ..c
+            };
+            assert_eq!(
+                rest,
+                DdpgConfig::default(),
+                "{kind}: only the actor's step differs"
+            );
+        }
+    }
+
+    #[test]
+    fn overrides_replace_the_fields_they_name_and_merge_nested_objects() {
+        let c = option_ddpg_config_with(
+            OptionKind::Stop,
+            r#"{"actor_adam": {"beta1": 0.8}, "batch_size": 32, "target_noise": {"sigma": 0.2, "clip": 0.5}}"#,
+        )
+        .unwrap();
+        // Stop's own actor step survives an override of another Adam field
+        assert_eq!(
+            c.actor_adam.lr,
+            option_ddpg_config(OptionKind::Stop).actor_adam.lr
+        );
+        assert_eq!(c.actor_adam.beta1, 0.8);
+        assert_eq!(c.batch_size, 32);
+        let noise = c.target_noise.unwrap();
+        assert_eq!((noise.sigma, noise.clip), (0.2, 0.5));
+        let c =
+            option_ddpg_config_with(OptionKind::Stop, r#"{"actor_adam": {"lr": 3e-4}}"#).unwrap();
+        assert_eq!(c.actor_adam.lr, 3e-4);
+        // null sets an optional field to none
+        let c =
+            option_ddpg_config_with(OptionKind::KeepLane, r#"{"final_layer_init": null}"#).unwrap();
+        assert_eq!(c.final_layer_init, None);
+        let e = option_ddpg_config_with(OptionKind::KeepLane, r#"{"gama": 0.9}"#).unwrap_err();
+        assert!(e.to_string().contains("unknown field `gama`"), "{e}");
+        let e = option_ddpg_config_with(OptionKind::KeepLane, r#"{"actor_adam": {"lr": "x"}}"#)
+            .unwrap_err();
+        assert!(e.to_string().contains("invalid type"), "{e}");
+    }
+}

@@ -226,6 +226,20 @@ fn every_termination_reason_occurs() {
         run(KeepLane, &lib, &mut w, &programmed(KeepLane)),
         Termination::EpisodeEnded(OutcomeKind::Success)
     );
+    // ChangeLane driven straight on to the road's end has not changed lanes: the
+    // world's goal, but not the option's success, and no success reward
+    let mut w = world(45.0, 10.0, &[]);
+    let mut r = RunningOption::start(ChangeLane, &lib, &mut w).unwrap();
+    let (end, reward) = loop {
+        let s = r.step(&mut w, THROTTLE).unwrap();
+        if let Some(t) = s.termination {
+            break (t, s.reward);
+        }
+    };
+    assert_eq!(end, Termination::GoalBeforeManoeuvre);
+    assert_eq!(end.reason(), "goal_before_manoeuvre");
+    assert!(!end.is_success());
+    assert!(reward.abs() < 0.5, "reward {reward}");
     let sc = Scenario {
         max_steps: 5,
         ..Scenario::default()
