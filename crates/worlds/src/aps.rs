@@ -96,6 +96,11 @@ aps! {
     /// The ego's heading differs from the lane direction by more than
     /// `aps.wrong_way_angle`.
     WrongWay = WRONG_WAY = "wrong_way";
+    /// The way into the intersection is clear as far as the ego can see:
+    /// `intersection_is_clear`, and no vehicle on the crossing road that has stopped
+    /// at its line is moving off towards it (a driver that took its turn, or jumped
+    /// the priority; one still within its reaction delay looks stopped).
+    WayIsClear = WAY_IS_CLEAR = "way_is_clear";
 }
 
 /// Number of APs.
@@ -187,6 +192,14 @@ pub(crate) fn evaluate(w: &World) -> (Valuation, Latches) {
     };
     let highest_priority = w.queue().head() == Some(crate::priority::EGO_ID);
     let intersection_is_clear = !w.other_facts().iter().any(|f| f.in_intersection);
+    let entry = road.entry();
+    let way_is_clear = intersection_is_clear
+        && w.others().iter().zip(w.other_facts()).all(|(o, f)| {
+            o.route != Route::Vertical
+                || !o.memory.has_stopped
+                || o.state.v <= p.stopped_speed
+                || f.front_s > entry
+        });
 
     let leader = w.ego_leader().filter(|(_, l)| l.gap <= p.ahead_horizon);
     let veh_ahead = leader.is_some();
@@ -239,6 +252,7 @@ pub(crate) fn evaluate(w: &World) -> (Valuation, Latches) {
         (Ap::LaneChangeDone, lane_change_done),
         (Ap::GoalReached, goal_reached),
         (Ap::WrongWay, wrong_way),
+        (Ap::WayIsClear, way_is_clear),
     ] {
         v.set(ap.bit(), on);
     }

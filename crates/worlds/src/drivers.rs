@@ -416,37 +416,16 @@ fn standard_normal(rng: &mut ChaCha8Rng) -> f64 {
     rng.sample(rand_distr::StandardNormal)
 }
 
-/// Whether the way into the intersection is clear for the ego, as far as it can
-/// see: no other vehicle is in the intersection, and no vehicle on the crossing
-/// road that has stopped at its line is moving off towards it (a driver that took
-/// its turn, or jumped the priority). Drivers' intentions are not visible: a driver
-/// cleared but still within its reaction delay looks stopped.
-pub fn way_is_clear(world: &World) -> bool {
-    let sc = world.scenario();
-    let entry = world.road().entry();
-    world.ap(Ap::IntersectionIsClear)
-        && world
-            .others()
-            .iter()
-            .zip(world.other_facts())
-            .all(|(o, f)| {
-                o.route != Route::Vertical
-                    || !o.memory.has_stopped
-                    || o.state.v <= sc.aps.stopped_speed
-                    || f.front_s > entry
-            })
-}
-
 /// Whether the ego may enter (or is in) the intersection by the rule and by what it
 /// sees: it has entered already, or it has stopped in its stop region, holds
-/// `highest_priority` and [`way_is_clear`]. The one definition of "cleared to enter"
+/// `highest_priority` and `way_is_clear`. The one definition of "cleared to enter"
 /// for the programmed ego driver and the programmed Wait option.
 pub fn ego_may_enter(world: &World) -> bool {
     world.ap(Ap::HasEnteredIntersection)
         || (world.ap(Ap::HasStoppedInStopRegion)
             && world.ap(Ap::InStopRegion)
             && world.ap(Ap::HighestPriority)
-            && way_is_clear(world))
+            && world.ap(Ap::WayIsClear))
 }
 
 /// The steering-angle rate of a lane keeper that steers the ego towards lateral

@@ -242,6 +242,32 @@ fn priority_ap_follows_the_queue() {
 }
 
 #[test]
+fn the_way_is_not_clear_while_a_crossing_vehicle_moves_off_its_line() {
+    // the other stopped at its line first and takes its turn while the ego waits
+    let mut w = world(
+        ego_at(Lane::Right, -6.0, 0.6),
+        &[other(Route::Vertical, Lane::Left, -4.5, 0.0)],
+    );
+    let (mut moving_off, mut in_it) = (0, 0);
+    for _ in 0..120 {
+        w.step(BRAKE).unwrap();
+        assert!(!w.ap(Ap::WayIsClear) || w.ap(Ap::IntersectionIsClear));
+        if w.ap(Ap::IntersectionIsClear) && !w.ap(Ap::WayIsClear) {
+            // still short of the intersection, but moving
+            let stopped = w.scenario().aps.stopped_speed;
+            assert!(w.others().iter().any(|o| o.state.v > stopped));
+            moving_off += 1;
+        }
+        if !w.ap(Ap::IntersectionIsClear) {
+            in_it += 1;
+        }
+    }
+    assert!(moving_off > 0 && in_it > 0, "{moving_off} {in_it}");
+    // once it has gone through, the way is clear again
+    assert!(w.ap(Ap::WayIsClear) && w.ap(Ap::HighestPriority));
+}
+
+#[test]
 fn vehicle_ahead_aps_on_hand_placed_states() {
     // 10 m gap ahead in the ego's lane, moving
     let w = aps_of(
