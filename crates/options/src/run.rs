@@ -6,10 +6,11 @@
 //! [`RunningOption::step`] steps the world and decides the termination, by precedence:
 //! the world's outcome (collision > traffic-rule violation > the episode's own end,
 //! success or timeout; the goal counts as the option's success only where
-//! `conditions::succeeds_at_goal` says so), then an additional-LTL property becoming FALSE (a safety
-//! breach is never excused by success on the same step), then the option's
-//! success, then its precondition becoming FALSE (Stop's and Wait's preconditions
-//! turn FALSE exactly when they succeed), then the option's timeout.
+//! `conditions::succeeds_at_goal` says so), then an additional-LTL property
+//! becoming FALSE (a safety breach is never excused by success on the same step),
+//! then the option's success, then its precondition becoming FALSE (Stop's and
+//! Wait's preconditions turn FALSE exactly when they succeed), then the option's
+//! timeout.
 
 use wisemove_verifier::{Monitor, PropertySet, Verdict};
 use wisemove_worlds::{Action, ActionError, OutcomeKind, Step, World};
