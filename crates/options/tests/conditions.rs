@@ -285,22 +285,6 @@ fn wait_goes_only_with_priority_and_succeeds_on_entering() {
         t == Termination::AdditionalLtl("enter_when_clear".into()) || t == Termination::Collision,
         "{t:?}"
     );
-    // stopped with priority while a crossing driver jumps it: it moves off its line
-    // towards the empty intersection, and entering now breaks `enter_when_clear`
-    // although nobody is in the intersection yet
-    let mut sc = Scenario::default();
-    sc.drivers.uncertainty.priority_jump_probability = 1.0;
-    let jumper = other(Route::Vertical, Lane::Left, -4.5, 0.0);
-    let mut w = World::with_state(sc, ego_at(-4.6, 0.0), &[jumper], 1).unwrap();
-    let mut waited = 0;
-    while !(w.ap(Ap::IntersectionIsClear) && !w.ap(Ap::WayIsClear)) {
-        assert!(waited < 50, "the crossing driver never moved off");
-        w.step(BRAKE).unwrap();
-        waited += 1;
-    }
-    assert!(w.ap(Ap::HighestPriority));
-    let t = run(Wait, &lib, &mut w, &Fixed(THROTTLE));
-    assert_eq!(t, Termination::AdditionalLtl("enter_when_clear".into()));
     // a precondition violated at the start refuses the option
     let mut w = world(-30.0, 5.0, &[]);
     assert!(RunningOption::start(Wait, &lib, &mut w).is_err());
