@@ -40,9 +40,8 @@ pub enum Termination {
     /// ([`OutcomeKind::Timeout`]).
     EpisodeEnded(OutcomeKind),
     /// The ego reached the world's goal before the option's manoeuvre was done
-    /// (ChangeLane still short of its target lane, see
-    /// [`succeeds_at_goal`](crate::conditions::succeeds_at_goal)): the world's
-    /// episode is over, but the option did not succeed.
+    /// (ChangeLane still short of its target lane, see [`succeeds_at_goal`]): the
+    /// world's episode is over, but the option did not succeed.
     GoalBeforeManoeuvre,
 }
 
