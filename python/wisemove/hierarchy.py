@@ -119,7 +119,8 @@ def train_low(
 ) -> dict[str, Any]:
     """``wisemove train low``: DDPG on ``option``'s environment into ``out`` (policy,
     ``hierarchy.json``, checkpoint, metrics, ``run.json``, ``selection.json``), or
-    continue the run in ``resume``. ``config`` is a ``DdpgConfig`` dict. The policy
+    continue the run in ``resume``. ``config`` is a dict of ``DdpgConfig`` fields
+    over the option's defaults (nested dicts field by field). The policy
     kept is the best of ``validations`` validations on ``validation_episodes``
     option episodes each (``validations=0``: the last; ``validate_in_hierarchy``:
     whole episodes of the programmed hierarchy with only this option learned). Returns ``dir``, ``steps``,
@@ -153,7 +154,8 @@ def train_high(
     checkpoint_every: int = 2_000,
 ) -> dict[str, Any]:
     """``wisemove train high``: double DQN over the options of the hierarchy file
-    into ``out``, or continue ``resume``. ``config`` is a ``DqnConfig`` dict."""
+    into ``out``, or continue ``resume``. ``config`` is a dict of ``DqnConfig``
+    fields over the high level's defaults (nested dicts field by field)."""
     return dict(
         _wisemove.train_high(
             None if hierarchy is None else os.fspath(hierarchy),

@@ -21,10 +21,11 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use wisemove_experiments::driving::OptionContinuousEnv;
 use wisemove_experiments::runs::{
-    self, option_ddpg_config, option_ddpg_config_with, start_or_resume, HighRun, LowRun, Selection,
+    self, high_dqn_config, high_dqn_config_with, option_ddpg_config, option_ddpg_config_with,
+    start_or_resume, HighRun, LowRun, Selection,
 };
 use wisemove_options::{OptionEnv, OptionKind, OptionParams};
-use wisemove_rl::{bounds, ContinuousEnv, DdpgConfig};
+use wisemove_rl::{bounds, ContinuousEnv, DdpgConfig, DqnConfig};
 
 use crate::hierarchy_episode::{load_hierarchy, Loaded};
 use crate::progress::{Ticker, TrainProgress};
@@ -99,8 +100,9 @@ pub struct HighArgs {
     /// Training seed [default: 0]; with --resume, must be the run's.
     #[arg(long)]
     seed: Option<u64>,
-    /// DQN hyperparameters as JSON (DqnConfig); missing fields take their defaults,
-    /// unknown fields are an error.
+    /// DQN hyperparameters as JSON (DqnConfig): the fields given replace the high
+    /// level's defaults (nested objects field by field), unknown fields are an
+    /// error.
     #[arg(long, value_name = "FILE.json")]
     config: Option<PathBuf>,
     /// Output directory.
@@ -115,12 +117,14 @@ pub struct HighArgs {
     checkpoint_every: Option<usize>,
 }
 
-fn read_config<T: serde::de::DeserializeOwned + Default>(path: Option<&Path>) -> anyhow::Result<T> {
+/// A high-level run's DQN hyperparameters: the file's fields over the high
+/// level's defaults (`high_dqn_config`).
+fn read_high_config(path: Option<&Path>) -> anyhow::Result<DqnConfig> {
     match path {
-        None => Ok(T::default()),
+        None => Ok(high_dqn_config()),
         Some(p) => {
             let text = crate::train::read_object(p, "config")?;
-            serde_json::from_str(&text).with_context(|| format!("config {}", p.display()))
+            high_dqn_config_with(&text).with_context(|| format!("config {}", p.display()))
         }
     }
 }
@@ -311,6 +315,9 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
         a.steps,
         a.checkpoint_every,
     )?;
+    // a fresh run loads its hierarchy before the output folder is made: a bad file
+    // leaves nothing behind
+    let mut fresh_hierarchy = None;
     let (dir, run, resume) = start_or_resume(a.resume.as_deref(), a.steps, || {
         let (Some(file), Some(out)) = (&a.hierarchy, &a.out) else {
             bail!("give --hierarchy FILE and --out DIR (or --resume DIR)");
@@ -320,8 +327,9 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
                 .with_context(|| format!("hierarchy file {}", file.display()))?,
             steps: a.steps.unwrap_or(20_000),
             seed: a.seed.unwrap_or(0),
-            config: read_config(a.config.as_deref())?,
+            config: read_high_config(a.config.as_deref())?,
         };
+        fresh_hierarchy = Some(load_hierarchy(&run.hierarchy)?);
         let (obs, actions) = (
             wisemove_worlds::OBSERVATION_LEN,
             wisemove_options::OPTION_COUNT,
@@ -339,7 +347,10 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
         config,
         hierarchy,
         scenario,
-    } = load_hierarchy(&run.hierarchy)?;
+    } = match fresh_hierarchy {
+        Some(loaded) => loaded,
+        None => load_hierarchy(&run.hierarchy)?,
+    };
     let ticker = Ticker::new(
         format!("train high seed {}", run.seed),
         "steps",

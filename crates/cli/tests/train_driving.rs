@@ -132,6 +132,11 @@ fn train_low_writes_its_files_and_a_loadable_hierarchy_then_train_high_uses_it()
         s(&high),
     ]));
     assert!(stdout.contains("60 steps"), "{stdout}");
+    // the file's fields over the high level's defaults: its discount stays
+    let run: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(high.join("run.json")).unwrap()).unwrap();
+    assert_eq!(run["config"]["hidden"], serde_json::json!([16]));
+    assert!((run["config"]["gamma"].as_f64().unwrap() - 0.999).abs() < 1e-6);
     let h: serde_json::Value =
         serde_json::from_slice(&std::fs::read(high.join("hierarchy.json")).unwrap()).unwrap();
     assert_eq!(h["high_level"]["policy"]["learned"], "policy.safetensors");
@@ -194,6 +199,15 @@ fn bad_input_is_exit_2_naming_it() {
         err.contains("options.Stop.policy") && err.contains("w.safetensors"),
         "{err}"
     );
+
+    // train high over that hierarchy: refused before its output folder is made
+    let out = tmp.path().join("high");
+    let o = wisemove(&["train", "high", "--hierarchy", s(&h), "--out", s(&out)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(o.stdout.is_empty());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("w.safetensors"), "{err}");
+    assert!(!out.exists(), "a refused run left {}", out.display());
 
     let o = wisemove(&["train", "high", "--resume", s(&tmp.path().join("none"))]);
     assert_eq!(o.status.code(), Some(2));

@@ -53,7 +53,7 @@ use crate::runs::{
     self, option_ddpg_config, write_json, HighRun, LowRun, RunError, Selection, HIERARCHY_FILE,
     RUN_FILE,
 };
-use wisemove_rl::{DqnConfig, Progress};
+use wisemove_rl::Progress;
 
 /// The paper's Table 2, mean (std) % success per option (KeepLane, Stop, Wait,
 /// Follow, ChangeLane), trained without the additional LTL.
@@ -777,7 +777,7 @@ pub fn run_table3(
             })?,
             steps: plan.steps_high,
             seed: stage_seed(plan.seed, &[3, 100]),
-            config: DqnConfig::default(),
+            config: crate::runs::high_dqn_config(),
         };
         let resume = resumable(&high_dir);
         if !resume {

@@ -122,14 +122,46 @@ pub fn option_ddpg_config_with(
     ddpg_config_over(&option_ddpg_config(kind), overrides)
 }
 
-/// `overrides`, a JSON object of [`DdpgConfig`] fields, over `base`: the fields it
-/// names replace those, nested objects field by field (`{"actor_adam": {"lr":
-/// 3e-4}}` keeps the actor's other Adam settings). An unknown field or a wrong type
-/// is an error naming it.
+/// `overrides`, a JSON object of [`DdpgConfig`] fields, over `base` (see
+/// [`config_over`]).
 pub fn ddpg_config_over(
     base: &DdpgConfig,
     overrides: &str,
 ) -> Result<DdpgConfig, serde_json::Error> {
+    config_over(base, overrides)
+}
+
+/// The DQN hyperparameters of a high level over options when it is given none
+/// (`train high`, `reproduce table3`, the Python `train_high`): [`DqnConfig`]'s
+/// defaults, but the discount per decision is 0.999, not 0.99. A decision is one
+/// whole option, from one to hundreds of world steps, so a discount per decision
+/// makes a long option cheaper than the same time in short ones: at 0.99 the DQN
+/// took ChangeLane (50 steps) after the intersection, where KeepLane (10 steps)
+/// would do, and ran it off the road. Over the same five learned options, three
+/// training seeds scored 84.0, 85.1 and 85.2 % at 0.99 and 91.7, 89.8 and 91.5 %
+/// at 0.999 (1000 episodes, no MCTS; docs/learners.md, "Fifth round"). The time
+/// price is the reward's (`high_level_rewards.time`).
+pub fn high_dqn_config() -> DqnConfig {
+    DqnConfig {
+        gamma: 0.999,
+        ..DqnConfig::default()
+    }
+}
+
+/// `overrides`, a JSON object of [`DqnConfig`] fields, over [`high_dqn_config`]
+/// (see [`config_over`]).
+pub fn high_dqn_config_with(overrides: &str) -> Result<DqnConfig, serde_json::Error> {
+    config_over(&high_dqn_config(), overrides)
+}
+
+/// `overrides`, a JSON object of `T`'s fields, over `base`: the fields it names
+/// replace those, nested objects field by field (`{"actor_adam": {"lr": 3e-4}}`
+/// keeps the actor's other Adam settings). An unknown field or a wrong type is an
+/// error naming it.
+pub fn config_over<T: Serialize + serde::de::DeserializeOwned>(
+    base: &T,
+    overrides: &str,
+) -> Result<T, serde_json::Error> {
     let overrides: serde_json::Value = serde_json::from_str(overrides)?;
     let mut config = serde_json::to_value(base)?;
     merge_json(&mut config, overrides);
@@ -717,5 +749,25 @@ mod tests {
         let e = option_ddpg_config_with(OptionKind::KeepLane, r#"{"actor_adam": {"lr": "x"}}"#)
             .unwrap_err();
         assert!(e.to_string().contains("invalid type"), "{e}");
+    }
+
+    #[test]
+    fn the_high_level_discounts_less_per_decision_and_takes_overrides_over_that() {
+        let c = high_dqn_config();
+        assert_eq!(c.gamma, 0.999);
+        assert!(DqnConfig::default().gamma < c.gamma);
+        assert_eq!(
+            DqnConfig {
+                gamma: DqnConfig::default().gamma,
+                ..c
+            },
+            DqnConfig::default(),
+            "only the discount differs"
+        );
+        let c = high_dqn_config_with(r#"{"batch_size": 32, "adam": {"lr": 1e-3}}"#).unwrap();
+        assert_eq!((c.gamma, c.batch_size, c.adam.lr), (0.999, 32, 1e-3));
+        assert_eq!(c.adam.beta2, DqnConfig::default().adam.beta2);
+        let e = high_dqn_config_with(r#"{"gama": 0.9}"#).unwrap_err();
+        assert!(e.to_string().contains("unknown field `gama`"), "{e}");
     }
 }

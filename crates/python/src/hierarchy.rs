@@ -11,7 +11,7 @@ use wisemove_experiments::runs::{
 };
 use wisemove_options::{run_hierarchy_episode_with, OptionKind, PlannerConfig};
 use wisemove_planning::mcts::decider_for;
-use wisemove_rl::{DdpgConfig, DqnConfig, NoProgress};
+use wisemove_rl::NoProgress;
 use wisemove_worlds::World;
 
 use crate::convert::{runtime_error, value_error};
@@ -305,14 +305,6 @@ fn summary<'py>(py: Python<'py>, dir: &Path, s: &RunSummary) -> PyResult<Bound<'
     Ok(d)
 }
 
-/// Settings from JSON (`None`: the defaults), checked.
-fn config<T: serde::de::DeserializeOwned + Default>(json: Option<&str>, what: &str) -> PyResult<T> {
-    match json {
-        None => Ok(T::default()),
-        Some(t) => serde_json::from_str(t).map_err(|e| value_error(format!("{what}: {e}"))),
-    }
-}
-
 /// `wisemove train low`: trains `option`'s low-level policy with DDPG in its own
 /// environment into `out` (or continues the run in `resume`), with the GIL
 /// released; returns a summary dict (`dir`, `steps`, `episodes`, `success_rate`,
@@ -360,7 +352,11 @@ pub fn train_low<'py>(
             additional_ltl,
             seed,
             scenario,
-            config: config::<DdpgConfig>(config_json, "DDPG config")?,
+            config: match config_json {
+                None => runs::option_ddpg_config(kind),
+                Some(t) => runs::option_ddpg_config_with(kind, t)
+                    .map_err(|e| value_error(format!("DDPG config: {e}")))?,
+            },
             selection: Selection {
                 validations,
                 episodes: validation_episodes,
@@ -416,16 +412,28 @@ pub fn train_high<'py>(
             hierarchy: file,
             steps: steps.unwrap_or(20_000),
             seed,
-            config: config::<DqnConfig>(config_json, "DQN config")?,
+            config: match config_json {
+                None => runs::high_dqn_config(),
+                Some(t) => runs::high_dqn_config_with(t)
+                    .map_err(|e| value_error(format!("DQN config: {e}")))?,
+            },
         };
         run.config.validate().map_err(value_error)?;
         Ok((out.clone(), run))
     };
-    let (dir, run, resumed) =
-        start_or_resume(resume.as_deref(), steps, || fresh().map_err(PyErrWrap))
-            .map_err(|e| e.0)?;
-    let path = run.hierarchy.display().to_string();
-    let loaded = load(Some(&path))?;
+    // a fresh run loads its hierarchy before the output folder is made
+    let mut fresh_hierarchy = None;
+    let (dir, run, resumed) = start_or_resume(resume.as_deref(), steps, || {
+        let (out, run) = fresh().map_err(PyErrWrap)?;
+        let path = run.hierarchy.display().to_string();
+        fresh_hierarchy = Some(load(Some(&path)).map_err(PyErrWrap)?);
+        Ok((out, run))
+    })
+    .map_err(|e: PyErrWrap| e.0)?;
+    let loaded = match fresh_hierarchy {
+        Some(loaded) => loaded,
+        None => load(Some(&run.hierarchy.display().to_string()))?,
+    };
     let s = py
         .detach(|| {
             runs::train_high(
