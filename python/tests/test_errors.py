@@ -131,3 +131,10 @@ def test_bad_evaluation_and_training_arguments(tmp_path) -> None:
         wisemove.train_low(resume=tmp_path / "nothing")
     with pytest.raises(ValueError, match="hierarchy file"):
         wisemove.train_high(tmp_path / "missing.json", tmp_path / "z", steps=10)
+    # a hierarchy whose policy file is corrupt is refused before the run's folder is made
+    (tmp_path / "w.safetensors").write_bytes(b"garbage")
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"options": {"Stop": {"policy": {"learned": "w.safetensors"}}}, "high_level": {"policy": "programmed"}}')
+    with pytest.raises(ValueError, match="w.safetensors"):
+        wisemove.train_high(bad, tmp_path / "high", steps=10)
+    assert not (tmp_path / "high").exists()

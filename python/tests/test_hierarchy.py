@@ -83,5 +83,12 @@ def test_train_low_and_high_write_loadable_runs(tmp_path) -> None:
         low["hierarchy"], tmp_path / "high", steps=30, seed=0, config={"learning_starts": 10, "batch_size": 8}, checkpoint_every=10
     )
     assert high["steps"] == 30
+    # the configs given are overrides over each learner's own defaults
+    low_run = json.loads((tmp_path / "stop" / "run.json").read_text())
+    assert low_run["config"]["batch_size"] == 16
+    assert low_run["config"]["actor_adam"]["lr"] == pytest.approx(1e-3)
+    high_run = json.loads((tmp_path / "high" / "run.json").read_text())
+    assert high_run["config"]["batch_size"] == 8
+    assert high_run["config"]["gamma"] == pytest.approx(0.999)
     learned = wisemove.Hierarchy(high["hierarchy"])
     assert learned.evaluate(episodes=2)["episodes"] == 2
