@@ -210,6 +210,14 @@ pub struct StartParams {
     /// stop in the intersection first): a high level may hand KeepLane a stopped
     /// ego, which must then drive off. Default 0.2.
     pub keep_lane_standstill: f64,
+    /// The share of KeepLane's crossing starts that swerve for a few steps before
+    /// the hand-over (a steering rate drawn and held for 3–6 steps): a
+    /// learned Wait hands KeepLane over turned by up to 0.1 rad and 0.3–0.6 m off
+    /// the lane's centre, and a KeepLane that only crossed centred swung off the
+    /// road from there. Default 0.5.
+    pub keep_lane_crossing_swerve: f64,
+    /// ... that steering rate within ± this, rad/s. Default 0.2.
+    pub keep_lane_crossing_swerve_rate: f64,
     /// The share of KeepLane and Follow starts (not those at the crossing) placed
     /// off the lane's centre and turned: a high level hands these options over
     /// where the previous run ended, which is off-centre by up to the success
@@ -243,6 +251,13 @@ pub struct StartParams {
     /// Longest drive to the stop before a Wait (or KeepLane crossing) start is
     /// given up, steps. Default 400.
     pub wait_approach_steps: u32,
+    /// The share of Wait starts whose approach brakes at the full rate to halt
+    /// anywhere in the stop region between its start and the stop point (drawn
+    /// uniformly), not at the stop point: a
+    /// learned Stop halts near the region's start, and a Wait that only ever
+    /// started at the line drove off from there without first moving up to it.
+    /// Default 0.5.
+    pub wait_short_of_line: f64,
 }
 
 impl Default for OptionParams {
@@ -301,6 +316,8 @@ impl Default for OptionParams {
                 keep_lane_crossing: 0.4,
                 keep_lane_crossing_steps: 20,
                 keep_lane_standstill: 0.2,
+                keep_lane_crossing_swerve: 0.5,
+                keep_lane_crossing_swerve_rate: 0.2,
                 off_centre: 0.5,
                 off_centre_offset: 0.25,
                 off_centre_heading: 0.05,
@@ -310,6 +327,7 @@ impl Default for OptionParams {
                 change_lane_room: 4.0,
                 wait_needs_traffic: true,
                 wait_approach_steps: 400,
+                wait_short_of_line: 0.5,
             },
         }
     }
@@ -467,7 +485,12 @@ impl OptionParams {
         for (field, v) in [
             ("starts.keep_lane_crossing", s.keep_lane_crossing),
             ("starts.keep_lane_standstill", s.keep_lane_standstill),
+            (
+                "starts.keep_lane_crossing_swerve",
+                s.keep_lane_crossing_swerve,
+            ),
             ("starts.off_centre", s.off_centre),
+            ("starts.wait_short_of_line", s.wait_short_of_line),
         ] {
             check(
                 field,
@@ -479,6 +502,10 @@ impl OptionParams {
         for (field, v) in [
             ("starts.off_centre_offset", s.off_centre_offset),
             ("starts.off_centre_heading", s.off_centre_heading),
+            (
+                "starts.keep_lane_crossing_swerve_rate",
+                s.keep_lane_crossing_swerve_rate,
+            ),
         ] {
             check(field, v, v.is_finite() && v >= 0.0, "must be non-negative")?;
         }

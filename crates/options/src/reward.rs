@@ -21,9 +21,11 @@ use crate::run::Termination;
 /// grazes the speed-limit rule and, over many runs, breaks it):
 /// KeepLane and ChangeLane that top speed; Follow the vehicle ahead's speed (the
 /// top speed without one); Stop the speed from which the planned braking stops at
-/// the stop point (0 past it); Wait 0 until the ego may enter
+/// the stop point (0 past it); Wait the same until the ego may enter
 /// (`wisemove_worlds::drivers::ego_may_enter`: stopped, holding priority, the way
-/// clear, or already entered), the top speed after.
+/// clear, or already entered), the top speed after. A Wait handed over short of
+/// the line moves up to it while it waits, as the programmed Wait does, so that
+/// its crossing starts from the line.
 pub fn reference_speed(kind: OptionKind, world: &World, w: &LowLevelRewards) -> f64 {
     let sc = world.scenario();
     let limit = (sc.vehicle.speed_limit - w.speed_margin).max(0.0);
@@ -33,18 +35,12 @@ pub fn reference_speed(kind: OptionKind, world: &World, w: &LowLevelRewards) -> 
         OptionKind::Follow => world
             .ego_leader()
             .map_or(limit, |(_, l)| l.speed.min(limit)),
-        OptionKind::Stop => {
+        OptionKind::Wait if wisemove_worlds::drivers::ego_may_enter(world) => limit,
+        OptionKind::Stop | OptionKind::Wait => {
             let d = world.distance_to_intersection() - follower.stop_margin;
             (2.0 * follower.planned_braking * d.max(0.0))
                 .sqrt()
                 .min(limit)
-        }
-        OptionKind::Wait => {
-            if wisemove_worlds::drivers::ego_may_enter(world) {
-                limit
-            } else {
-                0.0
-            }
         }
     }
 }

@@ -14,11 +14,17 @@
 //!   A share `starts.keep_lane_standstill` of KeepLane starts is at a standstill
 //!   (a crossing start brakes to a stop in the intersection first): a high level
 //!   may hand KeepLane a stopped ego, and a KeepLane that never learned to drive
-//!   off would stand there until the episode times out.
+//!   off would stand there until the episode times out. A share
+//!   `starts.keep_lane_crossing_swerve` of crossing starts swerves for 3–6 steps
+//!   (a steering rate drawn within ± `starts.keep_lane_crossing_swerve_rate`,
+//!   held) before the hand-over.
 //! - Stop: before the stop region, moving, able to stop at the stop point.
 //! - Wait: the ego drives to the stop with the world's programmed driver until it
-//!   has stopped in the stop region; with `starts.wait_needs_traffic`, another
-//!   vehicle must then be queued ahead of it or crossing (so it may not go at once).
+//!   has stopped in the stop region, or (a share `starts.wait_short_of_line`)
+//!   brakes at the full rate to halt at a point drawn in the stop region short of
+//!   the stop point, where a learned Stop may have halted; with `starts.wait_needs_traffic`,
+//!   another vehicle must then be queued ahead of it or crossing (so it may not go
+//!   at once).
 //! - Follow: behind a vehicle on the horizontal road, in its lane, the gap in
 //!   `[starts.follow_gap_min, starts.follow_gap_max]`.
 //! - ChangeLane: either lane, before the stop region or after the intersection,
@@ -263,6 +269,14 @@ fn try_start(
     let after = after_range(world);
     let crossing = kind == OptionKind::KeepLane && rng.random_bool(sp.keep_lane_crossing);
     let standstill = kind == OptionKind::KeepLane && rng.random_bool(sp.keep_lane_standstill);
+    // where a short-of-the-line Wait start halts (its front), drawn in the stop region
+    let short_of_line = if kind == OptionKind::Wait && rng.random_bool(sp.wait_short_of_line) {
+        let road = world.road();
+        let stop_point = road.entry() - world.scenario().drivers.ego.follower.stop_margin;
+        Some(uniform(rng, (road.stop_region_start(), stop_point))?)
+    } else {
+        None
+    };
     let (lane, front) = match kind {
         OptionKind::KeepLane if crossing => (lane, uniform(rng, before)?),
         OptionKind::KeepLane => {
@@ -352,11 +366,27 @@ fn try_start(
                 return Err(Rejection::Approach);
             }
         }
+        // a share of crossings swerves for a few steps before the hand-over: a
+        // learned Wait hands KeepLane over turned and off the lane's centre
+        if rng.random_bool(sp.keep_lane_crossing_swerve) {
+            let rate = sp.keep_lane_crossing_swerve_rate;
+            let rate = rng.random_range(-rate..=rate);
+            for _ in 0..rng.random_range(SWERVE_STEPS) {
+                let mut action = programmed_ego_action(world);
+                action.psi_dot = rate;
+                if world.step(action).is_err() || world.is_over() {
+                    return Err(Rejection::Approach);
+                }
+            }
+        }
         if standstill {
             brake_to_a_stop(world, sp.wait_approach_steps)?;
         }
     }
     if kind == OptionKind::Wait {
+        if let Some(halt) = short_of_line {
+            brake_to_halt_at(world, halt, sp.wait_approach_steps)?;
+        }
         drive_until(world, Ap::HasStoppedInStopRegion, sp.wait_approach_steps)?;
         let traffic = !world.ap(Ap::HighestPriority) || !world.ap(Ap::IntersectionIsClear);
         if sp.wait_needs_traffic && !traffic {
@@ -381,6 +411,26 @@ fn try_start(
     } else {
         Err(Rejection::NotAvailable)
     }
+}
+
+/// How many steps a swerving crossing start swerves (`starts.keep_lane_crossing_swerve`).
+const SWERVE_STEPS: std::ops::RangeInclusive<u32> = 3..=6;
+
+/// Drives the ego with the world's programmed driver until full braking would
+/// halt its front at `halt` (or it has stopped before), then brakes to a stop,
+/// within `max_steps` steps each and without the episode ending.
+fn brake_to_halt_at(world: &mut World, halt: f64, max_steps: u32) -> Result<(), Rejection> {
+    let braking = world.scenario().vehicle.max_braking;
+    for _ in 0..max_steps {
+        let (front, v) = (world.ego_body().front().0, world.ego().v);
+        if world.ap(Ap::StoppedNow) || halt - front <= v * v / (2.0 * braking) {
+            return brake_to_a_stop(world, max_steps);
+        }
+        if world.step(programmed_ego_action(world)).is_err() || world.is_over() {
+            return Err(Rejection::Approach);
+        }
+    }
+    Err(Rejection::Approach)
 }
 
 /// Brakes the ego at full braking, steering as the programmed driver does, until

@@ -201,3 +201,94 @@ fn off_centre_starts_are_off_by_up_to_their_bounds_and_the_programmed_policy_rec
         "the programmed KeepLane recovered {successes} of {off} off-centre starts: {failures:?}"
     );
 }
+
+#[test]
+fn wait_starts_short_of_the_line_and_the_programmed_wait_moves_up_to_it_first() {
+    let n = 120;
+    let mut params = OptionParams::default();
+    params.starts.wait_short_of_line = 0.5;
+    let programmed = ProgrammedLowLevel::new(OptionKind::Wait, params.programmed.clone());
+    let mut env = OptionEnv::new(OptionKind::Wait, Scenario::default(), params, true).unwrap();
+    let sc = Scenario::default();
+    let stop_margin = sc.drivers.ego.follower.stop_margin;
+    let (mut short, mut successes, mut moved_up) = (0, 0, 0);
+    for seed in 0..n {
+        env.reset(seed).unwrap();
+        let (to_line, before) = {
+            let w = env.world();
+            // every Wait start is stopped in the stop region, lawfully
+            assert!(w.ap(Ap::HasStoppedInStopRegion), "seed {seed}");
+            assert!(
+                w.ap(Ap::StoppedNow) && w.ap(Ap::InStopRegion),
+                "seed {seed}"
+            );
+            (w.distance_to_intersection(), w.step_count())
+        };
+        if to_line > stop_margin + 1.0 {
+            short += 1;
+            // the programmed Wait moves up to the line while it must wait: it stands
+            // within a metre of its stop point at some step before it enters (unless
+            // it may go at once)
+            let mut closest = f64::INFINITY;
+            let mut k = before;
+            let end = loop {
+                let w = env.world();
+                if !w.ap(Ap::InIntersection) && w.ap(Ap::StoppedNow) {
+                    closest = closest.min(w.distance_to_intersection() - stop_margin);
+                }
+                let obs = [0.0; wisemove_options::OPTION_OBS_LEN];
+                let action = programmed.act(env.world(), &obs);
+                let s = env.step(action).unwrap();
+                k += 1;
+                if let Some(t) = s.termination {
+                    break t;
+                }
+                assert!(k < before + 1000);
+            };
+            if end == Termination::Success {
+                successes += 1;
+                moved_up += u32::from(closest < 1.0);
+            }
+        }
+    }
+    let share = f64::from(short) / n as f64;
+    assert!(
+        (0.15..=0.5).contains(&share),
+        "{short} of {n} short of the line"
+    );
+    assert!(successes * 10 >= short * 9, "{successes} of {short}");
+    assert!(
+        moved_up * 2 >= successes,
+        "{moved_up} of {successes} moved up"
+    );
+}
+
+#[test]
+fn swerving_crossing_starts_are_turned_and_the_programmed_keep_lane_stays_on_the_road() {
+    let n = 100;
+    let mut params = OptionParams::default();
+    params.starts.keep_lane_crossing = 1.0;
+    params.starts.keep_lane_standstill = 0.0;
+    params.starts.keep_lane_crossing_swerve = 1.0;
+    let programmed = ProgrammedLowLevel::new(OptionKind::KeepLane, params.programmed.clone());
+    let mut env = OptionEnv::new(OptionKind::KeepLane, Scenario::default(), params, true).unwrap();
+    let (mut turned, mut worst, mut off_road) = (0, 0.0f64, Vec::new());
+    for seed in 0..n {
+        env.reset(seed).unwrap();
+        let theta = env.world().ego().theta.abs();
+        worst = worst.max(theta);
+        turned += u32::from(theta > 0.05);
+        let end = run_option_episode(&mut env, &programmed, seed).unwrap();
+        if matches!(end.termination, Some(Termination::RuleViolated(_))) {
+            off_road.push((seed, end.termination.clone()));
+        }
+    }
+    // beyond the parallel tolerance in a good share, within what a hand-over shows
+    assert!(
+        turned * 10 >= n as u32,
+        "{turned} of {n} turned past 0.05 rad"
+    );
+    assert!(worst < 0.5, "turned by {worst} rad");
+    // recoverable: the programmed KeepLane keeps to the road and the rules
+    assert!(off_road.len() <= 2, "rules broken on seeds {off_road:?}");
+}
