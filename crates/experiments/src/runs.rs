@@ -26,6 +26,7 @@ use crate::driving::{HighLevelEnv, OptionContinuousEnv};
 use crate::export::{export_ddpg_policy, export_dqn_policy, ExportError};
 use wisemove_rl::checkpoint::CheckpointError;
 use wisemove_rl::greedy::evaluate_ddpg;
+use wisemove_rl::noise::NoiseConfig;
 
 use crate::evaluate::{evaluate_hierarchy, EvalPlan};
 use wisemove_rl::metrics::Metrics;
@@ -100,15 +101,27 @@ impl Default for Selection {
 
 /// The DDPG hyperparameters a low-level run of `kind` takes when it is given none
 /// (`train low`, both reproduce commands, the Python sweeps): [`DdpgConfig`]'s
-/// defaults, but Stop's actor step is 1e-3, the critic's. The default 1e-4 is what
-/// KeepLane needs at 10^6 steps; at 10^5, Table 2's budget, it learns Stop more
-/// slowly (own success on seeds 0–3: 91.5 % mean against 95.7 % with 1e-3), and at
-/// 10^6 in the hierarchy 1e-3 does as well (99.5 against 99.4 %):
-/// docs/learners.md, "Fourth round".
+/// defaults, but
+/// - Stop's actor step is 1e-3, the critic's. The default 1e-4 is what KeepLane
+///   needs at 10^6 steps; at 10^5, Table 2's budget, it learns Stop more slowly
+///   (own success on seeds 0–3: 91.5 % mean against 95.7 % with 1e-3), and at 10^6
+///   in the hierarchy 1e-3 does as well (99.5 against 99.4 %): docs/learners.md,
+///   "Fourth round".
+/// - ChangeLane discounts 0.95 per step and explores with σ = 0.2. Its runs last at
+///   most 50 steps and end in one success reward, which 0.99 spread over a horizon
+///   twice a run's; with σ = 0.1 some seeds never found the change. At 10^5 steps
+///   (own success on seeds 0–3, 1000 own episodes): 67.1 % mean (38.8 to 81.8)
+///   with the defaults, 85.4 % (74.7 to 95.5) with both; 0.95 alone 65.7 %, σ 0.2
+///   alone 70.8 %, 0.9 with σ 0.2 worse: docs/learners.md, "Sixth round".
 pub fn option_ddpg_config(kind: OptionKind) -> DdpgConfig {
     let mut config = DdpgConfig::default();
-    if kind == OptionKind::Stop {
-        config.actor_adam.lr = config.critic_adam.lr;
+    match kind {
+        OptionKind::Stop => config.actor_adam.lr = config.critic_adam.lr,
+        OptionKind::ChangeLane => {
+            config.gamma = 0.95;
+            config.noise = NoiseConfig::Gaussian { sigma: 0.2 };
+        }
+        OptionKind::KeepLane | OptionKind::Wait | OptionKind::Follow => {}
     }
     config
 }
@@ -696,29 +709,27 @@ mod tests {
     use super::*;
 
     #[test]
-    fn stop_alone_steps_its_actor_like_its_critic() {
+    fn stop_steps_its_actor_like_its_critic_and_change_lane_discounts_and_explores_more() {
+        let d = DdpgConfig::default();
+        assert_ne!(d.actor_adam.lr, d.critic_adam.lr);
         for kind in OptionKind::ALL {
             let c = option_ddpg_config(kind);
-            let expected = if kind == OptionKind::Stop {
-                c.critic_adam.lr
-            } else {
-                DdpgConfig::default().actor_adam.lr
+            let expected = match kind {
+                OptionKind::Stop => DdpgConfig {
+                    actor_adam: d.critic_adam.clone(),
+                    ..d.clone()
+                },
+                OptionKind::ChangeLane => DdpgConfig {
+                    gamma: 0.95,
+                    noise: NoiseConfig::Gaussian { sigma: 0.2 },
+                    ..d.clone()
+                },
+                _ => d.clone(),
             };
-            assert_eq!(c.actor_adam.lr, expected, "{kind}");
-            assert_ne!(
-                DdpgConfig::default().actor_adam.lr,
-                DdpgConfig::default().critic_adam.lr
-            );
-            let rest = DdpgConfig {
-                actor_adam: DdpgConfig::default().actor_adam,
-                ..c
-            };
-            assert_eq!(
-                rest,
-                DdpgConfig::default(),
-                "{kind}: only the actor's step differs"
-            );
+            assert_eq!(c, expected, "{kind}");
         }
+        assert!(d.gamma > 0.95);
+        assert_eq!(d.noise, NoiseConfig::Gaussian { sigma: 0.1 });
     }
 
     #[test]
