@@ -716,7 +716,7 @@ mod tests {
             let c = option_ddpg_config(kind);
             let expected = match kind {
                 OptionKind::Stop => DdpgConfig {
-                    actor_adam: d.critic_adam.clone(),
+                    actor_adam: d.critic_adam,
                     ..d.clone()
                 },
                 OptionKind::ChangeLane => DdpgConfig {
