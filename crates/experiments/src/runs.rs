@@ -127,21 +127,12 @@ pub fn option_ddpg_config(kind: OptionKind) -> DdpgConfig {
 }
 
 /// `overrides`, a JSON object of [`DdpgConfig`] fields, over
-/// [`option_ddpg_config`]`(kind)` (see [`ddpg_config_over`]).
+/// [`option_ddpg_config`]`(kind)` (see [`config_over`]).
 pub fn option_ddpg_config_with(
     kind: OptionKind,
     overrides: &str,
 ) -> Result<DdpgConfig, serde_json::Error> {
-    ddpg_config_over(&option_ddpg_config(kind), overrides)
-}
-
-/// `overrides`, a JSON object of [`DdpgConfig`] fields, over `base` (see
-/// [`config_over`]).
-pub fn ddpg_config_over(
-    base: &DdpgConfig,
-    overrides: &str,
-) -> Result<DdpgConfig, serde_json::Error> {
-    config_over(base, overrides)
+    config_over(&option_ddpg_config(kind), overrides)
 }
 
 /// The DQN hyperparameters of a high level over options when it is given none

@@ -14,7 +14,7 @@ use wisemove_experiments::reproduce::{
     PAPER_TABLE2_WITHOUT,
 };
 use wisemove_experiments::runs::{
-    ddpg_config_over, option_ddpg_config, option_ddpg_config_with, LowRun,
+    config_over, option_ddpg_config, option_ddpg_config_with, LowRun,
 };
 use wisemove_rl::DdpgConfig;
 
@@ -60,7 +60,7 @@ pub fn ddpg_config_json(config_json: Option<&str>, option: Option<&str>) -> PyRe
     };
     let config = match config_json {
         None => base,
-        Some(t) => ddpg_config_over(&base, t).map_err(|e| value_error(format!("ddpg: {e}")))?,
+        Some(t) => config_over(&base, t).map_err(|e| value_error(format!("ddpg: {e}")))?,
     };
     config.validate().map_err(value_error)?;
     serde_json::to_string(&config).map_err(runtime_error)
