@@ -107,12 +107,14 @@ impl Default for Selection {
 ///   (own success on seeds 0–3: 91.5 % mean against 95.7 % with 1e-3), and at 10^6
 ///   in the hierarchy 1e-3 does as well (99.5 against 99.4 %): docs/learners.md,
 ///   "Fourth round".
-/// - ChangeLane discounts 0.95 per step and explores with σ = 0.2. Its runs last at
-///   most 50 steps and end in one success reward, which 0.99 spread over a horizon
-///   twice a run's; with σ = 0.1 some seeds never found the change. At 10^5 steps
-///   (own success on seeds 0–3, 1000 own episodes): 67.1 % mean (38.8 to 81.8)
-///   with the defaults, 85.4 % (74.7 to 95.5) with both; 0.95 alone 65.7 %, σ 0.2
-///   alone 70.8 %, 0.9 with σ 0.2 worse: docs/learners.md, "Sixth round".
+/// - ChangeLane discounts 0.95 per step, explores with σ = 0.2 and steps its actor
+///   at 1e-3 like Stop. Its runs last at most 50 steps and end in one success
+///   reward, which 0.99 spread over a horizon twice a run's; with σ = 0.1 some
+///   seeds never found the change. At 10^5 steps (own success on seeds 0–3, 1000
+///   own episodes): 67.1 % mean (38.8 to 81.8) with the defaults, 85.4 % (74.7 to
+///   95.5) with the discount and the noise, 91.7 % (89.0 to 96.1) with the actor
+///   step too; 0.95 alone 65.7 %, σ 0.2 alone 70.8 %, 0.9 with σ 0.2 worse:
+///   docs/learners.md, "Sixth round" and "Seventh round".
 pub fn option_ddpg_config(kind: OptionKind) -> DdpgConfig {
     let mut config = DdpgConfig::default();
     match kind {
@@ -120,6 +122,7 @@ pub fn option_ddpg_config(kind: OptionKind) -> DdpgConfig {
         OptionKind::ChangeLane => {
             config.gamma = 0.95;
             config.noise = NoiseConfig::Gaussian { sigma: 0.2 };
+            config.actor_adam.lr = config.critic_adam.lr;
         }
         OptionKind::KeepLane | OptionKind::Wait | OptionKind::Follow => {}
     }
@@ -700,7 +703,8 @@ mod tests {
     use super::*;
 
     #[test]
-    fn stop_steps_its_actor_like_its_critic_and_change_lane_discounts_and_explores_more() {
+    fn stop_and_change_lane_step_their_actors_like_their_critics_and_change_lane_discounts_and_explores_more(
+    ) {
         let d = DdpgConfig::default();
         assert_ne!(d.actor_adam.lr, d.critic_adam.lr);
         for kind in OptionKind::ALL {
@@ -713,6 +717,7 @@ mod tests {
                 OptionKind::ChangeLane => DdpgConfig {
                     gamma: 0.95,
                     noise: NoiseConfig::Gaussian { sigma: 0.2 },
+                    actor_adam: d.critic_adam,
                     ..d.clone()
                 },
                 _ => d.clone(),
