@@ -703,8 +703,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn stop_and_change_lane_step_their_actors_like_their_critics_and_change_lane_discounts_and_explores_more(
-    ) {
+    fn every_option_takes_ddpgs_defaults_but_stop_and_change_lane() {
         let d = DdpgConfig::default();
         assert_ne!(d.actor_adam.lr, d.critic_adam.lr);
         for kind in OptionKind::ALL {
