@@ -55,7 +55,7 @@ pub use execute::{execute_option, high_level_reward, OptionExecution};
 pub use hierarchy::{run_hierarchy_episode, EpisodeResult, Hierarchy, HierarchyError};
 pub use hierarchy::{run_hierarchy_episode_with, Decide, HighLevelDecider};
 pub use kind::{OptionKind, OptionMask, UnknownOption, OPTION_COUNT};
-pub use observation::{observe, OptionObs, OPTION_OBS_LEN};
+pub use observation::{observe, OptionObs, OPTION_OBSERVATION_NAMES, OPTION_OBS_LEN};
 pub use params::{HighLevelRewards, OptionParams};
 pub use policy::{HighLevelPolicy, LowLevelPolicy, RandomHighLevel, RandomLowLevel};
 pub use programmed::{ProgrammedHighLevel, ProgrammedLowLevel};

@@ -1,7 +1,7 @@
 //! The option observation: a fixed-size view of the world's observation, the same
 //! length for every option ([`OPTION_OBS_LEN`], the world's `OBSERVATION_LEN`), so
-//! that every low-level learner sees one layout (`wisemove_worlds::OBSERVATION_NAMES`
-//! names each index).
+//! that every low-level learner sees one layout ([`OPTION_OBSERVATION_NAMES`] names
+//! each index: the world's `OBSERVATION_NAMES`, but for one slot, below).
 //!
 //! Each option sees the features its manoeuvre depends on; the others are zeroed:
 //! KeepLane, Follow and ChangeLane do not see the all-way stop's priority and queue
@@ -12,6 +12,16 @@
 //! whatever the previous option applied when a high level hands over, so a policy
 //! that read it would meet inputs in the hierarchy it never saw in training.
 //!
+//! The slot of `ego_acceleration`, which no option reads, carries an option-level
+//! feature instead: `ego_way_is_clear`, the AP `way_is_clear` (1 when no crossing
+//! driver is in the intersection or moving off its stop line), seen by Wait only.
+//! `ego_intersection_is_clear` says nothing of a driver that jumps its priority
+//! until that driver is in the intersection; a learned Wait that saw only it drove
+//! off from the line into such a driver, and that was most of the collisions of
+//! the learned hierarchy with MCTS (docs/learners.md, "Eighth round"). Reusing the
+//! slot keeps the layout's length, so the policies of the other options load and
+//! act as before.
+//!
 //! One feature is magnified: `ego_heading_error` is θ/π in the world's observation,
 //! so the heading tolerance of a finished manoeuvre (`aps.parallel_tolerance`, 0.05
 //! rad) is 0.016 of the input range. Every option sees it times [`HEADING_GAIN`],
@@ -21,7 +31,7 @@
 
 use std::sync::OnceLock;
 
-use wisemove_worlds::{World, OBSERVATION_LEN, OBSERVATION_NAMES};
+use wisemove_worlds::{Ap, World, OBSERVATION_LEN, OBSERVATION_NAMES};
 
 use crate::kind::{OptionKind, OPTION_COUNT};
 
@@ -30,6 +40,45 @@ pub const OPTION_OBS_LEN: usize = OBSERVATION_LEN;
 
 /// One option observation.
 pub type OptionObs = [f32; OPTION_OBS_LEN];
+
+/// The world feature whose slot carries `ego_way_is_clear` in the option view.
+const WAY_IS_CLEAR_SLOT_OF: &str = "ego_acceleration";
+
+/// The name of every feature of the option view, by index: the world's
+/// `OBSERVATION_NAMES` with `ego_acceleration` replaced by `ego_way_is_clear`.
+pub static OPTION_OBSERVATION_NAMES: [&str; OPTION_OBS_LEN] = {
+    let mut names = OBSERVATION_NAMES;
+    names[way_is_clear_index()] = "ego_way_is_clear";
+    names
+};
+
+/// Index of `ego_way_is_clear` in the option view.
+const fn way_is_clear_index() -> usize {
+    let mut i = 0;
+    while i < OBSERVATION_LEN {
+        if const_str_eq(OBSERVATION_NAMES[i], WAY_IS_CLEAR_SLOT_OF) {
+            return i;
+        }
+        i += 1;
+    }
+    panic!("the world's observation has an ego_acceleration feature")
+}
+
+/// `a == b`, in a constant context.
+const fn const_str_eq(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
 
 /// Factor on the world's `ego_heading_error` feature (θ/π) in every option's view;
 /// the product is clipped to [-1, 1].
@@ -46,6 +95,9 @@ fn hidden(kind: OptionKind, name: &str) -> bool {
     // starts (placed: none) and a hand-over (whatever the previous option applied).
     if matches!(name, "ego_acceleration" | "ego_steering_rate") {
         return true;
+    }
+    if name == "ego_way_is_clear" {
+        return kind != OptionKind::Wait;
     }
     match kind {
         OptionKind::KeepLane | OptionKind::Follow | OptionKind::ChangeLane => priority,
@@ -68,7 +120,7 @@ fn masks() -> &'static [[f32; OPTION_OBS_LEN]; OPTION_COUNT] {
     MASKS.get_or_init(|| {
         let mut m = [[1.0; OPTION_OBS_LEN]; OPTION_COUNT];
         for kind in OptionKind::ALL {
-            for (i, name) in OBSERVATION_NAMES.iter().enumerate() {
+            for (i, name) in OPTION_OBSERVATION_NAMES.iter().enumerate() {
                 if hidden(kind, name) {
                     m[kind.index()][i] = 0.0;
                 }
@@ -87,6 +139,12 @@ pub fn observe_into(kind: OptionKind, world: &World, out: &mut OptionObs) {
     }
     let h = heading_index();
     out[h] = out[h].clamp(-1.0, 1.0);
+    let c = way_is_clear_index();
+    out[c] = if world.ap(Ap::WayIsClear) {
+        mask[c]
+    } else {
+        0.0
+    };
 }
 
 /// `kind`'s view of the world's current observation.
@@ -134,7 +192,7 @@ mod tests {
                     obs[h]
                 );
                 for (i, (o, x)) in obs.iter().zip(raw).enumerate() {
-                    if i == h {
+                    if i == h || i == way_is_clear_index() {
                         continue;
                     }
                     let want = if is_visible(kind, i) { *x } else { 0.0 };
@@ -148,10 +206,45 @@ mod tests {
     }
 
     #[test]
+    fn the_way_is_clear_flag_takes_the_acceleration_slot_and_only_wait_sees_it() {
+        let c = way_is_clear_index();
+        assert_eq!(OBSERVATION_NAMES[c], "ego_acceleration");
+        assert_eq!(OPTION_OBSERVATION_NAMES[c], "ego_way_is_clear");
+        for (i, (a, b)) in OBSERVATION_NAMES
+            .iter()
+            .zip(OPTION_OBSERVATION_NAMES.iter())
+            .enumerate()
+        {
+            assert!(i == c || a == b, "{i}: {a} against {b}");
+        }
+        // an empty road is clear; a crossing driver in the intersection is not
+        let clear = world_turned_by(0.0);
+        assert!(clear.ap(Ap::WayIsClear));
+        for kind in OptionKind::ALL {
+            let want = if kind == OptionKind::Wait { 1.0 } else { 0.0 };
+            assert_eq!(observe(kind, &clear)[c], want, "{kind}");
+        }
+        let mut sc = Scenario::default();
+        sc.traffic.arrival_rate = 0.0;
+        let mut blocked = World::new(sc.clone()).unwrap();
+        let road = blocked.road().clone();
+        let ego = state_in_lane(&sc, Route::Horizontal, Lane::Right, road.entry() - 6.0, 0.0);
+        let crossing = wisemove_worlds::Placement {
+            state: state_in_lane(&sc, Route::Vertical, Lane::Right, road.entry() + 3.0, 3.0),
+            route: Route::Vertical,
+            driver: wisemove_worlds::DriverKind::Aggressive,
+        };
+        blocked.place(ego, &[crossing], 0).unwrap();
+        assert!(!blocked.ap(Ap::WayIsClear));
+        for kind in OptionKind::ALL {
+            assert_eq!(observe(kind, &blocked)[c], 0.0, "{kind}");
+        }
+    }
+
+    #[test]
     fn no_option_sees_the_last_input_so_a_hand_over_looks_like_a_start() {
         let index = |name: &str| OBSERVATION_NAMES.iter().position(|n| *n == name).unwrap();
         for kind in OptionKind::ALL {
-            assert!(!is_visible(kind, index("ego_acceleration")), "{kind}");
             assert!(!is_visible(kind, index("ego_steering_rate")), "{kind}");
             assert!(is_visible(kind, index("ego_speed")), "{kind}");
         }
