@@ -106,6 +106,28 @@ def test_option_env_additional_ltl_switch() -> None:
     assert truncated == (info["termination"] == "timeout")
 
 
+def test_only_wait_sees_the_way_is_clear_flag() -> None:
+    names = wisemove.OPTION_OBSERVATION_NAMES
+    assert len(names) == len(wisemove.OBSERVATION_NAMES)
+    slot = names.index("ego_way_is_clear")
+    assert wisemove.OBSERVATION_NAMES[slot] == "ego_acceleration"
+    seen: dict[str, set[float]] = {"Wait": set(), "Stop": set()}
+    for option, values in seen.items():
+        env = gym.make(f"WiseMove/{option}-v0")
+        for seed in range(5):
+            obs, info = env.reset(seed=seed)
+            done = False
+            while not done:
+                clear = "way_is_clear" in info["aps"]
+                values.add(float(obs[slot]))
+                if option == "Wait":
+                    assert obs[slot] == float(clear), (seed, info["step"])
+                # hold still: Wait's starts wait for traffic to clear
+                obs, _, terminated, truncated, info = env.step(np.array([-1.0, 0.0], np.float32))
+                done = terminated or truncated
+    assert seen["Wait"] == {0.0, 1.0} and seen["Stop"] == {0.0}
+
+
 def test_high_level_mask_and_steps() -> None:
     env = gym.make("WiseMove/HighLevel-v0")
     obs, info = env.reset(seed=5)

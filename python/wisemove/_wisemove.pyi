@@ -10,6 +10,7 @@ State = int | Mapping[str, bool] | Iterable[str]
 StepResult = tuple[npt.NDArray[np.float32], float, bool, bool, dict[str, Any]]
 
 OBSERVATION_NAMES: list[str]
+OPTION_OBSERVATION_NAMES: list[str]
 AP_NAMES: list[str]
 OPTION_NAMES: list[str]
 

@@ -132,7 +132,9 @@ class OptionEnv(gym.Env[np.ndarray, np.ndarray]):
 
     Action: ``[acc, psi_dot]`` normalised to ``[-1, 1]²`` and mapped affinely onto the
     scenario's input bounds (as ``train low`` and learned policies do). ``info`` is
-    the world's plus ``termination`` (why the option ended) and ``success``. The
+    the world's plus ``termination`` (why the option ended) and ``success``.
+    Observation: the option's view of the world's (``wisemove.OPTION_OBSERVATION_NAMES``:
+    the features the option does not see are zero). The
     reward is the Rust float64 (``train low``'s learner stores it as float32).
     Keyword arguments as :class:`IntersectionEnv`, plus ``option`` (its name) and
     ``params`` (an ``OptionParams`` dict).

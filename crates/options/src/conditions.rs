@@ -61,12 +61,12 @@ pub fn additional_ltl(kind: OptionKind) -> &'static [(&'static str, &'static str
         OptionKind::Wait => &[
             (
                 "enter_when_clear",
-                "G((not in_intersection and (X in_intersection)) => intersection_is_clear)",
-                "safety: enter the intersection only when it was clear a step before",
+                "G((not in_intersection and (X in_intersection)) => way_is_clear)",
+                "safety: enter the intersection only when the way was clear a step before",
             ),
             (
                 "go_when_allowed",
-                "G((highest_priority and intersection_is_clear and stopped_now) => (X not stopped_now))",
+                "G((highest_priority and way_is_clear and stopped_now) => (X not stopped_now))",
                 "liveness: start moving as soon as priority is held and the way is clear",
             ),
             STAY_IN_LANE,

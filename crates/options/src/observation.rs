@@ -227,7 +227,7 @@ mod tests {
         let mut sc = Scenario::default();
         sc.traffic.arrival_rate = 0.0;
         let mut blocked = World::new(sc.clone()).unwrap();
-        let road = blocked.road().clone();
+        let road = *blocked.road();
         let ego = state_in_lane(&sc, Route::Horizontal, Lane::Right, road.entry() - 6.0, 0.0);
         let crossing = wisemove_worlds::Placement {
             state: state_in_lane(&sc, Route::Vertical, Lane::Right, road.entry() + 3.0, 3.0),

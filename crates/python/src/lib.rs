@@ -53,6 +53,10 @@ fn _wisemove(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wisemove_worlds::OBSERVATION_NAMES.to_vec(),
     )?;
     m.add(
+        "OPTION_OBSERVATION_NAMES",
+        wisemove_options::OPTION_OBSERVATION_NAMES.to_vec(),
+    )?;
+    m.add(
         "AP_NAMES",
         wisemove_worlds::AP_NAMES
             .iter()
