@@ -82,6 +82,53 @@ fn bits(aps: &[Ap]) -> Valuation {
 }
 
 #[test]
+fn wait_enters_and_goes_on_a_clear_way_not_only_an_empty_intersection() {
+    let reg = wisemove_worlds::ap_registry();
+    let formula = |name: &str| {
+        wisemove_options::conditions::additional_ltl(Wait)
+            .iter()
+            .find(|(n, _, _)| *n == name)
+            .map(|(_, f, _)| *f)
+            .unwrap()
+    };
+    let verdict = |name: &str, trace: &[&[Ap]]| {
+        let mut m = wisemove_verifier::Monitor::compile(formula(name), reg).unwrap();
+        trace.iter().map(|aps| m.step(bits(aps))).last().unwrap()
+    };
+    use wisemove_verifier::Verdict::False;
+    // the intersection is empty, but a crossing driver moves off its line (the way
+    // is not clear): entering then breaks enter_when_clear
+    let moving_off: &[Ap] = &[
+        Ap::InStopRegion,
+        Ap::HighestPriority,
+        Ap::IntersectionIsClear,
+    ];
+    let clear: &[Ap] = &[
+        Ap::InStopRegion,
+        Ap::HighestPriority,
+        Ap::IntersectionIsClear,
+        Ap::WayIsClear,
+    ];
+    assert_eq!(
+        verdict("enter_when_clear", &[moving_off, &[Ap::InIntersection]]),
+        False
+    );
+    assert_ne!(
+        verdict("enter_when_clear", &[clear, &[Ap::InIntersection]]),
+        False
+    );
+    // standing still while such a driver moves off is no breach of go_when_allowed;
+    // standing still on a clear way is
+    let stopped = |aps: &[Ap]| [aps, &[Ap::StoppedNow]].concat();
+    let (moving_off, clear) = (stopped(moving_off), stopped(clear));
+    assert_ne!(
+        verdict("go_when_allowed", &[&moving_off, &moving_off]),
+        False
+    );
+    assert_eq!(verdict("go_when_allowed", &[&clear, &clear]), False);
+}
+
+#[test]
 fn preconditions_on_valuations() {
     let lib = OptionLibrary::standard();
     let on = |k, aps: &[Ap]| lib.is_available_on(k, bits(aps));
