@@ -48,11 +48,15 @@ const WAY_IS_CLEAR_SLOT_OF: &str = "ego_acceleration";
 /// `OBSERVATION_NAMES` with `ego_acceleration` replaced by `ego_way_is_clear`.
 pub static OPTION_OBSERVATION_NAMES: [&str; OPTION_OBS_LEN] = {
     let mut names = OBSERVATION_NAMES;
-    names[way_is_clear_index()] = "ego_way_is_clear";
+    names[WAY_IS_CLEAR_INDEX] = "ego_way_is_clear";
     names
 };
 
-/// Index of `ego_way_is_clear` in the option view.
+/// Index of `ego_way_is_clear` in the option view (a constant: the search runs
+/// at compile time, not on every observation).
+const WAY_IS_CLEAR_INDEX: usize = way_is_clear_index();
+
+/// Finds [`WAY_IS_CLEAR_INDEX`].
 const fn way_is_clear_index() -> usize {
     let mut i = 0;
     while i < OBSERVATION_LEN {
@@ -84,7 +88,7 @@ const fn const_str_eq(a: &str, b: &str) -> bool {
 /// the product is clipped to [-1, 1].
 pub const HEADING_GAIN: f32 = 8.0;
 
-/// Whether the world feature `name` is hidden from `kind`.
+/// Whether the option-view feature `name` is hidden from `kind`.
 fn hidden(kind: OptionKind, name: &str) -> bool {
     let priority = matches!(
         name,
@@ -93,7 +97,8 @@ fn hidden(kind: OptionKind, name: &str) -> bool {
     // The last applied input is not part of the state (the dynamics and the reward
     // need only the state and the new input), and it differs between an option's own
     // starts (placed: none) and a hand-over (whatever the previous option applied).
-    if matches!(name, "ego_acceleration" | "ego_steering_rate") {
+    // (`ego_acceleration`'s slot carries `ego_way_is_clear` in this view)
+    if name == "ego_steering_rate" {
         return true;
     }
     if name == "ego_way_is_clear" {
@@ -139,7 +144,7 @@ pub fn observe_into(kind: OptionKind, world: &World, out: &mut OptionObs) {
     }
     let h = heading_index();
     out[h] = out[h].clamp(-1.0, 1.0);
-    let c = way_is_clear_index();
+    let c = WAY_IS_CLEAR_INDEX;
     out[c] = if world.ap(Ap::WayIsClear) {
         mask[c]
     } else {
@@ -192,7 +197,7 @@ mod tests {
                     obs[h]
                 );
                 for (i, (o, x)) in obs.iter().zip(raw).enumerate() {
-                    if i == h || i == way_is_clear_index() {
+                    if i == h || i == WAY_IS_CLEAR_INDEX {
                         continue;
                     }
                     let want = if is_visible(kind, i) { *x } else { 0.0 };
@@ -207,7 +212,7 @@ mod tests {
 
     #[test]
     fn the_way_is_clear_flag_takes_the_acceleration_slot_and_only_wait_sees_it() {
-        let c = way_is_clear_index();
+        let c = WAY_IS_CLEAR_INDEX;
         assert_eq!(OBSERVATION_NAMES[c], "ego_acceleration");
         assert_eq!(OPTION_OBSERVATION_NAMES[c], "ego_way_is_clear");
         for (i, (a, b)) in OBSERVATION_NAMES
