@@ -193,17 +193,41 @@ pub struct OptionReport {
     pub terminations: std::collections::BTreeMap<String, u64>,
 }
 
-/// A pool of `jobs` threads, capped at the work available (one episode per thread
-/// at most: more threads would only cost their start-up).
-fn pool(jobs: usize, episodes: u64) -> Result<rayon::ThreadPool, EvalError> {
+/// `run(state, k)` for every episode `k` in `0..episodes`, in order, on `jobs`
+/// threads at most (capped at the episodes: more threads would only cost their
+/// start-up); each thread starts from `init()`.
+///
+/// One thread runs on the calling thread, without a pool. This is not only
+/// cheaper: a call from inside another rayon pool (the trials of a reproduce
+/// command, each evaluating its policy on one thread) would wait in
+/// `ThreadPool::install`, and rayon lets a waiting worker run other work of its
+/// own pool meanwhile, so the next trial's whole training ran nested inside this
+/// evaluation and every trial's `evaluation.json` was written only when the
+/// whole protocol ended (a kill lost them all).
+fn map_episodes<S, T: Send>(
+    jobs: usize,
+    episodes: u64,
+    init: impl Fn() -> S + Sync + Send,
+    run: impl Fn(&mut S, u64) -> Result<T, EvalError> + Sync + Send,
+) -> Result<Vec<T>, EvalError> {
     if jobs == 0 {
         return Err(EvalError::Plan("jobs must be at least 1".into()));
     }
     let threads = jobs.min(usize::try_from(episodes).unwrap_or(usize::MAX).max(1));
+    if threads == 1 {
+        let mut state = init();
+        return (0..episodes).map(|k| run(&mut state, k)).collect();
+    }
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| EvalError::Pool(e.to_string()))
+        .map_err(|e| EvalError::Pool(e.to_string()))?
+        .install(|| {
+            (0..episodes)
+                .into_par_iter()
+                .map_init(&init, &run)
+                .collect()
+        })
 }
 
 fn check(plan: &EvalPlan) -> Result<(), EvalError> {
@@ -245,31 +269,27 @@ pub fn evaluate_hierarchy_with(
     };
     let template = World::new(scenario.clone())?;
     let done = AtomicU64::new(0);
-    let results: Result<Vec<(OutcomeKind, u32, u32, InteractionStats)>, EvalError> =
-        pool(plan.jobs, plan.episodes)?.install(|| {
-            (0..plan.episodes)
-                .into_par_iter()
-                .map_init(
-                    || (template.clone(), planner.clone()),
-                    |(world, mcts), k| {
-                        let seed = plan.seed.wrapping_add(k);
-                        let decider: &mut dyn Decide = match mcts {
-                            Some(m) => m,
-                            None => &mut HighLevelDecider,
-                        };
-                        let r = run_hierarchy_episode_with(hierarchy, world, seed, false, decider)
-                            .map_err(|source| EvalError::Hierarchy {
-                                episode: k,
-                                seed,
-                                source,
-                            })?;
-                        progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-                        Ok((r.outcome.kind, r.steps, r.options_run, r.interaction))
-                    },
-                )
-                .collect()
-        });
-    let results = results?;
+    let results: Vec<(OutcomeKind, u32, u32, InteractionStats)> = map_episodes(
+        plan.jobs,
+        plan.episodes,
+        || (template.clone(), planner.clone()),
+        |(world, mcts), k| {
+            let seed = plan.seed.wrapping_add(k);
+            let decider: &mut dyn Decide = match mcts {
+                Some(m) => m,
+                None => &mut HighLevelDecider,
+            };
+            let r = run_hierarchy_episode_with(hierarchy, world, seed, false, decider).map_err(
+                |source| EvalError::Hierarchy {
+                    episode: k,
+                    seed,
+                    source,
+                },
+            )?;
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+            Ok((r.outcome.kind, r.steps, r.options_run, r.interaction))
+        },
+    )?;
     let count = |rs: &[(OutcomeKind, u32, u32, InteractionStats)], kind| {
         rs.iter().filter(|r| r.0 == kind).count() as u64
     };
@@ -345,28 +365,21 @@ pub fn evaluate_option_with(
             }
         })?;
     let done = AtomicU64::new(0);
-    let results: Result<Vec<(bool, &'static str)>, EvalError> = pool(plan.jobs, plan.episodes)?
-        .install(|| {
-            (0..plan.episodes)
-                .into_par_iter()
-                .map_init(
-                    || template.clone(),
-                    |env, k| {
-                        let seed = plan.seed.wrapping_add(k);
-                        let s = run_option_episode(env, policy, seed).map_err(|source| {
-                            EvalError::Option {
-                                episode: k,
-                                seed,
-                                source,
-                            }
-                        })?;
-                        progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-                        Ok((s.success, s.termination.map_or("none", |t| t.reason())))
-                    },
-                )
-                .collect()
-        });
-    let results = results?;
+    let results: Vec<(bool, &'static str)> = map_episodes(
+        plan.jobs,
+        plan.episodes,
+        || template.clone(),
+        |env, k| {
+            let seed = plan.seed.wrapping_add(k);
+            let s = run_option_episode(env, policy, seed).map_err(|source| EvalError::Option {
+                episode: k,
+                seed,
+                source,
+            })?;
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+            Ok((s.success, s.termination.map_or("none", |t| t.reason())))
+        },
+    )?;
     let batches: Vec<f64> = results
         .chunks(plan.batch as usize)
         .map(|c| pct(c.iter().filter(|r| r.0).count() as u64, c.len() as u64))

@@ -1108,6 +1108,46 @@ mod tests {
     }
 
     #[test]
+    fn each_table2_trial_writes_its_evaluation_before_the_next_trial_trains() {
+        // one thread: the trials run one after the other, so when a trial starts
+        // training every trial started before it has its evaluation on disk (a
+        // kill then loses at most the trial under way)
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("out");
+        let plan = Table2Plan {
+            options: vec!["Stop".into()],
+            trials: 2,
+            steps: 200,
+            episodes: 3,
+            seed: 0,
+            selection: Selection {
+                validations: 1,
+                episodes: 2,
+                in_hierarchy: false,
+            },
+        };
+        let started = std::sync::Mutex::new(Vec::<String>::new());
+        let progress = |p: &StageProgress<'_>| {
+            if p.phase != Phase::Train || p.done != 0 {
+                return;
+            }
+            let mut started = started.lock().unwrap();
+            for earlier in started.iter() {
+                let eval = dir.join(earlier).join(EVALUATION_FILE);
+                assert!(
+                    eval.is_file(),
+                    "{} trains before {} is written",
+                    p.stage,
+                    eval.display()
+                );
+            }
+            started.push(p.stage.to_string());
+        };
+        run_table2(&dir, &plan, &Resources::default(), &progress).unwrap();
+        assert_eq!(started.lock().unwrap().len(), 4);
+    }
+
+    #[test]
     fn a_directory_of_other_settings_or_contents_is_refused() {
         let tmp = tempfile::tempdir().unwrap();
         let dir = tmp.path().join("out");
