@@ -92,8 +92,8 @@ class Sweep:
     grid: dict[str, list[Any]]
     #: Full DdpgConfig per grid point (one point when there is no grid), over the
     #: plain defaults; each option's runs take the point's ``overrides`` over that
-    #: option's own defaults (Stop's actor step, ChangeLane's discount and noise
-    #: differ), as ``wisemove reproduce``.
+    #: option's own defaults (README.md lists where they differ), as
+    #: ``wisemove reproduce``.
     configs: list[dict[str, Any]] = field(default_factory=list)
     #: Per grid point, the fields the sweep sets: ``train.ddpg`` with the point's
     #: grid values written in.

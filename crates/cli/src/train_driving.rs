@@ -57,9 +57,9 @@ pub struct LowArgs {
     #[arg(long, value_name = "FILE.json")]
     scenario: Option<PathBuf>,
     /// DDPG hyperparameters as JSON (DdpgConfig fields): those it names replace the
-    /// option's defaults (DdpgConfig's, but Stop's and ChangeLane's actor step is
-    /// 1e-3, and ChangeLane's discount 0.95 and noise σ 0.2), nested objects field
-    /// by field; unknown fields are an error.
+    /// option's defaults (DdpgConfig's with a few per option, listed in README.md;
+    /// the run's run.json records the whole configuration), nested objects field by
+    /// field; unknown fields are an error.
     #[arg(long, value_name = "FILE.json")]
     config: Option<PathBuf>,
     /// Output directory.

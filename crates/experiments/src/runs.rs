@@ -107,14 +107,17 @@ impl Default for Selection {
 ///   (own success on seeds 0–3: 91.5 % mean against 95.7 % with 1e-3), and at 10^6
 ///   in the hierarchy 1e-3 does as well (99.5 against 99.4 %): docs/learners.md,
 ///   "Fourth round".
-/// - ChangeLane discounts 0.95 per step, explores with σ = 0.2 and steps its actor
-///   at 1e-3 like Stop. Its runs last at most 50 steps and end in one success
+/// - ChangeLane discounts 0.95 per step, explores with σ = 0.2, steps its actor
+///   at 1e-3 like Stop, and moves its target networks 0.1 of the way each step
+///   (τ, 0.005 by default). Its runs last at most 50 steps and end in one success
 ///   reward, which 0.99 spread over a horizon twice a run's; with σ = 0.1 some
 ///   seeds never found the change. At 10^5 steps (own success on seeds 0–3, 1000
 ///   own episodes): 67.1 % mean (38.8 to 81.8) with the defaults, 85.4 % (74.7 to
 ///   95.5) with the discount and the noise, 91.7 % (89.0 to 96.1) with the actor
-///   step too; 0.95 alone 65.7 %, σ 0.2 alone 70.8 %, 0.9 with σ 0.2 worse:
-///   docs/learners.md, "Sixth round" and "Seventh round".
+///   step too (90.0 % over seeds 0–7), 94.5 % over seeds 0–7 (89.3 to 96.1) with
+///   τ = 0.1 as well; 0.95 alone 65.7 %, σ 0.2 alone 70.8 %, 0.9 with σ 0.2 worse,
+///   τ 0.01 / 0.02 / 0.05 / 0.2 between: docs/learners.md, "Sixth round" to
+///   "Ninth round".
 pub fn option_ddpg_config(kind: OptionKind) -> DdpgConfig {
     let mut config = DdpgConfig::default();
     match kind {
@@ -123,6 +126,7 @@ pub fn option_ddpg_config(kind: OptionKind) -> DdpgConfig {
             config.gamma = 0.95;
             config.noise = NoiseConfig::Gaussian { sigma: 0.2 };
             config.actor_adam.lr = config.critic_adam.lr;
+            config.tau = 0.1;
         }
         OptionKind::KeepLane | OptionKind::Wait | OptionKind::Follow => {}
     }
@@ -717,6 +721,7 @@ mod tests {
                     gamma: 0.95,
                     noise: NoiseConfig::Gaussian { sigma: 0.2 },
                     actor_adam: d.critic_adam,
+                    tau: 0.1,
                     ..d.clone()
                 },
                 _ => d.clone(),
