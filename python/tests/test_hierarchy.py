@@ -77,8 +77,16 @@ def test_train_low_and_high_write_loadable_runs(tmp_path) -> None:
     assert h.evaluate_option("Stop", episodes=3)["episodes"] == 3
     resumed = wisemove.train_low(resume=tmp_path / "stop", steps=400)
     assert resumed["steps"] == 400
-    last = wisemove.train_low("Stop", tmp_path / "last", steps=100, config={"warmup_steps": 50}, validations=0)
+    last = wisemove.train_low(
+        "Stop", tmp_path / "last", steps=100, config={"warmup_steps": 50}, validations=0, params={"timeouts": {"stop": 4}}
+    )
     assert last["kept"] is None and not (tmp_path / "last" / "selection.json").exists()
+    # the options' constants reach the training episodes (Stop's timeout is 200 by default) and the hierarchy
+    episodes = json.loads((tmp_path / "last" / "metrics.json").read_text())["episodes"]
+    assert len(episodes) >= 25 and all(e["length"] <= 4 for e in episodes)
+    assert wisemove.Hierarchy(last["hierarchy"]).config["params"]["timeouts"]["stop"] == 4
+    with pytest.raises(ValueError, match="stpo"):
+        wisemove.train_low("Stop", tmp_path / "bad", steps=10, params={"timeouts": {"stpo": 4}})
     high = wisemove.train_high(
         low["hierarchy"], tmp_path / "high", steps=30, seed=0, config={"learning_starts": 10, "batch_size": 8}, checkpoint_every=10
     )

@@ -47,6 +47,7 @@ def train_low(
     validations: int = 10,
     validation_episodes: int = 200,
     validate_in_hierarchy: bool = False,
+    params_json: str | None = None,
 ) -> dict[str, Any]:
     """`wisemove train low` into `out` (or continue `resume`); a summary dict."""
 

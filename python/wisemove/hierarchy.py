@@ -116,11 +116,15 @@ def train_low(
     validations: int = 10,
     validation_episodes: int = 200,
     validate_in_hierarchy: bool = False,
+    params: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """``wisemove train low``: DDPG on ``option``'s environment into ``out`` (policy,
     ``hierarchy.json``, checkpoint, metrics, ``run.json``, ``selection.json``), or
     continue the run in ``resume``. ``config`` is a dict of ``DdpgConfig`` fields
-    over the option's defaults (nested dicts field by field). The policy
+    over the option's defaults (nested dicts field by field); ``params`` a dict of
+    the options' constants (a hierarchy file's ``params``: rewards, timeouts,
+    starts) over their defaults, which the run trains and validates with and its
+    ``hierarchy.json`` carries. The policy
     kept is the best of ``validations`` validations on ``validation_episodes``
     option episodes each (``validations=0``: the last; ``validate_in_hierarchy``:
     whole episodes of the programmed hierarchy with only this option learned). Returns ``dir``, ``steps``,
@@ -140,6 +144,7 @@ def train_low(
             validations,
             validation_episodes,
             validate_in_hierarchy,
+            None if params is None else json.dumps(dict(params)),
         )
     )
 

@@ -62,12 +62,18 @@ pub struct LowArgs {
     /// field; unknown fields are an error.
     #[arg(long, value_name = "FILE.json")]
     config: Option<PathBuf>,
+    /// The options' constants as JSON, as a hierarchy file's `params` (rewards,
+    /// timeouts, starting states, ...): the fields it names replace the defaults,
+    /// unknown fields are an error. The run trains and validates with them, and its
+    /// hierarchy.json carries them.
+    #[arg(long, value_name = "FILE.json")]
+    params: Option<PathBuf>,
     /// Output directory.
     #[arg(long, value_name = "DIR", required_unless_present = "resume")]
     out: Option<PathBuf>,
     /// Continue the killed run whose output directory is DIR (its run.json gives
     /// the option, seed and settings).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "option", "config", "scenario", "no_additional_ltl", "validations", "validation_episodes", "validate_in_hierarchy"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "option", "config", "scenario", "params", "no_additional_ltl", "validations", "validation_episodes", "validate_in_hierarchy"])]
     resume: Option<PathBuf>,
     /// Validate the policy at this many evenly spaced points of the run (the last
     /// one its end) and keep the best on the validation episodes; 0: keep the last
@@ -132,6 +138,17 @@ fn read_high_config(path: Option<&Path>) -> anyhow::Result<DqnConfig> {
 
 /// A low-level run's DDPG hyperparameters: the file's fields over the option's own
 /// defaults (`option_ddpg_config`).
+/// The options' constants of `--params FILE.json`, range-checked.
+fn read_params(path: &Path) -> anyhow::Result<OptionParams> {
+    let text = crate::train::read_object(path, "params file")?;
+    let params: OptionParams =
+        serde_json::from_str(&text).with_context(|| format!("params file {}", path.display()))?;
+    params
+        .validate()
+        .with_context(|| format!("params file {}", path.display()))?;
+    Ok(params)
+}
+
 fn read_low_config(kind: OptionKind, path: Option<&Path>) -> anyhow::Result<DdpgConfig> {
     match path {
         None => Ok(option_ddpg_config(kind)),
@@ -232,6 +249,7 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
             additional_ltl: !a.no_additional_ltl,
             seed: a.seed.unwrap_or(0),
             scenario,
+            params: a.params.as_deref().map(read_params).transpose()?,
             config: read_low_config(kind, a.config.as_deref())?,
             selection: Selection {
                 validations: a.validations.unwrap_or(defaults.validations),

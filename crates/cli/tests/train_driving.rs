@@ -153,6 +153,67 @@ fn train_low_writes_its_files_and_a_loadable_hierarchy_then_train_high_uses_it()
 }
 
 #[test]
+fn train_low_params_reach_the_training_environment_and_the_hierarchy() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tmp.path().join("ddpg.json");
+    std::fs::write(&cfg, TINY_DDPG).unwrap();
+    let params = tmp.path().join("params.json");
+    std::fs::write(&params, r#"{"timeouts": {"stop": 4}}"#).unwrap();
+    let out = tmp.path().join("stop");
+    ok(&wisemove(&[
+        "train",
+        "low",
+        "--option",
+        "Stop",
+        "--steps",
+        "200",
+        "--config",
+        s(&cfg),
+        "--params",
+        s(&params),
+        "--validations",
+        "0",
+        "--out",
+        s(&out),
+    ]));
+    let read = |name: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join(name)).unwrap()).unwrap()
+    };
+    // Stop's own timeout is 200 steps: every episode of this run ended by the 4th
+    let metrics = read("metrics.json");
+    let episodes = metrics["episodes"].as_array().unwrap();
+    assert!(episodes.len() >= 50, "{} episodes", episodes.len());
+    assert!(episodes.iter().all(|e| e["length"].as_u64().unwrap() <= 4));
+    assert_eq!(read("run.json")["params"]["timeouts"]["stop"], 4);
+    // the hierarchy file evaluates the option with the run's constants
+    assert_eq!(read("hierarchy.json")["params"]["timeouts"]["stop"], 4);
+    assert_eq!(read("hierarchy.json")["params"]["timeouts"]["wait"], 150);
+
+    for (text, needle) in [
+        (r#"{"timeouts": {"stpo": 4}}"#, "stpo"),
+        (r#"{"timeouts": {"stop": 0}}"#, "timeouts.stop"),
+    ] {
+        std::fs::write(&params, text).unwrap();
+        let refused = tmp.path().join("refused");
+        let o = wisemove(&[
+            "train",
+            "low",
+            "--option",
+            "Stop",
+            "--params",
+            s(&params),
+            "--out",
+            s(&refused),
+        ]);
+        assert_eq!(o.status.code(), Some(2));
+        assert!(o.stdout.is_empty());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(needle) && err.contains("params.json"), "{err}");
+        assert!(!refused.exists(), "a refused run left its folder");
+    }
+}
+
+#[test]
 fn bad_input_is_exit_2_naming_it() {
     let tmp = tempfile::tempdir().unwrap();
     let o = wisemove(&[

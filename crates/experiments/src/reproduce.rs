@@ -588,6 +588,7 @@ fn table2_trials(dir: &Path, plan: &Table2Plan) -> Result<Vec<Trial>, ReproduceE
                         additional_ltl,
                         seed: table2_trial_seed(plan.seed, *kind, additional_ltl, t),
                         scenario: None,
+                        params: None,
                         config: option_ddpg_config(*kind),
                         selection: plan.selection.clone(),
                     },
@@ -749,6 +750,7 @@ pub fn run_table3(
                     additional_ltl: true,
                     seed: stage_seed(plan.seed, &[3, kind.index() as u64]),
                     scenario: None,
+                    params: None,
                     config: option_ddpg_config(*kind),
                     selection: plan.selection.clone(),
                 };

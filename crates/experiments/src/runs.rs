@@ -56,6 +56,13 @@ pub struct LowRun {
     pub seed: u64,
     /// The scenario overrides (the defaults when absent).
     pub scenario: Option<serde_json::Value>,
+    /// The options' constants (rewards, timeouts, starts, ...; a hierarchy
+    /// file's `params`) the run trains and validates with, and its
+    /// `hierarchy.json` carries; [`OptionParams::default`] when absent (a run file
+    /// written before this field existed gets the defaults, and one that has
+    /// them writes none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub params: Option<OptionParams>,
     /// DDPG hyperparameters.
     pub config: DdpgConfig,
     /// Which of the run's policies is kept. Default [`Selection::default`] (a run
@@ -503,6 +510,7 @@ fn validate_in_hierarchy(
     let policy = crate::export::ddpg_low_level(agent, kind).map_err(|e| fail(e.to_string()))?;
     let mut config = HierarchyConfig::programmed();
     config.additional_ltl = run.additional_ltl;
+    config.params = run.params.clone().unwrap_or_default();
     let mut hierarchy = Hierarchy::build(&config).map_err(|e| fail(e.to_string()))?;
     hierarchy.low[kind.index()] = Some(Box::new(policy));
     let mut plan = EvalPlan::new(run.selection.episodes as u64, VALIDATION_SEED, 1);
@@ -530,7 +538,7 @@ pub fn train_low(
     let env = OptionEnv::new(
         kind,
         scenario.clone(),
-        OptionParams::default(),
+        run.params.clone().unwrap_or_default(),
         run.additional_ltl,
     )
     .map_err(|source| RunError::Env { kind, source })?;
@@ -620,6 +628,7 @@ pub fn train_low(
     let mut config = HierarchyConfig::programmed();
     config.scenario = run.scenario.clone();
     config.additional_ltl = run.additional_ltl;
+    config.params = run.params.clone().unwrap_or_default();
     *config.options.slot_mut(kind) = Some(OptionEntry {
         policy: PolicyRef::Learned(POLICY_FILE.into()),
     });

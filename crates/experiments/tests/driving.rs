@@ -251,6 +251,7 @@ fn low_run(
         additional_ltl: true,
         seed: 4,
         scenario: None,
+        params: None,
         config: tiny_ddpg(),
         selection: wisemove_experiments::runs::Selection {
             validations,

@@ -309,8 +309,9 @@ fn summary<'py>(py: Python<'py>, dir: &Path, s: &RunSummary) -> PyResult<Bound<'
 /// environment into `out` (or continues the run in `resume`), with the GIL
 /// released; returns a summary dict (`dir`, `steps`, `episodes`, `success_rate`,
 /// `policy`, `hierarchy`, `kept`). The directory holds what the CLI writes.
+/// `params_json`: the options' constants over their defaults (`--params`).
 #[pyfunction]
-#[pyo3(signature = (option=None, out=None, steps=None, seed=0, additional_ltl=true, scenario_json=None, config_json=None, resume=None, checkpoint_every=10_000, validations=10, validation_episodes=200, validate_in_hierarchy=false))]
+#[pyo3(signature = (option=None, out=None, steps=None, seed=0, additional_ltl=true, scenario_json=None, config_json=None, resume=None, checkpoint_every=10_000, validations=10, validation_episodes=200, validate_in_hierarchy=false, params_json=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn train_low<'py>(
     py: Python<'py>,
@@ -326,6 +327,7 @@ pub fn train_low<'py>(
     validations: usize,
     validation_episodes: usize,
     validate_in_hierarchy: bool,
+    params_json: Option<&str>,
 ) -> PyResult<Bound<'py, PyDict>> {
     if validations > 0 && validation_episodes == 0 {
         return Err(value_error(
@@ -346,12 +348,23 @@ pub fn train_low<'py>(
                 Some(serde_json::from_str(t).map_err(value_error)?)
             }
         };
+        let params = match params_json {
+            None => None,
+            Some(t) => {
+                let p: wisemove_options::OptionParams =
+                    serde_json::from_str(t).map_err(|e| value_error(format!("params: {e}")))?;
+                p.validate()
+                    .map_err(|e| value_error(format!("params: {e}")))?;
+                Some(p)
+            }
+        };
         let run = LowRun {
             option: kind.name().into(),
             steps: steps.unwrap_or(100_000),
             additional_ltl,
             seed,
             scenario,
+            params,
             config: match config_json {
                 None => runs::option_ddpg_config(kind),
                 Some(t) => runs::option_ddpg_config_with(kind, t)

@@ -111,6 +111,7 @@ pub fn table2_trial(
         additional_ltl,
         seed,
         scenario: None,
+        params: None,
         config,
         selection: Default::default(),
     };
