@@ -136,19 +136,16 @@ fn read_high_config(path: Option<&Path>) -> anyhow::Result<DqnConfig> {
     }
 }
 
-/// A low-level run's DDPG hyperparameters: the file's fields over the option's own
-/// defaults (`option_ddpg_config`).
 /// The options' constants of `--params FILE.json`, range-checked.
 fn read_params(path: &Path) -> anyhow::Result<OptionParams> {
-    let text = crate::train::read_object(path, "params file")?;
-    let params: OptionParams =
-        serde_json::from_str(&text).with_context(|| format!("params file {}", path.display()))?;
-    params
-        .validate()
-        .with_context(|| format!("params file {}", path.display()))?;
-    Ok(params)
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("reading params file {}", path.display()))?;
+    OptionParams::from_json(&text)
+        .map_err(|e| anyhow::anyhow!("params file {}: {e}", path.display()))
 }
 
+/// A low-level run's DDPG hyperparameters: the file's fields over the option's own
+/// defaults (`option_ddpg_config`).
 fn read_low_config(kind: OptionKind, path: Option<&Path>) -> anyhow::Result<DdpgConfig> {
     match path {
         None => Ok(option_ddpg_config(kind)),

@@ -366,6 +366,19 @@ pub struct ParamError {
 }
 
 impl OptionParams {
+    /// The constants a JSON object of named fields gives over the defaults (a
+    /// hierarchy file's `params`), range-checked; the error names the field (an
+    /// unknown one, or one out of range).
+    pub fn from_json(text: &str) -> Result<OptionParams, String> {
+        // only an object names its fields (serde would read an array positionally)
+        if !text.trim_start().starts_with('{') {
+            return Err("expected a JSON object of named fields".into());
+        }
+        let params: OptionParams = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        params.validate().map_err(|e| e.to_string())?;
+        Ok(params)
+    }
+
     /// Checks every value's range; the error names the field.
     pub fn validate(&self) -> Result<(), ParamError> {
         let check = |field, value: f64, ok: bool, expected| {
@@ -547,5 +560,16 @@ mod tests {
             ..OptionParams::default()
         };
         assert_eq!(bad.validate().unwrap_err().field, "timeouts.wait");
+        // from_json: the same reading, range-checked, and only of an object
+        assert_eq!(
+            OptionParams::from_json(r#"{"timeouts": {"stop": 7}}"#).unwrap(),
+            p
+        );
+        let err = OptionParams::from_json(r#"{"timeouts": {"wait": 0}}"#).unwrap_err();
+        assert!(err.contains("timeouts.wait"), "{err}");
+        let err = OptionParams::from_json(r#"{"timeouts": {"stpo": 7}}"#).unwrap_err();
+        assert!(err.contains("stpo"), "{err}");
+        let err = OptionParams::from_json("[]").unwrap_err();
+        assert!(err.contains("object"), "{err}");
     }
 }

@@ -348,16 +348,10 @@ pub fn train_low<'py>(
                 Some(serde_json::from_str(t).map_err(value_error)?)
             }
         };
-        let params = match params_json {
-            None => None,
-            Some(t) => {
-                let p: wisemove_options::OptionParams =
-                    serde_json::from_str(t).map_err(|e| value_error(format!("params: {e}")))?;
-                p.validate()
-                    .map_err(|e| value_error(format!("params: {e}")))?;
-                Some(p)
-            }
-        };
+        let params = params_json
+            .map(wisemove_options::OptionParams::from_json)
+            .transpose()
+            .map_err(|e| value_error(format!("params: {e}")))?;
         let run = LowRun {
             option: kind.name().into(),
             steps: steps.unwrap_or(100_000),
