@@ -499,6 +499,7 @@ pub fn last_success(metrics: &Metrics) -> Option<f32> {
 /// seeds, on one thread (a run is one job of a parallel reproduction).
 fn validate_in_hierarchy(
     run: &LowRun,
+    params: &OptionParams,
     kind: OptionKind,
     scenario: &Scenario,
     agent: &wisemove_rl::Ddpg,
@@ -510,7 +511,7 @@ fn validate_in_hierarchy(
     let policy = crate::export::ddpg_low_level(agent, kind).map_err(|e| fail(e.to_string()))?;
     let mut config = HierarchyConfig::programmed();
     config.additional_ltl = run.additional_ltl;
-    config.params = run.params.clone().unwrap_or_default();
+    config.params = params.clone();
     let mut hierarchy = Hierarchy::build(&config).map_err(|e| fail(e.to_string()))?;
     hierarchy.low[kind.index()] = Some(Box::new(policy));
     let mut plan = EvalPlan::new(run.selection.episodes as u64, VALIDATION_SEED, 1);
@@ -535,13 +536,9 @@ pub fn train_low(
         None => Scenario::default(),
         Some(v) => Scenario::from_json(&v.to_string()).map_err(RunError::Scenario)?,
     };
-    let env = OptionEnv::new(
-        kind,
-        scenario.clone(),
-        run.params.clone().unwrap_or_default(),
-        run.additional_ltl,
-    )
-    .map_err(|source| RunError::Env { kind, source })?;
+    let params = run.params.clone().unwrap_or_default();
+    let env = OptionEnv::new(kind, scenario.clone(), params.clone(), run.additional_ltl)
+        .map_err(|source| RunError::Env { kind, source })?;
     let mut validation_env = OptionContinuousEnv::new(env.clone());
     let mut task = OptionContinuousEnv::new(env);
     let selection_path = dir.join(SELECTION_FILE);
@@ -584,7 +581,7 @@ pub fn train_low(
             None
         } else {
             let success = if run.selection.in_hierarchy {
-                validate_in_hierarchy(run, kind, &scenario, &stage.agent)?
+                validate_in_hierarchy(run, &params, kind, &scenario, &stage.agent)?
             } else {
                 evaluate_ddpg(
                     &stage.agent,
@@ -628,7 +625,7 @@ pub fn train_low(
     let mut config = HierarchyConfig::programmed();
     config.scenario = run.scenario.clone();
     config.additional_ltl = run.additional_ltl;
-    config.params = run.params.clone().unwrap_or_default();
+    config.params = params;
     *config.options.slot_mut(kind) = Some(OptionEntry {
         policy: PolicyRef::Learned(POLICY_FILE.into()),
     });
