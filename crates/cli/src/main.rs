@@ -25,6 +25,7 @@ mod output;
 mod progress;
 mod render;
 mod reproduce;
+mod spec;
 mod train;
 mod train_driving;
 mod verify;
@@ -55,6 +56,8 @@ enum Command {
     Reproduce(reproduce::Args),
     /// Render an episode trace to an animated GIF, an HTML replay page or PNG frames.
     Render(render::Args),
+    /// Check an options specification (the options' conditions and constraints in LTL).
+    Spec(spec::Args),
     /// Check LTL formulas on a JSON Lines trace (or only parse one with --check).
     Verify(verify::Args),
     /// Train a learner (sanity tasks; an option with DDPG; the high level with DQN).
@@ -76,6 +79,7 @@ fn main() -> ExitCode {
         Command::Evaluate(args) => evaluate::run(args),
         Command::Render(args) => render::run(args),
         Command::Reproduce(args) => reproduce::run(args),
+        Command::Spec(args) => spec::run(args),
         Command::Verify(args) => verify::run(args),
         Command::Train(args) => train::run(args),
     };

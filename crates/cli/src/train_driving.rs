@@ -68,12 +68,17 @@ pub struct LowArgs {
     /// hierarchy.json carries them.
     #[arg(long, value_name = "FILE.json")]
     params: Option<PathBuf>,
+    /// The options specification (the options' conditions and additional LTL;
+    /// default: the shipped configs/options.json). The run trains and validates
+    /// with it, and its run.json and hierarchy.json carry it.
+    #[arg(long, value_name = "FILE.json")]
+    spec: Option<PathBuf>,
     /// Output directory.
     #[arg(long, value_name = "DIR", required_unless_present = "resume")]
     out: Option<PathBuf>,
     /// Continue the killed run whose output directory is DIR (its run.json gives
     /// the option, seed and settings).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "option", "config", "scenario", "params", "no_additional_ltl", "validations", "validation_episodes", "validate_in_hierarchy"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "option", "config", "scenario", "params", "spec", "no_additional_ltl", "validations", "validation_episodes", "validate_in_hierarchy"])]
     resume: Option<PathBuf>,
     /// Validate the policy at this many evenly spaced points of the run (the last
     /// one its end) and keep the best on the validation episodes; 0: keep the last
@@ -247,6 +252,7 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
             seed: a.seed.unwrap_or(0),
             scenario,
             params: a.params.as_deref().map(read_params).transpose()?,
+            spec: a.spec.as_deref().map(crate::spec::load).transpose()?,
             config: read_low_config(kind, a.config.as_deref())?,
             selection: Selection {
                 validations: a.validations.unwrap_or(defaults.validations),

@@ -589,6 +589,7 @@ fn table2_trials(dir: &Path, plan: &Table2Plan) -> Result<Vec<Trial>, ReproduceE
                         seed: table2_trial_seed(plan.seed, *kind, additional_ltl, t),
                         scenario: None,
                         params: None,
+                        spec: None,
                         config: option_ddpg_config(*kind),
                         selection: plan.selection.clone(),
                     },
@@ -751,6 +752,7 @@ pub fn run_table3(
                     seed: stage_seed(plan.seed, &[3, kind.index() as u64]),
                     scenario: None,
                     params: None,
+                    spec: None,
                     config: option_ddpg_config(*kind),
                     selection: plan.selection.clone(),
                 };

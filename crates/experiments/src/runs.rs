@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 use wisemove_options::config::{HighLevelEntry, OptionEntry};
 use wisemove_options::{
     Hierarchy, HierarchyConfig, HierarchyError, OptionEnv, OptionEnvError, OptionKind,
-    OptionParams, PolicyRef,
+    OptionLibrary, OptionParams, OptionsSpec, PolicyRef,
 };
 use wisemove_worlds::{Scenario, ScenarioError};
 
@@ -63,6 +63,11 @@ pub struct LowRun {
     /// them writes none).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub params: Option<OptionParams>,
+    /// The options specification the run trains and validates with, and its
+    /// `hierarchy.json` carries (inline); the shipped `configs/options.json` when
+    /// absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spec: Option<OptionsSpec>,
     /// DDPG hyperparameters.
     pub config: DdpgConfig,
     /// Which of the run's policies is kept. Default [`Selection::default`] (a run
@@ -494,6 +499,14 @@ pub fn last_success(metrics: &Metrics) -> Option<f32> {
     metrics.episodes.iter().rev().find_map(|e| e.success_rate)
 }
 
+/// A run's own specification as a hierarchy file's inline `spec` (none when the
+/// run uses the shipped one, so its hierarchy file does too).
+fn spec_value(run: &LowRun) -> Option<serde_json::Value> {
+    run.spec
+        .as_ref()
+        .map(|s| serde_json::to_value(s).expect("a spec serialises"))
+}
+
 /// The success rate (0–1) of the programmed hierarchy with `agent`'s actor as
 /// `kind`'s policy, over `run.selection.episodes` whole episodes on validation
 /// seeds, on one thread (a run is one job of a parallel reproduction).
@@ -511,6 +524,7 @@ fn validate_in_hierarchy(
     let policy = crate::export::ddpg_low_level(agent, kind).map_err(|e| fail(e.to_string()))?;
     let mut config = HierarchyConfig::programmed();
     config.additional_ltl = run.additional_ltl;
+    config.spec = spec_value(run);
     config.params = params.clone();
     let mut hierarchy = Hierarchy::build(&config).map_err(|e| fail(e.to_string()))?;
     hierarchy.low[kind.index()] = Some(Box::new(policy));
@@ -537,7 +551,18 @@ pub fn train_low(
         Some(v) => Scenario::from_json(&v.to_string()).map_err(RunError::Scenario)?,
     };
     let params = run.params.clone().unwrap_or_default();
-    let env = OptionEnv::new(kind, scenario.clone(), params.clone(), run.additional_ltl)
+    let spec = run
+        .spec
+        .clone()
+        .unwrap_or_else(|| OptionsSpec::standard().clone());
+    let library =
+        OptionLibrary::with_spec(spec, params.clone(), run.additional_ltl).map_err(|e| {
+            RunError::Env {
+                kind,
+                source: e.into(),
+            }
+        })?;
+    let env = OptionEnv::with_library(kind, scenario.clone(), library)
         .map_err(|source| RunError::Env { kind, source })?;
     let mut validation_env = OptionContinuousEnv::new(env.clone());
     let mut task = OptionContinuousEnv::new(env);
@@ -625,6 +650,7 @@ pub fn train_low(
     let mut config = HierarchyConfig::programmed();
     config.scenario = run.scenario.clone();
     config.additional_ltl = run.additional_ltl;
+    config.spec = spec_value(run);
     config.params = params;
     *config.options.slot_mut(kind) = Some(OptionEntry {
         policy: PolicyRef::Learned(POLICY_FILE.into()),

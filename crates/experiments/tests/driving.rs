@@ -252,6 +252,7 @@ fn low_run(
         seed: 4,
         scenario: None,
         params: None,
+        spec: None,
         config: tiny_ddpg(),
         selection: wisemove_experiments::runs::Selection {
             validations,

@@ -12,6 +12,7 @@
 //!   "high_level": {"policy": "programmed"},
 //!   "planner": {"kind": "none"},
 //!   "additional_ltl": true,
+//!   "spec": "options.json",
 //!   "params": {"timeouts": {"keep_lane": 10}}
 //! }
 //! ```
@@ -30,6 +31,10 @@
 //!   `{"kind": "mcts", "iterations": 100, "max_depth": 5, "exploration": 1.4}`.
 //! - `additional_ltl` (optional, default true): whether the options' additional LTL
 //!   terminates them.
+//! - `spec` (optional): the options specification ([`crate::spec`]), a file (path
+//!   relative to this file) or an inline object; the shipped `configs/options.json`
+//!   when absent. A file is read once and kept inline, so the config is
+//!   self-contained.
 //! - `params` (optional): any subset of [`crate::OptionParams`].
 //!
 //! Loading is strict: an unknown field or option, a malformed value or a missing
@@ -42,6 +47,7 @@ use wisemove_worlds::Scenario;
 
 use crate::kind::OptionKind;
 use crate::params::OptionParams;
+use crate::spec::OptionsSpec;
 
 /// Where a policy comes from.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -211,6 +217,10 @@ pub struct HierarchyConfig {
     /// Whether the additional LTL is on. Default true.
     #[serde(default = "yes")]
     pub additional_ltl: bool,
+    /// An options specification file path or an inline specification (see the
+    /// module docs); the shipped one when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spec: Option<serde_json::Value>,
     /// The option parameters.
     #[serde(default)]
     pub params: OptionParams,
@@ -259,6 +269,14 @@ pub enum ConfigError {
         /// What is wrong.
         message: String,
     },
+    /// The options specification is unusable.
+    #[error("hierarchy file {path}: spec: {}", .source.render())]
+    Spec {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        source: crate::spec::SpecError,
+    },
     /// An option parameter is out of range.
     #[error("hierarchy file {path}: params: {source}")]
     Param {
@@ -281,6 +299,7 @@ impl HierarchyConfig {
             },
             planner: PlannerConfig::None,
             additional_ltl: true,
+            spec: None,
             params: OptionParams::default(),
         }
     }
@@ -351,7 +370,30 @@ impl HierarchyConfig {
         }
         c.scenario()
             .map_err(|message| ConfigError::Scenario { path: p(), message })?;
+        // the spec: a path is read, checked and kept inline
+        match &c.spec {
+            Some(serde_json::Value::String(file)) => {
+                let full = dir.join(file);
+                let spec = OptionsSpec::load(&full)
+                    .map_err(|source| ConfigError::Spec { path: p(), source })?;
+                c.spec = Some(serde_json::to_value(spec).expect("a spec serialises"));
+            }
+            Some(v) => {
+                OptionsSpec::from_value(v, Path::new("(inline)"))
+                    .map_err(|source| ConfigError::Spec { path: p(), source })?;
+            }
+            None => {}
+        }
         Ok(c)
+    }
+
+    /// The options specification (the shipped one when none is given).
+    pub fn options_spec(&self) -> Result<OptionsSpec, crate::spec::SpecError> {
+        match &self.spec {
+            None => Ok(OptionsSpec::standard().clone()),
+            Some(serde_json::Value::String(file)) => OptionsSpec::load(Path::new(file)),
+            Some(v) => OptionsSpec::from_value(v, Path::new("(inline)")),
+        }
     }
 
     /// The scenario (the defaults when none is given); the error says what is wrong.

@@ -3,10 +3,10 @@
 //! as the world. This is what low-level learning trains on.
 //!
 //! An episode *succeeds* when the option terminates with
-//! [`Termination::Success`] (see `conditions::succeeded` and
-//! `conditions::succeeds_at_timeout`), or when the world's episode ends with the
-//! ego at its goal (KeepLane and Follow may drive off the road's end; ChangeLane
-//! only with its lane change done, `conditions::succeeds_at_goal`).
+//! [`Termination::Success`] (the options specification's `success` and
+//! `success_at_timeout`), or when the world's episode ends with the ego at its goal
+//! where the spec's `success_at_goal` holds (KeepLane and Follow may drive off the
+//! road's end; ChangeLane only with its lane change done).
 
 use rand_chacha::rand_core::SeedableRng;
 use rand_chacha::ChaCha8Rng;

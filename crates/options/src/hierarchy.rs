@@ -80,7 +80,11 @@ impl Hierarchy {
     /// Builds the hierarchy of `config`, loading the policy files of its learned
     /// entries ([`crate::learned`]); an error names the entry and the file.
     pub fn build(config: &HierarchyConfig) -> Result<Hierarchy, HierarchyError> {
-        let library = OptionLibrary::new(config.params.clone(), config.additional_ltl)?;
+        let library = OptionLibrary::with_spec(
+            config.options_spec().map_err(LibraryError::from)?,
+            config.params.clone(),
+            config.additional_ltl,
+        )?;
         let mut low: [Option<Box<dyn LowLevelPolicy>>; OPTION_COUNT] = Default::default();
         for (kind, policy) in config.option_policies() {
             low[kind.index()] = Some(match policy {

@@ -7,8 +7,9 @@
 //! Where to find what:
 //! - [`kind`]: [`OptionKind`] and [`OptionMask`];
 //! - [`params`]: every constant ([`OptionParams`]);
-//! - [`conditions`]: preconditions (Table 1, as verifier formulas), additional LTL,
-//!   success conditions, compiled once into an [`OptionLibrary`];
+//! - [`spec`]: the options specification, every option's conditions and
+//!   constraints as LTL in a file ([`OptionsSpec`]; shipped: `configs/options.json`);
+//! - [`conditions`]: the specification compiled once into an [`OptionLibrary`];
 //! - [`run`]: an executing option ([`RunningOption`]) and why it ends ([`Termination`]);
 //! - [`observation`]: each option's view of the world's observation;
 //! - [`reward`]: the low-level reward;
@@ -46,6 +47,7 @@ pub mod policy;
 pub mod programmed;
 pub mod reward;
 pub mod run;
+pub mod spec;
 pub mod start;
 
 pub use conditions::{OptionLibrary, ADDITIONAL_GROUP};
@@ -60,3 +62,4 @@ pub use params::{HighLevelRewards, OptionParams};
 pub use policy::{HighLevelPolicy, LowLevelPolicy, RandomHighLevel, RandomLowLevel};
 pub use programmed::{ProgrammedHighLevel, ProgrammedLowLevel};
 pub use run::{NotAvailable, OptionStep, RunningOption, Termination};
+pub use spec::{OptionsSpec, SpecError};

@@ -5,19 +5,22 @@
 //! the other lane for ChangeLane, the current lane for every other option. Each
 //! [`RunningOption::step`] steps the world and decides the termination, by precedence:
 //! the world's outcome (collision > traffic-rule violation > the episode's own end,
-//! success or timeout; the goal counts as the option's success only where
-//! `conditions::succeeds_at_goal` says so), then an additional-LTL property
+//! success or timeout; the goal counts as the option's success only where the
+//! spec's `success_at_goal` holds), then an additional-LTL property
 //! becoming FALSE (a safety breach is never excused by success on the same step),
-//! then the option's success, then its precondition becoming FALSE (Stop's and
-//! Wait's preconditions turn FALSE exactly when they succeed), then the option's
-//! timeout.
+//! then the option's success (its `success` monitor turning TRUE), then its
+//! precondition becoming FALSE (Stop's and Wait's preconditions turn FALSE exactly
+//! when they succeed), then the option's timeout (a success where the spec's
+//! `success_at_timeout` holds on that state). The conditions are the options
+//! specification's ([`crate::spec`]).
 
 use wisemove_verifier::{Monitor, PropertySet, Verdict};
 use wisemove_worlds::{Action, ActionError, OutcomeKind, Step, World};
 
-use crate::conditions::{succeeded, succeeds_at_goal, succeeds_at_timeout, OptionLibrary};
+use crate::conditions::OptionLibrary;
 use crate::kind::OptionKind;
 use crate::reward;
+use crate::spec::StateCondition;
 
 /// Why an option ended.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -40,7 +43,8 @@ pub enum Termination {
     /// ([`OutcomeKind::Timeout`]).
     EpisodeEnded(OutcomeKind),
     /// The ego reached the world's goal before the option's manoeuvre was done
-    /// (ChangeLane still short of its target lane, see [`succeeds_at_goal`]): the
+    /// (ChangeLane still short of its target lane: the spec's `success_at_goal`
+    /// did not hold): the
     /// world's episode is over, but the option did not succeed.
     GoalBeforeManoeuvre,
 }
@@ -101,6 +105,9 @@ pub struct OptionStep {
 pub struct RunningOption {
     kind: OptionKind,
     precondition: Monitor,
+    success: Monitor,
+    success_at_timeout: StateCondition,
+    success_at_goal: StateCondition,
     additional: PropertySet,
     steps: u32,
     timeout: u32,
@@ -137,6 +144,8 @@ impl RunningOption {
         if precondition.step(world.aps()) == Verdict::False {
             return Err(NotAvailable(kind));
         }
+        let mut success = def.success.clone();
+        success.reset();
         let mut additional = def.additional.clone();
         additional.reset();
         let first = additional.step(world.aps());
@@ -144,6 +153,9 @@ impl RunningOption {
         Ok(RunningOption {
             kind,
             precondition,
+            success,
+            success_at_timeout: def.success_at_timeout.clone(),
+            success_at_goal: def.success_at_goal.clone(),
             additional,
             steps: 0,
             timeout: library.params().timeouts.of(kind),
@@ -169,13 +181,14 @@ impl RunningOption {
         self.steps += 1;
         let aps = world_step.info.aps;
         let pre = self.precondition.step(aps);
+        let succeeded = self.success.step(aps) == Verdict::True;
         let add = self.additional.step(aps);
         let mut reward = reward::shaping(self.kind, world, &self.rewards) + add.reward;
         let termination = if let Some(o) = &world_step.info.outcome {
             Some(match o.kind {
                 OutcomeKind::Collision => Termination::Collision,
                 OutcomeKind::Violation => Termination::RuleViolated(o.reason.clone()),
-                OutcomeKind::Success if !succeeds_at_goal(self.kind, world) => {
+                OutcomeKind::Success if !self.success_at_goal.holds(aps) => {
                     Termination::GoalBeforeManoeuvre
                 }
                 other => Termination::EpisodeEnded(other),
@@ -187,12 +200,12 @@ impl RunningOption {
                 &self.additional,
                 add.fired,
             )))
-        } else if succeeded(self.kind, world) {
+        } else if succeeded {
             Some(Termination::Success)
         } else if pre == Verdict::False {
             Some(Termination::PreconditionViolated)
         } else if self.steps >= self.timeout {
-            Some(if succeeds_at_timeout(self.kind, world) {
+            Some(if self.success_at_timeout.holds(aps) {
                 Termination::Success
             } else {
                 Termination::Timeout

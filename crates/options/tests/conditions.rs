@@ -85,10 +85,13 @@ fn bits(aps: &[Ap]) -> Valuation {
 fn wait_enters_and_goes_on_a_clear_way_not_only_an_empty_intersection() {
     let reg = wisemove_worlds::ap_registry();
     let formula = |name: &str| {
-        wisemove_options::conditions::additional_ltl(Wait)
+        wisemove_options::OptionsSpec::standard()
+            .options
+            .Wait
+            .additional
             .iter()
-            .find(|(n, _, _)| *n == name)
-            .map(|(_, f, _)| *f)
+            .find(|p| p.name == name)
+            .map(|p| p.formula.as_str())
             .unwrap()
     };
     let verdict = |name: &str, trace: &[&[Ap]]| {

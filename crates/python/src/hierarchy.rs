@@ -359,6 +359,7 @@ pub fn train_low<'py>(
             seed,
             scenario,
             params,
+            spec: None,
             config: match config_json {
                 None => runs::option_ddpg_config(kind),
                 Some(t) => runs::option_ddpg_config_with(kind, t)

@@ -112,6 +112,7 @@ pub fn table2_trial(
         seed,
         scenario: None,
         params: None,
+        spec: None,
         config,
         selection: Default::default(),
     };

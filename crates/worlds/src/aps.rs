@@ -11,7 +11,7 @@ use std::sync::OnceLock;
 
 use wisemove_verifier::{ApRegistry, Valuation};
 
-use crate::drivers::Leader;
+use crate::drivers::{safe_speed_behind, Leader};
 use crate::geometry::{wrap_angle, Lane, Route};
 use crate::world::World;
 
@@ -101,6 +101,11 @@ aps! {
     /// at its line is moving off towards it (a driver that took its turn, or jumped
     /// the priority; one still within its reaction delay looks stopped).
     WayIsClear = WAY_IS_CLEAR = "way_is_clear";
+    /// The ego could stop behind the nearest vehicle ahead in its lane (no horizon)
+    /// with the programmed ego's planned braking, keeping its minimum gap: its speed
+    /// is at most `safe_speed_behind` of that leader with the scenario's
+    /// `drivers.ego.follower` parameters (true with no vehicle ahead).
+    CanStopBehindLeader = CAN_STOP_BEHIND_LEADER = "can_stop_behind_leader";
 }
 
 /// Number of APs.
@@ -201,6 +206,9 @@ pub(crate) fn evaluate(w: &World) -> (Valuation, Latches) {
                 || f.front_s > entry
         });
 
+    let can_stop_behind_leader = w
+        .ego_leader()
+        .is_none_or(|(_, l)| ego.v <= safe_speed_behind(l, &sc.drivers.ego.follower, &sc.vehicle));
     let leader = w.ego_leader().filter(|(_, l)| l.gap <= p.ahead_horizon);
     let veh_ahead = leader.is_some();
     let veh_ahead_stopped_now =
@@ -253,6 +261,7 @@ pub(crate) fn evaluate(w: &World) -> (Valuation, Latches) {
         (Ap::GoalReached, goal_reached),
         (Ap::WrongWay, wrong_way),
         (Ap::WayIsClear, way_is_clear),
+        (Ap::CanStopBehindLeader, can_stop_behind_leader),
     ] {
         v.set(ap.bit(), on);
     }

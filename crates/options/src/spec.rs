@@ -1,0 +1,577 @@
+//! The options specification: every option's conditions and constraints as LTL,
+//! read from a JSON file ([`OptionsSpec`]), so that a researcher changes a
+//! precondition, a success condition or an additional property by editing a file,
+//! never Rust. The shipped default is `configs/options.json` (built into the crate:
+//! [`OptionsSpec::standard`]).
+//!
+//! ```json
+//! {
+//!   "options": {
+//!     "Stop": {
+//!       "precondition": "G(not has_stopped_in_stop_region)",
+//!       "success": "F(stopped_now and in_stop_region)",
+//!       "success_at_timeout": "false",
+//!       "success_at_goal": "true",
+//!       "additional": [
+//!         {"name": "keep_distance", "formula": "G(not veh_ahead_too_close)",
+//!          "reward": -1.0, "terminates": true, "meaning": "safety: ..."}
+//!       ]
+//!     },
+//!     "KeepLane": {"...": "..."}, "Wait": {"...": "..."},
+//!     "Follow": {"...": "..."}, "ChangeLane": {"...": "..."}
+//!   }
+//! }
+//! ```
+//!
+//! Every option must be given, with every field but `additional` (which may be an
+//! empty list). What each field means, as [`crate::RunningOption`] reads it:
+//! - `precondition`: monitored from the option's start state on; the option may
+//!   start only where a fresh monitor fed that one state does not answer FALSE, and
+//!   it ends (as a failure) when the verdict becomes FALSE.
+//! - `success`: monitored over the states the option's steps reach (the start state
+//!   is not fed); the option succeeds when the verdict becomes TRUE.
+//! - `success_at_timeout`: a *state formula* (no temporal operator) judged on the
+//!   state in which the option's timeout is reached: TRUE makes the timeout a
+//!   success, FALSE a failure (options with no natural end succeed by ending in a
+//!   state the next option could start from).
+//! - `success_at_goal`: a state formula judged when the ego reaches the world's goal
+//!   during the run: TRUE counts it as the option's success.
+//! - `additional`: the option's additional LTL (the group [`ADDITIONAL_GROUP`],
+//!   switched on or off as one for the paper's Table 2 ablation); each a
+//!   violation-mode property: `name` (unique within the option), `formula`,
+//!   `reward` added on the step it becomes FALSE (optional; the parameters'
+//!   `rewards.additional_ltl` when absent), `terminates` (whether it ends the
+//!   option; default true) and `meaning` (free text for people).
+//!
+//! The numbers that are not logic (timeouts, shaping weights, starts) stay in
+//! [`crate::OptionParams`], the one home of the options' constants.
+//!
+//! Formulas are in the verifier's grammar over the world's APs
+//! (`wisemove_worlds::AP_NAMES`); a formula that does not parse, or names an
+//! unknown AP, is an error naming the option and the field, with the formula and a
+//! caret under the error ([`SpecError::render`]).
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use serde::{Deserialize, Serialize};
+use wisemove_verifier::{parse, Formula, Monitor, Valuation, Verdict, VerifierError};
+use wisemove_worlds::ap_registry;
+
+use crate::kind::OptionKind;
+
+/// The group name of the additional-LTL properties.
+pub const ADDITIONAL_GROUP: &str = "additional";
+
+/// The shipped specification's text (`configs/options.json`).
+pub const STANDARD_SPEC_JSON: &str = include_str!("../../../configs/options.json");
+
+/// The shipped specification's name in errors and reports.
+pub const STANDARD_SPEC_NAME: &str = "configs/options.json";
+
+fn yes() -> bool {
+    true
+}
+
+/// One additional-LTL property of an option, as written in the file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AdditionalProperty {
+    /// Its name, unique within its option; reports and traces use it.
+    pub name: String,
+    /// The LTL formula (violation mode: it acts when its verdict becomes FALSE).
+    pub formula: String,
+    /// The reward added on the step it becomes FALSE; absent: the parameters'
+    /// `rewards.additional_ltl`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reward: Option<f64>,
+    /// Whether its violation ends the option. Default true.
+    #[serde(default = "yes")]
+    pub terminates: bool,
+    /// What it asks for, in words (documentation only).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub meaning: String,
+}
+
+/// One option's conditions and constraints (see the module docs for each field).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OptionSpec {
+    /// The precondition (the paper's Table 1 by default).
+    pub precondition: String,
+    /// The success condition, satisfaction mode, over the states after each step.
+    pub success: String,
+    /// A state formula: whether reaching the option's timeout is a success.
+    pub success_at_timeout: String,
+    /// A state formula: whether the ego reaching the world's goal is the option's
+    /// success.
+    pub success_at_goal: String,
+    /// The additional LTL.
+    #[serde(default)]
+    pub additional: Vec<AdditionalProperty>,
+}
+
+/// Every option's specification, by name.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(non_snake_case)]
+pub struct SpecOptions {
+    /// KeepLane.
+    pub KeepLane: OptionSpec,
+    /// Stop.
+    pub Stop: OptionSpec,
+    /// Wait.
+    pub Wait: OptionSpec,
+    /// Follow.
+    pub Follow: OptionSpec,
+    /// ChangeLane.
+    pub ChangeLane: OptionSpec,
+}
+
+/// An options specification file (see the module docs).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OptionsSpec {
+    /// The options' conditions.
+    pub options: SpecOptions,
+}
+
+/// Why a specification is unusable. Every variant names the file and, where it is
+/// one field's fault, the field (`options.Stop.additional[1].formula`).
+#[derive(Debug, thiserror::Error)]
+pub enum SpecError {
+    /// The file cannot be read.
+    #[error("reading options spec {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// The JSON is malformed, lacks a field or has an unknown one.
+    #[error("options spec {path}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// serde's message (it names the field, line and column).
+        message: String,
+    },
+    /// A formula does not parse or names an unknown AP.
+    #[error("options spec {path}: {field}: {source}")]
+    Formula {
+        /// The file.
+        path: PathBuf,
+        /// The field (`options.Stop.success`).
+        field: String,
+        /// The formula as written.
+        formula: String,
+        /// The verifier's error.
+        source: VerifierError,
+    },
+    /// A field that must be a state formula uses a temporal operator.
+    #[error(
+        "options spec {path}: {field}: `{formula}` must be a state formula \
+         (no F, G, X or U: it is judged on one state)"
+    )]
+    NotAStateFormula {
+        /// The file.
+        path: PathBuf,
+        /// The field.
+        field: String,
+        /// The formula as written.
+        formula: String,
+    },
+    /// Two additional properties of one option share a name.
+    #[error("options spec {path}: {field}: property name `{name}` is used twice")]
+    DuplicateProperty {
+        /// The file.
+        path: PathBuf,
+        /// The option's `additional` field.
+        field: String,
+        /// The repeated name.
+        name: String,
+    },
+    /// A property has an empty name.
+    #[error("options spec {path}: {field}: a property needs a name")]
+    EmptyName {
+        /// The file.
+        path: PathBuf,
+        /// The property's `name` field.
+        field: String,
+    },
+    /// A reward is not a finite number.
+    #[error("options spec {path}: {field}: reward {value} is not finite")]
+    Reward {
+        /// The file.
+        path: PathBuf,
+        /// The `reward` field.
+        field: String,
+        /// The value given.
+        value: f64,
+    },
+    /// More additional properties than a property set holds.
+    #[error("options spec {path}: {field}: at most {max} properties, got {count}")]
+    TooManyProperties {
+        /// The file.
+        path: PathBuf,
+        /// The option's `additional` field.
+        field: String,
+        /// Properties given.
+        count: usize,
+        /// The limit.
+        max: usize,
+    },
+}
+
+impl SpecError {
+    /// The message for a person: like `Display`, but a formula that does not parse
+    /// is shown with a caret line under the error.
+    pub fn render(&self) -> String {
+        match self {
+            SpecError::Formula {
+                path,
+                field,
+                formula,
+                source: VerifierError::Parse(e),
+            } => format!(
+                "options spec {}: {field}: formula does not parse:\n{}",
+                path.display(),
+                e.render(formula)
+            ),
+            other => other.to_string(),
+        }
+    }
+}
+
+impl SpecOptions {
+    /// The specification of `kind`.
+    pub fn get(&self, kind: OptionKind) -> &OptionSpec {
+        match kind {
+            OptionKind::KeepLane => &self.KeepLane,
+            OptionKind::Stop => &self.Stop,
+            OptionKind::Wait => &self.Wait,
+            OptionKind::Follow => &self.Follow,
+            OptionKind::ChangeLane => &self.ChangeLane,
+        }
+    }
+
+    /// The specification of `kind`, to edit.
+    pub fn get_mut(&mut self, kind: OptionKind) -> &mut OptionSpec {
+        match kind {
+            OptionKind::KeepLane => &mut self.KeepLane,
+            OptionKind::Stop => &mut self.Stop,
+            OptionKind::Wait => &mut self.Wait,
+            OptionKind::Follow => &mut self.Follow,
+            OptionKind::ChangeLane => &mut self.ChangeLane,
+        }
+    }
+}
+
+/// One option's formulas, compiled (monitors reset).
+#[derive(Clone)]
+pub struct CompiledOption {
+    /// The precondition's monitor.
+    pub precondition: Monitor,
+    /// The success condition's monitor.
+    pub success: Monitor,
+    /// The timeout's state condition.
+    pub success_at_timeout: StateCondition,
+    /// The goal's state condition.
+    pub success_at_goal: StateCondition,
+}
+
+/// A state formula, compiled: judged on one valuation.
+#[derive(Clone)]
+pub struct StateCondition(Monitor);
+
+impl StateCondition {
+    /// Whether the formula holds on the state `aps`.
+    pub fn holds(&self, aps: Valuation) -> bool {
+        let mut m = self.0.clone();
+        m.reset();
+        m.step(aps) == Verdict::True
+    }
+}
+
+/// Whether `f` has no temporal operator.
+fn is_state_formula(f: &Formula) -> bool {
+    match f {
+        Formula::True | Formula::False | Formula::Ap { .. } => true,
+        Formula::Not(a) => is_state_formula(a),
+        Formula::And(a, b) | Formula::Or(a, b) | Formula::Implies(a, b) => {
+            is_state_formula(a) && is_state_formula(b)
+        }
+        _ => false,
+    }
+}
+
+impl OptionsSpec {
+    /// The shipped specification (`configs/options.json`), parsed and checked once.
+    pub fn standard() -> &'static OptionsSpec {
+        static STANDARD: OnceLock<OptionsSpec> = OnceLock::new();
+        STANDARD.get_or_init(|| {
+            OptionsSpec::from_json(STANDARD_SPEC_JSON, Path::new(STANDARD_SPEC_NAME))
+                .expect("the shipped options spec is valid")
+        })
+    }
+
+    /// Reads and checks a specification file.
+    pub fn load(path: &Path) -> Result<OptionsSpec, SpecError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SpecError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        OptionsSpec::from_json(&text, path)
+    }
+
+    /// Parses and checks `text` (named `path` in errors).
+    pub fn from_json(text: &str, path: &Path) -> Result<OptionsSpec, SpecError> {
+        // Only an object names its fields (serde would read an array positionally).
+        if !text.trim_start().starts_with('{') {
+            return Err(SpecError::Parse {
+                path: path.to_path_buf(),
+                message: "an options spec is a JSON object (see the shipped configs/options.json)"
+                    .into(),
+            });
+        }
+        let spec: OptionsSpec = serde_json::from_str(text).map_err(|e| SpecError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        spec.check(path)?;
+        Ok(spec)
+    }
+
+    /// Reads a specification given as a JSON value (an inline object of a hierarchy
+    /// file, say); `path` names it in errors.
+    pub fn from_value(value: &serde_json::Value, path: &Path) -> Result<OptionsSpec, SpecError> {
+        OptionsSpec::from_json(&value.to_string(), path)
+    }
+
+    /// Checks every formula, name and reward (what [`OptionsSpec::compile`] would
+    /// refuse), naming the field.
+    pub fn check(&self, path: &Path) -> Result<(), SpecError> {
+        for kind in OptionKind::ALL {
+            self.compile_option(kind, path)?;
+            self.check_additional(kind, path)?;
+        }
+        Ok(())
+    }
+
+    /// Compiles `kind`'s conditions (not its additional LTL, which the option
+    /// library builds into a property set with the parameters' default reward).
+    pub fn compile_option(
+        &self,
+        kind: OptionKind,
+        path: &Path,
+    ) -> Result<CompiledOption, SpecError> {
+        let o = self.options.get(kind);
+        let field = |name: &str| format!("options.{kind}.{name}");
+        let monitor = |name: &str, formula: &str| -> Result<Monitor, SpecError> {
+            compile_formula(formula, &field(name), path)
+        };
+        let state = |name: &str, formula: &str| -> Result<StateCondition, SpecError> {
+            let m = monitor(name, formula)?;
+            let f = parse(formula, ap_registry()).expect("the formula compiled");
+            if !is_state_formula(&f) {
+                return Err(SpecError::NotAStateFormula {
+                    path: path.to_path_buf(),
+                    field: field(name),
+                    formula: formula.to_string(),
+                });
+            }
+            Ok(StateCondition(m))
+        };
+        Ok(CompiledOption {
+            precondition: monitor("precondition", &o.precondition)?,
+            success: monitor("success", &o.success)?,
+            success_at_timeout: state("success_at_timeout", &o.success_at_timeout)?,
+            success_at_goal: state("success_at_goal", &o.success_at_goal)?,
+        })
+    }
+
+    fn check_additional(&self, kind: OptionKind, path: &Path) -> Result<(), SpecError> {
+        let props = &self.options.get(kind).additional;
+        let field = format!("options.{kind}.additional");
+        if props.len() > wisemove_verifier::MAX_PROPERTIES {
+            return Err(SpecError::TooManyProperties {
+                path: path.to_path_buf(),
+                field,
+                count: props.len(),
+                max: wisemove_verifier::MAX_PROPERTIES,
+            });
+        }
+        for (i, p) in props.iter().enumerate() {
+            let at = format!("{field}[{i}]");
+            if p.name.trim().is_empty() {
+                return Err(SpecError::EmptyName {
+                    path: path.to_path_buf(),
+                    field: format!("{at}.name"),
+                });
+            }
+            if props[..i].iter().any(|q| q.name == p.name) {
+                return Err(SpecError::DuplicateProperty {
+                    path: path.to_path_buf(),
+                    field,
+                    name: p.name.clone(),
+                });
+            }
+            if let Some(r) = p.reward.filter(|r| !r.is_finite()) {
+                return Err(SpecError::Reward {
+                    path: path.to_path_buf(),
+                    field: format!("{at}.reward"),
+                    value: r,
+                });
+            }
+            compile_formula(&p.formula, &format!("{at}.formula"), path)?;
+        }
+        Ok(())
+    }
+
+    /// Every formula of the spec with its field, option by option (what `wisemove
+    /// spec check` prints).
+    pub fn formulas(&self) -> Vec<(String, String)> {
+        let mut out = Vec::new();
+        for kind in OptionKind::ALL {
+            let o = self.options.get(kind);
+            for (name, f) in [
+                ("precondition", &o.precondition),
+                ("success", &o.success),
+                ("success_at_timeout", &o.success_at_timeout),
+                ("success_at_goal", &o.success_at_goal),
+            ] {
+                out.push((format!("options.{kind}.{name}"), f.clone()));
+            }
+            for (i, p) in o.additional.iter().enumerate() {
+                out.push((
+                    format!("options.{kind}.additional[{i}] {}", p.name),
+                    p.formula.clone(),
+                ));
+            }
+        }
+        out
+    }
+}
+
+fn compile_formula(formula: &str, field: &str, path: &Path) -> Result<Monitor, SpecError> {
+    Monitor::compile(formula, ap_registry()).map_err(|source| SpecError::Formula {
+        path: path.to_path_buf(),
+        field: field.to_string(),
+        formula: formula.to_string(),
+        source,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_spec_holds_the_papers_table_1_preconditions_word_for_word() {
+        let s = OptionsSpec::standard();
+        assert_eq!(s.options.KeepLane.precondition, "true");
+        assert_eq!(
+            s.options.Stop.precondition,
+            "G(not has_stopped_in_stop_region)"
+        );
+        assert_eq!(
+            s.options.Wait.precondition,
+            "G((has_stopped_in_stop_region and in_stop_region) U highest_priority)"
+        );
+        assert_eq!(
+            s.options.Follow.precondition,
+            "G(veh_ahead U (in_stop_region or close_to_stop_region))"
+        );
+        assert_eq!(
+            s.options.ChangeLane.precondition,
+            "G(not (in_intersection or in_stop_region))"
+        );
+    }
+
+    fn with(edit: impl FnOnce(&mut serde_json::Value)) -> Result<OptionsSpec, SpecError> {
+        let mut v: serde_json::Value = serde_json::from_str(STANDARD_SPEC_JSON).unwrap();
+        edit(&mut v);
+        OptionsSpec::from_value(&v, Path::new("mine.json"))
+    }
+
+    #[test]
+    fn a_bad_formula_names_the_option_the_field_and_shows_a_caret() {
+        let e =
+            with(|v| v["options"]["Stop"]["success"] = "F(stopped_now and)".into()).unwrap_err();
+        let text = e.render();
+        assert!(text.contains("mine.json: options.Stop.success"), "{text}");
+        assert!(text.contains('^'), "{text}");
+        let e =
+            with(|v| v["options"]["Wait"]["additional"][1]["formula"] = "G(not stoped_now)".into())
+                .unwrap_err();
+        let text = e.render();
+        assert!(
+            text.contains("options.Wait.additional[1].formula"),
+            "{text}"
+        );
+        assert!(
+            text.contains("stopped_now"),
+            "the closest AP is suggested: {text}"
+        );
+    }
+
+    #[test]
+    fn state_fields_refuse_temporal_operators() {
+        let e = with(|v| v["options"]["KeepLane"]["success_at_timeout"] = "F stopped_now".into())
+            .unwrap_err();
+        assert!(
+            matches!(&e, SpecError::NotAStateFormula { field, .. } if field == "options.KeepLane.success_at_timeout"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn missing_and_unknown_fields_duplicates_and_rewards_are_refused_by_name() {
+        let e = with(|v| {
+            v["options"]["Follow"]
+                .as_object_mut()
+                .unwrap()
+                .remove("success");
+        })
+        .unwrap_err();
+        assert!(e.to_string().contains("missing field `success`"), "{e}");
+        let e = with(|v| v["options"]["Follow"]["sucess"] = "true".into()).unwrap_err();
+        assert!(e.to_string().contains("sucess"), "{e}");
+        let e = with(|v| {
+            v["options"].as_object_mut().unwrap().remove("ChangeLane");
+        })
+        .unwrap_err();
+        assert!(e.to_string().contains("ChangeLane"), "{e}");
+        let e = with(|v| v["options"]["Stop"]["additional"][1]["name"] = "keep_distance".into())
+            .unwrap_err();
+        assert!(
+            matches!(&e, SpecError::DuplicateProperty { name, field, .. } if name == "keep_distance" && field == "options.Stop.additional"),
+            "{e}"
+        );
+        // JSON has no NaN; a huge exponent reads as infinity
+        let e = OptionsSpec::from_json(
+            &STANDARD_SPEC_JSON.replacen(
+                "\"name\": \"keep_moving\",",
+                "\"name\": \"keep_moving\", \"reward\": 1e999,",
+                1,
+            ),
+            Path::new("mine.json"),
+        );
+        assert!(e.is_err());
+    }
+
+    #[test]
+    fn a_state_condition_is_judged_on_one_state() {
+        let spec = OptionsSpec::standard();
+        let c = spec
+            .compile_option(OptionKind::ChangeLane, Path::new("x"))
+            .unwrap();
+        let done = wisemove_worlds::Ap::LaneChangeDone.bit();
+        let mut v = Valuation(0);
+        assert!(!c.success_at_goal.holds(v));
+        v.set(done, true);
+        assert!(c.success_at_goal.holds(v));
+        // judged afresh each time: no memory of the state before
+        assert!(!c.success_at_goal.holds(Valuation(0)));
+    }
+}
