@@ -1,5 +1,6 @@
 """Type stubs of the Rust extension module (crates/python)."""
 
+import os
 from typing import Any, Iterable, Literal, Mapping
 
 import numpy as np
@@ -144,6 +145,7 @@ class OptionEnv:
         scenario_json: str | None = None,
         additional_ltl: bool = True,
         params_json: str | None = None,
+        spec: Spec | str | None = None,
     ) -> None: ...
     def reset(self, seed: int) -> npt.NDArray[np.float32]: ...
     def step(self, action: npt.ArrayLike) -> StepResult: ...
@@ -170,6 +172,15 @@ class HighLevelEnv:
     def violation_reward(self) -> float: ...
     @property
     def seed(self) -> int: ...
+
+class Spec:
+    """An options specification (every option's conditions and additional LTL), checked."""
+
+    def __init__(self, path: str | os.PathLike[str] | None = None) -> None: ...
+    @property
+    def path(self) -> str | None: ...
+    def formulas(self) -> list[tuple[str, str]]: ...
+    def json(self) -> str: ...
 
 class Monitor:
     """An exact incremental LTL3 monitor of one formula over named APs."""

@@ -136,8 +136,10 @@ class OptionEnv(gym.Env[np.ndarray, np.ndarray]):
     Observation: the option's view of the world's (``wisemove.OPTION_OBSERVATION_NAMES``:
     the features the option does not see are zero). The
     reward is the Rust float64 (``train low``'s learner stores it as float32).
-    Keyword arguments as :class:`IntersectionEnv`, plus ``option`` (its name) and
-    ``params`` (an ``OptionParams`` dict).
+    Keyword arguments as :class:`IntersectionEnv`, plus ``option`` (its name),
+    ``params`` (an ``OptionParams`` dict) and ``spec`` (the options specification:
+    a :class:`wisemove.Spec`, a path to a file like the shipped
+    ``configs/options.json``, or ``None`` for the shipped one).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -150,9 +152,11 @@ class OptionEnv(gym.Env[np.ndarray, np.ndarray]):
         scenario: ScenarioArg = None,
         params: Mapping[str, Any] | None = None,
         pixels_per_metre: float = 6.0,
+        spec: Any = None,
         **overrides: Any,
     ) -> None:
         import json
+        import os
 
         self.render_mode = _check_render_mode(render_mode)
         self._core = _wisemove.OptionEnv(
@@ -160,6 +164,7 @@ class OptionEnv(gym.Env[np.ndarray, np.ndarray]):
             scenario_overrides(scenario, overrides),
             bool(additional_ltl),
             None if params is None else json.dumps(dict(params)),
+            os.fspath(spec) if isinstance(spec, (str, os.PathLike)) else spec,
         )
         self.option = option
         self._ppm = float(pixels_per_metre)

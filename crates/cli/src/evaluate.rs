@@ -56,6 +56,10 @@ pub struct Args {
     /// off (a hierarchy file has its own `additional_ltl`).
     #[arg(long)]
     without_additional_ltl: bool,
+    /// With --option and without --hierarchy: the options specification (default:
+    /// the shipped configs/options.json; a hierarchy file names its own).
+    #[arg(long, value_name = "FILE.json")]
+    spec: Option<std::path::PathBuf>,
     /// With --hierarchy: planner overrides.
     #[command(flatten)]
     planner: PlannerArgs,
@@ -110,6 +114,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 path.display()
             );
         }
+        if args.spec.is_some() {
+            bail!(
+                "--spec: hierarchy file {} names its own options specification (its \"spec\" \
+                 field, the shipped one when absent); drop the flag or edit the file",
+                path.display()
+            );
+        }
     }
     let jobs = args
         .jobs
@@ -145,8 +156,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             (r, source)
         } else {
             let scenario = load_scenario(args.scenario.as_deref())?;
-            let library =
-                OptionLibrary::new(OptionParams::default(), !args.without_additional_ltl)?;
+            let spec = match &args.spec {
+                Some(p) => crate::spec::load(p)?,
+                None => wisemove_options::OptionsSpec::standard().clone(),
+            };
+            let library = OptionLibrary::with_spec(
+                spec,
+                OptionParams::default(),
+                !args.without_additional_ltl,
+            )?;
             (
                 evaluate_option(kind, &scenario, &library, &plan, &tick)?,
                 "programmed".to_string(),

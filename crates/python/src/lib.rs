@@ -9,6 +9,7 @@
 //! - [`options`]: one option's environment as `train low` trains it (`OptionEnv`)
 //!   and the high-level environment over options (`HighLevelEnv`);
 //! - [`verifier`]: formulas compiled into monitors (`Monitor`);
+//! - [`spec`]: the options specification (`Spec`), read and checked;
 //! - [`hierarchy`]: hierarchy files (`Hierarchy`): act, run and evaluate episodes,
 //!   with or without MCTS; and `train low` / `train high` (`train_low`,
 //!   `train_high`) through [`wisemove_experiments::runs`];
@@ -27,6 +28,7 @@ use pyo3::prelude::*;
 pub mod convert;
 pub mod hierarchy;
 pub mod options;
+pub mod spec;
 pub mod sweep;
 pub mod verifier;
 pub mod world;
@@ -39,6 +41,7 @@ fn _wisemove(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<options::OptionEnv>()?;
     m.add_class::<options::HighLevelEnv>()?;
     m.add_class::<verifier::Monitor>()?;
+    m.add_class::<spec::Spec>()?;
     m.add_class::<hierarchy::Hierarchy>()?;
     m.add_function(wrap_pyfunction!(world::next_seed, m)?)?;
     m.add_function(wrap_pyfunction!(world::scenario_json, m)?)?;

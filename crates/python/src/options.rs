@@ -9,7 +9,8 @@ use pyo3::types::PyDict;
 use wisemove_experiments::driving::HighLevelEnv as RustHighLevelEnv;
 use wisemove_options::learned::scale_action;
 use wisemove_options::{
-    Hierarchy, HierarchyConfig, OptionEnvError, OptionKind, OptionParams, OPTION_COUNT,
+    Hierarchy, HierarchyConfig, OptionEnvError, OptionKind, OptionLibrary, OptionParams,
+    OPTION_COUNT,
     OPTION_OBS_LEN,
 };
 use wisemove_rl::env::{DiscreteEnv, EnvError};
@@ -36,7 +37,8 @@ fn parse_params(json: Option<&str>) -> PyResult<OptionParams> {
 
 /// One option's environment, as `wisemove train low` trains it.
 ///
-/// `OptionEnv(option, scenario_json=None, additional_ltl=True, params_json=None)`.
+/// `OptionEnv(option, scenario_json=None, additional_ltl=True, params_json=None,
+/// spec=None)` (`spec`: a `Spec`, a path, or `None` for the shipped one).
 /// `reset(seed)` places one of the option's own starting states; `step(action)`
 /// takes the normalised action `[acc, psi_dot]` in `[-1, 1]²` (clamped, mapped
 /// affinely onto the scenario's input bounds as `train low` does) and returns
@@ -54,22 +56,25 @@ pub struct OptionEnv {
 #[pymethods]
 impl OptionEnv {
     #[new]
-    #[pyo3(signature = (option, scenario_json=None, additional_ltl=true, params_json=None))]
+    #[pyo3(signature = (option, scenario_json=None, additional_ltl=true, params_json=None, spec=None))]
     fn new(
         py: Python<'_>,
         option: &str,
         scenario_json: Option<&str>,
         additional_ltl: bool,
         params_json: Option<&str>,
+        spec: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<OptionEnv> {
         let kind = option_kind(option)?;
-        let env = wisemove_options::OptionEnv::new(
-            kind,
-            parse_scenario(scenario_json)?,
+        let library = OptionLibrary::with_spec(
+            crate::spec::spec_arg(spec)?,
             parse_params(params_json)?,
             additional_ltl,
         )
         .map_err(value_error)?;
+        let env =
+            wisemove_options::OptionEnv::with_library(kind, parse_scenario(scenario_json)?, library)
+                .map_err(value_error)?;
         let names = InfoNames::new(py, env.world().rules());
         Ok(OptionEnv {
             env,

@@ -1,0 +1,102 @@
+//! The options specification drives the options: editing the file changes what an
+//! option does, without a rebuild.
+
+use std::path::Path;
+
+use wisemove_options::spec::STANDARD_SPEC_JSON;
+use wisemove_options::{
+    OptionKind, OptionLibrary, OptionParams, OptionsSpec, RunningOption, Termination,
+};
+use wisemove_worlds::{state_in_lane, Action, Lane, Route, Scenario, World};
+
+/// A world with only the ego, standing in the right lane 20 m after the road's start.
+fn standing_ego() -> World {
+    let sc = Scenario::default();
+    let mut world = World::new(sc.clone()).unwrap();
+    let start = -world.road().half_length;
+    let ego = state_in_lane(&sc, Route::Horizontal, Lane::Right, start + 20.0, 0.0);
+    world.place(ego, &[], 0).unwrap();
+    world
+}
+
+/// Runs KeepLane on a standing ego that keeps braking; how it ends.
+fn keep_lane_standing(library: &OptionLibrary) -> Termination {
+    let mut world = standing_ego();
+    let mut run = RunningOption::start(OptionKind::KeepLane, library, &mut world).unwrap();
+    let brake = Action {
+        acc: -2.0,
+        psi_dot: 0.0,
+    };
+    loop {
+        if let Some(t) = run.step(&mut world, brake).unwrap().termination {
+            return t;
+        }
+    }
+}
+
+#[test]
+fn dropping_keep_lanes_liveness_from_a_copy_of_the_file_lets_a_standing_ego_run_on() {
+    let standard = OptionLibrary::standard();
+    assert_eq!(
+        keep_lane_standing(&standard),
+        Termination::AdditionalLtl("keep_moving".into())
+    );
+    // a researcher's copy of the shipped file, without KeepLane's keep_moving
+    let mut value: serde_json::Value = serde_json::from_str(STANDARD_SPEC_JSON).unwrap();
+    value["options"]["KeepLane"]["additional"]
+        .as_array_mut()
+        .unwrap()
+        .retain(|p| p["name"] != "keep_moving");
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("my-options.json");
+    std::fs::write(&file, serde_json::to_string_pretty(&value).unwrap()).unwrap();
+    let spec = OptionsSpec::load(&file).unwrap();
+    let edited = OptionLibrary::with_spec(spec, OptionParams::default(), true).unwrap();
+    // it stands to its timeout, and a standing ego is no success at the timeout
+    assert_eq!(keep_lane_standing(&edited), Termination::Timeout);
+}
+
+#[test]
+fn a_success_condition_written_in_the_file_decides_the_timeout() {
+    // KeepLane's timeout succeeds on any state once its condition is `true`
+    let mut spec = OptionsSpec::standard().clone();
+    spec.options.KeepLane.additional.clear();
+    spec.options.KeepLane.success_at_timeout = "true".into();
+    spec.check(Path::new("edited")).unwrap();
+    let lib = OptionLibrary::with_spec(spec, OptionParams::default(), true).unwrap();
+    assert_eq!(keep_lane_standing(&lib), Termination::Success);
+}
+
+#[test]
+fn a_property_that_does_not_terminate_pays_its_reward_and_lets_the_option_run() {
+    let mut spec = OptionsSpec::standard().clone();
+    let keep_moving = spec
+        .options
+        .KeepLane
+        .additional
+        .iter_mut()
+        .find(|p| p.name == "keep_moving")
+        .unwrap();
+    keep_moving.terminates = false;
+    keep_moving.reward = Some(-3.0);
+    let lib = OptionLibrary::with_spec(spec, OptionParams::default(), true).unwrap();
+    let mut world = standing_ego();
+    let mut run = RunningOption::start(OptionKind::KeepLane, &lib, &mut world).unwrap();
+    let brake = Action {
+        acc: -2.0,
+        psi_dot: 0.0,
+    };
+    let mut paid = 0;
+    let end = loop {
+        let step = run.step(&mut world, brake).unwrap();
+        // the shaping term is small; the property's reward shows on the step it fires
+        if step.reward < -2.5 {
+            paid += 1;
+        }
+        if let Some(t) = step.termination {
+            break t;
+        }
+    };
+    assert_eq!(paid, 1, "the property fires once");
+    assert_eq!(end, Termination::Timeout);
+}
