@@ -17,7 +17,7 @@ use wisemove_experiments::reproduce::{
     PAPER_TABLE2_WITH, PAPER_TABLE2_WITHOUT, PAPER_TABLE3_WITHOUT_MCTS, PAPER_TABLE3_WITH_MCTS,
 };
 use wisemove_experiments::runs::Selection;
-use wisemove_options::OptionKind;
+use wisemove_options::{OptionKind, Profile};
 
 /// Arguments of `wisemove reproduce`.
 #[derive(clap::Args)]
@@ -52,6 +52,11 @@ struct Table2Args {
     /// Only these options, comma separated (default all five).
     #[arg(long, value_delimiter = ',', value_name = "NAMES")]
     options: Option<Vec<String>>,
+    /// Training profile: `verdict` (the paper's protocol: rewards from verdicts
+    /// alone, the last policy kept) or `shaped` (the hand-written shaping reward and
+    /// the best policy on validation episodes kept).
+    #[arg(long, default_value = "verdict", value_parser = ["verdict", "shaped"])]
+    profile: String,
     /// Parallel stages (one thread each); the results do not depend on it.
     #[arg(long, default_value_t = 1)]
     jobs: usize,
@@ -259,6 +264,7 @@ fn table2(a: Table2Args) -> anyhow::Result<()> {
     at_least_one("jobs", Some(a.jobs as u64))?;
     at_least_one("checkpoint-every", Some(a.checkpoint_every as u64))?;
     let defaults = Table2Plan::default();
+    let profile = Profile::from_name(&a.profile).map_err(anyhow::Error::msg)?;
     let options = match &a.options {
         None => defaults.options.clone(),
         Some(names) => names
@@ -282,7 +288,14 @@ fn table2(a: Table2Args) -> anyhow::Result<()> {
             .episodes
             .unwrap_or(if a.quick { 20 } else { defaults.episodes }),
         seed: a.seed,
-        selection: selection(a.quick, false),
+        selection: match profile {
+            Profile::Verdict => Selection {
+                validations: 0,
+                ..Selection::default()
+            },
+            Profile::Shaped => selection(a.quick, false),
+        },
+        profile,
     };
     let exec = Resources {
         jobs: a.jobs,
@@ -293,7 +306,11 @@ fn table2(a: Table2Args) -> anyhow::Result<()> {
     let t = run_table2(&a.out, &plan, &exec, &|p| reporter.event(p))?;
     let (trained, cached) = reporter.finish();
     println!(
-        "Table 2: % success of the low-level policies, mean (std) over {} trials of {} option episodes (seeds {} to {}), {} training steps each",
+        "Table 2 ({} profile): % success of the low-level policies, mean (std) over {} trials \
+         (the paper: 100) of {} option episodes (seeds {} to {}), {} training steps each; \
+         both rows scored alike (the additional properties monitored, their violations \
+         counted apart, never as a failure)",
+        t.profile,
         t.trials,
         t.episodes,
         t.seed,
@@ -305,7 +322,7 @@ fn table2(a: Table2Args) -> anyhow::Result<()> {
         .map(|k| k.name())
         .filter(|n| plan.options.iter().any(|o| o == n))
         .collect();
-    let mut header = format!("{:<16}", "Add'l LTL");
+    let mut header = format!("{:<20}", "Add'l LTL");
     for n in &names {
         header.push_str(&format!(" {n:>14}"));
     }
@@ -314,17 +331,34 @@ fn table2(a: Table2Args) -> anyhow::Result<()> {
         ("Without", &t.without, PAPER_TABLE2_WITHOUT),
         ("With", &t.with, PAPER_TABLE2_WITH),
     ] {
-        let mut line = format!("{label:<16}");
-        let mut paper_line = format!("{:<16}", "  paper");
+        let mut line = format!("{label:<20}");
+        let mut interval = format!("{:<20}", "  95% interval");
+        let mut violations = format!("{:<20}", "  add'l LTL viol. %");
+        let mut paper_line = format!("{:<20}", "  paper (100 trials)");
         for n in &names {
-            let c = cells
-                .get(n)
-                .map_or((f64::NAN, f64::NAN), |c| (c.mean, c.std));
-            line.push_str(&format!(" {:>14}", cell(c)));
+            let c = cells.get(n);
+            line.push_str(&format!(
+                " {:>14}",
+                cell(c.map_or((f64::NAN, f64::NAN), |c| (c.mean, c.std)))
+            ));
+            interval.push_str(&format!(
+                " {:>14}",
+                c.map_or("-".to_string(), |c| format!(
+                    "{:.1}-{:.1}",
+                    c.interval95[0], c.interval95[1]
+                ))
+            ));
+            violations.push_str(&format!(
+                " {:>14}",
+                c.and_then(|c| c.additional_ltl_violation)
+                    .map_or("-".to_string(), |v| format!("{v:.1}"))
+            ));
             let k = OptionKind::from_name(n)?;
             paper_line.push_str(&format!(" {:>14}", cell(paper[k.index()])));
         }
         println!("{line}");
+        println!("{interval}");
+        println!("{violations}");
         println!("{paper_line}");
     }
     println!(

@@ -24,7 +24,7 @@ use wisemove_experiments::runs::{
     self, high_dqn_config, high_dqn_config_with, option_ddpg_config, option_ddpg_config_with,
     start_or_resume, HighRun, LowRun, Selection,
 };
-use wisemove_options::{OptionEnv, OptionKind, OptionParams};
+use wisemove_options::{OptionEnv, OptionKind, OptionParams, Profile};
 use wisemove_rl::{bounds, ContinuousEnv, DdpgConfig, DqnConfig};
 
 use crate::hierarchy_episode::{load_hierarchy, Loaded};
@@ -73,12 +73,18 @@ pub struct LowArgs {
     /// with it, and its run.json and hierarchy.json carry it.
     #[arg(long, value_name = "FILE.json")]
     spec: Option<PathBuf>,
+    /// Training profile: `shaped` (the hand-written shaping reward, the best policy
+    /// on validation episodes kept; the shipped policies') or `verdict` (the paper's
+    /// protocol: rewards from verdicts alone, the last policy kept; --validations
+    /// defaults to 0 and must be 0) [default: shaped].
+    #[arg(long, value_name = "NAME", value_parser = ["shaped", "verdict"])]
+    profile: Option<String>,
     /// Output directory.
     #[arg(long, value_name = "DIR", required_unless_present = "resume")]
     out: Option<PathBuf>,
     /// Continue the killed run whose output directory is DIR (its run.json gives
     /// the option, seed and settings).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "option", "config", "scenario", "params", "spec", "no_additional_ltl", "validations", "validation_episodes", "validate_in_hierarchy"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "option", "config", "scenario", "params", "spec", "profile", "no_additional_ltl", "validations", "validation_episodes", "validate_in_hierarchy"])]
     resume: Option<PathBuf>,
     /// Validate the policy at this many evenly spaced points of the run (the last
     /// one its end) and keep the best on the validation episodes; 0: keep the last
@@ -97,6 +103,13 @@ pub struct LowArgs {
     /// [default: 10000].
     #[arg(long)]
     checkpoint_every: Option<usize>,
+}
+
+/// The profile named on the command line (`shaped` when none is).
+fn profile_arg(name: Option<&str>) -> anyhow::Result<Profile> {
+    name.map_or(Ok(Profile::Shaped), |n| {
+        Profile::from_name(n).map_err(anyhow::Error::msg)
+    })
 }
 
 /// Arguments of `wisemove train high`.
@@ -245,6 +258,11 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
             }
         };
         let defaults = Selection::default();
+        let profile = profile_arg(a.profile.as_deref())?;
+        let default_validations = match profile {
+            Profile::Verdict => 0,
+            Profile::Shaped => defaults.validations,
+        };
         let run = LowRun {
             option: kind.name().into(),
             steps: a.steps.unwrap_or(100_000),
@@ -253,13 +271,15 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
             scenario,
             params: a.params.as_deref().map(read_params).transpose()?,
             spec: a.spec.as_deref().map(crate::spec::load).transpose()?,
+            profile,
             config: read_low_config(kind, a.config.as_deref())?,
             selection: Selection {
-                validations: a.validations.unwrap_or(defaults.validations),
+                validations: a.validations.unwrap_or(default_validations),
                 episodes: a.validation_episodes.unwrap_or(defaults.episodes),
                 in_hierarchy: a.validate_in_hierarchy,
             },
         };
+        run.check_profile()?;
         if run.selection.validations > 0 && run.selection.episodes == 0 {
             bail!("--validation-episodes 0: give at least 1 (or --validations 0 to keep the last policy)");
         }
@@ -298,8 +318,9 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
     ));
     let h = summary.hierarchy;
     println!(
-        "{kind} (additional LTL {}) seed {}: {} steps, {} episodes, training success (last 100 episodes) {}",
+        "{kind} (additional LTL {}, profile {}) seed {}: {} steps, {} episodes, training success (last 100 episodes) {}",
         if run.additional_ltl { "on" } else { "off" },
+        run.profile,
         run.seed,
         summary.steps,
         summary.episodes,

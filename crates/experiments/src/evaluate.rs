@@ -191,6 +191,15 @@ pub struct OptionReport {
     pub batches: Vec<f64>,
     /// How the option episodes ended, by reason (`Termination::reason`), counts.
     pub terminations: std::collections::BTreeMap<String, u64>,
+    /// Episodes in which at least one additional property was violated, %.
+    /// Monitored in every evaluation, whether the policy was trained with the
+    /// additional LTL or without it; a violation does not end the episode nor
+    /// count against its success (see [`OptionLibrary::scoring`]).
+    #[serde(default)]
+    pub additional_ltl_violation: f64,
+    /// Per additional property, the episodes in which it was violated, %.
+    #[serde(default)]
+    pub additional_ltl_violations: std::collections::BTreeMap<String, f64>,
 }
 
 /// `run(state, k)` for every episode `k` in `0..episodes`, in order, on `jobs`
@@ -346,7 +355,9 @@ pub fn evaluate_option(
 }
 
 /// Evaluates `policy` as `kind`'s low-level policy (programmed or learned) in the
-/// option's own environment on `scenario`.
+/// option's own environment on `scenario`, scored the same whatever `library`'s
+/// additional-LTL switch: with [`OptionLibrary::scoring`] (the additional
+/// properties monitored and counted, never ending an episode).
 pub fn evaluate_option_with(
     kind: OptionKind,
     policy: &dyn LowLevelPolicy,
@@ -357,7 +368,7 @@ pub fn evaluate_option_with(
 ) -> Result<OptionReport, EvalError> {
     check(plan)?;
     let template =
-        OptionEnv::with_library(kind, scenario.clone(), library.clone()).map_err(|source| {
+        OptionEnv::with_library(kind, scenario.clone(), library.scoring()).map_err(|source| {
             EvalError::Option {
                 episode: 0,
                 seed: plan.seed,
@@ -365,7 +376,8 @@ pub fn evaluate_option_with(
             }
         })?;
     let done = AtomicU64::new(0);
-    let results: Vec<(bool, &'static str)> = map_episodes(
+    let names = template.property_names();
+    let results: Vec<(bool, &'static str, u64)> = map_episodes(
         plan.jobs,
         plan.episodes,
         || template.clone(),
@@ -377,7 +389,11 @@ pub fn evaluate_option_with(
                 source,
             })?;
             progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-            Ok((s.success, s.termination.map_or("none", |t| t.reason())))
+            Ok((
+                s.success,
+                s.termination.map_or("none", |t| t.reason()),
+                s.violated,
+            ))
         },
     )?;
     let batches: Vec<f64> = results
@@ -385,9 +401,15 @@ pub fn evaluate_option_with(
         .map(|c| pct(c.iter().filter(|r| r.0).count() as u64, c.len() as u64))
         .collect();
     let mut terminations = std::collections::BTreeMap::new();
-    for (_, why) in &results {
+    for (_, why, _) in &results {
         *terminations.entry((*why).to_string()).or_insert(0) += 1;
     }
+    let violated = |bits: u64| results.iter().filter(|r| r.2 & bits != 0).count() as u64;
+    let additional_ltl_violations = names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| (n.clone(), pct(violated(1 << i), plan.episodes)))
+        .collect();
     Ok(OptionReport {
         option: kind.name().to_string(),
         additional_ltl: library.additional_ltl(),
@@ -397,6 +419,8 @@ pub fn evaluate_option_with(
         batch_success: mean_std(&batches),
         batches,
         terminations,
+        additional_ltl_violation: pct(violated(u64::MAX), plan.episodes),
+        additional_ltl_violations,
     })
 }
 

@@ -39,6 +39,7 @@ use rayon::prelude::*;
 use serde::ser::SerializeMap;
 use serde::{Deserialize, Serialize, Serializer};
 use wisemove_options::config::{HighLevelEntry, OptionEntry};
+use wisemove_options::Profile;
 use wisemove_options::{
     ConfigError, Hierarchy, HierarchyConfig, HierarchyError, OptionKind, PlannerConfig, PolicyRef,
 };
@@ -195,6 +196,11 @@ pub struct Table2Plan {
     /// gets the default).
     #[serde(default)]
     pub selection: Selection,
+    /// The training profile of every trial. Default `verdict` (the paper's
+    /// protocol; its selection keeps the last policy); a plan file written before
+    /// the field existed was `shaped`, and reads so.
+    #[serde(default)]
+    pub profile: Profile,
 }
 
 impl Default for Table2Plan {
@@ -208,7 +214,11 @@ impl Default for Table2Plan {
             steps: 100_000,
             episodes: 100,
             seed: 0,
-            selection: Selection::default(),
+            selection: Selection {
+                validations: 0,
+                ..Selection::default()
+            },
+            profile: Profile::Verdict,
         }
     }
 }
@@ -287,20 +297,56 @@ pub struct Cell {
     pub trials: usize,
     /// Each trial's success over its option episodes, %.
     pub values: Vec<f64>,
+    /// The 95 % confidence interval of the mean success over trials, %: mean ±
+    /// t(0.975, n−1) · s/√n with the sample standard deviation s (Student's t;
+    /// clipped to 0–100; the mean alone for one trial).
+    #[serde(default)]
+    pub interval95: [f64; 2],
+    /// Mean over trials of the option episodes in which an additional property was
+    /// violated, %: monitored in both rows alike, never counted as a failure.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub additional_ltl_violation: Option<f64>,
+}
+
+/// The 0.975 quantile of Student's t with `df` degrees of freedom (the normal
+/// one's 1.96 above 30).
+fn t975(df: usize) -> f64 {
+    const T: [f64; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+        2.052, 2.048, 2.045, 2.042,
+    ];
+    T.get(df.wrapping_sub(1)).copied().unwrap_or(1.96)
 }
 
 impl Cell {
     fn of(values: Vec<f64>) -> Cell {
         let n = values.len().max(1) as f64;
         let mean = values.iter().sum::<f64>() / n;
-        let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
+        let squares = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>();
+        let half = if values.len() > 1 {
+            t975(values.len() - 1) * (squares / (n - 1.0)).sqrt() / n.sqrt()
+        } else {
+            0.0
+        };
         Cell {
             mean,
-            std: var.sqrt(),
+            std: (squares / n).sqrt(),
             trials: values.len(),
             values,
+            interval95: [(mean - half).max(0.0), (mean + half).min(100.0)],
+            additional_ltl_violation: None,
         }
     }
+}
+
+/// What one Table 2 trial scored on its option episodes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrialScore {
+    /// Success, %.
+    pub success: f64,
+    /// Episodes with an additional property violated, %.
+    pub additional_ltl_violation: f64,
 }
 
 /// A row of Table 2: cells by option name, in the paper's option order (a JSON
@@ -346,10 +392,12 @@ pub struct Table2 {
     pub steps: usize,
     /// Option episodes per evaluation.
     pub episodes: u64,
-    /// Trials per cell.
+    /// Trials per cell (the paper: 100).
     pub trials: usize,
     /// Seed of the protocol.
     pub seed: u64,
+    /// The training profile (`verdict` or `shaped`).
+    pub profile: Profile,
     /// Wall time of this invocation \[s\] (short when the stages were already done).
     pub wall_seconds: f64,
 }
@@ -590,6 +638,7 @@ fn table2_trials(dir: &Path, plan: &Table2Plan) -> Result<Vec<Trial>, ReproduceE
                         scenario: None,
                         params: None,
                         spec: None,
+                        profile: plan.profile,
                         config: option_ddpg_config(*kind),
                         selection: plan.selection.clone(),
                     },
@@ -606,7 +655,7 @@ fn table2_trial(
     plan: &Table2Plan,
     exec: &Resources,
     progress: ProgressFn<'_>,
-) -> Result<f64, ReproduceError> {
+) -> Result<TrialScore, ReproduceError> {
     debug_assert_eq!(trial.run.additional_ltl, trial.additional_ltl);
     debug_assert_eq!(trial.run.option, trial.kind.name());
     run_table2_trial(
@@ -645,7 +694,7 @@ pub fn run_table2(
     let pool = pool(exec.jobs)?;
     prepare_dir(dir, "table2", plan)?;
     report(progress, "table2", Phase::Planned, 0, trials.len() as u64);
-    let values: Vec<f64> = pool.install(|| {
+    let values: Vec<TrialScore> = pool.install(|| {
         trials
             .par_iter()
             .with_max_len(1)
@@ -661,9 +710,15 @@ pub fn run_table2(
         } else {
             &mut without
         };
-        cells
-            .0
-            .push((first.kind.name().to_string(), table2_cell(chunk.to_vec())));
+        let mut cell = table2_cell(chunk.iter().map(|t| t.success).collect());
+        cell.additional_ltl_violation = Some(
+            chunk
+                .iter()
+                .map(|t| t.additional_ltl_violation)
+                .sum::<f64>()
+                / chunk.len() as f64,
+        );
+        cells.0.push((first.kind.name().to_string(), cell));
     }
     let table = Table2 {
         table: 2,
@@ -673,6 +728,7 @@ pub fn run_table2(
         episodes: plan.episodes,
         trials: plan.trials,
         seed: plan.seed,
+        profile: plan.profile,
         wall_seconds: start.elapsed().as_secs_f64(),
     };
     write_json(&dir.join("table2.json"), &table)?;
@@ -753,6 +809,7 @@ pub fn run_table3(
                     scenario: None,
                     params: None,
                     spec: None,
+                    profile: wisemove_options::Profile::Shaped,
                     config: option_ddpg_config(*kind),
                     selection: plan.selection.clone(),
                 };
@@ -930,12 +987,16 @@ pub fn run_table2_trial(
     eval_seed: u64,
     checkpoint_every: usize,
     progress: ProgressFn<'_>,
-) -> Result<f64, ReproduceError> {
+) -> Result<TrialScore, ReproduceError> {
     let eval_path = dir.join(EVALUATION_FILE);
+    let score = |r: &OptionReport| TrialScore {
+        success: r.success,
+        additional_ltl_violation: r.additional_ltl_violation,
+    };
     if eval_path.is_file() {
         report(progress, stage, Phase::Cached, 1, 1);
         let r: OptionReport = read_json(&eval_path)?;
-        return Ok(r.success);
+        return Ok(score(&r));
     }
     let kind =
         OptionKind::from_name(&run.option).map_err(|e| plan_error("options", &format!(": {e}")))?;
@@ -972,7 +1033,7 @@ pub fn run_table2_trial(
         &tick,
     )?;
     write_json(&eval_path, &r)?;
-    Ok(r.success)
+    Ok(score(&r))
 }
 
 /// A Table 2 cell from its trials' success values (%), in trial order: mean and

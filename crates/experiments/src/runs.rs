@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 use wisemove_options::config::{HighLevelEntry, OptionEntry};
 use wisemove_options::{
     Hierarchy, HierarchyConfig, HierarchyError, OptionEnv, OptionEnvError, OptionKind,
-    OptionLibrary, OptionParams, OptionsSpec, PolicyRef,
+    OptionLibrary, OptionParams, OptionsSpec, PolicyRef, Profile,
 };
 use wisemove_worlds::{Scenario, ScenarioError};
 
@@ -68,12 +68,32 @@ pub struct LowRun {
     /// absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spec: Option<OptionsSpec>,
+    /// The training profile: `shaped` (the shaping reward, the best policy on
+    /// validation episodes kept) or `verdict` (rewards from verdicts alone, the
+    /// last policy kept: `selection.validations` must be 0). Default `shaped` (a
+    /// run file written before this field existed was shaped).
+    #[serde(default)]
+    pub profile: Profile,
     /// DDPG hyperparameters.
     pub config: DdpgConfig,
     /// Which of the run's policies is kept. Default [`Selection::default`] (a run
     /// file without it, written before selection existed, gets the default).
     #[serde(default)]
     pub selection: Selection,
+}
+
+impl LowRun {
+    /// Refuses a `verdict` run that selects among its policies: that profile keeps
+    /// the last one (the paper's protocol).
+    pub fn check_profile(&self) -> Result<(), RunError> {
+        if self.profile == Profile::Verdict && self.selection.validations > 0 {
+            return Err(RunError::Profile(format!(
+                "the verdict profile keeps the run's last policy: validations must be 0, got {}",
+                self.selection.validations
+            )));
+        }
+        Ok(())
+    }
 }
 
 /// Which policy a `train low` run keeps. DDPG's policy can collapse late in a long
@@ -373,6 +393,9 @@ pub enum RunError {
     /// The trained policy cannot be exported.
     #[error(transparent)]
     Policy(#[from] ExportError),
+    /// The run's profile and its other settings disagree.
+    #[error("profile: {0}")]
+    Profile(String),
     /// A validation failed.
     #[error("validating {what}: {message}")]
     Validate {
@@ -546,6 +569,7 @@ pub fn train_low(
     progress: &mut dyn Progress,
 ) -> Result<RunSummary, RunError> {
     let kind = OptionKind::from_name(&run.option)?;
+    run.check_profile()?;
     let scenario = match &run.scenario {
         None => Scenario::default(),
         Some(v) => Scenario::from_json(&v.to_string()).map_err(RunError::Scenario)?,
@@ -651,6 +675,7 @@ pub fn train_low(
     config.scenario = run.scenario.clone();
     config.additional_ltl = run.additional_ltl;
     config.spec = spec_value(run);
+    config.profile = run.profile;
     config.params = params;
     *config.options.slot_mut(kind) = Some(OptionEntry {
         policy: PolicyRef::Learned(POLICY_FILE.into()),

@@ -253,6 +253,7 @@ fn low_run(
         scenario: None,
         params: None,
         spec: None,
+        profile: wisemove_options::Profile::Shaped,
         config: tiny_ddpg(),
         selection: wisemove_experiments::runs::Selection {
             validations,

@@ -18,7 +18,7 @@ use wisemove_worlds::{ap_registry, World};
 use crate::kind::{OptionKind, OptionMask, OPTION_COUNT};
 use crate::params::OptionParams;
 pub use crate::spec::ADDITIONAL_GROUP;
-use crate::spec::{OptionsSpec, SpecError, StateCondition};
+use crate::spec::{OptionsSpec, Profile, SpecError, StateCondition};
 
 /// The compiled conditions of one option.
 #[derive(Clone)]
@@ -44,6 +44,7 @@ pub struct OptionDef {
 pub struct OptionLibrary {
     spec: Arc<OptionsSpec>,
     params: OptionParams,
+    profile: Profile,
     additional_ltl: bool,
     defs: [OptionDef; OPTION_COUNT],
 }
@@ -112,9 +113,39 @@ impl OptionLibrary {
         Ok(OptionLibrary {
             spec: Arc::new(spec),
             params,
+            profile: Profile::default(),
             additional_ltl,
             defs,
         })
+    }
+
+    /// The same library under the training profile `profile` (the shaping term of
+    /// the low-level reward is paid only under [`Profile::Shaped`], the default).
+    pub fn with_profile(mut self, profile: Profile) -> OptionLibrary {
+        self.profile = profile;
+        self
+    }
+
+    /// The training profile.
+    pub fn profile(&self) -> Profile {
+        self.profile
+    }
+
+    /// The library an option evaluation scores with, the same for a policy trained
+    /// with or without the additional LTL: every additional property monitored
+    /// (enabled) but none ending the option, so an episode succeeds by the option's
+    /// success condition with no collision, traffic-rule or precondition violation,
+    /// and the additional properties' violations are counted on their own.
+    pub fn scoring(&self) -> OptionLibrary {
+        let mut spec = (*self.spec).clone();
+        for kind in OptionKind::ALL {
+            for p in &mut spec.options.get_mut(kind).additional {
+                p.terminates = false;
+            }
+        }
+        OptionLibrary::with_spec(spec, self.params.clone(), true)
+            .expect("a checked library's spec and parameters stay valid")
+            .with_profile(self.profile)
     }
 
     /// The specification the library was compiled from.

@@ -35,6 +35,8 @@
 //!   relative to this file) or an inline object; the shipped `configs/options.json`
 //!   when absent. A file is read once and kept inline, so the config is
 //!   self-contained.
+//! - `profile` (optional, default `shaped`): the training profile of its learned
+//!   options ([`crate::Profile`]), recorded by `train low`.
 //! - `params` (optional): any subset of [`crate::OptionParams`].
 //!
 //! Loading is strict: an unknown field or option, a malformed value or a missing
@@ -200,6 +202,10 @@ fn yes() -> bool {
     true
 }
 
+fn is_shaped(p: &crate::spec::Profile) -> bool {
+    *p == crate::spec::Profile::Shaped
+}
+
 /// A hierarchy file, parsed (paths of weights and scenario already resolved).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -221,6 +227,11 @@ pub struct HierarchyConfig {
     /// module docs); the shipped one when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spec: Option<serde_json::Value>,
+    /// The training profile its learned options were trained under (`shaped` or
+    /// `verdict`; see [`crate::Profile`]): what an option environment built from
+    /// this file pays as low-level reward. Default `shaped` (not written then).
+    #[serde(default, skip_serializing_if = "is_shaped")]
+    pub profile: crate::spec::Profile,
     /// The option parameters.
     #[serde(default)]
     pub params: OptionParams,
@@ -300,6 +311,7 @@ impl HierarchyConfig {
             planner: PlannerConfig::None,
             additional_ltl: true,
             spec: None,
+            profile: crate::spec::Profile::Shaped,
             params: OptionParams::default(),
         }
     }

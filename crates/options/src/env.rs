@@ -36,6 +36,9 @@ pub struct OptionEnvStep {
     pub success: bool,
     /// Why the option ended, on the last step.
     pub termination: Option<Termination>,
+    /// Bit i: the option's additional property i (in spec order,
+    /// [`OptionEnv::property_names`]) has been violated since the episode's start.
+    pub violated: u64,
 }
 
 /// Why an option environment failed.
@@ -133,6 +136,7 @@ impl OptionEnv {
     pub fn step(&mut self, action: Action) -> Result<OptionEnvStep, OptionEnvError> {
         let run = self.run.as_mut().ok_or(OptionEnvError::NotRunning)?;
         let s = run.step(&mut self.world, action)?;
+        let violated = run.violated();
         let termination = s.termination;
         if termination.is_some() {
             self.run = None;
@@ -154,7 +158,15 @@ impl OptionEnv {
             truncated: time_limit,
             success,
             termination,
+            violated,
         })
+    }
+
+    /// The names of the option's additional properties, in bit order of
+    /// [`OptionEnvStep::violated`].
+    pub fn property_names(&self) -> Vec<String> {
+        let set = &self.library.def(self.kind).additional;
+        (0..set.len()).map(|i| set.name(i).to_string()).collect()
     }
 }
 

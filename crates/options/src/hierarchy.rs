@@ -84,7 +84,8 @@ impl Hierarchy {
             config.options_spec().map_err(LibraryError::from)?,
             config.params.clone(),
             config.additional_ltl,
-        )?;
+        )?
+        .with_profile(config.profile);
         let mut low: [Option<Box<dyn LowLevelPolicy>>; OPTION_COUNT] = Default::default();
         for (kind, policy) in config.option_policies() {
             low[kind.index()] = Some(match policy {

@@ -62,4 +62,4 @@ pub use params::{HighLevelRewards, OptionParams};
 pub use policy::{HighLevelPolicy, LowLevelPolicy, RandomHighLevel, RandomLowLevel};
 pub use programmed::{ProgrammedHighLevel, ProgrammedLowLevel};
 pub use run::{NotAvailable, OptionStep, RunningOption, Termination};
-pub use spec::{OptionsSpec, SpecError};
+pub use spec::{OptionsSpec, Profile, SpecError};

@@ -20,7 +20,7 @@ use wisemove_worlds::{Action, ActionError, OutcomeKind, Step, World};
 use crate::conditions::OptionLibrary;
 use crate::kind::OptionKind;
 use crate::reward;
-use crate::spec::StateCondition;
+use crate::spec::{Profile, StateCondition};
 
 /// Why an option ended.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -94,7 +94,8 @@ pub struct NotAvailable(pub OptionKind);
 pub struct OptionStep {
     /// The world's step.
     pub world_step: Step,
-    /// The low-level reward (shaping + additional-LTL rewards + terminal reward).
+    /// The low-level reward (shaping under the `shaped` profile + additional-LTL
+    /// rewards + terminal reward).
     pub reward: f64,
     /// Why the option ended on this step, if it did.
     pub termination: Option<Termination>,
@@ -114,6 +115,10 @@ pub struct RunningOption {
     /// An additional-LTL property already violated by the start state.
     pending: Option<String>,
     rewards: crate::params::LowLevelRewards,
+    /// Whether the shaping term is paid (the `shaped` training profile).
+    shaping: bool,
+    /// Bit i: additional property i has become FALSE since the start.
+    violated: u64,
 }
 
 impl RunningOption {
@@ -161,6 +166,8 @@ impl RunningOption {
             timeout: library.params().timeouts.of(kind),
             pending,
             rewards: library.params().rewards.clone(),
+            shaping: library.profile() == Profile::Shaped,
+            violated: first.fired,
         })
     }
 
@@ -174,6 +181,17 @@ impl RunningOption {
         self.steps
     }
 
+    /// The additional properties violated since the start (bit i: property i of
+    /// the option's set, named by [`RunningOption::property_name`]).
+    pub fn violated(&self) -> u64 {
+        self.violated
+    }
+
+    /// The name of the option's additional property `i`.
+    pub fn property_name(&self, i: usize) -> &str {
+        self.additional.name(i)
+    }
+
     /// Applies `action` to the world and decides the termination (see the module
     /// docs). Errors on a NaN input or a world whose episode is over.
     pub fn step(&mut self, world: &mut World, action: Action) -> Result<OptionStep, ActionError> {
@@ -183,7 +201,13 @@ impl RunningOption {
         let pre = self.precondition.step(aps);
         let succeeded = self.success.step(aps) == Verdict::True;
         let add = self.additional.step(aps);
-        let mut reward = reward::shaping(self.kind, world, &self.rewards) + add.reward;
+        self.violated |= add.fired;
+        let shaping = if self.shaping {
+            reward::shaping(self.kind, world, &self.rewards)
+        } else {
+            0.0
+        };
+        let mut reward = shaping + add.reward;
         let termination = if let Some(o) = &world_step.info.outcome {
             Some(match o.kind {
                 OutcomeKind::Collision => Termination::Collision,

@@ -73,6 +73,49 @@ fn yes() -> bool {
     true
 }
 
+/// How the low-level reward and the kept policy of a training run are made.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Profile {
+    /// Hand-written reward shaping on every step (speed against a reference, lane,
+    /// heading, steering, comfort: `OptionParams::rewards`) on top of the verdicts'
+    /// rewards, and the run's best policy on validation episodes kept. What the
+    /// shipped policies were trained with.
+    #[default]
+    Shaped,
+    /// The paper's protocol: rewards from verdicts alone (the success and failure
+    /// rewards, each additional property's reward), no shaping term, and the
+    /// run's last policy kept (no selection on validation episodes).
+    Verdict,
+}
+
+impl Profile {
+    /// `shaped` or `verdict`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Profile::Shaped => "shaped",
+            Profile::Verdict => "verdict",
+        }
+    }
+
+    /// The profile called `name`.
+    pub fn from_name(name: &str) -> Result<Profile, String> {
+        match name {
+            "shaped" => Ok(Profile::Shaped),
+            "verdict" => Ok(Profile::Verdict),
+            other => Err(format!(
+                "unknown training profile `{other}`: expected shaped or verdict"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for Profile {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// One additional-LTL property of an option, as written in the file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -311,7 +311,7 @@ fn summary<'py>(py: Python<'py>, dir: &Path, s: &RunSummary) -> PyResult<Bound<'
 /// `policy`, `hierarchy`, `kept`). The directory holds what the CLI writes.
 /// `params_json`: the options' constants over their defaults (`--params`).
 #[pyfunction]
-#[pyo3(signature = (option=None, out=None, steps=None, seed=0, additional_ltl=true, scenario_json=None, config_json=None, resume=None, checkpoint_every=10_000, validations=10, validation_episodes=200, validate_in_hierarchy=false, params_json=None))]
+#[pyo3(signature = (option=None, out=None, steps=None, seed=0, additional_ltl=true, scenario_json=None, config_json=None, resume=None, checkpoint_every=10_000, validations=None, validation_episodes=200, validate_in_hierarchy=false, params_json=None, spec=None, profile="shaped"))]
 #[allow(clippy::too_many_arguments)]
 pub fn train_low<'py>(
     py: Python<'py>,
@@ -324,11 +324,19 @@ pub fn train_low<'py>(
     config_json: Option<&str>,
     resume: Option<PathBuf>,
     checkpoint_every: usize,
-    validations: usize,
+    validations: Option<usize>,
     validation_episodes: usize,
     validate_in_hierarchy: bool,
     params_json: Option<&str>,
+    spec: Option<&Bound<'py, PyAny>>,
+    profile: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let profile = wisemove_options::Profile::from_name(profile).map_err(value_error)?;
+    // the verdict profile keeps the last policy; shaped runs validate 10 times
+    let validations = validations.unwrap_or(match profile {
+        wisemove_options::Profile::Verdict => 0,
+        wisemove_options::Profile::Shaped => Selection::default().validations,
+    });
     if validations > 0 && validation_episodes == 0 {
         return Err(value_error(
             "validation_episodes=0: give at least 1 (or validations=0 to keep the last policy)",
@@ -359,7 +367,11 @@ pub fn train_low<'py>(
             seed,
             scenario,
             params,
-            spec: None,
+            spec: match spec {
+                Some(s) if !s.is_none() => Some(crate::spec::spec_arg(Some(s))?),
+                _ => None,
+            },
+            profile,
             config: match config_json {
                 None => runs::option_ddpg_config(kind),
                 Some(t) => runs::option_ddpg_config_with(kind, t)
@@ -372,6 +384,7 @@ pub fn train_low<'py>(
             },
         };
         run.config.validate().map_err(value_error)?;
+        run.check_profile().map_err(value_error)?;
         Ok((out.clone(), run))
     };
     let (dir, run, resumed) =

@@ -10,8 +10,7 @@ use wisemove_experiments::driving::HighLevelEnv as RustHighLevelEnv;
 use wisemove_options::learned::scale_action;
 use wisemove_options::{
     Hierarchy, HierarchyConfig, OptionEnvError, OptionKind, OptionLibrary, OptionParams,
-    OPTION_COUNT,
-    OPTION_OBS_LEN,
+    OPTION_COUNT, OPTION_OBS_LEN,
 };
 use wisemove_rl::env::{DiscreteEnv, EnvError};
 use wisemove_worlds::OBSERVATION_LEN;
@@ -72,9 +71,12 @@ impl OptionEnv {
             additional_ltl,
         )
         .map_err(value_error)?;
-        let env =
-            wisemove_options::OptionEnv::with_library(kind, parse_scenario(scenario_json)?, library)
-                .map_err(value_error)?;
+        let env = wisemove_options::OptionEnv::with_library(
+            kind,
+            parse_scenario(scenario_json)?,
+            library,
+        )
+        .map_err(value_error)?;
         let names = InfoNames::new(py, env.world().rules());
         Ok(OptionEnv {
             env,

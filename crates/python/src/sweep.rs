@@ -14,8 +14,9 @@ use wisemove_experiments::reproduce::{
     PAPER_TABLE2_WITHOUT,
 };
 use wisemove_experiments::runs::{
-    config_over, option_ddpg_config, option_ddpg_config_with, LowRun,
+    config_over, option_ddpg_config, option_ddpg_config_with, LowRun, Selection,
 };
+use wisemove_options::Profile;
 use wisemove_rl::DdpgConfig;
 
 use crate::convert::{runtime_error, value_error};
@@ -74,7 +75,7 @@ pub fn ddpg_config_json(config_json: Option<&str>, option: Option<&str>) -> PyRe
 /// the trial's success, %. Bad settings raise `ValueError`, a failed run
 /// `RuntimeError`.
 #[pyfunction]
-#[pyo3(signature = (dir, option, additional_ltl, steps, seed, episodes, eval_seed, config_json=None, checkpoint_every=10_000))]
+#[pyo3(signature = (dir, option, additional_ltl, steps, seed, episodes, eval_seed, config_json=None, checkpoint_every=10_000, profile="shaped"))]
 #[allow(clippy::too_many_arguments)]
 pub fn table2_trial(
     py: Python<'_>,
@@ -87,8 +88,10 @@ pub fn table2_trial(
     eval_seed: u64,
     config_json: Option<&str>,
     checkpoint_every: usize,
+    profile: &str,
 ) -> PyResult<f64> {
     let kind = option_kind(option)?;
+    let profile = Profile::from_name(profile).map_err(value_error)?;
     if steps == 0 {
         return Err(value_error("steps must be at least 1"));
     }
@@ -113,8 +116,17 @@ pub fn table2_trial(
         scenario: None,
         params: None,
         spec: None,
+        profile,
         config,
-        selection: Default::default(),
+        // the verdict profile keeps the last policy; shaped trials select as
+        // reproduce does
+        selection: match profile {
+            Profile::Verdict => Selection {
+                validations: 0,
+                ..Selection::default()
+            },
+            Profile::Shaped => Selection::default(),
+        },
     };
     let stage = dir.display().to_string();
     py.detach(|| {
@@ -127,6 +139,7 @@ pub fn table2_trial(
             checkpoint_every,
             &|_| {},
         )
+        .map(|score| score.success)
         // the message only: the error itself is large to carry out of the closure
         .map_err(|e| e.to_string())
     })
@@ -192,6 +205,7 @@ pub fn table2_png(
         episodes: 0,
         trials,
         seed: 0,
+        profile: Profile::default(),
         wall_seconds: 0.0,
     };
     let bytes = wisemove_experiments::plot::png_bytes(&table2_chart(&table))
