@@ -193,6 +193,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .map(|(k, v)| format!("{k} {v}"))
             .collect();
         writeln!(say, "terminations: {}", why.join(", "))?;
+        let props: Vec<String> = r
+            .additional_ltl_violations
+            .iter()
+            .map(|(name, pct)| format!("{name} {pct:.1}%"))
+            .collect();
+        writeln!(
+            say,
+            "additional LTL violated (monitored, not ending the episode) in {:.1}% of episodes: {}",
+            r.additional_ltl_violation,
+            props.join(", ")
+        )?;
         if let Some(j) = &json {
             j.write(&r)?;
         }

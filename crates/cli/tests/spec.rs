@@ -172,3 +172,51 @@ fn a_run_trained_with_a_spec_carries_it_in_run_json_and_hierarchy_json() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+#[test]
+fn a_verdict_run_keeps_its_last_policy_and_records_its_profile() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("v");
+    // selection contradicts the verdict profile: refused before any folder
+    assert_bad(
+        &[
+            "train",
+            "low",
+            "--option",
+            "KeepLane",
+            "--steps",
+            "40",
+            "--profile",
+            "verdict",
+            "--validations",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &["verdict profile keeps the run's last policy"],
+    );
+    assert!(!out.exists());
+    let o = wisemove(&[
+        "train",
+        "low",
+        "--option",
+        "KeepLane",
+        "--steps",
+        "40",
+        "--profile",
+        "verdict",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("profile verdict"), "{text}");
+    let run: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(run["profile"], "verdict");
+    assert_eq!(run["selection"]["validations"], 0);
+    let h: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("hierarchy.json")).unwrap())
+            .unwrap();
+    assert_eq!(h["profile"], "verdict");
+}

@@ -49,7 +49,7 @@ fn train_low_writes_its_files_and_a_loadable_hierarchy_then_train_high_uses_it()
         s(&out),
     ]));
     assert!(
-        stdout.contains("Stop (additional LTL off) seed 2: 300 steps"),
+        stdout.contains("Stop (additional LTL off, profile shaped) seed 2: 300 steps"),
         "{stdout}"
     );
     for f in [

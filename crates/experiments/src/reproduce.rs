@@ -1150,6 +1150,27 @@ mod tests {
     }
 
     #[test]
+    fn a_cells_95_percent_interval_uses_students_t_over_the_trials() {
+        // two trials 50 and 100: s = 35.36, t(0.975, 1) = 12.706, half 317.6 -> clipped
+        let c = Cell::of(vec![50.0, 100.0]);
+        assert_eq!(c.interval95, [0.0, 100.0]);
+        // ten trials of 80 and 90 alternately: s = 5.27, t(0.975, 9) = 2.262
+        let c = Cell::of(
+            (0..10)
+                .map(|i| if i % 2 == 0 { 80.0 } else { 90.0 })
+                .collect(),
+        );
+        let half = 2.262 * (250.0f64 / 9.0).sqrt() / 10f64.sqrt();
+        assert!(
+            (c.interval95[0] - (85.0 - half)).abs() < 1e-9,
+            "{:?}",
+            c.interval95
+        );
+        assert!((c.interval95[1] - (85.0 + half)).abs() < 1e-9);
+        assert_eq!(Cell::of(vec![70.0]).interval95, [70.0, 70.0]);
+    }
+
+    #[test]
     fn cells_are_a_json_object_in_order_and_the_chart_draws_them() {
         let cells = Cells(vec![
             ("Stop".into(), Cell::of(vec![50.0, 100.0])),
@@ -1165,6 +1186,7 @@ mod tests {
             episodes: 5,
             trials: 2,
             seed: 0,
+            profile: Profile::Verdict,
             wall_seconds: 0.0,
         };
         let f = table2_chart(&table);
@@ -1190,6 +1212,7 @@ mod tests {
                 episodes: 2,
                 in_hierarchy: false,
             },
+            profile: Profile::Shaped,
         };
         let started = std::sync::Mutex::new(Vec::<String>::new());
         let progress = |p: &StageProgress<'_>| {

@@ -100,3 +100,43 @@ fn a_property_that_does_not_terminate_pays_its_reward_and_lets_the_option_run() 
     assert_eq!(paid, 1, "the property fires once");
     assert_eq!(end, Termination::Timeout);
 }
+
+#[test]
+fn the_verdict_profile_pays_verdicts_alone_and_the_shaped_one_adds_the_shaping() {
+    let drive = |library: &OptionLibrary| -> Vec<f64> {
+        let sc = Scenario::default();
+        let mut world = World::new(sc.clone()).unwrap();
+        let start = -world.road().half_length;
+        // slower than KeepLane's reference speed: shaping costs on every step
+        let ego = state_in_lane(&sc, Route::Horizontal, Lane::Right, start + 20.0, 5.0);
+        world.place(ego, &[], 0).unwrap();
+        let mut run = RunningOption::start(OptionKind::KeepLane, library, &mut world).unwrap();
+        let coast = Action {
+            acc: 0.0,
+            psi_dot: 0.0,
+        };
+        let mut rewards = Vec::new();
+        loop {
+            let s = run.step(&mut world, coast).unwrap();
+            rewards.push(s.reward);
+            if let Some(t) = s.termination {
+                assert_eq!(
+                    t,
+                    Termination::Success,
+                    "coasting centred is a success at the timeout"
+                );
+                return rewards;
+            }
+        }
+    };
+    let verdict =
+        drive(&OptionLibrary::standard().with_profile(wisemove_options::Profile::Verdict));
+    let (last, steps) = verdict.split_last().unwrap();
+    assert!(steps.iter().all(|r| *r == 0.0), "{verdict:?}");
+    assert_eq!(*last, OptionParams::default().rewards.success);
+    let shaped = drive(&OptionLibrary::standard());
+    assert!(
+        shaped[..shaped.len() - 1].iter().all(|r| *r < 0.0),
+        "{shaped:?}"
+    );
+}
