@@ -49,14 +49,80 @@ pub const TRAFFIC_RULES: &[RuleRow] = &[
     ),
 ];
 
-/// The traffic rules as property specifications.
+/// One traffic rule as a scenario file writes it (`rules.properties`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RuleProperty {
+    /// Its name: the violation's reason in outcomes and traces.
+    pub name: String,
+    /// The LTL formula over the world's APs.
+    pub formula: String,
+    /// What it asks for, in words (documentation only).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub meaning: String,
+}
+
+/// The default rules, [`TRAFFIC_RULES`], as scenario data.
+pub fn default_rule_properties() -> Vec<RuleProperty> {
+    TRAFFIC_RULES
+        .iter()
+        .map(|(name, formula, meaning)| RuleProperty {
+            name: (*name).into(),
+            formula: (*formula).into(),
+            meaning: (*meaning).into(),
+        })
+        .collect()
+}
+
+/// The scenario's traffic rules as property specifications.
 pub fn traffic_rule_specs(scenario: &Scenario) -> Vec<PropertySpec> {
-    PropertySpec::violations(
-        TRAFFIC_RULES,
-        scenario.rules.violation_reward,
-        TRAFFIC_GROUP,
-        scenario.rules.enabled,
-    )
+    let r = &scenario.rules;
+    r.properties
+        .iter()
+        .map(|p| PropertySpec {
+            name: p.name.clone(),
+            formula: p.formula.clone(),
+            mode: wisemove_verifier::Mode::Violation,
+            reward: r.violation_reward,
+            terminates: true,
+            group: TRAFFIC_GROUP.to_string(),
+            enabled: r.enabled,
+        })
+        .collect()
+}
+
+/// Checks the scenario's rules: each names itself and compiles over the world's
+/// APs; the error names the rule's index (a formula error with a caret).
+pub fn check_rules(scenario: &Scenario) -> Result<(), crate::scenario::ScenarioError> {
+    let props = &scenario.rules.properties;
+    let err =
+        |index: usize, message: String| crate::scenario::ScenarioError::Rule { index, message };
+    if props.len() > wisemove_verifier::MAX_PROPERTIES {
+        return Err(err(
+            props.len() - 1,
+            format!("at most {} rules", wisemove_verifier::MAX_PROPERTIES),
+        ));
+    }
+    for (i, p) in props.iter().enumerate() {
+        if p.name.trim().is_empty() {
+            return Err(err(i, "a rule needs a name".into()));
+        }
+        if props[..i].iter().any(|q| q.name == p.name) {
+            return Err(err(i, format!("rule name `{}` is used twice", p.name)));
+        }
+        if let Err(e) = wisemove_verifier::Monitor::compile(&p.formula, ap_registry()) {
+            let message = match &e {
+                VerifierError::Parse(pe) => format!(
+                    "rule `{}`: formula does not parse:\n{}",
+                    p.name,
+                    pe.render(&p.formula)
+                ),
+                other => format!("rule `{}`: {other}", p.name),
+            };
+            return Err(err(i, message));
+        }
+    }
+    Ok(())
 }
 
 /// The compiled property set of the traffic rules for `scenario`.

@@ -290,7 +290,7 @@ pub struct ApParams {
     pub wrong_way_angle: f64,
 }
 
-/// The traffic rules: one switch and their rewards.
+/// The traffic rules: their formulas, one switch and their reward.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RuleParams {
@@ -298,6 +298,12 @@ pub struct RuleParams {
     pub enabled: bool,
     /// Reward when a rule is violated, 1. Default -1.0.
     pub violation_reward: f64,
+    /// The rules, each an LTL formula over the world's APs checked on every step
+    /// (violation mode: a rule that becomes FALSE ends the episode as a
+    /// violation, named by the rule). Default the six of
+    /// [`crate::rules::TRAFFIC_RULES`]; a scenario file that gives the list
+    /// replaces it whole.
+    pub properties: Vec<crate::rules::RuleProperty>,
 }
 
 /// Rewards of the world's episode (the options crate defines its own).
@@ -417,6 +423,7 @@ impl Default for Scenario {
             rules: RuleParams {
                 enabled: true,
                 violation_reward: -1.0,
+                properties: crate::rules::default_rule_properties(),
             },
             rewards: RewardParams {
                 success: 1.0,
@@ -461,6 +468,14 @@ pub enum ScenarioError {
     /// The JSON does not parse or names an unknown field.
     #[error("scenario JSON: {0}")]
     Json(#[from] serde_json::Error),
+    /// A traffic rule does not compile, has no name or repeats one.
+    #[error("scenario field `rules.properties[{index}]`: {message}")]
+    Rule {
+        /// The rule's index in the list.
+        index: usize,
+        /// What is wrong (a formula error shows a caret under it).
+        message: String,
+    },
     /// A value is out of its range.
     #[error("scenario field `{field}` = {value}: {reason}")]
     Invalid {
@@ -780,7 +795,7 @@ impl Scenario {
             true,
             "must be finite",
         )?;
-        Ok(())
+        crate::rules::check_rules(self)
     }
 }
 
