@@ -45,10 +45,12 @@ def train_low(
     config_json: str | None = None,
     resume: str | None = None,
     checkpoint_every: int = 10_000,
-    validations: int = 10,
+    validations: int | None = None,
     validation_episodes: int = 200,
     validate_in_hierarchy: bool = False,
     params_json: str | None = None,
+    spec: Spec | str | None = None,
+    profile: str = "shaped",
 ) -> dict[str, Any]:
     """`wisemove train low` into `out` (or continue `resume`); a summary dict."""
 
@@ -77,6 +79,7 @@ def table2_trial(
     eval_seed: int,
     config_json: str | None = None,
     checkpoint_every: int = 10_000,
+    profile: str = "shaped",
 ) -> float: ...
 def table2_cell(values: list[float]) -> dict[str, Any]: ...
 def paper_table2() -> dict[str, dict[str, tuple[float, float]]]: ...

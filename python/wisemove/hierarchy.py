@@ -113,10 +113,12 @@ def train_low(
     config: Mapping[str, Any] | None = None,
     resume: PathArg | None = None,
     checkpoint_every: int = 10_000,
-    validations: int = 10,
+    validations: int | None = None,
     validation_episodes: int = 200,
     validate_in_hierarchy: bool = False,
     params: Mapping[str, Any] | None = None,
+    spec: Any = None,
+    profile: str = "shaped",
 ) -> dict[str, Any]:
     """``wisemove train low``: DDPG on ``option``'s environment into ``out`` (policy,
     ``hierarchy.json``, checkpoint, metrics, ``run.json``, ``selection.json``), or
@@ -127,7 +129,11 @@ def train_low(
     ``hierarchy.json`` carries. The policy
     kept is the best of ``validations`` validations on ``validation_episodes``
     option episodes each (``validations=0``: the last; ``validate_in_hierarchy``:
-    whole episodes of the programmed hierarchy with only this option learned). Returns ``dir``, ``steps``,
+    whole episodes of the programmed hierarchy with only this option learned;
+    default 10 under the ``shaped`` profile, 0 under ``verdict``). ``spec`` is the
+    options specification (a :class:`wisemove.Spec` or a path; the shipped one by
+    default) and ``profile`` the training profile (``"shaped"`` or ``"verdict"``:
+    rewards from verdicts alone, the last policy kept). Returns ``dir``, ``steps``,
     ``episodes``, ``success_rate``, ``policy``, ``hierarchy`` and ``kept`` (the
     kept policy's ``step`` and validation ``success``, or ``None``)."""
     return dict(
@@ -145,6 +151,8 @@ def train_low(
             validation_episodes,
             validate_in_hierarchy,
             None if params is None else json.dumps(dict(params)),
+            os.fspath(spec) if isinstance(spec, (str, os.PathLike)) else spec,
+            profile,
         )
     )
 
