@@ -115,7 +115,7 @@ def test_a_tiny_sweep_gives_the_table2_document_and_progress(tiny) -> None:
         assert r["attempts"] == 1 and r["cpu_seconds"] > 0
         assert (out / "table2" / r["name"] / "evaluation.json").is_file()
     assert "runs done" in p.stderr and "ETA" in p.stderr and "failed" in p.stderr
-    assert p.stdout.startswith("Table 2: % success")
+    assert p.stdout.startswith("Table 2 (shaped profile): % success")
     assert "(8 stages run, 0 already done)" in p.stdout
 
 
@@ -129,13 +129,13 @@ def test_the_sweep_equals_wisemove_reproduce_table2(tiny, tmp_path: Path) -> Non
     r = subprocess.run(
         [binary, "reproduce", "table2", "--trials", "2", "--steps", "300", "--episodes", "5",
          "--options", "Stop,Wait", "--seed", "3", "--jobs", "2", "--checkpoint-every", "100",
-         "--out", str(ref)],
+         "--profile", "shaped", "--out", str(ref)],
         capture_output=True, text=True, timeout=300,
     )
     assert r.returncode == 0, r.stderr
     mine = json.loads((out / "table2.json").read_text())
     theirs = json.loads((ref / "table2.json").read_text())
-    for key in ("table", "with", "without", "steps", "episodes", "trials", "seed"):
+    for key in ("table", "with", "without", "steps", "episodes", "trials", "seed", "profile"):
         assert mine[key] == theirs[key], key
     # the same printed table (the wall time aside)
     assert p.stdout.splitlines()[:-1] == r.stdout.splitlines()[:-1]

@@ -83,16 +83,19 @@ def _check_address(address: str) -> None:
         raise SweepError(f"--address {address}: no Ray head answers there: {e.strerror or e}") from None
 
 
+def _violation(run: Run) -> float:
+    """The additional-LTL violations (%) of a finished run's evaluation."""
+    with open(os.path.join(run.dir, "evaluation.json"), encoding="utf-8") as f:
+        return float(json.load(f).get("additional_ltl_violation", 0.0))
+
+
 def _cells(sweep: Sweep, runs: list[Run], success: dict[str, float], point: int, ltl: bool) -> dict[str, Any]:
     cells = {}
     for option in sweep.options:
-        values = [
-            success[r.name]
-            for r in runs
-            if r.point == point and r.additional_ltl == ltl and r.option == option
-        ]
-        if values:
-            cells[option] = dict(_wisemove.table2_cell(values))
+        cell_runs = [r for r in runs if r.point == point and r.additional_ltl == ltl and r.option == option]
+        if cell_runs:
+            values = [success[r.name] for r in cell_runs]
+            cells[option] = dict(_wisemove.table2_cell(values, [_violation(r) for r in cell_runs]))
     return cells
 
 
@@ -120,6 +123,7 @@ def table_document(sweep: Sweep, runs: list[Run], success: dict[str, float], wal
             "episodes": sweep.episodes,
             "trials": sweep.trials,
             "seed": sweep.seed,
+            "profile": PROFILE,
             "wall_seconds": wall,
             "evaluation_seed": sweep.eval_seed,
             "ddpg": sweep.ddpg,
@@ -134,29 +138,53 @@ def _cell_text(mean: float, std: float) -> str:
     return f"{mean:.1f} ({std:.1f})"
 
 
+_VIOLATION_LABEL = "  add'l LTL viol. %"
+#: The training profile of every sweep run (the plan does not choose one yet).
+PROFILE = "shaped"
+
+
+def _interval_text(cell: dict[str, Any] | None) -> str:
+    if cell is None:
+        return "-"
+    lo, hi = cell["interval95"]
+    return f"{lo:.1f}-{hi:.1f}"
+
+
+def _violation_text(cell: dict[str, Any] | None) -> str:
+    if cell is None or "additional_ltl_violation" not in cell:
+        return "-"
+    return f"{cell['additional_ltl_violation']:.1f}"
+
+
 def format_table(sweep: Sweep, doc: dict[str, Any], trained: int, cached: int) -> str:
     """The table as ``wisemove reproduce table2`` prints it (a row per grid point
     and setting when there is a grid), the paper's numbers beside it."""
     paper = _wisemove.paper_table2()
     names = [n for n in _wisemove.OPTION_NAMES if n in sweep.options]
     lines = [
-        f"Table 2: % success of the low-level policies, mean (std) over {sweep.trials} trials "
-        f"of {sweep.episodes} option episodes (seeds {sweep.eval_seed} to {sweep.eval_seed + sweep.episodes - 1}), "
-        f"{sweep.steps} training steps each"
+        f"Table 2 ({PROFILE} profile): % success of the low-level policies, mean (std) over {sweep.trials} trials "
+        f"(the paper: 100) of {sweep.episodes} option episodes (seeds {sweep.eval_seed} to {sweep.eval_seed + sweep.episodes - 1}), "
+        f"{sweep.steps} training steps each; both rows scored alike (the additional properties monitored, "
+        "their violations counted apart, never as a failure)"
         + (f", {len(sweep.points)} DdpgConfig grid points" if sweep.grid else "")
     ]
     rows = [(label, ltl) for label, ltl in (("Without", False), ("With", True)) if ltl in sweep.additional_ltl]
     row_key = {False: "without", True: "with"}
     if not sweep.grid:
-        header = f"{_LTL_LABEL:<16}" + "".join(f" {n:>14}" for n in names)
+        header = f"{_LTL_LABEL:<20}" + "".join(f" {n:>14}" for n in names)
         lines.append(header)
         for label, ltl in rows:
             cells = doc[row_key[ltl]]
-            line = f"{label:<16}" + "".join(
-                f" {_cell_text(cells[n]['mean'], cells[n]['std']) if n in cells else 'NaN (NaN)':>14}" for n in names
+            lines.append(
+                f"{label:<20}"
+                + "".join(
+                    f" {_cell_text(cells[n]['mean'], cells[n]['std']) if n in cells else 'NaN (NaN)':>14}"
+                    for n in names
+                )
             )
-            lines.append(line)
-            lines.append(f"{'  paper':<16}" + "".join(f" {_cell_text(*paper[row_key[ltl]][n]):>14}" for n in names))
+            lines.append(f"{'  95% interval':<20}" + "".join(f" {_interval_text(cells.get(n)):>14}" for n in names))
+            lines.append(f"{_VIOLATION_LABEL:<20}" + "".join(f" {_violation_text(cells.get(n)):>14}" for n in names))
+            lines.append(f"{'  paper (100 trials)':<20}" + "".join(f" {_cell_text(*paper[row_key[ltl]][n]):>14}" for n in names))
     else:
         labels = [" ".join(f"{k}={json.dumps(v)}" for k, v in p.items()) for p in sweep.points]
         width = max(len("grid point"), *(len(lbl) for lbl in labels))

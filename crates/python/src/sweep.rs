@@ -146,17 +146,31 @@ pub fn table2_trial(
     .map_err(runtime_error)
 }
 
-/// A Table 2 cell from its trials' success values (%, in trial order): a dict of
-/// `mean`, `std` (population), `trials` and `values`, computed as `wisemove
-/// reproduce table2` computes them.
+/// A Table 2 cell from its trials' success values (%, in trial order) and,
+/// optionally, each trial's additional-LTL violations (%): a dict of `mean`, `std`
+/// (population), `trials`, `values`, `interval95` and (with violations)
+/// `additional_ltl_violation` (their mean), computed as `wisemove reproduce
+/// table2` computes them.
 #[pyfunction]
-pub fn table2_cell<'py>(py: Python<'py>, values: Vec<f64>) -> PyResult<Bound<'py, PyDict>> {
+#[pyo3(signature = (values, violations=None))]
+pub fn table2_cell<'py>(
+    py: Python<'py>,
+    values: Vec<f64>,
+    violations: Option<Vec<f64>>,
+) -> PyResult<Bound<'py, PyDict>> {
     let c = protocol_cell(values);
     let d = PyDict::new(py);
     d.set_item("mean", c.mean)?;
     d.set_item("std", c.std)?;
     d.set_item("trials", c.trials)?;
     d.set_item("values", c.values)?;
+    d.set_item("interval95", c.interval95.to_vec())?;
+    if let Some(v) = violations.filter(|v| !v.is_empty()) {
+        d.set_item(
+            "additional_ltl_violation",
+            v.iter().sum::<f64>() / v.len() as f64,
+        )?;
+    }
     Ok(d)
 }
 
