@@ -10,7 +10,7 @@ import pytest
 import wisemove
 from conftest import cli_binary
 
-REPORT_KEYS = {"episodes", "seed", "success", "violation", "collision", "timeout", "batch_stats", "batches", "mean_steps", "mean_options", "interaction"}
+REPORT_KEYS = {"episodes", "seed", "success", "violation", "collision", "timeout", "batch_stats", "batches", "mean_steps", "mean_options", "interaction", "reasons"}
 
 
 def test_programmed_evaluation_report(root) -> None:
@@ -42,6 +42,30 @@ def test_evaluation_equals_the_cli(root, tmp_path) -> None:
         capture_output=True,
     )
     assert json.loads(out2.read_text()) == wisemove.Hierarchy(path).evaluate_option("Stop", episodes=20)
+
+
+def test_evaluation_records_every_episode_and_writes_them(root, tmp_path) -> None:
+    h = wisemove.Hierarchy(root / "configs" / "learned.json")
+    out = tmp_path / "episodes.jsonl"
+    r = h.evaluate(episodes=40, seed=960000, mcts_iterations=0, records=True, episodes_out=out)
+    records = r.pop("records")
+    assert r == h.evaluate(episodes=40, seed=960000, mcts_iterations=0)  # the report keeps its shape
+    assert [e["seed"] for e in records] == list(range(960000, 960040))
+    assert [json.loads(l) for l in out.read_text().splitlines()] == records
+    failed = [e for e in records if e["outcome"] != "success"]
+    assert failed, "seeds 960000-960039 hold failures of the shipped hierarchy"
+    # the breakdown counts the records
+    assert sum(r["reasons"]["collisions"].values()) == sum(e["outcome"] == "collision" for e in records)
+    assert sum(r["reasons"]["violations"].values()) == sum(e["outcome"] == "violation" for e in records)
+    for e in failed:
+        again = h.episode(seed=e["seed"], mcts_iterations=0)
+        assert (again["outcome"], again["reason"], again["steps"]) == (e["outcome"], e["reason"], e["steps"])
+        if e["outcome"] == "collision":
+            assert e["collision"] in r["reasons"]["collisions"] and e["vehicle"] >= 1
+        if e["outcome"] == "violation":
+            assert e["rule"] in r["reasons"]["violations"] and e["formula"]
+    with pytest.raises(ValueError, match="episodes_out"):
+        h.evaluate(episodes=2, episodes_out=tmp_path / "missing" / "e.jsonl")
 
 
 def test_mcts_evaluation_and_episode() -> None:

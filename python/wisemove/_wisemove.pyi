@@ -214,6 +214,8 @@ class Hierarchy:
         mcts_iterations: int | None = None,
         mcts_depth: int | None = None,
         mcts_exploration: float | None = None,
+        records: bool = False,
+        episodes_out: str | None = None,
     ) -> str: ...
     def evaluate_option_json(
         self, option: str, episodes: int = 1000, seed: int = 0, jobs: int = 1

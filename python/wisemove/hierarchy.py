@@ -82,13 +82,29 @@ class Hierarchy:
         mcts_iterations: int | None = None,
         mcts_depth: int | None = None,
         mcts_exploration: float | None = None,
+        records: bool = False,
+        episodes_out: PathArg | None = None,
     ) -> dict[str, Any]:
         """``episodes`` seeded episodes (seeds ``seed``…); the report of ``wisemove
-        evaluate --hierarchy FILE --json`` (percentages, batches of 100). The file's
-        planner is used unless ``mcts_iterations`` overrides it (0: no search)."""
+        evaluate --hierarchy FILE --json`` (percentages, batches of 100, the
+        failures' ``reasons``). The file's planner is used unless
+        ``mcts_iterations`` overrides it (0: no search).
+
+        ``records=True`` adds ``records`` to the report: one dict per episode
+        (``seed``, ``outcome``, ``reason``, ``rule`` and ``formula`` or ``vehicle``
+        and ``collision``, ``steps``, ``options``, with MCTS ``simulations``), the
+        lines ``--episodes-out`` writes; ``episodes_out`` writes those lines to that
+        file (its folder must exist)."""
         return json.loads(
             self._core.evaluate_json(
-                episodes, seed, jobs, mcts_iterations, mcts_depth, mcts_exploration
+                episodes,
+                seed,
+                jobs,
+                mcts_iterations,
+                mcts_depth,
+                mcts_exploration,
+                records,
+                None if episodes_out is None else os.fspath(episodes_out),
             )
         )
 

@@ -6,6 +6,12 @@
 //! `--json`.
 //! With a hierarchy, the file's planner (or `--mcts-iterations K`) chooses the
 //! options.
+//!
+//! Every episode is recorded ([`wisemove_experiments::evaluate::EpisodeRecord`]):
+//! `--episodes-out FILE.jsonl` writes the records, one line each;
+//! `--render-failures DIR` re-runs the first failing episodes and renders them
+//! ([`crate::failures`]); the summary ends with the failures' reasons and their
+//! first seeds.
 
 use std::path::PathBuf;
 
@@ -13,11 +19,12 @@ use std::io::Write;
 
 use anyhow::{bail, Context};
 use wisemove_experiments::evaluate::{
-    evaluate_hierarchy_with, evaluate_option, evaluate_option_with, EvalPlan,
+    evaluate_hierarchy_records, evaluate_option_records, EvalPlan,
 };
-use wisemove_options::{OptionKind, OptionLibrary, OptionParams, PolicyRef};
+use wisemove_options::{OptionKind, OptionLibrary, OptionParams, PolicyRef, ProgrammedLowLevel};
 
 use crate::episode::{load_scenario, seed_range};
+use crate::failures::{FailureKind, FailureOutputs, ReplayTarget};
 use crate::hierarchy_episode::{load_hierarchy, Loaded, PlannerArgs};
 use crate::output::{summary_stream, JsonTarget};
 use crate::progress::Ticker;
@@ -56,13 +63,31 @@ pub struct Args {
     /// off (a hierarchy file has its own `additional_ltl`).
     #[arg(long)]
     without_additional_ltl: bool,
+    /// Write every episode's record as JSON Lines to FILE (seed, outcome, reason
+    /// with the rule and formula or the vehicle hit, steps, options run, and with
+    /// MCTS each decision's simulations).
+    #[arg(long, value_name = "FILE.jsonl")]
+    episodes_out: Option<PathBuf>,
+    /// With --hierarchy: re-run the first failing episodes and render each as a
+    /// GIF and an HTML replay into DIR, with DIR/index.html listing them (DIR must
+    /// be new or empty).
+    #[arg(long, value_name = "DIR")]
+    render_failures: Option<PathBuf>,
+    /// With --render-failures: render at most N episodes (at least 1) [default: 10].
+    #[arg(long, value_name = "N")]
+    max: Option<usize>,
+    /// With --render-failures: only episodes with this outcome [default: every
+    /// failure].
+    #[arg(long, value_enum)]
+    outcome: Option<FailureKind>,
     /// With --hierarchy: planner overrides.
     #[command(flatten)]
     planner: PlannerArgs,
 }
 
-/// Memory one episode's result takes until the report (an upper estimate).
-const BYTES_PER_EPISODE: f64 = 64.0;
+/// Memory one episode's record takes until the report (an upper estimate: the
+/// reason and the formula, a few dozen options and decisions).
+const BYTES_PER_EPISODE: f64 = 1024.0;
 
 /// How the episodes fall into batches of `batch`, in words.
 fn batches_text(episodes: u64, batch: u64) -> String {
@@ -83,7 +108,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bail!("--jobs 0: give at least 1 (worker threads)");
     }
     let (first, last) = seed_range(args.seed, args.episodes)?;
-    // The evaluation keeps one small result per episode until it reports.
+    // The evaluation keeps one record per episode until it reports.
     wisemove_host::memory::check_memory(
         "--episodes",
         &args.episodes.to_string(),
@@ -111,6 +136,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             );
         }
     }
+    if args.option.is_some() && args.render_failures.is_some() {
+        bail!(
+            "--render-failures: option episodes have no replay; evaluate --hierarchy FILE \
+             without --option to render its failing episodes"
+        );
+    }
+    let failures = FailureOutputs::plan(
+        args.episodes_out.as_deref(),
+        args.render_failures.as_deref(),
+        args.max,
+        args.outcome,
+    )?;
     let jobs = args
         .jobs
         .min(usize::try_from(args.episodes).unwrap_or(usize::MAX));
@@ -135,8 +172,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     path.display()
                 )
             })?;
-            let r =
-                evaluate_option_with(kind, policy, &scenario, &hierarchy.library, &plan, &tick)?;
+            let r = evaluate_option_records(
+                kind,
+                policy,
+                &scenario,
+                &hierarchy.library,
+                &plan,
+                &tick,
+            )?;
             let source = match config.options.get(kind).map(|e| &e.policy) {
                 Some(PolicyRef::Learned(w)) => format!("learned {}", w.display()),
                 Some(PolicyRef::Random) => "random".to_string(),
@@ -147,12 +190,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let scenario = load_scenario(args.scenario.as_deref())?;
             let library =
                 OptionLibrary::new(OptionParams::default(), !args.without_additional_ltl)?;
+            let policy = ProgrammedLowLevel::new(kind, library.params().programmed.clone());
             (
-                evaluate_option(kind, &scenario, &library, &plan, &tick)?,
+                evaluate_option_records(kind, &policy, &scenario, &library, &plan, &tick)?,
                 "programmed".to_string(),
             )
         };
         ticker.clear();
+        failures.write_records(&r.episodes)?;
+        let records = r.episodes;
+        let r = r.report;
         writeln!(
             say,
             "{} option episodes of {kind} ({source}, additional LTL {}), seeds {first} to {last}, \
@@ -175,6 +222,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .map(|(k, v)| format!("{k} {v}"))
             .collect();
         writeln!(say, "terminations: {}", why.join(", "))?;
+        let seeds: Vec<String> = records
+            .iter()
+            .filter(|e| e.outcome != "success")
+            .take(5)
+            .map(|e| format!("{} ({})", e.seed, e.termination))
+            .collect();
+        if !seeds.is_empty() {
+            writeln!(say, "first failing seeds: {}", seeds.join(", "))?;
+        }
+        failures.commit(0)?;
         if let Some(j) = &json {
             j.write(&r)?;
         }
@@ -196,9 +253,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         None,
     );
     let tick = |_done: u64| ticker.inc();
-    let r = evaluate_hierarchy_with(&hierarchy, &scenario, &plan, &planner, &tick)?;
+    let evaluation = evaluate_hierarchy_records(&hierarchy, &scenario, &plan, &planner, &tick)?;
     ticker.clear();
-    let planned = match planner {
+    let (r, records) = (&evaluation.report, &evaluation.episodes);
+    failures.write_records(records)?;
+    let target = ReplayTarget {
+        hierarchy: &hierarchy,
+        scenario: &scenario,
+        planner: &planner,
+        command: format!(
+            "wisemove episode --hierarchy {}{}",
+            path.display(),
+            args.planner.flags()
+        ),
+    };
+    let rendered = failures.render(&target, records)?;
+    let planned = match &planner {
         wisemove_options::PlannerConfig::None => String::new(),
         wisemove_options::PlannerConfig::Mcts(m) if m.iterations == 0 => {
             " with MCTS at 0 iterations (no search: the high-level policy's choices)".into()
@@ -236,8 +306,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         r.mean_steps, r.mean_options
     )?;
     writeln!(say, "{}", r.interaction.describe())?;
+    write!(say, "{}", crate::failures::describe(r, records))?;
+    if records.iter().any(|e| e.failed()) {
+        writeln!(say, "replay one: {} --seed S --html S.html", target.command)?;
+    }
+    failures.commit(rendered)?;
     if let Some(j) = &json {
-        j.write(&r)?;
+        j.write(r)?;
     }
     Ok(())
 }

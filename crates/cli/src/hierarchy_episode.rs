@@ -89,6 +89,22 @@ impl PlannerArgs {
             || self.mcts_exploration.is_some()
     }
 
+    /// These overrides as command-line flags (each with a leading space; empty
+    /// when none was given), to repeat them in a replay command.
+    pub fn flags(&self) -> String {
+        let mut text = String::new();
+        if let Some(k) = self.mcts_iterations {
+            text.push_str(&format!(" --mcts-iterations {k}"));
+        }
+        if let Some(d) = self.mcts_depth {
+            text.push_str(&format!(" --mcts-depth {d}"));
+        }
+        if let Some(c) = self.mcts_exploration {
+            text.push_str(&format!(" --mcts-exploration {c}"));
+        }
+        text
+    }
+
     /// The planner to use: the file's `planner` with these overrides. `--mcts-depth`
     /// or `--mcts-exploration` without `--mcts-iterations` need an MCTS planner in
     /// the file.

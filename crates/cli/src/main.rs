@@ -20,6 +20,7 @@ mod bench;
 mod demo;
 mod episode;
 mod evaluate;
+mod failures;
 mod hierarchy_episode;
 mod output;
 mod progress;

@@ -13,6 +13,7 @@
 //! [`Mcts`], re-seeded at every episode from the episode's seed
 //! (see [`wisemove_planning::mcts`]), so the planner keeps that independence.
 
+use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use rayon::prelude::*;
@@ -23,7 +24,8 @@ use wisemove_options::{
 };
 use wisemove_options::{Decide, HighLevelDecider};
 use wisemove_worlds::{
-    InteractionStats, InteractionSummary, OutcomeKind, Scenario, World, WorldError,
+    Cause, CollisionPlace, InteractionStats, InteractionSummary, OutcomeKind, Scenario, World,
+    WorldError,
 };
 
 use wisemove_planning::mcts::Mcts;
@@ -157,6 +159,162 @@ pub struct HierarchyReport {
     pub mean_options: f64,
     /// What happened around the ego over the episodes (counts of episodes).
     pub interaction: InteractionSummary,
+    /// Why the failing episodes failed, counts of episodes ([`Reasons`]). Absent
+    /// from reports written before it existed (read back empty).
+    #[serde(default)]
+    pub reasons: Reasons,
+}
+
+/// The failures of an evaluation by reason, counts of episodes.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Reasons {
+    /// Collisions by place ([`CollisionPlace::as_str`]: `leader`, `crossing`,
+    /// `after_intersection`, `behind`), every place present.
+    pub collisions: BTreeMap<String, u64>,
+    /// Violations by traffic rule (its name; `left_road` when the ego left the
+    /// road with the rules off), every rule of the scenario present.
+    pub violations: BTreeMap<String, u64>,
+    /// Timeouts by the option running when the step limit was reached.
+    pub timeouts: BTreeMap<String, u64>,
+}
+
+impl Reasons {
+    /// Every collision place and every rule of `world` at 0.
+    fn empty(world: &World) -> Reasons {
+        let rules = world.rules();
+        Reasons {
+            collisions: CollisionPlace::ALL
+                .iter()
+                .map(|p| (p.as_str().to_string(), 0))
+                .collect(),
+            violations: (0..rules.len())
+                .map(|i| (rules.name(i).to_string(), 0))
+                .collect(),
+            timeouts: BTreeMap::new(),
+        }
+    }
+
+    /// Counts `record` (a success counts nowhere).
+    fn add(&mut self, record: &EpisodeRecord) {
+        let Some(key) = record.category() else {
+            return;
+        };
+        let map = match record.outcome.as_str() {
+            "collision" => &mut self.collisions,
+            "violation" => &mut self.violations,
+            _ => &mut self.timeouts,
+        };
+        *map.entry(key.to_string()).or_insert(0) += 1;
+    }
+}
+
+/// One episode of a hierarchy evaluation, as `wisemove evaluate --episodes-out`
+/// writes it (one JSON line each).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeRecord {
+    /// The episode's index (0-based).
+    pub episode: u64,
+    /// Its seed (`wisemove episode --hierarchy FILE --seed S` replays it).
+    pub seed: u64,
+    /// `success`, `collision`, `violation` or `timeout`.
+    pub outcome: String,
+    /// The world's reason, in words.
+    pub reason: String,
+    /// A violation's traffic rule (`left_road` when the ego left the road with the
+    /// rules off).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rule: Option<String>,
+    /// The violated rule's formula.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub formula: Option<String>,
+    /// A collision's vehicle (its id in the episode).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle: Option<u32>,
+    /// A collision's place ([`CollisionPlace::as_str`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub collision: Option<String>,
+    /// World steps.
+    pub steps: u32,
+    /// The options run, in order.
+    pub options: Vec<String>,
+    /// With a planner: the simulations behind each decision (the sum of its root
+    /// visit counts; 0 where one option was available or at 0 iterations).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub simulations: Option<Vec<u32>>,
+}
+
+impl EpisodeRecord {
+    /// Whether the episode failed (any outcome but success).
+    pub fn failed(&self) -> bool {
+        self.outcome != OutcomeKind::Success.as_str()
+    }
+
+    /// The key the failure is counted under in [`Reasons`]: the collision's place,
+    /// the violated rule, or the option running at a timeout; `None` for a success.
+    pub fn category(&self) -> Option<&str> {
+        match self.outcome.as_str() {
+            "collision" => self.collision.as_deref(),
+            "violation" => self.rule.as_deref(),
+            "timeout" => Some(self.options.last().map_or("none", String::as_str)),
+            _ => None,
+        }
+    }
+}
+
+/// A hierarchy evaluation: the report and every episode's record, in episode
+/// order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HierarchyEvaluation {
+    /// The report (`wisemove evaluate --json`).
+    pub report: HierarchyReport,
+    /// One record per episode.
+    pub episodes: Vec<EpisodeRecord>,
+}
+
+/// One option episode of an option evaluation (`wisemove evaluate --option
+/// --episodes-out`, one JSON line each).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OptionEpisodeRecord {
+    /// The episode's index (0-based).
+    pub episode: u64,
+    /// Its seed.
+    pub seed: u64,
+    /// `success` or `failure` (the option's own success).
+    pub outcome: String,
+    /// How the option ended ([`wisemove_options::Termination::reason`]).
+    pub termination: String,
+    /// The same in words (with the rule's reason or the property's name).
+    pub reason: String,
+    /// The world's step count when the option ended (its start may be some steps
+    /// into the world's episode).
+    pub steps: u32,
+}
+
+/// An option evaluation: the report and every option episode's record.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OptionEvaluation {
+    /// The report (`wisemove evaluate --option --json`).
+    pub report: OptionReport,
+    /// One record per option episode.
+    pub episodes: Vec<OptionEpisodeRecord>,
+}
+
+/// Writes `records` as JSON Lines to the file `path`, atomically
+/// ([`wisemove_host::atomic`]); its folder must exist.
+pub fn write_jsonl_file<T: Serialize>(path: &std::path::Path, records: &[T]) -> std::io::Result<()> {
+    wisemove_host::atomic::write_with(path, |e| e, |out| write_jsonl(out, records))
+}
+
+/// Writes `records` as JSON Lines (one record per line) to `out`.
+pub fn write_jsonl<T: Serialize>(
+    out: &mut impl std::io::Write,
+    records: &[T],
+) -> std::io::Result<()> {
+    for r in records {
+        serde_json::to_writer(&mut *out, r)?;
+        out.write_all(b"\n")?;
+    }
+    Ok(())
 }
 
 /// Mean (std) over batches of each outcome, %.
@@ -190,7 +348,7 @@ pub struct OptionReport {
     /// Success of each batch, %.
     pub batches: Vec<f64>,
     /// How the option episodes ended, by reason (`Termination::reason`), counts.
-    pub terminations: std::collections::BTreeMap<String, u64>,
+    pub terminations: BTreeMap<String, u64>,
 }
 
 /// `run(state, k)` for every episode `k` in `0..episodes`, in order, on `jobs`
@@ -259,6 +417,17 @@ pub fn evaluate_hierarchy_with(
     planner: &PlannerConfig,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<HierarchyReport, EvalError> {
+    evaluate_hierarchy_records(hierarchy, scenario, plan, planner, progress).map(|e| e.report)
+}
+
+/// [`evaluate_hierarchy_with`], with every episode's [`EpisodeRecord`].
+pub fn evaluate_hierarchy_records(
+    hierarchy: &Hierarchy,
+    scenario: &Scenario,
+    plan: &EvalPlan,
+    planner: &PlannerConfig,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<HierarchyEvaluation, EvalError> {
     check(plan)?;
     // checked once; each worker thread clones the planner
     let planner = match planner {
@@ -269,12 +438,13 @@ pub fn evaluate_hierarchy_with(
     };
     let template = World::new(scenario.clone())?;
     let done = AtomicU64::new(0);
-    let results: Vec<(OutcomeKind, u32, u32, InteractionStats)> = map_episodes(
+    let results: Vec<(EpisodeRecord, InteractionStats)> = map_episodes(
         plan.jobs,
         plan.episodes,
         || (template.clone(), planner.clone()),
         |(world, mcts), k| {
             let seed = plan.seed.wrapping_add(k);
+            let planned = mcts.is_some();
             let decider: &mut dyn Decide = match mcts {
                 Some(m) => m,
                 None => &mut HighLevelDecider,
@@ -286,12 +456,42 @@ pub fn evaluate_hierarchy_with(
                     source,
                 },
             )?;
+            let (mut rule, mut formula, mut vehicle, mut collision) = (None, None, None, None);
+            match r.outcome.cause {
+                Cause::Collision { vehicle: v, place } => {
+                    vehicle = Some(v);
+                    collision = Some(place.as_str().to_string());
+                }
+                Cause::Rule { rule: i } => {
+                    rule = Some(world.rules().name(i).to_string());
+                    formula = Some(world.rules().spec(i).formula.clone());
+                }
+                Cause::LeftRoad => rule = Some("left_road".to_string()),
+                Cause::Goal | Cause::StepLimit => {}
+            }
+            let record = EpisodeRecord {
+                episode: k,
+                seed,
+                outcome: r.outcome.kind.as_str().to_string(),
+                reason: r.outcome.reason,
+                rule,
+                formula,
+                vehicle,
+                collision,
+                steps: r.steps,
+                options: r
+                    .terminations
+                    .iter()
+                    .map(|(kind, _)| kind.name().to_string())
+                    .collect(),
+                simulations: planned.then_some(r.simulations),
+            };
             progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-            Ok((r.outcome.kind, r.steps, r.options_run, r.interaction))
+            Ok((record, r.interaction))
         },
     )?;
-    let count = |rs: &[(OutcomeKind, u32, u32, InteractionStats)], kind| {
-        rs.iter().filter(|r| r.0 == kind).count() as u64
+    let count = |rs: &[(EpisodeRecord, InteractionStats)], kind: OutcomeKind| {
+        rs.iter().filter(|r| r.0.outcome == kind.as_str()).count() as u64
     };
     let batches: Vec<OutcomeBatch> = results
         .chunks(plan.batch as usize)
@@ -308,7 +508,13 @@ pub fn evaluate_hierarchy_with(
         .collect();
     let stat = |f: fn(&OutcomeBatch) -> f64| mean_std(&batches.iter().map(f).collect::<Vec<_>>());
     let n = plan.episodes;
-    Ok(HierarchyReport {
+    let mut reasons = Reasons::empty(&template);
+    let mut interaction = InteractionSummary::default();
+    for (record, stats) in &results {
+        reasons.add(record);
+        interaction.add(stats);
+    }
+    let report = HierarchyReport {
         episodes: n,
         seed: plan.seed,
         success: pct(count(&results, OutcomeKind::Success), n),
@@ -322,14 +528,15 @@ pub fn evaluate_hierarchy_with(
             timeout: stat(|b| b.timeout),
         },
         batches,
-        mean_steps: results.iter().map(|r| f64::from(r.1)).sum::<f64>() / n.max(1) as f64,
-        mean_options: results.iter().map(|r| f64::from(r.2)).sum::<f64>() / n.max(1) as f64,
-        interaction: results
-            .iter()
-            .fold(InteractionSummary::default(), |mut s, r| {
-                s.add(&r.3);
-                s
-            }),
+        mean_steps: results.iter().map(|r| f64::from(r.0.steps)).sum::<f64>() / n.max(1) as f64,
+        mean_options: results.iter().map(|r| r.0.options.len() as f64).sum::<f64>()
+            / n.max(1) as f64,
+        interaction,
+        reasons,
+    };
+    Ok(HierarchyEvaluation {
+        report,
+        episodes: results.into_iter().map(|r| r.0).collect(),
     })
 }
 
@@ -355,6 +562,18 @@ pub fn evaluate_option_with(
     plan: &EvalPlan,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<OptionReport, EvalError> {
+    evaluate_option_records(kind, policy, scenario, library, plan, progress).map(|e| e.report)
+}
+
+/// [`evaluate_option_with`], with every option episode's [`OptionEpisodeRecord`].
+pub fn evaluate_option_records(
+    kind: OptionKind,
+    policy: &dyn LowLevelPolicy,
+    scenario: &Scenario,
+    library: &OptionLibrary,
+    plan: &EvalPlan,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<OptionEvaluation, EvalError> {
     check(plan)?;
     let template =
         OptionEnv::with_library(kind, scenario.clone(), library.clone()).map_err(|source| {
@@ -365,7 +584,7 @@ pub fn evaluate_option_with(
             }
         })?;
     let done = AtomicU64::new(0);
-    let results: Vec<(bool, &'static str)> = map_episodes(
+    let results: Vec<(OptionEpisodeRecord, &'static str)> = map_episodes(
         plan.jobs,
         plan.episodes,
         || template.clone(),
@@ -377,26 +596,46 @@ pub fn evaluate_option_with(
                 source,
             })?;
             progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-            Ok((s.success, s.termination.map_or("none", |t| t.reason())))
+            let why = s.termination.as_ref().map_or("none", |t| t.reason());
+            let record = OptionEpisodeRecord {
+                episode: k,
+                seed,
+                outcome: if s.success { "success" } else { "failure" }.to_string(),
+                termination: why.to_string(),
+                reason: s
+                    .termination
+                    .as_ref()
+                    .map_or_else(|| "none".to_string(), |t| t.to_string()),
+                steps: env.world().step_count(),
+            };
+            Ok((record, why))
         },
     )?;
+    let succeeded = |r: &(OptionEpisodeRecord, &str)| r.0.outcome == "success";
     let batches: Vec<f64> = results
         .chunks(plan.batch as usize)
-        .map(|c| pct(c.iter().filter(|r| r.0).count() as u64, c.len() as u64))
+        .map(|c| pct(c.iter().filter(|r| succeeded(r)).count() as u64, c.len() as u64))
         .collect();
-    let mut terminations = std::collections::BTreeMap::new();
+    let mut terminations = BTreeMap::new();
     for (_, why) in &results {
         *terminations.entry((*why).to_string()).or_insert(0) += 1;
     }
-    Ok(OptionReport {
+    let report = OptionReport {
         option: kind.name().to_string(),
         additional_ltl: library.additional_ltl(),
         episodes: plan.episodes,
         seed: plan.seed,
-        success: pct(results.iter().filter(|r| r.0).count() as u64, plan.episodes),
+        success: pct(
+            results.iter().filter(|r| succeeded(r)).count() as u64,
+            plan.episodes,
+        ),
         batch_success: mean_std(&batches),
         batches,
         terminations,
+    };
+    Ok(OptionEvaluation {
+        report,
+        episodes: results.into_iter().map(|r| r.0).collect(),
     })
 }
 

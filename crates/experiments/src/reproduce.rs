@@ -6,11 +6,13 @@
 //! ([`crate::runs`]) under the output directory `DIR`:
 //!
 //! - Table 2: `DIR/table2/{with,without}/<Option>/trial-<t>/` (the run, then
-//!   `evaluation.json`, its [`OptionReport`]); `DIR/table2.json`, `DIR/table2.png`.
+//!   `evaluation.json`, its [`OptionReport`], and `episodes.jsonl`, its episodes'
+//!   records); `DIR/table2.json`, `DIR/table2.png`.
 //! - Table 3: `DIR/table3/low/<Option>/`, `DIR/table3/options.json` (the five learned
 //!   options under the programmed high level, what the DQN trains over),
 //!   `DIR/table3/high/`, `DIR/hierarchy.json` (the learned hierarchy, paths relative
-//!   to `DIR`), `DIR/table3/eval-{without,with}-mcts.json` ([`HierarchyReport`]s),
+//!   to `DIR`), `DIR/table3/eval-{without,with}-mcts.json` ([`HierarchyReport`]s)
+//!   with their episodes' records `eval-{without,with}-mcts-episodes.jsonl`,
 //!   `DIR/table3/one-learned/<Option>.json` (the programmed hierarchy with only that
 //!   option learned) with its report `<Option>-eval.json`, and `DIR/table3.json`.
 //!
@@ -45,7 +47,8 @@ use wisemove_options::{
 use wisemove_worlds::render::{draw_text, text_width, Frame, Rgb};
 
 use crate::evaluate::{
-    evaluate_hierarchy_with, evaluate_option_with, BatchStats, EvalError, EvalPlan,
+    evaluate_hierarchy_records, evaluate_hierarchy_with, evaluate_option_records, BatchStats,
+    EvalError, EvalPlan,
     HierarchyReport, OptionReport,
 };
 use crate::runs::POLICY_FILE;
@@ -80,6 +83,27 @@ pub const PAPER_TABLE3_WITH_MCTS: [(f64, f64); 3] = [(98.5, 1.5), (0.9, 0.9), (0
 
 /// Name of the per-trial option evaluation report in a Table 2 run directory.
 pub const EVALUATION_FILE: &str = "evaluation.json";
+
+/// A Table 2 trial's per-episode records (JSON Lines of
+/// [`crate::evaluate::OptionEpisodeRecord`]), beside its [`EVALUATION_FILE`].
+pub const EPISODES_FILE: &str = "episodes.jsonl";
+
+/// Writes an evaluation's per-episode records as JSON Lines to `path`, atomically.
+fn write_records<T: Serialize>(path: &Path, records: &[T]) -> Result<(), RunError> {
+    let io = |source: std::io::Error| RunError::Write {
+        path: path.to_path_buf(),
+        source: wisemove_rl::checkpoint::CheckpointError::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+    };
+    let mut bytes = Vec::new();
+    crate::evaluate::write_jsonl(&mut bytes, records).map_err(io)?;
+    wisemove_rl::checkpoint::atomic_write(path, &bytes).map_err(|source| RunError::Write {
+        path: path.to_path_buf(),
+        source,
+    })
+}
 /// Training steps between progress reports.
 const PROGRESS_EVERY: usize = 250;
 
@@ -843,9 +867,11 @@ pub fn run_table3(
                 report(progress, &stage, Phase::Evaluate, done, total);
             }
         };
-        let r = evaluate_hierarchy_with(&hierarchy, &scenario, &eval_plan, &planner, &tick)?;
-        write_json(&path, &r)?;
-        reports.push(r);
+        let e = evaluate_hierarchy_records(&hierarchy, &scenario, &eval_plan, &planner, &tick)?;
+        // the records first: the report marks the stage done
+        write_records(&t3.join(format!("eval-{name}-episodes.jsonl")), &e.episodes)?;
+        write_json(&path, &e.report)?;
+        reports.push(e.report);
     }
     let mut one_learned = Vec::new();
     for kind in OptionKind::ALL {
@@ -961,7 +987,7 @@ pub fn run_table2_trial(
             report(progress, stage, Phase::Evaluate, done, episodes);
         }
     };
-    let r = evaluate_option_with(
+    let e = evaluate_option_records(
         kind,
         policy,
         &scenario,
@@ -969,8 +995,10 @@ pub fn run_table2_trial(
         &eval_plan,
         &tick,
     )?;
-    write_json(&eval_path, &r)?;
-    Ok(r.success)
+    // the records first: the report marks the stage done
+    write_records(&dir.join(EPISODES_FILE), &e.episodes)?;
+    write_json(&eval_path, &e.report)?;
+    Ok(e.report.success)
 }
 
 /// A Table 2 cell from its trials' success values (%), in trial order: mean and

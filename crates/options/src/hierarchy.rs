@@ -13,7 +13,9 @@
 
 use wisemove_worlds::episode::{step_line, trace_header};
 use wisemove_worlds::trace::{Decision, OutcomeLine, StepLine, Trace};
-use wisemove_worlds::{Action, ActionError, InteractionStats, Outcome, OutcomeKind, World};
+use wisemove_worlds::{
+    Action, ActionError, Cause, InteractionStats, Outcome, OutcomeKind, World,
+};
 
 use crate::conditions::{LibraryError, OptionLibrary};
 use crate::config::{HierarchyConfig, PolicyRef};
@@ -146,6 +148,10 @@ pub struct EpisodeResult {
     pub trace: Option<Trace>,
     /// What happened around the ego.
     pub interaction: InteractionStats,
+    /// The simulations behind each decision that recorded a [`Decision`] (a
+    /// planner's: the sum of its root visit counts, 0 where it decided without
+    /// search), in order; empty for the high-level policy.
+    pub simulations: Vec<u32>,
 }
 
 /// Who chooses the next option of an episode: the high-level policy
@@ -221,6 +227,7 @@ pub fn run_hierarchy_episode_with(
     let mut options_run = 0;
     let mut terminations = Vec::new();
     let mut last = None;
+    let mut simulations = Vec::new();
     while !world.is_over() {
         let available = hierarchy.available(world);
         if available.is_empty() {
@@ -231,6 +238,9 @@ pub fn run_hierarchy_episode_with(
         let (kind, mut decision) = decider.decide(hierarchy, world, available)?;
         if !available.contains(kind) {
             return Err(NotAvailable(kind).into());
+        }
+        if let Some(d) = &decision {
+            simulations.push(d.visits.values().sum());
         }
         options_run += 1;
         last = Some(kind);
@@ -256,6 +266,7 @@ pub fn run_hierarchy_episode_with(
     let outcome = world.outcome().cloned().unwrap_or(Outcome {
         kind: OutcomeKind::Timeout,
         reason: "the episode ended without an outcome".into(),
+        cause: Cause::StepLimit,
     });
     let trace = header.map(|header| {
         let mut end = step_line(world, zero);
@@ -278,5 +289,6 @@ pub fn run_hierarchy_episode_with(
         terminations,
         trace,
         interaction: *world.interaction_stats(),
+        simulations,
     })
 }

@@ -5,7 +5,9 @@ use std::path::{Path, PathBuf};
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use wisemove_experiments::evaluate::{evaluate_hierarchy_with, evaluate_option_with, EvalPlan};
+use wisemove_experiments::evaluate::{
+    evaluate_hierarchy_records, evaluate_option_with, write_jsonl_file, EvalPlan,
+};
 use wisemove_experiments::runs::{
     self, start_or_resume, HighRun, LowRun, RunError, RunSummary, Selection,
 };
@@ -170,8 +172,10 @@ impl Hierarchy {
     /// Evaluates `episodes` episodes (seeds `seed`, `seed + 1`, …) on `jobs`
     /// threads with the GIL released; returns the JSON text of the report
     /// `wisemove evaluate --hierarchy FILE --json` writes (the results do not
-    /// depend on `jobs`).
-    #[pyo3(signature = (episodes=1000, seed=0, jobs=1, mcts_iterations=None, mcts_depth=None, mcts_exploration=None))]
+    /// depend on `jobs`). With `records`, the report gains `records`: every
+    /// episode's record, the lines `--episodes-out` writes; `episodes_out` writes
+    /// those lines to that file (its folder must exist; checked before the work).
+    #[pyo3(signature = (episodes=1000, seed=0, jobs=1, mcts_iterations=None, mcts_depth=None, mcts_exploration=None, records=false, episodes_out=None))]
     #[allow(clippy::too_many_arguments)]
     fn evaluate_json(
         &self,
@@ -182,8 +186,13 @@ impl Hierarchy {
         mcts_iterations: Option<u32>,
         mcts_depth: Option<u32>,
         mcts_exploration: Option<f64>,
+        records: bool,
+        episodes_out: Option<PathBuf>,
     ) -> PyResult<String> {
         check_plan(episodes, jobs)?;
+        if let Some(out) = &episodes_out {
+            check_output_file(out, "episodes_out")?;
+        }
         let p = planner(
             &self.loaded.config.planner,
             mcts_iterations,
@@ -192,10 +201,24 @@ impl Hierarchy {
         )?;
         let plan = EvalPlan::new(episodes, seed, jobs);
         let l = &self.loaded;
-        let r = py
-            .detach(|| evaluate_hierarchy_with(&l.hierarchy, &l.scenario, &plan, &p, &|_| {}))
+        let e = py
+            .detach(|| evaluate_hierarchy_records(&l.hierarchy, &l.scenario, &plan, &p, &|_| {}))
             .map_err(runtime_error)?;
-        serde_json::to_string(&r).map_err(runtime_error)
+        if let Some(out) = &episodes_out {
+            write_jsonl_file(out, &e.episodes).map_err(|err| {
+                runtime_error(format!("episodes_out {}: {err}", out.display()))
+            })?;
+        }
+        let mut report = serde_json::to_value(&e.report).map_err(runtime_error)?;
+        if records {
+            if let Some(map) = report.as_object_mut() {
+                map.insert(
+                    "records".into(),
+                    serde_json::to_value(&e.episodes).map_err(runtime_error)?,
+                );
+            }
+        }
+        serde_json::to_string(&report).map_err(runtime_error)
     }
 
     /// Evaluates `option` in its own environment with this hierarchy's policy for
@@ -261,6 +284,29 @@ impl Hierarchy {
     fn scenario_json(&self) -> String {
         self.loaded.scenario.to_json()
     }
+}
+
+/// Refuses, before any work, an output file path that is a folder or whose folder
+/// does not exist (`what` names the argument).
+fn check_output_file(path: &Path, what: &str) -> PyResult<()> {
+    if path.is_dir() {
+        return Err(value_error(format!(
+            "{what} {}: is a folder, not a file",
+            path.display()
+        )));
+    }
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !folder.is_dir() {
+        return Err(value_error(format!(
+            "{what} {}: {} is not a folder",
+            path.display(),
+            folder.display()
+        )));
+    }
+    Ok(())
 }
 
 fn check_plan(episodes: u64, jobs: usize) -> PyResult<()> {

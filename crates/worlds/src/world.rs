@@ -195,6 +195,77 @@ pub struct Outcome {
     pub kind: OutcomeKind,
     /// Why, in words (which rule, which vehicle).
     pub reason: String,
+    /// Why, as data (what [`Outcome::reason`] says).
+    pub cause: Cause,
+}
+
+/// Why an episode ended, as data: the vehicle hit and where, or the rule violated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Cause {
+    /// The ego's body overlapped vehicle `vehicle`'s.
+    Collision {
+        /// The id of the vehicle hit.
+        vehicle: u32,
+        /// Where and with whom.
+        place: CollisionPlace,
+    },
+    /// Traffic rule `rule` (its index in [`World::rules`]) became FALSE.
+    Rule {
+        /// The rule's index in the property set.
+        rule: usize,
+    },
+    /// The ego left the road (with the traffic rules switched off).
+    LeftRoad,
+    /// The ego reached the end of the road.
+    Goal,
+    /// The step limit was reached.
+    StepLimit,
+}
+
+/// Where a collision happened and with whom; the first that applies, in this order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum CollisionPlace {
+    /// With a vehicle of the crossing (vertical) road, wherever the ego was.
+    Crossing,
+    /// With a vehicle of the ego's road, the ego's whole body past the
+    /// intersection's exit.
+    AfterIntersection,
+    /// With a vehicle of the ego's road ahead of it (its leader or one alongside
+    /// ahead), before or in the intersection.
+    Leader,
+    /// With a vehicle of the ego's road behind it (it ran into the ego), before or
+    /// in the intersection.
+    Behind,
+}
+
+impl CollisionPlace {
+    /// Every place, in order.
+    pub const ALL: [CollisionPlace; 4] = [
+        CollisionPlace::Leader,
+        CollisionPlace::Crossing,
+        CollisionPlace::AfterIntersection,
+        CollisionPlace::Behind,
+    ];
+
+    /// `leader`, `crossing`, `after_intersection` or `behind`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            CollisionPlace::Crossing => "crossing",
+            CollisionPlace::AfterIntersection => "after_intersection",
+            CollisionPlace::Leader => "leader",
+            CollisionPlace::Behind => "behind",
+        }
+    }
+
+    /// In words, for a summary (`with a leader`, `at the crossing`, ...).
+    pub fn describe(self) -> &'static str {
+        match self {
+            CollisionPlace::Crossing => "at the crossing (a vehicle of the crossing road)",
+            CollisionPlace::AfterIntersection => "after the intersection",
+            CollisionPlace::Leader => "with a leader (before or in the intersection)",
+            CollisionPlace::Behind => "from behind (before or in the intersection)",
+        }
+    }
 }
 
 /// What a step reports besides the observation.
@@ -908,9 +979,27 @@ impl World {
             .find(|(_, f)| f.body.overlaps(&self.ego_body))
             .map(|(v, _)| v)
         {
+            let place = if v.route != Route::Horizontal {
+                CollisionPlace::Crossing
+            } else if self
+                .ego_body
+                .corners()
+                .iter()
+                .all(|c| c.0 > self.road.exit())
+            {
+                CollisionPlace::AfterIntersection
+            } else if v.state.x > self.ego.x {
+                CollisionPlace::Leader
+            } else {
+                CollisionPlace::Behind
+            };
             return Some(Outcome {
                 kind: OutcomeKind::Collision,
                 reason: format!("the ego collided with vehicle {}", v.id),
+                cause: Cause::Collision {
+                    vehicle: v.id,
+                    place,
+                },
             });
         }
         if terminate {
@@ -924,24 +1013,28 @@ impl World {
                     self.rules.name(i),
                     self.rules.spec(i).formula
                 ),
+                cause: Cause::Rule { rule: i },
             });
         }
         if !self.aps.get(Ap::OnRoute.bit()) {
             return Some(Outcome {
                 kind: OutcomeKind::Violation,
                 reason: "the ego left the road".to_string(),
+                cause: Cause::LeftRoad,
             });
         }
         if self.aps.get(Ap::GoalReached.bit()) {
             return Some(Outcome {
                 kind: OutcomeKind::Success,
                 reason: "the ego reached the end of the road".to_string(),
+                cause: Cause::Goal,
             });
         }
         if self.step >= sc.max_steps {
             return Some(Outcome {
                 kind: OutcomeKind::Timeout,
                 reason: format!("no other outcome within {} steps", sc.max_steps),
+                cause: Cause::StepLimit,
             });
         }
         None
