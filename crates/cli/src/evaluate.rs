@@ -172,14 +172,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     path.display()
                 )
             })?;
-            let r = evaluate_option_records(
-                kind,
-                policy,
-                &scenario,
-                &hierarchy.library,
-                &plan,
-                &tick,
-            )?;
+            let r =
+                evaluate_option_records(kind, policy, &scenario, &hierarchy.library, &plan, &tick)?;
             let source = match config.options.get(kind).map(|e| &e.policy) {
                 Some(PolicyRef::Learned(w)) => format!("learned {}", w.display()),
                 Some(PolicyRef::Random) => "random".to_string(),

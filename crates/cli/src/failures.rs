@@ -130,11 +130,6 @@ impl FailureOutputs {
         Ok(())
     }
 
-    /// Whether `--render-failures` was given.
-    pub fn renders(&self) -> bool {
-        self.render.is_some()
-    }
-
     /// Re-runs and renders the failing episodes `--render-failures` selects (the
     /// first `--max` of `--outcome`, in episode order) into the staged folder, with
     /// its `index.html`; a replay that does not end as recorded is an error.
@@ -237,7 +232,11 @@ fn escape(text: &str) -> String {
         .replace('"', "&quot;")
 }
 
-fn index_page(target: &ReplayTarget<'_>, rows: &[(&EpisodeRecord, String)], plan: &RenderPlan) -> String {
+fn index_page(
+    target: &ReplayTarget<'_>,
+    rows: &[(&EpisodeRecord, String)],
+    plan: &RenderPlan,
+) -> String {
     let mut page = String::from(
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>WiseMove: failing episodes</title>\n\
          <style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}\
@@ -269,13 +268,45 @@ fn index_page(target: &ReplayTarget<'_>, rows: &[(&EpisodeRecord, String)], plan
              <td><a href=\"{name}.html\">HTML</a> · <a href=\"{name}.gif\">GIF</a></td></tr>",
             r.seed,
             r.outcome,
-            escape(&r.reason),
+            escape(&reason_text(r)),
             r.steps,
-            escape(&r.options.join(" → ")),
+            escape(&runs_text(&r.options)),
         );
     }
     page.push_str("</table>\n</body></html>\n");
     page
+}
+
+/// A record's reason with its collision's place.
+fn reason_text(r: &EpisodeRecord) -> String {
+    let place = CollisionPlace::ALL
+        .iter()
+        .find(|p| r.collision.as_deref() == Some(p.as_str()));
+    match place {
+        Some(p) => format!("{} ({})", r.reason, p.describe()),
+        None => r.reason.clone(),
+    }
+}
+
+/// The options run, repeats folded: `Stop → Wait → KeepLane ×3`.
+fn runs_text(options: &[String]) -> String {
+    let mut runs: Vec<(&str, usize)> = Vec::new();
+    for o in options {
+        match runs.last_mut() {
+            Some((name, n)) if *name == o.as_str() => *n += 1,
+            _ => runs.push((o, 1)),
+        }
+    }
+    runs.iter()
+        .map(|(name, n)| {
+            if *n == 1 {
+                name.to_string()
+            } else {
+                format!("{name} ×{n}")
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" → ")
 }
 
 /// The summary's last lines: the reasons' breakdown of each failing outcome and
@@ -294,18 +325,28 @@ pub fn describe(report: &HierarchyReport, records: &[EpisodeRecord]) -> String {
             .collect::<Vec<_>>()
             .join(", ")
     };
-    let place = |k: &str| {
-        CollisionPlace::ALL
-            .iter()
-            .find(|p| p.as_str() == k)
-            .map_or_else(|| k.to_string(), |p| p.describe().to_string())
-    };
+    let collisions = CollisionPlace::ALL
+        .iter()
+        .filter_map(|p| {
+            let n = reasons.collisions.get(p.as_str()).copied().unwrap_or(0);
+            (n > 0).then(|| format!("{} {n}", p.describe()))
+        })
+        .collect::<Vec<_>>()
+        .join(", ");
     let plain = |k: &str| k.to_string();
     let last_option = |k: &str| format!("in {k}");
-    for (outcome, map, name) in [
-        ("collision", &reasons.collisions, &place as &dyn Fn(&str) -> String),
-        ("violation", &reasons.violations, &plain),
-        ("timeout", &reasons.timeouts, &last_option),
+    for (outcome, map, listed) in [
+        ("collision", &reasons.collisions, collisions),
+        (
+            "violation",
+            &reasons.violations,
+            parts(&reasons.violations, &plain),
+        ),
+        (
+            "timeout",
+            &reasons.timeouts,
+            parts(&reasons.timeouts, &last_option),
+        ),
     ] {
         let n: u64 = map.values().sum();
         if n == 0 {
@@ -319,8 +360,7 @@ pub fn describe(report: &HierarchyReport, records: &[EpisodeRecord]) -> String {
             .collect();
         let _ = writeln!(
             text,
-            "  {outcome} {n}: {}\n    first seeds: {}",
-            parts(map, name),
+            "  {outcome} {n}: {listed}\n    first seeds: {}",
             seeds.join(", ")
         );
     }
@@ -332,8 +372,21 @@ mod tests {
     use super::*;
 
     #[test]
+    fn repeated_options_are_folded() {
+        let names: Vec<String> = ["Stop", "Wait", "KeepLane", "KeepLane", "KeepLane", "Stop"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        assert_eq!(runs_text(&names), "Stop → Wait → KeepLane ×3 → Stop");
+        assert_eq!(runs_text(&[]), "");
+    }
+
+    #[test]
     fn html_special_characters_are_escaped() {
-        assert_eq!(escape("a => b < c & \"d\""), "a =&gt; b &lt; c &amp; &quot;d&quot;");
+        assert_eq!(
+            escape("a => b < c & \"d\""),
+            "a =&gt; b &lt; c &amp; &quot;d&quot;"
+        );
     }
 
     #[test]
@@ -350,7 +403,9 @@ mod tests {
             .err()
             .unwrap();
         assert!(err.to_string().contains("--max 0"), "{err}");
-        let err = FailureOutputs::plan(None, None, Some(3), None).err().unwrap();
+        let err = FailureOutputs::plan(None, None, Some(3), None)
+            .err()
+            .unwrap();
         assert!(err.to_string().contains("--render-failures"), "{err}");
         let names: Vec<_> = fs::read_dir(tmp.path()).unwrap().collect();
         assert_eq!(names.len(), 1, "only full/: {names:?}");

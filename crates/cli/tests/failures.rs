@@ -89,7 +89,9 @@ fn failures_replay(planner: &[&str]) {
             None => assert!(planner.is_empty(), "{rec}"),
         }
         match rec["outcome"].as_str().unwrap() {
-            "collision" => assert!(rec["vehicle"].as_u64().unwrap() >= 1 && rec["collision"].is_string()),
+            "collision" => {
+                assert!(rec["vehicle"].as_u64().unwrap() >= 1 && rec["collision"].is_string())
+            }
             "violation" => assert!(rec["rule"].is_string()),
             _ => {}
         }
@@ -151,9 +153,15 @@ fn only_the_chosen_outcome_is_rendered() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     assert!(names.contains(&"index.html".to_string()), "{names:?}");
-    let replays: Vec<&String> = names.iter().filter(|n| n.ends_with(".html") && *n != "index.html").collect();
-    assert!(replays.len() <= 1, "{names:?}");
-    assert!(replays.iter().all(|n| n.ends_with("-violation.html")), "{names:?}");
+    let replays: Vec<&String> = names
+        .iter()
+        .filter(|n| n.ends_with(".html") && *n != "index.html")
+        .collect();
+    assert_eq!(replays.len(), 1, "seeds 0-9 hold violations: {names:?}");
+    assert!(
+        replays.iter().all(|n| n.ends_with("-violation.html")),
+        "{names:?}"
+    );
 }
 
 #[test]
@@ -168,37 +176,74 @@ fn bad_failure_arguments_are_refused_before_any_work() {
     let episodes = dir.path().join("e.jsonl");
     let fresh = dir.path().join("fresh");
     let cases: Vec<(Vec<String>, &str)> = vec![
-        (vec!["--render-failures".into(), full.display().to_string()], "not empty"),
-        (vec!["--render-failures".into(), file.join("out").display().to_string()], "plain.txt"),
-        (vec!["--render-failures".into(), file.display().to_string()], "plain.txt"),
         (
-            vec!["--render-failures".into(), fresh.display().to_string(), "--max".into(), "0".into()],
+            vec!["--render-failures".into(), full.display().to_string()],
+            "not empty",
+        ),
+        (
+            vec![
+                "--render-failures".into(),
+                file.join("out").display().to_string(),
+            ],
+            "plain.txt",
+        ),
+        (
+            vec!["--render-failures".into(), file.display().to_string()],
+            "plain.txt",
+        ),
+        (
+            vec![
+                "--render-failures".into(),
+                fresh.display().to_string(),
+                "--max".into(),
+                "0".into(),
+            ],
             "--max 0",
         ),
         (
-            vec!["--render-failures".into(), fresh.display().to_string(), "--outcome".into(), "crash".into()],
+            vec![
+                "--render-failures".into(),
+                fresh.display().to_string(),
+                "--outcome".into(),
+                "crash".into(),
+            ],
             "crash",
         ),
         (vec!["--max".into(), "3".into()], "--render-failures"),
-        (vec!["--episodes-out".into(), file.join("e.jsonl").display().to_string()], "plain.txt"),
+        (
+            vec![
+                "--episodes-out".into(),
+                file.join("e.jsonl").display().to_string(),
+            ],
+            "plain.txt",
+        ),
     ];
     for (extra, says) in cases {
-        let o = wisemove()
-            .args(["evaluate", "--episodes", "3", "--hierarchy"])
-            .arg(&h)
-            .arg("--episodes-out")
-            .arg(&episodes)
-            .args(&extra)
-            .output()
-            .unwrap();
+        let mut cmd = wisemove();
+        cmd.args(["evaluate", "--episodes", "3", "--hierarchy"])
+            .arg(&h);
+        if !extra.contains(&"--episodes-out".to_string()) {
+            cmd.arg("--episodes-out").arg(&episodes);
+        }
+        let o = cmd.args(&extra).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{extra:?}: {err}");
         assert!(o.stdout.is_empty(), "{extra:?}");
         assert!(err.contains(says), "{extra:?}: {err}");
-        assert!(!episodes.exists() && !fresh.exists(), "{extra:?}: nothing written");
+        assert!(
+            !episodes.exists() && !fresh.exists(),
+            "{extra:?}: nothing written"
+        );
     }
     let o = wisemove()
-        .args(["evaluate", "--option", "Stop", "--episodes", "3", "--render-failures"])
+        .args([
+            "evaluate",
+            "--option",
+            "Stop",
+            "--episodes",
+            "3",
+            "--render-failures",
+        ])
         .arg(&fresh)
         .output()
         .unwrap();
@@ -214,7 +259,17 @@ fn option_evaluations_record_their_episodes() {
     let dir = tempfile::tempdir().unwrap();
     let episodes = dir.path().join("stop.jsonl");
     let o = wisemove()
-        .args(["evaluate", "--option", "Stop", "--episodes", "20", "--seed", "7", "--jobs", "2"])
+        .args([
+            "evaluate",
+            "--option",
+            "Stop",
+            "--episodes",
+            "20",
+            "--seed",
+            "7",
+            "--jobs",
+            "2",
+        ])
         .arg("--episodes-out")
         .arg(&episodes)
         .args(["--json", "-"])
@@ -226,7 +281,10 @@ fn option_evaluations_record_their_episodes() {
     assert_eq!(recs.len(), 20);
     assert_eq!(recs[0]["seed"], 7);
     let successes = recs.iter().filter(|r| r["outcome"] == "success").count() as f64;
-    assert_eq!(report["success"].as_f64().unwrap(), 100.0 * successes / 20.0);
+    assert_eq!(
+        report["success"].as_f64().unwrap(),
+        100.0 * successes / 20.0
+    );
     for (why, n) in report["terminations"].as_object().unwrap() {
         let recorded = recs.iter().filter(|r| r["termination"] == *why).count() as u64;
         assert_eq!(n.as_u64().unwrap(), recorded, "{why}");

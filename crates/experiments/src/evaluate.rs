@@ -301,7 +301,10 @@ pub struct OptionEvaluation {
 
 /// Writes `records` as JSON Lines to the file `path`, atomically
 /// ([`wisemove_host::atomic`]); its folder must exist.
-pub fn write_jsonl_file<T: Serialize>(path: &std::path::Path, records: &[T]) -> std::io::Result<()> {
+pub fn write_jsonl_file<T: Serialize>(
+    path: &std::path::Path,
+    records: &[T],
+) -> std::io::Result<()> {
     wisemove_host::atomic::write_with(path, |e| e, |out| write_jsonl(out, records))
 }
 
@@ -529,7 +532,10 @@ pub fn evaluate_hierarchy_records(
         },
         batches,
         mean_steps: results.iter().map(|r| f64::from(r.0.steps)).sum::<f64>() / n.max(1) as f64,
-        mean_options: results.iter().map(|r| r.0.options.len() as f64).sum::<f64>()
+        mean_options: results
+            .iter()
+            .map(|r| r.0.options.len() as f64)
+            .sum::<f64>()
             / n.max(1) as f64,
         interaction,
         reasons,
@@ -614,7 +620,12 @@ pub fn evaluate_option_records(
     let succeeded = |r: &(OptionEpisodeRecord, &str)| r.0.outcome == "success";
     let batches: Vec<f64> = results
         .chunks(plan.batch as usize)
-        .map(|c| pct(c.iter().filter(|r| succeeded(r)).count() as u64, c.len() as u64))
+        .map(|c| {
+            pct(
+                c.iter().filter(|r| succeeded(r)).count() as u64,
+                c.len() as u64,
+            )
+        })
         .collect();
     let mut terminations = BTreeMap::new();
     for (_, why) in &results {
@@ -669,6 +680,62 @@ mod tests {
         assert_eq!(a.batches[2].episodes, 10);
         let total = a.success + a.violation + a.collision + a.timeout;
         assert!((total - 100.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn records_are_independent_of_jobs_and_the_reasons_count_them() {
+        let mut config = HierarchyConfig::programmed();
+        config.high_level.policy = wisemove_options::PolicyRef::Random;
+        let h = Hierarchy::build(&config).unwrap();
+        let sc = Scenario::default();
+        let plan = EvalPlan::new(30, 100, 1);
+        let a = evaluate_hierarchy_records(&h, &sc, &plan, &PlannerConfig::None, &|_| {}).unwrap();
+        let b = evaluate_hierarchy_records(
+            &h,
+            &sc,
+            &EvalPlan::new(30, 100, 2),
+            &PlannerConfig::None,
+            &|_| {},
+        )
+        .unwrap();
+        assert_eq!(a, b);
+        assert_eq!(
+            a.report,
+            evaluate_hierarchy(&h, &sc, &plan, &|_| {}).unwrap()
+        );
+        let seeds: Vec<u64> = a.episodes.iter().map(|e| e.seed).collect();
+        assert_eq!(seeds, (100..130).collect::<Vec<_>>());
+        let failed = a.episodes.iter().filter(|e| e.failed()).count() as u64;
+        assert!(failed > 0, "a random high level fails");
+        let r = &a.report.reasons;
+        let counted: u64 = [&r.collisions, &r.violations, &r.timeouts]
+            .iter()
+            .map(|m| m.values().sum::<u64>())
+            .sum();
+        assert_eq!(counted, failed);
+        let collisions = a
+            .episodes
+            .iter()
+            .filter(|e| e.outcome == "collision")
+            .count() as u64;
+        assert_eq!(r.collisions.values().sum::<u64>(), collisions);
+        assert_eq!(r.collisions.len(), CollisionPlace::ALL.len());
+        assert!(r.violations.contains_key("stop_in_stop_region"));
+        for e in &a.episodes {
+            assert_eq!(e.collision.is_some(), e.outcome == "collision", "{e:?}");
+            assert_eq!(
+                e.formula.is_some(),
+                e.outcome == "violation" && e.rule.as_deref() != Some("left_road")
+            );
+            assert!(e.simulations.is_none());
+        }
+        let mean = a.episodes.iter().map(|e| f64::from(e.steps)).sum::<f64>() / 30.0;
+        assert!((a.report.mean_steps - mean).abs() < 1e-9);
+        // an older report without reasons still reads
+        let mut old = serde_json::to_value(&a.report).unwrap();
+        old.as_object_mut().unwrap().remove("reasons");
+        let back: HierarchyReport = serde_json::from_value(old).unwrap();
+        assert_eq!(back.reasons, Reasons::default());
     }
 
     #[test]

@@ -48,8 +48,7 @@ use wisemove_worlds::render::{draw_text, text_width, Frame, Rgb};
 
 use crate::evaluate::{
     evaluate_hierarchy_records, evaluate_hierarchy_with, evaluate_option_records, BatchStats,
-    EvalError, EvalPlan,
-    HierarchyReport, OptionReport,
+    EvalError, EvalPlan, HierarchyReport, OptionReport,
 };
 use crate::runs::POLICY_FILE;
 use crate::runs::{

@@ -13,9 +13,7 @@
 
 use wisemove_worlds::episode::{step_line, trace_header};
 use wisemove_worlds::trace::{Decision, OutcomeLine, StepLine, Trace};
-use wisemove_worlds::{
-    Action, ActionError, Cause, InteractionStats, Outcome, OutcomeKind, World,
-};
+use wisemove_worlds::{Action, ActionError, Cause, InteractionStats, Outcome, OutcomeKind, World};
 
 use crate::conditions::{LibraryError, OptionLibrary};
 use crate::config::{HierarchyConfig, PolicyRef};

@@ -205,9 +205,8 @@ impl Hierarchy {
             .detach(|| evaluate_hierarchy_records(&l.hierarchy, &l.scenario, &plan, &p, &|_| {}))
             .map_err(runtime_error)?;
         if let Some(out) = &episodes_out {
-            write_jsonl_file(out, &e.episodes).map_err(|err| {
-                runtime_error(format!("episodes_out {}: {err}", out.display()))
-            })?;
+            write_jsonl_file(out, &e.episodes)
+                .map_err(|err| runtime_error(format!("episodes_out {}: {err}", out.display())))?;
         }
         let mut report = serde_json::to_value(&e.report).map_err(runtime_error)?;
         if records {

@@ -53,6 +53,6 @@ pub use sampling::{state_in_lane, Placement};
 pub use scenario::{DriverKind, Scenario, ScenarioError, MAX_OTHERS};
 pub use stats::{InteractionStats, InteractionSummary};
 pub use world::{
-    Cause, CollisionPlace, Info, Outcome, OutcomeKind, PlacementError, Step, Vehicle, VehicleFacts, VerdictBits, World,
-    WorldError,
+    Cause, CollisionPlace, Info, Outcome, OutcomeKind, PlacementError, Step, Vehicle, VehicleFacts,
+    VerdictBits, World, WorldError,
 };

@@ -257,13 +257,14 @@ impl CollisionPlace {
         }
     }
 
-    /// In words, for a summary (`with a leader`, `at the crossing`, ...).
+    /// In words, for a summary: `with a leader`, `at the crossing`, `after the
+    /// intersection` or `from behind`.
     pub fn describe(self) -> &'static str {
         match self {
-            CollisionPlace::Crossing => "at the crossing (a vehicle of the crossing road)",
+            CollisionPlace::Crossing => "at the crossing",
             CollisionPlace::AfterIntersection => "after the intersection",
-            CollisionPlace::Leader => "with a leader (before or in the intersection)",
-            CollisionPlace::Behind => "from behind (before or in the intersection)",
+            CollisionPlace::Leader => "with a leader",
+            CollisionPlace::Behind => "from behind",
         }
     }
 }

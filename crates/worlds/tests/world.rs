@@ -6,8 +6,8 @@ use wisemove_worlds::drivers::programmed_ego_action;
 use wisemove_worlds::episode::{record_episode, EgoDriverKind};
 use wisemove_worlds::observation::{EGO_FEATURES, SLOT_FEATURES};
 use wisemove_worlds::{
-    state_in_lane, Action, ActionError, DriverKind, Lane, OutcomeKind, Placement, PlacementError,
-    Route, Scenario, VehicleState, World, MAX_OTHERS, OBSERVATION_LEN,
+    state_in_lane, Action, ActionError, Cause, CollisionPlace, DriverKind, Lane, OutcomeKind,
+    Placement, PlacementError, Route, Scenario, VehicleState, World, MAX_OTHERS, OBSERVATION_LEN,
 };
 
 const BRAKE: Action = Action {
@@ -369,6 +369,13 @@ fn rear_ending_a_stopped_car_is_a_collision_with_it() {
     let o = s.info.outcome.unwrap();
     assert_eq!(o.kind, OutcomeKind::Collision);
     assert!(o.reason.contains("vehicle 1"), "{}", o.reason);
+    assert_eq!(
+        o.cause,
+        Cause::Collision {
+            vehicle: 1,
+            place: CollisionPlace::Leader
+        }
+    );
     assert_eq!(s.reward, Scenario::default().rewards.collision);
     // the same drive in the other lane passes it
     let mut w = world(
@@ -383,6 +390,29 @@ fn rear_ending_a_stopped_car_is_a_collision_with_it() {
     }
     assert!(w.outcome().is_none_or(|o| o.kind != OutcomeKind::Collision));
     assert!(w.ego().x > -15.0, "it drove past the parked car");
+}
+
+#[test]
+fn a_collision_past_the_intersection_is_placed_after_it() {
+    let mut w = world(
+        ego_at(Lane::Right, 18.0, 8.0),
+        &[other(Route::Horizontal, Lane::Right, 28.0, 0.0)],
+    );
+    let (kind, _) = drive_until_over(
+        &mut w,
+        Action {
+            acc: 2.0,
+            psi_dot: 0.0,
+        },
+    );
+    assert_eq!(kind, OutcomeKind::Collision);
+    assert_eq!(
+        w.outcome().unwrap().cause,
+        Cause::Collision {
+            vehicle: 1,
+            place: CollisionPlace::AfterIntersection
+        }
+    );
 }
 
 fn drive_until_over(w: &mut World, action: Action) -> (OutcomeKind, String) {
@@ -408,6 +438,10 @@ fn running_the_stop_is_a_violation_of_the_papers_rule() {
     );
     assert_eq!(kind, OutcomeKind::Violation);
     assert!(reason.contains("stop_in_stop_region"), "{reason}");
+    let Some(Cause::Rule { rule }) = w.outcome().map(|o| o.cause) else {
+        panic!("a rule's violation: {:?}", w.outcome());
+    };
+    assert_eq!(w.rules().name(rule), "stop_in_stop_region");
     let verdicts: Vec<_> = w.verdicts().collect();
     assert!(verdicts
         .iter()
