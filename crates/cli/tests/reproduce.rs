@@ -94,6 +94,7 @@ fn table2_quick_has_the_papers_shape_and_resumes_by_stage() {
         "hierarchy.json",
         "run.json",
         "evaluation.json",
+        "episodes.jsonl",
         "curve.png",
     ] {
         assert!(trial.join(f).is_file(), "{f} missing");
