@@ -226,6 +226,28 @@ fn table3_quick_writes_its_tables_and_a_loadable_hierarchy() {
         assert_eq!(c["high_level"]["policy"], "programmed");
     }
     assert!(stdout.contains("One learned option at a time"), "{stdout}");
+    // each evaluation's episodes are recorded beside its report, one line each
+    for name in ["without-mcts", "with-mcts"] {
+        let text = std::fs::read_to_string(out.join(format!("table3/eval-{name}-episodes.jsonl")))
+            .unwrap();
+        let records: Vec<Value> = text
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        let seeds: Vec<u64> = records
+            .iter()
+            .map(|r| r["seed"].as_u64().unwrap())
+            .collect();
+        assert_eq!(seeds, (0..10).collect::<Vec<_>>(), "{name}");
+        let report = json(&out.join(format!("table3/eval-{name}.json")));
+        let successes = records.iter().filter(|r| r["outcome"] == "success").count() as f64;
+        assert_eq!(
+            report["success"].as_f64().unwrap(),
+            10.0 * successes,
+            "{name}"
+        );
+        assert_eq!(records[0].get("simulations").is_some(), name == "with-mcts");
+    }
     let h = json(&out.join("hierarchy.json"));
     assert_eq!(
         h["high_level"]["policy"]["learned"],
