@@ -13,6 +13,7 @@
 //! [`Mcts`], re-seeded at every episode from the episode's seed
 //! (see [`wisemove_planning::mcts`]), so the planner keeps that independence.
 
+use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use rayon::prelude::*;
@@ -23,7 +24,8 @@ use wisemove_options::{
 };
 use wisemove_options::{Decide, HighLevelDecider};
 use wisemove_worlds::{
-    InteractionStats, InteractionSummary, OutcomeKind, Scenario, World, WorldError,
+    Cause, CollisionPlace, InteractionStats, InteractionSummary, OutcomeKind, Scenario, World,
+    WorldError,
 };
 
 use wisemove_planning::mcts::Mcts;
@@ -157,6 +159,165 @@ pub struct HierarchyReport {
     pub mean_options: f64,
     /// What happened around the ego over the episodes (counts of episodes).
     pub interaction: InteractionSummary,
+    /// Why the failing episodes failed, counts of episodes ([`Reasons`]). Absent
+    /// from reports written before it existed (read back empty).
+    #[serde(default)]
+    pub reasons: Reasons,
+}
+
+/// The failures of an evaluation by reason, counts of episodes.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Reasons {
+    /// Collisions by place ([`CollisionPlace::as_str`]: `leader`, `crossing`,
+    /// `after_intersection`, `behind`), every place present.
+    pub collisions: BTreeMap<String, u64>,
+    /// Violations by traffic rule (its name; `left_road` when the ego left the
+    /// road with the rules off), every rule of the scenario present.
+    pub violations: BTreeMap<String, u64>,
+    /// Timeouts by the option running when the step limit was reached.
+    pub timeouts: BTreeMap<String, u64>,
+}
+
+impl Reasons {
+    /// Every collision place and every rule of `world` at 0.
+    fn empty(world: &World) -> Reasons {
+        let rules = world.rules();
+        Reasons {
+            collisions: CollisionPlace::ALL
+                .iter()
+                .map(|p| (p.as_str().to_string(), 0))
+                .collect(),
+            violations: (0..rules.len())
+                .map(|i| (rules.name(i).to_string(), 0))
+                .collect(),
+            timeouts: BTreeMap::new(),
+        }
+    }
+
+    /// Counts `record` (a success counts nowhere).
+    fn add(&mut self, record: &EpisodeRecord) {
+        let Some(key) = record.category() else {
+            return;
+        };
+        let map = match record.outcome.as_str() {
+            "collision" => &mut self.collisions,
+            "violation" => &mut self.violations,
+            _ => &mut self.timeouts,
+        };
+        *map.entry(key.to_string()).or_insert(0) += 1;
+    }
+}
+
+/// One episode of a hierarchy evaluation, as `wisemove evaluate --episodes-out`
+/// writes it (one JSON line each).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeRecord {
+    /// The episode's index (0-based).
+    pub episode: u64,
+    /// Its seed (`wisemove episode --hierarchy FILE --seed S` replays it).
+    pub seed: u64,
+    /// `success`, `collision`, `violation` or `timeout`.
+    pub outcome: String,
+    /// The world's reason, in words.
+    pub reason: String,
+    /// A violation's traffic rule (`left_road` when the ego left the road with the
+    /// rules off).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rule: Option<String>,
+    /// The violated rule's formula.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub formula: Option<String>,
+    /// A collision's vehicle (its id in the episode).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle: Option<u32>,
+    /// A collision's place ([`CollisionPlace::as_str`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub collision: Option<String>,
+    /// World steps.
+    pub steps: u32,
+    /// The options run, in order.
+    pub options: Vec<String>,
+    /// With a planner: the simulations behind each decision (the sum of its root
+    /// visit counts; 0 where one option was available or at 0 iterations).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub simulations: Option<Vec<u32>>,
+}
+
+impl EpisodeRecord {
+    /// Whether the episode failed (any outcome but success).
+    pub fn failed(&self) -> bool {
+        self.outcome != OutcomeKind::Success.as_str()
+    }
+
+    /// The key the failure is counted under in [`Reasons`]: the collision's place,
+    /// the violated rule, or the option running at a timeout; `None` for a success.
+    pub fn category(&self) -> Option<&str> {
+        match self.outcome.as_str() {
+            "collision" => self.collision.as_deref(),
+            "violation" => self.rule.as_deref(),
+            "timeout" => Some(self.options.last().map_or("none", String::as_str)),
+            _ => None,
+        }
+    }
+}
+
+/// A hierarchy evaluation: the report and every episode's record, in episode
+/// order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HierarchyEvaluation {
+    /// The report (`wisemove evaluate --json`).
+    pub report: HierarchyReport,
+    /// One record per episode.
+    pub episodes: Vec<EpisodeRecord>,
+}
+
+/// One option episode of an option evaluation (`wisemove evaluate --option
+/// --episodes-out`, one JSON line each).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OptionEpisodeRecord {
+    /// The episode's index (0-based).
+    pub episode: u64,
+    /// Its seed.
+    pub seed: u64,
+    /// `success` or `failure` (the option's own success).
+    pub outcome: String,
+    /// How the option ended ([`wisemove_options::Termination::reason`]).
+    pub termination: String,
+    /// The same in words (with the rule's reason or the property's name).
+    pub reason: String,
+    /// The world's step count when the option ended (its start may be some steps
+    /// into the world's episode).
+    pub steps: u32,
+}
+
+/// An option evaluation: the report and every option episode's record.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OptionEvaluation {
+    /// The report (`wisemove evaluate --option --json`).
+    pub report: OptionReport,
+    /// One record per option episode.
+    pub episodes: Vec<OptionEpisodeRecord>,
+}
+
+/// Writes `records` as JSON Lines to the file `path`, atomically
+/// ([`wisemove_host::atomic`]); its folder must exist.
+pub fn write_jsonl_file<T: Serialize>(
+    path: &std::path::Path,
+    records: &[T],
+) -> std::io::Result<()> {
+    wisemove_host::atomic::write_with(path, |e| e, |out| write_jsonl(out, records))
+}
+
+/// Writes `records` as JSON Lines (one record per line) to `out`.
+pub fn write_jsonl<T: Serialize>(
+    out: &mut impl std::io::Write,
+    records: &[T],
+) -> std::io::Result<()> {
+    for r in records {
+        serde_json::to_writer(&mut *out, r)?;
+        out.write_all(b"\n")?;
+    }
+    Ok(())
 }
 
 /// Mean (std) over batches of each outcome, %.
@@ -190,7 +351,7 @@ pub struct OptionReport {
     /// Success of each batch, %.
     pub batches: Vec<f64>,
     /// How the option episodes ended, by reason (`Termination::reason`), counts.
-    pub terminations: std::collections::BTreeMap<String, u64>,
+    pub terminations: BTreeMap<String, u64>,
     /// Episodes in which at least one additional property was violated, %.
     /// Monitored in every evaluation, whether the policy was trained with the
     /// additional LTL or without it; a violation does not end the episode nor
@@ -199,7 +360,7 @@ pub struct OptionReport {
     pub additional_ltl_violation: f64,
     /// Per additional property, the episodes in which it was violated, %.
     #[serde(default)]
-    pub additional_ltl_violations: std::collections::BTreeMap<String, f64>,
+    pub additional_ltl_violations: BTreeMap<String, f64>,
 }
 
 /// `run(state, k)` for every episode `k` in `0..episodes`, in order, on `jobs`
@@ -268,6 +429,17 @@ pub fn evaluate_hierarchy_with(
     planner: &PlannerConfig,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<HierarchyReport, EvalError> {
+    evaluate_hierarchy_records(hierarchy, scenario, plan, planner, progress).map(|e| e.report)
+}
+
+/// [`evaluate_hierarchy_with`], with every episode's [`EpisodeRecord`].
+pub fn evaluate_hierarchy_records(
+    hierarchy: &Hierarchy,
+    scenario: &Scenario,
+    plan: &EvalPlan,
+    planner: &PlannerConfig,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<HierarchyEvaluation, EvalError> {
     check(plan)?;
     // checked once; each worker thread clones the planner
     let planner = match planner {
@@ -278,12 +450,13 @@ pub fn evaluate_hierarchy_with(
     };
     let template = World::new(scenario.clone())?;
     let done = AtomicU64::new(0);
-    let results: Vec<(OutcomeKind, u32, u32, InteractionStats)> = map_episodes(
+    let results: Vec<(EpisodeRecord, InteractionStats)> = map_episodes(
         plan.jobs,
         plan.episodes,
         || (template.clone(), planner.clone()),
         |(world, mcts), k| {
             let seed = plan.seed.wrapping_add(k);
+            let planned = mcts.is_some();
             let decider: &mut dyn Decide = match mcts {
                 Some(m) => m,
                 None => &mut HighLevelDecider,
@@ -295,12 +468,42 @@ pub fn evaluate_hierarchy_with(
                     source,
                 },
             )?;
+            let (mut rule, mut formula, mut vehicle, mut collision) = (None, None, None, None);
+            match r.outcome.cause {
+                Cause::Collision { vehicle: v, place } => {
+                    vehicle = Some(v);
+                    collision = Some(place.as_str().to_string());
+                }
+                Cause::Rule { rule: i } => {
+                    rule = Some(world.rules().name(i).to_string());
+                    formula = Some(world.rules().spec(i).formula.clone());
+                }
+                Cause::LeftRoad => rule = Some("left_road".to_string()),
+                Cause::Goal | Cause::StepLimit => {}
+            }
+            let record = EpisodeRecord {
+                episode: k,
+                seed,
+                outcome: r.outcome.kind.as_str().to_string(),
+                reason: r.outcome.reason,
+                rule,
+                formula,
+                vehicle,
+                collision,
+                steps: r.steps,
+                options: r
+                    .terminations
+                    .iter()
+                    .map(|(kind, _)| kind.name().to_string())
+                    .collect(),
+                simulations: planned.then_some(r.simulations),
+            };
             progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-            Ok((r.outcome.kind, r.steps, r.options_run, r.interaction))
+            Ok((record, r.interaction))
         },
     )?;
-    let count = |rs: &[(OutcomeKind, u32, u32, InteractionStats)], kind| {
-        rs.iter().filter(|r| r.0 == kind).count() as u64
+    let count = |rs: &[(EpisodeRecord, InteractionStats)], kind: OutcomeKind| {
+        rs.iter().filter(|r| r.0.outcome == kind.as_str()).count() as u64
     };
     let batches: Vec<OutcomeBatch> = results
         .chunks(plan.batch as usize)
@@ -317,7 +520,13 @@ pub fn evaluate_hierarchy_with(
         .collect();
     let stat = |f: fn(&OutcomeBatch) -> f64| mean_std(&batches.iter().map(f).collect::<Vec<_>>());
     let n = plan.episodes;
-    Ok(HierarchyReport {
+    let mut reasons = Reasons::empty(&template);
+    let mut interaction = InteractionSummary::default();
+    for (record, stats) in &results {
+        reasons.add(record);
+        interaction.add(stats);
+    }
+    let report = HierarchyReport {
         episodes: n,
         seed: plan.seed,
         success: pct(count(&results, OutcomeKind::Success), n),
@@ -331,14 +540,18 @@ pub fn evaluate_hierarchy_with(
             timeout: stat(|b| b.timeout),
         },
         batches,
-        mean_steps: results.iter().map(|r| f64::from(r.1)).sum::<f64>() / n.max(1) as f64,
-        mean_options: results.iter().map(|r| f64::from(r.2)).sum::<f64>() / n.max(1) as f64,
-        interaction: results
+        mean_steps: results.iter().map(|r| f64::from(r.0.steps)).sum::<f64>() / n.max(1) as f64,
+        mean_options: results
             .iter()
-            .fold(InteractionSummary::default(), |mut s, r| {
-                s.add(&r.3);
-                s
-            }),
+            .map(|r| r.0.options.len() as f64)
+            .sum::<f64>()
+            / n.max(1) as f64,
+        interaction,
+        reasons,
+    };
+    Ok(HierarchyEvaluation {
+        report,
+        episodes: results.into_iter().map(|r| r.0).collect(),
     })
 }
 
@@ -366,6 +579,18 @@ pub fn evaluate_option_with(
     plan: &EvalPlan,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<OptionReport, EvalError> {
+    evaluate_option_records(kind, policy, scenario, library, plan, progress).map(|e| e.report)
+}
+
+/// [`evaluate_option_with`], with every option episode's [`OptionEpisodeRecord`].
+pub fn evaluate_option_records(
+    kind: OptionKind,
+    policy: &dyn LowLevelPolicy,
+    scenario: &Scenario,
+    library: &OptionLibrary,
+    plan: &EvalPlan,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<OptionEvaluation, EvalError> {
     check(plan)?;
     let template =
         OptionEnv::with_library(kind, scenario.clone(), library.scoring()).map_err(|source| {
@@ -377,7 +602,7 @@ pub fn evaluate_option_with(
         })?;
     let done = AtomicU64::new(0);
     let names = template.property_names();
-    let results: Vec<(bool, &'static str, u64)> = map_episodes(
+    let results: Vec<(OptionEpisodeRecord, &'static str, u64)> = map_episodes(
         plan.jobs,
         plan.episodes,
         || template.clone(),
@@ -389,18 +614,32 @@ pub fn evaluate_option_with(
                 source,
             })?;
             progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-            Ok((
-                s.success,
-                s.termination.map_or("none", |t| t.reason()),
-                s.violated,
-            ))
+            let why = s.termination.as_ref().map_or("none", |t| t.reason());
+            let record = OptionEpisodeRecord {
+                episode: k,
+                seed,
+                outcome: if s.success { "success" } else { "failure" }.to_string(),
+                termination: why.to_string(),
+                reason: s
+                    .termination
+                    .as_ref()
+                    .map_or_else(|| "none".to_string(), |t| t.to_string()),
+                steps: env.world().step_count(),
+            };
+            Ok((record, why, s.violated))
         },
     )?;
+    let succeeded = |r: &(OptionEpisodeRecord, &str, u64)| r.0.outcome == "success";
     let batches: Vec<f64> = results
         .chunks(plan.batch as usize)
-        .map(|c| pct(c.iter().filter(|r| r.0).count() as u64, c.len() as u64))
+        .map(|c| {
+            pct(
+                c.iter().filter(|r| succeeded(r)).count() as u64,
+                c.len() as u64,
+            )
+        })
         .collect();
-    let mut terminations = std::collections::BTreeMap::new();
+    let mut terminations = BTreeMap::new();
     for (_, why, _) in &results {
         *terminations.entry((*why).to_string()).or_insert(0) += 1;
     }
@@ -410,17 +649,24 @@ pub fn evaluate_option_with(
         .enumerate()
         .map(|(i, n)| (n.clone(), pct(violated(1 << i), plan.episodes)))
         .collect();
-    Ok(OptionReport {
+    let report = OptionReport {
         option: kind.name().to_string(),
         additional_ltl: library.additional_ltl(),
         episodes: plan.episodes,
         seed: plan.seed,
-        success: pct(results.iter().filter(|r| r.0).count() as u64, plan.episodes),
+        success: pct(
+            results.iter().filter(|r| succeeded(r)).count() as u64,
+            plan.episodes,
+        ),
         batch_success: mean_std(&batches),
         batches,
         terminations,
         additional_ltl_violation: pct(violated(u64::MAX), plan.episodes),
         additional_ltl_violations,
+    };
+    Ok(OptionEvaluation {
+        report,
+        episodes: results.into_iter().map(|r| r.0).collect(),
     })
 }
 
@@ -454,6 +700,62 @@ mod tests {
         assert_eq!(a.batches[2].episodes, 10);
         let total = a.success + a.violation + a.collision + a.timeout;
         assert!((total - 100.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn records_are_independent_of_jobs_and_the_reasons_count_them() {
+        let mut config = HierarchyConfig::programmed();
+        config.high_level.policy = wisemove_options::PolicyRef::Random;
+        let h = Hierarchy::build(&config).unwrap();
+        let sc = Scenario::default();
+        let plan = EvalPlan::new(30, 100, 1);
+        let a = evaluate_hierarchy_records(&h, &sc, &plan, &PlannerConfig::None, &|_| {}).unwrap();
+        let b = evaluate_hierarchy_records(
+            &h,
+            &sc,
+            &EvalPlan::new(30, 100, 2),
+            &PlannerConfig::None,
+            &|_| {},
+        )
+        .unwrap();
+        assert_eq!(a, b);
+        assert_eq!(
+            a.report,
+            evaluate_hierarchy(&h, &sc, &plan, &|_| {}).unwrap()
+        );
+        let seeds: Vec<u64> = a.episodes.iter().map(|e| e.seed).collect();
+        assert_eq!(seeds, (100..130).collect::<Vec<_>>());
+        let failed = a.episodes.iter().filter(|e| e.failed()).count() as u64;
+        assert!(failed > 0, "a random high level fails");
+        let r = &a.report.reasons;
+        let counted: u64 = [&r.collisions, &r.violations, &r.timeouts]
+            .iter()
+            .map(|m| m.values().sum::<u64>())
+            .sum();
+        assert_eq!(counted, failed);
+        let collisions = a
+            .episodes
+            .iter()
+            .filter(|e| e.outcome == "collision")
+            .count() as u64;
+        assert_eq!(r.collisions.values().sum::<u64>(), collisions);
+        assert_eq!(r.collisions.len(), CollisionPlace::ALL.len());
+        assert!(r.violations.contains_key("stop_in_stop_region"));
+        for e in &a.episodes {
+            assert_eq!(e.collision.is_some(), e.outcome == "collision", "{e:?}");
+            assert_eq!(
+                e.formula.is_some(),
+                e.outcome == "violation" && e.rule.as_deref() != Some("left_road")
+            );
+            assert!(e.simulations.is_none());
+        }
+        let mean = a.episodes.iter().map(|e| f64::from(e.steps)).sum::<f64>() / 30.0;
+        assert!((a.report.mean_steps - mean).abs() < 1e-9);
+        // an older report without reasons still reads
+        let mut old = serde_json::to_value(&a.report).unwrap();
+        old.as_object_mut().unwrap().remove("reasons");
+        let back: HierarchyReport = serde_json::from_value(old).unwrap();
+        assert_eq!(back.reasons, Reasons::default());
     }
 
     #[test]
