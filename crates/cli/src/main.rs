@@ -65,8 +65,6 @@ enum Command {
 const EXIT_ERROR: u8 = 2;
 
 fn main() -> ExitCode {
-    // candle's matmul is fastest single-threaded for our layer sizes (see backends::nn).
-    wisemove_rl::nn::use_single_thread_matmul();
     let cli = Cli::parse();
     output::install_signal_cleanup();
     let result = match cli.command {

@@ -20,10 +20,11 @@ use wisemove_options::{
     Hierarchy, HierarchyConfig, HierarchyError, OptionEnv, OptionEnvError, OptionKind,
     OptionParams, PolicyRef,
 };
+use wisemove_policy::PolicyError;
 use wisemove_worlds::{Scenario, ScenarioError};
 
 use crate::driving::{HighLevelEnv, OptionContinuousEnv};
-use crate::export::{export_ddpg_policy, export_dqn_policy, ExportError};
+use crate::export::{export_ddpg_policy, export_dqn_policy};
 use wisemove_rl::checkpoint::CheckpointError;
 use wisemove_rl::greedy::evaluate_ddpg;
 use wisemove_rl::noise::NoiseConfig;
@@ -367,7 +368,7 @@ pub enum RunError {
     },
     /// The trained policy cannot be exported.
     #[error(transparent)]
-    Policy(#[from] ExportError),
+    Policy(#[from] PolicyError),
     /// A validation failed.
     #[error("validating {what}: {message}")]
     Validate {
@@ -508,7 +509,7 @@ fn validate_in_hierarchy(
         what: kind.to_string(),
         message,
     };
-    let policy = crate::export::ddpg_low_level(agent, kind).map_err(|e| fail(e.to_string()))?;
+    let policy = crate::export::ddpg_low_level(agent, kind);
     let mut config = HierarchyConfig::programmed();
     config.additional_ltl = run.additional_ltl;
     config.params = params.clone();

@@ -11,6 +11,7 @@
 //! [`run_hierarchy_episode_with`]; [`run_hierarchy_episode`] uses
 //! [`HighLevelDecider`], the high-level policy itself.
 
+use wisemove_policy::PolicyError;
 use wisemove_worlds::episode::{step_line, trace_header};
 use wisemove_worlds::trace::{Decision, OutcomeLine, StepLine, Trace};
 use wisemove_worlds::{Action, ActionError, InteractionStats, Outcome, OutcomeKind, World};
@@ -19,7 +20,7 @@ use crate::conditions::{LibraryError, OptionLibrary};
 use crate::config::{HierarchyConfig, PolicyRef};
 use crate::execute::execute_option;
 use crate::kind::{OptionKind, OptionMask, OPTION_COUNT};
-use crate::learned::{LearnedHighLevel, LearnedLowLevel, PolicyError};
+use crate::learned::{LearnedHighLevel, LearnedLowLevel};
 use crate::policy::{HighLevelPolicy, LowLevelPolicy, RandomHighLevel, RandomLowLevel};
 use crate::programmed::{ProgrammedHighLevel, ProgrammedLowLevel};
 use crate::run::{NotAvailable, Termination};

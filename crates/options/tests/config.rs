@@ -4,12 +4,11 @@
 use std::path::Path;
 
 use wisemove_host::tensors::NamedTensor;
-use wisemove_options::learned::{
-    write_policy, Activation, DenseMlp, PolicyMeta, FORMAT, LOW_LEVEL_ACT_DIM,
-};
+use wisemove_options::learned::LOW_LEVEL_ACT_DIM;
 use wisemove_options::{
     ConfigError, Hierarchy, HierarchyConfig, OptionKind, PolicyRef, OPTION_OBS_LEN,
 };
+use wisemove_policy::{write_policy, Activation, DenseMlp, PolicyMeta};
 
 fn load(dir: &Path, text: &str) -> Result<HierarchyConfig, ConfigError> {
     let path = dir.join("h.json");
@@ -147,15 +146,7 @@ fn relative_paths_resolve_against_the_file_and_learned_parts_go_to_the_resolver(
         Activation::Tanh,
     )
     .unwrap();
-    let meta = PolicyMeta {
-        format: FORMAT.into(),
-        algorithm: "ddpg".into(),
-        option: Some("Stop".into()),
-        obs_dim: OPTION_OBS_LEN,
-        out_dim: LOW_LEVEL_ACT_DIM,
-        hidden_activation: Activation::Relu,
-        output_activation: Activation::Tanh,
-    };
+    let meta = PolicyMeta::of(&net, "ddpg", Some("Stop"));
     write_policy(&d.join("w/stop.safetensors"), &meta, &net).unwrap();
     let h = Hierarchy::build(&c).unwrap();
     assert_eq!(h.options().len(), 2);

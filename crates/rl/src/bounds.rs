@@ -29,7 +29,7 @@ fn mlp_params(input: usize, hidden: &[usize], output: usize) -> f64 {
 /// two moments and the gradient.
 const PARAM_COPIES: f64 = 5.0;
 /// Copies of every activation of a minibatch (forward values, backward gradients
-/// and candle's temporaries).
+/// and the backward pass's scratch buffers).
 const ACTIVATION_COPIES: f64 = 6.0;
 const F32: f64 = 4.0;
 

@@ -19,11 +19,12 @@ use std::path::Path;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
+use wisemove_policy::Activation;
 
 use crate::checkpoint::{self, Checkpoint};
 use crate::env::{ContinuousEnv, EnvStep};
 use crate::error::TrainError;
-use crate::nn::{Activation, Adam, AdamConfig, Mlp, Tape};
+use crate::nn::{Adam, AdamConfig, Mlp, Tape};
 use crate::noise::{standard_normal, Noise, NoiseConfig};
 use crate::offpolicy::{self, LoopState, Losses, OffPolicy, Progress, TrainSettings, Trained};
 use crate::replay::{Batch, ReplayBuffer, Transition};
@@ -459,20 +460,20 @@ impl Ddpg {
         }
     }
 
-    fn tensors(&self) -> Result<Vec<checkpoint::NamedTensor>, TrainError> {
+    fn tensors(&self) -> Vec<checkpoint::NamedTensor> {
         let mut t = Vec::new();
-        self.actor.export("actor", &mut t)?;
-        self.critic.export("critic", &mut t)?;
-        self.actor_target.export("actor_target", &mut t)?;
-        self.critic_target.export("critic_target", &mut t)?;
+        self.actor.export("actor", &mut t);
+        self.critic.export("critic", &mut t);
+        self.actor_target.export("actor_target", &mut t);
+        self.critic_target.export("critic_target", &mut t);
         self.actor_opt.export("adam.actor", &mut t);
         self.critic_opt.export("adam.critic", &mut t);
         if let Some(tw) = self.twin.as_deref() {
-            tw.critic.export("critic2", &mut t)?;
-            tw.target.export("critic2_target", &mut t)?;
+            tw.critic.export("critic2", &mut t);
+            tw.target.export("critic2_target", &mut t);
             tw.opt.export("adam.critic2", &mut t);
         }
-        Ok(t)
+        t
     }
 
     /// Rebuild an agent and the loop state from a checkpoint directory. The
@@ -622,7 +623,7 @@ impl<E: ContinuousEnv + ?Sized> OffPolicy for DdpgOn<'_, E> {
             run: state.clone(),
         };
         Ok(Checkpoint {
-            tensors: a.tensors()?,
+            tensors: a.tensors(),
             state: serde_json::to_value(s).expect("state serialises"),
             replay: a.replay.clone(),
         })
@@ -722,7 +723,6 @@ mod tests {
     /// passes), on the same minibatches: all four networks agree after each.
     #[test]
     fn updates_equal_candle_autograd_and_adamw() {
-        crate::nn::use_single_thread_matmul();
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         let config = DdpgConfig::default();
         let mut agent = filled(config.clone(), 300, &mut rng);

@@ -14,11 +14,12 @@ use std::path::Path;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
+use wisemove_policy::Activation;
 
 use crate::checkpoint::{self, Checkpoint};
 use crate::env::{ActionMask, DiscreteEnv, EnvStep, MAX_DISCRETE_ACTIONS};
 use crate::error::TrainError;
-use crate::nn::{Activation, Adam, AdamConfig, Mlp, Tape};
+use crate::nn::{Adam, AdamConfig, Mlp, Tape};
 use crate::offpolicy::{self, LoopState, Losses, OffPolicy, Progress, TrainSettings, Trained};
 use crate::replay::{Batch, ReplayBuffer, Transition};
 
@@ -349,12 +350,12 @@ impl Dqn {
         }
     }
 
-    fn tensors(&self) -> Result<Vec<checkpoint::NamedTensor>, TrainError> {
+    fn tensors(&self) -> Vec<checkpoint::NamedTensor> {
         let mut t = Vec::new();
-        self.q.export("q", &mut t)?;
-        self.q_target.export("q_target", &mut t)?;
+        self.q.export("q", &mut t);
+        self.q_target.export("q_target", &mut t);
         self.opt.export("adam.q", &mut t);
-        Ok(t)
+        t
     }
 
     fn restore(
@@ -478,7 +479,7 @@ impl<E: DiscreteEnv + ?Sized> OffPolicy for DqnOn<'_, E> {
             run: state.clone(),
         };
         Ok(Checkpoint {
-            tensors: a.tensors()?,
+            tensors: a.tensors(),
             state: serde_json::to_value(s).expect("state serialises"),
             replay: a.replay.clone(),
         })
@@ -567,7 +568,6 @@ mod reference {
     /// gradient-norm clip: the networks agree after each.
     #[test]
     fn updates_equal_candle_autograd_and_adamw() {
-        crate::nn::use_single_thread_matmul();
         let mut rng = ChaCha8Rng::seed_from_u64(9);
         let config = DqnConfig {
             adam: AdamConfig {

@@ -14,9 +14,6 @@ pub enum TrainError {
         /// What the environment said.
         source: EnvError,
     },
-    /// A tensor operation failed (shape mismatch and the like).
-    #[error("tensor error: {0}")]
-    Tensor(#[from] candle_core::Error),
     /// Reading or writing a checkpoint failed.
     #[error(transparent)]
     Checkpoint(#[from] CheckpointError),

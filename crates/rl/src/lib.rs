@@ -1,12 +1,15 @@
 //! # wisemove-rl
 //!
-//! Reinforcement learning on candle, on the CPU, knowing nothing of driving: the
-//! learners train on any environment behind [`ContinuousEnv`] or [`DiscreteEnv`].
+//! Reinforcement learning on the CPU, knowing nothing of driving: the learners
+//! train on any environment behind [`ContinuousEnv`] or [`DiscreteEnv`].
 //!
 //! - [`env`](mod@env): the environment traits the learners train on ([`ContinuousEnv`],
 //!   [`DiscreteEnv`] with an action mask).
-//! - [`nn`]: MLP with seeded init and batched forward/backward passes, Adam with
-//!   checkpointable moments, soft target updates; [`replay`]: the replay buffer; [`noise`]: exploration noise.
+//! - [`nn`]: MLP with seeded init and hand-written batched forward/backward passes on
+//!   `f32` slices (candle autograd is their reference in the tests only), Adam with
+//!   checkpointable moments, soft target updates, and the copy of a network for
+//!   inference (`wisemove_policy::DenseMlp`, the network of a policy file);
+//!   [`replay`]: the replay buffer; [`noise`]: exploration noise.
 //! - [`ddpg`], [`dqn`]: the algorithms; [`offpolicy`]: their shared training loop,
 //!   [`TrainSettings`] and the [`Progress`] observer.
 //! - [`bounds`]: hyperparameter ranges and sizes bounded by the machine's memory.

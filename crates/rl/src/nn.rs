@@ -34,9 +34,14 @@
 //! Adam and the soft updates are single loops over the flat vectors. Nothing is
 //! allocated per update. `wisemove bench ddpg` went from 2,450 to about 10,000
 //! environment steps per CPU second (`docs/learners.md` has the figures and the
-//! profile after). candle remains the
-//! reference: tests compare forward, gradients and whole DDPG and DQN updates with
-//! candle autograd and `candle_nn::AdamW` to floating-point tolerance.
+//! profile after). candle remains the reference, as a dev-dependency only (no build
+//! of a library or of the binary compiles it): tests compare forward, gradients and
+//! whole DDPG and DQN updates with candle autograd and `candle_nn::AdamW` to
+//! floating-point tolerance.
+//!
+//! A layer's nonlinearity is [`Activation`] of `wisemove_policy`, the one a policy
+//! file names, and [`Mlp::to_dense`] copies a network into the inference form a
+//! policy file holds ([`DenseMlp`]).
 //!
 //! Seeded initialisation: weights and biases are drawn from the caller's RNG
 //! (PyTorch's `nn.Linear` default, U(-1/√fan_in, 1/√fan_in)). Same seed, same
@@ -47,59 +52,27 @@ pub(crate) mod kernel;
 
 use rand::Rng;
 use serde::{Deserialize, Serialize};
+use wisemove_policy::{Activation, DenseMlp};
 
 use crate::error::TrainError;
 use kernel::{Init, Layout};
-
-/// Make candle's matmul single-threaded for this process (sets `RAYON_NUM_THREADS=1`
-/// unless the user set it). The learners no longer run on candle; candle computes
-/// the reference results in the tests, and one thread is faster than two there
-/// too. Call it at start-up before other threads exist.
-pub fn use_single_thread_matmul() {
-    if std::env::var_os("RAYON_NUM_THREADS").is_none() {
-        std::env::set_var("RAYON_NUM_THREADS", "1");
-    }
-}
 
 /// Outputs narrower than this use the dot-product kernel (a column block of
 /// [`kernel::matmul`] would be mostly empty).
 const NARROW: usize = 8;
 
-/// Nonlinearity after a layer.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Activation {
-    /// max(0, x).
-    Relu,
-    /// tanh(x), for bounded outputs.
-    Tanh,
-    /// No nonlinearity.
-    Identity,
-}
-
-impl Activation {
-    /// Apply in place.
-    fn apply(self, xs: &mut [f32]) {
-        match self {
-            Activation::Relu => xs.iter_mut().for_each(|x| *x = x.max(0.0)),
-            Activation::Tanh => xs.iter_mut().for_each(|x| *x = x.tanh()),
-            Activation::Identity => {}
-        }
-    }
-
-    /// Turn the gradient with respect to the outputs `y` into the gradient with
-    /// respect to the inputs, in place (from the outputs alone: ReLU's derivative is
-    /// `y > 0`, tanh's `1 - y²`).
-    fn backward(self, y: &[f32], d: &mut [f32]) {
-        match self {
-            // a select, not a branch, so that it vectorises
-            Activation::Relu => d
-                .iter_mut()
-                .zip(y)
-                .for_each(|(d, &y)| *d = if y > 0.0 { *d } else { 0.0 }),
-            Activation::Tanh => d.iter_mut().zip(y).for_each(|(d, &y)| *d *= 1.0 - y * y),
-            Activation::Identity => {}
-        }
+/// Turn the gradient with respect to the outputs `y` of `activation` into the
+/// gradient with respect to its inputs, in place (from the outputs alone: ReLU's
+/// derivative is `y > 0`, tanh's `1 - y²`).
+fn activation_backward(activation: Activation, y: &[f32], d: &mut [f32]) {
+    match activation {
+        // a select, not a branch, so that it vectorises
+        Activation::Relu => d
+            .iter_mut()
+            .zip(y)
+            .for_each(|(d, &y)| *d = if y > 0.0 { *d } else { 0.0 }),
+        Activation::Tanh => d.iter_mut().zip(y).for_each(|(d, &y)| *d *= 1.0 - y * y),
+        Activation::Identity => {}
     }
 }
 
@@ -221,6 +194,16 @@ impl Mlp {
         (&self.params[w..b], &self.params[b..b + n])
     }
 
+    /// The activation between layers.
+    pub fn hidden_activation(&self) -> Activation {
+        self.hidden
+    }
+
+    /// The activation after the last layer.
+    pub fn output_activation(&self) -> Activation {
+        self.output
+    }
+
     fn activation(&self, l: usize) -> Activation {
         if l + 1 == self.num_layers() {
             self.output
@@ -288,7 +271,7 @@ impl Mlp {
             let (k, n) = (self.sizes[l], self.sizes[l + 1]);
             let (x, y) = (&acts[l][..rows * k], &acts[l + 1][..rows * n]);
             let dzl = &mut dz[..rows * n];
-            self.activation(l).backward(y, dzl);
+            activation_backward(self.activation(l), y, dzl);
             let dzl = &dz[..rows * n];
             if let Some(g) = grads.as_deref_mut() {
                 let (wo, bo) = self.offsets(l);
@@ -340,6 +323,20 @@ impl Mlp {
             )));
         }
         Ok(self.forward(x, 1, &mut Tape::default()).to_vec())
+    }
+
+    /// A copy of the network for inference (the forward pass of policy files,
+    /// [`DenseMlp`]): same layers, same activations.
+    pub fn to_dense(&self) -> DenseMlp {
+        let mut tensors = Vec::new();
+        self.export("net", &mut tensors);
+        let mut it = tensors.into_iter();
+        let mut pairs = Vec::with_capacity(self.num_layers());
+        while let (Some(w), Some(b)) = (it.next(), it.next()) {
+            pairs.push((w, b));
+        }
+        DenseMlp::from_tensors(pairs, self.hidden, self.output)
+            .expect("an MLP's layers chain, and it has at least one")
     }
 
     /// Parameter names under `prefix`: `prefix.0.weight`, `prefix.0.bias`, ….
@@ -521,7 +518,7 @@ mod persist {
     impl Mlp {
         /// Append the parameters as `prefix.k.weight` (`[in, out]`) / `prefix.k.bias`
         /// (`[out]`).
-        pub fn export(&self, prefix: &str, out: &mut Vec<NamedTensor>) -> Result<(), TrainError> {
+        pub fn export(&self, prefix: &str, out: &mut Vec<NamedTensor>) {
             for l in 0..self.num_layers() {
                 let (w, b) = self.layer(l);
                 let (k, n) = (self.sizes[l], self.sizes[l + 1]);
@@ -536,7 +533,6 @@ mod persist {
                     data: b.to_vec(),
                 });
             }
-            Ok(())
         }
 
         /// Overwrite the parameters from a checkpoint (shapes must match).

@@ -8,7 +8,6 @@ use wisemove_rl::sanity::{run_sanity, SanityConfig, SanityRun, SanityTask};
 use wisemove_rl::{DdpgConfig, DqnConfig, NoProgress};
 
 fn run(task: SanityTask, seed: u64, steps: usize, config: SanityConfig) -> f32 {
-    wisemove_rl::nn::use_single_thread_matmul();
     let run = SanityRun {
         task,
         seed,

@@ -99,7 +99,6 @@ fn same_seed_same_weights_and_forward_matches_by_hand() {
 
 #[test]
 fn forward_and_all_gradients_equal_candle_autograd() {
-    super::use_single_thread_matmul();
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     // wide and narrow layers, both kernels, all activations, odd batch sizes
     for (sizes, hidden, output, rows) in [
@@ -235,4 +234,38 @@ fn soft_update_interpolates_and_tau_one_copies() {
     }
     target.soft_update_from(&online, 1.0);
     assert_eq!(target.params(), online.params());
+}
+
+#[test]
+fn the_inference_copy_computes_the_same_outputs() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    for (sizes, out) in [
+        (vec![82, 16, 8, 2], Activation::Tanh),
+        (vec![7, 5, 3], Activation::Identity),
+        // wider than the inference pass's stack buffers: its heap-buffer path
+        (
+            vec![wisemove_policy::STACK_WIDTH + 20, 9, 2],
+            Activation::Identity,
+        ),
+    ] {
+        let mlp = Mlp::new(&sizes, Activation::Relu, out, None, &mut rng).unwrap();
+        let dense = mlp.to_dense();
+        assert_eq!(
+            (dense.input_len(), dense.output_len()),
+            (sizes[0], sizes[sizes.len() - 1])
+        );
+        assert_eq!(
+            (dense.hidden_activation(), dense.output_activation()),
+            (Activation::Relu, out)
+        );
+        for _ in 0..20 {
+            let x: Vec<f32> = (0..sizes[0]).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let want = mlp.forward_one(&x).unwrap();
+            let got = dense.forward(&x);
+            assert_eq!(got.len(), want.len());
+            for (g, w) in got.iter().zip(&want) {
+                assert!((g - w).abs() < 1e-5, "{got:?} vs {want:?}");
+            }
+        }
+    }
 }
