@@ -2,41 +2,10 @@
 //! files alone, prints its outcome and options, writes the replay; bad input leaves
 //! nothing behind.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 
-fn wisemove(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_wisemove"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn repo_file(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(rel)
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn fails(o: &Output, needle: &str) {
-    assert_eq!(
-        o.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    assert!(
-        o.stdout.is_empty(),
-        "{}",
-        String::from_utf8_lossy(&o.stdout)
-    );
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains(needle), "{needle:?} not in {err}");
-}
+mod common;
+use common::{fails, ok, repo_file, s, wisemove};
 
 /// Runs the demo of `hierarchy` into a new folder; checks what it printed against
 /// the trace it wrote, and the replay files.
@@ -46,7 +15,7 @@ fn demo_runs(hierarchy: &Path, extra: &[&str]) -> String {
     let mut args = vec!["demo", "--hierarchy", s(hierarchy), "--out", s(&out)];
     args.extend_from_slice(extra);
     let o = wisemove(&args);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ok(&o);
     let stdout = String::from_utf8(o.stdout).unwrap();
     let gif = std::fs::read(out.join("demo.gif")).unwrap();
     assert!(gif.starts_with(b"GIF89a"), "not a GIF");

@@ -1,16 +1,11 @@
 //! `wisemove episode`: the trace's exact shape, determinism, summary mode, bad input.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
 
 use serde_json::Value;
 
-fn wisemove(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_wisemove"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
+mod common;
+use common::{fails, ok, refused, wisemove};
 
 fn tmp(name: &str) -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("episode-tests");
@@ -31,11 +26,7 @@ fn run_trace(driver: &str, seed: &str, name: &str) -> (PathBuf, String) {
         "--trace",
         path.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    ok(&out);
     let text = std::fs::read_to_string(&path).unwrap();
     (path, text)
 }
@@ -141,11 +132,7 @@ fn gif_and_html_are_written_next_to_the_trace() {
         "--html",
         html.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    ok(&out);
     assert!(std::fs::read(&gif).unwrap().starts_with(b"GIF89a"));
     assert!(std::fs::read_to_string(&html).unwrap().contains("<html"));
 }
@@ -153,11 +140,7 @@ fn gif_and_html_are_written_next_to_the_trace() {
 #[test]
 fn summary_mode_counts_every_episode() {
     let out = wisemove(&["episode", "--episodes", "30", "--seed", "5", "--json"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    ok(&out);
     let c: Value = serde_json::from_slice(&out.stdout).unwrap();
     let sum: u64 = ["success", "collision", "violation", "timeout"]
         .iter()
@@ -183,11 +166,7 @@ fn a_scenario_file_overrides_the_defaults() {
         scenario.to_str().unwrap(),
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    ok(&out);
     let o: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(o["outcome"], "timeout");
     assert_eq!(o["steps"], 7);
@@ -205,16 +184,14 @@ fn a_bad_scenario_file_is_an_error_naming_the_field() {
         "--trace",
         trace.to_str().unwrap(),
     ]);
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = refused(&out);
     assert!(err.contains("lane_widht"), "{err}");
     assert!(out.stdout.is_empty());
     assert!(!trace.exists(), "no output file on error");
 
     std::fs::write(&scenario, r#"{"traffic": {"max_others": 9}}"#).unwrap();
     let out = wisemove(&["episode", "--scenario", scenario.to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("traffic.max_others"));
+    fails(&out, "traffic.max_others");
 
     let out = wisemove(&["episode", "--scenario", "/nonexistent/scenario.json"]);
     assert_eq!(out.status.code(), Some(2));

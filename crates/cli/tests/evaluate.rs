@@ -1,25 +1,17 @@
 //! `wisemove evaluate` and `wisemove episode --hierarchy` from the outside.
 
-use std::path::PathBuf;
-use std::process::Command;
-
-fn wisemove() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_wisemove"))
-}
-
-fn programmed() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../configs/programmed.json")
-}
+mod common;
+use common::{command, fails, ok, programmed};
 
 fn evaluate(jobs: &str, out: &std::path::Path) -> String {
-    let o = wisemove()
+    let o = command()
         .args(["evaluate", "--hierarchy"])
         .arg(programmed())
         .args(["--episodes", "120", "--seed", "5", "--jobs", jobs, "--json"])
         .arg(out)
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ok(&o);
     String::from_utf8(o.stdout).unwrap()
 }
 
@@ -52,7 +44,7 @@ fn evaluation_is_deterministic_and_independent_of_jobs() {
 
 #[test]
 fn option_evaluation_prints_its_success() {
-    let o = wisemove()
+    let o = command()
         .args([
             "evaluate",
             "--option",
@@ -64,15 +56,14 @@ fn option_evaluation_prints_its_success() {
         ])
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ok(&o);
     let out = String::from_utf8(o.stdout).unwrap();
     assert!(out.contains("Stop") && out.contains("success"), "{out}");
-    let o = wisemove()
+    let o = command()
         .args(["evaluate", "--option", "Park", "--episodes", "5"])
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("Park"));
+    fails(&o, "Park");
 }
 
 #[test]
@@ -85,15 +76,14 @@ fn a_bad_hierarchy_field_exits_2_naming_it() {
     )
     .unwrap();
     let out = dir.path().join("out.json");
-    let o = wisemove()
+    let o = command()
         .args(["evaluate", "--episodes", "5", "--hierarchy"])
         .arg(&h)
         .arg("--json")
         .arg(&out)
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("additonal_ltl"));
+    fails(&o, "additonal_ltl");
     assert!(!out.exists(), "no partial output");
 }
 
@@ -101,14 +91,14 @@ fn a_bad_hierarchy_field_exits_2_naming_it() {
 fn a_hierarchy_episode_trace_names_the_running_option() {
     let dir = tempfile::tempdir().unwrap();
     let t = dir.path().join("t.jsonl");
-    let o = wisemove()
+    let o = command()
         .args(["episode", "--hierarchy"])
         .arg(programmed())
         .args(["--seed", "3", "--trace"])
         .arg(&t)
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ok(&o);
     let text = std::fs::read_to_string(&t).unwrap();
     let lines: Vec<serde_json::Value> = text
         .lines()

@@ -1,22 +1,14 @@
 //! `--mcts-iterations` on `wisemove evaluate` and `wisemove episode --hierarchy`,
 //! and the planner in a hierarchy file, from the outside.
 
-use std::path::PathBuf;
-use std::process::Command;
-
-fn wisemove() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_wisemove"))
-}
-
-fn programmed() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../configs/programmed.json")
-}
+mod common;
+use common::{command, fails, ok, programmed, refused};
 
 #[test]
 fn a_planned_episode_records_its_decisions() {
     let dir = tempfile::tempdir().unwrap();
     let trace = dir.path().join("run.jsonl");
-    let o = wisemove()
+    let o = command()
         .args(["episode", "--hierarchy"])
         .arg(programmed())
         .args([
@@ -31,7 +23,7 @@ fn a_planned_episode_records_its_decisions() {
         .arg(&trace)
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ok(&o);
     let text = std::fs::read_to_string(&trace).unwrap();
     let decisions: Vec<serde_json::Value> = text
         .lines()
@@ -61,17 +53,17 @@ fn the_planner_in_a_hierarchy_file_is_used_and_checked() {
         std::fs::write(&file, text).unwrap();
     };
     write(r#"{"kind": "mcts", "iterations": 5, "max_depth": 2}"#);
-    let o = wisemove()
+    let o = command()
         .args(["evaluate", "--hierarchy"])
         .arg(&file)
         .args(["--episodes", "3", "--seed", "1"])
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ok(&o);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("with MCTS (5 iterations, depth 2"), "{out}");
     // the flags override the file; 0 iterations is the high-level policy's choice
-    let o = wisemove()
+    let o = command()
         .args(["evaluate", "--hierarchy"])
         .arg(&file)
         .args(["--episodes", "3", "--seed", "1", "--mcts-iterations", "0"])
@@ -83,35 +75,32 @@ fn the_planner_in_a_hierarchy_file_is_used_and_checked() {
         "{out}"
     );
     write(r#"{"kind": "mcts", "max_depth": 0}"#);
-    let o = wisemove()
+    let o = command()
         .args(["episode", "--hierarchy"])
         .arg(&file)
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = refused(&o);
     assert!(err.contains("planner.max_depth"), "{err}");
     assert!(o.stdout.is_empty());
     write(r#"{"kind": "mcts", "gamma": 1.5}"#);
-    let o = wisemove()
+    let o = command()
         .args(["evaluate", "--hierarchy"])
         .arg(&file)
         .args(["--episodes", "3"])
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("planner.gamma"));
+    fails(&o, "planner.gamma");
 }
 
 #[test]
 fn planner_flags_need_a_hierarchy() {
-    let o = wisemove()
+    let o = command()
         .args(["evaluate", "--option", "Stop", "--mcts-iterations", "5"])
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("--hierarchy"));
-    let o = wisemove()
+    fails(&o, "--hierarchy");
+    let o = command()
         .args([
             "episode",
             "--driver",
@@ -124,12 +113,11 @@ fn planner_flags_need_a_hierarchy() {
     assert_eq!(o.status.code(), Some(2));
     assert!(o.stdout.is_empty());
     assert!(String::from_utf8_lossy(&o.stderr).contains("give --hierarchy FILE"));
-    let o = wisemove()
+    let o = command()
         .args(["episode", "--hierarchy"])
         .arg(programmed())
         .args(["--mcts-depth", "3"])
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("--mcts-iterations"));
+    fails(&o, "--mcts-iterations");
 }

@@ -1,17 +1,14 @@
 //! `wisemove train sanity`: a tiny run writes the result JSON, metrics, curve and a
 //! checkpoint it can resume from; a bad config field is exit 2 naming the field.
 
-use std::process::Command;
-
-fn wisemove() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_wisemove"))
-}
+mod common;
+use common::{command, fails, ok, refused};
 
 #[test]
 fn tiny_run_writes_result_metrics_and_resumable_checkpoint() {
     let tmp = tempfile::tempdir().unwrap();
     let (json, out) = (tmp.path().join("r.json"), tmp.path().join("run"));
-    let st = wisemove()
+    let st = command()
         .args([
             "train",
             "sanity",
@@ -29,11 +26,7 @@ fn tiny_run_writes_result_metrics_and_resumable_checkpoint() {
         .arg(&out)
         .output()
         .unwrap();
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
+    ok(&st);
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
     assert_eq!(v["task"], "cartpole");
     assert_eq!(v["seed"], 3);
@@ -49,7 +42,7 @@ fn tiny_run_writes_result_metrics_and_resumable_checkpoint() {
         assert!(out.join(f).exists(), "{f} missing");
     }
     // Resuming a finished run with a larger budget continues from its checkpoint.
-    let st = wisemove()
+    let st = command()
         .args(["train", "sanity", "cartpole", "--steps", "800"])
         .arg("--resume")
         .arg(&out)
@@ -57,11 +50,7 @@ fn tiny_run_writes_result_metrics_and_resumable_checkpoint() {
         .arg(&json)
         .output()
         .unwrap();
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
+    ok(&st);
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
     assert_eq!(v["steps"], 800);
 }
@@ -72,26 +61,24 @@ fn unknown_config_field_is_exit_2_naming_the_field() {
     let cfg = tmp.path().join("c.json");
     std::fs::write(&cfg, r#"{"gamma": 0.9, "learning_rat": 0.1}"#).unwrap();
     let json = tmp.path().join("r.json");
-    let st = wisemove()
+    let st = command()
         .args(["train", "sanity", "pendulum", "--config"])
         .arg(&cfg)
         .arg("--json")
         .arg(&json)
         .output()
         .unwrap();
-    assert_eq!(st.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&st.stderr);
+    let err = refused(&st);
     assert!(
         err.contains("learning_rat") && err.contains("c.json"),
         "{err}"
     );
     assert!(!json.exists(), "no partial output");
 
-    let st = wisemove()
+    let st = command()
         .args(["train", "sanity", "cartpole", "--resume"])
         .arg(tmp.path().join("nope"))
         .output()
         .unwrap();
-    assert_eq!(st.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&st.stderr).contains("no checkpoint"));
+    fails(&st, "no checkpoint");
 }

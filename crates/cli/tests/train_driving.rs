@@ -3,23 +3,9 @@
 //! and bad input.
 
 use std::path::Path;
-use std::process::{Command, Output};
 
-fn wisemove(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_wisemove"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn ok(o: &Output) -> String {
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+mod common;
+use common::{fails, ok, refused, s, wisemove};
 
 const TINY_DDPG: &str =
     r#"{"hidden": [16, 16], "batch_size": 16, "warmup_steps": 100, "buffer_capacity": 2000}"#;
@@ -226,8 +212,7 @@ fn bad_input_is_exit_2_naming_it() {
         "--out",
         s(&tmp.path().join("x")),
     ]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("unknown option `Stopp`"));
+    fails(&o, "unknown option `Stopp`");
 
     let cfg = tmp.path().join("bad.json");
     std::fs::write(&cfg, r#"{"hiden": [8]}"#).unwrap();
@@ -241,8 +226,7 @@ fn bad_input_is_exit_2_naming_it() {
         "--out",
         s(&tmp.path().join("y")),
     ]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("hiden"));
+    fails(&o, "hiden");
 
     // a hierarchy whose learned file is corrupt: the error names entry and file
     std::fs::write(tmp.path().join("w.safetensors"), b"garbage").unwrap();
@@ -254,8 +238,7 @@ fn bad_input_is_exit_2_naming_it() {
     )
     .unwrap();
     let o = wisemove(&["evaluate", "--hierarchy", s(&h), "--episodes", "3"]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = refused(&o);
     assert!(
         err.contains("options.Stop.policy") && err.contains("w.safetensors"),
         "{err}"
@@ -271,6 +254,5 @@ fn bad_input_is_exit_2_naming_it() {
     assert!(!out.exists(), "a refused run left {}", out.display());
 
     let o = wisemove(&["train", "high", "--resume", s(&tmp.path().join("none"))]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("no checkpoint"));
+    fails(&o, "no checkpoint");
 }

@@ -2,18 +2,14 @@
 
 use std::io::Write;
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
 use serde_json::{json, Value};
 
-const RULE: &str = "G(in_stop_region => (in_stop_region U has_stopped_in_stop_region))";
+mod common;
+use common::{refused, wisemove};
 
-fn wisemove(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_wisemove"))
-        .args(args)
-        .output()
-        .expect("run wisemove")
-}
+const RULE: &str = "G(in_stop_region => (in_stop_region U has_stopped_in_stop_region))";
 
 fn trace_file(lines: &[&str]) -> tempfile::NamedTempFile {
     let mut f = tempfile::NamedTempFile::new().unwrap();
@@ -38,14 +34,7 @@ fn json_lines(out: &Output) -> Vec<Value> {
 
 /// Bad input: exit code 2, nothing on stdout, a message on stderr containing `needle`.
 fn assert_bad(args: &[&str], needle: &str) {
-    let out = wisemove(args);
-    assert_eq!(out.status.code(), Some(2), "{args:?}");
-    assert!(
-        out.stdout.is_empty(),
-        "{args:?}: stdout {:?}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = refused(&wisemove(args));
     assert!(
         err.contains(needle),
         "{args:?}: stderr `{err}` lacks `{needle}`"
