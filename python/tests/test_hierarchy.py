@@ -61,7 +61,7 @@ def test_mcts_evaluation_and_episode() -> None:
 
 def test_train_low_and_high_write_loadable_runs(tmp_path) -> None:
     low = wisemove.train_low(
-        "Stop", tmp_path / "stop", steps=300, seed=0, config={"warmup_steps": 100, "batch_size": 16}, checkpoint_every=100
+        "Stop", tmp_path / "stop", steps=300, seed=0, config={"learning_starts": 100, "batch_size": 16}, checkpoint_every=100
     )
     assert low["steps"] == 300
     for f in ("policy.safetensors", "hierarchy.json", "run.json", "metrics.csv", "metrics.json", "selection.json"):
@@ -78,7 +78,7 @@ def test_train_low_and_high_write_loadable_runs(tmp_path) -> None:
     resumed = wisemove.train_low(resume=tmp_path / "stop", steps=400)
     assert resumed["steps"] == 400
     last = wisemove.train_low(
-        "Stop", tmp_path / "last", steps=100, config={"warmup_steps": 50}, validations=0, params={"timeouts": {"stop": 4}}
+        "Stop", tmp_path / "last", steps=100, config={"learning_starts": 50}, validations=0, params={"timeouts": {"stop": 4}}
     )
     assert last["kept"] is None and not (tmp_path / "last" / "selection.json").exists()
     # the options' constants reach the training episodes (Stop's timeout is 200 by default) and the hierarchy

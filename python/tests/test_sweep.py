@@ -245,7 +245,7 @@ def test_a_grid_adds_one_entry_per_point_with_paired_seeds(tmp_path: Path) -> No
             "additional_ltl": True,
             "trials": 2,
             "steps": 300,
-            "ddpg": {"warmup_steps": 100},
+            "ddpg": {"learning_starts": 100},
             "grid": {"actor_adam.lr": [0.001, 0.0001]},
         },
         "evaluate": {"episodes": 5},
@@ -259,7 +259,7 @@ def test_a_grid_adds_one_entry_per_point_with_paired_seeds(tmp_path: Path) -> No
     assert [pt["ddpg"]["actor_adam"]["lr"] for pt in result["points"]] == [0.001, 0.0001]
     for pt in result["points"]:
         assert pt["without"] == {} and pt["with"]["Stop"]["trials"] == 2
-        assert pt["ddpg"]["warmup_steps"] == 100
+        assert pt["ddpg"]["learning_starts"] == 100
     runs = json.loads((out / "results.json").read_text())["runs"]
     by_point = [[r["seed"] for r in runs if r["point"] == g] for g in (0, 1)]
     assert by_point[0] == by_point[1] and len(set(by_point[0])) == 2
@@ -279,3 +279,13 @@ def test_without_ray_the_sweep_says_how_to_install_it(tmp_path: Path, capsys, mo
     captured = capsys.readouterr()
     assert code == 2 and captured.out == ""
     assert "needs Ray" in captured.err and "wisemove[sweep]" in captured.err
+
+
+def test_former_ddpg_setting_names_read_with_a_deprecation_warning():
+    # Stable-Baselines3's names are the settings' names; the former ones still read
+    with pytest.deprecated_call(match="`warmup_steps` is deprecated, read as `learning_starts`"):
+        config = json.loads(_wisemove.ddpg_config_json('{"warmup_steps": 5}', "Stop"))
+    assert config["learning_starts"] == 5
+    assert "warmup_steps" not in config
+    with pytest.raises(ValueError, match="duplicate field"):
+        _wisemove.ddpg_config_json('{"warmup_steps": 5, "learning_starts": 6}')

@@ -35,7 +35,7 @@ SWEEP = {
         "additional_ltl": True,
         "trials": 2,
         "steps": 4000,
-        "ddpg": {"warmup_steps": 100},
+        "ddpg": {"learning_starts": 100},
     },
     "evaluate": {"episodes": 5},
 }

@@ -17,6 +17,7 @@ use indicatif::MultiProgress;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use wisemove_rl::bounds;
+use wisemove_rl::renamed::Renamed;
 use wisemove_rl::sanity::{
     run_sanity, CartPole, Pendulum, SanityConfig, SanityResult, SanityRun, SanityTask,
 };
@@ -190,7 +191,11 @@ fn resume_settings(
         );
     }
     if let Some(c) = config {
-        if config_value(c)? != run.config {
+        // the run file's settings as read (a run written before a setting was
+        // renamed holds its former name)
+        let (recorded, _) = SanityConfig::from_json(task, &run.config.to_string())
+            .with_context(|| format!("{}", path.display()))?;
+        if config_value(c)? != config_value(&recorded)? {
             bail!(
                 "--config {}: conflicts with the hyperparameters of {}; drop --config",
                 a.config.as_deref().unwrap_or(Path::new("")).display(),
@@ -214,6 +219,14 @@ fn resume_settings(
     Ok(run)
 }
 
+/// Tells the user, on stderr, which settings of the config file `path` were given
+/// under a former name ([`wisemove_rl::renamed`]).
+pub(crate) fn warn_renamed(path: &Path, renamed: &[Renamed]) {
+    for r in renamed {
+        eprintln!("warning: config {}: {r}", path.display());
+    }
+}
+
 /// The command line's task names: [`SanityTask::name`] of each task.
 fn task_names() -> clap::builder::PossibleValuesParser {
     clap::builder::PossibleValuesParser::new(SanityTask::ALL.map(SanityTask::name))
@@ -230,8 +243,9 @@ fn sanity(a: SanityArgs) -> anyhow::Result<()> {
     let given_config = match &a.config {
         Some(path) => {
             let text = read_object(path, "config")?;
-            let c = SanityConfig::from_json(task, &text)
+            let (c, renamed) = SanityConfig::from_json(task, &text)
                 .with_context(|| format!("config {}", path.display()))?;
+            warn_renamed(path, &renamed);
             check_config(&c).with_context(|| format!("config {}", path.display()))?;
             Some(c)
         }
@@ -271,8 +285,11 @@ fn sanity(a: SanityArgs) -> anyhow::Result<()> {
         crate::output::check_dir_writable(b, what)?;
     }
     let config = match &resumed {
-        Some(r) => SanityConfig::from_json(task, &r.config.to_string())
-            .with_context(|| format!("--resume: {}", crate::train_driving::RUN_FILE))?,
+        Some(r) => {
+            SanityConfig::from_json(task, &r.config.to_string())
+                .with_context(|| format!("--resume: {}", crate::train_driving::RUN_FILE))?
+                .0
+        }
         None => given_config.unwrap_or_else(|| SanityConfig::default_for(task)),
     };
     let steps = match &resumed {

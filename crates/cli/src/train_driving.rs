@@ -131,7 +131,10 @@ fn read_high_config(path: Option<&Path>) -> anyhow::Result<DqnConfig> {
         None => Ok(high_dqn_config()),
         Some(p) => {
             let text = crate::train::read_object(p, "config")?;
-            high_dqn_config_with(&text).with_context(|| format!("config {}", p.display()))
+            let (config, renamed) =
+                high_dqn_config_with(&text).with_context(|| format!("config {}", p.display()))?;
+            crate::train::warn_renamed(p, &renamed);
+            Ok(config)
         }
     }
 }
@@ -151,7 +154,10 @@ fn read_low_config(kind: OptionKind, path: Option<&Path>) -> anyhow::Result<Ddpg
         None => Ok(option_ddpg_config(kind)),
         Some(p) => {
             let text = crate::train::read_object(p, "config")?;
-            option_ddpg_config_with(kind, &text).with_context(|| format!("config {}", p.display()))
+            let (config, renamed) = option_ddpg_config_with(kind, &text)
+                .with_context(|| format!("config {}", p.display()))?;
+            crate::train::warn_renamed(p, &renamed);
+            Ok(config)
         }
     }
 }

@@ -20,7 +20,7 @@ fn files_in(dir: &Path) -> Vec<String> {
 }
 
 const TINY_DDPG: &str =
-    r#"{"hidden": [16, 16], "batch_size": 16, "warmup_steps": 100, "buffer_capacity": 2000}"#;
+    r#"{"hidden": [16, 16], "batch_size": 16, "learning_starts": 100, "buffer_size": 2000}"#;
 
 // ---------------------------------------------------------------- progress
 
@@ -210,10 +210,7 @@ fn sizes_the_machine_cannot_hold_are_refused_naming_the_field() {
     for (config, field) in [
         (r#"{"hidden": [100000, 100000]}"#, "ddpg.hidden"),
         (r#"{"batch_size": 1000000000}"#, "ddpg.batch_size"),
-        (
-            r#"{"buffer_capacity": 100000000000}"#,
-            "ddpg.buffer_capacity",
-        ),
+        (r#"{"buffer_size": 100000000000}"#, "ddpg.buffer_size"),
         (
             r#"{"noise": {"kind": "gaussian", "sigma": -1}}"#,
             "ddpg.noise.sigma",
@@ -274,7 +271,11 @@ fn sizes_the_machine_cannot_hold_are_refused_naming_the_field() {
 fn a_partial_adam_object_takes_the_defaults() {
     let tmp = tempfile::tempdir().unwrap();
     let c = tmp.path().join("c.json");
-    std::fs::write(&c, r#"{"actor_adam": {"lr": 0.002}, "warmup_steps": 50}"#).unwrap();
+    std::fs::write(
+        &c,
+        r#"{"actor_adam": {"lr": 0.002}, "learning_starts": 50}"#,
+    )
+    .unwrap();
     ok(&wisemove(&[
         "train",
         "sanity",
@@ -487,7 +488,7 @@ fn non_finite_weights_are_refused_at_load_naming_file_and_entry() {
     let dqn = tmp.path().join("dqn.json");
     std::fs::write(
         &dqn,
-        r#"{"hidden": [16], "batch_size": 16, "learning_starts": 20, "buffer_capacity": 500}"#,
+        r#"{"hidden": [16], "batch_size": 16, "learning_starts": 20, "buffer_size": 500}"#,
     )
     .unwrap();
     let high = tmp.path().join("high");

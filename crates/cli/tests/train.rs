@@ -82,3 +82,59 @@ fn unknown_config_field_is_exit_2_naming_the_field() {
         .unwrap();
     fails(&st, "no checkpoint");
 }
+
+#[test]
+fn former_setting_names_still_read_with_a_warning_and_the_run_file_has_the_new_ones() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (cfg, out) = (tmp.path().join("c.json"), tmp.path().join("run"));
+    std::fs::write(&cfg, r#"{"train_every": 2, "epsilon_start": 0.9}"#).unwrap();
+    let st = command()
+        .args([
+            "train", "sanity", "cartpole", "--seed", "1", "--steps", "300",
+        ])
+        .arg("--config")
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    ok(&st);
+    let err = common::stderr(&st);
+    for (old, new) in [
+        ("train_every", "train_freq"),
+        ("epsilon_start", "exploration_initial_eps"),
+    ] {
+        assert!(
+            err.contains(&format!(
+                "warning: config {}: `{old}` is deprecated, read as `{new}`",
+                cfg.display()
+            )),
+            "{err}"
+        );
+    }
+    let run: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(run["config"]["train_freq"], 2);
+    assert!((run["config"]["exploration_initial_eps"].as_f64().unwrap() - 0.9).abs() < 1e-6);
+    assert!(run["config"].get("train_every").is_none(), "{run}");
+    // the same settings under their new names: no warning
+    std::fs::write(&cfg, r#"{"train_freq": 2, "exploration_initial_eps": 0.9}"#).unwrap();
+    let st = command()
+        .args([
+            "train", "sanity", "cartpole", "--seed", "1", "--steps", "300",
+        ])
+        .arg("--config")
+        .arg(&cfg)
+        .output()
+        .unwrap();
+    ok(&st);
+    assert!(!common::stderr(&st).contains("deprecated"));
+    // both names of one setting: refused
+    std::fs::write(&cfg, r#"{"train_freq": 2, "train_every": 3}"#).unwrap();
+    let st = command()
+        .args(["train", "sanity", "cartpole", "--config"])
+        .arg(&cfg)
+        .output()
+        .unwrap();
+    fails(&st, "duplicate field `train_freq`");
+}

@@ -8,8 +8,8 @@ mod common;
 use common::{fails, ok, refused, s, wisemove};
 
 const TINY_DDPG: &str =
-    r#"{"hidden": [16, 16], "batch_size": 16, "warmup_steps": 100, "buffer_capacity": 2000}"#;
-const TINY_DQN: &str = r#"{"hidden": [16], "batch_size": 16, "learning_starts": 20, "buffer_capacity": 500, "epsilon_decay_steps": 50}"#;
+    r#"{"hidden": [16, 16], "batch_size": 16, "learning_starts": 100, "buffer_size": 2000}"#;
+const TINY_DQN: &str = r#"{"hidden": [16], "batch_size": 16, "learning_starts": 20, "buffer_size": 500, "epsilon_decay_steps": 50}"#;
 
 #[test]
 fn train_low_writes_its_files_and_a_loadable_hierarchy_then_train_high_uses_it() {

@@ -28,6 +28,7 @@ use crate::export::{export_ddpg_policy, export_dqn_policy};
 use wisemove_rl::checkpoint::CheckpointError;
 use wisemove_rl::greedy::evaluate_ddpg;
 use wisemove_rl::noise::NoiseConfig;
+use wisemove_rl::renamed::{rename_former, Renamed, Settings};
 
 use crate::evaluate::{evaluate_hierarchy, EvalPlan};
 use wisemove_rl::metrics::Metrics;
@@ -142,11 +143,12 @@ pub fn option_ddpg_config(kind: OptionKind) -> DdpgConfig {
 }
 
 /// `overrides`, a JSON object of [`DdpgConfig`] fields, over
-/// [`option_ddpg_config`]`(kind)` (see [`config_over`]).
+/// [`option_ddpg_config`]`(kind)`, and the former names it used (see
+/// [`config_over`]).
 pub fn option_ddpg_config_with(
     kind: OptionKind,
     overrides: &str,
-) -> Result<DdpgConfig, serde_json::Error> {
+) -> Result<(DdpgConfig, Vec<Renamed>), serde_json::Error> {
     config_over(&option_ddpg_config(kind), overrides)
 }
 
@@ -167,24 +169,28 @@ pub fn high_dqn_config() -> DqnConfig {
     }
 }
 
-/// `overrides`, a JSON object of [`DqnConfig`] fields, over [`high_dqn_config`]
-/// (see [`config_over`]).
-pub fn high_dqn_config_with(overrides: &str) -> Result<DqnConfig, serde_json::Error> {
+/// `overrides`, a JSON object of [`DqnConfig`] fields, over [`high_dqn_config`],
+/// and the former names it used (see [`config_over`]).
+pub fn high_dqn_config_with(
+    overrides: &str,
+) -> Result<(DqnConfig, Vec<Renamed>), serde_json::Error> {
     config_over(&high_dqn_config(), overrides)
 }
 
 /// `overrides`, a JSON object of `T`'s fields, over `base`: the fields it names
 /// replace those, nested objects field by field (`{"actor_adam": {"lr": 3e-4}}`
 /// keeps the actor's other Adam settings). An unknown field or a wrong type is an
-/// error naming it.
-pub fn config_over<T: Serialize + serde::de::DeserializeOwned>(
+/// error naming it. A field under its former name ([`wisemove_rl::renamed`]) is
+/// read as the current one, and returned, for the caller to tell its user.
+pub fn config_over<T: Settings + Serialize + serde::de::DeserializeOwned>(
     base: &T,
     overrides: &str,
-) -> Result<T, serde_json::Error> {
-    let overrides: serde_json::Value = serde_json::from_str(overrides)?;
+) -> Result<(T, Vec<Renamed>), serde_json::Error> {
+    let mut overrides: serde_json::Value = serde_json::from_str(overrides)?;
+    let renamed = rename_former::<T>(&mut overrides);
     let mut config = serde_json::to_value(base)?;
     merge_json(&mut config, overrides);
-    serde_json::from_value(config)
+    Ok((serde_json::from_value(config)?, renamed))
 }
 
 /// Writes `overrides` into `base`: objects merge key by key, anything else
@@ -745,7 +751,8 @@ mod tests {
             OptionKind::Stop,
             r#"{"actor_adam": {"beta1": 0.8}, "batch_size": 32, "target_noise": {"sigma": 0.2, "clip": 0.5}}"#,
         )
-        .unwrap();
+        .unwrap()
+        .0;
         // Stop's own actor step survives an override of another Adam field
         assert_eq!(
             c.actor_adam.lr,
@@ -755,18 +762,32 @@ mod tests {
         assert_eq!(c.batch_size, 32);
         let noise = c.target_noise.unwrap();
         assert_eq!((noise.sigma, noise.clip), (0.2, 0.5));
-        let c =
-            option_ddpg_config_with(OptionKind::Stop, r#"{"actor_adam": {"lr": 3e-4}}"#).unwrap();
+        let c = option_ddpg_config_with(OptionKind::Stop, r#"{"actor_adam": {"lr": 3e-4}}"#)
+            .unwrap()
+            .0;
         assert_eq!(c.actor_adam.lr, 3e-4);
         // null sets an optional field to none
-        let c =
-            option_ddpg_config_with(OptionKind::KeepLane, r#"{"final_layer_init": null}"#).unwrap();
+        let c = option_ddpg_config_with(OptionKind::KeepLane, r#"{"final_layer_init": null}"#)
+            .unwrap()
+            .0;
         assert_eq!(c.final_layer_init, None);
         let e = option_ddpg_config_with(OptionKind::KeepLane, r#"{"gama": 0.9}"#).unwrap_err();
         assert!(e.to_string().contains("unknown field `gama`"), "{e}");
         let e = option_ddpg_config_with(OptionKind::KeepLane, r#"{"actor_adam": {"lr": "x"}}"#)
             .unwrap_err();
         assert!(e.to_string().contains("invalid type"), "{e}");
+        // a former name reads as the current one, over the option's default, and
+        // is reported
+        let (c, renamed) =
+            option_ddpg_config_with(OptionKind::Stop, r#"{"warmup_steps": 77}"#).unwrap();
+        assert_eq!(c.learning_starts, 77);
+        assert_eq!(
+            renamed.iter().map(|r| (r.old, r.new)).collect::<Vec<_>>(),
+            [("warmup_steps", "learning_starts")]
+        );
+        let (_, renamed) =
+            option_ddpg_config_with(OptionKind::Stop, r#"{"learning_starts": 77}"#).unwrap();
+        assert!(renamed.is_empty());
     }
 
     #[test]
@@ -782,10 +803,14 @@ mod tests {
             DqnConfig::default(),
             "only the discount differs"
         );
-        let c = high_dqn_config_with(r#"{"batch_size": 32, "adam": {"lr": 1e-3}}"#).unwrap();
+        let (c, renamed) =
+            high_dqn_config_with(r#"{"batch_size": 32, "adam": {"lr": 1e-3}}"#).unwrap();
+        assert!(renamed.is_empty());
         assert_eq!((c.gamma, c.batch_size, c.adam.lr), (0.999, 32, 1e-3));
         assert_eq!(c.adam.beta2, DqnConfig::default().adam.beta2);
         let e = high_dqn_config_with(r#"{"gama": 0.9}"#).unwrap_err();
         assert!(e.to_string().contains("unknown field `gama`"), "{e}");
+        let (c, renamed) = high_dqn_config_with(r#"{"train_every": 4}"#).unwrap();
+        assert_eq!((c.train_freq, renamed.len()), (4, 1));
     }
 }

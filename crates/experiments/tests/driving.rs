@@ -15,8 +15,8 @@ fn tiny_ddpg() -> DdpgConfig {
     DdpgConfig {
         hidden: vec![16, 16],
         batch_size: 16,
-        warmup_steps: 100,
-        buffer_capacity: 1_000,
+        learning_starts: 100,
+        buffer_size: 1_000,
         ..DdpgConfig::default()
     }
 }
@@ -26,7 +26,7 @@ fn tiny_dqn() -> DqnConfig {
         hidden: vec![16],
         batch_size: 16,
         learning_starts: 20,
-        buffer_capacity: 1_000,
+        buffer_size: 1_000,
         epsilon_decay_steps: 50,
         ..DqnConfig::default()
     }

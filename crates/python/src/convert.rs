@@ -2,9 +2,12 @@
 //! Python exceptions, observations to numpy arrays, and the `info` dicts.
 
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use std::ffi::CString;
+
+use pyo3::exceptions::{PyDeprecationWarning, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
+use wisemove_rl::renamed::Renamed;
 use wisemove_verifier::{PropertySet, Verdict};
 use wisemove_worlds::{Info, OutcomeKind, World, AP_NAMES};
 
@@ -16,6 +19,22 @@ pub fn value_error(e: impl std::fmt::Display) -> PyErr {
 /// A `RuntimeError` with `e`'s message.
 pub fn runtime_error(e: impl std::fmt::Display) -> PyErr {
     PyRuntimeError::new_err(e.to_string())
+}
+
+/// A `DeprecationWarning` for each setting of `what` (`ddpg`, `dqn`) given under
+/// a former name ([`wisemove_rl::renamed`]); an error if warnings are errors.
+pub fn warn_renamed(what: &str, renamed: &[Renamed]) -> PyResult<()> {
+    if renamed.is_empty() {
+        return Ok(());
+    }
+    Python::attach(|py| {
+        let category = py.get_type::<PyDeprecationWarning>();
+        for r in renamed {
+            let message = CString::new(format!("{what}: {r}")).map_err(runtime_error)?;
+            PyErr::warn(py, &category, &message, 1)?;
+        }
+        Ok(())
+    })
 }
 
 /// The components of a 1-D action of length `N`, from a numpy array (float32 or

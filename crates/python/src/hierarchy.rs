@@ -14,7 +14,7 @@ use wisemove_planning::mcts::decider_for;
 use wisemove_rl::NoProgress;
 use wisemove_worlds::World;
 
-use crate::convert::{runtime_error, value_error};
+use crate::convert::{runtime_error, value_error, warn_renamed};
 use crate::options::{load, option_kind, HighLevelEnv, Loaded};
 
 /// The planner of `file` with overrides, as `wisemove evaluate --mcts-*` does: any
@@ -361,8 +361,12 @@ pub fn train_low<'py>(
             params,
             config: match config_json {
                 None => runs::option_ddpg_config(kind),
-                Some(t) => runs::option_ddpg_config_with(kind, t)
-                    .map_err(|e| value_error(format!("DDPG config: {e}")))?,
+                Some(t) => {
+                    let (config, renamed) = runs::option_ddpg_config_with(kind, t)
+                        .map_err(|e| value_error(format!("DDPG config: {e}")))?;
+                    warn_renamed("DDPG config", &renamed)?;
+                    config
+                }
             },
             selection: Selection {
                 validations,
@@ -421,8 +425,12 @@ pub fn train_high<'py>(
             seed,
             config: match config_json {
                 None => runs::high_dqn_config(),
-                Some(t) => runs::high_dqn_config_with(t)
-                    .map_err(|e| value_error(format!("DQN config: {e}")))?,
+                Some(t) => {
+                    let (config, renamed) = runs::high_dqn_config_with(t)
+                        .map_err(|e| value_error(format!("DQN config: {e}")))?;
+                    warn_renamed("DQN config", &renamed)?;
+                    config
+                }
             },
         };
         run.config.validate().map_err(value_error)?;

@@ -18,7 +18,7 @@ use wisemove_experiments::runs::{
 };
 use wisemove_rl::DdpgConfig;
 
-use crate::convert::{runtime_error, value_error};
+use crate::convert::{runtime_error, value_error, warn_renamed};
 use crate::options::option_kind;
 
 /// The seed derived from `seed` and a place `parts` (splitmix64 folded over
@@ -60,7 +60,12 @@ pub fn ddpg_config_json(config_json: Option<&str>, option: Option<&str>) -> PyRe
     };
     let config = match config_json {
         None => base,
-        Some(t) => config_over(&base, t).map_err(|e| value_error(format!("ddpg: {e}")))?,
+        Some(t) => {
+            let (config, renamed) =
+                config_over(&base, t).map_err(|e| value_error(format!("ddpg: {e}")))?;
+            warn_renamed("ddpg", &renamed)?;
+            config
+        }
     };
     config.validate().map_err(value_error)?;
     serde_json::to_string(&config).map_err(runtime_error)
@@ -101,7 +106,10 @@ pub fn table2_trial(
     let config = match config_json {
         None => option_ddpg_config(kind),
         Some(t) => {
-            option_ddpg_config_with(kind, t).map_err(|e| value_error(format!("ddpg: {e}")))?
+            let (config, renamed) =
+                option_ddpg_config_with(kind, t).map_err(|e| value_error(format!("ddpg: {e}")))?;
+            warn_renamed("ddpg", &renamed)?;
+            config
         }
     };
     config.validate().map_err(value_error)?;

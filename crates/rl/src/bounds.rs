@@ -118,7 +118,7 @@ pub fn check_ddpg(
             params,
             batch_size: c.batch_size,
             per_sample: (widths + (2 * obs_dim + act_dim) as f64) * ACTIVATION_COPIES,
-            buffer_capacity: c.buffer_capacity,
+            buffer_size: c.buffer_size,
             per_transition: (2 * obs_dim + act_dim + 2) as f64,
         },
         budget,
@@ -146,7 +146,7 @@ pub fn check_dqn(
             params: mlp_params(obs_dim, &c.hidden, actions),
             batch_size: c.batch_size,
             per_sample: (widths + (2 * obs_dim + actions) as f64) * ACTIVATION_COPIES,
-            buffer_capacity: c.buffer_capacity,
+            buffer_size: c.buffer_size,
             per_transition: (2 * obs_dim + 4) as f64,
         },
         budget,
@@ -161,7 +161,7 @@ struct Sizes<'a> {
     batch_size: usize,
     /// Values per minibatch sample, all copies.
     per_sample: f64,
-    buffer_capacity: usize,
+    buffer_size: usize,
     /// Values per stored transition.
     per_transition: f64,
 }
@@ -170,7 +170,7 @@ fn sizes(prefix: &str, s: Sizes<'_>, budget: u64) -> Result<(), TrainError> {
     let name = |f: &str| format!("{prefix}.{f}");
     let networks = s.params * PARAM_COPIES * F32;
     let batch = s.batch_size as f64 * s.per_sample * F32;
-    let replay = s.buffer_capacity as f64 * s.per_transition * F32;
+    let replay = s.buffer_size as f64 * s.per_transition * F32;
     let config = |e: String| TrainError::Config(e);
     check_memory(
         &name("hidden"),
@@ -187,23 +187,23 @@ fn sizes(prefix: &str, s: Sizes<'_>, budget: u64) -> Result<(), TrainError> {
     )
     .map_err(config)?;
     check_memory(
-        &name("buffer_capacity"),
-        &s.buffer_capacity.to_string(),
+        &name("buffer_size"),
+        &s.buffer_size.to_string(),
         replay,
         budget,
     )
     .map_err(config)?;
     check_memory(
-        &format!("{prefix} (hidden, batch_size and buffer_capacity together)"),
+        &format!("{prefix} (hidden, batch_size and buffer_size together)"),
         "the configuration",
         networks + batch + replay,
         budget,
     )
     .map_err(config)?;
-    if s.batch_size > s.buffer_capacity {
+    if s.batch_size > s.buffer_size {
         return Err(TrainError::Config(format!(
-            "{prefix}.batch_size: {} is larger than buffer_capacity {}: no minibatch could ever be drawn",
-            s.batch_size, s.buffer_capacity
+            "{prefix}.batch_size: {} is larger than buffer_size {}: no minibatch could ever be drawn",
+            s.batch_size, s.buffer_size
         )));
     }
     Ok(())
@@ -242,12 +242,9 @@ mod tests {
             (r#"{"gradient_steps": 0}"#, "ddpg.gradient_steps"),
             (r#"{"hidden": [100000, 100000]}"#, "ddpg.hidden"),
             (r#"{"batch_size": 1000000000}"#, "ddpg.batch_size"),
+            (r#"{"buffer_size": 10000000000}"#, "ddpg.buffer_size"),
             (
-                r#"{"buffer_capacity": 10000000000}"#,
-                "ddpg.buffer_capacity",
-            ),
-            (
-                r#"{"batch_size": 200, "buffer_capacity": 100}"#,
+                r#"{"batch_size": 200, "buffer_size": 100}"#,
                 "ddpg.batch_size",
             ),
         ] {

@@ -47,10 +47,14 @@ pub struct DdpgConfig {
     pub tau: f32,
     /// Minibatch size. Default 64.
     pub batch_size: usize,
-    /// Replay buffer capacity \[transitions\]. Default 100,000.
-    pub buffer_capacity: usize,
+    /// Replay buffer capacity \[transitions\]. Default 100,000. (Formerly
+    /// `buffer_capacity`, still read.)
+    #[serde(alias = "buffer_capacity")]
+    pub buffer_size: usize,
     /// Steps of uniformly random actions before learning starts. Default 1,000.
-    pub warmup_steps: usize,
+    /// (Formerly `warmup_steps`, still read.)
+    #[serde(alias = "warmup_steps")]
+    pub learning_starts: usize,
     /// Gradient steps per environment step once learning. Default 1.
     pub gradient_steps: usize,
     /// Exploration noise in the normalised action space. Default Gaussian σ = 0.1.
@@ -96,8 +100,8 @@ impl Default for DdpgConfig {
             gamma: 0.99,
             tau: 0.005,
             batch_size: 64,
-            buffer_capacity: 100_000,
-            warmup_steps: 1_000,
+            buffer_size: 100_000,
+            learning_starts: 1_000,
             gradient_steps: 1,
             noise: NoiseConfig::default(),
             final_layer_init: Some(3e-3),
@@ -125,8 +129,8 @@ impl DdpgConfig {
         if self.batch_size == 0 {
             return bad("batch_size", "must be positive");
         }
-        if self.buffer_capacity == 0 {
-            return bad("buffer_capacity", "must be positive");
+        if self.buffer_size == 0 {
+            return bad("buffer_size", "must be positive");
         }
         if self.actor_adam.lr <= 0.0 || self.critic_adam.lr <= 0.0 {
             return bad("actor_adam.lr / critic_adam.lr", "must be positive");
@@ -303,7 +307,7 @@ impl Ddpg {
             actor_opt: Adam::new(actor.params().len(), config.actor_adam),
             critic_opt: Adam::new(critic.params().len(), config.critic_adam),
             twin,
-            replay: ReplayBuffer::new(config.buffer_capacity, obs_dim, act_dim),
+            replay: ReplayBuffer::new(config.buffer_size, obs_dim, act_dim),
             noise: Noise::new(config.noise, act_dim),
             batch: Batch::default(),
             work: Work {
@@ -510,7 +514,7 @@ impl Ddpg {
             // the twin steps with the first critic, so it shares its count
             tw.opt.import("adam.critic2", tc, ckpt, dir)?;
         }
-        agent.replay = r.take_replay(agent.config.buffer_capacity, (obs_dim, act_dim))?;
+        agent.replay = r.take_replay(agent.config.buffer_size, (obs_dim, act_dim))?;
         agent.noise = r.state.noise;
         let mut run = r.state.run;
         run.restore_history(dir)?;
@@ -551,7 +555,7 @@ impl<E: ContinuousEnv + ?Sized> OffPolicy for DdpgOn<'_, E> {
         // Act: uniformly random during warm-up, then μ(s) plus noise, clipped.
         let mut a = std::mem::take(&mut agent.work.action);
         a.clear();
-        if step < agent.config.warmup_steps {
+        if step < agent.config.learning_starts {
             a.extend((0..agent.act_dim).map(|_| rng.random_range(-1.0f32..=1.0)));
         } else {
             a.extend_from_slice(agent.actor.forward(obs, 1, &mut agent.work.act_tape));
@@ -586,11 +590,11 @@ impl<E: ContinuousEnv + ?Sized> OffPolicy for DdpgOn<'_, E> {
         rng: &mut ChaCha8Rng,
     ) -> Result<Option<Losses>, TrainError> {
         let agent = &mut *self.0;
-        if step < agent.config.warmup_steps || agent.replay.is_empty() {
+        if step < agent.config.learning_starts || agent.replay.is_empty() {
             return Ok(None);
         }
         let c = &agent.config;
-        let span = (c.warmup_steps, total);
+        let span = (c.learning_starts, total);
         let end = |lr: f32| c.lr_end_fraction.map(|f| f * lr);
         agent.actor_opt.config.lr =
             offpolicy::linear_schedule(c.actor_adam.lr, end(c.actor_adam.lr), step, span);
@@ -927,7 +931,7 @@ mod tests {
     fn learning_rates_decay_linearly_to_the_end_fraction() {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let config = DdpgConfig {
-            warmup_steps: 100,
+            learning_starts: 100,
             batch_size: 4,
             lr_end_fraction: Some(0.1),
             ..DdpgConfig::default()

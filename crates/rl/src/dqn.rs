@@ -68,23 +68,31 @@ pub struct DqnConfig {
     pub n_step: usize,
     /// Minibatch size. Default 64.
     pub batch_size: usize,
-    /// Replay buffer capacity \[transitions\]. Default 50,000.
-    pub buffer_capacity: usize,
+    /// Replay buffer capacity \[transitions\]. Default 50,000. (Formerly
+    /// `buffer_capacity`, still read.)
+    #[serde(alias = "buffer_capacity")]
+    pub buffer_size: usize,
     /// Steps before learning starts (acting ε-greedily meanwhile). Default 1,000.
     pub learning_starts: usize,
-    /// Learn every this many environment steps. Default 1.
-    pub train_every: usize,
+    /// Learn every this many environment steps. Default 1. (Formerly
+    /// `train_every`, still read.)
+    #[serde(alias = "train_every")]
+    pub train_freq: usize,
     /// Gradient steps each time it learns. Default 1.
     pub gradient_steps: usize,
     /// Update the target network every this many environment steps. Default 1.
-    pub target_update_every: usize,
+    /// (Formerly `target_update_every`, still read.)
+    #[serde(alias = "target_update_every")]
+    pub target_update_interval: usize,
     /// Target update rate: 1 copies the online network, less is a soft (Polyak)
     /// update. Default 0.005.
     pub tau: f32,
-    /// ε at step 0. Default 1.0.
-    pub epsilon_start: f32,
-    /// ε after the decay. Default 0.02.
-    pub epsilon_end: f32,
+    /// ε at step 0. Default 1.0. (Formerly `epsilon_start`, still read.)
+    #[serde(alias = "epsilon_start")]
+    pub exploration_initial_eps: f32,
+    /// ε after the decay. Default 0.02. (Formerly `epsilon_end`, still read.)
+    #[serde(alias = "epsilon_end")]
+    pub exploration_final_eps: f32,
     /// Steps over which ε falls linearly from start to end. Default 10,000.
     pub epsilon_decay_steps: usize,
     /// Double DQN target (online argmax, target value); `false` for the plain max of
@@ -107,14 +115,14 @@ impl Default for DqnConfig {
             gamma: 0.99,
             n_step: 6,
             batch_size: 64,
-            buffer_capacity: 50_000,
+            buffer_size: 50_000,
             learning_starts: 1_000,
-            train_every: 1,
+            train_freq: 1,
             gradient_steps: 1,
-            target_update_every: 1,
+            target_update_interval: 1,
             tau: 0.005,
-            epsilon_start: 1.0,
-            epsilon_end: 0.02,
+            exploration_initial_eps: 1.0,
+            exploration_final_eps: 0.02,
             epsilon_decay_steps: 10_000,
             double: true,
             huber: true,
@@ -137,17 +145,22 @@ impl DqnConfig {
         }
         for (f, v) in [
             ("batch_size", self.batch_size),
-            ("buffer_capacity", self.buffer_capacity),
-            ("train_every", self.train_every),
-            ("target_update_every", self.target_update_every),
+            ("buffer_size", self.buffer_size),
+            ("train_freq", self.train_freq),
+            ("target_update_interval", self.target_update_interval),
             ("n_step", self.n_step),
         ] {
             if v == 0 {
                 return bad(f, "must be positive");
             }
         }
-        if !(0.0..=1.0).contains(&self.epsilon_start) || !(0.0..=1.0).contains(&self.epsilon_end) {
-            return bad("epsilon_start / epsilon_end", "must be in [0, 1]");
+        if !(0.0..=1.0).contains(&self.exploration_initial_eps)
+            || !(0.0..=1.0).contains(&self.exploration_final_eps)
+        {
+            return bad(
+                "exploration_initial_eps / exploration_final_eps",
+                "must be in [0, 1]",
+            );
         }
         if self.adam.lr <= 0.0 {
             return bad("adam.lr", "must be positive");
@@ -161,10 +174,11 @@ impl DqnConfig {
     /// ε at environment step `step` (linear decay, then constant).
     pub fn epsilon(&self, step: usize) -> f32 {
         if step >= self.epsilon_decay_steps {
-            self.epsilon_end
+            self.exploration_final_eps
         } else {
             let f = step as f32 / self.epsilon_decay_steps as f32;
-            self.epsilon_start + f * (self.epsilon_end - self.epsilon_start)
+            self.exploration_initial_eps
+                + f * (self.exploration_final_eps - self.exploration_initial_eps)
         }
     }
 }
@@ -255,7 +269,7 @@ impl Dqn {
         Ok(Self {
             q_target: q.clone(),
             opt: Adam::new(q.params().len(), config.adam),
-            replay: ReplayBuffer::new(config.buffer_capacity, obs_dim, 1),
+            replay: ReplayBuffer::new(config.buffer_size, obs_dim, 1),
             batch: Batch::default(),
             work: Work {
                 grads: vec![0.0; q.params().len()],
@@ -379,7 +393,7 @@ impl Dqn {
         agent.q.import("q", ckpt, dir)?;
         agent.q_target.import("q_target", ckpt, dir)?;
         agent.opt.import("adam.q", r.state.adam_t, ckpt, dir)?;
-        agent.replay = r.take_replay(agent.config.buffer_capacity, (obs_dim, 1))?;
+        agent.replay = r.take_replay(agent.config.buffer_size, (obs_dim, 1))?;
         let mut run = r.state.run;
         run.restore_history(dir)?;
         Ok((agent, run))
@@ -452,13 +466,13 @@ impl<E: DiscreteEnv + ?Sized> OffPolicy for DqnOn<'_, E> {
         agent.opt.config.lr =
             offpolicy::linear_schedule(c.adam.lr, c.lr_end, step, (c.learning_starts, total));
         let mut last = None;
-        if step % agent.config.train_every == 0 {
+        if step % agent.config.train_freq == 0 {
             for _ in 0..agent.config.gradient_steps {
                 last = Some(agent.update(rng)?);
             }
         }
         // Target update.
-        if step % agent.config.target_update_every == 0 {
+        if step % agent.config.target_update_interval == 0 {
             agent.q_target.soft_update_from(&agent.q, agent.config.tau);
         }
         Ok(last)
@@ -543,8 +557,8 @@ mod tests {
     #[test]
     fn epsilon_decays_linearly() {
         let c = DqnConfig {
-            epsilon_start: 1.0,
-            epsilon_end: 0.1,
+            exploration_initial_eps: 1.0,
+            exploration_final_eps: 0.1,
             epsilon_decay_steps: 100,
             ..Default::default()
         };

@@ -12,7 +12,9 @@
 //!   [`replay`]: the replay buffer; [`noise`]: exploration noise.
 //! - [`ddpg`], [`dqn`]: the algorithms; [`offpolicy`]: their shared training loop,
 //!   [`TrainSettings`] and the [`Progress`] observer.
-//! - [`bounds`]: hyperparameter ranges and sizes bounded by the machine's memory.
+//! - [`bounds`]: hyperparameter ranges and sizes bounded by the machine's memory;
+//!   [`renamed`]: the settings' former names (Stable-Baselines3's vocabulary now),
+//!   still read, reported to the caller.
 //! - [`checkpoint`]: atomic checkpoints and resumption; [`metrics`]: a run's
 //!   episode records as CSV and JSON; [`greedy`]: a trained agent's greedy
 //!   (noise-free) evaluation.
@@ -29,6 +31,7 @@ pub mod metrics;
 pub mod nn;
 pub mod noise;
 pub mod offpolicy;
+pub mod renamed;
 pub mod replay;
 pub mod sanity;
 

@@ -14,8 +14,8 @@ fn small_ddpg() -> DdpgConfig {
     DdpgConfig {
         hidden: vec![16, 16],
         batch_size: 16,
-        warmup_steps: 150,
-        buffer_capacity: 700,
+        learning_starts: 150,
+        buffer_size: 700,
         ..Default::default()
     }
 }
@@ -25,7 +25,7 @@ fn small_dqn() -> DqnConfig {
         hidden: vec![16],
         batch_size: 16,
         learning_starts: 100,
-        buffer_capacity: 500,
+        buffer_size: 500,
         epsilon_decay_steps: 500,
         ..Default::default()
     }

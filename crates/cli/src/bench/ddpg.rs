@@ -24,7 +24,7 @@ pub fn measure() -> anyhow::Result<Rates> {
         hidden: vec![64, 64],
         batch_size: 64,
         gradient_steps: 1,
-        warmup_steps: WARMUP,
+        learning_starts: WARMUP,
         ..DdpgConfig::default()
     };
     let opts = TrainSettings {

@@ -20,9 +20,9 @@ pub fn measure() -> anyhow::Result<Rates> {
     let config = DqnConfig {
         hidden: vec![64, 64],
         batch_size: 64,
-        train_every: 1,
+        train_freq: 1,
         gradient_steps: 1,
-        target_update_every: 1,
+        target_update_interval: 1,
         learning_starts: WARMUP,
         ..DqnConfig::default()
     };

@@ -18,6 +18,7 @@ use crate::error::TrainError;
 use crate::greedy::{evaluate_ddpg, evaluate_dqn, EvalSummary};
 use crate::metrics::Metrics;
 use crate::offpolicy::{Progress, RunEnd, TrainSettings};
+use crate::renamed::{self, Renamed};
 
 /// A sanity task.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -79,11 +80,21 @@ impl SanityConfig {
         }
     }
     /// Parse the task's algorithm config from JSON (unknown fields are errors that
-    /// name the field; missing fields take their defaults).
-    pub fn from_json(task: SanityTask, json: &str) -> Result<Self, serde_json::Error> {
+    /// name the field; missing fields take their defaults), with the former names
+    /// it used ([`crate::renamed`]).
+    pub fn from_json(
+        task: SanityTask,
+        json: &str,
+    ) -> Result<(Self, Vec<Renamed>), serde_json::Error> {
         Ok(match task {
-            SanityTask::Pendulum => SanityConfig::Ddpg(serde_json::from_str(json)?),
-            SanityTask::Cartpole => SanityConfig::Dqn(serde_json::from_str(json)?),
+            SanityTask::Pendulum => {
+                let (c, renamed) = renamed::from_json(json)?;
+                (SanityConfig::Ddpg(c), renamed)
+            }
+            SanityTask::Cartpole => {
+                let (c, renamed) = renamed::from_json(json)?;
+                (SanityConfig::Dqn(c), renamed)
+            }
         })
     }
 }
