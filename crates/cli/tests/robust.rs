@@ -3,46 +3,12 @@
 //! paths checked first, nothing left behind by a failed or interrupted command,
 //! resumption that refuses contradicting flags.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::path::Path;
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn wisemove(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_wisemove"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn ok(o: &Output) -> String {
-    assert!(o.status.success(), "{}", stderr(o));
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-/// Exit 2, nothing on stdout, no panic; the message.
-fn refused(o: &Output) -> String {
-    let e = stderr(o);
-    assert_eq!(o.status.code(), Some(2), "{e}");
-    assert!(
-        o.stdout.is_empty(),
-        "stdout: {}",
-        String::from_utf8_lossy(&o.stdout)
-    );
-    assert!(!e.contains("panicked"), "{e}");
-    e
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn programmed() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../configs/programmed.json")
-}
+mod common;
+use common::{ok, programmed, refused, s, stderr, wisemove};
 
 fn files_in(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(dir)
@@ -54,7 +20,7 @@ fn files_in(dir: &Path) -> Vec<String> {
 }
 
 const TINY_DDPG: &str =
-    r#"{"hidden": [16, 16], "batch_size": 16, "warmup_steps": 100, "buffer_capacity": 2000}"#;
+    r#"{"hidden": [16, 16], "batch_size": 16, "learning_starts": 100, "buffer_size": 2000}"#;
 
 // ---------------------------------------------------------------- progress
 
@@ -244,10 +210,7 @@ fn sizes_the_machine_cannot_hold_are_refused_naming_the_field() {
     for (config, field) in [
         (r#"{"hidden": [100000, 100000]}"#, "ddpg.hidden"),
         (r#"{"batch_size": 1000000000}"#, "ddpg.batch_size"),
-        (
-            r#"{"buffer_capacity": 100000000000}"#,
-            "ddpg.buffer_capacity",
-        ),
+        (r#"{"buffer_size": 100000000000}"#, "ddpg.buffer_size"),
         (
             r#"{"noise": {"kind": "gaussian", "sigma": -1}}"#,
             "ddpg.noise.sigma",
@@ -308,7 +271,11 @@ fn sizes_the_machine_cannot_hold_are_refused_naming_the_field() {
 fn a_partial_adam_object_takes_the_defaults() {
     let tmp = tempfile::tempdir().unwrap();
     let c = tmp.path().join("c.json");
-    std::fs::write(&c, r#"{"actor_adam": {"lr": 0.002}, "warmup_steps": 50}"#).unwrap();
+    std::fs::write(
+        &c,
+        r#"{"actor_adam": {"lr": 0.002}, "learning_starts": 50}"#,
+    )
+    .unwrap();
     ok(&wisemove(&[
         "train",
         "sanity",
@@ -521,7 +488,7 @@ fn non_finite_weights_are_refused_at_load_naming_file_and_entry() {
     let dqn = tmp.path().join("dqn.json");
     std::fs::write(
         &dqn,
-        r#"{"hidden": [16], "batch_size": 16, "learning_starts": 20, "buffer_capacity": 500}"#,
+        r#"{"hidden": [16], "batch_size": 16, "learning_starts": 20, "buffer_size": 500}"#,
     )
     .unwrap();
     let high = tmp.path().join("high");

@@ -1,33 +1,18 @@
 //! `wisemove spec check` and `train low --spec`: the options specification from the
 //! command line.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
 
-fn wisemove(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_wisemove"))
-        .args(args)
-        .output()
-        .expect("run wisemove")
-}
+use common::{ok, refused, repo_file, wisemove};
 
 fn shipped() -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../configs/options.json")
-        .display()
-        .to_string()
+    repo_file("configs/options.json").display().to_string()
 }
 
-/// Bad input: exit code 2, nothing on stdout, a message on stderr with every needle.
+/// Bad input: refused (exit code 2, nothing on stdout), with every needle in the
+/// message.
 fn assert_bad(args: &[&str], needles: &[&str]) {
-    let out = wisemove(args);
-    assert_eq!(out.status.code(), Some(2), "{args:?}");
-    assert!(
-        out.stdout.is_empty(),
-        "{args:?}: stdout {:?}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = refused(&wisemove(args));
     for n in needles {
         assert!(err.contains(n), "{args:?}: stderr lacks {n:?}: {err}");
     }
@@ -35,13 +20,7 @@ fn assert_bad(args: &[&str], needles: &[&str]) {
 
 #[test]
 fn the_shipped_spec_checks_and_prints_every_options_formulas() {
-    let out = wisemove(&["spec", "check", &shipped()]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
+    let text = ok(&wisemove(&["spec", "check", &shipped()]));
     for needle in [
         "KeepLane",
         "ChangeLane",
