@@ -209,7 +209,7 @@ pub enum SpecError {
         /// The formula as written.
         formula: String,
         /// The verifier's error.
-        source: VerifierError,
+        source: Box<VerifierError>,
     },
     /// A field that must be a state formula uses a temporal operator.
     #[error(
@@ -270,19 +270,22 @@ impl SpecError {
     /// The message for a person: like `Display`, but a formula that does not parse
     /// is shown with a caret line under the error.
     pub fn render(&self) -> String {
-        match self {
-            SpecError::Formula {
-                path,
-                field,
-                formula,
-                source: VerifierError::Parse(e),
-            } => format!(
-                "options spec {}: {field}: formula does not parse:\n{}",
-                path.display(),
-                e.render(formula)
-            ),
-            other => other.to_string(),
+        if let SpecError::Formula {
+            path,
+            field,
+            formula,
+            source,
+        } = self
+        {
+            if let VerifierError::Parse(e) = source.as_ref() {
+                return format!(
+                    "options spec {}: {field}: formula does not parse:\n{}",
+                    path.display(),
+                    e.render(formula)
+                );
+            }
         }
+        self.to_string()
     }
 }
 
@@ -391,7 +394,7 @@ impl OptionsSpec {
         OptionsSpec::from_json(&value.to_string(), path)
     }
 
-    /// Checks every formula, name and reward (what [`OptionsSpec::compile`] would
+    /// Checks every formula, name and reward (what [`crate::OptionLibrary::with_spec`] would
     /// refuse), naming the field.
     pub fn check(&self, path: &Path) -> Result<(), SpecError> {
         for kind in OptionKind::ALL {
@@ -501,7 +504,7 @@ fn compile_formula(formula: &str, field: &str, path: &Path) -> Result<Monitor, S
         path: path.to_path_buf(),
         field: field.to_string(),
         formula: formula.to_string(),
-        source,
+        source: Box::new(source),
     })
 }
 
