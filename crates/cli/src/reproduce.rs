@@ -13,6 +13,7 @@ use anyhow::bail;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use wisemove_experiments::evaluate::{BatchStats, MeanStd};
 use wisemove_experiments::reproduce::{
+    ablation::{run_ablation, AblationPlan},
     run_table2, run_table3, Phase, Resources, StageProgress, Table2Plan, Table3Plan,
     PAPER_TABLE2_WITH, PAPER_TABLE2_WITHOUT, PAPER_TABLE3_WITHOUT_MCTS, PAPER_TABLE3_WITH_MCTS,
 };
@@ -32,6 +33,41 @@ enum Table {
     Table2(Table2Args),
     /// Table 3: learned options and high level, evaluated without and with MCTS.
     Table3(Table3Args),
+    /// One option trained with all its additional properties, each one removed in
+    /// turn, and none (verdict profile): success and each property's violations.
+    Ablation(AblationArgs),
+}
+
+/// Arguments of `wisemove reproduce ablation`.
+#[derive(clap::Args)]
+struct AblationArgs {
+    /// The option (KeepLane, Stop, Wait, Follow, ChangeLane).
+    #[arg(long, value_name = "NAME")]
+    option: String,
+    /// Tiny budgets (1 trial, 300 steps, 5 episodes) unless given explicitly.
+    #[arg(long)]
+    quick: bool,
+    /// Independently trained policies per variant (default 3).
+    #[arg(long)]
+    trials: Option<usize>,
+    /// Training steps per policy (default 100000).
+    #[arg(long)]
+    steps: Option<usize>,
+    /// Option episodes per evaluation (default 100).
+    #[arg(long)]
+    episodes: Option<u64>,
+    /// Parallel stages (one thread each); the results do not depend on it.
+    #[arg(long, default_value_t = 1)]
+    jobs: usize,
+    /// Seed of the protocol (the trial seeds are Table 2's "with" seeds of it).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Checkpoint interval of each training run [environment steps].
+    #[arg(long, default_value_t = 10_000)]
+    checkpoint_every: usize,
+    /// Output directory (new, empty, or one of an earlier run to resume).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
 }
 
 /// Arguments of `wisemove reproduce table2`.
@@ -254,7 +290,79 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     match args.table {
         Table::Table2(a) => table2(a),
         Table::Table3(a) => table3(a),
+        Table::Ablation(a) => ablation(a),
     }
+}
+
+fn ablation(a: AblationArgs) -> anyhow::Result<()> {
+    at_least_one("trials", a.trials.map(|v| v as u64))?;
+    at_least_one("steps", a.steps.map(|v| v as u64))?;
+    at_least_one("episodes", a.episodes)?;
+    at_least_one("jobs", Some(a.jobs as u64))?;
+    at_least_one("checkpoint-every", Some(a.checkpoint_every as u64))?;
+    let kind = OptionKind::from_name(&a.option)?;
+    let d = AblationPlan::default();
+    let plan = AblationPlan {
+        option: kind.name().into(),
+        trials: a.trials.unwrap_or(if a.quick { 1 } else { d.trials }),
+        steps: a.steps.unwrap_or(if a.quick { 300 } else { d.steps }),
+        episodes: a.episodes.unwrap_or(if a.quick { 5 } else { d.episodes }),
+        seed: a.seed,
+    };
+    let exec = Resources {
+        jobs: a.jobs,
+        checkpoint_every_low: a.checkpoint_every,
+        ..Resources::default()
+    };
+    let reporter = Reporter::new();
+    let r = run_ablation(&a.out, &plan, &exec, &|p| reporter.event(p))?;
+    let (trained, cached) = reporter.finish();
+    println!(
+        "Ablation of {}'s additional LTL ({} profile): % success and % of episodes violating each \
+         property (monitored in every variant), mean (std) over {} trials of {} option episodes \
+         (seeds {} to {}), {} training steps each",
+        r.option,
+        r.profile,
+        r.trials,
+        r.episodes,
+        r.seed,
+        r.seed.wrapping_add(r.episodes - 1),
+        r.steps
+    );
+    let props: Vec<&String> = r
+        .variants
+        .first()
+        .map(|v| v.violations.keys().collect())
+        .unwrap_or_default();
+    let width = r
+        .variants
+        .iter()
+        .map(|v| v.name.len())
+        .max()
+        .unwrap_or(7)
+        .max(7);
+    let mut header = format!("{:<width$} {:>14}", "variant", "success");
+    for p in &props {
+        header.push_str(&format!(" {p:>24}"));
+    }
+    println!("{header}");
+    for v in &r.variants {
+        let mut line = format!(
+            "{:<width$} {:>14}",
+            v.name,
+            cell((v.success.mean, v.success.std))
+        );
+        for p in &props {
+            let m = &v.violations[*p];
+            line.push_str(&format!(" {:>24}", cell((m.mean, m.std))));
+        }
+        println!("{line}");
+    }
+    println!(
+        "wall time {:.1} s ({trained} stages run, {cached} already done)",
+        r.wall_seconds
+    );
+    Ok(())
 }
 
 fn table2(a: Table2Args) -> anyhow::Result<()> {

@@ -284,3 +284,80 @@ fn bad_input_names_the_flag_and_prints_nothing() {
         "not empty",
     );
 }
+
+#[test]
+fn an_ablation_trains_each_variant_and_scores_every_property_in_each() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("abl");
+    let text = ok(&wisemove(&[
+        "reproduce",
+        "ablation",
+        "--option",
+        "Stop",
+        "--quick",
+        "--out",
+        s(&out),
+    ]));
+    assert!(
+        text.contains("Ablation of Stop's additional LTL (verdict profile)"),
+        "{text}"
+    );
+    let doc = json(&out.join("ablation.json"));
+    let names: Vec<&str> = doc["variants"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "all",
+            "without keep_distance",
+            "without stay_in_lane",
+            "without stay_out_of_intersection",
+            "none"
+        ]
+    );
+    for v in doc["variants"].as_array().unwrap() {
+        // every property is monitored in every variant, removed or not
+        let props: Vec<&String> = v["violations"].as_object().unwrap().keys().collect();
+        assert_eq!(props.len(), 3, "{v}");
+    }
+    // the variant's run trained without the removed property, under the verdict profile
+    let run = json(&out.join("ablation/Stop/without-keep_distance/trial-0/run.json"));
+    assert_eq!(run["profile"], "verdict");
+    let trained: Vec<&str> = run["spec"]["options"]["Stop"]["additional"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(trained, ["stay_in_lane", "stay_out_of_intersection"]);
+    // a second run resumes everything
+    let again = ok(&wisemove(&[
+        "reproduce",
+        "ablation",
+        "--option",
+        "Stop",
+        "--quick",
+        "--out",
+        s(&out),
+    ]));
+    assert!(again.contains("(0 stages run, 5 already done)"), "{again}");
+    // an unknown option is refused before any folder is made
+    let bad = tmp.path().join("bad");
+    fails(
+        &wisemove(&[
+            "reproduce",
+            "ablation",
+            "--option",
+            "Stopp",
+            "--quick",
+            "--out",
+            s(&bad),
+        ]),
+        "unknown option `Stopp`",
+    );
+    assert!(!bad.exists());
+}

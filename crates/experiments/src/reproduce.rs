@@ -34,6 +34,8 @@
 //! 0..999). Independent stages run on `jobs` threads, one per training run; no
 //! result depends on `jobs`.
 
+pub mod ablation;
+
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 

@@ -1,0 +1,276 @@
+//! `reproduce ablation`: the per-property analysis the paper left for future work.
+//! For one option, its policy is trained with all its additional properties, with
+//! each one removed in turn, and with none, under the `verdict` profile (so a
+//! property acts on the learner only through its verdict), the same trial seeds
+//! for every variant (a paired comparison). Every trial is evaluated with the
+//! option's whole, shipped specification monitored ([`OptionLibrary::scoring`]),
+//! so each property's violation rate is measured in every variant, removed or not.
+//!
+//! Directory: `DIR/ablation-plan.json`, one `train low` run per trial under
+//! `DIR/ablation/<Option>/<variant>/trial-<t>/` (with its `evaluation.json`), and
+//! `DIR/ablation.json`.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use wisemove_options::{
+    Hierarchy, HierarchyConfig, OptionKind, OptionLibrary, OptionsSpec, Profile,
+};
+
+use super::{
+    low_stage, plan_error, pool, prepare_dir, read_json, report, table2_trial_seed, Cell, Phase,
+    ProgressFn, ReproduceError, Resources, EVALUATION_FILE,
+};
+use crate::evaluate::{evaluate_option_with, EvalPlan, OptionReport};
+use crate::runs::{option_ddpg_config, write_json, LowRun, Selection, HIERARCHY_FILE};
+
+/// The settings of an ablation run (`DIR/ablation-plan.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AblationPlan {
+    /// The option, by name.
+    pub option: String,
+    /// Independently trained policies per variant. Default 3.
+    pub trials: usize,
+    /// Training steps per policy. Default 100,000.
+    pub steps: usize,
+    /// Option episodes per evaluation. Default 100.
+    pub episodes: u64,
+    /// Seed of the protocol (the trial seeds are Table 2's "with" seeds of it).
+    pub seed: u64,
+}
+
+impl Default for AblationPlan {
+    fn default() -> Self {
+        AblationPlan {
+            option: "KeepLane".into(),
+            trials: 3,
+            steps: 100_000,
+            episodes: 100,
+            seed: 0,
+        }
+    }
+}
+
+/// Mean (std) over a variant's trials of a percentage.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MeanStdPct {
+    /// Mean, %.
+    pub mean: f64,
+    /// Population standard deviation, %.
+    pub std: f64,
+}
+
+/// One variant of the ablation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AblationVariant {
+    /// `all`, `without <property>` or `none`.
+    pub name: String,
+    /// The additional properties the variant trained with.
+    pub trained_with: Vec<String>,
+    /// Success over the trials.
+    pub success: Cell,
+    /// Per property of the shipped spec, the episodes in which it was violated.
+    pub violations: BTreeMap<String, MeanStdPct>,
+}
+
+/// The result of an ablation (`DIR/ablation.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Ablation {
+    /// The option.
+    pub option: String,
+    /// The variants, `all` first, `none` last.
+    pub variants: Vec<AblationVariant>,
+    /// Trials per variant.
+    pub trials: usize,
+    /// Training steps per policy.
+    pub steps: usize,
+    /// Option episodes per evaluation.
+    pub episodes: u64,
+    /// Seed of the protocol.
+    pub seed: u64,
+    /// Always `verdict`.
+    pub profile: Profile,
+    /// Wall time of this invocation \[s\].
+    pub wall_seconds: f64,
+}
+
+/// Runs the ablation of `plan` in `dir`, skipping the trials already done.
+pub fn run_ablation(
+    dir: &Path,
+    plan: &AblationPlan,
+    exec: &Resources,
+    progress: ProgressFn<'_>,
+) -> Result<Ablation, ReproduceError> {
+    let start = Instant::now();
+    let kind =
+        OptionKind::from_name(&plan.option).map_err(|e| plan_error("option", &format!(": {e}")))?;
+    for (flag, v) in [
+        ("trials", plan.trials as u64),
+        ("steps", plan.steps as u64),
+        ("episodes", plan.episodes),
+    ] {
+        if v == 0 {
+            return Err(plan_error(flag, "must be at least 1"));
+        }
+    }
+    let full = OptionsSpec::standard().clone();
+    let names: Vec<String> = full
+        .options
+        .get(kind)
+        .additional
+        .iter()
+        .map(|p| p.name.clone())
+        .collect();
+    let mut variants: Vec<(String, Vec<String>)> = vec![("all".into(), names.clone())];
+    for n in &names {
+        variants.push((
+            format!("without {n}"),
+            names.iter().filter(|m| *m != n).cloned().collect(),
+        ));
+    }
+    variants.push(("none".into(), Vec::new()));
+    let pool = pool(exec.jobs)?;
+    prepare_dir(dir, "ablation", plan)?;
+    let stages: Vec<(usize, usize)> = (0..variants.len())
+        .flat_map(|v| (0..plan.trials).map(move |t| (v, t)))
+        .collect();
+    report(progress, "ablation", Phase::Planned, 0, stages.len() as u64);
+    let reports: Vec<OptionReport> = pool.install(|| {
+        stages
+            .par_iter()
+            .with_max_len(1)
+            .map(|&(v, t)| {
+                let (variant, kept) = &variants[v];
+                let mut spec = full.clone();
+                spec.options
+                    .get_mut(kind)
+                    .additional
+                    .retain(|p| kept.contains(&p.name));
+                let slug = variant.replace(' ', "-");
+                let stage = format!("ablation/{kind}/{slug}/trial-{t}");
+                let run = LowRun {
+                    option: kind.name().into(),
+                    steps: plan.steps,
+                    additional_ltl: true,
+                    seed: table2_trial_seed(plan.seed, kind, true, t),
+                    scenario: None,
+                    params: None,
+                    spec: Some(spec),
+                    profile: Profile::Verdict,
+                    config: option_ddpg_config(kind),
+                    selection: Selection {
+                        validations: 0,
+                        ..Selection::default()
+                    },
+                };
+                trial(
+                    &dir.join(&stage),
+                    &stage,
+                    &run,
+                    kind,
+                    &full,
+                    plan,
+                    exec,
+                    progress,
+                )
+            })
+            .collect::<Result<Vec<_>, _>>()
+    })?;
+    let variants = variants
+        .iter()
+        .enumerate()
+        .map(|(v, (name, kept))| {
+            let rs = &reports[v * plan.trials..(v + 1) * plan.trials];
+            let violations = names
+                .iter()
+                .map(|n| {
+                    let vals: Vec<f64> = rs
+                        .iter()
+                        .map(|r| r.additional_ltl_violations.get(n).copied().unwrap_or(0.0))
+                        .collect();
+                    let c = Cell::of(vals);
+                    (
+                        n.clone(),
+                        MeanStdPct {
+                            mean: c.mean,
+                            std: c.std,
+                        },
+                    )
+                })
+                .collect();
+            AblationVariant {
+                name: name.clone(),
+                trained_with: kept.clone(),
+                success: Cell::of(rs.iter().map(|r| r.success).collect()),
+                violations,
+            }
+        })
+        .collect();
+    let result = Ablation {
+        option: kind.name().into(),
+        variants,
+        trials: plan.trials,
+        steps: plan.steps,
+        episodes: plan.episodes,
+        seed: plan.seed,
+        profile: Profile::Verdict,
+        wall_seconds: start.elapsed().as_secs_f64(),
+    };
+    write_json(&dir.join("ablation.json"), &result)?;
+    Ok(result)
+}
+
+/// Trains (unless done) and evaluates (unless done) one trial, scored with the
+/// whole spec `full` monitored.
+#[allow(clippy::too_many_arguments)]
+fn trial(
+    dir: &Path,
+    stage: &str,
+    run: &LowRun,
+    kind: OptionKind,
+    full: &OptionsSpec,
+    plan: &AblationPlan,
+    exec: &Resources,
+    progress: ProgressFn<'_>,
+) -> Result<OptionReport, ReproduceError> {
+    let eval_path = dir.join(EVALUATION_FILE);
+    if eval_path.is_file() {
+        report(progress, stage, Phase::Cached, 1, 1);
+        return read_json(&eval_path);
+    }
+    low_stage(dir, stage, run, exec, progress)?;
+    let config = HierarchyConfig::load(&dir.join(HIERARCHY_FILE))?;
+    let scenario = config.scenario().map_err(|why| ReproduceError::Read {
+        path: dir.join(HIERARCHY_FILE),
+        why,
+    })?;
+    let hierarchy = Hierarchy::build(&config)?;
+    let policy = hierarchy.low[kind.index()]
+        .as_deref()
+        .ok_or_else(|| ReproduceError::Read {
+            path: dir.join(HIERARCHY_FILE),
+            why: format!("option {kind} is not in it"),
+        })?;
+    // every variant scored against the whole shipped spec
+    let library = OptionLibrary::with_spec(full.clone(), config.params.clone(), true)
+        .map_err(|e| ReproduceError::Plan(format!("spec: {e}")))?;
+    let episodes = plan.episodes;
+    let tick = |done: u64| {
+        if done % 10 == 0 || done == episodes {
+            report(progress, stage, Phase::Evaluate, done, episodes);
+        }
+    };
+    let r = evaluate_option_with(
+        kind,
+        policy,
+        &scenario,
+        &library,
+        &EvalPlan::new(episodes, plan.seed, 1),
+        &tick,
+    )?;
+    write_json(&eval_path, &r)?;
+    Ok(r)
+}
