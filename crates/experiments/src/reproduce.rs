@@ -45,7 +45,8 @@ use serde::{Deserialize, Serialize, Serializer};
 use wisemove_options::config::{HighLevelEntry, OptionEntry};
 use wisemove_options::Profile;
 use wisemove_options::{
-    ConfigError, Hierarchy, HierarchyConfig, HierarchyError, OptionKind, PlannerConfig, PolicyRef,
+    ConfigError, Hierarchy, HierarchyConfig, HierarchyError, OptionKind, OptionLibrary,
+    OptionsSpec, PlannerConfig, PolicyRef,
 };
 use wisemove_worlds::render::{draw_text, text_width, Frame, Rgb};
 
@@ -1015,23 +1016,40 @@ pub fn run_table2_trial(
     checkpoint_every: usize,
     progress: ProgressFn<'_>,
 ) -> Result<TrialScore, ReproduceError> {
-    let eval_path = dir.join(EVALUATION_FILE);
-    let score = |r: &OptionReport| TrialScore {
-        success: r.success,
-        additional_ltl_violation: r.additional_ltl_violation,
-    };
-    if eval_path.is_file() {
-        report(progress, stage, Phase::Cached, 1, 1);
-        let r: OptionReport = read_json(&eval_path)?;
-        return Ok(score(&r));
-    }
-    let kind =
-        OptionKind::from_name(&run.option).map_err(|e| plan_error("options", &format!(": {e}")))?;
     let exec = Resources {
         checkpoint_every_low: checkpoint_every,
         ..Resources::default()
     };
-    low_stage(dir, stage, run, &exec, progress)?;
+    let r = train_and_evaluate(dir, stage, run, episodes, eval_seed, None, &exec, progress)?;
+    Ok(TrialScore {
+        success: r.success,
+        additional_ltl_violation: r.additional_ltl_violation,
+    })
+}
+
+/// Trains `run` in `dir` unless done, then evaluates its policy on `episodes`
+/// option episodes from `eval_seed` unless `dir` holds its `evaluation.json`,
+/// writing the episodes' records first. Scored with the run's own spec, or with
+/// `scoring` (the ablation scores every variant against the whole shipped spec).
+#[allow(clippy::too_many_arguments)]
+fn train_and_evaluate(
+    dir: &Path,
+    stage: &str,
+    run: &LowRun,
+    episodes: u64,
+    eval_seed: u64,
+    scoring: Option<&OptionsSpec>,
+    exec: &Resources,
+    progress: ProgressFn<'_>,
+) -> Result<OptionReport, ReproduceError> {
+    let eval_path = dir.join(EVALUATION_FILE);
+    if eval_path.is_file() {
+        report(progress, stage, Phase::Cached, 1, 1);
+        return read_json(&eval_path);
+    }
+    let kind =
+        OptionKind::from_name(&run.option).map_err(|e| plan_error("options", &format!(": {e}")))?;
+    low_stage(dir, stage, run, exec, progress)?;
     let config = HierarchyConfig::load(&dir.join(HIERARCHY_FILE))?;
     let scenario = config.scenario().map_err(|why| ReproduceError::Read {
         path: dir.join(HIERARCHY_FILE),
@@ -1045,7 +1063,11 @@ pub fn run_table2_trial(
             path: dir.join(HIERARCHY_FILE),
             why: format!("option {kind} is not in it"),
         })?;
-    let eval_plan = EvalPlan::new(episodes, eval_seed, 1);
+    let library = match scoring {
+        None => hierarchy.library.clone(),
+        Some(spec) => OptionLibrary::with_spec(spec.clone(), config.params.clone(), true)
+            .map_err(|e| ReproduceError::Plan(format!("spec: {e}")))?,
+    };
     let tick = |done: u64| {
         if done % 10 == 0 || done == episodes {
             report(progress, stage, Phase::Evaluate, done, episodes);
@@ -1055,14 +1077,14 @@ pub fn run_table2_trial(
         kind,
         policy,
         &scenario,
-        &hierarchy.library,
-        &eval_plan,
+        &library,
+        &EvalPlan::new(episodes, eval_seed, 1),
         &tick,
     )?;
     // the records first: the report marks the stage done
     write_records(&dir.join(EPISODES_FILE), &e.episodes)?;
     write_json(&eval_path, &e.report)?;
-    Ok(score(&e.report))
+    Ok(e.report)
 }
 
 /// A Table 2 cell from its trials' success values (%), in trial order: mean and

@@ -7,7 +7,8 @@
 //! so each property's violation rate is measured in every variant, removed or not.
 //!
 //! Directory: `DIR/ablation-plan.json`, one `train low` run per trial under
-//! `DIR/ablation/<Option>/<variant>/trial-<t>/` (with its `evaluation.json`), and
+//! `DIR/ablation/<Option>/<variant>/trial-<t>/` (with its `evaluation.json` and
+//! `episodes.jsonl`), and
 //! `DIR/ablation.json`.
 
 use std::collections::BTreeMap;
@@ -16,16 +17,14 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use wisemove_options::{
-    Hierarchy, HierarchyConfig, OptionKind, OptionLibrary, OptionsSpec, Profile,
-};
+use wisemove_options::{OptionKind, OptionsSpec, Profile};
 
 use super::{
-    low_stage, plan_error, pool, prepare_dir, read_json, report, table2_trial_seed, Cell, Phase,
-    ProgressFn, ReproduceError, Resources, EVALUATION_FILE,
+    plan_error, pool, prepare_dir, report, table2_trial_seed, train_and_evaluate, Cell, Phase,
+    ProgressFn, ReproduceError, Resources,
 };
-use crate::evaluate::{evaluate_option_with, EvalPlan, OptionReport};
-use crate::runs::{option_ddpg_config, write_json, LowRun, Selection, HIERARCHY_FILE};
+use crate::evaluate::OptionReport;
+use crate::runs::{option_ddpg_config, write_json, LowRun, Selection};
 
 /// The settings of an ablation run (`DIR/ablation-plan.json`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -166,13 +165,13 @@ pub fn run_ablation(
                         ..Selection::default()
                     },
                 };
-                trial(
+                train_and_evaluate(
                     &dir.join(&stage),
                     &stage,
                     &run,
-                    kind,
-                    &full,
-                    plan,
+                    plan.episodes,
+                    plan.seed,
+                    Some(&full),
                     exec,
                     progress,
                 )
@@ -221,56 +220,4 @@ pub fn run_ablation(
     };
     write_json(&dir.join("ablation.json"), &result)?;
     Ok(result)
-}
-
-/// Trains (unless done) and evaluates (unless done) one trial, scored with the
-/// whole spec `full` monitored.
-#[allow(clippy::too_many_arguments)]
-fn trial(
-    dir: &Path,
-    stage: &str,
-    run: &LowRun,
-    kind: OptionKind,
-    full: &OptionsSpec,
-    plan: &AblationPlan,
-    exec: &Resources,
-    progress: ProgressFn<'_>,
-) -> Result<OptionReport, ReproduceError> {
-    let eval_path = dir.join(EVALUATION_FILE);
-    if eval_path.is_file() {
-        report(progress, stage, Phase::Cached, 1, 1);
-        return read_json(&eval_path);
-    }
-    low_stage(dir, stage, run, exec, progress)?;
-    let config = HierarchyConfig::load(&dir.join(HIERARCHY_FILE))?;
-    let scenario = config.scenario().map_err(|why| ReproduceError::Read {
-        path: dir.join(HIERARCHY_FILE),
-        why,
-    })?;
-    let hierarchy = Hierarchy::build(&config)?;
-    let policy = hierarchy.low[kind.index()]
-        .as_deref()
-        .ok_or_else(|| ReproduceError::Read {
-            path: dir.join(HIERARCHY_FILE),
-            why: format!("option {kind} is not in it"),
-        })?;
-    // every variant scored against the whole shipped spec
-    let library = OptionLibrary::with_spec(full.clone(), config.params.clone(), true)
-        .map_err(|e| ReproduceError::Plan(format!("spec: {e}")))?;
-    let episodes = plan.episodes;
-    let tick = |done: u64| {
-        if done % 10 == 0 || done == episodes {
-            report(progress, stage, Phase::Evaluate, done, episodes);
-        }
-    };
-    let r = evaluate_option_with(
-        kind,
-        policy,
-        &scenario,
-        &library,
-        &EvalPlan::new(episodes, plan.seed, 1),
-        &tick,
-    )?;
-    write_json(&eval_path, &r)?;
-    Ok(r)
 }
