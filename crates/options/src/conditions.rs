@@ -18,7 +18,7 @@ use wisemove_worlds::{ap_registry, World};
 use crate::kind::{OptionKind, OptionMask, OPTION_COUNT};
 use crate::params::OptionParams;
 pub use crate::spec::ADDITIONAL_GROUP;
-use crate::spec::{OptionsSpec, Profile, SpecError, StateCondition};
+use crate::spec::{compile_formula, OptionsSpec, Profile, SpecError, StateCondition};
 
 /// The compiled conditions of one option.
 #[derive(Clone)]
@@ -75,11 +75,13 @@ impl OptionLibrary {
         additional_ltl: bool,
     ) -> Result<OptionLibrary, LibraryError> {
         params.validate()?;
+        // each formula compiled once: the conditions here, the additional
+        // properties by their property set (names and rewards checked first)
         let path = Path::new("options spec");
-        spec.check(path)?;
         let mut defs = Vec::with_capacity(OPTION_COUNT);
         for kind in OptionKind::ALL {
             let c = spec.compile_option(kind, path)?;
+            spec.check_additional(kind, path)?;
             let specs: Vec<PropertySpec> = spec
                 .options
                 .get(kind)
@@ -95,8 +97,14 @@ impl OptionLibrary {
                     enabled: additional_ltl,
                 })
                 .collect();
-            let additional = PropertySet::new(ap_registry(), &specs)
-                .expect("the spec's properties were checked");
+            let additional = PropertySet::new(ap_registry(), &specs).map_err(|_| {
+                // name the field: compile the offending formula alone for its error
+                let bad = specs.iter().enumerate().find_map(|(i, p)| {
+                    let field = format!("options.{kind}.additional[{i}].formula");
+                    compile_formula(&p.formula, &field, path).err()
+                });
+                bad.expect("names and rewards were checked, so a formula failed")
+            })?;
             defs.push(OptionDef {
                 kind,
                 precondition: c.precondition,

@@ -400,6 +400,10 @@ impl OptionsSpec {
         for kind in OptionKind::ALL {
             self.compile_option(kind, path)?;
             self.check_additional(kind, path)?;
+            for (i, p) in self.options.get(kind).additional.iter().enumerate() {
+                let field = format!("options.{kind}.additional[{i}].formula");
+                compile_formula(&p.formula, &field, path)?;
+            }
         }
         Ok(())
     }
@@ -436,7 +440,9 @@ impl OptionsSpec {
         })
     }
 
-    fn check_additional(&self, kind: OptionKind, path: &Path) -> Result<(), SpecError> {
+    /// Checks `kind`'s additional properties' count, names and rewards (not their
+    /// formulas, which the option library compiles once into its property set).
+    pub(crate) fn check_additional(&self, kind: OptionKind, path: &Path) -> Result<(), SpecError> {
         let props = &self.options.get(kind).additional;
         let field = format!("options.{kind}.additional");
         if props.len() > wisemove_verifier::MAX_PROPERTIES {
@@ -469,7 +475,6 @@ impl OptionsSpec {
                     value: r,
                 });
             }
-            compile_formula(&p.formula, &format!("{at}.formula"), path)?;
         }
         Ok(())
     }
@@ -499,7 +504,11 @@ impl OptionsSpec {
     }
 }
 
-fn compile_formula(formula: &str, field: &str, path: &Path) -> Result<Monitor, SpecError> {
+pub(crate) fn compile_formula(
+    formula: &str,
+    field: &str,
+    path: &Path,
+) -> Result<Monitor, SpecError> {
     Monitor::compile(formula, ap_registry()).map_err(|source| SpecError::Formula {
         path: path.to_path_buf(),
         field: field.to_string(),

@@ -140,3 +140,23 @@ fn the_verdict_profile_pays_verdicts_alone_and_the_shaped_one_adds_the_shaping()
         "{shaped:?}"
     );
 }
+
+#[test]
+fn a_library_refuses_an_edited_spec_naming_the_field() {
+    let mut spec = OptionsSpec::standard().clone();
+    spec.options.Wait.additional[2].formula = "G(target_lan)".into();
+    let e = OptionLibrary::with_spec(spec, OptionParams::default(), true)
+        .err()
+        .expect("an unknown AP is refused");
+    let text = e.to_string();
+    assert!(
+        text.contains("options.Wait.additional[2].formula"),
+        "{text}"
+    );
+    let mut spec = OptionsSpec::standard().clone();
+    spec.options.Stop.additional[1].name = "keep_distance".into();
+    let e = OptionLibrary::with_spec(spec, OptionParams::default(), true)
+        .err()
+        .expect("a duplicate name is refused");
+    assert!(e.to_string().contains("used twice"), "{e}");
+}
