@@ -3,7 +3,7 @@
 //! each one removed in turn, and with none, under the `verdict` profile (so a
 //! property acts on the learner only through its verdict), the same trial seeds
 //! for every variant (a paired comparison). Every trial is evaluated with the
-//! option's whole, shipped specification monitored ([`OptionLibrary::scoring`]),
+//! option's whole, shipped specification monitored ([`wisemove_options::OptionLibrary::scoring`]),
 //! so each property's violation rate is measured in every variant, removed or not.
 //!
 //! Directory: `DIR/ablation-plan.json`, one `train low` run per trial under
