@@ -182,14 +182,9 @@ impl RunningOption {
     }
 
     /// The additional properties violated since the start (bit i: property i of
-    /// the option's set, named by [`RunningOption::property_name`]).
+    /// the option's set, in spec order; `OptionEnv::property_names` names them).
     pub fn violated(&self) -> u64 {
         self.violated
-    }
-
-    /// The name of the option's additional property `i`.
-    pub fn property_name(&self, i: usize) -> &str {
-        self.additional.name(i)
     }
 
     /// Applies `action` to the world and decides the termination (see the module
