@@ -268,7 +268,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         hierarchy,
         scenario,
     } = load_hierarchy(path)?;
-    let planner = args.planner.planner(&config.planner, path)?;
+    let planning = args.planner.planning(&config, hierarchy.options(), path)?;
     let ticker = Ticker::new(
         format!("evaluate {}", path.display()),
         "episodes",
@@ -276,14 +276,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         None,
     );
     let tick = |_done: u64| ticker.inc();
-    let evaluation = evaluate_hierarchy_records(&hierarchy, &scenario, &plan, &planner, &tick)?;
+    let evaluation = evaluate_hierarchy_records(&hierarchy, &scenario, &plan, &planning, &tick)?;
     ticker.clear();
     let (r, records) = (&evaluation.report, &evaluation.episodes);
     failures.write_records(records)?;
     let target = ReplayTarget {
         hierarchy: &hierarchy,
         scenario: &scenario,
-        planner: &planner,
+        planning: &planning,
         command: format!(
             "wisemove episode --hierarchy {}{}",
             path.display(),
@@ -291,7 +291,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ),
     };
     let rendered = failures.render(&target, records)?;
-    let planned = match &planner {
+    let mut planned = match &planning.planner {
         wisemove_options::PlannerConfig::None => String::new(),
         wisemove_options::PlannerConfig::Mcts(m) if m.iterations == 0 => {
             " with MCTS at 0 iterations (no search: the high-level policy's choices)".into()
@@ -301,6 +301,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             m.iterations, m.max_depth, m.exploration
         ),
     };
+    if let wisemove_options::ShieldConfig::Option(s) = &planning.shield {
+        planned.push_str(&format!(
+            ", shielded ({} copies, {} steps, veto above {} unsafe, fallback {})",
+            s.copies, s.horizon_steps, s.max_unsafe_fraction, s.fallback
+        ));
+    }
     writeln!(
         say,
         "{} episodes of {}{planned}, seeds {first} to {last}, mean (std) % over {}",

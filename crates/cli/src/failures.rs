@@ -13,8 +13,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use clap::ValueEnum;
 use wisemove_experiments::evaluate::{write_jsonl, EpisodeRecord, HierarchyReport};
-use wisemove_options::{run_hierarchy_episode_with, Hierarchy, PlannerConfig};
-use wisemove_planning::mcts::decider_for;
+use wisemove_options::{run_hierarchy_episode_with, Hierarchy, Planning};
+use wisemove_planning::Planner;
 use wisemove_worlds::render::{self, RenderOptions};
 use wisemove_worlds::{CollisionPlace, Scenario, World};
 
@@ -157,13 +157,13 @@ impl FailureOutputs {
         let mut world = World::new(target.scenario.clone())?;
         let mut rows = Vec::new();
         for r in &chosen {
-            let mut decider = decider_for(target.planner)?;
+            let mut decider = Planner::new(target.planning, target.hierarchy.options())?;
             let result = run_hierarchy_episode_with(
                 target.hierarchy,
                 &mut world,
                 r.seed,
                 true,
-                decider.as_mut(),
+                &mut decider,
             )?;
             if result.outcome.kind.as_str() != r.outcome || result.outcome.reason != r.reason {
                 bail!(
@@ -219,8 +219,8 @@ pub struct ReplayTarget<'a> {
     pub hierarchy: &'a Hierarchy,
     /// Its scenario.
     pub scenario: &'a Scenario,
-    /// The planner the evaluation used.
-    pub planner: &'a PlannerConfig,
+    /// The planner and shield the evaluation used.
+    pub planning: &'a Planning,
     /// The `wisemove episode` command that replays seed `{seed}` (without `--seed`).
     pub command: String,
 }

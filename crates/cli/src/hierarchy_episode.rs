@@ -9,9 +9,10 @@ use std::path::Path;
 use anyhow::Context;
 use std::io::Write;
 use wisemove_options::{
-    run_hierarchy_episode_with, Hierarchy, HierarchyConfig, PlannerConfig, PolicyRef,
+    run_hierarchy_episode_with, Hierarchy, HierarchyConfig, OptionMask, Planning, PolicyRef,
 };
-use wisemove_planning::mcts::decider_for;
+use wisemove_planning::planner::{Override, OverrideError, Overrides};
+use wisemove_planning::Planner;
 
 use wisemove_worlds::World;
 
@@ -64,9 +65,10 @@ pub fn load_hierarchy(path: &Path) -> anyhow::Result<Loaded> {
     })
 }
 
-/// Command-line overrides of a hierarchy file's planner (`wisemove evaluate` and
-/// `wisemove episode`, both with `--hierarchy`, and `wisemove demo`). A command
-/// that can run without a hierarchy refuses them there itself.
+/// Command-line overrides of a hierarchy file's planner and shield (`wisemove
+/// evaluate` and `wisemove episode`, both with `--hierarchy`, and `wisemove demo`;
+/// how they combine with the file is [`Overrides`]'s). A command that can run
+/// without a hierarchy refuses them there itself.
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct PlannerArgs {
     /// Plan with Monte Carlo tree search, K simulations per decision (overrides the
@@ -79,14 +81,33 @@ pub struct PlannerArgs {
     /// MCTS: PUCT exploration constant (default: the file's, else 1.4).
     #[arg(long, value_name = "C", allow_negative_numbers = true)]
     mcts_exploration: Option<f64>,
+    /// Run the option shield: the file's `shield` block, or the default one if it
+    /// has none (8 copies, 30 steps, any unsafe copy vetoes, fallback Stop).
+    #[arg(long, conflicts_with = "no_shield")]
+    shield: bool,
+    /// Turn off the file's shield.
+    #[arg(long)]
+    no_shield: bool,
 }
 
 impl PlannerArgs {
-    /// Whether any planner flag was given.
+    /// The overrides given.
+    fn overrides(&self) -> Overrides {
+        Overrides {
+            iterations: self.mcts_iterations,
+            depth: self.mcts_depth,
+            exploration: self.mcts_exploration,
+            shield: match (self.shield, self.no_shield) {
+                (true, _) => Some(true),
+                (_, true) => Some(false),
+                _ => None,
+            },
+        }
+    }
+
+    /// Whether any planner or shield flag was given.
     pub fn is_set(&self) -> bool {
-        self.mcts_iterations.is_some()
-            || self.mcts_depth.is_some()
-            || self.mcts_exploration.is_some()
+        self.overrides().is_set()
     }
 
     /// These overrides as command-line flags (each with a leading space; empty
@@ -102,46 +123,43 @@ impl PlannerArgs {
         if let Some(c) = self.mcts_exploration {
             text.push_str(&format!(" --mcts-exploration {c}"));
         }
+        if self.shield {
+            text.push_str(" --shield");
+        }
+        if self.no_shield {
+            text.push_str(" --no-shield");
+        }
         text
     }
 
-    /// The planner to use: the file's `planner` with these overrides. `--mcts-depth`
-    /// or `--mcts-exploration` without `--mcts-iterations` need an MCTS planner in
-    /// the file.
-    pub fn planner(&self, file: &PlannerConfig, path: &Path) -> anyhow::Result<PlannerConfig> {
-        let base = match (file, self.mcts_iterations) {
-            (PlannerConfig::Mcts(_), _) => file.clone(),
-            (PlannerConfig::None, Some(_)) => PlannerConfig::default_mcts(),
-            (PlannerConfig::None, None) => {
-                if self.mcts_depth.is_some() || self.mcts_exploration.is_some() {
-                    anyhow::bail!(
-                        "--mcts-depth/--mcts-exploration: hierarchy file {} has no MCTS planner; give --mcts-iterations K",
-                        path.display()
-                    );
+    /// The planning to use: the file's planner and shield with these overrides,
+    /// checked against the hierarchy's `options`; an error names the flag when the
+    /// value came from it, else the file.
+    pub fn planning(
+        &self,
+        config: &HierarchyConfig,
+        options: OptionMask,
+        path: &Path,
+    ) -> anyhow::Result<Planning> {
+        self.overrides()
+            .apply(&config.planning(), options)
+            .map_err(|e| match e {
+                OverrideError::Value { which, message } => {
+                    let flag = match which {
+                        Override::Iterations => "--mcts-iterations",
+                        Override::Depth => "--mcts-depth",
+                        Override::Exploration => "--mcts-exploration",
+                    };
+                    anyhow::anyhow!("{flag}: {message}")
                 }
-                return Ok(PlannerConfig::None);
-            }
-        };
-        let mut planner = base;
-        if let PlannerConfig::Mcts(m) = &mut planner {
-            m.iterations = self.mcts_iterations.unwrap_or(m.iterations);
-            m.max_depth = self.mcts_depth.unwrap_or(m.max_depth);
-            m.exploration = self.mcts_exploration.unwrap_or(m.exploration);
-        }
-        if let Err(e) = decider_for(&planner) {
-            // Blame the flag when the value came from it.
-            let flag = match e.field {
-                "iterations" if self.mcts_iterations.is_some() => Some("--mcts-iterations"),
-                "max_depth" if self.mcts_depth.is_some() => Some("--mcts-depth"),
-                "exploration" if self.mcts_exploration.is_some() => Some("--mcts-exploration"),
-                _ => None,
-            };
-            return Err(match flag {
-                Some(flag) => anyhow::anyhow!("{flag}: {}", e.message),
-                None => anyhow::Error::new(e).context(format!("planner of {}", path.display())),
-            });
-        }
-        Ok(planner)
+                OverrideError::NoMcts => anyhow::anyhow!(
+                    "--mcts-depth/--mcts-exploration: hierarchy file {} has no MCTS planner; give --mcts-iterations K",
+                    path.display()
+                ),
+                OverrideError::File(e) => {
+                    anyhow::Error::new(e).context(format!("hierarchy file {}", path.display()))
+                }
+            })
     }
 }
 
@@ -162,9 +180,10 @@ pub fn record(path: &Path, planner: &PlannerArgs, seed: u64) -> anyhow::Result<R
         hierarchy,
         scenario,
     } = load_hierarchy(path)?;
-    let mut decider = decider_for(&planner.planner(&config.planner, path)?)?;
+    let planning = planner.planning(&config, hierarchy.options(), path)?;
+    let mut decider = Planner::new(&planning, hierarchy.options())?;
     let mut world = World::new(scenario)?;
-    let result = run_hierarchy_episode_with(&hierarchy, &mut world, seed, true, decider.as_mut())?;
+    let result = run_hierarchy_episode_with(&hierarchy, &mut world, seed, true, &mut decider)?;
     let trace = result.trace.context("the episode was not recorded")?;
     anyhow::ensure!(trace.outcome.is_some(), "the episode did not end");
     Ok(Recorded {

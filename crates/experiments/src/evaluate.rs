@@ -9,9 +9,10 @@
 //! threads; each episode depends only on its seed, so `--jobs` changes nothing but
 //! the time.
 //!
-//! With a planner ([`evaluate_hierarchy_with`]), each thread has its own
-//! [`Mcts`], re-seeded at every episode from the episode's seed
-//! (see [`wisemove_planning::mcts`]), so the planner keeps that independence.
+//! With a planner or a shield ([`evaluate_hierarchy_with`]), each thread has its
+//! own [`Planner`], re-seeded at every episode from the episode's seed (see
+//! [`wisemove_planning::mcts`] and [`wisemove_planning::shield`]), so planning keeps
+//! that independence.
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -20,15 +21,14 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use wisemove_options::{
     run_hierarchy_episode_with, run_option_episode, Hierarchy, HierarchyError, LowLevelPolicy,
-    OptionEnv, OptionEnvError, OptionKind, OptionLibrary, PlannerConfig, ProgrammedLowLevel,
+    OptionEnv, OptionEnvError, OptionKind, OptionLibrary, Planning, ProgrammedLowLevel,
 };
-use wisemove_options::{Decide, HighLevelDecider};
 use wisemove_worlds::{
     Cause, CollisionPlace, InteractionStats, InteractionSummary, OutcomeKind, Scenario, World,
     WorldError,
 };
 
-use wisemove_planning::mcts::Mcts;
+use wisemove_planning::Planner;
 
 /// What to evaluate over.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -416,20 +416,20 @@ pub fn evaluate_hierarchy(
     plan: &EvalPlan,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<HierarchyReport, EvalError> {
-    evaluate_hierarchy_with(hierarchy, scenario, plan, &PlannerConfig::None, progress)
+    evaluate_hierarchy_with(hierarchy, scenario, plan, &Planning::default(), progress)
 }
 
-/// Evaluates `hierarchy` on `scenario` with `planner` choosing every option
-/// ([`PlannerConfig::None`]: the high-level policy; see
-/// [`wisemove_planning::mcts`]); `progress` as for [`evaluate_hierarchy`].
+/// Evaluates `hierarchy` on `scenario` with `planning` choosing every option (the
+/// default: the high-level policy, no shield; see [`wisemove_planning::Planner`]);
+/// `progress` as for [`evaluate_hierarchy`].
 pub fn evaluate_hierarchy_with(
     hierarchy: &Hierarchy,
     scenario: &Scenario,
     plan: &EvalPlan,
-    planner: &PlannerConfig,
+    planning: &Planning,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<HierarchyReport, EvalError> {
-    evaluate_hierarchy_records(hierarchy, scenario, plan, planner, progress).map(|e| e.report)
+    evaluate_hierarchy_records(hierarchy, scenario, plan, planning, progress).map(|e| e.report)
 }
 
 /// [`evaluate_hierarchy_with`], with every episode's [`EpisodeRecord`].
@@ -437,31 +437,23 @@ pub fn evaluate_hierarchy_records(
     hierarchy: &Hierarchy,
     scenario: &Scenario,
     plan: &EvalPlan,
-    planner: &PlannerConfig,
+    planning: &Planning,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<HierarchyEvaluation, EvalError> {
     check(plan)?;
     // checked once; each worker thread clones the planner
-    let planner = match planner {
-        PlannerConfig::None => None,
-        PlannerConfig::Mcts(params) => {
-            Some(Mcts::new(params.clone()).map_err(|e| EvalError::Plan(e.to_string()))?)
-        }
-    };
+    let planner =
+        Planner::new(planning, hierarchy.options()).map_err(|e| EvalError::Plan(e.to_string()))?;
+    let planned = planner.searches();
     let template = World::new(scenario.clone())?;
     let done = AtomicU64::new(0);
     let results: Vec<(EpisodeRecord, InteractionStats)> = map_episodes(
         plan.jobs,
         plan.episodes,
         || (template.clone(), planner.clone()),
-        |(world, mcts), k| {
+        |(world, planner), k| {
             let seed = plan.seed.wrapping_add(k);
-            let planned = mcts.is_some();
-            let decider: &mut dyn Decide = match mcts {
-                Some(m) => m,
-                None => &mut HighLevelDecider,
-            };
-            let r = run_hierarchy_episode_with(hierarchy, world, seed, false, decider).map_err(
+            let r = run_hierarchy_episode_with(hierarchy, world, seed, false, planner).map_err(
                 |source| EvalError::Hierarchy {
                     episode: k,
                     seed,
@@ -709,12 +701,12 @@ mod tests {
         let h = Hierarchy::build(&config).unwrap();
         let sc = Scenario::default();
         let plan = EvalPlan::new(30, 100, 1);
-        let a = evaluate_hierarchy_records(&h, &sc, &plan, &PlannerConfig::None, &|_| {}).unwrap();
+        let a = evaluate_hierarchy_records(&h, &sc, &plan, &Planning::default(), &|_| {}).unwrap();
         let b = evaluate_hierarchy_records(
             &h,
             &sc,
             &EvalPlan::new(30, 100, 2),
-            &PlannerConfig::None,
+            &Planning::default(),
             &|_| {},
         )
         .unwrap();

@@ -46,7 +46,7 @@ use wisemove_options::config::{HighLevelEntry, OptionEntry};
 use wisemove_options::Profile;
 use wisemove_options::{
     ConfigError, Hierarchy, HierarchyConfig, HierarchyError, OptionKind, OptionLibrary,
-    OptionsSpec, PlannerConfig, PolicyRef,
+    OptionsSpec, PlannerConfig, Planning, PolicyRef,
 };
 use wisemove_worlds::render::{draw_text, text_width, Frame, Rgb};
 
@@ -928,7 +928,13 @@ pub fn run_table3(
                 report(progress, &stage, Phase::Evaluate, done, total);
             }
         };
-        let e = evaluate_hierarchy_records(&hierarchy, &scenario, &eval_plan, &planner, &tick)?;
+        let e = evaluate_hierarchy_records(
+            &hierarchy,
+            &scenario,
+            &eval_plan,
+            &planner.clone().into(),
+            &tick,
+        )?;
         // the records first: the report marks the stage done
         write_records(&t3.join(format!("eval-{name}-episodes.jsonl")), &e.episodes)?;
         write_json(&path, &e.report)?;
@@ -960,7 +966,7 @@ pub fn run_table3(
                 &hierarchy,
                 &scenario,
                 &eval_plan,
-                &PlannerConfig::None,
+                &Planning::default(),
                 &tick,
             )?;
             write_json(&path, &r)?;

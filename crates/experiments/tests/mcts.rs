@@ -216,9 +216,9 @@ fn planned_evaluation_does_not_depend_on_jobs() {
     let mut plan = EvalPlan::new(8, 20, 1);
     plan.batch = 4;
     let sc = Scenario::default();
-    let a = evaluate_hierarchy_with(&h, &sc, &plan, &planner, &|_| {}).unwrap();
+    let a = evaluate_hierarchy_with(&h, &sc, &plan, &planner.clone().into(), &|_| {}).unwrap();
     plan.jobs = 2;
-    let b = evaluate_hierarchy_with(&h, &sc, &plan, &planner, &|_| {}).unwrap();
+    let b = evaluate_hierarchy_with(&h, &sc, &plan, &planner.clone().into(), &|_| {}).unwrap();
     assert_eq!(a, b);
     let bad = PlannerConfig::Mcts(MctsParams {
         iterations: 6,
@@ -227,7 +227,7 @@ fn planned_evaluation_does_not_depend_on_jobs() {
         gamma: 0.95,
         prior_epsilon: 0.25,
     });
-    let err = evaluate_hierarchy_with(&h, &sc, &plan, &bad, &|_| {}).unwrap_err();
+    let err = evaluate_hierarchy_with(&h, &sc, &plan, &bad.into(), &|_| {}).unwrap_err();
     assert!(err.to_string().contains("planner.max_depth"), "{err}");
 }
 

@@ -29,6 +29,9 @@
 //!   or `{"policy": {"learned": "path"}}`.
 //! - `planner` (optional, default none): `{"kind": "none"}` or
 //!   `{"kind": "mcts", "iterations": 100, "max_depth": 5, "exploration": 1.4}`.
+//! - `shield` (optional, default off): `{"kind": "none"}` or `{"kind": "option",
+//!   "copies": 8, "horizon_steps": 30, "max_unsafe_fraction": 0.0, "fallback":
+//!   "Stop"}` ([`OptionShieldParams`]; run by `wisemove-planning`'s shield).
 //! - `additional_ltl` (optional, default true): whether the options' additional LTL
 //!   terminates them.
 //! - `spec` (optional): the options specification ([`crate::spec`]), a file (path
@@ -198,8 +201,89 @@ impl Default for MctsParams {
     }
 }
 
+/// The runtime shield over options: a hierarchy file's `shield` block. Off
+/// (`{"kind": "none"}`) by default. `wisemove-planning` runs it and checks the
+/// ranges when it is built.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum ShieldConfig {
+    /// No shield: the decider's choice runs as it is.
+    #[default]
+    None,
+    /// Before an option starts, simulate each available option on re-seeded world
+    /// copies and veto those that break a traffic rule or collide too often.
+    Option(OptionShieldParams),
+}
+
+impl ShieldConfig {
+    /// The option shield with every field at its default.
+    pub fn default_option() -> ShieldConfig {
+        ShieldConfig::Option(OptionShieldParams::default())
+    }
+
+    /// Whether the shield is on.
+    pub fn is_on(&self) -> bool {
+        !matches!(self, ShieldConfig::None)
+    }
+}
+
+/// The option shield's budget and threshold: a hierarchy file's
+/// `{"kind": "option", ...}` shield, missing fields at their defaults.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OptionShieldParams {
+    /// Re-seeded world copies each candidate option is simulated on (at least 1).
+    /// Default 8.
+    pub copies: u32,
+    /// World steps simulated per copy (at least 1): the option, then, if it ends
+    /// first, the high-level policy's next options. Default 30 (3 s).
+    pub horizon_steps: u32,
+    /// An option is vetoed when more than this fraction of its copies break a
+    /// traffic rule, leave the road or collide, in \[0, 1\]. Default 0 (any
+    /// unsafe copy vetoes).
+    pub max_unsafe_fraction: f64,
+    /// The option run when every available option is vetoed, if it is available
+    /// then (it must be in the hierarchy); otherwise the least unsafe options are
+    /// left to the decider. Default `Stop`.
+    pub fallback: OptionKind,
+}
+
+impl Default for OptionShieldParams {
+    fn default() -> Self {
+        OptionShieldParams {
+            copies: 8,
+            horizon_steps: 30,
+            max_unsafe_fraction: 0.0,
+            fallback: OptionKind::Stop,
+        }
+    }
+}
+
+/// Who decides the next option: the planner and the shield over it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Planning {
+    /// The planner (none: the high-level policy).
+    pub planner: PlannerConfig,
+    /// The shield (none: off).
+    pub shield: ShieldConfig,
+}
+
+impl From<PlannerConfig> for Planning {
+    /// That planner, no shield.
+    fn from(planner: PlannerConfig) -> Planning {
+        Planning {
+            planner,
+            shield: ShieldConfig::None,
+        }
+    }
+}
+
 fn yes() -> bool {
     true
+}
+
+fn is_off(s: &ShieldConfig) -> bool {
+    !s.is_on()
 }
 
 fn is_shaped(p: &crate::spec::Profile) -> bool {
@@ -220,6 +304,9 @@ pub struct HierarchyConfig {
     /// The planner.
     #[serde(default)]
     pub planner: PlannerConfig,
+    /// The runtime shield over the planner's choices (off when absent).
+    #[serde(default, skip_serializing_if = "is_off")]
+    pub shield: ShieldConfig,
     /// Whether the additional LTL is on. Default true.
     #[serde(default = "yes")]
     pub additional_ltl: bool,
@@ -309,6 +396,7 @@ impl HierarchyConfig {
                 policy: PolicyRef::Programmed,
             },
             planner: PlannerConfig::None,
+            shield: ShieldConfig::None,
             additional_ltl: true,
             spec: None,
             profile: crate::spec::Profile::Shaped,
@@ -397,6 +485,14 @@ impl HierarchyConfig {
             None => {}
         }
         Ok(c)
+    }
+
+    /// The file's planner and shield.
+    pub fn planning(&self) -> Planning {
+        Planning {
+            planner: self.planner.clone(),
+            shield: self.shield.clone(),
+        }
     }
 
     /// The options specification (the shipped one when none is given).

@@ -56,39 +56,75 @@ pub fn execute_option(
     hierarchy: &Hierarchy,
     world: &mut World,
     kind: OptionKind,
-    mut on_step: impl FnMut(&World, Action),
+    on_step: impl FnMut(&World, Action),
 ) -> Result<OptionExecution, HierarchyError> {
+    let x_before = world.ego().x;
+    let run = run_low_level(hierarchy, world, kind, u32::MAX, on_step)?;
+    let mut exec = OptionExecution {
+        kind,
+        termination: run
+            .termination
+            .expect("an option without a step limit terminates"),
+        steps: run.steps,
+        x_before,
+        x_after: world.ego().x,
+        reward: 0.0,
+        low_level_return: run.low_level_return,
+        episode_over: world.is_over(),
+    };
+    exec.reward = high_level_reward(&exec, world, &hierarchy.library.params().high_level_rewards);
+    Ok(exec)
+}
+
+/// Runs `kind` as [`execute_option`] does, but for at most `max_steps` world steps
+/// (a shield's look-ahead): returns how the option ended, `None` when the step
+/// budget ran out first, and the steps taken.
+pub fn execute_option_for(
+    hierarchy: &Hierarchy,
+    world: &mut World,
+    kind: OptionKind,
+    max_steps: u32,
+) -> Result<(Option<Termination>, u32), HierarchyError> {
+    let run = run_low_level(hierarchy, world, kind, max_steps, |_, _| {})?;
+    Ok((run.termination, run.steps))
+}
+
+/// What [`run_low_level`] did.
+struct LowLevelRun {
+    termination: Option<Termination>,
+    steps: u32,
+    low_level_return: f64,
+}
+
+/// The one loop of an option's low-level policy: observe, act, step, until the
+/// option terminates or `max_steps` steps are taken.
+fn run_low_level(
+    hierarchy: &Hierarchy,
+    world: &mut World,
+    kind: OptionKind,
+    max_steps: u32,
+    mut on_step: impl FnMut(&World, Action),
+) -> Result<LowLevelRun, HierarchyError> {
     let low = hierarchy.low[kind.index()]
         .as_deref()
         .ok_or(NotAvailable(kind))?;
     let mut run = RunningOption::start(kind, &hierarchy.library, world)?;
-    let x_before = world.ego().x;
     let mut obs: OptionObs = [0.0; OPTION_OBS_LEN];
     let mut low_level_return = 0.0;
-    let termination = loop {
+    let mut termination = None;
+    while termination.is_none() && run.steps() < max_steps {
         observe_into(kind, world, &mut obs);
         let action = low.act(world, &obs);
         on_step(world, action);
         let step = run.step(world, action)?;
         low_level_return += step.reward;
-        if let Some(t) = step.termination {
-            break t;
-        }
-    };
-    let x_after = world.ego().x;
-    let steps = run.steps();
-    let mut exec = OptionExecution {
-        kind,
+        termination = step.termination;
+    }
+    Ok(LowLevelRun {
         termination,
-        steps,
-        x_before,
-        x_after,
-        reward: 0.0,
+        steps: run.steps(),
         low_level_return,
-        episode_over: world.is_over(),
-    };
-    exec.reward = high_level_reward(&exec, world, &hierarchy.library.params().high_level_rewards);
-    Ok(exec)
+    })
 }
 
 /// The high-level reward of an execution that left the world in `world`'s state

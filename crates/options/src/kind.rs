@@ -3,8 +3,11 @@
 use std::fmt;
 use std::str::FromStr;
 
-/// One of the five manoeuvres (options).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+/// One of the five manoeuvres (options). In JSON, its name (`"Stop"`).
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
+#[serde(try_from = "String", into = "&'static str")]
 pub enum OptionKind {
     /// Keep the lane while driving.
     KeepLane,
@@ -68,6 +71,19 @@ impl fmt::Display for OptionKind {
     }
 }
 
+impl TryFrom<String> for OptionKind {
+    type Error = UnknownOption;
+    fn try_from(s: String) -> Result<Self, Self::Error> {
+        OptionKind::from_name(&s)
+    }
+}
+
+impl From<OptionKind> for &'static str {
+    fn from(k: OptionKind) -> &'static str {
+        k.name()
+    }
+}
+
 impl FromStr for OptionKind {
     type Err = UnknownOption;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
@@ -98,6 +114,11 @@ impl OptionMask {
     /// The set with `kind` added.
     pub fn with(self, kind: OptionKind) -> OptionMask {
         OptionMask(self.0 | 1 << kind.index())
+    }
+
+    /// The set with `kind` removed.
+    pub fn without(self, kind: OptionKind) -> OptionMask {
+        OptionMask(self.0 & !(1 << kind.index()))
     }
 
     /// The options in both sets.
@@ -167,6 +188,25 @@ mod tests {
         );
         assert_eq!(OptionMask::ALL.len(), 5);
         assert!(OptionMask::NONE.is_empty());
+        assert_eq!(
+            m.without(OptionKind::Stop).iter().collect::<Vec<_>>(),
+            vec![OptionKind::Follow]
+        );
+        assert_eq!(m.without(OptionKind::Wait), m);
+    }
+
+    #[test]
+    fn an_option_is_its_name_in_json() {
+        assert_eq!(
+            serde_json::to_string(&OptionKind::ChangeLane).unwrap(),
+            "\"ChangeLane\""
+        );
+        let k: OptionKind = serde_json::from_str("\"Wait\"").unwrap();
+        assert_eq!(k, OptionKind::Wait);
+        let e = serde_json::from_str::<OptionKind>("\"Park\"")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("unknown option `Park`"), "{e}");
     }
 
     #[test]

@@ -55,8 +55,7 @@ use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use wisemove_options::hierarchy::Decide;
 use wisemove_options::{
-    execute_option, Hierarchy, HierarchyError, HighLevelDecider, MctsParams, OptionKind,
-    OptionMask, PlannerConfig, OPTION_COUNT,
+    execute_option, Hierarchy, HierarchyError, MctsParams, OptionKind, OptionMask, OPTION_COUNT,
 };
 use wisemove_worlds::trace::Decision;
 use wisemove_worlds::World;
@@ -137,6 +136,7 @@ impl SearchResult {
                 .iter()
                 .map(|k| (k.name().to_string(), self.visits[k.index()]))
                 .collect(),
+            shield: None,
         }
     }
 }
@@ -386,15 +386,6 @@ impl Decide for Mcts {
     }
 }
 
-/// The decider a hierarchy file's planner asks for: the high-level policy for
-/// `{"kind": "none"}`, [`Mcts`] otherwise.
-pub fn decider_for(planner: &PlannerConfig) -> Result<Box<dyn Decide + Send>, MctsError> {
-    Ok(match planner {
-        PlannerConfig::None => Box::new(HighLevelDecider),
-        PlannerConfig::Mcts(params) => Box::new(Mcts::new(params.clone())?),
-    })
-}
-
 /// The PUCT choice among the `available` options of `node` (see the module docs).
 fn select(node: &Node, available: OptionMask, c: f64) -> usize {
     let sqrt_n = f64::from(node.visits).sqrt();
@@ -487,7 +478,7 @@ fn mixed_prior(
 }
 
 /// The splitmix64 finaliser: decorrelates nearby seeds.
-fn splitmix64(x: u64) -> u64 {
+pub(crate) fn splitmix64(x: u64) -> u64 {
     let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);

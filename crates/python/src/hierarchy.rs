@@ -11,42 +11,49 @@ use wisemove_experiments::evaluate::{
 use wisemove_experiments::runs::{
     self, start_or_resume, HighRun, LowRun, RunError, RunSummary, Selection,
 };
-use wisemove_options::{run_hierarchy_episode_with, OptionKind, PlannerConfig};
-use wisemove_planning::mcts::decider_for;
+use wisemove_options::{
+    run_hierarchy_episode_with, Decide, HierarchyConfig, OptionKind, OptionMask, PlannerConfig,
+    Planning, ShieldConfig,
+};
+use wisemove_planning::planner::{Override, OverrideError, Overrides};
+use wisemove_planning::Planner;
 use wisemove_rl::NoProgress;
 use wisemove_worlds::World;
 
 use crate::convert::{runtime_error, value_error, warn_renamed};
 use crate::options::{load, option_kind, HighLevelEnv, Loaded};
 
-/// The planner of `file` with overrides, as `wisemove evaluate --mcts-*` does: any
-/// override on a file without MCTS starts from the default MCTS when `iterations`
-/// is given; `depth` or `exploration` alone need an MCTS planner in the file.
-fn planner(
-    file: &PlannerConfig,
+/// The planning of `config` with overrides, as `wisemove evaluate --mcts-*
+/// --shield` combines them ([`Overrides`]); an error names the keyword argument.
+fn planning(
+    config: &HierarchyConfig,
+    options: OptionMask,
     iterations: Option<u32>,
     depth: Option<u32>,
     exploration: Option<f64>,
-) -> PyResult<PlannerConfig> {
-    let mut p = match (file, iterations) {
-        (PlannerConfig::Mcts(_), _) => file.clone(),
-        (PlannerConfig::None, Some(_)) => PlannerConfig::default_mcts(),
-        (PlannerConfig::None, None) => {
-            if depth.is_some() || exploration.is_some() {
-                return Err(value_error(
-                    "mcts_depth/mcts_exploration: the hierarchy has no MCTS planner; give mcts_iterations",
-                ));
-            }
-            return Ok(PlannerConfig::None);
-        }
+) -> PyResult<Planning> {
+    let overrides = Overrides {
+        iterations,
+        depth,
+        exploration,
+        shield: None,
     };
-    if let PlannerConfig::Mcts(m) = &mut p {
-        m.iterations = iterations.unwrap_or(m.iterations);
-        m.max_depth = depth.unwrap_or(m.max_depth);
-        m.exploration = exploration.unwrap_or(m.exploration);
-    }
-    decider_for(&p).map_err(|e| value_error(format!("planner: {e}")))?;
-    Ok(p)
+    overrides
+        .apply(&config.planning(), options)
+        .map_err(|e| match e {
+            OverrideError::Value { which, message } => {
+                let name = match which {
+                    Override::Iterations => "mcts_iterations",
+                    Override::Depth => "mcts_depth",
+                    Override::Exploration => "mcts_exploration",
+                };
+                value_error(format!("{name}: {message}"))
+            }
+            OverrideError::NoMcts => value_error(
+                "mcts_depth/mcts_exploration: the hierarchy has no MCTS planner; give mcts_iterations",
+            ),
+            OverrideError::File(e) => value_error(e),
+        })
 }
 
 /// A hierarchy of options: its low-level policies (programmed or learned), its
@@ -65,10 +72,25 @@ pub struct Hierarchy {
 #[pymethods]
 impl Hierarchy {
     #[new]
-    #[pyo3(signature = (path=None))]
-    fn new(path: Option<&str>) -> PyResult<Hierarchy> {
+    #[pyo3(signature = (path=None, shield=None))]
+    fn new(path: Option<&str>, shield: Option<&Bound<'_, PyAny>>) -> PyResult<Hierarchy> {
+        let mut loaded = load(path)?;
+        if let Some(shield) = shield {
+            let config = &mut loaded.config;
+            config.shield = if let Ok(on) = shield.extract::<bool>() {
+                match (on, &config.shield) {
+                    (false, _) => ShieldConfig::None,
+                    (true, ShieldConfig::None) => ShieldConfig::default_option(),
+                    (true, s) => s.clone(),
+                }
+            } else {
+                pythonize::depythonize::<ShieldConfig>(shield)
+                    .map_err(|e| value_error(format!("shield: {e}")))?
+            };
+            Planner::new(&config.planning(), loaded.hierarchy.options()).map_err(value_error)?;
+        }
         Ok(Hierarchy {
-            loaded: load(path)?,
+            loaded,
             path: path.map(str::to_string),
         })
     }
@@ -86,8 +108,13 @@ impl Hierarchy {
         mcts_depth: Option<u32>,
         mcts_exploration: Option<f64>,
     ) -> PyResult<&'static str> {
-        let p = planner(
-            &PlannerConfig::None,
+        let base = HierarchyConfig {
+            planner: PlannerConfig::None,
+            ..self.loaded.config.clone()
+        };
+        let p = planning(
+            &base,
+            self.loaded.hierarchy.options(),
             mcts_iterations,
             mcts_depth,
             mcts_exploration,
@@ -105,7 +132,7 @@ impl Hierarchy {
         }
         let seed = world.seed() ^ u64::from(world.step_count()).rotate_left(32);
         let kind = py.detach(|| -> Result<OptionKind, String> {
-            let mut d = decider_for(&p).map_err(|e| e.to_string())?;
+            let mut d = Planner::new(&p, h.options()).map_err(|e| e.to_string())?;
             d.start_episode(seed);
             d.decide(h, world, available)
                 .map(|(k, _)| k)
@@ -129,17 +156,18 @@ impl Hierarchy {
         mcts_exploration: Option<f64>,
         trace: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let p = planner(
-            &self.loaded.config.planner,
+        let p = planning(
+            &self.loaded.config,
+            self.loaded.hierarchy.options(),
             mcts_iterations,
             mcts_depth,
             mcts_exploration,
         )?;
         let l = &self.loaded;
         let result = py.detach(|| -> Result<_, String> {
-            let mut d = decider_for(&p).map_err(|e| e.to_string())?;
+            let mut d = Planner::new(&p, l.hierarchy.options()).map_err(|e| e.to_string())?;
             let mut world = World::new(l.scenario.clone()).map_err(|e| e.to_string())?;
-            let r = run_hierarchy_episode_with(&l.hierarchy, &mut world, seed, trace, d.as_mut())
+            let r = run_hierarchy_episode_with(&l.hierarchy, &mut world, seed, trace, &mut d)
                 .map_err(|e| e.to_string())?;
             let text = match &r.trace {
                 Some(t) => {
@@ -193,8 +221,9 @@ impl Hierarchy {
         if let Some(out) = &episodes_out {
             check_output_file(out, "episodes_out")?;
         }
-        let p = planner(
-            &self.loaded.config.planner,
+        let p = planning(
+            &self.loaded.config,
+            self.loaded.hierarchy.options(),
             mcts_iterations,
             mcts_depth,
             mcts_exploration,

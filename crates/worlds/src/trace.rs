@@ -86,13 +86,29 @@ pub struct Action {
     pub psi_dot: f64,
 }
 
-/// One MCTS decision, recorded on the step where it was taken.
+/// One planner decision (MCTS, or a shield's veto), recorded on the step where it
+/// was taken.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Decision {
     /// The option chosen.
     pub chosen: String,
-    /// Root visit count per option.
+    /// Root visit count per option (empty when no search ran).
     pub visits: BTreeMap<String, u32>,
+    /// What the shield did, when one ran and vetoed an option.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shield: Option<ShieldRecord>,
+}
+
+/// A shield's check before a decision: which options it vetoed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ShieldRecord {
+    /// The fraction of simulated copies in which each checked option broke a rule
+    /// or collided.
+    pub unsafe_fraction: BTreeMap<String, f64>,
+    /// The options vetoed.
+    pub vetoed: Vec<String>,
+    /// Whether every option was vetoed and the fallback ran.
+    pub fallback: bool,
 }
 
 /// One step: `{"step": k, "ego": ..., "action": ..., "vehicles": [...], "aps": {...}, "verdicts": {...}}`.
@@ -278,6 +294,7 @@ mod tests {
             decision: decided.then(|| Decision {
                 chosen: option.unwrap_or_default().to_owned(),
                 visits: BTreeMap::new(),
+                shield: None,
             }),
         }
     }
