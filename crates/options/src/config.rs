@@ -31,7 +31,9 @@
 //!   `{"kind": "mcts", "iterations": 100, "max_depth": 5, "exploration": 1.4}`.
 //! - `shield` (optional, default off): `{"kind": "none"}` or `{"kind": "option",
 //!   "copies": 8, "horizon_steps": 30, "max_unsafe_fraction": 0.0, "fallback":
-//!   "Stop"}` ([`OptionShieldParams`]; run by `wisemove-planning`'s shield).
+//!   "Stop", "action": {"copies": 4, "horizon_steps": 20}}` ([`OptionShieldParams`];
+//!   `action` is the per-step check [`ActionShieldParams`], `null` for none; run by
+//!   `wisemove-planning`'s shield).
 //! - `additional_ltl` (optional, default true): whether the options' additional LTL
 //!   terminates them.
 //! - `spec` (optional): the options specification ([`crate::spec`]), a file (path
@@ -246,6 +248,32 @@ pub struct OptionShieldParams {
     /// then (it must be in the hierarchy); otherwise the least unsafe options are
     /// left to the decider. Default `Stop`.
     pub fallback: OptionKind,
+    /// The per-step action check while an option runs; `null` turns it off.
+    /// Default on, with its defaults.
+    pub action: Option<ActionShieldParams>,
+}
+
+/// The action shield: before each world step of a running option, the policy's
+/// action is simulated on re-seeded copies (that action, then the option's policy)
+/// and, when more than the shield's `max_unsafe_fraction` of them break a rule or
+/// collide and braking hard in the lane is safer on the same copies, replaced by
+/// that braking.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ActionShieldParams {
+    /// Re-seeded copies per step (at least 1). Default 4.
+    pub copies: u32,
+    /// World steps simulated per copy (at least 1). Default 20 (2 s).
+    pub horizon_steps: u32,
+}
+
+impl Default for ActionShieldParams {
+    fn default() -> Self {
+        ActionShieldParams {
+            copies: 4,
+            horizon_steps: 20,
+        }
+    }
 }
 
 impl Default for OptionShieldParams {
@@ -255,6 +283,7 @@ impl Default for OptionShieldParams {
             horizon_steps: 30,
             max_unsafe_fraction: 0.0,
             fallback: OptionKind::Stop,
+            action: Some(ActionShieldParams::default()),
         }
     }
 }

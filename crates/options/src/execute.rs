@@ -58,8 +58,21 @@ pub fn execute_option(
     kind: OptionKind,
     on_step: impl FnMut(&World, Action),
 ) -> Result<OptionExecution, HierarchyError> {
+    execute_option_guarded(hierarchy, world, kind, |_, a| Ok(a), on_step)
+}
+
+/// [`execute_option`] with a `guard` that sees each action of the option's policy
+/// before it is applied and returns the action to apply instead (an action shield;
+/// `on_step` then sees the guarded action).
+pub fn execute_option_guarded(
+    hierarchy: &Hierarchy,
+    world: &mut World,
+    kind: OptionKind,
+    guard: impl FnMut(&World, Action) -> Result<Action, HierarchyError>,
+    on_step: impl FnMut(&World, Action),
+) -> Result<OptionExecution, HierarchyError> {
     let x_before = world.ego().x;
-    let run = run_low_level(hierarchy, world, kind, u32::MAX, on_step)?;
+    let run = run_low_level(hierarchy, world, kind, u32::MAX, guard, on_step)?;
     let mut exec = OptionExecution {
         kind,
         termination: run
@@ -85,7 +98,7 @@ pub fn execute_option_for(
     kind: OptionKind,
     max_steps: u32,
 ) -> Result<(Option<Termination>, u32), HierarchyError> {
-    let run = run_low_level(hierarchy, world, kind, max_steps, |_, _| {})?;
+    let run = run_low_level(hierarchy, world, kind, max_steps, |_, a| Ok(a), |_, _| {})?;
     Ok((run.termination, run.steps))
 }
 
@@ -96,13 +109,14 @@ struct LowLevelRun {
     low_level_return: f64,
 }
 
-/// The one loop of an option's low-level policy: observe, act, step, until the
-/// option terminates or `max_steps` steps are taken.
+/// The one loop of an option's low-level policy: observe, act, guard, step, until
+/// the option terminates or `max_steps` steps are taken.
 fn run_low_level(
     hierarchy: &Hierarchy,
     world: &mut World,
     kind: OptionKind,
     max_steps: u32,
+    mut guard: impl FnMut(&World, Action) -> Result<Action, HierarchyError>,
     mut on_step: impl FnMut(&World, Action),
 ) -> Result<LowLevelRun, HierarchyError> {
     let low = hierarchy.low[kind.index()]
@@ -114,7 +128,7 @@ fn run_low_level(
     let mut termination = None;
     while termination.is_none() && run.steps() < max_steps {
         observe_into(kind, world, &mut obs);
-        let action = low.act(world, &obs);
+        let action = guard(world, low.act(world, &obs))?;
         on_step(world, action);
         let step = run.step(world, action)?;
         low_level_return += step.reward;

@@ -18,7 +18,7 @@ use wisemove_worlds::{Action, ActionError, Cause, InteractionStats, Outcome, Out
 
 use crate::conditions::{LibraryError, OptionLibrary};
 use crate::config::{HierarchyConfig, PolicyRef};
-use crate::execute::execute_option;
+use crate::execute::execute_option_guarded;
 use crate::kind::{OptionKind, OptionMask, OPTION_COUNT};
 use crate::learned::{LearnedHighLevel, LearnedLowLevel};
 use crate::policy::{HighLevelPolicy, LowLevelPolicy, RandomHighLevel, RandomLowLevel};
@@ -156,6 +156,10 @@ pub struct EpisodeResult {
     /// planner's: the sum of its root visit counts, 0 where it decided without
     /// search), in order; empty for the high-level policy.
     pub simulations: Vec<u32>,
+    /// Decisions at which a shield vetoed at least one option.
+    pub shield_vetoes: u32,
+    /// World steps at which an action shield replaced the policy's action.
+    pub shield_brakes: u32,
 }
 
 /// Who chooses the next option of an episode: the high-level policy
@@ -166,6 +170,20 @@ pub trait Decide {
     /// that an episode's result depends only on its seed. The default does nothing.
     fn start_episode(&mut self, seed: u64) {
         let _ = seed;
+    }
+
+    /// Called before each world step of the running option `kind` with the action
+    /// its low-level policy chose; returns the action to apply and whether it
+    /// replaced the policy's (an action shield). The default applies the action.
+    fn guard_action(
+        &mut self,
+        hierarchy: &Hierarchy,
+        world: &World,
+        kind: OptionKind,
+        action: Action,
+    ) -> Result<(Action, bool), HierarchyError> {
+        let _ = (hierarchy, world, kind);
+        Ok((action, false))
     }
 
     /// One of the `available` options (never empty) for the world's current state,
@@ -232,6 +250,7 @@ pub fn run_hierarchy_episode_with(
     let mut terminations = Vec::new();
     let mut last = None;
     let mut simulations = Vec::new();
+    let (mut shield_vetoes, mut shield_brakes) = (0, 0);
     while !world.is_over() {
         let available = hierarchy.available(world);
         if available.is_empty() {
@@ -245,11 +264,19 @@ pub fn run_hierarchy_episode_with(
         }
         if let Some(d) = &decision {
             simulations.push(d.visits.values().sum());
+            shield_vetoes += u32::from(d.shield.is_some());
         }
         options_run += 1;
         last = Some(kind);
         let mut pending: Option<StepLine> = None;
-        let exec = execute_option(hierarchy, world, kind, |w, _| {
+        let braked = std::cell::Cell::new(false);
+        let guard = |w: &World, action: Action| {
+            let (action, replaced) = decider.guard_action(hierarchy, w, kind, action)?;
+            braked.set(replaced);
+            shield_brakes += u32::from(replaced);
+            Ok(action)
+        };
+        let exec = execute_option_guarded(hierarchy, world, kind, guard, |w, _| {
             if record {
                 if let Some(mut line) = pending.take() {
                     line.action = w.last_action();
@@ -258,6 +285,7 @@ pub fn run_hierarchy_episode_with(
                 let mut line = step_line(w, zero);
                 line.option = Some(kind.name().to_string());
                 line.decision = decision.take();
+                line.shield_brake = braked.get();
                 pending = Some(line);
             }
         })?;
@@ -294,5 +322,7 @@ pub fn run_hierarchy_episode_with(
         trace,
         interaction: *world.interaction_stats(),
         simulations,
+        shield_vetoes,
+        shield_brakes,
     })
 }

@@ -52,11 +52,13 @@ pub mod start;
 
 pub use conditions::{OptionLibrary, ADDITIONAL_GROUP};
 pub use config::{
-    ConfigError, HierarchyConfig, MctsParams, OptionShieldParams, PlannerConfig, Planning,
-    PolicyRef, ShieldConfig,
+    ActionShieldParams, ConfigError, HierarchyConfig, MctsParams, OptionShieldParams,
+    PlannerConfig, Planning, PolicyRef, ShieldConfig,
 };
 pub use env::{run_option_episode, OptionEnv, OptionEnvError, OptionEnvStep};
-pub use execute::{execute_option, execute_option_for, high_level_reward, OptionExecution};
+pub use execute::{
+    execute_option, execute_option_for, execute_option_guarded, high_level_reward, OptionExecution,
+};
 pub use hierarchy::{run_hierarchy_episode, EpisodeResult, Hierarchy, HierarchyError};
 pub use hierarchy::{run_hierarchy_episode_with, Decide, HighLevelDecider};
 pub use kind::{OptionKind, OptionMask, UnknownOption, OPTION_COUNT};

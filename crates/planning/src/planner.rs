@@ -8,7 +8,7 @@ use wisemove_options::{
     ShieldConfig,
 };
 use wisemove_worlds::trace::Decision;
-use wisemove_worlds::World;
+use wisemove_worlds::{Action, World};
 
 use crate::mcts::{Mcts, MctsError};
 use crate::shield::{OptionShield, ShieldError};
@@ -69,6 +69,19 @@ impl Decide for Planner {
         }
         if let Some(s) = &mut self.shield {
             s.seed(seed);
+        }
+    }
+
+    fn guard_action(
+        &mut self,
+        hierarchy: &Hierarchy,
+        world: &World,
+        kind: OptionKind,
+        action: Action,
+    ) -> Result<(Action, bool), HierarchyError> {
+        match &mut self.shield {
+            Some(shield) => shield.guard_action(hierarchy, world, kind, action),
+            None => Ok((action, false)),
         }
     }
 

@@ -21,20 +21,33 @@
 //! intentions are drawn afresh in each copy) and its decisions depend only on the
 //! episode's seed, whatever the thread count.
 //!
+//! The optional *action* check ([`OptionShieldParams::action`]) runs while an option
+//! does, before each world step: the option policy's action is simulated on `k`
+//! re-seeded copies for `h` steps (that action, then the option's policy again),
+//! and when more than the fraction of them are unsafe, so is braking hard in the
+//! lane (the scenario's largest braking, the programmed lane keeper's steering) on
+//! the same copies; the brake replaces the action only when it is unsafe in fewer
+//! copies (braking in the middle of the intersection is no refuge). Options do not
+//! stop to re-check themselves, so this is what catches a leader that brakes
+//! after the option started.
+//!
 //! Cost: at most `options × K × H` simulated world steps (and low-level policy
-//! calls) per decision; [`check_shield`] refuses budgets beyond
-//! [`MAX_SIMULATED_STEPS`] per option.
+//! calls) per decision, and `2 × k × h` per step with the action check;
+//! [`check_shield`] refuses budgets beyond [`MAX_SIMULATED_STEPS`] per option or
+//! step.
 
 use std::collections::BTreeMap;
 
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use wisemove_options::observation::observe_into;
 use wisemove_options::{
-    execute_option_for, Hierarchy, HierarchyError, OptionKind, OptionMask, OptionShieldParams,
-    OPTION_COUNT,
+    execute_option_for, ActionShieldParams, Hierarchy, HierarchyError, LowLevelPolicy,
+    NotAvailable, OptionKind, OptionMask, OptionObs, OptionShieldParams, ProgrammedLowLevel,
+    OPTION_COUNT, OPTION_OBS_LEN,
 };
 use wisemove_worlds::trace::ShieldRecord;
-use wisemove_worlds::{OutcomeKind, World};
+use wisemove_worlds::{Action, OutcomeKind, World};
 
 /// The most world steps the shield may simulate per candidate option and
 /// decision (`copies × horizon_steps`): about a second of one core per option.
@@ -70,6 +83,25 @@ pub fn check_shield(params: &OptionShieldParams, options: OptionMask) -> Result<
                 params.copies, params.horizon_steps
             ),
         );
+    }
+    if let Some(a) = &params.action {
+        if a.copies == 0 {
+            return bad("action.copies", "must be at least 1".into());
+        }
+        if a.horizon_steps == 0 {
+            return bad("action.horizon_steps", "must be at least 1".into());
+        }
+        let steps = u64::from(a.copies) * u64::from(a.horizon_steps);
+        if steps > MAX_SIMULATED_STEPS {
+            return bad(
+                "action.copies",
+                format!(
+                    "{} copies × {} horizon steps is {steps} simulated steps per world step, \
+                     more than the {MAX_SIMULATED_STEPS} a step may take",
+                    a.copies, a.horizon_steps
+                ),
+            );
+        }
     }
     if !(0.0..=1.0).contains(&params.max_unsafe_fraction) {
         return bad(
@@ -128,6 +160,8 @@ pub struct OptionShield {
     rng: ChaCha8Rng,
     /// The copies' seeds of the current check, reused for every option.
     seeds: Vec<u64>,
+    /// The lane keeper that steers while the action check brakes.
+    lane_keeper: Option<ProgrammedLowLevel>,
 }
 
 impl OptionShield {
@@ -140,6 +174,7 @@ impl OptionShield {
             params,
             rng: ChaCha8Rng::seed_from_u64(0),
             seeds,
+            lane_keeper: None,
         };
         shield.seed(0);
         Ok(shield)
@@ -216,6 +251,96 @@ impl OptionShield {
         })
     }
 
+    /// The action check (see the module docs): the action to apply before the
+    /// next world step of the running option `kind` and whether it replaced the
+    /// policy's `action`. Without an action check, `action` unchanged.
+    pub fn guard_action(
+        &mut self,
+        hierarchy: &Hierarchy,
+        world: &World,
+        kind: OptionKind,
+        action: Action,
+    ) -> Result<(Action, bool), HierarchyError> {
+        let Some(check) = self.params.action.clone() else {
+            return Ok((action, false));
+        };
+        self.seeds.clear();
+        for _ in 0..check.copies {
+            self.seeds.push(self.rng.next_u64());
+        }
+        let p = self.params.max_unsafe_fraction;
+        let policy_unsafe = self.action_unsafe(hierarchy, world, kind, Some(action), &check)?;
+        if policy_unsafe <= p {
+            return Ok((action, false));
+        }
+        let brake_unsafe = self.action_unsafe(hierarchy, world, kind, None, &check)?;
+        if brake_unsafe < policy_unsafe {
+            Ok((self.brake(hierarchy, world), true))
+        } else {
+            Ok((action, false))
+        }
+    }
+
+    /// Full braking in the lane: the scenario's largest braking, the programmed
+    /// lane keeper's steering.
+    fn brake(&mut self, hierarchy: &Hierarchy, world: &World) -> Action {
+        let keeper = self.lane_keeper.get_or_insert_with(|| {
+            ProgrammedLowLevel::new(
+                OptionKind::KeepLane,
+                hierarchy.library.params().programmed.clone(),
+            )
+        });
+        let mut obs: OptionObs = [0.0; OPTION_OBS_LEN];
+        observe_into(OptionKind::KeepLane, world, &mut obs);
+        Action {
+            acc: -world.scenario().vehicle.max_braking,
+            ..keeper.act(world, &obs)
+        }
+    }
+
+    /// The fraction of the check's copies that are unsafe within its horizon when
+    /// the ego applies `first` and then `kind`'s policy (`Some`), or brakes
+    /// throughout (`None`).
+    fn action_unsafe(
+        &mut self,
+        hierarchy: &Hierarchy,
+        world: &World,
+        kind: OptionKind,
+        first: Option<Action>,
+        check: &ActionShieldParams,
+    ) -> Result<f64, HierarchyError> {
+        let low = hierarchy.low[kind.index()]
+            .as_deref()
+            .ok_or(NotAvailable(kind))?;
+        let mut obs: OptionObs = [0.0; OPTION_OBS_LEN];
+        let mut unsafe_copies = 0u32;
+        for i in 0..self.seeds.len() {
+            let mut copy = world.clone();
+            copy.reseed(self.seeds[i]);
+            for t in 0..check.horizon_steps {
+                if copy.is_over() {
+                    break;
+                }
+                let action = match first {
+                    Some(a) if t == 0 => a,
+                    Some(_) => {
+                        observe_into(kind, &copy, &mut obs);
+                        low.act(&copy, &obs)
+                    }
+                    None => self.brake(hierarchy, &copy),
+                };
+                copy.step(action)?;
+            }
+            if matches!(
+                copy.outcome().map(|o| o.kind),
+                Some(OutcomeKind::Collision | OutcomeKind::Violation)
+            ) {
+                unsafe_copies += 1;
+            }
+        }
+        Ok(f64::from(unsafe_copies) / self.seeds.len() as f64)
+    }
+
     /// Runs `kind`, then the high-level policy's options, on `copy` for at most the
     /// horizon; whether no collision, rule violation or leaving the road happened.
     fn copy_is_safe(
@@ -247,5 +372,54 @@ impl OptionShield {
             copy.outcome().map(|o| o.kind),
             Some(OutcomeKind::Collision | OutcomeKind::Violation)
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn field(params: OptionShieldParams, options: OptionMask) -> &'static str {
+        check_shield(&params, options).unwrap_err().field
+    }
+
+    #[test]
+    fn every_field_is_checked_by_name() {
+        let ok = OptionShieldParams::default();
+        let all = OptionMask::ALL;
+        assert!(check_shield(&ok, all).is_ok());
+        let with = |f: fn(&mut OptionShieldParams)| {
+            let mut p = ok.clone();
+            f(&mut p);
+            p
+        };
+        assert_eq!(field(with(|p| p.copies = 0), all), "copies");
+        assert_eq!(field(with(|p| p.horizon_steps = 0), all), "horizon_steps");
+        assert_eq!(field(with(|p| p.copies = u32::MAX), all), "copies");
+        assert_eq!(
+            field(with(|p| p.max_unsafe_fraction = 1.5), all),
+            "max_unsafe_fraction"
+        );
+        assert_eq!(
+            field(with(|p| p.max_unsafe_fraction = f64::NAN), all),
+            "max_unsafe_fraction"
+        );
+        assert_eq!(field(ok.clone(), all.without(OptionKind::Stop)), "fallback");
+        let action = |copies, horizon_steps| OptionShieldParams {
+            action: Some(ActionShieldParams {
+                copies,
+                horizon_steps,
+            }),
+            ..ok.clone()
+        };
+        assert_eq!(field(action(0, 10), all), "action.copies");
+        assert_eq!(field(action(4, 0), all), "action.horizon_steps");
+        assert_eq!(field(action(u32::MAX, 2), all), "action.copies");
+        let e = check_shield(&with(|p| p.horizon_steps = 2_000_000), all).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("shield.copies: 8 copies × 2000000"),
+            "{e}"
+        );
     }
 }

@@ -132,6 +132,7 @@ pub fn step_line(world: &World, action: Action) -> StepLine {
             .collect::<BTreeMap<_, _>>(),
         option: None,
         decision: None,
+        shield_brake: false,
     }
 }
 

@@ -132,6 +132,10 @@ pub struct StepLine {
     /// The planner's decision, on steps where the planner chose an option.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub decision: Option<Decision>,
+    /// Whether an action shield replaced the option policy's action on this step
+    /// by braking in the lane (written only when true).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub shield_brake: bool,
 }
 
 /// Last line of a trace: `{"outcome": "...", "steps": N, "reason": "..."}`.
@@ -296,6 +300,7 @@ mod tests {
                 visits: BTreeMap::new(),
                 shield: None,
             }),
+            shield_brake: false,
         }
     }
 

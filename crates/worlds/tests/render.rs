@@ -69,6 +69,7 @@ fn trace() -> Trace {
                 verdicts,
                 option: Some("keep_lane".to_string()),
                 decision: None,
+                shield_brake: false,
             }
         })
         .collect();
