@@ -13,7 +13,7 @@ use anyhow::bail;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use wisemove_experiments::evaluate::{BatchStats, MeanStd};
 use wisemove_experiments::reproduce::{
-    ablation::{run_ablation, AblationPlan},
+    ablation::{run_ablation, AblationPlan, ABLATION_CHART, ABLATION_FILE},
     run_table2, run_table3, Phase, Resources, StageProgress, Table2Plan, Table3Plan,
     PAPER_TABLE2_WITH, PAPER_TABLE2_WITHOUT, PAPER_TABLE3_WITHOUT_MCTS, PAPER_TABLE3_WITH_MCTS,
 };
@@ -34,7 +34,8 @@ enum Table {
     /// Table 3: learned options and high level, evaluated without and with MCTS.
     Table3(Table3Args),
     /// One option trained with all its additional properties, each one removed in
-    /// turn, and none (verdict profile): success and each property's violations.
+    /// turn, and none (verdict profile): success and each property's violations
+    /// (DIR/ablation.json, the table, and the bar chart DIR/ablation.png).
     Ablation(AblationArgs),
 }
 
@@ -361,6 +362,11 @@ fn ablation(a: AblationArgs) -> anyhow::Result<()> {
     println!(
         "wall time {:.1} s ({trained} stages run, {cached} already done)",
         r.wall_seconds
+    );
+    eprintln!(
+        "wrote {} and {}",
+        a.out.join(ABLATION_FILE).display(),
+        a.out.join(ABLATION_CHART).display()
     );
     Ok(())
 }

@@ -6,6 +6,9 @@
 //! [`ROLLING_WINDOW`] episodes (left axis); when episodes report success (driving
 //! tasks), the green line is the rolling success rate (right axis, 0–100 %). A
 //! dashed line marks return 0 when it is in range.
+//!
+//! The ablation's chart (`ablation.png`, [`ablation_chart`]): per variant, the
+//! success and each additional property's violation rate over the trials.
 
 use image::codecs::png::PngEncoder;
 use image::{ExtendedColorType, ImageEncoder};
@@ -15,6 +18,8 @@ use std::path::Path;
 
 use wisemove_rl::checkpoint::{atomic_write, CheckpointError};
 use wisemove_rl::metrics::{EpisodeRecord, Metrics, ROLLING_WINDOW};
+
+use crate::reproduce::ablation::Ablation;
 
 /// Colour of the rolling mean return.
 pub const MEAN_COLOUR: Rgb = [20, 60, 200];
@@ -263,6 +268,253 @@ pub fn png_bytes(frame: &Frame) -> Result<Vec<u8>, image::ImageError> {
     Ok(out)
 }
 
+/// Colours of the additional properties' violation bars in the ablation chart, in
+/// the order of the option's spec (repeated past the fifth).
+pub const PROPERTY_COLOURS: [Rgb; 5] = [
+    [40, 90, 200],
+    [230, 140, 60],
+    [150, 60, 170],
+    [200, 30, 30],
+    [90, 90, 90],
+];
+
+/// The ablation as a bar chart: per variant (`all`, `without <property>` in turn,
+/// `none`) the mean success over the trials (green, upper panel, 0–100 %) and each
+/// additional property's violation rate (lower panel, its own scale), each ± one
+/// standard deviation (clipped to the axis), the means written over the bars. A
+/// property the variant did not train with is drawn hollow: it is still monitored.
+pub fn ablation_chart(ablation: &Ablation) -> Frame {
+    let variants = &ablation.variants;
+    let n = variants.len().max(1);
+    // the properties in the spec's order (that of the variant with all of them),
+    // else by name
+    let props: Vec<String> = match variants.iter().max_by_key(|v| v.trained_with.len()) {
+        Some(v) if v.trained_with.len() == v.violations.len() => v.trained_with.clone(),
+        Some(v) => v.violations.keys().cloned().collect(),
+        None => Vec::new(),
+    };
+    let group_w = 200.0;
+    let (left, right) = (80.0, 30.0);
+    let w = ((left + right + group_w * n as f64) as u32).max(960);
+    let h = 720u32;
+    let mut f = Frame::new(w, h, WHITE);
+    let glyph_h = 7.0 * SCALE as f64;
+    let (x0, x1) = (left, w as f64 - right);
+    // the panels: success above, violations below
+    let (s_top, s_bottom) = (140.0, 370.0);
+    let (v_top, v_bottom) = (430.0, 610.0);
+    let group = (x1 - x0) / n as f64;
+    let colour = |i: usize| PROPERTY_COLOURS[i % PROPERTY_COLOURS.len()];
+
+    // violations' axis: up to the largest mean + std, at least 1 %
+    let v_hi = variants
+        .iter()
+        .flat_map(|v| v.violations.values().map(|m| m.mean + m.std))
+        .fold(1.0f64, f64::max)
+        .min(100.0);
+    let step = match ticks(0.0, v_hi, 5)[..] {
+        [a, b, ..] => b - a,
+        _ => v_hi,
+    };
+    let v_hi = (v_hi / step).ceil() * step;
+    let v_ticks = ticks(0.0, v_hi, 5);
+    let s_py = |v: f64| s_bottom - v.clamp(0.0, 100.0) / 100.0 * (s_bottom - s_top);
+    let v_py = |v: f64| v_bottom - v.clamp(0.0, v_hi) / v_hi * (v_bottom - v_top);
+
+    let y_axis = |f: &mut Frame, values: &[f64], py: &dyn Fn(f64) -> f64| {
+        for &t in values {
+            let y = py(t);
+            f.draw_line((x0, y), (x1, y), 1.0, GRID);
+            let text = format!("{}%", label(t));
+            let tw = text_width(&text, SCALE) as f64;
+            draw_text(
+                f,
+                (x0 - 6.0 - tw).max(0.0) as u32,
+                (y - glyph_h / 2.0) as u32,
+                &text,
+                SCALE,
+                AXIS,
+            );
+        }
+    };
+    y_axis(&mut f, &[0.0, 25.0, 50.0, 75.0, 100.0], &s_py);
+    y_axis(&mut f, &v_ticks, &v_py);
+    for (top, bottom) in [(s_top, s_bottom), (v_top, v_bottom)] {
+        f.draw_line((x0, bottom), (x1, bottom), 1.5, AXIS);
+        f.draw_line((x0, top), (x0, bottom), 1.5, AXIS);
+    }
+    for k in 1..n {
+        let x = x0 + group * k as f64;
+        for (top, bottom) in [(s_top, s_bottom), (v_top, v_bottom)] {
+            f.draw_line((x, top), (x, bottom), 1.0, GRID);
+        }
+    }
+    let error_bar = |f: &mut Frame, mid: f64, lo: f64, hi: f64| {
+        f.draw_line((mid, lo), (mid, hi), 2.0, AXIS);
+        f.draw_line((mid - 5.0, lo), (mid + 5.0, lo), 2.0, AXIS);
+        f.draw_line((mid - 5.0, hi), (mid + 5.0, hi), 2.0, AXIS);
+    };
+    let value_text = |f: &mut Frame, mid: f64, y: f64, v: f64, scale: u32| {
+        let text = format!("{v:.1}");
+        let tw = text_width(&text, scale) as f64;
+        draw_text(
+            f,
+            (mid - tw / 2.0).max(0.0) as u32,
+            (y - 7.0 * scale as f64 - 4.0).max(0.0) as u32,
+            &text,
+            scale,
+            AXIS,
+        );
+    };
+    for (i, v) in variants.iter().enumerate() {
+        let centre = x0 + group * (i as f64 + 0.5);
+        // success
+        let bar = group * 0.34;
+        let (l, r) = (centre - bar / 2.0, centre + bar / 2.0);
+        let c = &v.success;
+        f.fill_rect(l, s_py(c.mean), r, s_bottom, SUCCESS_COLOUR);
+        let (lo, hi) = (s_py(c.mean - c.std), s_py(c.mean + c.std));
+        error_bar(&mut f, centre, lo, hi);
+        value_text(&mut f, centre, hi.min(s_py(c.mean)), c.mean, SCALE);
+        // violations, one bar per property
+        let k = props.len().max(1) as f64;
+        let bw = (group * 0.8 / k).min(44.0);
+        let start = centre - bw * k / 2.0;
+        for (j, p) in props.iter().enumerate() {
+            let Some(m) = v.violations.get(p) else {
+                continue;
+            };
+            let (l, r) = (
+                start + bw * j as f64 + 3.0,
+                start + bw * (j + 1) as f64 - 3.0,
+            );
+            let top = v_py(m.mean);
+            if v.trained_with.contains(p) {
+                f.fill_rect(l, top, r, v_bottom, colour(j));
+            } else {
+                // monitored, not trained with: an outline
+                f.fill_rect(l, top, r, v_bottom, WHITE);
+                for (a, b) in [
+                    ((l, top), (r, top)),
+                    ((l, top), (l, v_bottom)),
+                    ((r, top), (r, v_bottom)),
+                ] {
+                    f.draw_line(a, b, 2.0, colour(j));
+                }
+            }
+            let mid = (l + r) / 2.0;
+            if m.std > 0.0 {
+                error_bar(&mut f, mid, v_py(m.mean - m.std), v_py(m.mean + m.std));
+            }
+            value_text(&mut f, mid, v_py(m.mean + m.std), m.mean, 1);
+        }
+        // the variant's name: `all`, `none`, or `without` over the property
+        let lines: Vec<String> = match v.name.strip_prefix("without ") {
+            Some(p) => vec!["WITHOUT".into(), p.to_uppercase()],
+            None => vec![v.name.to_uppercase()],
+        };
+        let mut y = v_bottom + 10.0;
+        for line in &lines {
+            let scale = if text_width(line, SCALE) as f64 <= group - 8.0 {
+                SCALE
+            } else {
+                1
+            };
+            let tw = text_width(line, scale) as f64;
+            draw_text(
+                &mut f,
+                (centre - tw / 2.0).max(0.0) as u32,
+                (y + (glyph_h - 7.0 * scale as f64) / 2.0) as u32,
+                line,
+                scale,
+                AXIS,
+            );
+            y += glyph_h + 6.0;
+        }
+    }
+
+    // title, legend, panel headings, x label
+    let title = format!(
+        "ABLATION OF {}'S ADDITIONAL LTL: {} TRIAL{}, {} STEPS, {} PROFILE",
+        ablation.option,
+        ablation.trials,
+        if ablation.trials == 1 { "" } else { "S" },
+        ablation.steps,
+        ablation.profile,
+    )
+    .to_uppercase();
+    let (tscale, lines) = title_layout(&title, w, x0);
+    for (k, (tx, line)) in lines.iter().enumerate() {
+        draw_text(
+            &mut f,
+            *tx,
+            10 + k as u32 * (9 * tscale),
+            line,
+            tscale,
+            AXIS,
+        );
+    }
+    let sub = format!(
+        "BARS: MEAN OVER THE TRIALS, WHISKERS: +-1 STD; {} OPTION EPISODES PER TRIAL",
+        ablation.episodes
+    );
+    let (sscale, lines) = title_layout(&sub, w, x0);
+    for (k, (sx, line)) in lines.iter().enumerate() {
+        draw_text(&mut f, *sx, 34 + k as u32 * 9, line, sscale, AXIS);
+    }
+    // the legend, in rows of the plot's width
+    let mut entries: Vec<(String, Rgb, bool)> = vec![("SUCCESS".into(), SUCCESS_COLOUR, false)];
+    for (j, p) in props.iter().enumerate() {
+        entries.push((p.to_uppercase(), colour(j), false));
+    }
+    entries.push((
+        "HOLLOW: NOT TRAINED WITH (STILL MONITORED)".into(),
+        AXIS,
+        true,
+    ));
+    let (mut x, mut ly) = (x0, 56.0);
+    for (label, colour, hollow) in &entries {
+        let width = 20.0 + text_width(label, SCALE) as f64;
+        if x > x0 && x + width > x1 {
+            x = x0;
+            ly += glyph_h + 10.0;
+        }
+        f.fill_rect(x, ly, x + 14.0, ly + glyph_h, *colour);
+        if *hollow {
+            f.fill_rect(x + 2.0, ly + 2.0, x + 12.0, ly + glyph_h - 2.0, WHITE);
+        }
+        draw_text(&mut f, (x + 20.0) as u32, ly as u32, label, SCALE, AXIS);
+        x += width + 16.0;
+    }
+    draw_text(
+        &mut f,
+        x0 as u32,
+        (s_top - glyph_h - 12.0) as u32,
+        "SUCCESS, % OF EPISODES",
+        SCALE,
+        AXIS,
+    );
+    draw_text(
+        &mut f,
+        x0 as u32,
+        (v_top - glyph_h - 12.0) as u32,
+        "PROPERTY VIOLATED, % OF EPISODES",
+        SCALE,
+        AXIS,
+    );
+    let xlabel = "VARIANT: THE ADDITIONAL PROPERTIES TRAINED WITH";
+    let tw = text_width(xlabel, SCALE) as f64;
+    draw_text(
+        &mut f,
+        ((x0 + x1 - tw) / 2.0).max(0.0) as u32,
+        h - glyph_h as u32 - 10,
+        xlabel,
+        SCALE,
+        AXIS,
+    );
+    f
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -379,5 +631,84 @@ mod tests {
         assert!(has(&f, MEAN_COLOUR) && has(&f, SUCCESS_COLOUR));
         let empty = training_curve(&[], 400, 300);
         assert!(!has(&empty, MEAN_COLOUR));
+    }
+
+    fn ablation_fixture() -> Ablation {
+        use crate::reproduce::ablation::{AblationVariant, MeanStdPct};
+        use crate::reproduce::table2_cell;
+        let props = ["keep_moving", "keep_distance", "stay_in_lane"];
+        let mut variants = vec![("all".to_string(), props.to_vec())];
+        for p in props {
+            variants.push((
+                format!("without {p}"),
+                props.iter().copied().filter(|q| *q != p).collect(),
+            ));
+        }
+        variants.push(("none".into(), Vec::new()));
+        let variants = variants
+            .into_iter()
+            .enumerate()
+            .map(|(i, (name, kept))| AblationVariant {
+                name,
+                trained_with: kept.iter().map(|p| p.to_string()).collect(),
+                success: table2_cell(vec![60.0 + 5.0 * i as f64, 80.0, 90.0]),
+                violations: props
+                    .iter()
+                    .enumerate()
+                    .map(|(j, p)| {
+                        let mean = 2.0 + j as f64 + i as f64;
+                        (p.to_string(), MeanStdPct { mean, std: 1.0 })
+                    })
+                    .collect(),
+            })
+            .collect();
+        Ablation {
+            option: "KeepLane".into(),
+            variants,
+            trials: 3,
+            steps: 1000,
+            episodes: 10,
+            seed: 0,
+            profile: wisemove_options::Profile::Verdict,
+            wall_seconds: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_ablation_chart_is_a_png_with_every_variant_and_property() {
+        let ablation = ablation_fixture();
+        let frame = ablation_chart(&ablation);
+        let png = png_bytes(&frame).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+        let img = image::load_from_memory(&png).unwrap().to_rgb8();
+        // five variants of 200 px and the margins
+        assert_eq!(img.dimensions(), (1110, 720));
+        let count = |c: Rgb| img.pixels().filter(|p| p.0 == c).count();
+        assert!(count(SUCCESS_COLOUR) > 5 * 1000, "five success bars");
+        for (j, c) in PROPERTY_COLOURS.iter().take(3).enumerate() {
+            assert!(count(*c) > 500, "property {j}'s bars");
+        }
+        assert_eq!(count(PROPERTY_COLOURS[3]), 0, "only three properties");
+        // a removed property is drawn hollow: `without keep_moving`'s first bar has
+        // a white inside
+        // (the second variant's first bar, against the same bar filled)
+        let hollow = ablation_chart(&Ablation {
+            variants: ablation.variants[..2].to_vec(),
+            ..ablation.clone()
+        });
+        let filled = ablation_chart(&Ablation {
+            variants: vec![ablation.variants[0].clone(), ablation.variants[0].clone()],
+            ..ablation
+        });
+        let blue = |f: &Frame| {
+            f.data
+                .chunks_exact(3)
+                .filter(|p| *p == PROPERTY_COLOURS[0])
+                .count()
+        };
+        assert!(
+            blue(&hollow) * 4 < blue(&filled) * 3,
+            "the removed property is hollow"
+        );
     }
 }

@@ -758,19 +758,22 @@ pub fn run_table2(
         wall_seconds: start.elapsed().as_secs_f64(),
     };
     write_json(&dir.join("table2.json"), &table)?;
-    let png = dir.join("table2.png");
-    let bytes =
-        crate::plot::png_bytes(&table2_chart(&table)).map_err(|e| ReproduceError::Chart {
-            path: png.clone(),
-            why: e.to_string(),
-        })?;
-    wisemove_rl::checkpoint::atomic_write(&png, &bytes).map_err(|source| {
+    write_chart(&dir.join("table2.png"), &table2_chart(&table))?;
+    Ok(table)
+}
+
+/// Writes `frame` as a PNG to `path`, atomically.
+fn write_chart(path: &Path, frame: &Frame) -> Result<(), ReproduceError> {
+    let bytes = crate::plot::png_bytes(frame).map_err(|e| ReproduceError::Chart {
+        path: path.to_path_buf(),
+        why: e.to_string(),
+    })?;
+    wisemove_rl::checkpoint::atomic_write(path, &bytes).map_err(|source| {
         ReproduceError::Run(RunError::Write {
-            path: png.clone(),
+            path: path.to_path_buf(),
             source,
         })
-    })?;
-    Ok(table)
+    })
 }
 
 /// A hierarchy of the five options with learned policies at

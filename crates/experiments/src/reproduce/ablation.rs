@@ -8,8 +8,9 @@
 //!
 //! Directory: `DIR/ablation-plan.json`, one `train low` run per trial under
 //! `DIR/ablation/<Option>/<variant>/trial-<t>/` (with its `evaluation.json` and
-//! `episodes.jsonl`), and
-//! `DIR/ablation.json`.
+//! `episodes.jsonl`),
+//! `DIR/ablation.json` and its bar chart `DIR/ablation.png`
+//! ([`crate::plot::ablation_chart`]).
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -20,11 +21,16 @@ use serde::{Deserialize, Serialize};
 use wisemove_options::{OptionKind, OptionsSpec, Profile};
 
 use super::{
-    plan_error, pool, prepare_dir, report, table2_trial_seed, train_and_evaluate, Cell, Phase,
-    ProgressFn, ReproduceError, Resources,
+    plan_error, pool, prepare_dir, report, table2_trial_seed, train_and_evaluate, write_chart,
+    Cell, Phase, ProgressFn, ReproduceError, Resources,
 };
 use crate::evaluate::OptionReport;
 use crate::runs::{option_ddpg_config, write_json, LowRun, Selection};
+
+/// The result's file in the output directory.
+pub const ABLATION_FILE: &str = "ablation.json";
+/// The result's bar chart in the output directory.
+pub const ABLATION_CHART: &str = "ablation.png";
 
 /// The settings of an ablation run (`DIR/ablation-plan.json`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -96,7 +102,8 @@ pub struct Ablation {
     pub wall_seconds: f64,
 }
 
-/// Runs the ablation of `plan` in `dir`, skipping the trials already done.
+/// Runs the ablation of `plan` in `dir`, skipping the trials already done; writes
+/// [`ABLATION_FILE`] and [`ABLATION_CHART`].
 pub fn run_ablation(
     dir: &Path,
     plan: &AblationPlan,
@@ -218,6 +225,10 @@ pub fn run_ablation(
         profile: Profile::Verdict,
         wall_seconds: start.elapsed().as_secs_f64(),
     };
-    write_json(&dir.join("ablation.json"), &result)?;
+    write_json(&dir.join(ABLATION_FILE), &result)?;
+    write_chart(
+        &dir.join(ABLATION_CHART),
+        &crate::plot::ablation_chart(&result),
+    )?;
     Ok(result)
 }
