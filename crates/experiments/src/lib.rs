@@ -13,7 +13,8 @@
 //!   with or without MCTS;
 //! - [`reproduce`]: the paper's Tables 2 and 3 as resumable protocols over those
 //!   runs;
-//! - [`plot`]: training curves and the Table 2 chart as PNG.
+//! - [`plot`]: training curves and the ablation chart as PNG (the Table 2 chart is
+//!   drawn in [`reproduce`]).
 
 pub mod driving;
 pub mod evaluate;
