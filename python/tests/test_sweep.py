@@ -24,7 +24,7 @@ needs_ray = pytest.mark.skipif(
 
 from wisemove import _wisemove  # noqa: E402
 from wisemove import sweep as sweep_cli  # noqa: E402
-from wisemove._sweep_plan import load  # noqa: E402
+from wisemove._sweep_plan import SweepError, load, override, parse, prepare_out  # noqa: E402
 
 #: Run as `python -c LOOPBACK_EXEC CMD...`: brings the loopback interface up and
 #: executes CMD. In a network namespace of its own (`unshare -n`) Ray then finds no
@@ -115,7 +115,12 @@ def test_a_tiny_sweep_gives_the_table2_document_and_progress(tiny) -> None:
         assert r["attempts"] == 1 and r["cpu_seconds"] > 0
         assert (out / "table2" / r["name"] / "evaluation.json").is_file()
     assert "runs done" in p.stderr and "ETA" in p.stderr and "failed" in p.stderr
-    assert p.stdout.startswith("Table 2 (shaped profile): % success")
+    assert p.stdout.startswith("Table 2 (verdict profile): % success")
+    assert doc["profile"] == "verdict" and doc["evaluation_seed"] == 3
+    # the runs trained under the profile the plan records
+    assert json.loads((out / "sweep.json").read_text())["train"]["profile"] == "verdict"
+    run = json.loads((out / "table2" / "with" / "Stop" / "trial-0" / "run.json").read_text())
+    assert run["profile"] == "verdict"
     assert "(8 stages run, 0 already done)" in p.stdout
 
 
@@ -129,16 +134,17 @@ def test_the_sweep_equals_wisemove_reproduce_table2(tiny, tmp_path: Path) -> Non
     r = subprocess.run(
         [binary, "reproduce", "table2", "--trials", "2", "--steps", "300", "--episodes", "5",
          "--options", "Stop,Wait", "--seed", "3", "--jobs", "2", "--checkpoint-every", "100",
-         "--profile", "shaped", "--out", str(ref)],
+         "--out", str(ref)],
         capture_output=True, text=True, timeout=300,
     )
     assert r.returncode == 0, r.stderr
     mine = json.loads((out / "table2.json").read_text())
     theirs = json.loads((ref / "table2.json").read_text())
-    for key in ("table", "with", "without", "steps", "episodes", "trials", "seed", "profile"):
+    for key in ("table", "with", "without", "steps", "episodes", "trials", "seed", "evaluation_seed", "profile"):
         assert mine[key] == theirs[key], key
-    # the same printed table (the wall time aside)
+    # the same printed table (the wall time aside), the verdict profile as the command's default
     assert p.stdout.splitlines()[:-1] == r.stdout.splitlines()[:-1]
+    assert "(verdict profile)" in r.stdout.splitlines()[0]
     for name in ("with/Stop/trial-1", "without/Wait/trial-0"):
         a = json.loads((out / "table2" / name / "evaluation.json").read_text())
         b = json.loads((ref / "table2" / name / "evaluation.json").read_text())
@@ -163,6 +169,39 @@ def test_a_rerun_skips_finished_runs_and_another_sweep_is_refused(tiny, tmp_path
     p = _sweep([str(other), "--out", str(out)])
     assert p.returncode == 2 and p.stdout == ""
     assert "made by another sweep" in p.stderr and "train.steps is 300 there, 400 here" in p.stderr
+    # the same sweep under the other profile is another plan too
+    p = _sweep([str(file), "--out", str(out), "--profile", "shaped"])
+    assert p.returncode == 2 and p.stdout == ""
+    assert 'train.profile is "verdict" there, "shaped" here' in p.stderr, p.stderr
+
+
+@needs_ray
+def test_trials_and_profile_from_the_command_line(tmp_path: Path) -> None:
+    # --trials over the file's (the paper's 100 works the same way; here 3 of 200
+    # steps), --profile shaped over the default
+    doc = {"seed": 2, "train": {"options": ["Stop"], "additional_ltl": True, "trials": 1, "steps": 200},
+           "evaluate": {"episodes": 3}}
+    file = _write(tmp_path / "few.json", doc)
+    out = tmp_path / "out"
+    p = _sweep([str(file), "--out", str(out), "--num-cpus", "2", "--trials", "3", "--profile", "shaped"])
+    assert p.returncode == 0, p.stderr
+    result = json.loads((out / "table2.json").read_text())
+    assert result["trials"] == 3 and result["profile"] == "shaped"
+    assert result["with"]["Stop"]["trials"] == 3 and result["without"] == {}
+    plan = json.loads((out / "sweep.json").read_text())
+    assert (plan["train"]["trials"], plan["train"]["profile"]) == (3, "shaped")
+    for t in range(3):
+        run = json.loads((out / "table2" / "with" / "Stop" / f"trial-{t}" / "run.json").read_text())
+        assert run["profile"] == "shaped"
+        assert run["seed"] == _wisemove.table2_trial_seed(2, "Stop", True, t)
+    assert p.stdout.startswith("Table 2 (shaped profile): % success of the low-level policies, mean (std) over 3 trials")
+    # the row trained without the additional LTL is not in the sweep: not printed
+    assert not any(line.startswith("Without") for line in p.stdout.splitlines())
+    # the plan folder holds 3 shaped trials: the file's own settings are another plan
+    p = _sweep([str(file), "--out", str(out)])
+    assert p.returncode == 2 and p.stdout == "" and "made by another sweep" in p.stderr
+    code = sweep_cli.main([str(file), "--out", str(tmp_path / "o"), "--trials", "0"])
+    assert code == 2
 
 
 @needs_ray
@@ -232,6 +271,15 @@ def test_the_shipped_sweep_files_parse() -> None:
         assert s.runs("/tmp/x"), path
     table2 = load(str(ROOT / "configs" / "sweeps" / "table2.json"))
     assert (table2.trials, table2.steps, table2.episodes, len(table2.runs("d"))) == (10, 100_000, 100, 100)
+    # the paper's 100 trials per cell: 1,000 runs, each with its place's seed
+    paper = override(table2, trials=100)
+    runs = paper.runs("d")
+    assert len(runs) == 1000 and paper.profile == "verdict"
+    assert len({r.seed for r in runs}) == 1000
+    last = runs[-1]
+    assert (last.option, last.additional_ltl, last.trial) == ("ChangeLane", True, 99)
+    assert last.seed == _wisemove.table2_trial_seed(0, "ChangeLane", True, 99)
+    assert paper.normalized()["train"]["trials"] == 100
     grid = load(str(ROOT / "configs" / "sweeps" / "grid.json"))
     assert len(grid.points) == 4 and {c["batch_size"] for c in grid.configs} == {64, 128}
 
@@ -289,3 +337,48 @@ def test_former_ddpg_setting_names_read_with_a_deprecation_warning():
     assert "warmup_steps" not in config
     with pytest.raises(ValueError, match="duplicate field"):
         _wisemove.ddpg_config_json('{"warmup_steps": 5, "learning_starts": 6}')
+
+
+def test_a_profile_is_checked_and_recorded_and_a_folder_from_before_it_reads_shaped(tmp_path: Path) -> None:
+    with pytest.raises(SweepError, match='f.json: train.profile: must be one of "verdict", "shaped", got the string "verdic"'):
+        parse({"train": {"profile": "verdic"}}, "f.json")
+    with pytest.raises(SweepError, match="--profile must be one of"):
+        override(parse({}, "f.json"), profile="fast")
+    with pytest.raises(SweepError, match="lists train.seeds"):
+        override(parse({"train": {"seeds": [1, 2]}}, "f.json"), trials=5)
+    verdict = parse(TINY, "tiny.json")
+    shaped = parse({**TINY, "train": {**TINY["train"], "profile": "shaped"}}, "tiny.json")
+    assert verdict.profile == "verdict" and verdict.normalized()["train"]["profile"] == "verdict"
+    assert override(verdict, profile="shaped").normalized() == shaped.normalized()
+    # a sweep.json written before the profile was recorded: those sweeps trained shaped
+    out = tmp_path / "old"
+    out.mkdir()
+    old = shaped.normalized()
+    del old["train"]["profile"]
+    (out / "sweep.json").write_text(json.dumps(old))
+    assert prepare_out(str(out), shaped) is True
+    with pytest.raises(SweepError, match='train.profile is "shaped" there, "verdict" here'):
+        prepare_out(str(out), verdict)
+
+
+def test_the_table_text_and_document_are_the_rust_ones() -> None:
+    # the native module makes the document and prints it as `reproduce table2` does
+    doc = json.loads(_wisemove.table2_document(
+        [("Stop", [50.0, 100.0], [10.0, 0.0])], [("Stop", [0.0, 20.0], [0.0, 0.0])],
+        300, 5, 2, 3, 7, "verdict", 1.25,
+    ))
+    assert list(doc) == ["table", "with", "without", "steps", "episodes", "trials", "seed",
+                         "evaluation_seed", "profile", "wall_seconds"]
+    assert doc["with"]["Stop"]["mean"] == 75.0 and doc["with"]["Stop"]["additional_ltl_violation"] == 5.0
+    text = _wisemove.table2_text(json.dumps(doc), 4, 0).splitlines()
+    assert text[0].startswith("Table 2 (verdict profile): % success") and "(seeds 7 to 11)" in text[0]
+    assert text[1].split() == ["Add'l", "LTL", "Stop"]
+    assert text[2].split() == ["Without", "10.0", "(10.0)"]
+    assert text[6].split() == ["With", "75.0", "(25.0)"]
+    assert text[8].split()[-1] == "5.0"  # the violations' mean
+    assert text[9].split()[-2:] == ["87.6", "(20.4)"]  # the paper's "with" Stop
+    assert text[-1] == "wall time 1.2 s (4 stages run, 0 already done)"
+    with pytest.raises(ValueError, match="Stp"):
+        _wisemove.table2_document([("Stp", [1.0], [0.0])], [], 1, 1, 1, 0, 0, "verdict", 0.0)
+    with pytest.raises(ValueError, match="a Table 2 document"):
+        _wisemove.table2_text("{}", 0, 0)

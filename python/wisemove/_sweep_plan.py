@@ -9,6 +9,7 @@ A sweep file is a JSON object (every key optional; an unknown key is an error)::
         "additional_ltl": [false, true],
         "trials": 10,
         "steps": 100000,
+        "profile": "verdict",
         "ddpg": {},
         "grid": {}
       },
@@ -19,12 +20,15 @@ A sweep file is a JSON object (every key optional; an unknown key is an error)::
 ``train.trials``; ``train.grid`` maps a ``DdpgConfig`` field (``batch_size``, or a
 dotted path into a nested one: ``actor_adam.lr``, ``noise.sigma``) to the list of
 values to try, and the sweep trains every trial at every point of the grid's
-cartesian product. See docs/sweeps.md.
+cartesian product. ``train.profile`` is the training profile of every run:
+``verdict`` (the default, as ``wisemove reproduce table2``) or ``shaped``. See
+docs/sweeps.md.
 """
 
 from __future__ import annotations
 
 import copy
+import dataclasses
 import itertools
 import json
 import os
@@ -49,6 +53,11 @@ ATTEMPTS_FILE = "sweep-attempts.jsonl"
 EVALUATION_FILE = "evaluation.json"
 
 _U64 = 2**64
+#: The training profiles (``train.profile``; the first is the default).
+PROFILES = ("verdict", "shaped")
+#: The profile of a sweep directory whose ``sweep.json`` names none: sweeps
+#: trained every run under it before the field existed.
+_FORMER_PROFILE = "shaped"
 
 
 class SweepError(ValueError):
@@ -90,6 +99,8 @@ class Sweep:
     eval_seed: int
     ddpg: dict[str, Any]
     grid: dict[str, list[Any]]
+    #: The training profile of every run (``verdict`` or ``shaped``).
+    profile: str = PROFILES[0]
     #: Full DdpgConfig per grid point (one point when there is no grid), over the
     #: plain defaults; each option's runs take the point's ``overrides`` over that
     #: option's own defaults (README.md lists where they differ), as
@@ -108,6 +119,7 @@ class Sweep:
             "options": self.options,
             "additional_ltl": self.additional_ltl,
             "steps": self.steps,
+            "profile": self.profile,
             "ddpg": self.ddpg,
             "grid": self.grid,
         }
@@ -242,7 +254,7 @@ def parse(doc: Any, source: str) -> Sweep:
     seed = _int(top.get("seed", 0), source, "seed", 0)
     train = _check_keys(
         top.get("train", {}),
-        {"options", "additional_ltl", "trials", "seeds", "steps", "ddpg", "grid"},
+        {"options", "additional_ltl", "trials", "seeds", "steps", "profile", "ddpg", "grid"},
         source,
         "train",
     )
@@ -282,6 +294,11 @@ def parse(doc: Any, source: str) -> Sweep:
     else:
         trials = _int(train.get("trials", 10), source, "train.trials", 1, 1_000_000)
     steps = _int(train.get("steps", 100_000), source, "train.steps", 1, 10**12)
+    profile = train.get("profile", PROFILES[0])
+    if profile not in PROFILES:
+        raise SweepError(
+            f"{source}: train.profile: must be one of {', '.join(map(json.dumps, PROFILES))}, got {_kind(profile)}"
+        )
     episodes = _int(evaluate.get("episodes", 100), source, "evaluate.episodes", 1, 10**9)
     eval_seed = _int(evaluate.get("seed", seed), source, "evaluate.seed", 0)
 
@@ -324,6 +341,7 @@ def parse(doc: Any, source: str) -> Sweep:
         eval_seed=eval_seed,
         ddpg=ddpg,
         grid=grid,
+        profile=profile,
         configs=configs,
         points=points,
         overrides=overrides,
@@ -344,6 +362,23 @@ def load(path: str) -> Sweep:
     except json.JSONDecodeError as e:
         raise SweepError(f"{path}: not JSON: line {e.lineno} column {e.colno}: {e.msg}") from None
     return parse(doc, path)
+
+
+def override(sweep: Sweep, trials: int | None = None, profile: str | None = None) -> Sweep:
+    """``sweep`` with the command line's ``--trials`` and ``--profile`` (when
+    given) over its file's ``train.trials`` and ``train.profile``; ``SweepError``
+    for a value out of range or ``--trials`` over a file that lists ``seeds``."""
+    if trials is not None:
+        if isinstance(trials, bool) or not isinstance(trials, int) or not 1 <= trials <= 1_000_000:
+            raise SweepError(f"--trials must be an integer in [1, 1000000], got {trials!r}")
+        if sweep.seeds is not None:
+            raise SweepError("--trials: the sweep file lists train.seeds (one per trial); give one or the other")
+        sweep = dataclasses.replace(sweep, trials=trials)
+    if profile is not None:
+        if profile not in PROFILES:
+            raise SweepError(f"--profile must be one of {', '.join(PROFILES)}, got {profile!r}")
+        sweep = dataclasses.replace(sweep, profile=profile)
+    return sweep
 
 
 def _first_difference(a: Any, b: Any, path: str = "") -> str | None:
@@ -375,6 +410,9 @@ def prepare_out(out: str, sweep: Sweep) -> bool:
                 found = json.load(f)
         except (OSError, ValueError) as e:
             raise SweepError(f"--out {out}: cannot read {plan_path}: {e}") from None
+        train = found.get("train") if isinstance(found, dict) else None
+        if isinstance(train, dict) and "profile" not in train:
+            train["profile"] = _FORMER_PROFILE
         diff = _first_difference(found, wanted)
         if diff is not None:
             def at(doc: Any) -> Any:

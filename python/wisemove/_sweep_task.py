@@ -23,8 +23,10 @@ def run_trial(
     eval_seed: int,
     config_json: str,
     checkpoint_every: int,
+    profile: str = "verdict",
 ) -> dict[str, Any]:
-    """Trains and evaluates one trial in ``run_dir`` (resuming from its checkpoint
+    """Trains and evaluates one trial in ``run_dir`` under the training
+    ``profile`` (resuming from its checkpoint
     after a lost worker, skipping what is done); records the attempt in
     ``run_dir/sweep-attempts.jsonl``. Returns the success (%), the task's wall and
     CPU seconds and the node it ran on."""
@@ -51,6 +53,7 @@ def run_trial(
         eval_seed,
         config_json,
         checkpoint_every,
+        profile,
     )
     return {
         "success": success,

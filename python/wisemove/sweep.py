@@ -2,10 +2,13 @@
 
 A sweep file names what to train (options, with and/or without the additional LTL,
 trials or explicit seeds, steps, DdpgConfig overrides and a grid of them) and how
-to evaluate (episodes, seed); see ``wisemove._sweep_plan`` and docs/sweeps.md. Each
+to evaluate (episodes, seed), and the training profile (``verdict``, the default of
+``wisemove reproduce table2``, or ``shaped``); ``--trials`` and ``--profile``
+override the file's. See ``wisemove._sweep_plan`` and docs/sweeps.md. Each
 training run (one Table 2 trial: train, then evaluate) is one Ray task; the results
-are gathered into the JSON and the table of ``wisemove reproduce table2``, so a
-sweep of the Table 2 protocol prints Table 2 with the same numbers.
+are gathered into the JSON and the table of ``wisemove reproduce table2`` (both
+made by the command's Rust code, through the native module), so a sweep of the
+Table 2 protocol prints Table 2 with the same numbers, line for line.
 
 Without ``--address`` Ray is started locally on the machine's cores; with it the
 sweep joins that cluster (``DIR`` must then be on a filesystem every node sees). A
@@ -28,6 +31,7 @@ from typing import Any
 from . import _wisemove
 from ._sweep_plan import (
     CHART_FILE,
+    PROFILES,
     RESULTS_FILE,
     TABLE_FILE,
     Run,
@@ -35,6 +39,7 @@ from ._sweep_plan import (
     SweepError,
     finished_success,
     load,
+    override,
     prepare_out,
     write_json,
 )
@@ -42,8 +47,6 @@ from ._sweep_task import attempts, run_trial
 
 __all__ = ["SweepError", "main", "run_sweep"]
 
-#: The first column's heading of the table.
-_LTL_LABEL = "Add'l LTL"
 #: Seconds between progress lines (``WISEMOVE_PROGRESS_EVERY`` overrides).
 PROGRESS_EVERY = 5.0
 
@@ -65,6 +68,8 @@ def _parser() -> _Parser:
     p.add_argument("--out", metavar="DIR", required=True, help="output directory (new, empty, or this sweep's to resume); on a cluster, a filesystem every node sees")
     p.add_argument("--address", metavar="ADDR", help="join the Ray cluster at ADDR (host:port of its head); default: start Ray locally")
     p.add_argument("--num-cpus", type=int, metavar="N", help="CPUs of the local Ray (default: the machine's cores); not with --address")
+    p.add_argument("--trials", type=int, metavar="N", help="trials per cell, over the sweep file's train.trials (e.g. 100, the paper's)")
+    p.add_argument("--profile", choices=PROFILES, help="training profile, over the sweep file's train.profile (default verdict, as `wisemove reproduce table2`)")
     p.add_argument("--checkpoint-every", type=int, default=10_000, metavar="STEPS", help="checkpoint interval of each training run [environment steps] (default 10000); results do not depend on it")
     p.add_argument("--max-retries", type=int, default=3, metavar="N", help="retries of a task whose worker or node died (default 3)")
     return p
@@ -89,122 +94,71 @@ def _violation(run: Run) -> float:
         return float(json.load(f).get("additional_ltl_violation", 0.0))
 
 
-def _cells(sweep: Sweep, runs: list[Run], success: dict[str, float], point: int, ltl: bool) -> dict[str, Any]:
-    cells = {}
+def _row(sweep: Sweep, runs: list[Run], success: dict[str, float], point: int, ltl: bool) -> list[tuple[str, list[float], list[float]]]:
+    """A row of the table at a grid point: per option with runs, its trials'
+    success and additional-LTL violations (%), in trial order."""
+    row = []
     for option in sweep.options:
         cell_runs = [r for r in runs if r.point == point and r.additional_ltl == ltl and r.option == option]
         if cell_runs:
-            values = [success[r.name] for r in cell_runs]
-            cells[option] = dict(_wisemove.table2_cell(values, [_violation(r) for r in cell_runs]))
-    return cells
+            row.append((option, [success[r.name] for r in cell_runs], [_violation(r) for r in cell_runs]))
+    return row
 
 
-def table_document(sweep: Sweep, runs: list[Run], success: dict[str, float], wall: float) -> dict[str, Any]:
-    """The JSON of the sweep's results: ``wisemove reproduce table2``'s document
-    without a grid; with one, an entry per grid point under ``points``."""
-    doc: dict[str, Any] = {"table": 2}
+def point_documents(sweep: Sweep, runs: list[Run], success: dict[str, float], wall: float) -> list[dict[str, Any]]:
+    """Per grid point (one without a grid), the document of ``wisemove reproduce
+    table2`` of its runs, made by the Rust code the command runs."""
+    return [
+        json.loads(
+            _wisemove.table2_document(
+                _row(sweep, runs, success, g, True),
+                _row(sweep, runs, success, g, False),
+                sweep.steps,
+                sweep.episodes,
+                sweep.trials,
+                sweep.seed,
+                sweep.eval_seed,
+                sweep.profile,
+                wall,
+            )
+        )
+        for g in range(len(sweep.configs))
+    ]
+
+
+def table_document(sweep: Sweep, points: list[dict[str, Any]]) -> dict[str, Any]:
+    """The JSON of the sweep's results from its ``point_documents``:
+    ``wisemove reproduce table2``'s document without a grid; with one, an entry
+    per grid point under ``points``; then the sweep's ``ddpg`` (and ``seeds``)."""
     if not sweep.grid:
-        doc["with"] = _cells(sweep, runs, success, 0, True)
-        doc["without"] = _cells(sweep, runs, success, 0, False)
+        doc = dict(points[0])
     else:
-        doc["grid"] = sweep.grid
-        doc["points"] = [
-            {
-                "point": point,
-                "ddpg": sweep.overrides[g],
-                "with": _cells(sweep, runs, success, g, True),
-                "without": _cells(sweep, runs, success, g, False),
-            }
-            for g, point in enumerate(sweep.points)
-        ]
-    doc.update(
-        {
-            "steps": sweep.steps,
-            "episodes": sweep.episodes,
-            "trials": sweep.trials,
-            "seed": sweep.seed,
-            "profile": PROFILE,
-            "wall_seconds": wall,
-            "evaluation_seed": sweep.eval_seed,
-            "ddpg": sweep.ddpg,
+        settings = {k: v for k, v in points[0].items() if k not in ("table", "with", "without")}
+        doc = {
+            "table": 2,
+            "grid": sweep.grid,
+            "points": [
+                {"point": point, "ddpg": sweep.overrides[g], "with": p["with"], "without": p["without"]}
+                for g, (point, p) in enumerate(zip(sweep.points, points))
+            ],
+            **settings,
         }
-    )
+    doc["ddpg"] = sweep.ddpg
     if sweep.seeds is not None:
         doc["seeds"] = sweep.seeds
     return doc
 
 
-def _cell_text(mean: float, std: float) -> str:
-    return f"{mean:.1f} ({std:.1f})"
-
-
-_VIOLATION_LABEL = "  add'l LTL viol. %"
-#: The training profile of every sweep run (the plan does not choose one yet).
-PROFILE = "shaped"
-
-
-def _interval_text(cell: dict[str, Any] | None) -> str:
-    if cell is None:
-        return "-"
-    lo, hi = cell["interval95"]
-    return f"{lo:.1f}-{hi:.1f}"
-
-
-def _violation_text(cell: dict[str, Any] | None) -> str:
-    if cell is None or "additional_ltl_violation" not in cell:
-        return "-"
-    return f"{cell['additional_ltl_violation']:.1f}"
-
-
-def format_table(sweep: Sweep, doc: dict[str, Any], trained: int, cached: int) -> str:
-    """The table as ``wisemove reproduce table2`` prints it (a row per grid point
-    and setting when there is a grid), the paper's numbers beside it."""
-    paper = _wisemove.paper_table2()
-    names = [n for n in _wisemove.OPTION_NAMES if n in sweep.options]
-    lines = [
-        f"Table 2 ({PROFILE} profile): % success of the low-level policies, mean (std) over {sweep.trials} trials "
-        f"(the paper: 100) of {sweep.episodes} option episodes (seeds {sweep.eval_seed} to {sweep.eval_seed + sweep.episodes - 1}), "
-        f"{sweep.steps} training steps each; both rows scored alike (the additional properties monitored, "
-        "their violations counted apart, never as a failure)"
-        + (f", {len(sweep.points)} DdpgConfig grid points" if sweep.grid else "")
-    ]
-    rows = [(label, ltl) for label, ltl in (("Without", False), ("With", True)) if ltl in sweep.additional_ltl]
-    row_key = {False: "without", True: "with"}
+def format_table(sweep: Sweep, points: list[dict[str, Any]], trained: int, cached: int) -> str:
+    """The table as ``wisemove reproduce table2`` prints it (the Rust code's text;
+    a row per grid point and setting when there is a grid), the paper's numbers
+    beside it."""
     if not sweep.grid:
-        header = f"{_LTL_LABEL:<20}" + "".join(f" {n:>14}" for n in names)
-        lines.append(header)
-        for label, ltl in rows:
-            cells = doc[row_key[ltl]]
-            lines.append(
-                f"{label:<20}"
-                + "".join(
-                    f" {_cell_text(cells[n]['mean'], cells[n]['std']) if n in cells else 'NaN (NaN)':>14}"
-                    for n in names
-                )
-            )
-            lines.append(f"{'  95% interval':<20}" + "".join(f" {_interval_text(cells.get(n)):>14}" for n in names))
-            lines.append(f"{_VIOLATION_LABEL:<20}" + "".join(f" {_violation_text(cells.get(n)):>14}" for n in names))
-            lines.append(f"{'  paper (100 trials)':<20}" + "".join(f" {_cell_text(*paper[row_key[ltl]][n]):>14}" for n in names))
-    else:
-        labels = [" ".join(f"{k}={json.dumps(v)}" for k, v in p.items()) for p in sweep.points]
-        width = max(len("grid point"), *(len(lbl) for lbl in labels))
-        lines.append(f"{_LTL_LABEL:<16} {'grid point':<{width}}" + "".join(f" {n:>14}" for n in names))
-        for label, ltl in rows:
-            for g, lbl in enumerate(labels):
-                cells = doc["points"][g][row_key[ltl]]
-                lines.append(
-                    f"{label:<16} {lbl:<{width}}"
-                    + "".join(
-                        f" {_cell_text(cells[n]['mean'], cells[n]['std']) if n in cells else 'NaN (NaN)':>14}"
-                        for n in names
-                    )
-                )
-            lines.append(
-                f"{'  paper':<16} {'':<{width}}"
-                + "".join(f" {_cell_text(*paper[row_key[ltl]][n]):>14}" for n in names)
-            )
-    lines.append(f"wall time {doc['wall_seconds']:.1f} s ({trained} stages run, {cached} already done)")
-    return "\n".join(lines)
+        return _wisemove.table2_text(json.dumps(points[0]), trained, cached)
+    labels = [" ".join(f"{k}={json.dumps(v)}" for k, v in p.items()) for p in sweep.points]
+    return _wisemove.table2_grid_text(
+        [(label, json.dumps(p)) for label, p in zip(labels, points)], trained, cached
+    )
 
 
 class _Progress:
@@ -257,8 +211,12 @@ def run_sweep(
     num_cpus: int | None = None,
     checkpoint_every: int = 10_000,
     max_retries: int = 3,
+    trials: int | None = None,
+    profile: str | None = None,
 ) -> tuple[dict[str, Any], str]:
-    """Runs the sweep file at ``sweep_path`` into ``out`` (see the module docs);
+    """Runs the sweep file at ``sweep_path`` into ``out`` (see the module docs),
+    with ``trials`` and ``profile`` (when given) over the file's ``train.trials``
+    and ``train.profile``;
     the results document (also written to ``out/table2.json``) and the printed
     table. Raises ``SweepError`` for bad input (before any work starts) and
     ``RuntimeError`` when runs failed."""
@@ -275,7 +233,7 @@ def run_sweep(
         raise SweepError(f"--max-retries must be at least 0, got {max_retries}")
     if num_cpus is not None and (num_cpus < 1 or address is not None):
         raise SweepError("--num-cpus must be at least 1 and is for a local Ray only (not with --address)")
-    sweep = load(sweep_path)
+    sweep = override(load(sweep_path), trials=trials, profile=profile)
     if address is not None:
         _check_address(address)
     prepare_out(out, sweep)
@@ -343,6 +301,7 @@ def run_sweep(
                     sweep.eval_seed,
                     r.config_json,
                     checkpoint_every,
+                    sweep.profile,
                 ): r
                 for r in todo
             }
@@ -374,18 +333,15 @@ def run_sweep(
             f"{len(failed)} of {len(runs)} runs failed ({names}); see {results_path}; "
             "a re-run of the same sweep retries them and keeps the finished ones"
         )
-    doc = table_document(sweep, runs, success, time.monotonic() - start)
+    points = point_documents(sweep, runs, success, time.monotonic() - start)
+    doc = table_document(sweep, points)
     write_json(os.path.join(out, TABLE_FILE), doc)
     charts = []
-    for g in range(len(sweep.configs)):
-        rows = {}
-        for ltl in (True, False):
-            cells = _cells(sweep, runs, success, g, ltl)
-            rows[ltl] = [(n, c["values"]) for n, c in cells.items()]
+    for g, point in enumerate(points):
         path = os.path.join(out, CHART_FILE) if not sweep.grid else os.path.join(out, f"point-{g}", CHART_FILE)
-        _wisemove.table2_png(path, rows[True], rows[False], sweep.trials, sweep.steps)
+        _wisemove.table2_png(path, json.dumps(point))
         charts.append(path)
-    text = format_table(sweep, doc, len(runs) - cached, cached)
+    text = format_table(sweep, points, len(runs) - cached, cached)
     print(f"wrote {os.path.join(out, TABLE_FILE)} and {', '.join(charts)}", file=sys.stderr)
     return doc, text
 
@@ -413,6 +369,8 @@ def main(argv: list[str] | None = None) -> int:
             num_cpus=args.num_cpus,
             checkpoint_every=args.checkpoint_every,
             max_retries=args.max_retries,
+            trials=args.trials,
+            profile=args.profile,
         )
     except SweepError as e:
         print(f"error: {e}", file=sys.stderr)

@@ -14,8 +14,8 @@ use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use wisemove_experiments::evaluate::{BatchStats, MeanStd};
 use wisemove_experiments::reproduce::{
     ablation::{run_ablation, AblationPlan, ABLATION_CHART, ABLATION_FILE},
-    run_table2, run_table3, Phase, Resources, StageProgress, Table2Plan, Table3Plan,
-    PAPER_TABLE2_WITH, PAPER_TABLE2_WITHOUT, PAPER_TABLE3_WITHOUT_MCTS, PAPER_TABLE3_WITH_MCTS,
+    mean_std_text, run_table2, run_table3, Phase, Resources, StageProgress, Table2Plan, Table3Plan,
+    PAPER_TABLE3_WITHOUT_MCTS, PAPER_TABLE3_WITH_MCTS,
 };
 use wisemove_experiments::runs::Selection;
 use wisemove_options::{OptionKind, Profile};
@@ -284,7 +284,7 @@ fn at_least_one(flag: &str, v: Option<u64>) -> anyhow::Result<()> {
 }
 
 fn cell(m: (f64, f64)) -> String {
-    format!("{:.1} ({:.1})", m.0, m.1)
+    mean_std_text(m.0, m.1)
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -419,66 +419,7 @@ fn table2(a: Table2Args) -> anyhow::Result<()> {
     let reporter = Reporter::new();
     let t = run_table2(&a.out, &plan, &exec, &|p| reporter.event(p))?;
     let (trained, cached) = reporter.finish();
-    println!(
-        "Table 2 ({} profile): % success of the low-level policies, mean (std) over {} trials \
-         (the paper: 100) of {} option episodes (seeds {} to {}), {} training steps each; \
-         both rows scored alike (the additional properties monitored, their violations \
-         counted apart, never as a failure)",
-        t.profile,
-        t.trials,
-        t.episodes,
-        t.seed,
-        t.seed.wrapping_add(t.episodes - 1),
-        t.steps
-    );
-    let names: Vec<&str> = OptionKind::ALL
-        .iter()
-        .map(|k| k.name())
-        .filter(|n| plan.options.iter().any(|o| o == n))
-        .collect();
-    let mut header = format!("{:<20}", "Add'l LTL");
-    for n in &names {
-        header.push_str(&format!(" {n:>14}"));
-    }
-    println!("{header}");
-    for (label, cells, paper) in [
-        ("Without", &t.without, PAPER_TABLE2_WITHOUT),
-        ("With", &t.with, PAPER_TABLE2_WITH),
-    ] {
-        let mut line = format!("{label:<20}");
-        let mut interval = format!("{:<20}", "  95% interval");
-        let mut violations = format!("{:<20}", "  add'l LTL viol. %");
-        let mut paper_line = format!("{:<20}", "  paper (100 trials)");
-        for n in &names {
-            let c = cells.get(n);
-            line.push_str(&format!(
-                " {:>14}",
-                cell(c.map_or((f64::NAN, f64::NAN), |c| (c.mean, c.std)))
-            ));
-            interval.push_str(&format!(
-                " {:>14}",
-                c.map_or("-".to_string(), |c| format!(
-                    "{:.1}-{:.1}",
-                    c.interval95[0], c.interval95[1]
-                ))
-            ));
-            violations.push_str(&format!(
-                " {:>14}",
-                c.and_then(|c| c.additional_ltl_violation)
-                    .map_or("-".to_string(), |v| format!("{v:.1}"))
-            ));
-            let k = OptionKind::from_name(n)?;
-            paper_line.push_str(&format!(" {:>14}", cell(paper[k.index()])));
-        }
-        println!("{line}");
-        println!("{interval}");
-        println!("{violations}");
-        println!("{paper_line}");
-    }
-    println!(
-        "wall time {:.1} s ({trained} stages run, {cached} already done)",
-        t.wall_seconds
-    );
+    println!("{}", t.text(trained, cached));
     eprintln!(
         "wrote {} and {}",
         a.out.join("table2.json").display(),

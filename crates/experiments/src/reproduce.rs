@@ -393,6 +393,26 @@ impl Serialize for Cells {
     }
 }
 
+impl<'de> Deserialize<'de> for Cells {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct InOrder;
+        impl<'de> serde::de::Visitor<'de> for InOrder {
+            type Value = Cells;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("an object of cells by option name")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut m: A) -> Result<Cells, A::Error> {
+                let mut cells = Vec::new();
+                while let Some(entry) = m.next_entry::<String, Cell>()? {
+                    cells.push(entry);
+                }
+                Ok(Cells(cells))
+            }
+        }
+        d.deserialize_map(InOrder)
+    }
+}
+
 /// Serialises `(name, value)` pairs as a JSON object in their order.
 fn ordered_map<T: Serialize, S: Serializer>(
     pairs: &[(String, T)],
@@ -405,8 +425,9 @@ fn ordered_map<T: Serialize, S: Serializer>(
     m.end()
 }
 
-/// The result of Table 2 (`DIR/table2.json`).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+/// The result of Table 2 (`DIR/table2.json`); [`Table2::text`] is the table as
+/// `wisemove reproduce table2` and the sweeps print it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Table2 {
     /// Always 2.
     pub table: u8,
@@ -422,6 +443,10 @@ pub struct Table2 {
     pub trials: usize,
     /// Seed of the protocol.
     pub seed: u64,
+    /// The first evaluation episode's seed (episodes `evaluation_seed`,
+    /// `evaluation_seed + 1`, ...; `reproduce table2` evaluates from `seed`, a
+    /// sweep file may choose another).
+    pub evaluation_seed: u64,
     /// The training profile (`verdict` or `shaped`).
     pub profile: Profile,
     /// Wall time of this invocation \[s\] (short when the stages were already done).
@@ -736,15 +761,9 @@ pub fn run_table2(
         } else {
             &mut without
         };
-        let mut cell = table2_cell(chunk.iter().map(|t| t.success).collect());
-        cell.additional_ltl_violation = Some(
-            chunk
-                .iter()
-                .map(|t| t.additional_ltl_violation)
-                .sum::<f64>()
-                / chunk.len() as f64,
-        );
-        cells.0.push((first.kind.name().to_string(), cell));
+        cells
+            .0
+            .push((first.kind.name().to_string(), table2_scored_cell(chunk)));
     }
     let table = Table2 {
         table: 2,
@@ -754,6 +773,7 @@ pub fn run_table2(
         episodes: plan.episodes,
         trials: plan.trials,
         seed: plan.seed,
+        evaluation_seed: plan.seed,
         profile: plan.profile,
         wall_seconds: start.elapsed().as_secs_f64(),
     };
@@ -1096,6 +1116,183 @@ pub fn table2_cell(values: Vec<f64>) -> Cell {
     Cell::of(values)
 }
 
+/// A Table 2 cell from its trials' scores, in trial order, as `run_table2` makes
+/// each: [`table2_cell`] of their success with the mean of their additional-LTL
+/// violations.
+pub fn table2_scored_cell(scores: &[TrialScore]) -> Cell {
+    let mut cell = Cell::of(scores.iter().map(|t| t.success).collect());
+    cell.additional_ltl_violation = Some(
+        scores
+            .iter()
+            .map(|t| t.additional_ltl_violation)
+            .sum::<f64>()
+            / scores.len().max(1) as f64,
+    );
+    cell
+}
+
+/// A mean (std) pair as the tables print it: `78.1 (29.4)`.
+pub fn mean_std_text(mean: f64, std: f64) -> String {
+    format!("{mean:.1} ({std:.1})")
+}
+
+/// The line that ends a printed table: the wall time, the stages run and those
+/// already done.
+pub fn wall_time_text(wall_seconds: f64, trained: u64, cached: u64) -> String {
+    format!("wall time {wall_seconds:.1} s ({trained} stages run, {cached} already done)")
+}
+
+/// The rows of Table 2 (trained without the additional LTL, then with it) and the
+/// paper's values of each.
+const TABLE2_ROWS: [(&str, bool, [(f64, f64); 5]); 2] = [
+    ("Without", false, PAPER_TABLE2_WITHOUT),
+    ("With", true, PAPER_TABLE2_WITH),
+];
+
+impl Table2 {
+    /// The row trained with (`true`) or without the additional LTL.
+    pub fn row(&self, additional_ltl: bool) -> &Cells {
+        if additional_ltl {
+            &self.with
+        } else {
+            &self.without
+        }
+    }
+
+    /// The options with a cell in either row, in the paper's order.
+    fn option_names(&self) -> Vec<&'static str> {
+        OptionKind::ALL
+            .iter()
+            .map(|k| k.name())
+            .filter(|n| self.with.get(n).is_some() || self.without.get(n).is_some())
+            .collect()
+    }
+
+    /// The first line of the printed table: the settings.
+    fn heading(&self) -> String {
+        format!(
+            "Table 2 ({} profile): % success of the low-level policies, mean (std) over {} trials \
+             (the paper: 100) of {} option episodes (seeds {} to {}), {} training steps each; \
+             both rows scored alike (the additional properties monitored, their violations \
+             counted apart, never as a failure)",
+            self.profile,
+            self.trials,
+            self.episodes,
+            self.evaluation_seed,
+            self.evaluation_seed
+                .wrapping_add(self.episodes.saturating_sub(1)),
+            self.steps
+        )
+    }
+
+    /// The table as `wisemove reproduce table2` prints it (and a sweep of the
+    /// protocol): the settings, per row with cells (without, then with the
+    /// additional LTL) each option's mean (std), 95 % interval, additional-LTL
+    /// violations and the paper's value, then the wall time with `trained` stages
+    /// run and `cached` already done.
+    pub fn text(&self, trained: u64, cached: u64) -> String {
+        let names = self.option_names();
+        let mut out = vec![self.heading()];
+        let mut header = format!("{:<20}", "Add'l LTL");
+        for n in &names {
+            header.push_str(&format!(" {n:>14}"));
+        }
+        out.push(header);
+        for (label, ltl, paper) in TABLE2_ROWS {
+            let cells = self.row(ltl);
+            if cells.0.is_empty() {
+                continue;
+            }
+            let mut line = format!("{label:<20}");
+            let mut interval = format!("{:<20}", "  95% interval");
+            let mut violations = format!("{:<20}", "  add'l LTL viol. %");
+            let mut paper_line = format!("{:<20}", "  paper (100 trials)");
+            for n in &names {
+                let c = cells.get(n);
+                let (mean, std) = c.map_or((f64::NAN, f64::NAN), |c| (c.mean, c.std));
+                line.push_str(&format!(" {:>14}", mean_std_text(mean, std)));
+                interval.push_str(&format!(
+                    " {:>14}",
+                    c.map_or("-".to_string(), |c| format!(
+                        "{:.1}-{:.1}",
+                        c.interval95[0], c.interval95[1]
+                    ))
+                ));
+                violations.push_str(&format!(
+                    " {:>14}",
+                    c.and_then(|c| c.additional_ltl_violation)
+                        .map_or("-".to_string(), |v| format!("{v:.1}"))
+                ));
+                let p = OptionKind::from_name(n).map_or((f64::NAN, f64::NAN), |k| paper[k.index()]);
+                paper_line.push_str(&format!(" {:>14}", mean_std_text(p.0, p.1)));
+            }
+            out.extend([line, interval, violations, paper_line]);
+        }
+        out.push(wall_time_text(self.wall_seconds, trained, cached));
+        out.join("\n")
+    }
+}
+
+/// Table 2 at each point of a sweep's grid, as the sweep prints it: the settings
+/// of the first point (every point shares them) and the number of points, then per
+/// row (without, then with the additional LTL, those with cells) a line per point
+/// (`label`, its mean (std) per option) and the paper's values, then the wall time
+/// of the first point with `trained` stages run and `cached` already done.
+pub fn table2_grid_text(points: &[(String, Table2)], trained: u64, cached: u64) -> String {
+    let Some((_, first)) = points.first() else {
+        return wall_time_text(0.0, trained, cached);
+    };
+    let mut names: Vec<&str> = Vec::new();
+    for (_, t) in points {
+        for n in t.option_names() {
+            if !names.contains(&n) {
+                names.push(n);
+            }
+        }
+    }
+    names.sort_by_key(|n| OptionKind::from_name(n).map_or(usize::MAX, |k| k.index()));
+    let width = points
+        .iter()
+        .map(|(l, _)| l.len())
+        .max()
+        .unwrap_or(0)
+        .max("grid point".len());
+    let mut out = vec![format!(
+        "{}, {} DdpgConfig grid points",
+        first.heading(),
+        points.len()
+    )];
+    let mut header = format!("{:<16} {:<width$}", "Add'l LTL", "grid point");
+    for n in &names {
+        header.push_str(&format!(" {n:>14}"));
+    }
+    out.push(header);
+    for (label, ltl, paper) in TABLE2_ROWS {
+        if points.iter().all(|(_, t)| t.row(ltl).0.is_empty()) {
+            continue;
+        }
+        for (point, t) in points {
+            let mut line = format!("{label:<16} {point:<width$}");
+            for n in &names {
+                let (mean, std) = t
+                    .row(ltl)
+                    .get(n)
+                    .map_or((f64::NAN, f64::NAN), |c| (c.mean, c.std));
+                line.push_str(&format!(" {:>14}", mean_std_text(mean, std)));
+            }
+            out.push(line);
+        }
+        let mut paper_line = format!("{:<16} {:<width$}", "  paper", "");
+        for n in &names {
+            let p = OptionKind::from_name(n).map_or((f64::NAN, f64::NAN), |k| paper[k.index()]);
+            paper_line.push_str(&format!(" {:>14}", mean_std_text(p.0, p.1)));
+        }
+        out.push(paper_line);
+    }
+    out.push(wall_time_text(first.wall_seconds, trained, cached));
+    out.join("\n")
+}
+
 const WHITE: Rgb = [255, 255, 255];
 const AXIS: Rgb = [40, 40, 40];
 const GRID: Rgb = [225, 225, 225];
@@ -1240,6 +1437,7 @@ mod tests {
             episodes: 5,
             trials: 2,
             seed: 0,
+            evaluation_seed: 0,
             profile: Profile::Verdict,
             wall_seconds: 0.0,
         };

@@ -13,8 +13,8 @@
 //! - [`hierarchy`]: hierarchy files (`Hierarchy`): act, run and evaluate episodes,
 //!   with or without MCTS; and `train low` / `train high` (`train_low`,
 //!   `train_high`) through [`wisemove_experiments::runs`];
-//! - [`sweep`]: one Table 2 trial, its seeds and the cells' statistics, for the
-//!   sweeps on Ray (`python -m wisemove.sweep`).
+//! - [`sweep`]: one Table 2 trial, its seeds, and Table 2's document, text and chart,
+//!   for the sweeps on Ray (`python -m wisemove.sweep`).
 //!
 //! The Gymnasium classes are written in Python on top of these (`python/wisemove`).
 //!

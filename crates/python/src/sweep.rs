@@ -1,17 +1,17 @@
 //! The pieces of `wisemove reproduce table2` that a sweep (`python -m
 //! wisemove.sweep`, run on Ray) reuses so that a sweep of the Table 2 protocol gives
 //! exactly the numbers of the command: the trial seeds, one trial (train, resume,
-//! evaluate) in its run directory, the cells' statistics, the DDPG configuration
-//! check and the chart.
+//! evaluate) in its run directory, the DDPG configuration check, and Table 2's
+//! document, its printed text and its chart (all made by the Rust code the
+//! command runs, so a sweep prints and writes exactly what the command does).
 
 use std::path::PathBuf;
 
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 use wisemove_experiments::reproduce::{
-    run_table2_trial, stage_seed as protocol_stage_seed, table2_cell as protocol_cell,
-    table2_chart, table2_trial_seed as protocol_trial_seed, Cells, Table2, PAPER_TABLE2_WITH,
-    PAPER_TABLE2_WITHOUT,
+    run_table2_trial, stage_seed as protocol_stage_seed, table2_chart,
+    table2_grid_text as protocol_grid_text, table2_scored_cell,
+    table2_trial_seed as protocol_trial_seed, Cells, Table2, TrialScore,
 };
 use wisemove_experiments::runs::{
     config_over, option_ddpg_config, option_ddpg_config_with, LowRun, Selection,
@@ -76,11 +76,12 @@ pub fn ddpg_config_json(config_json: Option<&str>, option: Option<&str>) -> PyRe
 /// runs each: trains `option` with DDPG for `steps` steps from `seed` (resuming
 /// from the checkpoint in `dir` if one is there, skipping training if the policy
 /// is), then evaluates it on `episodes` option episodes from `eval_seed` (skipped
-/// if `dir` holds its `evaluation.json`). The GIL is released meanwhile. Returns
-/// the trial's success, %. Bad settings raise `ValueError`, a failed run
+/// if `dir` holds its `evaluation.json`), under the training `profile`
+/// (`verdict`, the command's default, or `shaped`). The GIL is released meanwhile.
+/// Returns the trial's success, %. Bad settings raise `ValueError`, a failed run
 /// `RuntimeError`.
 #[pyfunction]
-#[pyo3(signature = (dir, option, additional_ltl, steps, seed, episodes, eval_seed, config_json=None, checkpoint_every=10_000, profile="shaped"))]
+#[pyo3(signature = (dir, option, additional_ltl, steps, seed, episodes, eval_seed, config_json=None, checkpoint_every=10_000, profile="verdict"))]
 #[allow(clippy::too_many_arguments)]
 pub fn table2_trial(
     py: Python<'_>,
@@ -154,82 +155,100 @@ pub fn table2_trial(
     .map_err(runtime_error)
 }
 
-/// A Table 2 cell from its trials' success values (%, in trial order) and,
-/// optionally, each trial's additional-LTL violations (%): a dict of `mean`, `std`
-/// (population), `trials`, `values`, `interval95` and (with violations)
-/// `additional_ltl_violation` (their mean), computed as `wisemove reproduce
-/// table2` computes them.
-#[pyfunction]
-#[pyo3(signature = (values, violations=None))]
-pub fn table2_cell<'py>(
-    py: Python<'py>,
-    values: Vec<f64>,
-    violations: Option<Vec<f64>>,
-) -> PyResult<Bound<'py, PyDict>> {
-    let c = protocol_cell(values);
-    let d = PyDict::new(py);
-    d.set_item("mean", c.mean)?;
-    d.set_item("std", c.std)?;
-    d.set_item("trials", c.trials)?;
-    d.set_item("values", c.values)?;
-    d.set_item("interval95", c.interval95.to_vec())?;
-    if let Some(v) = violations.filter(|v| !v.is_empty()) {
-        d.set_item(
-            "additional_ltl_violation",
-            v.iter().sum::<f64>() / v.len() as f64,
-        )?;
-    }
-    Ok(d)
+/// A row of Table 2 from `(option, success values, violations)` per option (%,
+/// in trial order), each cell as `run_table2` makes it.
+fn scored_cells(row: Vec<(String, Vec<f64>, Vec<f64>)>) -> PyResult<Cells> {
+    row.into_iter()
+        .map(|(name, values, violations)| {
+            let kind = option_kind(&name)?;
+            if values.len() != violations.len() {
+                return Err(value_error(format!(
+                    "{name}: {} success values but {} violation rates",
+                    values.len(),
+                    violations.len()
+                )));
+            }
+            let scores: Vec<TrialScore> = values
+                .into_iter()
+                .zip(violations)
+                .map(|(success, additional_ltl_violation)| TrialScore {
+                    success,
+                    additional_ltl_violation,
+                })
+                .collect();
+            Ok((kind.name().to_string(), table2_scored_cell(&scores)))
+        })
+        .collect::<PyResult<Vec<_>>>()
+        .map(Cells)
 }
 
-/// The paper's Table 2: `{"with": {option: (mean, std)}, "without": {...}}`, %.
-#[pyfunction]
-pub fn paper_table2<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    for (row, values) in [
-        ("with", PAPER_TABLE2_WITH),
-        ("without", PAPER_TABLE2_WITHOUT),
-    ] {
-        let cells = PyDict::new(py);
-        for kind in wisemove_options::OptionKind::ALL {
-            cells.set_item(kind.name(), values[kind.index()])?;
-        }
-        d.set_item(row, cells)?;
-    }
-    Ok(d)
+fn parse_table(doc_json: &str) -> PyResult<Table2> {
+    serde_json::from_str(doc_json).map_err(|e| value_error(format!("a Table 2 document: {e}")))
 }
 
-/// Writes the chart of `wisemove reproduce table2` (`table2.png`) to `path` for
-/// the cells `with_ltl` and `without_ltl` (option name to its trials' success values, %,
-/// in the paper's option order), `trials` per cell and `steps` per trial.
+/// The document of `wisemove reproduce table2` (`table2.json`) as JSON, from the
+/// rows `with_ltl` and `without_ltl` (per option, in the paper's order: its name,
+/// its trials' success values and their additional-LTL violations, %) and the
+/// settings; every cell computed as the command computes it. An unknown option or
+/// profile raises `ValueError`.
 #[pyfunction]
-pub fn table2_png(
-    path: PathBuf,
-    with_ltl: Vec<(String, Vec<f64>)>,
-    without_ltl: Vec<(String, Vec<f64>)>,
-    trials: usize,
+#[allow(clippy::too_many_arguments)]
+pub fn table2_document(
+    with_ltl: Vec<(String, Vec<f64>, Vec<f64>)>,
+    without_ltl: Vec<(String, Vec<f64>, Vec<f64>)>,
     steps: usize,
-) -> PyResult<()> {
-    let cells = |row: Vec<(String, Vec<f64>)>| -> PyResult<Cells> {
-        row.into_iter()
-            .map(|(name, values)| {
-                let kind = option_kind(&name)?;
-                Ok((kind.name().to_string(), protocol_cell(values)))
-            })
-            .collect::<PyResult<Vec<_>>>()
-            .map(Cells)
-    };
+    episodes: u64,
+    trials: usize,
+    seed: u64,
+    evaluation_seed: u64,
+    profile: &str,
+    wall_seconds: f64,
+) -> PyResult<String> {
     let table = Table2 {
         table: 2,
-        with: cells(with_ltl)?,
-        without: cells(without_ltl)?,
+        with: scored_cells(with_ltl)?,
+        without: scored_cells(without_ltl)?,
         steps,
-        episodes: 0,
+        episodes,
         trials,
-        seed: 0,
-        profile: Profile::default(),
-        wall_seconds: 0.0,
+        seed,
+        evaluation_seed,
+        profile: Profile::from_name(profile).map_err(value_error)?,
+        wall_seconds,
     };
+    serde_json::to_string(&table).map_err(runtime_error)
+}
+
+/// Table 2 as `wisemove reproduce table2` prints it, from its document
+/// `doc_json` (as `table2_document` makes it; other fields are ignored), with
+/// `trained` stages run and `cached` already done. A malformed document raises
+/// `ValueError`.
+#[pyfunction]
+pub fn table2_text(doc_json: &str, trained: u64, cached: u64) -> PyResult<String> {
+    Ok(parse_table(doc_json)?.text(trained, cached))
+}
+
+/// Table 2 per grid point, as a sweep with a grid prints it, from `(label,
+/// document)` per point (each a `table2_document`), with `trained` stages run and
+/// `cached` already done.
+#[pyfunction]
+pub fn table2_grid_text(
+    points: Vec<(String, String)>,
+    trained: u64,
+    cached: u64,
+) -> PyResult<String> {
+    let points = points
+        .into_iter()
+        .map(|(label, doc)| Ok((label, parse_table(&doc)?)))
+        .collect::<PyResult<Vec<_>>>()?;
+    Ok(protocol_grid_text(&points, trained, cached))
+}
+
+/// Writes the chart of `wisemove reproduce table2` (`table2.png`) of the document
+/// `doc_json` (a `table2_document`) to `path`.
+#[pyfunction]
+pub fn table2_png(path: PathBuf, doc_json: &str) -> PyResult<()> {
+    let table = parse_table(doc_json)?;
     let bytes = wisemove_experiments::plot::png_bytes(&table2_chart(&table))
         .map_err(|e| runtime_error(format!("encoding {}: {e}", path.display())))?;
     wisemove_rl::checkpoint::atomic_write(&path, &bytes).map_err(runtime_error)
@@ -241,8 +260,9 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(table2_trial_seed, m)?)?;
     m.add_function(wrap_pyfunction!(ddpg_config_json, m)?)?;
     m.add_function(wrap_pyfunction!(table2_trial, m)?)?;
-    m.add_function(wrap_pyfunction!(table2_cell, m)?)?;
-    m.add_function(wrap_pyfunction!(paper_table2, m)?)?;
+    m.add_function(wrap_pyfunction!(table2_document, m)?)?;
+    m.add_function(wrap_pyfunction!(table2_text, m)?)?;
+    m.add_function(wrap_pyfunction!(table2_grid_text, m)?)?;
     m.add_function(wrap_pyfunction!(table2_png, m)?)?;
     Ok(())
 }
