@@ -1142,9 +1142,12 @@ pub fn wall_time_text(wall_seconds: f64, trained: u64, cached: u64) -> String {
     format!("wall time {wall_seconds:.1} s ({trained} stages run, {cached} already done)")
 }
 
+/// The paper's (mean, std) % of one row of Table 2, by option index.
+type PaperRow = [(f64, f64); 5];
+
 /// The rows of Table 2 (trained without the additional LTL, then with it) and the
 /// paper's values of each.
-const TABLE2_ROWS: [(&str, bool, [(f64, f64); 5]); 2] = [
+const TABLE2_ROWS: [(&str, bool, PaperRow); 2] = [
     ("Without", false, PAPER_TABLE2_WITHOUT),
     ("With", true, PAPER_TABLE2_WITH),
 ];
@@ -1444,6 +1447,60 @@ mod tests {
         let f = table2_chart(&table);
         let has = |c: Rgb| f.data.chunks_exact(3).any(|p| p == c);
         assert!(has(WITH_COLOUR) && has(WITHOUT_COLOUR) && has(PAPER_COLOUR));
+    }
+
+    #[test]
+    fn table2_text_prints_the_rows_with_cells_and_reads_back_from_its_json() {
+        let score = |success, v| TrialScore {
+            success,
+            additional_ltl_violation: v,
+        };
+        let table = Table2 {
+            table: 2,
+            with: Cells(vec![(
+                "Wait".into(),
+                table2_scored_cell(&[score(40.0, 2.0), score(60.0, 4.0)]),
+            )]),
+            without: Cells::default(),
+            steps: 300,
+            episodes: 5,
+            trials: 2,
+            seed: 1,
+            evaluation_seed: 10,
+            profile: Profile::Shaped,
+            wall_seconds: 2.04,
+        };
+        let text = table.text(2, 1);
+        let lines: Vec<&str> = text.lines().collect();
+        assert!(lines[0].starts_with("Table 2 (shaped profile):"), "{text}");
+        assert!(lines[0].contains("over 2 trials (the paper: 100) of 5 option episodes (seeds 10 to 14), 300 training steps each"));
+        // no "without" cells: that row is not printed
+        assert_eq!(lines.len(), 2 + 4 + 1, "{text}");
+        assert_eq!(lines[2], format!("{:<20} {:>14}", "With", "50.0 (10.0)"));
+        assert!(lines[4].ends_with(" 3.0"), "the violations' mean: {text}");
+        assert!(
+            lines[5].ends_with("78.3 (28.8)"),
+            "the paper's Wait: {text}"
+        );
+        assert_eq!(lines[6], "wall time 2.0 s (2 stages run, 1 already done)");
+        let back: Table2 = serde_json::from_str(&serde_json::to_string(&table).unwrap()).unwrap();
+        assert_eq!(back, table);
+        let grid = table2_grid_text(
+            &[("lr=1".into(), table.clone()), ("lr=10".into(), table)],
+            2,
+            0,
+        );
+        let lines: Vec<&str> = grid.lines().collect();
+        assert!(lines[0].ends_with(", 2 DdpgConfig grid points"), "{grid}");
+        assert_eq!(
+            lines[2],
+            format!("{:<16} {:<10} {:>14}", "With", "lr=1", "50.0 (10.0)")
+        );
+        assert_eq!(
+            lines[3],
+            format!("{:<16} {:<10} {:>14}", "With", "lr=10", "50.0 (10.0)")
+        );
+        assert_eq!(lines.len(), 6, "{grid}");
     }
 
     #[test]
