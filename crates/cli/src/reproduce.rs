@@ -318,51 +318,7 @@ fn ablation(a: AblationArgs) -> anyhow::Result<()> {
     let reporter = Reporter::new();
     let r = run_ablation(&a.out, &plan, &exec, &|p| reporter.event(p))?;
     let (trained, cached) = reporter.finish();
-    println!(
-        "Ablation of {}'s additional LTL ({} profile): % success and % of episodes violating each \
-         property (monitored in every variant), mean (std) over {} trials of {} option episodes \
-         (seeds {} to {}), {} training steps each",
-        r.option,
-        r.profile,
-        r.trials,
-        r.episodes,
-        r.seed,
-        r.seed.wrapping_add(r.episodes - 1),
-        r.steps
-    );
-    let props: Vec<&String> = r
-        .variants
-        .first()
-        .map(|v| v.violations.keys().collect())
-        .unwrap_or_default();
-    let width = r
-        .variants
-        .iter()
-        .map(|v| v.name.len())
-        .max()
-        .unwrap_or(7)
-        .max(7);
-    let mut header = format!("{:<width$} {:>14}", "variant", "success");
-    for p in &props {
-        header.push_str(&format!(" {p:>24}"));
-    }
-    println!("{header}");
-    for v in &r.variants {
-        let mut line = format!(
-            "{:<width$} {:>14}",
-            v.name,
-            cell((v.success.mean, v.success.std))
-        );
-        for p in &props {
-            let m = &v.violations[*p];
-            line.push_str(&format!(" {:>24}", cell((m.mean, m.std))));
-        }
-        println!("{line}");
-    }
-    println!(
-        "wall time {:.1} s ({trained} stages run, {cached} already done)",
-        r.wall_seconds
-    );
+    println!("{}", r.text(trained, cached));
     eprintln!(
         "wrote {} and {}",
         a.out.join(ABLATION_FILE).display(),

@@ -21,8 +21,8 @@ use serde::{Deserialize, Serialize};
 use wisemove_options::{OptionKind, OptionsSpec, Profile};
 
 use super::{
-    plan_error, pool, prepare_dir, report, table2_trial_seed, train_and_evaluate, write_chart,
-    Cell, Phase, ProgressFn, ReproduceError, Resources,
+    mean_std_text, plan_error, pool, prepare_dir, report, table2_trial_seed, train_and_evaluate,
+    wall_time_text, write_chart, Cell, Phase, ProgressFn, ReproduceError, Resources,
 };
 use crate::evaluate::OptionReport;
 use crate::runs::{option_ddpg_config, write_json, LowRun, Selection};
@@ -100,6 +100,60 @@ pub struct Ablation {
     pub profile: Profile,
     /// Wall time of this invocation \[s\].
     pub wall_seconds: f64,
+}
+
+impl Ablation {
+    /// The ablation as `wisemove reproduce ablation` prints it: the settings, then
+    /// per variant its success and each property's violations, mean (std), then the
+    /// wall time with `trained` stages run and `cached` already done.
+    pub fn text(&self, trained: u64, cached: u64) -> String {
+        let mut out = vec![format!(
+            "Ablation of {}'s additional LTL ({} profile): % success and % of episodes violating each \
+             property (monitored in every variant), mean (std) over {} trials of {} option episodes \
+             (seeds {} to {}), {} training steps each",
+            self.option,
+            self.profile,
+            self.trials,
+            self.episodes,
+            self.seed,
+            self.seed.wrapping_add(self.episodes.saturating_sub(1)),
+            self.steps
+        )];
+        let props: Vec<&String> = self
+            .variants
+            .first()
+            .map(|v| v.violations.keys().collect())
+            .unwrap_or_default();
+        let width = self
+            .variants
+            .iter()
+            .map(|v| v.name.len())
+            .max()
+            .unwrap_or(7)
+            .max(7);
+        let mut header = format!("{:<width$} {:>14}", "variant", "success");
+        for p in &props {
+            header.push_str(&format!(" {p:>24}"));
+        }
+        out.push(header);
+        for v in &self.variants {
+            let mut line = format!(
+                "{:<width$} {:>14}",
+                v.name,
+                mean_std_text(v.success.mean, v.success.std)
+            );
+            for p in &props {
+                let m = v
+                    .violations
+                    .get(*p)
+                    .map_or((f64::NAN, f64::NAN), |m| (m.mean, m.std));
+                line.push_str(&format!(" {:>24}", mean_std_text(m.0, m.1)));
+            }
+            out.push(line);
+        }
+        out.push(wall_time_text(self.wall_seconds, trained, cached));
+        out.join("\n")
+    }
 }
 
 /// Runs the ablation of `plan` in `dir`, skipping the trials already done; writes
