@@ -124,3 +124,31 @@ def test_train_low_and_high_write_loadable_runs(tmp_path) -> None:
     assert high_run["config"]["gamma"] == pytest.approx(0.999)
     learned = wisemove.Hierarchy(high["hierarchy"])
     assert learned.evaluate(episodes=2)["episodes"] == 2
+
+
+def test_the_shield_from_python_equals_the_cli_and_cuts_the_failures(root, tmp_path) -> None:
+    path = root / "configs" / "learned.json"
+    plain = wisemove.Hierarchy(path).evaluate(episodes=40, seed=960000, mcts_iterations=0)
+    shielded = wisemove.Hierarchy(path, shield=True)
+    r = shielded.evaluate(episodes=40, seed=960000, mcts_iterations=0, jobs=2)
+    assert r["success"] > plain["success"]
+    assert r["collision"] + r["violation"] < plain["collision"] + plain["violation"]
+    assert r == shielded.evaluate(episodes=40, seed=960000, mcts_iterations=0, jobs=1)
+    # a dict is a shield block; False turns it off
+    small = wisemove.Hierarchy(path, shield={"kind": "option", "copies": 2, "action": None})
+    assert small.evaluate(episodes=3, seed=960000, mcts_iterations=0)["episodes"] == 3
+    assert wisemove.Hierarchy(path, shield=False).evaluate(episodes=40, seed=960000, mcts_iterations=0) == plain
+    binary = cli_binary()
+    if binary is not None:
+        out = tmp_path / "r.json"
+        subprocess.run(
+            [binary, "evaluate", "--hierarchy", str(path), "--mcts-iterations", "0", "--shield",
+             "--episodes", "40", "--seed", "960000", "--json", str(out)],
+            check=True,
+            capture_output=True,
+        )
+        assert json.loads(out.read_text()) == r
+    with pytest.raises(ValueError, match="shield.copies: must be at least 1"):
+        wisemove.Hierarchy(path, shield={"kind": "option", "copies": 0})
+    with pytest.raises(ValueError, match="shield: .*copiez"):
+        wisemove.Hierarchy(path, shield={"kind": "option", "copiez": 3})

@@ -204,7 +204,9 @@ class Monitor:
 class Hierarchy:
     """A hierarchy file loaded (the programmed one without a path)."""
 
-    def __init__(self, path: str | None = None) -> None: ...
+    def __init__(
+        self, path: str | None = None, shield: bool | dict[str, Any] | None = None
+    ) -> None: ...
     def act(
         self,
         env: HighLevelEnv,

@@ -20,10 +20,24 @@ class Hierarchy:
 
     A malformed file, an unknown field or option, or a missing or corrupt policy file
     raises ``ValueError`` naming the file and the entry (``options.Stop.policy``).
+
+    ``shield`` overrides the file's runtime shield (as ``--shield``/``--no-shield``
+    do): ``True`` keeps the file's shield block or turns the default one on,
+    ``False`` turns it off, and a dict is a shield block (``{"kind": "option",
+    "copies": 8, "horizon_steps": 30, "max_unsafe_fraction": 0.0, "fallback":
+    "Stop", "action": {"copies": 4, "horizon_steps": 20}}``, missing fields at
+    those defaults); a bad block raises ``ValueError`` naming the field
+    (``shield.copies``).
     """
 
-    def __init__(self, path: PathArg | None = None) -> None:
-        self._core = _wisemove.Hierarchy(None if path is None else os.fspath(path))
+    def __init__(
+        self,
+        path: PathArg | None = None,
+        shield: bool | Mapping[str, Any] | None = None,
+    ) -> None:
+        if isinstance(shield, Mapping):
+            shield = dict(shield)
+        self._core = _wisemove.Hierarchy(None if path is None else os.fspath(path), shield)
 
     @property
     def path(self) -> str | None:
