@@ -159,3 +159,30 @@ def test_high_level_masked_action_terminates_or_raises() -> None:
     strict.reset(seed=5)
     with pytest.raises(ValueError, match="masked"):
         strict.step(masked[0])
+
+
+def test_the_high_level_mask_leaves_out_the_shields_vetoes() -> None:
+    """An agent that always takes the first allowed option (KeepLane whenever it may)
+    fails without the shield; with it, the mask leaves out the unsafe choices."""
+
+    def run(shield: bool) -> int:
+        env = wisemove.HighLevelEnv(shield=shield)
+        successes = 0
+        for seed in range(8):
+            _, info = env.reset(seed=500 + seed)
+            plain = wisemove.HighLevelEnv()
+            plain.reset(seed=500 + seed)
+            assert not (env.action_masks() & ~plain.action_masks()).any()  # a subset
+            done = False
+            while not done:
+                mask = env.action_masks()
+                assert mask.any()
+                _, _, terminated, truncated, info = env.step(int(np.flatnonzero(mask)[0]))
+                done = terminated or truncated
+            successes += int(info["success"])
+        return successes
+
+    plain = run(False)
+    shielded = run(True)
+    assert plain <= 1, plain
+    assert shielded >= plain + 4, (plain, shielded)

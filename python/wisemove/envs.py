@@ -211,7 +211,10 @@ class HighLevelEnv(gym.Env[np.ndarray, np.int64]):
 
     Keyword arguments: ``hierarchy`` (a hierarchy JSON file; the all-programmed one
     by default), ``scenario`` and overrides as :class:`IntersectionEnv` (the file's
-    scenario otherwise), ``render_mode``.
+    scenario otherwise), ``render_mode``, ``shield`` (as :class:`Hierarchy`'s: the
+    file's shield by default, ``True``/``False`` or a shield block; with a shield
+    the mask leaves out the options it vetoes, and each option's actions pass its
+    action check).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -223,6 +226,7 @@ class HighLevelEnv(gym.Env[np.ndarray, np.int64]):
         scenario: ScenarioArg = None,
         masked_action: str = "terminate",
         pixels_per_metre: float = 6.0,
+        shield: bool | Mapping[str, Any] | None = None,
         **overrides: Any,
     ) -> None:
         if masked_action not in ("terminate", "raise"):
@@ -231,7 +235,11 @@ class HighLevelEnv(gym.Env[np.ndarray, np.int64]):
             )
         self.render_mode = _check_render_mode(render_mode)
         path = None if hierarchy is None else os.fspath(hierarchy)
-        self._core = _wisemove.HighLevelEnv(path, scenario_overrides(scenario, overrides))
+        if isinstance(shield, Mapping):
+            shield = dict(shield)
+        self._core = _wisemove.HighLevelEnv(
+            path, scenario_overrides(scenario, overrides), shield
+        )
         self._masked = masked_action
         self._ppm = float(pixels_per_metre)
         self._over = True

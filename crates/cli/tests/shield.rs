@@ -37,13 +37,25 @@ fn evaluate_with_the_shield_says_so_and_the_flags_switch_the_files_shield() {
     let off = run(&["--no-shield"]);
     assert!(!off.contains("shielded ("), "{off}");
     let o = command()
-        .args(["evaluate", "--hierarchy", s(&programmed()), "--episodes", "2"])
+        .args([
+            "evaluate",
+            "--hierarchy",
+            s(&programmed()),
+            "--episodes",
+            "2",
+        ])
         .arg("--shield")
         .output()
         .unwrap();
     assert!(ok(&o).contains("shielded (8 copies, 30 steps"));
     let o = command()
-        .args(["evaluate", "--hierarchy", s(&programmed()), "--episodes", "2"])
+        .args([
+            "evaluate",
+            "--hierarchy",
+            s(&programmed()),
+            "--episodes",
+            "2",
+        ])
         .args(["--shield", "--no-shield"])
         .output()
         .unwrap();
@@ -86,7 +98,10 @@ fn a_shielded_episode_records_its_vetoes_and_brakes_in_the_trace() {
 fn a_bad_shield_block_is_refused_naming_the_field() {
     let dir = tempfile::tempdir().unwrap();
     for (block, field) in [
-        (serde_json::json!({"kind": "option", "copies": 0}), "shield.copies"),
+        (
+            serde_json::json!({"kind": "option", "copies": 0}),
+            "shield.copies",
+        ),
         (
             serde_json::json!({"kind": "option", "horizon_steps": 0}),
             "shield.horizon_steps",
@@ -126,5 +141,8 @@ fn a_bad_shield_block_is_refused_naming_the_field() {
         .args(["evaluate", "--hierarchy", s(&path), "--episodes", "2"])
         .output()
         .unwrap();
-    fails(&o, "shield.fallback: Stop is not an option of this hierarchy");
+    fails(
+        &o,
+        "shield.fallback: Stop is not an option of this hierarchy",
+    );
 }

@@ -10,12 +10,15 @@
 //!   DQN. Action `i` is option [`OptionKind::from_index`]`(i)`; one step is one whole
 //!   option execution by [`execute_option`] (the one definition of a high-level
 //!   transition) and its reward is [`OptionExecution::reward`](wisemove_options::OptionExecution);
-//!   the mask is [`Hierarchy::available`]; the observation is the world's.
+//!   the mask is [`Hierarchy::available`]; the observation is the world's. With a
+//!   shield ([`HighLevelEnv::with_shield`]) the mask also leaves out the options
+//!   the shield vetoes, and the running option's actions pass its action check.
 
 use wisemove_options::{
-    execute_option, Hierarchy, HierarchyError, OptionEnv, OptionEnvError, OptionKind, OptionMask,
-    OPTION_COUNT, OPTION_OBS_LEN,
+    execute_option_guarded, Hierarchy, HierarchyError, OptionEnv, OptionEnvError, OptionKind,
+    OptionMask, OPTION_COUNT, OPTION_OBS_LEN,
 };
+use wisemove_planning::OptionShield;
 use wisemove_worlds::{OutcomeKind, Scenario, World, OBSERVATION_LEN};
 
 use wisemove_options::learned::{scale_action, LOW_LEVEL_ACT_DIM};
@@ -123,6 +126,7 @@ pub struct HighLevelEnv {
     world: World,
     mask: ActionMask,
     running: bool,
+    shield: Option<OptionShield>,
 }
 
 impl HighLevelEnv {
@@ -134,7 +138,17 @@ impl HighLevelEnv {
             world,
             mask: 0,
             running: false,
+            shield: None,
         })
+    }
+
+    /// The environment with `shield` over its options: the mask leaves out the
+    /// options it vetoes (or, when it vetoes all, keeps only its fallback or the
+    /// least unsafe ones), and each option's actions pass its action check. The
+    /// shield is seeded from the episode's seed at every reset.
+    pub fn with_shield(mut self, shield: OptionShield) -> HighLevelEnv {
+        self.shield = Some(shield);
+        self
     }
 
     /// The hierarchy whose low-level policies run the options.
@@ -147,12 +161,22 @@ impl HighLevelEnv {
         &self.world
     }
 
-    fn refresh_mask(&mut self) {
+    fn refresh_mask(&mut self) -> Result<(), EnvError> {
         self.mask = if self.world.is_over() {
             0
         } else {
-            option_mask_bits(self.hierarchy.available(&self.world))
+            let available = self.hierarchy.available(&self.world);
+            match &mut self.shield {
+                Some(shield) if !available.is_empty() => option_mask_bits(
+                    shield
+                        .check(&self.hierarchy, &self.world, available)
+                        .map_err(other)?
+                        .allowed,
+                ),
+                _ => option_mask_bits(available),
+            }
         };
+        Ok(())
     }
 }
 
@@ -171,8 +195,10 @@ impl DiscreteEnv for HighLevelEnv {
         let first = self.world.reset(seed);
         obs.copy_from_slice(first.as_slice());
         self.running = true;
-        self.refresh_mask();
-        Ok(())
+        if let Some(shield) = &mut self.shield {
+            shield.seed(seed);
+        }
+        self.refresh_mask()
     }
     fn step(&mut self, action: usize, obs: &mut [f32]) -> Result<EnvStep, EnvError> {
         check_obs(obs, OBSERVATION_LEN)?;
@@ -186,10 +212,15 @@ impl DiscreteEnv for HighLevelEnv {
         if self.mask >> action & 1 == 0 {
             return Err(EnvError::MaskedAction { action });
         }
-        let exec =
-            execute_option(&self.hierarchy, &mut self.world, kind, |_, _| {}).map_err(other)?;
+        let (hierarchy, shield) = (&self.hierarchy, &mut self.shield);
+        let guard = |w: &World, action| match shield {
+            Some(s) => s.guard_action(hierarchy, w, kind, action).map(|(a, _)| a),
+            None => Ok(action),
+        };
+        let exec = execute_option_guarded(hierarchy, &mut self.world, kind, guard, |_, _| {})
+            .map_err(other)?;
         obs.copy_from_slice(self.world.observation().as_slice());
-        self.refresh_mask();
+        self.refresh_mask()?;
         let (terminated, truncated, success) = match self.world.outcome() {
             Some(o) if exec.episode_over => (
                 o.kind != OutcomeKind::Timeout,

@@ -56,6 +56,29 @@ fn planning(
         })
 }
 
+/// Applies a `shield=` keyword argument to a loaded hierarchy's file: `None` keeps
+/// the file's shield, `True` keeps it or turns the default one on, `False` turns it
+/// off, a dict is a shield block. The result is checked against the hierarchy's
+/// options; an error names the field.
+pub fn apply_shield_arg(loaded: &mut Loaded, shield: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+    let Some(shield) = shield else {
+        return Ok(());
+    };
+    let config = &mut loaded.config;
+    config.shield = if let Ok(on) = shield.extract::<bool>() {
+        match (on, &config.shield) {
+            (false, _) => ShieldConfig::None,
+            (true, ShieldConfig::None) => ShieldConfig::default_option(),
+            (true, s) => s.clone(),
+        }
+    } else {
+        pythonize::depythonize::<ShieldConfig>(shield)
+            .map_err(|e| value_error(format!("shield: {e}")))?
+    };
+    Planner::new(&config.planning(), loaded.hierarchy.options()).map_err(value_error)?;
+    Ok(())
+}
+
 /// A hierarchy of options: its low-level policies (programmed or learned), its
 /// high-level policy, its planner, scenario and parameters.
 ///
@@ -75,20 +98,7 @@ impl Hierarchy {
     #[pyo3(signature = (path=None, shield=None))]
     fn new(path: Option<&str>, shield: Option<&Bound<'_, PyAny>>) -> PyResult<Hierarchy> {
         let mut loaded = load(path)?;
-        if let Some(shield) = shield {
-            let config = &mut loaded.config;
-            config.shield = if let Ok(on) = shield.extract::<bool>() {
-                match (on, &config.shield) {
-                    (false, _) => ShieldConfig::None,
-                    (true, ShieldConfig::None) => ShieldConfig::default_option(),
-                    (true, s) => s.clone(),
-                }
-            } else {
-                pythonize::depythonize::<ShieldConfig>(shield)
-                    .map_err(|e| value_error(format!("shield: {e}")))?
-            };
-            Planner::new(&config.planning(), loaded.hierarchy.options()).map_err(value_error)?;
-        }
+        apply_shield_arg(&mut loaded, shield)?;
         Ok(Hierarchy {
             loaded,
             path: path.map(str::to_string),

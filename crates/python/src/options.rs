@@ -200,9 +200,11 @@ pub fn load(path: Option<&str>) -> PyResult<Loaded> {
 /// KeepLane, Stop, Wait, Follow, ChangeLane), one step one whole option execution
 /// by the hierarchy's low-level policies, as `wisemove train high` trains on.
 ///
-/// `HighLevelEnv(hierarchy=None, scenario_json=None)`: the hierarchy file (the
-/// all-programmed one without), the scenario overrides (the file's scenario
-/// without). `action_mask()` gives the available options; a masked option raises
+/// `HighLevelEnv(hierarchy=None, scenario_json=None, shield=None)`: the hierarchy
+/// file (the all-programmed one without), the scenario overrides (the file's
+/// scenario without), the shield as `Hierarchy`'s `shield=` (the file's without;
+/// with one, the mask leaves out the options it vetoes and the options' actions
+/// pass its action check). `action_mask()` gives the available options; a masked option raises
 /// `ValueError`. `step` returns `(obs, reward, terminated, truncated, info)` with
 /// the world's observation and the high-level reward; `info` is the world's plus
 /// `option` (the option run), `success` and `action_mask`.
@@ -235,19 +237,31 @@ impl HighLevelEnv {
 #[pymethods]
 impl HighLevelEnv {
     #[new]
-    #[pyo3(signature = (hierarchy=None, scenario_json=None))]
+    #[pyo3(signature = (hierarchy=None, scenario_json=None, shield=None))]
     fn new(
         py: Python<'_>,
         hierarchy: Option<&str>,
         scenario_json: Option<&str>,
+        shield: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<HighLevelEnv> {
-        let loaded = load(hierarchy)?;
+        let mut loaded = load(hierarchy)?;
+        crate::hierarchy::apply_shield_arg(&mut loaded, shield)?;
+        let shield = match &loaded.config.shield {
+            wisemove_options::ShieldConfig::Option(params) => Some(
+                wisemove_planning::OptionShield::new(params.clone(), loaded.hierarchy.options())
+                    .map_err(value_error)?,
+            ),
+            wisemove_options::ShieldConfig::None => None,
+        };
         let scenario = match scenario_json {
             Some(_) => parse_scenario(scenario_json)?,
             None => loaded.scenario,
         };
         let violation_reward = loaded.config.params.high_level_rewards.violation;
-        let env = RustHighLevelEnv::new(loaded.hierarchy, scenario).map_err(value_error)?;
+        let mut env = RustHighLevelEnv::new(loaded.hierarchy, scenario).map_err(value_error)?;
+        if let Some(shield) = shield {
+            env = env.with_shield(shield);
+        }
         let names = InfoNames::new(py, env.world().rules());
         Ok(HighLevelEnv {
             env,
