@@ -8,6 +8,7 @@ mod convergence;
 mod ddpg;
 mod dqn;
 mod mcts;
+mod shield;
 mod verifier;
 mod world;
 
@@ -45,6 +46,8 @@ enum Target {
     Convergence,
     /// MCTS milliseconds per decision (100 iterations, six other vehicles).
     Mcts,
+    /// Shield milliseconds per decision (default shield, six other vehicles).
+    Shield,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -55,5 +58,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Target::Dqn => dqn::run(args.json),
         Target::Convergence => convergence::run(args.json, args.first_seed, args.jobs),
         Target::Mcts => mcts::run(args.json),
+        Target::Shield => shield::run(args.json),
     }
 }

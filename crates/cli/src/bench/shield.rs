@@ -1,0 +1,111 @@
+//! `wisemove bench shield`: milliseconds of shield work per decision on one core,
+//! with the default shield (8 copies × 30 steps per option, the action check's 4
+//! copies × 20 steps per world step) over the all-programmed hierarchy, in scenes
+//! that start with six other vehicles. A decision's shield work is its option check
+//! plus the action checks of every step of the option it starts; decisions are
+//! those of whole shielded episodes (seeds 0, 1, ...). Only the shield is timed.
+//!
+//! "On one core": CPU time of the measuring thread where Linux tells it (see
+//! `bench world`), wall-clock time otherwise.
+
+use std::cell::Cell;
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use wisemove_options::{execute_option_guarded, Hierarchy, HierarchyConfig, OptionShieldParams};
+use wisemove_planning::OptionShield;
+use wisemove_worlds::scenario::MAX_OTHERS;
+use wisemove_worlds::World;
+
+use super::world::thread_cpu_time;
+
+/// The project's speed target: milliseconds per decision at most.
+const TARGET_MS: f64 = 20.0;
+/// Shield time to measure at least.
+const BUDGET: Duration = Duration::from_secs(4);
+/// Decisions to measure at least.
+const MIN_DECISIONS: u32 = 20;
+
+/// CPU time (or wall time where the CPU clock is unknown) of `f`.
+fn timed<T>(f: impl FnOnce() -> T) -> (T, Duration) {
+    let (c0, t0) = (thread_cpu_time(), Instant::now());
+    let out = f();
+    let (c1, dt) = (thread_cpu_time(), t0.elapsed());
+    let spent = match (c0, c1) {
+        (Some(a), Some(b)) if b >= a => b - a,
+        _ => dt,
+    };
+    (out, spent)
+}
+
+pub fn run(json: bool) -> anyhow::Result<()> {
+    let config = HierarchyConfig::programmed();
+    let hierarchy = Hierarchy::build(&config)?;
+    let mut scenario = config.scenario().map_err(anyhow::Error::msg)?;
+    scenario.traffic.min_others = MAX_OTHERS;
+    scenario.traffic.max_others = MAX_OTHERS;
+    let mut world = World::new(scenario)?;
+    let mut shield = OptionShield::new(OptionShieldParams::default(), hierarchy.options())?;
+    let (mut decisions, mut steps, mut vetoes, mut brakes) = (0u32, 0u64, 0u32, 0u32);
+    let (mut option_time, mut worst) = (Duration::ZERO, Duration::ZERO);
+    let action_time = Cell::new(Duration::ZERO);
+    let mut seed = 0;
+    let total = |option: Duration, action: Duration| option + action;
+    while total(option_time, action_time.get()) < BUDGET || decisions < MIN_DECISIONS {
+        world.reset(seed);
+        shield.seed(seed);
+        while !world.is_over() {
+            let available = hierarchy.available(&world);
+            let (check, spent) = timed(|| shield.check(&hierarchy, &world, available));
+            let check = black_box(check?);
+            option_time += spent;
+            vetoes += u32::from(!check.vetoed.is_empty());
+            let kind = hierarchy
+                .high
+                .choose(&world, check.allowed, world.observation().as_slice());
+            let before = action_time.get();
+            let exec = execute_option_guarded(
+                &hierarchy,
+                &mut world,
+                kind,
+                |w, a| {
+                    let (r, spent) = timed(|| shield.guard_action(&hierarchy, w, kind, a));
+                    action_time.set(action_time.get() + spent);
+                    let (a, braked) = r?;
+                    brakes += u32::from(braked);
+                    Ok(a)
+                },
+                |_, _| {},
+            )?;
+            worst = worst.max(spent + (action_time.get() - before));
+            steps += u64::from(exec.steps);
+            decisions += 1;
+        }
+        seed += 1;
+    }
+    let per = |d: Duration| d.as_secs_f64() * 1e3 / f64::from(decisions);
+    let ms = per(option_time) + per(action_time.get());
+    if json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "ms_per_decision": ms,
+                "option_check_ms": per(option_time),
+                "action_check_ms_per_step": action_time.get().as_secs_f64() * 1e3 / steps.max(1) as f64,
+            })
+        );
+    } else {
+        println!(
+            "shield per decision: {ms:.2} ms per CPU (target ≤ {TARGET_MS:.0} ms, ratio {:.2}): option check {:.2} ms, action checks {:.2} ms ({:.3} ms per step, {:.1} steps per decision); slowest decision {:.2} ms; {decisions} decisions in {seed} episodes, a veto at {:.1}% of them, braking at {:.2}% of steps",
+            ms / TARGET_MS,
+            per(option_time),
+            per(action_time.get()),
+            action_time.get().as_secs_f64() * 1e3 / steps.max(1) as f64,
+            steps as f64 / f64::from(decisions),
+            worst.as_secs_f64() * 1e3,
+            100.0 * f64::from(vetoes) / f64::from(decisions),
+            100.0 * f64::from(brakes) / steps.max(1) as f64,
+        );
+    }
+    Ok(())
+}
