@@ -121,7 +121,7 @@ def test_bad_evaluation_and_training_arguments(tmp_path) -> None:
     h = wisemove.Hierarchy()
     with pytest.raises(ValueError, match="episodes"):
         h.evaluate(episodes=0)
-    with pytest.raises(ValueError, match="planner"):
+    with pytest.raises(ValueError, match="mcts_exploration: must be finite"):
         h.evaluate(episodes=1, mcts_iterations=10, mcts_exploration=-1.0)
     with pytest.raises(ValueError, match="Stopp"):
         wisemove.train_low("Stopp", tmp_path / "x", steps=10)

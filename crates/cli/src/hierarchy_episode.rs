@@ -8,9 +8,7 @@ use std::path::Path;
 
 use anyhow::Context;
 use std::io::Write;
-use wisemove_options::{
-    run_hierarchy_episode_with, Hierarchy, HierarchyConfig, OptionMask, Planning, PolicyRef,
-};
+use wisemove_options::{run_hierarchy_episode_with, HierarchyConfig, OptionMask, Planning};
 use wisemove_planning::planner::{Override, OverrideError, Overrides};
 use wisemove_planning::Planner;
 
@@ -20,21 +18,14 @@ use crate::episode::EpisodeOutputs;
 use crate::output::{summary_stream, JsonTarget};
 
 /// A hierarchy file, loaded: its configuration, its policies built, its scenario.
-pub struct Loaded {
-    /// The parsed file.
-    pub config: HierarchyConfig,
-    /// Its policies (learned ones from their policy files).
-    pub hierarchy: Hierarchy,
-    /// Its scenario.
-    pub scenario: wisemove_worlds::Scenario,
-}
+pub use wisemove_options::LoadedHierarchy as Loaded;
 
 /// Loads a hierarchy file, builds its policies and its scenario; errors name the
 /// file. A file that leaves options out is accepted (an ablation) with a warning on
 /// stderr naming them, since they are then never chosen.
 pub fn load_hierarchy(path: &Path) -> anyhow::Result<Loaded> {
-    let config = HierarchyConfig::load(path)?;
-    let missing = config.missing_options();
+    let loaded = Loaded::load(Some(path))?;
+    let missing = loaded.config.missing_options();
     if !missing.is_empty() {
         let names: Vec<&str> = missing.iter().map(|k| k.name()).collect();
         eprintln!(
@@ -43,26 +34,7 @@ pub fn load_hierarchy(path: &Path) -> anyhow::Result<Loaded> {
             names.join(", ")
         );
     }
-    let learned = config
-        .option_policies()
-        .any(|(_, p)| matches!(p, PolicyRef::Learned(_)))
-        || matches!(config.high_level.policy, PolicyRef::Learned(_));
-    let hierarchy = wisemove_options::Hierarchy::build(&config).with_context(|| {
-        format!(
-            "hierarchy file {}{}",
-            path.display(),
-            if learned { " (learned policy)" } else { "" }
-        )
-    })?;
-    let scenario = config
-        .scenario()
-        .map_err(anyhow::Error::msg)
-        .with_context(|| format!("scenario of {}", path.display()))?;
-    Ok(Loaded {
-        config,
-        hierarchy,
-        scenario,
-    })
+    Ok(loaded)
 }
 
 /// Command-line overrides of a hierarchy file's planner and shield (`wisemove

@@ -137,6 +137,71 @@ impl Hierarchy {
     }
 }
 
+/// A hierarchy file loaded: its configuration, its policies built, its scenario.
+/// The one loader of the command line and the Python bindings.
+pub struct LoadedHierarchy {
+    /// The parsed file ([`HierarchyConfig::programmed`] without a file).
+    pub config: HierarchyConfig,
+    /// Its policies (learned ones from their policy files).
+    pub hierarchy: Hierarchy,
+    /// Its scenario.
+    pub scenario: wisemove_worlds::Scenario,
+}
+
+/// Why a hierarchy could not be loaded; the message names the file (or "the
+/// programmed hierarchy") and what is wrong in it.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    /// The file is unreadable or malformed.
+    #[error(transparent)]
+    Config(#[from] crate::config::ConfigError),
+    /// Its policies could not be built (a learned policy's file, say).
+    #[error("{what}: {source}")]
+    Build {
+        /// `hierarchy file PATH` or `the programmed hierarchy`.
+        what: String,
+        /// Why.
+        source: Box<HierarchyError>,
+    },
+    /// Its scenario is unusable.
+    #[error("scenario of {what}: {message}")]
+    Scenario {
+        /// `hierarchy file PATH` or `the programmed hierarchy`.
+        what: String,
+        /// Why.
+        message: String,
+    },
+}
+
+impl LoadedHierarchy {
+    /// Loads the hierarchy file at `path` (`None`: the all-programmed hierarchy),
+    /// builds its policies and its scenario.
+    pub fn load(path: Option<&std::path::Path>) -> Result<LoadedHierarchy, LoadError> {
+        let (config, what) = match path {
+            None => (
+                HierarchyConfig::programmed(),
+                "the programmed hierarchy".to_string(),
+            ),
+            Some(p) => (
+                HierarchyConfig::load(p)?,
+                format!("hierarchy file {}", p.display()),
+            ),
+        };
+        let hierarchy = Hierarchy::build(&config).map_err(|source| LoadError::Build {
+            what: what.clone(),
+            source: Box::new(source),
+        })?;
+        let scenario = config
+            .scenario()
+            .map_err(|message| LoadError::Scenario { what, message })?;
+        Ok(LoadedHierarchy {
+            config,
+            hierarchy,
+            scenario,
+        })
+    }
+}
+
 /// One episode over options.
 #[derive(Clone, Debug)]
 pub struct EpisodeResult {

@@ -59,7 +59,9 @@ pub use env::{run_option_episode, OptionEnv, OptionEnvError, OptionEnvStep};
 pub use execute::{
     execute_option, execute_option_for, execute_option_guarded, high_level_reward, OptionExecution,
 };
-pub use hierarchy::{run_hierarchy_episode, EpisodeResult, Hierarchy, HierarchyError};
+pub use hierarchy::{
+    run_hierarchy_episode, EpisodeResult, Hierarchy, HierarchyError, LoadError, LoadedHierarchy,
+};
 pub use hierarchy::{run_hierarchy_episode_with, Decide, HighLevelDecider};
 pub use kind::{OptionKind, OptionMask, UnknownOption, OPTION_COUNT};
 pub use observation::{observe, OptionObs, OPTION_OBSERVATION_NAMES, OPTION_OBS_LEN};

@@ -9,8 +9,7 @@ use pyo3::types::PyDict;
 use wisemove_experiments::driving::HighLevelEnv as RustHighLevelEnv;
 use wisemove_options::learned::scale_action;
 use wisemove_options::{
-    Hierarchy, HierarchyConfig, OptionEnvError, OptionKind, OptionLibrary, OptionParams,
-    OPTION_COUNT, OPTION_OBS_LEN,
+    OptionEnvError, OptionKind, OptionLibrary, OptionParams, OPTION_COUNT, OPTION_OBS_LEN,
 };
 use wisemove_rl::env::{DiscreteEnv, EnvError};
 use wisemove_worlds::OBSERVATION_LEN;
@@ -163,37 +162,12 @@ impl OptionEnv {
 }
 
 /// A hierarchy file loaded: its configuration, its policies and its scenario.
-pub struct Loaded {
-    /// The parsed file (`HierarchyConfig::programmed()` without a file).
-    pub config: HierarchyConfig,
-    /// Its policies (learned ones from their policy files).
-    pub hierarchy: wisemove_options::Hierarchy,
-    /// Its scenario.
-    pub scenario: wisemove_worlds::Scenario,
-}
+pub use wisemove_options::LoadedHierarchy as Loaded;
 
 /// Loads the hierarchy file `path` (`None`: the all-programmed hierarchy); errors
 /// name the file and the entry.
 pub fn load(path: Option<&str>) -> PyResult<Loaded> {
-    let (config, name) = match path {
-        None => (
-            HierarchyConfig::programmed(),
-            "the programmed hierarchy".into(),
-        ),
-        Some(p) => (
-            HierarchyConfig::load(Path::new(p)).map_err(value_error)?,
-            format!("hierarchy file {p}"),
-        ),
-    };
-    let hierarchy = Hierarchy::build(&config).map_err(|e| value_error(format!("{name}: {e}")))?;
-    let scenario = config
-        .scenario()
-        .map_err(|e| value_error(format!("scenario of {name}: {e}")))?;
-    Ok(Loaded {
-        config,
-        hierarchy,
-        scenario,
-    })
+    Loaded::load(path.map(Path::new)).map_err(value_error)
 }
 
 /// The high-level environment: `Discrete(5)` over the options (index order
