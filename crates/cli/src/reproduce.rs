@@ -11,11 +11,9 @@ use std::time::{Duration, Instant};
 
 use anyhow::bail;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
-use wisemove_experiments::evaluate::{BatchStats, MeanStd};
 use wisemove_experiments::reproduce::{
     ablation::{run_ablation, AblationPlan, ABLATION_CHART, ABLATION_FILE},
-    mean_std_text, run_table2, run_table3, Phase, Resources, StageProgress, Table2Plan, Table3Plan,
-    PAPER_TABLE3_WITHOUT_MCTS, PAPER_TABLE3_WITH_MCTS,
+    run_table2, run_table3, Phase, Resources, StageProgress, Table2Plan, Table3Plan,
 };
 use wisemove_experiments::runs::Selection;
 use wisemove_options::{OptionKind, Profile};
@@ -283,10 +281,6 @@ fn at_least_one(flag: &str, v: Option<u64>) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn cell(m: (f64, f64)) -> String {
-    mean_std_text(m.0, m.1)
-}
-
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.table {
         Table::Table2(a) => table2(a),
@@ -414,75 +408,7 @@ fn table3(a: Table3Args) -> anyhow::Result<()> {
     let reporter = Reporter::new();
     let t = run_table3(&a.out, &plan, &exec, &|p| reporter.event(p))?;
     let (trained, cached) = reporter.finish();
-    let batches = t.reports[0].batches.len();
-    println!(
-        "Table 3: % of {} episodes (seeds {} to {}), mean (std) over {batches} batch{} of at most 100; low-level policies {} steps, high level {} steps, MCTS {} iterations",
-        t.episodes,
-        t.seed,
-        t.seed.wrapping_add(t.episodes - 1),
-        if batches == 1 { "" } else { "es" },
-        t.steps_low,
-        t.steps_high,
-        t.mcts_iterations
-    );
-    println!(
-        "{:<16} {:>14} {:>14} {:>14} {:>14}",
-        "", "Success", "LTL violation", "Collision", "Timeout"
-    );
-    let ms = |m: MeanStd| cell((m.mean, m.std));
-    // the paper's numbers as it prints them
-    let shown = |p: [(f64, f64); 3], decimals: [usize; 3]| -> Vec<String> {
-        p.iter()
-            .zip(decimals)
-            .map(|((m, s), d)| format!("{m:.d$} ({s:.1})"))
-            .collect()
-    };
-    for (label, s, paper) in [
-        (
-            "Without MCTS",
-            &t.without_mcts,
-            shown(PAPER_TABLE3_WITHOUT_MCTS, [1, 2, 2]),
-        ),
-        (
-            "With MCTS",
-            &t.with_mcts,
-            shown(PAPER_TABLE3_WITH_MCTS, [1, 1, 1]),
-        ),
-    ] {
-        let BatchStats {
-            success,
-            violation,
-            collision,
-            timeout,
-        } = s;
-        println!(
-            "{label:<16} {:>14} {:>14} {:>14} {:>14}",
-            ms(*success),
-            ms(*violation),
-            ms(*collision),
-            ms(*timeout)
-        );
-        println!(
-            "{:<16} {:>14} {:>14} {:>14} {:>14}",
-            "  paper", paper[0], paper[1], paper[2], "-"
-        );
-    }
-    println!(
-        "One learned option at a time (the programmed hierarchy with only that option learned, no MCTS):"
-    );
-    for (name, s) in &t.one_learned {
-        println!(
-            "  {name:<14} {:>14} {:>14} {:>14} {:>14}",
-            ms(s.success),
-            ms(s.violation),
-            ms(s.collision),
-            ms(s.timeout)
-        );
-    }
-    println!(
-        "wall time {:.1} s ({trained} stages run, {cached} already done)",
-        t.wall_seconds
-    );
+    println!("{}", t.text(trained, cached));
     eprintln!(
         "wrote {} and {}",
         a.out.join("table3.json").display(),

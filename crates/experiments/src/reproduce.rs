@@ -483,6 +483,76 @@ pub struct Table3 {
     pub reports: [HierarchyReport; 2],
 }
 
+impl Table3 {
+    /// The table as `wisemove reproduce table3` prints it: the protocol line, both
+    /// rows beside the paper's (as the paper prints them), the one-learned-option
+    /// rows, and the wall time (`trained` stages run, `cached` already done).
+    pub fn text(&self, trained: u64, cached: u64) -> String {
+        let batches = self.reports[0].batches.len();
+        let mut out = vec![format!(
+            "Table 3: % of {} episodes (seeds {} to {}), mean (std) over {batches} batch{} of at most 100; low-level policies {} steps, high level {} steps, MCTS {} iterations",
+            self.episodes,
+            self.seed,
+            self.seed.wrapping_add(self.episodes.saturating_sub(1)),
+            if batches == 1 { "" } else { "es" },
+            self.steps_low,
+            self.steps_high,
+            self.mcts_iterations
+        )];
+        out.push(format!(
+            "{:<16} {:>14} {:>14} {:>14} {:>14}",
+            "", "Success", "LTL violation", "Collision", "Timeout"
+        ));
+        let ms = |m: crate::evaluate::MeanStd| mean_std_text(m.mean, m.std);
+        let row = |label: &str, s: &BatchStats| {
+            format!(
+                "{label:<16} {:>14} {:>14} {:>14} {:>14}",
+                ms(s.success),
+                ms(s.violation),
+                ms(s.collision),
+                ms(s.timeout)
+            )
+        };
+        // the paper's numbers as it prints them
+        let shown = |p: [(f64, f64); 3], decimals: [usize; 3]| -> Vec<String> {
+            p.iter()
+                .zip(decimals)
+                .map(|((m, s), d)| format!("{m:.d$} ({s:.1})"))
+                .collect()
+        };
+        for (label, s, paper) in [
+            (
+                "Without MCTS",
+                &self.without_mcts,
+                shown(PAPER_TABLE3_WITHOUT_MCTS, [1, 2, 2]),
+            ),
+            (
+                "With MCTS",
+                &self.with_mcts,
+                shown(PAPER_TABLE3_WITH_MCTS, [1, 1, 1]),
+            ),
+        ] {
+            out.push(row(label, s));
+            out.push(format!(
+                "{:<16} {:>14} {:>14} {:>14} {:>14}",
+                "  paper", paper[0], paper[1], paper[2], "-"
+            ));
+        }
+        out.push(
+            "One learned option at a time (the programmed hierarchy with only that option learned, no MCTS):"
+                .to_string(),
+        );
+        for (name, s) in &self.one_learned {
+            out.push(row(&format!("  {name:<14}"), s));
+        }
+        out.push(format!(
+            "wall time {:.1} s ({trained} stages run, {cached} already done)",
+            self.wall_seconds
+        ));
+        out.join("\n")
+    }
+}
+
 /// A seed derived from `seed` and a run's place (`parts`): splitmix64 folded
 /// over them, so neighbouring places get unrelated seeds.
 pub fn stage_seed(seed: u64, parts: &[u64]) -> u64 {
