@@ -19,6 +19,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use wisemove_options::hierarchy::Decide;
 use wisemove_options::{
     run_hierarchy_episode_with, run_option_episode, Hierarchy, HierarchyError, LowLevelPolicy,
     OptionEnv, OptionEnvError, OptionKind, OptionLibrary, Planning, ProgrammedLowLevel,
@@ -445,15 +446,48 @@ pub fn evaluate_hierarchy_records(
     let planner =
         Planner::new(planning, hierarchy.options()).map_err(|e| EvalError::Plan(e.to_string()))?;
     let planned = planner.searches();
+    evaluate_hierarchy_decider(
+        hierarchy,
+        scenario,
+        plan,
+        &planner,
+        planned,
+        |_| (),
+        progress,
+    )
+    .map(|(evaluation, _)| evaluation)
+}
+
+/// [`evaluate_hierarchy_records`] with any decider: each worker thread clones
+/// `decider`, whose [`Decide::start_episode`] re-seeds it at every episode, so the
+/// records still depend only on the seeds as long as the decider's choices depend
+/// only on its seed and the world. After each episode, `after` takes what the
+/// decider gathered over it (the comparison's decision timings); those values come
+/// back in episode order beside the evaluation. `planned`: whether the records
+/// carry each decision's simulations (a searching decider).
+pub fn evaluate_hierarchy_decider<D, X>(
+    hierarchy: &Hierarchy,
+    scenario: &Scenario,
+    plan: &EvalPlan,
+    decider: &D,
+    planned: bool,
+    after: impl Fn(&mut D) -> X + Sync + Send,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<(HierarchyEvaluation, Vec<X>), EvalError>
+where
+    D: Decide + Clone + Send + Sync,
+    X: Send,
+{
+    check(plan)?;
     let template = World::new(scenario.clone())?;
     let done = AtomicU64::new(0);
-    let results: Vec<(EpisodeRecord, InteractionStats)> = map_episodes(
+    let results: Vec<(EpisodeRecord, InteractionStats, X)> = map_episodes(
         plan.jobs,
         plan.episodes,
-        || (template.clone(), planner.clone()),
-        |(world, planner), k| {
+        || (template.clone(), decider.clone()),
+        |(world, decider), k| {
             let seed = plan.seed.wrapping_add(k);
-            let r = run_hierarchy_episode_with(hierarchy, world, seed, false, planner).map_err(
+            let r = run_hierarchy_episode_with(hierarchy, world, seed, false, decider).map_err(
                 |source| EvalError::Hierarchy {
                     episode: k,
                     seed,
@@ -490,11 +524,12 @@ pub fn evaluate_hierarchy_records(
                     .collect(),
                 simulations: planned.then_some(r.simulations),
             };
+            let gathered = after(decider);
             progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-            Ok((record, r.interaction))
+            Ok((record, r.interaction, gathered))
         },
     )?;
-    let count = |rs: &[(EpisodeRecord, InteractionStats)], kind: OutcomeKind| {
+    let count = |rs: &[(EpisodeRecord, InteractionStats, X)], kind: OutcomeKind| {
         rs.iter().filter(|r| r.0.outcome == kind.as_str()).count() as u64
     };
     let batches: Vec<OutcomeBatch> = results
@@ -514,7 +549,7 @@ pub fn evaluate_hierarchy_records(
     let n = plan.episodes;
     let mut reasons = Reasons::empty(&template);
     let mut interaction = InteractionSummary::default();
-    for (record, stats) in &results {
+    for (record, stats, _) in &results {
         reasons.add(record);
         interaction.add(stats);
     }
@@ -541,10 +576,8 @@ pub fn evaluate_hierarchy_records(
         interaction,
         reasons,
     };
-    Ok(HierarchyEvaluation {
-        report,
-        episodes: results.into_iter().map(|r| r.0).collect(),
-    })
+    let (episodes, gathered) = results.into_iter().map(|r| (r.0, r.2)).unzip();
+    Ok((HierarchyEvaluation { report, episodes }, gathered))
 }
 
 /// Evaluates `kind`'s programmed policy in its own environment on `scenario`.

@@ -11,10 +11,14 @@
 //!   checkpoints, resumption, metrics, the exported policy and its hierarchy file);
 //! - [`evaluate`]: parallel, seed-deterministic evaluation of option hierarchies,
 //!   with or without MCTS;
+//! - [`compare`]: the planner comparison (`wisemove compare`): a grid of planners,
+//!   each with and without the runtime shield, on the same episodes, with safety,
+//!   time to the goal and milliseconds per decision;
 //! - [`reproduce`]: the paper's Tables 2 and 3 as resumable protocols over those
 //!   runs;
-//! - [`plot`]: training curves and the Table 2 chart as PNG.
+//! - [`plot`]: training curves, the Table 2 chart and the comparison chart as PNG.
 
+pub mod compare;
 pub mod driving;
 pub mod evaluate;
 pub mod export;
