@@ -17,6 +17,7 @@
 //! - `--help` shows every default.
 
 mod bench;
+mod compare;
 mod demo;
 mod episode;
 mod evaluate;
@@ -47,6 +48,8 @@ struct Cli {
 enum Command {
     /// Measure the speed of a component against its target (single-threaded, release).
     Bench(bench::Args),
+    /// Compare planners (high level, MCTS budgets, programmed, random), each without and with the shield, on the same episodes.
+    Compare(compare::Args),
     /// One episode of the shipped learned hierarchy with MCTS: outcome, options, GIF and HTML replay.
     Demo(demo::Args),
     /// Run the world with a programmed or random ego: a trace, or outcome counts.
@@ -73,6 +76,7 @@ fn main() -> ExitCode {
     output::install_signal_cleanup();
     let result = match cli.command {
         Command::Bench(args) => bench::run(args),
+        Command::Compare(args) => compare::run(args),
         Command::Demo(args) => demo::run(args),
         Command::Episode(args) => episode::run(args),
         Command::Evaluate(args) => evaluate::run(args),

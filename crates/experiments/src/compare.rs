@@ -732,10 +732,14 @@ pub fn render_table(report: &CompareReport) -> String {
     out
 }
 
-/// Milliseconds with three significant digits or so (`0.012`, `1.23`, `45.6`,
-/// `1234`).
+/// Milliseconds with two or three significant digits (`0.00042`, `0.012`,
+/// `1.23`, `45.6`, `1234`).
 fn format_ms(ms: f64) -> String {
-    if ms < 0.1 {
+    if ms < 0.001 {
+        format!("{ms:.5}")
+    } else if ms < 0.01 {
+        format!("{ms:.4}")
+    } else if ms < 0.1 {
         format!("{ms:.3}")
     } else if ms < 10.0 {
         format!("{ms:.2}")
