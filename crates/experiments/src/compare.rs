@@ -875,5 +875,19 @@ mod tests {
         let text = render_table(&a);
         assert!(text.contains("random high level, shield"), "{text}");
         assert_eq!(text.lines().count(), 2 + 8);
+        // the chart: two panels per scenario and a legend, every planner's colour
+        let chart = crate::plot::compare_chart(&a);
+        let has = |c: [u8; 3]| chart.data.chunks_exact(3).any(|p| p == c);
+        for c in &crate::plot::COMPARE_COLOURS[..4] {
+            assert!(has(*c), "{c:?}");
+        }
+        assert!(!has(crate::plot::COMPARE_COLOURS[4]), "four planners");
+        let two = CompareReport {
+            groups: vec![a.groups[0].clone(), a.groups[0].clone()],
+            ..a.clone()
+        };
+        let taller = crate::plot::compare_chart(&two);
+        assert_eq!(taller.width, chart.width);
+        assert!(taller.height > chart.height + 300);
     }
 }
