@@ -275,8 +275,12 @@ pub const COMPARE_COLOURS: [Rgb; 8] = [
     [160, 100, 40],
 ];
 
-/// Ticks of the comparison chart's safety axis (% of episodes, square-root scale).
-const SAFETY_TICKS: [f64; 10] = [0.0, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 40.0, 60.0, 100.0];
+/// Ticks of the comparison chart's safety axis (% of episodes).
+const SAFETY_TICKS: [f64; 9] = [0.0, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0];
+/// The safety axis is logarithmic in `1 + failures / SAFETY_KNEE` (% of episodes):
+/// linear near 0 (which it shows), logarithmic above, so 0.5 %, 1 % and 3 % stay
+/// apart beside a random planner's 60 %.
+const SAFETY_KNEE: f64 = 0.25;
 
 /// Width and height of one panel of the comparison chart.
 const PANEL: (f64, f64) = (520.0, 380.0);
@@ -311,7 +315,7 @@ fn centred_text(f: &mut Frame, x: f64, y: f64, text: &str, scale: u32, colour: R
     );
 }
 
-/// One panel of the comparison chart: safety failures (y, square-root scale)
+/// One panel of the comparison chart: safety failures (y, [`SAFETY_KNEE`] scale)
 /// against `x` of each row (`None`: not drawn), each planner's row without the
 /// shield (ring) joined to its row with the shield (disc). `log_x`: a
 /// logarithmic x axis.
@@ -372,7 +376,8 @@ fn compare_panel(
         .find(|t| *t >= top)
         .unwrap_or(100.0);
     let px = |v: f64| x0 + (v - lo) / (hi - lo) * (x1 - x0);
-    let py = |v: f64| y1 - (v.max(0.0) / y_max).sqrt() * (y1 - y0);
+    let scale = |v: f64| (1.0 + v.max(0.0) / SAFETY_KNEE).ln();
+    let py = |v: f64| y1 - scale(v) / scale(y_max) * (y1 - y0);
     let mut last_y = f64::INFINITY;
     for t in SAFETY_TICKS.iter().copied().filter(|t| *t <= y_max) {
         let y = py(t);
@@ -431,8 +436,13 @@ fn compare_panel(
             f.draw_line((px(a.1), py(a.2)), (px(b.1), py(b.2)), 1.5, colour);
         }
     }
-    for (i, x, y, shield) in &points {
-        marker(f, (px(*x), py(*y)), 6.0, colours[*i], *shield);
+    // discs first, then the (larger) rings, so a row the shield did not change
+    // shows as a disc inside its ring
+    for (i, x, y, _) in points.iter().filter(|p| p.3) {
+        marker(f, (px(*x), py(*y)), 6.0, colours[*i], true);
+    }
+    for (i, x, y, _) in points.iter().filter(|p| !p.3) {
+        marker(f, (px(*x), py(*y)), 8.0, colours[*i], false);
     }
     centred_text(f, (x0 + x1) / 2.0, y1 + 26.0, x_label, SCALE, AXIS);
     draw_text(f, x0 as u32, (oy + 8.0) as u32, title, SCALE, AXIS);
@@ -440,7 +450,8 @@ fn compare_panel(
 
 /// The comparison chart (`wisemove compare --plot`): for each scenario of the
 /// report, two panels side by side, safety failures (LTL violations plus
-/// collisions, % of episodes, on a square-root scale so small rates stay apart)
+/// collisions, % of episodes, on a logarithmic scale of `1 + failures / 0.25 %`,
+/// so small rates stay apart and 0 shows)
 /// against the mean time to the goal of the successful episodes (left) and
 /// against the mean milliseconds per decision (right, logarithmic); each
 /// planner in its colour (the legend), a ring without the shield and a disc
@@ -525,7 +536,7 @@ pub fn compare_chart(report: &crate::compare::CompareReport) -> Frame {
         y += 24.0;
     }
     y += 10.0;
-    marker(&mut f, (lx + 6.0, y + 7.0), 6.0, AXIS, false);
+    marker(&mut f, (lx + 6.0, y + 7.0), 8.0, AXIS, false);
     draw_text(
         &mut f,
         (lx + 20.0) as u32,
