@@ -125,8 +125,8 @@ pub enum CompareError {
         row: String,
         /// The scenario's name.
         scenario: String,
-        /// Why.
-        source: EvalError,
+        /// Why (boxed: an evaluation error is large).
+        source: Box<EvalError>,
     },
 }
 
@@ -574,7 +574,7 @@ pub fn run_grid(
             .map_err(|source| CompareError::Eval {
                 row: label.clone(),
                 scenario: g.scenario_name.clone(),
-                source,
+                source: Box::new(source),
             })?;
             let seconds = start.elapsed().as_secs_f64();
             rows.push(row_report(
