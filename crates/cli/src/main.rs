@@ -49,6 +49,17 @@ enum Command {
     /// Measure the speed of a component against its target (single-threaded, release).
     Bench(bench::Args),
     /// Compare planners (high level, MCTS budgets, programmed, random), each without and with the shield, on the same episodes.
+    ///
+    /// Rows, for every --hierarchy H: "H, high level" (no search) and "H + MCTS K"
+    /// for every K of --mcts (the file's MCTS constants, else the defaults); then
+    /// "programmed" (configs/programmed.json) and "random high level" (programmed
+    /// options). Each row runs without and with the shield (", shield"): the file's
+    /// shield block, else the default option shield. Every row runs the same seeds
+    /// on each scenario (--scenario FILE replaces the hierarchies' own). Time to
+    /// goal: mean steps x dt over the successful episodes. ms per decision: wall
+    /// time of each decision (shield check and search or choice), mean and 99th
+    /// percentile; not reproducible (machine, load, --jobs), unlike every other
+    /// column, which depends only on --seed.
     Compare(compare::Args),
     /// One episode of the shipped learned hierarchy with MCTS: outcome, options, GIF and HTML replay.
     Demo(demo::Args),
