@@ -11,11 +11,15 @@
 //!   checkpoints, resumption, metrics, the exported policy and its hierarchy file);
 //! - [`evaluate`]: parallel, seed-deterministic evaluation of option hierarchies,
 //!   with or without MCTS;
+//! - [`compare`]: the planner comparison (`wisemove compare`): a grid of planners,
+//!   each with and without the runtime shield, on the same episodes, with safety,
+//!   time to the goal and milliseconds per decision;
 //! - [`reproduce`]: the paper's Tables 2 and 3 as resumable protocols over those
 //!   runs;
-//! - [`plot`]: training curves and the ablation chart as PNG (the Table 2 chart is
-//!   drawn in [`reproduce`]).
+//! - [`plot`]: training curves, the ablation chart and the comparison chart as PNG
+//!   (the Table 2 chart is drawn in [`reproduce`]).
 
+pub mod compare;
 pub mod driving;
 pub mod evaluate;
 pub mod export;
