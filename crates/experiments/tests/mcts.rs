@@ -3,15 +3,15 @@
 //! seed, records its decisions in traces, and keeps evaluations independent of
 //! the number of threads.
 
+mod common;
+use common::{slow_vehicle_ahead, FullThrottle};
 use wisemove_experiments::evaluate::{evaluate_hierarchy_with, EvalPlan};
 use wisemove_options::{
     execute_option, run_hierarchy_episode, run_hierarchy_episode_with, Hierarchy, HierarchyConfig,
-    HighLevelPolicy, LowLevelPolicy, OptionKind, OptionMask, PlannerConfig, OPTION_COUNT,
+    HighLevelPolicy, OptionKind, OptionMask, PlannerConfig, OPTION_COUNT,
 };
 use wisemove_planning::{Mcts, MctsParams};
-use wisemove_worlds::{
-    state_in_lane, Action, DriverKind, Lane, OutcomeKind, Placement, Route, Scenario, World,
-};
+use wisemove_worlds::{OutcomeKind, Scenario, World};
 
 /// A high-level policy with a hand-set prior; it chooses the prior's favourite.
 struct HandPrior([f32; OPTION_COUNT]);
@@ -34,18 +34,6 @@ impl HighLevelPolicy for HandPrior {
     }
 }
 
-/// A reckless low-level policy: full throttle, straight ahead.
-struct FullThrottle;
-
-impl LowLevelPolicy for FullThrottle {
-    fn act(&self, _world: &World, _obs: &[f32]) -> Action {
-        Action {
-            acc: 10.0,
-            psi_dot: 0.0,
-        }
-    }
-}
-
 /// The programmed hierarchy whose KeepLane drives at full throttle, with a prior
 /// of 0.9 on KeepLane.
 fn reckless_hierarchy() -> Hierarchy {
@@ -55,18 +43,6 @@ fn reckless_hierarchy() -> Hierarchy {
     prior[OptionKind::KeepLane.index()] = 0.9;
     h.high = Box::new(HandPrior(prior));
     h
-}
-
-/// The ego at 6 m/s in the right lane, about 2.5 m behind a slow vehicle.
-fn slow_vehicle_ahead() -> World {
-    let sc = Scenario::default();
-    let ego = state_in_lane(&sc, Route::Horizontal, Lane::Right, -35.0, 6.0);
-    let ahead = Placement {
-        state: state_in_lane(&sc, Route::Horizontal, Lane::Right, -28.0, 1.0),
-        route: Route::Horizontal,
-        driver: DriverKind::Passive,
-    };
-    World::with_state(sc, ego, &[ahead], 3).unwrap()
 }
 
 /// `iterations` with a horizon of 8 options (the collision comes at the 7th).
@@ -238,28 +214,10 @@ fn a_decision_does_not_depend_on_the_real_worlds_future_draws() {
     let h = Hierarchy::build(&HierarchyConfig::programmed()).unwrap();
     let (mut compared, mut hidden_differs) = (0, 0);
     for seed in 0..12 {
-        let mut real = World::new(Scenario::default()).unwrap();
-        real.reset(seed);
-        // drive to the stop, where hidden intentions matter most
-        while !real.is_over() && !real.ap(wisemove_worlds::Ap::HasStoppedInStopRegion) {
-            let available = h.available(&real);
-            let kind = h
-                .high
-                .choose(&real, available, real.observation().as_slice());
-            execute_option(&h, &mut real, kind, |_, _| {}).unwrap();
-        }
-        if real.is_over() {
+        let Some((real, twin, differs)) = common::twins_at_the_stop(&h, seed) else {
             continue;
-        }
-        let mut twin = real.clone();
-        twin.reseed(0xD1FF_E4E7);
-        assert_eq!(real.observation(), twin.observation());
-        hidden_differs += u32::from(
-            real.others()
-                .iter()
-                .zip(twin.others())
-                .any(|(x, y)| x.memory != y.memory),
-        );
+        };
+        hidden_differs += u32::from(differs);
         let available = h.available(&real);
         let mut a = Mcts::new(params(40)).unwrap();
         let mut b = Mcts::new(params(40)).unwrap();

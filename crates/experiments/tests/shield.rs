@@ -3,16 +3,15 @@
 //! the real world's hidden draws, and keeps evaluations independent of the number
 //! of threads.
 
+mod common;
+use common::{slow_vehicle_ahead, FullThrottle};
 use wisemove_experiments::evaluate::{evaluate_hierarchy_records, EvalPlan};
 use wisemove_options::{
-    run_hierarchy_episode_with, Decide, Hierarchy, HierarchyConfig, HighLevelPolicy,
-    LowLevelPolicy, OptionKind, OptionMask, OptionShieldParams, PlannerConfig, Planning,
-    ShieldConfig, OPTION_COUNT,
+    run_hierarchy_episode_with, Decide, Hierarchy, HierarchyConfig, HighLevelPolicy, OptionKind,
+    OptionMask, OptionShieldParams, PlannerConfig, Planning, ShieldConfig, OPTION_COUNT,
 };
 use wisemove_planning::{OptionShield, Planner};
-use wisemove_worlds::{
-    state_in_lane, Action, DriverKind, Lane, OutcomeKind, Placement, Route, Scenario, World,
-};
+use wisemove_worlds::{Action, OutcomeKind, Scenario, World};
 
 /// A high-level policy that prefers the options in a fixed order on the first
 /// step of an episode, and Follow, then KeepLane, after it.
@@ -41,18 +40,6 @@ impl HighLevelPolicy for Preference {
     }
 }
 
-/// A reckless low-level policy: full throttle, straight ahead.
-struct FullThrottle;
-
-impl LowLevelPolicy for FullThrottle {
-    fn act(&self, _world: &World, _obs: &[f32]) -> Action {
-        Action {
-            acc: 10.0,
-            psi_dot: 0.0,
-        }
-    }
-}
-
 /// The programmed hierarchy whose KeepLane drives at full throttle and whose high
 /// level prefers KeepLane, then Follow, at the start.
 fn reckless_hierarchy() -> Hierarchy {
@@ -60,18 +47,6 @@ fn reckless_hierarchy() -> Hierarchy {
     h.low[OptionKind::KeepLane.index()] = Some(Box::new(FullThrottle));
     h.high = Box::new(Preference(vec![OptionKind::KeepLane, OptionKind::Follow]));
     h
-}
-
-/// The ego at 6 m/s in the right lane, about 4.5 m behind a slow vehicle.
-fn slow_vehicle_ahead() -> World {
-    let sc = Scenario::default();
-    let ego = state_in_lane(&sc, Route::Horizontal, Lane::Right, -35.0, 6.0);
-    let ahead = Placement {
-        state: state_in_lane(&sc, Route::Horizontal, Lane::Right, -28.0, 1.0),
-        route: Route::Horizontal,
-        driver: DriverKind::Passive,
-    };
-    World::with_state(sc, ego, &[ahead], 3).unwrap()
 }
 
 fn option_shield(action: bool, max_unsafe_fraction: f64) -> OptionShieldParams {
@@ -204,28 +179,10 @@ fn a_shield_check_does_not_depend_on_the_real_worlds_future_draws() {
     let h = Hierarchy::build(&HierarchyConfig::programmed()).unwrap();
     let (mut compared, mut hidden_differs) = (0, 0);
     for seed in 0..12 {
-        let mut real = World::new(Scenario::default()).unwrap();
-        real.reset(seed);
-        // drive to the stop, where the other drivers' hidden intentions matter most
-        while !real.is_over() && !real.ap(wisemove_worlds::Ap::HasStoppedInStopRegion) {
-            let available = h.available(&real);
-            let kind = h
-                .high
-                .choose(&real, available, real.observation().as_slice());
-            wisemove_options::execute_option(&h, &mut real, kind, |_, _| {}).unwrap();
-        }
-        if real.is_over() {
+        let Some((real, twin, differs)) = common::twins_at_the_stop(&h, seed) else {
             continue;
-        }
-        let mut twin = real.clone();
-        twin.reseed(0xD1FF_E4E7);
-        assert_eq!(real.observation(), twin.observation());
-        hidden_differs += u32::from(
-            real.others()
-                .iter()
-                .zip(twin.others())
-                .any(|(x, y)| x.memory != y.memory),
-        );
+        };
+        hidden_differs += u32::from(differs);
         let available = h.available(&real);
         let params = option_shield(true, 0.0);
         let mut a = OptionShield::new(params.clone(), h.options()).unwrap();
