@@ -375,8 +375,11 @@ impl Row<'_> {
 /// What a [`Timed`] decider gathered over one episode.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct DecisionLog {
-    /// Wall time of each decision, nanoseconds.
+    /// Wall time of each decision, nanoseconds: the choice and, with an action
+    /// shield, its checks of every step of the option the decision started.
     pub nanos: Vec<u64>,
+    /// World steps at which the action shield replaced the option's action.
+    pub brakes: u64,
     /// Decisions at which the shield vetoed at least one option.
     pub vetoes: u64,
     /// Decisions at which the shield vetoed every option (its fallback).
@@ -410,6 +413,27 @@ impl<D> Timed<D> {
 impl<D: Decide> Decide for Timed<D> {
     fn start_episode(&mut self, seed: u64) {
         self.inner.start_episode(seed);
+    }
+
+    /// Delegates, and adds the check's time to the decision that started the
+    /// running option.
+    fn guard_action(
+        &mut self,
+        hierarchy: &Hierarchy,
+        world: &World,
+        kind: OptionKind,
+        action: wisemove_worlds::Action,
+    ) -> Result<(wisemove_worlds::Action, bool), HierarchyError> {
+        let start = Instant::now();
+        let result = self.inner.guard_action(hierarchy, world, kind, action);
+        let nanos = u64::try_from(start.elapsed().as_nanos()).unwrap_or(u64::MAX);
+        if let Some(last) = self.log.nanos.last_mut() {
+            *last = last.saturating_add(nanos);
+        }
+        if let Ok((_, true)) = &result {
+            self.log.brakes += 1;
+        }
+        result
     }
 
     fn decide(
