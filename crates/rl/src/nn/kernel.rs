@@ -27,8 +27,11 @@ pub(crate) enum Init<'a> {
     Row(&'a [f32]),
 }
 
-/// Rows of a register block.
+/// Rows of a register block of the portable path.
 const MR: usize = 4;
+
+#[cfg(target_arch = "x86_64")]
+mod x86;
 
 /// `c[M×N] = init + A·b`, `A` `M×K` laid out as `layout`, `b` `K×N` row-major.
 pub(crate) fn matmul(
@@ -61,12 +64,12 @@ pub(crate) fn matmul(
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU supports the features the function is compiled for.
-            return unsafe { matmul_avx512(c, &p) };
+            return unsafe { x86::matmul_avx512(c, &p) };
         }
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: as above.
-            return unsafe { matmul_avx2(c, &p) };
+            return unsafe { x86::matmul_avx2(c, &p) };
         }
     }
     body::<16>(c, &p);
@@ -83,18 +86,6 @@ struct Operands<'a> {
     k: usize,
     n: usize,
     init: Init<'a>,
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,fma")]
-unsafe fn matmul_avx512(c: &mut [f32], p: &Operands<'_>) {
-    body::<32>(c, p);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn matmul_avx2(c: &mut [f32], p: &Operands<'_>) {
-    body::<16>(c, p);
 }
 
 #[inline(always)]
@@ -248,6 +239,18 @@ fn dot_body(
 
 /// `t[N×M] = sᵀ` for `s` `M×N` row-major.
 pub(crate) fn transpose(s: &[f32], (m, n): (usize, usize), t: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX.
+            return unsafe { x86::transpose_avx(s, (m, n), t) };
+        }
+    }
+    transpose_portable(s, (m, n), t);
+}
+
+/// [`transpose`] element by element.
+fn transpose_portable(s: &[f32], (m, n): (usize, usize), t: &mut [f32]) {
     for i in 0..m {
         for j in 0..n {
             t[j * m + i] = s[i * n + j];
@@ -296,6 +299,17 @@ mod tests {
             (64, 4, 64),
             (5, 82, 33),
             (9, 64, 17),
+            (64, 84, 64),
+            (84, 64, 64),
+            (82, 64, 64),
+            (64, 64, 84),
+            (64, 64, 2),
+            (2, 64, 84),
+            (13, 37, 21),
+            (37, 13, 21),
+            (6, 7, 16),
+            (11, 9, 31),
+            (12, 1, 48),
         ] {
             let a: Vec<f32> = (0..m * k).map(|_| rng.random_range(-1.0..1.0)).collect();
             let b: Vec<f32> = (0..k * n).map(|_| rng.random_range(-1.0..1.0)).collect();
@@ -324,8 +338,64 @@ mod tests {
                     };
                     body::<8>(&mut portable, &p);
                     assert_eq!(portable, want);
+                    for (path, got) in every_path(&p) {
+                        assert_eq!(got, want, "{path} {m}x{k}x{n} {layout:?}");
+                    }
                 }
             }
+        }
+    }
+
+    /// The product of `p` by every path this CPU can run, each named.
+    fn every_path(p: &Operands<'_>) -> Vec<(&'static str, Vec<f32>)> {
+        let mut out = Vec::new();
+        let mut portable = vec![f32::NAN; p.m * p.n];
+        body::<16>(&mut portable, p);
+        out.push(("portable", portable));
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::is_x86_feature_detected as has;
+            if has!("avx2") && has!("fma") {
+                let mut c = vec![f32::NAN; p.m * p.n];
+                // SAFETY: the CPU has the features.
+                unsafe { x86::matmul_avx2(&mut c, p) };
+                out.push(("avx2", c));
+            }
+            if has!("avx512f") {
+                let mut c = vec![f32::NAN; p.m * p.n];
+                // SAFETY: as above.
+                unsafe { x86::matmul_avx512(&mut c, p) };
+                out.push(("avx512", c));
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn every_path_of_the_transpose_moves_every_element() {
+        for &(m, n) in &[
+            (1, 1),
+            (8, 8),
+            (64, 64),
+            (84, 64),
+            (64, 2),
+            (2, 64),
+            (13, 21),
+            (9, 17),
+        ] {
+            let s: Vec<f32> = (0..m * n).map(|x| x as f32).collect();
+            let mut want = vec![f32::NAN; m * n];
+            for i in 0..m {
+                for j in 0..n {
+                    want[j * m + i] = s[i * n + j];
+                }
+            }
+            let mut t = vec![f32::NAN; m * n];
+            transpose(&s, (m, n), &mut t);
+            assert_eq!(t, want, "{m}x{n}");
+            let mut t = vec![f32::NAN; m * n];
+            transpose_portable(&s, (m, n), &mut t);
+            assert_eq!(t, want, "portable {m}x{n}");
         }
     }
 }

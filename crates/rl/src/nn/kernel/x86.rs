@@ -1,0 +1,188 @@
+//! The x86-64 micro-kernels of [`super::matmul`] and [`super::transpose`], written
+//! with intrinsics so that the register blocking is what the code says.
+//!
+//! A register block is `R ≤ 6` rows by 16 columns: twelve 8-lane accumulators (the
+//! `c` block, started from the bias row or zero), two vectors of one row of `B` and
+//! one broadcast of `A`, 15 of the 16 `ymm` registers. Per step `k` of the chains it
+//! loads two vectors of `B`, broadcasts `R` values of `A` and issues `2R` fused
+//! multiply-adds: twelve independent chains cover the four-cycle latency of the two
+//! FMA units (eight would be the minimum). Columns past the last multiple of 16 run
+//! in one masked 8-lane vector at a time (`maskload`/`maskstore`: the masked lanes
+//! compute on zeros and are never written). `B` needs no packing at these sizes: a
+//! layer's weights (at most ~100×64 `f32`) stay in L1 across the row blocks, and a
+//! block reads one contiguous 64-byte run of a row of `B` per `k`.
+//!
+//! Every output is still one FMA chain over `k = 0 … K-1` from its initial value,
+//! the order of the portable `body` and of the naive loop, so the numbers are the
+//! same on every path. The AVX-512 entry runs the same 256-bit code (compiled with
+//! the wider feature set): on the development machine (AMD Zen 4) a 512-bit FMA is
+//! issued as two 256-bit halves, so 512-bit vectors add no arithmetic throughput,
+//! and the 512-bit intrinsics are newer than the workspace's minimum Rust (1.85).
+
+use std::arch::x86_64::*;
+
+use super::{Init, Operands};
+
+/// Rows of a register block.
+const MR: usize = 6;
+
+/// [`super::matmul`] on a CPU with AVX-512F (and so AVX2 and FMA).
+#[target_feature(enable = "avx512f,avx2,fma")]
+pub(super) unsafe fn matmul_avx512(c: &mut [f32], p: &Operands<'_>) {
+    blocks(c, p);
+}
+
+/// [`super::matmul`] on a CPU with AVX2 and FMA.
+#[target_feature(enable = "avx2,fma")]
+pub(super) unsafe fn matmul_avx2(c: &mut [f32], p: &Operands<'_>) {
+    blocks(c, p);
+}
+
+/// All row blocks of `c`: full blocks of [`MR`] rows, then one of the remaining rows.
+#[inline(always)]
+unsafe fn blocks(c: &mut [f32], p: &Operands<'_>) {
+    debug_assert!(c.len() >= p.m * p.n);
+    let mut i = 0;
+    while i + MR <= p.m {
+        rows::<MR>(c, p, i);
+        i += MR;
+    }
+    match p.m - i {
+        0 => {}
+        1 => rows::<1>(c, p, i),
+        2 => rows::<2>(c, p, i),
+        3 => rows::<3>(c, p, i),
+        4 => rows::<4>(c, p, i),
+        _ => rows::<5>(c, p, i),
+    }
+}
+
+/// Lanes `0 .. w` of an 8-lane mask (`w ≤ 8`).
+#[inline(always)]
+unsafe fn tail_mask(w: usize) -> __m256i {
+    _mm256_cmpgt_epi32(
+        _mm256_set1_epi32(w as i32),
+        _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+    )
+}
+
+/// Rows `i0 .. i0+R` of `c`, in column blocks of 16, then masked blocks of up to 8.
+///
+/// SAFETY (of every access): the caller checked `c`, `a` and `b` against
+/// `(m, k, n)`; `A(i, kk)` is `a[i·rs + kk·cs]` with `i < m` and `kk < k`, inside
+/// `a` for both layouts; `B(kk, j)` is `b[kk·n + j]` with `j < n`; `c` is `m × n`.
+#[inline(always)]
+unsafe fn rows<const R: usize>(c: &mut [f32], p: &Operands<'_>, i0: usize) {
+    let (k, n, rs, cs) = (p.k, p.n, p.rs, p.cs);
+    let a = p.a.as_ptr().add(i0 * rs);
+    let b = p.b.as_ptr();
+    let cp = c.as_mut_ptr().add(i0 * n);
+    let init = match p.init {
+        Init::Row(r) => Some(r.as_ptr()),
+        Init::Zero => None,
+    };
+    let mut j0 = 0;
+    while j0 + 16 <= n {
+        let mut lo = [_mm256_setzero_ps(); R];
+        let mut hi = [_mm256_setzero_ps(); R];
+        if let Some(row) = init {
+            let (r0, r1) = (
+                _mm256_loadu_ps(row.add(j0)),
+                _mm256_loadu_ps(row.add(j0 + 8)),
+            );
+            lo = [r0; R];
+            hi = [r1; R];
+        }
+        let mut ap = a;
+        let mut bp = b.add(j0);
+        for _ in 0..k {
+            let b0 = _mm256_loadu_ps(bp);
+            let b1 = _mm256_loadu_ps(bp.add(8));
+            for r in 0..R {
+                let av = _mm256_broadcast_ss(&*ap.add(r * rs));
+                lo[r] = _mm256_fmadd_ps(av, b0, lo[r]);
+                hi[r] = _mm256_fmadd_ps(av, b1, hi[r]);
+            }
+            ap = ap.add(cs);
+            bp = bp.add(n);
+        }
+        for r in 0..R {
+            _mm256_storeu_ps(cp.add(r * n + j0), lo[r]);
+            _mm256_storeu_ps(cp.add(r * n + j0 + 8), hi[r]);
+        }
+        j0 += 16;
+    }
+    while j0 < n {
+        let mask = tail_mask((n - j0).min(8));
+        let mut acc = [_mm256_setzero_ps(); R];
+        if let Some(row) = init {
+            acc = [_mm256_maskload_ps(row.add(j0), mask); R];
+        }
+        let mut ap = a;
+        let mut bp = b.add(j0);
+        for _ in 0..k {
+            let b0 = _mm256_maskload_ps(bp, mask);
+            for (r, acc) in acc.iter_mut().enumerate() {
+                let av = _mm256_broadcast_ss(&*ap.add(r * rs));
+                *acc = _mm256_fmadd_ps(av, b0, *acc);
+            }
+            ap = ap.add(cs);
+            bp = bp.add(n);
+        }
+        for (r, acc) in acc.iter().enumerate() {
+            _mm256_maskstore_ps(cp.add(r * n + j0), mask, *acc);
+        }
+        j0 += 8;
+    }
+}
+
+/// [`super::transpose`] with AVX: 8×8 tiles transposed in registers (unpack,
+/// shuffle, lane permute: data movement only), the edges element by element.
+#[target_feature(enable = "avx")]
+pub(super) unsafe fn transpose_avx(s: &[f32], (m, n): (usize, usize), t: &mut [f32]) {
+    assert!(s.len() >= m * n && t.len() >= m * n);
+    let (sp, tp) = (s.as_ptr(), t.as_mut_ptr());
+    let (m8, n8) = (m / 8 * 8, n / 8 * 8);
+    for i in (0..m8).step_by(8) {
+        for j in (0..n8).step_by(8) {
+            // SAFETY: rows i..i+8 < m and columns j..j+8 ≤ n of `s`, and the
+            // transposed tile in `t` (n × m), are in bounds.
+            let r: [__m256; 8] = std::array::from_fn(|q| _mm256_loadu_ps(sp.add((i + q) * n + j)));
+            let t0 = _mm256_unpacklo_ps(r[0], r[1]);
+            let t1 = _mm256_unpackhi_ps(r[0], r[1]);
+            let t2 = _mm256_unpacklo_ps(r[2], r[3]);
+            let t3 = _mm256_unpackhi_ps(r[2], r[3]);
+            let t4 = _mm256_unpacklo_ps(r[4], r[5]);
+            let t5 = _mm256_unpackhi_ps(r[4], r[5]);
+            let t6 = _mm256_unpacklo_ps(r[6], r[7]);
+            let t7 = _mm256_unpackhi_ps(r[6], r[7]);
+            let u0 = _mm256_shuffle_ps::<0x44>(t0, t2);
+            let u1 = _mm256_shuffle_ps::<0xEE>(t0, t2);
+            let u2 = _mm256_shuffle_ps::<0x44>(t1, t3);
+            let u3 = _mm256_shuffle_ps::<0xEE>(t1, t3);
+            let u4 = _mm256_shuffle_ps::<0x44>(t4, t6);
+            let u5 = _mm256_shuffle_ps::<0xEE>(t4, t6);
+            let u6 = _mm256_shuffle_ps::<0x44>(t5, t7);
+            let u7 = _mm256_shuffle_ps::<0xEE>(t5, t7);
+            let out = [
+                _mm256_permute2f128_ps::<0x20>(u0, u4),
+                _mm256_permute2f128_ps::<0x20>(u1, u5),
+                _mm256_permute2f128_ps::<0x20>(u2, u6),
+                _mm256_permute2f128_ps::<0x20>(u3, u7),
+                _mm256_permute2f128_ps::<0x31>(u0, u4),
+                _mm256_permute2f128_ps::<0x31>(u1, u5),
+                _mm256_permute2f128_ps::<0x31>(u2, u6),
+                _mm256_permute2f128_ps::<0x31>(u3, u7),
+            ];
+            for (q, v) in out.iter().enumerate() {
+                _mm256_storeu_ps(tp.add((j + q) * m + i), *v);
+            }
+        }
+    }
+    for i in 0..m {
+        let first = if i < m8 { n8 } else { 0 };
+        for j in first..n {
+            t[j * m + i] = s[i * n + j];
+        }
+    }
+}
