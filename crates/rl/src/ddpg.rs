@@ -210,9 +210,8 @@ struct Work {
     y: Vec<f32>,
     /// Gradient of a loss with respect to the critic's output.
     dq: Vec<f32>,
-    /// Gradient of the actor loss with respect to the critic's input, and its
-    /// action columns (the gradient with respect to μ(s)).
-    d_sa: Vec<f32>,
+    /// Gradient of the actor loss with respect to the action columns of the
+    /// critic's input (the gradient with respect to μ(s)).
     d_pi: Vec<f32>,
     /// Parameter gradients.
     actor_grads: Vec<f32>,
@@ -367,7 +366,6 @@ impl Ddpg {
             sa,
             y,
             dq,
-            d_sa,
             d_pi,
             actor_grads,
             critic_grads,
@@ -440,12 +438,10 @@ impl Ddpg {
         let actor_loss = -q.iter().sum::<f32>() / b as f32;
         dq.clear();
         dq.resize(b, -1.0 / b as f32);
-        d_sa.resize(b * (od + ad), 0.0);
-        self.critic.backward(critic_tape, dq, None, Some(d_sa));
-        d_pi.clear();
-        for row in d_sa.chunks_exact(od + ad) {
-            d_pi.extend_from_slice(&row[od..]);
-        }
+        // only the action columns of the critic's input gradient
+        d_pi.resize(b * ad, 0.0);
+        self.critic
+            .backward_input_cols(critic_tape, dq, None, Some(d_pi), od..od + ad);
         self.actor
             .backward(actor_tape, d_pi, Some(actor_grads), None);
         self.actor_opt.step(self.actor.params_mut(), actor_grads);
@@ -462,6 +458,22 @@ impl Ddpg {
             value: critic_loss,
             policy: Some(actor_loss),
         }
+    }
+
+    /// Floating-point operations of the products of one [`Ddpg::update`]
+    /// ([`Mlp::forward_flops`] and [`Mlp::backward_flops`] of every pass it runs),
+    /// the actor's share averaged over `policy_delay` critic steps.
+    pub fn update_flops(&self) -> f64 {
+        let b = self.config.batch_size;
+        let critics = if self.twin.is_some() { 2 } else { 1 };
+        let critic_pass = self.critic.forward_flops(b) + self.critic.backward_flops(b, true, 0);
+        let critic_part = self.actor_target.forward_flops(b)
+            + critics * (self.critic_target.forward_flops(b) + critic_pass);
+        let actor_part = self.actor.forward_flops(b)
+            + self.critic.forward_flops(b)
+            + self.critic.backward_flops(b, false, self.act_dim)
+            + self.actor.backward_flops(b, true, 0);
+        critic_part as f64 + actor_part as f64 / self.config.policy_delay as f64
     }
 
     fn tensors(&self) -> Vec<checkpoint::NamedTensor> {

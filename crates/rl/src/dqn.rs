@@ -300,6 +300,21 @@ impl Dqn {
         Ok(self.update_on_batch())
     }
 
+    /// Floating-point operations of the products of one [`Dqn::update`]
+    /// ([`Mlp::forward_flops`] and [`Mlp::backward_flops`] of every pass it runs).
+    pub fn update_flops(&self) -> f64 {
+        let b = self.config.batch_size;
+        let online_next = if self.config.double {
+            self.q.forward_flops(b)
+        } else {
+            0
+        };
+        (online_next
+            + self.q_target.forward_flops(b)
+            + self.q.forward_flops(b)
+            + self.q.backward_flops(b, true, 0)) as f64
+    }
+
     /// The update of [`Dqn::update`] on the minibatch in `self.batch`.
     fn update_on_batch(&mut self) -> Losses {
         let (b, n) = (self.batch.size, self.num_actions);

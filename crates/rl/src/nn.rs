@@ -248,9 +248,25 @@ impl Mlp {
         &self,
         tape: &mut Tape,
         d_out: &[f32],
+        grads: Option<&mut [f32]>,
+        d_input: Option<&mut [f32]>,
+    ) {
+        self.backward_input_cols(tape, d_out, grads, d_input, 0..self.input_len());
+    }
+
+    /// [`Mlp::backward`], but the input gradient only for the input columns `cols`
+    /// (`d_input` is `rows × cols.len()`): the same numbers as those columns of the
+    /// full input gradient, without the products of the others (DDPG's actor step
+    /// needs the critic's gradient with respect to the action columns only).
+    pub fn backward_input_cols(
+        &self,
+        tape: &mut Tape,
+        d_out: &[f32],
         mut grads: Option<&mut [f32]>,
         mut d_input: Option<&mut [f32]>,
+        cols: std::ops::Range<usize>,
     ) {
+        assert!(cols.start <= cols.end && cols.end <= self.input_len());
         let rows = tape.rows;
         let layers = self.num_layers();
         assert_eq!(tape.acts.len(), layers + 1, "forward before backward");
@@ -295,6 +311,21 @@ impl Mlp {
             }
             // dX = dZ·Wᵀ
             let (w, _) = self.layer(l);
+            if l == 0 {
+                // only the columns asked for: the rows `cols` of W
+                let nc = cols.len();
+                let di = d_input.as_deref_mut().expect("d_input, or the loop ended");
+                assert_eq!(di.len(), rows * nc, "d_input is rows × cols");
+                let wsub = &w[cols.start * n..cols.end * n];
+                if k >= NARROW {
+                    let wt = resized(scratch, n * nc);
+                    kernel::transpose(wsub, (nc, n), wt);
+                    kernel::matmul(di, dzl, Layout::RowMajor, wt, (rows, n, nc), Init::Zero);
+                } else {
+                    kernel::matmul_dot(di, dzl, wsub, (rows, n, nc), Init::Zero);
+                }
+                break;
+            }
             let dp = resized(dprev, rows * k);
             if k >= NARROW {
                 let wt = resized(scratch, n * k);
@@ -303,14 +334,35 @@ impl Mlp {
             } else {
                 kernel::matmul_dot(dp, dzl, w, (rows, n, k), Init::Zero);
             }
-            if l == 0 {
-                if let Some(di) = d_input.as_deref_mut() {
-                    di.copy_from_slice(dp);
-                }
-                break;
-            }
             std::mem::swap(dz, dprev);
         }
+    }
+
+    /// Floating-point operations of the products of [`Mlp::forward`] on `rows`
+    /// rows: `2·rows·in·out` per layer (one multiply and one add per term; the
+    /// bias, activations and copies are not counted).
+    pub fn forward_flops(&self, rows: usize) -> u64 {
+        self.sizes
+            .windows(2)
+            .map(|p| 2 * (rows * p[0] * p[1]) as u64)
+            .sum()
+    }
+
+    /// Floating-point operations of the products of [`Mlp::backward`] on `rows`
+    /// rows: the weight gradients when `grads`, the gradient with respect to the
+    /// hidden layers' inputs, and that with respect to `input_cols` of the
+    /// network's input (0 for none), as [`Mlp::forward_flops`] counts them.
+    pub fn backward_flops(&self, rows: usize, grads: bool, input_cols: usize) -> u64 {
+        let mut f = 0;
+        for (l, p) in self.sizes.windows(2).enumerate() {
+            let (k, n) = (p[0] as u64, p[1] as u64);
+            let r = rows as u64;
+            if grads {
+                f += 2 * r * k * n;
+            }
+            f += 2 * r * n * if l == 0 { input_cols as u64 } else { k };
+        }
+        f
     }
 
     /// Forward one input vector (for acting and evaluation; allocates its result).

@@ -269,3 +269,39 @@ fn the_inference_copy_computes_the_same_outputs() {
         }
     }
 }
+
+#[test]
+fn input_gradient_of_some_columns_equals_those_columns_of_the_full_one() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for (sizes, rows, cols) in [
+        (vec![84, 64, 64, 1], 64, 82..84),
+        (vec![84, 64, 64, 1], 5, 0..84),
+        (vec![5, 9, 3], 7, 1..4),
+        (vec![20, 13, 2], 3, 0..1),
+        (vec![20, 13, 2], 3, 7..7),
+    ] {
+        let net = Mlp::new(&sizes, Activation::Relu, Activation::Tanh, None, &mut rng).unwrap();
+        let x = random(&mut rng, rows * sizes[0]);
+        let d_out = random(&mut rng, rows * net.output_len());
+        let mut tape = Tape::default();
+        net.forward(&x, rows, &mut tape);
+        let mut full = vec![0.0; rows * sizes[0]];
+        let mut grads = vec![0.0; net.params().len()];
+        net.backward(&mut tape, &d_out, Some(&mut grads), Some(&mut full));
+        let mut part = vec![f32::NAN; rows * cols.len()];
+        let mut grads2 = vec![0.0; net.params().len()];
+        net.backward_input_cols(
+            &mut tape,
+            &d_out,
+            Some(&mut grads2),
+            Some(&mut part),
+            cols.clone(),
+        );
+        let want: Vec<f32> = full
+            .chunks_exact(sizes[0])
+            .flat_map(|r| r[cols.clone()].to_vec())
+            .collect();
+        assert_eq!(part, want, "{sizes:?} {cols:?}");
+        assert_eq!(grads2, grads);
+    }
+}
