@@ -15,6 +15,7 @@
 //!   runs;
 //! - [`plot`]: training curves and the Table 2 chart as PNG.
 
+pub mod bench;
 pub mod driving;
 pub mod evaluate;
 pub mod export;

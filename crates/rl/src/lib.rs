@@ -34,6 +34,7 @@ pub mod offpolicy;
 pub mod renamed;
 pub mod replay;
 pub mod sanity;
+pub mod speed;
 
 pub use ddpg::{train_ddpg, Ddpg, DdpgConfig};
 pub use dqn::{train_dqn, Dqn, DqnConfig};

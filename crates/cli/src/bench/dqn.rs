@@ -6,7 +6,9 @@
 use wisemove_rl::sanity::CartPole;
 use wisemove_rl::{train_dqn, DqnConfig, TrainSettings};
 
-use super::clock::{Rates, StepClock};
+use wisemove_rl::speed::{Rates, StepClock, Throughput};
+
+use super::peak_text;
 
 /// The speed target (docs/architecture.md, Targets) [environment steps/s].
 pub const TARGET_STEPS_PER_SEC: f64 = 8_000.0;
@@ -15,8 +17,8 @@ const WARMUP: usize = 1_000;
 /// Timed learning steps.
 const TIMED: usize = 20_000;
 
-/// Run the benchmark.
-pub fn measure() -> anyhow::Result<Rates> {
+/// Run the benchmark: the rates and the update's FLOP rate next to the peak.
+pub fn measure() -> anyhow::Result<(Rates, Throughput)> {
     let config = DqnConfig {
         hidden: vec![64, 64],
         batch_size: 64,
@@ -32,16 +34,24 @@ pub fn measure() -> anyhow::Result<Rates> {
         ..TrainSettings::default()
     };
     let mut clock = StepClock::new(WARMUP);
-    train_dqn(&mut CartPole::new(), &config, &opts, false, &mut clock)?;
-    clock.rates(TIMED)
+    let trained = train_dqn(&mut CartPole::new(), &config, &opts, false, &mut clock)?;
+    let r = clock.rates(TIMED)?;
+    let t = Throughput::measure_peak(r.cpu, trained.agent.update_flops());
+    Ok((r, t))
 }
 
 pub fn run(json: bool) -> anyhow::Result<()> {
-    let r = measure()?;
+    let (r, t) = measure()?;
     if json {
         println!(
             "{}",
-            serde_json::json!({ "steps_per_sec": r.cpu, "wall_steps_per_sec": r.wall })
+            serde_json::json!({
+                "steps_per_sec": r.cpu,
+                "wall_steps_per_sec": r.wall,
+                "gflops": t.gflops,
+                "peak_gflops": t.peak_gflops,
+                "fraction_of_peak": t.fraction_of_peak(),
+            })
         );
     } else {
         println!(
@@ -51,6 +61,7 @@ pub fn run(json: bool) -> anyhow::Result<()> {
             r.wall,
             100.0 * r.core_share
         );
+        println!("  update: {}", peak_text(&t));
     }
     Ok(())
 }

@@ -17,7 +17,7 @@ use wisemove_planning::{Mcts, MctsParams};
 use wisemove_worlds::scenario::MAX_OTHERS;
 use wisemove_worlds::World;
 
-use super::world::thread_cpu_time;
+use wisemove_rl::speed::thread_cpu_time;
 
 /// The project's speed target: milliseconds per decision at most.
 const TARGET_MS: f64 = 20.0;

@@ -3,10 +3,10 @@
 //! sanity tasks on. Each target lives in its own module; the speed benchmarks run on
 //! one thread.
 
-mod clock;
 mod convergence;
 mod ddpg;
 mod dqn;
+mod driving;
 mod mcts;
 mod verifier;
 mod world;
@@ -41,6 +41,10 @@ enum Target {
     Ddpg,
     /// DQN environment steps per second with one update per step.
     Dqn,
+    /// One driving option's training step (Stop: environment, monitors, replay,
+    /// one DDPG update with its defaults) per second, and the fraction of the
+    /// core's FMA peak.
+    Driving,
     /// Seeds solved of ten: DQN on CartPole, DDPG on Pendulum.
     Convergence,
     /// MCTS milliseconds per decision (100 iterations, six other vehicles).
@@ -53,7 +57,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Target::Verifier => verifier::run(args.json),
         Target::Ddpg => ddpg::run(args.json),
         Target::Dqn => dqn::run(args.json),
+        Target::Driving => driving::run(args.json),
         Target::Convergence => convergence::run(args.json, args.first_seed, args.jobs),
         Target::Mcts => mcts::run(args.json),
+    }
+}
+
+/// `X GFLOP/s, Y % of this core's FMA peak (Z GFLOP/s)`, or that the peak is not
+/// measured on this CPU.
+fn peak_text(t: &wisemove_rl::speed::Throughput) -> String {
+    match (t.peak_gflops, t.fraction_of_peak()) {
+        (Some(p), Some(f)) => format!(
+            "{:.1} GFLOP/s, {:.1} % of this core's FMA peak ({p:.1} GFLOP/s, measured now)",
+            t.gflops,
+            100.0 * f
+        ),
+        _ => format!(
+            "{:.1} GFLOP/s; the FMA peak is not measured on this CPU (no AVX2+FMA)",
+            t.gflops
+        ),
     }
 }

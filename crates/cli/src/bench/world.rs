@@ -12,6 +12,8 @@
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
+use wisemove_rl::speed::thread_cpu_time;
+
 use wisemove_worlds::drivers::programmed_ego_action;
 use wisemove_worlds::scenario::{Scenario, MAX_OTHERS};
 use wisemove_worlds::World;
@@ -73,11 +75,4 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         );
     }
     Ok(())
-}
-
-/// CPU time consumed by the calling thread, where Linux tells it.
-pub(super) fn thread_cpu_time() -> Option<Duration> {
-    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    let nanos: u64 = text.split_whitespace().next()?.parse().ok()?;
-    Some(Duration::from_nanos(nanos))
 }
