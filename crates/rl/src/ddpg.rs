@@ -200,8 +200,6 @@ struct Work {
     target_tape: Tape,
     /// A tape for acting (one row).
     act_tape: Tape,
-    /// `batch × (obs + act)`: critic inputs.
-    sa: Vec<f32>,
     /// The target actor's actions on the next states (smoothed when configured).
     next_act: Vec<f32>,
     /// Target policy smoothing noise of the minibatch, `batch × act`.
@@ -363,7 +361,6 @@ impl Ddpg {
             target_tape,
             next_act,
             target_eps,
-            sa,
             y,
             dq,
             d_pi,
@@ -379,12 +376,13 @@ impl Ddpg {
         for (a, e) in next_act.iter_mut().zip(target_eps.iter()) {
             *a = (*a + e).clamp(-1.0, 1.0);
         }
-        concat_rows(&batch.next_obs, next_act, (od, ad), sa);
+        concat_rows(&batch.next_obs, next_act, (od, ad), target_tape.input_mut());
         y.clear();
-        y.extend_from_slice(self.critic_target.forward(sa, b, target_tape));
+        y.extend_from_slice(self.critic_target.forward_input(b, target_tape));
         if let Some(t) = self.twin.as_deref_mut() {
-            // the first target's values are in `y` already: its tape is free
-            let q2 = t.target.forward(sa, b, target_tape);
+            // the first target's values are in `y` already: its tape is free, and
+            // still holds the input
+            let q2 = t.target.forward_input(b, target_tape);
             y.iter_mut().zip(q2).for_each(|(q, q2)| *q = q.min(*q2));
         }
         for (i, q_next) in y.iter_mut().enumerate() {
@@ -392,8 +390,13 @@ impl Ddpg {
         }
 
         // Critic loss: mean (Q(s, a) - y)²; its gradient 2 (Q - y) / B.
-        concat_rows(&batch.obs, &batch.actions, (od, ad), sa);
-        let q = self.critic.forward(sa, b, critic_tape);
+        concat_rows(
+            &batch.obs,
+            &batch.actions,
+            (od, ad),
+            critic_tape.input_mut(),
+        );
+        let q = self.critic.forward_input(b, critic_tape);
         dq.clear();
         dq.extend(
             q.iter()
@@ -410,8 +413,9 @@ impl Ddpg {
             .backward(critic_tape, dq, Some(critic_grads), None);
         self.critic_opt.step(self.critic.params_mut(), critic_grads);
         if let Some(t) = self.twin.as_deref_mut() {
-            // the first critic's backward pass is done: its tape is free
-            let q2 = t.critic.forward(sa, b, critic_tape);
+            // the first critic's backward pass is done: its tape is free, and still
+            // holds the input
+            let q2 = t.critic.forward_input(b, critic_tape);
             dq.clear();
             dq.extend(
                 q2.iter()
@@ -433,8 +437,8 @@ impl Ddpg {
         // Actor loss: -mean Q(s, μ(s)) through the updated critic, differentiated
         // into the actor's parameters only.
         let pi = self.actor.forward(&batch.obs, b, actor_tape);
-        concat_rows(&batch.obs, pi, (od, ad), sa);
-        let q = self.critic.forward(sa, b, critic_tape);
+        concat_rows(&batch.obs, pi, (od, ad), critic_tape.input_mut());
+        let q = self.critic.forward_input(b, critic_tape);
         let actor_loss = -q.iter().sum::<f32>() / b as f32;
         dq.clear();
         dq.resize(b, -1.0 / b as f32);

@@ -105,6 +105,16 @@ impl Tape {
     pub fn output(&self) -> &[f32] {
         self.acts.last().map_or(&[], |v| &v[..])
     }
+
+    /// The input of the next [`Mlp::forward_input`], for the caller to fill
+    /// (`rows × in` row-major); it holds the input of the last forward pass until
+    /// then, so that another network of the same input size can run on it.
+    pub fn input_mut(&mut self) -> &mut Vec<f32> {
+        if self.acts.is_empty() {
+            self.acts.push(Vec::new());
+        }
+        &mut self.acts[0]
+    }
 }
 
 fn resized(v: &mut Vec<f32>, n: usize) -> &mut [f32] {
@@ -216,11 +226,22 @@ impl Mlp {
     /// activations stay on `tape` for [`Mlp::backward`].
     pub fn forward<'t>(&self, x: &[f32], rows: usize, tape: &'t mut Tape) -> &'t [f32] {
         assert_eq!(x.len(), rows * self.input_len(), "input is rows × in");
+        let input = tape.input_mut();
+        input.clear();
+        input.extend_from_slice(x);
+        self.forward_input(rows, tape)
+    }
+
+    /// [`Mlp::forward`] of the input already on `tape` ([`Tape::input_mut`]),
+    /// without copying it there.
+    pub fn forward_input<'t>(&self, rows: usize, tape: &'t mut Tape) -> &'t [f32] {
+        assert!(
+            tape.acts.first().map_or(0, Vec::len) >= rows * self.input_len(),
+            "the tape's input is rows × in"
+        );
         let layers = self.num_layers();
         tape.rows = rows;
         tape.acts.resize_with(layers + 1, Vec::new);
-        tape.acts[0].clear();
-        tape.acts[0].extend_from_slice(x);
         for l in 0..layers {
             let (k, n) = (self.sizes[l], self.sizes[l + 1]);
             let (w, b) = self.layer(l);

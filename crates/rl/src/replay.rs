@@ -210,9 +210,16 @@ impl ReplayBuffer {
         out.terminated.clear();
         out.next_masks.clear();
         out.sampled.clear();
-        for _ in 0..size {
-            let i = rng.random_range(0..self.len);
-            out.sampled.push(i);
+        // The rows are drawn first (the same draws in the same order), their
+        // observations prefetched, then copied: the copies of rows scattered over
+        // a large buffer then wait for their cache misses together, not one by one.
+        out.sampled
+            .extend((0..size).map(|_| rng.random_range(0..self.len)));
+        for &i in &out.sampled {
+            prefetch(&self.obs[i * o..(i + 1) * o]);
+            prefetch(&self.next_obs[i * o..(i + 1) * o]);
+        }
+        for &i in &out.sampled {
             out.obs.extend_from_slice(&self.obs[i * o..(i + 1) * o]);
             out.actions
                 .extend_from_slice(&self.actions[i * a..(i + 1) * a]);
@@ -373,6 +380,25 @@ impl ReplayBuffer {
             next_masks,
         })
     }
+}
+
+/// Ask for the cache lines of `row` ahead of their use (a hint: no effect on
+/// the numbers; nothing where the target has no prefetch instruction).
+#[inline(always)]
+fn prefetch(row: &[f32]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        // 16 f32 per 64-byte line
+        // every 16th entry and the last: one address in each line the row touches
+        for x in row.iter().step_by(16).chain(row.last()) {
+            // SAFETY: SSE is part of x86-64; a prefetch never faults, and the
+            // address is inside `row`.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(std::ptr::from_ref(x).cast()) };
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = row;
 }
 
 #[cfg(test)]

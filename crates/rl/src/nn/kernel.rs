@@ -204,20 +204,49 @@ fn dot_body(
     (m, k, n): (usize, usize, usize),
     init: Init<'_>,
 ) {
+    let mut i = 0;
+    while i + DOT_ROWS <= m {
+        dot_rows::<DOT_ROWS>(c, a, bt, (m, k, n), init, i);
+        i += DOT_ROWS;
+    }
+    while i < m {
+        dot_rows::<1>(c, a, bt, (m, k, n), init, i);
+        i += 1;
+    }
+}
+
+/// Rows of `A` whose dot products [`dot_body`] runs side by side (their chains are
+/// independent: the interleaving hides the FMA latency, each row's order is its own).
+const DOT_ROWS: usize = 4;
+
+/// Rows `i0 .. i0+R` of [`matmul_dot`].
+#[inline(always)]
+fn dot_rows<const R: usize>(
+    c: &mut [f32],
+    a: &[f32],
+    bt: &[f32],
+    (_, k, n): (usize, usize, usize),
+    init: Init<'_>,
+    i0: usize,
+) {
     let full = k / LANES * LANES;
-    for i in 0..m {
-        let ar = &a[i * k..(i + 1) * k];
-        for j in 0..n {
-            let br = &bt[j * k..(j + 1) * k];
-            let mut acc = [0f32; LANES];
-            for (ac, bc) in ar[..full]
-                .chunks_exact(LANES)
-                .zip(br[..full].chunks_exact(LANES))
-            {
+    let ar: [&[f32]; R] = std::array::from_fn(|r| &a[(i0 + r) * k..(i0 + r + 1) * k]);
+    for j in 0..n {
+        let br = &bt[j * k..(j + 1) * k];
+        let mut acc = [[0f32; LANES]; R];
+        for (q, bc) in br[..full].chunks_exact(LANES).enumerate() {
+            for (acc, ar) in acc.iter_mut().zip(&ar) {
+                let ac = &ar[q * LANES..(q + 1) * LANES];
                 for l in 0..LANES {
                     acc[l] = ac[l].mul_add(bc[l], acc[l]);
                 }
             }
+        }
+        let start = match init {
+            Init::Zero => 0.0,
+            Init::Row(r) => r[j],
+        };
+        for (r, (acc, ar)) in acc.iter_mut().zip(&ar).enumerate() {
             for (l, (x, y)) in ar[full..].iter().zip(&br[full..]).enumerate() {
                 acc[l] = x.mul_add(*y, acc[l]);
             }
@@ -228,11 +257,7 @@ fn dot_body(
                     acc[l] += acc[l + w];
                 }
             }
-            let start = match init {
-                Init::Zero => 0.0,
-                Init::Row(r) => r[j],
-            };
-            c[i * n + j] = start + acc[0];
+            c[(i0 + r) * n + j] = start + acc[0];
         }
     }
 }
@@ -396,6 +421,65 @@ mod tests {
             let mut t = vec![f32::NAN; m * n];
             transpose_portable(&s, (m, n), &mut t);
             assert_eq!(t, want, "portable {m}x{n}");
+        }
+    }
+
+    #[test]
+    fn every_path_of_the_dot_kernel_keeps_the_documented_order() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for &(m, k, n) in &[
+            (1, 1, 1),
+            (64, 64, 1),
+            (64, 64, 2),
+            (7, 37, 3),
+            (5, 16, 2),
+            (3, 90, 1),
+        ] {
+            let a: Vec<f32> = (0..m * k).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let bt: Vec<f32> = (0..k * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let bias: Vec<f32> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            // by the definition: chain l sums the terms k ≡ l (mod LANES) in order,
+            // then the chains are added pairwise, then to the initial value
+            let mut want = vec![0f32; m * n];
+            for i in 0..m {
+                for j in 0..n {
+                    let mut acc = [0f32; LANES];
+                    for kk in 0..k {
+                        acc[kk % LANES] = a[i * k + kk].mul_add(bt[j * k + kk], acc[kk % LANES]);
+                    }
+                    let mut w = LANES;
+                    while w > 1 {
+                        w /= 2;
+                        for l in 0..w {
+                            acc[l] += acc[l + w];
+                        }
+                    }
+                    want[i * n + j] = bias[j] + acc[0];
+                }
+            }
+            let init = Init::Row(&bias);
+            let mut got = vec![f32::NAN; m * n];
+            matmul_dot(&mut got, &a, &bt, (m, k, n), init);
+            assert_eq!(got, want, "{m}x{k}x{n}");
+            let mut got = vec![f32::NAN; m * n];
+            dot_body(&mut got, &a, &bt, (m, k, n), init);
+            assert_eq!(got, want, "portable {m}x{k}x{n}");
+            #[cfg(target_arch = "x86_64")]
+            {
+                use std::arch::is_x86_feature_detected as has;
+                if has!("avx2") && has!("fma") {
+                    let mut got = vec![f32::NAN; m * n];
+                    // SAFETY: the CPU has the features.
+                    unsafe { dot_avx2(&mut got, &a, &bt, (m, k, n), init) };
+                    assert_eq!(got, want, "avx2 {m}x{k}x{n}");
+                }
+                if has!("avx512f") {
+                    let mut got = vec![f32::NAN; m * n];
+                    // SAFETY: as above.
+                    unsafe { dot_avx512(&mut got, &a, &bt, (m, k, n), init) };
+                    assert_eq!(got, want, "avx512 {m}x{k}x{n}");
+                }
+            }
         }
     }
 }
