@@ -26,9 +26,9 @@ pub struct DrivingBench {
     pub wall_steps_per_sec: f64,
     /// The floating-point operations of one update's products.
     pub update_flops: f64,
-    /// The dense kernel alone on the update's big products
-    /// ([`speed::kernel_gflops`]).
-    pub kernel_gflops: f64,
+    /// The dense kernel alone on the update's big products, next to the peak
+    /// ([`speed::kernel_vs_peak`]).
+    pub kernel: speed::KernelFigures,
 }
 
 /// Train `option` with its default DDPG configuration (seed 0, no checkpoints) for
@@ -57,6 +57,6 @@ pub fn driving(option: OptionKind) -> Result<DrivingBench, TrainError> {
         throughput: Throughput::measure_peak(rates.cpu, flops_per_step),
         wall_steps_per_sec: rates.wall,
         update_flops,
-        kernel_gflops: speed::kernel_gflops(),
+        kernel: speed::kernel_vs_peak(),
     })
 }

@@ -1,7 +1,7 @@
 //! Measuring the learners' speed against the machine's limit: the CPU time of the
 //! benchmark thread, a clock that starts at a given environment step, this core's
 //! fused multiply-add peak measured by a register-resident probe, and the achieved
-//! rate of the dense kernel on the shapes of a DDPG update.
+//! rate of the dense kernel on the shapes of a DDPG update, next to the peak.
 //!
 //! The peak probe runs twelve independent 8-lane FMA chains (`_mm256_fmadd_ps`),
 //! all in registers, so it is bounded by the FMA units alone: 2 × 8 × 2 = 32
@@ -81,32 +81,54 @@ impl Progress for StepClock {
     }
 }
 
+/// The thread's CPU time since a start (the wall clock where Linux does not tell
+/// it), so that the time other jobs hold the core is not counted.
+struct CpuTimer(Instant, Option<Duration>);
+
+impl CpuTimer {
+    fn start() -> Self {
+        Self(Instant::now(), thread_cpu_time())
+    }
+
+    fn seconds(&self) -> f64 {
+        match (self.1, thread_cpu_time()) {
+            (Some(a), Some(b)) if b > a => (b - a).as_secs_f64(),
+            _ => self.0.elapsed().as_secs_f64(),
+        }
+    }
+}
+
 /// Independent chains of the peak probe (more than latency × units = 4 × 2).
 const PROBE_CHAINS: usize = 12;
 /// Iterations of one probe run (12 × 8 × 2 FLOP each: ~4 ms at 100 GFLOP/s).
 const PROBE_ITERS: u64 = 2_000_000;
-/// Probe runs; the fastest counts (the others were interrupted by other jobs).
+/// Probe runs of [`fma_peak_gflops`]; their median counts.
 const PROBE_RUNS: usize = 15;
 
-/// This core's single-precision FMA peak \[GFLOP/s\], the fastest of a few runs
-/// of the register-resident probe; `None` where it is not measured (a CPU without
+/// This core's single-precision FMA peak \[GFLOP/s\], the median of a few runs
+/// of the register-resident probe (per CPU second of the thread, as the
+/// benchmarks' rates; the median, not the fastest, because on a shared machine
+/// the CPU clock of a short run is off both ways); `None` where it is not measured (a CPU without
 /// AVX2 and FMA).
 pub fn fma_peak_gflops() -> Option<f64> {
+    let mut runs = (0..PROBE_RUNS)
+        .map(|_| probe_run_gflops())
+        .collect::<Option<Vec<f64>>>()?;
+    Some(median(&mut runs))
+}
+
+/// The rate of one run of the probe \[GFLOP/s\], `None` where it does not run.
+fn probe_run_gflops() -> Option<f64> {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             let flops = (PROBE_ITERS * PROBE_CHAINS as u64 * 8 * 2) as f64;
-            let best = (0..PROBE_RUNS)
-                .map(|_| {
-                    let t = Instant::now();
-                    // SAFETY: the CPU has AVX2 and FMA.
-                    let sink = unsafe { probe::fma_chains(std::hint::black_box(PROBE_ITERS)) };
-                    std::hint::black_box(sink);
-                    t.elapsed().as_secs_f64()
-                })
-                .fold(f64::INFINITY, f64::min);
-            return Some(flops / best / 1e9);
+            let t = CpuTimer::start();
+            // SAFETY: the CPU has AVX2 and FMA.
+            let sink = unsafe { probe::fma_chains(std::hint::black_box(PROBE_ITERS)) };
+            std::hint::black_box(sink);
+            return Some(flops / t.seconds() / 1e9);
         }
     }
     None
@@ -154,19 +176,33 @@ const UPDATE_SHAPES: [(usize, usize, usize, Layout, bool); 6] = [
     (64, 64, 64, Layout::RowMajor, false),
 ];
 
-/// Rounds of [`UPDATE_SHAPES`] per timed run of [`kernel_gflops`].
-const KERNEL_ROUNDS: usize = 400;
+/// Rounds of [`UPDATE_SHAPES`] per timed run of [`kernel_vs_peak`] (~3 MFLOP each).
+const KERNEL_ROUNDS: usize = 100;
+/// Pairs of a probe run and a kernel run in [`kernel_vs_peak`].
+const KERNEL_PAIRS: usize = 21;
 
-/// The dense kernel's achieved rate \[GFLOP/s\] on the big products of a driving
-/// option's DDPG update (64×64 hidden, batch 64, 84 inputs), the fastest of a few
-/// runs of rounds over all of them, operands in L1 as in the update.
-pub fn kernel_gflops() -> f64 {
+/// The dense kernel on the update's products next to the peak.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KernelFigures {
+    /// The kernel's rate \[GFLOP/s\], the median of the kernel runs.
+    pub gflops: f64,
+    /// The median over pairs of runs of the kernel's rate divided by the peak
+    /// probe's, measured right before it; `None` where the probe does not run.
+    pub fraction_of_peak: Option<f64>,
+}
+
+/// The dense kernel's achieved rate on the big products of a driving option's
+/// DDPG update (64×64 hidden, batch 64, 84 inputs; operands in L1 as in the
+/// update), measured in pairs with the peak probe: each kernel run right after a
+/// probe run, so that both see the same clock frequency and the same competition
+/// for the core, and the medians of [`KERNEL_PAIRS`] pairs reported.
+pub fn kernel_vs_peak() -> KernelFigures {
     let data = |len: usize, seed: usize| -> Vec<f32> {
         (0..len)
             .map(|i| ((i * 7 + seed * 13) % 17) as f32 / 17.0 - 0.5)
             .collect()
     };
-    let ops: Vec<_> = UPDATE_SHAPES
+    let mut ops: Vec<_> = UPDATE_SHAPES
         .iter()
         .enumerate()
         .map(|(s, &(m, k, n, layout, bias))| {
@@ -184,21 +220,34 @@ pub fn kernel_gflops() -> f64 {
         .iter()
         .map(|&(m, k, n, ..)| 2 * m * k * n)
         .sum();
-    let mut ops = ops;
-    let best = (0..5)
-        .map(|_| {
-            let t = Instant::now();
-            for _ in 0..KERNEL_ROUNDS {
-                for (shape, layout, a, b, bias, c) in ops.iter_mut() {
-                    let init = bias.as_deref().map_or(Init::Zero, Init::Row);
-                    kernel::matmul(c, a, *layout, b, *shape, init);
-                    std::hint::black_box(&c);
-                }
+    let mut rates = Vec::with_capacity(KERNEL_PAIRS);
+    let mut fractions = Vec::with_capacity(KERNEL_PAIRS);
+    for _ in 0..KERNEL_PAIRS {
+        let peak = probe_run_gflops();
+        let t = CpuTimer::start();
+        for _ in 0..KERNEL_ROUNDS {
+            for (shape, layout, a, b, bias, c) in ops.iter_mut() {
+                let init = bias.as_deref().map_or(Init::Zero, Init::Row);
+                kernel::matmul(c, a, *layout, b, *shape, init);
+                std::hint::black_box(&c);
             }
-            t.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min);
-    (flops * KERNEL_ROUNDS) as f64 / best / 1e9
+        }
+        let rate = (flops * KERNEL_ROUNDS) as f64 / t.seconds() / 1e9;
+        rates.push(rate);
+        if let Some(p) = peak {
+            fractions.push(rate / p);
+        }
+    }
+    KernelFigures {
+        gflops: median(&mut rates),
+        fraction_of_peak: (!fractions.is_empty()).then(|| median(&mut fractions)),
+    }
+}
+
+/// The median (the upper one of an even count) of a non-empty slice.
+fn median(xs: &mut [f64]) -> f64 {
+    xs.sort_by(f64::total_cmp);
+    xs[xs.len() / 2]
 }
 
 /// A learner's speed next to the machine's limit.

@@ -16,7 +16,7 @@ pub const TARGET_STEPS_PER_SEC: f64 = 5_900.0;
 pub fn run(json: bool) -> anyhow::Result<()> {
     let b = bench::driving(OptionKind::Stop)?;
     let t = b.throughput;
-    let kernel_fraction = t.peak_gflops.map(|p| b.kernel_gflops / p);
+    let kernel_fraction = b.kernel.fraction_of_peak;
     if json {
         println!(
             "{}",
@@ -27,7 +27,7 @@ pub fn run(json: bool) -> anyhow::Result<()> {
                 "peak_gflops": t.peak_gflops,
                 "fraction_of_peak": t.fraction_of_peak(),
                 "update_mflop": b.update_flops / 1e6,
-                "kernel_gflops": b.kernel_gflops,
+                "kernel_gflops": b.kernel.gflops,
                 "kernel_fraction_of_peak": kernel_fraction,
             })
         );
@@ -46,13 +46,13 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         );
         match kernel_fraction {
             Some(f) => println!(
-                "  kernel alone on the update's products: {:.1} GFLOP/s, {:.1} % of the peak",
-                b.kernel_gflops,
+                "  kernel alone on the update's products: {:.1} GFLOP/s, {:.1} % of the peak (median of runs paired with the probe)",
+                b.kernel.gflops,
                 100.0 * f
             ),
             None => println!(
                 "  kernel alone on the update's products: {:.1} GFLOP/s",
-                b.kernel_gflops
+                b.kernel.gflops
             ),
         }
     }
