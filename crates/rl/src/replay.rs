@@ -210,16 +210,21 @@ impl ReplayBuffer {
         out.terminated.clear();
         out.next_masks.clear();
         out.sampled.clear();
-        // The rows are drawn first (the same draws in the same order), their
-        // observations prefetched, then copied: the copies of rows scattered over
-        // a large buffer then wait for their cache misses together, not one by one.
+        // The rows are drawn first (the same draws in the same order), then copied
+        // with the observations of the row PREFETCH_AHEAD places on asked for
+        // ahead: the copies of rows scattered over a large buffer wait for a few
+        // cache misses at a time, not for one after the other.
         out.sampled
             .extend((0..size).map(|_| rng.random_range(0..self.len)));
-        for &i in &out.sampled {
-            prefetch(&self.obs[i * o..(i + 1) * o]);
-            prefetch(&self.next_obs[i * o..(i + 1) * o]);
-        }
-        for &i in &out.sampled {
+        let ahead = |q: usize| {
+            if let Some(&i) = out.sampled.get(q) {
+                prefetch(&self.obs[i * o..(i + 1) * o]);
+                prefetch(&self.next_obs[i * o..(i + 1) * o]);
+            }
+        };
+        (0..PREFETCH_AHEAD).for_each(ahead);
+        for (q, &i) in out.sampled.iter().enumerate() {
+            ahead(q + PREFETCH_AHEAD);
             out.obs.extend_from_slice(&self.obs[i * o..(i + 1) * o]);
             out.actions
                 .extend_from_slice(&self.actions[i * a..(i + 1) * a]);
@@ -381,6 +386,10 @@ impl ReplayBuffer {
         })
     }
 }
+
+/// Rows of [`ReplayBuffer::sample`] whose observations are prefetched ahead of the
+/// one being copied.
+const PREFETCH_AHEAD: usize = 4;
 
 /// Ask for the cache lines of `row` ahead of their use (a hint: no effect on
 /// the numbers; nothing where the target has no prefetch instruction).

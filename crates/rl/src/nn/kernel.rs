@@ -204,49 +204,20 @@ fn dot_body(
     (m, k, n): (usize, usize, usize),
     init: Init<'_>,
 ) {
-    let mut i = 0;
-    while i + DOT_ROWS <= m {
-        dot_rows::<DOT_ROWS>(c, a, bt, (m, k, n), init, i);
-        i += DOT_ROWS;
-    }
-    while i < m {
-        dot_rows::<1>(c, a, bt, (m, k, n), init, i);
-        i += 1;
-    }
-}
-
-/// Rows of `A` whose dot products [`dot_body`] runs side by side (their chains are
-/// independent: the interleaving hides the FMA latency, each row's order is its own).
-const DOT_ROWS: usize = 4;
-
-/// Rows `i0 .. i0+R` of [`matmul_dot`].
-#[inline(always)]
-fn dot_rows<const R: usize>(
-    c: &mut [f32],
-    a: &[f32],
-    bt: &[f32],
-    (_, k, n): (usize, usize, usize),
-    init: Init<'_>,
-    i0: usize,
-) {
     let full = k / LANES * LANES;
-    let ar: [&[f32]; R] = std::array::from_fn(|r| &a[(i0 + r) * k..(i0 + r + 1) * k]);
-    for j in 0..n {
-        let br = &bt[j * k..(j + 1) * k];
-        let mut acc = [[0f32; LANES]; R];
-        for (q, bc) in br[..full].chunks_exact(LANES).enumerate() {
-            for (acc, ar) in acc.iter_mut().zip(&ar) {
-                let ac = &ar[q * LANES..(q + 1) * LANES];
+    for i in 0..m {
+        let ar = &a[i * k..(i + 1) * k];
+        for j in 0..n {
+            let br = &bt[j * k..(j + 1) * k];
+            let mut acc = [0f32; LANES];
+            for (ac, bc) in ar[..full]
+                .chunks_exact(LANES)
+                .zip(br[..full].chunks_exact(LANES))
+            {
                 for l in 0..LANES {
                     acc[l] = ac[l].mul_add(bc[l], acc[l]);
                 }
             }
-        }
-        let start = match init {
-            Init::Zero => 0.0,
-            Init::Row(r) => r[j],
-        };
-        for (r, (acc, ar)) in acc.iter_mut().zip(&ar).enumerate() {
             for (l, (x, y)) in ar[full..].iter().zip(&br[full..]).enumerate() {
                 acc[l] = x.mul_add(*y, acc[l]);
             }
@@ -257,7 +228,11 @@ fn dot_rows<const R: usize>(
                     acc[l] += acc[l + w];
                 }
             }
-            c[(i0 + r) * n + j] = start + acc[0];
+            let start = match init {
+                Init::Zero => 0.0,
+                Init::Row(r) => r[j],
+            };
+            c[i * n + j] = start + acc[0];
         }
     }
 }
