@@ -195,7 +195,7 @@ pub struct KernelFigures {
 /// DDPG update (64×64 hidden, batch 64, 84 inputs; operands in L1 as in the
 /// update), measured in pairs with the peak probe: each kernel run right after a
 /// probe run, so that both see the same clock frequency and the same competition
-/// for the core, and the medians of [`KERNEL_PAIRS`] pairs reported.
+/// for the core, and the medians of 21 pairs reported.
 pub fn kernel_vs_peak() -> KernelFigures {
     let data = |len: usize, seed: usize| -> Vec<f32> {
         (0..len)
