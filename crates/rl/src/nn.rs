@@ -30,7 +30,9 @@
 //! out here: the layers' matrices live in one flat parameter vector, a forward pass
 //! records its activations on a reusable [`Tape`], the backward pass computes
 //! weight, bias and input gradients with the register-blocked kernel of
-//! `kernel` (about 70-80 GFLOP/s for a 64×64×64 product on this machine), and
+//! `kernel` (then about 70-80 GFLOP/s for a 64×64×64 product on this machine;
+//! since issue 31 about 90-95 % of the core's measured FMA peak on the products of
+//! a driving option's update: the design is in the `kernel` module's docs), and
 //! Adam and the soft updates are single loops over the flat vectors. Nothing is
 //! allocated per update. `wisemove bench ddpg` went from 2,450 to about 10,000
 //! environment steps per CPU second (`docs/learners.md` has the figures and the

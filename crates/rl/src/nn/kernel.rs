@@ -1,12 +1,41 @@
 //! The one dense kernel of the networks: `C = init + A·B` on row-major `f32` slices,
-//! register-blocked and compiled three times (AVX-512, AVX2+FMA, portable), chosen
-//! at run time by CPU feature detection.
+//! register-blocked, in three versions (AVX-512, AVX2+FMA, portable) chosen at run
+//! time by CPU feature detection; and a dot-product kernel for narrow outputs.
 //!
 //! Every output element is one fused multiply-add chain over `k = 0, 1, …, K-1`
 //! starting from its initial value (bias or zero). The blocking only decides which
 //! chains run side by side, never the order within a chain, so all three versions
-//! give bit-identical results (`f32::mul_add` is exact fused multiply-add on every
-//! path; the portable one is slow only on CPUs without FMA).
+//! give bit-identical results (`f32::mul_add` and `_mm256_fmadd_ps` are the same
+//! exact fused multiply-add; the portable one is slow only on CPUs without FMA).
+//!
+//! # Design (issue 31: the update at the machine's limit)
+//!
+//! A driving option's DDPG update is ~10 MFLOP of products of 64-wide layers on
+//! batches of 64 (82 or 84 inputs), so every operand fits in L1/L2 and the cost is
+//! in how well the FMA units are kept busy:
+//!
+//! - the x86 micro-kernel (`x86`) holds a 6×16 block of `C` in twelve `ymm`
+//!   accumulators, started from the bias row (the bias is fused: no pass over the
+//!   output), and per `k` loads two vectors of a row of `B`, broadcasts six values
+//!   of `A` and issues twelve FMAs, more independent chains than the FMA latency
+//!   × units (4 × 2) needs; column tails are masked 8-lane vectors. `A` may lie
+//!   transposed (`Xᵀ·dZ` for a weight gradient) without a copy. No packing: a
+//!   layer's weights stay in L1 across the row blocks. It runs at ~90-95 % of the
+//!   core's FMA peak on the update's shapes (`wisemove_rl::speed::kernel_vs_peak`,
+//!   `wisemove bench driving`; the previous auto-vectorised 4×16 block reached ~50-70 %);
+//! - [`transpose`] (`dZ·Wᵀ` needs `Wᵀ`) moves 8×8 tiles through registers;
+//!   element by element it was 6 % of a driving step (strided stores);
+//! - the AVX-512 entry runs the 256-bit micro-kernel: on the development machine
+//!   (AMD Zen 4) 512-bit FMAs issue as two halves, and the 512-bit intrinsics are
+//!   newer than the workspace's minimum Rust;
+//! - outputs narrower than 8 columns (a critic's one, an actor's two) use
+//!   [`matmul_dot`], whose own fixed order (16 interleaved chains, summed pairwise)
+//!   is kept from before: changing it would change every trained network.
+//!
+//! The callers avoid work the kernel cannot: DDPG's actor step asks the critic
+//! for the input gradient of the action columns only
+//! (`Mlp::backward_input_cols`), and critic inputs are written straight onto the
+//! tape (`Mlp::forward_input`).
 
 /// How the left operand `A` (`M×K`) lies in its slice.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
