@@ -41,6 +41,25 @@
 //! whole DDPG and DQN updates with candle autograd and `candle_nn::AdamW` to
 //! floating-point tolerance.
 //!
+//! # The kernel (issue 31)
+//!
+//! The products run in one kernel `C = init + A·B` (`A` row-major or transposed,
+//! the bias as the initial row), chosen at run time: an AVX2+FMA micro-kernel
+//! with intrinsics (6 rows × 16 columns of `C` in twelve 8-lane accumulators, two
+//! vectors of `B` and one broadcast of `A` per step, masked column tails; also the
+//! AVX-512 machines' path, since the development machine's Zen 4 core issues
+//! 512-bit FMAs as two halves) or portable code. Every output is one FMA chain
+//! over `k` in order from its initial value on every path, so the numbers do not
+//! depend on the CPU; the tests compare each path with the naive chain bit for
+//! bit, and pinned checksums of short trainings (`tests/pinned.rs` here and in
+//! `wisemove_experiments`) fail if any arithmetic order changes. Transposes move
+//! 8×8 tiles through registers; outputs narrower than 8 keep their dot-product
+//! kernel and its order. [`Mlp::backward_input_cols`] computes only the input
+//! gradient columns a caller needs, [`Mlp::forward_input`] runs on an input
+//! written onto the tape. On the products of a driving option's update the
+//! kernel runs at about 94 % of the core's FMA peak alone and about 85 % inside
+//! the update ([`crate::speed`], `wisemove bench driving`, docs/benchmark.md).
+//!
 //! A layer's nonlinearity is [`Activation`] of `wisemove_policy`, the one a policy
 //! file names, and [`Mlp::to_dense`] copies a network into the inference form a
 //! policy file holds ([`DenseMlp`]).
@@ -397,7 +416,12 @@ impl Mlp {
                 self.input_len()
             )));
         }
-        Ok(self.forward(x, 1, &mut Tape::default()).to_vec())
+        thread_local! {
+            /// The tape of [`Mlp::forward_one`], reused: an evaluation forwards one
+            /// row per step, and a fresh tape was four allocations each time.
+            static ONE: std::cell::RefCell<Tape> = std::cell::RefCell::new(Tape::default());
+        }
+        Ok(ONE.with(|t| self.forward(x, 1, &mut t.borrow_mut()).to_vec()))
     }
 
     /// A copy of the network for inference (the forward pass of policy files,
