@@ -82,9 +82,42 @@ use kernel::{Init, Layout};
 /// [`kernel::matmul`] would be mostly empty).
 const NARROW: usize = 8;
 
+/// Run `f` compiled for AVX2 where the CPU has it, else as it is: for the
+/// elementwise loops of the passes (selects, multiplications, additions along
+/// columns), which round the same at any vector width; the wider code only
+/// takes fewer instructions.
+#[inline(always)]
+fn wide<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2")]
+        unsafe fn avx2<R>(f: impl FnOnce() -> R) -> R {
+            f()
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2.
+            return unsafe { avx2(f) };
+        }
+    }
+    f()
+}
+
+/// `activation` applied to `xs` in place: ReLU here as `x.max(0.0)`, the
+/// expression of [`Activation::apply`], in [`wide`] code; the others by `apply`.
+fn activate(activation: Activation, xs: &mut [f32]) {
+    match activation {
+        Activation::Relu => wide(
+            #[inline(always)]
+            || xs.iter_mut().for_each(|x| *x = x.max(0.0)),
+        ),
+        other => other.apply(xs),
+    }
+}
+
 /// Turn the gradient with respect to the outputs `y` of `activation` into the
 /// gradient with respect to its inputs, in place (from the outputs alone: ReLU's
 /// derivative is `y > 0`, tanh's `1 - y²`).
+#[inline(always)]
 fn activation_backward(activation: Activation, y: &[f32], d: &mut [f32]) {
     match activation {
         // a select, not a branch, so that it vectorises
@@ -276,7 +309,7 @@ impl Mlp {
                 kernel::transpose(w, (k, n), wt);
                 kernel::matmul_dot(out, input, wt, (rows, k, n), Init::Row(b));
             }
-            self.activation(l).apply(out);
+            activate(self.activation(l), out);
         }
         tape.output()
     }
@@ -329,7 +362,10 @@ impl Mlp {
             let (k, n) = (self.sizes[l], self.sizes[l + 1]);
             let (x, y) = (&acts[l][..rows * k], &acts[l + 1][..rows * n]);
             let dzl = &mut dz[..rows * n];
-            activation_backward(self.activation(l), y, dzl);
+            wide(
+                #[inline(always)]
+                || activation_backward(self.activation(l), y, dzl),
+            );
             let dzl = &dz[..rows * n];
             if let Some(g) = grads.as_deref_mut() {
                 let (wo, bo) = self.offsets(l);
@@ -343,10 +379,16 @@ impl Mlp {
                     kernel::matmul(gwt, dzl, Layout::Transposed, x, (n, rows, k), Init::Zero);
                     kernel::transpose(gwt, (n, k), gw);
                 }
-                gb.fill(0.0);
-                for r in dzl.chunks_exact(n) {
-                    gb.iter_mut().zip(r).for_each(|(g, d)| *g += d);
-                }
+                // rows in order, each column its own sum
+                wide(
+                    #[inline(always)]
+                    || {
+                        gb.fill(0.0);
+                        for r in dzl.chunks_exact(n) {
+                            gb.iter_mut().zip(r).for_each(|(g, d)| *g += d);
+                        }
+                    },
+                );
             }
             if l == 0 && d_input.is_none() {
                 break;

@@ -305,3 +305,18 @@ fn input_gradient_of_some_columns_equals_those_columns_of_the_full_one() {
         assert_eq!(grads2, grads);
     }
 }
+
+#[test]
+fn the_wide_relu_equals_the_policys_bit_for_bit() {
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let mut xs: Vec<f32> = vec![-0.0, 0.0, f32::NAN, -f32::NAN, f32::INFINITY, -1e-40, 1e-40];
+    xs.extend(random(&mut rng, 61));
+    for act in [Activation::Relu, Activation::Tanh, Activation::Identity] {
+        let mut want = xs.clone();
+        act.apply(&mut want);
+        let mut got = xs.clone();
+        activate(act, &mut got);
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&got), bits(&want), "{act:?}");
+    }
+}
