@@ -4,6 +4,8 @@
 //! (`wisemove_planning`) and the options: what the command line and the Python
 //! package run.
 //!
+//! - [`bench`]: the driving training-step benchmark's protocol (`wisemove bench
+//!   driving`);
 //! - [`driving`]: the driving tasks as learner environments (an option for DDPG,
 //!   the hierarchy over options for DQN);
 //! - [`export`]: trained networks written as policy files;
@@ -19,6 +21,7 @@
 //! - [`plot`]: training curves, the ablation chart and the comparison chart as PNG
 //!   (the Table 2 chart is drawn in [`reproduce`]).
 
+pub mod bench;
 pub mod compare;
 pub mod driving;
 pub mod evaluate;

@@ -200,8 +200,6 @@ struct Work {
     target_tape: Tape,
     /// A tape for acting (one row).
     act_tape: Tape,
-    /// `batch × (obs + act)`: critic inputs.
-    sa: Vec<f32>,
     /// The target actor's actions on the next states (smoothed when configured).
     next_act: Vec<f32>,
     /// Target policy smoothing noise of the minibatch, `batch × act`.
@@ -210,9 +208,8 @@ struct Work {
     y: Vec<f32>,
     /// Gradient of a loss with respect to the critic's output.
     dq: Vec<f32>,
-    /// Gradient of the actor loss with respect to the critic's input, and its
-    /// action columns (the gradient with respect to μ(s)).
-    d_sa: Vec<f32>,
+    /// Gradient of the actor loss with respect to the action columns of the
+    /// critic's input (the gradient with respect to μ(s)).
     d_pi: Vec<f32>,
     /// Parameter gradients.
     actor_grads: Vec<f32>,
@@ -364,10 +361,8 @@ impl Ddpg {
             target_tape,
             next_act,
             target_eps,
-            sa,
             y,
             dq,
-            d_sa,
             d_pi,
             actor_grads,
             critic_grads,
@@ -381,12 +376,13 @@ impl Ddpg {
         for (a, e) in next_act.iter_mut().zip(target_eps.iter()) {
             *a = (*a + e).clamp(-1.0, 1.0);
         }
-        concat_rows(&batch.next_obs, next_act, (od, ad), sa);
+        concat_rows(&batch.next_obs, next_act, (od, ad), target_tape.input_mut());
         y.clear();
-        y.extend_from_slice(self.critic_target.forward(sa, b, target_tape));
+        y.extend_from_slice(self.critic_target.forward_input(b, target_tape));
         if let Some(t) = self.twin.as_deref_mut() {
-            // the first target's values are in `y` already: its tape is free
-            let q2 = t.target.forward(sa, b, target_tape);
+            // the first target's values are in `y` already: its tape is free, and
+            // still holds the input
+            let q2 = t.target.forward_input(b, target_tape);
             y.iter_mut().zip(q2).for_each(|(q, q2)| *q = q.min(*q2));
         }
         for (i, q_next) in y.iter_mut().enumerate() {
@@ -394,8 +390,13 @@ impl Ddpg {
         }
 
         // Critic loss: mean (Q(s, a) - y)²; its gradient 2 (Q - y) / B.
-        concat_rows(&batch.obs, &batch.actions, (od, ad), sa);
-        let q = self.critic.forward(sa, b, critic_tape);
+        concat_rows(
+            &batch.obs,
+            &batch.actions,
+            (od, ad),
+            critic_tape.input_mut(),
+        );
+        let q = self.critic.forward_input(b, critic_tape);
         dq.clear();
         dq.extend(
             q.iter()
@@ -412,8 +413,9 @@ impl Ddpg {
             .backward(critic_tape, dq, Some(critic_grads), None);
         self.critic_opt.step(self.critic.params_mut(), critic_grads);
         if let Some(t) = self.twin.as_deref_mut() {
-            // the first critic's backward pass is done: its tape is free
-            let q2 = t.critic.forward(sa, b, critic_tape);
+            // the first critic's backward pass is done: its tape is free, and still
+            // holds the input
+            let q2 = t.critic.forward_input(b, critic_tape);
             dq.clear();
             dq.extend(
                 q2.iter()
@@ -435,17 +437,15 @@ impl Ddpg {
         // Actor loss: -mean Q(s, μ(s)) through the updated critic, differentiated
         // into the actor's parameters only.
         let pi = self.actor.forward(&batch.obs, b, actor_tape);
-        concat_rows(&batch.obs, pi, (od, ad), sa);
-        let q = self.critic.forward(sa, b, critic_tape);
+        concat_rows(&batch.obs, pi, (od, ad), critic_tape.input_mut());
+        let q = self.critic.forward_input(b, critic_tape);
         let actor_loss = -q.iter().sum::<f32>() / b as f32;
         dq.clear();
         dq.resize(b, -1.0 / b as f32);
-        d_sa.resize(b * (od + ad), 0.0);
-        self.critic.backward(critic_tape, dq, None, Some(d_sa));
-        d_pi.clear();
-        for row in d_sa.chunks_exact(od + ad) {
-            d_pi.extend_from_slice(&row[od..]);
-        }
+        // only the action columns of the critic's input gradient
+        d_pi.resize(b * ad, 0.0);
+        self.critic
+            .backward_input_cols(critic_tape, dq, None, Some(d_pi), od..od + ad);
         self.actor
             .backward(actor_tape, d_pi, Some(actor_grads), None);
         self.actor_opt.step(self.actor.params_mut(), actor_grads);
@@ -462,6 +462,22 @@ impl Ddpg {
             value: critic_loss,
             policy: Some(actor_loss),
         }
+    }
+
+    /// Floating-point operations of the products of one [`Ddpg::update`]
+    /// ([`Mlp::forward_flops`] and [`Mlp::backward_flops`] of every pass it runs),
+    /// the actor's share averaged over `policy_delay` critic steps.
+    pub fn update_flops(&self) -> f64 {
+        let b = self.config.batch_size;
+        let critics = if self.twin.is_some() { 2 } else { 1 };
+        let critic_pass = self.critic.forward_flops(b) + self.critic.backward_flops(b, true, 0);
+        let critic_part = self.actor_target.forward_flops(b)
+            + critics * (self.critic_target.forward_flops(b) + critic_pass);
+        let actor_part = self.actor.forward_flops(b)
+            + self.critic.forward_flops(b)
+            + self.critic.backward_flops(b, false, self.act_dim)
+            + self.actor.backward_flops(b, true, 0);
+        critic_part as f64 + actor_part as f64 / self.config.policy_delay as f64
     }
 
     fn tensors(&self) -> Vec<checkpoint::NamedTensor> {

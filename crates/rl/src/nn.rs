@@ -30,7 +30,9 @@
 //! out here: the layers' matrices live in one flat parameter vector, a forward pass
 //! records its activations on a reusable [`Tape`], the backward pass computes
 //! weight, bias and input gradients with the register-blocked kernel of
-//! `kernel` (about 70-80 GFLOP/s for a 64×64×64 product on this machine), and
+//! `kernel` (then about 70-80 GFLOP/s for a 64×64×64 product on this machine;
+//! since issue 31 about 90-95 % of the core's measured FMA peak on the products of
+//! a driving option's update: the design is in the `kernel` module's docs), and
 //! Adam and the soft updates are single loops over the flat vectors. Nothing is
 //! allocated per update. `wisemove bench ddpg` went from 2,450 to about 10,000
 //! environment steps per CPU second (`docs/learners.md` has the figures and the
@@ -38,6 +40,25 @@
 //! of a library or of the binary compiles it): tests compare forward, gradients and
 //! whole DDPG and DQN updates with candle autograd and `candle_nn::AdamW` to
 //! floating-point tolerance.
+//!
+//! # The kernel (issue 31)
+//!
+//! The products run in one kernel `C = init + A·B` (`A` row-major or transposed,
+//! the bias as the initial row), chosen at run time: an AVX2+FMA micro-kernel
+//! with intrinsics (6 rows × 16 columns of `C` in twelve 8-lane accumulators, two
+//! vectors of `B` and one broadcast of `A` per step, masked column tails; also the
+//! AVX-512 machines' path, since the development machine's Zen 4 core issues
+//! 512-bit FMAs as two halves) or portable code. Every output is one FMA chain
+//! over `k` in order from its initial value on every path, so the numbers do not
+//! depend on the CPU; the tests compare each path with the naive chain bit for
+//! bit, and pinned checksums of short trainings (`tests/pinned.rs` here and in
+//! `wisemove_experiments`) fail if any arithmetic order changes. Transposes move
+//! 8×8 tiles through registers; outputs narrower than 8 keep their dot-product
+//! kernel and its order. [`Mlp::backward_input_cols`] computes only the input
+//! gradient columns a caller needs, [`Mlp::forward_input`] runs on an input
+//! written onto the tape. On the products of a driving option's update the
+//! kernel runs at about 94 % of the core's FMA peak alone and about 85 % inside
+//! the update ([`crate::speed`], `wisemove bench driving`, docs/benchmark.md).
 //!
 //! A layer's nonlinearity is [`Activation`] of `wisemove_policy`, the one a policy
 //! file names, and [`Mlp::to_dense`] copies a network into the inference form a
@@ -61,9 +82,42 @@ use kernel::{Init, Layout};
 /// [`kernel::matmul`] would be mostly empty).
 const NARROW: usize = 8;
 
+/// Run `f` compiled for AVX2 where the CPU has it, else as it is: for the
+/// elementwise loops of the passes (selects, multiplications, additions along
+/// columns), which round the same at any vector width; the wider code only
+/// takes fewer instructions.
+#[inline(always)]
+fn wide<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2")]
+        unsafe fn avx2<R>(f: impl FnOnce() -> R) -> R {
+            f()
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2.
+            return unsafe { avx2(f) };
+        }
+    }
+    f()
+}
+
+/// `activation` applied to `xs` in place: ReLU here as `x.max(0.0)`, the
+/// expression of [`Activation::apply`], in [`wide`] code; the others by `apply`.
+fn activate(activation: Activation, xs: &mut [f32]) {
+    match activation {
+        Activation::Relu => wide(
+            #[inline(always)]
+            || xs.iter_mut().for_each(|x| *x = x.max(0.0)),
+        ),
+        other => other.apply(xs),
+    }
+}
+
 /// Turn the gradient with respect to the outputs `y` of `activation` into the
 /// gradient with respect to its inputs, in place (from the outputs alone: ReLU's
 /// derivative is `y > 0`, tanh's `1 - y²`).
+#[inline(always)]
 fn activation_backward(activation: Activation, y: &[f32], d: &mut [f32]) {
     match activation {
         // a select, not a branch, so that it vectorises
@@ -104,6 +158,16 @@ impl Tape {
     /// The output of the last forward pass, `rows × out` row-major.
     pub fn output(&self) -> &[f32] {
         self.acts.last().map_or(&[], |v| &v[..])
+    }
+
+    /// The input of the next [`Mlp::forward_input`], for the caller to fill
+    /// (`rows × in` row-major); it holds the input of the last forward pass until
+    /// then, so that another network of the same input size can run on it.
+    pub fn input_mut(&mut self) -> &mut Vec<f32> {
+        if self.acts.is_empty() {
+            self.acts.push(Vec::new());
+        }
+        &mut self.acts[0]
     }
 }
 
@@ -216,11 +280,22 @@ impl Mlp {
     /// activations stay on `tape` for [`Mlp::backward`].
     pub fn forward<'t>(&self, x: &[f32], rows: usize, tape: &'t mut Tape) -> &'t [f32] {
         assert_eq!(x.len(), rows * self.input_len(), "input is rows × in");
+        let input = tape.input_mut();
+        input.clear();
+        input.extend_from_slice(x);
+        self.forward_input(rows, tape)
+    }
+
+    /// [`Mlp::forward`] of the input already on `tape` ([`Tape::input_mut`]),
+    /// without copying it there.
+    pub fn forward_input<'t>(&self, rows: usize, tape: &'t mut Tape) -> &'t [f32] {
+        assert!(
+            tape.acts.first().map_or(0, Vec::len) >= rows * self.input_len(),
+            "the tape's input is rows × in"
+        );
         let layers = self.num_layers();
         tape.rows = rows;
         tape.acts.resize_with(layers + 1, Vec::new);
-        tape.acts[0].clear();
-        tape.acts[0].extend_from_slice(x);
         for l in 0..layers {
             let (k, n) = (self.sizes[l], self.sizes[l + 1]);
             let (w, b) = self.layer(l);
@@ -234,7 +309,7 @@ impl Mlp {
                 kernel::transpose(w, (k, n), wt);
                 kernel::matmul_dot(out, input, wt, (rows, k, n), Init::Row(b));
             }
-            self.activation(l).apply(out);
+            activate(self.activation(l), out);
         }
         tape.output()
     }
@@ -248,9 +323,25 @@ impl Mlp {
         &self,
         tape: &mut Tape,
         d_out: &[f32],
+        grads: Option<&mut [f32]>,
+        d_input: Option<&mut [f32]>,
+    ) {
+        self.backward_input_cols(tape, d_out, grads, d_input, 0..self.input_len());
+    }
+
+    /// [`Mlp::backward`], but the input gradient only for the input columns `cols`
+    /// (`d_input` is `rows × cols.len()`): the same numbers as those columns of the
+    /// full input gradient, without the products of the others (DDPG's actor step
+    /// needs the critic's gradient with respect to the action columns only).
+    pub fn backward_input_cols(
+        &self,
+        tape: &mut Tape,
+        d_out: &[f32],
         mut grads: Option<&mut [f32]>,
         mut d_input: Option<&mut [f32]>,
+        cols: std::ops::Range<usize>,
     ) {
+        assert!(cols.start <= cols.end && cols.end <= self.input_len());
         let rows = tape.rows;
         let layers = self.num_layers();
         assert_eq!(tape.acts.len(), layers + 1, "forward before backward");
@@ -271,7 +362,10 @@ impl Mlp {
             let (k, n) = (self.sizes[l], self.sizes[l + 1]);
             let (x, y) = (&acts[l][..rows * k], &acts[l + 1][..rows * n]);
             let dzl = &mut dz[..rows * n];
-            activation_backward(self.activation(l), y, dzl);
+            wide(
+                #[inline(always)]
+                || activation_backward(self.activation(l), y, dzl),
+            );
             let dzl = &dz[..rows * n];
             if let Some(g) = grads.as_deref_mut() {
                 let (wo, bo) = self.offsets(l);
@@ -285,16 +379,37 @@ impl Mlp {
                     kernel::matmul(gwt, dzl, Layout::Transposed, x, (n, rows, k), Init::Zero);
                     kernel::transpose(gwt, (n, k), gw);
                 }
-                gb.fill(0.0);
-                for r in dzl.chunks_exact(n) {
-                    gb.iter_mut().zip(r).for_each(|(g, d)| *g += d);
-                }
+                // rows in order, each column its own sum
+                wide(
+                    #[inline(always)]
+                    || {
+                        gb.fill(0.0);
+                        for r in dzl.chunks_exact(n) {
+                            gb.iter_mut().zip(r).for_each(|(g, d)| *g += d);
+                        }
+                    },
+                );
             }
             if l == 0 && d_input.is_none() {
                 break;
             }
             // dX = dZ·Wᵀ
             let (w, _) = self.layer(l);
+            if l == 0 {
+                // only the columns asked for: the rows `cols` of W
+                let nc = cols.len();
+                let di = d_input.as_deref_mut().expect("d_input, or the loop ended");
+                assert_eq!(di.len(), rows * nc, "d_input is rows × cols");
+                let wsub = &w[cols.start * n..cols.end * n];
+                if k >= NARROW {
+                    let wt = resized(scratch, n * nc);
+                    kernel::transpose(wsub, (nc, n), wt);
+                    kernel::matmul(di, dzl, Layout::RowMajor, wt, (rows, n, nc), Init::Zero);
+                } else {
+                    kernel::matmul_dot(di, dzl, wsub, (rows, n, nc), Init::Zero);
+                }
+                break;
+            }
             let dp = resized(dprev, rows * k);
             if k >= NARROW {
                 let wt = resized(scratch, n * k);
@@ -303,14 +418,35 @@ impl Mlp {
             } else {
                 kernel::matmul_dot(dp, dzl, w, (rows, n, k), Init::Zero);
             }
-            if l == 0 {
-                if let Some(di) = d_input.as_deref_mut() {
-                    di.copy_from_slice(dp);
-                }
-                break;
-            }
             std::mem::swap(dz, dprev);
         }
+    }
+
+    /// Floating-point operations of the products of [`Mlp::forward`] on `rows`
+    /// rows: `2·rows·in·out` per layer (one multiply and one add per term; the
+    /// bias, activations and copies are not counted).
+    pub fn forward_flops(&self, rows: usize) -> u64 {
+        self.sizes
+            .windows(2)
+            .map(|p| 2 * (rows * p[0] * p[1]) as u64)
+            .sum()
+    }
+
+    /// Floating-point operations of the products of [`Mlp::backward`] on `rows`
+    /// rows: the weight gradients when `grads`, the gradient with respect to the
+    /// hidden layers' inputs, and that with respect to `input_cols` of the
+    /// network's input (0 for none), as [`Mlp::forward_flops`] counts them.
+    pub fn backward_flops(&self, rows: usize, grads: bool, input_cols: usize) -> u64 {
+        let mut f = 0;
+        for (l, p) in self.sizes.windows(2).enumerate() {
+            let (k, n) = (p[0] as u64, p[1] as u64);
+            let r = rows as u64;
+            if grads {
+                f += 2 * r * k * n;
+            }
+            f += 2 * r * n * if l == 0 { input_cols as u64 } else { k };
+        }
+        f
     }
 
     /// Forward one input vector (for acting and evaluation; allocates its result).
@@ -322,7 +458,12 @@ impl Mlp {
                 self.input_len()
             )));
         }
-        Ok(self.forward(x, 1, &mut Tape::default()).to_vec())
+        thread_local! {
+            /// The tape of [`Mlp::forward_one`], reused: an evaluation forwards one
+            /// row per step, and a fresh tape was four allocations each time.
+            static ONE: std::cell::RefCell<Tape> = std::cell::RefCell::new(Tape::default());
+        }
+        Ok(ONE.with(|t| self.forward(x, 1, &mut t.borrow_mut()).to_vec()))
     }
 
     /// A copy of the network for inference (the forward pass of policy files,

@@ -1,12 +1,41 @@
 //! The one dense kernel of the networks: `C = init + A·B` on row-major `f32` slices,
-//! register-blocked and compiled three times (AVX-512, AVX2+FMA, portable), chosen
-//! at run time by CPU feature detection.
+//! register-blocked, in three versions (AVX-512, AVX2+FMA, portable) chosen at run
+//! time by CPU feature detection; and a dot-product kernel for narrow outputs.
 //!
 //! Every output element is one fused multiply-add chain over `k = 0, 1, …, K-1`
 //! starting from its initial value (bias or zero). The blocking only decides which
 //! chains run side by side, never the order within a chain, so all three versions
-//! give bit-identical results (`f32::mul_add` is exact fused multiply-add on every
-//! path; the portable one is slow only on CPUs without FMA).
+//! give bit-identical results (`f32::mul_add` and `_mm256_fmadd_ps` are the same
+//! exact fused multiply-add; the portable one is slow only on CPUs without FMA).
+//!
+//! # Design (issue 31: the update at the machine's limit)
+//!
+//! A driving option's DDPG update is ~10 MFLOP of products of 64-wide layers on
+//! batches of 64 (82 or 84 inputs), so every operand fits in L1/L2 and the cost is
+//! in how well the FMA units are kept busy:
+//!
+//! - the x86 micro-kernel (`x86`) holds a 6×16 block of `C` in twelve `ymm`
+//!   accumulators, started from the bias row (the bias is fused: no pass over the
+//!   output), and per `k` loads two vectors of a row of `B`, broadcasts six values
+//!   of `A` and issues twelve FMAs, more independent chains than the FMA latency
+//!   × units (4 × 2) needs; column tails are masked 8-lane vectors. `A` may lie
+//!   transposed (`Xᵀ·dZ` for a weight gradient) without a copy. No packing: a
+//!   layer's weights stay in L1 across the row blocks. It runs at ~90-95 % of the
+//!   core's FMA peak on the update's shapes (`wisemove_rl::speed::kernel_vs_peak`,
+//!   `wisemove bench driving`; the previous auto-vectorised 4×16 block reached ~50-70 %);
+//! - [`transpose`] (`dZ·Wᵀ` needs `Wᵀ`) moves 8×8 tiles through registers;
+//!   element by element it was 6 % of a driving step (strided stores);
+//! - the AVX-512 entry runs the 256-bit micro-kernel: on the development machine
+//!   (AMD Zen 4) 512-bit FMAs issue as two halves, and the 512-bit intrinsics are
+//!   newer than the workspace's minimum Rust;
+//! - outputs narrower than 8 columns (a critic's one, an actor's two) use
+//!   [`matmul_dot`], whose own fixed order (16 interleaved chains, summed pairwise)
+//!   is kept from before: changing it would change every trained network.
+//!
+//! The callers avoid work the kernel cannot: DDPG's actor step asks the critic
+//! for the input gradient of the action columns only
+//! (`Mlp::backward_input_cols`), and critic inputs are written straight onto the
+//! tape (`Mlp::forward_input`).
 
 /// How the left operand `A` (`M×K`) lies in its slice.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -27,8 +56,11 @@ pub(crate) enum Init<'a> {
     Row(&'a [f32]),
 }
 
-/// Rows of a register block.
+/// Rows of a register block of the portable path.
 const MR: usize = 4;
+
+#[cfg(target_arch = "x86_64")]
+mod x86;
 
 /// `c[M×N] = init + A·b`, `A` `M×K` laid out as `layout`, `b` `K×N` row-major.
 pub(crate) fn matmul(
@@ -61,12 +93,12 @@ pub(crate) fn matmul(
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU supports the features the function is compiled for.
-            return unsafe { matmul_avx512(c, &p) };
+            return unsafe { x86::matmul_avx512(c, &p) };
         }
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: as above.
-            return unsafe { matmul_avx2(c, &p) };
+            return unsafe { x86::matmul_avx2(c, &p) };
         }
     }
     body::<16>(c, &p);
@@ -83,18 +115,6 @@ struct Operands<'a> {
     k: usize,
     n: usize,
     init: Init<'a>,
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,fma")]
-unsafe fn matmul_avx512(c: &mut [f32], p: &Operands<'_>) {
-    body::<32>(c, p);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn matmul_avx2(c: &mut [f32], p: &Operands<'_>) {
-    body::<16>(c, p);
 }
 
 #[inline(always)]
@@ -248,6 +268,18 @@ fn dot_body(
 
 /// `t[N×M] = sᵀ` for `s` `M×N` row-major.
 pub(crate) fn transpose(s: &[f32], (m, n): (usize, usize), t: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX.
+            return unsafe { x86::transpose_avx(s, (m, n), t) };
+        }
+    }
+    transpose_portable(s, (m, n), t);
+}
+
+/// [`transpose`] element by element.
+fn transpose_portable(s: &[f32], (m, n): (usize, usize), t: &mut [f32]) {
     for i in 0..m {
         for j in 0..n {
             t[j * m + i] = s[i * n + j];
@@ -296,6 +328,17 @@ mod tests {
             (64, 4, 64),
             (5, 82, 33),
             (9, 64, 17),
+            (64, 84, 64),
+            (84, 64, 64),
+            (82, 64, 64),
+            (64, 64, 84),
+            (64, 64, 2),
+            (2, 64, 84),
+            (13, 37, 21),
+            (37, 13, 21),
+            (6, 7, 16),
+            (11, 9, 31),
+            (12, 1, 48),
         ] {
             let a: Vec<f32> = (0..m * k).map(|_| rng.random_range(-1.0..1.0)).collect();
             let b: Vec<f32> = (0..k * n).map(|_| rng.random_range(-1.0..1.0)).collect();
@@ -324,6 +367,121 @@ mod tests {
                     };
                     body::<8>(&mut portable, &p);
                     assert_eq!(portable, want);
+                    for (path, got) in every_path(&p) {
+                        assert_eq!(got, want, "{path} {m}x{k}x{n} {layout:?}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The product of `p` by every path this CPU can run, each named.
+    fn every_path(p: &Operands<'_>) -> Vec<(&'static str, Vec<f32>)> {
+        let mut out = Vec::new();
+        let mut portable = vec![f32::NAN; p.m * p.n];
+        body::<16>(&mut portable, p);
+        out.push(("portable", portable));
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::is_x86_feature_detected as has;
+            if has!("avx2") && has!("fma") {
+                let mut c = vec![f32::NAN; p.m * p.n];
+                // SAFETY: the CPU has the features.
+                unsafe { x86::matmul_avx2(&mut c, p) };
+                out.push(("avx2", c));
+            }
+            if has!("avx512f") {
+                let mut c = vec![f32::NAN; p.m * p.n];
+                // SAFETY: as above.
+                unsafe { x86::matmul_avx512(&mut c, p) };
+                out.push(("avx512", c));
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn every_path_of_the_transpose_moves_every_element() {
+        for &(m, n) in &[
+            (1, 1),
+            (8, 8),
+            (64, 64),
+            (84, 64),
+            (64, 2),
+            (2, 64),
+            (13, 21),
+            (9, 17),
+        ] {
+            let s: Vec<f32> = (0..m * n).map(|x| x as f32).collect();
+            let mut want = vec![f32::NAN; m * n];
+            for i in 0..m {
+                for j in 0..n {
+                    want[j * m + i] = s[i * n + j];
+                }
+            }
+            let mut t = vec![f32::NAN; m * n];
+            transpose(&s, (m, n), &mut t);
+            assert_eq!(t, want, "{m}x{n}");
+            let mut t = vec![f32::NAN; m * n];
+            transpose_portable(&s, (m, n), &mut t);
+            assert_eq!(t, want, "portable {m}x{n}");
+        }
+    }
+
+    #[test]
+    fn every_path_of_the_dot_kernel_keeps_the_documented_order() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for &(m, k, n) in &[
+            (1, 1, 1),
+            (64, 64, 1),
+            (64, 64, 2),
+            (7, 37, 3),
+            (5, 16, 2),
+            (3, 90, 1),
+        ] {
+            let a: Vec<f32> = (0..m * k).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let bt: Vec<f32> = (0..k * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let bias: Vec<f32> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            // by the definition: chain l sums the terms k ≡ l (mod LANES) in order,
+            // then the chains are added pairwise, then to the initial value
+            let mut want = vec![0f32; m * n];
+            for i in 0..m {
+                for j in 0..n {
+                    let mut acc = [0f32; LANES];
+                    for kk in 0..k {
+                        acc[kk % LANES] = a[i * k + kk].mul_add(bt[j * k + kk], acc[kk % LANES]);
+                    }
+                    let mut w = LANES;
+                    while w > 1 {
+                        w /= 2;
+                        for l in 0..w {
+                            acc[l] += acc[l + w];
+                        }
+                    }
+                    want[i * n + j] = bias[j] + acc[0];
+                }
+            }
+            let init = Init::Row(&bias);
+            let mut got = vec![f32::NAN; m * n];
+            matmul_dot(&mut got, &a, &bt, (m, k, n), init);
+            assert_eq!(got, want, "{m}x{k}x{n}");
+            let mut got = vec![f32::NAN; m * n];
+            dot_body(&mut got, &a, &bt, (m, k, n), init);
+            assert_eq!(got, want, "portable {m}x{k}x{n}");
+            #[cfg(target_arch = "x86_64")]
+            {
+                use std::arch::is_x86_feature_detected as has;
+                if has!("avx2") && has!("fma") {
+                    let mut got = vec![f32::NAN; m * n];
+                    // SAFETY: the CPU has the features.
+                    unsafe { dot_avx2(&mut got, &a, &bt, (m, k, n), init) };
+                    assert_eq!(got, want, "avx2 {m}x{k}x{n}");
+                }
+                if has!("avx512f") {
+                    let mut got = vec![f32::NAN; m * n];
+                    // SAFETY: as above.
+                    unsafe { dot_avx512(&mut got, &a, &bt, (m, k, n), init) };
+                    assert_eq!(got, want, "avx512 {m}x{k}x{n}");
                 }
             }
         }
