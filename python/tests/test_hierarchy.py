@@ -152,3 +152,29 @@ def test_the_shield_from_python_equals_the_cli_and_cuts_the_failures(root, tmp_p
         wisemove.Hierarchy(path, shield={"kind": "option", "copies": 0})
     with pytest.raises(ValueError, match="shield: .*copiez"):
         wisemove.Hierarchy(path, shield={"kind": "option", "copiez": 3})
+
+
+def test_compare_from_python_equals_the_cli(root, tmp_path) -> None:
+    programmed = root / "configs" / "programmed.json"
+    r = wisemove.compare(programmed, episodes=4, seed=7, mcts=[2], jobs=2)
+    labels = [row["label"] for row in r["groups"][0]["rows"]]
+    assert labels[:4] == ["programmed, high level", "programmed, high level, shield",
+                          "programmed + MCTS 2", "programmed + MCTS 2, shield"]
+    table = wisemove.compare_table(r)
+    assert all(label in table for label in labels)
+    binary = cli_binary()
+    if binary is not None:
+        out = tmp_path / "c.json"
+        subprocess.run(
+            [binary, "compare", "--hierarchy", str(programmed), "--episodes", "4", "--seed", "7",
+             "--mcts", "2", "--jobs", "2", "--json", str(out)],
+            check=True,
+            capture_output=True,
+        )
+        cli = json.loads(out.read_text())
+        strip = lambda rep: [{k: v for k, v in row.items() if k != "timing"} for g in rep["groups"] for row in g["rows"]]
+        assert strip(cli) == strip(r)
+    with pytest.raises(ValueError, match="hierarchies"):
+        wisemove.compare([])
+    with pytest.raises(ValueError, match="mcts"):
+        wisemove.compare(programmed, mcts=[0])

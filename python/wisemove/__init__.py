@@ -36,7 +36,7 @@ from ._wisemove import (
     scenario_json,
 )
 from .envs import HighLevelEnv, IntersectionEnv, OptionEnv
-from .hierarchy import Hierarchy, train_high, train_low
+from .hierarchy import Hierarchy, compare, compare_table, train_high, train_low
 from .vector import IntersectionVectorEnv
 
 __version__ = "0.1.0"
@@ -56,6 +56,8 @@ __all__ = [
     "OptionEnv",
     "Spec",
     "check_formula",
+    "compare",
+    "compare_table",
     "episode_trace",
     "next_seed",
     "scenario_json",

@@ -249,3 +249,14 @@ class Hierarchy:
     def config_json(self) -> str: ...
     @property
     def scenario_json(self) -> str: ...
+
+def compare(
+    hierarchies: list[str],
+    episodes: int = 300,
+    seed: int = 0,
+    mcts: list[int] = ...,
+    scenarios: list[str] = ...,
+    jobs: int = 1,
+    shield_rows: bool = True,
+) -> dict[str, Any]: ...
+def compare_table(report: dict[str, Any]) -> str: ...

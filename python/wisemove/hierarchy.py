@@ -210,3 +210,39 @@ def train_high(
             checkpoint_every,
         )
     )
+
+
+def compare(
+    hierarchies: PathArg | list[PathArg],
+    episodes: int = 300,
+    seed: int = 0,
+    mcts: list[int] | tuple[int, ...] = (10, 100, 1000),
+    scenarios: list[PathArg] | None = None,
+    jobs: int = 1,
+    shield_rows: bool = True,
+) -> dict[str, Any]:
+    """``wisemove compare``: a grid of planners on the same ``episodes`` (seeds
+    ``seed``…): each hierarchy's high level alone and with MCTS at each budget of
+    ``mcts``, the programmed hierarchy and a random high level, each without and
+    (``shield_rows``) with the runtime shield, on each of ``scenarios`` (default:
+    each hierarchy's own). Returns the report ``--json`` writes (``groups`` of
+    ``rows`` with success, violation, collision, timeout, time to goal, vetoes and
+    the decision ``timing``); :func:`compare_table` prints it as the command does."""
+    if isinstance(hierarchies, (str, os.PathLike)):
+        hierarchies = [hierarchies]
+    return dict(
+        _wisemove.compare(
+            [os.fspath(h) for h in hierarchies],
+            episodes,
+            seed,
+            list(mcts),
+            [os.fspath(s) for s in scenarios or []],
+            jobs,
+            shield_rows,
+        )
+    )
+
+
+def compare_table(report: Mapping[str, Any]) -> str:
+    """The table ``wisemove compare`` prints for a :func:`compare` report."""
+    return _wisemove.compare_table(dict(report))

@@ -12,9 +12,8 @@
 //! Everything but the timings depends only on `--seed`, whatever `--jobs`; the
 //! timings are wall clock on this machine (use `--jobs 1` for per-core figures).
 
-use std::collections::HashSet;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::bail;
@@ -69,24 +68,6 @@ pub struct Args {
     plot: Option<PathBuf>,
 }
 
-/// The names of the hierarchies in the rows: the file stems, or the paths when
-/// two stems are the same.
-fn names(paths: &[PathBuf]) -> Vec<String> {
-    let stem = |p: &Path| {
-        p.file_stem().map_or_else(
-            || p.display().to_string(),
-            |s| s.to_string_lossy().into_owned(),
-        )
-    };
-    let stems: Vec<String> = paths.iter().map(|p| stem(p)).collect();
-    let unique = stems.iter().collect::<HashSet<_>>().len() == stems.len();
-    if unique {
-        stems
-    } else {
-        paths.iter().map(|p| p.display().to_string()).collect()
-    }
-}
-
 pub fn run(args: Args) -> anyhow::Result<()> {
     if args.hierarchy.is_empty() {
         bail!("--hierarchy: give at least one hierarchy file");
@@ -111,7 +92,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     let mut entrants = Vec::new();
-    for (path, name) in args.hierarchy.iter().zip(names(&args.hierarchy)) {
+    for (path, name) in args
+        .hierarchy
+        .iter()
+        .zip(wisemove_experiments::compare::entrant_names(
+            &args.hierarchy,
+        ))
+    {
         let Loaded {
             config,
             hierarchy,
@@ -184,23 +171,4 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         j.write(&report)?;
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::names;
-    use std::path::PathBuf;
-
-    #[test]
-    fn rows_are_named_by_stem_unless_two_stems_clash() {
-        let p = |s: &str| PathBuf::from(s);
-        assert_eq!(
-            names(&[p("configs/learned.json"), p("x/programmed.json")]),
-            ["learned", "programmed"]
-        );
-        assert_eq!(
-            names(&[p("a/learned.json"), p("b/learned.json")]),
-            ["a/learned.json", "b/learned.json"]
-        );
-    }
 }

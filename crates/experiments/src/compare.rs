@@ -679,6 +679,24 @@ fn row_report(
     }
 }
 
+/// The names of the hierarchies in the rows: the file stems, or the paths when
+/// two stems are the same.
+pub fn entrant_names(paths: &[std::path::PathBuf]) -> Vec<String> {
+    let stem = |p: &std::path::Path| {
+        p.file_stem().map_or_else(
+            || p.display().to_string(),
+            |s| s.to_string_lossy().into_owned(),
+        )
+    };
+    let stems: Vec<String> = paths.iter().map(|p| stem(p)).collect();
+    let unique = stems.iter().collect::<std::collections::HashSet<_>>().len() == stems.len();
+    if unique {
+        stems
+    } else {
+        paths.iter().map(|p| p.display().to_string()).collect()
+    }
+}
+
 /// Runs the whole comparison: [`grid`], then [`run_grid`].
 pub fn compare(
     entrants: &[Entrant],
@@ -776,6 +794,19 @@ fn format_ms(ms: f64) -> String {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn rows_are_named_by_stem_unless_two_stems_clash() {
+        let p = |s: &str| std::path::PathBuf::from(s);
+        assert_eq!(
+            entrant_names(&[p("configs/learned.json"), p("x/programmed.json")]),
+            ["learned", "programmed"]
+        );
+        assert_eq!(
+            entrant_names(&[p("a/learned.json"), p("b/learned.json")]),
+            ["a/learned.json", "b/learned.json"]
+        );
+    }
     use super::*;
 
     fn entrant() -> Entrant {

@@ -25,7 +25,8 @@
 
 use pyo3::prelude::*;
 
-pub mod convert;
+pub mod compare;
+mod convert;
 pub mod hierarchy;
 pub mod options;
 pub mod spec;
@@ -49,6 +50,8 @@ fn _wisemove(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(verifier::check_formula, m)?)?;
     verifier::register(m)?;
     sweep::register(m)?;
+    m.add_function(wrap_pyfunction!(compare::compare, m)?)?;
+    m.add_function(wrap_pyfunction!(compare::compare_table, m)?)?;
     m.add_function(wrap_pyfunction!(hierarchy::train_low, m)?)?;
     m.add_function(wrap_pyfunction!(hierarchy::train_high, m)?)?;
     m.add(
