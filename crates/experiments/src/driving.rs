@@ -8,7 +8,7 @@
 //!   surfaced in [`EnvStep::success`] on the last step, for the success-rate metric.
 //! - [`HighLevelEnv`]: a [`DiscreteEnv`] over a [`Hierarchy`] and a [`World`] for
 //!   DQN. Action `i` is option [`OptionKind::from_index`]`(i)`; one step is one whole
-//!   option execution by [`execute_option`] (the one definition of a high-level
+//!   option execution by [`execute_option`](wisemove_options::execute_option) (the one definition of a high-level
 //!   transition) and its reward is [`OptionExecution::reward`](wisemove_options::OptionExecution);
 //!   the mask is [`Hierarchy::available`]; the observation is the world's. With a
 //!   shield ([`HighLevelEnv::with_shield`]) the mask also leaves out the options

@@ -4,7 +4,7 @@
 //! (`wisemove_planning`) and the options: what the command line and the Python
 //! package run.
 //!
-//! - [`bench`]: the driving training-step benchmark's protocol (`wisemove bench
+//! - [`mod@bench`]: the driving training-step benchmark's protocol (`wisemove bench
 //!   driving`);
 //! - [`driving`]: the driving tasks as learner environments (an option for DDPG,
 //!   the hierarchy over options for DQN);
