@@ -61,3 +61,22 @@ def test_dropping_keep_lanes_liveness_from_a_copy_changes_how_a_braking_ego_ends
     mine.write_text(json.dumps(doc))
     assert _standing_keep_lane(wisemove.Spec(mine)) == "timeout"
     assert _standing_keep_lane(str(mine)) == "timeout"
+
+
+def test_the_verdict_profile_pays_verdicts_only(tmp_path: Path) -> None:
+    def rewards(profile: str) -> list[float]:
+        env = gym.make("WiseMove/KeepLane-v0", spec=str(SHIPPED), profile=profile, disable_env_checker=True)
+        env.reset(seed=3)
+        out = []
+        for _ in range(5):
+            _, r, terminated, truncated, _ = env.step(np.array([0.3, 0.0], dtype=np.float32))
+            if terminated or truncated:
+                break
+            out.append(float(r))
+        return out
+
+    verdict, shaped = rewards("verdict"), rewards("shaped")
+    assert verdict and all(r == 0.0 for r in verdict), verdict
+    assert any(r != 0.0 for r in shaped), shaped
+    with pytest.raises(ValueError, match="profile"):
+        gym.make("WiseMove/KeepLane-v0", profile="greedy")

@@ -139,7 +139,9 @@ class OptionEnv(gym.Env[np.ndarray, np.ndarray]):
     Keyword arguments as :class:`IntersectionEnv`, plus ``option`` (its name),
     ``params`` (an ``OptionParams`` dict) and ``spec`` (the options specification:
     a :class:`wisemove.Spec`, a path to a file like the shipped
-    ``configs/options.json``, or ``None`` for the shipped one).
+    ``configs/options.json``, or ``None`` for the shipped one) and ``profile``
+    (``"shaped"``, the default, or ``"verdict"``: the reward from verdicts alone, as
+    ``train low --profile verdict`` trains with).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -153,6 +155,7 @@ class OptionEnv(gym.Env[np.ndarray, np.ndarray]):
         params: Mapping[str, Any] | None = None,
         pixels_per_metre: float = 6.0,
         spec: Any = None,
+        profile: str = "shaped",
         **overrides: Any,
     ) -> None:
         import json
@@ -165,6 +168,7 @@ class OptionEnv(gym.Env[np.ndarray, np.ndarray]):
             bool(additional_ltl),
             None if params is None else json.dumps(dict(params)),
             os.fspath(spec) if isinstance(spec, (str, os.PathLike)) else spec,
+            profile,
         )
         self.option = option
         self._ppm = float(pixels_per_metre)

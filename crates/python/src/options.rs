@@ -54,7 +54,7 @@ pub struct OptionEnv {
 #[pymethods]
 impl OptionEnv {
     #[new]
-    #[pyo3(signature = (option, scenario_json=None, additional_ltl=true, params_json=None, spec=None))]
+    #[pyo3(signature = (option, scenario_json=None, additional_ltl=true, params_json=None, spec=None, profile="shaped"))]
     fn new(
         py: Python<'_>,
         option: &str,
@@ -62,14 +62,18 @@ impl OptionEnv {
         additional_ltl: bool,
         params_json: Option<&str>,
         spec: Option<&Bound<'_, PyAny>>,
+        profile: &str,
     ) -> PyResult<OptionEnv> {
         let kind = option_kind(option)?;
+        let profile = wisemove_options::Profile::from_name(profile)
+            .map_err(|e| value_error(format!("profile: {e}")))?;
         let library = OptionLibrary::with_spec(
             crate::spec::spec_arg(spec)?,
             parse_params(params_json)?,
             additional_ltl,
         )
-        .map_err(value_error)?;
+        .map_err(value_error)?
+        .with_profile(profile);
         let env = wisemove_options::OptionEnv::with_library(
             kind,
             parse_scenario(scenario_json)?,
