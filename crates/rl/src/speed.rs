@@ -23,6 +23,19 @@ pub fn thread_cpu_time() -> Option<Duration> {
     Some(Duration::from_nanos(nanos))
 }
 
+/// Runs `f`; returns its result, the CPU time the calling thread spent in it
+/// ([`thread_cpu_time`]; the wall time where that is unknown) and the wall time.
+pub fn timed<T>(f: impl FnOnce() -> T) -> (T, Duration, Duration) {
+    let (c0, t0) = (thread_cpu_time(), std::time::Instant::now());
+    let out = f();
+    let (c1, wall) = (thread_cpu_time(), t0.elapsed());
+    let cpu = match (c0, c1) {
+        (Some(a), Some(b)) if b >= a => b - a,
+        _ => wall,
+    };
+    (out, cpu, wall)
+}
+
 /// A [`Progress`] that starts a wall clock and the thread's CPU clock at
 /// environment step `start_at`.
 #[derive(Debug, Clone)]

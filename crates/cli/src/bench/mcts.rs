@@ -10,14 +10,14 @@
 //! `bench world`), wall-clock time otherwise.
 
 use std::hint::black_box;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use wisemove_options::{execute_option, Hierarchy, HierarchyConfig};
 use wisemove_planning::{Mcts, MctsParams};
 use wisemove_worlds::scenario::MAX_OTHERS;
 use wisemove_worlds::World;
 
-use wisemove_rl::speed::thread_cpu_time;
+use wisemove_rl::speed::timed;
 
 /// The project's speed target: milliseconds per decision at most.
 const TARGET_MS: f64 = 20.0;
@@ -49,14 +49,9 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         episodes += 1;
         while !world.is_over() && (wall < BUDGET || decisions < MIN_DECISIONS) {
             let available = hierarchy.available(&world);
-            let (c0, t0) = (thread_cpu_time(), Instant::now());
-            let r = black_box(mcts.search(&hierarchy, &world, available)?);
-            let (c1, dt) = (thread_cpu_time(), t0.elapsed());
+            let (r, spent, dt) = timed(|| black_box(mcts.search(&hierarchy, &world, available)));
+            let r = r?;
             wall += dt;
-            let spent = match (c0, c1) {
-                (Some(a), Some(b)) if b >= a => b - a,
-                _ => dt,
-            };
             cpu += spent;
             worst = worst.max(spent);
             decisions += 1;

@@ -10,14 +10,14 @@
 
 use std::cell::Cell;
 use std::hint::black_box;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use wisemove_options::{execute_option_guarded, Hierarchy, HierarchyConfig, OptionShieldParams};
 use wisemove_planning::OptionShield;
 use wisemove_worlds::scenario::MAX_OTHERS;
 use wisemove_worlds::World;
 
-use wisemove_rl::speed::thread_cpu_time;
+use wisemove_rl::speed::timed;
 
 /// The project's speed target: milliseconds per decision at most.
 const TARGET_MS: f64 = 20.0;
@@ -25,18 +25,6 @@ const TARGET_MS: f64 = 20.0;
 const BUDGET: Duration = Duration::from_secs(4);
 /// Decisions to measure at least.
 const MIN_DECISIONS: u32 = 20;
-
-/// CPU time (or wall time where the CPU clock is unknown) of `f`.
-fn timed<T>(f: impl FnOnce() -> T) -> (T, Duration) {
-    let (c0, t0) = (thread_cpu_time(), Instant::now());
-    let out = f();
-    let (c1, dt) = (thread_cpu_time(), t0.elapsed());
-    let spent = match (c0, c1) {
-        (Some(a), Some(b)) if b >= a => b - a,
-        _ => dt,
-    };
-    (out, spent)
-}
 
 pub fn run(json: bool) -> anyhow::Result<()> {
     let config = HierarchyConfig::programmed();
@@ -56,7 +44,7 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         shield.seed(seed);
         while !world.is_over() {
             let available = hierarchy.available(&world);
-            let (check, spent) = timed(|| shield.check(&hierarchy, &world, available));
+            let (check, spent, _) = timed(|| shield.check(&hierarchy, &world, available));
             let check = black_box(check?);
             option_time += spent;
             vetoes += u32::from(!check.vetoed.is_empty());
@@ -69,7 +57,7 @@ pub fn run(json: bool) -> anyhow::Result<()> {
                 &mut world,
                 kind,
                 |w, a| {
-                    let (r, spent) = timed(|| shield.guard_action(&hierarchy, w, kind, a));
+                    let (r, spent, _) = timed(|| shield.guard_action(&hierarchy, w, kind, a));
                     action_time.set(action_time.get() + spent);
                     let (a, braked) = r?;
                     brakes += u32::from(braked);
