@@ -12,10 +12,8 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use wisemove_options::{execute_option, Hierarchy, HierarchyConfig};
+use wisemove_options::execute_option;
 use wisemove_planning::{Mcts, MctsParams};
-use wisemove_worlds::scenario::MAX_OTHERS;
-use wisemove_worlds::World;
 
 use wisemove_rl::speed::timed;
 
@@ -29,12 +27,7 @@ const BUDGET: Duration = Duration::from_secs(4);
 const MIN_DECISIONS: u32 = 20;
 
 pub fn run(json: bool) -> anyhow::Result<()> {
-    let config = HierarchyConfig::programmed();
-    let hierarchy = Hierarchy::build(&config)?;
-    let mut scenario = config.scenario().map_err(anyhow::Error::msg)?;
-    scenario.traffic.min_others = MAX_OTHERS;
-    scenario.traffic.max_others = MAX_OTHERS;
-    let mut world = World::new(scenario)?;
+    let (hierarchy, mut world) = super::programmed_in_full_traffic()?;
     let mut mcts = Mcts::new(MctsParams {
         iterations: ITERATIONS,
         ..MctsParams::default()

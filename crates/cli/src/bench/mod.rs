@@ -54,6 +54,19 @@ enum Target {
     Shield,
 }
 
+/// The all-programmed hierarchy of `configs/programmed.json` and a world of its
+/// scenario whose episodes start with six other vehicles: the scene of the
+/// planning benchmarks (`bench mcts`, `bench shield`).
+fn programmed_in_full_traffic(
+) -> anyhow::Result<(wisemove_options::Hierarchy, wisemove_worlds::World)> {
+    let config = wisemove_options::HierarchyConfig::programmed();
+    let hierarchy = wisemove_options::Hierarchy::build(&config)?;
+    let mut scenario = config.scenario().map_err(anyhow::Error::msg)?;
+    scenario.traffic.min_others = wisemove_worlds::scenario::MAX_OTHERS;
+    scenario.traffic.max_others = wisemove_worlds::scenario::MAX_OTHERS;
+    Ok((hierarchy, wisemove_worlds::World::new(scenario)?))
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.target {
         Target::World => world::run(args.json),

@@ -12,10 +12,8 @@ use std::cell::Cell;
 use std::hint::black_box;
 use std::time::Duration;
 
-use wisemove_options::{execute_option_guarded, Hierarchy, HierarchyConfig, OptionShieldParams};
+use wisemove_options::{execute_option_guarded, OptionShieldParams};
 use wisemove_planning::OptionShield;
-use wisemove_worlds::scenario::MAX_OTHERS;
-use wisemove_worlds::World;
 
 use wisemove_rl::speed::timed;
 
@@ -27,12 +25,7 @@ const BUDGET: Duration = Duration::from_secs(4);
 const MIN_DECISIONS: u32 = 20;
 
 pub fn run(json: bool) -> anyhow::Result<()> {
-    let config = HierarchyConfig::programmed();
-    let hierarchy = Hierarchy::build(&config)?;
-    let mut scenario = config.scenario().map_err(anyhow::Error::msg)?;
-    scenario.traffic.min_others = MAX_OTHERS;
-    scenario.traffic.max_others = MAX_OTHERS;
-    let mut world = World::new(scenario)?;
+    let (hierarchy, mut world) = super::programmed_in_full_traffic()?;
     let mut shield = OptionShield::new(OptionShieldParams::default(), hierarchy.options())?;
     let (mut decisions, mut steps, mut vetoes, mut brakes) = (0u32, 0u64, 0u32, 0u32);
     let (mut option_time, mut worst) = (Duration::ZERO, Duration::ZERO);
