@@ -153,6 +153,15 @@ impl ShieldCheck {
     }
 }
 
+/// Whether `world` ended in what the shield guards against: a collision, a broken
+/// traffic rule or leaving the road.
+fn is_unsafe(world: &World) -> bool {
+    matches!(
+        world.outcome().map(|o| o.kind),
+        Some(OutcomeKind::Collision | OutcomeKind::Violation)
+    )
+}
+
 /// The option shield; see the module docs.
 #[derive(Clone, Debug)]
 pub struct OptionShield {
@@ -226,7 +235,7 @@ impl OptionShield {
                 vetoed = vetoed.with(kind);
             }
         }
-        let safe = OptionMask(available.0 & !vetoed.0);
+        let safe: OptionMask = available.iter().filter(|k| !vetoed.contains(*k)).collect();
         let (allowed, fallback) = if !safe.is_empty() {
             (safe, false)
         } else if available.contains(self.params.fallback) {
@@ -331,10 +340,7 @@ impl OptionShield {
                 };
                 copy.step(action)?;
             }
-            if matches!(
-                copy.outcome().map(|o| o.kind),
-                Some(OutcomeKind::Collision | OutcomeKind::Violation)
-            ) {
+            if is_unsafe(&copy) {
                 unsafe_copies += 1;
             }
         }
@@ -368,10 +374,7 @@ impl OptionShield {
                 return Err(wisemove_options::NotAvailable(next).into());
             }
         }
-        Ok(!matches!(
-            copy.outcome().map(|o| o.kind),
-            Some(OutcomeKind::Collision | OutcomeKind::Violation)
-        ))
+        Ok(!is_unsafe(copy))
     }
 }
 
