@@ -13,6 +13,7 @@ use wisemove_verifier::{ApRegistry, Valuation};
 
 use crate::drivers::{safe_speed_behind, Leader};
 use crate::geometry::{wrap_angle, Lane, Route};
+use crate::kind::WorldKind;
 use crate::world::World;
 
 macro_rules! aps {
@@ -106,6 +107,13 @@ aps! {
     /// is at most `safe_speed_behind` of that leader with the scenario's
     /// `drivers.ego.follower` parameters (true with no vehicle ahead).
     CanStopBehindLeader = CAN_STOP_BEHIND_LEADER = "can_stop_behind_leader";
+    /// `two_way_stop` only: the ego accepts the major road's gap
+    /// (`gap::gap_is_safe` from its front and speed, at `gap.ego_acceleration`
+    /// with `gap.time_margin`): every major-road vehicle not yet past the
+    /// intersection square reaches it, at the soonest, later than the ego can have
+    /// cleared it plus the margin. Last in bit order; not an AP of
+    /// `simple_intersection` (which has no major road; its bit is then set).
+    GapIsSafe = GAP_IS_SAFE = "gap_is_safe";
 }
 
 /// Number of APs.
@@ -126,12 +134,37 @@ impl Ap {
     }
 }
 
-/// The registry of the world's APs (built once, shared).
+/// The registry of every world's APs together, in bit order (built once,
+/// shared): what a formula may name in some world. [`ap_registry_for`] is one
+/// world's.
 pub fn ap_registry() -> &'static ApRegistry {
     static REGISTRY: OnceLock<ApRegistry> = OnceLock::new();
     REGISTRY.get_or_init(|| {
         ApRegistry::new(AP_NAMES.iter().copied()).expect("the AP names are valid identifiers")
     })
+}
+
+/// The names of `world`'s APs, in bit order: every AP for `two_way_stop`, all but
+/// `gap_is_safe` (the last) for `simple_intersection`. Each AP keeps its bit in
+/// every world.
+pub fn ap_names(world: WorldKind) -> &'static [&'static str] {
+    match world {
+        WorldKind::SimpleIntersection => &AP_NAMES[..AP_COUNT - 1],
+        WorldKind::TwoWayStop => AP_NAMES,
+    }
+}
+
+/// The registry of `world`'s APs ([`ap_names`]; built once, shared): a formula
+/// naming an AP the world does not have is refused as an unknown AP.
+pub fn ap_registry_for(world: WorldKind) -> &'static ApRegistry {
+    static SIMPLE: OnceLock<ApRegistry> = OnceLock::new();
+    match world {
+        WorldKind::SimpleIntersection => SIMPLE.get_or_init(|| {
+            ApRegistry::new(ap_names(world).iter().copied())
+                .expect("the AP names are valid identifiers")
+        }),
+        WorldKind::TwoWayStop => ap_registry(),
+    }
 }
 
 /// The latched facts of the ego, remembered across steps.
@@ -233,6 +266,9 @@ pub(crate) fn evaluate(w: &World) -> (Valuation, Latches) {
         && (body.cy - road.lane_centre(w.target_lane())).abs() <= p.centre_tolerance;
     let goal_reached = body.cx >= road.end();
     let wrong_way = heading_error > p.wrong_way_angle;
+    let gap = sc.gap_params();
+    let gap_is_safe =
+        crate::gap::gap_is_safe(w, fx, ego.v, gap.ego_acceleration, gap.time_margin);
 
     let mut v = Valuation(0);
     for (ap, on) in [
@@ -262,6 +298,7 @@ pub(crate) fn evaluate(w: &World) -> (Valuation, Latches) {
         (Ap::WrongWay, wrong_way),
         (Ap::WayIsClear, way_is_clear),
         (Ap::CanStopBehindLeader, can_stop_behind_leader),
+        (Ap::GapIsSafe, gap_is_safe),
     ] {
         v.set(ap.bit(), on);
     }
@@ -283,5 +320,16 @@ mod tests {
         }
         assert_eq!(IN_STOP_REGION, "in_stop_region");
         assert_eq!(Ap::GoalReached.name(), GOAL_REACHED);
+    }
+
+    #[test]
+    fn each_world_registers_its_own_aps_at_the_same_bits() {
+        let simple = ap_registry_for(WorldKind::SimpleIntersection);
+        let two_way = ap_registry_for(WorldKind::TwoWayStop);
+        assert_eq!(simple.index(GAP_IS_SAFE), None);
+        assert_eq!(two_way.index(GAP_IS_SAFE), Some(Ap::GapIsSafe.bit()));
+        for name in ap_names(WorldKind::SimpleIntersection) {
+            assert_eq!(simple.index(name), two_way.index(name), "{name}");
+        }
     }
 }

@@ -33,7 +33,12 @@
 //! (non-ego) vehicle is in the intersection or cleared for it, and either it holds
 //! priority (heads the all-way-stop queue), or it is *impatient* (drawn once per
 //! stop with [`DriverUncertainty::priority_jump_probability`]) and the intersection
-//! is empty, the ego included. It then starts off after its reaction delay (a draw)
+//! is empty, the ego included. In the `two_way_stop` world the major road's drivers
+//! never stop (they are cleared from the start); a minor-road driver holds priority
+//! when it heads the minor road's queue and accepts the gap (`gap`) with
+//! `gap.time_margin` plus its reaction delay, and an impatient one goes out of turn
+//! when the intersection is empty and it accepts the gap with
+//! `gap.impatient_time_margin` plus its reaction delay. It then starts off after its reaction delay (a draw)
 //! and keeps going. It never changes lanes and never yields to the ego beyond the
 //! rule: it brakes for the ego only when the ego's body is ahead of it inside its
 //! lane, never for an ego that is about to cross its path. Vehicles cleared for the
@@ -45,7 +50,9 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::aps::Ap;
 use crate::dynamics::Action;
+use crate::gap;
 use crate::geometry::{wrap_angle, Road, Route};
+use crate::kind::WorldKind;
 #[cfg(doc)]
 use crate::scenario::DriverUncertainty;
 use crate::scenario::{DriverKind, FollowerParams, Scenario, VehicleParams};
@@ -279,20 +286,31 @@ pub struct DriverView {
     /// It is the first vehicle of its lane before the intersection (only then may
     /// it be cleared).
     pub at_line: bool,
-    /// It heads the all-way-stop queue.
-    pub holds_priority: bool,
-    /// No other non-ego vehicle is in the intersection or cleared for it.
+    /// It drives on a road without a stop (the `two_way_stop` world's major road):
+    /// it is cleared from the start and never holds at a line.
+    pub never_stops: bool,
+    /// It may go by the rule once stopped: it heads the all-way-stop queue
+    /// (`simple_intersection`), or heads the minor road's queue and accepts the
+    /// major road's gap with `gap.time_margin` plus its reaction delay
+    /// (`two_way_stop`).
+    pub right_of_way: bool,
+    /// An impatient driver may go without `right_of_way`: the intersection is
+    /// empty, the ego included (`simple_intersection`), and it accepts the gap
+    /// with `gap.impatient_time_margin` plus its reaction delay (`two_way_stop`).
+    pub impatient_may_go: bool,
+    /// No other non-ego vehicle is in the intersection or cleared for it (on the
+    /// `two_way_stop` world, cleared on the minor road: the major road's vehicles
+    /// are always cleared, and the gap accounts for them).
     pub intersection_free: bool,
-    /// `intersection_free`, and the ego is not in the intersection either.
-    pub intersection_empty: bool,
     /// The nearest vehicle ahead in its lane (the ego included when its body is
     /// ahead inside this lane).
     pub leader: Option<Leader>,
 }
 
 /// What other vehicle `i` (an index in [`World::others`]) sees on the world's
-/// current state: its own facts, whether it may go (queue head, intersection free of
-/// other non-ego vehicles and of vehicles cleared for it) and its leader
+/// current state: its own facts, whether it may go (by its world's rule: the queue's
+/// head, or the head of the minor road's queue with a safe gap; the intersection
+/// free of other non-ego vehicles and of vehicles cleared for it) and its leader
 /// ([`leader_of`]).
 pub(crate) fn view_of(world: &World, i: usize) -> DriverView {
     let sc = world.scenario();
@@ -302,16 +320,40 @@ pub(crate) fn view_of(world: &World, i: usize) -> DriverView {
     let entry = world.road().entry();
     let intersection_free =
         others.iter().zip(facts).enumerate().all(|(j, (w, g))| {
-            j == i || !(g.in_intersection || (w.memory.go && g.front_s <= entry))
+            j == i
+                || !(g.in_intersection
+                    || (w.memory.go
+                        && g.front_s <= entry
+                        && (w.route == Route::Horizontal || sc.world.crossing_road_stops())))
         });
+    let holds_priority = world.queue().head() == Some(v.id);
+    let intersection_empty = intersection_free && !world.ap(Ap::InIntersection);
+    let (never_stops, right_of_way, impatient_may_go) = match sc.world {
+        WorldKind::SimpleIntersection => (false, holds_priority, intersection_empty),
+        WorldKind::TwoWayStop if v.route == Route::Vertical => (true, true, true),
+        WorldKind::TwoWayStop => {
+            let g = sc.gap_params();
+            let delay = v.memory.delay_steps as f64 * sc.dt;
+            let acceleration = follower_params(v.driver, sc).max_acceleration;
+            let accepts = |margin: f64| {
+                gap::gap_is_safe(world, f.front_s, v.state.v, acceleration, margin + delay)
+            };
+            (
+                false,
+                holds_priority && accepts(g.time_margin),
+                intersection_empty && accepts(g.impatient_time_margin),
+            )
+        }
+    };
     DriverView {
         speed: v.state.v,
         front_s: f.front_s,
         stopped_in_stop_region: f.in_stop_region && v.state.v <= sc.aps.stopped_speed,
         at_line: f.first_in_lane,
-        holds_priority: world.queue().head() == Some(v.id),
+        never_stops,
+        right_of_way,
+        impatient_may_go,
         intersection_free,
-        intersection_empty: intersection_free && !world.ap(Ap::InIntersection),
         leader: leader_of(world, i),
     }
 }
@@ -377,16 +419,17 @@ pub fn drive_other(
         && m.stopped_steps >= m.wait_steps
         && view.intersection_free
     {
-        if view.holds_priority {
+        if view.right_of_way {
             m.go = true;
-        } else if m.impatient && view.intersection_empty {
+        } else if m.impatient && view.impatient_may_go {
             m.go = true;
             m.jumped = true;
         }
     }
     // a vehicle past the entry line (hand-placed there, or one that could not stop)
-    // is cleared at once: stopping inside the intersection would block it for good
-    if !m.started() && view.front_s > road.entry() {
+    // is cleared at once: stopping inside the intersection would block it for good;
+    // so is one on a road without a stop
+    if !m.started() && (view.front_s > road.entry() || view.never_stops) {
         m.go = true;
         m.delay_steps = 0;
     }
@@ -418,14 +461,15 @@ fn standard_normal(rng: &mut ChaCha8Rng) -> f64 {
 
 /// Whether the ego may enter (or is in) the intersection by the rule and by what it
 /// sees: it has entered already, or it has stopped in its stop region, holds
-/// `highest_priority` and `way_is_clear`. The one definition of "cleared to enter"
+/// `highest_priority` and `way_is_clear` and (`two_way_stop`) `gap_is_safe`. The one definition of "cleared to enter"
 /// for the programmed ego driver and the programmed Wait option.
 pub fn ego_may_enter(world: &World) -> bool {
     world.ap(Ap::HasEnteredIntersection)
         || (world.ap(Ap::HasStoppedInStopRegion)
             && world.ap(Ap::InStopRegion)
             && world.ap(Ap::HighestPriority)
-            && world.ap(Ap::WayIsClear))
+            && world.ap(Ap::WayIsClear)
+            && world.ap(Ap::GapIsSafe))
 }
 
 /// The steering-angle rate of a lane keeper that steers the ego towards lateral

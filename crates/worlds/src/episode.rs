@@ -10,7 +10,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-use crate::aps::ALL_APS;
+use crate::aps::{ap_names, ALL_APS};
 use crate::drivers::{programmed_ego_action, RandomEgo};
 use crate::dynamics::{Action, ActionError};
 use crate::stats::InteractionSummary;
@@ -102,7 +102,10 @@ pub fn trace_header(world: &World) -> Header {
         seed: world.seed(),
         dt: sc.dt,
         wheelbase: sc.vehicle.wheelbase,
-        aps: ALL_APS.iter().map(|a| a.name().to_string()).collect(),
+        aps: ap_names(world.kind())
+            .iter()
+            .map(|n| n.to_string())
+            .collect(),
         geometry: world.road().trace_geometry(sc),
         scenario: serde_json::to_value(sc).expect("a scenario is plain data"),
     }
@@ -122,7 +125,7 @@ pub fn step_line(world: &World, action: Action) -> StepLine {
                 state: v.state,
             })
             .collect(),
-        aps: ALL_APS
+        aps: ALL_APS[..ap_names(world.kind()).len()]
             .iter()
             .map(|a| (a.name().to_string(), world.ap(*a)))
             .collect(),

@@ -221,10 +221,14 @@ impl Road {
         let l = self.half_length;
         Geometry {
             intersection: self.intersection().to_array(),
-            stop_regions: vec![
-                self.stop_region(Route::Horizontal).to_array(),
-                self.stop_region(Route::Vertical).to_array(),
-            ],
+            stop_regions: if scenario.world.crossing_road_stops() {
+                vec![
+                    self.stop_region(Route::Horizontal).to_array(),
+                    self.stop_region(Route::Vertical).to_array(),
+                ]
+            } else {
+                vec![self.stop_region(Route::Horizontal).to_array()]
+            },
             lane_width: self.lane_width,
             extent: [-l, l, -l, l],
             vehicle_length: scenario.vehicle.length,

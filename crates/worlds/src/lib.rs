@@ -1,11 +1,16 @@
 //! # wisemove-worlds
 //!
-//! The `simple_intersection` world (docs/architecture.md, docs/benchmark.md): road geometry, vehicle dynamics, other
-//! drivers, all-way-stop priority, scenario sampling, collisions, atomic propositions,
-//! traffic rules, observations, episode traces and rendering.
+//! The worlds (docs/architecture.md, docs/benchmark.md) behind one [`World`]:
+//! `simple_intersection` (the all-way stop) and `two_way_stop` (a stop-controlled
+//! road crossing a major road; [`kind`] says what each owns). Road geometry, vehicle
+//! dynamics, other drivers, priority and gap acceptance, scenario sampling,
+//! collisions, atomic propositions, traffic rules, observations, episode traces and
+//! rendering.
 //!
 //! Where to find what:
+//! - [`kind`]: the worlds ([`WorldKind`]) and what each owns;
 //! - [`scenario`]: every constant, with unit and default ([`Scenario`]);
+//! - [`gap`]: gap acceptance at the `two_way_stop` world's major road;
 //! - [`geometry`]: the roads, lanes, stop regions and the intersection ([`Road`]);
 //! - [`dynamics`]: the kinematic bicycle with RK4, input clipping and NaN rejection;
 //! - [`collision`]: vehicle bodies as oriented boxes, separating axis test;
@@ -34,7 +39,9 @@ pub mod collision;
 pub mod drivers;
 pub mod dynamics;
 pub mod episode;
+pub mod gap;
 pub mod geometry;
+pub mod kind;
 pub mod observation;
 pub mod priority;
 pub mod render;
@@ -45,7 +52,8 @@ pub mod stats;
 pub mod trace;
 pub mod world;
 
-pub use aps::{ap_registry, Ap, AP_COUNT, AP_NAMES};
+pub use aps::{ap_names, ap_registry, ap_registry_for, Ap, AP_COUNT, AP_NAMES};
+pub use kind::WorldKind;
 pub use dynamics::{Action, ActionError, VehicleState};
 pub use geometry::{Lane, Road, Route};
 pub use observation::{Observation, OBSERVATION_LEN, OBSERVATION_NAMES};

@@ -50,7 +50,8 @@ macro_rules! slot_names {
 /// (θ wrapped), `ego_speed`, `ego_steering` (ψ), `ego_acceleration` and
 /// `ego_steering_rate` (the last applied input), then 0/1 flags: in left lane, target
 /// lane is the left one, and the APs `in_stop_region`, `has_stopped_in_stop_region`,
-/// `in_intersection`, `has_entered_intersection`, `highest_priority`,
+/// `in_intersection`, `has_entered_intersection`, `highest_priority` (in the
+/// `two_way_stop` world: `highest_priority and gap_is_safe`, the ego may go),
 /// `intersection_is_clear`, `veh_ahead`; `ego_ahead_gap` (gap to the vehicle ahead,
 /// 1 when none within the horizon), `ego_ahead_relative_speed` (its speed − ego's, 0
 /// when none), `ego_queue_length` (vehicles queued at the stop).
@@ -58,7 +59,8 @@ macro_rules! slot_names {
 /// Slot `vehK`: `present`, `dx`, `dy` (its centre − the ego's centre), `speed`,
 /// `heading_cos`, `heading_sin` (of its heading − the ego's), `on_vertical_road`,
 /// `in_stop_region`, `queue_place` ((place + 1)/capacity, 0 when not queued),
-/// `in_intersection`.
+/// `in_intersection`. Both worlds use this layout; on the `two_way_stop` world's
+/// major road `in_stop_region` and `queue_place` are always 0.
 pub const OBSERVATION_NAMES: [&str; OBSERVATION_LEN] = slot_names!(0, 1, 2, 3, 4, 5);
 
 /// One observation vector.
@@ -133,7 +135,7 @@ pub(crate) fn observe(w: &World) -> Observation {
         ap(Ap::HasStoppedInStopRegion),
         ap(Ap::InIntersection),
         ap(Ap::HasEnteredIntersection),
-        ap(Ap::HighestPriority),
+        flag(w.ap(Ap::HighestPriority) && w.ap(Ap::GapIsSafe)),
         ap(Ap::IntersectionIsClear),
         ap(Ap::VehAhead),
         ahead.map_or(1.0, |(_, l)| clip(l.gap / sc.aps.ahead_horizon)),

@@ -9,7 +9,8 @@
 
 use wisemove_verifier::{PropertySet, PropertySpec, RuleRow, VerifierError};
 
-use crate::aps::ap_registry;
+use crate::aps::ap_registry_for;
+use crate::kind::WorldKind;
 use crate::scenario::Scenario;
 
 /// The group name of the traffic rules in the property set.
@@ -49,6 +50,36 @@ pub const TRAFFIC_RULES: &[RuleRow] = &[
     ),
 ];
 
+/// The `two_way_stop` world's rules as `(name, formula, what it means)`: the
+/// stop rules of [`TRAFFIC_RULES`], the minor road's first-come-first-served order,
+/// and in place of the all-way stop's priority the yield rule (enter only into a
+/// safe gap of the major road).
+pub const TWO_WAY_STOP_RULES: &[RuleRow] = &[
+    TRAFFIC_RULES[0],
+    TRAFFIC_RULES[1],
+    (
+        "minor_road_order",
+        "(not in_intersection U highest_priority) or G(not in_intersection)",
+        "enter the intersection only at the head of the minor road's queue",
+    ),
+    (
+        "yield_to_major_road",
+        "G((not in_intersection and X in_intersection) => gap_is_safe)",
+        "enter the intersection only when the major road's gap is safe",
+    ),
+    TRAFFIC_RULES[3],
+    TRAFFIC_RULES[4],
+    TRAFFIC_RULES[5],
+];
+
+/// The rules of `world` as `(name, formula, what it means)`.
+pub fn rule_rows(world: WorldKind) -> &'static [RuleRow] {
+    match world {
+        WorldKind::SimpleIntersection => TRAFFIC_RULES,
+        WorldKind::TwoWayStop => TWO_WAY_STOP_RULES,
+    }
+}
+
 /// One traffic rule as a scenario file writes it (`rules.properties`).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -62,9 +93,9 @@ pub struct RuleProperty {
     pub meaning: String,
 }
 
-/// The default rules, [`TRAFFIC_RULES`], as scenario data.
-pub fn default_rule_properties() -> Vec<RuleProperty> {
-    TRAFFIC_RULES
+/// The default rules of `world` ([`rule_rows`]) as scenario data.
+pub fn default_rule_properties(world: WorldKind) -> Vec<RuleProperty> {
+    rule_rows(world)
         .iter()
         .map(|(name, formula, meaning)| RuleProperty {
             name: (*name).into(),
@@ -91,8 +122,9 @@ pub fn traffic_rule_specs(scenario: &Scenario) -> Vec<PropertySpec> {
         .collect()
 }
 
-/// Checks the scenario's rules: each names itself and compiles over the world's
-/// APs; the error names the rule's index (a formula error with a caret).
+/// Checks the scenario's rules: each names itself and compiles over its world's
+/// APs ([`ap_registry_for`]); the error names the rule's index (a formula error
+/// with a caret, an AP of another world as unknown).
 pub fn check_rules(scenario: &Scenario) -> Result<(), crate::scenario::ScenarioError> {
     let props = &scenario.rules.properties;
     let err =
@@ -110,7 +142,7 @@ pub fn check_rules(scenario: &Scenario) -> Result<(), crate::scenario::ScenarioE
         if props[..i].iter().any(|q| q.name == p.name) {
             return Err(err(i, format!("rule name `{}` is used twice", p.name)));
         }
-        if let Err(e) = wisemove_verifier::Monitor::compile(&p.formula, ap_registry()) {
+        if let Err(e) = wisemove_verifier::Monitor::compile(&p.formula, ap_registry_for(scenario.world)) {
             let message = match &e {
                 VerifierError::Parse(pe) => format!(
                     "rule `{}`: formula does not parse:\n{}",
@@ -127,7 +159,7 @@ pub fn check_rules(scenario: &Scenario) -> Result<(), crate::scenario::ScenarioE
 
 /// The compiled property set of the traffic rules for `scenario`.
 pub fn traffic_rules(scenario: &Scenario) -> Result<PropertySet, VerifierError> {
-    PropertySet::new(ap_registry(), &traffic_rule_specs(scenario))
+    PropertySet::new(ap_registry_for(scenario.world), &traffic_rule_specs(scenario))
 }
 
 #[cfg(test)]

@@ -11,8 +11,9 @@
 //! `traffic.min_start_gap` to every vehicle in its lane (otherwise it is dropped, so
 //! the episode has fewer vehicles); then every speed, uniform between 0 and the
 //! largest speed that lets the vehicle's driver stop at its stop point and keep a
-//! safe distance to the vehicle ahead (see `drivers`), leaders first. Others start
-//! before their stop region, at most at the speed limit.
+//! safe distance to the vehicle ahead (see `drivers`), leaders first (on the
+//! `two_way_stop` world's major road, which has no stop, only the second bound).
+//! Others start before their stop region, at most at the speed limit.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -172,11 +173,14 @@ pub(crate) fn sample_start(scenario: &Scenario, rng: &mut ChaCha8Rng) -> Start {
         };
         let stop_point = road.entry() - params.stop_margin;
         let fraction = slots[i].speed_fraction.unwrap_or(params.speed_fraction);
-        let mut cap = (fraction * scenario.vehicle.speed_limit).min(safe_start_speed(
-            stop_point - slots[i].front,
-            params.planned_braking,
-            0.0,
-        ));
+        let mut cap = fraction * scenario.vehicle.speed_limit;
+        if slots[i].route == Route::Horizontal || scenario.world.crossing_road_stops() {
+            cap = cap.min(safe_start_speed(
+                stop_point - slots[i].front,
+                params.planned_braking,
+                0.0,
+            ));
+        }
         if k > 0 {
             let j = order[k - 1];
             if slots[j].route == slots[i].route && slots[j].lane == slots[i].lane {

@@ -1,8 +1,12 @@
-//! The [`Scenario`]: every constant of the world in one serde struct.
+//! The [`Scenario`]: every constant of a world in one serde struct.
 //!
 //! Each field's doc comment gives its meaning, unit and default; [`Scenario::default`]
-//! is the one place where the defaults live. A scenario file is JSON with any subset
-//! of the fields; an unknown field is an error that names it.
+//! (the `simple_intersection` world) and [`Scenario::for_world`] are the one place
+//! where the defaults live. A scenario file is JSON with any subset of the fields;
+//! its `world` field picks the world (absent: `simple_intersection`) and with it the
+//! defaults of the fields it leaves out. An unknown field, or a block of another
+//! world's (such as `gap` in a `simple_intersection` scenario), is an error that
+//! names it.
 //!
 //! Positions along a road use the road's own coordinate `s` (m): `s = x` on the
 //! horizontal road (driven towards +x) and `s = -y` on the vertical road (driven
@@ -13,13 +17,18 @@ use std::f64::consts::PI;
 
 use serde::{Deserialize, Serialize};
 
+use crate::kind::WorldKind;
+
 /// The most other (non-ego) vehicles a world holds (the paper: "up to six").
 pub const MAX_OTHERS: usize = 6;
 
-/// Every constant of the `simple_intersection` world.
+/// Every constant of a world.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Scenario {
+    /// The world: `simple_intersection` (the all-way stop) or `two_way_stop` (a
+    /// stop-controlled road crossing a major road). Default `simple_intersection`.
+    pub world: WorldKind,
     /// Simulation step, s. Default 0.1.
     pub dt: f64,
     /// Step limit: an episode that has not ended after this many steps times out.
@@ -41,6 +50,37 @@ pub struct Scenario {
     pub rules: RuleParams,
     /// Rewards of the episode outcomes.
     pub rewards: RewardParams,
+    /// The `two_way_stop` world's gap acceptance and major-road traffic; present
+    /// exactly when `world` is `two_way_stop` (its defaults when the file leaves it
+    /// out), refused for any other world.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gap: Option<GapParams>,
+}
+
+/// The `two_way_stop` world's gap acceptance (see `gap`) and major-road traffic.
+///
+/// A minor-road vehicle (the ego or an other) *accepts a gap* when every major-road
+/// vehicle that has not yet passed the conflict zone (the intersection square) would
+/// reach it later than the minor-road vehicle needs to clear it, plus a margin.
+/// Both times are worst cases: the major-road vehicle accelerating at
+/// `vehicle.max_acceleration` up to the limit plus `aps.speed_tolerance`, the
+/// minor-road vehicle accelerating at its own rate up to the limit.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GapParams {
+    /// The margin of `gap_is_safe` and of a patient minor-road driver, s.
+    /// Default 1.0.
+    pub time_margin: f64,
+    /// The margin an impatient minor-road driver accepts (one drawn impatient with
+    /// `drivers.uncertainty.priority_jump_probability`), s; positive, so that other
+    /// drivers still never collide. Default 0.4.
+    pub impatient_time_margin: f64,
+    /// The ego's acceleration that `gap_is_safe` assumes once it goes, m/s²; at
+    /// most `vehicle.max_acceleration`. Default 2.0.
+    pub ego_acceleration: f64,
+    /// Arrivals on the major road, vehicles per second (a Bernoulli draw per step,
+    /// as `traffic.arrival_rate` is for the minor road), 1/s. Default 0.3.
+    pub major_arrival_rate: f64,
 }
 
 /// Road geometry: two two-lane one-way roads crossing at an all-way stop.
@@ -300,9 +340,9 @@ pub struct RuleParams {
     pub violation_reward: f64,
     /// The rules, each an LTL formula over the world's APs checked on every step
     /// (violation mode: a rule that becomes FALSE ends the episode as a
-    /// violation, named by the rule). Default the six of
-    /// [`crate::rules::TRAFFIC_RULES`]; a scenario file that gives the list
-    /// replaces it whole.
+    /// violation, named by the rule). Default the world's
+    /// ([`crate::rules::rule_rows`]: the six of [`crate::rules::TRAFFIC_RULES`] for
+    /// `simple_intersection`); a scenario file that gives the list replaces it whole.
     pub properties: Vec<crate::rules::RuleProperty>,
 }
 
@@ -333,6 +373,7 @@ impl Default for Scenario {
             creep_speed: 0.2,
         };
         Scenario {
+            world: WorldKind::SimpleIntersection,
             dt: 0.1,
             max_steps: 600,
             road: RoadParams {
@@ -423,7 +464,7 @@ impl Default for Scenario {
             rules: RuleParams {
                 enabled: true,
                 violation_reward: -1.0,
-                properties: crate::rules::default_rule_properties(),
+                properties: crate::rules::default_rule_properties(WorldKind::SimpleIntersection),
             },
             rewards: RewardParams {
                 success: 1.0,
@@ -431,6 +472,18 @@ impl Default for Scenario {
                 timeout: 0.0,
                 per_step: 0.0,
             },
+            gap: None,
+        }
+    }
+}
+
+impl Default for GapParams {
+    fn default() -> Self {
+        GapParams {
+            time_margin: 1.0,
+            impatient_time_margin: 0.4,
+            ego_acceleration: 2.0,
+            major_arrival_rate: 0.3,
         }
     }
 }
@@ -476,6 +529,14 @@ pub enum ScenarioError {
         /// What is wrong (a formula error shows a caret under it).
         message: String,
     },
+    /// The `world` field names no world, or a field belongs to another world.
+    #[error("scenario field `{field}`: {message}")]
+    World {
+        /// The field.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
     /// A value is out of its range.
     #[error("scenario field `{field}` = {value}: {reason}")]
     Invalid {
@@ -490,17 +551,72 @@ pub enum ScenarioError {
 
 impl Scenario {
     /// Parses a scenario from JSON (missing fields take their defaults) and checks it.
+    ///
+    /// The file's `world` (absent: `simple_intersection`) decides the defaults of
+    /// what it leaves out ([`Scenario::for_world`]); a block that belongs to another
+    /// world is refused, naming it.
     pub fn from_json(text: &str) -> Result<Scenario, ScenarioError> {
         // Only an object names its fields; serde would also read an array
         // positionally, past the unknown-field check.
-        if !text.trim_start().starts_with('{') {
+        let value: serde_json::Value = serde_json::from_str(text)?;
+        let serde_json::Value::Object(given) = value else {
             return Err(ScenarioError::Json(serde::de::Error::custom(
                 "a scenario is a JSON object of named fields, e.g. {\"dt\": 0.1}",
             )));
+        };
+        let world = match given.get("world") {
+            None => WorldKind::SimpleIntersection,
+            Some(serde_json::Value::String(name)) => {
+                WorldKind::from_name(name).ok_or_else(|| ScenarioError::World {
+                    field: "world".into(),
+                    message: format!(
+                        "unknown world \"{name}\"; the worlds are {}",
+                        WorldKind::names()
+                    ),
+                })?
+            }
+            Some(other) => {
+                return Err(ScenarioError::World {
+                    field: "world".into(),
+                    message: format!("must be a world's name (a string), not {other}"),
+                })
+            }
+        };
+        if world != WorldKind::TwoWayStop && given.contains_key("gap") {
+            return Err(ScenarioError::World {
+                field: "gap".into(),
+                message: format!(
+                    "belongs to the two_way_stop world, and this scenario's world is {world} \
+                     (set \"world\": \"two_way_stop\")"
+                ),
+            });
         }
-        let scenario: Scenario = serde_json::from_str(text)?;
+        let mut merged =
+            serde_json::to_value(Scenario::for_world(world)).expect("a scenario is plain data");
+        merge(&mut merged, serde_json::Value::Object(given));
+        let scenario: Scenario = serde_json::from_value(merged)?;
         scenario.validate()?;
         Ok(scenario)
+    }
+
+    /// The defaults of `world`: [`Scenario::default`] for `simple_intersection`;
+    /// for `two_way_stop` the same roads, vehicles and drivers with the `gap`
+    /// block's defaults and that world's traffic rules
+    /// ([`crate::rules::TWO_WAY_STOP_RULES`]).
+    pub fn for_world(world: WorldKind) -> Scenario {
+        let mut s = Scenario::default();
+        s.world = world;
+        if world == WorldKind::TwoWayStop {
+            s.gap = Some(GapParams::default());
+            s.rules.properties = crate::rules::default_rule_properties(world);
+        }
+        s
+    }
+
+    /// The `two_way_stop` world's gap parameters (their defaults for a scenario
+    /// built by hand without them).
+    pub fn gap_params(&self) -> GapParams {
+        self.gap.clone().unwrap_or_default()
     }
 
     /// The scenario as pretty JSON (every field).
@@ -601,6 +717,36 @@ impl Scenario {
         }
 
         positive("dt", self.dt)?;
+        if self.world != WorldKind::TwoWayStop && self.gap.is_some() {
+            return Err(ScenarioError::World {
+                field: "gap".into(),
+                message: format!(
+                    "belongs to the two_way_stop world, and this scenario's world is {}",
+                    self.world
+                ),
+            });
+        }
+        if let Some(g) = &self.gap {
+            positive("gap.time_margin", g.time_margin)?;
+            check(
+                "gap.impatient_time_margin",
+                g.impatient_time_margin,
+                g.impatient_time_margin > 0.0 && g.impatient_time_margin <= g.time_margin,
+                "must be positive and at most gap.time_margin",
+            )?;
+            check(
+                "gap.ego_acceleration",
+                g.ego_acceleration,
+                g.ego_acceleration > 0.0 && g.ego_acceleration <= self.vehicle.max_acceleration,
+                "must be positive and at most vehicle.max_acceleration",
+            )?;
+            check(
+                "gap.major_arrival_rate",
+                g.major_arrival_rate,
+                g.major_arrival_rate >= 0.0 && g.major_arrival_rate * self.dt <= 1.0,
+                "must be in [0, 1/dt]",
+            )?;
+        }
         check(
             "max_steps",
             self.max_steps as f64,
@@ -799,9 +945,66 @@ impl Scenario {
     }
 }
 
+/// Writes `given` over `base`: objects field by field (recursively), anything else
+/// (numbers, strings, lists) replaced whole. Unknown fields stay, for serde to refuse.
+fn merge(base: &mut serde_json::Value, given: serde_json::Value) {
+    match (base, given) {
+        (serde_json::Value::Object(b), serde_json::Value::Object(g)) => {
+            for (key, value) in g {
+                match b.get_mut(&key) {
+                    Some(slot) => merge(slot, value),
+                    None => {
+                        b.insert(key, value);
+                    }
+                }
+            }
+        }
+        (slot, value) => *slot = value,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_file_picks_its_world_and_its_defaults() {
+        let s = Scenario::from_json(r#"{"world": "two_way_stop", "dt": 0.1}"#).unwrap();
+        assert_eq!(s.world, WorldKind::TwoWayStop);
+        assert_eq!(s.gap, Some(GapParams::default()));
+        assert_eq!(s, Scenario::for_world(WorldKind::TwoWayStop));
+        assert!(s.rules.properties.iter().any(|r| r.name == "yield_to_major_road"));
+        let back = Scenario::from_json(&s.to_json()).unwrap();
+        assert_eq!(back, s);
+        let partial =
+            Scenario::from_json(r#"{"world": "two_way_stop", "gap": {"time_margin": 2.0}}"#)
+                .unwrap();
+        assert_eq!(partial.gap_params().time_margin, 2.0);
+        assert_eq!(partial.gap_params().major_arrival_rate, 0.3);
+        let si = Scenario::from_json("{}").unwrap();
+        assert_eq!(si, Scenario::default());
+        assert!(!si.to_json().contains("\"gap\""));
+    }
+
+    #[test]
+    fn another_worlds_field_or_an_unknown_world_is_refused_by_name() {
+        let err = Scenario::from_json(r#"{"gap": {"time_margin": 2.0}}"#).unwrap_err();
+        assert!(err.to_string().contains("`gap`"), "{err}");
+        assert!(err.to_string().contains("two_way_stop"), "{err}");
+        let err = Scenario::from_json(r#"{"world": "roundabout"}"#).unwrap_err();
+        assert!(err.to_string().contains("`world`"), "{err}");
+        assert!(err.to_string().contains("simple_intersection, two_way_stop"), "{err}");
+        let err = Scenario::from_json(r#"{"world": 3}"#).unwrap_err();
+        assert!(err.to_string().contains("`world`"), "{err}");
+        let err = Scenario::from_json(
+            r#"{"world": "two_way_stop", "gap": {"impatient_time_margin": 0}}"#,
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("gap.impatient_time_margin"), "{err}");
+        let err = Scenario::from_json(r#"{"world": "two_way_stop", "gap": {"margin": 1}}"#)
+            .unwrap_err();
+        assert!(err.to_string().contains("margin"), "{err}");
+    }
 
     #[test]
     fn defaults_are_valid_and_round_trip_through_json() {

@@ -27,6 +27,13 @@ pub struct InteractionStats {
     /// The smallest distance between the ego's body centre and another vehicle's,
     /// m; infinite without others.
     pub min_distance: f64,
+    /// `two_way_stop`: major-road vehicles whose front crossed into the
+    /// intersection while the ego stood stopped in its stop region (gaps it let pass).
+    pub gaps_rejected: u32,
+    /// `two_way_stop`: the gap the ego took, s: on its first step in the
+    /// intersection, the soonest any major-road vehicle could reach the intersection
+    /// (`gap::earliest_arrival`; infinite with none coming). `None` until then.
+    pub accepted_gap: Option<f64>,
 }
 
 impl Default for InteractionStats {
@@ -38,6 +45,8 @@ impl Default for InteractionStats {
             priority_jump: false,
             min_ttc: f64::INFINITY,
             min_distance: f64::INFINITY,
+            gaps_rejected: 0,
+            accepted_gap: None,
         }
     }
 }
@@ -78,6 +87,28 @@ pub struct InteractionSummary {
     /// The smallest centre-to-centre distance to another vehicle over all episodes,
     /// m (`None`: no other vehicle).
     pub min_distance: Option<f64>,
+    /// `two_way_stop`: gaps the ego let pass, summed over episodes.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub gaps_rejected: u64,
+    /// `two_way_stop`: episodes where the ego entered the intersection with a
+    /// major-road vehicle coming (a finite accepted gap).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub gaps_accepted: u64,
+    /// `two_way_stop`: the sum of those accepted gaps, s (their mean is this over
+    /// `gaps_accepted`).
+    #[serde(default, skip_serializing_if = "is_zero_f64")]
+    pub accepted_gap_sum: f64,
+    /// `two_way_stop`: the smallest accepted gap, s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accepted_gap_min: Option<f64>,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
+}
+
+fn is_zero_f64(x: &f64) -> bool {
+    *x == 0.0
 }
 
 impl InteractionSummary {
@@ -99,6 +130,12 @@ impl InteractionSummary {
         };
         self.min_ttc = smaller(self.min_ttc, s.min_ttc);
         self.min_distance = smaller(self.min_distance, s.min_distance);
+        self.gaps_rejected += u64::from(s.gaps_rejected);
+        if let Some(gap) = s.accepted_gap.filter(|g| g.is_finite()) {
+            self.gaps_accepted += 1;
+            self.accepted_gap_sum += gap;
+            self.accepted_gap_min = smaller(self.accepted_gap_min, gap);
+        }
     }
 
     /// The share of episodes `count` stands for, %.
@@ -110,11 +147,12 @@ impl InteractionSummary {
         }
     }
 
-    /// One line for people: each interaction's share and the closest calls.
+    /// One line for people: each interaction's share and the closest calls (and,
+    /// in the `two_way_stop` world, the gaps).
     pub fn describe(&self) -> String {
         let fmt =
             |v: Option<f64>, unit: &str| v.map_or("none".to_string(), |v| format!("{v:.2} {unit}"));
-        format!(
+        let mut text = format!(
             "interaction in {:.1}% of episodes (leader {:.1}%, wait {:.1}%, crossing {:.1}%, priority jump {:.1}%); \
              time to collision below {NEAR_MISS_TTC} s in {:.1}%, smallest {}; smallest distance {}",
             self.percent(self.any),
@@ -125,6 +163,18 @@ impl InteractionSummary {
             self.percent(self.near_miss),
             fmt(self.min_ttc, "s"),
             fmt(self.min_distance, "m"),
-        )
+        );
+        if self.gaps_rejected > 0 || self.gaps_accepted > 0 {
+            let mean = (self.gaps_accepted > 0)
+                .then(|| self.accepted_gap_sum / self.gaps_accepted as f64);
+            text.push_str(&format!(
+                "; gaps: {} rejected, {} accepted with a vehicle coming (mean {}, smallest {})",
+                self.gaps_rejected,
+                self.gaps_accepted,
+                fmt(mean, "s"),
+                fmt(self.accepted_gap_min, "s"),
+            ));
+        }
+        text
     }
 }

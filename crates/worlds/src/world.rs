@@ -30,6 +30,7 @@ use crate::collision::Obb;
 use crate::drivers::{self, DriverMemory, Leader};
 use crate::dynamics::{applied_action, rk4_step, straight_step, Action, ActionError, VehicleState};
 use crate::geometry::{Lane, Road, Route};
+use crate::kind::WorldKind;
 use crate::observation::{self, Observation};
 use crate::priority::{QueueCandidate, StopQueue, EGO_ID};
 use crate::rules;
@@ -396,7 +397,8 @@ pub enum PlacementError {
     },
 }
 
-/// The `simple_intersection` world.
+/// A world of either kind ([`WorldKind`], chosen by the scenario's `world`): the
+/// one interface that options, planners, learners, evaluation and rendering use.
 #[derive(Clone)]
 pub struct World {
     scenario: Arc<Scenario>,
@@ -749,19 +751,21 @@ impl World {
     }
 
     /// New vehicles at the road starts: per road, a draw with probability
-    /// `traffic.arrival_rate × dt`, then a lane draw; the vehicle enters with its
+    /// `traffic.arrival_rate × dt` (`gap.major_arrival_rate × dt` on the
+    /// `two_way_stop` world's major road), then a lane draw; the vehicle enters with its
     /// rear at the road's start if fewer than `traffic.max_others` others are present
     /// and it keeps `traffic.min_start_gap` to the last vehicle of that lane (the ego
     /// included), at the largest speed up to its desired one that is safe behind it.
     /// Returns whether one arrived. Needs the facts of the current state.
     fn arrivals(&mut self, sc: &Scenario) -> bool {
         let t = &sc.traffic;
-        if t.arrival_rate <= 0.0 {
-            return false;
-        }
         let mut arrived = false;
         for route in [Route::Horizontal, Route::Vertical] {
-            if !self.rng.random_bool(t.arrival_rate * sc.dt) {
+            let rate = match (sc.world, route) {
+                (WorldKind::TwoWayStop, Route::Vertical) => sc.gap_params().major_arrival_rate,
+                _ => t.arrival_rate,
+            };
+            if rate <= 0.0 || !self.rng.random_bool(rate * sc.dt) {
                 continue;
             }
             let lane = if self.rng.random_bool(0.5) {
@@ -802,12 +806,14 @@ impl World {
                 }
                 speed = speed.min(drivers::safe_speed_behind(l, params, &sc.vehicle));
             }
-            let stop_room = self.road.entry() - params.stop_margin - front;
-            speed = speed.min(drivers::safe_start_speed(
-                stop_room,
-                params.planned_braking,
-                0.0,
-            ));
+            if route == Route::Horizontal || sc.world.crossing_road_stops() {
+                let stop_room = self.road.entry() - params.stop_margin - front;
+                speed = speed.min(drivers::safe_start_speed(
+                    stop_room,
+                    params.planned_braking,
+                    0.0,
+                ));
+            }
             let state = crate::sampling::state_in_lane(sc, route, lane, front, speed.max(0.0));
             self.others[self.n_others] =
                 Vehicle::on_route(self.next_id, route, lane, state, t.driver, memory);
@@ -828,8 +834,27 @@ impl World {
         let ego_inside = aps.get(Ap::InIntersection.bit());
         if ego_in_region && aps.get(Ap::StoppedNow.bit()) {
             let ahead = self.queue.position(crate::priority::EGO_ID).unwrap_or(0) > 0;
-            st.waited |= ahead || !aps.get(Ap::IntersectionIsClear.bit());
+            st.waited |= ahead
+                || !aps.get(Ap::IntersectionIsClear.bit())
+                || !aps.get(Ap::GapIsSafe.bit());
         }
+        if !sc.world.crossing_road_stops() {
+            let waiting = ego_in_region && aps.get(Ap::StoppedNow.bit()) && !ego_inside;
+            let entry = self.road.entry();
+            for (v, f) in self.others[..self.n_others].iter().zip(&self.facts) {
+                let crossed_in = f.front_s > entry && f.front_s - v.state.v * sc.dt <= entry;
+                if waiting && v.route == Route::Vertical && crossed_in {
+                    self.stats.gaps_rejected += 1;
+                }
+            }
+            if ego_inside && self.stats.accepted_gap.is_none() {
+                let gap = (0..self.n_others)
+                    .map(|i| crate::gap::earliest_arrival(self, i))
+                    .fold(f64::INFINITY, f64::min);
+                self.stats.accepted_gap = Some(gap);
+            }
+        }
+        let st = &mut self.stats;
         for (k, (v, f)) in self.others[..self.n_others]
             .iter()
             .zip(&self.facts)
@@ -899,7 +924,10 @@ impl World {
                 body,
                 front_s,
                 rear_s,
-                in_stop_region: road.s_in_stop_region(front_s) && d.abs() <= road.lane_width,
+                in_stop_region: (v.route == Route::Horizontal
+                    || sc.world.crossing_road_stops())
+                    && road.s_in_stop_region(front_s)
+                    && d.abs() <= road.lane_width,
                 in_intersection: front_s > road.entry() && rear_s < road.exit(),
                 first_in_lane: true,
             };
@@ -1041,9 +1069,20 @@ impl World {
         None
     }
 
-    /// The registry of the AP names, in bit order (the same for every world).
+    /// The registry of every world's AP names, in bit order (an AP has the same
+    /// bit in every world; [`World::registry`] is this world's).
     pub fn ap_registry() -> &'static wisemove_verifier::ApRegistry {
         aps::ap_registry()
+    }
+
+    /// The registry of this world's APs ([`aps::ap_registry_for`]).
+    pub fn registry(&self) -> &'static wisemove_verifier::ApRegistry {
+        aps::ap_registry_for(self.scenario.world)
+    }
+
+    /// Which world this is.
+    pub fn kind(&self) -> WorldKind {
+        self.scenario.world
     }
 
     /// The scenario.
