@@ -79,7 +79,7 @@ pub struct GapParams {
     /// most `vehicle.max_acceleration`. Default 2.0.
     pub ego_acceleration: f64,
     /// Arrivals on the major road, vehicles per second (a Bernoulli draw per step,
-    /// as `traffic.arrival_rate` is for the minor road), 1/s. Default 0.3.
+    /// as `traffic.arrival_rate` is for the minor road), 1/s. Default 0.2.
     pub major_arrival_rate: f64,
 }
 
@@ -483,7 +483,7 @@ impl Default for GapParams {
             time_margin: 1.0,
             impatient_time_margin: 0.4,
             ego_acceleration: 2.0,
-            major_arrival_rate: 0.3,
+            major_arrival_rate: 0.2,
         }
     }
 }
@@ -980,7 +980,7 @@ mod tests {
             Scenario::from_json(r#"{"world": "two_way_stop", "gap": {"time_margin": 2.0}}"#)
                 .unwrap();
         assert_eq!(partial.gap_params().time_margin, 2.0);
-        assert_eq!(partial.gap_params().major_arrival_rate, 0.3);
+        assert_eq!(partial.gap_params().major_arrival_rate, 0.2);
         let si = Scenario::from_json("{}").unwrap();
         assert_eq!(si, Scenario::default());
         assert!(!si.to_json().contains("\"gap\""));
