@@ -195,7 +195,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let scenario = load_scenario(args.scenario.as_deref())?;
             let spec = match &args.spec {
                 Some(p) => crate::spec::load(p)?,
-                None => wisemove_options::OptionsSpec::standard().clone(),
+                None => wisemove_options::OptionsSpec::standard_for(scenario.world).clone(),
             };
             let library = OptionLibrary::with_spec(
                 spec,

@@ -3,6 +3,7 @@
 //! arguments, shows progress (indicatif bars on a terminal, a plain line every few
 //! seconds otherwise) and prints the tables beside the paper's numbers.
 
+use wisemove_worlds::WorldKind;
 use std::collections::HashMap;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -135,9 +136,17 @@ struct Table3Args {
     /// Checkpoint interval of each low-level run [environment steps].
     #[arg(long, default_value_t = 50_000)]
     checkpoint_every: usize,
+    /// The world: simple_intersection (the paper's all-way stop) or two_way_stop,
+    /// each with its default scenario and shipped options specification.
+    #[arg(long, default_value = "simple_intersection", value_parser = parse_world)]
+    world: WorldKind,
     /// Output directory (new, empty, or one of an earlier run to resume).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
+}
+
+fn parse_world(name: &str) -> Result<WorldKind, String> {
+    name.parse()
 }
 
 /// Seconds between plain progress lines when stderr is not a terminal.
@@ -399,6 +408,7 @@ fn table3(a: Table3Args) -> anyhow::Result<()> {
             .unwrap_or(if a.quick { 20 } else { d.mcts_iterations }),
         seed: a.seed,
         selection: selection(a.quick, true),
+        world: a.world,
     };
     let exec = Resources {
         jobs: a.jobs,

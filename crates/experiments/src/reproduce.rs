@@ -49,6 +49,7 @@ use wisemove_options::{
     OptionsSpec, PlannerConfig, Planning, PolicyRef,
 };
 use wisemove_worlds::render::{draw_text, text_width, Frame, Rgb};
+use wisemove_worlds::WorldKind;
 
 use crate::evaluate::{
     evaluate_hierarchy_records, evaluate_hierarchy_with, evaluate_option_records, BatchStats,
@@ -267,6 +268,28 @@ pub struct Table3Plan {
     /// only that option learned (`in_hierarchy`), where Table 3 uses the policies.
     #[serde(default = "table3_selection")]
     pub selection: Selection,
+    /// The world trained and evaluated on, with its default scenario and shipped
+    /// options specification. Default `simple_intersection` (not written then, so
+    /// earlier run folders resume).
+    #[serde(default, skip_serializing_if = "is_simple_intersection")]
+    pub world: WorldKind,
+}
+
+fn is_simple_intersection(world: &WorldKind) -> bool {
+    *world == WorldKind::SimpleIntersection
+}
+
+/// The scenario and options specification a run file or hierarchy names for
+/// `world`: none (the defaults) for `simple_intersection`; the world's default
+/// scenario and its shipped specification for the others.
+fn world_files(world: WorldKind) -> (Option<serde_json::Value>, Option<OptionsSpec>) {
+    if world == WorldKind::SimpleIntersection {
+        return (None, None);
+    }
+    (
+        Some(serde_json::json!({ "world": world.as_str() })),
+        Some(OptionsSpec::standard_for(world).clone()),
+    )
 }
 
 impl Default for Table3Plan {
@@ -278,6 +301,7 @@ impl Default for Table3Plan {
             mcts_iterations: 100,
             seed: 0,
             selection: table3_selection(),
+            world: WorldKind::SimpleIntersection,
         }
     }
 }
@@ -478,6 +502,9 @@ pub struct Table3 {
     pub seed: u64,
     /// Wall time of this invocation \[s\].
     pub wall_seconds: f64,
+    /// The world (not written for `simple_intersection`).
+    #[serde(default, skip_serializing_if = "is_simple_intersection")]
+    pub world: WorldKind,
     /// The full reports (outcomes, batches, interactions), not in `table3.json`.
     #[serde(skip)]
     pub reports: [HierarchyReport; 2],
@@ -489,8 +516,12 @@ impl Table3 {
     /// rows, and the wall time (`trained` stages run, `cached` already done).
     pub fn text(&self, trained: u64, cached: u64) -> String {
         let batches = self.reports[0].batches.len();
+        let world = match self.world {
+            WorldKind::SimpleIntersection => String::new(),
+            other => format!(" on the {other} world (the paper's rows are its all-way stop's)"),
+        };
         let mut out = vec![format!(
-            "Table 3: % of {} episodes (seeds {} to {}), mean (std) over {batches} batch{} of at most 100; low-level policies {} steps, high level {} steps, MCTS {} iterations",
+            "Table 3{world}: % of {} episodes (seeds {} to {}), mean (std) over {batches} batch{} of at most 100; low-level policies {} steps, high level {} steps, MCTS {} iterations",
             self.episodes,
             self.seed,
             self.seed.wrapping_add(self.episodes.saturating_sub(1)),
@@ -868,14 +899,23 @@ fn write_chart(path: &Path, frame: &Frame) -> Result<(), ReproduceError> {
 
 /// A hierarchy of the five options with learned policies at
 /// `<prefix>/<Option>/policy.safetensors` and the given high level.
-fn learned_options(prefix: &str, high_level: PolicyRef) -> HierarchyConfig {
-    let mut config = HierarchyConfig::programmed();
+fn learned_options(prefix: &str, high_level: PolicyRef, world: WorldKind) -> HierarchyConfig {
+    let mut config = programmed_in(world);
     for kind in OptionKind::ALL {
         *config.options.slot_mut(kind) = Some(OptionEntry {
             policy: PolicyRef::Learned(format!("{prefix}/{kind}/{POLICY_FILE}").into()),
         });
     }
     config.high_level = HighLevelEntry { policy: high_level };
+    config
+}
+
+/// The programmed hierarchy on `world` ([`world_files`]).
+fn programmed_in(world: WorldKind) -> HierarchyConfig {
+    let mut config = HierarchyConfig::programmed();
+    let (scenario, spec) = world_files(world);
+    config.scenario = scenario;
+    config.spec = spec.map(|s| serde_json::to_value(s).expect("a spec serialises"));
     config
 }
 
@@ -920,14 +960,15 @@ pub fn run_table3(
             .with_max_len(1)
             .map(|kind| {
                 let stage = format!("table3/low/{kind}");
+                let (scenario, spec) = world_files(plan.world);
                 let run = LowRun {
                     option: kind.name().into(),
                     steps: plan.steps_low,
                     additional_ltl: true,
                     seed: stage_seed(plan.seed, &[3, kind.index() as u64]),
-                    scenario: None,
+                    scenario,
                     params: None,
-                    spec: None,
+                    spec,
                     profile: wisemove_options::Profile::Shaped,
                     config: option_ddpg_config(*kind),
                     selection: plan.selection.clone(),
@@ -943,7 +984,7 @@ pub fn run_table3(
     let options_file = t3.join("options.json");
     write_json(
         &options_file,
-        &learned_options("low", PolicyRef::Programmed),
+        &learned_options("low", PolicyRef::Programmed, plan.world),
     )?;
     let high_dir = t3.join("high");
     let stage = "table3/high";
@@ -990,6 +1031,7 @@ pub fn run_table3(
         &learned_options(
             "table3/low",
             PolicyRef::Learned(format!("table3/high/{POLICY_FILE}").into()),
+            plan.world,
         ),
     )?;
     let config = HierarchyConfig::load(&hierarchy_file)?;
@@ -1038,7 +1080,7 @@ pub fn run_table3(
         let stage = format!("table3/one-learned/{kind}");
         let config_path = t3.join("one-learned").join(format!("{kind}.json"));
         let path = t3.join("one-learned").join(format!("{kind}-eval.json"));
-        let mut config = HierarchyConfig::programmed();
+        let mut config = programmed_in(plan.world);
         *config.options.slot_mut(kind) = Some(OptionEntry {
             policy: PolicyRef::Learned(format!("../low/{kind}/{POLICY_FILE}").into()),
         });
@@ -1081,6 +1123,7 @@ pub fn run_table3(
         mcts_iterations: plan.mcts_iterations,
         seed: plan.seed,
         wall_seconds: start.elapsed().as_secs_f64(),
+        world: plan.world,
         reports: [without, with],
     };
     write_json(&dir.join("table3.json"), &table)?;

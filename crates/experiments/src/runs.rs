@@ -585,7 +585,7 @@ pub fn train_low(
     let spec = run
         .spec
         .clone()
-        .unwrap_or_else(|| OptionsSpec::standard().clone());
+        .unwrap_or_else(|| OptionsSpec::standard_for(scenario.world).clone());
     let library =
         OptionLibrary::with_spec(spec, params.clone(), run.additional_ltl).map_err(|e| {
             RunError::Env {

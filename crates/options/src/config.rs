@@ -524,10 +524,14 @@ impl HierarchyConfig {
         }
     }
 
-    /// The options specification (the shipped one when none is given).
+    /// The options specification (when none is given, the one shipped for the
+    /// scenario's world).
     pub fn options_spec(&self) -> Result<OptionsSpec, crate::spec::SpecError> {
         match &self.spec {
-            None => Ok(OptionsSpec::standard().clone()),
+            None => {
+                let world = self.scenario().map(|s| s.world).unwrap_or_default();
+                Ok(OptionsSpec::standard_for(world).clone())
+            }
             Some(serde_json::Value::String(file)) => OptionsSpec::load(Path::new(file)),
             Some(v) => OptionsSpec::from_value(v, Path::new("(inline)")),
         }

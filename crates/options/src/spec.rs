@@ -69,6 +69,19 @@ pub const STANDARD_SPEC_JSON: &str = include_str!("../../../configs/options.json
 /// The shipped specification's name in errors and reports.
 pub const STANDARD_SPEC_NAME: &str = "configs/options.json";
 
+/// The shipped specification of the `two_way_stop` world
+/// (`configs/two_way_stop/options.json`: Wait waits for the head of the minor road's
+/// queue and a safe gap).
+pub const TWO_WAY_STOP_SPEC_JSON: &str = include_str!("../../../configs/two_way_stop/options.json");
+
+/// The shipped specification text of `world`.
+pub fn standard_spec_json(world: wisemove_worlds::WorldKind) -> &'static str {
+    match world {
+        wisemove_worlds::WorldKind::SimpleIntersection => STANDARD_SPEC_JSON,
+        wisemove_worlds::WorldKind::TwoWayStop => TWO_WAY_STOP_SPEC_JSON,
+    }
+}
+
 fn yes() -> bool {
     true
 }
@@ -359,6 +372,22 @@ impl OptionsSpec {
             OptionsSpec::from_json(STANDARD_SPEC_JSON, Path::new(STANDARD_SPEC_NAME))
                 .expect("the shipped options spec is valid")
         })
+    }
+
+    /// The shipped specification of `world` (`configs/options.json`, or
+    /// `configs/two_way_stop/options.json`), parsed and checked once.
+    pub fn standard_for(world: wisemove_worlds::WorldKind) -> &'static OptionsSpec {
+        static TWO_WAY_STOP: OnceLock<OptionsSpec> = OnceLock::new();
+        match world {
+            wisemove_worlds::WorldKind::SimpleIntersection => OptionsSpec::standard(),
+            wisemove_worlds::WorldKind::TwoWayStop => TWO_WAY_STOP.get_or_init(|| {
+                OptionsSpec::from_json(
+                    TWO_WAY_STOP_SPEC_JSON,
+                    Path::new("configs/two_way_stop/options.json"),
+                )
+                .expect("the shipped two_way_stop options spec is valid")
+            }),
+        }
     }
 
     /// Reads and checks a specification file.

@@ -23,8 +23,8 @@
 //!   has stopped in the stop region, or (a share `starts.wait_short_of_line`)
 //!   brakes at the full rate to halt at a point drawn in the stop region short of
 //!   the stop point, where a learned Stop may have halted; with `starts.wait_needs_traffic`,
-//!   another vehicle must then be queued ahead of it or crossing (so it may not go
-//!   at once).
+//!   another vehicle must then be queued ahead of it or crossing, or (`two_way_stop`)
+//!   the major road's gap unsafe (so it may not go at once).
 //! - Follow: behind a vehicle on the horizontal road, in its lane, the gap in
 //!   `[starts.follow_gap_min, starts.follow_gap_max]`.
 //! - ChangeLane: either lane, before the stop region or after the intersection,
@@ -388,7 +388,9 @@ fn try_start(
             brake_to_halt_at(world, halt, sp.wait_approach_steps)?;
         }
         drive_until(world, Ap::HasStoppedInStopRegion, sp.wait_approach_steps)?;
-        let traffic = !world.ap(Ap::HighestPriority) || !world.ap(Ap::IntersectionIsClear);
+        let traffic = !world.ap(Ap::HighestPriority)
+            || !world.ap(Ap::IntersectionIsClear)
+            || !world.ap(Ap::GapIsSafe);
         if sp.wait_needs_traffic && !traffic {
             return Err(Rejection::NoTraffic);
         }
