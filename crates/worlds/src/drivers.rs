@@ -331,6 +331,16 @@ pub(crate) fn view_of(world: &World, i: usize) -> DriverView {
     let (never_stops, right_of_way, impatient_may_go) = match sc.world {
         WorldKind::SimpleIntersection => (false, holds_priority, intersection_empty),
         WorldKind::TwoWayStop if v.route == Route::Vertical => (true, true, true),
+        // the gap matters only to a driver that has stopped (or stops now) at the line
+        // and is not cleared yet: [`drive_other`] reads it only then
+        WorldKind::TwoWayStop
+            if v.memory.go
+                || !f.first_in_lane
+                || !(v.memory.has_stopped
+                    || (f.in_stop_region && v.state.v <= sc.aps.stopped_speed)) =>
+        {
+            (false, false, false)
+        }
         WorldKind::TwoWayStop => {
             let g = sc.gap_params();
             let delay = v.memory.delay_steps as f64 * sc.dt;

@@ -29,6 +29,15 @@ pub struct Args {
     /// `convergence` only: training runs in parallel (one thread each).
     #[arg(long, default_value_t = 1)]
     jobs: usize,
+    /// `world` only: the world to measure (simple_intersection or two_way_stop);
+    /// another world than simple_intersection is printed beside simple_intersection's
+    /// figure from the same run.
+    #[arg(long, default_value = "simple_intersection", value_parser = parse_world)]
+    world: wisemove_worlds::WorldKind,
+}
+
+fn parse_world(name: &str) -> Result<wisemove_worlds::WorldKind, String> {
+    name.parse()
 }
 
 /// The components with a speed target.
@@ -69,7 +78,7 @@ fn programmed_in_full_traffic(
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.target {
-        Target::World => world::run(args.json),
+        Target::World => world::run(args.world, args.json),
         Target::Verifier => verifier::run(args.json),
         Target::Ddpg => ddpg::run(args.json),
         Target::Dqn => dqn::run(args.json),

@@ -1,4 +1,6 @@
-//! `wisemove bench world`: full world steps per second on one core: six other
+//! `wisemove bench world [--world NAME]`: full world steps per second on one core
+//! (of `simple_intersection`, or of another world printed beside
+//! `simple_intersection`'s from the same run): six other
 //! vehicles, APs, traffic-rule monitors, observation. Every episode starts with six
 //! other vehicles and is cut after `EPISODE_STEPS` steps (before many have left the
 //! road); the programmed ego driver chooses the actions, its time and the resets'
@@ -16,7 +18,7 @@ use wisemove_rl::speed::thread_cpu_time;
 
 use wisemove_worlds::drivers::programmed_ego_action;
 use wisemove_worlds::scenario::{Scenario, MAX_OTHERS};
-use wisemove_worlds::World;
+use wisemove_worlds::{World, WorldKind};
 
 /// The project's speed target: world steps per second on one core.
 const TARGET: f64 = 1_000_000.0;
@@ -27,8 +29,26 @@ const EPISODE_STEPS: u32 = 100;
 /// Steps between clock reads.
 const CHUNK: u32 = 10_000;
 
-pub fn run(json: bool) -> anyhow::Result<()> {
-    let mut scenario = Scenario::default();
+/// What one world's measurement gave.
+struct Measured {
+    /// Steps per CPU second (wall clock where CPU time is unavailable).
+    rate: f64,
+    /// Steps per wall-clock second.
+    wall_rate: f64,
+    /// The share of a core the thread had, 1.
+    core_share: f64,
+    steps: u64,
+    episodes: u64,
+    /// Mean other vehicles per step.
+    others: f64,
+    /// Nanoseconds per `World::clone`.
+    clone_ns: f64,
+}
+
+/// Steps `world`'s default scenario, with six other vehicles at every start, for
+/// [`BUDGET`].
+fn measure(kind: WorldKind) -> anyhow::Result<Measured> {
+    let mut scenario = Scenario::for_world(kind);
     scenario.traffic.min_others = MAX_OTHERS;
     scenario.traffic.max_others = MAX_OTHERS;
     let mut world = World::new(scenario)?;
@@ -56,23 +76,53 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         _ => None,
     };
     let wall_rate = steps as f64 / wall;
-    let rate = cpu.map_or(wall_rate, |c| steps as f64 / c);
     // the cost of one planning copy
     let clones = 100_000u32;
     let t = Instant::now();
     for _ in 0..clones {
         black_box(world.clone());
     }
-    let clone_ns = t.elapsed().as_secs_f64() * 1e9 / f64::from(clones);
+    Ok(Measured {
+        rate: cpu.map_or(wall_rate, |c| steps as f64 / c),
+        wall_rate,
+        core_share: cpu.map_or(1.0, |c| c / wall),
+        steps,
+        episodes,
+        others: others as f64 / steps as f64,
+        clone_ns: t.elapsed().as_secs_f64() * 1e9 / f64::from(clones),
+    })
+}
+
+pub fn run(kind: WorldKind, json: bool) -> anyhow::Result<()> {
+    let reference = (kind != WorldKind::SimpleIntersection)
+        .then(|| measure(WorldKind::SimpleIntersection))
+        .transpose()?;
+    let m = measure(kind)?;
     if json {
-        println!("{}", serde_json::json!({ "steps_per_sec": rate }));
+        let mut out = serde_json::json!({ "steps_per_sec": m.rate, "world": kind.as_str() });
+        if let Some(r) = &reference {
+            out["simple_intersection_steps_per_sec"] = r.rate.into();
+        }
+        println!("{out}");
     } else {
         println!(
-            "world step: {rate:.0} steps/s per CPU second (target {TARGET:.0}, ratio {:.2}); wall clock {wall_rate:.0} steps/s, {:.0}% of a core; {steps} steps, {episodes} episodes, {:.2} other vehicles per step on average; World::clone {clone_ns:.0} ns",
-            rate / TARGET,
-            100.0 * cpu.map_or(1.0, |c| c / wall),
-            others as f64 / steps as f64
+            "world step ({kind}): {:.0} steps/s per CPU second (target {TARGET:.0}, ratio {:.2}); wall clock {:.0} steps/s, {:.0}% of a core; {} steps, {} episodes, {:.2} other vehicles per step on average; World::clone {:.0} ns",
+            m.rate,
+            m.rate / TARGET,
+            m.wall_rate,
+            100.0 * m.core_share,
+            m.steps,
+            m.episodes,
+            m.others,
+            m.clone_ns,
         );
+        if let Some(r) = reference {
+            println!(
+                "beside it, simple_intersection in the same run: {:.0} steps/s per CPU second ({kind} at {:.2}× its rate)",
+                r.rate,
+                m.rate / r.rate
+            );
+        }
     }
     Ok(())
 }
