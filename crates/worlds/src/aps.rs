@@ -108,8 +108,8 @@ aps! {
     /// `drivers.ego.follower` parameters (true with no vehicle ahead).
     CanStopBehindLeader = CAN_STOP_BEHIND_LEADER = "can_stop_behind_leader";
     /// `two_way_stop` only: the ego accepts the major road's gap
-    /// (`gap::gap_is_safe` from its front and speed, at `gap.ego_acceleration`
-    /// with `gap.time_margin`): every major-road vehicle not yet past the
+    /// (`gap::gap_is_safe` from its front and speed, at `gap.ego_acceleration` up to
+    /// the speed limit, with `gap.time_margin`): every major-road vehicle not yet past the
     /// intersection square reaches it, at the soonest, later than the ego can have
     /// cleared it plus the margin. Last in bit order; not an AP of
     /// `simple_intersection` (which has no major road; its bit is then set).
@@ -267,8 +267,13 @@ pub(crate) fn evaluate(w: &World) -> (Valuation, Latches) {
     let goal_reached = body.cx >= road.end();
     let wrong_way = heading_error > p.wrong_way_angle;
     let gap = sc.gap_params();
-    let gap_is_safe =
-        crate::gap::gap_is_safe(w, fx, ego.v, gap.ego_acceleration, gap.time_margin);
+    let crossing = crate::gap::Crossing {
+        front_s: fx,
+        speed: ego.v,
+        acceleration: gap.ego_acceleration,
+        top_speed: sc.vehicle.speed_limit,
+    };
+    let gap_is_safe = crate::gap::gap_is_safe(w, crossing, gap.time_margin);
 
     let mut v = Valuation(0);
     for (ap, on) in [

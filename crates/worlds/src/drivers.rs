@@ -344,10 +344,13 @@ pub(crate) fn view_of(world: &World, i: usize) -> DriverView {
         WorldKind::TwoWayStop => {
             let g = sc.gap_params();
             let delay = v.memory.delay_steps as f64 * sc.dt;
-            let acceleration = follower_params(v.driver, sc).max_acceleration;
-            let accepts = |margin: f64| {
-                gap::gap_is_safe(world, f.front_s, v.state.v, acceleration, margin + delay)
+            let crossing = gap::Crossing {
+                front_s: f.front_s,
+                speed: v.state.v,
+                acceleration: follower_params(v.driver, sc).max_acceleration,
+                top_speed: v.memory.speed_fraction * sc.vehicle.speed_limit,
             };
+            let accepts = |margin: f64| gap::gap_is_safe(world, crossing, margin + delay);
             (
                 false,
                 holds_priority && accepts(g.time_margin),
@@ -370,7 +373,11 @@ pub(crate) fn view_of(world: &World, i: usize) -> DriverView {
 
 /// The nearest vehicle ahead of other vehicle `i` in its lane: another vehicle of
 /// its lane, or the ego if the ego's body reaches into its lane (overlaps the
-/// lane's band laterally) ahead of it.
+/// lane's band laterally) ahead of it; on the `two_way_stop` world's major road
+/// also a minor-road vehicle crossing (driven off from its line, or in the
+/// intersection) that has not cleared its lane (at
+/// speed 0 along the lane: where its body is once inside the lane, at the entry
+/// line while short of it).
 fn leader_of(world: &World, i: usize) -> Option<Leader> {
     let others = world.others();
     let facts = world.other_facts();
@@ -394,6 +401,35 @@ fn leader_of(world: &World, i: usize) -> Option<Leader> {
     let half_lane = road.lane_width / 2.0;
     if e.s_centre > s_centre && e.d_max > centre - half_lane && e.d_min < centre + half_lane {
         consider(e.s_min - f.front_s, e.speed);
+    }
+    // On a major road, a minor-road vehicle that has driven off from its line or is in
+    // the intersection, and has not yet cleared this lane, is an obstacle that does
+    // not move along it: inside the lane, where its body is; still short of it, at
+    // the entry line (the driver sees it crossing). It took a gap that a vehicle
+    // arriving since could not see.
+    if !world.scenario().world.crossing_road_stops() && v.route == Route::Vertical {
+        let entry = road.entry();
+        for (w, g) in others.iter().zip(facts) {
+            let crossing = g.in_intersection || (w.memory.started() && g.front_s <= entry);
+            if w.route != Route::Horizontal || !crossing {
+                continue;
+            }
+            let (mut s_min, mut d_min, mut d_max) =
+                (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+            for (x, y) in g.body.corners() {
+                let (s, d) = Road::to_road(Route::Vertical, x, y);
+                s_min = s_min.min(s);
+                d_min = d_min.min(d);
+                d_max = d_max.max(d);
+            }
+            // minor-road vehicles drive towards larger d (+x)
+            let in_lane = d_max > centre - half_lane && d_min < centre + half_lane;
+            if in_lane && s_min > s_centre {
+                consider(s_min - f.front_s, 0.0);
+            } else if !in_lane && d_max <= centre - half_lane && f.front_s <= entry {
+                consider(entry - f.front_s, 0.0);
+            }
+        }
     }
     best
 }

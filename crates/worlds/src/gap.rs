@@ -8,7 +8,8 @@
 //! `earliest_arrival > clearing_time + m`,
 //!
 //! where `clearing_time` is how long the minor-road vehicle needs until its rear has
-//! left the zone, accelerating at its rate `a` up to the speed limit, and
+//! left the zone, accelerating at its rate `a` up to its top speed (the limit for
+//! the ego, its desired speed for an other driver), and
 //! `earliest_arrival` is the soonest the major-road vehicle's front can reach the
 //! zone, accelerating at `vehicle.max_acceleration` up to the limit plus
 //! `aps.speed_tolerance` (no driver is faster); a major-road vehicle already in the
@@ -42,25 +43,36 @@ pub fn travel_time(distance: f64, speed: f64, acceleration: f64, top_speed: f64)
     }
 }
 
-/// Whether a minor-road vehicle with its front at `front_s` (horizontal road
-/// coordinate), moving at `speed` and able to accelerate at `acceleration`, accepts
-/// the major road's gap with margin `margin` (see the module docs). True in a world
+/// How a minor-road vehicle would cross: where it is and how it drives off.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Crossing {
+    /// Its front bumper's horizontal road coordinate, m.
+    pub front_s: f64,
+    /// Its speed, m/s.
+    pub speed: f64,
+    /// The acceleration it drives off with, m/s².
+    pub acceleration: f64,
+    /// The speed it accelerates up to, m/s.
+    pub top_speed: f64,
+}
+
+/// Whether a minor-road vehicle crossing as `crossing` says accepts the major
+/// road's gap with margin `margin`, s (see the module docs). True in a world
 /// without a major road.
-pub fn gap_is_safe(world: &World, front_s: f64, speed: f64, acceleration: f64, margin: f64) -> bool {
+pub fn gap_is_safe(world: &World, crossing: Crossing, margin: f64) -> bool {
     let sc = world.scenario();
     if sc.world.crossing_road_stops() {
         return true;
     }
     let road = world.road();
     let (entry, exit) = (road.entry(), road.exit());
-    let limit = sc.vehicle.speed_limit;
     let clear = travel_time(
-        exit + sc.vehicle.length - front_s,
-        speed,
-        acceleration,
-        limit,
+        exit + sc.vehicle.length - crossing.front_s,
+        crossing.speed,
+        crossing.acceleration,
+        crossing.top_speed,
     );
-    let fastest = limit + sc.aps.speed_tolerance;
+    let fastest = sc.vehicle.speed_limit + sc.aps.speed_tolerance;
     world
         .others()
         .iter()
