@@ -382,3 +382,17 @@ def test_the_table_text_and_document_are_the_rust_ones() -> None:
         _wisemove.table2_document([("Stp", [1.0], [0.0])], [], 1, 1, 1, 0, 0, "verdict", 0.0)
     with pytest.raises(ValueError, match="a Table 2 document"):
         _wisemove.table2_text("{}", 0, 0)
+
+
+def test_the_sweep_writes_json_through_the_native_atomic_writer(tmp_path: Path) -> None:
+    from wisemove._sweep_plan import write_json
+
+    path = tmp_path / "out.json"
+    write_json(str(path), {"b": [1, 2.5], "a": "é"})
+    assert path.read_text(encoding="utf-8") == json.dumps({"b": [1, 2.5], "a": "é"}, indent=2) + "\n"
+    with pytest.raises(ValueError, match="not JSON"):
+        _wisemove.write_json_atomic(str(path), '{"half": ')
+    assert json.loads(path.read_text(encoding="utf-8"))["b"] == [1, 2.5]
+    with pytest.raises(OSError, match="no-such-folder"):
+        write_json(str(tmp_path / "no-such-folder" / "x.json"), {})
+    assert sorted(os.listdir(tmp_path)) == ["out.json"]

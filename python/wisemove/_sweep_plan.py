@@ -447,15 +447,11 @@ def probe_writable(out: str) -> None:
 
 
 def write_json(path: str, value: Any) -> None:
-    """Writes ``value`` as pretty JSON to ``path`` atomically (a temporary file
-    renamed over it)."""
-    tmp = f"{path}.tmp-{os.getpid()}"
-    with open(tmp, "w", encoding="utf-8") as f:
-        json.dump(value, f, indent=2)
-        f.write("\n")
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    """Writes ``value`` as pretty JSON (two-space indent) and a newline to
+    ``path``, atomically, through the workspace's one writer
+    (``_wisemove.write_json_atomic``: a temporary sibling, fsynced, renamed over
+    ``path``, the folder fsynced). ``OSError`` if it cannot be written."""
+    _wisemove.write_json_atomic(path, json.dumps(value, indent=2) + "\n")
 
 
 def finished_success(run: Run) -> float | None:

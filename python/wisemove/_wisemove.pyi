@@ -90,6 +90,9 @@ def table2_png(
     trials: int,
     steps: int,
 ) -> None: ...
+def write_json_atomic(path: str, text: str) -> None:
+    """Writes the JSON document `text` to `path` as it is, atomically (the workspace's
+    one writer); `ValueError` if it is not JSON, `OSError` if the write fails."""
 
 class World:
     """The world with continuous ego control (`[acc, psi_dot]`, physical units)."""

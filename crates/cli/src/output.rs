@@ -354,13 +354,11 @@ pub fn write_atomically(
     done
 }
 
-/// Writes `value` as pretty JSON and a newline to `path`, atomically.
+/// Writes `value` as pretty JSON and a newline ([`wisemove_host::json::pretty`]) to
+/// `path`, atomically.
 pub fn write_json(path: &Path, value: &impl serde::Serialize) -> anyhow::Result<()> {
-    let text = serde_json::to_string_pretty(value)?;
-    write_atomically(path, |out| {
-        out.write_all(text.as_bytes())?;
-        out.write_all(b"\n")
-    })
+    let text = wisemove_host::json::pretty(value)?;
+    write_atomically(path, |out| out.write_all(text.as_bytes()))
 }
 
 #[cfg(test)]

@@ -18,8 +18,8 @@
 //!   time to the goal and milliseconds per decision;
 //! - [`reproduce`]: the paper's Tables 2 and 3 as resumable protocols over those
 //!   runs;
-//! - [`plot`]: training curves, the ablation chart and the comparison chart as PNG
-//!   (the Table 2 chart is drawn in [`reproduce`]).
+//! - [`plot`]: training curves, the Table 2 chart, the ablation chart and the
+//!   comparison chart as PNG.
 
 pub mod bench;
 pub mod compare;

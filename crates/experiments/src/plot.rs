@@ -8,18 +8,24 @@
 //! dashed line marks return 0 when it is in range.
 //!
 //! The ablation's chart (`ablation.png`, [`ablation_chart`]): per variant, the
-//! success and each additional property's violation rate over the trials.
+//! success and each additional property's violation rate over the trials. Table 2's
+//! chart (`table2.png`, [`table2_chart`]): per option, the success with and without
+//! the additional LTL beside the paper's. The comparison chart ([`compare_chart`]).
+//!
+//! Every chart is encoded by the renderer's one PNG encoder
+//! ([`wisemove_worlds::render::encode_png`]) and written through the workspace's one
+//! atomic writer ([`wisemove_worlds::render::write_png`], [`wisemove_host::atomic`]).
 
-use image::codecs::png::PngEncoder;
-use image::{ExtendedColorType, ImageEncoder};
-use wisemove_worlds::render::{draw_text, text_width, Frame, Rgb};
+use wisemove_host::atomic::WriteError;
+use wisemove_options::OptionKind;
+use wisemove_worlds::render::{draw_text, text_width, write_png, Frame, RenderError, Rgb};
 
 use std::path::Path;
 
-use wisemove_rl::checkpoint::{atomic_write, CheckpointError};
 use wisemove_rl::metrics::{EpisodeRecord, Metrics, ROLLING_WINDOW};
 
 use crate::reproduce::ablation::Ablation;
+use crate::reproduce::{Table2, PAPER_TABLE2_WITH, PAPER_TABLE2_WITHOUT};
 
 /// Colour of the rolling mean return.
 pub const MEAN_COLOUR: Rgb = [20, 60, 200];
@@ -241,30 +247,33 @@ pub fn training_curve(episodes: &[EpisodeRecord], width: u32, height: u32) -> Fr
 /// The file name of the training curve in a run directory.
 pub const CURVE_FILE: &str = "curve.png";
 
+/// Why a run's metrics could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum MetricsError {
+    /// `metrics.csv` or `metrics.json` (or the folder) cannot be written.
+    #[error(transparent)]
+    Records(#[from] WriteError),
+    /// The training curve cannot be encoded or written.
+    #[error(transparent)]
+    Curve(#[from] RenderError),
+}
+
 /// Writes a run's metrics into `dir`: `metrics.csv`, `metrics.json`
 /// ([`Metrics::write_records`]) and the training curve [`CURVE_FILE`] (800×480),
 /// atomically each.
-pub fn write_metrics(metrics: &Metrics, dir: &Path) -> Result<(), CheckpointError> {
+pub fn write_metrics(metrics: &Metrics, dir: &Path) -> Result<(), MetricsError> {
     metrics.write_records(dir)?;
-    let path = dir.join(CURVE_FILE);
-    let png = png_bytes(&training_curve(&metrics.episodes, 800, 480)).map_err(|e| {
-        CheckpointError::Io {
-            path: path.clone(),
-            source: std::io::Error::other(e.to_string()),
-        }
-    })?;
-    atomic_write(&path, &png)
+    write_png(
+        &training_curve(&metrics.episodes, 800, 480),
+        &dir.join(CURVE_FILE),
+    )?;
+    Ok(())
 }
 
-/// PNG bytes of a frame.
+/// PNG bytes of a frame ([`wisemove_worlds::render::encode_png`]).
 pub fn png_bytes(frame: &Frame) -> Result<Vec<u8>, image::ImageError> {
     let mut out = Vec::new();
-    PngEncoder::new(&mut out).write_image(
-        &frame.data,
-        frame.width,
-        frame.height,
-        ExtendedColorType::Rgb8,
-    )?;
+    wisemove_worlds::render::encode_png(frame, &mut out)?;
     Ok(out)
 }
 
@@ -815,6 +824,96 @@ pub fn ablation_chart(ablation: &Ablation) -> Frame {
     f
 }
 
+/// Bar colour of the policies trained without the additional LTL.
+pub const WITHOUT_COLOUR: Rgb = [230, 140, 60];
+/// Bar colour of the policies trained with the additional LTL.
+pub const WITH_COLOUR: Rgb = [40, 90, 200];
+/// Colour of the paper's values (a short line over each bar).
+pub const PAPER_COLOUR: Rgb = [200, 30, 30];
+
+/// Table 2 as a grouped bar chart: per option, the mean success without (orange)
+/// and with (blue) the additional LTL, ± one standard deviation as error bars
+/// (clipped to 0–100 %), the paper's means as red lines across the bars.
+pub fn table2_chart(table: &Table2) -> Frame {
+    let names: Vec<&str> = OptionKind::ALL
+        .iter()
+        .map(|k| k.name())
+        .filter(|n| table.with.get(n).is_some() || table.without.get(n).is_some())
+        .collect();
+    let (w, h) = (140 + 150 * names.len().max(1) as u32, 420u32);
+    let mut f = Frame::new(w, h, WHITE);
+    let glyph_h = 7.0 * SCALE as f64;
+    let (x0, x1, y0, y1) = (70.0, w as f64 - 20.0, 70.0, h as f64 - 50.0);
+    let py = |v: f64| y1 - v.clamp(0.0, 100.0) / 100.0 * (y1 - y0);
+    for k in 0..=4 {
+        let v = 25.0 * k as f64;
+        f.draw_line((x0, py(v)), (x1, py(v)), 1.0, GRID);
+        let text = format!("{}%", k * 25);
+        let tw = text_width(&text, SCALE) as f64;
+        draw_text(
+            &mut f,
+            (x0 - 6.0 - tw).max(0.0) as u32,
+            (py(v) - glyph_h / 2.0) as u32,
+            &text,
+            SCALE,
+            AXIS,
+        );
+    }
+    f.draw_line((x0, y1), (x1, y1), 1.5, AXIS);
+    f.draw_line((x0, y0), (x0, y1), 1.5, AXIS);
+    let group = (x1 - x0) / names.len().max(1) as f64;
+    let bar = group * 0.32;
+    for (i, name) in names.iter().enumerate() {
+        let centre = x0 + group * (i as f64 + 0.5);
+        let kind_index = OptionKind::from_name(name).map_or(0, |k| k.index());
+        for (j, (cells, colour, paper)) in [
+            (&table.without, WITHOUT_COLOUR, PAPER_TABLE2_WITHOUT),
+            (&table.with, WITH_COLOUR, PAPER_TABLE2_WITH),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let left = centre - bar - 2.0 + j as f64 * (bar + 4.0);
+            let mid = left + bar / 2.0;
+            if let Some(c) = cells.get(name) {
+                f.fill_rect(left, py(c.mean), left + bar, y1, colour);
+                let (lo, hi) = (py(c.mean - c.std), py(c.mean + c.std));
+                f.draw_line((mid, lo), (mid, hi), 2.0, AXIS);
+                f.draw_line((mid - 6.0, lo), (mid + 6.0, lo), 2.0, AXIS);
+                f.draw_line((mid - 6.0, hi), (mid + 6.0, hi), 2.0, AXIS);
+            }
+            let p = py(paper[kind_index].0);
+            f.draw_line((left - 3.0, p), (left + bar + 3.0, p), 3.0, PAPER_COLOUR);
+        }
+        let upper = name.to_uppercase();
+        let tw = text_width(&upper, SCALE) as f64;
+        draw_text(
+            &mut f,
+            (centre - tw / 2.0).max(0.0) as u32,
+            (y1 + 10.0) as u32,
+            &upper,
+            SCALE,
+            AXIS,
+        );
+    }
+    let title = format!(
+        "TABLE 2: % SUCCESS, MEAN (STD) OVER {} TRIALS, {} STEPS",
+        table.trials, table.steps
+    );
+    draw_text(&mut f, x0 as u32, 12, &title, SCALE, AXIS);
+    let mut x = x0;
+    for (label, colour) in [
+        ("WITHOUT ADD'L LTL", WITHOUT_COLOUR),
+        ("WITH ADD'L LTL", WITH_COLOUR),
+        ("PAPER", PAPER_COLOUR),
+    ] {
+        f.fill_rect(x, 40.0, x + 14.0, 40.0 + glyph_h, colour);
+        draw_text(&mut f, (x + 20.0) as u32, 40, label, SCALE, AXIS);
+        x += 40.0 + text_width(label, SCALE) as f64;
+    }
+    f
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1010,5 +1109,29 @@ mod tests {
             blue(&hollow) * 4 < blue(&filled) * 3,
             "the removed property is hollow"
         );
+    }
+
+    #[test]
+    fn the_table2_chart_draws_both_rows_and_the_papers_values() {
+        use crate::reproduce::{table2_cell, Cells};
+        let cells = Cells(vec![
+            ("Stop".into(), table2_cell(vec![50.0, 100.0])),
+            ("KeepLane".into(), table2_cell(vec![10.0])),
+        ]);
+        let table = Table2 {
+            table: 2,
+            with: cells.clone(),
+            without: cells,
+            steps: 10,
+            episodes: 5,
+            trials: 2,
+            seed: 0,
+            evaluation_seed: 0,
+            profile: wisemove_options::Profile::Verdict,
+            wall_seconds: 0.0,
+        };
+        let f = table2_chart(&table);
+        let has = |c: Rgb| f.data.chunks_exact(3).any(|p| p == c);
+        assert!(has(WITH_COLOUR) && has(WITHOUT_COLOUR) && has(PAPER_COLOUR));
     }
 }

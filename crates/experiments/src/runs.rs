@@ -15,6 +15,7 @@
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+use wisemove_host::atomic::WriteError;
 use wisemove_options::config::{HighLevelEntry, OptionEntry};
 use wisemove_options::{
     Hierarchy, HierarchyConfig, HierarchyError, OptionEnv, OptionEnvError, OptionKind,
@@ -25,7 +26,6 @@ use wisemove_worlds::{Scenario, ScenarioError};
 
 use crate::driving::{HighLevelEnv, OptionContinuousEnv};
 use crate::export::{export_ddpg_policy, export_dqn_policy};
-use wisemove_rl::checkpoint::CheckpointError;
 use wisemove_rl::greedy::evaluate_ddpg;
 use wisemove_rl::noise::NoiseConfig;
 use wisemove_rl::renamed::{rename_former, Renamed, Settings};
@@ -370,7 +370,7 @@ pub enum RunError {
         /// The file.
         path: PathBuf,
         /// The error.
-        source: CheckpointError,
+        source: WriteError,
     },
     /// The option name is unknown.
     #[error(transparent)]
@@ -417,7 +417,7 @@ pub enum RunError {
         /// The run directory.
         dir: PathBuf,
         /// Why.
-        source: CheckpointError,
+        source: crate::plot::MetricsError,
     },
     /// A learned policy path of the hierarchy cannot be made absolute.
     #[error("{what}: {path}: {source}")]
@@ -449,23 +449,16 @@ pub struct RunSummary {
     pub kept: Option<Validation>,
 }
 
-/// Writes `value` as pretty JSON and a newline to `path`, atomically.
+/// Writes `value` as pretty JSON and a newline to `path`, atomically
+/// ([`wisemove_host::json::write_pretty`]), creating its folder if needed.
 pub fn write_json(path: &Path, value: &impl Serialize) -> Result<(), RunError> {
-    let mut text = serde_json::to_string_pretty(value).map_err(|e| RunError::Write {
-        path: path.to_path_buf(),
-        source: CheckpointError::Io {
-            path: path.to_path_buf(),
-            source: std::io::Error::other(e),
-        },
-    })?;
-    text.push('\n');
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent).map_err(|source| RunError::CreateDir {
             path: parent.to_path_buf(),
             source,
         })?;
     }
-    wisemove_rl::checkpoint::atomic_write(path, text.as_bytes()).map_err(|source| RunError::Write {
+    wisemove_host::json::write_pretty(path, value).map_err(|source| RunError::Write {
         path: path.to_path_buf(),
         source,
     })
@@ -478,13 +471,15 @@ pub fn read_run<T: serde::de::DeserializeOwned>(dir: &Path) -> Result<T, RunErro
 
 /// Reads the JSON file `name` of the run directory `dir` being resumed.
 fn read_json<T: serde::de::DeserializeOwned>(dir: &Path, name: &str) -> Result<T, RunError> {
-    let path = dir.join(name);
-    let text = std::fs::read_to_string(&path).map_err(|source| RunError::ReadRun {
-        dir: dir.to_path_buf(),
-        path: path.clone(),
-        source,
-    })?;
-    serde_json::from_str(&text).map_err(|source| RunError::ParseRun { path, source })
+    use wisemove_host::json::ReadError;
+    wisemove_host::json::read(&dir.join(name)).map_err(|e| match e {
+        ReadError::Io { path, source } => RunError::ReadRun {
+            dir: dir.to_path_buf(),
+            path,
+            source,
+        },
+        ReadError::Parse { path, source } => RunError::ParseRun { path, source },
+    })
 }
 
 /// Errors unless `dir` holds a checkpoint to resume from.

@@ -7,8 +7,9 @@
 //! new one, never a torn one; on an error the temporary file is removed and the
 //! target is left as it was.
 //!
-//! The renderer's outputs, the command line's outputs and the training runs'
-//! checkpoints, metrics and policy files all go through [`write_with`].
+//! The renderer's outputs, the command line's outputs, the JSON files of
+//! [`crate::json`] and the training runs' checkpoints, metrics and policy files all
+//! go through [`write_with`].
 
 use std::fs::{self, File};
 use std::io::{self, BufWriter, Write};
@@ -63,6 +64,28 @@ pub fn write_with<E>(
 /// Writes `bytes` to `path` atomically (see [`write_with`]).
 pub fn write_bytes(path: &Path, bytes: &[u8]) -> io::Result<()> {
     write_with(path, |e| e, |out| out.write_all(bytes))
+}
+
+/// A file that could not be written: the file and the I/O error, shown as
+/// `PATH: ERROR`.
+#[derive(Debug, thiserror::Error)]
+#[error("{path}: {source}")]
+pub struct WriteError {
+    /// The file (or the folder that could not be created for it).
+    pub path: PathBuf,
+    /// The I/O error.
+    pub source: io::Error,
+}
+
+impl WriteError {
+    /// The conversion of an I/O error about `path` into a [`WriteError`], for
+    /// `map_err`.
+    pub fn at(path: &Path) -> impl Fn(io::Error) -> WriteError + '_ {
+        move |source| WriteError {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
 }
 
 #[cfg(test)]

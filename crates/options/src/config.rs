@@ -50,6 +50,7 @@
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+use wisemove_host::json::ObjectError;
 use wisemove_worlds::Scenario;
 
 use crate::kind::OptionKind;
@@ -447,18 +448,16 @@ impl HierarchyConfig {
     /// Parses `text` (named `path` in errors), resolving relative paths against `dir`.
     pub fn from_json(text: &str, path: &Path, dir: &Path) -> Result<HierarchyConfig, ConfigError> {
         let p = || path.to_path_buf();
-        // Only an object names its fields (serde would read an array positionally).
-        if !text.trim_start().starts_with('{') {
-            return Err(ConfigError::Parse {
-                path: p(),
-                message: "a hierarchy is a JSON object (see the shipped configs/programmed.json)"
-                    .into(),
-            });
-        }
         let mut c: HierarchyConfig =
-            serde_json::from_str(text).map_err(|e| ConfigError::Parse {
+            wisemove_host::json::from_object_str(text).map_err(|e| ConfigError::Parse {
                 path: p(),
-                message: e.to_string(),
+                message: match e {
+                    ObjectError::NotAnObject => {
+                        "a hierarchy is a JSON object (see the shipped configs/programmed.json)"
+                            .into()
+                    }
+                    ObjectError::Parse(e) => e.to_string(),
+                },
             })?;
         if OptionKind::ALL.iter().all(|k| c.options.get(*k).is_none()) {
             return Err(ConfigError::NoOptions { path: p() });

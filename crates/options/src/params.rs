@@ -370,11 +370,11 @@ impl OptionParams {
     /// hierarchy file's `params`), range-checked; the error names the field (an
     /// unknown one, or one out of range).
     pub fn from_json(text: &str) -> Result<OptionParams, String> {
-        // only an object names its fields (serde would read an array positionally)
-        if !text.trim_start().starts_with('{') {
-            return Err("expected a JSON object of named fields".into());
-        }
-        let params: OptionParams = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        use wisemove_host::json::{from_object_str, ObjectError};
+        let params: OptionParams = from_object_str(text).map_err(|e| match e {
+            ObjectError::NotAnObject => "expected a JSON object of named fields".to_string(),
+            ObjectError::Parse(e) => e.to_string(),
+        })?;
         params.validate().map_err(|e| e.to_string())?;
         Ok(params)
     }

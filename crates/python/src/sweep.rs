@@ -8,10 +8,10 @@
 use std::path::PathBuf;
 
 use pyo3::prelude::*;
+use wisemove_experiments::plot::table2_chart;
 use wisemove_experiments::reproduce::{
-    run_table2_trial, stage_seed as protocol_stage_seed, table2_chart,
-    table2_grid_text as protocol_grid_text, table2_scored_cell,
-    table2_trial_seed as protocol_trial_seed, Cells, Table2, TrialScore,
+    run_table2_trial, stage_seed as protocol_stage_seed, table2_grid_text as protocol_grid_text,
+    table2_scored_cell, table2_trial_seed as protocol_trial_seed, Cells, Table2, TrialScore,
 };
 use wisemove_experiments::runs::{
     config_over, option_ddpg_config, option_ddpg_config_with, LowRun, Selection,
@@ -249,9 +249,23 @@ pub fn table2_grid_text(
 #[pyfunction]
 pub fn table2_png(path: PathBuf, doc_json: &str) -> PyResult<()> {
     let table = parse_table(doc_json)?;
-    let bytes = wisemove_experiments::plot::png_bytes(&table2_chart(&table))
-        .map_err(|e| runtime_error(format!("encoding {}: {e}", path.display())))?;
-    wisemove_rl::checkpoint::atomic_write(&path, &bytes).map_err(runtime_error)
+    wisemove_worlds::render::write_png(&table2_chart(&table), &path).map_err(runtime_error)
+}
+
+/// Writes `text`, one JSON document (the sweep serialises it), to `path` as it is,
+/// atomically, through the workspace's one writer (`wisemove_host::json`: a
+/// temporary sibling, fsynced, renamed over `path`, the folder fsynced). A text
+/// that is not JSON raises `ValueError`, a failed write `OSError`; either leaves
+/// `path` as it was.
+#[pyfunction]
+pub fn write_json_atomic(path: PathBuf, text: &str) -> PyResult<()> {
+    wisemove_host::json::write_text(&path, text).map_err(|e| {
+        if e.source.kind() == std::io::ErrorKind::InvalidData {
+            value_error(e.to_string())
+        } else {
+            pyo3::exceptions::PyOSError::new_err(e.to_string())
+        }
+    })
 }
 
 /// Registers this module's functions and constants.
@@ -264,5 +278,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(table2_text, m)?)?;
     m.add_function(wrap_pyfunction!(table2_grid_text, m)?)?;
     m.add_function(wrap_pyfunction!(table2_png, m)?)?;
+    m.add_function(wrap_pyfunction!(write_json_atomic, m)?)?;
     Ok(())
 }

@@ -13,8 +13,10 @@
 //! file fsynced, then the directory), then `DIR` is renamed to `DIR.old`, `DIR.tmp` to
 //! `DIR`, the parent is fsynced and `DIR.old` removed. A process killed at any moment
 //! leaves either `DIR` or `DIR.old` complete, and [`load`] falls back to `DIR.old`
-//! when `DIR` is missing. Single files (metrics) use [`atomic_write`]: temp file in
-//! the same directory, fsync, rename, fsync of the directory.
+//! when `DIR` is missing. Single files (the history, when a resume drops its lines
+//! past the checkpoint) go through the workspace's one writer
+//! ([`wisemove_host::atomic`]: temp file in the same directory, fsync, rename, fsync
+//! of the directory).
 
 use std::fs::{self, File};
 use std::io::Write;
@@ -154,13 +156,6 @@ fn parent_of(path: &Path) -> PathBuf {
     }
 }
 
-/// Writes a file atomically with the workspace's one writer
-/// ([`wisemove_host::atomic`]: temporary sibling, fsync, rename, fsync of the
-/// folder).
-pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), CheckpointError> {
-    wisemove_host::atomic::write_bytes(path, bytes).map_err(io(path))
-}
-
 fn weights_bytes(tensors: &[NamedTensor]) -> Result<Vec<u8>, CheckpointError> {
     wisemove_host::tensors::to_bytes(tensors, None).map_err(|reason| CheckpointError::Weights {
         path: PathBuf::from(WEIGHTS_FILE),
@@ -274,7 +269,7 @@ pub fn read_history(dir: &Path, count: usize) -> Result<Vec<EpisodeRecord>, Chec
         )));
     }
     if kept < text.len() {
-        atomic_write(&path, &text.as_bytes()[..kept])?;
+        wisemove_host::atomic::write_bytes(&path, &text.as_bytes()[..kept]).map_err(io(&path))?;
     }
     Ok(records)
 }

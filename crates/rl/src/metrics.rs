@@ -5,7 +5,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::checkpoint::{atomic_write, CheckpointError};
+use wisemove_host::atomic::{write_bytes, WriteError};
 
 /// Episodes in the rolling success rate and the curve's rolling mean.
 pub const ROLLING_WINDOW: usize = 100;
@@ -79,15 +79,15 @@ impl Metrics {
         s
     }
 
-    /// Writes `metrics.csv` and `metrics.json` into `dir` (atomically each).
-    pub fn write_records(&self, dir: &Path) -> Result<(), CheckpointError> {
-        std::fs::create_dir_all(dir).map_err(|source| CheckpointError::Io {
-            path: dir.to_path_buf(),
-            source,
-        })?;
-        atomic_write(&dir.join("metrics.csv"), self.to_csv().as_bytes())?;
-        let json = serde_json::to_vec_pretty(self).expect("metrics serialise");
-        atomic_write(&dir.join("metrics.json"), &json)
+    /// Writes `metrics.csv` and `metrics.json` into `dir` (atomically each,
+    /// through [`wisemove_host::atomic`]), creating `dir` if needed.
+    pub fn write_records(&self, dir: &Path) -> Result<(), WriteError> {
+        std::fs::create_dir_all(dir).map_err(WriteError::at(dir))?;
+        let csv = dir.join("metrics.csv");
+        write_bytes(&csv, self.to_csv().as_bytes()).map_err(WriteError::at(&csv))?;
+        let json = dir.join("metrics.json");
+        let text = serde_json::to_vec_pretty(self).expect("metrics serialise");
+        write_bytes(&json, &text).map_err(WriteError::at(&json))
     }
 }
 

@@ -31,7 +31,7 @@ use serde::{Deserialize, Serialize};
 pub use body::{body_centre, body_corners};
 pub use font::{draw_text, text_width};
 pub use html::write_html;
-pub use output::{temporary_path, write_gif, write_png, write_png_frames};
+pub use output::{encode_png, temporary_path, write_gif, write_png, write_png_frames};
 pub use raster::{Frame, Rgb};
 pub use scene::{frame_indices, render_frame, Viewport};
 

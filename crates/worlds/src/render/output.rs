@@ -2,7 +2,7 @@
 //! atomically ([`wisemove_host::atomic`]).
 
 use std::fs::{self, File};
-use std::io::BufWriter;
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use image::codecs::png::PngEncoder;
@@ -30,20 +30,24 @@ pub(crate) fn write_atomically(
     wisemove_host::atomic::write_with(path, io_err, write)
 }
 
+/// Encodes one frame as an RGB PNG into `out`: the workspace's one PNG encoder
+/// (the renderer's frames and the experiments' charts).
+pub fn encode_png(frame: &Frame, out: impl Write) -> Result<(), image::ImageError> {
+    PngEncoder::new(out).write_image(
+        &frame.data,
+        frame.width,
+        frame.height,
+        ExtendedColorType::Rgb8,
+    )
+}
+
 /// Writes one frame as an RGB PNG file.
 pub fn write_png(frame: &Frame, path: &Path) -> Result<(), RenderError> {
     write_atomically(path, |out| {
-        PngEncoder::new(out)
-            .write_image(
-                &frame.data,
-                frame.width,
-                frame.height,
-                ExtendedColorType::Rgb8,
-            )
-            .map_err(|error| RenderError::Png {
-                path: path.to_path_buf(),
-                error,
-            })
+        encode_png(frame, out).map_err(|error| RenderError::Png {
+            path: path.to_path_buf(),
+            error,
+        })
     })
 }
 
