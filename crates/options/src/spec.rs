@@ -401,18 +401,17 @@ impl OptionsSpec {
 
     /// Parses and checks `text` (named `path` in errors).
     pub fn from_json(text: &str, path: &Path) -> Result<OptionsSpec, SpecError> {
-        // Only an object names its fields (serde would read an array positionally).
-        if !text.trim_start().starts_with('{') {
-            return Err(SpecError::Parse {
+        let spec: OptionsSpec =
+            wisemove_host::json::from_object_str(text).map_err(|e| SpecError::Parse {
                 path: path.to_path_buf(),
-                message: "an options spec is a JSON object (see the shipped configs/options.json)"
-                    .into(),
-            });
-        }
-        let spec: OptionsSpec = serde_json::from_str(text).map_err(|e| SpecError::Parse {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
+                message: match e {
+                    wisemove_host::json::ObjectError::NotAnObject => {
+                        "an options spec is a JSON object (see the shipped configs/options.json)"
+                            .into()
+                    }
+                    other => other.to_string(),
+                },
+            })?;
         spec.check(path)?;
         Ok(spec)
     }

@@ -556,14 +556,15 @@ impl Scenario {
     /// what it leaves out ([`Scenario::for_world`]); a block that belongs to another
     /// world is refused, naming it.
     pub fn from_json(text: &str) -> Result<Scenario, ScenarioError> {
-        // Only an object names its fields; serde would also read an array
-        // positionally, past the unknown-field check.
-        let value: serde_json::Value = serde_json::from_str(text)?;
-        let serde_json::Value::Object(given) = value else {
-            return Err(ScenarioError::Json(serde::de::Error::custom(
-                "a scenario is a JSON object of named fields, e.g. {\"dt\": 0.1}",
-            )));
-        };
+        let given: serde_json::Map<String, serde_json::Value> =
+            wisemove_host::json::from_object_str(text).map_err(|e| match e {
+                wisemove_host::json::ObjectError::NotAnObject => {
+                    ScenarioError::Json(serde::de::Error::custom(
+                        "a scenario is a JSON object of named fields, e.g. {\"dt\": 0.1}",
+                    ))
+                }
+                wisemove_host::json::ObjectError::Parse(e) => ScenarioError::Json(e),
+            })?;
         let world = match given.get("world") {
             None => WorldKind::SimpleIntersection,
             Some(serde_json::Value::String(name)) => {
