@@ -496,21 +496,32 @@ impl HierarchyConfig {
                 })?;
             c.scenario = Some(value);
         }
-        c.scenario()
-            .map_err(|message| ConfigError::Scenario { path: p(), message })?;
-        // the spec: a path is read, checked and kept inline
-        match &c.spec {
+        let world = c
+            .scenario()
+            .map_err(|message| ConfigError::Scenario { path: p(), message })?
+            .world;
+        // the spec: a path is read, checked (over the scenario's world's APs) and kept
+        // inline
+        let (spec, name) = match &c.spec {
             Some(serde_json::Value::String(file)) => {
                 let full = dir.join(file);
                 let spec = OptionsSpec::load(&full)
                     .map_err(|source| ConfigError::Spec { path: p(), source })?;
-                c.spec = Some(serde_json::to_value(spec).expect("a spec serialises"));
+                c.spec = Some(serde_json::to_value(&spec).expect("a spec serialises"));
+                (Some(spec), full)
             }
-            Some(v) => {
-                OptionsSpec::from_value(v, Path::new("(inline)"))
-                    .map_err(|source| ConfigError::Spec { path: p(), source })?;
-            }
-            None => {}
+            Some(v) => (
+                Some(
+                    OptionsSpec::from_value(v, Path::new("(inline)"))
+                        .map_err(|source| ConfigError::Spec { path: p(), source })?,
+                ),
+                PathBuf::from("(inline)"),
+            ),
+            None => (None, PathBuf::new()),
+        };
+        if let Some(spec) = spec {
+            spec.check_world(world, &name)
+                .map_err(|source| ConfigError::Spec { path: p(), source })?;
         }
         Ok(c)
     }

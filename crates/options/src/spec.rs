@@ -56,7 +56,7 @@ use std::sync::OnceLock;
 
 use serde::{Deserialize, Serialize};
 use wisemove_verifier::{parse, Formula, Monitor, Valuation, Verdict, VerifierError};
-use wisemove_worlds::ap_registry;
+use wisemove_worlds::{ap_registry, ap_registry_for, WorldKind};
 
 use crate::kind::OptionKind;
 
@@ -75,10 +75,10 @@ pub const STANDARD_SPEC_NAME: &str = "configs/options.json";
 pub const TWO_WAY_STOP_SPEC_JSON: &str = include_str!("../../../configs/two_way_stop/options.json");
 
 /// The shipped specification text of `world`.
-pub fn standard_spec_json(world: wisemove_worlds::WorldKind) -> &'static str {
+pub fn standard_spec_json(world: WorldKind) -> &'static str {
     match world {
-        wisemove_worlds::WorldKind::SimpleIntersection => STANDARD_SPEC_JSON,
-        wisemove_worlds::WorldKind::TwoWayStop => TWO_WAY_STOP_SPEC_JSON,
+        WorldKind::SimpleIntersection => STANDARD_SPEC_JSON,
+        WorldKind::TwoWayStop => TWO_WAY_STOP_SPEC_JSON,
     }
 }
 
@@ -376,11 +376,11 @@ impl OptionsSpec {
 
     /// The shipped specification of `world` (`configs/options.json`, or
     /// `configs/two_way_stop/options.json`), parsed and checked once.
-    pub fn standard_for(world: wisemove_worlds::WorldKind) -> &'static OptionsSpec {
+    pub fn standard_for(world: WorldKind) -> &'static OptionsSpec {
         static TWO_WAY_STOP: OnceLock<OptionsSpec> = OnceLock::new();
         match world {
-            wisemove_worlds::WorldKind::SimpleIntersection => OptionsSpec::standard(),
-            wisemove_worlds::WorldKind::TwoWayStop => TWO_WAY_STOP.get_or_init(|| {
+            WorldKind::SimpleIntersection => OptionsSpec::standard(),
+            WorldKind::TwoWayStop => TWO_WAY_STOP.get_or_init(|| {
                 OptionsSpec::from_json(
                     TWO_WAY_STOP_SPEC_JSON,
                     Path::new("configs/two_way_stop/options.json"),
@@ -432,6 +432,24 @@ impl OptionsSpec {
                 let field = format!("options.{kind}.additional[{i}].formula");
                 compile_formula(&p.formula, &field, path)?;
             }
+        }
+        Ok(())
+    }
+
+    /// Checks that every formula names only APs of `world`
+    /// (`wisemove_worlds::ap_registry_for`): a specification written for one world
+    /// may name an AP that another world does not have (`gap_is_safe` on
+    /// `simple_intersection`). The error names the field, as [`OptionsSpec::check`]'s.
+    pub fn check_world(&self, world: WorldKind, path: &Path) -> Result<(), SpecError> {
+        for (field, formula) in self.formulas() {
+            Monitor::compile(&formula, ap_registry_for(world)).map_err(|source| {
+                SpecError::Formula {
+                    path: path.to_path_buf(),
+                    field,
+                    formula: formula.clone(),
+                    source: Box::new(source),
+                }
+            })?;
         }
         Ok(())
     }
