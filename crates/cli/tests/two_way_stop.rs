@@ -47,6 +47,7 @@ fn the_shipped_programmed_hierarchy_runs_on_the_two_way_stop() {
             .unwrap(),
     )
     .unwrap();
+    let header = &header["header"];
     assert_eq!(header["scenario"]["world"], "two_way_stop");
     assert_eq!(header["geometry"]["stop_regions"].as_array().unwrap().len(), 1);
     assert!(header["aps"].as_array().unwrap().iter().any(|a| a == "gap_is_safe"));
