@@ -26,7 +26,7 @@ def test_check_env_passes(env_id: str) -> None:
 def test_registered_ids() -> None:
     for env_id in wisemove.ENV_IDS:
         assert env_id in gym.envs.registration.registry
-    assert len(wisemove.ENV_IDS) == 7
+    assert len(wisemove.ENV_IDS) == 8
 
 
 def test_intersection_info_and_reward_follow_the_world() -> None:

@@ -1,11 +1,15 @@
-"""WiseMove from Python: Gymnasium environments of the ``simple_intersection`` world
-and its options, a vector environment stepped in Rust, the LTL verifier, and option
-hierarchies (act, evaluate with or without MCTS, train).
+"""WiseMove from Python: Gymnasium environments of the worlds (``simple_intersection``,
+the all-way stop, and ``two_way_stop``) and their options, a vector environment stepped
+in Rust, the LTL verifier, and option hierarchies (act, evaluate with or without MCTS,
+train).
 
 Importing the package registers the environments::
 
     import gymnasium, wisemove
     env = gymnasium.make("WiseMove/Intersection-v0", traffic={"max_others": 3})
+    env = gymnasium.make("WiseMove/TwoWayStop-v0")
+    env = gymnasium.make("WiseMove/Wait-v0", world="two_way_stop")
+    env = gymnasium.make("WiseMove/HighLevel-v0", world="two_way_stop")
     env = gymnasium.make("WiseMove/Stop-v0", additional_ltl=False)
     env = gymnasium.make("WiseMove/HighLevel-v0")
     venv = gymnasium.make_vec("WiseMove/Intersection-v0", num_envs=64,
@@ -68,6 +72,7 @@ __all__ = [
 #: The registered environment ids.
 ENV_IDS: tuple[str, ...] = (
     "WiseMove/Intersection-v0",
+    "WiseMove/TwoWayStop-v0",
     *(f"WiseMove/{name}-v0" for name in OPTION_NAMES),
     "WiseMove/HighLevel-v0",
 )
@@ -80,6 +85,14 @@ def _register() -> None:
             id="WiseMove/Intersection-v0",
             entry_point="wisemove.envs:IntersectionEnv",
             vector_entry_point="wisemove.vector:IntersectionVectorEnv",
+        )
+    if "WiseMove/TwoWayStop-v0" not in reg:
+        # the same world interface on the second world's default scenario
+        _gym.register(
+            id="WiseMove/TwoWayStop-v0",
+            entry_point="wisemove.envs:IntersectionEnv",
+            vector_entry_point="wisemove.vector:IntersectionVectorEnv",
+            kwargs={"world": "two_way_stop"},
         )
     for name in OPTION_NAMES:
         env_id = f"WiseMove/{name}-v0"

@@ -434,6 +434,17 @@ impl HierarchyConfig {
         }
     }
 
+    /// The all-programmed hierarchy on `world`'s default scenario (`scenario`
+    /// `{"world": NAME}`, none for `simple_intersection`); its specification is then
+    /// the world's shipped one ([`HierarchyConfig::options_spec`]).
+    pub fn programmed_on(world: wisemove_worlds::WorldKind) -> HierarchyConfig {
+        HierarchyConfig {
+            scenario: (world != wisemove_worlds::WorldKind::SimpleIntersection)
+                .then(|| serde_json::json!({ "world": world.as_str() })),
+            ..HierarchyConfig::programmed()
+        }
+    }
+
     /// Reads and checks a hierarchy file; weights and scenario paths are resolved
     /// against its folder and must exist; the scenario is loaded and checked.
     pub fn load(path: &Path) -> Result<HierarchyConfig, ConfigError> {

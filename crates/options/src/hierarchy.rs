@@ -177,10 +177,19 @@ impl LoadedHierarchy {
     /// Loads the hierarchy file at `path` (`None`: the all-programmed hierarchy),
     /// builds its policies and its scenario.
     pub fn load(path: Option<&std::path::Path>) -> Result<LoadedHierarchy, LoadError> {
+        LoadedHierarchy::load_on(path, wisemove_worlds::WorldKind::SimpleIntersection)
+    }
+
+    /// Loads the hierarchy file at `path`, or without one the all-programmed
+    /// hierarchy on `world` ([`HierarchyConfig::programmed_on`]).
+    pub fn load_on(
+        path: Option<&std::path::Path>,
+        world: wisemove_worlds::WorldKind,
+    ) -> Result<LoadedHierarchy, LoadError> {
         let (config, what) = match path {
             None => (
-                HierarchyConfig::programmed(),
-                "the programmed hierarchy".to_string(),
+                HierarchyConfig::programmed_on(world),
+                format!("the programmed hierarchy on {world}"),
             ),
             Some(p) => (
                 HierarchyConfig::load(p)?,

@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
 use wisemove_rl::renamed::Renamed;
 use wisemove_verifier::{PropertySet, Verdict};
-use wisemove_worlds::{Info, OutcomeKind, World, AP_NAMES};
+use wisemove_worlds::{ap_names, Info, OutcomeKind, World};
 
 /// A `ValueError` with `e`'s message.
 pub fn value_error(e: impl std::fmt::Display) -> PyErr {
@@ -116,11 +116,12 @@ pub struct InfoNames {
 }
 
 impl InfoNames {
-    /// The names of the world's APs and of the traffic rules of `rules`.
-    pub fn new(py: Python<'_>, rules: &PropertySet) -> InfoNames {
+    /// The names of `world`'s APs (its world's, `ap_names`) and traffic rules.
+    pub fn new(py: Python<'_>, world: &World) -> InfoNames {
         let s = |t: &str| PyString::intern(py, t).unbind();
+        let rules: &PropertySet = world.rules();
         InfoNames {
-            aps: AP_NAMES.iter().map(|n| s(n)).collect(),
+            aps: ap_names(world.kind()).iter().map(|n| s(n)).collect(),
             rules: (0..rules.len()).map(|i| s(rules.name(i))).collect(),
             verdicts: [s("true"), s("false"), s("undecided")],
             outcomes: [s("success"), s("collision"), s("violation"), s("timeout")],

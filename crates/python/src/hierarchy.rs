@@ -433,11 +433,13 @@ pub fn train_low<'py>(
             ));
         };
         let kind = option_kind(name)?;
-        let scenario = match scenario_json {
-            None => None,
+        let (scenario, world) = match scenario_json {
+            None => (None, wisemove_worlds::WorldKind::SimpleIntersection),
             Some(t) => {
-                wisemove_worlds::Scenario::from_json(t).map_err(value_error)?;
-                Some(serde_json::from_str(t).map_err(value_error)?)
+                let world = wisemove_worlds::Scenario::from_json(t)
+                    .map_err(value_error)?
+                    .world;
+                (Some(serde_json::from_str(t).map_err(value_error)?), world)
             }
         };
         let params = params_json
@@ -452,7 +454,7 @@ pub fn train_low<'py>(
             scenario,
             params,
             spec: match spec {
-                Some(s) if !s.is_none() => Some(crate::spec::spec_arg(Some(s))?),
+                Some(s) if !s.is_none() => Some(crate::spec::spec_arg(Some(s), world)?),
                 _ => None,
             },
             profile,

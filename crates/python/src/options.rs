@@ -67,20 +67,17 @@ impl OptionEnv {
         let kind = option_kind(option)?;
         let profile = wisemove_options::Profile::from_name(profile)
             .map_err(|e| value_error(format!("profile: {e}")))?;
+        let scenario = parse_scenario(scenario_json)?;
         let library = OptionLibrary::with_spec(
-            crate::spec::spec_arg(spec)?,
+            crate::spec::spec_arg(spec, scenario.world)?,
             parse_params(params_json)?,
             additional_ltl,
         )
         .map_err(value_error)?
         .with_profile(profile);
-        let env = wisemove_options::OptionEnv::with_library(
-            kind,
-            parse_scenario(scenario_json)?,
-            library,
-        )
-        .map_err(value_error)?;
-        let names = InfoNames::new(py, env.world().rules());
+        let env = wisemove_options::OptionEnv::with_library(kind, scenario, library)
+            .map_err(value_error)?;
+        let names = InfoNames::new(py, env.world());
         Ok(OptionEnv {
             env,
             names,
@@ -174,13 +171,18 @@ pub fn load(path: Option<&str>) -> PyResult<Loaded> {
     Loaded::load(path.map(Path::new)).map_err(value_error)
 }
 
+/// [`load`], or without a file the all-programmed hierarchy on `world`.
+pub fn load_on(path: Option<&str>, world: wisemove_worlds::WorldKind) -> PyResult<Loaded> {
+    Loaded::load_on(path.map(Path::new), world).map_err(value_error)
+}
+
 /// The high-level environment: `Discrete(5)` over the options (index order
 /// KeepLane, Stop, Wait, Follow, ChangeLane), one step one whole option execution
 /// by the hierarchy's low-level policies, as `wisemove train high` trains on.
 ///
 /// `HighLevelEnv(hierarchy=None, scenario_json=None, shield=None)`: the hierarchy
-/// file (the all-programmed one without), the scenario overrides (the file's
-/// scenario without), the shield as `Hierarchy`'s `shield=` (the file's without;
+/// file (without one, the all-programmed hierarchy on the scenario's world), the
+/// scenario overrides (the file's scenario without), the shield as `Hierarchy`'s `shield=` (the file's without;
 /// with one, the mask leaves out the options it vetoes and the options' actions
 /// pass its action check). `action_mask()` gives the available options; a masked option raises
 /// `ValueError`. `step` returns `(obs, reward, terminated, truncated, info)` with
@@ -222,7 +224,9 @@ impl HighLevelEnv {
         scenario_json: Option<&str>,
         shield: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<HighLevelEnv> {
-        let mut loaded = load(hierarchy)?;
+        let overrides = scenario_json.map(|_| parse_scenario(scenario_json)).transpose()?;
+        let world = overrides.as_ref().map(|s| s.world).unwrap_or_default();
+        let mut loaded = load_on(hierarchy, world)?;
         crate::hierarchy::apply_shield_arg(&mut loaded, shield)?;
         let shield = match &loaded.config.shield {
             wisemove_options::ShieldConfig::Option(params) => Some(
@@ -231,16 +235,13 @@ impl HighLevelEnv {
             ),
             wisemove_options::ShieldConfig::None => None,
         };
-        let scenario = match scenario_json {
-            Some(_) => parse_scenario(scenario_json)?,
-            None => loaded.scenario,
-        };
+        let scenario = overrides.unwrap_or(loaded.scenario);
         let violation_reward = loaded.config.params.high_level_rewards.violation;
         let mut env = RustHighLevelEnv::new(loaded.hierarchy, scenario).map_err(value_error)?;
         if let Some(shield) = shield {
             env = env.with_shield(shield);
         }
-        let names = InfoNames::new(py, env.world().rules());
+        let names = InfoNames::new(py, env.world());
         Ok(HighLevelEnv {
             env,
             names,

@@ -55,17 +55,27 @@ impl Spec {
     }
 }
 
-/// The spec an environment or run is given: a `Spec`, a path, or `None` (the
-/// shipped one).
-pub fn spec_arg(arg: Option<&Bound<'_, PyAny>>) -> PyResult<OptionsSpec> {
+/// The spec an environment or run on `world` is given: a `Spec`, a path, or `None`
+/// (the one shipped for `world`).
+pub fn spec_arg(
+    arg: Option<&Bound<'_, PyAny>>,
+    world: wisemove_worlds::WorldKind,
+) -> PyResult<OptionsSpec> {
     let Some(arg) = arg.filter(|a| !a.is_none()) else {
-        return Ok(OptionsSpec::standard().clone());
+        return Ok(OptionsSpec::standard_for(world).clone());
     };
-    if let Ok(s) = arg.cast::<Spec>() {
-        return Ok(s.get().spec.clone());
-    }
-    let path: PathBuf = arg
-        .extract()
-        .map_err(|_| value_error("spec: expected a wisemove.Spec, a path or None"))?;
-    OptionsSpec::load(&path).map_err(|e| value_error(e.render()))
+    let (spec, path) = if let Ok(s) = arg.cast::<Spec>() {
+        let s = s.get();
+        (s.spec.clone(), s.path.clone().unwrap_or_default())
+    } else {
+        let path: PathBuf = arg
+            .extract()
+            .map_err(|_| value_error("spec: expected a wisemove.Spec, a path or None"))?;
+        let spec = OptionsSpec::load(&path).map_err(|e| value_error(e.render()))?;
+        (spec, path)
+    };
+    // a spec written for another world may name an AP this one lacks
+    spec.check_world(world, &path)
+        .map_err(|e| value_error(e.render()))?;
+    Ok(spec)
 }

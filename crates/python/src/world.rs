@@ -117,7 +117,7 @@ impl World {
     fn new(py: Python<'_>, scenario_json: Option<&str>) -> PyResult<World> {
         let world =
             wisemove_worlds::World::new(parse_scenario(scenario_json)?).map_err(value_error)?;
-        let names = InfoNames::new(py, world.rules());
+        let names = InfoNames::new(py, &world);
         Ok(World { world, names })
     }
 

@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use wisemove_options::config::{HighLevelEntry, OptionEntry};
 use wisemove_options::{
-    Hierarchy, HierarchyConfig, OptionKind, OptionsSpec, PlannerConfig, Planning, PolicyRef,
+    Hierarchy, HierarchyConfig, OptionKind, PlannerConfig, Planning, PolicyRef,
 };
 use wisemove_worlds::WorldKind;
 
@@ -51,7 +51,7 @@ pub struct Table3Plan {
     #[serde(default = "table3_selection")]
     pub selection: Selection,
     /// The world trained and evaluated on, with its default scenario and shipped
-    /// options specification. Default `simple_intersection` (not written then, so
+    /// options specification ([`HierarchyConfig::programmed_on`]). Default `simple_intersection` (not written then, so
     /// earlier run folders resume).
     #[serde(default, skip_serializing_if = "is_simple_intersection")]
     pub world: WorldKind,
@@ -59,19 +59,6 @@ pub struct Table3Plan {
 
 fn is_simple_intersection(world: &WorldKind) -> bool {
     *world == WorldKind::SimpleIntersection
-}
-
-/// The scenario and options specification a run file or hierarchy names for
-/// `world`: none (the defaults) for `simple_intersection`; the world's default
-/// scenario and its shipped specification for the others.
-fn world_files(world: WorldKind) -> (Option<serde_json::Value>, Option<OptionsSpec>) {
-    if world == WorldKind::SimpleIntersection {
-        return (None, None);
-    }
-    (
-        Some(serde_json::json!({ "world": world.as_str() })),
-        Some(OptionsSpec::standard_for(world).clone()),
-    )
 }
 
 impl Default for Table3Plan {
@@ -206,22 +193,13 @@ impl Table3 {
 /// A hierarchy of the five options with learned policies at
 /// `<prefix>/<Option>/policy.safetensors` and the given high level.
 fn learned_options(prefix: &str, high_level: PolicyRef, world: WorldKind) -> HierarchyConfig {
-    let mut config = programmed_in(world);
+    let mut config = HierarchyConfig::programmed_on(world);
     for kind in OptionKind::ALL {
         *config.options.slot_mut(kind) = Some(OptionEntry {
             policy: PolicyRef::Learned(format!("{prefix}/{kind}/{POLICY_FILE}").into()),
         });
     }
     config.high_level = HighLevelEntry { policy: high_level };
-    config
-}
-
-/// The programmed hierarchy on `world` ([`world_files`]).
-fn programmed_in(world: WorldKind) -> HierarchyConfig {
-    let mut config = HierarchyConfig::programmed();
-    let (scenario, spec) = world_files(world);
-    config.scenario = scenario;
-    config.spec = spec.map(|s| serde_json::to_value(s).expect("a spec serialises"));
     config
 }
 
@@ -266,15 +244,15 @@ pub fn run_table3(
             .with_max_len(1)
             .map(|kind| {
                 let stage = format!("table3/low/{kind}");
-                let (scenario, spec) = world_files(plan.world);
                 let run = LowRun {
                     option: kind.name().into(),
                     steps: plan.steps_low,
                     additional_ltl: true,
                     seed: stage_seed(plan.seed, &[3, kind.index() as u64]),
-                    scenario,
+                    // the world's default scenario; the spec is then its shipped one
+                    scenario: HierarchyConfig::programmed_on(plan.world).scenario,
                     params: None,
-                    spec,
+                    spec: None,
                     profile: wisemove_options::Profile::Shaped,
                     config: option_ddpg_config(*kind),
                     selection: plan.selection.clone(),
@@ -386,7 +364,7 @@ pub fn run_table3(
         let stage = format!("table3/one-learned/{kind}");
         let config_path = t3.join("one-learned").join(format!("{kind}.json"));
         let path = t3.join("one-learned").join(format!("{kind}-eval.json"));
-        let mut config = programmed_in(plan.world);
+        let mut config = HierarchyConfig::programmed_on(plan.world);
         *config.options.slot_mut(kind) = Some(OptionEntry {
             policy: PolicyRef::Learned(format!("../low/{kind}/{POLICY_FILE}").into()),
         });
