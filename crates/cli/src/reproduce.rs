@@ -3,12 +3,12 @@
 //! arguments, shows progress (indicatif bars on a terminal, a plain line every few
 //! seconds otherwise) and prints the tables beside the paper's numbers.
 
-use wisemove_worlds::WorldKind;
 use std::collections::HashMap;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
+use wisemove_worlds::WorldKind;
 
 use anyhow::bail;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};

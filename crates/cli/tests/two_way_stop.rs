@@ -25,7 +25,10 @@ fn the_shipped_programmed_hierarchy_runs_on_the_two_way_stop() {
     let r = json(&report);
     assert!(r["success"].as_f64().unwrap() >= 95.0, "{r}");
     assert_eq!(r["collision"].as_f64(), Some(0.0), "{r}");
-    assert!(r["interaction"]["gaps_rejected"].as_u64().unwrap() > 0, "{r}");
+    assert!(
+        r["interaction"]["gaps_rejected"].as_u64().unwrap() > 0,
+        "{r}"
+    );
     assert_eq!(r["reasons"]["violations"]["yield_to_major_road"], 0, "{r}");
 
     // a trace records the world, its one stop region and its own AP
@@ -49,8 +52,15 @@ fn the_shipped_programmed_hierarchy_runs_on_the_two_way_stop() {
     .unwrap();
     let header = &header["header"];
     assert_eq!(header["scenario"]["world"], "two_way_stop");
-    assert_eq!(header["geometry"]["stop_regions"].as_array().unwrap().len(), 1);
-    assert!(header["aps"].as_array().unwrap().iter().any(|a| a == "gap_is_safe"));
+    assert_eq!(
+        header["geometry"]["stop_regions"].as_array().unwrap().len(),
+        1
+    );
+    assert!(header["aps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|a| a == "gap_is_safe"));
 }
 
 #[test]
@@ -63,12 +73,24 @@ fn another_worlds_field_an_unknown_world_or_ap_is_refused() {
     };
     let unknown = write("unknown.json", r#"{"world": "roundabout"}"#);
     fails(
-        &wisemove(&["episode", "--driver", "programmed", "--scenario", s(&unknown)]),
+        &wisemove(&[
+            "episode",
+            "--driver",
+            "programmed",
+            "--scenario",
+            s(&unknown),
+        ]),
         "`world`",
     );
     let foreign = write("foreign.json", r#"{"gap": {"time_margin": 2}}"#);
     fails(
-        &wisemove(&["episode", "--driver", "programmed", "--scenario", s(&foreign)]),
+        &wisemove(&[
+            "episode",
+            "--driver",
+            "programmed",
+            "--scenario",
+            s(&foreign),
+        ]),
         "`gap`: belongs to the two_way_stop world",
     );
     // the two-way stop's specification on the all-way stop names an AP it lacks

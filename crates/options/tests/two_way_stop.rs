@@ -45,7 +45,10 @@ fn the_shipped_hierarchy_names_the_world_and_its_specification() {
     // a hierarchy on that world without a spec gets the world's shipped one
     let mut bare = config.clone();
     bare.spec = None;
-    assert_eq!(&bare.options_spec().unwrap(), OptionsSpec::standard_for(WorldKind::TwoWayStop));
+    assert_eq!(
+        &bare.options_spec().unwrap(),
+        OptionsSpec::standard_for(WorldKind::TwoWayStop)
+    );
 }
 
 #[test]
@@ -62,7 +65,10 @@ fn floors_of_the_two_way_stop() {
     let random = shares(&random, n);
     eprintln!("random high level: {random:?}");
     assert!(random["success"] <= 0.5, "{random:?}");
-    assert!(random["success"] >= 0.1, "a baseline, not hopeless: {random:?}");
+    assert!(
+        random["success"] >= 0.1,
+        "a baseline, not hopeless: {random:?}"
+    );
 
     let mut keep_lane = shipped();
     keep_lane.options = OptionEntries {
@@ -73,12 +79,18 @@ fn floors_of_the_two_way_stop() {
     };
     let keep_lane = shares(&keep_lane, n);
     eprintln!("KeepLane alone: {keep_lane:?}");
-    assert!(keep_lane.get("success").copied().unwrap_or(0.0) <= 0.05, "{keep_lane:?}");
+    assert!(
+        keep_lane.get("success").copied().unwrap_or(0.0) <= 0.05,
+        "{keep_lane:?}"
+    );
 
     let mut no_wait = shipped();
     *no_wait.options.slot_mut(OptionKind::Wait) = None;
     let no_wait = shares(&no_wait, n);
     eprintln!("without Wait: {no_wait:?}");
     assert!(no_wait["success"] <= 0.6, "{no_wait:?}");
-    assert!(no_wait["violation"] >= 0.3, "entering without a gap is a violation: {no_wait:?}");
+    assert!(
+        no_wait["violation"] >= 0.3,
+        "entering without a gap is a violation: {no_wait:?}"
+    );
 }

@@ -224,7 +224,9 @@ impl HighLevelEnv {
         scenario_json: Option<&str>,
         shield: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<HighLevelEnv> {
-        let overrides = scenario_json.map(|_| parse_scenario(scenario_json)).transpose()?;
+        let overrides = scenario_json
+            .map(|_| parse_scenario(scenario_json))
+            .transpose()?;
         let world = overrides.as_ref().map(|s| s.world).unwrap_or_default();
         let mut loaded = load_on(hierarchy, world)?;
         crate::hierarchy::apply_shield_arg(&mut loaded, shield)?;

@@ -318,14 +318,13 @@ pub(crate) fn view_of(world: &World, i: usize) -> DriverView {
     let facts = world.other_facts();
     let (v, f) = (&others[i], facts[i]);
     let entry = world.road().entry();
-    let intersection_free =
-        others.iter().zip(facts).enumerate().all(|(j, (w, g))| {
-            j == i
-                || !(g.in_intersection
-                    || (w.memory.go
-                        && g.front_s <= entry
-                        && (w.route == Route::Horizontal || sc.world.crossing_road_stops())))
-        });
+    let intersection_free = others.iter().zip(facts).enumerate().all(|(j, (w, g))| {
+        j == i
+            || !(g.in_intersection
+                || (w.memory.go
+                    && g.front_s <= entry
+                    && (w.route == Route::Horizontal || sc.world.crossing_road_stops())))
+    });
     let holds_priority = world.queue().head() == Some(v.id);
     let intersection_empty = intersection_free && !world.ap(Ap::InIntersection);
     let (never_stops, right_of_way, impatient_may_go) = match sc.world {

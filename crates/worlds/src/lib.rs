@@ -53,9 +53,9 @@ pub mod trace;
 pub mod world;
 
 pub use aps::{ap_names, ap_registry, ap_registry_for, Ap, AP_COUNT, AP_NAMES};
-pub use kind::WorldKind;
 pub use dynamics::{Action, ActionError, VehicleState};
 pub use geometry::{Lane, Road, Route};
+pub use kind::WorldKind;
 pub use observation::{Observation, OBSERVATION_LEN, OBSERVATION_NAMES};
 pub use sampling::{state_in_lane, Placement};
 pub use scenario::{DriverKind, Scenario, ScenarioError, MAX_OTHERS};

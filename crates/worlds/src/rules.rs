@@ -142,7 +142,9 @@ pub fn check_rules(scenario: &Scenario) -> Result<(), crate::scenario::ScenarioE
         if props[..i].iter().any(|q| q.name == p.name) {
             return Err(err(i, format!("rule name `{}` is used twice", p.name)));
         }
-        if let Err(e) = wisemove_verifier::Monitor::compile(&p.formula, ap_registry_for(scenario.world)) {
+        if let Err(e) =
+            wisemove_verifier::Monitor::compile(&p.formula, ap_registry_for(scenario.world))
+        {
             let message = match &e {
                 VerifierError::Parse(pe) => format!(
                     "rule `{}`: formula does not parse:\n{}",
@@ -159,7 +161,10 @@ pub fn check_rules(scenario: &Scenario) -> Result<(), crate::scenario::ScenarioE
 
 /// The compiled property set of the traffic rules for `scenario`.
 pub fn traffic_rules(scenario: &Scenario) -> Result<PropertySet, VerifierError> {
-    PropertySet::new(ap_registry_for(scenario.world), &traffic_rule_specs(scenario))
+    PropertySet::new(
+        ap_registry_for(scenario.world),
+        &traffic_rule_specs(scenario),
+    )
 }
 
 #[cfg(test)]

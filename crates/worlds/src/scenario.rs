@@ -605,8 +605,10 @@ impl Scenario {
     /// block's defaults and that world's traffic rules
     /// ([`crate::rules::TWO_WAY_STOP_RULES`]).
     pub fn for_world(world: WorldKind) -> Scenario {
-        let mut s = Scenario::default();
-        s.world = world;
+        let mut s = Scenario {
+            world,
+            ..Scenario::default()
+        };
         if world == WorldKind::TwoWayStop {
             s.gap = Some(GapParams::default());
             s.rules.properties = crate::rules::default_rule_properties(world);
@@ -974,7 +976,11 @@ mod tests {
         assert_eq!(s.world, WorldKind::TwoWayStop);
         assert_eq!(s.gap, Some(GapParams::default()));
         assert_eq!(s, Scenario::for_world(WorldKind::TwoWayStop));
-        assert!(s.rules.properties.iter().any(|r| r.name == "yield_to_major_road"));
+        assert!(s
+            .rules
+            .properties
+            .iter()
+            .any(|r| r.name == "yield_to_major_road"));
         let back = Scenario::from_json(&s.to_json()).unwrap();
         assert_eq!(back, s);
         let partial =
@@ -994,16 +1000,23 @@ mod tests {
         assert!(err.to_string().contains("two_way_stop"), "{err}");
         let err = Scenario::from_json(r#"{"world": "roundabout"}"#).unwrap_err();
         assert!(err.to_string().contains("`world`"), "{err}");
-        assert!(err.to_string().contains("simple_intersection, two_way_stop"), "{err}");
+        assert!(
+            err.to_string()
+                .contains("simple_intersection, two_way_stop"),
+            "{err}"
+        );
         let err = Scenario::from_json(r#"{"world": 3}"#).unwrap_err();
         assert!(err.to_string().contains("`world`"), "{err}");
         let err = Scenario::from_json(
             r#"{"world": "two_way_stop", "gap": {"impatient_time_margin": 0}}"#,
         )
         .unwrap_err();
-        assert!(err.to_string().contains("gap.impatient_time_margin"), "{err}");
-        let err = Scenario::from_json(r#"{"world": "two_way_stop", "gap": {"margin": 1}}"#)
-            .unwrap_err();
+        assert!(
+            err.to_string().contains("gap.impatient_time_margin"),
+            "{err}"
+        );
+        let err =
+            Scenario::from_json(r#"{"world": "two_way_stop", "gap": {"margin": 1}}"#).unwrap_err();
         assert!(err.to_string().contains("margin"), "{err}");
     }
 

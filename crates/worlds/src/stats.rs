@@ -165,8 +165,8 @@ impl InteractionSummary {
             fmt(self.min_distance, "m"),
         );
         if self.gaps_rejected > 0 || self.gaps_accepted > 0 {
-            let mean = (self.gaps_accepted > 0)
-                .then(|| self.accepted_gap_sum / self.gaps_accepted as f64);
+            let mean =
+                (self.gaps_accepted > 0).then(|| self.accepted_gap_sum / self.gaps_accepted as f64);
             text.push_str(&format!(
                 "; gaps: {} rejected, {} accepted with a vehicle coming (mean {}, smallest {})",
                 self.gaps_rejected,

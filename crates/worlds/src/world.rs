@@ -834,9 +834,8 @@ impl World {
         let ego_inside = aps.get(Ap::InIntersection.bit());
         if ego_in_region && aps.get(Ap::StoppedNow.bit()) {
             let ahead = self.queue.position(crate::priority::EGO_ID).unwrap_or(0) > 0;
-            st.waited |= ahead
-                || !aps.get(Ap::IntersectionIsClear.bit())
-                || !aps.get(Ap::GapIsSafe.bit());
+            st.waited |=
+                ahead || !aps.get(Ap::IntersectionIsClear.bit()) || !aps.get(Ap::GapIsSafe.bit());
         }
         if !sc.world.crossing_road_stops() {
             let waiting = ego_in_region && aps.get(Ap::StoppedNow.bit()) && !ego_inside;
@@ -924,8 +923,7 @@ impl World {
                 body,
                 front_s,
                 rear_s,
-                in_stop_region: (v.route == Route::Horizontal
-                    || sc.world.crossing_road_stops())
+                in_stop_region: (v.route == Route::Horizontal || sc.world.crossing_road_stops())
                     && road.s_in_stop_region(front_s)
                     && d.abs() <= road.lane_width,
                 in_intersection: front_s > road.entry() && rear_s < road.exit(),

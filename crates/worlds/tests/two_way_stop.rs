@@ -60,18 +60,16 @@ fn the_major_road_drives_through_without_stopping() {
         }
     }
     assert!(passed, "the major-road vehicle crossed the intersection");
-    assert!(slowest > 7.0, "it never braked for a stop: slowest {slowest}");
+    assert!(
+        slowest > 7.0,
+        "it never braked for a stop: slowest {slowest}"
+    );
     assert!(w.queue().is_empty());
 
     let mut si = Scenario::default();
     si.traffic.arrival_rate = 0.0;
-    let mut w = World::with_state(
-        si,
-        ego_at(-46.0, 0.0),
-        &[major(Lane::Left, -30.0, 8.0)],
-        3,
-    )
-    .unwrap();
+    let mut w =
+        World::with_state(si, ego_at(-46.0, 0.0), &[major(Lane::Left, -30.0, 8.0)], 3).unwrap();
     let mut stopped = false;
     for _ in 0..80 {
         w.step(BRAKE).unwrap();
