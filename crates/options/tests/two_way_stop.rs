@@ -94,3 +94,16 @@ fn floors_of_the_two_way_stop() {
         "entering without a gap is a violation: {no_wait:?}"
     );
 }
+
+#[test]
+fn the_shipped_learned_hierarchy_loads_and_crosses() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../configs/two_way_stop/learned.json");
+    let mut config = HierarchyConfig::load(&path).unwrap();
+    // the high level's own choices (MCTS is the planning crate's)
+    config.planner = wisemove_options::PlannerConfig::None;
+    let got = shares(&config, 100);
+    eprintln!("learned, no MCTS: {got:?}");
+    // 93.0 % on these seeds when it was shipped (docs/results.md)
+    assert!(got["success"] >= 0.9, "{got:?}");
+}
