@@ -19,7 +19,11 @@ from conftest import ROOT, cli_binary
 
 @pytest.mark.parametrize(
     "env_id",
-    ["WiseMove/TwoWayStop-v0", "WiseMove/Wait-v0", "WiseMove/Stop-v0", "WiseMove/HighLevel-v0"],
+    [
+        "WiseMove/TwoWayStop-v0",
+        *(f"WiseMove/{name}-v0" for name in wisemove.OPTION_NAMES),
+        "WiseMove/HighLevel-v0",
+    ],
 )
 def test_check_env_passes_on_the_two_way_stop(env_id: str) -> None:
     env = gym.make(env_id, world="two_way_stop")
