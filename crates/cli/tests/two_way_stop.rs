@@ -71,26 +71,21 @@ fn another_worlds_field_an_unknown_world_or_ap_is_refused() {
         std::fs::write(&p, text).unwrap();
         p
     };
-    let unknown = write("unknown.json", r#"{"world": "roundabout"}"#);
-    fails(
-        &wisemove(&[
+    let episode = |scenario: &std::path::Path| {
+        wisemove(&[
             "episode",
             "--driver",
             "programmed",
             "--scenario",
-            s(&unknown),
-        ]),
+            s(scenario),
+        ])
+    };
+    fails(
+        &episode(&write("unknown.json", r#"{"world": "roundabout"}"#)),
         "`world`",
     );
-    let foreign = write("foreign.json", r#"{"gap": {"time_margin": 2}}"#);
     fails(
-        &wisemove(&[
-            "episode",
-            "--driver",
-            "programmed",
-            "--scenario",
-            s(&foreign),
-        ]),
+        &episode(&write("foreign.json", r#"{"gap": {"time_margin": 2}}"#)),
         "`gap`: belongs to the two_way_stop world",
     );
     // the two-way stop's specification on the all-way stop names an AP it lacks

@@ -157,16 +157,7 @@ pub fn training_curve(episodes: &[EpisodeRecord], width: u32, height: u32) -> Fr
     for t in ticks(0.0, max_step, TICKS) {
         let x = px(t);
         f.draw_line((x, y0), (x, y1), 1.0, GRID);
-        let text = label(t);
-        let tw = text_width(&text, SCALE) as f64;
-        draw_text(
-            &mut f,
-            (x - tw / 2.0).max(0.0) as u32,
-            (y1 + 6.0) as u32,
-            &text,
-            SCALE,
-            AXIS,
-        );
+        centred_text(&mut f, x, y1 + 6.0, &label(t), SCALE, AXIS);
     }
     if lo < 0.0 && hi > 0.0 {
         let y = py(0.0);
@@ -664,13 +655,11 @@ pub fn ablation_chart(ablation: &Ablation) -> Frame {
         f.draw_line((mid - 5.0, hi), (mid + 5.0, hi), 2.0, AXIS);
     };
     let value_text = |f: &mut Frame, mid: f64, y: f64, v: f64, scale: u32| {
-        let text = format!("{v:.1}");
-        let tw = text_width(&text, scale) as f64;
-        draw_text(
+        centred_text(
             f,
-            (mid - tw / 2.0).max(0.0) as u32,
-            (y - 7.0 * scale as f64 - 4.0).max(0.0) as u32,
-            &text,
+            mid,
+            y - 7.0 * scale as f64 - 4.0,
+            &format!("{v:.1}"),
             scale,
             AXIS,
         );
@@ -729,11 +718,10 @@ pub fn ablation_chart(ablation: &Ablation) -> Frame {
             } else {
                 1
             };
-            let tw = text_width(line, scale) as f64;
-            draw_text(
+            centred_text(
                 &mut f,
-                (centre - tw / 2.0).max(0.0) as u32,
-                (y + (glyph_h - 7.0 * scale as f64) / 2.0) as u32,
+                centre,
+                y + (glyph_h - 7.0 * scale as f64) / 2.0,
                 line,
                 scale,
                 AXIS,
@@ -885,16 +873,7 @@ pub fn table2_chart(table: &Table2) -> Frame {
             let p = py(paper[kind_index].0);
             f.draw_line((left - 3.0, p), (left + bar + 3.0, p), 3.0, PAPER_COLOUR);
         }
-        let upper = name.to_uppercase();
-        let tw = text_width(&upper, SCALE) as f64;
-        draw_text(
-            &mut f,
-            (centre - tw / 2.0).max(0.0) as u32,
-            (y1 + 10.0) as u32,
-            &upper,
-            SCALE,
-            AXIS,
-        );
+        centred_text(&mut f, centre, y1 + 10.0, &name.to_uppercase(), SCALE, AXIS);
     }
     let title = format!(
         "TABLE 2: % SUCCESS, MEAN (STD) OVER {} TRIALS, {} STEPS",

@@ -97,8 +97,8 @@ fn floors_of_the_two_way_stop() {
 
 #[test]
 fn the_shipped_learned_hierarchy_loads_and_crosses() {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../configs/two_way_stop/learned.json");
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../configs/two_way_stop/learned.json");
     let mut config = HierarchyConfig::load(&path).unwrap();
     // the high level's own choices (MCTS is the planning crate's)
     config.planner = wisemove_options::PlannerConfig::None;
