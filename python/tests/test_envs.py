@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import warnings
 
 import gymnasium as gym
@@ -77,9 +78,11 @@ def test_scenario_file_and_dict(tmp_path) -> None:
     f = tmp_path / "sc.json"
     f.write_text('{"max_steps": 7}')
     env = wisemove.IntersectionEnv(scenario=f)
-    assert '"max_steps": 7' in env._core.scenario_json
+    assert env.world.scenario["max_steps"] == 7
     env = wisemove.IntersectionEnv(scenario={"max_steps": 9}, dt=0.05)
-    assert '"max_steps": 9' in env._core.scenario_json and '"dt": 0.05' in env._core.scenario_json
+    scenario = env.world.scenario
+    assert scenario["max_steps"] == 9 and scenario["dt"] == 0.05
+    assert scenario == json.loads(wisemove.scenario_json(json.dumps({"max_steps": 9, "dt": 0.05})))
 
 
 def test_rgb_array_frames() -> None:
@@ -95,7 +98,7 @@ def test_rgb_array_frames() -> None:
 def test_option_env_additional_ltl_switch() -> None:
     on = gym.make("WiseMove/Follow-v0")
     off = gym.make("WiseMove/Follow-v0", additional_ltl=False)
-    assert on.unwrapped._core.additional_ltl and not off.unwrapped._core.additional_ltl
+    assert on.unwrapped.world.additional_ltl and not off.unwrapped.world.additional_ltl
     env = gym.make("WiseMove/Stop-v0")
     obs, _ = env.reset(seed=4)
     done = False
@@ -154,7 +157,7 @@ def test_high_level_masked_action_terminates_or_raises() -> None:
     assert masked, "Wait is not available at the start"
     _, r, terminated, truncated, info = env.step(masked[0])
     assert terminated and not truncated and info["masked_action"]
-    assert info["outcome"] == "violation" and r == env._core.violation_reward
+    assert info["outcome"] == "violation" and r == env.world.violation_reward
     strict = wisemove.HighLevelEnv(masked_action="raise")
     strict.reset(seed=5)
     with pytest.raises(ValueError, match="masked"):

@@ -53,6 +53,19 @@ def test_unknown_option_and_bad_params() -> None:
         wisemove.OptionEnv("Stop", params={"nope": 1})
 
 
+def test_dicts_handed_to_rust_are_checked_where_they_go_wrong(tmp_path) -> None:
+    # the bridge takes dicts: a value JSON has no form for names its place
+    with pytest.raises(ValueError, match=r"scenario\.traffic\.max_others: inf is not a finite number"):
+        wisemove.IntersectionEnv(traffic={"max_others": float("inf")})
+    with pytest.raises(ValueError, match=r"params\.timeouts\.stop: NaN is not a finite number"):
+        wisemove.OptionEnv("Stop", params={"timeouts": {"stop": float("nan")}})
+    with pytest.raises(ValueError, match=r"config\.gamma: NaN"):
+        wisemove.train_low("Stop", tmp_path / "x", steps=10, config={"gamma": float("nan")})
+    assert not (tmp_path / "x").exists()
+    with pytest.raises(ValueError, match="scenario: expected a dict"):
+        wisemove._wisemove.World('{"dt": 0.1}')
+
+
 def test_malformed_formula_shows_caret_and_span() -> None:
     src = "G(in_stop_region => (in_stop_region U ))"
     with pytest.raises(ValueError) as e:

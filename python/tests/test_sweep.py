@@ -332,11 +332,11 @@ def test_without_ray_the_sweep_says_how_to_install_it(tmp_path: Path, capsys, mo
 def test_former_ddpg_setting_names_read_with_a_deprecation_warning():
     # Stable-Baselines3's names are the settings' names; the former ones still read
     with pytest.deprecated_call(match="`warmup_steps` is deprecated, read as `learning_starts`"):
-        config = json.loads(_wisemove.ddpg_config_json('{"warmup_steps": 5}', "Stop"))
+        config = _wisemove.ddpg_config({"warmup_steps": 5}, "Stop")
     assert config["learning_starts"] == 5
     assert "warmup_steps" not in config
     with pytest.raises(ValueError, match="duplicate field"):
-        _wisemove.ddpg_config_json('{"warmup_steps": 5, "learning_starts": 6}')
+        _wisemove.ddpg_config({"warmup_steps": 5, "learning_starts": 6})
 
 
 def test_a_profile_is_checked_and_recorded_and_a_folder_from_before_it_reads_shaped(tmp_path: Path) -> None:
@@ -363,14 +363,14 @@ def test_a_profile_is_checked_and_recorded_and_a_folder_from_before_it_reads_sha
 
 def test_the_table_text_and_document_are_the_rust_ones() -> None:
     # the native module makes the document and prints it as `reproduce table2` does
-    doc = json.loads(_wisemove.table2_document(
+    doc = _wisemove.table2_document(
         [("Stop", [50.0, 100.0], [10.0, 0.0])], [("Stop", [0.0, 20.0], [0.0, 0.0])],
         300, 5, 2, 3, 7, "verdict", 1.25,
-    ))
+    )
     assert list(doc) == ["table", "with", "without", "steps", "episodes", "trials", "seed",
                          "evaluation_seed", "profile", "wall_seconds"]
     assert doc["with"]["Stop"]["mean"] == 75.0 and doc["with"]["Stop"]["additional_ltl_violation"] == 5.0
-    text = _wisemove.table2_text(json.dumps(doc), 4, 0).splitlines()
+    text = _wisemove.table2_text(doc, 4, 0).splitlines()
     assert text[0].startswith("Table 2 (verdict profile): % success") and "(seeds 7 to 11)" in text[0]
     assert text[1].split() == ["Add'l", "LTL", "Stop"]
     assert text[2].split() == ["Without", "10.0", "(10.0)"]
@@ -381,6 +381,8 @@ def test_the_table_text_and_document_are_the_rust_ones() -> None:
     with pytest.raises(ValueError, match="Stp"):
         _wisemove.table2_document([("Stp", [1.0], [0.0])], [], 1, 1, 1, 0, 0, "verdict", 0.0)
     with pytest.raises(ValueError, match="a Table 2 document"):
+        _wisemove.table2_text({}, 0, 0)
+    with pytest.raises(ValueError, match="expected a dict"):
         _wisemove.table2_text("{}", 0, 0)
 
 

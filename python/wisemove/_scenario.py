@@ -1,6 +1,7 @@
-"""Scenario overrides: a file, a dict or keyword arguments, merged into one JSON text
-that the Rust side parses and checks exactly as a scenario file (unknown fields and
-out-of-range values raise ``ValueError`` naming the field)."""
+"""Scenario overrides: a file, a dict or keyword arguments, merged into one dict that
+the Rust side parses and checks exactly as a scenario file (unknown fields and
+out-of-range values raise ``ValueError`` naming the field; a NaN or a value JSON has
+no form for raises ``ValueError`` too)."""
 
 from __future__ import annotations
 
@@ -22,14 +23,15 @@ def _merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
 def scenario_overrides(
     scenario: str | os.PathLike[str] | Mapping[str, Any] | None = None,
     overrides: Mapping[str, Any] | None = None,
-) -> str | None:
-    """The JSON text of ``scenario`` (a path to a scenario file, or a dict of the
-    same fields) with ``overrides`` (top-level fields such as ``dt=0.1`` or
-    ``traffic={"max_others": 2}``) merged in; ``None`` when both are empty."""
+) -> dict[str, Any] | None:
+    """The fields of ``scenario`` (a path to a scenario file, or a dict of the same
+    fields) with ``overrides`` (top-level fields such as ``dt=0.1`` or
+    ``traffic={"max_others": 2}``) merged in, as a new dict; ``None`` when both are
+    empty."""
     base: dict[str, Any] = {}
     if scenario is not None:
         if isinstance(scenario, Mapping):
-            base = dict(scenario)
+            base = _merge({}, scenario)
         else:
             try:
                 with open(os.fspath(scenario), encoding="utf-8") as f:
@@ -45,9 +47,4 @@ def scenario_overrides(
             base = loaded
     if overrides:
         base = _merge(base, overrides)
-    if not base:
-        return None
-    try:
-        return json.dumps(base, allow_nan=False)
-    except (TypeError, ValueError) as e:
-        raise ValueError(f"scenario overrides are not plain JSON values: {e}") from e
+    return base or None

@@ -74,7 +74,9 @@ class Run:
     trial: int
     seed: int
     dir: str
-    config_json: str
+    #: The run's whole ``DdpgConfig`` (its option's defaults under the point's
+    #: overrides), as ``_wisemove.ddpg_config`` checked it.
+    config: dict[str, Any] = field(hash=False)
     #: Its place, e.g. ``point-1/with/Stop/trial-3`` (``with/Stop/trial-3`` without
     #: a grid).
     name: str
@@ -144,7 +146,7 @@ class Sweep:
                 out, f"point-{g}", TABLE2_DIR
             )
             option_configs = {
-                option: _wisemove.ddpg_config_json(json.dumps(self.overrides[g]), option)
+                option: _wisemove.ddpg_config(self.overrides[g], option)
                 for option in self.options
             }
             for ltl in (False, True):
@@ -168,7 +170,7 @@ class Sweep:
                                 trial=t,
                                 seed=seed,
                                 dir=os.path.join(base, row, option, f"trial-{t}"),
-                                config_json=option_configs[option],
+                                config=option_configs[option],
                             )
                         )
         return runs
@@ -241,7 +243,7 @@ def _write_path(overrides: dict[str, Any], dotted: str, value: Any) -> None:
 
 def _ddpg(config: dict[str, Any], source: str, where: str) -> dict[str, Any]:
     try:
-        return json.loads(_wisemove.ddpg_config_json(json.dumps(config)))
+        return _wisemove.ddpg_config(config)
     except ValueError as e:
         raise SweepError(f"{source}: {where}: {e}") from None
 

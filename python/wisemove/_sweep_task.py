@@ -21,7 +21,7 @@ def run_trial(
     seed: int,
     episodes: int,
     eval_seed: int,
-    config_json: str,
+    config: dict[str, Any],
     checkpoint_every: int,
     profile: str = "verdict",
 ) -> dict[str, Any]:
@@ -51,7 +51,7 @@ def run_trial(
         seed,
         episodes,
         eval_seed,
-        config_json,
+        config,
         checkpoint_every,
         profile,
     )

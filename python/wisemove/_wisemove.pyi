@@ -1,4 +1,7 @@
-"""Type stubs of the Rust extension module (crates/python)."""
+"""Type stubs of the Rust extension module (crates/python).
+
+python/tests/test_stubs.py checks them against the built module: the same public
+names, and every function's and method's parameters (names, order, defaults)."""
 
 import os
 from typing import Any, Iterable, Literal, Mapping
@@ -8,6 +11,8 @@ import numpy.typing as npt
 
 Verdict = Literal["true", "false", "undecided"]
 State = int | Mapping[str, bool] | Iterable[str]
+#: A JSON object as a dict (scenario overrides, configurations, reports).
+JsonObject = dict[str, Any]
 StepResult = tuple[npt.NDArray[np.float32], float, bool, bool, dict[str, Any]]
 
 OBSERVATION_NAMES: list[str]
@@ -27,7 +32,8 @@ def next_seed(seed: int) -> int:
     """The seed of the episode after one of seed `seed` (SplitMix64)."""
 
 def scenario_json(json: str | None = None) -> str:
-    """The complete scenario for the overrides `json`; `ValueError` on a bad field."""
+    """The complete scenario (JSON text) for the overrides `json` (JSON text, as a
+    scenario file); `ValueError` on a bad field."""
 
 def episode_trace(driver: str, seed: int, scenario: str | None = None) -> str:
     """The JSON Lines trace of `wisemove episode --driver D --seed S --trace`."""
@@ -41,14 +47,14 @@ def train_low(
     steps: int | None = None,
     seed: int = 0,
     additional_ltl: bool = True,
-    scenario_json: str | None = None,
-    config_json: str | None = None,
+    scenario: JsonObject | None = None,
+    config: JsonObject | None = None,
     resume: str | None = None,
     checkpoint_every: int = 10_000,
     validations: int | None = None,
     validation_episodes: int = 200,
     validate_in_hierarchy: bool = False,
-    params_json: str | None = None,
+    params: JsonObject | None = None,
     spec: Spec | str | None = None,
     profile: str = "shaped",
 ) -> dict[str, Any]:
@@ -59,7 +65,7 @@ def train_high(
     out: str | None = None,
     steps: int | None = None,
     seed: int = 0,
-    config_json: str | None = None,
+    config: JsonObject | None = None,
     resume: str | None = None,
     checkpoint_every: int = 2_000,
 ) -> dict[str, Any]:
@@ -68,7 +74,9 @@ def train_high(
 # sweeps (crates/python/src/sweep.rs): the pieces of `wisemove reproduce table2`
 def stage_seed(seed: int, parts: list[int]) -> int: ...
 def table2_trial_seed(seed: int, option: str, additional_ltl: bool, trial: int) -> int: ...
-def ddpg_config_json(config_json: str | None = None, option: str | None = None) -> str: ...
+def ddpg_config(config: JsonObject | None = None, option: str | None = None) -> JsonObject:
+    """The whole `DdpgConfig` (a dict): `config`'s fields over `option`'s defaults."""
+
 def table2_trial(
     dir: str,
     option: str,
@@ -77,19 +85,26 @@ def table2_trial(
     seed: int,
     episodes: int,
     eval_seed: int,
-    config_json: str | None = None,
+    config: JsonObject | None = None,
     checkpoint_every: int = 10_000,
-    profile: str = "shaped",
+    profile: str = "verdict",
 ) -> float: ...
-def table2_cell(values: list[float], violations: list[float] | None = None) -> dict[str, Any]: ...
-def paper_table2() -> dict[str, dict[str, tuple[float, float]]]: ...
-def table2_png(
-    path: str,
-    with_ltl: list[tuple[str, list[float]]],
-    without_ltl: list[tuple[str, list[float]]],
-    trials: int,
+def table2_document(
+    with_ltl: list[tuple[str, list[float], list[float]]],
+    without_ltl: list[tuple[str, list[float], list[float]]],
     steps: int,
-) -> None: ...
+    episodes: int,
+    trials: int,
+    seed: int,
+    evaluation_seed: int,
+    profile: str,
+    wall_seconds: float,
+) -> JsonObject:
+    """The document of `wisemove reproduce table2` (`table2.json`) as a dict."""
+
+def table2_text(doc: JsonObject, trained: int, cached: int) -> str: ...
+def table2_grid_text(points: list[tuple[str, JsonObject]], trained: int, cached: int) -> str: ...
+def table2_png(path: str, doc: JsonObject) -> None: ...
 def write_json_atomic(path: str, text: str) -> None:
     """Writes the JSON document `text` to `path` as it is, atomically (the workspace's
     one writer); `ValueError` if it is not JSON, `OSError` if the write fails."""
@@ -97,7 +112,7 @@ def write_json_atomic(path: str, text: str) -> None:
 class World:
     """The world with continuous ego control (`[acc, psi_dot]`, physical units)."""
 
-    def __init__(self, scenario_json: str | None = None) -> None: ...
+    def __init__(self, scenario: JsonObject | None = None) -> None: ...
     def reset(self, seed: int) -> npt.NDArray[np.float32]: ...
     def step(self, action: npt.ArrayLike) -> StepResult: ...
     def info(self) -> dict[str, Any]: ...
@@ -116,14 +131,14 @@ class World:
     @property
     def is_over(self) -> bool: ...
     @property
-    def scenario_json(self) -> str: ...
+    def scenario(self) -> JsonObject: ...
     @property
     def rule_names(self) -> list[str]: ...
 
 class VecWorld:
     """N worlds stepped in Rust with the GIL released; next-step autoreset."""
 
-    def __init__(self, num_envs: int, scenario_json: str | None = None) -> None: ...
+    def __init__(self, num_envs: int, scenario: JsonObject | None = None) -> None: ...
     @property
     def num_envs(self) -> int: ...
     @property
@@ -148,9 +163,9 @@ class OptionEnv:
     def __init__(
         self,
         option: str,
-        scenario_json: str | None = None,
+        scenario: JsonObject | None = None,
         additional_ltl: bool = True,
-        params_json: str | None = None,
+        params: JsonObject | None = None,
         spec: Spec | str | None = None,
         profile: str = "shaped",
     ) -> None: ...
@@ -171,7 +186,7 @@ class HighLevelEnv:
     def __init__(
         self,
         hierarchy: str | None = None,
-        scenario_json: str | None = None,
+        scenario: JsonObject | None = None,
         shield: bool | dict[str, Any] | None = None,
     ) -> None: ...
     def reset(self, seed: int) -> npt.NDArray[np.float32]: ...
@@ -192,7 +207,8 @@ class Spec:
     @property
     def path(self) -> str | None: ...
     def formulas(self) -> list[tuple[str, str]]: ...
-    def json(self) -> str: ...
+    def json(self) -> str:
+        """The specification as JSON text (what a hierarchy file's `spec` holds)."""
 
 class Monitor:
     """An exact incremental LTL3 monitor of one formula over named APs."""
@@ -231,7 +247,7 @@ class Hierarchy:
         mcts_exploration: float | None = None,
         trace: bool = False,
     ) -> dict[str, Any]: ...
-    def evaluate_json(
+    def evaluate(
         self,
         episodes: int = 1000,
         seed: int = 0,
@@ -241,18 +257,18 @@ class Hierarchy:
         mcts_exploration: float | None = None,
         records: bool = False,
         episodes_out: str | None = None,
-    ) -> str: ...
-    def evaluate_option_json(
+    ) -> JsonObject: ...
+    def evaluate_option(
         self, option: str, episodes: int = 1000, seed: int = 0, jobs: int = 1
-    ) -> str: ...
+    ) -> JsonObject: ...
     @property
     def options(self) -> list[str]: ...
     @property
     def path(self) -> str | None: ...
     @property
-    def config_json(self) -> str: ...
+    def config(self) -> JsonObject: ...
     @property
-    def scenario_json(self) -> str: ...
+    def scenario(self) -> JsonObject: ...
 
 def compare(
     hierarchies: list[str],

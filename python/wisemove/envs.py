@@ -124,6 +124,14 @@ class IntersectionEnv(gym.Env[np.ndarray, np.ndarray]):
         """The ego's state ``(x, y, theta, v, psi)``; ``(x, y)`` is the rear axle."""
         return self._core.ego
 
+    @property
+    def world(self) -> _wisemove.World:
+        """The native world this environment steps (read-only): its ``scenario``
+        (every field, a dict), ``seed``, ``step_count``, ``is_over``,
+        ``rule_names``, ``observation()`` and ``info()``. Stepping or resetting it
+        directly bypasses this environment's seed bookkeeping."""
+        return self._core
+
 
 class OptionEnv(gym.Env[np.ndarray, np.ndarray]):
     """One option's environment, as ``wisemove train low`` trains it: the option's
@@ -158,15 +166,12 @@ class OptionEnv(gym.Env[np.ndarray, np.ndarray]):
         profile: str = "shaped",
         **overrides: Any,
     ) -> None:
-        import json
-        import os
-
         self.render_mode = _check_render_mode(render_mode)
         self._core = _wisemove.OptionEnv(
             option,
             scenario_overrides(scenario, overrides),
             bool(additional_ltl),
-            None if params is None else json.dumps(dict(params)),
+            None if params is None else dict(params),
             os.fspath(spec) if isinstance(spec, (str, os.PathLike)) else spec,
             profile,
         )
@@ -199,6 +204,12 @@ class OptionEnv(gym.Env[np.ndarray, np.ndarray]):
             gym.logger.warn("render() called without render_mode='rgb_array'")
             return None
         return self._core.render(self._ppm)
+
+    @property
+    def world(self) -> _wisemove.OptionEnv:
+        """The native option environment this environment steps (read-only): its
+        ``option``, ``additional_ltl``, ``seed`` and ``info()``."""
+        return self._core
 
 
 class HighLevelEnv(gym.Env[np.ndarray, np.int64]):
@@ -295,6 +306,15 @@ class HighLevelEnv(gym.Env[np.ndarray, np.int64]):
     def action_masks(self) -> np.ndarray:
         """The available options of the current state (bool, 5)."""
         return self._core.action_mask().astype(bool)
+
+    @property
+    def world(self) -> _wisemove.HighLevelEnv:
+        """The native high-level environment this environment steps (read-only):
+        the world with the hierarchy that runs the options on it, as
+        :meth:`wisemove.Hierarchy.act` reads the current state from it; its
+        ``seed``, ``violation_reward``, ``observation()``, ``action_mask()`` and
+        ``info()``."""
+        return self._core
 
     def render(self) -> np.ndarray | None:  # type: ignore[override]
         """An RGB frame (height × width × 3, uint8) with ``render_mode="rgb_array"``."""

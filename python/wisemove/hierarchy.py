@@ -3,7 +3,6 @@ MCTS), and train low-level and high-level policies (``wisemove train low/high``)
 
 from __future__ import annotations
 
-import json
 import os
 from typing import Any, Mapping
 
@@ -52,7 +51,7 @@ class Hierarchy:
     @property
     def config(self) -> dict[str, Any]:
         """The parsed file (paths resolved)."""
-        return json.loads(self._core.config_json)
+        return self._core.config
 
     def make_env(self, **kwargs: Any) -> HighLevelEnv:
         """The high-level environment over this hierarchy's options."""
@@ -69,8 +68,8 @@ class Hierarchy:
     ) -> int:
         """The option index this hierarchy's high-level policy (or MCTS with
         ``mcts_iterations``) chooses on ``env``'s current state."""
-        core = getattr(env, "unwrapped", env)._core
-        name = self._core.act(core, mcts_iterations, mcts_depth, mcts_exploration)
+        world = getattr(env, "unwrapped", env).world
+        name = self._core.act(world, mcts_iterations, mcts_depth, mcts_exploration)
         return list(_wisemove.OPTION_NAMES).index(name)
 
     def episode(
@@ -109,17 +108,15 @@ class Hierarchy:
         and ``collision``, ``steps``, ``options``, with MCTS ``simulations``), the
         lines ``--episodes-out`` writes; ``episodes_out`` writes those lines to that
         file (its folder must exist)."""
-        return json.loads(
-            self._core.evaluate_json(
-                episodes,
-                seed,
-                jobs,
-                mcts_iterations,
-                mcts_depth,
-                mcts_exploration,
-                records,
-                None if episodes_out is None else os.fspath(episodes_out),
-            )
+        return self._core.evaluate(
+            episodes,
+            seed,
+            jobs,
+            mcts_iterations,
+            mcts_depth,
+            mcts_exploration,
+            records,
+            None if episodes_out is None else os.fspath(episodes_out),
         )
 
     def evaluate_option(
@@ -127,7 +124,7 @@ class Hierarchy:
     ) -> dict[str, Any]:
         """The option in its own environment with this hierarchy's policy for it;
         the report of ``wisemove evaluate --option NAME --hierarchy FILE --json``."""
-        return json.loads(self._core.evaluate_option_json(option, episodes, seed, jobs))
+        return self._core.evaluate_option(option, episodes, seed, jobs)
 
     def __repr__(self) -> str:
         return f"Hierarchy({self.path!r})"
@@ -174,13 +171,13 @@ def train_low(
             seed,
             additional_ltl,
             scenario_overrides(scenario),
-            None if config is None else json.dumps(dict(config)),
+            None if config is None else dict(config),
             None if resume is None else os.fspath(resume),
             checkpoint_every,
             validations,
             validation_episodes,
             validate_in_hierarchy,
-            None if params is None else json.dumps(dict(params)),
+            None if params is None else dict(params),
             os.fspath(spec) if isinstance(spec, (str, os.PathLike)) else spec,
             profile,
         )
@@ -205,7 +202,7 @@ def train_high(
             None if out is None else os.fspath(out),
             steps,
             seed,
-            None if config is None else json.dumps(dict(config)),
+            None if config is None else dict(config),
             None if resume is None else os.fspath(resume),
             checkpoint_every,
         )

@@ -109,18 +109,16 @@ def point_documents(sweep: Sweep, runs: list[Run], success: dict[str, float], wa
     """Per grid point (one without a grid), the document of ``wisemove reproduce
     table2`` of its runs, made by the Rust code the command runs."""
     return [
-        json.loads(
-            _wisemove.table2_document(
-                _row(sweep, runs, success, g, True),
-                _row(sweep, runs, success, g, False),
-                sweep.steps,
-                sweep.episodes,
-                sweep.trials,
-                sweep.seed,
-                sweep.eval_seed,
-                sweep.profile,
-                wall,
-            )
+        _wisemove.table2_document(
+            _row(sweep, runs, success, g, True),
+            _row(sweep, runs, success, g, False),
+            sweep.steps,
+            sweep.episodes,
+            sweep.trials,
+            sweep.seed,
+            sweep.eval_seed,
+            sweep.profile,
+            wall,
         )
         for g in range(len(sweep.configs))
     ]
@@ -154,10 +152,10 @@ def format_table(sweep: Sweep, points: list[dict[str, Any]], trained: int, cache
     a row per grid point and setting when there is a grid), the paper's numbers
     beside it."""
     if not sweep.grid:
-        return _wisemove.table2_text(json.dumps(points[0]), trained, cached)
+        return _wisemove.table2_text(points[0], trained, cached)
     labels = [" ".join(f"{k}={json.dumps(v)}" for k, v in p.items()) for p in sweep.points]
     return _wisemove.table2_grid_text(
-        [(label, json.dumps(p)) for label, p in zip(labels, points)], trained, cached
+        list(zip(labels, points)), trained, cached
     )
 
 
@@ -299,7 +297,7 @@ def run_sweep(
                     r.seed,
                     sweep.episodes,
                     sweep.eval_seed,
-                    r.config_json,
+                    r.config,
                     checkpoint_every,
                     sweep.profile,
                 ): r
@@ -339,7 +337,7 @@ def run_sweep(
     charts = []
     for g, point in enumerate(points):
         path = os.path.join(out, CHART_FILE) if not sweep.grid else os.path.join(out, f"point-{g}", CHART_FILE)
-        _wisemove.table2_png(path, json.dumps(point))
+        _wisemove.table2_png(path, point)
         charts.append(path)
     text = format_table(sweep, points, len(runs) - cached, cached)
     print(f"wrote {os.path.join(out, TABLE_FILE)} and {', '.join(charts)}", file=sys.stderr)

@@ -54,9 +54,9 @@ class IntersectionVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.render_mode = render_mode
-        json_text = scenario_overrides(scenario, overrides)
-        self._core = _wisemove.VecWorld(int(num_envs), json_text)
-        probe = _wisemove.World(json_text)
+        fields = scenario_overrides(scenario, overrides)
+        self._core = _wisemove.VecWorld(int(num_envs), fields)
+        probe = _wisemove.World(fields)
         self.num_envs = int(num_envs)
         self._ppm = float(pixels_per_metre)
         self.single_observation_space = spaces.Box(

@@ -206,3 +206,88 @@ impl InfoNames {
         Ok(d)
     }
 }
+
+/// The JSON value of `obj`, a Python value made of plain JSON values (dicts with
+/// string keys, lists and tuples, strings, ints, finite floats, booleans, `None`),
+/// converted by `pythonize`. `what` names the argument in errors: a NaN or infinite
+/// float raises `ValueError` naming where it is (`params.timeouts.stop`), as does a
+/// value JSON has no form for (a set, a non-string key, an object).
+pub fn json_value(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<serde_json::Value> {
+    check_finite(obj, what)?;
+    pythonize::depythonize::<serde_json::Value>(obj)
+        .map_err(|e| value_error(format!("{what}: not plain JSON values: {e}")))
+}
+
+/// The JSON object `obj` (a dict) as [`json_value`] converts it; anything else
+/// raises `ValueError` naming `what`.
+pub fn json_object(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<serde_json::Value> {
+    if !obj.is_instance_of::<PyDict>() {
+        return Err(value_error(format!(
+            "{what}: expected a dict of named fields, got {}",
+            obj.get_type()
+        )));
+    }
+    json_value(obj, what)
+}
+
+/// Refuses a NaN or infinite float anywhere in `obj` (JSON has no form for them,
+/// and `pythonize` would turn them into `null`), naming its place under `path`.
+fn check_finite(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<()> {
+    if let Ok(f) = obj.cast::<pyo3::types::PyFloat>() {
+        let v = f.value();
+        if !v.is_finite() {
+            return Err(value_error(format!("{path}: {v} is not a finite number")));
+        }
+    } else if let Ok(d) = obj.cast::<PyDict>() {
+        for (k, v) in d.iter() {
+            check_finite(&v, &format!("{path}.{k}"))?;
+        }
+    } else if obj.is_instance_of::<pyo3::types::PyList>() || obj.is_instance_of::<PyTuple>() {
+        for (i, v) in obj.try_iter()?.enumerate() {
+            check_finite(&v?, &format!("{path}[{i}]"))?;
+        }
+    }
+    Ok(())
+}
+
+/// `value` (a report, a configuration, a document) as `pythonize` made it, made
+/// into what `json.loads` gives for its JSON text: tuples (`pythonize`'s form of
+/// Rust tuples and arrays) become lists, integer dict keys strings, and NaN or
+/// infinite floats `None` (JSON's `null`), all the way down. The field order is
+/// `value`'s own, as in the text the command line writes.
+pub fn json_like<'py>(
+    value: Result<Bound<'py, PyAny>, pythonize::PythonizeError>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let value = value.map_err(runtime_error)?;
+    plain(&value)
+}
+
+fn plain<'py>(v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    let py = v.py();
+    if let Ok(d) = v.cast::<PyDict>() {
+        let out = PyDict::new(py);
+        for (k, x) in d.iter() {
+            let k = if k.is_instance_of::<pyo3::types::PyInt>() {
+                k.str()?.into_any()
+            } else {
+                k
+            };
+            out.set_item(k, plain(&x)?)?;
+        }
+        Ok(out.into_any())
+    } else if v.is_instance_of::<pyo3::types::PyList>() || v.is_instance_of::<PyTuple>() {
+        let items = v
+            .try_iter()?
+            .map(|x| plain(&x?))
+            .collect::<PyResult<Vec<_>>>()?;
+        Ok(pyo3::types::PyList::new(py, items)?.into_any())
+    } else if let Ok(f) = v.cast::<pyo3::types::PyFloat>() {
+        if f.value().is_finite() {
+            Ok(v.clone())
+        } else {
+            Ok(py.None().into_bound(py))
+        }
+    } else {
+        Ok(v.clone())
+    }
+}

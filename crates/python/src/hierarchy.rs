@@ -20,7 +20,7 @@ use wisemove_planning::Planner;
 use wisemove_rl::NoProgress;
 use wisemove_worlds::World;
 
-use crate::convert::{runtime_error, value_error, warn_renamed};
+use crate::convert::{json_like, json_object, runtime_error, value_error, warn_renamed};
 use crate::options::{load, option_kind, HighLevelEnv, Loaded};
 
 /// The planning of `config` with overrides, as `wisemove evaluate --mcts-*
@@ -208,16 +208,16 @@ impl Hierarchy {
     }
 
     /// Evaluates `episodes` episodes (seeds `seed`, `seed + 1`, …) on `jobs`
-    /// threads with the GIL released; returns the JSON text of the report
+    /// threads with the GIL released; returns, as a dict, the report
     /// `wisemove evaluate --hierarchy FILE --json` writes (the results do not
     /// depend on `jobs`). With `records`, the report gains `records`: every
     /// episode's record, the lines `--episodes-out` writes; `episodes_out` writes
     /// those lines to that file (its folder must exist; checked before the work).
     #[pyo3(signature = (episodes=1000, seed=0, jobs=1, mcts_iterations=None, mcts_depth=None, mcts_exploration=None, records=false, episodes_out=None))]
     #[allow(clippy::too_many_arguments)]
-    fn evaluate_json(
+    fn evaluate<'py>(
         &self,
-        py: Python<'_>,
+        py: Python<'py>,
         episodes: u64,
         seed: u64,
         jobs: usize,
@@ -226,7 +226,7 @@ impl Hierarchy {
         mcts_exploration: Option<f64>,
         records: bool,
         episodes_out: Option<PathBuf>,
-    ) -> PyResult<String> {
+    ) -> PyResult<Bound<'py, PyAny>> {
         check_plan(episodes, jobs)?;
         if let Some(out) = &episodes_out {
             check_output_file(out, "episodes_out")?;
@@ -247,31 +247,26 @@ impl Hierarchy {
             write_jsonl_file(out, &e.episodes)
                 .map_err(|err| runtime_error(format!("episodes_out {}: {err}", out.display())))?;
         }
-        let mut report = serde_json::to_value(&e.report).map_err(runtime_error)?;
+        let report = json_like(pythonize::pythonize(py, &e.report))?;
         if records {
-            if let Some(map) = report.as_object_mut() {
-                map.insert(
-                    "records".into(),
-                    serde_json::to_value(&e.episodes).map_err(runtime_error)?,
-                );
-            }
+            report.set_item("records", json_like(pythonize::pythonize(py, &e.episodes))?)?;
         }
-        serde_json::to_string(&report).map_err(runtime_error)
+        Ok(report)
     }
 
     /// Evaluates `option` in its own environment with this hierarchy's policy for
-    /// it (and its scenario, parameters and additional-LTL setting); returns the
-    /// JSON text of the report `wisemove evaluate --option NAME --hierarchy FILE
-    /// --json` writes.
+    /// it (and its scenario, parameters and additional-LTL setting); returns, as a
+    /// dict, the report `wisemove evaluate --option NAME --hierarchy FILE --json`
+    /// writes.
     #[pyo3(signature = (option, episodes=1000, seed=0, jobs=1))]
-    fn evaluate_option_json(
+    fn evaluate_option<'py>(
         &self,
-        py: Python<'_>,
+        py: Python<'py>,
         option: &str,
         episodes: u64,
         seed: u64,
         jobs: usize,
-    ) -> PyResult<String> {
+    ) -> PyResult<Bound<'py, PyAny>> {
         check_plan(episodes, jobs)?;
         let kind = option_kind(option)?;
         let l = &self.loaded;
@@ -291,7 +286,7 @@ impl Hierarchy {
                 )
             })
             .map_err(runtime_error)?;
-        serde_json::to_string(&r).map_err(runtime_error)
+        json_like(pythonize::pythonize(py, &r))
     }
 
     /// The names of the options in the hierarchy.
@@ -311,16 +306,16 @@ impl Hierarchy {
         self.path.clone()
     }
 
-    /// The parsed hierarchy as JSON (paths resolved).
+    /// The parsed hierarchy file as a dict (paths resolved).
     #[getter]
-    fn config_json(&self) -> PyResult<String> {
-        serde_json::to_string_pretty(&self.loaded.config).map_err(runtime_error)
+    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_like(pythonize::pythonize(py, &self.loaded.config))
     }
 
-    /// The hierarchy's scenario as JSON (every field).
+    /// The hierarchy's scenario, every field, as a dict.
     #[getter]
-    fn scenario_json(&self) -> String {
-        self.loaded.scenario.to_json()
+    fn scenario<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::world::scenario_dict(py, &self.loaded.scenario)
     }
 }
 
@@ -393,9 +388,11 @@ fn summary<'py>(py: Python<'py>, dir: &Path, s: &RunSummary) -> PyResult<Bound<'
 /// environment into `out` (or continues the run in `resume`), with the GIL
 /// released; returns a summary dict (`dir`, `steps`, `episodes`, `success_rate`,
 /// `policy`, `hierarchy`, `kept`). The directory holds what the CLI writes.
-/// `params_json`: the options' constants over their defaults (`--params`).
+/// `scenario`: a dict of scenario overrides; `config`: a dict of `DdpgConfig`
+/// fields over the option's defaults (nested dicts field by field); `params`: a
+/// dict of the options' constants over their defaults (`--params`).
 #[pyfunction]
-#[pyo3(signature = (option=None, out=None, steps=None, seed=0, additional_ltl=true, scenario_json=None, config_json=None, resume=None, checkpoint_every=10_000, validations=None, validation_episodes=200, validate_in_hierarchy=false, params_json=None, spec=None, profile="shaped"))]
+#[pyo3(signature = (option=None, out=None, steps=None, seed=0, additional_ltl=true, scenario=None, config=None, resume=None, checkpoint_every=10_000, validations=None, validation_episodes=200, validate_in_hierarchy=false, params=None, spec=None, profile="shaped"))]
 #[allow(clippy::too_many_arguments)]
 pub fn train_low<'py>(
     py: Python<'py>,
@@ -404,14 +401,14 @@ pub fn train_low<'py>(
     steps: Option<usize>,
     seed: u64,
     additional_ltl: bool,
-    scenario_json: Option<&str>,
-    config_json: Option<&str>,
+    scenario: Option<&Bound<'py, PyAny>>,
+    config: Option<&Bound<'py, PyAny>>,
     resume: Option<PathBuf>,
     checkpoint_every: usize,
     validations: Option<usize>,
     validation_episodes: usize,
     validate_in_hierarchy: bool,
-    params_json: Option<&str>,
+    params: Option<&Bound<'py, PyAny>>,
     spec: Option<&Bound<'py, PyAny>>,
     profile: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
@@ -433,19 +430,18 @@ pub fn train_low<'py>(
             ));
         };
         let kind = option_kind(name)?;
-        let (scenario, world) = match scenario_json {
+        let (scenario, world) = match scenario.filter(|s| !s.is_none()) {
             None => (None, wisemove_worlds::WorldKind::SimpleIntersection),
-            Some(t) => {
-                let world = wisemove_worlds::Scenario::from_json(t)
-                    .map_err(value_error)?
-                    .world;
-                (Some(serde_json::from_str(t).map_err(value_error)?), world)
+            Some(s) => {
+                let overrides = json_object(s, "scenario")?;
+                let world = crate::world::scenario_of(&overrides)?.world;
+                (Some(overrides), world)
             }
         };
-        let params = params_json
-            .map(wisemove_options::OptionParams::from_json)
-            .transpose()
-            .map_err(|e| value_error(format!("params: {e}")))?;
+        let params = match params.filter(|p| !p.is_none()) {
+            None => None,
+            Some(p) => Some(crate::options::parse_params(Some(p))?),
+        };
         let run = LowRun {
             option: kind.name().into(),
             steps: steps.unwrap_or(100_000),
@@ -458,10 +454,13 @@ pub fn train_low<'py>(
                 _ => None,
             },
             profile,
-            config: match config_json {
+            config: match config.filter(|c| !c.is_none()) {
                 None => runs::option_ddpg_config(kind),
-                Some(t) => {
-                    let (config, renamed) = runs::option_ddpg_config_with(kind, t)
+                Some(c) => {
+                    // the library merges the fields over the defaults from text
+                    // (renames included); the dict is written out here, in Rust
+                    let text = json_object(c, "config")?.to_string();
+                    let (config, renamed) = runs::option_ddpg_config_with(kind, &text)
                         .map_err(|e| value_error(format!("DDPG config: {e}")))?;
                     warn_renamed("DDPG config", &renamed)?;
                     config
@@ -497,9 +496,10 @@ pub struct PyErrWrap(pub PyErr);
 
 /// `wisemove train high`: trains the high-level policy with double DQN over the
 /// options of the hierarchy file `hierarchy` into `out` (or continues `resume`),
-/// with the GIL released; returns a summary dict as `train_low` does.
+/// with the GIL released; returns a summary dict as `train_low` does. `config`: a
+/// dict of `DqnConfig` fields over the high level's defaults.
 #[pyfunction]
-#[pyo3(signature = (hierarchy=None, out=None, steps=None, seed=0, config_json=None, resume=None, checkpoint_every=2_000))]
+#[pyo3(signature = (hierarchy=None, out=None, steps=None, seed=0, config=None, resume=None, checkpoint_every=2_000))]
 #[allow(clippy::too_many_arguments)]
 pub fn train_high<'py>(
     py: Python<'py>,
@@ -507,7 +507,7 @@ pub fn train_high<'py>(
     out: Option<PathBuf>,
     steps: Option<usize>,
     seed: u64,
-    config_json: Option<&str>,
+    config: Option<&Bound<'py, PyAny>>,
     resume: Option<PathBuf>,
     checkpoint_every: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
@@ -523,10 +523,11 @@ pub fn train_high<'py>(
             hierarchy: file,
             steps: steps.unwrap_or(20_000),
             seed,
-            config: match config_json {
+            config: match config.filter(|c| !c.is_none()) {
                 None => runs::high_dqn_config(),
-                Some(t) => {
-                    let (config, renamed) = runs::high_dqn_config_with(t)
+                Some(c) => {
+                    let text = json_object(c, "config")?.to_string();
+                    let (config, renamed) = runs::high_dqn_config_with(&text)
                         .map_err(|e| value_error(format!("DQN config: {e}")))?;
                     warn_renamed("DQN config", &renamed)?;
                     config

@@ -14,7 +14,9 @@ use wisemove_options::{
 use wisemove_rl::env::{DiscreteEnv, EnvError};
 use wisemove_worlds::OBSERVATION_LEN;
 
-use crate::convert::{action_components, array, runtime_error, value_error, InfoNames, StepTuple};
+use crate::convert::{
+    action_components, array, json_object, runtime_error, value_error, InfoNames, StepTuple,
+};
 use crate::world::{parse_scenario, render_world};
 
 /// The option of a name (KeepLane, Stop, Wait, Follow, ChangeLane).
@@ -22,21 +24,27 @@ pub fn option_kind(name: &str) -> PyResult<OptionKind> {
     OptionKind::from_name(name).map_err(value_error)
 }
 
-/// Option parameters from JSON (`OptionParams`; `None`: the defaults).
-fn parse_params(json: Option<&str>) -> PyResult<OptionParams> {
-    let Some(text) = json else {
+/// Option parameters from a dict of their fields over the defaults (`None`: the
+/// defaults), range-checked; an unknown field or a bad value raises `ValueError`
+/// naming it.
+pub fn parse_params(params: Option<&Bound<'_, PyAny>>) -> PyResult<OptionParams> {
+    let Some(params) = params.filter(|p| !p.is_none()) else {
         return Ok(OptionParams::default());
     };
+    let value = json_object(params, "params")?;
     let p: OptionParams =
-        serde_json::from_str(text).map_err(|e| value_error(format!("option params: {e}")))?;
-    p.validate().map_err(value_error)?;
+        serde_json::from_value(value).map_err(|e| value_error(format!("params: {e}")))?;
+    p.validate()
+        .map_err(|e| value_error(format!("params: {e}")))?;
     Ok(p)
 }
 
 /// One option's environment, as `wisemove train low` trains it.
 ///
-/// `OptionEnv(option, scenario_json=None, additional_ltl=True, params_json=None,
-/// spec=None)` (`spec`: a `Spec`, a path, or `None` for the shipped one).
+/// `OptionEnv(option, scenario=None, additional_ltl=True, params=None, spec=None,
+/// profile="shaped")` (`scenario`: a dict of scenario overrides; `params`: a dict
+/// of `OptionParams` fields; `spec`: a `Spec`, a path, or `None` for the shipped
+/// one).
 /// `reset(seed)` places one of the option's own starting states; `step(action)`
 /// takes the normalised action `[acc, psi_dot]` in `[-1, 1]²` (clamped, mapped
 /// affinely onto the scenario's input bounds as `train low` does) and returns
@@ -54,23 +62,23 @@ pub struct OptionEnv {
 #[pymethods]
 impl OptionEnv {
     #[new]
-    #[pyo3(signature = (option, scenario_json=None, additional_ltl=true, params_json=None, spec=None, profile="shaped"))]
+    #[pyo3(signature = (option, scenario=None, additional_ltl=true, params=None, spec=None, profile="shaped"))]
     fn new(
         py: Python<'_>,
         option: &str,
-        scenario_json: Option<&str>,
+        scenario: Option<&Bound<'_, PyAny>>,
         additional_ltl: bool,
-        params_json: Option<&str>,
+        params: Option<&Bound<'_, PyAny>>,
         spec: Option<&Bound<'_, PyAny>>,
         profile: &str,
     ) -> PyResult<OptionEnv> {
         let kind = option_kind(option)?;
         let profile = wisemove_options::Profile::from_name(profile)
             .map_err(|e| value_error(format!("profile: {e}")))?;
-        let scenario = parse_scenario(scenario_json)?;
+        let scenario = parse_scenario(scenario)?;
         let library = OptionLibrary::with_spec(
             crate::spec::spec_arg(spec, scenario.world)?,
-            parse_params(params_json)?,
+            parse_params(params)?,
             additional_ltl,
         )
         .map_err(value_error)?
@@ -180,9 +188,9 @@ pub fn load_on(path: Option<&str>, world: wisemove_worlds::WorldKind) -> PyResul
 /// KeepLane, Stop, Wait, Follow, ChangeLane), one step one whole option execution
 /// by the hierarchy's low-level policies, as `wisemove train high` trains on.
 ///
-/// `HighLevelEnv(hierarchy=None, scenario_json=None, shield=None)`: the hierarchy
+/// `HighLevelEnv(hierarchy=None, scenario=None, shield=None)`: the hierarchy
 /// file (without one, the all-programmed hierarchy on the scenario's world), the
-/// scenario overrides (the file's scenario without), the shield as `Hierarchy`'s `shield=` (the file's without;
+/// scenario overrides (a dict; the file's scenario without), the shield as `Hierarchy`'s `shield=` (the file's without;
 /// with one, the mask leaves out the options it vetoes and the options' actions
 /// pass its action check). `action_mask()` gives the available options; a masked option raises
 /// `ValueError`. `step` returns `(obs, reward, terminated, truncated, info)` with
@@ -217,15 +225,16 @@ impl HighLevelEnv {
 #[pymethods]
 impl HighLevelEnv {
     #[new]
-    #[pyo3(signature = (hierarchy=None, scenario_json=None, shield=None))]
+    #[pyo3(signature = (hierarchy=None, scenario=None, shield=None))]
     fn new(
         py: Python<'_>,
         hierarchy: Option<&str>,
-        scenario_json: Option<&str>,
+        scenario: Option<&Bound<'_, PyAny>>,
         shield: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<HighLevelEnv> {
-        let overrides = scenario_json
-            .map(|_| parse_scenario(scenario_json))
+        let overrides = scenario
+            .filter(|s| !s.is_none())
+            .map(|s| parse_scenario(Some(s)))
             .transpose()?;
         let world = overrides.as_ref().map(|s| s.world).unwrap_or_default();
         let mut loaded = load_on(hierarchy, world)?;

@@ -19,7 +19,7 @@ use wisemove_experiments::runs::{
 use wisemove_options::Profile;
 use wisemove_rl::DdpgConfig;
 
-use crate::convert::{runtime_error, value_error, warn_renamed};
+use crate::convert::{json_like, json_object, runtime_error, value_error, warn_renamed};
 use crate::options::option_kind;
 
 /// The seed derived from `seed` and a place `parts` (splitmix64 folded over
@@ -47,29 +47,36 @@ pub fn table2_trial_seed(
     ))
 }
 
-/// A DDPG configuration: the JSON object `config_json` over the defaults of
-/// `option`'s low-level runs (`option_ddpg_config`; without `option`, the plain
-/// `DdpgConfig` defaults), checked (an unknown field, an unknown option or an
-/// out-of-range value raises `ValueError` naming it); the whole configuration as
-/// JSON.
+/// A DDPG configuration: the dict `config` of `DdpgConfig` fields over the
+/// defaults of `option`'s low-level runs (`option_ddpg_config`; without `option`,
+/// the plain `DdpgConfig` defaults), checked (an unknown field, an unknown option
+/// or an out-of-range value raises `ValueError` naming it); the whole
+/// configuration as a dict.
 #[pyfunction]
-#[pyo3(signature = (config_json=None, option=None))]
-pub fn ddpg_config_json(config_json: Option<&str>, option: Option<&str>) -> PyResult<String> {
+#[pyo3(signature = (config=None, option=None))]
+pub fn ddpg_config<'py>(
+    py: Python<'py>,
+    config: Option<&Bound<'py, PyAny>>,
+    option: Option<&str>,
+) -> PyResult<Bound<'py, PyAny>> {
     let base = match option {
         Some(name) => option_ddpg_config(option_kind(name)?),
         None => DdpgConfig::default(),
     };
-    let config = match config_json {
+    let config = match config.filter(|c| !c.is_none()) {
         None => base,
-        Some(t) => {
+        Some(c) => {
+            // `config_over` merges over the defaults from text (renames included);
+            // the dict is written out here, in Rust
+            let text = json_object(c, "ddpg")?.to_string();
             let (config, renamed) =
-                config_over(&base, t).map_err(|e| value_error(format!("ddpg: {e}")))?;
+                config_over(&base, &text).map_err(|e| value_error(format!("ddpg: {e}")))?;
             warn_renamed("ddpg", &renamed)?;
             config
         }
     };
     config.validate().map_err(value_error)?;
-    serde_json::to_string(&config).map_err(runtime_error)
+    json_like(pythonize::pythonize(py, &config))
 }
 
 /// One Table 2 trial in the run directory `dir`, as `wisemove reproduce table2`
@@ -77,11 +84,12 @@ pub fn ddpg_config_json(config_json: Option<&str>, option: Option<&str>) -> PyRe
 /// from the checkpoint in `dir` if one is there, skipping training if the policy
 /// is), then evaluates it on `episodes` option episodes from `eval_seed` (skipped
 /// if `dir` holds its `evaluation.json`), under the training `profile`
-/// (`verdict`, the command's default, or `shaped`). The GIL is released meanwhile.
+/// (`verdict`, the command's default, or `shaped`); `config` is a dict of
+/// `DdpgConfig` fields over the option's defaults. The GIL is released meanwhile.
 /// Returns the trial's success, %. Bad settings raise `ValueError`, a failed run
 /// `RuntimeError`.
 #[pyfunction]
-#[pyo3(signature = (dir, option, additional_ltl, steps, seed, episodes, eval_seed, config_json=None, checkpoint_every=10_000, profile="verdict"))]
+#[pyo3(signature = (dir, option, additional_ltl, steps, seed, episodes, eval_seed, config=None, checkpoint_every=10_000, profile="verdict"))]
 #[allow(clippy::too_many_arguments)]
 pub fn table2_trial(
     py: Python<'_>,
@@ -92,7 +100,7 @@ pub fn table2_trial(
     seed: u64,
     episodes: u64,
     eval_seed: u64,
-    config_json: Option<&str>,
+    config: Option<&Bound<'_, PyAny>>,
     checkpoint_every: usize,
     profile: &str,
 ) -> PyResult<f64> {
@@ -107,11 +115,12 @@ pub fn table2_trial(
     if checkpoint_every == 0 {
         return Err(value_error("checkpoint_every must be at least 1"));
     }
-    let config = match config_json {
+    let config = match config.filter(|c| !c.is_none()) {
         None => option_ddpg_config(kind),
-        Some(t) => {
-            let (config, renamed) =
-                option_ddpg_config_with(kind, t).map_err(|e| value_error(format!("ddpg: {e}")))?;
+        Some(c) => {
+            let text = json_object(c, "ddpg")?.to_string();
+            let (config, renamed) = option_ddpg_config_with(kind, &text)
+                .map_err(|e| value_error(format!("ddpg: {e}")))?;
             warn_renamed("ddpg", &renamed)?;
             config
         }
@@ -182,18 +191,20 @@ fn scored_cells(row: Vec<(String, Vec<f64>, Vec<f64>)>) -> PyResult<Cells> {
         .map(Cells)
 }
 
-fn parse_table(doc_json: &str) -> PyResult<Table2> {
-    serde_json::from_str(doc_json).map_err(|e| value_error(format!("a Table 2 document: {e}")))
+fn parse_table(doc: &Bound<'_, PyAny>) -> PyResult<Table2> {
+    let value = json_object(doc, "a Table 2 document")?;
+    serde_json::from_value(value).map_err(|e| value_error(format!("a Table 2 document: {e}")))
 }
 
-/// The document of `wisemove reproduce table2` (`table2.json`) as JSON, from the
+/// The document of `wisemove reproduce table2` (`table2.json`) as a dict, from the
 /// rows `with_ltl` and `without_ltl` (per option, in the paper's order: its name,
 /// its trials' success values and their additional-LTL violations, %) and the
 /// settings; every cell computed as the command computes it. An unknown option or
 /// profile raises `ValueError`.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-pub fn table2_document(
+pub fn table2_document<'py>(
+    py: Python<'py>,
     with_ltl: Vec<(String, Vec<f64>, Vec<f64>)>,
     without_ltl: Vec<(String, Vec<f64>, Vec<f64>)>,
     steps: usize,
@@ -203,7 +214,7 @@ pub fn table2_document(
     evaluation_seed: u64,
     profile: &str,
     wall_seconds: f64,
-) -> PyResult<String> {
+) -> PyResult<Bound<'py, PyAny>> {
     let table = Table2 {
         table: 2,
         with: scored_cells(with_ltl)?,
@@ -216,16 +227,16 @@ pub fn table2_document(
         profile: Profile::from_name(profile).map_err(value_error)?,
         wall_seconds,
     };
-    serde_json::to_string(&table).map_err(runtime_error)
+    json_like(pythonize::pythonize(py, &table))
 }
 
 /// Table 2 as `wisemove reproduce table2` prints it, from its document
-/// `doc_json` (as `table2_document` makes it; other fields are ignored), with
+/// `doc` (a dict, as `table2_document` makes it; other fields are ignored), with
 /// `trained` stages run and `cached` already done. A malformed document raises
 /// `ValueError`.
 #[pyfunction]
-pub fn table2_text(doc_json: &str, trained: u64, cached: u64) -> PyResult<String> {
-    Ok(parse_table(doc_json)?.text(trained, cached))
+pub fn table2_text(doc: &Bound<'_, PyAny>, trained: u64, cached: u64) -> PyResult<String> {
+    Ok(parse_table(doc)?.text(trained, cached))
 }
 
 /// Table 2 per grid point, as a sweep with a grid prints it, from `(label,
@@ -233,7 +244,7 @@ pub fn table2_text(doc_json: &str, trained: u64, cached: u64) -> PyResult<String
 /// `cached` already done.
 #[pyfunction]
 pub fn table2_grid_text(
-    points: Vec<(String, String)>,
+    points: Vec<(String, Bound<'_, PyAny>)>,
     trained: u64,
     cached: u64,
 ) -> PyResult<String> {
@@ -245,10 +256,10 @@ pub fn table2_grid_text(
 }
 
 /// Writes the chart of `wisemove reproduce table2` (`table2.png`) of the document
-/// `doc_json` (a `table2_document`) to `path`.
+/// `doc` (a `table2_document` dict) to `path`.
 #[pyfunction]
-pub fn table2_png(path: PathBuf, doc_json: &str) -> PyResult<()> {
-    let table = parse_table(doc_json)?;
+pub fn table2_png(path: PathBuf, doc: &Bound<'_, PyAny>) -> PyResult<()> {
+    let table = parse_table(doc)?;
     wisemove_worlds::render::write_png(&table2_chart(&table), &path).map_err(runtime_error)
 }
 
@@ -257,6 +268,10 @@ pub fn table2_png(path: PathBuf, doc_json: &str) -> PyResult<()> {
 /// temporary sibling, fsynced, renamed over `path`, the folder fsynced). A text
 /// that is not JSON raises `ValueError`, a failed write `OSError`; either leaves
 /// `path` as it was.
+///
+/// It takes the text, not a dict, because the text is the file: the sweep writes
+/// its files as Python's `json.dumps(value, indent=2)` formats them, and this
+/// writer keeps them byte for byte; only the atomic write is Rust's.
 #[pyfunction]
 pub fn write_json_atomic(path: PathBuf, text: &str) -> PyResult<()> {
     wisemove_host::json::write_text(&path, text).map_err(|e| {
@@ -272,7 +287,7 @@ pub fn write_json_atomic(path: PathBuf, text: &str) -> PyResult<()> {
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(stage_seed, m)?)?;
     m.add_function(wrap_pyfunction!(table2_trial_seed, m)?)?;
-    m.add_function(wrap_pyfunction!(ddpg_config_json, m)?)?;
+    m.add_function(wrap_pyfunction!(ddpg_config, m)?)?;
     m.add_function(wrap_pyfunction!(table2_trial, m)?)?;
     m.add_function(wrap_pyfunction!(table2_document, m)?)?;
     m.add_function(wrap_pyfunction!(table2_text, m)?)?;

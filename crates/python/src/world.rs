@@ -12,15 +12,18 @@ use wisemove_worlds::render::{render_frame, RenderOptions};
 use wisemove_worlds::trace::Trace;
 use wisemove_worlds::{Action, OutcomeKind, Scenario, OBSERVATION_LEN};
 
-use crate::convert::{action_components, array, runtime_error, value_error, InfoNames, StepTuple};
+use crate::convert::{
+    action_components, array, json_like, json_object, runtime_error, value_error, InfoNames,
+    StepTuple,
+};
 
 /// Components of the world's action: acceleration (m/s²) and steering-angle rate
 /// (rad/s).
 pub const ACTION_LEN: usize = 2;
 
-/// The scenario of an overrides JSON object (`None` or `""`: the defaults); the
+/// The scenario of an overrides JSON text (`None` or `""`: the defaults); the
 /// same parsing and range checks as a scenario file.
-pub fn parse_scenario(json: Option<&str>) -> PyResult<Scenario> {
+pub fn parse_scenario_text(json: Option<&str>) -> PyResult<Scenario> {
     match json {
         None => Ok(Scenario::default()),
         Some(t) if t.trim().is_empty() => Ok(Scenario::default()),
@@ -28,12 +31,32 @@ pub fn parse_scenario(json: Option<&str>) -> PyResult<Scenario> {
     }
 }
 
-/// The complete scenario (every field) for the overrides `json`, as JSON; raises
-/// `ValueError` naming an unknown field or an out-of-range value.
+/// The scenario of an overrides dict (the fields of a scenario file; `None` or
+/// `{}`: the defaults), parsed and range-checked exactly as a scenario file: an
+/// unknown field or an out-of-range value raises `ValueError` naming it.
+pub fn parse_scenario(overrides: Option<&Bound<'_, PyAny>>) -> PyResult<Scenario> {
+    match overrides.filter(|o| !o.is_none()) {
+        None => Ok(Scenario::default()),
+        Some(o) => scenario_of(&json_object(o, "scenario")?),
+    }
+}
+
+/// The scenario of an overrides JSON object.
+pub fn scenario_of(overrides: &serde_json::Value) -> PyResult<Scenario> {
+    // `Scenario::from_json` is the one parser of scenario files (the world's
+    // defaults, the blocks of other worlds refused, the range checks); it reads
+    // text, so the object is written out here, inside Rust.
+    Scenario::from_json(&overrides.to_string()).map_err(value_error)
+}
+
+/// The complete scenario (every field) for the overrides `json` (JSON text, as a
+/// scenario file), as JSON text; raises `ValueError` naming an unknown field or an
+/// out-of-range value. (A public function of the package, `wisemove.scenario_json`,
+/// whose text in and out is its purpose: it shows a scenario file's full form.)
 #[pyfunction]
 #[pyo3(signature = (json=None))]
 pub fn scenario_json(json: Option<&str>) -> PyResult<String> {
-    Ok(parse_scenario(json)?.to_json())
+    Ok(parse_scenario_text(json)?.to_json())
 }
 
 /// The seed of the episode after one of seed `seed` when `reset` is called without
@@ -55,11 +78,17 @@ pub fn next_seed(seed: u64) -> u64 {
 #[pyo3(signature = (driver, seed, scenario=None))]
 pub fn episode_trace(driver: &str, seed: u64, scenario: Option<&str>) -> PyResult<String> {
     let kind: EgoDriverKind = driver.parse().map_err(value_error)?;
-    let mut world = wisemove_worlds::World::new(parse_scenario(scenario)?).map_err(value_error)?;
+    let mut world =
+        wisemove_worlds::World::new(parse_scenario_text(scenario)?).map_err(value_error)?;
     let trace = record_episode(&mut world, kind, seed).map_err(runtime_error)?;
     let mut out = Vec::new();
     trace.write_jsonl(&mut out).map_err(runtime_error)?;
     String::from_utf8(out).map_err(runtime_error)
+}
+
+/// `scenario`, every field, as a dict (the JSON object of a scenario file).
+pub fn scenario_dict<'py>(py: Python<'py>, scenario: &Scenario) -> PyResult<Bound<'py, PyAny>> {
+    json_like(pythonize::pythonize(py, scenario))
 }
 
 /// An RGB frame (height × width × 3, uint8) of the world's current state, drawn by
@@ -98,8 +127,8 @@ fn bounds(sc: &Scenario) -> ([f64; ACTION_LEN], [f64; ACTION_LEN]) {
 
 /// The `simple_intersection` world with continuous ego control.
 ///
-/// `World(scenario_json=None)`: a world of the scenario overrides (JSON text, the
-/// format of a scenario file). `reset(seed)` returns the observation (float32,
+/// `World(scenario=None)`: a world of the scenario overrides (a dict of the fields
+/// of a scenario file). `reset(seed)` returns the observation (float32,
 /// length 82); `step(action)` applies `[acc, psi_dot]` (m/s², rad/s; clipped to the
 /// bounds) and returns `(obs, reward, terminated, truncated, info)` exactly as the
 /// Rust `World::step`: `terminated` on success, collision or violation,
@@ -113,10 +142,9 @@ pub struct World {
 #[pymethods]
 impl World {
     #[new]
-    #[pyo3(signature = (scenario_json=None))]
-    fn new(py: Python<'_>, scenario_json: Option<&str>) -> PyResult<World> {
-        let world =
-            wisemove_worlds::World::new(parse_scenario(scenario_json)?).map_err(value_error)?;
+    #[pyo3(signature = (scenario=None))]
+    fn new(py: Python<'_>, scenario: Option<&Bound<'_, PyAny>>) -> PyResult<World> {
+        let world = wisemove_worlds::World::new(parse_scenario(scenario)?).map_err(value_error)?;
         let names = InfoNames::new(py, &world);
         Ok(World { world, names })
     }
@@ -214,10 +242,11 @@ impl World {
         self.world.is_over()
     }
 
-    /// The scenario in use, as JSON (every field).
+    /// The scenario in use, every field, as a dict (the JSON object of a scenario
+    /// file).
     #[getter]
-    fn scenario_json(&self) -> String {
-        self.world.scenario().to_json()
+    fn scenario<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        scenario_dict(py, self.world.scenario())
     }
 
     /// The traffic rules' names, in verdict order.
@@ -264,8 +293,8 @@ struct Slot<'a> {
 #[pymethods]
 impl VecWorld {
     #[new]
-    #[pyo3(signature = (num_envs, scenario_json=None))]
-    fn new(num_envs: usize, scenario_json: Option<&str>) -> PyResult<VecWorld> {
+    #[pyo3(signature = (num_envs, scenario=None))]
+    fn new(num_envs: usize, scenario: Option<&Bound<'_, PyAny>>) -> PyResult<VecWorld> {
         if num_envs == 0 {
             return Err(value_error("num_envs must be at least 1"));
         }
@@ -274,8 +303,7 @@ impl VecWorld {
                 "num_envs = {num_envs} is more worlds than this vector environment holds (at most 1048576)"
             )));
         }
-        let world =
-            wisemove_worlds::World::new(parse_scenario(scenario_json)?).map_err(value_error)?;
+        let world = wisemove_worlds::World::new(parse_scenario(scenario)?).map_err(value_error)?;
         Ok(VecWorld {
             worlds: vec![world; num_envs],
             needs_reset: vec![false; num_envs],
