@@ -151,3 +151,13 @@ def test_bad_evaluation_and_training_arguments(tmp_path) -> None:
     with pytest.raises(ValueError, match="w.safetensors"):
         wisemove.train_high(bad, tmp_path / "high", steps=10)
     assert not (tmp_path / "high").exists()
+
+
+def test_training_runs_are_checked_as_the_cli_checks_them(tmp_path) -> None:
+    # one definition of a run's checks (LowRun::check, HighRun::check): sizes the
+    # machine cannot hold are refused before any work, from Python as from the CLI
+    with pytest.raises(ValueError, match="buffer_size"):
+        wisemove.train_low("Stop", tmp_path / "a", steps=10, config={"buffer_size": 10**12})
+    with pytest.raises(ValueError, match="validation_episodes=0"):
+        wisemove.train_low("Stop", tmp_path / "b", steps=10, validations=2, validation_episodes=0)
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()

@@ -19,13 +19,12 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
-use wisemove_experiments::driving::OptionContinuousEnv;
 use wisemove_experiments::runs::{
     self, high_dqn_config, high_dqn_config_with, option_ddpg_config, option_ddpg_config_with,
     start_or_resume, HighRun, LowRun, Selection,
 };
-use wisemove_options::{OptionEnv, OptionKind, OptionParams, Profile};
-use wisemove_rl::{bounds, ContinuousEnv, DdpgConfig, DqnConfig};
+use wisemove_options::{OptionKind, OptionParams, Profile};
+use wisemove_rl::{DdpgConfig, DqnConfig};
 
 use crate::hierarchy_episode::{load_hierarchy, Loaded};
 use crate::progress::{Ticker, TrainProgress};
@@ -285,22 +284,7 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
                 in_hierarchy: a.validate_in_hierarchy,
             },
         };
-        run.check_profile()?;
-        if run.selection.validations > 0 && run.selection.episodes == 0 {
-            bail!("--validation-episodes 0: give at least 1 (or --validations 0 to keep the last policy)");
-        }
-        // The option's sizes, for the memory bound (they do not depend on the scenario).
-        let env = OptionEnv::new(kind, Default::default(), OptionParams::default(), true)
-            .with_context(|| format!("option environment of {kind}"))?;
-        let task = OptionContinuousEnv::new(env);
-        let (obs, act) = (task.obs_dim(), task.act_dim());
-        bounds::check_ddpg(
-            &run.config,
-            obs,
-            act,
-            wisemove_host::memory::memory_budget(),
-        )
-        .with_context(|| config_name(&a.config))?;
+        run.check().with_context(|| config_name(&a.config))?;
         Ok((out.clone(), run))
     })?;
     let kind = OptionKind::from_name(&run.option)?;
@@ -379,17 +363,7 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
             config: read_high_config(a.config.as_deref())?,
         };
         fresh_hierarchy = Some(load_hierarchy(&run.hierarchy)?);
-        let (obs, actions) = (
-            wisemove_worlds::OBSERVATION_LEN,
-            wisemove_options::OPTION_COUNT,
-        );
-        bounds::check_dqn(
-            &run.config,
-            obs,
-            actions,
-            wisemove_host::memory::memory_budget(),
-        )
-        .with_context(|| config_name(&a.config))?;
+        run.check().with_context(|| config_name(&a.config))?;
         Ok((out.clone(), run))
     })?;
     let Loaded {

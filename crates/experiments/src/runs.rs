@@ -85,6 +85,34 @@ pub struct LowRun {
 }
 
 impl LowRun {
+    /// Every check of a fresh run, before any work, for the command line and Python
+    /// alike: the profile ([`LowRun::check_profile`]), validations that have
+    /// episodes to run, and the DDPG settings' ranges and memory for the option's
+    /// network sizes (`wisemove_rl::bounds::check_ddpg` against the machine's
+    /// budget).
+    pub fn check(&self) -> Result<(), RunError> {
+        self.check_profile()?;
+        if self.selection.validations > 0 && self.selection.episodes == 0 {
+            return Err(RunError::Selection(
+                "validation episodes 0: give at least 1 (or 0 validations to keep the last policy)"
+                    .into(),
+            ));
+        }
+        let kind = OptionKind::from_name(&self.option)?;
+        // the option's sizes; they do not depend on the scenario
+        let env = OptionEnv::new(kind, Scenario::default(), OptionParams::default(), true)
+            .map_err(|source| RunError::Env { kind, source })?;
+        let task = OptionContinuousEnv::new(env);
+        use wisemove_rl::ContinuousEnv;
+        wisemove_rl::bounds::check_ddpg(
+            &self.config,
+            task.obs_dim(),
+            task.act_dim(),
+            wisemove_host::memory::memory_budget(),
+        )
+        .map_err(RunError::Settings)
+    }
+
     /// Refuses a `verdict` run that selects among its policies: that profile keeps
     /// the last one (the paper's protocol).
     pub fn check_profile(&self) -> Result<(), RunError> {
@@ -309,6 +337,21 @@ pub struct HighRun {
     pub config: DqnConfig,
 }
 
+impl HighRun {
+    /// Every check of a fresh run, before any work: the DQN settings' ranges and
+    /// memory for the high level's sizes (the world's observation, one action per
+    /// option) against the machine's budget.
+    pub fn check(&self) -> Result<(), RunError> {
+        wisemove_rl::bounds::check_dqn(
+            &self.config,
+            wisemove_worlds::OBSERVATION_LEN,
+            wisemove_options::OPTION_COUNT,
+            wisemove_host::memory::memory_budget(),
+        )
+        .map_err(RunError::Settings)
+    }
+}
+
 /// What every run's `run.json` has: its step budget.
 pub trait RunFile: Serialize + serde::de::DeserializeOwned {
     /// Sets the step budget (a resumed run may get a new total).
@@ -403,6 +446,12 @@ pub enum RunError {
     /// The run's profile and its other settings disagree.
     #[error("profile: {0}")]
     Profile(String),
+    /// The policy selection cannot run.
+    #[error("{0}")]
+    Selection(String),
+    /// The learner's settings are out of range or too large for the machine.
+    #[error(transparent)]
+    Settings(TrainError),
     /// A validation failed.
     #[error("validating {what}: {message}")]
     Validate {

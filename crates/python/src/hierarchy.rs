@@ -472,8 +472,7 @@ pub fn train_low<'py>(
                 in_hierarchy: validate_in_hierarchy,
             },
         };
-        run.config.validate().map_err(value_error)?;
-        run.check_profile().map_err(value_error)?;
+        run.check().map_err(value_error)?;
         Ok((out.clone(), run))
     };
     let (dir, run, resumed) =
@@ -534,7 +533,7 @@ pub fn train_high<'py>(
                 }
             },
         };
-        run.config.validate().map_err(value_error)?;
+        run.check().map_err(value_error)?;
         Ok((out.clone(), run))
     };
     // a fresh run loads its hierarchy before the output folder is made
