@@ -1,6 +1,8 @@
 //! `wisemove train sanity pendulum|cartpole`: train DDPG (Pendulum) or DQN
 //! (CartPole), evaluate the deterministic policy, write the result JSON, metrics,
 //! training curve and checkpoints. Several seeds run in parallel, one thread each.
+//! The run directory and its resumption are `wisemove_experiments::sanity`'s; this
+//! module parses the arguments, shows progress and prints.
 //!
 //! `wisemove train low --option NAME`: DDPG on one option's environment; writes the
 //! policy file, checkpoint, metrics, curve and `hierarchy.json` (everything
@@ -15,15 +17,15 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use indicatif::MultiProgress;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
+use serde::de::IgnoredAny;
+use wisemove_experiments::sanity::{resume_sanity, seed_dir, train_sanity, SanityRequest};
+use wisemove_host::json::{from_object_str, ObjectError};
 use wisemove_rl::bounds;
 use wisemove_rl::renamed::Renamed;
-use wisemove_rl::sanity::{
-    run_sanity, CartPole, Pendulum, SanityConfig, SanityResult, SanityRun, SanityTask,
-};
+use wisemove_rl::sanity::{CartPole, Pendulum, SanityConfig, SanityResult, SanityTask};
 use wisemove_rl::{ContinuousEnv, DiscreteEnv};
 
-use crate::output::{summary_stream, write_json, JsonTarget};
+use crate::output::{summary_stream, JsonTarget};
 use crate::progress::{Ticker, TrainProgress};
 
 /// Arguments of `wisemove train`.
@@ -84,35 +86,12 @@ struct SanityArgs {
     checkpoint_every: Option<usize>,
 }
 
-/// Checkpoint interval of a sanity run without --checkpoint-every.
-const SANITY_CHECKPOINT_EVERY: usize = 5_000;
-
-/// A sanity run's settings, kept in `DIR/run.json` so `--resume DIR` continues the
-/// same run (and refuses flags that contradict it).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct SanityRunFile {
-    task: SanityTask,
-    seed: u64,
-    steps: usize,
-    /// The DdpgConfig (pendulum) or DqnConfig (cartpole), every field.
-    config: serde_json::Value,
-    checkpoint_every: usize,
-}
-
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.what {
         What::Sanity(a) => sanity(a),
         What::Low(a) => crate::train_driving::low(a),
         What::High(a) => crate::train_driving::high(a),
     }
-}
-
-fn config_value(config: &SanityConfig) -> anyhow::Result<serde_json::Value> {
-    Ok(match config {
-        SanityConfig::Ddpg(c) => serde_json::to_value(c)?,
-        SanityConfig::Dqn(c) => serde_json::to_value(c)?,
-    })
 }
 
 /// Every range and size of `config` for its task's environment, before any work.
@@ -132,91 +111,19 @@ fn check_config(config: &SanityConfig) -> anyhow::Result<()> {
 }
 
 /// Reads a file that must hold a JSON object (an array would be read positionally,
-/// past the unknown-field checks); errors name the file.
+/// past the unknown-field checks; [`wisemove_host::json::from_object_str`]); errors
+/// name the file. Whether the object parses is the caller's to say, with the fields
+/// it expects.
 pub(crate) fn read_object(path: &Path, what: &str) -> anyhow::Result<String> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("reading {what} {}", path.display()))?;
-    if !text.trim_start().starts_with('{') {
+    if let Err(ObjectError::NotAnObject) = from_object_str::<IgnoredAny>(&text) {
         bail!(
             "{what} {}: expected a JSON object of named fields",
             path.display()
         );
     }
     Ok(text)
-}
-
-/// The steps a checkpoint has done (its `state.json`'s step counter), if readable.
-pub(crate) fn steps_done(checkpoint: &Path) -> Option<usize> {
-    let text =
-        std::fs::read_to_string(checkpoint.join(wisemove_rl::checkpoint::STATE_FILE)).ok()?;
-    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    v.pointer("/state/run/step")?.as_u64().map(|s| s as usize)
-}
-
-/// The settings of `--resume DIR`, with the flags given checked against them: a
-/// contradicting one is an error; `--steps` (not below the steps done) and
-/// `--checkpoint-every` are honoured.
-fn resume_settings(
-    a: &SanityArgs,
-    task: SanityTask,
-    dir: &Path,
-    config: Option<&SanityConfig>,
-) -> anyhow::Result<SanityRunFile> {
-    let ckpt = dir.join("checkpoint");
-    if !wisemove_rl::checkpoint::exists(&ckpt) {
-        bail!(
-            "--resume {}: no checkpoint in {}",
-            dir.display(),
-            ckpt.display()
-        );
-    }
-    let path = dir.join(crate::train_driving::RUN_FILE);
-    let text = read_object(&path, "--resume: run file")?;
-    let mut run: SanityRunFile =
-        serde_json::from_str(&text).with_context(|| format!("{}", path.display()))?;
-    let resumed = || format!("the run being resumed ({})", path.display());
-    if run.task != task {
-        bail!(
-            "task {}: conflicts with {}, a {} run",
-            task.name(),
-            resumed(),
-            run.task.name()
-        );
-    }
-    if let Some(seed) = a.seed.filter(|s| *s != run.seed) {
-        bail!(
-            "--seed {seed}: conflicts with {}, which has seed {}; drop --seed",
-            resumed(),
-            run.seed
-        );
-    }
-    if let Some(c) = config {
-        // the run file's settings as read (a run written before a setting was
-        // renamed holds its former name)
-        let (recorded, _) = SanityConfig::from_json(task, &run.config.to_string())
-            .with_context(|| format!("{}", path.display()))?;
-        if config_value(c)? != config_value(&recorded)? {
-            bail!(
-                "--config {}: conflicts with the hyperparameters of {}; drop --config",
-                a.config.as_deref().unwrap_or(Path::new("")).display(),
-                resumed()
-            );
-        }
-    }
-    if let Some(steps) = a.steps {
-        let done = steps_done(&ckpt).unwrap_or(0);
-        if steps < done {
-            bail!(
-                "--steps {steps}: the run being resumed has done {done} steps already; give \
-                 --steps {done} or more"
-            );
-        }
-        run.steps = steps;
-    }
-    if let Some(every) = a.checkpoint_every {
-        run.checkpoint_every = every;
-    }
-    Ok(run)
 }
 
 /// Tells the user, on stderr, which settings of the config file `path` were given
@@ -269,11 +176,15 @@ fn sanity(a: SanityArgs) -> anyhow::Result<()> {
     if a.resume.is_some() && seeds.len() > 1 {
         bail!("--resume continues one run; it cannot be combined with several --seeds");
     }
+    let request = SanityRequest {
+        seed: a.seed,
+        steps: a.steps,
+        config: given_config,
+        config_file: a.config.clone(),
+        checkpoint_every: a.checkpoint_every,
+    };
     let (base, resumed) = match (&a.resume, &a.out) {
-        (Some(dir), _) => (
-            Some(dir.clone()),
-            Some(resume_settings(&a, task, dir, given_config.as_ref())?),
-        ),
+        (Some(dir), _) => (Some(dir.clone()), Some(resume_sanity(dir, task, &request)?)),
         (None, out) => (out.clone(), None),
     };
     if let Some(b) = &base {
@@ -284,67 +195,35 @@ fn sanity(a: SanityArgs) -> anyhow::Result<()> {
         };
         crate::output::check_dir_writable(b, what)?;
     }
-    let config = match &resumed {
-        Some(r) => {
-            SanityConfig::from_json(task, &r.config.to_string())
-                .with_context(|| format!("--resume: {}", crate::train_driving::RUN_FILE))?
-                .0
-        }
-        None => given_config.unwrap_or_else(|| SanityConfig::default_for(task)),
-    };
-    let steps = match &resumed {
-        Some(r) => r.steps,
-        None => a.steps.unwrap_or_else(|| task.default_steps()),
-    };
-    let checkpoint_every = match &resumed {
-        Some(r) => r.checkpoint_every,
-        None => a.checkpoint_every.unwrap_or(SANITY_CHECKPOINT_EVERY),
-    };
     let multi = MultiProgress::new();
     let run_one = |seed: u64| -> anyhow::Result<SanityResult> {
         let out_dir = base.as_ref().map(|b| {
             if seeds.len() > 1 {
-                b.join(format!("seed-{seed}"))
+                seed_dir(b, seed)
             } else {
                 b.clone()
             }
         });
-        if let Some(dir) = &out_dir {
-            let file = SanityRunFile {
-                task,
-                seed,
-                steps,
-                config: config_value(&config)?,
-                checkpoint_every,
-            };
-            write_json(&dir.join(crate::train_driving::RUN_FILE), &file)?;
-        }
-        let run = SanityRun {
-            task,
-            seed,
-            steps,
-            config: config.clone(),
-            checkpoint_dir: out_dir.as_ref().map(|d| d.join("checkpoint")),
-            checkpoint_every,
-            resume: resumed.is_some(),
+        let run = match &resumed {
+            Some(r) => r.clone(),
+            None => request.fresh(task, seed),
         };
         let ticker = Ticker::new(
             format!("train {} seed {seed}", task.name()),
             "steps",
-            steps as u64,
+            run.steps as u64,
             (seeds.len() > 1).then_some(&multi),
         );
-        let outcome = run_sanity(&run, &mut TrainProgress { ticker: &ticker })
-            .with_context(|| format!("{} seed {seed}", task.name()))?;
+        let outcome = train_sanity(
+            &run,
+            out_dir.as_deref(),
+            resumed.is_some(),
+            &mut TrainProgress { ticker: &ticker },
+        )?;
         ticker.finish(format!(
             "eval mean return {:.1}",
             outcome.result.mean_return
         ));
-        if let Some(dir) = &out_dir {
-            wisemove_experiments::plot::write_metrics(&outcome.metrics, dir)
-                .with_context(|| format!("writing metrics to {}", dir.display()))?;
-            write_json(&dir.join("eval.json"), &outcome.eval)?;
-        }
         Ok(outcome.result)
     };
     let results: Vec<SanityResult> = if seeds.len() == 1 {

@@ -223,7 +223,7 @@ fn check_flags(
         }
     }
     if let Some(s) = steps {
-        let done = crate::train::steps_done(&dir.join("checkpoint")).unwrap_or(0);
+        let done = wisemove_rl::checkpoint::steps_done(&dir.join("checkpoint")).unwrap_or(0);
         if s < done {
             bail!(
                 "--steps {s}: the run being resumed has done {done} steps already; give \

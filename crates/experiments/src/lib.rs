@@ -11,6 +11,8 @@
 //! - [`export`]: trained networks written as policy files;
 //! - [`runs`]: the run directories of `train low` and `train high` (`run.json`,
 //!   checkpoints, resumption, metrics, the exported policy and its hierarchy file);
+//! - [`sanity`]: the run directories of `train sanity` (Pendulum with DDPG,
+//!   CartPole with DQN): the same `run.json` and resumption, the evaluation file;
 //! - [`evaluate`]: parallel, seed-deterministic evaluation of option hierarchies,
 //!   with or without MCTS;
 //! - [`compare`]: the planner comparison (`wisemove compare`): a grid of planners,
@@ -29,3 +31,4 @@ pub mod export;
 pub mod plot;
 pub mod reproduce;
 pub mod runs;
+pub mod sanity;

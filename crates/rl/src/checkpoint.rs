@@ -23,6 +23,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::metrics::EpisodeRecord;
+use crate::offpolicy::LoopState;
 use wisemove_host::checksum::fnv1a;
 
 use crate::replay::{ReplayBuffer, ReplayError};
@@ -279,18 +280,23 @@ pub fn exists(dir: &Path) -> bool {
     dir.join(STATE_FILE).exists() || sibling(dir, ".old").join(STATE_FILE).exists()
 }
 
-/// Read and verify the checkpoint in `dir` (or `DIR.old` if a save was interrupted).
-pub fn load(dir: &Path) -> Result<Checkpoint, CheckpointError> {
-    let dir = if dir.join(STATE_FILE).exists() {
-        dir.to_path_buf()
+/// The directory holding the checkpoint `dir`: `dir` itself, or `DIR.old` if a
+/// save was interrupted.
+fn located(dir: &Path) -> Result<PathBuf, CheckpointError> {
+    if dir.join(STATE_FILE).exists() {
+        return Ok(dir.to_path_buf());
+    }
+    let old = sibling(dir, ".old");
+    if old.join(STATE_FILE).exists() {
+        Ok(old)
     } else {
-        let old = sibling(dir, ".old");
-        if old.join(STATE_FILE).exists() {
-            old
-        } else {
-            return Err(CheckpointError::Missing(dir.to_path_buf()));
-        }
-    };
+        Err(CheckpointError::Missing(dir.to_path_buf()))
+    }
+}
+
+/// The state file of the checkpoint directory `dir` (as [`located`] gives it),
+/// its state checked against its checksum; and the file's path.
+fn read_envelope(dir: &Path) -> Result<(Envelope, PathBuf), CheckpointError> {
     let state_path = dir.join(STATE_FILE);
     let state_bytes = fs::read(&state_path).map_err(io(&state_path))?;
     let env: Envelope =
@@ -301,6 +307,32 @@ pub fn load(dir: &Path) -> Result<Checkpoint, CheckpointError> {
     if fnv1a(env.state.get().as_bytes()) != env.state_checksum {
         return Err(CheckpointError::StateChecksum { path: state_path });
     }
+    Ok((env, state_path))
+}
+
+/// The part of an algorithm's state every algorithm of this crate writes: the
+/// training loop's (DDPG's and DQN's states both hold it as `run`).
+#[derive(serde::Deserialize)]
+struct WithLoop {
+    run: LoopState,
+}
+
+/// The environment steps the checkpoint in `dir` (or `DIR.old` if a save was
+/// interrupted) has done: the step counter of its training loop's state
+/// ([`LoopState::step`]). Only the state file is read (its checksum verified), not
+/// the weights or the replay buffer, so this is cheap enough for checking a resume
+/// request before any work.
+pub fn steps_done(dir: &Path) -> Result<usize, CheckpointError> {
+    let (env, path) = read_envelope(&located(dir)?)?;
+    let state: WithLoop = serde_json::from_str(env.state.get())
+        .map_err(|source| CheckpointError::State { path, source })?;
+    Ok(state.run.step)
+}
+
+/// Read and verify the checkpoint in `dir` (or `DIR.old` if a save was interrupted).
+pub fn load(dir: &Path) -> Result<Checkpoint, CheckpointError> {
+    let dir = located(dir)?;
+    let (env, state_path) = read_envelope(&dir)?;
     let state: serde_json::Value =
         serde_json::from_str(env.state.get()).map_err(|source| CheckpointError::State {
             path: state_path.clone(),
@@ -443,6 +475,43 @@ mod tests {
         // an interrupted save that left only DIR.old still loads
         fs::rename(&dir, sibling(&dir, ".old")).unwrap();
         assert_eq!(load(&dir).unwrap().state["step"], 9);
+    }
+
+    #[test]
+    fn steps_done_reads_the_loop_step_from_the_state_file_alone() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("ckpt");
+        let mut run = LoopState::new(3);
+        run.step = 1234;
+        let mut ckpt = sample();
+        ckpt.state = serde_json::json!({"algorithm": "ddpg", "run": run, "other": [1, 2]});
+        save(&dir, &ckpt).unwrap();
+        // the weights and replay are not read
+        fs::remove_file(dir.join(WEIGHTS_FILE)).unwrap();
+        fs::remove_file(dir.join(REPLAY_FILE)).unwrap();
+        assert_eq!(steps_done(&dir).unwrap(), 1234);
+        // an interrupted save that left only DIR.old
+        fs::rename(&dir, sibling(&dir, ".old")).unwrap();
+        assert_eq!(steps_done(&dir).unwrap(), 1234);
+        fs::remove_dir_all(sibling(&dir, ".old")).unwrap();
+        assert!(matches!(
+            steps_done(&dir).unwrap_err(),
+            CheckpointError::Missing(_)
+        ));
+        // a state without the loop's, and an edited one, are refused
+        save(&dir, &sample()).unwrap();
+        assert!(matches!(
+            steps_done(&dir).unwrap_err(),
+            CheckpointError::State { .. }
+        ));
+        let state = dir.join(STATE_FILE);
+        let text = fs::read_to_string(&state).unwrap();
+        assert!(text.contains(r#"{"step":5}"#), "{text}");
+        fs::write(&state, text.replace(r#"{"step":5}"#, r#"{"step":6}"#)).unwrap();
+        assert!(matches!(
+            steps_done(&dir).unwrap_err(),
+            CheckpointError::StateChecksum { .. }
+        ));
     }
 
     #[test]

@@ -98,6 +98,8 @@ fn ddpg_resume_matches(config: DdpgConfig) {
     .unwrap();
     assert_eq!(half.end, RunEnd::Halted);
     assert!(half.steps >= 600 && half.steps < 1_200);
+    // what a resume request is checked against: DDPG's checkpoint's own count
+    assert_eq!(checkpoint::steps_done(&killed).unwrap(), half.steps);
     drop(half);
     // Fresh environment and agent, everything from disk; the config passed is ignored.
     let other = DdpgConfig {
@@ -138,6 +140,7 @@ fn dqn_resumed_run_matches_uninterrupted_run_bit_for_bit() {
     )
     .unwrap();
     assert_eq!(half.end, RunEnd::Halted);
+    assert_eq!(checkpoint::steps_done(&killed).unwrap(), half.steps);
     let b = train_dqn(
         &mut CartPole::new(),
         &small_dqn(),
