@@ -4,7 +4,7 @@
 //! `python/` project beside this crate. It wraps the public APIs of the other crates
 //! and adds no driving logic of its own:
 //!
-//! - [`world`]: the `simple_intersection` world with continuous ego control
+//! - [`world`]: a world (either kind) with continuous ego control
 //!   (`World`) and N worlds stepped in one call with autoreset (`VecWorld`);
 //! - [`options`]: one option's environment as `train low` trains it (`OptionEnv`)
 //!   and the high-level environment over options (`HighLevelEnv`);

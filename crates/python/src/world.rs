@@ -125,7 +125,7 @@ fn bounds(sc: &Scenario) -> ([f64; ACTION_LEN], [f64; ACTION_LEN]) {
     )
 }
 
-/// The `simple_intersection` world with continuous ego control.
+/// A world (either kind, by its scenario's `world`) with continuous ego control.
 ///
 /// `World(scenario=None)`: a world of the scenario overrides (a dict of the fields
 /// of a scenario file). `reset(seed)` returns the observation (float32,
