@@ -54,7 +54,7 @@ def _check_render_mode(render_mode: str | None) -> str | None:
 
 
 class IntersectionEnv(gym.Env[np.ndarray, np.ndarray]):
-    """The ``simple_intersection`` world with continuous ego control.
+    """A world (``simple_intersection`` by default, or ``world="two_way_stop"``) with continuous ego control.
 
     Action: ``[acc, psi_dot]`` (m/s², rad/s) in the scenario's input bounds (outside
     values are clipped, as in Rust; a NaN or a wrong shape raises ``ValueError``).

@@ -27,7 +27,7 @@ OUTCOMES = ("success", "collision", "violation", "timeout")
 
 
 class IntersectionVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
-    """``num_envs`` ``simple_intersection`` worlds with continuous ego control.
+    """``num_envs`` worlds (``simple_intersection`` by default, or ``world="two_way_stop"``) with continuous ego control.
 
     ``step(actions)`` takes an ``(num_envs, 2)`` array and returns batched
     observations (float32), rewards (float64), ``terminated`` and ``truncated``
