@@ -12,9 +12,10 @@
 //!   policy chooses every option, no search) and "`H` + MCTS `k`" for every `k` of
 //!   [`ComparePlan::mcts`] (the file's MCTS constants if it has an MCTS planner,
 //!   else the defaults, with `k` iterations);
-//! - the baselines "programmed" ([`HierarchyConfig::programmed`]: programmed
-//!   options and high level) and "random high level" (programmed options, a
-//!   uniformly random high level);
+//! - the baselines "programmed" (programmed options and high level on the
+//!   scenario's world, [`HierarchyConfig::programmed_on`], so with its
+//!   specification) and "random high level" (programmed options, a uniformly
+//!   random high level);
 //!
 //! and each row twice, without and with the shield (only without when
 //! [`ComparePlan::shield_rows`] is off). The shield of the "with" rows is the
@@ -51,7 +52,7 @@ use wisemove_options::{
 };
 use wisemove_planning::Planner;
 use wisemove_worlds::trace::Decision;
-use wisemove_worlds::{OutcomeKind, Scenario, World};
+use wisemove_worlds::{OutcomeKind, Scenario, World, WorldKind};
 
 use crate::evaluate::{evaluate_hierarchy_decider, EvalError, EvalPlan, Reasons};
 
@@ -173,27 +174,43 @@ pub struct Group<'a> {
     pub rows: Vec<Row<'a>>,
 }
 
-/// The baseline hierarchies (built once; rows borrow them).
+/// The baseline hierarchies of every world (built once; rows borrow them): each
+/// world's programmed hierarchy ([`HierarchyConfig::programmed_on`]: its own
+/// specification) and the same with a random high level.
 pub struct Baselines {
-    programmed: Hierarchy,
-    random: Hierarchy,
+    by_world: Vec<(WorldKind, Hierarchy, Hierarchy)>,
 }
 
 impl Baselines {
-    /// Builds the programmed and the random-high-level hierarchies.
+    /// Builds the programmed and the random-high-level hierarchies of every world.
     pub fn build() -> Result<Baselines, CompareError> {
-        let config = HierarchyConfig::programmed();
-        let programmed = Hierarchy::build(&config).map_err(|source| CompareError::Baseline {
-            name: "programmed",
-            source,
-        })?;
-        let mut random = config;
-        random.high_level.policy = PolicyRef::Random;
-        let random = Hierarchy::build(&random).map_err(|source| CompareError::Baseline {
-            name: "random high level",
-            source,
-        })?;
-        Ok(Baselines { programmed, random })
+        let mut by_world = Vec::new();
+        for world in WorldKind::ALL {
+            let config = HierarchyConfig::programmed_on(world);
+            let programmed =
+                Hierarchy::build(&config).map_err(|source| CompareError::Baseline {
+                    name: "programmed",
+                    source,
+                })?;
+            let mut random = config;
+            random.high_level.policy = PolicyRef::Random;
+            let random = Hierarchy::build(&random).map_err(|source| CompareError::Baseline {
+                name: "random high level",
+                source,
+            })?;
+            by_world.push((world, programmed, random));
+        }
+        Ok(Baselines { by_world })
+    }
+
+    /// The programmed and the random-high-level hierarchy of `world`.
+    fn of(&self, world: WorldKind) -> (&Hierarchy, &Hierarchy) {
+        let (_, programmed, random) = self
+            .by_world
+            .iter()
+            .find(|(w, _, _)| *w == world)
+            .expect("every world has its baselines");
+        (programmed, random)
     }
 }
 
@@ -336,13 +353,14 @@ pub fn grid<'a>(
             }
         }
         let none = Planning::default();
+        let (programmed, random) = baselines.of(scenario.world);
         push(
             "programmed".into(),
             "programmed",
             RowKind::Programmed,
             PlannerConfig::None,
             &none,
-            &baselines.programmed,
+            programmed,
         )?;
         push(
             "random high level".into(),
@@ -350,7 +368,7 @@ pub fn grid<'a>(
             RowKind::Random,
             PlannerConfig::None,
             &none,
-            &baselines.random,
+            random,
         )?;
         groups.push(Group {
             scenario_name,
@@ -944,5 +962,20 @@ mod tests {
         let taller = crate::plot::compare_chart(&two);
         assert_eq!(taller.width, chart.width);
         assert!(taller.height > chart.height + 300);
+    }
+
+    #[test]
+    fn the_baselines_follow_the_scenarios_world() {
+        let baselines = Baselines::build().unwrap();
+        for world in WorldKind::ALL {
+            let (programmed, random) = baselines.of(world);
+            let spec = wisemove_options::OptionsSpec::standard_for(world);
+            assert_eq!(programmed.library.spec(), spec, "{world}");
+            assert_eq!(random.library.spec(), spec, "{world}");
+        }
+        assert_ne!(
+            baselines.of(WorldKind::SimpleIntersection).0.library.spec(),
+            baselines.of(WorldKind::TwoWayStop).0.library.spec()
+        );
     }
 }

@@ -597,6 +597,8 @@ fn validate_in_hierarchy(
     };
     let policy = crate::export::ddpg_low_level(agent, kind);
     let mut config = HierarchyConfig::programmed();
+    // the run's scenario too: without a spec, the hierarchy takes its world's
+    config.scenario = run.scenario.clone();
     config.additional_ltl = run.additional_ltl;
     config.spec = spec_value(run);
     config.params = params.clone();
