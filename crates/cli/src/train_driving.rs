@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use wisemove_experiments::runs::{
     self, high_dqn_config, high_dqn_config_with, option_ddpg_config, option_ddpg_config_with,
-    start_or_resume, HighRun, LowRun, Selection,
+    start_or_resume, HighRun, LowRun,
 };
 use wisemove_options::{OptionKind, OptionParams, Profile};
 use wisemove_rl::{DdpgConfig, DqnConfig};
@@ -262,28 +262,25 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
                 Some(serde_json::from_str(&text).with_context(|| p.display().to_string())?)
             }
         };
-        let defaults = Selection::default();
-        let profile = profile_arg(a.profile.as_deref())?;
-        let default_validations = match profile {
-            Profile::Verdict => 0,
-            Profile::Shaped => defaults.validations,
-        };
-        let run = LowRun {
-            option: kind.name().into(),
-            steps: a.steps.unwrap_or(100_000),
-            additional_ltl: !a.no_additional_ltl,
-            seed: a.seed.unwrap_or(0),
-            scenario,
-            params: a.params.as_deref().map(read_params).transpose()?,
-            spec: a.spec.as_deref().map(crate::spec::load).transpose()?,
-            profile,
-            config: read_low_config(kind, a.config.as_deref())?,
-            selection: Selection {
-                validations: a.validations.unwrap_or(default_validations),
-                episodes: a.validation_episodes.unwrap_or(defaults.episodes),
-                in_hierarchy: a.validate_in_hierarchy,
-            },
-        };
+        let mut run = LowRun::fresh(kind, profile_arg(a.profile.as_deref())?);
+        run.additional_ltl = !a.no_additional_ltl;
+        run.scenario = scenario;
+        run.params = a.params.as_deref().map(read_params).transpose()?;
+        run.spec = a.spec.as_deref().map(crate::spec::load).transpose()?;
+        run.config = read_low_config(kind, a.config.as_deref())?;
+        run.selection.in_hierarchy = a.validate_in_hierarchy;
+        if let Some(steps) = a.steps {
+            run.steps = steps;
+        }
+        if let Some(seed) = a.seed {
+            run.seed = seed;
+        }
+        if let Some(v) = a.validations {
+            run.selection.validations = v;
+        }
+        if let Some(e) = a.validation_episodes {
+            run.selection.episodes = e;
+        }
         run.check().with_context(|| config_name(&a.config))?;
         Ok((out.clone(), run))
     })?;

@@ -84,7 +84,30 @@ pub struct LowRun {
     pub selection: Selection,
 }
 
+/// Training steps of a `train low` run that gives none (the paper's Table 2 budget).
+pub const DEFAULT_LOW_STEPS: usize = 100_000;
+
 impl LowRun {
+    /// A fresh run of `kind` under `profile` with every default, the one place they
+    /// live (the command line and Python set what their user gave over it):
+    /// [`DEFAULT_LOW_STEPS`] steps, seed 0, the additional LTL on, the default
+    /// scenario, parameters and specification (the world's), the option's DDPG
+    /// settings ([`option_ddpg_config`]) and [`Selection::for_profile`].
+    pub fn fresh(kind: OptionKind, profile: Profile) -> LowRun {
+        LowRun {
+            option: kind.name().into(),
+            steps: DEFAULT_LOW_STEPS,
+            additional_ltl: true,
+            seed: 0,
+            scenario: None,
+            params: None,
+            spec: None,
+            profile,
+            config: option_ddpg_config(kind),
+            selection: Selection::for_profile(profile),
+        }
+    }
+
     /// Every check of a fresh run, before any work, for the command line and Python
     /// alike: the profile ([`LowRun::check_profile`]), validations that have
     /// episodes to run, and the DDPG settings' ranges and memory for the option's
@@ -149,6 +172,20 @@ pub struct Selection {
     /// Validate on whole episodes of the programmed hierarchy with only this option
     /// learned, not on the option's own episodes. Default false.
     pub in_hierarchy: bool,
+}
+
+impl Selection {
+    /// The default selection of a `profile`'s run: the `verdict` profile keeps the
+    /// last policy (no validations), `shaped` validates as [`Selection::default`].
+    pub fn for_profile(profile: Profile) -> Selection {
+        match profile {
+            Profile::Verdict => Selection {
+                validations: 0,
+                ..Selection::default()
+            },
+            Profile::Shaped => Selection::default(),
+        }
+    }
 }
 
 impl Default for Selection {

@@ -413,11 +413,8 @@ pub fn train_low<'py>(
     profile: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let profile = wisemove_options::Profile::from_name(profile).map_err(value_error)?;
-    // the verdict profile keeps the last policy; shaped runs validate 10 times
-    let validations = validations.unwrap_or(match profile {
-        wisemove_options::Profile::Verdict => 0,
-        wisemove_options::Profile::Shaped => Selection::default().validations,
-    });
+    // the profile's default selection (the verdict profile keeps the last policy)
+    let validations = validations.unwrap_or(Selection::for_profile(profile).validations);
     if validations > 0 && validation_episodes == 0 {
         return Err(value_error(
             "validation_episodes=0: give at least 1 (or validations=0 to keep the last policy)",
@@ -442,35 +439,31 @@ pub fn train_low<'py>(
             None => None,
             Some(p) => Some(crate::options::parse_params(Some(p))?),
         };
-        let run = LowRun {
-            option: kind.name().into(),
-            steps: steps.unwrap_or(100_000),
-            additional_ltl,
-            seed,
-            scenario,
-            params,
-            spec: match spec {
-                Some(s) if !s.is_none() => Some(crate::spec::spec_arg(Some(s), world)?),
-                _ => None,
-            },
-            profile,
-            config: match config.filter(|c| !c.is_none()) {
-                None => runs::option_ddpg_config(kind),
-                Some(c) => {
-                    // the library merges the fields over the defaults from text
-                    // (renames included); the dict is written out here, in Rust
-                    let text = json_object(c, "config")?.to_string();
-                    let (config, renamed) = runs::option_ddpg_config_with(kind, &text)
-                        .map_err(|e| value_error(format!("DDPG config: {e}")))?;
-                    warn_renamed("DDPG config", &renamed)?;
-                    config
-                }
-            },
-            selection: Selection {
-                validations,
-                episodes: validation_episodes,
-                in_hierarchy: validate_in_hierarchy,
-            },
+        let mut run = LowRun::fresh(kind, profile);
+        if let Some(steps) = steps {
+            run.steps = steps;
+        }
+        run.additional_ltl = additional_ltl;
+        run.seed = seed;
+        run.scenario = scenario;
+        run.params = params;
+        run.spec = match spec {
+            Some(s) if !s.is_none() => Some(crate::spec::spec_arg(Some(s), world)?),
+            _ => None,
+        };
+        if let Some(c) = config.filter(|c| !c.is_none()) {
+            // the library merges the fields over the defaults from text (renames
+            // included); the dict is written out here, in Rust
+            let text = json_object(c, "config")?.to_string();
+            let (config, renamed) = runs::option_ddpg_config_with(kind, &text)
+                .map_err(|e| value_error(format!("DDPG config: {e}")))?;
+            warn_renamed("DDPG config", &renamed)?;
+            run.config = config;
+        }
+        run.selection = Selection {
+            validations,
+            episodes: validation_episodes,
+            in_hierarchy: validate_in_hierarchy,
         };
         run.check().map_err(value_error)?;
         Ok((out.clone(), run))
