@@ -138,15 +138,11 @@ struct Table3Args {
     checkpoint_every: usize,
     /// The world: simple_intersection (the paper's all-way stop) or two_way_stop,
     /// each with its default scenario and shipped options specification.
-    #[arg(long, default_value = "simple_intersection", value_parser = parse_world)]
+    #[arg(long, default_value = "simple_intersection")]
     world: WorldKind,
     /// Output directory (new, empty, or one of an earlier run to resume).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
-}
-
-fn parse_world(name: &str) -> Result<WorldKind, String> {
-    name.parse()
 }
 
 /// Seconds between plain progress lines when stderr is not a terminal.

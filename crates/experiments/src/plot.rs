@@ -143,13 +143,11 @@ pub fn training_curve(episodes: &[EpisodeRecord], width: u32, height: u32) -> Fr
     for t in ticks(lo, hi, TICKS) {
         let y = py(t);
         f.draw_line((x0, y), (x1, y), 1.0, GRID);
-        let text = label(t);
-        let tw = text_width(&text, SCALE) as f64;
-        draw_text(
+        right_aligned_text(
             &mut f,
-            (x0 - 6.0 - tw).max(0.0) as u32,
-            (y - glyph_h as f64 / 2.0) as u32,
-            &text,
+            x0 - 6.0,
+            y - glyph_h as f64 / 2.0,
+            &label(t),
             SCALE,
             AXIS,
         );
@@ -307,6 +305,20 @@ fn marker(f: &mut Frame, (x, y): (f64, f64), r: f64, colour: Rgb, filled: bool) 
     }
 }
 
+/// `text` with its right edge at `x` (clamped to the frame's left edge) and its top
+/// at `y`: an axis's tick labels.
+fn right_aligned_text(f: &mut Frame, x: f64, y: f64, text: &str, scale: u32, colour: Rgb) {
+    let tw = text_width(text, scale) as f64;
+    draw_text(
+        f,
+        (x - tw).max(0.0) as u32,
+        y.max(0.0) as u32,
+        text,
+        scale,
+        colour,
+    );
+}
+
 /// Text centred on `x`, its top at `y`.
 fn centred_text(f: &mut Frame, x: f64, y: f64, text: &str, scale: u32, colour: Rgb) {
     let tw = text_width(text, scale) as f64;
@@ -392,13 +404,11 @@ fn compare_panel(
         }
         last_y = y;
         f.draw_line((x0, y), (x1, y), 1.0, GRID);
-        let text = format!("{}%", trim(t));
-        let tw = text_width(&text, SCALE) as f64;
-        draw_text(
+        right_aligned_text(
             f,
-            (x0 - 6.0 - tw).max(0.0) as u32,
-            (y - glyph_h / 2.0) as u32,
-            &text,
+            x0 - 6.0,
+            y - glyph_h / 2.0,
+            &format!("{}%", trim(t)),
             SCALE,
             AXIS,
         );
@@ -625,13 +635,11 @@ pub fn ablation_chart(ablation: &Ablation) -> Frame {
         for &t in values {
             let y = py(t);
             f.draw_line((x0, y), (x1, y), 1.0, GRID);
-            let text = format!("{}%", label(t));
-            let tw = text_width(&text, SCALE) as f64;
-            draw_text(
+            right_aligned_text(
                 f,
-                (x0 - 6.0 - tw).max(0.0) as u32,
-                (y - glyph_h / 2.0) as u32,
-                &text,
+                x0 - 6.0,
+                y - glyph_h / 2.0,
+                &format!("{}%", label(t)),
                 SCALE,
                 AXIS,
             );
@@ -836,13 +844,11 @@ pub fn table2_chart(table: &Table2) -> Frame {
     for k in 0..=4 {
         let v = 25.0 * k as f64;
         f.draw_line((x0, py(v)), (x1, py(v)), 1.0, GRID);
-        let text = format!("{}%", k * 25);
-        let tw = text_width(&text, SCALE) as f64;
-        draw_text(
+        right_aligned_text(
             &mut f,
-            (x0 - 6.0 - tw).max(0.0) as u32,
-            (py(v) - glyph_h / 2.0) as u32,
-            &text,
+            x0 - 6.0,
+            py(v) - glyph_h / 2.0,
+            &format!("{}%", k * 25),
             SCALE,
             AXIS,
         );

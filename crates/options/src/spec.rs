@@ -74,13 +74,8 @@ pub const STANDARD_SPEC_NAME: &str = "configs/options.json";
 /// queue and a safe gap).
 pub const TWO_WAY_STOP_SPEC_JSON: &str = include_str!("../../../configs/two_way_stop/options.json");
 
-/// The shipped specification text of `world`.
-pub fn standard_spec_json(world: WorldKind) -> &'static str {
-    match world {
-        WorldKind::SimpleIntersection => STANDARD_SPEC_JSON,
-        WorldKind::TwoWayStop => TWO_WAY_STOP_SPEC_JSON,
-    }
-}
+/// That specification's name in errors and reports.
+pub const TWO_WAY_STOP_SPEC_NAME: &str = "configs/two_way_stop/options.json";
 
 fn yes() -> bool {
     true
@@ -381,11 +376,8 @@ impl OptionsSpec {
         match world {
             WorldKind::SimpleIntersection => OptionsSpec::standard(),
             WorldKind::TwoWayStop => TWO_WAY_STOP.get_or_init(|| {
-                OptionsSpec::from_json(
-                    TWO_WAY_STOP_SPEC_JSON,
-                    Path::new("configs/two_way_stop/options.json"),
-                )
-                .expect("the shipped two_way_stop options spec is valid")
+                OptionsSpec::from_json(TWO_WAY_STOP_SPEC_JSON, Path::new(TWO_WAY_STOP_SPEC_NAME))
+                    .expect("the shipped two_way_stop options spec is valid")
             }),
         }
     }

@@ -8,7 +8,7 @@ use wisemove_rl::{train_dqn, DqnConfig, TrainSettings};
 
 use wisemove_rl::speed::{Rates, StepClock, Throughput};
 
-use super::peak_text;
+use super::{learner_json, peak_text};
 
 /// The speed target (docs/architecture.md, Targets) [environment steps/s].
 pub const TARGET_STEPS_PER_SEC: f64 = 8_000.0;
@@ -43,16 +43,7 @@ pub fn measure() -> anyhow::Result<(Rates, Throughput)> {
 pub fn run(json: bool) -> anyhow::Result<()> {
     let (r, t) = measure()?;
     if json {
-        println!(
-            "{}",
-            serde_json::json!({
-                "steps_per_sec": r.cpu,
-                "wall_steps_per_sec": r.wall,
-                "gflops": t.gflops,
-                "peak_gflops": t.peak_gflops,
-                "fraction_of_peak": t.fraction_of_peak(),
-            })
-        );
+        println!("{}", learner_json(&r, &t));
     } else {
         println!(
             "dqn (cartpole, 64x64, batch 64, 1 update/step): {:.0} env steps/s per CPU second; target {TARGET_STEPS_PER_SEC:.0} ({:.2}x); wall clock {:.0} steps/s, {:.0}% of a core",

@@ -32,12 +32,8 @@ pub struct Args {
     /// `world` only: the world to measure (simple_intersection or two_way_stop);
     /// another world than simple_intersection is printed beside simple_intersection's
     /// figure from the same run.
-    #[arg(long, default_value = "simple_intersection", value_parser = parse_world)]
+    #[arg(long, default_value = "simple_intersection")]
     world: wisemove_worlds::WorldKind,
-}
-
-fn parse_world(name: &str) -> Result<wisemove_worlds::WorldKind, String> {
-    name.parse()
 }
 
 /// The components with a speed target.
@@ -87,6 +83,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Target::Mcts => mcts::run(args.json),
         Target::Shield => shield::run(args.json),
     }
+}
+
+/// The `--json` object of a learner's benchmark (`bench ddpg`, `bench dqn`): its
+/// steps per CPU and wall-clock second and its rate against this core's FMA peak.
+fn learner_json(
+    r: &wisemove_rl::speed::Rates,
+    t: &wisemove_rl::speed::Throughput,
+) -> serde_json::Value {
+    serde_json::json!({
+        "steps_per_sec": r.cpu,
+        "wall_steps_per_sec": r.wall,
+        "gflops": t.gflops,
+        "peak_gflops": t.peak_gflops,
+        "fraction_of_peak": t.fraction_of_peak(),
+    })
 }
 
 /// `X GFLOP/s, Y % of this core's FMA peak (Z GFLOP/s)`, or that the peak is not
