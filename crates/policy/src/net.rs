@@ -38,6 +38,101 @@ struct DenseLayer {
     fan_out: usize,
 }
 
+impl DenseLayer {
+    /// `h = b + Σᵢ xᵢ·Wᵢ` over the inputs `xᵢ ≠ 0` in index order, each term
+    /// `xᵢ * wᵢⱼ` rounded and then added (no fused multiply-add): the arithmetic
+    /// every shipped policy was evaluated with, so its figures stay as published.
+    /// The AVX path does exactly these operations, eight columns per instruction.
+    fn affine(&self, x: &[f32], h: &mut [f32]) {
+        debug_assert!(x.len() == self.fan_in && h.len() == self.fan_out);
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU supports AVX, the feature `affine_avx` is compiled for.
+            return unsafe { x86::affine_avx(self, x, h) };
+        }
+        self.affine_portable(x, h, 0);
+    }
+
+    /// [`DenseLayer::affine`] of the columns from `first` on, one at a time.
+    fn affine_portable(&self, x: &[f32], h: &mut [f32], first: usize) {
+        let n = self.fan_out;
+        h[first..].copy_from_slice(&self.b[first..]);
+        for (i, &xi) in x.iter().enumerate() {
+            if xi != 0.0 {
+                let row = &self.w[i * n + first..(i + 1) * n];
+                for (hj, wij) in h[first..].iter_mut().zip(row) {
+                    *hj += xi * wij;
+                }
+            }
+        }
+    }
+}
+
+/// The AVX version of [`DenseLayer::affine`].
+///
+/// A layer's outputs stay in registers across all its inputs, 64 columns (eight
+/// 8-lane accumulators) at a time; the loop over the inputs is the portable one,
+/// so every column gets the same additions in the same order. Measured on the
+/// development machine (AMD EPYC, one thread): the portable loop kept the outputs
+/// in memory (a load and a store per input and column) and the forward pass of an
+/// 82 → 64 → 64 → 2 actor took most of a learned option's evaluation
+/// (`DenseMlp::forward_into` 45 % of the cycles); see docs/benchmark.md,
+/// "Acting with a learned policy", for the figures.
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use std::arch::x86_64::*;
+
+    use super::DenseLayer;
+
+    /// [`DenseLayer::affine`]: blocks of 64 columns, then of 8, then the last
+    /// (fewer than 8) columns by the portable loop.
+    #[target_feature(enable = "avx")]
+    pub(super) unsafe fn affine_avx(layer: &DenseLayer, x: &[f32], h: &mut [f32]) {
+        let n = layer.fan_out;
+        assert!(x.len() == layer.fan_in && h.len() == n && layer.b.len() == n);
+        assert_eq!(layer.w.len(), layer.fan_in * n);
+        let mut c0 = 0;
+        while c0 + 64 <= n {
+            block::<8>(layer, x, h, c0);
+            c0 += 64;
+        }
+        while c0 + 8 <= n {
+            block::<1>(layer, x, h, c0);
+            c0 += 8;
+        }
+        if c0 < n {
+            layer.affine_portable(x, h, c0);
+        }
+    }
+
+    /// Columns `c0 .. c0 + 8·V` of `h`, in `V` accumulators. Every load and store
+    /// lies within `b`, `h` or row `i < fan_in` of `w` (`fan_in × n`), since
+    /// `c0 + 8·V ≤ n` (checked by the caller's loop bounds and asserts).
+    #[inline(always)]
+    unsafe fn block<const V: usize>(layer: &DenseLayer, x: &[f32], h: &mut [f32], c0: usize) {
+        let n = layer.fan_out;
+        debug_assert!(c0 + 8 * V <= n);
+        let mut acc = [_mm256_setzero_ps(); V];
+        for (v, a) in acc.iter_mut().enumerate() {
+            *a = _mm256_loadu_ps(layer.b.as_ptr().add(c0 + 8 * v));
+        }
+        let w = layer.w.as_ptr();
+        for (i, &xi) in x.iter().enumerate() {
+            if xi != 0.0 {
+                let xv = _mm256_set1_ps(xi);
+                let row = w.add(i * n + c0);
+                for (v, a) in acc.iter_mut().enumerate() {
+                    // rounded product, then the rounded sum: as `*h += x * w`
+                    *a = _mm256_add_ps(*a, _mm256_mul_ps(xv, _mm256_loadu_ps(row.add(8 * v))));
+                }
+            }
+        }
+        for (v, a) in acc.iter().enumerate() {
+            _mm256_storeu_ps(h.as_mut_ptr().add(c0 + 8 * v), *a);
+        }
+    }
+}
+
 impl DenseMlp {
     /// From `(weight in×out, bias)` tensors in layer order; errors when there is no
     /// layer or the shapes do not chain.
@@ -148,15 +243,7 @@ impl DenseMlp {
         let last = self.layers.len() - 1;
         for (k, l) in self.layers.iter().enumerate() {
             let h = &mut b[..l.fan_out];
-            h.copy_from_slice(&l.b);
-            for (i, &xi) in a[..l.fan_in].iter().enumerate() {
-                if xi != 0.0 {
-                    let row = &l.w[i * l.fan_out..(i + 1) * l.fan_out];
-                    for (hj, wij) in h.iter_mut().zip(row) {
-                        *hj += xi * wij;
-                    }
-                }
-            }
+            l.affine(&a[..l.fan_in], h);
             (if k == last { self.output } else { self.hidden }).apply(h);
             std::mem::swap(&mut a, &mut b);
         }
@@ -283,6 +370,55 @@ mod tests {
             );
         }
         assert_eq!(narrow.forward(&x).len(), 3);
+    }
+
+    /// Values in [-2, 2) from a fixed LCG, about a third of them exactly ±0.
+    fn values(state: &mut u64, n: usize) -> Vec<f32> {
+        (0..n)
+            .map(|_| {
+                *state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                let u = (*state >> 40) as f32 / (1u64 << 24) as f32;
+                match *state >> 30 & 7 {
+                    0 => 0.0,
+                    1 => -0.0,
+                    _ => 4.0 * u - 2.0,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn every_path_of_a_layer_does_the_portable_loops_operations_bit_for_bit() {
+        let mut state = 7;
+        for fan_out in [1, 2, 5, 7, 8, 9, 16, 63, 64, 65, 72, 130] {
+            for fan_in in [1, 3, 82] {
+                let layer = DenseLayer {
+                    w: values(&mut state, fan_in * fan_out),
+                    b: values(&mut state, fan_out),
+                    fan_in,
+                    fan_out,
+                };
+                let x = values(&mut state, fan_in);
+                let mut want = vec![f32::NAN; fan_out];
+                layer.affine_portable(&x, &mut want, 0);
+                let mut got = vec![f32::NAN; fan_out];
+                layer.affine(&x, &mut got);
+                let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&got), bits(&want), "{fan_in} -> {fan_out}");
+                // and the portable loop is the sum it documents
+                for (j, w) in want.iter().enumerate() {
+                    let mut s = layer.b[j];
+                    for (i, xi) in x.iter().enumerate() {
+                        if *xi != 0.0 {
+                            s += xi * layer.w[i * fan_out + j];
+                        }
+                    }
+                    assert_eq!(s.to_bits(), w.to_bits());
+                }
+            }
+        }
     }
 
     #[test]
