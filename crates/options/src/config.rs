@@ -37,9 +37,10 @@
 //! - `additional_ltl` (optional, default true): whether the options' additional LTL
 //!   terminates them.
 //! - `spec` (optional): the options specification ([`crate::spec`]), a file (path
-//!   relative to this file) or an inline object; the shipped `configs/options.json`
-//!   when absent. A file is read once and kept inline, so the config is
-//!   self-contained.
+//!   relative to this file) or an inline object; when absent, the one shipped for
+//!   the scenario's world ([`HierarchyConfig::options_spec`]). A given spec may
+//!   name only that world's APs. A file is read once and kept inline, so the
+//!   config is self-contained.
 //! - `profile` (optional, default `shaped`): the training profile of its learned
 //!   options ([`crate::Profile`]), recorded by `train low`.
 //! - `params` (optional): any subset of [`crate::OptionParams`].
@@ -341,7 +342,7 @@ pub struct HierarchyConfig {
     #[serde(default = "yes")]
     pub additional_ltl: bool,
     /// An options specification file path or an inline specification (see the
-    /// module docs); the shipped one when absent.
+    /// module docs); the scenario's world's shipped one when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spec: Option<serde_json::Value>,
     /// The training profile its learned options were trained under (`shaped` or

@@ -46,10 +46,11 @@
 //! The numbers that are not logic (timeouts, shaping weights, starts) stay in
 //! [`crate::OptionParams`], the one home of the options' constants.
 //!
-//! Formulas are in the verifier's grammar over the world's APs
-//! (`wisemove_worlds::AP_NAMES`); a formula that does not parse, or names an
-//! unknown AP, is an error naming the option and the field, with the formula and a
-//! caret under the error ([`SpecError::render`]).
+//! Formulas are in the verifier's grammar over the worlds' APs
+//! (`wisemove_worlds::AP_NAMES`; [`OptionsSpec::check_world`] narrows them to one
+//! world's); a formula that does not parse, or names an unknown AP, is an error
+//! naming the option and the field, with the formula and a caret under the error
+//! ([`SpecError::render`]).
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -87,8 +88,8 @@ fn yes() -> bool {
 pub enum Profile {
     /// Hand-written reward shaping on every step (speed against a reference, lane,
     /// heading, steering, comfort: `OptionParams::rewards`) on top of the verdicts'
-    /// rewards, and the run's best policy on validation episodes kept. What the
-    /// shipped policies were trained with.
+    /// rewards, and by default the run's best policy on validation episodes kept.
+    /// What the shipped policies were trained with.
     #[default]
     Shaped,
     /// The paper's protocol: rewards from verdicts alone (the success and failure

@@ -1,4 +1,4 @@
-//! Monte Carlo tree search over options (docs/architecture.md, Planning): [`Mcts`].
+//! Monte Carlo tree search over options (docs/architecture.md, "Backends"): [`Mcts`].
 //!
 //! The tree is over *options*, rooted at the current state. A node is a sequence of
 //! options from the root (the search is open loop); its edges are the options. An
@@ -9,9 +9,10 @@
 //! collisions) — so the planner values options exactly as episodes and DQN do.
 //!
 //! One iteration (simulation):
-//! 1. copy the root world and re-seed the copy from the planner's own generator,
-//!    so the search never sees the real world's future random draws (only random
-//!    drivers draw from it);
+//! 1. copy the root world and re-seed the copy from the planner's own generator
+//!    ([`wisemove_worlds::World::reseed`]), so the search never sees the real
+//!    world's future random draws (arrivals, the drivers' noise and traits) nor the
+//!    other drivers' hidden intentions;
 //! 2. descend from the root: at each node, among the options available *on the
 //!    simulated state* ([`Hierarchy::available`]; an option whose precondition is
 //!    violated is never expanded), pick by PUCT

@@ -1,4 +1,4 @@
-//! The option shield (docs/architecture.md, Planning): [`OptionShield`].
+//! The option shield (docs/architecture.md, "Backends"): [`OptionShield`].
 //!
 //! Before an option starts, the shield simulates every available option on `K`
 //! re-seeded copies of the world (`K` = [`OptionShieldParams::copies`]) for up to
