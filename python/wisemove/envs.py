@@ -1,7 +1,7 @@
 """Gymnasium environments over the Rust world (registered as ``WiseMove/...``).
 
-- :class:`IntersectionEnv` (``WiseMove/Intersection-v0``): the world with continuous
-  ego control; reward, ``terminated`` and ``truncated`` exactly as the Rust
+- :class:`IntersectionEnv` (``WiseMove/Intersection-v0``, ``WiseMove/TwoWayStop-v0``):
+  the world with continuous ego control; reward, ``terminated`` and ``truncated`` exactly as the Rust
   ``World::step`` (``truncated`` only on the step limit, a timeout).
 - :class:`OptionEnv` (``WiseMove/KeepLane-v0``, ``Stop-v0``, ``Wait-v0``,
   ``Follow-v0``, ``ChangeLane-v0``): one option as ``wisemove train low`` trains it.
@@ -147,7 +147,8 @@ class OptionEnv(gym.Env[np.ndarray, np.ndarray]):
     Keyword arguments as :class:`IntersectionEnv`, plus ``option`` (its name),
     ``params`` (an ``OptionParams`` dict) and ``spec`` (the options specification:
     a :class:`wisemove.Spec`, a path to a file like the shipped
-    ``configs/options.json``, or ``None`` for the shipped one) and ``profile``
+    ``configs/options.json``, or ``None`` for the one shipped for the scenario's
+    world) and ``profile``
     (``"shaped"``, the default, or ``"verdict"``: the reward from verdicts alone, as
     ``train low --profile verdict`` trains with).
     """
@@ -224,8 +225,8 @@ class HighLevelEnv(gym.Env[np.ndarray, np.int64]):
     ``info["masked_action"] = True``), so unmasked learners can train;
     ``masked_action="raise"`` raises ``ValueError`` instead.
 
-    Keyword arguments: ``hierarchy`` (a hierarchy JSON file; the all-programmed one
-    by default), ``scenario`` and overrides as :class:`IntersectionEnv` (the file's
+    Keyword arguments: ``hierarchy`` (a hierarchy JSON file; by default the
+    all-programmed one on the scenario's world), ``scenario`` and overrides as :class:`IntersectionEnv` (the file's
     scenario otherwise), ``render_mode``, ``shield`` (as :class:`Hierarchy`'s: the
     file's shield by default, ``True``/``False`` or a shield block; with a shield
     the mask leaves out the options it vetoes, and each option's actions pass its

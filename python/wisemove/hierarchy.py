@@ -158,8 +158,8 @@ def train_low(
     option episodes each (``validations=0``: the last; ``validate_in_hierarchy``:
     whole episodes of the programmed hierarchy with only this option learned;
     default 10 under the ``shaped`` profile, 0 under ``verdict``). ``spec`` is the
-    options specification (a :class:`wisemove.Spec` or a path; the shipped one by
-    default) and ``profile`` the training profile (``"shaped"`` or ``"verdict"``:
+    options specification (a :class:`wisemove.Spec` or a path; by default the one
+    shipped for the scenario's world) and ``profile`` the training profile (``"shaped"`` or ``"verdict"``:
     rewards from verdicts alone, the last policy kept). Returns ``dir``, ``steps``,
     ``episodes``, ``success_rate``, ``policy``, ``hierarchy`` and ``kept`` (the
     kept policy's ``step`` and validation ``success``, or ``None``)."""

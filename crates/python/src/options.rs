@@ -43,8 +43,8 @@ pub fn parse_params(params: Option<&Bound<'_, PyAny>>) -> PyResult<OptionParams>
 ///
 /// `OptionEnv(option, scenario=None, additional_ltl=True, params=None, spec=None,
 /// profile="shaped")` (`scenario`: a dict of scenario overrides; `params`: a dict
-/// of `OptionParams` fields; `spec`: a `Spec`, a path, or `None` for the shipped
-/// one).
+/// of `OptionParams` fields; `spec`: a `Spec`, a path, or `None` for the one
+/// shipped for the scenario's world).
 /// `reset(seed)` places one of the option's own starting states; `step(action)`
 /// takes the normalised action `[acc, psi_dot]` in `[-1, 1]²` (clamped, mapped
 /// affinely onto the scenario's input bounds as `train low` does) and returns

@@ -1,4 +1,4 @@
-//! Parser: precedence and associativity of the design, printing, errors that never panic.
+//! Parser: the grammar's precedence and associativity (crate docs), printing, errors that never panic.
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
