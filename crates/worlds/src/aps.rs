@@ -61,8 +61,8 @@ aps! {
     InIntersection = IN_INTERSECTION = "in_intersection";
     /// `in_intersection` has held at some step.
     HasEnteredIntersection = HAS_ENTERED_INTERSECTION = "has_entered_intersection";
-    /// The ego heads the all-way-stop queue (it stopped in its stop region first;
-    /// ties by id, the ego's id being 0).
+    /// The ego heads the stop queue (it stopped in its stop region first; ties by
+    /// id, the ego's id being 0; in `two_way_stop` the queue is the minor road's).
     HighestPriority = HIGHEST_PRIORITY = "highest_priority";
     /// No other vehicle's body overlaps the intersection square.
     IntersectionIsClear = INTERSECTION_IS_CLEAR = "intersection_is_clear";

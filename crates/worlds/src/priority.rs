@@ -1,4 +1,6 @@
-//! The all-way stop's priority rule: first come, first served.
+//! The stop's priority rule: first come, first served (at the all-way stop of
+//! `simple_intersection`; in `two_way_stop` only the minor road stops, so only its
+//! vehicles queue).
 //!
 //! A vehicle joins the queue on the first step on which it is stopped inside its
 //! stop region as the first of its lane (no vehicle of its lane ahead of it has yet
@@ -16,7 +18,7 @@ pub const EGO_ID: u32 = 0;
 
 const CAPACITY: usize = MAX_OTHERS + 1;
 
-/// The FIFO queue of vehicles stopped at the all-way stop.
+/// The FIFO queue of vehicles stopped at their stop line.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct StopQueue {
     /// `(step joined, id)`, sorted.

@@ -83,7 +83,8 @@ pub struct GapParams {
     pub major_arrival_rate: f64,
 }
 
-/// Road geometry: two two-lane one-way roads crossing at an all-way stop.
+/// Road geometry: two two-lane one-way roads crossing (at an all-way stop, or in
+/// `two_way_stop` a stop on the ego's road only).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RoadParams {

@@ -3,7 +3,7 @@
 //! One step, in order: the ego's input is checked and applied (clipped, see
 //! `dynamics`); every other driver decides on the current state (`drivers`); all
 //! vehicles move (RK4); vehicles whose rear has passed their road's end leave the
-//! world; the all-way-stop queue is updated; new vehicles may arrive at the road
+//! world; the stop queue is updated; new vehicles may arrive at the road
 //! starts (`traffic.arrival_rate`); the APs are evaluated; the traffic rules are
 //! stepped; the outcome is decided; the interaction statistics
 //! (`stats::InteractionStats`) are updated; the observation is built.
@@ -637,7 +637,7 @@ impl World {
         self.obs = observation::observe(self);
     }
 
-    /// Reorders the all-way-stop queue of a freshly placed world (before its first
+    /// Reorders the stop queue of a freshly placed world (before its first
     /// step): `ids` must list exactly the queued vehicles (ego = 0), in the wanted
     /// priority order. Use it to start, e.g., with others queued ahead of a stopped ego
     /// (placement alone orders vehicles stopped at the start by id). The APs, the
@@ -1129,7 +1129,7 @@ impl World {
         self.leader
     }
 
-    /// The all-way-stop queue.
+    /// The stop queue (in `two_way_stop`, the minor road's).
     pub fn queue(&self) -> &StopQueue {
         &self.queue
     }
