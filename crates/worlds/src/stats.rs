@@ -14,7 +14,8 @@ pub struct InteractionStats {
     /// (`veh_ahead`) at some step.
     pub leader: bool,
     /// The ego was stopped in its stop region while another vehicle was queued
-    /// ahead of it or was in the intersection.
+    /// ahead of it or was in the intersection, or (`two_way_stop`) the major road's
+    /// gap was unsafe.
     pub waited: bool,
     /// A vehicle of the crossing road was in the intersection while the ego was in
     /// its stop region or in the intersection.
@@ -70,7 +71,8 @@ pub struct InteractionSummary {
     pub episodes: u64,
     /// Episodes with a vehicle ahead of the ego (`veh_ahead`).
     pub leader: u64,
-    /// Episodes where the ego waited at the stop for another vehicle.
+    /// Episodes where the ego waited at the stop for another vehicle (or, in
+    /// `two_way_stop`, a safe gap).
     pub waited: u64,
     /// Episodes with a crossing-road vehicle in the intersection while the ego was
     /// at or in it.
