@@ -1,13 +1,16 @@
 //! The low-level reward of one option step: shaping + additional-LTL rewards +
 //! terminal reward (weights in [`crate::params::LowLevelRewards`]).
 //!
-//! Shaping, on every step: `−(w_speed·|v − v_ref|/v_limit + w_lane·|y − y_target|/
-//! lane_width + w_heading·|θ|/π + w_steering·|ψ|/ψ_max + w_comfort·((a/a_max)² +
-//! (ψ̇/ψ̇_max)²)/2)`, on the state after the step and the input applied (ChangeLane
-//! with its own lane and heading weights). Terminal: `success` on success,
+//! Shaping, on every step: `−(w_speed·|v − v_ref|/v_limit + w_over·max(v − v_ref,
+//! 0)/v_limit + w_lane·|y − y_target|/lane_width + w_heading·|θ|/π +
+//! w_steering·|ψ|/ψ_max + w_comfort·((a/a_max)² + (ψ̇/ψ̇_max)²)/2)`, on the state
+//! after the step and the input applied (`a_max` the larger of the acceleration and
+//! braking bounds; KeepLane with its own speed weight, ChangeLane with its own lane
+//! and heading weights). Terminal: `success` on success and when
+//! the ego reaches the world's goal where the spec's `success_at_goal` holds,
 //! `failure` on a collision, a traffic-rule violation or a violated precondition,
-//! nothing on a timeout or when the world's episode ended otherwise (an
-//! additional-LTL violation is paid by its property's own reward).
+//! nothing on a timeout, the episode's timeout or the goal reached before the
+//! manoeuvre (an additional-LTL violation is paid by its property's own reward).
 
 use wisemove_worlds::geometry::wrap_angle;
 use wisemove_worlds::{OutcomeKind, World};

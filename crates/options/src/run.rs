@@ -67,7 +67,9 @@ impl Termination {
         }
     }
 
-    /// Whether this is the option's success.
+    /// Whether the option's own conditions succeeded ([`Termination::Success`]);
+    /// the world's goal reached ([`Termination::EpisodeEnded`] with
+    /// [`OutcomeKind::Success`]) is not counted here.
     pub fn is_success(&self) -> bool {
         matches!(self, Termination::Success)
     }
