@@ -26,8 +26,9 @@ pub struct OptionEnvStep {
     pub obs: OptionObs,
     /// The low-level reward.
     pub reward: f64,
-    /// The option ended other than by a time limit (success, a collision, a
-    /// violation, a violated precondition or additional-LTL property).
+    /// The option ended other than by a time limit (success, the world's goal, a
+    /// collision, a violation, a violated precondition or additional-LTL
+    /// property).
     pub terminated: bool,
     /// The option ended at a time limit: its own timeout or the world's episode
     /// step limit (learners bootstrap here).
