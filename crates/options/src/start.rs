@@ -107,7 +107,8 @@ pub enum Rejection {
         "the approach to the stop did not end stopped in the stop region (or in the intersection)"
     )]
     Approach,
-    /// Wait with `starts.wait_needs_traffic`: nobody ahead in the queue or crossing.
+    /// Wait with `starts.wait_needs_traffic`: nobody ahead in the queue or
+    /// crossing, and (`two_way_stop`) the gap is safe.
     #[error("no traffic to wait for")]
     NoTraffic,
     /// Follow: no vehicle ahead within the horizon after the placement.
