@@ -246,7 +246,8 @@ pub struct StartParams {
     /// speed before the stop region or the road's end, s. Default 4.0.
     pub change_lane_room: f64,
     /// Wait starts only if, when the ego has stopped, another vehicle is queued
-    /// ahead of it or in the intersection (others queued or crossing). Default true.
+    /// ahead of it or in the intersection (others queued or crossing), or
+    /// (`two_way_stop`) the major road's gap is unsafe. Default true.
     pub wait_needs_traffic: bool,
     /// Longest drive to the stop before a Wait (or KeepLane crossing) start is
     /// given up, steps. Default 400.
