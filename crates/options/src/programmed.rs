@@ -12,8 +12,9 @@
 //! - Stop: brake to a full stop at the stop point in the stop region (or behind the
 //!   vehicle ahead, if that comes first);
 //! - Wait: hold at the stop point until the ego may enter
-//!   (`wisemove_worlds::drivers::ego_may_enter`: stopped, holding priority, and the
-//!   way clear as far as it can see), then drive into the intersection;
+//!   (`wisemove_worlds::drivers::ego_may_enter`: stopped, holding priority, the
+//!   way clear as far as it can see and, in `two_way_stop`, a safe gap), then
+//!   drive into the intersection;
 //! - Follow: the reference speed bounded by a safe distance to the vehicle ahead
 //!   (it does not stop at the stop line);
 //! - ChangeLane: steer to the other lane's centre with a gentler steering bound once

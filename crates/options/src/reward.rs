@@ -26,7 +26,8 @@ use crate::run::Termination;
 /// top speed without one); Stop the speed from which the planned braking stops at
 /// the stop point (0 past it); Wait the same until the ego may enter
 /// (`wisemove_worlds::drivers::ego_may_enter`: stopped, holding priority, the way
-/// clear, or already entered), the top speed after. A Wait handed over short of
+/// clear and, in `two_way_stop`, a safe gap, or already entered), the top speed
+/// after. A Wait handed over short of
 /// the line moves up to it while it waits, as the programmed Wait does, so that
 /// its crossing starts from the line.
 pub fn reference_speed(kind: OptionKind, world: &World, w: &LowLevelRewards) -> f64 {
