@@ -1,6 +1,6 @@
 //! The drivers: the rule-following longitudinal model of the other vehicles
 //! (aggressive, passive, random) with its per-vehicle uncertainty, their decision
-//! at the all-way stop, and the two programmed egos (the rule-following ego driver
+//! at the stop line, and the two programmed egos (the rule-following ego driver
 //! and the random one).
 //!
 //! # The longitudinal model
@@ -42,7 +42,9 @@
 //! and keeps going. It never changes lanes and never yields to the ego beyond the
 //! rule: it brakes for the ego only when the ego's body is ahead of it inside its
 //! lane, never for an ego that is about to cross its path. Vehicles cleared for the
-//! intersection block each other's clearance, so two other drivers never collide.
+//! intersection block each other's clearance, and a driver on the `two_way_stop`
+//! world's major road brakes for an other minor-road vehicle crossing its lane
+//! (`leader_of`), so two other drivers never collide.
 
 use rand::Rng;
 use rand_chacha::rand_core::SeedableRng;
