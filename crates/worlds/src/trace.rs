@@ -27,7 +27,7 @@ pub struct Header {
     pub dt: f64,
     /// Vehicle wheelbase, m.
     pub wheelbase: f64,
-    /// Names of the atomic propositions, in bit order.
+    /// Names of the world's atomic propositions (`ap_names`), in bit order.
     pub aps: Vec<String>,
     /// Road geometry, for rendering.
     pub geometry: Geometry,
@@ -40,7 +40,8 @@ pub struct Header {
 pub struct Geometry {
     /// The square where the two roads overlap.
     pub intersection: [f64; 4],
-    /// The stop region of each approach (horizontal road first).
+    /// The stop region of each approach that stops (horizontal road first; in
+    /// `two_way_stop` only the horizontal road's).
     pub stop_regions: Vec<[f64; 4]>,
     /// Width of one lane, m.
     pub lane_width: f64,
