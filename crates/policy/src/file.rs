@@ -110,7 +110,10 @@ pub fn write_policy(path: &Path, meta: &PolicyMeta, net: &DenseMlp) -> Result<()
         );
     let info = HashMap::from([(META_KEY.to_string(), fields.to_string())]);
     let bytes = tensors::to_bytes(&tensors, Some(info)).map_err(corrupt)?;
-    wisemove_host::atomic::write_bytes(path, &bytes).map_err(|e| corrupt(e.to_string()))
+    wisemove_host::atomic::write_bytes(path, &bytes).map_err(|source| PolicyError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// The FNV-1a checksum of `tensors`' data (little-endian f32, in order).
@@ -280,6 +283,11 @@ mod tests {
         // missing
         let err = read_policy(&dir.path().join("none.safetensors")).unwrap_err();
         assert!(matches!(err, PolicyError::Io { .. }), "{err}");
+        // a folder that does not exist cannot be written to: an I/O error, not a
+        // corrupt policy
+        let err = write_policy(&dir.path().join("no/such/p.safetensors"), &meta, &net).unwrap_err();
+        assert!(matches!(err, PolicyError::Io { .. }), "{err}");
+        assert!(!err.to_string().contains("corrupt"), "{err}");
     }
 
     #[test]
