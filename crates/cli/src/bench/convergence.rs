@@ -2,8 +2,8 @@
 //! Ten consecutive seeds each of DQN on CartPole-v1 (50,000 steps, solved at a mean
 //! return ≥ 475 over 20 greedy episodes) and DDPG on Pendulum-v1 (20,000 steps,
 //! solved at ≥ -200), default hyperparameters; prints every seed's result and how
-//! many solved. Targets (docs/architecture.md, Targets; issue 15): at least 9 of 10 on CartPole, 10 of
-//! 10 on Pendulum. Runs are independent and deterministic, so `--jobs` only changes
+//! many solved. Targets (docs/architecture.md, Targets): at least 9 of 10 on CartPole, 10
+//! of 10 on Pendulum. Runs are independent and deterministic, so `--jobs` only changes
 //! the time taken.
 
 use anyhow::Context;

@@ -9,8 +9,9 @@ use wisemove_options::OptionKind;
 
 use super::peak_text;
 
-/// The speed target (issue 31: twice the 2,950 steps/s measured before the
-/// kernels were rewritten) [environment steps/s].
+/// The speed target: twice the 2,950 steps/s that `train low` ran at before the
+/// kernels were rewritten (docs/benchmark.md, "Training a driving option")
+/// \[environment steps/s\].
 pub const TARGET_STEPS_PER_SEC: f64 = 5_900.0;
 
 pub fn run(json: bool) -> anyhow::Result<()> {

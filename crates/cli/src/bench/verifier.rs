@@ -12,8 +12,11 @@ use wisemove_verifier::{ApRegistry, Monitor, Valuation, Verdict};
 
 /// The paper's example traffic rule.
 const RULE: &str = "G(in_stop_region => (in_stop_region U has_stopped_in_stop_region))";
-/// The world's AP names in bit order (`wisemove_worlds::AP_NAMES`), so the rule's
-/// bits sit where the world puts them.
+/// The benchmark's AP registry: 19 of the world's 24 AP names, in the world's
+/// order of when the benchmark was written (the world has since added
+/// `in_right_lane` and four later APs, and swapped `target_lane` and
+/// `lane_change_done`). The rule's three APs sit at the world's bits 0 to 2; the
+/// others only widen the random valuations the monitor reads.
 const APS: [&str; 19] = [
     "in_stop_region",
     "has_entered_stop_region",
