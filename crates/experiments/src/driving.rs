@@ -10,7 +10,8 @@
 //!   DQN. Action `i` is option [`OptionKind::from_index`]`(i)`; one step is one whole
 //!   option execution by [`execute_option`](wisemove_options::execute_option) (the one definition of a high-level
 //!   transition) and its reward is [`OptionExecution::reward`](wisemove_options::OptionExecution);
-//!   the mask is [`Hierarchy::available`]; the observation is the world's. With a
+//!   the mask is [`Hierarchy::available`] (an [`OptionMask`]: the actions'
+//!   [`Mask`] bit for bit, by [`Mask::cast`]); the observation is the world's. With a
 //!   shield ([`HighLevelEnv::with_shield`]) the mask also leaves out the options
 //!   the shield vetoes, and the running option's actions pass its action check.
 
@@ -22,7 +23,7 @@ use wisemove_planning::OptionShield;
 use wisemove_worlds::{OutcomeKind, Scenario, World, OBSERVATION_LEN};
 
 use wisemove_options::learned::{scale_action, LOW_LEVEL_ACT_DIM};
-use wisemove_rl::env::{check_obs, ActionMask, ContinuousEnv, DiscreteEnv, EnvError, EnvStep};
+use wisemove_rl::env::{check_obs, ContinuousEnv, DiscreteEnv, EnvError, EnvStep, Mask};
 
 fn other(e: impl std::error::Error + Send + Sync + 'static) -> EnvError {
     EnvError::Other(Box::new(e))
@@ -103,16 +104,6 @@ impl ContinuousEnv for OptionContinuousEnv {
     }
 }
 
-/// The action mask of an option set (bit `i` = option index `i`).
-pub fn option_mask_bits(mask: OptionMask) -> ActionMask {
-    ActionMask::from(mask.0)
-}
-
-/// The option set of an action mask (bits beyond the options are ignored).
-pub fn option_mask_of(bits: ActionMask) -> OptionMask {
-    OptionMask((bits & ((1 << OPTION_COUNT) - 1)) as u8)
-}
-
 /// The high-level environment: one action is one option execution (see the module
 /// docs).
 ///
@@ -124,7 +115,7 @@ pub fn option_mask_of(bits: ActionMask) -> OptionMask {
 pub struct HighLevelEnv {
     hierarchy: Hierarchy,
     world: World,
-    mask: ActionMask,
+    mask: OptionMask,
     running: bool,
     shield: Option<OptionShield>,
 }
@@ -136,7 +127,7 @@ impl HighLevelEnv {
         Ok(HighLevelEnv {
             hierarchy,
             world,
-            mask: 0,
+            mask: OptionMask::NONE,
             running: false,
             shield: None,
         })
@@ -163,17 +154,17 @@ impl HighLevelEnv {
 
     fn refresh_mask(&mut self) -> Result<(), EnvError> {
         self.mask = if self.world.is_over() {
-            0
+            OptionMask::NONE
         } else {
             let available = self.hierarchy.available(&self.world);
             match &mut self.shield {
-                Some(shield) if !available.is_empty() => option_mask_bits(
+                Some(shield) if !available.is_empty() => {
                     shield
                         .check(&self.hierarchy, &self.world, available)
                         .map_err(other)?
-                        .allowed,
-                ),
-                _ => option_mask_bits(available),
+                        .allowed
+                }
+                _ => available,
             }
         };
         Ok(())
@@ -187,8 +178,8 @@ impl DiscreteEnv for HighLevelEnv {
     fn num_actions(&self) -> usize {
         OPTION_COUNT
     }
-    fn action_mask(&self) -> ActionMask {
-        self.mask
+    fn action_mask(&self) -> Mask {
+        self.mask.cast()
     }
     fn reset(&mut self, seed: u64, obs: &mut [f32]) -> Result<(), EnvError> {
         check_obs(obs, OBSERVATION_LEN)?;
@@ -209,7 +200,7 @@ impl DiscreteEnv for HighLevelEnv {
             action,
             num_actions: OPTION_COUNT,
         })?;
-        if self.mask >> action & 1 == 0 {
+        if !self.mask.contains(kind) {
             return Err(EnvError::MaskedAction { action });
         }
         let (hierarchy, shield) = (&self.hierarchy, &mut self.shield);
@@ -228,7 +219,7 @@ impl DiscreteEnv for HighLevelEnv {
                 Some(o.kind == OutcomeKind::Success),
             ),
             _ if exec.episode_over => (true, false, Some(false)),
-            _ if self.mask == 0 => (true, false, Some(false)),
+            _ if self.mask.is_empty() => (true, false, Some(false)),
             _ => (false, false, None),
         };
         self.running = !(terminated || truncated);
@@ -314,11 +305,11 @@ mod tests {
         let mut obs = vec![0.0; OBSERVATION_LEN];
         env.reset(5, &mut obs).unwrap();
         assert_eq!(obs.as_slice(), env.world().observation().as_slice());
-        let expected = option_mask_bits(env.hierarchy().available(env.world()));
-        assert_eq!(env.action_mask(), expected);
-        assert_ne!(expected, 0);
+        let expected = env.hierarchy().available(env.world());
+        assert_eq!(env.action_mask().bits(), expected.bits());
+        assert!(!expected.is_empty());
         // a masked-out option is refused
-        if let Some(bad) = (0..OPTION_COUNT).find(|a| expected >> a & 1 == 0) {
+        if let Some(bad) = (0..OPTION_COUNT).find(|a| !env.action_mask().contains(*a)) {
             assert!(matches!(
                 env.step(bad, &mut obs),
                 Err(EnvError::MaskedAction { .. })
@@ -340,7 +331,7 @@ mod tests {
         let mut n = 0;
         while !s.done() {
             let a = (0..OPTION_COUNT)
-                .find(|a| env.action_mask() >> a & 1 == 1)
+                .find(|a| env.action_mask().contains(*a))
                 .unwrap();
             s = env.step(a, &mut obs).unwrap();
             n += 1;
@@ -348,9 +339,8 @@ mod tests {
         }
         assert!(s.success.is_some());
         assert!(matches!(env.step(0, &mut obs), Err(EnvError::EpisodeOver)));
-        assert_eq!(
-            option_mask_of(option_mask_bits(OptionMask::ALL)),
-            OptionMask::ALL
-        );
+        // an option's action is its index, bit for bit
+        assert_eq!(OptionMask::ALL.cast::<usize>(), Mask::first(OPTION_COUNT));
+        assert_eq!(Mask::<usize>::ALL.cast::<OptionKind>(), OptionMask::ALL);
     }
 }

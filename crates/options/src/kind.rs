@@ -3,6 +3,8 @@
 use std::fmt;
 use std::str::FromStr;
 
+use wisemove_policy::{Choice, Mask};
+
 /// One of the five manoeuvres (options). In JSON, its name (`"Stop"`).
 #[derive(
     Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
@@ -96,70 +98,18 @@ impl FromStr for OptionKind {
 #[error("unknown option `{0}`: expected one of KeepLane, Stop, Wait, Follow, ChangeLane")]
 pub struct UnknownOption(pub String);
 
-/// A set of options as bits (bit i = [`OptionKind::from_index`]`(i)`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub struct OptionMask(pub u8);
+/// A set of options: the one mask type ([`Mask`]) of [`OptionKind`]s, bit `i` =
+/// [`OptionKind::from_index`]`(i)`, the same bits as the high-level learner's
+/// action mask ([`Mask::cast`]).
+pub type OptionMask = Mask<OptionKind>;
 
-impl OptionMask {
-    /// No option.
-    pub const NONE: OptionMask = OptionMask(0);
-    /// All five options.
-    pub const ALL: OptionMask = OptionMask((1 << OPTION_COUNT) - 1);
-
-    /// Whether `kind` is in the set.
-    pub fn contains(self, kind: OptionKind) -> bool {
-        self.0 >> kind.index() & 1 == 1
+impl Choice for OptionKind {
+    const COUNT: usize = OPTION_COUNT;
+    fn index(self) -> usize {
+        OptionKind::index(self)
     }
-
-    /// The set with `kind` added.
-    pub fn with(self, kind: OptionKind) -> OptionMask {
-        OptionMask(self.0 | 1 << kind.index())
-    }
-
-    /// The set with `kind` removed.
-    pub fn without(self, kind: OptionKind) -> OptionMask {
-        OptionMask(self.0 & !(1 << kind.index()))
-    }
-
-    /// The options in both sets.
-    pub fn intersect(self, other: OptionMask) -> OptionMask {
-        OptionMask(self.0 & other.0)
-    }
-
-    /// Whether the set is empty.
-    pub fn is_empty(self) -> bool {
-        self.0 == 0
-    }
-
-    /// Number of options in the set.
-    pub fn len(self) -> usize {
-        self.0.count_ones() as usize
-    }
-
-    /// The option of the set with the greatest `key` (by `>`; among equal keys, or
-    /// keys that do not compare, the first in index order), `None` for the empty set.
-    pub fn best_by<K: PartialOrd>(self, key: impl Fn(OptionKind) -> K) -> Option<OptionKind> {
-        let mut best: Option<(OptionKind, K)> = None;
-        for k in self.iter() {
-            let v = key(k);
-            if best.as_ref().is_none_or(|(_, b)| v > *b) {
-                best = Some((k, v));
-            }
-        }
-        best.map(|(k, _)| k)
-    }
-
-    /// The options in the set, in index order.
-    pub fn iter(self) -> impl Iterator<Item = OptionKind> {
-        OptionKind::ALL
-            .into_iter()
-            .filter(move |k| self.contains(*k))
-    }
-}
-
-impl FromIterator<OptionKind> for OptionMask {
-    fn from_iter<I: IntoIterator<Item = OptionKind>>(iter: I) -> Self {
-        iter.into_iter().fold(OptionMask::NONE, OptionMask::with)
+    fn from_index(i: usize) -> Option<OptionKind> {
+        OptionKind::from_index(i)
     }
 }
 
@@ -193,6 +143,10 @@ mod tests {
             vec![OptionKind::Follow]
         );
         assert_eq!(m.without(OptionKind::Wait), m);
+        // an option's bit is its index, the high-level learner's action
+        assert_eq!(m.bits(), 0b01010);
+        assert_eq!(m.cast::<usize>().iter().collect::<Vec<_>>(), vec![1, 3]);
+        assert_eq!(OptionMask::from_bits(u64::MAX), OptionMask::ALL);
     }
 
     #[test]

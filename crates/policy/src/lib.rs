@@ -8,13 +8,18 @@
 //! - [`DenseMlp`] (module [`net`]): a network's weights on plain vectors and its
 //!   inference forward pass, cheap enough to run inside a planner's rollouts;
 //! - [`file`](mod@file): the file format ([`PolicyMeta`], [`write_policy`],
-//!   [`read_policy`], [`PolicyError`]).
+//!   [`read_policy`], [`PolicyError`]);
+//! - [`Mask`] (module [`mask`]): the set of allowed discrete choices a policy
+//!   chooses among, the one mask of the learners' discrete actions
+//!   (`wisemove_rl::DiscreteEnv::action_mask`) and of a hierarchy's options
+//!   (`wisemove_options::OptionMask`).
 //!
 //! Training writes policy files (`wisemove_experiments::export`, from a learner's
 //! network by `wisemove_rl::nn::Mlp::to_dense`); a hierarchy reads them
 //! (`wisemove_options::learned`).
 
 pub mod file;
+pub mod mask;
 pub mod net;
 
 use serde::{Deserialize, Serialize};
@@ -22,6 +27,7 @@ use serde::{Deserialize, Serialize};
 pub use file::{
     read_policy, write_policy, PolicyError, PolicyMeta, CHECKSUM_FIELD, FORMAT, META_KEY,
 };
+pub use mask::{Choice, Mask, MAX_CHOICES};
 pub use net::{DenseMlp, STACK_WIDTH};
 
 /// Nonlinearity after a layer, as policy files name it (`relu`, `tanh`,

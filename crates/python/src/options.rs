@@ -207,7 +207,7 @@ pub struct HighLevelEnv {
 impl HighLevelEnv {
     fn mask_array<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i8>> {
         let m = self.env.action_mask();
-        let bits: Vec<i8> = (0..OPTION_COUNT).map(|i| (m >> i & 1) as i8).collect();
+        let bits: Vec<i8> = (0..OPTION_COUNT).map(|i| i8::from(m.contains(i))).collect();
         PyArray1::from_vec(py, bits)
     }
 

@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use wisemove_policy::Activation;
 
 use crate::checkpoint::{self, Checkpoint};
-use crate::env::{ActionMask, DiscreteEnv, EnvStep, MAX_DISCRETE_ACTIONS};
+use crate::env::{DiscreteEnv, EnvStep, Mask, MAX_DISCRETE_ACTIONS};
 use crate::error::TrainError;
 use crate::nn::{Adam, AdamConfig, Mlp, Tape};
 use crate::offpolicy::{self, LoopState, Losses, OffPolicy, Progress, TrainSettings, Trained};
@@ -233,10 +233,10 @@ struct DqnState {
 const ALGORITHM: &str = "dqn";
 
 /// The valid action with the largest value in `q`, or `None` if the mask is empty.
-pub fn masked_argmax(q: &[f32], mask: ActionMask) -> Option<usize> {
+pub fn masked_argmax(q: &[f32], mask: Mask) -> Option<usize> {
     q.iter()
         .enumerate()
-        .filter(|(a, _)| mask >> a & 1 == 1)
+        .filter(|(a, _)| mask.contains(*a))
         .fold(None, |best: Option<(usize, f32)>, (a, &v)| match best {
             Some((_, bv)) if bv >= v => best,
             _ => Some((a, v)),
@@ -245,8 +245,8 @@ pub fn masked_argmax(q: &[f32], mask: ActionMask) -> Option<usize> {
 }
 
 /// A uniformly random valid action, or `None` if the mask is empty.
-fn random_valid(mask: ActionMask, n: usize, rng: &mut impl Rng) -> Option<usize> {
-    let valid: Vec<usize> = (0..n).filter(|a| mask >> a & 1 == 1).collect();
+fn random_valid(mask: Mask, n: usize, rng: &mut impl Rng) -> Option<usize> {
+    let valid: Vec<usize> = (0..n).filter(|a| mask.contains(*a)).collect();
     (!valid.is_empty()).then(|| valid[rng.random_range(0..valid.len())])
 }
 
@@ -283,7 +283,7 @@ impl Dqn {
     }
 
     /// The greedy valid action; `None` if `mask` allows nothing.
-    pub fn act(&self, obs: &[f32], mask: ActionMask) -> Result<Option<usize>, TrainError> {
+    pub fn act(&self, obs: &[f32], mask: Mask) -> Result<Option<usize>, TrainError> {
         Ok(masked_argmax(&self.q.forward_one(obs)?, mask))
     }
 
@@ -345,7 +345,8 @@ impl Dqn {
         y.clear();
         y.extend((0..b).map(|i| {
             let row = i * n..(i + 1) * n;
-            let boot = match masked_argmax(&argmax_from[row.clone()], batch.next_masks[i]) {
+            let next_mask = Mask::from_bits(batch.next_masks[i]);
+            let boot = match masked_argmax(&argmax_from[row.clone()], next_mask) {
                 Some(a) => q_next_target[row][a],
                 None => 0.0,
             };
@@ -462,7 +463,7 @@ impl<E: DiscreteEnv + ?Sized> OffPolicy for DqnOn<'_, E> {
             next_obs,
             terminated: s.terminated,
             truncated: s.truncated,
-            next_mask: env.action_mask(),
+            next_mask: env.action_mask().bits(),
         });
         Ok(s)
     }
@@ -560,12 +561,13 @@ mod tests {
 
     #[test]
     fn masked_argmax_ignores_masked_actions() {
-        assert_eq!(masked_argmax(&[5.0, 1.0, 3.0], 0b110), Some(2));
-        assert_eq!(masked_argmax(&[5.0, 1.0, 3.0], 0b111), Some(0));
-        assert_eq!(masked_argmax(&[5.0, 1.0, 3.0], 0), None);
+        let q = [5.0, 1.0, 3.0];
+        assert_eq!(masked_argmax(&q, Mask::from_bits(0b110)), Some(2));
+        assert_eq!(masked_argmax(&q, Mask::first(3)), Some(0));
+        assert_eq!(masked_argmax(&q, Mask::NONE), None);
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         for _ in 0..50 {
-            assert_eq!(random_valid(0b100, 3, &mut rng), Some(2));
+            assert_eq!(random_valid(Mask::from_bits(0b100), 3, &mut rng), Some(2));
         }
     }
 
@@ -652,7 +654,8 @@ mod reference {
             let y: Vec<f32> = (0..b)
                 .map(|i| {
                     let row = i * n..(i + 1) * n;
-                    let boot = masked_argmax(&online_next[row.clone()], batch.next_masks[i])
+                    let next_mask = Mask::from_bits(batch.next_masks[i]);
+                    let boot = masked_argmax(&online_next[row.clone()], next_mask)
                         .map_or(0.0, |a| target_next[row][a]);
                     batch.rewards[i] + batch.discounts[i] * (1.0 - batch.terminated[i]) * boot
                 })

@@ -11,6 +11,9 @@
 //! and take checkpoints only at episode boundaries, so environments need no state
 //! serialisation.
 
+pub use wisemove_policy::Mask;
+use wisemove_policy::MAX_CHOICES;
+
 /// The outcome of one environment step (the observation goes into the caller's buffer).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EnvStep {
@@ -97,12 +100,12 @@ pub trait ContinuousEnv {
     fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<EnvStep, EnvError>;
 }
 
-/// Bit mask of the valid actions of a [`DiscreteEnv`]: bit `i` set means action `i`
-/// may be chosen. Hence at most 64 actions.
+/// A [`Mask`]'s bits ([`Mask::bits`]) as the replay buffer stores them (the
+/// checkpoint's `u64` per transition); every interface holds the [`Mask`].
 pub type ActionMask = u64;
 
-/// Largest number of actions a [`DiscreteEnv`] may have (the width of [`ActionMask`]).
-pub const MAX_DISCRETE_ACTIONS: usize = 64;
+/// Largest number of actions a [`DiscreteEnv`] may have (the width of a [`Mask`]).
+pub const MAX_DISCRETE_ACTIONS: usize = MAX_CHOICES;
 
 /// An environment with a finite action set and a state-dependent mask of valid
 /// actions (DQN's interface; one step of the high-level option environment is one
@@ -113,21 +116,13 @@ pub trait DiscreteEnv {
     /// Number of actions (at most [`MAX_DISCRETE_ACTIONS`]).
     fn num_actions(&self) -> usize;
     /// The actions that are valid in the current state (for options: those whose
-    /// precondition is not violated). Called after `reset` and after each `step`.
-    fn action_mask(&self) -> ActionMask;
+    /// precondition is not violated), by index. Called after `reset` and after
+    /// each `step`.
+    fn action_mask(&self) -> Mask;
     /// Start a new episode from the seed; write the first observation into `obs`.
     fn reset(&mut self, seed: u64, obs: &mut [f32]) -> Result<(), EnvError>;
     /// Apply `action` for one step; write the next observation into `obs`.
     fn step(&mut self, action: usize, obs: &mut [f32]) -> Result<EnvStep, EnvError>;
-}
-
-/// The mask with the first `n` actions valid.
-pub fn full_mask(n: usize) -> ActionMask {
-    if n >= MAX_DISCRETE_ACTIONS {
-        u64::MAX
-    } else {
-        (1u64 << n) - 1
-    }
 }
 
 /// Checks an observation buffer's length (`EnvError::ObsLength` otherwise).

@@ -4,7 +4,8 @@
 //! train on any environment behind [`ContinuousEnv`] or [`DiscreteEnv`].
 //!
 //! - [`env`](mod@env): the environment traits the learners train on ([`ContinuousEnv`],
-//!   [`DiscreteEnv`] with an action mask).
+//!   [`DiscreteEnv`] with an action [`Mask`], `wisemove_policy`'s one set of
+//!   allowed choices).
 //! - [`nn`]: MLP with seeded init and hand-written batched forward/backward passes on
 //!   `f32` slices (candle autograd is their reference in the tests only), Adam with
 //!   checkpointable moments, soft target updates, and the copy of a network for
@@ -38,6 +39,6 @@ pub mod speed;
 
 pub use ddpg::{train_ddpg, Ddpg, DdpgConfig};
 pub use dqn::{train_dqn, Dqn, DqnConfig};
-pub use env::{ActionMask, ContinuousEnv, DiscreteEnv, EnvError, EnvStep};
+pub use env::{ContinuousEnv, DiscreteEnv, EnvError, EnvStep, Mask};
 pub use error::TrainError;
 pub use offpolicy::{NoProgress, Progress, RunEnd, TrainSettings, Trained};

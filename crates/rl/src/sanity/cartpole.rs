@@ -8,7 +8,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::env::{check_obs, full_mask, ActionMask, DiscreteEnv, EnvError, EnvStep};
+use crate::env::{check_obs, DiscreteEnv, EnvError, EnvStep, Mask};
 
 /// Gravity [m/s²].
 pub const GRAVITY: f64 = 9.8;
@@ -61,8 +61,8 @@ impl DiscreteEnv for CartPole {
     fn num_actions(&self) -> usize {
         2
     }
-    fn action_mask(&self) -> ActionMask {
-        full_mask(2)
+    fn action_mask(&self) -> Mask {
+        Mask::first(2)
     }
     fn reset(&mut self, seed: u64, obs: &mut [f32]) -> Result<(), EnvError> {
         check_obs(obs, 4)?;
