@@ -24,7 +24,7 @@ use wisemove_experiments::compare::{
 use crate::episode::{load_scenario, seed_range};
 use crate::hierarchy_episode::{load_hierarchy, Loaded};
 use crate::output::{check_writable, summary_stream, write_atomically, JsonTarget};
-use crate::progress::Ticker;
+use crate::progress::{CountProgress, Ticker};
 
 /// Arguments of `wisemove compare`.
 #[derive(clap::Args)]
@@ -143,12 +143,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         None,
     );
     let start = Instant::now();
-    let tick = |row: &str, done: u64| {
-        if done == 1 {
-            ticker.message(row.to_string());
-        }
-        ticker.inc();
-    };
+    let tick = CountProgress { ticker: &ticker };
     let report = run_grid(&groups, &plan, &tick)?;
     ticker.clear();
     let seconds = start.elapsed().as_secs_f64();

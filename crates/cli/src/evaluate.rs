@@ -27,7 +27,7 @@ use crate::episode::{load_scenario, seed_range};
 use crate::failures::{FailureKind, FailureOutputs, ReplayTarget};
 use crate::hierarchy_episode::{load_hierarchy, Loaded, PlannerArgs};
 use crate::output::{summary_stream, JsonTarget};
-use crate::progress::Ticker;
+use crate::progress::{CountProgress, Ticker};
 
 /// Arguments of `wisemove evaluate`.
 #[derive(clap::Args)]
@@ -170,7 +170,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         let kind = OptionKind::from_name(name)?;
         let ticker = Ticker::new(format!("evaluate {kind}"), "episodes", args.episodes, None);
-        let tick = |_done: u64| ticker.inc();
+        let tick = CountProgress { ticker: &ticker };
         let (r, source) = if let Some(path) = &args.hierarchy {
             let Loaded {
                 config,
@@ -275,7 +275,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.episodes,
         None,
     );
-    let tick = |_done: u64| ticker.inc();
+    let tick = CountProgress { ticker: &ticker };
     let evaluation = evaluate_hierarchy_records(&hierarchy, &scenario, &plan, &planning, &tick)?;
     ticker.clear();
     let (r, records) = (&evaluation.report, &evaluation.episodes);

@@ -1,6 +1,6 @@
-//! Progress of long commands on stderr, fed by the libraries' observers
-//! (`wisemove_rl::Progress` for training, a per-episode callback for
-//! evaluation): what runs, the steps done of the total, the rate and the time left.
+//! Progress of long commands on stderr, fed by the libraries' one observer
+//! (`wisemove_rl::Progress`, of training, evaluation and comparison): what runs,
+//! the steps done of the total, the rate and the time left.
 //!
 //! On a terminal it is an indicatif bar. When stderr is not a terminal (a log file,
 //! CI) it is a plain line when the work starts, every [`PLAIN_EVERY_SECS`] seconds
@@ -13,8 +13,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
-use wisemove_rl::metrics::EpisodeRecord;
-use wisemove_rl::Progress;
+use wisemove_rl::{Event, Progress};
 
 /// Seconds between two plain progress lines (stderr not a terminal).
 pub const PLAIN_EVERY_SECS: f64 = 5.0;
@@ -219,19 +218,41 @@ pub struct TrainProgress<'a> {
 }
 
 impl Progress for TrainProgress<'_> {
-    fn on_step(&mut self, step: usize, total: usize) {
-        self.ticker.set(step as u64, total as u64);
+    fn event(&self, event: Event<'_>) {
+        match event {
+            Event::Advanced { done, total, .. } => self.ticker.set(done, total),
+            Event::Episode(record) => {
+                let success = record
+                    .success_rate
+                    .map(|r| format!(" success {:.0}%", 100.0 * r))
+                    .unwrap_or_default();
+                self.ticker.message(format!(
+                    "ep {} return {:.1}{success}",
+                    record.episode, record.ret
+                ));
+            }
+            Event::Planned { .. } | Event::Checkpoint { .. } | Event::Cached { .. } => {}
+        }
     }
+}
 
-    fn on_episode(&mut self, record: &EpisodeRecord) {
-        let success = record
-            .success_rate
-            .map(|r| format!(" success {:.0}%", 100.0 * r))
-            .unwrap_or_default();
-        self.ticker.message(format!(
-            "ep {} return {:.1}{success}",
-            record.episode, record.ret
-        ));
+/// An evaluation's or a comparison's observer: one unit more on the ticker per
+/// [`Event::Advanced`] (whose counts may come out of order from the worker
+/// threads), the piece of work's name as the message when it starts (a
+/// comparison's row at its first episode).
+pub struct CountProgress<'a> {
+    /// Where the progress goes.
+    pub ticker: &'a Ticker,
+}
+
+impl Progress for CountProgress<'_> {
+    fn event(&self, event: Event<'_>) {
+        if let Event::Advanced { work, done, .. } = event {
+            if done == 1 && !work.is_empty() {
+                self.ticker.message(work.to_string());
+            }
+            self.ticker.inc();
+        }
     }
 }
 

@@ -14,10 +14,11 @@ use anyhow::bail;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use wisemove_experiments::reproduce::{
     ablation::{run_ablation, AblationPlan, ABLATION_CHART, ABLATION_FILE},
-    run_table2, run_table3, Phase, Resources, StageProgress, Table2Plan, Table3Plan,
+    run_table2, run_table3, Resources, Table2Plan, Table3Plan,
 };
 use wisemove_experiments::runs::Selection;
 use wisemove_options::{OptionKind, Profile};
+use wisemove_rl::{Event, Progress, Unit};
 
 /// Arguments of `wisemove reproduce`.
 #[derive(clap::Args)]
@@ -178,47 +179,62 @@ impl Reporter {
         }
     }
 
-    fn event(&self, p: &StageProgress<'_>) {
+    fn finish(&self) -> (u64, u64) {
+        if let Some(multi) = &self.multi {
+            let _ = multi.clear();
+        }
+        self.state
+            .lock()
+            .map(|s| (s.finished - s.cached, s.cached))
+            .unwrap_or((0, 0))
+    }
+}
+
+/// The protocol's observer: every stage's events, from any worker thread.
+impl Progress for Reporter {
+    fn event(&self, event: Event<'_>) {
         let Ok(mut s) = self.state.lock() else {
             return;
         };
-        match p.phase {
-            Phase::Planned => {
-                s.stages += p.total;
+        let (stage, unit, done, total) = match event {
+            Event::Planned { parts, .. } => {
+                s.stages += parts;
                 return;
             }
-            Phase::Cached => {
+            Event::Cached { .. } => {
                 s.finished += 1;
                 s.cached += 1;
                 return;
             }
-            Phase::Train | Phase::Evaluate => {}
-        }
-        let what = if p.phase == Phase::Train {
-            "steps"
-        } else {
-            "episodes"
+            Event::Advanced {
+                work,
+                unit,
+                done,
+                total,
+            } => (work, unit, done, total),
+            Event::Episode(_) | Event::Checkpoint { .. } => return,
         };
-        let key = format!("{} {what}", p.stage);
-        let ends = p.done == p.total;
-        let train_ends = ends && p.phase == Phase::Train;
+        let what = unit.name();
+        let key = format!("{stage} {what}");
+        let ends = done == total;
+        let train_ends = ends && unit == Unit::Steps;
         // A Table 3 evaluation or a Table 2 trial's evaluation ends its stage; a
         // training run ends a Table 3 training stage (the low-level ones and the high level).
         let stage_ends =
-            (ends && p.phase == Phase::Evaluate) || (train_ends && p.stage.starts_with("table3/"));
+            (ends && unit == Unit::Episodes) || (train_ends && stage.starts_with("table3/"));
         if let Some(multi) = &self.multi {
             let bar = s.bars.entry(key.clone()).or_insert_with(|| {
-                let bar = multi.add(ProgressBar::new(p.total));
+                let bar = multi.add(ProgressBar::new(total));
                 if let Ok(style) = ProgressStyle::with_template(
                     "{prefix:38} [{bar:25}] {pos}/{len} {msg} {per_sec} ETA {eta}",
                 ) {
                     bar.set_style(style.progress_chars("=> "));
                 }
-                bar.set_prefix(p.stage.to_string());
+                bar.set_prefix(stage.to_string());
                 bar.set_message(what);
                 bar
             });
-            bar.set_position(p.done);
+            bar.set_position(done);
             if ends {
                 bar.finish_and_clear();
                 multi.remove(bar);
@@ -226,13 +242,13 @@ impl Reporter {
             }
         } else {
             let now = Instant::now();
-            let started = *s.started.entry(key.clone()).or_insert((now, p.done));
+            let started = *s.started.entry(key.clone()).or_insert((now, done));
             let due = s.last_line.is_none_or(|t| now - t >= PLAIN_EVERY);
-            if due && !ends && p.done > started.1 {
+            if due && !ends && done > started.1 {
                 let secs = (now - started.0).as_secs_f64().max(1e-9);
-                let rate = (p.done - started.1) as f64 / secs;
+                let rate = (done - started.1) as f64 / secs;
                 let eta = if rate > 0.0 {
-                    format!("{:.0}s", (p.total - p.done) as f64 / rate)
+                    format!("{:.0}s", (total - done) as f64 / rate)
                 } else {
                     "?".into()
                 };
@@ -241,9 +257,9 @@ impl Reporter {
                     self.start.elapsed().as_secs_f64(),
                     s.finished,
                     s.stages,
-                    p.stage,
-                    p.done,
-                    p.total,
+                    stage,
+                    done,
+                    total,
                 );
                 s.last_line = Some(now);
             }
@@ -254,16 +270,6 @@ impl Reporter {
         if stage_ends {
             s.finished += 1;
         }
-    }
-
-    fn finish(&self) -> (u64, u64) {
-        if let Some(multi) = &self.multi {
-            let _ = multi.clear();
-        }
-        self.state
-            .lock()
-            .map(|s| (s.finished - s.cached, s.cached))
-            .unwrap_or((0, 0))
     }
 }
 
@@ -315,7 +321,7 @@ fn ablation(a: AblationArgs) -> anyhow::Result<()> {
         ..Resources::default()
     };
     let reporter = Reporter::new();
-    let r = run_ablation(&a.out, &plan, &exec, &|p| reporter.event(p))?;
+    let r = run_ablation(&a.out, &plan, &exec, &reporter)?;
     let (trained, cached) = reporter.finish();
     println!("{}", r.text(trained, cached));
     eprintln!(
@@ -372,7 +378,7 @@ fn table2(a: Table2Args) -> anyhow::Result<()> {
         ..Resources::default()
     };
     let reporter = Reporter::new();
-    let t = run_table2(&a.out, &plan, &exec, &|p| reporter.event(p))?;
+    let t = run_table2(&a.out, &plan, &exec, &reporter)?;
     let (trained, cached) = reporter.finish();
     println!("{}", t.text(trained, cached));
     eprintln!(
@@ -412,7 +418,7 @@ fn table3(a: Table3Args) -> anyhow::Result<()> {
         ..Resources::default()
     };
     let reporter = Reporter::new();
-    let t = run_table3(&a.out, &plan, &exec, &|p| reporter.event(p))?;
+    let t = run_table3(&a.out, &plan, &exec, &reporter)?;
     let (trained, cached) = reporter.finish();
     println!("{}", t.text(trained, cached));
     eprintln!(

@@ -51,6 +51,7 @@ use wisemove_options::{
     Planning, PolicyRef, ShieldConfig,
 };
 use wisemove_planning::Planner;
+use wisemove_rl::progress::{from_fn, Progress};
 use wisemove_worlds::trace::Decision;
 use wisemove_worlds::{OutcomeKind, Scenario, World, WorldKind};
 
@@ -579,13 +580,13 @@ fn nearest_rank(sorted: &[u64], q: f64) -> u64 {
     sorted[rank.clamp(1, sorted.len()) - 1]
 }
 
-/// Runs `groups` (from [`grid`]) with `plan`; `progress` is called after every
-/// episode with the row's full label and the episodes done of that row (from any
-/// thread).
+/// Runs `groups` (from [`grid`]) with `plan`; `progress` is told of every episode
+/// as the episodes done of its row, the event's work named by the row's full
+/// label (from any thread).
 pub fn run_grid(
     groups: &[Group<'_>],
     plan: &ComparePlan,
-    progress: &(dyn Fn(&str, u64) + Sync),
+    progress: &dyn Progress,
 ) -> Result<CompareReport, CompareError> {
     check_plan(plan)?;
     let eval_plan = EvalPlan::new(plan.episodes, plan.seed, plan.jobs);
@@ -602,7 +603,7 @@ pub fn run_grid(
             })?;
             let planned = planner.searches();
             let timed = Timed::new(planner);
-            let tick = |done: u64| progress(&label, done);
+            let tick = from_fn(|e| progress.event(e.within(&label)));
             let start = Instant::now();
             let (evaluation, logs) = evaluate_hierarchy_decider(
                 row.policies,
@@ -720,7 +721,7 @@ pub fn compare(
     entrants: &[Entrant],
     scenarios: &[ScenarioSpec],
     plan: &ComparePlan,
-    progress: &(dyn Fn(&str, u64) + Sync),
+    progress: &dyn Progress,
 ) -> Result<CompareReport, CompareError> {
     let baselines = Baselines::build()?;
     let groups = grid(entrants, scenarios, &baselines, plan)?;
@@ -826,6 +827,7 @@ mod tests {
         );
     }
     use super::*;
+    use wisemove_rl::NoProgress;
 
     fn entrant() -> Entrant {
         let config = HierarchyConfig::programmed();
@@ -931,8 +933,8 @@ mod tests {
     #[test]
     fn a_comparison_is_independent_of_jobs_but_its_timings() {
         let entrants = [entrant()];
-        let mut a = compare(&entrants, &[], &plan(6, 1), &|_, _| {}).unwrap();
-        let mut b = compare(&entrants, &[], &plan(6, 2), &|_, _| {}).unwrap();
+        let mut a = compare(&entrants, &[], &plan(6, 1), &NoProgress).unwrap();
+        let mut b = compare(&entrants, &[], &plan(6, 2), &NoProgress).unwrap();
         for r in a.groups[0].rows.iter().chain(&b.groups[0].rows) {
             assert!(r.decisions > 0 && r.timing.mean_ms > 0.0, "{}", r.label);
             assert!(r.timing.p99_ms <= r.timing.max_ms);

@@ -15,7 +15,6 @@
 //! that independence.
 
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -30,6 +29,7 @@ use wisemove_worlds::{
 };
 
 use wisemove_planning::Planner;
+use wisemove_rl::progress::{Counter, Progress, Unit};
 
 /// What to evaluate over.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -409,13 +409,13 @@ fn check(plan: &EvalPlan) -> Result<(), EvalError> {
 }
 
 /// Evaluates `hierarchy` on `scenario`, its high-level policy choosing every
-/// option; `progress` is called with the number of episodes done so far (from any
+/// option; `progress` is told of every episode done ([`Unit::Episodes`], from any
 /// thread).
 pub fn evaluate_hierarchy(
     hierarchy: &Hierarchy,
     scenario: &Scenario,
     plan: &EvalPlan,
-    progress: &(dyn Fn(u64) + Sync),
+    progress: &dyn Progress,
 ) -> Result<HierarchyReport, EvalError> {
     evaluate_hierarchy_with(hierarchy, scenario, plan, &Planning::default(), progress)
 }
@@ -428,7 +428,7 @@ pub fn evaluate_hierarchy_with(
     scenario: &Scenario,
     plan: &EvalPlan,
     planning: &Planning,
-    progress: &(dyn Fn(u64) + Sync),
+    progress: &dyn Progress,
 ) -> Result<HierarchyReport, EvalError> {
     evaluate_hierarchy_records(hierarchy, scenario, plan, planning, progress).map(|e| e.report)
 }
@@ -439,7 +439,7 @@ pub fn evaluate_hierarchy_records(
     scenario: &Scenario,
     plan: &EvalPlan,
     planning: &Planning,
-    progress: &(dyn Fn(u64) + Sync),
+    progress: &dyn Progress,
 ) -> Result<HierarchyEvaluation, EvalError> {
     check(plan)?;
     // checked once; each worker thread clones the planner
@@ -472,7 +472,7 @@ pub fn evaluate_hierarchy_decider<D, X>(
     decider: &D,
     planned: bool,
     after: impl Fn(&mut D) -> X + Sync + Send,
-    progress: &(dyn Fn(u64) + Sync),
+    progress: &dyn Progress,
 ) -> Result<(HierarchyEvaluation, Vec<X>), EvalError>
 where
     D: Decide + Clone + Send + Sync,
@@ -480,7 +480,7 @@ where
 {
     check(plan)?;
     let template = World::new(scenario.clone())?;
-    let done = AtomicU64::new(0);
+    let done = Counter::new(progress, Unit::Episodes, plan.episodes);
     let results: Vec<(EpisodeRecord, InteractionStats, X)> = map_episodes(
         plan.jobs,
         plan.episodes,
@@ -525,7 +525,7 @@ where
                 simulations: planned.then_some(r.simulations),
             };
             let gathered = after(decider);
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+            done.inc();
             Ok((record, r.interaction, gathered))
         },
     )?;
@@ -586,7 +586,7 @@ pub fn evaluate_option(
     scenario: &Scenario,
     library: &OptionLibrary,
     plan: &EvalPlan,
-    progress: &(dyn Fn(u64) + Sync),
+    progress: &dyn Progress,
 ) -> Result<OptionReport, EvalError> {
     let policy = ProgrammedLowLevel::new(kind, library.params().programmed.clone());
     evaluate_option_with(kind, &policy, scenario, library, plan, progress)
@@ -602,7 +602,7 @@ pub fn evaluate_option_with(
     scenario: &Scenario,
     library: &OptionLibrary,
     plan: &EvalPlan,
-    progress: &(dyn Fn(u64) + Sync),
+    progress: &dyn Progress,
 ) -> Result<OptionReport, EvalError> {
     evaluate_option_records(kind, policy, scenario, library, plan, progress).map(|e| e.report)
 }
@@ -614,7 +614,7 @@ pub fn evaluate_option_records(
     scenario: &Scenario,
     library: &OptionLibrary,
     plan: &EvalPlan,
-    progress: &(dyn Fn(u64) + Sync),
+    progress: &dyn Progress,
 ) -> Result<OptionEvaluation, EvalError> {
     check(plan)?;
     let template =
@@ -625,7 +625,7 @@ pub fn evaluate_option_records(
                 source,
             }
         })?;
-    let done = AtomicU64::new(0);
+    let done = Counter::new(progress, Unit::Episodes, plan.episodes);
     let names = template.property_names();
     let results: Vec<(OptionEpisodeRecord, &'static str, u64)> = map_episodes(
         plan.jobs,
@@ -638,7 +638,7 @@ pub fn evaluate_option_records(
                 seed,
                 source,
             })?;
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+            done.inc();
             let why = s.termination.as_ref().map_or("none", |t| t.reason());
             let record = OptionEpisodeRecord {
                 episode: k,
@@ -699,6 +699,7 @@ pub fn evaluate_option_records(
 mod tests {
     use super::*;
     use wisemove_options::HierarchyConfig;
+    use wisemove_rl::NoProgress;
 
     #[test]
     fn mean_and_std_over_batches() {
@@ -715,10 +716,10 @@ mod tests {
         let sc = Scenario::default();
         let mut plan = EvalPlan::new(60, 11, 1);
         plan.batch = 25;
-        let a = evaluate_hierarchy(&h, &sc, &plan, &|_| {}).unwrap();
-        let b = evaluate_hierarchy(&h, &sc, &plan, &|_| {}).unwrap();
+        let a = evaluate_hierarchy(&h, &sc, &plan, &NoProgress).unwrap();
+        let b = evaluate_hierarchy(&h, &sc, &plan, &NoProgress).unwrap();
         plan.jobs = 2;
-        let c = evaluate_hierarchy(&h, &sc, &plan, &|_| {}).unwrap();
+        let c = evaluate_hierarchy(&h, &sc, &plan, &NoProgress).unwrap();
         assert_eq!(a, b);
         assert_eq!(a, c);
         assert_eq!(a.batches.len(), 3);
@@ -734,19 +735,20 @@ mod tests {
         let h = Hierarchy::build(&config).unwrap();
         let sc = Scenario::default();
         let plan = EvalPlan::new(30, 100, 1);
-        let a = evaluate_hierarchy_records(&h, &sc, &plan, &Planning::default(), &|_| {}).unwrap();
+        let a =
+            evaluate_hierarchy_records(&h, &sc, &plan, &Planning::default(), &NoProgress).unwrap();
         let b = evaluate_hierarchy_records(
             &h,
             &sc,
             &EvalPlan::new(30, 100, 2),
             &Planning::default(),
-            &|_| {},
+            &NoProgress,
         )
         .unwrap();
         assert_eq!(a, b);
         assert_eq!(
             a.report,
-            evaluate_hierarchy(&h, &sc, &plan, &|_| {}).unwrap()
+            evaluate_hierarchy(&h, &sc, &plan, &NoProgress).unwrap()
         );
         let seeds: Vec<u64> = a.episodes.iter().map(|e| e.seed).collect();
         assert_eq!(seeds, (100..130).collect::<Vec<_>>());
@@ -788,9 +790,9 @@ mod tests {
         let lib = OptionLibrary::standard();
         let sc = Scenario::default();
         let mut plan = EvalPlan::new(40, 3, 1);
-        let a = evaluate_option(OptionKind::Stop, &sc, &lib, &plan, &|_| {}).unwrap();
+        let a = evaluate_option(OptionKind::Stop, &sc, &lib, &plan, &NoProgress).unwrap();
         plan.jobs = 2;
-        let b = evaluate_option(OptionKind::Stop, &sc, &lib, &plan, &|_| {}).unwrap();
+        let b = evaluate_option(OptionKind::Stop, &sc, &lib, &plan, &NoProgress).unwrap();
         assert_eq!(a, b);
         assert_eq!(a.terminations.values().sum::<u64>(), 40);
     }

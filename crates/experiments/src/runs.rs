@@ -33,7 +33,8 @@ use wisemove_rl::renamed::{rename_former, Renamed, Settings};
 use crate::evaluate::{evaluate_hierarchy, EvalPlan};
 use wisemove_rl::metrics::Metrics;
 use wisemove_rl::{
-    train_ddpg, train_dqn, DdpgConfig, DqnConfig, Progress, TrainError, TrainSettings,
+    train_ddpg, train_dqn, DdpgConfig, DqnConfig, Event, NoProgress, Progress, TrainError,
+    TrainSettings, Unit,
 };
 
 /// Name of the run-settings file in an output directory.
@@ -342,21 +343,29 @@ pub fn validation_points(steps: usize, validations: usize) -> Vec<usize> {
     points
 }
 
-/// Progress over a run trained in stages: every stage reports the run's total.
+/// Progress over a run trained in stages: every stage's steps are reported of
+/// the run's total; every other event passes as it is.
 struct Staged<'a> {
-    inner: &'a mut dyn Progress,
+    inner: &'a dyn Progress,
     total: usize,
 }
 
 impl Progress for Staged<'_> {
-    fn on_step(&mut self, step: usize, _stage_total: usize) {
-        self.inner.on_step(step, self.total);
-    }
-    fn on_episode(&mut self, record: &wisemove_rl::metrics::EpisodeRecord) {
-        self.inner.on_episode(record);
-    }
-    fn on_checkpoint(&mut self, step: usize) {
-        self.inner.on_checkpoint(step);
+    fn event(&self, event: Event<'_>) {
+        self.inner.event(match event {
+            Event::Advanced {
+                work,
+                unit: Unit::Steps,
+                done,
+                ..
+            } => Event::Advanced {
+                work,
+                unit: Unit::Steps,
+                done,
+                total: self.total as u64,
+            },
+            e => e,
+        });
     }
 }
 
@@ -643,7 +652,7 @@ fn validate_in_hierarchy(
     hierarchy.low[kind.index()] = Some(Box::new(policy));
     let mut plan = EvalPlan::new(run.selection.episodes as u64, VALIDATION_SEED, 1);
     plan.batch = plan.episodes.clamp(1, 100);
-    let report = evaluate_hierarchy(&hierarchy, scenario, &plan, &|_| {})
+    let report = evaluate_hierarchy(&hierarchy, scenario, &plan, &NoProgress)
         .map_err(|e| fail(e.to_string()))?;
     Ok((report.success / 100.0) as f32)
 }
@@ -688,7 +697,7 @@ pub fn train_low(
     };
     let policy = dir.join(POLICY_FILE);
     let mut progress = Staged {
-        inner: progress,
+        inner: &*progress,
         total: run.steps,
     };
     // the run trained to `total` steps, resuming its checkpoint if `resume`

@@ -11,6 +11,7 @@ use wisemove_options::{
     HighLevelPolicy, OptionKind, OptionMask, PlannerConfig, OPTION_COUNT,
 };
 use wisemove_planning::{Mcts, MctsParams};
+use wisemove_rl::NoProgress;
 use wisemove_worlds::{OutcomeKind, Scenario, World};
 
 /// A high-level policy with a hand-set prior; it chooses the prior's favourite.
@@ -192,9 +193,9 @@ fn planned_evaluation_does_not_depend_on_jobs() {
     let mut plan = EvalPlan::new(8, 20, 1);
     plan.batch = 4;
     let sc = Scenario::default();
-    let a = evaluate_hierarchy_with(&h, &sc, &plan, &planner.clone().into(), &|_| {}).unwrap();
+    let a = evaluate_hierarchy_with(&h, &sc, &plan, &planner.clone().into(), &NoProgress).unwrap();
     plan.jobs = 2;
-    let b = evaluate_hierarchy_with(&h, &sc, &plan, &planner.clone().into(), &|_| {}).unwrap();
+    let b = evaluate_hierarchy_with(&h, &sc, &plan, &planner.clone().into(), &NoProgress).unwrap();
     assert_eq!(a, b);
     let bad = PlannerConfig::Mcts(MctsParams {
         iterations: 6,
@@ -203,7 +204,7 @@ fn planned_evaluation_does_not_depend_on_jobs() {
         gamma: 0.95,
         prior_epsilon: 0.25,
     });
-    let err = evaluate_hierarchy_with(&h, &sc, &plan, &bad.into(), &|_| {}).unwrap_err();
+    let err = evaluate_hierarchy_with(&h, &sc, &plan, &bad.into(), &NoProgress).unwrap_err();
     assert!(err.to_string().contains("planner.max_depth"), "{err}");
 }
 

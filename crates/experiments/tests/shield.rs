@@ -11,6 +11,7 @@ use wisemove_options::{
     OptionMask, OptionShieldParams, PlannerConfig, Planning, ShieldConfig, OPTION_COUNT,
 };
 use wisemove_planning::{OptionShield, Planner};
+use wisemove_rl::NoProgress;
 use wisemove_worlds::{Action, OutcomeKind, Scenario, World};
 
 /// A high-level policy that prefers the options in a fixed order on the first
@@ -219,9 +220,9 @@ fn shielded_evaluation_does_not_depend_on_jobs_and_records_its_vetoes() {
         ..OptionShieldParams::default()
     });
     let plan = EvalPlan::new(6, 40, 1);
-    let a = evaluate_hierarchy_records(&h, &sc, &plan, &planning, &|_| {}).unwrap();
-    let b =
-        evaluate_hierarchy_records(&h, &sc, &EvalPlan::new(6, 40, 2), &planning, &|_| {}).unwrap();
+    let a = evaluate_hierarchy_records(&h, &sc, &plan, &planning, &NoProgress).unwrap();
+    let b = evaluate_hierarchy_records(&h, &sc, &EvalPlan::new(6, 40, 2), &planning, &NoProgress)
+        .unwrap();
     assert_eq!(a, b);
     // and a shielded episode's trace shows every veto where its option starts
     let mut planner = Planner::new(&planning, h.options()).unwrap();

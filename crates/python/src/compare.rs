@@ -7,6 +7,7 @@ use wisemove_experiments::compare::{
     check_plan, compare as run_compare, entrant_names, render_table, ComparePlan, CompareReport,
     Entrant, ScenarioSpec,
 };
+use wisemove_rl::NoProgress;
 use wisemove_worlds::Scenario;
 
 use crate::convert::{runtime_error, value_error};
@@ -64,7 +65,7 @@ pub fn compare<'py>(
         });
     }
     let report = py
-        .detach(|| run_compare(&entrants, &specs, &plan, &|_, _| {}))
+        .detach(|| run_compare(&entrants, &specs, &plan, &NoProgress))
         .map_err(runtime_error)?;
     pythonize::pythonize(py, &report).map_err(runtime_error)
 }

@@ -241,7 +241,9 @@ impl Hierarchy {
         let plan = EvalPlan::new(episodes, seed, jobs);
         let l = &self.loaded;
         let e = py
-            .detach(|| evaluate_hierarchy_records(&l.hierarchy, &l.scenario, &plan, &p, &|_| {}))
+            .detach(|| {
+                evaluate_hierarchy_records(&l.hierarchy, &l.scenario, &plan, &p, &NoProgress)
+            })
             .map_err(runtime_error)?;
         if let Some(out) = &episodes_out {
             write_jsonl_file(out, &e.episodes)
@@ -282,7 +284,7 @@ impl Hierarchy {
                     &l.scenario,
                     &l.hierarchy.library,
                     &plan,
-                    &|_| {},
+                    &NoProgress,
                 )
             })
             .map_err(runtime_error)?;

@@ -17,7 +17,7 @@ use wisemove_experiments::runs::{
     config_over, option_ddpg_config, option_ddpg_config_with, LowRun, Selection,
 };
 use wisemove_options::Profile;
-use wisemove_rl::DdpgConfig;
+use wisemove_rl::{DdpgConfig, NoProgress};
 
 use crate::convert::{json_like, json_object, runtime_error, value_error, warn_renamed};
 use crate::options::option_kind;
@@ -155,7 +155,7 @@ pub fn table2_trial(
             episodes,
             eval_seed,
             checkpoint_every,
-            &|_| {},
+            &NoProgress,
         )
         .map(|score| score.success)
         // the message only: the error itself is large to carry out of the closure

@@ -11,8 +11,11 @@
 //!   checkpointable moments, soft target updates, and the copy of a network for
 //!   inference (`wisemove_policy::DenseMlp`, the network of a policy file);
 //!   [`replay`]: the replay buffer; [`noise`]: exploration noise.
-//! - [`ddpg`], [`dqn`]: the algorithms; [`offpolicy`]: their shared training loop,
-//!   [`TrainSettings`] and the [`Progress`] observer.
+//! - [`ddpg`], [`dqn`]: the algorithms; [`offpolicy`]: their shared training loop
+//!   and [`TrainSettings`].
+//! - [`progress`]: the one observer of long work, [`Progress`], told of every
+//!   [`Event`] by the training loop here and by the evaluations, comparisons and
+//!   protocols of `wisemove_experiments`.
 //! - [`bounds`]: hyperparameter ranges and sizes bounded by the machine's memory;
 //!   [`renamed`]: the settings' former names (Stable-Baselines3's vocabulary now),
 //!   still read, reported to the caller.
@@ -32,6 +35,7 @@ pub mod metrics;
 pub mod nn;
 pub mod noise;
 pub mod offpolicy;
+pub mod progress;
 pub mod renamed;
 pub mod replay;
 pub mod sanity;
@@ -41,4 +45,5 @@ pub use ddpg::{train_ddpg, Ddpg, DdpgConfig};
 pub use dqn::{train_dqn, Dqn, DqnConfig};
 pub use env::{ContinuousEnv, DiscreteEnv, EnvError, EnvStep, Mask};
 pub use error::TrainError;
-pub use offpolicy::{NoProgress, Progress, RunEnd, TrainSettings, Trained};
+pub use offpolicy::{RunEnd, TrainSettings, Trained};
+pub use progress::{Event, NoProgress, Progress, Unit};

@@ -1,6 +1,7 @@
 //! The off-policy training loop shared by DDPG and DQN (as Stable-Baselines3's
 //! off-policy base class): episodes, step counting, learning after each environment
-//! step, metrics, progress, checkpoints and resumption. The algorithms plug in through
+//! step, metrics, progress (an [`Event`] to the run's [`Progress`] after every
+//! step, episode and checkpoint), checkpoints and resumption. The algorithms plug in through
 //! `OffPolicy` and differ only in how they act, store and learn.
 //!
 //! One RNG (ChaCha8, seeded from [`TrainSettings::seed`]) drives everything after
@@ -19,6 +20,9 @@ use crate::checkpoint::{self, Checkpoint};
 use crate::env::EnvStep;
 use crate::error::TrainError;
 use crate::metrics::{EpisodeRecord, Metrics};
+// the learners name the observer through the loop they hand it to
+pub(crate) use crate::progress::Progress;
+use crate::progress::{Event, Unit};
 
 /// How long to train and where to checkpoint (not hyperparameters of the algorithm).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -55,22 +59,6 @@ impl Default for TrainSettings {
         }
     }
 }
-
-/// Observer of a run. The library never prints; the binary implements this with a
-/// progress bar. All methods default to doing nothing.
-pub trait Progress {
-    /// After every environment step.
-    fn on_step(&mut self, _step: usize, _total: usize) {}
-    /// After every finished episode.
-    fn on_episode(&mut self, _record: &EpisodeRecord) {}
-    /// After a checkpoint was written.
-    fn on_checkpoint(&mut self, _step: usize) {}
-}
-
-/// A [`Progress`] that ignores everything.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct NoProgress;
-impl Progress for NoProgress {}
 
 /// The loop's own state, saved in every checkpoint.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -230,7 +218,12 @@ pub(crate) fn run<A: OffPolicy>(
                     policy_updates += 1;
                 }
             }
-            progress.on_step(state.step, opts.total_steps);
+            progress.event(Event::Advanced {
+                work: "",
+                unit: Unit::Steps,
+                done: state.step as u64,
+                total: opts.total_steps as u64,
+            });
             std::mem::swap(&mut obs, &mut next_obs);
             if s.done() {
                 success = s.success;
@@ -255,7 +248,7 @@ pub(crate) fn run<A: OffPolicy>(
                 policy_loss: (policy_updates > 0)
                     .then(|| (policy_sum / policy_updates as f64) as f32),
             };
-            progress.on_episode(&record);
+            progress.event(Event::Episode(&record));
             state.metrics.episodes.push(record);
             state.episode += 1;
         }
@@ -267,7 +260,9 @@ pub(crate) fn run<A: OffPolicy>(
             checkpoint::append_history(dir, &state.metrics.episodes[state.history_saved..], fresh)?;
             state.history_saved = state.metrics.episodes.len();
             checkpoint::save(dir, &agent.checkpoint(state)?)?;
-            progress.on_checkpoint(state.step);
+            progress.event(Event::Checkpoint {
+                step: state.step as u64,
+            });
             if opts
                 .halt_after_checkpoint_at
                 .is_some_and(|h| state.step >= h)

@@ -10,10 +10,11 @@
 //! are not split into halves the AVX-512 peak would be twice, and is not measured.
 //! On other CPUs the peak is reported as not measured (`None`).
 
+use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 use crate::nn::kernel::{self, Init, Layout};
-use crate::offpolicy::Progress;
+use crate::progress::{Event, Progress, Unit};
 
 /// CPU time consumed by the calling thread, where Linux tells it
 /// (`/proc/thread-self/schedstat`, nanoseconds).
@@ -36,12 +37,12 @@ pub fn timed<T>(f: impl FnOnce() -> T) -> (T, Duration, Duration) {
     (out, cpu, wall)
 }
 
-/// A [`Progress`] that starts a wall clock and the thread's CPU clock at
-/// environment step `start_at`.
+/// A [`Progress`] that starts a wall clock and the CPU clock of the thread that
+/// reports environment step `start_at` (a training run's) at that step.
 #[derive(Debug, Clone)]
 pub struct StepClock {
     start_at: usize,
-    start: Option<(Instant, Option<Duration>)>,
+    start: OnceLock<(Instant, Option<Duration>)>,
 }
 
 /// Rates of a timed run.
@@ -65,13 +66,13 @@ impl StepClock {
     pub fn new(start_at: usize) -> Self {
         Self {
             start_at,
-            start: None,
+            start: OnceLock::new(),
         }
     }
 
     /// The rates of the `steps` environment steps since the start.
     pub fn rates(&self, steps: usize) -> Result<Rates, NotStarted> {
-        let (t0, c0) = self.start.ok_or(NotStarted)?;
+        let (t0, c0) = *self.start.get().ok_or(NotStarted)?;
         let wall = t0.elapsed().as_secs_f64();
         let cpu = match (c0, thread_cpu_time()) {
             (Some(a), Some(b)) if b > a => Some((b - a).as_secs_f64()),
@@ -87,9 +88,17 @@ impl StepClock {
 }
 
 impl Progress for StepClock {
-    fn on_step(&mut self, step: usize, _total: usize) {
-        if step == self.start_at {
-            self.start = Some((Instant::now(), thread_cpu_time()));
+    fn event(&self, event: Event<'_>) {
+        if let Event::Advanced {
+            unit: Unit::Steps,
+            done,
+            ..
+        } = event
+        {
+            if done == self.start_at as u64 {
+                // a run reports every step once
+                let _ = self.start.set((Instant::now(), thread_cpu_time()));
+            }
         }
     }
 }

@@ -19,10 +19,11 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use wisemove_options::{OptionKind, OptionsSpec, Profile};
+use wisemove_rl::{Event, Progress};
 
 use super::{
-    mean_std_text, plan_error, pool, prepare_dir, report, table2_trial_seed, train_and_evaluate,
-    wall_time_text, write_chart, Cell, Phase, ProgressFn, ReproduceError, Resources,
+    mean_std_text, plan_error, pool, prepare_dir, table2_trial_seed, train_and_evaluate,
+    wall_time_text, write_chart, Cell, ReproduceError, Resources,
 };
 use crate::evaluate::OptionReport;
 use crate::runs::{option_ddpg_config, write_json, LowRun, Selection};
@@ -162,7 +163,7 @@ pub fn run_ablation(
     dir: &Path,
     plan: &AblationPlan,
     exec: &Resources,
-    progress: ProgressFn<'_>,
+    progress: &dyn Progress,
 ) -> Result<Ablation, ReproduceError> {
     let start = Instant::now();
     let kind =
@@ -197,7 +198,10 @@ pub fn run_ablation(
     let stages: Vec<(usize, usize)> = (0..variants.len())
         .flat_map(|v| (0..plan.trials).map(move |t| (v, t)))
         .collect();
-    report(progress, "ablation", Phase::Planned, 0, stages.len() as u64);
+    progress.event(Event::Planned {
+        work: "ablation",
+        parts: stages.len() as u64,
+    });
     let reports: Vec<OptionReport> = pool.install(|| {
         stages
             .par_iter()

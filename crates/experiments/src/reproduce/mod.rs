@@ -34,8 +34,14 @@
 //! 0..999). Independent stages run on `jobs` threads, one per training run; no
 //! result depends on `jobs`.
 //!
-//! Files: this module holds what the protocols share (the stages' progress, the
-//! output directory and its plan, a low-level run trained then evaluated, the
+//! Progress: a protocol tells its observer ([`Progress`]) how many stages it
+//! has ([`Event::Planned`]), which were done before ([`Event::Cached`]) and how
+//! the others' training and evaluation advance ([`Event::Advanced`], named by the
+//! stage, e.g. `table2/with/Stop/trial-3`, `table3/high`), from the worker
+//! threads.
+//!
+//! Files: this module holds what the protocols share (the stages' progress relay,
+//! the output directory and its plan, a low-level run trained then evaluated, the
 //! errors); `table2` holds Table 2 and the pieces its sweep reuses, `table3`
 //! Table 3, [`ablation`] the per-property ablation. The charts are drawn in
 //! [`crate::plot`].
@@ -65,7 +71,7 @@ use wisemove_worlds::render::{Frame, RenderError};
 use crate::evaluate::{evaluate_option_records, EvalError, EvalPlan, OptionReport};
 use crate::runs::{self, write_json, LowRun, RunError, HIERARCHY_FILE, POLICY_FILE, RUN_FILE};
 use wisemove_host::atomic::WriteError;
-use wisemove_rl::Progress;
+use wisemove_rl::{Event, Progress, Unit};
 
 /// Name of the per-trial option evaluation report in a Table 2 run directory.
 pub const EVALUATION_FILE: &str = "evaluation.json";
@@ -82,37 +88,10 @@ fn write_records<T: Serialize>(path: &Path, records: &[T]) -> Result<(), RunErro
     })
 }
 
-/// Training steps between progress reports.
-const PROGRESS_EVERY: usize = 250;
-
-/// Where a stage is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Phase {
-    /// Reported once at the start of a protocol: `total` is the number of stages.
-    Planned,
-    /// Training (`done` of `total` environment steps).
-    Train,
-    /// Evaluating (`done` of `total` episodes).
-    Evaluate,
-    /// The whole stage's output was already in the directory (`done == total`).
-    Cached,
-}
-
-/// A progress report of one stage. `done == total` ends the phase.
-#[derive(Clone, Copy, Debug)]
-pub struct StageProgress<'a> {
-    /// The stage, e.g. `table2/with/Stop/trial-3`, `table3/high`.
-    pub stage: &'a str,
-    /// What it is doing.
-    pub phase: Phase,
-    /// Steps or episodes done.
-    pub done: u64,
-    /// Steps or episodes in all.
-    pub total: u64,
-}
-
-/// The progress callback: called from any worker thread.
-pub type ProgressFn<'a> = &'a (dyn Fn(&StageProgress<'_>) + Sync);
+/// Training steps between a stage's progress reports.
+const PROGRESS_EVERY: u64 = 250;
+/// Evaluation episodes between a stage's progress reports.
+const EVAL_PROGRESS_EVERY: u64 = 10;
 
 /// Why a protocol could not run.
 #[derive(Debug, thiserror::Error)]
@@ -226,32 +205,30 @@ pub fn stage_seed(seed: u64, parts: &[u64]) -> u64 {
     parts.iter().fold(mix(seed), |h, p| mix(h ^ mix(*p)))
 }
 
-/// Relays a training run's steps to the callback.
+/// Relays one stage's training run or evaluation to the protocol's observer:
+/// its [`Event::Advanced`] named by the stage, every [`PROGRESS_EVERY`] steps or
+/// [`EVAL_PROGRESS_EVERY`] episodes and at the end; the run's other events
+/// (episodes, checkpoints) are not relayed.
 struct Relay<'a> {
     stage: &'a str,
-    progress: ProgressFn<'a>,
+    progress: &'a dyn Progress,
 }
 
 impl Progress for Relay<'_> {
-    fn on_step(&mut self, step: usize, total: usize) {
-        if step % PROGRESS_EVERY == 0 || step == total {
-            (self.progress)(&StageProgress {
-                stage: self.stage,
-                phase: Phase::Train,
-                done: step as u64,
-                total: total as u64,
-            });
+    fn event(&self, event: Event<'_>) {
+        if let Event::Advanced {
+            unit, done, total, ..
+        } = event
+        {
+            let every = match unit {
+                Unit::Steps => PROGRESS_EVERY,
+                Unit::Episodes => EVAL_PROGRESS_EVERY,
+            };
+            if done % every == 0 || done == total {
+                self.progress.event(event.within(self.stage));
+            }
         }
     }
-}
-
-fn report(progress: ProgressFn<'_>, stage: &str, phase: Phase, done: u64, total: u64) {
-    progress(&StageProgress {
-        stage,
-        phase,
-        done,
-        total,
-    });
 }
 
 fn plan_error(flag: &str, why: &str) -> ReproduceError {
@@ -351,7 +328,7 @@ fn low_stage(
     stage: &str,
     run: &LowRun,
     exec: &Resources,
-    progress: ProgressFn<'_>,
+    progress: &dyn Progress,
 ) -> Result<bool, ReproduceError> {
     if dir.join(HIERARCHY_FILE).is_file() && dir.join(POLICY_FILE).is_file() {
         return Ok(true);
@@ -361,7 +338,12 @@ fn low_stage(
         write_json(&dir.join(RUN_FILE), run)?;
     }
     let mut relay = Relay { stage, progress };
-    report(progress, stage, Phase::Train, 0, run.steps as u64);
+    progress.event(Event::Advanced {
+        work: stage,
+        unit: Unit::Steps,
+        done: 0,
+        total: run.steps as u64,
+    });
     runs::train_low(dir, run, resume, exec.checkpoint_every_low, &mut relay)?;
     remove_checkpoint(dir)?;
     Ok(false)
@@ -416,11 +398,11 @@ fn train_and_evaluate(
     eval_seed: u64,
     scoring: Option<&OptionsSpec>,
     exec: &Resources,
-    progress: ProgressFn<'_>,
+    progress: &dyn Progress,
 ) -> Result<OptionReport, ReproduceError> {
     let eval_path = dir.join(EVALUATION_FILE);
     if eval_path.is_file() {
-        report(progress, stage, Phase::Cached, 1, 1);
+        progress.event(Event::Cached { work: stage });
         return read_json(&eval_path);
     }
     let kind =
@@ -444,18 +426,13 @@ fn train_and_evaluate(
         Some(spec) => OptionLibrary::with_spec(spec.clone(), config.params.clone(), true)
             .map_err(|e| ReproduceError::Plan(format!("spec: {e}")))?,
     };
-    let tick = |done: u64| {
-        if done % 10 == 0 || done == episodes {
-            report(progress, stage, Phase::Evaluate, done, episodes);
-        }
-    };
     let e = evaluate_option_records(
         kind,
         policy,
         &scenario,
         &library,
         &EvalPlan::new(episodes, eval_seed, 1),
-        &tick,
+        &Relay { stage, progress },
     )?;
     // the records first: the report marks the stage done
     write_records(&dir.join(EPISODES_FILE), &e.episodes)?;

@@ -11,10 +11,11 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize, Serializer};
 use wisemove_options::{OptionKind, Profile};
+use wisemove_rl::{Event, Progress};
 
 use super::{
-    mean_std_text, ordered_map, plan_error, pool, prepare_dir, report, stage_seed,
-    train_and_evaluate, wall_time_text, write_chart, Phase, ProgressFn, ReproduceError, Resources,
+    mean_std_text, ordered_map, plan_error, pool, prepare_dir, stage_seed, train_and_evaluate,
+    wall_time_text, write_chart, ReproduceError, Resources,
 };
 use crate::runs::{option_ddpg_config, write_json, LowRun, Selection};
 
@@ -260,7 +261,7 @@ fn table2_trial(
     trial: &Trial,
     plan: &Table2Plan,
     exec: &Resources,
-    progress: ProgressFn<'_>,
+    progress: &dyn Progress,
 ) -> Result<TrialScore, ReproduceError> {
     debug_assert_eq!(trial.run.additional_ltl, trial.additional_ltl);
     debug_assert_eq!(trial.run.option, trial.kind.name());
@@ -281,7 +282,7 @@ pub fn run_table2(
     dir: &Path,
     plan: &Table2Plan,
     exec: &Resources,
-    progress: ProgressFn<'_>,
+    progress: &dyn Progress,
 ) -> Result<Table2, ReproduceError> {
     let start = Instant::now();
     if plan.trials == 0 {
@@ -299,7 +300,10 @@ pub fn run_table2(
     let trials = table2_trials(dir, plan)?;
     let pool = pool(exec.jobs)?;
     prepare_dir(dir, "table2", plan)?;
-    report(progress, "table2", Phase::Planned, 0, trials.len() as u64);
+    progress.event(Event::Planned {
+        work: "table2",
+        parts: trials.len() as u64,
+    });
     let values: Vec<TrialScore> = pool.install(|| {
         trials
             .par_iter()
@@ -363,7 +367,7 @@ pub fn run_table2_trial(
     episodes: u64,
     eval_seed: u64,
     checkpoint_every: usize,
-    progress: ProgressFn<'_>,
+    progress: &dyn Progress,
 ) -> Result<TrialScore, ReproduceError> {
     let exec = Resources {
         checkpoint_every_low: checkpoint_every,
@@ -553,8 +557,9 @@ pub fn table2_grid_text(points: &[(String, Table2)], trained: u64, cached: u64) 
 
 #[cfg(test)]
 mod tests {
-    use super::super::{StageProgress, EVALUATION_FILE};
+    use super::super::EVALUATION_FILE;
     use super::*;
+    use wisemove_rl::progress::{from_fn, Unit};
 
     #[test]
     fn a_cells_95_percent_interval_uses_students_t_over_the_trials() {
@@ -664,22 +669,27 @@ mod tests {
             profile: Profile::Shaped,
         };
         let started = std::sync::Mutex::new(Vec::<String>::new());
-        let progress = |p: &StageProgress<'_>| {
-            if p.phase != Phase::Train || p.done != 0 {
+        let progress = from_fn(|e| {
+            let Event::Advanced {
+                work,
+                unit: Unit::Steps,
+                done: 0,
+                ..
+            } = e
+            else {
                 return;
-            }
+            };
             let mut started = started.lock().unwrap();
             for earlier in started.iter() {
                 let eval = dir.join(earlier).join(EVALUATION_FILE);
                 assert!(
                     eval.is_file(),
-                    "{} trains before {} is written",
-                    p.stage,
+                    "{work} trains before {} is written",
                     eval.display()
                 );
             }
-            started.push(p.stage.to_string());
-        };
+            started.push(work.to_string());
+        });
         run_table2(&dir, &plan, &Resources::default(), &progress).unwrap();
         assert_eq!(started.lock().unwrap().len(), 4);
     }

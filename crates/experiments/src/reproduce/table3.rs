@@ -11,12 +11,12 @@ use wisemove_options::config::{HighLevelEntry, OptionEntry};
 use wisemove_options::{
     Hierarchy, HierarchyConfig, OptionKind, PlannerConfig, Planning, PolicyRef,
 };
+use wisemove_rl::{Event, Progress, Unit};
 use wisemove_worlds::WorldKind;
 
 use super::{
     low_stage, mean_std_text, ordered_map, plan_error, pool, prepare_dir, read_json,
-    remove_checkpoint, report, resumable, stage_seed, write_records, Phase, ProgressFn, Relay,
-    ReproduceError, Resources,
+    remove_checkpoint, resumable, stage_seed, write_records, Relay, ReproduceError, Resources,
 };
 use crate::evaluate::{
     evaluate_hierarchy_records, evaluate_hierarchy_with, BatchStats, EvalPlan, HierarchyReport,
@@ -211,7 +211,7 @@ pub fn run_table3(
     dir: &Path,
     plan: &Table3Plan,
     exec: &Resources,
-    progress: ProgressFn<'_>,
+    progress: &dyn Progress,
 ) -> Result<Table3, ReproduceError> {
     let start = Instant::now();
     if plan.steps_low == 0 {
@@ -230,13 +230,10 @@ pub fn run_table3(
     prepare_dir(dir, "table3", plan)?;
     // low-level policies, a stage each, then the high level, then two evaluations,
     // then one evaluation per option of the programmed hierarchy with that option learned
-    report(
-        progress,
-        "table3",
-        Phase::Planned,
-        0,
-        8 + OptionKind::ALL.len() as u64,
-    );
+    progress.event(Event::Planned {
+        work: "table3",
+        parts: 8 + OptionKind::ALL.len() as u64,
+    });
     let t3 = dir.join("table3");
     pool.install(|| {
         OptionKind::ALL
@@ -258,7 +255,7 @@ pub fn run_table3(
                     selection: plan.selection.clone(),
                 };
                 if low_stage(&dir.join(&stage), &stage, &run, exec, progress)? {
-                    report(progress, &stage, Phase::Cached, 1, 1);
+                    progress.event(Event::Cached { work: &stage });
                 }
                 Ok(())
             })
@@ -273,7 +270,7 @@ pub fn run_table3(
     let high_dir = t3.join("high");
     let stage = "table3/high";
     if high_dir.join(HIERARCHY_FILE).is_file() && high_dir.join(POLICY_FILE).is_file() {
-        report(progress, stage, Phase::Cached, 1, 1);
+        progress.event(Event::Cached { work: stage });
     } else {
         let run = HighRun {
             hierarchy: std::fs::canonicalize(&options_file).map_err(|e| ReproduceError::Read {
@@ -295,7 +292,12 @@ pub fn run_table3(
         })?;
         let hierarchy = Hierarchy::build(&config)?;
         let mut relay = Relay { stage, progress };
-        report(progress, stage, Phase::Train, 0, run.steps as u64);
+        progress.event(Event::Advanced {
+            work: stage,
+            unit: Unit::Steps,
+            done: 0,
+            total: run.steps as u64,
+        });
         runs::train_high(
             &high_dir,
             &run,
@@ -337,22 +339,19 @@ pub fn run_table3(
         let stage = format!("table3/eval-{name}");
         let path = t3.join(format!("eval-{name}.json"));
         if path.is_file() {
-            report(progress, &stage, Phase::Cached, 1, 1);
+            progress.event(Event::Cached { work: &stage });
             reports.push(read_json::<HierarchyReport>(&path)?);
             continue;
         }
-        let total = plan.episodes;
-        let tick = |done: u64| {
-            if done % 10 == 0 || done == total {
-                report(progress, &stage, Phase::Evaluate, done, total);
-            }
-        };
         let e = evaluate_hierarchy_records(
             &hierarchy,
             &scenario,
             &eval_plan,
             &planner.clone().into(),
-            &tick,
+            &Relay {
+                stage: &stage,
+                progress,
+            },
         )?;
         // the records first: the report marks the stage done
         write_records(&t3.join(format!("eval-{name}-episodes.jsonl")), &e.episodes)?;
@@ -370,23 +369,20 @@ pub fn run_table3(
         });
         write_json(&config_path, &config)?;
         let r = if path.is_file() {
-            report(progress, &stage, Phase::Cached, 1, 1);
+            progress.event(Event::Cached { work: &stage });
             read_json::<HierarchyReport>(&path)?
         } else {
             let config = HierarchyConfig::load(&config_path)?;
             let hierarchy = Hierarchy::build(&config)?;
-            let total = plan.episodes;
-            let tick = |done: u64| {
-                if done % 10 == 0 || done == total {
-                    report(progress, &stage, Phase::Evaluate, done, total);
-                }
-            };
             let r = evaluate_hierarchy_with(
                 &hierarchy,
                 &scenario,
                 &eval_plan,
                 &Planning::default(),
-                &tick,
+                &Relay {
+                    stage: &stage,
+                    progress,
+                },
             )?;
             write_json(&path, &r)?;
             r

@@ -17,7 +17,8 @@ use crate::dqn::{train_dqn, DqnConfig};
 use crate::error::TrainError;
 use crate::greedy::{evaluate_ddpg, evaluate_dqn, EvalSummary};
 use crate::metrics::Metrics;
-use crate::offpolicy::{Progress, RunEnd, TrainSettings};
+use crate::offpolicy::{RunEnd, TrainSettings};
+use crate::progress::Progress;
 use crate::renamed::{self, Renamed};
 
 /// A sanity task.
