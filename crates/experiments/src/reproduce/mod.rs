@@ -456,6 +456,43 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_relay_names_its_stage_and_thins_out_its_counts() {
+        let seen = std::sync::Mutex::new(Vec::new());
+        let log = wisemove_rl::progress::from_fn(|e| {
+            if let Event::Advanced {
+                work, unit, done, ..
+            } = e
+            {
+                seen.lock()
+                    .unwrap()
+                    .push(format!("{work} {done} {}", unit.name()));
+            }
+        });
+        let relay = Relay {
+            stage: "table2/with/Stop/trial-0",
+            progress: &log,
+        };
+        for (unit, total) in [(Unit::Steps, 600), (Unit::Episodes, 25)] {
+            for done in 1..=total {
+                relay.event(Event::Advanced {
+                    work: "",
+                    unit,
+                    done,
+                    total,
+                });
+            }
+        }
+        relay.event(Event::Checkpoint { step: 600 });
+        let stage = "table2/with/Stop/trial-0";
+        let want: Vec<String> = ["250 steps", "500 steps", "600 steps"]
+            .into_iter()
+            .chain(["10 episodes", "20 episodes", "25 episodes"])
+            .map(|s| format!("{stage} {s}"))
+            .collect();
+        assert_eq!(seen.into_inner().unwrap(), want);
+    }
+
+    #[test]
     fn stage_seeds_differ_by_place_and_are_stable() {
         let a = stage_seed(0, &[2, 1, 1, 0]);
         assert_eq!(a, stage_seed(0, &[2, 1, 1, 0]));
