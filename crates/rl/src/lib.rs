@@ -4,14 +4,18 @@
 //! train on any environment behind [`ContinuousEnv`] or [`DiscreteEnv`].
 //!
 //! - [`env`](mod@env): the environment traits the learners train on ([`ContinuousEnv`],
-//!   [`DiscreteEnv`] with an action mask).
+//!   [`DiscreteEnv`] with an action [`Mask`], `wisemove_policy`'s one set of
+//!   allowed choices).
 //! - [`nn`]: MLP with seeded init and hand-written batched forward/backward passes on
 //!   `f32` slices (candle autograd is their reference in the tests only), Adam with
 //!   checkpointable moments, soft target updates, and the copy of a network for
 //!   inference (`wisemove_policy::DenseMlp`, the network of a policy file);
 //!   [`replay`]: the replay buffer; [`noise`]: exploration noise.
-//! - [`ddpg`], [`dqn`]: the algorithms; [`offpolicy`]: their shared training loop,
-//!   [`TrainSettings`] and the [`Progress`] observer.
+//! - [`ddpg`], [`dqn`]: the algorithms; [`offpolicy`]: their shared training loop
+//!   and [`TrainSettings`].
+//! - [`progress`]: the one observer of long work, [`Progress`], told of every
+//!   [`Event`] by the training loop here and by the evaluations, comparisons and
+//!   protocols of `wisemove_experiments`.
 //! - [`bounds`]: hyperparameter ranges and sizes bounded by the machine's memory;
 //!   [`renamed`]: the settings' former names (Stable-Baselines3's vocabulary now),
 //!   still read, reported to the caller.
@@ -31,6 +35,7 @@ pub mod metrics;
 pub mod nn;
 pub mod noise;
 pub mod offpolicy;
+pub mod progress;
 pub mod renamed;
 pub mod replay;
 pub mod sanity;
@@ -38,6 +43,7 @@ pub mod speed;
 
 pub use ddpg::{train_ddpg, Ddpg, DdpgConfig};
 pub use dqn::{train_dqn, Dqn, DqnConfig};
-pub use env::{ActionMask, ContinuousEnv, DiscreteEnv, EnvError, EnvStep};
+pub use env::{ContinuousEnv, DiscreteEnv, EnvError, EnvStep, Mask};
 pub use error::TrainError;
-pub use offpolicy::{NoProgress, Progress, RunEnd, TrainSettings, Trained};
+pub use offpolicy::{RunEnd, TrainSettings, Trained};
+pub use progress::{Event, NoProgress, Progress, Unit};
