@@ -116,18 +116,48 @@ fn activate(activation: Activation, xs: &mut [f32]) {
 
 /// Turn the gradient with respect to the outputs `y` of `activation` into the
 /// gradient with respect to its inputs, in place (from the outputs alone: ReLU's
-/// derivative is `y > 0`, tanh's `1 - y²`).
-#[inline(always)]
-fn activation_backward(activation: Activation, y: &[f32], d: &mut [f32]) {
-    match activation {
-        // a select, not a branch, so that it vectorises
-        Activation::Relu => d
-            .iter_mut()
-            .zip(y)
-            .for_each(|(d, &y)| *d = if y > 0.0 { *d } else { 0.0 }),
-        Activation::Tanh => d.iter_mut().zip(y).for_each(|(d, &y)| *d *= 1.0 - y * y),
-        Activation::Identity => {}
+/// derivative is `y > 0`, tanh's `1 - y²`), rows of `n` columns, and when
+/// `bias_grad` is given sum each column of the result into it, rows in order
+/// from zero (the bias gradient): one pass over `d` for both. ReLU, the hidden
+/// layers' activation, runs in [`kernel::relu_backward`].
+fn activation_backward(
+    activation: Activation,
+    y: &[f32],
+    d: &mut [f32],
+    n: usize,
+    bias_grad: Option<&mut [f32]>,
+) {
+    if activation == Activation::Relu {
+        return kernel::relu_backward(y, d, n, bias_grad);
     }
+    wide(
+        #[inline(always)]
+        || {
+            let tanh = |d: &mut f32, y: f32| *d *= 1.0 - y * y;
+            match bias_grad {
+                None => {
+                    if activation == Activation::Tanh {
+                        d.iter_mut().zip(y).for_each(|(d, &y)| tanh(d, y));
+                    }
+                }
+                Some(gb) => {
+                    let gb = &mut gb[..n];
+                    gb.fill(0.0);
+                    for (dr, yr) in d.chunks_exact_mut(n).zip(y.chunks_exact(n)) {
+                        let row = dr.iter_mut().zip(yr).zip(gb.iter_mut());
+                        if activation == Activation::Tanh {
+                            row.for_each(|((d, &y), g)| {
+                                tanh(d, y);
+                                *g += *d;
+                            });
+                        } else {
+                            row.for_each(|((d, _), g)| *g += *d);
+                        }
+                    }
+                }
+            }
+        },
+    )
 }
 
 /// A multilayer perceptron: affine layers with `hidden` activations between them and
@@ -362,34 +392,28 @@ impl Mlp {
             let (k, n) = (self.sizes[l], self.sizes[l + 1]);
             let (x, y) = (&acts[l][..rows * k], &acts[l + 1][..rows * n]);
             let dzl = &mut dz[..rows * n];
-            wide(
-                #[inline(always)]
-                || activation_backward(self.activation(l), y, dzl),
-            );
-            let dzl = &dz[..rows * n];
-            if let Some(g) = grads.as_deref_mut() {
-                let (wo, bo) = self.offsets(l);
-                let (gw, gb) = g[wo..bo + n].split_at_mut(k * n);
-                if n >= NARROW {
-                    // dW = Xᵀ·dZ
-                    kernel::matmul(gw, x, Layout::Transposed, dzl, (k, rows, n), Init::Zero);
-                } else {
-                    // dWᵀ = dZᵀ·X, then transposed (narrow outputs)
-                    let gwt = resized(scratch, n * k);
-                    kernel::matmul(gwt, dzl, Layout::Transposed, x, (n, rows, k), Init::Zero);
-                    kernel::transpose(gwt, (n, k), gw);
+            let act = self.activation(l);
+            match grads.as_deref_mut() {
+                None => activation_backward(act, y, dzl, n, None),
+                Some(g) => {
+                    let (wo, bo) = self.offsets(l);
+                    let (gw, gb) = g[wo..bo + n].split_at_mut(k * n);
+                    // the activation's derivative, and the bias gradient (rows in
+                    // order, each column its own sum), in one pass
+                    activation_backward(act, y, dzl, n, Some(gb));
+                    let dzl = &dz[..rows * n];
+                    if n >= NARROW {
+                        // dW = Xᵀ·dZ
+                        kernel::matmul(gw, x, Layout::Transposed, dzl, (k, rows, n), Init::Zero);
+                    } else {
+                        // dWᵀ = dZᵀ·X, then transposed (narrow outputs)
+                        let gwt = resized(scratch, n * k);
+                        kernel::matmul(gwt, dzl, Layout::Transposed, x, (n, rows, k), Init::Zero);
+                        kernel::transpose(gwt, (n, k), gw);
+                    }
                 }
-                // rows in order, each column its own sum
-                wide(
-                    #[inline(always)]
-                    || {
-                        gb.fill(0.0);
-                        for r in dzl.chunks_exact(n) {
-                            gb.iter_mut().zip(r).for_each(|(g, d)| *g += d);
-                        }
-                    },
-                );
             }
+            let dzl = &dz[..rows * n];
             if l == 0 && d_input.is_none() {
                 break;
             }

@@ -287,6 +287,52 @@ fn transpose_portable(s: &[f32], (m, n): (usize, usize), t: &mut [f32]) {
     }
 }
 
+/// The backward pass of ReLU on a batch, in place: `d` (`rows × n` row-major, the
+/// gradient with respect to the outputs `y`) keeps its value where `y > 0` and
+/// becomes `+0.0` elsewhere; when `bias_grad` is given, each column of the result
+/// is summed into it, rows in order from zero (a layer's bias gradient), in the
+/// same pass.
+///
+/// Hand-written for x86: auto-vectorised, the select (and the equivalent bitwise
+/// AND with a comparison mask) compiled to masked stores of zero (`vmaskmovps`,
+/// `vpmaskmovd`), which are slow on the development machine's Zen 4 core: 7-8 %
+/// of the cycles of a driving step went to this loop (`perf annotate`). The AVX
+/// code ANDs with the comparison and stores whole vectors. Both paths give the
+/// same bits (the kept value or `+0.0`; the same additions in the same order).
+pub(crate) fn relu_backward(y: &[f32], d: &mut [f32], n: usize, bias_grad: Option<&mut [f32]>) {
+    assert_eq!(y.len(), d.len());
+    assert!(n > 0 && d.len() % n == 0);
+    if let Some(g) = &bias_grad {
+        assert!(g.len() >= n);
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX.
+            return unsafe { x86::relu_backward_avx(y, d, n, bias_grad) };
+        }
+    }
+    relu_backward_portable(y, d, n, bias_grad);
+}
+
+/// [`relu_backward`] element by element.
+fn relu_backward_portable(y: &[f32], d: &mut [f32], n: usize, bias_grad: Option<&mut [f32]>) {
+    let relu = |d: &mut f32, y: f32| *d = if y > 0.0 { *d } else { 0.0 };
+    match bias_grad {
+        None => d.iter_mut().zip(y).for_each(|(d, &y)| relu(d, y)),
+        Some(g) => {
+            let g = &mut g[..n];
+            g.fill(0.0);
+            for (dr, yr) in d.chunks_exact_mut(n).zip(y.chunks_exact(n)) {
+                for ((d, &y), g) in dr.iter_mut().zip(yr).zip(g.iter_mut()) {
+                    relu(d, y);
+                    *g += *d;
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -482,6 +528,46 @@ mod tests {
                     // SAFETY: as above.
                     unsafe { dot_avx512(&mut got, &a, &bt, (m, k, n), init) };
                     assert_eq!(got, want, "avx512 {m}x{k}x{n}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn relu_backward_is_the_select_on_every_path_bit_for_bit() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for &(rows, n) in &[(1, 1), (3, 7), (64, 64), (5, 8), (9, 17), (64, 1), (4, 70)] {
+            // outputs with zeros of both signs and NaNs, gradients of both signs
+            let y: Vec<f32> = (0..rows * n)
+                .map(|i| match i % 7 {
+                    0 => 0.0,
+                    1 => -0.0,
+                    2 => f32::NAN,
+                    _ => rng.random_range(-1.0..1.0),
+                })
+                .collect();
+            let d: Vec<f32> = (0..rows * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let mut want = d.clone();
+            let mut want_g = vec![0f32; n];
+            for (dr, yr) in want.chunks_exact_mut(n).zip(y.chunks_exact(n)) {
+                for j in 0..n {
+                    dr[j] = if yr[j] > 0.0 { dr[j] } else { 0.0 };
+                    want_g[j] += dr[j];
+                }
+            }
+            for with_bias in [false, true] {
+                let mut got = d.clone();
+                let mut g = vec![f32::NAN; n];
+                relu_backward(&y, &mut got, n, with_bias.then_some(&mut g[..]));
+                assert_eq!(bits(&got), bits(&want), "{rows}x{n}");
+                let mut portable = d.clone();
+                let mut pg = vec![f32::NAN; n];
+                relu_backward_portable(&y, &mut portable, n, with_bias.then_some(&mut pg[..]));
+                assert_eq!(bits(&portable), bits(&want), "{rows}x{n}");
+                if with_bias {
+                    assert_eq!(bits(&g), bits(&want_g), "{rows}x{n}");
+                    assert_eq!(bits(&pg), bits(&want_g), "{rows}x{n}");
                 }
             }
         }

@@ -186,3 +186,43 @@ pub(super) unsafe fn transpose_avx(s: &[f32], (m, n): (usize, usize), t: &mut [f
         }
     }
 }
+
+/// [`super::relu_backward`] with AVX: per 8 lanes, `d & (y > 0)` (ordered
+/// comparison: a NaN `y` clears `d`, as the portable `if y > 0.0`) stored whole,
+/// and added to the bias gradient; the columns past the last multiple of 8 one
+/// by one with the portable expression.
+#[target_feature(enable = "avx")]
+pub(super) unsafe fn relu_backward_avx(
+    y: &[f32],
+    d: &mut [f32],
+    n: usize,
+    bias_grad: Option<&mut [f32]>,
+) {
+    let n8 = n / 8 * 8;
+    let zero = _mm256_setzero_ps();
+    let mut g = bias_grad.map(|g| {
+        g[..n].fill(0.0);
+        g.as_mut_ptr()
+    });
+    for (dr, yr) in d.chunks_exact_mut(n).zip(y.chunks_exact(n)) {
+        let (dp, yp) = (dr.as_mut_ptr(), yr.as_ptr());
+        for j in (0..n8).step_by(8) {
+            // SAFETY: j + 8 ≤ n, the length of the rows `dr` and `yr` and of
+            // the bias gradient behind `g` (the caller checked `g.len() ≥ n`).
+            let keep = _mm256_cmp_ps::<_CMP_GT_OQ>(_mm256_loadu_ps(yp.add(j)), zero);
+            let v = _mm256_and_ps(_mm256_loadu_ps(dp.add(j)), keep);
+            _mm256_storeu_ps(dp.add(j), v);
+            if let Some(g) = g.as_mut() {
+                _mm256_storeu_ps(g.add(j), _mm256_add_ps(_mm256_loadu_ps(g.add(j)), v));
+            }
+        }
+        for j in n8..n {
+            let v = if yr[j] > 0.0 { dr[j] } else { 0.0 };
+            dr[j] = v;
+            if let Some(g) = g.as_mut() {
+                // SAFETY: j < n ≤ the bias gradient's length.
+                *g.add(j) += v;
+            }
+        }
+    }
+}
