@@ -200,8 +200,6 @@ struct Work {
     target_tape: Tape,
     /// A tape for acting (one row).
     act_tape: Tape,
-    /// The target actor's actions on the next states (smoothed when configured).
-    next_act: Vec<f32>,
     /// Target policy smoothing noise of the minibatch, `batch × act`.
     target_eps: Vec<f32>,
     /// TD targets.
@@ -225,6 +223,23 @@ fn concat_rows(s: &[f32], a: &[f32], (sd, ad): (usize, usize), out: &mut Vec<f32
     for (sr, ar) in s.chunks_exact(sd).zip(a.chunks_exact(ad)) {
         out.extend_from_slice(sr);
         out.extend_from_slice(ar);
+    }
+}
+
+/// The target critics' input: rows `[s' | μ'(s')]` of the next states `s`
+/// (`rows × sd`) and the target actor's actions `a` (`rows × ad`) into `out`,
+/// each action `clamp(a + ε, -1, 1)` with the smoothing noise `eps` when there
+/// is (`rows × ad`; empty for none).
+fn target_input(s: &[f32], a: &[f32], eps: &[f32], (sd, ad): (usize, usize), out: &mut Vec<f32>) {
+    out.clear();
+    for (r, (sr, ar)) in s.chunks_exact(sd).zip(a.chunks_exact(ad)).enumerate() {
+        out.extend_from_slice(sr);
+        if eps.is_empty() {
+            out.extend_from_slice(ar);
+        } else {
+            let er = &eps[r * ad..(r + 1) * ad];
+            out.extend(ar.iter().zip(er).map(|(a, e)| (a + e).clamp(-1.0, 1.0)));
+        }
     }
 }
 
@@ -350,16 +365,17 @@ impl Ddpg {
         Ok(self.update_on_batch())
     }
 
-    /// The update of [`Ddpg::update`] on the minibatch in `self.batch`.
+    /// The update of [`Ddpg::update`] on the minibatch in `self.batch` (which
+    /// holds the same rows again when it returns: its observation buffers are
+    /// lent to the tapes as the actors' inputs, not copied there).
     fn update_on_batch(&mut self) -> Losses {
         let (b, od, ad) = (self.batch.size, self.obs_dim, self.act_dim);
         let gamma = self.config.gamma;
-        let batch = &self.batch;
+        let batch = &mut self.batch;
         let Work {
             actor_tape,
             critic_tape,
             target_tape,
-            next_act,
             target_eps,
             y,
             dq,
@@ -370,13 +386,20 @@ impl Ddpg {
         } = &mut self.work;
 
         // Critic target: r + γ (1 - terminated) Q'(s', μ'(s')); with smoothing
-        // μ'(s') + ε, with twin critics the smaller of Q'₁ and Q'₂.
-        next_act.clear();
-        next_act.extend_from_slice(self.actor_target.forward(&batch.next_obs, b, target_tape));
-        for (a, e) in next_act.iter_mut().zip(target_eps.iter()) {
-            *a = (*a + e).clamp(-1.0, 1.0);
-        }
-        concat_rows(&batch.next_obs, next_act, (od, ad), target_tape.input_mut());
+        // μ'(s') + ε, with twin critics the smaller of Q'₁ and Q'₂. The next
+        // states go onto the target tape by a swap of buffers; the critics'
+        // input [s' | μ'(s')] is built in the buffer swapped out, and swapped in.
+        std::mem::swap(target_tape.input_mut(), &mut batch.next_obs);
+        self.actor_target.forward_input(b, target_tape);
+        let (next_obs, next_act) = target_tape.input_and_output();
+        target_input(
+            &next_obs[..b * od],
+            next_act,
+            target_eps,
+            (od, ad),
+            &mut batch.next_obs,
+        );
+        std::mem::swap(target_tape.input_mut(), &mut batch.next_obs);
         y.clear();
         y.extend_from_slice(self.critic_target.forward_input(b, target_tape));
         if let Some(t) = self.twin.as_deref_mut() {
@@ -436,8 +459,15 @@ impl Ddpg {
 
         // Actor loss: -mean Q(s, μ(s)) through the updated critic, differentiated
         // into the actor's parameters only.
-        let pi = self.actor.forward(&batch.obs, b, actor_tape);
-        concat_rows(&batch.obs, pi, (od, ad), critic_tape.input_mut());
+        // The states go onto the actor's tape by a swap (back after its
+        // backward pass); the critic's tape holds [s | a] still, and only its
+        // action columns change to μ(s).
+        std::mem::swap(actor_tape.input_mut(), &mut batch.obs);
+        let pi = self.actor.forward_input(b, actor_tape);
+        let input = critic_tape.input_mut();
+        for (row, p) in input.chunks_exact_mut(od + ad).zip(pi.chunks_exact(ad)) {
+            row[od..].copy_from_slice(p);
+        }
         let q = self.critic.forward_input(b, critic_tape);
         let actor_loss = -q.iter().sum::<f32>() / b as f32;
         dq.clear();
@@ -448,6 +478,7 @@ impl Ddpg {
             .backward_input_cols(critic_tape, dq, None, Some(d_pi), od..od + ad);
         self.actor
             .backward(actor_tape, d_pi, Some(actor_grads), None);
+        std::mem::swap(actor_tape.input_mut(), &mut batch.obs);
         self.actor_opt.step(self.actor.params_mut(), actor_grads);
 
         // Soft target updates.

@@ -199,10 +199,31 @@ impl Tape {
         }
         &mut self.acts[0]
     }
+
+    /// The input (as [`Tape::input_mut`]) and the output (as [`Tape::output`])
+    /// of the last forward pass at once, to build the next input from both.
+    pub fn input_and_output(&mut self) -> (&mut Vec<f32>, &[f32]) {
+        if self.acts.len() < 2 {
+            self.acts.resize_with(2, Vec::new);
+        }
+        let (first, rest) = self.acts.split_at_mut(1);
+        (&mut first[0], &rest[rest.len() - 1][..])
+    }
 }
 
 fn resized(v: &mut Vec<f32>, n: usize) -> &mut [f32] {
     v.resize(n, 0.0);
+    &mut v[..n]
+}
+
+/// The first `n` entries of a work buffer whose callers overwrite what they use,
+/// grown when too short but never shrunk: the tape's scratch alternates between
+/// a narrow layer's few weights and a 64×64 transpose, and `resize` zero-filled
+/// the 16 KB again at every growth (memset, ~0.7 % of a driving step).
+fn at_least(v: &mut Vec<f32>, n: usize) -> &mut [f32] {
+    if v.len() < n {
+        v.resize(n, 0.0);
+    }
     &mut v[..n]
 }
 
@@ -335,7 +356,7 @@ impl Mlp {
             if n >= NARROW {
                 kernel::matmul(out, input, Layout::RowMajor, w, (rows, k, n), Init::Row(b));
             } else {
-                let wt = resized(&mut tape.scratch, n * k);
+                let wt = at_least(&mut tape.scratch, n * k);
                 kernel::transpose(w, (k, n), wt);
                 kernel::matmul_dot(out, input, wt, (rows, k, n), Init::Row(b));
             }
@@ -407,7 +428,7 @@ impl Mlp {
                         kernel::matmul(gw, x, Layout::Transposed, dzl, (k, rows, n), Init::Zero);
                     } else {
                         // dWᵀ = dZᵀ·X, then transposed (narrow outputs)
-                        let gwt = resized(scratch, n * k);
+                        let gwt = at_least(scratch, n * k);
                         kernel::matmul(gwt, dzl, Layout::Transposed, x, (n, rows, k), Init::Zero);
                         kernel::transpose(gwt, (n, k), gw);
                     }
@@ -426,7 +447,7 @@ impl Mlp {
                 assert_eq!(di.len(), rows * nc, "d_input is rows × cols");
                 let wsub = &w[cols.start * n..cols.end * n];
                 if k >= NARROW {
-                    let wt = resized(scratch, n * nc);
+                    let wt = at_least(scratch, n * nc);
                     kernel::transpose(wsub, (nc, n), wt);
                     kernel::matmul(di, dzl, Layout::RowMajor, wt, (rows, n, nc), Init::Zero);
                 } else {
@@ -434,9 +455,9 @@ impl Mlp {
                 }
                 break;
             }
-            let dp = resized(dprev, rows * k);
+            let dp = at_least(dprev, rows * k);
             if k >= NARROW {
-                let wt = resized(scratch, n * k);
+                let wt = at_least(scratch, n * k);
                 kernel::transpose(w, (k, n), wt);
                 kernel::matmul(dp, dzl, Layout::RowMajor, wt, (rows, n, k), Init::Zero);
             } else {
@@ -517,9 +538,16 @@ impl Mlp {
         if tau >= 1.0 {
             self.params.copy_from_slice(&online.params);
         } else {
-            for (t, &s) in self.params.iter_mut().zip(&online.params) {
-                *t += tau * (s - *t);
-            }
+            // AVX2 where there is: subtraction, multiplication and addition round
+            // the same at any width (not fused: the expression is kept as it is)
+            wide(
+                #[inline(always)]
+                || {
+                    for (t, &s) in self.params.iter_mut().zip(&online.params) {
+                        *t += tau * (s - *t);
+                    }
+                },
+            );
         }
     }
 }
