@@ -76,7 +76,7 @@ use serde::{Deserialize, Serialize};
 use wisemove_policy::{Activation, DenseMlp};
 
 use crate::error::TrainError;
-use kernel::{Init, Layout};
+use kernel::{Epilogue, Init, Layout};
 
 /// Outputs narrower than this use the dot-product kernel (a column block of
 /// [`kernel::matmul`] would be mostly empty).
@@ -104,7 +104,7 @@ fn wide<R>(f: impl FnOnce() -> R) -> R {
 
 /// `activation` applied to `xs` in place: ReLU here as `x.max(0.0)`, the
 /// expression of [`Activation::apply`], in [`wide`] code; the others by `apply`.
-fn activate(activation: Activation, xs: &mut [f32]) {
+pub(crate) fn activate(activation: Activation, xs: &mut [f32]) {
     match activation {
         Activation::Relu => wide(
             #[inline(always)]
@@ -353,14 +353,34 @@ impl Mlp {
             let (done, rest) = tape.acts.split_at_mut(l + 1);
             let input = &done[l][..rows * k];
             let out = resized(&mut rest[0], rows * n);
+            let act = self.activation(l);
             if n >= NARROW {
-                kernel::matmul(out, input, Layout::RowMajor, w, (rows, k, n), Init::Row(b));
+                // ReLU in the kernel's registers, before the store (no pass over
+                // the output); the other activations after
+                let (epi, after) = match act {
+                    Activation::Relu => (Epilogue::Relu, None),
+                    other => (Epilogue::None, Some(other)),
+                };
+                let shape = (rows, k, n);
+                kernel::matmul_then(
+                    out,
+                    input,
+                    Layout::RowMajor,
+                    w,
+                    shape,
+                    Init::Row(b),
+                    epi,
+                    None,
+                );
+                if let Some(a) = after {
+                    activate(a, out);
+                }
             } else {
                 let wt = at_least(&mut tape.scratch, n * k);
                 kernel::transpose(w, (k, n), wt);
                 kernel::matmul_dot(out, input, wt, (rows, k, n), Init::Row(b));
+                activate(act, out);
             }
-            activate(self.activation(l), out);
         }
         tape.output()
     }
@@ -409,19 +429,26 @@ impl Mlp {
         } = tape;
         dz.clear();
         dz.extend_from_slice(d_out);
+        // dZ of this layer has its activation's derivative applied and its bias
+        // gradient written already (by the kernel's epilogue)
+        let mut finished = false;
         for l in (0..layers).rev() {
             let (k, n) = (self.sizes[l], self.sizes[l + 1]);
             let (x, y) = (&acts[l][..rows * k], &acts[l + 1][..rows * n]);
             let dzl = &mut dz[..rows * n];
             let act = self.activation(l);
             match grads.as_deref_mut() {
-                None => activation_backward(act, y, dzl, n, None),
+                None if !finished => activation_backward(act, y, dzl, n, None),
+                None => {}
                 Some(g) => {
                     let (wo, bo) = self.offsets(l);
                     let (gw, gb) = g[wo..bo + n].split_at_mut(k * n);
                     // the activation's derivative, and the bias gradient (rows in
-                    // order, each column its own sum), in one pass
-                    activation_backward(act, y, dzl, n, Some(gb));
+                    // order, each column its own sum), in one pass, unless the
+                    // product that made dZ did both
+                    if !finished {
+                        activation_backward(act, y, dzl, n, Some(gb));
+                    }
                     let dzl = &dz[..rows * n];
                     if n >= NARROW {
                         // dW = Xᵀ·dZ
@@ -456,10 +483,24 @@ impl Mlp {
                 break;
             }
             let dp = at_least(dprev, rows * k);
+            finished = false;
             if k >= NARROW {
                 let wt = at_least(scratch, n * k);
                 kernel::transpose(w, (k, n), wt);
-                kernel::matmul(dp, dzl, Layout::RowMajor, wt, (rows, n, k), Init::Zero);
+                let shape = (rows, n, k);
+                if self.activation(l - 1) == Activation::Relu {
+                    // layer l-1's ReLU derivative (from its outputs, this layer's
+                    // inputs `x`) and bias gradient in the kernel's epilogue
+                    let gb = grads.as_deref_mut().map(|g| {
+                        let (_, bo) = self.offsets(l - 1);
+                        &mut g[bo..bo + k]
+                    });
+                    let epi = Epilogue::ReluBackward(x);
+                    kernel::matmul_then(dp, dzl, Layout::RowMajor, wt, shape, Init::Zero, epi, gb);
+                    finished = true;
+                } else {
+                    kernel::matmul(dp, dzl, Layout::RowMajor, wt, shape, Init::Zero);
+                }
             } else {
                 kernel::matmul_dot(dp, dzl, w, (rows, n, k), Init::Zero);
             }

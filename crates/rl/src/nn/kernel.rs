@@ -68,13 +68,53 @@ pub(crate) fn matmul(
     a: &[f32],
     layout: Layout,
     b: &[f32],
+    shape: (usize, usize, usize),
+    init: Init<'_>,
+) {
+    matmul_then(c, a, layout, b, shape, init, Epilogue::None, None);
+}
+
+/// What [`matmul_then`] does to each output before it stores it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Epilogue<'a> {
+    /// Nothing.
+    None,
+    /// ReLU, `x.max(0.0)` (a layer's forward pass).
+    Relu,
+    /// ReLU's backward pass: the output where this matrix (`M×N`, the layer's
+    /// forward outputs `y`) is `> 0`, `+0.0` elsewhere, as [`relu_backward`].
+    ReluBackward(&'a [f32]),
+}
+
+/// [`matmul`], each output finished by `epi` in registers before it is stored
+/// (saving a pass over `c`), and when `col_sums` is given, each column of the
+/// result summed into it from zero, rows in order (a bias gradient, as
+/// [`relu_backward`] sums it). The numbers are those of [`matmul`] followed by
+/// the separate pass: the epilogue is elementwise, and the kernels store the
+/// rows of a column in increasing order.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn matmul_then(
+    c: &mut [f32],
+    a: &[f32],
+    layout: Layout,
+    b: &[f32],
     (m, k, n): (usize, usize, usize),
     init: Init<'_>,
+    epi: Epilogue<'_>,
+    col_sums: Option<&mut [f32]>,
 ) {
     assert!(c.len() >= m * n && a.len() >= m * k && b.len() >= k * n);
     if let Init::Row(r) = init {
         assert!(r.len() >= n);
     }
+    if let Epilogue::ReluBackward(y) = epi {
+        assert!(y.len() >= m * n);
+    }
+    let sums = col_sums.map(|s| {
+        let s = &mut s[..n];
+        s.fill(0.0);
+        s
+    });
     let (rs, cs) = match layout {
         Layout::RowMajor => (k, 1),
         Layout::Transposed => (1, m),
@@ -88,20 +128,21 @@ pub(crate) fn matmul(
         k,
         n,
         init,
+        epi,
     };
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU supports the features the function is compiled for.
-            return unsafe { x86::matmul_avx512(c, &p) };
+            return unsafe { x86::matmul_avx512(c, &p, sums) };
         }
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: as above.
-            return unsafe { x86::matmul_avx2(c, &p) };
+            return unsafe { x86::matmul_avx2(c, &p, sums) };
         }
     }
-    body::<16>(c, &p);
+    body::<16>(c, &p, sums);
 }
 
 /// The operands of one product.
@@ -115,25 +156,61 @@ struct Operands<'a> {
     k: usize,
     n: usize,
     init: Init<'a>,
+    /// Applied to every output before it is stored.
+    epi: Epilogue<'a>,
+}
+
+/// `x` finished by `epi`, as output `at` of `c` (the portable path).
+#[inline(always)]
+fn finish(epi: Epilogue<'_>, x: f32, at: usize) -> f32 {
+    match epi {
+        Epilogue::None => x,
+        Epilogue::Relu => x.max(0.0),
+        Epilogue::ReluBackward(y) => {
+            if y[at] > 0.0 {
+                x
+            } else {
+                0.0
+            }
+        }
+    }
 }
 
 #[inline(always)]
-fn body<const NR: usize>(c: &mut [f32], p: &Operands<'_>) {
+fn body<const NR: usize>(c: &mut [f32], p: &Operands<'_>, mut sums: Option<&mut [f32]>) {
     let mut i = 0;
     while i + MR <= p.m {
-        rows::<MR, NR>(c, p, i);
+        rows::<MR, NR>(c, p, i, sums.as_deref_mut());
         i += MR;
     }
     while i < p.m {
-        rows::<1, NR>(c, p, i);
+        rows::<1, NR>(c, p, i, sums.as_deref_mut());
         i += 1;
     }
 }
 
 /// Rows `i0 .. i0+R` of `c`, in column blocks of `NR` (the last one narrower).
 #[inline(always)]
-fn rows<const R: usize, const NR: usize>(c: &mut [f32], p: &Operands<'_>, i0: usize) {
+fn rows<const R: usize, const NR: usize>(
+    c: &mut [f32],
+    p: &Operands<'_>,
+    i0: usize,
+    mut sums: Option<&mut [f32]>,
+) {
     let n = p.n;
+    // the finished row block, columns `j0 .. j0 + w`, stored row by row
+    let mut store = |acc: &[[f32; NR]; R], j0: usize, w: usize| {
+        for (r, acc) in acc.iter().enumerate() {
+            let at = (i0 + r) * n + j0;
+            for (j, &x) in acc[..w].iter().enumerate() {
+                let x = finish(p.epi, x, at + j);
+                c[at + j] = x;
+                if let Some(s) = sums.as_deref_mut() {
+                    s[j0 + j] += x;
+                }
+            }
+        }
+    };
     let mut j0 = 0;
     while j0 + NR <= n {
         let mut acc = [[0f32; NR]; R];
@@ -152,9 +229,7 @@ fn rows<const R: usize, const NR: usize>(c: &mut [f32], p: &Operands<'_>, i0: us
                 }
             }
         }
-        for (r, acc) in acc.iter().enumerate() {
-            c[(i0 + r) * n + j0..(i0 + r) * n + j0 + NR].copy_from_slice(acc);
-        }
+        store(&acc, j0, NR);
         j0 += NR;
     }
     if j0 < n {
@@ -173,9 +248,7 @@ fn rows<const R: usize, const NR: usize>(c: &mut [f32], p: &Operands<'_>, i0: us
                 }
             }
         }
-        for (r, acc) in acc.iter().enumerate() {
-            c[(i0 + r) * n + j0..(i0 + r) * n + n].copy_from_slice(&acc[..w]);
-        }
+        store(&acc, j0, w);
     }
 }
 
@@ -410,8 +483,9 @@ mod tests {
                         k,
                         n,
                         init: i,
+                        epi: Epilogue::None,
                     };
-                    body::<8>(&mut portable, &p);
+                    body::<8>(&mut portable, &p, None);
                     assert_eq!(portable, want);
                     for (path, got) in every_path(&p) {
                         assert_eq!(got, want, "{path} {m}x{k}x{n} {layout:?}");
@@ -423,27 +497,130 @@ mod tests {
 
     /// The product of `p` by every path this CPU can run, each named.
     fn every_path(p: &Operands<'_>) -> Vec<(&'static str, Vec<f32>)> {
+        every_path_with_sums(p, false)
+            .into_iter()
+            .map(|(name, c, _)| (name, c))
+            .collect()
+    }
+
+    /// Every path's `c` and, when `sums`, its column sums.
+    #[allow(clippy::type_complexity)]
+    fn every_path_with_sums(
+        p: &Operands<'_>,
+        sums: bool,
+    ) -> Vec<(&'static str, Vec<f32>, Vec<f32>)> {
         let mut out = Vec::new();
-        let mut portable = vec![f32::NAN; p.m * p.n];
-        body::<16>(&mut portable, p);
-        out.push(("portable", portable));
+        let fresh = || (vec![f32::NAN; p.m * p.n], vec![0f32; p.n]);
+        let (mut c, mut s) = fresh();
+        body::<16>(&mut c, p, sums.then_some(&mut s[..]));
+        out.push(("portable", c, s));
         #[cfg(target_arch = "x86_64")]
         {
             use std::arch::is_x86_feature_detected as has;
             if has!("avx2") && has!("fma") {
-                let mut c = vec![f32::NAN; p.m * p.n];
+                let (mut c, mut s) = fresh();
                 // SAFETY: the CPU has the features.
-                unsafe { x86::matmul_avx2(&mut c, p) };
-                out.push(("avx2", c));
+                unsafe { x86::matmul_avx2(&mut c, p, sums.then_some(&mut s[..])) };
+                out.push(("avx2", c, s));
             }
             if has!("avx512f") {
-                let mut c = vec![f32::NAN; p.m * p.n];
+                let (mut c, mut s) = fresh();
                 // SAFETY: as above.
-                unsafe { x86::matmul_avx512(&mut c, p) };
-                out.push(("avx512", c));
+                unsafe { x86::matmul_avx512(&mut c, p, sums.then_some(&mut s[..])) };
+                out.push(("avx512", c, s));
             }
         }
         out
+    }
+
+    #[test]
+    fn every_epilogue_and_path_equals_the_product_then_the_separate_pass() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for &(m, k, n) in &[
+            (64, 64, 64),
+            (7, 3, 70),
+            (13, 37, 21),
+            (6, 1, 16),
+            (64, 1, 64),
+        ] {
+            let mut a: Vec<f32> = (0..m * k).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let b: Vec<f32> = (0..k * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            // the first row of A zero: its outputs are the initial row, which
+            // holds -0.0, +0.0 and NaN (ReLU's edge cases)
+            a.iter_mut().take(k).for_each(|x| *x = 0.0);
+            let bias: Vec<f32> = (0..n)
+                .map(|j| match j % 5 {
+                    0 => -0.0,
+                    1 => 0.0,
+                    2 => f32::NAN,
+                    _ => rng.random_range(-1.0..1.0),
+                })
+                .collect();
+            let y: Vec<f32> = (0..m * n)
+                .map(|i| match i % 6 {
+                    0 => -0.0,
+                    1 => f32::NAN,
+                    _ => rng.random_range(-1.0..1.0),
+                })
+                .collect();
+            let mut plain = vec![f32::NAN; m * n];
+            matmul(
+                &mut plain,
+                &a,
+                Layout::RowMajor,
+                &b,
+                (m, k, n),
+                Init::Row(&bias),
+            );
+            let mut relu = plain.clone();
+            crate::nn::activate(wisemove_policy::Activation::Relu, &mut relu);
+            let mut back = plain.clone();
+            let mut back_sums = vec![f32::NAN; n];
+            relu_backward(&y, &mut back, n, Some(&mut back_sums));
+            let mut plain_sums = vec![0f32; n];
+            for r in plain.chunks_exact(n) {
+                plain_sums.iter_mut().zip(r).for_each(|(s, x)| *s += x);
+            }
+            for (epi, want, want_sums) in [
+                (Epilogue::None, &plain, &plain_sums),
+                (Epilogue::Relu, &relu, &plain_sums),
+                (Epilogue::ReluBackward(&y), &back, &back_sums),
+            ] {
+                let p = Operands {
+                    a: &a,
+                    rs: k,
+                    cs: 1,
+                    b: &b,
+                    m,
+                    k,
+                    n,
+                    init: Init::Row(&bias),
+                    epi,
+                };
+                for (path, c, s) in every_path_with_sums(&p, true) {
+                    assert_eq!(bits(&c), bits(want), "{path} {epi:?} {m}x{k}x{n}");
+                    if matches!(epi, Epilogue::ReluBackward(_)) {
+                        assert_eq!(bits(&s), bits(want_sums), "{path} sums {m}x{k}x{n}");
+                    }
+                }
+                let mut got = vec![f32::NAN; m * n];
+                let mut sums = vec![f32::NAN; n];
+                let shape = (m, k, n);
+                let init = Init::Row(&bias);
+                matmul_then(
+                    &mut got,
+                    &a,
+                    Layout::RowMajor,
+                    &b,
+                    shape,
+                    init,
+                    epi,
+                    Some(&mut sums),
+                );
+                assert_eq!(bits(&got), bits(want), "{epi:?} {m}x{k}x{n}");
+            }
+        }
     }
 
     #[test]

@@ -21,39 +21,68 @@
 
 use std::arch::x86_64::*;
 
-use super::{Init, Operands};
+use super::{Epilogue, Init, Operands};
 
 /// Rows of a register block.
 const MR: usize = 6;
 
 /// [`super::matmul`] on a CPU with AVX-512F (and so AVX2 and FMA).
 #[target_feature(enable = "avx512f,avx2,fma")]
-pub(super) unsafe fn matmul_avx512(c: &mut [f32], p: &Operands<'_>) {
-    blocks(c, p);
+pub(super) unsafe fn matmul_avx512(c: &mut [f32], p: &Operands<'_>, sums: Option<&mut [f32]>) {
+    blocks(c, p, sums);
 }
 
 /// [`super::matmul`] on a CPU with AVX2 and FMA.
 #[target_feature(enable = "avx2,fma")]
-pub(super) unsafe fn matmul_avx2(c: &mut [f32], p: &Operands<'_>) {
-    blocks(c, p);
+pub(super) unsafe fn matmul_avx2(c: &mut [f32], p: &Operands<'_>, sums: Option<&mut [f32]>) {
+    blocks(c, p, sums);
 }
 
-/// All row blocks of `c`: full blocks of [`MR`] rows, then one of the remaining rows.
+/// All row blocks of `c`: full blocks of [`MR`] rows, then one of the remaining
+/// rows; the column sums, when asked for, into `sums` (`n` long, zeroed by the
+/// caller).
 #[inline(always)]
-unsafe fn blocks(c: &mut [f32], p: &Operands<'_>) {
+unsafe fn blocks(c: &mut [f32], p: &Operands<'_>, sums: Option<&mut [f32]>) {
     debug_assert!(c.len() >= p.m * p.n);
+    debug_assert!(sums.as_ref().is_none_or(|s| s.len() >= p.n));
+    let s = sums.map(|s| s.as_mut_ptr());
     let mut i = 0;
     while i + MR <= p.m {
-        rows::<MR>(c, p, i);
+        rows::<MR>(c, p, i, s);
         i += MR;
     }
     match p.m - i {
         0 => {}
-        1 => rows::<1>(c, p, i),
-        2 => rows::<2>(c, p, i),
-        3 => rows::<3>(c, p, i),
-        4 => rows::<4>(c, p, i),
-        _ => rows::<5>(c, p, i),
+        1 => rows::<1>(c, p, i, s),
+        2 => rows::<2>(c, p, i, s),
+        3 => rows::<3>(c, p, i, s),
+        4 => rows::<4>(c, p, i, s),
+        _ => rows::<5>(c, p, i, s),
+    }
+}
+
+/// `v`, the outputs `at .. at+8` of `c` (`mask`ed lanes only for a tail),
+/// finished by the epilogue: ReLU as `max(v, 0)`, which returns its second
+/// operand (`+0.0`) unless `v > 0`, the `x.max(0.0)` of the portable code and
+/// of the compiled [`crate::nn`] loops for every input (NaN and `-0.0` give
+/// `+0.0`); its backward pass as `v & (y > 0)`, ordered (as
+/// [`super::relu_backward`]).
+///
+/// SAFETY: for `ReluBackward(y)`, `y` is `m × n` like `c` (checked by the
+/// caller) and `at .. at+8` are outputs of `c` (or the mask's lanes are).
+#[inline(always)]
+unsafe fn finish(epi: Epilogue<'_>, v: __m256, at: usize, mask: Option<__m256i>) -> __m256 {
+    match epi {
+        Epilogue::None => v,
+        Epilogue::Relu => _mm256_max_ps(v, _mm256_setzero_ps()),
+        Epilogue::ReluBackward(y) => {
+            let yp = y.as_ptr().add(at);
+            let yv = match mask {
+                None => _mm256_loadu_ps(yp),
+                Some(m) => _mm256_maskload_ps(yp, m),
+            };
+            _mm256_and_ps(v, _mm256_cmp_ps::<_CMP_GT_OQ>(yv, _mm256_setzero_ps()))
+        }
     }
 }
 
@@ -68,11 +97,11 @@ unsafe fn tail_mask(w: usize) -> __m256i {
 
 /// Rows `i0 .. i0+R` of `c`, in column blocks of 16, then masked blocks of up to 8.
 ///
-/// SAFETY (of every access): the caller checked `c`, `a` and `b` against
-/// `(m, k, n)`; `A(i, kk)` is `a[i·rs + kk·cs]` with `i < m` and `kk < k`, inside
+/// SAFETY (of every access): the caller checked `c`, `a` and `b` (and the
+/// epilogue's `y`, and `sums`: `n` long) against `(m, k, n)`; `A(i, kk)` is `a[i·rs + kk·cs]` with `i < m` and `kk < k`, inside
 /// `a` for both layouts; `B(kk, j)` is `b[kk·n + j]` with `j < n`; `c` is `m × n`.
 #[inline(always)]
-unsafe fn rows<const R: usize>(c: &mut [f32], p: &Operands<'_>, i0: usize) {
+unsafe fn rows<const R: usize>(c: &mut [f32], p: &Operands<'_>, i0: usize, sums: Option<*mut f32>) {
     let (k, n, rs, cs) = (p.k, p.n, p.rs, p.cs);
     let a = p.a.as_ptr().add(i0 * rs);
     let b = p.b.as_ptr();
@@ -107,8 +136,19 @@ unsafe fn rows<const R: usize>(c: &mut [f32], p: &Operands<'_>, i0: usize) {
             bp = bp.add(n);
         }
         for r in 0..R {
-            _mm256_storeu_ps(cp.add(r * n + j0), lo[r]);
-            _mm256_storeu_ps(cp.add(r * n + j0 + 8), hi[r]);
+            let at = (i0 + r) * n + j0;
+            let (lo, hi) = (
+                finish(p.epi, lo[r], at, None),
+                finish(p.epi, hi[r], at + 8, None),
+            );
+            _mm256_storeu_ps(cp.add(r * n + j0), lo);
+            _mm256_storeu_ps(cp.add(r * n + j0 + 8), hi);
+            if let Some(s) = sums {
+                // rows in order: r ascending here, the row blocks ascending
+                let s = s.add(j0);
+                _mm256_storeu_ps(s, _mm256_add_ps(_mm256_loadu_ps(s), lo));
+                _mm256_storeu_ps(s.add(8), _mm256_add_ps(_mm256_loadu_ps(s.add(8)), hi));
+            }
         }
         j0 += 16;
     }
@@ -130,7 +170,13 @@ unsafe fn rows<const R: usize>(c: &mut [f32], p: &Operands<'_>, i0: usize) {
             bp = bp.add(n);
         }
         for (r, acc) in acc.iter().enumerate() {
-            _mm256_maskstore_ps(cp.add(r * n + j0), mask, *acc);
+            let v = finish(p.epi, *acc, (i0 + r) * n + j0, Some(mask));
+            _mm256_maskstore_ps(cp.add(r * n + j0), mask, v);
+            if let Some(s) = sums {
+                let s = s.add(j0);
+                let sum = _mm256_add_ps(_mm256_maskload_ps(s, mask), v);
+                _mm256_maskstore_ps(s, mask, sum);
+            }
         }
         j0 += 8;
     }
