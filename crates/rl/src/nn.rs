@@ -218,8 +218,10 @@ fn resized(v: &mut Vec<f32>, n: usize) -> &mut [f32] {
 
 /// The first `n` entries of a work buffer whose callers overwrite what they use,
 /// grown when too short but never shrunk: the tape's scratch alternates between
-/// a narrow layer's few weights and a 64×64 transpose, and `resize` zero-filled
-/// the 16 KB again at every growth (memset, ~0.7 % of a driving step).
+/// a narrow layer's few weights and a 64×64 transpose, the backward pass's
+/// gradient buffers between an output's width and a hidden layer's, and
+/// `resize` zero-filled the 16 KB again at every growth (memset, ~1 % of a
+/// driving step).
 fn at_least(v: &mut Vec<f32>, n: usize) -> &mut [f32] {
     if v.len() < n {
         v.resize(n, 0.0);
@@ -427,8 +429,9 @@ impl Mlp {
             scratch,
             ..
         } = tape;
-        dz.clear();
-        dz.extend_from_slice(d_out);
+        // (not truncated to `d_out`: dz and dprev swap, and a short one would be
+        // zero-filled again when it grows)
+        at_least(dz, d_out.len()).copy_from_slice(d_out);
         // dZ of this layer has its activation's derivative applied and its bias
         // gradient written already (by the kernel's epilogue)
         let mut finished = false;
