@@ -289,13 +289,37 @@ pub(crate) fn matmul_dot(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx2,fma")]
 unsafe fn dot_avx512(c: &mut [f32], a: &[f32], bt: &[f32], s: (usize, usize, usize), i: Init<'_>) {
-    dot_body(c, a, bt, s, i);
+    dot_x86(c, a, bt, s, i);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn dot_avx2(c: &mut [f32], a: &[f32], bt: &[f32], s: (usize, usize, usize), i: Init<'_>) {
-    dot_body(c, a, bt, s, i);
+    dot_x86(c, a, bt, s, i);
+}
+
+/// Blocks of four rows in registers ([`x86::dot_blocks`]), the rest portable.
+///
+/// SAFETY: the CPU has AVX2 and FMA; the caller checked the slices' lengths.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn dot_x86(
+    c: &mut [f32],
+    a: &[f32],
+    bt: &[f32],
+    (m, k, n): (usize, usize, usize),
+    init: Init<'_>,
+) {
+    let done = x86::dot_blocks(c, a, bt, (m, k, n), init);
+    if done < m {
+        dot_body(
+            &mut c[done * n..],
+            &a[done * k..],
+            bt,
+            (m - done, k, n),
+            init,
+        );
+    }
 }
 
 #[inline(always)]
@@ -661,6 +685,9 @@ mod tests {
             (7, 37, 3),
             (5, 16, 2),
             (3, 90, 1),
+            (7, 32, 3),
+            (4, 48, 1),
+            (9, 64, 2),
         ] {
             let a: Vec<f32> = (0..m * k).map(|_| rng.random_range(-1.0..1.0)).collect();
             let bt: Vec<f32> = (0..k * n).map(|_| rng.random_range(-1.0..1.0)).collect();

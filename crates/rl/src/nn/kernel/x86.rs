@@ -272,3 +272,80 @@ pub(super) unsafe fn relu_backward_avx(
         }
     }
 }
+
+/// The rows of [`super::matmul_dot`] in blocks of four, when `k` is a multiple
+/// of the 16 chains (otherwise none); returns the rows done, the rest are the
+/// caller's. Measured reason: compiled from the portable loop, the pairwise sum
+/// of the 16 chains of every output was a series of scalar adds, extracts and
+/// stack spills, most of the dot kernel's 1.7 % of a driving step.
+///
+/// The same arithmetic in the same order: per row, the 16 chains are two
+/// 8-lane accumulators (lanes `l` and `8 + l`) of FMAs over `k` in order; the
+/// pairwise sum adds them (`acc[l] + acc[l+8]`), then the 128-bit halves
+/// (`+ acc[l+4]`), then neighbours twice (`+ acc[l+2]`, `+ acc[l+1]`), four
+/// rows side by side in the lanes (shuffles only move values); then the
+/// initial value plus `acc[0]`.
+///
+/// SAFETY: the caller checked `c` (`m × n`), `a` (`m × k`) and `bt` (`n × k`).
+#[inline(always)]
+pub(super) unsafe fn dot_blocks(
+    c: &mut [f32],
+    a: &[f32],
+    bt: &[f32],
+    (m, k, n): (usize, usize, usize),
+    init: Init<'_>,
+) -> usize {
+    if k % 16 != 0 || k == 0 {
+        return 0;
+    }
+    let (ap, bp, cp) = (a.as_ptr(), bt.as_ptr(), c.as_mut_ptr());
+    let mut i = 0;
+    while i + 4 <= m {
+        for j in 0..n {
+            let b = bp.add(j * k);
+            let mut lo = [_mm256_setzero_ps(); 4];
+            let mut hi = [_mm256_setzero_ps(); 4];
+            for kk in (0..k).step_by(16) {
+                let (b0, b1) = (_mm256_loadu_ps(b.add(kk)), _mm256_loadu_ps(b.add(kk + 8)));
+                for r in 0..4 {
+                    let ar = ap.add((i + r) * k + kk);
+                    lo[r] = _mm256_fmadd_ps(_mm256_loadu_ps(ar), b0, lo[r]);
+                    hi[r] = _mm256_fmadd_ps(_mm256_loadu_ps(ar.add(8)), b1, hi[r]);
+                }
+            }
+            // w = 8: lanes l + (l + 8)
+            let v: [__m256; 4] = std::array::from_fn(|r| _mm256_add_ps(lo[r], hi[r]));
+            // w = 4: l + (l + 4), the low halves of rows r and r+1 against their
+            // high halves: [row 0 | row 1], [row 2 | row 3]
+            let s01 = _mm256_add_ps(
+                _mm256_permute2f128_ps::<0x20>(v[0], v[1]),
+                _mm256_permute2f128_ps::<0x31>(v[0], v[1]),
+            );
+            let s23 = _mm256_add_ps(
+                _mm256_permute2f128_ps::<0x20>(v[2], v[3]),
+                _mm256_permute2f128_ps::<0x31>(v[2], v[3]),
+            );
+            // w = 2: l + (l + 2) in each half: [r0: 2, r2: 2 | r1: 2, r3: 2]
+            let u = _mm256_add_ps(
+                _mm256_shuffle_ps::<0b01_00_01_00>(s01, s23),
+                _mm256_shuffle_ps::<0b11_10_11_10>(s01, s23),
+            );
+            // w = 1: l + (l + 1): [r0, r2, r0, r2 | r1, r3, r1, r3]
+            let q = _mm256_add_ps(
+                _mm256_shuffle_ps::<0b10_00_10_00>(u, u),
+                _mm256_shuffle_ps::<0b11_01_11_01>(u, u),
+            );
+            let mut out = [0f32; 8];
+            _mm256_storeu_ps(out.as_mut_ptr(), q);
+            let start = match init {
+                Init::Zero => 0.0,
+                Init::Row(r) => r[j],
+            };
+            for (r, x) in [out[0], out[4], out[1], out[5]].into_iter().enumerate() {
+                *cp.add((i + r) * n + j) = start + x;
+            }
+        }
+        i += 4;
+    }
+    i
+}
