@@ -30,7 +30,12 @@
 //!   newer than the workspace's minimum Rust;
 //! - outputs narrower than 8 columns (a critic's one, an actor's two) use
 //!   [`matmul_dot`], whose own fixed order (16 interleaved chains, summed pairwise)
-//!   is kept from before: changing it would change every trained network.
+//!   is kept from before: changing it would change every trained network; on
+//!   x86 four rows run side by side, the pairwise sums in vector lanes;
+//! - [`matmul_then`] finishes the outputs in registers before the store (ReLU,
+//!   or ReLU's backward pass from the layer's outputs, with the bias gradient's
+//!   column sums): the passes over the activations that used to follow the
+//!   products are gone (they were 8 % of a driving step, mostly masked stores).
 //!
 //! The callers avoid work the kernel cannot: DDPG's actor step asks the critic
 //! for the input gradient of the action columns only
@@ -482,6 +487,11 @@ mod tests {
             (6, 7, 16),
             (11, 9, 31),
             (12, 1, 48),
+            (1, 82, 64),
+            (2, 64, 64),
+            (1, 64, 100),
+            (2, 7, 40),
+            (8, 84, 64),
         ] {
             let a: Vec<f32> = (0..m * k).map(|_| rng.random_range(-1.0..1.0)).collect();
             let b: Vec<f32> = (0..k * n).map(|_| rng.random_range(-1.0..1.0)).collect();
@@ -567,6 +577,9 @@ mod tests {
             (13, 37, 21),
             (6, 1, 16),
             (64, 1, 64),
+            (1, 5, 64),
+            (2, 9, 40),
+            (8, 3, 100),
         ] {
             let mut a: Vec<f32> = (0..m * k).map(|_| rng.random_range(-1.0..1.0)).collect();
             let b: Vec<f32> = (0..k * n).map(|_| rng.random_range(-1.0..1.0)).collect();
