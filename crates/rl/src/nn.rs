@@ -76,7 +76,7 @@ use serde::{Deserialize, Serialize};
 use wisemove_policy::{Activation, DenseMlp};
 
 use crate::error::TrainError;
-use kernel::{Init, Layout};
+use kernel::{Epilogue, Init, Layout};
 
 /// Outputs narrower than this use the dot-product kernel (a column block of
 /// [`kernel::matmul`] would be mostly empty).
@@ -104,7 +104,7 @@ fn wide<R>(f: impl FnOnce() -> R) -> R {
 
 /// `activation` applied to `xs` in place: ReLU here as `x.max(0.0)`, the
 /// expression of [`Activation::apply`], in [`wide`] code; the others by `apply`.
-fn activate(activation: Activation, xs: &mut [f32]) {
+pub(crate) fn activate(activation: Activation, xs: &mut [f32]) {
     match activation {
         Activation::Relu => wide(
             #[inline(always)]
@@ -116,18 +116,48 @@ fn activate(activation: Activation, xs: &mut [f32]) {
 
 /// Turn the gradient with respect to the outputs `y` of `activation` into the
 /// gradient with respect to its inputs, in place (from the outputs alone: ReLU's
-/// derivative is `y > 0`, tanh's `1 - y²`).
-#[inline(always)]
-fn activation_backward(activation: Activation, y: &[f32], d: &mut [f32]) {
-    match activation {
-        // a select, not a branch, so that it vectorises
-        Activation::Relu => d
-            .iter_mut()
-            .zip(y)
-            .for_each(|(d, &y)| *d = if y > 0.0 { *d } else { 0.0 }),
-        Activation::Tanh => d.iter_mut().zip(y).for_each(|(d, &y)| *d *= 1.0 - y * y),
-        Activation::Identity => {}
+/// derivative is `y > 0`, tanh's `1 - y²`), rows of `n` columns, and when
+/// `bias_grad` is given sum each column of the result into it, rows in order
+/// from zero (the bias gradient): one pass over `d` for both. ReLU, the hidden
+/// layers' activation, runs in [`kernel::relu_backward`].
+fn activation_backward(
+    activation: Activation,
+    y: &[f32],
+    d: &mut [f32],
+    n: usize,
+    bias_grad: Option<&mut [f32]>,
+) {
+    if activation == Activation::Relu {
+        return kernel::relu_backward(y, d, n, bias_grad);
     }
+    wide(
+        #[inline(always)]
+        || {
+            let tanh = |d: &mut f32, y: f32| *d *= 1.0 - y * y;
+            match bias_grad {
+                None => {
+                    if activation == Activation::Tanh {
+                        d.iter_mut().zip(y).for_each(|(d, &y)| tanh(d, y));
+                    }
+                }
+                Some(gb) => {
+                    let gb = &mut gb[..n];
+                    gb.fill(0.0);
+                    for (dr, yr) in d.chunks_exact_mut(n).zip(y.chunks_exact(n)) {
+                        let row = dr.iter_mut().zip(yr).zip(gb.iter_mut());
+                        if activation == Activation::Tanh {
+                            row.for_each(|((d, &y), g)| {
+                                tanh(d, y);
+                                *g += *d;
+                            });
+                        } else {
+                            row.for_each(|((d, _), g)| *g += *d);
+                        }
+                    }
+                }
+            }
+        },
+    )
 }
 
 /// A multilayer perceptron: affine layers with `hidden` activations between them and
@@ -169,10 +199,33 @@ impl Tape {
         }
         &mut self.acts[0]
     }
+
+    /// The input (as [`Tape::input_mut`]) and the output (as [`Tape::output`])
+    /// of the last forward pass at once, to build the next input from both.
+    pub fn input_and_output(&mut self) -> (&mut Vec<f32>, &[f32]) {
+        if self.acts.len() < 2 {
+            self.acts.resize_with(2, Vec::new);
+        }
+        let (first, rest) = self.acts.split_at_mut(1);
+        (&mut first[0], &rest[rest.len() - 1][..])
+    }
 }
 
 fn resized(v: &mut Vec<f32>, n: usize) -> &mut [f32] {
     v.resize(n, 0.0);
+    &mut v[..n]
+}
+
+/// The first `n` entries of a work buffer whose callers overwrite what they use,
+/// grown when too short but never shrunk: the tape's scratch alternates between
+/// a narrow layer's few weights and a 64×64 transpose, the backward pass's
+/// gradient buffers between an output's width and a hidden layer's, and
+/// `resize` zero-filled the 16 KB again at every growth (memset, ~1 % of a
+/// driving step).
+fn at_least(v: &mut Vec<f32>, n: usize) -> &mut [f32] {
+    if v.len() < n {
+        v.resize(n, 0.0);
+    }
     &mut v[..n]
 }
 
@@ -302,14 +355,34 @@ impl Mlp {
             let (done, rest) = tape.acts.split_at_mut(l + 1);
             let input = &done[l][..rows * k];
             let out = resized(&mut rest[0], rows * n);
+            let act = self.activation(l);
             if n >= NARROW {
-                kernel::matmul(out, input, Layout::RowMajor, w, (rows, k, n), Init::Row(b));
+                // ReLU in the kernel's registers, before the store (no pass over
+                // the output); the other activations after
+                let (epi, after) = match act {
+                    Activation::Relu => (Epilogue::Relu, None),
+                    other => (Epilogue::None, Some(other)),
+                };
+                let shape = (rows, k, n);
+                kernel::matmul_then(
+                    out,
+                    input,
+                    Layout::RowMajor,
+                    w,
+                    shape,
+                    Init::Row(b),
+                    epi,
+                    None,
+                );
+                if let Some(a) = after {
+                    activate(a, out);
+                }
             } else {
-                let wt = resized(&mut tape.scratch, n * k);
+                let wt = at_least(&mut tape.scratch, n * k);
                 kernel::transpose(w, (k, n), wt);
                 kernel::matmul_dot(out, input, wt, (rows, k, n), Init::Row(b));
+                activate(act, out);
             }
-            activate(self.activation(l), out);
         }
         tape.output()
     }
@@ -356,40 +429,42 @@ impl Mlp {
             scratch,
             ..
         } = tape;
-        dz.clear();
-        dz.extend_from_slice(d_out);
+        // (not truncated to `d_out`: dz and dprev swap, and a short one would be
+        // zero-filled again when it grows)
+        at_least(dz, d_out.len()).copy_from_slice(d_out);
+        // dZ of this layer has its activation's derivative applied and its bias
+        // gradient written already (by the kernel's epilogue)
+        let mut finished = false;
         for l in (0..layers).rev() {
             let (k, n) = (self.sizes[l], self.sizes[l + 1]);
             let (x, y) = (&acts[l][..rows * k], &acts[l + 1][..rows * n]);
             let dzl = &mut dz[..rows * n];
-            wide(
-                #[inline(always)]
-                || activation_backward(self.activation(l), y, dzl),
-            );
-            let dzl = &dz[..rows * n];
-            if let Some(g) = grads.as_deref_mut() {
-                let (wo, bo) = self.offsets(l);
-                let (gw, gb) = g[wo..bo + n].split_at_mut(k * n);
-                if n >= NARROW {
-                    // dW = Xᵀ·dZ
-                    kernel::matmul(gw, x, Layout::Transposed, dzl, (k, rows, n), Init::Zero);
-                } else {
-                    // dWᵀ = dZᵀ·X, then transposed (narrow outputs)
-                    let gwt = resized(scratch, n * k);
-                    kernel::matmul(gwt, dzl, Layout::Transposed, x, (n, rows, k), Init::Zero);
-                    kernel::transpose(gwt, (n, k), gw);
+            let act = self.activation(l);
+            match grads.as_deref_mut() {
+                None if !finished => activation_backward(act, y, dzl, n, None),
+                None => {}
+                Some(g) => {
+                    let (wo, bo) = self.offsets(l);
+                    let (gw, gb) = g[wo..bo + n].split_at_mut(k * n);
+                    // the activation's derivative, and the bias gradient (rows in
+                    // order, each column its own sum), in one pass, unless the
+                    // product that made dZ did both
+                    if !finished {
+                        activation_backward(act, y, dzl, n, Some(gb));
+                    }
+                    let dzl = &dz[..rows * n];
+                    if n >= NARROW {
+                        // dW = Xᵀ·dZ
+                        kernel::matmul(gw, x, Layout::Transposed, dzl, (k, rows, n), Init::Zero);
+                    } else {
+                        // dWᵀ = dZᵀ·X, then transposed (narrow outputs)
+                        let gwt = at_least(scratch, n * k);
+                        kernel::matmul(gwt, dzl, Layout::Transposed, x, (n, rows, k), Init::Zero);
+                        kernel::transpose(gwt, (n, k), gw);
+                    }
                 }
-                // rows in order, each column its own sum
-                wide(
-                    #[inline(always)]
-                    || {
-                        gb.fill(0.0);
-                        for r in dzl.chunks_exact(n) {
-                            gb.iter_mut().zip(r).for_each(|(g, d)| *g += d);
-                        }
-                    },
-                );
             }
+            let dzl = &dz[..rows * n];
             if l == 0 && d_input.is_none() {
                 break;
             }
@@ -402,7 +477,7 @@ impl Mlp {
                 assert_eq!(di.len(), rows * nc, "d_input is rows × cols");
                 let wsub = &w[cols.start * n..cols.end * n];
                 if k >= NARROW {
-                    let wt = resized(scratch, n * nc);
+                    let wt = at_least(scratch, n * nc);
                     kernel::transpose(wsub, (nc, n), wt);
                     kernel::matmul(di, dzl, Layout::RowMajor, wt, (rows, n, nc), Init::Zero);
                 } else {
@@ -410,11 +485,25 @@ impl Mlp {
                 }
                 break;
             }
-            let dp = resized(dprev, rows * k);
+            let dp = at_least(dprev, rows * k);
+            finished = false;
             if k >= NARROW {
-                let wt = resized(scratch, n * k);
+                let wt = at_least(scratch, n * k);
                 kernel::transpose(w, (k, n), wt);
-                kernel::matmul(dp, dzl, Layout::RowMajor, wt, (rows, n, k), Init::Zero);
+                let shape = (rows, n, k);
+                if self.activation(l - 1) == Activation::Relu {
+                    // layer l-1's ReLU derivative (from its outputs, this layer's
+                    // inputs `x`) and bias gradient in the kernel's epilogue
+                    let gb = grads.as_deref_mut().map(|g| {
+                        let (_, bo) = self.offsets(l - 1);
+                        &mut g[bo..bo + k]
+                    });
+                    let epi = Epilogue::ReluBackward(x);
+                    kernel::matmul_then(dp, dzl, Layout::RowMajor, wt, shape, Init::Zero, epi, gb);
+                    finished = true;
+                } else {
+                    kernel::matmul(dp, dzl, Layout::RowMajor, wt, shape, Init::Zero);
+                }
             } else {
                 kernel::matmul_dot(dp, dzl, w, (rows, n, k), Init::Zero);
             }
@@ -493,9 +582,16 @@ impl Mlp {
         if tau >= 1.0 {
             self.params.copy_from_slice(&online.params);
         } else {
-            for (t, &s) in self.params.iter_mut().zip(&online.params) {
-                *t += tau * (s - *t);
-            }
+            // AVX2 where there is: subtraction, multiplication and addition round
+            // the same at any width (not fused: the expression is kept as it is)
+            wide(
+                #[inline(always)]
+                || {
+                    for (t, &s) in self.params.iter_mut().zip(&online.params) {
+                        *t += tau * (s - *t);
+                    }
+                },
+            );
         }
     }
 }

@@ -30,7 +30,12 @@
 //!   newer than the workspace's minimum Rust;
 //! - outputs narrower than 8 columns (a critic's one, an actor's two) use
 //!   [`matmul_dot`], whose own fixed order (16 interleaved chains, summed pairwise)
-//!   is kept from before: changing it would change every trained network.
+//!   is kept from before: changing it would change every trained network; on
+//!   x86 four rows run side by side, the pairwise sums in vector lanes;
+//! - [`matmul_then`] finishes the outputs in registers before the store (ReLU,
+//!   or ReLU's backward pass from the layer's outputs, with the bias gradient's
+//!   column sums): the passes over the activations that used to follow the
+//!   products are gone (they were 8 % of a driving step, mostly masked stores).
 //!
 //! The callers avoid work the kernel cannot: DDPG's actor step asks the critic
 //! for the input gradient of the action columns only
@@ -68,13 +73,53 @@ pub(crate) fn matmul(
     a: &[f32],
     layout: Layout,
     b: &[f32],
+    shape: (usize, usize, usize),
+    init: Init<'_>,
+) {
+    matmul_then(c, a, layout, b, shape, init, Epilogue::None, None);
+}
+
+/// What [`matmul_then`] does to each output before it stores it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Epilogue<'a> {
+    /// Nothing.
+    None,
+    /// ReLU, `x.max(0.0)` (a layer's forward pass).
+    Relu,
+    /// ReLU's backward pass: the output where this matrix (`M×N`, the layer's
+    /// forward outputs `y`) is `> 0`, `+0.0` elsewhere, as [`relu_backward`].
+    ReluBackward(&'a [f32]),
+}
+
+/// [`matmul`], each output finished by `epi` in registers before it is stored
+/// (saving a pass over `c`), and when `col_sums` is given, each column of the
+/// result summed into it from zero, rows in order (a bias gradient, as
+/// [`relu_backward`] sums it). The numbers are those of [`matmul`] followed by
+/// the separate pass: the epilogue is elementwise, and the kernels store the
+/// rows of a column in increasing order.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn matmul_then(
+    c: &mut [f32],
+    a: &[f32],
+    layout: Layout,
+    b: &[f32],
     (m, k, n): (usize, usize, usize),
     init: Init<'_>,
+    epi: Epilogue<'_>,
+    col_sums: Option<&mut [f32]>,
 ) {
     assert!(c.len() >= m * n && a.len() >= m * k && b.len() >= k * n);
     if let Init::Row(r) = init {
         assert!(r.len() >= n);
     }
+    if let Epilogue::ReluBackward(y) = epi {
+        assert!(y.len() >= m * n);
+    }
+    let sums = col_sums.map(|s| {
+        let s = &mut s[..n];
+        s.fill(0.0);
+        s
+    });
     let (rs, cs) = match layout {
         Layout::RowMajor => (k, 1),
         Layout::Transposed => (1, m),
@@ -88,20 +133,21 @@ pub(crate) fn matmul(
         k,
         n,
         init,
+        epi,
     };
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU supports the features the function is compiled for.
-            return unsafe { x86::matmul_avx512(c, &p) };
+            return unsafe { x86::matmul_avx512(c, &p, sums) };
         }
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: as above.
-            return unsafe { x86::matmul_avx2(c, &p) };
+            return unsafe { x86::matmul_avx2(c, &p, sums) };
         }
     }
-    body::<16>(c, &p);
+    body::<16>(c, &p, sums);
 }
 
 /// The operands of one product.
@@ -115,25 +161,61 @@ struct Operands<'a> {
     k: usize,
     n: usize,
     init: Init<'a>,
+    /// Applied to every output before it is stored.
+    epi: Epilogue<'a>,
+}
+
+/// `x` finished by `epi`, as output `at` of `c` (the portable path).
+#[inline(always)]
+fn finish(epi: Epilogue<'_>, x: f32, at: usize) -> f32 {
+    match epi {
+        Epilogue::None => x,
+        Epilogue::Relu => x.max(0.0),
+        Epilogue::ReluBackward(y) => {
+            if y[at] > 0.0 {
+                x
+            } else {
+                0.0
+            }
+        }
+    }
 }
 
 #[inline(always)]
-fn body<const NR: usize>(c: &mut [f32], p: &Operands<'_>) {
+fn body<const NR: usize>(c: &mut [f32], p: &Operands<'_>, mut sums: Option<&mut [f32]>) {
     let mut i = 0;
     while i + MR <= p.m {
-        rows::<MR, NR>(c, p, i);
+        rows::<MR, NR>(c, p, i, sums.as_deref_mut());
         i += MR;
     }
     while i < p.m {
-        rows::<1, NR>(c, p, i);
+        rows::<1, NR>(c, p, i, sums.as_deref_mut());
         i += 1;
     }
 }
 
 /// Rows `i0 .. i0+R` of `c`, in column blocks of `NR` (the last one narrower).
 #[inline(always)]
-fn rows<const R: usize, const NR: usize>(c: &mut [f32], p: &Operands<'_>, i0: usize) {
+fn rows<const R: usize, const NR: usize>(
+    c: &mut [f32],
+    p: &Operands<'_>,
+    i0: usize,
+    mut sums: Option<&mut [f32]>,
+) {
     let n = p.n;
+    // the finished row block, columns `j0 .. j0 + w`, stored row by row
+    let mut store = |acc: &[[f32; NR]; R], j0: usize, w: usize| {
+        for (r, acc) in acc.iter().enumerate() {
+            let at = (i0 + r) * n + j0;
+            for (j, &x) in acc[..w].iter().enumerate() {
+                let x = finish(p.epi, x, at + j);
+                c[at + j] = x;
+                if let Some(s) = sums.as_deref_mut() {
+                    s[j0 + j] += x;
+                }
+            }
+        }
+    };
     let mut j0 = 0;
     while j0 + NR <= n {
         let mut acc = [[0f32; NR]; R];
@@ -152,9 +234,7 @@ fn rows<const R: usize, const NR: usize>(c: &mut [f32], p: &Operands<'_>, i0: us
                 }
             }
         }
-        for (r, acc) in acc.iter().enumerate() {
-            c[(i0 + r) * n + j0..(i0 + r) * n + j0 + NR].copy_from_slice(acc);
-        }
+        store(&acc, j0, NR);
         j0 += NR;
     }
     if j0 < n {
@@ -173,9 +253,7 @@ fn rows<const R: usize, const NR: usize>(c: &mut [f32], p: &Operands<'_>, i0: us
                 }
             }
         }
-        for (r, acc) in acc.iter().enumerate() {
-            c[(i0 + r) * n + j0..(i0 + r) * n + n].copy_from_slice(&acc[..w]);
-        }
+        store(&acc, j0, w);
     }
 }
 
@@ -216,13 +294,37 @@ pub(crate) fn matmul_dot(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx2,fma")]
 unsafe fn dot_avx512(c: &mut [f32], a: &[f32], bt: &[f32], s: (usize, usize, usize), i: Init<'_>) {
-    dot_body(c, a, bt, s, i);
+    dot_x86(c, a, bt, s, i);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn dot_avx2(c: &mut [f32], a: &[f32], bt: &[f32], s: (usize, usize, usize), i: Init<'_>) {
-    dot_body(c, a, bt, s, i);
+    dot_x86(c, a, bt, s, i);
+}
+
+/// Blocks of four rows in registers ([`x86::dot_blocks`]), the rest portable.
+///
+/// SAFETY: the CPU has AVX2 and FMA; the caller checked the slices' lengths.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn dot_x86(
+    c: &mut [f32],
+    a: &[f32],
+    bt: &[f32],
+    (m, k, n): (usize, usize, usize),
+    init: Init<'_>,
+) {
+    let done = x86::dot_blocks(c, a, bt, (m, k, n), init);
+    if done < m {
+        dot_body(
+            &mut c[done * n..],
+            &a[done * k..],
+            bt,
+            (m - done, k, n),
+            init,
+        );
+    }
 }
 
 #[inline(always)]
@@ -287,6 +389,52 @@ fn transpose_portable(s: &[f32], (m, n): (usize, usize), t: &mut [f32]) {
     }
 }
 
+/// The backward pass of ReLU on a batch, in place: `d` (`rows × n` row-major, the
+/// gradient with respect to the outputs `y`) keeps its value where `y > 0` and
+/// becomes `+0.0` elsewhere; when `bias_grad` is given, each column of the result
+/// is summed into it, rows in order from zero (a layer's bias gradient), in the
+/// same pass.
+///
+/// Hand-written for x86: auto-vectorised, the select (and the equivalent bitwise
+/// AND with a comparison mask) compiled to masked stores of zero (`vmaskmovps`,
+/// `vpmaskmovd`), which are slow on the development machine's Zen 4 core: 7-8 %
+/// of the cycles of a driving step went to this loop (`perf annotate`). The AVX
+/// code ANDs with the comparison and stores whole vectors. Both paths give the
+/// same bits (the kept value or `+0.0`; the same additions in the same order).
+pub(crate) fn relu_backward(y: &[f32], d: &mut [f32], n: usize, bias_grad: Option<&mut [f32]>) {
+    assert_eq!(y.len(), d.len());
+    assert!(n > 0 && d.len() % n == 0);
+    if let Some(g) = &bias_grad {
+        assert!(g.len() >= n);
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX.
+            return unsafe { x86::relu_backward_avx(y, d, n, bias_grad) };
+        }
+    }
+    relu_backward_portable(y, d, n, bias_grad);
+}
+
+/// [`relu_backward`] element by element.
+fn relu_backward_portable(y: &[f32], d: &mut [f32], n: usize, bias_grad: Option<&mut [f32]>) {
+    let relu = |d: &mut f32, y: f32| *d = if y > 0.0 { *d } else { 0.0 };
+    match bias_grad {
+        None => d.iter_mut().zip(y).for_each(|(d, &y)| relu(d, y)),
+        Some(g) => {
+            let g = &mut g[..n];
+            g.fill(0.0);
+            for (dr, yr) in d.chunks_exact_mut(n).zip(y.chunks_exact(n)) {
+                for ((d, &y), g) in dr.iter_mut().zip(yr).zip(g.iter_mut()) {
+                    relu(d, y);
+                    *g += *d;
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -339,6 +487,11 @@ mod tests {
             (6, 7, 16),
             (11, 9, 31),
             (12, 1, 48),
+            (1, 82, 64),
+            (2, 64, 64),
+            (1, 64, 100),
+            (2, 7, 40),
+            (8, 84, 64),
         ] {
             let a: Vec<f32> = (0..m * k).map(|_| rng.random_range(-1.0..1.0)).collect();
             let b: Vec<f32> = (0..k * n).map(|_| rng.random_range(-1.0..1.0)).collect();
@@ -364,8 +517,9 @@ mod tests {
                         k,
                         n,
                         init: i,
+                        epi: Epilogue::None,
                     };
-                    body::<8>(&mut portable, &p);
+                    body::<8>(&mut portable, &p, None);
                     assert_eq!(portable, want);
                     for (path, got) in every_path(&p) {
                         assert_eq!(got, want, "{path} {m}x{k}x{n} {layout:?}");
@@ -377,27 +531,133 @@ mod tests {
 
     /// The product of `p` by every path this CPU can run, each named.
     fn every_path(p: &Operands<'_>) -> Vec<(&'static str, Vec<f32>)> {
+        every_path_with_sums(p, false)
+            .into_iter()
+            .map(|(name, c, _)| (name, c))
+            .collect()
+    }
+
+    /// Every path's `c` and, when `sums`, its column sums.
+    #[allow(clippy::type_complexity)]
+    fn every_path_with_sums(
+        p: &Operands<'_>,
+        sums: bool,
+    ) -> Vec<(&'static str, Vec<f32>, Vec<f32>)> {
         let mut out = Vec::new();
-        let mut portable = vec![f32::NAN; p.m * p.n];
-        body::<16>(&mut portable, p);
-        out.push(("portable", portable));
+        let fresh = || (vec![f32::NAN; p.m * p.n], vec![0f32; p.n]);
+        let (mut c, mut s) = fresh();
+        body::<16>(&mut c, p, sums.then_some(&mut s[..]));
+        out.push(("portable", c, s));
         #[cfg(target_arch = "x86_64")]
         {
             use std::arch::is_x86_feature_detected as has;
             if has!("avx2") && has!("fma") {
-                let mut c = vec![f32::NAN; p.m * p.n];
+                let (mut c, mut s) = fresh();
                 // SAFETY: the CPU has the features.
-                unsafe { x86::matmul_avx2(&mut c, p) };
-                out.push(("avx2", c));
+                unsafe { x86::matmul_avx2(&mut c, p, sums.then_some(&mut s[..])) };
+                out.push(("avx2", c, s));
             }
             if has!("avx512f") {
-                let mut c = vec![f32::NAN; p.m * p.n];
+                let (mut c, mut s) = fresh();
                 // SAFETY: as above.
-                unsafe { x86::matmul_avx512(&mut c, p) };
-                out.push(("avx512", c));
+                unsafe { x86::matmul_avx512(&mut c, p, sums.then_some(&mut s[..])) };
+                out.push(("avx512", c, s));
             }
         }
         out
+    }
+
+    #[test]
+    fn every_epilogue_and_path_equals_the_product_then_the_separate_pass() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for &(m, k, n) in &[
+            (64, 64, 64),
+            (7, 3, 70),
+            (13, 37, 21),
+            (6, 1, 16),
+            (64, 1, 64),
+            (1, 5, 64),
+            (2, 9, 40),
+            (8, 3, 100),
+        ] {
+            let mut a: Vec<f32> = (0..m * k).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let b: Vec<f32> = (0..k * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            // the first row of A zero: its outputs are the initial row, which
+            // holds -0.0, +0.0 and NaN (ReLU's edge cases)
+            a.iter_mut().take(k).for_each(|x| *x = 0.0);
+            let bias: Vec<f32> = (0..n)
+                .map(|j| match j % 5 {
+                    0 => -0.0,
+                    1 => 0.0,
+                    2 => f32::NAN,
+                    _ => rng.random_range(-1.0..1.0),
+                })
+                .collect();
+            let y: Vec<f32> = (0..m * n)
+                .map(|i| match i % 6 {
+                    0 => -0.0,
+                    1 => f32::NAN,
+                    _ => rng.random_range(-1.0..1.0),
+                })
+                .collect();
+            let mut plain = vec![f32::NAN; m * n];
+            matmul(
+                &mut plain,
+                &a,
+                Layout::RowMajor,
+                &b,
+                (m, k, n),
+                Init::Row(&bias),
+            );
+            let mut relu = plain.clone();
+            crate::nn::activate(wisemove_policy::Activation::Relu, &mut relu);
+            let mut back = plain.clone();
+            let mut back_sums = vec![f32::NAN; n];
+            relu_backward(&y, &mut back, n, Some(&mut back_sums));
+            let mut plain_sums = vec![0f32; n];
+            for r in plain.chunks_exact(n) {
+                plain_sums.iter_mut().zip(r).for_each(|(s, x)| *s += x);
+            }
+            for (epi, want, want_sums) in [
+                (Epilogue::None, &plain, &plain_sums),
+                (Epilogue::Relu, &relu, &plain_sums),
+                (Epilogue::ReluBackward(&y), &back, &back_sums),
+            ] {
+                let p = Operands {
+                    a: &a,
+                    rs: k,
+                    cs: 1,
+                    b: &b,
+                    m,
+                    k,
+                    n,
+                    init: Init::Row(&bias),
+                    epi,
+                };
+                for (path, c, s) in every_path_with_sums(&p, true) {
+                    assert_eq!(bits(&c), bits(want), "{path} {epi:?} {m}x{k}x{n}");
+                    if matches!(epi, Epilogue::ReluBackward(_)) {
+                        assert_eq!(bits(&s), bits(want_sums), "{path} sums {m}x{k}x{n}");
+                    }
+                }
+                let mut got = vec![f32::NAN; m * n];
+                let mut sums = vec![f32::NAN; n];
+                let shape = (m, k, n);
+                let init = Init::Row(&bias);
+                matmul_then(
+                    &mut got,
+                    &a,
+                    Layout::RowMajor,
+                    &b,
+                    shape,
+                    init,
+                    epi,
+                    Some(&mut sums),
+                );
+                assert_eq!(bits(&got), bits(want), "{epi:?} {m}x{k}x{n}");
+            }
+        }
     }
 
     #[test]
@@ -438,6 +698,9 @@ mod tests {
             (7, 37, 3),
             (5, 16, 2),
             (3, 90, 1),
+            (7, 32, 3),
+            (4, 48, 1),
+            (9, 64, 2),
         ] {
             let a: Vec<f32> = (0..m * k).map(|_| rng.random_range(-1.0..1.0)).collect();
             let bt: Vec<f32> = (0..k * n).map(|_| rng.random_range(-1.0..1.0)).collect();
@@ -482,6 +745,46 @@ mod tests {
                     // SAFETY: as above.
                     unsafe { dot_avx512(&mut got, &a, &bt, (m, k, n), init) };
                     assert_eq!(got, want, "avx512 {m}x{k}x{n}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn relu_backward_is_the_select_on_every_path_bit_for_bit() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for &(rows, n) in &[(1, 1), (3, 7), (64, 64), (5, 8), (9, 17), (64, 1), (4, 70)] {
+            // outputs with zeros of both signs and NaNs, gradients of both signs
+            let y: Vec<f32> = (0..rows * n)
+                .map(|i| match i % 7 {
+                    0 => 0.0,
+                    1 => -0.0,
+                    2 => f32::NAN,
+                    _ => rng.random_range(-1.0..1.0),
+                })
+                .collect();
+            let d: Vec<f32> = (0..rows * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let mut want = d.clone();
+            let mut want_g = vec![0f32; n];
+            for (dr, yr) in want.chunks_exact_mut(n).zip(y.chunks_exact(n)) {
+                for j in 0..n {
+                    dr[j] = if yr[j] > 0.0 { dr[j] } else { 0.0 };
+                    want_g[j] += dr[j];
+                }
+            }
+            for with_bias in [false, true] {
+                let mut got = d.clone();
+                let mut g = vec![f32::NAN; n];
+                relu_backward(&y, &mut got, n, with_bias.then_some(&mut g[..]));
+                assert_eq!(bits(&got), bits(&want), "{rows}x{n}");
+                let mut portable = d.clone();
+                let mut pg = vec![f32::NAN; n];
+                relu_backward_portable(&y, &mut portable, n, with_bias.then_some(&mut pg[..]));
+                assert_eq!(bits(&portable), bits(&want), "{rows}x{n}");
+                if with_bias {
+                    assert_eq!(bits(&g), bits(&want_g), "{rows}x{n}");
+                    assert_eq!(bits(&pg), bits(&want_g), "{rows}x{n}");
                 }
             }
         }
