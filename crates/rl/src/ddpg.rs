@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 use wisemove_policy::Activation;
 
 use crate::checkpoint::{self, Checkpoint};
-use crate::env::{ContinuousEnv, EnvStep};
+use crate::env::{ContinuousEnv, EnvStep, Mask};
 use crate::error::TrainError;
 use crate::nn::{Adam, AdamConfig, Mlp, Tape};
 use crate::noise::{standard_normal, Noise, NoiseConfig};
@@ -624,7 +624,7 @@ impl<E: ContinuousEnv + ?Sized> OffPolicy for DdpgOn<'_, E> {
             next_obs,
             terminated: s.terminated,
             truncated: s.truncated,
-            next_mask: 0,
+            next_mask: Mask::NONE,
         });
         agent.work.action = a;
         Ok(s)
@@ -763,7 +763,7 @@ mod tests {
                 next_obs: &n,
                 terminated: i % 7 == 0,
                 truncated: i % 11 == 0,
-                next_mask: 0,
+                next_mask: Mask::NONE,
             });
         }
         agent
@@ -992,7 +992,7 @@ mod tests {
                 next_obs: &[0.2, 0.3, 0.4],
                 terminated: false,
                 truncated: false,
-                next_mask: 0,
+                next_mask: Mask::NONE,
             });
         }
         let (lr, critic_lr) = (config.actor_adam.lr, config.critic_adam.lr);

@@ -345,7 +345,7 @@ impl Dqn {
         y.clear();
         y.extend((0..b).map(|i| {
             let row = i * n..(i + 1) * n;
-            let next_mask = Mask::from_bits(batch.next_masks[i]);
+            let next_mask = batch.next_masks[i];
             let boot = match masked_argmax(&argmax_from[row.clone()], next_mask) {
                 Some(a) => q_next_target[row][a],
                 None => 0.0,
@@ -463,7 +463,7 @@ impl<E: DiscreteEnv + ?Sized> OffPolicy for DqnOn<'_, E> {
             next_obs,
             terminated: s.terminated,
             truncated: s.truncated,
-            next_mask: env.action_mask().bits(),
+            next_mask: env.action_mask(),
         });
         Ok(s)
     }
@@ -621,7 +621,7 @@ mod reference {
                 next_obs: &x,
                 terminated: i % 5 == 0,
                 truncated: i % 11 == 0,
-                next_mask: [0b111, 0b101, 0b010, 0][i % 4],
+                next_mask: Mask::from_bits([0b111, 0b101, 0b010, 0][i % 4]),
             });
         }
         let q = candle_vars(&agent.q);
@@ -654,7 +654,7 @@ mod reference {
             let y: Vec<f32> = (0..b)
                 .map(|i| {
                     let row = i * n..(i + 1) * n;
-                    let next_mask = Mask::from_bits(batch.next_masks[i]);
+                    let next_mask = batch.next_masks[i];
                     let boot = masked_argmax(&online_next[row.clone()], next_mask)
                         .map_or(0.0, |a| target_next[row][a]);
                     batch.rewards[i] + batch.discounts[i] * (1.0 - batch.terminated[i]) * boot

@@ -100,10 +100,6 @@ pub trait ContinuousEnv {
     fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<EnvStep, EnvError>;
 }
 
-/// A [`Mask`]'s bits ([`Mask::bits`]) as the replay buffer stores them (the
-/// checkpoint's `u64` per transition); every interface holds the [`Mask`].
-pub type ActionMask = u64;
-
 /// Largest number of actions a [`DiscreteEnv`] may have (the width of a [`Mask`]).
 pub const MAX_DISCRETE_ACTIONS: usize = MAX_CHOICES;
 

@@ -31,7 +31,7 @@
 //! records its activations on a reusable [`Tape`], the backward pass computes
 //! weight, bias and input gradients with the register-blocked kernel of
 //! `kernel` (then about 70-80 GFLOP/s for a 64×64×64 product on this machine;
-//! since issue 31 about 90-95 % of the core's measured FMA peak on the products of
+//! now about 90-95 % of the core's measured FMA peak on the products of
 //! a driving option's update: the design is in the `kernel` module's docs), and
 //! Adam and the soft updates are single loops over the flat vectors. Nothing is
 //! allocated per update. `wisemove bench ddpg` went from 2,450 to about 10,000
@@ -41,7 +41,7 @@
 //! whole DDPG and DQN updates with candle autograd and `candle_nn::AdamW` to
 //! floating-point tolerance.
 //!
-//! # The kernel (issue 31)
+//! # The kernel
 //!
 //! The products run in one kernel `C = init + A·B` (`A` row-major or transposed,
 //! the bias as the initial row), chosen at run time: an AVX2+FMA micro-kernel

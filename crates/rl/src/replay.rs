@@ -11,7 +11,7 @@ use rand::Rng;
 
 use wisemove_host::checksum::fnv1a;
 
-use crate::env::ActionMask;
+use crate::env::Mask;
 
 const MAGIC: &[u8; 8] = b"WMREPLAY";
 const VERSION: u32 = 1;
@@ -64,7 +64,7 @@ pub struct Transition<'a> {
     /// its episode but not terminal (n-step returns stop there and bootstrap).
     pub truncated: bool,
     /// Valid actions in the next state (DQN masks its bootstrap target with it).
-    pub next_mask: ActionMask,
+    pub next_mask: Mask,
 }
 
 /// A sampled minibatch, row-major, reused between samples to avoid allocation.
@@ -86,7 +86,7 @@ pub struct Batch {
     /// (filled by [`ReplayBuffer::sample_n_step`] only).
     pub discounts: Vec<f32>,
     /// `size` next-state action masks.
-    pub next_masks: Vec<ActionMask>,
+    pub next_masks: Vec<Mask>,
     /// The rows drawn.
     pub sampled: Vec<usize>,
 }
@@ -105,7 +105,7 @@ pub struct ReplayBuffer {
     next_obs: Vec<f32>,
     /// [`END_NONE`], [`END_TERMINATED`] or [`END_TRUNCATED`] per row.
     terminated: Vec<u8>,
-    next_masks: Vec<ActionMask>,
+    next_masks: Vec<Mask>,
 }
 
 /// Row flag: the episode goes on after this transition.
@@ -304,7 +304,7 @@ impl ReplayBuffer {
         }
         b.extend_from_slice(&self.terminated);
         for m in &self.next_masks {
-            b.extend_from_slice(&m.to_le_bytes());
+            b.extend_from_slice(&m.bits().to_le_bytes());
         }
         let sum = fnv1a(&b);
         b.extend_from_slice(&sum.to_le_bytes());
@@ -369,7 +369,7 @@ impl ReplayBuffer {
         let terminated = bytes[start..start + len].to_vec();
         let next_masks = bytes[start + len..start + len + 8 * len]
             .chunks_exact(8)
-            .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
+            .map(|c| Mask::from_bits(u64::from_le_bytes(c.try_into().expect("8 bytes"))))
             .collect();
         Ok(Self {
             capacity: capacity as usize,
@@ -426,7 +426,7 @@ mod tests {
                 next_obs: &[x + 1.0, x + 1.5],
                 terminated: i % 2 == 0,
                 truncated: false,
-                next_mask: i as u64,
+                next_mask: Mask::from_bits(i as u64),
             });
         }
         r
@@ -445,7 +445,7 @@ mod tests {
             assert_eq!(b.rewards[k], 10.0 * x);
             assert_eq!(b.actions[k], -x);
             assert_eq!(b.next_obs[2 * k + 1], x + 1.5);
-            assert_eq!(b.next_masks[k], x as u64);
+            assert_eq!(b.next_masks[k].bits(), x as u64);
             assert_eq!(
                 b.terminated[k],
                 if (x as usize) % 2 == 0 { 1.0 } else { 0.0 }
@@ -468,7 +468,7 @@ mod tests {
                 next_obs: &[x + 0.5],
                 terminated: i == 4,
                 truncated: i == 2,
-                next_mask: i as u64,
+                next_mask: Mask::from_bits(i as u64),
             });
         }
         let mut b = Batch::default();
@@ -494,7 +494,7 @@ mod tests {
             assert_eq!(b.rewards[k], ret, "row {start}");
             assert_eq!(b.discounts[k], disc, "row {start}");
             assert_eq!(b.terminated[k], f32::from(end == 4));
-            assert_eq!(b.next_masks[k], end as u64);
+            assert_eq!(b.next_masks[k].bits(), end as u64);
         }
         // a cut ends the window like a truncation
         r.cut_episode();

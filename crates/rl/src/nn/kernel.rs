@@ -8,7 +8,7 @@
 //! give bit-identical results (`f32::mul_add` and `_mm256_fmadd_ps` are the same
 //! exact fused multiply-add; the portable one is slow only on CPUs without FMA).
 //!
-//! # Design (issue 31: the update at the machine's limit)
+//! # Design: the update at the machine's limit
 //!
 //! A driving option's DDPG update is ~10 MFLOP of products of 64-wide layers on
 //! batches of 64 (82 or 84 inputs), so every operand fits in L1/L2 and the cost is
