@@ -2,7 +2,9 @@
 same public names, at the top level and in each class, and the same parameters
 (names, order, which have defaults, and the defaults themselves where both sides
 spell them) for every function, constructor and method, read from the native
-`__text_signature__`s through `inspect.signature`."""
+`__text_signature__`s through `inspect.signature`; and the Python wrappers of
+`wisemove.hierarchy` against the native functions they forward to, so the three
+places a signature is written (pyo3, the stub, the wrapper) are held to one."""
 
 from __future__ import annotations
 
@@ -83,13 +85,16 @@ def _native_params(obj: Any, method: bool) -> list[tuple[str, Any]]:
     return params
 
 
-def _same_params(where: str, stub: list[tuple[str, Any]], native: list[tuple[str, Any]]) -> None:
-    assert [n for n, _ in stub] == [n for n, _ in native], f"{where}: stub parameters differ from the native ones"
+def _same_params(
+    where: str, stub: list[tuple[str, Any]], native: list[tuple[str, Any]], side: str = "the stub"
+) -> None:
+    """`stub` (or the parameters of `side`) against the native parameters."""
+    assert [n for n, _ in stub] == [n for n, _ in native], f"{where}: the parameters of {side} differ from the native ones"
     for (name, s), (_, n) in zip(stub, native):
         empty = inspect.Parameter.empty
         assert (s is empty) == (n is empty), f"{where}: {name}: a default on one side only"
         if s is not empty and s is not UNSAID and n is not Ellipsis:
-            assert s == n and type(s) is type(n), f"{where}: {name}: default {s!r} in the stub, {n!r} natively"
+            assert s == n and type(s) is type(n), f"{where}: {name}: default {s!r} in {side}, {n!r} natively"
 
 
 def _classes(tree: ast.Module) -> dict[str, ast.ClassDef]:
@@ -179,3 +184,43 @@ def test_a_renamed_parameter_is_caught() -> None:
             _stub_params(fn, method=True),
             _native_params(inspect.getattr_static(_wisemove.World, "render"), method=True),
         )
+
+
+def _wrapper_params(fn: Any, method: bool) -> list[tuple[str, Any]]:
+    """A Python wrapper's parameters, tuples as lists (a wrapper's immutable default
+    for what the native side takes as a list)."""
+    params = _native_params(fn, method)
+    return [(n, list(d) if isinstance(d, tuple) else d) for n, d in params]
+
+
+def _wrappers() -> list[tuple[str, Any, Any, bool]]:
+    """Every public function and method of `wisemove.hierarchy` that forwards to a
+    native one of the same name: (where, wrapper, native, is_method)."""
+    from wisemove import hierarchy
+
+    out = []
+    for name, obj in vars(hierarchy).items():
+        if name.startswith("_") or getattr(obj, "__module__", None) != hierarchy.__name__:
+            continue
+        if inspect.isfunction(obj) and callable(getattr(_wisemove, name, None)):
+            out.append((name, obj, getattr(_wisemove, name), False))
+        elif inspect.isclass(obj) and inspect.isclass(getattr(_wisemove, name, None)):
+            native_cls = getattr(_wisemove, name)
+            for member, fn in vars(obj).items():
+                if member.startswith("_") or not inspect.isfunction(fn):
+                    continue
+                native = inspect.getattr_static(native_cls, member, None)
+                if callable(native):
+                    out.append((f"{name}.{member}", fn, native, True))
+    return out
+
+
+def test_the_python_wrappers_keep_the_native_parameters() -> None:
+    # the wrappers forward their arguments by position, so a parameter renamed,
+    # reordered or given another default on one side would go to the wrong place
+    # or change a default silently
+    wrappers = _wrappers()
+    covered = {w for w, *_ in wrappers}
+    assert {"train_low", "train_high", "compare", "Hierarchy.evaluate", "Hierarchy.act"} <= covered, covered
+    for where, wrapper, native, method in wrappers:
+        _same_params(where, _wrapper_params(wrapper, method), _native_params(native, method), "the wrapper")
