@@ -218,7 +218,7 @@ fn sanity(a: SanityArgs) -> anyhow::Result<()> {
             &run,
             out_dir.as_deref(),
             resumed.is_some(),
-            &mut TrainProgress { ticker: &ticker },
+            &TrainProgress { ticker: &ticker },
         )?;
         ticker.finish(format!(
             "eval mean return {:.1}",

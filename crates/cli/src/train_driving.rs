@@ -297,7 +297,7 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
         &run,
         resume,
         every,
-        &mut TrainProgress { ticker: &ticker },
+        &TrainProgress { ticker: &ticker },
     )?;
     ticker.finish(format!(
         "training success {}",
@@ -377,7 +377,7 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
         run.steps as u64,
         None,
     );
-    let mut progress = TrainProgress { ticker: &ticker };
+    let progress = TrainProgress { ticker: &ticker };
     let summary = runs::train_high(
         &dir,
         &run,
@@ -386,7 +386,7 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
         scenario,
         resume,
         a.checkpoint_every.unwrap_or(HIGH_CHECKPOINT_EVERY),
-        &mut progress,
+        &progress,
     )?;
     ticker.finish(format!(
         "training success {}",

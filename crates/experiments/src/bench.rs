@@ -45,8 +45,8 @@ pub fn driving(option: OptionKind) -> Result<DrivingBench, TrainError> {
         seed: 0,
         ..TrainSettings::default()
     };
-    let mut clock = StepClock::new(warmup);
-    let trained = train_ddpg(&mut task, &config, &opts, false, &mut clock)?;
+    let clock = StepClock::new(warmup);
+    let trained = train_ddpg(&mut task, &config, &opts, false, &clock)?;
     let rates = clock
         .rates(DRIVING_TIMED_STEPS)
         .map_err(|e| TrainError::Config(e.to_string()))?;

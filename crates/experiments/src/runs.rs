@@ -665,7 +665,7 @@ pub fn train_low(
     run: &LowRun,
     resume: bool,
     checkpoint_every: usize,
-    progress: &mut dyn Progress,
+    progress: &dyn Progress,
 ) -> Result<RunSummary, RunError> {
     let kind = OptionKind::from_name(&run.option)?;
     run.check_profile()?;
@@ -696,8 +696,8 @@ pub fn train_low(
         SelectionRecord::default()
     };
     let policy = dir.join(POLICY_FILE);
-    let mut progress = Staged {
-        inner: &*progress,
+    let progress = Staged {
+        inner: progress,
         total: run.steps,
     };
     // the run trained to `total` steps, resuming its checkpoint if `resume`
@@ -710,7 +710,7 @@ pub fn train_low(
             halt_after_checkpoint_at: None,
             schedule_steps: Some(run.steps),
         };
-        train_ddpg(&mut task, &run.config, &opts, resume, &mut progress).map_err(|source| {
+        train_ddpg(&mut task, &run.config, &opts, resume, &progress).map_err(|source| {
             RunError::Train {
                 what: format!("training {kind}"),
                 source,
@@ -819,7 +819,7 @@ pub fn train_high(
     scenario: Scenario,
     resume: bool,
     checkpoint_every: usize,
-    progress: &mut dyn Progress,
+    progress: &dyn Progress,
 ) -> Result<RunSummary, RunError> {
     let mut env = HighLevelEnv::new(hierarchy, scenario)?;
     let opts = TrainSettings {

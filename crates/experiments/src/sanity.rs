@@ -290,7 +290,7 @@ pub fn train_sanity(
     run: &SanityRun,
     dir: Option<&Path>,
     resume: bool,
-    progress: &mut dyn Progress,
+    progress: &dyn Progress,
 ) -> Result<SanityOutcome, SanityError> {
     if let Some(dir) = dir {
         write_json(&dir.join(RUN_FILE), run)?;
@@ -376,7 +376,7 @@ mod tests {
         let request = SanityRequest::default();
         let e = resume_sanity(&dir, SanityTask::Cartpole, &request).unwrap_err();
         assert!(e.to_string().contains("no checkpoint in"), "{e}");
-        let first = train_sanity(&run, Some(&dir), false, &mut wisemove_rl::NoProgress).unwrap();
+        let first = train_sanity(&run, Some(&dir), false, &wisemove_rl::NoProgress).unwrap();
         assert_eq!(first.result.steps, 300);
         for file in [
             RUN_FILE,
@@ -426,7 +426,7 @@ mod tests {
         })
         .unwrap();
         assert_eq!((more.steps, more.checkpoint_every), (400, 50));
-        let second = train_sanity(&more, Some(&dir), true, &mut wisemove_rl::NoProgress).unwrap();
+        let second = train_sanity(&more, Some(&dir), true, &wisemove_rl::NoProgress).unwrap();
         assert_eq!(second.result.steps, 400);
         assert_eq!(
             resume_sanity(&dir, SanityTask::Cartpole, &request).unwrap(),

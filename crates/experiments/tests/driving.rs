@@ -72,14 +72,7 @@ const STOP_LEARNED: &str = r#"{
 #[test]
 fn a_trained_actor_round_trips_through_hierarchy_json() {
     let mut task = stop_task();
-    let trained = train_ddpg(
-        &mut task,
-        &tiny_ddpg(),
-        &opts(300, 1),
-        false,
-        &mut NoProgress,
-    )
-    .unwrap();
+    let trained = train_ddpg(&mut task, &tiny_ddpg(), &opts(300, 1), false, &NoProgress).unwrap();
     assert_eq!(trained.steps, 300);
     assert!(!trained.metrics.episodes.is_empty());
     assert!(trained.metrics.episodes.iter().all(|e| e.success.is_some()));
@@ -137,14 +130,7 @@ fn bad_weights_are_errors_naming_the_entry_and_the_file() {
 
     // a low-level policy file named as the high level
     let mut task = stop_task();
-    let trained = train_ddpg(
-        &mut task,
-        &tiny_ddpg(),
-        &opts(120, 2),
-        false,
-        &mut NoProgress,
-    )
-    .unwrap();
+    let trained = train_ddpg(&mut task, &tiny_ddpg(), &opts(120, 2), false, &NoProgress).unwrap();
     export_ddpg_policy(
         &trained.agent,
         OptionKind::Stop,
@@ -182,14 +168,7 @@ fn train_high(seed: u64) -> (Vec<f32>, wisemove_rl::metrics::Metrics, Vec<u8>) {
     let config = HierarchyConfig::programmed();
     let hierarchy = Hierarchy::build(&config).unwrap();
     let mut env = HighLevelEnv::new(hierarchy, Scenario::default()).unwrap();
-    let trained = train_dqn(
-        &mut env,
-        &tiny_dqn(),
-        &opts(80, seed),
-        false,
-        &mut NoProgress,
-    )
-    .unwrap();
+    let trained = train_dqn(&mut env, &tiny_dqn(), &opts(80, seed), false, &NoProgress).unwrap();
     let obs = World::new(Scenario::default()).unwrap().reset(3);
     let q = trained.agent.q_values(obs.as_slice()).unwrap();
     let dir = tempfile::tempdir().unwrap();
@@ -268,7 +247,7 @@ fn a_low_run_keeps_its_best_validated_policy_and_resumes_without_redoing_validat
     use wisemove_experiments::runs::{self, SelectionRecord, SELECTION_FILE};
     let dir = tempfile::tempdir().unwrap();
     let run = low_run(1_200, 4, false);
-    let summary = runs::train_low(dir.path(), &run, false, 500, &mut NoProgress).unwrap();
+    let summary = runs::train_low(dir.path(), &run, false, 500, &NoProgress).unwrap();
     let read = |d: &Path| -> SelectionRecord {
         serde_json::from_slice(&std::fs::read(d.join(SELECTION_FILE)).unwrap()).unwrap()
     };
@@ -286,13 +265,13 @@ fn a_low_run_keeps_its_best_validated_policy_and_resumes_without_redoing_validat
     assert_eq!(summary.kept, Some(best));
     // the same run again gives the same bytes (validation is seeded)
     let again = tempfile::tempdir().unwrap();
-    runs::train_low(again.path(), &run, false, 500, &mut NoProgress).unwrap();
+    runs::train_low(again.path(), &run, false, 500, &NoProgress).unwrap();
     let policy = |d: &Path| std::fs::read(d.join(runs::POLICY_FILE)).unwrap();
     assert_eq!(policy(dir.path()), policy(again.path()));
     assert_eq!(read(again.path()), record);
     // resuming a finished run validates nothing again and keeps the same policy
     let before = policy(dir.path());
-    runs::train_low(dir.path(), &run, true, 500, &mut NoProgress).unwrap();
+    runs::train_low(dir.path(), &run, true, 500, &NoProgress).unwrap();
     assert_eq!(read(dir.path()), record);
     assert_eq!(policy(dir.path()), before);
     // without validation the last policy is kept and no selection file is written
@@ -302,7 +281,7 @@ fn a_low_run_keeps_its_best_validated_policy_and_resumes_without_redoing_validat
         &low_run(1_200, 0, false),
         false,
         500,
-        &mut NoProgress,
+        &NoProgress,
     )
     .unwrap();
     assert_eq!(summary.kept, None);
@@ -324,7 +303,7 @@ fn a_low_run_can_be_validated_in_the_programmed_hierarchy() {
     let dir = tempfile::tempdir().unwrap();
     let mut run = low_run(600, 2, true);
     run.selection.episodes = 4;
-    let summary = runs::train_low(dir.path(), &run, false, 500, &mut NoProgress).unwrap();
+    let summary = runs::train_low(dir.path(), &run, false, 500, &NoProgress).unwrap();
     let record: SelectionRecord =
         serde_json::from_slice(&std::fs::read(dir.path().join(SELECTION_FILE)).unwrap()).unwrap();
     assert_eq!(record.validations.len(), 2);

@@ -27,7 +27,7 @@ fn trained_checksum(config: &DdpgConfig, steps: usize, seed: u64) -> u64 {
         seed,
         ..TrainSettings::default()
     };
-    let t = train_ddpg(&mut task, config, &opts, false, &mut NoProgress).expect("training");
+    let t = train_ddpg(&mut task, config, &opts, false, &NoProgress).expect("training");
     let bytes: Vec<u8> = t
         .agent
         .actor

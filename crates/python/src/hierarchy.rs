@@ -474,7 +474,7 @@ pub fn train_low<'py>(
         start_or_resume(resume.as_deref(), steps, || fresh().map_err(PyErrWrap))
             .map_err(|e| e.0)?;
     let s = py
-        .detach(|| runs::train_low(&dir, &run, resumed, checkpoint_every, &mut NoProgress))
+        .detach(|| runs::train_low(&dir, &run, resumed, checkpoint_every, &NoProgress))
         .map_err(run_error)?;
     summary(py, &dir, &s)
 }
@@ -554,7 +554,7 @@ pub fn train_high<'py>(
                 loaded.scenario,
                 resumed,
                 checkpoint_every,
-                &mut NoProgress,
+                &NoProgress,
             )
         })
         .map_err(run_error)?;

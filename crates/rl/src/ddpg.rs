@@ -692,7 +692,7 @@ pub fn train_ddpg<E: ContinuousEnv + ?Sized>(
     config: &DdpgConfig,
     opts: &TrainSettings,
     resume: bool,
-    progress: &mut dyn Progress,
+    progress: &dyn Progress,
 ) -> Result<Trained<Ddpg>, TrainError> {
     let (obs_dim, act_dim, bounds) = (env.obs_dim(), env.act_dim(), env.action_bounds());
     let (mut agent, mut state) = match (&opts.checkpoint_dir, resume) {

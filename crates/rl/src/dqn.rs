@@ -524,7 +524,7 @@ pub fn train_dqn<E: DiscreteEnv + ?Sized>(
     config: &DqnConfig,
     opts: &TrainSettings,
     resume: bool,
-    progress: &mut dyn Progress,
+    progress: &dyn Progress,
 ) -> Result<Trained<Dqn>, TrainError> {
     let (obs_dim, n) = (env.obs_dim(), env.num_actions());
     let (mut agent, mut state) = match (&opts.checkpoint_dir, resume) {

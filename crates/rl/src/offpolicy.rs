@@ -192,7 +192,7 @@ pub(crate) fn run<A: OffPolicy>(
     env: &mut A::Env,
     state: &mut LoopState,
     opts: &TrainSettings,
-    progress: &mut dyn Progress,
+    progress: &dyn Progress,
 ) -> Result<RunEnd, TrainError> {
     let mut obs = vec![0.0f32; agent.obs_dim()];
     let mut next_obs = obs.clone();

@@ -36,7 +36,7 @@ fn ddpg_on_pendulum_keeps_its_parameters() {
         &config,
         &opts(1_000, 7),
         false,
-        &mut NoProgress,
+        &NoProgress,
     )
     .expect("training");
     let sum = checksum(&[t.agent.actor.params(), t.agent.critic.params()]);
@@ -54,7 +54,7 @@ fn dqn_on_cartpole_keeps_its_parameters() {
         &config,
         &opts(1_500, 7),
         false,
-        &mut NoProgress,
+        &NoProgress,
     )
     .expect("training");
     let sum = checksum(&[t.agent.q.params()]);

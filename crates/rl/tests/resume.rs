@@ -83,7 +83,7 @@ fn ddpg_resume_matches(config: DdpgConfig) {
         &config,
         &opts(&straight, None),
         false,
-        &mut NoProgress,
+        &NoProgress,
     )
     .unwrap();
     assert_eq!((a.end, a.steps), (RunEnd::Completed, 1_200));
@@ -93,7 +93,7 @@ fn ddpg_resume_matches(config: DdpgConfig) {
         &config,
         &opts(&killed, Some(600)),
         false,
-        &mut NoProgress,
+        &NoProgress,
     )
     .unwrap();
     assert_eq!(half.end, RunEnd::Halted);
@@ -111,7 +111,7 @@ fn ddpg_resume_matches(config: DdpgConfig) {
         &other,
         &opts(&killed, None),
         true,
-        &mut NoProgress,
+        &NoProgress,
     )
     .unwrap();
     assert_eq!((b.end, b.steps), (RunEnd::Completed, 1_200));
@@ -128,7 +128,7 @@ fn dqn_resumed_run_matches_uninterrupted_run_bit_for_bit() {
         &small_dqn(),
         &opts(&straight, None),
         false,
-        &mut NoProgress,
+        &NoProgress,
     )
     .unwrap();
     let half = train_dqn(
@@ -136,7 +136,7 @@ fn dqn_resumed_run_matches_uninterrupted_run_bit_for_bit() {
         &small_dqn(),
         &opts(&killed, Some(500)),
         false,
-        &mut NoProgress,
+        &NoProgress,
     )
     .unwrap();
     assert_eq!(half.end, RunEnd::Halted);
@@ -146,7 +146,7 @@ fn dqn_resumed_run_matches_uninterrupted_run_bit_for_bit() {
         &small_dqn(),
         &opts(&killed, None),
         true,
-        &mut NoProgress,
+        &NoProgress,
     )
     .unwrap();
     assert_eq!(a.steps, b.steps);
@@ -167,7 +167,7 @@ fn damaged_checkpoints_are_clear_errors_not_panics() {
         &small_ddpg(),
         &short,
         false,
-        &mut NoProgress,
+        &NoProgress,
     )
     .unwrap();
     let resume = || {
@@ -176,7 +176,7 @@ fn damaged_checkpoints_are_clear_errors_not_panics() {
             &small_ddpg(),
             &short,
             true,
-            &mut NoProgress,
+            &NoProgress,
         )
     };
 
@@ -209,7 +209,7 @@ fn damaged_checkpoints_are_clear_errors_not_panics() {
         &small_dqn(),
         &short,
         true,
-        &mut NoProgress,
+        &NoProgress,
     )
     .unwrap_err();
     assert!(matches!(err, TrainError::Checkpoint(_)), "{err}");
@@ -229,14 +229,7 @@ fn the_checkpoint_state_does_not_grow_with_the_run_and_refuses_hand_edits() {
             checkpoint_every: 10_000_000,
             ..opts(&dir, None)
         };
-        let t = train_dqn(
-            &mut CartPole::new(),
-            &small_dqn(),
-            &o,
-            false,
-            &mut NoProgress,
-        )
-        .unwrap();
+        let t = train_dqn(&mut CartPole::new(), &small_dqn(), &o, false, &NoProgress).unwrap();
         let state = std::fs::metadata(dir.join(checkpoint::STATE_FILE))
             .unwrap()
             .len();
@@ -265,14 +258,7 @@ fn the_checkpoint_state_does_not_grow_with_the_run_and_refuses_hand_edits() {
         checkpoint_every: 10_000_000,
         ..opts(&dir, None)
     };
-    let t = train_dqn(
-        &mut CartPole::new(),
-        &small_dqn(),
-        &more,
-        true,
-        &mut NoProgress,
-    )
-    .unwrap();
+    let t = train_dqn(&mut CartPole::new(), &small_dqn(), &more, true, &NoProgress).unwrap();
     let lines = std::fs::read_to_string(&history).unwrap().lines().count();
     assert_eq!(lines, t.metrics.episodes.len());
     assert_eq!(t.metrics.episodes[..long_episodes].len(), long_episodes);
@@ -283,15 +269,9 @@ fn the_checkpoint_state_does_not_grow_with_the_run_and_refuses_hand_edits() {
     let edited = text.replacen("\"episode\":", "\"episode\":1", 1);
     assert_ne!(edited, text);
     std::fs::write(&state_path, edited).unwrap();
-    let err = train_dqn(
-        &mut CartPole::new(),
-        &small_dqn(),
-        &more,
-        true,
-        &mut NoProgress,
-    )
-    .unwrap_err()
-    .to_string();
+    let err = train_dqn(&mut CartPole::new(), &small_dqn(), &more, true, &NoProgress)
+        .unwrap_err()
+        .to_string();
     assert!(
         err.contains("state.json") && err.contains("checksum"),
         "{err}"

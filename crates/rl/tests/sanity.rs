@@ -17,10 +17,7 @@ fn run(task: SanityTask, seed: u64, steps: usize, config: SanityConfig) -> f32 {
         checkpoint_every: usize::MAX,
         resume: false,
     };
-    run_sanity(&run, &mut NoProgress)
-        .unwrap()
-        .result
-        .mean_return
+    run_sanity(&run, &NoProgress).unwrap().result.mean_return
 }
 
 #[test]

@@ -43,7 +43,7 @@ pub fn run(json: bool, first_seed: u64, jobs: usize) -> anyhow::Result<()> {
                         checkpoint_every: usize::MAX,
                         resume: false,
                     };
-                    run_sanity(&run, &mut NoProgress)
+                    run_sanity(&run, &NoProgress)
                         .map(|o| o.result.mean_return)
                         .with_context(|| format!("{} seed {seed}", task.name()))
                 })

@@ -33,8 +33,8 @@ pub fn measure() -> anyhow::Result<(Rates, Throughput)> {
         seed: 0,
         ..TrainSettings::default()
     };
-    let mut clock = StepClock::new(WARMUP);
-    let trained = train_dqn(&mut CartPole::new(), &config, &opts, false, &mut clock)?;
+    let clock = StepClock::new(WARMUP);
+    let trained = train_dqn(&mut CartPole::new(), &config, &opts, false, &clock)?;
     let r = clock.rates(TIMED)?;
     let t = Throughput::measure_peak(r.cpu, trained.agent.update_flops());
     Ok((r, t))

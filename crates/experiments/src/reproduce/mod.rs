@@ -337,14 +337,14 @@ fn low_stage(
     if !resume {
         write_json(&dir.join(RUN_FILE), run)?;
     }
-    let mut relay = Relay { stage, progress };
+    let relay = Relay { stage, progress };
     progress.event(Event::Advanced {
         work: stage,
         unit: Unit::Steps,
         done: 0,
         total: run.steps as u64,
     });
-    runs::train_low(dir, run, resume, exec.checkpoint_every_low, &mut relay)?;
+    runs::train_low(dir, run, resume, exec.checkpoint_every_low, &relay)?;
     remove_checkpoint(dir)?;
     Ok(false)
 }

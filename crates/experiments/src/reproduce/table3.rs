@@ -291,7 +291,7 @@ pub fn run_table3(
             why,
         })?;
         let hierarchy = Hierarchy::build(&config)?;
-        let mut relay = Relay { stage, progress };
+        let relay = Relay { stage, progress };
         progress.event(Event::Advanced {
             work: stage,
             unit: Unit::Steps,
@@ -306,7 +306,7 @@ pub fn run_table3(
             scenario,
             resume,
             exec.checkpoint_every_high,
-            &mut relay,
+            &relay,
         )?;
         remove_checkpoint(&high_dir)?;
     }

@@ -152,10 +152,7 @@ pub struct SanityRun {
 }
 
 /// Train on the task, then evaluate the deterministic policy.
-pub fn run_sanity(
-    run: &SanityRun,
-    progress: &mut dyn Progress,
-) -> Result<SanityOutcome, TrainError> {
+pub fn run_sanity(run: &SanityRun, progress: &dyn Progress) -> Result<SanityOutcome, TrainError> {
     let opts = TrainSettings {
         total_steps: run.steps,
         seed: run.seed,
