@@ -214,6 +214,20 @@ struct Relay<'a> {
     progress: &'a dyn Progress,
 }
 
+impl<'a> Relay<'a> {
+    /// The relay of a training stage of `steps` steps, after telling the
+    /// protocol's observer that the stage has started (0 of `steps` done).
+    fn training(stage: &'a str, progress: &'a dyn Progress, steps: usize) -> Relay<'a> {
+        progress.event(Event::Advanced {
+            work: stage,
+            unit: Unit::Steps,
+            done: 0,
+            total: steps as u64,
+        });
+        Relay { stage, progress }
+    }
+}
+
 impl Progress for Relay<'_> {
     fn event(&self, event: Event<'_>) {
         if let Event::Advanced {
@@ -337,13 +351,7 @@ fn low_stage(
     if !resume {
         write_json(&dir.join(RUN_FILE), run)?;
     }
-    let relay = Relay { stage, progress };
-    progress.event(Event::Advanced {
-        work: stage,
-        unit: Unit::Steps,
-        done: 0,
-        total: run.steps as u64,
-    });
+    let relay = Relay::training(stage, progress, run.steps);
     runs::train_low(dir, run, resume, exec.checkpoint_every_low, &relay)?;
     remove_checkpoint(dir)?;
     Ok(false)

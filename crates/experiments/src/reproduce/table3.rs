@@ -11,7 +11,7 @@ use wisemove_options::config::{HighLevelEntry, OptionEntry};
 use wisemove_options::{
     Hierarchy, HierarchyConfig, OptionKind, PlannerConfig, Planning, PolicyRef,
 };
-use wisemove_rl::{Event, Progress, Unit};
+use wisemove_rl::{Event, Progress};
 use wisemove_worlds::WorldKind;
 
 use super::{
@@ -291,13 +291,7 @@ pub fn run_table3(
             why,
         })?;
         let hierarchy = Hierarchy::build(&config)?;
-        let relay = Relay { stage, progress };
-        progress.event(Event::Advanced {
-            work: stage,
-            unit: Unit::Steps,
-            done: 0,
-            total: run.steps as u64,
-        });
+        let relay = Relay::training(stage, progress, run.steps);
         runs::train_high(
             &high_dir,
             &run,
