@@ -12,7 +12,7 @@ use wisemove_options::{run_hierarchy_episode_with, HierarchyConfig, OptionMask, 
 use wisemove_planning::planner::{Override, OverrideError, Overrides};
 use wisemove_planning::Planner;
 
-use wisemove_worlds::World;
+use wisemove_worlds::{PredictionModel, World};
 
 use crate::episode::EpisodeOutputs;
 use crate::output::{summary_stream, JsonTarget};
@@ -60,6 +60,17 @@ pub struct PlannerArgs {
     /// Turn off the file's shield.
     #[arg(long)]
     no_shield: bool,
+    /// The prediction model MCTS and the shield simulate: oracle (a re-seeded copy
+    /// of the true world), believed (rebuilt from what the ego observes, the hidden
+    /// rest drawn from the believed scenario) or constant_velocity (default: the
+    /// file's, else believed).
+    #[arg(long, value_name = "MODEL", value_parser = parse_model)]
+    model: Option<PredictionModel>,
+}
+
+/// `--model NAME`.
+pub fn parse_model(name: &str) -> Result<PredictionModel, String> {
+    PredictionModel::from_name(name)
 }
 
 impl PlannerArgs {
@@ -74,6 +85,7 @@ impl PlannerArgs {
                 (_, true) => Some(false),
                 _ => None,
             },
+            model: self.model,
         }
     }
 
@@ -100,6 +112,9 @@ impl PlannerArgs {
         }
         if self.no_shield {
             text.push_str(" --no-shield");
+        }
+        if let Some(m) = self.model {
+            text.push_str(&format!(" --model {m}"));
         }
         text
     }

@@ -52,7 +52,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use wisemove_host::json::ObjectError;
-use wisemove_worlds::Scenario;
+use wisemove_worlds::{PredictionModel, Scenario};
 
 use crate::kind::OptionKind;
 use crate::params::OptionParams;
@@ -191,6 +191,18 @@ pub struct MctsParams {
     /// \[0, 1\] (so a programmed policy's one-hot prior still lets the other options
     /// be tried). Default 0.25.
     pub prior_epsilon: f64,
+    /// How the search predicts the world it simulates
+    /// ([`wisemove_worlds::PredictionModel`]): `oracle` (a re-seeded copy of the
+    /// true world), `believed` (rebuilt from what the ego observes, the hidden rest
+    /// drawn from the believed scenario) or `constant_velocity`. Default `believed`.
+    pub model: PredictionModel,
+    /// The believed scenario of the `believed` and `constant_velocity` models: a
+    /// scenario file (relative to the hierarchy file; kept inline once loaded) or an
+    /// inline scenario of the same world; of it only the other road users' side is
+    /// used ([`wisemove_worlds::prediction_scenario`]). Absent: the world's default
+    /// scenario.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub believed_scenario: Option<serde_json::Value>,
 }
 
 impl Default for MctsParams {
@@ -201,6 +213,8 @@ impl Default for MctsParams {
             exploration: 1.4,
             gamma: 0.95,
             prior_epsilon: 0.25,
+            model: PredictionModel::default(),
+            believed_scenario: None,
         }
     }
 }
@@ -253,6 +267,13 @@ pub struct OptionShieldParams {
     /// The per-step action check while an option runs; `null` turns it off.
     /// Default on, with its defaults.
     pub action: Option<ActionShieldParams>,
+    /// How the shield predicts the copies it simulates (as the planner's `model`).
+    /// Default `believed`.
+    pub model: PredictionModel,
+    /// The believed scenario of the rebuilding models (as the planner's
+    /// `believed_scenario`). Absent: the world's default scenario.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub believed_scenario: Option<serde_json::Value>,
 }
 
 /// The action shield: before each world step of a running option, the policy's
@@ -286,6 +307,8 @@ impl Default for OptionShieldParams {
             max_unsafe_fraction: 0.0,
             fallback: OptionKind::Stop,
             action: Some(ActionShieldParams::default()),
+            model: PredictionModel::default(),
+            believed_scenario: None,
         }
     }
 }
@@ -319,6 +342,54 @@ fn is_off(s: &ShieldConfig) -> bool {
 
 fn is_shaped(p: &crate::spec::Profile) -> bool {
     *p == crate::spec::Profile::Shaped
+}
+
+/// Reads a `believed_scenario` setting: a file (relative to `dir`) becomes its
+/// inline object; the scenario must load and be of `world`, and only a rebuilding
+/// model takes one.
+fn resolve_believed_scenario(
+    value: &mut Option<serde_json::Value>,
+    model: PredictionModel,
+    dir: &Path,
+    world: wisemove_worlds::WorldKind,
+) -> Result<(), String> {
+    let Some(v) = value else {
+        return Ok(());
+    };
+    if !model.rebuilds() {
+        return Err(format!(
+            "the {model} model simulates the true world; only the believed and \
+             constant_velocity models take a believed scenario"
+        ));
+    }
+    if let serde_json::Value::String(file) = v {
+        let full = dir.join(&*file);
+        let text = std::fs::read_to_string(&full)
+            .map_err(|e| format!("reading {}: {e}", full.display()))?;
+        *v = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", full.display()))?;
+    }
+    let scenario = believed_scenario(v)?;
+    if scenario.world != world {
+        return Err(format!(
+            "the believed scenario is of the {} world, the hierarchy's of {}",
+            scenario.world.as_str(),
+            world.as_str()
+        ));
+    }
+    Ok(())
+}
+
+/// The scenario of a resolved `believed_scenario` setting (an inline object);
+/// the error says what is wrong.
+pub fn believed_scenario(value: &serde_json::Value) -> Result<Scenario, String> {
+    match value {
+        serde_json::Value::Object(_) => {
+            Scenario::from_json(&value.to_string()).map_err(|e| e.to_string())
+        }
+        other => Err(format!(
+            "expected a file name or a scenario object, found {other}"
+        )),
+    }
 }
 
 /// A hierarchy file, parsed (paths of weights and scenario already resolved).
@@ -405,6 +476,16 @@ pub enum ConfigError {
         path: PathBuf,
         /// What is wrong.
         source: crate::spec::SpecError,
+    },
+    /// A prediction model's setting is unusable (`planner.believed_scenario`, …).
+    #[error("hierarchy file {path}: {field}: {message}")]
+    Prediction {
+        /// The file.
+        path: PathBuf,
+        /// The field.
+        field: &'static str,
+        /// What is wrong.
+        message: String,
     },
     /// An option parameter is out of range.
     #[error("hierarchy file {path}: params: {source}")]
@@ -512,6 +593,26 @@ impl HierarchyConfig {
             .scenario()
             .map_err(|message| ConfigError::Scenario { path: p(), message })?
             .world;
+        let mut believed = Vec::new();
+        if let PlannerConfig::Mcts(m) = &mut c.planner {
+            believed.push(("planner", m.model, &mut m.believed_scenario));
+        }
+        if let ShieldConfig::Option(o) = &mut c.shield {
+            believed.push(("shield", o.model, &mut o.believed_scenario));
+        }
+        for (block, model, value) in believed {
+            resolve_believed_scenario(value, model, dir, world).map_err(|message| {
+                ConfigError::Prediction {
+                    path: p(),
+                    field: if block == "planner" {
+                        "planner.believed_scenario"
+                    } else {
+                        "shield.believed_scenario"
+                    },
+                    message,
+                }
+            })?;
+        }
         // the spec: a path is read, checked (over the scenario's world's APs) and kept
         // inline
         let (spec, name) = match &c.spec {

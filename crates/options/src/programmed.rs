@@ -22,9 +22,10 @@
 //!   keeping a safe distance to the nearest vehicle ahead in either lane.
 
 use wisemove_worlds::drivers::{
-    ego_may_enter, follower_params, rule_following_action, safe_speed_behind, Leader, Steering,
+    ego_may_enter, rule_following_action, safe_speed_behind, Leader, Steering,
 };
-use wisemove_worlds::{Action, Ap, Lane, Route, World};
+use wisemove_worlds::scenario::FollowerParams;
+use wisemove_worlds::{Action, Ap, Lane, Route, Scenario, World};
 
 use crate::kind::{OptionKind, OptionMask};
 use crate::params::{HighLevelParams, ProgrammedParams};
@@ -38,6 +39,15 @@ fn steering(p: &ProgrammedParams, max_steering: f64) -> Steering {
         heading_gain: p.heading_gain,
         max_steering,
     }
+}
+
+/// The following parameters the programmed policies assume of another driver: the
+/// default scenario's aggressive driver (the default traffic), since what a driver
+/// is and how the traffic is set up are hidden from the ego.
+pub fn nominal_follower() -> &'static FollowerParams {
+    static NOMINAL: std::sync::LazyLock<FollowerParams> =
+        std::sync::LazyLock::new(|| Scenario::default().drivers.aggressive);
+    &NOMINAL
 }
 
 /// The programmed low-level policy of one option.
@@ -56,9 +66,13 @@ impl ProgrammedLowLevel {
     }
 
     /// Whether the ego may move over to `target`: no vehicle there within the
-    /// clearance, and every vehicle behind there could stop behind the ego.
+    /// clearance, and every vehicle behind there could stop behind the ego. The ego
+    /// cannot see a driver's kind nor the traffic's parameters, so a vehicle behind
+    /// is assumed to follow as the default scenario's aggressive driver does
+    /// ([`nominal_follower`]).
     pub fn target_lane_clear(world: &World, params: &ProgrammedParams, target: Lane) -> bool {
         let sc = world.scenario();
+        let fp = nominal_follower();
         let body = world.ego_body();
         let (front, rear) = (body.front().0, body.rear().0);
         let c = params.change_lane_clearance;
@@ -71,7 +85,6 @@ impl ProgrammedLowLevel {
                 if f.rear_s >= front + c {
                     true
                 } else if f.front_s <= rear - c {
-                    let fp = follower_params(o.driver, sc);
                     let ego = Leader {
                         gap: rear - f.front_s,
                         speed: world.ego().v,

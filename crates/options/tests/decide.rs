@@ -41,6 +41,7 @@ impl Decide for Scripted {
             visits: [(kind.name().to_string(), self.calls)]
                 .into_iter()
                 .collect(),
+            model: None,
             shield: None,
         };
         Ok((kind, Some(decision)))

@@ -13,13 +13,17 @@
 //! - [`shield`]: the option shield (its parameters are a hierarchy file's
 //!   `shield`) and [`check_shield`];
 //! - [`planner`]: [`Planner`], the decider of a hierarchy file's planner and
-//!   shield.
+//!   shield;
+//! - [`prediction`]: [`Predictor`], the world copies of the planners' prediction
+//!   model (`oracle`, `believed`, `constant_velocity`).
 
 pub mod mcts;
 pub mod planner;
+pub mod prediction;
 pub mod shield;
 
 pub use mcts::{check_params, Mcts, MctsError};
 pub use planner::{PlanError, Planner};
+pub use prediction::Predictor;
 pub use shield::{check_shield, OptionShield, ShieldCheck, ShieldError};
 pub use wisemove_options::MctsParams;

@@ -54,12 +54,15 @@
 
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use wisemove_options::config::believed_scenario;
 use wisemove_options::hierarchy::Decide;
 use wisemove_options::{
     execute_option, Hierarchy, HierarchyError, MctsParams, OptionKind, OptionMask, OPTION_COUNT,
 };
 use wisemove_worlds::trace::Decision;
-use wisemove_worlds::World;
+use wisemove_worlds::{PredictionModel, World};
+
+use crate::prediction::Predictor;
 
 /// Checks every field of `params`; the error names the field.
 pub fn check_params(params: &MctsParams) -> Result<(), MctsError> {
@@ -98,6 +101,16 @@ pub fn check_params(params: &MctsParams) -> Result<(), MctsError> {
             format!("must be in [0, 1], got {}", params.prior_epsilon),
         );
     }
+    if params.believed_scenario.is_some() && !params.model.rebuilds() {
+        return bad(
+            "believed_scenario",
+            format!(
+                "the {} model simulates the true world; only the believed and \
+                 constant_velocity models take a believed scenario",
+                params.model
+            ),
+        );
+    }
     Ok(())
 }
 
@@ -124,11 +137,13 @@ pub struct SearchResult {
     pub q: [f64; OPTION_COUNT],
     /// The mixed prior at the root.
     pub prior: [f32; OPTION_COUNT],
+    /// The prediction model the simulations ran on.
+    pub model: PredictionModel,
 }
 
 impl SearchResult {
-    /// The trace's record of it: the chosen option and the visit count of every
-    /// available root option.
+    /// The trace's record of it: the chosen option, the visit count of every
+    /// available root option and the prediction model searched with.
     pub fn decision(&self) -> Decision {
         Decision {
             chosen: self.chosen.name().to_string(),
@@ -137,6 +152,7 @@ impl SearchResult {
                 .iter()
                 .map(|k| (k.name().to_string(), self.visits[k.index()]))
                 .collect(),
+            model: Some(self.model),
             shield: None,
         }
     }
@@ -204,6 +220,8 @@ pub struct Mcts {
     /// The edges of the current simulation: (node, option index, reward).
     path: Vec<(u32, usize, f64)>,
     stats: SearchStats,
+    /// The world copies the simulations run on.
+    predictor: Predictor,
 }
 
 impl Mcts {
@@ -211,9 +229,17 @@ impl Mcts {
     /// seed 0.
     pub fn new(params: MctsParams) -> Result<Mcts, MctsError> {
         check_params(&params)?;
+        let belief = match &params.believed_scenario {
+            Some(v) => Some(believed_scenario(v).map_err(|message| MctsError {
+                field: "believed_scenario",
+                message,
+            })?),
+            None => None,
+        };
         let nodes = Vec::with_capacity(params.iterations as usize + 1);
         let path = Vec::with_capacity(params.max_depth as usize);
         let mut mcts = Mcts {
+            predictor: Predictor::new(params.model, belief),
             params,
             rng: ChaCha8Rng::seed_from_u64(0),
             nodes,
@@ -302,6 +328,7 @@ impl Mcts {
             visits,
             q,
             prior: root_prior,
+            model: self.predictor.model(),
         })
     }
 
@@ -312,9 +339,8 @@ impl Mcts {
         root: &World,
         root_available: OptionMask,
     ) -> Result<(), HierarchyError> {
+        let mut world = self.predictor.copy(root, self.rng.next_u64());
         let p = &self.params;
-        let mut world = root.clone();
-        world.reseed(self.rng.next_u64());
         self.path.clear();
         self.stats.iterations += 1;
         let mut node = 0u32;

@@ -8,7 +8,7 @@ use wisemove_options::{
     ShieldConfig,
 };
 use wisemove_worlds::trace::Decision;
-use wisemove_worlds::{Action, World};
+use wisemove_worlds::{Action, PredictionModel, World};
 
 use crate::mcts::{Mcts, MctsError};
 use crate::shield::{OptionShield, ShieldError};
@@ -118,6 +118,7 @@ impl Decide for Planner {
                 let mut d = decision.unwrap_or_else(|| Decision {
                     chosen: kind.name().to_string(),
                     visits: Default::default(),
+                    model: None,
                     shield: None,
                 });
                 d.shield = Some(shield);
@@ -134,7 +135,10 @@ impl Decide for Planner {
 /// definition of how they combine with the file: `iterations` on a file without
 /// MCTS starts from the default MCTS; `depth` or `exploration` alone need an MCTS
 /// planner in the file; `shield: Some(true)` keeps the file's shield or, if it has
-/// none, turns the default option shield on; `Some(false)` turns it off.
+/// none, turns the default option shield on; `Some(false)` turns it off;
+/// `model` sets the prediction model of the MCTS planner and of the shield, where
+/// each is on (a `believed_scenario` of the file is kept for a rebuilding model and
+/// dropped for `oracle`).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Overrides {
     /// MCTS simulations per decision (0: no search).
@@ -145,6 +149,8 @@ pub struct Overrides {
     pub exploration: Option<f64>,
     /// The shield on or off.
     pub shield: Option<bool>,
+    /// The prediction model of the planner and the shield.
+    pub model: Option<PredictionModel>,
 }
 
 /// Which override an [`OverrideError`] blames.
@@ -202,12 +208,26 @@ impl Overrides {
             m.max_depth = self.depth.unwrap_or(m.max_depth);
             m.exploration = self.exploration.unwrap_or(m.exploration);
         }
-        let shield = match (self.shield, &file.shield) {
+        let mut shield = match (self.shield, &file.shield) {
             (None, s) => s.clone(),
             (Some(false), _) => ShieldConfig::None,
             (Some(true), ShieldConfig::None) => ShieldConfig::default_option(),
             (Some(true), s) => s.clone(),
         };
+        if let Some(model) = self.model {
+            if let PlannerConfig::Mcts(m) = &mut planner {
+                m.model = model;
+                if !model.rebuilds() {
+                    m.believed_scenario = None;
+                }
+            }
+            if let ShieldConfig::Option(o) = &mut shield {
+                o.model = model;
+                if !model.rebuilds() {
+                    o.believed_scenario = None;
+                }
+            }
+        }
         let planning = Planning { planner, shield };
         match Planner::new(&planning, options) {
             Ok(_) => Ok(planning),

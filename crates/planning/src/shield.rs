@@ -40,6 +40,7 @@ use std::collections::BTreeMap;
 
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use wisemove_options::config::believed_scenario;
 use wisemove_options::observation::observe_into;
 use wisemove_options::{
     execute_option_for, ActionShieldParams, Hierarchy, HierarchyError, LowLevelPolicy,
@@ -47,7 +48,7 @@ use wisemove_options::{
     OPTION_COUNT, OPTION_OBS_LEN,
 };
 use wisemove_worlds::trace::ShieldRecord;
-use wisemove_worlds::{Action, OutcomeKind, World};
+use wisemove_worlds::{Action, OutcomeKind, PredictionModel, World};
 
 /// The most world steps the shield may simulate per candidate option and
 /// decision (`copies × horizon_steps`): about a second of one core per option.
@@ -109,6 +110,16 @@ pub fn check_shield(params: &OptionShieldParams, options: OptionMask) -> Result<
             format!("must be in [0, 1], got {}", params.max_unsafe_fraction),
         );
     }
+    if params.believed_scenario.is_some() && !params.model.rebuilds() {
+        return bad(
+            "believed_scenario",
+            format!(
+                "the {} model simulates the true world; only the believed and \
+                 constant_velocity models take a believed scenario",
+                params.model
+            ),
+        );
+    }
     if !options.contains(params.fallback) {
         return bad(
             "fallback",
@@ -136,6 +147,8 @@ pub struct ShieldCheck {
     /// Whether every option was vetoed, so `allowed` is the fallback or the least
     /// unsafe options.
     pub fallback: bool,
+    /// The prediction model the copies ran on.
+    pub model: PredictionModel,
 }
 
 impl ShieldCheck {
@@ -149,6 +162,7 @@ impl ShieldCheck {
                 .collect::<BTreeMap<_, _>>(),
             vetoed: self.vetoed.iter().map(|k| k.name().to_string()).collect(),
             fallback: self.fallback,
+            model: Some(self.model),
         })
     }
 }
@@ -162,6 +176,8 @@ fn is_unsafe(world: &World) -> bool {
     )
 }
 
+use crate::prediction::Predictor;
+
 /// The option shield; see the module docs.
 #[derive(Clone, Debug)]
 pub struct OptionShield {
@@ -171,6 +187,8 @@ pub struct OptionShield {
     seeds: Vec<u64>,
     /// The lane keeper that steers while the action check brakes.
     lane_keeper: Option<ProgrammedLowLevel>,
+    /// The world copies the checks simulate.
+    predictor: Predictor,
 }
 
 impl OptionShield {
@@ -178,8 +196,16 @@ impl OptionShield {
     /// `options`), seeded for episode seed 0.
     pub fn new(params: OptionShieldParams, options: OptionMask) -> Result<Self, ShieldError> {
         check_shield(&params, options)?;
+        let belief = match &params.believed_scenario {
+            Some(v) => Some(believed_scenario(v).map_err(|message| ShieldError {
+                field: "believed_scenario",
+                message,
+            })?),
+            None => None,
+        };
         let seeds = Vec::with_capacity(params.copies as usize);
         let mut shield = OptionShield {
+            predictor: Predictor::new(params.model, belief),
             params,
             rng: ChaCha8Rng::seed_from_u64(0),
             seeds,
@@ -222,9 +248,8 @@ impl OptionShield {
         let mut vetoed = OptionMask::NONE;
         for kind in available.iter() {
             let mut unsafe_copies = 0u32;
-            for &seed in &self.seeds {
-                let mut copy = world.clone();
-                copy.reseed(seed);
+            for i in 0..self.seeds.len() {
+                let mut copy = self.predictor.copy(world, self.seeds[i]);
                 if !self.copy_is_safe(hierarchy, &mut copy, kind)? {
                     unsafe_copies += 1;
                 }
@@ -257,6 +282,7 @@ impl OptionShield {
             vetoed,
             allowed,
             fallback,
+            model: self.predictor.model(),
         })
     }
 
@@ -324,8 +350,7 @@ impl OptionShield {
         let mut obs: OptionObs = [0.0; OPTION_OBS_LEN];
         let mut unsafe_copies = 0u32;
         for i in 0..self.seeds.len() {
-            let mut copy = world.clone();
-            copy.reseed(self.seeds[i]);
+            let mut copy = self.predictor.copy(world, self.seeds[i]);
             for t in 0..check.horizon_steps {
                 if copy.is_over() {
                     break;

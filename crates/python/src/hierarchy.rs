@@ -37,6 +37,7 @@ fn planning(
         depth,
         exploration,
         shield: None,
+        model: None,
     };
     overrides
         .apply(&config.planning(), options)

@@ -198,13 +198,15 @@ impl DriverMemory {
             DriverKind::Random => {
                 rng.random_range(scenario.drivers.random.min_speed_fraction..=1.0)
             }
-            DriverKind::Aggressive | DriverKind::Passive => {
+            DriverKind::Aggressive | DriverKind::Passive | DriverKind::ConstantVelocity => {
                 params.speed_fraction * rng.random_range(1.0 - u.speed_spread..=1.0)
             }
         };
+        // a constant-velocity driver never holds at a line: it is cleared from the start
+        let cleared = kind == DriverKind::ConstantVelocity;
         let mut memory = DriverMemory {
             has_stopped: false,
-            go: false,
+            go: cleared,
             jumped: false,
             stopped_steps: 0,
             wait_steps: 0,
@@ -213,6 +215,9 @@ impl DriverMemory {
             speed_fraction,
         };
         memory.draw_intentions(kind, scenario, rng);
+        if cleared {
+            memory.delay_steps = 0;
+        }
         memory
     }
 
@@ -270,7 +275,7 @@ pub fn seconds_to_steps(seconds: f64, dt: f64) -> u32 {
 /// The longitudinal parameters of a driver kind.
 pub fn follower_params(kind: DriverKind, scenario: &Scenario) -> &FollowerParams {
     match kind {
-        DriverKind::Aggressive => &scenario.drivers.aggressive,
+        DriverKind::Aggressive | DriverKind::ConstantVelocity => &scenario.drivers.aggressive,
         DriverKind::Passive => &scenario.drivers.passive,
         DriverKind::Random => &scenario.drivers.random.base,
     }
@@ -447,8 +452,19 @@ pub fn drive_other(
 ) -> f64 {
     let sc = scenario;
     let params = follower_params(kind, sc);
-    let road = Road::new(sc);
     let m = memory;
+    if kind == DriverKind::ConstantVelocity {
+        // no stop, no queue, no noise: its desired speed, braking for its leader only
+        let situation = Situation {
+            speed: view.speed,
+            desired_speed: m.speed_fraction * sc.vehicle.speed_limit,
+            leader: view.leader,
+            stop_distance: None,
+            noise: 0.0,
+        };
+        return longitudinal_acceleration(params, &situation, &sc.vehicle, sc.dt);
+    }
+    let road = Road::new(sc);
     if view.stopped_in_stop_region {
         if !m.has_stopped && kind == DriverKind::Random {
             let extra = rng.random_range(0.0..=sc.drivers.random.max_extra_wait);

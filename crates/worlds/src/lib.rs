@@ -18,6 +18,8 @@
 //!   the programmed egos;
 //! - [`priority`]: the all-way stop's first-come-first-served queue;
 //! - [`aps`]: the atomic propositions, each with its exact geometry;
+//! - [`belief`]: what the ego knows ([`belief::Observed`]) and the world a planner
+//!   predicts with ([`belief::PredictionModel`], [`belief::believed_world`]);
 //! - [`rules`]: the traffic rules as LTL properties for the verifier;
 //! - [`observation`]: the feature vector and its names;
 //! - [`sampling`]: random episode starts and hand-placed states;
@@ -35,6 +37,7 @@
 //! ```
 
 pub mod aps;
+pub mod belief;
 pub mod collision;
 pub mod drivers;
 pub mod dynamics;
@@ -53,6 +56,7 @@ pub mod trace;
 pub mod world;
 
 pub use aps::{ap_names, ap_registry, ap_registry_for, Ap, AP_COUNT, AP_NAMES};
+pub use belief::{believed_world, prediction_scenario, Observed, ObservedVehicle, PredictionModel};
 pub use dynamics::{Action, ActionError, VehicleState};
 pub use geometry::{Lane, Road, Route};
 pub use kind::WorldKind;

@@ -189,6 +189,12 @@ pub enum DriverKind {
     /// The aggressive rules with randomly drawn desired speeds and waits
     /// ([`DriverParams::random`]).
     Random,
+    /// Keeps its lane and its speed, braking only for what is ahead in its lane
+    /// (the aggressive driver's gaps and braking): it neither stops at its line nor
+    /// waits for priority. The `constant_velocity` prediction model's driver
+    /// (`belief`); as traffic, a driver that runs every stop.
+    #[serde(rename = "constant_velocity")]
+    ConstantVelocity,
 }
 
 /// The parameters of the driver models.

@@ -95,6 +95,9 @@ pub struct Decision {
     pub chosen: String,
     /// Root visit count per option (empty when no search ran).
     pub visits: BTreeMap<String, u32>,
+    /// The prediction model the search simulated (absent when no search ran).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<crate::belief::PredictionModel>,
     /// What the shield did, when one ran and vetoed an option.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shield: Option<ShieldRecord>,
@@ -110,6 +113,9 @@ pub struct ShieldRecord {
     pub vetoed: Vec<String>,
     /// Whether every option was vetoed and the fallback ran.
     pub fallback: bool,
+    /// The prediction model the shield simulated.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<crate::belief::PredictionModel>,
 }
 
 /// One step: `{"step": k, "ego": ..., "action": ..., "vehicles": [...], "aps": {...}, "verdicts": {...}}`.
@@ -299,6 +305,7 @@ mod tests {
             decision: decided.then(|| Decision {
                 chosen: option.unwrap_or_default().to_owned(),
                 visits: BTreeMap::new(),
+                model: None,
                 shield: None,
             }),
             shield_brake: false,

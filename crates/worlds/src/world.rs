@@ -61,7 +61,7 @@ impl Vehicle {
     /// A vehicle of `route` (the one constructor of every other vehicle): its heading
     /// is set to the road's and its steering angle to zero, whatever `state` says
     /// (other vehicles never steer).
-    fn on_route(
+    pub(crate) fn on_route(
         id: u32,
         route: Route,
         lane: Lane,
@@ -401,29 +401,29 @@ pub enum PlacementError {
 /// one interface that options, planners, learners, evaluation and rendering use.
 #[derive(Clone)]
 pub struct World {
-    scenario: Arc<Scenario>,
-    road: Road,
-    rng: ChaCha8Rng,
-    seed: u64,
-    step: u32,
-    ego: VehicleState,
-    ego_body: Obb,
-    extents: [Extent; 2],
-    target_lane: Lane,
-    last_action: Action,
-    latches: Latches,
-    others: [Vehicle; MAX_OTHERS],
-    n_others: usize,
+    pub(crate) scenario: Arc<Scenario>,
+    pub(crate) road: Road,
+    pub(crate) rng: ChaCha8Rng,
+    pub(crate) seed: u64,
+    pub(crate) step: u32,
+    pub(crate) ego: VehicleState,
+    pub(crate) ego_body: Obb,
+    pub(crate) extents: [Extent; 2],
+    pub(crate) target_lane: Lane,
+    pub(crate) last_action: Action,
+    pub(crate) latches: Latches,
+    pub(crate) others: [Vehicle; MAX_OTHERS],
+    pub(crate) n_others: usize,
     /// The id the next arriving vehicle gets.
-    next_id: u32,
-    stats: InteractionStats,
-    facts: [VehicleFacts; MAX_OTHERS],
-    queue: StopQueue,
-    leader: Option<(usize, Leader)>,
-    aps: Valuation,
-    rules: PropertySet,
-    obs: Observation,
-    outcome: Option<Outcome>,
+    pub(crate) next_id: u32,
+    pub(crate) stats: InteractionStats,
+    pub(crate) facts: [VehicleFacts; MAX_OTHERS],
+    pub(crate) queue: StopQueue,
+    pub(crate) leader: Option<(usize, Leader)>,
+    pub(crate) aps: Valuation,
+    pub(crate) rules: PropertySet,
+    pub(crate) obs: Observation,
+    pub(crate) outcome: Option<Outcome>,
 }
 
 impl World {
@@ -891,7 +891,7 @@ impl World {
     }
 
     /// Recomputes bodies, facts, the queue, the ego's leader and the APs.
-    fn refresh(&mut self, sc: &Scenario) {
+    pub(crate) fn refresh(&mut self, sc: &Scenario) {
         let road = self.road;
         self.ego_body = Obb::of_vehicle(&self.ego, &sc.vehicle);
         let corners = self.ego_body.corners();

@@ -1,0 +1,503 @@
+//! What the ego knows, and the world a planner predicts with.
+//!
+//! The world is the truth: every other driver's kind, desired speed, stop duration,
+//! reaction delay and impatience, the scenario's traffic parameters (arrival rates,
+//! the chance of a priority jump) and the generator's future draws. A car's planner
+//! knows none of that. What it knows is [`Observed`]:
+//!
+//! - the ego's own state and history: its state, its last applied input, its target
+//!   lane, its latched APs (entered and stopped in the stop region, entered the
+//!   intersection), the step count and the traffic rules' monitor state (the verdicts
+//!   so far are the ego's own record);
+//! - the object list of the other vehicles ([`ObservedVehicle`]): id (a track id),
+//!   position, speed, heading, road and lane, and the stop state an observer at the
+//!   intersection sees: whether a vehicle has come to a stop at its line, for how
+//!   many steps it has stood there, whether it has driven off after its stop; and
+//!   the stop queue's order (who stopped first).
+//!
+//! With perfect perception (the only perception so far) [`World::observed`] reads
+//! these off the world exactly; it is the one place where the object list is made.
+//!
+//! A planner predicts with a model ([`PredictionModel`]):
+//! - `oracle`: a copy of the true world re-seeded (its generator, and the hidden
+//!   intentions of the drivers that have not driven off; [`World::reseed`]): it
+//!   knows every driver's kind and traits and the true scenario;
+//! - `believed`: [`believed_world`] rebuilds a world from the [`Observed`] alone,
+//!   with everything hidden drawn from a *believed scenario*
+//!   ([`prediction_scenario`]): every vehicle gets the believed traffic's driver
+//!   kind and a fresh [`DriverMemory`] (desired speed, stop duration, reaction delay,
+//!   impatience), of which only the observed stop state is kept; arrivals follow the
+//!   believed traffic's rates;
+//! - `constant_velocity`: the same rebuilt world, with every vehicle (and every
+//!   arrival) a [`DriverKind::ConstantVelocity`] driver that keeps its lane and its
+//!   observed speed, braking only for what is ahead of it: it does not know that
+//!   drivers stop at their lines.
+//!
+//! What the ego knows of the scenario is its own side: the road, its vehicle, `dt`,
+//! the step limit, the APs' constants, the traffic rules, the rewards and its own
+//! driver parameters; what it believes is the other road users' side: the
+//! `traffic` block, the `drivers` block but for `drivers.ego`, and, in the `gap`
+//! block, `impatient_time_margin` and `major_arrival_rate` ([`prediction_scenario`]).
+
+use std::sync::Arc;
+
+use rand_chacha::rand_core::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use wisemove_verifier::{PropertySet, Valuation};
+
+use crate::aps::Latches;
+use crate::drivers::DriverMemory;
+use crate::dynamics::{Action, VehicleState};
+use crate::geometry::{Lane, Road, Route};
+use crate::observation;
+use crate::priority::StopQueue;
+use crate::scenario::{DriverKind, Scenario, MAX_OTHERS};
+use crate::stats::InteractionStats;
+use crate::world::{Extent, Vehicle, VehicleFacts, World};
+
+/// How a planner (MCTS, the shield) predicts the world it simulates; see the
+/// module docs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PredictionModel {
+    /// A re-seeded copy of the true world: the reference paper's setting, which
+    /// knows every hidden driver trait and the true scenario.
+    Oracle,
+    /// A world rebuilt from what the ego observes, the hidden rest drawn from the
+    /// believed scenario.
+    #[default]
+    Believed,
+    /// A world rebuilt from what the ego observes in which every other vehicle
+    /// keeps its lane and speed, braking only for what is ahead of it.
+    ConstantVelocity,
+}
+
+impl PredictionModel {
+    /// Every model, in this order.
+    pub const ALL: [PredictionModel; 3] = [
+        PredictionModel::Oracle,
+        PredictionModel::Believed,
+        PredictionModel::ConstantVelocity,
+    ];
+
+    /// Its name in files and on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PredictionModel::Oracle => "oracle",
+            PredictionModel::Believed => "believed",
+            PredictionModel::ConstantVelocity => "constant_velocity",
+        }
+    }
+
+    /// The model named `name`; the error lists the names.
+    pub fn from_name(name: &str) -> Result<PredictionModel, String> {
+        PredictionModel::ALL
+            .into_iter()
+            .find(|m| m.as_str() == name)
+            .ok_or_else(|| {
+                format!(
+                    "unknown prediction model `{name}`; expected one of: {}",
+                    PredictionModel::ALL.map(|m| m.as_str()).join(", ")
+                )
+            })
+    }
+
+    /// Whether it rebuilds the world from the observed objects (and so takes a
+    /// believed scenario).
+    pub fn rebuilds(self) -> bool {
+        !matches!(self, PredictionModel::Oracle)
+    }
+}
+
+impl std::fmt::Display for PredictionModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// One other vehicle as the ego observes it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ObservedVehicle {
+    /// Its track id (stable while it is observed).
+    pub id: u32,
+    /// Its position, heading and speed (others never steer).
+    pub state: VehicleState,
+    /// The road it drives on.
+    pub route: Route,
+    /// Its lane.
+    pub lane: Lane,
+    /// It has come to a stop in its stop region.
+    pub has_stopped: bool,
+    /// Steps it has stood stopped in its stop region.
+    pub stopped_steps: u32,
+    /// It has driven off towards the intersection after its stop (or drives on a
+    /// road without a stop, or is past its line).
+    pub started: bool,
+}
+
+impl Default for ObservedVehicle {
+    fn default() -> Self {
+        ObservedVehicle {
+            id: 0,
+            state: VehicleState {
+                x: 0.0,
+                y: 0.0,
+                theta: 0.0,
+                v: 0.0,
+                psi: 0.0,
+            },
+            route: Route::Horizontal,
+            lane: Lane::Right,
+            has_stopped: false,
+            stopped_steps: 0,
+            started: false,
+        }
+    }
+}
+
+/// Everything the ego knows at one step (see the module docs); what
+/// [`believed_world`] rebuilds a world from.
+#[derive(Clone)]
+pub struct Observed {
+    /// The step count.
+    pub step: u32,
+    /// The ego's state.
+    pub ego: VehicleState,
+    /// The ego's last applied input.
+    pub last_action: Action,
+    /// The lane the ego is to keep or change to.
+    pub target_lane: Lane,
+    /// The ego's latched APs.
+    pub(crate) latches: Latches,
+    /// The traffic rules' monitors, after this step.
+    pub(crate) rules: PropertySet,
+    /// The stop queue, in priority order.
+    pub(crate) queue: StopQueue,
+    others: [ObservedVehicle; MAX_OTHERS],
+    count: usize,
+}
+
+impl std::fmt::Debug for Observed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Observed")
+            .field("step", &self.step)
+            .field("ego", &self.ego)
+            .field("target_lane", &self.target_lane)
+            .field("others", &self.others())
+            .field("queue", &self.queue.ids().collect::<Vec<_>>())
+            .finish_non_exhaustive()
+    }
+}
+
+impl Observed {
+    /// The other vehicles observed, in the world's order.
+    pub fn others(&self) -> &[ObservedVehicle] {
+        &self.others[..self.count]
+    }
+
+    /// The observed vehicles, mutably (for tests that build twin states).
+    pub fn others_mut(&mut self) -> &mut [ObservedVehicle] {
+        &mut self.others[..self.count]
+    }
+
+    /// The stop queue's ids in priority order (the ego is 0).
+    pub fn queue_ids(&self) -> impl Iterator<Item = u32> + '_ {
+        self.queue.ids()
+    }
+}
+
+impl World {
+    /// What the ego knows of this state (see the module docs): its own state and
+    /// history, and the object list of the other vehicles (perfect perception).
+    pub fn observed(&self) -> Observed {
+        let mut others = [ObservedVehicle::default(); MAX_OTHERS];
+        for (o, v) in others.iter_mut().zip(self.others()) {
+            *o = ObservedVehicle {
+                id: v.id,
+                state: v.state,
+                route: v.route,
+                lane: v.lane,
+                has_stopped: v.memory.has_stopped,
+                stopped_steps: v.memory.stopped_steps,
+                started: v.memory.started(),
+            };
+        }
+        Observed {
+            step: self.step,
+            ego: self.ego,
+            last_action: self.last_action,
+            target_lane: self.target_lane,
+            latches: self.latches,
+            rules: self.rules.clone(),
+            queue: self.queue,
+            others,
+            count: self.n_others,
+        }
+    }
+
+    /// The scenario, shared (planners key their believed scenario on it).
+    pub fn shared_scenario(&self) -> &Arc<Scenario> {
+        &self.scenario
+    }
+}
+
+/// The scenario a rebuilt world runs: the ego's side of `known` (the true
+/// scenario), the other road users' side of `belief` (see the module docs); under
+/// [`PredictionModel::ConstantVelocity`] every vehicle, arrivals included, is a
+/// constant-velocity driver. Both must be of the same world.
+pub fn prediction_scenario(
+    known: &Scenario,
+    belief: &Scenario,
+    model: PredictionModel,
+) -> Scenario {
+    let mut s = known.clone();
+    s.traffic = belief.traffic.clone();
+    let ego = s.drivers.ego.clone();
+    s.drivers = belief.drivers.clone();
+    s.drivers.ego = ego;
+    if let (Some(g), Some(b)) = (s.gap.as_mut(), belief.gap.as_ref()) {
+        g.impatient_time_margin = b.impatient_time_margin;
+        g.major_arrival_rate = b.major_arrival_rate;
+    }
+    if model == PredictionModel::ConstantVelocity {
+        s.traffic.driver = DriverKind::ConstantVelocity;
+    }
+    s
+}
+
+/// The world a planner simulates under a rebuilding model: built from `observed`
+/// and `scenario` alone (a [`prediction_scenario`]), with every hidden trait drawn
+/// from a generator seeded with `seed`. Every other vehicle gets the scenario's
+/// traffic driver kind and a fresh memory of it, of which the observed stop state
+/// is kept (stopped at the line, for how long, driven off); a constant-velocity
+/// driver wants its observed speed. The ego's state, history and rule monitors are
+/// the observed ones.
+pub fn believed_world(observed: &Observed, scenario: &Arc<Scenario>, seed: u64) -> World {
+    let sc = Arc::clone(scenario);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let driver = sc.traffic.driver;
+    let mut others = [Vehicle::default(); MAX_OTHERS];
+    let mut next_id = 1;
+    for (slot, o) in others.iter_mut().zip(observed.others()) {
+        let mut memory = DriverMemory::new(driver, &sc, &mut rng);
+        memory.has_stopped = o.has_stopped;
+        memory.stopped_steps = o.stopped_steps;
+        if o.started {
+            memory.go = true;
+            memory.delay_steps = 0;
+        }
+        if driver == DriverKind::ConstantVelocity {
+            memory.speed_fraction = o.state.v / sc.vehicle.speed_limit;
+        }
+        *slot = Vehicle::on_route(o.id, o.route, o.lane, o.state, driver, memory);
+        next_id = next_id.max(o.id + 1);
+    }
+    let mut world = World {
+        road: Road::new(&sc),
+        rng,
+        seed,
+        step: observed.step,
+        ego: observed.ego,
+        ego_body: crate::collision::Obb::of_vehicle(&observed.ego, &sc.vehicle),
+        extents: [Extent::default(); 2],
+        target_lane: observed.target_lane,
+        last_action: observed.last_action,
+        latches: observed.latches,
+        others,
+        n_others: observed.count,
+        next_id,
+        stats: InteractionStats::default(),
+        facts: [VehicleFacts::default(); MAX_OTHERS],
+        queue: observed.queue,
+        leader: None,
+        aps: Valuation(0),
+        rules: observed.rules.clone(),
+        obs: observation::Observation::default(),
+        outcome: None,
+        scenario: sc,
+    };
+    let sc = Arc::clone(&world.scenario);
+    // the facts, the ego's leader and the APs of this state; the queue is already
+    // this step's, so its update changes nothing; the rules are not stepped again
+    world.refresh(&sc);
+    world.obs = observation::observe(&world);
+    world
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::{state_in_lane, Placement};
+
+    /// Runs a random episode of the programmed ego for `steps` steps (or until it
+    /// ends) from `seed`.
+    fn midway(scenario: Scenario, seed: u64, steps: u32) -> World {
+        let mut world = World::new(scenario).unwrap();
+        world.reset(seed);
+        for _ in 0..steps {
+            if world.is_over() {
+                break;
+            }
+            let a = crate::drivers::programmed_ego_action(&world);
+            world.step(a).unwrap();
+        }
+        world
+    }
+
+    /// The positions and speeds of every vehicle, the ego first.
+    fn kinematics(w: &World) -> Vec<(u32, f64, f64, f64)> {
+        let e = w.ego();
+        std::iter::once((0, e.x, e.y, e.v))
+            .chain(
+                w.others()
+                    .iter()
+                    .map(|o| (o.id, o.state.x, o.state.y, o.state.v)),
+            )
+            .collect()
+    }
+
+    #[test]
+    fn a_believed_world_shows_the_ego_what_the_true_one_does() {
+        let mut checked = 0;
+        for seed in 0..40 {
+            let world = midway(Scenario::default(), seed, 5 * (seed as u32 % 30));
+            if world.is_over() {
+                continue;
+            }
+            let sc = Arc::new(prediction_scenario(
+                world.scenario(),
+                &Scenario::default(),
+                PredictionModel::Believed,
+            ));
+            let believed = believed_world(&world.observed(), &sc, seed ^ 0xABCD);
+            assert_eq!(believed.observation(), world.observation(), "seed {seed}");
+            assert_eq!(believed.aps(), world.aps(), "seed {seed}");
+            assert_eq!(kinematics(&believed), kinematics(&world));
+            assert_eq!(
+                believed.queue().ids().collect::<Vec<_>>(),
+                world.queue().ids().collect::<Vec<_>>()
+            );
+            assert_eq!(believed.step_count(), world.step_count());
+            assert!(believed.outcome().is_none());
+            checked += 1;
+        }
+        assert!(checked > 20, "{checked}");
+    }
+
+    /// Two worlds that share what the ego observes and differ in every hidden
+    /// trait and in the traffic's scenario.
+    fn twins() -> (World, World) {
+        let mut a_sc = Scenario::default();
+        a_sc.drivers.uncertainty.priority_jump_probability = 0.0;
+        let mut b_sc = Scenario::default();
+        b_sc.traffic.driver = DriverKind::Passive;
+        b_sc.traffic.arrival_rate = 0.5;
+        b_sc.drivers.uncertainty.priority_jump_probability = 1.0;
+        b_sc.drivers.uncertainty.reaction_delay_min = 0.1;
+        b_sc.drivers.uncertainty.reaction_delay_max = 0.2;
+        let ego = state_in_lane(&a_sc, Route::Horizontal, Lane::Right, -12.0, 4.0);
+        let place = |sc: &Scenario, driver| {
+            vec![
+                Placement {
+                    state: state_in_lane(sc, Route::Vertical, Lane::Right, -6.0, 0.0),
+                    route: Route::Vertical,
+                    driver,
+                },
+                Placement {
+                    state: state_in_lane(sc, Route::Horizontal, Lane::Left, -25.0, 6.0),
+                    route: Route::Horizontal,
+                    driver,
+                },
+            ]
+        };
+        let a =
+            World::with_state(a_sc.clone(), ego, &place(&a_sc, DriverKind::Aggressive), 1).unwrap();
+        let b =
+            World::with_state(b_sc.clone(), ego, &place(&b_sc, DriverKind::Passive), 2).unwrap();
+        (a, b)
+    }
+
+    #[test]
+    fn twins_observed_alike_are_believed_alike_and_truly_differ() {
+        let (a, b) = twins();
+        assert_eq!(a.observation(), b.observation());
+        let belief = Scenario::default();
+        for model in [PredictionModel::Believed, PredictionModel::ConstantVelocity] {
+            let mut copies = [a.clone(), b.clone()].map(|w| {
+                let sc = Arc::new(prediction_scenario(w.scenario(), &belief, model));
+                believed_world(&w.observed(), &sc, 7)
+            });
+            for _ in 0..80 {
+                for c in &mut copies {
+                    if !c.is_over() {
+                        let act = crate::drivers::programmed_ego_action(c);
+                        c.step(act).unwrap();
+                    }
+                }
+                assert_eq!(kinematics(&copies[0]), kinematics(&copies[1]), "{model}");
+            }
+        }
+        // the truths themselves part ways: their hidden traits and scenarios differ
+        let (mut a, mut b) = (a, b);
+        let mut parted = false;
+        for _ in 0..80 {
+            for w in [&mut a, &mut b] {
+                if !w.is_over() {
+                    let act = crate::drivers::programmed_ego_action(w);
+                    w.step(act).unwrap();
+                }
+            }
+            parted |= kinematics(&a) != kinematics(&b);
+        }
+        assert!(parted);
+    }
+
+    #[test]
+    fn constant_velocity_drivers_run_the_stop_that_believed_ones_make() {
+        let (a, _) = twins();
+        let belief = Scenario::default();
+        let front = |model| {
+            let sc = Arc::new(prediction_scenario(a.scenario(), &belief, model));
+            let mut w = believed_world(&a.observed(), &sc, 3);
+            // the vehicle in the left lane approaching at 6 m/s, 25 m before the line
+            for _ in 0..60 {
+                w.step(Action {
+                    acc: -2.0,
+                    psi_dot: 0.0,
+                })
+                .unwrap();
+            }
+            w.others().iter().find(|o| o.id == 2).map(|o| o.state.x)
+        };
+        let entry = Road::new(&a.scenario().clone()).entry();
+        let believed = front(PredictionModel::Believed).unwrap();
+        assert!(believed < entry, "{believed} {entry}");
+        // the constant-velocity one drove on through (or off the road)
+        assert!(front(PredictionModel::ConstantVelocity).is_none_or(|x| x > entry));
+    }
+
+    #[test]
+    fn the_prediction_scenario_keeps_the_ego_side_and_takes_the_traffic_side() {
+        let mut known = Scenario::default();
+        known.vehicle.speed_limit = 9.0;
+        known.drivers.ego.lateral_gain = 0.3;
+        known.traffic.arrival_rate = 0.4;
+        known.drivers.uncertainty.priority_jump_probability = 0.7;
+        let belief = Scenario::default();
+        let s = prediction_scenario(&known, &belief, PredictionModel::Believed);
+        assert_eq!(s.vehicle.speed_limit, 9.0);
+        assert_eq!(s.drivers.ego.lateral_gain, 0.3);
+        assert_eq!(s.traffic.arrival_rate, belief.traffic.arrival_rate);
+        assert_eq!(s.drivers.uncertainty, belief.drivers.uncertainty);
+        let cv = prediction_scenario(&known, &belief, PredictionModel::ConstantVelocity);
+        assert_eq!(cv.traffic.driver, DriverKind::ConstantVelocity);
+        assert_eq!(
+            PredictionModel::from_name("constant_velocity"),
+            Ok(PredictionModel::ConstantVelocity)
+        );
+        assert!(PredictionModel::from_name("clone")
+            .unwrap_err()
+            .contains("oracle, believed, constant_velocity"));
+    }
+}
