@@ -230,7 +230,10 @@ class Hierarchy:
     """A hierarchy file loaded (the programmed one without a path)."""
 
     def __init__(
-        self, path: str | None = None, shield: bool | dict[str, Any] | None = None
+        self,
+        path: str | None = None,
+        shield: bool | dict[str, Any] | None = None,
+        model: str | None = None,
     ) -> None: ...
     def act(
         self,
@@ -278,5 +281,6 @@ def compare(
     scenarios: list[str] = ...,
     jobs: int = 1,
     shield_rows: bool = True,
+    models: list[str] = ...,
 ) -> dict[str, Any]: ...
 def compare_table(report: dict[str, Any]) -> str: ...

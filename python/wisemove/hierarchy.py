@@ -25,18 +25,26 @@ class Hierarchy:
     ``False`` turns it off, and a dict is a shield block (``{"kind": "option",
     "copies": 8, "horizon_steps": 30, "max_unsafe_fraction": 0.0, "fallback":
     "Stop", "action": {"copies": 4, "horizon_steps": 20}}``, missing fields at
-    those defaults); a bad block raises ``ValueError`` naming the field
-    (``shield.copies``).
+    those defaults; ``kind`` may be left out); a bad block raises ``ValueError``
+    naming the field (``shield.copies``).
+
+    ``model`` sets the prediction model MCTS and the shield simulate (as
+    ``--model``): ``"oracle"`` (a re-seeded copy of the true world),
+    ``"believed"`` (rebuilt from what the ego observes, the hidden rest drawn from
+    the believed scenario) or ``"constant_velocity"``; ``None`` keeps the file's.
     """
 
     def __init__(
         self,
         path: PathArg | None = None,
         shield: bool | Mapping[str, Any] | None = None,
+        model: str | None = None,
     ) -> None:
         if isinstance(shield, Mapping):
             shield = dict(shield)
-        self._core = _wisemove.Hierarchy(None if path is None else os.fspath(path), shield)
+        self._core = _wisemove.Hierarchy(
+            None if path is None else os.fspath(path), shield, model
+        )
 
     @property
     def path(self) -> str | None:
@@ -217,6 +225,7 @@ def compare(
     scenarios: list[PathArg] | None = None,
     jobs: int = 1,
     shield_rows: bool = True,
+    models: list[str] | tuple[str, ...] = (),
 ) -> dict[str, Any]:
     """``wisemove compare``: a grid of planners on the same ``episodes`` (seeds
     ``seed``…): each hierarchy's high level alone and with MCTS at each budget of
@@ -224,7 +233,10 @@ def compare(
     (``shield_rows``) with the runtime shield, on each of ``scenarios`` (default:
     each hierarchy's own). Returns the report ``--json`` writes (``groups`` of
     ``rows`` with success, violation, collision, timeout, time to goal, vetoes and
-    the decision ``timing``); :func:`compare_table` prints it as the command does."""
+    the decision ``timing``); :func:`compare_table` prints it as the command does.
+    ``models`` (``"oracle"``, ``"believed"``, ``"constant_velocity"``) runs every
+    row that simulates (MCTS, the shield) under each prediction model, as
+    ``--model`` does."""
     if isinstance(hierarchies, (str, os.PathLike)):
         hierarchies = [hierarchies]
     return dict(
@@ -236,6 +248,7 @@ def compare(
             [os.fspath(s) for s in scenarios or []],
             jobs,
             shield_rows,
+            list(models),
         )
     )
 

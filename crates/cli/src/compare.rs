@@ -54,6 +54,11 @@ pub struct Args {
     /// Only the rows without the shield (default: every row without and with).
     #[arg(long)]
     no_shield_rows: bool,
+    /// Run every row that simulates (MCTS, the shield) under each of these
+    /// prediction models, comma-separated: oracle, believed, constant_velocity
+    /// (default: each row's own, as its file says; believed where it says none).
+    #[arg(long, value_name = "MODEL,...", value_delimiter = ',', value_parser = crate::hierarchy_episode::parse_model)]
+    model: Vec<wisemove_worlds::PredictionModel>,
     /// Worker threads (at least 1): episodes run in parallel; only the timings
     /// change (threads sharing cores slow each other's decisions).
     #[arg(long, default_value_t = 1)]
@@ -124,6 +129,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         jobs: args.jobs,
         mcts: args.mcts.clone(),
         shield_rows: !args.no_shield_rows,
+        models: args.model.clone(),
     };
     let baselines = Baselines::build()?;
     let groups = grid(&entrants, &scenarios, &baselines, &plan).map_err(|e| {
@@ -131,6 +137,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         match e {
             wisemove_experiments::compare::CompareError::Plan(m) if m.starts_with("mcts") => {
                 anyhow::anyhow!("--{m}")
+            }
+            wisemove_experiments::compare::CompareError::Plan(m) if m.starts_with("models") => {
+                anyhow::anyhow!("--model{}", &m["models".len()..])
             }
             e => e.into(),
         }

@@ -297,14 +297,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             " with MCTS at 0 iterations (no search: the high-level policy's choices)".into()
         }
         wisemove_options::PlannerConfig::Mcts(m) => format!(
-            " with MCTS ({} iterations, depth {}, c {})",
-            m.iterations, m.max_depth, m.exploration
+            " with MCTS ({} iterations, depth {}, c {}, {} model)",
+            m.iterations, m.max_depth, m.exploration, m.model
         ),
     };
     if let wisemove_options::ShieldConfig::Option(s) = &planning.shield {
         planned.push_str(&format!(
-            ", shielded ({} copies, {} steps, veto above {} unsafe, fallback {})",
-            s.copies, s.horizon_steps, s.max_unsafe_fraction, s.fallback
+            ", shielded ({} copies, {} steps, veto above {} unsafe, fallback {}, {} model)",
+            s.copies, s.horizon_steps, s.max_unsafe_fraction, s.fallback, s.model
         ));
     }
     writeln!(

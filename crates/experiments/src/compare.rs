@@ -50,10 +50,11 @@ use wisemove_options::{
     Hierarchy, HierarchyConfig, HierarchyError, MctsParams, OptionKind, OptionMask, PlannerConfig,
     Planning, PolicyRef, ShieldConfig,
 };
+use wisemove_planning::planner::Overrides;
 use wisemove_planning::Planner;
 use wisemove_rl::progress::{from_fn, Progress};
 use wisemove_worlds::trace::Decision;
-use wisemove_worlds::{OutcomeKind, Scenario, World, WorldKind};
+use wisemove_worlds::{OutcomeKind, PredictionModel, Scenario, World, WorldKind};
 
 use crate::evaluate::{evaluate_hierarchy_decider, EvalError, EvalPlan, Reasons};
 
@@ -96,6 +97,10 @@ pub struct ComparePlan {
     pub mcts: Vec<u32>,
     /// Whether every row also runs with the shield (off: only without).
     pub shield_rows: bool,
+    /// The prediction models every row that simulates (MCTS or the shield) runs
+    /// under, one row each (empty: each row's own, as its file says).
+    #[serde(default)]
+    pub models: Vec<PredictionModel>,
 }
 
 /// Why a comparison cannot run or failed.
@@ -160,6 +165,9 @@ pub struct Row<'a> {
     pub kind: RowKind,
     /// Whether the shield runs.
     pub shield: bool,
+    /// The prediction model set for it ([`ComparePlan::models`]; `None`: its
+    /// file's).
+    pub model: Option<PredictionModel>,
     /// Its planner and shield.
     pub planning: Planning,
     policies: &'a Hierarchy,
@@ -244,6 +252,11 @@ pub fn check_plan(plan: &ComparePlan) -> Result<(), CompareError> {
             return bad(format!("mcts: {k} is listed twice"));
         }
     }
+    for (i, m) in plan.models.iter().enumerate() {
+        if plan.models[..i].contains(m) {
+            return bad(format!("models: {m} is listed twice"));
+        }
+    }
     Ok(())
 }
 
@@ -308,21 +321,43 @@ pub fn grid<'a>(
                         ShieldConfig::None
                     },
                 };
-                let row = Row {
-                    label: label.clone(),
-                    hierarchy: hierarchy.to_string(),
-                    kind,
-                    shield,
-                    planning,
-                    policies,
+                let simulates =
+                    planning.shield.is_on() || matches!(planning.planner, PlannerConfig::Mcts(_));
+                let models: Vec<Option<PredictionModel>> = if simulates && !plan.models.is_empty() {
+                    plan.models.iter().copied().map(Some).collect()
+                } else {
+                    vec![None]
                 };
-                Planner::new(&row.planning, policies.options()).map_err(|e| {
-                    CompareError::Planning {
-                        row: row.full_label(),
-                        message: e.to_string(),
-                    }
-                })?;
-                rows.push(row);
+                for model in models {
+                    let planning = match model {
+                        Some(model) => Overrides {
+                            model: Some(model),
+                            ..Overrides::default()
+                        }
+                        .apply(&planning, policies.options())
+                        .map_err(|e| CompareError::Planning {
+                            row: label.clone(),
+                            message: e.to_string(),
+                        })?,
+                        None => planning.clone(),
+                    };
+                    let row = Row {
+                        label: label.clone(),
+                        hierarchy: hierarchy.to_string(),
+                        kind,
+                        shield,
+                        model,
+                        planning,
+                        policies,
+                    };
+                    Planner::new(&row.planning, policies.options()).map_err(|e| {
+                        CompareError::Planning {
+                            row: row.full_label(),
+                            message: e.to_string(),
+                        }
+                    })?;
+                    rows.push(row);
+                }
             }
             Ok(())
         };
@@ -381,13 +416,17 @@ pub fn grid<'a>(
 }
 
 impl Row<'_> {
-    /// The label with the shield (`learned + MCTS 100, shield`).
+    /// The label with the shield and the model set for it (`learned + MCTS 100,
+    /// shield`, `learned + MCTS 100, shield [believed]`).
     pub fn full_label(&self) -> String {
+        let mut label = self.label.clone();
         if self.shield {
-            format!("{}, shield", self.label)
-        } else {
-            self.label.clone()
+            label.push_str(", shield");
         }
+        if let Some(m) = self.model {
+            label.push_str(&format!(" [{m}]"));
+        }
+        label
     }
 }
 
@@ -506,6 +545,9 @@ pub struct RowReport {
     pub kind: RowKind,
     /// Whether the shield ran.
     pub shield: bool,
+    /// The prediction model set for the row (absent: its file's, in `planning`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<PredictionModel>,
     /// Its planner and shield, as a hierarchy file writes them.
     pub planning: PlanningRecord,
     /// Episodes run.
@@ -679,6 +721,7 @@ fn row_report(
         hierarchy: row.hierarchy.clone(),
         kind: row.kind,
         shield: row.shield,
+        model: row.model,
         planning: PlanningRecord {
             planner: row.planning.planner.clone(),
             shield: row.planning.shield.clone(),
@@ -846,7 +889,43 @@ mod tests {
             jobs,
             mcts: vec![2],
             shield_rows: true,
+            models: Vec::new(),
         }
+    }
+
+    #[test]
+    fn every_simulating_row_runs_under_every_model_asked_for() {
+        let entrants = [entrant()];
+        let baselines = Baselines::build().unwrap();
+        let mut p = plan(1, 1);
+        p.models = vec![PredictionModel::Oracle, PredictionModel::Believed];
+        let groups = grid(&entrants, &[], &baselines, &p).unwrap();
+        let labels: Vec<String> = groups[0].rows.iter().map(Row::full_label).collect();
+        assert_eq!(
+            labels[..5],
+            [
+                "p, high level",
+                "p, high level, shield [oracle]",
+                "p, high level, shield [believed]",
+                "p + MCTS 2 [oracle]",
+                "p + MCTS 2 [believed]",
+            ]
+        );
+        assert_eq!(labels.len(), 14);
+        for r in &groups[0].rows {
+            if let (Some(m), PlannerConfig::Mcts(params)) = (r.model, &r.planning.planner) {
+                assert_eq!(params.model, m);
+            }
+            if let (Some(m), ShieldConfig::Option(params)) = (r.model, &r.planning.shield) {
+                assert_eq!(params.model, m);
+            }
+        }
+        p.models = vec![PredictionModel::Oracle, PredictionModel::Oracle];
+        let e = grid(&entrants, &[], &baselines, &p).err().unwrap();
+        assert!(
+            e.to_string().contains("models: oracle is listed twice"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -28,11 +28,16 @@
 //!   (uniform over the available options, seeded from the episode seed: a baseline)
 //!   or `{"policy": {"learned": "path"}}`.
 //! - `planner` (optional, default none): `{"kind": "none"}` or
-//!   `{"kind": "mcts", "iterations": 100, "max_depth": 5, "exploration": 1.4}`.
+//!   `{"kind": "mcts", "iterations": 100, "max_depth": 5, "exploration": 1.4,
+//!   "model": "believed"}`; `model` is the prediction model the search simulates
+//!   (`oracle`, `believed`, `constant_velocity`; default `believed`) and
+//!   `believed_scenario` (optional) the scenario file (relative to this file) whose
+//!   traffic the rebuilding models believe ([`MctsParams`]).
 //! - `shield` (optional, default off): `{"kind": "none"}` or `{"kind": "option",
 //!   "copies": 8, "horizon_steps": 30, "max_unsafe_fraction": 0.0, "fallback":
 //!   "Stop", "action": {"copies": 4, "horizon_steps": 20}}` ([`OptionShieldParams`];
-//!   `action` is the per-step check [`ActionShieldParams`], `null` for none; run by
+//!   `action` is the per-step check [`ActionShieldParams`], `null` for none;
+//!   `model` and `believed_scenario` as the planner's; run by
 //!   `wisemove-planning`'s shield).
 //! - `additional_ltl` (optional, default true): whether the options' additional LTL
 //!   terminates them.
@@ -347,7 +352,7 @@ fn is_shaped(p: &crate::spec::Profile) -> bool {
 /// Reads a `believed_scenario` setting: a file (relative to `dir`) becomes its
 /// inline object; the scenario must load and be of `world`, and only a rebuilding
 /// model takes one.
-fn resolve_believed_scenario(
+pub fn resolve_believed_scenario(
     value: &mut Option<serde_json::Value>,
     model: PredictionModel,
     dir: &Path,

@@ -261,6 +261,11 @@ impl Mcts {
         self.rng = ChaCha8Rng::seed_from_u64(key);
     }
 
+    /// The world copies its simulations run on.
+    pub fn predictor(&self) -> &Predictor {
+        &self.predictor
+    }
+
     /// Counters of the last search.
     pub fn stats(&self) -> SearchStats {
         self.stats

@@ -20,6 +20,8 @@ pub struct Predictor {
     belief: Option<Arc<Scenario>>,
     /// The last true scenario seen and its prediction scenario.
     cache: Option<(Arc<Scenario>, Arc<Scenario>)>,
+    /// Copies made so far.
+    made: u64,
 }
 
 impl Predictor {
@@ -30,6 +32,7 @@ impl Predictor {
             model,
             belief: belief.map(Arc::new),
             cache: None,
+            made: 0,
         }
     }
 
@@ -41,6 +44,7 @@ impl Predictor {
     /// A world to simulate from `world`'s current state, its hidden rest drawn
     /// with `seed`; `world` is not changed.
     pub fn copy(&mut self, world: &World, seed: u64) -> World {
+        self.made += 1;
         if self.model == PredictionModel::Oracle {
             let mut copy = world.clone();
             copy.reseed(seed);
@@ -48,6 +52,11 @@ impl Predictor {
         }
         let scenario = self.scenario_for(world);
         believed_world(&world.observed(), &scenario, seed)
+    }
+
+    /// How many copies it has made (benchmarks weigh the cost of building them).
+    pub fn copies_made(&self) -> u64 {
+        self.made
     }
 
     /// The prediction scenario for `world`'s true scenario.

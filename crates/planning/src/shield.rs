@@ -220,6 +220,11 @@ impl OptionShield {
         &self.params
     }
 
+    /// The world copies its checks run on.
+    pub fn predictor(&self) -> &Predictor {
+        &self.predictor
+    }
+
     /// Seeds the shield's generator from the episode's `seed` (a stream apart from
     /// the search's, so a shielded search does not replay the shield's copies).
     pub fn seed(&mut self, seed: u64) {

@@ -8,7 +8,7 @@ use wisemove_experiments::compare::{
     Entrant, ScenarioSpec,
 };
 use wisemove_rl::NoProgress;
-use wisemove_worlds::Scenario;
+use wisemove_worlds::{PredictionModel, Scenario};
 
 use crate::convert::{runtime_error, value_error};
 use crate::options::load;
@@ -16,10 +16,11 @@ use crate::options::load;
 /// The grid of planners of `wisemove compare --hierarchy H… --scenario S…` on the
 /// same `episodes` (seeds `seed`…): each hierarchy's high level and MCTS at each of
 /// `mcts`, the programmed and random baselines, each without and (with
-/// `shield_rows`) with the shield; returns the report `--json` writes, as a dict.
+/// `shield_rows`) with the shield, each simulating row under each of `models`
+/// (prediction model names; empty: each row's own); returns the report `--json` writes, as a dict.
 /// A bad file or plan raises `ValueError` naming it.
 #[pyfunction]
-#[pyo3(signature = (hierarchies, episodes=300, seed=0, mcts=vec![10, 100, 1000], scenarios=vec![], jobs=1, shield_rows=true))]
+#[pyo3(signature = (hierarchies, episodes=300, seed=0, mcts=vec![10, 100, 1000], scenarios=vec![], jobs=1, shield_rows=true, models=vec![]))]
 #[allow(clippy::too_many_arguments)]
 pub fn compare<'py>(
     py: Python<'py>,
@@ -30,6 +31,7 @@ pub fn compare<'py>(
     scenarios: Vec<String>,
     jobs: usize,
     shield_rows: bool,
+    models: Vec<String>,
 ) -> PyResult<Bound<'py, PyAny>> {
     if hierarchies.is_empty() {
         return Err(value_error("hierarchies: give at least one hierarchy file"));
@@ -40,6 +42,10 @@ pub fn compare<'py>(
         jobs,
         mcts,
         shield_rows,
+        models: models
+            .iter()
+            .map(|m| PredictionModel::from_name(m).map_err(|e| value_error(format!("models: {e}"))))
+            .collect::<PyResult<_>>()?,
     };
     check_plan(&plan).map_err(value_error)?;
     let paths: Vec<PathBuf> = hierarchies.iter().map(PathBuf::from).collect();

@@ -11,6 +11,7 @@ use wisemove_experiments::evaluate::{
 use wisemove_experiments::runs::{
     self, start_or_resume, HighRun, LowRun, RunError, RunSummary, Selection,
 };
+use wisemove_options::config::resolve_believed_scenario;
 use wisemove_options::{
     run_hierarchy_episode_with, Decide, HierarchyConfig, OptionKind, OptionMask, PlannerConfig,
     Planning, ShieldConfig,
@@ -18,7 +19,7 @@ use wisemove_options::{
 use wisemove_planning::planner::{Override, OverrideError, Overrides};
 use wisemove_planning::Planner;
 use wisemove_rl::NoProgress;
-use wisemove_worlds::World;
+use wisemove_worlds::{PredictionModel, World};
 
 use crate::convert::{json_like, json_object, runtime_error, value_error, warn_renamed};
 use crate::options::{load, option_kind, HighLevelEnv, Loaded};
@@ -59,8 +60,9 @@ fn planning(
 
 /// Applies a `shield=` keyword argument to a loaded hierarchy's file: `None` keeps
 /// the file's shield, `True` keeps it or turns the default one on, `False` turns it
-/// off, a dict is a shield block. The result is checked against the hierarchy's
-/// options; an error names the field.
+/// off, a dict is a shield block (its `kind` `"option"` when left out; a
+/// `believed_scenario` file is read relative to the working directory). The
+/// result is checked against the hierarchy's options; an error names the field.
 pub fn apply_shield_arg(loaded: &mut Loaded, shield: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
     let Some(shield) = shield else {
         return Ok(());
@@ -73,10 +75,43 @@ pub fn apply_shield_arg(loaded: &mut Loaded, shield: Option<&Bound<'_, PyAny>>) 
             (true, s) => s.clone(),
         }
     } else {
-        pythonize::depythonize::<ShieldConfig>(shield)
-            .map_err(|e| value_error(format!("shield: {e}")))?
+        let mut block: serde_json::Value =
+            pythonize::depythonize(shield).map_err(|e| value_error(format!("shield: {e}")))?;
+        if let Some(map) = block.as_object_mut() {
+            map.entry("kind").or_insert_with(|| "option".into());
+        }
+        let mut parsed: ShieldConfig =
+            serde_json::from_value(block).map_err(|e| value_error(format!("shield: {e}")))?;
+        if let ShieldConfig::Option(o) = &mut parsed {
+            resolve_believed_scenario(
+                &mut o.believed_scenario,
+                o.model,
+                Path::new("."),
+                loaded.scenario.world,
+            )
+            .map_err(|e| value_error(format!("shield.believed_scenario: {e}")))?;
+        }
+        parsed
     };
     Planner::new(&config.planning(), loaded.hierarchy.options()).map_err(value_error)?;
+    Ok(())
+}
+
+/// Applies a `model=` keyword argument (a prediction model's name) to the loaded
+/// hierarchy's planner and shield, as `--model` does ([`Overrides`]).
+pub fn apply_model_arg(loaded: &mut Loaded, model: Option<&str>) -> PyResult<()> {
+    let Some(name) = model else {
+        return Ok(());
+    };
+    let model = PredictionModel::from_name(name).map_err(|e| value_error(format!("model: {e}")))?;
+    let planning = Overrides {
+        model: Some(model),
+        ..Overrides::default()
+    }
+    .apply(&loaded.config.planning(), loaded.hierarchy.options())
+    .map_err(|e| value_error(format!("model: {e}")))?;
+    loaded.config.planner = planning.planner;
+    loaded.config.shield = planning.shield;
     Ok(())
 }
 
@@ -96,10 +131,15 @@ pub struct Hierarchy {
 #[pymethods]
 impl Hierarchy {
     #[new]
-    #[pyo3(signature = (path=None, shield=None))]
-    fn new(path: Option<&str>, shield: Option<&Bound<'_, PyAny>>) -> PyResult<Hierarchy> {
+    #[pyo3(signature = (path=None, shield=None, model=None))]
+    fn new(
+        path: Option<&str>,
+        shield: Option<&Bound<'_, PyAny>>,
+        model: Option<&str>,
+    ) -> PyResult<Hierarchy> {
         let mut loaded = load(path)?;
         apply_shield_arg(&mut loaded, shield)?;
+        apply_model_arg(&mut loaded, model)?;
         Ok(Hierarchy {
             loaded,
             path: path.map(str::to_string),

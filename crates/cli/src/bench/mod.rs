@@ -34,6 +34,11 @@ pub struct Args {
     /// figure from the same run.
     #[arg(long, default_value = "simple_intersection")]
     world: wisemove_worlds::WorldKind,
+    /// `mcts` and `shield` only: the prediction model the planner simulates
+    /// (oracle, believed, constant_velocity); the report gives the share of the
+    /// decision's CPU time spent building its world copies.
+    #[arg(long, default_value = "believed", value_parser = crate::hierarchy_episode::parse_model)]
+    model: wisemove_worlds::PredictionModel,
 }
 
 /// The components with a speed target.
@@ -80,9 +85,38 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Target::Dqn => dqn::run(args.json),
         Target::Driving => driving::run(args.json),
         Target::Convergence => convergence::run(args.json, args.first_seed, args.jobs),
-        Target::Mcts => mcts::run(args.json),
-        Target::Shield => shield::run(args.json),
+        Target::Mcts => mcts::run(args.json, args.model),
+        Target::Shield => shield::run(args.json, args.model),
     }
+}
+
+/// States kept to time the building of world copies on ([`copy_cost`]).
+const COPY_STATES: usize = 64;
+
+/// Keeps every `k`-th decision state, at most [`COPY_STATES`], for [`copy_cost`].
+fn keep_state(states: &mut Vec<wisemove_worlds::World>, world: &wisemove_worlds::World, n: u32) {
+    if states.len() < COPY_STATES && n % 4 == 0 {
+        states.push(world.clone());
+    }
+}
+
+/// CPU time of one world copy of `model` (a [`wisemove_planning::Predictor`]'s
+/// copy: the re-seeded clone, or the world rebuilt from what the ego observes),
+/// the mean over `states`, 200 copies each.
+fn copy_cost(
+    states: &[wisemove_worlds::World],
+    model: wisemove_worlds::PredictionModel,
+) -> std::time::Duration {
+    let mut predictor = wisemove_planning::Predictor::new(model, None);
+    let reps = 200u32;
+    let (_, spent, _) = wisemove_rl::speed::timed(|| {
+        for (i, w) in states.iter().enumerate() {
+            for r in 0..reps {
+                std::hint::black_box(predictor.copy(w, (i as u64) << 32 | u64::from(r)));
+            }
+        }
+    });
+    spent / (reps * states.len().max(1) as u32)
 }
 
 /// The `--json` object of a learner's benchmark (`bench ddpg`, `bench dqn`): its

@@ -3,7 +3,9 @@
 //! copies × 20 steps per world step) over the all-programmed hierarchy, in scenes
 //! that start with six other vehicles. A decision's shield work is its option check
 //! plus the action checks of every step of the option it starts; decisions are
-//! those of whole shielded episodes (seeds 0, 1, ...). Only the shield is timed.
+//! those of whole shielded episodes (seeds 0, 1, ...). Only the shield is timed;
+//! the report adds what building the world copies of the prediction model
+//! (`--model`, default `believed`) costs of each decision.
 //!
 //! "On one core": CPU time of the measuring thread where Linux tells it (see
 //! `bench world`), wall-clock time otherwise.
@@ -16,6 +18,7 @@ use wisemove_options::{execute_option_guarded, OptionShieldParams};
 use wisemove_planning::OptionShield;
 
 use wisemove_rl::speed::timed;
+use wisemove_worlds::PredictionModel;
 
 /// The project's speed target: milliseconds per decision at most.
 const TARGET_MS: f64 = 20.0;
@@ -24,9 +27,14 @@ const BUDGET: Duration = Duration::from_secs(4);
 /// Decisions to measure at least.
 const MIN_DECISIONS: u32 = 20;
 
-pub fn run(json: bool) -> anyhow::Result<()> {
+pub fn run(json: bool, model: PredictionModel) -> anyhow::Result<()> {
     let (hierarchy, mut world) = super::programmed_in_full_traffic()?;
-    let mut shield = OptionShield::new(OptionShieldParams::default(), hierarchy.options())?;
+    let params = OptionShieldParams {
+        model,
+        ..OptionShieldParams::default()
+    };
+    let mut shield = OptionShield::new(params, hierarchy.options())?;
+    let mut states = Vec::new();
     let (mut decisions, mut steps, mut vetoes, mut brakes) = (0u32, 0u64, 0u32, 0u32);
     let (mut option_time, mut worst) = (Duration::ZERO, Duration::ZERO);
     let action_time = Cell::new(Duration::ZERO);
@@ -37,6 +45,7 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         shield.seed(seed);
         while !world.is_over() {
             let available = hierarchy.available(&world);
+            super::keep_state(&mut states, &world, decisions);
             let (check, spent, _) = timed(|| shield.check(&hierarchy, &world, available));
             let check = black_box(check?);
             option_time += spent;
@@ -66,6 +75,8 @@ pub fn run(json: bool) -> anyhow::Result<()> {
     }
     let per = |d: Duration| d.as_secs_f64() * 1e3 / f64::from(decisions);
     let ms = per(option_time) + per(action_time.get());
+    let copies = shield.predictor().copies_made() as f64 / f64::from(decisions);
+    let copy_ms = super::copy_cost(&states, model).as_secs_f64() * 1e3 * copies;
     if json {
         println!(
             "{}",
@@ -73,6 +84,8 @@ pub fn run(json: bool) -> anyhow::Result<()> {
                 "ms_per_decision": ms,
                 "option_check_ms": per(option_time),
                 "action_check_ms_per_step": action_time.get().as_secs_f64() * 1e3 / steps.max(1) as f64,
+                "model": model,
+                "copy_ms_per_decision": copy_ms,
             })
         );
     } else {
@@ -86,6 +99,10 @@ pub fn run(json: bool) -> anyhow::Result<()> {
             worst.as_secs_f64() * 1e3,
             100.0 * f64::from(vetoes) / f64::from(decisions),
             100.0 * f64::from(brakes) / steps.max(1) as f64,
+        );
+        println!(
+            "{model} model: building its {copies:.0} world copies per decision takes {copy_ms:.3} ms, {:.1}% of the decision's CPU time (target ≤ 10%)",
+            100.0 * copy_ms / ms
         );
     }
     Ok(())

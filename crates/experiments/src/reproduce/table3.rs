@@ -9,10 +9,10 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use wisemove_options::config::{HighLevelEntry, OptionEntry};
 use wisemove_options::{
-    Hierarchy, HierarchyConfig, OptionKind, PlannerConfig, Planning, PolicyRef,
+    Hierarchy, HierarchyConfig, MctsParams, OptionKind, PlannerConfig, Planning, PolicyRef,
 };
 use wisemove_rl::{Event, Progress};
-use wisemove_worlds::WorldKind;
+use wisemove_worlds::{PredictionModel, WorldKind};
 
 use super::{
     low_stage, mean_std_text, ordered_map, plan_error, pool, prepare_dir, read_json,
@@ -305,15 +305,21 @@ pub fn run_table3(
         remove_checkpoint(&high_dir)?;
     }
 
+    // the reference paper's setting: MCTS simulates the true world (`oracle`),
+    // written into the hierarchy so that evaluating the file gives Table 3's row
+    let planner = PlannerConfig::Mcts(MctsParams {
+        iterations: plan.mcts_iterations,
+        model: PredictionModel::Oracle,
+        ..MctsParams::default()
+    });
     let hierarchy_file = dir.join(HIERARCHY_FILE);
-    write_json(
-        &hierarchy_file,
-        &learned_options(
-            "table3/low",
-            PolicyRef::Learned(format!("table3/high/{POLICY_FILE}").into()),
-            plan.world,
-        ),
-    )?;
+    let mut written = learned_options(
+        "table3/low",
+        PolicyRef::Learned(format!("table3/high/{POLICY_FILE}").into()),
+        plan.world,
+    );
+    written.planner = planner.clone();
+    write_json(&hierarchy_file, &written)?;
     let config = HierarchyConfig::load(&hierarchy_file)?;
     let scenario = config.scenario().map_err(|why| ReproduceError::Read {
         path: hierarchy_file.clone(),
@@ -321,10 +327,6 @@ pub fn run_table3(
     })?;
     let hierarchy = Hierarchy::build(&config)?;
     let eval_plan = EvalPlan::new(plan.episodes, plan.seed, exec.jobs);
-    let mut planner = PlannerConfig::default_mcts();
-    if let PlannerConfig::Mcts(m) = &mut planner {
-        m.iterations = plan.mcts_iterations;
-    }
     let mut reports = Vec::new();
     for (name, planner) in [
         ("without-mcts", PlannerConfig::None),

@@ -1,0 +1,116 @@
+//! No peeking, by test: under a rebuilding prediction model (`believed`,
+//! `constant_velocity`) MCTS and the shield decide from what the ego observes
+//! alone, so two worlds that look the same to the ego — the same object list, the
+//! same ego — but differ in every hidden driver trait, in the drivers' kind and in
+//! the traffic's scenario get the same decisions; the `oracle`, which simulates the
+//! true world, tells them apart (so the test can fail: a planner that read the
+//! truth would).
+
+mod common;
+use std::sync::Arc;
+
+use wisemove_options::{
+    Decide, Hierarchy, HierarchyConfig, MctsParams, OptionShieldParams, PlannerConfig, Planning,
+    ShieldConfig,
+};
+use wisemove_planning::{OptionShield, Planner};
+use wisemove_worlds::{
+    believed_world, prediction_scenario, Action, DriverKind, PredictionModel, Scenario, World,
+};
+
+/// A world that the ego cannot tell from `real`: `real`'s observed state, with the
+/// drivers passive, every driver impatient, quick to react, and dense arrivals,
+/// each hidden trait drawn anew.
+fn hidden_twin(real: &World, seed: u64) -> World {
+    let mut other = Scenario::default();
+    other.traffic.driver = DriverKind::Passive;
+    other.traffic.arrival_rate = 0.5;
+    let u = &mut other.drivers.uncertainty;
+    u.priority_jump_probability = 1.0;
+    u.reaction_delay_min = 0.1;
+    u.reaction_delay_max = 0.2;
+    u.stop_duration_max = 2.0;
+    let truth = prediction_scenario(real.scenario(), &other, PredictionModel::Believed);
+    believed_world(&real.observed(), &Arc::new(truth), seed ^ 0x7157)
+}
+
+fn planning(model: PredictionModel) -> Planning {
+    Planning {
+        planner: PlannerConfig::Mcts(MctsParams {
+            iterations: 30,
+            model,
+            ..MctsParams::default()
+        }),
+        shield: ShieldConfig::Option(OptionShieldParams {
+            model,
+            ..OptionShieldParams::default()
+        }),
+    }
+}
+
+#[test]
+fn planners_decide_alike_on_worlds_the_ego_cannot_tell_apart_unless_they_peek() {
+    let h = Hierarchy::build(&HierarchyConfig::programmed()).unwrap();
+    let (mut compared, mut oracle_differs) = (0, 0);
+    for seed in 0..12 {
+        let Some((real, _, _)) = common::twins_at_the_stop(&h, seed) else {
+            continue;
+        };
+        let twin = hidden_twin(&real, seed);
+        // the same to the ego, different in truth
+        assert_eq!(real.observation(), twin.observation(), "seed {seed}");
+        assert_eq!(real.aps(), twin.aps(), "seed {seed}");
+        assert_ne!(real.scenario(), twin.scenario());
+        assert!(real
+            .others()
+            .iter()
+            .zip(twin.others())
+            .all(|(a, b)| a.driver != b.driver));
+        let available = h.available(&real);
+        assert_eq!(available, h.available(&twin));
+        let kind = available.iter().next().unwrap();
+        let act = Action {
+            acc: 2.0,
+            psi_dot: 0.0,
+        };
+        for model in PredictionModel::ALL {
+            let p = planning(model);
+            let (mut a, mut b) = (
+                Planner::new(&p, h.options()).unwrap(),
+                Planner::new(&p, h.options()).unwrap(),
+            );
+            a.start_episode(seed);
+            b.start_episode(seed);
+            let da = a.decide(&h, &real, available).unwrap();
+            let db = b.decide(&h, &twin, available).unwrap();
+            let ga = a.guard_action(&h, &real, kind, act).unwrap();
+            let gb = b.guard_action(&h, &twin, kind, act).unwrap();
+            let ShieldConfig::Option(params) = &p.shield else {
+                unreachable!()
+            };
+            let (mut sa, mut sb) = (
+                OptionShield::new(params.clone(), h.options()).unwrap(),
+                OptionShield::new(params.clone(), h.options()).unwrap(),
+            );
+            sa.seed(seed);
+            sb.seed(seed);
+            let ca = sa.check(&h, &real, available).unwrap();
+            let cb = sb.check(&h, &twin, available).unwrap();
+            if model.rebuilds() {
+                assert_eq!(da, db, "{model}, seed {seed}");
+                assert_eq!(ga, gb, "{model}, seed {seed}");
+                assert_eq!(ca, cb, "{model}, seed {seed}");
+                assert_eq!(da.1.as_ref().and_then(|d| d.model), Some(model));
+            } else if (da, ga, ca) != (db, gb, cb) {
+                oracle_differs += 1;
+            }
+        }
+        compared += 1;
+    }
+    assert!(compared >= 6, "only {compared} episodes reached the stop");
+    // the oracle simulates the truth, and the truths differ: it must notice
+    assert!(
+        oracle_differs >= 3,
+        "the oracle told only {oracle_differs} twins apart"
+    );
+}
