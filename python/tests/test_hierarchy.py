@@ -178,3 +178,38 @@ def test_compare_from_python_equals_the_cli(root, tmp_path) -> None:
         wisemove.compare([])
     with pytest.raises(ValueError, match="mcts"):
         wisemove.compare(programmed, mcts=[0])
+
+
+def test_the_prediction_model_from_python_equals_the_cli_and_is_checked(root, tmp_path) -> None:
+    """``model=`` sets what MCTS and the shield simulate, as ``--model`` does; a shield
+    dict may leave ``kind`` out; an unknown model or a believed scenario of another
+    world raises ``ValueError`` naming it."""
+    path = root / "configs" / "programmed.json"
+    believed = wisemove.Hierarchy(path, shield={"model": "believed", "copies": 2}, model="believed")
+    oracle = wisemove.Hierarchy(path, shield={"model": "believed", "copies": 2}, model="oracle")
+    b = believed.evaluate(episodes=6, seed=960000, mcts_iterations=3)
+    o = oracle.evaluate(episodes=6, seed=960000, mcts_iterations=3)
+    assert b["episodes"] == o["episodes"] == 6
+    binary = cli_binary()
+    if binary is not None:
+        out = tmp_path / "b.json"
+        shielded = tmp_path / "shielded.json"
+        config = json.loads(path.read_text())
+        config["shield"] = {"kind": "option", "copies": 2, "model": "believed"}
+        shielded.write_text(json.dumps(config))
+        subprocess.run(
+            [binary, "evaluate", "--hierarchy", str(shielded), "--mcts-iterations", "3",
+             "--model", "believed", "--episodes", "6", "--seed", "960000", "--json", str(out)],
+            check=True,
+            capture_output=True,
+        )
+        assert json.loads(out.read_text()) == b
+    with pytest.raises(ValueError, match="model: unknown prediction model `clone`"):
+        wisemove.Hierarchy(path, model="clone")
+    other = tmp_path / "two-way.json"
+    other.write_text('{"world": "two_way_stop"}')
+    with pytest.raises(ValueError, match="shield.believed_scenario: the believed scenario is of the two_way_stop"):
+        wisemove.Hierarchy(path, shield={"believed_scenario": str(other)})
+    env = wisemove.HighLevelEnv(shield={"model": "constant_velocity", "copies": 2})
+    env.reset(seed=3)
+    assert env.action_masks().any()

@@ -31,7 +31,9 @@ fn evaluate_with_the_shield_says_so_and_the_flags_switch_the_files_shield() {
     };
     let on = run(&[]);
     assert!(
-        on.contains("shielded (2 copies, 20 steps, veto above 0 unsafe, fallback Stop)"),
+        on.contains(
+            "shielded (2 copies, 20 steps, veto above 0 unsafe, fallback Stop, believed model)"
+        ),
         "{on}"
     );
     let off = run(&["--no-shield"]);

@@ -911,7 +911,7 @@ mod tests {
                 "p + MCTS 2 [believed]",
             ]
         );
-        assert_eq!(labels.len(), 14);
+        assert_eq!(labels.len(), 13);
         for r in &groups[0].rows {
             if let (Some(m), PlannerConfig::Mcts(params)) = (r.model, &r.planning.planner) {
                 assert_eq!(params.model, m);

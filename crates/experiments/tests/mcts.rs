@@ -189,6 +189,7 @@ fn planned_evaluation_does_not_depend_on_jobs() {
         exploration: 1.4,
         gamma: 0.95,
         prior_epsilon: 0.25,
+        ..MctsParams::default()
     });
     let mut plan = EvalPlan::new(8, 20, 1);
     plan.batch = 4;
@@ -203,6 +204,7 @@ fn planned_evaluation_does_not_depend_on_jobs() {
         exploration: 1.4,
         gamma: 0.95,
         prior_epsilon: 0.25,
+        ..MctsParams::default()
     });
     let err = evaluate_hierarchy_with(&h, &sc, &plan, &bad.into(), &NoProgress).unwrap_err();
     assert!(err.to_string().contains("planner.max_depth"), "{err}");

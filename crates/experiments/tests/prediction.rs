@@ -31,7 +31,7 @@ fn hidden_twin(real: &World, seed: u64) -> World {
     u.reaction_delay_max = 0.2;
     u.stop_duration_max = 2.0;
     let truth = prediction_scenario(real.scenario(), &other, PredictionModel::Believed);
-    believed_world(&real.observed(), &Arc::new(truth), seed ^ 0x7157)
+    believed_world(real.observed(), &Arc::new(truth), seed ^ 0x7157)
 }
 
 fn planning(model: PredictionModel) -> Planning {

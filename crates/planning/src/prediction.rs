@@ -51,7 +51,7 @@ impl Predictor {
             return copy;
         }
         let scenario = self.scenario_for(world);
-        believed_world(&world.observed(), &scenario, seed)
+        believed_world(world.observed(), &scenario, seed)
     }
 
     /// How many copies it has made (benchmarks weigh the cost of building them).

@@ -267,13 +267,13 @@ pub fn prediction_scenario(
 }
 
 /// The world a planner simulates under a rebuilding model: built from `observed`
-/// and `scenario` alone (a [`prediction_scenario`]), with every hidden trait drawn
+/// (consumed: its rule monitors become the world's) and `scenario` alone (a [`prediction_scenario`]), with every hidden trait drawn
 /// from a generator seeded with `seed`. Every other vehicle gets the scenario's
 /// traffic driver kind and a fresh memory of it, of which the observed stop state
 /// is kept (stopped at the line, for how long, driven off); a constant-velocity
 /// driver wants its observed speed. The ego's state, history and rule monitors are
 /// the observed ones.
-pub fn believed_world(observed: &Observed, scenario: &Arc<Scenario>, seed: u64) -> World {
+pub fn believed_world(observed: Observed, scenario: &Arc<Scenario>, seed: u64) -> World {
     let sc = Arc::clone(scenario);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let driver = sc.traffic.driver;
@@ -312,7 +312,7 @@ pub fn believed_world(observed: &Observed, scenario: &Arc<Scenario>, seed: u64) 
         queue: observed.queue,
         leader: None,
         aps: Valuation(0),
-        rules: observed.rules.clone(),
+        rules: observed.rules,
         obs: observation::Observation::default(),
         outcome: None,
         scenario: sc,
@@ -370,7 +370,7 @@ mod tests {
                 &Scenario::default(),
                 PredictionModel::Believed,
             ));
-            let believed = believed_world(&world.observed(), &sc, seed ^ 0xABCD);
+            let believed = believed_world(world.observed(), &sc, seed ^ 0xABCD);
             assert_eq!(believed.observation(), world.observation(), "seed {seed}");
             assert_eq!(believed.aps(), world.aps(), "seed {seed}");
             assert_eq!(kinematics(&believed), kinematics(&world));
@@ -426,7 +426,7 @@ mod tests {
         for model in [PredictionModel::Believed, PredictionModel::ConstantVelocity] {
             let mut copies = [a.clone(), b.clone()].map(|w| {
                 let sc = Arc::new(prediction_scenario(w.scenario(), &belief, model));
-                believed_world(&w.observed(), &sc, 7)
+                believed_world(w.observed(), &sc, 7)
             });
             for _ in 0..80 {
                 for c in &mut copies {
@@ -459,7 +459,7 @@ mod tests {
         let belief = Scenario::default();
         let front = |model| {
             let sc = Arc::new(prediction_scenario(a.scenario(), &belief, model));
-            let mut w = believed_world(&a.observed(), &sc, 3);
+            let mut w = believed_world(a.observed(), &sc, 3);
             // the vehicle in the left lane approaching at 6 m/s, 25 m before the line
             for _ in 0..60 {
                 w.step(Action {
