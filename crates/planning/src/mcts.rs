@@ -54,7 +54,6 @@
 
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use wisemove_options::config::believed_scenario;
 use wisemove_options::hierarchy::Decide;
 use wisemove_options::{
     execute_option, Hierarchy, HierarchyError, MctsParams, OptionKind, OptionMask, OPTION_COUNT,
@@ -99,16 +98,6 @@ pub fn check_params(params: &MctsParams) -> Result<(), MctsError> {
         return bad(
             "prior_epsilon",
             format!("must be in [0, 1], got {}", params.prior_epsilon),
-        );
-    }
-    if params.believed_scenario.is_some() && !params.model.rebuilds() {
-        return bad(
-            "believed_scenario",
-            format!(
-                "the {} model simulates the true world; only the believed and \
-                 constant_velocity models take a believed scenario",
-                params.model
-            ),
         );
     }
     Ok(())
@@ -229,17 +218,15 @@ impl Mcts {
     /// seed 0.
     pub fn new(params: MctsParams) -> Result<Mcts, MctsError> {
         check_params(&params)?;
-        let belief = match &params.believed_scenario {
-            Some(v) => Some(believed_scenario(v).map_err(|message| MctsError {
-                field: "believed_scenario",
-                message,
-            })?),
-            None => None,
-        };
+        let predictor = Predictor::from_settings(params.model, params.believed_scenario.as_ref())
+            .map_err(|message| MctsError {
+            field: "believed_scenario",
+            message,
+        })?;
         let nodes = Vec::with_capacity(params.iterations as usize + 1);
         let path = Vec::with_capacity(params.max_depth as usize);
         let mut mcts = Mcts {
-            predictor: Predictor::new(params.model, belief),
+            predictor,
             params,
             rng: ChaCha8Rng::seed_from_u64(0),
             nodes,

@@ -10,6 +10,7 @@
 
 use std::sync::Arc;
 
+use wisemove_options::config::believed_scenario;
 use wisemove_worlds::{believed_world, prediction_scenario, PredictionModel, Scenario, World};
 
 /// The world copies a planner simulates; see the module docs.
@@ -34,6 +35,26 @@ impl Predictor {
             cache: None,
             made: 0,
         }
+    }
+
+    /// The predictor of a planner or shield block's `model` and resolved
+    /// `believed_scenario` (an inline scenario); the error says what is wrong with
+    /// the believed scenario (the block's `believed_scenario` field).
+    pub fn from_settings(
+        model: PredictionModel,
+        believed: Option<&serde_json::Value>,
+    ) -> Result<Predictor, String> {
+        let belief = match believed {
+            None => None,
+            Some(_) if !model.rebuilds() => {
+                return Err(format!(
+                    "the {model} model simulates the true world; only the believed and \
+                     constant_velocity models take a believed scenario"
+                ))
+            }
+            Some(v) => Some(believed_scenario(v)?),
+        };
+        Ok(Predictor::new(model, belief))
     }
 
     /// Its model.

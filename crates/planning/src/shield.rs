@@ -40,7 +40,6 @@ use std::collections::BTreeMap;
 
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use wisemove_options::config::believed_scenario;
 use wisemove_options::observation::observe_into;
 use wisemove_options::{
     execute_option_for, ActionShieldParams, Hierarchy, HierarchyError, LowLevelPolicy,
@@ -108,16 +107,6 @@ pub fn check_shield(params: &OptionShieldParams, options: OptionMask) -> Result<
         return bad(
             "max_unsafe_fraction",
             format!("must be in [0, 1], got {}", params.max_unsafe_fraction),
-        );
-    }
-    if params.believed_scenario.is_some() && !params.model.rebuilds() {
-        return bad(
-            "believed_scenario",
-            format!(
-                "the {} model simulates the true world; only the believed and \
-                 constant_velocity models take a believed scenario",
-                params.model
-            ),
         );
     }
     if !options.contains(params.fallback) {
@@ -196,16 +185,14 @@ impl OptionShield {
     /// `options`), seeded for episode seed 0.
     pub fn new(params: OptionShieldParams, options: OptionMask) -> Result<Self, ShieldError> {
         check_shield(&params, options)?;
-        let belief = match &params.believed_scenario {
-            Some(v) => Some(believed_scenario(v).map_err(|message| ShieldError {
-                field: "believed_scenario",
-                message,
-            })?),
-            None => None,
-        };
+        let predictor = Predictor::from_settings(params.model, params.believed_scenario.as_ref())
+            .map_err(|message| ShieldError {
+            field: "believed_scenario",
+            message,
+        })?;
         let seeds = Vec::with_capacity(params.copies as usize);
         let mut shield = OptionShield {
-            predictor: Predictor::new(params.model, belief),
+            predictor,
             params,
             rng: ChaCha8Rng::seed_from_u64(0),
             seeds,

@@ -138,17 +138,12 @@ pub struct ObservedVehicle {
 
 impl Default for ObservedVehicle {
     fn default() -> Self {
+        let v = Vehicle::default();
         ObservedVehicle {
-            id: 0,
-            state: VehicleState {
-                x: 0.0,
-                y: 0.0,
-                theta: 0.0,
-                v: 0.0,
-                psi: 0.0,
-            },
-            route: Route::Horizontal,
-            lane: Lane::Right,
+            id: v.id,
+            state: v.state,
+            route: v.route,
+            lane: v.lane,
             has_stopped: false,
             stopped_steps: 0,
             started: false,
