@@ -100,6 +100,7 @@ impl ContinuousEnv for OptionContinuousEnv {
             terminated: s.terminated,
             truncated: s.truncated,
             success: done.then_some(s.success),
+            cost: s.cost as f32,
         })
     }
 }
@@ -228,6 +229,7 @@ impl DiscreteEnv for HighLevelEnv {
             terminated,
             truncated,
             success,
+            cost: exec.cost as f32,
         })
     }
 }

@@ -36,6 +36,8 @@ pub struct OptionDef {
     pub success_at_goal: StateCondition,
     /// Its additional-LTL set (reset), enabled or not as the library was built.
     pub additional: PropertySet,
+    /// The cost weight of each additional property, in the set's order.
+    pub costs: Arc<[f64]>,
 }
 
 /// All five options' compiled conditions and the parameters they were built with.
@@ -112,6 +114,13 @@ impl OptionLibrary {
                 success_at_timeout: c.success_at_timeout,
                 success_at_goal: c.success_at_goal,
                 additional,
+                costs: spec
+                    .options
+                    .get(kind)
+                    .additional
+                    .iter()
+                    .map(|p| p.cost)
+                    .collect(),
             });
         }
         let defs: [OptionDef; OPTION_COUNT] = match defs.try_into() {

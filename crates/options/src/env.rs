@@ -40,6 +40,17 @@ pub struct OptionEnvStep {
     /// Bit i: the option's additional property i (in spec order,
     /// [`OptionEnv::property_names`]) has been violated since the episode's start.
     pub violated: u64,
+    /// The step's cost ([`crate::run::OptionStep::cost`]): the traffic rules and
+    /// additional properties that became FALSE on it and a collision, weighted.
+    pub cost: f64,
+    /// The traffic rules that became FALSE on this step (bit i: rule i of the
+    /// world, [`wisemove_worlds::Info::fired`]).
+    pub rules_fired: u64,
+    /// The additional properties that became FALSE on this step (bit i as in
+    /// `violated`).
+    pub additional_fired: u64,
+    /// The ego collided on this step.
+    pub collided: bool,
 }
 
 /// Why an option environment failed.
@@ -138,6 +149,12 @@ impl OptionEnv {
         let run = self.run.as_mut().ok_or(OptionEnvError::NotRunning)?;
         let s = run.step(&mut self.world, action)?;
         let violated = run.violated();
+        let collided = s
+            .world_step
+            .info
+            .outcome
+            .as_ref()
+            .is_some_and(|o| o.kind == OutcomeKind::Collision);
         let termination = s.termination;
         if termination.is_some() {
             self.run = None;
@@ -160,6 +177,10 @@ impl OptionEnv {
             success,
             termination,
             violated,
+            cost: s.cost,
+            rules_fired: s.world_step.info.fired,
+            additional_fired: s.fired,
+            collided,
         })
     }
 
@@ -168,6 +189,12 @@ impl OptionEnv {
     pub fn property_names(&self) -> Vec<String> {
         let set = &self.library.def(self.kind).additional;
         (0..set.len()).map(|i| set.name(i).to_string()).collect()
+    }
+
+    /// The cost weights of the option's additional properties, in the order of
+    /// [`OptionEnv::property_names`].
+    pub fn property_costs(&self) -> &[f64] {
+        &self.library.def(self.kind).costs
     }
 }
 

@@ -43,6 +43,14 @@ pub struct OptionExecution {
     pub low_level_return: f64,
     /// Whether the world's episode is over after it.
     pub episode_over: bool,
+    /// The sum of its steps' costs ([`crate::run::OptionStep::cost`]).
+    pub cost: f64,
+    /// The traffic rules that became FALSE during it (bit i: the world's rule i;
+    /// a rule fires at most once an episode, so the bits count them).
+    pub rules_fired: u64,
+    /// The option's additional properties that became FALSE during it (bit i:
+    /// its property i; each fires at most once a run).
+    pub additional_fired: u64,
 }
 
 /// Runs `kind` with the hierarchy's low-level policy from the world's current
@@ -84,6 +92,9 @@ pub fn execute_option_guarded(
         reward: 0.0,
         low_level_return: run.low_level_return,
         episode_over: world.is_over(),
+        cost: run.cost,
+        rules_fired: run.rules_fired,
+        additional_fired: run.additional_fired,
     };
     exec.reward = high_level_reward(&exec, world, &hierarchy.library.params().high_level_rewards);
     Ok(exec)
@@ -107,6 +118,9 @@ struct LowLevelRun {
     termination: Option<Termination>,
     steps: u32,
     low_level_return: f64,
+    cost: f64,
+    rules_fired: u64,
+    additional_fired: u64,
 }
 
 /// The one loop of an option's low-level policy: observe, act, guard, step, until
@@ -125,6 +139,7 @@ fn run_low_level(
     let mut run = RunningOption::start(kind, &hierarchy.library, world)?;
     let mut obs: OptionObs = [0.0; OPTION_OBS_LEN];
     let mut low_level_return = 0.0;
+    let (mut cost, mut rules_fired, mut additional_fired) = (0.0, 0, 0);
     let mut termination = None;
     while termination.is_none() && run.steps() < max_steps {
         observe_into(kind, world, &mut obs);
@@ -132,12 +147,18 @@ fn run_low_level(
         on_step(world, action);
         let step = run.step(world, action)?;
         low_level_return += step.reward;
+        cost += step.cost;
+        rules_fired |= step.world_step.info.fired;
+        additional_fired |= step.fired;
         termination = step.termination;
     }
     Ok(LowLevelRun {
         termination,
         steps: run.steps(),
         low_level_return,
+        cost,
+        rules_fired,
+        additional_fired,
     })
 }
 

@@ -12,7 +12,13 @@
 //! precondition becoming FALSE (Stop's and Wait's preconditions turn FALSE exactly
 //! when they succeed), then the option's timeout (a success where the spec's
 //! `success_at_timeout` holds on that state). The conditions are the options
-//! specification's ([`crate::spec`]).
+//! specification's ([`crate::spec`]). Under the scenario's `terminate_on:
+//! collision` no additional property ends the option (nor does a rule end the
+//! world's episode): their violations are only rewarded and costed.
+//!
+//! Each step's cost is the world step's ([`wisemove_worlds::Info::cost`]) plus the
+//! cost weights of the additional properties that became FALSE on it; one
+//! already FALSE on the start state is charged on the first step.
 
 use wisemove_verifier::{Monitor, PropertySet, Verdict};
 use wisemove_worlds::{Action, ActionError, OutcomeKind, Step, World};
@@ -101,6 +107,11 @@ pub struct OptionStep {
     pub reward: f64,
     /// Why the option ended on this step, if it did.
     pub termination: Option<Termination>,
+    /// Bit i: additional property i became FALSE on this step (or on the start
+    /// state, charged to the first step).
+    pub fired: u64,
+    /// The step's cost: the world step's plus the weights of `fired`.
+    pub cost: f64,
 }
 
 /// An option being executed.
@@ -121,6 +132,13 @@ pub struct RunningOption {
     shaping: bool,
     /// Bit i: additional property i has become FALSE since the start.
     violated: u64,
+    /// The additional properties the start state made FALSE, not yet charged.
+    start_fired: u64,
+    /// The cost weight of each additional property.
+    costs: std::sync::Arc<[f64]>,
+    /// Whether an additional property's violation ends the option (the
+    /// scenario's `terminate_on`).
+    terminating: bool,
 }
 
 impl RunningOption {
@@ -156,7 +174,9 @@ impl RunningOption {
         let mut additional = def.additional.clone();
         additional.reset();
         let first = additional.step(world.aps());
-        let pending = (first.terminate).then(|| first_fired(&additional, first.fired));
+        let terminating = world.scenario().terminate_on.violation_terminates();
+        let pending =
+            (terminating && first.terminate).then(|| first_fired(&additional, first.fired));
         Ok(RunningOption {
             kind,
             precondition,
@@ -170,6 +190,9 @@ impl RunningOption {
             rewards: library.params().rewards.clone(),
             shaping: library.profile() == Profile::Shaped,
             violated: first.fired,
+            start_fired: first.fired,
+            costs: def.costs.clone(),
+            terminating,
         })
     }
 
@@ -199,6 +222,8 @@ impl RunningOption {
         let succeeded = self.success.step(aps) == Verdict::True;
         let add = self.additional.step(aps);
         self.violated |= add.fired;
+        let fired = add.fired | std::mem::take(&mut self.start_fired);
+        let cost = world_step.info.cost + weighted(fired, &self.costs);
         let shaping = if self.shaping {
             reward::shaping(self.kind, world, &self.rewards)
         } else {
@@ -216,7 +241,7 @@ impl RunningOption {
             })
         } else if let Some(name) = self.pending.take() {
             Some(Termination::AdditionalLtl(name))
-        } else if add.terminate {
+        } else if self.terminating && add.terminate {
             Some(Termination::AdditionalLtl(first_fired(
                 &self.additional,
                 add.fired,
@@ -241,8 +266,20 @@ impl RunningOption {
             world_step,
             reward,
             termination,
+            fired,
+            cost,
         })
     }
+}
+
+/// The sum of `weights[i]` over the bits i of `bits`.
+pub(crate) fn weighted(bits: u64, weights: &[f64]) -> f64 {
+    let (mut sum, mut rest) = (0.0, bits);
+    while rest != 0 {
+        sum += weights[rest.trailing_zeros() as usize];
+        rest &= rest - 1;
+    }
+    sum
 }
 
 /// The name of the first terminating property among `fired`.

@@ -137,12 +137,25 @@ pub struct AdditionalProperty {
     /// `rewards.additional_ltl`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reward: Option<f64>,
-    /// Whether its violation ends the option. Default true.
+    /// Whether its violation ends the option. Default true (and none does under
+    /// the scenario's `terminate_on: collision`).
     #[serde(default = "yes")]
     pub terminates: bool,
     /// What it asks for, in words (documentation only).
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub meaning: String,
+    /// Its weight in the step's cost when it is violated (finite, ≥ 0). Default
+    /// 1.0 (written only when not the default).
+    #[serde(default = "unit_cost", skip_serializing_if = "is_unit_cost")]
+    pub cost: f64,
+}
+
+fn unit_cost() -> f64 {
+    wisemove_worlds::rules::UNIT_COST
+}
+
+fn is_unit_cost(cost: &f64) -> bool {
+    *cost == wisemove_worlds::rules::UNIT_COST
 }
 
 /// One option's conditions and constraints (see the module docs for each field).
@@ -257,6 +270,16 @@ pub enum SpecError {
         /// The file.
         path: PathBuf,
         /// The `reward` field.
+        field: String,
+        /// The value given.
+        value: f64,
+    },
+    /// A cost weight is negative or not finite.
+    #[error("options spec {path}: {field}: cost {value} must be a non-negative finite number")]
+    Cost {
+        /// The file.
+        path: PathBuf,
+        /// The `cost` field.
         field: String,
         /// The value given.
         value: f64,
@@ -512,6 +535,13 @@ impl OptionsSpec {
                     path: path.to_path_buf(),
                     field: format!("{at}.reward"),
                     value: r,
+                });
+            }
+            if !(p.cost.is_finite() && p.cost >= 0.0) {
+                return Err(SpecError::Cost {
+                    path: path.to_path_buf(),
+                    field: format!("{at}.cost"),
+                    value: p.cost,
                 });
             }
         }

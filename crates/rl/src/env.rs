@@ -27,6 +27,9 @@ pub struct EnvStep {
     /// Whether the episode was a success, when the task defines one and the episode
     /// ended on this step; `None` otherwise.
     pub success: Option<bool>,
+    /// The constraint cost of this step (≥ 0; 0 for a task without one): what a
+    /// learner under a cost limit keeps the episode's sum of below the limit.
+    pub cost: f32,
 }
 
 impl EnvStep {

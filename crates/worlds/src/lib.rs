@@ -58,7 +58,7 @@ pub use geometry::{Lane, Road, Route};
 pub use kind::WorldKind;
 pub use observation::{Observation, OBSERVATION_LEN, OBSERVATION_NAMES};
 pub use sampling::{state_in_lane, Placement};
-pub use scenario::{DriverKind, Scenario, ScenarioError, MAX_OTHERS};
+pub use scenario::{CostParams, DriverKind, Scenario, ScenarioError, TerminateOn, MAX_OTHERS};
 pub use stats::{InteractionStats, InteractionSummary};
 pub use world::{
     Cause, CollisionPlace, Info, Outcome, OutcomeKind, PlacementError, Step, Vehicle, VehicleFacts,

@@ -91,6 +91,21 @@ pub struct RuleProperty {
     /// What it asks for, in words (documentation only).
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub meaning: String,
+    /// Its weight in the step's cost when it is violated (finite, ≥ 0). Default
+    /// 1.0 (written only when not the default).
+    #[serde(default = "unit_cost", skip_serializing_if = "is_unit_cost")]
+    pub cost: f64,
+}
+
+/// The default weight of a property in the step's cost.
+pub const UNIT_COST: f64 = 1.0;
+
+fn unit_cost() -> f64 {
+    UNIT_COST
+}
+
+fn is_unit_cost(cost: &f64) -> bool {
+    *cost == UNIT_COST
 }
 
 /// The default rules of `world` ([`rule_rows`]) as scenario data.
@@ -101,6 +116,7 @@ pub fn default_rule_properties(world: WorldKind) -> Vec<RuleProperty> {
             name: (*name).into(),
             formula: (*formula).into(),
             meaning: (*meaning).into(),
+            cost: UNIT_COST,
         })
         .collect()
 }
@@ -115,7 +131,7 @@ pub fn traffic_rule_specs(scenario: &Scenario) -> Vec<PropertySpec> {
             formula: p.formula.clone(),
             mode: wisemove_verifier::Mode::Violation,
             reward: r.violation_reward,
-            terminates: true,
+            terminates: scenario.terminate_on.violation_terminates(),
             group: TRAFFIC_GROUP.to_string(),
             enabled: r.enabled,
         })
@@ -138,6 +154,15 @@ pub fn check_rules(scenario: &Scenario) -> Result<(), crate::scenario::ScenarioE
     for (i, p) in props.iter().enumerate() {
         if p.name.trim().is_empty() {
             return Err(err(i, "a rule needs a name".into()));
+        }
+        if !(p.cost.is_finite() && p.cost >= 0.0) {
+            return Err(err(
+                i,
+                format!(
+                    "rule `{}`: cost = {} must be a non-negative finite number",
+                    p.name, p.cost
+                ),
+            ));
         }
         if props[..i].iter().any(|q| q.name == p.name) {
             return Err(err(i, format!("rule name `{}` is used twice", p.name)));

@@ -55,6 +55,90 @@ pub struct Scenario {
     /// out), refused for any other world.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gap: Option<GapParams>,
+    /// What ends an episode besides its goal and its step limit: `violation` (the
+    /// default, WiseMove's and the paper's semantics: a collision, a traffic rule
+    /// or an option's additional property becoming FALSE, or the ego leaving the
+    /// road) or `collision` (a collision only; every violation is then carried by
+    /// the step's cost, [`CostParams`]). Written only when not the default.
+    #[serde(default, skip_serializing_if = "TerminateOn::is_default")]
+    pub terminate_on: TerminateOn,
+    /// The weights of the per-step cost (the constrained-RL signal): each traffic
+    /// rule's own is its `cost` (`rules.properties[i].cost`), a collision's is
+    /// here. Written only when not the default.
+    #[serde(default, skip_serializing_if = "CostParams::is_default")]
+    pub costs: CostParams,
+}
+
+/// What ends an episode (and an option) besides its goal and its time limit
+/// ([`Scenario::terminate_on`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TerminateOn {
+    /// A collision, a traffic rule or additional property becoming FALSE, or the
+    /// ego leaving the road (the paper's semantics).
+    #[default]
+    Violation,
+    /// A collision only: rules and additional properties are still monitored,
+    /// rewarded and costed when they become FALSE, but the episode goes on.
+    Collision,
+}
+
+impl TerminateOn {
+    /// Every setting, in order.
+    pub const ALL: [TerminateOn; 2] = [TerminateOn::Violation, TerminateOn::Collision];
+
+    /// `violation` or `collision`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            TerminateOn::Violation => "violation",
+            TerminateOn::Collision => "collision",
+        }
+    }
+
+    /// The setting named `name`, if any.
+    pub fn from_name(name: &str) -> Option<TerminateOn> {
+        TerminateOn::ALL.into_iter().find(|t| t.as_str() == name)
+    }
+
+    /// The names, comma-separated (for error messages).
+    pub fn names() -> String {
+        TerminateOn::ALL.map(TerminateOn::as_str).join(", ")
+    }
+
+    /// Whether a traffic rule or an additional property becoming FALSE ends the
+    /// episode (or the option).
+    pub fn violation_terminates(self) -> bool {
+        self == TerminateOn::Violation
+    }
+
+    fn is_default(&self) -> bool {
+        *self == TerminateOn::default()
+    }
+}
+
+impl std::fmt::Display for TerminateOn {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// The weights of the per-step cost besides the traffic rules' own (each rule's
+/// is its `cost`, `rules.properties[i].cost`).
+///
+/// The cost of a step is the weighted count of what was violated at that step:
+/// the rules and additional properties whose verdict became FALSE on it (each at
+/// most once per monitored trace, as verdicts are final) and a collision.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CostParams {
+    /// The cost of a collision, 1 (finite, ≥ 0). Default 1.0.
+    pub collision: f64,
+}
+
+impl CostParams {
+    fn is_default(&self) -> bool {
+        *self == CostParams::default()
+    }
 }
 
 /// The `two_way_stop` world's gap acceptance (see `gap`) and major-road traffic.
@@ -474,6 +558,8 @@ impl Default for Scenario {
                 per_step: 0.0,
             },
             gap: None,
+            terminate_on: TerminateOn::Violation,
+            costs: CostParams { collision: 1.0 },
         }
     }
 }
@@ -514,6 +600,7 @@ nested_defaults! {
     ApParams => aps;
     RuleParams => rules;
     RewardParams => rewards;
+    CostParams => costs;
 }
 
 /// Why a scenario is unusable.
@@ -584,6 +671,17 @@ impl Scenario {
                 })
             }
         };
+        // checked here so that the error names the field (serde's would not)
+        match given.get("terminate_on") {
+            None => {}
+            Some(serde_json::Value::String(name)) if TerminateOn::from_name(name).is_some() => {}
+            Some(other) => {
+                return Err(ScenarioError::World {
+                    field: "terminate_on".into(),
+                    message: format!("must be one of {}, not {other}", TerminateOn::names()),
+                })
+            }
+        }
         if world != WorldKind::TwoWayStop && given.contains_key("gap") {
             return Err(ScenarioError::World {
                 field: "gap".into(),
@@ -945,6 +1043,7 @@ impl Scenario {
             true,
             "must be finite",
         )?;
+        non_negative("costs.collision", self.costs.collision)?;
         crate::rules::check_rules(self)
     }
 }

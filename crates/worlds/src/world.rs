@@ -283,6 +283,10 @@ pub struct Info {
     pub verdicts: VerdictBits,
     /// Steps taken since reset.
     pub step: u32,
+    /// The step's cost: the weighted count of what was violated on it, each
+    /// traffic rule that became FALSE (`fired`, at its `cost`) and a collision (at
+    /// `costs.collision`); see [`World::cost_of`].
+    pub cost: f64,
 }
 
 /// The verdicts of a property set as two bit sets (bit i: property i).
@@ -725,6 +729,10 @@ impl World {
             terminated = o.kind != OutcomeKind::Timeout;
             truncated = o.kind == OutcomeKind::Timeout;
         }
+        let collided = outcome
+            .as_ref()
+            .is_some_and(|o| o.kind == OutcomeKind::Collision);
+        let cost = self.cost_of(set.fired, collided);
         self.outcome = outcome.clone();
         Ok(Step {
             obs: self.obs,
@@ -737,8 +745,24 @@ impl World {
                 fired: set.fired,
                 verdicts: VerdictBits::of(&self.rules),
                 step: self.step,
+                cost,
             },
         })
+    }
+
+    /// The cost of a step on which the traffic rules `fired` (bit i: rule i
+    /// became FALSE) and, if `collided`, the ego collided: the sum of those rules'
+    /// `cost` and `costs.collision`.
+    pub fn cost_of(&self, fired: u64, collided: bool) -> f64 {
+        let sc = &*self.scenario;
+        let mut cost = if collided { sc.costs.collision } else { 0.0 };
+        let mut bits = fired;
+        // the rules' set is built from `rules.properties` in order: bit i is rule i
+        while bits != 0 {
+            cost += sc.rules.properties[bits.trailing_zeros() as usize].cost;
+            bits &= bits - 1;
+        }
+        cost
     }
 
     /// The acceleration other vehicle `i`'s driver picks on the current state (and
@@ -1043,7 +1067,7 @@ impl World {
                 cause: Cause::Rule { rule: i },
             });
         }
-        if !self.aps.get(Ap::OnRoute.bit()) {
+        if !self.aps.get(Ap::OnRoute.bit()) && sc.terminate_on.violation_terminates() {
             return Some(Outcome {
                 kind: OutcomeKind::Violation,
                 reason: "the ego left the road".to_string(),

@@ -156,6 +156,7 @@ fn each_world_keeps_its_own_aps_rules_and_fields() {
         name: "yield".into(),
         formula: "G(gap_is_safe)".into(),
         meaning: String::new(),
+        cost: 1.0,
     });
     let err = World::new(s).unwrap_err().to_string();
     assert!(err.contains("gap_is_safe"), "{err}");

@@ -113,6 +113,7 @@ impl DiscreteEnv for CartPole {
             terminated,
             truncated,
             success: None,
+            cost: 0.0,
         })
     }
 }

@@ -109,6 +109,7 @@ impl ContinuousEnv for Pendulum {
             terminated: false,
             truncated: self.steps >= MAX_EPISODE_STEPS,
             success: None,
+            cost: 0.0,
         })
     }
 }
