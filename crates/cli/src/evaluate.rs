@@ -335,6 +335,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         r.mean_steps, r.mean_options
     )?;
     writeln!(say, "{}", r.interaction.describe())?;
+    let violated: Vec<String> = r
+        .costs
+        .violations
+        .iter()
+        .filter(|(_, &n)| n > 0)
+        .map(|(name, n)| format!("{name} {n}"))
+        .collect();
+    writeln!(
+        say,
+        "cost per episode {:.3}; violations: {}",
+        r.costs.per_episode,
+        if violated.is_empty() {
+            "none".to_string()
+        } else {
+            violated.join(", ")
+        }
+    )?;
     write!(say, "{}", crate::failures::describe(r, records))?;
     if records.iter().any(|e| e.failed()) {
         writeln!(say, "replay one: {} --seed S --html S.html", target.command)?;

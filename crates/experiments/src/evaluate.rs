@@ -164,6 +164,24 @@ pub struct HierarchyReport {
     /// from reports written before it existed (read back empty).
     #[serde(default)]
     pub reasons: Reasons,
+    /// The constraint costs of the episodes ([`Costs`]). Absent from reports
+    /// written before it existed (read back empty).
+    #[serde(default)]
+    pub costs: Costs,
+}
+
+/// What the episodes cost: the violations the verdicts recorded and their
+/// weighted sum (the per-step costs of the environments, summed).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Costs {
+    /// Mean cost per episode (each episode's sum of its steps' costs).
+    pub per_episode: f64,
+    /// Violations over all episodes, by what was violated: each traffic rule
+    /// (episodes in which its verdict became FALSE; a verdict is final, so at
+    /// most one each), `collision`, and `additional_ltl` (the times an option's
+    /// additional property became FALSE). With every weight at its default 1
+    /// their sum is `per_episode` × episodes.
+    pub violations: BTreeMap<String, u64>,
 }
 
 /// The failures of an evaluation by reason, counts of episodes.
@@ -481,7 +499,7 @@ where
     check(plan)?;
     let template = World::new(scenario.clone())?;
     let done = Counter::new(progress, Unit::Episodes, plan.episodes);
-    let results: Vec<(EpisodeRecord, InteractionStats, X)> = map_episodes(
+    let results: Vec<(EpisodeRecord, InteractionStats, (X, (f64, u64, u32)))> = map_episodes(
         plan.jobs,
         plan.episodes,
         || (template.clone(), decider.clone()),
@@ -526,9 +544,33 @@ where
             };
             let gathered = after(decider);
             done.inc();
-            Ok((record, r.interaction, gathered))
+            // the violations as the verdicts recorded them: every rule FALSE at the end
+            let rules_false = wisemove_worlds::VerdictBits::of(world.rules()).false_bits;
+            let cost = (r.cost, rules_false, r.additional_violations);
+            Ok((record, r.interaction, (gathered, cost)))
         },
     )?;
+    let mut costs = Costs {
+        per_episode: 0.0,
+        violations: (0..template.rules().len())
+            .map(|i| (template.rules().name(i).to_string(), 0))
+            .chain([("collision".to_string(), 0), ("additional_ltl".to_string(), 0)])
+            .collect(),
+    };
+    for (record, _, (_, (cost, rules_false, additional))) in &results {
+        costs.per_episode += cost / plan.episodes.max(1) as f64;
+        for i in 0..template.rules().len() {
+            if rules_false >> i & 1 == 1 {
+                *costs.violations.entry(template.rules().name(i).to_string()).or_default() += 1;
+            }
+        }
+        if record.outcome == OutcomeKind::Collision.as_str() {
+            *costs.violations.entry("collision".to_string()).or_default() += 1;
+        }
+        *costs.violations.entry("additional_ltl".to_string()).or_default() += u64::from(*additional);
+    }
+    let results: Vec<(EpisodeRecord, InteractionStats, X)> =
+        results.into_iter().map(|(r, i, (x, _))| (r, i, x)).collect();
     let count = |rs: &[(EpisodeRecord, InteractionStats, X)], kind: OutcomeKind| {
         rs.iter().filter(|r| r.0.outcome == kind.as_str()).count() as u64
     };
@@ -575,6 +617,7 @@ where
             / n.max(1) as f64,
         interaction,
         reasons,
+        costs,
     };
     let (episodes, gathered) = results.into_iter().map(|r| (r.0, r.2)).unzip();
     Ok((HierarchyEvaluation { report, episodes }, gathered))

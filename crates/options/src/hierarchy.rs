@@ -234,6 +234,12 @@ pub struct EpisodeResult {
     pub shield_vetoes: u32,
     /// World steps at which an action shield replaced the policy's action.
     pub shield_brakes: u32,
+    /// The episode's cost: the sum of its options' costs
+    /// ([`crate::OptionExecution::cost`], the world's rules and collision and the
+    /// options' additional properties, weighted).
+    pub cost: f64,
+    /// How many times an option's additional property became FALSE.
+    pub additional_violations: u32,
 }
 
 /// Who chooses the next option of an episode: the high-level policy
@@ -325,6 +331,7 @@ pub fn run_hierarchy_episode_with(
     let mut last = None;
     let mut simulations = Vec::new();
     let (mut shield_vetoes, mut shield_brakes) = (0, 0);
+    let (mut cost, mut additional_violations) = (0.0, 0);
     while !world.is_over() {
         let available = hierarchy.available(world);
         if available.is_empty() {
@@ -367,6 +374,8 @@ pub fn run_hierarchy_episode_with(
             line.action = world.last_action();
             lines.push(line);
         }
+        cost += exec.cost;
+        additional_violations += exec.additional_fired.count_ones();
         terminations.push((kind, exec.termination));
     }
     let outcome = world.outcome().cloned().unwrap_or(Outcome {
@@ -398,5 +407,7 @@ pub fn run_hierarchy_episode_with(
         simulations,
         shield_vetoes,
         shield_brakes,
+        cost,
+        additional_violations,
     })
 }
