@@ -10,7 +10,7 @@ import pytest
 import wisemove
 from conftest import cli_binary
 
-REPORT_KEYS = {"episodes", "seed", "success", "violation", "collision", "timeout", "batch_stats", "batches", "mean_steps", "mean_options", "interaction", "reasons"}
+REPORT_KEYS = {"episodes", "seed", "success", "violation", "collision", "timeout", "batch_stats", "batches", "mean_steps", "mean_options", "interaction", "reasons", "costs"}
 
 
 def test_programmed_evaluation_report(root) -> None:
@@ -21,6 +21,8 @@ def test_programmed_evaluation_report(root) -> None:
     assert abs(r["success"] + r["violation"] + r["collision"] + r["timeout"] - 100.0) < 1e-9
     assert r == h.evaluate(episodes=30, seed=0, jobs=1)  # independent of jobs
     assert r == wisemove.Hierarchy().evaluate(episodes=30, seed=0)
+    # the violations by property sum to the episodes' costs (every weight 1)
+    assert sum(r["costs"]["violations"].values()) == pytest.approx(r["costs"]["per_episode"] * 30)
 
 
 def test_evaluation_equals_the_cli(root, tmp_path) -> None:

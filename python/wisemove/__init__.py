@@ -15,6 +15,11 @@ Importing the package registers the environments::
     venv = gymnasium.make_vec("WiseMove/Intersection-v0", num_envs=64,
                               vectorization_mode="vector_entry_point")
 
+Costs for constrained RL: every environment's ``info["cost"]`` (and
+``info["costs"]`` by property); ``wisemove.safety.make(id, **kw)`` gives the same
+environment with Safety-Gymnasium's six-value ``step``; ``terminate_on="collision"``
+ends episodes on collisions only, the cost carrying the other violations.
+
 The verifier::
 
     m = wisemove.Monitor("G(a => F b)", aps=["a", "b"])
@@ -25,7 +30,7 @@ from __future__ import annotations
 
 import gymnasium as _gym
 
-from . import _wisemove
+from . import _wisemove, safety
 from ._wisemove import (
     AP_NAMES,
     OBSERVATION_NAMES,
@@ -64,6 +69,7 @@ __all__ = [
     "compare_table",
     "episode_trace",
     "next_seed",
+    "safety",
     "scenario_json",
     "train_high",
     "train_low",

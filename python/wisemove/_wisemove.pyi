@@ -153,6 +153,7 @@ class VecWorld:
         npt.NDArray[np.bool_],
         npt.NDArray[np.int8],
         npt.NDArray[np.uint64],
+        npt.NDArray[np.float64],
     ]: ...
     def render(self, index: int = 0, pixels_per_metre: float = 6.0) -> npt.NDArray[np.uint8]: ...
 

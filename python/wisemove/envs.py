@@ -8,6 +8,16 @@
 - :class:`HighLevelEnv` (``WiseMove/HighLevel-v0``): ``Discrete(5)`` over the options,
   one step one option execution, with ``info["action_mask"]`` and ``action_masks()``.
 
+Costs: every step's ``info["cost"]`` is the weighted count of what was violated on
+it (the traffic rules and, for options, the additional properties whose verdict
+became FALSE, and a collision; weights in the scenario and the options
+specification, default 1), ``info["costs"]`` the same by property name (and
+``collision``), 0.0 where nothing was violated; a high-level step's is the sum over
+its option's steps. ``terminate_on="collision"`` (a scenario field, so a keyword
+argument of every environment) ends episodes and options on collisions only, the
+cost carrying the rest. :func:`wisemove.safety.make` gives Safety-Gymnasium's
+six-value ``step``.
+
 Seeds: ``reset(seed=s)`` plays the Rust episode of seed ``s``; ``reset()`` without a
 seed plays ``next_seed`` of the previous episode's seed (or, before any seeded reset,
 a seed drawn from ``self.np_random``), the same sequence the vector environment's
@@ -61,7 +71,8 @@ class IntersectionEnv(gym.Env[np.ndarray, np.ndarray]):
     Observation: the world's 82 features (``wisemove.OBSERVATION_NAMES``). ``info``:
     ``outcome`` (``success``/``collision``/``violation``/``timeout`` on the last
     step, else ``None``), ``reason``, ``aps`` (the true APs), ``verdicts`` (every
-    traffic rule's LTL3 verdict), ``fired`` (the rules that acted) and ``step``.
+    traffic rule's LTL3 verdict), ``fired`` (the rules that acted), ``step``,
+    ``cost`` and ``costs`` (see the module docs).
 
     Keyword arguments: ``scenario`` (a scenario file path or dict) and any top-level
     scenario field as an override (``traffic={"max_others": 2}``, ``dt=0.1``), with
@@ -140,7 +151,8 @@ class OptionEnv(gym.Env[np.ndarray, np.ndarray]):
 
     Action: ``[acc, psi_dot]`` normalised to ``[-1, 1]²`` and mapped affinely onto the
     scenario's input bounds (as ``train low`` and learned policies do). ``info`` is
-    the world's plus ``termination`` (why the option ended) and ``success``.
+    the world's plus ``termination`` (why the option ended) and ``success``; its
+    ``cost`` and ``costs`` count the option's additional properties too.
     Observation: the option's view of the world's (``wisemove.OPTION_OBSERVATION_NAMES``:
     the features the option does not see are zero). The
     reward is the Rust float64 (``train low``'s learner stores it as float32).

@@ -32,8 +32,10 @@ class IntersectionVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
     ``step(actions)`` takes an ``(num_envs, 2)`` array and returns batched
     observations (float32), rewards (float64), ``terminated`` and ``truncated``
     (bool) and ``info`` with ``outcome_code`` (int8: -1 running, 0 success,
-    1 collision, 2 violation, 3 timeout, on the step an episode ended) and
-    ``episode_seed`` (uint64). Keyword arguments as
+    1 collision, 2 violation, 3 timeout, on the step an episode ended),
+    ``episode_seed`` (uint64) and ``cost`` (float64, each world's step cost as
+    :class:`~wisemove.envs.IntersectionEnv`'s ``info["cost"]``; 0 on an autoreset
+    step). Keyword arguments as
     :class:`~wisemove.envs.IntersectionEnv`.
     """
 
@@ -95,8 +97,9 @@ class IntersectionVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         """Steps every world (or autoresets those whose episode ended last step)."""
         if not isinstance(actions, np.ndarray) or actions.dtype not in (np.float32, np.float64):
             actions = np.asarray(actions, dtype=np.float64)
-        obs, rewards, terminated, truncated, outcomes, seeds = self._core.step(actions)
-        return obs, rewards, terminated, truncated, {"outcome_code": outcomes, "episode_seed": seeds}
+        obs, rewards, terminated, truncated, outcomes, seeds, costs = self._core.step(actions)
+        info = {"outcome_code": outcomes, "episode_seed": seeds, "cost": costs}
+        return obs, rewards, terminated, truncated, info
 
     def render(self) -> tuple[np.ndarray, ...] | None:
         """One RGB frame per world with ``render_mode="rgb_array"``."""

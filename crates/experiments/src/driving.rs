@@ -16,7 +16,8 @@
 //!   the shield vetoes, and the running option's actions pass its action check.
 
 use wisemove_options::{
-    execute_option_guarded, Hierarchy, HierarchyError, OptionEnv, OptionEnvError, OptionKind,
+    execute_option_guarded, Hierarchy, HierarchyError, OptionEnv, OptionEnvError, OptionExecution,
+    OptionKind,
     OptionMask, OPTION_COUNT, OPTION_OBS_LEN,
 };
 use wisemove_planning::OptionShield;
@@ -119,6 +120,8 @@ pub struct HighLevelEnv {
     mask: OptionMask,
     running: bool,
     shield: Option<OptionShield>,
+    /// The last step's option execution (its costs by property).
+    last: Option<OptionExecution>,
 }
 
 impl HighLevelEnv {
@@ -131,6 +134,7 @@ impl HighLevelEnv {
             mask: OptionMask::NONE,
             running: false,
             shield: None,
+            last: None,
         })
     }
 
@@ -151,6 +155,12 @@ impl HighLevelEnv {
     /// The world in its current state.
     pub fn world(&self) -> &World {
         &self.world
+    }
+
+    /// The option execution of the last step (`None` before the first step of
+    /// an episode): what it cost, by rule and additional property.
+    pub fn last_execution(&self) -> Option<&OptionExecution> {
+        self.last.as_ref()
     }
 
     fn refresh_mask(&mut self) -> Result<(), EnvError> {
@@ -187,6 +197,7 @@ impl DiscreteEnv for HighLevelEnv {
         let first = self.world.reset(seed);
         obs.copy_from_slice(first.as_slice());
         self.running = true;
+        self.last = None;
         if let Some(shield) = &mut self.shield {
             shield.seed(seed);
         }
@@ -224,13 +235,15 @@ impl DiscreteEnv for HighLevelEnv {
             _ => (false, false, None),
         };
         self.running = !(terminated || truncated);
-        Ok(EnvStep {
+        let step = EnvStep {
             reward: exec.reward as f32,
             terminated,
             truncated,
             success,
             cost: exec.cost as f32,
-        })
+        };
+        self.last = Some(exec);
+        Ok(step)
     }
 }
 

@@ -112,7 +112,29 @@ pub struct InfoNames {
     rules: Vec<Py<PyString>>,
     verdicts: [Py<PyString>; 3],
     outcomes: [Py<PyString>; 4],
-    keys: [Py<PyString>; 6],
+    keys: [Py<PyString>; 8],
+    rule_costs: Vec<f64>,
+    collision: Py<PyString>,
+    collision_cost: f64,
+}
+
+/// What was violated on one step (or one option execution), for `info["cost"]`
+/// and `info["costs"]`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Violated<'a> {
+    /// The world's rules that became FALSE (bit i: rule i).
+    pub rules: u64,
+    /// The ego collided.
+    pub collided: bool,
+    /// An option's additional properties that became FALSE (bit i: property i of
+    /// `names`, weighted by `weights`).
+    pub additional: u64,
+    /// The names of the additional properties.
+    pub names: &'a [Py<PyString>],
+    /// Their cost weights.
+    pub weights: &'a [f64],
+    /// The cost the Rust environment computed (`info["cost"]`).
+    pub cost: f64,
 }
 
 impl InfoNames {
@@ -120,7 +142,11 @@ impl InfoNames {
     pub fn new(py: Python<'_>, world: &World) -> InfoNames {
         let s = |t: &str| PyString::intern(py, t).unbind();
         let rules: &PropertySet = world.rules();
+        let scenario = world.scenario();
         InfoNames {
+            rule_costs: scenario.rules.properties.iter().map(|p| p.cost).collect(),
+            collision: s("collision"),
+            collision_cost: scenario.costs.collision,
             aps: ap_names(world.kind()).iter().map(|n| s(n)).collect(),
             rules: (0..rules.len()).map(|i| s(rules.name(i))).collect(),
             verdicts: [s("true"), s("false"), s("undecided")],
@@ -132,6 +158,8 @@ impl InfoNames {
                 s("verdicts"),
                 s("fired"),
                 s("step"),
+                s("cost"),
+                s("costs"),
             ],
         }
     }
@@ -159,7 +187,8 @@ impl InfoNames {
     /// The `info` dict of a world step: `outcome` (`None` while the episode runs),
     /// `reason` (why it ended, or `None`), `aps` (the names of the true APs),
     /// `verdicts` (rule name → `"true"`/`"false"`/`"undecided"`), `fired` (the rules
-    /// that acted on this step) and `step`.
+    /// that acted on this step), `step`, `cost` (the step's cost) and `costs` (by
+    /// rule and `collision`, [`InfoNames::set_costs`]).
     pub fn world_info<'py>(
         &self,
         py: Python<'py>,
@@ -203,7 +232,54 @@ impl InfoNames {
             .collect::<Vec<_>>();
         d.set_item(k[4].bind(py), PyTuple::new(py, fired)?)?;
         d.set_item(k[5].bind(py), world.step_count())?;
+        let collided = info.is_some_and(|i| {
+            i.outcome
+                .as_ref()
+                .is_some_and(|o| o.kind == OutcomeKind::Collision)
+        });
+        self.set_costs(
+            py,
+            &d,
+            &Violated {
+                rules: info.map_or(0, |i| i.fired),
+                collided,
+                cost: info.map_or(0.0, |i| i.cost),
+                ..Violated::default()
+            },
+        )?;
         Ok(d)
+    }
+
+    /// Sets `info["cost"]` (`what.cost`) and `info["costs"]`: the cost of each
+    /// traffic rule, of `collision` and of each additional property of `what`
+    /// (0.0 where not violated; a name shared by a rule and a property sums).
+    pub fn set_costs(&self, py: Python<'_>, d: &Bound<'_, PyDict>, what: &Violated) -> PyResult<()> {
+        let costs = PyDict::new(py);
+        for (i, name) in self.rules.iter().enumerate() {
+            let c = if what.rules >> i & 1 == 1 {
+                self.rule_costs[i]
+            } else {
+                0.0
+            };
+            costs.set_item(name.bind(py), c)?;
+        }
+        let collision = if what.collided {
+            self.collision_cost
+        } else {
+            0.0
+        };
+        costs.set_item(self.collision.bind(py), collision)?;
+        for (i, (name, w)) in what.names.iter().zip(what.weights).enumerate() {
+            let c = if what.additional >> i & 1 == 1 { *w } else { 0.0 };
+            let before: f64 = match costs.get_item(name.bind(py))? {
+                Some(v) => v.extract()?,
+                None => 0.0,
+            };
+            costs.set_item(name.bind(py), before + c)?;
+        }
+        d.set_item(self.keys[6].bind(py), what.cost)?;
+        d.set_item(self.keys[7].bind(py), costs)?;
+        Ok(())
     }
 }
 

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use numpy::{PyArray1, PyArray3};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyString};
 use wisemove_experiments::driving::HighLevelEnv as RustHighLevelEnv;
 use wisemove_options::learned::scale_action;
 use wisemove_options::{
@@ -16,6 +16,7 @@ use wisemove_worlds::OBSERVATION_LEN;
 
 use crate::convert::{
     action_components, array, json_object, runtime_error, value_error, InfoNames, StepTuple,
+    Violated,
 };
 use crate::world::{parse_scenario, render_world};
 
@@ -57,6 +58,8 @@ pub struct OptionEnv {
     env: wisemove_options::OptionEnv,
     names: InfoNames,
     running: bool,
+    /// The option's additional properties' names (interned) and cost weights.
+    properties: (Vec<Py<PyString>>, Vec<f64>),
 }
 
 #[pymethods]
@@ -86,10 +89,18 @@ impl OptionEnv {
         let env = wisemove_options::OptionEnv::with_library(kind, scenario, library)
             .map_err(value_error)?;
         let names = InfoNames::new(py, env.world());
+        let properties = (
+            env.property_names()
+                .iter()
+                .map(|n| PyString::intern(py, n).unbind())
+                .collect(),
+            env.property_costs().to_vec(),
+        );
         Ok(OptionEnv {
             env,
             names,
             running: false,
+            properties,
         })
     }
 
@@ -120,6 +131,18 @@ impl OptionEnv {
         })?;
         self.running = s.termination.is_none();
         let info = self.names.world_info(py, self.env.world(), None)?;
+        self.names.set_costs(
+            py,
+            &info,
+            &Violated {
+                rules: s.rules_fired,
+                collided: s.collided,
+                additional: s.additional_fired,
+                names: &self.properties.0,
+                weights: &self.properties.1,
+                cost: s.cost,
+            },
+        )?;
         info.set_item("termination", s.termination.as_ref().map(|t| t.reason()))?;
         info.set_item("success", s.success)?;
         Ok((array(py, &s.obs), s.reward, s.terminated, s.truncated, info))
@@ -293,6 +316,28 @@ impl HighLevelEnv {
                 e => value_error(e),
             })?;
         let info = self.names.world_info(py, self.env.world(), None)?;
+        if let Some(exec) = self.env.last_execution() {
+            let set = &self.env.hierarchy().library.def(exec.kind).additional;
+            let names: Vec<Py<PyString>> = (0..set.len())
+                .map(|i| PyString::intern(py, set.name(i)).unbind())
+                .collect();
+            self.names.set_costs(
+                py,
+                &info,
+                &Violated {
+                    rules: exec.rules_fired,
+                    collided: self
+                        .env
+                        .world()
+                        .outcome()
+                        .is_some_and(|o| o.kind == wisemove_worlds::OutcomeKind::Collision),
+                    additional: exec.additional_fired,
+                    names: &names,
+                    weights: &self.env.hierarchy().library.def(exec.kind).costs,
+                    cost: exec.cost,
+                },
+            )?;
+        }
         let kind = OptionKind::from_index(a as usize).map(|k| k.name());
         info.set_item("option", kind)?;
         info.set_item("success", s.success)?;

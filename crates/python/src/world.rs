@@ -288,6 +288,7 @@ struct Slot<'a> {
     truncated: &'a mut bool,
     outcome: &'a mut i8,
     seed: &'a mut u64,
+    cost: &'a mut f64,
 }
 
 #[pymethods]
@@ -364,6 +365,7 @@ impl VecWorld {
         Bound<'py, PyArray1<bool>>,
         Bound<'py, PyArray1<i8>>,
         Bound<'py, PyArray1<u64>>,
+        Bound<'py, PyArray1<f64>>,
     )> {
         let n = self.worlds.len();
         let acts = actions_matrix(actions, n)?;
@@ -373,9 +375,10 @@ impl VecWorld {
         let truncated = PyArray1::<bool>::zeros(py, n, false);
         let outcomes = PyArray1::<i8>::zeros(py, n, false);
         let seeds = PyArray1::<u64>::zeros(py, n, false);
+        let costs = PyArray1::<f64>::zeros(py, n, false);
         {
             // SAFETY: the arrays were just created here; no other reference exists.
-            let (o, r, te, tr, oc, se) = unsafe {
+            let (o, r, te, tr, oc, se, co) = unsafe {
                 (
                     obs.as_slice_mut(),
                     rewards.as_slice_mut(),
@@ -383,15 +386,17 @@ impl VecWorld {
                     truncated.as_slice_mut(),
                     outcomes.as_slice_mut(),
                     seeds.as_slice_mut(),
+                    costs.as_slice_mut(),
                 )
             };
-            let (o, r, te, tr, oc, se) = (
+            let (o, r, te, tr, oc, se, co) = (
                 o.map_err(runtime_error)?,
                 r.map_err(runtime_error)?,
                 te.map_err(runtime_error)?,
                 tr.map_err(runtime_error)?,
                 oc.map_err(runtime_error)?,
                 se.map_err(runtime_error)?,
+                co.map_err(runtime_error)?,
             );
             let worlds = &mut self.worlds;
             let needs_reset = &mut self.needs_reset;
@@ -400,8 +405,9 @@ impl VecWorld {
                     .chunks_exact_mut(OBSERVATION_LEN)
                     .zip(r.iter_mut())
                     .zip(te.iter_mut().zip(tr.iter_mut()))
-                    .zip(oc.iter_mut().zip(se.iter_mut()));
-                for (i, (((obs, reward), (terminated, truncated)), (outcome, seed))) in
+                    .zip(oc.iter_mut().zip(se.iter_mut()))
+                    .zip(co.iter_mut());
+                for (i, ((((obs, reward), (terminated, truncated)), (outcome, seed)), cost)) in
                     slots.enumerate()
                 {
                     let slot = Slot {
@@ -411,13 +417,14 @@ impl VecWorld {
                         truncated,
                         outcome,
                         seed,
+                        cost,
                     };
                     step_one(&mut worlds[i], &mut needs_reset[i], acts[i], slot)?;
                 }
                 Ok(())
             })?;
         }
-        Ok((obs, rewards, terminated, truncated, outcomes, seeds))
+        Ok((obs, rewards, terminated, truncated, outcomes, seeds, costs))
     }
 
     /// An RGB frame of world `index` (height × width × 3, uint8).
@@ -461,6 +468,7 @@ fn step_one(
         *slot.terminated = s.terminated;
         *slot.truncated = s.truncated;
         *slot.outcome = outcome_code(s.info.outcome.as_ref().map(|o| o.kind));
+        *slot.cost = s.info.cost;
         *needs_reset = s.terminated || s.truncated;
     }
     *slot.seed = world.seed();
