@@ -25,6 +25,7 @@ use wisemove_experiments::runs::{
 };
 use wisemove_options::{OptionKind, OptionParams, Profile};
 use wisemove_rl::{DdpgConfig, DqnConfig};
+use wisemove_worlds::TerminateOn;
 
 use crate::hierarchy_episode::{load_hierarchy, Loaded};
 use crate::progress::{Ticker, TrainProgress};
@@ -78,12 +79,19 @@ pub struct LowArgs {
     /// defaults to 0 and must be 0) [default: shaped].
     #[arg(long, value_name = "NAME", value_parser = ["shaped", "verdict"])]
     profile: Option<String>,
+    /// What ends an option episode besides its success and time limits:
+    /// `violation` (a collision, a traffic rule or an additional property
+    /// becoming FALSE) or `collision` (a collision only; the step's cost carries
+    /// the rest). Sets the scenario's `terminate_on`, which run.json records
+    /// [default: the scenario's, `violation`].
+    #[arg(long, value_name = "WHAT", value_parser = terminate_on_arg)]
+    terminate_on: Option<TerminateOn>,
     /// Output directory.
     #[arg(long, value_name = "DIR", required_unless_present = "resume")]
     out: Option<PathBuf>,
     /// Continue the killed run whose output directory is DIR (its run.json gives
     /// the option, seed and settings).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "option", "config", "scenario", "params", "spec", "profile", "no_additional_ltl", "validations", "validation_episodes", "validate_in_hierarchy"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "option", "config", "scenario", "params", "spec", "profile", "no_additional_ltl", "validations", "validation_episodes", "validate_in_hierarchy", "terminate_on"])]
     resume: Option<PathBuf>,
     /// Validate the policy at this many evenly spaced points of the run (the last
     /// one its end) and keep the best on the validation episodes; 0: keep the last
@@ -102,6 +110,26 @@ pub struct LowArgs {
     /// [default: 10000].
     #[arg(long)]
     checkpoint_every: Option<usize>,
+}
+
+/// `--terminate-on`'s value: a [`TerminateOn`] by name.
+fn terminate_on_arg(name: &str) -> Result<TerminateOn, String> {
+    TerminateOn::from_name(name).ok_or_else(|| format!("must be one of {}", TerminateOn::names()))
+}
+
+/// `scenario` (a scenario's JSON fields, or none) with `terminate_on` set.
+fn with_terminate_on(
+    scenario: Option<serde_json::Value>,
+    terminate_on: TerminateOn,
+) -> serde_json::Value {
+    let mut fields = scenario.unwrap_or_else(|| serde_json::json!({}));
+    if let Some(map) = fields.as_object_mut() {
+        map.insert(
+            "terminate_on".into(),
+            serde_json::Value::String(terminate_on.as_str().into()),
+        );
+    }
+    fields
 }
 
 /// The profile named on the command line (`shaped` when none is).
@@ -133,8 +161,14 @@ pub struct HighArgs {
     #[arg(long, value_name = "DIR", required_unless_present = "resume")]
     out: Option<PathBuf>,
     /// Continue the killed run whose output directory is DIR.
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "hierarchy", "config"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "hierarchy", "config", "terminate_on"])]
     resume: Option<PathBuf>,
+    /// What ends an episode besides its goal and step limit: `violation` or
+    /// `collision` (see `train low --terminate-on`); overrides the hierarchy's
+    /// scenario, and the written hierarchy.json carries it [default: the
+    /// hierarchy's scenario's].
+    #[arg(long, value_name = "WHAT", value_parser = terminate_on_arg)]
+    terminate_on: Option<TerminateOn>,
     /// Checkpoint interval [high-level steps] (at least 1; also on resume)
     /// [default: 2000].
     #[arg(long)]
@@ -264,7 +298,10 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
         };
         let mut run = LowRun::fresh(kind, profile_arg(a.profile.as_deref())?);
         run.additional_ltl = !a.no_additional_ltl;
-        run.scenario = scenario;
+        run.scenario = match a.terminate_on {
+            Some(t) => Some(with_terminate_on(scenario, t)),
+            None => scenario,
+        };
         run.params = a.params.as_deref().map(read_params).transpose()?;
         run.spec = a.spec.as_deref().map(crate::spec::load).transpose()?;
         run.config = read_low_config(kind, a.config.as_deref())?;
@@ -358,19 +395,24 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
             steps: a.steps.unwrap_or(20_000),
             seed: a.seed.unwrap_or(0),
             config: read_high_config(a.config.as_deref())?,
+            terminate_on: a.terminate_on,
         };
         fresh_hierarchy = Some(load_hierarchy(&run.hierarchy)?);
         run.check().with_context(|| config_name(&a.config))?;
         Ok((out.clone(), run))
     })?;
     let Loaded {
-        config,
+        mut config,
         hierarchy,
-        scenario,
+        mut scenario,
     } = match fresh_hierarchy {
         Some(loaded) => loaded,
         None => load_hierarchy(&run.hierarchy)?,
     };
+    if let Some(t) = run.terminate_on {
+        scenario.terminate_on = t;
+        config.scenario = Some(with_terminate_on(config.scenario.take(), t));
+    }
     let ticker = Ticker::new(
         format!("train high seed {}", run.seed),
         "steps",

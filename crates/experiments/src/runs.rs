@@ -381,6 +381,10 @@ pub struct HighRun {
     pub seed: u64,
     /// DQN hyperparameters.
     pub config: DqnConfig,
+    /// What ends an episode, over the hierarchy's scenario (`None`: the
+    /// scenario's own; written only when given).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub terminate_on: Option<wisemove_worlds::TerminateOn>,
 }
 
 impl HighRun {

@@ -527,6 +527,7 @@ pub fn train_high<'py>(
                     config
                 }
             },
+            terminate_on: None,
         };
         run.check().map_err(value_error)?;
         Ok((out.clone(), run))

@@ -280,6 +280,7 @@ pub fn run_table3(
             steps: plan.steps_high,
             seed: stage_seed(plan.seed, &[3, 100]),
             config: crate::runs::high_dqn_config(),
+            terminate_on: None,
         };
         let resume = resumable(&high_dir);
         if !resume {
