@@ -925,6 +925,8 @@ mod tests {
             success_rate: None,
             value_loss: None,
             policy_loss: None,
+            cost: None,
+            lambda: None,
         }
     }
 
@@ -1005,6 +1007,8 @@ mod tests {
             success_rate: rate,
             value_loss: None,
             policy_loss: None,
+            cost: None,
+            lambda: None,
         };
         let has = |f: &Frame, c: Rgb| f.data.chunks_exact(3).any(|p| p == c);
         let plain: Vec<_> = (0..50).map(|i| rec(i, None)).collect();

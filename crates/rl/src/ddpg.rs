@@ -24,6 +24,7 @@ use wisemove_policy::Activation;
 use crate::checkpoint::{self, Checkpoint};
 use crate::env::{ContinuousEnv, EnvStep, Mask};
 use crate::error::TrainError;
+use crate::lagrangian::{penalised, Lagrangian};
 use crate::nn::{Adam, AdamConfig, Mlp, Tape};
 use crate::noise::{standard_normal, Noise, NoiseConfig};
 use crate::offpolicy::{self, LoopState, Losses, OffPolicy, Progress, TrainSettings, Trained};
@@ -75,6 +76,11 @@ pub struct DdpgConfig {
     /// Target policy smoothing (TD3): noise added to the target actor's action in
     /// the TD target; `null` for none. Default none.
     pub target_noise: Option<TargetNoise>,
+    /// A limit on the episode cost kept by a Lagrange multiplier
+    /// ([`crate::lagrangian`]; `train low|high --cost-limit C`); `null`, the
+    /// default, trains on the reward alone (and is not written).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lagrangian: Option<Lagrangian>,
 }
 
 /// Target policy smoothing: `clip(N(0, sigma²), -clip, clip)` per action
@@ -109,6 +115,7 @@ impl Default for DdpgConfig {
             twin_critics: false,
             policy_delay: 1,
             target_noise: None,
+            lagrangian: None,
         }
     }
 }
@@ -151,6 +158,9 @@ impl DdpgConfig {
                     "sigma and clip must be finite and non-negative",
                 );
             }
+        }
+        if let Some(l) = &self.lagrangian {
+            l.validate("ddpg")?;
         }
         Ok(())
     }
@@ -590,6 +600,10 @@ impl<E: ContinuousEnv + ?Sized> OffPolicy for DdpgOn<'_, E> {
             .map_err(|source| TrainError::Env { step: 0, source })
     }
 
+    fn lagrangian(&self) -> Option<&Lagrangian> {
+        self.0.config.lagrangian.as_ref()
+    }
+
     fn explore(
         &mut self,
         env: &mut E,
@@ -597,6 +611,7 @@ impl<E: ContinuousEnv + ?Sized> OffPolicy for DdpgOn<'_, E> {
         obs: &[f32],
         next_obs: &mut [f32],
         rng: &mut ChaCha8Rng,
+        lambda: f32,
     ) -> Result<EnvStep, TrainError> {
         let agent = &mut *self.0;
         // Act: uniformly random during warm-up, then μ(s) plus noise, clipped.
@@ -620,7 +635,7 @@ impl<E: ContinuousEnv + ?Sized> OffPolicy for DdpgOn<'_, E> {
         agent.replay.push(Transition {
             obs,
             action: &a,
-            reward: s.reward,
+            reward: penalised(s.reward, s.cost, lambda),
             next_obs,
             terminated: s.terminated,
             truncated: s.truncated,

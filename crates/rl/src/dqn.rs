@@ -19,6 +19,7 @@ use wisemove_policy::Activation;
 use crate::checkpoint::{self, Checkpoint};
 use crate::env::{DiscreteEnv, EnvStep, Mask, MAX_DISCRETE_ACTIONS};
 use crate::error::TrainError;
+use crate::lagrangian::{penalised, Lagrangian};
 use crate::nn::{Adam, AdamConfig, Mlp, Tape};
 use crate::offpolicy::{self, LoopState, Losses, OffPolicy, Progress, TrainSettings, Trained};
 use crate::replay::{Batch, ReplayBuffer, Transition};
@@ -100,6 +101,11 @@ pub struct DqnConfig {
     pub double: bool,
     /// Huber (smooth L1, δ = 1) TD loss; `false` for squared error. Default true.
     pub huber: bool,
+    /// A limit on the episode cost kept by a Lagrange multiplier
+    /// ([`crate::lagrangian`]; `train low|high --cost-limit C`); `null`, the
+    /// default, trains on the reward alone (and is not written).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lagrangian: Option<Lagrangian>,
 }
 
 impl Default for DqnConfig {
@@ -126,6 +132,7 @@ impl Default for DqnConfig {
             epsilon_decay_steps: 10_000,
             double: true,
             huber: true,
+            lagrangian: None,
         }
     }
 }
@@ -167,6 +174,9 @@ impl DqnConfig {
         }
         if self.lr_end.is_some_and(|l| l.is_nan() || l < 0.0) {
             return bad("lr_end", "must be at least 0");
+        }
+        if let Some(l) = &self.lagrangian {
+            l.validate("dqn")?;
         }
         Ok(())
     }
@@ -434,6 +444,10 @@ impl<E: DiscreteEnv + ?Sized> OffPolicy for DqnOn<'_, E> {
             .map_err(|source| TrainError::Env { step: 0, source })
     }
 
+    fn lagrangian(&self) -> Option<&Lagrangian> {
+        self.0.config.lagrangian.as_ref()
+    }
+
     fn explore(
         &mut self,
         env: &mut E,
@@ -441,6 +455,7 @@ impl<E: DiscreteEnv + ?Sized> OffPolicy for DqnOn<'_, E> {
         obs: &[f32],
         next_obs: &mut [f32],
         rng: &mut ChaCha8Rng,
+        lambda: f32,
     ) -> Result<EnvStep, TrainError> {
         let agent = &mut *self.0;
         // Act ε-greedily among the valid actions.
@@ -459,7 +474,7 @@ impl<E: DiscreteEnv + ?Sized> OffPolicy for DqnOn<'_, E> {
         agent.replay.push(Transition {
             obs,
             action: &[action as f32],
-            reward: s.reward,
+            reward: penalised(s.reward, s.cost, lambda),
             next_obs,
             terminated: s.terminated,
             truncated: s.truncated,

@@ -11,7 +11,8 @@
 //!   checkpointable moments, soft target updates, and the copy of a network for
 //!   inference (`wisemove_policy::DenseMlp`, the network of a policy file);
 //!   [`replay`]: the replay buffer; [`noise`]: exploration noise.
-//! - [`ddpg`], [`dqn`]: the algorithms; [`offpolicy`]: their shared training loop
+//! - [`ddpg`], [`dqn`]: the algorithms, each optionally under a cost limit
+//!   ([`lagrangian`]); [`offpolicy`]: their shared training loop
 //!   and [`TrainSettings`].
 //! - [`progress`]: the one observer of long work, [`Progress`], told of every
 //!   [`Event`] by the training loop here and by the evaluations, comparisons and
@@ -31,6 +32,7 @@ pub mod dqn;
 pub mod env;
 pub mod error;
 pub mod greedy;
+pub mod lagrangian;
 pub mod metrics;
 pub mod nn;
 pub mod noise;
@@ -45,5 +47,6 @@ pub use ddpg::{train_ddpg, Ddpg, DdpgConfig};
 pub use dqn::{train_dqn, Dqn, DqnConfig};
 pub use env::{ContinuousEnv, DiscreteEnv, EnvError, EnvStep, Mask};
 pub use error::TrainError;
+pub use lagrangian::Lagrangian;
 pub use offpolicy::{RunEnd, TrainSettings, Trained};
 pub use progress::{Event, NoProgress, Progress, Unit};

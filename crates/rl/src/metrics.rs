@@ -30,6 +30,14 @@ pub struct EpisodeRecord {
     pub value_loss: Option<f32>,
     /// Mean policy loss (DDPG actor) of the updates in the episode.
     pub policy_loss: Option<f32>,
+    /// The episode's cost (the sum of its steps' costs), under a cost limit
+    /// ([`crate::lagrangian`]); absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cost: Option<f32>,
+    /// The Lagrange multiplier λ after this episode's update, under a cost limit;
+    /// absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lambda: Option<f32>,
 }
 
 /// The metric history of a run.
@@ -58,14 +66,17 @@ impl Metrics {
             .then(|| recent.iter().filter(|s| **s).count() as f32 / recent.len() as f32)
     }
 
-    /// CSV with a header: step,episode,return,length,success,success_rate,value_loss,policy_loss.
+    /// CSV with a header: step,episode,return,length,success,success_rate,value_loss,policy_loss,
+    /// and cost,lambda when a record has them (a run under a cost limit).
     pub fn to_csv(&self) -> String {
+        let constrained = self.episodes.iter().any(|e| e.lambda.is_some());
         let mut s = String::from(
-            "step,episode,return,length,success,success_rate,value_loss,policy_loss\n",
+            "step,episode,return,length,success,success_rate,value_loss,policy_loss",
         );
+        s += if constrained { ",cost,lambda\n" } else { "\n" };
         for e in &self.episodes {
             s += &format!(
-                "{},{},{},{},{},{},{},{}\n",
+                "{},{},{},{},{},{},{},{}",
                 e.step,
                 e.episode,
                 e.ret,
@@ -75,6 +86,10 @@ impl Metrics {
                 opt(e.value_loss),
                 opt(e.policy_loss)
             );
+            if constrained {
+                s += &format!(",{},{}", opt(e.cost), opt(e.lambda));
+            }
+            s.push('\n');
         }
         s
     }
@@ -105,6 +120,8 @@ mod tests {
             success_rate: None,
             value_loss: Some(0.5),
             policy_loss: None,
+            cost: None,
+            lambda: None,
         }
     }
 

@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 use crate::checkpoint::{self, Checkpoint};
 use crate::env::EnvStep;
 use crate::error::TrainError;
+use crate::lagrangian::Lagrangian;
 use crate::metrics::{EpisodeRecord, Metrics};
 // the learners name the observer through the loop they hand it to
 pub(crate) use crate::progress::Progress;
@@ -72,6 +73,10 @@ pub struct LoopState {
     pub last_checkpoint: usize,
     /// The run's RNG.
     pub rng: ChaCha8Rng,
+    /// The Lagrange multiplier of a run under a cost limit ([`crate::lagrangian`]);
+    /// `None` without one (and not written then).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lambda: Option<f32>,
     /// Metric history (not in the checkpoint's state: it is appended to the
     /// history file beside it, see [`crate::checkpoint::append_history`]).
     #[serde(skip)]
@@ -90,6 +95,7 @@ impl LoopState {
             episode: 0,
             last_checkpoint: 0,
             rng: ChaCha8Rng::seed_from_u64(seed),
+            lambda: None,
             metrics: Metrics::default(),
             history_saved: 0,
         }
@@ -135,8 +141,11 @@ pub(crate) trait OffPolicy {
         seed: u64,
         obs: &mut [f32],
     ) -> Result<(), TrainError>;
+    /// The constraint the agent trains under, if any.
+    fn lagrangian(&self) -> Option<&Lagrangian>;
     /// Act with exploration at environment step `step`, step the environment and
-    /// store the transition.
+    /// store the transition, its reward penalised by `lambda` times its cost
+    /// ([`crate::lagrangian::penalised`]).
     fn explore(
         &mut self,
         env: &mut Self::Env,
@@ -144,6 +153,7 @@ pub(crate) trait OffPolicy {
         obs: &[f32],
         next_obs: &mut [f32],
         rng: &mut ChaCha8Rng,
+        lambda: f32,
     ) -> Result<EnvStep, TrainError>;
     /// Learn after `step` of the run's `total` environment steps, if due; the
     /// losses if it learned.
@@ -196,16 +206,24 @@ pub(crate) fn run<A: OffPolicy>(
 ) -> Result<RunEnd, TrainError> {
     let mut obs = vec![0.0f32; agent.obs_dim()];
     let mut next_obs = obs.clone();
+    let lagrangian = agent.lagrangian().copied();
+    if state.lambda.is_none() {
+        // a fresh run (a resumed one restored its λ)
+        state.lambda = lagrangian.map(|l| l.lambda_init);
+    }
     while state.step < opts.total_steps {
         let seed: u64 = state.rng.random();
         agent.begin_episode(env, seed, &mut obs)?;
         let (mut ret, mut length, mut success) = (0.0f32, 0usize, None);
+        let mut cost = 0.0f32;
+        let lambda = state.lambda.unwrap_or(0.0);
         let (mut value_sum, mut policy_sum, mut updates, mut policy_updates) =
             (0.0f64, 0.0f64, 0usize, 0usize);
         let finished = loop {
-            let s = agent.explore(env, state.step, &obs, &mut next_obs, &mut state.rng)?;
+            let s = agent.explore(env, state.step, &obs, &mut next_obs, &mut state.rng, lambda)?;
             state.step += 1;
             ret += s.reward;
+            cost += s.cost;
             length += 1;
             let schedule = opts.schedule_steps.unwrap_or(opts.total_steps);
             if let Some(l) = agent.learn(state.step, schedule, &mut state.rng)? {
@@ -237,6 +255,10 @@ pub(crate) fn run<A: OffPolicy>(
             }
         };
         if finished {
+            if let (Some(l), Some(lambda)) = (&lagrangian, state.lambda) {
+                check_finite("episode cost", cost, state.step)?;
+                state.lambda = Some(l.update(lambda, cost));
+            }
             let record = EpisodeRecord {
                 step: state.step,
                 episode: state.episode,
@@ -247,6 +269,8 @@ pub(crate) fn run<A: OffPolicy>(
                 value_loss: (updates > 0).then(|| (value_sum / updates as f64) as f32),
                 policy_loss: (policy_updates > 0)
                     .then(|| (policy_sum / policy_updates as f64) as f32),
+                cost: lagrangian.is_some().then_some(cost),
+                lambda: lagrangian.and(state.lambda),
             };
             progress.event(Event::Episode(&record));
             state.metrics.episodes.push(record);

@@ -192,6 +192,8 @@ mod tests {
             success_rate: None,
             value_loss: None,
             policy_loss: None,
+            cost: None,
+            lambda: None,
         };
         for e in [
             Event::Planned { work: "", parts: 4 },
