@@ -226,8 +226,13 @@ impl Progress for TrainProgress<'_> {
                     .success_rate
                     .map(|r| format!(" success {:.0}%", 100.0 * r))
                     .unwrap_or_default();
+                // under a cost limit: the episode's cost and the multiplier after it
+                let constraint = match (record.cost, record.lambda) {
+                    (Some(c), Some(l)) => format!(" cost {c:.2} λ {l:.3}"),
+                    _ => String::new(),
+                };
                 self.ticker.message(format!(
-                    "ep {} return {:.1}{success}",
+                    "ep {} return {:.1}{success}{constraint}",
                     record.episode, record.ret
                 ));
             }

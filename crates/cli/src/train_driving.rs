@@ -24,7 +24,7 @@ use wisemove_experiments::runs::{
     start_or_resume, HighRun, LowRun,
 };
 use wisemove_options::{OptionKind, OptionParams, Profile};
-use wisemove_rl::{DdpgConfig, DqnConfig};
+use wisemove_rl::{DdpgConfig, DqnConfig, Lagrangian};
 use wisemove_worlds::TerminateOn;
 
 use crate::hierarchy_episode::{load_hierarchy, Loaded};
@@ -86,12 +86,19 @@ pub struct LowArgs {
     /// [default: the scenario's, `violation`].
     #[arg(long, value_name = "WHAT", value_parser = terminate_on_arg)]
     terminate_on: Option<TerminateOn>,
+    /// Keep the expected episode cost (the sum of the steps' costs: the rules,
+    /// additional properties and collisions violated, weighted) at or below C:
+    /// DDPG-Lagrangian, optimising reward − λ·cost with λ ≥ 0 updated by dual
+    /// ascent after each episode (the config's `lagrangian`, whose `lambda_lr`
+    /// and `lambda_init` a --config file may set) [default: no limit].
+    #[arg(long, value_name = "C", value_parser = cost_limit_arg)]
+    cost_limit: Option<f32>,
     /// Output directory.
     #[arg(long, value_name = "DIR", required_unless_present = "resume")]
     out: Option<PathBuf>,
     /// Continue the killed run whose output directory is DIR (its run.json gives
     /// the option, seed and settings).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "option", "config", "scenario", "params", "spec", "profile", "no_additional_ltl", "validations", "validation_episodes", "validate_in_hierarchy", "terminate_on"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "option", "config", "scenario", "params", "spec", "profile", "no_additional_ltl", "validations", "validation_episodes", "validate_in_hierarchy", "terminate_on", "cost_limit"])]
     resume: Option<PathBuf>,
     /// Validate the policy at this many evenly spaced points of the run (the last
     /// one its end) and keep the best on the validation episodes; 0: keep the last
@@ -115,6 +122,23 @@ pub struct LowArgs {
 /// `--terminate-on`'s value: a [`TerminateOn`] by name.
 fn terminate_on_arg(name: &str) -> Result<TerminateOn, String> {
     TerminateOn::from_name(name).ok_or_else(|| format!("must be one of {}", TerminateOn::names()))
+}
+
+/// `--cost-limit`'s value: a finite number ≥ 0.
+fn cost_limit_arg(text: &str) -> Result<f32, String> {
+    match text.parse::<f32>() {
+        Ok(c) if c.is_finite() && c >= 0.0 => Ok(c),
+        _ => Err("must be a non-negative finite number (an episode's cost)".into()),
+    }
+}
+
+/// `lagrangian` with its limit set to `cost_limit` (the default update where the
+/// config gave none).
+fn with_cost_limit(lagrangian: Option<Lagrangian>, cost_limit: f32) -> Option<Lagrangian> {
+    Some(Lagrangian {
+        cost_limit,
+        ..lagrangian.unwrap_or_default()
+    })
 }
 
 /// `scenario` (a scenario's JSON fields, or none) with `terminate_on` set.
@@ -161,7 +185,7 @@ pub struct HighArgs {
     #[arg(long, value_name = "DIR", required_unless_present = "resume")]
     out: Option<PathBuf>,
     /// Continue the killed run whose output directory is DIR.
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "hierarchy", "config", "terminate_on"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "hierarchy", "config", "terminate_on", "cost_limit"])]
     resume: Option<PathBuf>,
     /// What ends an episode besides its goal and step limit: `violation` or
     /// `collision` (see `train low --terminate-on`); overrides the hierarchy's
@@ -169,6 +193,11 @@ pub struct HighArgs {
     /// hierarchy's scenario's].
     #[arg(long, value_name = "WHAT", value_parser = terminate_on_arg)]
     terminate_on: Option<TerminateOn>,
+    /// Keep the expected episode cost at or below C: DQN-Lagrangian (see `train
+    /// low --cost-limit`; a high-level step's cost is its option's steps')
+    /// [default: no limit].
+    #[arg(long, value_name = "C", value_parser = cost_limit_arg)]
+    cost_limit: Option<f32>,
     /// Checkpoint interval [high-level steps] (at least 1; also on resume)
     /// [default: 2000].
     #[arg(long)]
@@ -305,6 +334,9 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
         run.params = a.params.as_deref().map(read_params).transpose()?;
         run.spec = a.spec.as_deref().map(crate::spec::load).transpose()?;
         run.config = read_low_config(kind, a.config.as_deref())?;
+        if let Some(c) = a.cost_limit {
+            run.config.lagrangian = with_cost_limit(run.config.lagrangian, c);
+        }
         run.selection.in_hierarchy = a.validate_in_hierarchy;
         if let Some(steps) = a.steps {
             run.steps = steps;
@@ -394,7 +426,13 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
                 .with_context(|| format!("hierarchy file {}", file.display()))?,
             steps: a.steps.unwrap_or(20_000),
             seed: a.seed.unwrap_or(0),
-            config: read_high_config(a.config.as_deref())?,
+            config: {
+                let mut config = read_high_config(a.config.as_deref())?;
+                if let Some(c) = a.cost_limit {
+                    config.lagrangian = with_cost_limit(config.lagrangian, c);
+                }
+                config
+            },
             terminate_on: a.terminate_on,
         };
         fresh_hierarchy = Some(load_hierarchy(&run.hierarchy)?);
