@@ -17,8 +17,7 @@
 
 use wisemove_options::{
     execute_option_guarded, Hierarchy, HierarchyError, OptionEnv, OptionEnvError, OptionExecution,
-    OptionKind,
-    OptionMask, OPTION_COUNT, OPTION_OBS_LEN,
+    OptionKind, OptionMask, OPTION_COUNT, OPTION_OBS_LEN,
 };
 use wisemove_planning::OptionShield;
 use wisemove_worlds::{OutcomeKind, Scenario, World, OBSERVATION_LEN};

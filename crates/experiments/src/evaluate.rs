@@ -184,6 +184,16 @@ pub struct Costs {
     pub violations: BTreeMap<String, u64>,
 }
 
+/// What one episode of a hierarchy evaluation cost.
+struct EpisodeCost {
+    /// The sum of its steps' costs.
+    cost: f64,
+    /// The traffic rules FALSE at its end (bit i: rule i).
+    rules_false: u64,
+    /// The times an option's additional property became FALSE.
+    additional: u32,
+}
+
 /// The failures of an evaluation by reason, counts of episodes.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Reasons {
@@ -499,7 +509,7 @@ where
     check(plan)?;
     let template = World::new(scenario.clone())?;
     let done = Counter::new(progress, Unit::Episodes, plan.episodes);
-    let results: Vec<(EpisodeRecord, InteractionStats, (X, (f64, u64, u32)))> = map_episodes(
+    let results: Vec<(EpisodeRecord, InteractionStats, (X, EpisodeCost))> = map_episodes(
         plan.jobs,
         plan.episodes,
         || (template.clone(), decider.clone()),
@@ -546,7 +556,11 @@ where
             done.inc();
             // the violations as the verdicts recorded them: every rule FALSE at the end
             let rules_false = wisemove_worlds::VerdictBits::of(world.rules()).false_bits;
-            let cost = (r.cost, rules_false, r.additional_violations);
+            let cost = EpisodeCost {
+                cost: r.cost,
+                rules_false,
+                additional: r.additional_violations,
+            };
             Ok((record, r.interaction, (gathered, cost)))
         },
     )?;
@@ -554,23 +568,35 @@ where
         per_episode: 0.0,
         violations: (0..template.rules().len())
             .map(|i| (template.rules().name(i).to_string(), 0))
-            .chain([("collision".to_string(), 0), ("additional_ltl".to_string(), 0)])
+            .chain([
+                ("collision".to_string(), 0),
+                ("additional_ltl".to_string(), 0),
+            ])
             .collect(),
     };
-    for (record, _, (_, (cost, rules_false, additional))) in &results {
-        costs.per_episode += cost / plan.episodes.max(1) as f64;
+    for (record, _, (_, c)) in &results {
+        let (rules_false, additional) = (c.rules_false, c.additional);
+        costs.per_episode += c.cost / plan.episodes.max(1) as f64;
         for i in 0..template.rules().len() {
             if rules_false >> i & 1 == 1 {
-                *costs.violations.entry(template.rules().name(i).to_string()).or_default() += 1;
+                *costs
+                    .violations
+                    .entry(template.rules().name(i).to_string())
+                    .or_default() += 1;
             }
         }
         if record.outcome == OutcomeKind::Collision.as_str() {
             *costs.violations.entry("collision".to_string()).or_default() += 1;
         }
-        *costs.violations.entry("additional_ltl".to_string()).or_default() += u64::from(*additional);
+        *costs
+            .violations
+            .entry("additional_ltl".to_string())
+            .or_default() += u64::from(additional);
     }
-    let results: Vec<(EpisodeRecord, InteractionStats, X)> =
-        results.into_iter().map(|(r, i, (x, _))| (r, i, x)).collect();
+    let results: Vec<(EpisodeRecord, InteractionStats, X)> = results
+        .into_iter()
+        .map(|(r, i, (x, _))| (r, i, x))
+        .collect();
     let count = |rs: &[(EpisodeRecord, InteractionStats, X)], kind: OutcomeKind| {
         rs.iter().filter(|r| r.0.outcome == kind.as_str()).count() as u64
     };

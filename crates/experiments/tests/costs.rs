@@ -63,8 +63,13 @@ fn option_costs_add_the_additional_properties_to_the_world() {
             terminate_on,
             ..Scenario::default()
         };
-        let mut env =
-            OptionEnv::new(OptionKind::KeepLane, scenario, OptionParams::default(), true).unwrap();
+        let mut env = OptionEnv::new(
+            OptionKind::KeepLane,
+            scenario,
+            OptionParams::default(),
+            true,
+        )
+        .unwrap();
         let names = env.property_names();
         assert!(!names.is_empty());
         let policy = RandomLowLevel { seed: 7 };

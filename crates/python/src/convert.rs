@@ -253,7 +253,12 @@ impl InfoNames {
     /// Sets `info["cost"]` (`what.cost`) and `info["costs"]`: the cost of each
     /// traffic rule, of `collision` and of each additional property of `what`
     /// (0.0 where not violated; a name shared by a rule and a property sums).
-    pub fn set_costs(&self, py: Python<'_>, d: &Bound<'_, PyDict>, what: &Violated) -> PyResult<()> {
+    pub fn set_costs(
+        &self,
+        py: Python<'_>,
+        d: &Bound<'_, PyDict>,
+        what: &Violated,
+    ) -> PyResult<()> {
         let costs = PyDict::new(py);
         for (i, name) in self.rules.iter().enumerate() {
             let c = if what.rules >> i & 1 == 1 {
@@ -270,7 +275,11 @@ impl InfoNames {
         };
         costs.set_item(self.collision.bind(py), collision)?;
         for (i, (name, w)) in what.names.iter().zip(what.weights).enumerate() {
-            let c = if what.additional >> i & 1 == 1 { *w } else { 0.0 };
+            let c = if what.additional >> i & 1 == 1 {
+                *w
+            } else {
+                0.0
+            };
             let before: f64 = match costs.get_item(name.bind(py))? {
                 Some(v) => v.extract()?,
                 None => 0.0,

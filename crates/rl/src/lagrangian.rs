@@ -114,9 +114,19 @@ mod tests {
         assert_eq!(penalised(-1.0, 3.0, 0.0), -1.0);
         assert_eq!(penalised(-1.0, 3.0, 0.5), -2.5);
         assert!(l.validate("ddpg").is_ok());
-        let e = Lagrangian { cost_limit: -1.0, ..l }.validate("ddpg").unwrap_err();
+        let e = Lagrangian {
+            cost_limit: -1.0,
+            ..l
+        }
+        .validate("ddpg")
+        .unwrap_err();
         assert!(e.to_string().contains("ddpg.lagrangian.cost_limit"), "{e}");
-        let e = Lagrangian { lambda_lr: f32::NAN, ..l }.validate("dqn").unwrap_err();
+        let e = Lagrangian {
+            lambda_lr: f32::NAN,
+            ..l
+        }
+        .validate("dqn")
+        .unwrap_err();
         assert!(e.to_string().contains("dqn.lagrangian.lambda_lr"), "{e}");
     }
 }

@@ -70,9 +70,8 @@ impl Metrics {
     /// and cost,lambda when a record has them (a run under a cost limit).
     pub fn to_csv(&self) -> String {
         let constrained = self.episodes.iter().any(|e| e.lambda.is_some());
-        let mut s = String::from(
-            "step,episode,return,length,success,success_rate,value_loss,policy_loss",
-        );
+        let mut s =
+            String::from("step,episode,return,length,success,success_rate,value_loss,policy_loss");
         s += if constrained { ",cost,lambda\n" } else { "\n" };
         for e in &self.episodes {
             s += &format!(

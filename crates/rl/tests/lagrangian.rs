@@ -103,7 +103,12 @@ fn ddpg_lagrangian_keeps_the_pendulum_cost_under_its_limit() {
         &NoProgress,
     )
     .unwrap();
-    let lambdas: Vec<f32> = run.metrics.episodes.iter().map(|e| e.lambda.unwrap()).collect();
+    let lambdas: Vec<f32> = run
+        .metrics
+        .episodes
+        .iter()
+        .map(|e| e.lambda.unwrap())
+        .collect();
     assert!(lambdas.iter().all(|l| l.is_finite() && *l >= 0.0));
     let cost = mean_last_cost(&run.metrics, 10);
     // the same learner without the limit, measured on the same cost: it balances
@@ -124,7 +129,11 @@ fn ddpg_lagrangian_keeps_the_pendulum_cost_under_its_limit() {
     .unwrap();
     let free_cost = mean_last_cost(&free.metrics, 10);
     let ret = |m: &wisemove_rl::metrics::Metrics| {
-        m.episodes[m.episodes.len() - 10..].iter().map(|e| e.ret).sum::<f32>() / 10.0
+        m.episodes[m.episodes.len() - 10..]
+            .iter()
+            .map(|e| e.ret)
+            .sum::<f32>()
+            / 10.0
     };
     eprintln!(
         "pendulum, limit {LIMIT}: constrained cost {cost:.1} return {:.1} final λ {:.3} (max {:.3}); \
@@ -134,8 +143,14 @@ fn ddpg_lagrangian_keeps_the_pendulum_cost_under_its_limit() {
         lambdas.iter().copied().fold(0.0, f32::max),
         ret(&free.metrics)
     );
-    assert!(free_cost > 1.5 * LIMIT, "the limit does not bind: {free_cost}");
-    assert!(cost <= 1.25 * LIMIT, "mean cost of the last 10 episodes {cost} > 1.25 × {LIMIT}");
+    assert!(
+        free_cost > 1.5 * LIMIT,
+        "the limit does not bind: {free_cost}"
+    );
+    assert!(
+        cost <= 1.25 * LIMIT,
+        "mean cost of the last 10 episodes {cost} > 1.25 × {LIMIT}"
+    );
 }
 
 #[test]
@@ -155,8 +170,14 @@ fn lagrangian_runs_resume_exactly_lambda_included() {
     let tmp = tempfile::tempdir().unwrap();
     let (straight, killed) = (tmp.path().join("straight"), tmp.path().join("killed"));
     let env = || CostlyPendulum(Pendulum::new());
-    let a = train_ddpg(&mut env(), &small, &settings(2_400, Some(&straight), None), false, &NoProgress)
-        .unwrap();
+    let a = train_ddpg(
+        &mut env(),
+        &small,
+        &settings(2_400, Some(&straight), None),
+        false,
+        &NoProgress,
+    )
+    .unwrap();
     let half = train_ddpg(
         &mut env(),
         &small,
@@ -166,13 +187,30 @@ fn lagrangian_runs_resume_exactly_lambda_included() {
     )
     .unwrap();
     assert_eq!(half.end, RunEnd::Halted);
-    let b = train_ddpg(&mut env(), &small, &settings(2_400, Some(&killed), None), true, &NoProgress)
-        .unwrap();
+    let b = train_ddpg(
+        &mut env(),
+        &small,
+        &settings(2_400, Some(&killed), None),
+        true,
+        &NoProgress,
+    )
+    .unwrap();
     assert_eq!(a.metrics, b.metrics);
-    let (ca, cb) = (checkpoint::load(&straight).unwrap(), checkpoint::load(&killed).unwrap());
+    let (ca, cb) = (
+        checkpoint::load(&straight).unwrap(),
+        checkpoint::load(&killed).unwrap(),
+    );
     assert_eq!(ca.state, cb.state);
-    assert!(ca.state.to_string().contains("lambda"), "λ is in the checkpoint");
-    let lambdas: Vec<f32> = a.metrics.episodes.iter().map(|e| e.lambda.unwrap()).collect();
+    assert!(
+        ca.state.to_string().contains("lambda"),
+        "λ is in the checkpoint"
+    );
+    let lambdas: Vec<f32> = a
+        .metrics
+        .episodes
+        .iter()
+        .map(|e| e.lambda.unwrap())
+        .collect();
     // the start's 0.5 moved by dual ascent, never below 0
     assert!(lambdas.iter().all(|l| l.is_finite() && *l >= 0.0));
     assert_ne!(lambdas[0], 0.5);
@@ -189,12 +227,36 @@ fn lagrangian_runs_resume_exactly_lambda_included() {
     };
     let (s2, k2) = (tmp.path().join("s2"), tmp.path().join("k2"));
     let cp = || CostlyCartPole(CartPole::new());
-    let a = train_dqn(&mut cp(), &dqn, &settings(2_400, Some(&s2), None), false, &NoProgress).unwrap();
-    train_dqn(&mut cp(), &dqn, &settings(2_400, Some(&k2), Some(1_000)), false, &NoProgress).unwrap();
-    let b = train_dqn(&mut cp(), &dqn, &settings(2_400, Some(&k2), None), true, &NoProgress).unwrap();
+    let a = train_dqn(
+        &mut cp(),
+        &dqn,
+        &settings(2_400, Some(&s2), None),
+        false,
+        &NoProgress,
+    )
+    .unwrap();
+    train_dqn(
+        &mut cp(),
+        &dqn,
+        &settings(2_400, Some(&k2), Some(1_000)),
+        false,
+        &NoProgress,
+    )
+    .unwrap();
+    let b = train_dqn(
+        &mut cp(),
+        &dqn,
+        &settings(2_400, Some(&k2), None),
+        true,
+        &NoProgress,
+    )
+    .unwrap();
     assert_eq!(a.metrics, b.metrics);
     assert!(a.metrics.episodes.iter().any(|e| e.lambda.unwrap() > 0.0));
-    assert_eq!(checkpoint::load(&s2).unwrap().state, checkpoint::load(&k2).unwrap().state);
+    assert_eq!(
+        checkpoint::load(&s2).unwrap().state,
+        checkpoint::load(&k2).unwrap().state
+    );
 }
 
 #[test]
@@ -211,6 +273,10 @@ fn without_a_limit_the_records_carry_no_cost() {
         &NoProgress,
     )
     .unwrap();
-    assert!(run.metrics.episodes.iter().all(|e| e.cost.is_none() && e.lambda.is_none()));
+    assert!(run
+        .metrics
+        .episodes
+        .iter()
+        .all(|e| e.cost.is_none() && e.lambda.is_none()));
     assert!(!run.metrics.to_csv().contains("lambda"));
 }

@@ -36,7 +36,11 @@ fn check_costs(scenario: &Scenario, ego: EgoDriverKind, episodes: u64) -> (u64, 
                 .filter(|&i| newly_false >> i & 1 == 1)
                 .map(|i| weights[i])
                 .sum::<f64>()
-                + if collided { scenario.costs.collision } else { 0.0 };
+                + if collided {
+                    scenario.costs.collision
+                } else {
+                    0.0
+                };
             assert!(
                 (step.info.cost - expected).abs() < 1e-12,
                 "seed {seed} step {}: cost {} but the verdicts say {expected}",
@@ -78,7 +82,10 @@ fn the_cost_of_every_step_is_the_violations_the_verdicts_record() {
             // the default semantics: a violation ends the episode
             assert_eq!(went_on, 0, "{world} {ego}");
             if ego == EgoDriverKind::Random {
-                assert!(violating > 100, "{world}: only {violating} violating episodes");
+                assert!(
+                    violating > 100,
+                    "{world}: only {violating} violating episodes"
+                );
                 assert!(total >= violating as f64, "{world}");
             }
         }
@@ -96,7 +103,10 @@ fn weights_and_terminate_on_collision_change_the_cost_not_its_account() {
         check_costs(&scenario, EgoDriverKind::Random, EPISODES / 4);
         scenario.terminate_on = TerminateOn::Collision;
         let (violating, _, went_on) = check_costs(&scenario, EgoDriverKind::Random, EPISODES / 4);
-        assert!(went_on > 0 && violating > 0, "{world}: {went_on} {violating}");
+        assert!(
+            went_on > 0 && violating > 0,
+            "{world}: {went_on} {violating}"
+        );
     }
 }
 
@@ -105,7 +115,10 @@ fn bad_cost_weights_and_terminate_on_are_refused_naming_the_field() {
     let err = Scenario::from_json(r#"{"terminate_on": "never"}"#)
         .unwrap_err()
         .to_string();
-    assert!(err.contains("terminate_on") && err.contains("collision"), "{err}");
+    assert!(
+        err.contains("terminate_on") && err.contains("collision"),
+        "{err}"
+    );
     let err = Scenario::from_json(r#"{"costs": {"collision": -1}}"#)
         .unwrap_err()
         .to_string();
@@ -115,7 +128,10 @@ fn bad_cost_weights_and_terminate_on_are_refused_naming_the_field() {
     )
     .unwrap_err()
     .to_string();
-    assert!(err.contains("rules.properties[0]") && err.contains("cost"), "{err}");
+    assert!(
+        err.contains("rules.properties[0]") && err.contains("cost"),
+        "{err}"
+    );
     let s = Scenario::from_json(r#"{"terminate_on": "collision"}"#).unwrap();
     assert_eq!(s.terminate_on, TerminateOn::Collision);
     // the defaults are not written, so a default scenario's JSON is unchanged
