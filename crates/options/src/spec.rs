@@ -41,7 +41,9 @@
 //!   violation-mode property: `name` (unique within the option), `formula`,
 //!   `reward` added on the step it becomes FALSE (optional; the parameters'
 //!   `rewards.additional_ltl` when absent), `terminates` (whether it ends the
-//!   option; default true) and `meaning` (free text for people).
+//!   option; default true, and none does under the scenario's `terminate_on:
+//!   collision`), `cost` (its weight in the step's cost; default 1) and
+//!   `meaning` (free text for people).
 //!
 //! The numbers that are not logic (timeouts, shaping weights, starts) stay in
 //! [`crate::OptionParams`], the one home of the options' constants.
