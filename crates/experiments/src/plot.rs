@@ -236,6 +236,105 @@ pub fn training_curve(episodes: &[EpisodeRecord], width: u32, height: u32) -> Fr
 /// The file name of the training curve in a run directory.
 pub const CURVE_FILE: &str = "curve.png";
 
+/// The file name of the cost curve of a run under a cost limit.
+pub const COST_CURVE_FILE: &str = "cost.png";
+
+/// Colour of the rolling mean episode cost.
+pub const COST_COLOUR: Rgb = [200, 40, 40];
+/// Colour of the Lagrange multiplier λ.
+pub const LAMBDA_COLOUR: Rgb = [130, 50, 170];
+
+/// Draws the cost curve of a run under a cost limit into a `width × height`
+/// frame: each episode's cost (grey dots), their mean over the last 100 (red,
+/// left axis) and λ after each episode (purple, right axis, 0 to its largest).
+/// Episodes without a cost (a run without a limit) are left out.
+pub fn cost_curve(episodes: &[EpisodeRecord], width: u32, height: u32) -> Frame {
+    let (w, h) = (width.max(240), height.max(160));
+    let mut f = Frame::new(w, h, WHITE);
+    let glyph_h = 7 * SCALE;
+    let points: Vec<(usize, f64, f64)> = episodes
+        .iter()
+        .filter_map(|e| Some((e.step, f64::from(e.cost?), f64::from(e.lambda?))))
+        .collect();
+    let (left, right) = (78.0, 78.0);
+    let (top, bottom) = (40.0, 50.0);
+    let (x0, x1, y0, y1) = (left, w as f64 - right, top, h as f64 - bottom);
+    let max_step = points.last().map_or(1, |p| p.0).max(1) as f64;
+    let hi = points.iter().map(|p| p.1).fold(0.0, f64::max).max(1e-6);
+    let lambda_hi = points.iter().map(|p| p.2).fold(0.0, f64::max).max(1e-6);
+    let px = |step: f64| x0 + step / max_step * (x1 - x0);
+    let py = |c: f64| y1 - c / hi * (y1 - y0);
+    let pl = |l: f64| y1 - l / lambda_hi * (y1 - y0);
+    for t in ticks(0.0, hi, TICKS) {
+        let y = py(t);
+        f.draw_line((x0, y), (x1, y), 1.0, GRID);
+        right_aligned_text(
+            &mut f,
+            x0 - 6.0,
+            y - glyph_h as f64 / 2.0,
+            &label(t),
+            SCALE,
+            AXIS,
+        );
+    }
+    for t in ticks(0.0, max_step, TICKS) {
+        let x = px(t);
+        f.draw_line((x, y0), (x, y1), 1.0, GRID);
+        centred_text(&mut f, x, y1 + 6.0, &label(t), SCALE, AXIS);
+    }
+    for t in ticks(0.0, lambda_hi, TICKS) {
+        let y = pl(t);
+        draw_text(
+            &mut f,
+            (x1 + 6.0) as u32,
+            (y - glyph_h as f64 / 2.0).max(0.0) as u32,
+            &label(t),
+            SCALE,
+            LAMBDA_COLOUR,
+        );
+    }
+    f.draw_line((x0, y1), (x1, y1), 1.5, AXIS);
+    f.draw_line((x0, y0), (x0, y1), 1.5, AXIS);
+    f.draw_line((x1, y0), (x1, y1), 1.5, LAMBDA_COLOUR);
+    let mut sum = 0.0f64;
+    let (mut prev_mean, mut prev_lambda): (Option<(f64, f64)>, Option<(f64, f64)>) = (None, None);
+    for (i, &(step, cost, lambda)) in points.iter().enumerate() {
+        let x = px(step as f64);
+        let y = py(cost);
+        f.fill_rect(x - 1.0, y - 1.0, x + 1.0, y + 1.0, DOT);
+        sum += cost;
+        if i >= ROLLING_WINDOW {
+            sum -= points[i - ROLLING_WINDOW].1;
+        }
+        let mean = (x, py(sum / (i + 1).min(ROLLING_WINDOW) as f64));
+        if let Some(p) = prev_mean {
+            f.draw_line(p, mean, 2.0, COST_COLOUR);
+        }
+        prev_mean = Some(mean);
+        let l = (x, pl(lambda));
+        if let Some(p) = prev_lambda {
+            f.draw_line(p, l, 2.0, LAMBDA_COLOUR);
+        }
+        prev_lambda = Some(l);
+    }
+    let title = "EPISODE COST: MEAN OF LAST 100 (RED); LAMBDA (PURPLE, RIGHT)";
+    let (tscale, lines) = title_layout(title, w, x0);
+    for (k, (tx, line)) in lines.iter().enumerate() {
+        draw_text(&mut f, *tx, 8 + k as u32 * (9 * tscale), line, tscale, AXIS);
+    }
+    let xlabel = "ENVIRONMENT STEPS";
+    let tw = text_width(xlabel, SCALE) as f64;
+    draw_text(
+        &mut f,
+        ((x0 + x1 - tw) / 2.0) as u32,
+        h - glyph_h - 6,
+        xlabel,
+        SCALE,
+        AXIS,
+    );
+    f
+}
+
 /// Why a run's metrics could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum MetricsError {
@@ -248,7 +347,8 @@ pub enum MetricsError {
 }
 
 /// Writes a run's metrics into `dir`: `metrics.csv`, `metrics.json`
-/// ([`Metrics::write_records`]) and the training curve [`CURVE_FILE`] (800×480),
+/// ([`Metrics::write_records`]), the training curve [`CURVE_FILE`] (800×480) and,
+/// for a run under a cost limit, the cost curve [`COST_CURVE_FILE`] (800×480),
 /// atomically each.
 pub fn write_metrics(metrics: &Metrics, dir: &Path) -> Result<(), MetricsError> {
     metrics.write_records(dir)?;
@@ -256,6 +356,12 @@ pub fn write_metrics(metrics: &Metrics, dir: &Path) -> Result<(), MetricsError> 
         &training_curve(&metrics.episodes, 800, 480),
         &dir.join(CURVE_FILE),
     )?;
+    if metrics.episodes.iter().any(|e| e.lambda.is_some()) {
+        write_png(
+            &cost_curve(&metrics.episodes, 800, 480),
+            &dir.join(COST_CURVE_FILE),
+        )?;
+    }
     Ok(())
 }
 
@@ -994,6 +1100,32 @@ mod tests {
             78.0,
         );
         assert_eq!((scale, lines.len()), (SCALE, 1));
+    }
+
+    #[test]
+    fn a_constrained_run_gets_a_cost_curve_and_an_unconstrained_one_none() {
+        let constrained: Vec<EpisodeRecord> = (0..150)
+            .map(|i| EpisodeRecord {
+                cost: Some((i % 4) as f32),
+                lambda: Some(i as f32 * 0.01),
+                ..rec(i, -(i as f32))
+            })
+            .collect();
+        let f = cost_curve(&constrained, 400, 300);
+        let has = |f: &Frame, c: Rgb| f.data.chunks_exact(3).any(|p| p == c);
+        assert!(has(&f, COST_COLOUR) && has(&f, LAMBDA_COLOUR));
+        let tmp = tempfile::tempdir().unwrap();
+        let m = Metrics {
+            episodes: constrained,
+        };
+        write_metrics(&m, tmp.path()).unwrap();
+        assert!(tmp.path().join(COST_CURVE_FILE).is_file());
+        let plain = Metrics {
+            episodes: (0..20).map(|i| rec(i, 1.0)).collect(),
+        };
+        let other = tempfile::tempdir().unwrap();
+        write_metrics(&plain, other.path()).unwrap();
+        assert!(!other.path().join(COST_CURVE_FILE).exists());
     }
 
     #[test]
