@@ -297,7 +297,8 @@ pub fn cost_curve(episodes: &[EpisodeRecord], width: u32, height: u32) -> Frame 
     f.draw_line((x0, y0), (x0, y1), 1.5, AXIS);
     f.draw_line((x1, y0), (x1, y1), 1.5, LAMBDA_COLOUR);
     let mut sum = 0.0f64;
-    let (mut prev_mean, mut prev_lambda): (Option<(f64, f64)>, Option<(f64, f64)>) = (None, None);
+    let mut prev_mean: Option<(f64, f64)> = None;
+    let mut prev_lambda: Option<(f64, f64)> = None;
     for (i, &(step, cost, lambda)) in points.iter().enumerate() {
         let x = px(step as f64);
         let y = py(cost);
