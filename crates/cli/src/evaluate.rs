@@ -245,6 +245,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             r.additional_ltl_violation,
             props.join(", ")
         )?;
+        writeln!(say, "{}", costs_line(&r.costs))?;
         let seeds: Vec<String> = records
             .iter()
             .filter(|e| e.outcome != "success")
@@ -335,23 +336,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         r.mean_steps, r.mean_options
     )?;
     writeln!(say, "{}", r.interaction.describe())?;
-    let violated: Vec<String> = r
-        .costs
-        .violations
-        .iter()
-        .filter(|(_, &n)| n > 0)
-        .map(|(name, n)| format!("{name} {n}"))
-        .collect();
-    writeln!(
-        say,
-        "cost per episode {:.3}; violations: {}",
-        r.costs.per_episode,
-        if violated.is_empty() {
-            "none".to_string()
-        } else {
-            violated.join(", ")
-        }
-    )?;
+    writeln!(say, "{}", costs_line(&r.costs))?;
     write!(say, "{}", crate::failures::describe(r, records))?;
     if records.iter().any(|e| e.failed()) {
         writeln!(say, "replay one: {} --seed S --html S.html", target.command)?;
@@ -361,6 +346,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         j.write(r)?;
     }
     Ok(())
+}
+
+/// `cost per episode C; violations: NAME N, ...` (the violated ones, or `none`).
+fn costs_line(costs: &wisemove_experiments::evaluate::Costs) -> String {
+    let violated: Vec<String> = costs
+        .violations
+        .iter()
+        .filter(|(_, &n)| n > 0)
+        .map(|(name, n)| format!("{name} {n}"))
+        .collect();
+    format!(
+        "cost per episode {:.3}; violations: {}",
+        costs.per_episode,
+        if violated.is_empty() {
+            "none".to_string()
+        } else {
+            violated.join(", ")
+        }
+    )
 }
 
 #[cfg(test)]

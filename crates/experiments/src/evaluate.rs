@@ -20,8 +20,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use wisemove_options::hierarchy::Decide;
 use wisemove_options::{
-    run_hierarchy_episode_with, run_option_episode, Hierarchy, HierarchyError, LowLevelPolicy,
-    OptionEnv, OptionEnvError, OptionKind, OptionLibrary, Planning, ProgrammedLowLevel,
+    run_hierarchy_episode_with, Hierarchy, HierarchyError, LowLevelPolicy, OptionEnv,
+    OptionEnvError, OptionKind, OptionLibrary, Planning, ProgrammedLowLevel,
 };
 use wisemove_worlds::{
     Cause, CollisionPlace, InteractionStats, InteractionSummary, OutcomeKind, Scenario, World,
@@ -390,6 +390,21 @@ pub struct OptionReport {
     /// Per additional property, the episodes in which it was violated, %.
     #[serde(default)]
     pub additional_ltl_violations: BTreeMap<String, f64>,
+    /// The constraint costs of the option episodes ([`Costs`]: here by traffic
+    /// rule, `collision` and each additional property by name). Absent from
+    /// reports written before it existed (read back empty).
+    #[serde(default)]
+    pub costs: Costs,
+}
+
+/// One option episode of an option evaluation, with what it cost.
+struct OptionEpisode {
+    record: OptionEpisodeRecord,
+    why: &'static str,
+    /// Bit i: additional property i was violated.
+    violated: u64,
+    cost: EpisodeCost,
+    collided: bool,
 }
 
 /// `run(state, k)` for every episode `k` in `0..episodes`, in order, on `jobs`
@@ -696,17 +711,37 @@ pub fn evaluate_option_records(
         })?;
     let done = Counter::new(progress, Unit::Episodes, plan.episodes);
     let names = template.property_names();
-    let results: Vec<(OptionEpisodeRecord, &'static str, u64)> = map_episodes(
+    let results: Vec<OptionEpisode> = map_episodes(
         plan.jobs,
         plan.episodes,
         || template.clone(),
         |env, k| {
             let seed = plan.seed.wrapping_add(k);
-            let s = run_option_episode(env, policy, seed).map_err(|source| EvalError::Option {
+            let fail = |source| EvalError::Option {
                 episode: k,
                 seed,
                 source,
-            })?;
+            };
+            // run_option_episode's loop, summing the steps' costs
+            let mut obs = env.reset(seed).map_err(fail)?;
+            let mut cost = EpisodeCost {
+                cost: 0.0,
+                rules_false: 0,
+                additional: 0,
+            };
+            let mut collided = false;
+            let s = loop {
+                let action = policy.act(env.world(), &obs);
+                let step = env.step(action).map_err(fail)?;
+                cost.cost += step.cost;
+                cost.rules_false |= step.rules_fired;
+                cost.additional += step.additional_fired.count_ones();
+                collided |= step.collided;
+                if step.termination.is_some() {
+                    break step;
+                }
+                obs = step.obs;
+            };
             done.inc();
             let why = s.termination.as_ref().map_or("none", |t| t.reason());
             let record = OptionEpisodeRecord {
@@ -720,10 +755,16 @@ pub fn evaluate_option_records(
                     .map_or_else(|| "none".to_string(), |t| t.to_string()),
                 steps: env.world().step_count(),
             };
-            Ok((record, why, s.violated))
+            Ok(OptionEpisode {
+                record,
+                why,
+                violated: s.violated,
+                cost,
+                collided,
+            })
         },
     )?;
-    let succeeded = |r: &(OptionEpisodeRecord, &str, u64)| r.0.outcome == "success";
+    let succeeded = |r: &OptionEpisode| r.record.outcome == "success";
     let batches: Vec<f64> = results
         .chunks(plan.batch as usize)
         .map(|c| {
@@ -734,10 +775,33 @@ pub fn evaluate_option_records(
         })
         .collect();
     let mut terminations = BTreeMap::new();
-    for (_, why, _) in &results {
-        *terminations.entry((*why).to_string()).or_insert(0) += 1;
+    for r in &results {
+        *terminations.entry(r.why.to_string()).or_insert(0) += 1;
     }
-    let violated = |bits: u64| results.iter().filter(|r| r.2 & bits != 0).count() as u64;
+    let violated = |bits: u64| results.iter().filter(|r| r.violated & bits != 0).count() as u64;
+    let rules = template.world().rules();
+    let mut costs = Costs {
+        per_episode: results.iter().map(|r| r.cost.cost).sum::<f64>() / plan.episodes.max(1) as f64,
+        violations: (0..rules.len())
+            .map(|i| (rules.name(i).to_string(), 0))
+            .chain([("collision".to_string(), 0)])
+            .chain(names.iter().map(|n| (n.clone(), 0)))
+            .collect(),
+    };
+    for r in &results {
+        let mut count = |name: &str, hit: bool| {
+            if hit {
+                *costs.violations.entry(name.to_string()).or_default() += 1;
+            }
+        };
+        for i in 0..rules.len() {
+            count(rules.name(i), r.cost.rules_false >> i & 1 == 1);
+        }
+        count("collision", r.collided);
+        for (i, n) in names.iter().enumerate() {
+            count(n, r.violated >> i & 1 == 1);
+        }
+    }
     let additional_ltl_violations = names
         .iter()
         .enumerate()
@@ -757,10 +821,11 @@ pub fn evaluate_option_records(
         terminations,
         additional_ltl_violation: pct(violated(u64::MAX), plan.episodes),
         additional_ltl_violations,
+        costs,
     };
     Ok(OptionEvaluation {
         report,
-        episodes: results.into_iter().map(|r| r.0).collect(),
+        episodes: results.into_iter().map(|r| r.record).collect(),
     })
 }
 

@@ -114,3 +114,39 @@ fn option_costs_add_the_additional_properties_to_the_world() {
         }
     }
 }
+
+/// An option evaluation's violations by rule, collision and property sum to its
+/// episodes' costs (every weight 1), and match the additional properties'
+/// violation rates it reports.
+#[test]
+fn option_evaluation_costs_sum_to_its_violations() {
+    use wisemove_experiments::evaluate::evaluate_option_with;
+    use wisemove_options::OptionLibrary;
+    for kind in [OptionKind::KeepLane, OptionKind::Stop] {
+        let library = OptionLibrary::new(OptionParams::default(), true).unwrap();
+        let episodes = 200;
+        let report = evaluate_option_with(
+            kind,
+            &RandomLowLevel { seed: 3 },
+            &Scenario::default(),
+            &library,
+            &EvalPlan::new(episodes, 0, 2),
+            &NoProgress,
+        )
+        .unwrap();
+        let counted: u64 = report.costs.violations.values().sum();
+        assert!(counted > 0, "{kind}");
+        assert!(
+            (report.costs.per_episode * episodes as f64 - counted as f64).abs() < 1e-6,
+            "{kind}: {:?}",
+            report.costs
+        );
+        for (name, pct) in &report.additional_ltl_violations {
+            let n = report.costs.violations[name];
+            assert!(
+                (n as f64 * 100.0 / episodes as f64 - pct).abs() < 1e-9,
+                "{kind} {name}"
+            );
+        }
+    }
+}
