@@ -24,7 +24,8 @@ use wisemove_experiments::runs::{
     start_or_resume, HighRun, LowRun,
 };
 use wisemove_options::{OptionKind, OptionParams, Profile};
-use wisemove_rl::{DdpgConfig, DqnConfig};
+use wisemove_rl::{DdpgConfig, DqnConfig, Lagrangian};
+use wisemove_worlds::TerminateOn;
 
 use crate::hierarchy_episode::{load_hierarchy, Loaded};
 use crate::progress::{Ticker, TrainProgress};
@@ -78,12 +79,26 @@ pub struct LowArgs {
     /// defaults to 0 and must be 0) [default: shaped].
     #[arg(long, value_name = "NAME", value_parser = ["shaped", "verdict"])]
     profile: Option<String>,
+    /// What ends an option episode besides its success and time limits:
+    /// `violation` (a collision, a traffic rule or an additional property
+    /// becoming FALSE) or `collision` (a collision only; the step's cost carries
+    /// the rest). Sets the scenario's `terminate_on`, which run.json records
+    /// [default: the scenario's, `violation`].
+    #[arg(long, value_name = "WHAT", value_parser = terminate_on_arg)]
+    terminate_on: Option<TerminateOn>,
+    /// Keep the expected episode cost (the sum of the steps' costs: the rules,
+    /// additional properties and collisions violated, weighted) at or below C:
+    /// DDPG-Lagrangian, optimising reward − λ·cost with λ ≥ 0 updated by dual
+    /// ascent after each episode (the config's `lagrangian`, whose `lambda_lr`
+    /// and `lambda_init` a --config file may set) [default: no limit].
+    #[arg(long, value_name = "C", value_parser = cost_limit_arg)]
+    cost_limit: Option<f32>,
     /// Output directory.
     #[arg(long, value_name = "DIR", required_unless_present = "resume")]
     out: Option<PathBuf>,
     /// Continue the killed run whose output directory is DIR (its run.json gives
     /// the option, seed and settings).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "option", "config", "scenario", "params", "spec", "profile", "no_additional_ltl", "validations", "validation_episodes", "validate_in_hierarchy"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "option", "config", "scenario", "params", "spec", "profile", "no_additional_ltl", "validations", "validation_episodes", "validate_in_hierarchy", "terminate_on", "cost_limit"])]
     resume: Option<PathBuf>,
     /// Validate the policy at this many evenly spaced points of the run (the last
     /// one its end) and keep the best on the validation episodes; 0: keep the last
@@ -102,6 +117,43 @@ pub struct LowArgs {
     /// [default: 10000].
     #[arg(long)]
     checkpoint_every: Option<usize>,
+}
+
+/// `--terminate-on`'s value: a [`TerminateOn`] by name.
+fn terminate_on_arg(name: &str) -> Result<TerminateOn, String> {
+    TerminateOn::from_name(name).ok_or_else(|| format!("must be one of {}", TerminateOn::names()))
+}
+
+/// `--cost-limit`'s value: a finite number ≥ 0.
+fn cost_limit_arg(text: &str) -> Result<f32, String> {
+    match text.parse::<f32>() {
+        Ok(c) if c.is_finite() && c >= 0.0 => Ok(c),
+        _ => Err("must be a non-negative finite number (an episode's cost)".into()),
+    }
+}
+
+/// `lagrangian` with its limit set to `cost_limit` (the default update where the
+/// config gave none).
+fn with_cost_limit(lagrangian: Option<Lagrangian>, cost_limit: f32) -> Option<Lagrangian> {
+    Some(Lagrangian {
+        cost_limit,
+        ..lagrangian.unwrap_or_default()
+    })
+}
+
+/// `scenario` (a scenario's JSON fields, or none) with `terminate_on` set.
+fn with_terminate_on(
+    scenario: Option<serde_json::Value>,
+    terminate_on: TerminateOn,
+) -> serde_json::Value {
+    let mut fields = scenario.unwrap_or_else(|| serde_json::json!({}));
+    if let Some(map) = fields.as_object_mut() {
+        map.insert(
+            "terminate_on".into(),
+            serde_json::Value::String(terminate_on.as_str().into()),
+        );
+    }
+    fields
 }
 
 /// The profile named on the command line (`shaped` when none is).
@@ -133,8 +185,19 @@ pub struct HighArgs {
     #[arg(long, value_name = "DIR", required_unless_present = "resume")]
     out: Option<PathBuf>,
     /// Continue the killed run whose output directory is DIR.
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "hierarchy", "config"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "hierarchy", "config", "terminate_on", "cost_limit"])]
     resume: Option<PathBuf>,
+    /// What ends an episode besides its goal and step limit: `violation` or
+    /// `collision` (see `train low --terminate-on`); overrides the hierarchy's
+    /// scenario, and the written hierarchy.json carries it [default: the
+    /// hierarchy's scenario's].
+    #[arg(long, value_name = "WHAT", value_parser = terminate_on_arg)]
+    terminate_on: Option<TerminateOn>,
+    /// Keep the expected episode cost at or below C: DQN-Lagrangian (see `train
+    /// low --cost-limit`; a high-level step's cost is its option's steps')
+    /// [default: no limit].
+    #[arg(long, value_name = "C", value_parser = cost_limit_arg)]
+    cost_limit: Option<f32>,
     /// Checkpoint interval [high-level steps] (at least 1; also on resume)
     /// [default: 2000].
     #[arg(long)]
@@ -264,10 +327,16 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
         };
         let mut run = LowRun::fresh(kind, profile_arg(a.profile.as_deref())?);
         run.additional_ltl = !a.no_additional_ltl;
-        run.scenario = scenario;
+        run.scenario = match a.terminate_on {
+            Some(t) => Some(with_terminate_on(scenario, t)),
+            None => scenario,
+        };
         run.params = a.params.as_deref().map(read_params).transpose()?;
         run.spec = a.spec.as_deref().map(crate::spec::load).transpose()?;
         run.config = read_low_config(kind, a.config.as_deref())?;
+        if let Some(c) = a.cost_limit {
+            run.config.lagrangian = with_cost_limit(run.config.lagrangian, c);
+        }
         run.selection.in_hierarchy = a.validate_in_hierarchy;
         if let Some(steps) = a.steps {
             run.steps = steps;
@@ -357,20 +426,31 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
                 .with_context(|| format!("hierarchy file {}", file.display()))?,
             steps: a.steps.unwrap_or(20_000),
             seed: a.seed.unwrap_or(0),
-            config: read_high_config(a.config.as_deref())?,
+            config: {
+                let mut config = read_high_config(a.config.as_deref())?;
+                if let Some(c) = a.cost_limit {
+                    config.lagrangian = with_cost_limit(config.lagrangian, c);
+                }
+                config
+            },
+            terminate_on: a.terminate_on,
         };
         fresh_hierarchy = Some(load_hierarchy(&run.hierarchy)?);
         run.check().with_context(|| config_name(&a.config))?;
         Ok((out.clone(), run))
     })?;
     let Loaded {
-        config,
+        mut config,
         hierarchy,
-        scenario,
+        mut scenario,
     } = match fresh_hierarchy {
         Some(loaded) => loaded,
         None => load_hierarchy(&run.hierarchy)?,
     };
+    if let Some(t) = run.terminate_on {
+        scenario.terminate_on = t;
+        config.scenario = Some(with_terminate_on(config.scenario.take(), t));
+    }
     let ticker = Ticker::new(
         format!("train high seed {}", run.seed),
         "steps",

@@ -16,8 +16,8 @@
 //!   the shield vetoes, and the running option's actions pass its action check.
 
 use wisemove_options::{
-    execute_option_guarded, Hierarchy, HierarchyError, OptionEnv, OptionEnvError, OptionKind,
-    OptionMask, OPTION_COUNT, OPTION_OBS_LEN,
+    execute_option_guarded, Hierarchy, HierarchyError, OptionEnv, OptionEnvError, OptionExecution,
+    OptionKind, OptionMask, OPTION_COUNT, OPTION_OBS_LEN,
 };
 use wisemove_planning::OptionShield;
 use wisemove_worlds::{OutcomeKind, Scenario, World, OBSERVATION_LEN};
@@ -100,6 +100,7 @@ impl ContinuousEnv for OptionContinuousEnv {
             terminated: s.terminated,
             truncated: s.truncated,
             success: done.then_some(s.success),
+            cost: s.cost as f32,
         })
     }
 }
@@ -118,6 +119,8 @@ pub struct HighLevelEnv {
     mask: OptionMask,
     running: bool,
     shield: Option<OptionShield>,
+    /// The last step's option execution (its costs by property).
+    last: Option<OptionExecution>,
 }
 
 impl HighLevelEnv {
@@ -130,6 +133,7 @@ impl HighLevelEnv {
             mask: OptionMask::NONE,
             running: false,
             shield: None,
+            last: None,
         })
     }
 
@@ -150,6 +154,12 @@ impl HighLevelEnv {
     /// The world in its current state.
     pub fn world(&self) -> &World {
         &self.world
+    }
+
+    /// The option execution of the last step (`None` before the first step of
+    /// an episode): what it cost, by rule and additional property.
+    pub fn last_execution(&self) -> Option<&OptionExecution> {
+        self.last.as_ref()
     }
 
     fn refresh_mask(&mut self) -> Result<(), EnvError> {
@@ -186,6 +196,7 @@ impl DiscreteEnv for HighLevelEnv {
         let first = self.world.reset(seed);
         obs.copy_from_slice(first.as_slice());
         self.running = true;
+        self.last = None;
         if let Some(shield) = &mut self.shield {
             shield.seed(seed);
         }
@@ -223,12 +234,15 @@ impl DiscreteEnv for HighLevelEnv {
             _ => (false, false, None),
         };
         self.running = !(terminated || truncated);
-        Ok(EnvStep {
+        let step = EnvStep {
             reward: exec.reward as f32,
             terminated,
             truncated,
             success,
-        })
+            cost: exec.cost as f32,
+        };
+        self.last = Some(exec);
+        Ok(step)
     }
 }
 
