@@ -19,8 +19,8 @@ use wisemove_worlds::{
 };
 
 /// A world that the ego cannot tell from `real`: `real`'s observed state, with the
-/// drivers passive, every driver impatient, quick to react, and dense arrivals,
-/// each hidden trait drawn anew.
+/// drivers passive (each with a passive driver's drawn desired speed), every driver
+/// impatient, quick to react, and dense arrivals, each hidden trait drawn anew.
 fn hidden_twin(real: &World, seed: u64) -> World {
     let mut other = Scenario::default();
     other.traffic.driver = DriverKind::Passive;
@@ -30,6 +30,9 @@ fn hidden_twin(real: &World, seed: u64) -> World {
     u.reaction_delay_min = 0.1;
     u.reaction_delay_max = 0.2;
     u.stop_duration_max = 2.0;
+    // no driver of the twin is taken to cruise: each gets the passive driver's drawn
+    // desired speed, not the one it is seen to drive at
+    u.acceleration_noise = 0.0;
     let truth = prediction_scenario(real.scenario(), &other, PredictionModel::Believed);
     believed_world(real.observed(), &Arc::new(truth), seed ^ 0x7157)
 }

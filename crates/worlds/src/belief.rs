@@ -10,7 +10,8 @@
 //!   intersection), the step count and the traffic rules' monitor state (the verdicts
 //!   so far are the ego's own record);
 //! - the object list of the other vehicles ([`ObservedVehicle`]): id (a track id),
-//!   position, speed, heading, road and lane, and the stop state an observer at the
+//!   position, speed, acceleration (its speed's change over the last step), heading,
+//!   road and lane, and the stop state an observer at the
 //!   intersection sees: whether a vehicle has come to a stop at its line, for how
 //!   many steps it has stood there, whether it has driven off after its stop; and
 //!   the stop queue's order (who stopped first).
@@ -26,8 +27,9 @@
 //!   with everything hidden drawn from a *believed scenario*
 //!   ([`prediction_scenario`]): every vehicle gets the believed traffic's driver
 //!   kind and a fresh [`DriverMemory`] (desired speed, stop duration, reaction delay,
-//!   impatience), of which only the observed stop state is kept; arrivals follow the
-//!   believed traffic's rates;
+//!   impatience), of which only the observed stop state is kept, and a vehicle seen
+//!   cruising (moving at a steady speed) is believed to want the speed it drives;
+//!   arrivals follow the believed traffic's rates;
 //! - `constant_velocity`: the same rebuilt world, with every vehicle (and every
 //!   arrival) a [`DriverKind::ConstantVelocity`] driver that keeps its lane and its
 //!   observed speed, braking only for what is ahead of it: it does not know that
@@ -134,6 +136,8 @@ pub struct ObservedVehicle {
     /// It has driven off towards the intersection after its stop (or drives on a
     /// road without a stop, or is past its line).
     pub started: bool,
+    /// Its acceleration over the last step (its speed's change), m/s².
+    pub acceleration: f64,
 }
 
 impl Default for ObservedVehicle {
@@ -147,6 +151,7 @@ impl Default for ObservedVehicle {
             has_stopped: false,
             stopped_steps: 0,
             started: false,
+            acceleration: v.acceleration,
         }
     }
 }
@@ -216,6 +221,7 @@ impl World {
                 has_stopped: v.memory.has_stopped,
                 stopped_steps: v.memory.stopped_steps,
                 started: v.memory.started(),
+                acceleration: v.acceleration,
             };
         }
         Observed {
@@ -261,12 +267,23 @@ pub fn prediction_scenario(
     s
 }
 
+/// Whether `o` is believed to cruise at the speed it wants: it moves and its
+/// speed changes by no more than three standard deviations of the believed
+/// drivers' acceleration noise (what a driver holding its desired speed shows).
+/// A slow vehicle ahead is then predicted to stay slow rather than to speed up to
+/// a drawn desired speed.
+fn cruising(o: &ObservedVehicle, sc: &Scenario) -> bool {
+    let noise = sc.drivers.uncertainty.acceleration_noise;
+    o.state.v > sc.aps.stopped_speed && o.acceleration.abs() <= 3.0 * noise + 1e-9
+}
+
 /// The world a planner simulates under a rebuilding model: built from `observed`
 /// (consumed: its rule monitors become the world's) and `scenario` alone (a [`prediction_scenario`]), with every hidden trait drawn
 /// from a generator seeded with `seed`. Every other vehicle gets the scenario's
 /// traffic driver kind and a fresh memory of it, of which the observed stop state
-/// is kept (stopped at the line, for how long, driven off); a constant-velocity
-/// driver wants its observed speed. The ego's state, history and rule monitors are
+/// is kept (stopped at the line, for how long, driven off); a vehicle that is
+/// cruising ([`cruising`]: moving, its speed steady) and every constant-velocity
+/// driver want their observed speed, the others a drawn one. The ego's state, history and rule monitors are
 /// the observed ones.
 pub fn believed_world(observed: Observed, scenario: &Arc<Scenario>, seed: u64) -> World {
     let sc = Arc::clone(scenario);
@@ -282,10 +299,11 @@ pub fn believed_world(observed: Observed, scenario: &Arc<Scenario>, seed: u64) -
             memory.go = true;
             memory.delay_steps = 0;
         }
-        if driver == DriverKind::ConstantVelocity {
+        if driver == DriverKind::ConstantVelocity || cruising(o, &sc) {
             memory.speed_fraction = o.state.v / sc.vehicle.speed_limit;
         }
         *slot = Vehicle::on_route(o.id, o.route, o.lane, o.state, driver, memory);
+        slot.acceleration = o.acceleration;
         next_id = next_id.max(o.id + 1);
     }
     let mut world = World {
@@ -470,6 +488,35 @@ mod tests {
         assert!(believed < entry, "{believed} {entry}");
         // the constant-velocity one drove on through (or off the road)
         assert!(front(PredictionModel::ConstantVelocity).is_none_or(|x| x > entry));
+    }
+
+    #[test]
+    fn a_vehicle_seen_cruising_is_believed_to_keep_its_speed() {
+        let sc = Scenario::default();
+        let ego = state_in_lane(&sc, Route::Horizontal, Lane::Right, -40.0, 0.0);
+        let slow = Placement {
+            state: state_in_lane(&sc, Route::Horizontal, Lane::Left, -30.0, 2.0),
+            route: Route::Horizontal,
+            driver: DriverKind::Aggressive,
+        };
+        let world = World::with_state(sc.clone(), ego, &[slow], 4).unwrap();
+        let belief = Arc::new(prediction_scenario(&sc, &sc, PredictionModel::Believed));
+        let speed_after = |acceleration: f64| {
+            let mut observed = world.observed();
+            observed.others_mut()[0].acceleration = acceleration;
+            let mut w = believed_world(observed, &belief, 9);
+            for _ in 0..20 {
+                w.step(Action {
+                    acc: 0.0,
+                    psi_dot: 0.0,
+                })
+                .unwrap();
+            }
+            w.others()[0].state.v
+        };
+        // steady: it wants the 2 m/s it drives; speeding up: a drawn desired speed
+        assert!((speed_after(0.0) - 2.0).abs() < 0.5, "{}", speed_after(0.0));
+        assert!(speed_after(1.5) > 4.0, "{}", speed_after(1.5));
     }
 
     #[test]

@@ -53,6 +53,8 @@ pub struct Vehicle {
     pub driver: DriverKind,
     /// What its driver remembers.
     pub memory: DriverMemory,
+    /// Its acceleration over the last step, m/s² (0 on the step it appeared).
+    pub acceleration: f64,
     /// (cos θ, sin θ) of its fixed heading.
     dir: (f64, f64),
 }
@@ -82,6 +84,7 @@ impl Vehicle {
             lane,
             driver,
             memory,
+            acceleration: 0.0,
             dir: (cos, sin),
         }
     }
@@ -107,6 +110,7 @@ impl Default for Vehicle {
             lane: Lane::Right,
             driver: DriverKind::Aggressive,
             memory: DriverMemory::default(),
+            acceleration: 0.0,
             dir: (1.0, 0.0),
         }
     }
@@ -702,7 +706,9 @@ impl World {
         }
         self.ego = rk4_step(&self.ego, applied, &sc.vehicle, dt);
         for (v, &acc) in self.others[..self.n_others].iter_mut().zip(&accs) {
+            let before = v.state.v;
             v.state = straight_step(&v.state, acc, v.dir, dt);
+            v.acceleration = (v.state.v - before) / dt;
         }
         self.last_action = applied;
         self.step += 1;
