@@ -278,13 +278,14 @@ fn cruising(o: &ObservedVehicle, sc: &Scenario) -> bool {
 }
 
 /// The world a planner simulates under a rebuilding model: built from `observed`
-/// (consumed: its rule monitors become the world's) and `scenario` alone (a [`prediction_scenario`]), with every hidden trait drawn
-/// from a generator seeded with `seed`. Every other vehicle gets the scenario's
-/// traffic driver kind and a fresh memory of it, of which the observed stop state
-/// is kept (stopped at the line, for how long, driven off); a vehicle that is
-/// cruising ([`cruising`]: moving, its speed steady) and every constant-velocity
-/// driver want their observed speed, the others a drawn one. The ego's state, history and rule monitors are
-/// the observed ones.
+/// (consumed: its rule monitors become the world's) and `scenario` alone (a
+/// [`prediction_scenario`]), with every hidden trait drawn from a generator seeded
+/// with `seed`. Every other vehicle gets the scenario's traffic driver kind and a
+/// fresh memory of it, of which the observed stop state is kept (stopped at the
+/// line, for how long, driven off); a vehicle seen cruising (moving, its speed
+/// steady within three standard deviations of the believed drivers' acceleration
+/// noise) and every constant-velocity driver want their observed speed, the others
+/// a drawn one. The ego's state, history and rule monitors are the observed ones.
 pub fn believed_world(observed: Observed, scenario: &Arc<Scenario>, seed: u64) -> World {
     let sc = Arc::clone(scenario);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
