@@ -549,13 +549,15 @@ fn compare_panel(
         if a.3 {
             continue;
         }
-        let label = &group.rows[a.0].label;
+        let planner = planner_of(&group.rows[a.0].label);
         let colour = colours[a.0];
-        if let Some(b) = points[k + 1..]
-            .iter()
-            .find(|b| b.3 && group.rows[b.0].label == format!("{label}, shield"))
-        {
-            f.draw_line((px(a.1), py(a.2)), (px(b.1), py(b.2)), 1.5, colour);
+        // its shielded rows: the same planner, or, for a row without a model of
+        // its own, the same planner under each model
+        for b in points[k + 1..].iter().filter(|b| b.3) {
+            let other = planner_of(&group.rows[b.0].label);
+            if other == planner || without_model(&other) == planner {
+                f.draw_line((px(a.1), py(a.2)), (px(b.1), py(b.2)), 1.5, colour);
+            }
         }
     }
     // discs first, then the (larger) rings, so a row the shield did not change
@@ -584,15 +586,15 @@ pub fn compare_chart(report: &crate::compare::CompareReport) -> Frame {
     let mut planners: Vec<String> = Vec::new();
     for g in &report.groups {
         for r in &g.rows {
-            let base = r.label.strip_suffix(", shield").unwrap_or(&r.label);
-            if !planners.iter().any(|p| p == base) {
-                planners.push(base.to_string());
+            let base = planner_of(&r.label);
+            if !planners.contains(&base) {
+                planners.push(base);
             }
         }
     }
     let colour_of = |label: &str| {
-        let base = label.strip_suffix(", shield").unwrap_or(label);
-        let i = planners.iter().position(|p| p == base).unwrap_or(0);
+        let base = planner_of(label);
+        let i = planners.iter().position(|p| *p == base).unwrap_or(0);
         COMPARE_COLOURS[i % COMPARE_COLOURS.len()]
     };
     let legend_w = 20.0
@@ -604,7 +606,9 @@ pub fn compare_chart(report: &crate::compare::CompareReport) -> Frame {
     let head = 40.0;
     let groups = report.groups.len().max(1) as f64;
     let w = (2.0 * PANEL.0 + legend_w) as u32;
-    let h = (head + groups * (PANEL.1 + 30.0)) as u32;
+    // tall enough for the panels and for the legend's lines (24 px each)
+    let legend_h = head + 40.0 + 24.0 * (planners.len() as f64 + 2.0) + 20.0;
+    let h = (head + groups * (PANEL.1 + 30.0)).max(legend_h) as u32;
     let mut f = Frame::new(w, h, WHITE);
     let title = format!(
         "SAFETY FAILURES (VIOLATION + COLLISION) VS TIME TO GOAL AND COMPUTE, {} EPISODES PER POINT",
@@ -678,6 +682,21 @@ pub fn compare_chart(report: &crate::compare::CompareReport) -> Frame {
         AXIS,
     );
     f
+}
+
+/// A comparison row's planner: its label without the shield (`learned + MCTS 100,
+/// shield [believed]` is `learned + MCTS 100 [believed]`).
+fn planner_of(label: &str) -> String {
+    label.replacen(", shield", "", 1)
+}
+
+/// A planner without the prediction model its row was run under
+/// (`learned, high level [oracle]` is `learned, high level`).
+fn without_model(planner: &str) -> &str {
+    match planner.rfind(" [") {
+        Some(i) if planner.ends_with(']') => &planner[..i],
+        _ => planner,
+    }
 }
 
 /// PNG bytes of [`compare_chart`].
