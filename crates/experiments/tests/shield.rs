@@ -12,7 +12,7 @@ use wisemove_options::{
 };
 use wisemove_planning::{OptionShield, Planner};
 use wisemove_rl::NoProgress;
-use wisemove_worlds::{Action, OutcomeKind, Scenario, World};
+use wisemove_worlds::{Action, OutcomeKind, PredictionModel, Scenario, World};
 
 /// A high-level policy that prefers the options in a fixed order on the first
 /// step of an episode, and Follow, then KeepLane, after it.
@@ -50,10 +50,15 @@ fn reckless_hierarchy() -> Hierarchy {
     h
 }
 
+/// The default shield, with or without its action check, on the `oracle` model:
+/// these scenes are built for what the true drivers do (the slow vehicle ahead
+/// is a passive driver about to speed up, which a `believed` model, seeing it
+/// drive steadily at 1 m/s, expects to stay slow).
 fn option_shield(action: bool, max_unsafe_fraction: f64) -> OptionShieldParams {
     let defaults = OptionShieldParams::default();
     OptionShieldParams {
         max_unsafe_fraction,
+        model: PredictionModel::Oracle,
         action: if action {
             defaults.action.clone()
         } else {
@@ -89,6 +94,14 @@ fn the_option_shield_vetoes_the_option_that_would_collide() {
     assert_eq!(check.unsafe_fraction[OptionKind::KeepLane.index()], 1.0);
     assert!(!check.allowed.contains(OptionKind::KeepLane));
     assert!(!check.fallback);
+    // the believed model, which expects the leader to stay slow, vetoes KeepLane too
+    let believed = OptionShieldParams {
+        model: PredictionModel::Believed,
+        ..option_shield(false, 0.0)
+    };
+    let mut cautious = OptionShield::new(believed, h.options()).unwrap();
+    let check = cautious.check(&h, &root, available).unwrap();
+    assert!(check.vetoed.contains(OptionKind::KeepLane), "{check:?}");
     // the decider chooses among the rest, and the trace records the veto
     let mut planner = Planner::new(&shielded(option_shield(false, 0.0)), h.options()).unwrap();
     planner.start_episode(5);

@@ -271,7 +271,9 @@ pub fn prediction_scenario(
 /// speed changes by no more than three standard deviations of the believed
 /// drivers' acceleration noise (what a driver holding its desired speed shows).
 /// A slow vehicle ahead is then predicted to stay slow rather than to speed up to
-/// a drawn desired speed.
+/// a drawn desired speed. A vehicle on the step it appeared (placed, or just
+/// arrived) has no speed change yet and counts as cruising: it is believed to keep
+/// the speed it is first seen at.
 fn cruising(o: &ObservedVehicle, sc: &Scenario) -> bool {
     let noise = sc.drivers.uncertainty.acceleration_noise;
     o.state.v > sc.aps.stopped_speed && o.acceleration.abs() <= 3.0 * noise + 1e-9
