@@ -124,6 +124,31 @@ fn title_layout(title: &str, width: u32, x0: f64) -> (u32, Vec<(u32, String)>) {
     (1, lines)
 }
 
+/// The grid of a curve against training steps, in the plot area `(x0, x1, y0,
+/// y1)`: a line and a label left of the axis at each of `y_ticks` (placed by
+/// `py`), a line and a label below the axis at each step tick up to `max_step`
+/// (placed by `px`).
+fn curve_grid(
+    f: &mut Frame,
+    (x0, x1, y0, y1): (f64, f64, f64, f64),
+    y_ticks: Vec<f64>,
+    py: &dyn Fn(f64) -> f64,
+    max_step: f64,
+    px: &dyn Fn(f64) -> f64,
+) {
+    let glyph_h = f64::from(7 * SCALE);
+    for t in y_ticks {
+        let y = py(t);
+        f.draw_line((x0, y), (x1, y), 1.0, GRID);
+        right_aligned_text(f, x0 - 6.0, y - glyph_h / 2.0, &label(t), SCALE, AXIS);
+    }
+    for t in ticks(0.0, max_step, TICKS) {
+        let x = px(t);
+        f.draw_line((x, y0), (x, y1), 1.0, GRID);
+        centred_text(f, x, y1 + 6.0, &label(t), SCALE, AXIS);
+    }
+}
+
 /// Draws the curve of `episodes` into a `width × height` frame.
 pub fn training_curve(episodes: &[EpisodeRecord], width: u32, height: u32) -> Frame {
     let (w, h) = (width.max(240), height.max(160));
@@ -140,23 +165,14 @@ pub fn training_curve(episodes: &[EpisodeRecord], width: u32, height: u32) -> Fr
     let py = |r: f64| y1 - (r - lo) / (hi - lo) * (y1 - y0);
 
     // Grid, ticks and labels.
-    for t in ticks(lo, hi, TICKS) {
-        let y = py(t);
-        f.draw_line((x0, y), (x1, y), 1.0, GRID);
-        right_aligned_text(
-            &mut f,
-            x0 - 6.0,
-            y - glyph_h as f64 / 2.0,
-            &label(t),
-            SCALE,
-            AXIS,
-        );
-    }
-    for t in ticks(0.0, max_step, TICKS) {
-        let x = px(t);
-        f.draw_line((x, y0), (x, y1), 1.0, GRID);
-        centred_text(&mut f, x, y1 + 6.0, &label(t), SCALE, AXIS);
-    }
+    curve_grid(
+        &mut f,
+        (x0, x1, y0, y1),
+        ticks(lo, hi, TICKS),
+        &py,
+        max_step,
+        &px,
+    );
     if lo < 0.0 && hi > 0.0 {
         let y = py(0.0);
         let mut x = x0;
@@ -265,23 +281,14 @@ pub fn cost_curve(episodes: &[EpisodeRecord], width: u32, height: u32) -> Frame 
     let px = |step: f64| x0 + step / max_step * (x1 - x0);
     let py = |c: f64| y1 - c / hi * (y1 - y0);
     let pl = |l: f64| y1 - l / lambda_hi * (y1 - y0);
-    for t in ticks(0.0, hi, TICKS) {
-        let y = py(t);
-        f.draw_line((x0, y), (x1, y), 1.0, GRID);
-        right_aligned_text(
-            &mut f,
-            x0 - 6.0,
-            y - glyph_h as f64 / 2.0,
-            &label(t),
-            SCALE,
-            AXIS,
-        );
-    }
-    for t in ticks(0.0, max_step, TICKS) {
-        let x = px(t);
-        f.draw_line((x, y0), (x, y1), 1.0, GRID);
-        centred_text(&mut f, x, y1 + 6.0, &label(t), SCALE, AXIS);
-    }
+    curve_grid(
+        &mut f,
+        (x0, x1, y0, y1),
+        ticks(0.0, hi, TICKS),
+        &py,
+        max_step,
+        &px,
+    );
     for t in ticks(0.0, lambda_hi, TICKS) {
         let y = pl(t);
         draw_text(
