@@ -20,8 +20,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use wisemove_options::hierarchy::Decide;
 use wisemove_options::{
-    run_hierarchy_episode_with, Hierarchy, HierarchyError, LowLevelPolicy, OptionEnv,
-    OptionEnvError, OptionKind, OptionLibrary, Planning, ProgrammedLowLevel,
+    run_hierarchy_episode_with, run_option_episode_with, Hierarchy, HierarchyError, LowLevelPolicy,
+    OptionEnv, OptionEnvError, OptionKind, OptionLibrary, Planning, ProgrammedLowLevel,
 };
 use wisemove_worlds::{
     Cause, CollisionPlace, InteractionStats, InteractionSummary, OutcomeKind, Scenario, World,
@@ -192,6 +192,8 @@ struct EpisodeCost {
     rules_false: u64,
     /// The times an option's additional property became FALSE.
     additional: u32,
+    /// The ego collided.
+    collided: bool,
 }
 
 /// The failures of an evaluation by reason, counts of episodes.
@@ -404,7 +406,6 @@ struct OptionEpisode {
     /// Bit i: additional property i was violated.
     violated: u64,
     cost: EpisodeCost,
-    collided: bool,
 }
 
 /// `run(state, k)` for every episode `k` in `0..episodes`, in order, on `jobs`
@@ -575,6 +576,7 @@ where
                 cost: r.cost,
                 rules_false,
                 additional: r.additional_violations,
+                collided: r.outcome.kind == OutcomeKind::Collision,
             };
             Ok((record, r.interaction, (gathered, cost)))
         },
@@ -589,7 +591,7 @@ where
             ])
             .collect(),
     };
-    for (record, _, (_, c)) in &results {
+    for (_, _, (_, c)) in &results {
         let (rules_false, additional) = (c.rules_false, c.additional);
         costs.per_episode += c.cost / plan.episodes.max(1) as f64;
         for i in 0..template.rules().len() {
@@ -600,7 +602,7 @@ where
                     .or_default() += 1;
             }
         }
-        if record.outcome == OutcomeKind::Collision.as_str() {
+        if c.collided {
             *costs.violations.entry("collision".to_string()).or_default() += 1;
         }
         *costs
@@ -722,26 +724,19 @@ pub fn evaluate_option_records(
                 seed,
                 source,
             };
-            // run_option_episode's loop, summing the steps' costs
-            let mut obs = env.reset(seed).map_err(fail)?;
             let mut cost = EpisodeCost {
                 cost: 0.0,
                 rules_false: 0,
                 additional: 0,
+                collided: false,
             };
-            let mut collided = false;
-            let s = loop {
-                let action = policy.act(env.world(), &obs);
-                let step = env.step(action).map_err(fail)?;
+            let s = run_option_episode_with(env, policy, seed, |step| {
                 cost.cost += step.cost;
                 cost.rules_false |= step.rules_fired;
                 cost.additional += step.additional_fired.count_ones();
-                collided |= step.collided;
-                if step.termination.is_some() {
-                    break step;
-                }
-                obs = step.obs;
-            };
+                cost.collided |= step.collided;
+            })
+            .map_err(fail)?;
             done.inc();
             let why = s.termination.as_ref().map_or("none", |t| t.reason());
             let record = OptionEpisodeRecord {
@@ -760,7 +755,6 @@ pub fn evaluate_option_records(
                 why,
                 violated: s.violated,
                 cost,
-                collided,
             })
         },
     )?;
@@ -797,7 +791,7 @@ pub fn evaluate_option_records(
         for i in 0..rules.len() {
             count(rules.name(i), r.cost.rules_false >> i & 1 == 1);
         }
-        count("collision", r.collided);
+        count("collision", r.cost.collided);
         for (i, n) in names.iter().enumerate() {
             count(n, r.violated >> i & 1 == 1);
         }

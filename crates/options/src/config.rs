@@ -358,22 +358,15 @@ pub fn resolve_believed_scenario(
     dir: &Path,
     world: wisemove_worlds::WorldKind,
 ) -> Result<(), String> {
-    let Some(v) = value else {
-        return Ok(());
-    };
-    if !model.rebuilds() {
-        return Err(format!(
-            "the {model} model simulates the true world; only the believed and \
-             constant_velocity models take a believed scenario"
-        ));
-    }
-    if let serde_json::Value::String(file) = v {
+    if let Some(serde_json::Value::String(file)) = value {
         let full = dir.join(&*file);
         let text = std::fs::read_to_string(&full)
             .map_err(|e| format!("reading {}: {e}", full.display()))?;
-        *v = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", full.display()))?;
+        *value = Some(serde_json::from_str(&text).map_err(|e| format!("{}: {e}", full.display()))?);
     }
-    let scenario = believed_scenario(v)?;
+    let Some(scenario) = belief_of(model, value.as_ref())? else {
+        return Ok(());
+    };
     if scenario.world != world {
         return Err(format!(
             "the believed scenario is of the {} world, the hierarchy's of {}",
@@ -384,14 +377,24 @@ pub fn resolve_believed_scenario(
     Ok(())
 }
 
-/// The scenario of a resolved `believed_scenario` setting (an inline object);
-/// the error says what is wrong.
-pub fn believed_scenario(value: &serde_json::Value) -> Result<Scenario, String> {
+/// The believed scenario of a planner or shield block: its resolved
+/// `believed_scenario` setting (an inline object) parsed, `None` when absent; an
+/// error when it does not load or comes with a model that does not rebuild the
+/// world (`oracle`).
+pub fn belief_of(
+    model: PredictionModel,
+    value: Option<&serde_json::Value>,
+) -> Result<Option<Scenario>, String> {
     match value {
-        serde_json::Value::Object(_) => {
-            Scenario::from_json(&value.to_string()).map_err(|e| e.to_string())
-        }
-        other => Err(format!(
+        None => Ok(None),
+        Some(_) if !model.rebuilds() => Err(format!(
+            "the {model} model simulates the true world; only the believed and \
+             constant_velocity models take a believed scenario"
+        )),
+        Some(v @ serde_json::Value::Object(_)) => Scenario::from_json(&v.to_string())
+            .map(Some)
+            .map_err(|e| e.to_string()),
+        Some(other) => Err(format!(
             "expected a file name or a scenario object, found {other}"
         )),
     }

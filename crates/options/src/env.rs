@@ -204,10 +204,21 @@ pub fn run_option_episode(
     policy: &dyn crate::policy::LowLevelPolicy,
     seed: u64,
 ) -> Result<OptionEnvStep, OptionEnvError> {
+    run_option_episode_with(env, policy, seed, |_| {})
+}
+
+/// [`run_option_episode`], showing every step (the last included) to `on_step`.
+pub fn run_option_episode_with(
+    env: &mut OptionEnv,
+    policy: &dyn crate::policy::LowLevelPolicy,
+    seed: u64,
+    mut on_step: impl FnMut(&OptionEnvStep),
+) -> Result<OptionEnvStep, OptionEnvError> {
     let mut obs = env.reset(seed)?;
     loop {
         let action = policy.act(&env.world, &obs);
         let step = env.step(action)?;
+        on_step(&step);
         if step.termination.is_some() {
             return Ok(step);
         }

@@ -55,7 +55,9 @@ pub use config::{
     ActionShieldParams, ConfigError, HierarchyConfig, MctsParams, OptionShieldParams,
     PlannerConfig, Planning, PolicyRef, ShieldConfig,
 };
-pub use env::{run_option_episode, OptionEnv, OptionEnvError, OptionEnvStep};
+pub use env::{
+    run_option_episode, run_option_episode_with, OptionEnv, OptionEnvError, OptionEnvStep,
+};
 pub use execute::{
     execute_option, execute_option_for, execute_option_guarded, high_level_reward, OptionExecution,
 };

@@ -10,7 +10,7 @@
 
 use std::sync::Arc;
 
-use wisemove_options::config::believed_scenario;
+use wisemove_options::config::belief_of;
 use wisemove_worlds::{believed_world, prediction_scenario, PredictionModel, Scenario, World};
 
 /// The world copies a planner simulates; see the module docs.
@@ -44,17 +44,7 @@ impl Predictor {
         model: PredictionModel,
         believed: Option<&serde_json::Value>,
     ) -> Result<Predictor, String> {
-        let belief = match believed {
-            None => None,
-            Some(_) if !model.rebuilds() => {
-                return Err(format!(
-                    "the {model} model simulates the true world; only the believed and \
-                     constant_velocity models take a believed scenario"
-                ))
-            }
-            Some(v) => Some(believed_scenario(v)?),
-        };
-        Ok(Predictor::new(model, belief))
+        Ok(Predictor::new(model, belief_of(model, believed)?))
     }
 
     /// Its model.
