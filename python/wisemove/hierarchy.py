@@ -31,7 +31,9 @@ class Hierarchy:
     ``model`` sets the prediction model MCTS and the shield simulate (as
     ``--model``): ``"oracle"`` (a re-seeded copy of the true world),
     ``"believed"`` (rebuilt from what the ego observes, the hidden rest drawn from
-    the believed scenario) or ``"constant_velocity"``; ``None`` keeps the file's.
+    the believed scenario, what it cannot see filled from the believed traffic),
+    ``"believed_seen_only"`` (the same, trusting what it sees) or
+    ``"constant_velocity"``; ``None`` keeps the file's.
     """
 
     def __init__(
@@ -234,7 +236,7 @@ def compare(
     each hierarchy's own). Returns the report ``--json`` writes (``groups`` of
     ``rows`` with success, violation, collision, timeout, time to goal, vetoes and
     the decision ``timing``); :func:`compare_table` prints it as the command does.
-    ``models`` (``"oracle"``, ``"believed"``, ``"constant_velocity"``) runs every
+    ``models`` (``"oracle"``, ``"believed"``, ``"believed_seen_only"``, ``"constant_velocity"``) runs every
     row that simulates (MCTS, the shield) under each prediction model, as
     ``--model`` does."""
     if isinstance(hierarchies, (str, os.PathLike)):

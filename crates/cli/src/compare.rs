@@ -55,7 +55,7 @@ pub struct Args {
     #[arg(long)]
     no_shield_rows: bool,
     /// Run every row that simulates (MCTS, the shield) under each of these
-    /// prediction models, comma-separated: oracle, believed, constant_velocity
+    /// prediction models, comma-separated: oracle, believed, believed_seen_only, constant_velocity
     /// (default: each row's own, as its file says; believed where it says none).
     #[arg(long, value_name = "MODEL,...", value_delimiter = ',', value_parser = crate::hierarchy_episode::parse_model)]
     model: Vec<wisemove_worlds::PredictionModel>,

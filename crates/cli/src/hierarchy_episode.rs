@@ -62,8 +62,9 @@ pub struct PlannerArgs {
     no_shield: bool,
     /// The prediction model MCTS and the shield simulate: oracle (a re-seeded copy
     /// of the true world), believed (rebuilt from what the ego observes, the hidden
-    /// rest drawn from the believed scenario) or constant_velocity (default: the
-    /// file's, else believed).
+    /// rest drawn from the believed scenario, what it cannot see filled from the
+    /// believed traffic), believed_seen_only (the same, trusting what it sees) or
+    /// constant_velocity (default: the file's, else believed).
     #[arg(long, value_name = "MODEL", value_parser = parse_model)]
     model: Option<PredictionModel>,
 }

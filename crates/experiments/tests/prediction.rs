@@ -34,7 +34,7 @@ fn hidden_twin(real: &World, seed: u64) -> World {
     // desired speed, not the one it is seen to drive at
     u.acceleration_noise = 0.0;
     let truth = prediction_scenario(real.scenario(), &other, PredictionModel::Believed);
-    believed_world(real.observed(), &Arc::new(truth), seed ^ 0x7157)
+    believed_world(real.observed(), &Arc::new(truth), seed ^ 0x7157, &[])
 }
 
 fn planning(model: PredictionModel) -> Planning {

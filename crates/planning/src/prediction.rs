@@ -6,11 +6,15 @@
 //! observes ([`World::observed`]) and the prediction scenario: the ego's side of
 //! the true scenario, the other road users' side of the believed scenario (the
 //! world's default scenario unless a `believed_scenario` is given). The prediction
-//! scenario is made once per true scenario and kept.
+//! scenario is made once per true scenario and kept. Under `believed` and
+//! `constant_velocity` the stretches of lane the ego cannot see are found once per
+//! state and filled in every copy (`believed_world`); `believed_seen_only` leaves
+//! them empty.
 
 use std::sync::Arc;
 
 use wisemove_options::config::belief_of;
+use wisemove_worlds::perception::{unseen_stretches, UnseenStretch};
 use wisemove_worlds::{believed_world, prediction_scenario, PredictionModel, Scenario, World};
 
 /// The world copies a planner simulates; see the module docs.
@@ -23,6 +27,9 @@ pub struct Predictor {
     cache: Option<(Arc<Scenario>, Arc<Scenario>)>,
     /// Copies made so far.
     made: u64,
+    /// The stretches out of the ego's sight for the last state copied: the
+    /// state's key (episode seed, step, ego position) and the stretches.
+    unseen: Option<((u64, u32, u64, u64), Vec<UnseenStretch>)>,
 }
 
 impl Predictor {
@@ -34,6 +41,7 @@ impl Predictor {
             belief: belief.map(Arc::new),
             cache: None,
             made: 0,
+            unseen: None,
         }
     }
 
@@ -62,7 +70,18 @@ impl Predictor {
             return copy;
         }
         let scenario = self.scenario_for(world);
-        believed_world(world.observed(), &scenario, seed)
+        if !self.model.fills_unseen() || world.perceives_perfectly() {
+            return believed_world(world.observed(), &scenario, seed, &[]);
+        }
+        let ego = world.ego();
+        let key = (world.seed(), world.step_count(), ego.x.to_bits(), ego.y.to_bits());
+        if self.unseen.as_ref().is_none_or(|(k, _)| *k != key) {
+            let sensor = scenario.perception.sensor(world.ego_body());
+            let stretches = unseen_stretches(&scenario, world.road(), sensor);
+            self.unseen = Some((key, stretches));
+        }
+        let unseen = &self.unseen.as_ref().expect("just set").1;
+        believed_world(world.observed(), &scenario, seed, unseen)
     }
 
     /// How many copies it has made (benchmarks weigh the cost of building them).

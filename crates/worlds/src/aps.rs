@@ -185,7 +185,7 @@ pub(crate) fn ego_leader(w: &World) -> Option<(usize, Leader)> {
     let lane = w.road().lane_of(body.cy)?;
     let front = body.front().0;
     let mut best: Option<(usize, Leader)> = None;
-    for (i, (o, f)) in w.others().iter().zip(w.other_facts()).enumerate() {
+    for (i, (o, f)) in w.slot_others().iter().zip(w.slot_facts()).enumerate() {
         if o.route != Route::Horizontal || o.lane != lane || f.body.cx <= body.cx {
             continue;
         }
@@ -203,8 +203,9 @@ pub(crate) fn ego_leader(w: &World) -> Option<(usize, Leader)> {
     best
 }
 
-/// Evaluates every AP on the world's current state; returns the bits and the updated
-/// latches. Needs the queue and the others' facts already updated.
+/// Evaluates every AP on the vehicles in the world's slots (the truth, or the
+/// perceived list while the decision side is evaluated); returns the bits and the
+/// updated latches. Needs the queue and the others' facts already updated.
 pub(crate) fn evaluate(w: &World) -> (Valuation, Latches) {
     let sc = w.scenario();
     let p = &sc.aps;
@@ -228,11 +229,11 @@ pub(crate) fn evaluate(w: &World) -> (Valuation, Latches) {
             || (in_stop_region && stopped_now),
         has_entered_intersection: w.latches().has_entered_intersection || in_intersection,
     };
-    let highest_priority = w.queue().head() == Some(crate::priority::EGO_ID);
-    let intersection_is_clear = !w.other_facts().iter().any(|f| f.in_intersection);
+    let highest_priority = w.queue.head() == Some(crate::priority::EGO_ID);
+    let intersection_is_clear = !w.slot_facts().iter().any(|f| f.in_intersection);
     let entry = road.entry();
     let way_is_clear = intersection_is_clear
-        && w.others().iter().zip(w.other_facts()).all(|(o, f)| {
+        && w.slot_others().iter().zip(w.slot_facts()).all(|(o, f)| {
             o.route != Route::Vertical
                 || !o.memory.has_stopped
                 || o.state.v <= p.stopped_speed
@@ -240,12 +241,12 @@ pub(crate) fn evaluate(w: &World) -> (Valuation, Latches) {
         });
 
     let can_stop_behind_leader = w
-        .ego_leader()
+        .leader
         .is_none_or(|(_, l)| ego.v <= safe_speed_behind(l, &sc.drivers.ego.follower, &sc.vehicle));
-    let leader = w.ego_leader().filter(|(_, l)| l.gap <= p.ahead_horizon);
+    let leader = w.leader.filter(|(_, l)| l.gap <= p.ahead_horizon);
     let veh_ahead = leader.is_some();
     let veh_ahead_stopped_now =
-        leader.is_some_and(|(i, _)| w.others()[i].state.v <= p.stopped_speed);
+        leader.is_some_and(|(i, _)| w.slot_others()[i].state.v <= p.stopped_speed);
     let veh_ahead_too_close =
         leader.is_some_and(|(_, l)| l.gap < p.too_close_gap + p.too_close_headway * ego.v);
 

@@ -16,8 +16,9 @@
 //!   many steps it has stood there, whether it has driven off after its stop; and
 //!   the stop queue's order (who stopped first).
 //!
-//! With perfect perception (the only perception so far) [`World::observed`] reads
-//! these off the world exactly; it is the one place where the object list is made.
+//! [`World::observed`] reads these off the perceived object list (`perception`):
+//! under perfect perception, the world exactly; it is the one place where the
+//! object list is handed to a planner.
 //!
 //! A planner predicts with a model ([`PredictionModel`]):
 //! - `oracle`: a copy of the true world re-seeded (its generator, and the hidden
@@ -29,7 +30,13 @@
 //!   kind and a fresh [`DriverMemory`] (desired speed, stop duration, reaction delay,
 //!   impatience), of which only the observed stop state is kept, and a vehicle seen
 //!   cruising (moving at a steady speed) is believed to want the speed it drives;
-//!   arrivals follow the believed traffic's rates;
+//!   arrivals follow the believed traffic's rates; what the ego cannot see (a
+//!   stretch of an approach lane behind an occluder or beyond range) may hold a
+//!   vehicle, drawn from the believed traffic's density, so a planner is cautious
+//!   about what it cannot see;
+//! - `believed_seen_only`: the same rebuilt world trusting the picture: nothing
+//!   is assumed where the ego cannot see (the same as `believed` under perfect
+//!   perception);
 //! - `constant_velocity`: the same rebuilt world, with every vehicle (and every
 //!   arrival) a [`DriverKind::ConstantVelocity`] driver that keeps its lane and its
 //!   observed speed, braking only for what is ahead of it: it does not know that
@@ -43,16 +50,18 @@
 
 use std::sync::Arc;
 
+use rand::Rng;
 use rand_chacha::rand_core::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use wisemove_verifier::{PropertySet, Valuation};
 
 use crate::aps::Latches;
-use crate::drivers::DriverMemory;
+use crate::drivers::{DriverMemory, Leader};
 use crate::dynamics::{Action, VehicleState};
 use crate::geometry::{Lane, Road, Route};
 use crate::observation;
+use crate::perception::{Percept, Tracks, UnseenStretch};
 use crate::priority::StopQueue;
 use crate::scenario::{DriverKind, Scenario, MAX_OTHERS};
 use crate::stats::InteractionStats;
@@ -67,9 +76,13 @@ pub enum PredictionModel {
     /// knows every hidden driver trait and the true scenario.
     Oracle,
     /// A world rebuilt from what the ego observes, the hidden rest drawn from the
-    /// believed scenario.
+    /// believed scenario, and what the ego cannot see filled from the believed
+    /// traffic (vehicles that may hide behind an occluder or beyond range).
     #[default]
     Believed,
+    /// As `believed`, but trusting the picture: nothing is assumed where the ego
+    /// cannot see (the same as `believed` under perfect perception).
+    BelievedSeenOnly,
     /// A world rebuilt from what the ego observes in which every other vehicle
     /// keeps its lane and speed, braking only for what is ahead of it.
     ConstantVelocity,
@@ -77,9 +90,10 @@ pub enum PredictionModel {
 
 impl PredictionModel {
     /// Every model, in this order.
-    pub const ALL: [PredictionModel; 3] = [
+    pub const ALL: [PredictionModel; 4] = [
         PredictionModel::Oracle,
         PredictionModel::Believed,
+        PredictionModel::BelievedSeenOnly,
         PredictionModel::ConstantVelocity,
     ];
 
@@ -88,6 +102,7 @@ impl PredictionModel {
         match self {
             PredictionModel::Oracle => "oracle",
             PredictionModel::Believed => "believed",
+            PredictionModel::BelievedSeenOnly => "believed_seen_only",
             PredictionModel::ConstantVelocity => "constant_velocity",
         }
     }
@@ -109,6 +124,15 @@ impl PredictionModel {
     /// believed scenario).
     pub fn rebuilds(self) -> bool {
         !matches!(self, PredictionModel::Oracle)
+    }
+
+    /// Whether its rebuilt world fills what the ego cannot see
+    /// ([`believed_world`]'s `unseen`).
+    pub fn fills_unseen(self) -> bool {
+        matches!(
+            self,
+            PredictionModel::Believed | PredictionModel::ConstantVelocity
+        )
     }
 }
 
@@ -172,8 +196,10 @@ pub struct Observed {
     pub(crate) latches: Latches,
     /// The traffic rules' monitors, after this step.
     pub(crate) rules: PropertySet,
-    /// The stop queue, in priority order.
+    /// The stop queue as the ego knows it, in priority order.
     pub(crate) queue: StopQueue,
+    /// The ego's tracks (empty under perfect perception).
+    pub(crate) tracks: Tracks,
     others: [ObservedVehicle; MAX_OTHERS],
     count: usize,
 }
@@ -209,7 +235,8 @@ impl Observed {
 
 impl World {
     /// What the ego knows of this state (see the module docs): its own state and
-    /// history, and the object list of the other vehicles (perfect perception).
+    /// history, and the perceived object list of the other vehicles with the stop
+    /// queue as the ego knows it (see `perception`).
     pub fn observed(&self) -> Observed {
         let mut others = [ObservedVehicle::default(); MAX_OTHERS];
         for (o, v) in others.iter_mut().zip(self.others()) {
@@ -231,9 +258,10 @@ impl World {
             target_lane: self.target_lane,
             latches: self.latches,
             rules: self.rules.clone(),
-            queue: self.queue,
+            queue: *self.queue(),
+            tracks: self.percept.tracks,
             others,
-            count: self.n_others,
+            count: self.others().len(),
         }
     }
 
@@ -287,11 +315,28 @@ fn cruising(o: &ObservedVehicle, sc: &Scenario) -> bool {
 /// line, for how long, driven off); a vehicle seen cruising (moving, its speed
 /// steady within three standard deviations of the believed drivers' acceleration
 /// noise) and every constant-velocity driver want their observed speed, the others
-/// a drawn one. The ego's state, history and rule monitors are the observed ones.
-pub fn believed_world(observed: Observed, scenario: &Arc<Scenario>, seed: u64) -> World {
+/// a drawn one. The ego's state, history, tracks and rule monitors are the
+/// observed ones.
+///
+/// What the ego cannot see is filled from `unseen` (the stretches of approach
+/// lanes out of its sight, [`crate::perception::unseen_stretches`]; empty: the
+/// picture is trusted as it is): each stretch holds a vehicle of the believed
+/// traffic with probability `1 − exp(−ρ·L)` (L its length, ρ the block's
+/// `unseen_density` or the believed traffic's [`prior_density`]), placed at the
+/// stretch's end nearest the intersection (the nearest it could hide), at its drawn
+/// desired speed capped, as for an arrival, to what lets it stop at its line and
+/// behind the vehicle ahead of it. A stretch with a vehicle already in it is left
+/// as it is.
+pub fn believed_world(
+    observed: Observed,
+    scenario: &Arc<Scenario>,
+    seed: u64,
+    unseen: &[UnseenStretch],
+) -> World {
     let sc = Arc::clone(scenario);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let driver = sc.traffic.driver;
+    let road = Road::new(&sc);
     let mut others = [Vehicle::default(); MAX_OTHERS];
     let mut next_id = 1;
     for (slot, o) in others.iter_mut().zip(observed.others()) {
@@ -309,8 +354,83 @@ pub fn believed_world(observed: Observed, scenario: &Arc<Scenario>, seed: u64) -
         slot.acceleration = o.acceleration;
         next_id = next_id.max(o.id + 1);
     }
+    for t in observed.tracks.as_slice() {
+        next_id = next_id.max(t.id + 1);
+    }
+    let mut count = observed.count;
+    if !unseen.is_empty() {
+        let density = sc
+            .perception
+            .unseen_density
+            .unwrap_or_else(|| prior_density(&sc));
+        let params = crate::drivers::follower_params(driver, &sc);
+        let length = sc.vehicle.length;
+        for stretch in unseen {
+            if count >= MAX_OTHERS {
+                break;
+            }
+            let span = stretch.front_s - stretch.start_s;
+            let chance = 1.0 - (-density * span).exp();
+            if chance <= 0.0 || !rng.random_bool(chance.min(1.0)) {
+                continue;
+            }
+            let memory = DriverMemory::new(driver, &sc, &mut rng);
+            // the vehicles of its lane, by road coordinate of their rear and front
+            let mut leader: Option<Leader> = None;
+            let mut occupied = false;
+            for v in &others[..count] {
+                if v.route != stretch.route || v.lane != stretch.lane {
+                    continue;
+                }
+                let (s, _) = Road::to_road(v.route, v.state.x, v.state.y);
+                let centre = s + sc.vehicle.wheelbase / 2.0;
+                let (rear, front) = (centre - length / 2.0, centre + length / 2.0);
+                if front > stretch.start_s - sc.traffic.min_start_gap
+                    && rear < stretch.front_s + sc.traffic.min_start_gap
+                {
+                    occupied = true;
+                }
+                let gap = rear - stretch.front_s;
+                if gap >= 0.0 && leader.is_none_or(|l| gap < l.gap) {
+                    leader = Some(Leader {
+                        gap,
+                        speed: v.state.v,
+                    });
+                }
+            }
+            if occupied {
+                continue;
+            }
+            let mut speed = memory.speed_fraction * sc.vehicle.speed_limit;
+            if let Some(l) = leader {
+                speed = speed.min(crate::drivers::safe_speed_behind(l, params, &sc.vehicle));
+            }
+            if stretch.route == Route::Horizontal || sc.world.crossing_road_stops() {
+                let room = road.entry() - params.stop_margin - stretch.front_s;
+                speed = speed.min(crate::drivers::safe_start_speed(
+                    room,
+                    params.planned_braking,
+                    0.0,
+                ));
+            }
+            let state = crate::sampling::state_in_lane(
+                &sc,
+                stretch.route,
+                stretch.lane,
+                stretch.front_s,
+                speed.max(0.0),
+            );
+            others[count] =
+                Vehicle::on_route(next_id, stretch.route, stretch.lane, state, driver, memory);
+            next_id += 1;
+            count += 1;
+        }
+    }
+    let mut percept = Percept::new(&sc, seed);
+    percept.tracks = observed.tracks;
+    percept.queue = observed.queue;
     let mut world = World {
-        road: Road::new(&sc),
+        road,
         rng,
         seed,
         step: observed.step,
@@ -321,7 +441,7 @@ pub fn believed_world(observed: Observed, scenario: &Arc<Scenario>, seed: u64) -
         last_action: observed.last_action,
         latches: observed.latches,
         others,
-        n_others: observed.count,
+        n_others: count,
         next_id,
         stats: InteractionStats::default(),
         facts: [VehicleFacts::default(); MAX_OTHERS],
@@ -331,6 +451,7 @@ pub fn believed_world(observed: Observed, scenario: &Arc<Scenario>, seed: u64) -
         rules: observed.rules,
         obs: observation::Observation::default(),
         outcome: None,
+        percept,
         scenario: sc,
     };
     let sc = Arc::clone(&world.scenario);
@@ -338,7 +459,18 @@ pub fn believed_world(observed: Observed, scenario: &Arc<Scenario>, seed: u64) -
     // this step's, so its update changes nothing; the rules are not stepped again
     world.refresh(&sc);
     world.obs = observation::observe(&world);
+    // the ego's perceived side of this state: its tracks as they are
+    world.perceive(false);
     world
+}
+
+/// The believed traffic's density of vehicles per metre of lane: its mean number
+/// of other vehicles at an episode's start (`traffic.min_others` and
+/// `traffic.max_others` averaged) over the length of the four lanes.
+pub fn prior_density(sc: &Scenario) -> f64 {
+    let t = &sc.traffic;
+    let mean = (t.min_others + t.max_others.min(MAX_OTHERS)) as f64 / 2.0;
+    mean / (4.0 * 2.0 * sc.road.half_length)
 }
 
 #[cfg(test)]
@@ -386,7 +518,7 @@ mod tests {
                 &Scenario::default(),
                 PredictionModel::Believed,
             ));
-            let believed = believed_world(world.observed(), &sc, seed ^ 0xABCD);
+            let believed = believed_world(world.observed(), &sc, seed ^ 0xABCD, &[]);
             assert_eq!(believed.observation(), world.observation(), "seed {seed}");
             assert_eq!(believed.aps(), world.aps(), "seed {seed}");
             assert_eq!(kinematics(&believed), kinematics(&world));
@@ -442,7 +574,7 @@ mod tests {
         for model in [PredictionModel::Believed, PredictionModel::ConstantVelocity] {
             let mut copies = [a.clone(), b.clone()].map(|w| {
                 let sc = Arc::new(prediction_scenario(w.scenario(), &belief, model));
-                believed_world(w.observed(), &sc, 7)
+                believed_world(w.observed(), &sc, 7, &[])
             });
             for _ in 0..80 {
                 for c in &mut copies {
@@ -475,7 +607,7 @@ mod tests {
         let belief = Scenario::default();
         let front = |model| {
             let sc = Arc::new(prediction_scenario(a.scenario(), &belief, model));
-            let mut w = believed_world(a.observed(), &sc, 3);
+            let mut w = believed_world(a.observed(), &sc, 3, &[]);
             // the vehicle in the left lane approaching at 6 m/s, 25 m before the line
             for _ in 0..60 {
                 w.step(Action {
@@ -507,7 +639,7 @@ mod tests {
         let speed_after = |acceleration: f64| {
             let mut observed = world.observed();
             observed.others_mut()[0].acceleration = acceleration;
-            let mut w = believed_world(observed, &belief, 9);
+            let mut w = believed_world(observed, &belief, 9, &[]);
             for _ in 0..20 {
                 w.step(Action {
                     acc: 0.0,
@@ -543,6 +675,6 @@ mod tests {
         );
         assert!(PredictionModel::from_name("clone")
             .unwrap_err()
-            .contains("oracle, believed, constant_velocity"));
+            .contains("oracle, believed, believed_seen_only, constant_velocity"));
     }
 }

@@ -321,8 +321,8 @@ pub struct DriverView {
 /// ([`leader_of`]).
 pub(crate) fn view_of(world: &World, i: usize) -> DriverView {
     let sc = world.scenario();
-    let others = world.others();
-    let facts = world.other_facts();
+    let others = world.true_others();
+    let facts = world.true_other_facts();
     let (v, f) = (&others[i], facts[i]);
     let entry = world.road().entry();
     let intersection_free = others.iter().zip(facts).enumerate().all(|(j, (w, g))| {
@@ -332,8 +332,9 @@ pub(crate) fn view_of(world: &World, i: usize) -> DriverView {
                     && g.front_s <= entry
                     && (w.route == Route::Horizontal || sc.world.crossing_road_stops())))
     });
-    let holds_priority = world.queue().head() == Some(v.id);
-    let intersection_empty = intersection_free && !world.ap(Ap::InIntersection);
+    let holds_priority = world.true_queue().head() == Some(v.id);
+    let intersection_empty =
+        intersection_free && !world.true_aps().get(Ap::InIntersection.bit());
     let (never_stops, right_of_way, impatient_may_go) = match sc.world {
         WorldKind::SimpleIntersection => (false, holds_priority, intersection_empty),
         WorldKind::TwoWayStop if v.route == Route::Vertical => (true, true, true),
@@ -385,8 +386,8 @@ pub(crate) fn view_of(world: &World, i: usize) -> DriverView {
 /// speed 0 along the lane: where its body is once inside the lane, at the entry
 /// line while short of it).
 fn leader_of(world: &World, i: usize) -> Option<Leader> {
-    let others = world.others();
-    let facts = world.other_facts();
+    let others = world.true_others();
+    let facts = world.true_other_facts();
     let (v, f) = (&others[i], &facts[i]);
     let road = world.road();
     let mut best: Option<Leader> = None;
@@ -518,7 +519,7 @@ pub fn drive_other(
 }
 
 /// A standard normal draw.
-fn standard_normal(rng: &mut ChaCha8Rng) -> f64 {
+pub(crate) fn standard_normal(rng: &mut ChaCha8Rng) -> f64 {
     rng.sample(rand_distr::StandardNormal)
 }
 

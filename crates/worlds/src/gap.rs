@@ -74,9 +74,9 @@ pub fn gap_is_safe(world: &World, crossing: Crossing, margin: f64) -> bool {
     );
     let fastest = sc.vehicle.speed_limit + sc.aps.speed_tolerance;
     world
-        .others()
+        .slot_others()
         .iter()
-        .zip(world.other_facts())
+        .zip(world.slot_facts())
         .filter(|(v, f)| v.route == Route::Vertical && f.rear_s < exit)
         .all(|(v, f)| {
             f.front_s <= entry
@@ -89,12 +89,12 @@ pub fn gap_is_safe(world: &World, crossing: Crossing, margin: f64) -> bool {
         })
 }
 
-/// The earliest time, s, at which major-road vehicle `i` (an index in
-/// [`World::others`]) can reach the conflict zone: 0 inside it, infinite once past
+/// The earliest time, s, at which true major-road vehicle `i` (an index in
+/// [`World::true_others`]) can reach the conflict zone: 0 inside it, infinite once past
 /// it or for a vehicle on the minor road.
 pub fn earliest_arrival(world: &World, i: usize) -> f64 {
     let sc = world.scenario();
-    let (v, f) = (&world.others()[i], &world.other_facts()[i]);
+    let (v, f) = (&world.true_others()[i], &world.true_other_facts()[i]);
     let road = world.road();
     if v.route != Route::Vertical || f.rear_s >= road.exit() {
         return f64::INFINITY;

@@ -22,6 +22,8 @@
 //!   predicts with ([`belief::PredictionModel`], [`belief::believed_world`]);
 //! - [`rules`]: the traffic rules as LTL properties for the verifier;
 //! - [`observation`]: the feature vector and its names;
+//! - [`perception`]: what the ego perceives (range, occluders, noise, misses,
+//!   tracks) between the truth and every decision;
 //! - [`sampling`]: random episode starts and hand-placed states;
 //! - [`world`]: the Gym-like [`World`] (`reset`, `step`, outcomes);
 //! - [`stats`]: what happened around the ego (interactions, near misses);
@@ -46,6 +48,7 @@ pub mod gap;
 pub mod geometry;
 pub mod kind;
 pub mod observation;
+pub mod perception;
 pub mod priority;
 pub mod render;
 pub mod rules;

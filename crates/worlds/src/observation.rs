@@ -96,7 +96,8 @@ fn flag(on: bool) -> f32 {
     }
 }
 
-/// Builds the observation of the world's current state (APs already evaluated).
+/// Builds the observation of the vehicles in the world's slots (the truth, or the
+/// perceived list while the decision side is evaluated; APs already evaluated).
 pub(crate) fn observe(w: &World) -> Observation {
     let sc = w.scenario();
     let road = w.road();
@@ -110,9 +111,9 @@ pub(crate) fn observe(w: &World) -> Observation {
     } else {
         crate::geometry::Lane::Right
     }));
-    let ap = |a: Ap| flag(w.aps().get(a.bit()));
+    let ap = |a: Ap| flag(w.aps.get(a.bit()));
     let ahead = w
-        .ego_leader()
+        .leader
         .filter(|(_, l)| l.gap <= sc.aps.ahead_horizon);
     let capacity = (MAX_OTHERS + 1) as f64;
     let clip = |x: f64| x.clamp(-1.0, 1.0) as f32;
@@ -135,19 +136,19 @@ pub(crate) fn observe(w: &World) -> Observation {
         ap(Ap::HasStoppedInStopRegion),
         ap(Ap::InIntersection),
         ap(Ap::HasEnteredIntersection),
-        flag(w.ap(Ap::HighestPriority) && w.ap(Ap::GapIsSafe)),
+        flag(w.aps.get(Ap::HighestPriority.bit()) && w.aps.get(Ap::GapIsSafe.bit())),
         ap(Ap::IntersectionIsClear),
         ap(Ap::VehAhead),
         ahead.map_or(1.0, |(_, l)| clip(l.gap / sc.aps.ahead_horizon)),
         ahead.map_or(0.0, |(_, l)| clip((l.speed - ego.v) / limit)),
-        (w.queue().len() as f64 / capacity) as f32,
+        (w.queue.len() as f64 / capacity) as f32,
     ];
     o[..EGO_FEATURES].copy_from_slice(&ego_features);
 
     // others, nearest first (insertion sort over at most six)
-    let others = w.others();
+    let others = w.slot_others();
     let mut order = [(0.0f64, 0usize); MAX_OTHERS];
-    for (i, f) in w.other_facts().iter().enumerate() {
+    for (i, f) in w.slot_facts().iter().enumerate() {
         let d2 = (f.body.cx - body.cx).powi(2) + (f.body.cy - body.cy).powi(2);
         let mut j = i;
         while j > 0 && order[j - 1].0 > d2 {
@@ -158,13 +159,13 @@ pub(crate) fn observe(w: &World) -> Observation {
     }
     for (slot, &(_, i)) in order[..others.len()].iter().enumerate() {
         let v = &others[i];
-        let f = &w.other_facts()[i];
+        let f = &w.slot_facts()[i];
         // heading relative to the ego's: cos(θo − θe), sin(θo − θe) from the unit axes
         let (co, so) = f.body.axis;
         let (ce, se) = body.axis;
         let (cos, sin) = (co * ce + so * se, so * ce - co * se);
         let place = w
-            .queue()
+            .queue
             .position(v.id)
             .map_or(0.0, |p| (p + 1) as f64 / capacity);
         let features: [f32; SLOT_FEATURES] = [

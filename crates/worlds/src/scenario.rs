@@ -18,6 +18,7 @@ use std::f64::consts::PI;
 use serde::{Deserialize, Serialize};
 
 use crate::kind::WorldKind;
+use crate::perception::PerceptionParams;
 
 /// The most other (non-ego) vehicles a world holds (the paper: "up to six").
 pub const MAX_OTHERS: usize = 6;
@@ -67,6 +68,11 @@ pub struct Scenario {
     /// here. Written only when not the default.
     #[serde(default, skip_serializing_if = "CostParams::is_default")]
     pub costs: CostParams,
+    /// What the ego's sensor perceives (range, occluders, noise, misses, track
+    /// memory; see `perception`). Default: perfect perception. Written only when
+    /// not the default.
+    #[serde(default, skip_serializing_if = "PerceptionParams::is_default")]
+    pub perception: PerceptionParams,
 }
 
 /// What ends an episode (and an option) besides its goal and its time limit
@@ -566,6 +572,7 @@ impl Default for Scenario {
             gap: None,
             terminate_on: TerminateOn::Violation,
             costs: CostParams { collision: 1.0 },
+            perception: PerceptionParams::default(),
         }
     }
 }
@@ -825,6 +832,7 @@ impl Scenario {
         }
 
         positive("dt", self.dt)?;
+        self.perception.validate(self)?;
         if self.world != WorldKind::TwoWayStop && self.gap.is_some() {
             return Err(ScenarioError::World {
                 field: "gap".into(),

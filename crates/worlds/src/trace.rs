@@ -53,8 +53,8 @@ pub struct Geometry {
     pub vehicle_width: f64,
 }
 
-/// Kinematic state of one vehicle.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+/// Kinematic state of one vehicle (the default: all zero).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct VehicleState {
     /// Rear-axle position x, m.
     pub x: f64,

@@ -32,6 +32,7 @@ use crate::dynamics::{applied_action, rk4_step, straight_step, Action, ActionErr
 use crate::geometry::{Lane, Road, Route};
 use crate::kind::WorldKind;
 use crate::observation::{self, Observation};
+use crate::perception::{Percept, Track};
 use crate::priority::{QueueCandidate, StopQueue, EGO_ID};
 use crate::rules;
 use crate::sampling::{self, Placement};
@@ -87,6 +88,15 @@ impl Vehicle {
             acceleration: 0.0,
             dir: (cos, sin),
         }
+    }
+
+    /// The same vehicle seen heading `theta` (a perceived heading; the world's own
+    /// vehicles keep their road's).
+    pub(crate) fn with_heading(mut self, theta: f64) -> Vehicle {
+        self.state.theta = theta;
+        let (sin, cos) = theta.sin_cos();
+        self.dir = (cos, sin);
+        self
     }
 
     /// Its body.
@@ -279,8 +289,12 @@ impl CollisionPlace {
 pub struct Info {
     /// The outcome, on the step the episode ends.
     pub outcome: Option<Outcome>,
-    /// The APs of the new state.
+    /// The APs of the new state as the ego perceives it (what options and planners
+    /// decide on; [`World::aps`]).
     pub aps: Valuation,
+    /// The APs of the true new state (what the traffic rules judge;
+    /// [`World::true_aps`]); the same as `aps` under perfect perception.
+    pub true_aps: Valuation,
     /// Bit i set: traffic rule i acted on this step (see [`World::rules`]).
     pub fired: u64,
     /// The verdict of every traffic rule after the new state.
@@ -432,6 +446,8 @@ pub struct World {
     pub(crate) rules: PropertySet,
     pub(crate) obs: Observation,
     pub(crate) outcome: Option<Outcome>,
+    /// What the ego perceives (inert under perfect perception).
+    pub(crate) percept: Percept,
 }
 
 impl World {
@@ -448,6 +464,7 @@ impl World {
             psi: 0.0,
         };
         let ego_body = Obb::of_vehicle(&ego, &scenario.vehicle);
+        let percept = Percept::new(&scenario, 0);
         let mut world = World {
             scenario: Arc::new(scenario),
             road,
@@ -474,6 +491,7 @@ impl World {
             rules,
             obs: Observation::default(),
             outcome: None,
+            percept,
         };
         world.reset(0);
         Ok(world)
@@ -638,11 +656,13 @@ impl World {
         self.next_id = others.len() as u32 + 1;
         self.stats = InteractionStats::default();
         self.rules.reset();
+        self.percept = Percept::new(&scenario, self.seed);
         self.refresh(&scenario);
         let set = self.rules.step(self.aps);
         self.outcome = self.decide_outcome(set.fired, set.terminate);
         self.update_stats();
         self.obs = observation::observe(self);
+        self.perceive(true);
     }
 
     /// Reorders the stop queue of a freshly placed world (before its first
@@ -670,6 +690,15 @@ impl World {
         let set = self.rules.step(self.aps);
         self.outcome = self.decide_outcome(set.fired, set.terminate);
         self.obs = observation::observe(self);
+        // at a hand-placed start the ego knows the order of those it perceives
+        let perceived = self.percept.tracks;
+        let seen: Vec<u32> = ids
+            .iter()
+            .copied()
+            .filter(|&id| id == EGO_ID || perceived.as_slice().iter().any(|t| t.id == id))
+            .collect();
+        self.percept.queue.set_order(&seen);
+        self.perceive(false);
         Ok(())
     }
 
@@ -680,6 +709,7 @@ impl World {
     /// shares the real world's future draws nor knows the real drivers' minds.
     pub fn reseed(&mut self, seed: u64) {
         self.rng = ChaCha8Rng::seed_from_u64(seed);
+        self.percept.rng = ChaCha8Rng::seed_from_u64(crate::perception::perception_seed(seed));
         let scenario = Arc::clone(&self.scenario);
         for v in &mut self.others[..self.n_others] {
             v.memory.redraw_hidden(v.driver, &scenario, &mut self.rng);
@@ -721,6 +751,7 @@ impl World {
         let outcome = self.decide_outcome(set.fired, set.terminate);
         self.update_stats();
         self.obs = observation::observe(self);
+        self.perceive(true);
 
         let r = &sc.rewards;
         let mut reward = set.reward + r.per_step;
@@ -741,13 +772,14 @@ impl World {
         let cost = self.cost_of(set.fired, collided);
         self.outcome = outcome.clone();
         Ok(Step {
-            obs: self.obs,
+            obs: *self.observation(),
             reward,
             terminated,
             truncated,
             info: Info {
                 outcome,
-                aps: self.aps,
+                aps: self.aps(),
+                true_aps: self.aps,
                 fired: set.fired,
                 verdicts: VerdictBits::of(&self.rules),
                 step: self.step,
@@ -1143,25 +1175,96 @@ impl World {
         &self.ego_body
     }
 
-    /// The other vehicles present, in id order.
+    /// The other vehicles as the ego perceives them (the perceived object list, in
+    /// id order; see `perception`): what everything that decides reads. Their driver
+    /// kind is not perceived (the default stands in) and their memory holds only
+    /// the observed stop state. Under perfect perception, the world's own vehicles.
     pub fn others(&self) -> &[Vehicle] {
+        if self.percept.active {
+            &self.percept.others[..self.percept.n]
+        } else {
+            &self.others[..self.n_others]
+        }
+    }
+
+    /// Geometric facts of the perceived vehicles, in the order of [`World::others`].
+    pub fn other_facts(&self) -> &[VehicleFacts] {
+        if self.percept.active {
+            &self.percept.facts[..self.percept.n]
+        } else {
+            &self.facts[..self.n_others]
+        }
+    }
+
+    /// The nearest perceived vehicle ahead of the ego in its lane on the horizontal
+    /// road (no horizon): its index in [`World::others`] and the gap and speed.
+    pub fn ego_leader(&self) -> Option<(usize, Leader)> {
+        if self.percept.active {
+            self.percept.leader
+        } else {
+            self.leader
+        }
+    }
+
+    /// The stop queue as the ego knows it (built from what it perceived; in
+    /// `two_way_stop`, the minor road's).
+    pub fn queue(&self) -> &StopQueue {
+        if self.percept.active {
+            &self.percept.queue
+        } else {
+            &self.queue
+        }
+    }
+
+    /// The other vehicles present in truth, in id order (for the verifier's side,
+    /// traces and rendering; nothing that decides reads them).
+    pub fn true_others(&self) -> &[Vehicle] {
         &self.others[..self.n_others]
     }
 
-    /// Geometric facts of the other vehicles, in the order of [`World::others`].
-    pub fn other_facts(&self) -> &[VehicleFacts] {
+    /// Geometric facts of the true other vehicles, in the order of
+    /// [`World::true_others`].
+    pub fn true_other_facts(&self) -> &[VehicleFacts] {
         &self.facts[..self.n_others]
     }
 
-    /// The nearest other vehicle ahead of the ego in its lane on the horizontal road
-    /// (no horizon): its index in [`World::others`] and the gap and speed.
-    pub fn ego_leader(&self) -> Option<(usize, Leader)> {
-        self.leader
+    /// The true stop queue (what the priority rule judges).
+    pub fn true_queue(&self) -> &StopQueue {
+        &self.queue
     }
 
-    /// The stop queue (in `two_way_stop`, the minor road's).
-    pub fn queue(&self) -> &StopQueue {
-        &self.queue
+    /// The APs of the true state (what the traffic rules judge).
+    pub fn true_aps(&self) -> Valuation {
+        self.aps
+    }
+
+    /// Whether perception is perfect (the perceived side is then the truth).
+    pub fn perceives_perfectly(&self) -> bool {
+        !self.percept.active
+    }
+
+    /// The ego's tracks (empty under perfect perception, where every vehicle is
+    /// seen exactly and nothing is tracked).
+    pub fn tracks(&self) -> &[Track] {
+        self.percept.tracks.as_slice()
+    }
+
+    /// Whether the sensor detected true other vehicle `i` (an index in
+    /// [`World::true_others`]) on the last step (always under perfect perception).
+    pub fn detected(&self, i: usize) -> bool {
+        !self.percept.active || self.percept.detected >> i & 1 == 1
+    }
+
+    /// The vehicles in the world's slots (the truth, or the perceived list while
+    /// the decision side is evaluated); what the APs, the observation and the
+    /// drivers read.
+    pub(crate) fn slot_others(&self) -> &[Vehicle] {
+        &self.others[..self.n_others]
+    }
+
+    /// The facts of [`World::slot_others`].
+    pub(crate) fn slot_facts(&self) -> &[VehicleFacts] {
+        &self.facts[..self.n_others]
     }
 
     /// The ego's lane (of its body's centre), `None` off the road's width.
@@ -1203,16 +1306,22 @@ impl World {
         self.aps = bits;
         self.latches = latches;
         self.obs = observation::observe(self);
+        self.perceive(false);
     }
 
-    /// The APs of the current state.
+    /// The APs of the current state as the ego perceives it: the decision APs that
+    /// options, masks and planners read ([`World::true_aps`] is the truth's).
     pub fn aps(&self) -> Valuation {
-        self.aps
+        if self.percept.active {
+            self.percept.aps
+        } else {
+            self.aps
+        }
     }
 
-    /// Whether `ap` holds in the current state.
+    /// Whether `ap` holds in the current state as the ego perceives it.
     pub fn ap(&self, ap: Ap) -> bool {
-        self.aps.get(ap.bit())
+        self.aps().get(ap.bit())
     }
 
     /// The traffic rules with their current verdicts.
@@ -1225,9 +1334,13 @@ impl World {
         (0..self.rules.len()).map(|i| (self.rules.name(i), self.rules.verdict(i)))
     }
 
-    /// The observation of the current state.
+    /// The observation of the current state, built from what the ego perceives.
     pub fn observation(&self) -> &Observation {
-        &self.obs
+        if self.percept.active {
+            &self.percept.obs
+        } else {
+            &self.obs
+        }
     }
 
     /// What happened around the ego so far in this episode.

@@ -35,7 +35,7 @@ pub struct Args {
     #[arg(long, default_value = "simple_intersection")]
     world: wisemove_worlds::WorldKind,
     /// `mcts` and `shield` only: the prediction model the planner simulates
-    /// (oracle, believed, constant_velocity); the report gives the share of the
+    /// (oracle, believed, believed_seen_only, constant_velocity); the report gives the share of the
     /// decision's CPU time spent building its world copies.
     #[arg(long, default_value = "believed", value_parser = crate::hierarchy_episode::parse_model)]
     model: wisemove_worlds::PredictionModel,
