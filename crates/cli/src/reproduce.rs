@@ -137,10 +137,16 @@ struct Table3Args {
     /// Checkpoint interval of each low-level run [environment steps].
     #[arg(long, default_value_t = 50_000)]
     checkpoint_every: usize,
-    /// The world: simple_intersection (the paper's all-way stop) or two_way_stop,
-    /// each with its default scenario and shipped options specification.
-    #[arg(long, default_value = "simple_intersection")]
-    world: WorldKind,
+    /// The world: simple_intersection (the paper's all-way stop, the default) or
+    /// two_way_stop, each with its default scenario and shipped options
+    /// specification (with --scenario: the file's world).
+    #[arg(long)]
+    world: Option<WorldKind>,
+    /// Train and evaluate on this scenario file instead of the world's default
+    /// (e.g. configs/stress/occluded.json: every option and the high level are
+    /// trained under its perception).
+    #[arg(long, value_name = "FILE.json")]
+    scenario: Option<PathBuf>,
     /// Output directory (new, empty, or one of an earlier run to resume).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
@@ -389,6 +395,29 @@ fn table2(a: Table2Args) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The world and inline scenario of `reproduce table3`'s `--world` and
+/// `--scenario`: the file is checked whole; its world must be `--world`'s when
+/// both are given.
+fn table3_scenario(
+    world: Option<WorldKind>,
+    file: Option<&std::path::Path>,
+) -> anyhow::Result<(WorldKind, Option<serde_json::Value>)> {
+    let Some(path) = file else {
+        return Ok((world.unwrap_or(WorldKind::SimpleIntersection), None));
+    };
+    let scenario = crate::episode::load_scenario(Some(path))?;
+    if let Some(w) = world.filter(|w| *w != scenario.world) {
+        bail!(
+            "--world {w} and --scenario {} (a {} scenario) disagree; give one",
+            path.display(),
+            scenario.world
+        );
+    }
+    let text = std::fs::read_to_string(path)?;
+    let value: serde_json::Value = serde_json::from_str(&text)?;
+    Ok((scenario.world, Some(value)))
+}
+
 fn table3(a: Table3Args) -> anyhow::Result<()> {
     at_least_one("steps-low", a.steps_low.map(|v| v as u64))?;
     at_least_one("steps-high", a.steps_high.map(|v| v as u64))?;
@@ -397,6 +426,7 @@ fn table3(a: Table3Args) -> anyhow::Result<()> {
     at_least_one("jobs", Some(a.jobs as u64))?;
     at_least_one("checkpoint-every", Some(a.checkpoint_every as u64))?;
     let d = Table3Plan::default();
+    let (world, scenario) = table3_scenario(a.world, a.scenario.as_deref())?;
     let plan = Table3Plan {
         steps_low: a
             .steps_low
@@ -410,7 +440,8 @@ fn table3(a: Table3Args) -> anyhow::Result<()> {
             .unwrap_or(if a.quick { 20 } else { d.mcts_iterations }),
         seed: a.seed,
         selection: selection(a.quick, true),
-        world: a.world,
+        world,
+        scenario,
     };
     let exec = Resources {
         jobs: a.jobs,

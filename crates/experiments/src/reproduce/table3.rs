@@ -55,6 +55,24 @@ pub struct Table3Plan {
     /// earlier run folders resume).
     #[serde(default, skip_serializing_if = "is_simple_intersection")]
     pub world: WorldKind,
+    /// The scenario trained and evaluated on, inline (a scenario file's JSON, of
+    /// `world`); `None` (the default, not written): `world`'s default scenario.
+    /// A stress scenario here retrains every option and the high level under it
+    /// (its perception, say).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<serde_json::Value>,
+}
+
+impl Table3Plan {
+    /// The programmed hierarchy on the plan's world and scenario (the spec is the
+    /// world's shipped one).
+    fn programmed(&self) -> HierarchyConfig {
+        let mut config = HierarchyConfig::programmed_on(self.world);
+        if self.scenario.is_some() {
+            config.scenario = self.scenario.clone();
+        }
+        config
+    }
 }
 
 fn is_simple_intersection(world: &WorldKind) -> bool {
@@ -71,6 +89,7 @@ impl Default for Table3Plan {
             seed: 0,
             selection: table3_selection(),
             world: WorldKind::SimpleIntersection,
+            scenario: None,
         }
     }
 }
@@ -192,8 +211,8 @@ impl Table3 {
 
 /// A hierarchy of the five options with learned policies at
 /// `<prefix>/<Option>/policy.safetensors` and the given high level.
-fn learned_options(prefix: &str, high_level: PolicyRef, world: WorldKind) -> HierarchyConfig {
-    let mut config = HierarchyConfig::programmed_on(world);
+fn learned_options(prefix: &str, high_level: PolicyRef, plan: &Table3Plan) -> HierarchyConfig {
+    let mut config = plan.programmed();
     for kind in OptionKind::ALL {
         *config.options.slot_mut(kind) = Some(OptionEntry {
             policy: PolicyRef::Learned(format!("{prefix}/{kind}/{POLICY_FILE}").into()),
@@ -246,8 +265,9 @@ pub fn run_table3(
                     steps: plan.steps_low,
                     additional_ltl: true,
                     seed: stage_seed(plan.seed, &[3, kind.index() as u64]),
-                    // the world's default scenario; the spec is then its shipped one
-                    scenario: HierarchyConfig::programmed_on(plan.world).scenario,
+                    // the plan's scenario (the world's default without one); the spec
+                    // is then the world's shipped one
+                    scenario: plan.programmed().scenario,
                     params: None,
                     spec: None,
                     profile: wisemove_options::Profile::Shaped,
@@ -265,7 +285,7 @@ pub fn run_table3(
     let options_file = t3.join("options.json");
     write_json(
         &options_file,
-        &learned_options("low", PolicyRef::Programmed, plan.world),
+        &learned_options("low", PolicyRef::Programmed, plan),
     )?;
     let high_dir = t3.join("high");
     let stage = "table3/high";
@@ -317,7 +337,7 @@ pub fn run_table3(
     let mut written = learned_options(
         "table3/low",
         PolicyRef::Learned(format!("table3/high/{POLICY_FILE}").into()),
-        plan.world,
+        plan,
     );
     written.planner = planner.clone();
     write_json(&hierarchy_file, &written)?;
@@ -360,7 +380,7 @@ pub fn run_table3(
         let stage = format!("table3/one-learned/{kind}");
         let config_path = t3.join("one-learned").join(format!("{kind}.json"));
         let path = t3.join("one-learned").join(format!("{kind}-eval.json"));
-        let mut config = HierarchyConfig::programmed_on(plan.world);
+        let mut config = plan.programmed();
         *config.options.slot_mut(kind) = Some(OptionEntry {
             policy: PolicyRef::Learned(format!("../low/{kind}/{POLICY_FILE}").into()),
         });
