@@ -4,7 +4,8 @@
 //! same ego — but differ in every hidden driver trait, in the drivers' kind and in
 //! the traffic's scenario get the same decisions; the `oracle`, which simulates the
 //! true world, tells them apart (so the test can fail: a planner that read the
-//! truth would).
+//! truth would). The same holds for a car hidden behind a building: the ego
+//! cannot see it, so no rebuilding planner may decide otherwise for it.
 
 mod common;
 use std::sync::Arc;
@@ -115,5 +116,87 @@ fn planners_decide_alike_on_worlds_the_ego_cannot_tell_apart_unless_they_peek() 
     assert!(
         oracle_differs >= 3,
         "the oracle told only {oracle_differs} twins apart"
+    );
+}
+
+/// The ego stopped at the back of its stop region behind a corner building, its
+/// sensor at its rear bumper, and, when `hidden_car`, a car stopped at the
+/// crossing road's line behind the building that stopped first (the queue is
+/// [car, ego]).
+fn occluded_stop(hidden_car: bool, seed: u64) -> World {
+    use wisemove_worlds::perception::{Occluder, PerceptionParams};
+    use wisemove_worlds::{state_in_lane, Lane, Placement, Route};
+    let mut s = Scenario::default();
+    s.traffic.arrival_rate = 0.0;
+    s.drivers.uncertainty.priority_jump_probability = 0.0;
+    s.perception = PerceptionParams {
+        sensor_ahead: -s.vehicle.length / 2.0,
+        range: Some(60.0),
+        occluders: vec![Occluder {
+            x_min: -50.0,
+            x_max: -4.01,
+            y_min: 4.01,
+            y_max: 50.0,
+        }],
+        ..PerceptionParams::default()
+    };
+    let ego = state_in_lane(&s, Route::Horizontal, Lane::Right, -8.5, 0.0);
+    let car = Placement {
+        state: state_in_lane(&s, Route::Vertical, Lane::Right, -7.0, 0.0),
+        route: Route::Vertical,
+        driver: DriverKind::Aggressive,
+    };
+    let others: &[Placement] = if hidden_car { &[car] } else { &[] };
+    let mut w = World::with_state(s, ego, others, seed).unwrap();
+    if hidden_car {
+        w.set_queue_order(&[1, 0]).unwrap();
+    }
+    w
+}
+
+#[test]
+fn a_car_the_ego_cannot_see_changes_no_decision_unless_the_planner_peeks() {
+    let h = Hierarchy::build(&HierarchyConfig::programmed()).unwrap();
+    let mut oracle_differs = 0;
+    for seed in 0..4 {
+        let (with, without) = (occluded_stop(true, seed), occluded_stop(false, seed));
+        // the same to the ego, different in truth
+        assert_eq!(with.observation(), without.observation());
+        assert_eq!(with.aps(), without.aps());
+        assert_ne!(with.true_aps(), without.true_aps());
+        let available = h.available(&with);
+        assert_eq!(available, h.available(&without));
+        for model in PredictionModel::ALL {
+            let p = planning(model);
+            let ShieldConfig::Option(params) = &p.shield else {
+                unreachable!()
+            };
+            let (mut sa, mut sb) = (
+                OptionShield::new(params.clone(), h.options()).unwrap(),
+                OptionShield::new(params.clone(), h.options()).unwrap(),
+            );
+            sa.seed(seed);
+            sb.seed(seed);
+            let ca = sa.check(&h, &with, available).unwrap();
+            let cb = sb.check(&h, &without, available).unwrap();
+            let (mut a, mut b) = (
+                Planner::new(&p, h.options()).unwrap(),
+                Planner::new(&p, h.options()).unwrap(),
+            );
+            a.start_episode(seed);
+            b.start_episode(seed);
+            let da = a.decide(&h, &with, available).unwrap();
+            let db = b.decide(&h, &without, available).unwrap();
+            if model.rebuilds() {
+                assert_eq!(ca, cb, "{model}, seed {seed}");
+                assert_eq!(da, db, "{model}, seed {seed}");
+            } else if (ca, da) != (cb, db) {
+                oracle_differs += 1;
+            }
+        }
+    }
+    assert!(
+        oracle_differs >= 2,
+        "the oracle told only {oracle_differs} of 4 scenes apart"
     );
 }

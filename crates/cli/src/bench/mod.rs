@@ -34,6 +34,11 @@ pub struct Args {
     /// figure from the same run.
     #[arg(long, default_value = "simple_intersection")]
     world: wisemove_worlds::WorldKind,
+    /// `world` only: measure this scenario file (its world; six other vehicles at
+    /// every start), printed beside its world's default scenario from the same
+    /// run (e.g. configs/stress/occluded.json: the cost of perception).
+    #[arg(long, value_name = "FILE.json")]
+    scenario: Option<std::path::PathBuf>,
     /// `mcts` and `shield` only: the prediction model the planner simulates
     /// (oracle, believed, believed_seen_only, constant_velocity); the report gives the share of the
     /// decision's CPU time spent building its world copies.
@@ -79,7 +84,14 @@ fn programmed_in_full_traffic(
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.target {
-        Target::World => world::run(args.world, args.json),
+        Target::World => {
+            let scenario = args
+                .scenario
+                .as_deref()
+                .map(|p| crate::episode::load_scenario(Some(p)))
+                .transpose()?;
+            world::run(args.world, scenario, args.json)
+        }
         Target::Verifier => verifier::run(args.json),
         Target::Ddpg => ddpg::run(args.json),
         Target::Dqn => dqn::run(args.json),

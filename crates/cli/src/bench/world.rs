@@ -1,6 +1,7 @@
-//! `wisemove bench world [--world NAME]`: full world steps per second on one core
-//! (of `simple_intersection`, or of another world printed beside
-//! `simple_intersection`'s from the same run): six other
+//! `wisemove bench world [--world NAME] [--scenario FILE]`: full world steps per
+//! second on one core (of `simple_intersection`, or of another world printed beside
+//! `simple_intersection`'s from the same run, or of a scenario file printed beside
+//! its world's default scenario): six other
 //! vehicles, APs, traffic-rule monitors, observation. Every episode starts with six
 //! other vehicles and is cut after `EPISODE_STEPS` steps (before many have left the
 //! road); the programmed ego driver chooses the actions, its time and the resets'
@@ -45,10 +46,8 @@ struct Measured {
     clone_ns: f64,
 }
 
-/// Steps `world`'s default scenario, with six other vehicles at every start, for
-/// [`BUDGET`].
-fn measure(kind: WorldKind) -> anyhow::Result<Measured> {
-    let mut scenario = Scenario::for_world(kind);
+/// Steps `scenario`, with six other vehicles at every start, for [`BUDGET`].
+fn measure(mut scenario: Scenario) -> anyhow::Result<Measured> {
     scenario.traffic.min_others = MAX_OTHERS;
     scenario.traffic.max_others = MAX_OTHERS;
     let mut world = World::new(scenario)?;
@@ -67,7 +66,7 @@ fn measure(kind: WorldKind) -> anyhow::Result<Measured> {
             let action = programmed_ego_action(&world);
             black_box(world.step(action)?);
             steps += 1;
-            others += world.others().len() as u64;
+            others += world.true_others().len() as u64;
         }
     }
     let wall = start.elapsed().as_secs_f64();
@@ -93,20 +92,52 @@ fn measure(kind: WorldKind) -> anyhow::Result<Measured> {
     })
 }
 
-pub fn run(kind: WorldKind, json: bool) -> anyhow::Result<()> {
+/// Measures `kind`'s default scenario beside `simple_intersection`'s, or, with
+/// `scenario`, that scenario beside its world's default.
+pub fn run(kind: WorldKind, scenario: Option<Scenario>, json: bool) -> anyhow::Result<()> {
+    if let Some(s) = scenario {
+        let world = s.world;
+        let reference = measure(Scenario::for_world(world))?;
+        let m = measure(s)?;
+        let what = format!("{world}, the given scenario");
+        return report(
+            world,
+            &what,
+            m,
+            Some(("its default scenario", reference)),
+            json,
+        );
+    }
     let reference = (kind != WorldKind::SimpleIntersection)
-        .then(|| measure(WorldKind::SimpleIntersection))
+        .then(|| measure(Scenario::for_world(WorldKind::SimpleIntersection)))
         .transpose()?;
-    let m = measure(kind)?;
+    let m = measure(Scenario::for_world(kind))?;
+    let reference = reference.map(|r| ("simple_intersection", r));
+    report(kind, kind.as_str(), m, reference, json)
+}
+
+/// Prints the measurement `m` of `kind` (called `what`), beside `reference`.
+fn report(
+    kind: WorldKind,
+    what: &str,
+    m: Measured,
+    reference: Option<(&str, Measured)>,
+    json: bool,
+) -> anyhow::Result<()> {
     if json {
         let mut out = serde_json::json!({ "steps_per_sec": m.rate, "world": kind.as_str() });
-        if let Some(r) = &reference {
-            out["simple_intersection_steps_per_sec"] = r.rate.into();
+        if let Some((name, r)) = &reference {
+            let key = if *name == "simple_intersection" {
+                "simple_intersection_steps_per_sec"
+            } else {
+                "default_scenario_steps_per_sec"
+            };
+            out[key] = r.rate.into();
         }
         println!("{out}");
     } else {
         println!(
-            "world step ({kind}): {:.0} steps/s per CPU second (target {TARGET:.0}, ratio {:.2}); wall clock {:.0} steps/s, {:.0}% of a core; {} steps, {} episodes, {:.2} other vehicles per step on average; World::clone {:.0} ns",
+            "world step ({what}): {:.0} steps/s per CPU second (target {TARGET:.0}, ratio {:.2}); wall clock {:.0} steps/s, {:.0}% of a core; {} steps, {} episodes, {:.2} other vehicles per step on average; World::clone {:.0} ns",
             m.rate,
             m.rate / TARGET,
             m.wall_rate,
@@ -116,9 +147,9 @@ pub fn run(kind: WorldKind, json: bool) -> anyhow::Result<()> {
             m.others,
             m.clone_ns,
         );
-        if let Some(r) = reference {
+        if let Some((name, r)) = reference {
             println!(
-                "beside it, simple_intersection in the same run: {:.0} steps/s per CPU second ({kind} at {:.2}× its rate)",
+                "beside it, {name} in the same run: {:.0} steps/s per CPU second ({what} at {:.2}× its rate)",
                 r.rate,
                 m.rate / r.rate
             );
