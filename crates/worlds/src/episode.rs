@@ -14,7 +14,9 @@ use crate::aps::{ap_names, ALL_APS};
 use crate::drivers::{programmed_ego_action, RandomEgo};
 use crate::dynamics::{Action, ActionError};
 use crate::stats::InteractionSummary;
-use crate::trace::{Header, OtherVehicle, OutcomeLine, StepLine, Trace};
+use crate::trace::{
+    Header, OtherVehicle, OutcomeLine, PerceivedVehicle, PerceptionRecord, StepLine, Trace,
+};
 use crate::world::{OutcomeKind, World};
 
 /// Who drives the ego.
@@ -111,14 +113,17 @@ pub fn trace_header(world: &World) -> Header {
     }
 }
 
-/// The step line of `world`'s current state, with the `action` applied from it.
+/// The step line of `world`'s current state, with the `action` applied from it:
+/// the true vehicles and APs, and what the ego perceived when perception is not
+/// perfect ([`perception_record`]).
 pub fn step_line(world: &World, action: Action) -> StepLine {
+    let true_aps = world.true_aps();
     StepLine {
         step: u64::from(world.step_count()),
         ego: *world.ego(),
         action,
         vehicles: world
-            .others()
+            .true_others()
             .iter()
             .map(|v| OtherVehicle {
                 id: v.id,
@@ -127,7 +132,7 @@ pub fn step_line(world: &World, action: Action) -> StepLine {
             .collect(),
         aps: ALL_APS[..ap_names(world.kind()).len()]
             .iter()
-            .map(|a| (a.name().to_string(), world.ap(*a)))
+            .map(|a| (a.name().to_string(), true_aps.get(a.bit())))
             .collect(),
         verdicts: world
             .verdicts()
@@ -136,7 +141,51 @@ pub fn step_line(world: &World, action: Action) -> StepLine {
         option: None,
         decision: None,
         shield_brake: false,
+        perception: perception_record(world),
     }
+}
+
+/// What the ego perceives in `world`'s current state: its perceived object list,
+/// the true vehicles missing from it and the decision APs that differ from the
+/// true ones; `None` under perfect perception (the trace is then as before).
+pub fn perception_record(world: &World) -> Option<PerceptionRecord> {
+    if world.perceives_perfectly() {
+        return None;
+    }
+    let step = world.step_count();
+    let perceived: Vec<PerceivedVehicle> = world
+        .tracks()
+        .iter()
+        .map(|t| PerceivedVehicle {
+            id: t.id,
+            x: t.state.x,
+            y: t.state.y,
+            theta: t.state.theta,
+            v: t.state.v,
+            detected: t.seen_step == step,
+        })
+        .collect();
+    let unperceived = world
+        .true_others()
+        .iter()
+        .map(|v| v.id)
+        .filter(|id| !perceived.iter().any(|p| p.id == *id))
+        .collect();
+    Some(PerceptionRecord {
+        perceived,
+        unperceived,
+        aps: differing_aps(world),
+    })
+}
+
+/// The decision APs whose value differs from the true one, with the decision value.
+fn differing_aps(world: &World) -> BTreeMap<String, bool> {
+    let (decided, truth) = (world.aps(), world.true_aps());
+    ALL_APS[..ap_names(world.kind()).len()]
+        .iter()
+        .filter(|a| decided.get(a.bit()) != truth.get(a.bit()))
+        .map(|a| (a.name().to_string(), decided.get(a.bit())))
+        .collect()
 }
 
 /// Runs one episode from `world.reset(seed)` with `driver` and returns its trace.

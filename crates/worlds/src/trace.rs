@@ -143,6 +143,55 @@ pub struct StepLine {
     /// by braking in the lane (written only when true).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub shield_brake: bool,
+    /// What the ego perceived on this step, written only when perception is not
+    /// perfect (`vehicles` and `aps` are always the truth).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub perception: Option<PerceptionRecord>,
+}
+
+/// What the ego perceived on one step, beside the truth of its [`StepLine`].
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PerceptionRecord {
+    /// The perceived object list (the ego's tracks), in id order.
+    pub perceived: Vec<PerceivedVehicle>,
+    /// Ids of the true vehicles that are not in the perceived list.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub unperceived: Vec<u32>,
+    /// The decision APs (what the ego's options and planners read) that differ
+    /// from the true ones, by name, with their perceived value.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub aps: BTreeMap<String, bool>,
+}
+
+/// One vehicle of the perceived object list.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PerceivedVehicle {
+    /// Its track id (the true vehicle's id).
+    pub id: u32,
+    /// Perceived rear-axle position x, m.
+    pub x: f64,
+    /// Perceived rear-axle position y, m.
+    pub y: f64,
+    /// Perceived heading, rad.
+    pub theta: f64,
+    /// Perceived speed, m/s.
+    pub v: f64,
+    /// Whether the sensor detected it on this step (false: its track is coasting
+    /// from memory).
+    pub detected: bool,
+}
+
+impl PerceivedVehicle {
+    /// Its perceived state (no steering angle is perceived: zero).
+    pub fn state(&self) -> VehicleState {
+        VehicleState {
+            x: self.x,
+            y: self.y,
+            theta: self.theta,
+            v: self.v,
+            psi: 0.0,
+        }
+    }
 }
 
 /// Last line of a trace: `{"outcome": "...", "steps": N, "reason": "..."}`.
@@ -309,6 +358,7 @@ mod tests {
                 shield: None,
             }),
             shield_brake: false,
+            perception: None,
         }
     }
 
