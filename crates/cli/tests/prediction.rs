@@ -96,7 +96,10 @@ fn bad_models_and_believed_scenarios_are_refused_before_any_work() {
         .output()
         .unwrap();
     fails(&o, "--model");
-    fails(&o, "oracle, believed, believed_seen_only, constant_velocity");
+    fails(
+        &o,
+        "oracle, believed, believed_seen_only, constant_velocity",
+    );
     let o = command()
         .args([
             "compare",

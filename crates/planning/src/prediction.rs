@@ -74,7 +74,12 @@ impl Predictor {
             return believed_world(world.observed(), &scenario, seed, &[]);
         }
         let ego = world.ego();
-        let key = (world.seed(), world.step_count(), ego.x.to_bits(), ego.y.to_bits());
+        let key = (
+            world.seed(),
+            world.step_count(),
+            ego.x.to_bits(),
+            ego.y.to_bits(),
+        );
         if self.unseen.as_ref().is_none_or(|(k, _)| *k != key) {
             let sensor = scenario.perception.sensor(world.ego_body());
             let stretches = unseen_stretches(&scenario, world.road(), sensor);

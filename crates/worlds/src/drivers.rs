@@ -333,8 +333,7 @@ pub(crate) fn view_of(world: &World, i: usize) -> DriverView {
                     && (w.route == Route::Horizontal || sc.world.crossing_road_stops())))
     });
     let holds_priority = world.true_queue().head() == Some(v.id);
-    let intersection_empty =
-        intersection_free && !world.true_aps().get(Ap::InIntersection.bit());
+    let intersection_empty = intersection_free && !world.true_aps().get(Ap::InIntersection.bit());
     let (never_stops, right_of_way, impatient_may_go) = match sc.world {
         WorldKind::SimpleIntersection => (false, holds_priority, intersection_empty),
         WorldKind::TwoWayStop if v.route == Route::Vertical => (true, true, true),

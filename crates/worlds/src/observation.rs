@@ -112,9 +112,7 @@ pub(crate) fn observe(w: &World) -> Observation {
         crate::geometry::Lane::Right
     }));
     let ap = |a: Ap| flag(w.aps.get(a.bit()));
-    let ahead = w
-        .leader
-        .filter(|(_, l)| l.gap <= sc.aps.ahead_horizon);
+    let ahead = w.leader.filter(|(_, l)| l.gap <= sc.aps.ahead_horizon);
     let capacity = (MAX_OTHERS + 1) as f64;
     let clip = |x: f64| x.clamp(-1.0, 1.0) as f32;
 

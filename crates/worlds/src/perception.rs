@@ -373,7 +373,13 @@ impl Tracks {
     /// tracks; the others coast one step and are dropped after `memory` seconds
     /// or past their road's end. When the list is full, a detection replaces the
     /// track not detected for longest.
-    pub(crate) fn update(&mut self, step: u32, detections: &[Detection], sc: &Scenario, road: &Road) {
+    pub(crate) fn update(
+        &mut self,
+        step: u32,
+        detections: &[Detection],
+        sc: &Scenario,
+        road: &Road,
+    ) {
         let dt = sc.dt;
         let memory_steps = (sc.perception.memory / dt).round() as u32;
         let mut updated = [false; MAX_OTHERS];
@@ -467,7 +473,11 @@ fn observe_stop(t: &mut Track, sc: &Scenario, road: &Road) {
 
 /// A measurement of `state` with the block's noise (drawn only where a standard
 /// deviation is positive, in the order x, y, speed, heading).
-pub(crate) fn measured(p: &PerceptionParams, state: VehicleState, rng: &mut ChaCha8Rng) -> VehicleState {
+pub(crate) fn measured(
+    p: &PerceptionParams,
+    state: VehicleState,
+    rng: &mut ChaCha8Rng,
+) -> VehicleState {
     let n = &p.noise;
     let mut draw = |sigma: f64| {
         if sigma > 0.0 {
@@ -660,8 +670,15 @@ impl World {
                 memory.delay_steps = 0;
             }
             // the driver's kind is not perceived; the default one stands in
-            *slot = Vehicle::on_route(t.id, t.route, t.lane, t.state, DriverKind::Aggressive, memory)
-                .with_heading(t.state.theta);
+            *slot = Vehicle::on_route(
+                t.id,
+                t.route,
+                t.lane,
+                t.state,
+                DriverKind::Aggressive,
+                memory,
+            )
+            .with_heading(t.state.theta);
             slot.acceleration = t.acceleration;
         }
         let n = tracks.len();
@@ -760,12 +777,18 @@ mod tests {
             occluders: vec![building(), building(), on_road],
             ..Default::default()
         });
-        assert!(e.contains("perception.occluders[2]") && e.contains("overlaps"), "{e}");
+        assert!(
+            e.contains("perception.occluders[2]") && e.contains("overlaps"),
+            "{e}"
+        );
         let e = check(PerceptionParams {
             occluders: vec![flat],
             ..Default::default()
         });
-        assert!(e.contains("perception.occluders[0]") && e.contains("no area"), "{e}");
+        assert!(
+            e.contains("perception.occluders[0]") && e.contains("no area"),
+            "{e}"
+        );
         let e = check(PerceptionParams {
             range: Some(-1.0),
             ..Default::default()

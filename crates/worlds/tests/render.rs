@@ -70,6 +70,7 @@ fn trace() -> Trace {
                 option: Some("keep_lane".to_string()),
                 decision: None,
                 shield_brake: false,
+                perception: None,
             }
         })
         .collect();

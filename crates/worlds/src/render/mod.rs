@@ -13,6 +13,14 @@
 //! on top with the step, time, ego speed, active option and, on the last frame, the
 //! outcome. Vehicle bodies are placed by [`body_corners`].
 //!
+//! When the trace's ego does not perceive perfectly (its scenario's `perception`
+//! block, its steps' perception records), a frame also shows the buildings that
+//! block its sight (grey), its sensor's range (a pale yellow circle around the
+//! sensor), the true vehicles it does not perceive (faint grey-brown) and, beside
+//! the true bodies, the perceived positions that differ from them as outlines
+//! (cyan when detected on the step, magenta when coasting from memory). Under
+//! perfect perception none of this is drawn and the frames are as before.
+//!
 //! Files are written atomically: to a temporary file in the target directory, then
 //! renamed, so a failure leaves no partial output file.
 
@@ -23,6 +31,7 @@ mod output;
 pub mod palette;
 mod raster;
 mod scene;
+mod sight;
 
 use std::path::PathBuf;
 

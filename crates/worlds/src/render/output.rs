@@ -9,7 +9,7 @@ use image::codecs::png::PngEncoder;
 use image::{ExtendedColorType, ImageEncoder};
 
 use super::palette;
-use super::raster::Frame;
+use super::raster::{Frame, Rgb};
 use super::scene::{frame_indices, Renderer};
 use super::{RenderError, RenderOptions};
 use crate::trace::Trace;
@@ -76,7 +76,8 @@ pub fn write_png_frames(
 /// Writes the trace as an endlessly looping animated GIF: every `frame_stride`-th
 /// step and the last, each shown for the simulated time until the next drawn step
 /// (`dt × stride`, in GIF's 1/100 s units), the last held for `final_hold_s`.
-/// Pixels are indexed directly into the fixed [`palette`]; after the first frame,
+/// Pixels are indexed directly into the fixed [`palette`] (its perception colours
+/// included only when the trace shows perception); after the first frame,
 /// each frame stores only the rectangle that changed.
 pub fn write_gif(trace: &Trace, path: &Path, opts: &RenderOptions) -> Result<(), RenderError> {
     let renderer = Renderer::new(trace, opts)?;
@@ -85,15 +86,16 @@ pub fn write_gif(trace: &Trace, path: &Path, opts: &RenderOptions) -> Result<(),
         error,
     };
     let indices = frame_indices(trace.steps.len(), opts.frame_stride);
+    let colours = renderer.colours();
     let centis = |seconds: f64| (seconds * 100.0).round().clamp(1.0, u16::MAX as f64) as u16;
     write_atomically(path, |out| {
         let (w, h) = (renderer.width() as u16, renderer.height() as u16);
         let mut encoder =
-            gif::Encoder::new(&mut *out, w, h, &palette::palette_bytes()).map_err(gif_err)?;
+            gif::Encoder::new(&mut *out, w, h, &palette::bytes_of(colours)).map_err(gif_err)?;
         encoder.set_repeat(gif::Repeat::Infinite).map_err(gif_err)?;
         let mut previous: Option<Vec<u8>> = None;
         for (k, &index) in indices.iter().enumerate() {
-            let pixels = indexed(&renderer.frame(index)?);
+            let pixels = indexed(&renderer.frame(index)?, colours);
             let mut gif_frame = match &previous {
                 None => gif::Frame::from_indexed_pixels(w, h, pixels.clone(), None),
                 Some(before) => changed_part(before, &pixels, w, h),
@@ -151,15 +153,15 @@ fn changed_part(before: &[u8], after: &[u8], w: u16, h: u16) -> gif::Frame<'stat
     frame
 }
 
-/// The palette index of every pixel; consecutive equal colours skip the lookup.
-fn indexed(frame: &Frame) -> Vec<u8> {
+/// The index in `colours` of every pixel; consecutive equal colours skip the lookup.
+fn indexed(frame: &Frame, colours: &[Rgb]) -> Vec<u8> {
     let mut out = Vec::with_capacity(frame.data.len() / 3);
     let mut last: Option<([u8; 3], u8)> = None;
     for px in frame.data.chunks_exact(3) {
         let rgb = [px[0], px[1], px[2]];
         let index = match last {
             Some((colour, index)) if colour == rgb => index,
-            _ => palette::index_of(rgb),
+            _ => palette::index_in(colours, rgb),
         };
         last = Some((rgb, index));
         out.push(index);

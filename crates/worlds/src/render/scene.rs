@@ -5,6 +5,7 @@ use super::body::{body_centre, body_corners};
 use super::font::{draw_text, text_width, GLYPH_HEIGHT};
 use super::palette;
 use super::raster::{Frame, Rgb};
+use super::sight::{self, Sight};
 use super::{RenderError, RenderOptions, MAX_FRAME_SIDE};
 use crate::trace::{Geometry, StepLine, Trace, VehicleState};
 
@@ -73,20 +74,27 @@ impl Viewport {
     }
 
     /// Fills the world box `[xmin, xmax, ymin, ymax]`.
-    fn fill_box(&self, frame: &mut Frame, b: [f64; 4], colour: Rgb) {
+    pub(super) fn fill_box(&self, frame: &mut Frame, b: [f64; 4], colour: Rgb) {
         let (px0, py0) = self.to_pixel(b[0], b[3]);
         let (px1, py1) = self.to_pixel(b[1], b[2]);
         frame.fill_rect(px0, py0.max(self.bar as f64), px1, py1, colour);
     }
 
     /// Fills a world polygon.
-    fn fill_polygon(&self, frame: &mut Frame, points: &[(f64, f64)], colour: Rgb) {
+    pub(super) fn fill_polygon(&self, frame: &mut Frame, points: &[(f64, f64)], colour: Rgb) {
         let pixels: Vec<(f64, f64)> = points.iter().map(|p| self.to_pixel(p.0, p.1)).collect();
         frame.fill_polygon(&pixels, colour);
     }
 
     /// Draws a world segment `width_m` metres wide.
-    fn line(&self, frame: &mut Frame, a: (f64, f64), b: (f64, f64), width_m: f64, colour: Rgb) {
+    pub(super) fn line(
+        &self,
+        frame: &mut Frame,
+        a: (f64, f64),
+        b: (f64, f64),
+        width_m: f64,
+        colour: Rgb,
+    ) {
         frame.draw_line(
             self.to_pixel(a.0, a.1),
             self.to_pixel(b.0, b.1),
@@ -156,8 +164,11 @@ pub(crate) struct Renderer<'a> {
     trace: &'a Trace,
     opts: &'a RenderOptions,
     viewport: Viewport,
-    /// Grass, roads, markings and the empty bar: the part no step changes.
+    /// Grass, roads, markings, buildings and the empty bar: the part no step
+    /// changes.
     background: Frame,
+    /// What the ego perceives, when it does not perceive perfectly.
+    sight: Option<Sight>,
 }
 
 impl<'a> Renderer<'a> {
@@ -176,12 +187,22 @@ impl<'a> Renderer<'a> {
             palette::BAR,
         );
         draw_roads(&mut background, &viewport, &h.geometry, opts);
+        let sight = Sight::of(trace);
+        if let Some(sight) = &sight {
+            sight.draw_buildings(&mut background, &viewport);
+        }
         Ok(Renderer {
             trace,
             opts,
             viewport,
             background,
+            sight,
         })
+    }
+
+    /// The colours this trace's frames are drawn with (see [`palette::colours`]).
+    pub(crate) fn colours(&self) -> &'static [Rgb] {
+        palette::colours(self.sight.is_some())
     }
 
     /// Frame width, pixels.
@@ -211,8 +232,15 @@ impl<'a> Renderer<'a> {
     }
 
     fn draw_vehicles(&self, frame: &mut Frame, step: &StepLine) {
+        if let Some(sight) = &self.sight {
+            let wheelbase = self.trace.header.wheelbase;
+            let width = self.opts.marking_width_m;
+            sight.draw_range(frame, &self.viewport, &step.ego, wheelbase, width);
+        }
         for other in &step.vehicles {
-            let (body, front) = if other.state.v <= self.opts.stopped_speed {
+            let (body, front) = if sight::unperceived(step, other) {
+                (palette::UNSEEN, palette::UNSEEN_FRONT)
+            } else if other.state.v <= self.opts.stopped_speed {
                 (palette::OTHER_STOPPED, palette::OTHER_STOPPED_FRONT)
             } else {
                 (palette::OTHER, palette::OTHER_FRONT)
@@ -221,6 +249,9 @@ impl<'a> Renderer<'a> {
             if self.opts.label_vehicles {
                 self.draw_label(frame, &other.state, &other.id.to_string());
             }
+        }
+        for perceived in sight::outlined(step) {
+            sight::draw_outline(frame, &self.viewport, self.trace, perceived);
         }
         // The ego last, so it stays visible when it overlaps another vehicle.
         self.draw_vehicle(frame, &step.ego, palette::EGO, palette::EGO_FRONT);
