@@ -11,8 +11,9 @@ use super::body::body_corners;
 use super::output::write_atomically;
 use super::palette;
 use super::scene::check_trace;
+use super::sight::{self, Sight};
 use super::{RenderError, RenderOptions};
-use crate::trace::{Header, OutcomeLine, StepLine, Trace};
+use crate::trace::{Header, OutcomeLine, StepLine, Trace, VehicleState};
 
 /// The page; `/*TRACE_DATA*/` is replaced by the [`PageData`] JSON.
 const TEMPLATE: &str = include_str!("page.html");
@@ -33,6 +34,32 @@ struct PageData<'a> {
     bodies: Vec<Vec<[[f64; 2]; 4]>>,
     colours: BTreeMap<&'static str, String>,
     style: Style,
+    /// What the ego perceived, only for a trace with imperfect perception.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    perception: Option<PerceptionPage>,
+}
+
+/// The perception drawing of the page: the buildings, and per step the sensor
+/// and the perceived positions drawn as outlines (see `sight`).
+#[derive(Serialize)]
+struct PerceptionPage {
+    /// The occluders, `[xmin, xmax, ymin, ymax]`.
+    occluders: Vec<[f64; 4]>,
+    /// The sensor's range, m (`None`: unlimited, no circle).
+    range: Option<f64>,
+    /// Per step, the sensor's position.
+    sensors: Vec<[f64; 2]>,
+    /// Per step, the outlined perceived vehicles.
+    outlines: Vec<Vec<Outline>>,
+}
+
+/// One perceived vehicle drawn as an outline.
+#[derive(Serialize)]
+struct Outline {
+    /// Its body's corners, in [`body_corners`]' order.
+    body: [[f64; 2]; 4],
+    /// Whether it was detected on the step (false: coasting).
+    detected: bool,
 }
 
 /// The drawing constants the page shares with the frames (the defaults of
@@ -51,7 +78,10 @@ struct Style {
 /// Writes one self-contained HTML page that replays the trace: play/pause, a step
 /// slider, playback speed, and per step the step number and time, the ego's state
 /// and action, the true atomic propositions, the rule verdicts, the active option,
-/// the planner's decision and the episode outcome. No external script, style sheet,
+/// the planner's decision and the episode outcome; under imperfect perception also
+/// the buildings, the sensor range, the vehicles not perceived (faint), the
+/// perceived positions that differ (outlines) and per step what was perceived.
+/// No external script, style sheet,
 /// font or image is referenced.
 pub fn write_html(trace: &Trace, path: &Path) -> Result<(), RenderError> {
     check_trace(trace)?;
@@ -72,7 +102,6 @@ pub fn write_html(trace: &Trace, path: &Path) -> Result<(), RenderError> {
 fn html_page(trace: &Trace) -> Result<String, serde_json::Error> {
     let opts = RenderOptions::default();
     let h = &trace.header;
-    let round = |v: f64| (v * CORNER_RESOLUTION).round() / CORNER_RESOLUTION;
     let corners = |s| body_corners(s, &h.geometry, h.wheelbase).map(|(x, y)| [round(x), round(y)]);
     let bodies = trace
         .steps
@@ -83,7 +112,8 @@ fn html_page(trace: &Trace) -> Result<String, serde_json::Error> {
                 .collect()
         })
         .collect();
-    let colours = [
+    let perception = Sight::of(trace).map(|sight| perception_page(trace, &sight));
+    let mut colours: BTreeMap<&'static str, String> = [
         ("grass", palette::GRASS),
         ("road", palette::ROAD),
         ("intersection", palette::INTERSECTION),
@@ -101,6 +131,9 @@ fn html_page(trace: &Trace) -> Result<String, serde_json::Error> {
     .into_iter()
     .map(|(name, c)| (name, palette::css(c)))
     .collect();
+    if perception.is_some() {
+        colours.extend(perception_colours());
+    }
     let data = PageData {
         header: h,
         step_count: trace.steps.len(),
@@ -117,9 +150,63 @@ fn html_page(trace: &Trace) -> Result<String, serde_json::Error> {
             stopped_speed: opts.stopped_speed,
             front_fraction: opts.front_fraction,
         },
+        perception,
     };
     let json = script_safe(&serde_json::to_string(&data)?);
     Ok(TEMPLATE.replacen(PLACEHOLDER, &json, 1))
+}
+
+/// The page's perception drawing of `trace`, whose perception is `sight`.
+fn perception_page(trace: &Trace, sight: &Sight) -> PerceptionPage {
+    let h = &trace.header;
+    let corners = |s: &VehicleState| {
+        body_corners(s, &h.geometry, h.wheelbase).map(|(x, y)| [round(x), round(y)])
+    };
+    let outlines = trace
+        .steps
+        .iter()
+        .map(|step| {
+            sight::outlined(step)
+                .map(|p| Outline {
+                    body: corners(&p.state()),
+                    detected: p.detected,
+                })
+                .collect()
+        })
+        .collect();
+    let sensors = trace
+        .steps
+        .iter()
+        .map(|step| {
+            let (x, y) = sight.sensor(&step.ego, h.wheelbase);
+            [round(x), round(y)]
+        })
+        .collect();
+    PerceptionPage {
+        occluders: sight.occluder_boxes(),
+        range: sight.range(),
+        sensors,
+        outlines,
+    }
+}
+
+/// The perception colours by the names the page's script reads.
+fn perception_colours() -> impl Iterator<Item = (&'static str, String)> {
+    [
+        ("building", palette::BUILDING),
+        ("sensor_range", palette::SENSOR_RANGE),
+        ("unseen", palette::UNSEEN),
+        ("unseen_front", palette::UNSEEN_FRONT),
+        ("perceived", palette::PERCEIVED),
+        ("coasting", palette::COASTING),
+    ]
+    .into_iter()
+    .map(|(name, c)| (name, palette::css(c)))
+}
+
+/// `v` rounded to [`CORNER_RESOLUTION`].
+fn round(v: f64) -> f64 {
+    (v * CORNER_RESOLUTION).round() / CORNER_RESOLUTION
 }
 
 /// JSON that can sit inside a `<script>` element: `<`, `>` and `&` (which JSON only

@@ -85,9 +85,22 @@ impl Sight {
         }
     }
 
+    /// The occluders as boxes `[xmin, xmax, ymin, ymax]`.
+    pub(crate) fn occluder_boxes(&self) -> Vec<[f64; 4]> {
+        self.occluders
+            .iter()
+            .map(|o| [o.x_min, o.x_max, o.y_min, o.y_max])
+            .collect()
+    }
+
+    /// The sensor's range, m (`None`: unlimited).
+    pub(crate) fn range(&self) -> Option<f64> {
+        self.range
+    }
+
     /// Where the sensor of an ego in `ego` is: `sensor_ahead` ahead of its body's
     /// centre along its heading.
-    fn sensor(&self, ego: &VehicleState, wheelbase: f64) -> (f64, f64) {
+    pub(crate) fn sensor(&self, ego: &VehicleState, wheelbase: f64) -> (f64, f64) {
         let (cx, cy) = body_centre(ego, wheelbase);
         let (sin, cos) = ego.theta.sin_cos();
         (cx + cos * self.sensor_ahead, cy + sin * self.sensor_ahead)
