@@ -72,7 +72,9 @@ class IntersectionEnv(gym.Env[np.ndarray, np.ndarray]):
     ``outcome`` (``success``/``collision``/``violation``/``timeout`` on the last
     step, else ``None``), ``reason``, ``aps`` (the true APs), ``verdicts`` (every
     traffic rule's LTL3 verdict), ``fired`` (the rules that acted), ``step``,
-    ``cost`` and ``costs`` (see the module docs).
+    ``cost`` and ``costs`` (see the module docs), ``perceived`` (the number of
+    vehicles the ego perceives) and ``true_others`` (the number present in truth;
+    equal unless the scenario's ``perception`` block limits the ego's sight).
 
     Keyword arguments: ``scenario`` (a scenario file path or dict) and any top-level
     scenario field as an override (``traffic={"max_others": 2}``, ``dt=0.1``), with

@@ -112,7 +112,7 @@ pub struct InfoNames {
     rules: Vec<Py<PyString>>,
     verdicts: [Py<PyString>; 3],
     outcomes: [Py<PyString>; 4],
-    keys: [Py<PyString>; 8],
+    keys: [Py<PyString>; 10],
     rule_costs: Vec<f64>,
     collision: Py<PyString>,
     collision_cost: f64,
@@ -160,6 +160,8 @@ impl InfoNames {
                 s("step"),
                 s("cost"),
                 s("costs"),
+                s("perceived"),
+                s("true_others"),
             ],
         }
     }
@@ -188,7 +190,9 @@ impl InfoNames {
     /// `reason` (why it ended, or `None`), `aps` (the names of the true APs),
     /// `verdicts` (rule name → `"true"`/`"false"`/`"undecided"`), `fired` (the rules
     /// that acted on this step), `step`, `cost` (the step's cost) and `costs` (by
-    /// rule and `collision`, [`InfoNames::set_costs`]).
+    /// rule and `collision`, [`InfoNames::set_costs`]), `perceived` (the number of
+    /// vehicles in the ego's perceived object list) and `true_others` (the number
+    /// of other vehicles present in truth; equal under perfect perception).
     pub fn world_info<'py>(
         &self,
         py: Python<'py>,
@@ -207,7 +211,7 @@ impl InfoNames {
                 d.set_item(k[1].bind(py), py.None())?;
             }
         }
-        let aps = world.aps();
+        let aps = world.true_aps();
         let true_aps = self
             .aps
             .iter()
@@ -232,6 +236,8 @@ impl InfoNames {
             .collect::<Vec<_>>();
         d.set_item(k[4].bind(py), PyTuple::new(py, fired)?)?;
         d.set_item(k[5].bind(py), world.step_count())?;
+        d.set_item(k[8].bind(py), world.others().len())?;
+        d.set_item(k[9].bind(py), world.true_others().len())?;
         let collided = info.is_some_and(|i| {
             i.outcome
                 .as_ref()
