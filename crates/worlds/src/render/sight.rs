@@ -40,7 +40,7 @@ impl Sight {
             .and_then(|p| serde_json::from_value::<PerceptionParams>(p.clone()).ok())
             .unwrap_or_default();
         let recorded = trace.steps.iter().any(|s| s.perception.is_some());
-        (recorded || !params.is_perfect()).then(|| Sight {
+        (recorded || !params.is_perfect()).then_some(Sight {
             occluders: params.occluders,
             range: params.range,
             sensor_ahead: params.sensor_ahead,
