@@ -29,8 +29,12 @@ pub struct Predictor {
     made: u64,
     /// The stretches out of the ego's sight for the last state copied: the
     /// state's key (episode seed, step, ego position) and the stretches.
-    unseen: Option<((u64, u32, u64, u64), Vec<UnseenStretch>)>,
+    unseen: Option<(StateKey, Vec<UnseenStretch>)>,
 }
+
+/// Which state of which episode: its seed, its step and the ego's position (as
+/// bits), enough to tell two states apart within a run.
+type StateKey = (u64, u32, u64, u64);
 
 impl Predictor {
     /// A predictor of `model`, believing `belief` (or the world's default scenario)

@@ -431,9 +431,9 @@ impl Tracks {
             observe_stop(t, sc, road);
         }
         let mut kept = 0;
-        for k in 0..self.len {
+        for (k, &was_updated) in updated.iter().enumerate().take(self.len) {
             let mut t = self.tracks[k];
-            if !updated[k] {
+            if !was_updated {
                 if step.saturating_sub(t.seen_step) > memory_steps {
                     continue;
                 }
