@@ -16,8 +16,9 @@
 //! along its road, for at most `memory` seconds, and is then dropped; so is a
 //! track coasting past its road's end. A track keeps the stop state an observer
 //! sees: whether the vehicle was seen stopped in its stop region, for how many
-//! steps, and whether it was seen driving off afterwards (a vehicle first seen past
-//! its line, or on a road without a stop, counts as driven off).
+//! steps, and whether it was seen driving off (its front past the point, just
+//! short of the line, where drivers hold; a vehicle on a road without a stop
+//! counts as driven off).
 //!
 //! The *perceived object list* is the tracks in id order. Everything that decides
 //! reads it: the decision APs and the observation are evaluated on the world with
@@ -314,8 +315,9 @@ pub struct Track {
     pub has_stopped: bool,
     /// Steps it was seen stopped in its stop region.
     pub stopped_steps: u32,
-    /// It was seen driving off after its stop (or first seen past its line, or on
-    /// a road without a stop).
+    /// It was seen past the point where drivers hold at their line (driving off;
+    /// a vehicle creeping up behind the queue has not), or drives on a road
+    /// without a stop.
     pub started: bool,
 }
 
@@ -400,7 +402,6 @@ impl Tracks {
                             None => continue,
                         }
                     };
-                    let (s, _) = Road::to_road(d.route, d.state.x, d.state.y);
                     let stops = d.route == Route::Horizontal || sc.world.crossing_road_stops();
                     self.tracks[k] = Track {
                         id: d.id,
@@ -411,7 +412,7 @@ impl Tracks {
                         acceleration: 0.0,
                         has_stopped: false,
                         stopped_steps: 0,
-                        started: !stops || s + sc.vehicle.length / 2.0 > road.entry(),
+                        started: !stops,
                     };
                     updated[k] = true;
                     observe_stop(&mut self.tracks[k], sc, road);
@@ -463,13 +464,18 @@ fn observe_stop(t: &mut Track, sc: &Scenario, road: &Road) {
     if stops && road.s_in_stop_region(front) && d.abs() <= road.lane_width && stopped {
         t.has_stopped = true;
         t.stopped_steps += 1;
-    } else if t.has_stopped && !stopped {
-        t.started = true;
     }
-    if front > road.entry() {
+    // a driver holds at its stop point, just short of the line (creeping up to it
+    // behind the queue is not driving off): past that point it has driven off
+    if front > road.entry() - DRIVE_OFF_MARGIN {
         t.started = true;
     }
 }
+
+/// How far before the intersection's entry line a vehicle's front must be for the
+/// ego to see it as driving off, m: just past where a default driver holds
+/// (`stop_margin` 0.5 m before the line).
+const DRIVE_OFF_MARGIN: f64 = 0.4;
 
 /// A measurement of `state` with the block's noise (drawn only where a standard
 /// deviation is positive, in the order x, y, speed, heading).
