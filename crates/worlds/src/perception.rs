@@ -325,13 +325,7 @@ impl Default for Track {
     fn default() -> Self {
         Track {
             id: 0,
-            state: VehicleState {
-                x: 0.0,
-                y: 0.0,
-                theta: 0.0,
-                v: 0.0,
-                psi: 0.0,
-            },
+            state: VehicleState::default(),
             route: Route::Horizontal,
             lane: Lane::Right,
             seen_step: 0,
@@ -621,6 +615,45 @@ impl Percept {
     }
 }
 
+/// What the evaluation of the decision side overwrites in a world: its vehicle
+/// slots and what is derived from them.
+struct Slots {
+    others: [Vehicle; MAX_OTHERS],
+    facts: [VehicleFacts; MAX_OTHERS],
+    n_others: usize,
+    queue: StopQueue,
+    leader: Option<(usize, Leader)>,
+    aps: Valuation,
+    latches: crate::aps::Latches,
+    obs: Observation,
+}
+
+impl Slots {
+    fn of(w: &World) -> Slots {
+        Slots {
+            others: w.others,
+            facts: w.facts,
+            n_others: w.n_others,
+            queue: w.queue,
+            leader: w.leader,
+            aps: w.aps,
+            latches: w.latches,
+            obs: w.obs,
+        }
+    }
+
+    fn restore(self, w: &mut World) {
+        w.others = self.others;
+        w.facts = self.facts;
+        w.n_others = self.n_others;
+        w.queue = self.queue;
+        w.leader = self.leader;
+        w.aps = self.aps;
+        w.latches = self.latches;
+        w.obs = self.obs;
+    }
+}
+
 impl World {
     /// One step of perception (see the module docs): when `measure`, the sensor
     /// detects and the tracks update; then the decision side is evaluated on the
@@ -690,16 +723,7 @@ impl World {
         let n = tracks.len();
         // evaluate with the perceived vehicles and the ego's own queue in the world's
         // place, then put the truth back
-        let truth = (
-            self.others,
-            self.facts,
-            self.n_others,
-            self.queue,
-            self.leader,
-            self.aps,
-            self.latches,
-            self.obs,
-        );
+        let truth = Slots::of(self);
         self.others = perceived;
         self.n_others = n;
         self.queue = self.percept.queue;
@@ -713,16 +737,7 @@ impl World {
         pc.leader = self.leader;
         pc.aps = self.aps;
         pc.obs = self.obs;
-        (
-            self.others,
-            self.facts,
-            self.n_others,
-            self.queue,
-            self.leader,
-            self.aps,
-            self.latches,
-            self.obs,
-        ) = truth;
+        truth.restore(self);
     }
 }
 

@@ -109,13 +109,7 @@ impl Default for Vehicle {
     fn default() -> Self {
         Vehicle {
             id: 0,
-            state: VehicleState {
-                x: 0.0,
-                y: 0.0,
-                theta: 0.0,
-                v: 0.0,
-                psi: 0.0,
-            },
+            state: VehicleState::default(),
             route: Route::Horizontal,
             lane: Lane::Right,
             driver: DriverKind::Aggressive,
