@@ -64,3 +64,55 @@ fn the_shipped_perception_files_run() {
         ok(&o);
     }
 }
+
+#[test]
+fn reproduce_table3_trains_on_the_scenario_file_and_refuses_another_world() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = repo_file("configs/stress/occluded.json");
+    let out = dir.path().join("t3");
+    let o = command()
+        .args([
+            "reproduce",
+            "table3",
+            "--world",
+            "two_way_stop",
+            "--scenario",
+            s(&scenario),
+            "--quick",
+            "--out",
+            s(&out),
+        ])
+        .output()
+        .unwrap();
+    fails(&o, "disagree");
+    assert!(!out.exists());
+    let o = command()
+        .args([
+            "reproduce",
+            "table3",
+            "--scenario",
+            s(&scenario),
+            "--quick",
+            "--steps-low",
+            "200",
+            "--steps-high",
+            "20",
+            "--episodes",
+            "2",
+            "--out",
+            s(&out),
+        ])
+        .output()
+        .unwrap();
+    ok(&o);
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("hierarchy.json")).unwrap())
+            .unwrap();
+    assert_eq!(written["scenario"]["perception"]["range"], 60.0);
+    assert_eq!(
+        written["scenario"]["perception"]["occluders"]
+            .as_array()
+            .map(Vec::len),
+        Some(4)
+    );
+}
