@@ -10,11 +10,12 @@
 mod common;
 use std::sync::Arc;
 
+use wisemove_options::OptionKind;
 use wisemove_options::{
     Decide, Hierarchy, HierarchyConfig, MctsParams, OptionShieldParams, PlannerConfig, Planning,
     ShieldConfig,
 };
-use wisemove_planning::{OptionShield, Planner};
+use wisemove_planning::{OptionShield, Planner, ShieldCheck};
 use wisemove_worlds::{
     believed_world, prediction_scenario, Action, DriverKind, PredictionModel, Scenario, World,
 };
@@ -52,6 +53,36 @@ fn planning(model: PredictionModel) -> Planning {
     }
 }
 
+/// MCTS's decision, the action check's verdict and the shield's option check.
+type Decisions = (
+    (OptionKind, Option<wisemove_worlds::trace::Decision>),
+    (Action, bool),
+    ShieldCheck,
+);
+
+/// What fresh planners of `model` seeded with `seed` make of `world`: MCTS's
+/// decision, the action check of full throttle under the first available option,
+/// and the shield's option check.
+fn decisions(h: &Hierarchy, world: &World, model: PredictionModel, seed: u64) -> Decisions {
+    let p = planning(model);
+    let available = h.available(world);
+    let kind = available.iter().next().unwrap();
+    let act = Action {
+        acc: 2.0,
+        psi_dot: 0.0,
+    };
+    let mut planner = Planner::new(&p, h.options()).unwrap();
+    planner.start_episode(seed);
+    let decided = planner.decide(h, world, available).unwrap();
+    let guarded = planner.guard_action(h, world, kind, act).unwrap();
+    let ShieldConfig::Option(params) = &p.shield else {
+        unreachable!()
+    };
+    let mut shield = OptionShield::new(params.clone(), h.options()).unwrap();
+    shield.seed(seed);
+    (decided, guarded, shield.check(h, world, available).unwrap())
+}
+
 #[test]
 fn planners_decide_alike_on_worlds_the_ego_cannot_tell_apart_unless_they_peek() {
     let h = Hierarchy::build(&HierarchyConfig::programmed()).unwrap();
@@ -72,40 +103,13 @@ fn planners_decide_alike_on_worlds_the_ego_cannot_tell_apart_unless_they_peek() 
             .all(|(a, b)| a.driver != b.driver));
         let available = h.available(&real);
         assert_eq!(available, h.available(&twin));
-        let kind = available.iter().next().unwrap();
-        let act = Action {
-            acc: 2.0,
-            psi_dot: 0.0,
-        };
         for model in PredictionModel::ALL {
-            let p = planning(model);
-            let (mut a, mut b) = (
-                Planner::new(&p, h.options()).unwrap(),
-                Planner::new(&p, h.options()).unwrap(),
-            );
-            a.start_episode(seed);
-            b.start_episode(seed);
-            let da = a.decide(&h, &real, available).unwrap();
-            let db = b.decide(&h, &twin, available).unwrap();
-            let ga = a.guard_action(&h, &real, kind, act).unwrap();
-            let gb = b.guard_action(&h, &twin, kind, act).unwrap();
-            let ShieldConfig::Option(params) = &p.shield else {
-                unreachable!()
-            };
-            let (mut sa, mut sb) = (
-                OptionShield::new(params.clone(), h.options()).unwrap(),
-                OptionShield::new(params.clone(), h.options()).unwrap(),
-            );
-            sa.seed(seed);
-            sb.seed(seed);
-            let ca = sa.check(&h, &real, available).unwrap();
-            let cb = sb.check(&h, &twin, available).unwrap();
+            let a = decisions(&h, &real, model, seed);
+            let b = decisions(&h, &twin, model, seed);
             if model.rebuilds() {
-                assert_eq!(da, db, "{model}, seed {seed}");
-                assert_eq!(ga, gb, "{model}, seed {seed}");
-                assert_eq!(ca, cb, "{model}, seed {seed}");
-                assert_eq!(da.1.as_ref().and_then(|d| d.model), Some(model));
-            } else if (da, ga, ca) != (db, gb, cb) {
+                assert_eq!(a, b, "{model}, seed {seed}");
+                assert_eq!(a.0 .1.as_ref().and_then(|d| d.model), Some(model));
+            } else if a != b {
                 oracle_differs += 1;
             }
         }
@@ -167,30 +171,11 @@ fn a_car_the_ego_cannot_see_changes_no_decision_unless_the_planner_peeks() {
         let available = h.available(&with);
         assert_eq!(available, h.available(&without));
         for model in PredictionModel::ALL {
-            let p = planning(model);
-            let ShieldConfig::Option(params) = &p.shield else {
-                unreachable!()
-            };
-            let (mut sa, mut sb) = (
-                OptionShield::new(params.clone(), h.options()).unwrap(),
-                OptionShield::new(params.clone(), h.options()).unwrap(),
-            );
-            sa.seed(seed);
-            sb.seed(seed);
-            let ca = sa.check(&h, &with, available).unwrap();
-            let cb = sb.check(&h, &without, available).unwrap();
-            let (mut a, mut b) = (
-                Planner::new(&p, h.options()).unwrap(),
-                Planner::new(&p, h.options()).unwrap(),
-            );
-            a.start_episode(seed);
-            b.start_episode(seed);
-            let da = a.decide(&h, &with, available).unwrap();
-            let db = b.decide(&h, &without, available).unwrap();
+            let a = decisions(&h, &with, model, seed);
+            let b = decisions(&h, &without, model, seed);
             if model.rebuilds() {
-                assert_eq!(ca, cb, "{model}, seed {seed}");
-                assert_eq!(da, db, "{model}, seed {seed}");
-            } else if (ca, da) != (cb, db) {
+                assert_eq!(a, b, "{model}, seed {seed}");
+            } else if a != b {
                 oracle_differs += 1;
             }
         }
