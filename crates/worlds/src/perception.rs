@@ -180,9 +180,15 @@ impl PerceptionParams {
 
     /// Where the sensor of an ego with body `ego` is.
     pub fn sensor(&self, ego: &Obb) -> (f64, f64) {
+        self.sensor_from((ego.cx, ego.cy), ego.axis)
+    }
+
+    /// Where the sensor is for an ego body centred at `centre` heading along the
+    /// unit vector `axis`.
+    pub fn sensor_from(&self, centre: (f64, f64), axis: (f64, f64)) -> (f64, f64) {
         (
-            ego.cx + ego.axis.0 * self.sensor_ahead,
-            ego.cy + ego.axis.1 * self.sensor_ahead,
+            centre.0 + axis.0 * self.sensor_ahead,
+            centre.1 + axis.1 * self.sensor_ahead,
         )
     }
 
@@ -358,11 +364,6 @@ impl Tracks {
     /// The tracks, in id order.
     pub fn as_slice(&self) -> &[Track] {
         &self.tracks[..self.len]
-    }
-
-    /// Forgets every track.
-    pub fn clear(&mut self) {
-        self.len = 0;
     }
 
     /// One step of tracking on `step`: the `detections` update (or open) their

@@ -8,7 +8,7 @@ use super::body::{body_centre, body_corners};
 use super::palette;
 use super::raster::Frame;
 use super::scene::Viewport;
-use crate::perception::{Occluder, PerceptionParams};
+use crate::perception::PerceptionParams;
 use crate::trace::{OtherVehicle, PerceivedVehicle, StepLine, Trace, VehicleState};
 
 /// Segments of the polygon drawn for the sensor-range circle.
@@ -23,9 +23,7 @@ const HEADING_TOLERANCE: f64 = 0.02;
 /// The trace's perception setting, as far as drawing needs it.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Sight {
-    occluders: Vec<Occluder>,
-    range: Option<f64>,
-    sensor_ahead: f64,
+    params: PerceptionParams,
 }
 
 impl Sight {
@@ -40,21 +38,13 @@ impl Sight {
             .and_then(|p| serde_json::from_value::<PerceptionParams>(p.clone()).ok())
             .unwrap_or_default();
         let recorded = trace.steps.iter().any(|s| s.perception.is_some());
-        (recorded || !params.is_perfect()).then_some(Sight {
-            occluders: params.occluders,
-            range: params.range,
-            sensor_ahead: params.sensor_ahead,
-        })
+        (recorded || !params.is_perfect()).then_some(Sight { params })
     }
 
     /// The occluders, filled in building grey (part of the static background).
     pub(crate) fn draw_buildings(&self, frame: &mut Frame, vp: &Viewport) {
-        for o in &self.occluders {
-            vp.fill_box(
-                frame,
-                [o.x_min, o.x_max, o.y_min, o.y_max],
-                palette::BUILDING,
-            );
+        for b in self.occluder_boxes() {
+            vp.fill_box(frame, b, palette::BUILDING);
         }
     }
 
@@ -68,7 +58,9 @@ impl Sight {
         wheelbase: f64,
         width_m: f64,
     ) {
-        let Some(range) = self.range else { return };
+        let Some(range) = self.params.range else {
+            return;
+        };
         let (cx, cy) = self.sensor(ego, wheelbase);
         let point = |k: usize| {
             let a = k as f64 * std::f64::consts::TAU / CIRCLE_SEGMENTS as f64;
@@ -87,23 +79,24 @@ impl Sight {
 
     /// The occluders as boxes `[xmin, xmax, ymin, ymax]`.
     pub(crate) fn occluder_boxes(&self) -> Vec<[f64; 4]> {
-        self.occluders
+        self.params
+            .occluders
             .iter()
-            .map(|o| [o.x_min, o.x_max, o.y_min, o.y_max])
+            .map(|o| o.aabb().to_array())
             .collect()
     }
 
     /// The sensor's range, m (`None`: unlimited).
     pub(crate) fn range(&self) -> Option<f64> {
-        self.range
+        self.params.range
     }
 
     /// Where the sensor of an ego in `ego` is: `sensor_ahead` ahead of its body's
     /// centre along its heading.
     pub(crate) fn sensor(&self, ego: &VehicleState, wheelbase: f64) -> (f64, f64) {
-        let (cx, cy) = body_centre(ego, wheelbase);
         let (sin, cos) = ego.theta.sin_cos();
-        (cx + cos * self.sensor_ahead, cy + sin * self.sensor_ahead)
+        self.params
+            .sensor_from(body_centre(ego, wheelbase), (cos, sin))
     }
 }
 
