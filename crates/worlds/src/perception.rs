@@ -437,8 +437,8 @@ impl Tracks {
                 t.state.x += t.state.v * c * dt;
                 t.state.y += t.state.v * s * dt;
                 t.acceleration = 0.0;
-                let (along, _) = Road::to_road(t.route, t.state.x, t.state.y);
-                if along - sc.vehicle.length / 2.0 > road.end() {
+                // gone once its rear has passed the road's end, as the world drops it
+                if body_centre_s(&t, sc) - sc.vehicle.length / 2.0 > road.end() {
                     continue;
                 }
             }
@@ -452,7 +452,8 @@ impl Tracks {
 
 /// Updates a just-detected track's stop state from its perceived state.
 fn observe_stop(t: &mut Track, sc: &Scenario, road: &Road) {
-    let (s, d) = Road::to_road(t.route, t.state.x, t.state.y);
+    let body = Obb::of_vehicle(&t.state, &sc.vehicle);
+    let (s, d) = Road::to_road(t.route, body.cx, body.cy);
     let front = s + sc.vehicle.length / 2.0;
     let stops = t.route == Route::Horizontal || sc.world.crossing_road_stops();
     let stopped = t.state.v <= sc.aps.stopped_speed;
@@ -465,6 +466,12 @@ fn observe_stop(t: &mut Track, sc: &Scenario, road: &Road) {
     if front > road.entry() - DRIVE_OFF_MARGIN {
         t.started = true;
     }
+}
+
+/// The road coordinate of a track's body centre (its state is the rear axle's), m.
+fn body_centre_s(t: &Track, sc: &Scenario) -> f64 {
+    let body = Obb::of_vehicle(&t.state, &sc.vehicle);
+    Road::to_road(t.route, body.cx, body.cy).0
 }
 
 /// How far before the intersection's entry line a vehicle's front must be for the
@@ -765,6 +772,39 @@ mod tests {
         assert!(!b.blocks((-50.0, 6.0), (0.0, 6.0)));
         // wholly inside is blocked
         assert!(b.blocks((-20.0, 20.0), (-10.0, 10.0)));
+    }
+
+    /// A track as a detection of a vehicle with its front bumper at `front_s`.
+    fn track_with_front(sc: &Scenario, route: Route, front_s: f64, speed: f64) -> Track {
+        Track {
+            state: crate::sampling::state_in_lane(sc, route, Lane::Right, front_s, speed),
+            route,
+            ..Track::default()
+        }
+    }
+
+    #[test]
+    fn a_track_is_placed_by_its_body_not_its_rear_axle() {
+        let sc = Scenario::default();
+        let road = Road::new(&sc);
+        // stopped with its front just inside the stop region: it has stopped there
+        let mut t = track_with_front(&sc, Route::Horizontal, road.stop_region_start() + 0.3, 0.0);
+        observe_stop(&mut t, &sc, &road);
+        assert!(t.has_stopped && !t.started);
+        // held just short of its stop point: not yet driving off
+        let hold = road.entry() - DRIVE_OFF_MARGIN;
+        let mut t = track_with_front(&sc, Route::Horizontal, hold - 0.2, 0.0);
+        observe_stop(&mut t, &sc, &road);
+        assert!(!t.started);
+        let mut t = track_with_front(&sc, Route::Horizontal, hold + 0.2, 2.0);
+        observe_stop(&mut t, &sc, &road);
+        assert!(t.started);
+        // its rear at the road's end: still there, a step later gone
+        let rear_at_end = road.end() + sc.vehicle.length;
+        let t = track_with_front(&sc, Route::Horizontal, rear_at_end - 0.05, 5.0);
+        assert!(body_centre_s(&t, &sc) - sc.vehicle.length / 2.0 <= road.end());
+        let t = track_with_front(&sc, Route::Horizontal, rear_at_end + 0.05, 5.0);
+        assert!(body_centre_s(&t, &sc) - sc.vehicle.length / 2.0 > road.end());
     }
 
     #[test]

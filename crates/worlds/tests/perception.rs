@@ -168,6 +168,11 @@ fn a_missed_vehicle_is_kept_by_its_track_for_the_memory_then_dropped() {
             break;
         }
         w.step(stay).unwrap();
+        if w.true_others().is_empty() {
+            // its track leaves with it, when its rear passes the road's end
+            assert!(w.others().is_empty(), "a track outlived its vehicle");
+            break;
+        }
         if w.detected(0) {
             gap = Some(0);
             // a detection is exact here (no noise)
