@@ -1,4 +1,4 @@
-//! `wisemove reproduce table2|table3`: the paper's experiments by one command each
+//! `wisemove reproduce table2|table3|ablation|constraints`: the paper's experiments by one command each
 //! (the protocols live in `wisemove_experiments::reproduce`); this module parses the
 //! arguments, shows progress (indicatif bars on a terminal, a plain line every few
 //! seconds otherwise) and prints the tables beside the paper's numbers.
@@ -14,6 +14,7 @@ use anyhow::bail;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use wisemove_experiments::reproduce::{
     ablation::{run_ablation, AblationPlan, ABLATION_CHART, ABLATION_FILE},
+    constraints::{run_constraints, ConstraintsPlan, CONSTRAINTS_CHART, CONSTRAINTS_FILE},
     run_table2, run_table3, Resources, Table2Plan, Table3Plan,
 };
 use wisemove_experiments::runs::Selection;
@@ -37,6 +38,50 @@ enum Table {
     /// turn, and none (verdict profile): success and each property's violations
     /// (DIR/ablation.json, the table, and the bar chart DIR/ablation.png).
     Ablation(AblationArgs),
+    /// One option trained with its additional LTL terminating, without it, and with
+    /// its additional properties as costs under a Lagrangian limit (verdict
+    /// profile): success, the properties' violations per episode, rules and
+    /// collisions (DIR/constraints.json, the table, the chart DIR/constraints.png).
+    Constraints(ConstraintsArgs),
+}
+
+/// Arguments of `wisemove reproduce constraints`.
+#[derive(clap::Args)]
+struct ConstraintsArgs {
+    /// The option (KeepLane, Stop, Wait, Follow, ChangeLane).
+    #[arg(long, value_name = "NAME")]
+    option: String,
+    /// Tiny budgets (1 trial, 300 steps, 5 episodes) unless given explicitly.
+    #[arg(long)]
+    quick: bool,
+    /// Independently trained policies per arm (default 10, Table 2's).
+    #[arg(long)]
+    trials: Option<usize>,
+    /// Training steps per policy (default 100000).
+    #[arg(long)]
+    steps: Option<usize>,
+    /// Option episodes per evaluation (default 100).
+    #[arg(long)]
+    episodes: Option<u64>,
+    /// The Lagrangian arm's limit on the expected episode cost: additional
+    /// properties violated per option episode (default 0.1).
+    #[arg(long, value_name = "C")]
+    cost_limit: Option<f32>,
+    /// The Lagrangian arm's step size of λ per episode (default 0.05).
+    #[arg(long, value_name = "LR")]
+    lambda_lr: Option<f32>,
+    /// Parallel stages (one thread each); the results do not depend on it.
+    #[arg(long, default_value_t = 1)]
+    jobs: usize,
+    /// Seed of the protocol (the trial seeds are Table 2's of it).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Checkpoint interval of each training run [environment steps].
+    #[arg(long, default_value_t = 10_000)]
+    checkpoint_every: usize,
+    /// Output directory (new, empty, or one of an earlier run to resume).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
 }
 
 /// Arguments of `wisemove reproduce ablation`.
@@ -303,7 +348,42 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Table::Table2(a) => table2(a),
         Table::Table3(a) => table3(a),
         Table::Ablation(a) => ablation(a),
+        Table::Constraints(a) => constraints(a),
     }
+}
+
+fn constraints(a: ConstraintsArgs) -> anyhow::Result<()> {
+    at_least_one("trials", a.trials.map(|v| v as u64))?;
+    at_least_one("steps", a.steps.map(|v| v as u64))?;
+    at_least_one("episodes", a.episodes)?;
+    at_least_one("jobs", Some(a.jobs as u64))?;
+    at_least_one("checkpoint-every", Some(a.checkpoint_every as u64))?;
+    let kind = OptionKind::from_name(&a.option)?;
+    let d = ConstraintsPlan::default();
+    let plan = ConstraintsPlan {
+        option: kind.name().into(),
+        trials: a.trials.unwrap_or(if a.quick { 1 } else { d.trials }),
+        steps: a.steps.unwrap_or(if a.quick { 300 } else { d.steps }),
+        episodes: a.episodes.unwrap_or(if a.quick { 5 } else { d.episodes }),
+        seed: a.seed,
+        cost_limit: a.cost_limit.unwrap_or(d.cost_limit),
+        lambda_lr: a.lambda_lr.unwrap_or(d.lambda_lr),
+    };
+    let exec = Resources {
+        jobs: a.jobs,
+        checkpoint_every_low: a.checkpoint_every,
+        ..Resources::default()
+    };
+    let reporter = Reporter::new();
+    let r = run_constraints(&a.out, &plan, &exec, &reporter)?;
+    let (trained, cached) = reporter.finish();
+    println!("{}", r.text(trained, cached));
+    eprintln!(
+        "wrote {} and {}",
+        a.out.join(CONSTRAINTS_FILE).display(),
+        a.out.join(CONSTRAINTS_CHART).display()
+    );
+    Ok(())
 }
 
 fn ablation(a: AblationArgs) -> anyhow::Result<()> {

@@ -43,10 +43,12 @@
 //! Files: this module holds what the protocols share (the stages' progress relay,
 //! the output directory and its plan, a low-level run trained then evaluated, the
 //! errors); `table2` holds Table 2 and the pieces its sweep reuses, `table3`
-//! Table 3, [`ablation`] the per-property ablation. The charts are drawn in
+//! Table 3, [`ablation`] the per-property ablation, [`constraints`] the additional
+//! LTL against the same properties as costs under a Lagrangian limit. The charts are drawn in
 //! [`crate::plot`].
 
 pub mod ablation;
+pub mod constraints;
 mod table2;
 mod table3;
 
