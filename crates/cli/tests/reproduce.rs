@@ -367,3 +367,122 @@ fn an_ablation_trains_each_variant_and_scores_every_property_in_each() {
     );
     assert!(!bad.exists());
 }
+
+#[test]
+fn constraints_train_three_arms_on_table2_seeds_and_cost_only_the_additional_properties() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("con");
+    let args = |dir: &std::path::Path| {
+        vec![
+            "reproduce".to_string(),
+            "constraints".into(),
+            "--option".into(),
+            "Stop".into(),
+            "--quick".into(),
+            "--cost-limit".into(),
+            "0.2".into(),
+            "--out".into(),
+            s(dir).to_string(),
+        ]
+    };
+    let argv = args(&out);
+    let argv: Vec<&str> = argv.iter().map(String::as_str).collect();
+    let text = ok(&wisemove(&argv));
+    assert!(
+        text.contains("Constraints on Stop (verdict profile)"),
+        "{text}"
+    );
+    assert!(text.contains("limit 0.2 per episode"), "{text}");
+    let doc = json(&out.join("constraints.json"));
+    let arms: Vec<&str> = doc["arms"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a["arm"].as_str().unwrap())
+        .collect();
+    assert_eq!(arms, ["with", "without", "lagrangian"]);
+    let png = std::fs::read(out.join("constraints.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    for a in doc["arms"].as_array().unwrap() {
+        // the constraint's cost is the additional properties' violations, each
+        // counted once per episode, measured alike in every arm
+        let per_property: f64 = a["violations"]
+            .as_object()
+            .unwrap()
+            .values()
+            .map(|c| c["values"][0].as_f64().unwrap())
+            .sum();
+        let cost = a["additional_cost"]["values"][0].as_f64().unwrap();
+        assert!((cost - per_property / 100.0).abs() < 1e-9, "{a}");
+        assert_eq!(a["violations"].as_object().unwrap().len(), 3, "{a}");
+        assert_eq!(a["lambda"].is_null(), a["arm"] != "lagrangian", "{a}");
+    }
+    let run = |arm: &str| json(&out.join(format!("constraints/Stop/{arm}/trial-0/run.json")));
+    let (with, without, lagrangian) = (run("with"), run("without"), run("lagrangian"));
+    // Table 2's seeds: its two rows differ; the Lagrangian arm is paired with "with"
+    assert_eq!(lagrangian["seed"], with["seed"]);
+    assert_ne!(without["seed"], with["seed"]);
+    assert_eq!(with["additional_ltl"], true);
+    assert_eq!(without["additional_ltl"], false);
+    assert!(with["config"]["lagrangian"].is_null());
+    assert_eq!(lagrangian["config"]["lagrangian"]["cost_limit"], 0.2);
+    // its additional properties neither end the option nor reward; they cost
+    for p in lagrangian["spec"]["options"]["Stop"]["additional"]
+        .as_array()
+        .unwrap()
+    {
+        assert_eq!(p["terminates"], false, "{p}");
+        assert_eq!(p["reward"], 0.0, "{p}");
+    }
+    // the rules and a collision cost nothing there
+    let scenario = &lagrangian["scenario"];
+    assert_eq!(scenario["costs"]["collision"], 0.0);
+    for r in scenario["rules"]["properties"].as_array().unwrap() {
+        assert_eq!(r["cost"], 0.0, "{r}");
+    }
+    // only the Lagrangian arm trained with λ
+    let last_lambda = |arm: &str| {
+        let m = json(&out.join(format!("constraints/Stop/{arm}/trial-0/metrics.json")));
+        m["episodes"].as_array().unwrap().last().unwrap()["lambda"].clone()
+    };
+    assert!(last_lambda("lagrangian").is_number());
+    assert!(last_lambda("with").is_null());
+    // a second run resumes everything
+    let again = ok(&wisemove(&argv));
+    assert!(again.contains("(0 stages run, 3 already done)"), "{again}");
+    // a bad limit is refused before any folder is made
+    let bad = tmp.path().join("bad");
+    for (flag, value, why) in [
+        (
+            "--cost-limit",
+            "-1",
+            "--cost-limit -1: must be a non-negative finite number",
+        ),
+        (
+            "--cost-limit",
+            "NaN",
+            "--cost-limit NaN: must be a non-negative finite number",
+        ),
+        (
+            "--lambda-lr",
+            "0",
+            "--lambda-lr 0: must be a positive finite number",
+        ),
+    ] {
+        let arg = format!("{flag}={value}");
+        fails(
+            &wisemove(&[
+                "reproduce",
+                "constraints",
+                "--option",
+                "Stop",
+                "--quick",
+                &arg,
+                "--out",
+                s(&bad),
+            ]),
+            why,
+        );
+        assert!(!bad.exists());
+    }
+}
