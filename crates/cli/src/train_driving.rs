@@ -47,9 +47,10 @@ pub struct LowArgs {
     /// new total (not below the steps already done).
     #[arg(long)]
     steps: Option<usize>,
-    /// Train without the option's additional LTL (the paper's ablation).
-    #[arg(long)]
-    no_additional_ltl: bool,
+    /// Train without the option's additional LTL (the paper's ablation); the
+    /// former `--no-additional-ltl` still reads, with a note.
+    #[arg(long, alias = "no-additional-ltl")]
+    without_additional_ltl: bool,
     /// Training seed [default: 0]; with --resume, must be the run's.
     #[arg(long)]
     seed: Option<u64>,
@@ -98,7 +99,7 @@ pub struct LowArgs {
     out: Option<PathBuf>,
     /// Continue the killed run whose output directory is DIR (its run.json gives
     /// the option, seed and settings).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "option", "config", "scenario", "params", "spec", "profile", "no_additional_ltl", "validations", "validation_episodes", "validate_in_hierarchy", "terminate_on", "cost_limit"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "option", "config", "scenario", "params", "spec", "profile", "without_additional_ltl", "validations", "validation_episodes", "validate_in_hierarchy", "terminate_on", "cost_limit"])]
     resume: Option<PathBuf>,
     /// Validate the policy at this many evenly spaced points of the run (the last
     /// one its end) and keep the best on the validation episodes; 0: keep the last
@@ -303,6 +304,12 @@ fn success_text(rate: Option<f32>) -> String {
 
 /// `wisemove train low`.
 pub fn low(a: LowArgs) -> anyhow::Result<()> {
+    if std::env::args().any(|arg| arg == "--no-additional-ltl") {
+        eprintln!(
+            "note: --no-additional-ltl is the former name of --without-additional-ltl (the name \
+             `evaluate` uses too); write --without-additional-ltl"
+        );
+    }
     check_flags(
         a.resume.as_deref(),
         a.out.as_deref(),
@@ -326,7 +333,7 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
             }
         };
         let mut run = LowRun::fresh(kind, profile_arg(a.profile.as_deref())?);
-        run.additional_ltl = !a.no_additional_ltl;
+        run.additional_ltl = !a.without_additional_ltl;
         run.scenario = match a.terminate_on {
             Some(t) => Some(with_terminate_on(scenario, t)),
             None => scenario,

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 mod common;
-use common::{fails, ok, refused, s, wisemove};
+use common::{fails, json, ok, refused, s, wisemove};
 
 const TINY_DDPG: &str =
     r#"{"hidden": [16, 16], "batch_size": 16, "learning_starts": 100, "buffer_size": 2000}"#;
@@ -24,7 +24,7 @@ fn train_low_writes_its_files_and_a_loadable_hierarchy_then_train_high_uses_it()
         "Stop",
         "--steps",
         "300",
-        "--no-additional-ltl",
+        "--without-additional-ltl",
         "--seed",
         "2",
         "--checkpoint-every",
@@ -255,4 +255,34 @@ fn bad_input_is_exit_2_naming_it() {
 
     let o = wisemove(&["train", "high", "--resume", s(&tmp.path().join("none"))]);
     fails(&o, "no checkpoint");
+}
+
+#[test]
+fn the_former_no_additional_ltl_flag_still_reads_with_a_note() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tmp.path().join("ddpg.json");
+    std::fs::write(&cfg, TINY_DDPG).unwrap();
+    let out = tmp.path().join("stop");
+    let o = wisemove(&[
+        "train",
+        "low",
+        "--option",
+        "Stop",
+        "--steps",
+        "200",
+        "--no-additional-ltl",
+        "--config",
+        s(&cfg),
+        "--out",
+        s(&out),
+    ]);
+    let stdout = ok(&o);
+    assert!(stdout.contains("additional LTL off"), "{stdout}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--no-additional-ltl is the former name of --without-additional-ltl"),
+        "{err}"
+    );
+    let run = json(&out.join("run.json"));
+    assert_eq!(run["additional_ltl"], false);
 }
