@@ -234,6 +234,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .map(|(k, v)| format!("{k} {v}"))
             .collect();
         writeln!(say, "terminations: {}", why.join(", "))?;
+        let classes: Vec<String> = r
+            .failures
+            .iter()
+            .map(|(class, n)| format!("{class} {n}"))
+            .collect();
+        writeln!(
+            say,
+            "failures by class (waited: timed out having stood still for half its steps or more): {}",
+            classes.join(", ")
+        )?;
         let props: Vec<String> = r
             .additional_ltl_violations
             .iter()
@@ -250,7 +260,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .iter()
             .filter(|e| e.outcome != "success")
             .take(5)
-            .map(|e| format!("{} ({})", e.seed, e.termination))
+            .map(|e| {
+                let class = e.failure.map_or(String::new(), |c| format!(", {c}"));
+                format!("{} ({}{class})", e.seed, e.termination)
+            })
             .collect();
         if !seeds.is_empty() {
             writeln!(say, "first failing seeds: {}", seeds.join(", "))?;

@@ -416,6 +416,15 @@ fn constraints_train_three_arms_on_table2_seeds_and_cost_only_the_additional_pro
         assert!((cost - per_property / 100.0).abs() < 1e-9, "{a}");
         assert_eq!(a["violations"].as_object().unwrap().len(), 3, "{a}");
         assert_eq!(a["lambda"].is_null(), a["arm"] != "lagrangian", "{a}");
+        // every episode succeeds or fails in exactly one class
+        let failures = a["failures"].as_object().unwrap();
+        assert_eq!(failures.len(), 7, "{a}");
+        let failed: f64 = failures
+            .values()
+            .map(|c| c["values"][0].as_f64().unwrap())
+            .sum();
+        let success = a["success"]["values"][0].as_f64().unwrap();
+        assert!((failed + success - 100.0).abs() < 1e-9, "{a}");
     }
     let run = |arm: &str| json(&out.join(format!("constraints/Stop/{arm}/trial-0/run.json")));
     let (with, without, lagrangian) = (run("with"), run("without"), run("lagrangian"));

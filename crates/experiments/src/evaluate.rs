@@ -22,6 +22,7 @@ use wisemove_options::hierarchy::Decide;
 use wisemove_options::{
     run_hierarchy_episode_with, run_option_episode_with, Hierarchy, HierarchyError, LowLevelPolicy,
     OptionEnv, OptionEnvError, OptionKind, OptionLibrary, Planning, ProgrammedLowLevel,
+    Termination,
 };
 use wisemove_worlds::{
     Cause, CollisionPlace, InteractionStats, InteractionSummary, OutcomeKind, Scenario, World,
@@ -302,6 +303,93 @@ pub struct HierarchyEvaluation {
     pub episodes: Vec<EpisodeRecord>,
 }
 
+/// Why an option episode failed, by what the ego did: the classes that tell
+/// "simply waiting" (the paper's explanation of a policy that avoids collisions by
+/// not completing its option) from the other ways to fail.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FailureClass {
+    /// Ran out of time having stood still for at least [`WAITED_SHARE`] of its steps.
+    Waited,
+    /// Collided.
+    Collided,
+    /// Left the road: a traffic rule's verdict (or, with the rules off, the
+    /// world's) with the ego off its route.
+    LeftRoad,
+    /// Broke a traffic rule, on the road.
+    BrokeRule,
+    /// Its precondition became FALSE.
+    Precondition,
+    /// Ran out of time while moving.
+    TimedOutMoving,
+    /// Any other end without success: an additional property where it ends the
+    /// option, the world's goal before the manoeuvre.
+    Other,
+}
+
+/// The share of an option episode's steps the ego must stand still for a timeout
+/// to count as [`FailureClass::Waited`]: most of the run.
+pub const WAITED_SHARE: f64 = 0.5;
+
+impl FailureClass {
+    /// Every class, in the order of the reports.
+    pub const ALL: [FailureClass; 7] = [
+        FailureClass::Waited,
+        FailureClass::Collided,
+        FailureClass::LeftRoad,
+        FailureClass::BrokeRule,
+        FailureClass::Precondition,
+        FailureClass::TimedOutMoving,
+        FailureClass::Other,
+    ];
+
+    /// Its name in files and tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            FailureClass::Waited => "waited",
+            FailureClass::Collided => "collided",
+            FailureClass::LeftRoad => "left_road",
+            FailureClass::BrokeRule => "broke_rule",
+            FailureClass::Precondition => "precondition",
+            FailureClass::TimedOutMoving => "timed_out_moving",
+            FailureClass::Other => "other",
+        }
+    }
+
+    /// The class of a failed option episode that ended on `termination`, the ego
+    /// stopped on `stopped` of its `steps` steps and on the road (`on_road`) at
+    /// its end.
+    pub fn of(termination: Option<&Termination>, stopped: u32, steps: u32, on_road: bool) -> Self {
+        let waited = f64::from(stopped) >= WAITED_SHARE * f64::from(steps.max(1));
+        match termination {
+            Some(Termination::Collision) => FailureClass::Collided,
+            Some(Termination::RuleViolated(_)) if !on_road => FailureClass::LeftRoad,
+            Some(Termination::RuleViolated(_)) => FailureClass::BrokeRule,
+            Some(Termination::PreconditionViolated) => FailureClass::Precondition,
+            Some(Termination::Timeout | Termination::EpisodeEnded(OutcomeKind::Timeout)) => {
+                if waited {
+                    FailureClass::Waited
+                } else {
+                    FailureClass::TimedOutMoving
+                }
+            }
+            Some(
+                Termination::Success
+                | Termination::AdditionalLtl(_)
+                | Termination::EpisodeEnded(_)
+                | Termination::GoalBeforeManoeuvre,
+            )
+            | None => FailureClass::Other,
+        }
+    }
+}
+
+impl std::fmt::Display for FailureClass {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// One option episode of an option evaluation (`wisemove evaluate --option
 /// --episodes-out`, one JSON line each).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -319,6 +407,13 @@ pub struct OptionEpisodeRecord {
     /// The world's step count when the option ended (its start may be some steps
     /// into the world's episode).
     pub steps: u32,
+    /// The option's steps on which the ego stood still (the true `stopped_now`).
+    /// Absent from records written before it existed.
+    #[serde(default)]
+    pub stopped_steps: u32,
+    /// Why it failed; absent on success.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failure: Option<FailureClass>,
 }
 
 /// An option evaluation: the report and every option episode's record.
@@ -397,6 +492,10 @@ pub struct OptionReport {
     /// reports written before it existed (read back empty).
     #[serde(default)]
     pub costs: Costs,
+    /// The failed episodes by [`FailureClass`], every class present. Absent from
+    /// reports written before it existed (read back empty).
+    #[serde(default)]
+    pub failures: BTreeMap<FailureClass, u64>,
 }
 
 /// One option episode of an option evaluation, with what it cost.
@@ -730,7 +829,11 @@ pub fn evaluate_option_records(
                 additional: 0,
                 collided: false,
             };
+            let (mut steps, mut stopped, mut on_road) = (0u32, 0u32, true);
             let s = run_option_episode_with(env, policy, seed, |step| {
+                steps += 1;
+                stopped += u32::from(step.stopped);
+                on_road = step.on_road;
                 cost.cost += step.cost;
                 cost.rules_false |= step.rules_fired;
                 cost.additional += step.additional_fired.count_ones();
@@ -749,6 +852,9 @@ pub fn evaluate_option_records(
                     .as_ref()
                     .map_or_else(|| "none".to_string(), |t| t.to_string()),
                 steps: env.world().step_count(),
+                stopped_steps: stopped,
+                failure: (!s.success)
+                    .then(|| FailureClass::of(s.termination.as_ref(), stopped, steps, on_road)),
             };
             Ok(OptionEpisode {
                 record,
@@ -801,6 +907,11 @@ pub fn evaluate_option_records(
         .enumerate()
         .map(|(i, n)| (n.clone(), pct(violated(1 << i), plan.episodes)))
         .collect();
+    let mut failures: BTreeMap<FailureClass, u64> =
+        FailureClass::ALL.iter().map(|&c| (c, 0)).collect();
+    for f in results.iter().filter_map(|r| r.record.failure) {
+        *failures.entry(f).or_default() += 1;
+    }
     let report = OptionReport {
         option: kind.name().to_string(),
         additional_ltl: library.additional_ltl(),
@@ -816,6 +927,7 @@ pub fn evaluate_option_records(
         additional_ltl_violation: pct(violated(u64::MAX), plan.episodes),
         additional_ltl_violations,
         costs,
+        failures,
     };
     Ok(OptionEvaluation {
         report,

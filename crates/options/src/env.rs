@@ -10,7 +10,7 @@
 
 use rand_chacha::rand_core::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use wisemove_worlds::{Action, ActionError, OutcomeKind, Scenario, World, WorldError};
+use wisemove_worlds::{Action, ActionError, Ap, OutcomeKind, Scenario, World, WorldError};
 
 use crate::conditions::{LibraryError, OptionLibrary};
 use crate::kind::OptionKind;
@@ -51,6 +51,10 @@ pub struct OptionEnvStep {
     pub additional_fired: u64,
     /// The ego collided on this step.
     pub collided: bool,
+    /// The ego stands still after this step (the true `stopped_now`).
+    pub stopped: bool,
+    /// The ego is on its route after this step (the true `on_route`).
+    pub on_road: bool,
 }
 
 /// Why an option environment failed.
@@ -181,6 +185,8 @@ impl OptionEnv {
             rules_fired: s.world_step.info.fired,
             additional_fired: s.fired,
             collided,
+            stopped: s.world_step.info.true_aps.get(Ap::StoppedNow.bit()),
+            on_road: s.world_step.info.true_aps.get(Ap::OnRoute.bit()),
         })
     }
 

@@ -40,7 +40,7 @@ use super::{
     mean_std_text, plan_error, pool, prepare_dir, read_json, table2_trial_seed, train_and_evaluate,
     wall_time_text, write_chart, Cell, ReproduceError, Resources,
 };
-use crate::evaluate::OptionReport;
+use crate::evaluate::{FailureClass, OptionReport};
 use crate::runs::{option_ddpg_config, write_json, LowRun, Selection};
 
 /// The result's file in the output directory.
@@ -125,6 +125,8 @@ pub struct ArmResult {
     pub rules_and_collisions: Cell,
     /// Per additional property, the episodes in which it was violated, %.
     pub violations: BTreeMap<String, Cell>,
+    /// Per failure class, the episodes that failed so, % (every class present).
+    pub failures: BTreeMap<FailureClass, Cell>,
     /// The `lagrangian` arm's training cost: mean episode cost over its last 100
     /// training episodes.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -226,6 +228,21 @@ impl Constraints {
                 }
                 out.push(line);
             }
+        }
+        out.push(format!(
+            "episodes failing by class, %, mean (std): {}",
+            FailureClass::ALL.map(FailureClass::name).join(", ")
+        ));
+        for a in &self.arms {
+            let classes: Vec<String> = FailureClass::ALL
+                .iter()
+                .map(|c| {
+                    a.failures
+                        .get(c)
+                        .map_or("-".into(), |c| mean_std_text(c.mean, c.std))
+                })
+                .collect();
+            out.push(format!("{:<11} {}", a.arm.name(), classes.join(", ")));
         }
         for a in &self.arms {
             if let (Some(c), Some(l)) = (&a.training_cost, &a.lambda) {
@@ -463,7 +480,21 @@ pub fn run_constraints(
         } else {
             (None, None)
         };
+        let failures = FailureClass::ALL
+            .iter()
+            .map(|&c| {
+                let vals = rs
+                    .iter()
+                    .map(|r| {
+                        let n = r.failures.get(&c).copied().unwrap_or(0);
+                        100.0 * n as f64 / r.episodes.max(1) as f64
+                    })
+                    .collect();
+                (c, Cell::of(vals))
+            })
+            .collect();
         arms.push(ArmResult {
+            failures,
             arm,
             success: Cell::of(rs.iter().map(|r| r.success).collect()),
             additional_cost: Cell::of(rs.iter().map(|r| per_episode(r, true)).collect()),
