@@ -24,6 +24,7 @@ use std::path::Path;
 
 use wisemove_rl::metrics::{EpisodeRecord, Metrics, ROLLING_WINDOW};
 
+use crate::evaluate::FailureClass;
 use crate::reproduce::ablation::Ablation;
 use crate::reproduce::{Table2, PAPER_TABLE2_WITH, PAPER_TABLE2_WITHOUT};
 
@@ -815,6 +816,16 @@ pub fn ablation_chart(ablation: &Ablation) -> Frame {
         let (lo, hi) = (s_py(c.mean - c.std), s_py(c.mean + c.std));
         error_bar(&mut f, centre, lo, hi);
         value_text(&mut f, centre, hi.min(s_py(c.mean)), c.mean, SCALE);
+        // beside it, the failed episodes stacked by class, from the axis up
+        let (fl, fr) = (r + 6.0, r + 6.0 + bar * 0.6);
+        let mut base = 0.0;
+        for (k, class) in FailureClass::ALL.iter().enumerate() {
+            let share = v.failures.get(class).map_or(0.0, |m| m.mean);
+            if share > 0.0 {
+                f.fill_rect(fl, s_py(base + share), fr, s_py(base), FAILURE_COLOURS[k]);
+                base += share;
+            }
+        }
         // violations, one bar per property
         let k = props.len().max(1) as f64;
         let bw = (group * 0.8 / k).min(44.0);
@@ -910,6 +921,12 @@ pub fn ablation_chart(ablation: &Ablation) -> Frame {
         AXIS,
         true,
     ));
+    if variants.iter().any(|v| !v.failures.is_empty()) {
+        for (k, class) in FailureClass::ALL.iter().enumerate() {
+            let name = format!("FAILED: {}", class.name().replace('_', " ")).to_uppercase();
+            entries.push((name, FAILURE_COLOURS[k], false));
+        }
+    }
     let (mut x, mut ly) = (x0, 56.0);
     for (label, colour, hollow) in &entries {
         let width = 20.0 + text_width(label, SCALE) as f64;
@@ -952,6 +969,19 @@ pub fn ablation_chart(ablation: &Ablation) -> Frame {
     );
     f
 }
+
+/// Colours of the failure classes, in [`FailureClass::ALL`]'s order: waiting in
+/// grey, a collision in red, the road left in brown, a rule in orange, a
+/// precondition in purple, a timeout while moving in blue, the rest pale.
+pub const FAILURE_COLOURS: [Rgb; 7] = [
+    [140, 140, 140],
+    [200, 40, 40],
+    [130, 80, 30],
+    [235, 150, 40],
+    [130, 60, 170],
+    [60, 120, 210],
+    [200, 200, 200],
+];
 
 /// Bar colour of the policies trained without the additional LTL.
 pub const WITHOUT_COLOUR: Rgb = [230, 140, 60];
@@ -1207,6 +1237,17 @@ mod tests {
                         (p.to_string(), MeanStdPct { mean, std: 1.0 })
                     })
                     .collect(),
+                failures: FailureClass::ALL
+                    .iter()
+                    .map(|&c| {
+                        let mean = match c {
+                            FailureClass::Waited => 5.0 + i as f64,
+                            FailureClass::Collided => 3.0,
+                            _ => 0.0,
+                        };
+                        (c, MeanStdPct { mean, std: 0.0 })
+                    })
+                    .collect(),
             })
             .collect();
         Ablation {
@@ -1236,6 +1277,12 @@ mod tests {
             assert!(count(*c) > 500, "property {j}'s bars");
         }
         assert_eq!(count(PROPERTY_COLOURS[3]), 0, "only three properties");
+        // the failures stacked beside each success bar; a class with no episode
+        // only in the legend
+        let legend = count(FAILURE_COLOURS[2]);
+        assert!(legend > 0 && legend < 400, "{legend}");
+        assert!(count(FAILURE_COLOURS[0]) > 5 * 300 + legend, "waited");
+        assert!(count(FAILURE_COLOURS[1]) > 5 * 150 + legend, "collided");
         // a removed property is drawn hollow: `without keep_moving`'s first bar has
         // a white inside
         // (the second variant's first bar, against the same bar filled)

@@ -25,7 +25,7 @@ use super::{
     mean_std_text, plan_error, pool, prepare_dir, table2_trial_seed, train_and_evaluate,
     wall_time_text, write_chart, Cell, ReproduceError, Resources,
 };
-use crate::evaluate::OptionReport;
+use crate::evaluate::{FailureClass, OptionReport};
 use crate::runs::{option_ddpg_config, write_json, LowRun, Selection};
 
 /// The result's file in the output directory.
@@ -80,6 +80,10 @@ pub struct AblationVariant {
     pub success: Cell,
     /// Per property of the shipped spec, the episodes in which it was violated.
     pub violations: BTreeMap<String, MeanStdPct>,
+    /// Per failure class, the episodes that failed so, % (every class present;
+    /// absent from results written before it existed).
+    #[serde(default)]
+    pub failures: BTreeMap<FailureClass, MeanStdPct>,
 }
 
 /// The result of an ablation (`DIR/ablation.json`).
@@ -151,6 +155,21 @@ impl Ablation {
                 line.push_str(&format!(" {:>24}", mean_std_text(m.0, m.1)));
             }
             out.push(line);
+        }
+        out.push(format!(
+            "episodes failing by class, %, mean (std): {}",
+            FailureClass::ALL.map(FailureClass::name).join(", ")
+        ));
+        for v in &self.variants {
+            let classes: Vec<String> = FailureClass::ALL
+                .iter()
+                .map(|c| {
+                    v.failures
+                        .get(c)
+                        .map_or("-".into(), |m| mean_std_text(m.mean, m.std))
+                })
+                .collect();
+            out.push(format!("{:<width$} {}", v.name, classes.join(", ")));
         }
         out.push(wall_time_text(self.wall_seconds, trained, cached));
         out.join("\n")
@@ -270,6 +289,7 @@ pub fn run_ablation(
                 trained_with: kept.clone(),
                 success: Cell::of(rs.iter().map(|r| r.success).collect()),
                 violations,
+                failures: failure_shares(rs),
             }
         })
         .collect();
@@ -289,4 +309,29 @@ pub fn run_ablation(
         &crate::plot::ablation_chart(&result),
     )?;
     Ok(result)
+}
+
+/// Per failure class, the mean (std) over `reports` of the episodes that failed
+/// so, %.
+pub(super) fn failure_shares(reports: &[OptionReport]) -> BTreeMap<FailureClass, MeanStdPct> {
+    FailureClass::ALL
+        .iter()
+        .map(|&c| {
+            let vals = reports
+                .iter()
+                .map(|r| {
+                    let n = r.failures.get(&c).copied().unwrap_or(0);
+                    100.0 * n as f64 / r.episodes.max(1) as f64
+                })
+                .collect();
+            let cell = Cell::of(vals);
+            (
+                c,
+                MeanStdPct {
+                    mean: cell.mean,
+                    std: cell.std,
+                },
+            )
+        })
+        .collect()
 }

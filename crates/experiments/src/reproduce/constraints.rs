@@ -283,6 +283,7 @@ impl Constraints {
                         .iter()
                         .map(|(k, c)| (k.clone(), pct(c)))
                         .collect(),
+                    failures: a.failures.iter().map(|(&k, c)| (k, pct(c))).collect(),
                 })
                 .collect(),
             trials: self.trials,
