@@ -30,6 +30,21 @@ def test_registered_ids() -> None:
     assert len(wisemove.ENV_IDS) == 8
 
 
+def test_every_world_is_registered_from_its_rust_definition() -> None:
+    assert wisemove.WORLDS == [
+        ("simple_intersection", "WiseMove/Intersection-v0"),
+        ("two_way_stop", "WiseMove/TwoWayStop-v0"),
+    ]
+    assert wisemove.DEFAULT_WORLD == "simple_intersection"
+    for world, gym_id in wisemove.WORLDS:
+        assert gym_id in wisemove.ENV_IDS
+        spec = gym.spec(gym_id)
+        assert spec.kwargs == ({} if world == wisemove.DEFAULT_WORLD else {"world": world})
+        env = gym.make(gym_id)
+        assert env.unwrapped.world.scenario["world"] == world
+        env.close()
+
+
 def test_intersection_info_and_reward_follow_the_world() -> None:
     env = gym.make("WiseMove/Intersection-v0")
     obs, info = env.reset(seed=3)

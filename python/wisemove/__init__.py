@@ -33,9 +33,11 @@ import gymnasium as _gym
 from . import _wisemove, safety
 from ._wisemove import (
     AP_NAMES,
+    DEFAULT_WORLD,
     OBSERVATION_NAMES,
     OPTION_NAMES,
     OPTION_OBSERVATION_NAMES,
+    WORLDS,
     FormulaError,
     Monitor,
     Spec,
@@ -52,10 +54,12 @@ __version__ = "0.1.0"
 
 __all__ = [
     "AP_NAMES",
+    "DEFAULT_WORLD",
     "OBSERVATION_NAMES",
     "OPTION_NAMES",
     "OPTION_OBSERVATION_NAMES",
     "ENV_IDS",
+    "WORLDS",
     "FormulaError",
     "Hierarchy",
     "HighLevelEnv",
@@ -75,10 +79,10 @@ __all__ = [
     "train_low",
 ]
 
-#: The registered environment ids.
+#: The registered environment ids: one per world (``WORLDS``, as the Rust worlds define
+#: them), one per option, and the high level.
 ENV_IDS: tuple[str, ...] = (
-    "WiseMove/Intersection-v0",
-    "WiseMove/TwoWayStop-v0",
+    *(gym_id for _, gym_id in WORLDS),
     *(f"WiseMove/{name}-v0" for name in OPTION_NAMES),
     "WiseMove/HighLevel-v0",
 )
@@ -86,20 +90,16 @@ ENV_IDS: tuple[str, ...] = (
 
 def _register() -> None:
     reg = _gym.envs.registration.registry
-    if "WiseMove/Intersection-v0" not in reg:
-        _gym.register(
-            id="WiseMove/Intersection-v0",
-            entry_point="wisemove.envs:IntersectionEnv",
-            vector_entry_point="wisemove.vector:IntersectionVectorEnv",
-        )
-    if "WiseMove/TwoWayStop-v0" not in reg:
-        # the same world interface on the second world's default scenario
-        _gym.register(
-            id="WiseMove/TwoWayStop-v0",
-            entry_point="wisemove.envs:IntersectionEnv",
-            vector_entry_point="wisemove.vector:IntersectionVectorEnv",
-            kwargs={"world": "two_way_stop"},
-        )
+    for world, gym_id in WORLDS:
+        if gym_id not in reg:
+            # the default world's environment takes the world of the scenario it is
+            # given; every other world's sets its own
+            _gym.register(
+                id=gym_id,
+                entry_point="wisemove.envs:IntersectionEnv",
+                vector_entry_point="wisemove.vector:IntersectionVectorEnv",
+                kwargs={} if world == DEFAULT_WORLD else {"world": world},
+            )
     for name in OPTION_NAMES:
         env_id = f"WiseMove/{name}-v0"
         if env_id not in reg:

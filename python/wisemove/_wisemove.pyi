@@ -19,6 +19,10 @@ OBSERVATION_NAMES: list[str]
 OPTION_OBSERVATION_NAMES: list[str]
 AP_NAMES: list[str]
 OPTION_NAMES: list[str]
+#: Every world as ``(name, Gymnasium id)``, as the Rust worlds define them.
+WORLDS: list[tuple[str, str]]
+#: The world of a scenario that names none.
+DEFAULT_WORLD: str
 
 class FormulaError(ValueError):
     """A formula that does not parse; the message has a caret line under the error."""

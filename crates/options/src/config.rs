@@ -525,11 +525,12 @@ impl HierarchyConfig {
     }
 
     /// The all-programmed hierarchy on `world`'s default scenario (`scenario`
-    /// `{"world": NAME}`, none for `simple_intersection`); its specification is then
-    /// the world's shipped one ([`HierarchyConfig::options_spec`]).
+    /// `{"world": NAME}`, none for the default world, `simple_intersection`, which a
+    /// scenario naming no world describes); its specification is then the world's
+    /// shipped one ([`HierarchyConfig::options_spec`]).
     pub fn programmed_on(world: wisemove_worlds::WorldKind) -> HierarchyConfig {
         HierarchyConfig {
-            scenario: (world != wisemove_worlds::WorldKind::SimpleIntersection)
+            scenario: (world != wisemove_worlds::WorldKind::default())
                 .then(|| serde_json::json!({ "world": world.as_str() })),
             ..HierarchyConfig::programmed()
         }

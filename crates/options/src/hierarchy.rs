@@ -177,7 +177,7 @@ impl LoadedHierarchy {
     /// Loads the hierarchy file at `path` (`None`: the all-programmed hierarchy),
     /// builds its policies and its scenario.
     pub fn load(path: Option<&std::path::Path>) -> Result<LoadedHierarchy, LoadError> {
-        LoadedHierarchy::load_on(path, wisemove_worlds::WorldKind::SimpleIntersection)
+        LoadedHierarchy::load_on(path, wisemove_worlds::WorldKind::default())
     }
 
     /// Loads the hierarchy file at `path`, or without one the all-programmed

@@ -66,19 +66,13 @@ use crate::kind::OptionKind;
 /// The group name of the additional-LTL properties.
 pub const ADDITIONAL_GROUP: &str = "additional";
 
-/// The shipped specification's text (`configs/options.json`).
-pub const STANDARD_SPEC_JSON: &str = include_str!("../../../configs/options.json");
+/// The shipped specification's text (`configs/options.json`): the
+/// `simple_intersection` world's; every world's is its definition's
+/// ([`wisemove_worlds::WorldDefinition::options_spec`]).
+pub const STANDARD_SPEC_JSON: &str = wisemove_worlds::kind::SIMPLE_INTERSECTION.options_spec.text;
 
 /// The shipped specification's name in errors and reports.
-pub const STANDARD_SPEC_NAME: &str = "configs/options.json";
-
-/// The shipped specification of the `two_way_stop` world
-/// (`configs/two_way_stop/options.json`: Wait waits for the head of the minor road's
-/// queue and a safe gap).
-pub const TWO_WAY_STOP_SPEC_JSON: &str = include_str!("../../../configs/two_way_stop/options.json");
-
-/// That specification's name in errors and reports.
-pub const TWO_WAY_STOP_SPEC_NAME: &str = "configs/two_way_stop/options.json";
+pub const STANDARD_SPEC_NAME: &str = wisemove_worlds::kind::SIMPLE_INTERSECTION.options_spec.path;
 
 fn yes() -> bool {
     true
@@ -386,26 +380,23 @@ fn is_state_formula(f: &Formula) -> bool {
 }
 
 impl OptionsSpec {
-    /// The shipped specification (`configs/options.json`), parsed and checked once.
+    /// The shipped specification of the default world (`configs/options.json`),
+    /// parsed and checked once.
     pub fn standard() -> &'static OptionsSpec {
-        static STANDARD: OnceLock<OptionsSpec> = OnceLock::new();
-        STANDARD.get_or_init(|| {
-            OptionsSpec::from_json(STANDARD_SPEC_JSON, Path::new(STANDARD_SPEC_NAME))
-                .expect("the shipped options spec is valid")
-        })
+        OptionsSpec::standard_for(WorldKind::default())
     }
 
-    /// The shipped specification of `world` (`configs/options.json`, or
+    /// The shipped specification of `world` (its definition's
+    /// [`wisemove_worlds::WorldDefinition::options_spec`]: `configs/options.json`,
     /// `configs/two_way_stop/options.json`), parsed and checked once.
     pub fn standard_for(world: WorldKind) -> &'static OptionsSpec {
-        static TWO_WAY_STOP: OnceLock<OptionsSpec> = OnceLock::new();
-        match world {
-            WorldKind::SimpleIntersection => OptionsSpec::standard(),
-            WorldKind::TwoWayStop => TWO_WAY_STOP.get_or_init(|| {
-                OptionsSpec::from_json(TWO_WAY_STOP_SPEC_JSON, Path::new(TWO_WAY_STOP_SPEC_NAME))
-                    .expect("the shipped two_way_stop options spec is valid")
-            }),
-        }
+        static SHIPPED: [OnceLock<OptionsSpec>; WorldKind::ALL.len()] =
+            [const { OnceLock::new() }; WorldKind::ALL.len()];
+        SHIPPED[world.index()].get_or_init(|| {
+            let file = &world.definition().options_spec;
+            OptionsSpec::from_json(file.text, Path::new(file.path))
+                .unwrap_or_else(|e| panic!("the shipped {} is valid: {e}", file.path))
+        })
     }
 
     /// Reads and checks a specification file.

@@ -389,9 +389,13 @@ fn try_start(
             brake_to_halt_at(world, halt, sp.wait_approach_steps)?;
         }
         drive_until(world, Ap::HasStoppedInStopRegion, sp.wait_approach_steps)?;
-        let traffic = !world.ap(Ap::HighestPriority)
-            || !world.ap(Ap::IntersectionIsClear)
-            || !world.ap(Ap::GapIsSafe);
+        // traffic to wait for: one of what the world's rule needs to go is missing
+        let traffic = !world
+            .kind()
+            .definition()
+            .clear_to_go
+            .iter()
+            .all(|ap| world.ap(ap));
         if sp.wait_needs_traffic && !traffic {
             return Err(Rejection::NoTraffic);
         }

@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
 use wisemove_rl::renamed::Renamed;
 use wisemove_verifier::{PropertySet, Verdict};
-use wisemove_worlds::{ap_names, Info, OutcomeKind, World};
+use wisemove_worlds::{Info, OutcomeKind, World};
 
 /// A `ValueError` with `e`'s message.
 pub fn value_error(e: impl std::fmt::Display) -> PyErr {
@@ -108,7 +108,8 @@ pub fn array<'py>(py: Python<'py>, values: &[f32]) -> Bound<'py, PyArray1<f32>> 
 /// Interned names for the `info` dicts, made once per environment so that a step
 /// allocates no Python string.
 pub struct InfoNames {
-    aps: Vec<Py<PyString>>,
+    /// The world's APs: bit and name.
+    aps: Vec<(usize, Py<PyString>)>,
     rules: Vec<Py<PyString>>,
     verdicts: [Py<PyString>; 3],
     outcomes: [Py<PyString>; 4],
@@ -138,7 +139,7 @@ pub struct Violated<'a> {
 }
 
 impl InfoNames {
-    /// The names of `world`'s APs (its world's, `ap_names`) and traffic rules.
+    /// The names of `world`'s APs (its world's, with their bits) and traffic rules.
     pub fn new(py: Python<'_>, world: &World) -> InfoNames {
         let s = |t: &str| PyString::intern(py, t).unbind();
         let rules: &PropertySet = world.rules();
@@ -147,7 +148,13 @@ impl InfoNames {
             rule_costs: scenario.rules.properties.iter().map(|p| p.cost).collect(),
             collision: s("collision"),
             collision_cost: scenario.costs.collision,
-            aps: ap_names(world.kind()).iter().map(|n| s(n)).collect(),
+            aps: world
+                .kind()
+                .definition()
+                .aps
+                .iter()
+                .map(|ap| (ap.bit(), s(ap.name())))
+                .collect(),
             rules: (0..rules.len()).map(|i| s(rules.name(i))).collect(),
             verdicts: [s("true"), s("false"), s("undecided")],
             outcomes: [s("success"), s("collision"), s("violation"), s("timeout")],
@@ -215,8 +222,7 @@ impl InfoNames {
         let true_aps = self
             .aps
             .iter()
-            .enumerate()
-            .filter(|(i, _)| aps.get(*i))
+            .filter(|(bit, _)| aps.get(*bit))
             .map(|(_, n)| n.bind(py))
             .collect::<Vec<_>>();
         d.set_item(k[2].bind(py), PyTuple::new(py, true_aps)?)?;

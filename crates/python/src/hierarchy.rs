@@ -471,7 +471,7 @@ pub fn train_low<'py>(
         };
         let kind = option_kind(name)?;
         let (scenario, world) = match scenario.filter(|s| !s.is_none()) {
-            None => (None, wisemove_worlds::WorldKind::SimpleIntersection),
+            None => (None, wisemove_worlds::WorldKind::default()),
             Some(s) => {
                 let overrides = json_object(s, "scenario")?;
                 let world = crate::world::scenario_of(&overrides)?.world;

@@ -69,6 +69,18 @@ fn _wisemove(m: &Bound<'_, PyModule>) -> PyResult<()> {
             .map(|s| s.to_string())
             .collect::<Vec<_>>(),
     )?;
+    // the Python package registers one Gymnasium environment per world from these
+    m.add(
+        "WORLDS",
+        wisemove_worlds::WorldKind::ALL
+            .iter()
+            .map(|w| (w.as_str(), w.definition().gym_id))
+            .collect::<Vec<_>>(),
+    )?;
+    m.add(
+        "DEFAULT_WORLD",
+        wisemove_worlds::WorldKind::default().as_str(),
+    )?;
     m.add(
         "OPTION_NAMES",
         wisemove_options::OptionKind::ALL

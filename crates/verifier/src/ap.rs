@@ -8,9 +8,14 @@ pub const MAX_APS: usize = 64;
 
 /// The ordered names of the atomic propositions (APs); an AP's index is its bit
 /// position in a [`Valuation`].
+///
+/// A registry may hide some of its APs ([`ApRegistry::restricted`]): a hidden AP
+/// keeps its bit, so the visible ones keep theirs, but no formula may name it.
 #[derive(Clone, Debug, PartialEq, Eq, Default)]
 pub struct ApRegistry {
     names: Vec<String>,
+    /// Bit `i` set: AP `i` is hidden.
+    hidden: u64,
 }
 
 impl ApRegistry {
@@ -42,7 +47,7 @@ impl ApRegistry {
                 reason: "it is a reserved keyword (F G X U not and or true false)",
             });
         }
-        if self.index(&name).is_some() {
+        if self.names.contains(&name) {
             return Err(VerifierError::DuplicateAp { name });
         }
         if self.names.len() == MAX_APS {
@@ -52,17 +57,46 @@ impl ApRegistry {
         Ok(self.names.len() - 1)
     }
 
-    /// The bit index of the AP called `name`.
-    pub fn index(&self, name: &str) -> Option<usize> {
-        self.names.iter().position(|n| n == name)
+    /// This registry with only the APs whose bit is set in `visible` left visible:
+    /// every AP keeps its index, so a valuation over this registry's bits serves
+    /// the restricted one, and a formula naming a hidden AP is refused as naming an
+    /// unknown one.
+    pub fn restricted(&self, visible: u64) -> ApRegistry {
+        ApRegistry {
+            names: self.names.clone(),
+            hidden: self.hidden | !visible,
+        }
     }
 
-    /// All names, in bit order.
+    /// Whether AP `i` is registered and not hidden.
+    pub fn is_visible(&self, i: usize) -> bool {
+        i < self.names.len() && (self.hidden >> i) & 1 == 0
+    }
+
+    /// The bit index of the visible AP called `name`.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .filter(|&i| self.is_visible(i))
+    }
+
+    /// The name of the visible AP of bit `i`.
+    pub fn name(&self, i: usize) -> Option<&str> {
+        self.is_visible(i).then(|| self.names[i].as_str())
+    }
+
+    /// The visible names, in bit order.
+    pub fn visible_names(&self) -> impl Iterator<Item = &str> {
+        (0..self.names.len()).filter_map(|i| self.name(i))
+    }
+
+    /// All names, in bit order, hidden ones included (each holds its bit).
     pub fn names(&self) -> &[String] {
         &self.names
     }
 
-    /// Number of APs.
+    /// Number of APs, hidden ones included (the bits the registry spans).
     pub fn len(&self) -> usize {
         self.names.len()
     }
@@ -76,9 +110,8 @@ impl ApRegistry {
     /// those within an edit distance of a third of the name's length (at least 2),
     /// best first (ties alphabetical), or else the single closest name.
     pub fn closest(&self, name: &str, n: usize) -> Vec<String> {
-        let mut scored: Vec<(usize, &String)> = self
-            .names
-            .iter()
+        let mut scored: Vec<(usize, &str)> = self
+            .visible_names()
             .map(|c| (edit_distance(name, c), c))
             .collect();
         scored.sort();
@@ -91,7 +124,7 @@ impl ApRegistry {
         scored
             .into_iter()
             .take(keep.min(n))
-            .map(|(_, c)| c.clone())
+            .map(|(_, c)| c.to_string())
             .collect()
     }
 }
@@ -180,6 +213,20 @@ mod tests {
         let reg = ApRegistry::new(["in_stop_region", "stopped_now", "in_intersection"]).unwrap();
         assert_eq!(reg.closest("in_stop_regoin", 1), vec!["in_stop_region"]);
         assert_eq!(reg.index("stopped_now"), Some(1));
+    }
+
+    #[test]
+    fn a_restricted_registry_keeps_the_bits_and_refuses_the_hidden_names() {
+        let reg = ApRegistry::new(["a", "b", "c"]).unwrap().restricted(0b101);
+        assert_eq!(reg.index("a"), Some(0));
+        assert_eq!(reg.index("b"), None);
+        assert_eq!(reg.index("c"), Some(2));
+        assert_eq!(reg.name(1), None);
+        assert_eq!(reg.visible_names().collect::<Vec<_>>(), ["a", "c"]);
+        assert_eq!(reg.closest("bb", 3), vec!["a"]);
+        let err = crate::parse("F b", &reg).unwrap_err();
+        assert!(err.to_string().contains("unknown atomic proposition `b`"), "{err}");
+        assert!(crate::Monitor::compile("a U c", &reg).is_ok());
     }
 
     #[test]

@@ -453,7 +453,7 @@ fn check_aps(f: &Formula, reg: &ApRegistry) -> Result<(), VerifierError> {
     match f {
         Formula::True | Formula::False => Ok(()),
         Formula::Ap { index, name } => {
-            if reg.names().get(*index) == Some(name) {
+            if reg.name(*index) == Some(name.as_str()) {
                 Ok(())
             } else {
                 Err(VerifierError::ApMismatch {

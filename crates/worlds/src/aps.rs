@@ -107,12 +107,12 @@ aps! {
     /// is at most `safe_speed_behind` of that leader with the scenario's
     /// `drivers.ego.follower` parameters (true with no vehicle ahead).
     CanStopBehindLeader = CAN_STOP_BEHIND_LEADER = "can_stop_behind_leader";
-    /// `two_way_stop` only: the ego accepts the major road's gap
+    /// The ego accepts the major road's gap
     /// (`gap::gap_is_safe` from its front and speed, at `gap.ego_acceleration` up to
     /// the speed limit, with `gap.time_margin`): every major-road vehicle not yet past the
     /// intersection square reaches it, at the soonest, later than the ego can have
-    /// cleared it plus the margin. Last in bit order; not an AP of
-    /// `simple_intersection` (which has no major road; its bit is then set).
+    /// cleared it plus the margin. An AP of the worlds with a major road
+    /// (`two_way_stop`); elsewhere its bit is set and no formula may name it.
     GapIsSafe = GAP_IS_SAFE = "gap_is_safe";
 }
 
@@ -134,6 +134,50 @@ impl Ap {
     }
 }
 
+/// A set of APs, one bit each as in a [`Valuation`]: a world's own APs
+/// ([`crate::kind::WorldDefinition::aps`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct ApSet(u64);
+
+impl ApSet {
+    /// No AP.
+    pub const EMPTY: ApSet = ApSet(0);
+
+    /// The APs every world has: the `aps!` list up to `can_stop_behind_leader`.
+    /// Those after it belong only to the worlds whose sets name them.
+    pub const EVERY_WORLD: ApSet = ApSet::through(Ap::CanStopBehindLeader);
+
+    /// Every AP of the `aps!` list from the first up to `last`.
+    pub const fn through(last: Ap) -> ApSet {
+        ApSet(u64::MAX >> (63 - last as u32))
+    }
+
+    /// This set and `ap`.
+    pub const fn with(self, ap: Ap) -> ApSet {
+        ApSet(self.0 | (1 << ap as u32))
+    }
+
+    /// Whether `ap` is in the set.
+    pub const fn contains(self, ap: Ap) -> bool {
+        (self.0 >> ap as u32) & 1 == 1
+    }
+
+    /// Whether every AP of `other` is in the set.
+    pub const fn contains_all(self, other: ApSet) -> bool {
+        other.0 & !self.0 == 0
+    }
+
+    /// The set's bits, AP `i` at bit `i`.
+    pub const fn bits(self) -> u64 {
+        self.0
+    }
+
+    /// The set's APs, in bit order.
+    pub fn iter(self) -> impl Iterator<Item = Ap> + Clone {
+        ALL_APS.iter().copied().filter(move |&ap| self.contains(ap))
+    }
+}
+
 /// The registry of every world's APs together, in bit order (built once,
 /// shared): what a formula may name in some world. [`ap_registry_for`] is one
 /// world's.
@@ -144,27 +188,20 @@ pub fn ap_registry() -> &'static ApRegistry {
     })
 }
 
-/// The names of `world`'s APs, in bit order: every AP for `two_way_stop`, all but
-/// `gap_is_safe` (the last) for `simple_intersection`. Each AP keeps its bit in
-/// every world.
-pub fn ap_names(world: WorldKind) -> &'static [&'static str] {
-    match world {
-        WorldKind::SimpleIntersection => &AP_NAMES[..AP_COUNT - 1],
-        WorldKind::TwoWayStop => AP_NAMES,
-    }
+/// The names of `world`'s APs ([`crate::kind::WorldDefinition::aps`]), in bit
+/// order. Each AP keeps its bit in every world.
+pub fn ap_names(world: WorldKind) -> impl Iterator<Item = &'static str> + Clone {
+    world.definition().aps.iter().map(Ap::name)
 }
 
-/// The registry of `world`'s APs ([`ap_names`]; built once, shared): a formula
-/// naming an AP the world does not have is refused as an unknown AP.
+/// The registry of `world`'s APs (built once, shared): [`ap_registry`] with only
+/// the world's own APs visible, each at its bit, so that a formula naming an AP
+/// the world does not have is refused as an unknown AP.
 pub fn ap_registry_for(world: WorldKind) -> &'static ApRegistry {
-    static SIMPLE: OnceLock<ApRegistry> = OnceLock::new();
-    match world {
-        WorldKind::SimpleIntersection => SIMPLE.get_or_init(|| {
-            ApRegistry::new(ap_names(world).iter().copied())
-                .expect("the AP names are valid identifiers")
-        }),
-        WorldKind::TwoWayStop => ap_registry(),
-    }
+    static REGISTRIES: [OnceLock<ApRegistry>; WorldKind::ALL.len()] =
+        [const { OnceLock::new() }; WorldKind::ALL.len()];
+    REGISTRIES[world.index()]
+        .get_or_init(|| ap_registry().restricted(world.definition().aps.bits()))
 }
 
 /// The latched facts of the ego, remembered across steps.
@@ -334,8 +371,29 @@ mod tests {
         let two_way = ap_registry_for(WorldKind::TwoWayStop);
         assert_eq!(simple.index(GAP_IS_SAFE), None);
         assert_eq!(two_way.index(GAP_IS_SAFE), Some(Ap::GapIsSafe.bit()));
-        for name in ap_names(WorldKind::SimpleIntersection) {
-            assert_eq!(simple.index(name), two_way.index(name), "{name}");
+        for world in WorldKind::ALL {
+            let (aps, reg) = (world.definition().aps, ap_registry_for(world));
+            for ap in ALL_APS.iter().copied() {
+                let expected = aps.contains(ap).then_some(ap.bit());
+                assert_eq!(reg.index(ap.name()), expected, "{world}: {}", ap.name());
+            }
+            assert!(aps.contains_all(ApSet::EVERY_WORLD), "{world}");
         }
+    }
+
+    #[test]
+    fn a_world_registers_its_aps_at_their_bits_whatever_the_set() {
+        // an AP set with a hole, as a world would have that lacks an AP another
+        // world added before one it shares with a third
+        let aps = ApSet::EVERY_WORLD.with(Ap::GapIsSafe);
+        let without = ApSet(aps.bits() & !(1 << Ap::WayIsClear.bit()));
+        let reg = ap_registry().restricted(without.bits());
+        assert_eq!(reg.index(WAY_IS_CLEAR), None);
+        assert_eq!(reg.index(GAP_IS_SAFE), Some(Ap::GapIsSafe.bit()));
+        assert_eq!(
+            without.iter().collect::<Vec<_>>().len(),
+            aps.iter().count() - 1
+        );
+        assert_eq!(ApSet::through(Ap::InStopRegion), ApSet::EMPTY.with(Ap::InStopRegion));
     }
 }

@@ -54,7 +54,7 @@ use crate::aps::Ap;
 use crate::dynamics::Action;
 use crate::gap;
 use crate::geometry::{wrap_angle, Road, Route};
-use crate::kind::WorldKind;
+use crate::kind::CrossingRoad;
 #[cfg(doc)]
 use crate::scenario::DriverUncertainty;
 use crate::scenario::{DriverKind, FollowerParams, Scenario, VehicleParams};
@@ -334,12 +334,12 @@ pub(crate) fn view_of(world: &World, i: usize) -> DriverView {
     });
     let holds_priority = world.true_queue().head() == Some(v.id);
     let intersection_empty = intersection_free && !world.true_aps().get(Ap::InIntersection.bit());
-    let (never_stops, right_of_way, impatient_may_go) = match sc.world {
-        WorldKind::SimpleIntersection => (false, holds_priority, intersection_empty),
-        WorldKind::TwoWayStop if v.route == Route::Vertical => (true, true, true),
+    let (never_stops, right_of_way, impatient_may_go) = match sc.world.definition().crossing_road {
+        CrossingRoad::Stops => (false, holds_priority, intersection_empty),
+        CrossingRoad::Major if v.route == Route::Vertical => (true, true, true),
         // the gap matters only to a driver that has stopped (or stops now) at the line
         // and is not cleared yet: [`drive_other`] reads it only then
-        WorldKind::TwoWayStop
+        CrossingRoad::Major
             if v.memory.go
                 || !f.first_in_lane
                 || !(v.memory.has_stopped
@@ -347,7 +347,7 @@ pub(crate) fn view_of(world: &World, i: usize) -> DriverView {
         {
             (false, false, false)
         }
-        WorldKind::TwoWayStop => {
+        CrossingRoad::Major => {
             let g = sc.gap_params();
             let delay = v.memory.delay_steps as f64 * sc.dt;
             let crossing = gap::Crossing {

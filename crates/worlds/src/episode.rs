@@ -10,7 +10,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-use crate::aps::{ap_names, ALL_APS};
+use crate::aps::ap_names;
 use crate::drivers::{programmed_ego_action, RandomEgo};
 use crate::dynamics::{Action, ActionError};
 use crate::stats::InteractionSummary;
@@ -104,10 +104,7 @@ pub fn trace_header(world: &World) -> Header {
         seed: world.seed(),
         dt: sc.dt,
         wheelbase: sc.vehicle.wheelbase,
-        aps: ap_names(world.kind())
-            .iter()
-            .map(|n| n.to_string())
-            .collect(),
+        aps: ap_names(world.kind()).map(str::to_string).collect(),
         geometry: world.road().trace_geometry(sc),
         scenario: serde_json::to_value(sc).expect("a scenario is plain data"),
     }
@@ -130,7 +127,10 @@ pub fn step_line(world: &World, action: Action) -> StepLine {
                 state: v.state,
             })
             .collect(),
-        aps: ALL_APS[..ap_names(world.kind()).len()]
+        aps: world
+            .kind()
+            .definition()
+            .aps
             .iter()
             .map(|a| (a.name().to_string(), true_aps.get(a.bit())))
             .collect(),
@@ -181,7 +181,10 @@ pub fn perception_record(world: &World) -> Option<PerceptionRecord> {
 /// The decision APs whose value differs from the true one, with the decision value.
 fn differing_aps(world: &World) -> BTreeMap<String, bool> {
     let (decided, truth) = (world.aps(), world.true_aps());
-    ALL_APS[..ap_names(world.kind()).len()]
+    world
+        .kind()
+        .definition()
+        .aps
         .iter()
         .filter(|a| decided.get(a.bit()) != truth.get(a.bit()))
         .map(|a| (a.name().to_string(), decided.get(a.bit())))

@@ -8,7 +8,7 @@
 //! rendering.
 //!
 //! Where to find what:
-//! - [`kind`]: the worlds ([`WorldKind`]) and what each owns;
+//! - [`kind`]: the worlds ([`WorldKind`]), each one [`WorldDefinition`] of what it owns;
 //! - [`scenario`]: every constant, with unit and default ([`Scenario`]);
 //! - [`gap`]: gap acceptance at the `two_way_stop` world's major road;
 //! - [`geometry`]: the roads, lanes, stop regions and the intersection ([`Road`]);
@@ -58,11 +58,11 @@ pub mod stats;
 pub mod trace;
 pub mod world;
 
-pub use aps::{ap_names, ap_registry, ap_registry_for, Ap, AP_COUNT, AP_NAMES};
+pub use aps::{ap_names, ap_registry, ap_registry_for, Ap, ApSet, AP_COUNT, AP_NAMES};
 pub use belief::{believed_world, prediction_scenario, Observed, ObservedVehicle, PredictionModel};
 pub use dynamics::{Action, ActionError, VehicleState};
 pub use geometry::{Lane, Road, Route};
-pub use kind::WorldKind;
+pub use kind::{CrossingRoad, WorldDefinition, WorldKind};
 pub use observation::{Observation, OBSERVATION_LEN, OBSERVATION_NAMES};
 pub use sampling::{state_in_lane, Placement};
 pub use scenario::{CostParams, DriverKind, Scenario, ScenarioError, TerminateOn, MAX_OTHERS};

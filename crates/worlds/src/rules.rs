@@ -72,12 +72,10 @@ pub const TWO_WAY_STOP_RULES: &[RuleRow] = &[
     TRAFFIC_RULES[5],
 ];
 
-/// The rules of `world` as `(name, formula, what it means)`.
+/// The rules of `world` as `(name, formula, what it means)` (its definition's
+/// [`crate::kind::WorldDefinition::rules`]).
 pub fn rule_rows(world: WorldKind) -> &'static [RuleRow] {
-    match world {
-        WorldKind::SimpleIntersection => TRAFFIC_RULES,
-        WorldKind::TwoWayStop => TWO_WAY_STOP_RULES,
-    }
+    world.definition().rules
 }
 
 /// One traffic rule as a scenario file writes it (`rules.properties`).

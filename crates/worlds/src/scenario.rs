@@ -470,7 +470,7 @@ impl Default for Scenario {
             creep_speed: 0.2,
         };
         Scenario {
-            world: WorldKind::SimpleIntersection,
+            world: WorldKind::default(),
             dt: 0.1,
             max_steps: 600,
             road: RoadParams {
@@ -561,7 +561,7 @@ impl Default for Scenario {
             rules: RuleParams {
                 enabled: true,
                 violation_reward: -1.0,
-                properties: crate::rules::default_rule_properties(WorldKind::SimpleIntersection),
+                properties: crate::rules::default_rule_properties(WorldKind::default()),
             },
             rewards: RewardParams {
                 success: 1.0,
@@ -616,6 +616,69 @@ nested_defaults! {
     CostParams => costs;
 }
 
+/// A block of a scenario that belongs to some worlds only
+/// ([`crate::kind::WorldDefinition::blocks`]): present in theirs (its defaults when
+/// the file leaves it out), refused in any other world's scenario.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ScenarioBlock {
+    /// `gap` ([`GapParams`]): gap acceptance and major-road traffic.
+    Gap,
+}
+
+impl ScenarioBlock {
+    /// Its field in a scenario.
+    pub const fn field(self) -> &'static str {
+        match self {
+            ScenarioBlock::Gap => "gap",
+        }
+    }
+
+    /// Whether `scenario` has it.
+    fn is_in(self, scenario: &Scenario) -> bool {
+        match self {
+            ScenarioBlock::Gap => scenario.gap.is_some(),
+        }
+    }
+
+    /// Gives `scenario` the block with its defaults.
+    fn add_defaults(self, scenario: &mut Scenario) {
+        match self {
+            ScenarioBlock::Gap => scenario.gap = Some(GapParams::default()),
+        }
+    }
+
+    /// The blocks of the worlds other than `world` that `world` does not have.
+    fn of_other_worlds(world: WorldKind) -> impl Iterator<Item = ScenarioBlock> {
+        let own = world.definition().blocks;
+        WorldKind::ALL
+            .into_iter()
+            .flat_map(|w| w.definition().blocks.iter().copied())
+            .filter(move |b| !own.contains(b))
+    }
+
+    /// The error of this block in a scenario of `world`, naming the worlds it
+    /// belongs to (`hint`: and how to pick the first).
+    fn misplaced_in(self, world: WorldKind, hint: bool) -> ScenarioError {
+        let owners: Vec<&str> = WorldKind::ALL
+            .into_iter()
+            .filter(|w| w.definition().blocks.contains(&self))
+            .map(WorldKind::as_str)
+            .collect();
+        let plural = if owners.len() == 1 { "" } else { "s" };
+        let mut message = format!(
+            "belongs to the {} world{plural}, and this scenario's world is {world}",
+            owners.join(" and ")
+        );
+        if hint {
+            message += &format!(" (set \"world\": \"{}\")", owners[0]);
+        }
+        ScenarioError::World {
+            field: self.field().into(),
+            message,
+        }
+    }
+}
+
 /// Why a scenario is unusable.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
@@ -667,7 +730,7 @@ impl Scenario {
                 wisemove_host::json::ObjectError::Parse(e) => ScenarioError::Json(e),
             })?;
         let world = match given.get("world") {
-            None => WorldKind::SimpleIntersection,
+            None => WorldKind::default(),
             Some(serde_json::Value::String(name)) => {
                 WorldKind::from_name(name).ok_or_else(|| ScenarioError::World {
                     field: "world".into(),
@@ -695,14 +758,8 @@ impl Scenario {
                 })
             }
         }
-        if world != WorldKind::TwoWayStop && given.contains_key("gap") {
-            return Err(ScenarioError::World {
-                field: "gap".into(),
-                message: format!(
-                    "belongs to the two_way_stop world, and this scenario's world is {world} \
-                     (set \"world\": \"two_way_stop\")"
-                ),
-            });
+        if let Some(block) = ScenarioBlock::of_other_worlds(world).find(|b| given.contains_key(b.field())) {
+            return Err(block.misplaced_in(world, true));
         }
         let mut merged =
             serde_json::to_value(Scenario::for_world(world)).expect("a scenario is plain data");
@@ -712,18 +769,18 @@ impl Scenario {
         Ok(scenario)
     }
 
-    /// The defaults of `world`: [`Scenario::default`] for `simple_intersection`;
-    /// for `two_way_stop` the same roads, vehicles and drivers with the `gap`
-    /// block's defaults and that world's traffic rules
-    /// ([`crate::rules::TWO_WAY_STOP_RULES`]).
+    /// The defaults of `world`: [`Scenario::default`]'s roads, vehicles and drivers
+    /// with the world's traffic rules ([`crate::rules::rule_rows`]) and the
+    /// defaults of its scenario blocks ([`ScenarioBlock`]: `gap` for
+    /// `two_way_stop`).
     pub fn for_world(world: WorldKind) -> Scenario {
         let mut s = Scenario {
             world,
             ..Scenario::default()
         };
-        if world == WorldKind::TwoWayStop {
-            s.gap = Some(GapParams::default());
-            s.rules.properties = crate::rules::default_rule_properties(world);
+        s.rules.properties = crate::rules::default_rule_properties(world);
+        for block in world.definition().blocks {
+            block.add_defaults(&mut s);
         }
         s
     }
@@ -833,14 +890,8 @@ impl Scenario {
 
         positive("dt", self.dt)?;
         self.perception.validate(self)?;
-        if self.world != WorldKind::TwoWayStop && self.gap.is_some() {
-            return Err(ScenarioError::World {
-                field: "gap".into(),
-                message: format!(
-                    "belongs to the two_way_stop world, and this scenario's world is {}",
-                    self.world
-                ),
-            });
+        if let Some(block) = ScenarioBlock::of_other_worlds(self.world).find(|b| b.is_in(self)) {
+            return Err(block.misplaced_in(self.world, false));
         }
         if let Some(g) = &self.gap {
             positive("gap.time_margin", g.time_margin)?;

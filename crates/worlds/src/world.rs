@@ -30,7 +30,7 @@ use crate::collision::Obb;
 use crate::drivers::{self, DriverMemory, Leader};
 use crate::dynamics::{applied_action, rk4_step, straight_step, Action, ActionError, VehicleState};
 use crate::geometry::{Lane, Road, Route};
-use crate::kind::WorldKind;
+use crate::kind::{CrossingRoad, WorldKind};
 use crate::observation::{self, Observation};
 use crate::perception::{Percept, Track};
 use crate::priority::{QueueCandidate, StopQueue, EGO_ID};
@@ -807,8 +807,8 @@ impl World {
     }
 
     /// New vehicles at the road starts: per road, a draw with probability
-    /// `traffic.arrival_rate × dt` (`gap.major_arrival_rate × dt` on the
-    /// `two_way_stop` world's major road), then a lane draw; the vehicle enters with its
+    /// `traffic.arrival_rate × dt` (`gap.major_arrival_rate × dt` on a major
+    /// crossing road, [`CrossingRoad::Major`]), then a lane draw; the vehicle enters with its
     /// rear at the road's start if fewer than `traffic.max_others` others are present
     /// and it keeps `traffic.min_start_gap` to the last vehicle of that lane (the ego
     /// included), at the largest speed up to its desired one that is safe behind it.
@@ -817,9 +817,9 @@ impl World {
         let t = &sc.traffic;
         let mut arrived = false;
         for route in [Route::Horizontal, Route::Vertical] {
-            let rate = match (sc.world, route) {
-                (WorldKind::TwoWayStop, Route::Vertical) => sc.gap_params().major_arrival_rate,
-                _ => t.arrival_rate,
+            let rate = match (route, sc.world.definition().crossing_road) {
+                (Route::Horizontal, _) | (Route::Vertical, CrossingRoad::Stops) => t.arrival_rate,
+                (Route::Vertical, CrossingRoad::Major) => sc.gap_params().major_arrival_rate,
             };
             if rate <= 0.0 || !self.rng.random_bool(rate * sc.dt) {
                 continue;

@@ -108,11 +108,12 @@ pub fn run(kind: WorldKind, scenario: Option<Scenario>, json: bool) -> anyhow::R
             json,
         );
     }
-    let reference = (kind != WorldKind::SimpleIntersection)
-        .then(|| measure(Scenario::for_world(WorldKind::SimpleIntersection)))
+    let paper = WorldKind::default();
+    let reference = (kind != paper)
+        .then(|| measure(Scenario::for_world(paper)))
         .transpose()?;
     let m = measure(Scenario::for_world(kind))?;
-    let reference = reference.map(|r| ("simple_intersection", r));
+    let reference = reference.map(|r| (paper.as_str(), r));
     report(kind, kind.as_str(), m, reference, json)
 }
 
