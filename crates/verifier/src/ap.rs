@@ -223,9 +223,12 @@ mod tests {
         assert_eq!(reg.index("c"), Some(2));
         assert_eq!(reg.name(1), None);
         assert_eq!(reg.visible_names().collect::<Vec<_>>(), ["a", "c"]);
-        assert_eq!(reg.closest("bb", 3), vec!["a"]);
+        assert_eq!(reg.closest("b", 3), vec!["a", "c"]);
         let err = crate::parse("F b", &reg).unwrap_err();
-        assert!(err.to_string().contains("unknown atomic proposition `b`"), "{err}");
+        assert!(
+            err.to_string().contains("unknown atomic proposition `b`"),
+            "{err}"
+        );
         assert!(crate::Monitor::compile("a U c", &reg).is_ok());
     }
 

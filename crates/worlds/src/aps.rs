@@ -394,6 +394,9 @@ mod tests {
             without.iter().collect::<Vec<_>>().len(),
             aps.iter().count() - 1
         );
-        assert_eq!(ApSet::through(Ap::InStopRegion), ApSet::EMPTY.with(Ap::InStopRegion));
+        assert_eq!(
+            ApSet::through(Ap::InStopRegion),
+            ApSet::EMPTY.with(Ap::InStopRegion)
+        );
     }
 }

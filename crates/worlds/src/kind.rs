@@ -248,8 +248,9 @@ mod tests {
         }
         let err = serde_json::from_str::<WorldKind>("\"roundabout\"").unwrap_err();
         assert!(
-            err.to_string()
-                .contains("unknown variant `roundabout`, expected `simple_intersection` or `two_way_stop`"),
+            err.to_string().contains(
+                "unknown variant `roundabout`, expected `simple_intersection` or `two_way_stop`"
+            ),
             "{err}"
         );
         assert_eq!(WorldKind::names(), "simple_intersection, two_way_stop");

@@ -758,7 +758,9 @@ impl Scenario {
                 })
             }
         }
-        if let Some(block) = ScenarioBlock::of_other_worlds(world).find(|b| given.contains_key(b.field())) {
+        if let Some(block) =
+            ScenarioBlock::of_other_worlds(world).find(|b| given.contains_key(b.field()))
+        {
             return Err(block.misplaced_in(world, true));
         }
         let mut merged =
