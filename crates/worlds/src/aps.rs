@@ -383,17 +383,14 @@ mod tests {
 
     #[test]
     fn a_world_registers_its_aps_at_their_bits_whatever_the_set() {
-        // an AP set with a hole, as a world would have that lacks an AP another
-        // world added before one it shares with a third
+        // a set with a hole (a world without `way_is_clear`) keeps the APs after it
+        // at their bits
         let aps = ApSet::EVERY_WORLD.with(Ap::GapIsSafe);
         let without = ApSet(aps.bits() & !(1 << Ap::WayIsClear.bit()));
         let reg = ap_registry().restricted(without.bits());
         assert_eq!(reg.index(WAY_IS_CLEAR), None);
         assert_eq!(reg.index(GAP_IS_SAFE), Some(Ap::GapIsSafe.bit()));
-        assert_eq!(
-            without.iter().collect::<Vec<_>>().len(),
-            aps.iter().count() - 1
-        );
+        assert_eq!(without.iter().count(), aps.iter().count() - 1);
         assert_eq!(
             ApSet::through(Ap::InStopRegion),
             ApSet::EMPTY.with(Ap::InStopRegion)

@@ -9,20 +9,23 @@
 //! |---|---|---|
 //! | crossing road ([`CrossingRoad`]) | stops at its own stop region (all-way stop) | the major road: never stops |
 //! | who may enter | the head of the first-come-first-served queue | a minor-road vehicle at the head of its queue, when the gap is safe ([`crate::gap`]) |
-//! | APs ([`crate::aps::ApSet`]) | all but `gap_is_safe` | all ([`crate::aps`]) |
+//! | APs ([`ApSet`]) | those of every world ([`ApSet::EVERY_WORLD`]) | those and `gap_is_safe` |
 //! | traffic rules | [`crate::rules::TRAFFIC_RULES`] | [`crate::rules::TWO_WAY_STOP_RULES`] |
 //! | scenario block ([`ScenarioBlock`]) | – | `gap` ([`crate::scenario::GapParams`]) |
 //! | options specification | `configs/options.json` | `configs/two_way_stop/options.json` |
 //! | Gymnasium id | `WiseMove/Intersection-v0` | `WiseMove/TwoWayStop-v0` |
 //!
-//! To add a world: a line in the `worlds!` list below and its definition (the
-//! compiler asks for every field); new APs at the end of the `aps!` list
-//! ([`crate::aps`]) and in the world's [`ApSet`]; a scenario block of its own, if
-//! it has constants of its own (a [`ScenarioBlock`] variant, whose matches the
-//! compiler names, and its `Scenario` field); a new [`CrossingRoad`] variant if its
-//! crossing traffic behaves unlike either (the compiler names every match over
-//! it); its options specification and hierarchies under `configs/<name>/`.
-//! docs/architecture.md walks through it and counts the places.
+//! To add a world (docs/architecture.md's recipe, step by step): (1) a line in the
+//! `worlds!` list below naming (2) its [`WorldDefinition`] constant, whose every
+//! field the compiler asks for; (3) its own APs, if any, at the end of the `aps!`
+//! list ([`crate::aps`]), in `aps::evaluate`'s table and in its [`ApSet`]; (4) its
+//! default rules, if not another world's ([`crate::rules`]); (5) its options
+//! specification `configs/<name>/options.json` ([`WorldDefinition::options_spec`]);
+//! (6) a [`ScenarioBlock`] variant and its `Scenario` field, if it has constants of
+//! its own; (7) a [`CrossingRoad`] variant, if its crossing traffic behaves unlike
+//! both (the compiler names every match over it); (8) its hierarchies under
+//! `configs/<name>/` and its floors. A world that reuses the rest is (1), (2) and
+//! (5).
 
 use serde::{Deserialize, Serialize};
 use wisemove_verifier::RuleRow;
