@@ -483,7 +483,7 @@ fn table3_scenario(
     file: Option<&std::path::Path>,
 ) -> anyhow::Result<(WorldKind, Option<serde_json::Value>)> {
     let Some(path) = file else {
-        return Ok((world.unwrap_or(WorldKind::SimpleIntersection), None));
+        return Ok((world.unwrap_or_default(), None));
     };
     let scenario = crate::episode::load_scenario(Some(path))?;
     if let Some(w) = world.filter(|w| *w != scenario.world) {

@@ -53,7 +53,7 @@ pub struct Table3Plan {
     /// The world trained and evaluated on, with its default scenario and shipped
     /// options specification ([`HierarchyConfig::programmed_on`]). Default `simple_intersection` (not written then, so
     /// earlier run folders resume).
-    #[serde(default, skip_serializing_if = "is_simple_intersection")]
+    #[serde(default, skip_serializing_if = "is_paper_world")]
     pub world: WorldKind,
     /// The scenario trained and evaluated on, inline (a scenario file's JSON, of
     /// `world`); `None` (the default, not written): `world`'s default scenario.
@@ -75,8 +75,9 @@ impl Table3Plan {
     }
 }
 
-fn is_simple_intersection(world: &WorldKind) -> bool {
-    *world == WorldKind::SimpleIntersection
+/// Whether `world` is the default one, the paper's all-way stop (not written).
+fn is_paper_world(world: &WorldKind) -> bool {
+    *world == WorldKind::default()
 }
 
 impl Default for Table3Plan {
@@ -88,7 +89,7 @@ impl Default for Table3Plan {
             mcts_iterations: 100,
             seed: 0,
             selection: table3_selection(),
-            world: WorldKind::SimpleIntersection,
+            world: WorldKind::default(),
             scenario: None,
         }
     }
@@ -128,7 +129,7 @@ pub struct Table3 {
     /// Wall time of this invocation \[s\].
     pub wall_seconds: f64,
     /// The world (not written for `simple_intersection`).
-    #[serde(default, skip_serializing_if = "is_simple_intersection")]
+    #[serde(default, skip_serializing_if = "is_paper_world")]
     pub world: WorldKind,
     /// The full reports (outcomes, batches, interactions), not in `table3.json`.
     #[serde(skip)]
@@ -141,9 +142,13 @@ impl Table3 {
     /// rows, and the wall time (`trained` stages run, `cached` already done).
     pub fn text(&self, trained: u64, cached: u64) -> String {
         let batches = self.reports[0].batches.len();
-        let world = match self.world {
-            WorldKind::SimpleIntersection => String::new(),
-            other => format!(" on the {other} world (the paper's rows are its all-way stop's)"),
+        let world = if is_paper_world(&self.world) {
+            String::new()
+        } else {
+            format!(
+                " on the {} world (the paper's rows are its all-way stop's)",
+                self.world
+            )
         };
         let mut out = vec![format!(
             "Table 3{world}: % of {} episodes (seeds {} to {}), mean (std) over {batches} batch{} of at most 100; low-level policies {} steps, high level {} steps, MCTS {} iterations",
