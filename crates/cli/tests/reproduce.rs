@@ -324,7 +324,9 @@ fn an_ablation_trains_each_variant_and_scores_every_property_in_each() {
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     assert_eq!(&png[12..16], b"IHDR");
     let dim = |at: usize| u32::from_be_bytes(png[at..at + 4].try_into().unwrap());
-    assert_eq!((dim(16), dim(20)), (1110, 720));
+    // the width of five variants; the legend (with the failure classes) sets the height
+    assert_eq!(dim(16), 1110);
+    assert!(dim(20) > 720, "{}", dim(20));
     for v in doc["variants"].as_array().unwrap() {
         // every property is monitored in every variant, removed or not
         let props: Vec<&String> = v["violations"].as_object().unwrap().keys().collect();

@@ -728,6 +728,24 @@ pub const PROPERTY_COLOURS: [Rgb; 5] = [
 /// standard deviation (clipped to the axis), the means written over the bars. A
 /// property the variant did not train with is drawn hollow: it is still monitored.
 pub fn ablation_chart(ablation: &Ablation) -> Frame {
+    let title = format!(
+        "ABLATION OF {}'S ADDITIONAL LTL: {} TRIAL{}, {} STEPS, {} PROFILE",
+        ablation.option,
+        ablation.trials,
+        if ablation.trials == 1 { "" } else { "S" },
+        ablation.steps,
+        ablation.profile,
+    );
+    titled_ablation_chart(
+        ablation,
+        &title,
+        "VARIANT: THE ADDITIONAL PROPERTIES TRAINED WITH",
+    )
+}
+
+/// The [`ablation_chart`] of `ablation` under `title`, its groups named by
+/// `xlabel`.
+pub fn titled_ablation_chart(ablation: &Ablation, title: &str, xlabel: &str) -> Frame {
     let variants = &ablation.variants;
     let n = variants.len().max(1);
     // the properties in the spec's order (that of the variant with all of them),
@@ -740,15 +758,43 @@ pub fn ablation_chart(ablation: &Ablation) -> Frame {
     let group_w = 200.0;
     let (left, right) = (80.0, 30.0);
     let w = ((left + right + group_w * n as f64) as u32).max(960);
-    let h = 720u32;
-    let mut f = Frame::new(w, h, WHITE);
     let glyph_h = 7.0 * SCALE as f64;
     let (x0, x1) = (left, w as f64 - right);
-    // the panels: success above, violations below
-    let (s_top, s_bottom) = (140.0, 370.0);
-    let (v_top, v_bottom) = (430.0, 610.0);
-    let group = (x1 - x0) / n as f64;
     let colour = |i: usize| PROPERTY_COLOURS[i % PROPERTY_COLOURS.len()];
+    // the legend, in rows of the plot's width: (label, colour, hollow, x, y)
+    let mut entries: Vec<(String, Rgb, bool)> = vec![("SUCCESS".into(), SUCCESS_COLOUR, false)];
+    for (j, p) in props.iter().enumerate() {
+        entries.push((p.to_uppercase(), colour(j), false));
+    }
+    entries.push((
+        "HOLLOW: NOT TRAINED WITH (STILL MONITORED)".into(),
+        AXIS,
+        true,
+    ));
+    if variants.iter().any(|v| !v.failures.is_empty()) {
+        for (k, class) in FailureClass::ALL.iter().enumerate() {
+            let name = format!("FAILED: {}", class.name().replace('_', " ")).to_uppercase();
+            entries.push((name, FAILURE_COLOURS[k], false));
+        }
+    }
+    let mut legend = Vec::new();
+    let (mut x, mut ly) = (x0, 56.0);
+    for (label, colour, hollow) in entries {
+        let width = 20.0 + text_width(&label, SCALE) as f64;
+        if x > x0 && x + width > x1 {
+            x = x0;
+            ly += glyph_h + 10.0;
+        }
+        legend.push((label, colour, hollow, x, ly));
+        x += width + 16.0;
+    }
+    // the panels below it: success above, violations below
+    let s_top = ly + glyph_h + 70.0;
+    let s_bottom = s_top + 230.0;
+    let (v_top, v_bottom) = (s_bottom + 60.0, s_bottom + 240.0);
+    let h = (v_bottom + 110.0) as u32;
+    let mut f = Frame::new(w, h, WHITE);
+    let group = (x1 - x0) / n as f64;
 
     // violations' axis: up to the largest mean + std, at least 1 %
     let v_hi = variants
@@ -883,15 +929,7 @@ pub fn ablation_chart(ablation: &Ablation) -> Frame {
     }
 
     // title, legend, panel headings, x label
-    let title = format!(
-        "ABLATION OF {}'S ADDITIONAL LTL: {} TRIAL{}, {} STEPS, {} PROFILE",
-        ablation.option,
-        ablation.trials,
-        if ablation.trials == 1 { "" } else { "S" },
-        ablation.steps,
-        ablation.profile,
-    )
-    .to_uppercase();
+    let title = title.to_uppercase();
     let (tscale, lines) = title_layout(&title, w, x0);
     for (k, (tx, line)) in lines.iter().enumerate() {
         draw_text(
@@ -911,35 +949,13 @@ pub fn ablation_chart(ablation: &Ablation) -> Frame {
     for (k, (sx, line)) in lines.iter().enumerate() {
         draw_text(&mut f, *sx, 34 + k as u32 * 9, line, sscale, AXIS);
     }
-    // the legend, in rows of the plot's width
-    let mut entries: Vec<(String, Rgb, bool)> = vec![("SUCCESS".into(), SUCCESS_COLOUR, false)];
-    for (j, p) in props.iter().enumerate() {
-        entries.push((p.to_uppercase(), colour(j), false));
-    }
-    entries.push((
-        "HOLLOW: NOT TRAINED WITH (STILL MONITORED)".into(),
-        AXIS,
-        true,
-    ));
-    if variants.iter().any(|v| !v.failures.is_empty()) {
-        for (k, class) in FailureClass::ALL.iter().enumerate() {
-            let name = format!("FAILED: {}", class.name().replace('_', " ")).to_uppercase();
-            entries.push((name, FAILURE_COLOURS[k], false));
-        }
-    }
-    let (mut x, mut ly) = (x0, 56.0);
-    for (label, colour, hollow) in &entries {
-        let width = 20.0 + text_width(label, SCALE) as f64;
-        if x > x0 && x + width > x1 {
-            x = x0;
-            ly += glyph_h + 10.0;
-        }
+    for (label, colour, hollow, x, ly) in &legend {
+        let (x, ly) = (*x, *ly);
         f.fill_rect(x, ly, x + 14.0, ly + glyph_h, *colour);
         if *hollow {
             f.fill_rect(x + 2.0, ly + 2.0, x + 12.0, ly + glyph_h - 2.0, WHITE);
         }
         draw_text(&mut f, (x + 20.0) as u32, ly as u32, label, SCALE, AXIS);
-        x += width + 16.0;
     }
     draw_text(
         &mut f,
@@ -957,29 +973,30 @@ pub fn ablation_chart(ablation: &Ablation) -> Frame {
         SCALE,
         AXIS,
     );
-    let xlabel = "VARIANT: THE ADDITIONAL PROPERTIES TRAINED WITH";
-    let tw = text_width(xlabel, SCALE) as f64;
+    let xlabel = xlabel.to_uppercase();
+    let tw = text_width(&xlabel, SCALE) as f64;
     draw_text(
         &mut f,
         ((x0 + x1 - tw) / 2.0).max(0.0) as u32,
         h - glyph_h as u32 - 10,
-        xlabel,
+        &xlabel,
         SCALE,
         AXIS,
     );
     f
 }
 
-/// Colours of the failure classes, in [`FailureClass::ALL`]'s order: waiting in
-/// grey, a collision in red, the road left in brown, a rule in orange, a
-/// precondition in purple, a timeout while moving in blue, the rest pale.
+/// Colours of the failure classes, in [`FailureClass::ALL`]'s order, none a
+/// property's ([`PROPERTY_COLOURS`]): waiting in yellow, a collision in dark red,
+/// the road left in brown, a rule in pink, a precondition in teal, a timeout while
+/// moving in light blue, the rest pale grey.
 pub const FAILURE_COLOURS: [Rgb; 7] = [
-    [140, 140, 140],
-    [200, 40, 40],
-    [130, 80, 30],
-    [235, 150, 40],
-    [130, 60, 170],
-    [60, 120, 210],
+    [240, 200, 0],
+    [120, 0, 0],
+    [120, 80, 40],
+    [245, 120, 170],
+    [0, 150, 150],
+    [110, 180, 240],
     [200, 200, 200],
 ];
 
@@ -1269,8 +1286,10 @@ mod tests {
         let png = png_bytes(&frame).unwrap();
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
         let img = image::load_from_memory(&png).unwrap().to_rgb8();
-        // five variants of 200 px and the margins
-        assert_eq!(img.dimensions(), (1110, 720));
+        // five variants of 200 px and the margins; the legend's rows (four with
+        // the failure classes) push the panels down from their 720 px with one
+        assert_eq!(img.width(), 1110);
+        assert_eq!(img.height(), 720 + 3 * 24);
         let count = |c: Rgb| img.pixels().filter(|p| p.0 == c).count();
         assert!(count(SUCCESS_COLOUR) > 5 * 1000, "five success bars");
         for (j, c) in PROPERTY_COLOURS.iter().take(3).enumerate() {

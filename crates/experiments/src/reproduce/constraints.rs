@@ -22,7 +22,7 @@
 //! Directory: `DIR/constraints-plan.json`, one `train low` run per trial under
 //! `DIR/constraints/<Option>/<arm>/trial-<t>/` (with its `evaluation.json` and
 //! `episodes.jsonl`), `DIR/constraints.json` and its chart `DIR/constraints.png`
-//! (the ablation chart's layout, [`crate::plot::ablation_chart`]).
+//! (the ablation chart's layout, [`crate::plot::titled_ablation_chart`]).
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -266,13 +266,14 @@ impl Constraints {
             std: c.std,
         };
         Ablation {
-            option: format!("{} (constraints)", self.option),
+            option: self.option.clone(),
             variants: self
                 .arms
                 .iter()
                 .map(|a| AblationVariant {
                     name: a.arm.name().into(),
-                    trained_with: if a.arm == Arm::With {
+                    // the Lagrangian arm trains with them too, as costs
+                    trained_with: if a.arm != Arm::Without {
                         self.properties.clone()
                     } else {
                         Vec::new()
@@ -520,7 +521,14 @@ pub fn run_constraints(
     write_json(&dir.join(CONSTRAINTS_FILE), &result)?;
     write_chart(
         &dir.join(CONSTRAINTS_CHART),
-        &crate::plot::ablation_chart(&result.as_ablation()),
+        &crate::plot::titled_ablation_chart(
+            &result.as_ablation(),
+            &format!(
+                "{}: additional LTL terminating, absent, or costs under a limit of {}: {} trials, {} steps, {} profile",
+                result.option, result.cost_limit, result.trials, result.steps, result.profile
+            ),
+            "arm",
+        ),
     )?;
     Ok(result)
 }
