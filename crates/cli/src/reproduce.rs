@@ -48,13 +48,35 @@ enum Table {
 /// Arguments of `wisemove reproduce constraints`.
 #[derive(clap::Args)]
 struct ConstraintsArgs {
+    #[command(flatten)]
+    protocol: OptionProtocolArgs,
+    /// The Lagrangian arm's limit on the expected episode cost: additional
+    /// properties violated per option episode (default 0.1).
+    #[arg(long, value_name = "C")]
+    cost_limit: Option<f32>,
+    /// The Lagrangian arm's step size of λ per episode (default 0.05).
+    #[arg(long, value_name = "LR")]
+    lambda_lr: Option<f32>,
+}
+
+/// Arguments of `wisemove reproduce ablation`.
+#[derive(clap::Args)]
+struct AblationArgs {
+    #[command(flatten)]
+    protocol: OptionProtocolArgs,
+}
+
+/// The arguments every one-option protocol (`ablation`, `constraints`) takes.
+#[derive(clap::Args)]
+struct OptionProtocolArgs {
     /// The option (KeepLane, Stop, Wait, Follow, ChangeLane).
     #[arg(long, value_name = "NAME")]
     option: String,
     /// Tiny budgets (1 trial, 300 steps, 5 episodes) unless given explicitly.
     #[arg(long)]
     quick: bool,
-    /// Independently trained policies per arm (default 10, Table 2's).
+    /// Independently trained policies per variant or arm (default: ablation 3,
+    /// constraints 10, Table 2's).
     #[arg(long)]
     trials: Option<usize>,
     /// Training steps per policy (default 100000).
@@ -63,13 +85,6 @@ struct ConstraintsArgs {
     /// Option episodes per evaluation (default 100).
     #[arg(long)]
     episodes: Option<u64>,
-    /// The Lagrangian arm's limit on the expected episode cost: additional
-    /// properties violated per option episode (default 0.1).
-    #[arg(long, value_name = "C")]
-    cost_limit: Option<f32>,
-    /// The Lagrangian arm's step size of λ per episode (default 0.05).
-    #[arg(long, value_name = "LR")]
-    lambda_lr: Option<f32>,
     /// Parallel stages (one thread each); the results do not depend on it.
     #[arg(long, default_value_t = 1)]
     jobs: usize,
@@ -84,36 +99,63 @@ struct ConstraintsArgs {
     out: PathBuf,
 }
 
-/// Arguments of `wisemove reproduce ablation`.
-#[derive(clap::Args)]
-struct AblationArgs {
-    /// The option (KeepLane, Stop, Wait, Follow, ChangeLane).
-    #[arg(long, value_name = "NAME")]
-    option: String,
-    /// Tiny budgets (1 trial, 300 steps, 5 episodes) unless given explicitly.
-    #[arg(long)]
-    quick: bool,
-    /// Independently trained policies per variant (default 3).
-    #[arg(long)]
-    trials: Option<usize>,
-    /// Training steps per policy (default 100000).
-    #[arg(long)]
-    steps: Option<usize>,
-    /// Option episodes per evaluation (default 100).
-    #[arg(long)]
-    episodes: Option<u64>,
-    /// Parallel stages (one thread each); the results do not depend on it.
-    #[arg(long, default_value_t = 1)]
-    jobs: usize,
-    /// Seed of the protocol (the trial seeds are Table 2's "with" seeds of it).
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    /// Checkpoint interval of each training run [environment steps].
-    #[arg(long, default_value_t = 10_000)]
-    checkpoint_every: usize,
-    /// Output directory (new, empty, or one of an earlier run to resume).
-    #[arg(long, value_name = "DIR")]
-    out: PathBuf,
+/// A one-option protocol's settings, resolved from [`OptionProtocolArgs`].
+struct OptionProtocol {
+    kind: OptionKind,
+    trials: usize,
+    steps: usize,
+    episodes: u64,
+    exec: Resources,
+}
+
+impl OptionProtocolArgs {
+    /// Checks the arguments and fills the budgets not given: `--quick`'s, else the
+    /// protocol's `trials`, `steps` and `episodes`.
+    fn resolve(
+        &self,
+        trials: usize,
+        steps: usize,
+        episodes: u64,
+    ) -> anyhow::Result<OptionProtocol> {
+        at_least_one("trials", self.trials.map(|v| v as u64))?;
+        at_least_one("steps", self.steps.map(|v| v as u64))?;
+        at_least_one("episodes", self.episodes)?;
+        at_least_one("jobs", Some(self.jobs as u64))?;
+        at_least_one("checkpoint-every", Some(self.checkpoint_every as u64))?;
+        Ok(OptionProtocol {
+            kind: OptionKind::from_name(&self.option)?,
+            trials: self.trials.unwrap_or(if self.quick { 1 } else { trials }),
+            steps: self.steps.unwrap_or(if self.quick { 300 } else { steps }),
+            episodes: self
+                .episodes
+                .unwrap_or(if self.quick { 5 } else { episodes }),
+            exec: Resources {
+                jobs: self.jobs,
+                checkpoint_every_low: self.checkpoint_every,
+                ..Resources::default()
+            },
+        })
+    }
+}
+
+/// Runs a one-option protocol with progress, prints its table and names the
+/// files it wrote in `out`.
+fn run_option_protocol<R>(
+    out: &std::path::Path,
+    files: [&str; 2],
+    run: impl FnOnce(&Reporter) -> anyhow::Result<R>,
+    text: impl FnOnce(&R, u64, u64) -> String,
+) -> anyhow::Result<()> {
+    let reporter = Reporter::new();
+    let r = run(&reporter)?;
+    let (trained, cached) = reporter.finish();
+    println!("{}", text(&r, trained, cached));
+    eprintln!(
+        "wrote {} and {}",
+        out.join(files[0]).display(),
+        out.join(files[1]).display()
+    );
+    Ok(())
 }
 
 /// Arguments of `wisemove reproduce table2`.
@@ -353,69 +395,43 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 fn constraints(a: ConstraintsArgs) -> anyhow::Result<()> {
-    at_least_one("trials", a.trials.map(|v| v as u64))?;
-    at_least_one("steps", a.steps.map(|v| v as u64))?;
-    at_least_one("episodes", a.episodes)?;
-    at_least_one("jobs", Some(a.jobs as u64))?;
-    at_least_one("checkpoint-every", Some(a.checkpoint_every as u64))?;
-    let kind = OptionKind::from_name(&a.option)?;
     let d = ConstraintsPlan::default();
+    let p = a.protocol.resolve(d.trials, d.steps, d.episodes)?;
     let plan = ConstraintsPlan {
-        option: kind.name().into(),
-        trials: a.trials.unwrap_or(if a.quick { 1 } else { d.trials }),
-        steps: a.steps.unwrap_or(if a.quick { 300 } else { d.steps }),
-        episodes: a.episodes.unwrap_or(if a.quick { 5 } else { d.episodes }),
-        seed: a.seed,
+        option: p.kind.name().into(),
+        trials: p.trials,
+        steps: p.steps,
+        episodes: p.episodes,
+        seed: a.protocol.seed,
         cost_limit: a.cost_limit.unwrap_or(d.cost_limit),
         lambda_lr: a.lambda_lr.unwrap_or(d.lambda_lr),
     };
-    let exec = Resources {
-        jobs: a.jobs,
-        checkpoint_every_low: a.checkpoint_every,
-        ..Resources::default()
-    };
-    let reporter = Reporter::new();
-    let r = run_constraints(&a.out, &plan, &exec, &reporter)?;
-    let (trained, cached) = reporter.finish();
-    println!("{}", r.text(trained, cached));
-    eprintln!(
-        "wrote {} and {}",
-        a.out.join(CONSTRAINTS_FILE).display(),
-        a.out.join(CONSTRAINTS_CHART).display()
-    );
-    Ok(())
+    let out = &a.protocol.out;
+    run_option_protocol(
+        out,
+        [CONSTRAINTS_FILE, CONSTRAINTS_CHART],
+        |reporter| Ok(run_constraints(out, &plan, &p.exec, reporter)?),
+        |r, trained, cached| r.text(trained, cached),
+    )
 }
 
 fn ablation(a: AblationArgs) -> anyhow::Result<()> {
-    at_least_one("trials", a.trials.map(|v| v as u64))?;
-    at_least_one("steps", a.steps.map(|v| v as u64))?;
-    at_least_one("episodes", a.episodes)?;
-    at_least_one("jobs", Some(a.jobs as u64))?;
-    at_least_one("checkpoint-every", Some(a.checkpoint_every as u64))?;
-    let kind = OptionKind::from_name(&a.option)?;
     let d = AblationPlan::default();
+    let p = a.protocol.resolve(d.trials, d.steps, d.episodes)?;
     let plan = AblationPlan {
-        option: kind.name().into(),
-        trials: a.trials.unwrap_or(if a.quick { 1 } else { d.trials }),
-        steps: a.steps.unwrap_or(if a.quick { 300 } else { d.steps }),
-        episodes: a.episodes.unwrap_or(if a.quick { 5 } else { d.episodes }),
-        seed: a.seed,
+        option: p.kind.name().into(),
+        trials: p.trials,
+        steps: p.steps,
+        episodes: p.episodes,
+        seed: a.protocol.seed,
     };
-    let exec = Resources {
-        jobs: a.jobs,
-        checkpoint_every_low: a.checkpoint_every,
-        ..Resources::default()
-    };
-    let reporter = Reporter::new();
-    let r = run_ablation(&a.out, &plan, &exec, &reporter)?;
-    let (trained, cached) = reporter.finish();
-    println!("{}", r.text(trained, cached));
-    eprintln!(
-        "wrote {} and {}",
-        a.out.join(ABLATION_FILE).display(),
-        a.out.join(ABLATION_CHART).display()
-    );
-    Ok(())
+    let out = &a.protocol.out;
+    run_option_protocol(
+        out,
+        [ABLATION_FILE, ABLATION_CHART],
+        |reporter| Ok(run_ablation(out, &plan, &p.exec, reporter)?),
+        |r, trained, cached| r.text(trained, cached),
+    )
 }
 
 fn table2(a: Table2Args) -> anyhow::Result<()> {

@@ -23,10 +23,10 @@ use wisemove_rl::{Event, Progress};
 
 use super::{
     mean_std_text, plan_error, pool, prepare_dir, table2_trial_seed, train_and_evaluate,
-    wall_time_text, write_chart, Cell, ReproduceError, Resources,
+    verdict_low_run, wall_time_text, write_chart, Cell, ReproduceError, Resources,
 };
 use crate::evaluate::{FailureClass, OptionReport};
-use crate::runs::{option_ddpg_config, write_json, LowRun, Selection};
+use crate::runs::{write_json, LowRun};
 
 /// The result's file in the output directory.
 pub const ABLATION_FILE: &str = "ablation.json";
@@ -235,19 +235,13 @@ pub fn run_ablation(
                 let slug = variant.replace(' ', "-");
                 let stage = format!("ablation/{kind}/{slug}/trial-{t}");
                 let run = LowRun {
-                    option: kind.name().into(),
-                    steps: plan.steps,
-                    additional_ltl: true,
-                    seed: table2_trial_seed(plan.seed, kind, true, t),
-                    scenario: None,
-                    params: None,
                     spec: Some(spec),
-                    profile: Profile::Verdict,
-                    config: option_ddpg_config(kind),
-                    selection: Selection {
-                        validations: 0,
-                        ..Selection::default()
-                    },
+                    ..verdict_low_run(
+                        kind,
+                        plan.steps,
+                        true,
+                        table2_trial_seed(plan.seed, kind, true, t),
+                    )
                 };
                 train_and_evaluate(
                     &dir.join(&stage),

@@ -38,10 +38,10 @@ use wisemove_worlds::Scenario;
 use super::ablation::{Ablation, AblationVariant, MeanStdPct};
 use super::{
     mean_std_text, plan_error, pool, prepare_dir, read_json, table2_trial_seed, train_and_evaluate,
-    wall_time_text, write_chart, Cell, ReproduceError, Resources,
+    verdict_low_run, wall_time_text, write_chart, Cell, ReproduceError, Resources,
 };
 use crate::evaluate::{FailureClass, OptionReport};
-use crate::runs::{option_ddpg_config, write_json, LowRun, Selection};
+use crate::runs::write_json;
 
 /// The result's file in the output directory.
 pub const CONSTRAINTS_FILE: &str = "constraints.json";
@@ -405,31 +405,14 @@ pub fn run_constraints(
             .with_max_len(1)
             .map(|&(arm, t)| {
                 let stage = format!("constraints/{kind}/{}/trial-{t}", arm.name());
-                let mut config = option_ddpg_config(kind);
-                let (additional_ltl, scenario, spec) = match arm {
-                    Arm::With => (true, None, None),
-                    Arm::Without => (false, None, None),
-                    Arm::Lagrangian => {
-                        config.lagrangian = Some(limit);
-                        (true, Some(costs_scenario.clone()), Some(costs_spec.clone()))
-                    }
-                };
-                let run = LowRun {
-                    option: kind.name().into(),
-                    steps: plan.steps,
-                    additional_ltl,
-                    // Table 2's seeds; the Lagrangian arm on the "with" row's
-                    seed: table2_trial_seed(plan.seed, kind, arm != Arm::Without, t),
-                    scenario,
-                    params: None,
-                    spec,
-                    profile: Profile::Verdict,
-                    config,
-                    selection: Selection {
-                        validations: 0,
-                        ..Selection::default()
-                    },
-                };
+                // Table 2's seeds; the Lagrangian arm on the "with" row's
+                let seed = table2_trial_seed(plan.seed, kind, arm != Arm::Without, t);
+                let mut run = verdict_low_run(kind, plan.steps, arm != Arm::Without, seed);
+                if arm == Arm::Lagrangian {
+                    run.config.lagrangian = Some(limit);
+                    run.scenario = Some(costs_scenario.clone());
+                    run.spec = Some(costs_spec.clone());
+                }
                 train_and_evaluate(
                     &dir.join(&stage),
                     &stage,

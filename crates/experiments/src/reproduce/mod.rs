@@ -450,6 +450,27 @@ fn train_and_evaluate(
     Ok(e.report)
 }
 
+/// A `verdict`-profile run of `kind` with no validation (the last policy kept),
+/// the option's DDPG settings and the shipped scenario and spec: the trial of the
+/// one-option protocols ([`ablation`], [`constraints`]), which set what they vary.
+fn verdict_low_run(kind: OptionKind, steps: usize, additional_ltl: bool, seed: u64) -> LowRun {
+    LowRun {
+        option: kind.name().into(),
+        steps,
+        additional_ltl,
+        seed,
+        scenario: None,
+        params: None,
+        spec: None,
+        profile: wisemove_options::Profile::Verdict,
+        config: runs::option_ddpg_config(kind),
+        selection: runs::Selection {
+            validations: 0,
+            ..runs::Selection::default()
+        },
+    }
+}
+
 /// A mean (std) pair as the tables print it: `78.1 (29.4)`.
 pub fn mean_std_text(mean: f64, std: f64) -> String {
     format!("{mean:.1} ({std:.1})")
