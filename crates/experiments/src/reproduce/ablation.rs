@@ -18,11 +18,11 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use wisemove_options::{OptionKind, OptionsSpec, Profile};
+use wisemove_options::{OptionsSpec, Profile};
 use wisemove_rl::{Event, Progress};
 
 use super::{
-    mean_std_text, plan_error, pool, prepare_dir, table2_trial_seed, train_and_evaluate,
+    mean_std_text, option_plan, pool, prepare_dir, table2_trial_seed, train_and_evaluate,
     verdict_low_run, wall_time_text, write_chart, Cell, ReproduceError, Resources,
 };
 use crate::evaluate::{FailureClass, OptionReport};
@@ -185,17 +185,7 @@ pub fn run_ablation(
     progress: &dyn Progress,
 ) -> Result<Ablation, ReproduceError> {
     let start = Instant::now();
-    let kind =
-        OptionKind::from_name(&plan.option).map_err(|e| plan_error("option", &format!(": {e}")))?;
-    for (flag, v) in [
-        ("trials", plan.trials as u64),
-        ("steps", plan.steps as u64),
-        ("episodes", plan.episodes),
-    ] {
-        if v == 0 {
-            return Err(plan_error(flag, "must be at least 1"));
-        }
-    }
+    let kind = option_plan(&plan.option, plan.trials, plan.steps, plan.episodes)?;
     let full = OptionsSpec::standard().clone();
     let names: Vec<String> = full
         .options

@@ -37,8 +37,9 @@ use wisemove_worlds::Scenario;
 
 use super::ablation::{Ablation, AblationVariant, MeanStdPct};
 use super::{
-    mean_std_text, plan_error, pool, prepare_dir, read_json, table2_trial_seed, train_and_evaluate,
-    verdict_low_run, wall_time_text, write_chart, Cell, ReproduceError, Resources,
+    mean_std_text, option_plan, plan_error, pool, prepare_dir, read_json, table2_trial_seed,
+    train_and_evaluate, verdict_low_run, wall_time_text, write_chart, Cell, ReproduceError,
+    Resources,
 };
 use crate::evaluate::{FailureClass, OptionReport};
 use crate::runs::write_json;
@@ -348,17 +349,7 @@ pub fn run_constraints(
     progress: &dyn Progress,
 ) -> Result<Constraints, ReproduceError> {
     let start = Instant::now();
-    let kind =
-        OptionKind::from_name(&plan.option).map_err(|e| plan_error("option", &format!(": {e}")))?;
-    for (flag, v) in [
-        ("trials", plan.trials as u64),
-        ("steps", plan.steps as u64),
-        ("episodes", plan.episodes),
-    ] {
-        if v == 0 {
-            return Err(plan_error(flag, "must be at least 1"));
-        }
-    }
+    let kind = option_plan(&plan.option, plan.trials, plan.steps, plan.episodes)?;
     if !(plan.cost_limit.is_finite() && plan.cost_limit >= 0.0) {
         return Err(plan_error(
             "cost-limit",

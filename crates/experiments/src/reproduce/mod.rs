@@ -450,6 +450,27 @@ fn train_and_evaluate(
     Ok(e.report)
 }
 
+/// The option of a one-option protocol's plan, with its budgets checked.
+fn option_plan(
+    option: &str,
+    trials: usize,
+    steps: usize,
+    episodes: u64,
+) -> Result<OptionKind, ReproduceError> {
+    let kind =
+        OptionKind::from_name(option).map_err(|e| plan_error("option", &format!(": {e}")))?;
+    for (flag, v) in [
+        ("trials", trials as u64),
+        ("steps", steps as u64),
+        ("episodes", episodes),
+    ] {
+        if v == 0 {
+            return Err(plan_error(flag, "must be at least 1"));
+        }
+    }
+    Ok(kind)
+}
+
 /// A `verdict`-profile run of `kind` with no validation (the last policy kept),
 /// the option's DDPG settings and the shipped scenario and spec: the trial of the
 /// one-option protocols ([`ablation`], [`constraints`]), which set what they vary.
