@@ -295,9 +295,9 @@ pub fn run_ablation(
     Ok(result)
 }
 
-/// Per failure class, the mean (std) over `reports` of the episodes that failed
-/// so, %.
-pub(super) fn failure_shares(reports: &[OptionReport]) -> BTreeMap<FailureClass, MeanStdPct> {
+/// Per failure class, the episodes of each of `reports` that failed so, %, as a
+/// cell over them.
+pub(super) fn failure_cells(reports: &[OptionReport]) -> BTreeMap<FailureClass, Cell> {
     FailureClass::ALL
         .iter()
         .map(|&c| {
@@ -308,7 +308,17 @@ pub(super) fn failure_shares(reports: &[OptionReport]) -> BTreeMap<FailureClass,
                     100.0 * n as f64 / r.episodes.max(1) as f64
                 })
                 .collect();
-            let cell = Cell::of(vals);
+            (c, Cell::of(vals))
+        })
+        .collect()
+}
+
+/// Per failure class, the mean (std) over `reports` of the episodes that failed
+/// so, %.
+fn failure_shares(reports: &[OptionReport]) -> BTreeMap<FailureClass, MeanStdPct> {
+    failure_cells(reports)
+        .into_iter()
+        .map(|(c, cell)| {
             (
                 c,
                 MeanStdPct {

@@ -35,7 +35,7 @@ use wisemove_rl::metrics::Metrics;
 use wisemove_rl::{Event, Lagrangian, Progress};
 use wisemove_worlds::Scenario;
 
-use super::ablation::{Ablation, AblationVariant, MeanStdPct};
+use super::ablation::{failure_cells, Ablation, AblationVariant, MeanStdPct};
 use super::{
     mean_std_text, option_plan, plan_error, pool, prepare_dir, read_json, table2_trial_seed,
     train_and_evaluate, verdict_low_run, wall_time_text, write_chart, Cell, ReproduceError,
@@ -422,10 +422,7 @@ pub fn run_constraints(
             .costs
             .violations
             .iter()
-            .filter(|(k, _)| {
-                let is_additional = properties.contains(k) || k.as_str() == "additional_ltl";
-                is_additional == additional
-            })
+            .filter(|(k, _)| properties.contains(k) == additional)
             .map(|(_, v)| v)
             .sum();
         count as f64 / r.episodes.max(1) as f64
@@ -456,19 +453,7 @@ pub fn run_constraints(
         } else {
             (None, None)
         };
-        let failures = FailureClass::ALL
-            .iter()
-            .map(|&c| {
-                let vals = rs
-                    .iter()
-                    .map(|r| {
-                        let n = r.failures.get(&c).copied().unwrap_or(0);
-                        100.0 * n as f64 / r.episodes.max(1) as f64
-                    })
-                    .collect();
-                (c, Cell::of(vals))
-            })
-            .collect();
+        let failures = failure_cells(rs);
         arms.push(ArmResult {
             failures,
             arm,
