@@ -53,8 +53,9 @@ ATTEMPTS_FILE = "sweep-attempts.jsonl"
 EVALUATION_FILE = "evaluation.json"
 
 _U64 = 2**64
-#: The training profiles (``train.profile``; the first is the default).
-PROFILES = ("verdict", "shaped")
+#: The training profiles (``train.profile``; the first is the default), as the
+#: Rust crate names them.
+PROFILES = tuple(_wisemove.PROFILES)
 #: The profile of a sweep directory whose ``sweep.json`` names none: sweeps
 #: trained every run under it before the field existed.
 _FORMER_PROFILE = "shaped"

@@ -19,6 +19,7 @@ OBSERVATION_NAMES: list[str]
 OPTION_OBSERVATION_NAMES: list[str]
 AP_NAMES: list[str]
 OPTION_NAMES: list[str]
+PROFILES: list[str]
 #: Every world as ``(name, Gymnasium id)``, as the Rust worlds define them.
 WORLDS: list[tuple[str, str]]
 #: The world of a scenario that names none.

@@ -163,8 +163,9 @@ class OptionEnv(gym.Env[np.ndarray, np.ndarray]):
     a :class:`wisemove.Spec`, a path to a file like the shipped
     ``configs/options.json``, or ``None`` for the one shipped for the scenario's
     world) and ``profile``
-    (``"shaped"``, the default, or ``"verdict"``: the reward from verdicts alone, as
-    ``train low --profile verdict`` trains with).
+    (``"shaped"``, the default; ``"verdict"``: the reward from verdicts alone, as
+    ``train low --profile verdict`` trains with; ``"generic"``: the verdicts'
+    rewards plus the generic per-step penalty of ``params["rewards"]["generic"]``).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}

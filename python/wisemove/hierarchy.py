@@ -167,10 +167,12 @@ def train_low(
     kept is the best of ``validations`` validations on ``validation_episodes``
     option episodes each (``validations=0``: the last; ``validate_in_hierarchy``:
     whole episodes of the programmed hierarchy with only this option learned;
-    default 10 under the ``shaped`` profile, 0 under ``verdict``). ``spec`` is the
-    options specification (a :class:`wisemove.Spec` or a path; by default the one
-    shipped for the scenario's world) and ``profile`` the training profile (``"shaped"`` or ``"verdict"``:
-    rewards from verdicts alone, the last policy kept). Returns ``dir``, ``steps``,
+    default 10 under the ``shaped`` profile, 0 under ``verdict`` and ``generic``).
+    ``spec`` is the options specification (a :class:`wisemove.Spec` or a path; by
+    default the one shipped for the scenario's world) and ``profile`` the training
+    profile (one of ``wisemove._wisemove.PROFILES``: ``"shaped"``; ``"verdict"``,
+    rewards from verdicts alone, the last policy kept; ``"generic"``, those plus
+    the generic per-step penalty, the last policy kept). Returns ``dir``, ``steps``,
     ``episodes``, ``success_rate``, ``policy``, ``hierarchy`` and ``kept`` (the
     kept policy's ``step`` and validation ``success``, or ``None``)."""
     return dict(

@@ -18,7 +18,7 @@ use wisemove_experiments::reproduce::{
     run_table2, run_table3, Resources, Table2Plan, Table3Plan,
 };
 use wisemove_experiments::runs::Selection;
-use wisemove_options::{OptionKind, Profile};
+use wisemove_options::{OptionKind, OptionParams, OptionsSpec, Profile};
 use wisemove_rl::{Event, Progress, Unit};
 
 /// Arguments of `wisemove reproduce`.
@@ -64,6 +64,60 @@ struct ConstraintsArgs {
 struct AblationArgs {
     #[command(flatten)]
     protocol: OptionProtocolArgs,
+    #[command(flatten)]
+    setup: TrainingSetupArgs,
+}
+
+/// What the trials of `table2` and `ablation` train under: the profile, the
+/// options specification and the options' constants.
+#[derive(clap::Args)]
+struct TrainingSetupArgs {
+    /// Training profile: `verdict` (the paper's protocol: rewards from verdicts
+    /// alone, the last policy kept), `shaped` (the hand-written shaping reward, the
+    /// best policy on validation episodes kept) or `generic` (the verdicts'
+    /// rewards plus one generic per-step penalty, `rewards.generic` of the
+    /// params; the last policy kept).
+    #[arg(long, default_value = "verdict", value_parser = crate::train_driving::profile_parser())]
+    profile: Profile,
+    /// The options specification every trial trains and is scored with (e.g.
+    /// configs/paper/options.json; default the shipped configs/options.json).
+    #[arg(long, value_name = "FILE.json")]
+    spec: Option<PathBuf>,
+    /// The options' constants as JSON, a hierarchy file's `params` (e.g.
+    /// configs/paper/params.json; default the built-in defaults).
+    #[arg(long, value_name = "FILE.json")]
+    params: Option<PathBuf>,
+}
+
+/// [`TrainingSetupArgs`] read and checked: the spec against the paper's world.
+struct TrainingSetup {
+    profile: Profile,
+    spec: Option<OptionsSpec>,
+    params: Option<OptionParams>,
+}
+
+impl TrainingSetupArgs {
+    /// Reads the files; a bad one is an error naming it and the field.
+    fn resolve(&self) -> anyhow::Result<TrainingSetup> {
+        let spec = match &self.spec {
+            None => None,
+            Some(path) => {
+                let spec = crate::spec::load(path)?;
+                spec.check_world(WorldKind::default(), path)
+                    .map_err(|e| anyhow::anyhow!(e.render()))?;
+                Some(spec)
+            }
+        };
+        Ok(TrainingSetup {
+            profile: self.profile,
+            spec,
+            params: self
+                .params
+                .as_deref()
+                .map(crate::train_driving::read_params)
+                .transpose()?,
+        })
+    }
 }
 
 /// The arguments every one-option protocol (`ablation`, `constraints`) takes.
@@ -176,11 +230,8 @@ struct Table2Args {
     /// Only these options, comma separated (default all five).
     #[arg(long, value_delimiter = ',', value_name = "NAMES")]
     options: Option<Vec<String>>,
-    /// Training profile: `verdict` (the paper's protocol: rewards from verdicts
-    /// alone, the last policy kept) or `shaped` (the hand-written shaping reward and
-    /// the best policy on validation episodes kept).
-    #[arg(long, default_value = "verdict", value_parser = ["verdict", "shaped"])]
-    profile: String,
+    #[command(flatten)]
+    setup: TrainingSetupArgs,
     /// Parallel stages (one thread each); the results do not depend on it.
     #[arg(long, default_value_t = 1)]
     jobs: usize,
@@ -418,12 +469,16 @@ fn constraints(a: ConstraintsArgs) -> anyhow::Result<()> {
 fn ablation(a: AblationArgs) -> anyhow::Result<()> {
     let d = AblationPlan::default();
     let p = a.protocol.resolve(d.trials, d.steps, d.episodes)?;
+    let setup = a.setup.resolve()?;
     let plan = AblationPlan {
         option: p.kind.name().into(),
         trials: p.trials,
         steps: p.steps,
         episodes: p.episodes,
         seed: a.protocol.seed,
+        profile: setup.profile,
+        spec: setup.spec,
+        params: setup.params,
     };
     let out = &a.protocol.out;
     run_option_protocol(
@@ -441,7 +496,8 @@ fn table2(a: Table2Args) -> anyhow::Result<()> {
     at_least_one("jobs", Some(a.jobs as u64))?;
     at_least_one("checkpoint-every", Some(a.checkpoint_every as u64))?;
     let defaults = Table2Plan::default();
-    let profile = Profile::from_name(&a.profile).map_err(anyhow::Error::msg)?;
+    let setup = a.setup.resolve()?;
+    let profile = setup.profile;
     let options = match &a.options {
         None => defaults.options.clone(),
         Some(names) => names
@@ -465,14 +521,14 @@ fn table2(a: Table2Args) -> anyhow::Result<()> {
             .episodes
             .unwrap_or(if a.quick { 20 } else { defaults.episodes }),
         seed: a.seed,
-        selection: match profile {
-            Profile::Verdict => Selection {
-                validations: 0,
-                ..Selection::default()
-            },
-            Profile::Shaped => selection(a.quick, false),
+        selection: if profile.selects_on_validation() {
+            selection(a.quick, false)
+        } else {
+            Selection::for_profile(profile)
         },
         profile,
+        spec: setup.spec,
+        params: setup.params,
     };
     let exec = Resources {
         jobs: a.jobs,

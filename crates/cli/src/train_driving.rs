@@ -75,11 +75,13 @@ pub struct LowArgs {
     #[arg(long, value_name = "FILE.json")]
     spec: Option<PathBuf>,
     /// Training profile: `shaped` (the hand-written shaping reward, the best policy
-    /// on validation episodes kept; the shipped policies') or `verdict` (the paper's
+    /// on validation episodes kept; the shipped policies'), `verdict` (the paper's
     /// protocol: rewards from verdicts alone, the last policy kept; --validations
-    /// defaults to 0 and must be 0) [default: shaped].
-    #[arg(long, value_name = "NAME", value_parser = ["shaped", "verdict"])]
-    profile: Option<String>,
+    /// defaults to 0 and must be 0) or `generic` (the verdicts' rewards plus one
+    /// generic per-step penalty, the params' `rewards.generic`; the last policy
+    /// kept, as under verdict) [default: shaped].
+    #[arg(long, value_name = "NAME", value_parser = profile_parser())]
+    profile: Option<Profile>,
     /// What ends an option episode besides its success and time limits:
     /// `violation` (a collision, a traffic rule or an additional property
     /// becoming FALSE) or `collision` (a collision only; the step's cost carries
@@ -157,11 +159,11 @@ fn with_terminate_on(
     fields
 }
 
-/// The profile named on the command line (`shaped` when none is).
-fn profile_arg(name: Option<&str>) -> anyhow::Result<Profile> {
-    name.map_or(Ok(Profile::Shaped), |n| {
-        Profile::from_name(n).map_err(anyhow::Error::msg)
-    })
+/// The parser of a `--profile` argument: one of [`Profile::NAMES`], which `--help`
+/// lists.
+pub(crate) fn profile_parser() -> impl clap::builder::TypedValueParser<Value = Profile> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(Profile::NAMES).try_map(|n| Profile::from_name(&n))
 }
 
 /// Arguments of `wisemove train high`.
@@ -221,7 +223,7 @@ fn read_high_config(path: Option<&Path>) -> anyhow::Result<DqnConfig> {
 }
 
 /// The options' constants of `--params FILE.json`, range-checked.
-fn read_params(path: &Path) -> anyhow::Result<OptionParams> {
+pub(crate) fn read_params(path: &Path) -> anyhow::Result<OptionParams> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("reading params file {}", path.display()))?;
     OptionParams::from_json(&text)
@@ -332,7 +334,7 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
                 Some(serde_json::from_str(&text).with_context(|| p.display().to_string())?)
             }
         };
-        let mut run = LowRun::fresh(kind, profile_arg(a.profile.as_deref())?);
+        let mut run = LowRun::fresh(kind, a.profile.unwrap_or_default());
         run.additional_ltl = !a.without_additional_ltl;
         run.scenario = match a.terminate_on {
             Some(t) => Some(with_terminate_on(scenario, t)),

@@ -72,8 +72,9 @@ pub struct LowRun {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spec: Option<OptionsSpec>,
     /// The training profile: `shaped` (the shaping reward, the best policy on
-    /// validation episodes kept) or `verdict` (rewards from verdicts alone, the
-    /// last policy kept: `selection.validations` must be 0). Default `shaped` (a
+    /// validation episodes kept), `verdict` (rewards from verdicts alone, the
+    /// last policy kept: `selection.validations` must be 0) or `generic` (the
+    /// verdicts' rewards plus the generic per-step penalty, the last policy kept). Default `shaped` (a
     /// run file written before this field existed was shaped).
     #[serde(default)]
     pub profile: Profile,
@@ -137,13 +138,13 @@ impl LowRun {
         .map_err(RunError::Settings)
     }
 
-    /// Refuses a `verdict` run that selects among its policies: that profile keeps
-    /// the last one (the paper's protocol).
+    /// Refuses a `verdict` or `generic` run that selects among its policies:
+    /// those profiles keep the last one (the paper's protocol).
     pub fn check_profile(&self) -> Result<(), RunError> {
-        if self.profile == Profile::Verdict && self.selection.validations > 0 {
+        if !self.profile.selects_on_validation() && self.selection.validations > 0 {
             return Err(RunError::Profile(format!(
-                "the verdict profile keeps the run's last policy: validations must be 0, got {}",
-                self.selection.validations
+                "the {} profile keeps the run's last policy: validations must be 0, got {}",
+                self.profile, self.selection.validations
             )));
         }
         Ok(())
@@ -176,15 +177,17 @@ pub struct Selection {
 }
 
 impl Selection {
-    /// The default selection of a `profile`'s run: the `verdict` profile keeps the
-    /// last policy (no validations), `shaped` validates as [`Selection::default`].
+    /// The default selection of a `profile`'s run: a profile that keeps the last
+    /// policy ([`Profile::selects_on_validation`] false: `verdict`, `generic`)
+    /// validates nothing, `shaped` validates as [`Selection::default`].
     pub fn for_profile(profile: Profile) -> Selection {
-        match profile {
-            Profile::Verdict => Selection {
+        if profile.selects_on_validation() {
+            Selection::default()
+        } else {
+            Selection {
                 validations: 0,
                 ..Selection::default()
-            },
-            Profile::Shaped => Selection::default(),
+            }
         }
     }
 }

@@ -111,6 +111,49 @@ pub struct LowLevelRewards {
     /// on top of `speed`, 1. Default 2.0 (above the reference costs more than
     /// below it).
     pub over_speed: f64,
+    /// The `generic` profile's per-step penalty (see [`GenericPenalty`]).
+    pub generic: GenericPenalty,
+}
+
+/// The weights of the `generic` training profile's per-step penalty, the same for
+/// every option: the terms driving RL environments commonly charge, with no
+/// reference speed and nothing keyed to an option or an AP. A car standing still,
+/// centred and straight in its target lane with its inputs at zero pays nothing,
+/// so under this profile waiting is free and only the verdicts price it.
+///
+/// The penalty on the state after the step and the input applied:
+/// `−(effort·((a/a_max)² + (ψ̇/ψ̇_max)²)/2 + jerk·((a − a_prev)/(2·a_max))² +
+/// steering·|ψ|/ψ_max + lane·|y − y_target|/lane_width + heading·|θ|/π)`, with
+/// `a_max` the larger of the acceleration and braking bounds and `a_prev` the
+/// previous step's acceleration (the option's first step compares with the input
+/// the world applied last). Every weight must be finite and non-negative.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GenericPenalty {
+    /// Weight of the mean squared input (control effort), 1. Default 0.01.
+    pub effort: f64,
+    /// Weight of the squared change of acceleration over one step, scaled by the
+    /// acceleration range (jerk), 1. Default 0.01.
+    pub jerk: f64,
+    /// Weight of |steering angle| / its bound, 1. Default 0.01.
+    pub steering: f64,
+    /// Weight of |offset from the target lane's centre| / lane width, 1. Default
+    /// 0.02.
+    pub lane: f64,
+    /// Weight of |heading error| / π, 1. Default 0.02.
+    pub heading: f64,
+}
+
+impl Default for GenericPenalty {
+    fn default() -> GenericPenalty {
+        GenericPenalty {
+            effort: 0.01,
+            jerk: 0.01,
+            steering: 0.01,
+            lane: 0.02,
+            heading: 0.02,
+        }
+    }
 }
 
 /// The programmed low-level policies. Their longitudinal model is the world's
@@ -285,6 +328,7 @@ impl Default for OptionParams {
                 speed_margin: 1.0,
                 keep_lane_speed: 0.2,
                 over_speed: 2.0,
+                generic: GenericPenalty::default(),
             },
             programmed: ProgrammedParams {
                 lateral_gain: 0.15,
@@ -441,6 +485,11 @@ impl OptionParams {
             ("rewards.change_lane_heading", r.change_lane_heading),
             ("rewards.comfort", r.comfort),
             ("rewards.steering", r.steering),
+            ("rewards.generic.effort", r.generic.effort),
+            ("rewards.generic.jerk", r.generic.jerk),
+            ("rewards.generic.steering", r.generic.steering),
+            ("rewards.generic.lane", r.generic.lane),
+            ("rewards.generic.heading", r.generic.heading),
         ] {
             check(field, v, v >= 0.0, "must be non-negative")?;
         }

@@ -1,6 +1,9 @@
 //! The low-level reward of one option step: shaping + additional-LTL rewards +
 //! terminal reward (weights in [`crate::params::LowLevelRewards`]).
 //!
+//! Under the `generic` profile the per-step term is [`generic`] in place of the
+//! shaping (weights in [`GenericPenalty`]).
+//!
 //! Shaping, on every step: `−(w_speed·|v − v_ref|/v_limit + w_over·max(v − v_ref,
 //! 0)/v_limit + w_lane·|y − y_target|/lane_width + w_heading·|θ|/π +
 //! w_steering·|ψ|/ψ_max + w_comfort·((a/a_max)² + (ψ̇/ψ̇_max)²)/2)`, on the state
@@ -16,7 +19,7 @@ use wisemove_worlds::geometry::wrap_angle;
 use wisemove_worlds::{OutcomeKind, World};
 
 use crate::kind::OptionKind;
-use crate::params::LowLevelRewards;
+use crate::params::{GenericPenalty, LowLevelRewards};
 use crate::run::Termination;
 
 /// The speed `kind` aims at on the world's current state, m/s, never above the
@@ -79,6 +82,28 @@ pub fn shaping(kind: OptionKind, world: &World, w: &LowLevelRewards) -> f64 {
         + heading * heading_error
         + w.steering * steering
         + w.comfort * comfort)
+}
+
+/// The `generic` profile's per-step penalty on the world's current state (after
+/// the step), `previous_acc` the acceleration applied the step before (formula in
+/// [`GenericPenalty`]'s docs).
+pub fn generic(world: &World, previous_acc: f64, w: &GenericPenalty) -> f64 {
+    let v = &world.scenario().vehicle;
+    let ego = world.ego();
+    let road = world.road();
+    let a = world.last_action();
+    let a_max = v.max_acceleration.max(v.max_braking);
+    let effort = ((a.acc / a_max).powi(2) + (a.psi_dot / v.max_steering_rate).powi(2)) / 2.0;
+    let jerk = ((a.acc - previous_acc) / (2.0 * a_max)).powi(2);
+    let steering = ego.psi.abs() / v.max_steering;
+    let lane_error =
+        (world.ego_body().cy - road.lane_centre(world.target_lane())).abs() / road.lane_width;
+    let heading_error = wrap_angle(ego.theta).abs() / std::f64::consts::PI;
+    -(w.effort * effort
+        + w.jerk * jerk
+        + w.steering * steering
+        + w.lane * lane_error
+        + w.heading * heading_error)
 }
 
 /// The terminal reward of a termination.
@@ -150,6 +175,52 @@ mod tests {
             shaping(OptionKind::KeepLane, &centred, &w) - shaping(OptionKind::KeepLane, &off, &w);
         let lane_width = off.road().lane_width;
         assert!((cost - w.lane * 0.5 / lane_width).abs() < 1e-9, "{cost}");
+    }
+
+    /// The generic penalty: nothing for a car standing centred and straight with
+    /// its inputs at zero, whatever its speed and the option; each term in
+    /// proportion to what it reads.
+    #[test]
+    fn the_generic_penalty_is_free_standing_still_and_prices_each_term() {
+        let w = OptionParams::default().rewards.generic;
+        let sc = Scenario::default();
+        let v = &sc.vehicle;
+        let at = |speed: f64, dy: f64, psi: f64| {
+            let mut world = World::new(sc.clone()).unwrap();
+            let start = -world.road().half_length;
+            let mut ego = state_in_lane(&sc, Route::Horizontal, Lane::Right, start + 20.0, speed);
+            ego.y += dy;
+            ego.psi = psi;
+            world.place(ego, &[], 0).unwrap();
+            world
+        };
+        assert_eq!(generic(&at(0.0, 0.0, 0.0), 0.0, &w), 0.0);
+        // no reference speed: driving at any speed costs nothing either
+        assert_eq!(generic(&at(9.0, 0.0, 0.0), 0.0, &w), 0.0);
+        let lane_width = at(0.0, 0.0, 0.0).road().lane_width;
+        let off = generic(&at(0.0, 0.5, 0.0), 0.0, &w);
+        assert!((off + w.lane * 0.5 / lane_width).abs() < 1e-12, "{off}");
+        let turned = generic(&at(0.0, 0.0, v.max_steering / 2.0), 0.0, &w);
+        assert!((turned + w.steering / 2.0).abs() < 1e-12, "{turned}");
+        // the input applied last: effort, and jerk against the step before
+        let mut braking = at(5.0, 0.0, 0.0);
+        braking
+            .step(wisemove_worlds::Action {
+                acc: -v.max_braking,
+                psi_dot: 0.0,
+            })
+            .unwrap();
+        let a_max = v.max_acceleration.max(v.max_braking);
+        let effort = w.effort * (v.max_braking / a_max).powi(2) / 2.0;
+        let steady = generic(&braking, -v.max_braking, &w);
+        let heading = w.heading * wrap_angle(braking.ego().theta).abs() / std::f64::consts::PI;
+        let lane = w.lane
+            * (braking.ego_body().cy - braking.road().lane_centre(braking.target_lane())).abs()
+            / lane_width;
+        assert!((steady + effort + heading + lane).abs() < 1e-12, "{steady}");
+        let jerk = w.jerk * (v.max_braking / (2.0 * a_max)).powi(2);
+        let sudden = generic(&braking, 0.0, &w);
+        assert!((sudden - steady + jerk).abs() < 1e-12, "{sudden} {steady}");
     }
 
     /// Turned wheels cost in proportion to their angle, also at a standstill (where

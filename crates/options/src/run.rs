@@ -102,8 +102,9 @@ pub struct NotAvailable(pub OptionKind);
 pub struct OptionStep {
     /// The world's step.
     pub world_step: Step,
-    /// The low-level reward (shaping under the `shaped` profile + additional-LTL
-    /// rewards + terminal reward).
+    /// The low-level reward (the profile's per-step term: shaping under `shaped`,
+    /// the generic penalty under `generic` + additional-LTL rewards + terminal
+    /// reward).
     pub reward: f64,
     /// Why the option ended on this step, if it did.
     pub termination: Option<Termination>,
@@ -128,8 +129,11 @@ pub struct RunningOption {
     /// An additional-LTL property already violated by the start state.
     pending: Option<String>,
     rewards: crate::params::LowLevelRewards,
-    /// Whether the shaping term is paid (the `shaped` training profile).
-    shaping: bool,
+    /// Which per-step term is paid: the shaping (`shaped`), the generic penalty
+    /// (`generic`) or none (`verdict`).
+    profile: Profile,
+    /// The acceleration applied on the step before (the generic penalty's jerk).
+    previous_acc: f64,
     /// Bit i: additional property i has become FALSE since the start.
     violated: u64,
     /// The additional properties the start state made FALSE, not yet charged.
@@ -188,7 +192,8 @@ impl RunningOption {
             timeout: library.params().timeouts.of(kind),
             pending,
             rewards: library.params().rewards.clone(),
-            shaping: library.profile() == Profile::Shaped,
+            profile: library.profile(),
+            previous_acc: world.last_action().acc,
             violated: first.fired,
             start_fired: first.fired,
             costs: def.costs.clone(),
@@ -224,12 +229,13 @@ impl RunningOption {
         self.violated |= add.fired;
         let fired = add.fired | std::mem::take(&mut self.start_fired);
         let cost = world_step.info.cost + weighted(fired, &self.costs);
-        let shaping = if self.shaping {
-            reward::shaping(self.kind, world, &self.rewards)
-        } else {
-            0.0
+        let per_step = match self.profile {
+            Profile::Shaped => reward::shaping(self.kind, world, &self.rewards),
+            Profile::Generic => reward::generic(world, self.previous_acc, &self.rewards.generic),
+            Profile::Verdict => 0.0,
         };
-        let mut reward = shaping + add.reward;
+        self.previous_acc = world.last_action().acc;
+        let mut reward = per_step + add.reward;
         let termination = if let Some(o) = &world_step.info.outcome {
             Some(match o.kind {
                 OutcomeKind::Collision => Termination::Collision,

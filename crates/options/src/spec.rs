@@ -92,25 +92,50 @@ pub enum Profile {
     /// rewards, each additional property's reward), no shaping term, and the
     /// run's last policy kept (no selection on validation episodes).
     Verdict,
+    /// The verdicts' rewards plus one generic per-step penalty, the same for every
+    /// option (control effort, jerk, steering, lane offset, heading error:
+    /// `OptionParams::rewards.generic`), no reference speed; the last policy kept,
+    /// as under `verdict`. A car standing still pays no penalty, so waiting is the
+    /// safe local optimum the paper's liveness constraints are there to break.
+    Generic,
 }
 
 impl Profile {
-    /// `shaped` or `verdict`.
+    /// Every profile, in the order the CLI and the docs list them.
+    pub const ALL: [Profile; 3] = [Profile::Verdict, Profile::Shaped, Profile::Generic];
+
+    /// Every profile's name, in [`Profile::ALL`]'s order.
+    pub const NAMES: [&'static str; 3] = ["verdict", "shaped", "generic"];
+
+    /// `shaped`, `verdict` or `generic`.
     pub fn name(self) -> &'static str {
         match self {
-            Profile::Shaped => "shaped",
-            Profile::Verdict => "verdict",
+            Profile::Verdict => Self::NAMES[0],
+            Profile::Shaped => Self::NAMES[1],
+            Profile::Generic => Self::NAMES[2],
         }
     }
 
     /// The profile called `name`.
     pub fn from_name(name: &str) -> Result<Profile, String> {
-        match name {
-            "shaped" => Ok(Profile::Shaped),
-            "verdict" => Ok(Profile::Verdict),
-            other => Err(format!(
-                "unknown training profile `{other}`: expected shaped or verdict"
-            )),
+        Self::ALL
+            .into_iter()
+            .find(|p| p.name() == name)
+            .ok_or_else(|| {
+                format!(
+                    "unknown training profile `{name}`: expected one of {}",
+                    Self::NAMES.join(", ")
+                )
+            })
+    }
+
+    /// Whether a run under this profile keeps its best policy on validation
+    /// episodes (`shaped`) rather than its last one (`verdict`, `generic`: the
+    /// paper's protocol selects nothing).
+    pub fn selects_on_validation(self) -> bool {
+        match self {
+            Profile::Shaped => true,
+            Profile::Verdict | Profile::Generic => false,
         }
     }
 }

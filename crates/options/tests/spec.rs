@@ -139,6 +139,60 @@ fn the_verdict_profile_pays_verdicts_alone_and_the_shaped_one_adds_the_shaping()
         shaped[..shaped.len() - 1].iter().all(|r| *r < 0.0),
         "{shaped:?}"
     );
+    // coasting centred and straight: the generic penalty has nothing to price,
+    // and it pays no reference speed, so the generic run equals the verdict one
+    let generic =
+        drive(&OptionLibrary::standard().with_profile(wisemove_options::Profile::Generic));
+    assert_eq!(generic, verdict);
+    // an off-centre start pays its lane offset on every step under generic alone
+    let mut params = OptionParams::default();
+    params.rewards.generic.lane = 1.0;
+    let library = OptionLibrary::new(params, true)
+        .unwrap()
+        .with_profile(wisemove_options::Profile::Generic);
+    let sc = Scenario::default();
+    let mut world = World::new(sc.clone()).unwrap();
+    let start = -world.road().half_length;
+    let mut ego = state_in_lane(&sc, Route::Horizontal, Lane::Right, start + 20.0, 5.0);
+    ego.y += 0.4;
+    world.place(ego, &[], 0).unwrap();
+    let mut run = RunningOption::start(OptionKind::KeepLane, &library, &mut world).unwrap();
+    let coast = Action {
+        acc: 0.0,
+        psi_dot: 0.0,
+    };
+    let first = run.step(&mut world, coast).unwrap();
+    let offset = (world.ego_body().cy - world.road().lane_centre(world.target_lane())).abs();
+    assert!(
+        (first.reward + offset / world.road().lane_width).abs() < 1e-9,
+        "{} vs offset {offset}",
+        first.reward
+    );
+}
+
+#[test]
+fn every_profile_reads_back_from_its_name_and_serde_writes_the_same() {
+    use wisemove_options::Profile;
+    for (p, n) in Profile::ALL.into_iter().zip(Profile::NAMES) {
+        assert_eq!(p.name(), n);
+        assert_eq!(Profile::from_name(n), Ok(p));
+        assert_eq!(serde_json::to_string(&p).unwrap(), format!("\"{n}\""));
+    }
+    let e = Profile::from_name("costs").unwrap_err();
+    assert!(e.contains("`costs`") && e.contains("generic"), "{e}");
+    assert!(Profile::Shaped.selects_on_validation());
+    assert!(!Profile::Verdict.selects_on_validation() && !Profile::Generic.selects_on_validation());
+}
+
+#[test]
+fn a_generic_weight_that_is_negative_or_not_finite_is_refused_naming_it() {
+    for bad in ["-0.1", "1e999"] {
+        let text = format!(r#"{{"rewards": {{"generic": {{"jerk": {bad}}}}}}}"#);
+        let e = OptionParams::from_json(&text).unwrap_err();
+        assert!(e.contains("rewards.generic.jerk"), "{bad}: {e}");
+    }
+    let e = OptionParams::from_json(r#"{"rewards": {"generic": {"speed": 1}}}"#).unwrap_err();
+    assert!(e.contains("speed"), "{e}");
 }
 
 #[test]

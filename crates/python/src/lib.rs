@@ -81,6 +81,7 @@ fn _wisemove(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "DEFAULT_WORLD",
         wisemove_worlds::WorldKind::default().as_str(),
     )?;
+    m.add("PROFILES", wisemove_options::Profile::NAMES.to_vec())?;
     m.add(
         "OPTION_NAMES",
         wisemove_options::OptionKind::ALL

@@ -136,15 +136,7 @@ pub fn table2_trial(
         spec: None,
         profile,
         config,
-        // the verdict profile keeps the last policy; shaped trials select as
-        // reproduce does
-        selection: match profile {
-            Profile::Verdict => Selection {
-                validations: 0,
-                ..Selection::default()
-            },
-            Profile::Shaped => Selection::default(),
-        },
+        selection: Selection::for_profile(profile),
     };
     let stage = dir.display().to_string();
     py.detach(|| {
@@ -183,6 +175,7 @@ fn scored_cells(row: Vec<(String, Vec<f64>, Vec<f64>)>) -> PyResult<Cells> {
                 .map(|(success, additional_ltl_violation)| TrialScore {
                     success,
                     additional_ltl_violation,
+                    waited: None,
                 })
                 .collect();
             Ok((kind.name().to_string(), table2_scored_cell(&scores)))

@@ -1,10 +1,11 @@
 //! `reproduce ablation`: the per-property analysis the paper left for future work.
 //! For one option, its policy is trained with all its additional properties, with
-//! each one removed in turn, and with none, under the `verdict` profile (so a
-//! property acts on the learner only through its verdict), the same trial seeds
-//! for every variant (a paired comparison). Every trial is evaluated with the
-//! option's whole, shipped specification monitored ([`wisemove_options::OptionLibrary::scoring`]),
-//! so each property's violation rate is measured in every variant, removed or not.
+//! each one removed in turn, and with none, under the plan's profile (`verdict` by
+//! default, so a property acts on the learner only through its verdict), the same
+//! trial seeds for every variant (a paired comparison). Every trial is evaluated
+//! with the option's whole specification monitored (the plan's, by default the
+//! shipped one: [`wisemove_options::OptionLibrary::scoring`]), so each property's
+//! violation rate is measured in every variant, removed or not.
 //!
 //! Directory: `DIR/ablation-plan.json`, one `train low` run per trial under
 //! `DIR/ablation/<Option>/<variant>/trial-<t>/` (with its `evaluation.json` and
@@ -18,12 +19,12 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use wisemove_options::{OptionsSpec, Profile};
+use wisemove_options::{OptionParams, OptionsSpec, Profile};
 use wisemove_rl::{Event, Progress};
 
 use super::{
-    mean_std_text, option_plan, pool, prepare_dir, table2_trial_seed, train_and_evaluate,
-    verdict_low_run, wall_time_text, write_chart, Cell, ReproduceError, Resources,
+    mean_std_text, option_plan, pool, prepare_dir, protocol_low_run, table2_trial_seed,
+    train_and_evaluate, wall_time_text, write_chart, Cell, ReproduceError, Resources,
 };
 use crate::evaluate::{FailureClass, OptionReport};
 use crate::runs::{write_json, LowRun};
@@ -46,6 +47,22 @@ pub struct AblationPlan {
     pub episodes: u64,
     /// Seed of the protocol (the trial seeds are Table 2's "with" seeds of it).
     pub seed: u64,
+    /// The training profile of every trial. Default `verdict` (a plan file
+    /// without it reads so).
+    #[serde(default = "verdict")]
+    pub profile: Profile,
+    /// The options specification whose additional properties are ablated, and
+    /// which scores every variant; the shipped one when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spec: Option<OptionsSpec>,
+    /// The options' constants every trial trains and is scored with; the
+    /// defaults when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub params: Option<OptionParams>,
+}
+
+fn verdict() -> Profile {
+    Profile::Verdict
 }
 
 impl Default for AblationPlan {
@@ -56,6 +73,9 @@ impl Default for AblationPlan {
             steps: 100_000,
             episodes: 100,
             seed: 0,
+            profile: Profile::Verdict,
+            spec: None,
+            params: None,
         }
     }
 }
@@ -186,7 +206,10 @@ pub fn run_ablation(
 ) -> Result<Ablation, ReproduceError> {
     let start = Instant::now();
     let kind = option_plan(&plan.option, plan.trials, plan.steps, plan.episodes)?;
-    let full = OptionsSpec::standard().clone();
+    let full = plan
+        .spec
+        .clone()
+        .unwrap_or_else(|| OptionsSpec::standard().clone());
     let names: Vec<String> = full
         .options
         .get(kind)
@@ -226,11 +249,13 @@ pub fn run_ablation(
                 let stage = format!("ablation/{kind}/{slug}/trial-{t}");
                 let run = LowRun {
                     spec: Some(spec),
-                    ..verdict_low_run(
+                    params: plan.params.clone(),
+                    ..protocol_low_run(
                         kind,
                         plan.steps,
                         true,
                         table2_trial_seed(plan.seed, kind, true, t),
+                        plan.profile,
                     )
                 };
                 train_and_evaluate(
@@ -284,7 +309,7 @@ pub fn run_ablation(
         steps: plan.steps,
         episodes: plan.episodes,
         seed: plan.seed,
-        profile: Profile::Verdict,
+        profile: plan.profile,
         wall_seconds: start.elapsed().as_secs_f64(),
     };
     write_json(&dir.join(ABLATION_FILE), &result)?;

@@ -37,8 +37,8 @@ use wisemove_worlds::Scenario;
 
 use super::ablation::{failure_cells, Ablation, AblationVariant, MeanStdPct};
 use super::{
-    mean_std_text, option_plan, plan_error, pool, prepare_dir, read_json, table2_trial_seed,
-    train_and_evaluate, verdict_low_run, wall_time_text, write_chart, Cell, ReproduceError,
+    mean_std_text, option_plan, plan_error, pool, prepare_dir, protocol_low_run, read_json,
+    table2_trial_seed, train_and_evaluate, wall_time_text, write_chart, Cell, ReproduceError,
     Resources,
 };
 use crate::evaluate::{FailureClass, OptionReport};
@@ -398,7 +398,13 @@ pub fn run_constraints(
                 let stage = format!("constraints/{kind}/{}/trial-{t}", arm.name());
                 // Table 2's seeds; the Lagrangian arm on the "with" row's
                 let seed = table2_trial_seed(plan.seed, kind, arm != Arm::Without, t);
-                let mut run = verdict_low_run(kind, plan.steps, arm != Arm::Without, seed);
+                let mut run = protocol_low_run(
+                    kind,
+                    plan.steps,
+                    arm != Arm::Without,
+                    seed,
+                    Profile::Verdict,
+                );
                 if arm == Arm::Lagrangian {
                     run.config.lagrangian = Some(limit);
                     run.scenario = Some(costs_scenario.clone());

@@ -471,10 +471,17 @@ fn option_plan(
     Ok(kind)
 }
 
-/// A `verdict`-profile run of `kind` with no validation (the last policy kept),
-/// the option's DDPG settings and the shipped scenario and spec: the trial of the
-/// one-option protocols ([`ablation`], [`constraints`]), which set what they vary.
-fn verdict_low_run(kind: OptionKind, steps: usize, additional_ltl: bool, seed: u64) -> LowRun {
+/// A run of `kind` under `profile` with that profile's selection
+/// ([`runs::Selection::for_profile`]), the option's DDPG settings and the shipped
+/// scenario, parameters and spec: the trial of the one-option protocols
+/// ([`ablation`], [`constraints`]), which set what they vary.
+fn protocol_low_run(
+    kind: OptionKind,
+    steps: usize,
+    additional_ltl: bool,
+    seed: u64,
+    profile: wisemove_options::Profile,
+) -> LowRun {
     LowRun {
         option: kind.name().into(),
         steps,
@@ -483,12 +490,9 @@ fn verdict_low_run(kind: OptionKind, steps: usize, additional_ltl: bool, seed: u
         scenario: None,
         params: None,
         spec: None,
-        profile: wisemove_options::Profile::Verdict,
+        profile,
         config: runs::option_ddpg_config(kind),
-        selection: runs::Selection {
-            validations: 0,
-            ..runs::Selection::default()
-        },
+        selection: runs::Selection::for_profile(profile),
     }
 }
 

@@ -10,13 +10,14 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize, Serializer};
-use wisemove_options::{OptionKind, Profile};
+use wisemove_options::{OptionKind, OptionParams, OptionsSpec, Profile};
 use wisemove_rl::{Event, Progress};
 
 use super::{
     mean_std_text, ordered_map, plan_error, pool, prepare_dir, stage_seed, train_and_evaluate,
     wall_time_text, write_chart, ReproduceError, Resources,
 };
+use crate::evaluate::FailureClass;
 use crate::runs::{option_ddpg_config, write_json, LowRun, Selection};
 
 /// The paper's Table 2, mean (std) % success per option (KeepLane, Stop, Wait,
@@ -59,6 +60,14 @@ pub struct Table2Plan {
     /// the field existed was `shaped`, and reads so.
     #[serde(default)]
     pub profile: Profile,
+    /// The options specification every trial trains and is scored with; the
+    /// shipped one when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spec: Option<OptionsSpec>,
+    /// The options' constants every trial trains and is scored with; the
+    /// defaults when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub params: Option<OptionParams>,
 }
 
 impl Default for Table2Plan {
@@ -77,6 +86,8 @@ impl Default for Table2Plan {
                 ..Selection::default()
             },
             profile: Profile::Verdict,
+            spec: None,
+            params: None,
         }
     }
 }
@@ -101,6 +112,12 @@ pub struct Cell {
     /// violated, %: monitored in both rows alike, never counted as a failure.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub additional_ltl_violation: Option<f64>,
+    /// Mean over trials of the option episodes that failed by waiting (ran out of
+    /// time having stood still for most of the run:
+    /// [`crate::evaluate::FailureClass::Waited`]), %; absent when a trial's
+    /// evaluation has no failure classes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub waited: Option<f64>,
 }
 
 /// The 0.975 quantile of Student's t with `df` degrees of freedom (the normal
@@ -132,6 +149,7 @@ impl Cell {
             values,
             interval95: [(mean - half).max(0.0), (mean + half).min(100.0)],
             additional_ltl_violation: None,
+            waited: None,
         }
     }
 }
@@ -143,6 +161,9 @@ pub struct TrialScore {
     pub success: f64,
     /// Episodes with an additional property violated, %.
     pub additional_ltl_violation: f64,
+    /// Episodes that failed by waiting, %; `None` for an evaluation without
+    /// failure classes.
+    pub waited: Option<f64>,
 }
 
 /// A row of Table 2: cells by option name, in the paper's option order (a JSON
@@ -243,8 +264,8 @@ fn table2_trials(dir: &Path, plan: &Table2Plan) -> Result<Vec<Trial>, ReproduceE
                         additional_ltl,
                         seed: table2_trial_seed(plan.seed, *kind, additional_ltl, t),
                         scenario: None,
-                        params: None,
-                        spec: None,
+                        params: plan.params.clone(),
+                        spec: plan.spec.clone(),
                         profile: plan.profile,
                         config: option_ddpg_config(*kind),
                         selection: plan.selection.clone(),
@@ -377,6 +398,10 @@ pub fn run_table2_trial(
     Ok(TrialScore {
         success: r.success,
         additional_ltl_violation: r.additional_ltl_violation,
+        waited: r
+            .failures
+            .get(&FailureClass::Waited)
+            .map(|&n| 100.0 * n as f64 / r.episodes.max(1) as f64),
     })
 }
 
@@ -398,6 +423,11 @@ pub fn table2_scored_cell(scores: &[TrialScore]) -> Cell {
             .sum::<f64>()
             / scores.len().max(1) as f64,
     );
+    cell.waited = scores
+        .iter()
+        .map(|t| t.waited)
+        .sum::<Option<f64>>()
+        .map(|w| w / scores.len().max(1) as f64);
     cell
 }
 
@@ -468,6 +498,7 @@ impl Table2 {
             let mut line = format!("{label:<20}");
             let mut interval = format!("{:<20}", "  95% interval");
             let mut violations = format!("{:<20}", "  add'l LTL viol. %");
+            let mut waited = format!("{:<20}", "  waited %");
             let mut paper_line = format!("{:<20}", "  paper (100 trials)");
             for n in &names {
                 let c = cells.get(n);
@@ -485,10 +516,15 @@ impl Table2 {
                     c.and_then(|c| c.additional_ltl_violation)
                         .map_or("-".to_string(), |v| format!("{v:.1}"))
                 ));
+                waited.push_str(&format!(
+                    " {:>14}",
+                    c.and_then(|c| c.waited)
+                        .map_or("-".to_string(), |v| format!("{v:.1}"))
+                ));
                 let p = OptionKind::from_name(n).map_or((f64::NAN, f64::NAN), |k| paper[k.index()]);
                 paper_line.push_str(&format!(" {:>14}", mean_std_text(p.0, p.1)));
             }
-            out.extend([line, interval, violations, paper_line]);
+            out.extend([line, interval, violations, waited, paper_line]);
         }
         out.push(wall_time_text(self.wall_seconds, trained, cached));
         out.join("\n")
@@ -599,6 +635,7 @@ mod tests {
         let score = |success, v| TrialScore {
             success,
             additional_ltl_violation: v,
+            waited: Some(v / 2.0),
         };
         let table = Table2 {
             table: 2,
@@ -620,14 +657,18 @@ mod tests {
         assert!(lines[0].starts_with("Table 2 (shaped profile):"), "{text}");
         assert!(lines[0].contains("over 2 trials (the paper: 100) of 5 option episodes (seeds 10 to 14), 300 training steps each"));
         // no "without" cells: that row is not printed
-        assert_eq!(lines.len(), 2 + 4 + 1, "{text}");
+        assert_eq!(lines.len(), 2 + 5 + 1, "{text}");
         assert_eq!(lines[2], format!("{:<20} {:>14}", "With", "50.0 (10.0)"));
         assert!(lines[4].ends_with(" 3.0"), "the violations' mean: {text}");
         assert!(
-            lines[5].ends_with("78.3 (28.8)"),
+            lines[5].starts_with("  waited %") && lines[5].ends_with(" 1.5"),
+            "the waited shares' mean: {text}"
+        );
+        assert!(
+            lines[6].ends_with("78.3 (28.8)"),
             "the paper's Wait: {text}"
         );
-        assert_eq!(lines[6], "wall time 2.0 s (2 stages run, 1 already done)");
+        assert_eq!(lines[7], "wall time 2.0 s (2 stages run, 1 already done)");
         let back: Table2 = serde_json::from_str(&serde_json::to_string(&table).unwrap()).unwrap();
         assert_eq!(back, table);
         let grid = table2_grid_text(
@@ -667,6 +708,8 @@ mod tests {
                 in_hierarchy: false,
             },
             profile: Profile::Shaped,
+            spec: None,
+            params: None,
         };
         let started = std::sync::Mutex::new(Vec::<String>::new());
         let progress = from_fn(|e| {
