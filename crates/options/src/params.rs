@@ -242,6 +242,11 @@ pub struct StartParams {
     /// KeepLane starts at least this far before the stop region, m (closer, it
     /// would have to stop: that is Stop's job). Default 10.0.
     pub keep_lane_stop_distance: f64,
+    /// KeepLane starts after the intersection leave at least this much road
+    /// before its end (the world's goal), m. Default 0.0 (anywhere after the
+    /// intersection); the paper-shaped variant (`configs/paper/`) sets it so
+    /// that reaching the goal takes seconds of driving.
+    pub keep_lane_goal_room: f64,
     /// The share of KeepLane starts at the crossing: the ego has stopped, waited
     /// for priority and just entered the intersection (where a high level hands
     /// over from Wait), slow or from a standstill. Default 0.4.
@@ -358,6 +363,7 @@ impl Default for OptionParams {
                 attempts: 500,
                 min_speed: 2.0,
                 keep_lane_stop_distance: 10.0,
+                keep_lane_goal_room: 0.0,
                 keep_lane_crossing: 0.4,
                 keep_lane_crossing_steps: 20,
                 keep_lane_standstill: 0.2,
@@ -523,6 +529,10 @@ impl OptionParams {
             (
                 "starts.keep_lane_stop_distance",
                 self.starts.keep_lane_stop_distance,
+            ),
+            (
+                "starts.keep_lane_goal_room",
+                self.starts.keep_lane_goal_room,
             ),
             ("starts.change_lane_room", self.starts.change_lane_room),
             (

@@ -5,7 +5,8 @@
 //! option is not available, or its own condition is not met.
 //!
 //! - KeepLane: either lane, before the stop region (at least
-//!   `starts.keep_lane_stop_distance` before it) or after the intersection, moving;
+//!   `starts.keep_lane_stop_distance` before it) or after the intersection
+//!   (at least `starts.keep_lane_goal_room` before the road's end), moving;
 //!   or (a share `starts.keep_lane_crossing`) at the crossing: the ego drives with
 //!   the world's programmed driver through the stop until it has entered the
 //!   intersection, then up to `starts.keep_lane_crossing_steps` steps more. That is
@@ -282,7 +283,8 @@ fn try_start(
         OptionKind::KeepLane if crossing => (lane, uniform(rng, before)?),
         OptionKind::KeepLane => {
             let b = (before.0, before.1 - sp.keep_lane_stop_distance);
-            let range = if rng.random_bool(0.5) { b } else { after };
+            let a = (after.0, after.1 - sp.keep_lane_goal_room);
+            let range = if rng.random_bool(0.5) { b } else { a };
             (lane, uniform(rng, range)?)
         }
         OptionKind::Stop | OptionKind::Wait => (lane, uniform(rng, before)?),
