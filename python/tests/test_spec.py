@@ -75,8 +75,10 @@ def test_the_verdict_profile_pays_verdicts_only(tmp_path: Path) -> None:
             out.append(float(r))
         return out
 
-    verdict, shaped = rewards("verdict"), rewards("shaped")
+    verdict, shaped, generic = rewards("verdict"), rewards("shaped"), rewards("generic")
     assert verdict and all(r == 0.0 for r in verdict), verdict
     assert any(r != 0.0 for r in shaped), shaped
+    # accelerating costs effort (and jerk on the first step) under generic alone
+    assert generic and all(r < 0.0 for r in generic) and generic != shaped, generic
     with pytest.raises(ValueError, match="profile"):
         gym.make("WiseMove/KeepLane-v0", profile="greedy")

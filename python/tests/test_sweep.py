@@ -340,8 +340,9 @@ def test_former_ddpg_setting_names_read_with_a_deprecation_warning():
 
 
 def test_a_profile_is_checked_and_recorded_and_a_folder_from_before_it_reads_shaped(tmp_path: Path) -> None:
-    with pytest.raises(SweepError, match='f.json: train.profile: must be one of "verdict", "shaped", got the string "verdic"'):
+    with pytest.raises(SweepError, match='f.json: train.profile: must be one of "verdict", "shaped", "generic", got the string "verdic"'):
         parse({"train": {"profile": "verdic"}}, "f.json")
+    assert parse({"train": {"profile": "generic"}}, "f.json").profile == "generic"
     with pytest.raises(SweepError, match="--profile must be one of"):
         override(parse({}, "f.json"), profile="fast")
     with pytest.raises(SweepError, match="lists train.seeds"):

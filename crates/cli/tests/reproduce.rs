@@ -4,7 +4,7 @@
 use serde_json::Value;
 
 mod common;
-use common::{fails, json, ok, s, wisemove};
+use common::{fails, json, ok, repo_file, s, wisemove};
 
 /// The table's numbers (everything but the wall time).
 fn numbers(mut v: Value) -> Value {
@@ -496,4 +496,123 @@ fn constraints_train_three_arms_on_table2_seeds_and_cost_only_the_additional_pro
         );
         assert!(!bad.exists());
     }
+}
+
+#[test]
+fn table2_and_ablation_train_under_the_profile_spec_and_params_given() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = repo_file("configs/paper/options.json");
+    let params = repo_file("configs/paper/params.json");
+    let out = tmp.path().join("t2");
+    let text = ok(&wisemove(&[
+        "reproduce",
+        "table2",
+        "--quick",
+        "--options",
+        "KeepLane",
+        "--profile",
+        "generic",
+        "--spec",
+        s(&spec),
+        "--params",
+        s(&params),
+        "--out",
+        s(&out),
+    ]));
+    assert!(text.starts_with("Table 2 (generic profile)"), "{text}");
+    assert!(text.contains("  waited %"), "{text}");
+    for row in ["with", "without"] {
+        let run = json(&out.join(format!("table2/{row}/KeepLane/trial-0/run.json")));
+        assert_eq!(run["profile"], "generic");
+        assert_eq!(run["selection"]["validations"], 0);
+        assert_eq!(run["params"]["timeouts"]["keep_lane"], 100);
+        assert_eq!(run["params"]["starts"]["keep_lane_goal_room"], 25.0);
+        assert_eq!(run["params"]["rewards"]["generic"]["jerk"], 0.01);
+        assert_eq!(
+            run["spec"]["options"]["KeepLane"]["success_at_timeout"],
+            "false"
+        );
+        let h = json(&out.join(format!("table2/{row}/KeepLane/trial-0/hierarchy.json")));
+        assert_eq!(h["profile"], "generic");
+    }
+    let doc = json(&out.join("table2.json"));
+    assert_eq!(doc["profile"], "generic");
+    // every trial's evaluation has failure classes: the cell has the waited share
+    assert!(doc["without"]["KeepLane"]["waited"].is_number(), "{doc}");
+    let out = tmp.path().join("abl");
+    let text = ok(&wisemove(&[
+        "reproduce",
+        "ablation",
+        "--option",
+        "KeepLane",
+        "--quick",
+        "--profile",
+        "generic",
+        "--params",
+        s(&params),
+        "--out",
+        s(&out),
+    ]));
+    assert!(text.contains("(generic profile)"), "{text}");
+    let run = json(&out.join("ablation/KeepLane/none/trial-0/run.json"));
+    assert_eq!(run["profile"], "generic");
+    assert_eq!(run["params"]["timeouts"]["keep_lane"], 100);
+}
+
+#[test]
+fn a_bad_profile_params_or_spec_is_refused_before_any_folder_naming_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("x");
+    let t2 = |extra: &[&str]| {
+        let mut args = vec!["reproduce", "table2", "--quick", "--out", s(&out)];
+        args.extend_from_slice(extra);
+        wisemove(&args)
+    };
+    fails(&t2(&["--profile", "costs"]), "costs");
+    let bad_weight = tmp.path().join("params.json");
+    for (text, field) in [
+        (
+            r#"{"rewards": {"generic": {"effort": -1}}}"#,
+            "rewards.generic.effort",
+        ),
+        (r#"{"rewards": {"generic": {"speed": 1}}}"#, "speed"),
+        (
+            r#"{"starts": {"keep_lane_goal_room": -5}}"#,
+            "starts.keep_lane_goal_room",
+        ),
+    ] {
+        std::fs::write(&bad_weight, text).unwrap();
+        fails(&t2(&["--params", s(&bad_weight)]), field);
+        fails(
+            &wisemove(&[
+                "reproduce",
+                "ablation",
+                "--option",
+                "KeepLane",
+                "--quick",
+                "--params",
+                s(&bad_weight),
+                "--out",
+                s(&out),
+            ]),
+            field,
+        );
+    }
+    let mut spec: Value = serde_json::from_str(
+        &std::fs::read_to_string(repo_file("configs/paper/options.json")).unwrap(),
+    )
+    .unwrap();
+    spec["options"]["KeepLane"]["succes"] = Value::String("true".into());
+    let bad_spec = tmp.path().join("spec.json");
+    std::fs::write(&bad_spec, spec.to_string()).unwrap();
+    fails(&t2(&["--spec", s(&bad_spec)]), "succes");
+    // an AP of the other world only
+    spec["options"]["KeepLane"]
+        .as_object_mut()
+        .unwrap()
+        .remove("succes");
+    spec["options"]["KeepLane"]["success"] = Value::String("F gap_is_safe".into());
+    std::fs::write(&bad_spec, spec.to_string()).unwrap();
+    fails(&t2(&["--spec", s(&bad_spec)]), "gap_is_safe");
+    assert!(!out.exists(), "nothing is created for bad input");
 }

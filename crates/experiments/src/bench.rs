@@ -5,7 +5,7 @@
 //! the fraction of this core's FMA peak ([`wisemove_rl::speed`]) measured in the
 //! same run.
 
-use wisemove_options::{OptionEnv, OptionKind, OptionParams};
+use wisemove_options::{OptionEnv, OptionKind, OptionLibrary, OptionParams, Profile};
 use wisemove_rl::speed::{self, StepClock, Throughput};
 use wisemove_rl::{train_ddpg, TrainError, TrainSettings};
 
@@ -20,6 +20,8 @@ pub const DRIVING_TIMED_STEPS: usize = 6_000;
 pub struct DrivingBench {
     /// The option trained.
     pub option: OptionKind,
+    /// The training profile of its reward.
+    pub profile: Profile,
     /// Steps per CPU second, the update's FLOP rate and the peak.
     pub throughput: Throughput,
     /// Steps per wall-clock second (counts the time the thread waited for a core).
@@ -31,13 +33,19 @@ pub struct DrivingBench {
     pub kernel: speed::KernelFigures,
 }
 
-/// Train `option` with its default DDPG configuration (seed 0, no checkpoints) for
-/// its warm-up and [`DRIVING_TIMED_STEPS`] learning steps, timing the learning
-/// steps.
-pub fn driving(option: OptionKind) -> Result<DrivingBench, TrainError> {
+/// Train `option` under `profile` with its default DDPG configuration (seed 0, no
+/// checkpoints) for its warm-up and [`DRIVING_TIMED_STEPS`] learning steps, timing
+/// the learning steps.
+pub fn driving(option: OptionKind, profile: Profile) -> Result<DrivingBench, TrainError> {
     let config = option_ddpg_config(option);
-    let env = OptionEnv::new(option, Default::default(), OptionParams::default(), true)
-        .map_err(|e| TrainError::Config(format!("option environment of {option}: {e}")))?;
+    let env_error = |e: &dyn std::fmt::Display| {
+        TrainError::Config(format!("option environment of {option}: {e}"))
+    };
+    let library = OptionLibrary::new(OptionParams::default(), true)
+        .map_err(|e| env_error(&e))?
+        .with_profile(profile);
+    let env =
+        OptionEnv::with_library(option, Default::default(), library).map_err(|e| env_error(&e))?;
     let mut task = OptionContinuousEnv::new(env);
     let warmup = config.learning_starts;
     let opts = TrainSettings {
@@ -54,6 +62,7 @@ pub fn driving(option: OptionKind) -> Result<DrivingBench, TrainError> {
     let flops_per_step = update_flops * config.gradient_steps as f64;
     Ok(DrivingBench {
         option,
+        profile,
         throughput: Throughput::measure_peak(rates.cpu, flops_per_step),
         wall_steps_per_sec: rates.wall,
         update_flops,

@@ -47,7 +47,10 @@ fn waiting_is_safe_and_never_completes_the_paper_keep_lane_and_driving_does() {
         env.reset(seed).unwrap();
         standstill_starts += u32::from(env.world().ego().v == 0.0);
         let end = run_option_episode(&mut env, &StandStill, seed).unwrap();
-        assert!(!end.success, "seed {seed}: standing still completed KeepLane");
+        assert!(
+            !end.success,
+            "seed {seed}: standing still completed KeepLane"
+        );
         collided += u32::from(end.collided);
         timeouts += u32::from(end.termination == Some(Termination::Timeout));
     }
@@ -65,7 +68,11 @@ fn waiting_is_safe_and_never_completes_the_paper_keep_lane_and_driving_does() {
     let programmed = ProgrammedLowLevel::new(OptionKind::KeepLane, params.programmed.clone());
     let mut done = 0;
     for seed in 0..EPISODES {
-        done += u32::from(run_option_episode(&mut env, &programmed, seed).unwrap().success);
+        done += u32::from(
+            run_option_episode(&mut env, &programmed, seed)
+                .unwrap()
+                .success,
+        );
     }
     // and a random policy mostly does not (the road, the lane, the speed limit)
     let mut random_done = 0;
@@ -77,7 +84,10 @@ fn waiting_is_safe_and_never_completes_the_paper_keep_lane_and_driving_does() {
         "paper KeepLane: standing still {timeouts} timeouts, {collided} collisions; \
          programmed {done}, random {random_done} of {EPISODES} completed"
     );
-    assert!(done >= 90, "programmed KeepLane completed {done} of {EPISODES}");
+    assert!(
+        done >= 90,
+        "programmed KeepLane completed {done} of {EPISODES}"
+    );
     assert!(random_done <= 30, "random KeepLane completed {random_done}");
 }
 

@@ -5,7 +5,7 @@
 //! the same run. The protocol is `wisemove_experiments::bench::driving`.
 
 use wisemove_experiments::bench;
-use wisemove_options::OptionKind;
+use wisemove_options::{OptionKind, Profile};
 
 use super::peak_text;
 
@@ -14,14 +14,15 @@ use super::peak_text;
 /// \[environment steps/s\].
 pub const TARGET_STEPS_PER_SEC: f64 = 5_900.0;
 
-pub fn run(json: bool) -> anyhow::Result<()> {
-    let b = bench::driving(OptionKind::Stop)?;
+pub fn run(json: bool, profile: Profile) -> anyhow::Result<()> {
+    let b = bench::driving(OptionKind::Stop, profile)?;
     let t = b.throughput;
     let kernel_fraction = b.kernel.fraction_of_peak;
     if json {
         println!(
             "{}",
             serde_json::json!({
+                "profile": b.profile,
                 "steps_per_sec": t.steps_per_sec,
                 "wall_steps_per_sec": b.wall_steps_per_sec,
                 "gflops": t.gflops,
@@ -34,8 +35,9 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         );
     } else {
         println!(
-            "driving ({} option, 82-entry observation, 64x64, batch 64, 1 update/step): {:.0} env steps/s per CPU second; target {TARGET_STEPS_PER_SEC:.0} ({:.2}x); wall clock {:.0} steps/s",
+            "driving ({} option, {} profile, 82-entry observation, 64x64, batch 64, 1 update/step): {:.0} env steps/s per CPU second; target {TARGET_STEPS_PER_SEC:.0} ({:.2}x); wall clock {:.0} steps/s",
             b.option,
+            b.profile,
             t.steps_per_sec,
             t.steps_per_sec / TARGET_STEPS_PER_SEC,
             b.wall_steps_per_sec,

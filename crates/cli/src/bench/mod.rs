@@ -29,6 +29,10 @@ pub struct Args {
     /// `convergence` only: training runs in parallel (one thread each).
     #[arg(long, default_value_t = 1)]
     jobs: usize,
+    /// `driving` only: the training profile of the option's reward (shaped,
+    /// verdict, generic), each measured alone; compare them in one session.
+    #[arg(long, default_value = "shaped", value_parser = crate::train_driving::profile_parser())]
+    profile: wisemove_options::Profile,
     /// `world` only: the world to measure (simple_intersection or two_way_stop);
     /// another world than simple_intersection is printed beside simple_intersection's
     /// figure from the same run.
@@ -95,7 +99,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Target::Verifier => verifier::run(args.json),
         Target::Ddpg => ddpg::run(args.json),
         Target::Dqn => dqn::run(args.json),
-        Target::Driving => driving::run(args.json),
+        Target::Driving => driving::run(args.json, args.profile),
         Target::Convergence => convergence::run(args.json, args.first_seed, args.jobs),
         Target::Mcts => mcts::run(args.json, args.model),
         Target::Shield => shield::run(args.json, args.model),
