@@ -9,15 +9,12 @@ import json
 import os
 from typing import Any, Mapping
 
+from . import _wisemove
 
-def _merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
-    out = dict(base)
-    for k, v in over.items():
-        if isinstance(v, Mapping) and isinstance(out.get(k), dict):
-            out[k] = _merge(out[k], v)
-        else:
-            out[k] = dict(v) if isinstance(v, Mapping) else v
-    return out
+
+def _merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    # the one deep merge, the Rust crates' (wisemove_host::json::merge)
+    return _wisemove.merge_json(dict(base), dict(over))
 
 
 def scenario_overrides(

@@ -40,6 +40,9 @@ def scenario_json(json: str | None = None) -> str:
     """The complete scenario (JSON text) for the overrides `json` (JSON text, as a
     scenario file); `ValueError` on a bad field."""
 
+def merge_json(base: JsonObject, overrides: JsonObject, what: str = "scenario") -> JsonObject:
+    """`overrides` over `base` (dicts key by key, anything else replaced), a new dict."""
+
 def episode_trace(driver: str, seed: int, scenario: str | None = None) -> str:
     """The JSON Lines trace of `wisemove episode --driver D --seed S --trace`."""
 

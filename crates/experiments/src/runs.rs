@@ -283,26 +283,8 @@ pub fn config_over<T: Settings + Serialize + serde::de::DeserializeOwned>(
     let mut overrides: serde_json::Value = serde_json::from_str(overrides)?;
     let renamed = rename_former::<T>(&mut overrides);
     let mut config = serde_json::to_value(base)?;
-    merge_json(&mut config, overrides);
+    wisemove_host::json::merge(&mut config, overrides);
     Ok((serde_json::from_value(config)?, renamed))
-}
-
-/// Writes `overrides` into `base`: objects merge key by key, anything else
-/// replaces.
-fn merge_json(base: &mut serde_json::Value, overrides: serde_json::Value) {
-    match (base, overrides) {
-        (serde_json::Value::Object(b), serde_json::Value::Object(o)) => {
-            for (key, value) in o {
-                match b.get_mut(&key) {
-                    Some(slot) => merge_json(slot, value),
-                    None => {
-                        b.insert(key, value);
-                    }
-                }
-            }
-        }
-        (slot, value) => *slot = value,
-    }
 }
 
 /// The seed from which validation episodes draw their seeds.
@@ -685,13 +667,13 @@ pub fn train_low(
         .spec
         .clone()
         .unwrap_or_else(|| OptionsSpec::standard_for(scenario.world).clone());
-    let library =
-        OptionLibrary::with_spec(spec, params.clone(), run.additional_ltl).map_err(|e| {
-            RunError::Env {
-                kind,
-                source: e.into(),
-            }
-        })?;
+    // the run's profile decides the reward the learner sees (and its validations)
+    let library = OptionLibrary::with_spec(spec, params.clone(), run.additional_ltl)
+        .map_err(|e| RunError::Env {
+            kind,
+            source: e.into(),
+        })?
+        .with_profile(run.profile);
     let env = OptionEnv::with_library(kind, scenario.clone(), library)
         .map_err(|source| RunError::Env { kind, source })?;
     let mut validation_env = OptionContinuousEnv::new(env.clone());

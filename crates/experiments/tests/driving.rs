@@ -314,3 +314,39 @@ fn a_low_run_can_be_validated_in_the_programmed_hierarchy() {
     assert_eq!(summary.kept, record.kept);
     assert!(record.kept.is_some());
 }
+
+/// The learner trains on the reward of the run's profile: under `verdict` every
+/// episode's return is a sum of the spec's verdict rewards (here whole numbers),
+/// under `shaped` the shaping term makes them fractional, and under `generic` its
+/// penalty does, less than the shaping.
+#[test]
+fn a_low_run_trains_on_its_profiles_reward() {
+    use wisemove_experiments::runs;
+    use wisemove_options::Profile;
+    let returns = |profile: Profile| -> Vec<f64> {
+        let dir = tempfile::tempdir().unwrap();
+        let mut run = low_run(600, 0, false);
+        run.profile = profile;
+        runs::train_low(dir.path(), &run, false, 500, &NoProgress).unwrap();
+        let metrics: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.path().join("metrics.json")).unwrap())
+                .unwrap();
+        metrics["episodes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|e| e["return"].as_f64().unwrap())
+            .collect()
+    };
+    let whole = |r: &f64| (r - r.round()).abs() < 1e-4;
+    let verdict = returns(Profile::Verdict);
+    assert!(
+        !verdict.is_empty() && verdict.iter().all(whole),
+        "{verdict:?}"
+    );
+    let shaped = returns(Profile::Shaped);
+    assert!(shaped.iter().any(|r| !whole(r)), "{shaped:?}");
+    let generic = returns(Profile::Generic);
+    assert!(generic.iter().any(|r| !whole(r)), "{generic:?}");
+    assert_ne!(generic, shaped);
+}

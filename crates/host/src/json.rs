@@ -2,7 +2,8 @@
 //! JSON and a newline, through [`crate::atomic`], so a crash leaves the old file or
 //! the new one), the writer of a document already serialised ([`write_text`], the
 //! Python sweep's files), and the one check that a document of named fields is a
-//! JSON object ([`from_object_str`]: serde would read an array positionally).
+//! JSON object ([`from_object_str`]: serde would read an array positionally), and
+//! the one deep merge of overrides into a document ([`merge`]).
 //!
 //! Errors name the file. The folder of a written file must exist (as for
 //! [`crate::atomic`]: creating folders is the caller's choice).
@@ -144,5 +145,25 @@ mod tests {
         assert!(matches!(err, ReadError::Parse { .. }), "{err}");
         let err = write_pretty(&dir.path().join("no/such.json"), &1).unwrap_err();
         assert!(err.path.ends_with("no/such.json"), "{err}");
+    }
+}
+
+/// Writes `overrides` over `base`: objects merge key by key, recursively; anything
+/// else (numbers, strings, lists, an object over a non-object) replaces whole. A
+/// key `base` lacks is added, for serde to accept or refuse by name. Scenario
+/// files, learner settings and Python's keyword overrides all merge through this.
+pub fn merge(base: &mut serde_json::Value, overrides: serde_json::Value) {
+    match (base, overrides) {
+        (serde_json::Value::Object(b), serde_json::Value::Object(o)) => {
+            for (key, value) in o {
+                match b.get_mut(&key) {
+                    Some(slot) => merge(slot, value),
+                    None => {
+                        b.insert(key, value);
+                    }
+                }
+            }
+        }
+        (slot, value) => *slot = value,
     }
 }

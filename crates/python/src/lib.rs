@@ -46,6 +46,7 @@ fn _wisemove(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<hierarchy::Hierarchy>()?;
     m.add_function(wrap_pyfunction!(world::next_seed, m)?)?;
     m.add_function(wrap_pyfunction!(world::scenario_json, m)?)?;
+    m.add_function(wrap_pyfunction!(world::merge_json, m)?)?;
     m.add_function(wrap_pyfunction!(world::episode_trace, m)?)?;
     m.add_function(wrap_pyfunction!(verifier::check_formula, m)?)?;
     verifier::register(m)?;

@@ -59,6 +59,23 @@ pub fn scenario_json(json: Option<&str>) -> PyResult<String> {
     Ok(parse_scenario_text(json)?.to_json())
 }
 
+/// `overrides` (a dict of plain JSON values) written over `base` as every
+/// configuration merges (`wisemove_host::json::merge`: dicts key by key, anything
+/// else replaced whole), as a new dict; `base` is not changed. A NaN, an infinite
+/// float or a value JSON has no form for raises `ValueError` naming `what` and its
+/// place.
+#[pyfunction]
+#[pyo3(signature = (base, overrides, what="scenario"))]
+pub fn merge_json<'py>(
+    base: &Bound<'py, PyAny>,
+    overrides: &Bound<'py, PyAny>,
+    what: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let mut merged = json_object(base, what)?;
+    wisemove_host::json::merge(&mut merged, json_object(overrides, what)?);
+    json_like(pythonize::pythonize(base.py(), &merged))
+}
+
 /// The seed of the episode after one of seed `seed` when `reset` is called without
 /// a seed (SplitMix64 of `seed`): single and vector environments follow the same
 /// sequence, so a vector environment's autoresets equal a single environment's

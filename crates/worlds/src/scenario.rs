@@ -765,7 +765,7 @@ impl Scenario {
         }
         let mut merged =
             serde_json::to_value(Scenario::for_world(world)).expect("a scenario is plain data");
-        merge(&mut merged, serde_json::Value::Object(given));
+        wisemove_host::json::merge(&mut merged, serde_json::Value::Object(given));
         let scenario: Scenario = serde_json::from_value(merged)?;
         scenario.validate()?;
         Ok(scenario)
@@ -1112,24 +1112,6 @@ impl Scenario {
         )?;
         non_negative("costs.collision", self.costs.collision)?;
         crate::rules::check_rules(self)
-    }
-}
-
-/// Writes `given` over `base`: objects field by field (recursively), anything else
-/// (numbers, strings, lists) replaced whole. Unknown fields stay, for serde to refuse.
-fn merge(base: &mut serde_json::Value, given: serde_json::Value) {
-    match (base, given) {
-        (serde_json::Value::Object(b), serde_json::Value::Object(g)) => {
-            for (key, value) in g {
-                match b.get_mut(&key) {
-                    Some(slot) => merge(slot, value),
-                    None => {
-                        b.insert(key, value);
-                    }
-                }
-            }
-        }
-        (slot, value) => *slot = value,
     }
 }
 
