@@ -102,6 +102,30 @@ pub fn write_text(path: &Path, text: &str) -> Result<(), WriteError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn merge_writes_objects_key_by_key_and_replaces_everything_else_whole() {
+        let mut base = serde_json::json!({
+            "traffic": {"max_others": 6, "rates": [0.1, 0.2]},
+            "dt": 0.1,
+            "name": "a"
+        });
+        merge(
+            &mut base,
+            serde_json::json!({
+                "traffic": {"max_others": 2, "rates": [0.5], "new": true},
+                "name": {"nested": 1}
+            }),
+        );
+        assert_eq!(
+            base,
+            serde_json::json!({
+                "traffic": {"max_others": 2, "rates": [0.5], "new": true},
+                "dt": 0.1,
+                "name": {"nested": 1}
+            })
+        );
+    }
     use std::collections::BTreeMap;
 
     #[test]
