@@ -154,6 +154,49 @@ impl Cell {
     }
 }
 
+/// The difference of two cells' mean success (`self` − `other`), points, with the
+/// 95 % interval of the difference of means over independent trials (Welch:
+/// t(0.975) at the Welch–Satterthwaite degrees of freedom, rounded down).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Difference {
+    /// The difference of the means, points.
+    pub mean: f64,
+    /// Its 95 % interval, points (the difference alone when either cell has one
+    /// trial).
+    pub interval95: [f64; 2],
+}
+
+impl Cell {
+    /// `self` − `other` ([`Difference`]): the two rows of an option are trained
+    /// on different seeds, so their trials are independent samples.
+    pub fn minus(&self, other: &Cell) -> Difference {
+        let mean = self.mean - other.mean;
+        let variance = |c: &Cell| {
+            let n = c.values.len() as f64;
+            c.values.iter().map(|v| (v - c.mean).powi(2)).sum::<f64>() / (n - 1.0) / n
+        };
+        if self.values.len() < 2 || other.values.len() < 2 {
+            return Difference {
+                mean,
+                interval95: [mean, mean],
+            };
+        }
+        let (a, b) = (variance(self), variance(other));
+        let se = (a + b).sqrt();
+        let df = if a + b > 0.0 {
+            (a + b).powi(2)
+                / (a * a / (self.values.len() - 1) as f64 + b * b / (other.values.len() - 1) as f64)
+        } else {
+            1.0
+        };
+        let half = t975((df.floor() as usize).max(1)) * se;
+        Difference {
+            mean,
+            interval95: [mean - half, mean + half],
+        }
+    }
+}
+
 /// What one Table 2 trial scored on its option episodes.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TrialScore {
@@ -526,6 +569,29 @@ impl Table2 {
             }
             out.extend([line, interval, violations, waited, paper_line]);
         }
+        if !self.with.0.is_empty() && !self.without.0.is_empty() {
+            let mut diff = format!("{:<20}", "With - without");
+            let mut paper_diff = format!("{:<20}", "  paper");
+            for n in &names {
+                let d = self
+                    .with
+                    .get(n)
+                    .zip(self.without.get(n))
+                    .map(|(w, o)| w.minus(o));
+                diff.push_str(&format!(
+                    " {:>14}",
+                    d.map_or("-".to_string(), |d| format!(
+                        "{:+.1} [{:+.0},{:+.0}]",
+                        d.mean, d.interval95[0], d.interval95[1]
+                    ))
+                ));
+                let p = OptionKind::from_name(n).map_or(f64::NAN, |k| {
+                    TABLE2_ROWS[1].2[k.index()].0 - TABLE2_ROWS[0].2[k.index()].0
+                });
+                paper_diff.push_str(&format!(" {:>14}", format!("{p:+.1}")));
+            }
+            out.extend([diff, paper_diff]);
+        }
         out.push(wall_time_text(self.wall_seconds, trained, cached));
         out.join("\n")
     }
@@ -596,6 +662,28 @@ mod tests {
     use super::super::EVALUATION_FILE;
     use super::*;
     use wisemove_rl::progress::{from_fn, Unit};
+
+    #[test]
+    fn a_difference_of_cells_has_welchs_interval() {
+        // means 85 and 60; variances of the means 25 and 100; Welch's df 1.47 -> 1
+        let d = Cell::of(vec![80.0, 90.0]).minus(&Cell::of(vec![50.0, 70.0]));
+        assert!((d.mean - 25.0).abs() < 1e-12);
+        let half = 12.706 * 125f64.sqrt();
+        assert!((d.interval95[0] - (25.0 - half)).abs() < 1e-9, "{d:?}");
+        assert!((d.interval95[1] - (25.0 + half)).abs() < 1e-9, "{d:?}");
+        // ten trials each, equal spread: df 18, t 2.101
+        let a: Vec<f64> = (0..10).map(|i| 50.0 + f64::from(i % 2) * 10.0).collect();
+        let b: Vec<f64> = a.iter().map(|v| v - 20.0).collect();
+        let d = Cell::of(a).minus(&Cell::of(b));
+        let se = (2.0 * (250.0 / 9.0) / 10.0f64).sqrt();
+        assert!(
+            (d.interval95[1] - (20.0 + 2.101 * se)).abs() < 1e-9,
+            "{d:?}"
+        );
+        // one trial: the difference alone
+        let d = Cell::of(vec![40.0]).minus(&Cell::of(vec![30.0]));
+        assert_eq!(d.interval95, [10.0, 10.0]);
+    }
 
     #[test]
     fn a_cells_95_percent_interval_uses_students_t_over_the_trials() {
