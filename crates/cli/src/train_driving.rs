@@ -24,6 +24,7 @@ use wisemove_experiments::runs::{
     start_or_resume, HighRun, LowRun,
 };
 use wisemove_options::{OptionKind, OptionParams, Profile};
+use wisemove_rl::renamed::{former_names, Settings};
 use wisemove_rl::{DdpgConfig, DqnConfig, Lagrangian};
 use wisemove_worlds::TerminateOn;
 
@@ -252,8 +253,10 @@ fn config_name(config: &Option<PathBuf>) -> String {
 }
 
 /// Checks before any work: the checkpoint interval, the output folder, and on
-/// resume that `--seed` is the run's and `--steps` not below the steps done.
-fn check_flags(
+/// resume that `--seed` is the run's and `--steps` not below the steps done. A
+/// run file whose `config` (a `T`) names a setting by its former name is read
+/// as the current one, with a note.
+fn check_flags<T: Settings>(
     resume: Option<&Path>,
     out: Option<&Path>,
     seed: Option<u64>,
@@ -275,6 +278,11 @@ fn check_flags(
     let text = crate::train::read_object(&path, &format!("--resume {}: run file", dir.display()))?;
     let run: serde_json::Value =
         serde_json::from_str(&text).with_context(|| format!("{}", path.display()))?;
+    if let Some(config) = run.get("config") {
+        for r in former_names::<T>(config) {
+            eprintln!("note: run file {}: config: {r}", path.display());
+        }
+    }
     let run_seed = run.get("seed").and_then(serde_json::Value::as_u64);
     if let (Some(seed), Some(run_seed)) = (seed, run_seed) {
         if seed != run_seed {
@@ -310,7 +318,7 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
              `evaluate` uses too); write --without-additional-ltl"
         );
     }
-    check_flags(
+    check_flags::<DdpgConfig>(
         a.resume.as_deref(),
         a.out.as_deref(),
         a.seed,
@@ -414,7 +422,7 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
 
 /// `wisemove train high`.
 pub fn high(a: HighArgs) -> anyhow::Result<()> {
-    check_flags(
+    check_flags::<DqnConfig>(
         a.resume.as_deref(),
         a.out.as_deref(),
         a.seed,

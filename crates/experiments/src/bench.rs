@@ -39,7 +39,7 @@ pub fn driving(option: OptionKind) -> Result<DrivingBench, TrainError> {
     let env = OptionEnv::new(option, Default::default(), OptionParams::default(), true)
         .map_err(|e| TrainError::Config(format!("option environment of {option}: {e}")))?;
     let mut task = OptionContinuousEnv::new(env);
-    let warmup = config.learning_starts;
+    let warmup = config.off_policy.learning_starts;
     let opts = TrainSettings {
         total_steps: warmup + DRIVING_TIMED_STEPS,
         seed: 0,
@@ -51,7 +51,7 @@ pub fn driving(option: OptionKind) -> Result<DrivingBench, TrainError> {
         .rates(DRIVING_TIMED_STEPS)
         .map_err(|e| TrainError::Config(e.to_string()))?;
     let update_flops = trained.agent.update_flops();
-    let flops_per_step = update_flops * config.gradient_steps as f64;
+    let flops_per_step = update_flops * config.off_policy.gradient_steps as f64;
     Ok(DrivingBench {
         option,
         throughput: Throughput::measure_peak(rates.cpu, flops_per_step),

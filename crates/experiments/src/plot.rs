@@ -22,7 +22,7 @@ use wisemove_worlds::render::{draw_text, text_width, write_png, Frame, RenderErr
 
 use std::path::Path;
 
-use wisemove_rl::metrics::{EpisodeRecord, Metrics, ROLLING_WINDOW};
+use wisemove_rl::metrics::{Metrics, TrainingEpisode, ROLLING_WINDOW};
 
 use crate::evaluate::FailureClass;
 use crate::reproduce::ablation::Ablation;
@@ -78,7 +78,7 @@ fn trim(v: f64) -> String {
 
 /// The return axis: the episodes' returns and 0 (so the axis always has its 0
 /// label and the sign of the returns shows), at least 2 wide.
-fn return_range(episodes: &[EpisodeRecord]) -> (f64, f64) {
+fn return_range(episodes: &[TrainingEpisode]) -> (f64, f64) {
     let (mut lo, mut hi) = episodes.iter().fold((0.0f64, 0.0f64), |(l, u), e| {
         (l.min(f64::from(e.ret)), u.max(f64::from(e.ret)))
     });
@@ -151,7 +151,7 @@ fn curve_grid(
 }
 
 /// Draws the curve of `episodes` into a `width × height` frame.
-pub fn training_curve(episodes: &[EpisodeRecord], width: u32, height: u32) -> Frame {
+pub fn training_curve(episodes: &[TrainingEpisode], width: u32, height: u32) -> Frame {
     let (w, h) = (width.max(240), height.max(160));
     let mut f = Frame::new(w, h, WHITE);
     let glyph_h = 7 * SCALE;
@@ -265,7 +265,7 @@ pub const LAMBDA_COLOUR: Rgb = [130, 50, 170];
 /// frame: each episode's cost (grey dots), their mean over the last 100 (red,
 /// left axis) and λ after each episode (purple, right axis, 0 to its largest).
 /// Episodes without a cost (a run without a limit) are left out.
-pub fn cost_curve(episodes: &[EpisodeRecord], width: u32, height: u32) -> Frame {
+pub fn cost_curve(episodes: &[TrainingEpisode], width: u32, height: u32) -> Frame {
     let (w, h) = (width.max(240), height.max(160));
     let mut f = Frame::new(w, h, WHITE);
     let glyph_h = 7 * SCALE;
@@ -1095,8 +1095,8 @@ mod tests {
         assert_eq!(label(2_500_000.0), "2.5M");
     }
 
-    fn rec(i: usize, ret: f32) -> EpisodeRecord {
-        EpisodeRecord {
+    fn rec(i: usize, ret: f32) -> TrainingEpisode {
+        TrainingEpisode {
             step: i * 10,
             episode: i,
             ret,
@@ -1178,8 +1178,8 @@ mod tests {
 
     #[test]
     fn a_constrained_run_gets_a_cost_curve_and_an_unconstrained_one_none() {
-        let constrained: Vec<EpisodeRecord> = (0..150)
-            .map(|i| EpisodeRecord {
+        let constrained: Vec<TrainingEpisode> = (0..150)
+            .map(|i| TrainingEpisode {
                 cost: Some((i % 4) as f32),
                 lambda: Some(i as f32 * 0.01),
                 ..rec(i, -(i as f32))
@@ -1204,7 +1204,7 @@ mod tests {
 
     #[test]
     fn success_line_only_when_episodes_report_success() {
-        let rec = |i: usize, rate: Option<f32>| EpisodeRecord {
+        let rec = |i: usize, rate: Option<f32>| TrainingEpisode {
             step: i * 10,
             episode: i,
             ret: i as f32,

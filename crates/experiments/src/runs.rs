@@ -28,13 +28,13 @@ use crate::driving::{HighLevelEnv, OptionContinuousEnv};
 use crate::export::{export_ddpg_policy, export_dqn_policy};
 use wisemove_rl::greedy::evaluate_ddpg;
 use wisemove_rl::noise::NoiseConfig;
-use wisemove_rl::renamed::{rename_former, Renamed, Settings};
+use wisemove_rl::renamed::{former_names, Renamed, Settings};
 
 use crate::evaluate::{evaluate_hierarchy, EvalPlan};
 use wisemove_rl::metrics::Metrics;
 use wisemove_rl::{
-    train_ddpg, train_dqn, DdpgConfig, DqnConfig, Event, NoProgress, Progress, TrainError,
-    TrainSettings, Unit,
+    train_ddpg, train_dqn, DdpgConfig, DqnConfig, Event, NoProgress, OffPolicyConfig, Progress,
+    TrainError, TrainSettings, Unit,
 };
 
 /// Name of the run-settings file in an output directory.
@@ -223,10 +223,10 @@ pub fn option_ddpg_config(kind: OptionKind) -> DdpgConfig {
     match kind {
         OptionKind::Stop => config.actor_adam.lr = config.critic_adam.lr,
         OptionKind::ChangeLane => {
-            config.gamma = 0.95;
+            config.off_policy.gamma = 0.95;
             config.noise = NoiseConfig::Gaussian { sigma: 0.2 };
             config.actor_adam.lr = config.critic_adam.lr;
-            config.tau = 0.1;
+            config.off_policy.tau = 0.1;
         }
         OptionKind::KeepLane | OptionKind::Wait | OptionKind::Follow => {}
     }
@@ -255,7 +255,10 @@ pub fn option_ddpg_config_with(
 /// price is the reward's (`high_level_rewards.time`).
 pub fn high_dqn_config() -> DqnConfig {
     DqnConfig {
-        gamma: 0.999,
+        off_policy: OffPolicyConfig {
+            gamma: 0.999,
+            ..DqnConfig::default().off_policy
+        },
         ..DqnConfig::default()
     }
 }
@@ -277,9 +280,16 @@ pub fn config_over<T: Settings + Serialize + serde::de::DeserializeOwned>(
     base: &T,
     overrides: &str,
 ) -> Result<(T, Vec<Renamed>), serde_json::Error> {
-    let mut overrides: serde_json::Value = serde_json::from_str(overrides)?;
-    let renamed = rename_former::<T>(&mut overrides);
+    let overrides: serde_json::Value = serde_json::from_str(overrides)?;
+    let renamed = former_names::<T>(&overrides);
     let mut config = serde_json::to_value(base)?;
+    if let Some(fields) = config.as_object_mut() {
+        // a setting given under its former name replaces the base's current one
+        // (the reader refuses the two names given together)
+        for r in &renamed {
+            fields.remove(r.new);
+        }
+    }
     merge_json(&mut config, overrides);
     Ok((serde_json::from_value(config)?, renamed))
 }
@@ -878,17 +888,20 @@ mod tests {
                     ..d.clone()
                 },
                 OptionKind::ChangeLane => DdpgConfig {
-                    gamma: 0.95,
                     noise: NoiseConfig::Gaussian { sigma: 0.2 },
                     actor_adam: d.critic_adam,
-                    tau: 0.1,
+                    off_policy: OffPolicyConfig {
+                        gamma: 0.95,
+                        tau: 0.1,
+                        ..DdpgConfig::default().off_policy
+                    },
                     ..d.clone()
                 },
                 _ => d.clone(),
             };
             assert_eq!(c, expected, "{kind}");
         }
-        assert!(d.gamma > 0.95);
+        assert!(d.off_policy.gamma > 0.95);
         assert_eq!(d.noise, NoiseConfig::Gaussian { sigma: 0.1 });
     }
 
@@ -906,7 +919,7 @@ mod tests {
             option_ddpg_config(OptionKind::Stop).actor_adam.lr
         );
         assert_eq!(c.actor_adam.beta1, 0.8);
-        assert_eq!(c.batch_size, 32);
+        assert_eq!(c.off_policy.batch_size, 32);
         let noise = c.target_noise.unwrap();
         assert_eq!((noise.sigma, noise.clip), (0.2, 0.5));
         let c = option_ddpg_config_with(OptionKind::Stop, r#"{"actor_adam": {"lr": 3e-4}}"#)
@@ -927,7 +940,7 @@ mod tests {
         // is reported
         let (c, renamed) =
             option_ddpg_config_with(OptionKind::Stop, r#"{"warmup_steps": 77}"#).unwrap();
-        assert_eq!(c.learning_starts, 77);
+        assert_eq!(c.off_policy.learning_starts, 77);
         assert_eq!(
             renamed.iter().map(|r| (r.old, r.new)).collect::<Vec<_>>(),
             [("warmup_steps", "learning_starts")]
@@ -940,11 +953,14 @@ mod tests {
     #[test]
     fn the_high_level_discounts_less_per_decision_and_takes_overrides_over_that() {
         let c = high_dqn_config();
-        assert_eq!(c.gamma, 0.999);
-        assert!(DqnConfig::default().gamma < c.gamma);
+        assert_eq!(c.off_policy.gamma, 0.999);
+        assert!(DqnConfig::default().off_policy.gamma < c.off_policy.gamma);
         assert_eq!(
             DqnConfig {
-                gamma: DqnConfig::default().gamma,
+                off_policy: OffPolicyConfig {
+                    gamma: DqnConfig::default().off_policy.gamma,
+                    ..DqnConfig::default().off_policy
+                },
                 ..c
             },
             DqnConfig::default(),
@@ -953,7 +969,10 @@ mod tests {
         let (c, renamed) =
             high_dqn_config_with(r#"{"batch_size": 32, "adam": {"lr": 1e-3}}"#).unwrap();
         assert!(renamed.is_empty());
-        assert_eq!((c.gamma, c.batch_size, c.adam.lr), (0.999, 32, 1e-3));
+        assert_eq!(
+            (c.off_policy.gamma, c.off_policy.batch_size, c.adam.lr),
+            (0.999, 32, 1e-3)
+        );
         assert_eq!(c.adam.beta2, DqnConfig::default().adam.beta2);
         let e = high_dqn_config_with(r#"{"gama": 0.9}"#).unwrap_err();
         assert!(e.to_string().contains("unknown field `gama`"), "{e}");

@@ -323,7 +323,7 @@ pub fn train_sanity(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use wisemove_rl::DqnConfig;
+    use wisemove_rl::{DqnConfig, OffPolicyConfig};
 
     fn tiny_cartpole() -> SanityRun {
         SanityRun {
@@ -332,9 +332,12 @@ mod tests {
             steps: 300,
             config: SanityConfig::Dqn(DqnConfig {
                 hidden: vec![8],
-                batch_size: 8,
-                learning_starts: 50,
-                buffer_size: 200,
+                off_policy: OffPolicyConfig {
+                    batch_size: 8,
+                    learning_starts: 50,
+                    buffer_size: 200,
+                    ..DqnConfig::default().off_policy
+                },
                 ..DqnConfig::default()
             }),
             checkpoint_every: 100,

@@ -8,15 +8,20 @@ use wisemove_experiments::export::{export_ddpg_policy, export_dqn_policy};
 use wisemove_options::{
     run_hierarchy_episode, Hierarchy, HierarchyConfig, OptionEnv, OptionKind, OptionParams,
 };
-use wisemove_rl::{train_ddpg, train_dqn, DdpgConfig, DqnConfig, NoProgress, TrainSettings};
+use wisemove_rl::{
+    train_ddpg, train_dqn, DdpgConfig, DqnConfig, NoProgress, OffPolicyConfig, TrainSettings,
+};
 use wisemove_worlds::{Scenario, World};
 
 fn tiny_ddpg() -> DdpgConfig {
     DdpgConfig {
         hidden: vec![16, 16],
-        batch_size: 16,
-        learning_starts: 100,
-        buffer_size: 1_000,
+        off_policy: OffPolicyConfig {
+            batch_size: 16,
+            learning_starts: 100,
+            buffer_size: 1_000,
+            ..DdpgConfig::default().off_policy
+        },
         ..DdpgConfig::default()
     }
 }
@@ -24,10 +29,13 @@ fn tiny_ddpg() -> DdpgConfig {
 fn tiny_dqn() -> DqnConfig {
     DqnConfig {
         hidden: vec![16],
-        batch_size: 16,
-        learning_starts: 20,
-        buffer_size: 1_000,
-        epsilon_decay_steps: 50,
+        exploration_decay_steps: 50,
+        off_policy: OffPolicyConfig {
+            batch_size: 16,
+            learning_starts: 20,
+            buffer_size: 1_000,
+            ..DqnConfig::default().off_policy
+        },
         ..DqnConfig::default()
     }
 }

@@ -10,7 +10,7 @@ use wisemove_experiments::runs::option_ddpg_config;
 use wisemove_host::checksum::fnv1a_chunks;
 use wisemove_options::{OptionEnv, OptionKind, OptionParams};
 use wisemove_rl::ddpg::TargetNoise;
-use wisemove_rl::{train_ddpg, DdpgConfig, NoProgress, TrainSettings};
+use wisemove_rl::{train_ddpg, DdpgConfig, NoProgress, OffPolicyConfig, TrainSettings};
 
 /// FNV-1a of the bits of actor and critic parameters after `steps` steps.
 fn trained_checksum(config: &DdpgConfig, steps: usize, seed: u64) -> u64 {
@@ -51,14 +51,17 @@ fn stop_with_its_defaults_keeps_its_tensors() {
 fn odd_sizes_twin_critics_and_smoothing_keep_their_tensors() {
     let config = DdpgConfig {
         hidden: vec![37, 21],
-        batch_size: 13,
-        learning_starts: 200,
         twin_critics: true,
         policy_delay: 2,
         target_noise: Some(TargetNoise {
             sigma: 0.2,
             clip: 0.5,
         }),
+        off_policy: OffPolicyConfig {
+            batch_size: 13,
+            learning_starts: 200,
+            ..DdpgConfig::default().off_policy
+        },
         ..option_ddpg_config(OptionKind::Stop)
     };
     let sum = trained_checksum(&config, 700, 4);

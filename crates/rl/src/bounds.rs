@@ -105,7 +105,7 @@ pub fn check_ddpg(
     check_adam("ddpg.actor_adam", &c.actor_adam)?;
     check_adam("ddpg.critic_adam", &c.critic_adam)?;
     check_noise("ddpg.noise", &c.noise)?;
-    if c.gradient_steps == 0 {
+    if c.off_policy.gradient_steps == 0 {
         return Err(bad("ddpg", "gradient_steps", "must be at least 1".into()));
     }
     let params =
@@ -116,9 +116,9 @@ pub fn check_ddpg(
         Sizes {
             hidden: &c.hidden,
             params,
-            batch_size: c.batch_size,
+            batch_size: c.off_policy.batch_size,
             per_sample: (widths + (2 * obs_dim + act_dim) as f64) * ACTIVATION_COPIES,
-            buffer_size: c.buffer_size,
+            buffer_size: c.off_policy.buffer_size,
             per_transition: (2 * obs_dim + act_dim + 2) as f64,
         },
         budget,
@@ -135,7 +135,7 @@ pub fn check_dqn(
 ) -> Result<(), TrainError> {
     c.validate()?;
     check_adam("dqn.adam", &c.adam)?;
-    if c.gradient_steps == 0 {
+    if c.off_policy.gradient_steps == 0 {
         return Err(bad("dqn", "gradient_steps", "must be at least 1".into()));
     }
     let widths: f64 = c.hidden.iter().map(|&h| h as f64).sum::<f64>() * 2.0;
@@ -144,9 +144,9 @@ pub fn check_dqn(
         Sizes {
             hidden: &c.hidden,
             params: mlp_params(obs_dim, &c.hidden, actions),
-            batch_size: c.batch_size,
+            batch_size: c.off_policy.batch_size,
             per_sample: (widths + (2 * obs_dim + actions) as f64) * ACTIVATION_COPIES,
-            buffer_size: c.buffer_size,
+            buffer_size: c.off_policy.buffer_size,
             per_transition: (2 * obs_dim + 4) as f64,
         },
         budget,

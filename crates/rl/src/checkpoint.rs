@@ -22,7 +22,7 @@ use std::fs::{self, File};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::metrics::EpisodeRecord;
+use crate::metrics::TrainingEpisode;
 use crate::offpolicy::LoopState;
 use wisemove_host::checksum::fnv1a;
 
@@ -219,7 +219,7 @@ pub fn history_path(dir: &Path) -> PathBuf {
 /// and syncs the file; `fresh` starts the file anew (a run's first checkpoint).
 pub fn append_history(
     dir: &Path,
-    records: &[EpisodeRecord],
+    records: &[TrainingEpisode],
     fresh: bool,
 ) -> Result<(), CheckpointError> {
     let path = history_path(dir);
@@ -245,7 +245,7 @@ pub fn append_history(
 /// The first `count` episode records of the history of the checkpoint `dir`; the
 /// file is cut back to them (lines written after the checkpoint belong to a run
 /// that was killed before its next one).
-pub fn read_history(dir: &Path, count: usize) -> Result<Vec<EpisodeRecord>, CheckpointError> {
+pub fn read_history(dir: &Path, count: usize) -> Result<Vec<TrainingEpisode>, CheckpointError> {
     let path = history_path(dir);
     if count == 0 && !path.exists() {
         return Ok(Vec::new());
@@ -258,7 +258,7 @@ pub fn read_history(dir: &Path, count: usize) -> Result<Vec<EpisodeRecord>, Chec
     let mut records = Vec::with_capacity(count);
     let mut kept = 0;
     for (i, line) in text.split_inclusive('\n').take(count).enumerate() {
-        let r: EpisodeRecord = serde_json::from_str(line.trim_end())
+        let r: TrainingEpisode = serde_json::from_str(line.trim_end())
             .map_err(|e| bad(format!("line {}: {e}", i + 1)))?;
         records.push(r);
         kept += line.len();

@@ -27,12 +27,19 @@ use crate::error::TrainError;
 use crate::lagrangian::{penalised, Lagrangian};
 use crate::nn::{Adam, AdamConfig, Mlp, Tape};
 use crate::noise::{standard_normal, Noise, NoiseConfig};
-use crate::offpolicy::{self, LoopState, Losses, OffPolicy, Progress, TrainSettings, Trained};
+use crate::offpolicy::{
+    self, LoopState, Losses, OffPolicy, OffPolicyConfig, Progress, TrainSettings, Trained,
+};
 use crate::replay::{Batch, ReplayBuffer, Transition};
 
 /// DDPG hyperparameters. The defaults solve Pendulum-v1 within 20,000 steps.
+///
+/// Read by [`crate::renamed::read`]: missing fields take these defaults, former
+/// names read as the current ones.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+// the derived pair is the strict form (every field present); the trait impls
+// below wrap it
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct DdpgConfig {
     /// Hidden layer widths of actor and critic. Default `[64, 64]`.
     pub hidden: Vec<usize>,
@@ -42,31 +49,16 @@ pub struct DdpgConfig {
     pub actor_adam: AdamConfig,
     /// Critic optimiser. Default Adam, lr 1e-3.
     pub critic_adam: AdamConfig,
-    /// Discount factor per step. Default 0.99.
-    pub gamma: f32,
-    /// Soft target update rate τ per learning step. Default 0.005.
-    pub tau: f32,
-    /// Minibatch size. Default 64.
-    pub batch_size: usize,
-    /// Replay buffer capacity \[transitions\]. Default 100,000. (Formerly
-    /// `buffer_capacity`, still read.)
-    #[serde(alias = "buffer_capacity")]
-    pub buffer_size: usize,
-    /// Steps of uniformly random actions before learning starts. Default 1,000.
-    /// (Formerly `warmup_steps`, still read.)
-    #[serde(alias = "warmup_steps")]
-    pub learning_starts: usize,
-    /// Gradient steps per environment step once learning. Default 1.
-    pub gradient_steps: usize,
+    /// The settings DDPG shares with DQN: `gamma`, `tau`, `batch_size`,
+    /// `buffer_size`, `learning_starts`, `gradient_steps`, `lr_end_fraction`
+    /// (written beside the others; DDPG's defaults in [`OffPolicyConfig`]'s docs).
+    #[serde(flatten)]
+    pub off_policy: OffPolicyConfig,
     /// Exploration noise in the normalised action space. Default Gaussian σ = 0.1.
     pub noise: NoiseConfig,
     /// Uniform bound of the last layers' initial weights (the DDPG paper's 3e-3);
     /// `null` for the fan-in default. Default 3e-3.
     pub final_layer_init: Option<f32>,
-    /// Both learning rates fall linearly, from the end of the warm-up to the run's
-    /// last step, to this fraction of their start; `null` keeps them constant.
-    /// Default none.
-    pub lr_end_fraction: Option<f32>,
     /// Clipped double Q (TD3): a second critic, and TD targets from the smaller of
     /// the two target critics. Default false.
     pub twin_critics: bool,
@@ -81,6 +73,18 @@ pub struct DdpgConfig {
     /// default, trains on the reward alone (and is not written).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lagrangian: Option<Lagrangian>,
+}
+
+impl Serialize for DdpgConfig {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        DdpgConfig::serialize(self, serializer)
+    }
+}
+
+impl<'de> Deserialize<'de> for DdpgConfig {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        crate::renamed::read(deserializer, DdpgConfig::deserialize)
+    }
 }
 
 /// Target policy smoothing: `clip(N(0, sigma²), -clip, clip)` per action
@@ -103,15 +107,17 @@ impl Default for DdpgConfig {
                 ..AdamConfig::default()
             },
             critic_adam: AdamConfig::default(),
-            gamma: 0.99,
-            tau: 0.005,
-            batch_size: 64,
-            buffer_size: 100_000,
-            learning_starts: 1_000,
-            gradient_steps: 1,
+            off_policy: OffPolicyConfig {
+                gamma: 0.99,
+                tau: 0.005,
+                batch_size: 64,
+                buffer_size: 100_000,
+                learning_starts: 1_000,
+                gradient_steps: 1,
+                lr_end_fraction: None,
+            },
             noise: NoiseConfig::default(),
             final_layer_init: Some(3e-3),
-            lr_end_fraction: None,
             twin_critics: false,
             policy_delay: 1,
             target_noise: None,
@@ -127,26 +133,9 @@ impl DdpgConfig {
         if self.hidden.contains(&0) {
             return bad("hidden", "layer widths must be positive");
         }
-        if !(0.0..=1.0).contains(&self.gamma) {
-            return bad("gamma", "must be in [0, 1]");
-        }
-        if !(self.tau > 0.0 && self.tau <= 1.0) {
-            return bad("tau", "must be in (0, 1]");
-        }
-        if self.batch_size == 0 {
-            return bad("batch_size", "must be positive");
-        }
-        if self.buffer_size == 0 {
-            return bad("buffer_size", "must be positive");
-        }
+        self.off_policy.validate("ddpg")?;
         if self.actor_adam.lr <= 0.0 || self.critic_adam.lr <= 0.0 {
             return bad("actor_adam.lr / critic_adam.lr", "must be positive");
-        }
-        if self
-            .lr_end_fraction
-            .is_some_and(|f| !(0.0..=1.0).contains(&f))
-        {
-            return bad("lr_end_fraction", "must be in [0, 1]");
         }
         if self.policy_delay == 0 {
             return bad("policy_delay", "must be at least 1");
@@ -329,7 +318,7 @@ impl Ddpg {
             actor_opt: Adam::new(actor.params().len(), config.actor_adam),
             critic_opt: Adam::new(critic.params().len(), config.critic_adam),
             twin,
-            replay: ReplayBuffer::new(config.buffer_size, obs_dim, act_dim),
+            replay: ReplayBuffer::new(config.off_policy.buffer_size, obs_dim, act_dim),
             noise: Noise::new(config.noise, act_dim),
             batch: Batch::default(),
             work: Work {
@@ -365,7 +354,7 @@ impl Ddpg {
     /// replay buffer, then the soft target update.
     pub fn update(&mut self, rng: &mut impl Rng) -> Result<Losses, TrainError> {
         self.replay
-            .sample(self.config.batch_size, rng, &mut self.batch);
+            .sample(self.config.off_policy.batch_size, rng, &mut self.batch);
         let eps = &mut self.work.target_eps;
         eps.clear();
         if let Some(n) = self.config.target_noise {
@@ -380,7 +369,7 @@ impl Ddpg {
     /// lent to the tapes as the actors' inputs, not copied there).
     fn update_on_batch(&mut self) -> Losses {
         let (b, od, ad) = (self.batch.size, self.obs_dim, self.act_dim);
-        let gamma = self.config.gamma;
+        let gamma = self.config.off_policy.gamma;
         let batch = &mut self.batch;
         let Work {
             actor_tape,
@@ -493,11 +482,12 @@ impl Ddpg {
 
         // Soft target updates.
         self.actor_target
-            .soft_update_from(&self.actor, self.config.tau);
+            .soft_update_from(&self.actor, self.config.off_policy.tau);
         self.critic_target
-            .soft_update_from(&self.critic, self.config.tau);
+            .soft_update_from(&self.critic, self.config.off_policy.tau);
         if let Some(t) = self.twin.as_deref_mut() {
-            t.target.soft_update_from(&t.critic, self.config.tau);
+            t.target
+                .soft_update_from(&t.critic, self.config.off_policy.tau);
         }
         Losses {
             value: critic_loss,
@@ -509,7 +499,7 @@ impl Ddpg {
     /// ([`Mlp::forward_flops`] and [`Mlp::backward_flops`] of every pass it runs),
     /// the actor's share averaged over `policy_delay` critic steps.
     pub fn update_flops(&self) -> f64 {
-        let b = self.config.batch_size;
+        let b = self.config.off_policy.batch_size;
         let critics = if self.twin.is_some() { 2 } else { 1 };
         let critic_pass = self.critic.forward_flops(b) + self.critic.backward_flops(b, true, 0);
         let critic_part = self.actor_target.forward_flops(b)
@@ -571,7 +561,7 @@ impl Ddpg {
             // the twin steps with the first critic, so it shares its count
             tw.opt.import("adam.critic2", tc, ckpt, dir)?;
         }
-        agent.replay = r.take_replay(agent.config.buffer_size, (obs_dim, act_dim))?;
+        agent.replay = r.take_replay(agent.config.off_policy.buffer_size, (obs_dim, act_dim))?;
         agent.noise = r.state.noise;
         let mut run = r.state.run;
         run.restore_history(dir)?;
@@ -617,7 +607,7 @@ impl<E: ContinuousEnv + ?Sized> OffPolicy for DdpgOn<'_, E> {
         // Act: uniformly random during warm-up, then μ(s) plus noise, clipped.
         let mut a = std::mem::take(&mut agent.work.action);
         a.clear();
-        if step < agent.config.learning_starts {
+        if step < agent.config.off_policy.learning_starts {
             a.extend((0..agent.act_dim).map(|_| rng.random_range(-1.0f32..=1.0)));
         } else {
             a.extend_from_slice(agent.actor.forward(obs, 1, &mut agent.work.act_tape));
@@ -652,21 +642,17 @@ impl<E: ContinuousEnv + ?Sized> OffPolicy for DdpgOn<'_, E> {
         rng: &mut ChaCha8Rng,
     ) -> Result<Option<Losses>, TrainError> {
         let agent = &mut *self.0;
-        if step < agent.config.learning_starts || agent.replay.is_empty() {
+        if step < agent.config.off_policy.learning_starts || agent.replay.is_empty() {
             return Ok(None);
         }
         let c = &agent.config;
-        let span = (c.learning_starts, total);
-        let end = |lr: f32| c.lr_end_fraction.map(|f| f * lr);
-        agent.actor_opt.config.lr =
-            offpolicy::linear_schedule(c.actor_adam.lr, end(c.actor_adam.lr), step, span);
-        agent.critic_opt.config.lr =
-            offpolicy::linear_schedule(c.critic_adam.lr, end(c.critic_adam.lr), step, span);
+        agent.actor_opt.config.lr = c.off_policy.lr_at(c.actor_adam.lr, step, total);
+        agent.critic_opt.config.lr = c.off_policy.lr_at(c.critic_adam.lr, step, total);
         if let Some(t) = agent.twin.as_deref_mut() {
             t.opt.config.lr = agent.critic_opt.config.lr;
         }
         let mut last = None;
-        for _ in 0..agent.config.gradient_steps {
+        for _ in 0..agent.config.off_policy.gradient_steps {
             last = Some(agent.update(rng)?);
         }
         Ok(last)
@@ -799,7 +785,7 @@ mod tests {
         );
         let mut actor_opt = adamw(actor.clone(), &config.actor_adam);
         let mut critic_opt = adamw(critic.clone(), &config.critic_adam);
-        let (b, dev) = (config.batch_size, &Device::Cpu);
+        let (b, dev) = (config.off_policy.batch_size, &Device::Cpu);
         for _ in 0..3 {
             agent.replay.sample(b, &mut rng, &mut agent.batch);
             let batch = agent.batch.clone();
@@ -820,7 +806,8 @@ mod tests {
             )
             .detach();
             let not_done = done.affine(-1.0, 1.0).unwrap();
-            let y = (r + ((not_done * q_next).unwrap() * config.gamma as f64).unwrap()).unwrap();
+            let y = (r + ((not_done * q_next).unwrap() * config.off_policy.gamma as f64).unwrap())
+                .unwrap();
             let q = candle_forward(
                 &agent.critic,
                 &critic,
@@ -839,8 +826,8 @@ mod tests {
             .neg()
             .unwrap();
             actor_opt.backward_step(&actor_loss).unwrap();
-            soft_update(&actor_t, &actor, config.tau as f64);
-            soft_update(&critic_t, &critic, config.tau as f64);
+            soft_update(&actor_t, &actor, config.off_policy.tau as f64);
+            soft_update(&critic_t, &critic, config.off_policy.tau as f64);
 
             let tol = 1e-5;
             let vals = |vs: &[Var]| flat_all(vs.iter().map(|v| v.as_tensor()));
@@ -889,7 +876,7 @@ mod tests {
         let mut agent = filled(config.clone(), 100, &mut rng);
         agent
             .replay
-            .sample(config.batch_size, &mut rng, &mut agent.batch);
+            .sample(config.off_policy.batch_size, &mut rng, &mut agent.batch);
         let batch = agent.batch.clone();
         let b = batch.size;
         let mut tape = Tape::default();
@@ -917,7 +904,7 @@ mod tests {
         let want: f32 = (0..b)
             .map(|i| {
                 let y = batch.rewards[i]
-                    + config.gamma * (1.0 - batch.terminated[i]) * q1[i].min(q2[i]);
+                    + config.off_policy.gamma * (1.0 - batch.terminated[i]) * q1[i].min(q2[i]);
                 (q[i] - y) * (q[i] - y)
             })
             .sum::<f32>()
@@ -993,9 +980,12 @@ mod tests {
     fn learning_rates_decay_linearly_to_the_end_fraction() {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let config = DdpgConfig {
-            learning_starts: 100,
-            batch_size: 4,
-            lr_end_fraction: Some(0.1),
+            off_policy: OffPolicyConfig {
+                learning_starts: 100,
+                batch_size: 4,
+                lr_end_fraction: Some(0.1),
+                ..DdpgConfig::default().off_policy
+            },
             ..DdpgConfig::default()
         };
         let mut agent = Ddpg::new(config.clone(), 3, 1, (vec![-2.0], vec![2.0]), &mut rng).unwrap();
@@ -1024,13 +1014,11 @@ mod tests {
                 "step {step}"
             );
         }
-        on.0.config.lr_end_fraction = None;
+        on.0.config.off_policy.lr_end_fraction = None;
         on.learn(600, 1100, &mut rng).unwrap();
         assert_eq!(on.0.actor_opt.config.lr, lr);
-        let bad = DdpgConfig {
-            lr_end_fraction: Some(1.5),
-            ..DdpgConfig::default()
-        };
+        let mut bad = DdpgConfig::default();
+        bad.off_policy.lr_end_fraction = Some(1.5);
         assert!(bad
             .validate()
             .unwrap_err()

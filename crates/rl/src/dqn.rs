@@ -21,19 +21,27 @@ use crate::env::{DiscreteEnv, EnvStep, Mask, MAX_DISCRETE_ACTIONS};
 use crate::error::TrainError;
 use crate::lagrangian::{penalised, Lagrangian};
 use crate::nn::{Adam, AdamConfig, Mlp, Tape};
-use crate::offpolicy::{self, LoopState, Losses, OffPolicy, Progress, TrainSettings, Trained};
+use crate::offpolicy::{
+    self, LoopState, Losses, OffPolicy, OffPolicyConfig, Progress, TrainSettings, Trained,
+};
 use crate::replay::{Batch, ReplayBuffer, Transition};
 
 /// DQN hyperparameters. The defaults solve CartPole-v1 within 50,000 steps on 39 of
 /// 40 seeds (0–39; every 10 consecutive seeds at least 9). How they were found, each
 /// change measured against the previous one: `docs/learners.md`.
+///
+/// Read by [`crate::renamed::read`]: missing fields take these defaults, former
+/// names read as the current ones.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+// the derived pair is the strict form (every field present); the trait impls
+// below wrap it
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct DqnConfig {
     /// Hidden layer widths of the Q network. Default `[64, 64]`.
     pub hidden: Vec<usize>,
-    /// Optimiser. Default Adam, lr 1.5e-3 (falling to `lr_end`), gradient norm
-    /// clipped to 10.
+    /// Optimiser of the Q network (DDPG has two, `actor_adam` and `critic_adam`:
+    /// one per network). Default Adam, lr 1.5e-3 (falling to 0:
+    /// `lr_end_fraction`), gradient norm clipped to 10.
     ///
     /// CartPole-v1, 50,000 steps, greedy evaluation over 20 episodes, seeds solved
     /// (mean ≥ 475) of 0–9 / 10–19 (/ 20–29 / 30–39): one-step DQN with lr 5e-4
@@ -43,16 +51,16 @@ pub struct DqnConfig {
     /// 9. (With the former candle implementation, seeds 0–4: lr 1e-3 2 of 5,
     /// 2.5e-4 2 of 5, 7e-4 0 of 5, 5e-4 4 of 5.)
     pub adam: AdamConfig,
-    /// Learning rate at the last step of the run, reached linearly from `adam.lr`
-    /// at `learning_starts`; `null` keeps `adam.lr`. Default 0.
+    /// The settings DQN shares with DDPG: `gamma`, `tau`, `batch_size`,
+    /// `buffer_size`, `learning_starts`, `gradient_steps`, `lr_end_fraction`
+    /// (written beside the others; DQN's defaults in [`OffPolicyConfig`]'s docs).
     ///
-    /// Alone (one-step, lr 5e-4 → 0) it did not help: 4 / 2 of seeds 0–9 / 10–19
-    /// (6 / 2 constant). With the default n = 6 and lr 1.5e-3 it keeps the late
-    /// policy from wandering off a solved one: 10 / 10, against 9 / 8 at a
-    /// constant 1.5e-3 (failures at 219, 459 and 419).
-    pub lr_end: Option<f32>,
-    /// Discount factor per (high-level) step. Default 0.99.
-    pub gamma: f32,
+    /// `lr_end_fraction` 0, the rate falling linearly to 0: alone (one-step, lr 5e-4 → 0) it did not help: 4 / 2
+    /// of seeds 0–9 / 10–19 (6 / 2 constant). With the default n = 6 and lr
+    /// 1.5e-3 it keeps the late policy from wandering off a solved one: 10 / 10,
+    /// against 9 / 8 at a constant 1.5e-3 (failures at 219, 459 and 419).
+    #[serde(flatten)]
+    pub off_policy: OffPolicyConfig,
     /// Steps of the bootstrapped return (`n`-step Q-learning, as in Rainbow): the
     /// target is `r₀ + γ r₁ + … + γⁿ⁻¹ rₙ₋₁ + γⁿ Q'(sₙ, ·)`, cut at episode ends. 1
     /// is plain one-step DQN. Default 6.
@@ -67,35 +75,23 @@ pub struct DqnConfig {
     /// update: with lr 5e-4 → 0, n = 3 solved 6 and n = 5 6 of seeds 0–9, but every
     /// n = 5 seed reached at least 397 (one-step: 24–500).
     pub n_step: usize,
-    /// Minibatch size. Default 64.
-    pub batch_size: usize,
-    /// Replay buffer capacity \[transitions\]. Default 50,000. (Formerly
-    /// `buffer_capacity`, still read.)
-    #[serde(alias = "buffer_capacity")]
-    pub buffer_size: usize,
-    /// Steps before learning starts (acting ε-greedily meanwhile). Default 1,000.
-    pub learning_starts: usize,
-    /// Learn every this many environment steps. Default 1. (Formerly
-    /// `train_every`, still read.)
-    #[serde(alias = "train_every")]
+    /// Learn (`gradient_steps` gradient steps) every this many environment steps
+    /// (Stable-Baselines3's `train_freq` in steps; DDPG learns on every step).
+    /// Default 1.
     pub train_freq: usize,
-    /// Gradient steps each time it learns. Default 1.
-    pub gradient_steps: usize,
-    /// Update the target network every this many environment steps. Default 1.
-    /// (Formerly `target_update_every`, still read.)
-    #[serde(alias = "target_update_every")]
+    /// Move the target network (by `tau`) every this many environment steps.
+    /// Default 1.
     pub target_update_interval: usize,
-    /// Target update rate: 1 copies the online network, less is a soft (Polyak)
-    /// update. Default 0.005.
-    pub tau: f32,
-    /// ε at step 0. Default 1.0. (Formerly `epsilon_start`, still read.)
-    #[serde(alias = "epsilon_start")]
+    /// ε, the probability of a uniformly random valid action, at step 0.
+    /// Default 1.0.
     pub exploration_initial_eps: f32,
-    /// ε after the decay. Default 0.02. (Formerly `epsilon_end`, still read.)
-    #[serde(alias = "epsilon_end")]
+    /// ε after the decay. Default 0.02.
     pub exploration_final_eps: f32,
-    /// Steps over which ε falls linearly from start to end. Default 10,000.
-    pub epsilon_decay_steps: usize,
+    /// Environment steps over which ε falls linearly from
+    /// `exploration_initial_eps` to `exploration_final_eps`. A number of steps,
+    /// not Stable-Baselines3's `exploration_fraction` (a fraction of the run), so
+    /// that a run's schedule does not change with its length. Default 10,000.
+    pub exploration_decay_steps: usize,
     /// Double DQN target (online argmax, target value); `false` for the plain max of
     /// the target network. Default true.
     pub double: bool,
@@ -117,19 +113,21 @@ impl Default for DqnConfig {
                 max_grad_norm: Some(10.0),
                 ..AdamConfig::default()
             },
-            lr_end: Some(0.0),
-            gamma: 0.99,
+            off_policy: OffPolicyConfig {
+                gamma: 0.99,
+                tau: 0.005,
+                batch_size: 64,
+                buffer_size: 50_000,
+                learning_starts: 1_000,
+                gradient_steps: 1,
+                lr_end_fraction: Some(0.0),
+            },
             n_step: 6,
-            batch_size: 64,
-            buffer_size: 50_000,
-            learning_starts: 1_000,
             train_freq: 1,
-            gradient_steps: 1,
             target_update_interval: 1,
-            tau: 0.005,
             exploration_initial_eps: 1.0,
             exploration_final_eps: 0.02,
-            epsilon_decay_steps: 10_000,
+            exploration_decay_steps: 10_000,
             double: true,
             huber: true,
             lagrangian: None,
@@ -144,15 +142,8 @@ impl DqnConfig {
         if self.hidden.contains(&0) {
             return bad("hidden", "layer widths must be positive");
         }
-        if !(0.0..=1.0).contains(&self.gamma) {
-            return bad("gamma", "must be in [0, 1]");
-        }
-        if !(self.tau > 0.0 && self.tau <= 1.0) {
-            return bad("tau", "must be in (0, 1]");
-        }
+        self.off_policy.validate("dqn")?;
         for (f, v) in [
-            ("batch_size", self.batch_size),
-            ("buffer_size", self.buffer_size),
             ("train_freq", self.train_freq),
             ("target_update_interval", self.target_update_interval),
             ("n_step", self.n_step),
@@ -172,9 +163,6 @@ impl DqnConfig {
         if self.adam.lr <= 0.0 {
             return bad("adam.lr", "must be positive");
         }
-        if self.lr_end.is_some_and(|l| l.is_nan() || l < 0.0) {
-            return bad("lr_end", "must be at least 0");
-        }
         if let Some(l) = &self.lagrangian {
             l.validate("dqn")?;
         }
@@ -183,13 +171,25 @@ impl DqnConfig {
 
     /// ε at environment step `step` (linear decay, then constant).
     pub fn epsilon(&self, step: usize) -> f32 {
-        if step >= self.epsilon_decay_steps {
+        if step >= self.exploration_decay_steps {
             self.exploration_final_eps
         } else {
-            let f = step as f32 / self.epsilon_decay_steps as f32;
+            let f = step as f32 / self.exploration_decay_steps as f32;
             self.exploration_initial_eps
                 + f * (self.exploration_final_eps - self.exploration_initial_eps)
         }
+    }
+}
+
+impl Serialize for DqnConfig {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        DqnConfig::serialize(self, serializer)
+    }
+}
+
+impl<'de> Deserialize<'de> for DqnConfig {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        crate::renamed::read(deserializer, DqnConfig::deserialize)
     }
 }
 
@@ -279,7 +279,7 @@ impl Dqn {
         Ok(Self {
             q_target: q.clone(),
             opt: Adam::new(q.params().len(), config.adam),
-            replay: ReplayBuffer::new(config.buffer_size, obs_dim, 1),
+            replay: ReplayBuffer::new(config.off_policy.buffer_size, obs_dim, 1),
             batch: Batch::default(),
             work: Work {
                 grads: vec![0.0; q.params().len()],
@@ -304,16 +304,16 @@ impl Dqn {
 
     /// One gradient step on a minibatch sampled from the replay buffer.
     pub fn update(&mut self, rng: &mut impl Rng) -> Result<Losses, TrainError> {
-        let c = &self.config;
+        let (c, o) = (&self.config, &self.config.off_policy);
         self.replay
-            .sample_n_step(c.batch_size, c.n_step, c.gamma, rng, &mut self.batch);
+            .sample_n_step(o.batch_size, c.n_step, o.gamma, rng, &mut self.batch);
         Ok(self.update_on_batch())
     }
 
     /// Floating-point operations of the products of one [`Dqn::update`]
     /// ([`Mlp::forward_flops`] and [`Mlp::backward_flops`] of every pass it runs).
     pub fn update_flops(&self) -> f64 {
-        let b = self.config.batch_size;
+        let b = self.config.off_policy.batch_size;
         let online_next = if self.config.double {
             self.q.forward_flops(b)
         } else {
@@ -419,7 +419,7 @@ impl Dqn {
         agent.q.import("q", ckpt, dir)?;
         agent.q_target.import("q_target", ckpt, dir)?;
         agent.opt.import("adam.q", r.state.adam_t, ckpt, dir)?;
-        agent.replay = r.take_replay(agent.config.buffer_size, (obs_dim, 1))?;
+        agent.replay = r.take_replay(agent.config.off_policy.buffer_size, (obs_dim, 1))?;
         let mut run = r.state.run;
         run.restore_history(dir)?;
         Ok((agent, run))
@@ -490,21 +490,22 @@ impl<E: DiscreteEnv + ?Sized> OffPolicy for DqnOn<'_, E> {
         rng: &mut ChaCha8Rng,
     ) -> Result<Option<Losses>, TrainError> {
         let agent = &mut *self.0;
-        if step < agent.config.learning_starts || agent.replay.is_empty() {
+        if step < agent.config.off_policy.learning_starts || agent.replay.is_empty() {
             return Ok(None);
         }
         let c = &agent.config;
-        agent.opt.config.lr =
-            offpolicy::linear_schedule(c.adam.lr, c.lr_end, step, (c.learning_starts, total));
+        agent.opt.config.lr = c.off_policy.lr_at(c.adam.lr, step, total);
         let mut last = None;
         if step % agent.config.train_freq == 0 {
-            for _ in 0..agent.config.gradient_steps {
+            for _ in 0..agent.config.off_policy.gradient_steps {
                 last = Some(agent.update(rng)?);
             }
         }
         // Target update.
         if step % agent.config.target_update_interval == 0 {
-            agent.q_target.soft_update_from(&agent.q, agent.config.tau);
+            agent
+                .q_target
+                .soft_update_from(&agent.q, agent.config.off_policy.tau);
         }
         Ok(last)
     }
@@ -591,7 +592,7 @@ mod tests {
         let c = DqnConfig {
             exploration_initial_eps: 1.0,
             exploration_final_eps: 0.1,
-            epsilon_decay_steps: 100,
+            exploration_decay_steps: 100,
             ..Default::default()
         };
         assert_eq!(c.epsilon(0), 1.0);
@@ -653,11 +654,11 @@ mod reference {
             },
         )
         .unwrap();
-        let (b, dev) = (config.batch_size, &Device::Cpu);
+        let (b, dev) = (config.off_policy.batch_size, &Device::Cpu);
         for _ in 0..3 {
             agent
                 .replay
-                .sample_n_step(b, 3, config.gamma, &mut rng, &mut agent.batch);
+                .sample_n_step(b, 3, config.off_policy.gamma, &mut rng, &mut agent.batch);
             let batch = agent.batch.clone();
             let losses = agent.update_on_batch();
 

@@ -48,5 +48,5 @@ pub use dqn::{train_dqn, Dqn, DqnConfig};
 pub use env::{ContinuousEnv, DiscreteEnv, EnvError, EnvStep, Mask};
 pub use error::TrainError;
 pub use lagrangian::Lagrangian;
-pub use offpolicy::{RunEnd, TrainSettings, Trained};
+pub use offpolicy::{OffPolicyConfig, RunEnd, TrainSettings, Trained};
 pub use progress::{Event, NoProgress, Progress, Unit};

@@ -10,9 +10,11 @@ use wisemove_host::atomic::{write_bytes, WriteError};
 /// Episodes in the rolling success rate and the curve's rolling mean.
 pub const ROLLING_WINDOW: usize = 100;
 
-/// One finished episode.
+/// One finished training episode: its return, length, success and the mean losses
+/// of the updates during it (a line of a run's `metrics.csv`; the evaluation of
+/// a trained policy records its episodes as `wisemove_experiments::evaluate::EpisodeRecord`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct EpisodeRecord {
+pub struct TrainingEpisode {
     /// Environment steps done when the episode ended.
     pub step: usize,
     /// Episode number, from 0.
@@ -44,7 +46,7 @@ pub struct EpisodeRecord {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
     /// Finished episodes in order.
-    pub episodes: Vec<EpisodeRecord>,
+    pub episodes: Vec<TrainingEpisode>,
 }
 
 fn opt<T: std::fmt::Display>(x: Option<T>) -> String {
@@ -109,8 +111,8 @@ impl Metrics {
 mod tests {
     use super::*;
 
-    fn record(i: usize, success: Option<bool>) -> EpisodeRecord {
-        EpisodeRecord {
+    fn record(i: usize, success: Option<bool>) -> TrainingEpisode {
+        TrainingEpisode {
             step: 10 * (i + 1),
             episode: i,
             ret: i as f32 - 3.0,

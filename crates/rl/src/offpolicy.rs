@@ -20,10 +20,79 @@ use crate::checkpoint::{self, Checkpoint};
 use crate::env::EnvStep;
 use crate::error::TrainError;
 use crate::lagrangian::Lagrangian;
-use crate::metrics::{EpisodeRecord, Metrics};
+use crate::metrics::{Metrics, TrainingEpisode};
 // the learners name the observer through the loop they hand it to
 pub(crate) use crate::progress::Progress;
 use crate::progress::{Event, Unit};
+
+/// The settings DDPG and DQN share, declared once: [`crate::DdpgConfig`] and
+/// [`crate::DqnConfig`] flatten them in (`#[serde(flatten)]`), so a JSON file
+/// writes them beside the learner's own settings, under Stable-Baselines3's
+/// names where the meaning is the same. Each learner has its own defaults
+/// (`DdpgConfig::default()`, `DqnConfig::default()`); a field's doc says both.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OffPolicyConfig {
+    /// Discount factor per step (DQN's high level: per decision, one option
+    /// execution). Range [0, 1]. Default 0.99 for both.
+    pub gamma: f32,
+    /// Target update rate τ: each target network moves this fraction of the way
+    /// to its online network (1 copies it). DDPG updates its targets after every
+    /// actor step, DQN every `target_update_interval` environment steps. Range
+    /// (0, 1]. Default 0.005 for both.
+    pub tau: f32,
+    /// Minibatch size \[transitions\]. Default 64 for both.
+    pub batch_size: usize,
+    /// Replay buffer capacity \[transitions\]. Default 100,000 for DDPG, 50,000
+    /// for DQN.
+    pub buffer_size: usize,
+    /// Environment steps before learning starts; meanwhile DDPG acts uniformly
+    /// at random, DQN ε-greedily. Default 1,000 for both.
+    pub learning_starts: usize,
+    /// Gradient steps each time the learner learns: every environment step for
+    /// DDPG, every `train_freq` steps for DQN. At least 1. Default 1 for both.
+    pub gradient_steps: usize,
+    /// Every learning rate falls linearly, from its optimiser's `lr` at
+    /// `learning_starts` to this fraction of it at the run's last step; `null`
+    /// keeps them constant. A fraction, not an end rate, so that it means the
+    /// same for DDPG's two optimisers and DQN's one (Stable-Baselines3 takes a
+    /// schedule function instead, so there is no name to share). Range [0, 1].
+    /// Default none for DDPG, 0 for DQN (docs/learners.md, "Convergence").
+    pub lr_end_fraction: Option<f32>,
+}
+
+impl OffPolicyConfig {
+    /// Check ranges; the error names the field under `prefix` (`ddpg`, `dqn`).
+    pub fn validate(&self, prefix: &str) -> Result<(), TrainError> {
+        let bad = |f: &str, why: &str| Err(TrainError::Config(format!("{prefix}.{f}: {why}")));
+        if !(0.0..=1.0).contains(&self.gamma) {
+            return bad("gamma", "must be in [0, 1]");
+        }
+        if !(self.tau > 0.0 && self.tau <= 1.0) {
+            return bad("tau", "must be in (0, 1]");
+        }
+        if self.batch_size == 0 {
+            return bad("batch_size", "must be positive");
+        }
+        if self.buffer_size == 0 {
+            return bad("buffer_size", "must be positive");
+        }
+        if self
+            .lr_end_fraction
+            .is_some_and(|f| !(0.0..=1.0).contains(&f))
+        {
+            return bad("lr_end_fraction", "must be in [0, 1]");
+        }
+        Ok(())
+    }
+
+    /// The learning rate at environment step `step` of a run planned for `total`
+    /// steps, for an optimiser whose rate is `lr` ([`OffPolicyConfig::lr_end_fraction`]).
+    pub(crate) fn lr_at(&self, lr: f32, step: usize, total: usize) -> f32 {
+        let end = self.lr_end_fraction.map(|f| f * lr);
+        linear_schedule(lr, end, step, (self.learning_starts, total))
+    }
+}
 
 /// How long to train and where to checkpoint (not hyperparameters of the algorithm).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -259,7 +328,7 @@ pub(crate) fn run<A: OffPolicy>(
                 check_finite("episode cost", cost, state.step)?;
                 state.lambda = Some(l.update(lambda, cost));
             }
-            let record = EpisodeRecord {
+            let record = TrainingEpisode {
                 step: state.step,
                 episode: state.episode,
                 ret,

@@ -11,7 +11,7 @@
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use crate::metrics::EpisodeRecord;
+use crate::metrics::TrainingEpisode;
 
 /// What a piece of work counts its progress in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -58,7 +58,7 @@ pub enum Event<'a> {
         total: u64,
     },
     /// A training episode ended (after the [`Event::Advanced`] of its last step).
-    Episode(&'a EpisodeRecord),
+    Episode(&'a TrainingEpisode),
     /// A training checkpoint was written at environment step `step`.
     Checkpoint {
         /// Environment steps done.
@@ -183,7 +183,7 @@ mod tests {
         let counter = Counter::new(&stage, Unit::Episodes, 2);
         counter.inc();
         counter.inc();
-        let record = EpisodeRecord {
+        let record = TrainingEpisode {
             step: 7,
             episode: 3,
             ret: 1.0,

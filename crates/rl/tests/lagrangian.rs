@@ -10,7 +10,8 @@ use wisemove_rl::env::{ContinuousEnv, DiscreteEnv, EnvError, EnvStep, Mask};
 use wisemove_rl::sanity::pendulum::angle_normalize;
 use wisemove_rl::sanity::{CartPole, Pendulum};
 use wisemove_rl::{
-    train_ddpg, train_dqn, DdpgConfig, DqnConfig, Lagrangian, NoProgress, RunEnd, TrainSettings,
+    train_ddpg, train_dqn, DdpgConfig, DqnConfig, Lagrangian, NoProgress, OffPolicyConfig, RunEnd,
+    TrainSettings,
 };
 
 /// The angle from the hanging rest beyond which a step costs 1 [rad]: within
@@ -157,14 +158,17 @@ fn ddpg_lagrangian_keeps_the_pendulum_cost_under_its_limit() {
 fn lagrangian_runs_resume_exactly_lambda_included() {
     let small = DdpgConfig {
         hidden: vec![16, 16],
-        batch_size: 16,
-        learning_starts: 150,
-        buffer_size: 700,
         lagrangian: Some(Lagrangian {
             cost_limit: 10.0,
             lambda_lr: 0.01,
             lambda_init: 0.5,
         }),
+        off_policy: OffPolicyConfig {
+            batch_size: 16,
+            learning_starts: 150,
+            buffer_size: 700,
+            ..DdpgConfig::default().off_policy
+        },
         ..Default::default()
     };
     let tmp = tempfile::tempdir().unwrap();
@@ -218,11 +222,14 @@ fn lagrangian_runs_resume_exactly_lambda_included() {
     // DQN too, on CartPole with its own cost
     let dqn = DqnConfig {
         hidden: vec![16],
-        batch_size: 16,
-        learning_starts: 100,
-        buffer_size: 500,
-        epsilon_decay_steps: 500,
+        exploration_decay_steps: 500,
         lagrangian: Some(Lagrangian::with_limit(5.0)),
+        off_policy: OffPolicyConfig {
+            batch_size: 16,
+            learning_starts: 100,
+            buffer_size: 500,
+            ..DqnConfig::default().off_policy
+        },
         ..Default::default()
     };
     let (s2, k2) = (tmp.path().join("s2"), tmp.path().join("k2"));
@@ -265,7 +272,10 @@ fn without_a_limit_the_records_carry_no_cost() {
         &mut CostlyPendulum(Pendulum::new()),
         &DdpgConfig {
             hidden: vec![8],
-            learning_starts: 100,
+            off_policy: OffPolicyConfig {
+                learning_starts: 100,
+                ..DdpgConfig::default().off_policy
+            },
             ..Default::default()
         },
         &settings(600, None, None),

@@ -5,7 +5,9 @@
 //! passes, the kernels or the optimiser changes a checksum and fails the test.
 
 use wisemove_rl::sanity::{CartPole, Pendulum};
-use wisemove_rl::{train_ddpg, train_dqn, DdpgConfig, DqnConfig, NoProgress, TrainSettings};
+use wisemove_rl::{
+    train_ddpg, train_dqn, DdpgConfig, DqnConfig, NoProgress, OffPolicyConfig, TrainSettings,
+};
 
 fn checksum(params: &[&[f32]]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -28,7 +30,10 @@ fn opts(steps: usize, seed: u64) -> TrainSettings {
 #[test]
 fn ddpg_on_pendulum_keeps_its_parameters() {
     let config = DdpgConfig {
-        learning_starts: 300,
+        off_policy: OffPolicyConfig {
+            learning_starts: 300,
+            ..DdpgConfig::default().off_policy
+        },
         ..DdpgConfig::default()
     };
     let t = train_ddpg(
@@ -46,7 +51,10 @@ fn ddpg_on_pendulum_keeps_its_parameters() {
 #[test]
 fn dqn_on_cartpole_keeps_its_parameters() {
     let config = DqnConfig {
-        learning_starts: 200,
+        off_policy: OffPolicyConfig {
+            learning_starts: 200,
+            ..DqnConfig::default().off_policy
+        },
         ..DqnConfig::default()
     };
     let t = train_dqn(

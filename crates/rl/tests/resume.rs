@@ -7,15 +7,19 @@ use std::path::Path;
 use wisemove_rl::checkpoint::{self, REPLAY_FILE, WEIGHTS_FILE};
 use wisemove_rl::sanity::{CartPole, Pendulum};
 use wisemove_rl::{
-    train_ddpg, train_dqn, DdpgConfig, DqnConfig, NoProgress, RunEnd, TrainError, TrainSettings,
+    train_ddpg, train_dqn, DdpgConfig, DqnConfig, NoProgress, OffPolicyConfig, RunEnd, TrainError,
+    TrainSettings,
 };
 
 fn small_ddpg() -> DdpgConfig {
     DdpgConfig {
         hidden: vec![16, 16],
-        batch_size: 16,
-        learning_starts: 150,
-        buffer_size: 700,
+        off_policy: OffPolicyConfig {
+            batch_size: 16,
+            learning_starts: 150,
+            buffer_size: 700,
+            ..DdpgConfig::default().off_policy
+        },
         ..Default::default()
     }
 }
@@ -23,10 +27,13 @@ fn small_ddpg() -> DdpgConfig {
 fn small_dqn() -> DqnConfig {
     DqnConfig {
         hidden: vec![16],
-        batch_size: 16,
-        learning_starts: 100,
-        buffer_size: 500,
-        epsilon_decay_steps: 500,
+        exploration_decay_steps: 500,
+        off_policy: OffPolicyConfig {
+            batch_size: 16,
+            learning_starts: 100,
+            buffer_size: 500,
+            ..DqnConfig::default().off_policy
+        },
         ..Default::default()
     }
 }
@@ -103,7 +110,10 @@ fn ddpg_resume_matches(config: DdpgConfig) {
     drop(half);
     // Fresh environment and agent, everything from disk; the config passed is ignored.
     let other = DdpgConfig {
-        gamma: 0.5,
+        off_policy: OffPolicyConfig {
+            gamma: 0.5,
+            ..config.off_policy
+        },
         ..config.clone()
     };
     let b = train_ddpg(

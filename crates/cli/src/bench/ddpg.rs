@@ -7,7 +7,7 @@
 //! hand-written passes of `wisemove_rl::nn` (`docs/learners.md`).
 
 use wisemove_rl::sanity::Pendulum;
-use wisemove_rl::{train_ddpg, DdpgConfig, TrainSettings};
+use wisemove_rl::{train_ddpg, DdpgConfig, OffPolicyConfig, TrainSettings};
 
 use wisemove_rl::speed::{Rates, StepClock, Throughput};
 
@@ -24,9 +24,12 @@ const TIMED: usize = 10_000;
 pub fn measure() -> anyhow::Result<(Rates, Throughput)> {
     let config = DdpgConfig {
         hidden: vec![64, 64],
-        batch_size: 64,
-        gradient_steps: 1,
-        learning_starts: WARMUP,
+        off_policy: OffPolicyConfig {
+            batch_size: 64,
+            gradient_steps: 1,
+            learning_starts: WARMUP,
+            ..DdpgConfig::default().off_policy
+        },
         ..DdpgConfig::default()
     };
     let opts = TrainSettings {

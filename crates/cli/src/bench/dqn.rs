@@ -4,7 +4,7 @@
 //! timed (after `learning_starts`).
 
 use wisemove_rl::sanity::CartPole;
-use wisemove_rl::{train_dqn, DqnConfig, TrainSettings};
+use wisemove_rl::{train_dqn, DqnConfig, OffPolicyConfig, TrainSettings};
 
 use wisemove_rl::speed::{Rates, StepClock, Throughput};
 
@@ -21,11 +21,14 @@ const TIMED: usize = 20_000;
 pub fn measure() -> anyhow::Result<(Rates, Throughput)> {
     let config = DqnConfig {
         hidden: vec![64, 64],
-        batch_size: 64,
         train_freq: 1,
-        gradient_steps: 1,
         target_update_interval: 1,
-        learning_starts: WARMUP,
+        off_policy: OffPolicyConfig {
+            batch_size: 64,
+            gradient_steps: 1,
+            learning_starts: WARMUP,
+            ..DqnConfig::default().off_policy
+        },
         ..DqnConfig::default()
     };
     let opts = TrainSettings {
