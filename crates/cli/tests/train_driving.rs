@@ -9,7 +9,7 @@ use common::{fails, json, ok, refused, s, wisemove};
 
 const TINY_DDPG: &str =
     r#"{"hidden": [16, 16], "batch_size": 16, "learning_starts": 100, "buffer_size": 2000}"#;
-const TINY_DQN: &str = r#"{"hidden": [16], "batch_size": 16, "learning_starts": 20, "buffer_size": 500, "epsilon_decay_steps": 50}"#;
+const TINY_DQN: &str = r#"{"hidden": [16], "batch_size": 16, "learning_starts": 20, "buffer_size": 500, "exploration_decay_steps": 50}"#;
 
 #[test]
 fn train_low_writes_its_files_and_a_loadable_hierarchy_then_train_high_uses_it() {

@@ -12,17 +12,17 @@
 //!   inference (`wisemove_policy::DenseMlp`, the network of a policy file);
 //!   [`replay`]: the replay buffer; [`noise`]: exploration noise.
 //! - [`ddpg`], [`dqn`]: the algorithms, each optionally under a cost limit
-//!   ([`lagrangian`]); [`offpolicy`]: their shared training loop
-//!   and [`TrainSettings`].
+//!   ([`lagrangian`]); [`offpolicy`]: their shared training loop,
+//!   [`TrainSettings`], and the settings both learners have, [`OffPolicyConfig`].
 //! - [`progress`]: the one observer of long work, [`Progress`], told of every
 //!   [`Event`] by the training loop here and by the evaluations, comparisons and
 //!   protocols of `wisemove_experiments`.
 //! - [`bounds`]: hyperparameter ranges and sizes bounded by the machine's memory;
-//!   [`renamed`]: the settings' former names (Stable-Baselines3's vocabulary now),
-//!   still read, reported to the caller.
+//!   [`renamed`]: the one reader of both learners' settings, which reads their
+//!   former names (Stable-Baselines3's vocabulary now) and reports them to the caller.
 //! - [`checkpoint`]: atomic checkpoints and resumption; [`metrics`]: a run's
-//!   episode records as CSV and JSON; [`greedy`]: a trained agent's greedy
-//!   (noise-free) evaluation.
+//!   training episodes ([`metrics::TrainingEpisode`]) as CSV and JSON;
+//!   [`greedy`]: a trained agent's greedy (noise-free) evaluation.
 //! - [`sanity`]: Pendulum-v1 and CartPole-v1 with Gymnasium's dynamics.
 
 pub mod bounds;

@@ -178,8 +178,8 @@ where
         }
         if fields.contains_key(r.new) {
             return Err(D::Error::custom(format!(
-                "`{}` and `{}` are one setting (`{}` is its former name): give one",
-                r.old, r.new, r.old
+                "duplicate field `{}` (given under its former name `{}` too): give one",
+                r.new, r.old
             )));
         }
         if !T::CONVERTED.contains(&r.old) {
@@ -321,7 +321,7 @@ mod tests {
         assert!(err(r#"{"gamma": "x"}"#).contains("expected f32"));
         let both = err(r#"{"warmup_steps": 5, "learning_starts": 6}"#);
         assert!(
-            both.contains("`warmup_steps` and `learning_starts` are one setting"),
+            both.contains("duplicate field `learning_starts` (given under its former name `warmup_steps` too)"),
             "{both}"
         );
         // nested in a document: the error says where
