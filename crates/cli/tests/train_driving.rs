@@ -136,6 +136,27 @@ fn train_low_writes_its_files_and_a_loadable_hierarchy_then_train_high_uses_it()
         "5",
     ]));
     assert!(e.contains("Success"), "{e}");
+
+    // a run file of before the shared names resumes, with a note per former name
+    let mut old = run.clone();
+    let config = old["config"].as_object_mut().unwrap();
+    let decay = config.remove("exploration_decay_steps").unwrap();
+    config.insert("epsilon_decay_steps".into(), decay);
+    assert_eq!(config.remove("lr_end_fraction").unwrap(), 0.0);
+    config.insert("lr_end".into(), 0.0.into());
+    std::fs::write(high.join("run.json"), old.to_string()).unwrap();
+    let o = wisemove(&["train", "high", "--resume", s(&high), "--steps", "80"]);
+    assert!(ok(&o).contains("80 steps"));
+    let err = common::stderr(&o);
+    for (old, new) in [
+        ("epsilon_decay_steps", "exploration_decay_steps"),
+        ("lr_end", "lr_end_fraction"),
+    ] {
+        assert!(
+            err.contains(&format!("config: `{old}` is deprecated, read as `{new}`")),
+            "{err}"
+        );
+    }
 }
 
 #[test]

@@ -959,7 +959,7 @@ mod tests {
             DqnConfig {
                 off_policy: OffPolicyConfig {
                     gamma: DqnConfig::default().off_policy.gamma,
-                    ..DqnConfig::default().off_policy
+                    ..c.off_policy
                 },
                 ..c
             },
@@ -978,5 +978,24 @@ mod tests {
         assert!(e.to_string().contains("unknown field `gama`"), "{e}");
         let (c, renamed) = high_dqn_config_with(r#"{"train_every": 4}"#).unwrap();
         assert_eq!((c.train_freq, renamed.len()), (4, 1));
+        // DQN's former end rate: the fraction of the rate the merged config has
+        let fraction = |text: &str| {
+            let (c, renamed) = high_dqn_config_with(text).unwrap();
+            assert_eq!(
+                renamed.iter().map(|r| r.old).collect::<Vec<_>>(),
+                ["lr_end"]
+            );
+            c.off_policy.lr_end_fraction
+        };
+        assert_eq!(fraction(r#"{"lr_end": 0}"#), Some(0.0));
+        assert_eq!(fraction(r#"{"lr_end": null}"#), None);
+        assert_eq!(fraction(r#"{"lr_end": 7.5e-4}"#), Some(7.5e-4f32 / 1.5e-3));
+        let partial = r#"{"lr_end": 1e-4, "adam": {"max_grad_norm": 5}}"#;
+        assert_eq!(fraction(partial), Some(1e-4f32 / 1.5e-3), "the base's rate");
+        let e = high_dqn_config_with(r#"{"lr_end": 0, "lr_end_fraction": 0}"#).unwrap_err();
+        assert!(
+            e.to_string().contains("duplicate field `lr_end_fraction`"),
+            "{e}"
+        );
     }
 }
