@@ -47,7 +47,7 @@ pub fn driving(option: OptionKind, profile: Profile) -> Result<DrivingBench, Tra
     let env =
         OptionEnv::with_library(option, Default::default(), library).map_err(|e| env_error(&e))?;
     let mut task = OptionContinuousEnv::new(env);
-    let warmup = config.learning_starts;
+    let warmup = config.off_policy.learning_starts;
     let opts = TrainSettings {
         total_steps: warmup + DRIVING_TIMED_STEPS,
         seed: 0,
@@ -59,7 +59,7 @@ pub fn driving(option: OptionKind, profile: Profile) -> Result<DrivingBench, Tra
         .rates(DRIVING_TIMED_STEPS)
         .map_err(|e| TrainError::Config(e.to_string()))?;
     let update_flops = trained.agent.update_flops();
-    let flops_per_step = update_flops * config.gradient_steps as f64;
+    let flops_per_step = update_flops * config.off_policy.gradient_steps as f64;
     Ok(DrivingBench {
         option,
         profile,
