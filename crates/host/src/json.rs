@@ -99,6 +99,26 @@ pub fn write_text(path: &Path, text: &str) -> Result<(), WriteError> {
     atomic::write_bytes(path, text.as_bytes()).map_err(WriteError::at(path))
 }
 
+/// Writes `overrides` over `base`: objects merge key by key, recursively; anything
+/// else (numbers, strings, lists, an object over a non-object) replaces whole. A
+/// key `base` lacks is added, for serde to accept or refuse by name. Scenario
+/// files, learner settings and Python's keyword overrides all merge through this.
+pub fn merge(base: &mut serde_json::Value, overrides: serde_json::Value) {
+    match (base, overrides) {
+        (serde_json::Value::Object(b), serde_json::Value::Object(o)) => {
+            for (key, value) in o {
+                match b.get_mut(&key) {
+                    Some(slot) => merge(slot, value),
+                    None => {
+                        b.insert(key, value);
+                    }
+                }
+            }
+        }
+        (slot, value) => *slot = value,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -169,25 +189,5 @@ mod tests {
         assert!(matches!(err, ReadError::Parse { .. }), "{err}");
         let err = write_pretty(&dir.path().join("no/such.json"), &1).unwrap_err();
         assert!(err.path.ends_with("no/such.json"), "{err}");
-    }
-}
-
-/// Writes `overrides` over `base`: objects merge key by key, recursively; anything
-/// else (numbers, strings, lists, an object over a non-object) replaces whole. A
-/// key `base` lacks is added, for serde to accept or refuse by name. Scenario
-/// files, learner settings and Python's keyword overrides all merge through this.
-pub fn merge(base: &mut serde_json::Value, overrides: serde_json::Value) {
-    match (base, overrides) {
-        (serde_json::Value::Object(b), serde_json::Value::Object(o)) => {
-            for (key, value) in o {
-                match b.get_mut(&key) {
-                    Some(slot) => merge(slot, value),
-                    None => {
-                        b.insert(key, value);
-                    }
-                }
-            }
-        }
-        (slot, value) => *slot = value,
     }
 }
