@@ -54,7 +54,7 @@ mod table3;
 
 pub use table2::{
     run_table2, run_table2_trial, table2_cell, table2_grid_text, table2_scored_cell,
-    table2_trial_seed, Cell, Cells, Table2, Table2Plan, TrialScore, PAPER_TABLE2_WITH,
+    table2_trial_seed, Cell, Cells, Difference, Table2, Table2Plan, TrialScore, PAPER_TABLE2_WITH,
     PAPER_TABLE2_WITHOUT,
 };
 pub use table3::{
