@@ -186,11 +186,15 @@ fn every_profile_reads_back_from_its_name_and_serde_writes_the_same() {
 
 #[test]
 fn a_generic_weight_that_is_negative_or_not_finite_is_refused_naming_it() {
-    for bad in ["-0.1", "1e999"] {
-        let text = format!(r#"{{"rewards": {{"generic": {{"jerk": {bad}}}}}}}"#);
-        let e = OptionParams::from_json(&text).unwrap_err();
-        assert!(e.contains("rewards.generic.jerk"), "{bad}: {e}");
-    }
+    let e = OptionParams::from_json(r#"{"rewards": {"generic": {"jerk": -0.1}}}"#).unwrap_err();
+    assert!(e.contains("rewards.generic.jerk"), "{e}");
+    // JSON has no infinite number: one too large is refused where it stands
+    let e = OptionParams::from_json(r#"{"rewards": {"generic": {"jerk": 1e999}}}"#).unwrap_err();
+    assert!(e.contains("out of range") && e.contains("column"), "{e}");
+    let mut params = OptionParams::default();
+    params.rewards.generic.heading = f64::INFINITY;
+    let e = params.validate().unwrap_err().to_string();
+    assert!(e.contains("rewards.generic.heading"), "{e}");
     let e = OptionParams::from_json(r#"{"rewards": {"generic": {"speed": 1}}}"#).unwrap_err();
     assert!(e.contains("speed"), "{e}");
 }
