@@ -365,22 +365,26 @@ def test_a_profile_is_checked_and_recorded_and_a_folder_from_before_it_reads_sha
 def test_the_table_text_and_document_are_the_rust_ones() -> None:
     # the native module makes the document and prints it as `reproduce table2` does
     doc = _wisemove.table2_document(
-        [("Stop", [50.0, 100.0], [10.0, 0.0])], [("Stop", [0.0, 20.0], [0.0, 0.0])],
+        [("Stop", [50.0, 100.0], [10.0, 0.0], [4.0, 2.0])], [("Stop", [0.0, 20.0], [0.0, 0.0], [None, 1.0])],
         300, 5, 2, 3, 7, "verdict", 1.25,
     )
     assert list(doc) == ["table", "with", "without", "steps", "episodes", "trials", "seed",
                          "evaluation_seed", "profile", "wall_seconds"]
     assert doc["with"]["Stop"]["mean"] == 75.0 and doc["with"]["Stop"]["additional_ltl_violation"] == 5.0
+    # the waited shares' mean; a trial without failure classes leaves the cell without one
+    assert doc["with"]["Stop"]["waited"] == 3.0 and "waited" not in doc["without"]["Stop"]
     text = _wisemove.table2_text(doc, 4, 0).splitlines()
     assert text[0].startswith("Table 2 (verdict profile): % success") and "(seeds 7 to 11)" in text[0]
     assert text[1].split() == ["Add'l", "LTL", "Stop"]
     assert text[2].split() == ["Without", "10.0", "(10.0)"]
-    assert text[6].split() == ["With", "75.0", "(25.0)"]
-    assert text[8].split()[-1] == "5.0"  # the violations' mean
-    assert text[9].split()[-2:] == ["87.6", "(20.4)"]  # the paper's "with" Stop
+    assert text[7].split() == ["With", "75.0", "(25.0)"]
+    assert text[9].split()[-1] == "5.0"  # the violations' mean
+    assert text[10].split()[-1] == "3.0"  # the waited shares' mean
+    assert text[11].split()[-2:] == ["87.6", "(20.4)"]  # the paper's "with" Stop
+    assert text[12].split()[:4] == ["With", "-", "without", "+65.0"]
     assert text[-1] == "wall time 1.2 s (4 stages run, 0 already done)"
     with pytest.raises(ValueError, match="Stp"):
-        _wisemove.table2_document([("Stp", [1.0], [0.0])], [], 1, 1, 1, 0, 0, "verdict", 0.0)
+        _wisemove.table2_document([("Stp", [1.0], [0.0], [None])], [], 1, 1, 1, 0, 0, "verdict", 0.0)
     with pytest.raises(ValueError, match="a Table 2 document"):
         _wisemove.table2_text({}, 0, 0)
     with pytest.raises(ValueError, match="expected a dict"):

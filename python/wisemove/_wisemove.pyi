@@ -98,8 +98,8 @@ def table2_trial(
     profile: str = "verdict",
 ) -> float: ...
 def table2_document(
-    with_ltl: list[tuple[str, list[float], list[float]]],
-    without_ltl: list[tuple[str, list[float], list[float]]],
+    with_ltl: list[tuple[str, list[float], list[float], list[float | None]]],
+    without_ltl: list[tuple[str, list[float], list[float], list[float | None]]],
     steps: int,
     episodes: int,
     trials: int,

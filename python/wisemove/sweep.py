@@ -88,20 +88,28 @@ def _check_address(address: str) -> None:
         raise SweepError(f"--address {address}: no Ray head answers there: {e.strerror or e}") from None
 
 
-def _violation(run: Run) -> float:
-    """The additional-LTL violations (%) of a finished run's evaluation."""
+def _scores(run: Run) -> tuple[float, float | None]:
+    """The additional-LTL violations (%) of a finished run's evaluation, and the
+    episodes that failed by waiting (%; ``None`` for an evaluation without failure
+    classes), as ``wisemove reproduce table2`` reads them."""
     with open(os.path.join(run.dir, "evaluation.json"), encoding="utf-8") as f:
-        return float(json.load(f).get("additional_ltl_violation", 0.0))
+        ev = json.load(f)
+    waited = ev.get("failures", {}).get("waited")
+    share = None if waited is None else 100.0 * waited / max(int(ev.get("episodes", 0)), 1)
+    return float(ev.get("additional_ltl_violation", 0.0)), share
 
 
-def _row(sweep: Sweep, runs: list[Run], success: dict[str, float], point: int, ltl: bool) -> list[tuple[str, list[float], list[float]]]:
+def _row(
+    sweep: Sweep, runs: list[Run], success: dict[str, float], point: int, ltl: bool
+) -> list[tuple[str, list[float], list[float], list[float | None]]]:
     """A row of the table at a grid point: per option with runs, its trials'
-    success and additional-LTL violations (%), in trial order."""
+    success, additional-LTL violations and waited shares (%), in trial order."""
     row = []
     for option in sweep.options:
         cell_runs = [r for r in runs if r.point == point and r.additional_ltl == ltl and r.option == option]
         if cell_runs:
-            row.append((option, [success[r.name] for r in cell_runs], [_violation(r) for r in cell_runs]))
+            scores = [_scores(r) for r in cell_runs]
+            row.append((option, [success[r.name] for r in cell_runs], [v for v, _ in scores], [w for _, w in scores]))
     return row
 
 

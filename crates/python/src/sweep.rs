@@ -156,26 +156,32 @@ pub fn table2_trial(
     .map_err(runtime_error)
 }
 
-/// A row of Table 2 from `(option, success values, violations)` per option (%,
-/// in trial order), each cell as `run_table2` makes it.
-fn scored_cells(row: Vec<(String, Vec<f64>, Vec<f64>)>) -> PyResult<Cells> {
+/// One option's trials as Python gives them: its name, then per trial in order its
+/// success, its additional-LTL violations and its waited share (%; `None` for an
+/// evaluation without failure classes).
+type ScoredRow = (String, Vec<f64>, Vec<f64>, Vec<Option<f64>>);
+
+/// A row of Table 2 from [`ScoredRow`]s, each cell as `run_table2` makes it.
+fn scored_cells(row: Vec<ScoredRow>) -> PyResult<Cells> {
     row.into_iter()
-        .map(|(name, values, violations)| {
+        .map(|(name, values, violations, waited)| {
             let kind = option_kind(&name)?;
-            if values.len() != violations.len() {
+            if values.len() != violations.len() || values.len() != waited.len() {
                 return Err(value_error(format!(
-                    "{name}: {} success values but {} violation rates",
+                    "{name}: {} success values, {} violation rates, {} waited shares",
                     values.len(),
-                    violations.len()
+                    violations.len(),
+                    waited.len()
                 )));
             }
             let scores: Vec<TrialScore> = values
                 .into_iter()
                 .zip(violations)
-                .map(|(success, additional_ltl_violation)| TrialScore {
+                .zip(waited)
+                .map(|((success, additional_ltl_violation), waited)| TrialScore {
                     success,
                     additional_ltl_violation,
-                    waited: None,
+                    waited,
                 })
                 .collect();
             Ok((kind.name().to_string(), table2_scored_cell(&scores)))
@@ -198,8 +204,8 @@ fn parse_table(doc: &Bound<'_, PyAny>) -> PyResult<Table2> {
 #[allow(clippy::too_many_arguments)]
 pub fn table2_document<'py>(
     py: Python<'py>,
-    with_ltl: Vec<(String, Vec<f64>, Vec<f64>)>,
-    without_ltl: Vec<(String, Vec<f64>, Vec<f64>)>,
+    with_ltl: Vec<ScoredRow>,
+    without_ltl: Vec<ScoredRow>,
     steps: usize,
     episodes: u64,
     trials: usize,
