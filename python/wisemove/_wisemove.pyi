@@ -20,6 +20,7 @@ OPTION_OBSERVATION_NAMES: list[str]
 AP_NAMES: list[str]
 OPTION_NAMES: list[str]
 PROFILES: list[str]
+OUTCOMES: list[str]
 #: Every world as ``(name, Gymnasium id)``, as the Rust worlds define them.
 WORLDS: list[tuple[str, str]]
 #: The world of a scenario that names none.

@@ -23,7 +23,8 @@ from . import _wisemove
 from ._scenario import scenario_overrides
 from .envs import OBS_LEN, ScenarioArg
 
-OUTCOMES = ("success", "collision", "violation", "timeout")
+#: The outcomes by ``outcome_code`` (the Rust ``OutcomeKind`` order).
+OUTCOMES = tuple(_wisemove.OUTCOMES)
 
 
 class IntersectionVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):

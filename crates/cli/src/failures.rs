@@ -16,7 +16,7 @@ use wisemove_experiments::evaluate::{write_jsonl, EpisodeRecord, HierarchyReport
 use wisemove_options::{run_hierarchy_episode_with, Hierarchy, Planning};
 use wisemove_planning::Planner;
 use wisemove_worlds::render::{self, RenderOptions};
-use wisemove_worlds::{CollisionPlace, Scenario, World};
+use wisemove_worlds::{CollisionPlace, OutcomeKind, Scenario, World};
 
 use crate::output::Outputs;
 use crate::progress::Ticker;
@@ -33,11 +33,12 @@ pub enum FailureKind {
 }
 
 impl FailureKind {
-    fn as_str(self) -> &'static str {
+    /// The world's outcome this selects.
+    fn outcome(self) -> OutcomeKind {
         match self {
-            FailureKind::Collision => "collision",
-            FailureKind::Violation => "violation",
-            FailureKind::Timeout => "timeout",
+            FailureKind::Collision => OutcomeKind::Collision,
+            FailureKind::Violation => OutcomeKind::Violation,
+            FailureKind::Timeout => OutcomeKind::Timeout,
         }
     }
 }
@@ -145,7 +146,7 @@ impl FailureOutputs {
         let chosen: Vec<&EpisodeRecord> = records
             .iter()
             .filter(|r| r.failed())
-            .filter(|r| plan.outcome.is_none_or(|k| r.outcome == k.as_str()))
+            .filter(|r| plan.outcome.is_none_or(|k| r.outcome == k.outcome()))
             .take(plan.max)
             .collect();
         let ticker = Ticker::new(
@@ -165,11 +166,11 @@ impl FailureOutputs {
                 true,
                 &mut decider,
             )?;
-            if result.outcome.kind.as_str() != r.outcome || result.outcome.reason != r.reason {
+            if result.outcome.kind() != r.outcome || result.outcome.reason != r.reason {
                 bail!(
                     "seed {}: the replay ended {} ({}), the evaluation recorded {} ({})",
                     r.seed,
-                    result.outcome.kind.as_str(),
+                    result.outcome.kind(),
                     result.outcome.reason,
                     r.outcome,
                     r.reason
@@ -248,7 +249,7 @@ fn index_page(
         "<p>{} episode(s){}{}; replay one with <code>{} --seed S --html S.html</code>.</p>",
         rows.len(),
         plan.outcome
-            .map(|k| format!(" ending in {}", k.as_str()))
+            .map(|k| format!(" ending in {}", k.outcome()))
             .unwrap_or_default(),
         if rows.len() == plan.max {
             format!(" (the first {})", plan.max)
@@ -279,10 +280,7 @@ fn index_page(
 
 /// A record's reason with its collision's place.
 fn reason_text(r: &EpisodeRecord) -> String {
-    let place = CollisionPlace::ALL
-        .iter()
-        .find(|p| r.collision.as_deref() == Some(p.as_str()));
-    match place {
+    match r.collision {
         Some(p) => format!("{} ({})", r.reason, p.describe()),
         None => r.reason.clone(),
     }
@@ -336,14 +334,14 @@ pub fn describe(report: &HierarchyReport, records: &[EpisodeRecord]) -> String {
     let plain = |k: &str| k.to_string();
     let last_option = |k: &str| format!("in {k}");
     for (outcome, map, listed) in [
-        ("collision", &reasons.collisions, collisions),
+        (OutcomeKind::Collision, &reasons.collisions, collisions),
         (
-            "violation",
+            OutcomeKind::Violation,
             &reasons.violations,
             parts(&reasons.violations, &plain),
         ),
         (
-            "timeout",
+            OutcomeKind::Timeout,
             &reasons.timeouts,
             parts(&reasons.timeouts, &last_option),
         ),

@@ -698,7 +698,7 @@ fn row_report(
     let goal_steps: Vec<f64> = evaluation
         .episodes
         .iter()
-        .filter(|e| e.outcome == OutcomeKind::Success.as_str())
+        .filter(|e| e.outcome == OutcomeKind::Success)
         .map(|e| f64::from(e.steps))
         .collect();
     let time_to_goal = (!goal_steps.is_empty())

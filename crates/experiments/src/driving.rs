@@ -225,9 +225,9 @@ impl DiscreteEnv for HighLevelEnv {
         self.refresh_mask()?;
         let (terminated, truncated, success) = match self.world.outcome() {
             Some(o) if exec.episode_over => (
-                o.kind != OutcomeKind::Timeout,
-                o.kind == OutcomeKind::Timeout,
-                Some(o.kind == OutcomeKind::Success),
+                o.kind() != OutcomeKind::Timeout,
+                o.kind() == OutcomeKind::Timeout,
+                Some(o.kind() == OutcomeKind::Success),
             ),
             _ if exec.episode_over => (true, false, Some(false)),
             _ if self.mask.is_empty() => (true, false, Some(false)),

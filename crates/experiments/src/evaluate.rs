@@ -231,10 +231,11 @@ impl Reasons {
         let Some(key) = record.category() else {
             return;
         };
-        let map = match record.outcome.as_str() {
-            "collision" => &mut self.collisions,
-            "violation" => &mut self.violations,
-            _ => &mut self.timeouts,
+        let map = match record.outcome {
+            OutcomeKind::Collision => &mut self.collisions,
+            OutcomeKind::Violation => &mut self.violations,
+            OutcomeKind::Timeout => &mut self.timeouts,
+            OutcomeKind::Success => return,
         };
         *map.entry(key.to_string()).or_insert(0) += 1;
     }
@@ -248,8 +249,8 @@ pub struct EpisodeRecord {
     pub episode: u64,
     /// Its seed (`wisemove episode --hierarchy FILE --seed S` replays it).
     pub seed: u64,
-    /// `success`, `collision`, `violation` or `timeout`.
-    pub outcome: String,
+    /// How it ended (written `success`, `collision`, `violation` or `timeout`).
+    pub outcome: OutcomeKind,
     /// The world's reason, in words.
     pub reason: String,
     /// A violation's traffic rule (`left_road` when the ego left the road with the
@@ -262,9 +263,9 @@ pub struct EpisodeRecord {
     /// A collision's vehicle (its id in the episode).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub vehicle: Option<u32>,
-    /// A collision's place ([`CollisionPlace::as_str`]).
+    /// A collision's place (written as [`CollisionPlace::as_str`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub collision: Option<String>,
+    pub collision: Option<CollisionPlace>,
     /// World steps.
     pub steps: u32,
     /// The options run, in order.
@@ -278,17 +279,17 @@ pub struct EpisodeRecord {
 impl EpisodeRecord {
     /// Whether the episode failed (any outcome but success).
     pub fn failed(&self) -> bool {
-        self.outcome != OutcomeKind::Success.as_str()
+        self.outcome.is_failure()
     }
 
     /// The key the failure is counted under in [`Reasons`]: the collision's place,
     /// the violated rule, or the option running at a timeout; `None` for a success.
     pub fn category(&self) -> Option<&str> {
-        match self.outcome.as_str() {
-            "collision" => self.collision.as_deref(),
-            "violation" => self.rule.as_deref(),
-            "timeout" => Some(self.options.last().map_or("none", String::as_str)),
-            _ => None,
+        match self.outcome {
+            OutcomeKind::Collision => self.collision.map(CollisionPlace::as_str),
+            OutcomeKind::Violation => self.rule.as_deref(),
+            OutcomeKind::Timeout => Some(self.options.last().map_or("none", String::as_str)),
+            OutcomeKind::Success => None,
         }
     }
 }
@@ -363,8 +364,8 @@ impl FailureClass {
         let waited = f64::from(stopped) >= WAITED_SHARE * f64::from(steps.max(1));
         match termination {
             Some(Termination::Collision) => FailureClass::Collided,
-            Some(Termination::RuleViolated(_)) if !on_road => FailureClass::LeftRoad,
-            Some(Termination::RuleViolated(_)) => FailureClass::BrokeRule,
+            Some(Termination::RuleViolated { .. }) if !on_road => FailureClass::LeftRoad,
+            Some(Termination::RuleViolated { .. }) => FailureClass::BrokeRule,
             Some(Termination::PreconditionViolated) => FailureClass::Precondition,
             Some(Termination::Timeout | Termination::EpisodeEnded(OutcomeKind::Timeout)) => {
                 if waited {
@@ -641,7 +642,7 @@ where
             match r.outcome.cause {
                 Cause::Collision { vehicle: v, place } => {
                     vehicle = Some(v);
-                    collision = Some(place.as_str().to_string());
+                    collision = Some(place);
                 }
                 Cause::Rule { rule: i } => {
                     rule = Some(world.rules().name(i).to_string());
@@ -653,8 +654,8 @@ where
             let record = EpisodeRecord {
                 episode: k,
                 seed,
-                outcome: r.outcome.kind.as_str().to_string(),
-                reason: r.outcome.reason,
+                outcome: r.outcome.kind(),
+                reason: r.outcome.reason.clone(),
                 rule,
                 formula,
                 vehicle,
@@ -675,7 +676,7 @@ where
                 cost: r.cost,
                 rules_false,
                 additional: r.additional_violations,
-                collided: r.outcome.kind == OutcomeKind::Collision,
+                collided: r.outcome.kind() == OutcomeKind::Collision,
             };
             Ok((record, r.interaction, (gathered, cost)))
         },
@@ -714,7 +715,7 @@ where
         .map(|(r, i, (x, _))| (r, i, x))
         .collect();
     let count = |rs: &[(EpisodeRecord, InteractionStats, X)], kind: OutcomeKind| {
-        rs.iter().filter(|r| r.0.outcome == kind.as_str()).count() as u64
+        rs.iter().filter(|r| r.0.outcome == kind).count() as u64
     };
     let batches: Vec<OutcomeBatch> = results
         .chunks(plan.batch as usize)
@@ -850,7 +851,7 @@ pub fn evaluate_option_records(
                 reason: s
                     .termination
                     .as_ref()
-                    .map_or_else(|| "none".to_string(), |t| t.to_string()),
+                    .map_or_else(|| "none".to_string(), |t| t.describe(env.world())),
                 steps: env.world().step_count(),
                 stopped_steps: stopped,
                 failure: (!s.success)
@@ -1003,16 +1004,20 @@ mod tests {
         let collisions = a
             .episodes
             .iter()
-            .filter(|e| e.outcome == "collision")
+            .filter(|e| e.outcome == OutcomeKind::Collision)
             .count() as u64;
         assert_eq!(r.collisions.values().sum::<u64>(), collisions);
         assert_eq!(r.collisions.len(), CollisionPlace::ALL.len());
         assert!(r.violations.contains_key("stop_in_stop_region"));
         for e in &a.episodes {
-            assert_eq!(e.collision.is_some(), e.outcome == "collision", "{e:?}");
+            assert_eq!(
+                e.collision.is_some(),
+                e.outcome == OutcomeKind::Collision,
+                "{e:?}"
+            );
             assert_eq!(
                 e.formula.is_some(),
-                e.outcome == "violation" && e.rule.as_deref() != Some("left_road")
+                e.outcome == OutcomeKind::Violation && e.rule.as_deref() != Some("left_road")
             );
             assert!(e.simulations.is_none());
         }

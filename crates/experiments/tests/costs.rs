@@ -94,10 +94,10 @@ fn option_costs_add_the_additional_properties_to_the_world() {
                     assert!(!matches!(
                         s.termination,
                         Some(wisemove_options::Termination::AdditionalLtl(_))
-                            | Some(wisemove_options::Termination::RuleViolated(_))
+                            | Some(wisemove_options::Termination::RuleViolated { .. })
                     ));
                     if let Some(o) = env.world().outcome() {
-                        assert_ne!(o.kind, OutcomeKind::Violation);
+                        assert_ne!(o.kind(), OutcomeKind::Violation);
                     }
                 }
                 violated_before = s.violated;

@@ -107,7 +107,7 @@ fn a_timeout_is_waiting_only_when_the_ego_stood_still_for_most_of_it() {
         FailureClass::of(t, 49, 100, true),
         FailureClass::TimedOutMoving
     );
-    let rule = Termination::RuleViolated("stay_on_road".into());
+    let rule = Termination::RuleViolated { rule: Some(0) };
     assert_eq!(
         FailureClass::of(Some(&rule), 0, 10, false),
         FailureClass::LeftRoad

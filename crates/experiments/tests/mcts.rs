@@ -73,7 +73,7 @@ fn the_search_avoids_a_collision_the_prior_prefers() {
         options += 1;
     }
     assert_eq!(
-        w.outcome().map(|o| o.kind),
+        w.outcome().map(|o| o.kind()),
         Some(OutcomeKind::Collision),
         "the scene must punish the prior"
     );
@@ -89,7 +89,7 @@ fn the_search_avoids_a_collision_the_prior_prefers() {
     assert_eq!(r.visits.iter().sum::<u32>(), 60);
     let mut w = root.clone();
     let exec = execute_option(&h, &mut w, r.chosen, |_, _| {}).unwrap();
-    assert_ne!(w.outcome().map(|o| o.kind), Some(OutcomeKind::Collision));
+    assert_ne!(w.outcome().map(|o| o.kind()), Some(OutcomeKind::Collision));
     assert!(!exec.episode_over);
 }
 

@@ -87,7 +87,7 @@ fn the_option_shield_vetoes_the_option_that_would_collide() {
     while !w.is_over() && w.step_count() < OptionShieldParams::default().horizon_steps {
         wisemove_options::execute_option(&h, &mut w, OptionKind::KeepLane, |_, _| {}).unwrap();
     }
-    assert_eq!(w.outcome().map(|o| o.kind), Some(OutcomeKind::Collision));
+    assert_eq!(w.outcome().map(|o| o.kind()), Some(OutcomeKind::Collision));
     let mut shield = OptionShield::new(option_shield(false, 0.0), h.options()).unwrap();
     let check = shield.check(&h, &root, available).unwrap();
     assert!(check.vetoed.contains(OptionKind::KeepLane), "{check:?}");
@@ -170,7 +170,7 @@ fn the_action_shield_brakes_where_the_running_option_would_collide() {
     .unwrap();
     assert!(brakes > 0);
     assert_ne!(
-        w.outcome().map(|o| o.kind),
+        w.outcome().map(|o| o.kind()),
         Some(OutcomeKind::Collision),
         "{exec:?}"
     );

@@ -158,7 +158,7 @@ impl OptionEnv {
             .info
             .outcome
             .as_ref()
-            .is_some_and(|o| o.kind == OutcomeKind::Collision);
+            .is_some_and(|o| o.kind() == OutcomeKind::Collision);
         let termination = s.termination;
         if termination.is_some() {
             self.run = None;

@@ -169,7 +169,7 @@ pub fn high_level_reward(exec: &OptionExecution, world: &World, w: &HighLevelRew
     let mut r =
         w.progress * (exec.x_after - exec.x_before) / half_length + w.time * f64::from(exec.steps);
     if let Some(outcome) = world.outcome() {
-        r += match outcome.kind {
+        r += match outcome.kind() {
             OutcomeKind::Success => w.goal,
             OutcomeKind::Collision => w.collision,
             OutcomeKind::Violation => w.violation,

@@ -14,7 +14,7 @@
 use wisemove_policy::PolicyError;
 use wisemove_worlds::episode::{step_line, trace_header};
 use wisemove_worlds::trace::{Decision, OutcomeLine, StepLine, Trace};
-use wisemove_worlds::{Action, ActionError, Cause, InteractionStats, Outcome, OutcomeKind, World};
+use wisemove_worlds::{Action, ActionError, Cause, InteractionStats, Outcome, World};
 
 use crate::conditions::{LibraryError, OptionLibrary};
 use crate::config::{HierarchyConfig, PolicyRef};
@@ -379,7 +379,6 @@ pub fn run_hierarchy_episode_with(
         terminations.push((kind, exec.termination));
     }
     let outcome = world.outcome().cloned().unwrap_or(Outcome {
-        kind: OutcomeKind::Timeout,
         reason: "the episode ended without an outcome".into(),
         cause: Cause::StepLimit,
     });
@@ -391,7 +390,7 @@ pub fn run_hierarchy_episode_with(
             header,
             steps: lines,
             outcome: Some(OutcomeLine {
-                outcome: outcome.kind.as_str().to_string(),
+                outcome: outcome.kind(),
                 steps: u64::from(world.step_count()),
                 reason: outcome.reason.clone(),
             }),

@@ -112,7 +112,7 @@ pub fn terminal(termination: &Termination, w: &LowLevelRewards) -> f64 {
         // the ego at the world's goal: the option drove it there
         Termination::Success | Termination::EpisodeEnded(OutcomeKind::Success) => w.success,
         Termination::Collision
-        | Termination::RuleViolated(_)
+        | Termination::RuleViolated { .. }
         | Termination::PreconditionViolated => w.failure,
         Termination::AdditionalLtl(_)
         | Termination::Timeout

@@ -21,7 +21,7 @@
 //! already FALSE on the start state is charged on the first step.
 
 use wisemove_verifier::{Monitor, PropertySet, Verdict};
-use wisemove_worlds::{Action, ActionError, OutcomeKind, Step, World};
+use wisemove_worlds::{Action, ActionError, Cause, OutcomeKind, Step, World};
 
 use crate::conditions::OptionLibrary;
 use crate::kind::OptionKind;
@@ -35,9 +35,13 @@ pub enum Termination {
     Success,
     /// Its precondition became FALSE.
     PreconditionViolated,
-    /// The world ended the episode with a violation (a traffic rule or leaving the
-    /// road); the world's reason.
-    RuleViolated(String),
+    /// The world ended the episode with a violation: traffic rule `rule` (its
+    /// index in [`World::rules`]) became FALSE, or, with `None`, the ego left the
+    /// road with the rules off.
+    RuleViolated {
+        /// The rule's index, `None` for leaving the road.
+        rule: Option<usize>,
+    },
     /// An additional-LTL property became FALSE; its name.
     AdditionalLtl(String),
     /// The ego collided.
@@ -63,7 +67,7 @@ impl Termination {
         match self {
             Termination::Success => "success",
             Termination::PreconditionViolated => "precondition",
-            Termination::RuleViolated(_) => "rule",
+            Termination::RuleViolated { .. } => "rule",
             Termination::AdditionalLtl(_) => "additional_ltl",
             Termination::Collision => "collision",
             Termination::Timeout => "timeout",
@@ -79,14 +83,18 @@ impl Termination {
     pub fn is_success(&self) -> bool {
         matches!(self, Termination::Success)
     }
-}
 
-impl std::fmt::Display for Termination {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+    /// In words, for records and summaries: [`Termination::reason`], with the
+    /// violation as `world` words it (the rule's name and formula) or the
+    /// additional property's name.
+    pub fn describe(&self, world: &World) -> String {
         match self {
-            Termination::RuleViolated(why) => write!(f, "rule: {why}"),
-            Termination::AdditionalLtl(name) => write!(f, "additional_ltl: {name}"),
-            other => f.write_str(other.reason()),
+            Termination::RuleViolated { rule } => {
+                let cause = rule.map_or(Cause::LeftRoad, |rule| Cause::Rule { rule });
+                format!("rule: {}", world.describe(cause))
+            }
+            Termination::AdditionalLtl(name) => format!("additional_ltl: {name}"),
+            other => other.reason().to_string(),
         }
     }
 }
@@ -237,9 +245,14 @@ impl RunningOption {
         self.previous_acc = world.last_action().acc;
         let mut reward = per_step + add.reward;
         let termination = if let Some(o) = &world_step.info.outcome {
-            Some(match o.kind {
+            Some(match o.kind() {
                 OutcomeKind::Collision => Termination::Collision,
-                OutcomeKind::Violation => Termination::RuleViolated(o.reason.clone()),
+                OutcomeKind::Violation => Termination::RuleViolated {
+                    rule: match o.cause {
+                        Cause::Rule { rule } => Some(rule),
+                        _ => None,
+                    },
+                },
                 OutcomeKind::Success if !self.success_at_goal.holds(aps) => {
                     Termination::GoalBeforeManoeuvre
                 }

@@ -224,7 +224,7 @@ fn every_termination_reason_occurs() {
     let mut w = world(-10.0, 10.0, &[]);
     let t = run(KeepLane, &lib, &mut w, &Fixed(THROTTLE));
     assert!(
-        matches!(&t, Termination::RuleViolated(why) if why.contains("stop_in_stop_region")),
+        matches!(t, Termination::RuleViolated { rule: Some(i) } if w.rules().name(i) == "stop_in_stop_region"),
         "{t:?}"
     );
     // additional LTL: KeepLane brakes to a stop (liveness `keep_moving`)
@@ -322,7 +322,7 @@ fn wait_goes_only_with_priority_and_succeeds_on_entering() {
     assert_eq!(run(Stop, &lib, &mut w, &Fixed(BRAKE)), Termination::Success);
     let t = run(Wait, &lib, &mut w, &Fixed(THROTTLE));
     assert!(
-        matches!(&t, Termination::RuleViolated(why) if why.contains("priority")),
+        matches!(t, Termination::RuleViolated { rule: Some(i) } if w.rules().name(i).contains("priority")),
         "{t:?}"
     );
     // stopped with priority while a vehicle crosses: entering now breaks the
@@ -343,9 +343,24 @@ fn wait_goes_only_with_priority_and_succeeds_on_entering() {
 #[test]
 fn reasons_are_named() {
     assert_eq!(Termination::Success.reason(), "success");
+    let w = World::new(Scenario::default()).unwrap();
     assert_eq!(
-        Termination::AdditionalLtl("x".into()).to_string(),
+        Termination::AdditionalLtl("x".into()).describe(&w),
         "additional_ltl: x"
+    );
+    let rule = (0..w.rules().len())
+        .find(|&i| w.rules().name(i) == "stop_in_stop_region")
+        .unwrap();
+    assert_eq!(
+        Termination::RuleViolated { rule: Some(rule) }.describe(&w),
+        format!(
+            "rule: traffic rule `stop_in_stop_region` violated: {}",
+            w.rules().spec(rule).formula
+        )
+    );
+    assert_eq!(
+        Termination::RuleViolated { rule: None }.describe(&w),
+        "rule: the ego left the road"
     );
     assert_eq!(
         Termination::EpisodeEnded(OutcomeKind::Success).reason(),

@@ -35,7 +35,7 @@ fn the_last_execution_of_a_successful_episode_pays_the_goal_reward() {
     let (hierarchy, mut world) = setup();
     let seed = 3;
     let result = run_hierarchy_episode(&hierarchy, &mut world, seed, false).unwrap();
-    assert_eq!(result.outcome.kind, OutcomeKind::Success);
+    assert_eq!(result.outcome.kind(), OutcomeKind::Success);
     // Replay the same choices with execute_option; the episode is deterministic.
     world.reset(seed);
     let w = hierarchy.library.params().high_level_rewards.clone();

@@ -21,7 +21,8 @@ fn option_rate(
     for seed in 0..episodes {
         let s = run_option_episode(&mut env, policy, seed).unwrap();
         ok += u64::from(s.success);
-        *why.entry(s.termination.unwrap().to_string()).or_insert(0) += 1;
+        let described = s.termination.unwrap().describe(env.world());
+        *why.entry(described).or_insert(0) += 1;
     }
     (ok as f64 / episodes as f64, why)
 }
@@ -57,8 +58,8 @@ fn hierarchy_outcomes(
     let mut reasons = Vec::new();
     for seed in 0..n {
         let r = run_hierarchy_episode(&h, &mut world, seed, false).unwrap();
-        *counts.entry(r.outcome.kind.as_str()).or_insert(0) += 1;
-        if r.outcome.kind != OutcomeKind::Success {
+        *counts.entry(r.outcome.kind().as_str()).or_insert(0) += 1;
+        if r.outcome.kind() != OutcomeKind::Success {
             reasons.push(format!("{seed}: {}", r.outcome.reason));
         }
     }

@@ -279,7 +279,7 @@ fn swerving_crossing_starts_are_turned_and_the_programmed_keep_lane_stays_on_the
         worst = worst.max(theta);
         turned += u32::from(theta > 0.05);
         let end = run_option_episode(&mut env, &programmed, seed).unwrap();
-        if matches!(end.termination, Some(Termination::RuleViolated(_))) {
+        if matches!(end.termination, Some(Termination::RuleViolated { .. })) {
             off_road.push((seed, end.termination.clone()));
         }
     }

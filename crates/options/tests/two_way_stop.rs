@@ -26,7 +26,7 @@ fn shares(config: &HierarchyConfig, n: u64) -> BTreeMap<&'static str, f64> {
     let mut counts = BTreeMap::new();
     for seed in 0..n {
         let r = run_hierarchy_episode(&h, &mut world, seed, false).unwrap();
-        *counts.entry(r.outcome.kind.as_str()).or_insert(0.0) += 1.0 / n as f64;
+        *counts.entry(r.outcome.kind().as_str()).or_insert(0.0) += 1.0 / n as f64;
     }
     counts
 }

@@ -160,7 +160,7 @@ impl ShieldCheck {
 /// traffic rule or leaving the road.
 fn is_unsafe(world: &World) -> bool {
     matches!(
-        world.outcome().map(|o| o.kind),
+        world.outcome().map(|o| o.kind()),
         Some(OutcomeKind::Collision | OutcomeKind::Violation)
     )
 }

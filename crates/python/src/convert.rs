@@ -157,7 +157,7 @@ impl InfoNames {
                 .collect(),
             rules: (0..rules.len()).map(|i| s(rules.name(i))).collect(),
             verdicts: [s("true"), s("false"), s("undecided")],
-            outcomes: [s("success"), s("collision"), s("violation"), s("timeout")],
+            outcomes: OutcomeKind::ALL.map(|k| s(k.as_str())),
             keys: [
                 s("outcome"),
                 s("reason"),
@@ -184,13 +184,7 @@ impl InfoNames {
 
     /// The interned name of an outcome.
     pub fn outcome(&self, py: Python<'_>, k: OutcomeKind) -> Py<PyString> {
-        let i = match k {
-            OutcomeKind::Success => 0,
-            OutcomeKind::Collision => 1,
-            OutcomeKind::Violation => 2,
-            OutcomeKind::Timeout => 3,
-        };
-        self.outcomes[i].clone_ref(py)
+        self.outcomes[k.index()].clone_ref(py)
     }
 
     /// The `info` dict of a world step: `outcome` (`None` while the episode runs),
@@ -210,7 +204,7 @@ impl InfoNames {
         let k = &self.keys;
         match world.outcome() {
             Some(o) => {
-                d.set_item(k[0].bind(py), self.outcome(py, o.kind))?;
+                d.set_item(k[0].bind(py), self.outcome(py, o.kind()))?;
                 d.set_item(k[1].bind(py), &o.reason)?;
             }
             None => {
@@ -247,7 +241,7 @@ impl InfoNames {
         let collided = info.is_some_and(|i| {
             i.outcome
                 .as_ref()
-                .is_some_and(|o| o.kind == OutcomeKind::Collision)
+                .is_some_and(|o| o.kind() == OutcomeKind::Collision)
         });
         self.set_costs(
             py,

@@ -232,7 +232,7 @@ impl Hierarchy {
         });
         let (r, text) = result.map_err(runtime_error)?;
         let d = PyDict::new(py);
-        d.set_item("outcome", r.outcome.kind.as_str())?;
+        d.set_item("outcome", r.outcome.kind().as_str())?;
         d.set_item("reason", &r.outcome.reason)?;
         d.set_item("steps", r.steps)?;
         d.set_item("options_run", r.options_run)?;

@@ -84,6 +84,13 @@ fn _wisemove(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     m.add("PROFILES", wisemove_options::Profile::NAMES.to_vec())?;
     m.add(
+        "OUTCOMES",
+        wisemove_worlds::OutcomeKind::ALL
+            .iter()
+            .map(|k| k.as_str())
+            .collect::<Vec<_>>(),
+    )?;
+    m.add(
         "OPTION_NAMES",
         wisemove_options::OptionKind::ALL
             .iter()

@@ -330,7 +330,7 @@ impl HighLevelEnv {
                         .env
                         .world()
                         .outcome()
-                        .is_some_and(|o| o.kind == wisemove_worlds::OutcomeKind::Collision),
+                        .is_some_and(|o| o.kind() == wisemove_worlds::OutcomeKind::Collision),
                     additional: exec.additional_fired,
                     names: &names,
                     weights: &self.env.hierarchy().library.def(exec.kind).costs,

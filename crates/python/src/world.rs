@@ -274,16 +274,10 @@ impl World {
     }
 }
 
-/// Outcome codes of [`VecWorld::step`]: -1 while running, then success,
-/// collision, violation, timeout.
+/// Outcome codes of [`VecWorld::step`]: -1 while running, then the outcome's
+/// [`OutcomeKind::index`] (the order of the module's `OUTCOMES`).
 fn outcome_code(k: Option<OutcomeKind>) -> i8 {
-    match k {
-        None => -1,
-        Some(OutcomeKind::Success) => 0,
-        Some(OutcomeKind::Collision) => 1,
-        Some(OutcomeKind::Violation) => 2,
-        Some(OutcomeKind::Timeout) => 3,
-    }
+    k.map_or(-1, |k| k.index() as i8)
 }
 
 /// N worlds stepped inside Rust in one call, with the GIL released, and reset
@@ -484,7 +478,7 @@ fn step_one(
         *slot.reward = s.reward;
         *slot.terminated = s.terminated;
         *slot.truncated = s.truncated;
-        *slot.outcome = outcome_code(s.info.outcome.as_ref().map(|o| o.kind));
+        *slot.outcome = outcome_code(s.info.outcome.as_ref().map(|o| o.kind()));
         *slot.cost = s.info.cost;
         *needs_reset = s.terminated || s.truncated;
     }

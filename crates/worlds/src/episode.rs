@@ -13,11 +13,12 @@ use serde::{Deserialize, Serialize};
 use crate::aps::ap_names;
 use crate::drivers::{programmed_ego_action, RandomEgo};
 use crate::dynamics::{Action, ActionError};
+use crate::outcome::OutcomeKind;
 use crate::stats::InteractionSummary;
 use crate::trace::{
     Header, OtherVehicle, OutcomeLine, PerceivedVehicle, PerceptionRecord, StepLine, Trace,
 };
-use crate::world::{OutcomeKind, World};
+use crate::world::World;
 
 /// Who drives the ego.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -228,7 +229,7 @@ pub fn record_episode(
         },
     ));
     let outcome = world.outcome().map(|o| OutcomeLine {
-        outcome: o.kind.as_str().to_string(),
+        outcome: o.kind(),
         steps: u64::from(world.step_count()),
         reason: o.reason.clone(),
     });
@@ -251,7 +252,7 @@ pub fn run_episode(
         let action = driver.act(world);
         world.step(action)?;
     }
-    let kind = world.outcome().map_or(OutcomeKind::Timeout, |o| o.kind);
+    let kind = world.outcome().map_or(OutcomeKind::Timeout, |o| o.kind());
     Ok((kind, world.step_count()))
 }
 

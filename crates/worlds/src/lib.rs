@@ -48,6 +48,7 @@ pub mod gap;
 pub mod geometry;
 pub mod kind;
 pub mod observation;
+pub mod outcome;
 pub mod perception;
 pub mod priority;
 pub mod render;
@@ -64,10 +65,10 @@ pub use dynamics::{Action, ActionError, VehicleState};
 pub use geometry::{Lane, Road, Route};
 pub use kind::{CrossingRoad, WorldDefinition, WorldKind};
 pub use observation::{Observation, OBSERVATION_LEN, OBSERVATION_NAMES};
+pub use outcome::{Cause, CollisionPlace, Outcome, OutcomeKind};
 pub use sampling::{state_in_lane, Placement};
 pub use scenario::{CostParams, DriverKind, Scenario, ScenarioError, TerminateOn, MAX_OTHERS};
 pub use stats::{InteractionStats, InteractionSummary};
 pub use world::{
-    Cause, CollisionPlace, Info, Outcome, OutcomeKind, PlacementError, Step, Vehicle, VehicleFacts,
-    VerdictBits, World, WorldError,
+    Info, PlacementError, Step, Vehicle, VehicleFacts, VerdictBits, World, WorldError,
 };

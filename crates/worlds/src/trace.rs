@@ -11,6 +11,8 @@ use std::io::{self, BufRead, Write};
 use serde::{Deserialize, Serialize};
 use wisemove_verifier::Verdict;
 
+use crate::outcome::OutcomeKind;
+
 /// First line of a trace: `{"header": {...}}`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct HeaderLine {
@@ -197,8 +199,9 @@ impl PerceivedVehicle {
 /// Last line of a trace: `{"outcome": "...", "steps": N, "reason": "..."}`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct OutcomeLine {
-    /// `success`, `collision`, `violation` or `timeout`.
-    pub outcome: String,
+    /// How the episode ended (written `success`, `collision`, `violation` or
+    /// `timeout`).
+    pub outcome: OutcomeKind,
     /// Number of steps taken.
     pub steps: u64,
     /// Human-readable reason (which rule, which vehicle).

@@ -32,6 +32,7 @@ use crate::dynamics::{applied_action, rk4_step, straight_step, Action, ActionErr
 use crate::geometry::{Lane, Road, Route};
 use crate::kind::{CrossingRoad, WorldKind};
 use crate::observation::{self, Observation};
+use crate::outcome::{Cause, CollisionPlace, Outcome, OutcomeKind};
 use crate::perception::{Percept, Track};
 use crate::priority::{QueueCandidate, StopQueue, EGO_ID};
 use crate::rules;
@@ -170,112 +171,6 @@ pub(crate) struct Extent {
     pub(crate) d_max: f64,
     /// Speed along the road, m/s (never negative).
     pub(crate) speed: f64,
-}
-
-/// How an episode ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum OutcomeKind {
-    /// The ego reached the road's end with no collision and no violation.
-    Success,
-    /// The ego's body overlapped an other vehicle's.
-    Collision,
-    /// A traffic rule was violated or the ego left the road.
-    Violation,
-    /// The step limit was reached.
-    Timeout,
-}
-
-impl OutcomeKind {
-    /// `success`, `collision`, `violation` or `timeout`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            OutcomeKind::Success => "success",
-            OutcomeKind::Collision => "collision",
-            OutcomeKind::Violation => "violation",
-            OutcomeKind::Timeout => "timeout",
-        }
-    }
-}
-
-/// An episode's outcome with its reason.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Outcome {
-    /// What happened.
-    pub kind: OutcomeKind,
-    /// Why, in words (which rule, which vehicle).
-    pub reason: String,
-    /// Why, as data (what [`Outcome::reason`] says).
-    pub cause: Cause,
-}
-
-/// Why an episode ended, as data: the vehicle hit and where, or the rule violated.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Cause {
-    /// The ego's body overlapped vehicle `vehicle`'s.
-    Collision {
-        /// The id of the vehicle hit.
-        vehicle: u32,
-        /// Where and with whom.
-        place: CollisionPlace,
-    },
-    /// Traffic rule `rule` (its index in [`World::rules`]) became FALSE.
-    Rule {
-        /// The rule's index in the property set.
-        rule: usize,
-    },
-    /// The ego left the road (with the traffic rules switched off).
-    LeftRoad,
-    /// The ego reached the end of the road.
-    Goal,
-    /// The step limit was reached.
-    StepLimit,
-}
-
-/// Where a collision happened and with whom; the first that applies, in this order.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum CollisionPlace {
-    /// With a vehicle of the crossing (vertical) road, wherever the ego was.
-    Crossing,
-    /// With a vehicle of the ego's road, the ego's whole body past the
-    /// intersection's exit.
-    AfterIntersection,
-    /// With a vehicle of the ego's road ahead of it (its leader or one alongside
-    /// ahead), before or in the intersection.
-    Leader,
-    /// With a vehicle of the ego's road behind it (it ran into the ego), before or
-    /// in the intersection.
-    Behind,
-}
-
-impl CollisionPlace {
-    /// Every place, in order.
-    pub const ALL: [CollisionPlace; 4] = [
-        CollisionPlace::Leader,
-        CollisionPlace::Crossing,
-        CollisionPlace::AfterIntersection,
-        CollisionPlace::Behind,
-    ];
-
-    /// `leader`, `crossing`, `after_intersection` or `behind`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            CollisionPlace::Crossing => "crossing",
-            CollisionPlace::AfterIntersection => "after_intersection",
-            CollisionPlace::Leader => "leader",
-            CollisionPlace::Behind => "behind",
-        }
-    }
-
-    /// In words, for a summary: `with a leader`, `at the crossing`, `after the
-    /// intersection` or `from behind`.
-    pub fn describe(self) -> &'static str {
-        match self {
-            CollisionPlace::Crossing => "at the crossing",
-            CollisionPlace::AfterIntersection => "after the intersection",
-            CollisionPlace::Leader => "with a leader",
-            CollisionPlace::Behind => "from behind",
-        }
-    }
 }
 
 /// What a step reports besides the observation.
@@ -716,7 +611,7 @@ impl World {
     pub fn step(&mut self, action: Action) -> Result<Step, ActionError> {
         if let Some(o) = &self.outcome {
             return Err(ActionError::EpisodeOver {
-                outcome: o.kind.as_str(),
+                outcome: o.kind().as_str(),
             });
         }
         let scenario = Arc::clone(&self.scenario);
@@ -751,18 +646,18 @@ impl World {
         let mut reward = set.reward + r.per_step;
         let (mut terminated, mut truncated) = (false, false);
         if let Some(o) = &outcome {
-            match o.kind {
+            match o.kind() {
                 OutcomeKind::Success => reward += r.success,
                 OutcomeKind::Collision => reward += r.collision,
                 OutcomeKind::Violation => {}
                 OutcomeKind::Timeout => reward += r.timeout,
             }
-            terminated = o.kind != OutcomeKind::Timeout;
-            truncated = o.kind == OutcomeKind::Timeout;
+            terminated = o.kind() != OutcomeKind::Timeout;
+            truncated = o.kind() == OutcomeKind::Timeout;
         }
         let collided = outcome
             .as_ref()
-            .is_some_and(|o| o.kind == OutcomeKind::Collision);
+            .is_some_and(|o| o.kind() == OutcomeKind::Collision);
         let cost = self.cost_of(set.fired, collided);
         self.outcome = outcome.clone();
         Ok(Step {
@@ -1076,51 +971,55 @@ impl World {
             } else {
                 CollisionPlace::Behind
             };
-            return Some(Outcome {
-                kind: OutcomeKind::Collision,
-                reason: format!("the ego collided with vehicle {}", v.id),
-                cause: Cause::Collision {
-                    vehicle: v.id,
-                    place,
-                },
-            });
+            return Some(self.outcome_of(Cause::Collision {
+                vehicle: v.id,
+                place,
+            }));
         }
         if terminate {
             let i = (0..self.rules.len())
                 .find(|&i| fired >> i & 1 == 1 && self.rules.spec(i).terminates)
                 .unwrap_or(0);
-            return Some(Outcome {
-                kind: OutcomeKind::Violation,
-                reason: format!(
-                    "traffic rule `{}` violated: {}",
-                    self.rules.name(i),
-                    self.rules.spec(i).formula
-                ),
-                cause: Cause::Rule { rule: i },
-            });
+            return Some(self.outcome_of(Cause::Rule { rule: i }));
         }
         if !self.aps.get(Ap::OnRoute.bit()) && sc.terminate_on.violation_terminates() {
-            return Some(Outcome {
-                kind: OutcomeKind::Violation,
-                reason: "the ego left the road".to_string(),
-                cause: Cause::LeftRoad,
-            });
+            return Some(self.outcome_of(Cause::LeftRoad));
         }
         if self.aps.get(Ap::GoalReached.bit()) {
-            return Some(Outcome {
-                kind: OutcomeKind::Success,
-                reason: "the ego reached the end of the road".to_string(),
-                cause: Cause::Goal,
-            });
+            return Some(self.outcome_of(Cause::Goal));
         }
         if self.step >= sc.max_steps {
-            return Some(Outcome {
-                kind: OutcomeKind::Timeout,
-                reason: format!("no other outcome within {} steps", sc.max_steps),
-                cause: Cause::StepLimit,
-            });
+            return Some(self.outcome_of(Cause::StepLimit));
         }
         None
+    }
+
+    /// `cause` with this world's words for it.
+    fn outcome_of(&self, cause: Cause) -> Outcome {
+        Outcome {
+            cause,
+            reason: self.describe(cause),
+        }
+    }
+
+    /// A cause in words: the vehicle hit, the rule violated with its formula, or
+    /// the step limit (an [`Outcome`]'s `reason`).
+    pub fn describe(&self, cause: Cause) -> String {
+        match cause {
+            Cause::Collision { vehicle, .. } => {
+                format!("the ego collided with vehicle {vehicle}")
+            }
+            Cause::Rule { rule } => format!(
+                "traffic rule `{}` violated: {}",
+                self.rules.name(rule),
+                self.rules.spec(rule).formula
+            ),
+            Cause::LeftRoad => "the ego left the road".to_string(),
+            Cause::Goal => "the ego reached the end of the road".to_string(),
+            Cause::StepLimit => {
+                format!("no other outcome within {} steps", self.scenario.max_steps)
+            }
+        }
     }
 
     /// The registry of every world's AP names, in bit order (an AP has the same

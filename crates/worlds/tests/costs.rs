@@ -31,7 +31,7 @@ fn check_costs(scenario: &Scenario, ego: EgoDriverKind, episodes: u64) -> (u64, 
                 .info
                 .outcome
                 .as_ref()
-                .is_some_and(|o| o.kind == OutcomeKind::Collision);
+                .is_some_and(|o| o.kind() == OutcomeKind::Collision);
             let expected: f64 = (0..weights.len())
                 .filter(|&i| newly_false >> i & 1 == 1)
                 .map(|i| weights[i])
@@ -55,7 +55,7 @@ fn check_costs(scenario: &Scenario, ego: EgoDriverKind, episodes: u64) -> (u64, 
             .filter(|&i| previous >> i & 1 == 1)
             .map(|i| weights[i])
             .sum::<f64>()
-            + match world.outcome().map(|o| o.kind) {
+            + match world.outcome().map(|o| o.kind()) {
                 Some(OutcomeKind::Collision) => scenario.costs.collision,
                 _ => 0.0,
             };
@@ -64,7 +64,7 @@ fn check_costs(scenario: &Scenario, ego: EgoDriverKind, episodes: u64) -> (u64, 
             "seed {seed}: the episode cost {episode_cost} but the verdicts say {from_verdicts}"
         );
         if scenario.terminate_on == TerminateOn::Collision {
-            assert_ne!(world.outcome().unwrap().kind, OutcomeKind::Violation);
+            assert_ne!(world.outcome().unwrap().kind(), OutcomeKind::Violation);
         }
         violating += u64::from(previous != 0);
         went_on += u64::from(after_violation);

@@ -101,7 +101,7 @@ fn a_car_behind_a_building_is_absent_from_what_the_ego_perceives_and_judged_in_t
         }
     }
     let (outcome, aps, true_aps) = ended.expect("the episode ends");
-    assert_eq!(outcome.kind, OutcomeKind::Violation, "{outcome:?}");
+    assert_eq!(outcome.kind(), OutcomeKind::Violation, "{outcome:?}");
     assert!(
         outcome.reason.contains("priority_at_intersection"),
         "{}",

@@ -85,7 +85,7 @@ fn trace() -> Trace {
         },
         steps,
         outcome: Some(OutcomeLine {
-            outcome: "success".into(),
+            outcome: wisemove_worlds::OutcomeKind::Success,
             steps: 5,
             reason: "reached the goal".into(),
         }),

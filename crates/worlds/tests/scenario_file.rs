@@ -28,7 +28,7 @@ fn the_traffic_rules_are_read_from_the_scenario() {
             };
             world.step(coast).unwrap();
         }
-        world.outcome().map(|o| (o.kind, o.reason.clone()))
+        world.outcome().map(|o| (o.kind(), o.reason.clone()))
     };
     assert_eq!(
         speeding(Scenario::default()),

@@ -107,7 +107,7 @@ fn entering_without_a_safe_gap_breaks_the_yield_rule() {
         w.step(FULL).unwrap();
     }
     let o = w.outcome().unwrap();
-    assert_eq!(o.kind, OutcomeKind::Violation, "{}", o.reason);
+    assert_eq!(o.kind(), OutcomeKind::Violation, "{}", o.reason);
     let Cause::Rule { rule } = o.cause else {
         panic!("{o:?}")
     };
@@ -119,7 +119,8 @@ fn entering_without_a_safe_gap_breaks_the_yield_rule() {
         w.step(FULL).unwrap();
     }
     assert!(
-        w.outcome().is_none_or(|o| o.kind != OutcomeKind::Violation),
+        w.outcome()
+            .is_none_or(|o| o.kind() != OutcomeKind::Violation),
         "{:?}",
         w.outcome()
     );
@@ -136,7 +137,7 @@ fn other_drivers_never_collide_and_the_programmed_ego_crosses() {
             world.step(programmed_ego_action(&world)).unwrap();
             assert_eq!(world.others_overlap(), None, "seed {seed}");
         }
-        success += u32::from(world.outcome().unwrap().kind == OutcomeKind::Success);
+        success += u32::from(world.outcome().unwrap().kind() == OutcomeKind::Success);
     }
     // the floor is 98 % over 1000 episodes (docs/benchmark.md)
     assert!(success >= 291, "{success} of {episodes}");

@@ -344,7 +344,7 @@ fn lane_heading_speed_and_goal_aps_on_hand_placed_states() {
 
     let w = aps_of(ego_at(Lane::Left, 51.3, 5.0), &[]);
     assert!(w.ap(Ap::GoalReached));
-    assert_eq!(w.outcome().map(|o| o.kind), Some(OutcomeKind::Success));
+    assert_eq!(w.outcome().map(|o| o.kind()), Some(OutcomeKind::Success));
 }
 
 #[test]
@@ -367,7 +367,7 @@ fn rear_ending_a_stopped_car_is_a_collision_with_it() {
     }
     let s = last.expect("the episode ends");
     let o = s.info.outcome.unwrap();
-    assert_eq!(o.kind, OutcomeKind::Collision);
+    assert_eq!(o.kind(), OutcomeKind::Collision);
     assert!(o.reason.contains("vehicle 1"), "{}", o.reason);
     assert_eq!(
         o.cause,
@@ -388,7 +388,9 @@ fn rear_ending_a_stopped_car_is_a_collision_with_it() {
         }
         w.step(full).unwrap();
     }
-    assert!(w.outcome().is_none_or(|o| o.kind != OutcomeKind::Collision));
+    assert!(w
+        .outcome()
+        .is_none_or(|o| o.kind() != OutcomeKind::Collision));
     assert!(w.ego().x > -15.0, "it drove past the parked car");
 }
 
@@ -423,7 +425,7 @@ fn drive_until_over(w: &mut World, action: Action) -> (OutcomeKind, String) {
         w.step(action).unwrap();
     }
     let o = w.outcome().unwrap();
-    (o.kind, o.reason.clone())
+    (o.kind(), o.reason.clone())
 }
 
 #[test]
@@ -501,7 +503,7 @@ fn the_step_limit_is_a_timeout() {
         assert_eq!(s.truncated, k == 5);
         assert!(!s.terminated);
     }
-    assert_eq!(w.outcome().unwrap().kind, OutcomeKind::Timeout);
+    assert_eq!(w.outcome().unwrap().kind(), OutcomeKind::Timeout);
     assert!(matches!(
         w.step(BRAKE),
         Err(ActionError::EpisodeOver { outcome: "timeout" })
@@ -701,12 +703,12 @@ fn aggressive_vehicles_never_collide_and_the_programmed_ego_obeys_the_rules() {
         }
         let o = w.outcome().unwrap();
         assert_ne!(
-            o.kind,
+            o.kind(),
             OutcomeKind::Violation,
             "seed {seed}: the programmed ego broke a rule: {}",
             o.reason
         );
-        success += u32::from(o.kind == OutcomeKind::Success);
+        success += u32::from(o.kind() == OutcomeKind::Success);
     }
     // aggressive traffic does not defer: a few crossings end in a collision
     assert!(
@@ -907,7 +909,7 @@ fn latched_aps_stay_true_once_their_condition_held() {
         }
     }
     assert_eq!(held, [true; 3]);
-    assert_eq!(w.outcome().unwrap().kind, OutcomeKind::Success);
+    assert_eq!(w.outcome().unwrap().kind(), OutcomeKind::Success);
     assert!(!w.ap(Ap::InStopRegion) && !w.ap(Ap::InIntersection));
 }
 

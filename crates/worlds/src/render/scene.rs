@@ -7,6 +7,7 @@ use super::palette;
 use super::raster::{Frame, Rgb};
 use super::sight::{self, Sight};
 use super::{RenderError, RenderOptions, MAX_FRAME_SIDE};
+use crate::outcome::OutcomeKind;
 use crate::trace::{Geometry, StepLine, Trace, VehicleState};
 
 /// Lines of text in the bar above the scene: step and time; speed and option; outcome.
@@ -309,12 +310,12 @@ impl<'a> Renderer<'a> {
         }
         draw_text(frame, x, line_y(1), &second, scale, palette::TEXT);
         if let (true, Some(outcome)) = (index == last, &self.trace.outcome) {
-            let colour = if outcome.outcome == "success" {
+            let colour = if outcome.outcome == OutcomeKind::Success {
                 palette::SUCCESS
             } else {
                 palette::FAILURE
             };
-            let mut text = outcome.outcome.to_uppercase();
+            let mut text = outcome.outcome.as_str().to_uppercase();
             if !outcome.reason.is_empty() {
                 text.push_str(&format!(": {}", outcome.reason));
             }
