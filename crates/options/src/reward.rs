@@ -54,23 +54,14 @@ pub fn reference_speed(kind: OptionKind, world: &World, w: &LowLevelRewards) -> 
 
 /// The shaping term of the world's current state (after the step).
 pub fn shaping(kind: OptionKind, world: &World, w: &LowLevelRewards) -> f64 {
-    let sc = world.scenario();
-    let v = &sc.vehicle;
+    let v = &world.scenario().vehicle;
     let ego = world.ego();
-    let road = world.road();
     let reference = reference_speed(kind, world, w);
     let speed_error = (ego.v - reference).abs() / v.speed_limit;
     // faster than the reference costs more than slower: the reference is below the
     // limit, and the speed-limit rule ends the episode
     let over_speed = (ego.v - reference).max(0.0) / v.speed_limit;
-    let lane_error =
-        (world.ego_body().cy - road.lane_centre(world.target_lane())).abs() / road.lane_width;
-    let heading_error = wrap_angle(ego.theta).abs() / std::f64::consts::PI;
-    let steering = ego.psi.abs() / v.max_steering;
-    let a = world.last_action();
-    let comfort = ((a.acc / v.max_acceleration.max(v.max_braking)).powi(2)
-        + (a.psi_dot / v.max_steering_rate).powi(2))
-        / 2.0;
+    let t = Tracking::of(world);
     let (speed, lane, heading) = match kind {
         OptionKind::ChangeLane => (w.speed, w.change_lane_lane, w.change_lane_heading),
         OptionKind::KeepLane => (w.keep_lane_speed, w.lane, w.heading),
@@ -78,10 +69,10 @@ pub fn shaping(kind: OptionKind, world: &World, w: &LowLevelRewards) -> f64 {
     };
     -(speed * speed_error
         + w.over_speed * over_speed
-        + lane * lane_error
-        + heading * heading_error
-        + w.steering * steering
-        + w.comfort * comfort)
+        + lane * t.lane_error
+        + heading * t.heading_error
+        + w.steering * t.steering
+        + w.comfort * t.effort)
 }
 
 /// The `generic` profile's per-step penalty on the world's current state (after
@@ -89,21 +80,44 @@ pub fn shaping(kind: OptionKind, world: &World, w: &LowLevelRewards) -> f64 {
 /// [`GenericPenalty`]'s docs).
 pub fn generic(world: &World, previous_acc: f64, w: &GenericPenalty) -> f64 {
     let v = &world.scenario().vehicle;
-    let ego = world.ego();
-    let road = world.road();
-    let a = world.last_action();
     let a_max = v.max_acceleration.max(v.max_braking);
-    let effort = ((a.acc / a_max).powi(2) + (a.psi_dot / v.max_steering_rate).powi(2)) / 2.0;
-    let jerk = ((a.acc - previous_acc) / (2.0 * a_max)).powi(2);
-    let steering = ego.psi.abs() / v.max_steering;
-    let lane_error =
-        (world.ego_body().cy - road.lane_centre(world.target_lane())).abs() / road.lane_width;
-    let heading_error = wrap_angle(ego.theta).abs() / std::f64::consts::PI;
-    -(w.effort * effort
+    let jerk = ((world.last_action().acc - previous_acc) / (2.0 * a_max)).powi(2);
+    let t = Tracking::of(world);
+    -(w.effort * t.effort
         + w.jerk * jerk
-        + w.steering * steering
-        + w.lane * lane_error
-        + w.heading * heading_error)
+        + w.steering * t.steering
+        + w.lane * t.lane_error
+        + w.heading * t.heading_error)
+}
+
+/// The normalised terms both per-step rewards charge, read from the world after
+/// the step.
+struct Tracking {
+    /// The body's offset from the target lane's centre, in lane widths.
+    lane_error: f64,
+    /// The heading's angle to the road, in units of π.
+    heading_error: f64,
+    /// The steering angle, in units of its limit.
+    steering: f64,
+    /// The mean of the squared inputs applied, each in units of its limit.
+    effort: f64,
+}
+
+impl Tracking {
+    fn of(world: &World) -> Tracking {
+        let v = &world.scenario().vehicle;
+        let road = world.road();
+        let a = world.last_action();
+        Tracking {
+            lane_error: (world.ego_body().cy - road.lane_centre(world.target_lane())).abs()
+                / road.lane_width,
+            heading_error: wrap_angle(world.ego().theta).abs() / std::f64::consts::PI,
+            steering: world.ego().psi.abs() / v.max_steering,
+            effort: ((a.acc / v.max_acceleration.max(v.max_braking)).powi(2)
+                + (a.psi_dot / v.max_steering_rate).powi(2))
+                / 2.0,
+        }
+    }
 }
 
 /// The terminal reward of a termination.

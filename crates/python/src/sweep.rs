@@ -14,7 +14,7 @@ use wisemove_experiments::reproduce::{
     table2_scored_cell, table2_trial_seed as protocol_trial_seed, Cells, Table2, TrialScore,
 };
 use wisemove_experiments::runs::{
-    config_over, option_ddpg_config, option_ddpg_config_with, LowRun, Selection,
+    config_over, option_ddpg_config, option_ddpg_config_with, LowRun,
 };
 use wisemove_options::Profile;
 use wisemove_rl::{DdpgConfig, NoProgress};
@@ -127,16 +127,11 @@ pub fn table2_trial(
     };
     config.validate().map_err(value_error)?;
     let run = LowRun {
-        option: kind.name().into(),
         steps,
         additional_ltl,
         seed,
-        scenario: None,
-        params: None,
-        spec: None,
-        profile,
         config,
-        selection: Selection::for_profile(profile),
+        ..LowRun::fresh(kind, profile)
     };
     let stage = dir.display().to_string();
     py.detach(|| {

@@ -483,16 +483,10 @@ fn protocol_low_run(
     profile: wisemove_options::Profile,
 ) -> LowRun {
     LowRun {
-        option: kind.name().into(),
         steps,
         additional_ltl,
         seed,
-        scenario: None,
-        params: None,
-        spec: None,
-        profile,
-        config: runs::option_ddpg_config(kind),
-        selection: runs::Selection::for_profile(profile),
+        ..LowRun::fresh(kind, profile)
     }
 }
 

@@ -18,7 +18,7 @@ use super::{
     wall_time_text, write_chart, ReproduceError, Resources,
 };
 use crate::evaluate::FailureClass;
-use crate::runs::{option_ddpg_config, write_json, LowRun, Selection};
+use crate::runs::{write_json, LowRun, Selection};
 
 /// The paper's Table 2, mean (std) % success per option (KeepLane, Stop, Wait,
 /// Follow, ChangeLane), trained without the additional LTL.
@@ -302,16 +302,13 @@ fn table2_trials(dir: &Path, plan: &Table2Plan) -> Result<Vec<Trial>, ReproduceE
                     kind: *kind,
                     additional_ltl,
                     run: LowRun {
-                        option: kind.name().into(),
                         steps: plan.steps,
                         additional_ltl,
                         seed: table2_trial_seed(plan.seed, *kind, additional_ltl, t),
-                        scenario: None,
                         params: plan.params.clone(),
                         spec: plan.spec.clone(),
-                        profile: plan.profile,
-                        config: option_ddpg_config(*kind),
                         selection: plan.selection.clone(),
+                        ..LowRun::fresh(*kind, plan.profile)
                     },
                 });
             }
