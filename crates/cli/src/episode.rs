@@ -205,10 +205,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             c.episodes
         );
         for (name, k) in [
-            ("success  ", c.success),
-            ("collision", c.collision),
-            ("violation", c.violation),
-            ("timeout  ", c.timeout),
+            ("success  ", c.outcomes.success),
+            ("collision", c.outcomes.collision),
+            ("violation", c.outcomes.violation),
+            ("timeout  ", c.outcomes.timeout),
         ] {
             text.push_str(&format!("{name} {k:6} ({:5.1}%)\n", pct(k)));
         }

@@ -25,8 +25,8 @@ use wisemove_options::{
     Termination,
 };
 use wisemove_worlds::{
-    Cause, CollisionPlace, InteractionStats, InteractionSummary, OutcomeKind, Scenario, World,
-    WorldError,
+    Cause, CollisionPlace, InteractionStats, InteractionSummary, OutcomeKind, PerOutcome, Scenario,
+    World, WorldError,
 };
 
 use wisemove_planning::Planner;
@@ -126,14 +126,9 @@ fn pct(k: u64, n: u64) -> f64 {
 pub struct OutcomeBatch {
     /// Episodes in the batch.
     pub episodes: u64,
-    /// Success, %.
-    pub success: f64,
-    /// Violation, %.
-    pub violation: f64,
-    /// Collision, %.
-    pub collision: f64,
-    /// Timeout, %.
-    pub timeout: f64,
+    /// Each outcome's share of the batch's episodes, %.
+    #[serde(flatten)]
+    pub outcomes: PerOutcome<f64>,
 }
 
 /// The report of a hierarchy evaluation (`wisemove evaluate --hierarchy`).
@@ -143,14 +138,9 @@ pub struct HierarchyReport {
     pub episodes: u64,
     /// Seed of episode 0.
     pub seed: u64,
-    /// Success over all episodes, %.
-    pub success: f64,
-    /// Violation over all episodes, %.
-    pub violation: f64,
-    /// Collision over all episodes, %.
-    pub collision: f64,
-    /// Timeout over all episodes, %.
-    pub timeout: f64,
+    /// Each outcome's share of all episodes, %.
+    #[serde(flatten)]
+    pub outcomes: PerOutcome<f64>,
     /// Mean (std) over batches of each outcome.
     pub batch_stats: BatchStats,
     /// Each batch.
@@ -448,17 +438,7 @@ pub fn write_jsonl<T: Serialize>(
 }
 
 /// Mean (std) over batches of each outcome, %.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct BatchStats {
-    /// Success.
-    pub success: MeanStd,
-    /// Violation.
-    pub violation: MeanStd,
-    /// Collision.
-    pub collision: MeanStd,
-    /// Timeout.
-    pub timeout: MeanStd,
-}
+pub type BatchStats = PerOutcome<MeanStd>;
 
 /// The report of an option evaluation (`wisemove evaluate --option`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -723,14 +703,18 @@ where
             let n = c.len() as u64;
             OutcomeBatch {
                 episodes: n,
-                success: pct(count(c, OutcomeKind::Success), n),
-                violation: pct(count(c, OutcomeKind::Violation), n),
-                collision: pct(count(c, OutcomeKind::Collision), n),
-                timeout: pct(count(c, OutcomeKind::Timeout), n),
+                outcomes: PerOutcome::from_fn(|k| pct(count(c, k), n)),
             }
         })
         .collect();
-    let stat = |f: fn(&OutcomeBatch) -> f64| mean_std(&batches.iter().map(f).collect::<Vec<_>>());
+    let stat = |k: OutcomeKind| {
+        mean_std(
+            &batches
+                .iter()
+                .map(|b| *b.outcomes.get(k))
+                .collect::<Vec<_>>(),
+        )
+    };
     let n = plan.episodes;
     let mut reasons = Reasons::empty(&template);
     let mut interaction = InteractionSummary::default();
@@ -741,16 +725,8 @@ where
     let report = HierarchyReport {
         episodes: n,
         seed: plan.seed,
-        success: pct(count(&results, OutcomeKind::Success), n),
-        violation: pct(count(&results, OutcomeKind::Violation), n),
-        collision: pct(count(&results, OutcomeKind::Collision), n),
-        timeout: pct(count(&results, OutcomeKind::Timeout), n),
-        batch_stats: BatchStats {
-            success: stat(|b| b.success),
-            violation: stat(|b| b.violation),
-            collision: stat(|b| b.collision),
-            timeout: stat(|b| b.timeout),
-        },
+        outcomes: PerOutcome::from_fn(|k| pct(count(&results, k), n)),
+        batch_stats: PerOutcome::from_fn(stat),
         batches,
         mean_steps: results.iter().map(|r| f64::from(r.0.steps)).sum::<f64>() / n.max(1) as f64,
         mean_options: results
@@ -965,7 +941,8 @@ mod tests {
         assert_eq!(a, c);
         assert_eq!(a.batches.len(), 3);
         assert_eq!(a.batches[2].episodes, 10);
-        let total = a.success + a.violation + a.collision + a.timeout;
+        let total =
+            a.outcomes.success + a.outcomes.violation + a.outcomes.collision + a.outcomes.timeout;
         assert!((total - 100.0).abs() < 1e-9);
     }
 

@@ -653,7 +653,7 @@ fn validate_in_hierarchy(
     plan.batch = plan.episodes.clamp(1, 100);
     let report = evaluate_hierarchy(&hierarchy, scenario, &plan, &NoProgress)
         .map_err(|e| fail(e.to_string()))?;
-    Ok((report.success / 100.0) as f32)
+    Ok((report.outcomes.success / 100.0) as f32)
 }
 
 /// Trains the `train low` run `run` in `dir` (resuming from its checkpoint if

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::aps::ap_names;
 use crate::drivers::{programmed_ego_action, RandomEgo};
 use crate::dynamics::{Action, ActionError};
-use crate::outcome::OutcomeKind;
+use crate::outcome::{OutcomeKind, PerOutcome};
 use crate::stats::InteractionSummary;
 use crate::trace::{
     Header, OtherVehicle, OutcomeLine, PerceivedVehicle, PerceptionRecord, StepLine, Trace,
@@ -261,14 +261,9 @@ pub fn run_episode(
 pub struct OutcomeCounts {
     /// Episodes run.
     pub episodes: u64,
-    /// Successes.
-    pub success: u64,
-    /// Collisions.
-    pub collision: u64,
-    /// Violations.
-    pub violation: u64,
-    /// Timeouts.
-    pub timeout: u64,
+    /// Episodes by outcome.
+    #[serde(flatten)]
+    pub outcomes: PerOutcome<u64>,
     /// Steps over all episodes.
     pub steps: u64,
     /// What happened around the ego.
@@ -280,12 +275,7 @@ impl OutcomeCounts {
     pub fn add(&mut self, kind: OutcomeKind, steps: u32) {
         self.episodes += 1;
         self.steps += u64::from(steps);
-        match kind {
-            OutcomeKind::Success => self.success += 1,
-            OutcomeKind::Collision => self.collision += 1,
-            OutcomeKind::Violation => self.violation += 1,
-            OutcomeKind::Timeout => self.timeout += 1,
-        }
+        *self.outcomes.get_mut(kind) += 1;
     }
 }
 

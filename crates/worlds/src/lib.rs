@@ -65,7 +65,7 @@ pub use dynamics::{Action, ActionError, VehicleState};
 pub use geometry::{Lane, Road, Route};
 pub use kind::{CrossingRoad, WorldDefinition, WorldKind};
 pub use observation::{Observation, OBSERVATION_LEN, OBSERVATION_NAMES};
-pub use outcome::{Cause, CollisionPlace, Outcome, OutcomeKind};
+pub use outcome::{Cause, CollisionPlace, Outcome, OutcomeKind, PerOutcome};
 pub use sampling::{state_in_lane, Placement};
 pub use scenario::{CostParams, DriverKind, Scenario, ScenarioError, TerminateOn, MAX_OTHERS};
 pub use stats::{InteractionStats, InteractionSummary};

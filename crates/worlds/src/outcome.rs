@@ -154,3 +154,50 @@ impl CollisionPlace {
         }
     }
 }
+
+/// One value per outcome, written as four fields (`success`, `violation`,
+/// `collision`, `timeout`): the shares, counts or statistics of a set of
+/// episodes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PerOutcome<T> {
+    /// Of the successes.
+    pub success: T,
+    /// Of the violations.
+    pub violation: T,
+    /// Of the collisions.
+    pub collision: T,
+    /// Of the timeouts.
+    pub timeout: T,
+}
+
+impl<T> PerOutcome<T> {
+    /// The value of `kind`.
+    pub fn get(&self, kind: OutcomeKind) -> &T {
+        match kind {
+            OutcomeKind::Success => &self.success,
+            OutcomeKind::Violation => &self.violation,
+            OutcomeKind::Collision => &self.collision,
+            OutcomeKind::Timeout => &self.timeout,
+        }
+    }
+
+    /// The value of `kind`, to change.
+    pub fn get_mut(&mut self, kind: OutcomeKind) -> &mut T {
+        match kind {
+            OutcomeKind::Success => &mut self.success,
+            OutcomeKind::Violation => &mut self.violation,
+            OutcomeKind::Collision => &mut self.collision,
+            OutcomeKind::Timeout => &mut self.timeout,
+        }
+    }
+
+    /// Each outcome's value from `f`.
+    pub fn from_fn(mut f: impl FnMut(OutcomeKind) -> T) -> PerOutcome<T> {
+        PerOutcome {
+            success: f(OutcomeKind::Success),
+            violation: f(OutcomeKind::Violation),
+            collision: f(OutcomeKind::Collision),
+            timeout: f(OutcomeKind::Timeout),
+        }
+    }
+}
