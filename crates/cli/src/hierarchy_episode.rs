@@ -9,7 +9,7 @@ use std::path::Path;
 use anyhow::Context;
 use std::io::Write;
 use wisemove_options::{run_hierarchy_episode_with, HierarchyConfig, OptionMask, Planning};
-use wisemove_planning::planner::{Override, OverrideError, Overrides};
+use wisemove_planning::planner::{Override, OverrideError, Overrides, ShieldOverride};
 use wisemove_planning::Planner;
 
 use wisemove_worlds::{PredictionModel, World};
@@ -82,8 +82,8 @@ impl PlannerArgs {
             depth: self.mcts_depth,
             exploration: self.mcts_exploration,
             shield: match (self.shield, self.no_shield) {
-                (true, _) => Some(true),
-                (_, true) => Some(false),
+                (true, _) => Some(ShieldOverride::On),
+                (_, true) => Some(ShieldOverride::Off),
                 _ => None,
             },
             model: self.model,

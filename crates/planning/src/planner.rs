@@ -134,12 +134,12 @@ impl Decide for Planner {
 /// `--shield`/`--no-shield`) or Python keyword arguments give them. The one
 /// definition of how they combine with the file: `iterations` on a file without
 /// MCTS starts from the default MCTS; `depth` or `exploration` alone need an MCTS
-/// planner in the file; `shield: Some(true)` keeps the file's shield or, if it has
-/// none, turns the default option shield on; `Some(false)` turns it off;
+/// planner in the file; `shield` is a [`ShieldOverride`] (on: the file's shield,
+/// or the default option shield if it has none; off; or a block of its own);
 /// `model` sets the prediction model of the MCTS planner and of the shield, where
 /// each is on (a `believed_scenario` of the file is kept for a rebuilding model and
 /// dropped for `oracle`).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Overrides {
     /// MCTS simulations per decision (0: no search).
     pub iterations: Option<u32>,
@@ -147,10 +147,22 @@ pub struct Overrides {
     pub depth: Option<u32>,
     /// MCTS PUCT exploration constant.
     pub exploration: Option<f64>,
-    /// The shield on or off.
-    pub shield: Option<bool>,
+    /// The shield on, off or replaced.
+    pub shield: Option<ShieldOverride>,
     /// The prediction model of the planner and the shield.
     pub model: Option<PredictionModel>,
+}
+
+/// How [`Overrides`] sets the shield.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ShieldOverride {
+    /// The file's shield, or the default option shield if it has none
+    /// (`--shield`, `shield=True`).
+    On,
+    /// No shield (`--no-shield`, `shield=False`).
+    Off,
+    /// This shield instead of the file's (Python's `shield={...}`).
+    Block(ShieldConfig),
 }
 
 /// Which override an [`OverrideError`] blames.
@@ -208,11 +220,12 @@ impl Overrides {
             m.max_depth = self.depth.unwrap_or(m.max_depth);
             m.exploration = self.exploration.unwrap_or(m.exploration);
         }
-        let mut shield = match (self.shield, &file.shield) {
+        let mut shield = match (&self.shield, &file.shield) {
             (None, s) => s.clone(),
-            (Some(false), _) => ShieldConfig::None,
-            (Some(true), ShieldConfig::None) => ShieldConfig::default_option(),
-            (Some(true), s) => s.clone(),
+            (Some(ShieldOverride::Off), _) => ShieldConfig::None,
+            (Some(ShieldOverride::On), ShieldConfig::None) => ShieldConfig::default_option(),
+            (Some(ShieldOverride::On), s) => s.clone(),
+            (Some(ShieldOverride::Block(block)), _) => block.clone(),
         };
         if let Some(model) = self.model {
             if let PlannerConfig::Mcts(m) = &mut planner {
@@ -264,7 +277,7 @@ mod tests {
         assert_eq!(p, none);
         let p = Overrides {
             iterations: Some(7),
-            shield: Some(true),
+            shield: Some(ShieldOverride::On),
             ..Overrides::default()
         }
         .apply(&none, all)
@@ -274,7 +287,7 @@ mod tests {
         );
         assert_eq!(p.shield, ShieldConfig::default_option());
         let off = Overrides {
-            shield: Some(false),
+            shield: Some(ShieldOverride::Off),
             ..Overrides::default()
         }
         .apply(&p, all)
@@ -318,7 +331,7 @@ mod tests {
         // the shield's fallback must be an option of the hierarchy
         let stopless = all.without(OptionKind::Stop);
         let e = Overrides {
-            shield: Some(true),
+            shield: Some(ShieldOverride::On),
             ..Overrides::default()
         }
         .apply(&none, stopless)

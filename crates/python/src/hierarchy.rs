@@ -16,7 +16,7 @@ use wisemove_options::{
     run_hierarchy_episode_with, Decide, HierarchyConfig, OptionKind, OptionMask, PlannerConfig,
     Planning, ShieldConfig,
 };
-use wisemove_planning::planner::{Override, OverrideError, Overrides};
+use wisemove_planning::planner::{Override, OverrideError, Overrides, ShieldOverride};
 use wisemove_planning::Planner;
 use wisemove_rl::NoProgress;
 use wisemove_worlds::{PredictionModel, World};
@@ -58,58 +58,58 @@ fn planning(
         })
 }
 
-/// Applies a `shield=` keyword argument to a loaded hierarchy's file: `None` keeps
-/// the file's shield, `True` keeps it or turns the default one on, `False` turns it
-/// off, a dict is a shield block (its `kind` `"option"` when left out; a
-/// `believed_scenario` file is read relative to the working directory). The
-/// result is checked against the hierarchy's options; an error names the field.
-pub fn apply_shield_arg(loaded: &mut Loaded, shield: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
-    let Some(shield) = shield else {
-        return Ok(());
-    };
-    let config = &mut loaded.config;
-    config.shield = if let Ok(on) = shield.extract::<bool>() {
-        match (on, &config.shield) {
-            (false, _) => ShieldConfig::None,
-            (true, ShieldConfig::None) => ShieldConfig::default_option(),
-            (true, s) => s.clone(),
-        }
-    } else {
-        let mut block: serde_json::Value =
-            pythonize::depythonize(shield).map_err(|e| value_error(format!("shield: {e}")))?;
-        if let Some(map) = block.as_object_mut() {
-            map.entry("kind").or_insert_with(|| "option".into());
-        }
-        let mut parsed: ShieldConfig =
-            serde_json::from_value(block).map_err(|e| value_error(format!("shield: {e}")))?;
-        if let ShieldConfig::Option(o) = &mut parsed {
-            resolve_believed_scenario(
-                &mut o.believed_scenario,
-                o.model,
-                Path::new("."),
-                loaded.scenario.world,
-            )
+/// A `shield=` keyword argument as an override: `True` keeps the file's shield or
+/// turns the default one on, `False` turns it off, a dict is a shield block (its
+/// `kind` `"option"` when left out; a `believed_scenario` file is read relative to
+/// the working directory, and checked against `world`).
+fn shield_override(
+    shield: &Bound<'_, PyAny>,
+    world: wisemove_worlds::WorldKind,
+) -> PyResult<ShieldOverride> {
+    if let Ok(on) = shield.extract::<bool>() {
+        return Ok(if on {
+            ShieldOverride::On
+        } else {
+            ShieldOverride::Off
+        });
+    }
+    let mut block: serde_json::Value =
+        pythonize::depythonize(shield).map_err(|e| value_error(format!("shield: {e}")))?;
+    if let Some(map) = block.as_object_mut() {
+        map.entry("kind").or_insert_with(|| "option".into());
+    }
+    let mut parsed: ShieldConfig =
+        serde_json::from_value(block).map_err(|e| value_error(format!("shield: {e}")))?;
+    if let ShieldConfig::Option(o) = &mut parsed {
+        resolve_believed_scenario(&mut o.believed_scenario, o.model, Path::new("."), world)
             .map_err(|e| value_error(format!("shield.believed_scenario: {e}")))?;
-        }
-        parsed
-    };
-    Planner::new(&config.planning(), loaded.hierarchy.options()).map_err(value_error)?;
-    Ok(())
+    }
+    Ok(ShieldOverride::Block(parsed))
 }
 
-/// Applies a `model=` keyword argument (a prediction model's name) to the loaded
-/// hierarchy's planner and shield, as `--model` does ([`Overrides`]).
-pub fn apply_model_arg(loaded: &mut Loaded, model: Option<&str>) -> PyResult<()> {
-    let Some(name) = model else {
-        return Ok(());
-    };
-    let model = PredictionModel::from_name(name).map_err(|e| value_error(format!("model: {e}")))?;
-    let planning = Overrides {
-        model: Some(model),
+/// Applies the `shield=` and `model=` keyword arguments (`None`: the file's) to a
+/// loaded hierarchy's planner and shield, as `--shield`/`--no-shield` and
+/// `--model` do: one [`Overrides`], checked against the hierarchy's options; an
+/// error names the keyword or the field.
+pub fn apply_planning_args(
+    loaded: &mut Loaded,
+    shield: Option<&Bound<'_, PyAny>>,
+    model: Option<&str>,
+) -> PyResult<()> {
+    let overrides = Overrides {
+        shield: shield
+            .map(|s| shield_override(s, loaded.scenario.world))
+            .transpose()?,
+        model: model
+            .map(|name| {
+                PredictionModel::from_name(name).map_err(|e| value_error(format!("model: {e}")))
+            })
+            .transpose()?,
         ..Overrides::default()
-    }
-    .apply(&loaded.config.planning(), loaded.hierarchy.options())
-    .map_err(|e| value_error(format!("model: {e}")))?;
+    };
+    let planning = overrides
+        .apply(&loaded.config.planning(), loaded.hierarchy.options())
+        .map_err(value_error)?;
     loaded.config.planner = planning.planner;
     loaded.config.shield = planning.shield;
     Ok(())
@@ -138,8 +138,7 @@ impl Hierarchy {
         model: Option<&str>,
     ) -> PyResult<Hierarchy> {
         let mut loaded = load(path)?;
-        apply_shield_arg(&mut loaded, shield)?;
-        apply_model_arg(&mut loaded, model)?;
+        apply_planning_args(&mut loaded, shield, model)?;
         Ok(Hierarchy {
             loaded,
             path: path.map(str::to_string),

@@ -261,7 +261,7 @@ impl HighLevelEnv {
             .transpose()?;
         let world = overrides.as_ref().map(|s| s.world).unwrap_or_default();
         let mut loaded = load_on(hierarchy, world)?;
-        crate::hierarchy::apply_shield_arg(&mut loaded, shield)?;
+        crate::hierarchy::apply_planning_args(&mut loaded, shield, None)?;
         let shield = match &loaded.config.shield {
             wisemove_options::ShieldConfig::Option(params) => Some(
                 wisemove_planning::OptionShield::new(params.clone(), loaded.hierarchy.options())
