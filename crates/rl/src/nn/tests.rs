@@ -5,6 +5,7 @@ use candle_core::{Device, Tensor, Var};
 use candle_nn::Optimizer;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use wisemove_policy::Activation;
 
 use super::*;
 
