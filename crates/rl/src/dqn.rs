@@ -43,13 +43,12 @@ pub struct DqnConfig {
     /// one per network). Default Adam, lr 1.5e-3 (falling to 0:
     /// `lr_end_fraction`), gradient norm clipped to 10.
     ///
-    /// CartPole-v1, 50,000 steps, greedy evaluation over 20 episodes, seeds solved
-    /// (mean ≥ 475) of 0–9 / 10–19 (/ 20–29 / 30–39): one-step DQN with lr 5e-4
-    /// constant (the former default) 6 / 2. With n-step returns (below) and the
-    /// lr falling linearly to 0: n = 5, lr 1e-3: 10 / 9 / 8; n = 8, lr 1e-3:
-    /// 9 / 9 / 10; n = 5, lr 1.5e-3: 9 / 9 / 10; n = 6, lr 1.5e-3: 10 / 10 / 10 /
-    /// 9. (With the former candle implementation, seeds 0–4: lr 1e-3 2 of 5,
-    /// 2.5e-4 2 of 5, 7e-4 0 of 5, 5e-4 4 of 5.)
+    /// Why lr 1.5e-3: it solved the most seeds of CartPole-v1 (50,000 steps,
+    /// greedy evaluation over 20 episodes, seeds solved (mean ≥ 475) of 0–9 /
+    /// 10–19 (/ 20–29 / 30–39)). With n-step returns (below) and the lr falling
+    /// linearly to 0: n = 6, lr 1.5e-3: 10 / 10 / 10 / 9; n = 5, lr 1.5e-3:
+    /// 9 / 9 / 10; n = 5, lr 1e-3: 10 / 9 / 8; n = 8, lr 1e-3: 9 / 9 / 10.
+    /// One-step DQN with a constant lr 5e-4: 6 / 2.
     pub adam: AdamConfig,
     /// The settings DQN shares with DDPG: `gamma`, `tau`, `batch_size`,
     /// `buffer_size`, `learning_starts`, `gradient_steps`, `lr_end_fraction`

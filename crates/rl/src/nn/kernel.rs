@@ -22,20 +22,21 @@
 //!   transposed (`Xᵀ·dZ` for a weight gradient) without a copy. No packing: a
 //!   layer's weights stay in L1 across the row blocks. It runs at ~90-95 % of the
 //!   core's FMA peak on the update's shapes (`wisemove_rl::speed::kernel_vs_peak`,
-//!   `wisemove bench driving`; the previous auto-vectorised 4×16 block reached ~50-70 %);
+//!   `wisemove bench driving`; an auto-vectorised 4×16 block reaches ~50-70 %);
 //! - [`transpose`] (`dZ·Wᵀ` needs `Wᵀ`) moves 8×8 tiles through registers;
 //!   element by element it was 6 % of a driving step (strided stores);
 //! - the AVX-512 entry runs the 256-bit micro-kernel: on the development machine
 //!   (AMD Zen 4) 512-bit FMAs issue as two halves, and the 512-bit intrinsics are
 //!   newer than the workspace's minimum Rust;
 //! - outputs narrower than 8 columns (a critic's one, an actor's two) use
-//!   [`matmul_dot`], whose own fixed order (16 interleaved chains, summed pairwise)
-//!   is kept from before: changing it would change every trained network; on
-//!   x86 four rows run side by side, the pairwise sums in vector lanes;
+//!   [`matmul_dot`], with its own fixed order (16 interleaved chains, summed
+//!   pairwise), not the block kernel's, because changing it would change every
+//!   trained network; on x86 four rows run side by side, the pairwise sums in
+//!   vector lanes;
 //! - [`matmul_then`] finishes the outputs in registers before the store (ReLU,
 //!   or ReLU's backward pass from the layer's outputs, with the bias gradient's
-//!   column sums): the passes over the activations that used to follow the
-//!   products are gone (they were 8 % of a driving step, mostly masked stores).
+//!   column sums), so that no pass over the activations follows the products
+//!   (as separate passes they cost 8 % of a driving step, mostly masked stores).
 //!
 //! The callers avoid work the kernel cannot: DDPG's actor step asks the critic
 //! for the input gradient of the action columns only
