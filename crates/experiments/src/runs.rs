@@ -62,8 +62,7 @@ pub struct LowRun {
     /// The options' constants (rewards, timeouts, starts, ...; a hierarchy
     /// file's `params`) the run trains and validates with, and its
     /// `hierarchy.json` carries; [`OptionParams::default`] when absent (a run file
-    /// written before this field existed gets the defaults, and one that has
-    /// them writes none).
+    /// without this field gets the defaults, and a run with them writes none).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub params: Option<OptionParams>,
     /// The options specification the run trains and validates with, and its
@@ -74,14 +73,14 @@ pub struct LowRun {
     /// The training profile: `shaped` (the shaping reward, the best policy on
     /// validation episodes kept), `verdict` (rewards from verdicts alone, the
     /// last policy kept: `selection.validations` must be 0) or `generic` (the
-    /// verdicts' rewards plus the generic per-step penalty, the last policy kept). Default `shaped` (a
-    /// run file written before this field existed was shaped).
+    /// verdicts' rewards plus the generic per-step penalty, the last policy kept).
+    /// Default `shaped`: a run file without this field is a shaped run.
     #[serde(default)]
     pub profile: Profile,
     /// DDPG hyperparameters.
     pub config: DdpgConfig,
     /// Which of the run's policies is kept. Default [`Selection::default`] (a run
-    /// file without it, written before selection existed, gets the default).
+    /// file without this field gets the default).
     #[serde(default)]
     pub selection: Selection,
 }

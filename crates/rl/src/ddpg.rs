@@ -299,8 +299,8 @@ impl Ddpg {
             )
         };
         let critic = new_critic(&mut *rng)?;
-        // Drawn after the first critic, so that plain DDPG's initial weights are what
-        // they were before the twin existed.
+        // Drawn after the first critic, so that the twin leaves the actor's and the
+        // first critic's initial weights as plain DDPG draws them.
         let twin = if config.twin_critics {
             let c = new_critic(&mut *rng)?;
             Some(Box::new(TwinCritic {

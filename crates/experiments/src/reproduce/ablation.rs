@@ -101,7 +101,7 @@ pub struct AblationVariant {
     /// Per property of the shipped spec, the episodes in which it was violated.
     pub violations: BTreeMap<String, MeanStdPct>,
     /// Per failure class, the episodes that failed so, % (every class present;
-    /// absent from results written before it existed).
+    /// a results file without this field reads as none).
     #[serde(default)]
     pub failures: BTreeMap<FailureClass, MeanStdPct>,
 }

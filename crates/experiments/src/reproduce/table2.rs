@@ -56,8 +56,8 @@ pub struct Table2Plan {
     #[serde(default)]
     pub selection: Selection,
     /// The training profile of every trial. Default `verdict` (the paper's
-    /// protocol; its selection keeps the last policy); a plan file written before
-    /// the field existed was `shaped`, and reads so.
+    /// protocol; its selection keeps the last policy); a plan file without this
+    /// field gets `shaped`, [`Profile`]'s default.
     #[serde(default)]
     pub profile: Profile,
     /// The options specification every trial trains and is scored with; the

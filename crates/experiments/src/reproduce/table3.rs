@@ -51,8 +51,9 @@ pub struct Table3Plan {
     #[serde(default = "table3_selection")]
     pub selection: Selection,
     /// The world trained and evaluated on, with its default scenario and shipped
-    /// options specification ([`HierarchyConfig::programmed_on`]). Default `simple_intersection` (not written then, so
-    /// earlier run folders resume).
+    /// options specification ([`HierarchyConfig::programmed_on`]). Default
+    /// `simple_intersection`: a plan file without this field is of that world, and
+    /// a plan of that world is written without it.
     #[serde(default, skip_serializing_if = "is_paper_world")]
     pub world: WorldKind,
     /// The scenario trained and evaluated on, inline (a scenario file's JSON, of
