@@ -60,9 +60,10 @@
 //! kernel runs at about 94 % of the core's FMA peak alone and about 85 % inside
 //! the update ([`crate::speed`], `wisemove bench driving`, docs/benchmark.md).
 //!
-//! A layer's nonlinearity is [`Activation`] of `wisemove_policy`, the one a policy
-//! file names, and [`Mlp::to_dense`] copies a network into the inference form a
-//! policy file holds ([`DenseMlp`]).
+//! A layer's nonlinearity is [`Activation`](wisemove_policy::Activation) of
+//! `wisemove_policy`, the one a policy file names, and [`Mlp::to_dense`] copies a
+//! network into the inference form a policy file holds
+//! ([`DenseMlp`](wisemove_policy::DenseMlp)).
 //!
 //! Seeded initialisation: weights and biases are drawn from the caller's RNG
 //! (PyTorch's `nn.Linear` default, U(-1/√fan_in, 1/√fan_in)). Same seed, same
