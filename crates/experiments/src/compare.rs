@@ -13,7 +13,7 @@
 //!   [`ComparePlan::mcts`] (the file's MCTS constants if it has an MCTS planner,
 //!   else the defaults, with `k` iterations);
 //! - the baselines "programmed" (programmed options and high level on the
-//!   scenario's world, [`HierarchyConfig::programmed_on`], so with its
+//!   scenario's world, [`HierarchyConfig::programmed_on`](wisemove_options::HierarchyConfig::programmed_on), so with its
 //!   specification) and "random high level" (programmed options, a uniformly
 //!   random high level);
 //!
@@ -165,7 +165,7 @@ fn nearest_rank(sorted: &[u64], q: f64) -> u64 {
     sorted[rank.clamp(1, sorted.len()) - 1]
 }
 
-/// Runs `groups` (from [`grid`]) with `plan`; `progress` is told of every episode
+/// Runs `groups` (from [`grid`](fn@grid)) with `plan`; `progress` is told of every episode
 /// as the episodes done of its row, the event's work named by the row's full
 /// label (from any thread).
 pub fn run_grid(
@@ -302,7 +302,7 @@ pub fn entrant_names(paths: &[std::path::PathBuf]) -> Vec<String> {
     }
 }
 
-/// Runs the whole comparison: [`grid`], then [`run_grid`].
+/// Runs the whole comparison: [`grid`](fn@grid), then [`run_grid`].
 pub fn compare(
     entrants: &[Entrant],
     scenarios: &[ScenarioSpec],
