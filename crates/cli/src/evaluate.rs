@@ -193,10 +193,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             (r, source)
         } else {
             let scenario = load_scenario(args.scenario.as_deref())?;
-            let spec = match &args.spec {
-                Some(p) => crate::spec::load(p)?,
-                None => wisemove_options::OptionsSpec::standard_for(scenario.world).clone(),
-            };
+            let spec = crate::spec::load_for(args.spec.as_deref(), scenario.world)?;
             let library = OptionLibrary::with_spec(
                 spec,
                 OptionParams::default(),

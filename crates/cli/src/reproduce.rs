@@ -99,14 +99,10 @@ struct TrainingSetup {
 impl TrainingSetupArgs {
     /// Reads the files; a bad one is an error naming it and the field.
     fn resolve(&self) -> anyhow::Result<TrainingSetup> {
+        // Table 2 and the ablations train on the default world
         let spec = match &self.spec {
             None => None,
-            Some(path) => {
-                let spec = crate::spec::load(path)?;
-                spec.check_world(WorldKind::default(), path)
-                    .map_err(|e| anyhow::anyhow!(e.render()))?;
-                Some(spec)
-            }
+            Some(path) => Some(crate::spec::load_for(Some(path), WorldKind::default())?),
         };
         Ok(TrainingSetup {
             profile: self.profile,

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::{anyhow, Result};
 use wisemove_options::{OptionKind, OptionsSpec};
+use wisemove_worlds::WorldKind;
 
 /// Arguments of `wisemove spec`.
 #[derive(clap::Args)]
@@ -36,6 +37,19 @@ pub fn run(args: Args) -> Result<()> {
 /// a formula that does not parse.
 pub fn load(file: &std::path::Path) -> Result<OptionsSpec> {
     OptionsSpec::load(file).map_err(|e| anyhow!(e.render()))
+}
+
+/// The options specification a command on `world` uses: `file` read, checked and
+/// checked against the world's APs (a spec written for another world may name an
+/// AP this one lacks), or without a file the one shipped for `world`.
+pub fn load_for(file: Option<&std::path::Path>, world: WorldKind) -> Result<OptionsSpec> {
+    let Some(file) = file else {
+        return Ok(OptionsSpec::standard_for(world).clone());
+    };
+    let spec = load(file)?;
+    spec.check_world(world, file)
+        .map_err(|e| anyhow!(e.render()))?;
+    Ok(spec)
 }
 
 fn check(file: &std::path::Path) -> Result<()> {

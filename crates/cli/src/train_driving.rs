@@ -349,7 +349,10 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
             None => scenario,
         };
         run.params = a.params.as_deref().map(read_params).transpose()?;
-        run.spec = a.spec.as_deref().map(crate::spec::load).transpose()?;
+        run.spec = match a.spec.as_deref() {
+            None => None,
+            Some(p) => Some(crate::spec::load_for(Some(p), run.scenario()?.world)?),
+        };
         run.config = read_low_config(kind, a.config.as_deref())?;
         if let Some(c) = a.cost_limit {
             run.config.lagrangian = with_cost_limit(run.config.lagrangian, c);

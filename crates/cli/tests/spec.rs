@@ -199,3 +199,47 @@ fn a_verdict_run_keeps_its_last_policy_and_records_its_profile() {
             .unwrap();
     assert_eq!(h["profile"], "verdict");
 }
+
+/// A spec that names an AP of the other world only is refused by every command
+/// that takes `--spec` on the default world, before any work.
+#[test]
+fn every_spec_flag_checks_the_worlds_aps() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(shipped()).unwrap()).unwrap();
+    v["options"]["Stop"]["success"] = serde_json::json!("F gap_is_safe");
+    let spec = dir.path().join("two_way_only.json");
+    std::fs::write(&spec, v.to_string()).unwrap();
+    let spec = spec.to_str().unwrap();
+    assert_bad(
+        &[
+            "evaluate",
+            "--option",
+            "Stop",
+            "--episodes",
+            "2",
+            "--spec",
+            spec,
+        ],
+        &["options.Stop.success", "gap_is_safe"],
+    );
+    let out = dir.path().join("run");
+    assert_bad(
+        &[
+            "train",
+            "low",
+            "--option",
+            "Stop",
+            "--steps",
+            "10",
+            "--validations",
+            "0",
+            "--spec",
+            spec,
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &["options.Stop.success", "gap_is_safe"],
+    );
+    assert!(!out.exists());
+}

@@ -93,6 +93,9 @@ pub enum RunError {
     /// The run's scenario is unusable.
     #[error("scenario: {0}")]
     Scenario(#[source] ScenarioError),
+    /// The run's options specification names an AP its world lacks.
+    #[error("spec: {}", .0.render())]
+    Spec(wisemove_options::SpecError),
     /// The option environment cannot be built.
     #[error("option environment of {kind}: {source}")]
     Env {

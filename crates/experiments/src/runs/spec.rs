@@ -89,6 +89,7 @@ impl LowRun {
             ));
         }
         let kind = OptionKind::from_name(&self.option)?;
+        self.options_spec(&self.scenario()?)?;
         // the option's sizes; they do not depend on the scenario
         let env = OptionEnv::new(kind, Scenario::default(), OptionParams::default(), true)
             .map_err(|source| RunError::Env { kind, source })?;
@@ -101,6 +102,28 @@ impl LowRun {
             wisemove_host::memory::memory_budget(),
         )
         .map_err(RunError::Settings)
+    }
+
+    /// The run's scenario: its own, or the defaults.
+    pub fn scenario(&self) -> Result<Scenario, RunError> {
+        match &self.scenario {
+            None => Ok(Scenario::default()),
+            Some(v) => Scenario::from_json(&v.to_string()).map_err(RunError::Scenario),
+        }
+    }
+
+    /// The specification the run trains with on `scenario`: its own, checked
+    /// against the world's APs (one written for another world may name an AP this
+    /// one lacks), or the one shipped for the world.
+    pub fn options_spec(&self, scenario: &Scenario) -> Result<OptionsSpec, RunError> {
+        match &self.spec {
+            None => Ok(OptionsSpec::standard_for(scenario.world).clone()),
+            Some(spec) => {
+                spec.check_world(scenario.world, std::path::Path::new("the run's spec"))
+                    .map_err(RunError::Spec)?;
+                Ok(spec.clone())
+            }
+        }
     }
 
     /// Refuses a `verdict` or `generic` run that selects among its policies:

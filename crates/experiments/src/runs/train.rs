@@ -6,8 +6,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use wisemove_options::config::{HighLevelEntry, OptionEntry};
 use wisemove_options::{
-    Hierarchy, HierarchyConfig, OptionEnv, OptionKind, OptionLibrary, OptionParams, OptionsSpec,
-    PolicyRef,
+    Hierarchy, HierarchyConfig, OptionEnv, OptionKind, OptionLibrary, OptionParams, PolicyRef,
 };
 use wisemove_rl::greedy::evaluate_ddpg;
 use wisemove_rl::metrics::Metrics;
@@ -142,15 +141,9 @@ pub fn train_low(
 ) -> Result<RunSummary, RunError> {
     let kind = OptionKind::from_name(&run.option)?;
     run.check_profile()?;
-    let scenario = match &run.scenario {
-        None => Scenario::default(),
-        Some(v) => Scenario::from_json(&v.to_string()).map_err(RunError::Scenario)?,
-    };
+    let scenario = run.scenario()?;
     let params = run.params.clone().unwrap_or_default();
-    let spec = run
-        .spec
-        .clone()
-        .unwrap_or_else(|| OptionsSpec::standard_for(scenario.world).clone());
+    let spec = run.options_spec(&scenario)?;
     // the run's profile decides the reward the learner sees (and its validations)
     let library = OptionLibrary::with_spec(spec, params.clone(), run.additional_ltl)
         .map_err(|e| RunError::Env {
