@@ -417,8 +417,8 @@ pub fn run_table3(
         .map_err(|_| ReproduceError::Plan("two evaluations expected".into()))?;
     let table = Table3 {
         table: 3,
-        without_mcts: without.batch_stats.clone(),
-        with_mcts: with.batch_stats.clone(),
+        without_mcts: without.batch_stats,
+        with_mcts: with.batch_stats,
         one_learned,
         steps_low: plan.steps_low,
         steps_high: plan.steps_high,
