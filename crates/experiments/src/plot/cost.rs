@@ -2,9 +2,9 @@
 //! episode costs, their rolling mean and the Lagrange multiplier λ.
 
 use wisemove_rl::metrics::{TrainingEpisode, ROLLING_WINDOW};
-use wisemove_worlds::render::{draw_text, text_width, Frame, Rgb};
+use wisemove_worlds::render::{draw_text, Frame, Rgb};
 
-use super::draw::{curve_grid, label, ticks, title_layout, AXIS, DOT, SCALE, TICKS, WHITE};
+use super::draw::{curve_grid, label, ticks, title_and_steps_axis, AXIS, DOT, SCALE, TICKS, WHITE};
 
 /// Colour of the rolling mean episode cost.
 pub const COST_COLOUR: Rgb = [200, 40, 40];
@@ -77,19 +77,6 @@ pub fn cost_curve(episodes: &[TrainingEpisode], width: u32, height: u32) -> Fram
         prev_lambda = Some(l);
     }
     let title = "EPISODE COST: MEAN OF LAST 100 (RED); LAMBDA (PURPLE, RIGHT)";
-    let (tscale, lines) = title_layout(title, w, x0);
-    for (k, (tx, line)) in lines.iter().enumerate() {
-        draw_text(&mut f, *tx, 8 + k as u32 * (9 * tscale), line, tscale, AXIS);
-    }
-    let xlabel = "ENVIRONMENT STEPS";
-    let tw = text_width(xlabel, SCALE) as f64;
-    draw_text(
-        &mut f,
-        ((x0 + x1 - tw) / 2.0) as u32,
-        h - glyph_h - 6,
-        xlabel,
-        SCALE,
-        AXIS,
-    );
+    title_and_steps_axis(&mut f, title, (x0, x1));
     f
 }

@@ -3,9 +3,9 @@
 //! success rate.
 
 use wisemove_rl::metrics::{TrainingEpisode, ROLLING_WINDOW};
-use wisemove_worlds::render::{draw_text, text_width, Frame, Rgb};
+use wisemove_worlds::render::{draw_text, Frame, Rgb};
 
-use super::draw::{curve_grid, ticks, title_layout, AXIS, DOT, SCALE, TICKS, WHITE};
+use super::draw::{curve_grid, ticks, title_and_steps_axis, AXIS, DOT, SCALE, TICKS, WHITE};
 
 /// Colour of the rolling mean return.
 pub const MEAN_COLOUR: Rgb = [20, 60, 200];
@@ -111,19 +111,6 @@ pub fn training_curve(episodes: &[TrainingEpisode], width: u32, height: u32) -> 
     } else {
         "RETURN: EPISODES (GREY), MEAN OF LAST 100 (BLUE)"
     };
-    let (tscale, lines) = title_layout(title, w, x0);
-    for (k, (tx, line)) in lines.iter().enumerate() {
-        draw_text(&mut f, *tx, 8 + k as u32 * (9 * tscale), line, tscale, AXIS);
-    }
-    let xlabel = "ENVIRONMENT STEPS";
-    let tw = text_width(xlabel, SCALE) as f64;
-    draw_text(
-        &mut f,
-        ((x0 + x1 - tw) / 2.0) as u32,
-        h - glyph_h - 6,
-        xlabel,
-        SCALE,
-        AXIS,
-    );
+    title_and_steps_axis(&mut f, title, (x0, x1));
     f
 }

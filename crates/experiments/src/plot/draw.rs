@@ -146,3 +146,24 @@ pub fn png_bytes(frame: &Frame) -> Result<Vec<u8>, image::ImageError> {
     wisemove_worlds::render::encode_png(frame, &mut out)?;
     Ok(out)
 }
+
+/// A training chart's title over the plot (wrapped to the width, from `x0`) and
+/// its x-axis label, `ENVIRONMENT STEPS`, centred under the plot between `x0` and
+/// `x1`.
+pub(super) fn title_and_steps_axis(f: &mut Frame, title: &str, (x0, x1): (f64, f64)) {
+    let (w, h) = (f.width, f.height);
+    let (tscale, lines) = title_layout(title, w, x0);
+    for (k, (tx, line)) in lines.iter().enumerate() {
+        draw_text(f, *tx, 8 + k as u32 * (9 * tscale), line, tscale, AXIS);
+    }
+    let xlabel = "ENVIRONMENT STEPS";
+    let tw = text_width(xlabel, SCALE) as f64;
+    draw_text(
+        f,
+        ((x0 + x1 - tw) / 2.0) as u32,
+        h - 7 * SCALE - 6,
+        xlabel,
+        SCALE,
+        AXIS,
+    );
+}
