@@ -1,4 +1,5 @@
-//! The world: state, `reset`, `step`, outcomes.
+//! The world: state, `reset`, `step`; placing vehicles (`place`), judging a state
+//! (`judge`) and reading it (`read`) are its submodules.
 //!
 //! One step, in order: the ego's input is checked and applied (clipped, see
 //! `dynamics`); every other driver decides on the current state (`drivers`); all
@@ -39,6 +40,12 @@ use crate::rules;
 use crate::sampling::{self, Placement};
 use crate::scenario::{DriverKind, Scenario, ScenarioError, MAX_OTHERS};
 use crate::stats::InteractionStats;
+
+mod judge;
+mod place;
+mod read;
+
+pub use place::PlacementError;
 
 /// An other (non-ego) vehicle.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -260,54 +267,6 @@ pub enum WorldError {
     Placement(#[from] PlacementError),
 }
 
-/// Why a hand-placed start is unusable.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum PlacementError {
-    /// More than six other vehicles.
-    #[error("{count} other vehicles given, at most {MAX_OTHERS} fit")]
-    TooMany {
-        /// How many were given.
-        count: usize,
-    },
-    /// A state has a NaN or infinite component, or a negative speed.
-    #[error("{who}: state {field} = {value} is not a finite value in range")]
-    BadState {
-        /// `ego` or `other i` (0-based).
-        who: String,
-        /// The offending field.
-        field: &'static str,
-        /// Its value.
-        value: f64,
-    },
-    /// An other vehicle's centre is not on its road's width.
-    #[error("{who}: its centre is off the {route:?} road's lanes")]
-    OffRoad {
-        /// `other i` (0-based).
-        who: String,
-        /// Its road.
-        route: Route,
-    },
-    /// [`World::set_queue_order`] got ids that are not the queued ones, or the world
-    /// has already stepped.
-    #[error(
-        "queue order {given:?} is not a permutation of the queued vehicles {queued:?} at step 0"
-    )]
-    QueueOrder {
-        /// The ids given.
-        given: Vec<u32>,
-        /// The ids queued.
-        queued: Vec<u32>,
-    },
-    /// Two bodies overlap at the start.
-    #[error("{a} and {b} overlap at the start")]
-    Overlap {
-        /// The first vehicle.
-        a: String,
-        /// The second vehicle.
-        b: String,
-    },
-}
-
 /// A world of either kind ([`WorldKind`], chosen by the scenario's `world`): the
 /// one interface that options, planners, learners, evaluation and rendering use.
 #[derive(Clone)]
@@ -418,179 +377,6 @@ impl World {
         self.obs
     }
 
-    /// Starts an episode from a hand-placed state: the ego's `ego` state (any finite
-    /// state with v ≥ 0; |ψ| is clamped to its bound) and up to six `others`, whose
-    /// ids are 1, 2, ... in the given order. The world's generator is seeded with
-    /// `seed` (for the drivers' draws and the arrivals). The target lane is the ego's lane (the right
-    /// one if off the road). Errors on a non-finite or negative-speed state, an other
-    /// vehicle off its road, or two overlapping bodies.
-    ///
-    /// Vehicles stopped in their stop region join the queue at step 0, ordered by id
-    /// (the ego first); [`World::set_queue_order`] changes that order. A start outside
-    /// the drivers' safe envelope (an other vehicle too fast to stop before its line or
-    /// too close to the one ahead; see `drivers::safe_start_speed`) is accepted, but its
-    /// driver then brakes as hard as it can and may not avoid a collision. An other
-    /// vehicle placed past its intersection entry line counts as cleared to go; so
-    /// does the ego: with its front past the entry line it counts as having entered
-    /// the stop region, stopped there and entered the intersection (the latched APs).
-    pub fn place(
-        &mut self,
-        ego: VehicleState,
-        others: &[Placement],
-        seed: u64,
-    ) -> Result<Observation, PlacementError> {
-        if others.len() > MAX_OTHERS {
-            return Err(PlacementError::TooMany {
-                count: others.len(),
-            });
-        }
-        check_state("ego", &ego)?;
-        let mut bodies = [Obb::of_vehicle(&ego, &self.scenario.vehicle); MAX_OTHERS + 1];
-        for (i, p) in others.iter().enumerate() {
-            let who = || format!("other {i}");
-            check_state(&who(), &p.state)?;
-            let (_, d) = Road::to_road(p.route, p.state.x, p.state.y);
-            let mut s = p.state;
-            s.theta = Road::heading(p.route);
-            s.psi = 0.0;
-            let body = Obb::of_vehicle(&s, &self.scenario.vehicle);
-            let (_, dc) = Road::to_road(p.route, body.cx, body.cy);
-            if self.road.lane_of(dc).is_none() || self.road.lane_of(d).is_none() {
-                return Err(PlacementError::OffRoad {
-                    who: who(),
-                    route: p.route,
-                });
-            }
-            bodies[i + 1] = body;
-        }
-        for a in 0..=others.len() {
-            for b in a + 1..=others.len() {
-                if bodies[a].overlaps(&bodies[b]) {
-                    let name = |k: usize| {
-                        if k == 0 {
-                            "the ego".to_string()
-                        } else {
-                            format!("other {}", k - 1)
-                        }
-                    };
-                    return Err(PlacementError::Overlap {
-                        a: name(a),
-                        b: name(b),
-                    });
-                }
-            }
-        }
-        self.rng = ChaCha8Rng::seed_from_u64(seed);
-        self.seed = seed;
-        let mut ego = ego;
-        ego.psi = ego.psi.clamp(
-            -self.scenario.vehicle.max_steering,
-            self.scenario.vehicle.max_steering,
-        );
-        let body = Obb::of_vehicle(&ego, &self.scenario.vehicle);
-        let lane = self.road.lane_of(body.cy).unwrap_or(Lane::Right);
-        self.install(ego, others, lane, None);
-        Ok(self.obs)
-    }
-
-    /// Sets up the episode from checked placements; `slow` overrides one vehicle's
-    /// desired speed fraction (the sampled slow leader).
-    fn install(
-        &mut self,
-        ego: VehicleState,
-        others: &[Placement],
-        ego_lane: Lane,
-        slow: Option<(usize, f64)>,
-    ) {
-        let scenario = Arc::clone(&self.scenario);
-        self.step = 0;
-        self.ego = ego;
-        self.target_lane = ego_lane;
-        self.last_action = Action {
-            acc: 0.0,
-            psi_dot: 0.0,
-        };
-        // An ego whose front is already past the intersection's entry line came
-        // through the all-way stop the way the rules ask: it entered the stop region,
-        // stopped there and entered the intersection. Without this a hand-placed start
-        // beyond the intersection would carry latches no driven episode can have.
-        let front = Obb::of_vehicle(&ego, &scenario.vehicle).front().0;
-        let through = front > self.road.entry();
-        self.latches = Latches {
-            has_entered_stop_region: through,
-            has_stopped_in_stop_region: through,
-            has_entered_intersection: through,
-        };
-        self.queue.clear();
-        self.outcome = None;
-        self.n_others = others.len();
-        for (i, p) in others.iter().enumerate() {
-            let memory = DriverMemory::new(p.driver, &scenario, &mut self.rng);
-            let mut vehicle = Vehicle::on_route(
-                i as u32 + 1,
-                p.route,
-                Lane::Right,
-                p.state,
-                p.driver,
-                memory,
-            );
-            let body = vehicle.body(&scenario.vehicle);
-            let (_, d) = Road::to_road(p.route, body.cx, body.cy);
-            vehicle.lane = self.road.lane_of(d).unwrap_or(Lane::Right);
-            self.others[i] = vehicle;
-            if let Some((_, fraction)) = slow.filter(|(k, _)| *k == i) {
-                self.others[i].memory.speed_fraction = fraction;
-            }
-        }
-        self.next_id = others.len() as u32 + 1;
-        self.stats = InteractionStats::default();
-        self.rules.reset();
-        self.percept = Percept::new(&scenario, self.seed);
-        self.refresh(&scenario);
-        let set = self.rules.step(self.aps);
-        self.outcome = self.decide_outcome(set.fired, set.terminate);
-        self.update_stats();
-        self.obs = observation::observe(self);
-        self.perceive(true);
-    }
-
-    /// Reorders the stop queue of a freshly placed world (before its first
-    /// step): `ids` must list exactly the queued vehicles (ego = 0), in the wanted
-    /// priority order. Use it to start, e.g., with others queued ahead of a stopped ego
-    /// (placement alone orders vehicles stopped at the start by id). The APs, the
-    /// traffic rules' state 0 and the observation are recomputed.
-    pub fn set_queue_order(&mut self, ids: &[u32]) -> Result<(), PlacementError> {
-        let queued: Vec<u32> = self.queue.ids().collect();
-        let mut sorted = ids.to_vec();
-        sorted.sort_unstable();
-        let mut expected = queued.clone();
-        expected.sort_unstable();
-        if self.step != 0 || sorted != expected {
-            return Err(PlacementError::QueueOrder {
-                given: ids.to_vec(),
-                queued,
-            });
-        }
-        self.queue.set_order(ids);
-        let (bits, latches) = aps::evaluate(self);
-        self.aps = bits;
-        self.latches = latches;
-        self.rules.reset();
-        let set = self.rules.step(self.aps);
-        self.outcome = self.decide_outcome(set.fired, set.terminate);
-        self.obs = observation::observe(self);
-        // at a hand-placed start the ego knows the order of those it perceives
-        let perceived = self.percept.tracks;
-        let seen: Vec<u32> = ids
-            .iter()
-            .copied()
-            .filter(|&id| id == EGO_ID || perceived.as_slice().iter().any(|t| t.id == id))
-            .collect();
-        self.percept.queue.set_order(&seen);
-        self.perceive(false);
-        Ok(())
-    }
-
     /// Re-seeds the world's generator and redraws, from it, what an observer cannot
     /// know of the other drivers (the intentions of those that have not started off
     /// from their stop yet: stop duration, reaction delay, impatience; see
@@ -675,21 +461,6 @@ impl World {
                 cost,
             },
         })
-    }
-
-    /// The cost of a step on which the traffic rules `fired` (bit i: rule i
-    /// became FALSE) and, if `collided`, the ego collided: the sum of those rules'
-    /// `cost` and `costs.collision`.
-    pub fn cost_of(&self, fired: u64, collided: bool) -> f64 {
-        let sc = &*self.scenario;
-        let mut cost = if collided { sc.costs.collision } else { 0.0 };
-        let mut bits = fired;
-        // the rules' set is built from `rules.properties` in order: bit i is rule i
-        while bits != 0 {
-            cost += sc.rules.properties[bits.trailing_zeros() as usize].cost;
-            bits &= bits - 1;
-        }
-        cost
     }
 
     /// The acceleration other vehicle `i`'s driver picks on the current state (and
@@ -948,206 +719,6 @@ impl World {
             })
     }
 
-    /// The outcome of the current state, by precedence.
-    fn decide_outcome(&self, fired: u64, terminate: bool) -> Option<Outcome> {
-        let sc = &*self.scenario;
-        if let Some(v) = self.others[..self.n_others]
-            .iter()
-            .zip(&self.facts)
-            .find(|(_, f)| f.body.overlaps(&self.ego_body))
-            .map(|(v, _)| v)
-        {
-            let place = if v.route != Route::Horizontal {
-                CollisionPlace::Crossing
-            } else if self
-                .ego_body
-                .corners()
-                .iter()
-                .all(|c| c.0 > self.road.exit())
-            {
-                CollisionPlace::AfterIntersection
-            } else if v.state.x > self.ego.x {
-                CollisionPlace::Leader
-            } else {
-                CollisionPlace::Behind
-            };
-            return Some(self.outcome_of(Cause::Collision {
-                vehicle: v.id,
-                place,
-            }));
-        }
-        if terminate {
-            let i = (0..self.rules.len())
-                .find(|&i| fired >> i & 1 == 1 && self.rules.spec(i).terminates)
-                .unwrap_or(0);
-            return Some(self.outcome_of(Cause::Rule { rule: i }));
-        }
-        if !self.aps.get(Ap::OnRoute.bit()) && sc.terminate_on.violation_terminates() {
-            return Some(self.outcome_of(Cause::LeftRoad));
-        }
-        if self.aps.get(Ap::GoalReached.bit()) {
-            return Some(self.outcome_of(Cause::Goal));
-        }
-        if self.step >= sc.max_steps {
-            return Some(self.outcome_of(Cause::StepLimit));
-        }
-        None
-    }
-
-    /// `cause` with this world's words for it.
-    fn outcome_of(&self, cause: Cause) -> Outcome {
-        Outcome {
-            cause,
-            reason: self.describe(cause),
-        }
-    }
-
-    /// A cause in words: the vehicle hit, the rule violated with its formula, or
-    /// the step limit (an [`Outcome`]'s `reason`).
-    pub fn describe(&self, cause: Cause) -> String {
-        match cause {
-            Cause::Collision { vehicle, .. } => {
-                format!("the ego collided with vehicle {vehicle}")
-            }
-            Cause::Rule { rule } => format!(
-                "traffic rule `{}` violated: {}",
-                self.rules.name(rule),
-                self.rules.spec(rule).formula
-            ),
-            Cause::LeftRoad => "the ego left the road".to_string(),
-            Cause::Goal => "the ego reached the end of the road".to_string(),
-            Cause::StepLimit => {
-                format!("no other outcome within {} steps", self.scenario.max_steps)
-            }
-        }
-    }
-
-    /// The registry of every world's AP names, in bit order (an AP has the same
-    /// bit in every world; [`World::registry`] is this world's).
-    pub fn ap_registry() -> &'static wisemove_verifier::ApRegistry {
-        aps::ap_registry()
-    }
-
-    /// The registry of this world's APs ([`aps::ap_registry_for`]).
-    pub fn registry(&self) -> &'static wisemove_verifier::ApRegistry {
-        aps::ap_registry_for(self.scenario.world)
-    }
-
-    /// Which world this is.
-    pub fn kind(&self) -> WorldKind {
-        self.scenario.world
-    }
-
-    /// The scenario.
-    pub fn scenario(&self) -> &Scenario {
-        &self.scenario
-    }
-
-    /// The road layout (geometry queries: lanes, stop regions, intersection).
-    pub fn road(&self) -> &Road {
-        &self.road
-    }
-
-    /// The seed of the current episode.
-    pub fn seed(&self) -> u64 {
-        self.seed
-    }
-
-    /// Steps taken since reset.
-    pub fn step_count(&self) -> u32 {
-        self.step
-    }
-
-    /// The ego's state.
-    pub fn ego(&self) -> &VehicleState {
-        &self.ego
-    }
-
-    /// The ego's body.
-    pub fn ego_body(&self) -> &Obb {
-        &self.ego_body
-    }
-
-    /// The other vehicles as the ego perceives them (the perceived object list, in
-    /// id order; see `perception`): what everything that decides reads. Their driver
-    /// kind is not perceived (the default stands in) and their memory holds only
-    /// the observed stop state. Under perfect perception, the world's own vehicles.
-    pub fn others(&self) -> &[Vehicle] {
-        if self.percept.active {
-            &self.percept.others[..self.percept.n]
-        } else {
-            &self.others[..self.n_others]
-        }
-    }
-
-    /// Geometric facts of the perceived vehicles, in the order of [`World::others`].
-    pub fn other_facts(&self) -> &[VehicleFacts] {
-        if self.percept.active {
-            &self.percept.facts[..self.percept.n]
-        } else {
-            &self.facts[..self.n_others]
-        }
-    }
-
-    /// The nearest perceived vehicle ahead of the ego in its lane on the horizontal
-    /// road (no horizon): its index in [`World::others`] and the gap and speed.
-    pub fn ego_leader(&self) -> Option<(usize, Leader)> {
-        if self.percept.active {
-            self.percept.leader
-        } else {
-            self.leader
-        }
-    }
-
-    /// The stop queue as the ego knows it (built from what it perceived; in
-    /// `two_way_stop`, the minor road's).
-    pub fn queue(&self) -> &StopQueue {
-        if self.percept.active {
-            &self.percept.queue
-        } else {
-            &self.queue
-        }
-    }
-
-    /// The other vehicles present in truth, in id order (for the verifier's side,
-    /// traces and rendering; nothing that decides reads them).
-    pub fn true_others(&self) -> &[Vehicle] {
-        &self.others[..self.n_others]
-    }
-
-    /// Geometric facts of the true other vehicles, in the order of
-    /// [`World::true_others`].
-    pub fn true_other_facts(&self) -> &[VehicleFacts] {
-        &self.facts[..self.n_others]
-    }
-
-    /// The true stop queue (what the priority rule judges).
-    pub fn true_queue(&self) -> &StopQueue {
-        &self.queue
-    }
-
-    /// The APs of the true state (what the traffic rules judge).
-    pub fn true_aps(&self) -> Valuation {
-        self.aps
-    }
-
-    /// Whether perception is perfect (the perceived side is then the truth).
-    pub fn perceives_perfectly(&self) -> bool {
-        !self.percept.active
-    }
-
-    /// The ego's tracks (empty under perfect perception, where every vehicle is
-    /// seen exactly and nothing is tracked).
-    pub fn tracks(&self) -> &[Track] {
-        self.percept.tracks.as_slice()
-    }
-
-    /// Whether the sensor detected true other vehicle `i` (an index in
-    /// [`World::true_others`]) on the last step (always under perfect perception).
-    pub fn detected(&self, i: usize) -> bool {
-        !self.percept.active || self.percept.detected >> i & 1 == 1
-    }
-
     /// The vehicles in the world's slots (the truth, or the perceived list while
     /// the decision side is evaluated); what the APs, the observation and the
     /// drivers read.
@@ -1160,22 +731,6 @@ impl World {
         &self.facts[..self.n_others]
     }
 
-    /// The ego's lane (of its body's centre), `None` off the road's width.
-    pub fn ego_lane(&self) -> Option<Lane> {
-        self.road.lane_of(self.ego_body.cy)
-    }
-
-    /// Distance from the ego's front bumper to the start of its stop region along x, m
-    /// (negative once past it).
-    pub fn distance_to_stop_region(&self) -> f64 {
-        self.road.stop_region_start() - self.ego_body.front().0
-    }
-
-    /// Distance from the ego's front bumper to the intersection's entry line, m.
-    pub fn distance_to_intersection(&self) -> f64 {
-        self.road.entry() - self.ego_body.front().0
-    }
-
     /// The ego's extent in `route`'s frame (for the other drivers that may follow it).
     pub(crate) fn ego_extent(&self, route: Route) -> &Extent {
         &self.extents[route as usize]
@@ -1184,90 +739,6 @@ impl World {
     /// The latched APs of the state before the last evaluation.
     pub(crate) fn latches(&self) -> &Latches {
         &self.latches
-    }
-
-    /// The target lane of the `target_lane` and `lane_change_done` APs.
-    pub fn target_lane(&self) -> Lane {
-        self.target_lane
-    }
-
-    /// Sets the target lane and re-evaluates the APs and the observation of the
-    /// current state (the traffic rules are not stepped again).
-    pub fn set_target_lane(&mut self, lane: Lane) {
-        self.target_lane = lane;
-        let (bits, latches) = aps::evaluate(self);
-        self.aps = bits;
-        self.latches = latches;
-        self.obs = observation::observe(self);
-        self.perceive(false);
-    }
-
-    /// The APs of the current state as the ego perceives it: the decision APs that
-    /// options, masks and planners read ([`World::true_aps`] is the truth's).
-    pub fn aps(&self) -> Valuation {
-        if self.percept.active {
-            self.percept.aps
-        } else {
-            self.aps
-        }
-    }
-
-    /// Whether `ap` holds in the current state as the ego perceives it.
-    pub fn ap(&self, ap: Ap) -> bool {
-        self.aps().get(ap.bit())
-    }
-
-    /// The traffic rules with their current verdicts.
-    pub fn rules(&self) -> &PropertySet {
-        &self.rules
-    }
-
-    /// `(rule name, verdict)` of every traffic rule after the current state.
-    pub fn verdicts(&self) -> impl Iterator<Item = (&str, Verdict)> + '_ {
-        (0..self.rules.len()).map(|i| (self.rules.name(i), self.rules.verdict(i)))
-    }
-
-    /// The observation of the current state, built from what the ego perceives.
-    pub fn observation(&self) -> &Observation {
-        if self.percept.active {
-            &self.percept.obs
-        } else {
-            &self.obs
-        }
-    }
-
-    /// What happened around the ego so far in this episode.
-    pub fn interaction_stats(&self) -> &InteractionStats {
-        &self.stats
-    }
-
-    /// The ego's last applied (clipped) input (zero after reset).
-    pub fn last_action(&self) -> Action {
-        self.last_action
-    }
-
-    /// The outcome, once the episode is over.
-    pub fn outcome(&self) -> Option<&Outcome> {
-        self.outcome.as_ref()
-    }
-
-    /// Whether the episode is over.
-    pub fn is_over(&self) -> bool {
-        self.outcome.is_some()
-    }
-
-    /// Ids of two other vehicles whose bodies overlap, if any (a check for tests and
-    /// diagnostics: rule-following drivers never collide with each other).
-    pub fn others_overlap(&self) -> Option<(u32, u32)> {
-        let n = self.n_others;
-        for a in 0..n {
-            for b in a + 1..n {
-                if self.facts[a].body.overlaps(&self.facts[b].body) {
-                    return Some((self.others[a].id, self.others[b].id));
-                }
-            }
-        }
-        None
     }
 }
 
@@ -1290,23 +761,4 @@ fn along(route: Route, axis: (f64, f64)) -> f64 {
         Route::Horizontal => axis.0,
         Route::Vertical => -axis.1,
     }
-}
-
-fn check_state(who: &str, s: &VehicleState) -> Result<(), PlacementError> {
-    for (field, value) in [
-        ("x", s.x),
-        ("y", s.y),
-        ("theta", s.theta),
-        ("v", s.v),
-        ("psi", s.psi),
-    ] {
-        if !value.is_finite() || (field == "v" && value < 0.0) {
-            return Err(PlacementError::BadState {
-                who: who.to_string(),
-                field,
-                value,
-            });
-        }
-    }
-    Ok(())
 }
