@@ -219,6 +219,8 @@ pub fn table2_document<'py>(
         seed,
         evaluation_seed,
         profile: Profile::from_name(profile).map_err(value_error)?,
+        // the sweep trains on the shipped spec and parameters
+        own_setup: false,
         wall_seconds,
     };
     json_like(pythonize::pythonize(py, &table))

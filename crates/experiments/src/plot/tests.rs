@@ -270,6 +270,7 @@ fn the_table2_chart_draws_both_rows_and_the_papers_values() {
         seed: 0,
         evaluation_seed: 0,
         profile: wisemove_options::Profile::Verdict,
+        own_setup: false,
         wall_seconds: 0.0,
     };
     let f = table2_chart(&table);

@@ -269,8 +269,13 @@ pub struct Table2 {
     /// `evaluation_seed + 1`, ...; `reproduce table2` evaluates from `seed`, a
     /// sweep file may choose another).
     pub evaluation_seed: u64,
-    /// The training profile (`verdict` or `shaped`).
+    /// The training profile (`verdict`, `shaped` or `generic`).
     pub profile: Profile,
+    /// Whether the plan gave its own options specification or parameters
+    /// (`--spec`, `--params`; recorded in `table2-plan.json`) instead of the
+    /// shipped ones; the heading says so. Absent (false) otherwise.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub own_setup: bool,
     /// Wall time of this invocation \[s\] (short when the stages were already done).
     pub wall_seconds: f64,
 }
@@ -395,6 +400,7 @@ pub fn run_table2(
         seed: plan.seed,
         evaluation_seed: plan.seed,
         profile: plan.profile,
+        own_setup: plan.spec.is_some() || plan.params.is_some(),
         wall_seconds: start.elapsed().as_secs_f64(),
     };
     write_json(&dir.join("table2.json"), &table)?;
@@ -506,14 +512,20 @@ impl Table2 {
             "Table 2 ({} profile): % success of the low-level policies, mean (std) over {} trials \
              (the paper: 100) of {} option episodes (seeds {} to {}), {} training steps each; \
              both rows scored alike (the additional properties monitored, their violations \
-             counted apart, never as a failure)",
+             counted apart, never as a failure){}",
             self.profile,
             self.trials,
             self.episodes,
             self.evaluation_seed,
             self.evaluation_seed
                 .wrapping_add(self.episodes.saturating_sub(1)),
-            self.steps
+            self.steps,
+            if self.own_setup {
+                "; the plan's own options specification or parameters (table2-plan.json), \
+                 not the shipped ones"
+            } else {
+                ""
+            }
         )
     }
 
@@ -735,11 +747,25 @@ mod tests {
             seed: 1,
             evaluation_seed: 10,
             profile: Profile::Shaped,
+            own_setup: false,
             wall_seconds: 2.04,
         };
         let text = table.text(2, 1);
         let lines: Vec<&str> = text.lines().collect();
         assert!(lines[0].starts_with("Table 2 (shaped profile):"), "{text}");
+        assert!(!lines[0].contains("not the shipped"), "{text}");
+        let own = Table2 {
+            own_setup: true,
+            ..table.clone()
+        };
+        assert!(
+            own.text(2, 1).lines().next().unwrap().ends_with(
+                "; the plan's own options specification or parameters (table2-plan.json), not the shipped ones"
+            ),
+            "a variant's heading says so"
+        );
+        // the shipped setup writes no such field
+        assert!(!serde_json::to_string(&table).unwrap().contains("own_setup"));
         assert!(lines[0].contains("over 2 trials (the paper: 100) of 5 option episodes (seeds 10 to 14), 300 training steps each"));
         // no "without" cells: that row is not printed
         assert_eq!(lines.len(), 2 + 5 + 1, "{text}");
