@@ -4,7 +4,7 @@
 use wisemove_options::OptionKind;
 use wisemove_worlds::render::{draw_text, text_width, Frame, Rgb};
 
-use super::draw::{centred_text, right_aligned_text, AXIS, GRID, SCALE, WHITE};
+use super::draw::{centred_text, right_aligned_text, title_layout, AXIS, GRID, SCALE, WHITE};
 use crate::reproduce::{Table2, PAPER_TABLE2_WITH, PAPER_TABLE2_WITHOUT};
 
 /// Bar colour of the policies trained without the additional LTL.
@@ -72,16 +72,48 @@ pub fn table2_chart(table: &Table2) -> Frame {
         "TABLE 2: % SUCCESS, MEAN (STD) OVER {} TRIALS, {} STEPS",
         table.trials, table.steps
     );
-    draw_text(&mut f, x0 as u32, 12, &title, SCALE, AXIS);
-    let mut x = x0;
-    for (label, colour) in [
+    // a chart of few options is narrow: the title shrinks or wraps to fit
+    let (tscale, lines) = title_layout(&title, w, x0);
+    for (k, (tx, line)) in lines.iter().enumerate() {
+        draw_text(
+            &mut f,
+            *tx,
+            12 + k as u32 * (9 * tscale),
+            line,
+            tscale,
+            AXIS,
+        );
+    }
+    // the legend in one row at full size where it fits, else smaller, in rows
+    let legend = [
         ("WITHOUT ADD'L LTL", WITHOUT_COLOUR),
         ("WITH ADD'L LTL", WITH_COLOUR),
         ("PAPER", PAPER_COLOUR),
-    ] {
-        f.fill_rect(x, 40.0, x + 14.0, 40.0 + glyph_h, colour);
-        draw_text(&mut f, (x + 20.0) as u32, 40, label, SCALE, AXIS);
-        x += 40.0 + text_width(label, SCALE) as f64;
+    ];
+    let entry_width =
+        |label: &str, scale: u32| (20 * scale) as f64 + text_width(label, scale) as f64;
+    let one_row: f64 = legend.iter().map(|(l, _)| entry_width(l, SCALE)).sum();
+    let (scale, start) = if x0 + one_row <= w as f64 {
+        (SCALE, x0)
+    } else {
+        (1, 6.0)
+    };
+    let box_side = (7 * scale) as f64;
+    let (mut x, mut y) = (start, if scale == SCALE { 40.0 } else { 36.0 });
+    for (label, colour) in legend {
+        if x > start && x + entry_width(label, scale) > w as f64 {
+            (x, y) = (start, y + box_side + 4.0);
+        }
+        f.fill_rect(x, y, x + box_side, y + box_side, colour);
+        draw_text(
+            &mut f,
+            (x + box_side + 6.0) as u32,
+            y as u32,
+            label,
+            scale,
+            AXIS,
+        );
+        x += entry_width(label, scale);
     }
     f
 }

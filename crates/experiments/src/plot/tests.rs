@@ -5,7 +5,7 @@ use wisemove_rl::metrics::{Metrics, TrainingEpisode};
 use wisemove_worlds::render::{text_width, Frame, Rgb};
 
 use super::curve::return_range;
-use super::draw::{label, ticks, title_layout, SCALE, TICKS};
+use super::draw::{label, ticks, title_layout, SCALE, TICKS, WHITE};
 use super::*;
 use crate::evaluate::FailureClass;
 use crate::reproduce::ablation::Ablation;
@@ -276,4 +276,34 @@ fn the_table2_chart_draws_both_rows_and_the_papers_values() {
     let f = table2_chart(&table);
     let has = |c: Rgb| f.data.chunks_exact(3).any(|p| p == c);
     assert!(has(WITH_COLOUR) && has(WITHOUT_COLOUR) && has(PAPER_COLOUR));
+}
+
+/// A one-option chart is narrow: its title and all three legend entries still
+/// fit inside the frame, above the plot.
+#[test]
+fn a_one_option_table2_chart_keeps_its_title_and_legend_inside() {
+    use crate::reproduce::{table2_cell, Cells};
+    let cells = Cells(vec![("KeepLane".into(), table2_cell(vec![1.0, 2.0]))]);
+    let table = Table2 {
+        table: 2,
+        with: cells.clone(),
+        without: cells,
+        steps: 100000,
+        episodes: 100,
+        trials: 10,
+        seed: 0,
+        evaluation_seed: 0,
+        profile: wisemove_options::Profile::Verdict,
+        own_setup: false,
+        wall_seconds: 0.0,
+    };
+    let f = table2_chart(&table);
+    // above the plot (it starts at y = 70) only the title and the legend are drawn
+    let above = |c: Rgb| (0..66).any(|y| (0..f.width).any(|x| f.pixel(x, y) == Some(c)));
+    for c in [WITHOUT_COLOUR, WITH_COLOUR, PAPER_COLOUR] {
+        assert!(above(c), "legend colour {c:?} missing");
+    }
+    // nothing touches the right edge: no text runs off the frame
+    let edge = f.width - 1;
+    assert!((0..66).all(|y| f.pixel(edge, y) == Some(WHITE)));
 }
