@@ -19,7 +19,7 @@ use std::io::Write;
 
 use anyhow::{bail, Context};
 use wisemove_experiments::evaluate::{
-    evaluate_hierarchy_records, evaluate_option_records, EvalPlan,
+    evaluate_hierarchy_records, evaluate_option_records, EvalPlan, OptionOutcome,
 };
 use wisemove_options::{OptionKind, OptionLibrary, OptionParams, PolicyRef, ProgrammedLowLevel};
 
@@ -255,7 +255,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         writeln!(say, "{}", costs_line(&r.costs))?;
         let seeds: Vec<String> = records
             .iter()
-            .filter(|e| e.outcome != "success")
+            .filter(|e| e.outcome == OptionOutcome::Failure)
             .take(5)
             .map(|e| {
                 let class = e.failure.map_or(String::new(), |c| format!(", {c}"));

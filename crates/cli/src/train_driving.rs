@@ -332,14 +332,15 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
             bail!("give --option NAME and --out DIR (or --resume DIR)");
         };
         let kind = OptionKind::from_name(name)?;
-        let scenario = match &a.scenario {
-            None => None,
+        let (scenario, world) = match &a.scenario {
+            None => (None, wisemove_worlds::WorldKind::default()),
             Some(p) => {
                 let text = std::fs::read_to_string(p)
                     .with_context(|| format!("reading scenario file {}", p.display()))?;
-                wisemove_worlds::Scenario::from_json(&text)
+                let parsed = wisemove_worlds::Scenario::from_json(&text)
                     .with_context(|| format!("scenario file {}", p.display()))?;
-                Some(serde_json::from_str(&text).with_context(|| p.display().to_string())?)
+                let value = serde_json::from_str(&text).with_context(|| p.display().to_string())?;
+                (Some(value), parsed.world)
             }
         };
         let mut run = LowRun::fresh(kind, a.profile.unwrap_or_default());
@@ -351,7 +352,7 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
         run.params = a.params.as_deref().map(read_params).transpose()?;
         run.spec = match a.spec.as_deref() {
             None => None,
-            Some(p) => Some(crate::spec::load_for(Some(p), run.scenario()?.world)?),
+            Some(p) => Some(crate::spec::load_for(Some(p), world)?),
         };
         run.config = read_low_config(kind, a.config.as_deref())?;
         if let Some(c) = a.cost_limit {

@@ -389,8 +389,8 @@ pub struct OptionEpisodeRecord {
     pub episode: u64,
     /// Its seed.
     pub seed: u64,
-    /// `success` or `failure` (the option's own success).
-    pub outcome: String,
+    /// Whether the option itself succeeded (written `success` or `failure`).
+    pub outcome: OptionOutcome,
     /// How the option ended ([`wisemove_options::Termination::reason`]).
     pub termination: String,
     /// The same in words (with the rule's reason or the property's name).
@@ -405,6 +405,17 @@ pub struct OptionEpisodeRecord {
     /// Why it failed; absent on success.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub failure: Option<FailureClass>,
+}
+
+/// How an option episode ended for the option: its own success or not (why not
+/// is the record's [`FailureClass`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OptionOutcome {
+    /// The option's success condition held, with no collision or violation.
+    Success,
+    /// Anything else.
+    Failure,
 }
 
 /// An option evaluation: the report and every option episode's record.
@@ -635,7 +646,7 @@ where
                 episode: k,
                 seed,
                 outcome: r.outcome.kind(),
-                reason: r.outcome.reason.clone(),
+                reason: r.outcome.reason,
                 rule,
                 formula,
                 vehicle,
@@ -656,7 +667,7 @@ where
                 cost: r.cost,
                 rules_false,
                 additional: r.additional_violations,
-                collided: r.outcome.kind() == OutcomeKind::Collision,
+                collided: record.outcome == OutcomeKind::Collision,
             };
             Ok((record, r.interaction, (gathered, cost)))
         },
@@ -822,7 +833,11 @@ pub fn evaluate_option_records(
             let record = OptionEpisodeRecord {
                 episode: k,
                 seed,
-                outcome: if s.success { "success" } else { "failure" }.to_string(),
+                outcome: if s.success {
+                    OptionOutcome::Success
+                } else {
+                    OptionOutcome::Failure
+                },
                 termination: why.to_string(),
                 reason: s
                     .termination
@@ -841,7 +856,7 @@ pub fn evaluate_option_records(
             })
         },
     )?;
-    let succeeded = |r: &OptionEpisode| r.record.outcome == "success";
+    let succeeded = |r: &OptionEpisode| r.record.outcome == OptionOutcome::Success;
     let batches: Vec<f64> = results
         .chunks(plan.batch as usize)
         .map(|c| {

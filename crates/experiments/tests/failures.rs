@@ -3,7 +3,7 @@
 //! the classes add up to the failed episodes.
 
 use wisemove_experiments::evaluate::{
-    evaluate_option_records, EvalPlan, FailureClass, OptionEvaluation,
+    evaluate_option_records, EvalPlan, FailureClass, OptionEvaluation, OptionOutcome,
 };
 use wisemove_options::{LowLevelPolicy, OptionKind, OptionLibrary, OptionParams};
 use wisemove_rl::NoProgress;
@@ -58,11 +58,19 @@ fn the_classes_count_every_failed_episode_once() {
         (OptionKind::Wait, &StandStill),
     ] {
         let e = evaluate(kind, policy);
-        let failed = e.episodes.iter().filter(|r| r.outcome != "success").count() as u64;
+        let failed = e
+            .episodes
+            .iter()
+            .filter(|r| r.outcome != OptionOutcome::Success)
+            .count() as u64;
         assert_eq!(e.report.failures.values().sum::<u64>(), failed, "{kind}");
         assert_eq!(e.report.failures.len(), FailureClass::ALL.len());
         for r in &e.episodes {
-            assert_eq!(r.failure.is_some(), r.outcome != "success", "{kind}: {r:?}");
+            assert_eq!(
+                r.failure.is_some(),
+                r.outcome != OptionOutcome::Success,
+                "{kind}: {r:?}"
+            );
         }
     }
 }

@@ -201,3 +201,37 @@ impl<T> PerOutcome<T> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_outcome_sits_at_its_index_and_is_written_by_its_name() {
+        for (i, k) in OutcomeKind::ALL.into_iter().enumerate() {
+            assert_eq!(k.index(), i);
+            assert_eq!(
+                serde_json::to_string(&k).unwrap(),
+                format!("\"{}\"", k.as_str())
+            );
+            assert_eq!(
+                Cause::kind(match k {
+                    OutcomeKind::Success => Cause::Goal,
+                    OutcomeKind::Collision => Cause::Collision {
+                        vehicle: 1,
+                        place: CollisionPlace::Leader,
+                    },
+                    OutcomeKind::Violation => Cause::LeftRoad,
+                    OutcomeKind::Timeout => Cause::StepLimit,
+                }),
+                k
+            );
+        }
+        for p in CollisionPlace::ALL {
+            assert_eq!(
+                serde_json::to_string(&p).unwrap(),
+                format!("\"{}\"", p.as_str())
+            );
+        }
+    }
+}

@@ -32,8 +32,8 @@ pub struct LowRun {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub params: Option<OptionParams>,
     /// The options specification the run trains and validates with, and its
-    /// `hierarchy.json` carries (inline); the shipped `configs/options.json` when
-    /// absent.
+    /// `hierarchy.json` carries (inline); the one shipped for the scenario's
+    /// world when absent ([`LowRun::options_spec`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spec: Option<OptionsSpec>,
     /// The training profile: `shaped` (the shaping reward, the best policy on
