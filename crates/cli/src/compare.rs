@@ -104,11 +104,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             &args.hierarchy,
         ))
     {
-        let Loaded {
-            config,
-            hierarchy,
-            scenario,
-        } = load_hierarchy(path)?;
+        let Loaded { config, hierarchy } = load_hierarchy(path)?;
+        let scenario = config.scenario.clone();
         entrants.push(Entrant {
             name,
             planning: config.planning(),

@@ -172,11 +172,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let ticker = Ticker::new(format!("evaluate {kind}"), "episodes", args.episodes, None);
         let tick = CountProgress { ticker: &ticker };
         let (r, source) = if let Some(path) = &args.hierarchy {
-            let Loaded {
-                config,
-                hierarchy,
-                scenario,
-            } = load_hierarchy(path)?;
+            let Loaded { config, hierarchy } = load_hierarchy(path)?;
+            let scenario = config.scenario.clone();
             let policy = hierarchy.low[kind.index()].as_deref().with_context(|| {
                 format!(
                     "hierarchy file {}: option {kind} is not in it",
@@ -274,11 +271,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let Some(path) = &args.hierarchy else {
         bail!("give --hierarchy FILE or --option NAME");
     };
-    let Loaded {
-        config,
-        hierarchy,
-        scenario,
-    } = load_hierarchy(path)?;
+    let Loaded { config, hierarchy } = load_hierarchy(path)?;
+    let scenario = config.scenario.clone();
     let planning = args.planner.planning(&config, hierarchy.options(), path)?;
     let ticker = Ticker::new(
         format!("evaluate {}", path.display()),

@@ -163,11 +163,8 @@ pub struct Recorded {
 /// Runs one episode of the hierarchy in `path` with `seed`, the file's planner
 /// (with `planner`'s overrides) choosing the options, and records it.
 pub fn record(path: &Path, planner: &PlannerArgs, seed: u64) -> anyhow::Result<Recorded> {
-    let Loaded {
-        config,
-        hierarchy,
-        scenario,
-    } = load_hierarchy(path)?;
+    let Loaded { config, hierarchy } = load_hierarchy(path)?;
+    let scenario = config.scenario.clone();
     let planning = planner.planning(&config, hierarchy.options(), path)?;
     let mut decider = Planner::new(&planning, hierarchy.options())?;
     let mut world = World::new(scenario)?;

@@ -543,13 +543,12 @@ fn table2(a: Table2Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The world and inline scenario of `reproduce table3`'s `--world` and
-/// `--scenario`: the file is checked whole; its world must be `--world`'s when
-/// both are given.
+/// The world and scenario of `reproduce table3`'s `--world` and `--scenario`: the
+/// file is checked whole; its world must be `--world`'s when both are given.
 fn table3_scenario(
     world: Option<WorldKind>,
     file: Option<&std::path::Path>,
-) -> anyhow::Result<(WorldKind, Option<serde_json::Value>)> {
+) -> anyhow::Result<(WorldKind, Option<wisemove_worlds::Scenario>)> {
     let Some(path) = file else {
         return Ok((world.unwrap_or_default(), None));
     };
@@ -561,9 +560,7 @@ fn table3_scenario(
             scenario.world
         );
     }
-    let text = std::fs::read_to_string(path)?;
-    let value: serde_json::Value = serde_json::from_str(&text)?;
-    Ok((scenario.world, Some(value)))
+    Ok((scenario.world, Some(scenario)))
 }
 
 fn table3(a: Table3Args) -> anyhow::Result<()> {

@@ -145,21 +145,6 @@ fn with_cost_limit(lagrangian: Option<Lagrangian>, cost_limit: f32) -> Option<La
     })
 }
 
-/// `scenario` (a scenario's JSON fields, or none) with `terminate_on` set.
-fn with_terminate_on(
-    scenario: Option<serde_json::Value>,
-    terminate_on: TerminateOn,
-) -> serde_json::Value {
-    let mut fields = scenario.unwrap_or_else(|| serde_json::json!({}));
-    if let Some(map) = fields.as_object_mut() {
-        map.insert(
-            "terminate_on".into(),
-            serde_json::Value::String(terminate_on.as_str().into()),
-        );
-    }
-    fields
-}
-
 /// The parser of a `--profile` argument: one of [`Profile::NAMES`], which `--help`
 /// lists.
 pub(crate) fn profile_parser() -> impl clap::builder::TypedValueParser<Value = Profile> {
@@ -332,23 +317,24 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
             bail!("give --option NAME and --out DIR (or --resume DIR)");
         };
         let kind = OptionKind::from_name(name)?;
-        let (scenario, world) = match &a.scenario {
-            None => (None, wisemove_worlds::WorldKind::default()),
+        let mut scenario = match &a.scenario {
+            None => None,
             Some(p) => {
                 let text = std::fs::read_to_string(p)
                     .with_context(|| format!("reading scenario file {}", p.display()))?;
-                let parsed = wisemove_worlds::Scenario::from_json(&text)
-                    .with_context(|| format!("scenario file {}", p.display()))?;
-                let value = serde_json::from_str(&text).with_context(|| p.display().to_string())?;
-                (Some(value), parsed.world)
+                Some(
+                    wisemove_worlds::Scenario::from_json(&text)
+                        .with_context(|| format!("scenario file {}", p.display()))?,
+                )
             }
         };
+        if let Some(t) = a.terminate_on {
+            scenario.get_or_insert_with(Default::default).terminate_on = t;
+        }
+        let world = scenario.as_ref().map(|s| s.world).unwrap_or_default();
         let mut run = LowRun::fresh(kind, a.profile.unwrap_or_default());
         run.additional_ltl = !a.without_additional_ltl;
-        run.scenario = match a.terminate_on {
-            Some(t) => Some(with_terminate_on(scenario, t)),
-            None => scenario,
-        };
+        run.scenario = scenario;
         run.params = a.params.as_deref().map(read_params).transpose()?;
         run.spec = match a.spec.as_deref() {
             None => None,
@@ -460,18 +446,10 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
         run.check().with_context(|| config_name(&a.config))?;
         Ok((out.clone(), run))
     })?;
-    let Loaded {
-        mut config,
-        hierarchy,
-        mut scenario,
-    } = match fresh_hierarchy {
+    let Loaded { config, hierarchy } = match fresh_hierarchy {
         Some(loaded) => loaded,
         None => load_hierarchy(&run.hierarchy)?,
     };
-    if let Some(t) = run.terminate_on {
-        scenario.terminate_on = t;
-        config.scenario = Some(with_terminate_on(config.scenario.take(), t));
-    }
     let ticker = Ticker::new(
         format!("train high seed {}", run.seed),
         "steps",
@@ -484,7 +462,6 @@ pub fn high(a: HighArgs) -> anyhow::Result<()> {
         &run,
         config,
         hierarchy,
-        scenario,
         resume,
         a.checkpoint_every.unwrap_or(HIGH_CHECKPOINT_EVERY),
         &progress,

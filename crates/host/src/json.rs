@@ -119,6 +119,27 @@ pub fn merge(base: &mut serde_json::Value, overrides: serde_json::Value) {
     }
 }
 
+/// What `value` changes over `base`: the inverse of [`merge`], so that merging the
+/// result over `base` gives `value` back. Objects keep only the keys whose values
+/// differ (recursively, and keys `base` lacks); anything else that differs is kept
+/// whole. `None` when nothing differs.
+pub fn diff(base: &serde_json::Value, value: &serde_json::Value) -> Option<serde_json::Value> {
+    match (base, value) {
+        (serde_json::Value::Object(b), serde_json::Value::Object(v)) => {
+            let changed: serde_json::Map<String, serde_json::Value> = v
+                .iter()
+                .filter_map(|(key, item)| match b.get(key) {
+                    Some(old) => diff(old, item).map(|d| (key.clone(), d)),
+                    None => Some((key.clone(), item.clone())),
+                })
+                .collect();
+            (!changed.is_empty()).then_some(serde_json::Value::Object(changed))
+        }
+        (b, v) if b == v => None,
+        (_, v) => Some(v.clone()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -189,5 +210,28 @@ mod tests {
         assert!(matches!(err, ReadError::Parse { .. }), "{err}");
         let err = write_pretty(&dir.path().join("no/such.json"), &1).unwrap_err();
         assert!(err.path.ends_with("no/such.json"), "{err}");
+    }
+
+    #[test]
+    fn diff_keeps_what_differs_and_merging_it_back_restores_the_value() {
+        let base = serde_json::json!({
+            "traffic": {"max_others": 6, "rates": [0.1, 0.2]},
+            "dt": 0.1,
+            "name": "a"
+        });
+        let value = serde_json::json!({
+            "traffic": {"max_others": 6, "rates": [0.1, 0.3], "new": true},
+            "dt": 0.1,
+            "name": {"nested": 1}
+        });
+        let d = diff(&base, &value).unwrap();
+        assert_eq!(
+            d,
+            serde_json::json!({"traffic": {"rates": [0.1, 0.3], "new": true}, "name": {"nested": 1}})
+        );
+        let mut back = base.clone();
+        merge(&mut back, d);
+        assert_eq!(back, value);
+        assert_eq!(diff(&base, &base), None);
     }
 }

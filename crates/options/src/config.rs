@@ -207,7 +207,7 @@ pub struct MctsParams {
     /// used ([`wisemove_worlds::prediction_scenario`]). Absent: the world's default
     /// scenario.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub believed_scenario: Option<serde_json::Value>,
+    pub believed_scenario: Option<BelievedScenario>,
 }
 
 impl Default for MctsParams {
@@ -278,7 +278,7 @@ pub struct OptionShieldParams {
     /// The believed scenario of the rebuilding models (as the planner's
     /// `believed_scenario`). Absent: the world's default scenario.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub believed_scenario: Option<serde_json::Value>,
+    pub believed_scenario: Option<BelievedScenario>,
 }
 
 /// The action shield: before each world step of a running option, the policy's
@@ -349,89 +349,156 @@ fn is_shaped(p: &crate::spec::Profile) -> bool {
     *p == crate::spec::Profile::Shaped
 }
 
-/// Reads a `believed_scenario` setting: a file (relative to `dir`) becomes its
-/// inline object; the scenario must load and be of `world`, and only a rebuilding
-/// model takes one.
-pub fn resolve_believed_scenario(
-    value: &mut Option<serde_json::Value>,
-    model: PredictionModel,
-    dir: &Path,
-    world: wisemove_worlds::WorldKind,
-) -> Result<(), String> {
-    if let Some(serde_json::Value::String(file)) = value {
-        let full = dir.join(&*file);
-        let text = std::fs::read_to_string(&full)
-            .map_err(|e| format!("reading {}: {e}", full.display()))?;
-        *value = Some(serde_json::from_str(&text).map_err(|e| format!("{}: {e}", full.display()))?);
-    }
-    let Some(scenario) = belief_of(model, value.as_ref())? else {
-        return Ok(());
-    };
-    if scenario.world != world {
-        return Err(format!(
-            "the believed scenario is of the {} world, the hierarchy's of {}",
-            scenario.world.as_str(),
-            world.as_str()
-        ));
-    }
-    Ok(())
+/// A planner's or shield's `believed_scenario` as its block gives it: a scenario
+/// file's name or an inline scenario object (read over its world's defaults and
+/// checked when the block is parsed). Loading a hierarchy reads the file and keeps
+/// the scenario ([`BelievedScenario::resolve`]), so a loaded hierarchy holds only
+/// [`BelievedScenario::Given`], and a written one carries it inline.
+#[derive(Clone, Debug, PartialEq)]
+pub enum BelievedScenario {
+    /// A scenario file, relative to the hierarchy file, not read yet.
+    File(PathBuf),
+    /// The scenario.
+    Given(Box<Scenario>),
 }
 
-/// The believed scenario of a planner or shield block: its resolved
-/// `believed_scenario` setting (an inline object) parsed, `None` when absent; an
-/// error when it does not load or comes with a model that does not rebuild the
-/// world (`oracle`).
+impl Serialize for BelievedScenario {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            BelievedScenario::File(path) => path.serialize(s),
+            BelievedScenario::Given(scenario) => scenario.overrides().serialize(s),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for BelievedScenario {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        match serde_json::Value::deserialize(d)? {
+            serde_json::Value::String(file) => Ok(BelievedScenario::File(file.into())),
+            v @ serde_json::Value::Object(_) => Scenario::from_json(&v.to_string())
+                .map(|s| BelievedScenario::Given(Box::new(s)))
+                .map_err(serde::de::Error::custom),
+            other => Err(serde::de::Error::custom(format!(
+                "expected a file name or a scenario object, found {other}"
+            ))),
+        }
+    }
+}
+
+impl BelievedScenario {
+    /// Reads a file setting (relative to `dir`) and checks the setting: the
+    /// scenario must load and be of `world`, and only a rebuilding `model` takes
+    /// one.
+    pub fn resolve(
+        &mut self,
+        model: PredictionModel,
+        dir: &Path,
+        world: wisemove_worlds::WorldKind,
+    ) -> Result<(), String> {
+        if let BelievedScenario::File(file) = self {
+            let full = dir.join(&*file);
+            let text = std::fs::read_to_string(&full)
+                .map_err(|e| format!("reading {}: {e}", full.display()))?;
+            let scenario =
+                Scenario::from_json(&text).map_err(|e| format!("{}: {e}", full.display()))?;
+            *self = BelievedScenario::Given(Box::new(scenario));
+        }
+        let scenario = belief_of(model, Some(self))?.expect("a setting is given");
+        if scenario.world != world {
+            return Err(format!(
+                "the believed scenario is of the {} world, the hierarchy's of {}",
+                scenario.world.as_str(),
+                world.as_str()
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The believed scenario of a planner or shield block, `None` when absent; an
+/// error when it comes with a model that does not rebuild the world (`oracle`)
+/// or is a file not read yet (a block that did not come through
+/// [`HierarchyConfig::load`] or [`BelievedScenario::resolve`]).
 pub fn belief_of(
     model: PredictionModel,
-    value: Option<&serde_json::Value>,
-) -> Result<Option<Scenario>, String> {
-    match value {
+    setting: Option<&BelievedScenario>,
+) -> Result<Option<&Scenario>, String> {
+    match setting {
         None => Ok(None),
         Some(_) if !model.rebuilds() => Err(format!(
             "the {model} model simulates the true world; only the believed and \
              constant_velocity models take a believed scenario"
         )),
-        Some(v @ serde_json::Value::Object(_)) => Scenario::from_json(&v.to_string())
-            .map(Some)
-            .map_err(|e| e.to_string()),
-        Some(other) => Err(format!(
-            "expected a file name or a scenario object, found {other}"
+        Some(BelievedScenario::Given(scenario)) => Ok(Some(scenario)),
+        Some(BelievedScenario::File(file)) => Err(format!(
+            "the believed scenario file {} was not read (a hierarchy's files are read \
+             when it is loaded)",
+            file.display()
         )),
     }
 }
 
-/// A hierarchy file, parsed (paths of weights and scenario already resolved).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// A hierarchy, loaded: what a hierarchy file says, every setting read and
+/// checked once ([`HierarchyConfig::load`]): the scenario typed and checked, the
+/// specification read and checked against the scenario's world, weights paths
+/// resolved, believed scenarios read. Serialising it writes a self-contained
+/// hierarchy file (the scenario as its overrides, the spec and believed scenarios
+/// inline).
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct HierarchyConfig {
-    /// A scenario file path or an inline scenario (see the module docs).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub scenario: Option<serde_json::Value>,
+    /// The scenario (see the module docs); the default world's defaults when the
+    /// file gives none.
+    #[serde(
+        serialize_with = "wisemove_worlds::scenario::as_overrides::serialize",
+        skip_serializing_if = "Scenario::is_default"
+    )]
+    pub scenario: Scenario,
     /// The options and their low-level policies.
     pub options: OptionEntries,
     /// The high-level policy.
     pub high_level: HighLevelEntry,
     /// The planner.
-    #[serde(default)]
     pub planner: PlannerConfig,
     /// The runtime shield over the planner's choices (off when absent).
-    #[serde(default, skip_serializing_if = "is_off")]
+    #[serde(skip_serializing_if = "is_off")]
     pub shield: ShieldConfig,
     /// Whether the additional LTL is on. Default true.
-    #[serde(default = "yes")]
     pub additional_ltl: bool,
-    /// An options specification file path or an inline specification (see the
-    /// module docs); the scenario's world's shipped one when absent.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub spec: Option<serde_json::Value>,
+    /// The file's own options specification, checked against the scenario's
+    /// world; `None`: the world's shipped one ([`HierarchyConfig::options_spec`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub spec: Option<OptionsSpec>,
     /// The training profile its learned options were trained under (`shaped` or
     /// `verdict`; see [`crate::Profile`]): what an option environment built from
     /// this file pays as low-level reward. Default `shaped` (not written then).
-    #[serde(default, skip_serializing_if = "is_shaped")]
+    #[serde(skip_serializing_if = "is_shaped")]
     pub profile: crate::spec::Profile,
     /// The option parameters.
-    #[serde(default)]
     pub params: OptionParams,
+}
+
+/// A hierarchy file as its JSON gives it, before [`HierarchyConfig::from_json`]
+/// reads the files it names and checks it (its fields are
+/// [`HierarchyConfig`]'s).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct HierarchyFile {
+    #[serde(default)]
+    scenario: Option<serde_json::Value>,
+    options: OptionEntries,
+    high_level: HighLevelEntry,
+    #[serde(default)]
+    planner: PlannerConfig,
+    #[serde(default)]
+    shield: ShieldConfig,
+    #[serde(default = "yes")]
+    additional_ltl: bool,
+    #[serde(default)]
+    spec: Option<serde_json::Value>,
+    #[serde(default)]
+    profile: crate::spec::Profile,
+    #[serde(default)]
+    params: OptionParams,
 }
 
 /// Why a hierarchy file is unusable.
@@ -510,7 +577,7 @@ impl HierarchyConfig {
     /// default scenario and parameters.
     pub fn programmed() -> HierarchyConfig {
         HierarchyConfig {
-            scenario: None,
+            scenario: Scenario::default(),
             options: OptionEntries::all_programmed(),
             high_level: HighLevelEntry {
                 policy: PolicyRef::Programmed,
@@ -524,14 +591,12 @@ impl HierarchyConfig {
         }
     }
 
-    /// The all-programmed hierarchy on `world`'s default scenario (`scenario`
-    /// `{"world": NAME}`, none for the default world, `simple_intersection`, which a
-    /// scenario naming no world describes); its specification is then the world's
-    /// shipped one ([`HierarchyConfig::options_spec`]).
+    /// The all-programmed hierarchy on `world`'s default scenario; its
+    /// specification is then the world's shipped one
+    /// ([`HierarchyConfig::options_spec`]).
     pub fn programmed_on(world: wisemove_worlds::WorldKind) -> HierarchyConfig {
         HierarchyConfig {
-            scenario: (world != wisemove_worlds::WorldKind::default())
-                .then(|| serde_json::json!({ "world": world.as_str() })),
+            scenario: Scenario::for_world(world),
             ..HierarchyConfig::programmed()
         }
     }
@@ -547,10 +612,11 @@ impl HierarchyConfig {
         HierarchyConfig::from_json(&text, path, dir)
     }
 
-    /// Parses `text` (named `path` in errors), resolving relative paths against `dir`.
+    /// Parses `text` (named `path` in errors), resolving relative paths against
+    /// `dir`, and checks it: the one reading of a hierarchy file.
     pub fn from_json(text: &str, path: &Path, dir: &Path) -> Result<HierarchyConfig, ConfigError> {
         let p = || path.to_path_buf();
-        let mut c: HierarchyConfig =
+        let file: HierarchyFile =
             wisemove_host::json::from_object_str(text).map_err(|e| ConfigError::Parse {
                 path: p(),
                 message: match e {
@@ -561,13 +627,62 @@ impl HierarchyConfig {
                     ObjectError::Parse(e) => e.to_string(),
                 },
             })?;
-        if OptionKind::ALL.iter().all(|k| c.options.get(*k).is_none()) {
+        if OptionKind::ALL.iter().all(|k| file.options.get(*k).is_none()) {
             return Err(ConfigError::NoOptions { path: p() });
         }
-        c.params
+        file.params
             .validate()
             .map_err(|source| ConfigError::Param { path: p(), source })?;
-        let resolve = |policy: &mut PolicyRef, what: String| -> Result<(), ConfigError> {
+        let scenario_error = |message: String| ConfigError::Scenario { path: p(), message };
+        let scenario = match file.scenario {
+            None => Scenario::default(),
+            Some(serde_json::Value::String(name)) => {
+                let full = dir.join(name);
+                let text = std::fs::read_to_string(&full)
+                    .map_err(|e| scenario_error(format!("reading {}: {e}", full.display())))?;
+                Scenario::from_json(&text)
+                    .map_err(|e| scenario_error(format!("{}: {e}", full.display())))?
+            }
+            Some(v @ serde_json::Value::Object(_)) => {
+                Scenario::from_json(&v.to_string()).map_err(|e| scenario_error(e.to_string()))?
+            }
+            Some(other) => {
+                return Err(scenario_error(format!(
+                    "expected a file name or a scenario object, found {other}"
+                )))
+            }
+        };
+        let world = scenario.world;
+        // the spec: read once (a file's or the inline one) and checked over the
+        // scenario's world's APs
+        let spec_error = |source| ConfigError::Spec { path: p(), source };
+        let spec = match file.spec {
+            None => None,
+            Some(serde_json::Value::String(name)) => {
+                let full = dir.join(name);
+                let spec = OptionsSpec::load(&full).map_err(spec_error)?;
+                spec.check_world(world, &full).map_err(spec_error)?;
+                Some(spec)
+            }
+            Some(v) => {
+                let inline = Path::new("(inline)");
+                let spec = OptionsSpec::from_value(&v, inline).map_err(spec_error)?;
+                spec.check_world(world, inline).map_err(spec_error)?;
+                Some(spec)
+            }
+        };
+        let mut c = HierarchyConfig {
+            scenario,
+            options: file.options,
+            high_level: file.high_level,
+            planner: file.planner,
+            shield: file.shield,
+            additional_ltl: file.additional_ltl,
+            spec,
+            profile: file.profile,
+            params: file.params,
+        };
+        for (what, policy) in c.policies_mut() {
             if let PolicyRef::Learned(w) = policy {
                 let full = dir.join(&*w);
                 if !full.is_file() {
@@ -579,71 +694,24 @@ impl HierarchyConfig {
                 }
                 *w = full;
             }
-            Ok(())
-        };
-        for (what, policy) in c.policies_mut() {
-            resolve(policy, what)?;
         }
-        // the scenario: a path becomes the inline object, so the config is self-contained
-        if let Some(serde_json::Value::String(file)) = &c.scenario {
-            let full = dir.join(file);
-            let text = std::fs::read_to_string(&full).map_err(|e| ConfigError::Scenario {
-                path: p(),
-                message: format!("reading {}: {e}", full.display()),
-            })?;
-            let value: serde_json::Value =
-                serde_json::from_str(&text).map_err(|e| ConfigError::Scenario {
-                    path: p(),
-                    message: format!("{}: {e}", full.display()),
-                })?;
-            c.scenario = Some(value);
-        }
-        let world = c
-            .scenario()
-            .map_err(|message| ConfigError::Scenario { path: p(), message })?
-            .world;
         let mut believed = Vec::new();
         if let PlannerConfig::Mcts(m) = &mut c.planner {
-            believed.push(("planner", m.model, &mut m.believed_scenario));
+            believed.push(("planner.believed_scenario", m.model, &mut m.believed_scenario));
         }
         if let ShieldConfig::Option(o) = &mut c.shield {
-            believed.push(("shield", o.model, &mut o.believed_scenario));
+            believed.push(("shield.believed_scenario", o.model, &mut o.believed_scenario));
         }
-        for (block, model, value) in believed {
-            resolve_believed_scenario(value, model, dir, world).map_err(|message| {
-                ConfigError::Prediction {
-                    path: p(),
-                    field: if block == "planner" {
-                        "planner.believed_scenario"
-                    } else {
-                        "shield.believed_scenario"
-                    },
-                    message,
-                }
-            })?;
-        }
-        // the spec: a path is read, checked (over the scenario's world's APs) and kept
-        // inline
-        let (spec, name) = match &c.spec {
-            Some(serde_json::Value::String(file)) => {
-                let full = dir.join(file);
-                let spec = OptionsSpec::load(&full)
-                    .map_err(|source| ConfigError::Spec { path: p(), source })?;
-                c.spec = Some(serde_json::to_value(&spec).expect("a spec serialises"));
-                (Some(spec), full)
+        for (field, model, setting) in believed {
+            if let Some(setting) = setting {
+                setting
+                    .resolve(model, dir, world)
+                    .map_err(|message| ConfigError::Prediction {
+                        path: p(),
+                        field,
+                        message,
+                    })?;
             }
-            Some(v) => (
-                Some(
-                    OptionsSpec::from_value(v, Path::new("(inline)"))
-                        .map_err(|source| ConfigError::Spec { path: p(), source })?,
-                ),
-                PathBuf::from("(inline)"),
-            ),
-            None => (None, PathBuf::new()),
-        };
-        if let Some(spec) = spec {
-            spec.check_world(world, &name)
-                .map_err(|source| ConfigError::Spec { path: p(), source })?;
         }
         Ok(c)
     }
@@ -656,30 +724,12 @@ impl HierarchyConfig {
         }
     }
 
-    /// The options specification (when none is given, the one shipped for the
-    /// scenario's world).
-    pub fn options_spec(&self) -> Result<OptionsSpec, crate::spec::SpecError> {
-        match &self.spec {
-            None => {
-                let world = self.scenario().map(|s| s.world).unwrap_or_default();
-                Ok(OptionsSpec::standard_for(world).clone())
-            }
-            Some(serde_json::Value::String(file)) => OptionsSpec::load(Path::new(file)),
-            Some(v) => OptionsSpec::from_value(v, Path::new("(inline)")),
-        }
-    }
-
-    /// The scenario (the defaults when none is given); the error says what is wrong.
-    pub fn scenario(&self) -> Result<Scenario, String> {
-        match &self.scenario {
-            None => Ok(Scenario::default()),
-            Some(v @ serde_json::Value::Object(_)) => {
-                Scenario::from_json(&v.to_string()).map_err(|e| e.to_string())
-            }
-            Some(other) => Err(format!(
-                "expected a file name or a scenario object, found {other}"
-            )),
-        }
+    /// The options specification: the file's own, or the one shipped for the
+    /// scenario's world (the one place that choice is made).
+    pub fn options_spec(&self) -> &OptionsSpec {
+        self.spec
+            .as_ref()
+            .unwrap_or_else(|| OptionsSpec::standard_for(self.scenario.world))
     }
 
     /// Every policy of the file with its place (`options.Stop.policy`,

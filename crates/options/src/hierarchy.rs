@@ -82,7 +82,7 @@ impl Hierarchy {
     /// entries ([`crate::learned`]); an error names the entry and the file.
     pub fn build(config: &HierarchyConfig) -> Result<Hierarchy, HierarchyError> {
         let library = OptionLibrary::with_spec(
-            config.options_spec().map_err(LibraryError::from)?,
+            config.options_spec().clone(),
             config.params.clone(),
             config.additional_ltl,
         )?
@@ -137,15 +137,14 @@ impl Hierarchy {
     }
 }
 
-/// A hierarchy file loaded: its configuration, its policies built, its scenario.
-/// The one loader of the command line and the Python bindings.
+/// A hierarchy file loaded: its configuration (scenario and specification
+/// included), its policies built. The one loader of the command line and the
+/// Python bindings.
 pub struct LoadedHierarchy {
-    /// The parsed file ([`HierarchyConfig::programmed`] without a file).
+    /// The loaded file ([`HierarchyConfig::programmed`] without a file).
     pub config: HierarchyConfig,
     /// Its policies (learned ones from their policy files).
     pub hierarchy: Hierarchy,
-    /// Its scenario.
-    pub scenario: wisemove_worlds::Scenario,
 }
 
 /// Why a hierarchy could not be loaded; the message names the file (or "the
@@ -163,19 +162,11 @@ pub enum LoadError {
         /// Why.
         source: Box<HierarchyError>,
     },
-    /// Its scenario is unusable.
-    #[error("scenario of {what}: {message}")]
-    Scenario {
-        /// `hierarchy file PATH` or `the programmed hierarchy`.
-        what: String,
-        /// Why.
-        message: String,
-    },
 }
 
 impl LoadedHierarchy {
     /// Loads the hierarchy file at `path` (`None`: the all-programmed hierarchy),
-    /// builds its policies and its scenario.
+    /// builds its policies.
     pub fn load(path: Option<&std::path::Path>) -> Result<LoadedHierarchy, LoadError> {
         LoadedHierarchy::load_on(path, wisemove_worlds::WorldKind::default())
     }
@@ -197,17 +188,10 @@ impl LoadedHierarchy {
             ),
         };
         let hierarchy = Hierarchy::build(&config).map_err(|source| LoadError::Build {
-            what: what.clone(),
+            what,
             source: Box::new(source),
         })?;
-        let scenario = config
-            .scenario()
-            .map_err(|message| LoadError::Scenario { what, message })?;
-        Ok(LoadedHierarchy {
-            config,
-            hierarchy,
-            scenario,
-        })
+        Ok(LoadedHierarchy { config, hierarchy })
     }
 }
 

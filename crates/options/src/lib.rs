@@ -29,7 +29,7 @@
 //! use wisemove_worlds::World;
 //! let config = HierarchyConfig::programmed();
 //! let hierarchy = Hierarchy::build(&config).unwrap();
-//! let mut world = World::new(config.scenario().unwrap()).unwrap();
+//! let mut world = World::new(config.scenario.clone()).unwrap();
 //! let result = run_hierarchy_episode(&hierarchy, &mut world, 7, false).unwrap();
 //! assert!(result.options_run >= 1);
 //! ```

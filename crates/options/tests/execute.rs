@@ -8,7 +8,7 @@ use wisemove_worlds::{OutcomeKind, World};
 fn setup() -> (Hierarchy, World) {
     let config = HierarchyConfig::programmed();
     let hierarchy = Hierarchy::build(&config).unwrap();
-    let world = World::new(config.scenario().unwrap()).unwrap();
+    let world = World::new(config.scenario.clone()).unwrap();
     (hierarchy, world)
 }
 

@@ -53,7 +53,7 @@ fn hierarchy_outcomes(
     n: u64,
 ) -> (BTreeMap<&'static str, u32>, Vec<String>) {
     let h = Hierarchy::build(config).unwrap();
-    let mut world = World::new(config.scenario().unwrap()).unwrap();
+    let mut world = World::new(config.scenario.clone()).unwrap();
     let mut counts = BTreeMap::new();
     let mut reasons = Vec::new();
     for seed in 0..n {

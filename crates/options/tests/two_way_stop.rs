@@ -20,7 +20,7 @@ fn shipped() -> HierarchyConfig {
 /// Success, violation and collision shares of `n` episodes (seeds 0..n).
 fn shares(config: &HierarchyConfig, n: u64) -> BTreeMap<&'static str, f64> {
     let h = Hierarchy::build(config).unwrap();
-    let scenario = config.scenario().unwrap();
+    let scenario = config.scenario.clone();
     assert_eq!(scenario.world, WorldKind::TwoWayStop);
     let mut world = World::new(scenario).unwrap();
     let mut counts = BTreeMap::new();
@@ -34,7 +34,7 @@ fn shares(config: &HierarchyConfig, n: u64) -> BTreeMap<&'static str, f64> {
 #[test]
 fn the_shipped_hierarchy_names_the_world_and_its_specification() {
     let config = shipped();
-    let spec = config.options_spec().unwrap();
+    let spec = config.options_spec().clone();
     assert_eq!(&spec, OptionsSpec::standard_for(WorldKind::TwoWayStop));
     let wait = spec
         .formulas()
@@ -46,7 +46,7 @@ fn the_shipped_hierarchy_names_the_world_and_its_specification() {
     let mut bare = config.clone();
     bare.spec = None;
     assert_eq!(
-        &bare.options_spec().unwrap(),
+        bare.options_spec(),
         OptionsSpec::standard_for(WorldKind::TwoWayStop)
     );
 }

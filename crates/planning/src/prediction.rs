@@ -13,7 +13,7 @@
 
 use std::sync::Arc;
 
-use wisemove_options::config::belief_of;
+use wisemove_options::config::{belief_of, BelievedScenario};
 use wisemove_worlds::perception::{unseen_stretches, UnseenStretch};
 use wisemove_worlds::{believed_world, prediction_scenario, PredictionModel, Scenario, World};
 
@@ -49,14 +49,14 @@ impl Predictor {
         }
     }
 
-    /// The predictor of a planner or shield block's `model` and resolved
-    /// `believed_scenario` (an inline scenario); the error says what is wrong with
-    /// the believed scenario (the block's `believed_scenario` field).
+    /// The predictor of a planner or shield block's `model` and read
+    /// `believed_scenario`; the error says what is wrong with the believed scenario
+    /// (the block's `believed_scenario` field).
     pub fn from_settings(
         model: PredictionModel,
-        believed: Option<&serde_json::Value>,
+        believed: Option<&BelievedScenario>,
     ) -> Result<Predictor, String> {
-        Ok(Predictor::new(model, belief_of(model, believed)?))
+        Ok(Predictor::new(model, belief_of(model, believed)?.cloned()))
     }
 
     /// Its model.

@@ -56,7 +56,7 @@ pub fn compare<'py>(
             name,
             planning: loaded.config.planning(),
             hierarchy: loaded.hierarchy,
-            scenario: loaded.scenario,
+            scenario: loaded.config.scenario,
         });
     }
     let mut specs = Vec::new();

@@ -11,7 +11,6 @@ use wisemove_experiments::evaluate::{
 use wisemove_experiments::runs::{
     self, start_or_resume, HighRun, LowRun, RunError, RunSummary, Selection,
 };
-use wisemove_options::config::resolve_believed_scenario;
 use wisemove_options::{
     run_hierarchy_episode_with, Decide, HierarchyConfig, OptionKind, OptionMask, PlannerConfig,
     Planning, ShieldConfig,
@@ -81,8 +80,11 @@ fn shield_override(
     let mut parsed: ShieldConfig =
         serde_json::from_value(block).map_err(|e| value_error(format!("shield: {e}")))?;
     if let ShieldConfig::Option(o) = &mut parsed {
-        resolve_believed_scenario(&mut o.believed_scenario, o.model, Path::new("."), world)
-            .map_err(|e| value_error(format!("shield.believed_scenario: {e}")))?;
+        if let Some(setting) = &mut o.believed_scenario {
+            setting
+                .resolve(o.model, Path::new("."), world)
+                .map_err(|e| value_error(format!("shield.believed_scenario: {e}")))?;
+        }
     }
     Ok(ShieldOverride::Block(parsed))
 }
@@ -98,7 +100,7 @@ pub fn apply_planning_args(
 ) -> PyResult<()> {
     let overrides = Overrides {
         shield: shield
-            .map(|s| shield_override(s, loaded.scenario.world))
+            .map(|s| shield_override(s, loaded.config.scenario.world))
             .transpose()?,
         model: model
             .map(|name| {
@@ -216,7 +218,7 @@ impl Hierarchy {
         let l = &self.loaded;
         let result = py.detach(|| -> Result<_, String> {
             let mut d = Planner::new(&p, l.hierarchy.options()).map_err(|e| e.to_string())?;
-            let mut world = World::new(l.scenario.clone()).map_err(|e| e.to_string())?;
+            let mut world = World::new(l.config.scenario.clone()).map_err(|e| e.to_string())?;
             let r = run_hierarchy_episode_with(&l.hierarchy, &mut world, seed, trace, &mut d)
                 .map_err(|e| e.to_string())?;
             let text = match &r.trace {
@@ -282,7 +284,7 @@ impl Hierarchy {
         let l = &self.loaded;
         let e = py
             .detach(|| {
-                evaluate_hierarchy_records(&l.hierarchy, &l.scenario, &plan, &p, &NoProgress)
+                evaluate_hierarchy_records(&l.hierarchy, &l.config.scenario, &plan, &p, &NoProgress)
             })
             .map_err(runtime_error)?;
         if let Some(out) = &episodes_out {
@@ -321,7 +323,7 @@ impl Hierarchy {
                 evaluate_option_with(
                     kind,
                     policy,
-                    &l.scenario,
+                    &l.config.scenario,
                     &l.hierarchy.library,
                     &plan,
                     &NoProgress,
@@ -357,7 +359,7 @@ impl Hierarchy {
     /// The hierarchy's scenario, every field, as a dict.
     #[getter]
     fn scenario<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        crate::world::scenario_dict(py, &self.loaded.scenario)
+        crate::world::scenario_dict(py, &self.loaded.config.scenario)
     }
 }
 
@@ -469,14 +471,11 @@ pub fn train_low<'py>(
             ));
         };
         let kind = option_kind(name)?;
-        let (scenario, world) = match scenario.filter(|s| !s.is_none()) {
-            None => (None, wisemove_worlds::WorldKind::default()),
-            Some(s) => {
-                let overrides = json_object(s, "scenario")?;
-                let world = crate::world::scenario_of(&overrides)?.world;
-                (Some(overrides), world)
-            }
+        let scenario = match scenario.filter(|s| !s.is_none()) {
+            None => None,
+            Some(s) => Some(crate::world::scenario_of(&json_object(s, "scenario")?)?),
         };
+        let world = scenario.as_ref().map(|s| s.world).unwrap_or_default();
         let params = match params.filter(|p| !p.is_none()) {
             None => None,
             Some(p) => Some(crate::options::parse_params(Some(p))?),
@@ -592,7 +591,6 @@ pub fn train_high<'py>(
                 &run,
                 loaded.config,
                 loaded.hierarchy,
-                loaded.scenario,
                 resumed,
                 checkpoint_every,
                 &NoProgress,

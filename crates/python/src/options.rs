@@ -269,7 +269,7 @@ impl HighLevelEnv {
             ),
             wisemove_options::ShieldConfig::None => None,
         };
-        let scenario = overrides.unwrap_or(loaded.scenario);
+        let scenario = overrides.unwrap_or(loaded.config.scenario);
         let violation_reward = loaded.config.params.high_level_rewards.violation;
         let mut env = RustHighLevelEnv::new(loaded.hierarchy, scenario).map_err(value_error)?;
         if let Some(shield) = shield {

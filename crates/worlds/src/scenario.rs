@@ -17,6 +17,7 @@
 //! ([`Scenario::validate`], module `validate`) are in modules of their own.
 
 mod load;
+pub use load::as_overrides;
 mod validate;
 
 use std::f64::consts::PI;

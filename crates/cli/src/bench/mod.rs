@@ -80,7 +80,7 @@ fn programmed_in_full_traffic(
 ) -> anyhow::Result<(wisemove_options::Hierarchy, wisemove_worlds::World)> {
     let config = wisemove_options::HierarchyConfig::programmed();
     let hierarchy = wisemove_options::Hierarchy::build(&config)?;
-    let mut scenario = config.scenario().map_err(anyhow::Error::msg)?;
+    let mut scenario = config.scenario.clone();
     scenario.traffic.min_others = wisemove_worlds::scenario::MAX_OTHERS;
     scenario.traffic.max_others = wisemove_worlds::scenario::MAX_OTHERS;
     Ok((hierarchy, wisemove_worlds::World::new(scenario)?))

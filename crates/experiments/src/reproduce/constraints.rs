@@ -309,20 +309,16 @@ fn costs_only_spec(full: &OptionsSpec, kind: OptionKind) -> OptionsSpec {
     spec
 }
 
-/// The `lagrangian` arm's scenario, as a scenario file's fields: the traffic
-/// rules and a collision cost nothing (they still end the option), so the
-/// episode cost is the additional properties' alone.
-fn additional_costs_only_scenario() -> Result<serde_json::Value, ReproduceError> {
-    let mut rules = Scenario::default().rules.properties;
-    for r in &mut rules {
+/// The `lagrangian` arm's scenario: the traffic rules and a collision cost
+/// nothing (they still end the option), so the episode cost is the additional
+/// properties' alone.
+fn additional_costs_only_scenario() -> Scenario {
+    let mut scenario = Scenario::default();
+    for r in &mut scenario.rules.properties {
         r.cost = 0.0;
     }
-    let rules =
-        serde_json::to_value(rules).map_err(|e| ReproduceError::Plan(format!("rules: {e}")))?;
-    Ok(serde_json::json!({
-        "rules": { "properties": rules },
-        "costs": { "collision": 0.0 },
-    }))
+    scenario.costs.collision = 0.0;
+    scenario
 }
 
 /// A trial's training cost and final λ, from its run's `metrics.json`.
@@ -379,7 +375,7 @@ pub fn run_constraints(
         .map(|p| p.name.clone())
         .collect();
     let costs_spec = costs_only_spec(&full, kind);
-    let costs_scenario = additional_costs_only_scenario()?;
+    let costs_scenario = additional_costs_only_scenario();
     let pool = pool(exec.jobs)?;
     prepare_dir(dir, "constraints", plan)?;
     let stages: Vec<(Arm, usize)> = Arm::ALL

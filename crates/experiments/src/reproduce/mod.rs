@@ -419,10 +419,7 @@ fn train_and_evaluate(
         OptionKind::from_name(&run.option).map_err(|e| plan_error("options", &format!(": {e}")))?;
     low_stage(dir, stage, run, exec, progress)?;
     let config = HierarchyConfig::load(&dir.join(HIERARCHY_FILE))?;
-    let scenario = config.scenario().map_err(|why| ReproduceError::Read {
-        path: dir.join(HIERARCHY_FILE),
-        why,
-    })?;
+    let scenario = config.scenario.clone();
     let hierarchy = Hierarchy::build(&config)?;
     debug_assert_eq!(hierarchy.library.additional_ltl(), run.additional_ltl);
     let policy = hierarchy.low[kind.index()]

@@ -12,7 +12,7 @@ use wisemove_options::{
     Hierarchy, HierarchyConfig, MctsParams, OptionKind, PlannerConfig, Planning, PolicyRef,
 };
 use wisemove_rl::{Event, Progress};
-use wisemove_worlds::{PredictionModel, WorldKind};
+use wisemove_worlds::{PredictionModel, Scenario, WorldKind};
 
 use super::{
     low_stage, mean_std_text, ordered_map, plan_error, pool, prepare_dir, read_json,
@@ -60,8 +60,12 @@ pub struct Table3Plan {
     /// `world`); `None` (the default, not written): `world`'s default scenario.
     /// A stress scenario here retrains every option and the high level under it
     /// (its perception, say).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub scenario: Option<serde_json::Value>,
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        with = "wisemove_worlds::scenario::as_overrides::option"
+    )]
+    pub scenario: Option<Scenario>,
 }
 
 impl Table3Plan {
@@ -69,8 +73,8 @@ impl Table3Plan {
     /// world's shipped one).
     fn programmed(&self) -> HierarchyConfig {
         let mut config = HierarchyConfig::programmed_on(self.world);
-        if self.scenario.is_some() {
-            config.scenario = self.scenario.clone();
+        if let Some(scenario) = &self.scenario {
+            config.scenario = scenario.clone();
         }
         config
     }
@@ -273,7 +277,7 @@ pub fn run_table3(
                     seed: stage_seed(plan.seed, &[3, kind.index() as u64]),
                     // the plan's scenario (the world's default without one); the spec
                     // is then the world's shipped one
-                    scenario: plan.programmed().scenario,
+                    scenario: Some(plan.programmed().scenario),
                     params: None,
                     spec: None,
                     profile: wisemove_options::Profile::Shaped,
@@ -313,10 +317,6 @@ pub fn run_table3(
             write_json(&high_dir.join(RUN_FILE), &run)?;
         }
         let config = HierarchyConfig::load(&options_file)?;
-        let scenario = config.scenario().map_err(|why| ReproduceError::Read {
-            path: options_file.clone(),
-            why,
-        })?;
         let hierarchy = Hierarchy::build(&config)?;
         let relay = Relay::training(stage, progress, run.steps);
         runs::train_high(
@@ -324,7 +324,6 @@ pub fn run_table3(
             &run,
             config,
             hierarchy,
-            scenario,
             resume,
             exec.checkpoint_every_high,
             &relay,
@@ -348,10 +347,7 @@ pub fn run_table3(
     written.planner = planner.clone();
     write_json(&hierarchy_file, &written)?;
     let config = HierarchyConfig::load(&hierarchy_file)?;
-    let scenario = config.scenario().map_err(|why| ReproduceError::Read {
-        path: hierarchy_file.clone(),
-        why,
-    })?;
+    let scenario = config.scenario.clone();
     let hierarchy = Hierarchy::build(&config)?;
     let eval_plan = EvalPlan::new(plan.episodes, plan.seed, exec.jobs);
     let mut reports = Vec::new();

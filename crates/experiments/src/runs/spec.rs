@@ -23,8 +23,10 @@ pub struct LowRun {
     pub additional_ltl: bool,
     /// Training seed.
     pub seed: u64,
-    /// The scenario overrides (the defaults when absent).
-    pub scenario: Option<serde_json::Value>,
+    /// The scenario (the default world's defaults when absent), written as its
+    /// overrides ([`Scenario::overrides`]).
+    #[serde(default, with = "wisemove_worlds::scenario::as_overrides::option")]
+    pub scenario: Option<Scenario>,
     /// The options' constants (rewards, timeouts, starts, ...; a hierarchy
     /// file's `params`) the run trains and validates with, and its
     /// `hierarchy.json` carries; [`OptionParams::default`] when absent (a run file
@@ -89,7 +91,7 @@ impl LowRun {
             ));
         }
         let kind = OptionKind::from_name(&self.option)?;
-        self.options_spec(&self.scenario()?)?;
+        self.options_spec(&self.scenario())?;
         // the option's sizes; they do not depend on the scenario
         let env = OptionEnv::new(kind, Scenario::default(), OptionParams::default(), true)
             .map_err(|source| RunError::Env { kind, source })?;
@@ -105,11 +107,8 @@ impl LowRun {
     }
 
     /// The run's scenario: its own, or the defaults.
-    pub fn scenario(&self) -> Result<Scenario, RunError> {
-        match &self.scenario {
-            None => Ok(Scenario::default()),
-            Some(v) => Scenario::from_json(&v.to_string()).map_err(RunError::Scenario),
-        }
+    pub fn scenario(&self) -> Scenario {
+        self.scenario.clone().unwrap_or_default()
     }
 
     /// The specification the run trains with on `scenario`: its own, checked

@@ -91,14 +91,6 @@ pub fn last_success(metrics: &Metrics) -> Option<f32> {
     metrics.episodes.iter().rev().find_map(|e| e.success_rate)
 }
 
-/// A run's own specification as a hierarchy file's inline `spec` (none when the
-/// run uses the shipped one, so its hierarchy file does too).
-fn spec_value(run: &LowRun) -> Option<serde_json::Value> {
-    run.spec
-        .as_ref()
-        .map(|s| serde_json::to_value(s).expect("a spec serialises"))
-}
-
 /// The success rate (0–1) of the programmed hierarchy with `agent`'s actor as
 /// `kind`'s policy, over `run.selection.episodes` whole episodes on validation
 /// seeds, on one thread (a run is one job of a parallel reproduction).
@@ -116,9 +108,9 @@ fn validate_in_hierarchy(
     let policy = crate::export::ddpg_low_level(agent, kind);
     let mut config = HierarchyConfig::programmed();
     // the run's scenario too: without a spec, the hierarchy takes its world's
-    config.scenario = run.scenario.clone();
+    config.scenario = run.scenario();
     config.additional_ltl = run.additional_ltl;
-    config.spec = spec_value(run);
+    config.spec = run.spec.clone();
     config.params = params.clone();
     let mut hierarchy = Hierarchy::build(&config).map_err(|e| fail(e.to_string()))?;
     hierarchy.low[kind.index()] = Some(Box::new(policy));
@@ -141,7 +133,7 @@ pub fn train_low(
 ) -> Result<RunSummary, RunError> {
     let kind = OptionKind::from_name(&run.option)?;
     run.check_profile()?;
-    let scenario = run.scenario()?;
+    let scenario = run.scenario();
     let params = run.params.clone().unwrap_or_default();
     let spec = run.options_spec(&scenario)?;
     // the run's profile decides the reward the learner sees (and its validations)
@@ -237,9 +229,9 @@ pub fn train_low(
         source,
     })?;
     let mut config = HierarchyConfig::programmed();
-    config.scenario = run.scenario.clone();
+    config.scenario = run.scenario();
     config.additional_ltl = run.additional_ltl;
-    config.spec = spec_value(run);
+    config.spec = run.spec.clone();
     config.profile = run.profile;
     config.params = params;
     *config.options.slot_mut(kind) = Some(OptionEntry {
@@ -282,12 +274,14 @@ pub fn train_high(
     run: &HighRun,
     mut config: HierarchyConfig,
     hierarchy: Hierarchy,
-    scenario: Scenario,
     resume: bool,
     checkpoint_every: usize,
     progress: &dyn Progress,
 ) -> Result<RunSummary, RunError> {
-    let mut env = HighLevelEnv::new(hierarchy, scenario)?;
+    if let Some(t) = run.terminate_on {
+        config.scenario.terminate_on = t;
+    }
+    let mut env = HighLevelEnv::new(hierarchy, config.scenario.clone())?;
     let opts = TrainSettings {
         total_steps: run.steps,
         seed: run.seed,

@@ -63,6 +63,75 @@ impl Scenario {
     }
 }
 
+impl Scenario {
+    /// The scenario as the file form [`Scenario::from_json`] reads: only what
+    /// differs from its world's defaults, with `world` named when it is not the
+    /// default world. Files that carry a scenario (a hierarchy's, a run's, a
+    /// believed one) are written in this form, so they stay short and keep
+    /// following the defaults they did not change.
+    pub fn overrides(&self) -> serde_json::Value {
+        let plain = |s: &Scenario| serde_json::to_value(s).expect("a scenario is plain data");
+        let mut changed = match wisemove_host::json::diff(
+            &plain(&Scenario::for_world(self.world)),
+            &plain(self),
+        ) {
+            Some(serde_json::Value::Object(m)) => m,
+            _ => serde_json::Map::new(),
+        };
+        if self.world != WorldKind::default() {
+            changed.insert("world".into(), self.world.as_str().into());
+        }
+        serde_json::Value::Object(changed)
+    }
+
+    /// Whether the scenario is its world's defaults and that world the default one
+    /// (its [`Scenario::overrides`] are empty).
+    pub fn is_default(&self) -> bool {
+        *self == Scenario::default()
+    }
+}
+
+/// Serde's `with` module for a scenario field written as its
+/// [`Scenario::overrides`] and read by [`Scenario::from_json`] (its world's
+/// defaults under what the object gives, then the range checks).
+pub mod as_overrides {
+    use super::Scenario;
+
+    /// Writes `scenario`'s overrides.
+    pub fn serialize<S: serde::Serializer>(scenario: &Scenario, s: S) -> Result<S::Ok, S::Error> {
+        serde::Serialize::serialize(&scenario.overrides(), s)
+    }
+
+    /// Reads a scenario object over its world's defaults and checks it.
+    pub fn deserialize<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Scenario, D::Error> {
+        let value: serde_json::Value = serde::Deserialize::deserialize(d)?;
+        Scenario::from_json(&value.to_string()).map_err(serde::de::Error::custom)
+    }
+
+    /// The same for an optional scenario (`null` or absent: none).
+    pub mod option {
+        use super::Scenario;
+
+        /// Writes the scenario's overrides, or `null`.
+        pub fn serialize<S: serde::Serializer>(
+            scenario: &Option<Scenario>,
+            s: S,
+        ) -> Result<S::Ok, S::Error> {
+            serde::Serialize::serialize(&scenario.as_ref().map(Scenario::overrides), s)
+        }
+
+        /// Reads an optional scenario object.
+        pub fn deserialize<'de, D: serde::Deserializer<'de>>(
+            d: D,
+        ) -> Result<Option<Scenario>, D::Error> {
+            let value: Option<serde_json::Value> = serde::Deserialize::deserialize(d)?;
+            value
+                .map(|v| Scenario::from_json(&v.to_string()).map_err(serde::de::Error::custom))
+                .transpose()
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -133,5 +202,23 @@ mod tests {
         assert!(err.to_string().contains("lane_widht"), "{err}");
         let err = Scenario::from_json(r#"{"speed": 3.0}"#).unwrap_err();
         assert!(err.to_string().contains("speed"), "{err}");
+    }
+
+    #[test]
+    fn overrides_hold_what_differs_and_read_back_to_the_same_scenario() {
+        assert_eq!(Scenario::default().overrides(), serde_json::json!({}));
+        assert!(Scenario::default().is_default());
+        let two = Scenario::for_world(WorldKind::TwoWayStop);
+        assert_eq!(two.overrides(), serde_json::json!({"world": "two_way_stop"}));
+        assert!(!two.is_default());
+        let partial = Scenario::from_json(
+            r#"{"world": "two_way_stop", "gap": {"time_margin": 2.0}, "max_steps": 123}"#,
+        )
+        .unwrap();
+        assert_eq!(
+            partial.overrides(),
+            serde_json::json!({"world": "two_way_stop", "gap": {"time_margin": 2.0}, "max_steps": 123})
+        );
+        assert_eq!(Scenario::from_json(&partial.overrides().to_string()).unwrap(), partial);
     }
 }
