@@ -46,10 +46,7 @@ pub fn load_for(file: Option<&std::path::Path>, world: WorldKind) -> Result<Opti
     let Some(file) = file else {
         return Ok(OptionsSpec::standard_for(world).clone());
     };
-    let spec = load(file)?;
-    spec.check_world(world, file)
-        .map_err(|e| anyhow!(e.render()))?;
-    Ok(spec)
+    OptionsSpec::load_for(file, world).map_err(|e| anyhow!(e.render()))
 }
 
 fn check(file: &std::path::Path) -> Result<()> {

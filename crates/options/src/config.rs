@@ -627,7 +627,10 @@ impl HierarchyConfig {
                     ObjectError::Parse(e) => e.to_string(),
                 },
             })?;
-        if OptionKind::ALL.iter().all(|k| file.options.get(*k).is_none()) {
+        if OptionKind::ALL
+            .iter()
+            .all(|k| file.options.get(*k).is_none())
+        {
             return Err(ConfigError::NoOptions { path: p() });
         }
         file.params
@@ -659,10 +662,7 @@ impl HierarchyConfig {
         let spec = match file.spec {
             None => None,
             Some(serde_json::Value::String(name)) => {
-                let full = dir.join(name);
-                let spec = OptionsSpec::load(&full).map_err(spec_error)?;
-                spec.check_world(world, &full).map_err(spec_error)?;
-                Some(spec)
+                Some(OptionsSpec::load_for(&dir.join(name), world).map_err(spec_error)?)
             }
             Some(v) => {
                 let inline = Path::new("(inline)");
@@ -697,10 +697,18 @@ impl HierarchyConfig {
         }
         let mut believed = Vec::new();
         if let PlannerConfig::Mcts(m) = &mut c.planner {
-            believed.push(("planner.believed_scenario", m.model, &mut m.believed_scenario));
+            believed.push((
+                "planner.believed_scenario",
+                m.model,
+                &mut m.believed_scenario,
+            ));
         }
         if let ShieldConfig::Option(o) = &mut c.shield {
-            believed.push(("shield.believed_scenario", o.model, &mut o.believed_scenario));
+            believed.push((
+                "shield.believed_scenario",
+                o.model,
+                &mut o.believed_scenario,
+            ));
         }
         for (field, model, setting) in believed {
             if let Some(setting) = setting {

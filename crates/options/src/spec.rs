@@ -433,6 +433,16 @@ impl OptionsSpec {
         OptionsSpec::from_json(&text, path)
     }
 
+    /// Reads and checks a specification file for `world`: [`OptionsSpec::load`],
+    /// then [`OptionsSpec::check_world`] (a spec written for another world may
+    /// name an AP this one lacks). Every entry point that takes a spec file reads
+    /// it through this.
+    pub fn load_for(path: &Path, world: WorldKind) -> Result<OptionsSpec, SpecError> {
+        let spec = OptionsSpec::load(path)?;
+        spec.check_world(world, path)?;
+        Ok(spec)
+    }
+
     /// Parses and checks `text` (named `path` in errors).
     pub fn from_json(text: &str, path: &Path) -> Result<OptionsSpec, SpecError> {
         let spec: OptionsSpec =
@@ -475,13 +485,15 @@ impl OptionsSpec {
     /// may name an AP that another world does not have (`gap_is_safe` on
     /// `simple_intersection`). The error names the field, as [`OptionsSpec::check`]'s.
     pub fn check_world(&self, world: WorldKind, path: &Path) -> Result<(), SpecError> {
+        // parsing over the world's registry names a foreign AP; the formulas were
+        // compiled by `check` when the spec was read
         for (field, formula) in self.formulas() {
-            Monitor::compile(&formula, ap_registry_for(world)).map_err(|source| {
+            wisemove_verifier::parse(&formula, ap_registry_for(world)).map_err(|source| {
                 SpecError::Formula {
                     path: path.to_path_buf(),
                     field,
                     formula: formula.clone(),
-                    source: Box::new(source),
+                    source: Box::new(source.into()),
                 }
             })?;
         }

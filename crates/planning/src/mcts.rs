@@ -214,10 +214,22 @@ pub struct Mcts {
 }
 
 impl Mcts {
+    /// Every check [`Mcts::new`] makes of `params` (ranges, the search tree's
+    /// memory, the believed scenario), without building the search.
+    pub fn check_settings(params: &MctsParams) -> Result<(), MctsError> {
+        check_params(params)?;
+        wisemove_options::config::belief_of(params.model, params.believed_scenario.as_ref())
+            .map_err(|message| MctsError {
+                field: "believed_scenario",
+                message,
+            })?;
+        Ok(())
+    }
+
     /// A planner with `params` (checked by [`check_params`]), seeded for episode
     /// seed 0.
     pub fn new(params: MctsParams) -> Result<Mcts, MctsError> {
-        check_params(&params)?;
+        Mcts::check_settings(&params)?;
         let predictor = Predictor::from_settings(params.model, params.believed_scenario.as_ref())
             .map_err(|message| MctsError {
             field: "believed_scenario",

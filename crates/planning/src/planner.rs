@@ -51,6 +51,19 @@ impl Planner {
         Ok(Planner { mcts, shield })
     }
 
+    /// Every check [`Planner::new`] makes of `planning` for a hierarchy with the
+    /// `options`, without building the planner (each evaluation thread builds its
+    /// own).
+    pub fn check(planning: &Planning, options: OptionMask) -> Result<(), PlanError> {
+        if let PlannerConfig::Mcts(params) = &planning.planner {
+            Mcts::check_settings(params)?;
+        }
+        if let ShieldConfig::Option(params) = &planning.shield {
+            OptionShield::check_settings(params, options)?;
+        }
+        Ok(())
+    }
+
     /// Whether it searches (MCTS): its decisions record root visit counts.
     pub fn searches(&self) -> bool {
         self.mcts.is_some()
@@ -242,8 +255,8 @@ impl Overrides {
             }
         }
         let planning = Planning { planner, shield };
-        match Planner::new(&planning, options) {
-            Ok(_) => Ok(planning),
+        match Planner::check(&planning, options) {
+            Ok(()) => Ok(planning),
             Err(PlanError::Mcts(e)) => {
                 let which = match e.field {
                     "iterations" if self.iterations.is_some() => Some(Override::Iterations),

@@ -181,10 +181,26 @@ pub struct OptionShield {
 }
 
 impl OptionShield {
+    /// Every check [`OptionShield::new`] makes of `params` for a hierarchy with
+    /// the `options` (ranges, the fallback, the believed scenario), without
+    /// building the shield.
+    pub fn check_settings(
+        params: &OptionShieldParams,
+        options: OptionMask,
+    ) -> Result<(), ShieldError> {
+        check_shield(params, options)?;
+        wisemove_options::config::belief_of(params.model, params.believed_scenario.as_ref())
+            .map_err(|message| ShieldError {
+                field: "believed_scenario",
+                message,
+            })?;
+        Ok(())
+    }
+
     /// A shield with `params` (checked by [`check_shield`] against the hierarchy's
     /// `options`), seeded for episode seed 0.
     pub fn new(params: OptionShieldParams, options: OptionMask) -> Result<Self, ShieldError> {
-        check_shield(&params, options)?;
+        OptionShield::check_settings(&params, options)?;
         let predictor = Predictor::from_settings(params.model, params.believed_scenario.as_ref())
             .map_err(|message| ShieldError {
             field: "believed_scenario",

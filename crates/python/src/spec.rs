@@ -64,18 +64,16 @@ pub fn spec_arg(
     let Some(arg) = arg.filter(|a| !a.is_none()) else {
         return Ok(OptionsSpec::standard_for(world).clone());
     };
-    let (spec, path) = if let Ok(s) = arg.cast::<Spec>() {
+    if let Ok(s) = arg.cast::<Spec>() {
         let s = s.get();
-        (s.spec.clone(), s.path.clone().unwrap_or_default())
-    } else {
-        let path: PathBuf = arg
-            .extract()
-            .map_err(|_| value_error("spec: expected a wisemove.Spec, a path or None"))?;
-        let spec = OptionsSpec::load(&path).map_err(|e| value_error(e.render()))?;
-        (spec, path)
-    };
-    // a spec written for another world may name an AP this one lacks
-    spec.check_world(world, &path)
-        .map_err(|e| value_error(e.render()))?;
-    Ok(spec)
+        // a spec written for another world may name an AP this one lacks
+        s.spec
+            .check_world(world, &s.path.clone().unwrap_or_default())
+            .map_err(|e| value_error(e.render()))?;
+        return Ok(s.spec.clone());
+    }
+    let path: PathBuf = arg
+        .extract()
+        .map_err(|_| value_error("spec: expected a wisemove.Spec, a path or None"))?;
+    OptionsSpec::load_for(&path, world).map_err(|e| value_error(e.render()))
 }

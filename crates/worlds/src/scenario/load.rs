@@ -71,13 +71,12 @@ impl Scenario {
     /// following the defaults they did not change.
     pub fn overrides(&self) -> serde_json::Value {
         let plain = |s: &Scenario| serde_json::to_value(s).expect("a scenario is plain data");
-        let mut changed = match wisemove_host::json::diff(
-            &plain(&Scenario::for_world(self.world)),
-            &plain(self),
-        ) {
-            Some(serde_json::Value::Object(m)) => m,
-            _ => serde_json::Map::new(),
-        };
+        let mut changed =
+            match wisemove_host::json::diff(&plain(&Scenario::for_world(self.world)), &plain(self))
+            {
+                Some(serde_json::Value::Object(m)) => m,
+                _ => serde_json::Map::new(),
+            };
         if self.world != WorldKind::default() {
             changed.insert("world".into(), self.world.as_str().into());
         }
@@ -209,7 +208,10 @@ mod tests {
         assert_eq!(Scenario::default().overrides(), serde_json::json!({}));
         assert!(Scenario::default().is_default());
         let two = Scenario::for_world(WorldKind::TwoWayStop);
-        assert_eq!(two.overrides(), serde_json::json!({"world": "two_way_stop"}));
+        assert_eq!(
+            two.overrides(),
+            serde_json::json!({"world": "two_way_stop"})
+        );
         assert!(!two.is_default());
         let partial = Scenario::from_json(
             r#"{"world": "two_way_stop", "gap": {"time_margin": 2.0}, "max_steps": 123}"#,
@@ -219,6 +221,9 @@ mod tests {
             partial.overrides(),
             serde_json::json!({"world": "two_way_stop", "gap": {"time_margin": 2.0}, "max_steps": 123})
         );
-        assert_eq!(Scenario::from_json(&partial.overrides().to_string()).unwrap(), partial);
+        assert_eq!(
+            Scenario::from_json(&partial.overrides().to_string()).unwrap(),
+            partial
+        );
     }
 }
