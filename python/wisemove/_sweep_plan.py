@@ -143,37 +143,27 @@ class Sweep:
         grid point (a paired comparison of the points)."""
         runs = []
         for g in range(len(self.configs)):
-            base = os.path.join(out, TABLE2_DIR) if not self.grid else os.path.join(
-                out, f"point-{g}", TABLE2_DIR
-            )
+            base = out if not self.grid else os.path.join(out, f"point-{g}")
             option_configs = {
                 option: _wisemove.ddpg_config(self.overrides[g], option)
                 for option in self.options
             }
-            for ltl in (False, True):
-                if ltl not in self.additional_ltl:
-                    continue
-                row = "with" if ltl else "without"
-                for option in self.options:
-                    for t in range(self.trials):
-                        seed = (
-                            self.seeds[t]
-                            if self.seeds is not None
-                            else _wisemove.table2_trial_seed(self.seed, option, ltl, t)
-                        )
-                        name = f"{row}/{option}/trial-{t}"
-                        runs.append(
-                            Run(
-                                name=name if not self.grid else f"point-{g}/{name}",
-                                point=g,
-                                additional_ltl=ltl,
-                                option=option,
-                                trial=t,
-                                seed=seed,
-                                dir=os.path.join(base, row, option, f"trial-{t}"),
-                                config=option_configs[option],
-                            )
-                        )
+            layout = _wisemove.table2_layout(
+                list(self.options), list(self.additional_ltl), self.trials, self.seed
+            )
+            for ltl, option, t, seed, name in layout:
+                runs.append(
+                    Run(
+                        name=name if not self.grid else f"point-{g}/{name}",
+                        point=g,
+                        additional_ltl=ltl,
+                        option=option,
+                        trial=t,
+                        seed=self.seeds[t] if self.seeds is not None else seed,
+                        dir=os.path.join(base, TABLE2_DIR, *name.split("/")),
+                        config=option_configs[option],
+                    )
+                )
         return runs
 
 
@@ -384,69 +374,23 @@ def override(sweep: Sweep, trials: int | None = None, profile: str | None = None
     return sweep
 
 
-def _first_difference(a: Any, b: Any, path: str = "") -> str | None:
-    if isinstance(a, dict) and isinstance(b, dict):
-        for k in list(a) + [k for k in b if k not in a]:
-            d = _first_difference(a.get(k), b.get(k), f"{path}.{k}" if path else k)
-            if d is not None:
-                return d
-        return None
-    return None if a == b else path
-
-
 def prepare_out(out: str, sweep: Sweep) -> bool:
     """Makes ``out`` ready for ``sweep``: creates it (or checks it holds the same
     sweep), writes ``sweep.json``; whether it held the sweep already. Raises
     ``SweepError`` for a file, an unwritable place, a directory of something else
-    or of another sweep."""
-    wanted = sweep.normalized()
-    if os.path.exists(out) and not os.path.isdir(out):
-        raise SweepError(f"--out {out}: exists and is not a directory")
+    or of another sweep. The check is ``reproduce``'s own
+    (``_wisemove.prepare_plan_dir``); a sweep file from before profiles existed
+    was a ``shaped`` one."""
+    former = {"train": {"profile": _FORMER_PROFILE}}
     try:
-        os.makedirs(out, exist_ok=True)
-    except OSError as e:
-        raise SweepError(f"--out {out}: cannot create it: {e.strerror or e}") from None
-    plan_path = os.path.join(out, PLAN_FILE)
-    if os.path.isfile(plan_path):
-        try:
-            with open(plan_path, encoding="utf-8") as f:
-                found = json.load(f)
-        except (OSError, ValueError) as e:
-            raise SweepError(f"--out {out}: cannot read {plan_path}: {e}") from None
-        train = found.get("train") if isinstance(found, dict) else None
-        if isinstance(train, dict) and "profile" not in train:
-            train["profile"] = _FORMER_PROFILE
-        diff = _first_difference(found, wanted)
-        if diff is not None:
-            def at(doc: Any) -> Any:
-                for part in diff.split("."):
-                    doc = doc.get(part) if isinstance(doc, dict) else None
-                return doc
-
-            raise SweepError(
-                f"--out {out}: made by another sweep ({diff} is {json.dumps(at(found))} there, "
-                f"{json.dumps(at(wanted))} here; {plan_path}); use the same sweep file or another --out"
-            )
-        probe_writable(out)
-        return True
-    if os.listdir(out):
-        raise SweepError(
-            f"--out {out}: is not empty and holds no sweep (no {plan_path}); give an empty or new directory"
+        return _wisemove.prepare_plan_dir(
+            out, "sweep", PLAN_FILE, json.dumps(sweep.normalized()), json.dumps(former)
         )
-    probe_writable(out)
-    write_json(plan_path, wanted)
-    return False
-
-
-def probe_writable(out: str) -> None:
-    """Raises ``SweepError`` unless a file can be written in ``out``."""
-    probe = os.path.join(out, f".write-probe-{os.getpid()}")
-    try:
-        with open(probe, "w", encoding="utf-8") as f:
-            f.write("x")
-        os.remove(probe)
-    except OSError as e:
-        raise SweepError(f"--out {out}: cannot write in it: {e.strerror or e}") from None
+    except ValueError as e:
+        message = str(e)
+        if message.startswith("made by another"):
+            message += "; use the same sweep file or another --out"
+        raise SweepError(f"--out {out}: {message}") from None
 
 
 def write_json(path: str, value: Any) -> None:

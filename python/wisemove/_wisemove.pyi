@@ -83,6 +83,16 @@ def train_high(
 # sweeps (crates/python/src/sweep.rs): the pieces of `wisemove reproduce table2`
 def stage_seed(seed: int, parts: list[int]) -> int: ...
 def table2_trial_seed(seed: int, option: str, additional_ltl: bool, trial: int) -> int: ...
+def table2_layout(
+    options: list[str], additional_ltl: list[bool], trials: int, seed: int
+) -> list[tuple[bool, str, int, int, str]]:
+    """Table 2's trials in `reproduce table2`'s order: `(additional_ltl, option, trial, seed, name)`."""
+
+def prepare_plan_dir(
+    dir: str, what: str, plan_file: str, wanted: str, former: str | None = None
+) -> bool:
+    """Makes `dir` ready for the plan `wanted` (JSON text); whether it held it already."""
+
 def ddpg_config(config: JsonObject | None = None, option: str | None = None) -> JsonObject:
     """The whole `DdpgConfig` (a dict): `config`'s fields over `option`'s defaults."""
 

@@ -34,7 +34,8 @@ pub use configs::{
     config_over, high_dqn_config, high_dqn_config_with, option_ddpg_config, option_ddpg_config_with,
 };
 pub use folder::{
-    check_resumable, read_run, start_or_resume, write_json, HIERARCHY_FILE, POLICY_FILE, RUN_FILE,
+    check_resumable, prepare_plan_dir, read_run, start_or_resume, write_json, PlanDirError,
+    HIERARCHY_FILE, POLICY_FILE, RUN_FILE,
 };
 pub use spec::{HighRun, LowRun, RunFile, Selection, DEFAULT_LOW_STEPS};
 pub use train::{

@@ -140,6 +140,38 @@ pub fn diff(base: &serde_json::Value, value: &serde_json::Value) -> Option<serde
     }
 }
 
+/// The dotted path (`train.steps`) of the first place where `a` and `b` differ,
+/// objects compared key by key (`a`'s keys first, then those only `b` has; a key
+/// one lacks counts as `null`); `None` when they are equal. The empty path: they
+/// differ at the top.
+pub fn first_difference(a: &serde_json::Value, b: &serde_json::Value) -> Option<String> {
+    use serde_json::Value::{Null, Object};
+    match (a, b) {
+        (Object(x), Object(y)) => x
+            .keys()
+            .chain(y.keys().filter(|k| !x.contains_key(*k)))
+            .find_map(|key| {
+                let inner =
+                    first_difference(x.get(key).unwrap_or(&Null), y.get(key).unwrap_or(&Null))?;
+                Some(if inner.is_empty() {
+                    key.clone()
+                } else {
+                    format!("{key}.{inner}")
+                })
+            }),
+        _ => (a != b).then(String::new),
+    }
+}
+
+/// The value at the dotted `path` of `doc` (`null` where a key is missing).
+pub fn value_at<'a>(doc: &'a serde_json::Value, path: &str) -> &'a serde_json::Value {
+    path.split('.')
+        .filter(|part| !part.is_empty())
+        .fold(doc, |v, part| {
+            v.get(part).unwrap_or(&serde_json::Value::Null)
+        })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -233,5 +265,23 @@ mod tests {
         merge(&mut back, d);
         assert_eq!(back, value);
         assert_eq!(diff(&base, &base), None);
+    }
+
+    #[test]
+    fn the_first_difference_is_named_by_its_dotted_path() {
+        let a = serde_json::json!({"seed": 0, "train": {"steps": 300, "options": ["Stop"]}});
+        let mut b = a.clone();
+        assert_eq!(first_difference(&a, &b), None);
+        b["train"]["steps"] = 400.into();
+        assert_eq!(first_difference(&a, &b).as_deref(), Some("train.steps"));
+        assert_eq!(value_at(&b, "train.steps"), &serde_json::json!(400));
+        b["extra"] = true.into();
+        b["train"]["steps"] = 300.into();
+        assert_eq!(first_difference(&a, &b).as_deref(), Some("extra"));
+        assert_eq!(value_at(&a, "extra"), &serde_json::Value::Null);
+        assert_eq!(
+            first_difference(&serde_json::json!(1), &serde_json::json!(2)).as_deref(),
+            Some("")
+        );
     }
 }

@@ -47,6 +47,63 @@ pub fn table2_trial_seed(
     ))
 }
 
+/// One trial of [`table2_layout`]: `(additional_ltl, option, trial, seed, name)`.
+type TrialTuple = (bool, String, usize, u64, String);
+
+/// Table 2's trials in `reproduce table2`'s order (`table2_layout`): for the rows
+/// in `additional_ltl` (without, then with), the `options` in order, `trials` per
+/// cell; a list of `(additional_ltl, option, trial, seed, name)`, `name` being
+/// `{with|without}/{option}/trial-{t}`. `ValueError` for an unknown option.
+#[pyfunction]
+pub fn table2_layout(
+    options: Vec<String>,
+    additional_ltl: Vec<bool>,
+    trials: usize,
+    seed: u64,
+) -> PyResult<Vec<TrialTuple>> {
+    let kinds = options
+        .iter()
+        .map(|o| option_kind(o))
+        .collect::<PyResult<Vec<_>>>()?;
+    Ok(
+        wisemove_experiments::reproduce::table2_layout(&kinds, &additional_ltl, trials, seed)
+            .into_iter()
+            .map(|p| {
+                (
+                    p.additional_ltl,
+                    p.kind.name().to_string(),
+                    p.trial,
+                    p.seed,
+                    p.name,
+                )
+            })
+            .collect(),
+    )
+}
+
+/// Makes the folder `dir` ready for the planned run whose plan is the JSON text
+/// `wanted` (of `what`, `"sweep"` say), recorded in `dir/plan_file`:
+/// `prepare_plan_dir`, with `former` (JSON text) what an older plan file without
+/// a field meant. Whether the folder held the plan already; `ValueError` with
+/// what is wrong with the folder.
+#[pyfunction]
+#[pyo3(signature = (dir, what, plan_file, wanted, former=None))]
+pub fn prepare_plan_dir(
+    dir: PathBuf,
+    what: &str,
+    plan_file: &str,
+    wanted: &str,
+    former: Option<&str>,
+) -> PyResult<bool> {
+    let parse = |text: &str, name: &str| -> PyResult<serde_json::Value> {
+        serde_json::from_str(text).map_err(|e| value_error(format!("{name}: {e}")))
+    };
+    let wanted = parse(wanted, "wanted")?;
+    let former = former.map(|f| parse(f, "former")).transpose()?;
+    wisemove_experiments::runs::prepare_plan_dir(&dir, what, plan_file, &wanted, former.as_ref())
+        .map_err(|e| value_error(e.to_string()))
+}
+
 /// A DDPG configuration: the dict `config` of `DdpgConfig` fields over the
 /// defaults of `option`'s low-level runs (`option_ddpg_config`; without `option`,
 /// the plain `DdpgConfig` defaults), checked (an unknown field, an unknown option
@@ -283,6 +340,8 @@ pub fn write_json_atomic(path: PathBuf, text: &str) -> PyResult<()> {
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(stage_seed, m)?)?;
     m.add_function(wrap_pyfunction!(table2_trial_seed, m)?)?;
+    m.add_function(wrap_pyfunction!(table2_layout, m)?)?;
+    m.add_function(wrap_pyfunction!(prepare_plan_dir, m)?)?;
     m.add_function(wrap_pyfunction!(ddpg_config, m)?)?;
     m.add_function(wrap_pyfunction!(table2_trial, m)?)?;
     m.add_function(wrap_pyfunction!(table2_document, m)?)?;

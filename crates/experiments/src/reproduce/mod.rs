@@ -53,9 +53,9 @@ mod table2;
 mod table3;
 
 pub use table2::{
-    run_table2, run_table2_trial, table2_cell, table2_grid_text, table2_scored_cell,
-    table2_trial_seed, Cell, Cells, Difference, Table2, Table2Plan, TrialScore, PAPER_TABLE2_WITH,
-    PAPER_TABLE2_WITHOUT,
+    run_table2, run_table2_trial, table2_cell, table2_grid_text, table2_layout, table2_scored_cell,
+    table2_trial_seed, Cell, Cells, Difference, Table2, Table2Plan, TrialPlace, TrialScore,
+    PAPER_TABLE2_WITH, PAPER_TABLE2_WITHOUT,
 };
 pub use table3::{
     run_table3, Table3, Table3Plan, PAPER_TABLE3_WITHOUT_MCTS, PAPER_TABLE3_WITH_MCTS,
@@ -253,55 +253,40 @@ fn plan_error(flag: &str, why: &str) -> ReproduceError {
 
 /// Checks `dir` can hold the run of `plan` (named `name`): creates it, refuses a
 /// non-directory, a non-empty directory of something else, or one made with
-/// other settings; then records the plan.
+/// other settings (named by the flag that differs); then records the plan
+/// ([`crate::runs::prepare_plan_dir`]).
 fn prepare_dir<P: Serialize>(dir: &Path, name: &str, plan: &P) -> Result<(), ReproduceError> {
     let out = |why: String| ReproduceError::OutDir {
         dir: dir.to_path_buf(),
         why,
     };
-    if dir.exists() && !dir.is_dir() {
-        return Err(out("exists and is not a directory".into()));
-    }
-    std::fs::create_dir_all(dir).map_err(|e| out(format!("cannot create it: {e}")))?;
-    let plan_path = dir.join(format!("{name}-plan.json"));
     let wanted = serde_json::to_value(plan).map_err(|e| out(e.to_string()))?;
-    if plan_path.is_file() {
-        let found: serde_json::Value = read_json(&plan_path)?;
-        if let Some(fields) = wanted.as_object() {
-            for (key, w) in fields {
-                let f = found.get(key).cloned().unwrap_or(serde_json::Value::Null);
-                if &f != w {
-                    let show = |v: &serde_json::Value| match v {
-                        serde_json::Value::Array(a) => a
-                            .iter()
-                            .map(|x| x.as_str().map_or(x.to_string(), str::to_string))
-                            .collect::<Vec<_>>()
-                            .join(","),
-                        other => other.to_string(),
-                    };
-                    return Err(ReproduceError::PlanMismatch {
-                        dir: dir.to_path_buf(),
-                        plan: plan_path,
-                        flag: key.replace('_', "-"),
-                        found: show(&f),
-                        wanted: show(w),
-                    });
-                }
-            }
+    let what = format!("{name} run");
+    let plan_file = format!("{name}-plan.json");
+    match crate::runs::prepare_plan_dir(dir, &what, &plan_file, &wanted, None) {
+        Ok(_) => Ok(()),
+        Err(crate::runs::PlanDirError::Mismatch { plan, field, .. }) => {
+            // a flag sets a whole top-level field: show that field's values
+            let key = field.split('.').next().unwrap_or_default();
+            let found: serde_json::Value = read_json(&plan)?;
+            let show = |doc: &serde_json::Value| match wisemove_host::json::value_at(doc, key) {
+                serde_json::Value::Array(a) => a
+                    .iter()
+                    .map(|x| x.as_str().map_or(x.to_string(), str::to_string))
+                    .collect::<Vec<_>>()
+                    .join(","),
+                other => other.to_string(),
+            };
+            Err(ReproduceError::PlanMismatch {
+                dir: dir.to_path_buf(),
+                flag: key.replace('_', "-"),
+                found: show(&found),
+                wanted: show(&wanted),
+                plan,
+            })
         }
-        return Ok(());
+        Err(e) => Err(out(e.to_string())),
     }
-    let entries = std::fs::read_dir(dir)
-        .map_err(|e| out(format!("cannot list it: {e}")))?
-        .count();
-    if entries > 0 {
-        return Err(out(format!(
-            "is not empty and holds no {name} run (no {}); give an empty or new directory",
-            plan_path.display()
-        )));
-    }
-    write_json(&plan_path, &wanted).map_err(|e| out(format!("cannot write in it: {e}")))?;
-    Ok(())
 }
 
 fn pool(jobs: usize) -> Result<rayon::ThreadPool, ReproduceError> {

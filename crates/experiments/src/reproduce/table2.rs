@@ -280,6 +280,50 @@ pub struct Table2 {
     pub wall_seconds: f64,
 }
 
+/// The place of one Table 2 trial in the table's layout.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TrialPlace {
+    /// Trained with the additional LTL (the "with" row).
+    pub additional_ltl: bool,
+    /// The option.
+    pub kind: OptionKind,
+    /// The trial's number in its cell.
+    pub trial: usize,
+    /// Its training seed ([`table2_trial_seed`]).
+    pub seed: u64,
+    /// `{with|without}/{option}/trial-{t}`: its run directory under the table's
+    /// folder, and (after `table2/`) its stage name in progress reports.
+    pub name: String,
+}
+
+/// Table 2's trials in their order: the `rows` given (without the additional LTL,
+/// then with it), the options in the order given, `trials` per cell, seeded from
+/// the protocol seed `seed`. The one layout of `reproduce table2` and the Python
+/// sweep.
+pub fn table2_layout(
+    kinds: &[OptionKind],
+    rows: &[bool],
+    trials: usize,
+    seed: u64,
+) -> Vec<TrialPlace> {
+    let mut places = Vec::new();
+    for additional_ltl in [false, true].into_iter().filter(|r| rows.contains(r)) {
+        let row = if additional_ltl { "with" } else { "without" };
+        for &kind in kinds {
+            for trial in 0..trials {
+                places.push(TrialPlace {
+                    additional_ltl,
+                    kind,
+                    trial,
+                    seed: table2_trial_seed(seed, kind, additional_ltl, trial),
+                    name: format!("{row}/{kind}/trial-{trial}"),
+                });
+            }
+        }
+    }
+    places
+}
+
 /// One Table 2 trial: where, and its settings.
 struct Trial {
     stage: String,
@@ -295,30 +339,27 @@ fn table2_trials(dir: &Path, plan: &Table2Plan) -> Result<Vec<Trial>, ReproduceE
         .iter()
         .map(|n| OptionKind::from_name(n).map_err(|e| plan_error("options", &format!(": {e}"))))
         .collect::<Result<Vec<_>, _>>()?;
-    let mut trials = Vec::new();
-    for additional_ltl in [false, true] {
-        let row = if additional_ltl { "with" } else { "without" };
-        for kind in &kinds {
-            for t in 0..plan.trials {
-                let stage = format!("table2/{row}/{kind}/trial-{t}");
-                trials.push(Trial {
-                    dir: dir.join(&stage),
-                    stage,
-                    kind: *kind,
-                    additional_ltl,
-                    run: LowRun {
-                        steps: plan.steps,
-                        additional_ltl,
-                        seed: table2_trial_seed(plan.seed, *kind, additional_ltl, t),
-                        params: plan.params.clone(),
-                        spec: plan.spec.clone(),
-                        selection: plan.selection.clone(),
-                        ..LowRun::fresh(*kind, plan.profile)
-                    },
-                });
+    let trials = table2_layout(&kinds, &[false, true], plan.trials, plan.seed)
+        .into_iter()
+        .map(|place| {
+            let stage = format!("table2/{}", place.name);
+            Trial {
+                dir: dir.join(&stage),
+                stage,
+                kind: place.kind,
+                additional_ltl: place.additional_ltl,
+                run: LowRun {
+                    steps: plan.steps,
+                    additional_ltl: place.additional_ltl,
+                    seed: place.seed,
+                    params: plan.params.clone(),
+                    spec: plan.spec.clone(),
+                    selection: plan.selection.clone(),
+                    ..LowRun::fresh(place.kind, plan.profile)
+                },
             }
-        }
-    }
+        })
+        .collect();
     Ok(trials)
 }
 

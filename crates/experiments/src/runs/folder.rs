@@ -87,3 +87,159 @@ pub fn start_or_resume<R: RunFile, E: From<RunError>>(
     write_json(&out.join(RUN_FILE), &run)?;
     Ok((out, run, false))
 }
+
+/// Why a folder cannot hold a planned run ([`prepare_plan_dir`]); the message says
+/// what is wrong with it, the caller names the folder.
+#[derive(Debug, thiserror::Error)]
+pub enum PlanDirError {
+    /// A file is in the way.
+    #[error("exists and is not a directory")]
+    NotADirectory,
+    /// The folder cannot be created.
+    #[error("cannot create it: {0}")]
+    Create(std::io::Error),
+    /// Its plan file cannot be read.
+    #[error("cannot read {plan}: {why}")]
+    Unreadable {
+        /// The plan file.
+        plan: PathBuf,
+        /// Why.
+        why: String,
+    },
+    /// Its plan file records another plan.
+    #[error(
+        "made by another {what} ({field} is {found} there, {wanted} here; {plan})",
+        plan = .plan.display()
+    )]
+    Mismatch {
+        /// What the plan is of (`sweep`, `table2 run`).
+        what: String,
+        /// The plan file.
+        plan: PathBuf,
+        /// The dotted path of the first field that differs.
+        field: String,
+        /// Its value in the folder's plan (JSON).
+        found: String,
+        /// Its value in this plan (JSON).
+        wanted: String,
+    },
+    /// It holds something else.
+    #[error(
+        "is not empty and holds no {what} (no {plan}); give an empty or new directory",
+        plan = .plan.display()
+    )]
+    NotEmpty {
+        /// What the plan is of.
+        what: String,
+        /// The plan file it lacks.
+        plan: PathBuf,
+    },
+    /// Nothing can be written in it.
+    #[error("cannot write in it: {0}")]
+    Unwritable(String),
+}
+
+/// Makes `dir` ready for the planned run `wanted` (of `what`: `sweep`, `table2
+/// run`), whose plan is recorded in `dir/plan_file`: creates it; if it holds
+/// that file, checks that it records the same plan (with `former`, what an
+/// older plan file without a field meant, merged under it); otherwise refuses a
+/// non-empty folder and records the plan. Refuses a folder nothing can be
+/// written in. Whether it held the plan already (the run resumes). The one
+/// check of `reproduce`'s folders and the Python sweep's.
+pub fn prepare_plan_dir(
+    dir: &Path,
+    what: &str,
+    plan_file: &str,
+    wanted: &serde_json::Value,
+    former: Option<&serde_json::Value>,
+) -> Result<bool, PlanDirError> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(PlanDirError::NotADirectory);
+    }
+    std::fs::create_dir_all(dir).map_err(PlanDirError::Create)?;
+    let plan = dir.join(plan_file);
+    let held = plan.is_file();
+    if held {
+        let recorded: serde_json::Value =
+            wisemove_host::json::read(&plan).map_err(|e| PlanDirError::Unreadable {
+                plan: plan.clone(),
+                why: e.to_string(),
+            })?;
+        let found = match former {
+            Some(former) => {
+                let mut base = former.clone();
+                wisemove_host::json::merge(&mut base, recorded);
+                base
+            }
+            None => recorded,
+        };
+        if let Some(field) = wisemove_host::json::first_difference(&found, wanted) {
+            return Err(PlanDirError::Mismatch {
+                what: what.into(),
+                found: wisemove_host::json::value_at(&found, &field).to_string(),
+                wanted: wisemove_host::json::value_at(wanted, &field).to_string(),
+                field,
+                plan,
+            });
+        }
+    } else {
+        let entries = std::fs::read_dir(dir)
+            .map_err(|e| PlanDirError::Unwritable(format!("cannot list it: {e}")))?
+            .count();
+        if entries > 0 {
+            return Err(PlanDirError::NotEmpty {
+                what: what.into(),
+                plan,
+            });
+        }
+    }
+    let probe = dir.join(format!(".write-probe-{}", std::process::id()));
+    std::fs::write(&probe, b"x")
+        .and_then(|()| std::fs::remove_file(&probe))
+        .map_err(|e| PlanDirError::Unwritable(e.to_string()))?;
+    if !held {
+        wisemove_host::json::write_pretty(&plan, wanted)
+            .map_err(|e| PlanDirError::Unwritable(e.to_string()))?;
+    }
+    Ok(held)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_plan_folder_is_recorded_then_resumed_and_another_plan_is_refused_by_field() {
+        let tmp = std::env::temp_dir().join(format!("wm-plan-dir-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&tmp);
+        let dir = tmp.join("out");
+        let plan = serde_json::json!({"seed": 0, "train": {"steps": 300, "profile": "shaped"}});
+        assert!(!prepare_plan_dir(&dir, "sweep", "sweep.json", &plan, None).unwrap());
+        assert!(prepare_plan_dir(&dir, "sweep", "sweep.json", &plan, None).unwrap());
+        let mut other = plan.clone();
+        other["train"]["steps"] = 400.into();
+        let err = prepare_plan_dir(&dir, "sweep", "sweep.json", &other, None).unwrap_err();
+        assert!(
+            err.to_string()
+                .starts_with("made by another sweep (train.steps is 300 there, 400 here;"),
+            "{err}"
+        );
+        // an older plan file without a field: `former` says what it meant
+        let old = serde_json::json!({"seed": 0, "train": {"steps": 300}});
+        wisemove_host::json::write_pretty(&dir.join("sweep.json"), &old).unwrap();
+        assert!(prepare_plan_dir(&dir, "sweep", "sweep.json", &plan, None).is_err());
+        let former = serde_json::json!({"train": {"profile": "shaped"}});
+        assert!(prepare_plan_dir(&dir, "sweep", "sweep.json", &plan, Some(&former)).unwrap());
+        // a folder of something else, and a file in the way
+        let busy = tmp.join("busy");
+        std::fs::create_dir_all(&busy).unwrap();
+        std::fs::write(busy.join("notes.txt"), "x").unwrap();
+        let err = prepare_plan_dir(&busy, "sweep", "sweep.json", &plan, None).unwrap_err();
+        assert!(matches!(err, PlanDirError::NotEmpty { .. }), "{err}");
+        assert!(!busy.join("sweep.json").exists());
+        let err = prepare_plan_dir(&busy.join("notes.txt"), "sweep", "sweep.json", &plan, None)
+            .unwrap_err();
+        assert!(matches!(err, PlanDirError::NotADirectory), "{err}");
+        std::fs::remove_dir_all(&tmp).unwrap();
+    }
+}
