@@ -15,11 +15,12 @@
 //!   shield ([`HighLevelEnv::with_shield`]) the mask also leaves out the options
 //!   the shield vetoes, and the running option's actions pass its action check.
 
+use wisemove_options::hierarchy::Decide;
 use wisemove_options::{
     execute_option_guarded, Hierarchy, HierarchyError, OptionEnv, OptionEnvError, OptionExecution,
     OptionKind, OptionMask, OPTION_COUNT, OPTION_OBS_LEN,
 };
-use wisemove_planning::OptionShield;
+use wisemove_planning::{OptionShield, Planner};
 use wisemove_worlds::{OutcomeKind, Scenario, World, OBSERVATION_LEN};
 
 use wisemove_options::learned::{scale_action, LOW_LEVEL_ACT_DIM};
@@ -118,7 +119,9 @@ pub struct HighLevelEnv {
     world: World,
     mask: OptionMask,
     running: bool,
-    shield: Option<OptionShield>,
+    /// The shield over the options, when one is on (a planner that only
+    /// shields; the learner decides).
+    guard: Planner,
     /// The last step's option execution (its costs by property).
     last: Option<OptionExecution>,
 }
@@ -132,7 +135,7 @@ impl HighLevelEnv {
             world,
             mask: OptionMask::NONE,
             running: false,
-            shield: None,
+            guard: Planner::default(),
             last: None,
         })
     }
@@ -142,7 +145,7 @@ impl HighLevelEnv {
     /// least unsafe ones), and each option's actions pass its action check. The
     /// shield is seeded from the episode's seed at every reset.
     pub fn with_shield(mut self, shield: OptionShield) -> HighLevelEnv {
-        self.shield = Some(shield);
+        self.guard = Planner::shielding(shield);
         self
     }
 
@@ -167,14 +170,13 @@ impl HighLevelEnv {
             OptionMask::NONE
         } else {
             let available = self.hierarchy.available(&self.world);
-            match &mut self.shield {
-                Some(shield) if !available.is_empty() => {
-                    shield
-                        .check(&self.hierarchy, &self.world, available)
-                        .map_err(other)?
-                        .allowed
-                }
-                _ => available,
+            if available.is_empty() {
+                available
+            } else {
+                self.guard
+                    .allowed(&self.hierarchy, &self.world, available)
+                    .map_err(other)?
+                    .0
             }
         };
         Ok(())
@@ -197,9 +199,7 @@ impl DiscreteEnv for HighLevelEnv {
         obs.copy_from_slice(first.as_slice());
         self.running = true;
         self.last = None;
-        if let Some(shield) = &mut self.shield {
-            shield.seed(seed);
-        }
+        self.guard.start_episode(seed);
         self.refresh_mask()
     }
     fn step(&mut self, action: usize, obs: &mut [f32]) -> Result<EnvStep, EnvError> {
@@ -214,10 +214,11 @@ impl DiscreteEnv for HighLevelEnv {
         if !self.mask.contains(kind) {
             return Err(EnvError::MaskedAction { action });
         }
-        let (hierarchy, shield) = (&self.hierarchy, &mut self.shield);
-        let guard = |w: &World, action| match shield {
-            Some(s) => s.guard_action(hierarchy, w, kind, action).map(|(a, _)| a),
-            None => Ok(action),
+        let (hierarchy, planner) = (&self.hierarchy, &mut self.guard);
+        let guard = |w: &World, action| {
+            planner
+                .guard_action(hierarchy, w, kind, action)
+                .map(|(a, _)| a)
         };
         let exec = execute_option_guarded(hierarchy, &mut self.world, kind, guard, |_, _| {})
             .map_err(other)?;

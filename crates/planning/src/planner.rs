@@ -7,7 +7,7 @@ use wisemove_options::{
     Hierarchy, HierarchyError, NotAvailable, OptionKind, OptionMask, PlannerConfig, Planning,
     ShieldConfig,
 };
-use wisemove_worlds::trace::Decision;
+use wisemove_worlds::trace::{Decision, ShieldRecord};
 use wisemove_worlds::{Action, PredictionModel, World};
 
 use crate::mcts::{Mcts, MctsError};
@@ -30,7 +30,7 @@ pub enum PlanError {
 /// With a shield, the decider sees only the allowed options; a decision the shield
 /// changed anything about is recorded with its [`wisemove_worlds::trace::ShieldRecord`].
 /// Cloning gives an independent planner (each evaluation thread has its own).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct Planner {
     mcts: Option<Mcts>,
     shield: Option<OptionShield>,
@@ -62,6 +62,33 @@ impl Planner {
             OptionShield::check_settings(params, options)?;
         }
         Ok(())
+    }
+
+    /// The planner that only shields: whoever decides chooses among the options
+    /// `shield` allows, and each option's actions pass its action check. (The
+    /// default planner neither searches nor shields.)
+    pub fn shielding(shield: OptionShield) -> Planner {
+        Planner {
+            mcts: None,
+            shield: Some(shield),
+        }
+    }
+
+    /// The options of `available` the shield allows on `world` (all of them
+    /// without a shield), with the shield's record of the check.
+    pub fn allowed(
+        &mut self,
+        hierarchy: &Hierarchy,
+        world: &World,
+        available: OptionMask,
+    ) -> Result<(OptionMask, Option<ShieldRecord>), HierarchyError> {
+        match &mut self.shield {
+            Some(shield) => {
+                let check = shield.check(hierarchy, world, available)?;
+                Ok((check.allowed, check.record()))
+            }
+            None => Ok((available, None)),
+        }
     }
 
     /// Whether it searches (MCTS): its decisions record root visit counts.
@@ -104,13 +131,7 @@ impl Decide for Planner {
         world: &World,
         available: OptionMask,
     ) -> Result<(OptionKind, Option<Decision>), HierarchyError> {
-        let (allowed, record) = match &mut self.shield {
-            Some(shield) => {
-                let check = shield.check(hierarchy, world, available)?;
-                (check.allowed, check.record())
-            }
-            None => (available, None),
-        };
+        let (allowed, record) = self.allowed(hierarchy, world, available)?;
         let (kind, decision) = match &mut self.mcts {
             Some(mcts) => {
                 let r = mcts.search(hierarchy, world, allowed)?;
