@@ -194,3 +194,62 @@ fn an_mcts_planner_takes_defaults_for_missing_fields_and_round_trips() {
         serde_json::from_str(r#"{"kind": "none"}"#).unwrap();
     assert_eq!(none, wisemove_options::PlannerConfig::None);
 }
+
+#[test]
+fn a_loaded_hierarchy_holds_typed_settings_and_writes_a_file_that_loads_back_the_same() {
+    let dir = tempfile::tempdir().unwrap();
+    let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+    std::fs::write(
+        dir.path().join("scenario.json"),
+        r#"{"max_steps": 321, "traffic": {"max_others": 3}}"#,
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("belief.json"),
+        r#"{"traffic": {"max_others": 5}}"#,
+    )
+    .unwrap();
+    std::fs::copy(
+        configs.join("paper/options.json"),
+        dir.path().join("spec.json"),
+    )
+    .unwrap();
+    let c = load(
+        dir.path(),
+        &format!(
+            r#"{{"scenario": "scenario.json", "spec": "spec.json",
+                "options": {{"Stop": {{"policy": "programmed"}}}}, {HL},
+                "planner": {{"kind": "mcts", "model": "believed", "believed_scenario": "belief.json"}}}}"#
+        ),
+    )
+    .unwrap();
+    // read once, typed: the scenario file's fields over the defaults, the spec file's content
+    assert_eq!(c.scenario.max_steps, 321);
+    assert_eq!(c.scenario.traffic.max_others, 3);
+    let paper = wisemove_options::OptionsSpec::load(&configs.join("paper/options.json")).unwrap();
+    assert_eq!(c.options_spec(), &paper);
+    assert_ne!(
+        c.options_spec(),
+        wisemove_options::OptionsSpec::standard_for(c.scenario.world)
+    );
+    let wisemove_options::PlannerConfig::Mcts(m) = &c.planner else {
+        panic!("an MCTS planner")
+    };
+    let belief = wisemove_options::config::belief_of(m.model, m.believed_scenario.as_ref())
+        .unwrap()
+        .unwrap();
+    assert_eq!(belief.traffic.max_others, 5);
+    // written, the scenario is its overrides and the rest inline: self-contained
+    let text = serde_json::to_string_pretty(&c).unwrap();
+    let written: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(
+        written["scenario"],
+        serde_json::json!({"max_steps": 321, "traffic": {"max_others": 3}})
+    );
+    assert!(written["spec"].is_object(), "{text}");
+    let elsewhere = tempfile::tempdir().unwrap();
+    assert_eq!(load(elsewhere.path(), &text).unwrap(), c);
+    // without a scenario or spec, the file writes neither
+    let plain = serde_json::to_value(HierarchyConfig::programmed()).unwrap();
+    assert!(plain.get("scenario").is_none() && plain.get("spec").is_none());
+}
