@@ -640,7 +640,7 @@ where
                     formula = Some(world.rules().spec(i).formula.clone());
                 }
                 Cause::LeftRoad => rule = Some("left_road".to_string()),
-                Cause::Goal | Cause::StepLimit => {}
+                Cause::Success | Cause::StepLimit => {}
             }
             let record = EpisodeRecord {
                 episode: k,

@@ -88,7 +88,7 @@ pub enum Cause {
     /// The ego left the road (with the traffic rules switched off).
     LeftRoad,
     /// The ego reached the end of the road.
-    Goal,
+    Success,
     /// The step limit was reached.
     StepLimit,
 }
@@ -100,7 +100,7 @@ impl Cause {
         match self {
             Cause::Collision { .. } => OutcomeKind::Collision,
             Cause::Rule { .. } | Cause::LeftRoad => OutcomeKind::Violation,
-            Cause::Goal => OutcomeKind::Success,
+            Cause::Success => OutcomeKind::Success,
             Cause::StepLimit => OutcomeKind::Timeout,
         }
     }
@@ -216,7 +216,7 @@ mod tests {
             );
             assert_eq!(
                 Cause::kind(match k {
-                    OutcomeKind::Success => Cause::Goal,
+                    OutcomeKind::Success => Cause::Success,
                     OutcomeKind::Collision => Cause::Collision {
                         vehicle: 1,
                         place: CollisionPlace::Leader,

@@ -57,7 +57,7 @@ impl World {
             return Some(self.outcome_of(Cause::LeftRoad));
         }
         if self.aps.get(Ap::GoalReached.bit()) {
-            return Some(self.outcome_of(Cause::Goal));
+            return Some(self.outcome_of(Cause::Success));
         }
         if self.step >= sc.max_steps {
             return Some(self.outcome_of(Cause::StepLimit));
@@ -86,7 +86,7 @@ impl World {
                 self.rules.spec(rule).formula
             ),
             Cause::LeftRoad => "the ego left the road".to_string(),
-            Cause::Goal => "the ego reached the end of the road".to_string(),
+            Cause::Success => "the ego reached the end of the road".to_string(),
             Cause::StepLimit => {
                 format!("no other outcome within {} steps", self.scenario.max_steps)
             }
