@@ -173,15 +173,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let tick = CountProgress { ticker: &ticker };
         let (r, source) = if let Some(path) = &args.hierarchy {
             let Loaded { config, hierarchy } = load_hierarchy(path)?;
-            let scenario = config.scenario.clone();
             let policy = hierarchy.low[kind.index()].as_deref().with_context(|| {
                 format!(
                     "hierarchy file {}: option {kind} is not in it",
                     path.display()
                 )
             })?;
-            let r =
-                evaluate_option_records(kind, policy, &scenario, &hierarchy.library, &plan, &tick)?;
+            let r = evaluate_option_records(
+                kind,
+                policy,
+                &config.scenario,
+                &hierarchy.library,
+                &plan,
+                &tick,
+            )?;
             let source = match config.options.get(kind).map(|e| &e.policy) {
                 Some(PolicyRef::Learned(w)) => format!("learned {}", w.display()),
                 Some(PolicyRef::Random) => "random".to_string(),
@@ -272,7 +277,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bail!("give --hierarchy FILE or --option NAME");
     };
     let Loaded { config, hierarchy } = load_hierarchy(path)?;
-    let scenario = config.scenario.clone();
     let planning = args.planner.planning(&config, hierarchy.options(), path)?;
     let ticker = Ticker::new(
         format!("evaluate {}", path.display()),
@@ -281,13 +285,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         None,
     );
     let tick = CountProgress { ticker: &ticker };
-    let evaluation = evaluate_hierarchy_records(&hierarchy, &scenario, &plan, &planning, &tick)?;
+    let evaluation =
+        evaluate_hierarchy_records(&hierarchy, &config.scenario, &plan, &planning, &tick)?;
     ticker.clear();
     let (r, records) = (&evaluation.report, &evaluation.episodes);
     failures.write_records(records)?;
     let target = ReplayTarget {
         hierarchy: &hierarchy,
-        scenario: &scenario,
+        scenario: &config.scenario,
         planning: &planning,
         command: format!(
             "wisemove episode --hierarchy {}{}",

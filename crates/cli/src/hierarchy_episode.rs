@@ -164,10 +164,9 @@ pub struct Recorded {
 /// (with `planner`'s overrides) choosing the options, and records it.
 pub fn record(path: &Path, planner: &PlannerArgs, seed: u64) -> anyhow::Result<Recorded> {
     let Loaded { config, hierarchy } = load_hierarchy(path)?;
-    let scenario = config.scenario.clone();
     let planning = planner.planning(&config, hierarchy.options(), path)?;
     let mut decider = Planner::new(&planning, hierarchy.options())?;
-    let mut world = World::new(scenario)?;
+    let mut world = World::new(config.scenario.clone())?;
     let result = run_hierarchy_episode_with(&hierarchy, &mut world, seed, true, &mut decider)?;
     let trace = result.trace.context("the episode was not recorded")?;
     anyhow::ensure!(trace.outcome.is_some(), "the episode did not end");
