@@ -403,7 +403,9 @@ impl BelievedScenario {
                 Scenario::from_json(&text).map_err(|e| format!("{}: {e}", full.display()))?;
             *self = BelievedScenario::Given(Box::new(scenario));
         }
-        let scenario = belief_of(model, Some(self))?.expect("a setting is given");
+        let Some(scenario) = belief_of(model, Some(self))? else {
+            return Ok(());
+        };
         if scenario.world != world {
             return Err(format!(
                 "the believed scenario is of the {} world, the hierarchy's of {}",

@@ -98,6 +98,9 @@ pub enum PlanDirError {
     /// The folder cannot be created.
     #[error("cannot create it: {0}")]
     Create(std::io::Error),
+    /// The folder cannot be listed.
+    #[error("cannot list it: {0}")]
+    List(std::io::Error),
     /// Its plan file cannot be read.
     #[error("cannot read {plan}: {why}")]
     Unreadable {
@@ -183,9 +186,7 @@ pub fn prepare_plan_dir(
             });
         }
     } else {
-        let entries = std::fs::read_dir(dir)
-            .map_err(|e| PlanDirError::Unwritable(format!("cannot list it: {e}")))?
-            .count();
+        let entries = std::fs::read_dir(dir).map_err(PlanDirError::List)?.count();
         if entries > 0 {
             return Err(PlanDirError::NotEmpty {
                 what: what.into(),
