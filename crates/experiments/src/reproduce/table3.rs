@@ -22,8 +22,7 @@ use crate::evaluate::{
     evaluate_hierarchy_records, evaluate_hierarchy_with, BatchStats, EvalPlan, HierarchyReport,
 };
 use crate::runs::{
-    self, option_ddpg_config, write_json, HighRun, LowRun, Selection, HIERARCHY_FILE, POLICY_FILE,
-    RUN_FILE,
+    self, write_json, HighRun, LowRun, Selection, HIERARCHY_FILE, POLICY_FILE, RUN_FILE,
 };
 
 /// The paper's Table 3 without MCTS: (mean, std) % of success, LTL violation and
@@ -271,18 +270,13 @@ pub fn run_table3(
             .map(|kind| {
                 let stage = format!("table3/low/{kind}");
                 let run = LowRun {
-                    option: kind.name().into(),
                     steps: plan.steps_low,
-                    additional_ltl: true,
                     seed: stage_seed(plan.seed, &[3, kind.index() as u64]),
-                    // the plan's scenario (the world's default without one); the spec
-                    // is then the world's shipped one
-                    scenario: Some(plan.programmed().scenario),
-                    params: None,
-                    spec: None,
-                    profile: wisemove_options::Profile::Shaped,
-                    config: option_ddpg_config(*kind),
+                    // the plan's scenario (none: the default world's defaults); the
+                    // spec is then the world's shipped one
+                    scenario: Some(plan.programmed().scenario).filter(|s| !s.is_default()),
                     selection: plan.selection.clone(),
+                    ..LowRun::fresh(*kind, wisemove_options::Profile::Shaped)
                 };
                 if low_stage(&dir.join(&stage), &stage, &run, exec, progress)? {
                     progress.event(Event::Cached { work: &stage });
