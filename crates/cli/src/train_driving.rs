@@ -317,17 +317,11 @@ pub fn low(a: LowArgs) -> anyhow::Result<()> {
             bail!("give --option NAME and --out DIR (or --resume DIR)");
         };
         let kind = OptionKind::from_name(name)?;
-        let mut scenario = match &a.scenario {
-            None => None,
-            Some(p) => {
-                let text = std::fs::read_to_string(p)
-                    .with_context(|| format!("reading scenario file {}", p.display()))?;
-                Some(
-                    wisemove_worlds::Scenario::from_json(&text)
-                        .with_context(|| format!("scenario file {}", p.display()))?,
-                )
-            }
-        };
+        let mut scenario = a
+            .scenario
+            .as_deref()
+            .map(|p| crate::episode::load_scenario(Some(p)))
+            .transpose()?;
         if let Some(t) = a.terminate_on {
             scenario.get_or_insert_with(Default::default).terminate_on = t;
         }

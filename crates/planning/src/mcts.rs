@@ -213,28 +213,31 @@ pub struct Mcts {
     predictor: Predictor,
 }
 
+/// The planner's believed scenario (none: the world's default), or what is wrong
+/// with its `believed_scenario` setting.
+fn believed(params: &MctsParams) -> Result<Option<&wisemove_worlds::Scenario>, MctsError> {
+    wisemove_options::config::belief_of(params.model, params.believed_scenario.as_ref()).map_err(
+        |message| MctsError {
+            field: "believed_scenario",
+            message,
+        },
+    )
+}
+
 impl Mcts {
     /// Every check [`Mcts::new`] makes of `params` (ranges, the search tree's
     /// memory, the believed scenario), without building the search.
     pub fn check_settings(params: &MctsParams) -> Result<(), MctsError> {
         check_params(params)?;
-        wisemove_options::config::belief_of(params.model, params.believed_scenario.as_ref())
-            .map_err(|message| MctsError {
-                field: "believed_scenario",
-                message,
-            })?;
+        believed(params)?;
         Ok(())
     }
 
     /// A planner with `params` (checked by [`check_params`]), seeded for episode
     /// seed 0.
     pub fn new(params: MctsParams) -> Result<Mcts, MctsError> {
-        Mcts::check_settings(&params)?;
-        let predictor = Predictor::from_settings(params.model, params.believed_scenario.as_ref())
-            .map_err(|message| MctsError {
-            field: "believed_scenario",
-            message,
-        })?;
+        check_params(&params)?;
+        let predictor = Predictor::new(params.model, believed(&params)?.cloned());
         let nodes = Vec::with_capacity(params.iterations as usize + 1);
         let path = Vec::with_capacity(params.max_depth as usize);
         let mut mcts = Mcts {

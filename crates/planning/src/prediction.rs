@@ -13,7 +13,6 @@
 
 use std::sync::Arc;
 
-use wisemove_options::config::{belief_of, BelievedScenario};
 use wisemove_worlds::perception::{unseen_stretches, UnseenStretch};
 use wisemove_worlds::{believed_world, prediction_scenario, PredictionModel, Scenario, World};
 
@@ -47,16 +46,6 @@ impl Predictor {
             made: 0,
             unseen: None,
         }
-    }
-
-    /// The predictor of a planner or shield block's `model` and read
-    /// `believed_scenario`; the error says what is wrong with the believed scenario
-    /// (the block's `believed_scenario` field).
-    pub fn from_settings(
-        model: PredictionModel,
-        believed: Option<&BelievedScenario>,
-    ) -> Result<Predictor, String> {
-        Ok(Predictor::new(model, belief_of(model, believed)?.cloned()))
     }
 
     /// Its model.

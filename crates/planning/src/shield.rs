@@ -180,6 +180,19 @@ pub struct OptionShield {
     predictor: Predictor,
 }
 
+/// The shield's believed scenario (none: the world's default), or what is wrong
+/// with its `believed_scenario` setting.
+fn believed(
+    params: &OptionShieldParams,
+) -> Result<Option<&wisemove_worlds::Scenario>, ShieldError> {
+    wisemove_options::config::belief_of(params.model, params.believed_scenario.as_ref()).map_err(
+        |message| ShieldError {
+            field: "believed_scenario",
+            message,
+        },
+    )
+}
+
 impl OptionShield {
     /// Every check [`OptionShield::new`] makes of `params` for a hierarchy with
     /// the `options` (ranges, the fallback, the believed scenario), without
@@ -189,23 +202,15 @@ impl OptionShield {
         options: OptionMask,
     ) -> Result<(), ShieldError> {
         check_shield(params, options)?;
-        wisemove_options::config::belief_of(params.model, params.believed_scenario.as_ref())
-            .map_err(|message| ShieldError {
-                field: "believed_scenario",
-                message,
-            })?;
+        believed(params)?;
         Ok(())
     }
 
     /// A shield with `params` (checked by [`check_shield`] against the hierarchy's
     /// `options`), seeded for episode seed 0.
     pub fn new(params: OptionShieldParams, options: OptionMask) -> Result<Self, ShieldError> {
-        OptionShield::check_settings(&params, options)?;
-        let predictor = Predictor::from_settings(params.model, params.believed_scenario.as_ref())
-            .map_err(|message| ShieldError {
-            field: "believed_scenario",
-            message,
-        })?;
+        check_shield(&params, options)?;
+        let predictor = Predictor::new(params.model, believed(&params)?.cloned());
         let seeds = Vec::with_capacity(params.copies as usize);
         let mut shield = OptionShield {
             predictor,
