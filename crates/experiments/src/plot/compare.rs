@@ -271,25 +271,14 @@ pub fn compare_chart(report: &crate::compare::CompareReport) -> Frame {
         y += 24.0;
     }
     y += 10.0;
-    marker(&mut f, (lx + 6.0, y + 7.0), 8.0, AXIS, false);
-    draw_text(
-        &mut f,
-        (lx + 20.0) as u32,
-        y as u32,
-        "RING: NO SHIELD",
-        SCALE,
-        AXIS,
-    );
-    y += 24.0;
-    marker(&mut f, (lx + 6.0, y + 7.0), 6.0, AXIS, true);
-    draw_text(
-        &mut f,
-        (lx + 20.0) as u32,
-        y as u32,
-        "DISC: SHIELD ON",
-        SCALE,
-        AXIS,
-    );
+    for (radius, filled, text) in [
+        (8.0, false, "RING: NO SHIELD"),
+        (6.0, true, "DISC: SHIELD ON"),
+    ] {
+        marker(&mut f, (lx + 6.0, y + 7.0), radius, AXIS, filled);
+        draw_text(&mut f, (lx + 20.0) as u32, y as u32, text, SCALE, AXIS);
+        y += 24.0;
+    }
     f
 }
 

@@ -71,11 +71,18 @@ impl Table3Plan {
     /// The programmed hierarchy on the plan's world and scenario (the spec is the
     /// world's shipped one).
     fn programmed(&self) -> HierarchyConfig {
-        let mut config = HierarchyConfig::programmed_on(self.world);
-        if let Some(scenario) = &self.scenario {
-            config.scenario = scenario.clone();
+        HierarchyConfig {
+            scenario: self.scenario_or_default(),
+            ..HierarchyConfig::programmed()
         }
-        config
+    }
+
+    /// The scenario trained and evaluated on: the plan's own, or its world's
+    /// defaults.
+    fn scenario_or_default(&self) -> Scenario {
+        self.scenario
+            .clone()
+            .unwrap_or_else(|| Scenario::for_world(self.world))
     }
 }
 
@@ -274,7 +281,7 @@ pub fn run_table3(
                     seed: stage_seed(plan.seed, &[3, kind.index() as u64]),
                     // the plan's scenario (none: the default world's defaults); the
                     // spec is then the world's shipped one
-                    scenario: Some(plan.programmed().scenario).filter(|s| !s.is_default()),
+                    scenario: Some(plan.scenario_or_default()).filter(|s| !s.is_default()),
                     selection: plan.selection.clone(),
                     ..LowRun::fresh(*kind, wisemove_options::Profile::Shaped)
                 };

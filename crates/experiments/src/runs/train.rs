@@ -91,6 +91,18 @@ pub fn last_success(metrics: &Metrics) -> Option<f32> {
     metrics.episodes.iter().rev().find_map(|e| e.success_rate)
 }
 
+/// The programmed hierarchy on `run`'s scenario, specification (without one, its
+/// world's) and additional-LTL switch, with the option parameters `params`.
+fn programmed_with(run: &LowRun, params: OptionParams) -> HierarchyConfig {
+    HierarchyConfig {
+        scenario: run.scenario(),
+        additional_ltl: run.additional_ltl,
+        spec: run.spec.clone(),
+        params,
+        ..HierarchyConfig::programmed()
+    }
+}
+
 /// The success rate (0–1) of the programmed hierarchy with `agent`'s actor as
 /// `kind`'s policy, over `run.selection.episodes` whole episodes on validation
 /// seeds, on one thread (a run is one job of a parallel reproduction).
@@ -106,12 +118,7 @@ fn validate_in_hierarchy(
         message,
     };
     let policy = crate::export::ddpg_low_level(agent, kind);
-    let mut config = HierarchyConfig::programmed();
-    // the run's scenario too: without a spec, the hierarchy takes its world's
-    config.scenario = run.scenario();
-    config.additional_ltl = run.additional_ltl;
-    config.spec = run.spec.clone();
-    config.params = params.clone();
+    let config = programmed_with(run, params.clone());
     let mut hierarchy = Hierarchy::build(&config).map_err(|e| fail(e.to_string()))?;
     hierarchy.low[kind.index()] = Some(Box::new(policy));
     let mut plan = EvalPlan::new(run.selection.episodes as u64, VALIDATION_SEED, 1);
@@ -228,12 +235,8 @@ pub fn train_low(
         dir: dir.to_path_buf(),
         source,
     })?;
-    let mut config = HierarchyConfig::programmed();
-    config.scenario = run.scenario();
-    config.additional_ltl = run.additional_ltl;
-    config.spec = run.spec.clone();
+    let mut config = programmed_with(run, params);
     config.profile = run.profile;
-    config.params = params;
     *config.options.slot_mut(kind) = Some(OptionEntry {
         policy: PolicyRef::Learned(POLICY_FILE.into()),
     });
@@ -265,10 +268,10 @@ pub fn absolute_policies(config: &mut HierarchyConfig) -> Result<(), RunError> {
 }
 
 /// Trains the `train high` run `run` in `dir` over `hierarchy` (built from
-/// `config`, the file `run.hierarchy`) on `scenario`, resuming if `resume`; then
-/// writes the policy, the metrics and `hierarchy.json` (the given hierarchy with
-/// the learned high level and absolute policy paths).
-#[allow(clippy::too_many_arguments)]
+/// `config`, the file `run.hierarchy`) on its scenario with the run's
+/// `terminate_on`, resuming if `resume`; then writes the policy, the metrics and
+/// `hierarchy.json` (the given hierarchy with the learned high level and absolute
+/// policy paths).
 pub fn train_high(
     dir: &Path,
     run: &HighRun,
