@@ -384,13 +384,15 @@ def prepare_out(out: str, sweep: Sweep) -> bool:
     former = {"train": {"profile": _FORMER_PROFILE}}
     try:
         return _wisemove.prepare_plan_dir(
-            out, "sweep", PLAN_FILE, json.dumps(sweep.normalized()), json.dumps(former)
+            out,
+            "sweep",
+            PLAN_FILE,
+            json.dumps(sweep.normalized()),
+            json.dumps(former),
+            "use the same sweep file or another --out",
         )
     except ValueError as e:
-        message = str(e)
-        if message.startswith("made by another"):
-            message += "; use the same sweep file or another --out"
-        raise SweepError(f"--out {out}: {message}") from None
+        raise SweepError(f"--out {out}: {e}") from None
 
 
 def write_json(path: str, value: Any) -> None:

@@ -89,9 +89,15 @@ def table2_layout(
     """Table 2's trials in `reproduce table2`'s order: `(additional_ltl, option, trial, seed, name)`."""
 
 def prepare_plan_dir(
-    dir: str, what: str, plan_file: str, wanted: str, former: str | None = None
+    dir: str,
+    what: str,
+    plan_file: str,
+    wanted: str,
+    former: str | None = None,
+    mismatch_hint: str | None = None,
 ) -> bool:
-    """Makes `dir` ready for the plan `wanted` (JSON text); whether it held it already."""
+    """Makes `dir` ready for the plan `wanted` (JSON text); whether it held it already.
+    `ValueError` says what is wrong, ending in `mismatch_hint` for another plan."""
 
 def ddpg_config(config: JsonObject | None = None, option: str | None = None) -> JsonObject:
     """The whole `DdpgConfig` (a dict): `config`'s fields over `option`'s defaults."""

@@ -28,7 +28,6 @@ use wisemove_host::atomic::WriteError;
 use wisemove_options::{HierarchyError, OptionEnvError, OptionKind};
 use wisemove_policy::PolicyError;
 use wisemove_rl::TrainError;
-use wisemove_worlds::ScenarioError;
 
 pub use configs::{
     config_over, high_dqn_config, high_dqn_config_with, option_ddpg_config, option_ddpg_config_with,
@@ -91,9 +90,6 @@ pub enum RunError {
     /// The option name is unknown.
     #[error(transparent)]
     Option(#[from] wisemove_options::UnknownOption),
-    /// The run's scenario is unusable.
-    #[error("scenario: {0}")]
-    Scenario(#[source] ScenarioError),
     /// The run's options specification names an AP its world lacks.
     #[error("spec: {}", .0.render())]
     Spec(wisemove_options::SpecError),

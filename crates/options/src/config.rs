@@ -375,7 +375,7 @@ impl<'de> Deserialize<'de> for BelievedScenario {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         match serde_json::Value::deserialize(d)? {
             serde_json::Value::String(file) => Ok(BelievedScenario::File(file.into())),
-            v @ serde_json::Value::Object(_) => Scenario::from_json(&v.to_string())
+            v @ serde_json::Value::Object(_) => Scenario::from_value(v)
                 .map(|s| BelievedScenario::Given(Box::new(s)))
                 .map_err(serde::de::Error::custom),
             other => Err(serde::de::Error::custom(format!(
@@ -396,12 +396,7 @@ impl BelievedScenario {
         world: wisemove_worlds::WorldKind,
     ) -> Result<(), String> {
         if let BelievedScenario::File(file) = self {
-            let full = dir.join(&*file);
-            let text = std::fs::read_to_string(&full)
-                .map_err(|e| format!("reading {}: {e}", full.display()))?;
-            let scenario =
-                Scenario::from_json(&text).map_err(|e| format!("{}: {e}", full.display()))?;
-            *self = BelievedScenario::Given(Box::new(scenario));
+            *self = BelievedScenario::Given(Box::new(read_scenario_file(&dir.join(&*file))?));
         }
         let Some(scenario) = belief_of(model, Some(self))? else {
             return Ok(());
@@ -415,6 +410,14 @@ impl BelievedScenario {
         }
         Ok(())
     }
+}
+
+/// Reads the scenario file `path` (a hierarchy's or a believed one); the error
+/// names the file.
+fn read_scenario_file(path: &Path) -> Result<Scenario, String> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| format!("reading {}: {e}", path.display()))?;
+    Scenario::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// The believed scenario of a planner or shield block, `None` when absent; an
@@ -642,14 +645,10 @@ impl HierarchyConfig {
         let scenario = match file.scenario {
             None => Scenario::default(),
             Some(serde_json::Value::String(name)) => {
-                let full = dir.join(name);
-                let text = std::fs::read_to_string(&full)
-                    .map_err(|e| scenario_error(format!("reading {}: {e}", full.display())))?;
-                Scenario::from_json(&text)
-                    .map_err(|e| scenario_error(format!("{}: {e}", full.display())))?
+                read_scenario_file(&dir.join(name)).map_err(scenario_error)?
             }
             Some(v @ serde_json::Value::Object(_)) => {
-                Scenario::from_json(&v.to_string()).map_err(|e| scenario_error(e.to_string()))?
+                Scenario::from_value(v).map_err(|e| scenario_error(e.to_string()))?
             }
             Some(other) => {
                 return Err(scenario_error(format!(

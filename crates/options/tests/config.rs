@@ -117,7 +117,7 @@ fn relative_paths_resolve_against_the_file_and_learned_parts_go_to_the_resolver(
         &format!(r#"{{"scenario": "sc.json", "options": {{"KeepLane": {{"policy": "programmed"}}, "Stop": {{"policy": {{"learned": "w/stop.safetensors"}}}}}}, {HL}, "additional_ltl": false}}"#),
     )
     .unwrap();
-    assert_eq!(c.scenario.clone().max_steps, 123);
+    assert_eq!(c.scenario.max_steps, 123);
     assert!(!c.additional_ltl);
     let stop = c.options.get(OptionKind::Stop).unwrap();
     assert_eq!(

@@ -400,10 +400,9 @@ fn check_plan(episodes: u64, jobs: usize) -> PyResult<()> {
 /// file failures `RuntimeError`.
 fn run_error(e: RunError) -> PyErr {
     match e {
-        RunError::Option(_)
-        | RunError::Scenario(_)
-        | RunError::NoCheckpoint { .. }
-        | RunError::ParseRun { .. } => value_error(e),
+        RunError::Option(_) | RunError::NoCheckpoint { .. } | RunError::ParseRun { .. } => {
+            value_error(e)
+        }
         e => runtime_error(e),
     }
 }
@@ -473,7 +472,7 @@ pub fn train_low<'py>(
         let kind = option_kind(name)?;
         let scenario = match scenario.filter(|s| !s.is_none()) {
             None => None,
-            Some(s) => Some(crate::world::scenario_of(&json_object(s, "scenario")?)?),
+            Some(s) => Some(crate::world::scenario_of(json_object(s, "scenario")?)?),
         };
         let world = scenario.as_ref().map(|s| s.world).unwrap_or_default();
         let params = match params.filter(|p| !p.is_none()) {

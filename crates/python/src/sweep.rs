@@ -14,7 +14,7 @@ use wisemove_experiments::reproduce::{
     table2_scored_cell, table2_trial_seed as protocol_trial_seed, Cells, Table2, TrialScore,
 };
 use wisemove_experiments::runs::{
-    config_over, option_ddpg_config, option_ddpg_config_with, LowRun,
+    config_over, option_ddpg_config, option_ddpg_config_with, LowRun, PlanDirError,
 };
 use wisemove_options::Profile;
 use wisemove_rl::{DdpgConfig, NoProgress};
@@ -85,15 +85,17 @@ pub fn table2_layout(
 /// `wanted` (of `what`, `"sweep"` say), recorded in `dir/plan_file`:
 /// `prepare_plan_dir`, with `former` (JSON text) what an older plan file without
 /// a field meant. Whether the folder held the plan already; `ValueError` with
-/// what is wrong with the folder.
+/// what is wrong with the folder, ending in `mismatch_hint` when the folder
+/// holds another plan.
 #[pyfunction]
-#[pyo3(signature = (dir, what, plan_file, wanted, former=None))]
+#[pyo3(signature = (dir, what, plan_file, wanted, former=None, mismatch_hint=None))]
 pub fn prepare_plan_dir(
     dir: PathBuf,
     what: &str,
     plan_file: &str,
     wanted: &str,
     former: Option<&str>,
+    mismatch_hint: Option<&str>,
 ) -> PyResult<bool> {
     let parse = |text: &str, name: &str| -> PyResult<serde_json::Value> {
         serde_json::from_str(text).map_err(|e| value_error(format!("{name}: {e}")))
@@ -101,7 +103,10 @@ pub fn prepare_plan_dir(
     let wanted = parse(wanted, "wanted")?;
     let former = former.map(|f| parse(f, "former")).transpose()?;
     wisemove_experiments::runs::prepare_plan_dir(&dir, what, plan_file, &wanted, former.as_ref())
-        .map_err(|e| value_error(e.to_string()))
+        .map_err(|e| match (&e, mismatch_hint) {
+            (PlanDirError::Mismatch { .. }, Some(hint)) => value_error(format!("{e}; {hint}")),
+            _ => value_error(e.to_string()),
+        })
 }
 
 /// A DDPG configuration: the dict `config` of `DdpgConfig` fields over the

@@ -37,16 +37,15 @@ pub fn parse_scenario_text(json: Option<&str>) -> PyResult<Scenario> {
 pub fn parse_scenario(overrides: Option<&Bound<'_, PyAny>>) -> PyResult<Scenario> {
     match overrides.filter(|o| !o.is_none()) {
         None => Ok(Scenario::default()),
-        Some(o) => scenario_of(&json_object(o, "scenario")?),
+        Some(o) => scenario_of(json_object(o, "scenario")?),
     }
 }
 
 /// The scenario of an overrides JSON object.
-pub fn scenario_of(overrides: &serde_json::Value) -> PyResult<Scenario> {
-    // `Scenario::from_json` is the one parser of scenario files (the world's
-    // defaults, the blocks of other worlds refused, the range checks); it reads
-    // text, so the object is written out here, inside Rust.
-    Scenario::from_json(&overrides.to_string()).map_err(value_error)
+pub fn scenario_of(overrides: serde_json::Value) -> PyResult<Scenario> {
+    // the one reader of scenario objects (the world's defaults, the blocks of other
+    // worlds refused, the range checks)
+    Scenario::from_value(overrides).map_err(value_error)
 }
 
 /// The complete scenario (every field) for the overrides `json` (JSON text, as a

@@ -265,10 +265,14 @@ fn prepare_dir<P: Serialize>(dir: &Path, name: &str, plan: &P) -> Result<(), Rep
     let plan_file = format!("{name}-plan.json");
     match crate::runs::prepare_plan_dir(dir, &what, &plan_file, &wanted, None) {
         Ok(_) => Ok(()),
-        Err(crate::runs::PlanDirError::Mismatch { plan, field, .. }) => {
+        Err(crate::runs::PlanDirError::Mismatch {
+            plan,
+            field,
+            recorded,
+            ..
+        }) => {
             // a flag sets a whole top-level field: show that field's values
             let key = field.split('.').next().unwrap_or_default();
-            let found: serde_json::Value = read_json(&plan)?;
             let show = |doc: &serde_json::Value| match wisemove_host::json::value_at(doc, key) {
                 serde_json::Value::Array(a) => a
                     .iter()
@@ -280,7 +284,7 @@ fn prepare_dir<P: Serialize>(dir: &Path, name: &str, plan: &P) -> Result<(), Rep
             Err(ReproduceError::PlanMismatch {
                 dir: dir.to_path_buf(),
                 flag: key.replace('_', "-"),
-                found: show(&found),
+                found: show(&recorded),
                 wanted: show(&wanted),
                 plan,
             })

@@ -111,7 +111,9 @@ pub enum PlanDirError {
     },
     /// Its plan file records another plan.
     #[error(
-        "made by another {what} ({field} is {found} there, {wanted} here; {plan})",
+        "made by another {what} ({field} is {found} there, {wanted_here} here; {plan})",
+        found = wisemove_host::json::value_at(.recorded, .field),
+        wanted_here = wisemove_host::json::value_at(.wanted, .field),
         plan = .plan.display()
     )]
     Mismatch {
@@ -121,10 +123,10 @@ pub enum PlanDirError {
         plan: PathBuf,
         /// The dotted path of the first field that differs.
         field: String,
-        /// Its value in the folder's plan (JSON).
-        found: String,
-        /// Its value in this plan (JSON).
-        wanted: String,
+        /// The folder's plan as compared (`former` under it).
+        recorded: Box<serde_json::Value>,
+        /// This plan.
+        wanted: Box<serde_json::Value>,
     },
     /// It holds something else.
     #[error(
@@ -179,10 +181,10 @@ pub fn prepare_plan_dir(
         if let Some(field) = wisemove_host::json::first_difference(&found, wanted) {
             return Err(PlanDirError::Mismatch {
                 what: what.into(),
-                found: wisemove_host::json::value_at(&found, &field).to_string(),
-                wanted: wisemove_host::json::value_at(wanted, &field).to_string(),
                 field,
                 plan,
+                recorded: Box::new(found),
+                wanted: Box::new(wanted.clone()),
             });
         }
     } else {

@@ -13,13 +13,25 @@ impl Scenario {
     pub fn from_json(text: &str) -> Result<Scenario, ScenarioError> {
         let given: serde_json::Map<String, serde_json::Value> =
             wisemove_host::json::from_object_str(text).map_err(|e| match e {
-                wisemove_host::json::ObjectError::NotAnObject => {
-                    ScenarioError::Json(serde::de::Error::custom(
-                        "a scenario is a JSON object of named fields, e.g. {\"dt\": 0.1}",
-                    ))
-                }
+                wisemove_host::json::ObjectError::NotAnObject => not_an_object(),
                 wisemove_host::json::ObjectError::Parse(e) => ScenarioError::Json(e),
             })?;
+        Scenario::from_fields(given)
+    }
+
+    /// [`Scenario::from_json`] for a JSON value already parsed (an inline
+    /// scenario object of a hierarchy or run file, say).
+    pub fn from_value(value: serde_json::Value) -> Result<Scenario, ScenarioError> {
+        match value {
+            serde_json::Value::Object(given) => Scenario::from_fields(given),
+            _ => Err(not_an_object()),
+        }
+    }
+
+    /// A scenario object's fields over its world's defaults, checked.
+    fn from_fields(
+        given: serde_json::Map<String, serde_json::Value>,
+    ) -> Result<Scenario, ScenarioError> {
         let world = match given.get("world") {
             None => WorldKind::default(),
             Some(serde_json::Value::String(name)) => {
@@ -63,6 +75,13 @@ impl Scenario {
     }
 }
 
+/// The error for a scenario that is not a JSON object.
+fn not_an_object() -> ScenarioError {
+    ScenarioError::Json(serde::de::Error::custom(
+        "a scenario is a JSON object of named fields, e.g. {\"dt\": 0.1}",
+    ))
+}
+
 impl Scenario {
     /// The scenario as the file form [`Scenario::from_json`] reads: only what
     /// differs from its world's defaults, with `world` named when it is not the
@@ -104,7 +123,7 @@ pub mod as_overrides {
     /// Reads a scenario object over its world's defaults and checks it.
     pub fn deserialize<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Scenario, D::Error> {
         let value: serde_json::Value = serde::Deserialize::deserialize(d)?;
-        Scenario::from_json(&value.to_string()).map_err(serde::de::Error::custom)
+        Scenario::from_value(value).map_err(serde::de::Error::custom)
     }
 
     /// The same for an optional scenario (`null` or absent: none).
@@ -125,7 +144,7 @@ pub mod as_overrides {
         ) -> Result<Option<Scenario>, D::Error> {
             let value: Option<serde_json::Value> = serde::Deserialize::deserialize(d)?;
             value
-                .map(|v| Scenario::from_json(&v.to_string()).map_err(serde::de::Error::custom))
+                .map(|v| Scenario::from_value(v).map_err(serde::de::Error::custom))
                 .transpose()
         }
     }
@@ -225,5 +244,8 @@ mod tests {
             Scenario::from_json(&partial.overrides().to_string()).unwrap(),
             partial
         );
+        assert_eq!(Scenario::from_value(partial.overrides()).unwrap(), partial);
+        let err = Scenario::from_value(serde_json::json!([1])).unwrap_err();
+        assert!(err.to_string().contains("JSON object"), "{err}");
     }
 }
